@@ -1,0 +1,8 @@
+//! luxlint: a conformance validator and linter for OpenUSD lighting (UsdLux) layers.
+//!
+//! The core is a pipeline that rules only read from:
+//! reader (`usda`) -> layer graph -> composed stage (`compose`) -> facts
+//! (schema registry, world transforms, collection membership, emission).
+
+pub mod source;
+pub mod value;
