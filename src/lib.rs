@@ -6,3 +6,6 @@
 
 pub mod source;
 pub mod value;
+pub mod facts;
+pub mod ies;
+pub mod schema;

@@ -1,0 +1,1 @@
+//! Emission of a light: intensity, exposure, color, temperature and size factor.

@@ -1,0 +1,5 @@
+//! Facts computed from the composed stage, which rules read.
+
+pub mod emission;
+pub mod path_expression;
+pub mod xform;

@@ -1,0 +1,1 @@
+//! SdfPathExpression: parsing and evaluation.

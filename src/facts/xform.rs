@@ -1,0 +1,1 @@
+//! World transforms from xformOps (glam, f64).

@@ -1,0 +1,1 @@
+//! ANSI/IES LM-63 photometric files.
