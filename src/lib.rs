@@ -4,8 +4,10 @@
 //! reader (`usda`) -> layer graph -> composed stage (`compose`) -> facts
 //! (schema registry, world transforms, collection membership, emission).
 
-pub mod source;
-pub mod value;
+pub mod dump;
 pub mod facts;
 pub mod ies;
 pub mod schema;
+pub mod source;
+pub mod usda;
+pub mod value;

@@ -1,0 +1,568 @@
+//! Lexical layer of the USDA reader: padding, comments, keywords, numbers, strings, asset
+//! references and identifiers, as usd-core's text grammar defines them. The token
+//! recognisers are nom parsers over `&str`; the cursor drives them over the layer text.
+
+use nom::bytes::complete::{tag, take_while, take_while1};
+use nom::character::complete::one_of;
+use nom::combinator::{opt, recognize};
+use nom::{IResult, Parser as _};
+use unicode_ident::is_xid_continue;
+
+use super::path::identifier_len;
+
+/// The first error of a layer (usd-core stops at its first error too).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ParseError {
+    pub offset: usize,
+    pub message: String,
+}
+
+pub type PResult<T> = Result<T, ParseError>;
+
+/// Words the grammar reserves: never an identifier, always allowed as a name part.
+pub const KEYWORDS: &[&str] = &[
+    "add",
+    "AnimationBlock",
+    "append",
+    "bezier",
+    "class",
+    "config",
+    "connect",
+    "curve",
+    "custom",
+    "customData",
+    "default",
+    "def",
+    "delete",
+    "dictionary",
+    "displayUnit",
+    "doc",
+    "held",
+    "hermite",
+    "inherits",
+    "kind",
+    "linear",
+    "loop",
+    "nameChildren",
+    "None",
+    "none",
+    "offset",
+    "oscillate",
+    "over",
+    "payload",
+    "permission",
+    "post",
+    "pre",
+    "prefixSubstitutions",
+    "prepend",
+    "properties",
+    "references",
+    "relocates",
+    "rel",
+    "reorder",
+    "rootPrims",
+    "repeat",
+    "reset",
+    "scale",
+    "sloped",
+    "subLayers",
+    "suffixSubstitutions",
+    "specializes",
+    "spline",
+    "symmetryArguments",
+    "symmetryFunction",
+    "timeSamples",
+    "uniform",
+    "variantSet",
+    "variantSets",
+    "variants",
+    "varying",
+];
+
+pub fn is_keyword(word: &str) -> bool {
+    KEYWORDS.contains(&word)
+}
+
+/// A number literal, classified the way usd-core's lexer stores it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NumberLiteral {
+    /// A non-negative integer that fits u64.
+    Unsigned(u64),
+    /// A negative integer that fits i64.
+    Signed(i64),
+    /// Anything else (fractions, exponents, inf, nan, -0, integers too large).
+    Real(f64),
+}
+
+fn digits(i: &str) -> IResult<&str, &str> {
+    take_while1(|c: char| c.is_ascii_digit()).parse(i)
+}
+
+/// Recognises `digits ('.' digits*)?` or `'.' digits`, without the exponent.
+fn mantissa(i: &str) -> IResult<&str, &str> {
+    let with_int = recognize((
+        digits,
+        opt((tag("."), take_while(|c: char| c.is_ascii_digit()))),
+    ));
+    let leading_dot = recognize((tag("."), digits));
+    nom::branch::alt((with_int, leading_dot)).parse(i)
+}
+
+/// Result of scanning a number at the cursor.
+pub enum NumberScan<'a> {
+    None,
+    Ok(&'a str),
+    /// The grammar committed (`1e` with no digits, `.` with no digit): a hard error.
+    Error(&'static str),
+}
+
+/// Number = '-'? (mantissa exponent? | 'inf') | 'nan'.
+pub fn scan_number(i: &str) -> NumberScan<'_> {
+    if keyword_at(i, "nan") {
+        return NumberScan::Ok(&i[..3]);
+    }
+    let after_sign = i.strip_prefix('-').unwrap_or(i);
+    let sign = i.len() - after_sign.len();
+    if keyword_at(after_sign, "inf") {
+        return NumberScan::Ok(&i[..sign + 3]);
+    }
+    if after_sign.starts_with('.') && !after_sign[1..].starts_with(|c: char| c.is_ascii_digit()) {
+        // A leading dot commits to a fraction.
+        return NumberScan::Error("expected a digit after '.'");
+    }
+    let Ok((rest, _)) = mantissa(after_sign) else {
+        return NumberScan::None;
+    };
+    let mut end = i.len() - rest.len();
+    if let Ok((after_e, _)) = one_of::<_, _, nom::error::Error<&str>>("eE").parse(rest) {
+        let after_e = after_e.strip_prefix(['+', '-']).unwrap_or(after_e);
+        match digits(after_e) {
+            Ok((r, _)) => end = i.len() - r.len(),
+            Err(_) => return NumberScan::Error("expected digits in the exponent"),
+        }
+    }
+    NumberScan::Ok(&i[..end])
+}
+
+/// Converts a recognised number literal as usd-core's lexer does.
+pub fn number_value(text: &str) -> NumberLiteral {
+    let is_integer = !text.contains(['.', 'e', 'E', 'i', 'n']);
+    if is_integer {
+        if let Some(magnitude) = text.strip_prefix('-') {
+            if magnitude.bytes().all(|b| b == b'0') {
+                return NumberLiteral::Real(-0.0);
+            }
+            if let Ok(v) = text.parse::<i64>() {
+                return NumberLiteral::Signed(v);
+            }
+        } else if let Ok(v) = text.parse::<u64>() {
+            return NumberLiteral::Unsigned(v);
+        }
+    }
+    NumberLiteral::Real(match text {
+        "inf" => f64::INFINITY,
+        "-inf" => f64::NEG_INFINITY,
+        "nan" => f64::NAN,
+        _ => text.parse::<f64>().unwrap_or(f64::NAN),
+    })
+}
+
+/// `word` at the start of `i`, not followed by an identifier character.
+pub fn keyword_at(i: &str, word: &str) -> bool {
+    i.strip_prefix(word)
+        .is_some_and(|rest| !rest.starts_with(|c: char| is_xid_continue(c)))
+}
+
+/// The cursor over one layer's text.
+pub struct Cursor<'a> {
+    pub src: &'a str,
+    pub pos: usize,
+}
+
+impl<'a> Cursor<'a> {
+    pub fn new(src: &'a str) -> Self {
+        Cursor { src, pos: 0 }
+    }
+
+    pub fn rest(&self) -> &'a str {
+        &self.src[self.pos..]
+    }
+
+    pub fn at_end(&self) -> bool {
+        self.pos >= self.src.len()
+    }
+
+    pub fn peek(&self) -> Option<u8> {
+        self.src.as_bytes().get(self.pos).copied()
+    }
+
+    pub fn at(&self, s: &str) -> bool {
+        self.rest().starts_with(s)
+    }
+
+    pub fn eat(&mut self, s: &str) -> bool {
+        if self.at(s) {
+            self.pos += s.len();
+            true
+        } else {
+            false
+        }
+    }
+
+    pub fn error<T>(&self, offset: usize, message: impl Into<String>) -> PResult<T> {
+        Err(ParseError {
+            offset,
+            message: message.into(),
+        })
+    }
+
+    pub fn expected<T>(&self, what: &str) -> PResult<T> {
+        self.error(self.pos, format!("expected {what}"))
+    }
+
+    pub fn keyword(&mut self, word: &str) -> bool {
+        if keyword_at(self.rest(), word) {
+            self.pos += word.len();
+            true
+        } else {
+            false
+        }
+    }
+
+    pub fn at_keyword(&self, word: &str) -> bool {
+        keyword_at(self.rest(), word)
+    }
+
+    fn block_comment(&mut self) -> PResult<bool> {
+        if !self.at("/*") {
+            return Ok(false);
+        }
+        match self.rest()[2..].find("*/") {
+            Some(end) => {
+                self.pos += end + 4;
+                Ok(true)
+            }
+            None => self.expected("'*/' closing the comment"),
+        }
+    }
+
+    fn line_comment(&mut self) -> bool {
+        if self.at("#") || self.at("//") {
+            let end = self.rest().find(['\n', '\r']).unwrap_or(self.rest().len());
+            self.pos += end;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// InlinePadding*: spaces, tabs and /* */ comments.
+    pub fn inline_pad(&mut self) -> PResult<()> {
+        loop {
+            match self.peek() {
+                Some(b' ' | b'\t') => self.pos += 1,
+                Some(b'/') if self.block_comment()? => {}
+                _ => return Ok(()),
+            }
+        }
+    }
+
+    /// SinglelinePadding*: spaces, tabs and any comment.
+    pub fn singleline_pad(&mut self) -> PResult<()> {
+        loop {
+            match self.peek() {
+                Some(b' ' | b'\t') => self.pos += 1,
+                Some(b'/') if self.block_comment()? => {}
+                Some(b'#' | b'/') if self.line_comment() => {}
+                _ => return Ok(()),
+            }
+        }
+    }
+
+    /// MultilinePadding*: spaces, tabs, line ends and comments.
+    pub fn multiline_pad(&mut self) -> PResult<()> {
+        loop {
+            match self.peek() {
+                Some(b' ' | b'\t' | b'\r' | b'\n') => self.pos += 1,
+                Some(b'/') if self.block_comment()? => {}
+                Some(b'#' | b'/') if self.line_comment() => {}
+                _ => return Ok(()),
+            }
+        }
+    }
+
+    /// TokenSeparator: /* */ comments, then at least one space or tab, then inline padding.
+    pub fn token_sep(&mut self) -> PResult<bool> {
+        let start = self.pos;
+        while self.block_comment()? {}
+        if matches!(self.peek(), Some(b' ' | b'\t')) {
+            self.inline_pad()?;
+            Ok(true)
+        } else {
+            self.pos = start;
+            Ok(false)
+        }
+    }
+
+    /// Assignment: '=' with inline padding around it.
+    pub fn assignment(&mut self) -> PResult<bool> {
+        let start = self.pos;
+        self.inline_pad()?;
+        if self.eat("=") {
+            self.inline_pad()?;
+            Ok(true)
+        } else {
+            self.pos = start;
+            Ok(false)
+        }
+    }
+
+    pub fn must_assign(&mut self) -> PResult<()> {
+        if self.assignment()? {
+            Ok(())
+        } else {
+            self.expected("'='")
+        }
+    }
+
+    pub fn statement_separator(&mut self) -> bool {
+        matches!(self.peek(), Some(b'\n' | b'\r' | b';')) && {
+            self.pos += 1;
+            true
+        }
+    }
+
+    pub fn eol(&mut self) -> bool {
+        matches!(self.peek(), Some(b'\n' | b'\r')) && {
+            self.pos += 1;
+            true
+        }
+    }
+
+    /// An identifier (keywords included): its text.
+    pub fn base_identifier(&mut self) -> Option<&'a str> {
+        let n = identifier_len(self.rest());
+        if n == 0 {
+            return None;
+        }
+        let s = &self.rest()[..n];
+        self.pos += n;
+        Some(s)
+    }
+
+    fn keywordless_identifier(&mut self) -> Option<&'a str> {
+        let start = self.pos;
+        let word = self.base_identifier()?;
+        if is_keyword(word) {
+            self.pos = start;
+            None
+        } else {
+            Some(word)
+        }
+    }
+
+    /// Identifier = KeywordlessIdentifier ('::' KeywordlessIdentifier)*.
+    pub fn identifier(&mut self) -> Option<&'a str> {
+        let start = self.pos;
+        self.keywordless_identifier()?;
+        loop {
+            let save = self.pos;
+            if self.eat("::") && self.keywordless_identifier().is_some() {
+                continue;
+            }
+            self.pos = save;
+            return Some(&self.src[start..self.pos]);
+        }
+    }
+
+    /// NamespacedName = BaseIdentifier (':' BaseIdentifier)* | a keyword.
+    pub fn namespaced_name(&mut self) -> Option<&'a str> {
+        let start = self.pos;
+        self.base_identifier()?;
+        loop {
+            let save = self.pos;
+            if self.eat(":") && self.base_identifier().is_some() {
+                continue;
+            }
+            self.pos = save;
+            return Some(&self.src[start..self.pos]);
+        }
+    }
+
+    /// A quoted string (single, double, or triple-quoted): its unescaped value.
+    pub fn string(&mut self) -> PResult<Option<String>> {
+        let start = self.pos;
+        let rest = self.rest();
+        let (quote, triple) = if rest.starts_with("\"\"\"") {
+            ("\"\"\"", true)
+        } else if rest.starts_with("'''") {
+            ("'''", true)
+        } else if rest.starts_with('"') {
+            ("\"", false)
+        } else if rest.starts_with('\'') {
+            ("'", false)
+        } else {
+            return Ok(None);
+        };
+        let body_start = self.pos + quote.len();
+        let bytes = self.src.as_bytes();
+        let mut i = body_start;
+        loop {
+            if i >= bytes.len() {
+                return self.error(start, "unterminated string");
+            }
+            if bytes[i..].starts_with(quote.as_bytes()) {
+                break;
+            }
+            match bytes[i] {
+                b'\\' if i + 1 < bytes.len() => i += 2,
+                b'\n' | b'\r' if !triple => {
+                    return self
+                        .error(start, "unterminated string (a line end in a quoted string)");
+                }
+                _ => i += 1,
+            }
+        }
+        // `i` may land inside a multi-byte char only after a backslash escape of one.
+        let body_end = i;
+        self.pos = body_end + quote.len();
+        let raw = self.src.get(body_start..body_end).unwrap_or_default();
+        Ok(Some(unescape(raw)))
+    }
+
+    /// An asset reference `@path@` or `@@@path@@@`: its path.
+    pub fn asset_ref(&mut self) -> PResult<Option<String>> {
+        let start = self.pos;
+        if self.eat("@@@") {
+            let body_start = self.pos;
+            let rest = self.rest();
+            let mut i = 0;
+            let bytes = rest.as_bytes();
+            loop {
+                if i >= bytes.len() || bytes[i] == b'\n' || bytes[i] == b'\r' {
+                    return self.error(start, "unterminated asset path");
+                }
+                if bytes[i..].starts_with(b"\\@@@") {
+                    i += 4;
+                    continue;
+                }
+                if bytes[i..].starts_with(b"@@@") {
+                    // 3 to 5 '@' close it: the last three are the delimiter.
+                    let mut n = 3;
+                    while n < 5 && bytes.get(i + n) == Some(&b'@') {
+                        n += 1;
+                    }
+                    let body = &rest[..i + n - 3];
+                    self.pos = body_start + i + n;
+                    return Ok(Some(body.replace("\\@@@", "@@@")));
+                }
+                i += 1;
+            }
+        }
+        if self.eat("@") {
+            let rest = self.rest();
+            match rest.find(['@', '\n', '\r']) {
+                Some(end) if rest.as_bytes()[end] == b'@' => {
+                    self.pos += end + 1;
+                    return Ok(Some(rest[..end].to_string()));
+                }
+                _ => return self.error(start, "unterminated asset path"),
+            }
+        }
+        Ok(None)
+    }
+}
+
+/// Evaluates the escapes of a quoted string as TfEscapeString does.
+fn unescape(raw: &str) -> String {
+    if !raw.contains('\\') {
+        return raw.to_string();
+    }
+    let mut out = String::with_capacity(raw.len());
+    let mut chars = raw.chars().peekable();
+    while let Some(c) = chars.next() {
+        if c != '\\' {
+            out.push(c);
+            continue;
+        }
+        let Some(e) = chars.next() else {
+            break;
+        };
+        match e {
+            'n' => out.push('\n'),
+            't' => out.push('\t'),
+            'r' => out.push('\r'),
+            'a' => out.push('\x07'),
+            'b' => out.push('\x08'),
+            'f' => out.push('\x0c'),
+            'v' => out.push('\x0b'),
+            'x' => {
+                let mut value = 0u32;
+                for _ in 0..2 {
+                    match chars.peek().and_then(|c| c.to_digit(16)) {
+                        Some(d) => {
+                            value = value * 16 + d;
+                            chars.next();
+                        }
+                        None => break,
+                    }
+                }
+                out.push(char::from_u32(value).unwrap_or('\u{fffd}'));
+            }
+            '0'..='7' => {
+                let mut value = e.to_digit(8).unwrap_or(0);
+                for _ in 0..2 {
+                    match chars.peek().and_then(|c| c.to_digit(8)) {
+                        Some(d) => {
+                            value = value * 8 + d;
+                            chars.next();
+                        }
+                        None => break,
+                    }
+                }
+                out.push(char::from_u32(value).unwrap_or('\u{fffd}'));
+            }
+            other => out.push(other),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scanned(s: &str) -> Option<&str> {
+        match scan_number(s) {
+            NumberScan::Ok(t) => Some(t),
+            _ => None,
+        }
+    }
+
+    #[test]
+    fn numbers() {
+        assert_eq!(scanned("1.5e3,"), Some("1.5e3"));
+        assert_eq!(scanned("-inf)"), Some("-inf"));
+        assert_eq!(scanned("nan"), Some("nan"));
+        assert_eq!(scanned("-nan"), None);
+        assert_eq!(scanned("infinite"), None);
+        assert_eq!(scanned("1."), Some("1."));
+        assert!(matches!(scan_number("1e"), NumberScan::Error(_)));
+        assert_eq!(number_value("-0"), NumberLiteral::Real(-0.0));
+        assert_eq!(number_value("-5"), NumberLiteral::Signed(-5));
+        assert_eq!(
+            number_value("18446744073709551616"),
+            NumberLiteral::Real(1.8446744073709552e19)
+        );
+    }
+
+    #[test]
+    fn strings_and_assets() {
+        let mut c = Cursor::new(r#""a\"b" rest"#);
+        assert_eq!(c.string().unwrap().unwrap(), "a\"b");
+        let mut c = Cursor::new("@@@a@b@@@@");
+        assert_eq!(c.asset_ref().unwrap().unwrap(), "a@b@");
+        let mut c = Cursor::new("\"open\nline\"");
+        assert!(c.string().is_err());
+    }
+}

@@ -1,0 +1,398 @@
+//! The layer model the reader produces: specs as Sdf holds them, each with the byte span
+//! it was read from, so a diagnostic or a fix can point at (or rewrite) exactly that text.
+
+use crate::source::Span;
+use crate::value::Value;
+
+/// A value with the span of the text it was read from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spanned<T> {
+    pub value: T,
+    pub span: Span,
+}
+
+impl<T> Spanned<T> {
+    pub fn new(value: T, span: Span) -> Self {
+        Spanned { value, span }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Specifier {
+    Def,
+    Over,
+    Class,
+}
+
+impl Specifier {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Specifier::Def => "def",
+            Specifier::Over => "over",
+            Specifier::Class => "class",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Varying,
+    Uniform,
+}
+
+impl Variability {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Variability::Varying => "varying",
+            Variability::Uniform => "uniform",
+        }
+    }
+}
+
+/// Which part of an SdfListOp a statement authors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ListOpKind {
+    Explicit,
+    Add,
+    Prepend,
+    Append,
+    Delete,
+    Reorder,
+}
+
+/// One list-editing statement (`prepend references = [...]`), as authored.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ListEdit<T> {
+    pub kind: ListOpKind,
+    pub items: Vec<Spanned<T>>,
+    /// The whole statement.
+    pub span: Span,
+}
+
+/// An SdfListOp: the list-editing statements authored for one field, in authored order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ListOp<T> {
+    pub edits: Vec<ListEdit<T>>,
+}
+
+impl<T> Default for ListOp<T> {
+    fn default() -> Self {
+        ListOp { edits: Vec::new() }
+    }
+}
+
+impl<T: Clone + PartialEq> ListOp<T> {
+    /// The statements still in force: setting an explicit list discards the list-editing
+    /// ones before it, and a list-editing statement discards an explicit list, as Sdf does.
+    fn in_force(&self) -> &[ListEdit<T>] {
+        let explicit = |e: &ListEdit<T>| e.kind == ListOpKind::Explicit;
+        let Some(last) = self.edits.last() else {
+            return &self.edits;
+        };
+        let start = self
+            .edits
+            .iter()
+            .rposition(|e| explicit(e) != explicit(last))
+            .map_or(0, |i| i + 1);
+        &self.edits[start..]
+    }
+
+    pub fn is_explicit(&self) -> bool {
+        self.edits
+            .last()
+            .is_some_and(|e| e.kind == ListOpKind::Explicit)
+    }
+
+    /// The statement in force for `kind` (re-authoring a kind replaces its items).
+    pub fn items(&self, kind: ListOpKind) -> Option<&ListEdit<T>> {
+        self.in_force().iter().rev().find(|e| e.kind == kind)
+    }
+
+    fn values(&self, kind: ListOpKind) -> Option<Vec<T>> {
+        self.items(kind)
+            .map(|e| e.items.iter().map(|i| i.value.clone()).collect())
+    }
+
+    /// Applies this list op over a weaker list, as SdfListOp::ApplyOperations does.
+    pub fn apply(&self, weaker: &[T]) -> Vec<T> {
+        if self.is_explicit() {
+            return dedup(
+                self.values(ListOpKind::Explicit)
+                    .unwrap_or_default()
+                    .into_iter(),
+            );
+        }
+        let mut result: Vec<T> = weaker.to_vec();
+        if let Some(deleted) = self.values(ListOpKind::Delete) {
+            result.retain(|v| !deleted.contains(v));
+        }
+        if let Some(added) = self.values(ListOpKind::Add) {
+            for v in added {
+                if !result.contains(&v) {
+                    result.push(v);
+                }
+            }
+        }
+        if let Some(prepended) = self.values(ListOpKind::Prepend) {
+            let prepended = dedup(prepended.into_iter());
+            result.retain(|v| !prepended.contains(v));
+            result.splice(0..0, prepended);
+        }
+        if let Some(appended) = self.values(ListOpKind::Append) {
+            let appended = dedup(appended.into_iter());
+            result.retain(|v| !appended.contains(v));
+            result.extend(appended);
+        }
+        if let Some(order) = self.values(ListOpKind::Reorder) {
+            result = reorder(result, &order);
+        }
+        result
+    }
+}
+
+fn dedup<T: PartialEq>(items: impl Iterator<Item = T>) -> Vec<T> {
+    let mut out: Vec<T> = Vec::new();
+    for item in items {
+        if !out.contains(&item) {
+            out.push(item);
+        }
+    }
+    out
+}
+
+/// SdfListOp's reorder: items named in `order` move into that order, at the position of
+/// the first of them; the others keep their relative order.
+fn reorder<T: Clone + PartialEq>(items: Vec<T>, order: &[T]) -> Vec<T> {
+    let order = dedup(order.iter().filter(|o| items.contains(o)).cloned());
+    if order.is_empty() {
+        return items;
+    }
+    let mut out = Vec::with_capacity(items.len());
+    let mut placed = false;
+    for item in &items {
+        if order.contains(item) {
+            if !placed {
+                out.extend(order.iter().cloned());
+                placed = true;
+            }
+        } else {
+            out.push(item.clone());
+        }
+    }
+    out
+}
+
+/// A layer offset (`offset = 10; scale = 2`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LayerOffset {
+    pub offset: f64,
+    pub scale: f64,
+}
+
+impl Default for LayerOffset {
+    fn default() -> Self {
+        LayerOffset {
+            offset: 0.0,
+            scale: 1.0,
+        }
+    }
+}
+
+/// A reference or payload list item.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reference {
+    /// Empty for an internal reference.
+    pub asset_path: String,
+    /// Empty when the item names no prim (the target layer's defaultPrim is used).
+    pub prim_path: String,
+    pub offset: LayerOffset,
+    pub custom_data: Vec<(String, Value)>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct SubLayer {
+    pub asset_path: Spanned<String>,
+    pub offset: LayerOffset,
+}
+
+/// A metadata field's value.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FieldValue {
+    Value(Value),
+    Tokens(ListOp<String>),
+    Paths(ListOp<String>),
+    References(ListOp<Reference>),
+    Int64s(ListOp<i64>),
+    /// variantSelection, relocates, prefix/suffix substitutions: an ordered string map.
+    Map(Vec<(String, String)>),
+}
+
+/// One metadata field of a spec, under the field name Sdf uses (`inheritPaths`, not `inherits`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Field {
+    pub name: String,
+    pub value: FieldValue,
+    /// The statement(s) that authored it (the first and last joined).
+    pub span: Span,
+    /// False for fields usd-core's schema does not register for this spec type: read and
+    /// kept, but `ListInfoKeys` does not list them.
+    pub registered: bool,
+}
+
+/// The metadata of one spec, in authored order.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Fields {
+    pub entries: Vec<Field>,
+}
+
+impl Fields {
+    pub fn get(&self, name: &str) -> Option<&Field> {
+        self.entries.iter().find(|f| f.name == name)
+    }
+
+    pub fn value(&self, name: &str) -> Option<&Value> {
+        match &self.get(name)?.value {
+            FieldValue::Value(v) => Some(v),
+            _ => None,
+        }
+    }
+
+    pub(crate) fn get_mut(&mut self, name: &str) -> Option<&mut Field> {
+        self.entries.iter_mut().find(|f| f.name == name)
+    }
+
+    /// Sets a field, replacing an earlier opinion for it in the same spec.
+    pub(crate) fn set(&mut self, field: Field) {
+        match self.get_mut(&field.name) {
+            Some(existing) => {
+                existing.span = existing.span.join(field.span);
+                existing.value = field.value;
+                existing.registered = field.registered;
+            }
+            None => self.entries.push(field),
+        }
+    }
+}
+
+/// An attribute's authored value: parsed, or (for large numeric arrays) left as text to
+/// be parsed only when a caller asks for it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AuthoredValue {
+    Value(Value),
+    /// A large array literal, checked against the grammar and its type but not yet
+    /// converted: `Layer::value_of` parses the slot's span on demand.
+    Deferred,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValueSlot {
+    pub value: AuthoredValue,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct TimeSample {
+    pub time: f64,
+    pub value: ValueSlot,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum PropertyKind {
+    Attribute {
+        /// As authored, e.g. `color3f`, `float[]`, or an old alias such as `Point[]`.
+        type_name: Spanned<String>,
+        default: Option<ValueSlot>,
+        /// Sorted by time; a re-authored time replaces the earlier sample.
+        time_samples: Option<Spanned<Vec<TimeSample>>>,
+        connections: Option<ListOp<String>>,
+    },
+    Relationship {
+        targets: Option<ListOp<String>>,
+    },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct PropertySpec {
+    pub name: String,
+    pub name_span: Span,
+    /// The first declaration's statement.
+    pub span: Span,
+    pub custom: bool,
+    pub variability: Variability,
+    pub kind: PropertyKind,
+    pub fields: Fields,
+}
+
+impl PropertySpec {
+    pub fn is_attribute(&self) -> bool {
+        matches!(self.kind, PropertyKind::Attribute { .. })
+    }
+
+    pub fn type_name(&self) -> Option<&str> {
+        match &self.kind {
+            PropertyKind::Attribute { type_name, .. } => Some(&type_name.value),
+            PropertyKind::Relationship { .. } => None,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct VariantSpec {
+    pub name: String,
+    pub span: Span,
+    /// The variant's prim spec (`/P{set=name}`): its metadata, properties and children.
+    pub prim: PrimSpec,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct VariantSetSpec {
+    pub name: String,
+    pub span: Span,
+    pub variants: Vec<VariantSpec>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct PrimSpec {
+    pub specifier: Specifier,
+    /// Empty when untyped.
+    pub type_name: Spanned<String>,
+    pub name: String,
+    pub name_span: Span,
+    /// From the specifier keyword to the closing brace.
+    pub span: Span,
+    pub fields: Fields,
+    pub properties: Vec<PropertySpec>,
+    pub children: Vec<PrimSpec>,
+    pub variant_sets: Vec<VariantSetSpec>,
+    pub name_children_order: Option<Vec<String>>,
+    pub property_order: Option<Vec<String>>,
+}
+
+impl PrimSpec {
+    pub fn property(&self, name: &str) -> Option<&PropertySpec> {
+        self.properties.iter().find(|p| p.name == name)
+    }
+
+    pub fn child(&self, name: &str) -> Option<&PrimSpec> {
+        self.children.iter().find(|c| c.name == name)
+    }
+}
+
+/// One layer as read from text.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Layer {
+    pub fields: Fields,
+    pub sublayers: Vec<SubLayer>,
+    pub root_prims: Vec<PrimSpec>,
+    pub root_prim_order: Option<Vec<String>>,
+}
+
+impl Layer {
+    pub fn default_prim(&self) -> Option<&str> {
+        self.fields.value("defaultPrim").and_then(Value::as_str)
+    }
+
+    pub fn root_prim(&self, name: &str) -> Option<&PrimSpec> {
+        self.root_prims.iter().find(|p| p.name == name)
+    }
+}

@@ -1,0 +1,2250 @@
+//! The statement grammar of USDA: layer header and metadata, prims, properties, variant
+//! sets, list ops. Soft failures backtrack (return `Ok(None)`/`Ok(false)`); the places
+//! where usd-core's grammar commits (`must`) return errors, so the reader accepts and
+//! rejects the same files usd-core does.
+
+use super::lex::{Cursor, PResult};
+use super::model::*;
+use super::path::{identifier_len, make_absolute, parse_path, strip_variant_selections};
+use super::types::{FieldType, Scalar, ValueType, field, spec, value_type};
+use super::values::parse_value_text;
+use crate::source::Span;
+use crate::value::Value;
+
+/// Which header a layer may start with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HeaderMode {
+    /// `Sdf.Layer.FindOrOpen` on a `.usda` / `.usd` file: `#usda <version>`.
+    Usda,
+    /// `ImportFromString` (how usd-core reads `.sdf` text): also `#sdf 1.4.32`.
+    Import,
+}
+
+/// Nesting deeper than this (dictionaries in dictionaries, prims in prims) is rejected
+/// instead of overflowing the stack.
+const MAX_DEPTH: usize = 256;
+
+/// What kind of spec a metadata block belongs to.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum SpecKind {
+    Layer,
+    Prim,
+    Variant,
+    Attribute,
+    Relationship,
+}
+
+impl SpecKind {
+    fn flag(self) -> u8 {
+        match self {
+            SpecKind::Layer => spec::LAYER,
+            SpecKind::Prim => spec::PRIM,
+            SpecKind::Variant => spec::VARIANT,
+            SpecKind::Attribute => spec::ATTRIBUTE,
+            SpecKind::Relationship => spec::RELATIONSHIP,
+        }
+    }
+}
+
+/// The reader: a cursor plus the nesting depth.
+struct Reader<'a> {
+    c: Cursor<'a>,
+    depth: usize,
+}
+
+impl<'a> std::ops::Deref for Reader<'a> {
+    type Target = Cursor<'a>;
+    fn deref(&self) -> &Cursor<'a> {
+        &self.c
+    }
+}
+
+impl<'a> std::ops::DerefMut for Reader<'a> {
+    fn deref_mut(&mut self) -> &mut Cursor<'a> {
+        &mut self.c
+    }
+}
+
+/// Reads one layer. The first error stops the read, as in usd-core.
+pub fn parse_layer(text: &str, mode: HeaderMode) -> PResult<Layer> {
+    let mut r = Reader {
+        c: Cursor::new(text),
+        depth: 0,
+    };
+    r.layer(mode)
+}
+
+fn span(start: usize, end: usize) -> Span {
+    Span::new(start, end)
+}
+
+fn listop_kind(word: &str) -> Option<ListOpKind> {
+    Some(match word {
+        "add" => ListOpKind::Add,
+        "delete" => ListOpKind::Delete,
+        "append" => ListOpKind::Append,
+        "prepend" => ListOpKind::Prepend,
+        "reorder" => ListOpKind::Reorder,
+        _ => return None,
+    })
+}
+
+/// `{set=name}` variant names: an optional leading '.', then identifier characters, '|', '-'.
+fn is_valid_variant_name(name: &str) -> bool {
+    let body = name.strip_prefix('.').unwrap_or(name);
+    body.chars()
+        .all(|c| unicode_ident::is_xid_continue(c) || c == '|' || c == '-')
+}
+
+/// An explicit or `add` variantSets statement creates (empty) variant set specs for its
+/// names, in that order, before the prim's variantSet statements add theirs (usd-core does).
+fn declare_variant_sets(prim: &mut PrimSpec) {
+    let Some(FieldValue::Tokens(op)) = prim.fields.get("variantSetNames").map(|f| &f.value) else {
+        return;
+    };
+    let names: Vec<String> = [ListOpKind::Explicit, ListOpKind::Add]
+        .into_iter()
+        .filter_map(|k| op.items(k))
+        .flat_map(|e| e.items.iter().map(|i| i.value.clone()))
+        .collect();
+    for name in names {
+        if !prim.variant_sets.iter().any(|s| s.name == name) {
+            prim.variant_sets.push(VariantSetSpec {
+                name,
+                span: prim.span,
+                variants: Vec::new(),
+            });
+        }
+    }
+}
+
+fn order_value(names: &[String]) -> FieldValue {
+    FieldValue::Value(Value::Array(
+        names.iter().cloned().map(Value::Token).collect(),
+    ))
+}
+
+/// A variant selection may also be a variable expression: "`...`".
+fn is_valid_variant_selection(name: &str) -> bool {
+    (name.len() >= 2 && name.starts_with('`') && name.ends_with('`')) || is_valid_variant_name(name)
+}
+
+fn is_identifier(name: &str) -> bool {
+    !name.is_empty() && identifier_len(name) == name.len()
+}
+
+impl<'a> Reader<'a> {
+    fn cur(&mut self) -> &mut Cursor<'a> {
+        &mut self.c
+    }
+
+    fn enter(&mut self) -> PResult<()> {
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            return self.error(self.pos, format!("nesting deeper than {MAX_DEPTH} levels"));
+        }
+        Ok(())
+    }
+
+    fn leave(&mut self) {
+        self.depth -= 1;
+    }
+
+    fn header(&mut self, mode: HeaderMode) -> PResult<()> {
+        let line_end = self.rest().find(['\n', '\r']).unwrap_or(self.rest().len());
+        let line = &self.rest()[..line_end];
+        if !line.starts_with('#') {
+            return self.expected("the layer header '#usda 1.0'");
+        }
+        if mode == HeaderMode::Import && line.starts_with("#sdf 1.4.32") {
+            self.c.pos += line_end;
+            return Ok(());
+        }
+        let Some(version) = line.strip_prefix("#usda ") else {
+            return self.error(
+                0,
+                format!("invalid layer header '{line}': it does not start with '#usda '"),
+            );
+        };
+        let version = version.split_whitespace().next().unwrap_or("");
+        let parts: Vec<Option<u32>> = version.split('.').map(|p| p.parse().ok()).collect();
+        let (major, minor) = match parts.as_slice() {
+            [Some(a)] => (*a, 0),
+            [Some(a), Some(b), ..] => (*a, *b),
+            _ => return self.error(0, format!("cannot parse layer version '{version}'")),
+        };
+        if (major, minor) < (1, 0) || (major, minor) > (1, 4) {
+            return self.error(
+                0,
+                format!("layer version '{version}' is not supported (1.0 to 1.4 are)"),
+            );
+        }
+        self.c.pos += line_end;
+        Ok(())
+    }
+
+    fn layer(&mut self, mode: HeaderMode) -> PResult<Layer> {
+        self.header(mode)?;
+        let mut layer = Layer::default();
+        self.multiline_pad()?;
+        if self.at("(") {
+            self.metadata_block(
+                SpecKind::Layer,
+                &mut layer.fields,
+                Some(&mut layer.sublayers),
+                "/",
+            )?;
+            self.multiline_pad()?;
+        }
+        loop {
+            if self.at_end() {
+                break;
+            }
+            let save = self.pos;
+            if let Some(order) = self.reorder_statement("rootPrims")? {
+                self.singleline_pad()?;
+                if self.statement_separator() || self.at_end() {
+                    self.set_field(
+                        &mut layer.fields,
+                        "primOrder",
+                        order_value(&order),
+                        save,
+                        SpecKind::Layer,
+                    );
+                    layer.root_prim_order = Some(order);
+                    continue;
+                }
+                self.c.pos = save;
+            }
+            if let Some(prim) = self.prim_spec("")? {
+                self.singleline_pad()?;
+                if self.eol() || self.at_end() {
+                    if layer.root_prim(&prim.name).is_some() {
+                        return self.error(
+                            prim.name_span.start as usize,
+                            format!("duplicate prim '{}'", prim.name),
+                        );
+                    }
+                    layer.root_prims.push(prim);
+                    continue;
+                }
+                self.c.pos = save;
+            }
+            let before = self.pos;
+            self.multiline_pad()?;
+            if self.pos == before {
+                break;
+            }
+        }
+        if !self.at_end() {
+            return self
+                .expected("a prim (def, over or class) on its own line, or the end of the file");
+        }
+        Ok(layer)
+    }
+
+    /// `reorder <word> = NameList`, soft until the name list.
+    fn reorder_statement(&mut self, word: &str) -> PResult<Option<Vec<String>>> {
+        let save = self.pos;
+        if self.keyword("reorder")
+            && self.token_sep()?
+            && self.keyword(word)
+            && self.assignment()?
+        {
+            return Ok(Some(
+                self.name_list()?.into_iter().map(|s| s.value).collect(),
+            ));
+        }
+        self.c.pos = save;
+        Ok(None)
+    }
+
+    /// NameList = String | '[' String (',' String)* ','? ']'.
+    fn name_list(&mut self) -> PResult<Vec<Spanned<String>>> {
+        let start = self.pos;
+        if let Some(s) = self.string()? {
+            return Ok(vec![Spanned::new(s, span(start, self.pos))]);
+        }
+        if !self.eat("[") {
+            return self.expected("a string or a list of strings");
+        }
+        let mut names = Vec::new();
+        let count = self.cur().list_of("]", "string", |c| {
+            let at = c.pos;
+            match c.string()? {
+                Some(s) => {
+                    names.push(Spanned::new(s, span(at, c.pos)));
+                    Ok(true)
+                }
+                None => Ok(false),
+            }
+        })?;
+        if count == 0 {
+            return self.error(start, "expected a string in the list");
+        }
+        Ok(names)
+    }
+
+    /// PrimSpec; `parent` is the parent's path ("" for root prims).
+    fn prim_spec(&mut self, parent: &str) -> PResult<Option<PrimSpec>> {
+        let start = self.pos;
+        let specifier = if self.keyword("def") {
+            Specifier::Def
+        } else if self.keyword("over") {
+            Specifier::Over
+        } else if self.keyword("class") {
+            Specifier::Class
+        } else {
+            return Ok(None);
+        };
+        if !self.token_sep()? {
+            self.c.pos = start;
+            return Ok(None);
+        }
+        let type_start = self.pos;
+        let mut type_name = Spanned::new(String::new(), span(type_start, type_start));
+        if let Some(t) = self.prim_type_name()? {
+            if self.token_sep()? {
+                type_name = t;
+            } else {
+                self.c.pos = type_start;
+            }
+        }
+        let name_start = self.pos;
+        let Some(name) = self.string()? else {
+            self.c.pos = start;
+            return Ok(None);
+        };
+        let name_span = span(name_start, self.pos);
+        if !is_identifier(&name) {
+            return self.error(name_start, format!("'{name}' is not a valid prim name"));
+        }
+        let path = format!("{parent}/{name}");
+        let mut prim = PrimSpec {
+            specifier,
+            type_name,
+            name,
+            name_span,
+            span: span(start, start),
+            fields: Fields::default(),
+            properties: Vec::new(),
+            children: Vec::new(),
+            variant_sets: Vec::new(),
+            name_children_order: None,
+            property_order: None,
+        };
+        self.multiline_pad()?;
+        if self.at("(") {
+            self.metadata_block(SpecKind::Prim, &mut prim.fields, None, &path)?;
+            self.multiline_pad()?;
+        }
+        if !self.eat("{") {
+            self.c.pos = start;
+            return Ok(None);
+        }
+        declare_variant_sets(&mut prim);
+        self.enter()?;
+        self.prim_contents(&mut prim, &path)?;
+        self.leave();
+        if !self.eat("}") {
+            return self.expected("'}'");
+        }
+        prim.span = span(start, self.pos);
+        Ok(Some(prim))
+    }
+
+    /// PrimTypeName = Identifier ('.' Identifier)*, with inline padding around the dots.
+    fn prim_type_name(&mut self) -> PResult<Option<Spanned<String>>> {
+        let start = self.pos;
+        if self.identifier().is_none() {
+            return Ok(None);
+        }
+        loop {
+            let save = self.pos;
+            self.inline_pad()?;
+            if self.eat(".") {
+                self.inline_pad()?;
+                if self.identifier().is_some() {
+                    continue;
+                }
+            }
+            self.c.pos = save;
+            break;
+        }
+        let text: String = self.src[start..self.pos]
+            .chars()
+            .filter(|c| !c.is_whitespace())
+            .collect();
+        Ok(Some(Spanned::new(text, span(start, self.pos))))
+    }
+
+    /// PrimContents: items, each ended by a statement separator (properties, orders) or
+    /// a line end (prims, variant sets).
+    fn prim_contents(&mut self, prim: &mut PrimSpec, path: &str) -> PResult<()> {
+        self.multiline_pad()?;
+        loop {
+            let save = self.pos;
+            if !self.prim_item(prim, path)? {
+                self.c.pos = save;
+                return Ok(());
+            }
+            self.multiline_pad()?;
+        }
+    }
+
+    fn prim_item(&mut self, prim: &mut PrimSpec, path: &str) -> PResult<bool> {
+        let save = self.pos;
+        for word in ["nameChildren", "properties"] {
+            if let Some(order) = self.reorder_statement(word)? {
+                self.singleline_pad()?;
+                if !self.statement_separator() {
+                    return Ok(false);
+                }
+                let name = if word == "nameChildren" {
+                    "primOrder"
+                } else {
+                    "propertyOrder"
+                };
+                self.set_field(
+                    &mut prim.fields,
+                    name,
+                    order_value(&order),
+                    save,
+                    SpecKind::Prim,
+                );
+                if word == "nameChildren" {
+                    prim.name_children_order = Some(order);
+                } else {
+                    prim.property_order = Some(order);
+                }
+                return Ok(true);
+            }
+        }
+        if let Some(property) = self.property_spec(path)? {
+            self.singleline_pad()?;
+            if !self.statement_separator() {
+                return Ok(false);
+            }
+            self.add_property(prim, property, path)?;
+            return Ok(true);
+        }
+        self.c.pos = save;
+        if let Some(child) = self.prim_spec(path)? {
+            self.singleline_pad()?;
+            if !self.eol() {
+                return Ok(false);
+            }
+            if prim.child(&child.name).is_some() {
+                return self.error(
+                    child.name_span.start as usize,
+                    format!("duplicate prim '{}'", child.name),
+                );
+            }
+            prim.children.push(child);
+            return Ok(true);
+        }
+        self.c.pos = save;
+        if let Some(set) = self.variant_set(path)? {
+            self.singleline_pad()?;
+            if !self.eol() {
+                return Ok(false);
+            }
+            match prim.variant_sets.iter_mut().find(|s| s.name == set.name) {
+                Some(existing) => existing.variants.extend(set.variants),
+                None => prim.variant_sets.push(set),
+            }
+            return Ok(true);
+        }
+        Ok(false)
+    }
+
+    /// Merges a property statement into the prim: a re-declaration must keep its type and
+    /// variability, and its values replace the earlier ones.
+    fn add_property(&mut self, prim: &mut PrimSpec, new: PropertySpec, path: &str) -> PResult<()> {
+        let Some(existing) = prim.properties.iter_mut().find(|p| p.name == new.name) else {
+            prim.properties.push(new);
+            return Ok(());
+        };
+        let at = new.name_span.start as usize;
+        match (&mut existing.kind, new.kind) {
+            (
+                PropertyKind::Attribute {
+                    type_name,
+                    default,
+                    time_samples,
+                    connections,
+                },
+                PropertyKind::Attribute {
+                    type_name: new_type,
+                    default: new_default,
+                    time_samples: new_samples,
+                    connections: new_connections,
+                },
+            ) => {
+                if type_name.value != new_type.value {
+                    return self.error(
+                        at,
+                        format!(
+                            "attribute '{}' already has type '{}', cannot change to '{}'",
+                            new.name, type_name.value, new_type.value
+                        ),
+                    );
+                }
+                if existing.variability != new.variability {
+                    return self.error(
+                        at,
+                        format!(
+                            "attribute '{}' already has variability '{}', cannot change to '{}'",
+                            new.name,
+                            existing.variability.as_str(),
+                            new.variability.as_str()
+                        ),
+                    );
+                }
+                if new_default.is_some() {
+                    *default = new_default;
+                }
+                if new_samples.is_some() {
+                    *time_samples = new_samples;
+                }
+                if let Some(new_connections) = new_connections {
+                    connections
+                        .get_or_insert_with(ListOp::default)
+                        .edits
+                        .extend(new_connections.edits);
+                }
+            }
+            (
+                PropertyKind::Relationship { targets },
+                PropertyKind::Relationship {
+                    targets: new_targets,
+                },
+            ) => {
+                if let Some(new_targets) = new_targets {
+                    targets
+                        .get_or_insert_with(ListOp::default)
+                        .edits
+                        .extend(new_targets.edits);
+                }
+            }
+            _ => {
+                return self.error(
+                    at,
+                    format!(
+                        "property '{}' at {path} is declared both as attribute and relationship",
+                        new.name
+                    ),
+                );
+            }
+        }
+        for f in new.fields.entries {
+            existing.fields.set(f);
+        }
+        Ok(())
+    }
+
+    /// PropertySpec = AttributeSpec | RelationshipSpec | list-op connect / targets.
+    fn property_spec(&mut self, prim_path: &str) -> PResult<Option<PropertySpec>> {
+        let save = self.pos;
+        if let Some(p) = self.attribute_spec(prim_path, None)? {
+            return Ok(Some(p));
+        }
+        self.c.pos = save;
+        if let Some(p) = self.relationship_spec(prim_path, None)? {
+            return Ok(Some(p));
+        }
+        self.c.pos = save;
+        let Some(word) = self.base_identifier() else {
+            return Ok(None);
+        };
+        let Some(kind) = listop_kind(word) else {
+            self.c.pos = save;
+            return Ok(None);
+        };
+        if !self.token_sep()? {
+            self.c.pos = save;
+            return Ok(None);
+        }
+        let after = self.pos;
+        if self.relationship_type()?.is_some() {
+            self.c.pos = after;
+            return match self.relationship_spec(prim_path, Some((kind, save)))? {
+                Some(p) => Ok(Some(p)),
+                None => self.expected("a relationship name"),
+            };
+        }
+        match self.attribute_spec(prim_path, Some((kind, save)))? {
+            Some(p) => Ok(Some(p)),
+            None => self.expected("an attribute declaration and '.connect'"),
+        }
+    }
+
+    /// `custom`? (`config` | `uniform`)? Type ('[' ']')? Name ...
+    fn attribute_spec(
+        &mut self,
+        prim_path: &str,
+        list_edit: Option<(ListOpKind, usize)>,
+    ) -> PResult<Option<PropertySpec>> {
+        let start = list_edit.map_or(self.pos, |(_, s)| s);
+        let save = self.pos;
+        let mut custom = false;
+        if self.keyword("custom") {
+            if self.token_sep()? {
+                custom = true;
+            } else {
+                self.c.pos = save;
+            }
+        }
+        let mut variability = Variability::Varying;
+        let var_save = self.pos;
+        if self.keyword("uniform") || self.keyword("config") {
+            if self.token_sep()? {
+                variability = Variability::Uniform;
+            } else {
+                self.c.pos = var_save;
+            }
+        }
+        let type_start = self.pos;
+        if self.identifier().is_none() {
+            return Ok(None);
+        }
+        let base_end = self.pos;
+        let mut type_text = self.src[type_start..base_end].to_string();
+        let array_save = self.pos;
+        self.inline_pad()?;
+        if self.eat("[") {
+            self.inline_pad()?;
+            if !self.eat("]") {
+                return self.expected("']'");
+            }
+            type_text.push_str("[]");
+        } else {
+            self.c.pos = array_save;
+        }
+        let type_span = span(type_start, self.pos);
+        if !self.token_sep()? {
+            return Ok(None);
+        }
+        let name_start = self.pos;
+        let Some(name) = self.namespaced_name() else {
+            return Ok(None);
+        };
+        let name = name.to_string();
+        let name_span = span(name_start, self.pos);
+        // usd-core keeps attributes of unknown types, with their values read untyped.
+        let ty = value_type(&type_text);
+        let property_path = format!("{prim_path}.{name}");
+        let mut default = None;
+        let mut time_samples = None;
+        let mut connections = None;
+        let mut fields = Fields::default();
+        let dot_save = self.pos;
+        self.inline_pad()?;
+        if self.eat(".") {
+            self.inline_pad()?;
+            if self.keyword("timeSamples") {
+                if list_edit.is_some() {
+                    return self.expected("'connect'");
+                }
+                self.must_assign()?;
+                time_samples = Some(self.time_samples(ty)?);
+            } else if self.keyword("connect") {
+                self.must_assign()?;
+                let kind = list_edit.map_or(ListOpKind::Explicit, |(k, _)| k);
+                connections = Some(self.connect_value(kind, prim_path, start)?);
+            } else if self.at_keyword("spline") {
+                return self.error(
+                    self.pos,
+                    "attribute splines are not supported by this reader",
+                );
+            } else {
+                return self.expected("'timeSamples' or 'connect'");
+            }
+        } else {
+            if list_edit.is_some() {
+                return self.expected("'.connect'");
+            }
+            self.c.pos = dot_save;
+            if self.assignment()? {
+                default = Some(self.attribute_default(ty)?);
+            }
+            let meta_save = self.pos;
+            self.inline_pad()?;
+            if self.at("(") {
+                self.metadata_block(SpecKind::Attribute, &mut fields, None, &property_path)?;
+                self.inline_pad()?;
+            } else {
+                self.c.pos = meta_save;
+            }
+        }
+        Ok(Some(PropertySpec {
+            name,
+            name_span,
+            span: span(start, self.pos),
+            custom,
+            variability,
+            kind: PropertyKind::Attribute {
+                type_name: Spanned::new(type_text, type_span),
+                default,
+                time_samples,
+                connections,
+            },
+            fields,
+        }))
+    }
+
+    /// `= None` (a value block), `= AnimationBlock`, or a typed value.
+    fn attribute_default(&mut self, ty: Option<ValueType>) -> PResult<ValueSlot> {
+        let start = self.pos;
+        if self.keyword("None") || self.keyword("AnimationBlock") {
+            return Ok(ValueSlot {
+                value: AuthoredValue::Value(Value::Blocked),
+                span: span(start, self.pos),
+            });
+        }
+        self.value_slot(ty)
+    }
+
+    fn value_slot(&mut self, ty: Option<ValueType>) -> PResult<ValueSlot> {
+        let start = self.pos;
+        let value = self.cur().attribute_value(ty)?;
+        if let AuthoredValue::Value(v) = &value {
+            self.check_path_expressions(v, start)?;
+        }
+        Ok(ValueSlot {
+            value,
+            span: span(start, self.pos),
+        })
+    }
+
+    /// An ill-formed pathExpression value makes the whole layer fail, as in usd-core.
+    fn check_path_expressions(&self, value: &Value, at: usize) -> PResult<()> {
+        match value {
+            Value::PathExpression(text) => match crate::facts::path_expression::validate(text) {
+                Ok(()) => Ok(()),
+                Err(message) => self.error(at, format!("invalid path expression: {message}")),
+            },
+            Value::Array(items) => items
+                .iter()
+                .try_for_each(|v| self.check_path_expressions(v, at)),
+            _ => Ok(()),
+        }
+    }
+
+    /// `{ time: value, ... }`.
+    fn time_samples(&mut self, ty: Option<ValueType>) -> PResult<Spanned<Vec<TimeSample>>> {
+        let start = self.pos;
+        if !self.eat("{") {
+            return self.expected("'{'");
+        }
+        let mut samples = Vec::new();
+        self.sample_list(ty, &mut samples)?;
+        // A stable sort keeps authored order for equal times: the later sample wins below.
+        samples.sort_by(|a, b| a.time.total_cmp(&b.time));
+        let mut unique: Vec<TimeSample> = Vec::with_capacity(samples.len());
+        for s in samples {
+            match unique.last_mut() {
+                Some(last) if last.time == s.time => *last = s,
+                _ => unique.push(s),
+            }
+        }
+        Ok(Spanned::new(unique, span(start, self.pos)))
+    }
+
+    fn sample_list(&mut self, ty: Option<ValueType>, items: &mut Vec<TimeSample>) -> PResult<()> {
+        let mut parsed = Vec::new();
+        self.cur().list_of("}", "time sample", |c| {
+            let Some(time) = number_at(c) else {
+                return Ok(false);
+            };
+            c.inline_pad()?;
+            if !c.eat(":") {
+                return c.expected("':' after the sample time");
+            }
+            c.inline_pad()?;
+            let value_start = c.pos;
+            let value = if c.keyword("None") {
+                AuthoredValue::Value(Value::Blocked)
+            } else {
+                c.attribute_value(ty)?
+            };
+            parsed.push(TimeSample {
+                time,
+                value: ValueSlot {
+                    value,
+                    span: span(value_start, c.pos),
+                },
+            });
+            Ok(true)
+        })?;
+        items.extend(parsed);
+        Ok(())
+    }
+
+    /// ConnectValue = None | PathRef | '[' PathRef, ... ']'.
+    fn connect_value(
+        &mut self,
+        kind: ListOpKind,
+        prim_path: &str,
+        start: usize,
+    ) -> PResult<ListOp<String>> {
+        let items = self.path_list_value()?;
+        let edit = self.path_edit(kind, items, prim_path, start, PathUse::Connection)?;
+        Ok(ListOp { edits: vec![edit] })
+    }
+
+    /// None | PathRef | '[' PathRef (',' PathRef)* ']' — None gives Option::None.
+    fn path_list_value(&mut self) -> PResult<Option<Vec<Spanned<String>>>> {
+        if self.keyword("None") {
+            return Ok(None);
+        }
+        let at = self.pos;
+        if self.at("<") {
+            let p = self.cur().path_ref()?;
+            return Ok(Some(vec![Spanned::new(p, span(at, self.pos))]));
+        }
+        if !self.eat("[") {
+            return self.expected("None, a path or a list of paths");
+        }
+        let mut items = Vec::new();
+        self.cur().list_of("]", "path", |c| {
+            if !c.at("<") {
+                return Ok(false);
+            }
+            let at = c.pos;
+            let p = c.path_ref()?;
+            items.push(Spanned::new(p, span(at, c.pos)));
+            Ok(true)
+        })?;
+        Ok(Some(items))
+    }
+
+    /// Validates and anchors the paths of one connection / target / inherits statement.
+    fn path_edit(
+        &mut self,
+        kind: ListOpKind,
+        items: Option<Vec<Spanned<String>>>,
+        prim_path: &str,
+        start: usize,
+        usage: PathUse,
+    ) -> PResult<ListEdit<String>> {
+        let statement = span(start, self.pos);
+        let items = match items {
+            None | Some(_)
+                if kind != ListOpKind::Explicit && items.as_ref().is_none_or(|i| i.is_empty()) =>
+            {
+                return self.error(
+                    start,
+                    format!(
+                        "setting {} to None (or an empty list) is only allowed for explicit lists, not for list editing",
+                        usage.noun()
+                    ),
+                );
+            }
+            None => Vec::new(),
+            Some(items) => items,
+        };
+        let anchor = strip_variant_selections(prim_path);
+        let mut out: Vec<Spanned<String>> = Vec::with_capacity(items.len());
+        for item in items {
+            let at = item.span.start as usize;
+            let Some(shape) = parse_path(&item.value) else {
+                return self.error(at, format!("'{}' is not a valid path", item.value));
+            };
+            if shape.variant_selection {
+                return self.error(
+                    at,
+                    format!("{} cannot contain variant selections", usage.noun()),
+                );
+            }
+            match usage {
+                PathUse::Inherit | PathUse::Specialize if !shape.is_prim() => {
+                    return self.error(at, format!("{} must be prim paths", usage.noun()));
+                }
+                PathUse::Connection | PathUse::Target if shape.root_only => {
+                    return self.error(
+                        at,
+                        format!("'{}' is not a valid prim or property path", item.value),
+                    );
+                }
+                _ => {}
+            }
+            let Some(absolute) = make_absolute(&item.value, &anchor) else {
+                return self.error(at, format!("'{}' cannot be made absolute", item.value));
+            };
+            if usage == PathUse::Target && out.iter().any(|p| p.value == absolute) {
+                return self.error(at, format!("duplicate target '{absolute}'"));
+            }
+            out.push(Spanned::new(absolute, item.span));
+        }
+        Ok(ListEdit {
+            kind,
+            items: out,
+            span: statement,
+        })
+    }
+
+    /// rel | varying rel | custom rel | custom varying rel: (custom, variability).
+    fn relationship_type(&mut self) -> PResult<Option<(bool, Variability)>> {
+        let save = self.pos;
+        let custom = if self.keyword("custom") {
+            if !self.token_sep()? {
+                self.c.pos = save;
+                return Ok(None);
+            }
+            true
+        } else {
+            false
+        };
+        let after_custom = self.pos;
+        if self.keyword("rel") {
+            return Ok(Some((custom, Variability::Uniform)));
+        }
+        if self.keyword("varying") && self.token_sep()? && self.keyword("rel") {
+            return Ok(Some((custom, Variability::Varying)));
+        }
+        self.c.pos = if custom { after_custom } else { save };
+        self.c.pos = save;
+        Ok(None)
+    }
+
+    fn relationship_spec(
+        &mut self,
+        prim_path: &str,
+        list_edit: Option<(ListOpKind, usize)>,
+    ) -> PResult<Option<PropertySpec>> {
+        let start = list_edit.map_or(self.pos, |(_, s)| s);
+        let Some((custom, variability)) = self.relationship_type()? else {
+            return Ok(None);
+        };
+        if !self.token_sep()? {
+            return Ok(None);
+        }
+        let name_start = self.pos;
+        let Some(name) = self.namespaced_name() else {
+            return Ok(None);
+        };
+        let name = name.to_string();
+        let name_span = span(name_start, self.pos);
+        let property_path = format!("{prim_path}.{name}");
+        let mut targets = None;
+        let mut fields = Fields::default();
+        let save = self.pos;
+        self.inline_pad()?;
+        if list_edit.is_none() && self.eat(".") {
+            self.inline_pad()?;
+            if !self.keyword("default") {
+                return self.expected("'default'");
+            }
+            self.must_assign()?;
+            self.cur().path_ref()?;
+        } else {
+            self.c.pos = save;
+            let kind = list_edit.map_or(ListOpKind::Explicit, |(k, _)| k);
+            let bracket_save = self.pos;
+            self.inline_pad()?;
+            if list_edit.is_none() && self.eat("[") {
+                self.inline_pad()?;
+                self.cur().path_ref()?;
+                self.inline_pad()?;
+                if !self.eat("]") {
+                    return self.expected("']'");
+                }
+            } else {
+                self.c.pos = bracket_save;
+                if self.assignment()? {
+                    let items = self.path_list_value()?;
+                    let edit = self.path_edit(kind, items, prim_path, start, PathUse::Target)?;
+                    targets = Some(ListOp { edits: vec![edit] });
+                }
+                if list_edit.is_none() {
+                    let meta_save = self.pos;
+                    self.inline_pad()?;
+                    if self.at("(") {
+                        self.metadata_block(
+                            SpecKind::Relationship,
+                            &mut fields,
+                            None,
+                            &property_path,
+                        )?;
+                    } else {
+                        self.c.pos = meta_save;
+                    }
+                }
+            }
+        }
+        Ok(Some(PropertySpec {
+            name,
+            name_span,
+            span: span(start, self.pos),
+            custom,
+            variability,
+            kind: PropertyKind::Relationship { targets },
+            fields,
+        }))
+    }
+
+    /// variantSet "name" = { "variant" (metadata)? { contents } ... }
+    fn variant_set(&mut self, prim_path: &str) -> PResult<Option<VariantSetSpec>> {
+        let start = self.pos;
+        if !(self.keyword("variantSet") && self.token_sep()?) {
+            self.c.pos = start;
+            return Ok(None);
+        }
+        let name_at = self.pos;
+        let Some(name) = self.string()? else {
+            self.c.pos = start;
+            return Ok(None);
+        };
+        let eq_save = self.pos;
+        self.inline_pad()?;
+        if !self.eat("=") {
+            self.c.pos = eq_save;
+            self.c.pos = start;
+            return Ok(None);
+        }
+        self.multiline_pad()?;
+        if !is_identifier(&name) {
+            return self.error(name_at, format!("'{name}' is not a valid variant set name"));
+        }
+        if !self.eat("{") {
+            return self.expected("'{'");
+        }
+        let mut set = VariantSetSpec {
+            name,
+            span: span(start, start),
+            variants: Vec::new(),
+        };
+        loop {
+            self.multiline_pad()?;
+            let at = self.pos;
+            let Some(variant_name) = self.string()? else {
+                break;
+            };
+            if !is_valid_variant_name(&variant_name) {
+                return self.error(
+                    at,
+                    format!("\"{variant_name}\" is not a valid variant name"),
+                );
+            }
+            let variant_path = format!("{prim_path}{{{}={}}}", set.name, variant_name);
+            let mut prim = PrimSpec {
+                specifier: Specifier::Over,
+                type_name: Spanned::new(String::new(), span(at, at)),
+                name: variant_name.clone(),
+                name_span: span(at, self.pos),
+                span: span(at, at),
+                fields: Fields::default(),
+                properties: Vec::new(),
+                children: Vec::new(),
+                variant_sets: Vec::new(),
+                name_children_order: None,
+                property_order: None,
+            };
+            self.multiline_pad()?;
+            if self.at("(") {
+                self.metadata_block(SpecKind::Variant, &mut prim.fields, None, &variant_path)?;
+                self.multiline_pad()?;
+            }
+            if !self.eat("{") {
+                return self.expected("'{'");
+            }
+            declare_variant_sets(&mut prim);
+            self.enter()?;
+            self.prim_contents(&mut prim, &variant_path)?;
+            self.leave();
+            if !self.eat("}") {
+                return self.expected("'}'");
+            }
+            prim.span = span(at, self.pos);
+            match set.variants.iter_mut().find(|v| v.name == variant_name) {
+                Some(existing) => existing.prim = prim,
+                None => set.variants.push(VariantSpec {
+                    name: variant_name,
+                    span: span(at, self.pos),
+                    prim,
+                }),
+            }
+        }
+        if !self.eat("}") {
+            return self.expected("'}'");
+        }
+        set.span = span(start, self.pos);
+        Ok(Some(set))
+    }
+
+    /// `( item ; item \n item )` for a layer, prim, variant or property.
+    fn metadata_block(
+        &mut self,
+        kind: SpecKind,
+        fields: &mut Fields,
+        mut sublayers: Option<&mut Vec<SubLayer>>,
+        path: &str,
+    ) -> PResult<()> {
+        self.c.pos += 1; // '('
+        self.multiline_pad()?;
+        let mut first = true;
+        loop {
+            let save = self.pos;
+            if !first {
+                self.singleline_pad()?;
+                if !self.statement_separator() {
+                    self.c.pos = save;
+                    break;
+                }
+                self.multiline_pad()?;
+            }
+            let item_start = self.pos;
+            if !self.metadata_item(kind, fields, sublayers.as_deref_mut(), path)? {
+                self.c.pos = if first { item_start } else { save };
+                if !first {
+                    // list_tail: a trailing separator is consumed.
+                    self.singleline_pad()?;
+                    self.statement_separator();
+                }
+                break;
+            }
+            first = false;
+        }
+        self.multiline_pad()?;
+        if !self.eat(")") {
+            return self.expected("')'");
+        }
+        Ok(())
+    }
+
+    fn set_field(
+        &mut self,
+        fields: &mut Fields,
+        name: &str,
+        value: FieldValue,
+        start: usize,
+        kind: SpecKind,
+    ) {
+        let registered = match name {
+            "comment" | "documentation" | "references" | "payload" | "inheritPaths"
+            | "specializes" | "variantSelection" | "variantSetNames" | "layerRelocates"
+            | "subLayers" | "subLayerOffsets" | "primOrder" | "propertyOrder" => true,
+            _ => field(name).is_some_and(|(_, specs)| specs & kind.flag() != 0),
+        };
+        fields.set(Field {
+            name: name.to_string(),
+            value,
+            span: span(start, self.pos),
+            registered,
+        });
+    }
+
+    /// Adds one list-op statement to a list-op field.
+    fn set_listop_field<T: Clone + PartialEq>(
+        &mut self,
+        fields: &mut Fields,
+        name: &str,
+        edit: ListEdit<T>,
+        wrap: fn(ListOp<T>) -> FieldValue,
+        unwrap: fn(&mut FieldValue) -> Option<&mut ListOp<T>>,
+        start: usize,
+        kind: SpecKind,
+    ) {
+        if let Some(existing) = fields.get_mut(name) {
+            if let Some(op) = unwrap(&mut existing.value) {
+                op.edits.push(edit);
+                existing.span = existing.span.join(span(start, self.pos));
+                return;
+            }
+        }
+        self.set_field(
+            fields,
+            name,
+            wrap(ListOp { edits: vec![edit] }),
+            start,
+            kind,
+        );
+    }
+
+    fn metadata_item(
+        &mut self,
+        kind: SpecKind,
+        fields: &mut Fields,
+        sublayers: Option<&mut Vec<SubLayer>>,
+        path: &str,
+    ) -> PResult<bool> {
+        let start = self.pos;
+        // A bare string: the spec's comment.
+        if let Some(s) = self.string()? {
+            self.set_field(
+                fields,
+                "comment",
+                FieldValue::Value(Value::String(s)),
+                start,
+                kind,
+            );
+            return Ok(true);
+        }
+        let is_prim = matches!(kind, SpecKind::Prim | SpecKind::Variant);
+        let is_property = matches!(kind, SpecKind::Attribute | SpecKind::Relationship);
+        // key = value, with the keys the grammar allows for this spec.
+        let key_save = self.pos;
+        let key = if self.keyword("customData") {
+            (kind != SpecKind::Layer).then_some("customData")
+        } else if self.keyword("symmetryArguments") {
+            (kind != SpecKind::Layer).then_some("symmetryArguments")
+        } else {
+            self.identifier()
+        };
+        if let Some(key) = key {
+            if self.assignment()? {
+                self.keyed_metadata(kind, fields, key, start)?;
+                return Ok(true);
+            }
+        }
+        self.c.pos = key_save;
+        if self.keyword("doc") {
+            if self.assignment()? {
+                let Some(s) = self.string()? else {
+                    return self.expected("a string");
+                };
+                self.set_field(
+                    fields,
+                    "documentation",
+                    FieldValue::Value(Value::String(s)),
+                    start,
+                    kind,
+                );
+                return Ok(true);
+            }
+            self.c.pos = key_save;
+        }
+        if kind == SpecKind::Layer && self.keyword("subLayers") {
+            if !self.assignment()? || !self.at("[") {
+                self.c.pos = key_save;
+                return Ok(false);
+            }
+            let list = self.sublayer_list()?;
+            self.set_field(
+                fields,
+                "subLayers",
+                FieldValue::Value(Value::Blocked),
+                start,
+                kind,
+            );
+            self.set_field(
+                fields,
+                "subLayerOffsets",
+                FieldValue::Value(Value::Blocked),
+                start,
+                kind,
+            );
+            if let Some(sublayers) = sublayers {
+                *sublayers = list;
+            }
+            return Ok(true);
+        }
+        if self.at_keyword("relocates") {
+            if kind != SpecKind::Layer {
+                return Ok(false);
+            }
+            self.keyword("relocates");
+            self.must_assign()?;
+            let map = self.relocates_map()?;
+            self.set_field(fields, "layerRelocates", FieldValue::Map(map), start, kind);
+            return Ok(true);
+        }
+        if is_property && self.keyword("displayUnit") {
+            self.must_assign()?;
+            let at = self.pos;
+            let Some(unit) = self.identifier() else {
+                return self.expected("a display unit");
+            };
+            if !is_display_unit(unit) {
+                return self.error(at, format!("'{unit}' is not a valid display unit"));
+            }
+            let unit = unit.to_string();
+            self.set_field(
+                fields,
+                "displayUnit",
+                FieldValue::Value(Value::Token(unit)),
+                start,
+                kind,
+            );
+            return Ok(true);
+        }
+        if kind != SpecKind::Layer && self.keyword("permission") {
+            self.must_assign()?;
+            let at = self.pos;
+            match self.identifier() {
+                Some(p @ ("public" | "private")) => {
+                    let p = p.to_string();
+                    self.set_field(
+                        fields,
+                        "permission",
+                        FieldValue::Value(Value::Token(p)),
+                        start,
+                        kind,
+                    );
+                    return Ok(true);
+                }
+                Some(other) => {
+                    return self.error(at, format!("'{other}' is not a valid permission constant"));
+                }
+                None => return self.expected("public or private"),
+            }
+        }
+        if kind != SpecKind::Layer && self.keyword("symmetryFunction") {
+            if !self.assignment()? {
+                self.c.pos = key_save;
+                return Ok(false);
+            }
+            let f = self.identifier().unwrap_or("").to_string();
+            self.set_field(
+                fields,
+                "symmetryFunction",
+                FieldValue::Value(Value::Token(f)),
+                start,
+                kind,
+            );
+            return Ok(true);
+        }
+        if is_prim {
+            if let Some(done) = self.prim_metadata_item(kind, fields, path, start)? {
+                return Ok(done);
+            }
+        }
+        // List-op forms: `prepend key = [...]`.
+        self.c.pos = key_save;
+        let Some(word) = self.base_identifier() else {
+            return Ok(false);
+        };
+        let Some(op) = listop_kind(word) else {
+            self.c.pos = key_save;
+            return Ok(false);
+        };
+        if !self.token_sep()? {
+            if is_prim {
+                return self.expected("a field name after the list operation");
+            }
+            self.c.pos = key_save;
+            return Ok(false);
+        }
+        if is_prim {
+            return self
+                .prim_listop(kind, fields, op, path, start)
+                .map(|()| true);
+        }
+        let Some(key) = self.identifier() else {
+            self.c.pos = key_save;
+            return Ok(false);
+        };
+        if !self.assignment()? {
+            self.c.pos = key_save;
+            return Ok(false);
+        }
+        self.generic_listop(kind, fields, key, op, start)?;
+        Ok(true)
+    }
+
+    /// `key = None | dictionary | value` for a plain (registered or unknown) field.
+    fn keyed_metadata(
+        &mut self,
+        kind: SpecKind,
+        fields: &mut Fields,
+        key: &str,
+        start: usize,
+    ) -> PResult<()> {
+        let registered = field(key).filter(|(_, specs)| specs & kind.flag() != 0);
+        if self.keyword("None") {
+            self.set_field(fields, key, FieldValue::Value(Value::Blocked), start, kind);
+            return Ok(());
+        }
+        if self.at("{") {
+            match registered {
+                Some((FieldType::Dictionary, _)) | None => {}
+                Some(_) => {
+                    return self.error(self.pos, format!("'{key}' does not take a dictionary"));
+                }
+            }
+            let d = self.dictionary()?;
+            self.set_field(fields, key, FieldValue::Value(d), start, kind);
+            return Ok(());
+        }
+        let value = match registered {
+            Some((FieldType::Value(ty), _)) => self.typed_value_built(ty)?,
+            Some((FieldType::TokenListOp | FieldType::StringListOp, _)) => {
+                let is_token = matches!(registered, Some((FieldType::TokenListOp, _)));
+                let items = self.string_items()?;
+                let edit = ListEdit {
+                    kind: ListOpKind::Explicit,
+                    items,
+                    span: span(start, self.pos),
+                };
+                let _ = is_token;
+                self.set_listop_field(
+                    fields,
+                    key,
+                    edit,
+                    FieldValue::Tokens,
+                    tokens_mut,
+                    start,
+                    kind,
+                );
+                return Ok(());
+            }
+            Some((FieldType::Int64ListOp, _)) => {
+                let items = self.int_items()?;
+                let edit = ListEdit {
+                    kind: ListOpKind::Explicit,
+                    items,
+                    span: span(start, self.pos),
+                };
+                self.set_listop_field(fields, key, edit, FieldValue::Int64s, ints_mut, start, kind);
+                return Ok(());
+            }
+            Some((FieldType::Dictionary, _)) => return self.expected("a dictionary"),
+            Some((FieldType::Permission, _)) => return self.expected("a permission"),
+            None => match self.cur().untyped_value()? {
+                Some(v) => v,
+                None => return self.expected("a value"),
+            },
+        };
+        self.set_field(fields, key, FieldValue::Value(value), start, kind);
+        Ok(())
+    }
+
+    fn typed_value_built(&mut self, ty: ValueType) -> PResult<Value> {
+        match self.cur().typed_value(ty, true)? {
+            Some(v) => Ok(v),
+            None => self.expected("a value"),
+        }
+    }
+
+    /// `[ "a", "b" ]` (or `[]`) of strings, for token / string list ops.
+    fn string_items(&mut self) -> PResult<Vec<Spanned<String>>> {
+        let start = self.pos;
+        let ty = ValueType {
+            scalar: Scalar::String,
+            is_array: true,
+        };
+        let Value::Array(items) = self.typed_value_built(ty)? else {
+            return self.error(start, "expected a list of strings");
+        };
+        Ok(items
+            .into_iter()
+            .filter_map(|v| match v {
+                Value::String(s) => Some(Spanned::new(s, span(start, start))),
+                _ => None,
+            })
+            .collect())
+    }
+
+    fn int_items(&mut self) -> PResult<Vec<Spanned<i64>>> {
+        let start = self.pos;
+        let ty = ValueType {
+            scalar: Scalar::Number(super::types::Number::Int64),
+            is_array: true,
+        };
+        let Value::Array(items) = self.typed_value_built(ty)? else {
+            return self.error(start, "expected a list of integers");
+        };
+        Ok(items
+            .into_iter()
+            .filter_map(|v| match v {
+                Value::Int(i) => Some(Spanned::new(i, span(start, start))),
+                _ => None,
+            })
+            .collect())
+    }
+
+    /// `op key = None | [...]` on a layer or property (GeneralListOpMetadata).
+    fn generic_listop(
+        &mut self,
+        kind: SpecKind,
+        fields: &mut Fields,
+        key: &str,
+        op: ListOpKind,
+        start: usize,
+    ) -> PResult<()> {
+        if self.keyword("None") {
+            self.set_field(fields, key, FieldValue::Value(Value::Blocked), start, kind);
+            return Ok(());
+        }
+        if !self.at("[") {
+            return self.expected("None or a list");
+        }
+        self.nonempty_list_check()?;
+        match field(key).filter(|(_, specs)| specs & kind.flag() != 0) {
+            Some((FieldType::TokenListOp | FieldType::StringListOp, _)) => {
+                let items = self.string_items()?;
+                let edit = ListEdit {
+                    kind: op,
+                    items,
+                    span: span(start, self.pos),
+                };
+                self.set_listop_field(
+                    fields,
+                    key,
+                    edit,
+                    FieldValue::Tokens,
+                    tokens_mut,
+                    start,
+                    kind,
+                );
+            }
+            Some((FieldType::Int64ListOp, _)) => {
+                let items = self.int_items()?;
+                let edit = ListEdit {
+                    kind: op,
+                    items,
+                    span: span(start, self.pos),
+                };
+                self.set_listop_field(fields, key, edit, FieldValue::Int64s, ints_mut, start, kind);
+            }
+            _ => {
+                let v = self.cur().untyped_value()?.unwrap_or(Value::Blocked);
+                self.set_field(fields, key, FieldValue::Value(v), start, kind);
+            }
+        }
+        Ok(())
+    }
+
+    /// TypedListValue needs at least one item: `[]` is an error in list-op statements.
+    fn nonempty_list_check(&mut self) -> PResult<()> {
+        let save = self.pos;
+        self.c.pos += 1;
+        self.inline_pad()?;
+        self.multiline_pad()?;
+        let empty = self.at("]");
+        self.c.pos = save;
+        if empty {
+            return self.error(save, "expected at least one item in the list");
+        }
+        Ok(())
+    }
+
+    /// The prim-only metadata with their own grammar. None: not one of them.
+    fn prim_metadata_item(
+        &mut self,
+        kind: SpecKind,
+        fields: &mut Fields,
+        path: &str,
+        start: usize,
+    ) -> PResult<Option<bool>> {
+        if self.keyword("kind") {
+            self.must_assign()?;
+            let Some(k) = self.string()? else {
+                return self.expected("a string");
+            };
+            self.set_field(
+                fields,
+                "kind",
+                FieldValue::Value(Value::Token(k)),
+                start,
+                kind,
+            );
+            return Ok(Some(true));
+        }
+        for (word, field_name, is_payload) in [
+            ("references", "references", false),
+            ("payload", "payload", true),
+        ] {
+            if self.keyword(word) {
+                self.must_assign()?;
+                let edit = self.reference_list(ListOpKind::Explicit, is_payload, path, start)?;
+                self.set_listop_field(
+                    fields,
+                    field_name,
+                    edit,
+                    FieldValue::References,
+                    refs_mut,
+                    start,
+                    kind,
+                );
+                return Ok(Some(true));
+            }
+        }
+        if self.keyword("variants") {
+            self.must_assign()?;
+            let map = self.variant_selections()?;
+            self.set_field(
+                fields,
+                "variantSelection",
+                FieldValue::Map(map),
+                start,
+                kind,
+            );
+            return Ok(Some(true));
+        }
+        if self.keyword("variantSets") {
+            self.must_assign()?;
+            let names = self.name_list()?;
+            let edit = ListEdit {
+                kind: ListOpKind::Explicit,
+                items: names,
+                span: span(start, self.pos),
+            };
+            self.set_listop_field(
+                fields,
+                "variantSetNames",
+                edit,
+                FieldValue::Tokens,
+                tokens_mut,
+                start,
+                kind,
+            );
+            return Ok(Some(true));
+        }
+        for (word, field_name, usage) in [
+            ("inherits", "inheritPaths", PathUse::Inherit),
+            ("specializes", "specializes", PathUse::Specialize),
+        ] {
+            if self.keyword(word) {
+                self.must_assign()?;
+                let items = self.path_list_value()?;
+                let edit = self.path_edit(ListOpKind::Explicit, items, path, start, usage)?;
+                self.set_listop_field(
+                    fields,
+                    field_name,
+                    edit,
+                    FieldValue::Paths,
+                    paths_mut,
+                    start,
+                    kind,
+                );
+                return Ok(Some(true));
+            }
+        }
+        for word in ["prefixSubstitutions", "suffixSubstitutions"] {
+            if self.keyword(word) {
+                self.must_assign()?;
+                let map = self.string_dictionary()?;
+                self.set_field(fields, word, FieldValue::Map(map), start, kind);
+                return Ok(Some(true));
+            }
+        }
+        Ok(None)
+    }
+
+    /// `op references|payload|inherits|specializes|variantSets|key = ...` on a prim.
+    fn prim_listop(
+        &mut self,
+        kind: SpecKind,
+        fields: &mut Fields,
+        op: ListOpKind,
+        path: &str,
+        start: usize,
+    ) -> PResult<()> {
+        for (word, field_name, is_payload) in [
+            ("references", "references", false),
+            ("payload", "payload", true),
+        ] {
+            if self.keyword(word) {
+                self.must_assign()?;
+                let edit = self.reference_list(op, is_payload, path, start)?;
+                self.set_listop_field(
+                    fields,
+                    field_name,
+                    edit,
+                    FieldValue::References,
+                    refs_mut,
+                    start,
+                    kind,
+                );
+                return Ok(());
+            }
+        }
+        for (word, field_name, usage) in [
+            ("inherits", "inheritPaths", PathUse::Inherit),
+            ("specializes", "specializes", PathUse::Specialize),
+        ] {
+            if self.keyword(word) {
+                self.must_assign()?;
+                let items = self.path_list_value()?;
+                let edit = self.path_edit(op, items, path, start, usage)?;
+                self.set_listop_field(
+                    fields,
+                    field_name,
+                    edit,
+                    FieldValue::Paths,
+                    paths_mut,
+                    start,
+                    kind,
+                );
+                return Ok(());
+            }
+        }
+        if self.keyword("variantSets") {
+            self.must_assign()?;
+            let names = self.name_list()?;
+            let edit = ListEdit {
+                kind: op,
+                items: names,
+                span: span(start, self.pos),
+            };
+            self.set_listop_field(
+                fields,
+                "variantSetNames",
+                edit,
+                FieldValue::Tokens,
+                tokens_mut,
+                start,
+                kind,
+            );
+            return Ok(());
+        }
+        let Some(key) = self.identifier() else {
+            return self.expected("a field name");
+        };
+        self.must_assign()?;
+        if self.keyword("None") {
+            self.set_field(fields, key, FieldValue::Value(Value::Blocked), start, kind);
+            return Ok(());
+        }
+        if !self.at("[") {
+            return self.expected("None or a list");
+        }
+        self.nonempty_list_check()?;
+        match field(key).filter(|(_, specs)| specs & kind.flag() != 0) {
+            Some((FieldType::TokenListOp | FieldType::StringListOp, _)) => {
+                let items = self.string_items()?;
+                let edit = ListEdit {
+                    kind: op,
+                    items,
+                    span: span(start, self.pos),
+                };
+                self.set_listop_field(
+                    fields,
+                    key,
+                    edit,
+                    FieldValue::Tokens,
+                    tokens_mut,
+                    start,
+                    kind,
+                );
+            }
+            Some((FieldType::Int64ListOp, _)) => {
+                let items = self.int_items()?;
+                let edit = ListEdit {
+                    kind: op,
+                    items,
+                    span: span(start, self.pos),
+                };
+                self.set_listop_field(fields, key, edit, FieldValue::Int64s, ints_mut, start, kind);
+            }
+            Some(_) => return self.error(start, format!("'{key}' is not a list-op field")),
+            None => {
+                let v = self.cur().untyped_value()?.unwrap_or(Value::Blocked);
+                self.set_field(fields, key, FieldValue::Value(v), start, kind);
+            }
+        }
+        Ok(())
+    }
+
+    /// ReferenceList / PayloadList = None | item | '[' item, ... ']'.
+    fn reference_list(
+        &mut self,
+        op: ListOpKind,
+        is_payload: bool,
+        path: &str,
+        start: usize,
+    ) -> PResult<ListEdit<Reference>> {
+        let noun = if is_payload { "payloads" } else { "references" };
+        let mut items = Vec::new();
+        if self.keyword("None") {
+            if op != ListOpKind::Explicit {
+                return self.error(start, format!("setting {noun} to None (or an empty list) is only allowed for explicit lists"));
+            }
+        } else if self.at("[") {
+            self.c.pos += 1;
+            let mut parsed = Vec::new();
+            {
+                let this = &mut *self;
+                let mut result: PResult<()> = Ok(());
+                let c = &mut this.c;
+                let r = c.list_of("]", "reference", |c| {
+                    let at = c.pos;
+                    match reference_item(c, is_payload)? {
+                        Some(item) => {
+                            parsed.push((item, span(at, c.pos)));
+                            Ok(true)
+                        }
+                        None => Ok(false),
+                    }
+                });
+                if let Err(e) = r {
+                    result = Err(e);
+                }
+                result?;
+            }
+            if parsed.is_empty() && op != ListOpKind::Explicit {
+                return self.error(start, format!("setting {noun} to None (or an empty list) is only allowed for explicit lists"));
+            }
+            items = parsed;
+        } else {
+            let at = self.pos;
+            match reference_item(&mut self.c, is_payload)? {
+                Some(item) => items.push((item, span(at, self.pos))),
+                None => return self.expected("None, a reference or a list of references"),
+            }
+        }
+        let anchor = strip_variant_selections(path);
+        let mut out = Vec::with_capacity(items.len());
+        for (mut item, item_span) in items {
+            let at = item_span.start as usize;
+            if !item.prim_path.is_empty() {
+                let Some(shape) = parse_path(&item.prim_path) else {
+                    return self
+                        .error(at, format!("'{}' is not a valid prim path", item.prim_path));
+                };
+                if shape.variant_selection {
+                    return self.error(
+                        at,
+                        format!("{noun} paths cannot contain variant selections"),
+                    );
+                }
+                if !shape.is_prim() {
+                    return self
+                        .error(at, format!("'{}' is not a valid prim path", item.prim_path));
+                }
+                if item.asset_path.is_empty() {
+                    // Internal references anchor at the referencing prim.
+                    if let Some(absolute) = make_absolute(&item.prim_path, &anchor) {
+                        item.prim_path = absolute;
+                    }
+                }
+            }
+            out.push(Spanned::new(item, item_span));
+        }
+        Ok(ListEdit {
+            kind: op,
+            items: out,
+            span: span(start, self.pos),
+        })
+    }
+
+    /// `variants = { string set = "selection" ... }`.
+    fn variant_selections(&mut self) -> PResult<Vec<(String, String)>> {
+        let Value::Dictionary(entries) = self.dictionary()? else {
+            return self.expected("a dictionary of variant selections");
+        };
+        let mut out = Vec::new();
+        for (set, value) in entries {
+            let Value::String(selection) = value else {
+                return self.error(
+                    self.pos,
+                    format!("variant selection for '{set}' must be a string"),
+                );
+            };
+            if !is_valid_variant_selection(&selection) {
+                return self.error(
+                    self.pos,
+                    format!("\"{selection}\" is not a valid variant name"),
+                );
+            }
+            out.push((set, selection));
+        }
+        Ok(out)
+    }
+
+    /// `{ <a> : <b>, ... }`.
+    fn relocates_map(&mut self) -> PResult<Vec<(String, String)>> {
+        if !self.eat("{") {
+            return self.expected("'{'");
+        }
+        let mut out = Vec::new();
+        self.cur().list_of("}", "relocation", |c| {
+            if !c.at("<") {
+                return Ok(false);
+            }
+            let from = c.path_ref()?;
+            c.inline_pad()?;
+            if !c.eat(":") {
+                return c.expected("':'");
+            }
+            c.inline_pad()?;
+            let to = c.path_ref()?;
+            out.push((from, to));
+            Ok(true)
+        })?;
+        Ok(out)
+    }
+
+    /// `{ "a" : "b", ... }`.
+    fn string_dictionary(&mut self) -> PResult<Vec<(String, String)>> {
+        if !self.eat("{") {
+            return self.expected("'{'");
+        }
+        let mut out = Vec::new();
+        self.cur().list_of("}", "substitution", |c| {
+            let Some(from) = c.string()? else {
+                return Ok(false);
+            };
+            c.inline_pad()?;
+            if !c.eat(":") {
+                return c.expected("':'");
+            }
+            c.inline_pad()?;
+            let Some(to) = c.string()? else {
+                return c.expected("a string");
+            };
+            out.push((from, to));
+            Ok(true)
+        })?;
+        Ok(out)
+    }
+
+    /// `subLayers = [ @a@ (offset = 1; scale = 2), ... ]`.
+    fn sublayer_list(&mut self) -> PResult<Vec<SubLayer>> {
+        self.c.pos += 1;
+        let mut out = Vec::new();
+        self.cur().list_of("]", "sublayer", |c| {
+            let at = c.pos;
+            let Some(asset) = c.asset_ref()? else {
+                return Ok(false);
+            };
+            let asset_span = span(at, c.pos);
+            let save = c.pos;
+            c.inline_pad()?;
+            let mut offset = LayerOffset::default();
+            if c.at("(") {
+                c.pos += 1;
+                layer_offset_params(c, &mut offset, None)?;
+                if !c.eat(")") {
+                    return c.expected("')'");
+                }
+            } else {
+                c.pos = save;
+            }
+            out.push(SubLayer {
+                asset_path: Spanned::new(asset, asset_span),
+                offset,
+            });
+            Ok(true)
+        })?;
+        Ok(out)
+    }
+
+    /// DictionaryValue: `{ type key = value ; dictionary key = {...} }`.
+    fn dictionary(&mut self) -> PResult<Value> {
+        self.enter()?;
+        let start = self.pos;
+        if !self.eat("{") {
+            return self.expected("'{'");
+        }
+        self.multiline_pad()?;
+        let mut entries: Vec<(String, Value)> = Vec::new();
+        let mut first = true;
+        loop {
+            let save = self.pos;
+            if !first {
+                self.singleline_pad()?;
+                if !self.statement_separator() {
+                    self.c.pos = save;
+                    break;
+                }
+                self.multiline_pad()?;
+            }
+            match self.dictionary_item()? {
+                Some((key, value)) => {
+                    match entries.iter_mut().find(|(k, _)| *k == key) {
+                        Some(entry) => entry.1 = value,
+                        None => entries.push((key, value)),
+                    }
+                    first = false;
+                }
+                None => {
+                    if first {
+                        self.c.pos = save;
+                    }
+                    break;
+                }
+            }
+        }
+        self.multiline_pad()?;
+        if !self.eat("}") {
+            return self.error(self.pos.max(start), "expected '}' closing the dictionary");
+        }
+        self.leave();
+        Ok(Value::Dictionary(entries))
+    }
+
+    fn dictionary_key(&mut self) -> PResult<Option<String>> {
+        if let Some(s) = self.string()? {
+            return Ok(Some(s));
+        }
+        Ok(self.base_identifier().map(str::to_string))
+    }
+
+    fn dictionary_item(&mut self) -> PResult<Option<(String, Value)>> {
+        let start = self.pos;
+        if self.keyword("dictionary") {
+            if !self.token_sep()? {
+                return self.expected("a space after 'dictionary'");
+            }
+            let Some(key) = self.dictionary_key()? else {
+                return self.expected("a dictionary key");
+            };
+            self.must_assign()?;
+            let value = self.dictionary()?;
+            return Ok(Some((key, value)));
+        }
+        let Some(type_name) = self.identifier() else {
+            self.c.pos = start;
+            return Ok(None);
+        };
+        let mut type_text = type_name.to_string();
+        let save = self.pos;
+        self.inline_pad()?;
+        if self.eat("[") {
+            self.inline_pad()?;
+            if !self.eat("]") {
+                return self.expected("']'");
+            }
+            type_text.push_str("[]");
+        } else {
+            self.c.pos = save;
+        }
+        if !self.token_sep()? {
+            self.c.pos = start;
+            return Ok(None);
+        }
+        let Some(key) = self.dictionary_key()? else {
+            self.c.pos = start;
+            return Ok(None);
+        };
+        if !self.assignment()? {
+            self.c.pos = start;
+            return Ok(None);
+        }
+        let Some(ty) = value_type(&type_text) else {
+            return self.error(start, format!("unrecognized type name '{type_text}'"));
+        };
+        if self.at("<") {
+            return self.error(self.pos, "a path is not a dictionary value");
+        }
+        let value = self.typed_value_built(ty)?;
+        Ok(Some((key, value)))
+    }
+}
+
+/// What a list of paths is used for, for validation and messages.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum PathUse {
+    Connection,
+    Target,
+    Inherit,
+    Specialize,
+}
+
+impl PathUse {
+    fn noun(self) -> &'static str {
+        match self {
+            PathUse::Connection => "connection paths",
+            PathUse::Target => "relationship targets",
+            PathUse::Inherit => "inherit paths",
+            PathUse::Specialize => "specializes paths",
+        }
+    }
+}
+
+fn tokens_mut(v: &mut FieldValue) -> Option<&mut ListOp<String>> {
+    match v {
+        FieldValue::Tokens(op) => Some(op),
+        _ => None,
+    }
+}
+
+fn paths_mut(v: &mut FieldValue) -> Option<&mut ListOp<String>> {
+    match v {
+        FieldValue::Paths(op) => Some(op),
+        _ => None,
+    }
+}
+
+fn refs_mut(v: &mut FieldValue) -> Option<&mut ListOp<Reference>> {
+    match v {
+        FieldValue::References(op) => Some(op),
+        _ => None,
+    }
+}
+
+fn ints_mut(v: &mut FieldValue) -> Option<&mut ListOp<i64>> {
+    match v {
+        FieldValue::Int64s(op) => Some(op),
+        _ => None,
+    }
+}
+
+fn number_at(c: &mut Cursor) -> Option<f64> {
+    match super::lex::scan_number(c.rest()) {
+        super::lex::NumberScan::Ok(text) => {
+            c.pos += text.len();
+            Some(match super::lex::number_value(text) {
+                super::lex::NumberLiteral::Unsigned(v) => v as f64,
+                super::lex::NumberLiteral::Signed(v) => v as f64,
+                super::lex::NumberLiteral::Real(v) => v,
+            })
+        }
+        _ => None,
+    }
+}
+
+/// `offset = n; scale = n` (and, for references, `customData = {...}`) inside parens.
+fn layer_offset_params(
+    c: &mut Cursor,
+    offset: &mut LayerOffset,
+    mut custom_data: Option<&mut Vec<(String, Value)>>,
+) -> PResult<()> {
+    c.multiline_pad()?;
+    let mut first = true;
+    loop {
+        let save = c.pos;
+        if !first {
+            c.singleline_pad()?;
+            if !c.statement_separator() {
+                c.pos = save;
+                break;
+            }
+            c.multiline_pad()?;
+        }
+        let item = c.pos;
+        let matched = if c.keyword("offset") && c.assignment()? {
+            offset.offset = number_at(c).ok_or(()).or_else(|_| c.expected("a number"))?;
+            true
+        } else if {
+            c.pos = item;
+            c.keyword("scale") && c.assignment()?
+        } {
+            offset.scale = number_at(c).ok_or(()).or_else(|_| c.expected("a number"))?;
+            true
+        } else if let Some(data) = custom_data.as_deref_mut().filter(|_| {
+            c.pos = item;
+            c.keyword("customData")
+        }) {
+            if !c.assignment()? {
+                return c.expected("'='");
+            }
+            let mut reader = Reader {
+                c: Cursor {
+                    src: c.src,
+                    pos: c.pos,
+                },
+                depth: 0,
+            };
+            if let Value::Dictionary(d) = reader.dictionary()? {
+                *data = d;
+            }
+            c.pos = reader.c.pos;
+            true
+        } else {
+            c.pos = item;
+            false
+        };
+        if !matched {
+            if !first {
+                c.pos = save;
+                c.singleline_pad()?;
+                c.statement_separator();
+            }
+            break;
+        }
+        first = false;
+    }
+    c.multiline_pad()?;
+    Ok(())
+}
+
+/// ReferenceListItem / PayloadListItem: `</path>` or `@asset@</path>?`, then `( params )`.
+fn reference_item(c: &mut Cursor, is_payload: bool) -> PResult<Option<Reference>> {
+    let start = c.pos;
+    let mut reference = Reference {
+        asset_path: String::new(),
+        prim_path: String::new(),
+        offset: LayerOffset::default(),
+        custom_data: Vec::new(),
+    };
+    if c.at("<") {
+        reference.prim_path = c.path_ref()?;
+    } else if let Some(asset) = c.asset_ref()? {
+        if asset.is_empty() {
+            return c.error(start, "reference / payload asset path must not be empty");
+        }
+        reference.asset_path = asset;
+        c.inline_pad()?;
+        if c.at("<") {
+            reference.prim_path = c.path_ref()?;
+        }
+    } else {
+        return Ok(None);
+    }
+    let save = c.pos;
+    c.inline_pad()?;
+    if c.eat("(") {
+        let params_start = c.pos;
+        let custom = if is_payload {
+            None
+        } else {
+            Some(&mut reference.custom_data)
+        };
+        layer_offset_params(c, &mut reference.offset, custom)?;
+        if !c.eat(")") {
+            // The parameter block is optional: backtrack to before it.
+            let _ = params_start;
+            c.pos = save;
+        }
+    } else {
+        c.pos = save;
+    }
+    Ok(Some(reference))
+}
+
+/// Display units usd-core knows (SdfLengthUnit, SdfAngularUnit, SdfDimensionlessUnit).
+fn is_display_unit(unit: &str) -> bool {
+    matches!(
+        unit,
+        "mm" | "cm"
+            | "dm"
+            | "m"
+            | "km"
+            | "in"
+            | "ft"
+            | "yd"
+            | "mi"
+            | "deg"
+            | "rad"
+            | "percent"
+            | "default"
+    )
+}
+
+impl Cursor<'_> {
+    /// An attribute value of a known type (large numeric arrays deferred), or, for a type
+    /// usd-core does not know, an untyped value.
+    fn attribute_value(&mut self, ty: Option<ValueType>) -> PResult<AuthoredValue> {
+        let Some(ty) = ty else {
+            return match self.untyped_value()? {
+                Some(v) => Ok(AuthoredValue::Value(v)),
+                None => self.expected("a value"),
+            };
+        };
+        if ty.scalar == Scalar::Opaque {
+            return self.error(
+                self.pos,
+                "found an authored opinion for an opaque attribute",
+            );
+        }
+        Ok(match self.typed_value(ty, false)? {
+            Some(v) => AuthoredValue::Value(v),
+            None => AuthoredValue::Deferred,
+        })
+    }
+}
+
+/// Parses the text of a deferred value slot.
+pub fn parse_deferred(text: &str, type_name: &str) -> PResult<Value> {
+    match value_type(type_name) {
+        Some(ty) => parse_value_text(text, ty),
+        None => Err(super::lex::ParseError {
+            offset: 0,
+            message: format!("unrecognized value type name '{type_name}'"),
+        }),
+    }
+}

@@ -1,0 +1,560 @@
+//! Value literals: typed values for attributes, dictionaries and registered metadata, and
+//! untyped values for fields usd-core does not know. Conversions follow usd-core's text
+//! reader (integers range-checked, reals cast to their width, `bool` from numbers and
+//! yes/no/true/false strings).
+
+use super::lex::{Cursor, NumberLiteral, NumberScan, PResult, number_value, scan_number};
+use super::types::{Number, Scalar, ValueType};
+use crate::value::{Precision, Value};
+
+/// One atom of a value literal.
+enum Atom {
+    Number(NumberLiteral),
+    /// Identifiers (TfToken in usd-core's reader).
+    Identifier(String),
+    String(String),
+    Asset(String),
+}
+
+/// Arrays longer than this (in bytes of text) are checked but not converted while reading.
+pub const DEFER_ARRAY_BYTES: usize = 2048;
+
+impl<'a> Cursor<'a> {
+    fn atom(&mut self) -> PResult<Option<Atom>> {
+        match scan_number(self.rest()) {
+            NumberScan::Ok(text) => {
+                self.pos += text.len();
+                return Ok(Some(Atom::Number(number_value(text))));
+            }
+            NumberScan::Error(message) => return self.error(self.pos, message),
+            NumberScan::None => {}
+        }
+        if let Some(id) = self.identifier() {
+            return Ok(Some(Atom::Identifier(id.to_string())));
+        }
+        if let Some(s) = self.string()? {
+            return Ok(Some(Atom::String(s)));
+        }
+        if let Some(a) = self.asset_ref()? {
+            return Ok(Some(Atom::Asset(a)));
+        }
+        Ok(None)
+    }
+
+    /// Skips a number without converting it, when only its validity for a real is needed.
+    fn skip_real_number(&mut self) -> PResult<bool> {
+        match scan_number(self.rest()) {
+            NumberScan::Ok(text) => {
+                self.pos += text.len();
+                Ok(true)
+            }
+            NumberScan::Error(message) => self.error(self.pos, message),
+            NumberScan::None => Ok(false),
+        }
+    }
+
+    /// `pad<',', InlinePadding, MultilinePadding>`: a list separator.
+    fn list_separator(&mut self) -> PResult<bool> {
+        let start = self.pos;
+        self.inline_pad()?;
+        if self.eat(",") {
+            self.multiline_pad()?;
+            Ok(true)
+        } else {
+            self.pos = start;
+            Ok(false)
+        }
+    }
+
+    /// Parses the elements of a `ListOf<R>` interior until `close`, calling `item` for
+    /// each; the opener has been consumed. Returns the item count.
+    pub(crate) fn list_of(
+        &mut self,
+        close: &str,
+        what: &str,
+        mut item: impl FnMut(&mut Self) -> PResult<bool>,
+    ) -> PResult<usize> {
+        self.multiline_pad()?;
+        let mut count = 0;
+        if item(self)? {
+            count += 1;
+            loop {
+                let save = self.pos;
+                if !self.list_separator()? {
+                    break;
+                }
+                if item(self)? {
+                    count += 1;
+                } else {
+                    // A trailing separator (list_tail) is allowed.
+                    let _ = save;
+                    break;
+                }
+            }
+            self.multiline_pad()?;
+        }
+        if !self.eat(close) {
+            return self.expected(&format!("'{close}' or another {what}"));
+        }
+        Ok(count)
+    }
+
+    /// A typed value (not `None`). With `build` false, a numeric array is only checked.
+    pub(crate) fn typed_value(&mut self, ty: ValueType, build: bool) -> PResult<Option<Value>> {
+        let start = self.pos;
+        if ty.is_array {
+            if !self.at("[") {
+                if self.at("<") {
+                    return self.error(start, "a path is not a value of this type");
+                }
+                return self.error(start, "type name has [] for a non-shaped value");
+            }
+            return self.array_value(ty.scalar, build);
+        }
+        if self.at("[") {
+            return self.error(start, "type name missing [] for a shaped value");
+        }
+        if self.at("<") {
+            return self.error(start, "a path is not a value of this type");
+        }
+        self.scalar_value(ty.scalar, 0).map(Some)
+    }
+
+    fn array_value(&mut self, scalar: Scalar, build: bool) -> PResult<Option<Value>> {
+        let start = self.pos;
+        let mut items = Vec::new();
+        let mut shape: Option<Vec<usize>> = None;
+        let quick = !build && scalar.is_numeric();
+        self.pos += 1;
+        self.nested_list(scalar, quick, 0, &mut shape, &mut items)?;
+        if quick && self.pos - start > DEFER_ARRAY_BYTES {
+            return Ok(None);
+        }
+        if quick {
+            // Small: convert it now.
+            let end = self.pos;
+            self.pos = start;
+            let value = self.array_value(scalar, true)?;
+            debug_assert_eq!(self.pos, end);
+            return Ok(value);
+        }
+        Ok(Some(Value::Array(items)))
+    }
+
+    /// One list level; `shape` records the length at each depth to reject ragged lists.
+    fn nested_list(
+        &mut self,
+        scalar: Scalar,
+        quick: bool,
+        depth: usize,
+        shape: &mut Option<Vec<usize>>,
+        items: &mut Vec<Value>,
+    ) -> PResult<()> {
+        let list_start = self.pos - 1;
+        let mut sub_lists = 0usize;
+        let mut atoms = 0usize;
+        let count = self.list_of("]", "value", |c| {
+            c.inline_pad()?;
+            if c.eat("[") {
+                sub_lists += 1;
+                c.nested_list(scalar, quick, depth + 1, shape, items)?;
+                return Ok(true);
+            }
+            let at = c.pos;
+            if c.at("(") || !c.at("]") && !c.at(",") {
+                if quick {
+                    if !c.check_element(scalar)? {
+                        return Ok(false);
+                    }
+                } else {
+                    match c.element(scalar)? {
+                        Some(v) => items.push(v),
+                        None => {
+                            c.pos = at;
+                            return Ok(false);
+                        }
+                    }
+                }
+                atoms += 1;
+                return Ok(true);
+            }
+            Ok(false)
+        })?;
+        if sub_lists > 0 && atoms > 0 {
+            return self.error(list_start, "non-square shaped value");
+        }
+        let leaf_depth = if sub_lists > 0 { None } else { Some(depth) };
+        let recorded = shape.get_or_insert_with(Vec::new);
+        match leaf_depth {
+            Some(d) if recorded.len() > d + 1 => {
+                return self.error(list_start, "non-square shaped value");
+            }
+            _ => {}
+        }
+        if recorded.len() <= depth {
+            recorded.resize(depth + 1, count);
+        } else if recorded[depth] != count && count != 0 {
+            return self.error(list_start, "non-square shaped value");
+        }
+        Ok(())
+    }
+
+    /// One array element: an atom for scalars, a tuple for vectors, quats and matrices.
+    fn element(&mut self, scalar: Scalar) -> PResult<Option<Value>> {
+        if !self.at("(") && !scalar.dimensions().is_empty() {
+            return self.error(self.pos, "tuple dimensions error: expected a tuple");
+        }
+        if self.at("(") || scalar.dimensions().is_empty() {
+            return self.scalar_value(scalar, 0).map(Some);
+        }
+        Ok(None)
+    }
+
+    /// Checks one element of a numeric array without converting reals.
+    fn check_element(&mut self, scalar: Scalar) -> PResult<bool> {
+        match scalar {
+            Scalar::Number(Number::Real(_)) | Scalar::Number(Number::TimeCode) => {
+                if self.skip_real_number()? {
+                    return Ok(true);
+                }
+                self.scalar_value(scalar, 0)?;
+                Ok(true)
+            }
+            Scalar::Vector(Number::Real(_), n) => self.check_real_tuple(n),
+            _ => {
+                self.element(scalar)?;
+                Ok(true)
+            }
+        }
+    }
+
+    fn check_real_tuple(&mut self, n: usize) -> PResult<bool> {
+        let start = self.pos;
+        if !self.eat("(") {
+            return self.error(start, "tuple dimensions error: expected a tuple");
+        }
+        self.multiline_pad()?;
+        for i in 0..n {
+            if i > 0 && !self.list_separator()? {
+                self.pos = start;
+                return self
+                    .scalar_value(Scalar::Vector(Number::Real(Precision::Double), n), 0)
+                    .map(|_| true);
+            }
+            if !self.skip_real_number()? {
+                self.pos = start;
+                return self
+                    .scalar_value(Scalar::Vector(Number::Real(Precision::Double), n), 0)
+                    .map(|_| true);
+            }
+        }
+        let _ = self.list_separator()?;
+        self.multiline_pad()?;
+        if !self.eat(")") {
+            self.pos = start;
+            return self
+                .scalar_value(Scalar::Vector(Number::Real(Precision::Double), n), 0)
+                .map(|_| true);
+        }
+        Ok(true)
+    }
+
+    /// A scalar value of a (non-array) type at tuple nesting `depth`.
+    fn scalar_value(&mut self, scalar: Scalar, depth: usize) -> PResult<Value> {
+        let start = self.pos;
+        let dims = scalar.dimensions();
+        if self.at("(") {
+            if dims.len() <= depth {
+                return self.error(start, "tuple nesting too deep for this type");
+            }
+            let numbers = self.tuple(scalar, depth)?;
+            if depth > 0 {
+                return Ok(Value::Array(numbers));
+            }
+            return Ok(assemble(scalar, numbers));
+        }
+        if depth < dims.len() {
+            return self.error(start, "tuple dimensions error: expected a tuple");
+        }
+        let Some(atom) = self.atom()? else {
+            return self.expected("a value");
+        };
+        let number = match scalar {
+            Scalar::Number(n) | Scalar::Vector(n, _) => n,
+            Scalar::Quat(p) => Number::Real(p),
+            Scalar::Matrix(_) => Number::Real(Precision::Double),
+            _ => {
+                return convert_text(scalar, atom)
+                    .ok_or(())
+                    .or_else(|_| self.bad_value(start));
+            }
+        };
+        convert_number(number, &atom).map_or_else(|| self.bad_value(start), Ok)
+    }
+
+    fn bad_value<T>(&self, start: usize) -> PResult<T> {
+        self.error(start, "failed to parse the value for this type")
+    }
+
+    /// `( item, ... )` with exactly the tuple dimension at `depth`.
+    fn tuple(&mut self, scalar: Scalar, depth: usize) -> PResult<Vec<Value>> {
+        let start = self.pos;
+        self.pos += 1;
+        let want = scalar.dimensions()[depth];
+        let mut items = Vec::with_capacity(want);
+        self.list_of(")", "tuple item", |c| {
+            if c.at(")") {
+                return Ok(false);
+            }
+            items.push(c.scalar_value(scalar, depth + 1)?);
+            Ok(true)
+        })?;
+        if items.len() != want {
+            return self.error(start, "tuple dimensions error for this type");
+        }
+        Ok(items)
+    }
+
+    /// An untyped value (for unregistered metadata): checked against the grammar only.
+    pub(crate) fn untyped_value(&mut self) -> PResult<Option<Value>> {
+        if let Some(atom) = self.atom()? {
+            return Ok(Some(untyped_atom(atom)));
+        }
+        if self.at("(") {
+            self.pos += 1;
+            let mut items = Vec::new();
+            self.list_of(")", "tuple item", |c| {
+                if c.at("(") || c.peek().is_some_and(|b| b != b')') {
+                    match c.untyped_tuple_item()? {
+                        Some(v) => {
+                            items.push(v);
+                            Ok(true)
+                        }
+                        None => Ok(false),
+                    }
+                } else {
+                    Ok(false)
+                }
+            })?;
+            return Ok(Some(Value::Array(items)));
+        }
+        if self.at("[") {
+            let start = self.pos;
+            self.pos += 1;
+            self.inline_pad()?;
+            if self.eat("]") {
+                return Ok(Some(Value::Array(Vec::new())));
+            }
+            self.pos = start + 1;
+            let mut items = Vec::new();
+            self.list_of("]", "value", |c| match c.untyped_value()? {
+                Some(Value::Path(_)) => c.expected("a list item"),
+                Some(v) => {
+                    items.push(v);
+                    Ok(true)
+                }
+                None => Ok(false),
+            })?;
+            return Ok(Some(Value::Array(items)));
+        }
+        if self.at("<") {
+            let path = self.path_ref()?;
+            return Ok(Some(Value::Path(path)));
+        }
+        Ok(None)
+    }
+
+    fn untyped_tuple_item(&mut self) -> PResult<Option<Value>> {
+        if self.at("[") || self.at("<") {
+            return Ok(None);
+        }
+        self.untyped_value()
+    }
+
+    /// `<path>`: the path text, checked against the SdfPath grammar.
+    pub(crate) fn path_ref(&mut self) -> PResult<String> {
+        let start = self.pos;
+        if !self.eat("<") {
+            return self.expected("'<'");
+        }
+        if self.eat(">") {
+            return Ok(String::new());
+        }
+        let len = super::path::path_prefix_len(self.rest());
+        match len {
+            Some(n) if self.rest()[n..].starts_with('>') => {
+                let path = self.rest()[..n].to_string();
+                self.pos += n + 1;
+                Ok(path)
+            }
+            _ => self.error(start, "expected a valid path and '>'"),
+        }
+    }
+}
+
+fn untyped_atom(atom: Atom) -> Value {
+    match atom {
+        Atom::Number(NumberLiteral::Unsigned(v)) => Value::UInt(v),
+        Atom::Number(NumberLiteral::Signed(v)) => Value::Int(v),
+        Atom::Number(NumberLiteral::Real(v)) => Value::Real(v, Precision::Double),
+        Atom::Identifier(s) => Value::Token(s),
+        Atom::String(s) => Value::String(s),
+        Atom::Asset(s) => Value::Asset(s),
+    }
+}
+
+/// Builds a vector, quaternion or matrix from its converted numbers.
+fn assemble(scalar: Scalar, numbers: Vec<Value>) -> Value {
+    let flat: Vec<f64> = numbers
+        .iter()
+        .flat_map(|v| match v {
+            Value::Array(row) => row.iter().filter_map(Value::as_f64).collect::<Vec<_>>(),
+            other => other.as_f64().into_iter().collect(),
+        })
+        .collect();
+    match scalar {
+        Scalar::Vector(Number::Real(p), _) | Scalar::Quat(p) => Value::Vector(flat, p),
+        Scalar::Vector(_, _) => Value::Vector(flat, Precision::Double),
+        Scalar::Matrix(_) => Value::Matrix(flat),
+        _ => Value::Array(numbers),
+    }
+}
+
+/// Sdf_BoolFromString: case-insensitive true/false/yes/no/1/0.
+fn bool_from_str(s: &str) -> Option<bool> {
+    match s.to_ascii_lowercase().as_str() {
+        "true" | "yes" | "1" => Some(true),
+        "false" | "no" | "0" => Some(false),
+        _ => None,
+    }
+}
+
+fn special_real(s: &str) -> Option<f64> {
+    match s {
+        "inf" => Some(f64::INFINITY),
+        "-inf" => Some(f64::NEG_INFINITY),
+        "nan" => Some(f64::NAN),
+        _ => None,
+    }
+}
+
+/// Integral conversion: range-checked; finite reals are truncated toward zero first.
+fn integral(atom: &Atom, min: i128, max: i128) -> Option<i128> {
+    let v = match *atom {
+        Atom::Number(NumberLiteral::Unsigned(v)) => v as i128,
+        Atom::Number(NumberLiteral::Signed(v)) => v as i128,
+        Atom::Number(NumberLiteral::Real(v)) if v.is_finite() => {
+            let t = v.trunc();
+            if t < min as f64 || t > max as f64 {
+                return None;
+            }
+            t as i128
+        }
+        _ => return None,
+    };
+    (min..=max).contains(&v).then_some(v)
+}
+
+fn convert_number(number: Number, atom: &Atom) -> Option<Value> {
+    Some(match number {
+        Number::Bool => Value::Bool(match atom {
+            Atom::Number(NumberLiteral::Unsigned(v)) => *v != 0,
+            Atom::Number(NumberLiteral::Signed(v)) => *v != 0,
+            Atom::Number(NumberLiteral::Real(v)) => *v != 0.0,
+            Atom::Identifier(s) | Atom::String(s) => bool_from_str(s)?,
+            Atom::Asset(_) => return None,
+        }),
+        Number::UChar => Value::Int(integral(atom, 0, u8::MAX as i128)? as i64),
+        Number::Int => Value::Int(integral(atom, i32::MIN as i128, i32::MAX as i128)? as i64),
+        Number::Int64 => Value::Int(integral(atom, i64::MIN as i128, i64::MAX as i128)? as i64),
+        Number::UInt => Value::UInt(integral(atom, 0, u32::MAX as i128)? as u64),
+        Number::UInt64 => Value::UInt(integral(atom, 0, u64::MAX as i128)? as u64),
+        Number::Real(p) => Value::Real(p.round(real(atom)?), p),
+        Number::TimeCode => Value::TimeCode(real(atom)?),
+    })
+}
+
+fn real(atom: &Atom) -> Option<f64> {
+    match atom {
+        Atom::Number(NumberLiteral::Unsigned(v)) => Some(*v as f64),
+        Atom::Number(NumberLiteral::Signed(v)) => Some(*v as f64),
+        Atom::Number(NumberLiteral::Real(v)) => Some(*v),
+        Atom::Identifier(s) | Atom::String(s) => special_real(s),
+        Atom::Asset(_) => None,
+    }
+}
+
+fn convert_text(scalar: Scalar, atom: Atom) -> Option<Value> {
+    match (scalar, atom) {
+        (Scalar::String, Atom::String(s)) => Some(Value::String(s)),
+        (Scalar::Token, Atom::String(s)) => Some(Value::Token(s)),
+        (Scalar::Asset, Atom::String(s) | Atom::Asset(s)) => Some(Value::Asset(s)),
+        (Scalar::PathExpression, Atom::String(s)) => Some(Value::PathExpression(s)),
+        _ => None,
+    }
+}
+
+/// Parses a value text on its own (a deferred array, or a literal a rule wants typed).
+pub fn parse_value_text(text: &str, ty: ValueType) -> PResult<Value> {
+    let mut cursor = Cursor::new(text);
+    match cursor.typed_value(ty, true)? {
+        Some(v) => Ok(v),
+        None => cursor.expected("a value"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::usda::types::value_type;
+
+    fn parse(ty: &str, text: &str) -> PResult<Value> {
+        parse_value_text(text, value_type(ty).unwrap())
+    }
+
+    #[test]
+    fn conversions_follow_usd_core() {
+        assert_eq!(
+            parse("float", "3.5e38").unwrap(),
+            Value::Real(f64::INFINITY, Precision::Float)
+        );
+        assert_eq!(parse("int", "1.5").unwrap(), Value::Int(1));
+        assert!(parse("uint", "-1").is_err());
+        assert!(parse("uchar", "256").is_err());
+        assert_eq!(parse("bool", "yes").unwrap(), Value::Bool(true));
+        assert!(parse("token", "foo").is_err());
+        assert_eq!(
+            parse("asset", "\"a.usd\"").unwrap(),
+            Value::Asset("a.usd".into())
+        );
+        assert!(parse("float3", "(1, 2)").is_err());
+        assert!(parse("double", "(1)").is_err());
+        assert_eq!(
+            parse("matrix2d", "((1, 2), (3, 4))").unwrap(),
+            Value::Matrix(vec![1.0, 2.0, 3.0, 4.0])
+        );
+        assert!(parse("int[]", "[1, 2, [3, 4]]").is_err());
+        assert!(parse("int", "[1]").is_err());
+        assert!(parse("int[]", "1").is_err());
+        assert_eq!(
+            parse("half", "0.1").unwrap(),
+            Value::Real(0.0999755859375, Precision::Half)
+        );
+    }
+
+    #[test]
+    fn long_numeric_arrays_are_checked_not_built() {
+        let text = format!("[{}]", vec!["(1.5, 2, 3e2)"; 1000].join(", "));
+        let mut c = Cursor::new(&text);
+        let ty = value_type("point3f[]").unwrap();
+        assert_eq!(c.typed_value(ty, false).unwrap(), None);
+        assert_eq!(c.pos, text.len());
+        let bad = text.replace("3e2)", "x)");
+        let mut c = Cursor::new(&bad);
+        assert!(c.typed_value(ty, false).is_err());
+        let Value::Array(items) = parse_value_text(&text, ty).unwrap() else {
+            panic!("an array");
+        };
+        assert_eq!(items.len(), 1000);
+    }
+}
