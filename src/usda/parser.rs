@@ -1141,17 +1141,16 @@ impl<'a> Reader<'a> {
         fields: &mut Fields,
         name: &str,
         edit: ListEdit<T>,
-        wrap: fn(ListOp<T>) -> FieldValue,
-        unwrap: fn(&mut FieldValue) -> Option<&mut ListOp<T>>,
+        (wrap, unwrap): ListOpAccess<T>,
         start: usize,
         kind: SpecKind,
     ) {
-        if let Some(existing) = fields.get_mut(name) {
-            if let Some(op) = unwrap(&mut existing.value) {
-                op.edits.push(edit);
-                existing.span = existing.span.join(span(start, self.pos));
-                return;
-            }
+        if let Some(existing) = fields.get_mut(name)
+            && let Some(op) = unwrap(&mut existing.value)
+        {
+            op.edits.push(edit);
+            existing.span = existing.span.join(span(start, self.pos));
+            return;
         }
         self.set_field(
             fields,
@@ -1192,11 +1191,11 @@ impl<'a> Reader<'a> {
         } else {
             self.identifier()
         };
-        if let Some(key) = key {
-            if self.assignment()? {
-                self.keyed_metadata(kind, fields, key, start)?;
-                return Ok(true);
-            }
+        if let Some(key) = key
+            && self.assignment()?
+        {
+            self.keyed_metadata(kind, fields, key, start)?;
+            return Ok(true);
         }
         self.c.pos = key_save;
         if self.keyword("doc") {
@@ -1305,10 +1304,8 @@ impl<'a> Reader<'a> {
             );
             return Ok(true);
         }
-        if is_prim {
-            if let Some(done) = self.prim_metadata_item(kind, fields, path, start)? {
-                return Ok(done);
-            }
+        if is_prim && let Some(done) = self.prim_metadata_item(kind, fields, path, start)? {
+            return Ok(done);
         }
         // List-op forms: `prepend key = [...]`.
         self.c.pos = key_save;
@@ -1382,8 +1379,7 @@ impl<'a> Reader<'a> {
                     fields,
                     key,
                     edit,
-                    FieldValue::Tokens,
-                    tokens_mut,
+                    (FieldValue::Tokens, tokens_mut),
                     start,
                     kind,
                 );
@@ -1396,7 +1392,14 @@ impl<'a> Reader<'a> {
                     items,
                     span: span(start, self.pos),
                 };
-                self.set_listop_field(fields, key, edit, FieldValue::Int64s, ints_mut, start, kind);
+                self.set_listop_field(
+                    fields,
+                    key,
+                    edit,
+                    (FieldValue::Int64s, ints_mut),
+                    start,
+                    kind,
+                );
                 return Ok(());
             }
             Some((FieldType::Dictionary, _)) => return self.expected("a dictionary"),
@@ -1483,8 +1486,7 @@ impl<'a> Reader<'a> {
                     fields,
                     key,
                     edit,
-                    FieldValue::Tokens,
-                    tokens_mut,
+                    (FieldValue::Tokens, tokens_mut),
                     start,
                     kind,
                 );
@@ -1496,7 +1498,14 @@ impl<'a> Reader<'a> {
                     items,
                     span: span(start, self.pos),
                 };
-                self.set_listop_field(fields, key, edit, FieldValue::Int64s, ints_mut, start, kind);
+                self.set_listop_field(
+                    fields,
+                    key,
+                    edit,
+                    (FieldValue::Int64s, ints_mut),
+                    start,
+                    kind,
+                );
             }
             _ => {
                 let v = self.cur().untyped_value()?.unwrap_or(Value::Blocked);
@@ -1553,8 +1562,7 @@ impl<'a> Reader<'a> {
                     fields,
                     field_name,
                     edit,
-                    FieldValue::References,
-                    refs_mut,
+                    (FieldValue::References, refs_mut),
                     start,
                     kind,
                 );
@@ -1585,8 +1593,7 @@ impl<'a> Reader<'a> {
                 fields,
                 "variantSetNames",
                 edit,
-                FieldValue::Tokens,
-                tokens_mut,
+                (FieldValue::Tokens, tokens_mut),
                 start,
                 kind,
             );
@@ -1604,8 +1611,7 @@ impl<'a> Reader<'a> {
                     fields,
                     field_name,
                     edit,
-                    FieldValue::Paths,
-                    paths_mut,
+                    (FieldValue::Paths, paths_mut),
                     start,
                     kind,
                 );
@@ -1643,8 +1649,7 @@ impl<'a> Reader<'a> {
                     fields,
                     field_name,
                     edit,
-                    FieldValue::References,
-                    refs_mut,
+                    (FieldValue::References, refs_mut),
                     start,
                     kind,
                 );
@@ -1663,8 +1668,7 @@ impl<'a> Reader<'a> {
                     fields,
                     field_name,
                     edit,
-                    FieldValue::Paths,
-                    paths_mut,
+                    (FieldValue::Paths, paths_mut),
                     start,
                     kind,
                 );
@@ -1683,8 +1687,7 @@ impl<'a> Reader<'a> {
                 fields,
                 "variantSetNames",
                 edit,
-                FieldValue::Tokens,
-                tokens_mut,
+                (FieldValue::Tokens, tokens_mut),
                 start,
                 kind,
             );
@@ -1714,8 +1717,7 @@ impl<'a> Reader<'a> {
                     fields,
                     key,
                     edit,
-                    FieldValue::Tokens,
-                    tokens_mut,
+                    (FieldValue::Tokens, tokens_mut),
                     start,
                     kind,
                 );
@@ -1727,7 +1729,14 @@ impl<'a> Reader<'a> {
                     items,
                     span: span(start, self.pos),
                 };
-                self.set_listop_field(fields, key, edit, FieldValue::Int64s, ints_mut, start, kind);
+                self.set_listop_field(
+                    fields,
+                    key,
+                    edit,
+                    (FieldValue::Int64s, ints_mut),
+                    start,
+                    kind,
+                );
             }
             Some(_) => return self.error(start, format!("'{key}' is not a list-op field")),
             None => {
@@ -2045,6 +2054,12 @@ impl PathUse {
     }
 }
 
+/// How to build and reach one kind of list-op field value.
+type ListOpAccess<T> = (
+    fn(ListOp<T>) -> FieldValue,
+    fn(&mut FieldValue) -> Option<&mut ListOp<T>>,
+);
+
 fn tokens_mut(v: &mut FieldValue) -> Option<&mut ListOp<String>> {
     match v {
         FieldValue::Tokens(op) => Some(op),
@@ -2107,18 +2122,12 @@ fn layer_offset_params(
         }
         let item = c.pos;
         let matched = if c.keyword("offset") && c.assignment()? {
-            offset.offset = number_at(c).ok_or(()).or_else(|_| c.expected("a number"))?;
+            offset.offset = number_or_error(c)?;
             true
-        } else if {
-            c.pos = item;
-            c.keyword("scale") && c.assignment()?
-        } {
-            offset.scale = number_at(c).ok_or(()).or_else(|_| c.expected("a number"))?;
+        } else if reset_and_match(c, item, "scale") && c.assignment()? {
+            offset.scale = number_or_error(c)?;
             true
-        } else if let Some(data) = custom_data.as_deref_mut().filter(|_| {
-            c.pos = item;
-            c.keyword("customData")
-        }) {
+        } else if custom_data.is_some() && reset_and_match(c, item, "customData") {
             if !c.assignment()? {
                 return c.expected("'='");
             }
@@ -2129,7 +2138,9 @@ fn layer_offset_params(
                 },
                 depth: 0,
             };
-            if let Value::Dictionary(d) = reader.dictionary()? {
+            if let (Value::Dictionary(d), Some(data)) =
+                (reader.dictionary()?, custom_data.as_deref_mut())
+            {
                 *data = d;
             }
             c.pos = reader.c.pos;
@@ -2150,6 +2161,18 @@ fn layer_offset_params(
     }
     c.multiline_pad()?;
     Ok(())
+}
+
+fn reset_and_match(c: &mut Cursor, at: usize, word: &str) -> bool {
+    c.pos = at;
+    c.keyword(word)
+}
+
+fn number_or_error(c: &mut Cursor) -> PResult<f64> {
+    match number_at(c) {
+        Some(v) => Ok(v),
+        None => c.expected("a number"),
+    }
 }
 
 /// ReferenceListItem / PayloadListItem: `</path>` or `@asset@</path>?`, then `( params )`.

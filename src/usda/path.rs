@@ -201,8 +201,10 @@ impl<'a> PathCursor<'a> {
 
     fn mapper_or_expression(&mut self) -> Result<bool, ()> {
         let rest = self.rest();
-        if let Some(after) = rest.strip_prefix(".mapper") {
-            if identifier_len(after) == 0 && !after.starts_with(|c: char| is_xid_continue(c)) {
+        if let Some(after) = rest.strip_prefix(".mapper")
+            && !after.starts_with(|c: char| is_xid_continue(c))
+        {
+            {
                 self.pos += ".mapper".len();
                 if !self.bracket_path()? {
                     return Err(());
@@ -214,8 +216,10 @@ impl<'a> PathCursor<'a> {
                 return Ok(true);
             }
         }
-        if let Some(after) = rest.strip_prefix(".expression") {
-            if !after.starts_with(|c: char| is_xid_continue(c)) {
+        if let Some(after) = rest.strip_prefix(".expression")
+            && !after.starts_with(|c: char| is_xid_continue(c))
+        {
+            {
                 self.pos += ".expression".len();
                 self.shape.target = true;
                 return Ok(true);
