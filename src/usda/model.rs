@@ -396,3 +396,114 @@ impl Layer {
         self.root_prims.iter().find(|p| p.name == name)
     }
 }
+
+/// One element of a prim path: a child name or a variant selection.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PathElement<'a> {
+    Child(&'a str),
+    Variant(&'a str, &'a str),
+}
+
+/// Splits an absolute prim path (`/A/B{v=x}C`) into its elements; None if malformed.
+pub fn prim_path_elements(path: &str) -> Option<Vec<PathElement<'_>>> {
+    let mut out = Vec::new();
+    let mut rest = path.strip_prefix('/')?;
+    while !rest.is_empty() {
+        if let Some(r) = rest.strip_prefix('{') {
+            let close = r.find('}')?;
+            let (set, selection) = r[..close].split_once('=')?;
+            out.push(PathElement::Variant(set.trim(), selection.trim()));
+            rest = &r[close + 1..];
+        } else {
+            let rest_trimmed = rest.strip_prefix('/').unwrap_or(rest);
+            let end = rest_trimmed.find(['/', '{']).unwrap_or(rest_trimmed.len());
+            if end == 0 {
+                return None;
+            }
+            out.push(PathElement::Child(&rest_trimmed[..end]));
+            rest = &rest_trimmed[end..];
+        }
+    }
+    Some(out)
+}
+
+impl PrimSpec {
+    pub fn variant(&self, set: &str, name: &str) -> Option<&PrimSpec> {
+        self.variant_sets
+            .iter()
+            .find(|s| s.name == set)?
+            .variants
+            .iter()
+            .find(|v| v.name == name)
+            .map(|v| &v.prim)
+    }
+}
+
+impl Layer {
+    /// The prim spec at an absolute path, through variants (`/A{v=x}B`).
+    pub fn prim_at(&self, path: &str) -> Option<&PrimSpec> {
+        let elements = prim_path_elements(path)?;
+        let mut iter = elements.into_iter();
+        let PathElement::Child(first) = iter.next()? else {
+            return None;
+        };
+        let mut prim = self.root_prim(first)?;
+        for element in iter {
+            prim = match element {
+                PathElement::Child(name) => prim.child(name)?,
+                PathElement::Variant(set, name) => prim.variant(set, name)?,
+            };
+        }
+        Some(prim)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn path_elements() {
+        assert_eq!(
+            prim_path_elements("/A/B{v=x}C").unwrap(),
+            vec![
+                PathElement::Child("A"),
+                PathElement::Child("B"),
+                PathElement::Variant("v", "x"),
+                PathElement::Child("C")
+            ]
+        );
+        assert!(prim_path_elements("A").is_none());
+    }
+
+    fn op(edits: &[(ListOpKind, &[&str])]) -> ListOp<String> {
+        ListOp {
+            edits: edits
+                .iter()
+                .map(|(kind, items)| ListEdit {
+                    kind: *kind,
+                    items: items
+                        .iter()
+                        .map(|s| Spanned::new(s.to_string(), Span::default()))
+                        .collect(),
+                    span: Span::default(),
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn list_op_application() {
+        let weaker = vec!["a".to_string(), "b".to_string(), "c".to_string()];
+        let edits = op(&[
+            (ListOpKind::Delete, &["b"]),
+            (ListOpKind::Prepend, &["c", "x"]),
+            (ListOpKind::Append, &["a"]),
+        ]);
+        assert_eq!(edits.apply(&weaker), vec!["c", "x", "a"]);
+        let explicit = op(&[(ListOpKind::Prepend, &["z"]), (ListOpKind::Explicit, &["q", "q"])]);
+        assert_eq!(explicit.apply(&weaker), vec!["q"]);
+        let reorder = op(&[(ListOpKind::Reorder, &["c", "a"])]);
+        assert_eq!(reorder.apply(&weaker), vec!["c", "a", "b"]);
+    }
+}
