@@ -1,0 +1,257 @@
+//! Composed prim definitions: a prim type plus applied API schemas.
+
+use super::{
+    PropertyKind, PropertySpec, SchemaDefinition, SchemaKind, SchemaRegistry, Variability,
+    make_instance_name, split_schema_instance,
+};
+use crate::value::Value;
+use std::borrow::Cow;
+use std::collections::{BTreeMap, HashMap};
+
+/// One property of a prim definition: its name there and its spec.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PropertyDef<'r> {
+    name: Cow<'r, str>,
+    spec: &'r PropertySpec,
+}
+
+impl<'r> PropertyDef<'r> {
+    /// The property's name in this definition (instance names filled in).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The shared spec facts behind this property.
+    pub fn spec(&self) -> &'r PropertySpec {
+        self.spec
+    }
+
+    pub fn kind(&self) -> PropertyKind {
+        self.spec.kind
+    }
+
+    /// The Sdf type name; `None` for relationships.
+    pub fn type_name(&self) -> Option<&'r str> {
+        self.spec.type_name.as_deref()
+    }
+
+    pub fn variability(&self) -> Variability {
+        self.spec.variability
+    }
+
+    /// The schema fallback, if the schema gives one.
+    pub fn fallback(&self) -> Option<&'r Value> {
+        self.spec.fallback.as_ref()
+    }
+
+    /// `allowedTokens`; empty when the schema does not restrict the value.
+    pub fn allowed_tokens(&self) -> &'r [String] {
+        &self.spec.allowed_tokens
+    }
+
+    /// The schema whose spec supplies this property (see [`PropertySpec::schema`]).
+    pub fn schema(&self) -> &'r str {
+        &self.spec.schema
+    }
+}
+
+/// A prim definition: its applied API schemas and its properties, sorted by
+/// name (byte order, as usd-core lists them).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PrimDefinition<'r> {
+    applied: Vec<String>,
+    properties: Vec<PropertyDef<'r>>,
+}
+
+impl<'r> PrimDefinition<'r> {
+    /// `UsdPrim::GetAppliedSchemas()` for a prim with this definition.
+    pub fn applied_schemas(&self) -> &[String] {
+        &self.applied
+    }
+
+    /// Whether `name` (`ShadowAPI`, `CollectionAPI:lightLink`) is applied.
+    pub fn has_applied(&self, name: &str) -> bool {
+        self.applied.iter().any(|applied| applied == name)
+    }
+
+    /// The property named `name`, if the definition has it.
+    pub fn property(&self, name: &str) -> Option<&PropertyDef<'r>> {
+        self.properties
+            .binary_search_by(|def| def.name().cmp(name))
+            .ok()
+            .map(|index| &self.properties[index])
+    }
+
+    /// Every property, sorted by name.
+    pub fn properties(&self) -> &[PropertyDef<'r>] {
+        &self.properties
+    }
+
+    /// Every property name, sorted.
+    pub fn property_names(&self) -> impl Iterator<Item = &str> {
+        self.properties.iter().map(PropertyDef::name)
+    }
+
+    /// The number of properties.
+    pub fn len(&self) -> usize {
+        self.properties.len()
+    }
+
+    /// True when the definition has no properties.
+    pub fn is_empty(&self) -> bool {
+        self.properties.is_empty()
+    }
+
+    /// A schema's own definition, names as stored.
+    pub(super) fn from_schema(registry: &'r SchemaRegistry, definition: &'r SchemaDefinition) -> Self {
+        PrimDefinition {
+            applied: definition.api_schemas.clone(),
+            properties: definition
+                .properties
+                .iter()
+                .map(|(name, index)| PropertyDef {
+                    name: Cow::Borrowed(name),
+                    spec: registry.spec(*index),
+                })
+                .collect(),
+        }
+    }
+
+    /// `UsdSchemaRegistry::BuildComposedPrimDefinition`; see
+    /// [`SchemaRegistry::applied_schemas`] for the rules.
+    pub(super) fn compose<S: AsRef<str>>(
+        registry: &'r SchemaRegistry,
+        type_name: &str,
+        authored: &[S],
+    ) -> Self {
+        let typed = registry
+            .concrete_type(type_name)
+            .and_then(|info| info.definition.as_ref());
+        let mut composer = Composer {
+            registry,
+            applied: Vec::new(),
+            seen_families: HashMap::new(),
+            properties: BTreeMap::new(),
+        };
+        if let Some(definition) = typed {
+            // The type's list is taken as is; it only seeds the families
+            // authored entries are checked against.
+            for name in &definition.api_schemas {
+                composer.seed_family(name);
+                composer.applied.push(name.clone());
+            }
+            for (name, index) in &definition.properties {
+                composer.add_property(Cow::Borrowed(name), *index);
+            }
+        }
+        for entry in authored {
+            composer.add_authored(entry.as_ref());
+        }
+        PrimDefinition {
+            applied: composer.applied,
+            properties: composer
+                .properties
+                .into_iter()
+                .map(|(name, index)| PropertyDef {
+                    name,
+                    spec: registry.spec(index),
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The state of one composition: applied list, (family, instance) -> version
+/// of what is applied, and property name -> spec index (first one wins).
+struct Composer<'r> {
+    registry: &'r SchemaRegistry,
+    applied: Vec<String>,
+    seen_families: HashMap<(&'r str, String), u32>,
+    properties: BTreeMap<Cow<'r, str>, usize>,
+}
+
+impl<'r> Composer<'r> {
+    fn add_property(&mut self, name: Cow<'r, str>, index: usize) {
+        self.properties.entry(name).or_insert(index);
+    }
+
+    fn seed_family(&mut self, name: &str) {
+        let (schema_name, instance) = split_schema_instance(name);
+        if let Some(info) = self.registry.schema(schema_name) {
+            self.seen_families
+                .entry((info.family.as_str(), instance.to_owned()))
+                .or_insert(info.version);
+        }
+    }
+
+    /// Composes one authored `apiSchemas` entry in as a weaker schema.
+    fn add_authored(&mut self, entry: &str) {
+        let (schema_name, instance) = split_schema_instance(entry);
+        let Some(info) = self
+            .registry
+            .schema(schema_name)
+            .filter(|info| info.kind.is_applied_api())
+        else {
+            return;
+        };
+        let Some(definition) = info.definition.as_ref() else {
+            return;
+        };
+        let expects_instance = info.kind == SchemaKind::MultipleApplyApi;
+        if expects_instance == instance.is_empty() {
+            return;
+        }
+        let names: Vec<String> = if instance.is_empty() {
+            definition.api_schemas.clone()
+        } else {
+            definition
+                .api_schemas
+                .iter()
+                .map(|name| make_instance_name(name, instance))
+                .collect()
+        };
+        if !self.try_append(&names) {
+            return;
+        }
+        for (name, index) in &definition.properties {
+            let name = if instance.is_empty() {
+                Cow::Borrowed(name.as_str())
+            } else {
+                Cow::Owned(make_instance_name(name, instance))
+            };
+            self.add_property(name, *index);
+        }
+    }
+
+    /// Appends `names` to the applied list, skipping ones whose family and
+    /// instance are already applied at the same version. If any would apply a
+    /// second version of a family, appends none of them and returns false.
+    fn try_append(&mut self, names: &[String]) -> bool {
+        let applied_before = self.applied.len();
+        let mut added_keys = Vec::new();
+        for name in names {
+            let (schema_name, instance) = split_schema_instance(name);
+            // The loader checked that every applied name refers to a schema.
+            let Some(info) = self.registry.schema(schema_name) else {
+                continue;
+            };
+            let key = (info.family.as_str(), instance.to_owned());
+            match self.seen_families.get(&key) {
+                None => {
+                    self.seen_families.insert(key.clone(), info.version);
+                    self.applied.push(name.clone());
+                    added_keys.push(key);
+                }
+                Some(&version) if version == info.version => {}
+                Some(_) => {
+                    self.applied.truncate(applied_before);
+                    for key in added_keys {
+                        self.seen_families.remove(&key);
+                    }
+                    return false;
+                }
+            }
+        }
+        true
+    }
+}
