@@ -103,7 +103,10 @@ impl<'r> PrimDefinition<'r> {
     }
 
     /// A schema's own definition, names as stored.
-    pub(super) fn from_schema(registry: &'r SchemaRegistry, definition: &'r SchemaDefinition) -> Self {
+    pub(super) fn from_schema(
+        registry: &'r SchemaRegistry,
+        definition: &'r SchemaDefinition,
+    ) -> Self {
         PrimDefinition {
             applied: definition.api_schemas.clone(),
             properties: definition
@@ -253,5 +256,92 @@ impl<'r> Composer<'r> {
             }
         }
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A registry with two versions of one API family, built by hand: usd-core
+    /// 26.11 ships no versioned API schemas to check this against.
+    fn versioned_registry() -> SchemaRegistry {
+        let api =
+            |family: &str, version: u32, kind: &str, applied: &[&str], props: &[(&str, &str)]| {
+                serde_json::json!({
+                    "kind": kind, "family": family, "version": version, "tf_type": family,
+                    "bases": ["APISchemaBase", "SchemaBase"], "api_schemas": applied,
+                    "properties": props.iter().map(|(n, k)| (n.to_string(), serde_json::json!(k)))
+                        .collect::<serde_json::Map<_, _>>(),
+                })
+            };
+        let spec =
+            serde_json::json!({"kind": "attribute", "type": "int", "variability": "varying"});
+        let document = serde_json::json!({
+            "format": 1, "usd_version": "test",
+            "schemas": {
+                "SchemaBase": {"kind": "abstract_base", "family": "SchemaBase", "version": 0,
+                               "tf_type": "UsdSchemaBase", "bases": []},
+                "APISchemaBase": {"kind": "abstract_base", "family": "APISchemaBase", "version": 0,
+                                  "tf_type": "UsdAPISchemaBase", "bases": ["SchemaBase"]},
+                "T": {"kind": "concrete_typed", "family": "T", "version": 0, "tf_type": "T",
+                      "bases": ["SchemaBase"], "api_schemas": ["FooAPI"],
+                      "properties": {"foo": "FooAPI.foo"}},
+                "FooAPI": api("FooAPI", 0, "single_apply_api", &["FooAPI"], &[("foo", "FooAPI.foo")]),
+                "FooAPI_1": api("FooAPI", 1, "single_apply_api", &["FooAPI_1"], &[("foo1", "FooAPI_1.foo1")]),
+                "BarAPI": api("BarAPI", 0, "single_apply_api", &["BarAPI", "FooAPI_1"],
+                              &[("bar", "BarAPI.bar"), ("foo1", "FooAPI_1.foo1")]),
+                "BazAPI": api("BazAPI", 0, "single_apply_api", &["BazAPI"], &[]),
+                "MultiAPI": api("MultiAPI", 0, "multiple_apply_api", &["MultiAPI:__INSTANCE_NAME__"],
+                                &[("m:__INSTANCE_NAME__:x", "MultiAPI.m:__INSTANCE_NAME__:x")]),
+                "MultiAPI_1": api("MultiAPI", 1, "multiple_apply_api", &["MultiAPI_1:__INSTANCE_NAME__"], &[]),
+            },
+            "specs": {"FooAPI.foo": spec, "FooAPI_1.foo1": spec, "BarAPI.bar": spec,
+                      "MultiAPI.m:__INSTANCE_NAME__:x": spec},
+        });
+        match SchemaRegistry::from_json(&document.to_string()) {
+            Ok(registry) => registry,
+            Err(error) => panic!("test registry: {error}"),
+        }
+    }
+
+    fn names(definition: &PrimDefinition) -> Vec<String> {
+        definition.property_names().map(str::to_owned).collect()
+    }
+
+    #[test]
+    fn an_authored_second_version_of_a_built_in_family_is_dropped() {
+        let registry = versioned_registry();
+        let definition = registry.prim_definition("T", &["FooAPI_1"]);
+        assert_eq!(definition.applied_schemas(), ["FooAPI"]);
+        assert_eq!(names(&definition), ["foo"]);
+    }
+
+    #[test]
+    fn a_conflicting_built_in_drops_the_whole_entry() {
+        let registry = versioned_registry();
+        let definition = registry.prim_definition("T", &["BarAPI", "BazAPI"]);
+        assert_eq!(definition.applied_schemas(), ["FooAPI", "BazAPI"]);
+        assert_eq!(names(&definition), ["foo"]);
+        // BarAPI itself was appended before its built-in conflicted: rolled back.
+        let definition = registry.prim_definition("", &["FooAPI", "BarAPI", "BarAPI"]);
+        assert_eq!(definition.applied_schemas(), ["FooAPI"]);
+    }
+
+    #[test]
+    fn the_first_version_applied_wins() {
+        let registry = versioned_registry();
+        let definition = registry.prim_definition("", &["BarAPI", "FooAPI"]);
+        assert_eq!(definition.applied_schemas(), ["BarAPI", "FooAPI_1"]);
+        assert_eq!(names(&definition), ["bar", "foo1"]);
+    }
+
+    #[test]
+    fn versions_conflict_per_instance_name() {
+        let registry = versioned_registry();
+        let definition =
+            registry.prim_definition("", &["MultiAPI:a", "MultiAPI_1:b", "MultiAPI_1:a"]);
+        assert_eq!(definition.applied_schemas(), ["MultiAPI:a", "MultiAPI_1:b"]);
+        assert_eq!(names(&definition), ["m:a:x"]);
     }
 }

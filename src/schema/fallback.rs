@@ -243,10 +243,7 @@ mod tests {
             decode("float", &json!("1e39")),
             Ok(Value::Real(f64::INFINITY, Precision::Float))
         );
-        assert_eq!(
-            decode("int64", &json!(i64::MIN)),
-            Ok(Value::Int(i64::MIN))
-        );
+        assert_eq!(decode("int64", &json!(i64::MIN)), Ok(Value::Int(i64::MIN)));
         assert_eq!(
             decode("uint64", &json!(u64::MAX)),
             Ok(Value::UInt(u64::MAX))
@@ -267,10 +264,14 @@ mod tests {
             decode("int2", &json!([2048, 1080])),
             Ok(Value::Vector(vec![2048.0, 1080.0], Precision::Double))
         );
-        let identity: Vec<&str> = (0..9).map(|i| if i % 4 == 0 { "1.0" } else { "0.0" }).collect();
+        let identity: Vec<&str> = (0..9)
+            .map(|i| if i % 4 == 0 { "1.0" } else { "0.0" })
+            .collect();
         assert_eq!(
             decode("matrix3d", &json!(identity)),
-            Ok(Value::Matrix(vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]))
+            Ok(Value::Matrix(vec![
+                1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+            ]))
         );
         assert_eq!(
             decode("token[]", &json!(["default", "render"])),

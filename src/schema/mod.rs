@@ -282,8 +282,7 @@ impl SchemaRegistry {
 
     /// Parses registry data in the layout `tools/extract_schema.py` writes.
     pub fn from_json(text: &str) -> Result<SchemaRegistry, LoadError> {
-        let raw: RawRegistry =
-            serde_json::from_str(text).map_err(|e| LoadError(e.to_string()))?;
+        let raw: RawRegistry = serde_json::from_str(text).map_err(|e| LoadError(e.to_string()))?;
         if raw.format != FORMAT_VERSION {
             return Err(LoadError(format!(
                 "format {} but this build reads format {FORMAT_VERSION}",
@@ -305,10 +304,15 @@ impl SchemaRegistry {
                         .into_iter()
                         .map(|(prop, key)| match spec_index.get(&key) {
                             Some(&index) => Ok((prop, index)),
-                            None => Err(LoadError(format!("'{name}.{prop}' maps to missing spec '{key}'"))),
+                            None => Err(LoadError(format!(
+                                "'{name}.{prop}' maps to missing spec '{key}'"
+                            ))),
                         })
                         .collect::<Result<Vec<_>, _>>()?;
-                    Some(SchemaDefinition { api_schemas, properties })
+                    Some(SchemaDefinition {
+                        api_schemas,
+                        properties,
+                    })
                 }
                 (None, None) => None,
                 _ => {
@@ -390,7 +394,9 @@ impl SchemaRegistry {
     /// are not bases: `RectLight` is not a `LightAPI`.
     pub fn is_a(&self, type_name: &str, base: &str) -> bool {
         self.schemas.contains_key(base)
-            && self.schema(type_name).is_some_and(|info| info.inherits(base))
+            && self
+                .schema(type_name)
+                .is_some_and(|info| info.inherits(base))
     }
 
     /// `UsdPrim::IsA` for a prim whose type name is `prim_type_name`: only a
@@ -530,17 +536,29 @@ mod tests {
             make_instance_name("a:__INSTANCE_NAME__:b:__INSTANCE_NAME__", "x"),
             "a:x:b:__INSTANCE_NAME__"
         );
-        assert_eq!(make_instance_name("CollectionAPI:__INSTANCE_NAME__", "a:b"), "CollectionAPI:a:b");
-        assert_eq!(make_instance_name("x__INSTANCE_NAME__y", "x"), "x__INSTANCE_NAME__y");
+        assert_eq!(
+            make_instance_name("CollectionAPI:__INSTANCE_NAME__", "a:b"),
+            "CollectionAPI:a:b"
+        );
+        assert_eq!(
+            make_instance_name("x__INSTANCE_NAME__y", "x"),
+            "x__INSTANCE_NAME__y"
+        );
         assert_eq!(make_instance_name("ShadowAPI", "x"), "ShadowAPI");
         assert_eq!(make_instance_name("", "x"), "");
     }
 
     #[test]
     fn schema_and_instance_split_at_the_first_colon() {
-        assert_eq!(split_schema_instance("CollectionAPI:a:b"), ("CollectionAPI", "a:b"));
+        assert_eq!(
+            split_schema_instance("CollectionAPI:a:b"),
+            ("CollectionAPI", "a:b")
+        );
         assert_eq!(split_schema_instance("ShadowAPI"), ("ShadowAPI", ""));
-        assert_eq!(split_schema_instance("CollectionAPI:"), ("CollectionAPI", ""));
+        assert_eq!(
+            split_schema_instance("CollectionAPI:"),
+            ("CollectionAPI", "")
+        );
         assert_eq!(split_schema_instance(":x"), ("", "x"));
     }
 
