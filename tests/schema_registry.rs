@@ -103,6 +103,35 @@ fn strings(json: &Json) -> Vec<String> {
         .unwrap_or_default()
 }
 
+/// The entries tools/schema_crosscheck.py asks `UsdPrim.CanApplyAPI` about.
+const CAN_APPLY: [&str; 25] = [
+    "ShadowAPI",
+    "VisibilityAPI",
+    "ParticleFieldKernelGaussianSurfletAPI",
+    "HydraGenerativeProceduralAPI",
+    "HydraRenderPassAPI",
+    "CollectionAPI:x",
+    "CollectionAPI:includes",
+    "CollectionAPI:a:includes",
+    "CollectionAPI:includes:a",
+    "CollectionAPI:expansionRule",
+    "CollectionAPI:collection",
+    "CollectionAPI:__INSTANCE_NAME__",
+    "CollectionAPI:a::b",
+    "CollectionAPI:1a",
+    "CollectionAPI:a-b",
+    "CollectionAPI:lumière",
+    "CollectionAPI:",
+    "CollectionAPI",
+    "ShadowAPI:foo",
+    "BackPlateAPI:plate",
+    "CoordSysAPI:binding",
+    "SemanticsLabelsAPI:labels",
+    "Bogus",
+    "ClipsAPI",
+    "Xform",
+];
+
 fn compare_case(
     registry: &SchemaRegistry,
     case: &Json,
@@ -149,6 +178,16 @@ fn compare_case(
         }
     }
 
+    let expected_can_apply = strings(&case["can_apply"]);
+    for entry in CAN_APPLY {
+        let ours = registry.can_apply(type_name, &authored, entry);
+        if ours.is_ok() != expected_can_apply.iter().any(|e| e == entry) {
+            problems.push(format!(
+                "{label}: can_apply({entry}) = {ours:?}, usd-core disagrees"
+            ));
+        }
+    }
+
     let Some(expected_properties) = case["properties"].as_object() else {
         problems.push(format!("{label}: no properties object"));
         return;
@@ -185,12 +224,23 @@ fn compare_case(
                 Some(variability),
                 fact["variability"].as_str(),
             ),
-            ("schema", Some(def.schema()), fact["schema"].as_str()),
         ];
         for (field, ours, theirs) in checks {
             if ours != theirs {
                 problems.push(format!("{where_}: {field} {ours:?}, usd-core {theirs:?}"));
             }
+        }
+        // usd-core answers a composed property from /ComposedProperties.
+        let theirs_composed = fact["schema"].as_str() == Some("ComposedProperties");
+        if def.is_composed() != theirs_composed
+            || (!theirs_composed && Some(def.schema()) != fact["schema"].as_str())
+        {
+            problems.push(format!(
+                "{where_}: schema {:?} (composed: {}), usd-core {:?}",
+                def.schema(),
+                def.is_composed(),
+                fact["schema"]
+            ));
         }
         if def.allowed_tokens() != strings(&fact["allowed_tokens"]).as_slice() {
             problems.push(format!(
@@ -475,4 +525,97 @@ fn authored_api_schemas_compose_weaker_than_the_type() {
     );
     let empty = registry.prim_definition("Bogus", &["Bogus"]);
     assert!(empty.is_empty() && empty.applied_schemas().is_empty());
+}
+
+#[test]
+fn a_weaker_api_schema_fills_in_a_missing_fallback() {
+    let registry = SchemaRegistry::get();
+    // GenerativeProcedural declares proceduralSystem without a fallback;
+    // HydraGenerativeProceduralAPI gives it one.
+    let plain = registry.prim_definition::<&str>("GenerativeProcedural", &[]);
+    assert_eq!(
+        plain
+            .property("proceduralSystem")
+            .and_then(|p| p.fallback()),
+        None
+    );
+    let definition =
+        registry.prim_definition("GenerativeProcedural", &["HydraGenerativeProceduralAPI"]);
+    let system = definition
+        .property("proceduralSystem")
+        .expect("declared by the type");
+    assert!(system.is_composed());
+    assert_eq!(system.schema(), "GenerativeProcedural");
+    assert_eq!(system.fallback_schema(), "HydraGenerativeProceduralAPI");
+    assert_eq!(
+        system.fallback(),
+        Some(&Value::Token("hydraGenerativeProcedural".into()))
+    );
+    // A stronger fallback is never replaced.
+    let rect = registry.prim_definition("RectLight", &["MeshLightAPI"]);
+    let sync = rect
+        .property("light:materialSyncMode")
+        .expect("from LightAPI");
+    assert!(!sync.is_composed());
+    assert_eq!(
+        sync.fallback(),
+        Some(&Value::Token("noMaterialResponse".into()))
+    );
+}
+
+#[test]
+fn can_apply_follows_can_only_apply_to_and_instance_name_rules() {
+    use luxlint::schema::CannotApply;
+    let registry = SchemaRegistry::get();
+    let none: [&str; 0] = [];
+    assert_eq!(
+        registry.can_apply("SphereLight", &none, "ShadowAPI"),
+        Ok(())
+    );
+    assert_eq!(
+        registry.can_apply("SphereLight", &none, "VisibilityAPI"),
+        Ok(())
+    );
+    assert_eq!(
+        registry.can_apply("Material", &none, "VisibilityAPI"),
+        Err(CannotApply::WrongPrimType {
+            allowed: vec!["Imageable".into()]
+        })
+    );
+    // An abstract type name gives the prim no type, so nothing derives.
+    assert!(
+        registry
+            .can_apply("Boundable", &none, "VisibilityAPI")
+            .is_err()
+    );
+    assert_eq!(
+        registry.can_apply("Xform", &none, "CollectionAPI:lightLink"),
+        Ok(())
+    );
+    assert_eq!(
+        registry.can_apply("Xform", &none, "CollectionAPI:includes"),
+        Err(CannotApply::DisallowedInstanceName)
+    );
+    assert_eq!(
+        registry.can_apply("Xform", &none, "CollectionAPI:a::b"),
+        Err(CannotApply::DisallowedInstanceName)
+    );
+    assert_eq!(
+        registry.can_apply("Xform", &none, "CollectionAPI"),
+        Err(CannotApply::MissingInstanceName)
+    );
+    assert_eq!(
+        registry.can_apply("Xform", &none, "ShadowAPI:x"),
+        Err(CannotApply::UnexpectedInstanceName)
+    );
+    assert_eq!(
+        registry.can_apply("Xform", &none, "shadowAPI"),
+        Err(CannotApply::UnknownSchema)
+    );
+    assert_eq!(
+        registry.can_apply("Xform", &none, "ClipsAPI"),
+        Err(CannotApply::NotAnAppliedApiSchema(
+            SchemaKind::NonAppliedApi
+        ))
+    );
 }

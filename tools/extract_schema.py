@@ -101,6 +101,10 @@ def variability_name(variability):
 
 def spec_record(prim_def, name):
     """The facts of one property as the prim definition answers them."""
+    if "hidden" in prim_def.ListPropertyMetadataFields(name):
+        # Composition fills `hidden` in from weaker schemas; the Rust side
+        # does not model it because no schema used it when this was written.
+        raise ValueError(f"property '{name}' sets 'hidden': teach the registry about it")
     spec_type = prim_def.GetSpecType(name)
     variability = variability_name(prim_def.GetPropertyMetadata(name, "variability"))
     if spec_type == Sdf.SpecTypeRelationship:

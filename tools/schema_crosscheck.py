@@ -8,6 +8,7 @@ calls tools/extract_schema.py uses.
 
 Output JSON:
   cases       [{"type", "api_schemas", "applied", "is_a": [bases],
+                "can_apply": [entries of CAN_APPLY UsdPrim.CanApplyAPI accepts],
                 "properties": {name: index into facts}}]
   facts       [property facts, same encoding as registry.json specs plus
                "schema"]
@@ -40,6 +41,8 @@ EDGE_TYPES = [
     "CollectionAPI",
     "Scope",
     "RenderSettings",
+    "RenderPass",
+    "GenerativeProcedural",
     "SkelRoot",
 ]
 
@@ -72,6 +75,35 @@ API_LISTS = [
     ["BackPlateAPI:plate", "AccessibilityAPI:default", "SemanticsLabelsAPI:tags"],
     ["PhysicsRigidBodyAPI", "PhysicsDriveAPI:angular", "PhysicsLimitAPI:rotX"],
     ["SkelBindingAPI", "RiMaterialAPI", "StatementsAPI"],
+]
+
+# Entries UsdPrim.CanApplyAPI is asked about for every case.
+CAN_APPLY = [
+    "ShadowAPI",
+    "VisibilityAPI",
+    "ParticleFieldKernelGaussianSurfletAPI",
+    "HydraGenerativeProceduralAPI",
+    "HydraRenderPassAPI",
+    "CollectionAPI:x",
+    "CollectionAPI:includes",
+    "CollectionAPI:a:includes",
+    "CollectionAPI:includes:a",
+    "CollectionAPI:expansionRule",
+    "CollectionAPI:collection",
+    "CollectionAPI:__INSTANCE_NAME__",
+    "CollectionAPI:a::b",
+    "CollectionAPI:1a",
+    "CollectionAPI:a-b",
+    "CollectionAPI:lumière",
+    "CollectionAPI:",
+    "CollectionAPI",
+    "ShadowAPI:foo",
+    "BackPlateAPI:plate",
+    "CoordSysAPI:binding",
+    "SemanticsLabelsAPI:labels",
+    "Bogus",
+    "ClipsAPI",
+    "Xform",
 ]
 
 # Bases UsdPrim.IsA is asked about for every case.
@@ -110,6 +142,19 @@ def light_family_concrete_types(registry):
     return sorted(names)
 
 
+def can_apply(prim, entry):
+    """UsdPrim.CanApplyAPI for an apiSchemas entry; coding errors count as no."""
+    schema, _, instance = entry.partition(":")
+    try:
+        if instance:
+            result = prim.CanApplyAPI(schema, instance)
+        else:
+            result = prim.CanApplyAPI(schema)
+    except Tf.ErrorException:
+        return False
+    return bool(result[0] if isinstance(result, tuple) else result)
+
+
 def attribute_facts(prim, prim_def, name):
     """Facts of one property, read through the stage's UsdAttribute."""
     spec_path = prim_def.GetSchemaPropertySpec(name).path
@@ -141,37 +186,57 @@ def attribute_facts(prim, prim_def, name):
     }
 
 
+def all_pairs(registry):
+    """Every concrete type (all plugins) with every applied API schema alone
+    (multiple-apply ones as instance `x`): where same-named properties of a
+    type and an API schema compose."""
+    concrete = []
+    applied = []
+    for tf_type in schema_types():
+        info = registry.FindSchemaInfo(tf_type)
+        if info is None:
+            continue
+        if info.kind == Usd.SchemaKind.ConcreteTyped:
+            concrete.append(str(info.identifier))
+        elif info.kind == Usd.SchemaKind.SingleApplyAPI:
+            applied.append(str(info.identifier))
+        elif info.kind == Usd.SchemaKind.MultipleApplyAPI:
+            applied.append(f"{info.identifier}:x")
+    return [(t, [a]) for t in sorted(concrete) for a in sorted(applied)]
+
+
 def main():
     registry = Usd.SchemaRegistry()
     types = light_family_concrete_types(registry) + EDGE_TYPES
+    combinations = [(t, apis) for t in types for apis in API_LISTS] + all_pairs(registry)
     stage = Usd.Stage.CreateInMemory()
     facts = []
     fact_index = {}
     cases = []
     base_types = {name: registry.GetTypeFromSchemaTypeName(name) for name in IS_A_BASES}
-    for type_index, type_name in enumerate(types):
-        for list_index, api_schemas in enumerate(API_LISTS):
-            prim = stage.DefinePrim(f"/T{type_index}_A{list_index}", type_name)
-            if api_schemas:
-                prim.SetMetadata("apiSchemas", Sdf.TokenListOp.CreateExplicit(api_schemas))
-            prim_def = prim.GetPrimDefinition()
-            properties = {}
-            for name in prim.GetPropertyNames():
-                record = attribute_facts(prim, prim_def, name)
-                key = json.dumps(record, sort_keys=True)
-                if key not in fact_index:
-                    fact_index[key] = len(facts)
-                    facts.append(record)
-                properties[str(name)] = fact_index[key]
-            cases.append(
-                {
-                    "type": type_name,
-                    "api_schemas": api_schemas,
-                    "applied": [str(s) for s in prim.GetAppliedSchemas()],
-                    "is_a": [b for b, t in base_types.items() if prim.IsA(t)],
-                    "properties": properties,
-                }
-            )
+    for case_index, (type_name, api_schemas) in enumerate(combinations):
+        prim = stage.DefinePrim(f"/C{case_index}", type_name)
+        if api_schemas:
+            prim.SetMetadata("apiSchemas", Sdf.TokenListOp.CreateExplicit(api_schemas))
+        prim_def = prim.GetPrimDefinition()
+        properties = {}
+        for name in prim.GetPropertyNames():
+            record = attribute_facts(prim, prim_def, name)
+            key = json.dumps(record, sort_keys=True)
+            if key not in fact_index:
+                fact_index[key] = len(facts)
+                facts.append(record)
+            properties[str(name)] = fact_index[key]
+        cases.append(
+            {
+                "type": type_name,
+                "api_schemas": api_schemas,
+                "applied": [str(s) for s in prim.GetAppliedSchemas()],
+                "is_a": [b for b, t in base_types.items() if prim.IsA(t)],
+                "can_apply": [e for e in CAN_APPLY if can_apply(prim, e)],
+                "properties": properties,
+            }
+        )
     tf_is_a = []
     all_types = schema_types()
     for tf_type in all_types:

@@ -6,13 +6,20 @@ use super::{
 };
 use crate::value::Value;
 use std::borrow::Cow;
+use std::collections::btree_map::Entry;
 use std::collections::{BTreeMap, HashMap};
 
 /// One property of a prim definition: its name there and its spec.
+///
+/// When a weaker schema defines a property the definition already has, with
+/// the same kind and type, usd-core composes the two: the weaker spec fills
+/// in a missing fallback (`default`; `hidden` too, which no schema uses).
+/// Such a property keeps the stronger spec and records the weaker one here.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PropertyDef<'r> {
     name: Cow<'r, str>,
     spec: &'r PropertySpec,
+    fallback_from: Option<&'r PropertySpec>,
 }
 
 impl<'r> PropertyDef<'r> {
@@ -39,9 +46,22 @@ impl<'r> PropertyDef<'r> {
         self.spec.variability
     }
 
-    /// The schema fallback, if the schema gives one.
+    /// The fallback value, if the defining schema, or a weaker one composed
+    /// in, gives one.
     pub fn fallback(&self) -> Option<&'r Value> {
-        self.spec.fallback.as_ref()
+        self.fallback_from.unwrap_or(self.spec).fallback.as_ref()
+    }
+
+    /// The schema the fallback comes from: [`PropertyDef::schema`] unless a
+    /// weaker schema filled it in.
+    pub fn fallback_schema(&self) -> &'r str {
+        &self.fallback_from.unwrap_or(self.spec).schema
+    }
+
+    /// Whether a weaker schema's spec was composed into this property
+    /// (usd-core then answers from a spec under `/ComposedProperties`).
+    pub fn is_composed(&self) -> bool {
+        self.fallback_from.is_some()
     }
 
     /// `allowedTokens`; empty when the schema does not restrict the value.
@@ -115,6 +135,7 @@ impl<'r> PrimDefinition<'r> {
                 .map(|(name, index)| PropertyDef {
                     name: Cow::Borrowed(name),
                     spec: registry.spec(*index),
+                    fallback_from: None,
                 })
                 .collect(),
         }
@@ -155,9 +176,10 @@ impl<'r> PrimDefinition<'r> {
             properties: composer
                 .properties
                 .into_iter()
-                .map(|(name, index)| PropertyDef {
+                .map(|(name, (index, fallback_from))| PropertyDef {
                     name,
                     spec: registry.spec(index),
+                    fallback_from: fallback_from.map(|weaker| registry.spec(weaker)),
                 })
                 .collect(),
         }
@@ -165,17 +187,37 @@ impl<'r> PrimDefinition<'r> {
 }
 
 /// The state of one composition: applied list, (family, instance) -> version
-/// of what is applied, and property name -> spec index (first one wins).
+/// of what is applied, and property name -> (spec index of the strongest
+/// definition, spec index of a weaker one that supplies the fallback).
 struct Composer<'r> {
     registry: &'r SchemaRegistry,
     applied: Vec<String>,
     seen_families: HashMap<(&'r str, String), u32>,
-    properties: BTreeMap<Cow<'r, str>, usize>,
+    properties: BTreeMap<Cow<'r, str>, (usize, Option<usize>)>,
 }
 
 impl<'r> Composer<'r> {
+    /// Adds a weaker schema's property: new names are added; for existing
+    /// ones of the same kind and type, a missing fallback is filled in
+    /// (`UsdPrimDefinition::_AddOrComposeProperty`).
     fn add_property(&mut self, name: Cow<'r, str>, index: usize) {
-        self.properties.entry(name).or_insert(index);
+        let (stronger, fallback_from) = match self.properties.entry(name) {
+            Entry::Vacant(vacant) => {
+                vacant.insert((index, None));
+                return;
+            }
+            Entry::Occupied(occupied) => occupied.into_mut(),
+        };
+        let strong = self.registry.spec(*stronger);
+        let weak = self.registry.spec(index);
+        let types_match = strong.kind == weak.kind && strong.type_name == weak.type_name;
+        if types_match
+            && fallback_from.is_none()
+            && strong.fallback.is_none()
+            && weak.fallback.is_some()
+        {
+            *fallback_from = Some(index);
+        }
     }
 
     fn seed_family(&mut self, name: &str) {

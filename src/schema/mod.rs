@@ -14,9 +14,11 @@
 //! `UsdSchemaRegistry::BuildComposedPrimDefinition` does; see
 //! [`SchemaRegistry::applied_schemas`] for the rules it follows.
 
+mod apply;
 mod definition;
 mod fallback;
 
+pub use apply::CannotApply;
 pub use definition::{PrimDefinition, PropertyDef};
 
 use crate::value::Value;
