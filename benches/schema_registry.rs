@@ -20,7 +20,7 @@ fn measure(label: &str, budget: Duration, mut work: impl FnMut()) {
     }
     let per_call = start.elapsed().as_secs_f64() / calls as f64;
     println!(
-        "{label:<58} {:>10.2} us/call ({calls} calls)",
+        "{label:<64} {:>10.2} us/call ({calls} calls)",
         per_call * 1e6
     );
 }

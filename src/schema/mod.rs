@@ -470,7 +470,9 @@ impl SchemaRegistry {
     /// with its definition. When several schemas define the same property the
     /// strongest wins: the type (with its built-ins, overrides included) over
     /// authored API schemas, and an earlier authored entry (with its
-    /// built-ins) over a later one.
+    /// built-ins) over a later one. A weaker definition of the same kind and
+    /// type still fills in a fallback the stronger one lacks
+    /// ([`PropertyDef::is_composed`]).
     pub fn prim_definition<S: AsRef<str>>(
         &self,
         type_name: &str,
