@@ -1,0 +1,389 @@
+//! Composed prim definitions: a prim type plus applied API schemas.
+
+use super::{
+    PropertyKind, PropertySpec, SchemaDefinition, SchemaKind, SchemaRegistry, Variability,
+    make_instance_name, split_schema_instance,
+};
+use crate::value::Value;
+use std::borrow::Cow;
+use std::collections::btree_map::Entry;
+use std::collections::{BTreeMap, HashMap};
+
+/// One property of a prim definition: its name there and its spec.
+///
+/// When a weaker schema defines a property the definition already has, with
+/// the same kind and type, usd-core composes the two: the weaker spec fills
+/// in a missing fallback (`default`; `hidden` too, which no schema uses).
+/// Such a property keeps the stronger spec and records the weaker one here.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PropertyDef<'r> {
+    name: Cow<'r, str>,
+    spec: &'r PropertySpec,
+    fallback_from: Option<&'r PropertySpec>,
+}
+
+impl<'r> PropertyDef<'r> {
+    /// The property's name in this definition (instance names filled in).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The shared spec facts behind this property.
+    pub fn spec(&self) -> &'r PropertySpec {
+        self.spec
+    }
+
+    pub fn kind(&self) -> PropertyKind {
+        self.spec.kind
+    }
+
+    /// The Sdf type name; `None` for relationships.
+    pub fn type_name(&self) -> Option<&'r str> {
+        self.spec.type_name.as_deref()
+    }
+
+    pub fn variability(&self) -> Variability {
+        self.spec.variability
+    }
+
+    /// The fallback value, if the defining schema, or a weaker one composed
+    /// in, gives one.
+    pub fn fallback(&self) -> Option<&'r Value> {
+        self.fallback_from.unwrap_or(self.spec).fallback.as_ref()
+    }
+
+    /// The schema the fallback comes from: [`PropertyDef::schema`] unless a
+    /// weaker schema filled it in.
+    pub fn fallback_schema(&self) -> &'r str {
+        &self.fallback_from.unwrap_or(self.spec).schema
+    }
+
+    /// Whether a weaker schema's spec was composed into this property
+    /// (usd-core then answers from a spec under `/ComposedProperties`).
+    pub fn is_composed(&self) -> bool {
+        self.fallback_from.is_some()
+    }
+
+    /// `allowedTokens`; empty when the schema does not restrict the value.
+    pub fn allowed_tokens(&self) -> &'r [String] {
+        &self.spec.allowed_tokens
+    }
+
+    /// The schema whose spec supplies this property (see [`PropertySpec::schema`]).
+    pub fn schema(&self) -> &'r str {
+        &self.spec.schema
+    }
+}
+
+/// A prim definition: its applied API schemas and its properties, sorted by
+/// name (byte order, as usd-core lists them).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PrimDefinition<'r> {
+    applied: Vec<String>,
+    properties: Vec<PropertyDef<'r>>,
+}
+
+impl<'r> PrimDefinition<'r> {
+    /// `UsdPrim::GetAppliedSchemas()` for a prim with this definition.
+    pub fn applied_schemas(&self) -> &[String] {
+        &self.applied
+    }
+
+    /// Whether `name` (`ShadowAPI`, `CollectionAPI:lightLink`) is applied.
+    pub fn has_applied(&self, name: &str) -> bool {
+        self.applied.iter().any(|applied| applied == name)
+    }
+
+    /// The property named `name`, if the definition has it.
+    pub fn property(&self, name: &str) -> Option<&PropertyDef<'r>> {
+        self.properties
+            .binary_search_by(|def| def.name().cmp(name))
+            .ok()
+            .map(|index| &self.properties[index])
+    }
+
+    /// Every property, sorted by name.
+    pub fn properties(&self) -> &[PropertyDef<'r>] {
+        &self.properties
+    }
+
+    /// Every property name, sorted.
+    pub fn property_names(&self) -> impl Iterator<Item = &str> {
+        self.properties.iter().map(PropertyDef::name)
+    }
+
+    /// The number of properties.
+    pub fn len(&self) -> usize {
+        self.properties.len()
+    }
+
+    /// True when the definition has no properties.
+    pub fn is_empty(&self) -> bool {
+        self.properties.is_empty()
+    }
+
+    /// A schema's own definition, names as stored.
+    pub(super) fn from_schema(
+        registry: &'r SchemaRegistry,
+        definition: &'r SchemaDefinition,
+    ) -> Self {
+        PrimDefinition {
+            applied: definition.api_schemas.clone(),
+            properties: definition
+                .properties
+                .iter()
+                .map(|(name, index)| PropertyDef {
+                    name: Cow::Borrowed(name),
+                    spec: registry.spec(*index),
+                    fallback_from: None,
+                })
+                .collect(),
+        }
+    }
+
+    /// `UsdSchemaRegistry::BuildComposedPrimDefinition`; see
+    /// [`SchemaRegistry::applied_schemas`] for the rules.
+    pub(super) fn compose<S: AsRef<str>>(
+        registry: &'r SchemaRegistry,
+        type_name: &str,
+        authored: &[S],
+    ) -> Self {
+        let typed = registry
+            .concrete_type(type_name)
+            .and_then(|info| info.definition.as_ref());
+        let mut composer = Composer {
+            registry,
+            applied: Vec::new(),
+            seen_families: HashMap::new(),
+            properties: BTreeMap::new(),
+        };
+        if let Some(definition) = typed {
+            // The type's list is taken as is; it only seeds the families
+            // authored entries are checked against.
+            for name in &definition.api_schemas {
+                composer.seed_family(name);
+                composer.applied.push(name.clone());
+            }
+            for (name, index) in &definition.properties {
+                composer.add_property(Cow::Borrowed(name), *index);
+            }
+        }
+        for entry in authored {
+            composer.add_authored(entry.as_ref());
+        }
+        PrimDefinition {
+            applied: composer.applied,
+            properties: composer
+                .properties
+                .into_iter()
+                .map(|(name, (index, fallback_from))| PropertyDef {
+                    name,
+                    spec: registry.spec(index),
+                    fallback_from: fallback_from.map(|weaker| registry.spec(weaker)),
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The state of one composition: applied list, (family, instance) -> version
+/// of what is applied, and property name -> (spec index of the strongest
+/// definition, spec index of a weaker one that supplies the fallback).
+struct Composer<'r> {
+    registry: &'r SchemaRegistry,
+    applied: Vec<String>,
+    seen_families: HashMap<(&'r str, String), u32>,
+    properties: BTreeMap<Cow<'r, str>, (usize, Option<usize>)>,
+}
+
+impl<'r> Composer<'r> {
+    /// Adds a weaker schema's property: new names are added; for existing
+    /// ones of the same kind and type, a missing fallback is filled in
+    /// (`UsdPrimDefinition::_AddOrComposeProperty`).
+    fn add_property(&mut self, name: Cow<'r, str>, index: usize) {
+        let (stronger, fallback_from) = match self.properties.entry(name) {
+            Entry::Vacant(vacant) => {
+                vacant.insert((index, None));
+                return;
+            }
+            Entry::Occupied(occupied) => occupied.into_mut(),
+        };
+        let strong = self.registry.spec(*stronger);
+        let weak = self.registry.spec(index);
+        let types_match = strong.kind == weak.kind && strong.type_name == weak.type_name;
+        if types_match
+            && fallback_from.is_none()
+            && strong.fallback.is_none()
+            && weak.fallback.is_some()
+        {
+            *fallback_from = Some(index);
+        }
+    }
+
+    fn seed_family(&mut self, name: &str) {
+        let (schema_name, instance) = split_schema_instance(name);
+        if let Some(info) = self.registry.schema(schema_name) {
+            self.seen_families
+                .entry((info.family.as_str(), instance.to_owned()))
+                .or_insert(info.version);
+        }
+    }
+
+    /// Composes one authored `apiSchemas` entry in as a weaker schema.
+    fn add_authored(&mut self, entry: &str) {
+        let (schema_name, instance) = split_schema_instance(entry);
+        let Some(info) = self
+            .registry
+            .schema(schema_name)
+            .filter(|info| info.kind.is_applied_api())
+        else {
+            return;
+        };
+        let Some(definition) = info.definition.as_ref() else {
+            return;
+        };
+        let expects_instance = info.kind == SchemaKind::MultipleApplyApi;
+        if expects_instance == instance.is_empty() {
+            return;
+        }
+        let names: Vec<String> = if instance.is_empty() {
+            definition.api_schemas.clone()
+        } else {
+            definition
+                .api_schemas
+                .iter()
+                .map(|name| make_instance_name(name, instance))
+                .collect()
+        };
+        if !self.try_append(&names) {
+            return;
+        }
+        for (name, index) in &definition.properties {
+            let name = if instance.is_empty() {
+                Cow::Borrowed(name.as_str())
+            } else {
+                Cow::Owned(make_instance_name(name, instance))
+            };
+            self.add_property(name, *index);
+        }
+    }
+
+    /// Appends `names` to the applied list, skipping ones whose family and
+    /// instance are already applied at the same version. If any would apply a
+    /// second version of a family, appends none of them and returns false.
+    fn try_append(&mut self, names: &[String]) -> bool {
+        let applied_before = self.applied.len();
+        let mut added_keys = Vec::new();
+        for name in names {
+            let (schema_name, instance) = split_schema_instance(name);
+            // The loader checked that every applied name refers to a schema.
+            let Some(info) = self.registry.schema(schema_name) else {
+                continue;
+            };
+            let key = (info.family.as_str(), instance.to_owned());
+            match self.seen_families.get(&key) {
+                None => {
+                    self.seen_families.insert(key.clone(), info.version);
+                    self.applied.push(name.clone());
+                    added_keys.push(key);
+                }
+                Some(&version) if version == info.version => {}
+                Some(_) => {
+                    self.applied.truncate(applied_before);
+                    for key in added_keys {
+                        self.seen_families.remove(&key);
+                    }
+                    return false;
+                }
+            }
+        }
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A registry with two versions of one API family, built by hand: usd-core
+    /// 26.11 ships no versioned API schemas to check this against.
+    fn versioned_registry() -> SchemaRegistry {
+        let api =
+            |family: &str, version: u32, kind: &str, applied: &[&str], props: &[(&str, &str)]| {
+                serde_json::json!({
+                    "kind": kind, "family": family, "version": version, "tf_type": family,
+                    "bases": ["APISchemaBase", "SchemaBase"], "api_schemas": applied,
+                    "properties": props.iter().map(|(n, k)| (n.to_string(), serde_json::json!(k)))
+                        .collect::<serde_json::Map<_, _>>(),
+                })
+            };
+        let spec =
+            serde_json::json!({"kind": "attribute", "type": "int", "variability": "varying"});
+        let document = serde_json::json!({
+            "format": 1, "usd_version": "test",
+            "schemas": {
+                "SchemaBase": {"kind": "abstract_base", "family": "SchemaBase", "version": 0,
+                               "tf_type": "UsdSchemaBase", "bases": []},
+                "APISchemaBase": {"kind": "abstract_base", "family": "APISchemaBase", "version": 0,
+                                  "tf_type": "UsdAPISchemaBase", "bases": ["SchemaBase"]},
+                "T": {"kind": "concrete_typed", "family": "T", "version": 0, "tf_type": "T",
+                      "bases": ["SchemaBase"], "api_schemas": ["FooAPI"],
+                      "properties": {"foo": "FooAPI.foo"}},
+                "FooAPI": api("FooAPI", 0, "single_apply_api", &["FooAPI"], &[("foo", "FooAPI.foo")]),
+                "FooAPI_1": api("FooAPI", 1, "single_apply_api", &["FooAPI_1"], &[("foo1", "FooAPI_1.foo1")]),
+                "BarAPI": api("BarAPI", 0, "single_apply_api", &["BarAPI", "FooAPI_1"],
+                              &[("bar", "BarAPI.bar"), ("foo1", "FooAPI_1.foo1")]),
+                "BazAPI": api("BazAPI", 0, "single_apply_api", &["BazAPI"], &[]),
+                "MultiAPI": api("MultiAPI", 0, "multiple_apply_api", &["MultiAPI:__INSTANCE_NAME__"],
+                                &[("m:__INSTANCE_NAME__:x", "MultiAPI.m:__INSTANCE_NAME__:x")]),
+                "MultiAPI_1": api("MultiAPI", 1, "multiple_apply_api", &["MultiAPI_1:__INSTANCE_NAME__"], &[]),
+            },
+            "specs": {"FooAPI.foo": spec, "FooAPI_1.foo1": spec, "BarAPI.bar": spec,
+                      "MultiAPI.m:__INSTANCE_NAME__:x": spec},
+        });
+        match SchemaRegistry::from_json(&document.to_string()) {
+            Ok(registry) => registry,
+            Err(error) => panic!("test registry: {error}"),
+        }
+    }
+
+    fn names(definition: &PrimDefinition) -> Vec<String> {
+        definition.property_names().map(str::to_owned).collect()
+    }
+
+    #[test]
+    fn an_authored_second_version_of_a_built_in_family_is_dropped() {
+        let registry = versioned_registry();
+        let definition = registry.prim_definition("T", &["FooAPI_1"]);
+        assert_eq!(definition.applied_schemas(), ["FooAPI"]);
+        assert_eq!(names(&definition), ["foo"]);
+    }
+
+    #[test]
+    fn a_conflicting_built_in_drops_the_whole_entry() {
+        let registry = versioned_registry();
+        let definition = registry.prim_definition("T", &["BarAPI", "BazAPI"]);
+        assert_eq!(definition.applied_schemas(), ["FooAPI", "BazAPI"]);
+        assert_eq!(names(&definition), ["foo"]);
+        // BarAPI itself was appended before its built-in conflicted: rolled back.
+        let definition = registry.prim_definition("", &["FooAPI", "BarAPI", "BarAPI"]);
+        assert_eq!(definition.applied_schemas(), ["FooAPI"]);
+    }
+
+    #[test]
+    fn the_first_version_applied_wins() {
+        let registry = versioned_registry();
+        let definition = registry.prim_definition("", &["BarAPI", "FooAPI"]);
+        assert_eq!(definition.applied_schemas(), ["BarAPI", "FooAPI_1"]);
+        assert_eq!(names(&definition), ["bar", "foo1"]);
+    }
+
+    #[test]
+    fn versions_conflict_per_instance_name() {
+        let registry = versioned_registry();
+        let definition =
+            registry.prim_definition("", &["MultiAPI:a", "MultiAPI_1:b", "MultiAPI_1:a"]);
+        assert_eq!(definition.applied_schemas(), ["MultiAPI:a", "MultiAPI_1:b"]);
+        assert_eq!(names(&definition), ["m:a:x"]);
+    }
+}
