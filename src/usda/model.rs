@@ -501,7 +501,10 @@ mod tests {
             (ListOpKind::Append, &["a"]),
         ]);
         assert_eq!(edits.apply(&weaker), vec!["c", "x", "a"]);
-        let explicit = op(&[(ListOpKind::Prepend, &["z"]), (ListOpKind::Explicit, &["q", "q"])]);
+        let explicit = op(&[
+            (ListOpKind::Prepend, &["z"]),
+            (ListOpKind::Explicit, &["q", "q"]),
+        ]);
         assert_eq!(explicit.apply(&weaker), vec!["q"]);
         let reorder = op(&[(ListOpKind::Reorder, &["c", "a"])]);
         assert_eq!(reorder.apply(&weaker), vec!["c", "a", "b"]);
