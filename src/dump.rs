@@ -6,8 +6,11 @@ use std::path::Path;
 
 use serde_json::{Map, Value as Json, json};
 
+use crate::compose::{LayerSet, Prim, Stage};
+use crate::schema::{PropertyKind as SchemaPropertyKind, SchemaRegistry};
 use crate::usda::model::{Fields, Layer, ListOp, ListOpKind, PrimSpec, PropertyKind, PropertySpec};
 use crate::usda::{HeaderMode, parse_layer};
+use crate::value::Value;
 
 /// How a layer file is read, from its extension: `.sdf` text is imported like
 /// `Sdf.Layer.ImportFromString` does, everything else opened like `FindOrOpen`.
@@ -36,6 +39,7 @@ pub fn layer_record(path: &Path) -> Json {
             record.insert("parses".into(), json!(true));
             record.insert("error".into(), Json::Null);
             add_layer_facts(&mut record, &layer);
+            record.insert("stage".into(), stage_record(path));
         }
         Err(message) => {
             record.insert("parses".into(), json!(false));
@@ -47,6 +51,7 @@ pub fn layer_record(path: &Path) -> Json {
                 "rootPrimNames",
                 "prims",
                 "properties",
+                "stage",
             ] {
                 record.insert(key.into(), Json::Null);
             }
@@ -195,5 +200,129 @@ fn property_record(property: &PropertySpec, prim_path: &str) -> Json {
         "connections": connections,
         "targets": targets,
         "metadata": metadata_keys(&property.fields),
+    })
+}
+
+/// The composed-stage record: `Usd.Stage.Open` on the layer, every payload loaded.
+pub fn stage_record(path: &Path) -> Json {
+    let mut layers = LayerSet::default();
+    let root = match layers.load_closure(path) {
+        Ok(root) => root,
+        Err(e) => {
+            return json!({"opens": false, "error": e.to_string(), "prims": null, "lights": null});
+        }
+    };
+    let stage = Stage::compose(&layers, root);
+    let registry = SchemaRegistry::get();
+    let mut prims = Vec::new();
+    let mut lights = Vec::new();
+    for prim in &stage.prims {
+        let applied = registry.applied_schemas(&prim.type_name, &prim.api_schemas);
+        if applied.iter().any(|s| s == "LightAPI") {
+            lights.push(light_record(&stage, prim));
+        }
+        prims.push(json!({
+            "path": prim.path,
+            "typeName": prim.type_name,
+            "appliedSchemas": applied,
+            "active": prim.active,
+            "defined": prim.defined,
+            "abstract": prim.is_abstract,
+            "instanceProxy": prim.instance_proxy,
+        }));
+    }
+    json!({"opens": true, "error": null, "prims": prims, "lights": lights})
+}
+
+/// A number as the conformance records write it: non-finite values as strings.
+pub fn number(v: f64) -> Json {
+    if v.is_nan() {
+        json!("nan")
+    } else if v.is_infinite() {
+        json!(if v > 0.0 { "inf" } else { "-inf" })
+    } else {
+        json!(v)
+    }
+}
+
+fn value_json(stage: &Stage, layer: Option<crate::compose::LayerId>, value: &Value) -> Json {
+    match value {
+        Value::Blocked | Value::Opaque => Json::Null,
+        Value::Bool(b) => json!(b),
+        Value::Int(i) => json!(i),
+        Value::UInt(u) => json!(u),
+        Value::Real(v, _) | Value::TimeCode(v) => number(*v),
+        Value::Vector(items, _) | Value::Matrix(items) => {
+            Json::Array(items.iter().copied().map(number).collect())
+        }
+        Value::String(s) | Value::Token(s) | Value::Path(s) | Value::PathExpression(s) => json!(s),
+        Value::Asset(a) => {
+            let resolved = stage
+                .layers
+                .resolve(a, layer)
+                .map(|p| std::fs::canonicalize(&p).unwrap_or(p).display().to_string());
+            json!({"assetPath": a, "resolved": resolved})
+        }
+        Value::Array(items) => {
+            Json::Array(items.iter().map(|v| value_json(stage, layer, v)).collect())
+        }
+        Value::Dictionary(entries) => Json::Object(
+            entries
+                .iter()
+                .map(|(k, v)| (k.clone(), value_json(stage, layer, v)))
+                .collect(),
+        ),
+    }
+}
+
+/// The light API schemas' attributes valid on the prim, with `Get(Default)` values.
+fn light_record(stage: &Stage, prim: &Prim) -> Json {
+    let registry = SchemaRegistry::get();
+    let definition = registry.prim_definition(&prim.type_name, &prim.api_schemas);
+    let mut attributes = Map::new();
+    for api in ["LightAPI", "ShapingAPI", "ShadowAPI"] {
+        let Some(api_definition) = registry.schema_definition(api) else {
+            continue;
+        };
+        // GetSchemaAttributeNames: the API's own attributes, not its built-ins' (nor its
+        // overrides of theirs, such as LightAPI's collection:lightLink:includeRoot).
+        let builtins = registry
+            .schema(api)
+            .map(|info| info.builtin_api_schemas().to_vec())
+            .unwrap_or_default();
+        let builtin_definition = registry.prim_definition("", &builtins);
+        for def in api_definition.properties() {
+            if def.kind() != SchemaPropertyKind::Attribute
+                || def.schema() != api
+                || builtin_definition.property(def.name()).is_some()
+            {
+                continue;
+            }
+            let name = def.name();
+            let authored = stage.property(prim, name);
+            let defined = definition.property(name);
+            if authored.is_none() && defined.is_none() {
+                continue;
+            }
+            let value = match authored.as_ref().and_then(|p| stage.default_value(prim, p)) {
+                Some(resolved) => {
+                    let layer = prim.opinions[resolved.opinion].layer;
+                    resolved
+                        .value
+                        .as_ref()
+                        .map_or(Json::Null, |v| value_json(stage, Some(layer), v))
+                }
+                None => defined
+                    .and_then(|d| d.fallback())
+                    .map_or(Json::Null, |v| value_json(stage, None, v)),
+            };
+            attributes.insert(name.to_string(), value);
+        }
+    }
+    json!({
+        "path": prim.path,
+        "typeName": prim.type_name,
+        "attributes": attributes,
+        "worldTransform": Json::Null,
     })
 }

@@ -4,6 +4,7 @@
 //! reader (`usda`) -> layer graph -> composed stage (`compose`) -> facts
 //! (schema registry, world transforms, collection membership, emission).
 
+pub mod compose;
 pub mod dump;
 pub mod facts;
 pub mod ies;

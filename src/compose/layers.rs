@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use crate::source::{LineIndex, Span};
-use crate::usda::model::{Layer, LayerOffset};
+use crate::usda::model::{FieldValue, Layer, LayerOffset, PrimSpec};
 use crate::usda::{HeaderMode, parse_layer};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -135,29 +135,69 @@ impl LayerSet {
 
     /// Loads (once) the layer at a resolved path.
     pub fn load(&mut self, path: &Path) -> Result<LayerId, LoadError> {
-        let canonical = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+        let canonical = canonical(path);
         if let Some(known) = self.by_path.get(&canonical) {
             return known.clone();
         }
         let result = read_layer_file(&canonical).map(|(text, layer)| {
             let id = LayerId(self.layers.len() as u32);
-            self.layers.push(LoadedLayer::new(canonical.clone(), text, layer));
+            self.layers
+                .push(LoadedLayer::new(canonical.clone(), text, layer));
             id
         });
         self.by_path.insert(canonical, result.clone());
         result
     }
 
-    /// Builds the layer stack rooted at `root`; sublayers that fail are reported and left out.
-    pub fn layer_stack(&mut self, root: LayerId, errors: &mut Vec<SublayerError>) -> LayerStack {
+    /// The layer already loaded from a resolved path.
+    pub fn loaded(&self, path: &Path) -> Result<LayerId, LoadError> {
+        self.by_path
+            .get(&canonical(path))
+            .cloned()
+            .unwrap_or(Err(LoadError::NotFound))
+    }
+
+    /// Loads a layer and everything it can reach through sublayers, references and
+    /// payloads (in any variant), so composition can then borrow the set immutably.
+    pub fn load_closure(&mut self, root: &Path) -> Result<LayerId, LoadError> {
+        let root_id = self.load(root)?;
+        let mut next = self.layers.len() - 1;
+        while next < self.layers.len() {
+            let id = LayerId(next as u32);
+            let mut assets = Vec::new();
+            let layer = &self.get(id).layer;
+            assets.extend(layer.sublayers.iter().map(|s| s.asset_path.value.clone()));
+            for prim in &layer.root_prims {
+                collect_arc_assets(prim, &mut assets);
+            }
+            for asset in assets {
+                if let Some(path) = self.resolve(&asset, Some(id)) {
+                    let _ = self.load(&path);
+                }
+            }
+            next += 1;
+        }
+        Ok(root_id)
+    }
+
+    /// The layer stack rooted at `root`, over loaded layers; sublayers that fail are
+    /// reported and left out.
+    pub fn layer_stack(&self, root: LayerId) -> (LayerStack, Vec<SublayerError>) {
         let mut layers = Vec::new();
+        let mut errors = Vec::new();
         let mut chain = vec![root];
-        self.add_to_stack(root, LayerOffset::default(), &mut chain, &mut layers, errors);
-        LayerStack { root, layers }
+        self.add_to_stack(
+            root,
+            LayerOffset::default(),
+            &mut chain,
+            &mut layers,
+            &mut errors,
+        );
+        (LayerStack { root, layers }, errors)
     }
 
     fn add_to_stack(
-        &mut self,
+        &self,
         id: LayerId,
         offset: LayerOffset,
         chain: &mut Vec<LayerId>,
@@ -165,8 +205,7 @@ impl LayerSet {
         errors: &mut Vec<SublayerError>,
     ) {
         out.push(StackLayer { layer: id, offset });
-        let sublayers = self.get(id).layer.sublayers.clone();
-        for sub in sublayers {
+        for sub in &self.get(id).layer.sublayers {
             let asset = &sub.asset_path.value;
             let error = |problem| SublayerError {
                 layer: id,
@@ -178,7 +217,7 @@ impl LayerSet {
                 errors.push(error(SublayerProblem::Unresolved));
                 continue;
             };
-            match self.load(&resolved) {
+            match self.loaded(&resolved) {
                 Ok(sub_id) if chain.contains(&sub_id) => errors.push(error(SublayerProblem::Cycle)),
                 Ok(sub_id) => {
                     chain.push(sub_id);
@@ -188,6 +227,33 @@ impl LayerSet {
                 }
                 Err(e) => errors.push(error(SublayerProblem::Unreadable(e))),
             }
+        }
+    }
+}
+
+fn canonical(path: &Path) -> PathBuf {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+fn collect_arc_assets(prim: &PrimSpec, out: &mut Vec<String>) {
+    for name in ["references", "payload"] {
+        if let Some(FieldValue::References(op)) = prim.fields.get(name).map(|f| &f.value) {
+            for edit in &op.edits {
+                out.extend(
+                    edit.items
+                        .iter()
+                        .map(|i| i.value.asset_path.clone())
+                        .filter(|a| !a.is_empty()),
+                );
+            }
+        }
+    }
+    for child in &prim.children {
+        collect_arc_assets(child, out);
+    }
+    for set in &prim.variant_sets {
+        for variant in &set.variants {
+            collect_arc_assets(&variant.prim, out);
         }
     }
 }

@@ -18,20 +18,25 @@ pub fn has_prefix(path: &str, prefix: &str) -> bool {
 }
 
 fn replace_prefix(path: &str, from: &str, to: &str) -> String {
-    if from == "/" {
-        if to == "/" {
-            return path.to_string();
-        }
-        return format!("{to}{path}");
+    let rest = if from == "/" {
+        &path[1..]
+    } else {
+        &path[from.len()..]
+    };
+    // What follows the prefix: a child needs '/' unless the prefix ends in a variant
+    // selection (`/A{v=x}Child`); properties and selections attach directly.
+    let rest = rest.strip_prefix('/').unwrap_or(rest);
+    if rest.is_empty() {
+        return to.to_string();
     }
-    let rest = &path[from.len()..];
+    if rest.starts_with(['.', '{', '[']) || to.ends_with('}') {
+        return format!("{}{rest}", if to == "/" { "" } else { to });
+    }
     if to == "/" {
-        if rest.is_empty() {
-            return "/".to_string();
-        }
-        return rest.strip_prefix('/').map_or_else(|| rest.to_string(), |r| format!("/{r}"));
+        format!("/{rest}")
+    } else {
+        format!("{to}/{rest}")
     }
-    format!("{to}{rest}")
 }
 
 impl PathMap {
@@ -70,7 +75,11 @@ impl PathMap {
     /// The inverse direction: target-namespace path back to the source namespace.
     pub fn map_inverse(&self, path: &str) -> Option<String> {
         let inverse = PathMap {
-            pairs: self.pairs.iter().map(|(a, b)| (b.clone(), a.clone())).collect(),
+            pairs: self
+                .pairs
+                .iter()
+                .map(|(a, b)| (b.clone(), a.clone()))
+                .collect(),
         };
         inverse.map(path)
     }
@@ -102,11 +111,17 @@ mod tests {
     #[test]
     fn reference_maps_its_source_and_global_paths() {
         let map = PathMap::arc("/Asset", "/World/Ref");
-        assert_eq!(map.map("/Asset/Geom.x").as_deref(), Some("/World/Ref/Geom.x"));
+        assert_eq!(
+            map.map("/Asset/Geom.x").as_deref(),
+            Some("/World/Ref/Geom.x")
+        );
         assert_eq!(map.map("/_class").as_deref(), Some("/_class"));
         // /World/Ref/X in the asset namespace would collide with the mapped target.
         assert_eq!(map.map("/World/Ref/X"), None);
-        assert_eq!(map.map_inverse("/World/Ref/Geom").as_deref(), Some("/Asset/Geom"));
+        assert_eq!(
+            map.map_inverse("/World/Ref/Geom").as_deref(),
+            Some("/Asset/Geom")
+        );
     }
 
     #[test]
@@ -114,8 +129,15 @@ mod tests {
         let inner = PathMap::arc("/Class", "/Asset");
         let outer = PathMap::arc("/Asset", "/World/Ref");
         let both = inner.then(&outer);
-        assert_eq!(both.map("/Class/Child").as_deref(), Some("/World/Ref/Child"));
+        assert_eq!(
+            both.map("/Class/Child").as_deref(),
+            Some("/World/Ref/Child")
+        );
         assert!(has_prefix("/A{v=x}B", "/A"));
+        let variant = PathMap::arc("/A{v=x}", "/A");
+        assert_eq!(variant.map("/A{v=x}B.c").as_deref(), Some("/A/B.c"));
+        assert_eq!(variant.map_inverse("/A/B").as_deref(), Some("/A{v=x}B"));
+        assert_eq!(PathMap::arc("/A", "/").map("/A/B").as_deref(), Some("/B"));
         assert!(!has_prefix("/AB", "/A"));
     }
 }

@@ -1,0 +1,421 @@
+//! Composition: the scene renderers see, as usd-core composes it (`Usd.Stage.Open` with
+//! every payload loaded). Rules judge this composed stage, never a single layer.
+//!
+//! Opening is two-phase: [`LayerSet::load_closure`] reads every layer the root can reach,
+//! then [`Stage::compose`] borrows that set and builds prim indexes top-down. Each
+//! composed prim keeps its opinions (the prim specs, strongest first, with the layer and
+//! time offset each came from), so a diagnostic can point at the exact authored line.
+//! Only prim structure is composed eagerly; attribute values are resolved when asked for.
+
+pub mod index;
+pub mod layers;
+pub mod map;
+
+use std::collections::HashMap;
+
+pub use index::{ArcKind, ArcOrigin, CompositionError, CompositionErrorKind};
+use index::{Indexer, PrimIndex};
+pub use layers::{LayerId, LayerSet, LoadError, LoadedLayer, StackLayer};
+use map::PathMap;
+
+use crate::usda::model::{
+    AuthoredValue, FieldValue, LayerOffset, ListOp, PrimSpec, PropertyKind, PropertySpec,
+    Specifier, ValueSlot,
+};
+use crate::value::Value;
+
+/// One prim spec that contributes to a composed prim.
+#[derive(Clone, Copy, Debug)]
+pub struct Opinion<'a> {
+    pub layer: LayerId,
+    pub spec: &'a PrimSpec,
+    /// Spec time -> stage time.
+    pub offset: LayerOffset,
+    /// Index into the prim's `maps` (the namespace mapping of the spec's node).
+    pub map: u16,
+}
+
+#[derive(Clone, Debug)]
+pub struct Prim<'a> {
+    pub path: String,
+    pub parent: Option<usize>,
+    pub children: Vec<usize>,
+    pub type_name: String,
+    pub specifier: Specifier,
+    pub active: bool,
+    pub defined: bool,
+    pub is_abstract: bool,
+    pub instance: bool,
+    pub instance_proxy: bool,
+    pub kind: Option<String>,
+    /// The composed `apiSchemas` list op, as authored (no built-ins).
+    pub api_schemas: Vec<String>,
+    /// Strongest first.
+    pub opinions: Vec<Opinion<'a>>,
+    /// Per contributing node: its namespace -> the stage namespace.
+    pub maps: Vec<PathMap>,
+}
+
+impl Prim<'_> {
+    pub fn name(&self) -> &str {
+        self.path.rsplit('/').next().unwrap_or("")
+    }
+}
+
+/// A composed stage over a loaded layer set.
+pub struct Stage<'a> {
+    pub layers: &'a LayerSet,
+    pub root_layer: LayerId,
+    /// In `Usd.PrimRange` pre-order, instance proxies included.
+    pub prims: Vec<Prim<'a>>,
+    pub errors: Vec<CompositionError>,
+    by_path: HashMap<String, usize>,
+}
+
+/// An attribute or relationship resolved across a prim's opinions.
+#[derive(Clone, Debug)]
+pub struct ResolvedProperty<'a> {
+    /// (opinion index, property spec), strongest first.
+    pub specs: Vec<(usize, &'a PropertySpec)>,
+}
+
+impl<'a> ResolvedProperty<'a> {
+    pub fn strongest(&self) -> &'a PropertySpec {
+        self.specs[0].1
+    }
+
+    /// The authored type name of the strongest attribute spec.
+    pub fn type_name(&self) -> Option<&'a str> {
+        self.specs.iter().find_map(|(_, p)| p.type_name())
+    }
+}
+
+/// The strongest opinion of a default value.
+#[derive(Clone, Debug)]
+pub struct ResolvedValue<'a> {
+    /// None when the strongest opinion is a value block.
+    pub value: Option<Value>,
+    pub opinion: usize,
+    pub slot: &'a ValueSlot,
+}
+
+/// The type name Sdf writes for "any type": a prim of this type is untyped on the stage.
+const ANY_TYPE: &str = "__AnyType__";
+
+struct Flags {
+    defined: bool,
+    is_abstract: bool,
+    instance_proxy: bool,
+}
+
+fn strength_ordered_opinions<'a>(
+    index: &PrimIndex<'a>,
+    skip_root: bool,
+) -> (Vec<Opinion<'a>>, Vec<PathMap>) {
+    let mut opinions = Vec::new();
+    let mut maps = Vec::new();
+    for n in index.strength_order() {
+        let node = &index.nodes[n];
+        if (skip_root && n == 0) || node.specs.is_empty() {
+            continue;
+        }
+        let map = maps.len() as u16;
+        maps.push(node.to_root.clone());
+        for (stack_layer, spec) in &node.specs {
+            opinions.push(Opinion {
+                layer: stack_layer.layer,
+                spec,
+                offset: layers::compose_offsets(node.offset, stack_layer.offset),
+                map,
+            });
+        }
+    }
+    (opinions, maps)
+}
+
+/// Composes a list-op field over opinions, weakest first.
+pub fn compose_list_op<T: Clone + PartialEq>(
+    opinions: &[Opinion<'_>],
+    field: &str,
+    get: fn(&FieldValue) -> Option<&ListOp<T>>,
+) -> Vec<T> {
+    let mut result = Vec::new();
+    for opinion in opinions.iter().rev() {
+        if let Some(op) = opinion.spec.fields.get(field).and_then(|f| get(&f.value)) {
+            result = op.apply(&result);
+        }
+    }
+    result
+}
+
+fn tokens(v: &FieldValue) -> Option<&ListOp<String>> {
+    match v {
+        FieldValue::Tokens(op) => Some(op),
+        _ => None,
+    }
+}
+
+/// Children names: weakest opinion first, each stronger one appending names not seen.
+fn child_names<'a>(opinions: &[Opinion<'a>]) -> Vec<&'a str> {
+    let mut names: Vec<&'a str> = Vec::new();
+    let mut seen = std::collections::HashSet::new();
+    for opinion in opinions.iter().rev() {
+        for child in &opinion.spec.children {
+            if seen.insert(child.name.as_str()) {
+                names.push(&child.name);
+            }
+        }
+    }
+    names
+}
+
+impl<'a> Stage<'a> {
+    /// Composes the stage whose root layer is `root` (already loaded in `layers`).
+    pub fn compose(layers: &'a LayerSet, root: LayerId) -> Stage<'a> {
+        let (mut indexer, root_stack) = Indexer::new(layers, root);
+        let mut stage = Stage {
+            layers,
+            root_layer: root,
+            prims: Vec::new(),
+            errors: Vec::new(),
+            by_path: HashMap::new(),
+        };
+        let mut root_names: Vec<&str> = Vec::new();
+        for stack_layer in indexer.stacks[root_stack].layers.iter().rev() {
+            for prim in &layers.get(stack_layer.layer).layer.root_prims {
+                if !root_names.contains(&prim.name.as_str()) {
+                    root_names.push(&prim.name);
+                }
+            }
+        }
+        let root_flags = Flags {
+            defined: true,
+            is_abstract: false,
+            instance_proxy: false,
+        };
+        for name in root_names {
+            let index = indexer.root_index(root_stack, name);
+            stage.visit(&mut indexer, index, format!("/{name}"), None, &root_flags);
+        }
+        stage.errors = indexer.errors;
+        stage
+    }
+
+    fn visit(
+        &mut self,
+        indexer: &mut Indexer<'a>,
+        index: PrimIndex<'a>,
+        path: String,
+        parent: Option<usize>,
+        parent_flags: &Flags,
+    ) {
+        let (opinions, maps) = strength_ordered_opinions(&index, parent_flags.instance_proxy);
+        let first = |name: &str| {
+            opinions
+                .iter()
+                .find_map(|o| o.spec.fields.value(name))
+                .cloned()
+        };
+        let specifier = opinions
+            .iter()
+            .map(|o| o.spec.specifier)
+            .find(|s| *s != Specifier::Over)
+            .unwrap_or(Specifier::Over);
+        let type_name = opinions
+            .iter()
+            .map(|o| o.spec.type_name.value.as_str())
+            .find(|t| !t.is_empty())
+            .filter(|t| *t != ANY_TYPE)
+            .unwrap_or("")
+            .to_string();
+        let active = first("active").and_then(|v| v.as_bool()).unwrap_or(true);
+        let instanceable = first("instanceable")
+            .and_then(|v| v.as_bool())
+            .unwrap_or(false);
+        let kind = first("kind").and_then(|v| v.as_str().map(str::to_string));
+        let api_schemas = compose_list_op(&opinions, "apiSchemas", tokens);
+        let instance = instanceable && index.has_composition_arcs() && !parent_flags.instance_proxy;
+        let flags = Flags {
+            defined: parent_flags.defined && specifier != Specifier::Over,
+            is_abstract: parent_flags.is_abstract || specifier == Specifier::Class,
+            instance_proxy: parent_flags.instance_proxy || instance,
+        };
+        let id = self.prims.len();
+        self.prims.push(Prim {
+            path: path.clone(),
+            parent,
+            children: Vec::new(),
+            type_name,
+            specifier,
+            active,
+            defined: flags.defined,
+            is_abstract: flags.is_abstract,
+            instance,
+            instance_proxy: parent_flags.instance_proxy,
+            kind,
+            api_schemas,
+            opinions: opinions.clone(),
+            maps,
+        });
+        self.by_path.insert(path.clone(), id);
+        if let Some(p) = parent {
+            self.prims[p].children.push(id);
+        }
+        if !active {
+            return;
+        }
+        // Below an instance, opinions authored in the root layer stack are ignored: the
+        // children come from the shared prototype.
+        let skip_local = flags.instance_proxy;
+        let names = if skip_local && !parent_flags.instance_proxy {
+            child_names(&strength_ordered_opinions(&index, true).0)
+        } else {
+            child_names(&opinions)
+        };
+        if names.is_empty() {
+            return;
+        }
+        // Children are looked up by name once per parent spec (a prim may have 100k).
+        let lookups: Vec<Vec<(StackLayer, HashMap<&str, &'a PrimSpec>)>> = index
+            .nodes
+            .iter()
+            .map(|node| {
+                node.specs
+                    .iter()
+                    .map(|(sl, spec)| {
+                        (
+                            *sl,
+                            spec.children.iter().map(|c| (c.name.as_str(), c)).collect(),
+                        )
+                    })
+                    .collect()
+            })
+            .collect();
+        for name in names {
+            let child_specs: Vec<Vec<(StackLayer, &'a PrimSpec)>> = lookups
+                .iter()
+                .enumerate()
+                .map(|(n, node)| {
+                    if skip_local && n == 0 {
+                        return Vec::new();
+                    }
+                    node.iter()
+                        .filter_map(|(sl, children)| children.get(name).map(|c| (*sl, *c)))
+                        .collect()
+                })
+                .collect();
+            let child_path = format!("{path}/{name}");
+            let child = indexer.child_index(&index, name, child_specs, &child_path);
+            if child.has_specs() {
+                self.visit(indexer, child, child_path, Some(id), &flags);
+            }
+        }
+    }
+
+    pub fn prim(&self, path: &str) -> Option<&Prim<'a>> {
+        self.by_path.get(path).map(|&i| &self.prims[i])
+    }
+
+    pub fn prim_id(&self, path: &str) -> Option<usize> {
+        self.by_path.get(path).copied()
+    }
+
+    /// The property `name` across the prim's opinions.
+    pub fn property(&self, prim: &Prim<'a>, name: &str) -> Option<ResolvedProperty<'a>> {
+        let specs: Vec<(usize, &'a PropertySpec)> = prim
+            .opinions
+            .iter()
+            .enumerate()
+            .filter_map(|(i, o)| o.spec.property(name).map(|p| (i, p)))
+            .collect();
+        (!specs.is_empty()).then_some(ResolvedProperty { specs })
+    }
+
+    /// Every authored property name of a prim, in first-seen (strongest) order.
+    pub fn property_names(&self, prim: &Prim<'a>) -> Vec<&'a str> {
+        let mut names: Vec<&'a str> = Vec::new();
+        for opinion in &prim.opinions {
+            for p in &opinion.spec.properties {
+                if !names.contains(&p.name.as_str()) {
+                    names.push(&p.name);
+                }
+            }
+        }
+        names
+    }
+
+    /// The strongest authored default of an attribute (`Get(Default)` before fallbacks).
+    pub fn default_value(
+        &self,
+        prim: &Prim<'a>,
+        property: &ResolvedProperty<'a>,
+    ) -> Option<ResolvedValue<'a>> {
+        for &(opinion, spec) in &property.specs {
+            let PropertyKind::Attribute {
+                default: Some(slot),
+                type_name,
+                ..
+            } = &spec.kind
+            else {
+                continue;
+            };
+            let value = self.slot_value(prim.opinions[opinion].layer, slot, &type_name.value);
+            let value = match value {
+                Some(Value::Blocked) => None,
+                other => other,
+            };
+            return Some(ResolvedValue {
+                value,
+                opinion,
+                slot,
+            });
+        }
+        None
+    }
+
+    /// A value slot's value, parsing a deferred array from its layer's text.
+    pub fn slot_value(&self, layer: LayerId, slot: &ValueSlot, type_name: &str) -> Option<Value> {
+        match &slot.value {
+            AuthoredValue::Value(v) => Some(v.clone()),
+            AuthoredValue::Deferred => {
+                let text = &self.layers.get(layer).text;
+                crate::usda::parser::parse_deferred(text.get(slot.span.range())?, type_name).ok()
+            }
+        }
+    }
+
+    /// Relationship targets (or attribute connections) composed over opinions and mapped
+    /// into the stage namespace.
+    pub fn targets(&self, prim: &Prim<'a>, property: &ResolvedProperty<'a>) -> Vec<String> {
+        let mut result: Vec<String> = Vec::new();
+        for &(opinion, spec) in property.specs.iter().rev() {
+            let op = match &spec.kind {
+                PropertyKind::Relationship { targets } => targets.as_ref(),
+                PropertyKind::Attribute { connections, .. } => connections.as_ref(),
+            };
+            if let Some(op) = op {
+                let map = &prim.maps[prim.opinions[opinion].map as usize];
+                let mapped = ListOp {
+                    edits: op
+                        .edits
+                        .iter()
+                        .map(|e| crate::usda::model::ListEdit {
+                            kind: e.kind,
+                            span: e.span,
+                            items: e
+                                .items
+                                .iter()
+                                .filter_map(|i| {
+                                    map.map(&i.value)
+                                        .map(|m| crate::usda::model::Spanned::new(m, i.span))
+                                })
+                                .collect(),
+                        })
+                        .collect(),
+                };
+                result = mapped.apply(&result);
+            }
+        }
+        result
+    }
+}
