@@ -1,1 +1,669 @@
 //! World transforms from xformOps (glam, f64).
+//!
+//! The result matches usd-core's `UsdGeomXformable::ComputeLocalToWorldTransform`
+//! (checked against usd-core 26.11 by `tests/xform.rs`), including its handling of
+//! broken stacks: usd-core never fails, it substitutes identity for an op it cannot
+//! use and sometimes posts a coding error. We do the same and list each such op in
+//! [`LocalTransform::problems`], so rules can report what usd-core does silently.
+//!
+//! # Conventions
+//!
+//! USD uses row vectors: a point transforms as `p' = p * M`, the translation sits
+//! in row 3 (`M[3][0..3]`), and `A * B` applies `A` first. An `xformOpOrder` of
+//! `[op0, op1, op2]` gives the local matrix `op2 * op1 * op0` (the last op applies
+//! first, so `[translate, rotateXYZ, scale]` scales, then rotates, then translates).
+//!
+//! Our [`DMat4`] stores Gf's 16 numbers in the same memory order: glam column `j`
+//! is Gf row `j`, so `m.col(j)[i] == gf[j][i]`, [`gf_rows`] gives `m[row][col]`
+//! exactly like Gf and [`from_gf_rows`] goes back. As a linear map, this glam
+//! matrix is the transpose of Gf's, which makes glam's column-vector calls right
+//! as they are: `m.transform_point3(p)` is USD's `p * M`. Products swap sides: Gf's
+//! `A * B` is glam's `b * a`.
+//!
+//! # Precision
+//!
+//! Everything is f64, as in usd-core: half and float op values arrive already
+//! rounded to their width (see [`crate::value::Precision`]) and are widened exactly,
+//! and Gf computes every op matrix and product in double. Angles follow Gf's exact
+//! steps (degrees to half-angle radians, sine and cosine, a normalized quaternion),
+//! so huge angles reduce the same way and agree to the last bits.
+//!
+//! # Non-finite values
+//!
+//! No check rejects inf or nan: they flow through IEEE arithmetic as in usd-core.
+//! Both multiply in every op matrix that is not exactly identity, and the world
+//! transform always multiplies by the parent (identity at the root), so a single
+//! infinite translation turns most of the matrix into nan (`0 * inf`), which is
+//! what usd-core returns too. Callers that need finite matrices test
+//! [`DMat4::is_finite`].
+
+use glam::{DMat3, DMat4, DVec3};
+use std::fmt;
+
+use crate::value::Value;
+
+/// The `xformOpOrder` entry that makes a prim ignore its parent's transform.
+pub const RESET_XFORM_STACK: &str = "!resetXformStack!";
+
+/// The prefix of an `xformOpOrder` entry that applies an op's inverse.
+pub const INVERT_PREFIX: &str = "!invert!";
+
+/// At or below this `|det|`, usd-core reports inverting a matrix op as a coding error.
+const SINGULAR_DETERMINANT: f64 = 1e-9;
+
+/// Below this length of a quaternion's imaginary part, Gf treats it as no rotation.
+const MIN_VECTOR_LENGTH: f64 = 1e-10;
+
+/// The kind of an xformOp: the second component of its attribute name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum XformOpKind {
+    Translate,
+    TranslateX,
+    TranslateY,
+    TranslateZ,
+    Scale,
+    ScaleX,
+    ScaleY,
+    ScaleZ,
+    RotateX,
+    RotateY,
+    RotateZ,
+    RotateXYZ,
+    RotateXZY,
+    RotateYXZ,
+    RotateYZX,
+    RotateZXY,
+    RotateZYX,
+    Orient,
+    Transform,
+}
+
+impl XformOpKind {
+    /// Every kind usd-core 26.11 knows (the single-axis translates and scales are
+    /// recent additions).
+    pub const ALL: [XformOpKind; 19] = [
+        XformOpKind::Translate,
+        XformOpKind::TranslateX,
+        XformOpKind::TranslateY,
+        XformOpKind::TranslateZ,
+        XformOpKind::Scale,
+        XformOpKind::ScaleX,
+        XformOpKind::ScaleY,
+        XformOpKind::ScaleZ,
+        XformOpKind::RotateX,
+        XformOpKind::RotateY,
+        XformOpKind::RotateZ,
+        XformOpKind::RotateXYZ,
+        XformOpKind::RotateXZY,
+        XformOpKind::RotateYXZ,
+        XformOpKind::RotateYZX,
+        XformOpKind::RotateZXY,
+        XformOpKind::RotateZYX,
+        XformOpKind::Orient,
+        XformOpKind::Transform,
+    ];
+
+    /// The kind named by an op type token such as `rotateXYZ`.
+    pub fn from_token(token: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|kind| kind.token() == token)
+    }
+
+    /// The op type token, as it appears in attribute names.
+    pub fn token(self) -> &'static str {
+        match self {
+            XformOpKind::Translate => "translate",
+            XformOpKind::TranslateX => "translateX",
+            XformOpKind::TranslateY => "translateY",
+            XformOpKind::TranslateZ => "translateZ",
+            XformOpKind::Scale => "scale",
+            XformOpKind::ScaleX => "scaleX",
+            XformOpKind::ScaleY => "scaleY",
+            XformOpKind::ScaleZ => "scaleZ",
+            XformOpKind::RotateX => "rotateX",
+            XformOpKind::RotateY => "rotateY",
+            XformOpKind::RotateZ => "rotateZ",
+            XformOpKind::RotateXYZ => "rotateXYZ",
+            XformOpKind::RotateXZY => "rotateXZY",
+            XformOpKind::RotateYXZ => "rotateYXZ",
+            XformOpKind::RotateYZX => "rotateYZX",
+            XformOpKind::RotateZXY => "rotateZXY",
+            XformOpKind::RotateZYX => "rotateZYX",
+            XformOpKind::Orient => "orient",
+            XformOpKind::Transform => "transform",
+        }
+    }
+
+    /// Whether the op takes one number (an angle, an offset or a factor).
+    pub fn is_scalar(self) -> bool {
+        matches!(
+            self,
+            XformOpKind::TranslateX
+                | XformOpKind::TranslateY
+                | XformOpKind::TranslateZ
+                | XformOpKind::ScaleX
+                | XformOpKind::ScaleY
+                | XformOpKind::ScaleZ
+                | XformOpKind::RotateX
+                | XformOpKind::RotateY
+                | XformOpKind::RotateZ
+        )
+    }
+
+    /// The value shape the op needs, for messages.
+    fn expected_value(self) -> &'static str {
+        match self {
+            kind if kind.is_scalar() => "a half, float or double scalar",
+            XformOpKind::Orient => "a quath, quatf or quatd",
+            XformOpKind::Transform => "a matrix4d",
+            _ => "a half3, float3 or double3 vector",
+        }
+    }
+}
+
+/// One `xformOpOrder` entry, split into its parts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct XformOpName<'a> {
+    /// The attribute holding the op's value (the entry without `!invert!`).
+    pub attribute: &'a str,
+    /// The op kind, `None` if the type token is unknown.
+    pub kind: Option<XformOpKind>,
+    /// Whether the entry applies the inverse (`!invert!` prefix).
+    pub inverse: bool,
+    /// Whether the attribute is in the `xformOp:` namespace.
+    pub in_xform_op_namespace: bool,
+}
+
+impl<'a> XformOpName<'a> {
+    /// Splits an entry. Like usd-core when it computes transforms, the kind is read
+    /// from the second name component whatever the first one is, so
+    /// `foo:translate` still translates (usd-core's own validity check requires
+    /// `xformOp:`; [`XformErrorKind::OutsideXformOpNamespace`] reports it).
+    pub fn parse(entry: &'a str) -> Self {
+        let (attribute, inverse) = match entry.strip_prefix(INVERT_PREFIX) {
+            Some(rest) => (rest, true),
+            None => (entry, false),
+        };
+        let kind = attribute
+            .split(':')
+            .nth(1)
+            .and_then(XformOpKind::from_token);
+        XformOpName {
+            attribute,
+            kind,
+            inverse,
+            in_xform_op_namespace: attribute.starts_with("xformOp:"),
+        }
+    }
+}
+
+/// Why an `xformOpOrder` entry did not contribute what its author likely meant.
+#[derive(Clone, Debug, PartialEq)]
+pub enum XformErrorKind {
+    /// `!resetXformStack!` after the first entry: the entries before it are ignored.
+    ResetNotFirst,
+    /// The attribute is not in the `xformOp:` namespace; it is still applied.
+    OutsideXformOpNamespace,
+    /// The op type token is not one usd-core knows; the op is identity.
+    UnknownOpType,
+    /// No attribute, or no value at the time asked; the op is identity.
+    NoValue,
+    /// The value has the wrong type for the op; the op is identity.
+    WrongValueType {
+        /// What the op needs.
+        expected: &'static str,
+        /// What the value is.
+        found: &'static str,
+    },
+    /// `!invert!` of a singular op (a zero scale component, or a matrix with
+    /// `|det| <= 1e-9` or a nan determinant). The op keeps usd-core's result:
+    /// infinite scale for a zero component, the true inverse for a nearly singular
+    /// matrix, and a diagonal of `f32::MAX` (Gf's fallback) for an exactly singular
+    /// or nan matrix.
+    SingularInverse,
+    /// `!invert!` of a scaleX/Y/Z op: usd-core 26.11 negates the factor instead of
+    /// taking its reciprocal, and so do we, so the result is not an inverse.
+    SingleAxisScaleInverseNegates,
+}
+
+/// One problem in an xform stack, at `op_order[index]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct XformError {
+    /// The position of the entry in `xformOpOrder`.
+    pub index: usize,
+    /// The entry itself.
+    pub op: String,
+    pub kind: XformErrorKind,
+    /// Whether usd-core posts a coding error here (Python raises
+    /// `Tf.ErrorException`) rather than proceeding silently.
+    pub usd_core_error: bool,
+}
+
+impl fmt::Display for XformError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let op = &self.op;
+        match &self.kind {
+            XformErrorKind::ResetNotFirst => write!(
+                f,
+                "`{RESET_XFORM_STACK}` is entry {} of xformOpOrder, so the ops before it are ignored",
+                self.index
+            ),
+            XformErrorKind::OutsideXformOpNamespace => {
+                write!(f, "xform op `{op}` is not in the `xformOp:` namespace")
+            }
+            XformErrorKind::UnknownOpType => {
+                write!(
+                    f,
+                    "xform op `{op}` has an unknown op type, so it is ignored"
+                )
+            }
+            XformErrorKind::NoValue => {
+                write!(f, "xform op `{op}` has no value, so it is ignored")
+            }
+            XformErrorKind::WrongValueType { expected, found } => write!(
+                f,
+                "xform op `{op}` needs {expected} but holds {found}, so it is ignored"
+            ),
+            XformErrorKind::SingularInverse => {
+                write!(f, "xform op `{op}` inverts a singular transform")
+            }
+            XformErrorKind::SingleAxisScaleInverseNegates => write!(
+                f,
+                "xform op `{op}` is inverted by negating the scale factor, not by its reciprocal"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for XformError {}
+
+/// One prim's local transform and how it joins its parent's.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LocalTransform {
+    /// The local-to-parent matrix, in the layout described in the module docs.
+    pub matrix: DMat4,
+    /// Whether the prim ignores its parent's transform (`!resetXformStack!`).
+    pub resets_xform_stack: bool,
+    /// Ops usd-core would ignore, complain about or apply oddly, by index.
+    pub problems: Vec<XformError>,
+}
+
+impl LocalTransform {
+    /// The transform of a prim without xformOps, or of one that is not Xformable
+    /// (a Scope, a typeless prim: usd-core ignores their xformOps).
+    pub const IDENTITY: LocalTransform = LocalTransform {
+        matrix: DMat4::IDENTITY,
+        resets_xform_stack: false,
+        problems: Vec::new(),
+    };
+}
+
+/// Computes one prim's local transform as usd-core does.
+///
+/// `op_order` is the resolved `xformOpOrder` (empty if unauthored). `value_of`
+/// returns an attribute's resolved value at the time of interest, `None` if the
+/// attribute is absent or has no value then. Orient values are taken as
+/// quaternions `(real, i, j, k)` whenever they hold four components: callers must
+/// not pass a `double4`-typed orient attribute, which usd-core treats as identity.
+///
+/// Never fails: like usd-core, an unusable op counts as identity and is listed in
+/// [`LocalTransform::problems`]. Only the entries after the last
+/// `!resetXformStack!` apply; an op directly next to its own `!invert!` twin
+/// cancels with it unevaluated (walking from the end); an op matrix that is
+/// exactly identity is not multiplied in.
+pub fn local_transform(
+    op_order: &[String],
+    value_of: &dyn Fn(&str) -> Option<Value>,
+) -> LocalTransform {
+    let mut problems = Vec::new();
+    let mut resets_xform_stack = false;
+    let mut first_applied = 0;
+    for (index, entry) in op_order.iter().enumerate() {
+        if entry == RESET_XFORM_STACK {
+            resets_xform_stack = true;
+            first_applied = index + 1;
+            if index > 0 {
+                let kind = XformErrorKind::ResetNotFirst;
+                problems.push(problem(index, entry, kind, false));
+            }
+            continue;
+        }
+        // usd-core checks every entry's name, even those a reset later discards.
+        let name = XformOpName::parse(entry);
+        if name.kind.is_none() {
+            problems.push(problem(index, entry, XformErrorKind::UnknownOpType, true));
+        } else if !name.in_xform_op_namespace {
+            let kind = XformErrorKind::OutsideXformOpNamespace;
+            problems.push(problem(index, entry, kind, false));
+        }
+    }
+
+    let applied: Vec<(usize, XformOpName)> = op_order
+        .iter()
+        .enumerate()
+        .skip(first_applied)
+        .map(|(index, entry)| (index, XformOpName::parse(entry)))
+        .collect();
+
+    // Gf's `xform *= op`, walking from the last op, is glam's `xform = op * xform`.
+    let mut matrix = DMat4::IDENTITY;
+    let mut position = applied.len();
+    while position > 0 {
+        let (index, name) = applied[position - 1];
+        if position >= 2 && cancels(&applied[position - 2].1, &name) {
+            position -= 2;
+            continue;
+        }
+        position -= 1;
+        let Some(kind) = name.kind else {
+            continue;
+        };
+        let entry = &op_order[index];
+        let Some(value) = value_of(name.attribute) else {
+            problems.push(problem(index, entry, XformErrorKind::NoValue, false));
+            continue;
+        };
+        match op_matrix(kind, &value, name.inverse) {
+            Ok(op) => {
+                let single_axis_scale = matches!(
+                    kind,
+                    XformOpKind::ScaleX | XformOpKind::ScaleY | XformOpKind::ScaleZ
+                );
+                if name.inverse && single_axis_scale {
+                    let kind = XformErrorKind::SingleAxisScaleInverseNegates;
+                    problems.push(problem(index, entry, kind, false));
+                }
+                if op.singular_inverse {
+                    let kind = XformErrorKind::SingularInverse;
+                    problems.push(problem(index, entry, kind, op.usd_core_error));
+                }
+                if op.matrix != DMat4::IDENTITY {
+                    matrix = op.matrix * matrix;
+                }
+            }
+            Err(OpValueError::Blocked) => {}
+            Err(OpValueError::WrongType { usd_core_error }) => {
+                let kind = XformErrorKind::WrongValueType {
+                    expected: kind.expected_value(),
+                    found: value_kind(&value),
+                };
+                problems.push(problem(index, entry, kind, usd_core_error));
+            }
+        }
+    }
+    problems.sort_by_key(|problem| problem.index);
+    LocalTransform {
+        matrix,
+        resets_xform_stack,
+        problems,
+    }
+}
+
+/// The local-to-world matrix of a prim, given its parent's (identity for a root
+/// prim). Gf's `local * parent`, which is glam's `parent * local`; usd-core
+/// multiplies even by an identity parent, and so do we (it matters only for inf).
+pub fn world_transform(local: &LocalTransform, parent_world: DMat4) -> DMat4 {
+    if local.resets_xform_stack {
+        local.matrix
+    } else {
+        parent_world * local.matrix
+    }
+}
+
+/// The matrix as Gf prints it: `rows[row][col]`, translation in `rows[3]`.
+pub fn gf_rows(matrix: &DMat4) -> [[f64; 4]; 4] {
+    matrix.to_cols_array_2d()
+}
+
+/// The matrix whose Gf form (`rows[row][col]`) is `rows`.
+pub fn from_gf_rows(rows: &[[f64; 4]; 4]) -> DMat4 {
+    DMat4::from_cols_array_2d(rows)
+}
+
+fn problem(index: usize, op: &str, kind: XformErrorKind, usd_core_error: bool) -> XformError {
+    XformError {
+        index,
+        op: op.to_owned(),
+        kind,
+        usd_core_error,
+    }
+}
+
+/// Whether two neighbouring entries are one op and its `!invert!` twin.
+fn cancels(a: &XformOpName, b: &XformOpName) -> bool {
+    a.attribute == b.attribute && a.inverse != b.inverse
+}
+
+/// An op's matrix, and whether it inverted something singular.
+struct OpMatrix {
+    matrix: DMat4,
+    singular_inverse: bool,
+    usd_core_error: bool,
+}
+
+impl OpMatrix {
+    fn regular(matrix: DMat4) -> Self {
+        OpMatrix {
+            matrix,
+            singular_inverse: false,
+            usd_core_error: false,
+        }
+    }
+}
+
+enum OpValueError {
+    /// A value block: no value, silently identity.
+    Blocked,
+    /// A value the op cannot use: identity, with a coding error or not.
+    WrongType { usd_core_error: bool },
+}
+
+/// The matrix of one op with this value, as Gf builds it (layout: module docs).
+fn op_matrix(kind: XformOpKind, value: &Value, inverse: bool) -> Result<OpMatrix, OpValueError> {
+    if matches!(value, Value::Blocked) {
+        return Err(OpValueError::Blocked);
+    }
+    let wrong_type = OpValueError::WrongType {
+        usd_core_error: true,
+    };
+    match kind {
+        XformOpKind::Transform => {
+            let Value::Matrix(entries) = value else {
+                return Err(wrong_type);
+            };
+            let Ok(rows) = <[f64; 16]>::try_from(entries.as_slice()) else {
+                return Err(wrong_type);
+            };
+            // Row-major Gf entries are glam's column-major storage as they are.
+            let matrix = DMat4::from_cols_array(&rows);
+            if inverse {
+                Ok(invert_matrix(matrix))
+            } else {
+                Ok(OpMatrix::regular(matrix))
+            }
+        }
+        kind if kind.is_scalar() => {
+            let Value::Real(number, _) = *value else {
+                return Err(wrong_type);
+            };
+            // usd-core negates every inverted scalar op, single-axis scales included.
+            let number = if inverse { -number } else { number };
+            Ok(OpMatrix::regular(scalar_op(kind, number)))
+        }
+        XformOpKind::Orient => {
+            let quaternion = match value {
+                Value::Vector(v, _) if v.len() == 4 => [v[0], v[1], v[2], v[3]],
+                Value::Vector(v, _) if v.len() == 3 => return Err(wrong_type),
+                Value::Real(..) => return Err(wrong_type),
+                // Anything else becomes Gf's zero quaternion, no rotation, silently.
+                _ => {
+                    return Err(OpValueError::WrongType {
+                        usd_core_error: false,
+                    });
+                }
+            };
+            Ok(OpMatrix::regular(DMat4::from_mat3(orient(
+                quaternion, inverse,
+            ))))
+        }
+        _ => {
+            let Value::Vector(components, _) = value else {
+                return Err(wrong_type);
+            };
+            let &[x, y, z] = components.as_slice() else {
+                return Err(wrong_type);
+            };
+            Ok(vector_op(kind, DVec3::new(x, y, z), inverse))
+        }
+    }
+}
+
+/// The single-axis ops, with the number already negated for `!invert!`.
+fn scalar_op(kind: XformOpKind, number: f64) -> DMat4 {
+    match kind {
+        XformOpKind::TranslateX => DMat4::from_translation(DVec3::new(number, 0.0, 0.0)),
+        XformOpKind::TranslateY => DMat4::from_translation(DVec3::new(0.0, number, 0.0)),
+        XformOpKind::TranslateZ => DMat4::from_translation(DVec3::new(0.0, 0.0, number)),
+        XformOpKind::ScaleX => DMat4::from_scale(DVec3::new(number, 1.0, 1.0)),
+        XformOpKind::ScaleY => DMat4::from_scale(DVec3::new(1.0, number, 1.0)),
+        XformOpKind::ScaleZ => DMat4::from_scale(DVec3::new(1.0, 1.0, number)),
+        XformOpKind::RotateX => DMat4::from_mat3(axis_angle(DVec3::X, number)),
+        XformOpKind::RotateY => DMat4::from_mat3(axis_angle(DVec3::Y, number)),
+        _ => DMat4::from_mat3(axis_angle(DVec3::Z, number)),
+    }
+}
+
+/// Translate, scale and the three-axis rotations.
+fn vector_op(kind: XformOpKind, v: DVec3, inverse: bool) -> OpMatrix {
+    match kind {
+        XformOpKind::Translate => {
+            let t = if inverse { -v } else { v };
+            OpMatrix::regular(DMat4::from_translation(t))
+        }
+        XformOpKind::Scale => {
+            if !inverse {
+                return OpMatrix::regular(DMat4::from_scale(v));
+            }
+            // 1/0 is inf, as in Gf; usd-core says nothing about it.
+            let mut op = OpMatrix::regular(DMat4::from_scale(v.recip()));
+            op.singular_inverse = v.x == 0.0 || v.y == 0.0 || v.z == 0.0;
+            op
+        }
+        _ => {
+            let v = if inverse { -v } else { v };
+            let x = axis_angle(DVec3::X, v.x);
+            let y = axis_angle(DVec3::Y, v.y);
+            let z = axis_angle(DVec3::Z, v.z);
+            // The name lists the axes in the order they apply to a point; the
+            // inverse applies them in reverse. Gf groups the product as (A*B)*C.
+            let (first, second, third) = match (kind, inverse) {
+                (XformOpKind::RotateXYZ, false) | (XformOpKind::RotateZYX, true) => (x, y, z),
+                (XformOpKind::RotateXZY, false) | (XformOpKind::RotateYZX, true) => (x, z, y),
+                (XformOpKind::RotateYXZ, false) | (XformOpKind::RotateZXY, true) => (y, x, z),
+                (XformOpKind::RotateYZX, false) | (XformOpKind::RotateXZY, true) => (y, z, x),
+                (XformOpKind::RotateZXY, false) | (XformOpKind::RotateYXZ, true) => (z, x, y),
+                _ => (z, y, x),
+            };
+            let rotation = then(then(first, second), third);
+            OpMatrix::regular(DMat4::from_mat3(rotation))
+        }
+    }
+}
+
+/// Row-vector composition: apply `first`, then `second` (Gf's `first * second`).
+fn then(first: DMat3, second: DMat3) -> DMat3 {
+    second * first
+}
+
+/// `!invert!` of a matrix op, with Gf's fallback for singular matrices.
+fn invert_matrix(matrix: DMat4) -> OpMatrix {
+    let determinant = matrix.determinant();
+    // `!(x > 0)` also catches nan, which Gf's `|det| > 0` test rejects too.
+    let inverse = if determinant.abs() > 0.0 {
+        matrix.inverse()
+    } else {
+        DMat4::from_scale(DVec3::splat(f64::from(f32::MAX)))
+    };
+    let usd_core_error = determinant.abs() <= SINGULAR_DETERMINANT;
+    OpMatrix {
+        matrix: inverse,
+        singular_inverse: usd_core_error || determinant.is_nan(),
+        usd_core_error,
+    }
+}
+
+/// A rotation by `degrees` about a unit `axis`, built the way Gf builds it: half
+/// the angle in radians, a quaternion, normalized, then the rotation matrix.
+fn axis_angle(axis: DVec3, degrees: f64) -> DMat3 {
+    let half_radians = degrees * (std::f64::consts::PI / 180.0) / 2.0;
+    let (sin, cos) = half_radians.sin_cos();
+    let imaginary = axis * sin;
+    let length = (cos * cos + imaginary.dot(imaginary)).sqrt();
+    quaternion_rotation(cos / length, imaginary / length)
+}
+
+/// The orient op. Gf does not normalize the quaternion: it reads the real part as
+/// the cosine of the half angle (clamped to [-1, 1]) and the imaginary part's
+/// direction as the axis, so `(0.5, 0.5, 0, 0)` turns 120 degrees, not 90.
+fn orient([real, i, j, k]: [f64; 4], inverse: bool) -> DMat3 {
+    let imaginary = DVec3::new(i, j, k);
+    let length = imaginary.length();
+    // A nan length also means no rotation, as in Gf.
+    if length.is_nan() || length <= MIN_VECTOR_LENGTH {
+        return DMat3::IDENTITY;
+    }
+    let degrees = 2.0 * (real.clamp(-1.0, 1.0).acos() * (180.0 / std::f64::consts::PI));
+    let degrees = if inverse { -degrees } else { degrees };
+    axis_angle(imaginary / length, degrees)
+}
+
+/// The rotation of the unit quaternion `r + imaginary`, as a glam matrix whose
+/// columns are the rows of the textbook row-vector form.
+fn quaternion_rotation(r: f64, imaginary: DVec3) -> DMat3 {
+    let DVec3 { x, y, z } = imaginary;
+    let rows = [
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y + z * r),
+            2.0 * (z * x - y * r),
+        ],
+        [
+            2.0 * (x * y - z * r),
+            1.0 - 2.0 * (z * z + x * x),
+            2.0 * (y * z + x * r),
+        ],
+        [
+            2.0 * (z * x + y * r),
+            2.0 * (y * z - x * r),
+            1.0 - 2.0 * (y * y + x * x),
+        ],
+    ];
+    DMat3::from_cols_array_2d(&rows)
+}
+
+/// A short name of a value's type, for messages.
+fn value_kind(value: &Value) -> &'static str {
+    match value {
+        Value::Blocked => "a value block",
+        Value::Bool(_) => "a bool",
+        Value::Int(_) | Value::UInt(_) => "an integer",
+        Value::Real(..) => "a scalar",
+        Value::Vector(v, _) => match v.len() {
+            3 => "a 3-vector",
+            4 => "a 4-vector",
+            _ => "a vector",
+        },
+        Value::Matrix(m) => match m.len() {
+            16 => "a matrix4d",
+            _ => "a smaller matrix",
+        },
+        Value::TimeCode(_) => "a timecode",
+        Value::String(_) => "a string",
+        Value::Token(_) => "a token",
+        Value::Asset(_) => "an asset path",
+        Value::Path(_) => "a path",
+        Value::PathExpression(_) => "a path expression",
+        Value::Array(_) => "an array",
+        Value::Dictionary(_) => "a dictionary",
+        Value::Opaque => "an opaque value",
+    }
+}
