@@ -667,3 +667,353 @@ fn value_kind(value: &Value) -> &'static str {
         Value::Opaque => "an opaque value",
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::value::Precision;
+    use glam::DVec4;
+
+    fn order(entries: &[&str]) -> Vec<String> {
+        entries.iter().map(|entry| entry.to_string()).collect()
+    }
+
+    fn vector(components: &[f64]) -> Value {
+        Value::Vector(components.to_vec(), Precision::Double)
+    }
+
+    fn real(number: f64) -> Value {
+        Value::Real(number, Precision::Double)
+    }
+
+    /// The local transform of a stack whose attributes are `values`.
+    fn local(entries: &[&str], values: &[(&str, Value)]) -> LocalTransform {
+        let lookup = |name: &str| {
+            values
+                .iter()
+                .find(|(attribute, _)| *attribute == name)
+                .map(|(_, value)| value.clone())
+        };
+        local_transform(&order(entries), &lookup)
+    }
+
+    fn assert_close(actual: DVec3, expected: DVec3) {
+        assert!(
+            (actual - expected).length() <= 1e-12 * expected.length().max(1.0),
+            "{actual} != {expected}"
+        );
+    }
+
+    fn kinds(transform: &LocalTransform) -> Vec<&XformErrorKind> {
+        transform
+            .problems
+            .iter()
+            .map(|problem| &problem.kind)
+            .collect()
+    }
+
+    #[test]
+    fn ops_apply_from_last_to_first_to_row_vectors() {
+        let transform = local(
+            &["xformOp:translate", "xformOp:rotateZ", "xformOp:scale"],
+            &[
+                ("xformOp:translate", vector(&[1.0, 2.0, 3.0])),
+                ("xformOp:rotateZ", real(90.0)),
+                ("xformOp:scale", vector(&[2.0, 2.0, 2.0])),
+            ],
+        );
+        // (1,0,0) scaled to (2,0,0), turned to (0,2,0), moved to (1,4,3).
+        let point = transform.matrix.transform_point3(DVec3::X);
+        assert_close(point, DVec3::new(1.0, 4.0, 3.0));
+        // Gf layout: translation in row 3.
+        assert_eq!(gf_rows(&transform.matrix)[3], [1.0, 2.0, 3.0, 1.0]);
+        assert!(transform.problems.is_empty());
+    }
+
+    #[test]
+    fn three_axis_rotations_apply_in_name_order() {
+        let angles = vector(&[90.0, 0.0, 90.0]);
+        let turn = |kind: &str| {
+            let name = format!("xformOp:{kind}");
+            local(&[&name], &[(&name, angles.clone())])
+                .matrix
+                .transform_vector3(DVec3::Y)
+        };
+        // X first: +Y goes to +Z, which Z leaves alone.
+        assert_close(turn("rotateXYZ"), DVec3::Z);
+        // Z first: +Y goes to -X, which X leaves alone.
+        assert_close(turn("rotateZYX"), -DVec3::X);
+    }
+
+    #[test]
+    fn inverted_ops_undo_their_op() {
+        let values = [
+            ("xformOp:rotateYZX:r", vector(&[10.0, -20.0, 30.0])),
+            ("xformOp:translate:p", vector(&[4.0, 5.0, 6.0])),
+            ("xformOp:scale", vector(&[2.0, 4.0, 8.0])),
+            ("xformOp:orient", vector(&[0.6, 0.0, 0.8, 0.0])),
+            (
+                "xformOp:transform",
+                Value::Matrix(vec![
+                    2.0, 0.5, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.3, 0.0, 3.0, 0.0, 1.0, 2.0, 3.0, 1.0,
+                ]),
+            ),
+        ];
+        for (name, _) in &values {
+            let inverse = format!("!invert!{name}");
+            // Not neighbours, so they do not cancel unevaluated.
+            let transform = local(&[name, "xformOp:translate:gap", &inverse], &values);
+            let point = transform
+                .matrix
+                .transform_point3(DVec3::new(1.0, -2.0, 0.5));
+            assert_close(point, DVec3::new(1.0, -2.0, 0.5));
+        }
+    }
+
+    #[test]
+    fn neighbouring_inverse_pairs_cancel_even_when_singular() {
+        let values = [("xformOp:scale", vector(&[0.0, 1.0, 1.0]))];
+        let transform = local(&["xformOp:scale", "!invert!xformOp:scale"], &values);
+        assert_eq!(transform.matrix, DMat4::IDENTITY);
+        assert!(transform.problems.is_empty());
+        // Walking from the end, the last two cancel and the first one applies.
+        let triple = ["xformOp:scale", "!invert!xformOp:scale", "xformOp:scale"];
+        let transform = local(&triple, &values);
+        assert_eq!(
+            transform.matrix,
+            DMat4::from_scale(DVec3::new(0.0, 1.0, 1.0))
+        );
+    }
+
+    #[test]
+    fn zero_scale_is_singular_but_finite_and_its_inverse_is_not() {
+        let values = [("xformOp:scale", vector(&[0.0, 1.0, 1.0]))];
+        let transform = local(&["xformOp:scale"], &values);
+        assert!(transform.matrix.is_finite());
+        assert_eq!(transform.matrix.determinant(), 0.0);
+
+        let transform = local(&["!invert!xformOp:scale"], &values);
+        let rows = gf_rows(&transform.matrix);
+        assert_eq!(rows[0][0], f64::INFINITY);
+        // 0 * inf in the product with the identity start matrix gives nan below it.
+        assert!(rows[1][0].is_nan() && rows[2][0].is_nan() && rows[3][0].is_nan());
+        assert_eq!(rows[1][1], 1.0);
+        assert_eq!(kinds(&transform), [&XformErrorKind::SingularInverse]);
+        assert!(!transform.problems[0].usd_core_error);
+    }
+
+    #[test]
+    fn singular_matrix_inverse_uses_gf_fallback() {
+        let zero = Value::Matrix(vec![0.0; 16]);
+        let transform = local(
+            &["!invert!xformOp:transform"],
+            &[("xformOp:transform", zero)],
+        );
+        let max = f64::from(f32::MAX);
+        assert_eq!(
+            transform.matrix,
+            DMat4::from_diagonal(DVec4::new(max, max, max, 1.0))
+        );
+        assert_eq!(kinds(&transform), [&XformErrorKind::SingularInverse]);
+        assert!(transform.problems[0].usd_core_error);
+
+        let nan = Value::Matrix(vec![f64::NAN; 16]);
+        let transform = local(
+            &["!invert!xformOp:transform"],
+            &[("xformOp:transform", nan)],
+        );
+        assert_eq!(
+            transform.matrix,
+            DMat4::from_diagonal(DVec4::new(max, max, max, 1.0))
+        );
+        // usd-core's closeness test is false for nan, so it posts no error.
+        assert!(!transform.problems[0].usd_core_error);
+    }
+
+    #[test]
+    fn a_million_degrees_is_two_hundred_and_eighty() {
+        // 1e6 = 2777 * 360 + 280.
+        let big = local(&["xformOp:rotateX"], &[("xformOp:rotateX", real(1e6))]);
+        let small = local(&["xformOp:rotateX"], &[("xformOp:rotateX", real(280.0))]);
+        let difference = (big.matrix - small.matrix).abs().to_cols_array();
+        assert!(difference.iter().all(|d| *d < 1e-11), "{difference:?}");
+    }
+
+    #[test]
+    fn huge_and_tiny_angles_stay_rotations() {
+        for angle in [1e300, f64::MAX, -1e15, 1e-300, 5e-324, -0.0] {
+            let transform = local(&["xformOp:rotateY"], &[("xformOp:rotateY", real(angle))]);
+            let m = transform.matrix;
+            assert!(m.is_finite(), "{angle}");
+            assert!((m.determinant() - 1.0).abs() < 1e-12, "{angle}");
+            let rows = gf_rows(&m);
+            let row = DVec3::new(rows[0][0], rows[0][1], rows[0][2]);
+            assert!((row.length() - 1.0).abs() < 1e-12, "{angle}");
+        }
+        let tiny = local(&["xformOp:rotateX"], &[("xformOp:rotateX", real(1e-300))]);
+        // sin(x) == x for tiny x: the entry is exactly the angle in radians.
+        assert_eq!(
+            gf_rows(&tiny.matrix)[1][2],
+            1e-300 * (std::f64::consts::PI / 180.0)
+        );
+    }
+
+    #[test]
+    fn non_finite_values_propagate() {
+        let inf = local(
+            &["xformOp:translate"],
+            &[("xformOp:translate", vector(&[f64::INFINITY, 0.0, 0.0]))],
+        );
+        let world = world_transform(&inf, DMat4::IDENTITY);
+        // usd-core 26.11 returns inf at [3][0] and nan everywhere else.
+        let rows = gf_rows(&world);
+        assert_eq!(rows[3][0], f64::INFINITY);
+        let nan_count = rows.iter().flatten().filter(|x| x.is_nan()).count();
+        assert_eq!(nan_count, 15);
+
+        let nan_angle = local(&["xformOp:rotateZ"], &[("xformOp:rotateZ", real(f64::NAN))]);
+        assert!(
+            nan_angle.matrix.to_cols_array()[..3]
+                .iter()
+                .all(|x| x.is_nan())
+        );
+        assert!(nan_angle.problems.is_empty());
+    }
+
+    #[test]
+    fn orient_reads_the_real_part_as_a_cosine() {
+        // (0.5, 0.5, 0, 0) is not unit: Gf turns acos(0.5) * 2 = 120 degrees about X.
+        let transform = local(
+            &["xformOp:orient"],
+            &[("xformOp:orient", vector(&[0.5, 0.5, 0.0, 0.0]))],
+        );
+        let turned = transform.matrix.transform_vector3(DVec3::Y);
+        let radians = 120f64.to_radians();
+        assert_close(turned, DVec3::new(0.0, radians.cos(), radians.sin()));
+        // A zero or nan imaginary part is no rotation.
+        for quaternion in [[0.0, 0.0, 0.0, 0.0], [1.0, f64::NAN, 0.0, 0.0]] {
+            let transform = local(
+                &["xformOp:orient"],
+                &[("xformOp:orient", vector(&quaternion))],
+            );
+            assert_eq!(transform.matrix, DMat4::IDENTITY);
+        }
+    }
+
+    #[test]
+    fn reset_xform_stack_drops_earlier_ops_and_the_parent() {
+        let values = [
+            ("xformOp:translate", vector(&[1.0, 2.0, 3.0])),
+            ("xformOp:scale", vector(&[2.0, 3.0, 4.0])),
+        ];
+        let transform = local(
+            &["xformOp:translate", RESET_XFORM_STACK, "xformOp:scale"],
+            &values,
+        );
+        assert!(transform.resets_xform_stack);
+        assert_eq!(
+            transform.matrix,
+            DMat4::from_scale(DVec3::new(2.0, 3.0, 4.0))
+        );
+        assert_eq!(kinds(&transform), [&XformErrorKind::ResetNotFirst]);
+        assert_eq!(transform.problems[0].index, 1);
+        let parent = DMat4::from_translation(DVec3::splat(100.0));
+        assert_eq!(world_transform(&transform, parent), transform.matrix);
+
+        let child = local(&["xformOp:translate"], &values);
+        let world = world_transform(&child, parent);
+        assert_eq!(
+            world.transform_point3(DVec3::ZERO),
+            DVec3::new(101.0, 102.0, 103.0)
+        );
+    }
+
+    #[test]
+    fn missing_values_and_blocks_are_identity() {
+        let transform = local(
+            &["xformOp:translate", "xformOp:scale"],
+            &[("xformOp:scale", Value::Blocked)],
+        );
+        assert_eq!(transform.matrix, DMat4::IDENTITY);
+        assert_eq!(kinds(&transform), [&XformErrorKind::NoValue]);
+        assert!(!transform.problems[0].usd_core_error);
+    }
+
+    #[test]
+    fn wrong_value_types_are_identity() {
+        let cases = [
+            ("xformOp:translate", real(2.0), true),
+            ("xformOp:rotateX", vector(&[1.0, 2.0, 3.0]), true),
+            ("xformOp:rotateX", Value::Int(30), true),
+            ("xformOp:transform", Value::Matrix(vec![1.0; 9]), true),
+            ("xformOp:scale", Value::Token("big".into()), true),
+            ("xformOp:translate", vector(&[1.0, 0.0, 0.0, 0.0]), true),
+            ("xformOp:orient", vector(&[1.0, 2.0, 3.0]), true),
+            ("xformOp:orient", real(0.5), true),
+            ("xformOp:orient", Value::String("q".into()), false),
+        ];
+        for (name, value, usd_core_error) in cases {
+            let transform = local(&[name], &[(name, value.clone())]);
+            assert_eq!(transform.matrix, DMat4::IDENTITY, "{name} = {value:?}");
+            assert!(
+                matches!(
+                    kinds(&transform)[..],
+                    [XformErrorKind::WrongValueType { .. }]
+                ),
+                "{name} = {value:?}"
+            );
+            assert_eq!(transform.problems[0].usd_core_error, usd_core_error);
+        }
+    }
+
+    #[test]
+    fn op_names_are_read_like_usd_core() {
+        let value = vector(&[1.0, 2.0, 3.0]);
+        for (name, kind) in [
+            ("xformOp:foo", XformErrorKind::UnknownOpType),
+            ("plain", XformErrorKind::UnknownOpType),
+            ("xformOp:translatex", XformErrorKind::UnknownOpType),
+        ] {
+            let transform = local(&[name], &[(name, value.clone())]);
+            assert_eq!(transform.matrix, DMat4::IDENTITY);
+            assert_eq!(kinds(&transform), [&kind]);
+            assert!(transform.problems[0].usd_core_error);
+        }
+        // Outside the namespace the kind still comes from the second component.
+        let transform = local(&["foo:translate"], &[("foo:translate", value)]);
+        assert_eq!(gf_rows(&transform.matrix)[3], [1.0, 2.0, 3.0, 1.0]);
+        assert_eq!(
+            kinds(&transform),
+            [&XformErrorKind::OutsideXformOpNamespace]
+        );
+
+        let name = XformOpName::parse("!invert!xformOp:rotateZYX:a:b");
+        assert_eq!(name.attribute, "xformOp:rotateZYX:a:b");
+        assert_eq!(name.kind, Some(XformOpKind::RotateZYX));
+        assert!(name.inverse);
+    }
+
+    #[test]
+    fn inverted_single_axis_scale_negates_like_usd_core() {
+        // usd-core 26.11 returns a factor of -3 here, not 1/3.
+        let values = [("xformOp:scaleX", real(3.0))];
+        let transform = local(&["!invert!xformOp:scaleX"], &values);
+        assert_eq!(
+            transform.matrix,
+            DMat4::from_scale(DVec3::new(-3.0, 1.0, 1.0))
+        );
+        assert_eq!(
+            kinds(&transform),
+            [&XformErrorKind::SingleAxisScaleInverseNegates]
+        );
+    }
+
+    #[test]
+    fn problems_read_as_sentences() {
+        let transform = local(&["xformOp:translate"], &[]);
+        assert_eq!(
+            transform.problems[0].to_string(),
+            "xform op `xformOp:translate` has no value, so it is ignored"
+        );
+    }
+}
