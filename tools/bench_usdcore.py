@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Times usd-core reading and validating layers: the baseline luxlint is benchmarked against.
 
-    bench_usdcore.py [--repeat N] [--timeout S] FILE...
+    bench_usdcore.py [--repeat N] [--timeout S] [--modes sdf_read,...] FILE...
 
 For each file, three measurements, each in a fresh python3 subprocess so caches and
 memory do not carry over:
@@ -33,6 +33,7 @@ import threading
 import time
 
 LUX_EXTRA = ["usdValidation:AttributeTypeMismatch"]
+MODES = ("sdf_read", "validate_lux", "validate_all")
 
 
 def child(mode, path):
@@ -105,6 +106,8 @@ def main():
     parser.add_argument("files", nargs="*")
     parser.add_argument("--repeat", type=int, default=1)
     parser.add_argument("--timeout", type=float, default=900)
+    parser.add_argument("--modes", default=",".join(MODES),
+                        help="comma-separated subset of " + ", ".join(MODES))
     parser.add_argument("--child", nargs=2, metavar=("MODE", "FILE"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -112,8 +115,12 @@ def main():
         return 0
     if not args.files:
         parser.error("give at least one FILE")
+    modes = args.modes.split(",")
+    unknown = set(modes) - set(MODES)
+    if unknown:
+        parser.error(f"unknown modes {sorted(unknown)}")
     for path in args.files:
-        for mode in ("sdf_read", "validate_lux", "validate_all"):
+        for mode in modes:
             runs = [measure(mode, path, args.timeout) for _ in range(args.repeat)]
             good = [run for run in runs if "error" not in run]
             line = {"file": path, "bytes": os.path.getsize(path), "mode": mode}
