@@ -6,7 +6,7 @@ use std::path::Path;
 
 use serde_json::{Map, Value as Json, json};
 
-use crate::compose::{LayerSet, Prim, Stage};
+use crate::compose::{LayerSet, Stage};
 use crate::schema::{PropertyKind as SchemaPropertyKind, SchemaRegistry};
 use crate::usda::model::{Fields, Layer, ListOp, ListOpKind, PrimSpec, PropertyKind, PropertySpec};
 use crate::usda::{HeaderMode, parse_layer};
@@ -216,10 +216,10 @@ pub fn stage_record(path: &Path) -> Json {
     let registry = SchemaRegistry::get();
     let mut prims = Vec::new();
     let mut lights = Vec::new();
-    for prim in &stage.prims {
+    for (id, prim) in stage.prims.iter().enumerate() {
         let applied = registry.applied_schemas(&prim.type_name, &prim.api_schemas);
         if applied.iter().any(|s| s == "LightAPI") {
-            lights.push(light_record(&stage, prim));
+            lights.push(light_record(&stage, id));
         }
         prims.push(json!({
             "path": prim.path,
@@ -276,7 +276,8 @@ fn value_json(stage: &Stage, layer: Option<crate::compose::LayerId>, value: &Val
 }
 
 /// The light API schemas' attributes valid on the prim, with `Get(Default)` values.
-fn light_record(stage: &Stage, prim: &Prim) -> Json {
+fn light_record(stage: &Stage, id: usize) -> Json {
+    let prim = &stage.prims[id];
     let registry = SchemaRegistry::get();
     let definition = registry.prim_definition(&prim.type_name, &prim.api_schemas);
     let mut attributes = Map::new();
@@ -323,6 +324,13 @@ fn light_record(stage: &Stage, prim: &Prim) -> Json {
         "path": prim.path,
         "typeName": prim.type_name,
         "attributes": attributes,
-        "worldTransform": Json::Null,
+        "worldTransform": stage.world_transform(id).map(|m| {
+            crate::facts::xform::gf_rows(&m)
+                .iter()
+                .flatten()
+                .copied()
+                .map(number)
+                .collect::<Vec<_>>()
+        }),
     })
 }

@@ -419,3 +419,43 @@ impl<'a> Stage<'a> {
         result
     }
 }
+
+impl<'a> Stage<'a> {
+    /// The resolved default value of a prim's attribute (None if absent or blocked).
+    pub fn attribute_default(&self, prim: &Prim<'a>, name: &str) -> Option<Value> {
+        let property = self.property(prim, name)?;
+        self.default_value(prim, &property)?.value
+    }
+
+    /// `UsdGeomXformable::ComputeLocalToWorldTransform` at the default time; None for a
+    /// prim that is not Xformable. Computed on demand: only prims a rule asks about pay.
+    pub fn world_transform(&self, prim: usize) -> Option<glam::DMat4> {
+        let registry = crate::schema::SchemaRegistry::get();
+        let p = &self.prims[prim];
+        if !registry.prim_is_a(&p.type_name, "Xformable") {
+            return None;
+        }
+        Some(self.local_to_world(prim))
+    }
+
+    fn local_to_world(&self, prim: usize) -> glam::DMat4 {
+        use crate::facts::xform::{LocalTransform, local_transform, world_transform};
+        let registry = crate::schema::SchemaRegistry::get();
+        let p = &self.prims[prim];
+        let parent_world = p
+            .parent
+            .map_or(glam::DMat4::IDENTITY, |parent| self.local_to_world(parent));
+        if !registry.prim_is_a(&p.type_name, "Xformable") {
+            return world_transform(&LocalTransform::IDENTITY, parent_world);
+        }
+        let order: Vec<String> = match self.attribute_default(p, "xformOpOrder") {
+            Some(Value::Array(items)) => items
+                .into_iter()
+                .filter_map(|v| v.as_str().map(str::to_string))
+                .collect(),
+            _ => Vec::new(),
+        };
+        let local = local_transform(&order, &|name| self.attribute_default(p, name));
+        world_transform(&local, parent_world)
+    }
+}
