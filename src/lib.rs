@@ -4,10 +4,13 @@
 //! reader (`usda`) -> layer graph -> composed stage (`compose`) -> facts
 //! (schema registry, world transforms, collection membership, emission).
 
+pub mod check;
 pub mod compose;
 pub mod dump;
 pub mod facts;
 pub mod ies;
+pub mod lint;
+pub mod rules;
 pub mod schema;
 pub mod source;
 pub mod usda;

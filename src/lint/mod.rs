@@ -1,0 +1,307 @@
+//! The lint engine: the `Rule` trait, diagnostics, and the context rules read from.
+//! Rules never parse: they read the composed stage and the facts computed from it.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::compose::{LayerId, Opinion, Prim, Stage};
+use crate::schema::SchemaRegistry;
+use crate::source::Span;
+
+pub mod config;
+pub mod suppress;
+
+pub use config::{Config, ConfigError, RuleSettings};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Severity {
+    Info,
+    Warning,
+    Error,
+}
+
+impl Severity {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+            Severity::Info => "info",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Severity> {
+        Some(match s {
+            "error" => Severity::Error,
+            "warning" => Severity::Warning,
+            "info" => Severity::Info,
+            _ => return None,
+        })
+    }
+}
+
+/// Whether a rule can fix what it finds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FixAvailability {
+    None,
+    Safe,
+    Unsafe,
+}
+
+impl FixAvailability {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FixAvailability::None => "none",
+            FixAvailability::Safe => "safe",
+            FixAvailability::Unsafe => "unsafe",
+        }
+    }
+}
+
+/// What a rule is about, for `select` / `ignore` by category.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Category {
+    Composition,
+    Schema,
+    Fallback,
+    MaterialSync,
+    Linking,
+    Emission,
+    Shaping,
+    Suppression,
+}
+
+impl Category {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Category::Composition => "composition",
+            Category::Schema => "schema",
+            Category::Fallback => "fallback",
+            Category::MaterialSync => "material-sync",
+            Category::Linking => "linking",
+            Category::Emission => "emission",
+            Category::Shaping => "shaping",
+            Category::Suppression => "suppression",
+        }
+    }
+
+    pub const ALL: [Category; 8] = [
+        Category::Composition,
+        Category::Schema,
+        Category::Fallback,
+        Category::MaterialSync,
+        Category::Linking,
+        Category::Emission,
+        Category::Shaping,
+        Category::Suppression,
+    ];
+}
+
+/// Which prims a rule needs: the engine runs a rule only when such prims exist.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Needs {
+    /// Runs once per file (composition errors, syntax).
+    File,
+    /// Prims with LightAPI applied (directly, through a type's built-ins, or MeshLightAPI /
+    /// VolumeLightAPI).
+    Lights,
+    /// Every prim (rules that look for lights where they should not be, or typos).
+    AllPrims,
+}
+
+/// A rule's stable facts; its doc lives in `rules/<id>.md`.
+#[derive(Debug)]
+pub struct RuleMeta {
+    pub id: &'static str,
+    pub category: Category,
+    pub severity: Severity,
+    pub fix: FixAvailability,
+    /// The usd-core validator it corresponds to, if any.
+    pub usd_core: Option<&'static str>,
+    pub summary: &'static str,
+    pub needs: Needs,
+    /// Option names the rule accepts under `[rules.<id>]` in luxlint.toml.
+    pub options: &'static [&'static str],
+}
+
+/// One text replacement in one file.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct Edit {
+    #[serde(skip)]
+    pub layer: LayerId,
+    pub span: Span,
+    pub replacement: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct Fix {
+    pub applicability: FixAvailability,
+    pub message: String,
+    pub edits: Vec<Edit>,
+}
+
+/// A secondary location (the weaker layer where an API was expected, the arc origin).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Label {
+    pub layer: LayerId,
+    pub span: Span,
+    pub message: String,
+}
+
+/// What a rule reports, pointing at the strongest authored opinion that causes it.
+#[derive(Clone, Debug)]
+pub struct Diagnostic {
+    pub rule: &'static str,
+    pub severity: Severity,
+    pub message: String,
+    /// None for a file-level diagnostic in a file that has no layer (unreadable).
+    pub layer: Option<LayerId>,
+    pub span: Span,
+    pub prim: Option<String>,
+    pub property: Option<String>,
+    pub labels: Vec<Label>,
+    pub help: Option<String>,
+    pub fix: Option<Fix>,
+    /// Numbers the diagnostic rests on (emission rules), for the JSON report.
+    pub data: Option<serde_json::Value>,
+}
+
+impl Diagnostic {
+    pub fn new(meta: &RuleMeta, message: impl Into<String>, layer: LayerId, span: Span) -> Self {
+        Diagnostic {
+            rule: meta.id,
+            severity: meta.severity,
+            message: message.into(),
+            layer: Some(layer),
+            span,
+            prim: None,
+            property: None,
+            labels: Vec::new(),
+            help: None,
+            fix: None,
+            data: None,
+        }
+    }
+
+    pub fn prim(mut self, path: &str) -> Self {
+        self.prim = Some(path.to_string());
+        self
+    }
+
+    pub fn property(mut self, name: &str) -> Self {
+        self.property = Some(name.to_string());
+        self
+    }
+
+    pub fn help(mut self, help: impl Into<String>) -> Self {
+        self.help = Some(help.into());
+        self
+    }
+
+    pub fn label(mut self, layer: LayerId, span: Span, message: impl Into<String>) -> Self {
+        self.labels.push(Label {
+            layer,
+            span,
+            message: message.into(),
+        });
+        self
+    }
+
+    pub fn fix(mut self, fix: Fix) -> Self {
+        self.fix = Some(fix);
+        self
+    }
+
+    pub fn data(mut self, data: serde_json::Value) -> Self {
+        self.data = Some(data);
+        self
+    }
+}
+
+/// A lint rule. One rule per file in `src/rules/`, listed once in `src/rules/mod.rs`.
+pub trait Rule: Sync {
+    fn meta(&self) -> &'static RuleMeta;
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>);
+}
+
+/// What rules read: the composed stage, the schema registry and the rule's options.
+pub struct Context<'s, 'a> {
+    pub stage: &'s Stage<'a>,
+    pub registry: &'static SchemaRegistry,
+    pub config: &'s Config,
+    /// Prim ids with LightAPI applied, in stage order (computed once per file).
+    pub lights: Vec<usize>,
+    /// Applied schemas per prim id (GetAppliedSchemas), computed once per file.
+    pub applied: Vec<Vec<String>>,
+}
+
+impl<'s, 'a> Context<'s, 'a> {
+    pub fn new(stage: &'s Stage<'a>, config: &'s Config) -> Self {
+        let registry = SchemaRegistry::get();
+        let applied: Vec<Vec<String>> = stage
+            .prims
+            .iter()
+            .map(|p| registry.applied_schemas(&p.type_name, &p.api_schemas))
+            .collect();
+        let lights = applied
+            .iter()
+            .enumerate()
+            .filter(|(_, a)| a.iter().any(|s| s == "LightAPI"))
+            .map(|(i, _)| i)
+            .collect();
+        Context {
+            stage,
+            registry,
+            config,
+            lights,
+            applied,
+        }
+    }
+
+    pub fn prim(&self, id: usize) -> &Prim<'a> {
+        &self.stage.prims[id]
+    }
+
+    pub fn has_applied(&self, id: usize, schema: &str) -> bool {
+        self.applied[id].iter().any(|s| s == schema)
+    }
+
+    pub fn layer_path(&self, layer: LayerId) -> &Path {
+        &self.stage.layers.get(layer).path
+    }
+
+    /// The strongest opinion of the prim that authors its header (`def Type "name"`).
+    pub fn prim_site(&self, id: usize) -> Option<(LayerId, Span)> {
+        let prim = self.prim(id);
+        prim.opinions
+            .iter()
+            .find(|o| o.layer == self.stage.root_layer)
+            .or(prim.opinions.first())
+            .map(|o: &Opinion| (o.layer, o.spec.name_span))
+    }
+
+    /// The rule's option `name`, if configured.
+    pub fn option(&self, rule: &str, name: &str) -> Option<&toml::Value> {
+        self.config.rules.get(rule).and_then(|r| r.options.get(name))
+    }
+
+    /// The layer whose opinion is strongest for prim `id` about `name`: its type name.
+    pub fn type_site(&self, id: usize) -> Option<(LayerId, Span)> {
+        let prim = self.prim(id);
+        prim.opinions
+            .iter()
+            .find(|o| !o.spec.type_name.value.is_empty())
+            .map(|o| (o.layer, o.spec.type_name.span))
+    }
+}
+
+/// The path of a file relative to the working directory when possible, for reports.
+pub fn display_path(path: &Path) -> PathBuf {
+    std::env::current_dir()
+        .ok()
+        .and_then(|cwd| path.strip_prefix(cwd).ok().map(Path::to_path_buf))
+        .unwrap_or_else(|| path.to_path_buf())
+}

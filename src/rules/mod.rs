@@ -1,0 +1,27 @@
+//! Every rule, listed once. One rule per file; its doc is `rules/<id>.md`.
+
+use crate::lint::Rule;
+
+pub mod composition_cycle;
+pub mod invalid_variant_selection;
+pub mod syntax_error;
+pub mod unresolved_asset;
+pub mod unresolved_prim_target;
+pub mod unused_suppression;
+
+/// The registry: every rule luxlint has, in documentation order.
+pub fn all() -> &'static [&'static dyn Rule] {
+    &[
+        &syntax_error::SyntaxError,
+        &unresolved_asset::UnresolvedAsset,
+        &unresolved_prim_target::UnresolvedPrimTarget,
+        &composition_cycle::CompositionCycle,
+        &invalid_variant_selection::InvalidVariantSelection,
+        &unused_suppression::UnusedSuppression,
+    ]
+}
+
+/// The rule with this id.
+pub fn by_id(id: &str) -> Option<&'static dyn Rule> {
+    all().iter().copied().find(|r| r.meta().id == id)
+}

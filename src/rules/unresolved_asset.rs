@@ -1,0 +1,114 @@
+//! unresolved-asset: a sublayer, reference, payload or asset-valued light input whose path
+//! does not resolve relative to the layer that authored it.
+
+use crate::compose::{CompositionErrorKind, layers::SublayerProblem};
+use crate::lint::{Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity};
+use crate::value::Value;
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "unresolved-asset",
+    category: Category::Composition,
+    severity: Severity::Error,
+    fix: FixAvailability::None,
+    usd_core: Some("usdValidation:CompositionErrorTest"),
+    summary: "an asset path that does not resolve",
+    needs: Needs::File,
+    options: &[],
+};
+
+pub struct UnresolvedAsset;
+
+impl Rule for UnresolvedAsset {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        for error in &ctx.stage.errors {
+            let (what, asset) = match &error.kind {
+                CompositionErrorKind::UnresolvedAsset { asset_path, arc } => {
+                    (format!("{arc:?}").to_lowercase(), asset_path)
+                }
+                CompositionErrorKind::UnreadableAsset { asset_path, reason } if !reason.starts_with("syntax error") => {
+                    out.push(
+                        Diagnostic::new(META, format!("`{asset_path}` cannot be read: {reason}"), error.origin.layer, error.origin.span)
+                            .prim(&error.prim),
+                    );
+                    continue;
+                }
+                CompositionErrorKind::Sublayer { asset_path, problem: SublayerProblem::Unresolved } => {
+                    ("sublayer".to_string(), asset_path)
+                }
+                CompositionErrorKind::Sublayer { asset_path, problem: SublayerProblem::Unreadable(reason) } => {
+                    out.push(Diagnostic::new(
+                        META,
+                        format!("sublayer `{asset_path}` cannot be read: {reason}"),
+                        error.origin.layer,
+                        error.origin.span,
+                    ));
+                    continue;
+                }
+                _ => continue,
+            };
+            let anchor = ctx.layer_path(error.origin.layer).parent().map(|p| p.display().to_string());
+            let mut d = Diagnostic::new(
+                META,
+                format!("{what} `{asset}` does not resolve"),
+                error.origin.layer,
+                error.origin.span,
+            )
+            .help(format!(
+                "relative paths resolve from the authoring layer's folder ({}); add --asset-path or `asset-paths` for search paths",
+                anchor.unwrap_or_default()
+            ));
+            if what != "sublayer" {
+                d = d.prim(&error.prim);
+            }
+            out.push(d);
+        }
+        check_input_assets(ctx, out);
+    }
+}
+
+/// Asset-valued inputs of lights and light filters (IES profiles, textures): a warning,
+/// since the light still renders, only without its profile or texture.
+fn check_input_assets(ctx: &Context, out: &mut Vec<Diagnostic>) {
+    for (id, prim) in ctx.stage.prims.iter().enumerate() {
+        let is_filter = ctx.registry.prim_is_a(&prim.type_name, "LightFilter");
+        if !is_filter && !ctx.lights.contains(&id) {
+            continue;
+        }
+        for name in ctx.stage.property_names(prim) {
+            if !(name.starts_with("inputs:") && name.ends_with(":file")) {
+                continue;
+            }
+            let Some(property) = ctx.stage.property(prim, name) else {
+                continue;
+            };
+            let Some(resolved) = ctx.stage.default_value(prim, &property) else {
+                continue;
+            };
+            let Some(Value::Asset(asset)) = &resolved.value else {
+                continue;
+            };
+            // UDIM / tile patterns resolve per tile, not as one file.
+            if asset.is_empty() || asset.contains('<') {
+                continue;
+            }
+            let layer = prim.opinions[resolved.opinion].layer;
+            if ctx.stage.layers.resolve(asset, Some(layer)).is_none() {
+                let mut d = Diagnostic::new(
+                    META,
+                    format!("`{name}` asset `{asset}` does not resolve"),
+                    layer,
+                    resolved.slot.span,
+                )
+                .prim(&prim.path)
+                .property(name)
+                .help("check the path relative to the layer that authors it");
+                d.severity = Severity::Warning;
+                out.push(d);
+            }
+        }
+    }
+}
