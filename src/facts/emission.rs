@@ -1,1 +1,0 @@
-//! Emission of a light: intensity, exposure, color, temperature and size factor.
