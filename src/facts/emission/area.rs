@@ -165,25 +165,21 @@ fn unit_ellipsoid_area(b: f64, c: f64, method: EllipsoidAreaMethod) -> f64 {
 }
 
 /// 2πc² + (2πab/sin φ)(E(φ,k) sin²φ + F(φ,k) cos²φ), cos φ = c/a, for a = 1.
+///
+/// The integrands are written with k'² = 1 − k² = c²(1 − b²) / (b²(1 − c²)),
+/// computed directly: 1 − k² sin²t = cos²t + k'² sin²t, so a flat ellipsoid
+/// (k → 1) leaves a sharp but finite peak b/c at t = φ instead of 1/√0.
 fn legendre_ellipsoid_area(b: f64, c: f64) -> f64 {
     if c >= 1.0 {
         return 4.0 * PI;
     }
     let sin_phi = ((1.0 - c) * (1.0 + c)).sqrt();
     let phi = sin_phi.atan2(c);
-    let ratio = c / b;
-    let k2 = ((1.0 - ratio) * (1.0 + ratio)) / (sin_phi * sin_phi);
+    let complement = (c / b).powi(2) * ((1.0 - b) * (1.0 + b)) / (sin_phi * sin_phi);
+    let radicand = |t: f64| t.cos().powi(2) + complement * t.sin().powi(2);
     let tolerance = 1e-13;
-    let second_kind = adaptive_simpson(
-        &|t: f64| (1.0 - k2 * t.sin().powi(2)).sqrt(),
-        phi,
-        tolerance,
-    );
-    let first_kind = adaptive_simpson(
-        &|t: f64| 1.0 / (1.0 - k2 * t.sin().powi(2)).max(f64::MIN_POSITIVE).sqrt(),
-        phi,
-        tolerance,
-    );
+    let second_kind = adaptive_simpson(&|t| radicand(t).sqrt(), phi, tolerance);
+    let first_kind = adaptive_simpson(&|t| 1.0 / radicand(t).sqrt(), phi, tolerance);
     2.0 * PI * c * c
         + 2.0 * PI * b / sin_phi * (second_kind * sin_phi * sin_phi + first_kind * c * c)
 }
@@ -509,6 +505,7 @@ pub fn mesh_area(mesh: MeshGeometry<'_>, linear: DMat3) -> Result<MeshArea, Mesh
         });
     }
     let (normalized, exponent) = split_matrix(linear);
+    let cofactor = cofactor(normalized);
     let mut total = 0.0;
     let mut degenerate_faces = 0;
     let mut non_planar_faces = 0;
@@ -529,7 +526,7 @@ pub fn mesh_area(mesh: MeshGeometry<'_>, linear: DMat3) -> Result<MeshArea, Mesh
             corners.push(DVec3::from_array(*point));
         }
         start += count;
-        let face_area = polygon_area(&corners, normalized, &mut non_planar_faces);
+        let face_area = polygon_area(&corners, cofactor, &mut non_planar_faces);
         if face_area == 0.0 {
             degenerate_faces += 1;
         }
@@ -542,20 +539,27 @@ pub fn mesh_area(mesh: MeshGeometry<'_>, linear: DMat3) -> Result<MeshArea, Mesh
     })
 }
 
+/// The cofactor matrix [Y×Z, Z×X, X×Y] of a linear map L = [X, Y, Z]:
+/// (L a) × (L b) = cofactor · (a × b).
+fn cofactor(linear: DMat3) -> DMat3 {
+    let (x, y, z) = (linear.x_axis, linear.y_axis, linear.z_axis);
+    DMat3::from_cols(y.cross(z), z.cross(x), x.cross(y))
+}
+
 /// World area of one polygon; counts it in `non_planar_faces` when it bends.
-fn polygon_area(corners: &[DVec3], linear: DMat3, non_planar_faces: &mut usize) -> f64 {
+///
+/// Cross products are taken in local space (edges of f32 points, exact in
+/// f64) and only then mapped by the cofactor matrix, because crossing world
+/// edges of a strongly anisotropic transform (a 1e12 needle) cancels almost
+/// all their digits.
+fn polygon_area(corners: &[DVec3], cofactor: DMat3, non_planar_faces: &mut usize) -> f64 {
     let Some((&origin, rest)) = corners.split_first() else {
         return 0.0;
     };
-    // Edges from the first corner, in local space first so that a large
-    // translation or coordinate never cancels in world space.
-    let edges: Vec<DVec3> = rest
-        .iter()
-        .map(|corner| linear * (*corner - origin))
-        .collect();
+    let edges: Vec<DVec3> = rest.iter().map(|corner| *corner - origin).collect();
     let fan: Vec<DVec3> = edges
         .windows(2)
-        .map(|pair| pair[0].cross(pair[1]))
+        .map(|pair| cofactor * pair[0].cross(pair[1]))
         .collect();
     let vector_area: DVec3 = fan.iter().copied().sum();
     let fan_area: f64 = fan.iter().map(|normal| normal.length()).sum::<f64>() / 2.0;
