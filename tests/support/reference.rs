@@ -1,5 +1,7 @@
 //! Runs `tools/emission_reference.py` (python3 + mpmath) and parses its answers.
-//! Shared by tests/emission_numerics.rs and benches/emission_methods.rs.
+//! Shared by tests/emission_numerics.rs and benches/emission_methods.rs, which
+//! each use only part of it.
+#![allow(dead_code)]
 
 use std::io::Write;
 use std::process::{Command, Stdio};

@@ -9,7 +9,8 @@
 //! Transforms are glam column-vector matrices: a local point `p` lands at
 //! `world * p`, so the columns of the 3x3 linear part are the images of the
 //! local X, Y, Z axes. (USD's row-vector `matrix4d` rows are these columns.)
-//! Translation never changes an area and is ignored.
+//! Translation never changes an area and is ignored. Negative sizes count by
+//! magnitude: a mirrored light has the same area.
 
 use std::f64::consts::PI;
 
@@ -263,18 +264,16 @@ fn magnitude(value: f64) -> Scaled {
 /// RectLight: `width` along local X times `height` along local Y, under the
 /// transform's linear part: |w·X × h·Y| (exact for any shear).
 pub fn rect_area(width: f64, height: f64, linear: DMat3) -> Scaled {
-    magnitude(width)
-        .mul(magnitude(height))
-        .mul(cross_length(linear.x_axis, linear.y_axis))
+    magnitude(width) * magnitude(height) * cross_length(linear.x_axis, linear.y_axis)
 }
 
 /// DiskLight: the image of a disk of `radius` in the local XY plane is an
 /// ellipse of area π·r²·|X × Y| (exact: area scales by the in-plane Jacobian).
 pub fn disk_area(radius: f64, linear: DMat3) -> Scaled {
     magnitude(radius)
-        .mul(magnitude(radius))
-        .mul(Scaled::from_f64(PI))
-        .mul(cross_length(linear.x_axis, linear.y_axis))
+        * magnitude(radius)
+        * Scaled::from_f64(PI)
+        * cross_length(linear.x_axis, linear.y_axis)
 }
 
 /// SphereLight: the image of a sphere of `radius` is an ellipsoid whose
@@ -282,9 +281,7 @@ pub fn disk_area(radius: f64, linear: DMat3) -> Scaled {
 pub fn sphere_area(radius: f64, linear: DMat3, method: EllipsoidAreaMethod) -> Scaled {
     let (normalized, exponent) = split_matrix(linear);
     let [a, b, c] = singular_values(normalized);
-    magnitude(radius)
-        .mul(magnitude(radius))
-        .mul(Scaled::from_f64(ellipsoid_area(a, b, c, method)))
+    (magnitude(radius) * magnitude(radius) * Scaled::from_f64(ellipsoid_area(a, b, c, method)))
         .mul_pow2(2.0 * exponent)
 }
 
@@ -306,17 +303,15 @@ pub fn cylinder_lateral_area(
     let (y_unit, y_exponent) = split_vector(linear.y_axis);
     let (z_unit, z_exponent) = split_vector(linear.z_axis);
     let section_exponent = y_exponent.max(z_exponent);
-    let sizes = magnitude(length).mul(magnitude(radius));
+    let sizes = magnitude(length) * magnitude(radius);
     if section_exponent == f64::NEG_INFINITY || axis_exponent == f64::NEG_INFINITY {
         // The cross-section or the axis collapsed to nothing.
-        return sizes.mul(Scaled::from_f64(0.0));
+        return sizes * Scaled::from_f64(0.0);
     }
     let first = axis.cross(scale_by_pow2(z_unit, z_exponent - section_exponent));
     let second = axis.cross(scale_by_pow2(y_unit, y_exponent - section_exponent));
     let perimeter = conjugate_ellipse_perimeter(first, second, method);
-    sizes
-        .mul(Scaled::from_f64(perimeter))
-        .mul_pow2(axis_exponent + section_exponent)
+    (sizes * Scaled::from_f64(perimeter)).mul_pow2(axis_exponent + section_exponent)
 }
 
 /// Perimeter of the ellipse traced by cos θ·p + sin θ·q.

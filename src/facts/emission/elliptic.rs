@@ -17,12 +17,12 @@ const ROUND_OFF: f64 = f64::EPSILON / 2.0;
 /// Needs x, y, z >= 0; NaN otherwise, +inf when two arguments are zero (the
 /// integral diverges there).
 pub fn carlson_rf(x: f64, y: f64, z: f64) -> f64 {
-    if !(x >= 0.0 && y >= 0.0 && z >= 0.0) || [x, y, z].iter().any(|v| v.is_infinite()) {
-        return if [x, y, z].iter().all(|v| *v >= 0.0) {
-            0.0
-        } else {
-            f64::NAN
-        };
+    if !(x >= 0.0 && y >= 0.0 && z >= 0.0) {
+        return f64::NAN;
+    }
+    if [x, y, z].iter().any(|v| v.is_infinite()) {
+        // An infinite argument makes the integrand vanish.
+        return 0.0;
     }
     if zero_count(x, y, z) >= 2 {
         return f64::INFINITY;

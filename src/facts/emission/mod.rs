@@ -55,13 +55,16 @@ pub struct Methods {
 }
 
 impl Default for Methods {
-    /// usd-core's blackbody (the schema's definition), and the exact Carlson
-    /// forms for areas: exact to a few ulps at ~0.1 µs (see docs/emission.md).
+    /// usd-core's blackbody (the schema's definition, bit-exact), Carlson's
+    /// R_G for ellipsoids (7e-16 at ~0.3 µs; quadrature is as exact but ~10⁴×
+    /// slower, Thomsen 1% off) and the AGM for perimeters (6e-15 at ~40 ns,
+    /// 6× faster than Carlson's 4e-16; both far below the f32 inputs' 6e-8).
+    /// Measured by benches/emission_methods.rs, see docs/emission.md.
     fn default() -> Self {
         Methods {
             blackbody: BlackbodyMethod::UsdCoreSpline,
             ellipsoid: EllipsoidAreaMethod::Carlson,
-            perimeter: PerimeterMethod::Carlson,
+            perimeter: PerimeterMethod::Agm,
         }
     }
 }
@@ -251,10 +254,10 @@ pub fn compute_emission(inputs: &EmissionInputs<'_>) -> Result<Emission, MeshErr
     }; 3];
     for channel in 0..3 {
         let value = Scaled::from_f64(inputs.intensity)
-            .mul(exposure)
-            .mul(Scaled::from_f64(inputs.color[channel]))
-            .mul(Scaled::from_f64(blackbody[channel]))
-            .div(size);
+            * exposure
+            * Scaled::from_f64(inputs.color[channel])
+            * Scaled::from_f64(blackbody[channel])
+            / size;
         rgb[channel] = value.to_f64();
         log2[channel] = value.log2_abs();
         let contributions = [
@@ -288,9 +291,8 @@ pub fn compute_emission(inputs: &EmissionInputs<'_>) -> Result<Emission, MeshErr
     })
 }
 
-/// f32's smallest normal and smallest subnormal, as powers of two.
+/// log2 of f32's smallest normal number.
 const F32_MIN_NORMAL_LOG2: f64 = -126.0;
-const F32_MIN_SUBNORMAL_LOG2: f64 = -149.0;
 
 /// Places `value` against f32's limits and names the responsible factor, from
 /// each factor's signed log2 contribution (the size factor's is negated).
@@ -333,7 +335,6 @@ fn classify(value: Scaled, contributions: &[(Factor, f64); 5]) -> Range {
     } else if rounded == 0.0 {
         Range::Underflow { factor: smallest() }
     } else if f64::from(rounded.abs()).log2() < F32_MIN_NORMAL_LOG2 {
-        debug_assert!(f64::from(rounded.abs()).log2() >= F32_MIN_SUBNORMAL_LOG2);
         Range::Denormal { factor: smallest() }
     } else {
         Range::Normal

@@ -82,24 +82,6 @@ impl Scaled {
         .normalized()
     }
 
-    /// Product; NaN for `0 × inf`.
-    pub fn mul(self, other: Scaled) -> Scaled {
-        Scaled {
-            mantissa: self.mantissa * other.mantissa,
-            exponent: self.exponent + other.exponent,
-        }
-        .normalized()
-    }
-
-    /// Quotient; NaN for `0 / 0` and `inf / inf`, infinite for `x / 0`.
-    pub fn div(self, other: Scaled) -> Scaled {
-        Scaled {
-            mantissa: self.mantissa / other.mantissa,
-            exponent: self.exponent - other.exponent,
-        }
-        .normalized()
-    }
-
     /// The value times `2^power` (exact).
     pub fn mul_pow2(self, power: f64) -> Scaled {
         Scaled {
@@ -183,6 +165,32 @@ impl Scaled {
     }
 }
 
+impl std::ops::Mul for Scaled {
+    type Output = Scaled;
+
+    /// Product; NaN for `0 × inf`.
+    fn mul(self, other: Scaled) -> Scaled {
+        Scaled {
+            mantissa: self.mantissa * other.mantissa,
+            exponent: self.exponent + other.exponent,
+        }
+        .normalized()
+    }
+}
+
+impl std::ops::Div for Scaled {
+    type Output = Scaled;
+
+    /// Quotient; NaN for `0 / 0` and `inf / inf`, infinite for `x / 0`.
+    fn div(self, other: Scaled) -> Scaled {
+        Scaled {
+            mantissa: self.mantissa / other.mantissa,
+            exponent: self.exponent - other.exponent,
+        }
+        .normalized()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -210,24 +218,24 @@ mod tests {
     #[test]
     fn products_past_f64_range_stay_exact() {
         let huge = Scaled::from_f64(1e300);
-        let product = huge.mul(huge).mul(huge);
+        let product = huge * huge * huge;
         assert_eq!(product.to_f64(), f64::INFINITY);
-        let back = product.div(huge).div(huge);
+        let back = product / huge / huge;
         assert_eq!(back.to_f64(), 1e300);
         let tiny = Scaled::from_f64(1e-300);
-        assert_eq!(tiny.mul(tiny).mul(huge).mul(huge).to_f64(), 1.0);
+        assert_eq!((tiny * tiny * huge * huge).to_f64(), 1.0);
     }
 
     #[test]
     fn indeterminate_forms_are_nan_and_division_by_zero_is_infinite() {
         let zero = Scaled::from_f64(0.0);
         let inf = Scaled::from_f64(f64::INFINITY);
-        assert!(zero.mul(inf).is_nan());
-        assert!(inf.div(inf).is_nan());
-        assert!(zero.div(zero).is_nan());
-        assert_eq!(Scaled::ONE.div(zero).to_f64(), f64::INFINITY);
-        assert_eq!(Scaled::from_f64(-2.0).div(zero).to_f64(), f64::NEG_INFINITY);
-        assert!(Scaled::from_f64(f64::NAN).mul(Scaled::ONE).is_nan());
+        assert!((zero * inf).is_nan());
+        assert!((inf / inf).is_nan());
+        assert!((zero / zero).is_nan());
+        assert_eq!((Scaled::ONE / zero).to_f64(), f64::INFINITY);
+        assert_eq!((Scaled::from_f64(-2.0) / zero).to_f64(), f64::NEG_INFINITY);
+        assert!((Scaled::from_f64(f64::NAN) * Scaled::ONE).is_nan());
     }
 
     #[test]
