@@ -21,17 +21,24 @@ use luxlint::facts::emission::{
 };
 use serde_json::json;
 
-/// Runs `evaluate` over all samples until at least this long has passed.
-const MIN_TIMING: Duration = Duration::from_millis(200);
+/// Each timing trial runs `evaluate` over all samples until this long has passed.
+const TRIAL: Duration = Duration::from_millis(50);
+/// Trials per method; the fastest is reported, since the machine is shared and
+/// interference only ever adds time.
+const TRIALS: usize = 7;
 
 fn nanoseconds_per_eval(samples: usize, mut evaluate: impl FnMut()) -> f64 {
-    let start = Instant::now();
-    let mut rounds = 0u32;
-    while start.elapsed() < MIN_TIMING {
-        evaluate();
-        rounds += 1;
-    }
-    start.elapsed().as_nanos() as f64 / (f64::from(rounds) * samples as f64)
+    (0..TRIALS)
+        .map(|_| {
+            let start = Instant::now();
+            let mut rounds = 0u32;
+            while start.elapsed() < TRIAL {
+                evaluate();
+                rounds += 1;
+            }
+            start.elapsed().as_nanos() as f64 / (f64::from(rounds) * samples as f64)
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 fn relative_error(actual: f64, expected: f64) -> f64 {
