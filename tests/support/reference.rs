@@ -39,7 +39,10 @@ pub fn unavailable() -> Option<String> {
         Err(error) => Some(format!("python3 cannot be started: {error}")),
         Ok(output) if !output.status.success() => Some(format!(
             "python3 has no mpmath: {}",
-            String::from_utf8_lossy(&output.stderr).trim()
+            String::from_utf8_lossy(&output.stderr)
+                .lines()
+                .last()
+                .unwrap_or("import failed")
         )),
         Ok(_) => None,
     }

@@ -485,14 +485,12 @@ const PLANAR_SINE: f64 = 1e-4;
 /// control cage: the limit surface is smaller, by an amount that depends on
 /// the scheme and creases, which renderers that subdivide will not match.
 pub fn mesh_area(mesh: MeshGeometry<'_>, linear: DMat3) -> Result<MeshArea, MeshError> {
-    let counted: u64 = mesh
-        .face_vertex_counts
-        .iter()
-        .enumerate()
-        .map(|(face, &count)| {
-            u64::try_from(count).map_err(|_| MeshError::NegativeCount { face, count })
-        })
-        .sum::<Result<u64, MeshError>>()?;
+    let mut counted: u64 = 0;
+    for (face, &count) in mesh.face_vertex_counts.iter().enumerate() {
+        let count = u64::try_from(count).map_err(|_| MeshError::NegativeCount { face, count })?;
+        // Saturate: a sum past u64 cannot match any index array anyway.
+        counted = counted.saturating_add(count);
+    }
     if counted != mesh.face_vertex_indices.len() as u64 {
         return Err(MeshError::CountMismatch {
             counted,
@@ -680,6 +678,15 @@ mod tests {
         assert!(matches!(
             mesh_area(negative, DMat3::IDENTITY),
             Err(MeshError::NegativeCount { .. })
+        ));
+        let huge = MeshGeometry {
+            points: &points,
+            face_vertex_counts: &[i64::MAX, i64::MAX, 3],
+            face_vertex_indices: &[0, 1, 2],
+        };
+        assert!(matches!(
+            mesh_area(huge, DMat3::IDENTITY),
+            Err(MeshError::CountMismatch { .. })
         ));
         let short = MeshGeometry {
             points: &points,
