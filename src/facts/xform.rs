@@ -317,7 +317,10 @@ pub fn local_transform(
     let mut problems = Vec::new();
     let mut resets_xform_stack = false;
     let mut first_applied = 0;
+    let mut names = Vec::with_capacity(op_order.len());
     for (index, entry) in op_order.iter().enumerate() {
+        let name = XformOpName::parse(entry);
+        names.push(name);
         if entry == RESET_XFORM_STACK {
             resets_xform_stack = true;
             first_applied = index + 1;
@@ -325,31 +328,23 @@ pub fn local_transform(
                 let kind = XformErrorKind::ResetNotFirst;
                 problems.push(problem(index, entry, kind, false));
             }
-            continue;
-        }
-        // usd-core checks every entry's name, even those a reset later discards.
-        let name = XformOpName::parse(entry);
-        if name.kind.is_none() {
+        } else if name.kind.is_none() {
+            // usd-core checks every entry's name, even those a reset later discards.
             problems.push(problem(index, entry, XformErrorKind::UnknownOpType, true));
         } else if !name.in_xform_op_namespace {
             let kind = XformErrorKind::OutsideXformOpNamespace;
             problems.push(problem(index, entry, kind, false));
         }
     }
-
-    let applied: Vec<(usize, XformOpName)> = op_order
-        .iter()
-        .enumerate()
-        .skip(first_applied)
-        .map(|(index, entry)| (index, XformOpName::parse(entry)))
-        .collect();
+    let applied = &names[first_applied..];
 
     // Gf's `xform *= op`, walking from the last op, is glam's `xform = op * xform`.
     let mut matrix = DMat4::IDENTITY;
     let mut position = applied.len();
     while position > 0 {
-        let (index, name) = applied[position - 1];
-        if position >= 2 && cancels(&applied[position - 2].1, &name) {
+        let name = applied[position - 1];
+        let index = first_applied + position - 1;
+        if position >= 2 && cancels(&applied[position - 2], &name) {
             position -= 2;
             continue;
         }
