@@ -117,7 +117,16 @@ fn relative_error(ours: &DMat4, theirs: &DMat4) -> Result<f64, String> {
 
 #[test]
 fn random_stacks_match_usd_core() {
-    let data = match oracle(20261, 3000) {
+    // LUXLINT_XFORM_SEED / LUXLINT_XFORM_COUNT run other or larger samples.
+    let setting = |name: &str, default: u64| {
+        std::env::var(name)
+            .ok()
+            .and_then(|text| text.parse().ok())
+            .unwrap_or(default)
+    };
+    let seed = setting("LUXLINT_XFORM_SEED", 20261);
+    let count = setting("LUXLINT_XFORM_COUNT", 3000) as usize;
+    let data = match oracle(seed, count) {
         Ok(data) => data,
         Err(reason) => {
             eprintln!("skipping random_stacks_match_usd_core: {reason}");
@@ -126,7 +135,7 @@ fn random_stacks_match_usd_core() {
     };
     let prims = data["prims"].as_array().expect("prims");
     assert!(
-        prims.len() > 3000,
+        prims.len() > count,
         "the oracle made only {} prims",
         prims.len()
     );

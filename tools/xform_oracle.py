@@ -405,6 +405,7 @@ def main():
     stage = Usd.Stage.CreateInMemory()
     prims = []  # (prim, parent index, order, blocked names)
     depth = []
+    parents = []  # prims shallow enough to take children
 
     def define(path, xformable_roll):
         if xformable_roll < 0.08:
@@ -414,9 +415,8 @@ def main():
         return UsdGeom.Xform.Define(stage, path).GetPrim()
 
     for index in range(args.count):
-        candidates = [i for i in range(len(prims)) if depth[i] < 5]
-        if candidates and gen.rng.random() < 0.75:
-            parent = gen.rng.choice(candidates)
+        if parents and gen.rng.random() < 0.75:
+            parent = gen.rng.choice(parents)
             path = f"{prims[parent][0].GetPath()}/C{index}"
             level = depth[parent] + 1
         else:
@@ -428,6 +428,8 @@ def main():
                              variability=Sdf.VariabilityUniform).Set(order)
         prims.append((prim, parent, order, blocked))
         depth.append(level)
+        if level < 5:
+            parents.append(index)
 
     output = []
     for prim, parent, order, blocked in prims:
