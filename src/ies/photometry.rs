@@ -125,6 +125,13 @@ impl IesProfile {
         self.vertical_angles().iter().map(|v| v + offset).collect()
     }
 
+    fn polar_radians(&self) -> Vec<f64> {
+        self.polar_degrees()
+            .iter()
+            .map(|t| t.to_radians())
+            .collect()
+    }
+
     /// The largest intensity magnitude: results are computed on values divided by it so
     /// that sums of candela near f64::MAX cannot overflow in between.
     fn magnitude(&self) -> f64 {
@@ -202,43 +209,20 @@ impl IesProfile {
         if magnitude == 0.0 {
             return (0.0, 0.0);
         }
-        let polar: Vec<f64> = self
-            .polar_degrees()
-            .iter()
-            .map(|t| t.to_radians())
-            .collect();
-        let columns = 0..self.horizontal_angles().len();
+        let polar = self.polar_radians();
         match self.photometric_type() {
             // Every type B direction with |H|, |V| <= 90 has z <= 0.
             PhotometricType::B => {
-                let integrals: Vec<f64> = columns
-                    .map(|h| {
-                        column_integral(
-                            &polar,
-                            self.candela_column(h),
-                            magnitude,
-                            PowerMethod::Exact,
-                        )
-                    })
-                    .collect();
+                let integrals = self.column_integrals(&polar, magnitude, PowerMethod::Exact);
                 (self.azimuthal_integral(&integrals), 0.0)
             }
             PhotometricType::A if self.vertical_is_mirrored() => {
-                let integrals: Vec<f64> = columns
-                    .map(|h| {
-                        column_integral(
-                            &polar,
-                            self.candela_column(h),
-                            magnitude,
-                            PowerMethod::Exact,
-                        )
-                    })
-                    .collect();
+                let integrals = self.column_integrals(&polar, magnitude, PowerMethod::Exact);
                 let half = self.azimuthal_integral(&integrals);
                 (half, half)
             }
             PhotometricType::A | PhotometricType::C => {
-                let (below, above): (Vec<f64>, Vec<f64>) = columns
+                let (below, above): (Vec<f64>, Vec<f64>) = (0..self.horizontal_angles().len())
                     .map(|h| split_at_horizon(&polar, self.candela_column(h), magnitude))
                     .unzip();
                 (
@@ -287,15 +271,17 @@ impl IesProfile {
         if magnitude == 0.0 {
             return 0.0;
         }
-        let polar: Vec<f64> = self
-            .polar_degrees()
-            .iter()
-            .map(|t| t.to_radians())
-            .collect();
-        let integrals: Vec<f64> = match polar_weights(&polar, method) {
-            Some(weights) => (0..self.horizontal_angles().len())
-                .map(|h| {
-                    let column = self.candela_column(h);
+        let integrals = self.column_integrals(&self.polar_radians(), magnitude, method);
+        self.azimuthal_integral(&integrals) * magnitude
+    }
+
+    /// The polar integral of each horizontal angle's column (values divided by
+    /// `magnitude`), with the rule's weights computed once for all columns.
+    fn column_integrals(&self, polar: &[f64], magnitude: f64, method: PowerMethod) -> Vec<f64> {
+        let columns = (0..self.horizontal_angles().len()).map(|h| self.candela_column(h));
+        match polar_weights(polar, method) {
+            Some(weights) => columns
+                .map(|column| {
                     weights
                         .iter()
                         .zip(column)
@@ -303,11 +289,15 @@ impl IesProfile {
                         .sum()
                 })
                 .collect(),
-            None => (0..self.horizontal_angles().len())
-                .map(|h| column_integral(&polar, self.candela_column(h), magnitude, method))
+            None => columns
+                .map(|column| {
+                    let cells = polar.windows(2).zip(column.windows(2));
+                    cells
+                        .map(|(t, c)| adaptive_cell(t[0], t[1], c[0] / magnitude, c[1] / magnitude))
+                        .sum()
+                })
                 .collect(),
-        };
-        self.azimuthal_integral(&integrals) * magnitude
+        }
     }
 
     /// The power with [`PowerMethod::DEFAULT`], checked against the adaptive quadrature.
@@ -583,22 +573,6 @@ fn polar_weights(polar: &[f64], method: PowerMethod) -> Option<Vec<f64>> {
         weights[k + 1] += w1;
     }
     Some(weights)
-}
-
-/// The polar integral of one column (values divided by `magnitude`).
-fn column_integral(polar: &[f64], column: &[f64], magnitude: f64, method: PowerMethod) -> f64 {
-    if let Some(weights) = polar_weights(polar, method) {
-        return weights
-            .iter()
-            .zip(column)
-            .map(|(w, c)| w * (c / magnitude))
-            .sum();
-    }
-    polar
-        .windows(2)
-        .zip(column.windows(2))
-        .map(|(t, c)| adaptive_cell(t[0], t[1], c[0] / magnitude, c[1] / magnitude))
-        .sum()
 }
 
 /// The polar integral of one column split at the horizon (t = 90 degrees), exact for the
