@@ -142,35 +142,29 @@ fn header_lines(scanner: &mut Scanner) -> Result<HeaderLines, IesError> {
     let mut version = Version::Lm63_1986;
     let mut free_text = Vec::new();
     let mut keywords: Vec<Keyword> = Vec::new();
-    let mut first = true;
+    // The first line is the format line, or already free text in an LM-63-1986 file.
+    let mut pending = None;
+    if let Some((line, number)) = scanner.next_line() {
+        let line = line.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(line);
+        match version_of(line) {
+            Ok(Some(found)) => version = found,
+            Ok(None) => pending = Some((line, number)),
+            Err(message) => return Err(error((number, 1), message)),
+        }
+    }
     loop {
-        let Some((line, number)) = scanner.next_line() else {
+        let Some((line, number)) = pending.take().or_else(|| scanner.next_line()) else {
             return Err(error(
                 scanner.location(),
                 "expected a line starting with TILT= before end of file",
             ));
         };
-        let line = if first {
-            line.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(line)
-        } else {
-            line
-        };
-        if std::mem::take(&mut first) {
-            match version_of(line) {
-                Ok(Some(found)) => {
-                    version = found;
-                    continue;
-                }
-                Ok(None) => {}
-                Err(message) => return Err(error((number, 1), message)),
-            }
-        }
         let text = line.trim_ascii_start();
         let indent = u32::try_from(line.len() - text.len()).unwrap_or(u32::MAX);
         if let Some(spec) = text.strip_prefix(b"TILT=") {
             let tilt = tilt_line(spec.trim_ascii()).ok_or_else(|| {
                 error(
-                    (number, indent + 6),
+                    (number, indent.saturating_add(6)),
                     "expected NONE, INCLUDE or a file name after TILT=",
                 )
             })?;
@@ -182,7 +176,7 @@ fn header_lines(scanner: &mut Scanner) -> Result<HeaderLines, IesError> {
             });
         }
         if let Some(keyword_text) = text.strip_prefix(b"[") {
-            let location = (number, indent + 1);
+            let location = (number, indent.saturating_add(1));
             let keyword =
                 keyword_line(keyword_text, number).map_err(|message| error(location, message))?;
             if keyword.name == "MORE" {
