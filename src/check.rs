@@ -146,7 +146,12 @@ pub fn check_files(files: &[PathBuf], options: &Options) -> Vec<FileReport> {
         .map(|(_, mut report)| {
             // A finding in a shared asset shows once, not once per stage that uses it.
             report.diagnostics.retain(|d| {
-                seen.insert((d.rule, d.position.file.clone(), d.position.span, d.message.clone()))
+                seen.insert((
+                    d.rule,
+                    d.position.file.clone(),
+                    d.position.span,
+                    d.message.clone(),
+                ))
             });
             report
         })
@@ -166,7 +171,13 @@ fn position(file: &Path, text: &str, index: &LineIndex, span: Span) -> Position 
     }
 }
 
-fn file_level(rule: &'static str, severity: Severity, message: String, file: &Path, position: Option<Position>) -> Located {
+fn file_level(
+    rule: &'static str,
+    severity: Severity,
+    message: String,
+    file: &Path,
+    position: Option<Position>,
+) -> Located {
     Located {
         rule,
         severity,
@@ -223,8 +234,12 @@ pub fn check_file(path: &Path, options: &Options) -> FileReport {
     let diagnostics = apply_suppressions(&stage, config, path, diagnostics);
     let mut located: Vec<Located> = diagnostics.into_iter().map(|d| locate(&stage, d)).collect();
     located.sort_by(|a, b| {
-        (&a.position.file, a.position.line, a.position.column, a.rule)
-            .cmp(&(&b.position.file, b.position.line, b.position.column, b.rule))
+        (&a.position.file, a.position.line, a.position.column, a.rule).cmp(&(
+            &b.position.file,
+            b.position.line,
+            b.position.column,
+            b.rule,
+        ))
     });
     FileReport {
         path: path.to_path_buf(),
@@ -241,7 +256,13 @@ fn unreadable_report(path: &Path, error: LoadError, config: &Config) -> FileRepo
             let end = (offset + 1).min(text.len()).max(offset);
             let pos = position(path, &text, &index, Span::new(offset, end));
             let rule = crate::rules::syntax_error::META;
-            let diagnostic = file_level(rule.id, config.severity(rule.id, rule.severity), message, path, Some(pos));
+            let diagnostic = file_level(
+                rule.id,
+                config.severity(rule.id, rule.severity),
+                message,
+                path,
+                Some(pos),
+            );
             (FileStatus::SyntaxError, Some(diagnostic))
         }
         LoadError::NotText => (FileStatus::NotText, None),
@@ -259,13 +280,21 @@ fn unreadable_report(path: &Path, error: LoadError, config: &Config) -> FileRepo
     }
 }
 
-fn apply_suppressions(stage: &Stage, config: &Config, path: &Path, diagnostics: Vec<Diagnostic>) -> Vec<Diagnostic> {
+fn apply_suppressions(
+    stage: &Stage,
+    config: &Config,
+    path: &Path,
+    diagnostics: Vec<Diagnostic>,
+) -> Vec<Diagnostic> {
     let mut suppressions = suppress::collect(stage);
     let mut kept = Vec::new();
     for d in diagnostics {
         let line = d.layer.map(|l| {
             let loaded = stage.layers.get(l);
-            loaded.line_index().line_col(&loaded.text, d.span.start).line
+            loaded
+                .line_index()
+                .line_col(&loaded.text, d.span.start)
+                .line
         });
         let hit = suppressions.iter_mut().find(|s| {
             s.covers(d.rule)
@@ -291,12 +320,17 @@ fn apply_suppressions(stage: &Stage, config: &Config, path: &Path, diagnostics: 
                 s.rules.join(", ")
             };
             kept.push(
-                Diagnostic::new(meta, format!("suppression of {what} silences nothing"), s.layer, s.span)
-                    .help("remove it, or fix the rule id")
-                    .prim_opt(match &s.scope {
-                        Scope::Prim(p) => Some(p.as_str()),
-                        _ => None,
-                    }),
+                Diagnostic::new(
+                    meta,
+                    format!("suppression of {what} silences nothing"),
+                    s.layer,
+                    s.span,
+                )
+                .help("remove it, or fix the rule id")
+                .prim_opt(match &s.scope {
+                    Scope::Prim(p) => Some(p.as_str()),
+                    _ => None,
+                }),
             );
         }
     }
@@ -317,7 +351,16 @@ fn locate(stage: &Stage, d: Diagnostic) -> Located {
     };
     let position = match d.layer {
         Some(layer) => place(layer, d.span),
-        None => file_level(d.rule, d.severity, String::new(), &stage.layers.get(stage.root_layer).path, None).position,
+        None => {
+            file_level(
+                d.rule,
+                d.severity,
+                String::new(),
+                &stage.layers.get(stage.root_layer).path,
+                None,
+            )
+            .position
+        }
     };
     let fix = d.fix.map(|f: Fix| LocatedFix {
         applicability: f.applicability,
@@ -351,4 +394,3 @@ fn locate(stage: &Stage, d: Diagnostic) -> Located {
         data: d.data,
     }
 }
-

@@ -64,7 +64,9 @@ fn strings(value: &toml::Value, key: &str) -> Result<Vec<String>, String> {
 fn selectors(value: &toml::Value, key: &str) -> Result<Vec<String>, String> {
     let names = strings(value, key)?;
     if let Some(bad) = names.iter().find(|n| !known_selector(n)) {
-        return Err(format!("`{key}` names `{bad}`, which is neither a rule nor a category"));
+        return Err(format!(
+            "`{key}` names `{bad}`, which is neither a rule nor a category"
+        ));
     }
     Ok(names)
 }
@@ -94,7 +96,8 @@ impl Config {
             message,
         };
         let text = std::fs::read_to_string(path).map_err(|e| error(e.to_string()))?;
-        let mut config = Config::parse(&text, path.parent().unwrap_or(Path::new("."))).map_err(error)?;
+        let mut config =
+            Config::parse(&text, path.parent().unwrap_or(Path::new("."))).map_err(error)?;
         config.path = Some(path.to_path_buf());
         Ok(config)
     }
@@ -108,7 +111,8 @@ impl Config {
                 "select" => config.select = selectors(value, key)?,
                 "ignore" => config.ignore = selectors(value, key)?,
                 "asset-paths" => {
-                    config.asset_paths = strings(value, key)?.iter().map(|p| base.join(p)).collect();
+                    config.asset_paths =
+                        strings(value, key)?.iter().map(|p| base.join(p)).collect();
                 }
                 "fail-on" => {
                     let s = value.as_str().unwrap_or_default();
@@ -117,19 +121,25 @@ impl Config {
                     })?);
                 }
                 "per-file-ignores" => {
-                    let t = value.as_table().ok_or("`per-file-ignores` must be a table")?;
+                    let t = value
+                        .as_table()
+                        .ok_or("`per-file-ignores` must be a table")?;
                     for (glob, rules) in t {
                         let pattern = base.join(glob).to_string_lossy().into_owned();
                         let matcher = globset::Glob::new(&pattern)
                             .map_err(|e| format!("bad glob `{glob}`: {e}"))?
                             .compile_matcher();
-                        config.per_file_ignores.push((matcher, selectors(rules, glob)?));
+                        config
+                            .per_file_ignores
+                            .push((matcher, selectors(rules, glob)?));
                     }
                 }
                 "rules" => {
                     let t = value.as_table().ok_or("`rules` must be a table")?;
                     for (id, settings) in t {
-                        config.rules.insert(id.clone(), rule_settings(id, settings)?);
+                        config
+                            .rules
+                            .insert(id.clone(), rule_settings(id, settings)?);
                     }
                 }
                 other => return Err(format!("unknown key `{other}`")),
@@ -172,10 +182,10 @@ fn rule_settings(id: &str, value: &toml::Value) -> Result<RuleSettings, String> 
     for (key, v) in table {
         if key == "severity" {
             let s = v.as_str().unwrap_or_default();
-            settings.severity = Some(
-                Severity::parse(s)
-                    .ok_or_else(|| format!("`rules.{id}.severity` must be error, warning or info"))?,
-            );
+            settings.severity =
+                Some(Severity::parse(s).ok_or_else(|| {
+                    format!("`rules.{id}.severity` must be error, warning or info")
+                })?);
         } else if rule.meta().options.contains(&key.as_str()) {
             settings.options.insert(key.clone(), v.clone());
         } else {

@@ -125,6 +125,8 @@ pub struct RuleMeta {
     pub needs: Needs,
     /// Option names the rule accepts under `[rules.<id>]` in luxlint.toml.
     pub options: &'static [&'static str],
+    /// `rules/<id>.md`: what it does, why it matters, examples (run by the tests), fix.
+    pub doc: &'static str,
 }
 
 /// One text replacement in one file.
@@ -285,7 +287,10 @@ impl<'s, 'a> Context<'s, 'a> {
 
     /// The rule's option `name`, if configured.
     pub fn option(&self, rule: &str, name: &str) -> Option<&toml::Value> {
-        self.config.rules.get(rule).and_then(|r| r.options.get(name))
+        self.config
+            .rules
+            .get(rule)
+            .and_then(|r| r.options.get(name))
     }
 
     /// The layer whose opinion is strongest for prim `id` about `name`: its type name.

@@ -101,7 +101,10 @@ pub fn collect(stage: &Stage) -> Vec<Suppression> {
                 let scope = if file_wide {
                     Scope::File
                 } else if alone {
-                    Scope::Lines(line_no + 1, statement_end(&loaded.layer, loaded, line_no + 1))
+                    Scope::Lines(
+                        line_no + 1,
+                        statement_end(&loaded.layer, loaded, line_no + 1),
+                    )
                 } else {
                     Scope::Lines(line_no, line_no)
                 };
@@ -121,10 +124,12 @@ pub fn collect(stage: &Stage) -> Vec<Suppression> {
             let Some(Value::Dictionary(data)) = opinion.spec.fields.value("customData") else {
                 continue;
             };
-            let Some((_, Value::Dictionary(luxlint))) = data.iter().find(|(k, _)| k == "luxlint") else {
+            let Some((_, Value::Dictionary(luxlint))) = data.iter().find(|(k, _)| k == "luxlint")
+            else {
                 continue;
             };
-            let Some((_, Value::Array(ignore))) = luxlint.iter().find(|(k, _)| k == "ignore") else {
+            let Some((_, Value::Array(ignore))) = luxlint.iter().find(|(k, _)| k == "ignore")
+            else {
                 continue;
             };
             let span = opinion
@@ -135,7 +140,10 @@ pub fn collect(stage: &Stage) -> Vec<Suppression> {
             out.push(Suppression {
                 layer: opinion.layer,
                 span,
-                rules: ignore.iter().filter_map(|v| v.as_str().map(str::to_string)).collect(),
+                rules: ignore
+                    .iter()
+                    .filter_map(|v| v.as_str().map(str::to_string))
+                    .collect(),
                 scope: Scope::Prim(prim.path.clone()),
                 used: false,
             });
@@ -150,10 +158,20 @@ fn statement_end(
     loaded: &crate::compose::LoadedLayer,
     line: u32,
 ) -> u32 {
-    fn find(prims: &[crate::usda::model::PrimSpec], loaded: &crate::compose::LoadedLayer, line: u32) -> Option<u32> {
+    fn find(
+        prims: &[crate::usda::model::PrimSpec],
+        loaded: &crate::compose::LoadedLayer,
+        line: u32,
+    ) -> Option<u32> {
         for prim in prims {
-            let start = loaded.line_index().line_col(&loaded.text, prim.span.start).line;
-            let end = loaded.line_index().line_col(&loaded.text, prim.span.end).line;
+            let start = loaded
+                .line_index()
+                .line_col(&loaded.text, prim.span.start)
+                .line;
+            let end = loaded
+                .line_index()
+                .line_col(&loaded.text, prim.span.end)
+                .line;
             if start == line {
                 return Some(end);
             }

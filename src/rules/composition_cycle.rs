@@ -2,7 +2,9 @@
 //! specializes. usd-core drops the arc that closes the cycle; so does luxlint.
 
 use crate::compose::{CompositionErrorKind, layers::SublayerProblem};
-use crate::lint::{Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity};
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "composition-cycle",
@@ -13,6 +15,7 @@ pub const META: &RuleMeta = &RuleMeta {
     summary: "a composition arc that closes a cycle",
     needs: Needs::File,
     options: &[],
+    doc: include_str!("../../rules/composition-cycle.md"),
 };
 
 pub struct CompositionCycle;
@@ -26,12 +29,19 @@ impl Rule for CompositionCycle {
         for error in &ctx.stage.errors {
             let (message, prim) = match &error.kind {
                 CompositionErrorKind::Cycle { target, arc } => (
-                    format!("{} to <{target}> closes a composition cycle", format!("{arc:?}").to_lowercase()),
+                    format!(
+                        "{} to <{target}> closes a composition cycle",
+                        format!("{arc:?}").to_lowercase()
+                    ),
                     Some(&error.prim),
                 ),
-                CompositionErrorKind::Sublayer { asset_path, problem: SublayerProblem::Cycle } => {
-                    (format!("sublayer `{asset_path}` closes a sublayer cycle"), None)
-                }
+                CompositionErrorKind::Sublayer {
+                    asset_path,
+                    problem: SublayerProblem::Cycle,
+                } => (
+                    format!("sublayer `{asset_path}` closes a sublayer cycle"),
+                    None,
+                ),
                 _ => continue,
             };
             let mut d = Diagnostic::new(META, message, error.origin.layer, error.origin.span)

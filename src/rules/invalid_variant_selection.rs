@@ -2,7 +2,9 @@
 //! not define. The prim silently composes without any variant of that set.
 
 use crate::compose::CompositionErrorKind;
-use crate::lint::{Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity};
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
 use crate::usda::model::FieldValue;
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -14,6 +16,7 @@ pub const META: &RuleMeta = &RuleMeta {
     summary: "a variant selection names a variant that does not exist",
     needs: Needs::File,
     options: &[],
+    doc: include_str!("../../rules/invalid-variant-selection.md"),
 };
 
 pub struct InvalidVariantSelection;
@@ -25,7 +28,8 @@ impl Rule for InvalidVariantSelection {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         for error in &ctx.stage.errors {
-            let CompositionErrorKind::InvalidVariantSelection { set, selection } = &error.kind else {
+            let CompositionErrorKind::InvalidVariantSelection { set, selection } = &error.kind
+            else {
                 continue;
             };
             let Some(prim) = ctx.stage.prim(&error.prim) else {
@@ -35,7 +39,9 @@ impl Rule for InvalidVariantSelection {
             let site = prim.opinions.iter().find_map(|o| {
                 let field = o.spec.fields.get("variantSelection")?;
                 match &field.value {
-                    FieldValue::Map(m) if m.iter().any(|(s, _)| s == set) => Some((o.layer, field.span)),
+                    FieldValue::Map(m) if m.iter().any(|(s, _)| s == set) => {
+                        Some((o.layer, field.span))
+                    }
                     _ => None,
                 }
             });

@@ -25,3 +25,8 @@ pub fn all() -> &'static [&'static dyn Rule] {
 pub fn by_id(id: &str) -> Option<&'static dyn Rule> {
     all().iter().copied().find(|r| r.meta().id == id)
 }
+
+/// The doc of a rule (`luxlint explain`).
+pub fn doc(id: &str) -> Option<&'static str> {
+    by_id(id).map(|r| r.meta().doc)
+}

@@ -4,7 +4,9 @@
 //! says what was expected. (The check itself runs in the reader: a layer that does not
 //! parse has no stage for other rules to read.)
 
-use crate::lint::{Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity};
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "syntax-error",
@@ -15,6 +17,7 @@ pub const META: &RuleMeta = &RuleMeta {
     summary: "the layer is not valid USDA",
     needs: Needs::File,
     options: &[],
+    doc: include_str!("../../rules/syntax-error.md"),
 };
 
 pub struct SyntaxError;
@@ -28,7 +31,8 @@ impl Rule for SyntaxError {
     /// reaches through arcs that fail to parse.
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         for error in &ctx.stage.errors {
-            if let crate::compose::CompositionErrorKind::UnreadableAsset { asset_path, reason } = &error.kind
+            if let crate::compose::CompositionErrorKind::UnreadableAsset { asset_path, reason } =
+                &error.kind
                 && reason.starts_with("syntax error")
             {
                 out.push(

@@ -2,7 +2,9 @@
 //! does not resolve relative to the layer that authored it.
 
 use crate::compose::{CompositionErrorKind, layers::SublayerProblem};
-use crate::lint::{Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity};
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
 use crate::value::Value;
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -14,6 +16,7 @@ pub const META: &RuleMeta = &RuleMeta {
     summary: "an asset path that does not resolve",
     needs: Needs::File,
     options: &[],
+    doc: include_str!("../../rules/unresolved-asset.md"),
 };
 
 pub struct UnresolvedAsset;
@@ -29,17 +32,28 @@ impl Rule for UnresolvedAsset {
                 CompositionErrorKind::UnresolvedAsset { asset_path, arc } => {
                     (format!("{arc:?}").to_lowercase(), asset_path)
                 }
-                CompositionErrorKind::UnreadableAsset { asset_path, reason } if !reason.starts_with("syntax error") => {
+                CompositionErrorKind::UnreadableAsset { asset_path, reason }
+                    if !reason.starts_with("syntax error") =>
+                {
                     out.push(
-                        Diagnostic::new(META, format!("`{asset_path}` cannot be read: {reason}"), error.origin.layer, error.origin.span)
-                            .prim(&error.prim),
+                        Diagnostic::new(
+                            META,
+                            format!("`{asset_path}` cannot be read: {reason}"),
+                            error.origin.layer,
+                            error.origin.span,
+                        )
+                        .prim(&error.prim),
                     );
                     continue;
                 }
-                CompositionErrorKind::Sublayer { asset_path, problem: SublayerProblem::Unresolved } => {
-                    ("sublayer".to_string(), asset_path)
-                }
-                CompositionErrorKind::Sublayer { asset_path, problem: SublayerProblem::Unreadable(reason) } => {
+                CompositionErrorKind::Sublayer {
+                    asset_path,
+                    problem: SublayerProblem::Unresolved,
+                } => ("sublayer".to_string(), asset_path),
+                CompositionErrorKind::Sublayer {
+                    asset_path,
+                    problem: SublayerProblem::Unreadable(reason),
+                } => {
                     out.push(Diagnostic::new(
                         META,
                         format!("sublayer `{asset_path}` cannot be read: {reason}"),
@@ -50,7 +64,10 @@ impl Rule for UnresolvedAsset {
                 }
                 _ => continue,
             };
-            let anchor = ctx.layer_path(error.origin.layer).parent().map(|p| p.display().to_string());
+            let anchor = ctx
+                .layer_path(error.origin.layer)
+                .parent()
+                .map(|p| p.display().to_string());
             let mut d = Diagnostic::new(
                 META,
                 format!("{what} `{asset}` does not resolve"),

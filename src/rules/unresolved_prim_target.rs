@@ -2,7 +2,9 @@
 //! does not exist in the target layer (or a reference to a layer with no defaultPrim).
 
 use crate::compose::CompositionErrorKind;
-use crate::lint::{Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity};
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "unresolved-prim-target",
@@ -13,6 +15,7 @@ pub const META: &RuleMeta = &RuleMeta {
     summary: "an arc targets a prim that does not exist",
     needs: Needs::File,
     options: &[],
+    doc: include_str!("../../rules/unresolved-prim-target.md"),
 };
 
 pub struct UnresolvedPrimTarget;
@@ -25,7 +28,11 @@ impl Rule for UnresolvedPrimTarget {
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         for error in &ctx.stage.errors {
             let message = match &error.kind {
-                CompositionErrorKind::UnresolvedPrim { target, arc, asset_path } => {
+                CompositionErrorKind::UnresolvedPrim {
+                    target,
+                    arc,
+                    asset_path,
+                } => {
                     let arc = format!("{arc:?}").to_lowercase();
                     if asset_path.is_empty() {
                         format!("{arc} target <{target}> does not exist in this layer stack")

@@ -1,7 +1,9 @@
 //! unused-suppression: a `# luxlint: ignore[...]` comment or customData suppression that
 //! silences nothing (the rule id is misspelled, or the problem is gone).
 
-use crate::lint::{Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity};
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "unused-suppression",
@@ -12,6 +14,7 @@ pub const META: &RuleMeta = &RuleMeta {
     summary: "a suppression that silences nothing",
     needs: Needs::File,
     options: &[],
+    doc: include_str!("../../rules/unused-suppression.md"),
 };
 
 pub struct UnusedSuppression;
