@@ -1,1 +1,0 @@
-//! SdfPathExpression: parsing and evaluation.
