@@ -65,8 +65,15 @@ enum NameTest {
 struct MatchComponent {
     name: NameTest,
     predicate: Option<LinkedPredicate>,
-    /// The `.property` element of a property pattern.
-    property: bool,
+}
+
+/// Which objects a pattern can match (usd-core's `_matchObjType`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Matches {
+    Prims,
+    Properties,
+    /// Patterns ending in a stretch or a predicate-only element.
+    Both,
 }
 
 /// A pattern split at its stretches into non-empty segments.
@@ -74,10 +81,15 @@ struct MatchComponent {
 struct Pattern {
     prefix: Vec<String>,
     prefix_property: Option<String>,
-    is_property: bool,
+    matches: Matches,
     stretch_begin: bool,
     stretch_end: bool,
     segments: Vec<Vec<MatchComponent>>,
+    /// Per segment: a lone predicate-only element after a stretch
+    /// (`//{defined}`), which usd-core 26.11 also lets match the element
+    /// before the stretch, so `/A//{defined}` includes `/A` itself (never
+    /// the pseudo-root).
+    optional: Vec<bool>,
 }
 
 /// A parsed absolute object path.
@@ -142,10 +154,11 @@ impl Pattern {
         let mut compiled = Pattern {
             prefix: pattern.prefix.prims.clone(),
             prefix_property: pattern.prefix.property.clone(),
-            is_property: pattern.is_property,
+            matches: Matches::Prims,
             stretch_begin: false,
             stretch_end: false,
             segments: Vec::new(),
+            optional: Vec::new(),
         };
         let mut segment = Vec::new();
         for (index, component) in pattern.components.iter().enumerate() {
@@ -178,20 +191,73 @@ impl Pattern {
                 ),
                 None => None,
             };
-            segment.push(MatchComponent {
-                name,
-                predicate,
-                property: pattern.is_property && index + 1 == count,
-            });
+            segment.push(MatchComponent { name, predicate });
         }
         if !segment.is_empty() {
             compiled.segments.push(segment);
         }
+        compiled.optional = compiled
+            .segments
+            .iter()
+            .enumerate()
+            .map(|(index, segment)| {
+                (index > 0 || compiled.stretch_begin)
+                    && segment.len() == 1
+                    && matches!(segment[0].name, NameTest::Any)
+                    && segment[0].predicate.is_some()
+            })
+            .collect();
+        let ends_predicate_only = pattern
+            .components
+            .last()
+            .is_some_and(|last| last.text.is_empty() && last.predicate.is_some());
+        compiled.matches = if pattern.is_property {
+            Matches::Properties
+        } else if compiled.stretch_end || ends_predicate_only {
+            Matches::Both
+        } else {
+            Matches::Prims
+        };
         Ok(compiled)
     }
 
+    /// `GetPathElementCount` of the prefix.
+    fn prefix_depth(&self) -> usize {
+        self.prefix.len() + usize::from(self.prefix_property.is_some())
+    }
+
+    /// Elements the segments need at least (optional ones need none).
     fn component_count(&self) -> usize {
-        self.segments.iter().map(Vec::len).sum()
+        self.segments
+            .iter()
+            .zip(&self.optional)
+            .filter(|(_, optional)| !**optional)
+            .map(|(segment, _)| segment.len())
+            .sum()
+    }
+
+    /// Evaluates an optional segment's predicate on the object at `depth`
+    /// (0 is the pseudo-root, one past the prims is the property).
+    fn optional_holds(
+        segment: &[MatchComponent],
+        path: &QueryPath<'_>,
+        depth: usize,
+        objects: &dyn ObjectFacts,
+    ) -> Outcome {
+        let Some(predicate) = segment
+            .first()
+            .and_then(|component| component.predicate.as_ref())
+        else {
+            return Outcome::varying(true);
+        };
+        let object = if depth == 0 {
+            Object::Prim("/")
+        } else if depth > path.prims.len() {
+            Object::Property { prim: path.owner() }
+        } else {
+            Object::Prim(path.prim_path(depth))
+        };
+        predicate.evaluate(object, objects)
     }
 
     /// Whether the path lies under the prefix (a property prefix must be
@@ -240,7 +306,7 @@ impl Pattern {
             NameTest::Exact(exact) => exact == name,
             NameTest::Glob(glob) => glob.is_match(name),
         };
-        if !name_ok || component.property != is_property_element {
+        if !name_ok {
             return Some(Outcome::varying(false));
         }
         let predicate = component.predicate.as_ref()?;
@@ -273,31 +339,52 @@ impl Pattern {
         None
     }
 
-    /// `_Match`: the value for one path, without search state.
+    /// Whether the object kind can match at all: `Some(constant)` when not.
+    fn rejects_kind(&self, path: &QueryPath<'_>) -> Option<bool> {
+        match (self.matches, path.property.is_some()) {
+            (Matches::Properties, false) => Some(false),
+            (Matches::Prims, true) => Some(true),
+            _ => None,
+        }
+    }
+
+    /// `_Match`: the value for one path, without search state. Elements
+    /// after the prefix (the property name last) are matched segment by
+    /// segment: the first at the start unless the pattern begins with a
+    /// stretch, the last at the end unless it ends with one, the others at
+    /// their leftmost place.
     fn matches(&self, path: &QueryPath<'_>, objects: &dyn ObjectFacts) -> bool {
-        if !self.has_prefix(path) {
+        if !self.has_prefix(path) || self.rejects_kind(path).is_some() {
             return false;
         }
-        if self.is_property && path.property.is_none() {
-            return false;
-        }
-        let base = self.prefix.len();
+        let base = self.prefix_depth();
+        let end = path.depth();
         if self.segments.is_empty() {
-            return self.stretch_begin || self.stretch_end || path.depth() == base;
+            return self.stretch_begin || self.stretch_end || end == base;
         }
-        // Prim components never match a property element; only a trailing
-        // stretch can absorb it.
-        let end = match (path.property.is_some(), self.is_property) {
-            (true, false) if !self.stretch_end => return false,
-            (true, false) => path.prims.len(),
-            _ => path.depth(),
-        };
         let mut location = base;
         let mut left = self.component_count();
         let last = self.segments.len() - 1;
         for (index, segment) in self.segments.iter().enumerate() {
             if left > end - location {
                 return false;
+            }
+            if self.optional[index] {
+                // Pick the first depth from `location` on whose object
+                // satisfies the predicate; a final one must be the path.
+                let found = if index == last && !self.stretch_end {
+                    Self::optional_holds(segment, path, end, objects)
+                        .value
+                        .then_some(end)
+                } else {
+                    (location.max(1)..=end - left)
+                        .find(|&depth| Self::optional_holds(segment, path, depth, objects).value)
+                };
+                match found {
+                    Some(depth) => location = depth,
+                    None => return false,
+                }
+                continue;
             }
             left -= segment.len();
             if index == 0 && !self.stretch_begin {
@@ -326,33 +413,36 @@ impl Pattern {
         true
     }
 
-    /// `_Next`: one step of the depth-first search for a prim path.
-    fn next_prim(
+    /// `_Next`: one step of the depth-first search, for a prim or a
+    /// property path (a property is one level below its prim).
+    fn next(
         &self,
         state: &mut PatternState,
         path: &QueryPath<'_>,
         objects: &dyn ObjectFacts,
     ) -> Outcome {
         let depth = path.depth();
+        let base = self.prefix_depth();
         if let Some((_, value)) = state.constant {
             return Outcome::constant(value);
         }
-        if !self.has_prefix(path) {
+        if state.matched.is_empty() && !self.has_prefix(path) {
             if self.prefix_is_below(path) {
                 return Outcome::varying(false);
             }
-            return state.set_constant(depth, false);
+            return state.set_constant(base, false);
         }
-        if self.is_property {
-            return Outcome::varying(false);
+        match self.rejects_kind(path) {
+            Some(true) => return Outcome::constant(false),
+            Some(false) => return Outcome::varying(false),
+            None => {}
         }
-        let base = self.prefix.len();
         if self.segments.is_empty() {
             if self.stretch_begin || self.stretch_end {
-                return state.set_constant(depth, true);
+                return state.set_constant(base, true);
             }
             if depth > base {
-                return state.set_constant(depth, false);
+                return state.set_constant(base, false);
             }
             return Outcome::varying(true);
         }
@@ -366,6 +456,26 @@ impl Pattern {
         } else {
             state.matched[index - 1]
         };
+        if self.optional[index] {
+            // Self first (the object where the previous segment ended),
+            // then the current path.
+            let at_start = 0 < start
+                && start < depth
+                && Self::optional_holds(segment, path, start, objects).value;
+            let outcome = if at_start {
+                Outcome::varying(true)
+            } else {
+                Self::optional_holds(segment, path, depth, objects)
+            };
+            if !outcome.value {
+                if outcome.constant {
+                    state.constant = Some((depth, false));
+                }
+                return outcome;
+            }
+            state.matched.push(if at_start { start } else { depth });
+            return self.after_match(state, path, objects);
+        }
         let available = depth - start;
         if available < segment.len() {
             return Outcome::varying(false);
@@ -380,6 +490,25 @@ impl Pattern {
             return failure;
         }
         state.matched.push(depth);
+        self.after_match(state, path, objects)
+    }
+
+    /// After a segment matched at this path: finish, or let following
+    /// optional segments match here too.
+    fn after_match(
+        &self,
+        state: &mut PatternState,
+        path: &QueryPath<'_>,
+        objects: &dyn ObjectFacts,
+    ) -> Outcome {
+        let depth = path.depth();
+        while state.matched.len() < self.segments.len() && self.optional[state.matched.len()] {
+            let segment = &self.segments[state.matched.len()];
+            if !Self::optional_holds(segment, path, depth, objects).value {
+                return Outcome::varying(false);
+            }
+            state.matched.push(depth);
+        }
         if state.matched.len() == self.segments.len() {
             if self.stretch_end {
                 return state.set_constant(depth, true);
@@ -387,26 +516,6 @@ impl Pattern {
             return Outcome::varying(true);
         }
         Outcome::varying(false)
-    }
-
-    /// `_Next` for a property path: the search state only answers when it
-    /// is constant; otherwise the property is matched on its own. Property
-    /// patterns whose prim part has a stretch between segments never match
-    /// during the search, because usd-core does not advance their segments
-    /// on prims.
-    fn next_property(
-        &self,
-        state: &PatternState,
-        path: &QueryPath<'_>,
-        objects: &dyn ObjectFacts,
-    ) -> Outcome {
-        if let Some((_, value)) = state.constant {
-            return Outcome::constant(value);
-        }
-        if self.is_property && self.segments.len() > 1 {
-            return Outcome::varying(false);
-        }
-        Outcome::varying(self.matches(path, objects))
     }
 }
 
@@ -630,11 +739,7 @@ impl Searcher<'_> {
         let states = &mut self.states;
         let mut result = Outcome::constant(false);
         evaluate(root, &mut result, &mut |index| {
-            if query.property.is_some() {
-                patterns[index].next_property(&states[index], &query, objects)
-            } else {
-                patterns[index].next_prim(&mut states[index], &query, objects)
-            }
+            patterns[index].next(&mut states[index], &query, objects)
         });
         MatchResult {
             value: result.value,
