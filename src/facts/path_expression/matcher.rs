@@ -686,7 +686,8 @@ impl Matcher {
                     included.push(prim.path.to_owned());
                 }
             }
-            if include_properties && !did_properties && !(result.value && !result.constant) {
+            // Properties are tested unless the prim matched with a varying result.
+            if include_properties && !did_properties && (!result.value || result.constant) {
                 for name in prim.property_names {
                     let property = format!("{}.{name}", prim.path);
                     if searcher.next(&property, objects).value {

@@ -722,10 +722,11 @@ impl Parser<'_> {
         while self.peek().is_some_and(|b| b.is_ascii_digit()) {
             self.pos += 1;
         }
-        if self.pos > digits {
-            if let Ok(value) = self.text[start..self.pos].parse::<i64>() {
-                return Ok(ArgValue::Int(value));
-            }
+        // Out-of-range integers fail here and become strings below.
+        if self.pos > digits
+            && let Ok(value) = self.text[start..self.pos].parse::<i64>()
+        {
+            return Ok(ArgValue::Int(value));
         }
         self.pos = start;
         if self.keyword("true") {
