@@ -226,9 +226,12 @@ pub fn check_file(path: &Path, options: &Options) -> FileReport {
         }
         let start = diagnostics.len();
         rule.check(&ctx, &mut diagnostics);
-        let severity = config.severity(meta.id, meta.severity);
-        for d in &mut diagnostics[start..] {
-            d.severity = severity;
+        // A configured severity replaces the rule's own (some rules report some findings
+        // below their default, e.g. an unresolved texture is only a warning).
+        if let Some(severity) = config.rules.get(meta.id).and_then(|r| r.severity) {
+            for d in &mut diagnostics[start..] {
+                d.severity = severity;
+            }
         }
     }
     let diagnostics = apply_suppressions(&stage, config, path, diagnostics);

@@ -51,7 +51,11 @@ fn sections(doc: &str) -> Vec<Section> {
                 .by_ref()
                 .take_while(|l| !l.starts_with("```"))
                 .collect();
-            if let Some(name) = info.strip_prefix("usda file=") {
+            // Any block with `file=NAME` is a file of the example (usda layers, IES profiles).
+            if let Some(name) = info
+                .split_whitespace()
+                .find_map(|w| w.strip_prefix("file="))
+            {
                 section
                     .files
                     .push((name.trim().to_string(), block.join("\n") + "\n"));

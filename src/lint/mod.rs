@@ -310,3 +310,88 @@ pub fn display_path(path: &Path) -> PathBuf {
         .and_then(|cwd| path.strip_prefix(cwd).ok().map(Path::to_path_buf))
         .unwrap_or_else(|| path.to_path_buf())
 }
+
+/// One authored value of an attribute: the default (`time` None) or a time sample.
+#[derive(Clone, Debug)]
+pub struct AuthoredSample {
+    pub value: crate::value::Value,
+    /// Stage time of a sample (layer offsets applied); None for the default.
+    pub time: Option<f64>,
+    pub layer: LayerId,
+    pub span: Span,
+}
+
+impl Context<'_, '_> {
+    /// The values a renderer can see for an attribute: the strongest default (unless
+    /// blocked) and the time samples of the strongest opinion that has samples.
+    pub fn authored_values(&self, id: usize, name: &str) -> Vec<AuthoredSample> {
+        use crate::usda::model::PropertyKind;
+        let prim = self.prim(id);
+        let Some(property) = self.stage.property(prim, name) else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        if let Some(resolved) = self.stage.default_value(prim, &property)
+            && let Some(value) = resolved.value
+        {
+            out.push(AuthoredSample {
+                value,
+                time: None,
+                layer: prim.opinions[resolved.opinion].layer,
+                span: resolved.slot.span,
+            });
+        }
+        let sampled = property
+            .specs
+            .iter()
+            .find_map(|&(opinion, spec)| match &spec.kind {
+                PropertyKind::Attribute {
+                    time_samples: Some(samples),
+                    type_name,
+                    ..
+                } => Some((opinion, samples, type_name)),
+                _ => None,
+            });
+        if let Some((opinion, samples, type_name)) = sampled {
+            let o = &prim.opinions[opinion];
+            for sample in &samples.value {
+                let Some(value) = self
+                    .stage
+                    .slot_value(o.layer, &sample.value, &type_name.value)
+                else {
+                    continue;
+                };
+                if value == crate::value::Value::Blocked {
+                    continue;
+                }
+                out.push(AuthoredSample {
+                    value,
+                    time: Some(o.offset.offset + o.offset.scale * sample.time),
+                    layer: o.layer,
+                    span: sample.value.span,
+                });
+            }
+        }
+        out
+    }
+
+    /// The value a renderer sees at the default time: authored, else the prim definition's
+    /// fallback.
+    pub fn resolved_default(&self, id: usize, name: &str) -> Option<crate::value::Value> {
+        let prim = self.prim(id);
+        if let Some(property) = self.stage.property(prim, name)
+            && let Some(resolved) = self.stage.default_value(prim, &property)
+        {
+            return resolved.value;
+        }
+        self.registry
+            .prim_definition(&prim.type_name, &prim.api_schemas)
+            .property(name)
+            .and_then(|d| d.fallback().cloned())
+    }
+}
+
+/// "at time 12" for a sample, "" for the default, to finish a message.
+pub fn at_time(time: Option<f64>) -> String {
+    time.map_or_else(String::new, |t| format!(" at time {t}"))
+}

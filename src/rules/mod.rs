@@ -2,8 +2,13 @@
 
 use crate::lint::Rule;
 
+pub mod angle_scale_sign;
+pub mod angle_scale_without_ies;
 pub mod composition_cycle;
+pub mod ies_file_invalid;
 pub mod invalid_variant_selection;
+pub mod shaping_ineffective;
+pub mod shaping_out_of_range;
 pub mod syntax_error;
 pub mod unresolved_asset;
 pub mod unresolved_prim_target;
@@ -17,6 +22,11 @@ pub fn all() -> &'static [&'static dyn Rule] {
         &unresolved_prim_target::UnresolvedPrimTarget,
         &composition_cycle::CompositionCycle,
         &invalid_variant_selection::InvalidVariantSelection,
+        &angle_scale_without_ies::AngleScaleWithoutIes,
+        &angle_scale_sign::AngleScaleSign,
+        &ies_file_invalid::IesFileInvalid,
+        &shaping_out_of_range::ShapingOutOfRange,
+        &shaping_ineffective::ShapingIneffective,
         &unused_suppression::UnusedSuppression,
     ]
 }

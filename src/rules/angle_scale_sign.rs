@@ -1,0 +1,116 @@
+//! angle-scale-sign: the sign of `shaping:ies:angleScale` does not suit the way the IES
+//! profile is aimed. Positive values scale about theta = 0 (a profile aimed down),
+//! negative ones about theta = 180 degrees (aimed up); the wrong sign "translates" the
+//! profile through the vertical angles instead of narrowing or broadening it.
+
+use crate::facts::ies_profiles::{ies_file, profile};
+use crate::ies::Aim;
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity, at_time,
+};
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "angle-scale-sign",
+    category: Category::Shaping,
+    severity: Severity::Warning,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "IES angleScale sign does not match the profile's aim",
+    needs: Needs::Lights,
+    options: &[],
+    doc: include_str!("../../rules/angle-scale-sign.md"),
+};
+
+pub struct AngleScaleSign;
+
+/// What a correctly signed scale of this magnitude does.
+fn effect(magnitude: f64) -> &'static str {
+    if magnitude < 1.0 {
+        "narrow"
+    } else if magnitude > 1.0 {
+        "broaden"
+    } else {
+        "keep"
+    }
+}
+
+impl Rule for AngleScaleSign {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        for &id in &ctx.lights {
+            if !ctx.has_applied(id, "ShapingAPI") {
+                continue;
+            }
+            let values = ctx.authored_values(id, "inputs:shaping:ies:angleScale");
+            if values
+                .iter()
+                .all(|v| v.value.as_f64().is_none_or(|s| s == 0.0))
+            {
+                continue;
+            }
+            let Some(file) = ies_file(ctx.stage, id) else {
+                continue;
+            };
+            let Some(loaded) = profile(&file) else {
+                continue;
+            };
+            let Ok(profile) = loaded.as_ref() else {
+                continue;
+            };
+            let facts = profile.aim();
+            let (wrong, aimed, peak) = match facts.aim {
+                Aim::Down => (
+                    f64::is_sign_negative as fn(f64) -> bool,
+                    "down",
+                    facts.peak.angle_from_nadir,
+                ),
+                Aim::Up => (
+                    f64::is_sign_positive as fn(f64) -> bool,
+                    "up",
+                    facts.peak.angle_from_nadir,
+                ),
+                _ => continue,
+            };
+            let prim = ctx.prim(id);
+            for sample in values {
+                let Some(scale) = sample.value.as_f64().filter(|s| *s != 0.0 && s.is_finite())
+                else {
+                    continue;
+                };
+                if !wrong(scale) {
+                    continue;
+                }
+                let corrected = -scale;
+                out.push(
+                    Diagnostic::new(
+                        META,
+                        format!(
+                            "the IES profile `{}` is aimed {aimed} (peak {peak:.1} deg from nadir) but angleScale is {scale}{}: it translates the profile through the vertical angles instead of scaling it",
+                            file.asset_path,
+                            at_time(sample.time)
+                        ),
+                        sample.layer,
+                        sample.span,
+                    )
+                    .prim(&prim.path)
+                    .property("inputs:shaping:ies:angleScale")
+                    .help(format!(
+                        "use {corrected}: it will {} the beam about the profile's {} axis",
+                        effect(corrected.abs()),
+                        if aimed == "down" { "downward" } else { "upward" }
+                    ))
+                    .data(serde_json::json!({
+                        "aim": aimed,
+                        "peakAngleFromNadir": peak,
+                        "downwardFraction": facts.downward_fraction,
+                        "angleScale": scale,
+                        "corrected": corrected,
+                    })),
+                );
+            }
+        }
+    }
+}

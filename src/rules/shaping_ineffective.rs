@@ -1,0 +1,58 @@
+//! shaping-ineffective: shaping controls on a dome light, which has no primary axis for a
+//! cone, focus or IES profile to shape.
+
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "shaping-ineffective",
+    category: Category::Shaping,
+    severity: Severity::Info,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "shaping controls on a dome light",
+    needs: Needs::Lights,
+    options: &[],
+    doc: include_str!("../../rules/shaping-ineffective.md"),
+};
+
+pub struct ShapingIneffective;
+
+impl Rule for ShapingIneffective {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        for &id in &ctx.lights {
+            let prim = ctx.prim(id);
+            let dome = ["DomeLight", "DomeLight_1"]
+                .iter()
+                .any(|t| ctx.registry.prim_is_a(&prim.type_name, t));
+            if !dome {
+                continue;
+            }
+            for name in ctx.stage.property_names(prim) {
+                if !name.starts_with("inputs:shaping:") {
+                    continue;
+                }
+                let Some(property) = ctx.stage.property(prim, name) else {
+                    continue;
+                };
+                let (opinion, spec) = property.specs[0];
+                out.push(
+                    Diagnostic::new(
+                        META,
+                        format!("`{name}` has no effect on a {}: it has no primary axis to shape", prim.type_name),
+                        prim.opinions[opinion].layer,
+                        spec.name_span,
+                    )
+                    .prim(&prim.path)
+                    .property(name)
+                    .help("remove it, or use a light with an axis (RectLight, SphereLight, DiskLight)"),
+                );
+            }
+        }
+    }
+}

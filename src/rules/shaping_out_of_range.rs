@@ -1,0 +1,97 @@
+//! shaping-out-of-range: shaping values outside the range UsdLux defines: cone:angle outside
+//! [0, 180], cone:softness outside [0, 1] (clamped), focus < 0 (ignored), DistantLight
+//! angle outside [0, 360) (clipped).
+
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity, at_time,
+};
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "shaping-out-of-range",
+    category: Category::Shaping,
+    severity: Severity::Warning,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "a shaping value outside its documented range",
+    needs: Needs::Lights,
+    options: &[],
+    doc: include_str!("../../rules/shaping-out-of-range.md"),
+};
+
+pub struct ShapingOutOfRange;
+
+/// (attribute, lowest, highest, highest included, what renderers do outside).
+const RANGES: &[(&str, f64, f64, bool, &str)] = &[
+    (
+        "inputs:shaping:cone:angle",
+        0.0,
+        180.0,
+        true,
+        "renderers clamp it to [0, 180]",
+    ),
+    (
+        "inputs:shaping:cone:softness",
+        0.0,
+        1.0,
+        true,
+        "renderers clamp it to [0, 1]",
+    ),
+    (
+        "inputs:shaping:focus",
+        0.0,
+        f64::INFINITY,
+        true,
+        "a negative focus is ignored",
+    ),
+];
+
+impl Rule for ShapingOutOfRange {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        for &id in &ctx.lights {
+            let prim = ctx.prim(id);
+            let mut checks: Vec<(&str, f64, f64, bool, &str)> = RANGES.to_vec();
+            if ctx.registry.prim_is_a(&prim.type_name, "DistantLight") {
+                checks.push((
+                    "inputs:angle",
+                    0.0,
+                    360.0,
+                    false,
+                    "renderers clip it to [0, 360)",
+                ));
+            }
+            for (name, low, high, high_included, consequence) in checks {
+                for sample in ctx.authored_values(id, name) {
+                    let Some(v) = sample.value.as_f64() else {
+                        continue;
+                    };
+                    let inside = v >= low && (v < high || (high_included && v == high));
+                    if inside || v.is_nan() {
+                        continue;
+                    }
+                    let range = if high.is_infinite() {
+                        format!("at least {low}")
+                    } else if high_included {
+                        format!("[{low}, {high}]")
+                    } else {
+                        format!("[{low}, {high})")
+                    };
+                    out.push(
+                        Diagnostic::new(
+                            META,
+                            format!("`{name}` is {v}{}, outside {range}", at_time(sample.time)),
+                            sample.layer,
+                            sample.span,
+                        )
+                        .prim(&prim.path)
+                        .property(name)
+                        .help(format!("{consequence}; author a value in range")),
+                    );
+                }
+            }
+        }
+    }
+}
