@@ -13,8 +13,10 @@ pub fn has_prefix(path: &str, prefix: &str) -> bool {
     if prefix == "/" {
         return path.starts_with('/');
     }
-    path.strip_prefix(prefix)
-        .is_some_and(|rest| rest.is_empty() || rest.starts_with(['/', '.', '{', '[']))
+    // After a variant selection a child name follows directly: `/A{v=x}Child`.
+    path.strip_prefix(prefix).is_some_and(|rest| {
+        rest.is_empty() || prefix.ends_with('}') || rest.starts_with(['/', '.', '{', '['])
+    })
 }
 
 fn replace_prefix(path: &str, from: &str, to: &str) -> String {
