@@ -7,7 +7,7 @@ use std::path::Path;
 use serde_json::{Map, Value as Json, json};
 
 use crate::usda::model::{Fields, Layer, ListOp, ListOpKind, PrimSpec, PropertyKind, PropertySpec};
-use crate::usda::{HeaderMode, parse_layer};
+use crate::usda::{HeaderMode, read_layer_bytes};
 
 /// How a layer file is read, from its extension: `.sdf` text is imported like
 /// `Sdf.Layer.ImportFromString` does, everything else opened like `FindOrOpen`.
@@ -23,9 +23,9 @@ pub fn layer_record(path: &Path) -> Json {
     let mut record = Map::new();
     let result = std::fs::read(path)
         .map_err(|e| format!("cannot read the file: {e}"))
-        .and_then(|bytes| String::from_utf8(bytes).map_err(|e| format!("not UTF-8 text: {e}")))
-        .and_then(|text| {
-            parse_layer(&text, header_mode(path)).map_err(|e| {
+        .and_then(|bytes| {
+            read_layer_bytes(&bytes, header_mode(path)).map_err(|e| {
+                let text = String::from_utf8_lossy(&bytes);
                 let index = crate::source::LineIndex::new(&text);
                 let at = index.line_col(&text, e.offset as u32);
                 format!("{}:{}: {}", at.line, at.column, e.message)

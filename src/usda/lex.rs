@@ -1,11 +1,7 @@
 //! Lexical layer of the USDA reader: padding, comments, keywords, numbers, strings, asset
-//! references and identifiers, as usd-core's text grammar defines them. The token
-//! recognisers are nom parsers over `&str`; the cursor drives them over the layer text.
+//! references and identifiers, as usd-core's text grammar defines them. The cursor walks
+//! the layer text; the recognisers are hand-written loops over it.
 
-use nom::bytes::complete::{tag, take_while, take_while1};
-use nom::character::complete::one_of;
-use nom::combinator::{opt, recognize};
-use nom::{IResult, Parser as _};
 use unicode_ident::is_xid_continue;
 
 use super::path::identifier_len;
@@ -94,20 +90,6 @@ pub enum NumberLiteral {
     Real(f64),
 }
 
-fn digits(i: &str) -> IResult<&str, &str> {
-    take_while1(|c: char| c.is_ascii_digit()).parse(i)
-}
-
-/// Recognises `digits ('.' digits*)?` or `'.' digits`, without the exponent.
-fn mantissa(i: &str) -> IResult<&str, &str> {
-    let with_int = recognize((
-        digits,
-        opt((tag("."), take_while(|c: char| c.is_ascii_digit()))),
-    ));
-    let leading_dot = recognize((tag("."), digits));
-    nom::branch::alt((with_int, leading_dot)).parse(i)
-}
-
 /// Result of scanning a number at the cursor.
 pub enum NumberScan<'a> {
     None,
@@ -116,30 +98,48 @@ pub enum NumberScan<'a> {
     Error(&'static str),
 }
 
-/// Number = '-'? (mantissa exponent? | 'inf') | 'nan'.
+/// Number = '-'? (Digits ('.' Digits?)? | '.' Digits) Exponent? | '-'? 'inf' | 'nan',
+/// where Exponent = [eE] [+-]? Digits. A byte loop rather than combinators: every element
+/// of a deferred million-number array goes through here.
 pub fn scan_number(i: &str) -> NumberScan<'_> {
     if keyword_at(i, "nan") {
         return NumberScan::Ok(&i[..3]);
     }
-    let after_sign = i.strip_prefix('-').unwrap_or(i);
-    let sign = i.len() - after_sign.len();
-    if keyword_at(after_sign, "inf") {
+    let bytes = i.as_bytes();
+    let sign = usize::from(bytes.first() == Some(&b'-'));
+    if keyword_at(&i[sign..], "inf") {
         return NumberScan::Ok(&i[..sign + 3]);
     }
-    if after_sign.starts_with('.') && !after_sign[1..].starts_with(|c: char| c.is_ascii_digit()) {
-        // A leading dot commits to a fraction.
-        return NumberScan::Error("expected a digit after '.'");
-    }
-    let Ok((rest, _)) = mantissa(after_sign) else {
-        return NumberScan::None;
+    let digits_at = |from: usize| {
+        bytes.get(from..).map_or(0, |rest| {
+            rest.iter().take_while(|b| b.is_ascii_digit()).count()
+        })
     };
-    let mut end = i.len() - rest.len();
-    if let Ok((after_e, _)) = one_of::<_, _, nom::error::Error<&str>>("eE").parse(rest) {
-        let after_e = after_e.strip_prefix(['+', '-']).unwrap_or(after_e);
-        match digits(after_e) {
-            Ok((r, _)) => end = i.len() - r.len(),
-            Err(_) => return NumberScan::Error("expected digits in the exponent"),
+    let integer_digits = digits_at(sign);
+    let mut end = sign + integer_digits;
+    if integer_digits == 0 {
+        if bytes.get(end) != Some(&b'.') {
+            return NumberScan::None;
         }
+        // A leading dot commits to a fraction.
+        let fraction_digits = digits_at(end + 1);
+        if fraction_digits == 0 {
+            return NumberScan::Error("expected a digit after '.'");
+        }
+        end += 1 + fraction_digits;
+    } else if bytes.get(end) == Some(&b'.') {
+        end += 1 + digits_at(end + 1);
+    }
+    if matches!(bytes.get(end), Some(b'e' | b'E')) {
+        let mut exponent = end + 1;
+        if matches!(bytes.get(exponent), Some(b'+' | b'-')) {
+            exponent += 1;
+        }
+        let exponent_digits = digits_at(exponent);
+        if exponent_digits == 0 {
+            return NumberScan::Error("expected digits in the exponent");
+        }
+        end = exponent + exponent_digits;
     }
     NumberScan::Ok(&i[..end])
 }
@@ -173,15 +173,42 @@ pub fn keyword_at(i: &str, word: &str) -> bool {
         .is_some_and(|rest| !rest.starts_with(|c: char| is_xid_continue(c)))
 }
 
-/// The cursor over one layer's text.
+/// Nesting deeper than this (prims in prims, dictionaries, lists, tuples, target paths) is
+/// rejected with an error instead of overflowing the stack. usd-core has no limit of its
+/// own: it reads 10^4 nested prims or dictionaries and crashes (stack overflow) somewhere
+/// below 4 * 10^4; real layers nest a few dozen levels. The value keeps the deepest
+/// recursion (a prim, about a dozen frames per level) inside a 2 MiB thread stack in debug
+/// builds, the smallest stack the reader is run on (cargo's test threads).
+pub const MAX_DEPTH: usize = 128;
+
+/// The cursor over one layer's text, with the nesting depth of the construct it is in.
 pub struct Cursor<'a> {
     pub src: &'a str,
     pub pos: usize,
+    pub depth: usize,
 }
 
 impl<'a> Cursor<'a> {
     pub fn new(src: &'a str) -> Self {
-        Cursor { src, pos: 0 }
+        Cursor {
+            src,
+            pos: 0,
+            depth: 0,
+        }
+    }
+
+    /// Enters one nesting level; errors past [`MAX_DEPTH`]. Every successful `enter` is
+    /// paired with a `leave`; an error ends the whole read, so it needs none.
+    pub fn enter(&mut self) -> PResult<()> {
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            return self.error(self.pos, format!("nesting deeper than {MAX_DEPTH} levels"));
+        }
+        Ok(())
+    }
+
+    pub fn leave(&mut self) {
+        self.depth = self.depth.saturating_sub(1);
     }
 
     pub fn rest(&self) -> &'a str {
@@ -246,10 +273,11 @@ impl<'a> Cursor<'a> {
         }
     }
 
+    /// `#` or `//` up to the end of the line. Only `\n` and `\r\n` end it (a lone `\r` is
+    /// part of the comment, as in usd-core's grammar, where comments run to `eolf`).
     fn line_comment(&mut self) -> bool {
         if self.at("#") || self.at("//") {
-            let end = self.rest().find(['\n', '\r']).unwrap_or(self.rest().len());
-            self.pos += end;
+            self.pos += line_len(self.rest());
             true
         } else {
             false
@@ -415,7 +443,14 @@ impl<'a> Cursor<'a> {
                 break;
             }
             match bytes[i] {
-                b'\\' if i + 1 < bytes.len() => i += 2,
+                // Only `\\` and `\<quote>` are escapes to the grammar; a backslash before a
+                // line end does not continue a single-line string.
+                b'\\'
+                    if i + 1 < bytes.len()
+                        && (triple || !matches!(bytes[i + 1], b'\n' | b'\r')) =>
+                {
+                    i += 2
+                }
                 b'\n' | b'\r' if !triple => {
                     return self
                         .error(start, "unterminated string (a line end in a quoted string)");
@@ -470,6 +505,15 @@ impl<'a> Cursor<'a> {
             }
         }
         Ok(None)
+    }
+}
+
+/// The length of the line at the start of `text`, without its `\n` or `\r\n` ending.
+pub fn line_len(text: &str) -> usize {
+    match text.find('\n') {
+        Some(end) if text[..end].ends_with('\r') => end - 1,
+        Some(end) => end,
+        None => text.len(),
     }
 }
 

@@ -20,9 +20,30 @@ pub enum HeaderMode {
     Import,
 }
 
-/// Nesting deeper than this (dictionaries in dictionaries, prims in prims) is rejected
-/// instead of overflowing the stack.
-const MAX_DEPTH: usize = 256;
+/// The cookie of the `.sdf` text files usd-core imports as usda 1.0.
+const SDF_COOKIE: &str = "#sdf 1.4.32";
+
+/// `major.minor[.patch]`, each part decimal digits that fit a byte (SdfFileVersion).
+fn parse_layer_version(text: &str) -> Option<(u8, u8, u8)> {
+    let parts: Vec<&str> = text.split('.').collect();
+    if !(2..=3).contains(&parts.len()) {
+        return None;
+    }
+    let mut numbers = [0u8; 3];
+    for (slot, part) in numbers.iter_mut().zip(&parts) {
+        if part.is_empty() || !part.bytes().all(|b| b.is_ascii_digit()) {
+            return None;
+        }
+        // Leading zeros are fine ("01.00"); the value must fit a byte.
+        let digits = part.trim_start_matches('0');
+        *slot = if digits.is_empty() {
+            0
+        } else {
+            digits.parse().ok()?
+        };
+    }
+    Some((numbers[0], numbers[1], numbers[2]))
+}
 
 /// What kind of spec a metadata block belongs to.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -46,10 +67,9 @@ impl SpecKind {
     }
 }
 
-/// The reader: a cursor plus the nesting depth.
+/// The reader: the cursor, with the statement grammar on top.
 struct Reader<'a> {
     c: Cursor<'a>,
-    depth: usize,
 }
 
 impl<'a> std::ops::Deref for Reader<'a> {
@@ -69,7 +89,6 @@ impl<'a> std::ops::DerefMut for Reader<'a> {
 pub fn parse_layer(text: &str, mode: HeaderMode) -> PResult<Layer> {
     let mut r = Reader {
         c: Cursor::new(text),
-        depth: 0,
     };
     r.layer(mode)
 }
@@ -138,44 +157,61 @@ impl<'a> Reader<'a> {
         &mut self.c
     }
 
-    fn enter(&mut self) -> PResult<()> {
-        self.depth += 1;
-        if self.depth > MAX_DEPTH {
-            return self.error(self.pos, format!("nesting deeper than {MAX_DEPTH} levels"));
-        }
-        Ok(())
-    }
-
-    fn leave(&mut self) {
-        self.depth -= 1;
-    }
-
+    /// The layer header line, checked as usd-core 26.11 checks it: the line (up to `\n` or
+    /// `\r\n`) without trailing blanks must start with `#usda `, and the first word after
+    /// that (words end at a space or tab) must be a version `major.minor[.patch]` from 1.0
+    /// to 1.4. `ImportFromString` also skips leading blank lines and reads a leading
+    /// `#sdf 1.4.32` as `#usda 1.0`.
     fn header(&mut self, mode: HeaderMode) -> PResult<()> {
-        let line_end = self.rest().find(['\n', '\r']).unwrap_or(self.rest().len());
+        let mut rename_sdf_cookie = false;
+        match mode {
+            HeaderMode::Import => {
+                let blanks = self.rest().len()
+                    - self
+                        .rest()
+                        .trim_start_matches([' ', '\t', '\r', '\n'])
+                        .len();
+                self.c.pos += blanks;
+                rename_sdf_cookie = self.at(SDF_COOKIE);
+            }
+            HeaderMode::Usda if !self.at("#usda") => {
+                return self.error(0, "not a usda layer: the text does not start with '#usda'");
+            }
+            HeaderMode::Usda => {}
+        }
+        let start = self.pos;
+        let line_end = super::lex::line_len(self.rest());
         let line = &self.rest()[..line_end];
         if !line.starts_with('#') {
             return self.expected("the layer header '#usda 1.0'");
         }
-        if mode == HeaderMode::Import && line.starts_with("#sdf 1.4.32") {
-            self.c.pos += line_end;
-            return Ok(());
-        }
-        let Some(version) = line.strip_prefix("#usda ") else {
+        let cookie = line.trim_end_matches([' ', '\t', '\r', '\n']);
+        let after_cookie = match cookie.strip_prefix(SDF_COOKIE) {
+            Some(rest) if rename_sdf_cookie => format!("1.0{rest}"),
+            _ => match cookie.strip_prefix("#usda ") {
+                Some(rest) => rest.to_string(),
+                None => {
+                    return self.error(
+                        start,
+                        format!("invalid layer header '{cookie}': it does not start with '#usda '"),
+                    );
+                }
+            },
+        };
+        let word = after_cookie.trim_start_matches(' ');
+        let word = &word[..word.find([' ', '\t']).unwrap_or(word.len())];
+        // The version is read as a C string: a NUL ends it.
+        let version = &word[..word.find('\0').unwrap_or(word.len())];
+        let Some((major, minor, patch)) = parse_layer_version(version) else {
             return self.error(
-                0,
-                format!("invalid layer header '{line}': it does not start with '#usda '"),
+                start,
+                format!("unable to parse the layer version from '{word}'"),
             );
         };
-        let version = version.split_whitespace().next().unwrap_or("");
-        let parts: Vec<Option<u32>> = version.split('.').map(|p| p.parse().ok()).collect();
-        let (major, minor) = match parts.as_slice() {
-            [Some(a)] => (*a, 0),
-            [Some(a), Some(b), ..] => (*a, *b),
-            _ => return self.error(0, format!("cannot parse layer version '{version}'")),
-        };
-        if (major, minor) < (1, 0) || (major, minor) > (1, 4) {
+        let supported = major == 1 && (minor < 4 || (minor == 4 && patch == 0));
+        if !supported {
             return self.error(
-                0,
+                start,
                 format!("layer version '{version}' is not supported (1.0 to 1.4 are)"),
             );
         }
@@ -2135,8 +2171,8 @@ fn layer_offset_params(
                 c: Cursor {
                     src: c.src,
                     pos: c.pos,
+                    depth: c.depth,
                 },
-                depth: 0,
             };
             if let (Value::Dictionary(d), Some(data)) =
                 (reader.dictionary()?, custom_data.as_deref_mut())

@@ -42,6 +42,8 @@ struct PathCursor<'a> {
     s: &'a str,
     pos: usize,
     shape: PathShape,
+    /// Nesting of `[target]` paths, bounded like every other nesting in the reader.
+    depth: usize,
 }
 
 impl<'a> PathCursor<'a> {
@@ -165,10 +167,15 @@ impl<'a> PathCursor<'a> {
         if !self.eat('[') {
             return Ok(false);
         }
+        self.depth += 1;
+        if self.depth > super::lex::MAX_DEPTH {
+            return Err(());
+        }
         self.path()?;
         if !self.eat(']') {
             return Err(());
         }
+        self.depth -= 1;
         self.shape.target = true;
         Ok(true)
     }
@@ -281,6 +288,7 @@ pub fn parse_path(s: &str) -> Option<PathShape> {
         s,
         pos: 0,
         shape: PathShape::default(),
+        depth: 0,
     };
     cursor.path().ok()?;
     (cursor.pos == s.len()).then_some(cursor.shape)
@@ -292,6 +300,7 @@ pub fn path_prefix_len(s: &str) -> Option<usize> {
         s,
         pos: 0,
         shape: PathShape::default(),
+        depth: 0,
     };
     cursor.path().ok()?;
     Some(cursor.pos)

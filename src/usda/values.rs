@@ -151,6 +151,7 @@ impl<'a> Cursor<'a> {
         items: &mut Vec<Value>,
     ) -> PResult<()> {
         let list_start = self.pos - 1;
+        self.enter()?;
         let mut sub_lists = 0usize;
         let mut atoms = 0usize;
         let count = self.list_of("]", "value", |c| {
@@ -196,6 +197,7 @@ impl<'a> Cursor<'a> {
         } else if recorded[depth] != count && count != 0 {
             return self.error(list_start, "non-square shaped value");
         }
+        self.leave();
         Ok(())
     }
 
@@ -322,6 +324,7 @@ impl<'a> Cursor<'a> {
         }
         if self.at("(") {
             self.pos += 1;
+            self.enter()?;
             let mut items = Vec::new();
             self.list_of(")", "tuple item", |c| {
                 if c.at("(") || c.peek().is_some_and(|b| b != b')') {
@@ -336,6 +339,7 @@ impl<'a> Cursor<'a> {
                     Ok(false)
                 }
             })?;
+            self.leave();
             return Ok(Some(Value::Array(items)));
         }
         if self.at("[") {
@@ -346,6 +350,7 @@ impl<'a> Cursor<'a> {
                 return Ok(Some(Value::Array(Vec::new())));
             }
             self.pos = start + 1;
+            self.enter()?;
             let mut items = Vec::new();
             self.list_of("]", "value", |c| match c.untyped_value()? {
                 Some(Value::Path(_)) => c.expected("a list item"),
@@ -355,6 +360,7 @@ impl<'a> Cursor<'a> {
                 }
                 None => Ok(false),
             })?;
+            self.leave();
             return Ok(Some(Value::Array(items)));
         }
         if self.at("<") {
@@ -438,17 +444,22 @@ fn special_real(s: &str) -> Option<f64> {
     }
 }
 
-/// Integral conversion: range-checked; finite reals are truncated toward zero first.
+/// Integral conversion: range-checked; reals are truncated toward zero.
+///
+/// A real converts when `min - 1 < v < max + 1` with both bounds computed in f64, which is
+/// the range check usd-core applies (boost's numeric_cast). For 64-bit targets the bounds
+/// round to ±2^63 (or 2^64), so `-9223372036854775808.0` itself is out of range; so are
+/// integer literals too large for 64 bits, which usd-core also reads as doubles.
 fn integral(atom: &Atom, min: i128, max: i128) -> Option<i128> {
     let v = match *atom {
         Atom::Number(NumberLiteral::Unsigned(v)) => v as i128,
         Atom::Number(NumberLiteral::Signed(v)) => v as i128,
-        Atom::Number(NumberLiteral::Real(v)) if v.is_finite() => {
-            let t = v.trunc();
-            if t < min as f64 || t > max as f64 {
+        Atom::Number(NumberLiteral::Real(v)) => {
+            let (low, high) = (min as f64 - 1.0, max as f64 + 1.0);
+            if !(v > low && v < high) {
                 return None;
             }
-            t as i128
+            v.trunc() as i128
         }
         _ => return None,
     };

@@ -1,0 +1,434 @@
+//! The reader on bad input: it must never panic, overflow the stack or hang, and every
+//! rejection is an error with an offset inside the text. Where a case says what usd-core
+//! does, that was checked with usd-core 26.11 (`Sdf.Layer.ImportFromString` /
+//! `FindOrOpen`); `tests/reader_fuzz.rs` checks such verdicts at scale.
+
+use std::path::{Path, PathBuf};
+
+use luxlint::usda::model::{AuthoredValue, Layer, PropertyKind};
+use luxlint::usda::{HeaderMode, MAX_DEPTH, ParseError, parse_layer, read_layer_bytes};
+use luxlint::value::Value;
+
+/// Cargo's test threads have 2 MiB stacks; deep-nesting cases run on a thread of exactly
+/// that size so a release or debug build overflowing it would fail here, not by luck.
+const TEST_STACK: usize = 2 << 20;
+
+fn on_small_stack<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+    std::thread::Builder::new()
+        .stack_size(TEST_STACK)
+        .spawn(f)
+        .expect("spawn a reader thread")
+        .join()
+        .expect("the reader thread must not panic or overflow")
+}
+
+fn read(text: &str) -> Result<Layer, ParseError> {
+    parse_layer(text, HeaderMode::Usda)
+}
+
+fn error_of(text: &str) -> ParseError {
+    match read(text) {
+        Ok(_) => panic!("expected an error for {:?}", &text[..text.len().min(80)]),
+        Err(e) => {
+            assert!(e.offset <= text.len(), "error offset past the end: {e:?}");
+            assert!(!e.message.is_empty());
+            e
+        }
+    }
+}
+
+fn prim_body(body: &str) -> String {
+    format!("#usda 1.0\ndef \"A\"\n{{\n{body}\n}}\n")
+}
+
+fn default_of(layer: &Layer, name: &str) -> AuthoredValue {
+    let property = layer.root_prims[0].property(name).expect("the property");
+    match &property.kind {
+        PropertyKind::Attribute {
+            default: Some(slot),
+            ..
+        } => slot.value.clone(),
+        other => panic!("no default on {name}: {other:?}"),
+    }
+}
+
+fn default_value(layer: &Layer, name: &str) -> Value {
+    match default_of(layer, name) {
+        AuthoredValue::Value(v) => v,
+        AuthoredValue::Deferred => panic!("{name} was deferred"),
+    }
+}
+
+fn conformance_layer(rel: &str) -> Option<PathBuf> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/conformance/layers")
+        .join(rel);
+    path.is_file().then_some(path)
+}
+
+#[test]
+fn every_prefix_of_real_layers_is_read_without_panicking() {
+    let files = [
+        "pxr/usd/usdLux/testenv/testUsdLuxLinkingAPI/meshWithFaceSet.usda",
+        "pxr/usd/usd/testenv/testUsdVariants/MilkCartonA.usda",
+        "pxr/usd/usdLux/testenv/testUsdLuxLightListAPI/root.usda",
+    ];
+    let mut checked = 0;
+    for rel in files {
+        let Some(path) = conformance_layer(rel) else {
+            eprintln!("SKIPPED {rel}: ../shared/conformance is absent");
+            continue;
+        };
+        let text = std::fs::read_to_string(&path).expect("a UTF-8 corpus layer");
+        let full = read(&text).expect("the whole layer parses");
+        let last = full.root_prims.last().expect("a root prim");
+        let (prim_start, prim_end) = (last.span.start as usize, last.span.end as usize);
+        let mut rejected = 0;
+        for end in (0..=text.len()).filter(|&i| text.is_char_boundary(i)) {
+            let prefix = &text[..end];
+            match read(prefix) {
+                Ok(_) => assert!(
+                    end <= prim_start || end >= prim_end,
+                    "{rel}: a prefix ending inside the unclosed prim '{}' parsed (length {end})",
+                    last.name
+                ),
+                Err(e) => {
+                    assert!(e.offset <= end, "{rel}: offset {} past {end}", e.offset);
+                    rejected += 1;
+                }
+            }
+        }
+        // Everything from `def` to just before the closing brace must have been rejected.
+        assert!(
+            rejected >= prim_end - prim_start - 1,
+            "{rel}: {rejected} rejected"
+        );
+        checked += 1;
+    }
+    eprintln!("checked every prefix of {checked} layers");
+}
+
+#[test]
+fn empty_and_header_only_files() {
+    assert_eq!(error_of("").offset, 0);
+    // usd-core: "#usda 1.0" alone (with or without a line end) is an empty layer.
+    for text in [
+        "#usda 1.0",
+        "#usda 1.0\n",
+        "#usda 1.0\r\n",
+        "#usda 1.0 # trailing words\n",
+    ] {
+        let layer = read(text).expect("a header-only layer");
+        assert!(layer.root_prims.is_empty() && layer.fields.entries.is_empty());
+    }
+    // usd-core 26.11's version rules (SdfFileVersion, usda 1.0 to 1.4).
+    for ok in [
+        "#usda 1.4",
+        "#usda 1.3.9",
+        "#usda 01.00",
+        "#usda  1.0",
+        "#usda 1.0\t1",
+    ] {
+        assert!(read(ok).is_ok(), "{ok:?} should be accepted");
+    }
+    for bad in [
+        "#usda 1",
+        "#usda 1.5",
+        "#usda 1.4.1",
+        "#usda 0.9",
+        "#usda 1.0.",
+        "#usda 1.0x",
+        "#usda 1.0.256",
+        "#usda \t1.0",
+        "#usda",
+        "#usda ",
+        "#usdaa 1.0",
+        "#sdf 1.4.32",
+        "#usda 1.0\rdef \"A\" {\n}\n",
+    ] {
+        error_of(bad);
+    }
+}
+
+#[test]
+fn import_mode_reads_the_sdf_cookie_as_usda_1_0() {
+    let import = |text: &str| parse_layer(text, HeaderMode::Import);
+    assert!(import("#sdf 1.4.32\ndef \"A\"\n{\n}\n").is_ok());
+    assert!(import("\n  #sdf 1.4.32 words\n").is_ok());
+    // The cookie is textually replaced: "#sdf 1.4.32x" is version "1.0x".
+    assert!(import("#sdf 1.4.32x\n").is_err());
+    assert!(import("#sdf 1.4.31\n").is_err());
+    assert!(import("\x0c#usda 1.0\n").is_err());
+}
+
+#[test]
+fn binary_crate_files_are_not_text_layers() {
+    let mut bytes = b"PXR-USDC".to_vec();
+    bytes.extend_from_slice(&[0, 0, 0, 0, 0xff, 0xfe, 0x80]);
+    let error = read_layer_bytes(&bytes, HeaderMode::Usda).expect_err("a crate file");
+    assert_eq!(error.offset, 0);
+    assert!(
+        error.message.contains("not a text layer"),
+        "{}",
+        error.message
+    );
+}
+
+#[test]
+fn invalid_utf8_is_an_error_at_the_bad_byte() {
+    // usd-core rejects invalid UTF-8 in comments, strings and names alike.
+    for (bytes, at) in [
+        (&b"#usda 1.0\n# \xff comment\n"[..], 12),
+        (
+            b"#usda 1.0\ndef \"A\"\n{\n    string s = \"a\xc3\"\n}\n",
+            37,
+        ),
+        (b"#usda 1.0\ndef \"A\xed\xa0\x80\"\n{\n}\n", 16),
+        (b"#usda 1.0\n# \xc0\x80\n", 12),
+    ] {
+        let error = read_layer_bytes(bytes, HeaderMode::Usda).expect_err("invalid UTF-8");
+        assert_eq!(error.offset, at, "{error:?}");
+        assert!(error.message.contains("UTF-8"));
+    }
+    // ...but not after the version on the header line, which it never decodes.
+    let layer = read_layer_bytes(b"#usda 1.0 \xff\xfe\ndef \"A\"\n{\n}\n", HeaderMode::Usda)
+        .expect("junk after the version is ignored");
+    assert_eq!(layer.root_prims[0].name, "A");
+    assert!(read_layer_bytes(b"#usda 1.0\xff\n", HeaderMode::Usda).is_err());
+    let bom = read_layer_bytes(b"\xef\xbb\xbf#usda 1.0\n", HeaderMode::Usda);
+    assert!(bom.expect_err("a BOM").message.contains("byte order mark"));
+}
+
+#[test]
+fn crlf_files_read_like_lf_files() {
+    let lf = "#usda 1.0\n(\n    defaultPrim = \"A\"\n)\n\ndef Xform \"A\" (\n    kind = \"component\"\n)\n{\n    float x = 1 # c\n    rel r = </A>\n    def \"B\"\n    {\n    }\n}\n";
+    let crlf = lf.replace('\n', "\r\n");
+    let (a, b) = (read(lf).expect("LF"), read(&crlf).expect("CRLF"));
+    assert_eq!(b.default_prim(), Some("A"));
+    let names = |l: &Layer| -> Vec<String> {
+        let p = &l.root_prims[0];
+        let mut out: Vec<String> = p.properties.iter().map(|p| p.name.clone()).collect();
+        out.extend(p.children.iter().map(|c| c.name.clone()));
+        out.extend(p.fields.entries.iter().map(|f| f.name.clone()));
+        out
+    };
+    assert_eq!(names(&a), names(&b));
+    assert_eq!(names(&b), ["x", "r", "B", "kind"]);
+    // A lone CR ends a statement but not a `#` comment (usd-core's comments end at eolf).
+    let cr_in_comment = "#usda 1.0\ndef \"A\"\n{\n    # note\rfloat x = 1\n}\n";
+    assert!(
+        read(cr_in_comment).expect("parses").root_prims[0]
+            .properties
+            .is_empty()
+    );
+    let cr_statements = "#usda 1.0\ndef \"A\"\n{\rfloat x = 1\rfloat y = 2\r}\n";
+    assert_eq!(
+        read(cr_statements).expect("parses").root_prims[0]
+            .properties
+            .len(),
+        2
+    );
+}
+
+#[test]
+fn nul_bytes() {
+    // usd-core 26.11: accepted inside strings and comments, an error anywhere else.
+    let layer = read(&prim_body("string s = \"a\0b\"")).expect("NUL in a string");
+    assert_eq!(default_value(&layer, "s"), Value::String("a\0b".into()));
+    assert!(read(&prim_body("# a\0b")).is_ok());
+    assert_eq!(error_of("#usda 1.0\n\0\n").offset, 10);
+    error_of(&prim_body("float \0x = 1"));
+}
+
+#[test]
+fn backslash_before_a_line_end_does_not_continue_a_string() {
+    error_of(&prim_body("string s = \"a\\\nb\""));
+    let layer = read(&prim_body("string s = \"\"\"a\\\nb\"\"\"")).expect("triple-quoted");
+    assert_eq!(default_value(&layer, "s"), Value::String("a\nb".into()));
+}
+
+#[test]
+fn huge_and_tiny_numbers() {
+    use luxlint::value::Precision::{Double, Float, Half};
+    let long_digits = "9".repeat(100_000);
+    let cases: Vec<(String, Option<Value>)> = vec![
+        (
+            "double x = 1e999".into(),
+            Some(Value::Real(f64::INFINITY, Double)),
+        ),
+        (
+            "double x = -1e999".into(),
+            Some(Value::Real(f64::NEG_INFINITY, Double)),
+        ),
+        ("double x = 1e-400".into(), Some(Value::Real(0.0, Double))),
+        (
+            "double x = 4.9e-324".into(),
+            Some(Value::Real(4.9e-324, Double)),
+        ),
+        (
+            "float x = 1e39".into(),
+            Some(Value::Real(f64::INFINITY, Float)),
+        ),
+        ("float x = 1e-46".into(), Some(Value::Real(0.0, Float))),
+        (
+            "half x = 1e10".into(),
+            Some(Value::Real(f64::INFINITY, Half)),
+        ),
+        (
+            format!("double x = {long_digits}"),
+            Some(Value::Real(f64::INFINITY, Double)),
+        ),
+        (
+            "int64 x = 9223372036854775807".into(),
+            Some(Value::Int(i64::MAX)),
+        ),
+        (
+            "int64 x = -9223372036854775808".into(),
+            Some(Value::Int(i64::MIN)),
+        ),
+        (
+            "uint64 x = 18446744073709551615".into(),
+            Some(Value::UInt(u64::MAX)),
+        ),
+        ("int x = 2.5".into(), Some(Value::Int(2))),
+        // Reals convert when min - 1 < v < max + 1 in f64 (usd-core's range check).
+        (
+            "int x = -2147483648.9".into(),
+            Some(Value::Int(-2147483648)),
+        ),
+        ("uchar x = 255.9".into(), Some(Value::Int(255))),
+        ("uint x = -0.5".into(), Some(Value::UInt(0))),
+        (
+            "int64 x = 9.2e18".into(),
+            Some(Value::Int(9_200_000_000_000_000_000)),
+        ),
+        ("int64 x = -9223372036854775808.0".into(), None),
+        ("uint64 x = 1.8446744073709552e19".into(), None),
+        ("int x = 2147483648.0".into(), None),
+        ("uchar x = 255".into(), Some(Value::Int(255))),
+        (
+            "timecode x = 1e400".into(),
+            Some(Value::TimeCode(f64::INFINITY)),
+        ),
+        ("int64 x = -9223372036854775809".into(), None),
+        ("uint64 x = 18446744073709551616".into(), None),
+        ("int x = 99999999999999999999999".into(), None),
+        (format!("int64 x = {long_digits}"), None),
+        ("int x = 1e10".into(), None),
+        ("int x = nan".into(), None),
+        ("uchar x = -1".into(), None),
+    ];
+    for (body, expected) in cases {
+        let text = prim_body(&body);
+        match expected {
+            Some(want) => {
+                let layer = read(&text).unwrap_or_else(|e| panic!("{body:.40}: {e:?}"));
+                assert_eq!(default_value(&layer, "x"), want, "{body:.40}");
+            }
+            None => {
+                error_of(&text);
+            }
+        }
+    }
+    let layer = read(&prim_body(
+        "double x.timeSamples = {\n 1e400: 1,\n -1e400: 2,\n}",
+    ))
+    .expect("infinite sample times");
+    let prim = &layer.root_prims[0];
+    let Some(PropertyKind::Attribute {
+        time_samples: Some(samples),
+        ..
+    }) = prim.property("x").map(|p| &p.kind)
+    else {
+        panic!("time samples");
+    };
+    let times: Vec<f64> = samples.value.iter().map(|s| s.time).collect();
+    assert_eq!(times, [f64::NEG_INFINITY, f64::INFINITY]);
+}
+
+/// The layer of one deep-nesting case, `n` levels deep.
+fn nested(kind: &str, n: usize) -> String {
+    let wrap = |open: &str, inner: &str, close: &str| {
+        format!("{}{inner}{}", open.repeat(n), close.repeat(n))
+    };
+    let body = match kind {
+        "dictionary" => format!(
+            "def \"A\" (\n customData = {}\n)\n{{\n}}\n",
+            wrap("{ dictionary d = ", "{}", " }")
+        ),
+        "list" => prim_body(&format!("int[] x = {}", wrap("[", "1", "]"))),
+        "tuple" => prim_body(&format!("double3 x = {}", wrap("(", "1", ")"))),
+        "untyped list" => format!(
+            "def \"A\" (\n unknown = {}\n)\n{{\n}}\n",
+            wrap("[", "1", "]")
+        ),
+        "untyped tuple" => format!(
+            "def \"A\" (\n unknown = {}\n)\n{{\n}}\n",
+            wrap("(", "1", ")")
+        ),
+        "prim" => wrap("def \"P\"\n{\n", "", "}\n"),
+        "target" => prim_body(&format!("rel r = <{}>", wrap("/A.r[", "/B", "]"))),
+        _ => unreachable!("no such case"),
+    };
+    let body = body
+        .strip_prefix("#usda 1.0\n")
+        .unwrap_or(&body)
+        .to_string();
+    format!("#usda 1.0\n{body}")
+}
+
+const DEEP_KINDS: [&str; 6] = [
+    "dictionary",
+    "list",
+    "untyped list",
+    "untyped tuple",
+    "prim",
+    "target",
+];
+
+#[test]
+fn nesting_to_a_hundred_thousand_levels_is_an_error_not_a_crash() {
+    for kind in DEEP_KINDS.into_iter().chain(["tuple"]) {
+        let text = nested(kind, 100_000);
+        let result = on_small_stack(move || read(&text).map(|_| ()));
+        let error = result.expect_err(kind);
+        assert!(
+            error.message.contains("nesting") || error.message.contains("path"),
+            "{kind}: {}",
+            error.message
+        );
+    }
+}
+
+#[test]
+fn nesting_up_to_the_limit_is_read() {
+    // usd-core reads all of these at this depth (it accepts 10^4 levels).
+    for kind in DEEP_KINDS {
+        let depth = if kind == "prim" {
+            MAX_DEPTH
+        } else {
+            MAX_DEPTH - 1
+        };
+        let text = nested(kind, depth);
+        let result = on_small_stack(move || read(&text).map(|_| ()));
+        assert!(result.is_ok(), "{kind} at depth {depth}: {result:?}");
+    }
+    // One level more is the error (a prim at the limit holds nothing deeper).
+    let text = nested("prim", MAX_DEPTH + 1);
+    assert!(on_small_stack(move || read(&text).is_err()));
+}
+
+#[test]
+fn a_million_element_array_is_deferred_and_checked() {
+    let items = vec!["1.5"; 1_000_000].join(", ");
+    let layer = read(&prim_body(&format!("float[] x = [{items}]"))).expect("a big array");
+    assert_eq!(default_of(&layer, "x"), AuthoredValue::Deferred);
+    let vectors = vec!["(1, 2, 3e2)"; 1_000_000].join(",");
+    let layer = read(&prim_body(&format!("point3f[] p = [{vectors}]"))).expect("points");
+    assert_eq!(default_of(&layer, "p"), AuthoredValue::Deferred);
+    // Deferring does not skip the checks: a bad last element still fails the layer.
+    let items = vec!["1.5"; 100_000].join(", ");
+    error_of(&prim_body(&format!("float[] x = [{items}, \"oops\"]")));
+    let vectors = vec!["(1, 2, 3e2)"; 100_000].join(",");
+    error_of(&prim_body(&format!("point3f[] p = [{vectors}, (1, 2)]")));
+}
