@@ -432,3 +432,57 @@ fn a_million_element_array_is_deferred_and_checked() {
     let vectors = vec!["(1, 2, 3e2)"; 100_000].join(",");
     error_of(&prim_body(&format!("point3f[] p = [{vectors}, (1, 2)]")));
 }
+
+/// Rules found by differential fuzzing (`tests/reader_fuzz.rs`); each verdict is usd-core
+/// 26.11's on the same text.
+#[test]
+fn usd_core_quirks_found_by_fuzzing() {
+    let accepted = [
+        // A path is a value of any type; usd-core stores it as a path.
+        prim_body("float4 size = </Light>"),
+        prim_body("string s = </A>\n    int[] a.timeSamples = { 1: </A>, 2: </B> }"),
+        "#usda 1.0\ndef \"A\" (\n    customData = { string s = </A> }\n    active = </A>\n)\n{\n}\n".into(),
+        // `opaque[]` / `group[]` are unknown type names, read untyped.
+        prim_body("group[] r = (100, -3.5e-2)"),
+        // One time sample of an unknown type, or any number of None / path samples.
+        prim_body("foo x.timeSamples = { 1: 1, 2: None, 3: </A> }"),
+        // Re-declaring a property: attribute then relationship keeps the attribute.
+        prim_body("float t = 1\n    rel t = </A>"),
+        // Variant set names follow the variant-name rules, not the identifier rules.
+        prim_body("variantSet \"1\" = {\n    \".a\" {\n    }\n}"),
+        // A prim name is read as a C string: "x\0" is the prim "x".
+        "#usda 1.0\ndef \"x\\0y\"\n{\n}\n".into(),
+        "#usda 1.0\n(\n    framesPerSecond = inf\n    timeCodesPerSecond = 0\n)\n".into(),
+        prim_body("int[] x = [ /* empty */ ]"),
+    ];
+    for text in &accepted {
+        if let Err(e) = read(text) {
+            panic!("usd-core accepts {text:?}, ours: {e:?}");
+        }
+    }
+    let rejected = [
+        prim_body("foo x.timeSamples = { 1: 1, 2: 2 }"),
+        prim_body("rel t = </A>\n    float t = 1"),
+        prim_body("int[] x = [\n]"),
+        prim_body("int[] x = [[1], []]"),
+        "#usda 1.0\ndef \"A\" (\n    unknown = ( )\n)\n{\n}\n".into(),
+        "#usda 1.0\ndef \"A\" (\n    prepend variantSets = \"v}\"\n)\n{\n}\n".into(),
+        "#usda 1.0\ndef \"A\" (\n    framesPerSecond = 24\n)\n{\n}\n".into(),
+        "#usda 1.0\n(\n    framesPerSecond = 0\n)\n".into(),
+        "#usda 1.0\n(\n    framesPerSecond = None\n)\n".into(),
+        "#usda 1.0\ndef \"A\"\n{\n    variantSet \"v\" = {\n        \"a\\0b\" {\n        }\n    }\n}\n".into(),
+    ];
+    for text in &rejected {
+        error_of(text);
+    }
+    let layer = read(&prim_body("custom rel r\n    varying rel r\n    rel r")).expect("rels");
+    let r = &layer.root_prims[0].properties[0];
+    assert!(r.custom, "custom is never cleared by a re-declaration");
+    assert_eq!(
+        r.variability.as_str(),
+        "uniform",
+        "the last relationship statement wins"
+    );
+    let layer = read("#usda 1.0\ndef \"x\\0y\"\n{\n}\n").expect("NUL in a prim name");
+    assert_eq!(layer.root_prims[0].name, "x");
+}

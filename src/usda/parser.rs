@@ -108,6 +108,17 @@ fn listop_kind(word: &str) -> Option<ListOpKind> {
     })
 }
 
+/// Whether usd-core's schema registers `name` for this kind of spec (only registered
+/// fields are listed as metadata).
+fn is_registered_field(name: &str, kind: SpecKind) -> bool {
+    match name {
+        "comment" | "documentation" | "references" | "payload" | "inheritPaths" | "specializes"
+        | "variantSelection" | "variantSetNames" | "layerRelocates" | "subLayers"
+        | "subLayerOffsets" | "primOrder" | "propertyOrder" => true,
+        _ => field(name).is_some_and(|(_, specs)| specs & kind.flag() != 0),
+    }
+}
+
 /// `{set=name}` variant names: an optional leading '.', then identifier characters, '|', '-'.
 fn is_valid_variant_name(name: &str) -> bool {
     let body = name.strip_prefix('.').unwrap_or(name);
@@ -117,13 +128,15 @@ fn is_valid_variant_name(name: &str) -> bool {
 
 /// An explicit or `add` variantSets statement creates (empty) variant set specs for its
 /// names, in that order, before the prim's variantSet statements add theirs (usd-core does).
+/// The specs stay even when a later statement replaces the list op's value.
 fn declare_variant_sets(prim: &mut PrimSpec) {
     let Some(FieldValue::Tokens(op)) = prim.fields.get("variantSetNames").map(|f| &f.value) else {
         return;
     };
-    let names: Vec<String> = [ListOpKind::Explicit, ListOpKind::Add]
-        .into_iter()
-        .filter_map(|k| op.items(k))
+    let names: Vec<String> = op
+        .edits
+        .iter()
+        .filter(|e| matches!(e.kind, ListOpKind::Explicit | ListOpKind::Add))
         .flat_map(|e| e.items.iter().map(|i| i.value.clone()))
         .collect();
     for name in names {
@@ -321,6 +334,18 @@ impl<'a> Reader<'a> {
         Ok(names)
     }
 
+    /// The names of a `variantSets` statement: each must be a valid variant identifier.
+    fn variant_set_names(&mut self) -> PResult<Vec<Spanned<String>>> {
+        let names = self.name_list()?;
+        if let Some(bad) = names.iter().find(|n| !is_valid_variant_name(&n.value)) {
+            return self.error(
+                bad.span.start as usize,
+                format!("\"{}\" is not a valid variant set name", bad.value),
+            );
+        }
+        Ok(names)
+    }
+
     /// PrimSpec; `parent` is the parent's path ("" for root prims).
     fn prim_spec(&mut self, parent: &str) -> PResult<Option<PrimSpec>> {
         let start = self.pos;
@@ -352,6 +377,11 @@ impl<'a> Reader<'a> {
             return Ok(None);
         };
         let name_span = span(name_start, self.pos);
+        // usd-core makes the prim name from the string as a C string: a NUL ends it.
+        let name = match name.split_once('\0') {
+            Some((before, _)) => before.to_string(),
+            None => name,
+        };
         if !is_identifier(&name) {
             return self.error(name_start, format!("'{name}' is not a valid prim name"));
         }
@@ -494,14 +524,33 @@ impl<'a> Reader<'a> {
         Ok(false)
     }
 
-    /// Merges a property statement into the prim: a re-declaration must keep its type and
-    /// variability, and its values replace the earlier ones.
+    /// Merges a property statement into the prim as usd-core does: the first statement
+    /// decides whether the spec is an attribute or a relationship, later ones set `custom`
+    /// (never clear it), and
+    /// - an attribute statement must keep the spec's type (if it has one) and variability;
+    /// - a relationship statement overwrites the variability, with no check.
+    ///
+    /// Values a statement authors on a spec of the other kind are stored by usd-core but
+    /// are not part of that spec's facts, so they are dropped here.
     fn add_property(&mut self, prim: &mut PrimSpec, new: PropertySpec, path: &str) -> PResult<()> {
         let Some(existing) = prim.properties.iter_mut().find(|p| p.name == new.name) else {
             prim.properties.push(new);
             return Ok(());
         };
         let at = new.name_span.start as usize;
+        existing.custom |= new.custom;
+        let existing_kind = if existing.is_attribute() {
+            SpecKind::Attribute
+        } else {
+            SpecKind::Relationship
+        };
+        let variability_conflict = |name: &str, old: Variability, new: Variability| {
+            format!(
+                "attribute '{name}' already has variability '{}', cannot change to '{}'",
+                old.as_str(),
+                new.as_str()
+            )
+        };
         match (&mut existing.kind, new.kind) {
             (
                 PropertyKind::Attribute {
@@ -527,15 +576,9 @@ impl<'a> Reader<'a> {
                     );
                 }
                 if existing.variability != new.variability {
-                    return self.error(
-                        at,
-                        format!(
-                            "attribute '{}' already has variability '{}', cannot change to '{}'",
-                            new.name,
-                            existing.variability.as_str(),
-                            new.variability.as_str()
-                        ),
-                    );
+                    let message =
+                        variability_conflict(&new.name, existing.variability, new.variability);
+                    return self.error(at, message);
                 }
                 if new_default.is_some() {
                     *default = new_default;
@@ -556,6 +599,7 @@ impl<'a> Reader<'a> {
                     targets: new_targets,
                 },
             ) => {
+                existing.variability = new.variability;
                 if let Some(new_targets) = new_targets {
                     targets
                         .get_or_insert_with(ListOp::default)
@@ -563,17 +607,20 @@ impl<'a> Reader<'a> {
                         .extend(new_targets.edits);
                 }
             }
-            _ => {
-                return self.error(
-                    at,
-                    format!(
-                        "property '{}' at {path} is declared both as attribute and relationship",
-                        new.name
-                    ),
-                );
+            (PropertyKind::Attribute { .. }, PropertyKind::Relationship { .. }) => {
+                existing.variability = new.variability;
+            }
+            (PropertyKind::Relationship { .. }, PropertyKind::Attribute { .. }) => {
+                if existing.variability != new.variability {
+                    let message =
+                        variability_conflict(&new.name, existing.variability, new.variability);
+                    return self.error(at, format!("{message} (at {path})"));
+                }
             }
         }
-        for f in new.fields.entries {
+        for mut f in new.fields.entries {
+            // Registration depends on the kind of spec the field lands on.
+            f.registered = is_registered_field(&f.name, existing_kind);
             existing.fields.set(f);
         }
         Ok(())
@@ -789,6 +836,9 @@ impl<'a> Reader<'a> {
 
     fn sample_list(&mut self, ty: Option<ValueType>, items: &mut Vec<TimeSample>) -> PResult<()> {
         let mut parsed = Vec::new();
+        // usd-core reads one sample of an unknown type, but fails on the second that
+        // holds a value (`None` and paths aside): "Unrecognized type name".
+        let mut untyped_values = 0;
         self.cur().list_of("}", "time sample", |c| {
             let Some(time) = number_at(c) else {
                 return Ok(false);
@@ -804,6 +854,17 @@ impl<'a> Reader<'a> {
             } else {
                 c.attribute_value(ty)?
             };
+            if ty.is_none()
+                && !matches!(value, AuthoredValue::Value(Value::Path(_) | Value::Blocked))
+            {
+                untyped_values += 1;
+                if untyped_values > 1 {
+                    return c.error(
+                        value_start,
+                        "a second time sample of an unknown value type (usd-core rejects it)",
+                    );
+                }
+            }
             parsed.push(TimeSample {
                 time,
                 value: ValueSlot {
@@ -1040,7 +1101,7 @@ impl<'a> Reader<'a> {
             return Ok(None);
         }
         self.multiline_pad()?;
-        if !is_identifier(&name) {
+        if !is_valid_variant_name(&name) {
             return self.error(name_at, format!("'{name}' is not a valid variant set name"));
         }
         if !self.eat("{") {
@@ -1157,17 +1218,11 @@ impl<'a> Reader<'a> {
         start: usize,
         kind: SpecKind,
     ) {
-        let registered = match name {
-            "comment" | "documentation" | "references" | "payload" | "inheritPaths"
-            | "specializes" | "variantSelection" | "variantSetNames" | "layerRelocates"
-            | "subLayers" | "subLayerOffsets" | "primOrder" | "propertyOrder" => true,
-            _ => field(name).is_some_and(|(_, specs)| specs & kind.flag() != 0),
-        };
         fields.set(Field {
             name: name.to_string(),
             value,
             span: span(start, self.pos),
-            registered,
+            registered: is_registered_field(name, kind),
         });
     }
 
@@ -1376,6 +1431,19 @@ impl<'a> Reader<'a> {
         Ok(true)
     }
 
+    /// usd-core reads `framesPerSecond` and `timeCodesPerSecond` as layer hints: on any other
+    /// spec, in any form, they fail the layer ("Failed verification: path ==
+    /// SdfPath::AbsoluteRootPath()").
+    fn check_layer_only_key(&self, key: &str, kind: SpecKind, start: usize) -> PResult<()> {
+        if kind != SpecKind::Layer && matches!(key, "framesPerSecond" | "timeCodesPerSecond") {
+            return self.error(
+                start,
+                format!("'{key}' is only allowed in the layer's metadata"),
+            );
+        }
+        Ok(())
+    }
+
     /// `key = None | dictionary | value` for a plain (registered or unknown) field.
     fn keyed_metadata(
         &mut self,
@@ -1384,8 +1452,12 @@ impl<'a> Reader<'a> {
         key: &str,
         start: usize,
     ) -> PResult<()> {
+        self.check_layer_only_key(key, kind, start)?;
         let registered = field(key).filter(|(_, specs)| specs & kind.flag() != 0);
         if self.keyword("None") {
+            if key == "framesPerSecond" {
+                return self.error(start, "invalid value for field \"framesPerSecond\": None");
+            }
             self.set_field(fields, key, FieldValue::Value(Value::Blocked), start, kind);
             return Ok(());
         }
@@ -1401,7 +1473,18 @@ impl<'a> Reader<'a> {
             return Ok(());
         }
         let value = match registered {
-            Some((FieldType::Value(ty), _)) => self.typed_value_built(ty)?,
+            Some((FieldType::Value(ty), _)) => {
+                let value_start = self.pos;
+                let value = self.typed_value_built(ty)?;
+                // The one value check usd-core's schema applies while reading text.
+                if key == "framesPerSecond" && !value.as_f64().is_some_and(|v| v > 0.0) {
+                    return self.error(
+                        value_start,
+                        "invalid value for field \"framesPerSecond\": it must be greater than 0",
+                    );
+                }
+                value
+            }
             Some((FieldType::TokenListOp | FieldType::StringListOp, _)) => {
                 let is_token = matches!(registered, Some((FieldType::TokenListOp, _)));
                 let items = self.string_items()?;
@@ -1502,6 +1585,7 @@ impl<'a> Reader<'a> {
         op: ListOpKind,
         start: usize,
     ) -> PResult<()> {
+        self.check_layer_only_key(key, kind, start)?;
         if self.keyword("None") {
             self.set_field(fields, key, FieldValue::Value(Value::Blocked), start, kind);
             return Ok(());
@@ -1619,7 +1703,7 @@ impl<'a> Reader<'a> {
         }
         if self.keyword("variantSets") {
             self.must_assign()?;
-            let names = self.name_list()?;
+            let names = self.variant_set_names()?;
             let edit = ListEdit {
                 kind: ListOpKind::Explicit,
                 items: names,
@@ -1713,7 +1797,7 @@ impl<'a> Reader<'a> {
         }
         if self.keyword("variantSets") {
             self.must_assign()?;
-            let names = self.name_list()?;
+            let names = self.variant_set_names()?;
             let edit = ListEdit {
                 kind: op,
                 items: names,
@@ -1732,6 +1816,7 @@ impl<'a> Reader<'a> {
         let Some(key) = self.identifier() else {
             return self.expected("a field name");
         };
+        self.check_layer_only_key(key, kind, start)?;
         self.must_assign()?;
         if self.keyword("None") {
             self.set_field(fields, key, FieldValue::Value(Value::Blocked), start, kind);
@@ -2062,9 +2147,6 @@ impl<'a> Reader<'a> {
         let Some(ty) = value_type(&type_text) else {
             return self.error(start, format!("unrecognized type name '{type_text}'"));
         };
-        if self.at("<") {
-            return self.error(self.pos, "a path is not a dictionary value");
-        }
         let value = self.typed_value_built(ty)?;
         Ok(Some((key, value)))
     }

@@ -68,7 +68,11 @@ pub fn value_type(name: &str) -> Option<ValueType> {
         Some(base) => (base.trim_end(), true),
         None => (name, false),
     };
-    scalar_type(base).map(|scalar| ValueType { scalar, is_array })
+    match scalar_type(base)? {
+        // Opaque values have no array type: `opaque[]` is an unknown type name.
+        Scalar::Opaque if is_array => None,
+        scalar => Some(ValueType { scalar, is_array }),
+    }
 }
 
 fn scalar_type(name: &str) -> Option<Scalar> {

@@ -100,13 +100,16 @@ impl<'a> Cursor<'a> {
     }
 
     /// A typed value (not `None`). With `build` false, a numeric array is only checked.
+    ///
+    /// A path `<...>` is a value of every type to usd-core's grammar (it stores the path
+    /// whatever the declared type), so it is read as [`Value::Path`].
     pub(crate) fn typed_value(&mut self, ty: ValueType, build: bool) -> PResult<Option<Value>> {
         let start = self.pos;
+        if self.at("<") {
+            return Ok(Some(Value::Path(self.path_ref()?)));
+        }
         if ty.is_array {
             if !self.at("[") {
-                if self.at("<") {
-                    return self.error(start, "a path is not a value of this type");
-                }
                 return self.error(start, "type name has [] for a non-shaped value");
             }
             return self.array_value(ty.scalar, build);
@@ -114,14 +117,27 @@ impl<'a> Cursor<'a> {
         if self.at("[") {
             return self.error(start, "type name missing [] for a shaped value");
         }
-        if self.at("<") {
-            return self.error(start, "a path is not a value of this type");
-        }
         self.scalar_value(ty.scalar, 0).map(Some)
+    }
+
+    /// `[` InlinePadding* `]`: the one form of an empty list (a line end or a `#` comment
+    /// inside makes it a list that needs an item, as in usd-core's grammar).
+    fn empty_list(&mut self) -> PResult<bool> {
+        let start = self.pos;
+        self.pos += 1;
+        self.inline_pad()?;
+        if self.eat("]") {
+            return Ok(true);
+        }
+        self.pos = start;
+        Ok(false)
     }
 
     fn array_value(&mut self, scalar: Scalar, build: bool) -> PResult<Option<Value>> {
         let start = self.pos;
+        if self.empty_list()? {
+            return Ok(Some(Value::Array(Vec::new())));
+        }
         let mut items = Vec::new();
         let mut shape: Option<Vec<usize>> = None;
         let quick = !build && scalar.is_numeric();
@@ -181,6 +197,9 @@ impl<'a> Cursor<'a> {
             }
             Ok(false)
         })?;
+        if count == 0 {
+            return self.error(list_start, "expected a value in the list");
+        }
         if sub_lists > 0 && atoms > 0 {
             return self.error(list_start, "non-square shaped value");
         }
@@ -319,10 +338,16 @@ impl<'a> Cursor<'a> {
 
     /// An untyped value (for unregistered metadata): checked against the grammar only.
     pub(crate) fn untyped_value(&mut self) -> PResult<Option<Value>> {
+        self.untyped_item(true)
+    }
+
+    /// An untyped value; `[]` (the empty-list form) is allowed only at the top level.
+    fn untyped_item(&mut self, top_level: bool) -> PResult<Option<Value>> {
         if let Some(atom) = self.atom()? {
             return Ok(Some(untyped_atom(atom)));
         }
         if self.at("(") {
+            let start = self.pos;
             self.pos += 1;
             self.enter()?;
             let mut items = Vec::new();
@@ -339,20 +364,21 @@ impl<'a> Cursor<'a> {
                     Ok(false)
                 }
             })?;
+            if items.is_empty() {
+                return self.error(start, "expected a value in the tuple");
+            }
             self.leave();
             return Ok(Some(Value::Array(items)));
         }
         if self.at("[") {
             let start = self.pos;
-            self.pos += 1;
-            self.inline_pad()?;
-            if self.eat("]") {
+            if top_level && self.empty_list()? {
                 return Ok(Some(Value::Array(Vec::new())));
             }
             self.pos = start + 1;
             self.enter()?;
             let mut items = Vec::new();
-            self.list_of("]", "value", |c| match c.untyped_value()? {
+            self.list_of("]", "value", |c| match c.untyped_item(false)? {
                 Some(Value::Path(_)) => c.expected("a list item"),
                 Some(v) => {
                     items.push(v);
@@ -360,6 +386,9 @@ impl<'a> Cursor<'a> {
                 }
                 None => Ok(false),
             })?;
+            if items.is_empty() {
+                return self.error(start, "expected a value in the list");
+            }
             self.leave();
             return Ok(Some(Value::Array(items)));
         }
@@ -374,7 +403,7 @@ impl<'a> Cursor<'a> {
         if self.at("[") || self.at("<") {
             return Ok(None);
         }
-        self.untyped_value()
+        self.untyped_item(false)
     }
 
     /// `<path>`: the path text, checked against the SdfPath grammar.
