@@ -2,12 +2,20 @@
 
 use crate::lint::Rule;
 
+pub mod attribute_type_mismatch;
 pub mod composition_cycle;
+pub mod invalid_token;
 pub mod invalid_variant_selection;
+pub mod legacy_input_name;
+mod schema_support;
 pub mod syntax_error;
+pub mod unknown_api_schema;
+pub mod unknown_light_input;
+pub mod unknown_light_type;
 pub mod unresolved_asset;
 pub mod unresolved_prim_target;
 pub mod unused_suppression;
+pub mod variability_mismatch;
 
 /// The registry: every rule luxlint has, in documentation order.
 pub fn all() -> &'static [&'static dyn Rule] {
@@ -17,6 +25,13 @@ pub fn all() -> &'static [&'static dyn Rule] {
         &unresolved_prim_target::UnresolvedPrimTarget,
         &composition_cycle::CompositionCycle,
         &invalid_variant_selection::InvalidVariantSelection,
+        &unknown_light_type::UnknownLightType,
+        &unknown_api_schema::UnknownApiSchema,
+        &attribute_type_mismatch::AttributeTypeMismatch,
+        &variability_mismatch::VariabilityMismatch,
+        &invalid_token::InvalidToken,
+        &unknown_light_input::UnknownLightInput,
+        &legacy_input_name::LegacyInputName,
         &unused_suppression::UnusedSuppression,
     ]
 }

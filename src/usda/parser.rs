@@ -1430,13 +1430,51 @@ impl<'a> Reader<'a> {
         let Value::Array(items) = self.typed_value_built(ty)? else {
             return self.error(start, "expected a list of strings");
         };
-        Ok(items
+        let end = self.pos;
+        let strings: Vec<String> = items
             .into_iter()
             .filter_map(|v| match v {
-                Value::String(s) => Some(Spanned::new(s, span(start, start))),
+                Value::String(s) => Some(s),
                 _ => None,
             })
+            .collect();
+        // The list is valid: walk it again only to learn where each item is, so a
+        // diagnostic can point at one `apiSchemas` entry. Any surprise keeps the list's start.
+        let spans = self.string_item_spans(start, strings.len());
+        self.c.pos = end;
+        Ok(strings
+            .into_iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let at = spans
+                    .as_ref()
+                    .and_then(|spans| spans.get(i).copied())
+                    .unwrap_or(span(start, start));
+                Spanned::new(s, at)
+            })
             .collect())
+    }
+
+    /// The spans of the `count` strings of the already-validated list at `start`.
+    fn string_item_spans(&mut self, start: usize, count: usize) -> Option<Vec<Span>> {
+        self.c.pos = start;
+        if !self.eat("[") {
+            return None;
+        }
+        let mut spans = Vec::with_capacity(count);
+        self.cur()
+            .list_of("]", "string", |c| {
+                let at = c.pos;
+                Ok(match c.string()? {
+                    Some(_) => {
+                        spans.push(span(at, c.pos));
+                        true
+                    }
+                    None => false,
+                })
+            })
+            .ok()?;
+        (spans.len() == count).then_some(spans)
     }
 
     fn int_items(&mut self) -> PResult<Vec<Spanned<i64>>> {

@@ -1,0 +1,120 @@
+//! invalid-token: a token value outside the `allowedTokens` its prim definition gives the
+//! attribute (`light:materialSyncMode`, `inputs:texture:format`, `poleAxis`, a collection's
+//! `expansionRule`, `lightList:cacheBehavior`, ...), in the default value or any time
+//! sample that value resolution can return. Renderers fall back to their own default, or
+//! reject the light, on a token they do not know.
+
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+use crate::rules::schema_support::{
+    Definitions, Reported, effective_values, is_traversed, nearest,
+};
+use crate::value::Value;
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "invalid-token",
+    category: Category::Schema,
+    severity: Severity::Error,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "a token value outside the attribute's allowedTokens",
+    needs: Needs::AllPrims,
+    options: &[],
+    doc: include_str!("../../rules/invalid-token.md"),
+};
+
+pub struct InvalidToken;
+
+/// The tokens of a value: one for `token`, each element for `token[]`; other values
+/// (blocks, a mistyped `string`) have none and are attribute-type-mismatch's business.
+fn tokens(value: &Value) -> Vec<&str> {
+    match value {
+        Value::Token(token) => vec![token.as_str()],
+        Value::Array(items) => items
+            .iter()
+            .filter_map(|item| match item {
+                Value::Token(token) => Some(token.as_str()),
+                _ => None,
+            })
+            .collect(),
+        _ => Vec::new(),
+    }
+}
+
+impl Rule for InvalidToken {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        let stage = ctx.stage;
+        let mut definitions = Definitions::new(ctx.registry);
+        let mut reported = Reported::default();
+        for prim in stage.prims.iter().filter(|p| is_traversed(p)) {
+            let definition = definitions.of(prim);
+            for name in stage.property_names(prim) {
+                let Some(allowed) = definition
+                    .property(name)
+                    .map(|def| def.allowed_tokens())
+                    .filter(|allowed| !allowed.is_empty())
+                else {
+                    continue;
+                };
+                let Some(property) = stage.property(prim, name) else {
+                    continue;
+                };
+                for value in effective_values(stage, prim, &property) {
+                    let Some(type_name) = value.spec.type_name() else {
+                        continue;
+                    };
+                    let Some(resolved) = stage.slot_value(value.layer, value.slot, type_name)
+                    else {
+                        continue;
+                    };
+                    let bad: Vec<&str> = tokens(&resolved)
+                        .into_iter()
+                        .filter(|token| !allowed.iter().any(|a| a == token))
+                        .collect();
+                    let Some(first) = bad.first() else {
+                        continue;
+                    };
+                    if !reported.first(value.layer, value.slot.span) {
+                        continue;
+                    }
+                    let when = match value.time {
+                        Some(time) => format!(" at time {time}"),
+                        None => String::new(),
+                    };
+                    let listed = bad
+                        .iter()
+                        .map(|token| format!("`{token}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ");
+                    let message = if bad.len() == 1 {
+                        format!("{listed} is not an allowed token of `{name}`{when}")
+                    } else {
+                        format!("{listed} are not allowed tokens of `{name}`{when}")
+                    };
+                    let choices = allowed
+                        .iter()
+                        .map(|a| format!("`{a}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ");
+                    let help = match nearest(first, allowed.iter().map(String::as_str)) {
+                        Some(suggestion) => {
+                            format!("did you mean `{suggestion}`? allowed: {choices}")
+                        }
+                        None => format!("use one of {choices}"),
+                    };
+                    out.push(
+                        Diagnostic::new(META, message, value.layer, value.slot.span)
+                            .prim(&prim.path)
+                            .property(name)
+                            .help(help),
+                    );
+                }
+            }
+        }
+    }
+}

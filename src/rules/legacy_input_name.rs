@@ -1,0 +1,163 @@
+//! legacy-input-name: a light attribute with a UsdLux name from before the `inputs:`
+//! namespace (`float intensity`, `color3f color`, `float shaping:cone:angle`). UsdLux
+//! renamed them in 21.05; current usd-core and renderers read only `inputs:intensity`, so
+//! the old attribute is ignored and the light keeps its fallback. An old name is any
+//! `NAME` for which the light's prim definition, or a UsdLux API schema, defines
+//! `inputs:NAME` while the prim definition has no `NAME` of its own.
+//!
+//! The fix renames the spec (only its name changes). It is safe when nothing else on the
+//! prim authors `inputs:NAME`; unsafe when another layer does (the renamed value then takes
+//! part in value resolution against it); absent when the same spec authors both, or the
+//! attribute is declared in more than one statement (`.timeSamples`, `.connect`).
+
+use std::collections::HashSet;
+
+use crate::lint::{
+    Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+use crate::rules::schema_support::{Definitions, Reported, is_traversed};
+use crate::schema::SchemaKind;
+use crate::usda::model::{PropertyKind, PropertySpec};
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "legacy-input-name",
+    category: Category::Schema,
+    severity: Severity::Warning,
+    fix: FixAvailability::Safe,
+    usd_core: None,
+    summary: "a light attribute with a pre-`inputs:` UsdLux name, ignored today",
+    needs: Needs::Lights,
+    options: &[],
+    doc: include_str!("../../rules/legacy-input-name.md"),
+};
+
+pub struct LegacyInputName;
+
+/// The plugin whose API schemas' inputs count as UsdLux inputs.
+const LUX_PLUGIN: &str = "usdLux";
+
+/// Whether every part of the spec was read from its one statement, so renaming the name
+/// span renames the whole attribute. A spec merged from several statements (a default and
+/// a `.timeSamples`, a `.connect`) keeps only the first statement's name span.
+fn declared_once(spec: &PropertySpec) -> bool {
+    let inside = |part: crate::source::Span| spec.span.start <= part.start && part.end <= spec.span.end;
+    let PropertyKind::Attribute {
+        default,
+        time_samples,
+        connections,
+        ..
+    } = &spec.kind
+    else {
+        return false;
+    };
+    default.as_ref().is_none_or(|slot| inside(slot.span))
+        && time_samples.as_ref().is_none_or(|samples| inside(samples.span))
+        && connections
+            .as_ref()
+            .is_none_or(|op| op.edits.iter().all(|edit| inside(edit.span)))
+        && spec.fields.entries.iter().all(|field| inside(field.span))
+}
+
+impl Rule for LegacyInputName {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        let stage = ctx.stage;
+        let registry = ctx.registry;
+        let lux_api_inputs: HashSet<String> = registry
+            .schemas()
+            .filter(|s| s.kind.is_applied_api() && s.kind != SchemaKind::MultipleApplyApi)
+            .filter(|s| s.plugin.as_deref() == Some(LUX_PLUGIN))
+            .filter_map(|s| registry.schema_definition(&s.name))
+            .flat_map(|d| {
+                d.property_names()
+                    .filter(|n| n.starts_with("inputs:"))
+                    .map(str::to_owned)
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        let mut definitions = Definitions::new(registry);
+        let mut reported = Reported::default();
+        for &id in &ctx.lights {
+            let prim = &stage.prims[id];
+            if !is_traversed(prim) {
+                continue;
+            }
+            let definition = definitions.of(prim);
+            for name in stage.property_names(prim) {
+                if name.starts_with("inputs:") || definition.property(name).is_some() {
+                    continue;
+                }
+                let new_name = format!("inputs:{name}");
+                if definition.property(&new_name).is_none() && !lux_api_inputs.contains(&new_name)
+                {
+                    continue;
+                }
+                let Some(property) = stage.property(prim, name) else {
+                    continue;
+                };
+                let renamed = stage.property(prim, &new_name);
+                for &(opinion, spec) in &property.specs {
+                    if !spec.is_attribute() {
+                        continue;
+                    }
+                    let layer = prim.opinions[opinion].layer;
+                    if !reported.first(layer, spec.name_span) {
+                        continue;
+                    }
+                    let also_authored = renamed.as_ref().map(|r| {
+                        (
+                            r.specs.iter().any(|(o, _)| *o == opinion),
+                            r.specs.iter().find(|(o, _)| *o != opinion),
+                        )
+                    });
+                    let rename = format!("rename it to `{new_name}`");
+                    let (applicability, help) = match also_authored {
+                        _ if !declared_once(spec) => (
+                            None,
+                            format!("rename every statement of `{name}` to `{new_name}`"),
+                        ),
+                        Some((true, _)) => (
+                            None,
+                            format!(
+                                "this spec authors `{new_name}` too: keep the value you mean there and delete `{name}`"
+                            ),
+                        ),
+                        Some((false, Some(_))) => (Some(FixAvailability::Unsafe), rename),
+                        _ => (Some(FixAvailability::Safe), rename),
+                    };
+                    let mut diagnostic = Diagnostic::new(
+                        META,
+                        format!("`{name}` is a UsdLux name from before `inputs:`; renderers ignore it"),
+                        layer,
+                        spec.name_span,
+                    )
+                    .prim(&prim.path)
+                    .property(name);
+                    if let Some(&(other, other_spec)) = also_authored.and_then(|(_, o)| o) {
+                        diagnostic = diagnostic.label(
+                            prim.opinions[other].layer,
+                            other_spec.name_span,
+                            format!("`{new_name}` is authored here too"),
+                        );
+                    }
+                    diagnostic = diagnostic.help(help);
+                    if let Some(applicability) = applicability {
+                        diagnostic = diagnostic.fix(Fix {
+                            applicability,
+                            message: format!("rename `{name}` to `{new_name}`"),
+                            edits: vec![Edit {
+                                layer,
+                                span: spec.name_span,
+                                replacement: new_name.clone(),
+                            }],
+                        });
+                    }
+                    out.push(diagnostic);
+                }
+            }
+        }
+    }
+}

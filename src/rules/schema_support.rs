@@ -1,0 +1,228 @@
+//! What the schema rules share: which prims usd-core's validators visit, near-miss name
+//! matching for "did you mean" suggestions, and reporting each authored spec once.
+
+use std::collections::{HashMap, HashSet};
+
+use crate::compose::{LayerId, Prim, ResolvedProperty, ResolvedValue, Stage};
+use crate::schema::{PrimDefinition, SchemaRegistry};
+use crate::source::Span;
+use crate::usda::model::{PropertyKind, PropertySpec, ValueSlot};
+
+/// Whether `UsdValidationContext::Validate(stage)` visits the prim: its traversal is
+/// `UsdTraverseInstanceProxies(UsdPrimDefaultPredicate)`, i.e. active, loaded (every payload
+/// is), defined and not abstract, instance proxies included. Descendants of an inactive
+/// prim are not on the composed stage at all.
+pub(crate) fn is_traversed(prim: &Prim) -> bool {
+    prim.active && prim.defined && !prim.is_abstract
+}
+
+/// Optimal-string-alignment distance (insertions, deletions, substitutions and adjacent
+/// transpositions) between two names compared ASCII case-insensitively, so `Rectlight` is 0
+/// from `RectLight`. Names whose lengths differ by more than `limit` return `limit + 1`
+/// without running the quadratic table, which keeps hostile kilobyte-long names cheap.
+pub(crate) fn typo_distance(a: &str, b: &str, limit: usize) -> usize {
+    let a: Vec<char> = a.chars().map(|c| c.to_ascii_lowercase()).collect();
+    let b: Vec<char> = b.chars().map(|c| c.to_ascii_lowercase()).collect();
+    if a.len().abs_diff(b.len()) > limit {
+        return limit + 1;
+    }
+    // Three rows: the one two back is needed for transpositions.
+    let mut before: Vec<usize> = vec![0; b.len() + 1];
+    let mut previous: Vec<usize> = (0..=b.len()).collect();
+    let mut current: Vec<usize> = vec![0; b.len() + 1];
+    for i in 1..=a.len() {
+        current[0] = i;
+        for j in 1..=b.len() {
+            let substitution = usize::from(a[i - 1] != b[j - 1]);
+            let mut best = (previous[j] + 1)
+                .min(current[j - 1] + 1)
+                .min(previous[j - 1] + substitution);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                best = best.min(before[j - 2] + 1);
+            }
+            current[j] = best;
+        }
+        std::mem::swap(&mut before, &mut previous);
+        std::mem::swap(&mut previous, &mut current);
+    }
+    previous[b.len()]
+}
+
+/// How many edits still read as a typo of a name with `len` characters: none for very
+/// short names (`Foo` is not a typo of `Bar`), one up to 9 characters (`DomeLight2`), two
+/// beyond. Kept tight on purpose: plugin types such as `PxrRectLight` (3 edits from
+/// `RectLight`) must not be mistaken for typos.
+fn typo_budget(len: usize) -> usize {
+    match len {
+        0..=3 => 0,
+        4..=9 => 1,
+        _ => 2,
+    }
+}
+
+/// The candidate `name` most likely misspells: the nearest one within the typo budget of
+/// that candidate's length (a case-only difference always counts). Ties go to the first
+/// candidate, so pass them sorted. `None` when nothing is close, or `name` is a candidate.
+pub(crate) fn nearest<'c>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'c str>,
+) -> Option<&'c str> {
+    let mut best: Option<(&'c str, usize)> = None;
+    for candidate in candidates {
+        if candidate == name {
+            return None;
+        }
+        let budget = typo_budget(candidate.chars().count());
+        let limit = best.map_or(budget, |(_, d)| budget.min(d.saturating_sub(1)));
+        let distance = typo_distance(name, candidate, limit);
+        if distance <= limit && best.is_none_or(|(_, d)| distance < d) {
+            best = Some((candidate, distance));
+        }
+    }
+    best.map(|(candidate, _)| candidate)
+}
+
+/// The (layer, span) pairs already reported by one rule on one stage: a spec shared by
+/// several prims (instances, an inherited class, a layer referenced twice) is reported once.
+#[derive(Default)]
+pub(crate) struct Reported(HashSet<(LayerId, Span)>);
+
+impl Reported {
+    /// True the first time a site is seen.
+    pub(crate) fn first(&mut self, layer: LayerId, span: Span) -> bool {
+        self.0.insert((layer, span))
+    }
+}
+
+/// Prim definitions by (type name, authored apiSchemas): prims of one kind share one.
+pub(crate) struct Definitions<'r> {
+    registry: &'r SchemaRegistry,
+    cache: HashMap<(String, Vec<String>), PrimDefinition<'r>>,
+}
+
+impl<'r> Definitions<'r> {
+    pub(crate) fn new(registry: &'r SchemaRegistry) -> Self {
+        Definitions {
+            registry,
+            cache: HashMap::new(),
+        }
+    }
+
+    /// The composed prim definition of `prim` (its type and authored API schemas).
+    pub(crate) fn of(&mut self, prim: &Prim) -> &PrimDefinition<'r> {
+        let registry = self.registry;
+        self.cache
+            .entry((prim.type_name.clone(), prim.api_schemas.clone()))
+            .or_insert_with(|| registry.prim_definition(&prim.type_name, &prim.api_schemas))
+    }
+}
+
+/// One value value resolution can return, with the spec and layer that author it.
+pub(crate) struct EffectiveValue<'a> {
+    pub layer: LayerId,
+    pub spec: &'a PropertySpec,
+    pub slot: &'a ValueSlot,
+    /// The sample's time in the spec's layer (`None` for the default).
+    pub time: Option<f64>,
+}
+
+/// The values of an attribute that value resolution can return: the strongest default
+/// (what `Get()` at the default time reads) and the time samples of the strongest spec that
+/// authors samples or a default (what `Get(t)` reads at every numeric time: a stronger
+/// default hides weaker samples). Weaker, shadowed opinions are left out.
+pub(crate) fn effective_values<'a>(
+    stage: &Stage<'a>,
+    prim: &Prim<'a>,
+    property: &ResolvedProperty<'a>,
+) -> Vec<EffectiveValue<'a>> {
+    let spec_of = |opinion: usize| {
+        property
+            .specs
+            .iter()
+            .find(|(o, _)| *o == opinion)
+            .map(|(_, spec)| *spec)
+    };
+    let mut out = Vec::new();
+    if let Some(ResolvedValue { opinion, slot, .. }) = stage.default_value(prim, property)
+        && let Some(spec) = spec_of(opinion)
+    {
+        out.push(EffectiveValue {
+            layer: prim.opinions[opinion].layer,
+            spec,
+            slot,
+            time: None,
+        });
+    }
+    let timed = property.specs.iter().find_map(|&(opinion, spec)| match &spec.kind {
+        PropertyKind::Attribute {
+            time_samples: Some(samples),
+            ..
+        } => Some(Some((opinion, spec, samples))),
+        PropertyKind::Attribute {
+            default: Some(_), ..
+        } => Some(None),
+        _ => None,
+    });
+    if let Some(Some((opinion, spec, samples))) = timed {
+        let layer = prim.opinions[opinion].layer;
+        out.extend(samples.value.iter().map(|sample| EffectiveValue {
+            layer,
+            spec,
+            slot: &sample.value,
+            time: Some(sample.time),
+        }));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn distance_counts_edits_and_transpositions_case_insensitively() {
+        assert_eq!(typo_distance("Rectlight", "RectLight", 3), 0);
+        assert_eq!(typo_distance("RectLigth", "RectLight", 3), 1);
+        assert_eq!(typo_distance("DomeLight2", "DomeLight", 3), 1);
+        assert_eq!(typo_distance("inputs:intensty", "inputs:intensity", 3), 1);
+        assert_eq!(typo_distance("PxrRectLight", "RectLight", 5), 3);
+        assert_eq!(typo_distance("", "", 0), 0);
+        assert_eq!(typo_distance("", "abc", 5), 3);
+    }
+
+    #[test]
+    fn distance_gives_up_early_on_very_different_lengths() {
+        let long = "x".repeat(1_000_000);
+        assert_eq!(typo_distance(&long, "RectLight", 2), 3);
+    }
+
+    #[test]
+    fn distance_handles_non_ascii_names() {
+        assert_eq!(typo_distance("Lümière", "Lumière", 2), 1);
+    }
+
+    #[test]
+    fn nearest_keeps_plugin_types_apart() {
+        let lux = ["CylinderLight", "DiskLight", "DomeLight", "RectLight", "SphereLight"];
+        assert_eq!(nearest("Rectlight", lux), Some("RectLight"));
+        assert_eq!(nearest("DomeLight2", lux), Some("DomeLight"));
+        assert_eq!(nearest("SphereLigt", lux), Some("SphereLight"));
+        assert_eq!(nearest("PxrRectLight", lux), None);
+        assert_eq!(nearest("PxrAovLight", lux), None);
+        assert_eq!(nearest("ArnoldSkydomeLight", lux), None);
+        assert_eq!(nearest("RectLight", lux), None);
+        assert_eq!(nearest("", lux), None);
+    }
+
+    #[test]
+    fn nearest_prefers_the_closest_then_the_first() {
+        assert_eq!(nearest("DiskLigt", ["DiskLight", "DiskLigh"]), Some("DiskLigh"));
+        assert_eq!(nearest("abcde", ["abcdx", "abcdy"]), Some("abcdx"));
+    }
+
+    #[test]
+    fn short_names_need_an_exact_case_insensitive_match() {
+        assert_eq!(nearest("Foo", ["Bar", "Fob"]), None);
+        assert_eq!(nearest("fOO", ["Foo"]), Some("Foo"));
+    }
+}

@@ -1,0 +1,147 @@
+//! unknown-light-input: an `inputs:NAME` on a light or light filter that none of its
+//! schemas defines and that is not in a renderer's namespace (`inputs:intensty`). No
+//! renderer reads it, so the setting silently does nothing. The nearest defined input is
+//! suggested.
+//!
+//! Left alone: inputs some API schema defines (ShapingAPI's, ShadowAPI's: a missing
+//! `apiSchemas` entry is api-not-applied's business), PluginLight / PluginLightFilter and
+//! prims with an authored `light:shaderId` / `lightFilter:shaderId` (any render context),
+//! whose inputs come from a shader definition luxlint does not have.
+
+use std::collections::HashSet;
+
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+use crate::rules::schema_support::{Definitions, Reported, is_traversed, nearest};
+use crate::schema::INSTANCE_NAME_PLACEHOLDER;
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "unknown-light-input",
+    category: Category::Schema,
+    severity: Severity::Warning,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "an inputs: attribute on a light that no schema defines",
+    needs: Needs::AllPrims,
+    options: &["namespaces"],
+    doc: include_str!("../../rules/unknown-light-input.md"),
+};
+
+pub struct UnknownLightInput;
+
+/// Renderer namespaces under `inputs:` (`inputs:ri:intensityNearDist`): RenderMan, Karma,
+/// Arnold, Cycles, Omniverse RTX, V-Ray, Redshift, Octane, MoonRay, 3Delight. The option
+/// `namespaces` adds more.
+pub const RENDERER_NAMESPACES: &[&str] = &[
+    "ri", "karma", "arnold", "ai", "cycles", "omni", "rtx", "vray", "redshift", "octane",
+    "moonray", "nsi",
+];
+
+/// The shader-id attributes whose authoring hands a light's inputs to a shader definition.
+fn names_a_shader(property: &str) -> bool {
+    property == "light:shaderId"
+        || property == "lightFilter:shaderId"
+        || property.ends_with(":light:shaderId")
+        || property.ends_with(":lightFilter:shaderId")
+}
+
+impl Rule for UnknownLightInput {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        let stage = ctx.stage;
+        let registry = ctx.registry;
+        let mut namespaces: Vec<String> =
+            RENDERER_NAMESPACES.iter().map(|s| s.to_string()).collect();
+        if let Some(extra) = ctx
+            .option(META.id, "namespaces")
+            .and_then(|v| v.as_array())
+        {
+            namespaces.extend(extra.iter().filter_map(|v| v.as_str()).map(str::to_string));
+        }
+        // Every property an applied API schema defines (instance templates left out).
+        let api_properties: HashSet<String> = registry
+            .api_schema_names()
+            .filter_map(|name| registry.schema_definition(name))
+            .flat_map(|definition| {
+                definition
+                    .property_names()
+                    .filter(|name| !name.contains(INSTANCE_NAME_PLACEHOLDER))
+                    .map(str::to_owned)
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        // Suggestions may also name API inputs the prim lacks (`inputs:shaping:*`).
+        let mut api_inputs: Vec<&str> = api_properties
+            .iter()
+            .map(String::as_str)
+            .filter(|name| name.starts_with("inputs:"))
+            .collect();
+        api_inputs.sort_unstable();
+        let mut definitions = Definitions::new(registry);
+        let mut reported = Reported::default();
+        for (id, prim) in stage.prims.iter().enumerate() {
+            let is_filter = registry.prim_is_a(&prim.type_name, "LightFilter");
+            if !is_traversed(prim)
+                || !(is_filter || ctx.has_applied(id, "LightAPI"))
+                || registry.prim_is_a(&prim.type_name, "PluginLight")
+                || registry.prim_is_a(&prim.type_name, "PluginLightFilter")
+            {
+                continue;
+            }
+            let names = stage.property_names(prim);
+            if names.iter().any(|name| names_a_shader(name)) {
+                continue;
+            }
+            let definition = definitions.of(prim);
+            for name in names {
+                let Some(input) = name.strip_prefix("inputs:") else {
+                    continue;
+                };
+                let namespace = input.split(':').next().unwrap_or("");
+                if definition.property(name).is_some()
+                    || api_properties.contains(name)
+                    || (input.contains(':') && namespaces.iter().any(|n| n == namespace))
+                {
+                    continue;
+                }
+                let Some(strongest) = stage
+                    .property(prim, name)
+                    .map(|p| (p.specs[0].0, p.strongest()))
+                else {
+                    continue;
+                };
+                let (opinion, spec) = strongest;
+                let layer = prim.opinions[opinion].layer;
+                if !reported.first(layer, spec.name_span) {
+                    continue;
+                }
+                let defined_inputs = definition
+                    .property_names()
+                    .filter(|n| n.starts_with("inputs:"));
+                let suggestion = nearest(name, defined_inputs.chain(api_inputs.iter().copied()));
+                let kind = if is_filter { "light filter" } else { "light" };
+                let help = match suggestion {
+                    Some(suggestion) => format!("did you mean `{suggestion}`?"),
+                    None => format!(
+                        "no renderer reads it; put renderer-specific inputs in the renderer's namespace (`inputs:ri:{input}`)"
+                    ),
+                };
+                out.push(
+                    Diagnostic::new(
+                        META,
+                        format!("no schema of this {kind} defines `{name}`"),
+                        layer,
+                        spec.name_span,
+                    )
+                    .prim(&prim.path)
+                    .property(name)
+                    .help(help),
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,121 @@
+//! unknown-light-type: a prim type name no schema defines that looks like a UsdLux light
+//! type: a case or typo variant (`Rectlight`, `DomeLight2`), the C++ class name
+//! (`UsdLuxRectLight`), or another package's name for a UsdLux light (`SpotLight`).
+//! usd-core gives such a prim no schema at all: no LightAPI, so renderers see no light.
+//! Unknown types that are not that close (`PxrAovLight`, `ArnoldSkydomeLight`, `MyProp`)
+//! are plugin or pipeline types, not this rule's business.
+
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+use crate::rules::schema_support::{Reported, is_traversed, nearest};
+use crate::schema::SchemaKind;
+use crate::value::Value;
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "unknown-light-type",
+    category: Category::Schema,
+    severity: Severity::Error,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "a prim type that is not a schema but looks like a UsdLux light type",
+    needs: Needs::AllPrims,
+    options: &[],
+    doc: include_str!("../../rules/unknown-light-type.md"),
+};
+
+pub struct UnknownLightType;
+
+/// Names other packages (Maya, Houdini, Blender, glTF, FBX) give lights, compared
+/// case-insensitively, with the UsdLux type to use and how.
+const FOREIGN_LIGHT_NAMES: &[(&str, &str, &str)] = &[
+    ("SpotLight", "SphereLight", "with ShapingAPI (inputs:shaping:cone:angle)"),
+    ("PointLight", "SphereLight", "(inputs:treatAsPoint = 1 for a point)"),
+    ("AreaLight", "RectLight", ""),
+    ("QuadLight", "RectLight", ""),
+    ("DirectionalLight", "DistantLight", ""),
+    ("SunLight", "DistantLight", ""),
+    ("EnvironmentLight", "DomeLight", ""),
+    ("SkyDomeLight", "DomeLight", ""),
+    ("TubeLight", "CylinderLight", ""),
+    ("MeshLight", "Mesh", "with MeshLightAPI applied"),
+];
+
+/// The plugin whose concrete types this rule suggests.
+const LUX_PLUGIN: &str = "usdLux";
+
+impl Rule for UnknownLightType {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        let stage = ctx.stage;
+        let lux_types: Vec<(&str, &str)> = ctx
+            .registry
+            .schemas()
+            .filter(|s| s.kind == SchemaKind::ConcreteTyped && s.plugin.as_deref() == Some(LUX_PLUGIN))
+            .map(|s| (s.name.as_str(), s.tf_type.as_str()))
+            .collect();
+        // Types the root layer maps to fallbacks are declared on purpose.
+        let fallback_types: Vec<&str> = match stage
+            .layers
+            .get(stage.root_layer)
+            .layer
+            .fields
+            .value("fallbackPrimTypes")
+        {
+            Some(Value::Dictionary(entries)) => entries.iter().map(|(k, _)| k.as_str()).collect(),
+            _ => Vec::new(),
+        };
+        let mut reported = Reported::default();
+        for (id, prim) in stage.prims.iter().enumerate() {
+            let type_name = prim.type_name.as_str();
+            if !is_traversed(prim)
+                || type_name.is_empty()
+                || ctx.registry.schema(type_name).is_some()
+                || fallback_types.contains(&type_name)
+            {
+                continue;
+            }
+            let suggestion = lux_types
+                .iter()
+                .find(|(_, tf_type)| *tf_type == type_name)
+                .map(|(name, _)| (*name, ""))
+                .or_else(|| {
+                    FOREIGN_LIGHT_NAMES
+                        .iter()
+                        .find(|(foreign, _, _)| foreign.eq_ignore_ascii_case(type_name))
+                        .map(|(_, lux, how)| (*lux, *how))
+                })
+                .or_else(|| {
+                    nearest(type_name, lux_types.iter().map(|(name, _)| *name))
+                        .map(|name| (name, ""))
+                });
+            let Some((lux, how)) = suggestion else {
+                continue;
+            };
+            let Some((layer, span)) = ctx.type_site(id) else {
+                continue;
+            };
+            if !reported.first(layer, span) {
+                continue;
+            }
+            let help = if how.is_empty() {
+                format!("did you mean `{lux}`? a prim of an unknown type has no schema, so it is no light")
+            } else {
+                format!("use `{lux}` {how}; a prim of an unknown type has no schema, so it is no light")
+            };
+            out.push(
+                Diagnostic::new(
+                    META,
+                    format!("`{type_name}` is not a schema type"),
+                    layer,
+                    span,
+                )
+                .prim(&prim.path)
+                .help(help),
+            );
+        }
+    }
+}

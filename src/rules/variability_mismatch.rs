@@ -1,0 +1,132 @@
+//! variability-mismatch: a UsdLux attribute spec authored `uniform` where its schema
+//! declares it varying, or varying (no `uniform`) where the schema declares it uniform
+//! (`token light:materialSyncMode`). usd-core takes the variability from the prim
+//! definition and ignores the authored one, so the layer says something the stage does
+//! not do, and tools reading the layer directly disagree with the stage.
+//!
+//! Only properties a UsdLux schema declares are judged, on any prim: `light:*`, `inputs:*`,
+//! the light-link collections' `includeRoot`, `poleAxis`... Properties a light inherits from
+//! UsdGeom (`xformOpOrder`, `purpose`) are left to a general USD validator: authoring them
+//! without `uniform` is common and harmless.
+
+use std::collections::HashMap;
+
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+use crate::rules::schema_support::{Definitions, Reported, is_traversed};
+use crate::schema::{
+    PropertyKind as SchemaPropertyKind, SchemaRegistry, Variability as SchemaVariability,
+};
+use crate::source::Span;
+use crate::usda::model::{PropertyKind, Variability};
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "variability-mismatch",
+    category: Category::Schema,
+    severity: Severity::Warning,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "an attribute is authored uniform where its schema is varying, or the reverse",
+    needs: Needs::AllPrims,
+    options: &[],
+    doc: include_str!("../../rules/variability-mismatch.md"),
+};
+
+pub struct VariabilityMismatch;
+
+/// The plugin whose properties this rule judges.
+const LUX_PLUGIN: &str = "usdLux";
+
+/// Whether the property `name` that `schema` holds is UsdLux's own: the schema is a UsdLux
+/// one and no base from another plugin declares the property (a typed schema holds its
+/// inherited properties too: `RectLight` holds UsdGeom's `xformOpOrder`).
+fn is_lux_property(registry: &SchemaRegistry, schema: &str, name: &str) -> bool {
+    let Some(info) = registry.schema(schema) else {
+        return false;
+    };
+    info.plugin.as_deref() == Some(LUX_PLUGIN)
+        && !info.bases.iter().any(|base| {
+            registry.schema(base).is_some_and(|b| b.plugin.as_deref() != Some(LUX_PLUGIN))
+                && registry
+                    .schema_definition(base)
+                    .is_some_and(|d| d.property(name).is_some())
+        })
+}
+
+impl Rule for VariabilityMismatch {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        let stage = ctx.stage;
+        let mut definitions = Definitions::new(ctx.registry);
+        let mut reported = Reported::default();
+        let mut lux_owned: HashMap<(&str, String), bool> = HashMap::new();
+        for prim in stage.prims.iter().filter(|p| is_traversed(p)) {
+            let definition = definitions.of(prim);
+            for name in stage.property_names(prim) {
+                let Some(def) = definition
+                    .property(name)
+                    .filter(|def| def.kind() == SchemaPropertyKind::Attribute)
+                else {
+                    continue;
+                };
+                let schema = def.schema();
+                let owned = *lux_owned
+                    .entry((schema, name.to_string()))
+                    .or_insert_with(|| is_lux_property(ctx.registry, schema, name));
+                if !owned {
+                    continue;
+                }
+                let schema_uniform = def.variability() == SchemaVariability::Uniform;
+                let Some(property) = stage.property(prim, name) else {
+                    continue;
+                };
+                for &(opinion, spec) in &property.specs {
+                    let PropertyKind::Attribute { type_name, .. } = &spec.kind else {
+                        continue;
+                    };
+                    let authored_uniform = spec.variability == Variability::Uniform;
+                    if authored_uniform == schema_uniform {
+                        continue;
+                    }
+                    // `uniform` sits before the type: the span from the statement's start
+                    // through the type covers it; a missing one belongs before the type.
+                    let span = if authored_uniform {
+                        Span::new(spec.span.start as usize, type_name.span.end as usize)
+                    } else {
+                        type_name.span
+                    };
+                    let layer = prim.opinions[opinion].layer;
+                    if !reported.first(layer, span) {
+                        continue;
+                    }
+                    let (message, help) = if schema_uniform {
+                        (
+                            format!("`{name}` is authored varying, but {schema} declares it uniform"),
+                            format!(
+                                "write `uniform {} {name}`: usd-core treats it as uniform whatever the layer says",
+                                type_name.value
+                            ),
+                        )
+                    } else {
+                        (
+                            format!("`{name}` is authored uniform, but {schema} declares it varying"),
+                            format!(
+                                "drop `uniform`: usd-core treats `{name}` as varying whatever the layer says"
+                            ),
+                        )
+                    };
+                    out.push(
+                        Diagnostic::new(META, message, layer, span)
+                            .prim(&prim.path)
+                            .property(name)
+                            .help(help),
+                    );
+                }
+            }
+        }
+    }
+}
