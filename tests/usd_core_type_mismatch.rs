@@ -167,7 +167,11 @@ fn attribute_type_mismatch_agrees_with_usd_core() {
             dir.display(),
             differences.len()
         );
-        assert!(compared > 0, "no stage of {} opened in usd-core", dir.display());
+        assert!(
+            compared > 0,
+            "no stage of {} opened in usd-core",
+            dir.display()
+        );
         assert!(
             agreed > 0,
             "usd-core reports no mismatch in {}: the cross-check checks nothing",

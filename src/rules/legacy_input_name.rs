@@ -40,7 +40,8 @@ const LUX_PLUGIN: &str = "usdLux";
 /// span renames the whole attribute. A spec merged from several statements (a default and
 /// a `.timeSamples`, a `.connect`) keeps only the first statement's name span.
 fn declared_once(spec: &PropertySpec) -> bool {
-    let inside = |part: crate::source::Span| spec.span.start <= part.start && part.end <= spec.span.end;
+    let inside =
+        |part: crate::source::Span| spec.span.start <= part.start && part.end <= spec.span.end;
     let PropertyKind::Attribute {
         default,
         time_samples,
@@ -51,7 +52,9 @@ fn declared_once(spec: &PropertySpec) -> bool {
         return false;
     };
     default.as_ref().is_none_or(|slot| inside(slot.span))
-        && time_samples.as_ref().is_none_or(|samples| inside(samples.span))
+        && time_samples
+            .as_ref()
+            .is_none_or(|samples| inside(samples.span))
         && connections
             .as_ref()
             .is_none_or(|op| op.edits.iter().all(|edit| inside(edit.span)))
@@ -91,8 +94,7 @@ impl Rule for LegacyInputName {
                     continue;
                 }
                 let new_name = format!("inputs:{name}");
-                if definition.property(&new_name).is_none() && !lux_api_inputs.contains(&new_name)
-                {
+                if definition.property(&new_name).is_none() && !lux_api_inputs.contains(&new_name) {
                     continue;
                 }
                 let Some(property) = stage.property(prim, name) else {
@@ -130,7 +132,9 @@ impl Rule for LegacyInputName {
                     };
                     let mut diagnostic = Diagnostic::new(
                         META,
-                        format!("`{name}` is a UsdLux name from before `inputs:`; renderers ignore it"),
+                        format!(
+                            "`{name}` is a UsdLux name from before `inputs:`; renderers ignore it"
+                        ),
                         layer,
                         spec.name_span,
                     )

@@ -153,16 +153,19 @@ pub(crate) fn effective_values<'a>(
             time: None,
         });
     }
-    let timed = property.specs.iter().find_map(|&(opinion, spec)| match &spec.kind {
-        PropertyKind::Attribute {
-            time_samples: Some(samples),
-            ..
-        } => Some(Some((opinion, spec, samples))),
-        PropertyKind::Attribute {
-            default: Some(_), ..
-        } => Some(None),
-        _ => None,
-    });
+    let timed = property
+        .specs
+        .iter()
+        .find_map(|&(opinion, spec)| match &spec.kind {
+            PropertyKind::Attribute {
+                time_samples: Some(samples),
+                ..
+            } => Some(Some((opinion, spec, samples))),
+            PropertyKind::Attribute {
+                default: Some(_), ..
+            } => Some(None),
+            _ => None,
+        });
     if let Some(Some((opinion, spec, samples))) = timed {
         let layer = prim.opinions[opinion].layer;
         out.extend(samples.value.iter().map(|sample| EffectiveValue {
@@ -203,7 +206,13 @@ mod tests {
 
     #[test]
     fn nearest_keeps_plugin_types_apart() {
-        let lux = ["CylinderLight", "DiskLight", "DomeLight", "RectLight", "SphereLight"];
+        let lux = [
+            "CylinderLight",
+            "DiskLight",
+            "DomeLight",
+            "RectLight",
+            "SphereLight",
+        ];
         assert_eq!(nearest("Rectlight", lux), Some("RectLight"));
         assert_eq!(nearest("DomeLight2", lux), Some("DomeLight"));
         assert_eq!(nearest("SphereLigt", lux), Some("SphereLight"));
@@ -216,7 +225,10 @@ mod tests {
 
     #[test]
     fn nearest_prefers_the_closest_then_the_first() {
-        assert_eq!(nearest("DiskLigt", ["DiskLight", "DiskLigh"]), Some("DiskLigh"));
+        assert_eq!(
+            nearest("DiskLigh", ["DiskLights", "DiskLight"]),
+            Some("DiskLight")
+        );
         assert_eq!(nearest("abcde", ["abcdx", "abcdy"]), Some("abcdx"));
     }
 

@@ -60,7 +60,11 @@ impl Rule for UnknownApiSchema {
                     "" => schema.to_string(),
                     _ => format!("{schema}:{instance}"),
                 };
-                let (message, help) = match registry.can_apply(&prim.type_name, &[] as &[&str], entry) {
+                let (message, help) = match registry.can_apply(
+                    &prim.type_name,
+                    &[] as &[&str],
+                    entry,
+                ) {
                     Err(CannotApply::UnknownSchema) => {
                         let by_class = registry
                             .schemas()
@@ -80,10 +84,10 @@ impl Rule for UnknownApiSchema {
                         )
                     }
                     Err(CannotApply::MissingInstanceName) => (
-                        format!("`{schema_name}` is a multiple-apply API schema and needs an instance name"),
                         format!(
-                            "write `{schema_name}:<name>`; usd-core drops the entry as it is"
+                            "`{schema_name}` is a multiple-apply API schema and needs an instance name"
                         ),
+                        format!("write `{schema_name}:<name>`; usd-core drops the entry as it is"),
                     ),
                     Err(CannotApply::UnexpectedInstanceName) => (
                         format!(

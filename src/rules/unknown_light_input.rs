@@ -56,10 +56,7 @@ impl Rule for UnknownLightInput {
         let registry = ctx.registry;
         let mut namespaces: Vec<String> =
             RENDERER_NAMESPACES.iter().map(|s| s.to_string()).collect();
-        if let Some(extra) = ctx
-            .option(META.id, "namespaces")
-            .and_then(|v| v.as_array())
-        {
+        if let Some(extra) = ctx.option(META.id, "namespaces").and_then(|v| v.as_array()) {
             namespaces.extend(extra.iter().filter_map(|v| v.as_str()).map(str::to_string));
         }
         // Every property an applied API schema defines (instance templates left out).

@@ -29,8 +29,16 @@ pub struct UnknownLightType;
 /// Names other packages (Maya, Houdini, Blender, glTF, FBX) give lights, compared
 /// case-insensitively, with the UsdLux type to use and how.
 const FOREIGN_LIGHT_NAMES: &[(&str, &str, &str)] = &[
-    ("SpotLight", "SphereLight", "with ShapingAPI (inputs:shaping:cone:angle)"),
-    ("PointLight", "SphereLight", "(inputs:treatAsPoint = 1 for a point)"),
+    (
+        "SpotLight",
+        "SphereLight",
+        "with ShapingAPI (inputs:shaping:cone:angle)",
+    ),
+    (
+        "PointLight",
+        "SphereLight",
+        "(inputs:treatAsPoint = 1 for a point)",
+    ),
     ("AreaLight", "RectLight", ""),
     ("QuadLight", "RectLight", ""),
     ("DirectionalLight", "DistantLight", ""),
@@ -54,7 +62,9 @@ impl Rule for UnknownLightType {
         let lux_types: Vec<(&str, &str)> = ctx
             .registry
             .schemas()
-            .filter(|s| s.kind == SchemaKind::ConcreteTyped && s.plugin.as_deref() == Some(LUX_PLUGIN))
+            .filter(|s| {
+                s.kind == SchemaKind::ConcreteTyped && s.plugin.as_deref() == Some(LUX_PLUGIN)
+            })
             .map(|s| (s.name.as_str(), s.tf_type.as_str()))
             .collect();
         // Types the root layer maps to fallbacks are declared on purpose.
@@ -102,9 +112,13 @@ impl Rule for UnknownLightType {
                 continue;
             }
             let help = if how.is_empty() {
-                format!("did you mean `{lux}`? a prim of an unknown type has no schema, so it is no light")
+                format!(
+                    "did you mean `{lux}`? a prim of an unknown type has no schema, so it is no light"
+                )
             } else {
-                format!("use `{lux}` {how}; a prim of an unknown type has no schema, so it is no light")
+                format!(
+                    "use `{lux}` {how}; a prim of an unknown type has no schema, so it is no light"
+                )
             };
             out.push(
                 Diagnostic::new(

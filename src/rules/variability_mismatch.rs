@@ -47,7 +47,9 @@ fn is_lux_property(registry: &SchemaRegistry, schema: &str, name: &str) -> bool 
     };
     info.plugin.as_deref() == Some(LUX_PLUGIN)
         && !info.bases.iter().any(|base| {
-            registry.schema(base).is_some_and(|b| b.plugin.as_deref() != Some(LUX_PLUGIN))
+            registry
+                .schema(base)
+                .is_some_and(|b| b.plugin.as_deref() != Some(LUX_PLUGIN))
                 && registry
                     .schema_definition(base)
                     .is_some_and(|d| d.property(name).is_some())
@@ -105,7 +107,9 @@ impl Rule for VariabilityMismatch {
                     }
                     let (message, help) = if schema_uniform {
                         (
-                            format!("`{name}` is authored varying, but {schema} declares it uniform"),
+                            format!(
+                                "`{name}` is authored varying, but {schema} declares it uniform"
+                            ),
                             format!(
                                 "write `uniform {} {name}`: usd-core treats it as uniform whatever the layer says",
                                 type_name.value
@@ -113,7 +117,9 @@ impl Rule for VariabilityMismatch {
                         )
                     } else {
                         (
-                            format!("`{name}` is authored uniform, but {schema} declares it varying"),
+                            format!(
+                                "`{name}` is authored uniform, but {schema} declares it varying"
+                            ),
                             format!(
                                 "drop `uniform`: usd-core treats `{name}` as varying whatever the layer says"
                             ),
