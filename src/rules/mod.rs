@@ -2,8 +2,19 @@
 
 use crate::lint::Rule;
 
+pub mod api_not_applied;
+pub mod api_on_wrong_prim_type;
+mod common;
 pub mod composition_cycle;
+pub mod deprecated_schema;
 pub mod invalid_variant_selection;
+pub mod light_encapsulation;
+pub mod light_filter_target;
+pub mod material_sync_default_surprise;
+pub mod material_sync_ignored;
+pub mod material_sync_without_material;
+pub mod portal_outside_dome;
+pub mod redundant_fallback;
 pub mod syntax_error;
 pub mod unresolved_asset;
 pub mod unresolved_prim_target;
@@ -18,6 +29,16 @@ pub fn all() -> &'static [&'static dyn Rule] {
         &composition_cycle::CompositionCycle,
         &invalid_variant_selection::InvalidVariantSelection,
         &unused_suppression::UnusedSuppression,
+        &api_not_applied::ApiNotApplied,
+        &api_on_wrong_prim_type::ApiOnWrongPrimType,
+        &light_encapsulation::LightEncapsulation,
+        &deprecated_schema::DeprecatedSchema,
+        &portal_outside_dome::PortalOutsideDome,
+        &light_filter_target::LightFilterTarget,
+        &redundant_fallback::RedundantFallback,
+        &material_sync_without_material::MaterialSyncWithoutMaterial,
+        &material_sync_default_surprise::MaterialSyncDefaultSurprise,
+        &material_sync_ignored::MaterialSyncIgnored,
     ]
 }
 

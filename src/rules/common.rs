@@ -1,0 +1,304 @@
+//! Facts several light rules share: which prims are in the rendered scene, UsdShade
+//! connectability, material bindings, materialSyncMode, and where an entry of a list
+//! (an `apiSchemas` item, a relationship target) was authored.
+
+use crate::compose::{LayerId, Prim};
+use crate::lint::Context;
+use crate::source::Span;
+use crate::usda::model::{FieldValue, ListOp, PropertyKind};
+use crate::value::Value;
+
+/// `UsdPrimDefaultPredicate` as usd-core's validators traverse: active, defined
+/// (`def` here and in every ancestor) and not abstract (no `class` ancestor).
+/// Descendants of inactive prims are not on the stage at all.
+pub fn in_scene(prim: &Prim) -> bool {
+    prim.active && prim.defined && !prim.is_abstract
+}
+
+/// Whether the prim is a light filter (`UsdPrim::IsA<UsdLuxLightFilter>`).
+pub fn is_light_filter(ctx: &Context, id: usize) -> bool {
+    ctx.registry
+        .prim_is_a(&ctx.prim(id).type_name, "LightFilter")
+}
+
+/// A light whose type is one of UsdLux's own light types (RectLight, DomeLight...):
+/// its emission is intrinsic, no material is read.
+pub fn is_intrinsic_light(ctx: &Context, id: usize) -> bool {
+    let type_name = &ctx.prim(id).type_name;
+    ctx.registry.prim_is_a(type_name, "BoundableLightBase")
+        || ctx.registry.prim_is_a(type_name, "NonboundableLightBase")
+}
+
+/// A light that emits from geometry (a Mesh, Volume or other Gprim with LightAPI,
+/// MeshLightAPI or VolumeLightAPI): the lights light:materialSyncMode is about. An
+/// Xform with MeshLightAPI has no surface, so no material to sync with.
+pub fn is_geometry_light(ctx: &Context, id: usize) -> bool {
+    ctx.has_applied(id, "LightAPI") && ctx.registry.prim_is_a(&ctx.prim(id).type_name, "Gprim")
+}
+
+/// How `UsdShadeConnectableAPI` sees a prim: connectable or not, and if so whether it
+/// is a container (NodeGraph, Material, lights, light filters) or not (Shader).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Connectable {
+    No,
+    Container,
+    NonContainer,
+}
+
+/// usd-core 26.11's behavior lookup, restated from experiments with its Python API:
+/// the prim type's behavior (Shader: not a container; NodeGraph and its Material,
+/// LightFilter: containers) unless an authored `LightAPI` entry overrides it (a
+/// container); a type without one falls back to the applied schemas, where only
+/// LightAPI (also built into MeshLightAPI, VolumeLightAPI and the light types)
+/// provides one. So a Shader with MeshLightAPI stays a non-container Shader.
+pub fn connectable(ctx: &Context, id: usize) -> Connectable {
+    let prim = ctx.prim(id);
+    let registry = ctx.registry;
+    let type_behavior = if registry.prim_is_a(&prim.type_name, "Shader") {
+        Some(Connectable::NonContainer)
+    } else if registry.prim_is_a(&prim.type_name, "NodeGraph")
+        || registry.prim_is_a(&prim.type_name, "LightFilter")
+    {
+        Some(Connectable::Container)
+    } else {
+        None
+    };
+    let authored_light_api = prim.api_schemas.iter().any(|s| s == "LightAPI");
+    match type_behavior {
+        Some(_) if authored_light_api => Connectable::Container,
+        Some(behavior) => behavior,
+        None if ctx.has_applied(id, "LightAPI") => Connectable::Container,
+        None => Connectable::No,
+    }
+}
+
+/// Where the strongest opinion that lists `entry` in the prim's `apiSchemas` wrote it.
+pub fn api_schema_entry_site(ctx: &Context, id: usize, entry: &str) -> Option<(LayerId, Span)> {
+    ctx.prim(id).opinions.iter().find_map(|opinion| {
+        let field = opinion.spec.fields.get("apiSchemas")?;
+        let FieldValue::Tokens(op) = &field.value else {
+            return None;
+        };
+        op.edits
+            .iter()
+            .filter(|e| e.kind != crate::usda::model::ListOpKind::Delete)
+            .flat_map(|e| &e.items)
+            .find(|item| item.value == entry)
+            .map(|item| (opinion.layer, item.span))
+    })
+}
+
+/// The composed targets of relationship `name` with, for each, where the strongest
+/// opinion that lists it wrote it (falling back to the property name).
+pub fn targets_with_sites(ctx: &Context, id: usize, name: &str) -> Vec<(String, LayerId, Span)> {
+    let prim = ctx.prim(id);
+    let Some(property) = ctx.stage.property(prim, name) else {
+        return Vec::new();
+    };
+    let targets = ctx.stage.targets(prim, &property);
+    targets
+        .into_iter()
+        .filter_map(|target| {
+            let site = property.specs.iter().find_map(|&(opinion, spec)| {
+                let op: &ListOp<String> = match &spec.kind {
+                    PropertyKind::Relationship { targets } => targets.as_ref()?,
+                    PropertyKind::Attribute { connections, .. } => connections.as_ref()?,
+                };
+                let map = &prim.maps[prim.opinions[opinion].map as usize];
+                op.edits
+                    .iter()
+                    .flat_map(|e| &e.items)
+                    .find(|item| map.map(&item.value).as_deref() == Some(target.as_str()))
+                    .map(|item| (prim.opinions[opinion].layer, item.span))
+            });
+            let (layer, span) = site.or_else(|| {
+                let (opinion, spec) = property.specs.first()?;
+                Some((prim.opinions[*opinion].layer, spec.name_span))
+            })?;
+            Some((target, layer, span))
+        })
+        .collect()
+}
+
+/// What a prim's material binding resolves to, as `ComputeBoundMaterial` would.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Binding {
+    /// A Material is bound (its path).
+    Material(String),
+    /// No material is bound, or the winning binding names no Material.
+    Nothing,
+    /// A collection-based binding is authored on the prim or an ancestor: luxlint does
+    /// not resolve collection membership for bindings, so it cannot tell.
+    Unknown,
+}
+
+/// The material bound to a prim for the `full` (render) or `preview` purpose, each
+/// falling back to the all-purpose `material:binding`, resolved as usd-core 26.11
+/// does for direct bindings: walking from the prim to the root, the nearest binding
+/// wins unless an ancestor's is `bindMaterialAs = "strongerThanDescendants"` (the
+/// topmost such one wins); a binding counts only when its relationship has exactly
+/// one target; the winner must be an existing prim whose type is a Material, else
+/// nothing is bound (a nearer broken binding hides an ancestor's good one).
+/// MaterialBindingAPI need not be applied (usd-core only warns).
+pub fn bound_material(ctx: &Context, id: usize) -> Binding {
+    let mut unknown = false;
+    let mut found = None;
+    for purpose in ["full", "preview"] {
+        match direct_binding(ctx, id, purpose, &mut unknown) {
+            Some(path) => {
+                let is_material = ctx
+                    .stage
+                    .prim(&path)
+                    .is_some_and(|p| ctx.registry.prim_is_a(&p.type_name, "Material"));
+                if is_material {
+                    found = Some(path);
+                    break;
+                }
+            }
+            None => continue,
+        }
+    }
+    match found {
+        Some(path) => Binding::Material(path),
+        None if unknown => Binding::Unknown,
+        None => Binding::Nothing,
+    }
+}
+
+/// The winning direct binding's target for one purpose; flags collection bindings.
+fn direct_binding(ctx: &Context, id: usize, purpose: &str, unknown: &mut bool) -> Option<String> {
+    let purpose_name = format!("material:binding:{purpose}");
+    let mut winner: Option<String> = None;
+    let mut current = Some(id);
+    while let Some(prim_id) = current {
+        let prim = ctx.prim(prim_id);
+        let names = ctx.stage.property_names(prim);
+        *unknown |= names
+            .iter()
+            .any(|n| n.starts_with("material:binding:collection:"));
+        let binding = [purpose_name.as_str(), "material:binding"]
+            .into_iter()
+            .find_map(|name| single_target(ctx, prim, name));
+        if let Some((target, stronger)) = binding
+            && (winner.is_none() || stronger)
+        {
+            winner = Some(target);
+        }
+        current = prim.parent;
+    }
+    winner
+}
+
+/// A relationship with exactly one composed target, and whether it binds
+/// `strongerThanDescendants`.
+fn single_target(ctx: &Context, prim: &Prim, name: &str) -> Option<(String, bool)> {
+    let property = ctx.stage.property(prim, name)?;
+    if property.strongest().is_attribute() {
+        return None;
+    }
+    let mut targets = ctx.stage.targets(prim, &property);
+    if targets.len() != 1 {
+        return None;
+    }
+    let stronger = property.specs.iter().find_map(|(_, spec)| {
+        spec.fields
+            .value("bindMaterialAs")
+            .and_then(Value::as_str)
+            .map(|s| s == "strongerThanDescendants")
+    });
+    targets.pop().map(|t| (t, stronger.unwrap_or(false)))
+}
+
+/// One value of `light:materialSyncMode` that applies to the prim: the resolved
+/// default (or the schema fallback when none is authored) and each authored time
+/// sample, with where it was authored (None for the fallback).
+#[derive(Clone, Debug)]
+pub struct SyncMode {
+    pub mode: String,
+    pub site: Option<(LayerId, Span)>,
+}
+
+/// The attribute name the material-sync rules read.
+pub const MATERIAL_SYNC_MODE: &str = "light:materialSyncMode";
+
+/// Every materialSyncMode the prim can take: see [`SyncMode`].
+pub fn material_sync_modes(ctx: &Context, id: usize) -> Vec<SyncMode> {
+    let prim = ctx.prim(id);
+    let stage = ctx.stage;
+    let mut modes = Vec::new();
+    let property = stage.property(prim, MATERIAL_SYNC_MODE);
+    let default = property.as_ref().and_then(|p| stage.default_value(prim, p));
+    match default {
+        Some(resolved) => {
+            if let Some(Value::Token(mode)) = &resolved.value {
+                modes.push(SyncMode {
+                    mode: mode.clone(),
+                    site: Some((prim.opinions[resolved.opinion].layer, resolved.slot.span)),
+                });
+            }
+        }
+        None => {
+            let definition = ctx
+                .registry
+                .prim_definition(&prim.type_name, &prim.api_schemas);
+            let fallback = definition
+                .property(MATERIAL_SYNC_MODE)
+                .and_then(|d| d.fallback())
+                .and_then(Value::as_str);
+            if let Some(mode) = fallback {
+                modes.push(SyncMode {
+                    mode: mode.to_string(),
+                    site: None,
+                });
+            }
+        }
+    }
+    if let Some(property) = &property {
+        let samples = property
+            .specs
+            .iter()
+            .find_map(|&(opinion, spec)| match &spec.kind {
+                PropertyKind::Attribute {
+                    time_samples: Some(samples),
+                    ..
+                } => Some((opinion, samples)),
+                _ => None,
+            });
+        if let Some((opinion, samples)) = samples {
+            let layer = prim.opinions[opinion].layer;
+            for sample in &samples.value {
+                if let Some(Value::Token(mode)) = stage.slot_value(layer, &sample.value, "token") {
+                    modes.push(SyncMode {
+                        mode,
+                        site: Some((layer, sample.value.span)),
+                    });
+                }
+            }
+        }
+    }
+    modes
+}
+
+/// Whether any opinion authors a value (default or time samples) for `name`.
+pub fn has_authored_value(ctx: &Context, id: usize, name: &str) -> bool {
+    let prim = ctx.prim(id);
+    ctx.stage.property(prim, name).is_some_and(|p| {
+        p.specs.iter().any(|(_, spec)| {
+            matches!(
+                &spec.kind,
+                PropertyKind::Attribute {
+                    default: Some(_),
+                    ..
+                } | PropertyKind::Attribute {
+                    time_samples: Some(_),
+                    ..
+                }
+            )
+        })
+    })
+}
+
+/// The layer text a span points into.
+pub fn layer_text<'a>(ctx: &'a Context, layer: LayerId) -> &'a str {
+    &ctx.stage.layers.get(layer).text
+}

@@ -1,0 +1,60 @@
+//! light-filter-target: a light's `light:filters` relationship targets a prim that does
+//! not exist or is not a LightFilter. Renderers drop such a filter silently.
+
+use super::common::{in_scene, is_light_filter, targets_with_sites};
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "light-filter-target",
+    category: Category::Schema,
+    severity: Severity::Error,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "`light:filters` targets something that is not a light filter",
+    needs: Needs::Lights,
+    options: &[],
+    doc: include_str!("../../rules/light-filter-target.md"),
+};
+
+pub struct LightFilterTarget;
+
+impl Rule for LightFilterTarget {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        for &id in &ctx.lights {
+            if !in_scene(ctx.prim(id)) {
+                continue;
+            }
+            for (target, layer, span) in targets_with_sites(ctx, id, "light:filters") {
+                let problem = match ctx.stage.prim_id(&target) {
+                    None => "does not exist".to_string(),
+                    Some(t) if !is_light_filter(ctx, t) => {
+                        let type_name = &ctx.prim(t).type_name;
+                        if type_name.is_empty() {
+                            "is an untyped prim, not a LightFilter".to_string()
+                        } else {
+                            format!("is a `{type_name}`, not a LightFilter")
+                        }
+                    }
+                    Some(_) => continue,
+                };
+                out.push(
+                    Diagnostic::new(
+                        META,
+                        format!("`light:filters` targets <{target}>, which {problem}"),
+                        layer,
+                        span,
+                    )
+                    .prim(&ctx.prim(id).path)
+                    .property("light:filters")
+                    .help("target LightFilter prims (or remove the target)"),
+                );
+            }
+        }
+    }
+}

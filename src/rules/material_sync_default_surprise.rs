@@ -1,0 +1,64 @@
+//! material-sync-default-surprise: LightAPI (not MeshLightAPI) applied to a Mesh that
+//! has a bound material, with no materialSyncMode authored. LightAPI's fallback is
+//! noMaterialResponse, so the material is ignored; MeshLightAPI's would be
+//! materialGlowTintsLight. Usually the author wanted the mesh-light behavior.
+
+use super::common::{
+    Binding, MATERIAL_SYNC_MODE, api_schema_entry_site, bound_material, has_authored_value,
+    in_scene,
+};
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "material-sync-default-surprise",
+    category: Category::MaterialSync,
+    severity: Severity::Warning,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "LightAPI on a Mesh with a material: the fallback ignores the material",
+    needs: Needs::Lights,
+    options: &[],
+    doc: include_str!("../../rules/material-sync-default-surprise.md"),
+};
+
+pub struct MaterialSyncDefaultSurprise;
+
+impl Rule for MaterialSyncDefaultSurprise {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        for &id in &ctx.lights {
+            let prim = ctx.prim(id);
+            if !in_scene(prim)
+                || !ctx.registry.prim_is_a(&prim.type_name, "Mesh")
+                || ctx.has_applied(id, "MeshLightAPI")
+                || has_authored_value(ctx, id, MATERIAL_SYNC_MODE)
+            {
+                continue;
+            }
+            let Binding::Material(material) = bound_material(ctx, id) else {
+                continue;
+            };
+            let Some((layer, span)) = api_schema_entry_site(ctx, id, "LightAPI") else {
+                continue;
+            };
+            out.push(
+                Diagnostic::new(
+                    META,
+                    format!(
+                        "mesh light ignores its bound material <{material}>: LightAPI's materialSyncMode fallback is noMaterialResponse"
+                    ),
+                    layer,
+                    span,
+                )
+                .prim(&prim.path)
+                .property(MATERIAL_SYNC_MODE)
+                .help("apply MeshLightAPI instead of LightAPI, or author light:materialSyncMode explicitly"),
+            );
+        }
+    }
+}

@@ -1,0 +1,56 @@
+//! material-sync-ignored: `light:materialSyncMode` authored on a UsdLux light type
+//! (RectLight, SphereLight, DomeLight...). The mode only says how a geometry light's
+//! bound material and its emission combine; an intrinsic light has no such material.
+
+use super::common::{MATERIAL_SYNC_MODE, in_scene, is_intrinsic_light, material_sync_modes};
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "material-sync-ignored",
+    category: Category::MaterialSync,
+    severity: Severity::Info,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "materialSyncMode authored on a light type where it has no effect",
+    needs: Needs::Lights,
+    options: &[],
+    doc: include_str!("../../rules/material-sync-ignored.md"),
+};
+
+pub struct MaterialSyncIgnored;
+
+impl Rule for MaterialSyncIgnored {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        for &id in &ctx.lights {
+            let prim = ctx.prim(id);
+            if !in_scene(prim) || !is_intrinsic_light(ctx, id) {
+                continue;
+            }
+            for mode in material_sync_modes(ctx, id) {
+                let Some((layer, span)) = mode.site else {
+                    continue;
+                };
+                out.push(
+                    Diagnostic::new(
+                        META,
+                        format!(
+                            "materialSyncMode `{}` has no effect on a `{}`",
+                            mode.mode, prim.type_name
+                        ),
+                        layer,
+                        span,
+                    )
+                    .prim(&prim.path)
+                    .property(MATERIAL_SYNC_MODE)
+                    .help("remove it: only geometry lights (MeshLightAPI, VolumeLightAPI) read it"),
+                );
+            }
+        }
+    }
+}

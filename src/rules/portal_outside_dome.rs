@@ -1,0 +1,90 @@
+//! portal-outside-dome: a PortalLight that no dome light owns (neither its child nor
+//! a target of a dome's `portals` relationship), and a `portals` target that is not a
+//! PortalLight. A portal only guides a dome's sampling; on its own it emits nothing.
+
+use super::common::{in_scene, targets_with_sites};
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "portal-outside-dome",
+    category: Category::Schema,
+    severity: Severity::Warning,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "a portal light that belongs to no dome light",
+    needs: Needs::Lights,
+    options: &[],
+    doc: include_str!("../../rules/portal-outside-dome.md"),
+};
+
+pub struct PortalOutsideDome;
+
+fn is_dome(ctx: &Context, id: usize) -> bool {
+    let type_name = &ctx.prim(id).type_name;
+    // DomeLight_1 is a separate schema version, not a DomeLight subtype.
+    ctx.registry.prim_is_a(type_name, "DomeLight")
+        || ctx.registry.prim_is_a(type_name, "DomeLight_1")
+}
+
+fn is_portal(ctx: &Context, id: usize) -> bool {
+    ctx.registry
+        .prim_is_a(&ctx.prim(id).type_name, "PortalLight")
+}
+
+impl Rule for PortalOutsideDome {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        let domes: Vec<usize> = ctx
+            .lights
+            .iter()
+            .copied()
+            .filter(|&id| in_scene(ctx.prim(id)) && is_dome(ctx, id))
+            .collect();
+        let mut targeted: Vec<String> = Vec::new();
+        for &dome in &domes {
+            for (target, layer, span) in targets_with_sites(ctx, dome, "portals") {
+                let problem = match ctx.stage.prim_id(&target) {
+                    None => Some("does not exist"),
+                    Some(t) if !is_portal(ctx, t) => Some("is not a PortalLight"),
+                    Some(_) => None,
+                };
+                if let Some(problem) = problem {
+                    out.push(
+                        Diagnostic::new(
+                            META,
+                            format!("`portals` targets <{target}>, which {problem}"),
+                            layer,
+                            span,
+                        )
+                        .prim(&ctx.prim(dome).path)
+                        .property("portals")
+                        .help("target the PortalLight prims that open onto this dome"),
+                    );
+                }
+                targeted.push(target);
+            }
+        }
+        for &id in &ctx.lights {
+            let prim = ctx.prim(id);
+            if !in_scene(prim) || !is_portal(ctx, id) {
+                continue;
+            }
+            let under_dome = prim.parent.is_some_and(|p| is_dome(ctx, p));
+            if under_dome || targeted.contains(&prim.path) {
+                continue;
+            }
+            if let Some((layer, span)) = ctx.prim_site(id) {
+                out.push(
+                    Diagnostic::new(META, "portal light belongs to no dome light", layer, span)
+                        .prim(&prim.path)
+                        .help("make it a child of the DomeLight, or add it to the dome's `portals` relationship"),
+                );
+            }
+        }
+    }
+}

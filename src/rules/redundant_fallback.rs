@@ -1,0 +1,161 @@
+//! redundant-fallback: a light's authored default that equals the fallback its own prim
+//! definition gives (DistantLight's `inputs:intensity` 50000, MeshLightAPI's
+//! materialSyncMode materialGlowTintsLight, a light's collection includeRoot 1) and that
+//! overrides no weaker opinion. It changes nothing, and hides the intent: the next
+//! reader cannot tell a deliberate value from noise.
+
+use super::common::{in_scene, is_light_filter, layer_text};
+use crate::lint::{
+    Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+use crate::source::Span;
+use crate::usda::model::{PropertyKind, PropertySpec};
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "redundant-fallback",
+    category: Category::Fallback,
+    severity: Severity::Info,
+    fix: FixAvailability::Safe,
+    usd_core: None,
+    summary: "an authored default equal to the schema fallback",
+    needs: Needs::AllPrims,
+    options: &[],
+    doc: include_str!("../../rules/redundant-fallback.md"),
+};
+
+pub struct RedundantFallback;
+
+/// Whether a weaker spec authors a value the default overrides (a value block does
+/// not count: it resolves to the fallback too).
+fn overrides_a_value(weaker: &[(usize, &PropertySpec)]) -> bool {
+    weaker.iter().any(|(_, spec)| match &spec.kind {
+        PropertyKind::Attribute {
+            default,
+            time_samples,
+            ..
+        } => {
+            time_samples.is_some()
+                || default.as_ref().is_some_and(|slot| {
+                    !matches!(
+                        slot.value,
+                        crate::usda::model::AuthoredValue::Value(crate::value::Value::Blocked)
+                    )
+                })
+        }
+        PropertyKind::Relationship { .. } => false,
+    })
+}
+
+/// Deletes the property statement: its whole line when nothing else is on it.
+/// None when the statement carries more than the default (metadata, time samples,
+/// connections), which deleting would lose.
+fn delete_statement(text: &str, spec: &PropertySpec) -> Option<Span> {
+    let PropertyKind::Attribute {
+        time_samples: None,
+        connections: None,
+        default: Some(slot),
+        ..
+    } = &spec.kind
+    else {
+        return None;
+    };
+    if !spec.fields.entries.is_empty()
+        || slot.span.start < spec.span.start
+        || slot.span.end > spec.span.end
+    {
+        return None;
+    }
+    let (start, end) = (spec.span.start as usize, spec.span.end as usize);
+    let line_start = text.get(..start)?.rfind('\n').map_or(0, |i| i + 1);
+    let line_end = text
+        .get(end..)?
+        .find('\n')
+        .map_or(text.len(), |i| end + i + 1);
+    let alone = text[line_start..start].trim().is_empty() && text[end..line_end].trim().is_empty();
+    Some(if alone {
+        Span::new(line_start, line_end)
+    } else {
+        spec.span
+    })
+}
+
+impl Rule for RedundantFallback {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        for (id, prim) in ctx.stage.prims.iter().enumerate() {
+            if !in_scene(prim) || !(ctx.has_applied(id, "LightAPI") || is_light_filter(ctx, id)) {
+                continue;
+            }
+            let definition = ctx
+                .registry
+                .prim_definition(&prim.type_name, &prim.api_schemas);
+            for name in ctx.stage.property_names(prim) {
+                let Some(def) = definition.property(name) else {
+                    continue;
+                };
+                let Some(fallback) = def.fallback() else {
+                    continue;
+                };
+                let Some(property) = ctx.stage.property(prim, name) else {
+                    continue;
+                };
+                let Some(resolved) = ctx.stage.default_value(prim, &property) else {
+                    continue;
+                };
+                if resolved.value.as_ref() != Some(fallback) {
+                    continue;
+                }
+                let Some(position) = property
+                    .specs
+                    .iter()
+                    .position(|(_, spec)| match &spec.kind {
+                        PropertyKind::Attribute {
+                            default: Some(slot),
+                            ..
+                        } => std::ptr::eq(slot, resolved.slot),
+                        _ => false,
+                    })
+                else {
+                    continue;
+                };
+                let spec = property.specs[position].1;
+                // A differently typed opinion is attribute-type-mismatch's business.
+                if spec.type_name() != def.type_name()
+                    || overrides_a_value(&property.specs[position + 1..])
+                {
+                    continue;
+                }
+                let layer = prim.opinions[resolved.opinion].layer;
+                let text = layer_text(ctx, layer);
+                let authored = text.get(resolved.slot.span.range()).unwrap_or("");
+                let mut diagnostic = Diagnostic::new(
+                    META,
+                    format!(
+                        "`{name}` is authored as {authored}, the {} fallback",
+                        def.fallback_schema()
+                    ),
+                    layer,
+                    resolved.slot.span,
+                )
+                .prim(&prim.path)
+                .property(name)
+                .help("remove the opinion: the schema already answers this value");
+                if let Some(span) = delete_statement(text, spec) {
+                    diagnostic = diagnostic.fix(Fix {
+                        applicability: FixAvailability::Safe,
+                        message: format!("delete `{name}`"),
+                        edits: vec![Edit {
+                            layer,
+                            span,
+                            replacement: String::new(),
+                        }],
+                    });
+                }
+                out.push(diagnostic);
+            }
+        }
+    }
+}
