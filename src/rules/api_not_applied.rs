@@ -31,11 +31,11 @@ const OPTIONAL_LIGHT_APIS: [&str; 2] = ["ShapingAPI", "ShadowAPI"];
 
 pub struct ApiNotApplied;
 
-/// Text edits that add `api` to the `apiSchemas` metadata of `spec` (a prim statement
-/// in `layer`): into an existing prepend or explicit list, as a new statement in an
-/// existing metadata block, or as a new block after the prim name. None when the spec
-/// is not a plain prim statement (a variant's spec has no header to edit).
-fn prepend_api_edit(ctx: &Context, layer: LayerId, spec: &PrimSpec, api: &str) -> Option<Edit> {
+/// The text edit that adds `apis` to the `apiSchemas` metadata of `spec` (a prim
+/// statement in `layer`): into an existing prepend or explicit list, as a new statement
+/// in an existing metadata block, or as a new block after the prim name. None when the
+/// spec is not a plain prim statement (a variant's spec has no header to edit).
+fn prepend_api_edit(ctx: &Context, layer: LayerId, spec: &PrimSpec, apis: &[&str]) -> Option<Edit> {
     let text = layer_text(ctx, layer);
     let header = text.get(spec.span.range())?;
     if !["def", "over", "class"]
@@ -50,7 +50,11 @@ fn prepend_api_edit(ctx: &Context, layer: LayerId, spec: &PrimSpec, api: &str) -
     let before = &text[line_start..spec.span.start as usize];
     let indent = if before.trim().is_empty() { before } else { "" };
     let inner = format!("{indent}    ");
-    let entry = format!("\"{api}\"");
+    let entry = apis
+        .iter()
+        .map(|api| format!("\"{api}\""))
+        .collect::<Vec<_>>()
+        .join(", ");
     let insert = |at: u32, replacement: String| Edit {
         layer,
         span: Span { start: at, end: at },
@@ -66,13 +70,22 @@ fn prepend_api_edit(ctx: &Context, layer: LayerId, spec: &PrimSpec, api: &str) -
             ListOpKind::Prepend
         };
         return match op.items(kind) {
-            Some(edit) => match edit.items.last() {
-                Some(last) => Some(insert(last.span.end, format!(", {entry}"))),
-                None => {
-                    let open = text.get(edit.span.range())?.find('[')?;
-                    Some(insert(edit.span.start + open as u32 + 1, entry))
-                }
-            },
+            Some(edit) => {
+                // The statement ends with its list's `]` (the reader gives list items
+                // no spans of their own); add the entry before it.
+                let statement = text.get(edit.span.range())?;
+                let close = statement.rfind(']')?;
+                let before = statement[..close].trim_end();
+                let separator = if before.ends_with('[') {
+                    ""
+                } else if before.ends_with(',') {
+                    " "
+                } else {
+                    ", "
+                };
+                let at = edit.span.start + before.len() as u32;
+                Some(insert(at, format!("{separator}{entry}")))
+            }
             None => {
                 let field_line_start = text[..field.span.start as usize]
                     .rfind('\n')
@@ -163,6 +176,8 @@ impl Rule for ApiNotApplied {
             let definition = ctx
                 .registry
                 .prim_definition(&prim.type_name, &prim.api_schemas);
+            // (name, defining API, opinion index of its strongest spec, its name span)
+            let mut missing = Vec::new();
             for name in ctx.stage.property_names(prim) {
                 if !name.starts_with("inputs:") || definition.property(name).is_some() {
                     continue;
@@ -174,19 +189,33 @@ impl Rule for ApiNotApplied {
                     continue;
                 };
                 let (opinion, spec) = property.specs[0];
-                let opinion = &prim.opinions[opinion];
+                missing.push((name, api, opinion, spec.name_span));
+            }
+            for &(name, api, opinion_index, name_span) in &missing {
+                let opinion = &prim.opinions[opinion_index];
                 let diagnostic = if is_light {
+                    // One edit applies every API this prim spec lacks, so the fixes of
+                    // its several diagnostics are the same edit and apply together.
+                    let mut apis: Vec<&str> = Vec::new();
+                    for &(_, other_api, other_opinion, _) in &missing {
+                        if other_opinion == opinion_index && !apis.contains(&other_api) {
+                            apis.push(other_api);
+                        }
+                    }
                     let fix =
-                        prepend_api_edit(ctx, opinion.layer, opinion.spec, api).map(|edit| Fix {
+                        prepend_api_edit(ctx, opinion.layer, opinion.spec, &apis).map(|edit| Fix {
                             applicability: FixAvailability::Safe,
-                            message: format!("prepend {api} to the prim's apiSchemas"),
+                            message: format!(
+                                "prepend {} to the prim's apiSchemas",
+                                apis.join(", ")
+                            ),
                             edits: vec![edit],
                         });
                     let d = Diagnostic::new(
                         META,
                         format!("`{name}` is authored but {api} is not applied"),
                         opinion.layer,
-                        spec.name_span,
+                        name_span,
                     )
                     .help(format!("apply {api}: `prepend apiSchemas = [\"{api}\"]`"));
                     match fix {
@@ -198,7 +227,7 @@ impl Rule for ApiNotApplied {
                         META,
                         format!("`{name}` ({api}) is authored on a prim that is not a light"),
                         opinion.layer,
-                        spec.name_span,
+                        name_span,
                     )
                     .help("make the prim a light (MeshLightAPI on a Mesh, VolumeLightAPI on a Volume), or remove the attribute")
                 };

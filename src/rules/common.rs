@@ -5,7 +5,7 @@
 use crate::compose::{LayerId, Prim};
 use crate::lint::Context;
 use crate::source::Span;
-use crate::usda::model::{FieldValue, ListOp, PropertyKind};
+use crate::usda::model::{FieldValue, ListOp, ListOpKind, PropertyKind};
 use crate::value::Value;
 
 /// `UsdPrimDefaultPredicate` as usd-core's validators traverse: active, defined
@@ -72,19 +72,31 @@ pub fn connectable(ctx: &Context, id: usize) -> Connectable {
     }
 }
 
-/// Where the strongest opinion that lists `entry` in the prim's `apiSchemas` wrote it.
+/// Where the strongest opinion that lists `entry` in the prim's `apiSchemas` wrote it:
+/// the quoted entry inside its list statement. The reader gives token-list items the
+/// list's position only, so the entry is located inside the statement's span (the
+/// whole statement when it cannot be).
 pub fn api_schema_entry_site(ctx: &Context, id: usize, entry: &str) -> Option<(LayerId, Span)> {
     ctx.prim(id).opinions.iter().find_map(|opinion| {
         let field = opinion.spec.fields.get("apiSchemas")?;
         let FieldValue::Tokens(op) = &field.value else {
             return None;
         };
-        op.edits
+        let edit = op
+            .edits
             .iter()
-            .filter(|e| e.kind != crate::usda::model::ListOpKind::Delete)
-            .flat_map(|e| &e.items)
-            .find(|item| item.value == entry)
-            .map(|item| (opinion.layer, item.span))
+            .filter(|e| e.kind != ListOpKind::Delete)
+            .find(|e| e.items.iter().any(|item| item.value == entry))?;
+        let text = layer_text(ctx, opinion.layer).get(edit.span.range())?;
+        let quoted = [format!("\"{entry}\""), format!("'{entry}'")];
+        let span = quoted
+            .iter()
+            .find_map(|q| text.find(q.as_str()).map(|at| (at, q.len())))
+            .map_or(edit.span, |(at, len)| {
+                let start = edit.span.start as usize + at;
+                Span::new(start, start + len)
+            });
+        Some((opinion.layer, span))
     })
 }
 
