@@ -66,7 +66,11 @@ def SphereLight \"H\"
     // nan equals nothing, inf and 3.5e38 (inf as a float) are not 50000, 1e-30 is not
     // 0, and a double opinion is another rule's business.
     assert_eq!(lines, vec![4, 20, 24], "{found:?}");
-    assert!(found[0].2.contains("authored as 50000.001, the DistantLight fallback"));
+    assert!(
+        found[0]
+            .2
+            .contains("authored as 50000.001, the DistantLight fallback")
+    );
 }
 
 #[test]
