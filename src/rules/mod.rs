@@ -4,12 +4,23 @@ use crate::lint::Rule;
 
 pub mod angle_scale_sign;
 pub mod angle_scale_without_ies;
+pub mod api_not_applied;
+pub mod api_on_wrong_prim_type;
 pub mod attribute_type_mismatch;
+mod common;
 pub mod composition_cycle;
+pub mod deprecated_schema;
 pub mod ies_file_invalid;
 pub mod invalid_token;
 pub mod invalid_variant_selection;
 pub mod legacy_input_name;
+pub mod light_encapsulation;
+pub mod light_filter_target;
+pub mod material_sync_default_surprise;
+pub mod material_sync_ignored;
+pub mod material_sync_without_material;
+pub mod portal_outside_dome;
+pub mod redundant_fallback;
 mod schema_support;
 pub mod shaping_ineffective;
 pub mod shaping_out_of_range;
@@ -43,6 +54,16 @@ pub fn all() -> &'static [&'static dyn Rule] {
         &unknown_light_input::UnknownLightInput,
         &legacy_input_name::LegacyInputName,
         &unused_suppression::UnusedSuppression,
+        &api_not_applied::ApiNotApplied,
+        &api_on_wrong_prim_type::ApiOnWrongPrimType,
+        &light_encapsulation::LightEncapsulation,
+        &deprecated_schema::DeprecatedSchema,
+        &portal_outside_dome::PortalOutsideDome,
+        &light_filter_target::LightFilterTarget,
+        &redundant_fallback::RedundantFallback,
+        &material_sync_without_material::MaterialSyncWithoutMaterial,
+        &material_sync_default_surprise::MaterialSyncDefaultSurprise,
+        &material_sync_ignored::MaterialSyncIgnored,
     ]
 }
 
