@@ -1,6 +1,7 @@
 //! light-encapsulation against usd-core: for every layer of `corpus/`,
-//! `tests/encapsulation/` (edge cases of UsdShade connectability) and
-//! `../shared/conformance/layers`, the prims usd-core 26.11's
+//! `tests/encapsulation/` (edge cases of UsdShade connectability),
+//! `../shared/conformance/layers` and the 1 MB benchmark layers `tools/gen_bench_layers.py`
+//! writes (lights under shaders among thousands of others), the prims usd-core 26.11's
 //! `usdLuxValidators:EncapsulationRulesValidator` reports (via
 //! `tools/lux_encapsulation_oracle.py`) must be exactly the prims luxlint's
 //! light-encapsulation diagnostics name.
@@ -83,6 +84,21 @@ fn light_encapsulation_reports_the_prims_usd_core_reports() {
     } else {
         eprintln!("SKIPPED part: ../shared/conformance/layers is absent; only corpus/ is checked");
     }
+    let generated = std::env::temp_dir().join(format!(
+        "luxlint-encapsulation-bench-{}",
+        std::process::id()
+    ));
+    let generator = root.join("tools/gen_bench_layers.py");
+    let status = Command::new("python3")
+        .arg(&generator)
+        .arg(&generated)
+        .args(["--mb", "1"])
+        .stdout(Stdio::null())
+        .status();
+    match status {
+        Ok(s) if s.success() => dirs.push(generated.clone()),
+        other => eprintln!("SKIPPED part: gen_bench_layers.py did not run ({other:?})"),
+    }
     let files = discover(&dirs);
     let expected = oracle(&files);
     assert!(
@@ -126,6 +142,7 @@ fn light_encapsulation_reports_the_prims_usd_core_reports() {
         "{} files compared, {reported} prims reported by usd-core",
         expected.len()
     );
+    let _ = std::fs::remove_dir_all(&generated);
     for difference in &differences {
         eprintln!("{difference}");
     }

@@ -173,12 +173,17 @@ impl Rule for ApiNotApplied {
             if !is_light && connectable(ctx, id) != Connectable::No {
                 continue;
             }
+            let names = ctx.stage.property_names(prim);
+            // Most prims author no inputs: skip composing their definition.
+            if !names.iter().any(|n| n.starts_with("inputs:")) {
+                continue;
+            }
             let definition = ctx
                 .registry
                 .prim_definition(&prim.type_name, &prim.api_schemas);
             // (name, defining API, opinion index of its strongest spec, its name span)
             let mut missing = Vec::new();
-            for name in ctx.stage.property_names(prim) {
+            for name in names {
                 if !name.starts_with("inputs:") || definition.property(name).is_some() {
                     continue;
                 }

@@ -3,6 +3,11 @@
 //! materialSyncMode materialGlowTintsLight, a light's collection includeRoot 1) and that
 //! overrides no weaker opinion. It changes nothing, and hides the intent: the next
 //! reader cannot tell a deliberate value from noise.
+//!
+//! Values compare as the reader stores them: rounded to the attribute's declared width
+//! (f32 for `float`, binary16 for `half`) and widened to f64, which is exact, so the
+//! comparison is the one usd-core makes between its stored value and the fallback. f64
+//! `==` means `-0` equals a `0` fallback and `nan` equals nothing.
 
 use super::common::{in_scene, is_light_filter, layer_text};
 use crate::lint::{
