@@ -1,19 +1,27 @@
-//! Prim indexes: for each composed prim, the tree of sites (layer stack + path) whose
-//! opinions it composes, in LIVRPS strength order, as Pcp builds it.
+//! Prim indexes: for each composed prim, the graph of sites (layer stack + path) whose
+//! opinions it composes, built the way Pcp builds it (`Usd` mode, culling on).
 //!
-//! A child's index starts as its parent's, with every node's path extended by the child
-//! name (ancestral arcs); then each node's direct arcs are expanded: inherits, variants,
-//! references, payloads and specializes. Class arcs (inherits, specializes) authored
-//! across a reference are also implied in the referencing layer stacks, and specializes
-//! sit below every other arc, globally.
+//! A prim's index starts as a copy of its parent's, every site extended by the child name
+//! (ancestral arcs). A queue of tasks then evaluates the arcs authored at each site, in
+//! Pcp's priority order: references, payloads, inherits, implied classes, specializes,
+//! implied specializes, variant sets and selections. An arc to a non-root prim indexes
+//! its target recursively first (to pick up the target's ancestral opinions) and splices
+//! that subgraph in; the recursion keeps a chain of frames so that cycle checks,
+//! duplicate checks and variant selections see the whole index under construction.
+//! Class arcs authored across a reference are implied back into the referencing layer
+//! stacks, and specializes subtrees are copied under the root so they sort weakest.
+//! Children of a node stay sorted by sibling strength (arc type, namespace depth, origin,
+//! authored order) as they are inserted.
 
-use std::collections::HashMap;
+use std::cmp::Ordering;
+use std::collections::{HashMap, HashSet};
 
 use super::layers::{LayerId, LayerSet, LayerStack, StackLayer, compose_offsets};
 use super::map::PathMap;
+use super::path;
 use crate::source::Span;
 use crate::usda::model::{
-    FieldValue, LayerOffset, ListOp, ListOpKind, PrimSpec, Reference, Spanned,
+    FieldValue, Layer, LayerOffset, ListOp, ListOpKind, PrimSpec, Reference, Spanned,
 };
 
 /// The kinds of arcs, in strength order among siblings.
@@ -27,7 +35,13 @@ pub enum ArcKind {
     Specialize,
 }
 
-/// Where an arc was authored.
+impl ArcKind {
+    fn is_class_based(self) -> bool {
+        matches!(self, ArcKind::Inherit | ArcKind::Specialize)
+    }
+}
+
+/// Where an arc (or a variant selection) was authored.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ArcOrigin {
     pub layer: LayerId,
@@ -35,30 +49,43 @@ pub struct ArcOrigin {
 }
 
 pub type StackId = usize;
+pub type NodeId = usize;
+
+/// A layer stack and a path in it.
+type Site = (StackId, String);
 
 /// One site contributing opinions to a prim.
 #[derive(Clone, Debug)]
-pub struct Node<'a> {
+pub struct Node {
     pub stack: StackId,
     /// The prim's path in the stack's namespace (may hold variant selections).
     pub path: String,
     pub arc: ArcKind,
-    pub parent: Option<usize>,
-    pub children: Vec<usize>,
-    /// Authored order among siblings of the same arc kind.
-    pub order: u32,
-    /// This node's namespace -> its parent's namespace.
-    pub arc_map: PathMap,
-    /// This node's namespace -> the stage's namespace.
-    pub to_root: PathMap,
-    /// Node time -> stage time.
-    pub offset: LayerOffset,
-    pub origin: Option<ArcOrigin>,
-    /// The prim specs at `path`, strongest layer first, with each layer's offset.
-    pub specs: Vec<(StackLayer, &'a PrimSpec)>,
+    pub parent: Option<NodeId>,
+    /// The node that caused this one (its parent, or where an implied arc came from).
+    pub origin: Option<NodeId>,
+    /// Strongest first.
+    pub children: Vec<NodeId>,
+    /// Authored order among the origin's arcs of this kind.
+    pub sibling_num: u32,
+    /// Namespace depth of the prim that introduced the arc (variant selections
+    /// excluded).
+    pub namespace_depth: u32,
+    /// This node's namespace (and times) -> its parent's.
+    pub map_to_parent: PathMap,
+    /// This node's namespace (and times) -> the prim index root's.
+    pub map_to_root: PathMap,
+    pub has_specs: bool,
+    /// A placeholder that never contributes opinions.
+    pub inert: bool,
+    /// No opinions in this subtree; removed when the index is finalized.
+    pub culled: bool,
+    /// Carried down from the parent prim's index rather than introduced here.
+    pub due_to_ancestor: bool,
+    pub source: Option<ArcOrigin>,
 }
 
-/// A composition problem found while indexing, reported once per arc.
+/// A composition problem found while indexing, reported once per authored location.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CompositionError {
     pub kind: CompositionErrorKind,
@@ -97,141 +124,645 @@ pub enum CompositionErrorKind {
         asset_path: String,
         problem: super::layers::SublayerProblem,
     },
+    /// An index grew past [`MAX_NODES`] nodes or namespace grew past
+    /// [`MAX_NAMESPACE_DEPTH`] levels (runaway arcs); the rest was left out.
+    CapacityExceeded,
 }
 
-/// The composed sites of one prim.
+/// The composed sites of one prim; node 0 is the root.
 #[derive(Clone, Debug, Default)]
-pub struct PrimIndex<'a> {
-    pub nodes: Vec<Node<'a>>,
+pub struct PrimIndex {
+    pub nodes: Vec<Node>,
+    /// The prim is an instance (`instanceable` and it has instanceable arcs).
+    pub instanceable: bool,
 }
 
-/// Nodes more than this make an index suspicious (exponential arcs); stop adding.
-const MAX_NODES: usize = 4096;
+/// More nodes than this in one index means runaway arcs: stop adding.
+pub const MAX_NODES: usize = 20_000;
+/// Deeper namespace than this means runaway arcs (a class reaching its own ancestor).
+pub const MAX_NAMESPACE_DEPTH: usize = 256;
 
-impl<'a> PrimIndex<'a> {
-    /// Node indices, strongest first: pre-order, children by (arc kind, authored order).
-    pub fn strength_order(&self) -> Vec<usize> {
+impl PrimIndex {
+    fn single(stack: StackId, path: &str, has_specs: bool) -> PrimIndex {
+        PrimIndex {
+            nodes: vec![Node {
+                stack,
+                path: path.to_string(),
+                arc: ArcKind::Root,
+                parent: None,
+                origin: None,
+                children: Vec::new(),
+                sibling_num: 0,
+                namespace_depth: 0,
+                map_to_parent: PathMap::identity(),
+                map_to_root: PathMap::identity(),
+                has_specs,
+                inert: false,
+                culled: false,
+                due_to_ancestor: false,
+                source: None,
+            }],
+            instanceable: false,
+        }
+    }
+
+    /// Node indices, strongest first (pre-order, children in strength order).
+    pub fn strength_order(&self) -> Vec<NodeId> {
         let mut out = Vec::with_capacity(self.nodes.len());
-        if !self.nodes.is_empty() {
-            self.visit(0, &mut out);
+        let mut stack = vec![0];
+        while let Some(n) = stack.pop() {
+            if n >= self.nodes.len() {
+                continue;
+            }
+            out.push(n);
+            stack.extend(self.nodes[n].children.iter().rev());
         }
         out
     }
 
-    fn visit(&self, n: usize, out: &mut Vec<usize>) {
-        out.push(n);
-        let mut children = self.nodes[n].children.clone();
-        children.sort_by_key(|&c| (self.nodes[c].arc, self.nodes[c].order));
-        for c in children {
-            self.visit(c, out);
+    pub fn can_contribute(&self, n: NodeId) -> bool {
+        !self.nodes[n].inert && !self.nodes[n].culled
+    }
+
+    fn is_inert(&self, n: NodeId) -> bool {
+        self.nodes[n].inert || self.nodes[n].culled
+    }
+
+    fn site(&self, n: NodeId) -> Site {
+        (self.nodes[n].stack, self.nodes[n].path.clone())
+    }
+
+    fn same_site(&self, n: NodeId, site: &Site) -> bool {
+        self.nodes[n].stack == site.0 && self.nodes[n].path == site.1
+    }
+
+    /// Levels of namespace this node's site is below where its arc was introduced.
+    pub fn depth_below_introduction(&self, n: NodeId) -> usize {
+        match self.nodes[n].parent {
+            None => 0,
+            Some(p) => path::non_variant_count(&self.nodes[p].path)
+                .saturating_sub(self.nodes[n].namespace_depth as usize),
         }
     }
 
-    /// True when any node has a spec (the prim exists in some layer).
-    pub fn has_specs(&self) -> bool {
-        self.nodes.iter().any(|n| !n.specs.is_empty())
+    pub fn path_at_introduction(&self, n: NodeId) -> String {
+        let mut p = self.nodes[n].path.clone();
+        for _ in 0..self.depth_below_introduction(n) {
+            while path::is_variant_selection_path(&p) {
+                p = path::parent(&p);
+            }
+            p = path::parent(&p);
+        }
+        p
     }
 
-    /// True when the prim has direct arcs or arcs of its own (for instancing).
-    pub fn has_composition_arcs(&self) -> bool {
-        self.nodes.len() > 1
+    fn origin_root_with_count(&self, n: NodeId) -> (NodeId, usize) {
+        let mut node = n;
+        let mut count = 0;
+        while let Some(origin) = self.nodes[node].origin {
+            if Some(origin) == self.nodes[node].parent {
+                break;
+            }
+            node = origin;
+            count += 1;
+        }
+        (node, count)
     }
-}
 
-/// Builds prim indexes over a fully loaded layer set.
-pub struct Indexer<'a> {
-    pub layers: &'a LayerSet,
-    pub stacks: Vec<LayerStack>,
-    stack_of: HashMap<LayerId, StackId>,
-    pub errors: Vec<CompositionError>,
-    reported: std::collections::HashSet<(LayerId, Span, String)>,
-}
-
-/// A list-op item with the layer that authored it.
-struct Sourced<T> {
-    value: T,
-    layer: StackLayer,
-    span: Span,
-}
-
-fn child_path(path: &str, name: &str) -> String {
-    if path.ends_with('}') {
-        format!("{path}{name}")
-    } else {
-        format!("{path}/{name}")
+    fn is_ancestor_or_self(&self, ancestor: NodeId, n: NodeId) -> bool {
+        let mut at = Some(n);
+        while let Some(i) = at {
+            if i == ancestor {
+                return true;
+            }
+            at = self.nodes[i].parent;
+        }
+        false
     }
-}
 
-/// Composes one list-op field over a node's specs: weakest layer first, each stronger
-/// layer's statements applied on top (SdfListOp composition within a layer stack).
-fn compose_list<'s, T: Clone + PartialEq + 's>(
-    specs: &[(StackLayer, &'s PrimSpec)],
-    field: &str,
-    get: fn(&'s FieldValue) -> Option<&'s ListOp<T>>,
-) -> Vec<Sourced<T>> {
-    let mut result: Vec<Sourced<T>> = Vec::new();
-    for (layer, spec) in specs.iter().rev() {
-        let Some(op) = spec.fields.get(field).and_then(|f| get(&f.value)) else {
-            continue;
+    /// Which of `a` and `b` a strength-order walk from `from` reaches first.
+    fn origin_is_stronger(&self, from: NodeId, a: NodeId, b: NodeId) -> Ordering {
+        if from == a {
+            return Ordering::Less;
+        }
+        if from == b {
+            return Ordering::Greater;
+        }
+        for &c in &self.nodes[from].children {
+            let r = self.origin_is_stronger(c, a, b);
+            if r != Ordering::Equal {
+                return r;
+            }
+        }
+        Ordering::Equal
+    }
+
+    /// The instance node inheriting the class hierarchy `n` belongs to, and the first
+    /// class of that hierarchy.
+    fn class_hierarchy_start(&self, n: NodeId) -> (NodeId, NodeId) {
+        let depth = self.depth_below_introduction(n);
+        let mut instance = n;
+        let mut class = n;
+        while self.nodes[instance].arc.is_class_based()
+            && self.depth_below_introduction(instance) == depth
+        {
+            let Some(parent) = self.nodes[instance].parent else {
+                break;
+            };
+            class = instance;
+            instance = parent;
+        }
+        (instance, class)
+    }
+
+    /// Sibling strength (`Less` = `a` is stronger).
+    fn compare_siblings(&self, a: NodeId, b: NodeId) -> Ordering {
+        if a == b {
+            return Ordering::Equal;
+        }
+        let (na, nb) = (&self.nodes[a], &self.nodes[b]);
+        match na.arc.cmp(&nb.arc) {
+            Ordering::Equal => {}
+            other => return other,
+        }
+        let deeper_first = nb.namespace_depth.cmp(&na.namespace_depth);
+        let (Some(a_origin), Some(b_origin)) = (na.origin, nb.origin) else {
+            return na.sibling_num.cmp(&nb.sibling_num);
         };
-        result = apply_sourced(op, result, *layer);
+        if na.arc == ArcKind::Specialize {
+            let (a_root, a_chain) = self.origin_root_with_count(a);
+            let (b_root, b_chain) = self.origin_root_with_count(b);
+            let nested =
+                self.is_ancestor_or_self(b_root, a_root) || self.is_ancestor_or_self(a_root, b_root);
+            if !nested && deeper_first != Ordering::Equal {
+                return deeper_first;
+            }
+            let a_authored = Some(a_origin) == na.parent;
+            let b_authored = Some(b_origin) == nb.parent;
+            if a_origin == b_origin {
+                if !a_authored && !b_authored {
+                    // One implied across an arc to the root, one propagated: the
+                    // implied (more local) one is stronger.
+                    let a_implied = !self.same_site(a_origin, &self.site(a));
+                    let b_implied = !self.same_site(b_origin, &self.site(b));
+                    return b_implied.cmp(&a_implied);
+                }
+            } else if a_root != b_root {
+                return self.origin_is_stronger(0, a_root, b_root);
+            } else {
+                let depth_of = |origin: NodeId, authored: bool| {
+                    if authored || !self.nodes[origin].arc.is_class_based() {
+                        return 0;
+                    }
+                    let (instance, _) = self.class_hierarchy_start(origin);
+                    self.nodes[instance].namespace_depth
+                };
+                let (a_depth, b_depth) = (depth_of(a_origin, a_authored), depth_of(b_origin, b_authored));
+                if a_depth != b_depth {
+                    return a_depth.cmp(&b_depth);
+                }
+                if a_chain != b_chain {
+                    return b_chain.cmp(&a_chain);
+                }
+                let root_stack = self.nodes[0].stack;
+                if na.stack == root_stack && nb.stack == root_stack && !a_authored && !b_authored {
+                    let a_implied = !self.same_site(a_origin, &self.site(a));
+                    let b_implied = !self.same_site(b_origin, &self.site(b));
+                    if a_implied != b_implied {
+                        return b_implied.cmp(&a_implied);
+                    }
+                }
+                return self.origin_is_stronger(0, a_origin, b_origin);
+            }
+        } else {
+            if deeper_first != Ordering::Equal {
+                return deeper_first;
+            }
+            if a_origin != b_origin {
+                let r = self.origin_is_stronger(0, a_origin, b_origin);
+                if r != Ordering::Equal {
+                    return r;
+                }
+            }
+        }
+        na.sibling_num.cmp(&nb.sibling_num)
     }
-    result
+
+    /// Strength of any two nodes of this index (`Less` = `a` is stronger).
+    fn compare_nodes(&self, a: NodeId, b: NodeId) -> Ordering {
+        if a == b {
+            return Ordering::Equal;
+        }
+        let chain = |mut n: NodeId| {
+            let mut v = vec![n];
+            while let Some(p) = self.nodes[n].parent {
+                v.push(p);
+                n = p;
+            }
+            v.reverse();
+            v
+        };
+        let (ca, cb) = (chain(a), chain(b));
+        for (x, y) in ca.iter().zip(&cb) {
+            if x != y {
+                return self.compare_siblings(*x, *y);
+            }
+        }
+        ca.len().cmp(&cb.len())
+    }
+
+    /// Inserts a child among its siblings the way Pcp does: before the first one, after
+    /// the last one, or before the first sibling it is stronger than.
+    fn insert_in_strength_order(&mut self, parent: NodeId, child: NodeId) {
+        let siblings = self.nodes[parent].children.clone();
+        let stronger = |s: NodeId| self.compare_siblings(child, s) == Ordering::Less;
+        let at = match (siblings.first(), siblings.last()) {
+            (Some(&first), Some(&last)) => {
+                if stronger(first) {
+                    0
+                } else if !stronger(last) {
+                    siblings.len()
+                } else {
+                    siblings
+                        .iter()
+                        .position(|&s| stronger(s))
+                        .unwrap_or(siblings.len())
+                }
+            }
+            _ => 0,
+        };
+        self.nodes[parent].children.insert(at, child);
+    }
+
+    fn push_child(&mut self, parent: NodeId, node: Node) -> NodeId {
+        let id = self.nodes.len();
+        self.nodes.push(node);
+        self.insert_in_strength_order(parent, id);
+        id
+    }
+
+    /// Splices `sub` in below `parent`, its root becoming the arc's node.
+    fn insert_subgraph(&mut self, parent: NodeId, sub: PrimIndex, arc: &ArcFields) -> NodeId {
+        let base = self.nodes.len();
+        let root_map = self.nodes[parent].map_to_root.compose(&arc.map);
+        for (i, mut node) in sub.nodes.into_iter().enumerate() {
+            node.children = node.children.iter().map(|c| c + base).collect();
+            if i == 0 {
+                node.arc = arc.kind;
+                node.parent = Some(parent);
+                node.origin = Some(arc.origin);
+                node.sibling_num = arc.sibling;
+                node.namespace_depth = arc.namespace_depth;
+                node.map_to_parent = arc.map.clone();
+                node.map_to_root = root_map.clone();
+                node.source = arc.source;
+            } else {
+                node.parent = node.parent.map(|p| p + base);
+                node.origin = node.origin.map(|o| o + base);
+                node.map_to_root = root_map.compose(&node.map_to_root);
+            }
+            self.nodes.push(node);
+        }
+        self.insert_in_strength_order(parent, base);
+        base
+    }
+
+    fn node_using_site(&self, stack: StackId, p: &str) -> bool {
+        self.nodes
+            .iter()
+            .any(|n| !n.inert && !n.culled && n.stack == stack && n.path == p)
+    }
+
+    fn has_child_of_kind(&self, n: NodeId, pred: fn(ArcKind) -> bool) -> bool {
+        self.nodes[n]
+            .children
+            .iter()
+            .any(|&c| pred(self.nodes[c].arc))
+    }
+
+    /// `Pcp_ChildNodeIsInstanceable`: a node of a direct arc (or below one) with specs.
+    fn node_is_instanceable(&self, n: NodeId) -> bool {
+        let mut direct = false;
+        let mut at = Some(n);
+        while let Some(i) = at {
+            if self.nodes[i].parent.is_none() {
+                break;
+            }
+            if !self.nodes[i].due_to_ancestor {
+                direct = true;
+                break;
+            }
+            at = self.nodes[i].parent;
+        }
+        direct && self.can_contribute(n) && self.nodes[n].has_specs
+    }
+
+    fn inert_subtree(&mut self, n: NodeId) {
+        self.nodes[n].inert = true;
+        for c in self.nodes[n].children.clone() {
+            self.inert_subtree(c);
+        }
+    }
+
+    fn set_culled_if_possible(&mut self, n: NodeId, root_stack: StackId) {
+        if self.can_be_culled(n, root_stack) {
+            self.nodes[n].culled = true;
+        }
+    }
+
+    fn can_be_culled(&self, n: NodeId, root_stack: StackId) -> bool {
+        let node = &self.nodes[n];
+        if node.culled {
+            return true;
+        }
+        if node.parent.is_none() || self.depth_below_introduction(n) == 0 {
+            return false;
+        }
+        if node.arc == ArcKind::Inherit && node.stack == root_stack {
+            let origin_node = if node.origin == node.parent {
+                n
+            } else {
+                self.origin_root_with_count(n).0
+            };
+            if !path::is_root_prim_path(&self.path_at_introduction(origin_node)) {
+                return false;
+            }
+        }
+        if node.children.iter().any(|&c| !self.nodes[c].culled) {
+            return false;
+        }
+        !(node.has_specs && self.can_contribute(n))
+    }
+
+    fn cull_subtrees(&mut self, n: NodeId, root_stack: StackId) {
+        for c in self.nodes[n].children.clone() {
+            if self.nodes[c].arc == ArcKind::Specialize {
+                continue;
+            }
+            self.cull_subtrees(c, root_stack);
+        }
+        self.set_culled_if_possible(n, root_stack);
+    }
+
+    /// Lays the nodes out in strength order and drops culled nodes no surviving node
+    /// needs as an origin.
+    fn finalize(&mut self) {
+        let count = self.nodes.len();
+        let mut erasable: Vec<bool> = self.nodes.iter().map(|n| n.culled).collect();
+        for i in 0..count {
+            if self.nodes[i].origin.is_none() {
+                continue;
+            }
+            let mut keep_rest = false;
+            let mut at = i;
+            loop {
+                if !erasable[at] {
+                    keep_rest = true;
+                } else if keep_rest {
+                    let mut p = Some(at);
+                    while let Some(pi) = p {
+                        if !erasable[pi] {
+                            break;
+                        }
+                        erasable[pi] = false;
+                        p = self.nodes[pi].parent;
+                    }
+                }
+                let node = &self.nodes[at];
+                match node.origin {
+                    Some(o) if Some(o) != node.parent => at = o,
+                    _ => break,
+                }
+            }
+        }
+        erasable[0] = false;
+        let order: Vec<NodeId> = self
+            .strength_order()
+            .into_iter()
+            .filter(|&n| !erasable[n])
+            .collect();
+        let mut new_index = vec![usize::MAX; count];
+        for (new, &old) in order.iter().enumerate() {
+            new_index[old] = new;
+        }
+        let remap = |i: Option<NodeId>| i.and_then(|i| (new_index[i] != usize::MAX).then(|| new_index[i]));
+        let mut nodes = Vec::with_capacity(order.len());
+        for &old in &order {
+            let mut node = self.nodes[old].clone();
+            node.parent = remap(node.parent);
+            node.origin = remap(node.origin);
+            node.children = node
+                .children
+                .iter()
+                .filter_map(|&c| remap(Some(c)))
+                .collect();
+            nodes.push(node);
+        }
+        self.nodes = nodes;
+    }
+
+    fn append_child_name(&mut self, child_path: &str) {
+        let parent = path::parent(child_path);
+        let name = path::name(child_path).to_string();
+        for node in &mut self.nodes {
+            node.path = if node.path == parent {
+                child_path.to_string()
+            } else {
+                path::append_child(&node.path, &name)
+            };
+        }
+    }
 }
 
-fn apply_sourced<T: Clone + PartialEq>(
+/// Pcp's options for adding an arc.
+#[derive(Clone, Copy, Debug)]
+struct ArcOptions {
+    direct_contributes: bool,
+    include_ancestral: bool,
+    skip_duplicate_nodes: bool,
+    skip_implied_specializes_completed: bool,
+    skip_tasks_for_expressed_arcs: bool,
+}
+
+impl Default for ArcOptions {
+    fn default() -> Self {
+        ArcOptions {
+            direct_contributes: true,
+            include_ancestral: false,
+            skip_duplicate_nodes: false,
+            skip_implied_specializes_completed: false,
+            skip_tasks_for_expressed_arcs: false,
+        }
+    }
+}
+
+/// The arc that connects a new node (or subgraph) to its parent.
+struct ArcFields {
+    kind: ArcKind,
+    origin: NodeId,
+    sibling: u32,
+    namespace_depth: u32,
+    map: PathMap,
+    source: Option<ArcOrigin>,
+}
+
+struct NewArc {
+    kind: ArcKind,
+    parent: NodeId,
+    origin: NodeId,
+    site: Site,
+    map: PathMap,
+    sibling: u32,
+    namespace_depth: Option<u32>,
+    opts: ArcOptions,
+    source: Option<ArcOrigin>,
+}
+
+/// Tasks in evaluation priority order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+enum TaskKind {
+    References,
+    Payload,
+    Inherits,
+    ImpliedClasses,
+    Specializes,
+    ImpliedSpecializes,
+    VariantSets,
+    VariantAuthored,
+    VariantNoneFound,
+    UnresolvedPrimPathError,
+}
+
+#[derive(Clone, Debug)]
+struct Task {
+    kind: TaskKind,
+    node: NodeId,
+    vset: String,
+    vset_num: u32,
+}
+
+/// An enclosing (recursive) index build: the graph the subgraph will join.
+struct Frame<'f> {
+    requested: Site,
+    parent_graph: &'f PrimIndex,
+    parent_node: NodeId,
+    arc_map: PathMap,
+    previous: Option<&'f Frame<'f>>,
+    skip_duplicate_nodes: bool,
+}
+
+/// The state of one (possibly recursive) index build.
+struct Build<'f> {
+    graph: PrimIndex,
+    tasks: Vec<Task>,
+    implied_queued: HashSet<(TaskKind, NodeId)>,
+    root_site: Site,
+    ancestor_depth: usize,
+    eval_implied_specializes: bool,
+    eval_variants: bool,
+    frame: Option<&'f Frame<'f>>,
+}
+
+/// A list-op item with the layer (and span) that authored it.
+#[derive(Clone, Debug)]
+pub struct Sourced<T> {
+    pub value: T,
+    pub layer: StackLayer,
+    pub span: Span,
+}
+
+/// Applies one SdfListOp over a weaker list: delete, add, prepend, append, then reorder,
+/// with `key` deciding which items are the same (references compare anchored paths).
+pub fn apply_list_op<T: Clone + PartialEq, K: PartialEq>(
     op: &ListOp<T>,
     weaker: Vec<Sourced<T>>,
     layer: StackLayer,
+    key: &dyn Fn(&T) -> K,
 ) -> Vec<Sourced<T>> {
     let wrap = |items: &[Spanned<T>]| -> Vec<Sourced<T>> {
+        items
+            .iter()
+            .map(|i| Sourced {
+                value: i.value.clone(),
+                layer,
+                span: i.span,
+            })
+            .collect()
+    };
+    let same = |a: &Sourced<T>, b: &Sourced<T>| key(&a.value) == key(&b.value);
+    if op.is_explicit() {
         let mut out: Vec<Sourced<T>> = Vec::new();
-        for i in items {
-            if !out.iter().any(|o| o.value == i.value) {
-                out.push(Sourced {
-                    value: i.value.clone(),
-                    layer,
-                    span: i.span,
-                });
+        for item in op.items(ListOpKind::Explicit).map_or_else(Vec::new, |e| wrap(&e.items)) {
+            if !out.iter().any(|o| same(o, &item)) {
+                out.push(item);
             }
         }
-        out
-    };
-    if op.is_explicit() {
-        return op
-            .items(ListOpKind::Explicit)
-            .map_or_else(Vec::new, |e| wrap(&e.items));
+        return out;
     }
     let mut result = weaker;
     if let Some(deleted) = op.items(ListOpKind::Delete) {
-        result.retain(|r| !deleted.items.iter().any(|d| d.value == r.value));
+        let deleted = wrap(&deleted.items);
+        result.retain(|r| !deleted.iter().any(|d| same(d, r)));
     }
     if let Some(added) = op.items(ListOpKind::Add) {
         for item in wrap(&added.items) {
-            if !result.iter().any(|r| r.value == item.value) {
+            if !result.iter().any(|r| same(r, &item)) {
                 result.push(item);
             }
         }
     }
     if let Some(prepended) = op.items(ListOpKind::Prepend) {
-        let items = wrap(&prepended.items);
-        result.retain(|r| !items.iter().any(|i| i.value == r.value));
+        let mut items: Vec<Sourced<T>> = Vec::new();
+        for item in wrap(&prepended.items) {
+            if !items.iter().any(|i| same(i, &item)) {
+                items.push(item);
+            }
+        }
+        result.retain(|r| !items.iter().any(|i| same(i, r)));
         result.splice(0..0, items);
     }
     if let Some(appended) = op.items(ListOpKind::Append) {
-        let items = wrap(&appended.items);
-        result.retain(|r| !items.iter().any(|i| i.value == r.value));
+        // Of repeated items the last one counts.
+        let mut items: Vec<Sourced<T>> = Vec::new();
+        for item in wrap(&appended.items).into_iter().rev() {
+            if !items.iter().any(|i| same(i, &item)) {
+                items.insert(0, item);
+            }
+        }
+        result.retain(|r| !items.iter().any(|i| same(i, r)));
         result.extend(items);
     }
     if let Some(order) = op.items(ListOpKind::Reorder) {
-        let names: Vec<&T> = order.items.iter().map(|i| &i.value).collect();
-        let (mut ordered, rest): (Vec<_>, Vec<_>) =
-            result.into_iter().partition(|r| names.contains(&&r.value));
-        ordered.sort_by_key(|r| names.iter().position(|n| **n == r.value));
-        result = ordered;
-        result.extend(rest);
+        let order: Vec<K> = order.items.iter().map(|i| key(&i.value)).collect();
+        result = reorder(result, &order, &|s: &Sourced<T>| key(&s.value));
     }
     result
+}
+
+/// SdfListOp's reorder: each ordered item moves with the unordered items that follow it,
+/// in the order given; unordered items before the first ordered one stay in front.
+pub fn reorder<T, K: PartialEq>(items: Vec<T>, order: &[K], key: &dyn Fn(&T) -> K) -> Vec<T> {
+    let mut unique: Vec<&K> = Vec::new();
+    for k in order {
+        if !unique.contains(&k) {
+            unique.push(k);
+        }
+    }
+    let position = |item: &T| unique.iter().position(|k| **k == key(item));
+    let mut leading: Vec<T> = Vec::new();
+    let mut runs: Vec<(usize, Vec<T>)> = Vec::new();
+    for item in items {
+        match position(&item) {
+            Some(p) => runs.push((p, vec![item])),
+            None => match runs.last_mut() {
+                Some((_, run)) => run.push(item),
+                None => leading.push(item),
+            },
+        }
+    }
+    runs.sort_by_key(|(p, _)| *p);
+    leading.extend(runs.into_iter().flat_map(|(_, run)| run));
+    leading
 }
 
 fn references_of(v: &FieldValue) -> Option<&ListOp<Reference>> {
@@ -241,24 +772,56 @@ fn references_of(v: &FieldValue) -> Option<&ListOp<Reference>> {
     }
 }
 
-fn paths_of(v: &FieldValue) -> Option<&ListOp<String>> {
+fn strings_of(v: &FieldValue) -> Option<&ListOp<String>> {
     match v {
         FieldValue::Paths(op) | FieldValue::Tokens(op) => Some(op),
         _ => None,
     }
 }
 
+/// The prim children (and their ordering statement) of a layer at a path (`/` = the
+/// layer's root prims).
+fn children_at<'l>(layer: &'l Layer, p: &str) -> Option<(&'l [PrimSpec], Option<&'l Vec<String>>)> {
+    if p == "/" {
+        return Some((&layer.root_prims, layer.root_prim_order.as_ref()));
+    }
+    layer
+        .prim_at(p)
+        .map(|spec| (spec.children.as_slice(), spec.name_children_order.as_ref()))
+}
+
+/// A report from the generic stack-frame walk: which graph and node, and the path of
+/// the site being checked translated into that graph's namespace.
+fn frame_translate(requested: &str, current_root: &str, p: &str) -> String {
+    if current_root == p {
+        requested.to_string()
+    } else {
+        path::replace_prefix(requested, current_root, p).unwrap_or_else(|| requested.to_string())
+    }
+}
+
+/// Builds prim indexes over a fully loaded layer set.
+pub struct Indexer<'a> {
+    pub layers: &'a LayerSet,
+    pub stacks: Vec<LayerStack>,
+    stack_of: HashMap<LayerId, StackId>,
+    pub errors: Vec<CompositionError>,
+    reported: HashSet<(LayerId, Span, String)>,
+    pub root_stack: StackId,
+}
+
 impl<'a> Indexer<'a> {
-    pub fn new(layers: &'a LayerSet, root: LayerId) -> (Self, StackId) {
+    pub fn new(layers: &'a LayerSet, root: LayerId) -> Self {
         let mut indexer = Indexer {
             layers,
             stacks: Vec::new(),
             stack_of: HashMap::new(),
             errors: Vec::new(),
             reported: Default::default(),
+            root_stack: 0,
         };
-        let root_stack = indexer.stack(root, "/");
-        (indexer, root_stack)
+        indexer.root_stack = indexer.stack(root, "/");
+        indexer
     }
 
     fn stack(&mut self, root: LayerId, prim: &str) -> StackId {
@@ -296,463 +859,1285 @@ impl<'a> Indexer<'a> {
         }
     }
 
-    /// The specs of a site, strongest layer first.
-    pub fn specs_at(&self, stack: StackId, path: &str) -> Vec<(StackLayer, &'a PrimSpec)> {
+    /// Records that namespace grew past [`MAX_NAMESPACE_DEPTH`] below `prim`.
+    pub fn report_capacity(&mut self, origin: ArcOrigin, prim: &str) {
+        self.report(CompositionErrorKind::CapacityExceeded, origin, prim);
+    }
+
+    fn layer(&self, id: LayerId) -> &'a Layer {
+        &self.layers.get(id).layer
+    }
+
+    fn has_prim_spec(&self, stack: StackId, p: &str) -> bool {
+        if p == "/" {
+            return true;
+        }
+        self.stacks[stack]
+            .layers
+            .iter()
+            .any(|sl| self.layer(sl.layer).prim_at(p).is_some())
+    }
+
+    /// The prim specs of a site, strongest layer first.
+    pub fn specs_at(&self, stack: StackId, p: &str) -> Vec<(StackLayer, &'a PrimSpec)> {
         let layers = self.layers;
         self.stacks[stack]
             .layers
             .iter()
-            .filter_map(|sl| layers.get(sl.layer).layer.prim_at(path).map(|p| (*sl, p)))
+            .filter_map(|sl| layers.get(sl.layer).layer.prim_at(p).map(|s| (*sl, s)))
             .collect()
     }
 
-    /// The index of a root prim.
-    pub fn root_index(&mut self, root_stack: StackId, name: &str) -> PrimIndex<'a> {
-        let path = format!("/{name}");
-        let specs = self.specs_at(root_stack, &path);
-        let mut index = PrimIndex {
-            nodes: vec![Node {
-                stack: root_stack,
-                path: path.clone(),
-                arc: ArcKind::Root,
-                parent: None,
-                children: Vec::new(),
-                order: 0,
-                arc_map: PathMap::identity(),
-                to_root: PathMap::identity(),
-                offset: LayerOffset::default(),
-                origin: None,
-                specs,
-            }],
-        };
-        self.expand_all(&mut index, &path);
-        index
-    }
-
-    /// The index of a child prim, from its parent's index. `child_specs` gives, per parent
-    /// node, the child's specs (the caller looks them up once per parent).
-    pub fn child_index(
-        &mut self,
-        parent: &PrimIndex<'a>,
-        name: &str,
-        child_specs: Vec<Vec<(StackLayer, &'a PrimSpec)>>,
-        prim_path: &str,
-    ) -> PrimIndex<'a> {
-        let mut index = PrimIndex {
-            nodes: parent
-                .nodes
-                .iter()
-                .zip(child_specs)
-                .map(|(n, specs)| Node {
-                    path: child_path(&n.path, name),
-                    specs,
-                    ..n.clone()
-                })
-                .collect(),
-        };
-        self.expand_all(&mut index, prim_path);
-        index
-    }
-
-    /// Expands the direct arcs of every node present, strongest first, then variants.
-    fn expand_all(&mut self, index: &mut PrimIndex<'a>, prim_path: &str) {
-        let mut variant_tasks = Vec::new();
-        for n in index.strength_order() {
-            self.expand(index, n, prim_path, &mut variant_tasks);
+    /// A list-op field composed over a site's layers, weakest first. Items are the same
+    /// when their keys are, and a key is computed in the layer that authored the item
+    /// (references compare asset paths anchored there).
+    fn compose_site_list<T: Clone + PartialEq, K: Clone + PartialEq>(
+        &self,
+        stack: StackId,
+        p: &str,
+        field: &str,
+        get: fn(&FieldValue) -> Option<&ListOp<T>>,
+        key: &dyn Fn(&T, StackLayer) -> K,
+    ) -> Vec<Sourced<T>> {
+        let mut result: Vec<Sourced<(K, T)>> = Vec::new();
+        for (layer, spec) in self.specs_at(stack, p).into_iter().rev() {
+            let Some(op) = spec.fields.get(field).and_then(|f| get(&f.value)) else {
+                continue;
+            };
+            let keyed = ListOp {
+                edits: op
+                    .edits
+                    .iter()
+                    .map(|e| crate::usda::model::ListEdit {
+                        kind: e.kind,
+                        span: e.span,
+                        items: e
+                            .items
+                            .iter()
+                            .map(|i| Spanned::new((key(&i.value, layer), i.value.clone()), i.span))
+                            .collect(),
+                    })
+                    .collect(),
+            };
+            result = apply_list_op(&keyed, result, layer, &|v: &(K, T)| v.0.clone());
         }
-        // Variant selections may be authored anywhere in the index, so they are chosen
-        // once the other arcs are in; a variant may add arcs and variant sets of its own.
-        while !variant_tasks.is_empty() {
-            let tasks = std::mem::take(&mut variant_tasks);
-            for (node, set, origin) in tasks {
-                self.add_variant(index, node, &set, origin, prim_path, &mut variant_tasks);
+        result
+            .into_iter()
+            .map(|s| Sourced {
+                value: s.value.1,
+                layer: s.layer,
+                span: s.span,
+            })
+            .collect()
+    }
+
+    fn scan_arcs(&self, stack: StackId, p: &str) -> u8 {
+        let mut mask = 0;
+        for (_, spec) in self.specs_at(stack, p) {
+            for (bit, field) in [
+                (1, "inheritPaths"),
+                (2, "variantSetNames"),
+                (4, "references"),
+                (8, "payload"),
+                (16, "specializes"),
+            ] {
+                if spec.fields.get(field).is_some() {
+                    mask |= bit;
+                }
             }
         }
+        mask
     }
 
-    fn expand(
+    /// The index of the pseudo-root, whose children are the root prims.
+    pub fn pseudo_root_index(&self) -> PrimIndex {
+        PrimIndex::single(self.root_stack, "/", true)
+    }
+
+    /// The finalized index of a prim of the root layer stack, from its parent's.
+    pub fn compute_prim_index(&mut self, prim_path: &str, parent: &PrimIndex) -> PrimIndex {
+        let site: Site = (self.root_stack, prim_path.to_string());
+        let flags = BuildFlags {
+            ancestor_depth: 0,
+            eval_implied_specializes: true,
+            eval_variants: true,
+            root_contributes: true,
+        };
+        let mut index = self.build(&site, &site, flags, None, Some(parent));
+        index.instanceable = self.is_instanceable(&index);
+        index.finalize();
+        index
+    }
+
+    fn build<'f>(
         &mut self,
-        index: &mut PrimIndex<'a>,
-        n: usize,
-        prim_path: &str,
-        variant_tasks: &mut Vec<(usize, String, ArcOrigin)>,
-    ) {
-        if index.nodes.len() > MAX_NODES || index.nodes[n].specs.is_empty() {
+        site: &Site,
+        root_site: &Site,
+        flags: BuildFlags,
+        frame: Option<&'f Frame<'f>>,
+        cached_parent: Option<&PrimIndex>,
+    ) -> PrimIndex {
+        if site.1 == "/" {
+            return PrimIndex::single(site.0, "/", true);
+        }
+        let graph = if path::is_variant_selection_path(&site.1) {
+            let mut g = PrimIndex::single(site.0, &site.1, self.has_prim_spec(site.0, &site.1));
+            g.nodes[0].inert = !flags.root_contributes;
+            g
+        } else {
+            self.initial_index_from_ancestor(site, root_site, flags, frame, cached_parent)
+        };
+        let mut st = Build {
+            graph,
+            tasks: Vec::new(),
+            implied_queued: HashSet::new(),
+            root_site: root_site.clone(),
+            ancestor_depth: flags.ancestor_depth,
+            eval_implied_specializes: flags.eval_implied_specializes,
+            eval_variants: flags.eval_variants,
+            frame,
+        };
+        self.add_tasks_recursively(&mut st, 0, false, false, false);
+        while let Some(task) = self.pop_task(&mut st) {
+            match task.kind {
+                TaskKind::References => self.eval_references(&mut st, task.node, ArcKind::Reference),
+                TaskKind::Payload => self.eval_references(&mut st, task.node, ArcKind::Payload),
+                TaskKind::Inherits => self.eval_class_arcs(&mut st, task.node, ArcKind::Inherit),
+                TaskKind::Specializes => {
+                    self.eval_class_arcs(&mut st, task.node, ArcKind::Specialize)
+                }
+                TaskKind::ImpliedClasses => self.eval_implied_classes(&mut st, task.node),
+                TaskKind::ImpliedSpecializes => self.eval_implied_specializes(&mut st, task.node),
+                TaskKind::VariantSets => self.eval_variant_sets(&mut st, task.node),
+                TaskKind::VariantAuthored => {
+                    self.eval_authored_variant(&mut st, task.node, &task.vset, task.vset_num)
+                }
+                TaskKind::VariantNoneFound => {}
+                TaskKind::UnresolvedPrimPathError => self.eval_unresolved_prim_path(&st, task.node),
+            }
+        }
+        st.graph
+    }
+
+    fn initial_index_from_ancestor<'f>(
+        &mut self,
+        site: &Site,
+        root_site: &Site,
+        flags: BuildFlags,
+        frame: Option<&'f Frame<'f>>,
+        cached_parent: Option<&PrimIndex>,
+    ) -> PrimIndex {
+        let cached = cached_parent.filter(|_| {
+            frame.is_none() && flags.eval_implied_specializes && site.0 == self.root_stack
+        });
+        let (mut graph, ancestor_instanceable) = match cached {
+            Some(parent) => (parent.clone(), parent.instanceable),
+            None => {
+                let parent_site: Site = (site.0, path::parent(&site.1));
+                let parent_flags = BuildFlags {
+                    ancestor_depth: flags.ancestor_depth + 1,
+                    eval_implied_specializes: flags.eval_implied_specializes,
+                    eval_variants: true,
+                    root_contributes: true,
+                };
+                let g = self.build(&parent_site, &parent_site, parent_flags, frame, None);
+                let instanceable = self.is_instanceable(&g);
+                (g, instanceable)
+            }
+        };
+        if ancestor_instanceable {
+            disable_non_instanceable(&mut graph, 0, true);
+        }
+        graph.append_child_name(&site.1);
+        graph.instanceable = false;
+        for n in 0..graph.nodes.len() {
+            if graph.nodes[n].has_specs {
+                let has = self.has_prim_spec(graph.nodes[n].stack, &graph.nodes[n].path);
+                graph.nodes[n].has_specs = has;
+            }
+            if n != 0 {
+                graph.nodes[n].due_to_ancestor = true;
+            }
+        }
+        graph.cull_subtrees(0, root_site.0);
+        if !flags.root_contributes {
+            graph.nodes[0].inert = true;
+        }
+        graph
+    }
+
+    // ------------------------------------------------------------------ tasks --
+
+    fn add_task(&self, st: &mut Build, kind: TaskKind, node: NodeId, vset: &str, vset_num: u32) {
+        let implied = matches!(kind, TaskKind::ImpliedClasses | TaskKind::ImpliedSpecializes);
+        if implied && !st.implied_queued.insert((kind, node)) {
             return;
         }
-        let specs = index.nodes[n].specs.clone();
-        let stack = index.nodes[n].stack;
-        for (order, inherit) in compose_list(&specs, "inheritPaths", paths_of)
-            .into_iter()
-            .enumerate()
-        {
-            let origin = ArcOrigin {
-                layer: inherit.layer.layer,
-                span: inherit.span,
-            };
-            self.add_class_arc(
-                index,
-                n,
-                stack,
-                &inherit.value,
-                ArcKind::Inherit,
-                order as u32,
-                origin,
-                prim_path,
-                variant_tasks,
-            );
+        st.tasks.push(Task {
+            kind,
+            node,
+            vset: vset.to_string(),
+            vset_num,
+        });
+    }
+
+    /// True when task `a` runs before task `b`.
+    fn runs_before(st: &Build, a: &Task, b: &Task) -> bool {
+        if a.kind != b.kind {
+            return a.kind < b.kind;
         }
-        for set in compose_list(&specs, "variantSetNames", paths_of) {
-            let origin = ArcOrigin {
-                layer: set.layer.layer,
-                span: set.span,
-            };
-            variant_tasks.push((n, set.value, origin));
-        }
-        for (arc, field) in [
-            (ArcKind::Reference, "references"),
-            (ArcKind::Payload, "payload"),
-        ] {
-            for (order, item) in compose_list(&specs, field, references_of)
-                .into_iter()
-                .enumerate()
-            {
-                self.add_reference(index, n, arc, item, order as u32, prim_path, variant_tasks);
+        match a.kind {
+            TaskKind::Payload => st.graph.compare_nodes(a.node, b.node) == Ordering::Less,
+            TaskKind::VariantAuthored => {
+                if a.node != b.node {
+                    st.graph.compare_nodes(a.node, b.node) == Ordering::Less
+                } else {
+                    a.vset_num < b.vset_num
+                }
             }
-        }
-        for (order, specialize) in compose_list(&specs, "specializes", paths_of)
-            .into_iter()
-            .enumerate()
-        {
-            let origin = ArcOrigin {
-                layer: specialize.layer.layer,
-                span: specialize.span,
-            };
-            self.add_class_arc(
-                index,
-                n,
-                stack,
-                &specialize.value,
-                ArcKind::Specialize,
-                order as u32,
-                origin,
-                prim_path,
-                variant_tasks,
-            );
+            TaskKind::VariantNoneFound => (a.node, a.vset_num) < (b.node, b.vset_num),
+            // Descendant nodes (added later) before their ancestors.
+            TaskKind::ImpliedClasses => a.node > b.node,
+            _ => a.node < b.node,
         }
     }
 
-    /// True when adding `(stack, path)` below `parent` would revisit a site of its chain.
-    fn is_cycle(index: &PrimIndex, parent: usize, stack: StackId, path: &str) -> bool {
-        let mut at = Some(parent);
-        while let Some(i) = at {
-            let node = &index.nodes[i];
-            if node.stack == stack
-                && (node.path == path || super::map::has_prefix(&node.path, path))
-            {
+    fn pop_task(&self, st: &mut Build) -> Option<Task> {
+        if st.tasks.is_empty() {
+            return None;
+        }
+        let mut best = 0;
+        for i in 1..st.tasks.len() {
+            if Self::runs_before(st, &st.tasks[i], &st.tasks[best]) {
+                best = i;
+            }
+        }
+        let task = st.tasks.swap_remove(best);
+        if matches!(task.kind, TaskKind::ImpliedClasses | TaskKind::ImpliedSpecializes) {
+            st.implied_queued.remove(&(task.kind, task.node));
+        }
+        Some(task)
+    }
+
+    fn retry_variant_tasks(st: &mut Build) {
+        for t in &mut st.tasks {
+            if t.kind == TaskKind::VariantNoneFound {
+                t.kind = TaskKind::VariantAuthored;
+            }
+        }
+    }
+
+    fn add_tasks_recursively(
+        &self,
+        st: &mut Build,
+        n: NodeId,
+        skip_expressed: bool,
+        skip_implied_completed: bool,
+        eval_unresolved: bool,
+    ) {
+        for c in st.graph.nodes[n].children.clone() {
+            self.add_tasks_recursively(st, c, skip_expressed, skip_implied_completed, eval_unresolved);
+        }
+        let node = &st.graph.nodes[n];
+        let contributes = node.has_specs && st.graph.can_contribute(n);
+        let mask = if contributes {
+            self.scan_arcs(node.stack, &node.path)
+        } else {
+            0
+        };
+        if eval_unresolved && matches!(node.arc, ArcKind::Reference | ArcKind::Payload) {
+            self.add_task(st, TaskKind::UnresolvedPrimPathError, n, "", 0);
+        }
+        if st.eval_variants && mask & 2 != 0 {
+            self.add_task(st, TaskKind::VariantSets, n, "", 0);
+        }
+        if skip_implied_completed || skip_expressed {
+            return;
+        }
+        for (bit, kind) in [
+            (16, TaskKind::Specializes),
+            (1, TaskKind::Inherits),
+            (8, TaskKind::Payload),
+            (4, TaskKind::References),
+        ] {
+            if mask & bit != 0 {
+                self.add_task(st, kind, n, "", 0);
+            }
+        }
+    }
+
+    fn add_tasks_for_node(
+        &self,
+        st: &mut Build,
+        n: NodeId,
+        skip_expressed: bool,
+        skip_implied_completed: bool,
+    ) {
+        if !skip_implied_completed {
+            let g = &st.graph;
+            if g.nodes[n].arc.is_class_based() {
+                let base = starting_node_for_implied_classes(g, n);
+                self.add_task(st, TaskKind::ImpliedClasses, base, "", 0);
+            } else if g.has_child_of_kind(n, ArcKind::is_class_based) {
+                self.add_task(st, TaskKind::ImpliedClasses, n, "", 0);
+            }
+            if st.eval_implied_specializes {
+                let g = &st.graph;
+                let mut specializes = None;
+                let mut at = n;
+                while let Some(p) = g.nodes[at].parent {
+                    if g.nodes[at].arc == ArcKind::Specialize {
+                        specializes = Some(at);
+                    }
+                    at = p;
+                }
+                if let Some(base) = specializes {
+                    self.add_task(st, TaskKind::ImpliedSpecializes, base, "", 0);
+                } else if g.has_child_of_kind(n, |k| k == ArcKind::Specialize) {
+                    self.add_task(st, TaskKind::ImpliedSpecializes, n, "", 0);
+                }
+            }
+        }
+        let eval_unresolved = st.frame.is_none();
+        self.add_tasks_recursively(st, n, skip_expressed, skip_implied_completed, eval_unresolved);
+    }
+
+    // ------------------------------------------------------------------- arcs --
+
+    fn check_for_cycle(st: &Build, parent: NodeId, kind: ArcKind, site: &Site) -> bool {
+        if kind == ArcKind::Variant {
+            return false;
+        }
+        let mut child_path = site.1.clone();
+        let mut graph: &PrimIndex = &st.graph;
+        let mut node = parent;
+        let mut frame = st.frame;
+        loop {
+            let mut at = Some(node);
+            while let Some(i) = at {
+                let n = &graph.nodes[i];
+                if n.stack == site.0
+                    && (path::has_prefix(&n.path, &child_path) || path::has_prefix(&child_path, &n.path))
+                {
+                    return true;
+                }
+                at = n.parent;
+            }
+            let Some(f) = frame else { return false };
+            child_path = frame_translate(&f.requested.1, &graph.nodes[0].path, &child_path);
+            graph = f.parent_graph;
+            node = f.parent_node;
+            frame = f.previous;
+        }
+    }
+
+    fn duplicate_exists(st: &Build, site: &Site) -> bool {
+        let mut p = site.1.clone();
+        let mut graph: &PrimIndex = &st.graph;
+        let mut frame = st.frame;
+        loop {
+            if graph.node_using_site(site.0, &p) {
                 return true;
             }
-            at = node.parent;
+            let Some(f) = frame else { return false };
+            p = frame_translate(&f.requested.1, &graph.nodes[0].path, &p);
+            graph = f.parent_graph;
+            frame = f.previous;
         }
-        false
     }
 
-    fn push_node(&mut self, index: &mut PrimIndex<'a>, parent: usize, node: Node<'a>) -> usize {
-        let id = index.nodes.len();
-        index.nodes.push(node);
-        index.nodes[parent].children.push(id);
-        id
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn add_class_arc(
-        &mut self,
-        index: &mut PrimIndex<'a>,
-        n: usize,
-        stack: StackId,
-        target: &str,
-        arc: ArcKind,
-        order: u32,
-        origin: ArcOrigin,
-        prim_path: &str,
-        variant_tasks: &mut Vec<(usize, String, ArcOrigin)>,
-    ) {
-        if Self::is_cycle(index, n, stack, target) {
-            self.report(
-                CompositionErrorKind::Cycle {
-                    target: target.to_string(),
-                    arc,
-                },
-                origin,
-                prim_path,
-            );
-            return;
-        }
-        let node_path = index.nodes[n].path.clone();
-        let arc_map = PathMap::arc(target, &node_path);
-        let to_root = arc_map.then(&index.nodes[n].to_root);
-        // Specializes sit below all other arcs: their node hangs off the root.
-        let parent = if arc == ArcKind::Specialize { 0 } else { n };
-        let node = Node {
-            stack,
-            path: target.to_string(),
-            arc,
-            parent: Some(parent),
-            children: Vec::new(),
-            order: order + if parent == n { 0 } else { 1000 },
-            arc_map: if parent == n {
-                arc_map
-            } else {
-                to_root.clone()
-            },
-            to_root,
-            offset: index.nodes[n].offset,
-            origin: Some(origin),
-            specs: self.specs_at(stack, target),
-        };
-        if index
-            .nodes
-            .iter()
-            .any(|x| x.stack == stack && x.path == target)
-        {
-            return;
-        }
-        let id = self.push_node(index, parent, node);
-        self.expand(index, id, prim_path, variant_tasks);
-        self.imply_class_arc(
-            index,
-            n,
-            target,
-            arc,
-            order,
-            origin,
-            prim_path,
-            variant_tasks,
-        );
-    }
-
-    /// A class arc authored across a reference also applies in the referencing layer
-    /// stack (Pcp's implied inherits), up to the root.
-    #[allow(clippy::too_many_arguments)]
-    fn imply_class_arc(
-        &mut self,
-        index: &mut PrimIndex<'a>,
-        n: usize,
-        target: &str,
-        arc: ArcKind,
-        order: u32,
-        origin: ArcOrigin,
-        prim_path: &str,
-        variant_tasks: &mut Vec<(usize, String, ArcOrigin)>,
-    ) {
-        let Some(parent) = index.nodes[n].parent else {
-            return;
-        };
-        let Some(mapped) = index.nodes[n].arc_map.map(target) else {
-            return;
-        };
-        let parent_stack = index.nodes[parent].stack;
-        if index
-            .nodes
-            .iter()
-            .any(|x| x.stack == parent_stack && x.path == mapped)
-        {
-            return;
-        }
-        self.add_class_arc(
-            index,
+    fn add_arc(&mut self, st: &mut Build, arc: NewArc) -> Option<NodeId> {
+        let NewArc {
+            kind,
             parent,
-            parent_stack,
-            &mapped,
-            arc,
-            order,
             origin,
-            prim_path,
-            variant_tasks,
+            site,
+            map,
+            sibling,
+            namespace_depth,
+            mut opts,
+            source,
+        } = arc;
+        if Self::check_for_cycle(st, parent, kind, &site) {
+            if let Some(source) = source {
+                self.report(
+                    CompositionErrorKind::Cycle {
+                        target: site.1.clone(),
+                        arc: kind,
+                    },
+                    source,
+                    &st.root_site.1,
+                );
+            }
+            return None;
+        }
+        if st.graph.nodes.len() >= MAX_NODES {
+            if let Some(source) = source {
+                self.report(CompositionErrorKind::CapacityExceeded, source, &st.root_site.1);
+            }
+            return None;
+        }
+        if let Some(f) = st.frame {
+            opts.skip_duplicate_nodes |= f.skip_duplicate_nodes;
+        }
+        if opts.skip_duplicate_nodes && Self::duplicate_exists(st, &site) {
+            return None;
+        }
+        let namespace_depth = namespace_depth
+            .unwrap_or_else(|| path::non_variant_count(&st.graph.nodes[parent].path) as u32);
+        let fields = ArcFields {
+            kind,
+            origin,
+            sibling,
+            namespace_depth,
+            map,
+            source,
+        };
+        let new = if !opts.include_ancestral {
+            let has_specs = self.has_prim_spec(site.0, &site.1);
+            let map_to_root = st.graph.nodes[parent].map_to_root.compose(&fields.map);
+            let node = Node {
+                stack: site.0,
+                path: site.1.clone(),
+                arc: kind,
+                parent: Some(parent),
+                origin: Some(origin),
+                children: Vec::new(),
+                sibling_num: sibling,
+                namespace_depth,
+                map_to_parent: fields.map.clone(),
+                map_to_root,
+                has_specs,
+                inert: !opts.direct_contributes,
+                culled: false,
+                due_to_ancestor: false,
+                source,
+            };
+            st.graph.push_child(parent, node)
+        } else {
+            let sub = {
+                let frame = Frame {
+                    requested: site.clone(),
+                    parent_graph: &st.graph,
+                    parent_node: parent,
+                    arc_map: fields.map.clone(),
+                    previous: st.frame,
+                    skip_duplicate_nodes: opts.skip_duplicate_nodes,
+                };
+                let flags = BuildFlags {
+                    ancestor_depth: st.ancestor_depth,
+                    eval_implied_specializes: false,
+                    eval_variants: false,
+                    root_contributes: opts.direct_contributes,
+                };
+                let root_site = st.root_site.clone();
+                self.build(&site, &root_site, flags, Some(&frame), None)
+            };
+            st.graph.insert_subgraph(parent, sub, &fields)
+        };
+        if st.graph.can_be_culled(new, st.root_site.0) {
+            st.graph.nodes[new].culled = true;
+        } else {
+            let mut p = Some(parent);
+            while let Some(pi) = p {
+                if !st.graph.nodes[pi].culled {
+                    break;
+                }
+                st.graph.nodes[pi].culled = false;
+                p = st.graph.nodes[pi].parent;
+            }
+        }
+        opts.skip_tasks_for_expressed_arcs |= opts.include_ancestral;
+        self.add_tasks_for_node(
+            st,
+            new,
+            opts.skip_tasks_for_expressed_arcs,
+            opts.skip_implied_specializes_completed,
         );
+        if st.graph.nodes[new].path == "/" {
+            st.graph.inert_subtree(new);
+        }
+        Some(new)
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn add_reference(
-        &mut self,
-        index: &mut PrimIndex<'a>,
-        n: usize,
-        arc: ArcKind,
-        item: Sourced<Reference>,
-        order: u32,
-        prim_path: &str,
-        variant_tasks: &mut Vec<(usize, String, ArcOrigin)>,
-    ) {
-        let origin = ArcOrigin {
-            layer: item.layer.layer,
-            span: item.span,
-        };
-        let reference = &item.value;
-        let stack = if reference.asset_path.is_empty() {
-            index.nodes[n].stack
+    fn eval_references(&mut self, st: &mut Build, n: NodeId, kind: ArcKind) {
+        if !st.graph.can_contribute(n) {
+            return;
+        }
+        let (stack, node_path) = st.graph.site(n);
+        let field = if kind == ArcKind::Payload {
+            "payload"
         } else {
-            let Some(resolved) = self
-                .layers
-                .resolve(&reference.asset_path, Some(item.layer.layer))
-            else {
+            "references"
+        };
+        let layers = self.layers;
+        let items = self.compose_site_list(stack, &node_path, field, references_of, &|r, sl| {
+            let anchored = if r.asset_path.is_empty() {
+                String::new()
+            } else {
+                layers.anchored_identifier(&r.asset_path, Some(sl.layer))
+            };
+            (anchored, r.prim_path.clone(), r.offset.offset.to_bits(), r.offset.scale.to_bits())
+        });
+        for (arc_num, item) in items.into_iter().enumerate() {
+            let origin = ArcOrigin {
+                layer: item.layer.layer,
+                span: item.span,
+            };
+            let reference = &item.value;
+            let prim_path = &reference.prim_path;
+            if !prim_path.is_empty()
+                && (!prim_path.starts_with('/') || path::contains_variant(prim_path) || prim_path.contains('.'))
+            {
                 self.report(
-                    CompositionErrorKind::UnresolvedAsset {
+                    CompositionErrorKind::UnresolvedPrim {
+                        target: prim_path.clone(),
+                        arc: kind,
                         asset_path: reference.asset_path.clone(),
-                        arc,
                     },
                     origin,
-                    prim_path,
+                    &st.root_site.1,
                 );
-                return;
+                continue;
+            }
+            let layer_offset = compose_offsets(item.layer.offset, reference.offset);
+            let target_stack = if reference.asset_path.is_empty() {
+                stack
+            } else {
+                let Some(resolved) = self.layers.resolve(&reference.asset_path, Some(item.layer.layer)) else {
+                    self.report(
+                        CompositionErrorKind::UnresolvedAsset {
+                            asset_path: reference.asset_path.clone(),
+                            arc: kind,
+                        },
+                        origin,
+                        &st.root_site.1,
+                    );
+                    continue;
+                };
+                match self.layers.loaded(&resolved) {
+                    Ok(id) => self.stack(id, &st.root_site.1.clone()),
+                    Err(e) => {
+                        self.report(
+                            CompositionErrorKind::UnreadableAsset {
+                                asset_path: reference.asset_path.clone(),
+                                reason: e.to_string(),
+                            },
+                            origin,
+                            &st.root_site.1,
+                        );
+                        continue;
+                    }
+                }
             };
-            match self.layers.loaded(&resolved) {
-                Ok(id) => self.stack(id, prim_path),
-                Err(e) => {
-                    self.report(
-                        CompositionErrorKind::UnreadableAsset {
-                            asset_path: reference.asset_path.clone(),
-                            reason: e.to_string(),
-                        },
-                        origin,
-                        prim_path,
-                    );
-                    return;
+            let mut direct = true;
+            let target = if prim_path.is_empty() {
+                let root_layer = self.layer(self.stacks[target_stack].root);
+                match root_layer.default_prim().filter(|p| is_identifier(p)) {
+                    Some(p) => format!("/{p}"),
+                    None => {
+                        self.report(
+                            CompositionErrorKind::NoDefaultPrim {
+                                asset_path: reference.asset_path.clone(),
+                            },
+                            origin,
+                            &st.root_site.1,
+                        );
+                        direct = false;
+                        "/".to_string()
+                    }
                 }
+            } else {
+                prim_path.clone()
+            };
+            let mut map = PathMap::arc(&target, &path::strip_variants(&node_path), layer_offset);
+            if reference.asset_path.is_empty() {
+                map = map.with_root_identity();
             }
-        };
-        let target = if reference.prim_path.is_empty() {
-            let root_layer = self.layers.get(self.stacks[stack].root);
-            match root_layer.layer.default_prim().filter(|p| !p.is_empty()) {
-                Some(p) if p.starts_with('/') => p.to_string(),
-                Some(p) => format!("/{p}"),
-                None => {
-                    self.report(
-                        CompositionErrorKind::NoDefaultPrim {
-                            asset_path: reference.asset_path.clone(),
-                        },
-                        origin,
-                        prim_path,
-                    );
-                    return;
-                }
-            }
-        } else {
-            reference.prim_path.clone()
-        };
-        let specs = self.specs_at(stack, &target);
-        if specs.is_empty() {
-            self.report(
-                CompositionErrorKind::UnresolvedPrim {
-                    target: target.clone(),
-                    arc,
-                    asset_path: reference.asset_path.clone(),
+            let opts = ArcOptions {
+                direct_contributes: direct,
+                include_ancestral: !path::is_root_prim_path(&target),
+                ..Default::default()
+            };
+            self.add_arc(
+                st,
+                NewArc {
+                    kind,
+                    parent: n,
+                    origin: n,
+                    site: (target_stack, target),
+                    map,
+                    sibling: arc_num as u32,
+                    namespace_depth: None,
+                    opts,
+                    source: Some(origin),
                 },
-                origin,
-                prim_path,
             );
-            return;
         }
-        if Self::is_cycle(index, n, stack, &target) {
-            self.report(
-                CompositionErrorKind::Cycle { target, arc },
-                origin,
-                prim_path,
-            );
-            return;
-        }
-        let node_path = index.nodes[n].path.clone();
-        let arc_map = PathMap::arc(&target, &node_path);
-        let to_root = arc_map.then(&index.nodes[n].to_root);
-        let layer_offset = compose_offsets(item.layer.offset, reference.offset);
-        let node = Node {
-            stack,
-            path: target,
-            arc,
-            parent: Some(n),
-            children: Vec::new(),
-            order,
-            arc_map,
-            to_root,
-            offset: compose_offsets(index.nodes[n].offset, layer_offset),
-            origin: Some(origin),
-            specs,
-        };
-        let id = self.push_node(index, n, node);
-        self.expand(index, id, prim_path, variant_tasks);
     }
 
-    /// The strongest variant selection for `set` anywhere in the index.
-    fn selection(index: &PrimIndex, set: &str) -> Option<String> {
-        for n in index.strength_order() {
-            for (_, spec) in &index.nodes[n].specs {
-                if let Some(FieldValue::Map(selections)) =
-                    spec.fields.get("variantSelection").map(|f| &f.value)
-                    && let Some((_, selection)) = selections.iter().find(|(s, _)| s == set)
-                {
-                    return Some(selection.clone());
-                }
+    fn eval_class_arcs(&mut self, st: &mut Build, n: NodeId, kind: ArcKind) {
+        if !st.graph.can_contribute(n) {
+            return;
+        }
+        let (stack, node_path) = st.graph.site(n);
+        let field = if kind == ArcKind::Inherit {
+            "inheritPaths"
+        } else {
+            "specializes"
+        };
+        let items = self.compose_site_list(stack, &node_path, field, strings_of, &|p, _| p.clone());
+        for (arc_num, item) in items.into_iter().enumerate() {
+            let origin = ArcOrigin {
+                layer: item.layer.layer,
+                span: item.span,
+            };
+            let target = &item.value;
+            if !target.starts_with('/') || target == "/" || path::contains_variant(target) || target.contains('.') {
+                continue;
+            }
+            let map = PathMap::arc(target, &path::strip_variants(&node_path), LayerOffset::default())
+                .with_root_identity();
+            self.add_class_based_arc(st, kind, n, n, map, arc_num as u32, None, Some(origin));
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn add_class_based_arc(
+        &mut self,
+        st: &mut Build,
+        kind: ArcKind,
+        parent: NodeId,
+        origin: NodeId,
+        map: PathMap,
+        sibling: u32,
+        ignore_if_same_as: Option<Site>,
+        source: Option<ArcOrigin>,
+    ) -> Option<NodeId> {
+        let inherit_path = determine_inherit_path(&st.graph.nodes[parent].path, &map)?;
+        let site: Site = (st.graph.nodes[parent].stack, inherit_path.clone());
+        if let Some(existing) = st.graph.nodes[parent]
+            .children
+            .iter()
+            .copied()
+            .find(|&c| st.graph.same_site(c, &site))
+        {
+            return Some(existing);
+        }
+        let direct = inherit_path != st.graph.nodes[parent].path && ignore_if_same_as.as_ref() != Some(&site);
+        let opts = ArcOptions {
+            direct_contributes: direct,
+            skip_duplicate_nodes: direct,
+            include_ancestral: direct && !path::is_root_prim_path(&inherit_path),
+            ..Default::default()
+        };
+        self.add_arc(
+            st,
+            NewArc {
+                kind,
+                parent,
+                origin,
+                site,
+                map,
+                sibling,
+                namespace_depth: None,
+                opts,
+                source,
+            },
+        )
+    }
+
+    fn eval_implied_classes(&mut self, st: &mut Build, n: NodeId) {
+        let Some(parent) = st.graph.nodes[n].parent else {
+            return;
+        };
+        if is_propagated_specializes(&st.graph, n) || !st.graph.has_child_of_kind(n, ArcKind::is_class_based) {
+            return;
+        }
+        let transfer = st.graph.nodes[n].map_to_parent.clone().with_root_identity();
+        self.eval_implied_class_tree(st, parent, n, &transfer, true);
+    }
+
+    fn eval_implied_class_tree(
+        &mut self,
+        st: &mut Build,
+        dest: NodeId,
+        src: NodeId,
+        transfer: &PathMap,
+        src_is_start: bool,
+    ) {
+        for src_child in st.graph.nodes[src].children.clone() {
+            let g = &st.graph;
+            if !g.nodes[src_child].arc.is_class_based() {
+                continue;
+            }
+            if src_is_start
+                && g.nodes[src].arc.is_class_based()
+                && g.depth_below_introduction(src) == g.depth_below_introduction(src_child)
+            {
+                continue;
+            }
+            let dest_class = implied_class(transfer, &g.nodes[src_child].map_to_parent);
+            let mut dest_child = g.nodes[dest].children.iter().copied().find(|&c| {
+                g.nodes[c].origin == Some(src_child) && g.nodes[c].map_to_parent == dest_class
+            });
+            if dest_child.is_none() {
+                let (kind, sibling, source) = (
+                    g.nodes[src_child].arc,
+                    g.nodes[src_child].sibling_num,
+                    g.nodes[src_child].source,
+                );
+                let ignore = g.site(src_child);
+                dest_child = self.add_class_based_arc(
+                    st,
+                    kind,
+                    dest,
+                    src_child,
+                    dest_class.clone(),
+                    sibling,
+                    Some(ignore),
+                    source,
+                );
+            }
+            if let Some(dc) = dest_child
+                && st.graph.has_child_of_kind(src_child, ArcKind::is_class_based)
+            {
+                let child_transfer = dest_class
+                    .inverse()
+                    .compose(&transfer.compose(&st.graph.nodes[src_child].map_to_parent));
+                self.eval_implied_class_tree(st, dc, src_child, &child_transfer, false);
+            }
+        }
+    }
+
+    fn eval_implied_specializes(&mut self, st: &mut Build, n: NodeId) {
+        if st.graph.nodes[n].parent.is_none() {
+            return;
+        }
+        if is_propagated_specializes(&st.graph, n) {
+            let Some(origin) = st.graph.nodes[n].origin else {
+                return;
+            };
+            for child in st.graph.nodes[n].children.clone() {
+                let map = st.graph.nodes[child].map_to_parent.clone();
+                self.propagate_arcs_to_origin(st, origin, child, map, n);
+            }
+        } else {
+            self.find_specializes_to_propagate_to_root(st, n);
+        }
+    }
+
+    fn find_specializes_to_propagate_to_root(&mut self, st: &mut Build, n: NodeId) {
+        if st.graph.nodes[n].arc == ArcKind::Specialize {
+            st.graph.nodes[n].inert = false;
+            let map = st.graph.nodes[n].map_to_root.clone();
+            self.propagate_specializes_tree_to_root(st, 0, n, map, n);
+        }
+        for child in st.graph.nodes[n].children.clone() {
+            self.find_specializes_to_propagate_to_root(st, child);
+        }
+    }
+
+    fn propagate_specializes_tree_to_root(
+        &mut self,
+        st: &mut Build,
+        parent: NodeId,
+        src: NodeId,
+        map: PathMap,
+        tree_root: NodeId,
+    ) {
+        let Some(new) = self.propagate_node_to_parent(st, parent, src, true, false, map, tree_root) else {
+            return;
+        };
+        for child in st.graph.nodes[src].children.clone() {
+            if st.graph.nodes[child].arc != ArcKind::Specialize {
+                let map = st.graph.nodes[child].map_to_parent.clone();
+                self.propagate_specializes_tree_to_root(st, new, child, map, tree_root);
+            }
+        }
+    }
+
+    fn propagate_arcs_to_origin(
+        &mut self,
+        st: &mut Build,
+        parent: NodeId,
+        src: NodeId,
+        map: PathMap,
+        tree_root: NodeId,
+    ) {
+        let Some(new) = self.propagate_node_to_parent(st, parent, src, false, true, map, tree_root) else {
+            return;
+        };
+        for child in st.graph.nodes[src].children.clone() {
+            let map = st.graph.nodes[child].map_to_parent.clone();
+            self.propagate_arcs_to_origin(st, new, child, map, tree_root);
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn propagate_node_to_parent(
+        &mut self,
+        st: &mut Build,
+        parent: NodeId,
+        src: NodeId,
+        skip_implied: bool,
+        skip_expressed: bool,
+        map: PathMap,
+        tree_root: NodeId,
+    ) -> Option<NodeId> {
+        if st.graph.nodes[src].parent == Some(parent) {
+            return Some(src);
+        }
+        let src_site = st.graph.site(src);
+        let mut new = st.graph.nodes[parent]
+            .children
+            .iter()
+            .copied()
+            .find(|&c| st.graph.same_site(c, &src_site));
+        if new.is_none() {
+            let g = &st.graph;
+            let implied = is_implied_class_based(g, src);
+            let origin_in_tree = g.nodes[src]
+                .origin
+                .is_some_and(|o| g.is_ancestor_or_self(tree_root, o));
+            if !implied || !origin_in_tree {
+                let namespace_depth = if src == tree_root {
+                    path::non_variant_count(&g.nodes[parent].path) as u32
+                } else {
+                    g.nodes[src].namespace_depth
+                };
+                let origin = if src == tree_root || implied { src } else { parent };
+                let opts = ArcOptions {
+                    direct_contributes: !g.is_inert(src),
+                    skip_implied_specializes_completed: skip_implied,
+                    skip_tasks_for_expressed_arcs: skip_expressed,
+                    ..Default::default()
+                };
+                let (kind, sibling, source) = (g.nodes[src].arc, g.nodes[src].sibling_num, g.nodes[src].source);
+                new = self.add_arc(
+                    st,
+                    NewArc {
+                        kind,
+                        parent,
+                        origin,
+                        site: src_site,
+                        map,
+                        sibling,
+                        namespace_depth: Some(namespace_depth),
+                        opts,
+                        source,
+                    },
+                );
+            }
+        }
+        match new {
+            Some(n) => {
+                st.graph.nodes[n].inert = st.graph.is_inert(src);
+                st.graph.nodes[src].inert = true;
+            }
+            None => st.graph.inert_subtree(src),
+        }
+        new
+    }
+
+    // --------------------------------------------------------------- variants --
+
+    fn eval_variant_sets(&mut self, st: &mut Build, n: NodeId) {
+        if !st.graph.can_contribute(n) {
+            return;
+        }
+        let (stack, p) = st.graph.site(n);
+        let names = self.compose_site_list(stack, &p, "variantSetNames", strings_of, &|s, _| s.clone());
+        for (i, name) in names.into_iter().enumerate() {
+            self.add_task(st, TaskKind::VariantAuthored, n, &name.value, i as u32);
+        }
+    }
+
+    fn eval_authored_variant(&mut self, st: &mut Build, n: NodeId, vset: &str, vset_num: u32) {
+        if !st.graph.can_contribute(n) {
+            return;
+        }
+        let selection = self.compose_variant_selection(st, n, vset);
+        let Some((selection, authored_at)) = selection.filter(|(s, _)| !s.is_empty()) else {
+            self.add_task(st, TaskKind::VariantNoneFound, n, vset, vset_num);
+            return;
+        };
+        let (stack, node_path) = st.graph.site(n);
+        let variant_path = path::append_variant(&node_path, vset, &selection);
+        let defined = self.specs_at(stack, &node_path).iter().any(|(_, spec)| {
+            spec.variant_sets.iter().any(|s| s.name == vset)
+        });
+        if defined
+            && !self.has_prim_spec(stack, &variant_path)
+            && let Some(origin) = authored_at
+        {
+            self.report(
+                CompositionErrorKind::InvalidVariantSelection {
+                    set: vset.to_string(),
+                    selection: selection.clone(),
+                },
+                origin,
+                &st.root_site.1,
+            );
+        }
+        let added = self.add_arc(
+            st,
+            NewArc {
+                kind: ArcKind::Variant,
+                parent: n,
+                origin: n,
+                site: (stack, variant_path),
+                map: PathMap::identity(),
+                sibling: vset_num,
+                namespace_depth: None,
+                opts: ArcOptions::default(),
+                source: authored_at,
+            },
+        );
+        if added.is_some() {
+            Self::retry_variant_tasks(st);
+        }
+    }
+
+    /// The strongest selection for `vset` anywhere in the index under construction
+    /// (across enclosing frames), with where it was authored.
+    fn compose_variant_selection(
+        &self,
+        st: &Build,
+        n: NodeId,
+        vset: &str,
+    ) -> Option<(String, Option<ArcOrigin>)> {
+        let path_in_node = path::strip_variants(&st.graph.nodes[n].path);
+        let mut path_in_root = if n == 0 {
+            Some(path_in_node)
+        } else {
+            st.graph.nodes[n].map_to_root.map(&path_in_node)
+        };
+        if let Some(found) =
+            find_prior_variant_selection(&st.graph, 0, path_in_root.as_deref(), st.ancestor_depth, vset)
+        {
+            return Some((found, None));
+        }
+        let mut frames: Vec<(&Frame, &PrimIndex)> = Vec::new();
+        let mut graph: &PrimIndex = &st.graph;
+        let mut frame = st.frame;
+        while let Some(f) = frame {
+            let Some(p) = path_in_root.as_deref().and_then(|p| f.arc_map.map(p)) else {
+                break;
+            };
+            let pg = f.parent_graph;
+            let p_root = if f.parent_node == 0 {
+                Some(p)
+            } else {
+                pg.nodes[f.parent_node].map_to_root.map(&p)
+            };
+            let Some(p_root) = p_root else { break };
+            if let Some(found) = find_prior_variant_selection(pg, 0, Some(&p_root), st.ancestor_depth, vset) {
+                return Some((found, None));
+            }
+            frames.push((f, graph));
+            graph = pg;
+            path_in_root = Some(p_root);
+            frame = f.previous;
+        }
+        self.selection_across_frames(graph, 0, path_in_root, vset, &mut frames)
+    }
+
+    fn selection_across_frames<'g>(
+        &self,
+        graph: &'g PrimIndex,
+        n: NodeId,
+        path_in_node: Option<String>,
+        vset: &str,
+        frames: &mut Vec<(&'g Frame<'g>, &'g PrimIndex)>,
+    ) -> Option<(String, Option<ArcOrigin>)> {
+        if let Some(p) = &path_in_node
+            && let Some(found) = self.selection_at_node(graph, n, p, vset)
+        {
+            return Some(found);
+        }
+        let at_end = frames
+            .last()
+            .is_some_and(|(f, _)| std::ptr::eq(f.parent_graph, graph) && f.parent_node == n);
+        if at_end {
+            let (f, inner) = frames.pop()?;
+            let p = path_in_node.and_then(|p| f.arc_map.map_inverse(&p))?;
+            return self.selection_across_frames(inner, 0, Some(p), vset, frames);
+        }
+        for &c in &graph.nodes[n].children {
+            let p = path_in_node
+                .as_deref()
+                .and_then(|p| graph.nodes[c].map_to_parent.map_inverse(p));
+            if p.is_some()
+                && let Some(found) = self.selection_across_frames(graph, c, p, vset, frames)
+            {
+                return Some(found);
             }
         }
         None
     }
 
-    fn add_variant(
-        &mut self,
-        index: &mut PrimIndex<'a>,
-        n: usize,
-        set: &str,
-        origin: ArcOrigin,
-        prim_path: &str,
-        variant_tasks: &mut Vec<(usize, String, ArcOrigin)>,
-    ) {
-        let Some(selection) = Self::selection(index, set).filter(|s| !s.is_empty()) else {
+    fn selection_at_node(
+        &self,
+        graph: &PrimIndex,
+        n: NodeId,
+        path_in_node: &str,
+        vset: &str,
+    ) -> Option<(String, Option<ArcOrigin>)> {
+        if !graph.can_contribute(n) {
+            return None;
+        }
+        let node = &graph.nodes[n];
+        let site_path = if node.arc == ArcKind::Variant {
+            path::replace_prefix(path_in_node, &path::strip_variants(&node.path), &node.path)?
+        } else {
+            path_in_node.to_string()
+        };
+        for (sl, spec) in self.specs_at(node.stack, &site_path) {
+            if let Some(field) = spec.fields.get("variantSelection")
+                && let FieldValue::Map(selections) = &field.value
+                && let Some((_, selection)) = selections.iter().find(|(s, _)| s == vset)
+            {
+                let origin = ArcOrigin {
+                    layer: sl.layer,
+                    span: field.span,
+                };
+                return Some((selection.clone(), Some(origin)));
+            }
+        }
+        None
+    }
+
+    fn eval_unresolved_prim_path(&mut self, st: &Build, n: NodeId) {
+        let g = &st.graph;
+        let at_intro = g.depth_below_introduction(n) == 0;
+        let mut stack = vec![n];
+        let mut found = false;
+        while let Some(i) = stack.pop() {
+            let has = if at_intro {
+                g.nodes[i].has_specs
+            } else {
+                self.has_prim_spec(g.nodes[i].stack, &g.path_at_introduction(i))
+            };
+            if has {
+                found = true;
+                break;
+            }
+            stack.extend(g.nodes[i].children.iter().copied());
+        }
+        if found {
+            return;
+        }
+        let Some(source) = g.nodes[n].source else {
             return;
         };
-        let path = format!("{}{{{set}={selection}}}", index.nodes[n].path);
-        if index
-            .nodes
-            .iter()
-            .any(|x| x.stack == index.nodes[n].stack && x.path == path)
+        let root_layer = self.stacks[g.nodes[n].stack].root;
+        let asset_path = self.layers.get(root_layer).path.display().to_string();
+        self.report(
+            CompositionErrorKind::UnresolvedPrim {
+                target: g.path_at_introduction(n),
+                arc: g.nodes[n].arc,
+                asset_path,
+            },
+            source,
+            &st.root_site.1,
+        );
+    }
+
+    // ----------------------------------------------------- instancing, names --
+
+    /// `Pcp_PrimIndexIsInstanceable`: instanceable nodes exist and the composed
+    /// `instanceable` metadata is true.
+    fn is_instanceable(&self, g: &PrimIndex) -> bool {
+        fn any_instanceable(g: &PrimIndex, n: NodeId) -> bool {
+            if g.nodes[n].culled {
+                return false;
+            }
+            g.node_is_instanceable(n) || g.nodes[n].children.iter().any(|&c| any_instanceable(g, c))
+        }
+        if !g.nodes[0].children.iter().any(|&c| any_instanceable(g, c)) {
+            return false;
+        }
+        for n in g.strength_order() {
+            if !g.can_contribute(n) {
+                continue;
+            }
+            for (_, spec) in self.specs_at(g.nodes[n].stack, &g.nodes[n].path) {
+                if let Some(v) = spec.fields.value("instanceable") {
+                    return v.as_bool().unwrap_or(false);
+                }
+            }
+        }
+        false
+    }
+
+    /// The composed child names of a prim (`PcpPrimIndex::ComputePrimChildNames`).
+    pub fn child_names(&self, g: &PrimIndex) -> Vec<String> {
+        let mut names: Vec<String> = Vec::new();
+        let mut seen: HashSet<String> = HashSet::new();
+        if g.instanceable {
+            for &c in g.nodes[0].children.iter().rev() {
+                self.instance_child_names(g, c, &mut names, &mut seen);
+            }
+        } else {
+            self.node_child_names(g, 0, &mut names, &mut seen);
+        }
+        names
+    }
+
+    fn node_child_names(&self, g: &PrimIndex, n: NodeId, names: &mut Vec<String>, seen: &mut HashSet<String>) {
+        if g.nodes[n].culled {
+            return;
+        }
+        for &c in g.nodes[n].children.iter().rev() {
+            self.node_child_names(g, c, names, seen);
+        }
+        if g.can_contribute(n) {
+            self.site_child_names(g.nodes[n].stack, &g.nodes[n].path, names, seen);
+        }
+    }
+
+    fn instance_child_names(&self, g: &PrimIndex, n: NodeId, names: &mut Vec<String>, seen: &mut HashSet<String>) {
+        if g.nodes[n].culled {
+            return;
+        }
+        for &c in g.nodes[n].children.iter().rev() {
+            self.instance_child_names(g, c, names, seen);
+        }
+        if g.node_is_instanceable(n) {
+            self.site_child_names(g.nodes[n].stack, &g.nodes[n].path, names, seen);
+        }
+    }
+
+    fn site_child_names(&self, stack: StackId, p: &str, names: &mut Vec<String>, seen: &mut HashSet<String>) {
+        for sl in self.stacks[stack].layers.iter().rev() {
+            let Some((children, order)) = children_at(self.layer(sl.layer), p) else {
+                continue;
+            };
+            for child in children {
+                if seen.insert(child.name.clone()) {
+                    names.push(child.name.clone());
+                }
+            }
+            if let Some(order) = order {
+                let reordered = reorder(std::mem::take(names), order, &|s: &String| s.clone());
+                *names = reordered;
+            }
+        }
+    }
+}
+
+/// Flags of one `build` call.
+#[derive(Clone, Copy, Debug)]
+struct BuildFlags {
+    ancestor_depth: usize,
+    eval_implied_specializes: bool,
+    eval_variants: bool,
+    root_contributes: bool,
+}
+
+fn is_identifier(s: &str) -> bool {
+    let mut chars = s.chars();
+    chars
+        .next()
+        .is_some_and(|c| c == '_' || unicode_ident::is_xid_start(c))
+        && chars.all(|c| c == '_' || unicode_ident::is_xid_continue(c))
+}
+
+fn is_propagated_specializes(g: &PrimIndex, n: NodeId) -> bool {
+    let node = &g.nodes[n];
+    node.arc == ArcKind::Specialize
+        && node.parent == Some(0)
+        && node.origin.is_some_and(|o| g.same_site(o, &g.site(n)))
+}
+
+fn is_implied_class_based(g: &PrimIndex, n: NodeId) -> bool {
+    g.nodes[n].arc.is_class_based() && g.nodes[n].parent != g.nodes[n].origin
+}
+
+/// Where implied class processing must start for class node `n`, so that a whole class
+/// hierarchy (including ancestral ones) propagates as a unit.
+fn starting_node_for_implied_classes(g: &PrimIndex, n: NodeId) -> NodeId {
+    let mut start = n;
+    while g.nodes[start].arc.is_class_based() {
+        let (instance, class) = g.class_hierarchy_start(start);
+        if instance == start {
+            break;
+        }
+        start = instance;
+        if g.nodes[instance].arc.is_class_based() {
+            let ancestral = g.path_at_introduction(instance);
+            if path::has_prefix(&g.nodes[class].path, &ancestral) {
+                break;
+            }
+        }
+    }
+    start
+}
+
+/// The class site a parent path inherits through `map`, keeping variant selections.
+fn determine_inherit_path(parent_path: &str, map: &PathMap) -> Option<String> {
+    if !path::contains_variant(parent_path) {
+        return map.map_inverse(parent_path);
+    }
+    let mut variant_path = parent_path.to_string();
+    while !variant_path.is_empty() && !path::is_variant_selection_path(&variant_path) {
+        variant_path = path::parent(&variant_path);
+    }
+    let mapped = map.map_inverse(&path::strip_variants(parent_path))?;
+    Some(
+        path::replace_prefix(&mapped, &path::strip_variants(&variant_path), &variant_path)
+            .unwrap_or(mapped),
+    )
+}
+
+/// A class arc moved across `transfer` (the arc from its parent to the destination).
+fn implied_class(transfer: &PathMap, class_arc: &PathMap) -> PathMap {
+    if transfer.is_identity() {
+        return class_arc.clone();
+    }
+    transfer
+        .compose(&class_arc.compose(&transfer.inverse()))
+        .with_root_identity()
+}
+
+/// A selection already made by a variant node for this prim (at this ancestral depth).
+fn find_prior_variant_selection(
+    g: &PrimIndex,
+    n: NodeId,
+    path_in_root: Option<&str>,
+    depth: usize,
+    vset: &str,
+) -> Option<String> {
+    let node = &g.nodes[n];
+    if node.arc == ArcKind::Variant && g.depth_below_introduction(n) == depth {
+        let intro = g.path_at_introduction(n);
+        if let Some((set, selection)) = path::variant_selection(&intro)
+            && set == vset
         {
+            let path_in_node = path_in_root.and_then(|p| node.map_to_root.map_inverse(p))?;
+            if path::prim_path(&intro) == path_in_node {
+                return Some(selection.to_string());
+            }
+        }
+    }
+    node.children
+        .iter()
+        .find_map(|&c| find_prior_variant_selection(g, c, path_in_root, depth, vset))
+}
+
+/// Under an instance, only nodes that can carry shared (instanceable) opinions stay.
+fn disable_non_instanceable(g: &mut PrimIndex, n: NodeId, is_root: bool) {
+    if !is_root {
+        if g.nodes[n].culled {
             return;
         }
-        let stack = index.nodes[n].stack;
-        let specs = self.specs_at(stack, &path);
-        let defined = index.nodes[n]
-            .specs
-            .iter()
-            .any(|(_, spec)| spec.variant_sets.iter().any(|s| s.name == set));
-        if specs.is_empty() && defined && !selection.starts_with('`') {
-            self.report(
-                CompositionErrorKind::InvalidVariantSelection {
-                    set: set.to_string(),
-                    selection: selection.clone(),
-                },
-                origin,
-                prim_path,
-            );
+        if g.node_is_instanceable(n) {
+            return;
         }
-        let order = index.nodes[n]
-            .children
-            .iter()
-            .filter(|&&c| index.nodes[c].arc == ArcKind::Variant)
-            .count() as u32;
-        let arc_map = PathMap::arc(&path, &index.nodes[n].path);
-        let to_root = arc_map.then(&index.nodes[n].to_root);
-        let node = Node {
-            stack,
-            path,
-            arc: ArcKind::Variant,
-            parent: Some(n),
-            children: Vec::new(),
-            order,
-            arc_map,
-            to_root,
-            offset: index.nodes[n].offset,
-            origin: Some(origin),
-            specs,
-        };
-        let id = self.push_node(index, n, node);
-        self.expand(index, id, prim_path, variant_tasks);
+    }
+    g.nodes[n].inert = true;
+    for c in g.nodes[n].children.clone() {
+        disable_non_instanceable(g, c, false);
     }
 }

@@ -133,6 +133,22 @@ impl LayerSet {
         candidates.into_iter().find(|c| c.is_file())
     }
 
+    /// The identity of an asset path authored in `anchor`, as list-op composition compares
+    /// it (`SdfComputeAssetPathRelativeToLayer`): the resolved file when there is one, else
+    /// the path anchored at the layer (`./`, `../`) or as authored (a search path).
+    pub fn anchored_identifier(&self, asset_path: &str, anchor: Option<LayerId>) -> String {
+        if let Some(resolved) = self.resolve(asset_path, anchor) {
+            return canonical(&resolved).display().to_string();
+        }
+        let explicitly_relative = asset_path.starts_with("./") || asset_path.starts_with("../");
+        match anchor {
+            Some(a) if explicitly_relative => {
+                self.get(a).anchor_dir().join(asset_path).display().to_string()
+            }
+            _ => asset_path.to_string(),
+        }
+    }
+
     /// Loads (once) the layer at a resolved path.
     pub fn load(&mut self, path: &Path) -> Result<LayerId, LoadError> {
         let canonical = canonical(path);

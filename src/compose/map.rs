@@ -1,123 +1,323 @@
-//! Namespace mapping across composition arcs (a PcpMapFunction): a set of
-//! source-prefix -> target-prefix pairs; a path maps through its longest matching source.
+//! Namespace mapping across composition arcs, with the semantics of a `PcpMapFunction`:
+//! source-prefix -> target-prefix pairs, an optional root identity (`/ -> /`), blocks
+//! (a source that must not map), and a time offset. A path maps through the pair with the
+//! longest matching source, and only if the result maps back the same way (the mapping
+//! must stay one-to-one).
+//!
+//! Time offsets are f64 like `SdfLayerOffset`.
 
-/// Maps paths of a node's namespace to another namespace.
-#[derive(Clone, Debug, Default, PartialEq)]
+use super::path;
+use crate::usda::model::LayerOffset;
+
+/// Maps paths (and times) of a node's namespace to another namespace.
+#[derive(Clone, Debug, PartialEq)]
 pub struct PathMap {
-    /// (source prefix, target prefix); `("/", "/")` is the root identity.
-    pairs: Vec<(String, String)>,
+    /// (source, target); a None target blocks the source. Sorted by source element
+    /// count, then source text, with no redundant pairs and no `/ -> /` pair.
+    pairs: Vec<(String, Option<String>)>,
+    root_identity: bool,
+    /// Source time -> target time.
+    pub offset: LayerOffset,
 }
 
-/// True when `path` is `prefix` or below it (`/A` prefixes `/A/B`, `/A.x`, `/A{v=s}`).
-pub fn has_prefix(path: &str, prefix: &str) -> bool {
-    if prefix == "/" {
-        return path.starts_with('/');
+impl Default for PathMap {
+    fn default() -> Self {
+        PathMap::identity()
     }
-    path.strip_prefix(prefix)
-        .is_some_and(|rest| rest.is_empty() || rest.starts_with(['/', '.', '{', '[']))
 }
 
-fn replace_prefix(path: &str, from: &str, to: &str) -> String {
-    let rest = if from == "/" {
-        &path[1..]
-    } else {
-        &path[from.len()..]
-    };
-    // What follows the prefix: a child needs '/' unless the prefix ends in a variant
-    // selection (`/A{v=x}Child`); properties and selections attach directly.
-    let rest = rest.strip_prefix('/').unwrap_or(rest);
-    if rest.is_empty() {
-        return to.to_string();
+fn order_key(pair: &(String, Option<String>)) -> (usize, String, String) {
+    (
+        path::element_count(&pair.0),
+        pair.0.clone(),
+        pair.1.clone().unwrap_or_default(),
+    )
+}
+
+fn offset_is_identity(o: &LayerOffset) -> bool {
+    o.offset == 0.0 && o.scale == 1.0
+}
+
+fn invert_offset(o: &LayerOffset) -> LayerOffset {
+    // A zero scale has no inverse; Sdf reports such offsets as invalid and uses identity.
+    if o.scale == 0.0 || !o.scale.is_finite() || !o.offset.is_finite() {
+        return LayerOffset::default();
     }
-    if rest.starts_with(['.', '{', '[']) || to.ends_with('}') {
-        return format!("{}{rest}", if to == "/" { "" } else { to });
-    }
-    if to == "/" {
-        format!("/{rest}")
-    } else {
-        format!("{to}/{rest}")
+    LayerOffset {
+        offset: -o.offset / o.scale,
+        scale: 1.0 / o.scale,
     }
 }
 
 impl PathMap {
     pub fn identity() -> Self {
         PathMap {
-            pairs: vec![("/".into(), "/".into())],
+            pairs: Vec::new(),
+            root_identity: true,
+            offset: LayerOffset::default(),
         }
     }
 
-    /// `source` -> `target`, plus the root identity (as references and class arcs have, so
-    /// that paths outside the arc's source, such as global classes, map unchanged).
-    pub fn arc(source: &str, target: &str) -> Self {
-        let mut pairs = vec![(source.to_string(), target.to_string())];
-        if source != "/" {
-            pairs.push(("/".into(), "/".into()));
-        }
-        PathMap { pairs }
+    /// `source -> target` alone (an external reference's mapping).
+    pub fn arc(source: &str, target: &str, offset: LayerOffset) -> Self {
+        Self::from_pairs(vec![(source.to_string(), Some(target.to_string()))], offset)
     }
 
-    /// Maps a path; None when no pair covers it, or when the result would be claimed by a
-    /// more specific pair's target (it is not reachable through this map).
-    pub fn map(&self, path: &str) -> Option<String> {
-        let (from, to) = self
+    fn from_pairs(mut pairs: Vec<(String, Option<String>)>, offset: LayerOffset) -> Self {
+        pairs.sort_by_key(order_key);
+        pairs.dedup_by(|a, b| a.0 == b.0);
+        let (pairs, root_identity) = canonicalize(pairs);
+        PathMap {
+            pairs,
+            root_identity,
+            offset,
+        }
+    }
+
+    pub fn has_root_identity(&self) -> bool {
+        self.root_identity
+    }
+
+    pub fn with_root_identity(mut self) -> Self {
+        self.root_identity = true;
+        self
+    }
+
+    /// No pairs, the root identity and no time offset.
+    pub fn is_identity(&self) -> bool {
+        self.pairs.is_empty() && self.root_identity && offset_is_identity(&self.offset)
+    }
+
+    /// Source namespace -> target namespace; None outside the domain.
+    pub fn map(&self, p: &str) -> Option<String> {
+        map_path(&self.pairs, self.root_identity, p, false)
+    }
+
+    /// Target namespace -> source namespace.
+    pub fn map_inverse(&self, p: &str) -> Option<String> {
+        map_path(&self.pairs, self.root_identity, p, true)
+    }
+
+    /// `self ∘ inner`: first `inner`, then this map.
+    pub fn compose(&self, inner: &PathMap) -> PathMap {
+        if self.is_identity() {
+            return inner.clone();
+        }
+        if inner.is_identity() {
+            return self.clone();
+        }
+        let mut scratch: Vec<(String, Option<String>)> = Vec::new();
+        if self.root_identity && inner.root_identity {
+            scratch.push(("/".into(), Some("/".into())));
+        }
+        for (source, target) in &inner.pairs {
+            let mapped = target.as_deref().and_then(|t| self.map(t));
+            scratch.push((source.clone(), mapped));
+        }
+        let from_inner = scratch.len();
+        for (source, target) in &self.pairs {
+            let Some(inner_source) = inner.map_inverse(source) else {
+                continue;
+            };
+            if scratch[..from_inner].iter().any(|(s, _)| *s == inner_source) {
+                continue;
+            }
+            scratch.push((inner_source, target.clone()));
+        }
+        scratch.sort_by_key(order_key);
+        let (pairs, root_identity) = canonicalize(scratch);
+        PathMap {
+            pairs,
+            root_identity,
+            offset: super::layers::compose_offsets(self.offset, inner.offset),
+        }
+    }
+
+    /// Target -> source (blocks have no inverse and are dropped).
+    pub fn inverse(&self) -> PathMap {
+        let mut pairs: Vec<(String, Option<String>)> = self
             .pairs
             .iter()
-            .filter(|(from, _)| has_prefix(path, from))
-            .max_by_key(|(from, _)| from.len())?;
-        let mapped = replace_prefix(path, from, to);
-        // A path mapped by the root identity must not land inside a more specific target.
-        let shadowed = self.pairs.iter().any(|(f, t)| {
-            f.len() > from.len() && t != "/" && has_prefix(&mapped, t) && !has_prefix(path, f)
-        });
-        (!shadowed).then_some(mapped)
+            .filter_map(|(s, t)| t.as_ref().map(|t| (t.clone(), Some(s.clone()))))
+            .collect();
+        pairs.sort_by_key(order_key);
+        PathMap {
+            pairs,
+            root_identity: self.root_identity,
+            offset: invert_offset(&self.offset),
+        }
     }
+}
 
-    /// The inverse direction: target-namespace path back to the source namespace.
-    pub fn map_inverse(&self, path: &str) -> Option<String> {
-        let inverse = PathMap {
-            pairs: self
-                .pairs
-                .iter()
-                .map(|(a, b)| (b.clone(), a.clone()))
-                .collect(),
+/// The pair whose source is the longest prefix of `p`, with at least `min` elements.
+fn best_source_match(pairs: &[(String, Option<String>)], p: &str, min: usize) -> Option<usize> {
+    let count = path::element_count(p);
+    let mut best: Option<usize> = None;
+    for (i, (source, _)) in pairs.iter().enumerate() {
+        let n = path::element_count(source);
+        if n > count || n < min {
+            continue;
+        }
+        if path::has_prefix(p, source)
+            && best.is_none_or(|b| path::element_count(&pairs[b].0) <= n)
+        {
+            best = Some(i);
+        }
+    }
+    best
+}
+
+/// The pair whose target is the longest prefix of `p` (the last one among equals).
+fn best_target_match(pairs: &[(String, Option<String>)], p: &str, min: usize) -> Option<usize> {
+    let mut best = None;
+    let mut best_count = min;
+    for (i, (_, target)) in pairs.iter().enumerate() {
+        let Some(target) = target else { continue };
+        let n = path::element_count(target);
+        if n >= best_count && path::has_prefix(p, target) {
+            best_count = n;
+            best = Some(i);
+        }
+    }
+    best
+}
+
+fn has_better_target_match(
+    pairs: &[(String, Option<String>)],
+    target_path: &str,
+    best: Option<usize>,
+    invert: bool,
+) -> bool {
+    let min = best.map_or(0, |b| {
+        if invert {
+            path::element_count(&pairs[b].0)
+        } else {
+            pairs[b].1.as_deref().map_or(0, path::element_count)
+        }
+    });
+    let better = if invert {
+        best_source_match(pairs, target_path, min)
+    } else {
+        best_target_match(pairs, target_path, min)
+    };
+    better.is_some() && better != best
+}
+
+fn map_path(
+    pairs: &[(String, Option<String>)],
+    root_identity: bool,
+    p: &str,
+    invert: bool,
+) -> Option<String> {
+    if p.is_empty() {
+        return None;
+    }
+    let best = if invert {
+        best_target_match(pairs, p, 0)
+    } else {
+        best_source_match(pairs, p, 0)
+    };
+    let result = match best {
+        None => root_identity.then(|| p.to_string()),
+        Some(i) => {
+            let (source, target) = &pairs[i];
+            let target = target.as_deref()?;
+            if invert {
+                path::replace_prefix(p, target, source)
+            } else {
+                path::replace_prefix(p, source, target)
+            }
+        }
+    }?;
+    // The result must map back to `p` through the same pair (one-to-one).
+    (!has_better_target_match(pairs, &result, best, invert)).then_some(result)
+}
+
+/// Removes pairs that do not change the mapping; returns whether `/ -> /` was present.
+fn canonicalize(mut pairs: Vec<(String, Option<String>)>) -> (Vec<(String, Option<String>)>, bool) {
+    let mut i = 0;
+    while i < pairs.len() {
+        if is_redundant(&pairs, i) {
+            pairs.remove(i);
+        } else {
+            i += 1;
+        }
+    }
+    let root = pairs
+        .first()
+        .is_some_and(|(s, t)| s == "/" && t.as_deref() == Some("/"));
+    if root {
+        pairs.remove(0);
+    }
+    (pairs, root)
+}
+
+fn is_redundant(pairs: &[(String, Option<String>)], i: usize) -> bool {
+    let (source, target) = &pairs[i];
+    let source_parent = path::parent(source);
+    let best = if source_parent.is_empty() {
+        None
+    } else {
+        best_source_match(pairs, &source_parent, 0)
+    };
+    let Some(target) = target else {
+        // A block is redundant when the source would not map without it anyway.
+        let Some(b) = best else { return true };
+        let Some(best_target) = pairs[b].1.as_deref() else {
+            return true;
         };
-        inverse.map(path)
+        let Some(unblocked) = path::replace_prefix(source, &pairs[b].0, best_target) else {
+            return true;
+        };
+        return has_better_target_match(pairs, &unblocked, Some(b), false);
+    };
+    if path::name(source) != path::name(target) {
+        return false;
     }
-
-    /// `outer ∘ self`: first this map, then `outer`.
-    pub fn then(&self, outer: &PathMap) -> PathMap {
-        let mut pairs: Vec<(String, String)> = Vec::new();
-        for (from, to) in &self.pairs {
-            if let Some(mapped) = outer.map(to) {
-                pairs.push((from.clone(), mapped));
-            }
-        }
-        // Pairs of the outer map whose sources lie under one of our targets also apply.
-        for (from, to) in &outer.pairs {
-            if let Some(source) = self.map_inverse(from)
-                && !pairs.iter().any(|(f, _)| *f == source)
-            {
-                pairs.push((source, to.clone()));
-            }
-        }
-        PathMap { pairs }
+    let Some(b) = best else { return false };
+    let (best_source, best_target) = &pairs[b];
+    let Some(best_target) = best_target else {
+        return false;
+    };
+    if best_source == "/" && best_target == "/" && source == target {
+        return true;
     }
+    let source_depth = path::element_count(source) as i64 - path::element_count(best_source) as i64;
+    let target_depth = path::element_count(target) as i64 - path::element_count(best_target) as i64;
+    if source_depth != target_depth {
+        return false;
+    }
+    let mut s = path::parent(source);
+    let mut t = path::parent(target);
+    while s != *best_source {
+        if s.is_empty() || t.is_empty() || path::name(&s) != path::name(&t) {
+            return false;
+        }
+        s = path::parent(&s);
+        t = path::parent(&t);
+    }
+    if *best_target != t {
+        return false;
+    }
+    !has_better_target_match(pairs, &path::parent(target), Some(b), false)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn no_offset() -> LayerOffset {
+        LayerOffset::default()
+    }
+
     #[test]
-    fn reference_maps_its_source_and_global_paths() {
-        let map = PathMap::arc("/Asset", "/World/Ref");
+    fn external_reference_maps_only_its_source() {
+        let map = PathMap::arc("/Asset", "/World/Ref", no_offset());
         assert_eq!(
-            map.map("/Asset/Geom.x").as_deref(),
-            Some("/World/Ref/Geom.x")
+            map.map("/Asset/Geom").as_deref(),
+            Some("/World/Ref/Geom")
         );
-        assert_eq!(map.map("/_class").as_deref(), Some("/_class"));
-        // /World/Ref/X in the asset namespace would collide with the mapped target.
-        assert_eq!(map.map("/World/Ref/X"), None);
+        assert_eq!(map.map("/_class"), None);
         assert_eq!(
             map.map_inverse("/World/Ref/Geom").as_deref(),
             Some("/Asset/Geom")
@@ -125,19 +325,59 @@ mod tests {
     }
 
     #[test]
-    fn composition() {
-        let inner = PathMap::arc("/Class", "/Asset");
-        let outer = PathMap::arc("/Asset", "/World/Ref");
-        let both = inner.then(&outer);
+    fn class_arc_keeps_global_paths_but_not_the_instance() {
+        let map = PathMap::arc("/_cls", "/Model", no_offset()).with_root_identity();
+        assert_eq!(map.map("/_cls/A").as_deref(), Some("/Model/A"));
+        assert_eq!(map.map("/Other").as_deref(), Some("/Other"));
+        // /Model is the image of /_cls; mapping it through the identity is not 1:1.
+        assert_eq!(map.map("/Model"), None);
+    }
+
+    #[test]
+    fn implied_class_across_a_reference() {
+        // Transfer: the reference /Asset -> /World/X plus the root identity.
+        let transfer = PathMap::arc("/Asset", "/World/X", no_offset()).with_root_identity();
+        let class = PathMap::arc("/_cls", "/Asset", no_offset()).with_root_identity();
+        let implied = transfer
+            .compose(&class.compose(&transfer.inverse()))
+            .with_root_identity();
+        assert_eq!(implied.map_inverse("/World/X").as_deref(), Some("/_cls"));
+        // A local class under the asset maps to the referencing prim's namespace.
+        let local = PathMap::arc("/Asset/_lcls", "/Asset/A", no_offset()).with_root_identity();
+        let implied = transfer
+            .compose(&local.compose(&transfer.inverse()))
+            .with_root_identity();
+        assert_eq!(
+            implied.map_inverse("/World/X/A").as_deref(),
+            Some("/World/X/_lcls")
+        );
+    }
+
+    #[test]
+    fn composition_and_offsets() {
+        let inner = PathMap::arc(
+            "/Class",
+            "/Asset",
+            LayerOffset {
+                offset: 10.0,
+                scale: 2.0,
+            },
+        );
+        let outer = PathMap::arc("/Asset", "/World/Ref", no_offset());
+        let both = outer.compose(&inner);
         assert_eq!(
             both.map("/Class/Child").as_deref(),
             Some("/World/Ref/Child")
         );
-        assert!(has_prefix("/A{v=x}B", "/A"));
-        let variant = PathMap::arc("/A{v=x}", "/A");
-        assert_eq!(variant.map("/A{v=x}B.c").as_deref(), Some("/A/B.c"));
-        assert_eq!(variant.map_inverse("/A/B").as_deref(), Some("/A{v=x}B"));
-        assert_eq!(PathMap::arc("/A", "/").map("/A/B").as_deref(), Some("/B"));
-        assert!(!has_prefix("/AB", "/A"));
+        assert_eq!(both.offset.offset, 10.0);
+        let back = both.inverse();
+        assert_eq!(back.offset.offset, -5.0);
+        assert_eq!(back.offset.scale, 0.5);
+        assert!(PathMap::identity().compose(&outer) == outer);
+        let zero = invert_offset(&LayerOffset {
+            offset: 1.0,
+            scale: 0.0,
+        });
+        assert_eq!(zero, LayerOffset::default());
     }
 }

@@ -10,11 +10,11 @@
 pub mod index;
 pub mod layers;
 pub mod map;
+pub mod path;
 
 use std::collections::HashMap;
 
-pub use index::{ArcKind, ArcOrigin, CompositionError, CompositionErrorKind};
-use index::{Indexer, PrimIndex};
+pub use index::{ArcKind, ArcOrigin, CompositionError, CompositionErrorKind, Indexer, PrimIndex};
 pub use layers::{LayerId, LayerSet, LoadError, LoadedLayer, StackLayer};
 use map::PathMap;
 
@@ -99,33 +99,45 @@ pub struct ResolvedValue<'a> {
     pub slot: &'a ValueSlot,
 }
 
+/// True when some node contributes a spec (the prim exists on the stage).
+fn has_opinions(index: &PrimIndex) -> bool {
+    (0..index.nodes.len()).any(|n| index.nodes[n].has_specs && index.can_contribute(n))
+}
+
 /// The type name Sdf writes for "any type": a prim of this type is untyped on the stage.
 const ANY_TYPE: &str = "__AnyType__";
 
+/// The flags a prim's children compose theirs from.
 struct Flags {
     defined: bool,
     is_abstract: bool,
-    instance_proxy: bool,
+    /// Inside an instance: the prims are instance proxies.
+    in_instance: bool,
 }
 
+/// The prim stack: the specs of every contributing node, strongest first.
 fn strength_ordered_opinions<'a>(
-    index: &PrimIndex<'a>,
-    skip_root: bool,
+    indexer: &Indexer<'a>,
+    index: &PrimIndex,
 ) -> (Vec<Opinion<'a>>, Vec<PathMap>) {
     let mut opinions = Vec::new();
     let mut maps = Vec::new();
     for n in index.strength_order() {
         let node = &index.nodes[n];
-        if (skip_root && n == 0) || node.specs.is_empty() {
+        if !node.has_specs || !index.can_contribute(n) {
+            continue;
+        }
+        let specs = indexer.specs_at(node.stack, &node.path);
+        if specs.is_empty() {
             continue;
         }
         let map = maps.len() as u16;
-        maps.push(node.to_root.clone());
-        for (stack_layer, spec) in &node.specs {
+        maps.push(node.map_to_root.clone());
+        for (stack_layer, spec) in specs {
             opinions.push(Opinion {
                 layer: stack_layer.layer,
                 spec,
-                offset: layers::compose_offsets(node.offset, stack_layer.offset),
+                offset: layers::compose_offsets(node.map_to_root.offset, stack_layer.offset),
                 map,
             });
         }
@@ -133,19 +145,23 @@ fn strength_ordered_opinions<'a>(
     (opinions, maps)
 }
 
-/// Composes a list-op field over opinions, weakest first.
+/// Composes a list-op field over opinions, weakest first, as SdfListOp does.
 pub fn compose_list_op<T: Clone + PartialEq>(
     opinions: &[Opinion<'_>],
     field: &str,
     get: fn(&FieldValue) -> Option<&ListOp<T>>,
 ) -> Vec<T> {
-    let mut result = Vec::new();
+    let mut result: Vec<index::Sourced<T>> = Vec::new();
     for opinion in opinions.iter().rev() {
         if let Some(op) = opinion.spec.fields.get(field).and_then(|f| get(&f.value)) {
-            result = op.apply(&result);
+            let layer = StackLayer {
+                layer: opinion.layer,
+                offset: opinion.offset,
+            };
+            result = index::apply_list_op(op, result, layer, &|v: &T| v.clone());
         }
     }
-    result
+    result.into_iter().map(|s| s.value).collect()
 }
 
 fn tokens(v: &FieldValue) -> Option<&ListOp<String>> {
@@ -155,24 +171,10 @@ fn tokens(v: &FieldValue) -> Option<&ListOp<String>> {
     }
 }
 
-/// Children names: weakest opinion first, each stronger one appending names not seen.
-fn child_names<'a>(opinions: &[Opinion<'a>]) -> Vec<&'a str> {
-    let mut names: Vec<&'a str> = Vec::new();
-    let mut seen = std::collections::HashSet::new();
-    for opinion in opinions.iter().rev() {
-        for child in &opinion.spec.children {
-            if seen.insert(child.name.as_str()) {
-                names.push(&child.name);
-            }
-        }
-    }
-    names
-}
-
 impl<'a> Stage<'a> {
     /// Composes the stage whose root layer is `root` (already loaded in `layers`).
     pub fn compose(layers: &'a LayerSet, root: LayerId) -> Stage<'a> {
-        let (mut indexer, root_stack) = Indexer::new(layers, root);
+        let mut indexer = Indexer::new(layers, root);
         let mut stage = Stage {
             layers,
             root_layer: root,
@@ -180,36 +182,33 @@ impl<'a> Stage<'a> {
             errors: Vec::new(),
             by_path: HashMap::new(),
         };
-        let mut root_names: Vec<&str> = Vec::new();
-        for stack_layer in indexer.stacks[root_stack].layers.iter().rev() {
-            for prim in &layers.get(stack_layer.layer).layer.root_prims {
-                if !root_names.contains(&prim.name.as_str()) {
-                    root_names.push(&prim.name);
-                }
-            }
-        }
+        let pseudo_root = indexer.pseudo_root_index();
         let root_flags = Flags {
             defined: true,
             is_abstract: false,
-            instance_proxy: false,
+            in_instance: false,
         };
-        for name in root_names {
-            let index = indexer.root_index(root_stack, name);
-            stage.visit(&mut indexer, index, format!("/{name}"), None, &root_flags);
+        for name in indexer.child_names(&pseudo_root) {
+            let path = format!("/{name}");
+            let index = indexer.compute_prim_index(&path, &pseudo_root);
+            if has_opinions(&index) {
+                stage.visit(&mut indexer, &index, path, None, &root_flags, 1);
+            }
         }
-        stage.errors = indexer.errors;
+        stage.errors = std::mem::take(&mut indexer.errors);
         stage
     }
 
     fn visit(
         &mut self,
         indexer: &mut Indexer<'a>,
-        index: PrimIndex<'a>,
+        index: &PrimIndex,
         path: String,
         parent: Option<usize>,
         parent_flags: &Flags,
+        depth: usize,
     ) {
-        let (opinions, maps) = strength_ordered_opinions(&index, parent_flags.instance_proxy);
+        let (opinions, maps) = strength_ordered_opinions(indexer, index);
         let first = |name: &str| {
             opinions
                 .iter()
@@ -229,17 +228,11 @@ impl<'a> Stage<'a> {
             .unwrap_or("")
             .to_string();
         let active = first("active").and_then(|v| v.as_bool()).unwrap_or(true);
-        let instanceable = first("instanceable")
-            .and_then(|v| v.as_bool())
-            .unwrap_or(false);
         let kind = first("kind").and_then(|v| v.as_str().map(str::to_string));
         let api_schemas = compose_list_op(&opinions, "apiSchemas", tokens);
-        let instance = instanceable && index.has_composition_arcs() && !parent_flags.instance_proxy;
-        let flags = Flags {
-            defined: parent_flags.defined && specifier != Specifier::Over,
-            is_abstract: parent_flags.is_abstract || specifier == Specifier::Class,
-            instance_proxy: parent_flags.instance_proxy || instance,
-        };
+        let instance = active && index.instanceable;
+        let defined = parent_flags.defined && specifier != Specifier::Over;
+        let is_abstract = parent_flags.is_abstract || specifier == Specifier::Class;
         let id = self.prims.len();
         self.prims.push(Prim {
             path: path.clone(),
@@ -248,13 +241,13 @@ impl<'a> Stage<'a> {
             type_name,
             specifier,
             active,
-            defined: flags.defined,
-            is_abstract: flags.is_abstract,
+            defined,
+            is_abstract,
             instance,
-            instance_proxy: parent_flags.instance_proxy,
+            instance_proxy: parent_flags.in_instance,
             kind,
             api_schemas,
-            opinions: opinions.clone(),
+            opinions,
             maps,
         });
         self.by_path.insert(path.clone(), id);
@@ -264,50 +257,36 @@ impl<'a> Stage<'a> {
         if !active {
             return;
         }
-        // Below an instance, opinions authored in the root layer stack are ignored: the
-        // children come from the shared prototype.
-        let skip_local = flags.instance_proxy;
-        let names = if skip_local && !parent_flags.instance_proxy {
-            child_names(&strength_ordered_opinions(&index, true).0)
-        } else {
-            child_names(&opinions)
-        };
+        let names = indexer.child_names(index);
         if names.is_empty() {
             return;
         }
-        // Children are looked up by name once per parent spec (a prim may have 100k).
-        let lookups: Vec<Vec<(StackLayer, HashMap<&str, &'a PrimSpec>)>> = index
-            .nodes
-            .iter()
-            .map(|node| {
-                node.specs
-                    .iter()
-                    .map(|(sl, spec)| {
-                        (
-                            *sl,
-                            spec.children.iter().map(|c| (c.name.as_str(), c)).collect(),
-                        )
-                    })
-                    .collect()
-            })
-            .collect();
+        if depth >= index::MAX_NAMESPACE_DEPTH {
+            if let Some(origin) = index.nodes.iter().find_map(|n| n.source) {
+                indexer.report_capacity(origin, &path);
+            }
+            return;
+        }
+        // An instance's children are its prototype's: their flags start over as below
+        // a root prim.
+        let flags = if instance {
+            Flags {
+                defined: true,
+                is_abstract: false,
+                in_instance: true,
+            }
+        } else {
+            Flags {
+                defined,
+                is_abstract,
+                in_instance: parent_flags.in_instance,
+            }
+        };
         for name in names {
-            let child_specs: Vec<Vec<(StackLayer, &'a PrimSpec)>> = lookups
-                .iter()
-                .enumerate()
-                .map(|(n, node)| {
-                    if skip_local && n == 0 {
-                        return Vec::new();
-                    }
-                    node.iter()
-                        .filter_map(|(sl, children)| children.get(name).map(|c| (*sl, *c)))
-                        .collect()
-                })
-                .collect();
             let child_path = format!("{path}/{name}");
-            let child = indexer.child_index(&index, name, child_specs, &child_path);
-            if child.has_specs() {
-                self.visit(indexer, child, child_path, Some(id), &flags);
+            let child = indexer.compute_prim_index(&child_path, index);
+            if has_opinions(&child) {
+                self.visit(indexer, &child, child_path, Some(id), &flags, depth + 1);
             }
         }
     }

@@ -1,0 +1,224 @@
+//! The composer against usd-core on random multi-layer scenes nobody has seen:
+//! `tools/compose_fuzz.py` writes seeded scenes (sublayers, references, payloads, classes,
+//! variants, instancing, list ops, broken arcs) and usd-core's stage record for each;
+//! `dump::stage_record` must agree on every field, world transforms to 1e-9 relative.
+//!
+//! Environment knobs for campaigns (defaults keep CI under a minute):
+//! `COMPOSE_FUZZ_FIRST` (first seed, 0), `COMPOSE_FUZZ_COUNT` (scenes, 300),
+//! `COMPOSE_FUZZ_RECORDS` (reuse a generator output file instead of running it; its
+//! scene directories must still exist).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use serde_json::Value;
+
+const DEFAULT_COUNT: u64 = 300;
+/// World transforms agree when every entry is within this much of usd-core's, relative
+/// to the matrix's largest entry (an f64 computation either way).
+const TRANSFORM_TOLERANCE: f64 = 1e-9;
+
+fn env_number(name: &str, default: u64) -> u64 {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+/// Runs the generator into `out`, or says why it cannot run.
+fn generate(out: &Path, first: u64, count: u64) -> Result<String, String> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/compose_fuzz.py");
+    let output = Command::new("python3")
+        .arg(&script)
+        .arg("--out")
+        .arg(out)
+        .args(["--first", &first.to_string(), "--count", &count.to_string()])
+        .output()
+        .map_err(|error| format!("python3 cannot run: {error}"))?;
+    if output.status.code() == Some(3) {
+        return Err(String::from_utf8_lossy(&output.stderr).trim().to_owned());
+    }
+    assert!(
+        output.status.success(),
+        "compose_fuzz.py failed: {}",
+        String::from_utf8_lossy(&output.stderr)
+            .lines()
+            .filter(|l| l.starts_with("seed") || l.starts_with("Traceback"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+    String::from_utf8(output.stdout).map_err(|error| format!("bad generator output: {error}"))
+}
+
+/// Rewrites absolute resolved asset paths as paths relative to the scene directory, as
+/// the oracle writes them.
+fn relativize_assets(value: &mut Value, root: &Path) {
+    match value {
+        Value::Object(map) => {
+            if let (Some(_), Some(Value::String(resolved))) =
+                (map.get("assetPath"), map.get("resolved"))
+            {
+                let rel = Path::new(resolved)
+                    .strip_prefix(root)
+                    .map(|p| p.to_string_lossy().replace('\\', "/"))
+                    .unwrap_or_else(|_| "<outside layers dir>".to_string());
+                map.insert("resolved".into(), Value::String(rel));
+            }
+            for v in map.values_mut() {
+                relativize_assets(v, root);
+            }
+        }
+        Value::Array(items) => items.iter_mut().for_each(|v| relativize_assets(v, root)),
+        _ => {}
+    }
+}
+
+fn transforms_agree(expected: &Value, actual: &Value) -> bool {
+    match (expected.as_array(), actual.as_array()) {
+        (Some(e), Some(a)) if e.len() == a.len() => {
+            let scale = e
+                .iter()
+                .filter_map(Value::as_f64)
+                .fold(1.0f64, |m, v| m.max(v.abs()));
+            e.iter()
+                .zip(a)
+                .all(|(x, y)| match (x.as_f64(), y.as_f64()) {
+                    (Some(x), Some(y)) => (x - y).abs() <= TRANSFORM_TOLERANCE * scale,
+                    _ => x == y,
+                })
+        }
+        _ => expected == actual,
+    }
+}
+
+/// The first prim whose record differs, or a count mismatch.
+fn prim_differences(expected: &Value, actual: &Value) -> Option<String> {
+    let (Some(e), Some(a)) = (expected.as_array(), actual.as_array()) else {
+        return (expected != actual).then(|| format!("prims: expected {expected} got {actual}"));
+    };
+    if let Some(i) = e.iter().zip(a).position(|(x, y)| x != y) {
+        return Some(format!("prims[{i}]: expected {} got {}", e[i], a[i]));
+    }
+    (e.len() != a.len()).then(|| {
+        let extra = if e.len() > a.len() {
+            format!("missing {}", e[a.len()]["path"])
+        } else {
+            format!("extra {}", a[e.len()]["path"])
+        };
+        format!("prims: expected {} got {} ({extra})", e.len(), a.len())
+    })
+}
+
+fn stage_differences(expected: &Value, actual: &Value) -> Vec<String> {
+    let mut out = Vec::new();
+    if expected["opens"] != actual["opens"] {
+        out.push(format!(
+            "opens: expected {} got {}",
+            expected["opens"], actual["opens"]
+        ));
+    }
+    out.extend(prim_differences(&expected["prims"], &actual["prims"]));
+    let (e, a) = (&expected["lights"], &actual["lights"]);
+    let (Some(e), Some(a)) = (e.as_array(), a.as_array()) else {
+        if e != a {
+            out.push(format!("lights: expected {e} got {a}"));
+        }
+        return out;
+    };
+    if e.len() != a.len() {
+        out.push(format!("lights: expected {} got {}", e.len(), a.len()));
+        return out;
+    }
+    for (el, al) in e.iter().zip(a) {
+        for field in ["path", "typeName", "attributes"] {
+            if el[field] != al[field] {
+                out.push(format!(
+                    "light {}: {field} expected {} got {}",
+                    el["path"], el[field], al[field]
+                ));
+            }
+        }
+        if !transforms_agree(&el["worldTransform"], &al["worldTransform"]) {
+            out.push(format!(
+                "light {}: worldTransform expected {} got {}",
+                el["path"], el["worldTransform"], al["worldTransform"]
+            ));
+        }
+    }
+    out
+}
+
+struct TempDir(PathBuf);
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+#[test]
+fn composer_agrees_with_usd_core_on_random_scenes() {
+    let first = env_number("COMPOSE_FUZZ_FIRST", 0);
+    let count = env_number("COMPOSE_FUZZ_COUNT", DEFAULT_COUNT);
+    let mut _scratch = None;
+    let records = match std::env::var("COMPOSE_FUZZ_RECORDS") {
+        Ok(file) => std::fs::read_to_string(&file).expect("COMPOSE_FUZZ_RECORDS is readable"),
+        Err(_) => {
+            let dir = std::env::temp_dir().join(format!("luxlint-compose-fuzz-{}", std::process::id()));
+            let _ = std::fs::remove_dir_all(&dir);
+            _scratch = Some(TempDir(dir.clone()));
+            match generate(&dir, first, count) {
+                Ok(records) => records,
+                Err(reason) => {
+                    eprintln!("SKIPPED: random scenes are not cross-checked: {reason}");
+                    return;
+                }
+            }
+        }
+    };
+    let (mut scenes, mut agree, mut unanswered) = (0, 0, 0);
+    let mut failures = Vec::new();
+    for line in records.lines() {
+        let record: Value = serde_json::from_str(line).expect("a JSON line");
+        let root = PathBuf::from(record["root"].as_str().expect("root"));
+        if record["stage"].is_null() {
+            // usd-core ran out of time or memory on this scene: nothing to compare.
+            unanswered += 1;
+            continue;
+        }
+        scenes += 1;
+        let mut actual = luxlint::dump::stage_record(&root);
+        let scene_dir = root
+            .parent()
+            .and_then(|d| std::fs::canonicalize(d).ok())
+            .expect("the scene directory exists");
+        relativize_assets(&mut actual, &scene_dir);
+        let diffs = stage_differences(&record["stage"], &actual);
+        if diffs.is_empty() {
+            agree += 1;
+        } else {
+            let broken = if record["broken"] == Value::Bool(true) {
+                " (broken)"
+            } else {
+                ""
+            };
+            failures.push(format!(
+                "seed {}{broken}: {}",
+                record["seed"],
+                diffs.join("; ")
+            ));
+        }
+    }
+    eprintln!(
+        "compose fuzz: {agree}/{scenes} random scenes agree with usd-core \
+         ({unanswered} more had no usd-core answer in its time and memory limits)"
+    );
+    for f in failures.iter().take(40) {
+        eprintln!("  {f}");
+    }
+    assert!(
+        failures.is_empty(),
+        "{} random scenes disagree with usd-core",
+        failures.len()
+    );
+}
