@@ -33,6 +33,8 @@ pub struct Opinion<'a> {
     pub offset: LayerOffset,
     /// Index into the prim's `maps` (the namespace mapping of the spec's node).
     pub map: u16,
+    /// The arc that brought the spec's node in.
+    pub arc: ArcKind,
 }
 
 #[derive(Clone, Debug)]
@@ -104,6 +106,27 @@ fn has_opinions(index: &PrimIndex) -> bool {
     (0..index.nodes.len()).any(|n| index.nodes[n].has_specs && index.can_contribute(n))
 }
 
+/// Usd's specifier: the strongest `def`, or `class` not authored across a class arc;
+/// failing those, a `class` from an inherited or specialized class; else `over`.
+fn resolve_specifier(opinions: &[Opinion<'_>]) -> Specifier {
+    let mut inherited_class = false;
+    for o in opinions {
+        match o.spec.specifier {
+            Specifier::Def => return Specifier::Def,
+            Specifier::Class if !matches!(o.arc, ArcKind::Inherit | ArcKind::Specialize) => {
+                return Specifier::Class;
+            }
+            Specifier::Class => inherited_class = true,
+            Specifier::Over => {}
+        }
+    }
+    if inherited_class {
+        Specifier::Class
+    } else {
+        Specifier::Over
+    }
+}
+
 /// The type name Sdf writes for "any type": a prim of this type is untyped on the stage.
 const ANY_TYPE: &str = "__AnyType__";
 
@@ -139,6 +162,7 @@ fn strength_ordered_opinions<'a>(
                 spec,
                 offset: layers::compose_offsets(node.map_to_root.offset, stack_layer.offset),
                 map,
+                arc: node.arc,
             });
         }
     }
@@ -215,11 +239,7 @@ impl<'a> Stage<'a> {
                 .find_map(|o| o.spec.fields.value(name))
                 .cloned()
         };
-        let specifier = opinions
-            .iter()
-            .map(|o| o.spec.specifier)
-            .find(|s| *s != Specifier::Over)
-            .unwrap_or(Specifier::Over);
+        let specifier = resolve_specifier(&opinions);
         let type_name = opinions
             .iter()
             .map(|o| o.spec.type_name.value.as_str())
