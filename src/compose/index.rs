@@ -1525,10 +1525,55 @@ impl<'a> Indexer<'a> {
             return Some(existing);
         }
         let direct = inherit_path != st.graph.nodes[parent].path && ignore_if_same_as.as_ref() != Some(&site);
+        let include_ancestral = direct && !path::is_root_prim_path(&inherit_path);
+        if kind == ArcKind::Specialize && parent != 0 && st.frame.is_none() {
+            // usd-core 26.11 leaves an inert placeholder where a specializes arc is
+            // authored (or implied) and puts the contributing node under the root
+            // right away, where specializes sort weakest.
+            let placeholder = self.add_arc(
+                st,
+                NewArc {
+                    kind,
+                    parent,
+                    origin,
+                    site: site.clone(),
+                    map,
+                    sibling,
+                    namespace_depth: None,
+                    opts: ArcOptions {
+                        direct_contributes: false,
+                        ..Default::default()
+                    },
+                    source,
+                },
+            )?;
+            let namespace_depth = st.graph.nodes[placeholder].namespace_depth;
+            let map_to_root = st.graph.nodes[placeholder].map_to_root.clone();
+            self.add_arc(
+                st,
+                NewArc {
+                    kind,
+                    parent: 0,
+                    origin: placeholder,
+                    site,
+                    map: map_to_root,
+                    sibling,
+                    namespace_depth: Some(namespace_depth),
+                    opts: ArcOptions {
+                        direct_contributes: direct,
+                        skip_duplicate_nodes: direct,
+                        include_ancestral,
+                        ..Default::default()
+                    },
+                    source,
+                },
+            );
+            return Some(placeholder);
+        }
         let opts = ArcOptions {
             direct_contributes: direct,
             skip_duplicate_nodes: direct,
-            include_ancestral: direct && !path::is_root_prim_path(&inherit_path),
+            include_ancestral,
             ..Default::default()
         };
         self.add_arc(
