@@ -458,3 +458,215 @@ impl<'a> Stage<'a> {
         world_transform(&local, parent_world)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::PathBuf;
+
+    /// A scratch directory of layer files, removed when dropped.
+    struct Scene(PathBuf);
+
+    impl Scene {
+        fn new(name: &str, files: &[(&str, &str)]) -> Scene {
+            let dir = std::env::temp_dir().join(format!(
+                "luxlint-compose-{name}-{}",
+                std::process::id()
+            ));
+            let _ = std::fs::remove_dir_all(&dir);
+            for (rel, text) in files {
+                let path = dir.join(rel);
+                std::fs::create_dir_all(path.parent().expect("a parent")).expect("mkdir");
+                std::fs::write(&path, text).expect("write a layer");
+            }
+            Scene(dir)
+        }
+    }
+
+    impl Drop for Scene {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+
+    /// Composes `root.usda` of a scene; returns the errors with the text each span covers.
+    fn errors(scene: &Scene) -> Vec<(CompositionErrorKind, String, String)> {
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let stage = Stage::compose(&layers, root);
+        stage
+            .errors
+            .iter()
+            .map(|e| {
+                let layer = layers.get(e.origin.layer);
+                let text = layer
+                    .text
+                    .get(e.origin.span.range())
+                    .unwrap_or("")
+                    .to_string();
+                let file = layer
+                    .path
+                    .file_name()
+                    .map(|f| f.to_string_lossy().to_string())
+                    .unwrap_or_default();
+                (e.kind.clone(), file, text)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn unresolved_asset_is_reported_once_at_the_reference() {
+        let scene = Scene::new(
+            "missing-asset",
+            &[(
+                "root.usda",
+                "#usda 1.0\ndef \"A\" (\n    references = @missing.usda@\n)\n{\n    def \"B\" {}\n    def \"C\" {}\n}\n",
+            )],
+        );
+        let errors = errors(&scene);
+        assert_eq!(errors.len(), 1, "{errors:?}");
+        let (kind, file, text) = &errors[0];
+        assert!(matches!(
+            kind,
+            CompositionErrorKind::UnresolvedAsset { asset_path, arc: ArcKind::Reference }
+                if asset_path == "missing.usda"
+        ));
+        assert_eq!(file, "root.usda");
+        assert!(text.contains("@missing.usda@"), "span covers {text:?}");
+    }
+
+    #[test]
+    fn missing_target_prim_and_default_prim() {
+        let scene = Scene::new(
+            "missing-prim",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef \"A\" (\n    references = [@a.usda@</Nope>, @b.usda@]\n)\n{\n}\n",
+                ),
+                ("a.usda", "#usda 1.0\ndef \"Asset\" {}\n"),
+                ("b.usda", "#usda 1.0\ndef \"Asset\" {}\n"),
+            ],
+        );
+        let errors = errors(&scene);
+        assert_eq!(errors.len(), 2, "{errors:?}");
+        assert!(errors.iter().any(|(kind, _, text)| matches!(
+            kind,
+            CompositionErrorKind::UnresolvedPrim { target, .. } if target == "/Nope"
+        ) && text.contains("</Nope>")));
+        assert!(errors.iter().any(|(kind, _, text)| matches!(
+            kind,
+            CompositionErrorKind::NoDefaultPrim { asset_path } if asset_path == "b.usda"
+        ) && text.contains("@b.usda@")));
+    }
+
+    #[test]
+    fn reference_and_inherit_cycles() {
+        let scene = Scene::new(
+            "cycles",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef \"A\" (\n    references = @a.usda@</X>\n)\n{\n}\n\
+                     def \"B\" (\n    inherits = </C>\n)\n{\n}\n\
+                     class \"C\" (\n    inherits = </B>\n)\n{\n}\n",
+                ),
+                (
+                    "a.usda",
+                    "#usda 1.0\ndef \"X\" (\n    references = @root.usda@</A>\n)\n{\n}\n",
+                ),
+            ],
+        );
+        let errors = errors(&scene);
+        let cycles: Vec<_> = errors
+            .iter()
+            .filter(|(kind, _, _)| matches!(kind, CompositionErrorKind::Cycle { .. }))
+            .collect();
+        assert!(
+            cycles
+                .iter()
+                .any(|(_, file, text)| file == "a.usda" && text.contains("@root.usda@</A>")),
+            "{errors:?}"
+        );
+        assert!(
+            cycles
+                .iter()
+                .any(|(kind, _, _)| matches!(kind, CompositionErrorKind::Cycle { arc: ArcKind::Inherit, .. })),
+            "{errors:?}"
+        );
+        // Each authored location is reported once, however many prims reach it.
+        let mut seen = std::collections::HashSet::new();
+        assert!(errors.iter().all(|e| seen.insert(format!("{e:?}"))));
+    }
+
+    #[test]
+    fn invalid_variant_selection_names_the_selection() {
+        let scene = Scene::new(
+            "variant",
+            &[(
+                "root.usda",
+                "#usda 1.0\ndef \"A\" (\n    variants = {\n        string shade = \"purple\"\n    }\n    prepend variantSets = \"shade\"\n)\n{\n    variantSet \"shade\" = {\n        \"red\" {\n        }\n    }\n    def \"B\" {}\n}\n",
+            )],
+        );
+        let errors = errors(&scene);
+        assert_eq!(errors.len(), 1, "{errors:?}");
+        let (kind, _, text) = &errors[0];
+        assert!(matches!(
+            kind,
+            CompositionErrorKind::InvalidVariantSelection { set, selection }
+                if set == "shade" && selection == "purple"
+        ));
+        assert!(text.contains("purple"), "span covers {text:?}");
+    }
+
+    #[test]
+    fn sublayer_problems_point_at_the_sublayer_path() {
+        let scene = Scene::new(
+            "sublayers",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\n(\n    subLayers = [@gone.usda@, @sub.usda@]\n)\ndef \"A\" {}\n",
+                ),
+                (
+                    "sub.usda",
+                    "#usda 1.0\n(\n    subLayers = [@root.usda@]\n)\n",
+                ),
+            ],
+        );
+        let errors = errors(&scene);
+        assert_eq!(errors.len(), 2, "{errors:?}");
+        assert!(errors.iter().any(|(kind, file, text)| matches!(
+            kind,
+            CompositionErrorKind::Sublayer { problem: layers::SublayerProblem::Unresolved, .. }
+        ) && file == "root.usda"
+            && text.contains("gone.usda")));
+        assert!(errors.iter().any(|(kind, file, text)| matches!(
+            kind,
+            CompositionErrorKind::Sublayer { problem: layers::SublayerProblem::Cycle, .. }
+        ) && file == "sub.usda"
+            && text.contains("root.usda")));
+    }
+
+    #[test]
+    fn runaway_namespace_stops_with_one_capacity_error() {
+        // /A/B references /A: a cycle Pcp reports; composition must still end.
+        let scene = Scene::new(
+            "runaway",
+            &[(
+                "root.usda",
+                "#usda 1.0\ndef \"A\"\n{\n    def \"B\" (\n        references = </A>\n    )\n    {\n    }\n}\n",
+            )],
+        );
+        let errors = errors(&scene);
+        assert!(
+            errors
+                .iter()
+                .all(|(kind, _, _)| matches!(kind, CompositionErrorKind::Cycle { .. })),
+            "{errors:?}"
+        );
+        assert_eq!(errors.len(), 1, "{errors:?}");
+    }
+}
