@@ -1,15 +1,20 @@
 //! `luxlint check`: find the layers, compose each one's stage, run the rules, apply
 //! suppressions, and turn spans into file / line / column. Files run in parallel; the
-//! output order is deterministic (by path, then position).
+//! output order is deterministic (by path, then position). A file that cannot be read,
+//! is binary, or trips a bug in a rule gets a report of its own; it never takes other
+//! files' results down with it.
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
-use serde::Serialize;
+use serde::{Serialize, Serializer};
 
 use crate::compose::{LayerSet, LoadError, Stage};
-use crate::lint::suppress::{self, Scope};
-use crate::lint::{Config, Context, Diagnostic, Fix, Needs, Severity};
+use crate::lint::config::rule_meta;
+use crate::lint::suppress;
+use crate::lint::{
+    Category, Config, Context, Diagnostic, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
 use crate::source::{LineIndex, Span};
 
 /// How a file fared.
@@ -20,11 +25,27 @@ pub enum FileStatus {
     SyntaxError,
     Unreadable,
     NotText,
+    /// A rule panicked on this file (a luxlint bug); the other files are unaffected.
+    InternalError,
 }
 
-/// A position in a file, 1-based.
+impl FileStatus {
+    /// Could luxlint not do its job on this file (exit status 2)?
+    pub fn is_failure(self) -> bool {
+        matches!(self, FileStatus::Unreadable | FileStatus::InternalError)
+    }
+}
+
+/// Paths go into reports as text even when they are not UTF-8 (lossily, never an error).
+fn lossy_path<S: Serializer>(path: &Path, serializer: S) -> Result<S::Ok, S::Error> {
+    serializer.serialize_str(&path.to_string_lossy())
+}
+
+/// A position in a file, 1-based; columns count Unicode scalar values, and the end is
+/// the position just after the last character.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct Position {
+    #[serde(serialize_with = "lossy_path")]
     pub file: PathBuf,
     pub line: u32,
     pub column: u32,
@@ -34,6 +55,7 @@ pub struct Position {
     pub span: Span,
 }
 
+/// A secondary location of a diagnostic.
 #[derive(Clone, Debug, Serialize)]
 pub struct LocatedLabel {
     #[serde(flatten)]
@@ -41,16 +63,21 @@ pub struct LocatedLabel {
     pub message: String,
 }
 
+/// One replacement of a fix, at a file position.
 #[derive(Clone, Debug, Serialize)]
 pub struct LocatedEdit {
     #[serde(flatten)]
     pub position: Position,
     pub replacement: String,
+    /// The text the span held when it was checked: a fix is refused if the file changed.
+    #[serde(skip)]
+    pub original: String,
 }
 
+/// A fix with every edit at a file position.
 #[derive(Clone, Debug, Serialize)]
 pub struct LocatedFix {
-    pub applicability: crate::lint::FixAvailability,
+    pub applicability: FixAvailability,
     pub message: String,
     pub edits: Vec<LocatedEdit>,
 }
@@ -71,52 +98,192 @@ pub struct Located {
     pub data: Option<serde_json::Value>,
 }
 
+/// Everything found for one root layer.
 #[derive(Clone, Debug)]
 pub struct FileReport {
+    /// The path as it was given or discovered.
     pub path: PathBuf,
     pub status: FileStatus,
     pub diagnostics: Vec<Located>,
+    /// Canonical paths of every layer the stage opened (the root first), so a fix to one
+    /// of them re-checks exactly the roots that use it.
+    pub layers: Vec<PathBuf>,
 }
 
 /// What to check with.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Default)]
 pub struct Options {
     pub config: Config,
     /// Asset search paths from the command line (before the config's).
     pub asset_paths: Vec<PathBuf>,
+    /// Rules supplied by the embedding program, run after the registry's.
+    pub extra_rules: Vec<&'static dyn Rule>,
 }
 
-/// Layer files under the given paths: `.usda` and `.usd` (text or not: a binary one is
-/// reported), walking directories with .gitignore respected. Sorted, deduplicated.
-pub fn discover(paths: &[PathBuf]) -> Vec<PathBuf> {
-    let mut files = Vec::new();
+impl std::fmt::Debug for Options {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Options")
+            .field("config", &self.config)
+            .field("asset_paths", &self.asset_paths)
+            .field(
+                "extra_rules",
+                &self
+                    .extra_rules
+                    .iter()
+                    .map(|r| r.meta().id)
+                    .collect::<Vec<_>>(),
+            )
+            .finish()
+    }
+}
+
+const NOT_TEXT_DOC: &str = "\
+# not-text-layer
+
+A `.usd` file that is a binary crate (usdc) layer, or bytes that are not UTF-8 text.
+luxlint reads USDA text only, so nothing in the file was checked. Convert it with
+`usdcat --usdFormat usda in.usd -o out.usda` to lint it, or list it in `per-file-ignores`.
+";
+
+const UNREADABLE_DOC: &str = "\
+# unreadable-file
+
+The file could not be read (it does not exist, or permissions or the disk refused). The
+other files are still checked; luxlint exits with status 2.
+";
+
+const INTERNAL_DOC: &str = "\
+# internal-error
+
+A rule failed on this file: a bug in luxlint. The other files are still checked; luxlint
+exits with status 2. Please report it with the file.
+";
+
+/// A binary or non-UTF-8 layer: luxlint cannot check it (warning: it is valid USD).
+pub const NOT_TEXT_LAYER: &RuleMeta = &RuleMeta {
+    id: "not-text-layer",
+    category: Category::Composition,
+    severity: Severity::Warning,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "a binary (usdc) or non-UTF-8 layer luxlint cannot read",
+    needs: Needs::File,
+    options: &[],
+    doc: NOT_TEXT_DOC,
+};
+
+/// A file that could not be read at all.
+pub const UNREADABLE_FILE: &RuleMeta = &RuleMeta {
+    id: "unreadable-file",
+    category: Category::Composition,
+    severity: Severity::Error,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "a file that cannot be read",
+    needs: Needs::File,
+    options: &[],
+    doc: UNREADABLE_DOC,
+};
+
+/// A rule panicked on the file.
+pub const INTERNAL_ERROR: &RuleMeta = &RuleMeta {
+    id: "internal-error",
+    category: Category::Composition,
+    severity: Severity::Error,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "luxlint failed on this file (a bug)",
+    needs: Needs::File,
+    options: &[],
+    doc: INTERNAL_DOC,
+};
+
+/// Diagnostics the engine reports about files it could not check. They are not in the
+/// rule registry (there is no layer to show an example in), but configs and `explain`
+/// know them by id.
+pub const ENGINE_RULES: &[&RuleMeta] = &[NOT_TEXT_LAYER, UNREADABLE_FILE, INTERNAL_ERROR];
+
+/// Extensions of files that are layers (a `.usdc` named explicitly is reported not-text).
+const LAYER_EXTENSIONS: [&str; 3] = ["usda", "usd", "usdc"];
+
+/// What walking the given paths found.
+#[derive(Debug, Default)]
+pub struct Discovery {
+    /// Layer files, sorted and deduplicated. Missing paths named explicitly are kept, so
+    /// they are reported as unreadable.
+    pub files: Vec<PathBuf>,
+    /// Explicit paths skipped because they are not layers.
+    pub skipped: Vec<PathBuf>,
+    /// Folders or entries that could not be walked, with the reason.
+    pub errors: Vec<String>,
+}
+
+/// Finds the layers under the given paths: a file named explicitly is checked (if it is a
+/// layer: `.usda`, `.usd` or `.usdc`); folders are walked for `.usda` and `.usd` files,
+/// respecting .gitignore (and .ignore) files, and never descending into `.git`.
+pub fn walk(paths: &[PathBuf]) -> Discovery {
+    let mut found = Discovery::default();
+    let is_layer = |p: &Path, allowed: &[&str]| {
+        p.extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| allowed.contains(&e))
+    };
     for path in paths {
-        if path.is_file() {
-            files.push(path.clone());
+        if !path.is_dir() {
+            if !path.exists() || is_layer(path, &LAYER_EXTENSIONS) {
+                found.files.push(path.clone());
+            } else {
+                found.skipped.push(path.clone());
+            }
             continue;
         }
         let walker = ignore::WalkBuilder::new(path)
             .hidden(false)
             .require_git(false)
+            .filter_entry(|e| e.file_name() != ".git")
             .build();
-        for entry in walker.flatten() {
-            let p = entry.path();
-            let is_layer = matches!(p.extension().and_then(|e| e.to_str()), Some("usda" | "usd"));
-            if is_layer && entry.file_type().is_some_and(|t| t.is_file()) {
-                files.push(p.to_path_buf());
+        for entry in walker {
+            match entry {
+                Ok(entry) => {
+                    let p = entry.path();
+                    if is_layer(p, &LAYER_EXTENSIONS[..2])
+                        && entry.file_type().is_some_and(|t| t.is_file())
+                    {
+                        found.files.push(p.to_path_buf());
+                    }
+                }
+                Err(e) => found.errors.push(e.to_string()),
             }
         }
     }
-    files.sort();
-    files.dedup();
-    files
+    found.files.sort();
+    found.files.dedup();
+    found
 }
 
-/// Checks every file, in parallel on the available cores.
+/// The layer files under the given paths (see [`walk`]).
+pub fn discover(paths: &[PathBuf]) -> Vec<PathBuf> {
+    walk(paths).files
+}
+
+/// One root layer to check and the options to check it with.
+#[derive(Clone, Copy, Debug)]
+pub struct Job<'a> {
+    pub path: &'a Path,
+    pub options: &'a Options,
+}
+
+/// Checks every file with the same options, in parallel on the available cores.
 pub fn check_files(files: &[PathBuf], options: &Options) -> Vec<FileReport> {
+    let jobs: Vec<Job> = files.iter().map(|path| Job { path, options }).collect();
+    check_jobs(&jobs)
+}
+
+/// Checks every job, in parallel on the available cores; reports come back in job order.
+pub fn check_jobs(jobs: &[Job]) -> Vec<FileReport> {
     let workers = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
-        .min(files.len().max(1));
+        .min(jobs.len().max(1));
     let next = std::sync::atomic::AtomicUsize::new(0);
     let mut reports: Vec<(usize, FileReport)> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..workers)
@@ -125,15 +292,16 @@ pub fn check_files(files: &[PathBuf], options: &Options) -> Vec<FileReport> {
                     let mut done = Vec::new();
                     loop {
                         let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        let Some(file) = files.get(i) else {
+                        let Some(job) = jobs.get(i) else {
                             break;
                         };
-                        done.push((i, check_file(file, options)));
+                        done.push((i, check_guarded(job.path, job.options)));
                     }
                     done
                 })
             })
             .collect();
+        // Each file is guarded on its own, so a worker itself never panics.
         handles
             .into_iter()
             .flat_map(|h| h.join().unwrap_or_default())
@@ -158,6 +326,39 @@ pub fn check_files(files: &[PathBuf], options: &Options) -> Vec<FileReport> {
         .collect()
 }
 
+/// [`check_file`], turning a panic into an `internal-error` report for that file alone.
+fn check_guarded(path: &Path, options: &Options) -> FileReport {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| check_file(path, options)))
+        .unwrap_or_else(|panic| {
+            let why = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".to_string());
+            let mut d = file_level(
+                INTERNAL_ERROR,
+                format!("luxlint failed on this file: {why}"),
+                path,
+            );
+            d.help = Some("this is a luxlint bug; please report it with the file".to_string());
+            FileReport {
+                path: path.to_path_buf(),
+                status: FileStatus::InternalError,
+                diagnostics: vec![d],
+                layers: vec![canonical(path)],
+            }
+        })
+}
+
+fn canonical(path: &Path) -> PathBuf {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// How a file is named in reports: relative to the working directory when it is below it.
+pub fn report_path(path: &Path) -> PathBuf {
+    crate::lint::display_path(&canonical(path))
+}
+
 fn position(file: &Path, text: &str, index: &LineIndex, span: Span) -> Position {
     let start = index.line_col(text, span.start);
     let end = index.line_col(text, span.end.max(span.start));
@@ -171,25 +372,20 @@ fn position(file: &Path, text: &str, index: &LineIndex, span: Span) -> Position 
     }
 }
 
-fn file_level(
-    rule: &'static str,
-    severity: Severity,
-    message: String,
-    file: &Path,
-    position: Option<Position>,
-) -> Located {
+/// A diagnostic about a whole file, at line 1, column 1.
+fn file_level(meta: &RuleMeta, message: String, file: &Path) -> Located {
     Located {
-        rule,
-        severity,
+        rule: meta.id,
+        severity: meta.severity,
         message,
-        position: position.unwrap_or(Position {
-            file: crate::lint::display_path(file),
+        position: Position {
+            file: report_path(file),
             line: 1,
             column: 1,
             end_line: 1,
             end_column: 1,
             span: Span::default(),
-        }),
+        },
         prim: None,
         property: None,
         labels: Vec::new(),
@@ -211,14 +407,15 @@ pub fn check_file(path: &Path, options: &Options) -> FileReport {
         .collect();
     let root = match layers.load_closure(path) {
         Ok(root) => root,
-        Err(error) => return unreadable_report(path, error, config),
+        Err(error) => return unloadable_report(path, error, config),
     };
     let stage = Stage::compose(&layers, root);
     let ctx = Context::new(&stage, config);
     let mut diagnostics = Vec::new();
-    for rule in crate::rules::all() {
+    let rules = crate::rules::all().iter().chain(&options.extra_rules);
+    for rule in rules {
         let meta = rule.meta();
-        if !config.enabled(meta.id, meta.category, path) {
+        if !config.selected(meta.id, meta.category) {
             continue;
         }
         if meta.needs == Needs::Lights && ctx.lights.is_empty() {
@@ -228,10 +425,18 @@ pub fn check_file(path: &Path, options: &Options) -> FileReport {
         rule.check(&ctx, &mut diagnostics);
         let severity = config.severity(meta.id, meta.severity);
         for d in &mut diagnostics[start..] {
-            d.severity = severity;
+            // A rule may lower its own severity for a finding; the config's word is final.
+            if config
+                .rules
+                .get(meta.id)
+                .is_some_and(|r| r.severity.is_some())
+            {
+                d.severity = severity;
+            }
         }
     }
-    let diagnostics = apply_suppressions(&stage, config, path, diagnostics);
+    diagnostics.retain(|d| !ignored_in_its_file(&stage, config, d));
+    let diagnostics = apply_suppressions(&stage, options, diagnostics);
     let mut located: Vec<Located> = diagnostics.into_iter().map(|d| locate(&stage, d)).collect();
     located.sort_by(|a, b| {
         (&a.position.file, a.position.line, a.position.column, a.rule).cmp(&(
@@ -241,51 +446,103 @@ pub fn check_file(path: &Path, options: &Options) -> FileReport {
             b.rule,
         ))
     });
+    let root_path = stage.layers.get(root).path.clone();
+    let mut layer_paths = vec![root_path.clone()];
+    layer_paths.extend(
+        layers
+            .layers
+            .iter()
+            .map(|l| l.path.clone())
+            .filter(|p| *p != root_path),
+    );
     FileReport {
         path: path.to_path_buf(),
         status: FileStatus::Ok,
         diagnostics: located,
+        layers: layer_paths,
     }
 }
 
-fn unreadable_report(path: &Path, error: LoadError, config: &Config) -> FileReport {
-    let (status, located) = match error {
-        LoadError::Syntax { offset, message } => {
-            let text = std::fs::read_to_string(path).unwrap_or_default();
-            let index = LineIndex::new(&text);
-            let end = (offset + 1).min(text.len()).max(offset);
-            let pos = position(path, &text, &index, Span::new(offset, end));
-            let rule = crate::rules::syntax_error::META;
-            let diagnostic = file_level(
-                rule.id,
-                config.severity(rule.id, rule.severity),
-                message,
-                path,
-                Some(pos),
-            );
-            (FileStatus::SyntaxError, Some(diagnostic))
-        }
-        LoadError::NotText => (FileStatus::NotText, None),
-        LoadError::NotFound | LoadError::Io(_) => (FileStatus::Unreadable, None),
+/// Is the diagnostic's rule off, by `per-file-ignores`, in the layer it points at?
+fn ignored_in_its_file(stage: &Stage, config: &Config, d: &Diagnostic) -> bool {
+    let Some(layer) = d.layer else {
+        return false;
     };
-    let syntax_enabled = config.enabled(
-        crate::rules::syntax_error::META.id,
-        crate::rules::syntax_error::META.category,
-        path,
-    );
+    let category = rule_meta(d.rule).map_or(Category::Composition, |m| m.category);
+    config.ignored_in(d.rule, category, &stage.layers.get(layer).path)
+}
+
+fn unloadable_report(path: &Path, error: LoadError, config: &Config) -> FileReport {
+    let canonical_path = canonical(path);
+    let (status, meta, message, span) = match &error {
+        LoadError::Syntax { offset, message } => (
+            FileStatus::SyntaxError,
+            crate::rules::syntax_error::META,
+            message.clone(),
+            Some(*offset),
+        ),
+        LoadError::NotText => (
+            FileStatus::NotText,
+            NOT_TEXT_LAYER,
+            "not a text layer: this is a binary (usdc) or non-UTF-8 file, so luxlint cannot check it"
+                .to_string(),
+            None,
+        ),
+        LoadError::NotFound => (
+            FileStatus::Unreadable,
+            UNREADABLE_FILE,
+            "cannot read the file: it does not exist".to_string(),
+            None,
+        ),
+        LoadError::Io(e) => (
+            FileStatus::Unreadable,
+            UNREADABLE_FILE,
+            format!("cannot read the file: {e}"),
+            None,
+        ),
+    };
+    let mut diagnostic = file_level(meta, message, path);
+    diagnostic.severity = config.severity(meta.id, meta.severity);
+    match (&error, span) {
+        (LoadError::Syntax { .. }, Some(offset)) => {
+            let text = std::fs::read_to_string(path).unwrap_or_default();
+            let offset = offset.min(text.len());
+            let end = (offset + 1..=text.len())
+                .find(|&e| text.is_char_boundary(e))
+                .unwrap_or(offset);
+            diagnostic.position = position(
+                &canonical_path,
+                &text,
+                &LineIndex::new(&text),
+                Span::new(offset, end),
+            );
+        }
+        (LoadError::NotText, _) => {
+            diagnostic.help = Some(
+                "convert it to text with `usdcat --usdFormat usda in.usd -o out.usda`, or list it in `per-file-ignores`"
+                    .to_string(),
+            );
+        }
+        _ => {}
+    }
+    // An unreadable file is always reported: it was not checked, and the exit status says so.
+    let reported = status == FileStatus::Unreadable
+        || (config.selected(meta.id, meta.category)
+            && !config.ignored_in(meta.id, meta.category, &canonical_path));
     FileReport {
         path: path.to_path_buf(),
         status,
-        diagnostics: located.into_iter().filter(|_| syntax_enabled).collect(),
+        diagnostics: if reported { vec![diagnostic] } else { vec![] },
+        layers: vec![canonical_path],
     }
 }
 
 fn apply_suppressions(
     stage: &Stage,
-    config: &Config,
-    path: &Path,
+    options: &Options,
     diagnostics: Vec<Diagnostic>,
 ) -> Vec<Diagnostic> {
+    let config = &options.config;
     let mut suppressions = suppress::collect(stage);
     let mut kept = Vec::new();
     for d in diagnostics {
@@ -296,70 +553,131 @@ fn apply_suppressions(
                 .line_col(&loaded.text, d.span.start)
                 .line
         });
-        let hit = suppressions.iter_mut().find(|s| {
-            s.covers(d.rule)
-                && match &s.scope {
-                    Scope::File => Some(s.layer) == d.layer,
-                    Scope::Lines(from, to) => {
-                        Some(s.layer) == d.layer && line.is_some_and(|l| (*from..=*to).contains(&l))
-                    }
-                    Scope::Prim(p) => d.prim.as_deref() == Some(p),
-                }
-        });
-        match hit {
-            Some(s) => s.used = true,
-            None => kept.push(d),
+        // Every suppression that covers the diagnostic counts as used, not just the first.
+        let mut silenced = false;
+        for s in &mut suppressions {
+            silenced |= s.silences(d.rule, d.layer, line, d.prim.as_deref());
+        }
+        if !silenced {
+            kept.push(d);
         }
     }
     let meta = crate::rules::unused_suppression::META;
-    if config.enabled(meta.id, meta.category, path) {
-        for s in suppressions.iter().filter(|s| !s.used) {
-            let what = if s.rules.is_empty() {
+    if !config.selected(meta.id, meta.category) {
+        return kept;
+    }
+    let known =
+        |id: &str| rule_meta(id).is_some() || options.extra_rules.iter().any(|r| r.meta().id == id);
+    for s in &suppressions {
+        let file = &stage.layers.get(s.layer).path;
+        if config.ignored_in(meta.id, meta.category, file) {
+            continue;
+        }
+        let prim = match &s.scope {
+            suppress::Scope::Prim(p) => Some(p.clone()),
+            _ => None,
+        };
+        let (message, help) = if let Some(why) = &s.malformed {
+            (
+                "malformed suppression silences nothing".to_string(),
+                why.clone(),
+            )
+        } else {
+            // A rule that is off for this file cannot fire, so its suppression is not stale.
+            let unused: Vec<&str> = s
+                .unused()
+                .into_iter()
+                .filter(|id| {
+                    id.is_empty()
+                        || rule_meta(id).is_none_or(|m| {
+                            config.selected(m.id, m.category)
+                                && !config.ignored_in(m.id, m.category, file)
+                        })
+                })
+                .collect();
+            if unused.is_empty() {
+                continue;
+            }
+            let what = if unused == [""] {
                 "all rules".to_string()
             } else {
-                s.rules.join(", ")
+                unused.join(", ")
             };
-            kept.push(
-                Diagnostic::new(
-                    meta,
-                    format!("suppression of {what} silences nothing"),
-                    s.layer,
-                    s.span,
-                )
-                .help("remove it, or fix the rule id")
-                .prim_opt(match &s.scope {
-                    Scope::Prim(p) => Some(p.as_str()),
-                    _ => None,
-                }),
-            );
-        }
+            let unknown: Vec<&str> = unused
+                .iter()
+                .copied()
+                .filter(|id| !id.is_empty() && !known(id))
+                .collect();
+            let help = match unknown.as_slice() {
+                [] => "remove it: the problem it covered is gone".to_string(),
+                ids => format!(
+                    "{} not a rule id{}",
+                    ids.iter()
+                        .map(|i| format!("`{i}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                        + if ids.len() == 1 { " is" } else { " are" },
+                    closest_rule(ids[0])
+                        .map(|r| format!(": did you mean `{r}`?"))
+                        .unwrap_or_default()
+                ),
+            };
+            (format!("suppression of {what} silences nothing"), help)
+        };
+        let mut d = Diagnostic::new(meta, message, s.layer, s.span).help(help);
+        d.severity = config.severity(meta.id, meta.severity);
+        d.prim = prim;
+        kept.push(d);
     }
     kept
 }
 
-impl Diagnostic {
-    fn prim_opt(mut self, prim: Option<&str>) -> Self {
-        self.prim = prim.map(str::to_string);
-        self
+/// The known rule id nearest to a misspelled one (edit distance at most 3).
+fn closest_rule(id: &str) -> Option<&'static str> {
+    fn distance(a: &str, b: &str) -> usize {
+        let b: Vec<char> = b.chars().collect();
+        let mut row: Vec<usize> = (0..=b.len()).collect();
+        for (i, ca) in a.chars().enumerate() {
+            let mut diagonal = row[0];
+            row[0] = i + 1;
+            for (j, cb) in b.iter().enumerate() {
+                let above = row[j + 1];
+                row[j + 1] = (above + 1)
+                    .min(row[j] + 1)
+                    .min(diagonal + usize::from(ca != *cb));
+                diagonal = above;
+            }
+        }
+        row[b.len()]
     }
+    crate::rules::all()
+        .iter()
+        .map(|r| r.meta().id)
+        .chain(ENGINE_RULES.iter().map(|m| m.id))
+        .map(|known| (distance(id, known), known))
+        .filter(|(d, _)| *d <= 3)
+        .min()
+        .map(|(_, known)| known)
 }
 
 fn locate(stage: &Stage, d: Diagnostic) -> Located {
-    let place = |layer, span| {
+    let place = |layer, span: Span| {
         let loaded = stage.layers.get(layer);
         position(&loaded.path, &loaded.text, loaded.line_index(), span)
+    };
+    let original = |layer, span: Span| {
+        let loaded = stage.layers.get(layer);
+        loaded
+            .text
+            .get(span.range())
+            .unwrap_or_default()
+            .to_string()
     };
     let position = match d.layer {
         Some(layer) => place(layer, d.span),
         None => {
-            file_level(
-                d.rule,
-                d.severity,
-                String::new(),
-                &stage.layers.get(stage.root_layer).path,
-                None,
-            )
-            .position
+            let root = &stage.layers.get(stage.root_layer).path;
+            file_level(UNREADABLE_FILE, String::new(), root).position
         }
     };
     let fix = d.fix.map(|f: Fix| LocatedFix {
@@ -370,6 +688,7 @@ fn locate(stage: &Stage, d: Diagnostic) -> Located {
             .into_iter()
             .map(|e| LocatedEdit {
                 position: place(e.layer, e.span),
+                original: original(e.layer, e.span),
                 replacement: e.replacement,
             })
             .collect(),
@@ -392,5 +711,17 @@ fn locate(stage: &Stage, d: Diagnostic) -> Located {
         help: d.help,
         fix,
         data: d.data,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn misspelled_rule_ids_get_a_suggestion() {
+        assert_eq!(closest_rule("unresolved-assets"), Some("unresolved-asset"));
+        assert_eq!(closest_rule("syntax-eror"), Some("syntax-error"));
+        assert_eq!(closest_rule("completely-different"), None);
     }
 }

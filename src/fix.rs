@@ -1,11 +1,14 @@
-//! Applying fixes: only the spans a fix names change, every other byte stays; files are
-//! written atomically (temp file + rename) and re-checked, and a file whose re-check shows
-//! anything but the fixed diagnostics gone is restored. Nothing is ever lost.
+//! Applying fixes. Only the spans a fix names change and every other byte stays; a fix
+//! only edits layers that were checked (named or found under a checked folder); files are
+//! written atomically (temp file in the same folder, then rename, keeping permissions);
+//! the written file is read back and every root that uses it re-checked, and a file whose
+//! re-check shows anything but the fixed diagnostics gone is restored byte for byte.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap, HashSet};
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::check::{FileReport, Located, Options, check_file};
+use crate::check::{FileReport, Job, Located, check_file};
 use crate::lint::FixAvailability;
 
 /// Which fixes to apply.
@@ -14,15 +17,29 @@ pub struct FixMode {
     pub unsafe_fixes: bool,
 }
 
-/// The outcome for one edited file.
+/// Identifies a diagnostic across edits elsewhere in its file (spans move, these do not).
+type Key = (&'static str, Option<String>, Option<String>, PathBuf);
+
+/// The planned (and, after [`apply`], the actual) change to one layer.
 #[derive(Debug)]
 pub struct FileFix {
+    /// Canonical path of the layer.
     pub path: PathBuf,
     pub original: String,
     pub fixed: String,
+    /// How many fixes the change holds.
     pub applied: usize,
+    /// The diagnostics it fixes.
+    fixed_keys: Vec<Key>,
     /// Why the file was left untouched, if it was.
     pub refused: Option<String>,
+}
+
+impl FileFix {
+    /// The path as reports show it.
+    pub fn display_path(&self) -> PathBuf {
+        crate::check::report_path(&self.path)
+    }
 }
 
 fn applicable(d: &Located, mode: FixMode) -> bool {
@@ -33,173 +50,269 @@ fn applicable(d: &Located, mode: FixMode) -> bool {
     })
 }
 
-/// The fixed text of every file some applicable fix edits (nothing is written).
+fn canonical(path: &Path) -> PathBuf {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+fn key(d: &Located) -> Key {
+    (
+        d.rule,
+        d.prim.clone(),
+        d.property.clone(),
+        canonical(&d.position.file),
+    )
+}
+
+/// One accepted edit: byte range, replacement, and the text the range must still hold.
+struct PlannedEdit {
+    start: usize,
+    end: usize,
+    replacement: String,
+    expected: String,
+}
+
+/// The fixed text of every checked layer that some applicable fix edits; nothing is
+/// written. A fix is all or nothing: it is skipped when one of its edits overlaps an edit
+/// already accepted, or edits a layer that was not checked (a shared asset outside the
+/// given paths). Skipped fixes stay reported; a later round can take them.
 pub fn plan(reports: &[FileReport], mode: FixMode) -> Vec<FileFix> {
-    let mut by_file: BTreeMap<PathBuf, Vec<(usize, usize, String)>> = BTreeMap::new();
-    let mut counts: BTreeMap<PathBuf, usize> = BTreeMap::new();
+    let checked: HashSet<PathBuf> = reports.iter().map(|r| canonical(&r.path)).collect();
+    let mut by_file: BTreeMap<PathBuf, (Vec<PlannedEdit>, Vec<Key>)> = BTreeMap::new();
     for d in reports
         .iter()
         .flat_map(|r| &r.diagnostics)
         .filter(|d| applicable(d, mode))
     {
         let Some(fix) = &d.fix else { continue };
-        let edits: Vec<_> = fix
+        let edits: Vec<(PathBuf, PlannedEdit)> = fix
             .edits
             .iter()
             .map(|e| {
                 (
-                    e.position.file.clone(),
-                    e.position.span.start as usize,
-                    e.position.span.end as usize,
-                    e.replacement.clone(),
+                    canonical(&e.position.file),
+                    PlannedEdit {
+                        start: e.position.span.start as usize,
+                        end: e.position.span.end as usize,
+                        replacement: e.replacement.clone(),
+                        expected: e.original.clone(),
+                    },
                 )
             })
             .collect();
-        // A fix is all-or-nothing: skip it if any of its edits overlaps an accepted one.
-        let overlaps = edits.iter().any(|(file, start, end, _)| {
-            by_file.get(file).is_some_and(|accepted| {
-                accepted
-                    .iter()
-                    .any(|(s, e, _)| start < e && s < end || (start == s && end == e))
+        let outside = edits.iter().any(|(file, _)| !checked.contains(file));
+        let overlaps = edits.iter().any(|(file, edit)| {
+            by_file.get(file).is_some_and(|(accepted, _)| {
+                accepted.iter().any(|a| {
+                    edit.start < a.end && a.start < edit.end
+                        || (edit.start == a.start && edit.end == a.end)
+                })
             })
         });
-        if overlaps {
+        if edits.is_empty() || outside || overlaps {
             continue;
         }
-        for (file, start, end, replacement) in edits {
-            *counts.entry(file.clone()).or_default() += 1;
-            by_file
-                .entry(file)
-                .or_default()
-                .push((start, end, replacement));
+        let mut files_touched = Vec::new();
+        for (file, edit) in edits {
+            files_touched.push(file.clone());
+            by_file.entry(file).or_default().0.push(edit);
+        }
+        files_touched.sort();
+        files_touched.dedup();
+        for file in files_touched {
+            by_file.entry(file).or_default().1.push(key(d));
         }
     }
     by_file
         .into_iter()
-        .map(|(path, mut edits)| {
-            let original = std::fs::read_to_string(&path).unwrap_or_default();
-            edits.sort_by_key(|(s, _, _)| std::cmp::Reverse(*s));
-            let mut fixed = original.clone();
+        .map(|(path, (mut edits, fixed_keys))| {
             let mut refused = None;
-            for (start, end, replacement) in &edits {
-                if *end > fixed.len()
-                    || !fixed.is_char_boundary(*start)
-                    || !fixed.is_char_boundary(*end)
-                {
-                    refused = Some("an edit does not fall on the file's text".to_string());
+            let original = match std::fs::read_to_string(&path) {
+                Ok(text) => text,
+                Err(e) => {
+                    refused = Some(format!("cannot read it: {e}"));
+                    String::new()
+                }
+            };
+            // Apply from the end so earlier offsets stay valid.
+            edits.sort_by_key(|e| std::cmp::Reverse((e.start, e.end)));
+            let mut fixed = original.clone();
+            for edit in &edits {
+                if refused.is_some() {
                     break;
                 }
-                fixed.replace_range(*start..*end, replacement);
+                if fixed.get(edit.start..edit.end) != Some(edit.expected.as_str()) {
+                    refused = Some("it changed since it was checked".to_string());
+                    break;
+                }
+                fixed.replace_range(edit.start..edit.end, &edit.replacement);
             }
-            let applied = counts.get(&path).copied().unwrap_or(0);
+            if refused.is_some() {
+                fixed = original.clone();
+            }
             FileFix {
                 path,
                 original,
                 fixed,
-                applied,
+                applied: fixed_keys.len(),
+                fixed_keys,
                 refused,
             }
         })
         .collect()
 }
 
-fn write_atomically(path: &Path, text: &str) -> std::io::Result<()> {
-    let tmp = path.with_extension(format!(
-        "{}.luxlint-tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    std::fs::write(&tmp, text)?;
-    std::fs::rename(&tmp, path)
+/// Writes `text` to a temp file beside `path` (same permissions), flushes it to disk, and
+/// renames it over `path`, so a reader sees the old file or the new one, never a mix.
+pub fn write_atomically(path: &Path, text: &str) -> std::io::Result<()> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.luxlint-{}.tmp", std::process::id()));
+    let result = (|| {
+        let mut file = std::fs::File::create(&tmp)?;
+        file.write_all(text.as_bytes())?;
+        file.sync_all()?;
+        if let Ok(meta) = std::fs::metadata(path) {
+            std::fs::set_permissions(&tmp, meta.permissions())?;
+        }
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
-/// Key of a diagnostic that survives edits elsewhere in the file.
-fn key(d: &Located) -> (String, Option<String>, Option<String>, String) {
-    (
-        d.rule.to_string(),
-        d.prim.clone(),
-        d.property.clone(),
-        d.position.file.display().to_string(),
-    )
+fn counts<'a>(diagnostics: impl Iterator<Item = &'a Located>, file: &Path) -> HashMap<Key, usize> {
+    let mut out = HashMap::new();
+    for d in diagnostics {
+        let k = key(d);
+        if k.3 == file {
+            *out.entry(k).or_default() += 1;
+        }
+    }
+    out
 }
 
-/// Writes the planned fixes, re-checks each root, and restores any file whose re-check
-/// does not show exactly the fixed diagnostics gone.
-pub fn apply(
-    plans: &mut [FileFix],
-    reports: &[FileReport],
-    roots: &[PathBuf],
-    options: &Options,
-    mode: FixMode,
-) {
-    let before: Vec<_> = reports.iter().flat_map(|r| &r.diagnostics).collect();
+/// Why a re-check after writing a fix does not confirm it, if it does not.
+fn verify(plan: &FileFix, before: &HashMap<Key, usize>, after: &[FileReport]) -> Option<String> {
+    if after
+        .iter()
+        .any(|r| r.status != crate::check::FileStatus::Ok)
+    {
+        return Some("the fixed layer would not read back".to_string());
+    }
+    let after_counts = counts(after.iter().flat_map(|r| &r.diagnostics), &plan.path);
+    let mut expected = before.clone();
+    for k in &plan.fixed_keys {
+        if let Some(n) = expected.get_mut(k) {
+            *n = n.saturating_sub(1);
+        }
+    }
+    for (k, n) in &after_counts {
+        let allowed = expected.get(k).copied().unwrap_or(0);
+        if *n > allowed {
+            return Some(if plan.fixed_keys.contains(k) {
+                format!("the `{}` diagnostic is still there after the fix", k.0)
+            } else {
+                format!("the fix would cause a new `{}` diagnostic", k.0)
+            });
+        }
+    }
+    None
+}
+
+/// Writes the planned fixes, re-checks the roots that use each fixed layer, and restores
+/// any layer whose re-check does not show exactly the fixed diagnostics gone. `jobs` are
+/// the checks `reports` came from, in the same order.
+pub fn apply(plans: &mut [FileFix], reports: &[FileReport], jobs: &[Job]) {
     for plan in plans.iter_mut().filter(|p| p.refused.is_none()) {
-        if let Err(e) = write_atomically(&plan.path, &plan.fixed) {
-            plan.refused = Some(format!("cannot write: {e}"));
+        let mode = match plan.path.extension().and_then(|e| e.to_str()) {
+            Some("sdf") => crate::usda::HeaderMode::Import,
+            _ => crate::usda::HeaderMode::Usda,
+        };
+        if let Err(e) = crate::usda::parse_layer(&plan.fixed, mode) {
+            plan.refused = Some(format!("the fix would not parse: {}", e.message));
             continue;
         }
-        let file = crate::lint::display_path(&plan.path);
-        let fixed_here: Vec<_> = before
-            .iter()
-            .filter(|d| applicable(d, mode) && d.position.file == file)
-            .map(|d| key(d))
-            .collect();
-        let mut after = Vec::new();
-        let mut unreadable = false;
-        for root in roots {
-            let report = check_file(root, options);
-            unreadable |= report.path == plan.path && report.status != crate::check::FileStatus::Ok;
-            after.extend(report.diagnostics);
+        if let Err(e) = write_atomically(&plan.path, &plan.fixed) {
+            plan.refused = Some(format!("cannot write it: {e}"));
+            continue;
         }
-        let still_there = after.iter().any(|d| fixed_here.contains(&key(d)));
-        let new_ones = after
-            .iter()
-            .filter(|d| d.position.file == file)
-            .any(|d| !before.iter().any(|b| key(b) == key(d)));
-        if unreadable || still_there || new_ones {
-            let _ = write_atomically(&plan.path, &plan.original);
-            plan.refused = Some(if unreadable {
-                "the fixed file would not read back".to_string()
-            } else if still_there {
-                "the diagnostic is still there after the fix".to_string()
-            } else {
-                "the fix would cause new diagnostics".to_string()
+        let written = std::fs::read_to_string(&plan.path).ok();
+        let refusal = if written.as_deref() != Some(plan.fixed.as_str()) {
+            Some("it did not read back as written".to_string())
+        } else {
+            let users: Vec<usize> = reports
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| r.layers.contains(&plan.path))
+                .map(|(i, _)| i)
+                .collect();
+            let before = counts(
+                users.iter().flat_map(|&i| &reports[i].diagnostics),
+                &plan.path,
+            );
+            let after: Vec<FileReport> = users
+                .iter()
+                .filter_map(|&i| jobs.get(i))
+                .map(|job| check_file(job.path, job.options))
+                .collect();
+            verify(plan, &before, &after)
+        };
+        if let Some(why) = refusal {
+            plan.refused = Some(match write_atomically(&plan.path, &plan.original) {
+                Ok(()) => why,
+                Err(e) => format!("{why}; RESTORING THE ORIGINAL FAILED: {e}"),
             });
         }
     }
 }
 
-/// A unified diff of one file's change.
+/// A unified diff of one file's change (three lines of context).
 pub fn unified_diff(path: &Path, before: &str, after: &str) -> String {
-    let a: Vec<&str> = before.lines().collect();
-    let b: Vec<&str> = after.lines().collect();
-    // Longest common subsequence table (files are small; fixes touch few lines).
-    let (n, m) = (a.len(), b.len());
+    let a: Vec<&str> = before.split_inclusive('\n').collect();
+    let b: Vec<&str> = after.split_inclusive('\n').collect();
+    // Only the lines between the common prefix and suffix can differ: the quadratic
+    // table covers just that window (fixes touch few lines, files can be large).
+    let prefix = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    let suffix = a[prefix..]
+        .iter()
+        .rev()
+        .zip(b[prefix..].iter().rev())
+        .take_while(|(x, y)| x == y)
+        .count();
+    let (wa, wb) = (&a[prefix..a.len() - suffix], &b[prefix..b.len() - suffix]);
+    let (n, m) = (wa.len(), wb.len());
     let mut lcs = vec![vec![0u32; m + 1]; n + 1];
     for i in (0..n).rev() {
         for j in (0..m).rev() {
-            lcs[i][j] = if a[i] == b[j] {
+            lcs[i][j] = if wa[i] == wb[j] {
                 lcs[i + 1][j + 1] + 1
             } else {
                 lcs[i + 1][j].max(lcs[i][j + 1])
             };
         }
     }
-    let mut ops = Vec::new();
+    let mut ops: Vec<(char, &str)> = a[..prefix].iter().map(|l| (' ', *l)).collect();
     let (mut i, mut j) = (0, 0);
     while i < n || j < m {
-        if i < n && j < m && a[i] == b[j] {
-            ops.push((' ', a[i]));
+        if i < n && j < m && wa[i] == wb[j] {
+            ops.push((' ', wa[i]));
             i += 1;
             j += 1;
         } else if j < m && (i == n || lcs[i][j + 1] >= lcs[i + 1][j]) {
-            ops.push(('+', b[j]));
+            ops.push(('+', wb[j]));
             j += 1;
         } else {
-            ops.push(('-', a[i]));
+            ops.push(('-', wa[i]));
             i += 1;
         }
     }
-    let mut out = format!("--- {0}\n+++ {0}\n", path.display());
+    ops.extend(a[a.len() - suffix..].iter().map(|l| (' ', *l)));
+    let shown = path.display();
+    let mut out = format!("--- {shown}\n+++ {shown}\n");
     let changed: Vec<usize> = ops
         .iter()
         .enumerate()
@@ -224,7 +337,9 @@ pub fn unified_diff(path: &Path, before: &str, after: &str) -> String {
         for (kind, line) in &ops[start..end] {
             out.push(*kind);
             out.push_str(line);
-            out.push('\n');
+            if !line.ends_with('\n') {
+                out.push_str("\n\\ No newline at end of file\n");
+            }
         }
         k += 1;
     }
@@ -234,11 +349,273 @@ pub fn unified_diff(path: &Path, before: &str, after: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::check::{FileStatus, LocatedEdit, LocatedFix, Position};
+    use crate::lint::Severity;
+    use crate::source::Span;
+
+    fn temp_dir(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("luxlint-fix-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    /// A diagnostic on `file` whose fix replaces each `(needle, replacement)` occurrence.
+    fn fixable(file: &Path, text: &str, edits: &[(&str, &str)], how: FixAvailability) -> Located {
+        let edits = edits
+            .iter()
+            .map(|(needle, replacement)| {
+                let start = text.find(needle).unwrap();
+                let span = Span::new(start, start + needle.len());
+                LocatedEdit {
+                    position: Position {
+                        file: file.to_path_buf(),
+                        line: 1,
+                        column: 1,
+                        end_line: 1,
+                        end_column: 1,
+                        span,
+                    },
+                    replacement: replacement.to_string(),
+                    original: needle.to_string(),
+                }
+            })
+            .collect::<Vec<_>>();
+        Located {
+            rule: "test-rule",
+            severity: Severity::Warning,
+            message: "m".into(),
+            position: edits[0].position.clone(),
+            prim: Some(format!("/{}", edits[0].original)),
+            property: None,
+            labels: vec![],
+            help: None,
+            fix: Some(LocatedFix {
+                applicability: how,
+                message: "f".into(),
+                edits,
+            }),
+            data: None,
+        }
+    }
+
+    fn report(file: &Path, diagnostics: Vec<Located>) -> FileReport {
+        FileReport {
+            path: file.to_path_buf(),
+            status: FileStatus::Ok,
+            diagnostics,
+            layers: vec![canonical(file)],
+        }
+    }
+
+    #[test]
+    fn only_the_edited_spans_change() {
+        let dir = temp_dir("spans");
+        let file = dir.join("a.usda");
+        let text = "#usda 1.0\r\ndef \"Alpha\" {}\t\n\ndef \"Béta\" {}  \n";
+        std::fs::write(&file, text).unwrap();
+        let d = fixable(
+            &file,
+            text,
+            &[("Alpha", "A"), ("Béta", "Beta_long")],
+            FixAvailability::Safe,
+        );
+        let plans = plan(
+            &[report(&file, vec![d])],
+            FixMode {
+                unsafe_fixes: false,
+            },
+        );
+        assert_eq!(plans.len(), 1);
+        assert_eq!(plans[0].refused, None);
+        assert_eq!(
+            plans[0].fixed,
+            "#usda 1.0\r\ndef \"A\" {}\t\n\ndef \"Beta_long\" {}  \n"
+        );
+        assert_eq!(plans[0].original, text);
+    }
+
+    #[test]
+    fn unsafe_fixes_need_the_flag_and_overlaps_are_skipped() {
+        let dir = temp_dir("modes");
+        let file = dir.join("a.usda");
+        let text = "#usda 1.0\ndef \"Alpha\" {}\n";
+        std::fs::write(&file, text).unwrap();
+        let risky = fixable(&file, text, &[("Alpha", "B")], FixAvailability::Unsafe);
+        let reports = [report(&file, vec![risky.clone()])];
+        assert!(
+            plan(
+                &reports,
+                FixMode {
+                    unsafe_fixes: false
+                }
+            )
+            .is_empty()
+        );
+        assert_eq!(plan(&reports, FixMode { unsafe_fixes: true }).len(), 1);
+        let first = fixable(&file, text, &[("Alpha", "B")], FixAvailability::Safe);
+        let second = fixable(&file, text, &[("lph", "X")], FixAvailability::Safe);
+        let plans = plan(
+            &[report(&file, vec![first, second])],
+            FixMode {
+                unsafe_fixes: false,
+            },
+        );
+        assert_eq!(plans[0].applied, 1);
+        assert_eq!(plans[0].fixed, "#usda 1.0\ndef \"B\" {}\n");
+    }
+
+    #[test]
+    fn a_file_changed_since_the_check_is_refused() {
+        let dir = temp_dir("changed");
+        let file = dir.join("a.usda");
+        let text = "#usda 1.0\ndef \"Alpha\" {}\n";
+        std::fs::write(&file, text).unwrap();
+        let d = fixable(&file, text, &[("Alpha", "B")], FixAvailability::Safe);
+        std::fs::write(&file, "#usda 1.0\ndef \"Gamma\" {}\n").unwrap();
+        let plans = plan(
+            &[report(&file, vec![d])],
+            FixMode {
+                unsafe_fixes: false,
+            },
+        );
+        assert!(plans[0].refused.as_deref().unwrap().contains("changed"));
+        assert_eq!(plans[0].fixed, plans[0].original);
+    }
+
+    #[test]
+    fn edits_to_layers_that_were_not_checked_are_skipped() {
+        let dir = temp_dir("outside");
+        let (root, asset) = (dir.join("root.usda"), dir.join("asset.usda"));
+        let text = "#usda 1.0\ndef \"Alpha\" {}\n";
+        std::fs::write(&root, text).unwrap();
+        std::fs::write(&asset, text).unwrap();
+        let d = fixable(&asset, text, &[("Alpha", "B")], FixAvailability::Safe);
+        assert!(
+            plan(
+                &[report(&root, vec![d])],
+                FixMode {
+                    unsafe_fixes: false
+                }
+            )
+            .is_empty()
+        );
+    }
+
+    #[test]
+    fn a_fix_that_breaks_the_layer_is_never_written() {
+        let dir = temp_dir("breaks");
+        let file = dir.join("a.usda");
+        let text = "#usda 1.0\ndef \"Alpha\" {}\n";
+        std::fs::write(&file, text).unwrap();
+        let options = crate::check::Options::default();
+        let d = fixable(&file, text, &[("{}", "{")], FixAvailability::Safe);
+        let reports = [report(&file, vec![d])];
+        let mut plans = plan(
+            &reports,
+            FixMode {
+                unsafe_fixes: false,
+            },
+        );
+        let jobs = [Job {
+            path: &file,
+            options: &options,
+        }];
+        apply(&mut plans, &reports, &jobs);
+        assert!(
+            plans[0]
+                .refused
+                .as_deref()
+                .unwrap()
+                .contains("would not parse")
+        );
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), text);
+    }
+
+    #[test]
+    fn a_fix_that_causes_a_new_diagnostic_is_rolled_back() {
+        let dir = temp_dir("new");
+        let file = dir.join("a.usda");
+        let text = "#usda 1.0\ndef \"Alpha\" {}\n";
+        std::fs::write(&file, text).unwrap();
+        let options = crate::check::Options::default();
+        // Replacing the prim with one that references a missing asset: unresolved-asset.
+        let d = fixable(
+            &file,
+            text,
+            &[("\"Alpha\"", "\"Alpha\" (references = @./gone.usda@)")],
+            FixAvailability::Safe,
+        );
+        let reports = [report(&file, vec![d])];
+        let mut plans = plan(
+            &reports,
+            FixMode {
+                unsafe_fixes: false,
+            },
+        );
+        let jobs = [Job {
+            path: &file,
+            options: &options,
+        }];
+        apply(&mut plans, &reports, &jobs);
+        let why = plans[0].refused.as_deref().unwrap();
+        assert!(why.contains("new `unresolved-asset`"), "{why}");
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), text);
+    }
+
+    #[test]
+    fn a_clean_fix_is_written_atomically_keeping_permissions() {
+        use std::os::unix::fs::PermissionsExt as _;
+        let dir = temp_dir("clean");
+        let file = dir.join("a.usda");
+        let text = "#usda 1.0\ndef \"Alpha\" {}\n";
+        std::fs::write(&file, text).unwrap();
+        std::fs::set_permissions(&file, std::fs::Permissions::from_mode(0o640)).unwrap();
+        let options = crate::check::Options::default();
+        let d = fixable(&file, text, &[("Alpha", "Beta")], FixAvailability::Safe);
+        let reports = [report(&file, vec![d])];
+        let mut plans = plan(
+            &reports,
+            FixMode {
+                unsafe_fixes: false,
+            },
+        );
+        let jobs = [Job {
+            path: &file,
+            options: &options,
+        }];
+        apply(&mut plans, &reports, &jobs);
+        assert_eq!(plans[0].refused, None);
+        assert_eq!(
+            std::fs::read_to_string(&file).unwrap(),
+            "#usda 1.0\ndef \"Beta\" {}\n"
+        );
+        let mode = std::fs::metadata(&file).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o640);
+        let leftovers: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().contains("luxlint-"))
+            .collect();
+        assert!(leftovers.is_empty(), "temp files left: {leftovers:?}");
+    }
 
     #[test]
     fn diff_shows_the_changed_line_with_context() {
         let diff = unified_diff(Path::new("a.usda"), "a\nb\nc\n", "a\nB\nc\n");
         assert!(diff.contains("@@ -1,3 +1,3 @@"), "{diff}");
         assert!(diff.contains("-b\n+B\n"), "{diff}");
+        let far = "x\n".repeat(20);
+        let diff = unified_diff(
+            Path::new("a.usda"),
+            &format!("{far}old\n{far}"),
+            &format!("{far}new\n{far}"),
+        );
+        assert!(diff.contains("@@ -18,7 +18,7 @@"), "{diff}");
+        let diff = unified_diff(Path::new("a.usda"), "a\nb", "a\nc");
+        assert!(
+            diff.contains("-b\n\\ No newline at end of file\n+c\n"),
+            "{diff}"
+        );
     }
 }

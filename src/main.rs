@@ -1,10 +1,12 @@
 //! The `luxlint` command line. Exit codes: 0 nothing at or above the failure level,
 //! 1 findings, 2 usage, configuration or I/O error. Results go to stdout, logs to stderr.
 
-use std::path::PathBuf;
+use std::collections::HashMap;
+use std::io::{IsTerminal as _, Write as _};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use luxlint::check::{self, Options};
+use luxlint::check::{self, Job, Options};
 use luxlint::fix::{self, FixMode};
 use luxlint::lint::{Config, Severity};
 use luxlint::report::{self, Format};
@@ -119,24 +121,8 @@ fn parse_check_args(args: &[String]) -> Result<CheckArgs, String> {
     Ok(parsed)
 }
 
-fn load_config(args: &CheckArgs) -> Result<Config, String> {
-    let path = match &args.config {
-        Some(p) => Some(p.clone()),
-        None => Config::discover(&args.paths[0]),
-    };
-    let mut config = match path {
-        Some(p) => Config::load(&p).map_err(|e| e.to_string())?,
-        None => Config::default(),
-    };
-    let known = |id: &String| {
-        luxlint::rules::by_id(id).is_some()
-            || luxlint::lint::Category::ALL
-                .iter()
-                .any(|c| c.as_str() == id)
-    };
-    if let Some(bad) = args.select.iter().chain(&args.ignore).find(|id| !known(id)) {
-        return Err(format!("`{bad}` is neither a rule nor a category"));
-    }
+/// Applies the command line's selection and failure level over a config file's.
+fn with_overrides(mut config: Config, args: &CheckArgs) -> Config {
     if !args.select.is_empty() {
         config.select = args.select.clone();
     }
@@ -144,68 +130,181 @@ fn load_config(args: &CheckArgs) -> Result<Config, String> {
     if args.fail_on.is_some() {
         config.fail_on = args.fail_on;
     }
-    Ok(config)
+    config
 }
+
+/// The options for every file: `--config` for all, or each file's nearest luxlint.toml
+/// (each distinct one loaded once). Index `i` of the second vector is file `i`'s options.
+fn options_per_file(
+    args: &CheckArgs,
+    files: &[PathBuf],
+) -> Result<(Vec<Options>, Vec<usize>), String> {
+    if let Some(bad) = args
+        .select
+        .iter()
+        .chain(&args.ignore)
+        .find(|id| !luxlint::lint::config::known_selector(id))
+    {
+        return Err(format!("`{bad}` is neither a rule nor a category"));
+    }
+    let make = |config: Config| Options {
+        config: with_overrides(config, args),
+        asset_paths: args.asset_paths.clone(),
+        extra_rules: Vec::new(),
+    };
+    if let Some(path) = &args.config {
+        let config = Config::load(path).map_err(|e| e.to_string())?;
+        return Ok((vec![make(config)], vec![0; files.len()]));
+    }
+    let mut by_dir: HashMap<PathBuf, Option<PathBuf>> = HashMap::new();
+    let mut by_config: HashMap<Option<PathBuf>, usize> = HashMap::new();
+    let mut options = Vec::new();
+    let mut index = Vec::with_capacity(files.len());
+    for file in files {
+        let dir = file
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."))
+            .to_path_buf();
+        let found = by_dir
+            .entry(dir.clone())
+            .or_insert_with(|| Config::discover(&dir))
+            .clone();
+        let i = match by_config.get(&found) {
+            Some(&i) => i,
+            None => {
+                let config = match &found {
+                    Some(path) => Config::load(path).map_err(|e| e.to_string())?,
+                    None => Config::default(),
+                };
+                options.push(make(config));
+                by_config.insert(found, options.len() - 1);
+                options.len() - 1
+            }
+        };
+        index.push(i);
+    }
+    Ok((options, index))
+}
+
+/// How many rounds `--fix` runs: fixes that overlap one applied in a round wait for the
+/// next; a fix that keeps re-appearing must not loop forever.
+const MAX_FIX_ROUNDS: usize = 10;
 
 fn check_command(args: &[String]) -> ExitCode {
     let args = match parse_check_args(args) {
         Ok(a) => a,
         Err(e) => return usage_error(&e),
     };
-    if let Some(missing) = args.paths.iter().find(|p| !p.exists()) {
-        eprintln!("luxlint: {}: no such file or directory", missing.display());
-        return ExitCode::from(2);
+    let found = check::walk(&args.paths);
+    let mut io_error = !found.errors.is_empty();
+    for error in &found.errors {
+        eprintln!("luxlint: {error}");
     }
-    let config = match load_config(&args) {
-        Ok(c) => c,
+    for skipped in &found.skipped {
+        eprintln!(
+            "luxlint: skipping {}: not a layer (.usda, .usd or .usdc)",
+            skipped.display()
+        );
+    }
+    if found.files.is_empty() {
+        eprintln!("luxlint: no layers (.usda, .usd) found");
+    }
+    let files = found.files;
+    let (options, option_of) = match options_per_file(&args, &files) {
+        Ok(o) => o,
         Err(e) => {
             eprintln!("luxlint: configuration error: {e}");
             return ExitCode::from(2);
         }
     };
-    let fail_on = config.fail_on.unwrap_or(Severity::Error);
-    let options = Options {
-        config,
-        asset_paths: args.asset_paths.clone(),
-    };
-    let files = check::discover(&args.paths);
-    let mut reports = check::check_files(&files, &options);
+    let jobs: Vec<Job> = files
+        .iter()
+        .zip(&option_of)
+        .map(|(path, &i)| Job {
+            path,
+            options: &options[i],
+        })
+        .collect();
+    let mut reports = check::check_jobs(&jobs);
     let mode = FixMode {
         unsafe_fixes: args.unsafe_fixes,
     };
-    if args.fix || args.diff {
-        let mut plans = fix::plan(&reports, mode);
-        if args.diff {
-            for p in plans.iter().filter(|p| p.refused.is_none()) {
-                print!("{}", fix::unified_diff(&p.path, &p.original, &p.fixed));
-            }
-            return ExitCode::SUCCESS;
-        }
-        fix::apply(&mut plans, &reports, &files, &options, mode);
+    if args.diff {
+        let plans = fix::plan(&reports, mode);
+        let mut changes = 0;
         for p in &plans {
             match &p.refused {
-                Some(why) => eprintln!("luxlint: left {} untouched: {why}", p.path.display()),
-                None => eprintln!(
-                    "luxlint: fixed {} issue(s) in {}",
-                    p.applied,
-                    p.path.display()
+                Some(why) => eprintln!(
+                    "luxlint: would leave {} untouched: {why}",
+                    p.display_path().display()
                 ),
+                None => {
+                    changes += p.applied;
+                    print!(
+                        "{}",
+                        fix::unified_diff(&p.display_path(), &p.original, &p.fixed)
+                    );
+                }
             }
         }
-        reports = check::check_files(&files, &options);
+        eprintln!("luxlint: {changes} fix(es) would be applied");
+        return if io_error || reports.iter().any(|r| r.status.is_failure()) {
+            ExitCode::from(2)
+        } else if changes > 0 {
+            ExitCode::from(1)
+        } else {
+            ExitCode::SUCCESS
+        };
     }
-    print!("{}", report::render(args.format, &reports));
-    let failing = reports
-        .iter()
-        .flat_map(|r| &r.diagnostics)
-        .any(|d| d.severity >= fail_on);
-    let io_error = reports
-        .iter()
-        .any(|r| r.status == check::FileStatus::Unreadable);
+    if args.fix {
+        let mut total = 0;
+        for _ in 0..MAX_FIX_ROUNDS {
+            let mut plans = fix::plan(&reports, mode);
+            fix::apply(&mut plans, &reports, &jobs);
+            let mut applied = 0;
+            for p in &plans {
+                match &p.refused {
+                    Some(why) => {
+                        eprintln!(
+                            "luxlint: left {} untouched: {why}",
+                            p.display_path().display()
+                        )
+                    }
+                    None => applied += p.applied,
+                }
+            }
+            if applied == 0 {
+                break;
+            }
+            total += applied;
+            reports = check::check_jobs(&jobs);
+        }
+        eprintln!("luxlint: applied {total} fix(es)");
+    }
+    let color = args.format == Format::Full
+        && std::io::stdout().is_terminal()
+        && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
+    let rendered = report::render(args.format, &reports, color);
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout
+        .write_all(rendered.as_bytes())
+        .and_then(|()| stdout.flush())
+    {
+        // A closed pipe (`| head`) is the reader's choice, not an error to shout about.
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            eprintln!("luxlint: cannot write the report: {e}");
+            return ExitCode::from(2);
+        }
+    }
+    io_error |= reports.iter().any(|r| r.status.is_failure());
+    let failing = reports.iter().zip(&option_of).any(|(r, &i)| {
+        let fail_on = options[i].config.fail_on.unwrap_or(Severity::Error);
+        r.diagnostics.iter().any(|d| d.severity >= fail_on)
+    });
     if io_error {
-        return ExitCode::from(2);
-    }
-    if failing && !args.exit_zero {
+        ExitCode::from(2)
+    } else if failing && !args.exit_zero {
         ExitCode::from(1)
     } else {
         ExitCode::SUCCESS

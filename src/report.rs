@@ -6,8 +6,9 @@ use std::fmt::Write as _;
 use serde_json::{Value as Json, json};
 
 use crate::check::{FileReport, Located};
-use crate::lint::Severity;
+use crate::lint::{RuleMeta, Severity};
 
+/// An output format of `luxlint check`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
     Full,
@@ -18,6 +19,7 @@ pub enum Format {
 }
 
 impl Format {
+    /// The format named on the command line.
     pub fn parse(s: &str) -> Option<Format> {
         Some(match s {
             "full" => Format::Full,
@@ -30,6 +32,7 @@ impl Format {
     }
 }
 
+/// Counts for the summary line and the JSON `summary`.
 pub struct Summary {
     pub files: usize,
     pub errors: usize,
@@ -37,6 +40,7 @@ pub struct Summary {
     pub infos: usize,
 }
 
+/// Counts the files and the diagnostics at each severity.
 pub fn summary(reports: &[FileReport]) -> Summary {
     let count = |s| {
         reports
@@ -53,7 +57,8 @@ pub fn summary(reports: &[FileReport]) -> Summary {
     }
 }
 
-pub fn render(format: Format, reports: &[FileReport]) -> String {
+/// Renders the reports; `color` only affects the full format.
+pub fn render(format: Format, reports: &[FileReport], color: bool) -> String {
     match format {
         Format::Concise => concise(reports),
         Format::Json => {
@@ -61,7 +66,14 @@ pub fn render(format: Format, reports: &[FileReport]) -> String {
         }
         Format::Github => github(reports),
         Format::Sarif => serde_json::to_string_pretty(&sarif(reports)).unwrap_or_default() + "\n",
-        Format::Full => full(reports),
+        Format::Full => {
+            let theme = if color {
+                miette::GraphicalTheme::unicode()
+            } else {
+                miette::GraphicalTheme::unicode_nocolor()
+            };
+            full(reports, theme)
+        }
     }
 }
 
@@ -93,19 +105,24 @@ fn concise(reports: &[FileReport]) -> String {
 }
 
 fn summary_line(s: &Summary) -> String {
+    let count = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
     format!(
-        "{} files checked: {} errors, {} warnings, {} infos\n",
-        s.files, s.errors, s.warnings, s.infos
+        "{} checked: {}, {}, {}\n",
+        count(s.files, "file"),
+        count(s.errors, "error"),
+        count(s.warnings, "warning"),
+        count(s.infos, "info")
     )
 }
 
+/// The JSON report (a stable contract: fields are added, never renamed).
 pub fn json_report(reports: &[FileReport]) -> Json {
     let s = summary(reports);
     json!({
         "version": 1,
         "tool": {"name": "luxlint", "version": env!("CARGO_PKG_VERSION")},
         "files": reports.iter().map(|r| json!({
-            "path": crate::lint::display_path(&r.path),
+            "path": crate::check::report_path(&r.path).to_string_lossy(),
             "status": r.status,
         })).collect::<Vec<_>>(),
         "diagnostics": diagnostics(reports).collect::<Vec<_>>(),
@@ -148,15 +165,19 @@ fn github(reports: &[FileReport]) -> String {
 }
 
 fn sarif(reports: &[FileReport]) -> Json {
-    let rules: Vec<Json> = crate::rules::all()
+    let metas: Vec<&RuleMeta> = crate::rules::all()
         .iter()
-        .map(|r| {
-            let m = r.meta();
+        .map(|r| r.meta())
+        .chain(crate::check::ENGINE_RULES.iter().copied())
+        .collect();
+    let rules: Vec<Json> = metas
+        .iter()
+        .map(|m| {
             json!({
                 "id": m.id,
                 "shortDescription": {"text": m.summary},
                 "defaultConfiguration": {"level": sarif_level(m.severity)},
-                "properties": {"category": m.category.as_str()},
+                "properties": {"category": m.category.as_str(), "fix": m.fix.as_str()},
             })
         })
         .collect();
@@ -168,26 +189,45 @@ fn sarif(reports: &[FileReport]) -> Json {
                 "message": {"text": d.message},
                 "locations": [{
                     "physicalLocation": {
-                        "artifactLocation": {"uri": uri(&d.position.file)},
-                        "region": {
-                            "startLine": d.position.line,
-                            "startColumn": d.position.column,
-                            "endLine": d.position.end_line,
-                            "endColumn": d.position.end_column,
-                        }
+                        "artifactLocation": artifact_location(&d.position.file),
+                        "region": region(&d.position),
                     },
                     "logicalLocations": d.prim.iter().map(|p| json!({
                         "fullyQualifiedName": match &d.property { Some(prop) => format!("{p}.{prop}"), None => p.clone() },
-                        "kind": "member",
+                        "kind": if d.property.is_some() { "member" } else { "object" },
                     })).collect::<Vec<_>>(),
                 }],
+                "relatedLocations": d.labels.iter().enumerate().map(|(i, l)| json!({
+                    "id": i,
+                    "message": {"text": l.message},
+                    "physicalLocation": {
+                        "artifactLocation": artifact_location(&l.position.file),
+                        "region": region(&l.position),
+                    },
+                })).collect::<Vec<_>>(),
             });
-            if let Some(i) = crate::rules::all().iter().position(|r| r.meta().id == d.rule) {
+            if let Some(i) = metas.iter().position(|m| m.id == d.rule) {
                 result["ruleIndex"] = json!(i);
+            }
+            if let Some(fix) = &d.fix {
+                result["fixes"] = json!([sarif_fix(fix)]);
             }
             result
         })
         .collect();
+    let failed: Vec<Json> = reports
+        .iter()
+        .filter(|r| r.status.is_failure())
+        .map(|r| {
+            json!({
+                "level": "error",
+                "message": {"text": format!("{} was not checked ({})", crate::check::report_path(&r.path).to_string_lossy(), status_name(r.status))},
+            })
+        })
+        .collect();
+    let base = std::env::current_dir()
+        .map(|d| file_uri(&d) + "/")
+        .unwrap_or_else(|_| "file:///".to_string());
     json!({
         "$schema": "https://json.schemastore.org/sarif-2.1.0.json",
         "version": "2.1.0",
@@ -198,8 +238,54 @@ fn sarif(reports: &[FileReport]) -> Json {
                 "informationUri": "https://openusd.org/release/api/usd_lux_page_front.html",
                 "rules": rules,
             }},
+            "invocations": [{
+                "executionSuccessful": failed.is_empty(),
+                "toolExecutionNotifications": failed,
+            }],
+            "originalUriBaseIds": {"SRCROOT": {"uri": base}},
+            "columnKind": "unicodeCodePoints",
             "results": results,
         }],
+    })
+}
+
+fn status_name(status: crate::check::FileStatus) -> String {
+    serde_json::to_value(status)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+fn region(p: &crate::check::Position) -> Json {
+    json!({
+        "startLine": p.line,
+        "startColumn": p.column,
+        "endLine": p.end_line,
+        "endColumn": p.end_column,
+    })
+}
+
+fn sarif_fix(fix: &crate::check::LocatedFix) -> Json {
+    let mut by_file: Vec<(&std::path::Path, Vec<Json>)> = Vec::new();
+    for e in &fix.edits {
+        let replacement = json!({
+            "deletedRegion": region(&e.position),
+            "insertedContent": {"text": e.replacement},
+        });
+        match by_file
+            .iter_mut()
+            .find(|(f, _)| *f == e.position.file.as_path())
+        {
+            Some((_, list)) => list.push(replacement),
+            None => by_file.push((&e.position.file, vec![replacement])),
+        }
+    }
+    json!({
+        "description": {"text": fix.message},
+        "artifactChanges": by_file.into_iter().map(|(file, replacements)| json!({
+            "artifactLocation": artifact_location(file),
+            "replacements": replacements,
+        })).collect::<Vec<_>>(),
     })
 }
 
@@ -211,10 +297,38 @@ fn sarif_level(s: Severity) -> &'static str {
     }
 }
 
-fn uri(path: &std::path::Path) -> String {
-    path.to_string_lossy()
-        .replace('\\', "/")
-        .replace(' ', "%20")
+/// Percent-encodes a path for a URI, keeping `/` and RFC 3986's unreserved characters.
+fn encode_path(path: &std::path::Path) -> String {
+    #[cfg(unix)]
+    let bytes = std::os::unix::ffi::OsStrExt::as_bytes(path.as_os_str()).to_vec();
+    #[cfg(not(unix))]
+    let bytes = path.to_string_lossy().into_owned().into_bytes();
+    let mut out = String::new();
+    for b in bytes {
+        match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'.' | b'_' | b'~' | b'/' => {
+                out.push(b as char)
+            }
+            _ => {
+                let _ = write!(out, "%{b:02X}");
+            }
+        }
+    }
+    out
+}
+
+fn file_uri(absolute: &std::path::Path) -> String {
+    format!("file://{}", encode_path(absolute))
+}
+
+/// Relative paths are relative to the working directory, named `SRCROOT` in the run;
+/// code scanning services map that to the repository root.
+fn artifact_location(path: &std::path::Path) -> Json {
+    if path.is_absolute() {
+        json!({"uri": file_uri(path)})
+    } else {
+        json!({"uri": encode_path(path), "uriBaseId": "SRCROOT"})
+    }
 }
 
 /// A diagnostic as miette renders it: source snippet, labels and help.
@@ -224,7 +338,7 @@ struct Rendered {
     code: String,
     severity: miette::Severity,
     help: Option<String>,
-    source: miette::NamedSource<String>,
+    source: Option<miette::NamedSource<std::sync::Arc<String>>>,
     labels: Vec<miette::LabeledSpan>,
 }
 
@@ -252,7 +366,7 @@ impl miette::Diagnostic for Rendered {
     }
 
     fn source_code(&self) -> Option<&dyn miette::SourceCode> {
-        Some(&self.source)
+        self.source.as_ref().map(|s| s as &dyn miette::SourceCode)
     }
 
     fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
@@ -260,55 +374,67 @@ impl miette::Diagnostic for Rendered {
     }
 }
 
-fn full(reports: &[FileReport]) -> String {
-    let handler =
-        miette::GraphicalReportHandler::new_themed(miette::GraphicalTheme::unicode_nocolor())
-            .with_width(100);
-    let mut sources: std::collections::HashMap<std::path::PathBuf, String> = Default::default();
+fn full(reports: &[FileReport], theme: miette::GraphicalTheme) -> String {
+    use std::sync::Arc;
+    let handler = miette::GraphicalReportHandler::new_themed(theme).with_width(100);
+    let mut sources: std::collections::HashMap<std::path::PathBuf, Option<Arc<String>>> =
+        Default::default();
     let mut out = String::new();
     for d in diagnostics(reports) {
-        let text = sources
-            .entry(d.position.file.clone())
-            .or_insert_with(|| std::fs::read_to_string(&d.position.file).unwrap_or_default())
-            .clone();
-        let mut labels = vec![miette::LabeledSpan::new_primary_with_span(
-            Some(match (&d.prim, &d.property) {
+        let mut source_of = |file: &std::path::Path| {
+            sources
+                .entry(file.to_path_buf())
+                .or_insert_with(|| std::fs::read_to_string(file).ok().map(Arc::new))
+                .clone()
+        };
+        // A span is shown only if it still fits the file (it may be binary, unreadable,
+        // or have changed since the check).
+        let fits = |text: &Option<Arc<String>>, span: crate::source::Span| {
+            text.as_ref().is_some_and(|t| t.get(span.range()).is_some())
+        };
+        // The engine's file-level diagnostics (binary, unreadable) have nothing to show.
+        let engine = crate::check::ENGINE_RULES.iter().any(|m| m.id == d.rule);
+        let text = source_of(&d.position.file)
+            .filter(|t| !engine && t.get(d.position.span.range()).is_some());
+        let mut labels = Vec::new();
+        let mut help = d.help.clone();
+        let mut message = d.message.clone();
+        if text.is_some() {
+            let name = match (&d.prim, &d.property) {
                 (Some(p), Some(prop)) => format!("{p}.{prop}"),
                 (Some(p), None) => p.clone(),
                 _ => "here".to_string(),
-            }),
-            d.position.span.range(),
-        )];
-        for l in d
-            .labels
-            .iter()
-            .filter(|l| l.position.file == d.position.file)
-        {
-            labels.push(miette::LabeledSpan::new_with_span(
-                Some(l.message.clone()),
-                l.position.span.range(),
+            };
+            labels.push(miette::LabeledSpan::new_primary_with_span(
+                Some(name),
+                d.position.span.range(),
             ));
+        } else {
+            message = format!("{}: {message}", d.position.file.display());
         }
-        let mut help = d.help.clone();
-        for l in d
-            .labels
-            .iter()
-            .filter(|l| l.position.file != d.position.file)
-        {
-            let note = format!(
-                "{} ({}:{}:{})",
-                l.message,
-                l.position.file.display(),
-                l.position.line,
-                l.position.column
-            );
-            help = Some(match help {
-                Some(h) => format!("{h}\n{note}"),
-                None => note,
-            });
+        for l in &d.labels {
+            if l.position.file == d.position.file && fits(&text, l.position.span) {
+                labels.push(miette::LabeledSpan::new_with_span(
+                    Some(l.message.clone()),
+                    l.position.span.range(),
+                ));
+            } else {
+                // Labels in other layers become notes with their position.
+                let note = format!(
+                    "{} ({}:{}:{})",
+                    l.message,
+                    l.position.file.display(),
+                    l.position.line,
+                    l.position.column
+                );
+                help = Some(match help {
+                    Some(h) => format!("{h}\n{note}"),
+                    None => note,
+                });
+            }
         }
         let rendered = Rendered {
-            message: d.message.clone(),
+            message,
             code: d.rule.to_string(),
             severity: match d.severity {
                 Severity::Error => miette::Severity::Error,
@@ -316,7 +442,8 @@ fn full(reports: &[FileReport]) -> String {
                 Severity::Info => miette::Severity::Advice,
             },
             help,
-            source: miette::NamedSource::new(d.position.file.display().to_string(), text),
+            source: text
+                .map(|t| miette::NamedSource::new(d.position.file.display().to_string(), t)),
             labels,
         };
         let _ = handler.render_report(&mut out, &rendered);
