@@ -484,8 +484,7 @@ fn unloadable_report(path: &Path, error: LoadError, config: &Config) -> FileRepo
         LoadError::NotText => (
             FileStatus::NotText,
             NOT_TEXT_LAYER,
-            "not a text layer: this is a binary (usdc) or non-UTF-8 file, so luxlint cannot check it"
-                .to_string(),
+            "not a text layer (binary usdc, or not UTF-8): nothing in it was checked".to_string(),
             None,
         ),
         LoadError::NotFound => (
@@ -519,8 +518,7 @@ fn unloadable_report(path: &Path, error: LoadError, config: &Config) -> FileRepo
         }
         (LoadError::NotText, _) => {
             diagnostic.help = Some(
-                "convert it to text with `usdcat --usdFormat usda in.usd -o out.usda`, or list it in `per-file-ignores`"
-                    .to_string(),
+                "to check it, convert it: usdcat --usdFormat usda in.usd -o out.usda".to_string(),
             );
         }
         _ => {}

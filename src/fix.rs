@@ -302,12 +302,13 @@ pub fn unified_diff(path: &Path, before: &str, after: &str) -> String {
             ops.push((' ', wa[i]));
             i += 1;
             j += 1;
-        } else if j < m && (i == n || lcs[i][j + 1] >= lcs[i + 1][j]) {
-            ops.push(('+', wb[j]));
-            j += 1;
-        } else {
+        } else if i < n && (j == m || lcs[i + 1][j] >= lcs[i][j + 1]) {
+            // Removals before additions, as diff(1) shows them.
             ops.push(('-', wa[i]));
             i += 1;
+        } else {
+            ops.push(('+', wb[j]));
+            j += 1;
         }
     }
     ops.extend(a[a.len() - suffix..].iter().map(|l| (' ', *l)));

@@ -123,8 +123,11 @@ fn parse_check_args(args: &[String]) -> Result<CheckArgs, String> {
 
 /// Applies the command line's selection and failure level over a config file's.
 fn with_overrides(mut config: Config, args: &CheckArgs) -> Config {
+    // Like ruff: the command line's --select is the last word on which rules run, so it
+    // replaces the file's select and ignore; --ignore adds to whatever is in force.
     if !args.select.is_empty() {
         config.select = args.select.clone();
+        config.ignore.clear();
     }
     config.ignore.extend(args.ignore.iter().cloned());
     if args.fail_on.is_some() {
@@ -316,11 +319,13 @@ fn rules_command(args: &[String]) -> ExitCode {
         .windows(2)
         .any(|w| w[0] == "--format" && w[1] == "json")
         || args.iter().any(|a| a == "--format=json");
+    let metas = luxlint::rules::all()
+        .iter()
+        .map(|r| r.meta())
+        .chain(check::ENGINE_RULES.iter().copied());
     if json {
-        let rules: Vec<_> = luxlint::rules::all()
-            .iter()
-            .map(|r| {
-                let m = r.meta();
+        let rules: Vec<_> = metas
+            .map(|m| {
                 serde_json::json!({
                     "id": m.id, "category": m.category.as_str(), "severity": m.severity.as_str(),
                     "fix": m.fix.as_str(), "usd_core": m.usd_core, "summary": m.summary,
@@ -332,8 +337,7 @@ fn rules_command(args: &[String]) -> ExitCode {
             serde_json::to_string_pretty(&rules).unwrap_or_default()
         );
     } else {
-        for r in luxlint::rules::all() {
-            let m = r.meta();
+        for m in metas {
             println!(
                 "{:<34} {:<13} {:<8} {:<6} {}",
                 m.id,
@@ -351,9 +355,9 @@ fn explain_command(args: &[String]) -> ExitCode {
     let Some(id) = args.first() else {
         return usage_error("`explain` needs a rule id");
     };
-    match luxlint::rules::doc(id) {
-        Some(doc) => {
-            print!("{doc}");
+    match luxlint::lint::config::rule_meta(id) {
+        Some(meta) => {
+            print!("{}", meta.doc);
             ExitCode::SUCCESS
         }
         None => usage_error(&format!("there is no rule `{id}` (see `luxlint rules`)")),

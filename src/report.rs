@@ -401,12 +401,12 @@ fn full(reports: &[FileReport], theme: miette::GraphicalTheme) -> String {
         let mut message = d.message.clone();
         if text.is_some() {
             let name = match (&d.prim, &d.property) {
-                (Some(p), Some(prop)) => format!("{p}.{prop}"),
-                (Some(p), None) => p.clone(),
-                _ => "here".to_string(),
+                (Some(p), Some(prop)) => Some(format!("{p}.{prop}")),
+                (Some(p), None) => Some(p.clone()),
+                _ => None,
             };
             labels.push(miette::LabeledSpan::new_primary_with_span(
-                Some(name),
+                name,
                 d.position.span.range(),
             ));
         } else {

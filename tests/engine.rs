@@ -1,0 +1,244 @@
+//! The check / fix machinery through the real pipeline, with test-only rules supplied as
+//! `Options::extra_rules` (main has no fixable rule yet; fixable rules from other branches
+//! go through exactly this path).
+
+use std::path::{Path, PathBuf};
+
+use luxlint::check::{FileStatus, Job, Options, check_files};
+use luxlint::fix::{self, FixMode};
+use luxlint::lint::{
+    Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+use luxlint::source::Span;
+
+/// Finds the misspelled type `SphereLigth` in the root layer and offers to correct it.
+struct TypoRule(&'static RuleMeta, FixAvailability);
+
+static SAFE_META: RuleMeta = RuleMeta {
+    id: "test-typo",
+    category: Category::Schema,
+    severity: Severity::Error,
+    fix: FixAvailability::Safe,
+    usd_core: None,
+    summary: "test-only: a misspelled SphereLight",
+    needs: Needs::File,
+    options: &[],
+    doc: "",
+};
+
+static UNSAFE_META: RuleMeta = RuleMeta {
+    id: "test-typo-unsafe",
+    fix: FixAvailability::Unsafe,
+    ..SAFE_META
+};
+
+const TYPO: &str = "SphereLigth";
+
+impl Rule for TypoRule {
+    fn meta(&self) -> &'static RuleMeta {
+        self.0
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        let root = ctx.stage.root_layer;
+        let text = &ctx.stage.layers.get(root).text;
+        for (start, _) in text.match_indices(TYPO) {
+            let span = Span::new(start, start + TYPO.len());
+            out.push(
+                Diagnostic::new(self.0, "`SphereLigth` is not a type", root, span).fix(Fix {
+                    applicability: self.1,
+                    message: "write SphereLight".to_string(),
+                    edits: vec![Edit {
+                        layer: root,
+                        span,
+                        replacement: "SphereLight".to_string(),
+                    }],
+                }),
+            );
+        }
+    }
+}
+
+static SAFE: TypoRule = TypoRule(&SAFE_META, FixAvailability::Safe);
+static UNSAFE: TypoRule = TypoRule(&UNSAFE_META, FixAvailability::Unsafe);
+
+/// Panics on any layer whose text says so.
+struct PanickyRule;
+
+static PANICKY_META: RuleMeta = RuleMeta {
+    id: "test-panicky",
+    ..SAFE_META
+};
+
+impl Rule for PanickyRule {
+    fn meta(&self) -> &'static RuleMeta {
+        &PANICKY_META
+    }
+
+    fn check(&self, ctx: &Context, _out: &mut Vec<Diagnostic>) {
+        let text = &ctx.stage.layers.get(ctx.stage.root_layer).text;
+        assert!(!text.contains("PANIC"), "test rule met PANIC");
+    }
+}
+
+static PANICKY: PanickyRule = PanickyRule;
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("luxlint-engine-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::canonicalize(dir).unwrap()
+}
+
+const LAYER: &str = "#usda 1.0\r\n(\n    doc = \"keep  these   bytes\"\n)\n\n\
+def SphereLigth \"Key\"   # trailing comment\n{\n\tfloat inputs:intensity = 5\n}\n\
+def SphereLigth \"Fill\" {\n}\n";
+
+fn options(rule: &'static dyn Rule) -> Options {
+    Options {
+        extra_rules: vec![rule],
+        ..Options::default()
+    }
+}
+
+fn run_fix(files: &[PathBuf], options: &Options, mode: FixMode) -> Vec<fix::FileFix> {
+    let reports = check_files(files, options);
+    let jobs: Vec<Job> = files.iter().map(|path| Job { path, options }).collect();
+    let mut plans = fix::plan(&reports, mode);
+    fix::apply(&mut plans, &reports, &jobs);
+    plans
+}
+
+#[test]
+fn a_safe_fix_changes_only_its_spans_and_the_diagnostic_is_gone() {
+    let dir = temp("safe");
+    let file = dir.join("lights.usda");
+    std::fs::write(&file, LAYER).unwrap();
+    let options = options(&SAFE);
+    let before = check_files(std::slice::from_ref(&file), &options);
+    assert_eq!(before[0].diagnostics.len(), 2);
+    let plans = run_fix(
+        std::slice::from_ref(&file),
+        &options,
+        FixMode {
+            unsafe_fixes: false,
+        },
+    );
+    assert_eq!(plans.len(), 1);
+    assert_eq!(plans[0].refused, None);
+    assert_eq!(plans[0].applied, 2);
+    let after = std::fs::read_to_string(&file).unwrap();
+    assert_eq!(
+        after,
+        LAYER.replace(TYPO, "SphereLight"),
+        "every other byte is kept"
+    );
+    let recheck = check_files(std::slice::from_ref(&file), &options);
+    assert!(recheck[0].diagnostics.is_empty());
+}
+
+#[test]
+fn unsafe_fixes_wait_for_the_flag() {
+    let dir = temp("unsafe");
+    let file = dir.join("lights.usda");
+    std::fs::write(&file, LAYER).unwrap();
+    let options = options(&UNSAFE);
+    let plans = run_fix(
+        std::slice::from_ref(&file),
+        &options,
+        FixMode {
+            unsafe_fixes: false,
+        },
+    );
+    assert!(plans.is_empty());
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), LAYER);
+    let plans = run_fix(
+        std::slice::from_ref(&file),
+        &options,
+        FixMode { unsafe_fixes: true },
+    );
+    assert_eq!(plans[0].refused, None);
+    assert!(!std::fs::read_to_string(&file).unwrap().contains(TYPO));
+}
+
+#[test]
+fn diff_shows_the_fix_without_writing() {
+    let dir = temp("diff");
+    let file = dir.join("lights.usda");
+    std::fs::write(&file, LAYER).unwrap();
+    let options = options(&SAFE);
+    let reports = check_files(std::slice::from_ref(&file), &options);
+    let plans = fix::plan(
+        &reports,
+        FixMode {
+            unsafe_fixes: false,
+        },
+    );
+    let diff = fix::unified_diff(
+        Path::new("lights.usda"),
+        &plans[0].original,
+        &plans[0].fixed,
+    );
+    assert!(diff.contains("-def SphereLigth \"Key\"   # trailing comment\n+def SphereLight \"Key\"   # trailing comment\n"), "{diff}");
+    assert!(diff.contains("+def SphereLight \"Fill\" {\n"), "{diff}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), LAYER);
+}
+
+#[test]
+fn a_fix_in_a_layer_with_other_findings_keeps_them() {
+    let dir = temp("others");
+    let file = dir.join("lights.usda");
+    let text =
+        format!("{LAYER}def Xform \"Set\" (\n    references = @./missing.usda@\n)\n{{\n}}\n");
+    std::fs::write(&file, &text).unwrap();
+    let options = options(&SAFE);
+    let plans = run_fix(
+        std::slice::from_ref(&file),
+        &options,
+        FixMode {
+            unsafe_fixes: false,
+        },
+    );
+    assert_eq!(
+        plans[0].refused, None,
+        "an unrelated finding that stays is no reason to refuse"
+    );
+    let recheck = check_files(std::slice::from_ref(&file), &options);
+    let rules: Vec<&str> = recheck[0].diagnostics.iter().map(|d| d.rule).collect();
+    assert_eq!(rules, ["unresolved-asset"]);
+}
+
+#[test]
+fn a_panicking_rule_takes_down_only_its_file() {
+    let dir = temp("panic");
+    let files: Vec<PathBuf> = ["a.usda", "b.usda", "c.usda"]
+        .iter()
+        .map(|name| dir.join(name))
+        .collect();
+    std::fs::write(
+        &files[0],
+        "#usda 1.0\ndef Xform \"A\" (\n    references = @./gone.usda@\n)\n{\n}\n",
+    )
+    .unwrap();
+    std::fs::write(&files[1], "#usda 1.0\n(\n    doc = \"PANIC\"\n)\n").unwrap();
+    std::fs::write(
+        &files[2],
+        "#usda 1.0\ndef Xform \"C\" (\n    references = @./gone.usda@\n)\n{\n}\n",
+    )
+    .unwrap();
+    let reports = check_files(&files, &options(&PANICKY));
+    let statuses: Vec<FileStatus> = reports.iter().map(|r| r.status).collect();
+    assert_eq!(
+        statuses,
+        [FileStatus::Ok, FileStatus::InternalError, FileStatus::Ok]
+    );
+    assert_eq!(reports[0].diagnostics[0].rule, "unresolved-asset");
+    assert_eq!(reports[2].diagnostics[0].rule, "unresolved-asset");
+    let internal = &reports[1].diagnostics[0];
+    assert_eq!(internal.rule, "internal-error");
+    assert!(
+        internal.message.contains("test rule met PANIC"),
+        "{}",
+        internal.message
+    );
+}
