@@ -308,22 +308,25 @@ pub fn check_jobs(jobs: &[Job]) -> Vec<FileReport> {
             .collect()
     });
     reports.sort_by_key(|(i, _)| *i);
-    let mut seen = HashSet::new();
+    let mut reports: Vec<FileReport> = reports.into_iter().map(|(_, r)| r).collect();
+    dedup_shared(&mut reports);
     reports
-        .into_iter()
-        .map(|(_, mut report)| {
-            // A finding in a shared asset shows once, not once per stage that uses it.
-            report.diagnostics.retain(|d| {
-                seen.insert((
-                    d.rule,
-                    d.position.file.clone(),
-                    d.position.span,
-                    d.message.clone(),
-                ))
-            });
-            report
-        })
-        .collect()
+}
+
+/// A finding in a shared asset shows once (in the first report that has it), not once
+/// per root whose stage uses the asset.
+pub fn dedup_shared(reports: &mut [FileReport]) {
+    let mut seen = HashSet::new();
+    for report in reports {
+        report.diagnostics.retain(|d| {
+            seen.insert((
+                d.rule,
+                d.position.file.clone(),
+                d.position.span,
+                d.message.clone(),
+            ))
+        });
+    }
 }
 
 /// [`check_file`], turning a panic into an `internal-error` report for that file alone.

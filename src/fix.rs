@@ -254,11 +254,13 @@ pub fn apply(plans: &mut [FileFix], reports: &[FileReport], jobs: &[Job]) {
                 users.iter().flat_map(|&i| &reports[i].diagnostics),
                 &plan.path,
             );
-            let after: Vec<FileReport> = users
+            let mut after: Vec<FileReport> = users
                 .iter()
                 .filter_map(|&i| jobs.get(i))
                 .map(|job| check_file(job.path, job.options))
                 .collect();
+            // `reports` were deduplicated across roots; count the re-check the same way.
+            crate::check::dedup_shared(&mut after);
             verify(plan, &before, &after)
         };
         if let Some(why) = refusal {

@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use luxlint::check::{FileStatus, Job, Options, check_files};
+use luxlint::compose::LayerId;
 use luxlint::fix::{self, FixMode};
 use luxlint::lint::{
     Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
@@ -39,22 +40,24 @@ impl Rule for TypoRule {
         self.0
     }
 
+    /// Looks in every layer of the stage, as a real rule reports where the opinion is.
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        let root = ctx.stage.root_layer;
-        let text = &ctx.stage.layers.get(root).text;
-        for (start, _) in text.match_indices(TYPO) {
-            let span = Span::new(start, start + TYPO.len());
-            out.push(
-                Diagnostic::new(self.0, "`SphereLigth` is not a type", root, span).fix(Fix {
-                    applicability: self.1,
-                    message: "write SphereLight".to_string(),
-                    edits: vec![Edit {
-                        layer: root,
-                        span,
-                        replacement: "SphereLight".to_string(),
-                    }],
-                }),
-            );
+        for (i, loaded) in ctx.stage.layers.layers.iter().enumerate() {
+            let layer = LayerId(i as u32);
+            for (start, _) in loaded.text.match_indices(TYPO) {
+                let span = Span::new(start, start + TYPO.len());
+                out.push(
+                    Diagnostic::new(self.0, "`SphereLigth` is not a type", layer, span).fix(Fix {
+                        applicability: self.1,
+                        message: "write SphereLight".to_string(),
+                        edits: vec![Edit {
+                            layer,
+                            span,
+                            replacement: "SphereLight".to_string(),
+                        }],
+                    }),
+                );
+            }
         }
     }
 }
@@ -206,6 +209,55 @@ fn a_fix_in_a_layer_with_other_findings_keeps_them() {
     let recheck = check_files(std::slice::from_ref(&file), &options);
     let rules: Vec<&str> = recheck[0].diagnostics.iter().map(|d| d.rule).collect();
     assert_eq!(rules, ["unresolved-asset"]);
+}
+
+#[test]
+fn a_fix_to_a_shared_asset_is_verified_against_every_root_that_uses_it() {
+    let dir = temp("shared");
+    let asset = dir.join("asset.usda");
+    // The asset keeps an unrelated finding that every root's stage reports again.
+    std::fs::write(
+        &asset,
+        "#usda 1.0\n(\n    defaultPrim = \"Key\"\n)\ndef SphereLigth \"Key\" (\n    references = @./gone.usda@\n)\n{\n}\n",
+    )
+    .unwrap();
+    let roots: Vec<PathBuf> = ["a.usda", "b.usda"]
+        .iter()
+        .map(|name| {
+            let root = dir.join(name);
+            std::fs::write(
+                &root,
+                "#usda 1.0\ndef Xform \"Shot\" (\n    references = @./asset.usda@\n)\n{\n}\n",
+            )
+            .unwrap();
+            root
+        })
+        .collect();
+    let mut files = roots.clone();
+    files.push(asset.clone());
+    files.sort();
+    let options = options(&SAFE);
+    let plans = run_fix(
+        &files,
+        &options,
+        FixMode {
+            unsafe_fixes: false,
+        },
+    );
+    assert_eq!(plans.len(), 1);
+    assert_eq!(plans[0].refused, None);
+    assert!(!std::fs::read_to_string(&asset).unwrap().contains(TYPO));
+    // Without an edit to the asset being checked, the asset is left alone.
+    std::fs::write(&asset, "#usda 1.0\ndef SphereLigth \"Key\"\n{\n}\n").unwrap();
+    let plans = run_fix(
+        &roots,
+        &options,
+        FixMode {
+            unsafe_fixes: false,
+        },
+    );
+    assert!(plans.is_empty());
+    assert!(std::fs::read_to_string(&asset).unwrap().contains(TYPO));
 }
 
 #[test]
