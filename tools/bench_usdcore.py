@@ -16,7 +16,8 @@ memory do not carry over:
 Each line of output is one JSON object: file, bytes, mode, seconds (the in-process
 time of the measured step; for the validate modes open plus validation), wall_seconds
 (the whole subprocess), open_seconds / validate_seconds (validate modes), errors
-(validation errors found), validators (how many ran) and peak_rss_mb. Peak RSS is the
+(validation errors found), validators (how many ran), cpu_seconds (the child's user
+plus system time) and peak_rss_mb (MiB). Peak RSS is the
 child's ru_maxrss from os.wait4 on that child alone: the per-child form of
 getrusage(RUSAGE_CHILDREN).ru_maxrss, which would otherwise report the maximum over
 all children so far. With --repeat N each measurement runs N times and the fastest
@@ -98,6 +99,7 @@ def measure(mode, path, timeout):
     report["wall_seconds"] = wall
     # Linux reports ru_maxrss in KiB.
     report["peak_rss_mb"] = usage.ru_maxrss / 1024
+    report["cpu_seconds"] = usage.ru_utime + usage.ru_stime
     return report
 
 

@@ -1,0 +1,415 @@
+//! Whole-process `luxlint check` against usd-core's validators, on the three benchmark
+//! layers and on a directory of many small layers.
+//!
+//! `cargo bench --bench check` builds the release `luxlint` binary (Cargo builds it for
+//! benches) and times `luxlint check PATH --format json` from spawn to exit, with its CPU
+//! time and peak RSS from `wait4`; CPU / wall above 1 shows both cores at work. usd-core
+//! is timed the same way (a fresh python3 that imports pxr, opens the stage and runs
+//! the validators): `validate_lux` (usdLuxValidators:* and AttributeTypeMismatch) and
+//! `validate_all` (every registered validator), per layer by `tools/bench_usdcore.py`,
+//! for the directory in one process by `tools/bench_usdcore_dir.py`. usd-core's numbers
+//! are cached in `bench-data/` (delete the `usdcore-*.jsonl` files to re-measure).
+//!
+//! When the binary has no `check` subcommand yet, the luxlint columns are skipped with
+//! a message and only usd-core is measured. `$LUXLINT_BENCH_RUNS` sets luxlint's runs
+//! per case (default 3, best wall reported), `$LUXLINT_BENCH_USD_RUNS` usd-core's
+//! (default 1: the light-heavy validation alone takes over 20 s),
+//! `$LUXLINT_BENCH_SMALL_FILES` the directory's size (default 5000).
+
+// Each bench uses only part of the shared helpers.
+#[allow(dead_code)]
+mod common;
+
+use std::collections::HashMap;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+
+use common::{MB, MIB, Measured};
+use serde_json::{Value as Json, json};
+
+const LUXLINT: &str = env!("CARGO_BIN_EXE_luxlint");
+
+/// usd-core's validation modes, in table order.
+const USD_MODES: [&str; 2] = ["validate_lux", "validate_all"];
+
+/// One measured run's summary (the best of several, by wall time).
+struct Run {
+    wall: f64,
+    cpu: f64,
+    peak_mib: f64,
+}
+
+impl Run {
+    fn from_measured(measured: &Measured) -> Run {
+        Run {
+            wall: measured.wall,
+            cpu: measured.cpu,
+            peak_mib: measured.peak_rss_mib,
+        }
+    }
+
+    fn from_json(line: &Json) -> Option<Run> {
+        Some(Run {
+            wall: line.get("wall_seconds")?.as_f64()?,
+            cpu: line.get("cpu_seconds")?.as_f64()?,
+            peak_mib: line.get("peak_rss_mb")?.as_f64()?,
+        })
+    }
+}
+
+/// A file or the small-layer directory, with its size.
+struct Case {
+    label: String,
+    path: PathBuf,
+    bytes: u64,
+    files: usize,
+}
+
+/// The small-layer directory, generated when its manifest (the generator's summary
+/// line, written last) is missing.
+fn ensure_small_layers(count: usize) -> Result<(PathBuf, Json), String> {
+    let dir = common::data_dir().join(format!("small-layers-{count}"));
+    let manifest = dir.join("manifest.json");
+    if let Ok(text) = fs::read_to_string(&manifest)
+        && let Ok(json) = serde_json::from_str(&text)
+    {
+        return Ok((dir, json));
+    }
+    eprintln!("generating {count} small layers into {}", dir.display());
+    let output = Command::new("python3")
+        .arg(common::repo_root().join("tools/gen_small_layers.py"))
+        .arg(&dir)
+        .args(["--count", &count.to_string()])
+        .output()
+        .map_err(|error| format!("cannot run tools/gen_small_layers.py: {error}"))?;
+    if !output.status.success() {
+        return Err(format!(
+            "tools/gen_small_layers.py failed: {}",
+            String::from_utf8_lossy(&output.stderr).trim()
+        ));
+    }
+    let summary = String::from_utf8_lossy(&output.stdout);
+    let json: Json = serde_json::from_str(summary.trim())
+        .map_err(|error| format!("gen_small_layers.py printed {summary:?}: {error}"))?;
+    fs::write(&manifest, summary.as_bytes())
+        .map_err(|error| format!("{}: {error}", manifest.display()))?;
+    Ok((dir, json))
+}
+
+fn luxlint_check(path: &Path) -> Command {
+    let mut command = Command::new(LUXLINT);
+    command.arg("check").arg(path).args(["--format", "json"]);
+    command
+}
+
+/// `None` when `luxlint check` runs (exit 0: clean, 1: findings) and prints JSON on a
+/// small layer, else why not.
+fn check_unavailable(probe: &Path, scratch: &Path) -> Option<String> {
+    let measured = match common::run_measured(&mut luxlint_check(probe), scratch) {
+        Ok(measured) => measured,
+        Err(error) => return Some(error),
+    };
+    let prints_json = findings(&measured.stdout).is_some();
+    if matches!(measured.exit_code, Some(0 | 1)) && prints_json {
+        return None;
+    }
+    let said = measured
+        .stderr
+        .lines()
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_owned();
+    Some(format!(
+        "`{LUXLINT} check {} --format json` exited with {:?} and printed no JSON ({said})",
+        probe.display(),
+        measured.exit_code
+    ))
+}
+
+/// How many diagnostics a JSON report holds: a JSON array, an object with a
+/// `diagnostics` array, or JSON lines (one diagnostic a line).
+fn findings(stdout: &str) -> Option<usize> {
+    let text = stdout.trim();
+    if text.is_empty() {
+        return None;
+    }
+    match serde_json::from_str::<Json>(text) {
+        Ok(Json::Array(items)) => Some(items.len()),
+        Ok(json) => json
+            .get("diagnostics")
+            .and_then(Json::as_array)
+            .map(Vec::len),
+        Err(_) => text
+            .lines()
+            .map(serde_json::from_str::<Json>)
+            .collect::<Result<Vec<_>, _>>()
+            .ok()
+            .map(|lines| lines.len()),
+    }
+}
+
+/// Best of `runs` whole-process `luxlint check` runs, and the findings of the last.
+fn measure_luxlint(
+    case: &Case,
+    runs: usize,
+    scratch: &Path,
+) -> Result<(Run, Option<usize>), String> {
+    let mut best: Option<Run> = None;
+    let mut found = None;
+    for _ in 0..runs {
+        let measured = common::run_measured(&mut luxlint_check(&case.path), scratch)?;
+        if !matches!(measured.exit_code, Some(0 | 1)) {
+            return Err(format!(
+                "luxlint check {} exited with {:?}: {}",
+                case.path.display(),
+                measured.exit_code,
+                measured.stderr.lines().next().unwrap_or("")
+            ));
+        }
+        found = findings(&measured.stdout);
+        let run = Run::from_measured(&measured);
+        if best.as_ref().is_none_or(|b| run.wall < b.wall) {
+            best = Some(run);
+        }
+    }
+    best.map(|run| (run, found))
+        .ok_or_else(|| "no runs".to_owned())
+}
+
+/// usd-core over the whole directory, one process per mode, cached by directory name,
+/// file count and bytes.
+fn usdcore_directory(
+    case: &Case,
+    runs: usize,
+    scratch: &Path,
+) -> Result<HashMap<String, Json>, String> {
+    let cache = common::data_dir().join("usdcore-dir-baseline.jsonl");
+    let key = |mode: &str| json!([case.label, case.files, case.bytes, mode]);
+    let mut known: HashMap<String, Json> = HashMap::new();
+    if let Ok(text) = fs::read_to_string(&cache) {
+        for line in text.lines() {
+            if let Ok(json) = serde_json::from_str::<Json>(line) {
+                known.insert(json["key"].to_string(), json);
+            }
+        }
+    }
+    let mut results = HashMap::new();
+    for mode in USD_MODES {
+        let key = key(mode).to_string();
+        if !known.contains_key(&key) {
+            if let Some(reason) = common::usdcore_missing() {
+                return Err(reason);
+            }
+            eprintln!(
+                "measuring usd-core {mode} on {} ({runs} run(s))",
+                case.label
+            );
+            let mut best: Option<Json> = None;
+            for _ in 0..runs {
+                let measured = common::run_measured(
+                    Command::new("python3")
+                        .arg(common::repo_root().join("tools/bench_usdcore_dir.py"))
+                        .arg(&case.path)
+                        .args(["--mode", mode]),
+                    scratch,
+                )?;
+                if measured.exit_code != Some(0) {
+                    return Err(format!(
+                        "bench_usdcore_dir.py {mode} failed: {}",
+                        measured.stderr.lines().last().unwrap_or("")
+                    ));
+                }
+                let mut line: Json =
+                    serde_json::from_str(measured.stdout.trim()).map_err(|error| {
+                        format!(
+                            "bench_usdcore_dir.py printed {:?}: {error}",
+                            measured.stdout
+                        )
+                    })?;
+                line["key"] = serde_json::from_str(&key).unwrap_or(Json::Null);
+                line["wall_seconds"] = json!(measured.wall);
+                line["cpu_seconds"] = json!(measured.cpu);
+                line["peak_rss_mb"] = json!(measured.peak_rss_mib);
+                let faster =
+                    |b: &Json| measured.wall < b["wall_seconds"].as_f64().unwrap_or(f64::INFINITY);
+                if best.as_ref().is_none_or(faster) {
+                    best = Some(line);
+                }
+            }
+            if let Some(line) = best {
+                let mut text = fs::read_to_string(&cache).unwrap_or_default();
+                text.push_str(&format!("{line}\n"));
+                fs::write(&cache, text).map_err(|error| format!("{}: {error}", cache.display()))?;
+                known.insert(key.clone(), line);
+            }
+        }
+        if let Some(line) = known.get(&key) {
+            results.insert(mode.to_owned(), line.clone());
+        }
+    }
+    Ok(results)
+}
+
+fn seconds_cell(run: Option<&Run>) -> String {
+    run.map_or("n/a".to_owned(), |run| format!("{:.2}", run.wall))
+}
+
+fn parallelism_cell(run: Option<&Run>) -> String {
+    run.map_or("n/a".to_owned(), |run| format!("{:.2}", run.cpu / run.wall))
+}
+
+fn peak_cell(run: Option<&Run>) -> String {
+    run.map_or("n/a".to_owned(), |run| {
+        format!("{:.0}", run.peak_mib * MIB / MB)
+    })
+}
+
+fn ratio_cell(luxlint: Option<&Run>, usdcore: Option<&Run>) -> String {
+    match (luxlint, usdcore) {
+        (Some(luxlint), Some(usdcore)) => format!("{:.1}x", usdcore.wall / luxlint.wall),
+        _ => "n/a".to_owned(),
+    }
+}
+
+fn bench() -> Result<(), String> {
+    let runs = common::env_count("LUXLINT_BENCH_RUNS", 3);
+    let usd_runs = common::env_count("LUXLINT_BENCH_USD_RUNS", 1);
+    let small_count = common::env_count("LUXLINT_BENCH_SMALL_FILES", 5000);
+    let data = common::data_dir();
+    let scratch = data.join("tmp");
+    let layers = common::ensure_layers(&data)?;
+    let (small_dir, manifest) = ensure_small_layers(small_count)?;
+
+    let mut cases = Vec::new();
+    for path in &layers {
+        let bytes = fs::metadata(path)
+            .map_err(|error| format!("{}: {error}", path.display()))?
+            .len();
+        let label = path
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned();
+        cases.push(Case {
+            label,
+            path: path.clone(),
+            bytes,
+            files: 1,
+        });
+    }
+    let small_label = format!("{small_count} small layers");
+    cases.push(Case {
+        label: small_label.clone(),
+        path: small_dir.clone(),
+        bytes: manifest["bytes"].as_u64().unwrap_or(0),
+        files: small_count,
+    });
+    // `luxlint check DIR` walks with .gitignore respected, and bench-data/ is ignored:
+    // say how many of the layers it would actually see.
+    let discovered = luxlint::check::discover(std::slice::from_ref(&small_dir)).len();
+    if discovered != small_count {
+        eprintln!(
+            "warning: luxlint's file discovery finds {discovered} of the {small_count} layers under {}",
+            small_dir.display()
+        );
+    }
+
+    let probe = layers
+        .iter()
+        .find(|path| path.ends_with("light-1mb.usda"))
+        .ok_or("light-1mb.usda is missing")?;
+    let unavailable = check_unavailable(probe, &scratch);
+    if let Some(reason) = &unavailable {
+        eprintln!("luxlint check skipped (only usd-core is measured): {reason}");
+    }
+
+    let cache = data.join("usdcore-baseline.jsonl");
+    let per_file = common::usdcore_baseline(&layers, &USD_MODES, usd_runs, &cache)
+        .map_err(|reason| format!("usd-core baseline unavailable: {reason}"))?;
+    let directory = usdcore_directory(&cases[cases.len() - 1], usd_runs, &scratch)
+        .map_err(|reason| format!("usd-core directory baseline unavailable: {reason}"))?;
+
+    println!("machine: {}", common::machine_summary());
+    println!(
+        "luxlint: best wall of {runs} whole-process runs; usd-core: best of {usd_runs}; \
+         CPU/wall > 1 means more than one core was busy\n"
+    );
+    let mut rows = Vec::new();
+    for case in &cases {
+        let luxlint = match unavailable {
+            None => Some(measure_luxlint(case, runs, &scratch)?),
+            Some(_) => None,
+        };
+        let luxlint_run = luxlint.as_ref().map(|(run, _)| run);
+        let usd_line = |mode: &str| {
+            if case.files == 1 {
+                per_file.get(&(case.label.clone(), mode.to_owned()))
+            } else {
+                directory.get(mode)
+            }
+        };
+        let lux = usd_line("validate_lux").and_then(Run::from_json);
+        let all = usd_line("validate_all").and_then(Run::from_json);
+        let errors = |mode: &str| {
+            usd_line(mode)
+                .and_then(|line| line["errors"].as_u64())
+                .map_or("n/a".to_owned(), |count| count.to_string())
+        };
+        rows.push(vec![
+            case.label.clone(),
+            format!("{:.1}", case.bytes as f64 / MB),
+            seconds_cell(luxlint_run),
+            parallelism_cell(luxlint_run),
+            peak_cell(luxlint_run),
+            luxlint
+                .as_ref()
+                .and_then(|(_, found)| *found)
+                .map_or("n/a".to_owned(), |count| count.to_string()),
+            seconds_cell(lux.as_ref()),
+            parallelism_cell(lux.as_ref()),
+            peak_cell(lux.as_ref()),
+            errors("validate_lux"),
+            ratio_cell(luxlint_run, lux.as_ref()),
+            seconds_cell(all.as_ref()),
+            peak_cell(all.as_ref()),
+            errors("validate_all"),
+            ratio_cell(luxlint_run, all.as_ref()),
+        ]);
+    }
+    common::print_table(
+        &[
+            "case",
+            "MB",
+            "luxlint s",
+            "CPU/wall",
+            "peak MB",
+            "findings",
+            "usd-core lux s",
+            "CPU/wall",
+            "peak MB",
+            "errors",
+            "ratio",
+            "usd-core all s",
+            "peak MB",
+            "errors",
+            "ratio",
+        ],
+        &rows,
+    );
+    if unavailable.is_some() {
+        println!("\nluxlint columns are n/a: the binary has no working `check` subcommand yet");
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match bench() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("check bench: {error}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,297 @@
+//! Read throughput and peak memory of luxlint's USDA reader against usd-core's Sdf reader.
+//!
+//! `cargo bench --bench reader` generates the benchmark layers into `bench-data/` when
+//! absent (`tools/gen_bench_layers.py`), then for each layer:
+//!
+//! - luxlint: `fs::read_to_string` + `usda::parse_layer`, each run in a fresh child
+//!   process (this binary re-invoked with `--measure parse FILE`), which reports its own
+//!   time and peak RSS (`VmHWM`), so runs share no allocator state or memory high-water;
+//! - scan: the same read plus a byte scan (newline count), the floor any reader pays;
+//! - usd-core: `Sdf.Layer.FindOrOpen` timed by `tools/bench_usdcore.py`, cached in
+//!   `bench-data/usdcore-baseline.jsonl` (delete it to re-measure).
+//!
+//! It prints a Markdown table of best and median times, MB/s, the usd-core ratio and
+//! peak memory against the file size. `$LUXLINT_BENCH_RUNS` sets the runs per layer
+//! (default 5), `$LUXLINT_BENCH_USD_RUNS` usd-core's (default 3).
+
+// Each bench uses only part of the shared helpers.
+#[allow(dead_code)]
+mod common;
+
+use std::fs;
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+use std::time::Instant;
+
+use common::{MB, MIB, best, median};
+use luxlint::usda::model::{Layer, PrimSpec};
+use luxlint::usda::{HeaderMode, parse_layer};
+use serde_json::{Value as Json, json};
+
+/// What the reader built, counted so the work cannot be optimized away and so memory
+/// can be put per prim.
+#[derive(Default)]
+struct Counts {
+    prims: u64,
+    properties: u64,
+}
+
+fn count_prim(prim: &PrimSpec, counts: &mut Counts) {
+    counts.prims += 1;
+    counts.properties += prim.properties.len() as u64;
+    for child in &prim.children {
+        count_prim(child, counts);
+    }
+    for set in &prim.variant_sets {
+        for variant in &set.variants {
+            count_prim(&variant.prim, counts);
+        }
+    }
+}
+
+fn count_layer(layer: &Layer) -> Counts {
+    let mut counts = Counts::default();
+    for prim in &layer.root_prims {
+        count_prim(prim, &mut counts);
+    }
+    counts
+}
+
+/// This process's peak resident set in bytes, from `/proc/self/status`.
+fn peak_rss_bytes() -> Option<u64> {
+    let status = fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|line| line.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// One measurement in this (child) process; prints one JSON line.
+fn measure(mode: &str, path: &Path) -> Result<Json, String> {
+    let failed = |error: std::io::Error| format!("{}: {error}", path.display());
+    let start = Instant::now();
+    let (counts, seconds) = match mode {
+        "parse" => {
+            let text = fs::read_to_string(path).map_err(failed)?;
+            let layer = parse_layer(&text, HeaderMode::Usda).map_err(|error| {
+                format!("parse error at byte {}: {}", error.offset, error.message)
+            })?;
+            let seconds = start.elapsed().as_secs_f64();
+            // Counting walks the model after the clock stops; the layer stays alive
+            // until the peak is read.
+            (count_layer(black_box(&layer)), seconds)
+        }
+        "scan" => {
+            let bytes = fs::read(path).map_err(failed)?;
+            let lines = black_box(&bytes).iter().filter(|&&b| b == b'\n').count();
+            let seconds = start.elapsed().as_secs_f64();
+            black_box(lines);
+            (Counts::default(), seconds)
+        }
+        _ => return Err(format!("unknown mode {mode:?} (parse, scan)")),
+    };
+    Ok(json!({
+        "seconds": seconds,
+        "peak_rss_bytes": peak_rss_bytes(),
+        "prims": counts.prims,
+        "properties": counts.properties,
+    }))
+}
+
+/// The runs of one mode on one layer.
+struct Runs {
+    seconds: Vec<f64>,
+    peak_rss_bytes: f64,
+    prims: u64,
+    properties: u64,
+}
+
+fn run_children(mode: &str, path: &Path, runs: usize) -> Result<Runs, String> {
+    let exe = std::env::current_exe().map_err(|error| format!("current_exe: {error}"))?;
+    let scratch = common::data_dir().join("tmp");
+    let mut result = Runs {
+        seconds: Vec::new(),
+        peak_rss_bytes: 0.0,
+        prims: 0,
+        properties: 0,
+    };
+    for _ in 0..runs {
+        let measured = common::run_measured(
+            Command::new(&exe).arg("--measure").arg(mode).arg(path),
+            &scratch,
+        )?;
+        if measured.exit_code != Some(0) {
+            return Err(format!(
+                "{mode} {}: child failed ({:?}): {}",
+                path.display(),
+                measured.exit_code,
+                measured.stderr.trim()
+            ));
+        }
+        let report: Json = serde_json::from_str(measured.stdout.trim())
+            .map_err(|error| format!("child printed {:?}: {error}", measured.stdout))?;
+        result
+            .seconds
+            .push(report["seconds"].as_f64().unwrap_or(f64::NAN));
+        // VmHWM when the child could read it, else its wait4 peak.
+        let peak = report["peak_rss_bytes"]
+            .as_f64()
+            .unwrap_or(measured.peak_rss_mib * MIB);
+        result.peak_rss_bytes = result.peak_rss_bytes.max(peak);
+        result.prims = report["prims"].as_u64().unwrap_or(0);
+        result.properties = report["properties"].as_u64().unwrap_or(0);
+    }
+    Ok(result)
+}
+
+fn file_name(path: &Path) -> String {
+    path.file_name()
+        .unwrap_or_default()
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// The read-throughput target the task sets per layer, as a multiple of usd-core.
+fn target_ratio(name: &str) -> Option<f64> {
+    match name {
+        "geometry-heavy.usda" => Some(10.0),
+        "light-heavy.usda" => Some(5.0),
+        _ => None,
+    }
+}
+
+fn bench(layers: &[PathBuf]) -> Result<(), String> {
+    let runs = common::env_count("LUXLINT_BENCH_RUNS", 5);
+    let usd_runs = common::env_count("LUXLINT_BENCH_USD_RUNS", 3);
+    let cache = common::data_dir().join("usdcore-baseline.jsonl");
+    let usdcore = match common::usdcore_baseline(layers, &["sdf_read"], usd_runs, &cache) {
+        Ok(results) => results,
+        Err(reason) => {
+            eprintln!("usd-core baseline skipped: {reason}");
+            Default::default()
+        }
+    };
+    println!("machine: {}", common::machine_summary());
+    println!(
+        "luxlint: {runs} runs per layer, each in a fresh process; usd-core: best of {usd_runs}\n"
+    );
+
+    let mut speed_rows = Vec::new();
+    let mut memory_rows = Vec::new();
+    let mut verdicts = Vec::new();
+    for path in layers {
+        let name = file_name(path);
+        let bytes = fs::metadata(path)
+            .map_err(|error| format!("{}: {error}", path.display()))?
+            .len() as f64;
+        let parse = run_children("parse", path, runs)?;
+        let scan = run_children("scan", path, runs)?;
+        let mb = bytes / MB;
+        let lux_best = best(&parse.seconds);
+        let lux_rate = mb / lux_best;
+        let usd = usdcore.get(&(name.clone(), "sdf_read".to_owned()));
+        let usd_seconds = usd.and_then(|line| line["seconds"].as_f64());
+        let usd_rate = usd_seconds.map(|seconds| mb / seconds);
+        let ratio = usd_rate.map(|rate| lux_rate / rate);
+        let cell = |value: Option<f64>, digits: usize| {
+            value.map_or("n/a".to_owned(), |v| format!("{v:.digits$}"))
+        };
+        speed_rows.push(vec![
+            name.clone(),
+            format!("{mb:.1}"),
+            format!("{:.3}", lux_best),
+            format!("{:.3}", median(&parse.seconds)),
+            format!("{lux_rate:.0}"),
+            cell(usd_seconds, 3),
+            cell(usd_rate, 1),
+            ratio.map_or("n/a".to_owned(), |ratio| format!("{ratio:.1}x")),
+            format!("{:.0}", mb / best(&scan.seconds)),
+        ]);
+        // The model is what parsing adds over holding the text: the scan child holds
+        // the same bytes (as a Vec) in an otherwise identical process.
+        let model = (parse.peak_rss_bytes - scan.peak_rss_bytes).max(0.0);
+        let usd_rss = usd.and_then(|line| line["peak_rss_mb"].as_f64());
+        memory_rows.push(vec![
+            name.clone(),
+            format!("{mb:.1}"),
+            format!("{:.1}", parse.peak_rss_bytes / MB),
+            format!("{:.2}", parse.peak_rss_bytes / bytes),
+            format!("{:.1}", scan.peak_rss_bytes / MB),
+            format!("{:.1}", model / MB),
+            parse.prims.to_string(),
+            parse.properties.to_string(),
+            format!("{:.0}", model / parse.prims.max(1) as f64),
+            // bench_usdcore.py reports ru_maxrss in MiB.
+            cell(usd_rss.map(|mib| mib * MIB / MB), 1),
+        ]);
+        if let (Some(target), Some(ratio)) = (target_ratio(&name), ratio) {
+            let verdict = if ratio >= target { "met" } else { "MISSED" };
+            verdicts.push(format!(
+                "{name}: {ratio:.1}x usd-core's Sdf read throughput (target >= {target}x): {verdict}"
+            ));
+        }
+    }
+    common::print_table(
+        &[
+            "file",
+            "MB",
+            "luxlint best s",
+            "median s",
+            "luxlint MB/s",
+            "usd-core s",
+            "usd-core MB/s",
+            "ratio",
+            "scan MB/s",
+        ],
+        &speed_rows,
+    );
+    println!();
+    common::print_table(
+        &[
+            "file",
+            "MB",
+            "luxlint peak MB",
+            "peak / file",
+            "scan peak MB",
+            "model MB",
+            "prims",
+            "properties",
+            "model B/prim",
+            "usd-core peak MB",
+        ],
+        &memory_rows,
+    );
+    println!();
+    for verdict in verdicts {
+        println!("{verdict}");
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if let Some(at) = args.iter().position(|arg| arg == "--measure") {
+        let (Some(mode), Some(path)) = (args.get(at + 1), args.get(at + 2)) else {
+            eprintln!("usage: reader --measure (parse|scan) FILE");
+            return ExitCode::from(2);
+        };
+        return match measure(mode, Path::new(path)) {
+            Ok(report) => {
+                println!("{report}");
+                ExitCode::SUCCESS
+            }
+            Err(error) => {
+                eprintln!("{error}");
+                ExitCode::FAILURE
+            }
+        };
+    }
+    let result = common::ensure_layers(&common::data_dir()).and_then(|layers| bench(&layers));
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("reader bench: {error}");
+            ExitCode::FAILURE
+        }
+    }
+}
