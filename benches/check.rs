@@ -190,7 +190,10 @@ fn usdcore_directory(
     let mut known: HashMap<String, Json> = HashMap::new();
     if let Ok(text) = fs::read_to_string(&cache) {
         for line in text.lines() {
-            if let Ok(json) = serde_json::from_str::<Json>(line) {
+            // Lines from before step_cpu_seconds was recorded are re-measured.
+            if let Ok(json) = serde_json::from_str::<Json>(line)
+                && json.get("step_cpu_seconds").is_some()
+            {
                 known.insert(json["key"].to_string(), json);
             }
         }
@@ -252,23 +255,30 @@ fn usdcore_directory(
     Ok(results)
 }
 
-fn seconds_cell(run: Option<&Run>) -> String {
-    run.map_or("n/a".to_owned(), |run| format!("{:.2}", run.wall))
+fn cell(run: Option<&Run>, show: impl Fn(&Run) -> String) -> String {
+    run.map_or("n/a".to_owned(), show)
+}
+
+fn wall_cell(run: Option<&Run>) -> String {
+    cell(run, |run| format!("{:.2}", run.wall))
+}
+
+fn cpu_cell(run: Option<&Run>) -> String {
+    cell(run, |run| format!("{:.2}", run.cpu))
 }
 
 fn parallelism_cell(run: Option<&Run>) -> String {
-    run.map_or("n/a".to_owned(), |run| format!("{:.2}", run.cpu / run.wall))
+    cell(run, |run| format!("{:.2}", run.cpu / run.wall))
 }
 
 fn peak_cell(run: Option<&Run>) -> String {
-    run.map_or("n/a".to_owned(), |run| {
-        format!("{:.0}", run.peak_mib * MIB / MB)
-    })
+    cell(run, |run| format!("{:.0}", run.peak_mib * MIB / MB))
 }
 
-fn ratio_cell(luxlint: Option<&Run>, usdcore: Option<&Run>) -> String {
+/// How many times faster luxlint is, by `measure` (wall or CPU seconds).
+fn ratio_cell(luxlint: Option<&Run>, usdcore: Option<&Run>, measure: fn(&Run) -> f64) -> String {
     match (luxlint, usdcore) {
-        (Some(luxlint), Some(usdcore)) => format!("{:.1}x", usdcore.wall / luxlint.wall),
+        (Some(luxlint), Some(usdcore)) => format!("{:.1}x", measure(usdcore) / measure(luxlint)),
         _ => "n/a".to_owned(),
     }
 }
@@ -332,11 +342,15 @@ fn bench() -> Result<(), String> {
         .map_err(|reason| format!("usd-core directory baseline unavailable: {reason}"))?;
 
     println!("machine: {}", common::machine_summary());
+    if let Some(warning) = common::busy_machine_warning() {
+        println!("warning: {warning}");
+    }
     println!(
         "luxlint: best wall of {runs} whole-process runs; usd-core: best of {usd_runs}; \
          CPU/wall > 1 means more than one core was busy\n"
     );
-    let mut rows = Vec::new();
+    let mut time_rows = Vec::new();
+    let mut ratio_rows = Vec::new();
     for case in &cases {
         let luxlint = match unavailable {
             None => Some(measure_luxlint(case, runs, &scratch)?),
@@ -357,46 +371,67 @@ fn bench() -> Result<(), String> {
                 .and_then(|line| line["errors"].as_u64())
                 .map_or("n/a".to_owned(), |count| count.to_string())
         };
-        rows.push(vec![
+        let (lux, all) = (lux.as_ref(), all.as_ref());
+        time_rows.push(vec![
             case.label.clone(),
             format!("{:.1}", case.bytes as f64 / MB),
-            seconds_cell(luxlint_run),
+            wall_cell(luxlint_run),
+            cpu_cell(luxlint_run),
             parallelism_cell(luxlint_run),
+            wall_cell(lux),
+            cpu_cell(lux),
+            parallelism_cell(lux),
+            wall_cell(all),
+            cpu_cell(all),
+        ]);
+        ratio_rows.push(vec![
+            case.label.clone(),
+            ratio_cell(luxlint_run, lux, |run| run.wall),
+            ratio_cell(luxlint_run, lux, |run| run.cpu),
+            ratio_cell(luxlint_run, all, |run| run.wall),
+            ratio_cell(luxlint_run, all, |run| run.cpu),
             peak_cell(luxlint_run),
+            peak_cell(lux),
+            peak_cell(all),
             luxlint
                 .as_ref()
                 .and_then(|(_, found)| *found)
                 .map_or("n/a".to_owned(), |count| count.to_string()),
-            seconds_cell(lux.as_ref()),
-            parallelism_cell(lux.as_ref()),
-            peak_cell(lux.as_ref()),
             errors("validate_lux"),
-            ratio_cell(luxlint_run, lux.as_ref()),
-            seconds_cell(all.as_ref()),
-            peak_cell(all.as_ref()),
             errors("validate_all"),
-            ratio_cell(luxlint_run, all.as_ref()),
         ]);
     }
     common::print_table(
         &[
             "case",
             "MB",
-            "luxlint s",
+            "luxlint wall s",
+            "CPU s",
             "CPU/wall",
-            "peak MB",
-            "findings",
-            "usd-core lux s",
+            "usd-core lux wall s",
+            "CPU s",
             "CPU/wall",
-            "peak MB",
-            "errors",
-            "ratio",
-            "usd-core all s",
-            "peak MB",
-            "errors",
-            "ratio",
+            "usd-core all wall s",
+            "CPU s",
         ],
-        &rows,
+        &time_rows,
+    );
+    println!();
+    common::print_table(
+        &[
+            "case",
+            "vs lux (wall)",
+            "vs lux (CPU)",
+            "vs all (wall)",
+            "vs all (CPU)",
+            "luxlint peak MB",
+            "usd-core lux peak MB",
+            "all peak MB",
+            "luxlint findings",
+            "lux errors",
+            "all errors",
+        ],
+        &ratio_rows,
     );
     if unavailable.is_some() {
         println!("\nluxlint columns are n/a: the binary has no working `check` subcommand yet");

@@ -7,11 +7,14 @@
 //!   process (this binary re-invoked with `--measure parse FILE`), which reports its own
 //!   time and peak RSS (`VmHWM`), so runs share no allocator state or memory high-water;
 //! - scan: the same read plus a byte scan (newline count), the floor any reader pays;
+//! - a fourth layer, `flat-25k.usda` (25,000 lights directly under one prim, written
+//!   here), shows how the reader scales with the children of one prim;
 //! - usd-core: `Sdf.Layer.FindOrOpen` timed by `tools/bench_usdcore.py`, cached in
 //!   `bench-data/usdcore-baseline.jsonl` (delete it to re-measure).
 //!
-//! It prints a Markdown table of best and median times, MB/s, the usd-core ratio and
-//! peak memory against the file size. `$LUXLINT_BENCH_RUNS` sets the runs per layer
+//! It prints Markdown tables: best and median wall time, best CPU time, MB/s and the
+//! usd-core ratio (by wall and by CPU time: on a busy machine only CPU time compares),
+//! and peak memory against the file size. `$LUXLINT_BENCH_RUNS` sets the runs per layer
 //! (default 5), `$LUXLINT_BENCH_USD_RUNS` usd-core's (default 3).
 
 // Each bench uses only part of the shared helpers.
@@ -66,32 +69,41 @@ fn peak_rss_bytes() -> Option<u64> {
     Some(kib * 1024)
 }
 
-/// One measurement in this (child) process; prints one JSON line.
+/// One measurement in this (child) process: wall and CPU time of read + parse (or
+/// read + scan), then the peak RSS.
 fn measure(mode: &str, path: &Path) -> Result<Json, String> {
     let failed = |error: std::io::Error| format!("{}: {error}", path.display());
     let start = Instant::now();
-    let (counts, seconds) = match mode {
+    let start_cpu = common::process_cpu_seconds();
+    let elapsed = || {
+        (
+            start.elapsed().as_secs_f64(),
+            common::process_cpu_seconds() - start_cpu,
+        )
+    };
+    let (counts, (seconds, cpu_seconds)) = match mode {
         "parse" => {
             let text = fs::read_to_string(path).map_err(failed)?;
             let layer = parse_layer(&text, HeaderMode::Usda).map_err(|error| {
                 format!("parse error at byte {}: {}", error.offset, error.message)
             })?;
-            let seconds = start.elapsed().as_secs_f64();
+            let times = elapsed();
             // Counting walks the model after the clock stops; the layer stays alive
             // until the peak is read.
-            (count_layer(black_box(&layer)), seconds)
+            (count_layer(black_box(&layer)), times)
         }
         "scan" => {
             let bytes = fs::read(path).map_err(failed)?;
             let lines = black_box(&bytes).iter().filter(|&&b| b == b'\n').count();
-            let seconds = start.elapsed().as_secs_f64();
+            let times = elapsed();
             black_box(lines);
-            (Counts::default(), seconds)
+            (Counts::default(), times)
         }
         _ => return Err(format!("unknown mode {mode:?} (parse, scan)")),
     };
     Ok(json!({
         "seconds": seconds,
+        "cpu_seconds": cpu_seconds,
         "peak_rss_bytes": peak_rss_bytes(),
         "prims": counts.prims,
         "properties": counts.properties,
@@ -99,8 +111,10 @@ fn measure(mode: &str, path: &Path) -> Result<Json, String> {
 }
 
 /// The runs of one mode on one layer.
+#[derive(Default)]
 struct Runs {
     seconds: Vec<f64>,
+    cpu_seconds: Vec<f64>,
     peak_rss_bytes: f64,
     prims: u64,
     properties: u64,
@@ -109,12 +123,7 @@ struct Runs {
 fn run_children(mode: &str, path: &Path, runs: usize) -> Result<Runs, String> {
     let exe = std::env::current_exe().map_err(|error| format!("current_exe: {error}"))?;
     let scratch = common::data_dir().join("tmp");
-    let mut result = Runs {
-        seconds: Vec::new(),
-        peak_rss_bytes: 0.0,
-        prims: 0,
-        properties: 0,
-    };
+    let mut result = Runs::default();
     for _ in 0..runs {
         let measured = common::run_measured(
             Command::new(&exe).arg("--measure").arg(mode).arg(path),
@@ -130,9 +139,9 @@ fn run_children(mode: &str, path: &Path, runs: usize) -> Result<Runs, String> {
         }
         let report: Json = serde_json::from_str(measured.stdout.trim())
             .map_err(|error| format!("child printed {:?}: {error}", measured.stdout))?;
-        result
-            .seconds
-            .push(report["seconds"].as_f64().unwrap_or(f64::NAN));
+        let number = |key: &str| report[key].as_f64().unwrap_or(f64::NAN);
+        result.seconds.push(number("seconds"));
+        result.cpu_seconds.push(number("cpu_seconds"));
         // VmHWM when the child could read it, else its wait4 peak.
         let peak = report["peak_rss_bytes"]
             .as_f64()
@@ -142,6 +151,27 @@ fn run_children(mode: &str, path: &Path, runs: usize) -> Result<Runs, String> {
         result.properties = report["properties"].as_u64().unwrap_or(0);
     }
     Ok(result)
+}
+
+/// Lights in the flat layer: enough that per-child work which grows with the sibling
+/// count dominates, small enough for a quick run.
+const FLAT_LIGHTS: usize = 25_000;
+
+/// `flat-25k.usda`: one Xform with `FLAT_LIGHTS` SphereLight children, written if absent.
+fn ensure_flat_layer(dir: &Path) -> Result<PathBuf, String> {
+    let path = dir.join("flat-25k.usda");
+    if path.is_file() {
+        return Ok(path);
+    }
+    let mut text = String::from("#usda 1.0\n\ndef Xform \"World\"\n{\n");
+    for index in 0..FLAT_LIGHTS {
+        text.push_str(&format!(
+            "    def SphereLight \"Light_{index:06}\"\n    {{\n        float inputs:intensity = 5\n    }}\n"
+        ));
+    }
+    text.push_str("}\n");
+    fs::write(&path, text).map_err(|error| format!("{}: {error}", path.display()))?;
+    Ok(path)
 }
 
 fn file_name(path: &Path) -> String {
@@ -172,8 +202,12 @@ fn bench(layers: &[PathBuf]) -> Result<(), String> {
         }
     };
     println!("machine: {}", common::machine_summary());
+    if let Some(warning) = common::busy_machine_warning() {
+        println!("warning: {warning}");
+    }
     println!(
-        "luxlint: {runs} runs per layer, each in a fresh process; usd-core: best of {usd_runs}\n"
+        "luxlint: {runs} runs per layer, each in a fresh process; usd-core: best of {usd_runs}; \
+         MB/s and ratios from the best CPU times\n"
     );
 
     let mut speed_rows = Vec::new();
@@ -187,25 +221,29 @@ fn bench(layers: &[PathBuf]) -> Result<(), String> {
         let parse = run_children("parse", path, runs)?;
         let scan = run_children("scan", path, runs)?;
         let mb = bytes / MB;
-        let lux_best = best(&parse.seconds);
-        let lux_rate = mb / lux_best;
+        let lux_cpu = best(&parse.cpu_seconds);
         let usd = usdcore.get(&(name.clone(), "sdf_read".to_owned()));
-        let usd_seconds = usd.and_then(|line| line["seconds"].as_f64());
-        let usd_rate = usd_seconds.map(|seconds| mb / seconds);
-        let ratio = usd_rate.map(|rate| lux_rate / rate);
+        let usd_wall = usd.and_then(|line| line["seconds"].as_f64());
+        let usd_cpu = usd.and_then(|line| line["step_cpu_seconds"].as_f64());
+        let wall_ratio = usd_wall.map(|seconds| seconds / best(&parse.seconds));
+        let cpu_ratio = usd_cpu.map(|seconds| seconds / lux_cpu);
         let cell = |value: Option<f64>, digits: usize| {
             value.map_or("n/a".to_owned(), |v| format!("{v:.digits$}"))
         };
+        let times = |value: Option<f64>| value.map_or("n/a".to_owned(), |v| format!("{v:.1}x"));
         speed_rows.push(vec![
             name.clone(),
             format!("{mb:.1}"),
-            format!("{:.3}", lux_best),
+            format!("{:.3}", best(&parse.seconds)),
             format!("{:.3}", median(&parse.seconds)),
-            format!("{lux_rate:.0}"),
-            cell(usd_seconds, 3),
-            cell(usd_rate, 1),
-            ratio.map_or("n/a".to_owned(), |ratio| format!("{ratio:.1}x")),
-            format!("{:.0}", mb / best(&scan.seconds)),
+            format!("{lux_cpu:.3}"),
+            cell(usd_wall, 3),
+            cell(usd_cpu, 3),
+            format!("{:.0}", mb / lux_cpu),
+            cell(usd_cpu.map(|seconds| mb / seconds), 1),
+            times(wall_ratio),
+            times(cpu_ratio),
+            format!("{:.0}", mb / best(&scan.cpu_seconds)),
         ]);
         // The model is what parsing adds over holding the text: the scan child holds
         // the same bytes (as a Vec) in an otherwise identical process.
@@ -221,13 +259,15 @@ fn bench(layers: &[PathBuf]) -> Result<(), String> {
             parse.prims.to_string(),
             parse.properties.to_string(),
             format!("{:.0}", model / parse.prims.max(1) as f64),
+            format!("{:.0}", model / parse.properties.max(1) as f64),
             // bench_usdcore.py reports ru_maxrss in MiB.
             cell(usd_rss.map(|mib| mib * MIB / MB), 1),
         ]);
-        if let (Some(target), Some(ratio)) = (target_ratio(&name), ratio) {
+        if let (Some(target), Some(ratio)) = (target_ratio(&name), cpu_ratio) {
             let verdict = if ratio >= target { "met" } else { "MISSED" };
             verdicts.push(format!(
-                "{name}: {ratio:.1}x usd-core's Sdf read throughput (target >= {target}x): {verdict}"
+                "{name}: {ratio:.1}x usd-core's Sdf read throughput by CPU time \
+                 (target >= {target}x): {verdict}"
             ));
         }
     }
@@ -237,10 +277,13 @@ fn bench(layers: &[PathBuf]) -> Result<(), String> {
             "MB",
             "luxlint best s",
             "median s",
-            "luxlint MB/s",
+            "CPU s",
             "usd-core s",
+            "CPU s",
+            "luxlint MB/s",
             "usd-core MB/s",
-            "ratio",
+            "ratio (wall)",
+            "ratio (CPU)",
             "scan MB/s",
         ],
         &speed_rows,
@@ -257,6 +300,7 @@ fn bench(layers: &[PathBuf]) -> Result<(), String> {
             "prims",
             "properties",
             "model B/prim",
+            "B/property",
             "usd-core peak MB",
         ],
         &memory_rows,
@@ -286,7 +330,11 @@ fn main() -> ExitCode {
             }
         };
     }
-    let result = common::ensure_layers(&common::data_dir()).and_then(|layers| bench(&layers));
+    let dir = common::data_dir();
+    let result = common::ensure_layers(&dir).and_then(|mut layers| {
+        layers.push(ensure_flat_layer(&dir)?);
+        bench(&layers)
+    });
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {

@@ -14,7 +14,9 @@ memory do not carry over:
 - validate_all: the same with every validator usd-core has registered.
 
 Each line of output is one JSON object: file, bytes, mode, seconds (the in-process
-time of the measured step; for the validate modes open plus validation), wall_seconds
+time of the measured step; for the validate modes open plus validation),
+step_cpu_seconds (the CPU time of that step, all threads: on a busy machine the
+comparable number), wall_seconds
 (the whole subprocess), open_seconds / validate_seconds (validate modes), errors
 (validation errors found), validators (how many ran), cpu_seconds (the child's user
 plus system time) and peak_rss_mb (MiB). Peak RSS is the
@@ -43,9 +45,10 @@ def child(mode, path):
 
     result = {"usd_version": ".".join(str(part) for part in Usd.GetVersion())}
     if mode == "sdf_read":
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         layer = Sdf.Layer.FindOrOpen(path)
         result["seconds"] = time.perf_counter() - start
+        result["step_cpu_seconds"] = time.process_time() - start_cpu
         if layer is None:
             raise SystemExit(f"usd-core could not read {path}")
     else:
@@ -56,12 +59,13 @@ def child(mode, path):
             validators = registry.GetOrLoadValidatorsByName(names)
         else:
             validators = registry.GetOrLoadAllValidators()
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         stage = Usd.Stage.Open(path)
         opened = time.perf_counter()
         context = UsdValidation.ValidationContext(validators)
         errors = context.Validate(stage)
         done = time.perf_counter()
+        result["step_cpu_seconds"] = time.process_time() - start_cpu
         result.update(seconds=done - start, open_seconds=opened - start,
                       validate_seconds=done - opened, errors=len(errors),
                       validators=len(validators))

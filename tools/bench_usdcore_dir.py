@@ -9,8 +9,8 @@ opens a stage and runs the validators on it, as bench_usdcore.py's validate mode
 for one file: validate_lux runs usdLuxValidators:* and
 usdValidation:AttributeTypeMismatch, validate_all every registered validator. Prints
 one JSON line: files, errors, validators, seconds (open plus validation, in process),
-open_seconds, validate_seconds, usd_version. The caller times the whole process (and
-reads its CPU time and peak RSS) itself.
+step_cpu_seconds (their CPU time), open_seconds, validate_seconds, usd_version. The
+caller times the whole process (and reads its CPU time and peak RSS) itself.
 """
 
 import argparse
@@ -47,6 +47,7 @@ def main():
     files = layer_files(args.directory)
     opening = validating = 0.0
     errors = 0
+    start_cpu = time.process_time()
     for path in files:
         start = time.perf_counter()
         stage = Usd.Stage.Open(path)
@@ -57,6 +58,7 @@ def main():
     print(json.dumps({
         "files": len(files), "errors": errors, "validators": len(validators),
         "seconds": opening + validating, "open_seconds": opening,
+        "step_cpu_seconds": time.process_time() - start_cpu,
         "validate_seconds": validating,
         "usd_version": ".".join(str(part) for part in Usd.GetVersion()),
     }))

@@ -123,6 +123,39 @@ pub fn run_measured(command: &mut Command, scratch: &Path) -> Result<Measured, S
     })
 }
 
+/// CPU time this process has used so far, all threads (`CLOCK_PROCESS_CPUTIME_ID`).
+/// On a busy machine wall time measures the other processes too; CPU time does not.
+pub fn process_cpu_seconds() -> f64 {
+    let mut now = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `now` is a valid out-pointer for the call.
+    let failed = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut now) } != 0;
+    if failed {
+        return f64::NAN;
+    }
+    now.tv_sec as f64 + now.tv_nsec as f64 * 1e-9
+}
+
+/// A warning when more processes want the CPU than there are cores: wall times are
+/// then inflated by waiting, and CPU times are the comparable numbers.
+pub fn busy_machine_warning() -> Option<String> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
+    let load: f64 = fs::read_to_string("/proc/loadavg")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()?;
+    (load > cores).then(|| {
+        format!(
+            "the machine is busy (load {load:.1} on {cores} cores): wall times include waiting \
+             for the CPU; compare the CPU-time columns"
+        )
+    })
+}
+
 /// The smallest value (`NaN` for none).
 pub fn best(values: &[f64]) -> f64 {
     values.iter().copied().fold(f64::NAN, f64::min)
@@ -154,8 +187,10 @@ pub fn usdcore_missing() -> Option<String> {
     }
 }
 
-/// The cache key of one usd-core measurement: file name, its size, mode.
+/// The cache key of one usd-core measurement: file name, its size, mode. `None` also
+/// for lines from before `step_cpu_seconds` was recorded, so those are re-measured.
 fn cache_key(line: &Json) -> Option<(String, u64, String)> {
+    line.get("step_cpu_seconds")?.as_f64()?;
     let file = Path::new(line.get("file")?.as_str()?).file_name()?;
     Some((
         file.to_string_lossy().into_owned(),
