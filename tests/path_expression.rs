@@ -321,18 +321,9 @@ fn membership_agrees_with_usd_core_collections() {
         "{} disagreements over {compared} cases",
         failures.len()
     );
-    // Known gap (docs/path-expressions.md): where usd-core's incremental
-    // search claims constancy differently (which decides whether a matching
-    // prim's properties are copied), a few traversals still differ.
-    let agreement = 1.0 - search_failures.len() as f64 / compared as f64;
-    eprintln!(
-        "traversal agreement {:.2}% ({} of {compared} differ)",
-        agreement * 100.0,
-        search_failures.len()
-    );
     assert!(
-        agreement >= 0.995,
-        "traversal agreement fell to {:.2}%",
-        agreement * 100.0
+        search_failures.is_empty(),
+        "ComputeIncludedPaths differs in {} of {compared} cases",
+        search_failures.len()
     );
 }

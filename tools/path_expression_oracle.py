@@ -362,7 +362,7 @@ def cmd_match(args):
         holder = stage.GetPrimAtPath("/C")
         other = Usd.CollectionAPI.Apply(holder, "other")
         other_text = "%_"
-        while "%" in other_text:
+        while "%" in other_text or CRASHES_USD_CORE.search(other_text):
             other_text = gen_match_pattern(rng)
         other.CreateMembershipExpressionAttr(Sdf.PathExpression(other_text))
         collection = Usd.CollectionAPI.Apply(holder, "x")

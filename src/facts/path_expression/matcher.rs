@@ -4,6 +4,7 @@
 //! `UsdComputeIncludedPathsFromCollection` does).
 
 use std::fmt;
+use std::ops::Range;
 
 use super::glob::SdfGlob;
 use super::predicate::{LinkedPredicate, Object, Outcome};
@@ -67,6 +68,13 @@ struct MatchComponent {
     predicate: Option<LinkedPredicate>,
 }
 
+impl MatchComponent {
+    /// A predicate-only element (`{defined}`): any name.
+    fn is_bare(&self) -> bool {
+        matches!(self.name, NameTest::Any) && self.predicate.is_some()
+    }
+}
+
 /// Which objects a pattern can match (usd-core's `_matchObjType`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Matches {
@@ -76,7 +84,7 @@ enum Matches {
     Both,
 }
 
-/// A pattern split at its stretches into non-empty segments.
+/// A pattern's components, split at its stretches into segments.
 #[derive(Clone, Debug)]
 struct Pattern {
     prefix: Vec<String>,
@@ -84,14 +92,10 @@ struct Pattern {
     matches: Matches,
     stretch_begin: bool,
     stretch_end: bool,
-    segments: Vec<Vec<MatchComponent>>,
-    /// Per segment: a lone predicate-only element after a stretch
-    /// (`//{defined}`), which usd-core 26.11 also lets match the element
-    /// before the stretch, so `/A//{defined}` includes `/A` itself (never
-    /// the pseudo-root).
-    optional: Vec<bool>,
+    components: Vec<MatchComponent>,
+    /// Ranges of `components` between stretches, never empty.
+    segments: Vec<Range<usize>>,
 }
-
 /// A parsed absolute object path.
 struct QueryPath<'a> {
     text: &'a str,
@@ -157,20 +161,22 @@ impl Pattern {
             matches: Matches::Prims,
             stretch_begin: false,
             stretch_end: false,
+            components: Vec::new(),
             segments: Vec::new(),
-            optional: Vec::new(),
         };
-        let mut segment = Vec::new();
+        let mut segment_start = 0;
         for (index, component) in pattern.components.iter().enumerate() {
             if component.is_stretch() {
-                if index == 0 {
-                    compiled.stretch_begin = true;
-                }
                 if index + 1 == count {
                     compiled.stretch_end = true;
                 }
-                if !segment.is_empty() {
-                    compiled.segments.push(std::mem::take(&mut segment));
+                if compiled.components.is_empty() {
+                    compiled.stretch_begin = true;
+                } else {
+                    compiled
+                        .segments
+                        .push(segment_start..compiled.components.len());
+                    segment_start = compiled.components.len();
                 }
                 continue;
             }
@@ -191,29 +197,20 @@ impl Pattern {
                 ),
                 None => None,
             };
-            segment.push(MatchComponent { name, predicate });
+            compiled.components.push(MatchComponent { name, predicate });
         }
-        if !segment.is_empty() {
-            compiled.segments.push(segment);
+        if !compiled.stretch_end && !compiled.components.is_empty() {
+            compiled
+                .segments
+                .push(segment_start..compiled.components.len());
         }
-        compiled.optional = compiled
-            .segments
-            .iter()
-            .enumerate()
-            .map(|(index, segment)| {
-                (index > 0 || compiled.stretch_begin)
-                    && segment.len() == 1
-                    && matches!(segment[0].name, NameTest::Any)
-                    && segment[0].predicate.is_some()
-            })
-            .collect();
-        let ends_predicate_only = pattern
+        let ends_any_name = compiled
             .components
             .last()
-            .is_some_and(|last| last.text.is_empty() && last.predicate.is_some());
+            .is_some_and(|last| matches!(last.name, NameTest::Any));
         compiled.matches = if pattern.is_property {
             Matches::Properties
-        } else if compiled.stretch_end || ends_predicate_only {
+        } else if compiled.stretch_end || ends_any_name {
             Matches::Both
         } else {
             Matches::Prims
@@ -226,38 +223,17 @@ impl Pattern {
         self.prefix.len() + usize::from(self.prefix_property.is_some())
     }
 
-    /// Elements the segments need at least (optional ones need none).
-    fn component_count(&self) -> usize {
-        self.segments
-            .iter()
-            .zip(&self.optional)
-            .filter(|(_, optional)| !**optional)
-            .map(|(segment, _)| segment.len())
-            .sum()
+    /// Whether the segment starts with a predicate-only element
+    /// (`{defined}`), which may also match the element before it, so
+    /// `/A//{defined}` includes `/A` and `//{model}//{group}` can match
+    /// both at one prim.
+    fn starts_bare(&self, segment: &Range<usize>) -> bool {
+        self.components[segment.start].is_bare()
     }
 
-    /// Evaluates an optional segment's predicate on the object at `depth`
-    /// (0 is the pseudo-root, one past the prims is the property).
-    fn optional_holds(
-        segment: &[MatchComponent],
-        path: &QueryPath<'_>,
-        depth: usize,
-        objects: &dyn ObjectFacts,
-    ) -> Outcome {
-        let Some(predicate) = segment
-            .first()
-            .and_then(|component| component.predicate.as_ref())
-        else {
-            return Outcome::varying(true);
-        };
-        let object = if depth == 0 {
-            Object::Prim("/")
-        } else if depth > path.prims.len() {
-            Object::Property { prim: path.owner() }
-        } else {
-            Object::Prim(path.prim_path(depth))
-        };
-        predicate.evaluate(object, objects)
+    /// Elements a segment needs: one fewer when it starts bare.
+    fn min_elements(&self, segment: &Range<usize>) -> usize {
+        segment.len() - usize::from(self.starts_bare(segment))
     }
 
     /// Whether the path lies under the prefix (a property prefix must be
@@ -282,63 +258,6 @@ impl Pattern {
             && (path.prims.len() < self.prefix.len() || self.prefix_property.is_some())
     }
 
-    /// One component against path element `index` (0-based over prims, the
-    /// property element at `prims.len()`).
-    fn component_matches(
-        component: &MatchComponent,
-        path: &QueryPath<'_>,
-        index: usize,
-        names: bool,
-        objects: &dyn ObjectFacts,
-    ) -> Option<Outcome> {
-        let is_property_element = index == path.prims.len();
-        let name = if is_property_element {
-            path.property.unwrap_or_default()
-        } else {
-            path.prims[index]
-        };
-        let explicit = matches!(component.name, NameTest::Any | NameTest::Exact(_));
-        if names != explicit {
-            return None;
-        }
-        let name_ok = match &component.name {
-            NameTest::Any => true,
-            NameTest::Exact(exact) => exact == name,
-            NameTest::Glob(glob) => glob.is_match(name),
-        };
-        if !name_ok {
-            return Some(Outcome::varying(false));
-        }
-        let predicate = component.predicate.as_ref()?;
-        let object = if is_property_element {
-            Object::Property { prim: path.owner() }
-        } else {
-            Object::Prim(path.prim_path(index + 1))
-        };
-        let outcome = predicate.evaluate(object, objects);
-        (!outcome.value).then_some(outcome)
-    }
-
-    /// Checks `segment` at elements `start..`, explicit names first, then
-    /// globs, as usd-core orders its checks; `None` means it matched.
-    fn check_segment(
-        segment: &[MatchComponent],
-        path: &QueryPath<'_>,
-        start: usize,
-        objects: &dyn ObjectFacts,
-    ) -> Option<Outcome> {
-        for names in [true, false] {
-            for (offset, component) in segment.iter().enumerate().rev() {
-                if let Some(failure) =
-                    Self::component_matches(component, path, start + offset, names, objects)
-                {
-                    return Some(failure);
-                }
-            }
-        }
-        None
-    }
-
     /// Whether the object kind can match at all: `Some(constant)` when not.
     fn rejects_kind(&self, path: &QueryPath<'_>) -> Option<bool> {
         match (self.matches, path.property.is_some()) {
@@ -348,9 +267,94 @@ impl Pattern {
         }
     }
 
-    /// `_Match`: the value for one path, without search state. Elements
-    /// after the prefix (the property name last) are matched segment by
-    /// segment: the first at the start unless the pattern begins with a
+    /// One component against the path element at `depth` (1-based; one
+    /// past the prims is the property). Only the value counts: usd-core
+    /// 26.11 drops a failed predicate's constancy.
+    fn element_matches(
+        component: &MatchComponent,
+        path: &QueryPath<'_>,
+        depth: usize,
+        objects: &dyn ObjectFacts,
+    ) -> bool {
+        let is_property_element = depth > path.prims.len();
+        let name = if is_property_element {
+            path.property.unwrap_or_default()
+        } else {
+            path.prims[depth - 1]
+        };
+        let name_ok = match &component.name {
+            NameTest::Any => true,
+            NameTest::Exact(exact) => exact == name,
+            NameTest::Glob(glob) => glob.is_match(name),
+        };
+        if !name_ok {
+            return false;
+        }
+        let Some(predicate) = &component.predicate else {
+            return true;
+        };
+        let object = if is_property_element {
+            Object::Property { prim: path.owner() }
+        } else {
+            Object::Prim(path.prim_path(depth))
+        };
+        predicate.evaluate(object, objects).value
+    }
+
+    /// `_CheckExactMatch`: the segment at elements `at..`, within `..end`.
+    fn matches_at(
+        &self,
+        segment: &Range<usize>,
+        path: &QueryPath<'_>,
+        at: usize,
+        end: usize,
+        objects: &dyn ObjectFacts,
+    ) -> bool {
+        segment.len() <= end.saturating_sub(at)
+            && self.components[segment.clone()]
+                .iter()
+                .enumerate()
+                .all(|(offset, component)| {
+                    Self::element_matches(component, path, at + offset, objects)
+                })
+    }
+
+    /// `_CheckMatch`: the segment at `*location`, or one element earlier
+    /// (not before `begin`) when it starts bare; on a match `*location`
+    /// moves past it.
+    fn matches_near(
+        &self,
+        segment: &Range<usize>,
+        path: &QueryPath<'_>,
+        begin: usize,
+        end: usize,
+        location: &mut usize,
+        objects: &dyn ObjectFacts,
+    ) -> bool {
+        if *location > begin
+            && self.starts_bare(segment)
+            && self.matches_at(segment, path, *location - 1, end, objects)
+        {
+            *location += segment.len() - 1;
+            return true;
+        }
+        if self.matches_at(segment, path, *location, end, objects) {
+            *location += segment.len();
+            return true;
+        }
+        false
+    }
+
+    /// The depths of the path elements a match may use: `count` elements
+    /// ending at the path, as `SdfPath::GetPrefixes(count)` (which never
+    /// yields the pseudo-root) returns them. `None` when there are none.
+    fn element_window(path_depth: usize, count: usize) -> Option<(usize, usize)> {
+        let count = count.min(path_depth);
+        (count > 0).then(|| (path_depth + 1 - count, path_depth + 1))
+    }
+
+    /// `_Match`: the value for one path, without search state. The first
+    /// segment must match at the start unless the pattern begins with a
     /// stretch, the last at the end unless it ends with one, the others at
     /// their leftmost place.
     fn matches(&self, path: &QueryPath<'_>, objects: &dyn ObjectFacts) -> bool {
@@ -358,54 +362,50 @@ impl Pattern {
             return false;
         }
         let base = self.prefix_depth();
-        let end = path.depth();
-        if self.segments.is_empty() {
-            return self.stretch_begin || self.stretch_end || end == base;
+        let depth = path.depth();
+        if self.components.is_empty() {
+            return self.stretch_begin || self.stretch_end || depth == base;
         }
-        let mut location = base;
-        let mut left = self.component_count();
-        let last = self.segments.len() - 1;
-        for (index, segment) in self.segments.iter().enumerate() {
-            if left > end - location {
-                return false;
-            }
-            if self.optional[index] {
-                // Pick the first depth from `location` on whose object
-                // satisfies the predicate; a final one must be the path.
-                let found = if index == last && !self.stretch_end {
-                    Self::optional_holds(segment, path, end, objects)
-                        .value
-                        .then_some(end)
-                } else {
-                    (location.max(1)..=end - left)
-                        .find(|&depth| Self::optional_holds(segment, path, depth, objects).value)
+        // A leading bare predicate may match the prefix's own last element.
+        let extra = self.stretch_begin && self.components[0].is_bare() && base != 0;
+        let Some((begin, end)) = Self::element_window(depth, depth - base + usize::from(extra))
+        else {
+            return false;
+        };
+        let last_component = self.components.len();
+        let mut location = begin;
+        for segment in &self.segments {
+            if !self.stretch_begin && segment.start == 0 {
+                if !self.matches_near(segment, path, begin, end, &mut location, objects) {
+                    return false;
+                }
+                if !self.stretch_end && segment.end == last_component && location != end {
+                    return false;
+                }
+            } else if !self.stretch_end && segment.end == last_component {
+                if end - location < self.min_elements(segment) {
+                    return false;
+                }
+                // usd-core reads before the path when the window is one
+                // short (and may crash); nothing matches there.
+                let Some(at) = end.checked_sub(segment.len()).filter(|at| *at >= begin) else {
+                    return false;
                 };
-                match found {
-                    Some(depth) => location = depth,
-                    None => return false,
-                }
-                continue;
-            }
-            left -= segment.len();
-            if index == 0 && !self.stretch_begin {
-                if Self::check_segment(segment, path, location, objects).is_some() {
-                    return false;
-                }
-                location += segment.len();
-                if last == 0 && !self.stretch_end && location != end {
-                    return false;
-                }
-            } else if index == last && !self.stretch_end {
-                if Self::check_segment(segment, path, end - segment.len(), objects).is_some() {
+                if !self.matches_at(segment, path, at, end, objects) {
                     return false;
                 }
                 location = end;
             } else {
-                let latest = end - left - segment.len();
-                match (location..=latest)
-                    .find(|&at| Self::check_segment(segment, path, at, objects).is_none())
-                {
-                    Some(at) => location = at + segment.len(),
+                if segment.len() > end - location {
+                    return false;
+                }
+                let found = (location..=end - segment.len()).find_map(|start| {
+                    let mut at = start;
+                    self.matches_near(segment, path, begin, end, &mut at, objects)
+                        .then_some(at)
+                });
+                match found {
+                    Some(after) => location = after,
                     None => return false,
                 }
             }
@@ -414,7 +414,8 @@ impl Pattern {
     }
 
     /// `_Next`: one step of the depth-first search, for a prim or a
-    /// property path (a property is one level below its prim).
+    /// property path (a property is one level below its prim). A failed
+    /// component is always a varying false, whatever its predicate said.
     fn next(
         &self,
         state: &mut PatternState,
@@ -437,7 +438,7 @@ impl Pattern {
             Some(false) => return Outcome::varying(false),
             None => {}
         }
-        if self.segments.is_empty() {
+        if self.components.is_empty() {
             if self.stretch_begin || self.stretch_end {
                 return state.set_constant(base, true);
             }
@@ -449,71 +450,57 @@ impl Pattern {
         if state.matched.len() == self.segments.len() {
             state.matched.pop();
         }
-        let index = state.matched.len();
-        let segment = &self.segments[index];
-        let start = if index == 0 {
-            base
-        } else {
-            state.matched[index - 1]
-        };
-        if self.optional[index] {
-            // Self first (the object where the previous segment ended),
-            // then the current path.
-            let at_start = 0 < start
-                && start < depth
-                && Self::optional_holds(segment, path, start, objects).value;
-            let outcome = if at_start {
-                Outcome::varying(true)
-            } else {
-                Self::optional_holds(segment, path, depth, objects)
-            };
-            if !outcome.value {
-                if outcome.constant {
-                    state.constant = Some((depth, false));
-                }
-                return outcome;
-            }
-            state.matched.push(if at_start { start } else { depth });
-            return self.after_match(state, path, objects);
-        }
-        let available = depth - start;
-        if available < segment.len() {
-            return Outcome::varying(false);
-        }
-        if index == 0 && !self.stretch_begin && available > segment.len() {
-            return state.set_constant(depth, false);
-        }
-        if let Some(failure) = Self::check_segment(segment, path, depth - segment.len(), objects) {
-            if failure.constant {
-                state.constant = Some((depth, false));
-            }
-            return failure;
-        }
-        state.matched.push(depth);
-        self.after_match(state, path, objects)
-    }
-
-    /// After a segment matched at this path: finish, or let following
-    /// optional segments match here too.
-    fn after_match(
-        &self,
-        state: &mut PatternState,
-        path: &QueryPath<'_>,
-        objects: &dyn ObjectFacts,
-    ) -> Outcome {
-        let depth = path.depth();
-        while state.matched.len() < self.segments.len() && self.optional[state.matched.len()] {
-            let segment = &self.segments[state.matched.len()];
-            if !Self::optional_holds(segment, path, depth, objects).value {
+        // Segments starting bare can match without consuming an element,
+        // so several may complete at one path.
+        loop {
+            let index = state.matched.len();
+            let segment = &self.segments[index];
+            let is_final = index + 1 == self.segments.len();
+            let from = state.matched.last().copied().unwrap_or(base);
+            let available = depth.saturating_sub(from);
+            if available < self.min_elements(segment) {
                 return Outcome::varying(false);
             }
-            state.matched.push(depth);
+            let after_stretch = index > 0 || self.stretch_begin;
+            if !after_stretch && available > segment.len() {
+                return state.set_constant(depth, false);
+            }
+            let extra = after_stretch && self.starts_bare(segment);
+            let Some((begin, end)) = Self::element_window(depth, available + usize::from(extra))
+            else {
+                return Outcome::varying(false);
+            };
+            // usd-core reads before the path when the window is one short
+            // (and may crash); nothing matches there.
+            let Some(at) = end.checked_sub(segment.len()).filter(|at| *at >= begin) else {
+                return Outcome::varying(false);
+            };
+            let mut location = at;
+            let matched = if is_final {
+                let found = self.matches_at(segment, path, at, end, objects);
+                location = end;
+                found
+            } else {
+                self.matches_near(segment, path, begin, end, &mut location, objects)
+            };
+            if matched {
+                state
+                    .matched
+                    .push(if location == end { depth } else { depth - 1 });
+            }
+            if !matched || is_final {
+                break;
+            }
         }
         if state.matched.len() == self.segments.len() {
+            let last = state.matched.last().copied().unwrap_or(depth);
             if self.stretch_end {
-                return state.set_constant(depth, true);
+                return state.set_constant(last, true);
             }
-            return Outcome::varying(true);
+            if last == depth {
+                return Outcome::varying(true);
+            }
+            return state.set_constant(last, false);
         }
         Outcome::varying(false)
     }
@@ -546,24 +533,41 @@ impl PatternState {
     }
 }
 
-/// Evaluates like `_EvalExpr`: short-circuiting, with constancy kept only
-/// while every evaluated pattern was constant.
-fn evaluate(op: &Op, result: &mut Outcome, pattern: &mut dyn FnMut(usize) -> Outcome) {
+/// Evaluates like usd-core 26.11's `_EvalExpr`. A binary operator skips
+/// its right operand only when the left one decides the result for the
+/// whole subtree (constant and deciding); otherwise both are evaluated and
+/// the result is constant when either operand decides it constantly or both
+/// are constant (`c(A or B) = (A and cA) or (B and cB) or (cA and cB)`, and
+/// dually for `and`).
+fn evaluate(op: &Op, pattern: &mut dyn FnMut(usize) -> Outcome) -> Outcome {
     match op {
-        Op::Pattern(index) => result.propagate(pattern(*index)),
+        Op::Pattern(index) => pattern(*index),
         Op::Not(inner) => {
-            evaluate(inner, result, pattern);
-            result.value = !result.value;
+            let inner = evaluate(inner, pattern);
+            Outcome {
+                value: !inner.value,
+                constant: inner.constant,
+            }
         }
         Op::Binary(set_op, left, right) => {
-            evaluate(left, result, pattern);
-            let deciding = matches!(set_op, SetOp::Union | SetOp::ImpliedUnion);
-            if result.value == deciding {
-                return;
+            let union = matches!(set_op, SetOp::Union | SetOp::ImpliedUnion);
+            let left = evaluate(left, pattern);
+            if left.value == union && left.constant {
+                return left;
             }
-            evaluate(right, result, pattern);
+            let mut right = evaluate(right, pattern);
             if *set_op == SetOp::Difference {
-                result.value = !result.value;
+                right.value = !right.value;
+            }
+            // The value that decides the operator (true for union).
+            let decides = |side: Outcome| side.value == union && side.constant;
+            Outcome {
+                value: if union {
+                    left.value || right.value
+                } else {
+                    left.value && right.value
+                },
+                constant: decides(left) || decides(right) || (left.constant && right.constant),
             }
         }
     }
@@ -625,11 +629,10 @@ impl Matcher {
         let (Some(root), Some(path)) = (&self.root, QueryPath::parse(path)) else {
             return false;
         };
-        let mut result = Outcome::constant(false);
-        evaluate(root, &mut result, &mut |index| {
+        evaluate(root, &mut |index| {
             Outcome::varying(self.patterns[index].matches(&path, objects))
-        });
-        result.value
+        })
+        .value
     }
 
     /// A fresh incremental searcher.
@@ -738,8 +741,7 @@ impl Searcher<'_> {
         self.last_depth = depth;
         let patterns = &self.matcher.patterns;
         let states = &mut self.states;
-        let mut result = Outcome::constant(false);
-        evaluate(root, &mut result, &mut |index| {
+        let result = evaluate(root, &mut |index| {
             patterns[index].next(&mut states[index], &query, objects)
         });
         MatchResult {
