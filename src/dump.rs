@@ -7,6 +7,7 @@ use std::path::Path;
 use serde_json::{Map, Value as Json, json};
 
 use crate::compose::{LayerSet, Stage};
+use crate::facts::collection::CollectionFacts;
 use crate::schema::{PropertyKind as SchemaPropertyKind, SchemaRegistry};
 use crate::usda::model::{Fields, Layer, ListOp, ListOpKind, PrimSpec, PropertyKind, PropertySpec};
 use crate::usda::{HeaderMode, parse_layer};
@@ -209,17 +210,33 @@ pub fn stage_record(path: &Path) -> Json {
     let root = match layers.load_closure(path) {
         Ok(root) => root,
         Err(e) => {
-            return json!({"opens": false, "error": e.to_string(), "prims": null, "lights": null});
+            return json!({
+                "opens": false,
+                "error": e.to_string(),
+                "prims": null,
+                "lights": null,
+                "lightFilters": null,
+            });
         }
     };
     let stage = Stage::compose(&layers, root);
     let registry = SchemaRegistry::get();
+    let applied: Vec<Vec<String>> = stage
+        .prims
+        .iter()
+        .map(|prim| registry.applied_schemas(&prim.type_name, &prim.api_schemas))
+        .collect();
+    let collections = CollectionFacts::new(&stage, &applied);
     let mut prims = Vec::new();
     let mut lights = Vec::new();
+    let mut light_filters = Vec::new();
     for (id, prim) in stage.prims.iter().enumerate() {
-        let applied = registry.applied_schemas(&prim.type_name, &prim.api_schemas);
+        let applied = &applied[id];
         if applied.iter().any(|s| s == "LightAPI") {
-            lights.push(light_record(&stage, id));
+            lights.push(light_record(&stage, &collections, id));
+        }
+        if registry.prim_is_a(&prim.type_name, "LightFilter") {
+            light_filters.push(light_record(&stage, &collections, id));
         }
         prims.push(json!({
             "path": prim.path,
@@ -231,7 +248,13 @@ pub fn stage_record(path: &Path) -> Json {
             "instanceProxy": prim.instance_proxy,
         }));
     }
-    json!({"opens": true, "error": null, "prims": prims, "lights": lights})
+    json!({
+        "opens": true,
+        "error": null,
+        "prims": prims,
+        "lights": lights,
+        "lightFilters": light_filters,
+    })
 }
 
 /// A number as the conformance records write it: non-finite values as strings.
@@ -275,8 +298,9 @@ fn value_json(stage: &Stage, layer: Option<crate::compose::LayerId>, value: &Val
     }
 }
 
-/// The light API schemas' attributes valid on the prim, with `Get(Default)` values.
-fn light_record(stage: &Stage, id: usize) -> Json {
+/// The light API schemas' attributes valid on the prim, with `Get(Default)` values, and
+/// the paths each of its collections includes (`ComputeIncludedPaths`, sorted).
+fn light_record(stage: &Stage, collections: &CollectionFacts, id: usize) -> Json {
     let prim = &stage.prims[id];
     let registry = SchemaRegistry::get();
     let definition = registry.prim_definition(&prim.type_name, &prim.api_schemas);
@@ -320,10 +344,19 @@ fn light_record(stage: &Stage, id: usize) -> Json {
             attributes.insert(name.to_string(), value);
         }
     }
+    let members: Map<String, Json> = collections
+        .collection_names(id)
+        .into_iter()
+        .map(|name| {
+            let paths = collections.included_paths(id, &name);
+            (name, json!(paths))
+        })
+        .collect();
     json!({
         "path": prim.path,
         "typeName": prim.type_name,
         "attributes": attributes,
+        "collections": members,
         "worldTransform": stage.world_transform(id).map(|m| {
             crate::facts::xform::gf_rows(&m)
                 .iter()

@@ -1,0 +1,990 @@
+//! Collection membership (`UsdCollectionAPI`) on the composed stage, as
+//! usd-core 26.11 computes it (the test oracle is
+//! `tools/collections_oracle.py`; nothing here calls usd-core).
+//!
+//! A collection `collection:NAME` on a prim is in one of two modes:
+//!
+//! - *relationship mode*: `includes` / `excludes` targets and `includeRoot`
+//!   build a rule map (path -> expansion rule or exclude), merged with the
+//!   maps of included collections (`collection:OTHER` targets, later targets
+//!   stronger, excludes last);
+//! - *expression mode*: `membershipExpression`, made absolute at the
+//!   collection's prim, `%_` composed over weaker opinions and `%path:name`
+//!   references resolved to other collections' expressions.
+//!
+//! With `mode = automatic` (the fallback, and any unknown token) usd-core
+//! 26.11 chooses relationship mode exactly when the merged rule map is not
+//! empty. `includeRoot` counts only when the expansion rule is not
+//! `explicitOnly`. Although the schema documentation describes an implicit
+//! inclusion of `</>` for excludes outside every include, usd-core 26.11 does
+//! not add one: such a collection includes nothing (see
+//! `docs/collections.md`).
+//!
+//! Attribute values resolve as usd-core's `Get()` at the default time does
+//! for these attributes: the strongest default opinion of the expected type
+//! (time samples are not consulted, a value of another type is passed over,
+//! a block means "no value" and hides the schema fallback), else the prim
+//! definition's fallback (`includeRoot` is true for `lightLink`,
+//! `shadowLink` and `filterLink`).
+//!
+//! Membership is computed lazily: [`CollectionFacts`] builds a collection's
+//! [`MembershipQuery`] the first time it is asked for and keeps it. No
+//! floating point is involved anywhere here.
+
+use std::cell::{OnceCell, RefCell};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::rc::Rc;
+
+use crate::compose::{Prim, Stage};
+use crate::facts::path_expression::{ObjectFacts, PathExpression, SearchObject, Specifier};
+use crate::schema::{SchemaKind, SchemaRegistry, split_schema_instance};
+use crate::usda::model::{PropertyKind, Specifier as SpecSpecifier};
+use crate::value::Value;
+
+/// The multiple-apply schema that defines collections.
+pub const COLLECTION_API: &str = "CollectionAPI";
+
+/// `collection:NAME:expansionRule`.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub enum ExpansionRule {
+    ExplicitOnly,
+    ExpandPrims,
+    ExpandPrimsAndProperties,
+    /// A token the schema does not allow; usd-core keeps it in the rule map
+    /// (a prim under it counts as included) but expands nothing for it.
+    Unknown(String),
+}
+
+impl ExpansionRule {
+    /// The rule a token names.
+    pub fn from_token(token: &str) -> ExpansionRule {
+        match token {
+            "explicitOnly" => ExpansionRule::ExplicitOnly,
+            "expandPrims" => ExpansionRule::ExpandPrims,
+            "expandPrimsAndProperties" => ExpansionRule::ExpandPrimsAndProperties,
+            other => ExpansionRule::Unknown(other.to_owned()),
+        }
+    }
+
+    /// The token.
+    pub fn as_str(&self) -> &str {
+        match self {
+            ExpansionRule::ExplicitOnly => "explicitOnly",
+            ExpansionRule::ExpandPrims => "expandPrims",
+            ExpansionRule::ExpandPrimsAndProperties => "expandPrimsAndProperties",
+            ExpansionRule::Unknown(token) => token,
+        }
+    }
+}
+
+/// `collection:NAME:mode`; unknown tokens mean `automatic`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Mode {
+    Automatic,
+    Relationship,
+    Expression,
+}
+
+/// One entry of a relationship-mode rule map.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum PathRule {
+    Include(ExpansionRule),
+    Exclude,
+}
+
+/// Which of its two ways a collection's membership is decided.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MembershipMode {
+    Relationship,
+    Expression,
+}
+
+/// Something `UsdCollectionAPI::Validate` rejects.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ValidationProblem {
+    /// `expansionRule` holds a token the schema does not allow.
+    InvalidExpansionRule(String),
+    /// Included collections (directly or transitively) include this one.
+    IncludeCycle,
+    /// `membershipExpression` references (directly or transitively) refer
+    /// back to this collection.
+    ReferenceCycle,
+    /// Among the rootmost rules there are both includes and excludes.
+    AmbiguousRules,
+}
+
+impl std::fmt::Display for ValidationProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ValidationProblem::InvalidExpansionRule(token) => {
+                write!(f, "invalid expansionRule value '{token}'")
+            }
+            ValidationProblem::IncludeCycle => {
+                f.write_str("the included collections include this collection again")
+            }
+            ValidationProblem::ReferenceCycle => {
+                f.write_str("the membershipExpression references lead back to this collection")
+            }
+            ValidationProblem::AmbiguousRules => f.write_str(
+                "both includes and excludes among the rootmost rules: the intent is ambiguous",
+            ),
+        }
+    }
+}
+
+/// A collection's authored settings, resolved as `Get()` at the default time.
+#[derive(Clone, Debug)]
+pub struct CollectionSettings {
+    /// The resolved rule (`expandPrims` when nothing usable is authored).
+    pub expansion_rule: ExpansionRule,
+    pub include_root: bool,
+    /// Whether `include_root` came from the prim definition's fallback.
+    pub include_root_is_fallback: bool,
+    pub mode: Mode,
+    /// Composed `includes` targets (stage paths), in order.
+    pub includes: Vec<String>,
+    /// Composed `excludes` targets.
+    pub excludes: Vec<String>,
+    /// The composed `membershipExpression` opinion (`%_` already composed
+    /// over weaker opinions), not yet anchored; `None` when none is usable.
+    pub expression: Option<PathExpression>,
+}
+
+/// What `UsdCollectionAPI::ComputeMembershipQuery` returns.
+#[derive(Clone, Debug)]
+pub struct MembershipQuery {
+    /// Relationship-mode rules: path -> rule (excludes too).
+    pub rules: BTreeMap<String, PathRule>,
+    /// Every collection path included directly or transitively.
+    pub included_collections: BTreeSet<String>,
+    /// Which way membership is decided.
+    pub mode: MembershipMode,
+    /// The collection's own expansion rule.
+    pub expansion_rule: ExpansionRule,
+    /// The complete (absolute, reference-free) expression, for expression
+    /// mode; the empty expression matches nothing.
+    pub expression: PathExpression,
+    /// Cycles met while building the query.
+    pub include_cycle: bool,
+    pub reference_cycle: bool,
+}
+
+impl MembershipQuery {
+    fn has_excludes(&self) -> bool {
+        self.rules.values().any(|rule| *rule == PathRule::Exclude)
+    }
+}
+
+/// A collection's identity: prim id and instance name.
+type CollectionKey = (usize, String);
+
+/// Collection facts over one composed stage. Cheap to create; queries are
+/// built on first use and cached.
+pub struct CollectionFacts<'s, 'a> {
+    stage: &'s Stage<'a>,
+    registry: &'static SchemaRegistry,
+    applied: Rc<Vec<Vec<String>>>,
+    objects: StageObjects<'s, 'a>,
+    traversal: OnceCell<Vec<usize>>,
+    property_names: RefCell<HashMap<usize, Rc<Vec<String>>>>,
+    queries: RefCell<HashMap<CollectionKey, Rc<MembershipQuery>>>,
+    expressions: RefCell<HashMap<CollectionKey, Rc<ResolvedExpression>>>,
+}
+
+/// A collection's complete expression and whether resolving it met a cycle.
+#[derive(Clone, Debug)]
+struct ResolvedExpression {
+    expression: PathExpression,
+    cycle: bool,
+}
+
+impl<'s, 'a> CollectionFacts<'s, 'a> {
+    /// Facts for `stage`, with the applied schemas of each prim (as
+    /// `lint::Context::applied` holds them).
+    pub fn new(stage: &'s Stage<'a>, applied: &[Vec<String>]) -> Self {
+        let registry = SchemaRegistry::get();
+        let applied = Rc::new(applied.to_vec());
+        CollectionFacts {
+            stage,
+            registry,
+            objects: StageObjects {
+                stage,
+                registry,
+                applied: Rc::clone(&applied),
+            },
+            applied,
+            traversal: OnceCell::new(),
+            property_names: RefCell::new(HashMap::new()),
+            queries: RefCell::new(HashMap::new()),
+            expressions: RefCell::new(HashMap::new()),
+        }
+    }
+
+    /// Facts for `stage`, computing each prim's applied schemas.
+    pub fn for_stage(stage: &'s Stage<'a>) -> Self {
+        let registry = SchemaRegistry::get();
+        let applied: Vec<Vec<String>> = stage
+            .prims
+            .iter()
+            .map(|prim| registry.applied_schemas(&prim.type_name, &prim.api_schemas))
+            .collect();
+        Self::new(stage, &applied)
+    }
+
+    /// What the path expression predicates read about this stage.
+    pub fn objects(&self) -> &StageObjects<'s, 'a> {
+        &self.objects
+    }
+
+    /// The instance names of the collections applied to a prim, in applied
+    /// order (`UsdCollectionAPI::GetAllCollections`).
+    pub fn collection_names(&self, prim: usize) -> Vec<String> {
+        self.applied[prim]
+            .iter()
+            .filter_map(|schema| {
+                let (name, instance) = split_schema_instance(schema);
+                (name == COLLECTION_API && !instance.is_empty()).then(|| instance.to_owned())
+            })
+            .collect()
+    }
+
+    /// The collection's settings, resolved on the composed stage.
+    pub fn settings(&self, prim: usize, name: &str) -> CollectionSettings {
+        let p = &self.stage.prims[prim];
+        let attribute = |base: &str| format!("collection:{name}:{base}");
+        let definition = self.registry.prim_definition(&p.type_name, &p.api_schemas);
+        let fallback = |base: &str| {
+            definition
+                .property(&attribute(base))
+                .and_then(|def| def.fallback())
+                .cloned()
+        };
+        let token = |base: &str| match self.resolve(p, &attribute(base), is_token) {
+            Resolved::Value(Value::Token(token)) => Some(token),
+            Resolved::Value(_) | Resolved::Blocked => None,
+            Resolved::Unauthored => match fallback(base) {
+                Some(Value::Token(token)) => Some(token),
+                _ => None,
+            },
+        };
+        let expansion_rule = token("expansionRule")
+            .filter(|token| !token.is_empty())
+            .map_or(ExpansionRule::ExpandPrims, |token| {
+                ExpansionRule::from_token(&token)
+            });
+        let mode = match token("mode").as_deref() {
+            Some("relationship") => Mode::Relationship,
+            Some("expression") => Mode::Expression,
+            _ => Mode::Automatic,
+        };
+        let (include_root, include_root_is_fallback) =
+            match self.resolve(p, &attribute("includeRoot"), is_bool) {
+                Resolved::Value(Value::Bool(value)) => (value, false),
+                Resolved::Value(_) | Resolved::Blocked => (false, false),
+                Resolved::Unauthored => match fallback("includeRoot") {
+                    Some(Value::Bool(value)) => (value, true),
+                    _ => (false, true),
+                },
+            };
+        let targets = |base: &str| {
+            self.stage
+                .property(p, &attribute(base))
+                .map(|property| self.stage.targets(p, &property))
+                .unwrap_or_default()
+        };
+        CollectionSettings {
+            expansion_rule,
+            include_root,
+            include_root_is_fallback,
+            mode,
+            includes: targets("includes"),
+            excludes: targets("excludes"),
+            expression: self.composed_expression(p, &attribute("membershipExpression")),
+        }
+    }
+
+    /// `UsdCollectionAPI::ComputeMembershipQuery`, cached.
+    pub fn query(&self, prim: usize, name: &str) -> Rc<MembershipQuery> {
+        let key = (prim, name.to_owned());
+        if let Some(query) = self.queries.borrow().get(&key) {
+            return Rc::clone(query);
+        }
+        let query = Rc::new(self.compute_query(prim, name));
+        self.queries.borrow_mut().insert(key, Rc::clone(&query));
+        query
+    }
+
+    fn compute_query(&self, prim: usize, name: &str) -> MembershipQuery {
+        let settings = self.settings(prim, name);
+        let own_path = collection_path(&self.stage.prims[prim].path, name);
+        let mut chain = vec![own_path];
+        let mut rules = BTreeMap::new();
+        let mut included_collections = BTreeSet::new();
+        let mut include_cycle = false;
+        self.gather_rules(
+            &settings,
+            &mut chain,
+            &mut rules,
+            &mut included_collections,
+            &mut include_cycle,
+        );
+        let mode = match settings.mode {
+            Mode::Relationship => MembershipMode::Relationship,
+            Mode::Expression => MembershipMode::Expression,
+            Mode::Automatic if rules.is_empty() => MembershipMode::Expression,
+            Mode::Automatic => MembershipMode::Relationship,
+        };
+        let resolved = self.resolved_expression(prim, name, &mut Vec::new());
+        MembershipQuery {
+            rules,
+            included_collections,
+            mode,
+            expansion_rule: settings.expansion_rule,
+            expression: resolved.expression.clone(),
+            include_cycle,
+            reference_cycle: resolved.cycle,
+        }
+    }
+
+    /// `_ComputeMembershipQueryImpl`: adds the collection's rules to `rules`,
+    /// recursing into included collections (each read whatever its mode).
+    fn gather_rules(
+        &self,
+        settings: &CollectionSettings,
+        chain: &mut Vec<String>,
+        rules: &mut BTreeMap<String, PathRule>,
+        included_collections: &mut BTreeSet<String>,
+        cycle: &mut bool,
+    ) {
+        let mut includes = settings.includes.clone();
+        if settings.include_root && settings.expansion_rule != ExpansionRule::ExplicitOnly {
+            includes.push("/".to_owned());
+        }
+        for target in includes {
+            let Some((owner, other)) = split_collection_path(&target) else {
+                rules.insert(target, PathRule::Include(settings.expansion_rule.clone()));
+                continue;
+            };
+            if chain.contains(&target) {
+                *cycle = true;
+                continue;
+            }
+            let Some(owner_id) = self.stage.prim_id(owner) else {
+                continue;
+            };
+            let other_settings = self.settings(owner_id, other);
+            chain.push(target.clone());
+            let mut other_rules = BTreeMap::new();
+            let mut other_collections = BTreeSet::new();
+            self.gather_rules(
+                &other_settings,
+                chain,
+                &mut other_rules,
+                &mut other_collections,
+                cycle,
+            );
+            chain.pop();
+            rules.extend(other_rules);
+            included_collections.insert(target);
+            included_collections.extend(other_collections);
+        }
+        for target in &settings.excludes {
+            rules.insert(target.clone(), PathRule::Exclude);
+        }
+    }
+
+    /// The collection's expression made absolute at its prim with its
+    /// references resolved (recursively; a cycle resolves to nothing).
+    fn resolved_expression(
+        &self,
+        prim: usize,
+        name: &str,
+        chain: &mut Vec<CollectionKey>,
+    ) -> Rc<ResolvedExpression> {
+        let key = (prim, name.to_owned());
+        if let Some(resolved) = self.expressions.borrow().get(&key) {
+            return Rc::clone(resolved);
+        }
+        let p = &self.stage.prims[prim];
+        let attribute = format!("collection:{name}:membershipExpression");
+        let composed = self.composed_expression(p, &attribute).unwrap_or_default();
+        let absolute = composed.make_absolute(&p.path);
+        chain.push(key.clone());
+        let mut cycle = false;
+        let expression = absolute.resolve_references(None, &mut |path, other| {
+            let owner = if path.is_empty() {
+                p.path.as_str()
+            } else {
+                path
+            };
+            let owner_id = self.stage.prim_id(owner)?;
+            let other_key = (owner_id, other.to_owned());
+            if chain.contains(&other_key) {
+                cycle = true;
+                return None;
+            }
+            let resolved = self.resolved_expression(owner_id, other, chain);
+            cycle |= resolved.cycle;
+            Some(resolved.expression.clone())
+        });
+        chain.pop();
+        let resolved = Rc::new(ResolvedExpression { expression, cycle });
+        // Results reached through a cycle depend on where the walk started.
+        if !cycle {
+            self.expressions
+                .borrow_mut()
+                .insert(key, Rc::clone(&resolved));
+        }
+        resolved
+    }
+
+    /// The `membershipExpression` value: opinions of type pathExpression,
+    /// strongest first until a block, each composed over the weaker ones.
+    fn composed_expression(&self, prim: &Prim<'a>, attribute: &str) -> Option<PathExpression> {
+        let property = self.stage.property(prim, attribute)?;
+        let mut opinions = Vec::new();
+        for &(opinion, spec) in &property.specs {
+            let PropertyKind::Attribute {
+                default: Some(slot),
+                type_name,
+                ..
+            } = &spec.kind
+            else {
+                continue;
+            };
+            let layer = prim.opinions[opinion].layer;
+            match self.stage.slot_value(layer, slot, &type_name.value) {
+                Some(Value::Blocked) => break,
+                Some(Value::PathExpression(text)) => {
+                    // The reader already rejected ill-formed values.
+                    if let Ok(expression) = crate::facts::path_expression::parse(&text) {
+                        opinions.push(expression);
+                    }
+                }
+                _ => {}
+            }
+        }
+        let mut composed: Option<PathExpression> = None;
+        for expression in opinions.into_iter().rev() {
+            composed = Some(match composed {
+                Some(weaker) => expression.compose_over(&weaker),
+                None => expression,
+            });
+        }
+        composed
+    }
+
+    /// `UsdAttribute::Get` at the default time for a value accepted by
+    /// `accept`: the strongest default of that kind, skipping other kinds.
+    fn resolve(&self, prim: &Prim<'a>, attribute: &str, accept: fn(&Value) -> bool) -> Resolved {
+        let Some(property) = self.stage.property(prim, attribute) else {
+            return Resolved::Unauthored;
+        };
+        for &(opinion, spec) in &property.specs {
+            let PropertyKind::Attribute {
+                default: Some(slot),
+                type_name,
+                ..
+            } = &spec.kind
+            else {
+                continue;
+            };
+            let layer = prim.opinions[opinion].layer;
+            match self.stage.slot_value(layer, slot, &type_name.value) {
+                Some(Value::Blocked) => return Resolved::Blocked,
+                Some(value) if accept(&value) => return Resolved::Value(value),
+                _ => {}
+            }
+        }
+        Resolved::Unauthored
+    }
+
+    /// `UsdCollectionAPI::Validate`: every problem found (empty when valid).
+    pub fn validate(&self, prim: usize, name: &str) -> Vec<ValidationProblem> {
+        let mut problems = Vec::new();
+        let settings = self.settings(prim, name);
+        if let ExpansionRule::Unknown(token) = &settings.expansion_rule {
+            problems.push(ValidationProblem::InvalidExpansionRule(token.clone()));
+        }
+        let query = self.query(prim, name);
+        if query.include_cycle {
+            problems.push(ValidationProblem::IncludeCycle);
+        }
+        if query.reference_cycle {
+            problems.push(ValidationProblem::ReferenceCycle);
+        }
+        if query.has_excludes() && rootmost_rules_mixed(&query.rules) {
+            problems.push(ValidationProblem::AmbiguousRules);
+        }
+        problems
+    }
+
+    /// `UsdCollectionMembershipQuery::IsPathIncluded` for a prim or property
+    /// path on this stage.
+    pub fn is_path_included(&self, query: &MembershipQuery, path: &str) -> bool {
+        match query.mode {
+            MembershipMode::Relationship => rule_map_includes(&query.rules, path),
+            MembershipMode::Expression => {
+                self.object_exists(path)
+                    && query
+                        .expression
+                        .link(&self.objects)
+                        .is_ok_and(|matcher| matcher.matches(path, &self.objects))
+            }
+        }
+    }
+
+    /// `Usd.CollectionAPI.ComputeIncludedPaths(query, stage)` with the
+    /// default prim predicate, sorted.
+    pub fn included_paths(&self, prim: usize, name: &str) -> Vec<String> {
+        let query = self.query(prim, name);
+        let mut included: BTreeSet<String> = BTreeSet::new();
+        match query.mode {
+            MembershipMode::Relationship => self.expand_rules(&query, &mut included),
+            MembershipMode::Expression => self.search_expression(&query, &mut included),
+        }
+        included.into_iter().collect()
+    }
+
+    fn expand_rules(&self, query: &MembershipQuery, included: &mut BTreeSet<String>) {
+        let has_excludes = query.has_excludes();
+        for (path, rule) in &query.rules {
+            let PathRule::Include(rule) = rule else {
+                continue;
+            };
+            let properties = match rule {
+                ExpansionRule::ExplicitOnly => {
+                    if path.contains('.') {
+                        if self.property_exists(path) {
+                            included.insert(path.clone());
+                        }
+                    } else if let Some(id) = self.stage.prim_id(path)
+                        && passes_default_predicate(&self.stage.prims[id])
+                    {
+                        included.insert(path.clone());
+                    }
+                    continue;
+                }
+                ExpansionRule::ExpandPrims => false,
+                ExpansionRule::ExpandPrimsAndProperties => true,
+                ExpansionRule::Unknown(_) => continue,
+            };
+            if path.contains('.') {
+                if self.property_exists(path) {
+                    included.insert(path.clone());
+                }
+                continue;
+            }
+            let starts: Vec<usize> = if path == "/" {
+                self.root_prims()
+            } else {
+                self.stage.prim_id(path).into_iter().collect()
+            };
+            for start in starts {
+                let through_proxies = self.stage.prims[start].instance_proxy;
+                self.walk_range(start, through_proxies, &mut |id| {
+                    let prim_path = &self.stage.prims[id].path;
+                    if has_excludes && !rule_map_includes(&query.rules, prim_path) {
+                        return false;
+                    }
+                    included.insert(prim_path.clone());
+                    if properties {
+                        for name in self.property_names(id).iter() {
+                            let property = format!("{prim_path}.{name}");
+                            if query.rules.get(&property) != Some(&PathRule::Exclude) {
+                                included.insert(property);
+                            }
+                        }
+                    }
+                    true
+                });
+            }
+        }
+    }
+
+    fn search_expression(&self, query: &MembershipQuery, included: &mut BTreeSet<String>) {
+        let with_properties = match query.expansion_rule {
+            ExpansionRule::ExplicitOnly | ExpansionRule::ExpandPrims => false,
+            ExpansionRule::ExpandPrimsAndProperties => true,
+            ExpansionRule::Unknown(_) => return,
+        };
+        if query.expression.is_empty() {
+            return;
+        }
+        let Ok(matcher) = query.expression.link(&self.objects) else {
+            return;
+        };
+        let traversal = self.default_traversal();
+        let names: Vec<Rc<Vec<String>>> = traversal
+            .iter()
+            .map(|&id| self.property_names(id))
+            .collect();
+        let objects: Vec<SearchObject<'_>> = traversal
+            .iter()
+            .zip(&names)
+            .map(|(&id, names)| SearchObject {
+                path: &self.stage.prims[id].path,
+                property_names: names.as_slice(),
+            })
+            .collect();
+        included.extend(matcher.search(&objects, with_properties, &self.objects));
+    }
+
+    /// `Usd.PrimRange(prim, default predicate)`: the prim and its
+    /// descendants that pass, in pre-order; a failing prim's subtree is
+    /// skipped, and so is one for which `visit` returns false. Instance
+    /// proxies are visited only when the range starts at one.
+    fn walk_range(
+        &self,
+        start: usize,
+        through_proxies: bool,
+        visit: &mut dyn FnMut(usize) -> bool,
+    ) {
+        let mut stack = vec![start];
+        while let Some(id) = stack.pop() {
+            let prim = &self.stage.prims[id];
+            if !passes_default_predicate(prim) || (prim.instance_proxy && !through_proxies) {
+                continue;
+            }
+            if !visit(id) {
+                continue;
+            }
+            stack.extend(prim.children.iter().rev());
+        }
+    }
+
+    fn root_prims(&self) -> Vec<usize> {
+        self.stage
+            .prims
+            .iter()
+            .enumerate()
+            .filter(|(_, prim)| prim.parent.is_none())
+            .map(|(id, _)| id)
+            .collect()
+    }
+
+    /// `stage.Traverse()`: prims passing the default predicate, in order.
+    pub fn default_traversal(&self) -> &[usize] {
+        self.traversal.get_or_init(|| {
+            let mut order = Vec::new();
+            for root in self.root_prims() {
+                self.walk_range(root, false, &mut |id| {
+                    order.push(id);
+                    true
+                });
+            }
+            order
+        })
+    }
+
+    /// `UsdPrim::GetPropertyNames`: authored and schema-defined, sorted.
+    pub fn property_names(&self, prim: usize) -> Rc<Vec<String>> {
+        if let Some(names) = self.property_names.borrow().get(&prim) {
+            return Rc::clone(names);
+        }
+        let p = &self.stage.prims[prim];
+        let definition = self.registry.prim_definition(&p.type_name, &p.api_schemas);
+        let mut names: BTreeSet<String> = definition.property_names().map(str::to_owned).collect();
+        names.extend(self.stage.property_names(p).into_iter().map(str::to_owned));
+        let names = Rc::new(names.into_iter().collect::<Vec<_>>());
+        self.property_names
+            .borrow_mut()
+            .insert(prim, Rc::clone(&names));
+        names
+    }
+
+    fn property_exists(&self, path: &str) -> bool {
+        let Some((prim, name)) = path.split_once('.') else {
+            return false;
+        };
+        self.stage
+            .prim_id(prim)
+            .is_some_and(|id| self.property_names(id).iter().any(|n| n == name))
+    }
+
+    fn object_exists(&self, path: &str) -> bool {
+        if path.contains('.') {
+            self.property_exists(path)
+        } else {
+            self.stage.prim_id(path).is_some()
+        }
+    }
+}
+
+/// A resolved attribute opinion.
+enum Resolved {
+    Value(Value),
+    Blocked,
+    Unauthored,
+}
+
+fn is_token(value: &Value) -> bool {
+    matches!(value, Value::Token(_))
+}
+
+fn is_bool(value: &Value) -> bool {
+    matches!(value, Value::Bool(_))
+}
+
+/// `Usd.PrimDefaultPredicate`: active, loaded, defined and not abstract
+/// (every payload is loaded here).
+fn passes_default_predicate(prim: &Prim<'_>) -> bool {
+    prim.active && prim.defined && !prim.is_abstract
+}
+
+/// `/World.collection:NAME` for a collection on `/World`.
+pub fn collection_path(prim_path: &str, name: &str) -> String {
+    format!("{prim_path}.collection:{name}")
+}
+
+/// `UsdCollectionAPI::IsCollectionAPIPath`: a property path whose name is
+/// exactly `collection:NAME`; gives the prim path and NAME.
+pub fn split_collection_path(path: &str) -> Option<(&str, &str)> {
+    let (prim, property) = path.split_once('.')?;
+    let name = property.strip_prefix("collection:")?;
+    (!name.is_empty() && !name.contains(':')).then_some((prim, name))
+}
+
+/// The parent of a prim or property path; `None` for `/`.
+fn parent_path(path: &str) -> Option<&str> {
+    if path == "/" {
+        return None;
+    }
+    if let Some((prim, _)) = path.split_once('.') {
+        return Some(prim);
+    }
+    match path.rfind('/') {
+        Some(0) => Some("/"),
+        Some(at) => Some(&path[..at]),
+        None => None,
+    }
+}
+
+/// `_IsPathIncludedByRuleMap`: the nearest rule at or above the path
+/// decides; an `explicitOnly` rule counts only for its own path, and a
+/// property under a prim rule needs `expandPrimsAndProperties`.
+fn rule_map_includes(rules: &BTreeMap<String, PathRule>, path: &str) -> bool {
+    let is_property = path.contains('.');
+    let mut current = Some(path);
+    while let Some(at) = current {
+        if let Some(rule) = rules.get(at) {
+            let own = at == path;
+            match rule {
+                PathRule::Exclude => return false,
+                PathRule::Include(ExpansionRule::ExplicitOnly) if own => return true,
+                PathRule::Include(ExpansionRule::ExplicitOnly) => {}
+                PathRule::Include(_) if !is_property || own || at.contains('.') => return true,
+                PathRule::Include(ExpansionRule::ExpandPrimsAndProperties) => return true,
+                PathRule::Include(_) => {}
+            }
+        }
+        current = parent_path(at);
+    }
+    false
+}
+
+/// Whether the rootmost rules (those with no rule on an ancestor) are
+/// neither all excludes nor all includes (`Validate`'s ambiguity test).
+fn rootmost_rules_mixed(rules: &BTreeMap<String, PathRule>) -> bool {
+    let (mut includes, mut excludes) = (false, false);
+    for (path, rule) in rules {
+        let mut ancestor = parent_path(path);
+        let mut rootmost = true;
+        while let Some(at) = ancestor {
+            if rules.contains_key(at) {
+                rootmost = false;
+                break;
+            }
+            ancestor = parent_path(at);
+        }
+        if rootmost {
+            match rule {
+                PathRule::Exclude => excludes = true,
+                PathRule::Include(_) => includes = true,
+            }
+        }
+    }
+    includes && excludes
+}
+
+/// What the collection predicate library reads about the composed stage.
+pub struct StageObjects<'s, 'a> {
+    stage: &'s Stage<'a>,
+    registry: &'static SchemaRegistry,
+    applied: Rc<Vec<Vec<String>>>,
+}
+
+impl StageObjects<'_, '_> {
+    fn prim(&self, path: &str) -> Option<(usize, &Prim<'_>)> {
+        let id = self.stage.prim_id(path)?;
+        Some((id, &self.stage.prims[id]))
+    }
+
+    /// Whether the prim's parent is a group (the pseudo-root is one).
+    fn parent_is_group(&self, prim: &Prim<'_>) -> bool {
+        match prim.parent {
+            None => true,
+            Some(parent) => self.is_group_id(parent),
+        }
+    }
+
+    fn is_group_id(&self, id: usize) -> bool {
+        let prim = &self.stage.prims[id];
+        prim.kind
+            .as_deref()
+            .is_some_and(|kind| self.kind_is_a(kind, "group"))
+            && self.parent_is_group(prim)
+    }
+}
+
+impl ObjectFacts for StageObjects<'_, '_> {
+    fn is_abstract(&self, prim: &str) -> bool {
+        self.prim(prim).is_some_and(|(_, p)| p.is_abstract)
+    }
+
+    fn is_defined(&self, prim: &str) -> bool {
+        prim == "/" || self.prim(prim).is_some_and(|(_, p)| p.defined)
+    }
+
+    fn is_model(&self, prim: &str) -> bool {
+        if prim == "/" {
+            return true;
+        }
+        self.prim(prim).is_some_and(|(_, p)| {
+            p.kind
+                .as_deref()
+                .is_some_and(|kind| self.kind_is_a(kind, "model"))
+                && self.parent_is_group(p)
+        })
+    }
+
+    fn is_group(&self, prim: &str) -> bool {
+        prim == "/" || self.prim(prim).is_some_and(|(id, _)| self.is_group_id(id))
+    }
+
+    fn kind(&self, prim: &str) -> Option<String> {
+        self.prim(prim).and_then(|(_, p)| p.kind.clone())
+    }
+
+    fn specifier(&self, prim: &str) -> Specifier {
+        match self.prim(prim).map(|(_, p)| p.specifier) {
+            Some(SpecSpecifier::Over) => Specifier::Over,
+            Some(SpecSpecifier::Class) => Specifier::Class,
+            _ => Specifier::Def,
+        }
+    }
+
+    fn type_is_a(&self, prim: &str, type_name: &str, strict: bool) -> bool {
+        let Some((_, p)) = self.prim(prim) else {
+            return false;
+        };
+        // Only a concrete typed schema gives a prim a schema type.
+        let typed = self
+            .registry
+            .schema(&p.type_name)
+            .is_some_and(|info| info.kind == SchemaKind::ConcreteTyped);
+        if !typed || self.registry.schema(type_name).is_none() {
+            return false;
+        }
+        if strict {
+            p.type_name == type_name
+        } else {
+            self.registry.is_a(&p.type_name, type_name)
+        }
+    }
+
+    fn has_api(&self, prim: &str, api: &str, instance: Option<&str>) -> bool {
+        let Some((id, _)) = self.prim(prim) else {
+            return false;
+        };
+        let multiple = self
+            .registry
+            .schema(api)
+            .is_some_and(|info| info.kind == SchemaKind::MultipleApplyApi);
+        self.applied[id].iter().any(|schema| {
+            let (name, applied_instance) = split_schema_instance(schema);
+            name == api
+                && match instance {
+                    Some(instance) => multiple && applied_instance == instance,
+                    None => true,
+                }
+        })
+    }
+
+    fn variant_selection(&self, prim: &str, set: &str) -> Option<String> {
+        let (_, p) = self.prim(prim)?;
+        p.opinions.iter().find_map(|opinion| {
+            match &opinion.spec.fields.get("variantSelection")?.value {
+                crate::usda::model::FieldValue::Map(entries) => entries
+                    .iter()
+                    .find(|(name, _)| name == set)
+                    .map(|(_, selection)| selection.clone()),
+                _ => None,
+            }
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rules(entries: &[(&str, PathRule)]) -> BTreeMap<String, PathRule> {
+        entries
+            .iter()
+            .map(|(path, rule)| ((*path).to_owned(), rule.clone()))
+            .collect()
+    }
+
+    #[test]
+    fn rule_map_membership_follows_the_nearest_rule() {
+        let map = rules(&[
+            ("/W", PathRule::Include(ExpansionRule::ExpandPrims)),
+            ("/W/B", PathRule::Exclude),
+            ("/W/B/D", PathRule::Include(ExpansionRule::ExplicitOnly)),
+            (
+                "/P",
+                PathRule::Include(ExpansionRule::ExpandPrimsAndProperties),
+            ),
+        ]);
+        assert!(rule_map_includes(&map, "/W/A"));
+        assert!(!rule_map_includes(&map, "/W/B"));
+        assert!(rule_map_includes(&map, "/W/B/D"));
+        assert!(!rule_map_includes(&map, "/W/B/D/E"));
+        assert!(!rule_map_includes(&map, "/W/A.size"));
+        assert!(rule_map_includes(&map, "/P/Q.size"));
+        assert!(!rule_map_includes(&map, "/Other"));
+        assert!(!rule_map_includes(&map, "/"));
+    }
+
+    #[test]
+    fn mixed_rootmost_rules_are_ambiguous() {
+        let map = rules(&[
+            ("/W/B", PathRule::Exclude),
+            ("/C", PathRule::Include(ExpansionRule::ExpandPrims)),
+        ]);
+        assert!(rootmost_rules_mixed(&map));
+        let nested = rules(&[
+            ("/W", PathRule::Include(ExpansionRule::ExpandPrims)),
+            ("/W/B", PathRule::Exclude),
+        ]);
+        assert!(!rootmost_rules_mixed(&nested));
+    }
+
+    #[test]
+    fn collection_paths_name_exactly_one_instance() {
+        assert_eq!(
+            split_collection_path("/L.collection:lightLink"),
+            Some(("/L", "lightLink"))
+        );
+        assert_eq!(
+            split_collection_path("/L.collection:lightLink:includes"),
+            None
+        );
+        assert_eq!(split_collection_path("/L.collection:"), None);
+        assert_eq!(split_collection_path("/L"), None);
+        assert_eq!(parent_path("/A"), Some("/"));
+        assert_eq!(parent_path("/A/B.x"), Some("/A/B"));
+        assert_eq!(parent_path("/"), None);
+    }
+}
