@@ -777,6 +777,12 @@ impl<'a> Reader<'a> {
             });
             Ok(true)
         })?;
+        // usd-core rejects the layer for an ill-formed sampled pathExpression too.
+        for sample in &parsed {
+            if let AuthoredValue::Value(value) = &sample.value.value {
+                self.check_path_expressions(value, sample.value.span.range().start)?;
+            }
+        }
         items.extend(parsed);
         Ok(())
     }
