@@ -35,10 +35,10 @@ use std::cell::{OnceCell, RefCell};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::rc::Rc;
 
-use crate::compose::{Prim, Stage};
+use crate::compose::{LayerId, Prim, Stage};
 use crate::facts::path_expression::{ObjectFacts, PathExpression, SearchObject, Specifier};
 use crate::schema::{SchemaKind, SchemaRegistry, split_schema_instance};
-use crate::usda::model::{PropertyKind, Specifier as SpecSpecifier};
+use crate::usda::model::{PropertyKind, PropertySpec, Specifier as SpecSpecifier, ValueSlot};
 use crate::value::Value;
 
 /// The multiple-apply schema that defines collections.
@@ -711,6 +711,56 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     }
 }
 
+/// `collection:NAME:BASE`, or `collection:NAME` for an empty base.
+pub fn collection_property(name: &str, base: &str) -> String {
+    if base.is_empty() {
+        format!("collection:{name}")
+    } else {
+        format!("collection:{name}:{base}")
+    }
+}
+
+/// The instance name and base of a collection property name
+/// (`collection:lightLink:includes` gives `("lightLink", "includes")`).
+pub fn split_collection_property(name: &str) -> Option<(&str, &str)> {
+    let rest = name.strip_prefix("collection:")?;
+    let (instance, base) = rest.split_once(':').unwrap_or((rest, ""));
+    (!instance.is_empty()).then_some((instance, base))
+}
+
+/// The strongest authored spec of a prim's property, with its layer.
+pub fn strongest_spec<'a>(
+    stage: &Stage<'a>,
+    prim: &Prim<'a>,
+    name: &str,
+) -> Option<(LayerId, &'a PropertySpec)> {
+    let property = stage.property(prim, name)?;
+    let (opinion, spec) = property.specs[0];
+    Some((prim.opinions[opinion].layer, spec))
+}
+
+/// The strongest authored default value of a prim's attribute: its layer,
+/// slot and value (`Value::Blocked` for a block).
+pub fn strongest_default<'a>(
+    stage: &Stage<'a>,
+    prim: &Prim<'a>,
+    name: &str,
+) -> Option<(LayerId, &'a ValueSlot, Option<Value>)> {
+    let property = stage.property(prim, name)?;
+    property.specs.iter().find_map(|&(opinion, spec)| {
+        let PropertyKind::Attribute {
+            default: Some(slot),
+            type_name,
+            ..
+        } = &spec.kind
+        else {
+            return None;
+        };
+        let layer = prim.opinions[opinion].layer;
+        Some((layer, slot, stage.slot_value(layer, slot, &type_name.value)))
+    })
+}
+
 /// A resolved attribute opinion.
 enum Resolved {
     Value(Value),
@@ -783,28 +833,30 @@ fn rule_map_includes(rules: &BTreeMap<String, PathRule>, path: &str) -> bool {
     false
 }
 
-/// Whether the rootmost rules (those with no rule on an ancestor) are
-/// neither all excludes nor all includes (`Validate`'s ambiguity test).
+/// The rootmost rules: those with no rule on an ancestor path.
+pub fn rootmost_rules(rules: &BTreeMap<String, PathRule>) -> Vec<(&str, &PathRule)> {
+    rules
+        .iter()
+        .filter(|(path, _)| {
+            let mut ancestor = parent_path(path);
+            while let Some(at) = ancestor {
+                if rules.contains_key(at) {
+                    return false;
+                }
+                ancestor = parent_path(at);
+            }
+            true
+        })
+        .map(|(path, rule)| (path.as_str(), rule))
+        .collect()
+}
+
+/// Whether the rootmost rules are neither all excludes nor all includes
+/// (`Validate`'s ambiguity test).
 fn rootmost_rules_mixed(rules: &BTreeMap<String, PathRule>) -> bool {
-    let (mut includes, mut excludes) = (false, false);
-    for (path, rule) in rules {
-        let mut ancestor = parent_path(path);
-        let mut rootmost = true;
-        while let Some(at) = ancestor {
-            if rules.contains_key(at) {
-                rootmost = false;
-                break;
-            }
-            ancestor = parent_path(at);
-        }
-        if rootmost {
-            match rule {
-                PathRule::Exclude => excludes = true,
-                PathRule::Include(_) => includes = true,
-            }
-        }
-    }
-    includes && excludes
+    let rootmost = rootmost_rules(rules);
+    rootmost.iter().any(|(_, rule)| **rule == PathRule::Exclude)
+        && rootmost.iter().any(|(_, rule)| **rule != PathRule::Exclude)
 }
 
 /// What the collection predicate library reads about the composed stage.

@@ -1,0 +1,103 @@
+//! unresolved-collection-target: a collection's `includes` or `excludes` target that does
+//! not exist on the composed stage, or that names `collection:NAME` on a prim without that
+//! collection. usd-core silently drops what such a target was meant to bring in.
+
+use std::collections::HashSet;
+
+use crate::facts::collection::{CollectionFacts, split_collection_path, split_collection_property};
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+use crate::usda::model::PropertyKind;
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "unresolved-collection-target",
+    category: Category::Linking,
+    severity: Severity::Warning,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "a collection includes or excludes something that does not exist",
+    needs: Needs::AllPrims,
+    options: &[],
+    doc: include_str!("../../rules/unresolved-collection-target.md"),
+};
+
+pub struct UnresolvedCollectionTarget;
+
+impl Rule for UnresolvedCollectionTarget {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        let facts = CollectionFacts::new(ctx.stage, &ctx.applied);
+        for prim in &ctx.stage.prims {
+            for name in ctx.stage.property_names(prim) {
+                let Some((_, base)) = split_collection_property(name) else {
+                    continue;
+                };
+                if base != "includes" && base != "excludes" {
+                    continue;
+                }
+                let Some(property) = ctx.stage.property(prim, name) else {
+                    continue;
+                };
+                let composed: HashSet<String> =
+                    ctx.stage.targets(prim, &property).into_iter().collect();
+                let mut reported = HashSet::new();
+                // Strongest opinion first, so each target is reported where it wins.
+                for &(opinion, spec) in &property.specs {
+                    let PropertyKind::Relationship { targets: Some(op) } = &spec.kind else {
+                        continue;
+                    };
+                    let site = &prim.opinions[opinion];
+                    let map = &prim.maps[site.map as usize];
+                    for item in op.edits.iter().flat_map(|edit| &edit.items) {
+                        let Some(target) = map.map(&item.value) else {
+                            continue;
+                        };
+                        if !composed.contains(&target) || !reported.insert(target.clone()) {
+                            continue;
+                        }
+                        let Some(problem) = problem(ctx, &facts, &target) else {
+                            continue;
+                        };
+                        out.push(
+                            Diagnostic::new(
+                                META,
+                                format!("`{name}` target <{target}> {problem}"),
+                                site.layer,
+                                item.span,
+                            )
+                            .prim(&prim.path)
+                            .property(name)
+                            .help("target an existing prim, property or `collection:NAME` of an applied collection"),
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Why a target does not resolve, if it does not.
+fn problem(ctx: &Context, facts: &CollectionFacts, target: &str) -> Option<String> {
+    let (prim_path, property) = match target.split_once('.') {
+        Some((prim, property)) => (prim, Some(property)),
+        None => (target, None),
+    };
+    let Some(id) = ctx.stage.prim_id(prim_path) else {
+        return Some("does not exist on the composed stage".to_owned());
+    };
+    if let Some((_, collection)) = split_collection_path(target) {
+        if !facts.collection_names(id).iter().any(|n| n == collection) {
+            return Some(format!(
+                "is not a collection: <{prim_path}> has no `CollectionAPI:{collection}`"
+            ));
+        }
+        return None;
+    }
+    let property = property?;
+    (!facts.property_names(id).iter().any(|n| n == property))
+        .then(|| format!("does not exist: <{prim_path}> has no property `{property}`"))
+}
