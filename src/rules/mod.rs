@@ -2,6 +2,7 @@
 
 use crate::lint::Rule;
 
+pub mod ambiguous_collection;
 pub mod angle_scale_sign;
 pub mod angle_scale_without_ies;
 pub mod api_not_applied;
@@ -10,7 +11,10 @@ pub mod attribute_type_mismatch;
 mod common;
 pub mod composition_cycle;
 pub mod deprecated_schema;
+pub mod empty_light_link;
+pub mod expression_ignored;
 pub mod ies_file_invalid;
+pub mod invalid_path_expression;
 pub mod invalid_token;
 pub mod invalid_variant_selection;
 pub mod legacy_input_name;
@@ -22,6 +26,7 @@ pub mod material_sync_without_material;
 pub mod portal_outside_dome;
 pub mod redundant_fallback;
 mod schema_support;
+pub mod shadow_link_without_shadows;
 pub mod shaping_ineffective;
 pub mod shaping_out_of_range;
 pub mod syntax_error;
@@ -29,6 +34,7 @@ pub mod unknown_api_schema;
 pub mod unknown_light_input;
 pub mod unknown_light_type;
 pub mod unresolved_asset;
+pub mod unresolved_collection_target;
 pub mod unresolved_prim_target;
 pub mod unused_suppression;
 pub mod variability_mismatch;
@@ -53,6 +59,12 @@ pub fn all() -> &'static [&'static dyn Rule] {
         &invalid_token::InvalidToken,
         &unknown_light_input::UnknownLightInput,
         &legacy_input_name::LegacyInputName,
+        &invalid_path_expression::InvalidPathExpression,
+        &unresolved_collection_target::UnresolvedCollectionTarget,
+        &empty_light_link::EmptyLightLink,
+        &expression_ignored::ExpressionIgnored,
+        &ambiguous_collection::AmbiguousCollection,
+        &shadow_link_without_shadows::ShadowLinkWithoutShadows,
         &unused_suppression::UnusedSuppression,
         &api_not_applied::ApiNotApplied,
         &api_on_wrong_prim_type::ApiOnWrongPrimType,
