@@ -7,6 +7,7 @@ use std::path::Path;
 use serde_json::{Map, Value as Json, json};
 
 use crate::compose::{LayerSet, Stage};
+use crate::facts::light_emission::{self, Time};
 use crate::schema::{PropertyKind as SchemaPropertyKind, SchemaRegistry};
 use crate::usda::model::{Fields, Layer, ListOp, ListOpKind, PrimSpec, PropertyKind, PropertySpec};
 use crate::usda::{HeaderMode, parse_layer};
@@ -275,6 +276,21 @@ fn value_json(stage: &Stage, layer: Option<crate::compose::LayerId>, value: &Val
     }
 }
 
+/// The light's emission at the default time (`Get(Default)` values, time samples not
+/// consulted): luxlint's own answer, which usd-core has no counterpart for.
+fn emission_record(stage: &Stage, id: usize) -> Json {
+    let inputs = light_emission::light_inputs(stage, SchemaRegistry::get(), id, Time::Default);
+    match inputs.emission() {
+        Ok(emission) => json!({
+            "rgb": emission.rgb.map(number),
+            "log2": emission.log2.map(number),
+            "sizeFactor": number(emission.size_factor),
+            "method": emission.method,
+        }),
+        Err(error) => json!({"error": error.to_string()}),
+    }
+}
+
 /// The light API schemas' attributes valid on the prim, with `Get(Default)` values.
 fn light_record(stage: &Stage, id: usize) -> Json {
     let prim = &stage.prims[id];
@@ -324,6 +340,7 @@ fn light_record(stage: &Stage, id: usize) -> Json {
         "path": prim.path,
         "typeName": prim.type_name,
         "attributes": attributes,
+        "emission": emission_record(stage, id),
         "worldTransform": stage.world_transform(id).map(|m| {
             crate::facts::xform::gf_rows(&m)
                 .iter()

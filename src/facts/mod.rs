@@ -1,5 +1,6 @@
 //! Facts computed from the composed stage, which rules read.
 
 pub mod emission;
+pub mod light_emission;
 pub mod path_expression;
 pub mod xform;

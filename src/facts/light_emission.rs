@@ -1,0 +1,778 @@
+//! The emission of a light on the composed stage: [`EmissionInputs`] read from the
+//! stage at the default time and at every authored time sample that feeds it, with
+//! the opinion (layer and span) behind each input so rules can point at it.
+//!
+//! # Value resolution
+//!
+//! As usd-core's `UsdAttribute::Get(time)`: opinions are visited strongest first and
+//! the first spec with time samples (for a numeric time) or a default wins, so a
+//! stronger default hides weaker samples. Between two samples, reals, vectors and
+//! equally long arrays of them interpolate linearly (usd-core's default); bools,
+//! tokens, ints and a blocked upper sample hold the lower sample; before the first
+//! and after the last sample the end sample holds. A block, or nothing authored,
+//! gives the schema's fallback from the registry (`DistantLight`'s intensity is
+//! 50000, not LightAPI's 1). Layer offsets map sample times to stage time.
+//!
+//! # Which times
+//!
+//! [`evaluation_times`] is the union of the stage times of the samples of every
+//! input: LightAPI's emission inputs, the shape's size attributes, a mesh light's
+//! `points` and topology, and the xformOps of the light and its ancestors. At those
+//! exact times every input sampled there needs no interpolation; the others are
+//! interpolated as above.
+//!
+//! # Float widths
+//!
+//! Authored values keep their width ([`crate::value::Precision`]): f32 inputs reach
+//! [`EmissionInputs`] widened exactly to f64. An interpolated value is rounded back
+//! to the attribute's width the way Gf's lerp does it (a scalar once, each vector
+//! component after each product and after the sum), so it is the value a renderer
+//! reading usd-core would get. Transforms are f64 (see [`crate::facts::xform`]).
+//!
+//! # Cost
+//!
+//! Nothing is cached: each call reads the stage again. A mesh light's arrays are
+//! read (and large ones parsed from the layer text) only at times when
+//! `inputs:normalize` is on; otherwise the area is never needed.
+
+use glam::DMat4;
+
+use crate::compose::{LayerId, Prim, Stage};
+use crate::facts::emission::{
+    Emission, EmissionInputs, LightShape, MeshError, MeshGeometry, compute_emission,
+};
+use crate::facts::xform::{LocalTransform, local_transform, world_transform};
+use crate::schema::{PrimDefinition, SchemaRegistry};
+use crate::source::Span;
+use crate::usda::model::{LayerOffset, PropertyKind, PropertySpec, TimeSample};
+use crate::value::Value;
+
+/// When a value is read.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Time {
+    /// `Usd.TimeCode.Default()`: defaults only, samples are not consulted.
+    Default,
+    /// A stage time.
+    At(f64),
+}
+
+impl Time {
+    /// The stage time, None for the default time.
+    pub fn stage_time(self) -> Option<f64> {
+        match self {
+            Time::Default => None,
+            Time::At(t) => Some(t),
+        }
+    }
+
+    /// " at time 12" for messages, empty for the default time.
+    pub fn describe(self) -> String {
+        match self {
+            Time::Default => String::new(),
+            Time::At(t) => format!(" at time {t}"),
+        }
+    }
+}
+
+/// The authored opinion a value came from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Source {
+    pub layer: LayerId,
+    /// The value's text: the default, or the sample (the one at or before the time
+    /// asked when the value is interpolated or held).
+    pub span: Span,
+    /// The property's name in that layer.
+    pub name_span: Span,
+    /// The sample's stage time; None for a default value.
+    pub sample_time: Option<f64>,
+    /// Whether the value was interpolated between this sample and the next.
+    pub interpolated: bool,
+}
+
+/// An authored value and where it came from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Authored {
+    pub value: Value,
+    pub source: Source,
+}
+
+/// The value `UsdAttribute::Get(time)` returns before fallbacks: None when nothing is
+/// authored (or it is a relationship) and when the winning opinion is a block.
+pub fn value_at(stage: &Stage<'_>, prim: &Prim<'_>, name: &str, time: Time) -> Option<Authored> {
+    let specs = attribute_specs(stage, prim, name);
+    let spec = match time {
+        Time::Default => specs.iter().find(|s| s.default.is_some())?,
+        Time::At(_) => specs.iter().find(|s| s.answers_numeric_times())?,
+    };
+    if let (Time::At(t), Some(samples)) = (time, spec.samples) {
+        return Samples {
+            stage,
+            spec,
+            samples,
+        }
+        .at(t);
+    }
+    let authored = spec.authored(stage, spec.default?, None)?;
+    (authored.value != Value::Blocked).then_some(authored)
+}
+
+/// Every value an attribute can give: its strongest default (`Get(Default)`) first,
+/// then each sample of the spec that answers at numeric times (none when a stronger
+/// default hides them), in stage time order. Blocks are kept as [`Value::Blocked`].
+pub fn authored_values(stage: &Stage<'_>, prim: &Prim<'_>, name: &str) -> Vec<Authored> {
+    let specs = attribute_specs(stage, prim, name);
+    let mut out = Vec::new();
+    if let Some(spec) = specs.iter().find(|s| s.default.is_some()) {
+        let slot = spec.default.as_ref().map(|slot| (slot, None));
+        out.extend(slot.and_then(|(slot, time)| spec.authored(stage, slot, time)));
+    }
+    if let Some(spec) = specs.iter().find(|s| s.answers_numeric_times())
+        && let Some(samples) = spec.samples
+    {
+        let mut sampled: Vec<Authored> = samples
+            .iter()
+            .filter_map(|s| spec.authored(stage, &s.value, Some(stage_time(spec.offset, s.time))))
+            .collect();
+        sampled.sort_by(|a, b| {
+            let time = |x: &Authored| x.source.sample_time.unwrap_or(f64::NAN);
+            time(a).total_cmp(&time(b))
+        });
+        out.extend(sampled);
+    }
+    out
+}
+
+/// One attribute spec of a prim, with the opinion it belongs to.
+struct AttributeSpec<'a> {
+    layer: LayerId,
+    offset: LayerOffset,
+    spec: &'a PropertySpec,
+    type_name: &'a str,
+    default: Option<&'a crate::usda::model::ValueSlot>,
+    /// Non-empty samples only.
+    samples: Option<&'a [TimeSample]>,
+}
+
+impl AttributeSpec<'_> {
+    /// Whether `Get(time)` at a numeric time stops at this spec.
+    fn answers_numeric_times(&self) -> bool {
+        self.samples.is_some() || self.default.is_some()
+    }
+
+    fn authored(
+        &self,
+        stage: &Stage<'_>,
+        slot: &crate::usda::model::ValueSlot,
+        sample_time: Option<f64>,
+    ) -> Option<Authored> {
+        let value = stage.slot_value(self.layer, slot, self.type_name)?;
+        let source = Source {
+            layer: self.layer,
+            span: slot.span,
+            name_span: self.spec.name_span,
+            sample_time,
+            interpolated: false,
+        };
+        Some(Authored { value, source })
+    }
+}
+
+/// The attribute specs of `name`, strongest first (none if it is a relationship).
+fn attribute_specs<'a>(stage: &Stage<'a>, prim: &Prim<'a>, name: &str) -> Vec<AttributeSpec<'a>> {
+    let Some(property) = stage.property(prim, name) else {
+        return Vec::new();
+    };
+    property
+        .specs
+        .iter()
+        .map_while(|&(opinion, spec)| match &spec.kind {
+            PropertyKind::Attribute {
+                type_name,
+                default,
+                time_samples,
+                ..
+            } => Some(AttributeSpec {
+                layer: prim.opinions[opinion].layer,
+                offset: prim.opinions[opinion].offset,
+                spec,
+                type_name: &type_name.value,
+                default: default.as_ref(),
+                samples: time_samples
+                    .as_ref()
+                    .map(|s| s.value.as_slice())
+                    .filter(|s| !s.is_empty()),
+            }),
+            PropertyKind::Relationship { .. } => None,
+        })
+        .collect()
+}
+
+/// The stage times of the samples that answer `Get(time)` at numeric times: those of
+/// the strongest spec with samples or a default (none if that is a default).
+pub fn sample_times(stage: &Stage<'_>, prim: &Prim<'_>, name: &str) -> Vec<f64> {
+    let specs = attribute_specs(stage, prim, name);
+    let Some(spec) = specs.iter().find(|s| s.answers_numeric_times()) else {
+        return Vec::new();
+    };
+    spec.samples
+        .unwrap_or_default()
+        .iter()
+        .map(|s| stage_time(spec.offset, s.time))
+        .collect()
+}
+
+/// Spec time to stage time.
+fn stage_time(offset: LayerOffset, time: f64) -> f64 {
+    time * offset.scale + offset.offset
+}
+
+/// One spec's time samples, read in stage time.
+struct Samples<'s, 'a> {
+    stage: &'s Stage<'a>,
+    spec: &'s AttributeSpec<'a>,
+    samples: &'a [TimeSample],
+}
+
+impl Samples<'_, '_> {
+    /// The sample at stage position `i` (stage order reverses under a negative scale).
+    fn in_stage_order(&self, i: usize) -> &TimeSample {
+        if self.spec.offset.scale < 0.0 {
+            &self.samples[self.samples.len() - 1 - i]
+        } else {
+            &self.samples[i]
+        }
+    }
+
+    fn time(&self, i: usize) -> f64 {
+        stage_time(self.spec.offset, self.in_stage_order(i).time)
+    }
+
+    /// The value at stage time `t` (comparing in stage time, so a time taken from
+    /// [`sample_times`] hits its sample exactly).
+    fn at(&self, t: f64) -> Option<Authored> {
+        // The number of samples at or before t (binary search over stage order).
+        let (mut low, mut high) = (0, self.samples.len());
+        while low < high {
+            let middle = (low + high) / 2;
+            if self.time(middle) <= t {
+                low = middle + 1;
+            } else {
+                high = middle;
+            }
+        }
+        let lower_index = low.saturating_sub(1);
+        let lower_time = self.time(lower_index);
+        let mut lower = self.spec.authored(
+            self.stage,
+            &self.in_stage_order(lower_index).value,
+            Some(lower_time),
+        )?;
+        if lower.value == Value::Blocked {
+            return None;
+        }
+        if low > 0 && low < self.samples.len() && lower_time < t {
+            let upper_time = self.time(low);
+            let upper = &self.in_stage_order(low).value;
+            let upper_value = self
+                .stage
+                .slot_value(self.spec.layer, upper, self.spec.type_name);
+            let alpha = (t - lower_time) / (upper_time - lower_time);
+            if let Some(value) = upper_value.and_then(|u| lerp(&lower.value, &u, alpha)) {
+                lower.value = value;
+                lower.source.interpolated = true;
+            }
+        }
+        Some(lower)
+    }
+}
+
+/// Gf's lerp `(1 - alpha) a + alpha b` in the value's width; None where usd-core holds
+/// the lower sample instead (non-real types, blocks, arrays of different lengths).
+fn lerp(lower: &Value, upper: &Value, alpha: f64) -> Option<Value> {
+    match (lower, upper) {
+        // A scalar is promoted to double and rounded once.
+        (Value::Real(a, precision), Value::Real(b, _)) => Some(Value::Real(
+            precision.round((1.0 - alpha) * a + alpha * b),
+            *precision,
+        )),
+        // Gf vectors scale in place (rounding each product), then add.
+        (Value::Vector(a, precision), Value::Vector(b, _)) if a.len() == b.len() => {
+            let round = |v: f64| precision.round(v);
+            let mixed = a
+                .iter()
+                .zip(b)
+                .map(|(a, b)| round(round((1.0 - alpha) * a) + round(alpha * b)))
+                .collect();
+            Some(Value::Vector(mixed, *precision))
+        }
+        (Value::Array(a), Value::Array(b)) if a.len() == b.len() => a
+            .iter()
+            .zip(b)
+            .map(|(a, b)| lerp(a, b, alpha))
+            .collect::<Option<Vec<_>>>()
+            .map(Value::Array),
+        _ => None,
+    }
+}
+
+/// One input's value, and the opinion it came from (None: the schema's fallback).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Input<T> {
+    pub value: T,
+    pub source: Option<Source>,
+}
+
+/// A mesh light's geometry as authored.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshInputs {
+    pub points: Input<Vec<[f64; 3]>>,
+    pub face_vertex_counts: Input<Vec<i64>>,
+    pub face_vertex_indices: Input<Vec<i64>>,
+}
+
+/// The size attributes of a light, by schema family.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ShapeInputs {
+    Rect {
+        width: Input<f64>,
+        height: Input<f64>,
+    },
+    Disk {
+        radius: Input<f64>,
+    },
+    Sphere {
+        radius: Input<f64>,
+    },
+    Cylinder {
+        length: Input<f64>,
+        radius: Input<f64>,
+    },
+    Distant {
+        angle: Input<f64>,
+    },
+    /// A Mesh with MeshLightAPI; the geometry is read only when normalize is on.
+    Mesh(Option<MeshInputs>),
+    /// DomeLight, DomeLight_1, PortalLight: normalize is ignored.
+    DomeFamily,
+    /// No calculable size (PluginLight, GeometryLight, VolumeLightAPI, LightAPI on a
+    /// prim that is not a Mesh light): the size factor is 1.
+    Unsized,
+}
+
+/// Everything the emission of one light depends on, at one time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightInputs {
+    pub time: Time,
+    pub intensity: Input<f64>,
+    pub exposure: Input<f64>,
+    pub color: Input<[f64; 3]>,
+    pub enable_color_temperature: Input<bool>,
+    pub color_temperature: Input<f64>,
+    pub normalize: Input<bool>,
+    pub shape: ShapeInputs,
+    /// Local to world, glam column-vector layout (`world * p`), which is the memory
+    /// order of Gf's row-vector matrix: no conversion is needed.
+    pub world: DMat4,
+}
+
+impl LightInputs {
+    /// The inputs as the emission numerics take them (default methods).
+    pub fn emission_inputs(&self) -> EmissionInputs<'_> {
+        let shape = match &self.shape {
+            ShapeInputs::Rect { width, height } => LightShape::Rect {
+                width: width.value,
+                height: height.value,
+            },
+            ShapeInputs::Disk { radius } => LightShape::Disk {
+                radius: radius.value,
+            },
+            ShapeInputs::Sphere { radius } => LightShape::Sphere {
+                radius: radius.value,
+            },
+            ShapeInputs::Cylinder { length, radius } => LightShape::Cylinder {
+                length: length.value,
+                radius: radius.value,
+            },
+            ShapeInputs::Distant { angle } => LightShape::Distant {
+                angle_degrees: angle.value,
+            },
+            ShapeInputs::Mesh(mesh) => LightShape::Mesh(match mesh {
+                Some(mesh) => MeshGeometry {
+                    points: &mesh.points.value,
+                    face_vertex_counts: &mesh.face_vertex_counts.value,
+                    face_vertex_indices: &mesh.face_vertex_indices.value,
+                },
+                // Normalize is off: the size factor is 1 without looking.
+                None => MeshGeometry {
+                    points: &[],
+                    face_vertex_counts: &[],
+                    face_vertex_indices: &[],
+                },
+            }),
+            ShapeInputs::DomeFamily => LightShape::DomeFamily,
+            ShapeInputs::Unsized => LightShape::Unsized,
+        };
+        let mut inputs = EmissionInputs::new(shape);
+        inputs.intensity = self.intensity.value;
+        inputs.exposure = self.exposure.value;
+        inputs.color = self.color.value;
+        inputs.enable_color_temperature = self.enable_color_temperature.value;
+        inputs.color_temperature = self.color_temperature.value;
+        inputs.normalize = self.normalize.value;
+        inputs.world = self.world;
+        inputs
+    }
+
+    /// The emission at this time; fails only on broken mesh topology.
+    pub fn emission(&self) -> Result<Emission, MeshError> {
+        compute_emission(&self.emission_inputs())
+    }
+
+    /// The real-valued size attributes of the shape (name, input), for diagnostics.
+    pub fn size_inputs(&self) -> Vec<(&'static str, &Input<f64>)> {
+        match &self.shape {
+            ShapeInputs::Rect { width, height } => {
+                vec![("inputs:width", width), ("inputs:height", height)]
+            }
+            ShapeInputs::Disk { radius } | ShapeInputs::Sphere { radius } => {
+                vec![("inputs:radius", radius)]
+            }
+            ShapeInputs::Cylinder { length, radius } => {
+                vec![("inputs:length", length), ("inputs:radius", radius)]
+            }
+            ShapeInputs::Distant { angle } => vec![("inputs:angle", angle)],
+            ShapeInputs::Mesh(_) | ShapeInputs::DomeFamily | ShapeInputs::Unsized => Vec::new(),
+        }
+    }
+}
+
+/// The schema family of a light, which decides its size attributes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Family {
+    Rect,
+    Disk,
+    Sphere,
+    Cylinder,
+    Distant,
+    Mesh,
+    Dome,
+    Unsized,
+}
+
+impl Family {
+    /// The family of prim `id`, from its type (derived types follow their base, as the
+    /// schema asks of renderer-specific lights) and MeshLightAPI on a Mesh.
+    pub fn of(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize) -> Family {
+        let prim = &stage.prims[id];
+        let type_name = prim.type_name.as_str();
+        let is = |base: &str| registry.prim_is_a(type_name, base);
+        if is("Mesh") {
+            let definition = registry.prim_definition(type_name, &prim.api_schemas);
+            return if definition.has_applied("MeshLightAPI") {
+                Family::Mesh
+            } else {
+                Family::Unsized
+            };
+        }
+        if is("RectLight") {
+            Family::Rect
+        } else if is("DiskLight") {
+            Family::Disk
+        } else if is("SphereLight") {
+            Family::Sphere
+        } else if is("CylinderLight") {
+            Family::Cylinder
+        } else if is("DistantLight") {
+            Family::Distant
+        } else if is("DomeLight") || is("DomeLight_1") || is("PortalLight") {
+            Family::Dome
+        } else {
+            Family::Unsized
+        }
+    }
+
+    /// The attributes holding the shape's size.
+    pub fn size_attributes(self) -> &'static [&'static str] {
+        match self {
+            Family::Rect => &["inputs:width", "inputs:height"],
+            Family::Disk | Family::Sphere => &["inputs:radius"],
+            Family::Cylinder => &["inputs:length", "inputs:radius"],
+            Family::Distant => &["inputs:angle"],
+            Family::Mesh => &MESH_ATTRIBUTES,
+            Family::Dome | Family::Unsized => &[],
+        }
+    }
+}
+
+/// LightAPI's inputs that enter the emission product.
+pub const EMISSION_ATTRIBUTES: [&str; 6] = [
+    "inputs:intensity",
+    "inputs:exposure",
+    "inputs:color",
+    "inputs:enableColorTemperature",
+    "inputs:colorTemperature",
+    "inputs:normalize",
+];
+
+const MESH_ATTRIBUTES: [&str; 3] = ["points", "faceVertexCounts", "faceVertexIndices"];
+
+/// Reads the inputs with their fallbacks from one prim definition at one time.
+struct Reader<'s, 'a, 'r> {
+    stage: &'s Stage<'a>,
+    prim: &'s Prim<'a>,
+    definition: PrimDefinition<'r>,
+    time: Time,
+}
+
+impl Reader<'_, '_, '_> {
+    /// The authored value if `convert` accepts it, else the fallback (if it converts).
+    fn input<T>(&self, name: &str, convert: fn(&Value) -> Option<T>) -> Option<Input<T>> {
+        if let Some(authored) = value_at(self.stage, self.prim, name, self.time)
+            && let Some(value) = convert(&authored.value)
+        {
+            return Some(Input {
+                value,
+                source: Some(authored.source),
+            });
+        }
+        let fallback = self.definition.property(name)?.fallback()?;
+        Some(Input {
+            value: convert(fallback)?,
+            source: None,
+        })
+    }
+
+    /// A real input; with no authored value nor fallback, `otherwise`.
+    fn real(&self, name: &str, otherwise: f64) -> Input<f64> {
+        self.input(name, Value::as_f64).unwrap_or(Input {
+            value: otherwise,
+            source: None,
+        })
+    }
+
+    fn size(&self, name: &str) -> Option<Input<f64>> {
+        self.input(name, Value::as_f64)
+    }
+}
+
+fn color3(value: &Value) -> Option<[f64; 3]> {
+    match value.as_vector()? {
+        &[r, g, b] => Some([r, g, b]),
+        _ => None,
+    }
+}
+
+fn points(value: &Value) -> Option<Vec<[f64; 3]>> {
+    match value {
+        Value::Array(items) => items.iter().map(color3).collect(),
+        _ => None,
+    }
+}
+
+fn ints(value: &Value) -> Option<Vec<i64>> {
+    match value {
+        Value::Array(items) => items
+            .iter()
+            .map(|v| match *v {
+                Value::Int(i) => Some(i),
+                Value::UInt(u) => i64::try_from(u).ok(),
+                _ => None,
+            })
+            .collect(),
+        _ => None,
+    }
+}
+
+/// The emission inputs of light `id` at `time`. Missing fallbacks (a registry without
+/// the schema) fall back to LightAPI's documented values, and a shape whose size
+/// attributes have no fallback counts as unsized.
+pub fn light_inputs(
+    stage: &Stage<'_>,
+    registry: &SchemaRegistry,
+    id: usize,
+    time: Time,
+) -> LightInputs {
+    let prim = &stage.prims[id];
+    let reader = Reader {
+        stage,
+        prim,
+        definition: registry.prim_definition(&prim.type_name, &prim.api_schemas),
+        time,
+    };
+    let neutral = EmissionInputs::new(LightShape::Unsized);
+    let normalize = reader
+        .input("inputs:normalize", Value::as_bool)
+        .unwrap_or(Input {
+            value: neutral.normalize,
+            source: None,
+        });
+    let family = Family::of(stage, registry, id);
+    let shape = match family {
+        Family::Rect => reader
+            .size("inputs:width")
+            .zip(reader.size("inputs:height"))
+            .map(|(width, height)| ShapeInputs::Rect { width, height }),
+        Family::Disk => reader
+            .size("inputs:radius")
+            .map(|radius| ShapeInputs::Disk { radius }),
+        Family::Sphere => reader
+            .size("inputs:radius")
+            .map(|radius| ShapeInputs::Sphere { radius }),
+        Family::Cylinder => reader
+            .size("inputs:length")
+            .zip(reader.size("inputs:radius"))
+            .map(|(length, radius)| ShapeInputs::Cylinder { length, radius }),
+        Family::Distant => reader
+            .size("inputs:angle")
+            .map(|angle| ShapeInputs::Distant { angle }),
+        Family::Mesh => Some(ShapeInputs::Mesh(normalize.value.then(|| {
+            // Mesh has no fallback geometry: unauthored arrays are empty.
+            MeshInputs {
+                points: reader.input("points", points).unwrap_or_default(),
+                face_vertex_counts: reader.input("faceVertexCounts", ints).unwrap_or_default(),
+                face_vertex_indices: reader.input("faceVertexIndices", ints).unwrap_or_default(),
+            }
+        }))),
+        Family::Dome => Some(ShapeInputs::DomeFamily),
+        Family::Unsized => Some(ShapeInputs::Unsized),
+    }
+    .unwrap_or(ShapeInputs::Unsized);
+    LightInputs {
+        time,
+        intensity: reader.real("inputs:intensity", neutral.intensity),
+        exposure: reader.real("inputs:exposure", neutral.exposure),
+        color: reader.input("inputs:color", color3).unwrap_or(Input {
+            value: neutral.color,
+            source: None,
+        }),
+        enable_color_temperature: reader
+            .input("inputs:enableColorTemperature", Value::as_bool)
+            .unwrap_or(Input {
+                value: neutral.enable_color_temperature,
+                source: None,
+            }),
+        color_temperature: reader.real("inputs:colorTemperature", neutral.color_temperature),
+        normalize,
+        shape,
+        world: world_at(stage, registry, id, time),
+    }
+}
+
+/// `ComputeLocalToWorldTransform(time)`; identity for a prim that is not Xformable.
+pub fn world_at(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize, time: Time) -> DMat4 {
+    match time {
+        Time::Default => stage.world_transform(id).unwrap_or(DMat4::IDENTITY),
+        Time::At(_) if !registry.prim_is_a(&stage.prims[id].type_name, "Xformable") => {
+            DMat4::IDENTITY
+        }
+        Time::At(_) => local_to_world(stage, registry, id, time),
+    }
+}
+
+fn local_to_world(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize, time: Time) -> DMat4 {
+    let prim = &stage.prims[id];
+    let parent_world = prim.parent.map_or(DMat4::IDENTITY, |parent| {
+        local_to_world(stage, registry, parent, time)
+    });
+    if !registry.prim_is_a(&prim.type_name, "Xformable") {
+        return world_transform(&LocalTransform::IDENTITY, parent_world);
+    }
+    let local = local_transform(&xform_op_order(stage, prim, time), &|name| {
+        value_at(stage, prim, name, time).map(|a| a.value)
+    });
+    world_transform(&local, parent_world)
+}
+
+/// The resolved `xformOpOrder` (empty when unauthored).
+pub fn xform_op_order(stage: &Stage<'_>, prim: &Prim<'_>, time: Time) -> Vec<String> {
+    match value_at(stage, prim, "xformOpOrder", time).map(|a| a.value) {
+        Some(Value::Array(items)) => items
+            .into_iter()
+            .filter_map(|v| v.as_str().map(str::to_string))
+            .collect(),
+        _ => Vec::new(),
+    }
+}
+
+/// The union of the stage times of every sample that feeds light `id`'s emission,
+/// sorted, without duplicates.
+pub fn evaluation_times(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize) -> Vec<f64> {
+    let prim = &stage.prims[id];
+    let mut times = Vec::new();
+    let family = Family::of(stage, registry, id);
+    for name in EMISSION_ATTRIBUTES.iter().chain(family.size_attributes()) {
+        times.extend(sample_times(stage, prim, name));
+    }
+    let mut ancestor = Some(id);
+    while let Some(current) = ancestor {
+        let prim = &stage.prims[current];
+        if registry.prim_is_a(&prim.type_name, "Xformable") {
+            times.extend(sample_times(stage, prim, "xformOpOrder"));
+            for entry in xform_op_order(stage, prim, Time::Default) {
+                let attribute = entry
+                    .strip_prefix(crate::facts::xform::INVERT_PREFIX)
+                    .unwrap_or(&entry);
+                times.extend(sample_times(stage, prim, attribute));
+            }
+        }
+        ancestor = prim.parent;
+    }
+    times.retain(|t| t.is_finite());
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+    times
+}
+
+/// A light's inputs and emission at one time.
+#[derive(Clone, Debug)]
+pub struct Evaluation {
+    pub inputs: LightInputs,
+    pub emission: Result<Emission, MeshError>,
+}
+
+/// The light's emission at `time`.
+pub fn evaluate(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize, time: Time) -> Evaluation {
+    let inputs = light_inputs(stage, registry, id, time);
+    let emission = inputs.emission();
+    Evaluation { inputs, emission }
+}
+
+/// The light's emission at the default time, then at each of [`evaluation_times`].
+pub fn evaluations(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize) -> Vec<Evaluation> {
+    std::iter::once(Time::Default)
+        .chain(
+            evaluation_times(stage, registry, id)
+                .into_iter()
+                .map(Time::At),
+        )
+        .map(|time| evaluate(stage, registry, id, time))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::value::Precision;
+
+    #[test]
+    fn lerp_rounds_like_gf() {
+        let a = Value::Real(1.0, Precision::Float);
+        let b = Value::Real(2.0, Precision::Float);
+        assert_eq!(
+            lerp(&a, &b, 0.1),
+            Some(Value::Real(1.100000023841858, Precision::Float))
+        );
+        let held = lerp(&Value::Bool(true), &Value::Bool(false), 0.5);
+        assert_eq!(held, None);
+        let short = Value::Array(vec![a.clone()]);
+        let long = Value::Array(vec![a.clone(), b.clone()]);
+        assert_eq!(lerp(&short, &long, 0.5), None);
+        // Non-finite samples stay non-finite; inf against -inf is nan.
+        let inf = Value::Real(f64::INFINITY, Precision::Float);
+        let minus_inf = Value::Real(f64::NEG_INFINITY, Precision::Float);
+        assert_eq!(lerp(&inf, &a, 0.5), Some(inf.clone()));
+        assert!(matches!(lerp(&inf, &minus_inf, 0.5), Some(Value::Real(v, _)) if v.is_nan()));
+        let nan = Value::Real(f64::NAN, Precision::Float);
+        assert!(matches!(lerp(&nan, &a, 0.5), Some(Value::Real(v, _)) if v.is_nan()));
+    }
+}
