@@ -39,7 +39,7 @@ use glam::DMat4;
 
 use crate::compose::{LayerId, Prim, Stage};
 use crate::facts::emission::{
-    Emission, EmissionInputs, LightShape, MeshError, MeshGeometry, compute_emission,
+    Emission, EmissionInputs, Factor, LightShape, MeshError, MeshGeometry, compute_emission,
 };
 use crate::facts::xform::{LocalTransform, local_transform, world_transform};
 use crate::schema::{PrimDefinition, SchemaRegistry};
@@ -428,6 +428,35 @@ impl LightInputs {
         compute_emission(&self.emission_inputs())
     }
 
+    /// The opinion behind one factor of the product: for the size factor, the
+    /// `inputs:normalize` that makes it count.
+    pub fn factor_source(&self, factor: Factor) -> Option<Source> {
+        match factor {
+            Factor::Intensity => self.intensity.source,
+            Factor::Exposure => self.exposure.source,
+            Factor::Color => self.color.source,
+            Factor::ColorTemperature => self.color_temperature.source,
+            Factor::SizeFactor => self.normalize.source,
+        }
+    }
+
+    /// Whether an input that enters the product at this time is inf or nan (the
+    /// colour temperature only when enabled, sizes only when normalize is on).
+    pub fn has_non_finite_input(&self) -> bool {
+        let mut values = vec![self.intensity.value, self.exposure.value];
+        values.extend(self.color.value);
+        if self.enable_color_temperature.value {
+            values.push(self.color_temperature.value);
+        }
+        if self.normalize.value {
+            values.extend(self.size_inputs().iter().map(|(_, input)| input.value));
+            if let ShapeInputs::Mesh(Some(mesh)) = &self.shape {
+                values.extend(mesh.points.value.iter().flatten());
+            }
+        }
+        values.iter().any(|v| !v.is_finite())
+    }
+
     /// The real-valued size attributes of the shape (name, input), for diagnostics.
     pub fn size_inputs(&self) -> Vec<(&'static str, &Input<f64>)> {
         match &self.shape {
@@ -515,6 +544,55 @@ pub const EMISSION_ATTRIBUTES: [&str; 6] = [
 ];
 
 const MESH_ATTRIBUTES: [&str; 3] = ["points", "faceVertexCounts", "faceVertexIndices"];
+
+/// One input of prim `id` at `time`: the authored value if `convert` accepts it, else
+/// the fallback of the prim's definition (None when neither converts).
+pub fn input_at<T>(
+    stage: &Stage<'_>,
+    registry: &SchemaRegistry,
+    id: usize,
+    name: &str,
+    time: Time,
+    convert: fn(&Value) -> Option<T>,
+) -> Option<Input<T>> {
+    let prim = &stage.prims[id];
+    let reader = Reader {
+        stage,
+        prim,
+        definition: registry.prim_definition(&prim.type_name, &prim.api_schemas),
+        time,
+    };
+    reader.input(name, convert)
+}
+
+/// A number for a message: four significant digits, exponent form outside
+/// 0.001..1e6, `inf` / `nan` as such.
+pub fn format_number(value: f64) -> String {
+    if value.is_nan() {
+        return "nan".to_string();
+    }
+    if value.is_infinite() || value == 0.0 {
+        return format!("{value}");
+    }
+    let magnitude = value.abs();
+    let trim = |digits: String| -> String {
+        if digits.contains('.') {
+            digits.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            digits
+        }
+    };
+    if (1e-3..1e6).contains(&magnitude) {
+        let decimals = (3 - magnitude.log10().floor() as i32).max(0) as usize;
+        trim(format!("{value:.decimals$}"))
+    } else {
+        let text = format!("{value:.3e}");
+        match text.split_once('e') {
+            Some((mantissa, exponent)) => format!("{}e{exponent}", trim(mantissa.to_string())),
+            None => text,
+        }
+    }
+}
 
 /// Reads the inputs with their fallbacks from one prim definition at one time.
 struct Reader<'s, 'a, 'r> {
@@ -730,6 +808,71 @@ pub struct Evaluation {
     pub emission: Result<Emission, MeshError>,
 }
 
+impl Evaluation {
+    /// The numbers a diagnostic about this evaluation carries (`Diagnostic::data`):
+    /// time, rgb, log2 per channel, size factor and method, each factor's log2, and
+    /// the factor the diagnostic blames. Non-finite numbers as "inf" / "nan".
+    pub fn data(&self, blamed: Option<Factor>) -> serde_json::Value {
+        let number = crate::dump::number;
+        let time = self.inputs.time.stage_time();
+        let blamed = blamed.map(Factor::attribute);
+        match &self.emission {
+            Ok(emission) => serde_json::json!({
+                "time": time,
+                "factor": blamed,
+                "rgb": emission.rgb.map(number),
+                "log2": emission.log2.map(number),
+                "sizeFactor": number(emission.size_factor),
+                "method": emission.method,
+                "factorsLog2": {
+                    "intensity": number(emission.factors.intensity),
+                    "exposure": number(emission.factors.exposure),
+                    "color": emission.factors.color.map(number),
+                    "colorTemperature": emission.factors.blackbody.map(number),
+                    "sizeFactor": number(emission.factors.size_factor),
+                },
+            }),
+            Err(error) => serde_json::json!({
+                "time": time,
+                "factor": blamed,
+                "error": error.to_string(),
+            }),
+        }
+    }
+}
+
+/// log2 of one factor's contribution to channel `channel` of the product (the size
+/// factor's negated, since it divides).
+pub fn contribution(emission: &Emission, factor: Factor, channel: usize) -> f64 {
+    let factors = &emission.factors;
+    match factor {
+        Factor::Intensity => factors.intensity,
+        Factor::Exposure => factors.exposure,
+        Factor::Color => factors.color[channel],
+        Factor::ColorTemperature => factors.blackbody[channel],
+        Factor::SizeFactor => -factors.size_factor,
+    }
+}
+
+/// A factor as messages name it: the attribute, or the size factor with its value.
+pub fn describe_factor(factor: Factor, emission: &Emission) -> String {
+    match factor {
+        Factor::SizeFactor => format!(
+            "the size factor {} (`inputs:normalize`)",
+            format_number(emission.size_factor)
+        ),
+        other => format!("`{}`", other.attribute()),
+    }
+}
+
+/// The attribute a diagnostic about `factor` names (`inputs:normalize` for the size).
+pub fn factor_property(factor: Factor) -> &'static str {
+    match factor {
+        Factor::SizeFactor => "inputs:normalize",
+        other => other.attribute(),
+    }
+}
+
 /// The light's emission at `time`.
 pub fn evaluate(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize, time: Time) -> Evaluation {
     let inputs = light_inputs(stage, registry, id, time);
@@ -753,6 +896,19 @@ pub fn evaluations(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize) -> V
 mod tests {
     use super::*;
     use crate::value::Precision;
+
+    #[test]
+    fn numbers_read_well_in_messages() {
+        assert_eq!(format_number(30.0), "30");
+        assert_eq!(format_number(0.5), "0.5");
+        assert_eq!(format_number(std::f64::consts::PI * 1e12), "3.142e12");
+        assert_eq!(format_number(1e30), "1e30");
+        assert_eq!(format_number(-2.5e-9), "-2.5e-9");
+        assert_eq!(format_number(123456.7), "123457");
+        assert_eq!(format_number(0.0), "0");
+        assert_eq!(format_number(f64::NEG_INFINITY), "-inf");
+        assert_eq!(format_number(f64::NAN), "nan");
+    }
 
     #[test]
     fn lerp_rounds_like_gf() {

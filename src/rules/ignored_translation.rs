@@ -1,0 +1,128 @@
+//! ignored-translation: a DistantLight, DomeLight or DomeLight_1 whose own xformOps
+//! translate it. Such lights are infinitely far away: only their orientation reaches
+//! the render, so the translation only moves a viewport gizmo and suggests the
+//! author expected it to do more. (A parent's translation is not reported: moving a
+//! whole rig is the rig's business. PortalLight is positional and not reported.)
+//!
+//! Judged at the default time and at every sample time of the light's own ops.
+
+use serde_json::json;
+
+use crate::facts::light_emission::{
+    Source, Time, format_number, sample_times, value_at, xform_op_order,
+};
+use crate::facts::xform::{XformOpKind, XformOpName, local_transform};
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+use crate::source::Span;
+use crate::value::Value;
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "ignored-translation",
+    category: Category::Emission,
+    severity: Severity::Info,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "a translation on a distant or dome light, which lighting ignores",
+    needs: Needs::Lights,
+    options: &[],
+    doc: include_str!("../../rules/ignored-translation.md"),
+};
+
+pub struct IgnoredTranslation;
+
+/// Whether an op's value moves the origin (None: not a translating op, or no value).
+fn translates(kind: XformOpKind, value: &Value) -> Option<bool> {
+    match kind {
+        XformOpKind::Translate => Some(value.as_vector()?.iter().any(|v| *v != 0.0)),
+        XformOpKind::TranslateX | XformOpKind::TranslateY | XformOpKind::TranslateZ => {
+            Some(value.as_f64()? != 0.0)
+        }
+        // Gf's row 3 holds the translation.
+        XformOpKind::Transform => Some(value.as_vector()?.get(12..15)?.iter().any(|v| *v != 0.0)),
+        _ => None,
+    }
+}
+
+/// The first op that translates, or else the xformOpOrder itself.
+fn site(ctx: &Context, id: usize, order: &[String], time: Time) -> Option<(Source, String)> {
+    let prim = ctx.prim(id);
+    for entry in order {
+        let name = XformOpName::parse(entry);
+        let Some(kind) = name.kind else {
+            continue;
+        };
+        if let Some(authored) = value_at(ctx.stage, prim, name.attribute, time)
+            && translates(kind, &authored.value) == Some(true)
+        {
+            return Some((authored.source, name.attribute.to_string()));
+        }
+    }
+    value_at(ctx.stage, prim, "xformOpOrder", time).map(|a| (a.source, "xformOpOrder".into()))
+}
+
+impl Rule for IgnoredTranslation {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        for &id in &ctx.lights {
+            let prim = ctx.prim(id);
+            let is = |base: &str| ctx.registry.prim_is_a(&prim.type_name, base);
+            let kind = if is("DistantLight") {
+                "DistantLight"
+            } else if is("DomeLight") || is("DomeLight_1") {
+                "dome light"
+            } else {
+                continue;
+            };
+            let mut times = sample_times(ctx.stage, prim, "xformOpOrder");
+            for entry in xform_op_order(ctx.stage, prim, Time::Default) {
+                times.extend(sample_times(ctx.stage, prim, XformOpName::parse(&entry).attribute));
+            }
+            times.retain(|t| t.is_finite());
+            times.sort_by(f64::total_cmp);
+            times.dedup();
+            let mut reported: Vec<Span> = Vec::new();
+            for time in std::iter::once(Time::Default).chain(times.into_iter().map(Time::At)) {
+                let order = xform_op_order(ctx.stage, prim, time);
+                let local = local_transform(&order, &|name| {
+                    value_at(ctx.stage, prim, name, time).map(|a| a.value)
+                });
+                let translation = local.matrix.w_axis.truncate();
+                if translation == glam::DVec3::ZERO {
+                    continue;
+                }
+                let Some((source, property)) = site(ctx, id, &order, time) else {
+                    continue;
+                };
+                if reported.contains(&source.span) {
+                    continue;
+                }
+                reported.push(source.span);
+                let shown: Vec<String> = translation.to_array().map(format_number).to_vec();
+                out.push(
+                    Diagnostic::new(
+                        META,
+                        format!(
+                            "translation ({}) on a {kind} is ignored for lighting{}",
+                            shown.join(", "),
+                            time.describe()
+                        ),
+                        source.layer,
+                        source.span,
+                    )
+                    .prim(&prim.path)
+                    .property(&property)
+                    .help("only the orientation of an infinitely distant light matters: remove the translate op, or move the light with its parent if the gizmo's place matters")
+                    .data(json!({
+                        "time": time.stage_time(),
+                        "translation": translation.to_array().map(crate::dump::number),
+                    })),
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,139 @@
+//! non-finite-value: a light input whose value is inf or nan, including a literal that
+//! is finite as text but overflows its type on reading (`3.5e38` in a `float`).
+//!
+//! Every `inputs:*` attribute of a light is judged on its default value and on every
+//! time sample that can answer (see [`authored_values`]). An overflow is told apart
+//! from an authored `inf` by quoting the authored text, which the reader keeps: a
+//! component whose text does not spell `inf` / `nan` but whose value is non-finite
+//! was rounded there.
+
+use serde_json::json;
+
+use crate::facts::light_emission::{authored_values, format_number};
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+use crate::value::{Precision, Value};
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "non-finite-value",
+    category: Category::Emission,
+    severity: Severity::Error,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "a light input is inf or nan",
+    needs: Needs::Lights,
+    options: &[],
+    doc: include_str!("../../rules/non-finite-value.md"),
+};
+
+pub struct NonFiniteValue;
+
+/// The components of a value, with its width (None for non-real values).
+fn components(value: &Value) -> Option<(Vec<f64>, Precision)> {
+    match value {
+        Value::Real(v, precision) => Some((vec![*v], *precision)),
+        Value::Vector(items, precision) => Some((items.clone(), *precision)),
+        _ => None,
+    }
+}
+
+/// The text of component `index` of a literal such as `(1, 3.5e38, 1)`.
+fn component_text(text: &str, index: usize) -> &str {
+    let inner = text.trim().trim_start_matches('(').trim_end_matches(')');
+    inner.split(',').nth(index).unwrap_or(inner).trim()
+}
+
+fn precision_name(precision: Precision) -> &'static str {
+    match precision {
+        Precision::Half => "half",
+        Precision::Float => "float",
+        Precision::Double => "double",
+    }
+}
+
+impl Rule for NonFiniteValue {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        for &id in &ctx.lights {
+            let prim = ctx.prim(id);
+            for name in ctx.stage.property_names(prim) {
+                if !name.starts_with("inputs:") {
+                    continue;
+                }
+                for authored in authored_values(ctx.stage, prim, name) {
+                    let Some((values, precision)) = components(&authored.value) else {
+                        continue;
+                    };
+                    let bad: Vec<usize> =
+                        (0..values.len()).filter(|&i| !values[i].is_finite()).collect();
+                    let Some(&index) = bad.first() else {
+                        continue;
+                    };
+                    let source = authored.source;
+                    let layer_text = &ctx.stage.layers.get(source.layer).text;
+                    let text = layer_text.get(source.span.range()).unwrap_or_default();
+                    let literal = component_text(text, index);
+                    let value = values[index];
+                    let at = source
+                        .sample_time
+                        .map_or(String::new(), |t| format!(" at time {t}"));
+                    let spelled = literal.contains("inf") || literal.contains("nan");
+                    let (message, help) = if spelled {
+                        let parts: Vec<String> = bad
+                            .iter()
+                            .map(|&i| {
+                                let shown = format_number(values[i]);
+                                if values.len() > 1 {
+                                    format!("component {i} is {shown}")
+                                } else {
+                                    format!("is {shown}")
+                                }
+                            })
+                            .collect();
+                        (
+                            format!("`{name}` {}{at}", parts.join(", ")),
+                            "author a finite value: inf and nan spread through every pixel the light reaches".to_string(),
+                        )
+                    } else {
+                        let width = precision_name(precision);
+                        (
+                            format!(
+                                "`{name}` = {literal} overflows {width} and reads as {}{at}",
+                                format_number(value)
+                            ),
+                            format!(
+                                "a {width} holds at most {}: author a smaller value (for brightness, raise `inputs:exposure` instead)",
+                                max_of(precision)
+                            ),
+                        )
+                    };
+                    out.push(
+                        Diagnostic::new(META, message, source.layer, source.span)
+                            .prim(&prim.path)
+                            .property(name)
+                            .help(help)
+                            .data(json!({
+                                "time": source.sample_time,
+                                "components": bad,
+                                "text": literal,
+                                "value": values.iter().copied().map(crate::dump::number).collect::<Vec<_>>(),
+                                "precision": precision_name(precision),
+                            })),
+                    );
+                }
+            }
+        }
+    }
+}
+
+fn max_of(precision: Precision) -> &'static str {
+    match precision {
+        Precision::Half => "65504",
+        Precision::Float => "3.4028235e38",
+        Precision::Double => "1.7976931348623157e308",
+    }
+}

@@ -1,0 +1,230 @@
+//! non-uniform-light-scale: the world transform of a boundable light (RectLight,
+//! DiskLight, SphereLight, CylinderLight and types derived from them) turns its shape
+//! into one the schema cannot describe: a sphere into an ellipsoid, a disk into an
+//! ellipse, a cylinder's cross-section into an ellipse, a rect into a parallelogram
+//! (only shear matters there: a rect scaled per axis is still a rect). Some renderers
+//! keep one scale for such lights, so they light and normalize differently.
+//!
+//! Reports the world area under the full transform (what `inputs:normalize` divides
+//! by, per the schema) and the area with a uniform scale equal to the largest axis
+//! scale (the light's bounds), points at the first op, from the light up through its
+//! ancestors, that is not a similarity, and is judged at the default time and every
+//! sample time.
+
+use glam::{DMat3, DVec3};
+use serde_json::json;
+
+use crate::facts::emission::area::{
+    cylinder_lateral_area, disk_area, rect_area, singular_values, sphere_area,
+};
+use crate::facts::emission::Methods;
+use crate::facts::light_emission::{
+    Family, Input, ShapeInputs, Source, Time, evaluation_times, format_number, light_inputs,
+    value_at, xform_op_order,
+};
+use crate::facts::xform::{XformOpKind, XformOpName};
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+use crate::source::Span;
+use crate::value::Value;
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "non-uniform-light-scale",
+    category: Category::Emission,
+    severity: Severity::Info,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "a non-uniform world scale distorts a boundable light's shape",
+    needs: Needs::Lights,
+    options: &[],
+    doc: include_str!("../../rules/non-uniform-light-scale.md"),
+};
+
+pub struct NonUniformLightScale;
+
+/// Relative tolerance for equal lengths and right angles (f64 transforms of f32 ops).
+const TOLERANCE: f64 = 1e-6;
+
+fn orthogonal(a: DVec3, b: DVec3) -> bool {
+    a.dot(b).abs() <= TOLERANCE * a.length() * b.length()
+}
+
+/// Same length and at right angles: the pair spans a scaled square.
+fn similar(a: DVec3, b: DVec3) -> bool {
+    let (la, lb) = (a.length(), b.length());
+    (la - lb).abs() <= TOLERANCE * la.max(lb) && orthogonal(a, b)
+}
+
+fn is_similarity(m: DMat3) -> bool {
+    similar(m.x_axis, m.y_axis) && similar(m.y_axis, m.z_axis) && orthogonal(m.x_axis, m.z_axis)
+}
+
+/// The larger singular value of the 3x2 matrix [a b].
+fn largest_scale(a: DVec3, b: DVec3) -> f64 {
+    let (aa, bb, ab) = (a.length_squared(), b.length_squared(), a.dot(b));
+    let half_trace = (aa + bb) / 2.0;
+    (half_trace + (((aa - bb) / 2.0).powi(2) + ab * ab).sqrt()).sqrt()
+}
+
+/// What the transform does to the shape, the full and the uniform-scale areas, and
+/// that uniform scale.
+fn distortion(shape: &ShapeInputs, m: DMat3) -> Option<(String, f64, f64, f64)> {
+    let (x, y, z) = (m.x_axis, m.y_axis, m.z_axis);
+    let methods = Methods::default();
+    let value = |input: &Input<f64>| input.value;
+    let pi = std::f64::consts::PI;
+    match shape {
+        ShapeInputs::Rect { width, height } if !orthogonal(x, y) => Some((
+            "a sheared world transform makes the rect a parallelogram".to_string(),
+            rect_area(value(width), value(height), m).to_f64(),
+            (value(width) * x.length() * value(height) * y.length()).abs(),
+            largest_scale(x, y),
+        )),
+        ShapeInputs::Disk { radius } if !similar(x, y) => Some((
+            "a non-uniform world scale makes the disk an ellipse".to_string(),
+            disk_area(value(radius), m).to_f64(),
+            pi * (value(radius) * largest_scale(x, y)).powi(2),
+            largest_scale(x, y),
+        )),
+        ShapeInputs::Sphere { radius } if !is_similarity(m) => {
+            let largest = singular_values(m)[0];
+            Some((
+                "a non-uniform world scale makes the sphere an ellipsoid".to_string(),
+                sphere_area(value(radius), m, methods.ellipsoid).to_f64(),
+                4.0 * pi * (value(radius) * largest).powi(2),
+                largest,
+            ))
+        }
+        ShapeInputs::Cylinder { length, radius }
+            if !(similar(y, z) && orthogonal(x, y) && orthogonal(x, z)) =>
+        {
+            Some((
+                "a non-uniform world scale distorts the cylinder's cross-section".to_string(),
+                cylinder_lateral_area(value(length), value(radius), m, methods.perimeter).to_f64(),
+                (value(length) * x.length() * 2.0 * pi * value(radius) * largest_scale(y, z)).abs(),
+                largest_scale(y, z),
+            ))
+        }
+        _ => None,
+    }
+}
+
+/// Whether one op's value scales unevenly (None: not a scaling op, or no value).
+fn op_is_uneven(kind: XformOpKind, value: &Value) -> Option<bool> {
+    let close = |a: f64, b: f64| (a.abs() - b.abs()).abs() <= TOLERANCE * a.abs().max(b.abs());
+    match kind {
+        XformOpKind::Scale => match value.as_vector()? {
+            &[a, b, c] => Some(!(close(a, b) && close(b, c))),
+            _ => None,
+        },
+        XformOpKind::ScaleX | XformOpKind::ScaleY | XformOpKind::ScaleZ => {
+            Some(!close(value.as_f64()?, 1.0))
+        }
+        XformOpKind::Transform => match value.as_vector()? {
+            rows if rows.len() == 16 => {
+                let row = |i: usize| DVec3::new(rows[4 * i], rows[4 * i + 1], rows[4 * i + 2]);
+                Some(!is_similarity(DMat3::from_cols(row(0), row(1), row(2))))
+            }
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+/// The first uneven op from the light up through its ancestors.
+fn uneven_op(ctx: &Context, id: usize, time: Time) -> Option<(Source, String)> {
+    let mut current = Some(id);
+    while let Some(prim_id) = current {
+        let prim = ctx.prim(prim_id);
+        if ctx.registry.prim_is_a(&prim.type_name, "Xformable") {
+            for entry in xform_op_order(ctx.stage, prim, time) {
+                let name = XformOpName::parse(&entry);
+                let Some(kind) = name.kind else {
+                    continue;
+                };
+                let Some(authored) = value_at(ctx.stage, prim, name.attribute, time) else {
+                    continue;
+                };
+                if op_is_uneven(kind, &authored.value) == Some(true) {
+                    return Some((authored.source, name.attribute.to_string()));
+                }
+            }
+        }
+        current = prim.parent;
+    }
+    None
+}
+
+impl Rule for NonUniformLightScale {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        for &id in &ctx.lights {
+            let family = Family::of(ctx.stage, ctx.registry, id);
+            if !matches!(
+                family,
+                Family::Rect | Family::Disk | Family::Sphere | Family::Cylinder
+            ) {
+                continue;
+            }
+            let prim = ctx.prim(id);
+            let mut reported: Vec<Span> = Vec::new();
+            let times = evaluation_times(ctx.stage, ctx.registry, id);
+            for time in std::iter::once(Time::Default).chain(times.into_iter().map(Time::At)) {
+                let inputs = light_inputs(ctx.stage, ctx.registry, id, time);
+                if !inputs.world.is_finite() {
+                    continue;
+                }
+                let linear = DMat3::from_mat4(inputs.world);
+                let Some((what, full, uniform, scale)) = distortion(&inputs.shape, linear) else {
+                    continue;
+                };
+                let op = uneven_op(ctx, id, time);
+                // An interpolated op is reported at the samples around it instead.
+                if op.as_ref().is_some_and(|(source, _)| source.interpolated) {
+                    continue;
+                }
+                let Some((layer, span)) = op
+                    .as_ref()
+                    .map(|(s, _)| (s.layer, s.span))
+                    .or_else(|| ctx.prim_site(id))
+                else {
+                    continue;
+                };
+                if reported.contains(&span) {
+                    continue;
+                }
+                reported.push(span);
+                let scales = singular_values(linear);
+                let mut d = Diagnostic::new(
+                    META,
+                    format!(
+                        "{what}: world area {}, or {} at a uniform scale of {}{}",
+                        format_number(full),
+                        format_number(uniform),
+                        format_number(scale),
+                        time.describe()
+                    ),
+                    layer,
+                    span,
+                )
+                .prim(&prim.path)
+                .help("scale the light through its size inputs (radius, width, height, length) and keep its transform a rotation with a uniform scale")
+                .data(json!({
+                    "time": time.stage_time(),
+                    "worldArea": crate::dump::number(full),
+                    "uniformScaleArea": crate::dump::number(uniform),
+                    "singularValues": scales.map(crate::dump::number),
+                    "op": op.as_ref().map(|(_, name)| name),
+                }));
+                if let Some((_, name)) = &op {
+                    d = d.property(name);
+                }
+                out.push(d);
+            }
+        }
+    }
+}

@@ -1,0 +1,130 @@
+//! shadow-settings-inconsistent: ShadowAPI settings that contradict each other: a
+//! `inputs:shadow:falloff` longer than `inputs:shadow:distance` (the schema says the
+//! falloff zone cannot exceed it), a falloff with no distance limit to fall off to,
+//! or an authored `inputs:shadow:falloffGamma` without both (the schema says it
+//! requires them). Only lights with ShadowAPI applied; values at the default time
+//! and every sample time, with the schema's fallbacks (-1: no limit, no falloff).
+
+use serde_json::json;
+
+use crate::facts::light_emission::{
+    Input, Time, format_number, input_at, sample_times,
+};
+use crate::lint::{
+    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+};
+use crate::source::Span;
+use crate::value::Value;
+
+pub const META: &RuleMeta = &RuleMeta {
+    id: "shadow-settings-inconsistent",
+    category: Category::Emission,
+    severity: Severity::Warning,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "shadow falloff, distance and gamma that contradict each other",
+    needs: Needs::Lights,
+    options: &[],
+    doc: include_str!("../../rules/shadow-settings-inconsistent.md"),
+};
+
+pub struct ShadowSettingsInconsistent;
+
+const DISTANCE: &str = "inputs:shadow:distance";
+const FALLOFF: &str = "inputs:shadow:falloff";
+const GAMMA: &str = "inputs:shadow:falloffGamma";
+
+/// The problem at one time: message, the input to point at, its name.
+fn problem(
+    distance: &Input<f64>,
+    falloff: &Input<f64>,
+    gamma: &Input<f64>,
+) -> Option<(String, Input<f64>, &'static str)> {
+    let (d, f) = (distance.value, falloff.value);
+    if f > 0.0 && d > 0.0 && f > d {
+        return Some((
+            format!(
+                "`{FALLOFF}` ({}) exceeds `{DISTANCE}` ({}), but the falloff zone lies within the distance",
+                format_number(f),
+                format_number(d)
+            ),
+            falloff.clone(),
+            FALLOFF,
+        ));
+    }
+    if f > 0.0 && d <= 0.0 && falloff.source.is_some() {
+        return Some((
+            format!("`{FALLOFF}` has no effect while `{DISTANCE}` sets no limit"),
+            falloff.clone(),
+            FALLOFF,
+        ));
+    }
+    if gamma.source.is_some() && (d <= 0.0 || f <= 0.0) {
+        let missing = if d <= 0.0 { DISTANCE } else { FALLOFF };
+        return Some((
+            format!("`{GAMMA}` has no effect without a positive `{missing}`"),
+            gamma.clone(),
+            GAMMA,
+        ));
+    }
+    None
+}
+
+impl Rule for ShadowSettingsInconsistent {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        for &id in &ctx.lights {
+            if !ctx.has_applied(id, "ShadowAPI") {
+                continue;
+            }
+            let prim = ctx.prim(id);
+            let mut times: Vec<f64> = [DISTANCE, FALLOFF, GAMMA]
+                .iter()
+                .flat_map(|name| sample_times(ctx.stage, prim, name))
+                .filter(|t| t.is_finite())
+                .collect();
+            times.sort_by(f64::total_cmp);
+            times.dedup();
+            let mut reported: Vec<Span> = Vec::new();
+            for time in std::iter::once(Time::Default).chain(times.into_iter().map(Time::At)) {
+                let read = |name| input_at(ctx.stage, ctx.registry, id, name, time, Value::as_f64);
+                let (Some(distance), Some(falloff), Some(gamma)) =
+                    (read(DISTANCE), read(FALLOFF), read(GAMMA))
+                else {
+                    continue;
+                };
+                let Some((message, culprit, name)) = problem(&distance, &falloff, &gamma) else {
+                    continue;
+                };
+                let Some((layer, span)) = culprit
+                    .source
+                    .map(|s| (s.layer, s.span))
+                    .or_else(|| ctx.prim_site(id))
+                else {
+                    continue;
+                };
+                if reported.contains(&span) {
+                    continue;
+                }
+                reported.push(span);
+                out.push(
+                    Diagnostic::new(META, format!("{message}{}", time.describe()), layer, span)
+                        .prim(&prim.path)
+                        .property(name)
+                        .help(format!(
+                            "use 0 < `{FALLOFF}` <= `{DISTANCE}` for a fading shadow edge; otherwise remove the falloff settings"
+                        ))
+                        .data(json!({
+                            "time": time.stage_time(),
+                            "distance": crate::dump::number(distance.value),
+                            "falloff": crate::dump::number(falloff.value),
+                            "falloffGamma": crate::dump::number(gamma.value),
+                        })),
+                );
+            }
+        }
+    }
+}
