@@ -577,7 +577,10 @@ pub fn format_number(value: f64) -> String {
     let magnitude = value.abs();
     let trim = |digits: String| -> String {
         if digits.contains('.') {
-            digits.trim_end_matches('0').trim_end_matches('.').to_string()
+            digits
+                .trim_end_matches('0')
+                .trim_end_matches('.')
+                .to_string()
         } else {
             digits
         }

@@ -36,20 +36,25 @@ impl Rule for ColorTemperatureDisabled {
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         for &id in &ctx.lights {
             let prim = ctx.prim(id);
-            let definition = ctx.registry.prim_definition(&prim.type_name, &prim.api_schemas);
+            let definition = ctx
+                .registry
+                .prim_definition(&prim.type_name, &prim.api_schemas);
             let fallback = definition
                 .property(NAME)
                 .and_then(|d| d.fallback())
                 .and_then(Value::as_f64);
-            let first = authored_values(ctx.stage, prim, NAME).into_iter().find_map(|authored| {
-                let kelvin = authored.value.as_f64()?;
-                if Some(kelvin) == fallback {
-                    return None;
-                }
-                let time = authored.source.sample_time.map_or(Time::Default, Time::At);
-                let enable = input_at(ctx.stage, ctx.registry, id, ENABLE, time, Value::as_bool)?;
-                (!enable.value).then_some((authored.source, kelvin, time))
-            });
+            let first = authored_values(ctx.stage, prim, NAME)
+                .into_iter()
+                .find_map(|authored| {
+                    let kelvin = authored.value.as_f64()?;
+                    if Some(kelvin) == fallback {
+                        return None;
+                    }
+                    let time = authored.source.sample_time.map_or(Time::Default, Time::At);
+                    let enable =
+                        input_at(ctx.stage, ctx.registry, id, ENABLE, time, Value::as_bool)?;
+                    (!enable.value).then_some((authored.source, kelvin, time))
+                });
             let Some((source, kelvin, time)) = first else {
                 continue;
             };
@@ -66,7 +71,9 @@ impl Rule for ColorTemperatureDisabled {
                 )
                 .prim(&prim.path)
                 .property(NAME)
-                .help(format!("author `bool {ENABLE} = true` to use the temperature, or remove it"))
+                .help(format!(
+                    "author `bool {ENABLE} = true` to use the temperature, or remove it"
+                ))
                 .data(json!({"time": source.sample_time, "kelvin": kelvin})),
             );
         }

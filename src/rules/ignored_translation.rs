@@ -80,7 +80,11 @@ impl Rule for IgnoredTranslation {
             };
             let mut times = sample_times(ctx.stage, prim, "xformOpOrder");
             for entry in xform_op_order(ctx.stage, prim, Time::Default) {
-                times.extend(sample_times(ctx.stage, prim, XformOpName::parse(&entry).attribute));
+                times.extend(sample_times(
+                    ctx.stage,
+                    prim,
+                    XformOpName::parse(&entry).attribute,
+                ));
             }
             times.retain(|t| t.is_finite());
             times.sort_by(f64::total_cmp);

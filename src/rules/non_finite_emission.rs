@@ -47,7 +47,10 @@ fn problem(emission: &Emission) -> Option<(String, Factor)> {
             }
             Range::Nan { factor } => {
                 return Some((
-                    format!("emission is nan: {} is nan", describe_factor(factor, emission)),
+                    format!(
+                        "emission is nan: {} is nan",
+                        describe_factor(factor, emission)
+                    ),
                     factor,
                 ));
             }
@@ -70,11 +73,7 @@ fn problem(emission: &Emission) -> Option<(String, Factor)> {
     None
 }
 
-fn check_evaluation(
-    ctx: &Context,
-    id: usize,
-    evaluation: &Evaluation,
-) -> Option<Diagnostic> {
+fn check_evaluation(ctx: &Context, id: usize, evaluation: &Evaluation) -> Option<Diagnostic> {
     let Ok(emission) = &evaluation.emission else {
         return None;
     };

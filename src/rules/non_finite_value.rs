@@ -68,8 +68,9 @@ impl Rule for NonFiniteValue {
                     let Some((values, precision)) = components(&authored.value) else {
                         continue;
                     };
-                    let bad: Vec<usize> =
-                        (0..values.len()).filter(|&i| !values[i].is_finite()).collect();
+                    let bad: Vec<usize> = (0..values.len())
+                        .filter(|&i| !values[i].is_finite())
+                        .collect();
                     let Some(&index) = bad.first() else {
                         continue;
                     };

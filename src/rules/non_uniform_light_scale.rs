@@ -14,10 +14,10 @@
 use glam::{DMat3, DVec3};
 use serde_json::json;
 
+use crate::facts::emission::Methods;
 use crate::facts::emission::area::{
     cylinder_lateral_area, disk_area, rect_area, singular_values, sphere_area,
 };
-use crate::facts::emission::Methods;
 use crate::facts::light_emission::{
     Family, Input, ShapeInputs, Source, Time, evaluation_times, format_number, light_inputs,
     value_at, xform_op_order,
@@ -67,9 +67,10 @@ fn largest_scale(a: DVec3, b: DVec3) -> f64 {
     (half_trace + (((aa - bb) / 2.0).powi(2) + ab * ab).sqrt()).sqrt()
 }
 
-/// What the transform does to the shape, the full and the uniform-scale areas, and
-/// that uniform scale.
-fn distortion(shape: &ShapeInputs, m: DMat3) -> Option<(String, f64, f64, f64)> {
+/// What the transform does to the shape, the full area, the area a renderer keeping
+/// one scale gets, and how that area is formed.
+fn distortion(shape: &ShapeInputs, m: DMat3) -> Option<(String, f64, f64, String)> {
+    let uniform = |scale: f64| format!("at a uniform scale of {}", format_number(scale));
     let (x, y, z) = (m.x_axis, m.y_axis, m.z_axis);
     let methods = Methods::default();
     let value = |input: &Input<f64>| input.value;
@@ -79,13 +80,13 @@ fn distortion(shape: &ShapeInputs, m: DMat3) -> Option<(String, f64, f64, f64)> 
             "a sheared world transform makes the rect a parallelogram".to_string(),
             rect_area(value(width), value(height), m).to_f64(),
             (value(width) * x.length() * value(height) * y.length()).abs(),
-            largest_scale(x, y),
+            "as a rectangle with the same sides".to_string(),
         )),
         ShapeInputs::Disk { radius } if !similar(x, y) => Some((
             "a non-uniform world scale makes the disk an ellipse".to_string(),
             disk_area(value(radius), m).to_f64(),
             pi * (value(radius) * largest_scale(x, y)).powi(2),
-            largest_scale(x, y),
+            uniform(largest_scale(x, y)),
         )),
         ShapeInputs::Sphere { radius } if !is_similarity(m) => {
             let largest = singular_values(m)[0];
@@ -93,7 +94,7 @@ fn distortion(shape: &ShapeInputs, m: DMat3) -> Option<(String, f64, f64, f64)> 
                 "a non-uniform world scale makes the sphere an ellipsoid".to_string(),
                 sphere_area(value(radius), m, methods.ellipsoid).to_f64(),
                 4.0 * pi * (value(radius) * largest).powi(2),
-                largest,
+                uniform(largest),
             ))
         }
         ShapeInputs::Cylinder { length, radius }
@@ -103,7 +104,7 @@ fn distortion(shape: &ShapeInputs, m: DMat3) -> Option<(String, f64, f64, f64)> 
                 "a non-uniform world scale distorts the cylinder's cross-section".to_string(),
                 cylinder_lateral_area(value(length), value(radius), m, methods.perimeter).to_f64(),
                 (value(length) * x.length() * 2.0 * pi * value(radius) * largest_scale(y, z)).abs(),
-                largest_scale(y, z),
+                uniform(largest_scale(y, z)),
             ))
         }
         _ => None,
@@ -179,9 +180,13 @@ impl Rule for NonUniformLightScale {
                     continue;
                 }
                 let linear = DMat3::from_mat4(inputs.world);
-                let Some((what, full, uniform, scale)) = distortion(&inputs.shape, linear) else {
+                let Some((what, full, uniform, how)) = distortion(&inputs.shape, linear) else {
                     continue;
                 };
+                // A normalized shape collapsed to nothing is normalize-degenerate-size's.
+                if full == 0.0 && inputs.normalize.value {
+                    continue;
+                }
                 let op = uneven_op(ctx, id, time);
                 // An interpolated op is reported at the samples around it instead.
                 if op.as_ref().is_some_and(|(source, _)| source.interpolated) {
@@ -202,10 +207,9 @@ impl Rule for NonUniformLightScale {
                 let mut d = Diagnostic::new(
                     META,
                     format!(
-                        "{what}: world area {}, or {} at a uniform scale of {}{}",
+                        "{what}: world area {}, or {} {how}{}",
                         format_number(full),
                         format_number(uniform),
-                        format_number(scale),
                         time.describe()
                     ),
                     layer,

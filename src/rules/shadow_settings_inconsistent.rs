@@ -7,9 +7,7 @@
 
 use serde_json::json;
 
-use crate::facts::light_emission::{
-    Input, Time, format_number, input_at, sample_times,
-};
+use crate::facts::light_emission::{Input, Time, format_number, input_at, sample_times, value_at};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
@@ -89,7 +87,14 @@ impl Rule for ShadowSettingsInconsistent {
             times.sort_by(f64::total_cmp);
             times.dedup();
             let mut reported: Vec<Span> = Vec::new();
-            for time in std::iter::once(Time::Default).chain(times.into_iter().map(Time::At)) {
+            // Get(Default) of an attribute that is only animated is its fallback, which no
+            // render at a frame uses: then the default time is not judged.
+            let animated_only = [DISTANCE, FALLOFF, GAMMA].iter().any(|name| {
+                !sample_times(ctx.stage, prim, name).is_empty()
+                    && value_at(ctx.stage, prim, name, Time::Default).is_none()
+            });
+            let default = (!animated_only).then_some(Time::Default);
+            for time in default.into_iter().chain(times.into_iter().map(Time::At)) {
                 let read = |name| input_at(ctx.stage, ctx.registry, id, name, time, Value::as_f64);
                 let (Some(distance), Some(falloff), Some(gamma)) =
                     (read(DISTANCE), read(FALLOFF), read(GAMMA))
