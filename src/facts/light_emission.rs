@@ -556,10 +556,11 @@ pub fn input_at<T>(
     convert: fn(&Value) -> Option<T>,
 ) -> Option<Input<T>> {
     let prim = &stage.prims[id];
+    let definition = registry.prim_definition(&prim.type_name, &prim.api_schemas);
     let reader = Reader {
         stage,
         prim,
-        definition: registry.prim_definition(&prim.type_name, &prim.api_schemas),
+        definition: &definition,
         time,
     };
     reader.input(name, convert)
@@ -601,7 +602,7 @@ pub fn format_number(value: f64) -> String {
 struct Reader<'s, 'a, 'r> {
     stage: &'s Stage<'a>,
     prim: &'s Prim<'a>,
-    definition: PrimDefinition<'r>,
+    definition: &'s PrimDefinition<'r>,
     time: Time,
 }
 
@@ -674,10 +675,25 @@ pub fn light_inputs(
     time: Time,
 ) -> LightInputs {
     let prim = &stage.prims[id];
+    let definition = registry.prim_definition(&prim.type_name, &prim.api_schemas);
+    let family = Family::of(stage, registry, id);
+    read_inputs(stage, registry, id, &definition, family, time)
+}
+
+/// [`light_inputs`] with the prim's definition and family already looked up.
+fn read_inputs(
+    stage: &Stage<'_>,
+    registry: &SchemaRegistry,
+    id: usize,
+    definition: &PrimDefinition<'_>,
+    family: Family,
+    time: Time,
+) -> LightInputs {
+    let prim = &stage.prims[id];
     let reader = Reader {
         stage,
         prim,
-        definition: registry.prim_definition(&prim.type_name, &prim.api_schemas),
+        definition,
         time,
     };
     let neutral = EmissionInputs::new(LightShape::Unsized);
@@ -687,7 +703,6 @@ pub fn light_inputs(
             value: neutral.normalize,
             source: None,
         });
-    let family = Family::of(stage, registry, id);
     let shape = match family {
         Family::Rect => reader
             .size("inputs:width")
@@ -885,13 +900,20 @@ pub fn evaluate(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize, time: T
 
 /// The light's emission at the default time, then at each of [`evaluation_times`].
 pub fn evaluations(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize) -> Vec<Evaluation> {
+    let prim = &stage.prims[id];
+    let definition = registry.prim_definition(&prim.type_name, &prim.api_schemas);
+    let family = Family::of(stage, registry, id);
     std::iter::once(Time::Default)
         .chain(
             evaluation_times(stage, registry, id)
                 .into_iter()
                 .map(Time::At),
         )
-        .map(|time| evaluate(stage, registry, id, time))
+        .map(|time| {
+            let inputs = read_inputs(stage, registry, id, &definition, family, time);
+            let emission = inputs.emission();
+            Evaluation { inputs, emission }
+        })
         .collect()
 }
 

@@ -5,7 +5,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use std::sync::OnceLock;
+
 use crate::compose::{LayerId, Opinion, Prim, Stage};
+use crate::facts::light_emission::Evaluation;
 use crate::schema::SchemaRegistry;
 use crate::source::Span;
 
@@ -238,6 +241,9 @@ pub struct Context<'s, 'a> {
     pub lights: Vec<usize>,
     /// Applied schemas per prim id (GetAppliedSchemas), computed once per file.
     pub applied: Vec<Vec<String>>,
+    /// Each light's emission at every time, computed on first use and shared by the
+    /// emission rules (parallel to `lights`).
+    emissions: Vec<OnceLock<Vec<Evaluation>>>,
 }
 
 impl<'s, 'a> Context<'s, 'a> {
@@ -248,23 +254,37 @@ impl<'s, 'a> Context<'s, 'a> {
             .iter()
             .map(|p| registry.applied_schemas(&p.type_name, &p.api_schemas))
             .collect();
-        let lights = applied
+        let lights: Vec<usize> = applied
             .iter()
             .enumerate()
             .filter(|(_, a)| a.iter().any(|s| s == "LightAPI"))
             .map(|(i, _)| i)
             .collect();
+        let emissions = (0..lights.len()).map(|_| OnceLock::new()).collect();
         Context {
             stage,
             registry,
             config,
             lights,
             applied,
+            emissions,
         }
     }
 
     pub fn prim(&self, id: usize) -> &Prim<'a> {
         &self.stage.prims[id]
+    }
+
+    /// Light `id`'s emission at the default time, then at every sample time of its
+    /// inputs ([`crate::facts::light_emission::evaluations`]), computed once per file;
+    /// empty for a prim that is not a light.
+    pub fn emissions(&self, id: usize) -> &[Evaluation] {
+        let Ok(index) = self.lights.binary_search(&id) else {
+            return &[];
+        };
+        self.emissions[index].get_or_init(|| {
+            crate::facts::light_emission::evaluations(self.stage, self.registry, id)
+        })
     }
 
     pub fn has_applied(&self, id: usize, schema: &str) -> bool {

@@ -10,7 +10,7 @@
 
 use crate::facts::emission::{Factor, Range};
 use crate::facts::light_emission::{
-    Evaluation, contribution, describe_factor, evaluations, factor_property, format_number,
+    Evaluation, contribution, describe_factor, factor_property, format_number,
 };
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
@@ -101,8 +101,8 @@ impl Rule for EmissionOutOfRange {
         for &id in &ctx.lights {
             let prim = ctx.prim(id);
             let mut reported: Vec<Span> = Vec::new();
-            for evaluation in evaluations(ctx.stage, ctx.registry, id) {
-                let Some((luminance, too_high, factor)) = problem(&evaluation, min, max) else {
+            for evaluation in ctx.emissions(id) {
+                let Some((luminance, too_high, factor)) = problem(evaluation, min, max) else {
                     continue;
                 };
                 let Ok(emission) = &evaluation.emission else {

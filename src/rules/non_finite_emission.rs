@@ -8,7 +8,7 @@
 
 use crate::facts::emission::{Emission, Factor, Range};
 use crate::facts::light_emission::{
-    Evaluation, contribution, describe_factor, evaluations, factor_property, format_number,
+    Evaluation, contribution, describe_factor, factor_property, format_number,
 };
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
@@ -109,8 +109,8 @@ impl Rule for NonFiniteEmission {
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         for &id in &ctx.lights {
             let mut reported = Vec::new();
-            for evaluation in evaluations(ctx.stage, ctx.registry, id) {
-                if let Some(d) = check_evaluation(ctx, id, &evaluation)
+            for evaluation in ctx.emissions(id) {
+                if let Some(d) = check_evaluation(ctx, id, evaluation)
                     && !reported.contains(&d.span)
                 {
                     reported.push(d.span);

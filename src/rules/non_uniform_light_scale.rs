@@ -19,8 +19,7 @@ use crate::facts::emission::area::{
     cylinder_lateral_area, disk_area, rect_area, singular_values, sphere_area,
 };
 use crate::facts::light_emission::{
-    Family, Input, ShapeInputs, Source, Time, evaluation_times, format_number, light_inputs,
-    value_at, xform_op_order,
+    Family, Input, ShapeInputs, Source, Time, format_number, value_at, xform_op_order,
 };
 use crate::facts::xform::{XformOpKind, XformOpName};
 use crate::lint::{
@@ -173,9 +172,9 @@ impl Rule for NonUniformLightScale {
             }
             let prim = ctx.prim(id);
             let mut reported: Vec<Span> = Vec::new();
-            let times = evaluation_times(ctx.stage, ctx.registry, id);
-            for time in std::iter::once(Time::Default).chain(times.into_iter().map(Time::At)) {
-                let inputs = light_inputs(ctx.stage, ctx.registry, id, time);
+            for evaluation in ctx.emissions(id) {
+                let inputs = &evaluation.inputs;
+                let time = inputs.time;
                 if !inputs.world.is_finite() {
                     continue;
                 }

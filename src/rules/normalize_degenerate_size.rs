@@ -8,7 +8,7 @@
 //! factor of 1) never fire.
 
 use crate::facts::emission::Factor;
-use crate::facts::light_emission::{Evaluation, ShapeInputs, evaluations};
+use crate::facts::light_emission::{Evaluation, ShapeInputs};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
@@ -69,8 +69,8 @@ impl Rule for NormalizeDegenerateSize {
         for &id in &ctx.lights {
             let prim = ctx.prim(id);
             let mut reported: Vec<Span> = Vec::new();
-            for evaluation in evaluations(ctx.stage, ctx.registry, id) {
-                let Some((reason, size_name)) = cause(&evaluation) else {
+            for evaluation in ctx.emissions(id) {
+                let Some((reason, size_name)) = cause(evaluation) else {
                     continue;
                 };
                 let inputs = &evaluation.inputs;

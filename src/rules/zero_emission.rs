@@ -10,8 +10,7 @@ use serde_json::json;
 
 use crate::facts::emission::{Factor, Range};
 use crate::facts::light_emission::{
-    Evaluation, authored_values, contribution, describe_factor, evaluations, factor_property,
-    format_number,
+    Evaluation, authored_values, contribution, describe_factor, factor_property, format_number,
 };
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
@@ -71,8 +70,8 @@ impl Rule for ZeroEmission {
         for &id in &ctx.lights {
             let prim = ctx.prim(id);
             let mut reported: Vec<Span> = Vec::new();
-            for evaluation in evaluations(ctx.stage, ctx.registry, id) {
-                let Some((message, factor)) = problem(&evaluation) else {
+            for evaluation in ctx.emissions(id) {
+                let Some((message, factor)) = problem(evaluation) else {
                     continue;
                 };
                 let source = evaluation.inputs.factor_source(factor);
