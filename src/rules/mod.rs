@@ -8,12 +8,16 @@ pub mod angle_scale_without_ies;
 pub mod api_not_applied;
 pub mod api_on_wrong_prim_type;
 pub mod attribute_type_mismatch;
+pub mod color_temperature_disabled;
+pub mod color_temperature_out_of_range;
 mod common;
 pub mod composition_cycle;
 pub mod deprecated_schema;
+pub mod emission_out_of_range;
 pub mod empty_light_link;
 pub mod expression_ignored;
 pub mod ies_file_invalid;
+pub mod ignored_translation;
 pub mod invalid_path_expression;
 pub mod invalid_token;
 pub mod invalid_variant_selection;
@@ -23,10 +27,16 @@ pub mod light_filter_target;
 pub mod material_sync_default_surprise;
 pub mod material_sync_ignored;
 pub mod material_sync_without_material;
+pub mod negative_emission;
+pub mod non_finite_emission;
+pub mod non_finite_value;
+pub mod non_uniform_light_scale;
+pub mod normalize_degenerate_size;
 pub mod portal_outside_dome;
 pub mod redundant_fallback;
 mod schema_support;
 pub mod shadow_link_without_shadows;
+pub mod shadow_settings_inconsistent;
 pub mod shaping_ineffective;
 pub mod shaping_out_of_range;
 pub mod syntax_error;
@@ -38,6 +48,7 @@ pub mod unresolved_collection_target;
 pub mod unresolved_prim_target;
 pub mod unused_suppression;
 pub mod variability_mismatch;
+pub mod zero_emission;
 
 /// The registry: every rule luxlint has, in documentation order.
 pub fn all() -> &'static [&'static dyn Rule] {
@@ -76,6 +87,17 @@ pub fn all() -> &'static [&'static dyn Rule] {
         &material_sync_without_material::MaterialSyncWithoutMaterial,
         &material_sync_default_surprise::MaterialSyncDefaultSurprise,
         &material_sync_ignored::MaterialSyncIgnored,
+        &non_finite_value::NonFiniteValue,
+        &non_finite_emission::NonFiniteEmission,
+        &negative_emission::NegativeEmission,
+        &zero_emission::ZeroEmission,
+        &normalize_degenerate_size::NormalizeDegenerateSize,
+        &color_temperature_out_of_range::ColorTemperatureOutOfRange,
+        &color_temperature_disabled::ColorTemperatureDisabled,
+        &emission_out_of_range::EmissionOutOfRange,
+        &non_uniform_light_scale::NonUniformLightScale,
+        &ignored_translation::IgnoredTranslation,
+        &shadow_settings_inconsistent::ShadowSettingsInconsistent,
     ]
 }
 
