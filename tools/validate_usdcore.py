@@ -2,7 +2,7 @@
 """Runs usd-core validators on layers and prints what they report: the oracle luxlint's
 rules that have a usd-core equivalent are cross-checked against.
 
-    validate_usdcore.py [--validators NAME,...] FILE...
+    validate_usdcore.py [--validators NAME,...] [--time] FILE...
 
 Each FILE is opened as a stage the way ../shared/conformance/oracle.py does it:
 `.usda` / `.usd` with `Usd.Stage.Open(path)`; `.sdf` (usda text with an `#sdf` cookie, which
@@ -18,7 +18,9 @@ defined, non-abstract prims, instance proxies included).
 One JSON line per file: {"file", "opens", "error", "errors": [{"validator", "path",
 "layer", "message"}]}. `path` is the error site's property or prim path; for sites made of
 a layer and a path (AttributeTypeMismatch builds those, and the site API does not expose
-the path) it is the `<path>` the message names.
+the path) it is the `<path>` the message names. With --time each record also has
+`open_seconds` (Usd.Stage.Open) and `validate_seconds` (Validate), wall clock in this
+process (interpreter start and `import pxr` excluded).
 """
 
 import argparse
@@ -26,6 +28,7 @@ import json
 import os
 import re
 import sys
+import time
 
 DEFAULT_VALIDATORS = ["usdValidation:AttributeTypeMismatch"]
 
@@ -62,20 +65,27 @@ def site_path(site, message):
     return match.group(1) if match else None
 
 
-def validate(path, context):
+def validate(path, context, timed=False):
     """One file's report."""
     from pxr import Tf
 
     record = {"file": path, "opens": False, "error": None, "errors": []}
     cwd = os.getcwd()
+    absolute = os.path.abspath(path)
     try:
-        os.chdir(os.path.dirname(os.path.abspath(path)))
-        stage = open_stage(os.path.abspath(path))
+        os.chdir(os.path.dirname(absolute))
+        start = time.perf_counter()
+        stage = open_stage(absolute)
+        opened = time.perf_counter()
         record["opens"] = stage is not None
         if stage is None:
             record["error"] = "Usd.Stage.Open returned None"
             return record
-        for error in context.Validate(stage):
+        errors = context.Validate(stage)
+        if timed:
+            record["open_seconds"] = opened - start
+            record["validate_seconds"] = time.perf_counter() - opened
+        for error in errors:
             validator = error.GetValidator()
             name = validator.GetMetadata().name if validator else None
             message = error.GetMessage()
@@ -98,6 +108,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("files", nargs="+")
     parser.add_argument("--validators", default=",".join(DEFAULT_VALIDATORS))
+    parser.add_argument("--time", action="store_true", help="add open/validate seconds")
     args = parser.parse_args()
     from pxr import UsdValidation
 
@@ -107,7 +118,7 @@ def main():
         raise SystemExit(f"usd-core has {len(validators)} of the validators {names}")
     context = UsdValidation.ValidationContext(validators)
     for path in args.files:
-        print(json.dumps(validate(path, context)), flush=True)
+        print(json.dumps(validate(path, context, args.time)), flush=True)
     return 0
 
 

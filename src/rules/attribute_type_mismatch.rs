@@ -13,7 +13,7 @@ use crate::compose::LayerId;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{Definitions, is_traversed};
+use crate::rules::schema_support::{AuthoredProperties, Definitions, is_traversed};
 use crate::schema::PropertyKind as SchemaPropertyKind;
 use crate::source::Span;
 use crate::usda::model::PropertyKind;
@@ -80,7 +80,7 @@ fn canonical(type_name: &str) -> (&str, bool) {
 
 /// The same value type name (what Sdf's `SdfValueTypeName ==` compares).
 fn same_type(a: &str, b: &str) -> bool {
-    canonical(a) == canonical(b)
+    a == b || canonical(a) == canonical(b)
 }
 
 /// One reported spec and every traversed prim whose attribute it belongs to.
@@ -102,23 +102,23 @@ impl Rule for AttributeTypeMismatch {
         let mut findings: Vec<Finding> = Vec::new();
         let mut by_site: HashMap<(LayerId, Span), usize> = HashMap::new();
         for prim in stage.prims.iter().filter(|p| is_traversed(p)) {
-            let definition = definitions.of(prim);
-            for name in stage.property_names(prim) {
-                let Some(property) = stage.property(prim, name) else {
-                    continue;
-                };
+            let Some(definition) = definitions.of(prim) else {
+                continue;
+            };
+            let authored = AuthoredProperties::of(prim);
+            for (name, specs) in authored.iter() {
                 let defined = definition.property(name);
                 // usd-core's `GetAttributes()`: a schema relationship is never an attribute,
                 // and an undefined property is whatever its strongest spec is.
                 let (expected, schema) = match defined {
                     Some(def) if def.kind() == SchemaPropertyKind::Relationship => continue,
                     Some(def) => (def.type_name().unwrap_or_default(), Some(def.schema())),
-                    None => match property.strongest().type_name() {
+                    None => match specs.first().and_then(|(_, spec)| spec.type_name()) {
                         Some(type_name) => (type_name, None),
                         None => continue,
                     },
                 };
-                for &(opinion, spec) in &property.specs {
+                for &(opinion, spec) in specs {
                     let (authored, span) = match &spec.kind {
                         PropertyKind::Attribute { type_name, .. } => {
                             (type_name.value.as_str(), type_name.span)

@@ -4,11 +4,12 @@
 //! sample that value resolution can return. Renderers fall back to their own default, or
 //! reject the light, on a token they do not know.
 
+use crate::compose::ResolvedProperty;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
 use crate::rules::schema_support::{
-    Definitions, Reported, effective_values, is_traversed, nearest,
+    AuthoredProperties, Definitions, Reported, effective_values, is_traversed, nearest,
 };
 use crate::value::Value;
 
@@ -52,8 +53,11 @@ impl Rule for InvalidToken {
         let mut definitions = Definitions::new(ctx.registry);
         let mut reported = Reported::default();
         for prim in stage.prims.iter().filter(|p| is_traversed(p)) {
-            let definition = definitions.of(prim);
-            for name in stage.property_names(prim) {
+            let Some(definition) = definitions.of(prim) else {
+                continue;
+            };
+            let authored = AuthoredProperties::of(prim);
+            for (name, specs) in authored.iter() {
                 let Some(allowed) = definition
                     .property(name)
                     .map(|def| def.allowed_tokens())
@@ -61,8 +65,8 @@ impl Rule for InvalidToken {
                 else {
                     continue;
                 };
-                let Some(property) = stage.property(prim, name) else {
-                    continue;
+                let property = ResolvedProperty {
+                    specs: specs.to_vec(),
                 };
                 for value in effective_values(stage, prim, &property) {
                     let Some(type_name) = value.spec.type_name() else {

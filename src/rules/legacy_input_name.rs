@@ -15,7 +15,7 @@ use std::collections::HashSet;
 use crate::lint::{
     Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{Definitions, Reported, is_traversed};
+use crate::rules::schema_support::{AuthoredProperties, Definitions, Reported, is_traversed};
 use crate::schema::SchemaKind;
 use crate::usda::model::{PropertyKind, PropertySpec};
 
@@ -88,8 +88,11 @@ impl Rule for LegacyInputName {
             if !is_traversed(prim) {
                 continue;
             }
-            let definition = definitions.of(prim);
-            for name in stage.property_names(prim) {
+            let Some(definition) = definitions.of(prim) else {
+                continue;
+            };
+            let authored = AuthoredProperties::of(prim);
+            for (name, specs) in authored.iter() {
                 if name.starts_with("inputs:") || definition.property(name).is_some() {
                     continue;
                 }
@@ -97,11 +100,8 @@ impl Rule for LegacyInputName {
                 if definition.property(&new_name).is_none() && !lux_api_inputs.contains(&new_name) {
                     continue;
                 }
-                let Some(property) = stage.property(prim, name) else {
-                    continue;
-                };
                 let renamed = stage.property(prim, &new_name);
-                for &(opinion, spec) in &property.specs {
+                for &(opinion, spec) in specs {
                     if !spec.is_attribute() {
                         continue;
                     }

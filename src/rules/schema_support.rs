@@ -94,10 +94,11 @@ impl Reported {
     }
 }
 
-/// Prim definitions by (type name, authored apiSchemas): prims of one kind share one.
+/// Prim definitions by type name, then authored apiSchemas: prims of one kind share one,
+/// and a hit allocates nothing.
 pub(crate) struct Definitions<'r> {
     registry: &'r SchemaRegistry,
-    cache: HashMap<(String, Vec<String>), PrimDefinition<'r>>,
+    cache: HashMap<String, Vec<(Vec<String>, PrimDefinition<'r>)>>,
 }
 
 impl<'r> Definitions<'r> {
@@ -108,12 +109,91 @@ impl<'r> Definitions<'r> {
         }
     }
 
-    /// The composed prim definition of `prim` (its type and authored API schemas).
-    pub(crate) fn of(&mut self, prim: &Prim) -> &PrimDefinition<'r> {
+    /// The composed prim definition of `prim` (its type and authored API schemas); always
+    /// `Some`, an `Option` only so the cache lookup needs no panic path.
+    pub(crate) fn of(&mut self, prim: &Prim) -> Option<&PrimDefinition<'r>> {
         let registry = self.registry;
-        self.cache
-            .entry((prim.type_name.clone(), prim.api_schemas.clone()))
-            .or_insert_with(|| registry.prim_definition(&prim.type_name, &prim.api_schemas))
+        if !self.cache.contains_key(prim.type_name.as_str()) {
+            self.cache.insert(prim.type_name.clone(), Vec::new());
+        }
+        let variants = self.cache.get_mut(prim.type_name.as_str())?;
+        let index = match variants
+            .iter()
+            .position(|(api_schemas, _)| *api_schemas == prim.api_schemas)
+        {
+            Some(index) => index,
+            None => {
+                let definition = registry.prim_definition(&prim.type_name, &prim.api_schemas);
+                variants.push((prim.api_schemas.clone(), definition));
+                variants.len() - 1
+            }
+        };
+        variants.get(index).map(|(_, definition)| definition)
+    }
+}
+
+/// One (opinion index, spec) of a property, strongest first within each property.
+pub(crate) type OpinionSpec<'a> = (usize, &'a PropertySpec);
+
+/// A prim's authored properties: what `Stage::property_names` and `Stage::property` give,
+/// gathered in one pass over the opinions into two flat vectors (rules walk every
+/// property of every prim, so no per-property allocation).
+pub(crate) struct AuthoredProperties<'a> {
+    /// Grouped by property, each group strongest first.
+    specs: Vec<OpinionSpec<'a>>,
+    /// Names in first-seen (strongest) order, with their range in `specs`.
+    names: Vec<(&'a str, std::ops::Range<usize>)>,
+}
+
+impl<'a> AuthoredProperties<'a> {
+    pub(crate) fn of(prim: &Prim<'a>) -> Self {
+        // One spec holds each name once: the common single-opinion prim needs no merging.
+        if let [only] = prim.opinions.as_slice() {
+            let properties = &only.spec.properties;
+            return AuthoredProperties {
+                specs: properties.iter().map(|spec| (0, spec)).collect(),
+                names: properties
+                    .iter()
+                    .enumerate()
+                    .map(|(i, spec)| (spec.name.as_str(), i..i + 1))
+                    .collect(),
+            };
+        }
+        let mut group_of: HashMap<&'a str, usize> = HashMap::new();
+        let mut first_seen: Vec<&'a str> = Vec::new();
+        let mut grouped: Vec<(usize, OpinionSpec<'a>)> = Vec::new();
+        for (opinion, o) in prim.opinions.iter().enumerate() {
+            for spec in &o.spec.properties {
+                let group = *group_of.entry(spec.name.as_str()).or_insert_with(|| {
+                    first_seen.push(&spec.name);
+                    first_seen.len() - 1
+                });
+                grouped.push((group, (opinion, spec)));
+            }
+        }
+        // Stable: within a group the opinions stay strongest first.
+        grouped.sort_by_key(|(group, _)| *group);
+        let mut names = Vec::with_capacity(first_seen.len());
+        let mut start = 0;
+        for (group, name) in first_seen.into_iter().enumerate() {
+            let len = grouped[start..]
+                .iter()
+                .take_while(|(g, _)| *g == group)
+                .count();
+            names.push((name, start..start + len));
+            start += len;
+        }
+        AuthoredProperties {
+            specs: grouped.into_iter().map(|(_, spec)| spec).collect(),
+            names,
+        }
+    }
+
+    /// Each property name with its specs, strongest first.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = (&'a str, &[OpinionSpec<'a>])> + '_ {
+        self.names
+            .iter()
+            .map(|(name, range)| (*name, &self.specs[range.clone()]))
     }
 }
 

@@ -13,7 +13,9 @@ use std::collections::HashSet;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{Definitions, Reported, is_traversed, nearest};
+use crate::rules::schema_support::{
+    AuthoredProperties, Definitions, Reported, is_traversed, nearest,
+};
 use crate::schema::INSTANCE_NAME_PLACEHOLDER;
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -89,12 +91,14 @@ impl Rule for UnknownLightInput {
             {
                 continue;
             }
-            let names = stage.property_names(prim);
-            if names.iter().any(|name| names_a_shader(name)) {
+            let authored = AuthoredProperties::of(prim);
+            if authored.iter().any(|(name, _)| names_a_shader(name)) {
                 continue;
             }
-            let definition = definitions.of(prim);
-            for name in names {
+            let Some(definition) = definitions.of(prim) else {
+                continue;
+            };
+            for (name, specs) in authored.iter() {
                 let Some(input) = name.strip_prefix("inputs:") else {
                     continue;
                 };
@@ -105,13 +109,9 @@ impl Rule for UnknownLightInput {
                 {
                     continue;
                 }
-                let Some(strongest) = stage
-                    .property(prim, name)
-                    .map(|p| (p.specs[0].0, p.strongest()))
-                else {
+                let Some(&(opinion, spec)) = specs.first() else {
                     continue;
                 };
-                let (opinion, spec) = strongest;
                 let layer = prim.opinions[opinion].layer;
                 if !reported.first(layer, spec.name_span) {
                     continue;

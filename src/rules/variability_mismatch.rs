@@ -14,7 +14,7 @@ use std::collections::HashMap;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{Definitions, Reported, is_traversed};
+use crate::rules::schema_support::{AuthoredProperties, Definitions, Reported, is_traversed};
 use crate::schema::{
     PropertyKind as SchemaPropertyKind, SchemaRegistry, Variability as SchemaVariability,
 };
@@ -65,10 +65,14 @@ impl Rule for VariabilityMismatch {
         let stage = ctx.stage;
         let mut definitions = Definitions::new(ctx.registry);
         let mut reported = Reported::default();
-        let mut lux_owned: HashMap<(&str, String), bool> = HashMap::new();
+        // Asked only once a spec disagrees: most properties never need the answer.
+        let mut lux_owned: HashMap<(&str, &str), bool> = HashMap::new();
         for prim in stage.prims.iter().filter(|p| is_traversed(p)) {
-            let definition = definitions.of(prim);
-            for name in stage.property_names(prim) {
+            let Some(definition) = definitions.of(prim) else {
+                continue;
+            };
+            let authored = AuthoredProperties::of(prim);
+            for (name, specs) in authored.iter() {
                 let Some(def) = definition
                     .property(name)
                     .filter(|def| def.kind() == SchemaPropertyKind::Attribute)
@@ -76,22 +80,17 @@ impl Rule for VariabilityMismatch {
                     continue;
                 };
                 let schema = def.schema();
-                let owned = *lux_owned
-                    .entry((schema, name.to_string()))
-                    .or_insert_with(|| is_lux_property(ctx.registry, schema, name));
-                if !owned {
-                    continue;
-                }
                 let schema_uniform = def.variability() == SchemaVariability::Uniform;
-                let Some(property) = stage.property(prim, name) else {
-                    continue;
-                };
-                for &(opinion, spec) in &property.specs {
+                for &(opinion, spec) in specs {
                     let PropertyKind::Attribute { type_name, .. } = &spec.kind else {
                         continue;
                     };
                     let authored_uniform = spec.variability == Variability::Uniform;
-                    if authored_uniform == schema_uniform {
+                    if authored_uniform == schema_uniform
+                        || !*lux_owned
+                            .entry((schema, name))
+                            .or_insert_with(|| is_lux_property(ctx.registry, schema, name))
+                    {
                         continue;
                     }
                     // `uniform` sits before the type: the span from the statement's start
