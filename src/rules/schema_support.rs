@@ -1,5 +1,7 @@
 //! What the schema rules share: which prims usd-core's validators visit, near-miss name
-//! matching for "did you mean" suggestions, and reporting each authored spec once.
+//! matching for "did you mean" suggestions, reporting each authored spec once, prim
+//! definitions cached per kind of prim, one walk over a prim's authored properties, and
+//! the values value resolution can return.
 
 use std::collections::{HashMap, HashSet};
 
