@@ -164,7 +164,8 @@ fn composer_agrees_with_usd_core_on_random_scenes() {
     let records = match std::env::var("COMPOSE_FUZZ_RECORDS") {
         Ok(file) => std::fs::read_to_string(&file).expect("COMPOSE_FUZZ_RECORDS is readable"),
         Err(_) => {
-            let dir = std::env::temp_dir().join(format!("luxlint-compose-fuzz-{}", std::process::id()));
+            let dir =
+                std::env::temp_dir().join(format!("luxlint-compose-fuzz-{}", std::process::id()));
             let _ = std::fs::remove_dir_all(&dir);
             _scratch = Some(TempDir(dir.clone()));
             match generate(&dir, first, count) {

@@ -34,6 +34,7 @@ impl Rule for UnresolvedPrimTarget {
                     asset_path,
                 } => {
                     let arc = format!("{arc:?}").to_lowercase();
+                    let asset_path = shown_relative(ctx, error.origin.layer, asset_path);
                     if asset_path.is_empty() {
                         format!("{arc} target <{target}> does not exist in this layer stack")
                     } else {
@@ -51,5 +52,16 @@ impl Rule for UnresolvedPrimTarget {
                     .help("name an existing prim (`@asset.usda@</Prim>`), or set defaultPrim in the target layer"),
             );
         }
+    }
+}
+
+/// A resolved path shown relative to the folder of the layer that authored the arc, as
+/// users write asset paths (`./rig.usda`), when it lies below that folder.
+fn shown_relative(ctx: &Context, layer: crate::compose::LayerId, asset_path: &str) -> String {
+    let path = std::path::Path::new(asset_path);
+    let anchor = ctx.layer_path(layer).parent();
+    match anchor.and_then(|dir| path.strip_prefix(dir).ok()) {
+        Some(rel) if path.is_absolute() => format!("./{}", rel.display()),
+        _ => asset_path.to_string(),
     }
 }
