@@ -31,7 +31,7 @@
 //! [`MembershipQuery`] the first time it is asked for and keeps it. No
 //! floating point is involved anywhere here.
 
-use std::cell::{OnceCell, RefCell};
+use std::cell::{Cell, OnceCell, RefCell};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::rc::Rc;
 
@@ -183,7 +183,6 @@ type CollectionKey = (usize, String);
 pub struct CollectionFacts<'s, 'a> {
     stage: &'s Stage<'a>,
     registry: &'static SchemaRegistry,
-    applied: Rc<Vec<Vec<String>>>,
     objects: StageObjects<'s, 'a>,
     traversal: OnceCell<Vec<usize>>,
     property_names: RefCell<HashMap<usize, Rc<Vec<String>>>>,
@@ -201,34 +200,33 @@ struct ResolvedExpression {
 impl<'s, 'a> CollectionFacts<'s, 'a> {
     /// Facts for `stage`, with the applied schemas of each prim (as
     /// `lint::Context::applied` holds them).
-    pub fn new(stage: &'s Stage<'a>, applied: &[Vec<String>]) -> Self {
+    pub fn new(stage: &'s Stage<'a>, applied: &'s [Vec<String>]) -> Self {
+        Self::with_applied(stage, AppliedSchemas::Given(applied))
+    }
+
+    /// Facts for `stage`, computing a prim's applied schemas only when asked.
+    pub fn for_stage(stage: &'s Stage<'a>) -> Self {
+        let lazy = (0..stage.prims.len()).map(|_| OnceCell::new()).collect();
+        Self::with_applied(stage, AppliedSchemas::Lazy(lazy))
+    }
+
+    fn with_applied(stage: &'s Stage<'a>, applied: AppliedSchemas<'s>) -> Self {
         let registry = SchemaRegistry::get();
-        let applied = Rc::new(applied.to_vec());
         CollectionFacts {
             stage,
             registry,
             objects: StageObjects {
                 stage,
                 registry,
-                applied: Rc::clone(&applied),
+                applied,
+                last_prim: Cell::new(0),
+                type_answers: RefCell::new(Vec::new()),
             },
-            applied,
             traversal: OnceCell::new(),
             property_names: RefCell::new(HashMap::new()),
             queries: RefCell::new(HashMap::new()),
             expressions: RefCell::new(HashMap::new()),
         }
-    }
-
-    /// Facts for `stage`, computing each prim's applied schemas.
-    pub fn for_stage(stage: &'s Stage<'a>) -> Self {
-        let registry = SchemaRegistry::get();
-        let applied: Vec<Vec<String>> = stage
-            .prims
-            .iter()
-            .map(|prim| registry.applied_schemas(&prim.type_name, &prim.api_schemas))
-            .collect();
-        Self::new(stage, &applied)
     }
 
     /// What the path expression predicates read about this stage.
@@ -239,7 +237,8 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     /// The instance names of the collections applied to a prim, in applied
     /// order (`UsdCollectionAPI::GetAllCollections`).
     pub fn collection_names(&self, prim: usize) -> Vec<String> {
-        self.applied[prim]
+        self.objects
+            .applied(prim)
             .iter()
             .filter_map(|schema| {
                 let (name, instance) = split_schema_instance(schema);
@@ -615,16 +614,21 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             return;
         };
         let traversal = self.default_traversal();
-        let names: Vec<Rc<Vec<String>>> = traversal
-            .iter()
-            .map(|&id| self.property_names(id))
-            .collect();
+        // Property names are looked up only when properties are searched.
+        let names: Vec<Rc<Vec<String>>> = if with_properties {
+            traversal
+                .iter()
+                .map(|&id| self.property_names(id))
+                .collect()
+        } else {
+            Vec::new()
+        };
         let objects: Vec<SearchObject<'_>> = traversal
             .iter()
-            .zip(&names)
-            .map(|(&id, names)| SearchObject {
+            .enumerate()
+            .map(|(index, &id)| SearchObject {
                 path: &self.stage.prims[id].path,
-                property_names: names.as_slice(),
+                property_names: names.get(index).map_or(&[], |names| names.as_slice()),
             })
             .collect();
         included.extend(matcher.search(&objects, with_properties, &self.objects));
@@ -859,17 +863,60 @@ fn rootmost_rules_mixed(rules: &BTreeMap<String, PathRule>) -> bool {
         && rootmost.iter().any(|(_, rule)| **rule != PathRule::Exclude)
 }
 
+/// Each prim's applied schemas: given by the caller, or computed on demand.
+enum AppliedSchemas<'s> {
+    Given(&'s [Vec<String>]),
+    Lazy(Vec<OnceCell<Vec<String>>>),
+}
+
 /// What the collection predicate library reads about the composed stage.
 pub struct StageObjects<'s, 'a> {
     stage: &'s Stage<'a>,
     registry: &'static SchemaRegistry,
-    applied: Rc<Vec<Vec<String>>>,
+    applied: AppliedSchemas<'s>,
+    /// The prim found last (a search hint).
+    last_prim: Cell<usize>,
+    /// (prim type, queried type, strict, answer) of `type_is_a`.
+    type_answers: RefCell<Vec<(String, String, bool, bool)>>,
 }
 
 impl StageObjects<'_, '_> {
+    /// `UsdPrim::GetAppliedSchemas` of a prim.
+    fn applied(&self, id: usize) -> &[String] {
+        match &self.applied {
+            AppliedSchemas::Given(applied) => applied.get(id).map_or(&[], Vec::as_slice),
+            AppliedSchemas::Lazy(cells) => cells.get(id).map_or(&[], |cell| {
+                cell.get_or_init(|| {
+                    let prim = &self.stage.prims[id];
+                    self.registry
+                        .applied_schemas(&prim.type_name, &prim.api_schemas)
+                })
+            }),
+        }
+    }
+
+    /// The prim at `path`. Searches ask about prims in traversal order, so
+    /// the prim after the last one found, or one of its ancestors, is tried
+    /// before the path index.
     fn prim(&self, path: &str) -> Option<(usize, &Prim<'_>)> {
+        let prims = &self.stage.prims;
+        let last = self.last_prim.get();
+        let mut candidate = Some(last + 1).filter(|&next| next < prims.len());
+        if prims.get(last).is_some_and(|p| p.path == path) {
+            candidate = Some(last);
+        }
+        while let Some(id) = candidate {
+            let prim = &prims[id];
+            if prim.path == path {
+                self.last_prim.set(id);
+                return Some((id, prim));
+            }
+            // Only an ancestor's path is a prefix of a descendant's.
+            candidate = prim.parent.filter(|_| prim.path.len() > path.len());
+        }
         let id = self.stage.prim_id(path)?;
-        Some((id, &self.stage.prims[id]))
+        self.last_prim.set(id);
+        Some((id, &prims[id]))
     }
 
     /// Whether the prim's parent is a group (the pseudo-root is one).
@@ -930,19 +977,27 @@ impl ObjectFacts for StageObjects<'_, '_> {
         let Some((_, p)) = self.prim(prim) else {
             return false;
         };
+        // A stage has few distinct type names: remember each answer.
+        let mut answers = self.type_answers.borrow_mut();
+        if let Some((.., answer)) = answers.iter().find(|(prim_type, query, s, _)| {
+            *s == strict && *prim_type == p.type_name && query == type_name
+        }) {
+            return *answer;
+        }
         // Only a concrete typed schema gives a prim a schema type.
         let typed = self
             .registry
             .schema(&p.type_name)
             .is_some_and(|info| info.kind == SchemaKind::ConcreteTyped);
-        if !typed || self.registry.schema(type_name).is_none() {
-            return false;
-        }
-        if strict {
-            p.type_name == type_name
-        } else {
-            self.registry.is_a(&p.type_name, type_name)
-        }
+        let answer = typed
+            && self.registry.schema(type_name).is_some()
+            && if strict {
+                p.type_name == type_name
+            } else {
+                self.registry.is_a(&p.type_name, type_name)
+            };
+        answers.push((p.type_name.clone(), type_name.to_owned(), strict, answer));
+        answer
     }
 
     fn has_api(&self, prim: &str, api: &str, instance: Option<&str>) -> bool {
@@ -953,7 +1008,7 @@ impl ObjectFacts for StageObjects<'_, '_> {
             .registry
             .schema(api)
             .is_some_and(|info| info.kind == SchemaKind::MultipleApplyApi);
-        self.applied[id].iter().any(|schema| {
+        self.applied(id).iter().any(|schema| {
             let (name, applied_instance) = split_schema_instance(schema);
             name == api
                 && match instance {
