@@ -189,3 +189,138 @@ fn membership_agrees_with_usd_core_on_random_stages() {
     );
     assert!(failures.is_empty(), "{} disagreements", failures.len());
 }
+
+/// Included paths of `/C.collection:x` (or the named collection) for a layer text.
+fn included(text: &str, prim: &str, name: &str) -> Vec<String> {
+    let dir = std::env::temp_dir().join(format!(
+        "luxlint-collections-known-{}-{:x}",
+        std::process::id(),
+        text.len() * 31 + name.len()
+    ));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("root.usda");
+    std::fs::write(&path, text).expect("write the layer");
+    let mut layers = luxlint::compose::LayerSet::default();
+    let root = layers.load_closure(&path).expect("the layer loads");
+    let stage = luxlint::compose::Stage::compose(&layers, root);
+    let facts = luxlint::facts::collection::CollectionFacts::for_stage(&stage);
+    let id = stage.prim_id(prim).expect("the collection's prim exists");
+    let paths = facts.included_paths(id, name);
+    let _ = std::fs::remove_dir_all(&dir);
+    paths
+}
+
+/// Answers usd-core 26.11 gave for these layers (recorded from `ComputeIncludedPaths`
+/// sessions), so membership stays checked where python3 with pxr is absent.
+#[test]
+fn membership_matches_recorded_usd_core_answers() {
+    let base = |body: &str| {
+        format!(
+            "#usda 1.0\ndef \"W\" {{\n def \"A\" {{\n  float size\n }}\n def \"B\" {{\n  def \"D\" {{\n  }}\n }}\n}}\n\
+             def \"C\" (apiSchemas = [\"CollectionAPI:x\", \"CollectionAPI:y\"]) {{\n{body}\n}}\n"
+        )
+    };
+    let expr = "uniform pathExpression collection:x:membershipExpression = \"/W/A\"";
+    let cases: &[(String, &[&str])] = &[
+        (base(""), &[]),
+        (base(expr), &["/W/A"]),
+        (
+            base(&format!("{expr}\nrel collection:x:includes = </W/B>")),
+            &["/W/B", "/W/B/D"],
+        ),
+        // A missing target still puts the collection in relationship mode.
+        (
+            base(&format!("{expr}\nrel collection:x:includes = </Nope>")),
+            &[],
+        ),
+        (
+            base(&format!("{expr}\nrel collection:x:includes = None")),
+            &["/W/A"],
+        ),
+        // Excludes alone include nothing: no implicit root in usd-core 26.11.
+        (base("rel collection:x:excludes = </W/B>"), &[]),
+        (
+            base(&format!(
+                "{expr}\nuniform bool collection:x:includeRoot = 1"
+            )),
+            &["/C", "/W", "/W/A", "/W/B", "/W/B/D"],
+        ),
+        (
+            base(&format!(
+                "{expr}\nuniform token collection:x:mode = \"relationship\""
+            )),
+            &[],
+        ),
+        (
+            base(&format!(
+                "{expr}\nrel collection:x:includes = </W/B>\nuniform token collection:x:mode = \"expression\""
+            )),
+            &["/W/A"],
+        ),
+        // explicitOnly with an expression still evaluates it (unlike the schema doc says).
+        (
+            base(&format!(
+                "{expr}\nuniform token collection:x:expansionRule = \"explicitOnly\""
+            )),
+            &["/W/A"],
+        ),
+        (
+            base(
+                "rel collection:x:includes = </W/B>\nuniform token collection:x:expansionRule = \"bogus\"",
+            ),
+            &[],
+        ),
+        (
+            base(
+                "rel collection:x:includes = </W>\nuniform token collection:x:expansionRule = \"expandPrimsAndProperties\"",
+            ),
+            &["/W", "/W/A", "/W/A.size", "/W/B", "/W/B/D"],
+        ),
+        (
+            base(
+                "rel collection:x:includes = [</C.collection:y>]\nrel collection:x:excludes = </W/B/D>\nrel collection:y:includes = </W>",
+            ),
+            &["/W", "/W/A", "/W/B"],
+        ),
+        // An included expression-mode collection brings no rules.
+        (
+            base(
+                "rel collection:x:includes = </C.collection:y>\nuniform pathExpression collection:y:membershipExpression = \"/W/A\"",
+            ),
+            &[],
+        ),
+        (
+            base(
+                "uniform pathExpression collection:x:membershipExpression = \"%:y /W/B\"\nuniform pathExpression collection:y:membershipExpression = \"/W/A\"",
+            ),
+            &["/W/A", "/W/B"],
+        ),
+        (
+            base(
+                "uniform pathExpression collection:x:membershipExpression = \"%:y /W/A\"\nuniform pathExpression collection:y:membershipExpression = \"%:x /W/B\"",
+            ),
+            &["/W/A", "/W/B"],
+        ),
+        (
+            base("uniform pathExpression collection:x:membershipExpression = \"../W/A\""),
+            &["/W/A"],
+        ),
+        (
+            base("uniform string collection:x:membershipExpression = \"/W/A\""),
+            &[],
+        ),
+    ];
+    for (text, expected) in cases {
+        assert_eq!(included(text, "/C", "x"), *expected, "for\n{text}");
+    }
+    let light = "#usda 1.0\ndef \"W\" {\n def \"A\" {\n }\n def \"B\" {\n }\n}\n\
+                 def SphereLight \"L\" {\n uniform pathExpression collection:lightLink:membershipExpression = \"/W/A\"\n\
+                 rel collection:shadowLink:excludes = </W/B>\n uniform bool collection:shadowLink:includeRoot = None\n}\n";
+    // includeRoot falls back to true for lightLink, so its expression is ignored; a
+    // blocked includeRoot is false (the fallback does not come back).
+    assert_eq!(
+        included(light, "/L", "lightLink"),
+        ["/L", "/W", "/W/A", "/W/B"]
+    );
+    assert_eq!(included(light, "/L", "shadowLink"), Vec::<String>::new());
+}

@@ -247,9 +247,20 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             .collect()
     }
 
-    /// The collection's settings, resolved on the composed stage.
+    /// The collection's settings, resolved on the composed stage; an
+    /// unknown prim id gives the settings of a collection nothing authors.
     pub fn settings(&self, prim: usize, name: &str) -> CollectionSettings {
-        let p = &self.stage.prims[prim];
+        let Some(p) = self.stage.prims.get(prim) else {
+            return CollectionSettings {
+                expansion_rule: ExpansionRule::ExpandPrims,
+                include_root: false,
+                include_root_is_fallback: true,
+                mode: Mode::Automatic,
+                includes: Vec::new(),
+                excludes: Vec::new(),
+                expression: None,
+            };
+        };
         let attribute = |base: &str| format!("collection:{name}:{base}");
         let definition = self.registry.prim_definition(&p.type_name, &p.api_schemas);
         let fallback = |base: &str| {
@@ -315,7 +326,8 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
 
     fn compute_query(&self, prim: usize, name: &str) -> MembershipQuery {
         let settings = self.settings(prim, name);
-        let own_path = collection_path(&self.stage.prims[prim].path, name);
+        let prim_path = self.stage.prims.get(prim).map_or("/", |p| p.path.as_str());
+        let own_path = collection_path(prim_path, name);
         let mut chain = vec![own_path];
         let mut rules = BTreeMap::new();
         let mut included_collections = BTreeSet::new();
@@ -404,7 +416,12 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         if let Some(resolved) = self.expressions.borrow().get(&key) {
             return Rc::clone(resolved);
         }
-        let p = &self.stage.prims[prim];
+        let Some(p) = self.stage.prims.get(prim) else {
+            return Rc::new(ResolvedExpression {
+                expression: PathExpression::nothing(),
+                cycle: false,
+            });
+        };
         let attribute = format!("collection:{name}:membershipExpression");
         let composed = self.composed_expression(p, &attribute).unwrap_or_default();
         let absolute = composed.make_absolute(&p.path);
@@ -686,7 +703,9 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         if let Some(names) = self.property_names.borrow().get(&prim) {
             return Rc::clone(names);
         }
-        let p = &self.stage.prims[prim];
+        let Some(p) = self.stage.prims.get(prim) else {
+            return Rc::new(Vec::new());
+        };
         let definition = self.registry.prim_definition(&p.type_name, &p.api_schemas);
         let mut names: BTreeSet<String> = definition.property_names().map(str::to_owned).collect();
         names.extend(self.stage.property_names(p).into_iter().map(str::to_owned));
