@@ -2,22 +2,46 @@
 
 use crate::lint::Rule;
 
+pub mod angle_scale_sign;
+pub mod angle_scale_without_ies;
+pub mod api_not_applied;
+pub mod api_on_wrong_prim_type;
+pub mod attribute_type_mismatch;
 pub mod color_temperature_disabled;
 pub mod color_temperature_out_of_range;
+mod common;
 pub mod composition_cycle;
+pub mod deprecated_schema;
 pub mod emission_out_of_range;
+pub mod ies_file_invalid;
 pub mod ignored_translation;
+pub mod invalid_token;
 pub mod invalid_variant_selection;
+pub mod legacy_input_name;
+pub mod light_encapsulation;
+pub mod light_filter_target;
+pub mod material_sync_default_surprise;
+pub mod material_sync_ignored;
+pub mod material_sync_without_material;
 pub mod negative_emission;
 pub mod non_finite_emission;
 pub mod non_finite_value;
 pub mod non_uniform_light_scale;
 pub mod normalize_degenerate_size;
+pub mod portal_outside_dome;
+pub mod redundant_fallback;
+mod schema_support;
 pub mod shadow_settings_inconsistent;
+pub mod shaping_ineffective;
+pub mod shaping_out_of_range;
 pub mod syntax_error;
+pub mod unknown_api_schema;
+pub mod unknown_light_input;
+pub mod unknown_light_type;
 pub mod unresolved_asset;
 pub mod unresolved_prim_target;
 pub mod unused_suppression;
+pub mod variability_mismatch;
 pub mod zero_emission;
 
 /// The registry: every rule luxlint has, in documentation order.
@@ -28,7 +52,29 @@ pub fn all() -> &'static [&'static dyn Rule] {
         &unresolved_prim_target::UnresolvedPrimTarget,
         &composition_cycle::CompositionCycle,
         &invalid_variant_selection::InvalidVariantSelection,
+        &angle_scale_without_ies::AngleScaleWithoutIes,
+        &angle_scale_sign::AngleScaleSign,
+        &ies_file_invalid::IesFileInvalid,
+        &shaping_out_of_range::ShapingOutOfRange,
+        &shaping_ineffective::ShapingIneffective,
+        &unknown_light_type::UnknownLightType,
+        &unknown_api_schema::UnknownApiSchema,
+        &attribute_type_mismatch::AttributeTypeMismatch,
+        &variability_mismatch::VariabilityMismatch,
+        &invalid_token::InvalidToken,
+        &unknown_light_input::UnknownLightInput,
+        &legacy_input_name::LegacyInputName,
         &unused_suppression::UnusedSuppression,
+        &api_not_applied::ApiNotApplied,
+        &api_on_wrong_prim_type::ApiOnWrongPrimType,
+        &light_encapsulation::LightEncapsulation,
+        &deprecated_schema::DeprecatedSchema,
+        &portal_outside_dome::PortalOutsideDome,
+        &light_filter_target::LightFilterTarget,
+        &redundant_fallback::RedundantFallback,
+        &material_sync_without_material::MaterialSyncWithoutMaterial,
+        &material_sync_default_surprise::MaterialSyncDefaultSurprise,
+        &material_sync_ignored::MaterialSyncIgnored,
         &non_finite_value::NonFiniteValue,
         &non_finite_emission::NonFiniteEmission,
         &negative_emission::NegativeEmission,
