@@ -1,91 +1,345 @@
-//! Reader throughput: `cargo bench --bench reader`. Prints wall-clock times for the big
-//! deferred arrays (which are checked, not converted) and for the conformance corpus.
+//! Read throughput and peak memory of luxlint's USDA reader against usd-core's Sdf reader.
+//!
+//! `cargo bench --bench reader` generates the benchmark layers into `bench-data/` when
+//! absent (`tools/gen_bench_layers.py`), then for each layer:
+//!
+//! - luxlint: `fs::read_to_string` + `usda::parse_layer`, each run in a fresh child
+//!   process (this binary re-invoked with `--measure parse FILE`), which reports its own
+//!   time and peak RSS (`VmHWM`), so runs share no allocator state or memory high-water;
+//! - scan: the same read plus a byte scan (newline count), the floor any reader pays;
+//! - a fourth layer, `flat-25k.usda` (25,000 lights directly under one prim, written
+//!   here), shows how the reader scales with the children of one prim;
+//! - usd-core: `Sdf.Layer.FindOrOpen` timed by `tools/bench_usdcore.py`, cached in
+//!   `bench-data/usdcore-baseline.jsonl` (delete it to re-measure).
+//!
+//! It prints Markdown tables: best and median wall time, best CPU time, MB/s and the
+//! usd-core ratio (by wall and by CPU time: on a busy machine only CPU time compares),
+//! and peak memory against the file size. `$LUXLINT_BENCH_RUNS` sets the runs per layer
+//! (default 5), `$LUXLINT_BENCH_USD_RUNS` usd-core's (default 3).
 
-use std::path::Path;
-use std::time::{Duration, Instant};
+// Each bench uses only part of the shared helpers.
+#[allow(dead_code)]
+mod common;
 
-use luxlint::usda::{HeaderMode, parse_layer, read_layer_bytes};
+use std::fs;
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode};
+use std::time::Instant;
 
-/// Best of `runs` wall-clock timings of `f`.
-fn best_of(runs: usize, mut f: impl FnMut()) -> Duration {
-    (0..runs)
-        .map(|_| {
-            let start = Instant::now();
-            f();
-            start.elapsed()
-        })
-        .min()
+use common::{MB, MIB, best, median};
+use luxlint::usda::model::{Layer, PrimSpec};
+use luxlint::usda::{HeaderMode, parse_layer};
+use serde_json::{Value as Json, json};
+
+/// What the reader built, counted so the work cannot be optimized away and so memory
+/// can be put per prim.
+#[derive(Default)]
+struct Counts {
+    prims: u64,
+    properties: u64,
+}
+
+fn count_prim(prim: &PrimSpec, counts: &mut Counts) {
+    counts.prims += 1;
+    counts.properties += prim.properties.len() as u64;
+    for child in &prim.children {
+        count_prim(child, counts);
+    }
+    for set in &prim.variant_sets {
+        for variant in &set.variants {
+            count_prim(&variant.prim, counts);
+        }
+    }
+}
+
+fn count_layer(layer: &Layer) -> Counts {
+    let mut counts = Counts::default();
+    for prim in &layer.root_prims {
+        count_prim(prim, &mut counts);
+    }
+    counts
+}
+
+/// This process's peak resident set in bytes, from `/proc/self/status`.
+fn peak_rss_bytes() -> Option<u64> {
+    let status = fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|line| line.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// One measurement in this (child) process: wall and CPU time of read + parse (or
+/// read + scan), then the peak RSS.
+fn measure(mode: &str, path: &Path) -> Result<Json, String> {
+    let failed = |error: std::io::Error| format!("{}: {error}", path.display());
+    let start = Instant::now();
+    let start_cpu = common::process_cpu_seconds();
+    let elapsed = || {
+        (
+            start.elapsed().as_secs_f64(),
+            common::process_cpu_seconds() - start_cpu,
+        )
+    };
+    let (counts, (seconds, cpu_seconds)) = match mode {
+        "parse" => {
+            let text = fs::read_to_string(path).map_err(failed)?;
+            let layer = parse_layer(&text, HeaderMode::Usda).map_err(|error| {
+                format!("parse error at byte {}: {}", error.offset, error.message)
+            })?;
+            let times = elapsed();
+            // Counting walks the model after the clock stops; the layer stays alive
+            // until the peak is read.
+            (count_layer(black_box(&layer)), times)
+        }
+        "scan" => {
+            let bytes = fs::read(path).map_err(failed)?;
+            let lines = black_box(&bytes).iter().filter(|&&b| b == b'\n').count();
+            let times = elapsed();
+            black_box(lines);
+            (Counts::default(), times)
+        }
+        _ => return Err(format!("unknown mode {mode:?} (parse, scan)")),
+    };
+    Ok(json!({
+        "seconds": seconds,
+        "cpu_seconds": cpu_seconds,
+        "peak_rss_bytes": peak_rss_bytes(),
+        "prims": counts.prims,
+        "properties": counts.properties,
+    }))
+}
+
+/// The runs of one mode on one layer.
+#[derive(Default)]
+struct Runs {
+    seconds: Vec<f64>,
+    cpu_seconds: Vec<f64>,
+    peak_rss_bytes: f64,
+    prims: u64,
+    properties: u64,
+}
+
+fn run_children(mode: &str, path: &Path, runs: usize) -> Result<Runs, String> {
+    let exe = std::env::current_exe().map_err(|error| format!("current_exe: {error}"))?;
+    let scratch = common::data_dir().join("tmp");
+    let mut result = Runs::default();
+    for _ in 0..runs {
+        let measured = common::run_measured(
+            Command::new(&exe).arg("--measure").arg(mode).arg(path),
+            &scratch,
+        )?;
+        if measured.exit_code != Some(0) {
+            return Err(format!(
+                "{mode} {}: child failed ({:?}): {}",
+                path.display(),
+                measured.exit_code,
+                measured.stderr.trim()
+            ));
+        }
+        let report: Json = serde_json::from_str(measured.stdout.trim())
+            .map_err(|error| format!("child printed {:?}: {error}", measured.stdout))?;
+        let number = |key: &str| report[key].as_f64().unwrap_or(f64::NAN);
+        result.seconds.push(number("seconds"));
+        result.cpu_seconds.push(number("cpu_seconds"));
+        // VmHWM when the child could read it, else its wait4 peak.
+        let peak = report["peak_rss_bytes"]
+            .as_f64()
+            .unwrap_or(measured.peak_rss_mib * MIB);
+        result.peak_rss_bytes = result.peak_rss_bytes.max(peak);
+        result.prims = report["prims"].as_u64().unwrap_or(0);
+        result.properties = report["properties"].as_u64().unwrap_or(0);
+    }
+    Ok(result)
+}
+
+/// Lights in the flat layer: enough that per-child work which grows with the sibling
+/// count dominates, small enough for a quick run.
+const FLAT_LIGHTS: usize = 25_000;
+
+/// `flat-25k.usda`: one Xform with `FLAT_LIGHTS` SphereLight children, written if absent.
+fn ensure_flat_layer(dir: &Path) -> Result<PathBuf, String> {
+    let path = dir.join("flat-25k.usda");
+    if path.is_file() {
+        return Ok(path);
+    }
+    let mut text = String::from("#usda 1.0\n\ndef Xform \"World\"\n{\n");
+    for index in 0..FLAT_LIGHTS {
+        text.push_str(&format!(
+            "    def SphereLight \"Light_{index:06}\"\n    {{\n        float inputs:intensity = 5\n    }}\n"
+        ));
+    }
+    text.push_str("}\n");
+    fs::write(&path, text).map_err(|error| format!("{}: {error}", path.display()))?;
+    Ok(path)
+}
+
+fn file_name(path: &Path) -> String {
+    path.file_name()
         .unwrap_or_default()
+        .to_string_lossy()
+        .into_owned()
 }
 
-fn report(name: &str, bytes: usize, time: Duration) {
-    let mib_per_s = bytes as f64 / (1 << 20) as f64 / time.as_secs_f64();
+/// The read-throughput target the task sets per layer, as a multiple of usd-core.
+fn target_ratio(name: &str) -> Option<f64> {
+    match name {
+        "geometry-heavy.usda" => Some(10.0),
+        "light-heavy.usda" => Some(5.0),
+        _ => None,
+    }
+}
+
+fn bench(layers: &[PathBuf]) -> Result<(), String> {
+    let runs = common::env_count("LUXLINT_BENCH_RUNS", 5);
+    let usd_runs = common::env_count("LUXLINT_BENCH_USD_RUNS", 3);
+    let cache = common::data_dir().join("usdcore-baseline.jsonl");
+    let usdcore = match common::usdcore_baseline(layers, &["sdf_read"], usd_runs, &cache) {
+        Ok(results) => results,
+        Err(reason) => {
+            eprintln!("usd-core baseline skipped: {reason}");
+            Default::default()
+        }
+    };
+    println!("machine: {}", common::machine_summary());
+    if let Some(warning) = common::busy_machine_warning() {
+        println!("warning: {warning}");
+    }
     println!(
-        "{name:<40} {:>9.2} ms {mib_per_s:>8.1} MiB/s",
-        time.as_secs_f64() * 1e3
+        "luxlint: {runs} runs per layer, each in a fresh process; usd-core: best of {usd_runs}; \
+         MB/s and ratios from the best CPU times\n"
     );
-}
 
-fn layer_with(body: &str) -> String {
-    format!("#usda 1.0\ndef \"A\"\n{{\n    {body}\n}}\n")
-}
-
-fn main() {
-    let floats = layer_with(&format!(
-        "float[] x = [{}]",
-        vec!["1.5"; 1_000_000].join(", ")
-    ));
-    let points = layer_with(&format!(
-        "point3f[] p = [{}]",
-        vec!["(1.25, -2, 3e2)"; 1_000_000].join(", ")
-    ));
-    for (name, text) in [
-        ("10^6 floats (deferred)", &floats),
-        ("10^6 point3f (deferred)", &points),
-    ] {
-        let time = best_of(5, || {
-            parse_layer(text, HeaderMode::Usda).expect("the array layer parses");
-        });
-        report(name, text.len(), time);
-    }
-
-    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/conformance/layers");
-    let mut files = Vec::new();
-    let mut pending = vec![corpus];
-    while let Some(dir) = pending.pop() {
-        let Ok(entries) = std::fs::read_dir(&dir) else {
-            continue;
+    let mut speed_rows = Vec::new();
+    let mut memory_rows = Vec::new();
+    let mut verdicts = Vec::new();
+    for path in layers {
+        let name = file_name(path);
+        let bytes = fs::metadata(path)
+            .map_err(|error| format!("{}: {error}", path.display()))?
+            .len() as f64;
+        let parse = run_children("parse", path, runs)?;
+        let scan = run_children("scan", path, runs)?;
+        let mb = bytes / MB;
+        let lux_cpu = best(&parse.cpu_seconds);
+        let usd = usdcore.get(&(name.clone(), "sdf_read".to_owned()));
+        let usd_wall = usd.and_then(|line| line["seconds"].as_f64());
+        let usd_cpu = usd.and_then(|line| line["step_cpu_seconds"].as_f64());
+        let wall_ratio = usd_wall.map(|seconds| seconds / best(&parse.seconds));
+        let cpu_ratio = usd_cpu.map(|seconds| seconds / lux_cpu);
+        let cell = |value: Option<f64>, digits: usize| {
+            value.map_or("n/a".to_owned(), |v| format!("{v:.digits$}"))
         };
-        for path in entries.flatten().map(|e| e.path()) {
-            if path.is_dir() {
-                pending.push(path);
-            } else if let Some(ext @ ("usda" | "usd" | "sdf")) =
-                path.extension().and_then(|e| e.to_str())
-            {
-                let mode = if ext == "sdf" {
-                    HeaderMode::Import
-                } else {
-                    HeaderMode::Usda
-                };
-                if let Ok(bytes) = std::fs::read(&path) {
-                    files.push((bytes, mode));
-                }
-            }
+        let times = |value: Option<f64>| value.map_or("n/a".to_owned(), |v| format!("{v:.1}x"));
+        speed_rows.push(vec![
+            name.clone(),
+            format!("{mb:.1}"),
+            format!("{:.3}", best(&parse.seconds)),
+            format!("{:.3}", median(&parse.seconds)),
+            format!("{lux_cpu:.3}"),
+            cell(usd_wall, 3),
+            cell(usd_cpu, 3),
+            format!("{:.0}", mb / lux_cpu),
+            cell(usd_cpu.map(|seconds| mb / seconds), 1),
+            times(wall_ratio),
+            times(cpu_ratio),
+            format!("{:.0}", mb / best(&scan.cpu_seconds)),
+        ]);
+        // The model is what parsing adds over holding the text: the scan child holds
+        // the same bytes (as a Vec) in an otherwise identical process.
+        let model = (parse.peak_rss_bytes - scan.peak_rss_bytes).max(0.0);
+        let usd_rss = usd.and_then(|line| line["peak_rss_mb"].as_f64());
+        memory_rows.push(vec![
+            name.clone(),
+            format!("{mb:.1}"),
+            format!("{:.1}", parse.peak_rss_bytes / MB),
+            format!("{:.2}", parse.peak_rss_bytes / bytes),
+            format!("{:.1}", scan.peak_rss_bytes / MB),
+            format!("{:.1}", model / MB),
+            parse.prims.to_string(),
+            parse.properties.to_string(),
+            format!("{:.0}", model / parse.prims.max(1) as f64),
+            format!("{:.0}", model / parse.properties.max(1) as f64),
+            // bench_usdcore.py reports ru_maxrss in MiB.
+            cell(usd_rss.map(|mib| mib * MIB / MB), 1),
+        ]);
+        if let (Some(target), Some(ratio)) = (target_ratio(&name), cpu_ratio) {
+            let verdict = if ratio >= target { "met" } else { "MISSED" };
+            verdicts.push(format!(
+                "{name}: {ratio:.1}x usd-core's Sdf read throughput by CPU time \
+                 (target >= {target}x): {verdict}"
+            ));
         }
     }
-    if files.is_empty() {
-        println!("conformance corpus absent: skipped");
-        return;
-    }
-    let total: usize = files.iter().map(|(b, _)| b.len()).sum();
-    let time = best_of(5, || {
-        for (bytes, mode) in &files {
-            let _ = read_layer_bytes(bytes, *mode);
-        }
-    });
-    report(
-        &format!("conformance corpus ({} files)", files.len()),
-        total,
-        time,
+    common::print_table(
+        &[
+            "file",
+            "MB",
+            "luxlint best s",
+            "median s",
+            "CPU s",
+            "usd-core s",
+            "CPU s",
+            "luxlint MB/s",
+            "usd-core MB/s",
+            "ratio (wall)",
+            "ratio (CPU)",
+            "scan MB/s",
+        ],
+        &speed_rows,
     );
+    println!();
+    common::print_table(
+        &[
+            "file",
+            "MB",
+            "luxlint peak MB",
+            "peak / file",
+            "scan peak MB",
+            "model MB",
+            "prims",
+            "properties",
+            "model B/prim",
+            "B/property",
+            "usd-core peak MB",
+        ],
+        &memory_rows,
+    );
+    println!();
+    for verdict in verdicts {
+        println!("{verdict}");
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if let Some(at) = args.iter().position(|arg| arg == "--measure") {
+        let (Some(mode), Some(path)) = (args.get(at + 1), args.get(at + 2)) else {
+            eprintln!("usage: reader --measure (parse|scan) FILE");
+            return ExitCode::from(2);
+        };
+        return match measure(mode, Path::new(path)) {
+            Ok(report) => {
+                println!("{report}");
+                ExitCode::SUCCESS
+            }
+            Err(error) => {
+                eprintln!("{error}");
+                ExitCode::FAILURE
+            }
+        };
+    }
+    let dir = common::data_dir();
+    let result = common::ensure_layers(&dir).and_then(|mut layers| {
+        layers.push(ensure_flat_layer(&dir)?);
+        bench(&layers)
+    });
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("reader bench: {error}");
+            ExitCode::FAILURE
+        }
+    }
 }
