@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use luxlint::check::{Options, check_files};
+use luxlint::check::{Job, Options, check_files};
 use luxlint::fix::{FixMode, apply, plan};
 
 const RULE: &str = "legacy-input-name";
@@ -43,7 +43,14 @@ fn fix(root: &Path, unsafe_fixes: bool) -> (usize, usize) {
     );
     let mode = FixMode { unsafe_fixes };
     let mut plans = plan(&reports, mode);
-    apply(&mut plans, &reports, &roots, &options, mode);
+    let jobs: Vec<Job> = roots
+        .iter()
+        .map(|path| Job {
+            path,
+            options: &options,
+        })
+        .collect();
+    apply(&mut plans, &reports, &jobs);
     for p in &plans {
         assert!(p.refused.is_none(), "{}: {:?}", p.path.display(), p.refused);
     }

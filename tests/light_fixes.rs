@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use luxlint::check::{Options, check_file};
+use luxlint::check::{Job, Options, check_file};
 use luxlint::fix::{FixMode, apply, plan};
 
 /// Writes `files` (name, text) into a fresh temp folder, fixes the first as the root,
@@ -25,7 +25,14 @@ fn fix(case: &str, files: &[(&str, &str)]) -> PathBuf {
         unsafe_fixes: false,
     };
     let mut plans = plan(&reports, mode);
-    apply(&mut plans, &reports, &[root], &options, mode);
+    apply(
+        &mut plans,
+        &reports,
+        &[Job {
+            path: &root,
+            options: &options,
+        }],
+    );
     for p in &plans {
         assert!(p.refused.is_none(), "{case}: fix refused: {:?}", p.refused);
     }

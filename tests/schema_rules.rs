@@ -157,7 +157,7 @@ def RectLight \"Key\"\n{\n\
         .insert("unknown-light-input".to_string(), settings);
     let options = Options {
         config,
-        asset_paths: Vec::new(),
+        ..Options::default()
     };
     let found = check_with("inputs-option", layer, "unknown-light-input", &options);
     assert_eq!(found.len(), 2, "the studio namespace is configured");

@@ -94,7 +94,7 @@ fn our_pairs(file: &Path) -> Pairs {
             select: vec![RULE.to_string()],
             ..Config::default()
         },
-        asset_paths: Vec::new(),
+        ..Options::default()
     };
     let report = check_file(file, &options);
     let mut pairs = Pairs::new();

@@ -342,57 +342,20 @@ pub struct AuthoredSample {
 }
 
 impl Context<'_, '_> {
-    /// The values a renderer can see for an attribute: the strongest default (unless
-    /// blocked) and the time samples of the strongest opinion that has samples.
+    /// The values a renderer can see for an attribute, as usd-core resolves them: the
+    /// strongest default, then the samples of the spec that answers at numeric times (none
+    /// when a stronger default hides them). Value blocks are left out.
     pub fn authored_values(&self, id: usize, name: &str) -> Vec<AuthoredSample> {
-        use crate::usda::model::PropertyKind;
-        let prim = self.prim(id);
-        let Some(property) = self.stage.property(prim, name) else {
-            return Vec::new();
-        };
-        let mut out = Vec::new();
-        if let Some(resolved) = self.stage.default_value(prim, &property)
-            && let Some(value) = resolved.value
-        {
-            out.push(AuthoredSample {
-                value,
-                time: None,
-                layer: prim.opinions[resolved.opinion].layer,
-                span: resolved.slot.span,
-            });
-        }
-        let sampled = property
-            .specs
-            .iter()
-            .find_map(|&(opinion, spec)| match &spec.kind {
-                PropertyKind::Attribute {
-                    time_samples: Some(samples),
-                    type_name,
-                    ..
-                } => Some((opinion, samples, type_name)),
-                _ => None,
-            });
-        if let Some((opinion, samples, type_name)) = sampled {
-            let o = &prim.opinions[opinion];
-            for sample in &samples.value {
-                let Some(value) = self
-                    .stage
-                    .slot_value(o.layer, &sample.value, &type_name.value)
-                else {
-                    continue;
-                };
-                if value == crate::value::Value::Blocked {
-                    continue;
-                }
-                out.push(AuthoredSample {
-                    value,
-                    time: Some(o.offset.offset + o.offset.scale * sample.time),
-                    layer: o.layer,
-                    span: sample.value.span,
-                });
-            }
-        }
-        out
+        crate::facts::light_emission::authored_values(self.stage, self.prim(id), name)
+            .into_iter()
+            .filter(|a| a.value != crate::value::Value::Blocked)
+            .map(|a| AuthoredSample {
+                value: a.value,
+                time: a.source.sample_time,
+                layer: a.source.layer,
+                span: a.source.span,
+            })
+            .collect()
     }
 
     /// The value a renderer sees at the default time: authored, else the prim definition's
