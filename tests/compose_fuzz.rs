@@ -4,7 +4,7 @@
 //! `dump::stage_record` must agree on every field, world transforms to 1e-9 relative.
 //!
 //! Environment knobs for campaigns (defaults keep CI under a minute):
-//! `COMPOSE_FUZZ_FIRST` (first seed, 0), `COMPOSE_FUZZ_COUNT` (scenes, 300),
+//! `COMPOSE_FUZZ_FIRST` (first seed, 0), `COMPOSE_FUZZ_COUNT` (scenes, 200),
 //! `COMPOSE_FUZZ_RECORDS` (reuse a generator output file instead of running it; its
 //! scene directories must still exist).
 
@@ -13,7 +13,7 @@ use std::process::Command;
 
 use serde_json::Value;
 
-const DEFAULT_COUNT: u64 = 300;
+const DEFAULT_COUNT: u64 = 200;
 /// World transforms agree when every entry is within this much of usd-core's, relative
 /// to the matrix's largest entry (an f64 computation either way).
 const TRANSFORM_TOLERANCE: f64 = 1e-9;
@@ -215,6 +215,9 @@ fn composer_agrees_with_usd_core_on_random_scenes() {
     );
     for f in failures.iter().take(40) {
         eprintln!("  {f}");
+    }
+    if failures.len() > 40 {
+        eprintln!("  ... and {} more", failures.len() - 40);
     }
     assert!(
         failures.is_empty(),

@@ -47,7 +47,7 @@ import sys
 
 DEFAULT_ORACLE = "/work/shared/conformance/oracle.py"
 MEMORY_LIMIT = 2 << 30
-TIME_LIMIT_SECONDS = 5
+TIME_LIMIT_SECONDS = 4
 
 LIGHT_TYPES = ["SphereLight", "RectLight", "DiskLight", "DistantLight", "CylinderLight",
                "DomeLight"]
@@ -479,9 +479,11 @@ def scene_record(oracle_module, scene, root):
     errors = []
     try:
         layer = Sdf.Layer.FindOrOpen(root)
-        record.update(oracle.stage_facts(layer))
-        record["opens"] = True
-        errors = composition_errors(Usd.Stage.Open(layer))
+        # One composed stage serves both the record and the error list.
+        with Usd.StageCacheContext(Usd.StageCache()):
+            record.update(oracle.stage_facts(layer))
+            record["opens"] = True
+            errors = composition_errors(Usd.Stage.Open(layer))
     except Tf.ErrorException as error:
         record["error"] = oracle.error_lines(error)[0]
     return {"seed": scene.seed, "root": root, "broken": scene.broken, "stage": record,
@@ -522,7 +524,7 @@ def main(argv):
     parser.add_argument("--oracle", default=DEFAULT_ORACLE)
     args = parser.parse_args(argv)
     try:
-        from pxr import Sdf, Tf, Usd
+        from pxr import Sdf, Tf
         oracle_module = load_oracle(args.oracle)
     except (ImportError, OSError) as error:
         print("usd-core or the conformance oracle cannot be imported: %s" % error,
@@ -534,10 +536,12 @@ def main(argv):
         scene = Scene(seed, directory)
         scene.build()
         scene.write()
+        # Layers stay open (and parsed once) until the scene is composed.
+        opened = []
         for rel in scene.files:
             if rel.endswith(".usda") and rel != "bad.usda":
                 try:
-                    Sdf.Layer.FindOrOpen(os.path.join(directory, rel))
+                    opened.append(Sdf.Layer.FindOrOpen(os.path.join(directory, rel)))
                 except Tf.ErrorException as error:
                     print("seed %d: generated %s does not parse: %s" % (seed, rel, error),
                           file=sys.stderr)
@@ -550,6 +554,7 @@ def main(argv):
                     "compositionErrors": []}
         sys.stdout.write(json.dumps(line, sort_keys=True) + "\n")
         sys.stdout.flush()
+        del opened
     return 0
 
 

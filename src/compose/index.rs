@@ -496,6 +496,7 @@ impl PrimIndex {
 
     fn cull_subtrees(&mut self, n: NodeId, root_stack: StackId) {
         for c in self.nodes[n].children.clone() {
+            // Pcp does not cull below specializes (their subtrees are duplicated).
             if self.nodes[c].arc == ArcKind::Specialize {
                 continue;
             }

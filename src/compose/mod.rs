@@ -35,6 +35,8 @@ pub struct Opinion<'a> {
     pub map: u16,
     /// The arc that brought the spec's node in.
     pub arc: ArcKind,
+    /// The node is, or is below, an inherit or specialize arc.
+    pub under_class: bool,
 }
 
 #[derive(Clone, Debug)]
@@ -106,14 +108,14 @@ fn has_opinions(index: &PrimIndex) -> bool {
     (0..index.nodes.len()).any(|n| index.nodes[n].has_specs && index.can_contribute(n))
 }
 
-/// Usd's specifier: the strongest `def`, or `class` not authored across a class arc;
+/// Usd's specifier: the strongest `def`, or `class` not reached through a class arc;
 /// failing those, a `class` from an inherited or specialized class; else `over`.
 fn resolve_specifier(opinions: &[Opinion<'_>]) -> Specifier {
     let mut inherited_class = false;
     for o in opinions {
         match o.spec.specifier {
             Specifier::Def => return Specifier::Def,
-            Specifier::Class if !matches!(o.arc, ArcKind::Inherit | ArcKind::Specialize) => {
+            Specifier::Class if !o.under_class => {
                 return Specifier::Class;
             }
             Specifier::Class => inherited_class = true,
@@ -156,6 +158,12 @@ fn strength_ordered_opinions<'a>(
         }
         let map = maps.len() as u16;
         maps.push(node.map_to_root.clone());
+        let mut under_class = false;
+        let mut at = Some(n);
+        while let Some(i) = at {
+            under_class |= matches!(index.nodes[i].arc, ArcKind::Inherit | ArcKind::Specialize);
+            at = index.nodes[i].parent;
+        }
         for (stack_layer, spec) in specs {
             opinions.push(Opinion {
                 layer: stack_layer.layer,
@@ -163,6 +171,7 @@ fn strength_ordered_opinions<'a>(
                 offset: layers::compose_offsets(node.map_to_root.offset, stack_layer.offset),
                 map,
                 arc: node.arc,
+                under_class,
             });
         }
     }
