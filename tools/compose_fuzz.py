@@ -17,6 +17,11 @@ references, nested, variants adding arcs and selections), instanceable prims wit
 overrides, inactive, over-only and class prims, apiSchemas list ops, light attributes at
 several strengths (value blocks, time samples, inf/nan/huge/tiny values) and xformOps.
 
+Arcs only reach prims of a higher rank (see ROOT_RANKS) and classes reach no asset, so
+the scenes stay acyclic and their prim indexes small; usd-core still runs in a forked
+child with a memory and time limit, and a scene it cannot answer is reported with
+"stage": null. --no-specializes leaves specializes arcs out (same scenes otherwise).
+
 Every fourth scene (seed % 4 == 3) is also broken on purpose: a missing asset or
 sublayer, a missing target prim, an asset without defaultPrim, a reference, inherit or
 sublayer cycle, an unreadable asset, an invalid variant selection. usd-core opens those
@@ -32,7 +37,7 @@ Prints one JSON object per scene on stdout:
 oracle.py (imported from its path, not copied). Resolved asset paths are relative to
 the scene directory.
 
-Usage: compose_fuzz.py --out DIR [--first N] [--count N] [--oracle PATH]
+Usage: compose_fuzz.py --out DIR [--first N] [--count N] [--oracle PATH] [--no-specializes]
 Exit status 3 if usd-core or the oracle cannot be imported.
 """
 
@@ -144,8 +149,9 @@ class Spec:
 class Scene:
     """One random scene: the files it writes and the arc targets it can use."""
 
-    def __init__(self, seed, directory):
+    def __init__(self, seed, directory, specializes=True):
         self.rng = random.Random(seed)
+        self.specializes = specializes
         self.seed = seed
         self.dir = directory
         self.broken = seed % 4 == 3
@@ -155,7 +161,7 @@ class Scene:
         self.files = {}
 
     # ------------------------------------------------------------ targets --
-    def asset_ref(self, from_asset, index_in_assets=None):
+    def asset_ref(self, from_asset):
         """An external reference item, as authored from a layer at `from_asset`."""
         rng = self.rng
         if from_asset:
@@ -255,7 +261,7 @@ class Scene:
                 spec.meta += self.list_op("inherits", sorted(items))
         if rng.random() < 0.2 * density:
             items = [x for x in {self.class_target(in_asset, path) for _ in range(2)} if x]
-            if items:
+            if items and self.specializes:
                 spec.meta += self.list_op("specializes", sorted(items))
 
     def add_prim_meta(self, spec, in_asset, path, asset_name, depth, is_variant=False):
@@ -522,6 +528,8 @@ def main(argv):
     parser.add_argument("--first", type=int, default=0)
     parser.add_argument("--count", type=int, default=100)
     parser.add_argument("--oracle", default=DEFAULT_ORACLE)
+    parser.add_argument("--no-specializes", action="store_true",
+                        help="author no specializes arcs (the same scenes otherwise)")
     args = parser.parse_args(argv)
     try:
         from pxr import Sdf, Tf
@@ -533,7 +541,7 @@ def main(argv):
     out_dir = os.path.realpath(args.out)
     for seed in range(args.first, args.first + args.count):
         directory = os.path.join(out_dir, "s%d" % seed)
-        scene = Scene(seed, directory)
+        scene = Scene(seed, directory, specializes=not args.no_specializes)
         scene.build()
         scene.write()
         # Layers stay open (and parsed once) until the scene is composed.

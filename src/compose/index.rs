@@ -292,8 +292,8 @@ impl PrimIndex {
         if na.arc == ArcKind::Specialize {
             let (a_root, a_chain) = self.origin_root_with_count(a);
             let (b_root, b_chain) = self.origin_root_with_count(b);
-            let nested =
-                self.is_ancestor_or_self(b_root, a_root) || self.is_ancestor_or_self(a_root, b_root);
+            let nested = self.is_ancestor_or_self(b_root, a_root)
+                || self.is_ancestor_or_self(a_root, b_root);
             if !nested && deeper_first != Ordering::Equal {
                 return deeper_first;
             }
@@ -317,7 +317,10 @@ impl PrimIndex {
                     let (instance, _) = self.class_hierarchy_start(origin);
                     self.nodes[instance].namespace_depth
                 };
-                let (a_depth, b_depth) = (depth_of(a_origin, a_authored), depth_of(b_origin, b_authored));
+                let (a_depth, b_depth) = (
+                    depth_of(a_origin, a_authored),
+                    depth_of(b_origin, b_authored),
+                );
                 if a_depth != b_depth {
                     return a_depth.cmp(&b_depth);
                 }
@@ -546,7 +549,8 @@ impl PrimIndex {
         for (new, &old) in order.iter().enumerate() {
             new_index[old] = new;
         }
-        let remap = |i: Option<NodeId>| i.and_then(|i| (new_index[i] != usize::MAX).then(|| new_index[i]));
+        let remap =
+            |i: Option<NodeId>| i.and_then(|i| (new_index[i] != usize::MAX).then(|| new_index[i]));
         let mut nodes = Vec::with_capacity(order.len());
         for &old in &order {
             let mut node = self.nodes[old].clone();
@@ -693,7 +697,10 @@ pub fn apply_list_op<T: Clone + PartialEq, K: PartialEq>(
     let same = |a: &Sourced<T>, b: &Sourced<T>| key(&a.value) == key(&b.value);
     if op.is_explicit() {
         let mut out: Vec<Sourced<T>> = Vec::new();
-        for item in op.items(ListOpKind::Explicit).map_or_else(Vec::new, |e| wrap(&e.items)) {
+        for item in op
+            .items(ListOpKind::Explicit)
+            .map_or_else(Vec::new, |e| wrap(&e.items))
+        {
             if !out.iter().any(|o| same(o, &item)) {
                 out.push(item);
             }
@@ -1001,7 +1008,9 @@ impl<'a> Indexer<'a> {
         self.add_tasks_recursively(&mut st, 0, false, false, false);
         while let Some(task) = self.pop_task(&mut st) {
             match task.kind {
-                TaskKind::References => self.eval_references(&mut st, task.node, ArcKind::Reference),
+                TaskKind::References => {
+                    self.eval_references(&mut st, task.node, ArcKind::Reference)
+                }
                 TaskKind::Payload => self.eval_references(&mut st, task.node, ArcKind::Payload),
                 TaskKind::Inherits => self.eval_class_arcs(&mut st, task.node, ArcKind::Inherit),
                 TaskKind::Specializes => {
@@ -1070,7 +1079,10 @@ impl<'a> Indexer<'a> {
     // ------------------------------------------------------------------ tasks --
 
     fn add_task(&self, st: &mut Build, kind: TaskKind, node: NodeId, vset: &str, vset_num: u32) {
-        let implied = matches!(kind, TaskKind::ImpliedClasses | TaskKind::ImpliedSpecializes);
+        let implied = matches!(
+            kind,
+            TaskKind::ImpliedClasses | TaskKind::ImpliedSpecializes
+        );
         if implied && !st.implied_queued.insert((kind, node)) {
             return;
         }
@@ -1114,7 +1126,10 @@ impl<'a> Indexer<'a> {
             }
         }
         let task = st.tasks.swap_remove(best);
-        if matches!(task.kind, TaskKind::ImpliedClasses | TaskKind::ImpliedSpecializes) {
+        if matches!(
+            task.kind,
+            TaskKind::ImpliedClasses | TaskKind::ImpliedSpecializes
+        ) {
             st.implied_queued.remove(&(task.kind, task.node));
         }
         Some(task)
@@ -1137,7 +1152,13 @@ impl<'a> Indexer<'a> {
         eval_unresolved: bool,
     ) {
         for c in st.graph.nodes[n].children.clone() {
-            self.add_tasks_recursively(st, c, skip_expressed, skip_implied_completed, eval_unresolved);
+            self.add_tasks_recursively(
+                st,
+                c,
+                skip_expressed,
+                skip_implied_completed,
+                eval_unresolved,
+            );
         }
         let node = &st.graph.nodes[n];
         let contributes = node.has_specs && st.graph.can_contribute(n);
@@ -1200,7 +1221,13 @@ impl<'a> Indexer<'a> {
             }
         }
         let eval_unresolved = st.frame.is_none();
-        self.add_tasks_recursively(st, n, skip_expressed, skip_implied_completed, eval_unresolved);
+        self.add_tasks_recursively(
+            st,
+            n,
+            skip_expressed,
+            skip_implied_completed,
+            eval_unresolved,
+        );
     }
 
     // ------------------------------------------------------------------- arcs --
@@ -1218,7 +1245,8 @@ impl<'a> Indexer<'a> {
             while let Some(i) = at {
                 let n = &graph.nodes[i];
                 if n.stack == site.0
-                    && (path::has_prefix(&n.path, &child_path) || path::has_prefix(&child_path, &n.path))
+                    && (path::has_prefix(&n.path, &child_path)
+                        || path::has_prefix(&child_path, &n.path))
                 {
                     return true;
                 }
@@ -1274,7 +1302,11 @@ impl<'a> Indexer<'a> {
         }
         if st.graph.nodes.len() >= MAX_NODES {
             if let Some(source) = source {
-                self.report(CompositionErrorKind::CapacityExceeded, source, &st.root_site.1);
+                self.report(
+                    CompositionErrorKind::CapacityExceeded,
+                    source,
+                    &st.root_site.1,
+                );
             }
             return None;
         }
@@ -1378,7 +1410,12 @@ impl<'a> Indexer<'a> {
             } else {
                 layers.anchored_identifier(&r.asset_path, Some(sl.layer))
             };
-            (anchored, r.prim_path.clone(), r.offset.offset.to_bits(), r.offset.scale.to_bits())
+            (
+                anchored,
+                r.prim_path.clone(),
+                r.offset.offset.to_bits(),
+                r.offset.scale.to_bits(),
+            )
         });
         for (arc_num, item) in items.into_iter().enumerate() {
             let origin = ArcOrigin {
@@ -1388,7 +1425,9 @@ impl<'a> Indexer<'a> {
             let reference = &item.value;
             let prim_path = &reference.prim_path;
             if !prim_path.is_empty()
-                && (!prim_path.starts_with('/') || path::contains_variant(prim_path) || prim_path.contains('.'))
+                && (!prim_path.starts_with('/')
+                    || path::contains_variant(prim_path)
+                    || prim_path.contains('.'))
             {
                 self.report(
                     CompositionErrorKind::UnresolvedPrim {
@@ -1405,7 +1444,10 @@ impl<'a> Indexer<'a> {
             let target_stack = if reference.asset_path.is_empty() {
                 stack
             } else {
-                let Some(resolved) = self.layers.resolve(&reference.asset_path, Some(item.layer.layer)) else {
+                let Some(resolved) = self
+                    .layers
+                    .resolve(&reference.asset_path, Some(item.layer.layer))
+                else {
                     self.report(
                         CompositionErrorKind::UnresolvedAsset {
                             asset_path: reference.asset_path.clone(),
@@ -1494,11 +1536,19 @@ impl<'a> Indexer<'a> {
                 span: item.span,
             };
             let target = &item.value;
-            if !target.starts_with('/') || target == "/" || path::contains_variant(target) || target.contains('.') {
+            if !target.starts_with('/')
+                || target == "/"
+                || path::contains_variant(target)
+                || target.contains('.')
+            {
                 continue;
             }
-            let map = PathMap::arc(target, &path::strip_variants(&node_path), LayerOffset::default())
-                .with_root_identity();
+            let map = PathMap::arc(
+                target,
+                &path::strip_variants(&node_path),
+                LayerOffset::default(),
+            )
+            .with_root_identity();
             self.add_class_based_arc(st, kind, n, n, map, arc_num as u32, None, Some(origin));
         }
     }
@@ -1525,7 +1575,8 @@ impl<'a> Indexer<'a> {
         {
             return Some(existing);
         }
-        let direct = inherit_path != st.graph.nodes[parent].path && ignore_if_same_as.as_ref() != Some(&site);
+        let direct = inherit_path != st.graph.nodes[parent].path
+            && ignore_if_same_as.as_ref() != Some(&site);
         let include_ancestral = direct && !path::is_root_prim_path(&inherit_path);
         if kind == ArcKind::Specialize && parent != 0 && st.frame.is_none() {
             // usd-core 26.11 leaves an inert placeholder where a specializes arc is
@@ -1597,7 +1648,9 @@ impl<'a> Indexer<'a> {
         let Some(parent) = st.graph.nodes[n].parent else {
             return;
         };
-        if is_propagated_specializes(&st.graph, n) || !st.graph.has_child_of_kind(n, ArcKind::is_class_based) {
+        if is_propagated_specializes(&st.graph, n)
+            || !st.graph.has_child_of_kind(n, ArcKind::is_class_based)
+        {
             return;
         }
         let transfer = st.graph.nodes[n].map_to_parent.clone().with_root_identity();
@@ -1646,7 +1699,9 @@ impl<'a> Indexer<'a> {
                 );
             }
             if let Some(dc) = dest_child
-                && st.graph.has_child_of_kind(src_child, ArcKind::is_class_based)
+                && st
+                    .graph
+                    .has_child_of_kind(src_child, ArcKind::is_class_based)
             {
                 let child_transfer = dest_class
                     .inverse()
@@ -1692,7 +1747,8 @@ impl<'a> Indexer<'a> {
         map: PathMap,
         tree_root: NodeId,
     ) {
-        let Some(new) = self.propagate_node_to_parent(st, parent, src, true, false, map, tree_root) else {
+        let Some(new) = self.propagate_node_to_parent(st, parent, src, true, false, map, tree_root)
+        else {
             return;
         };
         for child in st.graph.nodes[src].children.clone() {
@@ -1711,7 +1767,8 @@ impl<'a> Indexer<'a> {
         map: PathMap,
         tree_root: NodeId,
     ) {
-        let Some(new) = self.propagate_node_to_parent(st, parent, src, false, true, map, tree_root) else {
+        let Some(new) = self.propagate_node_to_parent(st, parent, src, false, true, map, tree_root)
+        else {
             return;
         };
         for child in st.graph.nodes[src].children.clone() {
@@ -1752,14 +1809,22 @@ impl<'a> Indexer<'a> {
                 } else {
                     g.nodes[src].namespace_depth
                 };
-                let origin = if src == tree_root || implied { src } else { parent };
+                let origin = if src == tree_root || implied {
+                    src
+                } else {
+                    parent
+                };
                 let opts = ArcOptions {
                     direct_contributes: !g.is_inert(src),
                     skip_implied_specializes_completed: skip_implied,
                     skip_tasks_for_expressed_arcs: skip_expressed,
                     ..Default::default()
                 };
-                let (kind, sibling, source) = (g.nodes[src].arc, g.nodes[src].sibling_num, g.nodes[src].source);
+                let (kind, sibling, source) = (
+                    g.nodes[src].arc,
+                    g.nodes[src].sibling_num,
+                    g.nodes[src].source,
+                );
                 new = self.add_arc(
                     st,
                     NewArc {
@@ -1793,7 +1858,8 @@ impl<'a> Indexer<'a> {
             return;
         }
         let (stack, p) = st.graph.site(n);
-        let names = self.compose_site_list(stack, &p, "variantSetNames", strings_of, &|s, _| s.clone());
+        let names =
+            self.compose_site_list(stack, &p, "variantSetNames", strings_of, &|s, _| s.clone());
         for (i, name) in names.into_iter().enumerate() {
             self.add_task(st, TaskKind::VariantAuthored, n, &name.value, i as u32);
         }
@@ -1810,9 +1876,10 @@ impl<'a> Indexer<'a> {
         };
         let (stack, node_path) = st.graph.site(n);
         let variant_path = path::append_variant(&node_path, vset, &selection);
-        let defined = self.specs_at(stack, &node_path).iter().any(|(_, spec)| {
-            spec.variant_sets.iter().any(|s| s.name == vset)
-        });
+        let defined = self
+            .specs_at(stack, &node_path)
+            .iter()
+            .any(|(_, spec)| spec.variant_sets.iter().any(|s| s.name == vset));
         if defined
             && !self.has_prim_spec(stack, &variant_path)
             && let Some(origin) = authored_at
@@ -1859,9 +1926,13 @@ impl<'a> Indexer<'a> {
         } else {
             st.graph.nodes[n].map_to_root.map(&path_in_node)
         };
-        if let Some(found) =
-            find_prior_variant_selection(&st.graph, 0, path_in_root.as_deref(), st.ancestor_depth, vset)
-        {
+        if let Some(found) = find_prior_variant_selection(
+            &st.graph,
+            0,
+            path_in_root.as_deref(),
+            st.ancestor_depth,
+            vset,
+        ) {
             return Some((found, None));
         }
         let mut frames: Vec<(&Frame, &PrimIndex)> = Vec::new();
@@ -1878,7 +1949,9 @@ impl<'a> Indexer<'a> {
                 pg.nodes[f.parent_node].map_to_root.map(&p)
             };
             let Some(p_root) = p_root else { break };
-            if let Some(found) = find_prior_variant_selection(pg, 0, Some(&p_root), st.ancestor_depth, vset) {
+            if let Some(found) =
+                find_prior_variant_selection(pg, 0, Some(&p_root), st.ancestor_depth, vset)
+            {
                 return Some((found, None));
             }
             frames.push((f, graph));
@@ -2031,7 +2104,13 @@ impl<'a> Indexer<'a> {
         names
     }
 
-    fn node_child_names(&self, g: &PrimIndex, n: NodeId, names: &mut Vec<String>, seen: &mut HashSet<String>) {
+    fn node_child_names(
+        &self,
+        g: &PrimIndex,
+        n: NodeId,
+        names: &mut Vec<String>,
+        seen: &mut HashSet<String>,
+    ) {
         if g.nodes[n].culled {
             return;
         }
@@ -2043,7 +2122,13 @@ impl<'a> Indexer<'a> {
         }
     }
 
-    fn instance_child_names(&self, g: &PrimIndex, n: NodeId, names: &mut Vec<String>, seen: &mut HashSet<String>) {
+    fn instance_child_names(
+        &self,
+        g: &PrimIndex,
+        n: NodeId,
+        names: &mut Vec<String>,
+        seen: &mut HashSet<String>,
+    ) {
         if g.nodes[n].culled {
             return;
         }
@@ -2055,7 +2140,13 @@ impl<'a> Indexer<'a> {
         }
     }
 
-    fn site_child_names(&self, stack: StackId, p: &str, names: &mut Vec<String>, seen: &mut HashSet<String>) {
+    fn site_child_names(
+        &self,
+        stack: StackId,
+        p: &str,
+        names: &mut Vec<String>,
+        seen: &mut HashSet<String>,
+    ) {
         for sl in self.stacks[stack].layers.iter().rev() {
             let Some((children, order)) = children_at(self.layer(sl.layer), p) else {
                 continue;

@@ -142,9 +142,12 @@ impl LayerSet {
         }
         let explicitly_relative = asset_path.starts_with("./") || asset_path.starts_with("../");
         match anchor {
-            Some(a) if explicitly_relative => {
-                self.get(a).anchor_dir().join(asset_path).display().to_string()
-            }
+            Some(a) if explicitly_relative => self
+                .get(a)
+                .anchor_dir()
+                .join(asset_path)
+                .display()
+                .to_string(),
             _ => asset_path.to_string(),
         }
     }

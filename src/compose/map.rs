@@ -119,7 +119,10 @@ impl PathMap {
             let Some(inner_source) = inner.map_inverse(source) else {
                 continue;
             };
-            if scratch[..from_inner].iter().any(|(s, _)| *s == inner_source) {
+            if scratch[..from_inner]
+                .iter()
+                .any(|(s, _)| *s == inner_source)
+            {
                 continue;
             }
             scratch.push((inner_source, target.clone()));
@@ -158,8 +161,7 @@ fn best_source_match(pairs: &[(String, Option<String>)], p: &str, min: usize) ->
         if n > count || n < min {
             continue;
         }
-        if path::has_prefix(p, source)
-            && best.is_none_or(|b| path::element_count(&pairs[b].0) <= n)
+        if path::has_prefix(p, source) && best.is_none_or(|b| path::element_count(&pairs[b].0) <= n)
         {
             best = Some(i);
         }
@@ -313,10 +315,7 @@ mod tests {
     #[test]
     fn external_reference_maps_only_its_source() {
         let map = PathMap::arc("/Asset", "/World/Ref", no_offset());
-        assert_eq!(
-            map.map("/Asset/Geom").as_deref(),
-            Some("/World/Ref/Geom")
-        );
+        assert_eq!(map.map("/Asset/Geom").as_deref(), Some("/World/Ref/Geom"));
         assert_eq!(map.map("/_class"), None);
         assert_eq!(
             map.map_inverse("/World/Ref/Geom").as_deref(),

@@ -478,10 +478,8 @@ mod tests {
 
     impl Scene {
         fn new(name: &str, files: &[(&str, &str)]) -> Scene {
-            let dir = std::env::temp_dir().join(format!(
-                "luxlint-compose-{name}-{}",
-                std::process::id()
-            ));
+            let dir =
+                std::env::temp_dir().join(format!("luxlint-compose-{name}-{}", std::process::id()));
             let _ = std::fs::remove_dir_all(&dir);
             for (rel, text) in files {
                 let path = dir.join(rel);
@@ -600,9 +598,13 @@ mod tests {
             "{errors:?}"
         );
         assert!(
-            cycles
-                .iter()
-                .any(|(kind, _, _)| matches!(kind, CompositionErrorKind::Cycle { arc: ArcKind::Inherit, .. })),
+            cycles.iter().any(|(kind, _, _)| matches!(
+                kind,
+                CompositionErrorKind::Cycle {
+                    arc: ArcKind::Inherit,
+                    ..
+                }
+            )),
             "{errors:?}"
         );
         // Each authored location is reported once, however many prims reach it.
@@ -649,12 +651,18 @@ mod tests {
         assert_eq!(errors.len(), 2, "{errors:?}");
         assert!(errors.iter().any(|(kind, file, text)| matches!(
             kind,
-            CompositionErrorKind::Sublayer { problem: layers::SublayerProblem::Unresolved, .. }
+            CompositionErrorKind::Sublayer {
+                problem: layers::SublayerProblem::Unresolved,
+                ..
+            }
         ) && file == "root.usda"
             && text.contains("gone.usda")));
         assert!(errors.iter().any(|(kind, file, text)| matches!(
             kind,
-            CompositionErrorKind::Sublayer { problem: layers::SublayerProblem::Cycle, .. }
+            CompositionErrorKind::Sublayer {
+                problem: layers::SublayerProblem::Cycle,
+                ..
+            }
         ) && file == "sub.usda"
             && text.contains("root.usda")));
     }

@@ -44,7 +44,10 @@ pub fn element_count(path: &str) -> usize {
 
 /// Elements that are not variant selections (namespace depth).
 pub fn non_variant_count(path: &str) -> usize {
-    elements(path).iter().filter(|e| !e.starts_with('{')).count()
+    elements(path)
+        .iter()
+        .filter(|e| !e.starts_with('{'))
+        .count()
 }
 
 /// True when `prefix`'s elements begin `path`'s (`/` prefixes every absolute path).
