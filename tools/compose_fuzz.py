@@ -17,6 +17,11 @@ references, nested, variants adding arcs and selections), instanceable prims wit
 overrides, inactive, over-only and class prims, apiSchemas list ops, light attributes at
 several strengths (value blocks, time samples, inf/nan/huge/tiny values) and xformOps.
 
+Arcs only reach prims of a higher rank (see ROOT_RANKS) and classes reach no asset, so
+the scenes stay acyclic and their prim indexes small; usd-core still runs in a forked
+child with a memory and time limit, and a scene it cannot answer is reported with
+"stage": null. --no-specializes leaves specializes arcs out (same scenes otherwise).
+
 Every fourth scene (seed % 4 == 3) is also broken on purpose: a missing asset or
 sublayer, a missing target prim, an asset without defaultPrim, a reference, inherit or
 sublayer cycle, an unreadable asset, an invalid variant selection. usd-core opens those
@@ -32,7 +37,7 @@ Prints one JSON object per scene on stdout:
 oracle.py (imported from its path, not copied). Resolved asset paths are relative to
 the scene directory.
 
-Usage: compose_fuzz.py --out DIR [--first N] [--count N] [--oracle PATH]
+Usage: compose_fuzz.py --out DIR [--first N] [--count N] [--oracle PATH] [--no-specializes]
 Exit status 3 if usd-core or the oracle cannot be imported.
 """
 
@@ -47,7 +52,7 @@ import sys
 
 DEFAULT_ORACLE = "/work/shared/conformance/oracle.py"
 MEMORY_LIMIT = 2 << 30
-TIME_LIMIT_SECONDS = 5
+TIME_LIMIT_SECONDS = 4
 
 LIGHT_TYPES = ["SphereLight", "RectLight", "DiskLight", "DistantLight", "CylinderLight",
                "DomeLight"]
@@ -144,8 +149,9 @@ class Spec:
 class Scene:
     """One random scene: the files it writes and the arc targets it can use."""
 
-    def __init__(self, seed, directory):
+    def __init__(self, seed, directory, specializes=True):
         self.rng = random.Random(seed)
+        self.specializes = specializes
         self.seed = seed
         self.dir = directory
         self.broken = seed % 4 == 3
@@ -155,7 +161,7 @@ class Scene:
         self.files = {}
 
     # ------------------------------------------------------------ targets --
-    def asset_ref(self, from_asset, index_in_assets=None):
+    def asset_ref(self, from_asset):
         """An external reference item, as authored from a layer at `from_asset`."""
         rng = self.rng
         if from_asset:
@@ -255,7 +261,7 @@ class Scene:
                 spec.meta += self.list_op("inherits", sorted(items))
         if rng.random() < 0.2 * density:
             items = [x for x in {self.class_target(in_asset, path) for _ in range(2)} if x]
-            if items:
+            if items and self.specializes:
                 spec.meta += self.list_op("specializes", sorted(items))
 
     def add_prim_meta(self, spec, in_asset, path, asset_name, depth, is_variant=False):
@@ -479,9 +485,11 @@ def scene_record(oracle_module, scene, root):
     errors = []
     try:
         layer = Sdf.Layer.FindOrOpen(root)
-        record.update(oracle.stage_facts(layer))
-        record["opens"] = True
-        errors = composition_errors(Usd.Stage.Open(layer))
+        # One composed stage serves both the record and the error list.
+        with Usd.StageCacheContext(Usd.StageCache()):
+            record.update(oracle.stage_facts(layer))
+            record["opens"] = True
+            errors = composition_errors(Usd.Stage.Open(layer))
     except Tf.ErrorException as error:
         record["error"] = oracle.error_lines(error)[0]
     return {"seed": scene.seed, "root": root, "broken": scene.broken, "stage": record,
@@ -520,9 +528,11 @@ def main(argv):
     parser.add_argument("--first", type=int, default=0)
     parser.add_argument("--count", type=int, default=100)
     parser.add_argument("--oracle", default=DEFAULT_ORACLE)
+    parser.add_argument("--no-specializes", action="store_true",
+                        help="author no specializes arcs (the same scenes otherwise)")
     args = parser.parse_args(argv)
     try:
-        from pxr import Sdf, Tf, Usd
+        from pxr import Sdf, Tf
         oracle_module = load_oracle(args.oracle)
     except (ImportError, OSError) as error:
         print("usd-core or the conformance oracle cannot be imported: %s" % error,
@@ -531,13 +541,15 @@ def main(argv):
     out_dir = os.path.realpath(args.out)
     for seed in range(args.first, args.first + args.count):
         directory = os.path.join(out_dir, "s%d" % seed)
-        scene = Scene(seed, directory)
+        scene = Scene(seed, directory, specializes=not args.no_specializes)
         scene.build()
         scene.write()
+        # Layers stay open (and parsed once) until the scene is composed.
+        opened = []
         for rel in scene.files:
             if rel.endswith(".usda") and rel != "bad.usda":
                 try:
-                    Sdf.Layer.FindOrOpen(os.path.join(directory, rel))
+                    opened.append(Sdf.Layer.FindOrOpen(os.path.join(directory, rel)))
                 except Tf.ErrorException as error:
                     print("seed %d: generated %s does not parse: %s" % (seed, rel, error),
                           file=sys.stderr)
@@ -550,6 +562,7 @@ def main(argv):
                     "compositionErrors": []}
         sys.stdout.write(json.dumps(line, sort_keys=True) + "\n")
         sys.stdout.flush()
+        del opened
     return 0
 
 
