@@ -21,11 +21,14 @@
 mod common;
 
 use std::collections::HashMap;
-use std::fs;
+use std::fs::{self, File};
+use std::io::BufReader;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
 use common::{MB, MIB, Measured};
+use serde::Deserialize;
+use serde::de::IgnoredAny;
 use serde_json::{Value as Json, json};
 
 const LUXLINT: &str = env!("CARGO_BIN_EXE_luxlint");
@@ -128,26 +131,23 @@ fn check_unavailable(probe: &Path, scratch: &Path) -> Option<String> {
     ))
 }
 
-/// How many diagnostics a JSON report holds: a JSON array, an object with a
-/// `diagnostics` array, or JSON lines (one diagnostic a line).
-fn findings(stdout: &str) -> Option<usize> {
-    let text = stdout.trim();
-    if text.is_empty() {
-        return None;
-    }
-    match serde_json::from_str::<Json>(text) {
-        Ok(Json::Array(items)) => Some(items.len()),
-        Ok(json) => json
-            .get("diagnostics")
-            .and_then(Json::as_array)
-            .map(Vec::len),
-        Err(_) => text
-            .lines()
-            .map(serde_json::from_str::<Json>)
-            .collect::<Result<Vec<_>, _>>()
-            .ok()
-            .map(|lines| lines.len()),
-    }
+/// What `luxlint check --format json` reports: the diagnostics are only counted.
+#[derive(Deserialize)]
+struct Report {
+    diagnostics: Vec<IgnoredAny>,
+    summary: Summary,
+}
+
+#[derive(Deserialize)]
+struct Summary {
+    files: u64,
+}
+
+/// Reads a report streaming from the child's stdout file (a big report read whole
+/// would raise this process's RSS, and with it the peaks of later children).
+fn findings(stdout: &Path) -> Option<Report> {
+    let file = File::open(stdout).ok()?;
+    serde_json::from_reader(BufReader::new(file)).ok()
 }
 
 /// Best of `runs` whole-process `luxlint check` runs, and the findings of the last.
@@ -155,7 +155,7 @@ fn measure_luxlint(
     case: &Case,
     runs: usize,
     scratch: &Path,
-) -> Result<(Run, Option<usize>), String> {
+) -> Result<(Run, Option<Report>), String> {
     let mut best: Option<Run> = None;
     let mut found = None;
     for _ in 0..runs {
@@ -224,13 +224,10 @@ fn usdcore_directory(
                         measured.stderr.lines().last().unwrap_or("")
                     ));
                 }
-                let mut line: Json =
-                    serde_json::from_str(measured.stdout.trim()).map_err(|error| {
-                        format!(
-                            "bench_usdcore_dir.py printed {:?}: {error}",
-                            measured.stdout
-                        )
-                    })?;
+                let printed = fs::read_to_string(&measured.stdout).unwrap_or_default();
+                let mut line: Json = serde_json::from_str(printed.trim()).map_err(|error| {
+                    format!("bench_usdcore_dir.py printed {printed:?}: {error}")
+                })?;
                 line["key"] = serde_json::from_str(&key).unwrap_or(Json::Null);
                 line["wall_seconds"] = json!(measured.wall);
                 line["cpu_seconds"] = json!(measured.cpu);
@@ -357,6 +354,7 @@ fn bench() -> Result<(), String> {
             Some(_) => None,
         };
         let luxlint_run = luxlint.as_ref().map(|(run, _)| run);
+        let found = luxlint.as_ref().and_then(|(_, found)| found.as_ref());
         let usd_line = |mode: &str| {
             if case.files == 1 {
                 per_file.get(&(case.label.clone(), mode.to_owned()))
@@ -393,10 +391,12 @@ fn bench() -> Result<(), String> {
             peak_cell(luxlint_run),
             peak_cell(lux),
             peak_cell(all),
-            luxlint
-                .as_ref()
-                .and_then(|(_, found)| *found)
-                .map_or("n/a".to_owned(), |count| count.to_string()),
+            found.map_or("n/a".to_owned(), |found| {
+                found.diagnostics.len().to_string()
+            }),
+            found.map_or("n/a".to_owned(), |found| {
+                format!("{} of {}", found.summary.files, case.files)
+            }),
             errors("validate_lux"),
             errors("validate_all"),
         ]);
@@ -428,6 +428,7 @@ fn bench() -> Result<(), String> {
             "usd-core lux peak MB",
             "all peak MB",
             "luxlint findings",
+            "files checked",
             "lux errors",
             "all errors",
         ],

@@ -137,8 +137,9 @@ fn run_children(mode: &str, path: &Path, runs: usize) -> Result<Runs, String> {
                 measured.stderr.trim()
             ));
         }
-        let report: Json = serde_json::from_str(measured.stdout.trim())
-            .map_err(|error| format!("child printed {:?}: {error}", measured.stdout))?;
+        let printed = fs::read_to_string(&measured.stdout).unwrap_or_default();
+        let report: Json = serde_json::from_str(printed.trim())
+            .map_err(|error| format!("child printed {printed:?}: {error}"))?;
         let number = |key: &str| report[key].as_f64().unwrap_or(f64::NAN);
         result.seconds.push(number("seconds"));
         result.cpu_seconds.push(number("cpu_seconds"));

@@ -76,7 +76,9 @@ pub struct Measured {
     pub peak_rss_mib: f64,
     /// The exit code; `None` when a signal ended it.
     pub exit_code: Option<i32>,
-    pub stdout: String,
+    /// The file holding the child's stdout. Read big outputs streaming: this process's
+    /// peak RSS carries over into the peak `wait4` reports for children spawned after.
+    pub stdout: PathBuf,
     pub stderr: String,
 }
 
@@ -118,7 +120,7 @@ pub fn run_measured(command: &mut Command, scratch: &Path) -> Result<Measured, S
         // Linux reports ru_maxrss in KiB.
         peak_rss_mib: usage.ru_maxrss as f64 * 1024.0 / MIB,
         exit_code,
-        stdout: read(&out_path),
+        stdout: out_path,
         stderr: read(&err_path),
     })
 }
