@@ -225,7 +225,7 @@ pub fn stage_record(path: &Path) -> Json {
     let applied: Vec<Vec<String>> = stage
         .prims
         .iter()
-        .map(|prim| registry.applied_schemas(&prim.type_name, &prim.api_schemas))
+        .map(|prim| registry.applied_schemas(&prim.schema_type, &prim.api_schemas))
         .collect();
     let collections = CollectionFacts::new(&stage, &applied);
     let mut prims = Vec::new();
@@ -236,7 +236,7 @@ pub fn stage_record(path: &Path) -> Json {
         if applied.iter().any(|s| s == "LightAPI") {
             lights.push(light_record(&stage, &collections, id));
         }
-        if registry.prim_is_a(&prim.type_name, "LightFilter") {
+        if registry.prim_is_a(&prim.schema_type, "LightFilter") {
             light_filters.push(light_record(&stage, &collections, id));
         }
         prims.push(json!({
@@ -319,7 +319,7 @@ fn emission_record(stage: &Stage, id: usize) -> Json {
 fn light_record(stage: &Stage, collections: &CollectionFacts, id: usize) -> Json {
     let prim = &stage.prims[id];
     let registry = SchemaRegistry::get();
-    let definition = registry.prim_definition(&prim.type_name, &prim.api_schemas);
+    let definition = registry.prim_definition(&prim.schema_type, &prim.api_schemas);
     let mut attributes = Map::new();
     for api in ["LightAPI", "ShapingAPI", "ShadowAPI"] {
         let Some(api_definition) = registry.schema_definition(api) else {

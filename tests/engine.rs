@@ -118,8 +118,16 @@ fn a_safe_fix_changes_only_its_spans_and_the_diagnostic_is_gone() {
     let file = dir.join("lights.usda");
     std::fs::write(&file, LAYER).unwrap();
     let options = options(&SAFE);
+    // The registry's rules see the typo too (unknown-light-type): count the test rule's.
+    let ours = |reports: &[luxlint::check::FileReport]| {
+        reports[0]
+            .diagnostics
+            .iter()
+            .filter(|d| d.rule == SAFE_META.id)
+            .count()
+    };
     let before = check_files(std::slice::from_ref(&file), &options);
-    assert_eq!(before[0].diagnostics.len(), 2);
+    assert_eq!(ours(&before), 2);
     let plans = run_fix(
         std::slice::from_ref(&file),
         &options,
@@ -137,7 +145,7 @@ fn a_safe_fix_changes_only_its_spans_and_the_diagnostic_is_gone() {
         "every other byte is kept"
     );
     let recheck = check_files(std::slice::from_ref(&file), &options);
-    assert!(recheck[0].diagnostics.is_empty());
+    assert_eq!(ours(&recheck), 0);
 }
 
 #[test]

@@ -23,8 +23,13 @@ fn write(name: &str, files: &[(&str, &str)]) -> (PathBuf, PathBuf) {
 /// Runs `check --fix` (with or without unsafe fixes) on `root`; returns how many
 /// legacy-input-name diagnostics offered a fix of each kind before fixing.
 fn fix(root: &Path, unsafe_fixes: bool) -> (usize, usize) {
+    fix_all(&[root.to_path_buf()], unsafe_fixes)
+}
+
+/// `check --fix` on several root layers at once.
+fn fix_all(roots: &[std::path::PathBuf], unsafe_fixes: bool) -> (usize, usize) {
     let options = Options::default();
-    let roots = vec![root.to_path_buf()];
+    let roots = roots.to_vec();
     let reports = check_files(&roots, &options);
     let legacy: Vec<_> = reports
         .iter()
@@ -125,7 +130,14 @@ def RectLight \"Key\"\n\
     let (dir, root) = write("unsafe", &[("root.usda", root_layer), ("base.usda", base)]);
     assert_eq!(fix(&root, false), (0, 1));
     assert_eq!(read(&dir.join("base.usda")), base, "safe mode leaves it");
+    // luxlint only edits layers it was asked to check: base.usda must be named too.
     fix(&root, true);
+    assert_eq!(
+        read(&dir.join("base.usda")),
+        base,
+        "an unchecked layer is left alone"
+    );
+    fix_all(&[root.clone(), dir.join("base.usda")], true);
     assert_eq!(
         read(&dir.join("base.usda")),
         base.replace("float intensity", "float inputs:intensity")

@@ -45,6 +45,9 @@ pub struct Prim<'a> {
     pub parent: Option<usize>,
     pub children: Vec<usize>,
     pub type_name: String,
+    /// The type the prim's definition comes from: `type_name`, or, when that names no
+    /// schema, the first known type the root layer's `fallbackPrimTypes` maps it to.
+    pub schema_type: String,
     pub specifier: Specifier,
     pub active: bool,
     pub defined: bool,
@@ -256,6 +259,7 @@ impl<'a> Stage<'a> {
             .filter(|t| *t != ANY_TYPE)
             .unwrap_or("")
             .to_string();
+        let schema_type = self.schema_type(&type_name);
         let active = first("active").and_then(|v| v.as_bool()).unwrap_or(true);
         let kind = first("kind").and_then(|v| v.as_str().map(str::to_string));
         let api_schemas = compose_list_op(&opinions, "apiSchemas", tokens);
@@ -268,6 +272,7 @@ impl<'a> Stage<'a> {
             parent,
             children: Vec::new(),
             type_name,
+            schema_type,
             specifier,
             active,
             defined,
@@ -440,7 +445,7 @@ impl<'a> Stage<'a> {
     pub fn world_transform(&self, prim: usize) -> Option<glam::DMat4> {
         let registry = crate::schema::SchemaRegistry::get();
         let p = &self.prims[prim];
-        if !registry.prim_is_a(&p.type_name, "Xformable") {
+        if !registry.prim_is_a(&p.schema_type, "Xformable") {
             return None;
         }
         Some(self.local_to_world(prim))
@@ -453,7 +458,7 @@ impl<'a> Stage<'a> {
         let parent_world = p
             .parent
             .map_or(glam::DMat4::IDENTITY, |parent| self.local_to_world(parent));
-        if !registry.prim_is_a(&p.type_name, "Xformable") {
+        if !registry.prim_is_a(&p.schema_type, "Xformable") {
             return world_transform(&LocalTransform::IDENTITY, parent_world);
         }
         let order: Vec<String> = match self.attribute_default(p, "xformOpOrder") {
@@ -685,5 +690,32 @@ mod tests {
             "{errors:?}"
         );
         assert_eq!(errors.len(), 1, "{errors:?}");
+    }
+}
+
+impl Stage<'_> {
+    /// `fallbackPrimTypes` (root layer metadata): what a prim of a type this build does not
+    /// know is defined as, as `UsdStage` does.
+    fn schema_type(&self, type_name: &str) -> String {
+        let registry = crate::schema::SchemaRegistry::get();
+        if type_name.is_empty() || registry.schema(type_name).is_some() {
+            return type_name.to_string();
+        }
+        let fallbacks = self
+            .layers
+            .get(self.root_layer)
+            .layer
+            .fields
+            .value("fallbackPrimTypes");
+        if let Some(Value::Dictionary(entries)) = fallbacks
+            && let Some((_, Value::Array(types))) = entries.iter().find(|(k, _)| k == type_name)
+            && let Some(known) = types
+                .iter()
+                .filter_map(Value::as_str)
+                .find(|t| registry.schema(t).is_some())
+        {
+            return known.to_string();
+        }
+        type_name.to_string()
     }
 }

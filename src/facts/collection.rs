@@ -262,7 +262,9 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             };
         };
         let attribute = |base: &str| format!("collection:{name}:{base}");
-        let definition = self.registry.prim_definition(&p.type_name, &p.api_schemas);
+        let definition = self
+            .registry
+            .prim_definition(&p.schema_type, &p.api_schemas);
         let fallback = |base: &str| {
             definition
                 .property(&attribute(base))
@@ -706,7 +708,9 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         let Some(p) = self.stage.prims.get(prim) else {
             return Rc::new(Vec::new());
         };
-        let definition = self.registry.prim_definition(&p.type_name, &p.api_schemas);
+        let definition = self
+            .registry
+            .prim_definition(&p.schema_type, &p.api_schemas);
         let mut names: BTreeSet<String> = definition.property_names().map(str::to_owned).collect();
         names.extend(self.stage.property_names(p).into_iter().map(str::to_owned));
         let names = Rc::new(names.into_iter().collect::<Vec<_>>());
@@ -908,7 +912,7 @@ impl StageObjects<'_, '_> {
                 cell.get_or_init(|| {
                     let prim = &self.stage.prims[id];
                     self.registry
-                        .applied_schemas(&prim.type_name, &prim.api_schemas)
+                        .applied_schemas(&prim.schema_type, &prim.api_schemas)
                 })
             }),
         }

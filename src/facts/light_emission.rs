@@ -556,7 +556,7 @@ pub fn input_at<T>(
     convert: fn(&Value) -> Option<T>,
 ) -> Option<Input<T>> {
     let prim = &stage.prims[id];
-    let definition = registry.prim_definition(&prim.type_name, &prim.api_schemas);
+    let definition = registry.prim_definition(&prim.schema_type, &prim.api_schemas);
     let reader = Reader {
         stage,
         prim,
@@ -675,7 +675,7 @@ pub fn light_inputs(
     time: Time,
 ) -> LightInputs {
     let prim = &stage.prims[id];
-    let definition = registry.prim_definition(&prim.type_name, &prim.api_schemas);
+    let definition = registry.prim_definition(&prim.schema_type, &prim.api_schemas);
     let family = Family::of(stage, registry, id);
     read_inputs(stage, registry, id, &definition, family, time)
 }
@@ -758,7 +758,7 @@ fn read_inputs(
 pub fn world_at(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize, time: Time) -> DMat4 {
     match time {
         Time::Default => stage.world_transform(id).unwrap_or(DMat4::IDENTITY),
-        Time::At(_) if !registry.prim_is_a(&stage.prims[id].type_name, "Xformable") => {
+        Time::At(_) if !registry.prim_is_a(&stage.prims[id].schema_type, "Xformable") => {
             DMat4::IDENTITY
         }
         Time::At(_) => local_to_world(stage, registry, id, time),
@@ -770,7 +770,7 @@ fn local_to_world(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize, time:
     let parent_world = prim.parent.map_or(DMat4::IDENTITY, |parent| {
         local_to_world(stage, registry, parent, time)
     });
-    if !registry.prim_is_a(&prim.type_name, "Xformable") {
+    if !registry.prim_is_a(&prim.schema_type, "Xformable") {
         return world_transform(&LocalTransform::IDENTITY, parent_world);
     }
     let local = local_transform(&xform_op_order(stage, prim, time), &|name| {
@@ -802,7 +802,7 @@ pub fn evaluation_times(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize)
     let mut ancestor = Some(id);
     while let Some(current) = ancestor {
         let prim = &stage.prims[current];
-        if registry.prim_is_a(&prim.type_name, "Xformable") {
+        if registry.prim_is_a(&prim.schema_type, "Xformable") {
             times.extend(sample_times(stage, prim, "xformOpOrder"));
             for entry in xform_op_order(stage, prim, Time::Default) {
                 let attribute = entry
@@ -901,7 +901,7 @@ pub fn evaluate(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize, time: T
 /// The light's emission at the default time, then at each of [`evaluation_times`].
 pub fn evaluations(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize) -> Vec<Evaluation> {
     let prim = &stage.prims[id];
-    let definition = registry.prim_definition(&prim.type_name, &prim.api_schemas);
+    let definition = registry.prim_definition(&prim.schema_type, &prim.api_schemas);
     let family = Family::of(stage, registry, id);
     std::iter::once(Time::Default)
         .chain(

@@ -252,7 +252,7 @@ impl<'s, 'a> Context<'s, 'a> {
         let applied: Vec<Vec<String>> = stage
             .prims
             .iter()
-            .map(|p| registry.applied_schemas(&p.type_name, &p.api_schemas))
+            .map(|p| registry.applied_schemas(&p.schema_type, &p.api_schemas))
             .collect();
         let lights: Vec<usize> = applied
             .iter()
@@ -368,7 +368,7 @@ impl Context<'_, '_> {
             return resolved.value;
         }
         self.registry
-            .prim_definition(&prim.type_name, &prim.api_schemas)
+            .prim_definition(&prim.schema_type, &prim.api_schemas)
             .property(name)
             .and_then(|d| d.fallback().cloned())
     }

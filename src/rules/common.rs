@@ -54,10 +54,10 @@ pub enum Connectable {
 pub fn connectable(ctx: &Context, id: usize) -> Connectable {
     let prim = ctx.prim(id);
     let registry = ctx.registry;
-    let type_behavior = if registry.prim_is_a(&prim.type_name, "Shader") {
+    let type_behavior = if registry.prim_is_a(&prim.schema_type, "Shader") {
         Some(Connectable::NonContainer)
-    } else if registry.prim_is_a(&prim.type_name, "NodeGraph")
-        || registry.prim_is_a(&prim.type_name, "LightFilter")
+    } else if registry.prim_is_a(&prim.schema_type, "NodeGraph")
+        || registry.prim_is_a(&prim.schema_type, "LightFilter")
     {
         Some(Connectable::Container)
     } else {
@@ -161,7 +161,7 @@ pub fn bound_material(ctx: &Context, id: usize) -> Binding {
                 let is_material = ctx
                     .stage
                     .prim(&path)
-                    .is_some_and(|p| ctx.registry.prim_is_a(&p.type_name, "Material"));
+                    .is_some_and(|p| ctx.registry.prim_is_a(&p.schema_type, "Material"));
                 if is_material {
                     found = Some(path);
                     break;
@@ -252,7 +252,7 @@ pub fn material_sync_modes(ctx: &Context, id: usize) -> Vec<SyncMode> {
         None => {
             let definition = ctx
                 .registry
-                .prim_definition(&prim.type_name, &prim.api_schemas);
+                .prim_definition(&prim.schema_type, &prim.api_schemas);
             let fallback = definition
                 .property(MATERIAL_SYNC_MODE)
                 .and_then(|d| d.fallback())

@@ -70,7 +70,7 @@ impl Rule for IgnoredTranslation {
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         for &id in &ctx.lights {
             let prim = ctx.prim(id);
-            let is = |base: &str| ctx.registry.prim_is_a(&prim.type_name, base);
+            let is = |base: &str| ctx.registry.prim_is_a(&prim.schema_type, base);
             let kind = if is("DistantLight") {
                 "DistantLight"
             } else if is("DomeLight") || is("DomeLight_1") {

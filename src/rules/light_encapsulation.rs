@@ -49,7 +49,7 @@ fn violation(ctx: &Context, id: usize) -> Option<String> {
             describe(parent)
         ));
     }
-    if !is_light && ctx.registry.prim_is_a(&parent.type_name, "Material") {
+    if !is_light && ctx.registry.prim_is_a(&parent.schema_type, "Material") {
         return Some(format!(
             "{what} is nested directly under {}",
             describe(parent)

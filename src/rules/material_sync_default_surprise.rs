@@ -34,7 +34,7 @@ impl Rule for MaterialSyncDefaultSurprise {
         for &id in &ctx.lights {
             let prim = ctx.prim(id);
             if !in_scene(prim)
-                || !ctx.registry.prim_is_a(&prim.type_name, "Mesh")
+                || !ctx.registry.prim_is_a(&prim.schema_type, "Mesh")
                 || ctx.has_applied(id, "MeshLightAPI")
                 || has_authored_value(ctx, id, MATERIAL_SYNC_MODE)
             {

@@ -125,7 +125,7 @@ impl<'r> Definitions<'r> {
         {
             Some(index) => index,
             None => {
-                let definition = registry.prim_definition(&prim.type_name, &prim.api_schemas);
+                let definition = registry.prim_definition(&prim.schema_type, &prim.api_schemas);
                 variants.push((prim.api_schemas.clone(), definition));
                 variants.len() - 1
             }

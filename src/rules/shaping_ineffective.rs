@@ -29,7 +29,7 @@ impl Rule for ShapingIneffective {
             let prim = ctx.prim(id);
             let dome = ["DomeLight", "DomeLight_1"]
                 .iter()
-                .any(|t| ctx.registry.prim_is_a(&prim.type_name, t));
+                .any(|t| ctx.registry.prim_is_a(&prim.schema_type, t));
             if !dome {
                 continue;
             }

@@ -83,11 +83,11 @@ impl Rule for UnknownLightInput {
         let mut definitions = Definitions::new(registry);
         let mut reported = Reported::default();
         for (id, prim) in stage.prims.iter().enumerate() {
-            let is_filter = registry.prim_is_a(&prim.type_name, "LightFilter");
+            let is_filter = registry.prim_is_a(&prim.schema_type, "LightFilter");
             if !is_traversed(prim)
                 || !(is_filter || ctx.has_applied(id, "LightAPI"))
-                || registry.prim_is_a(&prim.type_name, "PluginLight")
-                || registry.prim_is_a(&prim.type_name, "PluginLightFilter")
+                || registry.prim_is_a(&prim.schema_type, "PluginLight")
+                || registry.prim_is_a(&prim.schema_type, "PluginLightFilter")
             {
                 continue;
             }
