@@ -102,13 +102,14 @@ pub enum NumberScan<'a> {
 /// where Exponent = [eE] [+-]? Digits. A byte loop rather than combinators: every element
 /// of a deferred million-number array goes through here.
 pub fn scan_number(i: &str) -> NumberScan<'_> {
-    if keyword_at(i, "nan") {
-        return NumberScan::Ok(&i[..3]);
-    }
     let bytes = i.as_bytes();
     let sign = usize::from(bytes.first() == Some(&b'-'));
-    if keyword_at(&i[sign..], "inf") {
-        return NumberScan::Ok(&i[..sign + 3]);
+    // Only a literal starting with 'n' or 'i' can be nan or inf: test one byte, not
+    // two keywords, before every number.
+    match bytes.get(sign) {
+        Some(b'n') if sign == 0 && keyword_at(i, "nan") => return NumberScan::Ok(&i[..3]),
+        Some(b'i') if keyword_at(&i[sign..], "inf") => return NumberScan::Ok(&i[..sign + 3]),
+        _ => {}
     }
     let digits_at = |from: usize| {
         bytes.get(from..).map_or(0, |rest| {

@@ -411,6 +411,9 @@ impl<'a> Reader<'a> {
         declare_variant_sets(&mut prim);
         self.enter()?;
         self.prim_contents(&mut prim, &path)?;
+        // Growth by doubling leaves up to half of each list unused, for the layer's life.
+        prim.properties.shrink_to_fit();
+        prim.children.shrink_to_fit();
         self.leave();
         if !self.eat("}") {
             return self.expected("'}'");
@@ -448,9 +451,12 @@ impl<'a> Reader<'a> {
     /// a line end (prims, variant sets).
     fn prim_contents(&mut self, prim: &mut PrimSpec, path: &str) -> PResult<()> {
         self.multiline_pad()?;
+        // Child names seen so far: a linear search per child is quadratic in a flat scope.
+        let mut child_names: std::collections::HashSet<String> =
+            prim.children.iter().map(|c| c.name.clone()).collect();
         loop {
             let save = self.pos;
-            if !self.prim_item(prim, path)? {
+            if !self.prim_item(prim, path, &mut child_names)? {
                 self.c.pos = save;
                 return Ok(());
             }
@@ -458,7 +464,12 @@ impl<'a> Reader<'a> {
         }
     }
 
-    fn prim_item(&mut self, prim: &mut PrimSpec, path: &str) -> PResult<bool> {
+    fn prim_item(
+        &mut self,
+        prim: &mut PrimSpec,
+        path: &str,
+        child_names: &mut std::collections::HashSet<String>,
+    ) -> PResult<bool> {
         let save = self.pos;
         for word in ["nameChildren", "properties"] {
             if let Some(order) = self.reorder_statement(word)? {
@@ -500,7 +511,7 @@ impl<'a> Reader<'a> {
             if !self.eol() {
                 return Ok(false);
             }
-            if prim.child(&child.name).is_some() {
+            if !child_names.insert(child.name.clone()) {
                 return self.error(
                     child.name_span.start as usize,
                     format!("duplicate prim '{}'", child.name),
@@ -716,7 +727,6 @@ impl<'a> Reader<'a> {
         let name_span = span(name_start, self.pos);
         // usd-core keeps attributes of unknown types, with their values read untyped.
         let ty = value_type(&type_text);
-        let property_path = format!("{prim_path}.{name}");
         let mut default = None;
         let mut time_samples = None;
         let mut connections = None;
@@ -754,6 +764,7 @@ impl<'a> Reader<'a> {
             let meta_save = self.pos;
             self.inline_pad()?;
             if self.at("(") {
+                let property_path = format!("{prim_path}.{name}");
                 self.metadata_block(SpecKind::Attribute, &mut fields, None, &property_path)?;
                 self.inline_pad()?;
             } else {
@@ -1029,7 +1040,6 @@ impl<'a> Reader<'a> {
         };
         let name = name.to_string();
         let name_span = span(name_start, self.pos);
-        let property_path = format!("{prim_path}.{name}");
         let mut targets = None;
         let mut fields = Fields::default();
         let save = self.pos;
@@ -1064,6 +1074,7 @@ impl<'a> Reader<'a> {
                     let meta_save = self.pos;
                     self.inline_pad()?;
                     if self.at("(") {
+                        let property_path = format!("{prim_path}.{name}");
                         self.metadata_block(
                             SpecKind::Relationship,
                             &mut fields,

@@ -25,6 +25,21 @@ impl PathShape {
 
 /// Identifier = (XID_Start | '_') XID_Continue*. Returns its byte length.
 pub fn identifier_len(s: &str) -> usize {
+    // ASCII fast path: most names are ASCII; fall back to Unicode at the first other byte.
+    let bytes = s.as_bytes();
+    match bytes.first() {
+        Some(b) if b.is_ascii_alphabetic() || *b == b'_' => {
+            let ascii = bytes
+                .iter()
+                .position(|b| !(b.is_ascii_alphanumeric() || *b == b'_'))
+                .unwrap_or(bytes.len());
+            if ascii == bytes.len() || bytes[ascii].is_ascii() {
+                return ascii;
+            }
+        }
+        Some(b) if b.is_ascii() => return 0,
+        _ => {}
+    }
     let mut chars = s.char_indices();
     match chars.next() {
         Some((_, c)) if c == '_' || is_xid_start(c) => {}

@@ -242,6 +242,18 @@ impl<'a> Cursor<'a> {
                 Ok(true)
             }
             Scalar::Vector(Number::Real(_), n) => self.check_real_tuple(n),
+            Scalar::Number(Number::Int) => {
+                // Up to 9 digits always fits an int: skip the conversion.
+                if let NumberScan::Ok(text) = scan_number(self.rest()) {
+                    let magnitude = text.strip_prefix('-').unwrap_or(text);
+                    if magnitude.len() <= 9 && magnitude.bytes().all(|b| b.is_ascii_digit()) {
+                        self.pos += text.len();
+                        return Ok(true);
+                    }
+                }
+                self.element(scalar)?;
+                Ok(true)
+            }
             _ => {
                 self.element(scalar)?;
                 Ok(true)
