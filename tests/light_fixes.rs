@@ -4,11 +4,11 @@
 
 use std::path::{Path, PathBuf};
 
-use luxlint::check::{Job, Options, check_file};
+use luxlint::check::{Job, Options, check_files};
 use luxlint::fix::{FixMode, apply, plan};
 
-/// Writes `files` (name, text) into a fresh temp folder, fixes the first as the root,
-/// and returns the folder.
+/// Writes `files` (name, text) into a fresh temp folder, checks and fixes every
+/// layer, and returns the folder.
 fn fix(case: &str, files: &[(&str, &str)]) -> PathBuf {
     let dir =
         std::env::temp_dir().join(format!("luxlint-light-fixes-{}-{case}", std::process::id()));
@@ -18,21 +18,23 @@ fn fix(case: &str, files: &[(&str, &str)]) -> PathBuf {
         std::fs::create_dir_all(path.parent().expect("a parent")).expect("temp dir");
         std::fs::write(&path, text).expect("written");
     }
-    let root = dir.join(files[0].0);
+    // As `luxlint check DIR --fix` does: every layer is checked (luxlint edits only
+    // layers it was asked to check).
+    let roots: Vec<PathBuf> = files.iter().map(|(name, _)| dir.join(name)).collect();
     let options = Options::default();
-    let reports = vec![check_file(&root, &options)];
+    let reports = check_files(&roots, &options);
     let mode = FixMode {
         unsafe_fixes: false,
     };
     let mut plans = plan(&reports, mode);
-    apply(
-        &mut plans,
-        &reports,
-        &[Job {
-            path: &root,
+    let jobs: Vec<Job> = roots
+        .iter()
+        .map(|path| Job {
+            path,
             options: &options,
-        }],
-    );
+        })
+        .collect();
+    apply(&mut plans, &reports, &jobs);
     for p in &plans {
         assert!(p.refused.is_none(), "{case}: fix refused: {:?}", p.refused);
     }
