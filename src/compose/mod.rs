@@ -473,6 +473,33 @@ impl<'a> Stage<'a> {
     }
 }
 
+impl Stage<'_> {
+    /// `fallbackPrimTypes` (root layer metadata): what a prim of a type this build does not
+    /// know is defined as, as `UsdStage` does.
+    fn schema_type(&self, type_name: &str) -> String {
+        let registry = crate::schema::SchemaRegistry::get();
+        if type_name.is_empty() || registry.schema(type_name).is_some() {
+            return type_name.to_string();
+        }
+        let fallbacks = self
+            .layers
+            .get(self.root_layer)
+            .layer
+            .fields
+            .value("fallbackPrimTypes");
+        if let Some(Value::Dictionary(entries)) = fallbacks
+            && let Some((_, Value::Array(types))) = entries.iter().find(|(k, _)| k == type_name)
+            && let Some(known) = types
+                .iter()
+                .filter_map(Value::as_str)
+                .find(|t| registry.schema(t).is_some())
+        {
+            return known.to_string();
+        }
+        type_name.to_string()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -690,32 +717,5 @@ mod tests {
             "{errors:?}"
         );
         assert_eq!(errors.len(), 1, "{errors:?}");
-    }
-}
-
-impl Stage<'_> {
-    /// `fallbackPrimTypes` (root layer metadata): what a prim of a type this build does not
-    /// know is defined as, as `UsdStage` does.
-    fn schema_type(&self, type_name: &str) -> String {
-        let registry = crate::schema::SchemaRegistry::get();
-        if type_name.is_empty() || registry.schema(type_name).is_some() {
-            return type_name.to_string();
-        }
-        let fallbacks = self
-            .layers
-            .get(self.root_layer)
-            .layer
-            .fields
-            .value("fallbackPrimTypes");
-        if let Some(Value::Dictionary(entries)) = fallbacks
-            && let Some((_, Value::Array(types))) = entries.iter().find(|(k, _)| k == type_name)
-            && let Some(known) = types
-                .iter()
-                .filter_map(Value::as_str)
-                .find(|t| registry.schema(t).is_some())
-        {
-            return known.to_string();
-        }
-        type_name.to_string()
     }
 }
