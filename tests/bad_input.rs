@@ -454,6 +454,14 @@ fn usd_core_quirks_found_by_fuzzing() {
         "#usda 1.0\ndef \"x\\0y\"\n{\n}\n".into(),
         "#usda 1.0\n(\n    framesPerSecond = inf\n    timeCodesPerSecond = 0\n)\n".into(),
         prim_body("int[] x = [ /* empty */ ]"),
+        prim_body("opaque o = </A>"),
+        // Any field but a list op takes a dictionary; an array field takes a list op.
+        "#usda 1.0\ndef \"A\" (\n    active = { int a = 1 }\n)\n{\n}\n".into(),
+        prim_body("token t (\n        prepend allowedTokens = [\"a\"]\n    )"),
+        // References differing only in their offset are distinct items.
+        "#usda 1.0\ndef \"A\" (\n    references = [@a@ (offset = 1), @a@ (offset = 2)]\n)\n{\n}\n".into(),
+        // An asset path is a C string: nothing after a NUL is checked.
+        prim_body("asset a = \"x\\0\\ty\""),
     ];
     for text in &accepted {
         if let Err(e) = read(text) {
@@ -471,6 +479,20 @@ fn usd_core_quirks_found_by_fuzzing() {
         "#usda 1.0\n(\n    framesPerSecond = 0\n)\n".into(),
         "#usda 1.0\n(\n    framesPerSecond = None\n)\n".into(),
         "#usda 1.0\ndef \"A\"\n{\n    variantSet \"v\" = {\n        \"a\\0b\" {\n        }\n    }\n}\n".into(),
+        // Reference and payload prim paths are never anchored: they must be absolute.
+        "#usda 1.0\ndef \"A\" (\n    references = <B>\n)\n{\n}\n".into(),
+        "#usda 1.0\ndef \"A\" (\n    payload = @a@<B>\n)\n{\n}\n".into(),
+        // Duplicates within one statement, after anchoring; `..` of a root prim is `/`.
+        "#usda 1.0\ndef \"A\" (\n    inherits = [</B>, <../B>]\n)\n{\n}\n".into(),
+        "#usda 1.0\ndef \"A\" (\n    references = [</B>, </B>]\n)\n{\n}\n".into(),
+        prim_body("rel r = <..>"),
+        "#usda 1.0\ndef \"A\" (\n    prepend active = [1]\n)\n{\n}\n".into(),
+        // Control characters (C0, DEL, C1) and escaped non-UTF-8 bytes in asset paths.
+        prim_body("asset a = @x\ty@"),
+        prim_body("asset a = \"x\\ny\""),
+        prim_body("asset a = \"\\xa0\""),
+        prim_body("asset a = @x\u{85}y@"),
+        "#usda 1.0\n(\n    subLayers = [@a\u{7f}.usda@]\n)\n".into(),
     ];
     for text in &rejected {
         error_of(text);
@@ -483,6 +505,29 @@ fn usd_core_quirks_found_by_fuzzing() {
         "uniform",
         "the last relationship statement wins"
     );
+    // Time samples land in a map compared with `<` only: a NaN time overwrites the first
+    // sample, or, read first, swallows all later ones.
+    for (samples, times) in [
+        ("1: 10, 2: 20, 1: 30", vec![1.0, 2.0]),
+        ("0: 100, nan: 101", vec![0.0]),
+        ("nan: 0, 0.1: 1, -1: 1", vec![f64::NAN]),
+        ("-0: 1, 0: 2", vec![-0.0]),
+    ] {
+        let text = prim_body(&format!("double d.timeSamples = {{ {samples} }}"));
+        let layer = read(&text).expect("time samples");
+        let Some(PropertyKind::Attribute {
+            time_samples: Some(read_samples),
+            ..
+        }) = layer.root_prims[0].property("d").map(|p| &p.kind)
+        else {
+            panic!("time samples");
+        };
+        let got: Vec<f64> = read_samples.value.iter().map(|s| s.time).collect();
+        assert_eq!(got.len(), times.len(), "{samples}");
+        for (g, t) in got.iter().zip(&times) {
+            assert!(g.total_cmp(t).is_eq(), "{samples}: {got:?}");
+        }
+    }
     let layer = read("#usda 1.0\ndef \"x\\0y\"\n{\n}\n").expect("NUL in a prim name");
     assert_eq!(layer.root_prims[0].name, "x");
 }

@@ -487,9 +487,10 @@ impl<'a> Cursor<'a> {
                     while n < 5 && bytes.get(i + n) == Some(&b'@') {
                         n += 1;
                     }
-                    let body = &rest[..i + n - 3];
+                    let body = rest[..i + n - 3].replace("\\@@@", "@@@");
+                    check_asset_path(&body, false).or_else(|m| self.error(start, m))?;
                     self.pos = body_start + i + n;
-                    return Ok(Some(body.replace("\\@@@", "@@@")));
+                    return Ok(Some(body));
                 }
                 i += 1;
             }
@@ -498,8 +499,10 @@ impl<'a> Cursor<'a> {
             let rest = self.rest();
             match rest.find(['@', '\n', '\r']) {
                 Some(end) if rest.as_bytes()[end] == b'@' => {
+                    let body = rest[..end].to_string();
+                    check_asset_path(&body, false).or_else(|m| self.error(start, m))?;
                     self.pos += end + 1;
-                    return Ok(Some(rest[..end].to_string()));
+                    return Ok(Some(body));
                 }
                 _ => return self.error(start, "unterminated asset path"),
             }
@@ -508,12 +511,48 @@ impl<'a> Cursor<'a> {
     }
 }
 
+/// SdfAssetPath's check: no control characters (C0, DEL, C1). The path is a C string to
+/// usd-core, so a NUL ends it and nothing after it is checked. `from_escapes` marks text
+/// that went through string unescaping, where U+FFFD stands for an escaped byte >= 0x80
+/// that is not UTF-8 on its own (usd-core rejects those too).
+pub fn check_asset_path(path: &str, from_escapes: bool) -> Result<(), String> {
+    for (i, c) in path.chars().enumerate() {
+        match c {
+            '\0' => return Ok(()),
+            '\u{1}'..='\u{1f}' | '\u{7f}'..='\u{9f}' => {
+                return Err(format!(
+                    "invalid asset path: character {} is control character 0x{:x}",
+                    i + 1,
+                    c as u32
+                ));
+            }
+            '\u{fffd}' if from_escapes => {
+                return Err(format!(
+                    "invalid asset path: character {} is an escaped byte that is not UTF-8",
+                    i + 1
+                ));
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
 /// The length of the line at the start of `text`, without its `\n` or `\r\n` ending.
 pub fn line_len(text: &str) -> usize {
     match text.find('\n') {
         Some(end) if text[..end].ends_with('\r') => end - 1,
         Some(end) => end,
         None => text.len(),
+    }
+}
+
+/// The character for a `\x..` or octal escape: usd-core stores the byte itself (octal
+/// values wrap to a byte), so a byte >= 0x80 alone is not UTF-8: U+FFFD stands for it.
+fn escaped_byte(value: u32) -> char {
+    match u8::try_from(value & 0xff) {
+        Ok(byte) if byte < 0x80 => char::from(byte),
+        _ => '\u{fffd}',
     }
 }
 
@@ -551,7 +590,7 @@ fn unescape(raw: &str) -> String {
                         None => break,
                     }
                 }
-                out.push(char::from_u32(value).unwrap_or('\u{fffd}'));
+                out.push(escaped_byte(value));
             }
             '0'..='7' => {
                 let mut value = e.to_digit(8).unwrap_or(0);
@@ -564,7 +603,7 @@ fn unescape(raw: &str) -> String {
                         None => break,
                     }
                 }
-                out.push(char::from_u32(value).unwrap_or('\u{fffd}'));
+                out.push(escaped_byte(value));
             }
             other => out.push(other),
         }

@@ -388,8 +388,12 @@ pub struct Layer {
 }
 
 impl Layer {
+    /// The `defaultPrim` token, if one is authored (a path value is not a prim name).
     pub fn default_prim(&self) -> Option<&str> {
-        self.fields.value("defaultPrim").and_then(Value::as_str)
+        match self.fields.value("defaultPrim") {
+            Some(Value::Token(name) | Value::String(name)) => Some(name),
+            _ => None,
+        }
     }
 
     pub fn root_prim(&self, name: &str) -> Option<&PrimSpec> {

@@ -3,6 +3,8 @@
 //! where usd-core's grammar commits (`must`) return errors, so the reader accepts and
 //! rejects the same files usd-core does.
 
+use std::cmp::Ordering;
+
 use super::lex::{Cursor, PResult};
 use super::model::*;
 use super::path::{identifier_len, make_absolute, parse_path, strip_variant_selections};
@@ -106,6 +108,42 @@ fn listop_kind(word: &str) -> Option<ListOpKind> {
         "reorder" => ListOpKind::Reorder,
         _ => return None,
     })
+}
+
+/// Orders time samples as usd-core's `std::map<double, _>` does, inserting in authored
+/// order: a time equal to one already there overwrites that sample's value. With `<` as
+/// the only comparison (f64, like the map), a NaN time is "equal" to the first sample and
+/// overwrites it; a NaN read first swallows every later sample.
+fn sample_map(mut samples: Vec<TimeSample>) -> Vec<TimeSample> {
+    if !samples.iter().any(|s| s.time.is_nan()) {
+        // The same result in O(n log n): a stable sort keeps authored order among equal
+        // times (-0 equals 0); the first key stays, the last value wins.
+        samples.sort_by(|a, b| {
+            a.time
+                .partial_cmp(&b.time)
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
+        let mut map: Vec<TimeSample> = Vec::with_capacity(samples.len());
+        for sample in samples {
+            match map.last_mut() {
+                Some(last) if last.time == sample.time => last.value = sample.value,
+                _ => map.push(sample),
+            }
+        }
+        return map;
+    }
+    let mut map: Vec<TimeSample> = Vec::with_capacity(samples.len());
+    for sample in samples {
+        let at = map.partition_point(|s| s.time < sample.time);
+        match map.get_mut(at) {
+            // "Not less than", which a NaN on either side is.
+            Some(existing) if sample.time.partial_cmp(&existing.time) != Some(Ordering::Less) => {
+                existing.value = sample.value
+            }
+            _ => map.insert(at, sample),
+        }
+    }
+    map
 }
 
 /// Whether usd-core's schema registers `name` for this kind of spec (only registered
@@ -335,13 +373,25 @@ impl<'a> Reader<'a> {
     }
 
     /// The names of a `variantSets` statement: each must be a valid variant identifier.
+    /// Names are read as C strings (a NUL ends one) and may not repeat in one statement.
     fn variant_set_names(&mut self) -> PResult<Vec<Spanned<String>>> {
-        let names = self.name_list()?;
-        if let Some(bad) = names.iter().find(|n| !is_valid_variant_name(&n.value)) {
-            return self.error(
-                bad.span.start as usize,
-                format!("\"{}\" is not a valid variant set name", bad.value),
-            );
+        let mut names = self.name_list()?;
+        for name in &mut names {
+            if let Some(nul) = name.value.find('\0') {
+                name.value.truncate(nul);
+            }
+        }
+        for (i, name) in names.iter().enumerate() {
+            let at = name.span.start as usize;
+            if !is_valid_variant_name(&name.value) {
+                return self.error(
+                    at,
+                    format!("\"{}\" is not a valid variant set name", name.value),
+                );
+            }
+            if names[..i].iter().any(|n| n.value == name.value) {
+                return self.error(at, format!("duplicate variant set name \"{}\"", name.value));
+            }
         }
         Ok(names)
     }
@@ -822,16 +872,7 @@ impl<'a> Reader<'a> {
         }
         let mut samples = Vec::new();
         self.sample_list(ty, &mut samples)?;
-        // A stable sort keeps authored order for equal times: the later sample wins below.
-        samples.sort_by(|a, b| a.time.total_cmp(&b.time));
-        let mut unique: Vec<TimeSample> = Vec::with_capacity(samples.len());
-        for s in samples {
-            match unique.last_mut() {
-                Some(last) if last.time == s.time => *last = s,
-                _ => unique.push(s),
-            }
-        }
-        Ok(Spanned::new(unique, span(start, self.pos)))
+        Ok(Spanned::new(sample_map(samples), span(start, self.pos)))
     }
 
     fn sample_list(&mut self, ty: Option<ValueType>, items: &mut Vec<TimeSample>) -> PResult<()> {
@@ -969,8 +1010,21 @@ impl<'a> Reader<'a> {
             let Some(absolute) = make_absolute(&item.value, &anchor) else {
                 return self.error(at, format!("'{}' cannot be made absolute", item.value));
             };
-            if usage == PathUse::Target && out.iter().any(|p| p.value == absolute) {
-                return self.error(at, format!("duplicate target '{absolute}'"));
+            if absolute == "/" {
+                return self.error(
+                    at,
+                    format!(
+                        "'{}' is the absolute root, not a valid {}",
+                        item.value,
+                        usage.noun()
+                    ),
+                );
+            }
+            if out.iter().any(|p| p.value == absolute) {
+                return self.error(
+                    at,
+                    format!("duplicate items in the {}: '{absolute}'", usage.noun()),
+                );
             }
             out.push(Spanned::new(absolute, item.span));
         }
@@ -1311,6 +1365,10 @@ impl<'a> Reader<'a> {
                 return Ok(false);
             }
             let list = self.sublayer_list()?;
+            // usd-core ignores an empty list: it neither sets nor clears the sublayers.
+            if list.is_empty() {
+                return Ok(true);
+            }
             self.set_field(
                 fields,
                 "subLayers",
@@ -1462,11 +1520,19 @@ impl<'a> Reader<'a> {
             return Ok(());
         }
         if self.at("{") {
-            match registered {
-                Some((FieldType::Dictionary, _)) | None => {}
-                Some(_) => {
-                    return self.error(self.pos, format!("'{key}' does not take a dictionary"));
-                }
+            if key == "framesPerSecond" {
+                return self.error(
+                    start,
+                    "invalid value for field \"framesPerSecond\": a dictionary",
+                );
+            }
+            // usd-core stores a dictionary in any field but a list-op one.
+            if let Some((
+                FieldType::TokenListOp | FieldType::StringListOp | FieldType::Int64ListOp,
+                _,
+            )) = registered
+            {
+                return self.error(self.pos, format!("'{key}' does not take a dictionary"));
             }
             let d = self.dictionary()?;
             self.set_field(fields, key, FieldValue::Value(d), start, kind);
@@ -1627,11 +1693,35 @@ impl<'a> Reader<'a> {
                     kind,
                 );
             }
-            _ => {
-                let v = self.cur().untyped_value()?.unwrap_or(Value::Blocked);
-                self.set_field(fields, key, FieldValue::Value(v), start, kind);
-            }
+            registered => self.listop_of_plain_field(kind, fields, key, registered, start)?,
         }
+        Ok(())
+    }
+
+    /// `op key = [...]` for a field that is not a list op: an unknown field keeps the list
+    /// untyped; a registered one reads it as a value of its type, which must be an array
+    /// type ("type name missing [] for a shaped value" otherwise, as in usd-core).
+    fn listop_of_plain_field(
+        &mut self,
+        kind: SpecKind,
+        fields: &mut Fields,
+        key: &str,
+        registered: Option<(FieldType, u8)>,
+        start: usize,
+    ) -> PResult<()> {
+        let value = match registered {
+            None => self.cur().untyped_value()?.unwrap_or(Value::Blocked),
+            Some((FieldType::Value(ty), _)) if ty.is_array => self.typed_value_built(ty)?,
+            Some(_) => {
+                return self.error(
+                    self.pos,
+                    format!(
+                        "'{key}' is not an array field: type name missing [] for a shaped value"
+                    ),
+                );
+            }
+        };
+        self.set_field(fields, key, FieldValue::Value(value), start, kind);
         Ok(())
     }
 
@@ -1677,7 +1767,7 @@ impl<'a> Reader<'a> {
         ] {
             if self.keyword(word) {
                 self.must_assign()?;
-                let edit = self.reference_list(ListOpKind::Explicit, is_payload, path, start)?;
+                let edit = self.reference_list(ListOpKind::Explicit, is_payload, start)?;
                 self.set_listop_field(
                     fields,
                     field_name,
@@ -1764,7 +1854,7 @@ impl<'a> Reader<'a> {
         ] {
             if self.keyword(word) {
                 self.must_assign()?;
-                let edit = self.reference_list(op, is_payload, path, start)?;
+                let edit = self.reference_list(op, is_payload, start)?;
                 self.set_listop_field(
                     fields,
                     field_name,
@@ -1859,11 +1949,7 @@ impl<'a> Reader<'a> {
                     kind,
                 );
             }
-            Some(_) => return self.error(start, format!("'{key}' is not a list-op field")),
-            None => {
-                let v = self.cur().untyped_value()?.unwrap_or(Value::Blocked);
-                self.set_field(fields, key, FieldValue::Value(v), start, kind);
-            }
+            registered => self.listop_of_plain_field(kind, fields, key, registered, start)?,
         }
         Ok(())
     }
@@ -1873,7 +1959,6 @@ impl<'a> Reader<'a> {
         &mut self,
         op: ListOpKind,
         is_payload: bool,
-        path: &str,
         start: usize,
     ) -> PResult<ListEdit<Reference>> {
         let noun = if is_payload { "payloads" } else { "references" };
@@ -1915,9 +2000,9 @@ impl<'a> Reader<'a> {
                 None => return self.expected("None, a reference or a list of references"),
             }
         }
-        let anchor = strip_variant_selections(path);
-        let mut out = Vec::with_capacity(items.len());
-        for (mut item, item_span) in items {
+        let kind_word = if is_payload { "Payload" } else { "Reference" };
+        let mut out: Vec<Spanned<Reference>> = Vec::with_capacity(items.len());
+        for (item, item_span) in items {
             let at = item_span.start as usize;
             if !item.prim_path.is_empty() {
                 let Some(shape) = parse_path(&item.prim_path) else {
@@ -1934,12 +2019,19 @@ impl<'a> Reader<'a> {
                     return self
                         .error(at, format!("'{}' is not a valid prim path", item.prim_path));
                 }
-                if item.asset_path.is_empty() {
-                    // Internal references anchor at the referencing prim.
-                    if let Some(absolute) = make_absolute(&item.prim_path, &anchor) {
-                        item.prim_path = absolute;
-                    }
+                // usd-core anchors nothing here: internal or external, the path is absolute.
+                if !shape.absolute {
+                    return self.error(
+                        at,
+                        format!(
+                            "{kind_word} prim path <{}> must be either empty or an absolute prim path",
+                            item.prim_path
+                        ),
+                    );
                 }
+            }
+            if out.iter().any(|o| o.value == item) {
+                return self.error(at, format!("duplicate items in the {noun} list"));
             }
             out.push(Spanned::new(item, item_span));
         }
@@ -2366,7 +2458,8 @@ impl Cursor<'_> {
                 None => self.expected("a value"),
             };
         };
-        if ty.scalar == Scalar::Opaque {
+        // A path is a value of every type, opaque included (usd-core stores it).
+        if ty.scalar == Scalar::Opaque && !self.at("<") {
             return self.error(
                 self.pos,
                 "found an authored opinion for an opaque attribute",

@@ -3,7 +3,9 @@
 //! reader (integers range-checked, reals cast to their width, `bool` from numbers and
 //! yes/no/true/false strings).
 
-use super::lex::{Cursor, NumberLiteral, NumberScan, PResult, number_value, scan_number};
+use super::lex::{
+    Cursor, NumberLiteral, NumberScan, PResult, check_asset_path, number_value, scan_number,
+};
 use super::types::{Number, Scalar, ValueType};
 use crate::value::{Precision, Value};
 
@@ -305,6 +307,9 @@ impl<'a> Cursor<'a> {
             Scalar::Quat(p) => Number::Real(p),
             Scalar::Matrix(_) => Number::Real(Precision::Double),
             _ => {
+                if let (Scalar::Asset, Atom::String(text)) = (scalar, &atom) {
+                    check_asset_path(text, true).or_else(|m| self.error(start, m))?;
+                }
                 return convert_text(scalar, atom)
                     .ok_or(())
                     .or_else(|_| self.bad_value(start));
