@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use luxlint::usda::model::{AuthoredValue, Layer, PropertyKind};
+use luxlint::usda::model::{AuthoredValue, FieldValue, Layer, PropertyKind};
 use luxlint::usda::{HeaderMode, MAX_DEPTH, ParseError, parse_layer, read_layer_bytes};
 use luxlint::value::Value;
 
@@ -497,6 +497,29 @@ fn usd_core_quirks_found_by_fuzzing() {
     for text in &rejected {
         error_of(text);
     }
+    // A root prim must end at "\n", "\r\n" or the end of the text; "}\r\r\n" does not.
+    error_of("#usda 1.0\ndef \"A\"\n{\n}\r\r\ndef \"B\"\n{\n}\n");
+    assert!(read("#usda 1.0\ndef \"A\"\n{\n    def \"C\"\n    {\n    }\r}\n").is_ok());
+    // A list-op statement with repeated items is dropped without an error.
+    let layer = read("#usda 1.0\ndef \"A\" (\n    inactiveIds = [1, 1.]\n    prepend apiSchemas = [\"b\"]\n    apiSchemas = [\"a\", \"a\"]\n)\n{\n}\n")
+        .expect("list ops");
+    let fields = &layer.root_prims[0].fields;
+    assert!(fields.get("inactiveIds").is_none());
+    let Some(FieldValue::Tokens(api)) = fields.get("apiSchemas").map(|f| &f.value) else {
+        panic!("apiSchemas");
+    };
+    assert_eq!(
+        api.apply(&[]),
+        ["b"],
+        "the explicit list with a repeat was dropped"
+    );
+    // A "" variant unmakes its variant set: the prim has no variant sets left.
+    let layer = read(&prim_body(
+        "variantSet \"v\" = {\n        \"a\" {\n        }\n        \"\" {\n        }\n    }",
+    ))
+    .expect("an empty variant name");
+    assert!(layer.root_prims[0].variant_sets.is_empty());
+    error_of(&prim_body("double d (displayUnit = percent)"));
     let layer = read(&prim_body("custom rel r\n    varying rel r\n    rel r")).expect("rels");
     let r = &layer.root_prims[0].properties[0];
     assert!(r.custom, "custom is never cleared by a re-declaration");

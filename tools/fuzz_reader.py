@@ -261,13 +261,26 @@ def gen_metadata_block(rng, kind, path):
                  'prepend variantSets = "v"', 'variantSets = ["v", "w"]',
                  'customData = %s' % gen_dictionary(rng), '"comment"',
                  'permission = public', 'symmetryFunction = f',
-                 'unknownField = [1, (2, 3), "x"]', 'displayName = "n"'],
+                 'unknownField = [1, (2, 3), "x"]', 'displayName = "n"',
+                 'payload = [@p.usda@</P>, </Q>]', 'add apiSchemas = ["CollectionAPI:a"]',
+                 'reorder apiSchemas = ["b", "a"]', 'delete inherits = [</X>, </Y>]',
+                 'append specializes = </Z>', 'variants = {\n string v = "`${V}`"\n}',
+                 'prefixSubstitutions = { "a": "b", "c": "" }', 'prepend foo = [1, 2]',
+                 'instanceable = 0', 'kind = """model"""', 'symmetryFunction = ',
+                 'clips = { dictionary c = { asset[] assetPaths = [@a@] } }',
+                 'customData = { string p = </A> }', 'inactiveIds = [1, 2]',
+                 'doc = """multi\nline"""', 'permission = private',
+                 'references = @./ref.usda@</Ref> (offset = -1; scale = 0.5)'],
         'attribute': ['interpolation = "vertex"', 'elementSize = 2',
                       'allowedTokens = ["a", "b"]', 'displayName = "x"',
                       'customData = %s' % gen_dictionary(rng), 'hidden = false',
                       'doc = "attr"', 'connectability = "interfaceOnly"',
                       'colorSpace = "raw"', 'displayUnit = mm',
-                      'unknownField = 3', 'weight = 2'],
+                      'unknownField = 3', 'weight = 2', 'permission = public',
+                      'symmetryFunction = mirror', 'displayUnit = deg',
+                      'prepend allowedTokens = ["c"]', 'sdrMetadata = { string a = "b" }',
+                      'limits = { dictionary soft = { double min = 0 } }',
+                      'renderType = "struct"', '"attr comment"'],
         'relationship': ['doc = "rel"', 'noLoadHint = true',
                          'customData = {}', 'displayGroup = "g"'],
         'layer': ['defaultPrim = "World"', 'upAxis = "Y"',
@@ -276,7 +289,11 @@ def gen_metadata_block(rng, kind, path):
                   'customLayerData = %s' % gen_dictionary(rng),
                   'startTimeCode = 1', 'endTimeCode = 10',
                   'timeCodesPerSecond = 24', '"layer comment"',
-                  'framesPerSecond = 24'],
+                  'framesPerSecond = 24', 'relocates = { </A>: </B>, <C>: <D> }',
+                  'subLayers = [@c.usda@ (scale = 2; offset = -3)]',
+                  'expressionVariables = { string V = "a" }', 'owner = "me"',
+                  'colorConfiguration = @cfg.ocio@', 'framePrecision = 3',
+                  'prepend fooList = ["a"]', 'kilogramsPerUnit = 1'],
     }[kind]
     for _ in range(rng.randint(1, 3)):
         items.append(rng.choice(pool))
@@ -310,8 +327,8 @@ def gen_property(rng, prim_path, indent, name):
     decl = '%s%s%s %s' % (prefix, ty, '[]' if array else '', name)
     form = rng.random()
     if form < 0.6:
-        text = decl + ' = ' + (gen_typed_value(rng, ty, array)
-                               if rng.random() < 0.9 else 'None')
+        text = decl + ' = ' + (gen_typed_value(rng, ty, array) if rng.random() < 0.9
+                               else rng.choice(['None', 'AnimationBlock', '</A>']))
         if rng.random() < 0.25:
             text += ' ' + gen_metadata_block(rng, 'attribute', prim_path)
     elif form < 0.75:
@@ -364,6 +381,9 @@ def gen_prim(rng, parent, depth, name):
     return out
 
 
+COMMENTS = ['# note', '// note', '/* block */', '/* multi\nline */']
+
+
 def gen_layer(rng):
     sdf = rng.random() < 0.15
     text = '#sdf 1.4.32\n' if sdf else '#usda 1.0\n'
@@ -373,6 +393,15 @@ def gen_layer(rng):
         text += '\n' + gen_prim(rng, '', 0, name) + '\n'
     if rng.random() < 0.1:
         text += 'reorder rootPrims = ["B", "A"]\n'
+    if rng.random() < 0.3:
+        # Comments at line ends (where every statement form allows one).
+        lines = text.split('\n')
+        for _ in range(rng.randint(1, 3)):
+            i = rng.randrange(1, len(lines))
+            lines[i] += ' ' + rng.choice(COMMENTS[:2])
+        text = '\n'.join(lines)
+    if rng.random() < 0.1:
+        text = text.replace('\n', '\r\n')
     return text, ('.sdf' if sdf else '.usda')
 
 

@@ -174,11 +174,12 @@ pub fn keyword_at(i: &str, word: &str) -> bool {
 }
 
 /// Nesting deeper than this (prims in prims, dictionaries, lists, tuples, target paths) is
-/// rejected with an error instead of overflowing the stack. usd-core has no limit of its
-/// own: it reads 10^4 nested prims or dictionaries and crashes (stack overflow) somewhere
-/// below 4 * 10^4; real layers nest a few dozen levels. The value keeps the deepest
-/// recursion (a prim, about a dozen frames per level) inside a 2 MiB thread stack in debug
-/// builds, the smallest stack the reader is run on (cargo's test threads).
+/// rejected with an error instead of overflowing the stack. usd-core 26.11 has no limit of
+/// its own: on an 8 MiB stack it reads 10^4 nested prims, 2 * 10^4 dictionaries and
+/// 4 * 10^4 lists, and dies of a stack overflow (SIGSEGV) at 2 * 10^4 prims, 4 * 10^4
+/// dictionaries, 7 * 10^4 lists. Real layers nest a few dozen levels. A prim level costs
+/// about 9 KiB of stack in a debug build, so 128 levels fit the smallest stack the reader
+/// runs on (2 MiB: cargo's test threads) with room to spare.
 pub const MAX_DEPTH: usize = 128;
 
 /// The cursor over one layer's text, with the nesting depth of the construct it is in.

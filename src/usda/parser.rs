@@ -305,7 +305,8 @@ impl<'a> Reader<'a> {
             }
             if let Some(prim) = self.prim_spec("")? {
                 self.singleline_pad()?;
-                if self.eol() || self.at_end() {
+                // A root prim ends at `\n`, `\r\n` or the end (eolf): a lone `\r` is not enough.
+                if self.eat("\n") || self.eat("\r\n") || self.at_end() {
                     if layer.root_prim(&prim.name).is_some() {
                         return self.error(
                             prim.name_span.start as usize,
@@ -564,6 +565,12 @@ impl<'a> Reader<'a> {
             self.singleline_pad()?;
             if !self.eol() {
                 return Ok(false);
+            }
+            if set.variants.iter().any(|v| v.name.is_empty()) {
+                // usd-core creates the "" variant at the variant set's own path, which
+                // unmakes the set: none of its variants is part of the prim afterwards.
+                prim.variant_sets.retain(|s| s.name != set.name);
+                return Ok(true);
             }
             match prim.variant_sets.iter_mut().find(|s| s.name == set.name) {
                 Some(existing) => existing.variants.extend(set.variants),
@@ -1290,6 +1297,16 @@ impl<'a> Reader<'a> {
         start: usize,
         kind: SpecKind,
     ) {
+        // usd-core drops a list-op statement whose items repeat, without an error (the
+        // path, reference and variant-set statements check for that themselves and fail).
+        let items = &edit.items;
+        if items
+            .iter()
+            .enumerate()
+            .any(|(i, item)| items[..i].iter().any(|earlier| earlier.value == item.value))
+        {
+            return;
+        }
         if let Some(existing) = fields.get_mut(name)
             && let Some(op) = unwrap(&mut existing.value)
         {
@@ -2429,22 +2446,12 @@ fn reference_item(c: &mut Cursor, is_payload: bool) -> PResult<Option<Reference>
     Ok(Some(reference))
 }
 
-/// Display units usd-core knows (SdfLengthUnit, SdfAngularUnit, SdfDimensionlessUnit).
+/// Display unit names usd-core accepts (length and angle units; the dimensionless ones are
+/// spelled `%` and `default`, which are not identifiers to the grammar).
 fn is_display_unit(unit: &str) -> bool {
     matches!(
         unit,
-        "mm" | "cm"
-            | "dm"
-            | "m"
-            | "km"
-            | "in"
-            | "ft"
-            | "yd"
-            | "mi"
-            | "deg"
-            | "rad"
-            | "percent"
-            | "default"
+        "mm" | "cm" | "dm" | "m" | "km" | "in" | "ft" | "yd" | "mi" | "deg" | "rad"
     )
 }
 
