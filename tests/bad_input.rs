@@ -520,6 +520,19 @@ fn usd_core_quirks_found_by_fuzzing() {
     .expect("an empty variant name");
     assert!(layer.root_prims[0].variant_sets.is_empty());
     error_of(&prim_body("double d (displayUnit = percent)"));
+    // Only the rows of a matrix are counted; a number among them shifts the values.
+    let layer = read(&prim_body("matrix2d m = (7, (2, 3), (4, 5))")).expect("a loose number");
+    assert_eq!(
+        default_value(&layer, "m"),
+        Value::Matrix(vec![7.0, 2.0, 3.0, 4.0])
+    );
+    error_of(&prim_body("matrix2d m = ((1, 2), 3, 4)"));
+    error_of(&prim_body("matrix2d m = (1, 2, 3, 4)"));
+    // usd-core's value reader breaks after valueless time samples of an unknown type: the
+    // next registered list-op field fails, unless some value was read in between.
+    let broken = "#usda 1.0\ndef \"A\"\n{\n    foo x.timeSamples = {\n        1: None\n    }\n}\ndef \"B\" (\n    prepend apiSchemas = [\"a\"]\n)\n{\n}\n";
+    error_of(broken);
+    assert!(read(&broken.replace("    }\n}\ndef", "    }\n    int y = 1\n}\ndef")).is_ok());
     let layer = read(&prim_body("custom rel r\n    varying rel r\n    rel r")).expect("rels");
     let r = &layer.root_prims[0].properties[0];
     assert!(r.custom, "custom is never cleared by a re-declaration");

@@ -187,6 +187,11 @@ pub struct Cursor<'a> {
     pub src: &'a str,
     pub pos: usize,
     pub depth: usize,
+    /// usd-core leaves its value reader in a broken state after the time samples of an
+    /// unknown-type attribute that hold no value (none, or only None / paths): the next
+    /// registered list-op field (apiSchemas, clipSets, inactiveIds) then fails the layer.
+    /// Any atom read in between repairs it.
+    pub untyped_samples_pending: bool,
 }
 
 impl<'a> Cursor<'a> {
@@ -195,6 +200,7 @@ impl<'a> Cursor<'a> {
             src,
             pos: 0,
             depth: 0,
+            untyped_samples_pending: false,
         }
     }
 

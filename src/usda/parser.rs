@@ -923,6 +923,9 @@ impl<'a> Reader<'a> {
             Ok(true)
         })?;
         items.extend(parsed);
+        if ty.is_none() && untyped_values == 0 {
+            self.c.untyped_samples_pending = true;
+        }
         Ok(())
     }
 
@@ -1506,6 +1509,17 @@ impl<'a> Reader<'a> {
         Ok(true)
     }
 
+    fn check_untyped_samples_pending(&self, start: usize) -> PResult<()> {
+        if self.untyped_samples_pending {
+            return self.error(
+                start,
+                "a list-op field right after valueless time samples of an unknown type \
+                 (usd-core fails here: \"Failed verification\")",
+            );
+        }
+        Ok(())
+    }
+
     /// usd-core reads `framesPerSecond` and `timeCodesPerSecond` as layer hints: on any other
     /// spec, in any form, they fail the layer ("Failed verification: path ==
     /// SdfPath::AbsoluteRootPath()").
@@ -1569,6 +1583,7 @@ impl<'a> Reader<'a> {
                 value
             }
             Some((FieldType::TokenListOp | FieldType::StringListOp, _)) => {
+                self.check_untyped_samples_pending(start)?;
                 let is_token = matches!(registered, Some((FieldType::TokenListOp, _)));
                 let items = self.string_items()?;
                 let edit = ListEdit {
@@ -1588,6 +1603,7 @@ impl<'a> Reader<'a> {
                 return Ok(());
             }
             Some((FieldType::Int64ListOp, _)) => {
+                self.check_untyped_samples_pending(start)?;
                 let items = self.int_items()?;
                 let edit = ListEdit {
                     kind: ListOpKind::Explicit,
@@ -1679,6 +1695,7 @@ impl<'a> Reader<'a> {
         self.nonempty_list_check()?;
         match field(key).filter(|(_, specs)| specs & kind.flag() != 0) {
             Some((FieldType::TokenListOp | FieldType::StringListOp, _)) => {
+                self.check_untyped_samples_pending(start)?;
                 let items = self.string_items()?;
                 let edit = ListEdit {
                     kind: op,
@@ -1695,6 +1712,7 @@ impl<'a> Reader<'a> {
                 );
             }
             Some((FieldType::Int64ListOp, _)) => {
+                self.check_untyped_samples_pending(start)?;
                 let items = self.int_items()?;
                 let edit = ListEdit {
                     kind: op,
@@ -1935,6 +1953,7 @@ impl<'a> Reader<'a> {
         self.nonempty_list_check()?;
         match field(key).filter(|(_, specs)| specs & kind.flag() != 0) {
             Some((FieldType::TokenListOp | FieldType::StringListOp, _)) => {
+                self.check_untyped_samples_pending(start)?;
                 let items = self.string_items()?;
                 let edit = ListEdit {
                     kind: op,
@@ -1951,6 +1970,7 @@ impl<'a> Reader<'a> {
                 );
             }
             Some((FieldType::Int64ListOp, _)) => {
+                self.check_untyped_samples_pending(start)?;
                 let items = self.int_items()?;
                 let edit = ListEdit {
                     kind: op,
@@ -2363,6 +2383,7 @@ fn layer_offset_params(
                     src: c.src,
                     pos: c.pos,
                     depth: c.depth,
+                    untyped_samples_pending: c.untyped_samples_pending,
                 },
             };
             if let (Value::Dictionary(d), Some(data)) =
@@ -2371,6 +2392,7 @@ fn layer_offset_params(
                 *data = d;
             }
             c.pos = reader.c.pos;
+            c.untyped_samples_pending = reader.c.untyped_samples_pending;
             true
         } else {
             c.pos = item;

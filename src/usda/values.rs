@@ -23,6 +23,14 @@ pub const DEFER_ARRAY_BYTES: usize = 2048;
 
 impl<'a> Cursor<'a> {
     fn atom(&mut self) -> PResult<Option<Atom>> {
+        let atom = self.atom_unchecked()?;
+        if atom.is_some() {
+            self.untyped_samples_pending = false;
+        }
+        Ok(atom)
+    }
+
+    fn atom_unchecked(&mut self) -> PResult<Option<Atom>> {
         match scan_number(self.rest()) {
             NumberScan::Ok(text) => {
                 self.pos += text.len();
@@ -323,19 +331,31 @@ impl<'a> Cursor<'a> {
     }
 
     /// `( item, ... )` with exactly the tuple dimension at `depth`.
+    ///
+    /// As in usd-core, only the sub-tuples of an outer level (a matrix's rows) are counted:
+    /// a number among them is kept in the value list without counting, so
+    /// `(1, (2, 3), (4, 5))` is a matrix2d (of the first four numbers, see [`assemble`]).
     fn tuple(&mut self, scalar: Scalar, depth: usize) -> PResult<Vec<Value>> {
         let start = self.pos;
         self.pos += 1;
-        let want = scalar.dimensions()[depth];
+        let dims = scalar.dimensions();
+        let want = dims[depth];
+        let innermost = depth + 1 == dims.len();
         let mut items = Vec::with_capacity(want);
+        let mut counted = 0;
         self.list_of(")", "tuple item", |c| {
             if c.at(")") {
                 return Ok(false);
             }
-            items.push(c.scalar_value(scalar, depth + 1)?);
+            if innermost || c.at("(") {
+                items.push(c.scalar_value(scalar, depth + 1)?);
+                counted += 1;
+            } else {
+                items.push(c.scalar_value(scalar, dims.len())?);
+            }
             Ok(true)
         })?;
-        if items.len() != want {
+        if counted != want {
             return self.error(start, "tuple dimensions error for this type");
         }
         Ok(items)
@@ -443,15 +463,18 @@ fn untyped_atom(atom: Atom) -> Value {
     }
 }
 
-/// Builds a vector, quaternion or matrix from its converted numbers.
+/// Builds a vector, quaternion or matrix from its converted numbers, in the order they
+/// were written; numbers past the type's size (uncounted ones among a matrix's rows push
+/// the rest back) are dropped, as usd-core does.
 fn assemble(scalar: Scalar, numbers: Vec<Value>) -> Value {
-    let flat: Vec<f64> = numbers
+    let mut flat: Vec<f64> = numbers
         .iter()
         .flat_map(|v| match v {
             Value::Array(row) => row.iter().filter_map(Value::as_f64).collect::<Vec<_>>(),
             other => other.as_f64().into_iter().collect(),
         })
         .collect();
+    flat.truncate(scalar.dimensions().iter().product());
     match scalar {
         Scalar::Vector(Number::Real(p), _) | Scalar::Quat(p) => Value::Vector(flat, p),
         Scalar::Vector(_, _) => Value::Vector(flat, Precision::Double),
