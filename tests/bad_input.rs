@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use luxlint::usda::model::{AuthoredValue, Layer, PropertyKind};
+use luxlint::usda::model::{AuthoredValue, FieldValue, Layer, PropertyKind};
 use luxlint::usda::{HeaderMode, MAX_DEPTH, ParseError, parse_layer, read_layer_bytes};
 use luxlint::value::Value;
 
@@ -454,6 +454,14 @@ fn usd_core_quirks_found_by_fuzzing() {
         "#usda 1.0\ndef \"x\\0y\"\n{\n}\n".into(),
         "#usda 1.0\n(\n    framesPerSecond = inf\n    timeCodesPerSecond = 0\n)\n".into(),
         prim_body("int[] x = [ /* empty */ ]"),
+        prim_body("opaque o = </A>"),
+        // Any field but a list op takes a dictionary; an array field takes a list op.
+        "#usda 1.0\ndef \"A\" (\n    active = { int a = 1 }\n)\n{\n}\n".into(),
+        prim_body("token t (\n        prepend allowedTokens = [\"a\"]\n    )"),
+        // References differing only in their offset are distinct items.
+        "#usda 1.0\ndef \"A\" (\n    references = [@a@ (offset = 1), @a@ (offset = 2)]\n)\n{\n}\n".into(),
+        // An asset path is a C string: nothing after a NUL is checked.
+        prim_body("asset a = \"x\\0\\ty\""),
     ];
     for text in &accepted {
         if let Err(e) = read(text) {
@@ -471,10 +479,60 @@ fn usd_core_quirks_found_by_fuzzing() {
         "#usda 1.0\n(\n    framesPerSecond = 0\n)\n".into(),
         "#usda 1.0\n(\n    framesPerSecond = None\n)\n".into(),
         "#usda 1.0\ndef \"A\"\n{\n    variantSet \"v\" = {\n        \"a\\0b\" {\n        }\n    }\n}\n".into(),
+        // Reference and payload prim paths are never anchored: they must be absolute.
+        "#usda 1.0\ndef \"A\" (\n    references = <B>\n)\n{\n}\n".into(),
+        "#usda 1.0\ndef \"A\" (\n    payload = @a@<B>\n)\n{\n}\n".into(),
+        // Duplicates within one statement, after anchoring; `..` of a root prim is `/`.
+        "#usda 1.0\ndef \"A\" (\n    inherits = [</B>, <../B>]\n)\n{\n}\n".into(),
+        "#usda 1.0\ndef \"A\" (\n    references = [</B>, </B>]\n)\n{\n}\n".into(),
+        prim_body("rel r = <..>"),
+        "#usda 1.0\ndef \"A\" (\n    prepend active = [1]\n)\n{\n}\n".into(),
+        // Control characters (C0, DEL, C1) and escaped non-UTF-8 bytes in asset paths.
+        prim_body("asset a = @x\ty@"),
+        prim_body("asset a = \"x\\ny\""),
+        prim_body("asset a = \"\\xa0\""),
+        prim_body("asset a = @x\u{85}y@"),
+        "#usda 1.0\n(\n    subLayers = [@a\u{7f}.usda@]\n)\n".into(),
     ];
     for text in &rejected {
         error_of(text);
     }
+    // A root prim must end at "\n", "\r\n" or the end of the text; "}\r\r\n" does not.
+    error_of("#usda 1.0\ndef \"A\"\n{\n}\r\r\ndef \"B\"\n{\n}\n");
+    assert!(read("#usda 1.0\ndef \"A\"\n{\n    def \"C\"\n    {\n    }\r}\n").is_ok());
+    // A list-op statement with repeated items is dropped without an error.
+    let layer = read("#usda 1.0\ndef \"A\" (\n    inactiveIds = [1, 1.]\n    prepend apiSchemas = [\"b\"]\n    apiSchemas = [\"a\", \"a\"]\n)\n{\n}\n")
+        .expect("list ops");
+    let fields = &layer.root_prims[0].fields;
+    assert!(fields.get("inactiveIds").is_none());
+    let Some(FieldValue::Tokens(api)) = fields.get("apiSchemas").map(|f| &f.value) else {
+        panic!("apiSchemas");
+    };
+    assert_eq!(
+        api.apply(&[]),
+        ["b"],
+        "the explicit list with a repeat was dropped"
+    );
+    // A "" variant unmakes its variant set: the prim has no variant sets left.
+    let layer = read(&prim_body(
+        "variantSet \"v\" = {\n        \"a\" {\n        }\n        \"\" {\n        }\n    }",
+    ))
+    .expect("an empty variant name");
+    assert!(layer.root_prims[0].variant_sets.is_empty());
+    error_of(&prim_body("double d (displayUnit = percent)"));
+    // Only the rows of a matrix are counted; a number among them shifts the values.
+    let layer = read(&prim_body("matrix2d m = (7, (2, 3), (4, 5))")).expect("a loose number");
+    assert_eq!(
+        default_value(&layer, "m"),
+        Value::Matrix(vec![7.0, 2.0, 3.0, 4.0])
+    );
+    error_of(&prim_body("matrix2d m = ((1, 2), 3, 4)"));
+    error_of(&prim_body("matrix2d m = (1, 2, 3, 4)"));
+    // usd-core's value reader breaks after valueless time samples of an unknown type: the
+    // next registered list-op field fails, unless some value was read in between.
+    let broken = "#usda 1.0\ndef \"A\"\n{\n    foo x.timeSamples = {\n        1: None\n    }\n}\ndef \"B\" (\n    prepend apiSchemas = [\"a\"]\n)\n{\n}\n";
+    error_of(broken);
+    assert!(read(&broken.replace("    }\n}\ndef", "    }\n    int y = 1\n}\ndef")).is_ok());
     let layer = read(&prim_body("custom rel r\n    varying rel r\n    rel r")).expect("rels");
     let r = &layer.root_prims[0].properties[0];
     assert!(r.custom, "custom is never cleared by a re-declaration");
@@ -483,6 +541,29 @@ fn usd_core_quirks_found_by_fuzzing() {
         "uniform",
         "the last relationship statement wins"
     );
+    // Time samples land in a map compared with `<` only: a NaN time overwrites the first
+    // sample, or, read first, swallows all later ones.
+    for (samples, times) in [
+        ("1: 10, 2: 20, 1: 30", vec![1.0, 2.0]),
+        ("0: 100, nan: 101", vec![0.0]),
+        ("nan: 0, 0.1: 1, -1: 1", vec![f64::NAN]),
+        ("-0: 1, 0: 2", vec![-0.0]),
+    ] {
+        let text = prim_body(&format!("double d.timeSamples = {{ {samples} }}"));
+        let layer = read(&text).expect("time samples");
+        let Some(PropertyKind::Attribute {
+            time_samples: Some(read_samples),
+            ..
+        }) = layer.root_prims[0].property("d").map(|p| &p.kind)
+        else {
+            panic!("time samples");
+        };
+        let got: Vec<f64> = read_samples.value.iter().map(|s| s.time).collect();
+        assert_eq!(got.len(), times.len(), "{samples}");
+        for (g, t) in got.iter().zip(&times) {
+            assert!(g.total_cmp(t).is_eq(), "{samples}: {got:?}");
+        }
+    }
     let layer = read("#usda 1.0\ndef \"x\\0y\"\n{\n}\n").expect("NUL in a prim name");
     assert_eq!(layer.root_prims[0].name, "x");
 }
