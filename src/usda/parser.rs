@@ -1996,54 +1996,9 @@ impl<'a> Reader<'a> {
         let Some(key) = self.identifier() else {
             return self.expected("a field name");
         };
-        self.check_layer_only_key(key, kind, start)?;
         self.must_assign()?;
-        if self.keyword("None") {
-            self.set_field(fields, key, FieldValue::Value(Value::Blocked), start, kind);
-            return Ok(());
-        }
-        if !self.at("[") {
-            return self.expected("None or a list");
-        }
-        self.nonempty_list_check()?;
-        match field(key).filter(|(_, specs)| specs & kind.flag() != 0) {
-            Some((FieldType::TokenListOp | FieldType::StringListOp, _)) => {
-                self.check_untyped_samples_pending(start)?;
-                let items = self.string_items()?;
-                let edit = ListEdit {
-                    kind: op,
-                    items,
-                    span: span(start, self.pos),
-                };
-                self.set_listop_field(
-                    fields,
-                    key,
-                    edit,
-                    (FieldValue::Tokens, tokens_mut),
-                    start,
-                    kind,
-                );
-            }
-            Some((FieldType::Int64ListOp, _)) => {
-                self.check_untyped_samples_pending(start)?;
-                let items = self.int_items()?;
-                let edit = ListEdit {
-                    kind: op,
-                    items,
-                    span: span(start, self.pos),
-                };
-                self.set_listop_field(
-                    fields,
-                    key,
-                    edit,
-                    (FieldValue::Int64s, ints_mut),
-                    start,
-                    kind,
-                );
-            }
-            registered => self.listop_of_plain_field(kind, fields, key, registered, start)?,
-        }
-        Ok(())
+        // The rest is the list-op grammar every spec shares.
+        self.generic_listop(kind, fields, key, op, start)
     }
 
     /// ReferenceList / PayloadList = None | item | '[' item, ... ']'.
