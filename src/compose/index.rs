@@ -2096,46 +2096,36 @@ impl<'a> Indexer<'a> {
         let mut seen: HashSet<String> = HashSet::new();
         if g.instanceable {
             for &c in g.nodes[0].children.iter().rev() {
-                self.instance_child_names(g, c, &mut names, &mut seen);
+                self.child_names_below(
+                    g,
+                    c,
+                    &mut names,
+                    &mut seen,
+                    PrimIndex::node_is_instanceable,
+                );
             }
         } else {
-            self.node_child_names(g, 0, &mut names, &mut seen);
+            self.child_names_below(g, 0, &mut names, &mut seen, PrimIndex::can_contribute);
         }
         names
     }
 
-    fn node_child_names(
+    /// Child names of the sites below `n` (weakest first) that `contributes` admits.
+    fn child_names_below(
         &self,
         g: &PrimIndex,
         n: NodeId,
         names: &mut Vec<String>,
         seen: &mut HashSet<String>,
+        contributes: fn(&PrimIndex, NodeId) -> bool,
     ) {
         if g.nodes[n].culled {
             return;
         }
         for &c in g.nodes[n].children.iter().rev() {
-            self.node_child_names(g, c, names, seen);
+            self.child_names_below(g, c, names, seen, contributes);
         }
-        if g.can_contribute(n) {
-            self.site_child_names(g.nodes[n].stack, &g.nodes[n].path, names, seen);
-        }
-    }
-
-    fn instance_child_names(
-        &self,
-        g: &PrimIndex,
-        n: NodeId,
-        names: &mut Vec<String>,
-        seen: &mut HashSet<String>,
-    ) {
-        if g.nodes[n].culled {
-            return;
-        }
-        for &c in g.nodes[n].children.iter().rev() {
-            self.instance_child_names(g, c, names, seen);
-        }
-        if g.node_is_instanceable(n) {
+        if contributes(g, n) {
             self.site_child_names(g.nodes[n].stack, &g.nodes[n].path, names, seen);
         }
     }
