@@ -453,6 +453,7 @@ fn usd_core_quirks_found_by_fuzzing() {
         // A prim name is read as a C string: "x\0" is the prim "x".
         "#usda 1.0\ndef \"x\\0y\"\n{\n}\n".into(),
         "#usda 1.0\n(\n    framesPerSecond = inf\n    timeCodesPerSecond = 0\n)\n".into(),
+        prim_body("float f (\n        prepend framesPerSecond = [\"c\"]\n    )"),
         prim_body("int[] x = [ /* empty */ ]"),
         prim_body("opaque o = </A>"),
         // Any field but a list op takes a dictionary; an array field takes a list op.

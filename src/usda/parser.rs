@@ -1521,8 +1521,8 @@ impl<'a> Reader<'a> {
     }
 
     /// usd-core reads `framesPerSecond` and `timeCodesPerSecond` as layer hints: on any other
-    /// spec, in any form, they fail the layer ("Failed verification: path ==
-    /// SdfPath::AbsoluteRootPath()").
+    /// spec they fail the layer ("Failed verification: path == SdfPath::AbsoluteRootPath()"),
+    /// as `key = value` anywhere and as a list op on a prim.
     fn check_layer_only_key(&self, key: &str, kind: SpecKind, start: usize) -> PResult<()> {
         if kind != SpecKind::Layer && matches!(key, "framesPerSecond" | "timeCodesPerSecond") {
             return self.error(
@@ -1684,7 +1684,8 @@ impl<'a> Reader<'a> {
         op: ListOpKind,
         start: usize,
     ) -> PResult<()> {
-        self.check_layer_only_key(key, kind, start)?;
+        // (`prepend framesPerSecond = [...]` is no layer hint here: usd-core reads it on a
+        // property like any list op, unlike the same statement on a prim.)
         if self.keyword("None") {
             self.set_field(fields, key, FieldValue::Value(Value::Blocked), start, kind);
             return Ok(());
