@@ -476,7 +476,6 @@ fn usd_core_quirks_found_by_fuzzing() {
         prim_body("int[] x = [[1], []]"),
         "#usda 1.0\ndef \"A\" (\n    unknown = ( )\n)\n{\n}\n".into(),
         "#usda 1.0\ndef \"A\" (\n    prepend variantSets = \"v}\"\n)\n{\n}\n".into(),
-        "#usda 1.0\ndef \"A\" (\n    framesPerSecond = 24\n)\n{\n}\n".into(),
         "#usda 1.0\n(\n    framesPerSecond = 0\n)\n".into(),
         "#usda 1.0\n(\n    framesPerSecond = None\n)\n".into(),
         "#usda 1.0\ndef \"A\"\n{\n    variantSet \"v\" = {\n        \"a\\0b\" {\n        }\n    }\n}\n".into(),
@@ -497,6 +496,13 @@ fn usd_core_quirks_found_by_fuzzing() {
     ];
     for text in &rejected {
         error_of(text);
+    }
+    // framesPerSecond / timeCodesPerSecond off the layer fail a verification that fails
+    // ImportFromString (the .sdf reads) but not FindOrOpen.
+    for hint in ["framesPerSecond = 24", "prepend timeCodesPerSecond = [1]"] {
+        let text = format!("#usda 1.0\ndef \"A\" (\n    {hint}\n)\n{{\n}}\n");
+        assert!(read(&text).is_ok(), "{hint}");
+        assert!(parse_layer(&text, HeaderMode::Import).is_err(), "{hint}");
     }
     // A root prim must end at "\n", "\r\n" or the end of the text; "}\r\r\n" does not.
     error_of("#usda 1.0\ndef \"A\"\n{\n}\r\r\ndef \"B\"\n{\n}\n");
@@ -534,6 +540,37 @@ fn usd_core_quirks_found_by_fuzzing() {
     let broken = "#usda 1.0\ndef \"A\"\n{\n    foo x.timeSamples = {\n        1: None\n    }\n}\ndef \"B\" (\n    prepend apiSchemas = [\"a\"]\n)\n{\n}\n";
     error_of(broken);
     assert!(read(&broken.replace("    }\n}\ndef", "    }\n    int y = 1\n}\ndef")).is_ok());
+    assert!(read(&broken.replace("    }\n}\ndef", "    }\n    int[] y = []\n}\ndef")).is_ok());
+    // ...and it reads the next value without its type: a tuple for a float passes once.
+    let untyped_next = "#usda 1.0\ndef \"A\"\n{\n    foo x.timeSamples = {\n    }\n    float y.timeSamples = { 1: (1, 2, 3) }\n}\n";
+    assert!(read(untyped_next).is_ok());
+    error_of(&untyped_next.replace("(1, 2, 3) }", "(1, 2, 3), 2: (1, 2) }"));
+    // Relocates: prim paths without variant selections, not the root; a target may be empty.
+    let relocates = |map: &str| read(&format!("#usda 1.0\n(\n    relocates = {{ {map} }}\n)\n"));
+    assert!(relocates("<C>: <D>, </A>: <>, <..>: </B>").is_ok());
+    for bad in [
+        "</A>: </B.x>",
+        "</A.x>: </B>",
+        "</>: </B>",
+        "</A{v=a}>: </B>",
+        "<>: </B>",
+        "<C>: <.D>",
+    ] {
+        assert!(relocates(bad).is_err(), "{bad}");
+    }
+    // A token is a C string: a NUL ends it (visible in defaultPrim).
+    let layer = read("#usda 1.0\n(\n    defaultPrim = \"Fo\\0obar\"\n)\n").expect("defaultPrim");
+    assert_eq!(layer.default_prim(), Some("Fo"));
+    // Repeating a variant in one statement lists it twice, both with the last contents.
+    let layer = read(&prim_body("variantSet \"v\" = {\n        \"b\" {\n            float x = 1\n        }\n        \"b\" {\n            float y = 2\n        }\n    }"))
+        .expect("a repeated variant");
+    let variants = &layer.root_prims[0].variant_sets[0].variants;
+    assert_eq!(variants.len(), 2);
+    assert!(
+        variants
+            .iter()
+            .all(|v| v.prim.properties.len() == 1 && v.prim.property("y").is_some())
+    );
     let layer = read(&prim_body("custom rel r\n    varying rel r\n    rel r")).expect("rels");
     let r = &layer.root_prims[0].properties[0];
     assert!(r.custom, "custom is never cleared by a re-declaration");

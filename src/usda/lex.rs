@@ -192,6 +192,9 @@ pub struct Cursor<'a> {
     /// registered list-op field (apiSchemas, clipSets, inactiveIds) then fails the layer.
     /// Any atom read in between repairs it.
     pub untyped_samples_pending: bool,
+    /// `framesPerSecond` / `timeCodesPerSecond` on a spec other than the layer fail a layer
+    /// read with `ImportFromString`; `FindOrOpen` only logs the same failed verification.
+    pub layer_hints_checked: bool,
 }
 
 impl<'a> Cursor<'a> {
@@ -201,6 +204,7 @@ impl<'a> Cursor<'a> {
             pos: 0,
             depth: 0,
             untyped_samples_pending: false,
+            layer_hints_checked: false,
         }
     }
 

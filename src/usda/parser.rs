@@ -92,6 +92,7 @@ pub fn parse_layer(text: &str, mode: HeaderMode) -> PResult<Layer> {
     let mut r = Reader {
         c: Cursor::new(text),
     };
+    r.c.layer_hints_checked = mode == HeaderMode::Import;
     r.layer(mode)
 }
 
@@ -144,6 +145,17 @@ fn sample_map(mut samples: Vec<TimeSample>) -> Vec<TimeSample> {
         }
     }
     map
+}
+
+/// A relocates source (or target: which may also be empty, to delete) is a prim path
+/// without variant selections, and not the absolute root; relative paths are allowed.
+fn is_relocates_path(path: &str, is_target: bool) -> bool {
+    if path.is_empty() {
+        return is_target;
+    }
+    parse_path(path).is_some_and(|shape| {
+        !shape.property && !shape.target && !shape.variant_selection && path != "/"
+    })
 }
 
 /// Whether usd-core's schema registers `name` for this kind of spec (only registered
@@ -573,7 +585,19 @@ impl<'a> Reader<'a> {
                 return Ok(true);
             }
             match prim.variant_sets.iter_mut().find(|s| s.name == set.name) {
-                Some(existing) => existing.variants.extend(set.variants),
+                // Across statements a variant is listed once; the later one replaces it.
+                Some(existing) => {
+                    for variant in set.variants {
+                        match existing
+                            .variants
+                            .iter_mut()
+                            .find(|v| v.name == variant.name)
+                        {
+                            Some(earlier) => earlier.prim = variant.prim,
+                            None => existing.variants.push(variant),
+                        }
+                    }
+                }
                 None => prim.variant_sets.push(set),
             }
             return Ok(true);
@@ -1218,14 +1242,28 @@ impl<'a> Reader<'a> {
                 return self.expected("'}'");
             }
             prim.span = span(at, self.pos);
-            match set.variants.iter_mut().find(|v| v.name == variant_name) {
-                Some(existing) => existing.prim = prim,
-                None => set.variants.push(VariantSpec {
-                    name: variant_name,
-                    span: span(at, self.pos),
-                    prim,
-                }),
+            // A variant repeated in one statement is listed again by usd-core, and every
+            // listing shows the last one's contents; the earlier ones' child prims remain
+            // (a child of the same name is a duplicate prim).
+            if let Some(earlier) = set.variants.iter().find(|v| v.name == variant_name)
+                && let Some(child) = prim
+                    .children
+                    .iter()
+                    .find(|c| earlier.prim.child(&c.name).is_some())
+            {
+                return self.error(
+                    child.name_span.start as usize,
+                    format!("duplicate prim '{}'", child.name),
+                );
             }
+            for earlier in set.variants.iter_mut().filter(|v| v.name == variant_name) {
+                earlier.prim = prim.clone();
+            }
+            set.variants.push(VariantSpec {
+                name: variant_name,
+                span: span(at, self.pos),
+                prim,
+            });
         }
         if !self.eat("}") {
             return self.expected("'}'");
@@ -1521,10 +1559,13 @@ impl<'a> Reader<'a> {
     }
 
     /// usd-core reads `framesPerSecond` and `timeCodesPerSecond` as layer hints: on any other
-    /// spec they fail the layer ("Failed verification: path == SdfPath::AbsoluteRootPath()"),
-    /// as `key = value` anywhere and as a list op on a prim.
+    /// spec, in any form, they fail its verification "path == SdfPath::AbsoluteRootPath()",
+    /// which fails an `ImportFromString` (and is only logged by `FindOrOpen`).
     fn check_layer_only_key(&self, key: &str, kind: SpecKind, start: usize) -> PResult<()> {
-        if kind != SpecKind::Layer && matches!(key, "framesPerSecond" | "timeCodesPerSecond") {
+        if self.layer_hints_checked
+            && kind != SpecKind::Layer
+            && matches!(key, "framesPerSecond" | "timeCodesPerSecond")
+        {
             return self.error(
                 start,
                 format!("'{key}' is only allowed in the layer's metadata"),
@@ -1544,8 +1585,8 @@ impl<'a> Reader<'a> {
         self.check_layer_only_key(key, kind, start)?;
         let registered = field(key).filter(|(_, specs)| specs & kind.flag() != 0);
         if self.keyword("None") {
-            if key == "framesPerSecond" {
-                return self.error(start, "invalid value for field \"framesPerSecond\": None");
+            if kind == SpecKind::Layer && matches!(key, "framesPerSecond" | "timeCodesPerSecond") {
+                return self.error(start, format!("invalid value for field \"{key}\": None"));
             }
             self.set_field(fields, key, FieldValue::Value(Value::Blocked), start, kind);
             return Ok(());
@@ -1620,6 +1661,8 @@ impl<'a> Reader<'a> {
                 );
                 return Ok(());
             }
+            // A path is a value of every field type to the grammar, and usd-core keeps it.
+            Some((FieldType::Dictionary, _)) if self.at("<") => Value::Path(self.cur().path_ref()?),
             Some((FieldType::Dictionary, _)) => return self.expected("a dictionary"),
             Some((FieldType::Permission, _)) => return self.expected("a permission"),
             None => match self.cur().untyped_value()? {
@@ -1684,8 +1727,7 @@ impl<'a> Reader<'a> {
         op: ListOpKind,
         start: usize,
     ) -> PResult<()> {
-        // (`prepend framesPerSecond = [...]` is no layer hint here: usd-core reads it on a
-        // property like any list op, unlike the same statement on a prim.)
+        self.check_layer_only_key(key, kind, start)?;
         if self.keyword("None") {
             self.set_field(fields, key, FieldValue::Value(Value::Blocked), start, kind);
             return Ok(());
@@ -2114,13 +2156,27 @@ impl<'a> Reader<'a> {
             if !c.at("<") {
                 return Ok(false);
             }
+            let from_at = c.pos;
             let from = c.path_ref()?;
+            if !is_relocates_path(&from, false) {
+                return c.error(
+                    from_at,
+                    format!("'{from}' is not a valid relocates source path"),
+                );
+            }
             c.inline_pad()?;
             if !c.eat(":") {
                 return c.expected("':'");
             }
             c.inline_pad()?;
+            let to_at = c.pos;
             let to = c.path_ref()?;
+            if !is_relocates_path(&to, true) {
+                return c.error(
+                    to_at,
+                    format!("'{to}' is not a valid relocates target path"),
+                );
+            }
             out.push((from, to));
             Ok(true)
         })?;
@@ -2385,6 +2441,7 @@ fn layer_offset_params(
                     pos: c.pos,
                     depth: c.depth,
                     untyped_samples_pending: c.untyped_samples_pending,
+                    layer_hints_checked: c.layer_hints_checked,
                 },
             };
             if let (Value::Dictionary(d), Some(data)) =

@@ -118,6 +118,14 @@ impl<'a> Cursor<'a> {
         if self.at("<") {
             return Ok(Some(Value::Path(self.path_ref()?)));
         }
+        if self.untyped_samples_pending {
+            // usd-core's broken value reader (see `untyped_samples_pending`) reads the next
+            // value without its type, which repairs it.
+            return match self.untyped_value()? {
+                Some(value) => Ok(Some(value)),
+                None => self.expected("a value"),
+            };
+        }
         if ty.is_array {
             if !self.at("[") {
                 return self.error(start, "type name has [] for a non-shaped value");
@@ -363,7 +371,12 @@ impl<'a> Cursor<'a> {
 
     /// An untyped value (for unregistered metadata): checked against the grammar only.
     pub(crate) fn untyped_value(&mut self) -> PResult<Option<Value>> {
-        self.untyped_item(true)
+        let value = self.untyped_item(true)?;
+        if matches!(value, Some(ref v) if !matches!(v, Value::Path(_))) {
+            // Any value but a path repairs usd-core's value reader (`[]` has no atom).
+            self.untyped_samples_pending = false;
+        }
+        Ok(value)
     }
 
     /// An untyped value; `[]` (the empty-list form) is allowed only at the top level.
@@ -555,7 +568,11 @@ fn real(atom: &Atom) -> Option<f64> {
 fn convert_text(scalar: Scalar, atom: Atom) -> Option<Value> {
     match (scalar, atom) {
         (Scalar::String, Atom::String(s)) => Some(Value::String(s)),
-        (Scalar::Token, Atom::String(s)) => Some(Value::Token(s)),
+        // A TfToken is made from the string as a C string: a NUL ends it.
+        (Scalar::Token, Atom::String(s)) => Some(Value::Token(match s.split_once('\0') {
+            Some((before, _)) => before.to_string(),
+            None => s,
+        })),
         (Scalar::Asset, Atom::String(s) | Atom::Asset(s)) => Some(Value::Asset(s)),
         (Scalar::PathExpression, Atom::String(s)) => Some(Value::PathExpression(s)),
         _ => None,
