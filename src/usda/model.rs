@@ -369,6 +369,29 @@ pub struct PrimSpec {
 }
 
 impl PrimSpec {
+    /// An empty spec whose header (`def Type "name"`) starts at `start`.
+    pub fn new(
+        specifier: Specifier,
+        type_name: Spanned<String>,
+        name: String,
+        name_span: Span,
+        start: usize,
+    ) -> Self {
+        PrimSpec {
+            specifier,
+            type_name,
+            name,
+            name_span,
+            span: Span::new(start, start),
+            fields: Fields::default(),
+            properties: Vec::new(),
+            children: Vec::new(),
+            variant_sets: Vec::new(),
+            name_children_order: None,
+            property_order: None,
+        }
+    }
+
     pub fn property(&self, name: &str) -> Option<&PropertySpec> {
         self.properties.iter().find(|p| p.name == name)
     }

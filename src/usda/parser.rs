@@ -449,19 +449,7 @@ impl<'a> Reader<'a> {
             return self.error(name_start, format!("'{name}' is not a valid prim name"));
         }
         let path = format!("{parent}/{name}");
-        let mut prim = PrimSpec {
-            specifier,
-            type_name,
-            name,
-            name_span,
-            span: span(start, start),
-            fields: Fields::default(),
-            properties: Vec::new(),
-            children: Vec::new(),
-            variant_sets: Vec::new(),
-            name_children_order: None,
-            property_order: None,
-        };
+        let mut prim = PrimSpec::new(specifier, type_name, name, name_span, start);
         self.multiline_pad()?;
         if self.at("(") {
             self.metadata_block(SpecKind::Prim, &mut prim.fields, None, &path)?;
@@ -1230,19 +1218,14 @@ impl<'a> Reader<'a> {
                 );
             }
             let variant_path = format!("{prim_path}{{{}={}}}", set.name, variant_name);
-            let mut prim = PrimSpec {
-                specifier: Specifier::Over,
-                type_name: Spanned::new(String::new(), span(at, at)),
-                name: variant_name.clone(),
-                name_span: span(at, self.pos),
-                span: span(at, at),
-                fields: Fields::default(),
-                properties: Vec::new(),
-                children: Vec::new(),
-                variant_sets: Vec::new(),
-                name_children_order: None,
-                property_order: None,
-            };
+            // A variant's prim spec is an `over` named after the variant, as Sdf records it.
+            let mut prim = PrimSpec::new(
+                Specifier::Over,
+                Spanned::new(String::new(), span(at, at)),
+                variant_name.clone(),
+                span(at, self.pos),
+                at,
+            );
             self.multiline_pad()?;
             if self.at("(") {
                 self.metadata_block(SpecKind::Variant, &mut prim.fields, None, &variant_path)?;
