@@ -558,6 +558,21 @@ fn usd_core_quirks_found_by_fuzzing() {
     ] {
         assert!(relocates(bad).is_err(), "{bad}");
     }
+    // Shaped (nested) array values: every list at a depth has the first one's length, and
+    // all numbers sit at the same depth.
+    assert!(read(&prim_body("int[] x = [[1, 2, 3],[5, 6, 7]]")).is_ok());
+    assert!(read(&prim_body("int[] x = [[[1, 2]], [[3, 4]]]")).is_ok());
+    for ragged in [
+        "[[1], [[2]]]",
+        "[[[1]], [2]]",
+        "[[1, 2, 3], [4, 5]]",
+        "[[1, 2], 3]",
+    ] {
+        error_of(&prim_body(&format!("int[] x = {ragged}")));
+    }
+    // `..` of a root prim then a property is a property of the absolute root.
+    assert!(read(&prim_body("rel r = [</A>, <../.B>]")).is_ok());
+    error_of(&prim_body("rel r = <../../B>"));
     // A token is a C string: a NUL ends it (visible in defaultPrim).
     let layer = read("#usda 1.0\n(\n    defaultPrim = \"Fo\\0obar\"\n)\n").expect("defaultPrim");
     assert_eq!(layer.default_prim(), Some("Fo"));

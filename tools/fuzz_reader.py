@@ -221,6 +221,11 @@ ALL_VALUE_TYPES = list(SCALAR_TYPES) + list(TUPLE_TYPES) + list(MATRIX_TYPES)
 def gen_typed_value(rng, ty, array):
     if not array:
         return gen_value(rng, ty)
+    if rng.random() < 0.1:
+        # A shaped (nested) list: usd-core flattens it if every level is square.
+        rows, cols = rng.randint(1, 3), rng.randint(1, 3)
+        return '[' + ', '.join('[' + ', '.join(gen_value(rng, ty) for _ in range(cols)) + ']'
+                               for _ in range(rows)) + ']'
     count = rng.choice([0, 1, 2, 3, 5])
     return '[' + ', '.join(gen_value(rng, ty) for _ in range(count)) + ']'
 

@@ -353,8 +353,9 @@ pub fn make_absolute(path: &str, anchor: &str) -> Option<String> {
         out.push_str(p);
     }
     if rest.starts_with('.') {
+        // A property of the absolute root (`/.b`) is what SdfPath makes of `../.b` at `/A`.
         if out.is_empty() {
-            return None;
+            out.push('/');
         }
         out.push_str(rest);
     } else if !rest.is_empty() {
@@ -426,6 +427,7 @@ mod tests {
         assert_eq!(make_absolute("..", "/A").unwrap(), "/");
         assert_eq!(make_absolute("/Z", "/A").unwrap(), "/Z");
         assert!(make_absolute("../..", "/A").is_none());
+        assert_eq!(make_absolute("../.b", "/A").unwrap(), "/.b");
         assert_eq!(strip_variant_selections("/A{v=x}B/C"), "/A/B/C");
         assert_eq!(strip_variant_selections("/A{v=x}"), "/A");
     }

@@ -157,7 +157,7 @@ impl<'a> Cursor<'a> {
             return Ok(Some(Value::Array(Vec::new())));
         }
         let mut items = Vec::new();
-        let mut shape: Option<Vec<usize>> = None;
+        let mut shape: Vec<Option<usize>> = Vec::new();
         let quick = !build && scalar.is_numeric();
         self.pos += 1;
         self.nested_list(scalar, quick, 0, &mut shape, &mut items)?;
@@ -181,7 +181,7 @@ impl<'a> Cursor<'a> {
         scalar: Scalar,
         quick: bool,
         depth: usize,
-        shape: &mut Option<Vec<usize>>,
+        shape: &mut Vec<Option<usize>>,
         items: &mut Vec<Value>,
     ) -> PResult<()> {
         let list_start = self.pos - 1;
@@ -221,18 +221,20 @@ impl<'a> Cursor<'a> {
         if sub_lists > 0 && atoms > 0 {
             return self.error(list_start, "non-square shaped value");
         }
-        let leaf_depth = if sub_lists > 0 { None } else { Some(depth) };
-        let recorded = shape.get_or_insert_with(Vec::new);
-        match leaf_depth {
-            Some(d) if recorded.len() > d + 1 => {
+        // `shape[d]`: the length every list at depth d must have (the first one's), and
+        // a list of numbers must be as deep as the first one reached.
+        if sub_lists == 0 && !shape.is_empty() && shape.len() != depth + 1 {
+            return self.error(list_start, "non-square shaped value");
+        }
+        if shape.len() <= depth {
+            shape.resize(depth + 1, None);
+        }
+        match shape[depth] {
+            None => shape[depth] = Some(count),
+            Some(expected) if expected != count => {
                 return self.error(list_start, "non-square shaped value");
             }
-            _ => {}
-        }
-        if recorded.len() <= depth {
-            recorded.resize(depth + 1, count);
-        } else if recorded[depth] != count && count != 0 {
-            return self.error(list_start, "non-square shaped value");
+            Some(_) => {}
         }
         self.leave();
         Ok(())
