@@ -541,6 +541,11 @@ fn usd_core_quirks_found_by_fuzzing() {
     error_of(broken);
     assert!(read(&broken.replace("    }\n}\ndef", "    }\n    int y = 1\n}\ndef")).is_ok());
     assert!(read(&broken.replace("    }\n}\ndef", "    }\n    int[] y = []\n}\ndef")).is_ok());
+    let repaired = broken.replace(
+        "    prepend",
+        "    customData = { string p = </A> }\n    prepend",
+    );
+    assert!(read(&repaired).is_ok());
     // ...and it reads the next value without its type: a tuple for a float passes once.
     let untyped_next = "#usda 1.0\ndef \"A\"\n{\n    foo x.timeSamples = {\n    }\n    float y.timeSamples = { 1: (1, 2, 3) }\n}\n";
     assert!(read(untyped_next).is_ok());

@@ -2279,6 +2279,8 @@ impl<'a> Reader<'a> {
             return self.error(self.pos.max(start), "expected '}' closing the dictionary");
         }
         self.leave();
+        // A dictionary value (even one of paths only) repairs usd-core's value reader.
+        self.c.untyped_samples_pending = false;
         Ok(Value::Dictionary(entries))
     }
 
