@@ -581,6 +581,37 @@ fn usd_core_quirks_found_by_fuzzing() {
     // A token is a C string: a NUL ends it (visible in defaultPrim).
     let layer = read("#usda 1.0\n(\n    defaultPrim = \"Fo\\0obar\"\n)\n").expect("defaultPrim");
     assert_eq!(layer.default_prim(), Some("Fo"));
+    // Each explicit or add variantSets statement replaces the list of variant sets; a
+    // variantSet statement for a set dropped that way stays unlisted.
+    let sets = |meta: &str, body: &str| -> Vec<String> {
+        let text = format!("#usda 1.0\ndef \"A\" (\n    {meta}\n)\n{{\n{body}\n}}\n");
+        let layer = read(&text).expect("variant sets");
+        layer.root_prims[0]
+            .variant_sets
+            .iter()
+            .map(|s| s.name.clone())
+            .collect()
+    };
+    assert_eq!(
+        sets("variantSets = [\"a\"]\n    add variantSets = [\"b\"]", ""),
+        ["b"]
+    );
+    assert_eq!(
+        sets(
+            "variantSets = [\"a\", \"b\"]\n    prepend variantSets = [\"c\"]",
+            ""
+        ),
+        ["a", "b"]
+    );
+    let late = "    variantSet \"a\" = {\n        \"x\" {\n        }\n    }";
+    assert_eq!(
+        sets(
+            "variantSets = [\"a\", \"b\"]\n    variantSets = [\"b\"]",
+            late
+        ),
+        ["b"]
+    );
+    assert_eq!(sets("variantSets = [\"b\"]", late), ["b", "a"]);
     // Repeating a variant in one statement lists it twice, both with the last contents.
     let layer = read(&prim_body("variantSet \"v\" = {\n        \"b\" {\n            float x = 1\n        }\n        \"b\" {\n            float y = 2\n        }\n    }"))
         .expect("a repeated variant");

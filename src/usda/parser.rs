@@ -176,28 +176,42 @@ fn is_valid_variant_name(name: &str) -> bool {
         .all(|c| unicode_ident::is_xid_continue(c) || c == '|' || c == '-')
 }
 
-/// An explicit or `add` variantSets statement creates (empty) variant set specs for its
-/// names, in that order, before the prim's variantSet statements add theirs (usd-core does).
-/// The specs stay even when a later statement replaces the list op's value.
+/// The variantSets statements that make variant set specs: the explicit and `add` ones.
+fn variant_set_declarations(prim: &PrimSpec) -> impl Iterator<Item = &ListEdit<String>> {
+    let op = match prim.fields.get("variantSetNames").map(|f| &f.value) {
+        Some(FieldValue::Tokens(op)) => Some(op),
+        _ => None,
+    };
+    op.into_iter()
+        .flat_map(|op| op.edits.iter())
+        .filter(|e| matches!(e.kind, ListOpKind::Explicit | ListOpKind::Add))
+}
+
+/// Each explicit or `add` variantSets statement makes (empty) specs for its names and
+/// *replaces* the prim's list of variant sets with them, so the last one's names are the
+/// sets listed, in its order, before the variantSet statements add theirs (usd-core).
 fn declare_variant_sets(prim: &mut PrimSpec) {
-    let Some(FieldValue::Tokens(op)) = prim.fields.get("variantSetNames").map(|f| &f.value) else {
+    let Some(last) = variant_set_declarations(prim).last() else {
         return;
     };
-    let names: Vec<String> = op
-        .edits
-        .iter()
-        .filter(|e| matches!(e.kind, ListOpKind::Explicit | ListOpKind::Add))
-        .flat_map(|e| e.items.iter().map(|i| i.value.clone()))
-        .collect();
-    for name in names {
-        if !prim.variant_sets.iter().any(|s| s.name == name) {
-            prim.variant_sets.push(VariantSetSpec {
-                name,
+    let mut sets: Vec<VariantSetSpec> = Vec::new();
+    for name in last.items.iter().map(|i| &i.value) {
+        if !sets.iter().any(|s| &s.name == name) {
+            sets.push(VariantSetSpec {
+                name: name.clone(),
                 span: prim.span,
                 variants: Vec::new(),
             });
         }
     }
+    prim.variant_sets = sets;
+}
+
+/// A variantSet statement for a set an earlier declaration made but a later one left out
+/// of the list: usd-core finds the spec and does not list the set again.
+fn is_unlisted_declared_set(prim: &PrimSpec, name: &str) -> bool {
+    !prim.variant_sets.iter().any(|s| s.name == name)
+        && variant_set_declarations(prim).any(|e| e.items.iter().any(|i| i.value == name))
 }
 
 fn order_value(names: &[String]) -> FieldValue {
@@ -582,6 +596,9 @@ impl<'a> Reader<'a> {
                 // usd-core creates the "" variant at the variant set's own path, which
                 // unmakes the set: none of its variants is part of the prim afterwards.
                 prim.variant_sets.retain(|s| s.name != set.name);
+                return Ok(true);
+            }
+            if is_unlisted_declared_set(prim, &set.name) {
                 return Ok(true);
             }
             match prim.variant_sets.iter_mut().find(|s| s.name == set.name) {
