@@ -541,6 +541,11 @@ fn usd_core_quirks_found_by_fuzzing() {
     error_of(broken);
     assert!(read(&broken.replace("    }\n}\ndef", "    }\n    int y = 1\n}\ndef")).is_ok());
     assert!(read(&broken.replace("    }\n}\ndef", "    }\n    int[] y = []\n}\ndef")).is_ok());
+    let repaired = broken.replace(
+        "    prepend",
+        "    customData = { string p = </A> }\n    prepend",
+    );
+    assert!(read(&repaired).is_ok());
     // ...and it reads the next value without its type: a tuple for a float passes once.
     let untyped_next = "#usda 1.0\ndef \"A\"\n{\n    foo x.timeSamples = {\n    }\n    float y.timeSamples = { 1: (1, 2, 3) }\n}\n";
     assert!(read(untyped_next).is_ok());
@@ -558,9 +563,55 @@ fn usd_core_quirks_found_by_fuzzing() {
     ] {
         assert!(relocates(bad).is_err(), "{bad}");
     }
+    // Shaped (nested) array values: every list at a depth has the first one's length, and
+    // all numbers sit at the same depth.
+    assert!(read(&prim_body("int[] x = [[1, 2, 3],[5, 6, 7]]")).is_ok());
+    assert!(read(&prim_body("int[] x = [[[1, 2]], [[3, 4]]]")).is_ok());
+    for ragged in [
+        "[[1], [[2]]]",
+        "[[[1]], [2]]",
+        "[[1, 2, 3], [4, 5]]",
+        "[[1, 2], 3]",
+    ] {
+        error_of(&prim_body(&format!("int[] x = {ragged}")));
+    }
+    // `..` of a root prim then a property is a property of the absolute root.
+    assert!(read(&prim_body("rel r = [</A>, <../.B>]")).is_ok());
+    error_of(&prim_body("rel r = <../../B>"));
     // A token is a C string: a NUL ends it (visible in defaultPrim).
     let layer = read("#usda 1.0\n(\n    defaultPrim = \"Fo\\0obar\"\n)\n").expect("defaultPrim");
     assert_eq!(layer.default_prim(), Some("Fo"));
+    // Each explicit or add variantSets statement replaces the list of variant sets; a
+    // variantSet statement for a set dropped that way stays unlisted.
+    let sets = |meta: &str, body: &str| -> Vec<String> {
+        let text = format!("#usda 1.0\ndef \"A\" (\n    {meta}\n)\n{{\n{body}\n}}\n");
+        let layer = read(&text).expect("variant sets");
+        layer.root_prims[0]
+            .variant_sets
+            .iter()
+            .map(|s| s.name.clone())
+            .collect()
+    };
+    assert_eq!(
+        sets("variantSets = [\"a\"]\n    add variantSets = [\"b\"]", ""),
+        ["b"]
+    );
+    assert_eq!(
+        sets(
+            "variantSets = [\"a\", \"b\"]\n    prepend variantSets = [\"c\"]",
+            ""
+        ),
+        ["a", "b"]
+    );
+    let late = "    variantSet \"a\" = {\n        \"x\" {\n        }\n    }";
+    assert_eq!(
+        sets(
+            "variantSets = [\"a\", \"b\"]\n    variantSets = [\"b\"]",
+            late
+        ),
+        ["b"]
+    );
+    assert_eq!(sets("variantSets = [\"b\"]", late), ["b", "a"]);
     // Repeating a variant in one statement lists it twice, both with the last contents.
     let layer = read(&prim_body("variantSet \"v\" = {\n        \"b\" {\n            float x = 1\n        }\n        \"b\" {\n            float y = 2\n        }\n    }"))
         .expect("a repeated variant");
