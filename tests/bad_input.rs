@@ -581,6 +581,12 @@ fn usd_core_quirks_found_by_fuzzing() {
     // A token is a C string: a NUL ends it (visible in defaultPrim).
     let layer = read("#usda 1.0\n(\n    defaultPrim = \"Fo\\0obar\"\n)\n").expect("defaultPrim");
     assert_eq!(layer.default_prim(), Some("Fo"));
+    // `key = None` fails for a field registered for the spec, list ops aside.
+    let prim_meta = |meta: &str| read(&format!("#usda 1.0\ndef \"A\" (\n    {meta}\n)\n{{\n}}\n"));
+    assert!(prim_meta("hidden = None").is_err());
+    assert!(prim_meta("apiSchemas = None").is_ok());
+    assert!(prim_meta("unknownField = None").is_ok());
+    assert!(read(&prim_body("rel r (\n        active = None\n    )")).is_ok());
     // Each explicit or add variantSets statement replaces the list of variant sets; a
     // variantSet statement for a set dropped that way stays unlisted.
     let sets = |meta: &str, body: &str| -> Vec<String> {

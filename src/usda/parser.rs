@@ -1602,7 +1602,14 @@ impl<'a> Reader<'a> {
         self.check_layer_only_key(key, kind, start)?;
         let registered = field(key).filter(|(_, specs)| specs & kind.flag() != 0);
         if self.keyword("None") {
-            if kind == SpecKind::Layer && matches!(key, "framesPerSecond" | "timeCodesPerSecond") {
+            // None is no value of a registered field, list ops aside (usd-core: "invalid
+            // value for field"); an unknown field keeps it.
+            if let Some((field_type, _)) = registered
+                && !matches!(
+                    field_type,
+                    FieldType::TokenListOp | FieldType::StringListOp | FieldType::Int64ListOp
+                )
+            {
                 return self.error(start, format!("invalid value for field \"{key}\": None"));
             }
             self.set_field(fields, key, FieldValue::Value(Value::Blocked), start, kind);
