@@ -1346,6 +1346,15 @@ impl<'a> Reader<'a> {
     }
 
     /// Adds one list-op statement to a list-op field.
+    /// A list-op statement of `op` from `start` to the cursor.
+    fn edit_to_here<T>(&self, op: ListOpKind, items: Vec<Spanned<T>>, start: usize) -> ListEdit<T> {
+        ListEdit {
+            kind: op,
+            items,
+            span: span(start, self.pos),
+        }
+    }
+
     fn set_listop_field<T: Clone + PartialEq>(
         &mut self,
         fields: &mut Fields,
@@ -1802,11 +1811,7 @@ impl<'a> Reader<'a> {
             Some((FieldType::TokenListOp | FieldType::StringListOp, _)) => {
                 self.check_untyped_samples_pending(start)?;
                 let items = self.string_items()?;
-                let edit = ListEdit {
-                    kind: op,
-                    items,
-                    span: span(start, self.pos),
-                };
+                let edit = self.edit_to_here(op, items, start);
                 self.set_listop_field(
                     fields,
                     key,
@@ -1819,11 +1824,7 @@ impl<'a> Reader<'a> {
             Some((FieldType::Int64ListOp, _)) => {
                 self.check_untyped_samples_pending(start)?;
                 let items = self.int_items()?;
-                let edit = ListEdit {
-                    kind: op,
-                    items,
-                    span: span(start, self.pos),
-                };
+                let edit = self.edit_to_here(op, items, start);
                 self.set_listop_field(
                     fields,
                     key,
