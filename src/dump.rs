@@ -319,7 +319,7 @@ fn emission_record(stage: &Stage, id: usize) -> Json {
 fn light_record(stage: &Stage, collections: &CollectionFacts, id: usize) -> Json {
     let prim = &stage.prims[id];
     let registry = SchemaRegistry::get();
-    let definition = registry.prim_definition(&prim.schema_type, &prim.api_schemas);
+    let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
     let mut attributes = Map::new();
     for api in ["LightAPI", "ShapingAPI", "ShadowAPI"] {
         let Some(api_definition) = registry.schema_definition(api) else {
@@ -331,7 +331,7 @@ fn light_record(stage: &Stage, collections: &CollectionFacts, id: usize) -> Json
             .schema(api)
             .map(|info| info.builtin_api_schemas().to_vec())
             .unwrap_or_default();
-        let builtin_definition = registry.prim_definition("", &builtins);
+        let builtin_definition = registry.definition("", &builtins);
         for def in api_definition.properties() {
             if def.kind() != SchemaPropertyKind::Attribute
                 || def.schema() != api

@@ -206,8 +206,50 @@ fn included(text: &str, prim: &str, name: &str) -> Vec<String> {
     let facts = luxlint::facts::collection::CollectionFacts::for_stage(&stage);
     let id = stage.prim_id(prim).expect("the collection's prim exists");
     let paths = facts.included_paths(id, name);
+    assert_eq!(
+        facts.includes_anything(id, name),
+        !paths.is_empty(),
+        "includes_anything disagrees with included_paths for {prim}.collection:{name}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
     paths
+}
+
+/// Lights that author nothing for a collection share one query (their schemas'
+/// fallbacks); one that authors a setting must not get the shared answer, whichever
+/// is asked first.
+#[test]
+fn unauthored_and_authored_collections_are_kept_apart() {
+    let text = "#usda 1.0\ndef \"W\" {\n def RectLight \"Plain\" {\n }\n def RectLight \"Off\" {\n  uniform bool collection:lightLink:includeRoot = 0\n }\n def RectLight \"Plain2\" {\n }\n}\n";
+    let dir =
+        std::env::temp_dir().join(format!("luxlint-collections-shared-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("root.usda");
+    std::fs::write(&path, text).expect("write the layer");
+    let mut layers = luxlint::compose::LayerSet::default();
+    let root = layers.load_closure(&path).expect("the layer loads");
+    let stage = luxlint::compose::Stage::compose(&layers, root);
+    // includeRoot's fallback is 1 for lightLink: the whole stage, the light included
+    // (usd-core 26.11 ComputeIncludedPaths gives exactly these).
+    let everything = ["/W", "/W/Off", "/W/Plain", "/W/Plain2"];
+    for order in [
+        ["/W/Plain", "/W/Off", "/W/Plain2"],
+        ["/W/Off", "/W/Plain2", "/W/Plain"],
+    ] {
+        let facts = luxlint::facts::collection::CollectionFacts::for_stage(&stage);
+        for light in order {
+            let id = stage.prim_id(light).expect("the light exists");
+            let paths = facts.included_paths(id, "lightLink");
+            if light == "/W/Off" {
+                assert!(paths.is_empty(), "{light}: {paths:?}");
+                assert!(!facts.includes_anything(id, "lightLink"));
+            } else {
+                assert_eq!(paths, everything, "{light}");
+                assert!(facts.includes_anything(id, "lightLink"));
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Answers usd-core 26.11 gave for these layers (recorded from `ComputeIncludedPaths`

@@ -33,6 +33,7 @@
 
 use std::cell::{Cell, OnceCell, RefCell};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::ops::ControlFlow;
 use std::rc::Rc;
 
 use crate::compose::{LayerId, Prim, Stage};
@@ -185,8 +186,13 @@ pub struct CollectionFacts<'s, 'a> {
     registry: &'static SchemaRegistry,
     objects: StageObjects<'s, 'a>,
     traversal: OnceCell<Vec<usize>>,
+    roots: OnceCell<Vec<usize>>,
     property_names: RefCell<HashMap<usize, Rc<Vec<String>>>>,
     queries: RefCell<HashMap<CollectionKey, Rc<MembershipQuery>>>,
+    /// Queries of collections no opinion authors anything for, by prim
+    /// definition and instance name: they depend on the schema fallbacks
+    /// alone, so every light with the same schemas shares one.
+    unauthored_queries: RefCell<HashMap<String, Rc<MembershipQuery>>>,
     expressions: RefCell<HashMap<CollectionKey, Rc<ResolvedExpression>>>,
 }
 
@@ -223,8 +229,10 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 type_answers: RefCell::new(Vec::new()),
             },
             traversal: OnceCell::new(),
+            roots: OnceCell::new(),
             property_names: RefCell::new(HashMap::new()),
             queries: RefCell::new(HashMap::new()),
+            unauthored_queries: RefCell::new(HashMap::new()),
             expressions: RefCell::new(HashMap::new()),
         }
     }
@@ -262,9 +270,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             };
         };
         let attribute = |base: &str| format!("collection:{name}:{base}");
-        let definition = self
-            .registry
-            .prim_definition(&p.schema_type, &p.api_schemas);
+        let definition = self.registry.definition(&p.schema_type, &p.api_schemas);
         let fallback = |base: &str| {
             definition
                 .property(&attribute(base))
@@ -321,7 +327,26 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         if let Some(query) = self.queries.borrow().get(&key) {
             return Rc::clone(query);
         }
-        let query = Rc::new(self.compute_query(prim, name));
+        let query = match self.stage.prims.get(prim) {
+            Some(p) if !authors_collection(p, name) => {
+                let mut shared_key = p.schema_type.clone();
+                for schema in &p.api_schemas {
+                    shared_key.push('\0');
+                    shared_key.push_str(schema);
+                }
+                shared_key.push('\0');
+                shared_key.push_str(name);
+                let shared = self.unauthored_queries.borrow().get(&shared_key).cloned();
+                shared.unwrap_or_else(|| {
+                    let query = Rc::new(self.compute_query(prim, name));
+                    self.unauthored_queries
+                        .borrow_mut()
+                        .insert(shared_key, Rc::clone(&query));
+                    query
+                })
+            }
+            _ => Rc::new(self.compute_query(prim, name)),
+        };
         self.queries.borrow_mut().insert(key, Rc::clone(&query));
         query
     }
@@ -517,9 +542,24 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         Resolved::Unauthored
     }
 
+    /// Whether any opinion of the prim authors a property of collection
+    /// `name` (`collection:NAME:...`). Without one, the collection is what the
+    /// prim definition's fallbacks make it, the same for every prim with the
+    /// same schemas, and valid.
+    pub fn authors_collection(&self, prim: usize, name: &str) -> bool {
+        self.stage
+            .prims
+            .get(prim)
+            .is_some_and(|p| authors_collection(p, name))
+    }
+
     /// `UsdCollectionAPI::Validate`: every problem found (empty when valid).
     pub fn validate(&self, prim: usize, name: &str) -> Vec<ValidationProblem> {
         let mut problems = Vec::new();
+        // Fallbacks are valid tokens and name no targets: nothing to find.
+        if !self.authors_collection(prim, name) {
+            return problems;
+        }
         let settings = self.settings(prim, name);
         if let ExpansionRule::Unknown(token) = &settings.expansion_rule {
             problems.push(ValidationProblem::InvalidExpansionRule(token.clone()));
@@ -555,16 +595,44 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     /// `Usd.CollectionAPI.ComputeIncludedPaths(query, stage)` with the
     /// default prim predicate, sorted.
     pub fn included_paths(&self, prim: usize, name: &str) -> Vec<String> {
-        let query = self.query(prim, name);
         let mut included: BTreeSet<String> = BTreeSet::new();
-        match query.mode {
-            MembershipMode::Relationship => self.expand_rules(&query, &mut included),
-            MembershipMode::Expression => self.search_expression(&query, &mut included),
-        }
+        // The visitor never breaks, so the whole set is collected.
+        let _ = self.visit_included(prim, name, &mut |path| {
+            included.insert(path);
+            ControlFlow::Continue(())
+        });
         included.into_iter().collect()
     }
 
-    fn expand_rules(&self, query: &MembershipQuery, included: &mut BTreeSet<String>) {
+    /// Whether [`CollectionFacts::included_paths`] is non-empty, without
+    /// computing it: the walk stops at the first included object, so asking
+    /// this of every light on a stage costs far less than expanding each
+    /// `includeRoot` collection to the whole stage.
+    pub fn includes_anything(&self, prim: usize, name: &str) -> bool {
+        self.visit_included(prim, name, &mut |_| ControlFlow::Break(()))
+            .is_break()
+    }
+
+    /// Hands every included path to `emit` (possibly more than once) until
+    /// `emit` breaks.
+    fn visit_included(
+        &self,
+        prim: usize,
+        name: &str,
+        emit: &mut dyn FnMut(String) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let query = self.query(prim, name);
+        match query.mode {
+            MembershipMode::Relationship => self.expand_rules(&query, emit),
+            MembershipMode::Expression => self.search_expression(&query, emit),
+        }
+    }
+
+    fn expand_rules(
+        &self,
+        query: &MembershipQuery,
+        emit: &mut dyn FnMut(String) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
         let has_excludes = query.has_excludes();
         for (path, rule) in &query.rules {
             let PathRule::Include(rule) = rule else {
@@ -574,12 +642,12 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 ExpansionRule::ExplicitOnly => {
                     if path.contains('.') {
                         if self.property_exists(path) {
-                            included.insert(path.clone());
+                            emit(path.clone())?;
                         }
                     } else if let Some(id) = self.stage.prim_id(path)
                         && passes_default_predicate(&self.stage.prims[id])
                     {
-                        included.insert(path.clone());
+                        emit(path.clone())?;
                     }
                     continue;
                 }
@@ -589,48 +657,63 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             };
             if path.contains('.') {
                 if self.property_exists(path) {
-                    included.insert(path.clone());
+                    emit(path.clone())?;
                 }
                 continue;
             }
-            let starts: Vec<usize> = if path == "/" {
+            let own_start;
+            let starts: &[usize] = if path == "/" {
                 self.root_prims()
             } else {
-                self.stage.prim_id(path).into_iter().collect()
+                own_start = self.stage.prim_id(path);
+                own_start.as_slice()
             };
-            for start in starts {
+            for &start in starts {
                 let through_proxies = self.stage.prims[start].instance_proxy;
+                let mut flow = ControlFlow::Continue(());
                 self.walk_range(start, through_proxies, &mut |id| {
+                    if flow.is_break() {
+                        return false;
+                    }
                     let prim_path = &self.stage.prims[id].path;
                     if has_excludes && !rule_map_includes(&query.rules, prim_path) {
                         return false;
                     }
-                    included.insert(prim_path.clone());
-                    if properties {
+                    flow = emit(prim_path.clone());
+                    if properties && flow.is_continue() {
                         for name in self.property_names(id).iter() {
                             let property = format!("{prim_path}.{name}");
                             if query.rules.get(&property) != Some(&PathRule::Exclude) {
-                                included.insert(property);
+                                flow = emit(property);
+                                if flow.is_break() {
+                                    break;
+                                }
                             }
                         }
                     }
-                    true
+                    flow.is_continue()
                 });
+                flow?;
             }
         }
+        ControlFlow::Continue(())
     }
 
-    fn search_expression(&self, query: &MembershipQuery, included: &mut BTreeSet<String>) {
+    fn search_expression(
+        &self,
+        query: &MembershipQuery,
+        emit: &mut dyn FnMut(String) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
         let with_properties = match query.expansion_rule {
             ExpansionRule::ExplicitOnly | ExpansionRule::ExpandPrims => false,
             ExpansionRule::ExpandPrimsAndProperties => true,
-            ExpansionRule::Unknown(_) => return,
+            ExpansionRule::Unknown(_) => return ControlFlow::Continue(()),
         };
         if query.expression.is_empty() {
-            return;
+            return ControlFlow::Continue(());
         }
         let Ok(matcher) = query.expression.link(&self.objects) else {
-            return;
+            return ControlFlow::Continue(());
         };
         let traversal = self.default_traversal();
         // Property names are looked up only when properties are searched.
@@ -650,7 +733,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 property_names: names.get(index).map_or(&[], |names| names.as_slice()),
             })
             .collect();
-        included.extend(matcher.search(&objects, with_properties, &self.objects));
+        matcher.visit_included(&objects, with_properties, &self.objects, emit)
     }
 
     /// `Usd.PrimRange(prim, default predicate)`: the prim and its
@@ -676,21 +759,23 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         }
     }
 
-    fn root_prims(&self) -> Vec<usize> {
-        self.stage
-            .prims
-            .iter()
-            .enumerate()
-            .filter(|(_, prim)| prim.parent.is_none())
-            .map(|(id, _)| id)
-            .collect()
+    fn root_prims(&self) -> &[usize] {
+        self.roots.get_or_init(|| {
+            self.stage
+                .prims
+                .iter()
+                .enumerate()
+                .filter(|(_, prim)| prim.parent.is_none())
+                .map(|(id, _)| id)
+                .collect()
+        })
     }
 
     /// `stage.Traverse()`: prims passing the default predicate, in order.
     pub fn default_traversal(&self) -> &[usize] {
         self.traversal.get_or_init(|| {
             let mut order = Vec::new();
-            for root in self.root_prims() {
+            for &root in self.root_prims() {
                 self.walk_range(root, false, &mut |id| {
                     order.push(id);
                     true
@@ -708,9 +793,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         let Some(p) = self.stage.prims.get(prim) else {
             return Rc::new(Vec::new());
         };
-        let definition = self
-            .registry
-            .prim_definition(&p.schema_type, &p.api_schemas);
+        let definition = self.registry.definition(&p.schema_type, &p.api_schemas);
         let mut names: BTreeSet<String> = definition.property_names().map(str::to_owned).collect();
         names.extend(self.stage.property_names(p).into_iter().map(str::to_owned));
         let names = Rc::new(names.into_iter().collect::<Vec<_>>());
@@ -860,6 +943,19 @@ fn rule_map_includes(rules: &BTreeMap<String, PathRule>, path: &str) -> bool {
     false
 }
 
+/// See [`CollectionFacts::authors_collection`].
+fn authors_collection(prim: &Prim, name: &str) -> bool {
+    prim.opinions.iter().any(|opinion| {
+        opinion.spec.properties.iter().any(|property| {
+            property
+                .name
+                .strip_prefix("collection:")
+                .and_then(|rest| rest.strip_prefix(name))
+                .is_some_and(|rest| rest.starts_with(':'))
+        })
+    })
+}
+
 /// The rootmost rules: those with no rule on an ancestor path.
 pub fn rootmost_rules(rules: &BTreeMap<String, PathRule>) -> Vec<(&str, &PathRule)> {
     rules
@@ -912,7 +1008,9 @@ impl StageObjects<'_, '_> {
                 cell.get_or_init(|| {
                     let prim = &self.stage.prims[id];
                     self.registry
-                        .applied_schemas(&prim.schema_type, &prim.api_schemas)
+                        .definition(&prim.schema_type, &prim.api_schemas)
+                        .applied_schemas()
+                        .to_vec()
                 })
             }),
         }

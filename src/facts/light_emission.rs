@@ -491,12 +491,12 @@ pub enum Family {
 impl Family {
     /// The family of prim `id`, from its type (derived types follow their base, as the
     /// schema asks of renderer-specific lights) and MeshLightAPI on a Mesh.
-    pub fn of(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize) -> Family {
+    pub fn of(stage: &Stage<'_>, registry: &'static SchemaRegistry, id: usize) -> Family {
         let prim = &stage.prims[id];
         let type_name = prim.type_name.as_str();
         let is = |base: &str| registry.prim_is_a(type_name, base);
         if is("Mesh") {
-            let definition = registry.prim_definition(type_name, &prim.api_schemas);
+            let definition = registry.definition(type_name, &prim.api_schemas);
             return if definition.has_applied("MeshLightAPI") {
                 Family::Mesh
             } else {
@@ -549,14 +549,14 @@ const MESH_ATTRIBUTES: [&str; 3] = ["points", "faceVertexCounts", "faceVertexInd
 /// the fallback of the prim's definition (None when neither converts).
 pub fn input_at<T>(
     stage: &Stage<'_>,
-    registry: &SchemaRegistry,
+    registry: &'static SchemaRegistry,
     id: usize,
     name: &str,
     time: Time,
     convert: fn(&Value) -> Option<T>,
 ) -> Option<Input<T>> {
     let prim = &stage.prims[id];
-    let definition = registry.prim_definition(&prim.schema_type, &prim.api_schemas);
+    let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
     let reader = Reader {
         stage,
         prim,
@@ -670,12 +670,12 @@ fn ints(value: &Value) -> Option<Vec<i64>> {
 /// attributes have no fallback counts as unsized.
 pub fn light_inputs(
     stage: &Stage<'_>,
-    registry: &SchemaRegistry,
+    registry: &'static SchemaRegistry,
     id: usize,
     time: Time,
 ) -> LightInputs {
     let prim = &stage.prims[id];
-    let definition = registry.prim_definition(&prim.schema_type, &prim.api_schemas);
+    let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
     let family = Family::of(stage, registry, id);
     read_inputs(stage, registry, id, &definition, family, time)
 }
@@ -683,7 +683,7 @@ pub fn light_inputs(
 /// [`light_inputs`] with the prim's definition and family already looked up.
 fn read_inputs(
     stage: &Stage<'_>,
-    registry: &SchemaRegistry,
+    registry: &'static SchemaRegistry,
     id: usize,
     definition: &PrimDefinition<'_>,
     family: Family,
@@ -755,7 +755,12 @@ fn read_inputs(
 }
 
 /// `ComputeLocalToWorldTransform(time)`; identity for a prim that is not Xformable.
-pub fn world_at(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize, time: Time) -> DMat4 {
+pub fn world_at(
+    stage: &Stage<'_>,
+    registry: &'static SchemaRegistry,
+    id: usize,
+    time: Time,
+) -> DMat4 {
     match time {
         Time::Default => stage.world_transform(id).unwrap_or(DMat4::IDENTITY),
         Time::At(_) if !registry.prim_is_a(&stage.prims[id].schema_type, "Xformable") => {
@@ -765,7 +770,12 @@ pub fn world_at(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize, time: T
     }
 }
 
-fn local_to_world(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize, time: Time) -> DMat4 {
+fn local_to_world(
+    stage: &Stage<'_>,
+    registry: &'static SchemaRegistry,
+    id: usize,
+    time: Time,
+) -> DMat4 {
     let prim = &stage.prims[id];
     let parent_world = prim.parent.map_or(DMat4::IDENTITY, |parent| {
         local_to_world(stage, registry, parent, time)
@@ -792,7 +802,11 @@ pub fn xform_op_order(stage: &Stage<'_>, prim: &Prim<'_>, time: Time) -> Vec<Str
 
 /// The union of the stage times of every sample that feeds light `id`'s emission,
 /// sorted, without duplicates.
-pub fn evaluation_times(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize) -> Vec<f64> {
+pub fn evaluation_times(
+    stage: &Stage<'_>,
+    registry: &'static SchemaRegistry,
+    id: usize,
+) -> Vec<f64> {
     let prim = &stage.prims[id];
     let mut times = Vec::new();
     let family = Family::of(stage, registry, id);
@@ -892,16 +906,25 @@ pub fn factor_property(factor: Factor) -> &'static str {
 }
 
 /// The light's emission at `time`.
-pub fn evaluate(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize, time: Time) -> Evaluation {
+pub fn evaluate(
+    stage: &Stage<'_>,
+    registry: &'static SchemaRegistry,
+    id: usize,
+    time: Time,
+) -> Evaluation {
     let inputs = light_inputs(stage, registry, id, time);
     let emission = inputs.emission();
     Evaluation { inputs, emission }
 }
 
 /// The light's emission at the default time, then at each of [`evaluation_times`].
-pub fn evaluations(stage: &Stage<'_>, registry: &SchemaRegistry, id: usize) -> Vec<Evaluation> {
+pub fn evaluations(
+    stage: &Stage<'_>,
+    registry: &'static SchemaRegistry,
+    id: usize,
+) -> Vec<Evaluation> {
     let prim = &stage.prims[id];
-    let definition = registry.prim_definition(&prim.schema_type, &prim.api_schemas);
+    let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
     let family = Family::of(stage, registry, id);
     std::iter::once(Time::Default)
         .chain(

@@ -5,9 +5,11 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use std::cell::OnceCell;
 use std::sync::OnceLock;
 
 use crate::compose::{LayerId, Opinion, Prim, Stage};
+use crate::facts::collection::CollectionFacts;
 use crate::facts::light_emission::Evaluation;
 use crate::schema::SchemaRegistry;
 use crate::source::Span;
@@ -244,6 +246,9 @@ pub struct Context<'s, 'a> {
     /// Each light's emission at every time, computed on first use and shared by the
     /// emission rules (parallel to `lights`).
     emissions: Vec<OnceLock<Vec<Evaluation>>>,
+    /// Collection settings, membership queries and expansions, shared by the
+    /// linking rules so each collection is resolved once per file.
+    collections: OnceCell<CollectionFacts<'s, 'a>>,
 }
 
 impl<'s, 'a> Context<'s, 'a> {
@@ -252,7 +257,12 @@ impl<'s, 'a> Context<'s, 'a> {
         let applied: Vec<Vec<String>> = stage
             .prims
             .iter()
-            .map(|p| registry.applied_schemas(&p.schema_type, &p.api_schemas))
+            .map(|p| {
+                registry
+                    .definition(&p.schema_type, &p.api_schemas)
+                    .applied_schemas()
+                    .to_vec()
+            })
             .collect();
         let lights: Vec<usize> = applied
             .iter()
@@ -268,7 +278,14 @@ impl<'s, 'a> Context<'s, 'a> {
             lights,
             applied,
             emissions,
+            collections: OnceCell::new(),
         }
+    }
+
+    /// The stage's collection facts, built on first use.
+    pub fn collections(&self) -> &CollectionFacts<'s, 'a> {
+        self.collections
+            .get_or_init(|| CollectionFacts::for_stage(self.stage))
     }
 
     pub fn prim(&self, id: usize) -> &Prim<'a> {
@@ -368,7 +385,7 @@ impl Context<'_, '_> {
             return resolved.value;
         }
         self.registry
-            .prim_definition(&prim.schema_type, &prim.api_schemas)
+            .definition(&prim.schema_type, &prim.api_schemas)
             .property(name)
             .and_then(|d| d.fallback().cloned())
     }

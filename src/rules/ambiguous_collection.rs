@@ -3,9 +3,7 @@
 //! these") while also including paths outside those excludes. `UsdCollectionAPI::Validate`
 //! rejects such a collection as ambiguous.
 
-use crate::facts::collection::{
-    CollectionFacts, PathRule, ValidationProblem, collection_property, rootmost_rules,
-};
+use crate::facts::collection::{PathRule, ValidationProblem, collection_property, rootmost_rules};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
@@ -31,7 +29,7 @@ impl Rule for AmbiguousCollection {
     }
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        let facts = CollectionFacts::new(ctx.stage, &ctx.applied);
+        let facts = ctx.collections();
         for (id, prim) in ctx.stage.prims.iter().enumerate() {
             for name in facts.collection_names(id) {
                 if !facts

@@ -180,7 +180,7 @@ impl Rule for ApiNotApplied {
             }
             let definition = ctx
                 .registry
-                .prim_definition(&prim.schema_type, &prim.api_schemas);
+                .definition(&prim.schema_type, &prim.api_schemas);
             // (name, defining API, opinion index of its strongest spec, its name span)
             let mut missing = Vec::new();
             for name in names {

@@ -38,7 +38,7 @@ impl Rule for ColorTemperatureDisabled {
             let prim = ctx.prim(id);
             let definition = ctx
                 .registry
-                .prim_definition(&prim.schema_type, &prim.api_schemas);
+                .definition(&prim.schema_type, &prim.api_schemas);
             let fallback = definition
                 .property(NAME)
                 .and_then(|d| d.fallback())

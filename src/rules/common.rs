@@ -252,7 +252,7 @@ pub fn material_sync_modes(ctx: &Context, id: usize) -> Vec<SyncMode> {
         None => {
             let definition = ctx
                 .registry
-                .prim_definition(&prim.schema_type, &prim.api_schemas);
+                .definition(&prim.schema_type, &prim.api_schemas);
             let fallback = definition
                 .property(MATERIAL_SYNC_MODE)
                 .and_then(|d| d.fallback())

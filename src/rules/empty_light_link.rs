@@ -31,7 +31,7 @@ impl Rule for EmptyLightLink {
     }
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        let facts = CollectionFacts::new(ctx.stage, &ctx.applied);
+        let facts = ctx.collections();
         for (id, prim) in ctx.stage.prims.iter().enumerate() {
             // Only prims a renderer sees.
             if !prim.active || !prim.defined || prim.is_abstract || prim.instance_proxy {
@@ -47,7 +47,7 @@ impl Rule for EmptyLightLink {
             }
             for (name, effect) in links {
                 if !facts.collection_names(id).iter().any(|n| n == name)
-                    || !facts.included_paths(id, name).is_empty()
+                    || facts.includes_anything(id, name)
                 {
                     continue;
                 }

@@ -5,8 +5,7 @@
 //! with a `membershipExpression`.
 
 use crate::facts::collection::{
-    CollectionFacts, ExpansionRule, MembershipMode, Mode, collection_property, strongest_default,
-    strongest_spec,
+    ExpansionRule, MembershipMode, Mode, collection_property, strongest_default, strongest_spec,
 };
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
@@ -32,9 +31,13 @@ impl Rule for ExpressionIgnored {
     }
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        let facts = CollectionFacts::new(ctx.stage, &ctx.applied);
+        let facts = ctx.collections();
         for (id, prim) in ctx.stage.prims.iter().enumerate() {
             for name in facts.collection_names(id) {
+                // Every finding points at an authored collection property.
+                if !facts.authors_collection(id, &name) {
+                    continue;
+                }
                 let settings = facts.settings(id, &name);
                 let query = facts.query(id, &name);
                 let property = |base: &str| collection_property(&name, base);

@@ -96,7 +96,7 @@ impl Rule for RedundantFallback {
             }
             let definition = ctx
                 .registry
-                .prim_definition(&prim.schema_type, &prim.api_schemas);
+                .definition(&prim.schema_type, &prim.api_schemas);
             for name in ctx.stage.property_names(prim) {
                 let Some(def) = definition.property(name) else {
                     continue;

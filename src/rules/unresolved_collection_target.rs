@@ -30,7 +30,7 @@ impl Rule for UnresolvedCollectionTarget {
     }
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        let facts = CollectionFacts::new(ctx.stage, &ctx.applied);
+        let facts = ctx.collections();
         for prim in &ctx.stage.prims {
             for name in ctx.stage.property_names(prim) {
                 let Some((_, base)) = split_collection_property(name) else {

@@ -24,7 +24,7 @@ pub use definition::{PrimDefinition, PropertyDef};
 use crate::value::Value;
 use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap};
-use std::sync::OnceLock;
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// The embedded registry data.
 const REGISTRY_JSON: &str = include_str!("../../rules/schema/registry.json");
@@ -180,6 +180,10 @@ pub struct SchemaRegistry {
     /// All schema names, sorted.
     names: Vec<String>,
     specs: Vec<PropertySpec>,
+    /// Prim definitions already composed, keyed by type and authored API
+    /// schemas: a stage has a handful of distinct combinations but asks for
+    /// one per prim, many times over (see [`SchemaRegistry::definition`]).
+    definitions: Mutex<HashMap<String, Arc<PrimDefinition<'static>>>>,
 }
 
 /// Why the embedded registry data could not be loaded.
@@ -348,6 +352,7 @@ impl SchemaRegistry {
             },
             schemas,
             specs,
+            definitions: Mutex::new(HashMap::new()),
         };
         registry.check_references()?;
         Ok(registry)
@@ -462,6 +467,41 @@ impl SchemaRegistry {
         self.prim_definition(type_name, authored)
             .applied_schemas()
             .to_vec()
+    }
+
+    /// [`SchemaRegistry::prim_definition`], composed once per distinct type
+    /// and `apiSchemas` list and shared: composing a definition costs hundreds
+    /// of allocations, and rules ask for one per prim.
+    pub fn definition<S: AsRef<str>>(
+        &'static self,
+        type_name: &str,
+        authored: &[S],
+    ) -> Arc<PrimDefinition<'static>> {
+        let mut key = String::with_capacity(64);
+        key.push_str(type_name);
+        for schema in authored {
+            // NUL never occurs in a token, so keys cannot collide.
+            key.push('\0');
+            key.push_str(schema.as_ref());
+        }
+        let cached = self
+            .definitions
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+            .get(&key)
+            .cloned();
+        if let Some(definition) = cached {
+            return definition;
+        }
+        // Composed outside the lock; two threads may both compose it, and
+        // whichever inserts first wins (the results are equal).
+        let definition = Arc::new(PrimDefinition::compose(self, type_name, authored));
+        self.definitions
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+            .entry(key)
+            .or_insert(definition)
+            .clone()
     }
 
     /// The prim definition (`UsdPrimDefinition`) for a prim of type

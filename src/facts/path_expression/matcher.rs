@@ -4,7 +4,7 @@
 //! `UsdComputeIncludedPathsFromCollection` does).
 
 use std::fmt;
-use std::ops::Range;
+use std::ops::{ControlFlow, Range};
 
 use super::glob::SdfGlob;
 use super::predicate::{LinkedPredicate, Object, Outcome};
@@ -656,6 +656,24 @@ impl Matcher {
         objects: &dyn ObjectFacts,
     ) -> Vec<String> {
         let mut included = Vec::new();
+        // The visitor never breaks, so the whole set is collected.
+        let _ = self.visit_included(prims, include_properties, objects, &mut |path| {
+            included.push(path);
+            ControlFlow::Continue(())
+        });
+        included
+    }
+
+    /// [`Matcher::search`] as a visit: hands each included path to `emit`, in
+    /// search order, until `emit` breaks (so a caller that needs only the
+    /// first match stops there).
+    pub fn visit_included(
+        &self,
+        prims: &[SearchObject<'_>],
+        include_properties: bool,
+        objects: &dyn ObjectFacts,
+        emit: &mut dyn FnMut(String) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
         let mut searcher = self.searcher();
         let mut index = 0;
         while index < prims.len() {
@@ -674,19 +692,16 @@ impl Matcher {
             if result.value {
                 if result.constant {
                     for object in &prims[index..subtree_end] {
-                        included.push(object.path.to_owned());
+                        emit(object.path.to_owned())?;
                         if include_properties {
                             did_properties = true;
-                            included.extend(
-                                object
-                                    .property_names
-                                    .iter()
-                                    .map(|name| format!("{}.{name}", object.path)),
-                            );
+                            for name in object.property_names {
+                                emit(format!("{}.{name}", object.path))?;
+                            }
                         }
                     }
                 } else {
-                    included.push(prim.path.to_owned());
+                    emit(prim.path.to_owned())?;
                 }
             }
             // Properties are tested unless the prim matched with a varying result.
@@ -694,13 +709,13 @@ impl Matcher {
                 for name in prim.property_names {
                     let property = format!("{}.{name}", prim.path);
                     if searcher.next(&property, objects).value {
-                        included.push(property);
+                        emit(property)?;
                     }
                 }
             }
             index = subtree_end;
         }
-        included
+        ControlFlow::Continue(())
     }
 }
 
