@@ -281,9 +281,10 @@ pub fn check_files(files: &[PathBuf], options: &Options) -> Vec<FileReport> {
 
 /// Checks every job, in parallel on the available cores; reports come back in job order.
 pub fn check_jobs(jobs: &[Job]) -> Vec<FileReport> {
-    let workers = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(jobs.len().max(1));
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let workers = cores.min(jobs.len().max(1));
+    // Fewer files than cores: the spare cores run rules within a file.
+    let rule_threads = (cores / workers).max(1);
     let next = std::sync::atomic::AtomicUsize::new(0);
     let mut reports: Vec<(usize, FileReport)> = std::thread::scope(|scope| {
         let handles: Vec<_> = (0..workers)
@@ -295,7 +296,7 @@ pub fn check_jobs(jobs: &[Job]) -> Vec<FileReport> {
                         let Some(job) = jobs.get(i) else {
                             break;
                         };
-                        done.push((i, check_guarded(job.path, job.options)));
+                        done.push((i, check_guarded(job.path, job.options, rule_threads)));
                     }
                     done
                 })
@@ -330,27 +331,29 @@ pub fn dedup_shared(reports: &mut [FileReport]) {
 }
 
 /// [`check_file`], turning a panic into an `internal-error` report for that file alone.
-fn check_guarded(path: &Path, options: &Options) -> FileReport {
-    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| check_file(path, options)))
-        .unwrap_or_else(|panic| {
-            let why = panic
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".to_string());
-            let mut d = file_level(
-                INTERNAL_ERROR,
-                format!("luxlint failed on this file: {why}"),
-                path,
-            );
-            d.help = Some("this is a luxlint bug; please report it with the file".to_string());
-            FileReport {
-                path: path.to_path_buf(),
-                status: FileStatus::InternalError,
-                diagnostics: vec![d],
-                layers: vec![canonical(path)],
-            }
-        })
+fn check_guarded(path: &Path, options: &Options, rule_threads: usize) -> FileReport {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        check_file_on(path, options, rule_threads)
+    }))
+    .unwrap_or_else(|panic| {
+        let why = panic
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".to_string());
+        let mut d = file_level(
+            INTERNAL_ERROR,
+            format!("luxlint failed on this file: {why}"),
+            path,
+        );
+        d.help = Some("this is a luxlint bug; please report it with the file".to_string());
+        FileReport {
+            path: path.to_path_buf(),
+            status: FileStatus::InternalError,
+            diagnostics: vec![d],
+            layers: vec![canonical(path)],
+        }
+    })
 }
 
 fn canonical(path: &Path) -> PathBuf {
@@ -398,8 +401,60 @@ fn file_level(meta: &RuleMeta, message: String, file: &Path) -> Located {
     }
 }
 
-/// Checks one root layer.
+/// Runs each rule over the context, spreading the rules over `threads` threads (a
+/// single large file then uses every core); the findings come back per rule, in the
+/// order of `rules`, whatever the thread count.
+fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Vec<Diagnostic>> {
+    let threads = threads.clamp(1, rules.len().max(1));
+    if threads == 1 {
+        return rules
+            .iter()
+            .map(|rule| {
+                let mut found = Vec::new();
+                rule.check(ctx, &mut found);
+                found
+            })
+            .collect();
+    }
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let mut done: Vec<(usize, Vec<Diagnostic>)> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut done = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(rule) = rules.get(i) else {
+                            break;
+                        };
+                        let mut found = Vec::new();
+                        rule.check(ctx, &mut found);
+                        done.push((i, found));
+                    }
+                    done
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|worker| match worker.join() {
+                Ok(done) => done,
+                // Re-raised so check_guarded reports this file as an internal error.
+                Err(panic) => std::panic::resume_unwind(panic),
+            })
+            .collect()
+    });
+    done.sort_by_key(|(i, _)| *i);
+    done.into_iter().map(|(_, found)| found).collect()
+}
+
+/// Checks one root layer, its rules on one thread.
 pub fn check_file(path: &Path, options: &Options) -> FileReport {
+    check_file_on(path, options, 1)
+}
+
+/// Checks one root layer with its rules spread over `rule_threads` threads.
+pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> FileReport {
     let config = &options.config;
     let mut layers = LayerSet::default();
     layers.search_paths = options
@@ -414,29 +469,31 @@ pub fn check_file(path: &Path, options: &Options) -> FileReport {
     };
     let stage = Stage::compose(&layers, root);
     let ctx = Context::new(&stage, config);
+    let rules: Vec<&dyn Rule> = crate::rules::all()
+        .iter()
+        .chain(&options.extra_rules)
+        .copied()
+        .filter(|rule| {
+            let meta = rule.meta();
+            config.selected(meta.id, meta.category)
+                && !(meta.needs == Needs::Lights && ctx.lights.is_empty())
+        })
+        .collect();
     let mut diagnostics = Vec::new();
-    let rules = crate::rules::all().iter().chain(&options.extra_rules);
-    for rule in rules {
+    for (rule, mut found) in rules.iter().zip(run_rules(&ctx, &rules, rule_threads)) {
         let meta = rule.meta();
-        if !config.selected(meta.id, meta.category) {
-            continue;
-        }
-        if meta.needs == Needs::Lights && ctx.lights.is_empty() {
-            continue;
-        }
-        let start = diagnostics.len();
-        rule.check(&ctx, &mut diagnostics);
-        let severity = config.severity(meta.id, meta.severity);
-        for d in &mut diagnostics[start..] {
-            // A rule may lower its own severity for a finding; the config's word is final.
-            if config
-                .rules
-                .get(meta.id)
-                .is_some_and(|r| r.severity.is_some())
-            {
+        // A rule may lower its own severity for a finding; the config's word is final.
+        if config
+            .rules
+            .get(meta.id)
+            .is_some_and(|r| r.severity.is_some())
+        {
+            let severity = config.severity(meta.id, meta.severity);
+            for d in &mut found {
                 d.severity = severity;
             }
         }
+        diagnostics.append(&mut found);
     }
     diagnostics.retain(|d| !ignored_in_its_file(&stage, config, d));
     let diagnostics = apply_suppressions(&stage, options, diagnostics);

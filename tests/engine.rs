@@ -302,3 +302,38 @@ fn a_panicking_rule_takes_down_only_its_file() {
         internal.message
     );
 }
+
+/// Rules spread over several threads give exactly the report one thread gives, for
+/// every corpus layer (findings, order, severities, fixes).
+#[test]
+fn rules_on_several_threads_report_what_one_thread_reports() {
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus");
+    let mut layers = Vec::new();
+    let mut pending = vec![corpus];
+    while let Some(dir) = pending.pop() {
+        for entry in std::fs::read_dir(&dir).expect("corpus is readable") {
+            let path = entry.expect("corpus entry").path();
+            if path.is_dir() {
+                pending.push(path);
+            } else if path.extension().is_some_and(|e| e == "usda") {
+                layers.push(path);
+            }
+        }
+    }
+    assert!(layers.len() > 20, "the corpus has layers");
+    let options = Options::default();
+    let mut with_findings = 0;
+    for layer in &layers {
+        let one = luxlint::check::check_file_on(layer, &options, 1);
+        let many = luxlint::check::check_file_on(layer, &options, 3);
+        let json = |report: &luxlint::check::FileReport| {
+            serde_json::to_string(&report.diagnostics).expect("diagnostics serialize")
+        };
+        assert_eq!(json(&one), json(&many), "{}", layer.display());
+        with_findings += usize::from(!one.diagnostics.is_empty());
+    }
+    assert!(
+        with_findings > 20,
+        "the comparison covers layers with findings"
+    );
+}

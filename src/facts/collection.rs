@@ -31,10 +31,10 @@
 //! [`MembershipQuery`] the first time it is asked for and keeps it. No
 //! floating point is involved anywhere here.
 
-use std::cell::{Cell, OnceCell, RefCell};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::ops::ControlFlow;
-use std::rc::Rc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 use crate::compose::{LayerId, Prim, Stage};
 use crate::facts::path_expression::{ObjectFacts, PathExpression, SearchObject, Specifier};
@@ -185,15 +185,15 @@ pub struct CollectionFacts<'s, 'a> {
     stage: &'s Stage<'a>,
     registry: &'static SchemaRegistry,
     objects: StageObjects<'s, 'a>,
-    traversal: OnceCell<Vec<usize>>,
-    roots: OnceCell<Vec<usize>>,
-    property_names: RefCell<HashMap<usize, Rc<Vec<String>>>>,
-    queries: RefCell<HashMap<CollectionKey, Rc<MembershipQuery>>>,
+    traversal: OnceLock<Vec<usize>>,
+    roots: OnceLock<Vec<usize>>,
+    property_names: Mutex<HashMap<usize, Arc<Vec<String>>>>,
+    queries: Mutex<HashMap<CollectionKey, Arc<MembershipQuery>>>,
     /// Queries of collections no opinion authors anything for, by prim
     /// definition and instance name: they depend on the schema fallbacks
     /// alone, so every light with the same schemas shares one.
-    unauthored_queries: RefCell<HashMap<String, Rc<MembershipQuery>>>,
-    expressions: RefCell<HashMap<CollectionKey, Rc<ResolvedExpression>>>,
+    unauthored_queries: Mutex<HashMap<String, Arc<MembershipQuery>>>,
+    expressions: Mutex<HashMap<CollectionKey, Arc<ResolvedExpression>>>,
 }
 
 /// A collection's complete expression and whether resolving it met a cycle.
@@ -212,7 +212,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
 
     /// Facts for `stage`, computing a prim's applied schemas only when asked.
     pub fn for_stage(stage: &'s Stage<'a>) -> Self {
-        let lazy = (0..stage.prims.len()).map(|_| OnceCell::new()).collect();
+        let lazy = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
         Self::with_applied(stage, AppliedSchemas::Lazy(lazy))
     }
 
@@ -225,15 +225,15 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 stage,
                 registry,
                 applied,
-                last_prim: Cell::new(0),
-                type_answers: RefCell::new(Vec::new()),
+                last_prim: AtomicUsize::new(0),
+                type_answers: Mutex::new(Vec::new()),
             },
-            traversal: OnceCell::new(),
-            roots: OnceCell::new(),
-            property_names: RefCell::new(HashMap::new()),
-            queries: RefCell::new(HashMap::new()),
-            unauthored_queries: RefCell::new(HashMap::new()),
-            expressions: RefCell::new(HashMap::new()),
+            traversal: OnceLock::new(),
+            roots: OnceLock::new(),
+            property_names: Mutex::new(HashMap::new()),
+            queries: Mutex::new(HashMap::new()),
+            unauthored_queries: Mutex::new(HashMap::new()),
+            expressions: Mutex::new(HashMap::new()),
         }
     }
 
@@ -322,10 +322,10 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     }
 
     /// `UsdCollectionAPI::ComputeMembershipQuery`, cached.
-    pub fn query(&self, prim: usize, name: &str) -> Rc<MembershipQuery> {
+    pub fn query(&self, prim: usize, name: &str) -> Arc<MembershipQuery> {
         let key = (prim, name.to_owned());
-        if let Some(query) = self.queries.borrow().get(&key) {
-            return Rc::clone(query);
+        if let Some(query) = lock(&self.queries).get(&key) {
+            return Arc::clone(query);
         }
         let query = match self.stage.prims.get(prim) {
             Some(p) if !authors_collection(p, name) => {
@@ -336,18 +336,16 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 }
                 shared_key.push('\0');
                 shared_key.push_str(name);
-                let shared = self.unauthored_queries.borrow().get(&shared_key).cloned();
+                let shared = lock(&self.unauthored_queries).get(&shared_key).cloned();
                 shared.unwrap_or_else(|| {
-                    let query = Rc::new(self.compute_query(prim, name));
-                    self.unauthored_queries
-                        .borrow_mut()
-                        .insert(shared_key, Rc::clone(&query));
+                    let query = Arc::new(self.compute_query(prim, name));
+                    lock(&self.unauthored_queries).insert(shared_key, Arc::clone(&query));
                     query
                 })
             }
-            _ => Rc::new(self.compute_query(prim, name)),
+            _ => Arc::new(self.compute_query(prim, name)),
         };
-        self.queries.borrow_mut().insert(key, Rc::clone(&query));
+        lock(&self.queries).insert(key, Arc::clone(&query));
         query
     }
 
@@ -438,13 +436,13 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         prim: usize,
         name: &str,
         chain: &mut Vec<CollectionKey>,
-    ) -> Rc<ResolvedExpression> {
+    ) -> Arc<ResolvedExpression> {
         let key = (prim, name.to_owned());
-        if let Some(resolved) = self.expressions.borrow().get(&key) {
-            return Rc::clone(resolved);
+        if let Some(resolved) = lock(&self.expressions).get(&key) {
+            return Arc::clone(resolved);
         }
         let Some(p) = self.stage.prims.get(prim) else {
-            return Rc::new(ResolvedExpression {
+            return Arc::new(ResolvedExpression {
                 expression: PathExpression::nothing(),
                 cycle: false,
             });
@@ -471,12 +469,10 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             Some(resolved.expression.clone())
         });
         chain.pop();
-        let resolved = Rc::new(ResolvedExpression { expression, cycle });
+        let resolved = Arc::new(ResolvedExpression { expression, cycle });
         // Results reached through a cycle depend on where the walk started.
         if !cycle {
-            self.expressions
-                .borrow_mut()
-                .insert(key, Rc::clone(&resolved));
+            lock(&self.expressions).insert(key, Arc::clone(&resolved));
         }
         resolved
     }
@@ -717,7 +713,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         };
         let traversal = self.default_traversal();
         // Property names are looked up only when properties are searched.
-        let names: Vec<Rc<Vec<String>>> = if with_properties {
+        let names: Vec<Arc<Vec<String>>> = if with_properties {
             traversal
                 .iter()
                 .map(|&id| self.property_names(id))
@@ -786,20 +782,18 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     }
 
     /// `UsdPrim::GetPropertyNames`: authored and schema-defined, sorted.
-    pub fn property_names(&self, prim: usize) -> Rc<Vec<String>> {
-        if let Some(names) = self.property_names.borrow().get(&prim) {
-            return Rc::clone(names);
+    pub fn property_names(&self, prim: usize) -> Arc<Vec<String>> {
+        if let Some(names) = lock(&self.property_names).get(&prim) {
+            return Arc::clone(names);
         }
         let Some(p) = self.stage.prims.get(prim) else {
-            return Rc::new(Vec::new());
+            return Arc::new(Vec::new());
         };
         let definition = self.registry.definition(&p.schema_type, &p.api_schemas);
         let mut names: BTreeSet<String> = definition.property_names().map(str::to_owned).collect();
         names.extend(self.stage.property_names(p).into_iter().map(str::to_owned));
-        let names = Rc::new(names.into_iter().collect::<Vec<_>>());
-        self.property_names
-            .borrow_mut()
-            .insert(prim, Rc::clone(&names));
+        let names = Arc::new(names.into_iter().collect::<Vec<_>>());
+        lock(&self.property_names).insert(prim, Arc::clone(&names));
         names
     }
 
@@ -943,6 +937,14 @@ fn rule_map_includes(rules: &BTreeMap<String, PathRule>, path: &str) -> bool {
     false
 }
 
+/// A cache's lock; a panic elsewhere leaves the cache usable (entries are
+/// only ever inserted whole).
+fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
+    mutex
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
 /// See [`CollectionFacts::authors_collection`].
 fn authors_collection(prim: &Prim, name: &str) -> bool {
     prim.opinions.iter().any(|opinion| {
@@ -985,7 +987,7 @@ fn rootmost_rules_mixed(rules: &BTreeMap<String, PathRule>) -> bool {
 /// Each prim's applied schemas: given by the caller, or computed on demand.
 enum AppliedSchemas<'s> {
     Given(&'s [Vec<String>]),
-    Lazy(Vec<OnceCell<Vec<String>>>),
+    Lazy(Vec<OnceLock<Vec<String>>>),
 }
 
 /// What the collection predicate library reads about the composed stage.
@@ -994,9 +996,9 @@ pub struct StageObjects<'s, 'a> {
     registry: &'static SchemaRegistry,
     applied: AppliedSchemas<'s>,
     /// The prim found last (a search hint).
-    last_prim: Cell<usize>,
+    last_prim: AtomicUsize,
     /// (prim type, queried type, strict, answer) of `type_is_a`.
-    type_answers: RefCell<Vec<(String, String, bool, bool)>>,
+    type_answers: Mutex<Vec<(String, String, bool, bool)>>,
 }
 
 impl StageObjects<'_, '_> {
@@ -1021,7 +1023,7 @@ impl StageObjects<'_, '_> {
     /// before the path index.
     fn prim(&self, path: &str) -> Option<(usize, &Prim<'_>)> {
         let prims = &self.stage.prims;
-        let last = self.last_prim.get();
+        let last = self.last_prim.load(Ordering::Relaxed);
         let mut candidate = Some(last + 1).filter(|&next| next < prims.len());
         if prims.get(last).is_some_and(|p| p.path == path) {
             candidate = Some(last);
@@ -1029,14 +1031,14 @@ impl StageObjects<'_, '_> {
         while let Some(id) = candidate {
             let prim = &prims[id];
             if prim.path == path {
-                self.last_prim.set(id);
+                self.last_prim.store(id, Ordering::Relaxed);
                 return Some((id, prim));
             }
             // Only an ancestor's path is a prefix of a descendant's.
             candidate = prim.parent.filter(|_| prim.path.len() > path.len());
         }
         let id = self.stage.prim_id(path)?;
-        self.last_prim.set(id);
+        self.last_prim.store(id, Ordering::Relaxed);
         Some((id, &prims[id]))
     }
 
@@ -1099,7 +1101,7 @@ impl ObjectFacts for StageObjects<'_, '_> {
             return false;
         };
         // A stage has few distinct type names: remember each answer.
-        let mut answers = self.type_answers.borrow_mut();
+        let mut answers = lock(&self.type_answers);
         if let Some((.., answer)) = answers.iter().find(|(prim_type, query, s, _)| {
             *s == strict && *prim_type == p.type_name && query == type_name
         }) {

@@ -5,7 +5,6 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use std::cell::OnceCell;
 use std::sync::OnceLock;
 
 use crate::compose::{LayerId, Opinion, Prim, Stage};
@@ -248,7 +247,7 @@ pub struct Context<'s, 'a> {
     emissions: Vec<OnceLock<Vec<Evaluation>>>,
     /// Collection settings, membership queries and expansions, shared by the
     /// linking rules so each collection is resolved once per file.
-    collections: OnceCell<CollectionFacts<'s, 'a>>,
+    collections: OnceLock<CollectionFacts<'s, 'a>>,
 }
 
 impl<'s, 'a> Context<'s, 'a> {
@@ -278,7 +277,7 @@ impl<'s, 'a> Context<'s, 'a> {
             lights,
             applied,
             emissions,
-            collections: OnceCell::new(),
+            collections: OnceLock::new(),
         }
     }
 
