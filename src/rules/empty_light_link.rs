@@ -51,7 +51,7 @@ impl Rule for EmptyLightLink {
                 {
                     continue;
                 }
-                let Some((layer, span, why)) = cause(ctx, &facts, id, prim, name) else {
+                let Some((layer, span, why)) = cause(ctx, facts, id, prim, name) else {
                     continue;
                 };
                 out.push(

@@ -59,7 +59,7 @@ impl Rule for UnresolvedCollectionTarget {
                         if !composed.contains(&target) || !reported.insert(target.clone()) {
                             continue;
                         }
-                        let Some(problem) = problem(ctx, &facts, &target) else {
+                        let Some(problem) = problem(ctx, facts, &target) else {
                             continue;
                         };
                         out.push(
