@@ -3,6 +3,7 @@
 
 use std::fmt::Write as _;
 
+use serde::Serialize;
 use serde_json::{Value as Json, json};
 
 use crate::check::{FileReport, Located};
@@ -33,6 +34,7 @@ impl Format {
 }
 
 /// Counts for the summary line and the JSON `summary`.
+#[derive(Serialize)]
 pub struct Summary {
     pub files: usize,
     pub errors: usize,
@@ -115,19 +117,49 @@ fn summary_line(s: &Summary) -> String {
     )
 }
 
-/// The JSON report (a stable contract: fields are added, never renamed).
-pub fn json_report(reports: &[FileReport]) -> Json {
-    let s = summary(reports);
-    json!({
-        "version": 1,
-        "tool": {"name": "luxlint", "version": env!("CARGO_PKG_VERSION")},
-        "files": reports.iter().map(|r| json!({
-            "path": crate::check::report_path(&r.path).to_string_lossy(),
-            "status": r.status,
-        })).collect::<Vec<_>>(),
-        "diagnostics": diagnostics(reports).collect::<Vec<_>>(),
-        "summary": {"files": s.files, "errors": s.errors, "warnings": s.warnings, "infos": s.infos},
-    })
+/// The JSON report (a stable contract: fields are added, never renamed). It borrows
+/// the reports and is serialized straight to text: a report of 10^5 findings never
+/// exists as a `serde_json::Value` tree.
+#[derive(Serialize)]
+pub struct JsonReport<'r> {
+    version: u32,
+    tool: JsonTool,
+    files: Vec<JsonFile>,
+    diagnostics: Vec<&'r Located>,
+    summary: Summary,
+}
+
+#[derive(Serialize)]
+struct JsonTool {
+    name: &'static str,
+    version: &'static str,
+}
+
+#[derive(Serialize)]
+struct JsonFile {
+    path: String,
+    status: crate::check::FileStatus,
+}
+
+pub fn json_report(reports: &[FileReport]) -> JsonReport<'_> {
+    JsonReport {
+        version: 1,
+        tool: JsonTool {
+            name: "luxlint",
+            version: env!("CARGO_PKG_VERSION"),
+        },
+        files: reports
+            .iter()
+            .map(|r| JsonFile {
+                path: crate::check::report_path(&r.path)
+                    .to_string_lossy()
+                    .into_owned(),
+                status: r.status,
+            })
+            .collect(),
+        diagnostics: diagnostics(reports).collect(),
+        summary: summary(reports),
+    }
 }
 
 /// GitHub's workflow command escaping for messages and properties.
