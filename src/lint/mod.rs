@@ -303,6 +303,11 @@ impl<'s, 'a> Context<'s, 'a> {
         })
     }
 
+    /// Whether prim `id` has LightAPI applied (a binary search: `lights` is sorted).
+    pub fn is_light(&self, id: usize) -> bool {
+        self.lights.binary_search(&id).is_ok()
+    }
+
     pub fn has_applied(&self, id: usize, schema: &str) -> bool {
         self.applied[id].iter().any(|s| s == schema)
     }

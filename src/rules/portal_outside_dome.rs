@@ -2,6 +2,8 @@
 //! a target of a dome's `portals` relationship), and a `portals` target that is not a
 //! PortalLight. A portal only guides a dome's sampling; on its own it emits nothing.
 
+use std::collections::HashSet;
+
 use super::common::{in_scene, targets_with_sites};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
@@ -45,7 +47,7 @@ impl Rule for PortalOutsideDome {
             .copied()
             .filter(|&id| in_scene(ctx.prim(id)) && is_dome(ctx, id))
             .collect();
-        let mut targeted: Vec<String> = Vec::new();
+        let mut targeted: HashSet<String> = HashSet::new();
         for &dome in &domes {
             for (target, layer, span) in targets_with_sites(ctx, dome, "portals") {
                 let problem = match ctx.stage.prim_id(&target) {
@@ -66,7 +68,7 @@ impl Rule for PortalOutsideDome {
                         .help("target the PortalLight prims that open onto this dome"),
                     );
                 }
-                targeted.push(target);
+                targeted.insert(target);
             }
         }
         for &id in &ctx.lights {

@@ -92,7 +92,7 @@ impl Rule for UnresolvedAsset {
 fn check_input_assets(ctx: &Context, out: &mut Vec<Diagnostic>) {
     for (id, prim) in ctx.stage.prims.iter().enumerate() {
         let is_filter = ctx.registry.prim_is_a(&prim.schema_type, "LightFilter");
-        if !is_filter && !ctx.lights.contains(&id) {
+        if !is_filter && !ctx.is_light(id) {
             continue;
         }
         for name in ctx.stage.property_names(prim) {
