@@ -498,13 +498,21 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
     diagnostics.retain(|d| !ignored_in_its_file(&stage, config, d));
     let diagnostics = apply_suppressions(&stage, options, diagnostics);
     let mut located: Vec<Located> = diagnostics.into_iter().map(|d| locate(&stage, d)).collect();
+    // Paths compare as bytes, which is cheaper than Path's component-wise order on
+    // 10^5 findings; any fixed order keeps the output deterministic.
     located.sort_by(|a, b| {
-        (&a.position.file, a.position.line, a.position.column, a.rule).cmp(&(
-            &b.position.file,
-            b.position.line,
-            b.position.column,
-            b.rule,
-        ))
+        (
+            a.position.file.as_os_str(),
+            a.position.line,
+            a.position.column,
+            a.rule,
+        )
+            .cmp(&(
+                b.position.file.as_os_str(),
+                b.position.line,
+                b.position.column,
+                b.rule,
+            ))
     });
     let root_path = stage.layers.get(root).path.clone();
     let mut layer_paths = vec![root_path.clone()];

@@ -346,8 +346,12 @@ impl<'s, 'a> Context<'s, 'a> {
 
 /// The path of a file relative to the working directory when possible, for reports.
 pub fn display_path(path: &Path) -> PathBuf {
-    std::env::current_dir()
-        .ok()
+    // Asked once per diagnostic: the working directory is read once per process
+    // (luxlint never changes it).
+    static WORKING_DIRECTORY: OnceLock<Option<PathBuf>> = OnceLock::new();
+    WORKING_DIRECTORY
+        .get_or_init(|| std::env::current_dir().ok())
+        .as_deref()
         .and_then(|cwd| path.strip_prefix(cwd).ok().map(Path::to_path_buf))
         .unwrap_or_else(|| path.to_path_buf())
 }
