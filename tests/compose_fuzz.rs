@@ -11,7 +11,8 @@
 //! Environment knobs for campaigns (defaults keep CI under a minute):
 //! `COMPOSE_FUZZ_FIRST` (first seed, 0), `COMPOSE_FUZZ_COUNT` (scenes per campaign,
 //! 120), `COMPOSE_FUZZ_RECORDS` (check a saved generator output instead of running it;
-//! its scene directories must still exist).
+//! its scene directories must still exist), `COMPOSE_FUZZ_ALL_FAILURES=1` (list every
+//! disagreeing scene, not only the first 20).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -244,11 +245,16 @@ fn report(label: &str, tally: &Tally, floor: f64) {
          ({} more had no usd-core answer in its time and memory limits)",
         tally.agree, tally.scenes, tally.unanswered
     );
-    for f in tally.failures.iter().take(20) {
+    let shown = if std::env::var("COMPOSE_FUZZ_ALL_FAILURES").is_ok_and(|v| v == "1") {
+        tally.failures.len()
+    } else {
+        20
+    };
+    for f in tally.failures.iter().take(shown) {
         eprintln!("  {f}");
     }
-    if tally.failures.len() > 20 {
-        eprintln!("  ... and {} more", tally.failures.len() - 20);
+    if tally.failures.len() > shown {
+        eprintln!("  ... and {} more", tally.failures.len() - shown);
     }
     let strict = std::env::var("COMPOSE_FUZZ_STRICT").is_ok_and(|v| v == "1");
     if strict {

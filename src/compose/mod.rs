@@ -35,7 +35,8 @@ pub struct Opinion<'a> {
     pub map: u16,
     /// The arc that brought the spec's node in.
     pub arc: ArcKind,
-    /// The node is, or is below, an inherit or specialize arc.
+    /// The node is, or is below, an inherit introduced at this prim (not carried down
+    /// from an ancestor) or any specialize: a `class` it holds is weaker than a `def`.
     pub under_class: bool,
 }
 
@@ -111,8 +112,11 @@ fn has_opinions(index: &PrimIndex) -> bool {
     (0..index.nodes.len()).any(|n| index.nodes[n].has_specs && index.can_contribute(n))
 }
 
-/// Usd's specifier: the strongest `def`, or `class` not reached through a class arc;
-/// failing those, a `class` from an inherited or specialized class; else `over`.
+/// Usd's specifier: the strongest `def`, or `class` not reached through a direct inherit
+/// or a specialize; failing those, a `class` from such a class; else `over`. A class
+/// reached only through ancestral inherits counts in plain strength order (usd-core
+/// 26.11: `/P/Ch` is abstract when `/P` inherits a class holding `class "Ch"`, even
+/// with a weaker `def` referenced into `/P/Ch`).
 fn resolve_specifier(opinions: &[Opinion<'_>]) -> Specifier {
     let mut inherited_class = false;
     for o in opinions {
@@ -164,8 +168,10 @@ fn strength_ordered_opinions<'a>(
         let mut under_class = false;
         let mut at = Some(n);
         while let Some(i) = at {
-            under_class |= matches!(index.nodes[i].arc, ArcKind::Inherit | ArcKind::Specialize);
-            at = index.nodes[i].parent;
+            let node = &index.nodes[i];
+            under_class |= node.arc == ArcKind::Specialize
+                || (node.arc == ArcKind::Inherit && !node.due_to_ancestor);
+            at = node.parent;
         }
         for (stack_layer, spec) in specs {
             opinions.push(Opinion {
@@ -717,5 +723,102 @@ mod tests {
             "{errors:?}"
         );
         assert_eq!(errors.len(), 1, "{errors:?}");
+    }
+
+    /// Composes `root.usda` of a scene; returns each prim's path with its abstract flag.
+    fn abstract_flags(scene: &Scene) -> Vec<(String, bool)> {
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let stage = Stage::compose(&layers, root);
+        stage
+            .prims
+            .iter()
+            .map(|p| (p.path.clone(), p.is_abstract))
+            .collect()
+    }
+
+    /// A `class` spec counts in plain strength order unless a direct inherit or any
+    /// specialize brought it in. Expected flags are usd-core 26.11's `UsdPrim.IsAbstract()`
+    /// on this scene: `/Direct` (class `/C` through a direct inherit, weaker def `/D`) is
+    /// not abstract; `/P/Ch` (class through `/P`'s ancestral inherit) and `/U/Ch` (class
+    /// through an ancestral inherit and a reference below it) are; `/S/Ch` (class through
+    /// an ancestral specialize) is not.
+    #[test]
+    fn class_specifier_through_ancestral_inherit_is_not_weakened() {
+        let scene = Scene::new(
+            "ancestral-class",
+            &[(
+                "root.usda",
+                r#"#usda 1.0
+over "Direct" (
+    inherits = </I>
+    references = </D>
+)
+{
+}
+class "C" {}
+def "D" {}
+over "I" (
+    references = </C>
+)
+{
+}
+def "P" (
+    inherits = </PC>
+)
+{
+    over "Ch" (
+        references = </D>
+    )
+    {
+    }
+}
+class "PC"
+{
+    class "Ch" {}
+}
+def "S" (
+    specializes = </PC>
+)
+{
+    over "Ch" (
+        references = </D>
+    )
+    {
+    }
+}
+def "U" (
+    inherits = </UC>
+)
+{
+    over "Ch" (
+        references = </D>
+    )
+    {
+    }
+}
+over "UC" (
+    references = </PC>
+)
+{
+}
+"#,
+            )],
+        );
+        let flags = abstract_flags(&scene);
+        let flag = |path: &str| {
+            flags
+                .iter()
+                .find(|(p, _)| p == path)
+                .map(|(_, a)| *a)
+                .unwrap_or_else(|| panic!("{path} is on the stage: {flags:?}"))
+        };
+        assert!(!flag("/Direct"));
+        assert!(flag("/P/Ch"));
+        assert!(flag("/U/Ch"));
+        assert!(!flag("/S/Ch"));
+        assert!(flag("/PC/Ch"));
     }
 }
