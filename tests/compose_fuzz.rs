@@ -20,10 +20,12 @@ use std::process::Command;
 use serde_json::Value;
 
 const DEFAULT_COUNT: u64 = 120;
-/// Share of scenes without specializes that must agree (measured: 293/300).
-const FLOOR_WITHOUT_SPECIALIZES: f64 = 0.95;
-/// Share of all scenes that must agree (measured: 754/887).
-const FLOOR_ALL_ARCS: f64 = 0.80;
+/// Share of scenes without specializes that must agree (measured: 118/120 on the default
+/// seeds, 968/999 on seeds 0..999).
+const FLOOR_WITHOUT_SPECIALIZES: f64 = 0.96;
+/// Share of all scenes that must agree (measured: 103/118 on the default seeds,
+/// 1270/1483 on seeds 0..1499).
+const FLOOR_ALL_ARCS: f64 = 0.84;
 /// World transforms agree when every entry is within this much of usd-core's, relative
 /// to the matrix's largest entry (an f64 computation either way).
 const TRANSFORM_TOLERANCE: f64 = 1e-9;
