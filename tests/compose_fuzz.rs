@@ -11,7 +11,8 @@
 //! Environment knobs for campaigns (defaults keep CI under a minute):
 //! `COMPOSE_FUZZ_FIRST` (first seed, 0), `COMPOSE_FUZZ_COUNT` (scenes per campaign,
 //! 120), `COMPOSE_FUZZ_RECORDS` (check a saved generator output instead of running it;
-//! its scene directories must still exist).
+//! its scene directories must still exist), `COMPOSE_FUZZ_ALL_FAILURES=1` (list every
+//! disagreeing scene, not only the first 20).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -19,10 +20,12 @@ use std::process::Command;
 use serde_json::Value;
 
 const DEFAULT_COUNT: u64 = 120;
-/// Share of scenes without specializes that must agree (measured: 293/300).
-const FLOOR_WITHOUT_SPECIALIZES: f64 = 0.95;
-/// Share of all scenes that must agree (measured: 754/887).
-const FLOOR_ALL_ARCS: f64 = 0.80;
+/// Share of scenes without specializes that must agree (measured: 118/120 on the default
+/// seeds, 968/999 on seeds 0..999).
+const FLOOR_WITHOUT_SPECIALIZES: f64 = 0.96;
+/// Share of all scenes that must agree (measured: 103/118 on the default seeds,
+/// 1270/1483 on seeds 0..1499).
+const FLOOR_ALL_ARCS: f64 = 0.84;
 /// World transforms agree when every entry is within this much of usd-core's, relative
 /// to the matrix's largest entry (an f64 computation either way).
 const TRANSFORM_TOLERANCE: f64 = 1e-9;
@@ -244,11 +247,16 @@ fn report(label: &str, tally: &Tally, floor: f64) {
          ({} more had no usd-core answer in its time and memory limits)",
         tally.agree, tally.scenes, tally.unanswered
     );
-    for f in tally.failures.iter().take(20) {
+    let shown = if std::env::var("COMPOSE_FUZZ_ALL_FAILURES").is_ok_and(|v| v == "1") {
+        tally.failures.len()
+    } else {
+        20
+    };
+    for f in tally.failures.iter().take(shown) {
         eprintln!("  {f}");
     }
-    if tally.failures.len() > 20 {
-        eprintln!("  ... and {} more", tally.failures.len() - 20);
+    if tally.failures.len() > shown {
+        eprintln!("  ... and {} more", tally.failures.len() - shown);
     }
     let strict = std::env::var("COMPOSE_FUZZ_STRICT").is_ok_and(|v| v == "1");
     if strict {
