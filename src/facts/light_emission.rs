@@ -210,6 +210,16 @@ fn attribute_specs<'a>(stage: &Stage<'a>, prim: &Prim<'a>, name: &str) -> Vec<At
 /// The stage times of the samples that answer `Get(time)` at numeric times: those of
 /// the strongest spec with samples or a default (none if that is a default).
 pub fn sample_times(stage: &Stage<'_>, prim: &Prim<'_>, name: &str) -> Vec<f64> {
+    // Most attributes have no samples at all: answer those without gathering specs.
+    let sampled = prim.opinions.iter().any(|opinion| {
+        opinion.spec.property(name).is_some_and(|spec| {
+            matches!(&spec.kind, PropertyKind::Attribute { time_samples: Some(samples), .. }
+                if !samples.value.is_empty())
+        })
+    });
+    if !sampled {
+        return Vec::new();
+    }
     let specs = attribute_specs(stage, prim, name);
     let Some(spec) = specs.iter().find(|s| s.answers_numeric_times()) else {
         return Vec::new();
