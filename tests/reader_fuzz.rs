@@ -96,7 +96,7 @@ fn reader_agrees_with_usd_core_on_mutated_layers() {
 
     let verdicts = std::fs::read_to_string(out.join("verdicts.jsonl")).expect("verdicts.jsonl");
     let (mut cases, mut parsed, mut no_verdict) = (0, 0, Vec::new());
-    let (mut disagreements, mut waived) = (Vec::new(), Vec::new());
+    let mut disagreements = Vec::new();
     for line in verdicts.lines() {
         let verdict: Value = serde_json::from_str(line).expect("a JSON verdict");
         let file = verdict["file"].as_str().expect("file").to_string();
@@ -110,11 +110,7 @@ fn reader_agrees_with_usd_core_on_mutated_layers() {
             parsed += 1;
         }
         let diffs = differences(&verdict, &ours);
-        let usd_error = verdict["error"].as_str().unwrap_or_default();
-        if !diffs.is_empty() && usd_error.starts_with("Ill-formed path expression") {
-            // `facts::path_expression::validate` is still a stub that accepts everything.
-            waived.push(file);
-        } else if !diffs.is_empty() {
+        if !diffs.is_empty() {
             disagreements.push(format!(
                 "{file} [{} {}]: {}\n    usd-core: {}\n    ours: {}",
                 verdict["base"],
@@ -136,12 +132,6 @@ fn reader_agrees_with_usd_core_on_mutated_layers() {
     }
     for n in &no_verdict {
         eprintln!("  no verdict: {n}");
-    }
-    if !waived.is_empty() {
-        eprintln!(
-            "  waived (ill-formed path expressions, until the path-expression validator lands): {}",
-            waived.join(", ")
-        );
     }
     assert_eq!(
         cases + no_verdict.len(),

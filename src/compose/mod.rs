@@ -354,7 +354,12 @@ impl<'a> Stage<'a> {
     pub fn property_names(&self, prim: &Prim<'a>) -> Vec<&'a str> {
         // A spec holds each name once: a single-opinion prim needs no merging.
         if let [only] = prim.opinions.as_slice() {
-            return only.spec.properties.iter().map(|p| p.name.as_str()).collect();
+            return only
+                .spec
+                .properties
+                .iter()
+                .map(|p| p.name.as_str())
+                .collect();
         }
         let mut names: Vec<&'a str> = Vec::new();
         for opinion in &prim.opinions {
