@@ -5,12 +5,12 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 use crate::compose::{LayerId, Opinion, Prim, Stage};
 use crate::facts::collection::CollectionFacts;
 use crate::facts::light_emission::Evaluation;
-use crate::schema::SchemaRegistry;
+use crate::schema::{PrimDefinition, SchemaRegistry};
 use crate::source::Span;
 
 pub mod config;
@@ -240,8 +240,9 @@ pub struct Context<'s, 'a> {
     pub config: &'s Config,
     /// Prim ids with LightAPI applied, in stage order (computed once per file).
     pub lights: Vec<usize>,
-    /// Applied schemas per prim id (GetAppliedSchemas), computed once per file.
-    pub applied: Vec<Vec<String>>,
+    /// Each prim's definition (type + apiSchemas, applied schemas, properties),
+    /// shared between prims with the same schemas.
+    definitions: Vec<Arc<PrimDefinition<'static>>>,
     /// Each light's emission at every time, computed on first use and shared by the
     /// emission rules (parallel to `lights`).
     emissions: Vec<OnceLock<Vec<Evaluation>>>,
@@ -253,20 +254,15 @@ pub struct Context<'s, 'a> {
 impl<'s, 'a> Context<'s, 'a> {
     pub fn new(stage: &'s Stage<'a>, config: &'s Config) -> Self {
         let registry = SchemaRegistry::get();
-        let applied: Vec<Vec<String>> = stage
+        let definitions: Vec<Arc<PrimDefinition<'static>>> = stage
             .prims
             .iter()
-            .map(|p| {
-                registry
-                    .definition(&p.schema_type, &p.api_schemas)
-                    .applied_schemas()
-                    .to_vec()
-            })
+            .map(|p| registry.definition(&p.schema_type, &p.api_schemas))
             .collect();
-        let lights: Vec<usize> = applied
+        let lights: Vec<usize> = definitions
             .iter()
             .enumerate()
-            .filter(|(_, a)| a.iter().any(|s| s == "LightAPI"))
+            .filter(|(_, definition)| definition.has_applied("LightAPI"))
             .map(|(i, _)| i)
             .collect();
         let emissions = (0..lights.len()).map(|_| OnceLock::new()).collect();
@@ -275,7 +271,7 @@ impl<'s, 'a> Context<'s, 'a> {
             registry,
             config,
             lights,
-            applied,
+            definitions,
             emissions,
             collections: OnceLock::new(),
         }
@@ -303,13 +299,18 @@ impl<'s, 'a> Context<'s, 'a> {
         })
     }
 
+    /// Prim `id`'s definition: `GetAppliedSchemas()` and every schema property.
+    pub fn definition(&self, id: usize) -> &PrimDefinition<'static> {
+        &self.definitions[id]
+    }
+
     /// Whether prim `id` has LightAPI applied (a binary search: `lights` is sorted).
     pub fn is_light(&self, id: usize) -> bool {
         self.lights.binary_search(&id).is_ok()
     }
 
     pub fn has_applied(&self, id: usize, schema: &str) -> bool {
-        self.applied[id].iter().any(|s| s == schema)
+        self.definitions[id].has_applied(schema)
     }
 
     pub fn layer_path(&self, layer: LayerId) -> &Path {
