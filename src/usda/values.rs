@@ -4,8 +4,10 @@
 //! yes/no/true/false strings).
 
 use super::lex::{
-    Cursor, NumberLiteral, NumberScan, PResult, check_asset_path, number_value, scan_number,
+    Cursor, MAX_DEPTH, NumberLiteral, NumberScan, PResult, check_asset_path, number_value,
+    scan_number,
 };
+use super::numeric_array;
 use super::types::{Number, Scalar, ValueType};
 use crate::value::{Precision, Value};
 
@@ -151,7 +153,33 @@ impl<'a> Cursor<'a> {
         Ok(false)
     }
 
+    /// A `[...]` value of `scalar` elements. When only checking, the common shape of a
+    /// numeric array goes through [`numeric_array::check`] first; anything it does not
+    /// accept is read from its start by the general path.
     fn array_value(&mut self, scalar: Scalar, build: bool) -> PResult<Option<Value>> {
+        let start = self.pos;
+        // The general path nests one level for the list: past MAX_DEPTH that is an error.
+        if !build && self.depth < MAX_DEPTH {
+            if let Some(end) = numeric_array::check(self.src.as_bytes(), start, scalar) {
+                if end - start > DEFER_ARRAY_BYTES {
+                    self.pos = end;
+                    return Ok(None);
+                }
+                // Small: convert it now.
+                let value = self.general_array_value(scalar, true)?;
+                debug_assert_eq!(self.pos, end);
+                return Ok(value);
+            }
+        }
+        self.general_array_value(scalar, build)
+    }
+
+    /// The general path of [`Self::array_value`]: every shape, nesting and error.
+    pub(super) fn general_array_value(
+        &mut self,
+        scalar: Scalar,
+        build: bool,
+    ) -> PResult<Option<Value>> {
         let start = self.pos;
         if self.empty_list()? {
             return Ok(Some(Value::Array(Vec::new())));
@@ -168,7 +196,7 @@ impl<'a> Cursor<'a> {
             // Small: convert it now.
             let end = self.pos;
             self.pos = start;
-            let value = self.array_value(scalar, true)?;
+            let value = self.general_array_value(scalar, true)?;
             debug_assert_eq!(self.pos, end);
             return Ok(value);
         }
