@@ -97,12 +97,12 @@ struct Scanner<'a> {
 }
 
 impl Scanner<'_> {
-    #[inline]
+    #[inline(always)]
     fn peek(&self) -> u8 {
         self.bytes.get(self.pos).copied().unwrap_or(0)
     }
 
-    #[inline]
+    #[inline(always)]
     fn eat(&mut self, byte: u8) -> bool {
         let found = self.peek() == byte;
         self.pos += usize::from(found);
@@ -110,7 +110,7 @@ impl Scanner<'_> {
     }
 
     /// Spaces and tabs (InlinePadding without comments).
-    #[inline]
+    #[inline(always)]
     fn skip_inline(&mut self) {
         while matches!(self.peek(), b' ' | b'\t') {
             self.pos += 1;
@@ -118,23 +118,25 @@ impl Scanner<'_> {
     }
 
     /// Spaces, tabs and line ends (MultilinePadding without comments).
-    #[inline]
+    #[inline(always)]
     fn skip_multiline(&mut self) {
         while matches!(self.peek(), b' ' | b'\t' | b'\n' | b'\r') {
             self.pos += 1;
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn digits(&mut self) -> usize {
-        let from = self.pos;
-        while self.peek().is_ascii_digit() {
-            self.pos += 1;
-        }
-        self.pos - from
+        let run = self.bytes[self.pos.min(self.bytes.len())..]
+            .iter()
+            .take_while(|b| b.is_ascii_digit())
+            .count();
+        self.pos += run;
+        run
     }
 
     /// `(` n numbers `)`, with the padding and trailing comma a tuple allows.
+    #[inline(always)]
     fn tuple(&mut self, rule: NumberRule, arity: usize) -> Option<()> {
         if !self.eat(b'(') {
             return None;
@@ -158,7 +160,7 @@ impl Scanner<'_> {
     }
 
     /// One number literal valid for `rule`. What follows it is the caller's to check.
-    #[inline]
+    #[inline(always)]
     fn number(&mut self, rule: NumberRule) -> Option<()> {
         match rule {
             NumberRule::Real => self.real(),
@@ -207,20 +209,17 @@ impl Scanner<'_> {
     }
 
     /// `-`? Digits, not followed by a fraction or exponent, within the range.
+    #[inline(always)]
     fn integer(&mut self, negative_limit: u64, max: u64) -> Option<()> {
         let negative = self.eat(b'-');
         let from = self.pos;
-        let mut magnitude: u64 = 0;
-        while let digit @ b'0'..=b'9' = self.peek() {
-            if self.pos - from == MAX_INTEGER_DIGITS {
-                return None;
-            }
-            magnitude = magnitude * 10 + u64::from(digit - b'0');
-            self.pos += 1;
-        }
-        if self.pos == from || matches!(self.peek(), b'.' | b'e' | b'E') {
+        let count = self.digits();
+        if count == 0 || count > MAX_INTEGER_DIGITS || matches!(self.peek(), b'.' | b'e' | b'E') {
             return None;
         }
+        let magnitude = self.bytes[from..self.pos]
+            .iter()
+            .fold(0u64, |value, digit| value * 10 + u64::from(digit - b'0'));
         // `-0` is the real -0.0 to usd-core's lexer, which truncates to 0 for every type.
         let limit = if negative && magnitude != 0 {
             negative_limit
@@ -268,16 +267,26 @@ mod tests {
                 "fast path accepted {text:?} as {type_name} to byte {end}, general path: {general:?}"
             );
         }
-        assert_eq!(with_fast_path(type_name, text), general, "{type_name} {text:?}");
+        assert_eq!(
+            with_fast_path(type_name, text),
+            general,
+            "{type_name} {text:?}"
+        );
         fast.is_some()
     }
 
     fn accepted(type_name: &str, text: &str) {
-        assert!(compare(type_name, text), "fast path gave up on {text:?} ({type_name})");
+        assert!(
+            compare(type_name, text),
+            "fast path gave up on {text:?} ({type_name})"
+        );
     }
 
     fn handed_off(type_name: &str, text: &str) {
-        assert!(!compare(type_name, text), "fast path accepted {text:?} ({type_name})");
+        assert!(
+            !compare(type_name, text),
+            "fast path accepted {text:?} ({type_name})"
+        );
     }
 
     #[test]
@@ -324,9 +333,28 @@ mod tests {
             }
         }
         for text in [
-            "[1e]", "[1e+]", "[.]", "[-.]", "[-]", "[-nan]", "[+1]", "[0x10]", "[1.5.5]",
-            "[infinity]", "[nan1]", "[inf_]", "[Inf]", "[NaN]", "[1 2]", "[1,,2]", "[,1]",
-            "[1", "[1,", "[\"1\"]", "[x]", "[1e5.3]",
+            "[1e]",
+            "[1e+]",
+            "[.]",
+            "[-.]",
+            "[-]",
+            "[-nan]",
+            "[+1]",
+            "[0x10]",
+            "[1.5.5]",
+            "[infinity]",
+            "[nan1]",
+            "[inf_]",
+            "[Inf]",
+            "[NaN]",
+            "[1 2]",
+            "[1,,2]",
+            "[,1]",
+            "[1",
+            "[1,",
+            "[\"1\"]",
+            "[x]",
+            "[1e5.3]",
         ] {
             handed_off("float[]", text);
         }
@@ -335,8 +363,15 @@ mod tests {
     #[test]
     fn padding_and_trailing_commas() {
         for text in [
-            "[1,2]", "[ 1 , 2 ]", "[\t1,\t2\t]", "[1,\n2]", "[\n1,\r\n2\n]", "[1,]", "[1, ]",
-            "[1,\n]", "[1 ,\n\n 2 ,\n]",
+            "[1,2]",
+            "[ 1 , 2 ]",
+            "[\t1,\t2\t]",
+            "[1,\n2]",
+            "[\n1,\r\n2\n]",
+            "[1,]",
+            "[1, ]",
+            "[1,\n]",
+            "[1 ,\n\n 2 ,\n]",
         ] {
             accepted("float[]", text);
         }
@@ -427,9 +462,34 @@ mod tests {
     #[test]
     fn mutations_agree_with_the_general_path() {
         let pool: &[&str] = &[
-            "-", "+", ".", "e", "E", "inf", "nan", "-nan", "1e", ",", " ", "\n", "\r", "\t",
-            "(", ")", "[", "]", "#", "/*x*/", "0", "9", "2147483648", "-2147483649", "x",
-            "\"", "1.5", "4294967296",
+            "-",
+            "+",
+            ".",
+            "e",
+            "E",
+            "inf",
+            "nan",
+            "-nan",
+            "1e",
+            ",",
+            " ",
+            "\n",
+            "\r",
+            "\t",
+            "(",
+            ")",
+            "[",
+            "]",
+            "#",
+            "/*x*/",
+            "0",
+            "9",
+            "2147483648",
+            "-2147483649",
+            "x",
+            "\"",
+            "1.5",
+            "4294967296",
         ];
         let seeds = [
             ("float[]", "[1.5, -2, .25e3, inf]"),

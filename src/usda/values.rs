@@ -159,17 +159,18 @@ impl<'a> Cursor<'a> {
     fn array_value(&mut self, scalar: Scalar, build: bool) -> PResult<Option<Value>> {
         let start = self.pos;
         // The general path nests one level for the list: past MAX_DEPTH that is an error.
-        if !build && self.depth < MAX_DEPTH {
-            if let Some(end) = numeric_array::check(self.src.as_bytes(), start, scalar) {
-                if end - start > DEFER_ARRAY_BYTES {
-                    self.pos = end;
-                    return Ok(None);
-                }
-                // Small: convert it now.
-                let value = self.general_array_value(scalar, true)?;
-                debug_assert_eq!(self.pos, end);
-                return Ok(value);
+        if !build
+            && self.depth < MAX_DEPTH
+            && let Some(end) = numeric_array::check(self.src.as_bytes(), start, scalar)
+        {
+            if end - start > DEFER_ARRAY_BYTES {
+                self.pos = end;
+                return Ok(None);
             }
+            // Small: convert it now.
+            let value = self.general_array_value(scalar, true)?;
+            debug_assert_eq!(self.pos, end);
+            return Ok(value);
         }
         self.general_array_value(scalar, build)
     }
