@@ -179,7 +179,7 @@ fn property_record(property: &PropertySpec, prim_path: &str) -> Json {
             json!(type_name.value),
             default.is_some(),
             time_samples.as_ref().map_or(0, |s| s.value.len()),
-            connections.as_ref().map_or(Json::Null, list_op_record),
+            connections.as_deref().map_or(Json::Null, list_op_record),
             Json::Null,
         ),
         PropertyKind::Relationship { targets } => (

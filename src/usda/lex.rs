@@ -16,67 +16,68 @@ pub struct ParseError {
 pub type PResult<T> = Result<T, ParseError>;
 
 /// Words the grammar reserves: never an identifier, always allowed as a name part.
-pub const KEYWORDS: &[&str] = &[
-    "add",
-    "AnimationBlock",
-    "append",
-    "bezier",
-    "class",
-    "config",
-    "connect",
-    "curve",
-    "custom",
-    "customData",
-    "default",
-    "def",
-    "delete",
-    "dictionary",
-    "displayUnit",
-    "doc",
-    "held",
-    "hermite",
-    "inherits",
-    "kind",
-    "linear",
-    "loop",
-    "nameChildren",
-    "None",
-    "none",
-    "offset",
-    "oscillate",
-    "over",
-    "payload",
-    "permission",
-    "post",
-    "pre",
-    "prefixSubstitutions",
-    "prepend",
-    "properties",
-    "references",
-    "relocates",
-    "rel",
-    "reorder",
-    "rootPrims",
-    "repeat",
-    "reset",
-    "scale",
-    "sloped",
-    "subLayers",
-    "suffixSubstitutions",
-    "specializes",
-    "spline",
-    "symmetryArguments",
-    "symmetryFunction",
-    "timeSamples",
-    "uniform",
-    "variantSet",
-    "variantSets",
-    "variants",
-    "varying",
-];
-
+/// A `match` compiles to a switch on the length and a few compares, where a table scan
+/// compared every identifier against all 56 words.
 pub fn is_keyword(word: &str) -> bool {
-    KEYWORDS.contains(&word)
+    matches!(
+        word,
+        "add"
+            | "def"
+            | "doc"
+            | "pre"
+            | "rel"
+            | "None"
+            | "held"
+            | "kind"
+            | "loop"
+            | "none"
+            | "over"
+            | "post"
+            | "class"
+            | "curve"
+            | "reset"
+            | "scale"
+            | "append"
+            | "bezier"
+            | "config"
+            | "custom"
+            | "delete"
+            | "linear"
+            | "offset"
+            | "repeat"
+            | "sloped"
+            | "spline"
+            | "connect"
+            | "default"
+            | "hermite"
+            | "payload"
+            | "prepend"
+            | "reorder"
+            | "uniform"
+            | "varying"
+            | "inherits"
+            | "variants"
+            | "oscillate"
+            | "relocates"
+            | "rootPrims"
+            | "subLayers"
+            | "customData"
+            | "dictionary"
+            | "permission"
+            | "properties"
+            | "references"
+            | "variantSet"
+            | "displayUnit"
+            | "specializes"
+            | "timeSamples"
+            | "variantSets"
+            | "nameChildren"
+            | "AnimationBlock"
+            | "symmetryFunction"
+            | "symmetryArguments"
+            | "prefixSubstitutions"
+            | "suffixSubstitutions"
+    )
 }
 
 /// A number literal, classified the way usd-core's lexer stores it.
@@ -649,6 +650,33 @@ mod tests {
             number_value("18446744073709551616"),
             NumberLiteral::Real(1.8446744073709552e19)
         );
+    }
+
+    #[test]
+    fn keywords() {
+        for word in [
+            "add",
+            "None",
+            "none",
+            "rel",
+            "variantSets",
+            "AnimationBlock",
+            "config",
+        ] {
+            assert!(is_keyword(word), "{word}");
+        }
+        for word in [
+            "",
+            "ad",
+            "adds",
+            "NONE",
+            "Rel",
+            "variantSetsX",
+            "inputs",
+            "float",
+        ] {
+            assert!(!is_keyword(word), "{word}");
+        }
     }
 
     #[test]

@@ -2,6 +2,7 @@
 
 pub mod lex;
 pub mod model;
+pub mod names;
 pub mod numeric_array;
 pub mod parser;
 pub mod path;

@@ -1,6 +1,8 @@
 //! The layer model the reader produces: specs as Sdf holds them, each with the byte span
 //! it was read from, so a diagnostic or a fix can point at (or rewrite) exactly that text.
 
+pub use super::names::{Name, TypeName};
+use super::types::ValueType;
 use crate::source::Span;
 use crate::value::Value;
 
@@ -296,15 +298,18 @@ pub struct TimeSample {
     pub value: ValueSlot,
 }
 
+/// What a property spec holds. The rarely authored parts (time samples, connections) are
+/// boxed: most attributes have neither, and every spec pays for the largest variant.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PropertyKind {
     Attribute {
-        /// As authored, e.g. `color3f`, `float[]`, or an old alias such as `Point[]`.
-        type_name: Spanned<String>,
+        /// As authored, e.g. `color3f`, `float[]`, or an old alias such as `Point[]`,
+        /// with its value type from the type table.
+        type_name: Spanned<TypeName>,
         default: Option<ValueSlot>,
         /// Sorted by time; a re-authored time replaces the earlier sample.
-        time_samples: Option<Spanned<Vec<TimeSample>>>,
-        connections: Option<ListOp<String>>,
+        time_samples: Option<Box<Spanned<Vec<TimeSample>>>>,
+        connections: Option<Box<ListOp<String>>>,
     },
     Relationship {
         targets: Option<ListOp<String>>,
@@ -313,7 +318,7 @@ pub enum PropertyKind {
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct PropertySpec {
-    pub name: String,
+    pub name: Name,
     pub name_span: Span,
     /// The first declaration's statement.
     pub span: Span,
@@ -328,9 +333,22 @@ impl PropertySpec {
         matches!(self.kind, PropertyKind::Attribute { .. })
     }
 
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
     pub fn type_name(&self) -> Option<&str> {
         match &self.kind {
             PropertyKind::Attribute { type_name, .. } => Some(&type_name.value),
+            PropertyKind::Relationship { .. } => None,
+        }
+    }
+
+    /// The attribute's value type; None for a relationship or a type name usd-core does
+    /// not know.
+    pub fn value_type(&self) -> Option<ValueType> {
+        match &self.kind {
+            PropertyKind::Attribute { type_name, .. } => type_name.value.value_type(),
             PropertyKind::Relationship { .. } => None,
         }
     }

@@ -7,6 +7,7 @@ use std::cmp::Ordering;
 
 use super::lex::{Cursor, PResult};
 use super::model::*;
+use super::names::NameTable;
 use super::path::{identifier_len, make_absolute, parse_path, strip_variant_selections};
 use super::types::{FieldType, Scalar, ValueType, field, spec, value_type};
 use super::values::parse_value_text;
@@ -72,6 +73,8 @@ impl SpecKind {
 /// The reader: the cursor, with the statement grammar on top.
 struct Reader<'a> {
     c: Cursor<'a>,
+    /// Property and attribute type names, each distinct text allocated once.
+    names: NameTable,
 }
 
 impl<'a> std::ops::Deref for Reader<'a> {
@@ -91,6 +94,7 @@ impl<'a> std::ops::DerefMut for Reader<'a> {
 pub fn parse_layer(text: &str, mode: HeaderMode) -> PResult<Layer> {
     let mut r = Reader {
         c: Cursor::new(text),
+        names: NameTable::default(),
     };
     r.c.layer_hints_checked = mode == HeaderMode::Import;
     r.layer(mode)
@@ -685,7 +689,7 @@ impl<'a> Reader<'a> {
                 }
                 if let Some(new_connections) = new_connections {
                     connections
-                        .get_or_insert_with(ListOp::default)
+                        .get_or_insert_with(Box::default)
                         .edits
                         .extend(new_connections.edits);
                 }
@@ -789,18 +793,24 @@ impl<'a> Reader<'a> {
             return Ok(None);
         }
         let base_end = self.pos;
-        let mut type_text = self.src[type_start..base_end].to_string();
-        let array_save = self.pos;
         self.inline_pad()?;
-        if self.eat("[") {
+        let type_name = if self.eat("[") {
             self.inline_pad()?;
             if !self.eat("]") {
                 return self.expected("']'");
             }
-            type_text.push_str("[]");
+            // Usually written `T[]`; padding inside (`T [ ]`) is not part of the name.
+            match &self.src[type_start..self.pos] {
+                text if text.len() == base_end - type_start + 2 => self.names.type_name(text),
+                _ => {
+                    let text = format!("{}[]", &self.src[type_start..base_end]);
+                    self.names.type_name(&text)
+                }
+            }
         } else {
-            self.c.pos = array_save;
-        }
+            self.c.pos = base_end;
+            self.names.type_name(&self.c.src[type_start..base_end])
+        };
         let type_span = span(type_start, self.pos);
         if !self.token_sep()? {
             return Ok(None);
@@ -809,10 +819,10 @@ impl<'a> Reader<'a> {
         let Some(name) = self.namespaced_name() else {
             return Ok(None);
         };
-        let name = name.to_string();
+        let name = self.names.name(name);
         let name_span = span(name_start, self.pos);
         // usd-core keeps attributes of unknown types, with their values read untyped.
-        let ty = value_type(&type_text);
+        let ty = type_name.value_type();
         let mut default = None;
         let mut time_samples = None;
         let mut connections = None;
@@ -826,11 +836,11 @@ impl<'a> Reader<'a> {
                     return self.expected("'connect'");
                 }
                 self.must_assign()?;
-                time_samples = Some(self.time_samples(ty)?);
+                time_samples = Some(Box::new(self.time_samples(ty)?));
             } else if self.keyword("connect") {
                 self.must_assign()?;
                 let kind = list_edit.map_or(ListOpKind::Explicit, |(k, _)| k);
-                connections = Some(self.connect_value(kind, prim_path, start)?);
+                connections = Some(Box::new(self.connect_value(kind, prim_path, start)?));
             } else if self.at_keyword("spline") {
                 return self.error(
                     self.pos,
@@ -864,7 +874,7 @@ impl<'a> Reader<'a> {
             custom,
             variability,
             kind: PropertyKind::Attribute {
-                type_name: Spanned::new(type_text, type_span),
+                type_name: Spanned::new(type_name, type_span),
                 default,
                 time_samples,
                 connections,
@@ -1131,7 +1141,7 @@ impl<'a> Reader<'a> {
         let Some(name) = self.namespaced_name() else {
             return Ok(None);
         };
-        let name = name.to_string();
+        let name = self.names.name(name);
         let name_span = span(name_start, self.pos);
         let mut targets = None;
         let mut fields = Fields::default();
@@ -2463,6 +2473,7 @@ fn layer_offset_params(
                     untyped_samples_pending: c.untyped_samples_pending,
                     layer_hints_checked: c.layer_hints_checked,
                 },
+                names: NameTable::default(),
             };
             if let (Value::Dictionary(d), Some(data)) =
                 (reader.dictionary()?, custom_data.as_deref_mut())

@@ -1,0 +1,333 @@
+//! Interned names for the property records: a layer with a million properties has a few
+//! dozen distinct property names and type names, so each record holds a shared handle
+//! instead of its own heap string.
+
+use std::borrow::Borrow;
+use std::collections::HashSet;
+use std::fmt;
+use std::hash::{BuildHasherDefault, Hasher};
+use std::ops::Deref;
+use std::sync::Arc;
+
+use super::types::{ValueType, value_type};
+
+/// A property name. Equal names read from one layer share one allocation; names compare,
+/// hash and print as their text.
+#[derive(Clone, PartialOrd, Ord)]
+pub struct Name(Arc<str>);
+
+impl Name {
+    pub fn new(text: &str) -> Self {
+        Name(Arc::from(text))
+    }
+
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+impl Deref for Name {
+    type Target = str;
+    fn deref(&self) -> &str {
+        &self.0
+    }
+}
+
+impl Borrow<str> for Name {
+    fn borrow(&self) -> &str {
+        &self.0
+    }
+}
+
+impl AsRef<str> for Name {
+    fn as_ref(&self) -> &str {
+        &self.0
+    }
+}
+
+impl PartialEq for Name {
+    fn eq(&self, other: &Name) -> bool {
+        // Interned names are usually the same allocation: skip the byte compare then.
+        Arc::ptr_eq(&self.0, &other.0) || self.0 == other.0
+    }
+}
+
+impl Eq for Name {}
+
+/// Hashes as the text, as `Borrow<str>` requires.
+impl std::hash::Hash for Name {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        self.0.hash(state);
+    }
+}
+
+impl PartialEq<str> for Name {
+    fn eq(&self, other: &str) -> bool {
+        &*self.0 == other
+    }
+}
+
+impl PartialEq<&str> for Name {
+    fn eq(&self, other: &&str) -> bool {
+        &*self.0 == *other
+    }
+}
+
+impl PartialEq<String> for Name {
+    fn eq(&self, other: &String) -> bool {
+        *self.0 == **other
+    }
+}
+
+impl PartialEq<Name> for str {
+    fn eq(&self, other: &Name) -> bool {
+        self == &*other.0
+    }
+}
+
+impl PartialEq<Name> for &str {
+    fn eq(&self, other: &Name) -> bool {
+        *self == &*other.0
+    }
+}
+
+impl PartialEq<Name> for String {
+    fn eq(&self, other: &Name) -> bool {
+        **self == *other.0
+    }
+}
+
+impl From<&str> for Name {
+    fn from(text: &str) -> Self {
+        Name::new(text)
+    }
+}
+
+impl From<String> for Name {
+    fn from(text: String) -> Self {
+        Name(Arc::from(text))
+    }
+}
+
+impl From<Name> for String {
+    fn from(name: Name) -> Self {
+        name.0.to_string()
+    }
+}
+
+impl serde::Serialize for Name {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(&self.0)
+    }
+}
+
+impl fmt::Display for Name {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Display::fmt(&*self.0, f)
+    }
+}
+
+impl fmt::Debug for Name {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Debug::fmt(&*self.0, f)
+    }
+}
+
+/// An attribute's type name as authored (`color3f`, `float[]`, `Point[]`), with the value
+/// type it names in the type table (None for a name usd-core does not know). One pointer:
+/// the text and the looked-up type are shared by every attribute of that type name.
+#[derive(Clone)]
+pub struct TypeName(Arc<TypeNameEntry>);
+
+struct TypeNameEntry {
+    text: Box<str>,
+    value_type: Option<ValueType>,
+}
+
+impl TypeName {
+    pub fn new(text: &str) -> Self {
+        TypeName(Arc::new(TypeNameEntry {
+            text: text.into(),
+            value_type: value_type(text),
+        }))
+    }
+
+    pub fn as_str(&self) -> &str {
+        &self.0.text
+    }
+
+    /// The value type from the type table, looked up once when the name was first read.
+    pub fn value_type(&self) -> Option<ValueType> {
+        self.0.value_type
+    }
+}
+
+impl Deref for TypeName {
+    type Target = str;
+    fn deref(&self) -> &str {
+        &self.0.text
+    }
+}
+
+impl Borrow<str> for TypeName {
+    fn borrow(&self) -> &str {
+        &self.0.text
+    }
+}
+
+impl AsRef<str> for TypeName {
+    fn as_ref(&self) -> &str {
+        &self.0.text
+    }
+}
+
+impl PartialEq for TypeName {
+    fn eq(&self, other: &TypeName) -> bool {
+        Arc::ptr_eq(&self.0, &other.0) || self.0.text == other.0.text
+    }
+}
+
+impl Eq for TypeName {}
+
+/// Hashes as the text, as `Borrow<str>` requires.
+impl std::hash::Hash for TypeName {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        self.0.text.hash(state);
+    }
+}
+
+impl PartialEq<str> for TypeName {
+    fn eq(&self, other: &str) -> bool {
+        &*self.0.text == other
+    }
+}
+
+impl PartialEq<&str> for TypeName {
+    fn eq(&self, other: &&str) -> bool {
+        &*self.0.text == *other
+    }
+}
+
+impl From<&str> for TypeName {
+    fn from(text: &str) -> Self {
+        TypeName::new(text)
+    }
+}
+
+impl serde::Serialize for TypeName {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(&self.0.text)
+    }
+}
+
+impl fmt::Display for TypeName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Display::fmt(&*self.0.text, f)
+    }
+}
+
+impl fmt::Debug for TypeName {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Debug::fmt(&*self.0.text, f)
+    }
+}
+
+/// FNV-1a over the name's bytes: names are short and not attacker-chosen for hash
+/// flooding to matter here (a layer is read once), and SipHash would cost more than the
+/// allocation it saves.
+pub(crate) struct NameHasher(u64);
+
+impl Default for NameHasher {
+    fn default() -> Self {
+        NameHasher(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Hasher for NameHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        const PRIME: u64 = 0x0000_0100_0000_01b3;
+        for &byte in bytes {
+            self.0 = (self.0 ^ u64::from(byte)).wrapping_mul(PRIME);
+        }
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+type NameSet<T> = HashSet<T, BuildHasherDefault<NameHasher>>;
+
+/// The names of one read: each distinct text is allocated once.
+#[derive(Default)]
+pub(crate) struct NameTable {
+    names: NameSet<Name>,
+    type_names: NameSet<TypeName>,
+}
+
+impl NameTable {
+    pub(crate) fn name(&mut self, text: &str) -> Name {
+        if let Some(name) = self.names.get(text) {
+            return name.clone();
+        }
+        let name = Name::new(text);
+        self.names.insert(name.clone());
+        name
+    }
+
+    pub(crate) fn type_name(&mut self, text: &str) -> TypeName {
+        if let Some(type_name) = self.type_names.get(text) {
+            return type_name.clone();
+        }
+        let type_name = TypeName::new(text);
+        self.type_names.insert(type_name.clone());
+        type_name
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::usda::types::Scalar;
+
+    #[test]
+    fn equal_texts_share_one_allocation() {
+        let mut table = NameTable::default();
+        let first = table.name("inputs:intensity");
+        let second = table.name("inputs:intensity");
+        assert!(Arc::ptr_eq(&first.0, &second.0));
+        assert_ne!(table.name("inputs:exposure"), first);
+        // Names from different tables still compare by text.
+        assert_eq!(Name::new("inputs:intensity"), first);
+        assert_eq!(first, "inputs:intensity");
+        assert_eq!(
+            format!("{first} {first:?}"),
+            "inputs:intensity \"inputs:intensity\""
+        );
+    }
+
+    #[test]
+    fn type_names_carry_their_value_type() {
+        let mut table = NameTable::default();
+        let points = table.type_name("Point[]");
+        assert_eq!(points, "Point[]");
+        let ty = points.value_type().expect("an alias usd-core reads");
+        assert!(ty.is_array);
+        assert!(matches!(ty.scalar, Scalar::Vector(_, 3)));
+        assert!(Arc::ptr_eq(&points.0, &table.type_name("Point[]").0));
+        assert_eq!(table.type_name("notAType").value_type(), None);
+        assert_eq!(table.type_name("").value_type(), None);
+    }
+
+    #[test]
+    fn the_hasher_tells_names_apart() {
+        let hash = |text: &str| {
+            let mut hasher = NameHasher::default();
+            hasher.write(text.as_bytes());
+            hasher.finish()
+        };
+        assert_ne!(hash("ab"), hash("ba"));
+        assert_ne!(hash(""), hash("\0"));
+        assert_eq!(hash("inputs:color"), hash("inputs:color"));
+    }
+}
