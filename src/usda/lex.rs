@@ -170,9 +170,17 @@ pub fn number_value(text: &str) -> NumberLiteral {
 }
 
 /// `word` at the start of `i`, not followed by an identifier character.
+#[inline]
 pub fn keyword_at(i: &str, word: &str) -> bool {
-    i.strip_prefix(word)
-        .is_some_and(|rest| !rest.starts_with(|c: char| is_xid_continue(c)))
+    let Some(rest) = i.strip_prefix(word) else {
+        return false;
+    };
+    match rest.as_bytes().first() {
+        None => true,
+        // The ASCII identifier characters, without a Unicode table lookup.
+        Some(&byte) if byte.is_ascii() => !(byte.is_ascii_alphanumeric() || byte == b'_'),
+        Some(_) => !rest.starts_with(|c: char| is_xid_continue(c)),
+    }
 }
 
 /// Nesting deeper than this (prims in prims, dictionaries, lists, tuples, target paths) is
@@ -224,6 +232,7 @@ impl<'a> Cursor<'a> {
         self.depth = self.depth.saturating_sub(1);
     }
 
+    #[inline]
     pub fn rest(&self) -> &'a str {
         &self.src[self.pos..]
     }
@@ -232,14 +241,17 @@ impl<'a> Cursor<'a> {
         self.pos >= self.src.len()
     }
 
+    #[inline]
     pub fn peek(&self) -> Option<u8> {
         self.src.as_bytes().get(self.pos).copied()
     }
 
+    #[inline]
     pub fn at(&self, s: &str) -> bool {
         self.rest().starts_with(s)
     }
 
+    #[inline]
     pub fn eat(&mut self, s: &str) -> bool {
         if self.at(s) {
             self.pos += s.len();
@@ -260,6 +272,7 @@ impl<'a> Cursor<'a> {
         self.error(self.pos, format!("expected {what}"))
     }
 
+    #[inline]
     pub fn keyword(&mut self, word: &str) -> bool {
         if keyword_at(self.rest(), word) {
             self.pos += word.len();
@@ -269,6 +282,7 @@ impl<'a> Cursor<'a> {
         }
     }
 
+    #[inline]
     pub fn at_keyword(&self, word: &str) -> bool {
         keyword_at(self.rest(), word)
     }
@@ -650,6 +664,19 @@ mod tests {
             number_value("18446744073709551616"),
             NumberLiteral::Real(1.8446744073709552e19)
         );
+    }
+
+    #[test]
+    fn keyword_boundaries() {
+        assert!(keyword_at("def \"A\"", "def"));
+        assert!(keyword_at("def", "def"));
+        assert!(keyword_at("def(", "def"));
+        assert!(!keyword_at("define", "def"));
+        assert!(!keyword_at("def_", "def"));
+        assert!(!keyword_at("def9", "def"));
+        assert!(!keyword_at("defé", "def"));
+        assert!(keyword_at("def\u{2014}", "def"));
+        assert!(!keyword_at("de", "def"));
     }
 
     #[test]

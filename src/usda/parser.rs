@@ -75,6 +75,10 @@ struct Reader<'a> {
     c: Cursor<'a>,
     /// Property and attribute type names, each distinct text allocated once.
     names: NameTable,
+    /// The properties of the prims being read, innermost prim last: a prim's list is
+    /// moved out in one exactly sized allocation when it ends, instead of growing by
+    /// doubling (copying 100-byte records) and being shrunk again.
+    properties: Vec<PropertySpec>,
 }
 
 impl<'a> std::ops::Deref for Reader<'a> {
@@ -95,6 +99,7 @@ pub fn parse_layer(text: &str, mode: HeaderMode) -> PResult<Layer> {
     let mut r = Reader {
         c: Cursor::new(text),
         names: NameTable::default(),
+        properties: Vec::new(),
     };
     r.c.layer_hints_checked = mode == HeaderMode::Import;
     r.layer(mode)
@@ -480,8 +485,7 @@ impl<'a> Reader<'a> {
         declare_variant_sets(&mut prim);
         self.enter()?;
         self.prim_contents(&mut prim, &path)?;
-        // Growth by doubling leaves up to half of each list unused, for the layer's life.
-        prim.properties.shrink_to_fit();
+        // Growth by doubling leaves up to half of the list unused, for the layer's life.
         prim.children.shrink_to_fit();
         self.leave();
         if !self.eat("}") {
@@ -519,13 +523,28 @@ impl<'a> Reader<'a> {
     /// PrimContents: items, each ended by a statement separator (properties, orders) or
     /// a line end (prims, variant sets).
     fn prim_contents(&mut self, prim: &mut PrimSpec, path: &str) -> PResult<()> {
+        let first_property = self.properties.len();
+        let read = self.prim_items(prim, path, first_property);
+        prim.properties
+            .extend(self.properties.drain(first_property..));
+        read
+    }
+
+    /// The items of [`Self::prim_contents`]; the prim's properties are collected in
+    /// `self.properties[first_property..]`.
+    fn prim_items(
+        &mut self,
+        prim: &mut PrimSpec,
+        path: &str,
+        first_property: usize,
+    ) -> PResult<()> {
         self.multiline_pad()?;
         // Child names seen so far: a linear search per child is quadratic in a flat scope.
         let mut child_names: std::collections::HashSet<String> =
             prim.children.iter().map(|c| c.name.clone()).collect();
         loop {
             let save = self.pos;
-            if !self.prim_item(prim, path, &mut child_names)? {
+            if !self.prim_item(prim, path, first_property, &mut child_names)? {
                 self.c.pos = save;
                 return Ok(());
             }
@@ -537,6 +556,7 @@ impl<'a> Reader<'a> {
         &mut self,
         prim: &mut PrimSpec,
         path: &str,
+        first_property: usize,
         child_names: &mut std::collections::HashSet<String>,
     ) -> PResult<bool> {
         let save = self.pos;
@@ -571,7 +591,10 @@ impl<'a> Reader<'a> {
             if !self.statement_separator() {
                 return Ok(false);
             }
-            self.add_property(prim, property, path)?;
+            let mut properties = std::mem::take(&mut self.properties);
+            let added = self.add_property(&mut properties, first_property, property, path);
+            self.properties = properties;
+            added?;
             return Ok(true);
         }
         self.c.pos = save;
@@ -633,9 +656,21 @@ impl<'a> Reader<'a> {
     ///
     /// Values a statement authors on a spec of the other kind are stored by usd-core but
     /// are not part of that spec's facts, so they are dropped here.
-    fn add_property(&mut self, prim: &mut PrimSpec, new: PropertySpec, path: &str) -> PResult<()> {
-        let Some(existing) = prim.properties.iter_mut().find(|p| p.name == new.name) else {
-            prim.properties.push(new);
+    ///
+    /// The prim's properties so far are `properties[first..]`.
+    fn add_property(
+        &self,
+        properties: &mut Vec<PropertySpec>,
+        first: usize,
+        new: PropertySpec,
+        path: &str,
+    ) -> PResult<()> {
+        // Names of one read are interned: the same text is the same allocation.
+        let Some(existing) = properties[first..]
+            .iter_mut()
+            .find(|p| p.name.is_same(&new.name))
+        else {
+            properties.push(new);
             return Ok(());
         };
         let at = new.name_span.start as usize;
@@ -2474,6 +2509,7 @@ fn layer_offset_params(
                     layer_hints_checked: c.layer_hints_checked,
                 },
                 names: NameTable::default(),
+                properties: Vec::new(),
             };
             if let (Value::Dictionary(d), Some(data)) =
                 (reader.dictionary()?, custom_data.as_deref_mut())

@@ -523,14 +523,15 @@ fn untyped_atom(atom: Atom) -> Value {
 /// were written; numbers past the type's size (uncounted ones among a matrix's rows push
 /// the rest back) are dropped, as usd-core does.
 fn assemble(scalar: Scalar, numbers: Vec<Value>) -> Value {
-    let mut flat: Vec<f64> = numbers
-        .iter()
-        .flat_map(|v| match v {
-            Value::Array(row) => row.iter().filter_map(Value::as_f64).collect::<Vec<_>>(),
-            other => other.as_f64().into_iter().collect(),
-        })
-        .collect();
-    flat.truncate(scalar.dimensions().iter().product());
+    let size = scalar.dimensions().iter().product();
+    let mut flat: Vec<f64> = Vec::with_capacity(size);
+    for number in &numbers {
+        match number {
+            Value::Array(row) => flat.extend(row.iter().filter_map(Value::as_f64)),
+            other => flat.extend(other.as_f64()),
+        }
+    }
+    flat.truncate(size);
     match scalar {
         Scalar::Vector(Number::Real(p), _) | Scalar::Quat(p) => Value::Vector(flat, p),
         Scalar::Vector(_, _) => Value::Vector(flat, Precision::Double),
