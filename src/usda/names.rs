@@ -261,10 +261,13 @@ impl Hasher for NameHasher {
             self.add(u64::from_le_bytes(word));
         }
         let rest = chunks.remainder();
-        let mut word = [0u8; 8];
-        word[..rest.len()].copy_from_slice(rest);
+        // Byte by byte: a copy of a variable length would be a memcpy call.
+        let word = rest
+            .iter()
+            .rev()
+            .fold(0u64, |word, &byte| (word << 8) | u64::from(byte));
         // The length tells `a` from `a\0`.
-        self.add(u64::from_le_bytes(word) ^ ((rest.len() as u64) << 59));
+        self.add(word ^ ((rest.len() as u64) << 59));
     }
 
     fn write_u8(&mut self, byte: u8) {

@@ -90,6 +90,27 @@ pub fn check(bytes: &[u8], start: usize, scalar: Scalar) -> Option<usize> {
     }
 }
 
+/// The numbers of one real tuple value (a vector or quaternion of `arity` <= 4 reals)
+/// whose `(` is at `start`, as byte ranges, and the tuple's end; None to hand it to the
+/// general path (the same shapes as inside [`check`]).
+pub fn real_tuple(
+    bytes: &[u8],
+    start: usize,
+    arity: usize,
+) -> Option<([(usize, usize); 4], usize)> {
+    if arity > 4 {
+        return None;
+    }
+    let mut numbers = [(0, 0); 4];
+    let mut count = 0;
+    let mut scanner = Scanner { bytes, pos: start };
+    scanner.tuple_with(NumberRule::Real, arity, |from, to| {
+        numbers[count] = (from, to);
+        count += 1;
+    })?;
+    Some((numbers, scanner.pos))
+}
+
 /// A position in the text; reading past the end yields 0, which no rule accepts.
 struct Scanner<'a> {
     bytes: &'a [u8],
@@ -138,6 +159,17 @@ impl Scanner<'_> {
     /// `(` n numbers `)`, with the padding and trailing comma a tuple allows.
     #[inline(always)]
     fn tuple(&mut self, rule: NumberRule, arity: usize) -> Option<()> {
+        self.tuple_with(rule, arity, |_, _| {})
+    }
+
+    /// [`Self::tuple`], telling `number_at` where each number starts and ends.
+    #[inline(always)]
+    fn tuple_with(
+        &mut self,
+        rule: NumberRule,
+        arity: usize,
+        mut number_at: impl FnMut(usize, usize),
+    ) -> Option<()> {
         if !self.eat(b'(') {
             return None;
         }
@@ -150,7 +182,9 @@ impl Scanner<'_> {
                 }
                 self.skip_multiline();
             }
+            let number_start = self.pos;
             self.number(rule)?;
+            number_at(number_start, self.pos);
         }
         // An optional trailing comma, then padding up to the closing parenthesis.
         self.skip_inline();

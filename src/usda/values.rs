@@ -346,6 +346,11 @@ impl<'a> Cursor<'a> {
         let start = self.pos;
         let dims = scalar.dimensions();
         if self.at("(") {
+            if depth == 0
+                && let Some(value) = self.plain_real_tuple(scalar)
+            {
+                return Ok(value);
+            }
             if dims.len() <= depth {
                 return self.error(start, "tuple nesting too deep for this type");
             }
@@ -375,6 +380,31 @@ impl<'a> Cursor<'a> {
             }
         };
         convert_number(number, &atom).map_or_else(|| self.bad_value(start), Ok)
+    }
+
+    /// A real vector or quaternion in the common shape (`(1, 2.5, 3)`), converted
+    /// straight into its numbers without the general path's per-number values; None
+    /// (nothing read) for any other type or shape.
+    fn plain_real_tuple(&mut self, scalar: Scalar) -> Option<Value> {
+        let (precision, arity) = match scalar {
+            Scalar::Vector(Number::Real(precision), arity) => (precision, arity),
+            Scalar::Quat(precision) => (precision, 4),
+            _ => return None,
+        };
+        let (numbers, end) = numeric_array::real_tuple(self.src.as_bytes(), self.pos, arity)?;
+        let reals = numbers[..arity].iter().map(|&(from, to)| {
+            let real = match number_value(&self.src[from..to]) {
+                NumberLiteral::Unsigned(v) => v as f64,
+                NumberLiteral::Signed(v) => v as f64,
+                NumberLiteral::Real(v) => v,
+            };
+            precision.round(real)
+        });
+        let value = Value::Vector(reals.collect(), precision);
+        self.pos = end;
+        // Numbers were read: as after any atom, usd-core's value reader is sound again.
+        self.untyped_samples_pending = false;
+        Some(value)
     }
 
     fn bad_value<T>(&self, start: usize) -> PResult<T> {
@@ -669,6 +699,46 @@ mod tests {
             parse("half", "0.1").unwrap(),
             Value::Real(0.0999755859375, Precision::Half)
         );
+    }
+
+    /// The real-tuple fast path against the general path on the same numbers: a comment
+    /// after `(` is padding to the grammar, and sends the text down the general path.
+    #[test]
+    fn plain_real_tuples_match_the_general_path() {
+        for (ty, text) in [
+            ("float3", "(1, 2, 3)"),
+            ("float3", "( 0.1 , -2.5e3 ,\n 3e39 , )"),
+            ("half3", "(0.1, 65519, 65520)"),
+            ("half3", "(1e-8, -0, 6.1e-5)"),
+            ("double3", "(1e400, -1e400, 1e-400)"),
+            ("double3", "(18446744073709551616, -9223372036854775809, -0)"),
+            ("color3f", "(inf, -inf, nan)"),
+            ("float2", "(.5, 5.)"),
+            ("double4", "(1, 2, 3, 4)"),
+            ("quatf", "(1, 0, 0, 0)"),
+            ("quath", "(0.7071, 0, 0.7071, 0)"),
+            ("float3", "(1, 2)"),
+            ("float3", "(1, 2, 3, 4)"),
+            ("float3", "(1, 2, -nan)"),
+            ("float3", "(1, 2, +3)"),
+            ("float3", "(1 2 3)"),
+        ] {
+            let fast = parse(ty, text).map(|v| format!("{v:?}"));
+            let general_text = text.replacen('(', "(/**/", 1);
+            let general = parse(ty, &general_text).map(|v| format!("{v:?}"));
+            match (&fast, &general) {
+                (Ok(a), Ok(b)) => assert_eq!(a, b, "{ty} {text}"),
+                (Err(_), Err(_)) => {}
+                _ => panic!("{ty} {text}: fast {fast:?}, general {general:?}"),
+            }
+        }
+        let mut cursor = Cursor::new("(1, 2, 3) rest");
+        let ty = value_type("float3").unwrap();
+        assert_eq!(
+            cursor.typed_value(ty, true).unwrap(),
+            Some(Value::Vector(vec![1.0, 2.0, 3.0], Precision::Float))
+        );
+        assert_eq!(cursor.rest(), " rest");
     }
 
     #[test]
