@@ -525,6 +525,9 @@ impl<'a> Reader<'a> {
     fn prim_contents(&mut self, prim: &mut PrimSpec, path: &str) -> PResult<()> {
         let first_property = self.properties.len();
         let read = self.prim_items(prim, path, first_property);
+        // Exactly: `extend` alone would round a short list up to four records.
+        prim.properties
+            .reserve_exact(self.properties.len() - first_property);
         prim.properties
             .extend(self.properties.drain(first_property..));
         read
