@@ -384,7 +384,8 @@ impl<'a> Cursor<'a> {
 
     /// A real vector or quaternion in the common shape (`(1, 2.5, 3)`), converted
     /// straight into its numbers without the general path's per-number values; None
-    /// (nothing read) for any other type or shape.
+    /// (nothing read) for any other type or shape. Each number is read as f64 and rounded
+    /// to the type's width (half, float, double), as the general path stores it.
     fn plain_real_tuple(&mut self, scalar: Scalar) -> Option<Value> {
         let (precision, arity) = match scalar {
             Scalar::Vector(Number::Real(precision), arity) => (precision, arity),
