@@ -16,67 +16,68 @@ pub struct ParseError {
 pub type PResult<T> = Result<T, ParseError>;
 
 /// Words the grammar reserves: never an identifier, always allowed as a name part.
-pub const KEYWORDS: &[&str] = &[
-    "add",
-    "AnimationBlock",
-    "append",
-    "bezier",
-    "class",
-    "config",
-    "connect",
-    "curve",
-    "custom",
-    "customData",
-    "default",
-    "def",
-    "delete",
-    "dictionary",
-    "displayUnit",
-    "doc",
-    "held",
-    "hermite",
-    "inherits",
-    "kind",
-    "linear",
-    "loop",
-    "nameChildren",
-    "None",
-    "none",
-    "offset",
-    "oscillate",
-    "over",
-    "payload",
-    "permission",
-    "post",
-    "pre",
-    "prefixSubstitutions",
-    "prepend",
-    "properties",
-    "references",
-    "relocates",
-    "rel",
-    "reorder",
-    "rootPrims",
-    "repeat",
-    "reset",
-    "scale",
-    "sloped",
-    "subLayers",
-    "suffixSubstitutions",
-    "specializes",
-    "spline",
-    "symmetryArguments",
-    "symmetryFunction",
-    "timeSamples",
-    "uniform",
-    "variantSet",
-    "variantSets",
-    "variants",
-    "varying",
-];
-
+/// A `match` compiles to a switch on the length and a few compares, where a table scan
+/// compared every identifier against all 56 words.
 pub fn is_keyword(word: &str) -> bool {
-    KEYWORDS.contains(&word)
+    matches!(
+        word,
+        "add"
+            | "def"
+            | "doc"
+            | "pre"
+            | "rel"
+            | "None"
+            | "held"
+            | "kind"
+            | "loop"
+            | "none"
+            | "over"
+            | "post"
+            | "class"
+            | "curve"
+            | "reset"
+            | "scale"
+            | "append"
+            | "bezier"
+            | "config"
+            | "custom"
+            | "delete"
+            | "linear"
+            | "offset"
+            | "repeat"
+            | "sloped"
+            | "spline"
+            | "connect"
+            | "default"
+            | "hermite"
+            | "payload"
+            | "prepend"
+            | "reorder"
+            | "uniform"
+            | "varying"
+            | "inherits"
+            | "variants"
+            | "oscillate"
+            | "relocates"
+            | "rootPrims"
+            | "subLayers"
+            | "customData"
+            | "dictionary"
+            | "permission"
+            | "properties"
+            | "references"
+            | "variantSet"
+            | "displayUnit"
+            | "specializes"
+            | "timeSamples"
+            | "variantSets"
+            | "nameChildren"
+            | "AnimationBlock"
+            | "symmetryFunction"
+            | "symmetryArguments"
+            | "prefixSubstitutions"
+            | "suffixSubstitutions"
+    )
 }
 
 /// A number literal, classified the way usd-core's lexer stores it.
@@ -169,9 +170,17 @@ pub fn number_value(text: &str) -> NumberLiteral {
 }
 
 /// `word` at the start of `i`, not followed by an identifier character.
+#[inline]
 pub fn keyword_at(i: &str, word: &str) -> bool {
-    i.strip_prefix(word)
-        .is_some_and(|rest| !rest.starts_with(|c: char| is_xid_continue(c)))
+    let Some(rest) = i.strip_prefix(word) else {
+        return false;
+    };
+    match rest.as_bytes().first() {
+        None => true,
+        // The ASCII identifier characters, without a Unicode table lookup.
+        Some(&byte) if byte.is_ascii() => !(byte.is_ascii_alphanumeric() || byte == b'_'),
+        Some(_) => !rest.starts_with(|c: char| is_xid_continue(c)),
+    }
 }
 
 /// Nesting deeper than this (prims in prims, dictionaries, lists, tuples, target paths) is
@@ -223,6 +232,7 @@ impl<'a> Cursor<'a> {
         self.depth = self.depth.saturating_sub(1);
     }
 
+    #[inline]
     pub fn rest(&self) -> &'a str {
         &self.src[self.pos..]
     }
@@ -231,14 +241,17 @@ impl<'a> Cursor<'a> {
         self.pos >= self.src.len()
     }
 
+    #[inline]
     pub fn peek(&self) -> Option<u8> {
         self.src.as_bytes().get(self.pos).copied()
     }
 
+    #[inline]
     pub fn at(&self, s: &str) -> bool {
         self.rest().starts_with(s)
     }
 
+    #[inline]
     pub fn eat(&mut self, s: &str) -> bool {
         if self.at(s) {
             self.pos += s.len();
@@ -259,6 +272,7 @@ impl<'a> Cursor<'a> {
         self.error(self.pos, format!("expected {what}"))
     }
 
+    #[inline]
     pub fn keyword(&mut self, word: &str) -> bool {
         if keyword_at(self.rest(), word) {
             self.pos += word.len();
@@ -268,6 +282,7 @@ impl<'a> Cursor<'a> {
         }
     }
 
+    #[inline]
     pub fn at_keyword(&self, word: &str) -> bool {
         keyword_at(self.rest(), word)
     }
@@ -649,6 +664,46 @@ mod tests {
             number_value("18446744073709551616"),
             NumberLiteral::Real(1.8446744073709552e19)
         );
+    }
+
+    #[test]
+    fn keyword_boundaries() {
+        assert!(keyword_at("def \"A\"", "def"));
+        assert!(keyword_at("def", "def"));
+        assert!(keyword_at("def(", "def"));
+        assert!(!keyword_at("define", "def"));
+        assert!(!keyword_at("def_", "def"));
+        assert!(!keyword_at("def9", "def"));
+        assert!(!keyword_at("defé", "def"));
+        assert!(keyword_at("def\u{2014}", "def"));
+        assert!(!keyword_at("de", "def"));
+    }
+
+    #[test]
+    fn keywords() {
+        for word in [
+            "add",
+            "None",
+            "none",
+            "rel",
+            "variantSets",
+            "AnimationBlock",
+            "config",
+        ] {
+            assert!(is_keyword(word), "{word}");
+        }
+        for word in [
+            "",
+            "ad",
+            "adds",
+            "NONE",
+            "Rel",
+            "variantSetsX",
+            "inputs",
+            "float",
+        ] {
+            assert!(!is_keyword(word), "{word}");
+        }
     }
 
     #[test]

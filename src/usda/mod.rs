@@ -2,6 +2,8 @@
 
 pub mod lex;
 pub mod model;
+pub mod names;
+pub mod numeric_array;
 pub mod parser;
 pub mod path;
 pub mod types;

@@ -7,6 +7,7 @@ use std::cmp::Ordering;
 
 use super::lex::{Cursor, PResult};
 use super::model::*;
+use super::names::NameTable;
 use super::path::{identifier_len, make_absolute, parse_path, strip_variant_selections};
 use super::types::{FieldType, Scalar, ValueType, field, spec, value_type};
 use super::values::parse_value_text;
@@ -72,6 +73,12 @@ impl SpecKind {
 /// The reader: the cursor, with the statement grammar on top.
 struct Reader<'a> {
     c: Cursor<'a>,
+    /// Property and attribute type names, each distinct text allocated once.
+    names: NameTable,
+    /// The properties of the prims being read, innermost prim last: a prim's list is
+    /// moved out in one exactly sized allocation when it ends, instead of growing by
+    /// doubling (copying 100-byte records) and being shrunk again.
+    properties: Vec<PropertySpec>,
 }
 
 impl<'a> std::ops::Deref for Reader<'a> {
@@ -91,6 +98,8 @@ impl<'a> std::ops::DerefMut for Reader<'a> {
 pub fn parse_layer(text: &str, mode: HeaderMode) -> PResult<Layer> {
     let mut r = Reader {
         c: Cursor::new(text),
+        names: NameTable::default(),
+        properties: Vec::new(),
     };
     r.c.layer_hints_checked = mode == HeaderMode::Import;
     r.layer(mode)
@@ -476,8 +485,7 @@ impl<'a> Reader<'a> {
         declare_variant_sets(&mut prim);
         self.enter()?;
         self.prim_contents(&mut prim, &path)?;
-        // Growth by doubling leaves up to half of each list unused, for the layer's life.
-        prim.properties.shrink_to_fit();
+        // Growth by doubling leaves up to half of the list unused, for the layer's life.
         prim.children.shrink_to_fit();
         self.leave();
         if !self.eat("}") {
@@ -515,13 +523,31 @@ impl<'a> Reader<'a> {
     /// PrimContents: items, each ended by a statement separator (properties, orders) or
     /// a line end (prims, variant sets).
     fn prim_contents(&mut self, prim: &mut PrimSpec, path: &str) -> PResult<()> {
+        let first_property = self.properties.len();
+        let read = self.prim_items(prim, path, first_property);
+        // Exactly: `extend` alone would round a short list up to four records.
+        prim.properties
+            .reserve_exact(self.properties.len() - first_property);
+        prim.properties
+            .extend(self.properties.drain(first_property..));
+        read
+    }
+
+    /// The items of [`Self::prim_contents`]; the prim's properties are collected in
+    /// `self.properties[first_property..]`.
+    fn prim_items(
+        &mut self,
+        prim: &mut PrimSpec,
+        path: &str,
+        first_property: usize,
+    ) -> PResult<()> {
         self.multiline_pad()?;
         // Child names seen so far: a linear search per child is quadratic in a flat scope.
         let mut child_names: std::collections::HashSet<String> =
             prim.children.iter().map(|c| c.name.clone()).collect();
         loop {
             let save = self.pos;
-            if !self.prim_item(prim, path, &mut child_names)? {
+            if !self.prim_item(prim, path, first_property, &mut child_names)? {
                 self.c.pos = save;
                 return Ok(());
             }
@@ -533,6 +559,7 @@ impl<'a> Reader<'a> {
         &mut self,
         prim: &mut PrimSpec,
         path: &str,
+        first_property: usize,
         child_names: &mut std::collections::HashSet<String>,
     ) -> PResult<bool> {
         let save = self.pos;
@@ -567,7 +594,10 @@ impl<'a> Reader<'a> {
             if !self.statement_separator() {
                 return Ok(false);
             }
-            self.add_property(prim, property, path)?;
+            let mut properties = std::mem::take(&mut self.properties);
+            let added = self.add_property(&mut properties, first_property, property, path);
+            self.properties = properties;
+            added?;
             return Ok(true);
         }
         self.c.pos = save;
@@ -629,9 +659,21 @@ impl<'a> Reader<'a> {
     ///
     /// Values a statement authors on a spec of the other kind are stored by usd-core but
     /// are not part of that spec's facts, so they are dropped here.
-    fn add_property(&mut self, prim: &mut PrimSpec, new: PropertySpec, path: &str) -> PResult<()> {
-        let Some(existing) = prim.properties.iter_mut().find(|p| p.name == new.name) else {
-            prim.properties.push(new);
+    ///
+    /// The prim's properties so far are `properties[first..]`.
+    fn add_property(
+        &self,
+        properties: &mut Vec<PropertySpec>,
+        first: usize,
+        new: PropertySpec,
+        path: &str,
+    ) -> PResult<()> {
+        // Names of one read are interned: the same text is the same allocation.
+        let Some(existing) = properties[first..]
+            .iter_mut()
+            .find(|p| p.name.is_same(&new.name))
+        else {
+            properties.push(new);
             return Ok(());
         };
         let at = new.name_span.start as usize;
@@ -685,7 +727,7 @@ impl<'a> Reader<'a> {
                 }
                 if let Some(new_connections) = new_connections {
                     connections
-                        .get_or_insert_with(ListOp::default)
+                        .get_or_insert_with(Box::default)
                         .edits
                         .extend(new_connections.edits);
                 }
@@ -789,18 +831,24 @@ impl<'a> Reader<'a> {
             return Ok(None);
         }
         let base_end = self.pos;
-        let mut type_text = self.src[type_start..base_end].to_string();
-        let array_save = self.pos;
         self.inline_pad()?;
-        if self.eat("[") {
+        let type_name = if self.eat("[") {
             self.inline_pad()?;
             if !self.eat("]") {
                 return self.expected("']'");
             }
-            type_text.push_str("[]");
+            // Usually written `T[]`; padding inside (`T [ ]`) is not part of the name.
+            match &self.src[type_start..self.pos] {
+                text if text.len() == base_end - type_start + 2 => self.names.type_name(text),
+                _ => {
+                    let text = format!("{}[]", &self.src[type_start..base_end]);
+                    self.names.type_name(&text)
+                }
+            }
         } else {
-            self.c.pos = array_save;
-        }
+            self.c.pos = base_end;
+            self.names.type_name(&self.c.src[type_start..base_end])
+        };
         let type_span = span(type_start, self.pos);
         if !self.token_sep()? {
             return Ok(None);
@@ -809,10 +857,10 @@ impl<'a> Reader<'a> {
         let Some(name) = self.namespaced_name() else {
             return Ok(None);
         };
-        let name = name.to_string();
+        let name = self.names.name(name);
         let name_span = span(name_start, self.pos);
         // usd-core keeps attributes of unknown types, with their values read untyped.
-        let ty = value_type(&type_text);
+        let ty = type_name.value_type();
         let mut default = None;
         let mut time_samples = None;
         let mut connections = None;
@@ -826,11 +874,11 @@ impl<'a> Reader<'a> {
                     return self.expected("'connect'");
                 }
                 self.must_assign()?;
-                time_samples = Some(self.time_samples(ty)?);
+                time_samples = Some(Box::new(self.time_samples(ty)?));
             } else if self.keyword("connect") {
                 self.must_assign()?;
                 let kind = list_edit.map_or(ListOpKind::Explicit, |(k, _)| k);
-                connections = Some(self.connect_value(kind, prim_path, start)?);
+                connections = Some(Box::new(self.connect_value(kind, prim_path, start)?));
             } else if self.at_keyword("spline") {
                 return self.error(
                     self.pos,
@@ -864,7 +912,7 @@ impl<'a> Reader<'a> {
             custom,
             variability,
             kind: PropertyKind::Attribute {
-                type_name: Spanned::new(type_text, type_span),
+                type_name: Spanned::new(type_name, type_span),
                 default,
                 time_samples,
                 connections,
@@ -1131,7 +1179,7 @@ impl<'a> Reader<'a> {
         let Some(name) = self.namespaced_name() else {
             return Ok(None);
         };
-        let name = name.to_string();
+        let name = self.names.name(name);
         let name_span = span(name_start, self.pos);
         let mut targets = None;
         let mut fields = Fields::default();
@@ -2463,6 +2511,8 @@ fn layer_offset_params(
                     untyped_samples_pending: c.untyped_samples_pending,
                     layer_hints_checked: c.layer_hints_checked,
                 },
+                names: NameTable::default(),
+                properties: Vec::new(),
             };
             if let (Value::Dictionary(d), Some(data)) =
                 (reader.dictionary()?, custom_data.as_deref_mut())
