@@ -364,8 +364,8 @@ fn light_record(stage: &Stage, collections: &CollectionFacts, id: usize) -> Json
         .collection_names(id)
         .into_iter()
         .map(|name| {
-            let paths = collections.included_paths(id, &name);
-            (name, json!(paths))
+            let paths = collections.included_paths(id, name);
+            (name.to_owned(), json!(paths))
         })
         .collect();
     json!({

@@ -38,7 +38,7 @@ use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 use crate::compose::{LayerId, Prim, Stage};
 use crate::facts::path_expression::{ObjectFacts, PathExpression, SearchObject, Specifier};
-use crate::schema::{SchemaKind, SchemaRegistry, split_schema_instance};
+use crate::schema::{PrimDefinition, SchemaKind, SchemaRegistry, split_schema_instance};
 use crate::usda::model::{PropertyKind, PropertySpec, Specifier as SpecSpecifier, ValueSlot};
 use crate::value::Value;
 
@@ -244,13 +244,13 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
 
     /// The instance names of the collections applied to a prim, in applied
     /// order (`UsdCollectionAPI::GetAllCollections`).
-    pub fn collection_names(&self, prim: usize) -> Vec<String> {
+    pub fn collection_names(&self, prim: usize) -> Vec<&str> {
         self.objects
             .applied(prim)
             .iter()
             .filter_map(|schema| {
                 let (name, instance) = split_schema_instance(schema);
-                (name == COLLECTION_API && !instance.is_empty()).then(|| instance.to_owned())
+                (name == COLLECTION_API && !instance.is_empty()).then_some(instance)
             })
             .collect()
     }
@@ -987,7 +987,8 @@ fn rootmost_rules_mixed(rules: &BTreeMap<String, PathRule>) -> bool {
 /// Each prim's applied schemas: given by the caller, or computed on demand.
 enum AppliedSchemas<'s> {
     Given(&'s [Vec<String>]),
-    Lazy(Vec<OnceLock<Vec<String>>>),
+    /// The registry's shared definitions, looked up on first use.
+    Lazy(Vec<OnceLock<Arc<PrimDefinition<'static>>>>),
 }
 
 /// What the collection predicate library reads about the composed stage.
@@ -1011,9 +1012,8 @@ impl StageObjects<'_, '_> {
                     let prim = &self.stage.prims[id];
                     self.registry
                         .definition(&prim.schema_type, &prim.api_schemas)
-                        .applied_schemas()
-                        .to_vec()
                 })
+                .applied_schemas()
             }),
         }
     }

@@ -33,12 +33,12 @@ impl Rule for AmbiguousCollection {
         for (id, prim) in ctx.stage.prims.iter().enumerate() {
             for name in facts.collection_names(id) {
                 if !facts
-                    .validate(id, &name)
+                    .validate(id, name)
                     .contains(&ValidationProblem::AmbiguousRules)
                 {
                     continue;
                 }
-                let query = facts.query(id, &name);
+                let query = facts.query(id, name);
                 let rootmost = rootmost_rules(&query.rules);
                 let Some(&(excluded, _)) = rootmost.iter().find(|(_, r)| **r == PathRule::Exclude)
                 else {
@@ -49,7 +49,7 @@ impl Rule for AmbiguousCollection {
                     .filter(|(_, r)| **r != PathRule::Exclude)
                     .map(|(path, _)| format!("<{path}>"))
                     .collect();
-                let excludes = collection_property(&name, "excludes");
+                let excludes = collection_property(name, "excludes");
                 // Point at the exclude target as the strongest opinion authors it.
                 let site = ctx.stage.property(prim, &excludes).and_then(|property| {
                     property.specs.iter().find_map(|&(opinion, spec)| {

@@ -35,12 +35,12 @@ impl Rule for ExpressionIgnored {
         for (id, prim) in ctx.stage.prims.iter().enumerate() {
             for name in facts.collection_names(id) {
                 // Every finding points at an authored collection property.
-                if !facts.authors_collection(id, &name) {
+                if !facts.authors_collection(id, name) {
                     continue;
                 }
-                let settings = facts.settings(id, &name);
-                let query = facts.query(id, &name);
-                let property = |base: &str| collection_property(&name, base);
+                let settings = facts.settings(id, name);
+                let query = facts.query(id, name);
+                let property = |base: &str| collection_property(name, base);
                 let expression_site =
                     strongest_default(ctx.stage, prim, &property("membershipExpression"))
                         .filter(|_| settings.expression.is_some());
