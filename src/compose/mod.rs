@@ -13,6 +13,7 @@ pub mod map;
 pub mod path;
 
 use std::collections::HashMap;
+use std::sync::OnceLock;
 
 pub use index::{ArcKind, ArcOrigin, CompositionError, CompositionErrorKind, Indexer, PrimIndex};
 pub use layers::{LayerId, LayerSet, LoadError, LoadedLayer, StackLayer};
@@ -78,6 +79,9 @@ pub struct Stage<'a> {
     pub prims: Vec<Prim<'a>>,
     pub errors: Vec<CompositionError>,
     by_path: HashMap<String, usize>,
+    /// Each prim's local-to-world transform at the default time, computed on first
+    /// use: siblings share their ancestors' work.
+    worlds: Vec<OnceLock<glam::DMat4>>,
 }
 
 /// An attribute or relationship resolved across a prim's opinions.
@@ -223,6 +227,7 @@ impl<'a> Stage<'a> {
             prims: Vec::new(),
             errors: Vec::new(),
             by_path: HashMap::new(),
+            worlds: Vec::new(),
         };
         let pseudo_root = indexer.pseudo_root_index();
         let root_flags = Flags {
@@ -238,6 +243,7 @@ impl<'a> Stage<'a> {
             }
         }
         stage.errors = std::mem::take(&mut indexer.errors);
+        stage.worlds = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
         stage
     }
 
@@ -467,6 +473,13 @@ impl<'a> Stage<'a> {
     }
 
     fn local_to_world(&self, prim: usize) -> glam::DMat4 {
+        match self.worlds.get(prim) {
+            Some(cell) => *cell.get_or_init(|| self.compute_local_to_world(prim)),
+            None => self.compute_local_to_world(prim),
+        }
+    }
+
+    fn compute_local_to_world(&self, prim: usize) -> glam::DMat4 {
         use crate::facts::xform::{LocalTransform, local_transform, world_transform};
         let registry = crate::schema::SchemaRegistry::get();
         let p = &self.prims[prim];
