@@ -190,9 +190,10 @@ pub struct CollectionFacts<'s, 'a> {
     property_names: Mutex<HashMap<usize, Arc<Vec<String>>>>,
     queries: Mutex<HashMap<CollectionKey, Arc<MembershipQuery>>>,
     /// Queries of collections no opinion authors anything for, by prim
-    /// definition and instance name: they depend on the schema fallbacks
-    /// alone, so every light with the same schemas shares one.
-    unauthored_queries: Mutex<HashMap<String, Arc<MembershipQuery>>>,
+    /// definition (the address of its applied-schema list) and instance name:
+    /// they depend on the schema fallbacks alone, so every light with the same
+    /// schemas shares one.
+    unauthored_queries: Mutex<HashMap<usize, Vec<(String, Arc<MembershipQuery>)>>>,
     expressions: Mutex<HashMap<CollectionKey, Arc<ResolvedExpression>>>,
 }
 
@@ -323,28 +324,34 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
 
     /// `UsdCollectionAPI::ComputeMembershipQuery`, cached.
     pub fn query(&self, prim: usize, name: &str) -> Arc<MembershipQuery> {
+        let Some(p) = self.stage.prims.get(prim) else {
+            return Arc::new(self.compute_query(prim, name));
+        };
+        let applied = self.objects.applied(prim);
+        if !authors_collection(p, name) && !applied.is_empty() {
+            // The applied list lives in the prim's definition, which prims with the same
+            // schemas share (or, for caller-given lists, in the prim's own entry): its
+            // address identifies the definition the fallbacks come from.
+            let definition = applied.as_ptr() as usize;
+            if let Some(query) = lock(&self.unauthored_queries)
+                .get(&definition)
+                .and_then(|queries| queries.iter().find(|(n, _)| n == name))
+                .map(|(_, query)| Arc::clone(query))
+            {
+                return query;
+            }
+            let query = Arc::new(self.compute_query(prim, name));
+            lock(&self.unauthored_queries)
+                .entry(definition)
+                .or_default()
+                .push((name.to_owned(), Arc::clone(&query)));
+            return query;
+        }
         let key = (prim, name.to_owned());
         if let Some(query) = lock(&self.queries).get(&key) {
             return Arc::clone(query);
         }
-        let query = match self.stage.prims.get(prim) {
-            Some(p) if !authors_collection(p, name) => {
-                let mut shared_key = p.schema_type.clone();
-                for schema in &p.api_schemas {
-                    shared_key.push('\0');
-                    shared_key.push_str(schema);
-                }
-                shared_key.push('\0');
-                shared_key.push_str(name);
-                let shared = lock(&self.unauthored_queries).get(&shared_key).cloned();
-                shared.unwrap_or_else(|| {
-                    let query = Arc::new(self.compute_query(prim, name));
-                    lock(&self.unauthored_queries).insert(shared_key, Arc::clone(&query));
-                    query
-                })
-            }
-            _ => Arc::new(self.compute_query(prim, name)),
-        };
+        let query = Arc::new(self.compute_query(prim, name));
         lock(&self.queries).insert(key, Arc::clone(&query));
         query
     }
