@@ -176,6 +176,9 @@ impl MembershipQuery {
     }
 }
 
+/// A collection's instance name with its query.
+type NamedQuery = (String, Arc<MembershipQuery>);
+
 /// A collection's identity: prim id and instance name.
 type CollectionKey = (usize, String);
 
@@ -193,7 +196,7 @@ pub struct CollectionFacts<'s, 'a> {
     /// definition (the address of its applied-schema list) and instance name:
     /// they depend on the schema fallbacks alone, so every light with the same
     /// schemas shares one.
-    unauthored_queries: Mutex<HashMap<usize, Vec<(String, Arc<MembershipQuery>)>>>,
+    unauthored_queries: Mutex<HashMap<usize, Vec<NamedQuery>>>,
     expressions: Mutex<HashMap<CollectionKey, Arc<ResolvedExpression>>>,
 }
 
