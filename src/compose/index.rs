@@ -141,6 +141,10 @@ pub struct PrimIndex {
 pub const MAX_NODES: usize = 20_000;
 /// Deeper namespace than this means runaway arcs (a class reaching its own ancestor).
 pub const MAX_NAMESPACE_DEPTH: usize = 256;
+/// A site more levels than this below the prim it serves means runaway arcs. Each
+/// level of growth needs one more hop through an arc authored above a deeper target;
+/// real asset chains stay within a few levels of the prim they compose.
+pub const MAX_SITE_DEPTH_GROWTH: usize = 32;
 
 impl PrimIndex {
     fn single(stack: StackId, path: &str, has_specs: bool) -> PrimIndex {
@@ -1260,6 +1264,17 @@ impl<'a> Indexer<'a> {
         }
     }
 
+    /// True when `site` is more than [`MAX_SITE_DEPTH_GROWTH`] levels deeper than the
+    /// prim being indexed. Pcp's cycle test only compares whole path prefixes, so a
+    /// class chain that re-enters its own classes one child name lower each round
+    /// (`/C/X` -> `/D/X` -> `/C/_c/X` -> `/D/_c/X` -> `/C/_c/_c/X` ...) passes it
+    /// forever once a trailing name `X` separates the paths; usd-core loops on such
+    /// an index too. This cuts the chain off.
+    fn site_runs_away(st: &Build, site: &Site) -> bool {
+        let root_depth = path::non_variant_count(&st.root_site.1);
+        path::non_variant_count(&site.1) > root_depth + MAX_SITE_DEPTH_GROWTH
+    }
+
     fn duplicate_exists(st: &Build, site: &Site) -> bool {
         let mut p = site.1.clone();
         let mut graph: &PrimIndex = &st.graph;
@@ -1300,7 +1315,7 @@ impl<'a> Indexer<'a> {
             }
             return None;
         }
-        if st.graph.nodes.len() >= MAX_NODES {
+        if st.graph.nodes.len() >= MAX_NODES || Self::site_runs_away(st, &site) {
             if let Some(source) = source {
                 self.report(
                     CompositionErrorKind::CapacityExceeded,
