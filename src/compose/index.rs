@@ -124,7 +124,8 @@ pub enum CompositionErrorKind {
         asset_path: String,
         problem: super::layers::SublayerProblem,
     },
-    /// An index grew past [`MAX_NODES`] nodes or namespace grew past
+    /// An index grew past [`MAX_NODES`] nodes, an arc reached a site more than
+    /// [`MAX_SITE_DEPTH_GROWTH`] levels below its prim, or namespace grew past
     /// [`MAX_NAMESPACE_DEPTH`] levels (runaway arcs); the rest was left out.
     CapacityExceeded,
 }

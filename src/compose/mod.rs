@@ -725,6 +725,113 @@ mod tests {
         assert_eq!(errors.len(), 1, "{errors:?}");
     }
 
+    /// Issue 3, minimized from seed 1451 of `tools/compose_fuzz.py`: `/Class` inherits
+    /// `/Base`, `/Base` inherits `/Rig/_lcls`, `/Rig` references `/Asset` in `a1.usda`,
+    /// and `/Asset` specializes `/Class` again, so `/Class/L` reaches
+    /// `/Class/_lcls/L`, `/Class/_lcls/_lcls/L`, ... Pcp's prefix cycle test never fires
+    /// because the trailing `L` keeps the paths apart; usd-core 26.11 loops on `/Class/L`
+    /// and `/World` (opening the stage masked to either never returns). Masked to `/Rig`
+    /// and `/Base` it answers with the prims asserted below. Composition must end with
+    /// one capacity error at the inherit that re-enters the chain.
+    #[test]
+    fn class_chain_reentering_below_itself_stops_with_a_capacity_error() {
+        let scene = Scene::new(
+            "reentering-classes",
+            &[
+                (
+                    "root.usda",
+                    r#"#usda 1.0
+def "World" (
+    references = @a1.usda@</Entry>
+)
+{
+}
+def "Rig" (
+    references = @a1.usda@
+)
+{
+}
+class "Base" (
+    inherits = </Rig/_lcls>
+)
+{
+}
+class "Class" (
+    inherits = </Base>
+)
+{
+    over "L"
+    {
+    }
+}
+"#,
+                ),
+                (
+                    "a1.usda",
+                    r#"#usda 1.0
+(
+    defaultPrim = "Asset"
+)
+def "Asset" (
+    specializes = </Class>
+)
+{
+    class "_lcls"
+    {
+        over "L" (
+            specializes = </Class>
+        )
+        {
+        }
+    }
+}
+def "Entry"
+{
+    def "B" (
+        specializes = </Class>
+    )
+    {
+    }
+}
+"#,
+                ),
+            ],
+        );
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let stage = Stage::compose(&layers, root);
+        for path in [
+            "/Rig",
+            "/Rig/L",
+            "/Rig/_lcls",
+            "/Rig/_lcls/L",
+            "/Rig/_lcls/L/L",
+            "/Base",
+            "/Base/L",
+            "/Base/L/L",
+        ] {
+            assert!(stage.prim(path).is_some(), "usd-core has {path}");
+        }
+        // Authored specs put these on the stage whatever the runaway chain holds.
+        for path in ["/World/B/L", "/Class/L"] {
+            assert!(stage.prim(path).is_some(), "{path} is authored");
+        }
+        let capacity: Vec<_> = errors(&scene)
+            .into_iter()
+            .filter(|(kind, _, _)| *kind == CompositionErrorKind::CapacityExceeded)
+            .collect();
+        assert_eq!(
+            capacity,
+            [(
+                CompositionErrorKind::CapacityExceeded,
+                "root.usda".to_string(),
+                "</Rig/_lcls>".to_string()
+            )]
+        );
+    }
+
     /// Composes `root.usda` of a scene; returns each prim's path with its abstract flag.
     fn abstract_flags(scene: &Scene) -> Vec<(String, bool)> {
         let mut layers = LayerSet::default();
