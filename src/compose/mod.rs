@@ -88,7 +88,53 @@ pub struct Stage<'a> {
 #[derive(Clone, Debug)]
 pub struct ResolvedProperty<'a> {
     /// (opinion index, property spec), strongest first.
-    pub specs: Vec<(usize, &'a PropertySpec)>,
+    pub specs: OpinionSpecs<'a>,
+}
+
+/// A property's (opinion index, spec) pairs, strongest first. Most properties have one
+/// opinion, and rules resolve properties by the million: that case needs no allocation.
+#[derive(Clone, Debug)]
+pub enum OpinionSpecs<'a> {
+    One([(usize, &'a PropertySpec); 1]),
+    Many(Vec<(usize, &'a PropertySpec)>),
+}
+
+impl<'a> OpinionSpecs<'a> {
+    fn push(&mut self, item: (usize, &'a PropertySpec)) {
+        match self {
+            OpinionSpecs::One([first]) => *self = OpinionSpecs::Many(vec![*first, item]),
+            OpinionSpecs::Many(items) => items.push(item),
+        }
+    }
+}
+
+impl<'a> From<&[(usize, &'a PropertySpec)]> for OpinionSpecs<'a> {
+    fn from(items: &[(usize, &'a PropertySpec)]) -> Self {
+        match items {
+            [only] => OpinionSpecs::One([*only]),
+            _ => OpinionSpecs::Many(items.to_vec()),
+        }
+    }
+}
+
+impl<'a> std::ops::Deref for OpinionSpecs<'a> {
+    type Target = [(usize, &'a PropertySpec)];
+
+    fn deref(&self) -> &Self::Target {
+        match self {
+            OpinionSpecs::One(only) => only,
+            OpinionSpecs::Many(items) => items,
+        }
+    }
+}
+
+impl<'s, 'a> IntoIterator for &'s OpinionSpecs<'a> {
+    type Item = &'s (usize, &'a PropertySpec);
+    type IntoIter = std::slice::Iter<'s, (usize, &'a PropertySpec)>;
+
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+    }
 }
 
 impl<'a> ResolvedProperty<'a> {
@@ -347,13 +393,16 @@ impl<'a> Stage<'a> {
 
     /// The property `name` across the prim's opinions.
     pub fn property(&self, prim: &Prim<'a>, name: &str) -> Option<ResolvedProperty<'a>> {
-        let specs: Vec<(usize, &'a PropertySpec)> = prim
+        let mut found = prim
             .opinions
             .iter()
             .enumerate()
-            .filter_map(|(i, o)| o.spec.property(name).map(|p| (i, p)))
-            .collect();
-        (!specs.is_empty()).then_some(ResolvedProperty { specs })
+            .filter_map(|(i, o)| o.spec.property(name).map(|p| (i, p)));
+        let mut specs = OpinionSpecs::One([found.next()?]);
+        for item in found {
+            specs.push(item);
+        }
+        Some(ResolvedProperty { specs })
     }
 
     /// Every authored property name of a prim, in first-seen (strongest) order.
