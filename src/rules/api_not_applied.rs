@@ -178,9 +178,7 @@ impl Rule for ApiNotApplied {
             if !names.iter().any(|n| n.starts_with("inputs:")) {
                 continue;
             }
-            let definition = ctx
-                .registry
-                .definition(&prim.schema_type, &prim.api_schemas);
+            let definition = ctx.definition(id);
             // (name, defining API, opinion index of its strongest spec, its name span)
             let mut missing = Vec::new();
             for name in names {

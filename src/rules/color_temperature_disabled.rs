@@ -36,9 +36,7 @@ impl Rule for ColorTemperatureDisabled {
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         for &id in &ctx.lights {
             let prim = ctx.prim(id);
-            let definition = ctx
-                .registry
-                .definition(&prim.schema_type, &prim.api_schemas);
+            let definition = ctx.definition(id);
             let fallback = definition
                 .property(NAME)
                 .and_then(|d| d.fallback())

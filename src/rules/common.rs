@@ -250,9 +250,7 @@ pub fn material_sync_modes(ctx: &Context, id: usize) -> Vec<SyncMode> {
             }
         }
         None => {
-            let definition = ctx
-                .registry
-                .definition(&prim.schema_type, &prim.api_schemas);
+            let definition = ctx.definition(id);
             let fallback = definition
                 .property(MATERIAL_SYNC_MODE)
                 .and_then(|d| d.fallback())

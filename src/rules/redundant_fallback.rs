@@ -94,9 +94,7 @@ impl Rule for RedundantFallback {
             if !in_scene(prim) || !(ctx.has_applied(id, "LightAPI") || is_light_filter(ctx, id)) {
                 continue;
             }
-            let definition = ctx
-                .registry
-                .definition(&prim.schema_type, &prim.api_schemas);
+            let definition = ctx.definition(id);
             for name in ctx.stage.property_names(prim) {
                 let Some(def) = definition.property(name) else {
                     continue;
