@@ -556,21 +556,20 @@ pub const EMISSION_ATTRIBUTES: [&str; 6] = [
 const MESH_ATTRIBUTES: [&str; 3] = ["points", "faceVertexCounts", "faceVertexIndices"];
 
 /// One input of prim `id` at `time`: the authored value if `convert` accepts it, else
-/// the fallback of the prim's definition (None when neither converts).
+/// the fallback of `definition`, the prim's definition (None when neither converts).
 pub fn input_at<T>(
     stage: &Stage<'_>,
-    registry: &'static SchemaRegistry,
+    definition: &PrimDefinition<'_>,
     id: usize,
     name: &str,
     time: Time,
     convert: fn(&Value) -> Option<T>,
 ) -> Option<Input<T>> {
     let prim = &stage.prims[id];
-    let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
     let reader = Reader {
         stage,
         prim,
-        definition: &definition,
+        definition,
         time,
     };
     reader.input(name, convert)

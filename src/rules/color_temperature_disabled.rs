@@ -49,8 +49,14 @@ impl Rule for ColorTemperatureDisabled {
                         return None;
                     }
                     let time = authored.source.sample_time.map_or(Time::Default, Time::At);
-                    let enable =
-                        input_at(ctx.stage, ctx.registry, id, ENABLE, time, Value::as_bool)?;
+                    let enable = input_at(
+                        ctx.stage,
+                        ctx.definition(id),
+                        id,
+                        ENABLE,
+                        time,
+                        Value::as_bool,
+                    )?;
                     (!enable.value).then_some((authored.source, kelvin, time))
                 });
             let Some((source, kelvin, time)) = first else {

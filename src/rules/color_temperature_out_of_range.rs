@@ -48,7 +48,7 @@ impl Rule for ColorTemperatureOutOfRange {
                 let time = source.sample_time.map_or(Time::Default, Time::At);
                 let enabled = input_at(
                     ctx.stage,
-                    ctx.registry,
+                    ctx.definition(id),
                     id,
                     "inputs:enableColorTemperature",
                     time,

@@ -95,7 +95,8 @@ impl Rule for ShadowSettingsInconsistent {
             });
             let default = (!animated_only).then_some(Time::Default);
             for time in default.into_iter().chain(times.into_iter().map(Time::At)) {
-                let read = |name| input_at(ctx.stage, ctx.registry, id, name, time, Value::as_f64);
+                let read =
+                    |name| input_at(ctx.stage, ctx.definition(id), id, name, time, Value::as_f64);
                 let (Some(distance), Some(falloff), Some(gamma)) =
                     (read(DISTANCE), read(FALLOFF), read(GAMMA))
                 else {
