@@ -285,31 +285,10 @@ pub fn check_jobs(jobs: &[Job]) -> Vec<FileReport> {
     let workers = cores.min(jobs.len().max(1));
     // Fewer files than cores: the spare cores run rules within a file.
     let rule_threads = (cores / workers).max(1);
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut reports: Vec<(usize, FileReport)> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (0..workers)
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut done = Vec::new();
-                    loop {
-                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        let Some(job) = jobs.get(i) else {
-                            break;
-                        };
-                        done.push((i, check_guarded(job.path, job.options, rule_threads)));
-                    }
-                    done
-                })
-            })
-            .collect();
-        // Each file is guarded on its own, so a worker itself never panics.
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().unwrap_or_default())
-            .collect()
+    // Each file is guarded on its own, so a worker itself never panics.
+    let mut reports = map_in_parallel(jobs, workers, |job| {
+        check_guarded(job.path, job.options, rule_threads)
     });
-    reports.sort_by_key(|(i, _)| *i);
-    let mut reports: Vec<FileReport> = reports.into_iter().map(|(_, r)| r).collect();
     dedup_shared(&mut reports);
     reports
 }
@@ -405,31 +384,36 @@ fn file_level(meta: &RuleMeta, message: String, file: &Path) -> Located {
 /// single large file then uses every core); the findings come back per rule, in the
 /// order of `rules`, whatever the thread count.
 fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Vec<Diagnostic>> {
-    let threads = threads.clamp(1, rules.len().max(1));
+    map_in_parallel(rules, threads, |rule| {
+        let mut found = Vec::new();
+        rule.check(ctx, &mut found);
+        found
+    })
+}
+
+/// `items.iter().map(f)` on up to `threads` threads taking items from a shared queue;
+/// results come back in item order. A panic in `f` is raised again here.
+fn map_in_parallel<T: Sync, R: Send>(
+    items: &[T],
+    threads: usize,
+    f: impl Fn(&T) -> R + Sync,
+) -> Vec<R> {
+    let threads = threads.clamp(1, items.len().max(1));
     if threads == 1 {
-        return rules
-            .iter()
-            .map(|rule| {
-                let mut found = Vec::new();
-                rule.check(ctx, &mut found);
-                found
-            })
-            .collect();
+        return items.iter().map(f).collect();
     }
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut done: Vec<(usize, Vec<Diagnostic>)> = std::thread::scope(|scope| {
+    let mut done: Vec<(usize, R)> = std::thread::scope(|scope| {
         let workers: Vec<_> = (0..threads)
             .map(|_| {
                 scope.spawn(|| {
                     let mut done = Vec::new();
                     loop {
                         let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        let Some(rule) = rules.get(i) else {
+                        let Some(item) = items.get(i) else {
                             break;
                         };
-                        let mut found = Vec::new();
-                        rule.check(ctx, &mut found);
-                        done.push((i, found));
+                        done.push((i, f(item)));
                     }
                     done
                 })
@@ -439,13 +423,12 @@ fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Vec<Diag
             .into_iter()
             .flat_map(|worker| match worker.join() {
                 Ok(done) => done,
-                // Re-raised so check_guarded reports this file as an internal error.
                 Err(panic) => std::panic::resume_unwind(panic),
             })
             .collect()
     });
     done.sort_by_key(|(i, _)| *i);
-    done.into_iter().map(|(_, found)| found).collect()
+    done.into_iter().map(|(_, result)| result).collect()
 }
 
 /// Checks one root layer, its rules on one thread.
