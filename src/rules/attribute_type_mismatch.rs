@@ -13,7 +13,7 @@ use crate::compose::LayerId;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{AuthoredProperties, Definitions, is_traversed};
+use crate::rules::schema_support::{AuthoredProperties, is_traversed};
 use crate::schema::PropertyKind as SchemaPropertyKind;
 use crate::source::Span;
 use crate::usda::model::PropertyKind;
@@ -98,13 +98,15 @@ impl Rule for AttributeTypeMismatch {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let stage = ctx.stage;
-        let mut definitions = Definitions::new(ctx.registry);
         let mut findings: Vec<Finding> = Vec::new();
         let mut by_site: HashMap<(LayerId, Span), usize> = HashMap::new();
-        for prim in stage.prims.iter().filter(|p| is_traversed(p)) {
-            let Some(definition) = definitions.of(prim) else {
-                continue;
-            };
+        for (id, prim) in stage
+            .prims
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| is_traversed(p))
+        {
+            let definition = ctx.definition(id);
             let authored = AuthoredProperties::of(prim);
             for (name, specs) in authored.iter() {
                 let defined = definition.property(name);

@@ -9,7 +9,7 @@ use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
 use crate::rules::schema_support::{
-    AuthoredProperties, Definitions, Reported, effective_values, is_traversed, nearest,
+    AuthoredProperties, Reported, effective_values, is_traversed, nearest,
 };
 use crate::value::Value;
 
@@ -50,12 +50,14 @@ impl Rule for InvalidToken {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let stage = ctx.stage;
-        let mut definitions = Definitions::new(ctx.registry);
         let mut reported = Reported::default();
-        for prim in stage.prims.iter().filter(|p| is_traversed(p)) {
-            let Some(definition) = definitions.of(prim) else {
-                continue;
-            };
+        for (id, prim) in stage
+            .prims
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| is_traversed(p))
+        {
+            let definition = ctx.definition(id);
             let authored = AuthoredProperties::of(prim);
             for (name, specs) in authored.iter() {
                 let Some(allowed) = definition

@@ -15,7 +15,7 @@ use std::collections::HashSet;
 use crate::lint::{
     Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{AuthoredProperties, Definitions, Reported, is_traversed};
+use crate::rules::schema_support::{AuthoredProperties, Reported, is_traversed};
 use crate::schema::SchemaKind;
 use crate::usda::model::{PropertyKind, PropertySpec};
 
@@ -81,16 +81,13 @@ impl Rule for LegacyInputName {
                     .collect::<Vec<_>>()
             })
             .collect();
-        let mut definitions = Definitions::new(registry);
         let mut reported = Reported::default();
         for &id in &ctx.lights {
             let prim = &stage.prims[id];
             if !is_traversed(prim) {
                 continue;
             }
-            let Some(definition) = definitions.of(prim) else {
-                continue;
-            };
+            let definition = ctx.definition(id);
             let authored = AuthoredProperties::of(prim);
             for (name, specs) in authored.iter() {
                 if name.starts_with("inputs:") || definition.property(name).is_some() {

@@ -6,7 +6,6 @@
 use std::collections::{HashMap, HashSet};
 
 use crate::compose::{LayerId, Prim, ResolvedProperty, ResolvedValue, Stage};
-use crate::schema::{PrimDefinition, SchemaRegistry};
 use crate::source::Span;
 use crate::usda::model::{PropertyKind, PropertySpec, ValueSlot};
 
@@ -93,44 +92,6 @@ impl Reported {
     /// True the first time a site is seen.
     pub(crate) fn first(&mut self, layer: LayerId, span: Span) -> bool {
         self.0.insert((layer, span))
-    }
-}
-
-/// Prim definitions by type name, then authored apiSchemas: prims of one kind share one,
-/// and a hit allocates nothing.
-pub(crate) struct Definitions<'r> {
-    registry: &'r SchemaRegistry,
-    cache: HashMap<String, Vec<(Vec<String>, PrimDefinition<'r>)>>,
-}
-
-impl<'r> Definitions<'r> {
-    pub(crate) fn new(registry: &'r SchemaRegistry) -> Self {
-        Definitions {
-            registry,
-            cache: HashMap::new(),
-        }
-    }
-
-    /// The composed prim definition of `prim` (its type and authored API schemas); always
-    /// `Some`, an `Option` only so the cache lookup needs no panic path.
-    pub(crate) fn of(&mut self, prim: &Prim) -> Option<&PrimDefinition<'r>> {
-        let registry = self.registry;
-        if !self.cache.contains_key(prim.type_name.as_str()) {
-            self.cache.insert(prim.type_name.clone(), Vec::new());
-        }
-        let variants = self.cache.get_mut(prim.type_name.as_str())?;
-        let index = match variants
-            .iter()
-            .position(|(api_schemas, _)| *api_schemas == prim.api_schemas)
-        {
-            Some(index) => index,
-            None => {
-                let definition = registry.prim_definition(&prim.schema_type, &prim.api_schemas);
-                variants.push((prim.api_schemas.clone(), definition));
-                variants.len() - 1
-            }
-        };
-        variants.get(index).map(|(_, definition)| definition)
     }
 }
 

@@ -13,9 +13,7 @@ use std::collections::HashSet;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{
-    AuthoredProperties, Definitions, Reported, is_traversed, nearest,
-};
+use crate::rules::schema_support::{AuthoredProperties, Reported, is_traversed, nearest};
 use crate::schema::INSTANCE_NAME_PLACEHOLDER;
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -80,7 +78,6 @@ impl Rule for UnknownLightInput {
             .filter(|name| name.starts_with("inputs:"))
             .collect();
         api_inputs.sort_unstable();
-        let mut definitions = Definitions::new(registry);
         let mut reported = Reported::default();
         for (id, prim) in stage.prims.iter().enumerate() {
             let is_filter = registry.prim_is_a(&prim.schema_type, "LightFilter");
@@ -95,9 +92,7 @@ impl Rule for UnknownLightInput {
             if authored.iter().any(|(name, _)| names_a_shader(name)) {
                 continue;
             }
-            let Some(definition) = definitions.of(prim) else {
-                continue;
-            };
+            let definition = ctx.definition(id);
             for (name, specs) in authored.iter() {
                 let Some(input) = name.strip_prefix("inputs:") else {
                     continue;

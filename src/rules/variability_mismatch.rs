@@ -14,7 +14,7 @@ use std::collections::HashMap;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{AuthoredProperties, Definitions, Reported, is_traversed};
+use crate::rules::schema_support::{AuthoredProperties, Reported, is_traversed};
 use crate::schema::{
     PropertyKind as SchemaPropertyKind, SchemaRegistry, Variability as SchemaVariability,
 };
@@ -63,14 +63,16 @@ impl Rule for VariabilityMismatch {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let stage = ctx.stage;
-        let mut definitions = Definitions::new(ctx.registry);
         let mut reported = Reported::default();
         // Asked only once a spec disagrees: most properties never need the answer.
         let mut lux_owned: HashMap<(&str, &str), bool> = HashMap::new();
-        for prim in stage.prims.iter().filter(|p| is_traversed(p)) {
-            let Some(definition) = definitions.of(prim) else {
-                continue;
-            };
+        for (id, prim) in stage
+            .prims
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| is_traversed(p))
+        {
+            let definition = ctx.definition(id);
             let authored = AuthoredProperties::of(prim);
             for (name, specs) in authored.iter() {
                 let Some(def) = definition
