@@ -227,7 +227,7 @@ pub fn stage_record(path: &Path) -> Json {
         .iter()
         .map(|prim| registry.applied_schemas(&prim.schema_type, &prim.api_schemas))
         .collect();
-    let collections = CollectionFacts::new(&stage, &applied);
+    let collections = CollectionFacts::for_stage(&stage);
     let mut prims = Vec::new();
     let mut lights = Vec::new();
     let mut light_filters = Vec::new();

@@ -208,19 +208,9 @@ struct ResolvedExpression {
 }
 
 impl<'s, 'a> CollectionFacts<'s, 'a> {
-    /// Facts for `stage`, with the applied schemas of each prim (as
-    /// `lint::Context::applied` holds them).
-    pub fn new(stage: &'s Stage<'a>, applied: &'s [Vec<String>]) -> Self {
-        Self::with_applied(stage, AppliedSchemas::Given(applied))
-    }
-
     /// Facts for `stage`, computing a prim's applied schemas only when asked.
     pub fn for_stage(stage: &'s Stage<'a>) -> Self {
-        let lazy = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
-        Self::with_applied(stage, AppliedSchemas::Lazy(lazy))
-    }
-
-    fn with_applied(stage: &'s Stage<'a>, applied: AppliedSchemas<'s>) -> Self {
+        let applied = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
         let registry = SchemaRegistry::get();
         CollectionFacts {
             stage,
@@ -333,8 +323,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         let applied = self.objects.applied(prim);
         if !authors_collection(p, name) && !applied.is_empty() {
             // The applied list lives in the prim's definition, which prims with the same
-            // schemas share (or, for caller-given lists, in the prim's own entry): its
-            // address identifies the definition the fallbacks come from.
+            // schemas share: its address identifies the definition the fallbacks come from.
             let definition = applied.as_ptr() as usize;
             if let Some(query) = lock(&self.unauthored_queries)
                 .get(&definition)
@@ -994,18 +983,12 @@ fn rootmost_rules_mixed(rules: &BTreeMap<String, PathRule>) -> bool {
         && rootmost.iter().any(|(_, rule)| **rule != PathRule::Exclude)
 }
 
-/// Each prim's applied schemas: given by the caller, or computed on demand.
-enum AppliedSchemas<'s> {
-    Given(&'s [Vec<String>]),
-    /// The registry's shared definitions, looked up on first use.
-    Lazy(Vec<OnceLock<Arc<PrimDefinition<'static>>>>),
-}
-
 /// What the collection predicate library reads about the composed stage.
 pub struct StageObjects<'s, 'a> {
     stage: &'s Stage<'a>,
     registry: &'static SchemaRegistry,
-    applied: AppliedSchemas<'s>,
+    /// Each prim's shared definition (its applied schemas), looked up on first use.
+    applied: Vec<OnceLock<Arc<PrimDefinition<'static>>>>,
     /// The prim found last (a search hint).
     last_prim: AtomicUsize,
     /// (prim type, queried type, strict, answer) of `type_is_a`.
@@ -1015,17 +998,14 @@ pub struct StageObjects<'s, 'a> {
 impl StageObjects<'_, '_> {
     /// `UsdPrim::GetAppliedSchemas` of a prim.
     fn applied(&self, id: usize) -> &[String] {
-        match &self.applied {
-            AppliedSchemas::Given(applied) => applied.get(id).map_or(&[], Vec::as_slice),
-            AppliedSchemas::Lazy(cells) => cells.get(id).map_or(&[], |cell| {
-                cell.get_or_init(|| {
-                    let prim = &self.stage.prims[id];
-                    self.registry
-                        .definition(&prim.schema_type, &prim.api_schemas)
-                })
-                .applied_schemas()
-            }),
-        }
+        self.applied.get(id).map_or(&[], |cell| {
+            cell.get_or_init(|| {
+                let prim = &self.stage.prims[id];
+                self.registry
+                    .definition(&prim.schema_type, &prim.api_schemas)
+            })
+            .applied_schemas()
+        })
     }
 
     /// The prim at `path`. Searches ask about prims in traversal order, so
