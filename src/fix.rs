@@ -402,6 +402,24 @@ mod tests {
         }
     }
 
+    /// Plans and applies the safe fix of `d`, the one finding of `file`.
+    fn apply_safe(file: &Path, d: Located) -> Vec<FileFix> {
+        let options = crate::check::Options::default();
+        let reports = [report(file, vec![d])];
+        let mut plans = plan(
+            &reports,
+            FixMode {
+                unsafe_fixes: false,
+            },
+        );
+        let jobs = [Job {
+            path: file,
+            options: &options,
+        }];
+        apply(&mut plans, &reports, &jobs);
+        plans
+    }
+
     fn report(file: &Path, diagnostics: Vec<Located>) -> FileReport {
         FileReport {
             path: file.to_path_buf(),
@@ -511,20 +529,8 @@ mod tests {
         let file = dir.join("a.usda");
         let text = "#usda 1.0\ndef \"Alpha\" {}\n";
         std::fs::write(&file, text).unwrap();
-        let options = crate::check::Options::default();
         let d = fixable(&file, text, &[("{}", "{")], FixAvailability::Safe);
-        let reports = [report(&file, vec![d])];
-        let mut plans = plan(
-            &reports,
-            FixMode {
-                unsafe_fixes: false,
-            },
-        );
-        let jobs = [Job {
-            path: &file,
-            options: &options,
-        }];
-        apply(&mut plans, &reports, &jobs);
+        let plans = apply_safe(&file, d);
         assert!(
             plans[0]
                 .refused
@@ -541,7 +547,6 @@ mod tests {
         let file = dir.join("a.usda");
         let text = "#usda 1.0\ndef \"Alpha\" {}\n";
         std::fs::write(&file, text).unwrap();
-        let options = crate::check::Options::default();
         // Replacing the prim with one that references a missing asset: unresolved-asset.
         let d = fixable(
             &file,
@@ -549,18 +554,7 @@ mod tests {
             &[("\"Alpha\"", "\"Alpha\" (references = @./gone.usda@)")],
             FixAvailability::Safe,
         );
-        let reports = [report(&file, vec![d])];
-        let mut plans = plan(
-            &reports,
-            FixMode {
-                unsafe_fixes: false,
-            },
-        );
-        let jobs = [Job {
-            path: &file,
-            options: &options,
-        }];
-        apply(&mut plans, &reports, &jobs);
+        let plans = apply_safe(&file, d);
         let why = plans[0].refused.as_deref().unwrap();
         assert!(why.contains("new `unresolved-asset`"), "{why}");
         assert_eq!(std::fs::read_to_string(&file).unwrap(), text);
@@ -574,20 +568,8 @@ mod tests {
         let text = "#usda 1.0\ndef \"Alpha\" {}\n";
         std::fs::write(&file, text).unwrap();
         std::fs::set_permissions(&file, std::fs::Permissions::from_mode(0o640)).unwrap();
-        let options = crate::check::Options::default();
         let d = fixable(&file, text, &[("Alpha", "Beta")], FixAvailability::Safe);
-        let reports = [report(&file, vec![d])];
-        let mut plans = plan(
-            &reports,
-            FixMode {
-                unsafe_fixes: false,
-            },
-        );
-        let jobs = [Job {
-            path: &file,
-            options: &options,
-        }];
-        apply(&mut plans, &reports, &jobs);
+        let plans = apply_safe(&file, d);
         assert_eq!(plans[0].refused, None);
         assert_eq!(
             std::fs::read_to_string(&file).unwrap(),
