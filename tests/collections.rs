@@ -4,31 +4,17 @@
 //! `Usd.CollectionAPI.ComputeIncludedPaths` returns (`tools/collections_oracle.py`).
 //! Skips, saying why, when python3 with pxr or the shared folder is absent.
 
+#[path = "support/json_oracle.rs"]
+mod json_oracle;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use serde_json::Value;
 
 /// Runs the oracle, or explains why it cannot.
 fn oracle(args: &[String]) -> Result<Vec<Value>, String> {
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tools/collections_oracle.py");
-    let output = Command::new("python3")
-        .arg(script)
-        .args(args)
-        .output()
-        .map_err(|error| format!("python3 is not runnable: {error}"))?;
-    if !output.status.success() {
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        if stderr.contains("No module named 'pxr'") {
-            return Err("usd-core (pxr) is not installed".to_owned());
-        }
-        panic!("oracle failed: {stderr}");
-    }
-    Ok(String::from_utf8_lossy(&output.stdout)
-        .lines()
-        .map(|line| serde_json::from_str(line).expect("oracle prints JSON lines"))
-        .collect())
+    json_oracle::run("collections_oracle.py", args)
 }
 
 /// path -> collection name -> included paths, for one list of a stage record.

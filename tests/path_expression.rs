@@ -2,34 +2,17 @@
 //! expected answers come from `tools/path_expression_oracle.py`, which asks
 //! usd-core; the tests skip, saying why, when python3 with pxr is absent.
 
+#[path = "support/json_oracle.rs"]
+mod json_oracle;
+
 use std::collections::HashMap;
-use std::process::Command;
 
 use luxlint::facts::path_expression::{self, ObjectFacts, PathExpression, SearchObject, Specifier};
 use serde_json::Value;
 
 /// Runs the oracle, or explains why it cannot.
 fn oracle(args: &[&str]) -> Result<Vec<Value>, String> {
-    let script = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tools/path_expression_oracle.py"
-    );
-    let output = Command::new("python3")
-        .arg(script)
-        .args(args)
-        .output()
-        .map_err(|error| format!("python3 is not runnable: {error}"))?;
-    if !output.status.success() {
-        let stderr = String::from_utf8_lossy(&output.stderr);
-        if stderr.contains("No module named 'pxr'") {
-            return Err("usd-core (pxr) is not installed".to_owned());
-        }
-        panic!("oracle failed: {stderr}");
-    }
-    Ok(String::from_utf8_lossy(&output.stdout)
-        .lines()
-        .map(|line| serde_json::from_str(line).expect("oracle prints JSON lines"))
-        .collect())
+    json_oracle::run("path_expression_oracle.py", args)
 }
 
 fn text_field<'a>(value: &'a Value, key: &str) -> &'a str {
