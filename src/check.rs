@@ -593,6 +593,9 @@ fn apply_suppressions(
 ) -> Vec<Diagnostic> {
     let config = &options.config;
     let mut suppressions = suppress::collect(stage);
+    if suppressions.is_empty() {
+        return diagnostics;
+    }
     let mut kept = Vec::new();
     for d in diagnostics {
         let line = d.layer.map(|l| {

@@ -101,9 +101,12 @@ enum Directive {
     Malformed(String),
 }
 
+/// What a suppression comment starts with, after `#` or `//`.
+const DIRECTIVE_MARKER: &str = "luxlint:";
+
 /// Parses the text after a comment marker; None when it is not a `luxlint:` comment.
 fn parse_comment(comment: &str) -> Option<Directive> {
-    let rest = comment.trim_start().strip_prefix("luxlint:")?.trim();
+    let rest = comment.trim_start().strip_prefix(DIRECTIVE_MARKER)?.trim();
     let malformed = || {
         Directive::Malformed(format!(
             "`luxlint: {rest}` is not a suppression: write `ignore[rule-id, ...]` or `ignore-file[rule-id, ...]`"
@@ -243,6 +246,11 @@ pub fn collect(stage: &Stage) -> Vec<Suppression> {
 
 fn collect_comments(layer: LayerId, loaded: &LoadedLayer, out: &mut Vec<Suppression>) {
     let text = &loaded.text;
+    // Every directive contains the marker; a substring search is many times faster than
+    // the context-aware comment scan, which most layers (and all big ones) never need.
+    if !text.contains(DIRECTIVE_MARKER) {
+        return;
+    }
     for (start, end) in line_comments(text) {
         let body = &text[start..end];
         let body = body
