@@ -9,6 +9,10 @@
 //! path from its start, which decides validity and reports the error and its span. So the
 //! accepted set is a subset of what the general path (and usd-core's grammar) accepts,
 //! with the same end, and the verdict on a layer never depends on this module.
+//!
+//! This is the reader's hot loop on geometry (a 100 MB mesh layer is almost all arrays), so
+//! the scanners are free functions that take and return a byte offset: the offset stays in
+//! a register instead of being stored and reloaded through a struct for every byte.
 
 use super::types::{Number, Scalar};
 
@@ -61,32 +65,37 @@ const MAX_INTEGER_DIGITS: usize = 19;
 /// `bytes`, if it has the common shape and is valid; None to hand it to the general path.
 pub fn check(bytes: &[u8], start: usize, scalar: Scalar) -> Option<usize> {
     let (rule, arity) = NumberRule::for_scalar(scalar)?;
-    let mut scanner = Scanner { bytes, pos: start };
-    if !scanner.eat(b'[') {
+    if byte_at(bytes, start) != b'[' {
         return None;
     }
-    scanner.skip_multiline();
+    let mut pos = skip_multiline(bytes, start + 1);
     // `[]` and `[ ]` are the general path's (cheap) empty-list case; `[\n]` is an error.
-    if scanner.peek() == b']' {
+    if byte_at(bytes, pos) == b']' {
         return None;
     }
     loop {
-        if arity == 0 {
-            scanner.number(rule)?;
-        } else {
-            scanner.tuple(rule, arity)?;
-        }
-        scanner.skip_inline();
-        if scanner.eat(b',') {
-            scanner.skip_multiline();
-            if scanner.eat(b']') {
-                return Some(scanner.pos);
+        pos = match (rule, arity) {
+            (
+                NumberRule::Integer {
+                    negative_limit,
+                    max,
+                },
+                0,
+            ) => integer(bytes, pos, negative_limit, max)?,
+            (NumberRule::Real, 0) => real(bytes, pos)?,
+            _ => tuple(bytes, pos, rule, arity, |_, _| {})?,
+        };
+        pos = skip_inline(bytes, pos);
+        if byte_at(bytes, pos) == b',' {
+            pos = skip_multiline(bytes, pos + 1);
+            if byte_at(bytes, pos) == b']' {
+                return Some(pos + 1);
             }
             continue;
         }
         // No separator: only line ends may come before the closing bracket.
-        scanner.skip_multiline();
-        return scanner.eat(b']').then_some(scanner.pos);
+        pos = skip_multiline(bytes, pos);
+        return (byte_at(bytes, pos) == b']').then_some(pos + 1);
     }
 }
 
@@ -103,165 +112,151 @@ pub fn real_tuple(
     }
     let mut numbers = [(0, 0); 4];
     let mut count = 0;
-    let mut scanner = Scanner { bytes, pos: start };
-    scanner.tuple_with(NumberRule::Real, arity, |from, to| {
+    let end = tuple(bytes, start, NumberRule::Real, arity, |from, to| {
         numbers[count] = (from, to);
         count += 1;
     })?;
-    Some((numbers, scanner.pos))
+    Some((numbers, end))
 }
 
-/// A position in the text; reading past the end yields 0, which no rule accepts.
-struct Scanner<'a> {
-    bytes: &'a [u8],
+/// The byte at `pos`; 0 past the end, which no rule accepts.
+#[inline(always)]
+fn byte_at(bytes: &[u8], pos: usize) -> u8 {
+    bytes.get(pos).copied().unwrap_or(0)
+}
+
+/// Past the spaces and tabs at `pos` (InlinePadding without comments).
+#[inline(always)]
+fn skip_inline(bytes: &[u8], mut pos: usize) -> usize {
+    while matches!(byte_at(bytes, pos), b' ' | b'\t') {
+        pos += 1;
+    }
+    pos
+}
+
+/// Past the spaces, tabs and line ends at `pos` (MultilinePadding without comments).
+#[inline(always)]
+fn skip_multiline(bytes: &[u8], mut pos: usize) -> usize {
+    while matches!(byte_at(bytes, pos), b' ' | b'\t' | b'\n' | b'\r') {
+        pos += 1;
+    }
+    pos
+}
+
+/// Past the ASCII digits at `pos`.
+#[inline(always)]
+fn skip_digits(bytes: &[u8], mut pos: usize) -> usize {
+    while byte_at(bytes, pos).is_ascii_digit() {
+        pos += 1;
+    }
+    pos
+}
+
+/// `(` n numbers `)` at `pos`, with the padding and trailing comma a tuple allows; tells
+/// `number_at` where each number starts and ends.
+#[inline(always)]
+fn tuple(
+    bytes: &[u8],
     pos: usize,
-}
-
-impl Scanner<'_> {
-    #[inline(always)]
-    fn peek(&self) -> u8 {
-        self.bytes.get(self.pos).copied().unwrap_or(0)
+    rule: NumberRule,
+    arity: usize,
+    mut number_at: impl FnMut(usize, usize),
+) -> Option<usize> {
+    if byte_at(bytes, pos) != b'(' {
+        return None;
     }
-
-    #[inline(always)]
-    fn eat(&mut self, byte: u8) -> bool {
-        let found = self.peek() == byte;
-        self.pos += usize::from(found);
-        found
-    }
-
-    /// Spaces and tabs (InlinePadding without comments).
-    #[inline(always)]
-    fn skip_inline(&mut self) {
-        while matches!(self.peek(), b' ' | b'\t') {
-            self.pos += 1;
-        }
-    }
-
-    /// Spaces, tabs and line ends (MultilinePadding without comments).
-    #[inline(always)]
-    fn skip_multiline(&mut self) {
-        while matches!(self.peek(), b' ' | b'\t' | b'\n' | b'\r') {
-            self.pos += 1;
-        }
-    }
-
-    #[inline(always)]
-    fn digits(&mut self) -> usize {
-        let run = self.bytes[self.pos.min(self.bytes.len())..]
-            .iter()
-            .take_while(|b| b.is_ascii_digit())
-            .count();
-        self.pos += run;
-        run
-    }
-
-    /// `(` n numbers `)`, with the padding and trailing comma a tuple allows.
-    #[inline(always)]
-    fn tuple(&mut self, rule: NumberRule, arity: usize) -> Option<()> {
-        self.tuple_with(rule, arity, |_, _| {})
-    }
-
-    /// [`Self::tuple`], telling `number_at` where each number starts and ends.
-    #[inline(always)]
-    fn tuple_with(
-        &mut self,
-        rule: NumberRule,
-        arity: usize,
-        mut number_at: impl FnMut(usize, usize),
-    ) -> Option<()> {
-        if !self.eat(b'(') {
-            return None;
-        }
-        self.skip_multiline();
-        for index in 0..arity {
-            if index > 0 {
-                self.skip_inline();
-                if !self.eat(b',') {
-                    return None;
-                }
-                self.skip_multiline();
+    let mut pos = skip_multiline(bytes, pos + 1);
+    for index in 0..arity {
+        if index > 0 {
+            pos = skip_inline(bytes, pos);
+            if byte_at(bytes, pos) != b',' {
+                return None;
             }
-            let number_start = self.pos;
-            self.number(rule)?;
-            number_at(number_start, self.pos);
+            pos = skip_multiline(bytes, pos + 1);
         }
-        // An optional trailing comma, then padding up to the closing parenthesis.
-        self.skip_inline();
-        self.eat(b',');
-        self.skip_multiline();
-        self.eat(b')').then_some(())
-    }
-
-    /// One number literal valid for `rule`. What follows it is the caller's to check.
-    #[inline(always)]
-    fn number(&mut self, rule: NumberRule) -> Option<()> {
-        match rule {
-            NumberRule::Real => self.real(),
+        let number_start = pos;
+        pos = match rule {
+            NumberRule::Real => real(bytes, pos)?,
             NumberRule::Integer {
                 negative_limit,
                 max,
-            } => self.integer(negative_limit, max),
-        }
-    }
-
-    /// The number grammar: `-`? (Digits (`.` Digits?)? | `.` Digits) Exponent?, or `inf`,
-    /// `-inf`, `nan`. `-nan` and the committed errors (`1e`, `.`) are not accepted.
-    fn real(&mut self) -> Option<()> {
-        let negative = self.eat(b'-');
-        match self.peek() {
-            b'i' => return self.word(b"inf"),
-            b'n' if !negative => return self.word(b"nan"),
-            _ => {}
-        }
-        let integer_digits = self.digits();
-        if self.eat(b'.') {
-            let fraction_digits = self.digits();
-            if integer_digits == 0 && fraction_digits == 0 {
-                return None;
-            }
-        } else if integer_digits == 0 {
-            return None;
-        }
-        if matches!(self.peek(), b'e' | b'E') {
-            self.pos += 1;
-            if matches!(self.peek(), b'+' | b'-') {
-                self.pos += 1;
-            }
-            if self.digits() == 0 {
-                return None;
-            }
-        }
-        Some(())
-    }
-
-    /// A keyword number (`inf`, `nan`). An identifier character after it would make it an
-    /// identifier; that byte is not a separator, so the caller hands off there anyway.
-    fn word(&mut self, word: &[u8]) -> Option<()> {
-        let end = self.pos + word.len();
-        (self.bytes.get(self.pos..end) == Some(word)).then(|| self.pos = end)
-    }
-
-    /// `-`? Digits, not followed by a fraction or exponent, within the range.
-    #[inline(always)]
-    fn integer(&mut self, negative_limit: u64, max: u64) -> Option<()> {
-        let negative = self.eat(b'-');
-        let from = self.pos;
-        let count = self.digits();
-        if count == 0 || count > MAX_INTEGER_DIGITS || matches!(self.peek(), b'.' | b'e' | b'E') {
-            return None;
-        }
-        let magnitude = self.bytes[from..self.pos]
-            .iter()
-            .fold(0u64, |value, digit| value * 10 + u64::from(digit - b'0'));
-        // `-0` is the real -0.0 to usd-core's lexer, which truncates to 0 for every type.
-        let limit = if negative && magnitude != 0 {
-            negative_limit
-        } else {
-            max
+            } => integer(bytes, pos, negative_limit, max)?,
         };
-        (magnitude <= limit).then_some(())
+        number_at(number_start, pos);
     }
+    // An optional trailing comma, then padding up to the closing parenthesis.
+    pos = skip_inline(bytes, pos);
+    pos += usize::from(byte_at(bytes, pos) == b',');
+    pos = skip_multiline(bytes, pos);
+    (byte_at(bytes, pos) == b')').then_some(pos + 1)
+}
+
+/// The end of the real literal at `pos`, by the number grammar: `-`? (Digits (`.`
+/// Digits?)? | `.` Digits) Exponent?, or `inf`, `-inf`, `nan`. `-nan` and the committed
+/// errors (`1e`, `.`) are not accepted. What follows is the caller's to check.
+#[inline(always)]
+fn real(bytes: &[u8], pos: usize) -> Option<usize> {
+    let negative = byte_at(bytes, pos) == b'-';
+    let start = pos + usize::from(negative);
+    let mut pos = skip_digits(bytes, start);
+    let mut digits = pos - start;
+    if byte_at(bytes, pos) == b'.' {
+        let fraction = pos + 1;
+        pos = skip_digits(bytes, fraction);
+        digits += pos - fraction;
+    } else if digits == 0 {
+        // `inf` and `nan` are the only literals without a digit or a dot. An identifier
+        // character after one makes it an identifier: the caller hands off at that byte.
+        let word: &[u8] = match byte_at(bytes, start) {
+            b'i' => b"inf",
+            b'n' if !negative => b"nan",
+            _ => return None,
+        };
+        let end = start + word.len();
+        return (bytes.get(start..end) == Some(word)).then_some(end);
+    }
+    if digits == 0 {
+        return None;
+    }
+    if matches!(byte_at(bytes, pos), b'e' | b'E') {
+        pos += 1;
+        pos += usize::from(matches!(byte_at(bytes, pos), b'+' | b'-'));
+        let exponent = pos;
+        pos = skip_digits(bytes, exponent);
+        if pos == exponent {
+            return None;
+        }
+    }
+    Some(pos)
+}
+
+/// The end of the integer literal at `pos`: `-`? Digits, not followed by a fraction or
+/// exponent, within `[-negative_limit, max]`.
+#[inline(always)]
+fn integer(bytes: &[u8], pos: usize, negative_limit: u64, max: u64) -> Option<usize> {
+    let negative = byte_at(bytes, pos) == b'-';
+    let start = pos + usize::from(negative);
+    let mut pos = start;
+    let mut magnitude: u64 = 0;
+    loop {
+        let digit = byte_at(bytes, pos).wrapping_sub(b'0');
+        if digit > 9 {
+            break;
+        }
+        if pos - start == MAX_INTEGER_DIGITS {
+            return None;
+        }
+        magnitude = magnitude * 10 + u64::from(digit);
+        pos += 1;
+    }
+    // `-0` is the real -0.0 to usd-core's lexer, which truncates to 0 for every type.
+    let limit = if negative && magnitude != 0 {
+        negative_limit
+    } else {
+        max
+    };
+    let well_formed = pos > start && !matches!(byte_at(bytes, pos), b'.' | b'e' | b'E');
+    (well_formed && magnitude <= limit).then_some(pos)
 }
 
 #[cfg(test)]
