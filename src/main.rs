@@ -26,6 +26,39 @@ fn usage_error(message: &str) -> ExitCode {
     ExitCode::from(2)
 }
 
+/// Why stdout took no more output.
+#[derive(PartialEq)]
+enum StdoutClosed {
+    /// The reader closed the pipe (`| head`): its choice, not an error.
+    ByReader,
+    /// A write error, already reported on stderr: an I/O error (exit 2).
+    Failed,
+}
+
+/// Writes `text` to stdout.
+fn write_stdout(text: &str) -> Result<(), StdoutClosed> {
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_all(text.as_bytes())
+        .and_then(|()| stdout.flush())
+        .map_err(|e| {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                StdoutClosed::ByReader
+            } else {
+                eprintln!("luxlint: cannot write to stdout: {e}");
+                StdoutClosed::Failed
+            }
+        })
+}
+
+/// The exit code of a command whose whole output is `text`.
+fn print_all(text: &str) -> ExitCode {
+    match write_stdout(text) {
+        Err(StdoutClosed::Failed) => ExitCode::from(2),
+        _ => ExitCode::SUCCESS,
+    }
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
@@ -33,14 +66,8 @@ fn main() -> ExitCode {
         Some("rules") => rules_command(&args[1..]),
         Some("explain") => explain_command(&args[1..]),
         Some("dump") => dump_command(&args[1..]),
-        Some("--help" | "-h" | "help") => {
-            print!("{USAGE}");
-            ExitCode::SUCCESS
-        }
-        Some("--version" | "-V") => {
-            println!("luxlint {}", env!("CARGO_PKG_VERSION"));
-            ExitCode::SUCCESS
-        }
+        Some("--help" | "-h" | "help") => print_all(USAGE),
+        Some("--version" | "-V") => print_all(&format!("luxlint {}\n", env!("CARGO_PKG_VERSION"))),
         Some(other) => usage_error(&format!("unknown command `{other}`")),
         None => usage_error("a command is required"),
     }
@@ -244,10 +271,11 @@ fn check_command(args: &[String]) -> ExitCode {
                 ),
                 None => {
                     changes += p.applied;
-                    print!(
-                        "{}",
-                        fix::unified_diff(&p.display_path(), &p.original, &p.fixed)
-                    );
+                    let diff = fix::unified_diff(&p.display_path(), &p.original, &p.fixed);
+                    if let Err(closed) = write_stdout(&diff) {
+                        io_error |= closed == StdoutClosed::Failed;
+                        break;
+                    }
                 }
             }
         }
@@ -289,16 +317,8 @@ fn check_command(args: &[String]) -> ExitCode {
         && std::io::stdout().is_terminal()
         && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
     let rendered = report::render(args.format, &reports, color);
-    let mut stdout = std::io::stdout().lock();
-    if let Err(e) = stdout
-        .write_all(rendered.as_bytes())
-        .and_then(|()| stdout.flush())
-    {
-        // A closed pipe (`| head`) is the reader's choice, not an error to shout about.
-        if e.kind() != std::io::ErrorKind::BrokenPipe {
-            eprintln!("luxlint: cannot write the report: {e}");
-            return ExitCode::from(2);
-        }
+    if write_stdout(&rendered) == Err(StdoutClosed::Failed) {
+        return ExitCode::from(2);
     }
     io_error |= reports.iter().any(|r| r.status.is_failure());
     let failing = reports.iter().zip(&option_of).any(|(r, &i)| {
@@ -332,23 +352,22 @@ fn rules_command(args: &[String]) -> ExitCode {
                 })
             })
             .collect();
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&rules).unwrap_or_default()
-        );
+        print_all(&(serde_json::to_string_pretty(&rules).unwrap_or_default() + "\n"))
     } else {
-        for m in metas {
-            println!(
-                "{:<34} {:<13} {:<8} {:<6} {}",
-                m.id,
-                m.category.as_str(),
-                m.severity.as_str(),
-                m.fix.as_str(),
-                m.summary
-            );
-        }
+        let table: String = metas
+            .map(|m| {
+                format!(
+                    "{:<34} {:<13} {:<8} {:<6} {}\n",
+                    m.id,
+                    m.category.as_str(),
+                    m.severity.as_str(),
+                    m.fix.as_str(),
+                    m.summary
+                )
+            })
+            .collect();
+        print_all(&table)
     }
-    ExitCode::SUCCESS
 }
 
 fn explain_command(args: &[String]) -> ExitCode {
@@ -356,10 +375,7 @@ fn explain_command(args: &[String]) -> ExitCode {
         return usage_error("`explain` needs a rule id");
     };
     match luxlint::lint::config::rule_meta(id) {
-        Some(meta) => {
-            print!("{}", meta.doc);
-            ExitCode::SUCCESS
-        }
+        Some(meta) => print_all(meta.doc),
         None => usage_error(&format!("there is no rule `{id}` (see `luxlint rules`)")),
     }
 }
@@ -389,7 +405,12 @@ fn dump_command(args: &[String]) -> ExitCode {
             status = ExitCode::from(2);
             continue;
         }
-        println!("{}", luxlint::dump::layer_record(&file));
+        if let Err(closed) = write_stdout(&format!("{}\n", luxlint::dump::layer_record(&file))) {
+            if closed == StdoutClosed::Failed {
+                status = ExitCode::from(2);
+            }
+            break;
+        }
     }
     status
 }

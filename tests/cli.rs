@@ -946,3 +946,51 @@ fn rules_lists_and_explain_describes() {
     assert!(stdout(&out).contains("usdcat"));
     assert_eq!(code(&luxlint(t.path(), &["explain", "nope"])), 2);
 }
+
+/// A reader that stops early (`luxlint ... | head -1`) closes the pipe: every command stops
+/// writing quietly, with its normal exit status, and never panics.
+#[test]
+fn a_closed_stdout_ends_the_output_quietly() {
+    use std::process::Stdio;
+    let temp = Temp::new("closed-stdout");
+    // Large outputs, so the writes happen after the pipe is closed.
+    let targets: Vec<String> = (0..20_000).map(|i| format!("</Set/P{i}>")).collect();
+    let big = format!(
+        "#usda 1.0\ndef Xform \"Set\"\n{{\n    rel proxyPrim = [{}]\n}}\n",
+        targets.join(", ")
+    );
+    let layer = temp.write("big.usda", &big);
+    let layer = layer.to_str().unwrap();
+    let missing: Vec<String> = (0..400)
+        .map(|i| {
+            temp.write(&format!("m{i}.usda"), MISSING_REF)
+                .display()
+                .to_string()
+        })
+        .collect();
+    let mut check = vec!["check", "--format", "concise"];
+    check.extend(missing.iter().map(String::as_str));
+    for (args, status) in [
+        (vec!["dump", "--format", "json", layer, layer, layer], 0),
+        (check, 1),
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_luxlint"))
+            .args(&args)
+            .current_dir(&temp.0)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        let stderr = stderr(&out);
+        assert_eq!(
+            code(&out),
+            status,
+            "{} with stdout closed: {stderr}",
+            args[0]
+        );
+        assert!(!stderr.contains("panicked"), "{}: {stderr}", args[0]);
+        assert!(!stderr.contains("cannot write"), "{}: {stderr}", args[0]);
+    }
+}
