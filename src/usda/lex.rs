@@ -169,12 +169,22 @@ pub fn number_value(text: &str) -> NumberLiteral {
     })
 }
 
+/// `i` starts with `prefix`, compared byte by byte: the prefixes are constants, so this
+/// inlines to a few compares that usually fail on the first byte, where `str::starts_with`
+/// calls memcmp (5-8% of reading a light-heavy layer).
+#[inline(always)]
+pub fn starts_with(i: &str, prefix: &str) -> bool {
+    let bytes = i.as_bytes();
+    bytes.len() >= prefix.len() && bytes.iter().zip(prefix.as_bytes()).all(|(a, b)| a == b)
+}
+
 /// `word` at the start of `i`, not followed by an identifier character.
 #[inline]
 pub fn keyword_at(i: &str, word: &str) -> bool {
-    let Some(rest) = i.strip_prefix(word) else {
+    if !starts_with(i, word) {
         return false;
-    };
+    }
+    let rest = &i[word.len()..];
     match rest.as_bytes().first() {
         None => true,
         // The ASCII identifier characters, without a Unicode table lookup.
@@ -248,7 +258,7 @@ impl<'a> Cursor<'a> {
 
     #[inline]
     pub fn at(&self, s: &str) -> bool {
-        self.rest().starts_with(s)
+        starts_with(self.rest(), s)
     }
 
     #[inline]
