@@ -4,6 +4,8 @@
 //! rejects the same files usd-core does.
 
 use std::cmp::Ordering;
+use std::collections::HashSet;
+use std::hash::{Hash, Hasher};
 
 use super::lex::{Cursor, PResult};
 use super::model::*;
@@ -1088,6 +1090,7 @@ impl<'a> Reader<'a> {
         };
         let anchor = strip_variant_selections(prim_path);
         let mut out: Vec<Spanned<String>> = Vec::with_capacity(items.len());
+        let mut repeats = RepeatFinder::default();
         for item in items {
             let at = item.span.start as usize;
             let Some(shape) = parse_path(&item.value) else {
@@ -1124,7 +1127,7 @@ impl<'a> Reader<'a> {
                     ),
                 );
             }
-            if out.iter().any(|p| p.value == absolute) {
+            if repeats.repeats(&out, &absolute) {
                 return self.error(
                     at,
                     format!("duplicate items in the {}: '{absolute}'", usage.noun()),
@@ -2637,5 +2640,67 @@ pub fn parse_deferred(text: &str, type_name: &str) -> PResult<Value> {
             offset: 0,
             message: format!("unrecognized value type name '{type_name}'"),
         }),
+    }
+}
+
+/// Finds an item equal to an earlier one while a list is read. Target and connection lists
+/// (collection includes) can hold 10^5 paths, where comparing each with every earlier one
+/// took seconds; hashes make that linear. Short lists, nearly all of them, are scanned.
+#[derive(Default)]
+struct RepeatFinder {
+    hashes: HashSet<u64>,
+}
+
+impl RepeatFinder {
+    const SCANNED: usize = 8;
+
+    /// Whether `item` equals one of `earlier`, the items before it, in order.
+    fn repeats(&mut self, earlier: &[Spanned<String>], item: &str) -> bool {
+        let scan = || earlier.iter().any(|e| e.value == item);
+        if earlier.len() < Self::SCANNED {
+            return scan();
+        }
+        if self.hashes.is_empty() {
+            self.hashes
+                .extend(earlier.iter().map(|e| hash_of(&e.value)));
+        }
+        // A hash seen before is a repeat or a collision: the scan tells which.
+        !self.hashes.insert(hash_of(item)) && scan()
+    }
+}
+
+fn hash_of(text: &str) -> u64 {
+    let mut hasher = std::hash::DefaultHasher::new();
+    text.hash(&mut hasher);
+    hasher.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn with_targets(targets: &[String]) -> Result<super::super::model::Layer, String> {
+        let text = format!(
+            "#usda 1.0\ndef \"A\"\n{{\n    rel r = [{}]\n}}\n",
+            targets.join(", ")
+        );
+        parse_layer(&text, HeaderMode::Usda).map_err(|e| e.message)
+    }
+
+    /// Long target lists are checked for repeats by hash: a repeat is still found (short
+    /// and long lists, early and late), and distinct paths are still accepted.
+    #[test]
+    fn repeated_targets_are_found_in_short_and_long_lists() {
+        for count in [2, RepeatFinder::SCANNED, 3 * RepeatFinder::SCANNED, 2000] {
+            let mut targets: Vec<String> = (0..count).map(|i| format!("</T{i}>")).collect();
+            assert!(with_targets(&targets).is_ok(), "{count} distinct targets");
+            for (repeat_at, of) in [(count - 1, 0), (count / 2, count / 2 - 1)] {
+                let repeated = targets[of].clone();
+                let original = std::mem::replace(&mut targets[repeat_at], repeated);
+                let error = with_targets(&targets).expect_err("a repeated target");
+                assert!(error.contains("duplicate items"), "{count}: {error}");
+                targets[repeat_at] = original;
+            }
+        }
     }
 }
