@@ -8,6 +8,7 @@ use serde_json::{Value as Json, json};
 
 use crate::check::{FileReport, Located};
 use crate::lint::{RuleMeta, Severity};
+use crate::source::Span;
 
 /// An output format of `luxlint check`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -370,7 +371,7 @@ struct Rendered {
     code: String,
     severity: miette::Severity,
     help: Option<String>,
-    source: Option<miette::NamedSource<std::sync::Arc<String>>>,
+    source: Option<Snippet>,
     labels: Vec<miette::LabeledSpan>,
 }
 
@@ -406,9 +407,121 @@ impl miette::Diagnostic for Rendered {
     }
 }
 
+/// Lines of context miette shows around a label (its default, set explicitly because
+/// [`Snippet`] must hold exactly those lines).
+const CONTEXT_LINES: usize = 1;
+
+/// A snippet larger than this (a very long line, or a span over many lines) is cut to
+/// [`CUT_MARGIN`] bytes around the start of its main span.
+const MAX_SNIPPET: usize = 4096;
+const CUT_MARGIN: usize = 240;
+
+/// The part of a layer miette renders for one diagnostic: the lines around its main span,
+/// with their real line numbers and columns. Giving miette the whole file made it count
+/// lines from the top of the file for every diagnostic (3 s for the 1,200 findings of a
+/// 1 MB layer, quadratic in the file), and a label on a very long line overflowed its
+/// formatting widths (a panic).
+#[derive(Debug)]
+struct Snippet {
+    name: String,
+    text: String,
+    /// Byte offset of `text` in the file.
+    start: usize,
+    /// Line and column (0-based, in chars) of `text`'s first byte in the file.
+    line: usize,
+    column: usize,
+}
+
+impl Snippet {
+    /// The snippet around `span` of `file_text`, which starts at 1-based `line`, `column`.
+    fn around(name: String, file_text: &str, span: Span, line: u32, column: u32) -> Snippet {
+        let line_start = |at: usize| file_text[..at].rfind('\n').map_or(0, |n| n + 1);
+        let line_end = |at: usize| {
+            file_text[at..]
+                .find('\n')
+                .map_or(file_text.len(), |n| at + n)
+        };
+        let mut start = line_start(span.start as usize);
+        let mut first_line = (line as usize).saturating_sub(1);
+        for _ in 0..CONTEXT_LINES {
+            if start == 0 {
+                break;
+            }
+            start = line_start(start - 1);
+            first_line = first_line.saturating_sub(1);
+        }
+        let mut end = line_end(span.end as usize);
+        for _ in 0..CONTEXT_LINES {
+            if end < file_text.len() {
+                end = line_end(end + 1);
+            }
+        }
+        let mut first_column = 0;
+        if end - start > MAX_SNIPPET {
+            // Cut within the main span's first line, so the window's line is that line.
+            let from = file_text
+                .floor_char_boundary((span.start as usize).saturating_sub(CUT_MARGIN))
+                .max(line_start(span.start as usize));
+            let to = file_text.ceil_char_boundary((span.start as usize + CUT_MARGIN).min(end));
+            first_line = (line as usize).saturating_sub(1);
+            first_column = (column as usize)
+                .saturating_sub(1)
+                .saturating_sub(file_text[from..span.start as usize].chars().count());
+            (start, end) = (from, to.max(span.start as usize));
+        }
+        Snippet {
+            name,
+            text: file_text[start..end].to_string(),
+            start,
+            line: first_line,
+            column: first_column,
+        }
+    }
+
+    /// `span` (file offsets) cut to the snippet, if it overlaps it at its start.
+    fn clip(&self, span: Span) -> Option<std::ops::Range<usize>> {
+        let end = self.start + self.text.len();
+        let range = span.range();
+        (range.start >= self.start && range.start <= end).then(|| range.start..range.end.min(end))
+    }
+}
+
+impl miette::SourceCode for Snippet {
+    fn read_span<'a>(
+        &'a self,
+        span: &miette::SourceSpan,
+        context_lines_before: usize,
+        context_lines_after: usize,
+    ) -> Result<Box<dyn miette::SpanContents<'a> + 'a>, miette::MietteError> {
+        let local = span
+            .offset()
+            .checked_sub(self.start)
+            .ok_or(miette::MietteError::OutOfBounds)?;
+        let inner = self.text.as_str().read_span(
+            &miette::SourceSpan::new(local.into(), span.len()),
+            context_lines_before,
+            context_lines_after,
+        )?;
+        let column = inner.column() + if inner.line() == 0 { self.column } else { 0 };
+        Ok(Box::new(miette::MietteSpanContents::new_named(
+            self.name.clone(),
+            inner.data(),
+            miette::SourceSpan::new(
+                (inner.span().offset() + self.start).into(),
+                inner.span().len(),
+            ),
+            inner.line() + self.line,
+            column,
+            inner.line_count(),
+        )))
+    }
+}
+
 fn full(reports: &[FileReport], theme: miette::GraphicalTheme) -> String {
     use std::sync::Arc;
-    let handler = miette::GraphicalReportHandler::new_themed(theme).with_width(100);
+    let handler = miette::GraphicalReportHandler::new_themed(theme)
+        .with_width(100)
+        .with_context_lines(CONTEXT_LINES);
     let mut sources: std::collections::HashMap<std::path::PathBuf, Option<Arc<String>>> =
         Default::default();
     let mut out = String::new();
@@ -428,27 +541,33 @@ fn full(reports: &[FileReport], theme: miette::GraphicalTheme) -> String {
         let engine = crate::check::ENGINE_RULES.iter().any(|m| m.id == d.rule);
         let text = source_of(&d.position.file)
             .filter(|t| !engine && t.get(d.position.span.range()).is_some());
+        let snippet = text.as_ref().map(|t| {
+            let p = &d.position;
+            Snippet::around(p.file.display().to_string(), t, p.span, p.line, p.column)
+        });
         let mut labels = Vec::new();
         let mut help = d.help.clone();
         let mut message = d.message.clone();
-        if text.is_some() {
+        if let Some(snippet) = &snippet {
             let name = match (&d.prim, &d.property) {
                 (Some(p), Some(prop)) => Some(format!("{p}.{prop}")),
                 (Some(p), None) => Some(p.clone()),
                 _ => None,
             };
-            labels.push(miette::LabeledSpan::new_primary_with_span(
-                name,
-                d.position.span.range(),
-            ));
+            let main = snippet.clip(d.position.span).unwrap_or_default();
+            labels.push(miette::LabeledSpan::new_primary_with_span(name, main));
         } else {
             message = format!("{}: {message}", d.position.file.display());
         }
         for l in &d.labels {
-            if l.position.file == d.position.file && fits(&text, l.position.span) {
+            let shown = snippet
+                .as_ref()
+                .filter(|_| l.position.file == d.position.file && fits(&text, l.position.span))
+                .and_then(|s| s.clip(l.position.span));
+            if let Some(range) = shown {
                 labels.push(miette::LabeledSpan::new_with_span(
                     Some(l.message.clone()),
-                    l.position.span.range(),
+                    range,
                 ));
             } else {
                 // Labels in other layers become notes with their position.
@@ -474,8 +593,7 @@ fn full(reports: &[FileReport], theme: miette::GraphicalTheme) -> String {
                 Severity::Info => miette::Severity::Advice,
             },
             help,
-            source: text
-                .map(|t| miette::NamedSource::new(d.position.file.display().to_string(), t)),
+            source: snippet,
             labels,
         };
         let _ = handler.render_report(&mut out, &rendered);

@@ -49,6 +49,9 @@ pub struct LineCol {
 #[derive(Clone, Debug)]
 pub struct LineIndex {
     line_starts: Vec<u32>,
+    /// An ASCII text's columns are byte distances: no counting of chars along a line,
+    /// which made many findings on one long line quadratic.
+    ascii: bool,
 }
 
 impl LineIndex {
@@ -56,7 +59,10 @@ impl LineIndex {
         let mut line_starts = vec![0];
         // `match_indices` of a char searches with memchr, word by word, not byte by byte.
         line_starts.extend(text.match_indices('\n').map(|(i, _)| i as u32 + 1));
-        LineIndex { line_starts }
+        LineIndex {
+            line_starts,
+            ascii: text.is_ascii(),
+        }
     }
 
     pub fn line_col(&self, text: &str, offset: u32) -> LineCol {
@@ -66,9 +72,10 @@ impl LineIndex {
         };
         let start = self.line_starts[line] as usize;
         let end = (offset as usize).min(text.len());
-        let column = text
-            .get(start..end)
-            .map_or(end - start, |s| s.chars().count());
+        let column = match text.get(start..end) {
+            Some(prefix) if !self.ascii => prefix.chars().count(),
+            _ => end.saturating_sub(start),
+        };
         LineCol {
             line: line as u32 + 1,
             column: column as u32 + 1,

@@ -540,6 +540,38 @@ fn full_format_snapshot() {
     insta::assert_snapshot!("full_format", stdout(&out));
 }
 
+/// A finding far along a very long line (a 110 KB target list, in a layer that is not all
+/// ASCII, so columns are counted in chars): the full format shows a window of that line,
+/// with the real line and column, instead of the whole line (miette panicked on widths
+/// past 65,535).
+#[test]
+fn full_format_cuts_a_very_long_line_around_the_finding() {
+    let t = Temp::new("long-line");
+    let targets: Vec<String> = (0..8_000).map(|i| format!("</Set/P{i}>")).collect();
+    let line = format!(
+        "    rel collection:lightLink:includes = [{}] # é\n",
+        targets.join(", ")
+    );
+    let before = "#usda 1.0\n# é\ndef SphereLight \"Set\"\n{\n";
+    t.write("long.usda", &format!("{before}{line}}}\n"));
+    let out = luxlint(t.path(), &["check", "--format", "full", "long.usda"]);
+    let full = stdout(&out);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(!stderr(&out).contains("panicked"), "{}", stderr(&out));
+    let last = "</Set/P7999>";
+    let column = line.find(last).unwrap() + 1;
+    assert!(
+        full.contains(&format!("[long.usda:5:{column}]")),
+        "no header for the last target at 5:{column}"
+    );
+    // One window per finding, not the 110 KB line 8,000 times.
+    assert!(full.len() < 8_000 * 2_000, "{} bytes", full.len());
+    assert!(
+        full.contains(&format!("{last}]")),
+        "the window shows the span's text"
+    );
+}
+
 // ---------------------------------------------------------------- exit codes
 
 #[test]
