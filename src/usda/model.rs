@@ -2,6 +2,8 @@
 //! it was read from, so a diagnostic or a fix can point at (or rewrite) exactly that text.
 
 pub use super::names::{Name, TypeName};
+use std::sync::OnceLock;
+
 use super::types::ValueType;
 use crate::source::Span;
 use crate::value::Value;
@@ -369,6 +371,60 @@ pub struct VariantSetSpec {
     pub variants: Vec<VariantSpec>,
 }
 
+/// A lookup by name over a list that can be long (50,000 sibling prims, or properties on
+/// one prim): a linear scan made composing such a list quadratic. Built on the first lookup
+/// of a long list, shared by threads. It is a cache of the list it indexes, so equality,
+/// cloning and Debug ignore it, and a list whose length changed since is scanned instead.
+#[derive(Default)]
+pub struct NameIndex(OnceLock<Box<[u32]>>);
+
+impl NameIndex {
+    /// Lists up to this long are scanned: faster than the index, and nearly all are.
+    const SCANNED: usize = 16;
+
+    /// The first item of `items` named `name`.
+    pub fn find<'a, T>(
+        &self,
+        items: &'a [T],
+        name_of: impl Fn(&T) -> &str,
+        name: &str,
+    ) -> Option<&'a T> {
+        if items.len() <= Self::SCANNED || items.len() > u32::MAX as usize {
+            return items.iter().find(|i| name_of(i) == name);
+        }
+        let order = self.0.get_or_init(|| {
+            let mut order: Vec<u32> = (0..items.len() as u32).collect();
+            // Stable: among equal names the first authored stays first.
+            order.sort_by(|&a, &b| name_of(&items[a as usize]).cmp(name_of(&items[b as usize])));
+            order.into()
+        });
+        if order.len() != items.len() {
+            return items.iter().find(|i| name_of(i) == name);
+        }
+        let at = order.partition_point(|&i| name_of(&items[i as usize]) < name);
+        let found = &items[*order.get(at)? as usize];
+        (name_of(found) == name).then_some(found)
+    }
+}
+
+impl Clone for NameIndex {
+    fn clone(&self) -> Self {
+        NameIndex::default()
+    }
+}
+
+impl PartialEq for NameIndex {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for NameIndex {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("NameIndex")
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct PrimSpec {
     pub specifier: Specifier,
@@ -384,6 +440,8 @@ pub struct PrimSpec {
     pub variant_sets: Vec<VariantSetSpec>,
     pub name_children_order: Option<Vec<String>>,
     pub property_order: Option<Vec<String>>,
+    pub child_index: NameIndex,
+    pub property_index: NameIndex,
 }
 
 impl PrimSpec {
@@ -407,15 +465,18 @@ impl PrimSpec {
             variant_sets: Vec::new(),
             name_children_order: None,
             property_order: None,
+            child_index: NameIndex::default(),
+            property_index: NameIndex::default(),
         }
     }
 
     pub fn property(&self, name: &str) -> Option<&PropertySpec> {
-        self.properties.iter().find(|p| p.name == name)
+        self.property_index
+            .find(&self.properties, |p| &p.name, name)
     }
 
     pub fn child(&self, name: &str) -> Option<&PrimSpec> {
-        self.children.iter().find(|c| c.name == name)
+        self.child_index.find(&self.children, |c| &c.name, name)
     }
 }
 
@@ -426,6 +487,7 @@ pub struct Layer {
     pub sublayers: Vec<SubLayer>,
     pub root_prims: Vec<PrimSpec>,
     pub root_prim_order: Option<Vec<String>>,
+    pub root_index: NameIndex,
 }
 
 impl Layer {
@@ -438,7 +500,7 @@ impl Layer {
     }
 
     pub fn root_prim(&self, name: &str) -> Option<&PrimSpec> {
-        self.root_prims.iter().find(|p| p.name == name)
+        self.root_index.find(&self.root_prims, |p| &p.name, name)
     }
 }
 
@@ -506,6 +568,27 @@ impl Layer {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The index answers as the linear scan does, on short and long lists, for present,
+    /// missing and repeated names, and falls back to scanning when the list has grown.
+    #[test]
+    fn name_index_finds_what_a_scan_finds() {
+        for count in [3, NameIndex::SCANNED + 1, 500] {
+            let mut names: Vec<String> = (0..count).rev().map(|i| format!("n{i}")).collect();
+            names.push("n1".to_string());
+            let index = NameIndex::default();
+            for probe in ["n0", "n1", "n2", "missing", "", "n1x"] {
+                let scanned = names.iter().position(|n| n == probe);
+                let found = index
+                    .find(&names, |n| n, probe)
+                    .map(|n| n as *const String as usize);
+                let expected = scanned.map(|i| &names[i] as *const String as usize);
+                assert_eq!(found, expected, "{count} names, {probe:?}");
+            }
+            names.push("late".to_string());
+            assert!(index.find(&names, |n| n, "late").is_some(), "{count}");
+        }
+    }
 
     #[test]
     fn path_elements() {

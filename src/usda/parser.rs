@@ -310,6 +310,7 @@ impl<'a> Reader<'a> {
     fn layer(&mut self, mode: HeaderMode) -> PResult<Layer> {
         self.header(mode)?;
         let mut layer = Layer::default();
+        let mut root_names = HashSet::new();
         self.multiline_pad()?;
         if self.at("(") {
             self.metadata_block(
@@ -344,7 +345,7 @@ impl<'a> Reader<'a> {
                 self.singleline_pad()?;
                 // A root prim ends at `\n`, `\r\n` or the end (eolf): a lone `\r` is not enough.
                 if self.eat("\n") || self.eat("\r\n") || self.at_end() {
-                    if layer.root_prim(&prim.name).is_some() {
+                    if !root_names.insert(prim.name.clone()) {
                         return self.error(
                             prim.name_span.start as usize,
                             format!("duplicate prim '{}'", prim.name),
@@ -545,7 +546,7 @@ impl<'a> Reader<'a> {
     ) -> PResult<()> {
         self.multiline_pad()?;
         // Child names seen so far: a linear search per child is quadratic in a flat scope.
-        let mut child_names: std::collections::HashSet<String> =
+        let mut child_names: HashSet<String> =
             prim.children.iter().map(|c| c.name.clone()).collect();
         loop {
             let save = self.pos;
@@ -562,7 +563,7 @@ impl<'a> Reader<'a> {
         prim: &mut PrimSpec,
         path: &str,
         first_property: usize,
-        child_names: &mut std::collections::HashSet<String>,
+        child_names: &mut HashSet<String>,
     ) -> PResult<bool> {
         let save = self.pos;
         for word in ["nameChildren", "properties"] {
