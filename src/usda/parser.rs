@@ -4,12 +4,12 @@
 //! rejects the same files usd-core does.
 
 use std::cmp::Ordering;
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::hash::{Hash, Hasher};
 
 use super::lex::{Cursor, PResult};
 use super::model::*;
-use super::names::NameTable;
+use super::names::{Name, NameTable};
 use super::path::{identifier_len, make_absolute, parse_path, strip_variant_selections};
 use super::types::{FieldType, Scalar, ValueType, field, spec, value_type};
 use super::values::parse_value_text;
@@ -545,12 +545,13 @@ impl<'a> Reader<'a> {
         first_property: usize,
     ) -> PResult<()> {
         self.multiline_pad()?;
-        // Child names seen so far: a linear search per child is quadratic in a flat scope.
-        let mut child_names: HashSet<String> =
-            prim.children.iter().map(|c| c.name.clone()).collect();
+        let mut seen = SeenNames {
+            children: prim.children.iter().map(|c| c.name.clone()).collect(),
+            properties: HashMap::new(),
+        };
         loop {
             let save = self.pos;
-            if !self.prim_item(prim, path, first_property, &mut child_names)? {
+            if !self.prim_item(prim, path, first_property, &mut seen)? {
                 self.c.pos = save;
                 return Ok(());
             }
@@ -563,7 +564,7 @@ impl<'a> Reader<'a> {
         prim: &mut PrimSpec,
         path: &str,
         first_property: usize,
-        child_names: &mut HashSet<String>,
+        seen: &mut SeenNames,
     ) -> PResult<bool> {
         let save = self.pos;
         for word in ["nameChildren", "properties"] {
@@ -598,7 +599,13 @@ impl<'a> Reader<'a> {
                 return Ok(false);
             }
             let mut properties = std::mem::take(&mut self.properties);
-            let added = self.add_property(&mut properties, first_property, property, path);
+            let added = self.add_property(
+                &mut properties,
+                first_property,
+                &mut seen.properties,
+                property,
+                path,
+            );
             self.properties = properties;
             added?;
             return Ok(true);
@@ -609,7 +616,7 @@ impl<'a> Reader<'a> {
             if !self.eol() {
                 return Ok(false);
             }
-            if !child_names.insert(child.name.clone()) {
+            if !seen.children.insert(child.name.clone()) {
                 return self.error(
                     child.name_span.start as usize,
                     format!("duplicate prim '{}'", child.name),
@@ -668,14 +675,30 @@ impl<'a> Reader<'a> {
         &self,
         properties: &mut Vec<PropertySpec>,
         first: usize,
+        slots: &mut HashMap<Name, usize>,
         new: PropertySpec,
         path: &str,
     ) -> PResult<()> {
-        // Names of one read are interned: the same text is the same allocation.
-        let Some(existing) = properties[first..]
-            .iter_mut()
-            .find(|p| p.name.is_same(&new.name))
-        else {
+        let own = &properties[first..];
+        let repeated = if own.len() < SeenNames::SCANNED_PROPERTIES {
+            // Names of one read are interned: the same text is the same allocation.
+            own.iter()
+                .position(|p| p.name.is_same(&new.name))
+                .map(|i| first + i)
+        } else {
+            if slots.is_empty() {
+                slots.extend(
+                    own.iter()
+                        .enumerate()
+                        .map(|(i, p)| (p.name.clone(), first + i)),
+                );
+            }
+            slots.get(&new.name).copied()
+        };
+        let Some(existing) = repeated.and_then(|i| properties.get_mut(i)) else {
+            if !slots.is_empty() {
+                slots.insert(new.name.clone(), properties.len());
+            }
             properties.push(new);
             return Ok(());
         };
@@ -2644,6 +2667,19 @@ pub fn parse_deferred(text: &str, type_name: &str) -> PResult<Value> {
     }
 }
 
+/// The names read so far in one prim's body: a linear search per statement is quadratic
+/// in a prim with many children or properties.
+struct SeenNames {
+    children: HashSet<String>,
+    /// Name -> index in the reader's property list, once the prim has
+    /// [`Self::SCANNED_PROPERTIES`] (a scan is cheaper below, and nearly all prims are).
+    properties: HashMap<Name, usize>,
+}
+
+impl SeenNames {
+    const SCANNED_PROPERTIES: usize = 16;
+}
+
 /// Finds an item equal to an earlier one while a list is read. Target and connection lists
 /// (collection includes) can hold 10^5 paths, where comparing each with every earlier one
 /// took seconds; hashes make that linear. Short lists, nearly all of them, are scanned.
@@ -2686,6 +2722,36 @@ mod tests {
             targets.join(", ")
         );
         parse_layer(&text, HeaderMode::Usda).map_err(|e| e.message)
+    }
+
+    /// A property statement repeated later in a prim with many properties (past the
+    /// scanned prefix) merges into the first one, as in a short prim.
+    #[test]
+    fn repeated_property_statements_merge_in_long_prims() {
+        for count in [3, 2 * SeenNames::SCANNED_PROPERTIES] {
+            let attributes: String = (0..count)
+                .map(|i| format!("    float a{i} = {i}\n"))
+                .collect();
+            let text = format!(
+                "#usda 1.0\ndef \"A\"\n{{\n{attributes}    float a1.timeSamples = {{ 1: 5 }}\n}}\n"
+            );
+            let layer = parse_layer(&text, HeaderMode::Usda).expect("a valid layer");
+            let prim = &layer.root_prims[0];
+            assert_eq!(prim.properties.len(), count, "{count}");
+            let merged = prim.property("a1").expect("a1");
+            let PropertyKind::Attribute {
+                default,
+                time_samples,
+                ..
+            } = &merged.kind
+            else {
+                panic!("a1 is an attribute");
+            };
+            assert!(
+                default.is_some() && time_samples.is_some(),
+                "{count}: {merged:?}"
+            );
+        }
     }
 
     /// Long target lists are checked for repeats by hash: a repeat is still found (short
