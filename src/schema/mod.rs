@@ -24,6 +24,7 @@ pub use definition::{PrimDefinition, PropertyDef};
 use crate::value::Value;
 use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap};
+use std::hash::{BuildHasherDefault, Hasher};
 use std::sync::{Arc, Mutex, OnceLock};
 
 /// The embedded registry data.
@@ -172,11 +173,38 @@ impl SchemaInfo {
     }
 }
 
+/// A fast hash for the registry's own schema names (FxHash's multiply-rotate, eight bytes
+/// at a time): every rule asks the registry about every prim, and SipHash was 4% of a
+/// check. The keys are the registry's fixed data, so there is no flooding to defend
+/// against; maps keyed by names from layers keep the standard hasher.
+#[derive(Default)]
+struct NameHasher(u64);
+
+impl Hasher for NameHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        const SEED: u64 = 0x51_7c_c1_b7_27_22_0a_95;
+        let mut add = |word: u64| self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(SEED);
+        let mut chunks = bytes.chunks_exact(8);
+        for chunk in &mut chunks {
+            let mut word = [0; 8];
+            word.copy_from_slice(chunk);
+            add(u64::from_le_bytes(word));
+        }
+        let mut tail = [0; 8];
+        tail[..chunks.remainder().len()].copy_from_slice(chunks.remainder());
+        add(u64::from_le_bytes(tail));
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
 /// Every schema usd-core 26.11 knows; see the module doc.
 #[derive(Debug)]
 pub struct SchemaRegistry {
     usd_version: String,
-    schemas: HashMap<String, SchemaInfo>,
+    schemas: HashMap<String, SchemaInfo, BuildHasherDefault<NameHasher>>,
     /// All schema names, sorted.
     names: Vec<String>,
     specs: Vec<PropertySpec>,
@@ -301,7 +329,7 @@ impl SchemaRegistry {
             specs.push(convert_spec(&key, raw_spec)?);
             spec_index.insert(key, specs.len() - 1);
         }
-        let mut schemas = HashMap::with_capacity(raw.schemas.len());
+        let mut schemas = HashMap::with_capacity_and_hasher(raw.schemas.len(), Default::default());
         for (name, raw_schema) in raw.schemas {
             let definition = match (raw_schema.api_schemas, raw_schema.properties) {
                 (Some(api_schemas), Some(properties)) => {
@@ -400,17 +428,17 @@ impl SchemaRegistry {
     /// `Xformable`); false when either name is unknown. Built-in API schemas
     /// are not bases: `RectLight` is not a `LightAPI`.
     pub fn is_a(&self, type_name: &str, base: &str) -> bool {
-        self.schemas.contains_key(base)
-            && self
-                .schema(type_name)
-                .is_some_and(|info| info.inherits(base))
+        // Bases are known schemas (checked at load), so `base` needs no lookup of its own.
+        self.schema(type_name)
+            .is_some_and(|info| info.inherits(base))
     }
 
     /// `UsdPrim::IsA` for a prim whose type name is `prim_type_name`: only a
     /// concrete typed schema name gives a prim a schema type, so a prim typed
     /// `Boundable`, `LightAPI`, `UsdGeomXform` or `Bogus` is nothing.
     pub fn prim_is_a(&self, prim_type_name: &str, base: &str) -> bool {
-        self.concrete_type(prim_type_name).is_some() && self.is_a(prim_type_name, base)
+        self.concrete_type(prim_type_name)
+            .is_some_and(|info| info.inherits(base))
     }
 
     /// The concrete typed schemas: the type names a prim can have, sorted
