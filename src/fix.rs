@@ -276,8 +276,7 @@ pub fn apply(plans: &mut [FileFix], reports: &[FileReport], jobs: &[Job]) {
 pub fn unified_diff(path: &Path, before: &str, after: &str) -> String {
     let a: Vec<&str> = before.split_inclusive('\n').collect();
     let b: Vec<&str> = after.split_inclusive('\n').collect();
-    // Only the lines between the common prefix and suffix can differ: the quadratic
-    // table covers just that window (fixes touch few lines, files can be large).
+    // Only the lines between the common prefix and suffix can differ.
     let prefix = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
     let suffix = a[prefix..]
         .iter()
@@ -285,35 +284,25 @@ pub fn unified_diff(path: &Path, before: &str, after: &str) -> String {
         .zip(b[prefix..].iter().rev())
         .take_while(|(x, y)| x == y)
         .count();
-    let (wa, wb) = (&a[prefix..a.len() - suffix], &b[prefix..b.len() - suffix]);
-    let (n, m) = (wa.len(), wb.len());
-    let mut lcs = vec![vec![0u32; m + 1]; n + 1];
-    for i in (0..n).rev() {
-        for j in (0..m).rev() {
-            lcs[i][j] = if wa[i] == wb[j] {
-                lcs[i + 1][j + 1] + 1
-            } else {
-                lcs[i + 1][j].max(lcs[i][j + 1])
-            };
-        }
-    }
     let mut ops: Vec<(char, &str)> = a[..prefix].iter().map(|l| (' ', *l)).collect();
-    let (mut i, mut j) = (0, 0);
-    while i < n || j < m {
-        if i < n && j < m && wa[i] == wb[j] {
-            ops.push((' ', wa[i]));
-            i += 1;
-            j += 1;
-        } else if i < n && (j == m || lcs[i + 1][j] >= lcs[i][j + 1]) {
-            // Removals before additions, as diff(1) shows them.
-            ops.push(('-', wa[i]));
-            i += 1;
-        } else {
-            ops.push(('+', wb[j]));
-            j += 1;
-        }
-    }
+    diff_lines(
+        &a[prefix..a.len() - suffix],
+        &b[prefix..b.len() - suffix],
+        &mut ops,
+    );
     ops.extend(a[a.len() - suffix..].iter().map(|l| (' ', *l)));
+    // Lines of the old and new file before each op, for the hunk headers.
+    let mut old_before = Vec::with_capacity(ops.len() + 1);
+    let mut new_before = Vec::with_capacity(ops.len() + 1);
+    let (mut old, mut new) = (0, 0);
+    for (kind, _) in &ops {
+        old_before.push(old);
+        new_before.push(new);
+        old += usize::from(*kind != '+');
+        new += usize::from(*kind != '-');
+    }
+    old_before.push(old);
+    new_before.push(new);
     let shown = path.display();
     let mut out = format!("--- {shown}\n+++ {shown}\n");
     let changed: Vec<usize> = ops
@@ -330,10 +319,11 @@ pub fn unified_diff(path: &Path, before: &str, after: &str) -> String {
             k += 1;
             end = (changed[k] + 4).min(ops.len());
         }
-        let old_start = ops[..start].iter().filter(|(k, _)| *k != '+').count() + 1;
-        let new_start = ops[..start].iter().filter(|(k, _)| *k != '-').count() + 1;
-        let old_len = ops[start..end].iter().filter(|(k, _)| *k != '+').count();
-        let new_len = ops[start..end].iter().filter(|(k, _)| *k != '-').count();
+        let old_len = old_before[end] - old_before[start];
+        let new_len = new_before[end] - new_before[start];
+        // An empty range names the line before it (`-0,0` for an empty file), as diff(1).
+        let old_start = old_before[start] + usize::from(old_len > 0);
+        let new_start = new_before[start] + usize::from(new_len > 0);
         out.push_str(&format!(
             "@@ -{old_start},{old_len} +{new_start},{new_len} @@\n"
         ));
@@ -347,6 +337,105 @@ pub fn unified_diff(path: &Path, before: &str, after: &str) -> String {
         k += 1;
     }
     out
+}
+
+/// Appends the diff of lines `a` -> `b` to `ops`. Lines that occur once in each, in the
+/// same order (patience diff's anchors), split the work into small gaps, each diffed
+/// with a longest-common-subsequence table; a table over the whole window was quadratic
+/// in memory (24 GB for 20,000 fixes spread over an 80,000-line layer).
+fn diff_lines<'a>(a: &[&'a str], b: &[&'a str], ops: &mut Vec<(char, &'a str)>) {
+    let mut occurrences: HashMap<&str, (u32, u32, usize, usize)> = HashMap::new();
+    for (i, line) in a.iter().enumerate() {
+        let entry = occurrences.entry(line).or_default();
+        entry.0 += 1;
+        entry.2 = i;
+    }
+    for (j, line) in b.iter().enumerate() {
+        let entry = occurrences.entry(line).or_default();
+        entry.1 += 1;
+        entry.3 = j;
+    }
+    let mut unique: Vec<(usize, usize)> = occurrences
+        .into_values()
+        .filter(|&(in_a, in_b, _, _)| in_a == 1 && in_b == 1)
+        .map(|(_, _, i, j)| (i, j))
+        .collect();
+    unique.sort_unstable();
+    let (mut from_a, mut from_b) = (0, 0);
+    for (i, j) in increasing_run(&unique)
+        .into_iter()
+        .chain([(a.len(), b.len())])
+    {
+        gap_diff(&a[from_a..i], &b[from_b..j], ops);
+        if i < a.len() {
+            ops.push((' ', a[i]));
+        }
+        (from_a, from_b) = (i + 1, j + 1);
+    }
+}
+
+/// The longest subsequence of `pairs` (sorted by their first element) whose second
+/// elements increase: patience sorting, O(n log n).
+fn increasing_run(pairs: &[(usize, usize)]) -> Vec<(usize, usize)> {
+    // tops[k]: index in `pairs` of the smallest tail of an increasing run of length k + 1.
+    let mut tops: Vec<usize> = Vec::new();
+    let mut previous: Vec<Option<usize>> = vec![None; pairs.len()];
+    for (index, &(_, j)) in pairs.iter().enumerate() {
+        let pile = tops.partition_point(|&t| pairs[t].1 < j);
+        previous[index] = pile.checked_sub(1).map(|p| tops[p]);
+        if pile == tops.len() {
+            tops.push(index);
+        } else {
+            tops[pile] = index;
+        }
+    }
+    let mut run = Vec::with_capacity(tops.len());
+    let mut at = tops.last().copied();
+    while let Some(index) = at {
+        run.push(pairs[index]);
+        at = previous[index];
+    }
+    run.reverse();
+    run
+}
+
+/// Table cells above which a gap is shown as all removed, then all added: still a
+/// correct diff, just not the shortest, and memory stays bounded.
+const MAX_DIFF_CELLS: usize = 1 << 22;
+
+/// The diff of a gap between anchors, by a longest-common-subsequence table.
+fn gap_diff<'a>(a: &[&'a str], b: &[&'a str], ops: &mut Vec<(char, &'a str)>) {
+    let (n, m) = (a.len(), b.len());
+    if (n + 1).saturating_mul(m + 1) > MAX_DIFF_CELLS {
+        ops.extend(a.iter().map(|l| ('-', *l)));
+        ops.extend(b.iter().map(|l| ('+', *l)));
+        return;
+    }
+    let mut lcs = vec![vec![0u32; m + 1]; n + 1];
+    for i in (0..n).rev() {
+        for j in (0..m).rev() {
+            lcs[i][j] = if a[i] == b[j] {
+                lcs[i + 1][j + 1] + 1
+            } else {
+                lcs[i + 1][j].max(lcs[i][j + 1])
+            };
+        }
+    }
+    let (mut i, mut j) = (0, 0);
+    while i < n || j < m {
+        if i < n && j < m && a[i] == b[j] {
+            ops.push((' ', a[i]));
+            i += 1;
+            j += 1;
+        } else if i < n && (j == m || lcs[i + 1][j] >= lcs[i][j + 1]) {
+            // Removals before additions, as diff(1) shows them.
+            ops.push(('-', a[i]));
+            i += 1;
+        } else {
+            ops.push(('+', b[j]));
+            j += 1;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -602,5 +691,102 @@ mod tests {
             diff.contains("-b\n\\ No newline at end of file\n+c\n"),
             "{diff}"
         );
+    }
+
+    /// Applies a unified diff to `before`, checking every context and removed line: the
+    /// test's independent reading of what `unified_diff` claims.
+    fn patch(before: &str, diff: &str) -> String {
+        let old: Vec<&str> = before.split_inclusive('\n').collect();
+        let mut out = String::new();
+        let mut next_old = 0;
+        let mut lines = diff.lines().skip(2).peekable();
+        while let Some(header) = lines.next() {
+            let numbers = header.strip_prefix("@@ -").expect("a hunk header");
+            let start: usize = numbers.split(',').next().unwrap().parse().unwrap();
+            // An empty old range starts after line `start`, not at it.
+            let start = if numbers.split(',').nth(1).unwrap().starts_with("0 ") {
+                start
+            } else {
+                start - 1
+            };
+            out.extend(old[next_old..start].iter().copied());
+            next_old = start;
+            while let Some(line) = lines.next_if(|l| !l.starts_with("@@")) {
+                let text = &line[1..];
+                let no_newline = lines.next_if(|l| l.starts_with('\\')).is_some();
+                let full = if no_newline {
+                    text.to_string()
+                } else {
+                    format!("{text}\n")
+                };
+                match &line[..1] {
+                    " " | "-" => {
+                        assert_eq!(old[next_old], full, "context or removal at {next_old}");
+                        next_old += 1;
+                        if line.starts_with(' ') {
+                            out.push_str(&full);
+                        }
+                    }
+                    "+" => out.push_str(&full),
+                    other => panic!("unexpected diff line kind {other:?}"),
+                }
+            }
+        }
+        out.extend(old[next_old..].iter().copied());
+        out
+    }
+
+    /// Random edits of random line lists (repeated lines, unique lines, insertions,
+    /// removals, changes, at the ends too): the diff always turns `before` into `after`.
+    #[test]
+    fn diffs_of_random_edits_patch_back() {
+        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = |bound: usize| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            ((state >> 33) as usize) % bound
+        };
+        for round in 0..400 {
+            let count = next(60);
+            let mut before: Vec<String> = (0..count)
+                .map(|i| match next(3) {
+                    0 => "}\n".to_string(),
+                    1 => format!("unique {i}\n"),
+                    _ => format!("common {}\n", next(4)),
+                })
+                .collect();
+            let mut after = before.clone();
+            for _ in 0..next(8) {
+                let at = next(after.len() + 1);
+                match next(3) {
+                    0 => after.insert(at, format!("new {}\n", next(5))),
+                    1 if at < after.len() => {
+                        after.remove(at);
+                    }
+                    _ if at < after.len() => after[at] = format!("changed {}\n", next(5)),
+                    _ => {}
+                }
+            }
+            if round % 5 == 0 {
+                before.push("last".to_string());
+            }
+            let (before, after) = (before.concat(), after.concat());
+            let diff = unified_diff(Path::new("a.usda"), &before, &after);
+            assert_eq!(patch(&before, &diff), after, "round {round}:\n{diff}");
+        }
+    }
+
+    /// Many fixes spread over a large layer: the diff stays small and correct (a table
+    /// over the whole changed window needed 24 GB here).
+    #[test]
+    fn spread_out_changes_in_a_large_file_diff_in_bounded_memory() {
+        let before: String = (0..20_000)
+            .map(|i| format!("def SphereLight \"L{i}\"\n{{\n    float intensity = 5\n}}\n"))
+            .collect();
+        let after = before.replace("float intensity", "float inputs:intensity");
+        let diff = unified_diff(Path::new("a.usda"), &before, &after);
+        assert_eq!(patch(&before, &diff), after);
+        assert_eq!(diff.matches("\n-    float intensity = 5").count(), 20_000);
     }
 }
