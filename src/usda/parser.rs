@@ -1114,7 +1114,7 @@ impl<'a> Reader<'a> {
         };
         let anchor = strip_variant_selections(prim_path);
         let mut out: Vec<Spanned<String>> = Vec::with_capacity(items.len());
-        let mut repeats = RepeatFinder::default();
+        let mut seen = ListIndex::default();
         for item in items {
             let at = item.span.start as usize;
             let Some(shape) = parse_path(&item.value) else {
@@ -1151,7 +1151,7 @@ impl<'a> Reader<'a> {
                     ),
                 );
             }
-            if repeats.repeats(&out, &absolute) {
+            if seen.position(&out, |p| &p.value, &absolute).is_some() {
                 return self.error(
                     at,
                     format!("duplicate items in the {}: '{absolute}'", usage.noun()),
@@ -2340,6 +2340,7 @@ impl<'a> Reader<'a> {
         }
         self.multiline_pad()?;
         let mut entries: Vec<(String, Value)> = Vec::new();
+        let mut keys = ListIndex::default();
         let mut first = true;
         loop {
             let save = self.pos;
@@ -2353,8 +2354,8 @@ impl<'a> Reader<'a> {
             }
             match self.dictionary_item()? {
                 Some((key, value)) => {
-                    match entries.iter_mut().find(|(k, _)| *k == key) {
-                        Some(entry) => entry.1 = value,
+                    match keys.position(&entries, |(k, _)| k, &key) {
+                        Some(at) => entries[at].1 = value,
                         None => entries.push((key, value)),
                     }
                     first = false;
@@ -2680,29 +2681,42 @@ impl SeenNames {
     const SCANNED_PROPERTIES: usize = 16;
 }
 
-/// Finds an item equal to an earlier one while a list is read. Target and connection lists
-/// (collection includes) can hold 10^5 paths, where comparing each with every earlier one
-/// took seconds; hashes make that linear. Short lists, nearly all of them, are scanned.
+/// Where an item already is in a list being read, by hash. Target and connection lists
+/// (collection includes) and dictionaries can hold 10^5 entries, where comparing each
+/// with every earlier one took seconds. Short lists, nearly all of them, are scanned.
 #[derive(Default)]
-struct RepeatFinder {
-    hashes: HashSet<u64>,
+struct ListIndex {
+    /// Hash of an item -> its first position.
+    positions: HashMap<u64, usize>,
+    /// How many items of the list are in `positions`.
+    indexed: usize,
 }
 
-impl RepeatFinder {
+impl ListIndex {
     const SCANNED: usize = 8;
 
-    /// Whether `item` equals one of `earlier`, the items before it, in order.
-    fn repeats(&mut self, earlier: &[Spanned<String>], item: &str) -> bool {
-        let scan = || earlier.iter().any(|e| e.value == item);
+    /// The position of `item` in `earlier` (the items read before it, in order; the
+    /// caller appends an item this does not find).
+    fn position<T>(
+        &mut self,
+        earlier: &[T],
+        key_of: impl Fn(&T) -> &str,
+        item: &str,
+    ) -> Option<usize> {
+        let scan = || earlier.iter().position(|e| key_of(e) == item);
         if earlier.len() < Self::SCANNED {
             return scan();
         }
-        if self.hashes.is_empty() {
-            self.hashes
-                .extend(earlier.iter().map(|e| hash_of(&e.value)));
+        for (at, e) in earlier.iter().enumerate().skip(self.indexed) {
+            self.positions.entry(hash_of(key_of(e))).or_insert(at);
         }
-        // A hash seen before is a repeat or a collision: the scan tells which.
-        !self.hashes.insert(hash_of(item)) && scan()
+        self.indexed = earlier.len();
+        match self.positions.get(&hash_of(item)) {
+            Some(&at) if key_of(&earlier[at]) == item => Some(at),
+            // Two keys with one hash: rare enough to settle by a scan.
+            Some(_) => scan(),
+            None => None,
+        }
     }
 }
 
@@ -2754,11 +2768,38 @@ mod tests {
         }
     }
 
+    /// A key repeated in a long dictionary keeps its first place and takes the later value,
+    /// as in a short one.
+    #[test]
+    fn repeated_dictionary_keys_keep_the_later_value() {
+        for count in [3, 4 * ListIndex::SCANNED] {
+            let keys: String = (0..count)
+                .map(|i| format!("        int k{i} = {i}\n"))
+                .collect();
+            let text = format!(
+                "#usda 1.0\ndef \"A\" (\n    customData = {{\n{keys}        int k1 = 99\n    }}\n)\n{{\n}}\n"
+            );
+            let layer = parse_layer(&text, HeaderMode::Usda).expect("a valid layer");
+            let Some(Value::Dictionary(entries)) = layer.root_prims[0].fields.value("customData")
+            else {
+                panic!("customData is a dictionary");
+            };
+            assert_eq!(entries.len(), count, "{count}");
+            assert_eq!(entries[1].0, "k1");
+            assert_eq!(
+                entries[1].1.as_f64(),
+                Some(99.0),
+                "{count}: {:?}",
+                entries[1]
+            );
+        }
+    }
+
     /// Long target lists are checked for repeats by hash: a repeat is still found (short
     /// and long lists, early and late), and distinct paths are still accepted.
     #[test]
     fn repeated_targets_are_found_in_short_and_long_lists() {
-        for count in [2, RepeatFinder::SCANNED, 3 * RepeatFinder::SCANNED, 2000] {
+        for count in [2, ListIndex::SCANNED, 3 * ListIndex::SCANNED, 2000] {
             let mut targets: Vec<String> = (0..count).map(|i| format!("</T{i}>")).collect();
             assert!(with_targets(&targets).is_ok(), "{count} distinct targets");
             for (repeat_at, of) in [(count - 1, 0), (count / 2, count / 2 - 1)] {
