@@ -68,7 +68,10 @@ pub fn render(format: Format, reports: &[FileReport], color: bool) -> String {
             serde_json::to_string_pretty(&json_report(reports)).unwrap_or_default() + "\n"
         }
         Format::Github => github(reports),
-        Format::Sarif => serde_json::to_string_pretty(&sarif(reports)).unwrap_or_default() + "\n",
+        Format::Sarif => {
+            let metas = rule_metas();
+            serde_json::to_string_pretty(&sarif(reports, &metas)).unwrap_or_default() + "\n"
+        }
         Format::Full => {
             let theme = if color {
                 miette::GraphicalTheme::unicode()
@@ -197,12 +200,81 @@ fn github(reports: &[FileReport]) -> String {
     out
 }
 
-fn sarif(reports: &[FileReport]) -> Json {
-    let metas: Vec<&RuleMeta> = crate::rules::all()
+/// Every rule, registry order first, then the engine's: SARIF's `ruleIndex` points here.
+fn rule_metas() -> Vec<&'static RuleMeta> {
+    crate::rules::all()
         .iter()
         .map(|r| r.meta())
         .chain(crate::check::ENGINE_RULES.iter().copied())
-        .collect();
+        .collect()
+}
+
+/// A SARIF log. Field order is the sorted order `json!` gave, so the output is unchanged.
+#[derive(Serialize)]
+struct SarifLog<'a> {
+    #[serde(rename = "$schema")]
+    schema: &'static str,
+    runs: [SarifRun<'a>; 1],
+    version: &'static str,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct SarifRun<'a> {
+    column_kind: &'static str,
+    invocations: Json,
+    original_uri_base_ids: Json,
+    results: SarifResults<'a>,
+    tool: Json,
+}
+
+/// The results, each built and serialized in turn: a tree of all of them took three
+/// times the JSON report's memory (320 MB for a 10 MB layer's 18,000 findings).
+struct SarifResults<'a> {
+    reports: &'a [FileReport],
+    metas: &'a [&'a RuleMeta],
+}
+
+impl Serialize for SarifResults<'_> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(diagnostics(self.reports).map(|d| sarif_result(d, self.metas)))
+    }
+}
+
+fn sarif_result(d: &Located, metas: &[&RuleMeta]) -> Json {
+    let mut result = json!({
+        "ruleId": d.rule,
+        "level": sarif_level(d.severity),
+        "message": {"text": d.message},
+        "locations": [{
+            "physicalLocation": {
+                "artifactLocation": artifact_location(&d.position.file),
+                "region": region(&d.position),
+            },
+            "logicalLocations": d.prim.iter().map(|p| json!({
+                "fullyQualifiedName": match &d.property { Some(prop) => format!("{p}.{prop}"), None => p.clone() },
+                "kind": if d.property.is_some() { "member" } else { "object" },
+            })).collect::<Vec<_>>(),
+        }],
+        "relatedLocations": d.labels.iter().enumerate().map(|(i, l)| json!({
+            "id": i,
+            "message": {"text": l.message},
+            "physicalLocation": {
+                "artifactLocation": artifact_location(&l.position.file),
+                "region": region(&l.position),
+            },
+        })).collect::<Vec<_>>(),
+    });
+    if let Some(i) = metas.iter().position(|m| m.id == d.rule) {
+        result["ruleIndex"] = json!(i);
+    }
+    if let Some(fix) = &d.fix {
+        result["fixes"] = json!([sarif_fix(fix)]);
+    }
+    result
+}
+
+fn sarif<'a>(reports: &'a [FileReport], metas: &'a [&'a RuleMeta]) -> SarifLog<'a> {
     let rules: Vec<Json> = metas
         .iter()
         .map(|m| {
@@ -212,40 +284,6 @@ fn sarif(reports: &[FileReport]) -> Json {
                 "defaultConfiguration": {"level": sarif_level(m.severity)},
                 "properties": {"category": m.category.as_str(), "fix": m.fix.as_str()},
             })
-        })
-        .collect();
-    let results: Vec<Json> = diagnostics(reports)
-        .map(|d| {
-            let mut result = json!({
-                "ruleId": d.rule,
-                "level": sarif_level(d.severity),
-                "message": {"text": d.message},
-                "locations": [{
-                    "physicalLocation": {
-                        "artifactLocation": artifact_location(&d.position.file),
-                        "region": region(&d.position),
-                    },
-                    "logicalLocations": d.prim.iter().map(|p| json!({
-                        "fullyQualifiedName": match &d.property { Some(prop) => format!("{p}.{prop}"), None => p.clone() },
-                        "kind": if d.property.is_some() { "member" } else { "object" },
-                    })).collect::<Vec<_>>(),
-                }],
-                "relatedLocations": d.labels.iter().enumerate().map(|(i, l)| json!({
-                    "id": i,
-                    "message": {"text": l.message},
-                    "physicalLocation": {
-                        "artifactLocation": artifact_location(&l.position.file),
-                        "region": region(&l.position),
-                    },
-                })).collect::<Vec<_>>(),
-            });
-            if let Some(i) = metas.iter().position(|m| m.id == d.rule) {
-                result["ruleIndex"] = json!(i);
-            }
-            if let Some(fix) = &d.fix {
-                result["fixes"] = json!([sarif_fix(fix)]);
-            }
-            result
         })
         .collect();
     let failed: Vec<Json> = reports
@@ -261,25 +299,25 @@ fn sarif(reports: &[FileReport]) -> Json {
     let base = std::env::current_dir()
         .map(|d| file_uri(&d) + "/")
         .unwrap_or_else(|_| "file:///".to_string());
-    json!({
-        "$schema": "https://json.schemastore.org/sarif-2.1.0.json",
-        "version": "2.1.0",
-        "runs": [{
-            "tool": {"driver": {
+    SarifLog {
+        schema: "https://json.schemastore.org/sarif-2.1.0.json",
+        runs: [SarifRun {
+            column_kind: "unicodeCodePoints",
+            invocations: json!([{
+                "executionSuccessful": failed.is_empty(),
+                "toolExecutionNotifications": failed,
+            }]),
+            original_uri_base_ids: json!({"SRCROOT": {"uri": base}}),
+            results: SarifResults { reports, metas },
+            tool: json!({"driver": {
                 "name": "luxlint",
                 "version": env!("CARGO_PKG_VERSION"),
                 "informationUri": "https://openusd.org/release/api/usd_lux_page_front.html",
                 "rules": rules,
-            }},
-            "invocations": [{
-                "executionSuccessful": failed.is_empty(),
-                "toolExecutionNotifications": failed,
-            }],
-            "originalUriBaseIds": {"SRCROOT": {"uri": base}},
-            "columnKind": "unicodeCodePoints",
-            "results": results,
+            }}),
         }],
-    })
+        version: "2.1.0",
+    }
 }
 
 fn status_name(status: crate::check::FileStatus) -> String {
