@@ -337,3 +337,45 @@ fn rules_on_several_threads_report_what_one_thread_reports() {
         "the comparison covers layers with findings"
     );
 }
+
+/// `Stage::property_names` merges the opinions of a prim with many properties (past the
+/// scanned prefix, where a set takes over) in first-seen, strongest-first order, each once.
+#[test]
+fn property_names_merge_many_properties_over_opinions() {
+    let dir = std::env::temp_dir().join(format!("luxlint-engine-names-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let weak: String = (0..100).map(|i| format!("    float w{i} = 1\n")).collect();
+    let strong: String = (0..100)
+        .rev()
+        .step_by(3)
+        .map(|i| format!("    float w{i} = 2\n    float s{i} = 2\n"))
+        .collect();
+    std::fs::write(
+        dir.join("weak.usda"),
+        format!("#usda 1.0\ndef Xform \"P\"\n{{\n{weak}}}\n"),
+    )
+    .unwrap();
+    let root = dir.join("root.usda");
+    std::fs::write(
+        &root,
+        format!("#usda 1.0\n(\n    subLayers = [@./weak.usda@]\n)\nover \"P\"\n{{\n{strong}}}\n"),
+    )
+    .unwrap();
+    let mut layers = luxlint::compose::LayerSet::default();
+    let root = layers.load_closure(&root).expect("the layers load");
+    let stage = luxlint::compose::Stage::compose(&layers, root);
+    let prim = stage.prim("/P").expect("/P");
+    let names = stage.property_names(prim);
+    let mut expected: Vec<String> = (0..100)
+        .rev()
+        .step_by(3)
+        .flat_map(|i| [format!("w{i}"), format!("s{i}")])
+        .collect();
+    let weaker_only: Vec<String> = (0..100)
+        .map(|i| format!("w{i}"))
+        .filter(|n| !expected.contains(n))
+        .collect();
+    expected.extend(weaker_only);
+    assert_eq!(names, expected);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -417,10 +417,22 @@ impl<'a> Stage<'a> {
                 .collect();
         }
         let mut names: Vec<&'a str> = Vec::new();
+        // A set once names are many: a scan per name is quadratic on a prim with
+        // thousands of properties over several opinions.
+        let mut seen: std::collections::HashSet<&'a str> = std::collections::HashSet::new();
         for opinion in &prim.opinions {
             for p in &opinion.spec.properties {
-                if !names.contains(&p.name.as_str()) {
-                    names.push(&p.name);
+                let name = p.name.as_str();
+                let new = if names.len() < 32 {
+                    !names.contains(&name)
+                } else {
+                    if seen.is_empty() {
+                        seen.extend(names.iter().copied());
+                    }
+                    seen.insert(name)
+                };
+                if new {
+                    names.push(name);
                 }
             }
         }
