@@ -2,6 +2,8 @@
 //! it was read from, so a diagnostic or a fix can point at (or rewrite) exactly that text.
 
 pub use super::names::{Name, TypeName};
+use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
 use std::sync::OnceLock;
 
 use super::types::ValueType;
@@ -116,7 +118,9 @@ impl<T: Clone + PartialEq> ListOp<T> {
         self.items(kind)
             .map(|e| e.items.iter().map(|i| i.value.clone()).collect())
     }
+}
 
+impl<T: ListItem> ListOp<T> {
     /// Applies this list op over a weaker list, as SdfListOp::ApplyOperations does.
     pub fn apply(&self, weaker: &[T]) -> Vec<T> {
         if self.is_explicit() {
@@ -128,23 +132,24 @@ impl<T: Clone + PartialEq> ListOp<T> {
         }
         let mut result: Vec<T> = weaker.to_vec();
         if let Some(deleted) = self.values(ListOpKind::Delete) {
+            let deleted = Members::of(&deleted);
             result.retain(|v| !deleted.contains(v));
         }
         if let Some(added) = self.values(ListOpKind::Add) {
-            for v in added {
-                if !result.contains(&v) {
-                    result.push(v);
-                }
-            }
+            let present = Members::of(&result);
+            let new = dedup(added.into_iter().filter(|v| !present.contains(v)));
+            result.extend(new);
         }
         if let Some(prepended) = self.values(ListOpKind::Prepend) {
             let prepended = dedup(prepended.into_iter());
-            result.retain(|v| !prepended.contains(v));
+            let moved = Members::of(&prepended);
+            result.retain(|v| !moved.contains(v));
             result.splice(0..0, prepended);
         }
         if let Some(appended) = self.values(ListOpKind::Append) {
             let appended = dedup(appended.into_iter());
-            result.retain(|v| !appended.contains(v));
+            let moved = Members::of(&appended);
+            result.retain(|v| !moved.contains(v));
             result.extend(appended);
         }
         if let Some(order) = self.values(ListOpKind::Reorder) {
@@ -154,10 +159,81 @@ impl<T: Clone + PartialEq> ListOp<T> {
     }
 }
 
-fn dedup<T: PartialEq>(items: impl Iterator<Item = T>) -> Vec<T> {
-    let mut out: Vec<T> = Vec::new();
+/// A list-op item: compared with `==`, and hashed consistently with it, so that editing a
+/// long list (10^5 relationship targets) uses sets instead of a scan per item.
+pub trait ListItem: Clone + PartialEq {
+    fn hash_item(&self, state: &mut std::hash::DefaultHasher);
+}
+
+impl ListItem for String {
+    fn hash_item(&self, state: &mut std::hash::DefaultHasher) {
+        self.hash(state);
+    }
+}
+
+impl ListItem for Reference {
+    /// Equal references have equal paths; the offset and customData only refine `==`.
+    fn hash_item(&self, state: &mut std::hash::DefaultHasher) {
+        self.asset_path.hash(state);
+        self.prim_path.hash(state);
+    }
+}
+
+fn item_hash<T: ListItem>(item: &T) -> u64 {
+    let mut state = std::hash::DefaultHasher::new();
+    item.hash_item(&mut state);
+    state.finish()
+}
+
+/// Membership in a list: a scan while it is short (nearly always), positions by hash
+/// once it is long.
+enum Members<'a, T> {
+    Scan(&'a [T]),
+    Hashed(&'a [T], HashMap<u64, Vec<usize>>),
+}
+
+impl<'a, T: ListItem> Members<'a, T> {
+    const SCANNED: usize = 16;
+
+    fn of(items: &'a [T]) -> Self {
+        if items.len() <= Self::SCANNED {
+            return Members::Scan(items);
+        }
+        let mut positions: HashMap<u64, Vec<usize>> = HashMap::with_capacity(items.len());
+        for (at, item) in items.iter().enumerate() {
+            positions.entry(item_hash(item)).or_default().push(at);
+        }
+        Members::Hashed(items, positions)
+    }
+
+    fn contains(&self, item: &T) -> bool {
+        match self {
+            Members::Scan(items) => items.contains(item),
+            Members::Hashed(items, positions) => positions
+                .get(&item_hash(item))
+                .is_some_and(|at| at.iter().any(|&i| items[i] == *item)),
+        }
+    }
+}
+
+/// `items` without repeats, first occurrences kept in order.
+fn dedup<T: ListItem>(items: impl Iterator<Item = T>) -> Vec<T> {
+    let items: Vec<T> = items.collect();
+    if items.len() <= Members::<T>::SCANNED {
+        let mut out: Vec<T> = Vec::with_capacity(items.len());
+        for item in items {
+            if !out.contains(&item) {
+                out.push(item);
+            }
+        }
+        return out;
+    }
+    let mut seen: HashMap<u64, Vec<usize>> = HashMap::with_capacity(items.len());
+    let mut out: Vec<T> = Vec::with_capacity(items.len());
     for item in items {
-        if !out.contains(&item) {
+        let slot = seen.entry(item_hash(&item)).or_default();
+        if !slot.iter().any(|&i| out[i] == item) {
+            slot.push(out.len());
             out.push(item);
         }
     }
@@ -166,15 +242,17 @@ fn dedup<T: PartialEq>(items: impl Iterator<Item = T>) -> Vec<T> {
 
 /// SdfListOp's reorder: items named in `order` move into that order, at the position of
 /// the first of them; the others keep their relative order.
-fn reorder<T: Clone + PartialEq>(items: Vec<T>, order: &[T]) -> Vec<T> {
-    let order = dedup(order.iter().filter(|o| items.contains(o)).cloned());
+fn reorder<T: ListItem>(items: Vec<T>, order: &[T]) -> Vec<T> {
+    let present = Members::of(&items);
+    let order = dedup(order.iter().filter(|o| present.contains(o)).cloned());
     if order.is_empty() {
         return items;
     }
+    let ordered = Members::of(&order);
     let mut out = Vec::with_capacity(items.len());
     let mut placed = false;
     for item in &items {
-        if order.contains(item) {
+        if ordered.contains(item) {
             if !placed {
                 out.extend(order.iter().cloned());
                 placed = true;
@@ -617,6 +695,103 @@ mod tests {
                     span: Span::default(),
                 })
                 .collect(),
+        }
+    }
+
+    /// SdfListOp's rules applied the plain way, a scan per item: what the hashed
+    /// application of long lists must reproduce.
+    fn apply_by_scanning(op: &ListOp<String>, weaker: &[String]) -> Vec<String> {
+        let values = |kind| op.values(kind);
+        let unique = |items: Vec<String>| {
+            let mut out: Vec<String> = Vec::new();
+            for item in items {
+                if !out.contains(&item) {
+                    out.push(item);
+                }
+            }
+            out
+        };
+        if op.is_explicit() {
+            return unique(values(ListOpKind::Explicit).unwrap_or_default());
+        }
+        let mut result = weaker.to_vec();
+        if let Some(deleted) = values(ListOpKind::Delete) {
+            result.retain(|v| !deleted.contains(v));
+        }
+        for v in values(ListOpKind::Add).unwrap_or_default() {
+            if !result.contains(&v) {
+                result.push(v);
+            }
+        }
+        if let Some(prepended) = values(ListOpKind::Prepend) {
+            let prepended = unique(prepended);
+            result.retain(|v| !prepended.contains(v));
+            result.splice(0..0, prepended);
+        }
+        if let Some(appended) = values(ListOpKind::Append) {
+            let appended = unique(appended);
+            result.retain(|v| !appended.contains(v));
+            result.extend(appended);
+        }
+        if let Some(order) = values(ListOpKind::Reorder) {
+            let order = unique(order.into_iter().filter(|o| result.contains(o)).collect());
+            if !order.is_empty() {
+                let mut out = Vec::new();
+                let mut placed = false;
+                for item in &result {
+                    if order.contains(item) {
+                        if !placed {
+                            out.extend(order.iter().cloned());
+                            placed = true;
+                        }
+                    } else {
+                        out.push(item.clone());
+                    }
+                }
+                result = out;
+            }
+        }
+        result
+    }
+
+    /// Random list ops over random weaker lists, short and long (past the scanned size,
+    /// with repeats): the hashed application gives what scanning gives.
+    #[test]
+    fn long_list_ops_apply_as_short_ones_do() {
+        let mut state: u64 = 0x853c_49e6_748f_ea9b;
+        let mut next = |bound: usize| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            ((state >> 33) as usize) % bound
+        };
+        let kinds = [
+            ListOpKind::Explicit,
+            ListOpKind::Delete,
+            ListOpKind::Add,
+            ListOpKind::Prepend,
+            ListOpKind::Append,
+            ListOpKind::Reorder,
+        ];
+        for round in 0..600 {
+            let pool = 5 + next(80);
+            let item = |n: &mut dyn FnMut(usize) -> usize| format!("i{}", n(pool));
+            let weaker: Vec<String> = (0..next(70)).map(|_| item(&mut next)).collect();
+            let edits: Vec<ListEdit<String>> = (0..1 + next(4))
+                .map(|_| ListEdit {
+                    kind: kinds[next(kinds.len())],
+                    items: (0..next(60))
+                        .map(|_| Spanned::new(item(&mut next), Span::default()))
+                        .collect(),
+                    span: Span::default(),
+                })
+                .collect();
+            let op = ListOp { edits };
+            assert_eq!(
+                op.apply(&weaker),
+                apply_by_scanning(&op, &weaker),
+                "round {round}"
+            );
         }
     }
 
