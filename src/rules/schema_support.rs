@@ -22,11 +22,12 @@ pub(crate) fn is_traversed(prim: &Prim) -> bool {
 /// from `RectLight`. Names whose lengths differ by more than `limit` return `limit + 1`
 /// without running the quadratic table, which keeps hostile kilobyte-long names cheap.
 pub(crate) fn typo_distance(a: &str, b: &str, limit: usize) -> usize {
-    let a: Vec<char> = a.chars().map(|c| c.to_ascii_lowercase()).collect();
-    let b: Vec<char> = b.chars().map(|c| c.to_ascii_lowercase()).collect();
-    if a.len().abs_diff(b.len()) > limit {
+    // The length gap is a lower bound: most candidates are ruled out before allocating.
+    if a.chars().count().abs_diff(b.chars().count()) > limit {
         return limit + 1;
     }
+    let a: Vec<char> = a.chars().map(|c| c.to_ascii_lowercase()).collect();
+    let b: Vec<char> = b.chars().map(|c| c.to_ascii_lowercase()).collect();
     // Three rows: the one two back is needed for transpositions.
     let mut before: Vec<usize> = vec![0; b.len() + 1];
     let mut previous: Vec<usize> = (0..=b.len()).collect();
@@ -42,6 +43,11 @@ pub(crate) fn typo_distance(a: &str, b: &str, limit: usize) -> usize {
                 best = best.min(before[j - 2] + 1);
             }
             current[j] = best;
+        }
+        // Distances never shrink down the table (a transposition reaches back two rows,
+        // so both must be past the limit): stop once no cell is within it.
+        if i > 1 && current.iter().chain(&previous).all(|&d| d > limit) {
+            return limit + 1;
         }
         std::mem::swap(&mut before, &mut previous);
         std::mem::swap(&mut previous, &mut current);
@@ -240,6 +246,38 @@ mod tests {
     fn distance_gives_up_early_on_very_different_lengths() {
         let long = "x".repeat(1_000_000);
         assert_eq!(typo_distance(&long, "RectLight", 2), 3);
+    }
+
+    /// A small limit stops the table early; within the limit the answer is still the full
+    /// distance, beyond it still beyond (random names over a small alphabet, so near misses
+    /// occur).
+    #[test]
+    fn distance_with_a_limit_is_the_capped_full_distance() {
+        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = |bound: usize| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            ((state >> 33) as usize) % bound
+        };
+        let word = |next: &mut dyn FnMut(usize) -> usize| -> String {
+            (0..next(9)).map(|_| b"abAB:"[next(5)] as char).collect()
+        };
+        for _ in 0..3000 {
+            let (a, b) = (word(&mut next), word(&mut next));
+            let full = typo_distance(&a, &b, 100);
+            for limit in 0..4 {
+                let limited = typo_distance(&a, &b, limit);
+                if full <= limit {
+                    assert_eq!(limited, full, "{a:?} {b:?} {limit}");
+                } else {
+                    assert!(
+                        limited > limit,
+                        "{a:?} {b:?} {limit}: {limited}, full {full}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
