@@ -740,13 +740,8 @@ mod tests {
     /// removals, changes, at the ends too): the diff always turns `before` into `after`.
     #[test]
     fn diffs_of_random_edits_patch_back() {
-        let mut state: u64 = 0x2545_f491_4f6c_dd1d;
-        let mut next = |bound: usize| {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            ((state >> 33) as usize) % bound
-        };
+        let mut seeded = crate::seeded::Seeded::new(0x2545_f491_4f6c_dd1d);
+        let mut next = |bound: usize| seeded.below(bound);
         for round in 0..400 {
             let count = next(60);
             let mut before: Vec<String> = (0..count)

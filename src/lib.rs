@@ -14,6 +14,8 @@ pub mod lint;
 pub mod report;
 pub mod rules;
 pub mod schema;
+#[cfg(test)]
+mod seeded;
 pub mod source;
 pub mod usda;
 pub mod value;

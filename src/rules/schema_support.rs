@@ -253,13 +253,8 @@ mod tests {
     /// occur).
     #[test]
     fn distance_with_a_limit_is_the_capped_full_distance() {
-        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
-        let mut next = |bound: usize| {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            ((state >> 33) as usize) % bound
-        };
+        let mut seeded = crate::seeded::Seeded::new(0x9e37_79b9_7f4a_7c15);
+        let mut next = |bound: usize| seeded.below(bound);
         let word = |next: &mut dyn FnMut(usize) -> usize| -> String {
             (0..next(9)).map(|_| b"abAB:"[next(5)] as char).collect()
         };

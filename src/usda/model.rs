@@ -758,13 +758,8 @@ mod tests {
     /// with repeats): the hashed application gives what scanning gives.
     #[test]
     fn long_list_ops_apply_as_short_ones_do() {
-        let mut state: u64 = 0x853c_49e6_748f_ea9b;
-        let mut next = |bound: usize| {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            ((state >> 33) as usize) % bound
-        };
+        let mut seeded = crate::seeded::Seeded::new(0x853c_49e6_748f_ea9b);
+        let mut next = |bound: usize| seeded.below(bound);
         let kinds = [
             ListOpKind::Explicit,
             ListOpKind::Delete,

@@ -528,14 +528,8 @@ mod tests {
             ("texCoord2f[]", "[(0, 0), (1, 1),]"),
             ("int2[]", "[(1, 2), (3, 4)]"),
         ];
-        // A small linear congruential generator: deterministic, no dependency.
-        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
-        let mut next = |bound: usize| {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            ((state >> 33) as usize) % bound
-        };
+        let mut seeded = crate::seeded::Seeded::new(0x9e37_79b9_7f4a_7c15);
+        let mut next = |bound: usize| seeded.below(bound);
         let mut accepted_count = 0;
         for round in 0..4000 {
             let (type_name, seed) = seeds[round % seeds.len()];
