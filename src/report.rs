@@ -494,6 +494,11 @@ impl Snippet {
                 end = line_end(end + 1);
             }
         }
+        // Not the `\r` of a `\r\n`: a lone `\r` at the end makes miette number the
+        // snippet's last line one too low.
+        if end > span.end as usize && file_text.as_bytes()[end - 1] == b'\r' {
+            end -= 1;
+        }
         let mut first_column = 0;
         if end - start > MAX_SNIPPET {
             // Cut within the main span's first line, so the window's line is that line.

@@ -572,6 +572,35 @@ fn full_format_cuts_a_very_long_line_around_the_finding() {
     );
 }
 
+/// A CRLF layer: the snippet's context lines carry their own line numbers (a `\r` left at
+/// the end of the snippet made miette number the last line one too low).
+#[test]
+fn full_format_numbers_the_lines_of_a_crlf_layer() {
+    let t = Temp::new("crlf");
+    t.write(
+        "crlf.usda",
+        "#usda 1.0\r\ndef SphereLight \"L\"\r\n{\r\n    float inputs:intensty = 5\r\n    float inputs:exposure = 1\r\n}\r\n",
+    );
+    let out = luxlint(t.path(), &["check", "--format", "full", "crlf.usda"]);
+    let gutter: Vec<String> = stdout(&out)
+        .lines()
+        .filter_map(|l| {
+            l.split_once(" │ ")
+                .map(|(n, rest)| format!("{}:{}", n.trim(), rest.trim()))
+        })
+        .collect();
+    assert_eq!(
+        gutter,
+        [
+            "3:{",
+            "4:float inputs:intensty = 5",
+            "5:float inputs:exposure = 1"
+        ],
+        "{}",
+        stdout(&out)
+    );
+}
+
 // ---------------------------------------------------------------- exit codes
 
 #[test]
