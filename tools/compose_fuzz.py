@@ -21,6 +21,8 @@ Arcs only reach prims of a higher rank (see ROOT_RANKS) and classes reach no ass
 the scenes stay acyclic and their prim indexes small; usd-core still runs in a forked
 child with a memory and time limit, and a scene it cannot answer is reported with
 "stage": null. --no-specializes leaves specializes arcs out (same scenes otherwise).
+A scene that trips a known usd-core bug (USD_CORE_BUG) is drawn again from the same
+seed into `s<seed>.<n>`, so each seed still compares something.
 
 Every fourth scene (seed % 4 == 3) is also broken on purpose: a missing asset or
 sublayer, a missing target prim, an asset without defaultPrim, a reference, inherit or
@@ -51,6 +53,12 @@ import signal
 import sys
 
 DEFAULT_ORACLE = "/work/shared/conformance/oracle.py"
+# usd-core 26.11 fails this verification and opens no stage for some scenes (seen:
+# a payload to a prim that inherits a child of a prim whose referenced asset selects a
+# variant that references a missing prim). That is a usd-core bug, not a behaviour to
+# emulate, so such a seed is drawn again ("redraw" in its record) to measure something.
+USD_CORE_BUG = "arcNum < srcInfo.size()"
+MAX_REDRAWS = 3
 MEMORY_LIMIT = 2 << 30
 TIME_LIMIT_SECONDS = 4
 
@@ -149,8 +157,9 @@ class Spec:
 class Scene:
     """One random scene: the files it writes and the arc targets it can use."""
 
-    def __init__(self, seed, directory, specializes=True):
-        self.rng = random.Random(seed)
+    def __init__(self, seed, directory, specializes=True, redraw=0):
+        # A redraw is another scene for the same seed (see USD_CORE_BUG).
+        self.rng = random.Random(seed if redraw == 0 else "%d/%d" % (seed, redraw))
         self.specializes = specializes
         self.seed = seed
         self.dir = directory
@@ -540,31 +549,51 @@ def main(argv):
         return 3
     out_dir = os.path.realpath(args.out)
     for seed in range(args.first, args.first + args.count):
-        directory = os.path.join(out_dir, "s%d" % seed)
-        scene = Scene(seed, directory, specializes=not args.no_specializes)
-        scene.build()
-        scene.write()
-        # Layers stay open (and parsed once) until the scene is composed.
-        opened = []
-        for rel in scene.files:
-            if rel.endswith(".usda") and rel != "bad.usda":
-                try:
-                    opened.append(Sdf.Layer.FindOrOpen(os.path.join(directory, rel)))
-                except Tf.ErrorException as error:
-                    print("seed %d: generated %s does not parse: %s" % (seed, rel, error),
-                          file=sys.stderr)
-                    return 1
-        root = os.path.join(directory, "root.usda")
-        line = guarded(lambda: scene_record(oracle_module, scene, root))
-        if line is None:
-            # usd-core ran out of memory or time (an exponential prim index): no answer.
-            line = {"seed": seed, "root": root, "broken": scene.broken, "stage": None,
-                    "compositionErrors": []}
+        for redraw in range(MAX_REDRAWS + 1):
+            line = seed_record(oracle_module, out_dir, seed, redraw, not args.no_specializes)
+            if line is None:
+                return 1
+            if not hits_usd_core_bug(line):
+                break
         sys.stdout.write(json.dumps(line, sort_keys=True) + "\n")
         sys.stdout.flush()
-        del opened
     return 0
 
+
+def hits_usd_core_bug(line):
+    stage = line["stage"]
+    return stage is not None and USD_CORE_BUG in (stage.get("error") or "")
+
+
+def seed_record(oracle_module, out_dir, seed, redraw, specializes):
+    """Writes one scene and returns its record, or None if a generated layer does not
+    parse (a generator bug)."""
+    from pxr import Sdf, Tf
+    name = "s%d" % seed if redraw == 0 else "s%d.%d" % (seed, redraw)
+    directory = os.path.join(out_dir, name)
+    scene = Scene(seed, directory, specializes=specializes, redraw=redraw)
+    scene.build()
+    scene.write()
+    # Layers stay open (and parsed once) until the scene is composed.
+    opened = []
+    for rel in scene.files:
+        if rel.endswith(".usda") and rel != "bad.usda":
+            try:
+                opened.append(Sdf.Layer.FindOrOpen(os.path.join(directory, rel)))
+            except Tf.ErrorException as error:
+                print("seed %d: generated %s does not parse: %s" % (seed, rel, error),
+                      file=sys.stderr)
+                return None
+    root = os.path.join(directory, "root.usda")
+    line = guarded(lambda: scene_record(oracle_module, scene, root))
+    if line is None:
+        # usd-core ran out of memory or time (an exponential prim index): no answer.
+        line = {"seed": seed, "root": root, "broken": scene.broken, "stage": None,
+                "compositionErrors": []}
+    if redraw:
+        line["redraw"] = redraw
+    del opened
+    return line
 
 if __name__ == "__main__":
     sys.exit(main(sys.argv[1:]))
