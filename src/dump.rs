@@ -384,3 +384,72 @@ fn light_record(stage: &Stage, collections: &CollectionFacts, id: usize) -> Json
         }),
     })
 }
+
+/// The prim index graph luxlint builds for each of `prims` on the stage rooted at
+/// `path`, one node per line in the format of `tools/prim_index_dump.py` (usd-core's
+/// graph), so that the two diff per prim: a debugging aid for the composer.
+pub fn prim_index_graphs(path: &Path, prims: &[String]) -> Result<String, String> {
+    use crate::compose::{ArcKind, Indexer, PrimIndex};
+    fn node_lines(
+        indexer: &Indexer,
+        index: &PrimIndex,
+        scene_dir: &Path,
+        n: usize,
+        depth: usize,
+        out: &mut String,
+    ) {
+        let node = &index.nodes[n];
+        let arc = match node.arc {
+            ArcKind::Root => "root",
+            ArcKind::Inherit => "inherit",
+            ArcKind::Variant => "variant",
+            ArcKind::Reference => "reference",
+            ArcKind::Payload => "payload",
+            ArcKind::Specialize => "specialize",
+        };
+        let layer = &indexer.layers.get(indexer.stacks[node.stack].root).path;
+        let layer = layer.strip_prefix(scene_dir).unwrap_or(layer);
+        let flags = [
+            (node.inert || node.culled, " inert"),
+            (node.culled, " culled"),
+            (node.due_to_ancestor, " ancestor"),
+            (node.has_specs, " specs"),
+        ];
+        out.push_str(&format!(
+            "{}{arc} {} {} ns={} sib={} r={}{}\n",
+            "  ".repeat(depth),
+            layer.display(),
+            node.path,
+            node.namespace_depth,
+            node.sibling_num,
+            node.restricted_depth,
+            flags
+                .iter()
+                .filter(|(on, _)| *on)
+                .map(|(_, f)| *f)
+                .collect::<String>()
+        ));
+        for &c in &node.children {
+            node_lines(indexer, index, scene_dir, c, depth + 1, out);
+        }
+    }
+    let mut layers = LayerSet::default();
+    let root = layers.load_closure(path).map_err(|e| e.to_string())?;
+    let scene_dir = std::fs::canonicalize(path)
+        .ok()
+        .and_then(|p| p.parent().map(Path::to_path_buf))
+        .unwrap_or_default();
+    let mut indexer = Indexer::new(&layers, root);
+    let mut out = String::new();
+    for prim in prims {
+        let mut index = indexer.pseudo_root_index();
+        let names = crate::compose::path::elements(prim);
+        for depth in 1..=names.len() {
+            let prefix = crate::compose::path::join(&names[..depth]);
+            index = indexer.compute_prim_index(&prefix, &index);
+        }
+        out.push_str(&format!("# {prim}\n"));
+        node_lines(&indexer, &index, &scene_dir, 0, 0, &mut out);
+    }
+    Ok(out)
+}

@@ -82,6 +82,11 @@ pub struct Node {
     pub culled: bool,
     /// Carried down from the parent prim's index rather than introduced here.
     pub due_to_ancestor: bool,
+    /// Path elements (variant selections counted) of the site where this node stopped
+    /// contributing, 0 while it contributes: opinions authored above that depth (an
+    /// ancestral variant selection) still count (Pcp's spec contribution restricted
+    /// depth). 1 means nothing of this node counts.
+    pub restricted_depth: usize,
     pub source: Option<ArcOrigin>,
 }
 
@@ -165,6 +170,7 @@ impl PrimIndex {
                 inert: false,
                 culled: false,
                 due_to_ancestor: false,
+                restricted_depth: 0,
                 source: None,
             }],
             instanceable: false,
@@ -191,6 +197,38 @@ impl PrimIndex {
 
     fn is_inert(&self, n: NodeId) -> bool {
         self.nodes[n].inert || self.nodes[n].culled
+    }
+
+    /// Marks a node inert (or not), recording where it stopped contributing.
+    fn set_inert(&mut self, n: NodeId, inert: bool) {
+        if self.nodes[n].inert != inert {
+            self.nodes[n].inert = inert;
+            self.record_restriction(n);
+        }
+    }
+
+    /// Marks a node culled (or not), recording where it stopped contributing.
+    fn set_culled(&mut self, n: NodeId, culled: bool) {
+        if self.nodes[n].culled != culled {
+            self.nodes[n].culled = culled;
+            self.record_restriction(n);
+        }
+    }
+
+    fn record_restriction(&mut self, n: NodeId) {
+        let node = &mut self.nodes[n];
+        node.restricted_depth = if node.inert || node.culled {
+            path::element_count(&node.path)
+        } else {
+            0
+        };
+    }
+
+    /// Whether node `n` may contribute opinions authored at `ancestral_path`, one of
+    /// its site's namespace ancestors (or the site itself).
+    fn contributes_at(&self, n: NodeId, ancestral_path: &str) -> bool {
+        let depth = self.nodes[n].restricted_depth;
+        depth == 0 || depth > path::element_count(ancestral_path)
     }
 
     fn site(&self, n: NodeId) -> Site {
@@ -466,7 +504,7 @@ impl PrimIndex {
     }
 
     fn inert_subtree(&mut self, n: NodeId) {
-        self.nodes[n].inert = true;
+        self.set_inert(n, true);
         for c in self.nodes[n].children.clone() {
             self.inert_subtree(c);
         }
@@ -474,7 +512,7 @@ impl PrimIndex {
 
     fn set_culled_if_possible(&mut self, n: NodeId, root_stack: StackId) {
         if self.can_be_culled(n, root_stack) {
-            self.nodes[n].culled = true;
+            self.set_culled(n, true);
         }
     }
 
@@ -637,6 +675,12 @@ enum TaskKind {
     ImpliedClasses,
     Specializes,
     ImpliedSpecializes,
+    /// Variant sets authored above a node's site (`/A` for a node at `/A/B`), whose
+    /// selections nested index builds leave to the top-level one: only it sees every
+    /// stronger opinion.
+    AncestralVariantSets,
+    AncestralVariantAuthored,
+    AncestralVariantNoneFound,
     VariantSets,
     VariantAuthored,
     VariantNoneFound,
@@ -647,6 +691,9 @@ enum TaskKind {
 struct Task {
     kind: TaskKind,
     node: NodeId,
+    /// Where the variant set is authored: the node's site path, or one of its
+    /// namespace ancestors for an ancestral variant set.
+    vset_path: String,
     vset: String,
     vset_num: u32,
 }
@@ -656,7 +703,6 @@ struct Frame<'f> {
     requested: Site,
     parent_graph: &'f PrimIndex,
     parent_node: NodeId,
-    arc_map: PathMap,
     previous: Option<&'f Frame<'f>>,
     skip_duplicate_nodes: bool,
 }
@@ -667,7 +713,6 @@ struct Build<'f> {
     tasks: Vec<Task>,
     implied_queued: HashSet<(TaskKind, NodeId)>,
     root_site: Site,
-    ancestor_depth: usize,
     eval_implied_specializes: bool,
     eval_variants: bool,
     frame: Option<&'f Frame<'f>>,
@@ -971,12 +1016,14 @@ impl<'a> Indexer<'a> {
     pub fn compute_prim_index(&mut self, prim_path: &str, parent: &PrimIndex) -> PrimIndex {
         let site: Site = (self.root_stack, prim_path.to_string());
         let flags = BuildFlags {
-            ancestor_depth: 0,
             eval_implied_specializes: true,
             eval_variants: true,
             root_contributes: true,
         };
         let mut index = self.build(&site, &site, flags, None, Some(parent));
+        // Culling waits for the whole index: a node without opinions so far may still
+        // gain contributing children, and culling restricts ancestral contributions.
+        index.cull_subtrees(0, self.root_stack);
         index.instanceable = self.is_instanceable(&index);
         index.finalize();
         index
@@ -995,22 +1042,21 @@ impl<'a> Indexer<'a> {
         }
         let graph = if path::is_variant_selection_path(&site.1) {
             let mut g = PrimIndex::single(site.0, &site.1, self.has_prim_spec(site.0, &site.1));
-            g.nodes[0].inert = !flags.root_contributes;
+            g.set_inert(0, !flags.root_contributes);
             g
         } else {
-            self.initial_index_from_ancestor(site, root_site, flags, frame, cached_parent)
+            self.initial_index_from_ancestor(site, flags, frame, cached_parent)
         };
         let mut st = Build {
             graph,
             tasks: Vec::new(),
             implied_queued: HashSet::new(),
             root_site: root_site.clone(),
-            ancestor_depth: flags.ancestor_depth,
             eval_implied_specializes: flags.eval_implied_specializes,
             eval_variants: flags.eval_variants,
             frame,
         };
-        self.add_tasks_recursively(&mut st, 0, false, false, false);
+        self.add_tasks_recursively(&mut st, 0, false, false, false, false);
         while let Some(task) = self.pop_task(&mut st) {
             match task.kind {
                 TaskKind::References => {
@@ -1023,11 +1069,14 @@ impl<'a> Indexer<'a> {
                 }
                 TaskKind::ImpliedClasses => self.eval_implied_classes(&mut st, task.node),
                 TaskKind::ImpliedSpecializes => self.eval_implied_specializes(&mut st, task.node),
-                TaskKind::VariantSets => self.eval_variant_sets(&mut st, task.node),
-                TaskKind::VariantAuthored => {
-                    self.eval_authored_variant(&mut st, task.node, &task.vset, task.vset_num)
+                TaskKind::AncestralVariantSets => {
+                    self.eval_ancestral_variant_sets(&mut st, task.node)
                 }
-                TaskKind::VariantNoneFound => {}
+                TaskKind::VariantSets => self.eval_variant_sets(&mut st, task.node),
+                TaskKind::AncestralVariantAuthored | TaskKind::VariantAuthored => {
+                    self.eval_authored_variant(&mut st, &task)
+                }
+                TaskKind::AncestralVariantNoneFound | TaskKind::VariantNoneFound => {}
                 TaskKind::UnresolvedPrimPathError => self.eval_unresolved_prim_path(&st, task.node),
             }
         }
@@ -1037,7 +1086,6 @@ impl<'a> Indexer<'a> {
     fn initial_index_from_ancestor<'f>(
         &mut self,
         site: &Site,
-        root_site: &Site,
         flags: BuildFlags,
         frame: Option<&'f Frame<'f>>,
         cached_parent: Option<&PrimIndex>,
@@ -1049,10 +1097,11 @@ impl<'a> Indexer<'a> {
             Some(parent) => (parent.clone(), parent.instanceable),
             None => {
                 let parent_site: Site = (site.0, path::parent(&site.1));
+                // A nested build leaves its ancestors' variants to the top-level
+                // build too (ancestral variant tasks).
                 let parent_flags = BuildFlags {
-                    ancestor_depth: flags.ancestor_depth + 1,
                     eval_implied_specializes: flags.eval_implied_specializes,
-                    eval_variants: true,
+                    eval_variants: flags.eval_variants,
                     root_contributes: true,
                 };
                 let g = self.build(&parent_site, &parent_site, parent_flags, frame, None);
@@ -1074,16 +1123,15 @@ impl<'a> Indexer<'a> {
                 graph.nodes[n].due_to_ancestor = true;
             }
         }
-        graph.cull_subtrees(0, root_site.0);
         if !flags.root_contributes {
-            graph.nodes[0].inert = true;
+            graph.set_inert(0, true);
         }
         graph
     }
 
     // ------------------------------------------------------------------ tasks --
 
-    fn add_task(&self, st: &mut Build, kind: TaskKind, node: NodeId, vset: &str, vset_num: u32) {
+    fn add_task(&self, st: &mut Build, kind: TaskKind, node: NodeId) {
         let implied = matches!(
             kind,
             TaskKind::ImpliedClasses | TaskKind::ImpliedSpecializes
@@ -1094,8 +1142,9 @@ impl<'a> Indexer<'a> {
         st.tasks.push(Task {
             kind,
             node,
-            vset: vset.to_string(),
-            vset_num,
+            vset_path: String::new(),
+            vset: String::new(),
+            vset_num: 0,
         });
     }
 
@@ -1106,14 +1155,18 @@ impl<'a> Indexer<'a> {
         }
         match a.kind {
             TaskKind::Payload => st.graph.compare_nodes(a.node, b.node) == Ordering::Less,
-            TaskKind::VariantAuthored => {
+            TaskKind::AncestralVariantAuthored | TaskKind::VariantAuthored => {
                 if a.node != b.node {
                     st.graph.compare_nodes(a.node, b.node) == Ordering::Less
                 } else {
-                    a.vset_num < b.vset_num
+                    // Sets authored higher in namespace first, then in authored order.
+                    let depth = |t: &Task| path::element_count(&t.vset_path);
+                    (depth(a), a.vset_num) < (depth(b), b.vset_num)
                 }
             }
-            TaskKind::VariantNoneFound => (a.node, a.vset_num) < (b.node, b.vset_num),
+            TaskKind::AncestralVariantNoneFound | TaskKind::VariantNoneFound => {
+                (a.node, &a.vset_path, a.vset_num) < (b.node, &b.vset_path, b.vset_num)
+            }
             // Descendant nodes (added later) before their ancestors.
             TaskKind::ImpliedClasses => a.node > b.node,
             _ => a.node < b.node,
@@ -1142,8 +1195,12 @@ impl<'a> Indexer<'a> {
 
     fn retry_variant_tasks(st: &mut Build) {
         for t in &mut st.tasks {
-            if t.kind == TaskKind::VariantNoneFound {
-                t.kind = TaskKind::VariantAuthored;
+            match t.kind {
+                TaskKind::VariantNoneFound => t.kind = TaskKind::VariantAuthored,
+                TaskKind::AncestralVariantNoneFound => {
+                    t.kind = TaskKind::AncestralVariantAuthored;
+                }
+                _ => {}
             }
         }
     }
@@ -1155,6 +1212,7 @@ impl<'a> Indexer<'a> {
         skip_expressed: bool,
         skip_implied_completed: bool,
         eval_unresolved: bool,
+        ancestral_variants: bool,
     ) {
         for c in st.graph.nodes[n].children.clone() {
             self.add_tasks_recursively(
@@ -1163,6 +1221,7 @@ impl<'a> Indexer<'a> {
                 skip_expressed,
                 skip_implied_completed,
                 eval_unresolved,
+                ancestral_variants,
             );
         }
         let node = &st.graph.nodes[n];
@@ -1173,10 +1232,13 @@ impl<'a> Indexer<'a> {
             0
         };
         if eval_unresolved && matches!(node.arc, ArcKind::Reference | ArcKind::Payload) {
-            self.add_task(st, TaskKind::UnresolvedPrimPathError, n, "", 0);
+            self.add_task(st, TaskKind::UnresolvedPrimPathError, n);
         }
         if st.eval_variants && mask & 2 != 0 {
-            self.add_task(st, TaskKind::VariantSets, n, "", 0);
+            self.add_task(st, TaskKind::VariantSets, n);
+        }
+        if st.eval_variants && ancestral_variants && self.has_ancestral_variant_sets(&st.graph, n) {
+            self.add_task(st, TaskKind::AncestralVariantSets, n);
         }
         if skip_implied_completed || skip_expressed {
             return;
@@ -1188,7 +1250,7 @@ impl<'a> Indexer<'a> {
             (4, TaskKind::References),
         ] {
             if mask & bit != 0 {
-                self.add_task(st, kind, n, "", 0);
+                self.add_task(st, kind, n);
             }
         }
     }
@@ -1199,14 +1261,15 @@ impl<'a> Indexer<'a> {
         n: NodeId,
         skip_expressed: bool,
         skip_implied_completed: bool,
+        ancestral_variants: bool,
     ) {
         if !skip_implied_completed {
             let g = &st.graph;
             if g.nodes[n].arc.is_class_based() {
                 let base = starting_node_for_implied_classes(g, n);
-                self.add_task(st, TaskKind::ImpliedClasses, base, "", 0);
+                self.add_task(st, TaskKind::ImpliedClasses, base);
             } else if g.has_child_of_kind(n, ArcKind::is_class_based) {
-                self.add_task(st, TaskKind::ImpliedClasses, n, "", 0);
+                self.add_task(st, TaskKind::ImpliedClasses, n);
             }
             if st.eval_implied_specializes {
                 let g = &st.graph;
@@ -1219,9 +1282,9 @@ impl<'a> Indexer<'a> {
                     at = p;
                 }
                 if let Some(base) = specializes {
-                    self.add_task(st, TaskKind::ImpliedSpecializes, base, "", 0);
+                    self.add_task(st, TaskKind::ImpliedSpecializes, base);
                 } else if g.has_child_of_kind(n, |k| k == ArcKind::Specialize) {
-                    self.add_task(st, TaskKind::ImpliedSpecializes, n, "", 0);
+                    self.add_task(st, TaskKind::ImpliedSpecializes, n);
                 }
             }
         }
@@ -1232,7 +1295,27 @@ impl<'a> Indexer<'a> {
             skip_expressed,
             skip_implied_completed,
             eval_unresolved,
+            ancestral_variants,
         );
+    }
+
+    /// Whether variant sets are authored above node `n`'s site, at depths where the
+    /// node may still contribute (a cheap scan before queueing ancestral variant tasks).
+    fn has_ancestral_variant_sets(&self, g: &PrimIndex, n: NodeId) -> bool {
+        let node = &g.nodes[n];
+        let mut p = path::parent(&node.path);
+        while !p.is_empty() && p != "/" {
+            if g.contributes_at(n, &p)
+                && self
+                    .specs_at(node.stack, &p)
+                    .iter()
+                    .any(|(_, spec)| spec.fields.get("variantSetNames").is_some())
+            {
+                return true;
+            }
+            p = path::parent(&p);
+        }
+        false
     }
 
     // ------------------------------------------------------------------- arcs --
@@ -1360,6 +1443,8 @@ impl<'a> Indexer<'a> {
                 inert: !opts.direct_contributes,
                 culled: false,
                 due_to_ancestor: false,
+                // A site that may not contribute directly contributes nothing.
+                restricted_depth: usize::from(!opts.direct_contributes),
                 source,
             };
             st.graph.push_child(parent, node)
@@ -1369,12 +1454,10 @@ impl<'a> Indexer<'a> {
                     requested: site.clone(),
                     parent_graph: &st.graph,
                     parent_node: parent,
-                    arc_map: fields.map.clone(),
                     previous: st.frame,
                     skip_duplicate_nodes: opts.skip_duplicate_nodes,
                 };
                 let flags = BuildFlags {
-                    ancestor_depth: st.ancestor_depth,
                     eval_implied_specializes: false,
                     eval_variants: false,
                     root_contributes: opts.direct_contributes,
@@ -1384,24 +1467,13 @@ impl<'a> Indexer<'a> {
             };
             st.graph.insert_subgraph(parent, sub, &fields)
         };
-        if st.graph.can_be_culled(new, st.root_site.0) {
-            st.graph.nodes[new].culled = true;
-        } else {
-            let mut p = Some(parent);
-            while let Some(pi) = p {
-                if !st.graph.nodes[pi].culled {
-                    break;
-                }
-                st.graph.nodes[pi].culled = false;
-                p = st.graph.nodes[pi].parent;
-            }
-        }
         opts.skip_tasks_for_expressed_arcs |= opts.include_ancestral;
         self.add_tasks_for_node(
             st,
             new,
             opts.skip_tasks_for_expressed_arcs,
             opts.skip_implied_specializes_completed,
+            opts.include_ancestral,
         );
         if st.graph.nodes[new].path == "/" {
             st.graph.inert_subtree(new);
@@ -1746,7 +1818,7 @@ impl<'a> Indexer<'a> {
 
     fn find_specializes_to_propagate_to_root(&mut self, st: &mut Build, n: NodeId) {
         if st.graph.nodes[n].arc == ArcKind::Specialize {
-            st.graph.nodes[n].inert = false;
+            st.graph.set_inert(n, false);
             let map = st.graph.nodes[n].map_to_root.clone();
             self.propagate_specializes_tree_to_root(st, 0, n, map, n);
         }
@@ -1859,8 +1931,9 @@ impl<'a> Indexer<'a> {
         }
         match new {
             Some(n) => {
-                st.graph.nodes[n].inert = st.graph.is_inert(src);
-                st.graph.nodes[src].inert = true;
+                let inert = st.graph.is_inert(src);
+                st.graph.set_inert(n, inert);
+                st.graph.set_inert(src, true);
             }
             None => st.graph.inert_subtree(src),
         }
@@ -1873,53 +1946,112 @@ impl<'a> Indexer<'a> {
         if !st.graph.can_contribute(n) {
             return;
         }
-        let (stack, p) = st.graph.site(n);
-        let names =
-            self.compose_site_list(stack, &p, "variantSetNames", strings_of, &|s, _| s.clone());
-        for (i, name) in names.into_iter().enumerate() {
-            self.add_task(st, TaskKind::VariantAuthored, n, &name.value, i as u32);
+        let site_path = st.graph.nodes[n].path.clone();
+        self.queue_variant_sets_at(st, n, &site_path, TaskKind::VariantAuthored);
+    }
+
+    /// Queues the variant sets authored above node `n`'s site, up to the nearest
+    /// enclosing variant selection (the sets above that one chose it already).
+    fn eval_ancestral_variant_sets(&mut self, st: &mut Build, n: NodeId) {
+        let mut p = path::parent(&st.graph.nodes[n].path);
+        while !p.is_empty() && p != "/" {
+            if st.graph.contributes_at(n, &p) {
+                self.queue_variant_sets_at(st, n, &p, TaskKind::AncestralVariantAuthored);
+                if path::is_variant_selection_path(&p) {
+                    break;
+                }
+            }
+            p = path::parent(&p);
         }
     }
 
-    fn eval_authored_variant(&mut self, st: &mut Build, n: NodeId, vset: &str, vset_num: u32) {
-        if !st.graph.can_contribute(n) {
+    fn queue_variant_sets_at(&self, st: &mut Build, n: NodeId, site_path: &str, kind: TaskKind) {
+        let stack = st.graph.nodes[n].stack;
+        let names =
+            self.compose_site_list(stack, site_path, "variantSetNames", strings_of, &|s, _| {
+                s.clone()
+            });
+        for (i, name) in names.into_iter().enumerate() {
+            st.tasks.push(Task {
+                kind,
+                node: n,
+                vset_path: site_path.to_string(),
+                vset: name.value,
+                vset_num: i as u32,
+            });
+        }
+    }
+
+    /// Picks a selection for a variant set authored at the node's site (or, for an
+    /// ancestral task, above it) and adds the variant's node.
+    fn eval_authored_variant(&mut self, st: &mut Build, task: &Task) {
+        let n = task.node;
+        if !st.graph.contributes_at(n, &task.vset_path) {
             return;
         }
-        let selection = self.compose_variant_selection(st, n, vset);
+        let ancestral = task.kind == TaskKind::AncestralVariantAuthored;
+        let prim_path = path::strip_variants(&task.vset_path);
+        let selection = self.compose_variant_selection(st, n, &prim_path, &task.vset);
         let Some((selection, authored_at)) = selection.filter(|(s, _)| !s.is_empty()) else {
-            self.add_task(st, TaskKind::VariantNoneFound, n, vset, vset_num);
+            let kind = if ancestral {
+                TaskKind::AncestralVariantNoneFound
+            } else {
+                TaskKind::VariantNoneFound
+            };
+            st.tasks.push(Task {
+                kind,
+                ..task.clone()
+            });
             return;
         };
-        let (stack, node_path) = st.graph.site(n);
-        let variant_path = path::append_variant(&node_path, vset, &selection);
+        let stack = st.graph.nodes[n].stack;
+        let selection_path = path::append_variant(&task.vset_path, &task.vset, &selection);
         let defined = self
-            .specs_at(stack, &node_path)
+            .specs_at(stack, &task.vset_path)
             .iter()
-            .any(|(_, spec)| spec.variant_sets.iter().any(|s| s.name == vset));
+            .any(|(_, spec)| spec.variant_sets.iter().any(|s| s.name == task.vset));
         if defined
-            && !self.has_prim_spec(stack, &variant_path)
+            && !self.has_prim_spec(stack, &selection_path)
             && let Some(origin) = authored_at
         {
             self.report(
                 CompositionErrorKind::InvalidVariantSelection {
-                    set: vset.to_string(),
+                    set: task.vset.clone(),
                     selection: selection.clone(),
                 },
                 origin,
                 &st.root_site.1,
             );
         }
+        let (site_path, namespace_depth, opts) = if ancestral {
+            // The variant's branch at this node's depth, with the opinions the variant
+            // holds for the node's namespace ancestors.
+            let Some(site_path) =
+                path::replace_prefix(&st.graph.nodes[n].path, &task.vset_path, &selection_path)
+            else {
+                return;
+            };
+            let opts = ArcOptions {
+                include_ancestral: true,
+                skip_duplicate_nodes: below_class_arc_introduced_here(&st.graph, n),
+                ..Default::default()
+            };
+            let depth = path::non_variant_count(&task.vset_path) as u32;
+            (site_path, Some(depth), opts)
+        } else {
+            (selection_path, None, ArcOptions::default())
+        };
         let added = self.add_arc(
             st,
             NewArc {
                 kind: ArcKind::Variant,
                 parent: n,
                 origin: n,
-                site: (stack, variant_path),
+                site: (stack, site_path),
                 map: PathMap::identity(),
-                sibling: vset_num,
-                namespace_depth: None,
-                opts: ArcOptions::default(),
+                sibling: task.vset_num,
+                namespace_depth,
+                opts,
                 source: authored_at,
             },
         );
@@ -1928,116 +2060,63 @@ impl<'a> Indexer<'a> {
         }
     }
 
-    /// The strongest selection for `vset` anywhere in the index under construction
-    /// (across enclosing frames), with where it was authored.
+    /// The selection for `vset` on the prim at `path_in_node` (a namespace path of node
+    /// `n`): the one a variant node of the index already made, else the strongest
+    /// authored one, searching from the node nearest the root that the path maps to.
+    /// Variants are only chosen by top-level builds, so the index is all there is.
     fn compose_variant_selection(
         &self,
         st: &Build,
         n: NodeId,
+        path_in_node: &str,
         vset: &str,
     ) -> Option<(String, Option<ArcOrigin>)> {
-        let path_in_node = path::strip_variants(&st.graph.nodes[n].path);
-        let mut path_in_root = if n == 0 {
-            Some(path_in_node)
-        } else {
-            st.graph.nodes[n].map_to_root.map(&path_in_node)
-        };
-        if let Some(found) = find_prior_variant_selection(
-            &st.graph,
-            0,
-            path_in_root.as_deref(),
-            st.ancestor_depth,
-            vset,
-        ) {
+        let g = &st.graph;
+        let (start, path_in_start) = translate_toward_root(g, n, path_in_node);
+        if let Some(found) = prior_variant_selection(g, start, &path_in_start, vset) {
             return Some((found, None));
         }
-        let mut frames: Vec<(&Frame, &PrimIndex)> = Vec::new();
-        let mut graph: &PrimIndex = &st.graph;
-        let mut frame = st.frame;
-        while let Some(f) = frame {
-            let Some(p) = path_in_root.as_deref().and_then(|p| f.arc_map.map(p)) else {
-                break;
-            };
-            let pg = f.parent_graph;
-            let p_root = if f.parent_node == 0 {
-                Some(p)
-            } else {
-                pg.nodes[f.parent_node].map_to_root.map(&p)
-            };
-            let Some(p_root) = p_root else { break };
-            if let Some(found) =
-                find_prior_variant_selection(pg, 0, Some(&p_root), st.ancestor_depth, vset)
-            {
-                return Some((found, None));
-            }
-            frames.push((f, graph));
-            graph = pg;
-            path_in_root = Some(p_root);
-            frame = f.previous;
-        }
-        self.selection_across_frames(graph, 0, path_in_root, vset, &mut frames)
+        self.authored_selection_below(g, start, &path_in_start, vset)
     }
 
-    fn selection_across_frames<'g>(
+    /// The strongest authored selection for `vset` in the subtree of `n`, with where it
+    /// was authored; a node restricted at or above the prim's depth is skipped (its
+    /// subtree is not).
+    fn authored_selection_below(
         &self,
-        graph: &'g PrimIndex,
-        n: NodeId,
-        path_in_node: Option<String>,
-        vset: &str,
-        frames: &mut Vec<(&'g Frame<'g>, &'g PrimIndex)>,
-    ) -> Option<(String, Option<ArcOrigin>)> {
-        if let Some(p) = &path_in_node
-            && let Some(found) = self.selection_at_node(graph, n, p, vset)
-        {
-            return Some(found);
-        }
-        let at_end = frames
-            .last()
-            .is_some_and(|(f, _)| std::ptr::eq(f.parent_graph, graph) && f.parent_node == n);
-        if at_end {
-            let (f, inner) = frames.pop()?;
-            let p = path_in_node.and_then(|p| f.arc_map.map_inverse(&p))?;
-            return self.selection_across_frames(inner, 0, Some(p), vset, frames);
-        }
-        for &c in &graph.nodes[n].children {
-            let p = path_in_node
-                .as_deref()
-                .and_then(|p| graph.nodes[c].map_to_parent.map_inverse(p));
-            if p.is_some()
-                && let Some(found) = self.selection_across_frames(graph, c, p, vset, frames)
-            {
-                return Some(found);
-            }
-        }
-        None
-    }
-
-    fn selection_at_node(
-        &self,
-        graph: &PrimIndex,
+        g: &PrimIndex,
         n: NodeId,
         path_in_node: &str,
         vset: &str,
     ) -> Option<(String, Option<ArcOrigin>)> {
-        if !graph.can_contribute(n) {
-            return None;
+        if g.contributes_at(n, path_in_node) {
+            let node = &g.nodes[n];
+            // A variant node's opinions live under its selection.
+            let site_path = if node.arc == ArcKind::Variant {
+                let intro = g.path_at_introduction(n);
+                path::replace_prefix(path_in_node, &path::strip_variants(&intro), &intro)
+                    .unwrap_or_else(|| path_in_node.to_string())
+            } else {
+                path_in_node.to_string()
+            };
+            for (sl, spec) in self.specs_at(node.stack, &site_path) {
+                if let Some(field) = spec.fields.get("variantSelection")
+                    && let FieldValue::Map(selections) = &field.value
+                    && let Some((_, selection)) = selections.iter().find(|(s, _)| s == vset)
+                {
+                    let origin = ArcOrigin {
+                        layer: sl.layer,
+                        span: field.span,
+                    };
+                    return Some((selection.clone(), Some(origin)));
+                }
+            }
         }
-        let node = &graph.nodes[n];
-        let site_path = if node.arc == ArcKind::Variant {
-            path::replace_prefix(path_in_node, &path::strip_variants(&node.path), &node.path)?
-        } else {
-            path_in_node.to_string()
-        };
-        for (sl, spec) in self.specs_at(node.stack, &site_path) {
-            if let Some(field) = spec.fields.get("variantSelection")
-                && let FieldValue::Map(selections) = &field.value
-                && let Some((_, selection)) = selections.iter().find(|(s, _)| s == vset)
+        for &c in &g.nodes[n].children {
+            if let Some(p) = g.nodes[c].map_to_parent.map_inverse(path_in_node)
+                && let Some(found) = self.authored_selection_below(g, c, &p, vset)
             {
-                let origin = ArcOrigin {
-                    layer: sl.layer,
-                    span: field.span,
-                };
-                return Some((selection.clone(), Some(origin)));
+                return Some(found);
             }
         }
         None
@@ -2173,7 +2252,6 @@ impl<'a> Indexer<'a> {
 /// Flags of one `build` call.
 #[derive(Clone, Copy, Debug)]
 struct BuildFlags {
-    ancestor_depth: usize,
     eval_implied_specializes: bool,
     eval_variants: bool,
     root_contributes: bool,
@@ -2244,29 +2322,62 @@ fn implied_class(transfer: &PathMap, class_arc: &PathMap) -> PathMap {
         .with_root_identity()
 }
 
-/// A selection already made by a variant node for this prim (at this ancestral depth).
-fn find_prior_variant_selection(
+/// The node nearest the root that `path_in_node` (a path of node `n`) maps to, and the
+/// path there (`Pcp_TranslatePathFromNodeToRootOrClosestNode`).
+fn translate_toward_root(g: &PrimIndex, n: NodeId, path_in_node: &str) -> (NodeId, String) {
+    if n == 0 {
+        return (0, path_in_node.to_string());
+    }
+    if let Some(p) = g.nodes[n].map_to_root.map(path_in_node) {
+        return (0, p);
+    }
+    let (mut at, mut p) = (n, path_in_node.to_string());
+    while let Some(parent) = g.nodes[at].parent {
+        let Some(mapped) = g.nodes[at].map_to_parent.map(&p) else {
+            break;
+        };
+        (at, p) = (parent, mapped);
+    }
+    (at, p)
+}
+
+/// A selection for `vset` already made by a variant node for the prim at
+/// `path_in_node`, in the subtree of `n` (strength order).
+fn prior_variant_selection(
     g: &PrimIndex,
     n: NodeId,
-    path_in_root: Option<&str>,
-    depth: usize,
+    path_in_node: &str,
     vset: &str,
 ) -> Option<String> {
-    let node = &g.nodes[n];
-    if node.arc == ArcKind::Variant && g.depth_below_introduction(n) == depth {
+    if g.nodes[n].arc == ArcKind::Variant {
         let intro = g.path_at_introduction(n);
         if let Some((set, selection)) = path::variant_selection(&intro)
             && set == vset
+            && path::prim_path(&intro) == path_in_node
         {
-            let path_in_node = path_in_root.and_then(|p| node.map_to_root.map_inverse(p))?;
-            if path::prim_path(&intro) == path_in_node {
-                return Some(selection.to_string());
-            }
+            return Some(selection.to_string());
         }
     }
-    node.children
-        .iter()
-        .find_map(|&c| find_prior_variant_selection(g, c, path_in_root, depth, vset))
+    g.nodes[n].children.iter().find_map(|&c| {
+        let p = g.nodes[c].map_to_parent.map_inverse(path_in_node)?;
+        prior_variant_selection(g, c, &p, vset)
+    })
+}
+
+/// Whether `n` or a node above it is a contributing class arc introduced at its own
+/// depth: variant arcs added there skip duplicate sites, as that class arc did.
+fn below_class_arc_introduced_here(g: &PrimIndex, n: NodeId) -> bool {
+    let mut at = n;
+    while let Some(parent) = g.nodes[at].parent {
+        if g.nodes[at].arc.is_class_based()
+            && g.depth_below_introduction(at) == 0
+            && !g.is_inert(at)
+        {
+            return true;
+        }
+        at = parent;
+    }
+    false
 }
 
 /// Under an instance, only nodes that can carry shared (instanceable) opinions stay.
@@ -2279,7 +2390,7 @@ fn disable_non_instanceable(g: &mut PrimIndex, n: NodeId, is_root: bool) {
             return;
         }
     }
-    g.nodes[n].inert = true;
+    g.set_inert(n, true);
     for c in g.nodes[n].children.clone() {
         disable_non_instanceable(g, c, false);
     }

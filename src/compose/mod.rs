@@ -999,4 +999,94 @@ over "UC" (
         assert!(!flag("/S/Ch"));
         assert!(flag("/PC/Ch"));
     }
+
+    /// The prim types of a scene's composed stage, by path.
+    fn type_names(scene: &Scene) -> Vec<(String, String)> {
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let stage = Stage::compose(&layers, root);
+        stage
+            .prims
+            .iter()
+            .map(|p| (p.path.clone(), p.type_name.clone()))
+            .collect()
+    }
+
+    /// A subroot reference composes its target's ancestors without their variants
+    /// (usd-core 26.11 chooses those later, in the referencing prim's own index). Here
+    /// `/World` is an instance only until its variant `on` (selected at `/World`) says
+    /// `instanceable = false`, so inside `/Ghost`'s reference to `/World/A` the variant-
+    /// less `/World` is an instance and `/World/A`'s own spec may not contribute: only
+    /// the instanceable `/Lib/A` does. usd-core 26.11 types `/Ghost` `Scope` (from
+    /// `/Lib/A`), `/World/A` `Xform`; its prim index of `/Ghost` holds the reference
+    /// node inert with restricted depth 1.
+    #[test]
+    fn ancestors_of_a_subroot_reference_target_compose_without_their_variants() {
+        let scene = Scene::new(
+            "ancestral-variants",
+            &[(
+                "root.usda",
+                r#"#usda 1.0
+def "World" (
+    prepend references = </Lib>
+    variants = {
+        string shade = "on"
+    }
+    prepend variantSets = "shade"
+)
+{
+    def Xform "A"
+    {
+    }
+    variantSet "shade" = {
+        "on" (
+            instanceable = false
+        ) {
+        }
+    }
+}
+def "Lib" (
+    instanceable = true
+)
+{
+    def Scope "A"
+    {
+    }
+}
+over "Ghost" (
+    prepend references = </World/A>
+)
+{
+}
+"#,
+            )],
+        );
+        let types = type_names(&scene);
+        let type_of = |path: &str| {
+            types
+                .iter()
+                .find(|(p, _)| p == path)
+                .map(|(_, t)| t.as_str())
+                .unwrap_or_else(|| panic!("{path} is on the stage: {types:?}"))
+        };
+        assert_eq!(type_of("/World/A"), "Xform");
+        assert_eq!(type_of("/Ghost"), "Scope");
+
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let mut indexer = Indexer::new(&layers, root);
+        let pseudo_root = indexer.pseudo_root_index();
+        let ghost = indexer.compute_prim_index("/Ghost", &pseudo_root);
+        let reference = ghost
+            .nodes
+            .iter()
+            .find(|n| n.arc == ArcKind::Reference && n.path == "/World/A")
+            .expect("a reference node for /World/A");
+        assert!(reference.inert);
+        assert_eq!(reference.restricted_depth, 1);
+    }
 }
