@@ -5,8 +5,9 @@
 //!
 //! Two campaigns run: scenes without specializes arcs, and the full generator. Each must
 //! reach its agreement floor; `COMPOSE_FUZZ_STRICT=1` requires every scene to agree.
-//! The floors stand for known gaps (usd-core 26.11 places specializes nodes and picks
-//! ancestral variant selections in ways not reproduced yet); raise them as fixes land.
+//! The floors stand for known gaps (listed in the issue 3 notes: mostly specializes
+//! strength order and runaway class chains through ancestral variants); raise them as
+//! fixes land.
 //!
 //! Environment knobs for campaigns (defaults keep CI under a minute):
 //! `COMPOSE_FUZZ_FIRST` (first seed, 0), `COMPOSE_FUZZ_COUNT` (scenes per campaign,
@@ -20,12 +21,12 @@ use std::process::Command;
 use serde_json::Value;
 
 const DEFAULT_COUNT: u64 = 120;
-/// Share of scenes without specializes that must agree (measured: 118/120 on the default
-/// seeds, 968/999 on seeds 0..999).
-const FLOOR_WITHOUT_SPECIALIZES: f64 = 0.96;
-/// Share of all scenes that must agree (measured: 103/118 on the default seeds,
-/// 1270/1483 on seeds 0..1499).
-const FLOOR_ALL_ARCS: f64 = 0.84;
+/// Share of scenes without specializes that must agree (measured: 120/120 on the default
+/// seeds, 986/999 on seeds 0..999).
+const FLOOR_WITHOUT_SPECIALIZES: f64 = 0.98;
+/// Share of all scenes that must agree (measured: 109/118 on the default seeds,
+/// 1381/1483 on seeds 0..1499).
+const FLOOR_ALL_ARCS: f64 = 0.91;
 /// World transforms agree when every entry is within this much of usd-core's, relative
 /// to the matrix's largest entry (an f64 computation either way).
 const TRANSFORM_TOLERANCE: f64 = 1e-9;

@@ -215,13 +215,15 @@ impl PrimIndex {
         }
     }
 
+    /// The first restriction counts: a node that stopped contributing at a shallower
+    /// site keeps that depth when it is also culled later (as usd-core 26.11 reports).
     fn record_restriction(&mut self, n: NodeId) {
         let node = &mut self.nodes[n];
-        node.restricted_depth = if node.inert || node.culled {
-            path::element_count(&node.path)
-        } else {
-            0
-        };
+        if !(node.inert || node.culled) {
+            node.restricted_depth = 0;
+        } else if node.restricted_depth == 0 {
+            node.restricted_depth = path::element_count(&node.path);
+        }
     }
 
     /// Whether node `n` may contribute opinions authored at `ancestral_path`, one of
@@ -542,10 +544,6 @@ impl PrimIndex {
 
     fn cull_subtrees(&mut self, n: NodeId, root_stack: StackId) {
         for c in self.nodes[n].children.clone() {
-            // Pcp does not cull below specializes (their subtrees are duplicated).
-            if self.nodes[c].arc == ArcKind::Specialize {
-                continue;
-            }
             self.cull_subtrees(c, root_stack);
         }
         self.set_culled_if_possible(n, root_stack);
@@ -628,7 +626,8 @@ struct ArcOptions {
     direct_contributes: bool,
     include_ancestral: bool,
     skip_duplicate_nodes: bool,
-    skip_implied_specializes_completed: bool,
+    /// Queue no tasks for the new node (a specializes placeholder).
+    no_tasks: bool,
     skip_tasks_for_expressed_arcs: bool,
 }
 
@@ -638,7 +637,7 @@ impl Default for ArcOptions {
             direct_contributes: true,
             include_ancestral: false,
             skip_duplicate_nodes: false,
-            skip_implied_specializes_completed: false,
+            no_tasks: false,
             skip_tasks_for_expressed_arcs: false,
         }
     }
@@ -672,9 +671,11 @@ enum TaskKind {
     References,
     Payload,
     Inherits,
-    ImpliedClasses,
     Specializes,
+    // usd-core 26.11 copies specializes to the root before implying classes, so a
+    // copy's origin is the placeholder where the arc was authored.
     ImpliedSpecializes,
+    ImpliedClasses,
     /// Variant sets authored above a node's site (`/A` for a node at `/A/B`), whose
     /// selections nested index builds leave to the top-level one: only it sees every
     /// stronger opinion.
@@ -1056,7 +1057,7 @@ impl<'a> Indexer<'a> {
             eval_variants: flags.eval_variants,
             frame,
         };
-        self.add_tasks_recursively(&mut st, 0, false, false, false, false);
+        self.add_tasks_recursively(&mut st, 0, false, false, false);
         while let Some(task) = self.pop_task(&mut st) {
             match task.kind {
                 TaskKind::References => {
@@ -1210,19 +1211,11 @@ impl<'a> Indexer<'a> {
         st: &mut Build,
         n: NodeId,
         skip_expressed: bool,
-        skip_implied_completed: bool,
         eval_unresolved: bool,
         ancestral_variants: bool,
     ) {
         for c in st.graph.nodes[n].children.clone() {
-            self.add_tasks_recursively(
-                st,
-                c,
-                skip_expressed,
-                skip_implied_completed,
-                eval_unresolved,
-                ancestral_variants,
-            );
+            self.add_tasks_recursively(st, c, skip_expressed, eval_unresolved, ancestral_variants);
         }
         let node = &st.graph.nodes[n];
         let contributes = node.has_specs && st.graph.can_contribute(n);
@@ -1240,7 +1233,7 @@ impl<'a> Indexer<'a> {
         if st.eval_variants && ancestral_variants && self.has_ancestral_variant_sets(&st.graph, n) {
             self.add_task(st, TaskKind::AncestralVariantSets, n);
         }
-        if skip_implied_completed || skip_expressed {
+        if skip_expressed {
             return;
         }
         for (bit, kind) in [
@@ -1255,48 +1248,27 @@ impl<'a> Indexer<'a> {
         }
     }
 
-    fn add_tasks_for_node(
-        &self,
-        st: &mut Build,
-        n: NodeId,
-        skip_expressed: bool,
-        skip_implied_completed: bool,
-        ancestral_variants: bool,
-    ) {
-        if !skip_implied_completed {
-            let g = &st.graph;
-            if g.nodes[n].arc.is_class_based() {
-                let base = starting_node_for_implied_classes(g, n);
-                self.add_task(st, TaskKind::ImpliedClasses, base);
-            } else if g.has_child_of_kind(n, ArcKind::is_class_based) {
-                self.add_task(st, TaskKind::ImpliedClasses, n);
-            }
-            if st.eval_implied_specializes {
-                let g = &st.graph;
-                let mut specializes = None;
-                let mut at = n;
-                while let Some(p) = g.nodes[at].parent {
-                    if g.nodes[at].arc == ArcKind::Specialize {
-                        specializes = Some(at);
-                    }
-                    at = p;
-                }
-                if let Some(base) = specializes {
-                    self.add_task(st, TaskKind::ImpliedSpecializes, base);
-                } else if g.has_child_of_kind(n, |k| k == ArcKind::Specialize) {
-                    self.add_task(st, TaskKind::ImpliedSpecializes, n);
-                }
-            }
+    /// Queues the tasks for a node just added (and its subtree): implied classes, and
+    /// for a grafted subgraph (`ancestral`) implied specializes and ancestral variants.
+    fn add_tasks_for_node(&self, st: &mut Build, n: NodeId, skip_expressed: bool, ancestral: bool) {
+        let g = &st.graph;
+        if g.nodes[n].arc.is_class_based() {
+            // A specializes node's root copy implies classes from where its
+            // placeholder sits (usd-core 26.11, seen in its indexing trace).
+            let class = match g.nodes[n].origin {
+                Some(placeholder) if is_propagated_specializes(g, n) => placeholder,
+                _ => n,
+            };
+            let base = starting_node_for_implied_classes(g, class);
+            self.add_task(st, TaskKind::ImpliedClasses, base);
+        } else if has_class_based_child(g, n) {
+            self.add_task(st, TaskKind::ImpliedClasses, n);
+        }
+        if st.eval_implied_specializes && ancestral && subtree_has_specializes(&st.graph, n) {
+            self.add_task(st, TaskKind::ImpliedSpecializes, n);
         }
         let eval_unresolved = st.frame.is_none();
-        self.add_tasks_recursively(
-            st,
-            n,
-            skip_expressed,
-            skip_implied_completed,
-            eval_unresolved,
-            ancestral_variants,
-        );
+        self.add_tasks_recursively(st, n, skip_expressed, eval_unresolved, ancestral);
     }
 
     /// Whether variant sets are authored above node `n`'s site, at depths where the
@@ -1467,14 +1439,15 @@ impl<'a> Indexer<'a> {
             };
             st.graph.insert_subgraph(parent, sub, &fields)
         };
-        opts.skip_tasks_for_expressed_arcs |= opts.include_ancestral;
-        self.add_tasks_for_node(
-            st,
-            new,
-            opts.skip_tasks_for_expressed_arcs,
-            opts.skip_implied_specializes_completed,
-            opts.include_ancestral,
-        );
+        if !opts.no_tasks {
+            opts.skip_tasks_for_expressed_arcs |= opts.include_ancestral;
+            self.add_tasks_for_node(
+                st,
+                new,
+                opts.skip_tasks_for_expressed_arcs,
+                opts.include_ancestral,
+            );
+        }
         if st.graph.nodes[new].path == "/" {
             st.graph.inert_subtree(new);
         }
@@ -1661,54 +1634,57 @@ impl<'a> Indexer<'a> {
             .copied()
             .find(|&c| st.graph.same_site(c, &site))
         {
-            return Some(existing);
+            // Of two specializes implied to the root, the one with the stronger origin
+            // stays (the other stops counting).
+            let implied_to_root = kind == ArcKind::Specialize && parent == 0 && parent != origin;
+            let stronger = st.graph.nodes[existing]
+                .origin
+                .is_some_and(|o| st.graph.compare_nodes(origin, o) == Ordering::Less);
+            if !(implied_to_root && stronger) {
+                return Some(existing);
+            }
+            st.graph.inert_subtree(existing);
         }
         let direct = inherit_path != st.graph.nodes[parent].path
             && ignore_if_same_as.as_ref() != Some(&site);
         let include_ancestral = direct && !path::is_root_prim_path(&inherit_path);
-        if kind == ArcKind::Specialize && parent != 0 && st.frame.is_none() {
+        if kind == ArcKind::Specialize && (parent != 0 || st.frame.is_some()) {
             // usd-core 26.11 leaves an inert placeholder where a specializes arc is
-            // authored (or implied) and puts the contributing node under the root
-            // right away, where specializes sort weakest.
+            // authored (or implied) and composes the class from a copy under the root,
+            // where specializes sort weakest: at once in a top-level build, once the
+            // subgraph joins one otherwise (the implied specializes task). Only root
+            // copies have children.
             let placeholder = self.add_arc(
                 st,
                 NewArc {
                     kind,
                     parent,
                     origin,
-                    site: site.clone(),
+                    site,
                     map,
                     sibling,
                     namespace_depth: None,
                     opts: ArcOptions {
                         direct_contributes: false,
+                        no_tasks: true,
                         ..Default::default()
                     },
                     source,
                 },
             )?;
-            let namespace_depth = st.graph.nodes[placeholder].namespace_depth;
-            let map_to_root = st.graph.nodes[placeholder].map_to_root.clone();
-            self.add_arc(
-                st,
-                NewArc {
-                    kind,
-                    parent: 0,
-                    origin: placeholder,
-                    site,
-                    map: map_to_root,
-                    sibling,
-                    namespace_depth: Some(namespace_depth),
-                    opts: ArcOptions {
-                        direct_contributes: direct,
-                        skip_duplicate_nodes: direct,
-                        include_ancestral,
-                        ..Default::default()
-                    },
-                    source,
-                },
-            );
-            return Some(placeholder);
+            if st.frame.is_some() {
+                return Some(placeholder);
+            }
+            let copy = self.propagate_to_root(st, placeholder);
+            if let Some(copy) = copy
+                && st.graph.nodes[copy].origin != Some(placeholder)
+            {
+                // An existing copy: the placeholder's class hierarchy still needs
+                // implying.
+                let base = starting_node_for_implied_classes(&st.graph, placeholder);
+                self.add_task(st, TaskKind::ImpliedClasses, base);
+            }
+            return copy;
         }
         let opts = ArcOptions {
             direct_contributes: direct,
@@ -1736,9 +1712,7 @@ impl<'a> Indexer<'a> {
         let Some(parent) = st.graph.nodes[n].parent else {
             return;
         };
-        if is_propagated_specializes(&st.graph, n)
-            || !st.graph.has_child_of_kind(n, ArcKind::is_class_based)
-        {
+        if is_propagated_specializes(&st.graph, n) || !has_class_based_child(&st.graph, n) {
             return;
         }
         let transfer = st.graph.nodes[n].map_to_parent.clone().with_root_identity();
@@ -1753,7 +1727,8 @@ impl<'a> Indexer<'a> {
         transfer: &PathMap,
         src_is_start: bool,
     ) {
-        for src_child in st.graph.nodes[src].children.clone() {
+        let owner = root_copy(&st.graph, src).unwrap_or(src);
+        for src_child in st.graph.nodes[owner].children.clone() {
             let g = &st.graph;
             if !g.nodes[src_child].arc.is_class_based() {
                 continue;
@@ -1766,7 +1741,9 @@ impl<'a> Indexer<'a> {
             }
             let dest_class = implied_class(transfer, &g.nodes[src_child].map_to_parent);
             let mut dest_child = g.nodes[dest].children.iter().copied().find(|&c| {
-                g.nodes[c].origin == Some(src_child) && g.nodes[c].map_to_parent == dest_class
+                g.nodes[c].origin == Some(src_child)
+                    && g.nodes[c].map_to_parent == dest_class
+                    && !is_propagated_specializes(g, c)
             });
             if dest_child.is_none() {
                 let (kind, sibling, source) = (
@@ -1787,10 +1764,10 @@ impl<'a> Indexer<'a> {
                 );
             }
             if let Some(dc) = dest_child
-                && st
-                    .graph
-                    .has_child_of_kind(src_child, ArcKind::is_class_based)
+                && has_class_based_child(&st.graph, src_child)
             {
+                // Children go to a specializes node's root copy.
+                let dc = root_copy(&st.graph, dc).unwrap_or(dc);
                 let child_transfer = dest_class
                     .inverse()
                     .compose(&transfer.compose(&st.graph.nodes[src_child].map_to_parent));
@@ -1799,145 +1776,56 @@ impl<'a> Indexer<'a> {
         }
     }
 
+    /// Copies the specializes nodes of a grafted subtree to the root.
     fn eval_implied_specializes(&mut self, st: &mut Build, n: NodeId) {
         if st.graph.nodes[n].parent.is_none() {
             return;
         }
-        if is_propagated_specializes(&st.graph, n) {
-            let Some(origin) = st.graph.nodes[n].origin else {
-                return;
-            };
-            for child in st.graph.nodes[n].children.clone() {
-                let map = st.graph.nodes[child].map_to_parent.clone();
-                self.propagate_arcs_to_origin(st, origin, child, map, n);
-            }
-        } else {
-            self.find_specializes_to_propagate_to_root(st, n);
-        }
+        self.find_specializes_to_propagate_to_root(st, n);
     }
 
     fn find_specializes_to_propagate_to_root(&mut self, st: &mut Build, n: NodeId) {
         if st.graph.nodes[n].arc == ArcKind::Specialize {
-            st.graph.set_inert(n, false);
-            let map = st.graph.nodes[n].map_to_root.clone();
-            self.propagate_specializes_tree_to_root(st, 0, n, map, n);
+            self.propagate_to_root(st, n);
         }
         for child in st.graph.nodes[n].children.clone() {
             self.find_specializes_to_propagate_to_root(st, child);
         }
     }
 
-    fn propagate_specializes_tree_to_root(
-        &mut self,
-        st: &mut Build,
-        parent: NodeId,
-        src: NodeId,
-        map: PathMap,
-        tree_root: NodeId,
-    ) {
-        let Some(new) = self.propagate_node_to_parent(st, parent, src, true, false, map, tree_root)
-        else {
-            return;
-        };
-        for child in st.graph.nodes[src].children.clone() {
-            if st.graph.nodes[child].arc != ArcKind::Specialize {
-                let map = st.graph.nodes[child].map_to_parent.clone();
-                self.propagate_specializes_tree_to_root(st, new, child, map, tree_root);
-            }
-        }
-    }
-
-    fn propagate_arcs_to_origin(
-        &mut self,
-        st: &mut Build,
-        parent: NodeId,
-        src: NodeId,
-        map: PathMap,
-        tree_root: NodeId,
-    ) {
-        let Some(new) = self.propagate_node_to_parent(st, parent, src, false, true, map, tree_root)
-        else {
-            return;
-        };
-        for child in st.graph.nodes[src].children.clone() {
-            let map = st.graph.nodes[child].map_to_parent.clone();
-            self.propagate_arcs_to_origin(st, new, child, map, tree_root);
-        }
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn propagate_node_to_parent(
-        &mut self,
-        st: &mut Build,
-        parent: NodeId,
-        src: NodeId,
-        skip_implied: bool,
-        skip_expressed: bool,
-        map: PathMap,
-        tree_root: NodeId,
-    ) -> Option<NodeId> {
-        if st.graph.nodes[src].parent == Some(parent) {
-            return Some(src);
-        }
-        let src_site = st.graph.site(src);
-        let mut new = st.graph.nodes[parent]
+    /// The root's copy of specializes node `src` (made unless there is one): it
+    /// composes the class, with its ancestral opinions, where specializes sort weakest.
+    fn propagate_to_root(&mut self, st: &mut Build, src: NodeId) -> Option<NodeId> {
+        let site = st.graph.site(src);
+        if let Some(existing) = st.graph.nodes[0]
             .children
             .iter()
             .copied()
-            .find(|&c| st.graph.same_site(c, &src_site));
-        if new.is_none() {
-            let g = &st.graph;
-            let implied = is_implied_class_based(g, src);
-            let origin_in_tree = g.nodes[src]
-                .origin
-                .is_some_and(|o| g.is_ancestor_or_self(tree_root, o));
-            if !implied || !origin_in_tree {
-                let namespace_depth = if src == tree_root {
-                    path::non_variant_count(&g.nodes[parent].path) as u32
-                } else {
-                    g.nodes[src].namespace_depth
-                };
-                let origin = if src == tree_root || implied {
-                    src
-                } else {
-                    parent
-                };
-                let opts = ArcOptions {
-                    direct_contributes: !g.is_inert(src),
-                    skip_implied_specializes_completed: skip_implied,
-                    skip_tasks_for_expressed_arcs: skip_expressed,
-                    ..Default::default()
-                };
-                let (kind, sibling, source) = (
-                    g.nodes[src].arc,
-                    g.nodes[src].sibling_num,
-                    g.nodes[src].source,
-                );
-                new = self.add_arc(
-                    st,
-                    NewArc {
-                        kind,
-                        parent,
-                        origin,
-                        site: src_site,
-                        map,
-                        sibling,
-                        namespace_depth: Some(namespace_depth),
-                        opts,
-                        source,
-                    },
-                );
-            }
+            .find(|&c| st.graph.same_site(c, &site))
+        {
+            return Some(existing);
         }
-        match new {
-            Some(n) => {
-                let inert = st.graph.is_inert(src);
-                st.graph.set_inert(n, inert);
-                st.graph.set_inert(src, true);
-            }
-            None => st.graph.inert_subtree(src),
-        }
-        new
+        let node = &st.graph.nodes[src];
+        let include_ancestral = !path::is_root_prim_path(&site.1);
+        let arc = NewArc {
+            kind: node.arc,
+            parent: 0,
+            origin: src,
+            site,
+            map: node.map_to_root.clone(),
+            sibling: node.sibling_num,
+            // Introduced by this prim, whatever depth the placeholder has.
+            namespace_depth: None,
+            opts: ArcOptions {
+                skip_duplicate_nodes: true,
+                include_ancestral,
+                ..Default::default()
+            },
+            source: node.source,
+        };
+        let copy = self.add_arc(st, arc)?;
+        st.graph.nodes[copy].due_to_ancestor = st.graph.nodes[src].due_to_ancestor;
+        Some(copy)
     }
 
     // --------------------------------------------------------------- variants --
@@ -2272,8 +2160,31 @@ fn is_propagated_specializes(g: &PrimIndex, n: NodeId) -> bool {
         && node.origin.is_some_and(|o| g.same_site(o, &g.site(n)))
 }
 
-fn is_implied_class_based(g: &PrimIndex, n: NodeId) -> bool {
-    g.nodes[n].arc.is_class_based() && g.nodes[n].parent != g.nodes[n].origin
+/// The root's copy of specializes placeholder `n`, which holds its children.
+fn root_copy(g: &PrimIndex, n: NodeId) -> Option<NodeId> {
+    if g.nodes[n].arc != ArcKind::Specialize {
+        return None;
+    }
+    g.nodes[0]
+        .children
+        .iter()
+        .rev()
+        .copied()
+        .take_while(|&c| g.nodes[c].arc == ArcKind::Specialize)
+        .find(|&c| g.nodes[c].origin == Some(n) && is_propagated_specializes(g, c))
+}
+
+/// Whether `n` (or its root copy, for a specializes placeholder) has class arcs below.
+fn has_class_based_child(g: &PrimIndex, n: NodeId) -> bool {
+    g.has_child_of_kind(root_copy(g, n).unwrap_or(n), ArcKind::is_class_based)
+}
+
+fn subtree_has_specializes(g: &PrimIndex, n: NodeId) -> bool {
+    g.nodes[n].arc == ArcKind::Specialize
+        || g.nodes[n]
+            .children
+            .iter()
+            .any(|&c| subtree_has_specializes(g, c))
 }
 
 /// Where implied class processing must start for class node `n`, so that a whole class

@@ -803,7 +803,7 @@ mod tests {
     /// because the trailing `L` keeps the paths apart; usd-core 26.11 loops on `/Class/L`
     /// and `/World` (opening the stage masked to either never returns). Masked to `/Rig`
     /// and `/Base` it answers with the prims asserted below. Composition must end with
-    /// one capacity error at the inherit that re-enters the chain.
+    /// one capacity error at an arc that re-enters the chain.
     #[test]
     fn class_chain_reentering_below_itself_stops_with_a_capacity_error() {
         let scene = Scene::new(
@@ -893,13 +893,14 @@ def "Entry"
             .into_iter()
             .filter(|(kind, _, _)| *kind == CompositionErrorKind::CapacityExceeded)
             .collect();
-        assert_eq!(
-            capacity,
-            [(
-                CompositionErrorKind::CapacityExceeded,
-                "root.usda".to_string(),
-                "</Rig/_lcls>".to_string()
-            )]
+        // Which arc of the loop reaches the depth limit first depends on the order the
+        // chain is explored in (usd-core has no answer): either re-entry point.
+        assert_eq!(capacity.len(), 1, "{capacity:?}");
+        let (_, file, text) = &capacity[0];
+        assert!(
+            (file == "root.usda" && text == "</Rig/_lcls>")
+                || (file == "a1.usda" && text == "</Class>"),
+            "{capacity:?}"
         );
     }
 
@@ -1088,5 +1089,99 @@ over "Ghost" (
             .expect("a reference node for /World/A");
         assert!(reference.inert);
         assert_eq!(reference.restricted_depth, 1);
+    }
+
+    /// A specializes arc leaves an inert placeholder where it is authored; the class
+    /// composes from one copy under the root, made from the first placeholder reached
+    /// (implied specializes run before implied classes). `/Shot` references
+    /// `/Thing/Child`, whose ancestral variant `lod=lo` references `/Base` and
+    /// specializes `/Look`, and `/Base` specializes `/Look` too. usd-core 26.11's prim
+    /// index of `/Shot` (`tools/prim_index_dump.py`): one root copy of `/Look/Child`,
+    /// namespace depth 1, due to an ancestor, contributing; three inert placeholders of
+    /// restricted depth 1 (under `/Base/Child`, under the variant, and the one implied
+    /// across the reference); the culled `/Base/Child` kept as the copy's origin's
+    /// parent; the root copy last in strength order.
+    #[test]
+    fn specializes_compose_from_one_root_copy_of_the_first_placeholder() {
+        let scene = Scene::new(
+            "specializes-placement",
+            &[(
+                "root.usda",
+                r#"#usda 1.0
+def "Thing" (
+    variants = {
+        string lod = "lo"
+    }
+    prepend variantSets = "lod"
+)
+{
+    def "Child"
+    {
+    }
+    variantSet "lod" = {
+        "lo" (
+            references = </Base>
+            specializes = </Look>
+        ) {
+        }
+    }
+}
+class "Base" (
+    specializes = </Look>
+)
+{
+}
+class "Look"
+{
+    def "Child"
+    {
+    }
+}
+def "Shot" (
+    references = </Thing/Child>
+)
+{
+}
+"#,
+            )],
+        );
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let mut indexer = Indexer::new(&layers, root);
+        let pseudo_root = indexer.pseudo_root_index();
+        let shot = indexer.compute_prim_index("/Shot", &pseudo_root);
+        let specializes: Vec<_> = shot
+            .nodes
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| n.arc == ArcKind::Specialize)
+            .collect();
+        assert!(specializes.iter().all(|(_, n)| n.path == "/Look/Child"));
+        let copies: Vec<_> = specializes
+            .iter()
+            .filter(|(_, n)| n.parent == Some(0))
+            .collect();
+        assert_eq!(copies.len(), 1, "{specializes:?}");
+        let (copy_id, copy) = copies[0];
+        assert!(!copy.inert && !copy.culled && copy.due_to_ancestor);
+        assert_eq!(copy.namespace_depth, 1);
+        assert_eq!(shot.strength_order().last(), Some(copy_id));
+        let placeholders: Vec<_> = specializes
+            .iter()
+            .filter(|(_, n)| n.parent != Some(0))
+            .collect();
+        assert_eq!(placeholders.len(), 3, "{specializes:?}");
+        assert!(
+            placeholders
+                .iter()
+                .all(|(_, n)| n.inert && n.restricted_depth == 1 && n.children.is_empty())
+        );
+        assert!(
+            shot.nodes
+                .iter()
+                .any(|n| n.arc == ArcKind::Reference && n.path == "/Base/Child" && n.culled)
+        );
     }
 }
