@@ -82,6 +82,11 @@ pub struct Node {
     pub culled: bool,
     /// Carried down from the parent prim's index rather than introduced here.
     pub due_to_ancestor: bool,
+    /// Path elements (variant selections counted) of the site where this node stopped
+    /// contributing, 0 while it contributes: opinions authored above that depth (an
+    /// ancestral variant selection) still count (Pcp's spec contribution restricted
+    /// depth). 1 means nothing of this node counts.
+    pub restricted_depth: usize,
     pub source: Option<ArcOrigin>,
 }
 
@@ -165,6 +170,7 @@ impl PrimIndex {
                 inert: false,
                 culled: false,
                 due_to_ancestor: false,
+                restricted_depth: 0,
                 source: None,
             }],
             instanceable: false,
@@ -191,6 +197,40 @@ impl PrimIndex {
 
     fn is_inert(&self, n: NodeId) -> bool {
         self.nodes[n].inert || self.nodes[n].culled
+    }
+
+    /// Marks a node inert (or not), recording where it stopped contributing.
+    fn set_inert(&mut self, n: NodeId, inert: bool) {
+        if self.nodes[n].inert != inert {
+            self.nodes[n].inert = inert;
+            self.record_restriction(n);
+        }
+    }
+
+    /// Marks a node culled (or not), recording where it stopped contributing.
+    fn set_culled(&mut self, n: NodeId, culled: bool) {
+        if self.nodes[n].culled != culled {
+            self.nodes[n].culled = culled;
+            self.record_restriction(n);
+        }
+    }
+
+    /// The first restriction counts: a node that stopped contributing at a shallower
+    /// site keeps that depth when it is also culled later (as usd-core 26.11 reports).
+    fn record_restriction(&mut self, n: NodeId) {
+        let node = &mut self.nodes[n];
+        if !(node.inert || node.culled) {
+            node.restricted_depth = 0;
+        } else if node.restricted_depth == 0 {
+            node.restricted_depth = path::element_count(&node.path);
+        }
+    }
+
+    /// Whether node `n` may contribute opinions authored at `ancestral_path`, one of
+    /// its site's namespace ancestors (or the site itself).
+    fn contributes_at(&self, n: NodeId, ancestral_path: &str) -> bool {
+        let depth = self.nodes[n].restricted_depth;
+        depth == 0 || depth > path::element_count(ancestral_path)
     }
 
     fn site(&self, n: NodeId) -> Site {
@@ -466,7 +506,7 @@ impl PrimIndex {
     }
 
     fn inert_subtree(&mut self, n: NodeId) {
-        self.nodes[n].inert = true;
+        self.set_inert(n, true);
         for c in self.nodes[n].children.clone() {
             self.inert_subtree(c);
         }
@@ -474,7 +514,7 @@ impl PrimIndex {
 
     fn set_culled_if_possible(&mut self, n: NodeId, root_stack: StackId) {
         if self.can_be_culled(n, root_stack) {
-            self.nodes[n].culled = true;
+            self.set_culled(n, true);
         }
     }
 
@@ -504,10 +544,6 @@ impl PrimIndex {
 
     fn cull_subtrees(&mut self, n: NodeId, root_stack: StackId) {
         for c in self.nodes[n].children.clone() {
-            // Pcp does not cull below specializes (their subtrees are duplicated).
-            if self.nodes[c].arc == ArcKind::Specialize {
-                continue;
-            }
             self.cull_subtrees(c, root_stack);
         }
         self.set_culled_if_possible(n, root_stack);
@@ -590,7 +626,8 @@ struct ArcOptions {
     direct_contributes: bool,
     include_ancestral: bool,
     skip_duplicate_nodes: bool,
-    skip_implied_specializes_completed: bool,
+    /// Queue no tasks for the new node (a specializes placeholder).
+    no_tasks: bool,
     skip_tasks_for_expressed_arcs: bool,
 }
 
@@ -600,7 +637,7 @@ impl Default for ArcOptions {
             direct_contributes: true,
             include_ancestral: false,
             skip_duplicate_nodes: false,
-            skip_implied_specializes_completed: false,
+            no_tasks: false,
             skip_tasks_for_expressed_arcs: false,
         }
     }
@@ -634,9 +671,17 @@ enum TaskKind {
     References,
     Payload,
     Inherits,
-    ImpliedClasses,
     Specializes,
+    // usd-core 26.11 copies specializes to the root before implying classes, so a
+    // copy's origin is the placeholder where the arc was authored.
     ImpliedSpecializes,
+    ImpliedClasses,
+    /// Variant sets authored above a node's site (`/A` for a node at `/A/B`), whose
+    /// selections nested index builds leave to the top-level one: only it sees every
+    /// stronger opinion.
+    AncestralVariantSets,
+    AncestralVariantAuthored,
+    AncestralVariantNoneFound,
     VariantSets,
     VariantAuthored,
     VariantNoneFound,
@@ -647,6 +692,9 @@ enum TaskKind {
 struct Task {
     kind: TaskKind,
     node: NodeId,
+    /// Where the variant set is authored: the node's site path, or one of its
+    /// namespace ancestors for an ancestral variant set.
+    vset_path: String,
     vset: String,
     vset_num: u32,
 }
@@ -656,7 +704,6 @@ struct Frame<'f> {
     requested: Site,
     parent_graph: &'f PrimIndex,
     parent_node: NodeId,
-    arc_map: PathMap,
     previous: Option<&'f Frame<'f>>,
     skip_duplicate_nodes: bool,
 }
@@ -667,7 +714,6 @@ struct Build<'f> {
     tasks: Vec<Task>,
     implied_queued: HashSet<(TaskKind, NodeId)>,
     root_site: Site,
-    ancestor_depth: usize,
     eval_implied_specializes: bool,
     eval_variants: bool,
     frame: Option<&'f Frame<'f>>,
@@ -971,12 +1017,14 @@ impl<'a> Indexer<'a> {
     pub fn compute_prim_index(&mut self, prim_path: &str, parent: &PrimIndex) -> PrimIndex {
         let site: Site = (self.root_stack, prim_path.to_string());
         let flags = BuildFlags {
-            ancestor_depth: 0,
             eval_implied_specializes: true,
             eval_variants: true,
             root_contributes: true,
         };
         let mut index = self.build(&site, &site, flags, None, Some(parent));
+        // Culling waits for the whole index: a node without opinions so far may still
+        // gain contributing children, and culling restricts ancestral contributions.
+        index.cull_subtrees(0, self.root_stack);
         index.instanceable = self.is_instanceable(&index);
         index.finalize();
         index
@@ -995,17 +1043,16 @@ impl<'a> Indexer<'a> {
         }
         let graph = if path::is_variant_selection_path(&site.1) {
             let mut g = PrimIndex::single(site.0, &site.1, self.has_prim_spec(site.0, &site.1));
-            g.nodes[0].inert = !flags.root_contributes;
+            g.set_inert(0, !flags.root_contributes);
             g
         } else {
-            self.initial_index_from_ancestor(site, root_site, flags, frame, cached_parent)
+            self.initial_index_from_ancestor(site, flags, frame, cached_parent)
         };
         let mut st = Build {
             graph,
             tasks: Vec::new(),
             implied_queued: HashSet::new(),
             root_site: root_site.clone(),
-            ancestor_depth: flags.ancestor_depth,
             eval_implied_specializes: flags.eval_implied_specializes,
             eval_variants: flags.eval_variants,
             frame,
@@ -1023,11 +1070,14 @@ impl<'a> Indexer<'a> {
                 }
                 TaskKind::ImpliedClasses => self.eval_implied_classes(&mut st, task.node),
                 TaskKind::ImpliedSpecializes => self.eval_implied_specializes(&mut st, task.node),
-                TaskKind::VariantSets => self.eval_variant_sets(&mut st, task.node),
-                TaskKind::VariantAuthored => {
-                    self.eval_authored_variant(&mut st, task.node, &task.vset, task.vset_num)
+                TaskKind::AncestralVariantSets => {
+                    self.eval_ancestral_variant_sets(&mut st, task.node)
                 }
-                TaskKind::VariantNoneFound => {}
+                TaskKind::VariantSets => self.eval_variant_sets(&mut st, task.node),
+                TaskKind::AncestralVariantAuthored | TaskKind::VariantAuthored => {
+                    self.eval_authored_variant(&mut st, &task)
+                }
+                TaskKind::AncestralVariantNoneFound | TaskKind::VariantNoneFound => {}
                 TaskKind::UnresolvedPrimPathError => self.eval_unresolved_prim_path(&st, task.node),
             }
         }
@@ -1037,7 +1087,6 @@ impl<'a> Indexer<'a> {
     fn initial_index_from_ancestor<'f>(
         &mut self,
         site: &Site,
-        root_site: &Site,
         flags: BuildFlags,
         frame: Option<&'f Frame<'f>>,
         cached_parent: Option<&PrimIndex>,
@@ -1049,10 +1098,11 @@ impl<'a> Indexer<'a> {
             Some(parent) => (parent.clone(), parent.instanceable),
             None => {
                 let parent_site: Site = (site.0, path::parent(&site.1));
+                // A nested build leaves its ancestors' variants to the top-level
+                // build too (ancestral variant tasks).
                 let parent_flags = BuildFlags {
-                    ancestor_depth: flags.ancestor_depth + 1,
                     eval_implied_specializes: flags.eval_implied_specializes,
-                    eval_variants: true,
+                    eval_variants: flags.eval_variants,
                     root_contributes: true,
                 };
                 let g = self.build(&parent_site, &parent_site, parent_flags, frame, None);
@@ -1074,16 +1124,15 @@ impl<'a> Indexer<'a> {
                 graph.nodes[n].due_to_ancestor = true;
             }
         }
-        graph.cull_subtrees(0, root_site.0);
         if !flags.root_contributes {
-            graph.nodes[0].inert = true;
+            graph.set_inert(0, true);
         }
         graph
     }
 
     // ------------------------------------------------------------------ tasks --
 
-    fn add_task(&self, st: &mut Build, kind: TaskKind, node: NodeId, vset: &str, vset_num: u32) {
+    fn add_task(&self, st: &mut Build, kind: TaskKind, node: NodeId) {
         let implied = matches!(
             kind,
             TaskKind::ImpliedClasses | TaskKind::ImpliedSpecializes
@@ -1094,8 +1143,9 @@ impl<'a> Indexer<'a> {
         st.tasks.push(Task {
             kind,
             node,
-            vset: vset.to_string(),
-            vset_num,
+            vset_path: String::new(),
+            vset: String::new(),
+            vset_num: 0,
         });
     }
 
@@ -1106,14 +1156,18 @@ impl<'a> Indexer<'a> {
         }
         match a.kind {
             TaskKind::Payload => st.graph.compare_nodes(a.node, b.node) == Ordering::Less,
-            TaskKind::VariantAuthored => {
+            TaskKind::AncestralVariantAuthored | TaskKind::VariantAuthored => {
                 if a.node != b.node {
                     st.graph.compare_nodes(a.node, b.node) == Ordering::Less
                 } else {
-                    a.vset_num < b.vset_num
+                    // Sets authored higher in namespace first, then in authored order.
+                    let depth = |t: &Task| path::element_count(&t.vset_path);
+                    (depth(a), a.vset_num) < (depth(b), b.vset_num)
                 }
             }
-            TaskKind::VariantNoneFound => (a.node, a.vset_num) < (b.node, b.vset_num),
+            TaskKind::AncestralVariantNoneFound | TaskKind::VariantNoneFound => {
+                (a.node, &a.vset_path, a.vset_num) < (b.node, &b.vset_path, b.vset_num)
+            }
             // Descendant nodes (added later) before their ancestors.
             TaskKind::ImpliedClasses => a.node > b.node,
             _ => a.node < b.node,
@@ -1142,8 +1196,12 @@ impl<'a> Indexer<'a> {
 
     fn retry_variant_tasks(st: &mut Build) {
         for t in &mut st.tasks {
-            if t.kind == TaskKind::VariantNoneFound {
-                t.kind = TaskKind::VariantAuthored;
+            match t.kind {
+                TaskKind::VariantNoneFound => t.kind = TaskKind::VariantAuthored,
+                TaskKind::AncestralVariantNoneFound => {
+                    t.kind = TaskKind::AncestralVariantAuthored;
+                }
+                _ => {}
             }
         }
     }
@@ -1153,17 +1211,11 @@ impl<'a> Indexer<'a> {
         st: &mut Build,
         n: NodeId,
         skip_expressed: bool,
-        skip_implied_completed: bool,
         eval_unresolved: bool,
+        ancestral_variants: bool,
     ) {
         for c in st.graph.nodes[n].children.clone() {
-            self.add_tasks_recursively(
-                st,
-                c,
-                skip_expressed,
-                skip_implied_completed,
-                eval_unresolved,
-            );
+            self.add_tasks_recursively(st, c, skip_expressed, eval_unresolved, ancestral_variants);
         }
         let node = &st.graph.nodes[n];
         let contributes = node.has_specs && st.graph.can_contribute(n);
@@ -1173,12 +1225,15 @@ impl<'a> Indexer<'a> {
             0
         };
         if eval_unresolved && matches!(node.arc, ArcKind::Reference | ArcKind::Payload) {
-            self.add_task(st, TaskKind::UnresolvedPrimPathError, n, "", 0);
+            self.add_task(st, TaskKind::UnresolvedPrimPathError, n);
         }
         if st.eval_variants && mask & 2 != 0 {
-            self.add_task(st, TaskKind::VariantSets, n, "", 0);
+            self.add_task(st, TaskKind::VariantSets, n);
         }
-        if skip_implied_completed || skip_expressed {
+        if st.eval_variants && ancestral_variants && self.has_ancestral_variant_sets(&st.graph, n) {
+            self.add_task(st, TaskKind::AncestralVariantSets, n);
+        }
+        if skip_expressed {
             return;
         }
         for (bit, kind) in [
@@ -1188,51 +1243,51 @@ impl<'a> Indexer<'a> {
             (4, TaskKind::References),
         ] {
             if mask & bit != 0 {
-                self.add_task(st, kind, n, "", 0);
+                self.add_task(st, kind, n);
             }
         }
     }
 
-    fn add_tasks_for_node(
-        &self,
-        st: &mut Build,
-        n: NodeId,
-        skip_expressed: bool,
-        skip_implied_completed: bool,
-    ) {
-        if !skip_implied_completed {
-            let g = &st.graph;
-            if g.nodes[n].arc.is_class_based() {
-                let base = starting_node_for_implied_classes(g, n);
-                self.add_task(st, TaskKind::ImpliedClasses, base, "", 0);
-            } else if g.has_child_of_kind(n, ArcKind::is_class_based) {
-                self.add_task(st, TaskKind::ImpliedClasses, n, "", 0);
-            }
-            if st.eval_implied_specializes {
-                let g = &st.graph;
-                let mut specializes = None;
-                let mut at = n;
-                while let Some(p) = g.nodes[at].parent {
-                    if g.nodes[at].arc == ArcKind::Specialize {
-                        specializes = Some(at);
-                    }
-                    at = p;
-                }
-                if let Some(base) = specializes {
-                    self.add_task(st, TaskKind::ImpliedSpecializes, base, "", 0);
-                } else if g.has_child_of_kind(n, |k| k == ArcKind::Specialize) {
-                    self.add_task(st, TaskKind::ImpliedSpecializes, n, "", 0);
-                }
-            }
+    /// Queues the tasks for a node just added (and its subtree): implied classes, and
+    /// for a grafted subgraph (`ancestral`) implied specializes and ancestral variants.
+    fn add_tasks_for_node(&self, st: &mut Build, n: NodeId, skip_expressed: bool, ancestral: bool) {
+        let g = &st.graph;
+        if g.nodes[n].arc.is_class_based() {
+            // A specializes node's root copy implies classes from where its
+            // placeholder sits (usd-core 26.11, seen in its indexing trace).
+            let class = match g.nodes[n].origin {
+                Some(placeholder) if is_propagated_specializes(g, n) => placeholder,
+                _ => n,
+            };
+            let base = starting_node_for_implied_classes(g, class);
+            self.add_task(st, TaskKind::ImpliedClasses, base);
+        } else if has_class_based_child(g, n) {
+            self.add_task(st, TaskKind::ImpliedClasses, n);
+        }
+        if st.eval_implied_specializes && ancestral && subtree_has_specializes(&st.graph, n) {
+            self.add_task(st, TaskKind::ImpliedSpecializes, n);
         }
         let eval_unresolved = st.frame.is_none();
-        self.add_tasks_recursively(
-            st,
-            n,
-            skip_expressed,
-            skip_implied_completed,
-            eval_unresolved,
-        );
+        self.add_tasks_recursively(st, n, skip_expressed, eval_unresolved, ancestral);
+    }
+
+    /// Whether variant sets are authored above node `n`'s site, at depths where the
+    /// node may still contribute (a cheap scan before queueing ancestral variant tasks).
+    fn has_ancestral_variant_sets(&self, g: &PrimIndex, n: NodeId) -> bool {
+        let node = &g.nodes[n];
+        let mut p = path::parent(&node.path);
+        while !p.is_empty() && p != "/" {
+            if g.contributes_at(n, &p)
+                && self
+                    .specs_at(node.stack, &p)
+                    .iter()
+                    .any(|(_, spec)| spec.fields.get("variantSetNames").is_some())
+            {
+                return true;
+            }
+            p = path::parent(&p);
+        }
+        false
     }
 
     // ------------------------------------------------------------------- arcs --
@@ -1360,6 +1415,8 @@ impl<'a> Indexer<'a> {
                 inert: !opts.direct_contributes,
                 culled: false,
                 due_to_ancestor: false,
+                // A site that may not contribute directly contributes nothing.
+                restricted_depth: usize::from(!opts.direct_contributes),
                 source,
             };
             st.graph.push_child(parent, node)
@@ -1369,12 +1426,10 @@ impl<'a> Indexer<'a> {
                     requested: site.clone(),
                     parent_graph: &st.graph,
                     parent_node: parent,
-                    arc_map: fields.map.clone(),
                     previous: st.frame,
                     skip_duplicate_nodes: opts.skip_duplicate_nodes,
                 };
                 let flags = BuildFlags {
-                    ancestor_depth: st.ancestor_depth,
                     eval_implied_specializes: false,
                     eval_variants: false,
                     root_contributes: opts.direct_contributes,
@@ -1384,25 +1439,15 @@ impl<'a> Indexer<'a> {
             };
             st.graph.insert_subgraph(parent, sub, &fields)
         };
-        if st.graph.can_be_culled(new, st.root_site.0) {
-            st.graph.nodes[new].culled = true;
-        } else {
-            let mut p = Some(parent);
-            while let Some(pi) = p {
-                if !st.graph.nodes[pi].culled {
-                    break;
-                }
-                st.graph.nodes[pi].culled = false;
-                p = st.graph.nodes[pi].parent;
-            }
+        if !opts.no_tasks {
+            opts.skip_tasks_for_expressed_arcs |= opts.include_ancestral;
+            self.add_tasks_for_node(
+                st,
+                new,
+                opts.skip_tasks_for_expressed_arcs,
+                opts.include_ancestral,
+            );
         }
-        opts.skip_tasks_for_expressed_arcs |= opts.include_ancestral;
-        self.add_tasks_for_node(
-            st,
-            new,
-            opts.skip_tasks_for_expressed_arcs,
-            opts.skip_implied_specializes_completed,
-        );
         if st.graph.nodes[new].path == "/" {
             st.graph.inert_subtree(new);
         }
@@ -1589,54 +1634,57 @@ impl<'a> Indexer<'a> {
             .copied()
             .find(|&c| st.graph.same_site(c, &site))
         {
-            return Some(existing);
+            // Of two specializes implied to the root, the one with the stronger origin
+            // stays (the other stops counting).
+            let implied_to_root = kind == ArcKind::Specialize && parent == 0 && parent != origin;
+            let stronger = st.graph.nodes[existing]
+                .origin
+                .is_some_and(|o| st.graph.compare_nodes(origin, o) == Ordering::Less);
+            if !(implied_to_root && stronger) {
+                return Some(existing);
+            }
+            st.graph.inert_subtree(existing);
         }
         let direct = inherit_path != st.graph.nodes[parent].path
             && ignore_if_same_as.as_ref() != Some(&site);
         let include_ancestral = direct && !path::is_root_prim_path(&inherit_path);
-        if kind == ArcKind::Specialize && parent != 0 && st.frame.is_none() {
+        if kind == ArcKind::Specialize && (parent != 0 || st.frame.is_some()) {
             // usd-core 26.11 leaves an inert placeholder where a specializes arc is
-            // authored (or implied) and puts the contributing node under the root
-            // right away, where specializes sort weakest.
+            // authored (or implied) and composes the class from a copy under the root,
+            // where specializes sort weakest: at once in a top-level build, once the
+            // subgraph joins one otherwise (the implied specializes task). Only root
+            // copies have children.
             let placeholder = self.add_arc(
                 st,
                 NewArc {
                     kind,
                     parent,
                     origin,
-                    site: site.clone(),
+                    site,
                     map,
                     sibling,
                     namespace_depth: None,
                     opts: ArcOptions {
                         direct_contributes: false,
+                        no_tasks: true,
                         ..Default::default()
                     },
                     source,
                 },
             )?;
-            let namespace_depth = st.graph.nodes[placeholder].namespace_depth;
-            let map_to_root = st.graph.nodes[placeholder].map_to_root.clone();
-            self.add_arc(
-                st,
-                NewArc {
-                    kind,
-                    parent: 0,
-                    origin: placeholder,
-                    site,
-                    map: map_to_root,
-                    sibling,
-                    namespace_depth: Some(namespace_depth),
-                    opts: ArcOptions {
-                        direct_contributes: direct,
-                        skip_duplicate_nodes: direct,
-                        include_ancestral,
-                        ..Default::default()
-                    },
-                    source,
-                },
-            );
-            return Some(placeholder);
+            if st.frame.is_some() {
+                return Some(placeholder);
+            }
+            let copy = self.propagate_to_root(st, placeholder);
+            if let Some(copy) = copy
+                && st.graph.nodes[copy].origin != Some(placeholder)
+            {
+                // An existing copy: the placeholder's class hierarchy still needs
+                // implying.
+                let base = starting_node_for_implied_classes(&st.graph, placeholder);
+                self.add_task(st, TaskKind::ImpliedClasses, base);
+            }
+            return copy;
         }
         let opts = ArcOptions {
             direct_contributes: direct,
@@ -1664,9 +1712,7 @@ impl<'a> Indexer<'a> {
         let Some(parent) = st.graph.nodes[n].parent else {
             return;
         };
-        if is_propagated_specializes(&st.graph, n)
-            || !st.graph.has_child_of_kind(n, ArcKind::is_class_based)
-        {
+        if is_propagated_specializes(&st.graph, n) || !has_class_based_child(&st.graph, n) {
             return;
         }
         let transfer = st.graph.nodes[n].map_to_parent.clone().with_root_identity();
@@ -1681,7 +1727,8 @@ impl<'a> Indexer<'a> {
         transfer: &PathMap,
         src_is_start: bool,
     ) {
-        for src_child in st.graph.nodes[src].children.clone() {
+        let owner = root_copy(&st.graph, src).unwrap_or(src);
+        for src_child in st.graph.nodes[owner].children.clone() {
             let g = &st.graph;
             if !g.nodes[src_child].arc.is_class_based() {
                 continue;
@@ -1694,7 +1741,9 @@ impl<'a> Indexer<'a> {
             }
             let dest_class = implied_class(transfer, &g.nodes[src_child].map_to_parent);
             let mut dest_child = g.nodes[dest].children.iter().copied().find(|&c| {
-                g.nodes[c].origin == Some(src_child) && g.nodes[c].map_to_parent == dest_class
+                g.nodes[c].origin == Some(src_child)
+                    && g.nodes[c].map_to_parent == dest_class
+                    && !is_propagated_specializes(g, c)
             });
             if dest_child.is_none() {
                 let (kind, sibling, source) = (
@@ -1715,10 +1764,10 @@ impl<'a> Indexer<'a> {
                 );
             }
             if let Some(dc) = dest_child
-                && st
-                    .graph
-                    .has_child_of_kind(src_child, ArcKind::is_class_based)
+                && has_class_based_child(&st.graph, src_child)
             {
+                // Children go to a specializes node's root copy.
+                let dc = root_copy(&st.graph, dc).unwrap_or(dc);
                 let child_transfer = dest_class
                     .inverse()
                     .compose(&transfer.compose(&st.graph.nodes[src_child].map_to_parent));
@@ -1727,144 +1776,56 @@ impl<'a> Indexer<'a> {
         }
     }
 
+    /// Copies the specializes nodes of a grafted subtree to the root.
     fn eval_implied_specializes(&mut self, st: &mut Build, n: NodeId) {
         if st.graph.nodes[n].parent.is_none() {
             return;
         }
-        if is_propagated_specializes(&st.graph, n) {
-            let Some(origin) = st.graph.nodes[n].origin else {
-                return;
-            };
-            for child in st.graph.nodes[n].children.clone() {
-                let map = st.graph.nodes[child].map_to_parent.clone();
-                self.propagate_arcs_to_origin(st, origin, child, map, n);
-            }
-        } else {
-            self.find_specializes_to_propagate_to_root(st, n);
-        }
+        self.find_specializes_to_propagate_to_root(st, n);
     }
 
     fn find_specializes_to_propagate_to_root(&mut self, st: &mut Build, n: NodeId) {
         if st.graph.nodes[n].arc == ArcKind::Specialize {
-            st.graph.nodes[n].inert = false;
-            let map = st.graph.nodes[n].map_to_root.clone();
-            self.propagate_specializes_tree_to_root(st, 0, n, map, n);
+            self.propagate_to_root(st, n);
         }
         for child in st.graph.nodes[n].children.clone() {
             self.find_specializes_to_propagate_to_root(st, child);
         }
     }
 
-    fn propagate_specializes_tree_to_root(
-        &mut self,
-        st: &mut Build,
-        parent: NodeId,
-        src: NodeId,
-        map: PathMap,
-        tree_root: NodeId,
-    ) {
-        let Some(new) = self.propagate_node_to_parent(st, parent, src, true, false, map, tree_root)
-        else {
-            return;
-        };
-        for child in st.graph.nodes[src].children.clone() {
-            if st.graph.nodes[child].arc != ArcKind::Specialize {
-                let map = st.graph.nodes[child].map_to_parent.clone();
-                self.propagate_specializes_tree_to_root(st, new, child, map, tree_root);
-            }
-        }
-    }
-
-    fn propagate_arcs_to_origin(
-        &mut self,
-        st: &mut Build,
-        parent: NodeId,
-        src: NodeId,
-        map: PathMap,
-        tree_root: NodeId,
-    ) {
-        let Some(new) = self.propagate_node_to_parent(st, parent, src, false, true, map, tree_root)
-        else {
-            return;
-        };
-        for child in st.graph.nodes[src].children.clone() {
-            let map = st.graph.nodes[child].map_to_parent.clone();
-            self.propagate_arcs_to_origin(st, new, child, map, tree_root);
-        }
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn propagate_node_to_parent(
-        &mut self,
-        st: &mut Build,
-        parent: NodeId,
-        src: NodeId,
-        skip_implied: bool,
-        skip_expressed: bool,
-        map: PathMap,
-        tree_root: NodeId,
-    ) -> Option<NodeId> {
-        if st.graph.nodes[src].parent == Some(parent) {
-            return Some(src);
-        }
-        let src_site = st.graph.site(src);
-        let mut new = st.graph.nodes[parent]
+    /// The root's copy of specializes node `src` (made unless there is one): it
+    /// composes the class, with its ancestral opinions, where specializes sort weakest.
+    fn propagate_to_root(&mut self, st: &mut Build, src: NodeId) -> Option<NodeId> {
+        let site = st.graph.site(src);
+        if let Some(existing) = st.graph.nodes[0]
             .children
             .iter()
             .copied()
-            .find(|&c| st.graph.same_site(c, &src_site));
-        if new.is_none() {
-            let g = &st.graph;
-            let implied = is_implied_class_based(g, src);
-            let origin_in_tree = g.nodes[src]
-                .origin
-                .is_some_and(|o| g.is_ancestor_or_self(tree_root, o));
-            if !implied || !origin_in_tree {
-                let namespace_depth = if src == tree_root {
-                    path::non_variant_count(&g.nodes[parent].path) as u32
-                } else {
-                    g.nodes[src].namespace_depth
-                };
-                let origin = if src == tree_root || implied {
-                    src
-                } else {
-                    parent
-                };
-                let opts = ArcOptions {
-                    direct_contributes: !g.is_inert(src),
-                    skip_implied_specializes_completed: skip_implied,
-                    skip_tasks_for_expressed_arcs: skip_expressed,
-                    ..Default::default()
-                };
-                let (kind, sibling, source) = (
-                    g.nodes[src].arc,
-                    g.nodes[src].sibling_num,
-                    g.nodes[src].source,
-                );
-                new = self.add_arc(
-                    st,
-                    NewArc {
-                        kind,
-                        parent,
-                        origin,
-                        site: src_site,
-                        map,
-                        sibling,
-                        namespace_depth: Some(namespace_depth),
-                        opts,
-                        source,
-                    },
-                );
-            }
+            .find(|&c| st.graph.same_site(c, &site))
+        {
+            return Some(existing);
         }
-        match new {
-            Some(n) => {
-                st.graph.nodes[n].inert = st.graph.is_inert(src);
-                st.graph.nodes[src].inert = true;
-            }
-            None => st.graph.inert_subtree(src),
-        }
-        new
+        let node = &st.graph.nodes[src];
+        let include_ancestral = !path::is_root_prim_path(&site.1);
+        let arc = NewArc {
+            kind: node.arc,
+            parent: 0,
+            origin: src,
+            site,
+            map: node.map_to_root.clone(),
+            sibling: node.sibling_num,
+            // Introduced by this prim, whatever depth the placeholder has.
+            namespace_depth: None,
+            opts: ArcOptions {
+                skip_duplicate_nodes: true,
+                include_ancestral,
+                ..Default::default()
+            },
+            source: node.source,
+        };
+        let copy = self.add_arc(st, arc)?;
+        st.graph.nodes[copy].due_to_ancestor = st.graph.nodes[src].due_to_ancestor;
+        Some(copy)
     }
 
     // --------------------------------------------------------------- variants --
@@ -1873,53 +1834,112 @@ impl<'a> Indexer<'a> {
         if !st.graph.can_contribute(n) {
             return;
         }
-        let (stack, p) = st.graph.site(n);
-        let names =
-            self.compose_site_list(stack, &p, "variantSetNames", strings_of, &|s, _| s.clone());
-        for (i, name) in names.into_iter().enumerate() {
-            self.add_task(st, TaskKind::VariantAuthored, n, &name.value, i as u32);
+        let site_path = st.graph.nodes[n].path.clone();
+        self.queue_variant_sets_at(st, n, &site_path, TaskKind::VariantAuthored);
+    }
+
+    /// Queues the variant sets authored above node `n`'s site, up to the nearest
+    /// enclosing variant selection (the sets above that one chose it already).
+    fn eval_ancestral_variant_sets(&mut self, st: &mut Build, n: NodeId) {
+        let mut p = path::parent(&st.graph.nodes[n].path);
+        while !p.is_empty() && p != "/" {
+            if st.graph.contributes_at(n, &p) {
+                self.queue_variant_sets_at(st, n, &p, TaskKind::AncestralVariantAuthored);
+                if path::is_variant_selection_path(&p) {
+                    break;
+                }
+            }
+            p = path::parent(&p);
         }
     }
 
-    fn eval_authored_variant(&mut self, st: &mut Build, n: NodeId, vset: &str, vset_num: u32) {
-        if !st.graph.can_contribute(n) {
+    fn queue_variant_sets_at(&self, st: &mut Build, n: NodeId, site_path: &str, kind: TaskKind) {
+        let stack = st.graph.nodes[n].stack;
+        let names =
+            self.compose_site_list(stack, site_path, "variantSetNames", strings_of, &|s, _| {
+                s.clone()
+            });
+        for (i, name) in names.into_iter().enumerate() {
+            st.tasks.push(Task {
+                kind,
+                node: n,
+                vset_path: site_path.to_string(),
+                vset: name.value,
+                vset_num: i as u32,
+            });
+        }
+    }
+
+    /// Picks a selection for a variant set authored at the node's site (or, for an
+    /// ancestral task, above it) and adds the variant's node.
+    fn eval_authored_variant(&mut self, st: &mut Build, task: &Task) {
+        let n = task.node;
+        if !st.graph.contributes_at(n, &task.vset_path) {
             return;
         }
-        let selection = self.compose_variant_selection(st, n, vset);
+        let ancestral = task.kind == TaskKind::AncestralVariantAuthored;
+        let prim_path = path::strip_variants(&task.vset_path);
+        let selection = self.compose_variant_selection(st, n, &prim_path, &task.vset);
         let Some((selection, authored_at)) = selection.filter(|(s, _)| !s.is_empty()) else {
-            self.add_task(st, TaskKind::VariantNoneFound, n, vset, vset_num);
+            let kind = if ancestral {
+                TaskKind::AncestralVariantNoneFound
+            } else {
+                TaskKind::VariantNoneFound
+            };
+            st.tasks.push(Task {
+                kind,
+                ..task.clone()
+            });
             return;
         };
-        let (stack, node_path) = st.graph.site(n);
-        let variant_path = path::append_variant(&node_path, vset, &selection);
+        let stack = st.graph.nodes[n].stack;
+        let selection_path = path::append_variant(&task.vset_path, &task.vset, &selection);
         let defined = self
-            .specs_at(stack, &node_path)
+            .specs_at(stack, &task.vset_path)
             .iter()
-            .any(|(_, spec)| spec.variant_sets.iter().any(|s| s.name == vset));
+            .any(|(_, spec)| spec.variant_sets.iter().any(|s| s.name == task.vset));
         if defined
-            && !self.has_prim_spec(stack, &variant_path)
+            && !self.has_prim_spec(stack, &selection_path)
             && let Some(origin) = authored_at
         {
             self.report(
                 CompositionErrorKind::InvalidVariantSelection {
-                    set: vset.to_string(),
+                    set: task.vset.clone(),
                     selection: selection.clone(),
                 },
                 origin,
                 &st.root_site.1,
             );
         }
+        let (site_path, namespace_depth, opts) = if ancestral {
+            // The variant's branch at this node's depth, with the opinions the variant
+            // holds for the node's namespace ancestors.
+            let Some(site_path) =
+                path::replace_prefix(&st.graph.nodes[n].path, &task.vset_path, &selection_path)
+            else {
+                return;
+            };
+            let opts = ArcOptions {
+                include_ancestral: true,
+                skip_duplicate_nodes: below_class_arc_introduced_here(&st.graph, n),
+                ..Default::default()
+            };
+            let depth = path::non_variant_count(&task.vset_path) as u32;
+            (site_path, Some(depth), opts)
+        } else {
+            (selection_path, None, ArcOptions::default())
+        };
         let added = self.add_arc(
             st,
             NewArc {
                 kind: ArcKind::Variant,
                 parent: n,
                 origin: n,
-                site: (stack, variant_path),
+                site: (stack, site_path),
                 map: PathMap::identity(),
-                sibling: vset_num,
-                namespace_depth: None,
-                opts: ArcOptions::default(),
+                sibling: task.vset_num,
+                namespace_depth,
+                opts,
                 source: authored_at,
             },
         );
@@ -1928,116 +1948,63 @@ impl<'a> Indexer<'a> {
         }
     }
 
-    /// The strongest selection for `vset` anywhere in the index under construction
-    /// (across enclosing frames), with where it was authored.
+    /// The selection for `vset` on the prim at `path_in_node` (a namespace path of node
+    /// `n`): the one a variant node of the index already made, else the strongest
+    /// authored one, searching from the node nearest the root that the path maps to.
+    /// Variants are only chosen by top-level builds, so the index is all there is.
     fn compose_variant_selection(
         &self,
         st: &Build,
         n: NodeId,
+        path_in_node: &str,
         vset: &str,
     ) -> Option<(String, Option<ArcOrigin>)> {
-        let path_in_node = path::strip_variants(&st.graph.nodes[n].path);
-        let mut path_in_root = if n == 0 {
-            Some(path_in_node)
-        } else {
-            st.graph.nodes[n].map_to_root.map(&path_in_node)
-        };
-        if let Some(found) = find_prior_variant_selection(
-            &st.graph,
-            0,
-            path_in_root.as_deref(),
-            st.ancestor_depth,
-            vset,
-        ) {
+        let g = &st.graph;
+        let (start, path_in_start) = translate_toward_root(g, n, path_in_node);
+        if let Some(found) = prior_variant_selection(g, start, &path_in_start, vset) {
             return Some((found, None));
         }
-        let mut frames: Vec<(&Frame, &PrimIndex)> = Vec::new();
-        let mut graph: &PrimIndex = &st.graph;
-        let mut frame = st.frame;
-        while let Some(f) = frame {
-            let Some(p) = path_in_root.as_deref().and_then(|p| f.arc_map.map(p)) else {
-                break;
-            };
-            let pg = f.parent_graph;
-            let p_root = if f.parent_node == 0 {
-                Some(p)
-            } else {
-                pg.nodes[f.parent_node].map_to_root.map(&p)
-            };
-            let Some(p_root) = p_root else { break };
-            if let Some(found) =
-                find_prior_variant_selection(pg, 0, Some(&p_root), st.ancestor_depth, vset)
-            {
-                return Some((found, None));
-            }
-            frames.push((f, graph));
-            graph = pg;
-            path_in_root = Some(p_root);
-            frame = f.previous;
-        }
-        self.selection_across_frames(graph, 0, path_in_root, vset, &mut frames)
+        self.authored_selection_below(g, start, &path_in_start, vset)
     }
 
-    fn selection_across_frames<'g>(
+    /// The strongest authored selection for `vset` in the subtree of `n`, with where it
+    /// was authored; a node restricted at or above the prim's depth is skipped (its
+    /// subtree is not).
+    fn authored_selection_below(
         &self,
-        graph: &'g PrimIndex,
-        n: NodeId,
-        path_in_node: Option<String>,
-        vset: &str,
-        frames: &mut Vec<(&'g Frame<'g>, &'g PrimIndex)>,
-    ) -> Option<(String, Option<ArcOrigin>)> {
-        if let Some(p) = &path_in_node
-            && let Some(found) = self.selection_at_node(graph, n, p, vset)
-        {
-            return Some(found);
-        }
-        let at_end = frames
-            .last()
-            .is_some_and(|(f, _)| std::ptr::eq(f.parent_graph, graph) && f.parent_node == n);
-        if at_end {
-            let (f, inner) = frames.pop()?;
-            let p = path_in_node.and_then(|p| f.arc_map.map_inverse(&p))?;
-            return self.selection_across_frames(inner, 0, Some(p), vset, frames);
-        }
-        for &c in &graph.nodes[n].children {
-            let p = path_in_node
-                .as_deref()
-                .and_then(|p| graph.nodes[c].map_to_parent.map_inverse(p));
-            if p.is_some()
-                && let Some(found) = self.selection_across_frames(graph, c, p, vset, frames)
-            {
-                return Some(found);
-            }
-        }
-        None
-    }
-
-    fn selection_at_node(
-        &self,
-        graph: &PrimIndex,
+        g: &PrimIndex,
         n: NodeId,
         path_in_node: &str,
         vset: &str,
     ) -> Option<(String, Option<ArcOrigin>)> {
-        if !graph.can_contribute(n) {
-            return None;
+        if g.contributes_at(n, path_in_node) {
+            let node = &g.nodes[n];
+            // A variant node's opinions live under its selection.
+            let site_path = if node.arc == ArcKind::Variant {
+                let intro = g.path_at_introduction(n);
+                path::replace_prefix(path_in_node, &path::strip_variants(&intro), &intro)
+                    .unwrap_or_else(|| path_in_node.to_string())
+            } else {
+                path_in_node.to_string()
+            };
+            for (sl, spec) in self.specs_at(node.stack, &site_path) {
+                if let Some(field) = spec.fields.get("variantSelection")
+                    && let FieldValue::Map(selections) = &field.value
+                    && let Some((_, selection)) = selections.iter().find(|(s, _)| s == vset)
+                {
+                    let origin = ArcOrigin {
+                        layer: sl.layer,
+                        span: field.span,
+                    };
+                    return Some((selection.clone(), Some(origin)));
+                }
+            }
         }
-        let node = &graph.nodes[n];
-        let site_path = if node.arc == ArcKind::Variant {
-            path::replace_prefix(path_in_node, &path::strip_variants(&node.path), &node.path)?
-        } else {
-            path_in_node.to_string()
-        };
-        for (sl, spec) in self.specs_at(node.stack, &site_path) {
-            if let Some(field) = spec.fields.get("variantSelection")
-                && let FieldValue::Map(selections) = &field.value
-                && let Some((_, selection)) = selections.iter().find(|(s, _)| s == vset)
+        for &c in &g.nodes[n].children {
+            if let Some(p) = g.nodes[c].map_to_parent.map_inverse(path_in_node)
+                && let Some(found) = self.authored_selection_below(g, c, &p, vset)
             {
-                let origin = ArcOrigin {
-                    layer: sl.layer,
-                    span: field.span,
-                };
-                return Some((selection.clone(), Some(origin)));
+                return Some(found);
             }
         }
         None
@@ -2173,7 +2140,6 @@ impl<'a> Indexer<'a> {
 /// Flags of one `build` call.
 #[derive(Clone, Copy, Debug)]
 struct BuildFlags {
-    ancestor_depth: usize,
     eval_implied_specializes: bool,
     eval_variants: bool,
     root_contributes: bool,
@@ -2194,8 +2160,31 @@ fn is_propagated_specializes(g: &PrimIndex, n: NodeId) -> bool {
         && node.origin.is_some_and(|o| g.same_site(o, &g.site(n)))
 }
 
-fn is_implied_class_based(g: &PrimIndex, n: NodeId) -> bool {
-    g.nodes[n].arc.is_class_based() && g.nodes[n].parent != g.nodes[n].origin
+/// The root's copy of specializes placeholder `n`, which holds its children.
+fn root_copy(g: &PrimIndex, n: NodeId) -> Option<NodeId> {
+    if g.nodes[n].arc != ArcKind::Specialize {
+        return None;
+    }
+    g.nodes[0]
+        .children
+        .iter()
+        .rev()
+        .copied()
+        .take_while(|&c| g.nodes[c].arc == ArcKind::Specialize)
+        .find(|&c| g.nodes[c].origin == Some(n) && is_propagated_specializes(g, c))
+}
+
+/// Whether `n` (or its root copy, for a specializes placeholder) has class arcs below.
+fn has_class_based_child(g: &PrimIndex, n: NodeId) -> bool {
+    g.has_child_of_kind(root_copy(g, n).unwrap_or(n), ArcKind::is_class_based)
+}
+
+fn subtree_has_specializes(g: &PrimIndex, n: NodeId) -> bool {
+    g.nodes[n].arc == ArcKind::Specialize
+        || g.nodes[n]
+            .children
+            .iter()
+            .any(|&c| subtree_has_specializes(g, c))
 }
 
 /// Where implied class processing must start for class node `n`, so that a whole class
@@ -2244,29 +2233,62 @@ fn implied_class(transfer: &PathMap, class_arc: &PathMap) -> PathMap {
         .with_root_identity()
 }
 
-/// A selection already made by a variant node for this prim (at this ancestral depth).
-fn find_prior_variant_selection(
+/// The node nearest the root that `path_in_node` (a path of node `n`) maps to, and the
+/// path there (`Pcp_TranslatePathFromNodeToRootOrClosestNode`).
+fn translate_toward_root(g: &PrimIndex, n: NodeId, path_in_node: &str) -> (NodeId, String) {
+    if n == 0 {
+        return (0, path_in_node.to_string());
+    }
+    if let Some(p) = g.nodes[n].map_to_root.map(path_in_node) {
+        return (0, p);
+    }
+    let (mut at, mut p) = (n, path_in_node.to_string());
+    while let Some(parent) = g.nodes[at].parent {
+        let Some(mapped) = g.nodes[at].map_to_parent.map(&p) else {
+            break;
+        };
+        (at, p) = (parent, mapped);
+    }
+    (at, p)
+}
+
+/// A selection for `vset` already made by a variant node for the prim at
+/// `path_in_node`, in the subtree of `n` (strength order).
+fn prior_variant_selection(
     g: &PrimIndex,
     n: NodeId,
-    path_in_root: Option<&str>,
-    depth: usize,
+    path_in_node: &str,
     vset: &str,
 ) -> Option<String> {
-    let node = &g.nodes[n];
-    if node.arc == ArcKind::Variant && g.depth_below_introduction(n) == depth {
+    if g.nodes[n].arc == ArcKind::Variant {
         let intro = g.path_at_introduction(n);
         if let Some((set, selection)) = path::variant_selection(&intro)
             && set == vset
+            && path::prim_path(&intro) == path_in_node
         {
-            let path_in_node = path_in_root.and_then(|p| node.map_to_root.map_inverse(p))?;
-            if path::prim_path(&intro) == path_in_node {
-                return Some(selection.to_string());
-            }
+            return Some(selection.to_string());
         }
     }
-    node.children
-        .iter()
-        .find_map(|&c| find_prior_variant_selection(g, c, path_in_root, depth, vset))
+    g.nodes[n].children.iter().find_map(|&c| {
+        let p = g.nodes[c].map_to_parent.map_inverse(path_in_node)?;
+        prior_variant_selection(g, c, &p, vset)
+    })
+}
+
+/// Whether `n` or a node above it is a contributing class arc introduced at its own
+/// depth: variant arcs added there skip duplicate sites, as that class arc did.
+fn below_class_arc_introduced_here(g: &PrimIndex, n: NodeId) -> bool {
+    let mut at = n;
+    while let Some(parent) = g.nodes[at].parent {
+        if g.nodes[at].arc.is_class_based()
+            && g.depth_below_introduction(at) == 0
+            && !g.is_inert(at)
+        {
+            return true;
+        }
+        at = parent;
+    }
+    false
 }
 
 /// Under an instance, only nodes that can carry shared (instanceable) opinions stay.
@@ -2279,7 +2301,7 @@ fn disable_non_instanceable(g: &mut PrimIndex, n: NodeId, is_root: bool) {
             return;
         }
     }
-    g.nodes[n].inert = true;
+    g.set_inert(n, true);
     for c in g.nodes[n].children.clone() {
         disable_non_instanceable(g, c, false);
     }

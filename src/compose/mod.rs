@@ -815,7 +815,7 @@ mod tests {
     /// because the trailing `L` keeps the paths apart; usd-core 26.11 loops on `/Class/L`
     /// and `/World` (opening the stage masked to either never returns). Masked to `/Rig`
     /// and `/Base` it answers with the prims asserted below. Composition must end with
-    /// one capacity error at the inherit that re-enters the chain.
+    /// one capacity error at an arc that re-enters the chain.
     #[test]
     fn class_chain_reentering_below_itself_stops_with_a_capacity_error() {
         let scene = Scene::new(
@@ -905,13 +905,14 @@ def "Entry"
             .into_iter()
             .filter(|(kind, _, _)| *kind == CompositionErrorKind::CapacityExceeded)
             .collect();
-        assert_eq!(
-            capacity,
-            [(
-                CompositionErrorKind::CapacityExceeded,
-                "root.usda".to_string(),
-                "</Rig/_lcls>".to_string()
-            )]
+        // Which arc of the loop reaches the depth limit first depends on the order the
+        // chain is explored in (usd-core has no answer): either re-entry point.
+        assert_eq!(capacity.len(), 1, "{capacity:?}");
+        let (_, file, text) = &capacity[0];
+        assert!(
+            (file == "root.usda" && text == "</Rig/_lcls>")
+                || (file == "a1.usda" && text == "</Class>"),
+            "{capacity:?}"
         );
     }
 
@@ -1010,5 +1011,189 @@ over "UC" (
         assert!(flag("/U/Ch"));
         assert!(!flag("/S/Ch"));
         assert!(flag("/PC/Ch"));
+    }
+
+    /// The prim types of a scene's composed stage, by path.
+    fn type_names(scene: &Scene) -> Vec<(String, String)> {
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let stage = Stage::compose(&layers, root);
+        stage
+            .prims
+            .iter()
+            .map(|p| (p.path.clone(), p.type_name.clone()))
+            .collect()
+    }
+
+    /// A subroot reference composes its target's ancestors without their variants
+    /// (usd-core 26.11 chooses those later, in the referencing prim's own index). Here
+    /// `/World` is an instance only until its variant `on` (selected at `/World`) says
+    /// `instanceable = false`, so inside `/Ghost`'s reference to `/World/A` the variant-
+    /// less `/World` is an instance and `/World/A`'s own spec may not contribute: only
+    /// the instanceable `/Lib/A` does. usd-core 26.11 types `/Ghost` `Scope` (from
+    /// `/Lib/A`), `/World/A` `Xform`; its prim index of `/Ghost` holds the reference
+    /// node inert with restricted depth 1.
+    #[test]
+    fn ancestors_of_a_subroot_reference_target_compose_without_their_variants() {
+        let scene = Scene::new(
+            "ancestral-variants",
+            &[(
+                "root.usda",
+                r#"#usda 1.0
+def "World" (
+    prepend references = </Lib>
+    variants = {
+        string shade = "on"
+    }
+    prepend variantSets = "shade"
+)
+{
+    def Xform "A"
+    {
+    }
+    variantSet "shade" = {
+        "on" (
+            instanceable = false
+        ) {
+        }
+    }
+}
+def "Lib" (
+    instanceable = true
+)
+{
+    def Scope "A"
+    {
+    }
+}
+over "Ghost" (
+    prepend references = </World/A>
+)
+{
+}
+"#,
+            )],
+        );
+        let types = type_names(&scene);
+        let type_of = |path: &str| {
+            types
+                .iter()
+                .find(|(p, _)| p == path)
+                .map(|(_, t)| t.as_str())
+                .unwrap_or_else(|| panic!("{path} is on the stage: {types:?}"))
+        };
+        assert_eq!(type_of("/World/A"), "Xform");
+        assert_eq!(type_of("/Ghost"), "Scope");
+
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let mut indexer = Indexer::new(&layers, root);
+        let pseudo_root = indexer.pseudo_root_index();
+        let ghost = indexer.compute_prim_index("/Ghost", &pseudo_root);
+        let reference = ghost
+            .nodes
+            .iter()
+            .find(|n| n.arc == ArcKind::Reference && n.path == "/World/A")
+            .expect("a reference node for /World/A");
+        assert!(reference.inert);
+        assert_eq!(reference.restricted_depth, 1);
+    }
+
+    /// A specializes arc leaves an inert placeholder where it is authored; the class
+    /// composes from one copy under the root, made from the first placeholder reached
+    /// (implied specializes run before implied classes). `/Shot` references
+    /// `/Thing/Child`, whose ancestral variant `lod=lo` references `/Base` and
+    /// specializes `/Look`, and `/Base` specializes `/Look` too. usd-core 26.11's prim
+    /// index of `/Shot` (`tools/prim_index_dump.py`): one root copy of `/Look/Child`,
+    /// namespace depth 1, due to an ancestor, contributing; three inert placeholders of
+    /// restricted depth 1 (under `/Base/Child`, under the variant, and the one implied
+    /// across the reference); the culled `/Base/Child` kept as the copy's origin's
+    /// parent; the root copy last in strength order.
+    #[test]
+    fn specializes_compose_from_one_root_copy_of_the_first_placeholder() {
+        let scene = Scene::new(
+            "specializes-placement",
+            &[(
+                "root.usda",
+                r#"#usda 1.0
+def "Thing" (
+    variants = {
+        string lod = "lo"
+    }
+    prepend variantSets = "lod"
+)
+{
+    def "Child"
+    {
+    }
+    variantSet "lod" = {
+        "lo" (
+            references = </Base>
+            specializes = </Look>
+        ) {
+        }
+    }
+}
+class "Base" (
+    specializes = </Look>
+)
+{
+}
+class "Look"
+{
+    def "Child"
+    {
+    }
+}
+def "Shot" (
+    references = </Thing/Child>
+)
+{
+}
+"#,
+            )],
+        );
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let mut indexer = Indexer::new(&layers, root);
+        let pseudo_root = indexer.pseudo_root_index();
+        let shot = indexer.compute_prim_index("/Shot", &pseudo_root);
+        let specializes: Vec<_> = shot
+            .nodes
+            .iter()
+            .enumerate()
+            .filter(|(_, n)| n.arc == ArcKind::Specialize)
+            .collect();
+        assert!(specializes.iter().all(|(_, n)| n.path == "/Look/Child"));
+        let copies: Vec<_> = specializes
+            .iter()
+            .filter(|(_, n)| n.parent == Some(0))
+            .collect();
+        assert_eq!(copies.len(), 1, "{specializes:?}");
+        let (copy_id, copy) = copies[0];
+        assert!(!copy.inert && !copy.culled && copy.due_to_ancestor);
+        assert_eq!(copy.namespace_depth, 1);
+        assert_eq!(shot.strength_order().last(), Some(copy_id));
+        let placeholders: Vec<_> = specializes
+            .iter()
+            .filter(|(_, n)| n.parent != Some(0))
+            .collect();
+        assert_eq!(placeholders.len(), 3, "{specializes:?}");
+        assert!(
+            placeholders
+                .iter()
+                .all(|(_, n)| n.inert && n.restricted_depth == 1 && n.children.is_empty())
+        );
+        assert!(
+            shot.nodes
+                .iter()
+                .any(|n| n.arc == ArcKind::Reference && n.path == "/Base/Child" && n.culled)
+        );
     }
 }
