@@ -13,7 +13,7 @@ use crate::compose::LayerId;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{AuthoredProperties, is_traversed};
+use crate::rules::schema_support::traversed_with_properties;
 use crate::schema::PropertyKind as SchemaPropertyKind;
 use crate::source::Span;
 use crate::usda::model::PropertyKind;
@@ -97,17 +97,9 @@ impl Rule for AttributeTypeMismatch {
     }
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        let stage = ctx.stage;
         let mut findings: Vec<Finding> = Vec::new();
         let mut by_site: HashMap<(LayerId, Span), usize> = HashMap::new();
-        for (id, prim) in stage
-            .prims
-            .iter()
-            .enumerate()
-            .filter(|(_, p)| is_traversed(p))
-        {
-            let definition = ctx.definition(id);
-            let authored = AuthoredProperties::of(prim);
+        for (prim, definition, authored) in traversed_with_properties(ctx) {
             for (name, specs) in authored.iter() {
                 let defined = definition.property(name);
                 // usd-core's `GetAttributes()`: a schema relationship is never an attribute,

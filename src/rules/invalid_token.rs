@@ -9,7 +9,7 @@ use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
 use crate::rules::schema_support::{
-    AuthoredProperties, Reported, effective_values, is_traversed, nearest,
+    Reported, effective_values, nearest, traversed_with_properties,
 };
 use crate::value::Value;
 
@@ -51,14 +51,7 @@ impl Rule for InvalidToken {
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let stage = ctx.stage;
         let mut reported = Reported::default();
-        for (id, prim) in stage
-            .prims
-            .iter()
-            .enumerate()
-            .filter(|(_, p)| is_traversed(p))
-        {
-            let definition = ctx.definition(id);
-            let authored = AuthoredProperties::of(prim);
+        for (prim, definition, authored) in traversed_with_properties(ctx) {
             for (name, specs) in authored.iter() {
                 let Some(allowed) = definition
                     .property(name)

@@ -6,6 +6,8 @@
 use std::collections::{HashMap, HashSet};
 
 use crate::compose::{LayerId, Prim, ResolvedProperty, ResolvedValue, Stage};
+use crate::lint::Context;
+use crate::schema::PrimDefinition;
 use crate::source::Span;
 use crate::usda::model::{PropertyKind, PropertySpec, ValueSlot};
 
@@ -87,6 +89,25 @@ pub(crate) fn nearest<'c>(
         }
     }
     best.map(|(candidate, _)| candidate)
+}
+
+/// Every traversed prim with its definition and its authored properties: the walk of the
+/// rules that judge each authored property against the schema's.
+pub(crate) fn traversed_with_properties<'c, 's: 'c, 'a>(
+    ctx: &'c Context<'s, 'a>,
+) -> impl Iterator<
+    Item = (
+        &'s Prim<'a>,
+        &'c PrimDefinition<'static>,
+        AuthoredProperties<'a>,
+    ),
+> + 'c {
+    ctx.stage
+        .prims
+        .iter()
+        .enumerate()
+        .filter(|(_, prim)| is_traversed(prim))
+        .map(|(id, prim)| (prim, ctx.definition(id), AuthoredProperties::of(prim)))
 }
 
 /// The (layer, span) pairs already reported by one rule on one stage: a spec shared by

@@ -14,7 +14,7 @@ use std::collections::HashMap;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{AuthoredProperties, Reported, is_traversed};
+use crate::rules::schema_support::{Reported, traversed_with_properties};
 use crate::schema::{
     PropertyKind as SchemaPropertyKind, SchemaRegistry, Variability as SchemaVariability,
 };
@@ -62,18 +62,10 @@ impl Rule for VariabilityMismatch {
     }
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        let stage = ctx.stage;
         let mut reported = Reported::default();
         // Asked only once a spec disagrees: most properties never need the answer.
         let mut lux_owned: HashMap<(&str, &str), bool> = HashMap::new();
-        for (id, prim) in stage
-            .prims
-            .iter()
-            .enumerate()
-            .filter(|(_, p)| is_traversed(p))
-        {
-            let definition = ctx.definition(id);
-            let authored = AuthoredProperties::of(prim);
+        for (prim, definition, authored) in traversed_with_properties(ctx) {
             for (name, specs) in authored.iter() {
                 let Some(def) = definition
                     .property(name)
