@@ -4,10 +4,12 @@ use super::{
     PropertyKind, PropertySpec, SchemaDefinition, SchemaKind, SchemaRegistry, Variability,
     make_instance_name, split_schema_instance,
 };
+use crate::usda::names::NameHasher;
 use crate::value::Value;
 use std::borrow::Cow;
 use std::collections::btree_map::Entry;
 use std::collections::{BTreeMap, HashMap};
+use std::hash::Hasher;
 
 /// One property of a prim definition: its name there and its spec.
 ///
@@ -81,6 +83,52 @@ impl<'r> PropertyDef<'r> {
 pub struct PrimDefinition<'r> {
     applied: Vec<String>,
     properties: Vec<PropertyDef<'r>>,
+    slots: NameSlots,
+}
+
+/// A hash index over a definition's property names: open addressing, each slot an index
+/// into `properties` plus one (0 is empty), at most half full. Rules look up every
+/// authored name of every prim, and a binary search over names that share `inputs:`
+/// prefixes spent its time in memcmp.
+#[derive(Clone, Debug, PartialEq)]
+struct NameSlots(Box<[u32]>);
+
+impl NameSlots {
+    fn new(properties: &[PropertyDef<'_>]) -> Self {
+        let mut slots = vec![0u32; (properties.len() * 2).next_power_of_two()];
+        let mask = slots.len() - 1;
+        for (index, property) in properties.iter().enumerate() {
+            let mut slot = Self::home(property.name()) & mask;
+            while slots[slot] != 0 {
+                slot = (slot + 1) & mask;
+            }
+            slots[slot] = index as u32 + 1;
+        }
+        NameSlots(slots.into())
+    }
+
+    fn home(name: &str) -> usize {
+        let mut hasher = NameHasher::default();
+        hasher.write(name.as_bytes());
+        // The multiply leaves its best-mixed bits at the top.
+        (hasher.finish() >> 32) as usize
+    }
+
+    fn find<'d, 'r>(
+        &self,
+        properties: &'d [PropertyDef<'r>],
+        name: &str,
+    ) -> Option<&'d PropertyDef<'r>> {
+        let mask = self.0.len() - 1;
+        let mut slot = Self::home(name) & mask;
+        loop {
+            let property = properties.get((self.0[slot] as usize).checked_sub(1)?)?;
+            if property.name() == name {
+                return Some(property);
+            }
+            slot = (slot + 1) & mask;
+        }
+    }
 }
 
 impl<'r> PrimDefinition<'r> {
@@ -96,10 +144,7 @@ impl<'r> PrimDefinition<'r> {
 
     /// The property named `name`, if the definition has it.
     pub fn property(&self, name: &str) -> Option<&PropertyDef<'r>> {
-        self.properties
-            .binary_search_by(|def| def.name().cmp(name))
-            .ok()
-            .map(|index| &self.properties[index])
+        self.slots.find(&self.properties, name)
     }
 
     /// Every property, sorted by name.
@@ -122,14 +167,23 @@ impl<'r> PrimDefinition<'r> {
         self.properties.is_empty()
     }
 
+    fn new(applied: Vec<String>, properties: Vec<PropertyDef<'r>>) -> Self {
+        let slots = NameSlots::new(&properties);
+        PrimDefinition {
+            applied,
+            properties,
+            slots,
+        }
+    }
+
     /// A schema's own definition, names as stored.
     pub(super) fn from_schema(
         registry: &'r SchemaRegistry,
         definition: &'r SchemaDefinition,
     ) -> Self {
-        PrimDefinition {
-            applied: definition.api_schemas.clone(),
-            properties: definition
+        Self::new(
+            definition.api_schemas.clone(),
+            definition
                 .properties
                 .iter()
                 .map(|(name, index)| PropertyDef {
@@ -138,7 +192,7 @@ impl<'r> PrimDefinition<'r> {
                     fallback_from: None,
                 })
                 .collect(),
-        }
+        )
     }
 
     /// `UsdSchemaRegistry::BuildComposedPrimDefinition`; see
@@ -171,9 +225,9 @@ impl<'r> PrimDefinition<'r> {
         for entry in authored {
             composer.add_authored(entry.as_ref());
         }
-        PrimDefinition {
-            applied: composer.applied,
-            properties: composer
+        Self::new(
+            composer.applied,
+            composer
                 .properties
                 .into_iter()
                 .map(|(name, (index, fallback_from))| PropertyDef {
@@ -182,7 +236,7 @@ impl<'r> PrimDefinition<'r> {
                     fallback_from: fallback_from.map(|weaker| registry.spec(weaker)),
                 })
                 .collect(),
-        }
+        )
     }
 }
 
@@ -345,6 +399,44 @@ mod tests {
             Ok(registry) => registry,
             Err(error) => panic!("test registry: {error}"),
         }
+    }
+
+    /// The hash index finds exactly what a scan of the sorted names finds: every property
+    /// of every real schema and typed prim with a few API schemas, and near misses.
+    #[test]
+    fn property_lookup_agrees_with_a_scan() {
+        let registry = SchemaRegistry::get();
+        let apis = [
+            "ShapingAPI",
+            "ShadowAPI",
+            "CollectionAPI:lightLink",
+            "MeshLightAPI",
+        ];
+        let mut checked = 0;
+        for type_name in registry.type_names().chain([""]) {
+            for authored in [&apis[..0], &apis[..]] {
+                let definition = registry.prim_definition(type_name, authored);
+                let scan = |name: &str| definition.properties().iter().find(|p| p.name() == name);
+                for property in definition.properties() {
+                    let name = property.name();
+                    assert_eq!(
+                        definition.property(name),
+                        Some(property),
+                        "{type_name}.{name}"
+                    );
+                    for near in [
+                        format!("{name}x"),
+                        name[1..].to_string(),
+                        name.to_uppercase(),
+                    ] {
+                        assert_eq!(definition.property(&near), scan(&near), "{near}");
+                    }
+                    checked += 1;
+                }
+                assert_eq!(definition.property(""), None);
+            }
+        }
+        assert!(checked > 1000, "only {checked} properties");
     }
 
     fn names(definition: &PrimDefinition) -> Vec<String> {

@@ -21,10 +21,11 @@ mod fallback;
 pub use apply::CannotApply;
 pub use definition::{PrimDefinition, PropertyDef};
 
+use crate::usda::names::NameHasher;
 use crate::value::Value;
 use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap};
-use std::hash::{BuildHasherDefault, Hasher};
+use std::hash::BuildHasherDefault;
 use std::sync::{Arc, Mutex, OnceLock};
 
 /// The embedded registry data.
@@ -173,37 +174,13 @@ impl SchemaInfo {
     }
 }
 
-/// A fast hash for the registry's own schema names (FxHash's multiply-rotate, eight bytes
-/// at a time): every rule asks the registry about every prim, and SipHash was 4% of a
-/// check. The keys are the registry's fixed data, so there is no flooding to defend
-/// against; maps keyed by names from layers keep the standard hasher.
-#[derive(Default)]
-struct NameHasher(u64);
-
-impl Hasher for NameHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        const SEED: u64 = 0x51_7c_c1_b7_27_22_0a_95;
-        let mut add = |word: u64| self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(SEED);
-        let mut chunks = bytes.chunks_exact(8);
-        for chunk in &mut chunks {
-            let mut word = [0; 8];
-            word.copy_from_slice(chunk);
-            add(u64::from_le_bytes(word));
-        }
-        let mut tail = [0; 8];
-        tail[..chunks.remainder().len()].copy_from_slice(chunks.remainder());
-        add(u64::from_le_bytes(tail));
-    }
-
-    fn finish(&self) -> u64 {
-        self.0
-    }
-}
-
 /// Every schema usd-core 26.11 knows; see the module doc.
 #[derive(Debug)]
 pub struct SchemaRegistry {
     usd_version: String,
+    /// Keyed with the reader's fast name hash: every rule asks the registry about every
+    /// prim (SipHash was 4% of a check), and the keys are fixed data, so there is no
+    /// flooding to defend against.
     schemas: HashMap<String, SchemaInfo, BuildHasherDefault<NameHasher>>,
     /// All schema names, sorted.
     names: Vec<String>,
