@@ -478,6 +478,9 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
         }
         diagnostics.append(&mut found);
     }
+    // The rules' shared facts (emissions, collections) are done with: free them before
+    // the findings are located, which is when memory peaks.
+    drop(ctx);
     diagnostics.retain(|d| !ignored_in_its_file(&stage, config, d));
     let diagnostics = apply_suppressions(&stage, options, diagnostics);
     let mut located: Vec<Located> = diagnostics.into_iter().map(|d| locate(&stage, d)).collect();
@@ -506,12 +509,31 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
             .map(|l| l.path.clone())
             .filter(|p| *p != root_path),
     );
+    drop(stage);
+    release(layers);
     FileReport {
         path: path.to_path_buf(),
         status: FileStatus::Ok,
         diagnostics: located,
         layers: layer_paths,
     }
+}
+
+/// Layer sets with more text than this are freed on a thread of their own.
+const RELEASED_IN_BACKGROUND: usize = 16 << 20;
+
+/// Frees a layer set. Freeing the model of a 100 MB layer takes about half a second, which
+/// the report need not wait for, so a large one is freed beside the rest of the run (a
+/// process that exits first just drops it with everything else).
+fn release(layers: LayerSet) {
+    let text: usize = layers.layers.iter().map(|l| l.text.len()).sum();
+    if text < RELEASED_IN_BACKGROUND {
+        return;
+    }
+    // If no thread can be started, the set is freed here as usual.
+    let _ = std::thread::Builder::new()
+        .name("luxlint-release".into())
+        .spawn(move || drop(layers));
 }
 
 /// Is the diagnostic's rule off, by `per-file-ignores`, in the layer it points at?
