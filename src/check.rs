@@ -6,10 +6,11 @@
 
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use serde::{Serialize, Serializer};
 
-use crate::compose::{LayerSet, LoadError, Stage};
+use crate::compose::{LayerId, LayerSet, LoadError, Stage};
 use crate::lint::config::rule_meta;
 use crate::lint::suppress;
 use crate::lint::{
@@ -41,12 +42,17 @@ fn lossy_path<S: Serializer>(path: &Path, serializer: S) -> Result<S::Ok, S::Err
     serializer.serialize_str(&path.to_string_lossy())
 }
 
+fn lossy_shared_path<S: Serializer>(path: &Arc<Path>, serializer: S) -> Result<S::Ok, S::Error> {
+    lossy_path(path, serializer)
+}
+
 /// A position in a file, 1-based; columns count Unicode scalar values, and the end is
 /// the position just after the last character.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct Position {
-    #[serde(serialize_with = "lossy_path")]
-    pub file: PathBuf,
+    /// Shared by every position in the file: a report can hold 10^5 of them.
+    #[serde(serialize_with = "lossy_shared_path")]
+    pub file: Arc<Path>,
     pub line: u32,
     pub column: u32,
     pub end_line: u32,
@@ -344,11 +350,11 @@ pub fn report_path(path: &Path) -> PathBuf {
     crate::lint::display_path(&canonical(path))
 }
 
-fn position(file: &Path, text: &str, index: &LineIndex, span: Span) -> Position {
+fn position(file: &Arc<Path>, text: &str, index: &LineIndex, span: Span) -> Position {
     let start = index.line_col(text, span.start);
     let end = index.line_col(text, span.end.max(span.start));
     Position {
-        file: crate::lint::display_path(file),
+        file: Arc::clone(file),
         line: start.line,
         column: start.column,
         end_line: end.line,
@@ -364,7 +370,7 @@ fn file_level(meta: &RuleMeta, message: String, file: &Path) -> Located {
         severity: meta.severity,
         message,
         position: Position {
-            file: report_path(file),
+            file: report_path(file).into(),
             line: 1,
             column: 1,
             end_line: 1,
@@ -462,8 +468,10 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
                 && !(meta.needs == Needs::Lights && ctx.lights.is_empty())
         })
         .collect();
-    let mut diagnostics = Vec::new();
-    for (rule, mut found) in rules.iter().zip(run_rules(&ctx, &rules, rule_threads)) {
+    let found_by_rule = run_rules(&ctx, &rules, rule_threads);
+    // Sized once: growing by doubling could leave half of a 10^5-finding vector unused.
+    let mut diagnostics = Vec::with_capacity(found_by_rule.iter().map(Vec::len).sum());
+    for (rule, mut found) in rules.iter().zip(found_by_rule) {
         let meta = rule.meta();
         // A rule may lower its own severity for a finding; the config's word is final.
         if config
@@ -483,7 +491,16 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
     drop(ctx);
     diagnostics.retain(|d| !ignored_in_its_file(&stage, config, d));
     let diagnostics = apply_suppressions(&stage, options, diagnostics);
-    let mut located: Vec<Located> = diagnostics.into_iter().map(|d| locate(&stage, d)).collect();
+    let shown_paths: Vec<Arc<Path>> = stage
+        .layers
+        .layers
+        .iter()
+        .map(|l| crate::lint::display_path(&l.path).into())
+        .collect();
+    let mut located: Vec<Located> = diagnostics
+        .into_iter()
+        .map(|d| locate(&stage, &shown_paths, d))
+        .collect();
     // Paths compare as bytes, which is cheaper than Path's component-wise order on
     // 10^5 findings; any fixed order keeps the output deterministic.
     located.sort_by(|a, b| {
@@ -583,7 +600,7 @@ fn unloadable_report(path: &Path, error: LoadError, config: &Config) -> FileRepo
                 .find(|&e| text.is_char_boundary(e))
                 .unwrap_or(offset);
             diagnostic.position = position(
-                &canonical_path,
+                &crate::lint::display_path(&canonical_path).into(),
                 &text,
                 &LineIndex::new(&text),
                 Span::new(offset, end),
@@ -734,10 +751,17 @@ fn closest_rule(id: &str) -> Option<&'static str> {
         .map(|(_, known)| known)
 }
 
-fn locate(stage: &Stage, d: Diagnostic) -> Located {
-    let place = |layer, span: Span| {
+/// The diagnostic with file positions; `shown_paths` holds each layer's path as reports
+/// show it, by layer id.
+fn locate(stage: &Stage, shown_paths: &[Arc<Path>], d: Diagnostic) -> Located {
+    let place = |layer: LayerId, span: Span| {
         let loaded = stage.layers.get(layer);
-        position(&loaded.path, &loaded.text, loaded.line_index(), span)
+        position(
+            &shown_paths[layer.0 as usize],
+            &loaded.text,
+            loaded.line_index(),
+            span,
+        )
     };
     let original = |layer, span: Span| {
         let loaded = stage.layers.get(layer);

@@ -461,7 +461,7 @@ mod tests {
                 let span = Span::new(start, start + needle.len());
                 LocatedEdit {
                     position: Position {
-                        file: file.to_path_buf(),
+                        file: file.into(),
                         line: 1,
                         column: 1,
                         end_line: 1,

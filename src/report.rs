@@ -343,10 +343,7 @@ fn sarif_fix(fix: &crate::check::LocatedFix) -> Json {
             "deletedRegion": region(&e.position),
             "insertedContent": {"text": e.replacement},
         });
-        match by_file
-            .iter_mut()
-            .find(|(f, _)| *f == e.position.file.as_path())
-        {
+        match by_file.iter_mut().find(|(f, _)| *f == &*e.position.file) {
             Some((_, list)) => list.push(replacement),
             None => by_file.push((&e.position.file, vec![replacement])),
         }

@@ -82,7 +82,8 @@ fn run(section: &Section, dir: &Path) -> Vec<String> {
         .iter()
         .map(|d| {
             let line = luxlint::report::concise_line(d);
-            let abs = std::fs::canonicalize(&d.position.file).unwrap_or(d.position.file.clone());
+            let abs = std::fs::canonicalize(&d.position.file)
+                .unwrap_or_else(|_| d.position.file.to_path_buf());
             let rel = abs.strip_prefix(&dir).map(Path::to_path_buf).unwrap_or(abs);
             line.replacen(
                 &d.position.file.display().to_string(),
