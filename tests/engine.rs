@@ -365,7 +365,7 @@ fn property_names_merge_many_properties_over_opinions() {
     let root = layers.load_closure(&root).expect("the layers load");
     let stage = luxlint::compose::Stage::compose(&layers, root);
     let prim = stage.prim("/P").expect("/P");
-    let names = stage.property_names(prim);
+    let names: Vec<&str> = stage.property_names(prim).collect();
     let mut expected: Vec<String> = (0..100)
         .rev()
         .step_by(3)

@@ -148,6 +148,25 @@ impl<'a> ResolvedProperty<'a> {
     }
 }
 
+/// A prim's authored property names ([`Stage::property_names`]).
+#[derive(Clone)]
+pub enum PropertyNames<'a> {
+    /// The names of the prim's only spec, read in place.
+    OneSpec(std::slice::Iter<'a, PropertySpec>),
+    Merged(std::vec::IntoIter<&'a str>),
+}
+
+impl<'a> Iterator for PropertyNames<'a> {
+    type Item = &'a str;
+
+    fn next(&mut self) -> Option<&'a str> {
+        match self {
+            PropertyNames::OneSpec(specs) => specs.next().map(|p| p.name.as_str()),
+            PropertyNames::Merged(names) => names.next(),
+        }
+    }
+}
+
 /// The strongest opinion of a default value.
 #[derive(Clone, Debug)]
 pub struct ResolvedValue<'a> {
@@ -406,15 +425,11 @@ impl<'a> Stage<'a> {
     }
 
     /// Every authored property name of a prim, in first-seen (strongest) order.
-    pub fn property_names(&self, prim: &Prim<'a>) -> Vec<&'a str> {
-        // A spec holds each name once: a single-opinion prim needs no merging.
+    pub fn property_names(&self, prim: &Prim<'a>) -> PropertyNames<'a> {
+        // A spec holds each name once: a single-opinion prim needs no merging, and most
+        // prims have one opinion (rules ask for the names of every prim, many times).
         if let [only] = prim.opinions.as_slice() {
-            return only
-                .spec
-                .properties
-                .iter()
-                .map(|p| p.name.as_str())
-                .collect();
+            return PropertyNames::OneSpec(only.spec.properties.iter());
         }
         let mut names: Vec<&'a str> = Vec::new();
         // A set once names are many: a scan per name is quadratic on a prim with
@@ -436,7 +451,7 @@ impl<'a> Stage<'a> {
                 }
             }
         }
-        names
+        PropertyNames::Merged(names.into_iter())
     }
 
     /// The strongest authored default of an attribute (`Get(Default)` before fallbacks).

@@ -37,7 +37,7 @@
 
 use glam::DMat4;
 
-use crate::compose::{LayerId, Prim, Stage};
+use crate::compose::{LayerId, Prim, ResolvedProperty, Stage};
 use crate::facts::emission::{
     Emission, EmissionInputs, Factor, LightShape, MeshError, MeshGeometry, compute_emission,
 };
@@ -107,7 +107,7 @@ pub fn value_at(stage: &Stage<'_>, prim: &Prim<'_>, name: &str, time: Time) -> O
     if let (Time::At(t), Some(samples)) = (time, spec.samples) {
         return Samples {
             stage,
-            spec,
+            spec: &spec,
             samples,
         }
         .at(t);
@@ -143,6 +143,7 @@ pub fn authored_values(stage: &Stage<'_>, prim: &Prim<'_>, name: &str) -> Vec<Au
 }
 
 /// One attribute spec of a prim, with the opinion it belongs to.
+#[derive(Clone, Copy)]
 struct AttributeSpec<'a> {
     layer: LayerId,
     offset: LayerOffset,
@@ -178,22 +179,36 @@ impl AttributeSpec<'_> {
 }
 
 /// The attribute specs of `name`, strongest first (none if it is a relationship).
-fn attribute_specs<'a>(stage: &Stage<'a>, prim: &Prim<'a>, name: &str) -> Vec<AttributeSpec<'a>> {
-    let Some(property) = stage.property(prim, name) else {
-        return Vec::new();
-    };
-    property
-        .specs
-        .iter()
-        .map_while(|&(opinion, spec)| match &spec.kind {
+/// Gathered lazily: emission reads ask for ten attributes of every light at every
+/// time, and a vector per ask was a fifth of the allocations of a check.
+fn attribute_specs<'p, 'a>(
+    stage: &Stage<'a>,
+    prim: &'p Prim<'a>,
+    name: &str,
+) -> AttributeSpecs<'p, 'a> {
+    AttributeSpecs {
+        prim,
+        property: stage.property(prim, name),
+    }
+}
+
+struct AttributeSpecs<'p, 'a> {
+    prim: &'p Prim<'a>,
+    property: Option<ResolvedProperty<'a>>,
+}
+
+impl<'a> AttributeSpecs<'_, 'a> {
+    fn iter(&self) -> impl Iterator<Item = AttributeSpec<'a>> + '_ {
+        let specs = self.property.as_ref().map_or(&[][..], |p| &p.specs[..]);
+        specs.iter().map_while(|&(opinion, spec)| match &spec.kind {
             PropertyKind::Attribute {
                 type_name,
                 default,
                 time_samples,
                 ..
             } => Some(AttributeSpec {
-                layer: prim.opinions[opinion].layer,
-                offset: prim.opinions[opinion].offset,
+                layer: self.prim.opinions[opinion].layer,
+                offset: self.prim.opinions[opinion].offset,
                 spec,
                 type_name: &type_name.value,
                 default: default.as_ref(),
@@ -204,7 +219,7 @@ fn attribute_specs<'a>(stage: &Stage<'a>, prim: &Prim<'a>, name: &str) -> Vec<At
             }),
             PropertyKind::Relationship { .. } => None,
         })
-        .collect()
+    }
 }
 
 /// The stage times of the samples that answer `Get(time)` at numeric times: those of

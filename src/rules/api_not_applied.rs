@@ -175,7 +175,7 @@ impl Rule for ApiNotApplied {
             }
             let names = ctx.stage.property_names(prim);
             // Most prims author no inputs: skip composing their definition.
-            if !names.iter().any(|n| n.starts_with("inputs:")) {
+            if !names.clone().any(|n| n.starts_with("inputs:")) {
                 continue;
             }
             let definition = ctx.definition(id);

@@ -112,7 +112,7 @@ impl Rule for AttributeTypeMismatch {
                         None => continue,
                     },
                 };
-                for &(opinion, spec) in specs {
+                for &(opinion, spec) in specs.iter() {
                     let (authored, span) = match &spec.kind {
                         PropertyKind::Attribute { type_name, .. } => {
                             (type_name.value.as_str(), type_name.span)

@@ -184,9 +184,9 @@ fn direct_binding(ctx: &Context, id: usize, purpose: &str, unknown: &mut bool) -
     let mut current = Some(id);
     while let Some(prim_id) = current {
         let prim = ctx.prim(prim_id);
-        let names = ctx.stage.property_names(prim);
-        *unknown |= names
-            .iter()
+        *unknown |= ctx
+            .stage
+            .property_names(prim)
             .any(|n| n.starts_with("material:binding:collection:"));
         let binding = [purpose_name.as_str(), "material:binding"]
             .into_iter()

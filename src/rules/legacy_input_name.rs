@@ -98,7 +98,7 @@ impl Rule for LegacyInputName {
                     continue;
                 }
                 let renamed = stage.property(prim, &new_name);
-                for &(opinion, spec) in specs {
+                for &(opinion, spec) in specs.iter() {
                     if !spec.is_attribute() {
                         continue;
                     }

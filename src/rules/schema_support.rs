@@ -126,28 +126,40 @@ impl Reported {
 pub(crate) type OpinionSpec<'a> = (usize, &'a PropertySpec);
 
 /// A prim's authored properties: what `Stage::property_names` and `Stage::property` give,
-/// gathered in one pass over the opinions into two flat vectors (rules walk every
-/// property of every prim, so no per-property allocation).
-pub(crate) struct AuthoredProperties<'a> {
-    /// Grouped by property, each group strongest first.
-    specs: Vec<OpinionSpec<'a>>,
-    /// Names in first-seen (strongest) order, with their range in `specs`.
-    names: Vec<(&'a str, std::ops::Range<usize>)>,
+/// gathered in one pass over the opinions (rules walk every property of every prim). A
+/// single-opinion prim, the common case, is read in place without allocating.
+pub(crate) enum AuthoredProperties<'a> {
+    OneSpec(&'a [PropertySpec]),
+    Merged {
+        /// Grouped by property, each group strongest first.
+        specs: Vec<OpinionSpec<'a>>,
+        /// Names in first-seen (strongest) order, with their range in `specs`.
+        names: Vec<(&'a str, std::ops::Range<usize>)>,
+    },
+}
+
+/// One property's specs, strongest first.
+pub(crate) enum PropertySpecs<'s, 'a> {
+    One([OpinionSpec<'a>; 1]),
+    Grouped(&'s [OpinionSpec<'a>]),
+}
+
+impl<'a> std::ops::Deref for PropertySpecs<'_, 'a> {
+    type Target = [OpinionSpec<'a>];
+
+    fn deref(&self) -> &Self::Target {
+        match self {
+            PropertySpecs::One(one) => one,
+            PropertySpecs::Grouped(specs) => specs,
+        }
+    }
 }
 
 impl<'a> AuthoredProperties<'a> {
     pub(crate) fn of(prim: &Prim<'a>) -> Self {
         // One spec holds each name once: the common single-opinion prim needs no merging.
         if let [only] = prim.opinions.as_slice() {
-            let properties = &only.spec.properties;
-            return AuthoredProperties {
-                specs: properties.iter().map(|spec| (0, spec)).collect(),
-                names: properties
-                    .iter()
-                    .enumerate()
-                    .map(|(i, spec)| (spec.name.as_str(), i..i + 1))
-                    .collect(),
-            };
+            return AuthoredProperties::OneSpec(&only.spec.properties);
         }
         let mut group_of: HashMap<&'a str, usize> = HashMap::new();
         let mut first_seen: Vec<&'a str> = Vec::new();
@@ -173,17 +185,27 @@ impl<'a> AuthoredProperties<'a> {
             names.push((name, start..start + len));
             start += len;
         }
-        AuthoredProperties {
+        AuthoredProperties::Merged {
             specs: grouped.into_iter().map(|(_, spec)| spec).collect(),
             names,
         }
     }
 
     /// Each property name with its specs, strongest first.
-    pub(crate) fn iter(&self) -> impl Iterator<Item = (&'a str, &[OpinionSpec<'a>])> + '_ {
-        self.names
+    pub(crate) fn iter(&self) -> impl Iterator<Item = (&'a str, PropertySpecs<'_, 'a>)> + '_ {
+        let (one_spec, merged) = match self {
+            AuthoredProperties::OneSpec(properties) => (*properties, None),
+            AuthoredProperties::Merged { specs, names } => (&[][..], Some((specs, names))),
+        };
+        let in_place = one_spec
             .iter()
-            .map(|(name, range)| (*name, &self.specs[range.clone()]))
+            .map(|spec| (spec.name.as_str(), PropertySpecs::One([(0, spec)])));
+        let grouped = merged.into_iter().flat_map(|(specs, names)| {
+            names
+                .iter()
+                .map(|(name, range)| (*name, PropertySpecs::Grouped(&specs[range.clone()])))
+        });
+        in_place.chain(grouped)
     }
 }
 

@@ -75,7 +75,7 @@ impl Rule for VariabilityMismatch {
                 };
                 let schema = def.schema();
                 let schema_uniform = def.variability() == SchemaVariability::Uniform;
-                for &(opinion, spec) in specs {
+                for &(opinion, spec) in specs.iter() {
                     let PropertyKind::Attribute { type_name, .. } = &spec.kind else {
                         continue;
                     };
