@@ -790,7 +790,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         };
         let definition = self.registry.definition(&p.schema_type, &p.api_schemas);
         let mut names: BTreeSet<String> = definition.property_names().map(str::to_owned).collect();
-        names.extend(self.stage.property_names(p).into_iter().map(str::to_owned));
+        names.extend(self.stage.property_names(p).map(str::to_owned));
         let names = Arc::new(names.into_iter().collect::<Vec<_>>());
         lock(&self.property_names).insert(prim, Arc::clone(&names));
         names

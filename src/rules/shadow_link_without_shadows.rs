@@ -44,7 +44,7 @@ impl Rule for ShadowLinkWithoutShadows {
             if shadows_on_at_some_time(ctx, prim) {
                 continue;
             }
-            let shadow_link = ctx.stage.property_names(prim).into_iter().find(|name| {
+            let shadow_link = ctx.stage.property_names(prim).find(|name| {
                 split_collection_property(name)
                     .is_some_and(|(instance, _)| instance == "shadowLink")
             });
