@@ -13,7 +13,7 @@ pub mod map;
 pub mod path;
 
 use std::collections::HashMap;
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 pub use index::{ArcKind, ArcOrigin, CompositionError, CompositionErrorKind, Indexer, PrimIndex};
 pub use layers::{LayerId, LayerSet, LoadError, LoadedLayer, StackLayer};
@@ -82,6 +82,9 @@ pub struct Stage<'a> {
     /// Each prim's local-to-world transform at the default time, computed on first
     /// use: siblings share their ancestors' work.
     worlds: Vec<OnceLock<glam::DMat4>>,
+    /// Each prim's transform sample times with its ancestors', computed on first use
+    /// (None: no samples); a prim with none of its own shares its parent's.
+    transform_times: Vec<OnceLock<Option<Arc<[f64]>>>>,
 }
 
 /// An attribute or relationship resolved across a prim's opinions.
@@ -293,6 +296,7 @@ impl<'a> Stage<'a> {
             errors: Vec::new(),
             by_path: HashMap::new(),
             worlds: Vec::new(),
+            transform_times: Vec::new(),
         };
         let pseudo_root = indexer.pseudo_root_index();
         let root_flags = Flags {
@@ -309,6 +313,7 @@ impl<'a> Stage<'a> {
         }
         stage.errors = std::mem::take(&mut indexer.errors);
         stage.worlds = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
+        stage.transform_times = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
         stage
     }
 
@@ -546,6 +551,37 @@ impl<'a> Stage<'a> {
             return None;
         }
         Some(self.local_to_world(prim))
+    }
+
+    /// The stage times of every sample that moves the prim: those of the `xformOpOrder`
+    /// and transform ops of the prim and each ancestor, finite, sorted, without
+    /// duplicates. Lights under one group share the group's work.
+    pub fn transform_sample_times(&self, prim: usize) -> &[f64] {
+        let Some(cell) = self.transform_times.get(prim) else {
+            return &[];
+        };
+        cell.get_or_init(|| {
+            let registry = crate::schema::SchemaRegistry::get();
+            let p = &self.prims[prim];
+            let own = crate::facts::light_emission::own_transform_sample_times(self, registry, p);
+            let inherited = p.parent.and_then(|parent| {
+                self.transform_sample_times(parent);
+                self.transform_times[parent].get().cloned().flatten()
+            });
+            match (own.is_empty(), inherited) {
+                (true, inherited) => inherited,
+                (false, None) => Some(own.into()),
+                (false, Some(inherited)) => {
+                    let mut times = own;
+                    times.extend_from_slice(&inherited);
+                    times.sort_by(f64::total_cmp);
+                    times.dedup();
+                    Some(times.into())
+                }
+            }
+        })
+        .as_deref()
+        .unwrap_or(&[])
     }
 
     fn local_to_world(&self, prim: usize) -> glam::DMat4 {

@@ -837,19 +837,30 @@ pub fn evaluation_times(
     for name in EMISSION_ATTRIBUTES.iter().chain(family.size_attributes()) {
         times.extend(sample_times(stage, prim, name));
     }
-    let mut ancestor = Some(id);
-    while let Some(current) = ancestor {
-        let prim = &stage.prims[current];
-        if registry.prim_is_a(&prim.schema_type, "Xformable") {
-            times.extend(sample_times(stage, prim, "xformOpOrder"));
-            for entry in xform_op_order(stage, prim, Time::Default) {
-                let attribute = entry
-                    .strip_prefix(crate::facts::xform::INVERT_PREFIX)
-                    .unwrap_or(&entry);
-                times.extend(sample_times(stage, prim, attribute));
-            }
+    times.extend_from_slice(stage.transform_sample_times(id));
+    times.retain(|t| t.is_finite());
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+    times
+}
+
+/// The stage times of the samples of a prim's own transform: its `xformOpOrder` and the
+/// ops that order names (at the default time), finite, sorted, without duplicates; empty
+/// for a prim that is not Xformable.
+pub fn own_transform_sample_times(
+    stage: &Stage<'_>,
+    registry: &'static SchemaRegistry,
+    prim: &Prim<'_>,
+) -> Vec<f64> {
+    let mut times = Vec::new();
+    if registry.prim_is_a(&prim.schema_type, "Xformable") {
+        times.extend(sample_times(stage, prim, "xformOpOrder"));
+        for entry in xform_op_order(stage, prim, Time::Default) {
+            let attribute = entry
+                .strip_prefix(crate::facts::xform::INVERT_PREFIX)
+                .unwrap_or(&entry);
+            times.extend(sample_times(stage, prim, attribute));
         }
-        ancestor = prim.parent;
     }
     times.retain(|t| t.is_finite());
     times.sort_by(f64::total_cmp);
