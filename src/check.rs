@@ -100,9 +100,18 @@ pub struct Located {
     pub property: Option<String>,
     pub labels: Vec<LocatedLabel>,
     pub help: Option<String>,
-    pub fix: Option<LocatedFix>,
+    /// Boxed, so a located finding is no larger than the finding it is made from: the
+    /// findings vector is then turned into the located one in place (10^5 findings:
+    /// the two at once were the peak of a check).
+    pub fix: Option<Box<LocatedFix>>,
     pub data: Option<serde_json::Value>,
 }
+
+// The in-place conversion in `check_file_on` needs this (and equal alignment).
+const _: () = assert!(
+    std::mem::size_of::<Located>() <= std::mem::size_of::<Diagnostic>()
+        && std::mem::align_of::<Located>() == std::mem::align_of::<Diagnostic>()
+);
 
 /// Everything found for one root layer.
 #[derive(Clone, Debug)]
@@ -778,19 +787,22 @@ fn locate(stage: &Stage, shown_paths: &[Arc<Path>], d: Diagnostic) -> Located {
             file_level(UNREADABLE_FILE, String::new(), root).position
         }
     };
-    let fix = d.fix.map(|f: Fix| LocatedFix {
-        applicability: f.applicability,
-        message: f.message,
-        edits: f
-            .edits
-            .into_iter()
-            .map(|e| LocatedEdit {
-                position: place(e.layer, e.span),
-                original: original(e.layer, e.span),
-                replacement: e.replacement,
-            })
-            .collect(),
-    });
+    let fix = d
+        .fix
+        .map(|f: Fix| LocatedFix {
+            applicability: f.applicability,
+            message: f.message,
+            edits: f
+                .edits
+                .into_iter()
+                .map(|e| LocatedEdit {
+                    position: place(e.layer, e.span),
+                    original: original(e.layer, e.span),
+                    replacement: e.replacement,
+                })
+                .collect(),
+        })
+        .map(Box::new);
     Located {
         rule: d.rule,
         severity: d.severity,

@@ -482,11 +482,11 @@ mod tests {
             property: None,
             labels: vec![],
             help: None,
-            fix: Some(LocatedFix {
+            fix: Some(Box::new(LocatedFix {
                 applicability: how,
                 message: "f".into(),
                 edits,
-            }),
+            })),
             data: None,
         }
     }

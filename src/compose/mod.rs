@@ -13,6 +13,8 @@ pub mod map;
 pub mod path;
 
 use std::collections::HashMap;
+use std::collections::hash_map::Entry;
+use std::hash::{BuildHasherDefault, Hasher};
 use std::sync::{Arc, OnceLock};
 
 pub use index::{ArcKind, ArcOrigin, CompositionError, CompositionErrorKind, Indexer, PrimIndex};
@@ -23,6 +25,7 @@ use crate::usda::model::{
     AuthoredValue, FieldValue, LayerOffset, ListOp, PrimSpec, PropertyKind, PropertySpec,
     Specifier, ValueSlot,
 };
+use crate::usda::names::NameHasher;
 use crate::value::Value;
 
 /// One prim spec that contributes to a composed prim.
@@ -78,13 +81,58 @@ pub struct Stage<'a> {
     /// In `Usd.PrimRange` pre-order, instance proxies included.
     pub prims: Vec<Prim<'a>>,
     pub errors: Vec<CompositionError>,
-    by_path: HashMap<String, usize>,
+    by_path: PathIndex,
     /// Each prim's local-to-world transform at the default time, computed on first
-    /// use: siblings share their ancestors' work.
-    worlds: Vec<OnceLock<glam::DMat4>>,
+    /// use: siblings share their ancestors' work. Boxed: most prims (geometry) are
+    /// never asked, and a matrix is 128 bytes.
+    worlds: Vec<OnceLock<Box<glam::DMat4>>>,
     /// Each prim's transform sample times with its ancestors', computed on first use
     /// (None: no samples); a prim with none of its own shares its parent's.
     transform_times: Vec<OnceLock<Option<Arc<[f64]>>>>,
+}
+
+/// Prim ids by path, keyed by a 64-bit hash of the path rather than a copy of it (a
+/// stage of 10^5 prims held every path twice). Each hit is checked against the prim's
+/// path, and a path whose hash an earlier, different path has is kept whole in
+/// `collided`, so crafted collisions cost speed, never a wrong answer.
+#[derive(Default)]
+struct PathIndex {
+    by_hash: HashMap<u64, usize, BuildHasherDefault<NameHasher>>,
+    collided: HashMap<String, usize>,
+}
+
+impl PathIndex {
+    fn hash(path: &str) -> u64 {
+        let mut hasher = NameHasher::default();
+        hasher.write(path.as_bytes());
+        hasher.finish()
+    }
+
+    /// Indexes `prims[id]` by its path; a later prim with the same path replaces it.
+    fn insert(&mut self, prims: &[Prim<'_>], id: usize) {
+        let path = &prims[id].path;
+        match self.by_hash.entry(Self::hash(path)) {
+            Entry::Vacant(slot) => {
+                slot.insert(id);
+            }
+            Entry::Occupied(mut slot) if prims[*slot.get()].path == *path => {
+                slot.insert(id);
+            }
+            Entry::Occupied(_) => {
+                self.collided.insert(path.clone(), id);
+            }
+        }
+    }
+
+    fn get(&self, prims: &[Prim<'_>], path: &str) -> Option<usize> {
+        if !self.collided.is_empty()
+            && let Some(&id) = self.collided.get(path)
+        {
+            return Some(id);
+        }
+        let id = *self.by_hash.get(&Self::hash(path))?;
+        (prims[id].path == path).then_some(id)
+    }
 }
 
 /// An attribute or relationship resolved across a prim's opinions.
@@ -294,7 +342,7 @@ impl<'a> Stage<'a> {
             root_layer: root,
             prims: Vec::new(),
             errors: Vec::new(),
-            by_path: HashMap::new(),
+            by_path: PathIndex::default(),
             worlds: Vec::new(),
             transform_times: Vec::new(),
         };
@@ -366,7 +414,7 @@ impl<'a> Stage<'a> {
             opinions,
             maps,
         });
-        self.by_path.insert(path.clone(), id);
+        self.by_path.insert(&self.prims, id);
         if let Some(p) = parent {
             self.prims[p].children.push(id);
         }
@@ -408,11 +456,11 @@ impl<'a> Stage<'a> {
     }
 
     pub fn prim(&self, path: &str) -> Option<&Prim<'a>> {
-        self.by_path.get(path).map(|&i| &self.prims[i])
+        self.by_path.get(&self.prims, path).map(|i| &self.prims[i])
     }
 
     pub fn prim_id(&self, path: &str) -> Option<usize> {
-        self.by_path.get(path).copied()
+        self.by_path.get(&self.prims, path)
     }
 
     /// The property `name` across the prim's opinions.
@@ -586,7 +634,7 @@ impl<'a> Stage<'a> {
 
     fn local_to_world(&self, prim: usize) -> glam::DMat4 {
         match self.worlds.get(prim) {
-            Some(cell) => *cell.get_or_init(|| self.compute_local_to_world(prim)),
+            Some(cell) => **cell.get_or_init(|| Box::new(self.compute_local_to_world(prim))),
             None => self.compute_local_to_world(prim),
         }
     }
@@ -644,6 +692,46 @@ impl Stage<'_> {
 mod tests {
     use super::*;
     use std::path::PathBuf;
+
+    fn bare_prim(path: &str) -> Prim<'static> {
+        Prim {
+            path: path.to_string(),
+            parent: None,
+            children: Vec::new(),
+            type_name: String::new(),
+            schema_type: String::new(),
+            specifier: Specifier::Def,
+            active: true,
+            defined: true,
+            is_abstract: false,
+            instance: false,
+            instance_proxy: false,
+            kind: None,
+            api_schemas: Vec::new(),
+            opinions: Vec::new(),
+            maps: Vec::new(),
+        }
+    }
+
+    /// A path whose hash an earlier path holds is still found, and so is the earlier one;
+    /// a path that only shares a hash is not mistaken for the prim holding it.
+    #[test]
+    fn path_index_survives_hash_collisions() {
+        let prims: Vec<Prim> = ["/A", "/B", "/C"].into_iter().map(bare_prim).collect();
+        let mut index = PathIndex::default();
+        index.insert(&prims, 0);
+        // `/B` and `/Unseen` collide with `/A`, as a crafted layer could make them.
+        index.by_hash.insert(PathIndex::hash("/B"), 0);
+        index.by_hash.insert(PathIndex::hash("/Unseen"), 0);
+        index.insert(&prims, 1);
+        index.insert(&prims, 2);
+        assert_eq!(index.get(&prims, "/A"), Some(0));
+        assert_eq!(index.get(&prims, "/B"), Some(1));
+        assert_eq!(index.get(&prims, "/C"), Some(2));
+        assert_eq!(index.get(&prims, "/Unseen"), None);
+        assert_eq!(index.get(&prims, "/D"), None);
+        assert_eq!(index.collided.len(), 1);
+    }
 
     /// A scratch directory of layer files, removed when dropped.
     struct Scene(PathBuf);
