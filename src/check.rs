@@ -4,6 +4,7 @@
 //! is binary, or trips a bug in a rule gets a report of its own; it never takes other
 //! files' results down with it.
 
+use std::borrow::Cow;
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -99,7 +100,7 @@ pub struct Located {
     pub prim: Option<String>,
     pub property: Option<String>,
     pub labels: Vec<LocatedLabel>,
-    pub help: Option<String>,
+    pub help: Option<Cow<'static, str>>,
     /// Boxed, so a located finding is no larger than the finding it is made from: the
     /// findings vector is then turned into the located one in place (10^5 findings:
     /// the two at once were the peak of a check).
@@ -340,7 +341,7 @@ fn check_guarded(path: &Path, options: &Options, rule_threads: usize) -> FileRep
             format!("luxlint failed on this file: {why}"),
             path,
         );
-        d.help = Some("this is a luxlint bug; please report it with the file".to_string());
+        d.help = Some("this is a luxlint bug; please report it with the file".into());
         FileReport {
             path: path.to_path_buf(),
             status: FileStatus::InternalError,
@@ -616,9 +617,8 @@ fn unloadable_report(path: &Path, error: LoadError, config: &Config) -> FileRepo
             );
         }
         (LoadError::NotText, _) => {
-            diagnostic.help = Some(
-                "to check it, convert it: usdcat --usdFormat usda in.usd -o out.usda".to_string(),
-            );
+            diagnostic.help =
+                Some("to check it, convert it: usdcat --usdFormat usda in.usd -o out.usda".into());
         }
         _ => {}
     }

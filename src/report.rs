@@ -586,7 +586,7 @@ fn full(reports: &[FileReport], theme: miette::GraphicalTheme) -> String {
             Snippet::around(p.file.display().to_string(), t, p.span, p.line, p.column)
         });
         let mut labels = Vec::new();
-        let mut help = d.help.clone();
+        let mut help: Option<String> = d.help.as_deref().map(str::to_owned);
         let mut message = d.message.clone();
         if let Some(snippet) = &snippet {
             let name = match (&d.prim, &d.property) {

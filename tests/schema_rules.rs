@@ -30,7 +30,7 @@ fn check(name: &str, text: &str, rule: &str) -> Vec<Located> {
 fn helps(diagnostics: &[Located]) -> Vec<String> {
     diagnostics
         .iter()
-        .map(|d| d.help.clone().unwrap_or_default())
+        .map(|d| d.help.as_deref().unwrap_or_default().to_string())
         .collect()
 }
 

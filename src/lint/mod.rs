@@ -1,6 +1,7 @@
 //! The lint engine: the `Rule` trait, diagnostics, and the context rules read from.
 //! Rules never parse: they read the composed stage and the facts computed from it.
 
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
@@ -169,7 +170,8 @@ pub struct Diagnostic {
     pub prim: Option<String>,
     pub property: Option<String>,
     pub labels: Vec<Label>,
-    pub help: Option<String>,
+    /// Most rules' help is a fixed text: borrowed, not copied into each of 10^5 findings.
+    pub help: Option<Cow<'static, str>>,
     pub fix: Option<Fix>,
     /// Numbers the diagnostic rests on (emission rules), for the JSON report.
     pub data: Option<serde_json::Value>,
@@ -202,7 +204,7 @@ impl Diagnostic {
         self
     }
 
-    pub fn help(mut self, help: impl Into<String>) -> Self {
+    pub fn help(mut self, help: impl Into<Cow<'static, str>>) -> Self {
         self.help = Some(help.into());
         self
     }
