@@ -6,11 +6,12 @@ pub mod names;
 pub mod numeric_array;
 pub mod parser;
 pub mod path;
+pub mod split;
 pub mod types;
 pub mod values;
 
 pub use lex::{MAX_DEPTH, ParseError};
-pub use parser::{HeaderMode, parse_layer};
+pub use parser::{HeaderMode, parse_layer, parse_layer_in_chunks};
 
 /// The first bytes of a binary (crate) USD file.
 const USDC_MAGIC: &[u8] = b"PXR-USDC";

@@ -4,13 +4,14 @@
 //! rejects the same files usd-core does.
 
 use std::cmp::Ordering;
-use std::collections::{HashMap, HashSet};
+use std::collections::{HashMap, HashSet, VecDeque};
 use std::hash::{Hash, Hasher};
 
 use super::lex::{Cursor, PResult};
 use super::model::*;
 use super::names::{Name, NameTable};
 use super::path::{identifier_len, make_absolute, parse_path, strip_variant_selections};
+use super::split::{self, Cancel, Chunk, ChunkParse, PARALLEL_BYTES};
 use super::types::{FieldType, Scalar, ValueType, field, spec, value_type};
 use super::values::parse_value_text;
 use crate::source::Span;
@@ -81,6 +82,12 @@ struct Reader<'a> {
     /// moved out in one exactly sized allocation when it ends, instead of growing by
     /// doubling (copying 100-byte records) and being shrunk again.
     properties: Vec<PropertySpec>,
+    /// The cuts whose prims workers are reading, in text order ([`split`]).
+    chunks: VecDeque<Chunk>,
+    /// The first of `chunks`' starts (`usize::MAX` when none): one compare per item.
+    next_chunk: usize,
+    /// How many workers' prims were used (the tests check that splitting happens).
+    chunks_used: usize,
 }
 
 impl<'a> std::ops::Deref for Reader<'a> {
@@ -96,15 +103,102 @@ impl<'a> std::ops::DerefMut for Reader<'a> {
     }
 }
 
-/// Reads one layer. The first error stops the read, as in usd-core.
+/// Reads one layer. The first error stops the read, as in usd-core. A layer of at least
+/// [`PARALLEL_BYTES`] is read on all cores, with the same result.
 pub fn parse_layer(text: &str, mode: HeaderMode) -> PResult<Layer> {
-    let mut r = Reader {
-        c: Cursor::new(text),
-        names: NameTable::default(),
-        properties: Vec::new(),
+    let threads = if text.len() < PARALLEL_BYTES {
+        1
+    } else {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
     };
-    r.c.layer_hints_checked = mode == HeaderMode::Import;
-    r.layer(mode)
+    parse_layer_in_chunks(text, mode, threads)
+}
+
+/// [`parse_layer`] with the text cut into up to `chunks` parts read on as many threads,
+/// whatever its size (1: the sequential read). Every count gives the same layer and the
+/// same first error; the tests compare them.
+pub fn parse_layer_in_chunks(text: &str, mode: HeaderMode, chunks: usize) -> PResult<Layer> {
+    read_in_chunks(text, mode, chunks).0
+}
+
+/// [`parse_layer_in_chunks`], and how many of the workers' reads were used.
+pub(super) fn read_in_chunks(
+    text: &str,
+    mode: HeaderMode,
+    chunks: usize,
+) -> (PResult<Layer>, usize) {
+    let mut r = Reader::new(text, mode == HeaderMode::Import);
+    let mut layer = match r.layer_head(mode) {
+        Ok(layer) => layer,
+        Err(error) => return (Err(error), 0),
+    };
+    let cuts = if chunks > 1 {
+        split::cuts(text, r.pos, chunks)
+    } else {
+        Vec::new()
+    };
+    if cuts.is_empty() {
+        return (r.root_items(&mut layer).map(|()| layer), 0);
+    }
+    let hints = r.c.layer_hints_checked;
+    let cancel = Cancel::new();
+    std::thread::scope(|scope| {
+        for (k, &start) in cuts.iter().enumerate() {
+            let stop = cuts.get(k + 1).copied().unwrap_or(usize::MAX);
+            let (sender, result) = std::sync::mpsc::channel();
+            let cancel = &cancel;
+            scope.spawn(move || {
+                // The calling thread may have finished without this chunk.
+                let _ = sender.send(read_chunk(text, hints, start, stop, cancel));
+            });
+            r.chunks.push_back(Chunk { start, result });
+        }
+        r.next_chunk = cuts[0];
+        let read = r.root_items(&mut layer);
+        cancel.set();
+        (read.map(|()| layer), r.chunks_used)
+    })
+}
+
+/// A worker's read: the sibling prims from `start`, up to the first item boundary at or
+/// past `stop` (the next cut).
+fn read_chunk(
+    text: &str,
+    hints: bool,
+    start: usize,
+    stop: usize,
+    cancel: &Cancel,
+) -> Option<ChunkParse> {
+    let (parent, depth) = split::enclosing_prim(text, start)?;
+    let mut r = Reader::new(text, hints);
+    r.c.pos = start;
+    r.c.depth = depth;
+    let (prims, resume, pending) = if depth == 0 {
+        r.root_prims_until(stop, cancel)
+    } else {
+        r.child_prims_until(&parent, stop, cancel)
+    };
+    Some(ChunkParse {
+        parent,
+        prims,
+        resume,
+        pending,
+    })
+}
+
+impl<'a> Reader<'a> {
+    fn new(text: &'a str, layer_hints_checked: bool) -> Self {
+        let mut c = Cursor::new(text);
+        c.layer_hints_checked = layer_hints_checked;
+        Reader {
+            c,
+            names: NameTable::default(),
+            properties: Vec::new(),
+            chunks: VecDeque::new(),
+            next_chunk: usize::MAX,
+            chunks_used: 0,
+        }
+    }
 }
 
 fn span(start: usize, end: usize) -> Span {
@@ -307,10 +401,10 @@ impl<'a> Reader<'a> {
         Ok(())
     }
 
-    fn layer(&mut self, mode: HeaderMode) -> PResult<Layer> {
+    /// The header and the layer's metadata.
+    fn layer_head(&mut self, mode: HeaderMode) -> PResult<Layer> {
         self.header(mode)?;
         let mut layer = Layer::default();
-        let mut root_names = HashSet::new();
         self.multiline_pad()?;
         if self.at("(") {
             self.metadata_block(
@@ -321,9 +415,25 @@ impl<'a> Reader<'a> {
             )?;
             self.multiline_pad()?;
         }
+        Ok(layer)
+    }
+
+    /// The root prims and `reorder rootPrims` statements, to the end of the text.
+    fn root_items(&mut self, layer: &mut Layer) -> PResult<()> {
+        let mut root_names = HashSet::new();
         loop {
             if self.at_end() {
                 break;
+            }
+            if self.pos >= self.next_chunk
+                && let Some(chunk) = self.chunk_here("")
+            {
+                for prim in chunk.prims {
+                    self.add_root_prim(layer, &mut root_names, prim)?;
+                }
+                self.c.pos = chunk.resume;
+                self.c.untyped_samples_pending = chunk.pending;
+                continue;
             }
             let save = self.pos;
             if let Some(order) = self.reorder_statement("rootPrims")? {
@@ -341,21 +451,11 @@ impl<'a> Reader<'a> {
                 }
                 self.c.pos = save;
             }
-            if let Some(prim) = self.prim_spec("")? {
-                self.singleline_pad()?;
-                // A root prim ends at `\n`, `\r\n` or the end (eolf): a lone `\r` is not enough.
-                if self.eat("\n") || self.eat("\r\n") || self.at_end() {
-                    if !root_names.insert(prim.name.clone()) {
-                        return self.error(
-                            prim.name_span.start as usize,
-                            format!("duplicate prim '{}'", prim.name),
-                        );
-                    }
-                    layer.root_prims.push(prim);
-                    continue;
-                }
-                self.c.pos = save;
+            if let Some(prim) = self.root_prim()? {
+                self.add_root_prim(layer, &mut root_names, prim)?;
+                continue;
             }
+            self.c.pos = save;
             let before = self.pos;
             self.multiline_pad()?;
             if self.pos == before {
@@ -366,7 +466,115 @@ impl<'a> Reader<'a> {
             return self
                 .expected("a prim (def, over or class) on its own line, or the end of the file");
         }
-        Ok(layer)
+        Ok(())
+    }
+
+    /// A root prim statement with its line end; None (the position left to the caller to
+    /// restore) if there is none here.
+    fn root_prim(&mut self) -> PResult<Option<PrimSpec>> {
+        let Some(prim) = self.prim_spec("")? else {
+            return Ok(None);
+        };
+        self.singleline_pad()?;
+        // A root prim ends at `\n`, `\r\n` or the end (eolf): a lone `\r` is not enough.
+        let ended = self.eat("\n") || self.eat("\r\n") || self.at_end();
+        Ok(ended.then_some(prim))
+    }
+
+    fn add_root_prim(
+        &self,
+        layer: &mut Layer,
+        root_names: &mut HashSet<String>,
+        prim: PrimSpec,
+    ) -> PResult<()> {
+        if !root_names.insert(prim.name.clone()) {
+            return self.error(
+                prim.name_span.start as usize,
+                format!("duplicate prim '{}'", prim.name),
+            );
+        }
+        layer.root_prims.push(prim);
+        Ok(())
+    }
+
+    /// The worker's result for a cut at the current position, if it read the items of
+    /// `parent` from the state this reader is in; drops the cuts already passed.
+    fn chunk_here(&mut self, parent: &str) -> Option<ChunkParse> {
+        while self.chunks.front().is_some_and(|c| c.start < self.pos) {
+            self.chunks.pop_front();
+        }
+        let chunk = match self.chunks.front() {
+            Some(chunk) if chunk.start == self.pos => self.chunks.pop_front(),
+            _ => None,
+        };
+        self.next_chunk = self.chunks.front().map_or(usize::MAX, |c| c.start);
+        let parse = chunk?.result.recv().ok()??;
+        // The same parent path (never through a variant) is the same depth too.
+        let same_state = parse.parent == parent && !self.untyped_samples_pending;
+        self.chunks_used += usize::from(same_state);
+        same_state.then_some(parse)
+    }
+
+    /// A worker's read at the root: the root prims from here, stopping at the first other
+    /// item (or error) and at the first item boundary at or past `stop`. Returns them, the
+    /// boundary after the last, and the pending flag there.
+    fn root_prims_until(&mut self, stop: usize, cancel: &Cancel) -> (Vec<PrimSpec>, usize, bool) {
+        let mut prims = Vec::new();
+        while !self.at_end() && self.pos < stop && !cancel.is_set() {
+            // A failed attempt can leave the flag changed: the boundary keeps its own.
+            let (save, pending) = (self.pos, self.untyped_samples_pending);
+            if self.at_keyword("reorder") {
+                break;
+            }
+            let advanced = match self.root_prim() {
+                Ok(Some(prim)) => {
+                    prims.push(prim);
+                    true
+                }
+                // As `root_items` goes on (keeping the flag).
+                Ok(None) => {
+                    self.c.pos = save;
+                    self.multiline_pad().is_ok() && self.pos > save
+                }
+                Err(_) => false,
+            };
+            if !advanced {
+                self.c.pos = save;
+                self.c.untyped_samples_pending = pending;
+                break;
+            }
+        }
+        (prims, self.pos, self.untyped_samples_pending)
+    }
+
+    /// A worker's read among the items of the prim at `path`: the child prims from here,
+    /// stopping at the first other item (or error) and at the first item at or past `stop`.
+    /// Returns them, the position right after the last, and the pending flag there.
+    fn child_prims_until(
+        &mut self,
+        path: &str,
+        stop: usize,
+        cancel: &Cancel,
+    ) -> (Vec<PrimSpec>, usize, bool) {
+        let empty = Spanned::new(String::new(), Span::default());
+        let mut shell = PrimSpec::new(Specifier::Over, empty, String::new(), Span::default(), 0);
+        let mut seen = SeenNames {
+            children: HashSet::new(),
+            properties: HashMap::new(),
+        };
+        let (mut resume, mut pending) = (self.pos, self.untyped_samples_pending);
+        while self.pos < stop && !cancel.is_set() {
+            let children = shell.children.len();
+            match self.prim_item(&mut shell, path, 0, &mut seen) {
+                Ok(true) if shell.children.len() > children => {}
+                _ => break,
+            }
+            (resume, pending) = (self.pos, self.untyped_samples_pending);
+            if self.multiline_pad().is_err() {
+                break;
+            }
+        }
+        (shell.children, resume, pending)
     }
 
     /// `reorder <word> = NameList`, soft until the name list.
@@ -550,6 +758,23 @@ impl<'a> Reader<'a> {
             properties: HashMap::new(),
         };
         loop {
+            if self.pos >= self.next_chunk
+                && let Some(chunk) = self.chunk_here(path)
+            {
+                for child in chunk.prims {
+                    if !seen.children.insert(child.name.clone()) {
+                        return self.error(
+                            child.name_span.start as usize,
+                            format!("duplicate prim '{}'", child.name),
+                        );
+                    }
+                    prim.children.push(child);
+                }
+                self.c.pos = chunk.resume;
+                self.c.untyped_samples_pending = chunk.pending;
+                self.multiline_pad()?;
+                continue;
+            }
             let save = self.pos;
             if !self.prim_item(prim, path, first_property, &mut seen)? {
                 self.c.pos = save;
@@ -2541,6 +2766,9 @@ fn layer_offset_params(
                 },
                 names: NameTable::default(),
                 properties: Vec::new(),
+                chunks: VecDeque::new(),
+                next_chunk: usize::MAX,
+                chunks_used: 0,
             };
             if let (Value::Dictionary(d), Some(data)) =
                 (reader.dictionary()?, custom_data.as_deref_mut())
