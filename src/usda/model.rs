@@ -324,7 +324,55 @@ pub struct Field {
 /// The metadata of one spec, in authored order.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Fields {
-    pub entries: Vec<Field>,
+    pub entries: FieldList,
+}
+
+/// A list of fields that costs one pointer while it is empty, as it is on nearly every
+/// property (a `Vec` took 24 bytes of each of a million property records). A spec has a
+/// few fields at most, so growing by one exact reallocation is cheap.
+#[derive(Clone, Default)]
+pub struct FieldList(Option<Box<[Field]>>);
+
+impl FieldList {
+    fn push(&mut self, field: Field) {
+        let mut fields = self.0.take().map_or_else(Vec::new, Vec::from);
+        fields.push(field);
+        self.0 = Some(fields.into_boxed_slice());
+    }
+}
+
+impl std::ops::Deref for FieldList {
+    type Target = [Field];
+    fn deref(&self) -> &[Field] {
+        self.0.as_deref().unwrap_or_default()
+    }
+}
+
+impl std::ops::DerefMut for FieldList {
+    fn deref_mut(&mut self) -> &mut [Field] {
+        self.0.as_deref_mut().unwrap_or_default()
+    }
+}
+
+impl IntoIterator for FieldList {
+    type Item = Field;
+    type IntoIter = std::vec::IntoIter<Field>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.0.map(Vec::from).unwrap_or_default().into_iter()
+    }
+}
+
+impl PartialEq for FieldList {
+    fn eq(&self, other: &Self) -> bool {
+        **self == **other
+    }
+}
+
+/// Printed as the list it holds.
+impl std::fmt::Debug for FieldList {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
 }
 
 impl Fields {
