@@ -14,7 +14,9 @@
 //!
 //! It prints Markdown tables: best and median wall time, best CPU time, MB/s and the
 //! usd-core ratio (by wall and by CPU time: on a busy machine only CPU time compares),
-//! and peak memory against the file size. `$LUXLINT_BENCH_RUNS` sets the runs per layer
+//! the CPU path (a layer of 4 MB or more is read on all cores: the longer thread's CPU
+//! time, which is the wall time on idle cores) with its ratio, and peak memory against
+//! the file size. `$LUXLINT_BENCH_RUNS` sets the runs per layer
 //! (default 5), `$LUXLINT_BENCH_USD_RUNS` usd-core's (default 3).
 
 // Each bench uses only part of the shared helpers.
@@ -75,15 +77,18 @@ fn measure(mode: &str, path: &Path) -> Result<Json, String> {
     let failed = |error: std::io::Error| format!("{}: {error}", path.display());
     let start = Instant::now();
     let start_cpu = common::process_cpu_seconds();
+    let start_thread_cpu = common::thread_cpu_seconds();
     let elapsed = || {
         (
             start.elapsed().as_secs_f64(),
             common::process_cpu_seconds() - start_cpu,
         )
     };
+    let mut read_cpu_seconds = f64::NAN;
     let (counts, (seconds, cpu_seconds)) = match mode {
         "parse" => {
             let text = fs::read_to_string(path).map_err(failed)?;
+            read_cpu_seconds = common::process_cpu_seconds() - start_cpu;
             let layer = parse_layer(&text, HeaderMode::Usda).map_err(|error| {
                 format!("parse error at byte {}: {}", error.offset, error.message)
             })?;
@@ -101,9 +106,12 @@ fn measure(mode: &str, path: &Path) -> Result<Json, String> {
         }
         _ => return Err(format!("unknown mode {mode:?} (parse, scan)")),
     };
+    let thread_cpu_seconds = common::thread_cpu_seconds() - start_thread_cpu;
     Ok(json!({
         "seconds": seconds,
         "cpu_seconds": cpu_seconds,
+        "read_cpu_seconds": read_cpu_seconds,
+        "thread_cpu_seconds": thread_cpu_seconds,
         "peak_rss_bytes": peak_rss_bytes(),
         "prims": counts.prims,
         "properties": counts.properties,
@@ -115,6 +123,9 @@ fn measure(mode: &str, path: &Path) -> Result<Json, String> {
 struct Runs {
     seconds: Vec<f64>,
     cpu_seconds: Vec<f64>,
+    /// The CPU time of the longest thread's path through the read: what the run takes on
+    /// idle cores, whatever the load (see `cpu_path`).
+    path_seconds: Vec<f64>,
     peak_rss_bytes: f64,
     prims: u64,
     properties: u64,
@@ -143,6 +154,11 @@ fn run_children(mode: &str, path: &Path, runs: usize) -> Result<Runs, String> {
         let number = |key: &str| report[key].as_f64().unwrap_or(f64::NAN);
         result.seconds.push(number("seconds"));
         result.cpu_seconds.push(number("cpu_seconds"));
+        result.path_seconds.push(cpu_path(
+            number("cpu_seconds"),
+            number("thread_cpu_seconds"),
+            number("read_cpu_seconds"),
+        ));
         // VmHWM when the child could read it, else its wait4 peak.
         let peak = report["peak_rss_bytes"]
             .as_f64()
@@ -152,6 +168,15 @@ fn run_children(mode: &str, path: &Path, runs: usize) -> Result<Runs, String> {
         result.properties = report["properties"].as_u64().unwrap_or(0);
     }
     Ok(result)
+}
+
+/// The CPU time on the longer of the two paths a parallel read takes: the calling thread
+/// (reading the file, then its share of the text), or the file read followed by the workers'
+/// share (they start once the text is read). On idle cores that is the wall time; on a
+/// busy machine the wall time also counts waiting for a core, which this leaves out.
+fn cpu_path(cpu: f64, thread_cpu: f64, read_cpu: f64) -> f64 {
+    let workers = (cpu - thread_cpu).max(0.0);
+    thread_cpu.max(read_cpu + workers)
 }
 
 /// Lights in the flat layer: enough that per-child work which grows with the sibling
@@ -228,6 +253,8 @@ fn bench(layers: &[PathBuf]) -> Result<(), String> {
         let usd_cpu = usd.and_then(|line| line["step_cpu_seconds"].as_f64());
         let wall_ratio = usd_wall.map(|seconds| seconds / best(&parse.seconds));
         let cpu_ratio = usd_cpu.map(|seconds| seconds / lux_cpu);
+        let lux_path = best(&parse.path_seconds);
+        let path_ratio = usd_cpu.map(|seconds| seconds / lux_path);
         let cell = |value: Option<f64>, digits: usize| {
             value.map_or("n/a".to_owned(), |v| format!("{v:.digits$}"))
         };
@@ -244,6 +271,8 @@ fn bench(layers: &[PathBuf]) -> Result<(), String> {
             cell(usd_cpu.map(|seconds| mb / seconds), 1),
             times(wall_ratio),
             times(cpu_ratio),
+            format!("{lux_path:.3}"),
+            times(path_ratio),
             format!("{:.0}", mb / best(&scan.cpu_seconds)),
         ]);
         // The model is what parsing adds over holding the text: the scan child holds
@@ -264,11 +293,15 @@ fn bench(layers: &[PathBuf]) -> Result<(), String> {
             // bench_usdcore.py reports ru_maxrss in MiB.
             cell(usd_rss.map(|mib| mib * MIB / MB), 1),
         ]);
-        if let (Some(target), Some(ratio)) = (target_ratio(&name), cpu_ratio) {
-            let verdict = if ratio >= target { "met" } else { "MISSED" };
+        if let (Some(target), Some(ratio), Some(on_cores)) =
+            (target_ratio(&name), cpu_ratio, path_ratio)
+        {
+            let verdict = |ratio: f64| if ratio >= target { "met" } else { "MISSED" };
             verdicts.push(format!(
-                "{name}: {ratio:.1}x usd-core's Sdf read throughput by CPU time \
-                 (target >= {target}x): {verdict}"
+                "{name}: {ratio:.1}x usd-core's Sdf read throughput by CPU time, \
+                 {on_cores:.1}x by the CPU path on idle cores (target >= {target}x): {}, {}",
+                verdict(ratio),
+                verdict(on_cores)
             ));
         }
     }
@@ -285,6 +318,8 @@ fn bench(layers: &[PathBuf]) -> Result<(), String> {
             "usd-core MB/s",
             "ratio (wall)",
             "ratio (CPU)",
+            "CPU path s",
+            "ratio (path)",
             "scan MB/s",
         ],
         &speed_rows,

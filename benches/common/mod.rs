@@ -128,12 +128,21 @@ pub fn run_measured(command: &mut Command, scratch: &Path) -> Result<Measured, S
 /// CPU time this process has used so far, all threads (`CLOCK_PROCESS_CPUTIME_ID`).
 /// On a busy machine wall time measures the other processes too; CPU time does not.
 pub fn process_cpu_seconds() -> f64 {
+    cpu_clock_seconds(libc::CLOCK_PROCESS_CPUTIME_ID)
+}
+
+/// CPU time of the calling thread alone.
+pub fn thread_cpu_seconds() -> f64 {
+    cpu_clock_seconds(libc::CLOCK_THREAD_CPUTIME_ID)
+}
+
+fn cpu_clock_seconds(clock: libc::clockid_t) -> f64 {
     let mut now = libc::timespec {
         tv_sec: 0,
         tv_nsec: 0,
     };
     // SAFETY: `now` is a valid out-pointer for the call.
-    let failed = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut now) } != 0;
+    let failed = unsafe { libc::clock_gettime(clock, &mut now) } != 0;
     if failed {
         return f64::NAN;
     }
