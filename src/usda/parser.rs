@@ -147,13 +147,16 @@ pub(super) fn read_in_chunks(
             let stop = cuts.get(k + 1).copied().unwrap_or(usize::MAX);
             let (sender, result) = std::sync::mpsc::channel();
             let cancel = &cancel;
-            scope.spawn(move || {
+            let spawned = std::thread::Builder::new().spawn_scoped(scope, move || {
                 // The calling thread may have finished without this chunk.
                 let _ = sender.send(read_chunk(text, hints, start, stop, cancel));
             });
-            r.chunks.push_back(Chunk { start, result });
+            // Without a thread (the system is out of them) that part is read in turn.
+            if spawned.is_ok() {
+                r.chunks.push_back(Chunk { start, result });
+            }
         }
-        r.next_chunk = cuts[0];
+        r.next_chunk = r.chunks.front().map_or(usize::MAX, |c| c.start);
         let read = r.root_items(&mut layer);
         cancel.set();
         (read.map(|()| layer), r.chunks_used)
