@@ -14,8 +14,11 @@ use super::model::PrimSpec;
 /// Layers smaller than this are read on one thread: splitting would cost more than it saves.
 pub const PARALLEL_BYTES: usize = 4 << 20;
 
-/// How many lines past a cut's target are searched for the shallowest prim line.
+/// How many lines past a cut's target are searched for the shallowest prim line, and
+/// how far past the best one so far: the search is on the calling thread's path, and a
+/// layer of long lines (mesh arrays) would otherwise be searched to its end.
 const SEARCHED_LINES: usize = 4096;
+const SEARCHED_BYTES: usize = 1 << 20;
 
 /// What a worker read from its cut.
 pub(crate) struct ChunkParse {
@@ -84,6 +87,9 @@ fn shallowest_prim_line(text: &str, mut from: usize, limit: usize) -> Option<usi
         .map(|(at, _)| from + at);
     for line_end in line_ends.take(SEARCHED_LINES) {
         let line = line_end + 1;
+        if best.is_some_and(|(first, _)| line > first + SEARCHED_BYTES) {
+            break;
+        }
         let indent = indentation(&text.as_bytes()[line..]);
         if best.is_some_and(|(_, shallowest)| shallowest <= indent) {
             continue;
