@@ -214,6 +214,10 @@ fn map_path(
     if p.is_empty() {
         return None;
     }
+    // Most arcs inside a layer stack map by the root identity alone.
+    if pairs.is_empty() {
+        return root_identity.then(|| p.to_string());
+    }
     let best = if invert {
         best_target_match(pairs, p, 0)
     } else {

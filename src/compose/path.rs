@@ -1,53 +1,77 @@
 //! Prim paths as Sdf spells them (`/A/B{set=sel}C`), handled element by element: a child
 //! name or a variant selection is one element, as in `SdfPath`.
 
-/// The elements of an absolute prim path: names and `{set=sel}` selections.
-pub fn elements(path: &str) -> Vec<&str> {
-    let mut out = Vec::new();
-    let mut rest = path.strip_prefix('/').unwrap_or(path);
-    while !rest.is_empty() {
-        if rest.starts_with('{') {
-            let end = rest.find('}').map_or(rest.len(), |i| i + 1);
-            out.push(&rest[..end]);
-            rest = &rest[end..];
-        } else {
+/// The elements of an absolute prim path, one by one: indexing asks for counts, names
+/// and parents of long paths so often that it must not collect them.
+struct Elements<'a> {
+    rest: &'a str,
+}
+
+impl<'a> Iterator for Elements<'a> {
+    type Item = &'a str;
+
+    fn next(&mut self) -> Option<&'a str> {
+        loop {
+            let rest = self.rest;
+            if rest.is_empty() {
+                return None;
+            }
+            if rest.starts_with('{') {
+                let end = rest.find('}').map_or(rest.len(), |i| i + 1);
+                self.rest = &rest[end..];
+                return Some(&rest[..end]);
+            }
             let rest_trimmed = rest.strip_prefix('/').unwrap_or(rest);
             let end = rest_trimmed.find(['/', '{']).unwrap_or(rest_trimmed.len());
             if end == 0 {
                 // A stray separator: skip it rather than loop forever.
-                rest = &rest_trimmed[rest_trimmed.len().min(1)..];
+                self.rest = &rest_trimmed[rest_trimmed.len().min(1)..];
                 continue;
             }
-            out.push(&rest_trimmed[..end]);
-            rest = &rest_trimmed[end..];
+            self.rest = &rest_trimmed[end..];
+            return Some(&rest_trimmed[..end]);
         }
     }
-    out
+}
+
+fn iter(path: &str) -> Elements<'_> {
+    Elements {
+        rest: path.strip_prefix('/').unwrap_or(path),
+    }
+}
+
+/// The elements of an absolute prim path: names and `{set=sel}` selections.
+pub fn elements(path: &str) -> Vec<&str> {
+    iter(path).collect()
 }
 
 /// Joins elements back into a path; a name right after a selection attaches directly.
 pub fn join(elements: &[&str]) -> String {
-    let mut out = String::from("/");
-    for (i, e) in elements.iter().enumerate() {
-        let after_name = i > 0 && !elements[i - 1].starts_with('{');
-        if after_name && !e.starts_with('{') {
+    join_iter(elements.iter().copied(), 0)
+}
+
+fn join_iter<'a>(elements: impl Iterator<Item = &'a str>, capacity: usize) -> String {
+    let mut out = String::with_capacity(capacity.max(1));
+    out.push('/');
+    let mut after_name = false;
+    for e in elements {
+        let selection = e.starts_with('{');
+        if after_name && !selection {
             out.push('/');
         }
         out.push_str(e);
+        after_name = !selection;
     }
     out
 }
 
 pub fn element_count(path: &str) -> usize {
-    elements(path).len()
+    iter(path).count()
 }
 
 /// Elements that are not variant selections (namespace depth).
 pub fn non_variant_count(path: &str) -> usize {
-    elements(path)
-        .iter()
-        .filter(|e| !e.starts_with('{'))
-        .count()
+    iter(path).filter(|e| !e.starts_with('{')).count()
 }
 
 /// True when `prefix`'s elements begin `path`'s (`/` prefixes every absolute path).
@@ -69,11 +93,9 @@ pub fn replace_prefix(path: &str, old: &str, new: &str) -> Option<String> {
     if !has_prefix(path, old) {
         return None;
     }
-    let path_elements = elements(path);
     let skip = element_count(old);
-    let mut joined: Vec<&str> = elements(new);
-    joined.extend_from_slice(&path_elements[skip..]);
-    Some(join(&joined))
+    let capacity = path.len() + new.len();
+    Some(join_iter(iter(new).chain(iter(path).skip(skip)), capacity))
 }
 
 /// The parent path (`/A{v=x}` -> `/A`, `/A` -> `/`); empty for `/`.
@@ -81,13 +103,13 @@ pub fn parent(path: &str) -> String {
     if path == "/" || path.is_empty() {
         return String::new();
     }
-    let e = elements(path);
-    join(&e[..e.len().saturating_sub(1)])
+    let keep = element_count(path).saturating_sub(1);
+    join_iter(iter(path).take(keep), path.len())
 }
 
 /// The last element's name (empty for `/`).
 pub fn name(path: &str) -> &str {
-    elements(path).last().copied().unwrap_or("")
+    iter(path).last().unwrap_or("")
 }
 
 pub fn append_child(path: &str, child: &str) -> String {
@@ -114,16 +136,12 @@ pub fn contains_variant(path: &str) -> bool {
 
 /// The set and selection of a path's last element, when it is a selection.
 pub fn variant_selection(path: &str) -> Option<(&str, &str)> {
-    let last = elements(path).pop()?;
+    let last = iter(path).last()?;
     last.strip_prefix('{')?.strip_suffix('}')?.split_once('=')
 }
 
 pub fn strip_variants(path: &str) -> String {
-    let e: Vec<&str> = elements(path)
-        .into_iter()
-        .filter(|e| !e.starts_with('{'))
-        .collect();
-    join(&e)
+    join_iter(iter(path).filter(|e| !e.starts_with('{')), path.len())
 }
 
 /// The path without its trailing variant selections (`SdfPath::GetPrimPath`).
@@ -137,8 +155,8 @@ pub fn prim_path(path: &str) -> String {
 
 /// A root prim's path: one element, not a selection.
 pub fn is_root_prim_path(path: &str) -> bool {
-    let e = elements(path);
-    e.len() == 1 && !e[0].starts_with('{')
+    let mut e = iter(path);
+    e.next().is_some_and(|first| !first.starts_with('{')) && e.next().is_none()
 }
 
 #[cfg(test)]
