@@ -13,6 +13,7 @@
 //! Children of a node stay sorted by sibling strength (arc type, namespace depth, origin,
 //! authored order) as they are inserted.
 
+use std::cell::RefCell;
 use std::cmp::Ordering;
 use std::collections::{HashMap, HashSet};
 
@@ -130,8 +131,9 @@ pub enum CompositionErrorKind {
         problem: super::layers::SublayerProblem,
     },
     /// An index grew past [`MAX_NODES`] nodes, an arc reached a site more than
-    /// [`MAX_SITE_DEPTH_GROWTH`] levels below its prim, or namespace grew past
-    /// [`MAX_NAMESPACE_DEPTH`] levels (runaway arcs); the rest was left out.
+    /// [`MAX_SITE_DEPTH_GROWTH`] levels below its prim, namespace grew past
+    /// [`MAX_NAMESPACE_DEPTH`] levels, or the stage's indexes took more than
+    /// [`STAGE_WORK_BUDGET`] (runaway arcs); the rest was left out.
     CapacityExceeded,
 }
 
@@ -147,6 +149,13 @@ pub struct PrimIndex {
 pub const MAX_NODES: usize = 20_000;
 /// Deeper namespace than this means runaway arcs (a class reaching its own ancestor).
 pub const MAX_NAMESPACE_DEPTH: usize = 256;
+/// Indexing work one stage may take: the sum, over every index built (nested builds
+/// included), of its node count times its prim's namespace depth, as handling a node
+/// costs in proportion to its path. Past it no arc is added and no further prim is
+/// composed. The 100 MB benchmark layer of 110,598 lights takes 570,000; arcs that
+/// keep re-entering themselves a level deeper (namespace hundreds of levels deep, each
+/// index a thousand nodes) reach it in about a second, where usd-core never finishes.
+pub const STAGE_WORK_BUDGET: u64 = 50_000_000;
 /// A site more levels than this below the prim it serves means runaway arcs. Each
 /// level of growth needs one more hop through an arc authored above a deeper target;
 /// real asset chains stay within a few levels of the prim they compose.
@@ -250,15 +259,26 @@ impl PrimIndex {
         }
     }
 
+    /// The node's path with the names it is below its introduction dropped (and the
+    /// selections after each dropped name); empty when it has fewer names than that.
     pub fn path_at_introduction(&self, n: NodeId) -> String {
-        let mut p = self.nodes[n].path.clone();
-        for _ in 0..self.depth_below_introduction(n) {
-            while path::is_variant_selection_path(&p) {
-                p = path::parent(&p);
-            }
-            p = path::parent(&p);
+        let levels = self.depth_below_introduction(n);
+        let node_path = &self.nodes[n].path;
+        if levels == 0 {
+            return node_path.clone();
         }
-        p
+        let elements = path::elements(node_path);
+        let mut end = elements.len();
+        for _ in 0..levels {
+            while end > 0 && elements[end - 1].starts_with('{') {
+                end -= 1;
+            }
+            if end == 0 {
+                return String::new();
+            }
+            end -= 1;
+        }
+        path::join(&elements[..end])
     }
 
     fn origin_root_with_count(&self, n: NodeId) -> (NodeId, usize) {
@@ -401,22 +421,33 @@ impl PrimIndex {
         if a == b {
             return Ordering::Equal;
         }
-        let chain = |mut n: NodeId| {
-            let mut v = vec![n];
+        // Task queues compare deep nodes often: walk up without collecting the chains.
+        let depth = |mut n: NodeId| {
+            let mut d = 0;
             while let Some(p) = self.nodes[n].parent {
-                v.push(p);
+                d += 1;
                 n = p;
             }
-            v.reverse();
-            v
+            d
         };
-        let (ca, cb) = (chain(a), chain(b));
-        for (x, y) in ca.iter().zip(&cb) {
-            if x != y {
-                return self.compare_siblings(*x, *y);
-            }
+        let parent = |n: NodeId| self.nodes[n].parent.unwrap_or(n);
+        let (depth_a, depth_b) = (depth(a), depth(b));
+        let (mut x, mut y) = (a, b);
+        for _ in depth_b..depth_a {
+            x = parent(x);
         }
-        ca.len().cmp(&cb.len())
+        for _ in depth_a..depth_b {
+            y = parent(y);
+        }
+        if x == y {
+            // One is the other's ancestor, which comes first.
+            return depth_a.cmp(&depth_b);
+        }
+        while parent(x) != parent(y) {
+            x = parent(x);
+            y = parent(y);
+        }
+        self.compare_siblings(x, y)
     }
 
     /// Inserts a child among its siblings the way Pcp does: before the first one, after
@@ -713,6 +744,12 @@ struct Build<'f> {
     graph: PrimIndex,
     tasks: Vec<Task>,
     implied_queued: HashSet<(TaskKind, NodeId)>,
+    /// Per (node, prim path in it) a variant selection search starts from: that prim's
+    /// path in the namespace of each node of the start's subtree, by node id. Variant
+    /// tasks are retried after every variant arc, and each retry walks the same
+    /// subtree: nodes are only ever appended, with ids above their parents', so each
+    /// retry maps only the nodes added since.
+    selection_paths: HashMap<(NodeId, String), Vec<Option<String>>>,
     root_site: Site,
     eval_implied_specializes: bool,
     eval_variants: bool,
@@ -867,6 +904,17 @@ pub struct Indexer<'a> {
     pub errors: Vec<CompositionError>,
     reported: HashSet<(LayerId, Span, String)>,
     pub root_stack: StackId,
+    /// Indexing work so far, in [`STAGE_WORK_BUDGET`]'s units.
+    work: u64,
+    /// [`STAGE_WORK_BUDGET`] unless a test asks for less.
+    work_budget: u64,
+    /// The stage's one report of an exhausted work budget is made.
+    budget_reported: bool,
+    /// The authored arc added last: where the budget ran out when no arc is refused.
+    last_arc: Option<ArcOrigin>,
+    /// Whether a site's specs author any variant selection: variant selection searches
+    /// ask this of every node of an index, for every variant set, again on each retry.
+    selection_sites: RefCell<HashMap<(StackId, String), bool>>,
 }
 
 impl<'a> Indexer<'a> {
@@ -878,6 +926,11 @@ impl<'a> Indexer<'a> {
             errors: Vec::new(),
             reported: Default::default(),
             root_stack: 0,
+            work: 0,
+            work_budget: STAGE_WORK_BUDGET,
+            budget_reported: false,
+            last_arc: None,
+            selection_sites: RefCell::default(),
         };
         indexer.root_stack = indexer.stack(root, "/");
         indexer
@@ -921,6 +974,28 @@ impl<'a> Indexer<'a> {
     /// Records that namespace grew past [`MAX_NAMESPACE_DEPTH`] below `prim`.
     pub fn report_capacity(&mut self, origin: ArcOrigin, prim: &str) {
         self.report(CompositionErrorKind::CapacityExceeded, origin, prim);
+    }
+
+    /// Another work budget than [`STAGE_WORK_BUDGET`], for tests that must exhaust it.
+    pub fn with_work_budget(mut self, budget: u64) -> Self {
+        self.work_budget = budget;
+        self
+    }
+
+    /// Whether the stage has used up its work budget: no arc is added any more, and
+    /// the stage composes no further prims.
+    pub fn budget_exhausted(&self) -> bool {
+        self.work > self.work_budget
+    }
+
+    /// Reports an exhausted budget once per stage, at the first arc it stops (or, when
+    /// the budget ran out with no arc left to add, at the last arc added).
+    pub fn report_budget(&mut self, refused: Option<ArcOrigin>, prim: &str) {
+        let origin = refused.or(self.last_arc);
+        if let Some(origin) = origin.filter(|_| !self.budget_reported) {
+            self.budget_reported = true;
+            self.report(CompositionErrorKind::CapacityExceeded, origin, prim);
+        }
     }
 
     fn layer(&self, id: LayerId) -> &'a Layer {
@@ -1052,6 +1127,7 @@ impl<'a> Indexer<'a> {
             graph,
             tasks: Vec::new(),
             implied_queued: HashSet::new(),
+            selection_paths: HashMap::new(),
             root_site: root_site.clone(),
             eval_implied_specializes: flags.eval_implied_specializes,
             eval_variants: flags.eval_variants,
@@ -1081,6 +1157,10 @@ impl<'a> Indexer<'a> {
                 TaskKind::UnresolvedPrimPathError => self.eval_unresolved_prim_path(&st, task.node),
             }
         }
+        let depth = path::non_variant_count(&site.1) as u64;
+        self.work = self
+            .work
+            .saturating_add(st.graph.nodes.len() as u64 * depth);
         st.graph
     }
 
@@ -1371,6 +1451,10 @@ impl<'a> Indexer<'a> {
             }
             return None;
         }
+        if self.budget_exhausted() {
+            self.report_budget(source, &st.root_site.1);
+            return None;
+        }
         if st.graph.nodes.len() >= MAX_NODES || Self::site_runs_away(st, &site) {
             if let Some(source) = source {
                 self.report(
@@ -1450,6 +1534,9 @@ impl<'a> Indexer<'a> {
         }
         if st.graph.nodes[new].path == "/" {
             st.graph.inert_subtree(new);
+        }
+        if source.is_some() {
+            self.last_arc = source;
         }
         Some(new)
     }
@@ -1954,31 +2041,49 @@ impl<'a> Indexer<'a> {
     /// Variants are only chosen by top-level builds, so the index is all there is.
     fn compose_variant_selection(
         &self,
-        st: &Build,
+        st: &mut Build,
         n: NodeId,
         path_in_node: &str,
         vset: &str,
     ) -> Option<(String, Option<ArcOrigin>)> {
         let g = &st.graph;
-        let (start, path_in_start) = translate_toward_root(g, n, path_in_node);
-        if let Some(found) = prior_variant_selection(g, start, &path_in_start, vset) {
+        let key = translate_toward_root(g, n, path_in_node);
+        let paths = st.selection_paths.entry(key.clone()).or_default();
+        for i in paths.len()..g.nodes.len() {
+            let mapped = if i == key.0 {
+                Some(key.1.clone())
+            } else {
+                match g.nodes[i].parent {
+                    Some(p) if p < i => paths[p]
+                        .as_deref()
+                        .and_then(|parent_path| g.nodes[i].map_to_parent.map_inverse(parent_path)),
+                    _ => None,
+                }
+            };
+            paths.push(mapped);
+        }
+        let paths = &st.selection_paths[&key];
+        if let Some(found) = prior_variant_selection(g, key.0, paths, vset) {
             return Some((found, None));
         }
-        self.authored_selection_below(g, start, &path_in_start, vset)
+        self.authored_selection_below(g, key.0, paths, vset)
     }
 
     /// The strongest authored selection for `vset` in the subtree of `n`, with where it
     /// was authored; a node restricted at or above the prim's depth is skipped (its
-    /// subtree is not).
+    /// subtree is not). `paths` holds the prim's path in each node's namespace.
     fn authored_selection_below(
         &self,
         g: &PrimIndex,
         n: NodeId,
-        path_in_node: &str,
+        paths: &[Option<String>],
         vset: &str,
     ) -> Option<(String, Option<ArcOrigin>)> {
-        if g.contributes_at(n, path_in_node) {
-            let node = &g.nodes[n];
+        let path_in_node = paths[n].as_deref()?;
+        let node = &g.nodes[n];
+        // A node without specs at its own site has none to look at there.
+        let specless = !node.has_specs && node.path == path_in_node;
+        if !specless && g.contributes_at(n, path_in_node) {
             // A variant node's opinions live under its selection.
             let site_path = if node.arc == ArcKind::Variant {
                 let intro = g.path_at_introduction(n);
@@ -1987,27 +2092,43 @@ impl<'a> Indexer<'a> {
             } else {
                 path_in_node.to_string()
             };
-            for (sl, spec) in self.specs_at(node.stack, &site_path) {
-                if let Some(field) = spec.fields.get("variantSelection")
-                    && let FieldValue::Map(selections) = &field.value
-                    && let Some((_, selection)) = selections.iter().find(|(s, _)| s == vset)
-                {
-                    let origin = ArcOrigin {
-                        layer: sl.layer,
-                        span: field.span,
-                    };
-                    return Some((selection.clone(), Some(origin)));
-                }
-            }
-        }
-        for &c in &g.nodes[n].children {
-            if let Some(p) = g.nodes[c].map_to_parent.map_inverse(path_in_node)
-                && let Some(found) = self.authored_selection_below(g, c, &p, vset)
-            {
+            if let Some(found) = self.authored_selection_at(node.stack, site_path, vset) {
                 return Some(found);
             }
         }
-        None
+        node.children
+            .iter()
+            .find_map(|&c| self.authored_selection_below(g, c, paths, vset))
+    }
+
+    /// The strongest selection for `vset` the specs of a site author.
+    fn authored_selection_at(
+        &self,
+        stack: StackId,
+        site_path: String,
+        vset: &str,
+    ) -> Option<(String, Option<ArcOrigin>)> {
+        let key = (stack, site_path);
+        if self.selection_sites.borrow().get(&key) == Some(&false) {
+            return None;
+        }
+        let specs = self.specs_at(stack, &key.1);
+        let authors = specs
+            .iter()
+            .any(|(_, spec)| spec.fields.get("variantSelection").is_some());
+        self.selection_sites.borrow_mut().insert(key, authors);
+        specs.iter().find_map(|(sl, spec)| {
+            let field = spec.fields.get("variantSelection")?;
+            let FieldValue::Map(selections) = &field.value else {
+                return None;
+            };
+            let (_, selection) = selections.iter().find(|(s, _)| s == vset)?;
+            let origin = ArcOrigin {
+                layer: sl.layer,
+                span: field.span,
+            };
+            Some((selection.clone(), Some(origin)))
+        })
     }
 
     fn eval_unresolved_prim_path(&mut self, st: &Build, n: NodeId) {
@@ -2252,14 +2373,15 @@ fn translate_toward_root(g: &PrimIndex, n: NodeId, path_in_node: &str) -> (NodeI
     (at, p)
 }
 
-/// A selection for `vset` already made by a variant node for the prim at
-/// `path_in_node`, in the subtree of `n` (strength order).
+/// A selection for `vset` already made by a variant node for the prim whose path in
+/// each node's namespace `paths` holds, in the subtree of `n` (strength order).
 fn prior_variant_selection(
     g: &PrimIndex,
     n: NodeId,
-    path_in_node: &str,
+    paths: &[Option<String>],
     vset: &str,
 ) -> Option<String> {
+    let path_in_node = paths[n].as_deref()?;
     if g.nodes[n].arc == ArcKind::Variant {
         let intro = g.path_at_introduction(n);
         if let Some((set, selection)) = path::variant_selection(&intro)
@@ -2269,10 +2391,10 @@ fn prior_variant_selection(
             return Some(selection.to_string());
         }
     }
-    g.nodes[n].children.iter().find_map(|&c| {
-        let p = g.nodes[c].map_to_parent.map_inverse(path_in_node)?;
-        prior_variant_selection(g, c, &p, vset)
-    })
+    g.nodes[n]
+        .children
+        .iter()
+        .find_map(|&c| prior_variant_selection(g, c, paths, vset))
 }
 
 /// Whether `n` or a node above it is a contributing class arc introduced at its own

@@ -266,7 +266,13 @@ fn tokens(v: &FieldValue) -> Option<&ListOp<String>> {
 impl<'a> Stage<'a> {
     /// Composes the stage whose root layer is `root` (already loaded in `layers`).
     pub fn compose(layers: &'a LayerSet, root: LayerId) -> Stage<'a> {
-        let mut indexer = Indexer::new(layers, root);
+        Self::compose_with(Indexer::new(layers, root))
+    }
+
+    /// Composes with an indexer set up by the caller (a test's smaller work budget).
+    pub fn compose_with(mut indexer: Indexer<'a>) -> Stage<'a> {
+        let layers = indexer.layers;
+        let root = indexer.stacks[indexer.root_stack].root;
         let mut stage = Stage {
             layers,
             root_layer: root,
@@ -282,6 +288,10 @@ impl<'a> Stage<'a> {
             in_instance: false,
         };
         for name in indexer.child_names(&pseudo_root) {
+            if indexer.budget_exhausted() {
+                indexer.report_budget(None, &format!("/{name}"));
+                break;
+            }
             let path = format!("/{name}");
             let index = indexer.compute_prim_index(&path, &pseudo_root);
             if has_opinions(&index) {
@@ -375,6 +385,10 @@ impl<'a> Stage<'a> {
             }
         };
         for name in names {
+            if indexer.budget_exhausted() {
+                indexer.report_budget(None, &path);
+                return;
+            }
             let child_path = format!("{path}/{name}");
             let child = indexer.compute_prim_index(&child_path, index);
             if has_opinions(&child) {
@@ -806,6 +820,79 @@ mod tests {
             "{errors:?}"
         );
         assert_eq!(errors.len(), 1, "{errors:?}");
+    }
+
+    /// A scene whose indexing work multiplies: each root prim references a chain of
+    /// layers in which every prim references two prims of the next layer, so each index
+    /// holds 2^(LEVELS+1) - 1 nodes. No index is near [`index::MAX_NODES`] and there is
+    /// no cycle; only the stage-wide budget can stop it.
+    fn doubling_scene(roots: usize) -> Scene {
+        const LEVELS: usize = 8;
+        let mut files = Vec::new();
+        let mut root = String::from("#usda 1.0\n");
+        for i in 0..roots {
+            root.push_str(&format!(
+                "def \"P{i}\" (\n    references = @./l0.usda@</R0>\n)\n{{\n}}\n"
+            ));
+        }
+        files.push(("root.usda".to_string(), root));
+        for level in 0..LEVELS {
+            let mut text = String::from("#usda 1.0\n");
+            for r in 0..2 {
+                let next = level + 1;
+                if next == LEVELS {
+                    text.push_str(&format!("def \"R{r}\"\n{{\n}}\n"));
+                } else {
+                    text.push_str(&format!(
+                        "def \"R{r}\" (\n    references = [@./l{next}.usda@</R0>, @./l{next}.usda@</R1>]\n)\n{{\n}}\n"
+                    ));
+                }
+            }
+            files.push((format!("l{level}.usda"), text));
+        }
+        let borrowed: Vec<(&str, &str)> = files
+            .iter()
+            .map(|(name, text)| (name.as_str(), text.as_str()))
+            .collect();
+        Scene::new(&format!("doubling-{roots}"), &borrowed)
+    }
+
+    #[test]
+    fn stage_work_budget_stops_composition_with_one_capacity_error() {
+        const ROOTS: usize = 200;
+        let scene = doubling_scene(ROOTS);
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let full = Stage::compose(&layers, root);
+        assert!(full.errors.is_empty(), "{:?}", full.errors);
+        assert_eq!(
+            full.prims.len(),
+            ROOTS,
+            "the default budget composes every prim"
+        );
+
+        // Each index here takes 511 node units (depth 1): about 20 prims fit.
+        let budget = 10_000;
+        let stage = Stage::compose_with(Indexer::new(&layers, root).with_work_budget(budget));
+        let composed = stage.prims.len();
+        assert!(
+            (1..ROOTS / 2).contains(&composed),
+            "the budget stops composition early: {composed} prims"
+        );
+        assert!(
+            stage.prim("/P0").is_some(),
+            "prims before the budget ran out stay"
+        );
+        assert!(stage.prim(&format!("/P{}", ROOTS - 1)).is_none());
+        let [error] = stage.errors.as_slice() else {
+            panic!("one error: {:?}", stage.errors);
+        };
+        assert_eq!(error.kind, CompositionErrorKind::CapacityExceeded);
+        let layer = layers.get(error.origin.layer);
+        let text = &layer.text[error.origin.span.range()];
+        assert!(text.contains(".usda@</R"), "the span is an arc's: {text:?}");
     }
 
     /// Issue 3, minimized from seed 1451 of `tools/compose_fuzz.py`: `/Class` inherits
