@@ -912,6 +912,9 @@ pub struct Indexer<'a> {
     budget_reported: bool,
     /// The authored arc added last: where the budget ran out when no arc is refused.
     last_arc: Option<ArcOrigin>,
+    /// Stage prims (of the root layer stack) whose index is instanceable: nested builds
+    /// of their descendants' ancestors ask the stage, as Pcp asks its cache.
+    instanceable_prims: HashSet<String>,
     /// Whether a site's specs author any variant selection: variant selection searches
     /// ask this of every node of an index, for every variant set, again on each retry.
     selection_sites: RefCell<HashMap<(StackId, String), bool>>,
@@ -930,6 +933,7 @@ impl<'a> Indexer<'a> {
             work_budget: STAGE_WORK_BUDGET,
             budget_reported: false,
             last_arc: None,
+            instanceable_prims: HashSet::new(),
             selection_sites: RefCell::default(),
         };
         indexer.root_stack = indexer.stack(root, "/");
@@ -1101,6 +1105,9 @@ impl<'a> Indexer<'a> {
         // gain contributing children, and culling restricts ancestral contributions.
         index.cull_subtrees(0, self.root_stack);
         index.instanceable = self.is_instanceable(&index);
+        if index.instanceable {
+            self.instanceable_prims.insert(prim_path.to_string());
+        }
         index.finalize();
         index
     }
@@ -1121,7 +1128,7 @@ impl<'a> Indexer<'a> {
             g.set_inert(0, !flags.root_contributes);
             g
         } else {
-            self.initial_index_from_ancestor(site, flags, frame, cached_parent)
+            self.initial_index_from_ancestor(site, root_site, flags, frame, cached_parent)
         };
         let mut st = Build {
             graph,
@@ -1167,6 +1174,7 @@ impl<'a> Indexer<'a> {
     fn initial_index_from_ancestor<'f>(
         &mut self,
         site: &Site,
+        root_site: &Site,
         flags: BuildFlags,
         frame: Option<&'f Frame<'f>>,
         cached_parent: Option<&PrimIndex>,
@@ -1186,7 +1194,16 @@ impl<'a> Indexer<'a> {
                     root_contributes: true,
                 };
                 let g = self.build(&parent_site, &parent_site, parent_flags, frame, None);
-                let instanceable = self.is_instanceable(&g);
+                // An ancestor of the prim being indexed is an instance (or not) as the
+                // stage composed it, whatever this partial rebuild holds: a duplicate
+                // site check may have left out the arcs that make it one.
+                let stage_ancestor = parent_site.0 == self.root_stack
+                    && path::has_prefix(&root_site.1, &parent_site.1);
+                let instanceable = if stage_ancestor {
+                    self.instanceable_prims.contains(&parent_site.1)
+                } else {
+                    self.is_instanceable(&g)
+                };
                 (g, instanceable)
             }
         };

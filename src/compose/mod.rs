@@ -895,6 +895,80 @@ mod tests {
         assert!(text.contains(".usda@</R"), "the span is an arc's: {text:?}");
     }
 
+    /// Issue 3, minimized from seed 682 of `tools/compose_fuzz.py` (also 421, 783, 789,
+    /// 927 and nine all-arcs seeds): `/Set` is an instance of `a0.usda`'s `/Rig`, whose
+    /// `/Rig/B/L` inherits `/Rig/_lcls`. The inherit is implied back to the root layer
+    /// stack as `/Set/_lcls`, and its ancestral rebuild of `/Set` skips the reference
+    /// (the site is already in the index), so that rebuild alone does not look like an
+    /// instance; Pcp asks the stage, and `/Set` is one, so the implied class stays inert
+    /// under the instance. Expected types are usd-core 26.11's `UsdPrim.GetTypeName()`:
+    /// `/Set/B/L` has none (the root layer's `over Scope "_lcls"` does not reach an
+    /// instance proxy), `/Plain/B/L`, the same without `instanceable`, is a `Scope`.
+    #[test]
+    fn implied_class_below_an_instance_stays_inert() {
+        let scene = Scene::new(
+            "implied-class-under-instance",
+            &[
+                (
+                    "root.usda",
+                    r#"#usda 1.0
+def "Set" (
+    instanceable = true
+    references = @./a0.usda@</Rig>
+)
+{
+    over Scope "_lcls"
+    {
+    }
+}
+def "Plain" (
+    references = @./a0.usda@</Rig>
+)
+{
+    over Scope "_lcls"
+    {
+    }
+}
+"#,
+                ),
+                (
+                    "a0.usda",
+                    r#"#usda 1.0
+def "Rig"
+{
+    def "B"
+    {
+        def "L" (
+            inherits = </Rig/_lcls>
+        )
+        {
+        }
+    }
+    class "_lcls"
+    {
+    }
+}
+"#,
+                ),
+            ],
+        );
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let stage = Stage::compose(&layers, root);
+        let type_of = |path: &str| {
+            stage
+                .prim(path)
+                .unwrap_or_else(|| panic!("usd-core has {path}"))
+                .type_name
+                .clone()
+        };
+        assert!(stage.prim("/Set/B/L").is_some_and(|p| p.instance_proxy));
+        assert_eq!(type_of("/Set/B/L"), "");
+        assert_eq!(type_of("/Plain/B/L"), "Scope");
+    }
+
     /// Issue 3, minimized from seed 1451 of `tools/compose_fuzz.py`: `/Class` inherits
     /// `/Base`, `/Base` inherits `/Rig/_lcls`, `/Rig` references `/Asset` in `a1.usda`,
     /// and `/Asset` specializes `/Class` again, so `/Class/L` reaches
