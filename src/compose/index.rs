@@ -913,8 +913,10 @@ pub struct Indexer<'a> {
     /// The authored arc added last: where the budget ran out when no arc is refused.
     last_arc: Option<ArcOrigin>,
     /// Stage prims (of the root layer stack) whose index is instanceable: nested builds
-    /// of their descendants' ancestors ask the stage, as Pcp asks its cache.
+    /// of ancestors of the prim being indexed ask the stage, as Pcp asks its cache.
     instanceable_prims: HashSet<String>,
+    /// The stage prim whose index is being computed (Pcp's root site).
+    indexing: String,
     /// Whether a site's specs author any variant selection: variant selection searches
     /// ask this of every node of an index, for every variant set, again on each retry.
     selection_sites: RefCell<HashMap<(StackId, String), bool>>,
@@ -934,6 +936,7 @@ impl<'a> Indexer<'a> {
             budget_reported: false,
             last_arc: None,
             instanceable_prims: HashSet::new(),
+            indexing: String::new(),
             selection_sites: RefCell::default(),
         };
         indexer.root_stack = indexer.stack(root, "/");
@@ -1095,6 +1098,7 @@ impl<'a> Indexer<'a> {
     /// The finalized index of a prim of the root layer stack, from its parent's.
     pub fn compute_prim_index(&mut self, prim_path: &str, parent: &PrimIndex) -> PrimIndex {
         let site: Site = (self.root_stack, prim_path.to_string());
+        self.indexing = prim_path.to_string();
         let flags = BuildFlags {
             eval_implied_specializes: true,
             eval_variants: true,
@@ -1128,7 +1132,7 @@ impl<'a> Indexer<'a> {
             g.set_inert(0, !flags.root_contributes);
             g
         } else {
-            self.initial_index_from_ancestor(site, root_site, flags, frame, cached_parent)
+            self.initial_index_from_ancestor(site, flags, frame, cached_parent)
         };
         let mut st = Build {
             graph,
@@ -1174,7 +1178,6 @@ impl<'a> Indexer<'a> {
     fn initial_index_from_ancestor<'f>(
         &mut self,
         site: &Site,
-        root_site: &Site,
         flags: BuildFlags,
         frame: Option<&'f Frame<'f>>,
         cached_parent: Option<&PrimIndex>,
@@ -1198,7 +1201,7 @@ impl<'a> Indexer<'a> {
                 // stage composed it, whatever this partial rebuild holds: a duplicate
                 // site check may have left out the arcs that make it one.
                 let stage_ancestor = parent_site.0 == self.root_stack
-                    && path::has_prefix(&root_site.1, &parent_site.1);
+                    && path::has_prefix(&self.indexing, &parent_site.1);
                 let instanceable = if stage_ancestor {
                     self.instanceable_prims.contains(&parent_site.1)
                 } else {
