@@ -34,6 +34,7 @@ pub mod non_uniform_light_scale;
 pub mod normalize_degenerate_size;
 pub mod portal_outside_dome;
 pub mod redundant_fallback;
+pub mod runaway_composition;
 mod schema_support;
 pub mod shadow_link_without_shadows;
 pub mod shadow_settings_inconsistent;
@@ -57,6 +58,7 @@ pub fn all() -> &'static [&'static dyn Rule] {
         &unresolved_asset::UnresolvedAsset,
         &unresolved_prim_target::UnresolvedPrimTarget,
         &composition_cycle::CompositionCycle,
+        &runaway_composition::RunawayComposition,
         &invalid_variant_selection::InvalidVariantSelection,
         &angle_scale_without_ies::AngleScaleWithoutIes,
         &angle_scale_sign::AngleScaleSign,
