@@ -4,6 +4,8 @@
 //! `Usd.CollectionAPI.ComputeIncludedPaths` returns (`tools/collections_oracle.py`).
 //! Skips, saying why, when python3 with pxr or the shared folder is absent.
 
+#[path = "support/beyond_usd_core.rs"]
+mod beyond_usd_core;
 #[path = "support/json_oracle.rs"]
 mod json_oracle;
 
@@ -127,6 +129,7 @@ fn membership_agrees_with_usd_core_on_corpus_and_conformance_layers() {
         eprintln!("skipping ../shared/conformance/layers: the folder is absent");
     }
     files.sort();
+    let files = beyond_usd_core::composable_by_usd_core(files);
     let mut args = vec!["files".to_owned()];
     args.extend(files.iter().map(|f| f.display().to_string()));
     let records = match oracle(&args) {

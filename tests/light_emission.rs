@@ -6,6 +6,9 @@
 //! time and [`evaluations`] at every time. Skips with a reason without usd-core or
 //! mpmath, and skips the conformance part without `../shared`.
 
+#[path = "support/beyond_usd_core.rs"]
+mod beyond_usd_core;
+
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -180,7 +183,9 @@ const KNOWN_STAGE_DIFFERENCES: &[(&str, &str)] = &[(
 #[test]
 fn emission_agrees_with_usd_core_inputs_and_mpmath_products() {
     let mut files = layers_under(&crate_dir().join("tests/data/light_emission"));
-    files.extend(layers_under(&crate_dir().join("corpus")));
+    files.extend(beyond_usd_core::composable_by_usd_core(layers_under(
+        &crate_dir().join("corpus"),
+    )));
     match conformance_light_layers() {
         Some(conformance) => files.extend(conformance),
         None => {

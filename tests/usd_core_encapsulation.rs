@@ -6,6 +6,9 @@
 //! `tools/lux_encapsulation_oracle.py`) must be exactly the prims luxlint's
 //! light-encapsulation diagnostics name.
 
+#[path = "support/beyond_usd_core.rs"]
+mod beyond_usd_core;
+
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -99,7 +102,7 @@ fn light_encapsulation_reports_the_prims_usd_core_reports() {
         Ok(s) if s.success() => dirs.push(generated.clone()),
         other => eprintln!("SKIPPED part: gen_bench_layers.py did not run ({other:?})"),
     }
-    let files = discover(&dirs);
+    let files = beyond_usd_core::composable_by_usd_core(discover(&dirs));
     let expected = oracle(&files);
     assert!(
         expected.len() >= 10,

@@ -4,6 +4,9 @@
 //! exactly the ones our diagnostics name (each diagnostic lists every prim its spec affects
 //! in `data.prims`: instance proxies and inheriting prims share one spec).
 
+#[path = "support/beyond_usd_core.rs"]
+mod beyond_usd_core;
+
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -50,7 +53,7 @@ fn layers(dir: &Path) -> Vec<PathBuf> {
         }
     }
     files.sort();
-    files
+    beyond_usd_core::composable_by_usd_core(files)
 }
 
 /// Splits `/Prim.attr` (or `/A/B{v=x}C.ns:attr`) into prim path and property name.
