@@ -14,8 +14,8 @@
 //! authored order) as they are inserted.
 
 use std::cell::RefCell;
-use std::cmp::Ordering;
-use std::collections::{HashMap, HashSet};
+use std::cmp::{Ordering, Reverse};
+use std::collections::{BinaryHeap, HashMap, HashSet};
 
 use super::layers::{LayerId, LayerSet, LayerStack, StackLayer, compose_offsets};
 use super::map::PathMap;
@@ -145,8 +145,10 @@ pub struct PrimIndex {
     pub instanceable: bool,
 }
 
-/// More nodes than this in one index means runaway arcs: stop adding.
-pub const MAX_NODES: usize = 20_000;
+/// More nodes than this in one index means runaway arcs: stop adding. Pcp's own limit
+/// (usd-core 26.11 composes an index of 2^16 - 1 nodes and reports
+/// `PcpErrorType_IndexCapacityExceeded` past it).
+pub const MAX_NODES: usize = 65_535;
 /// Deeper namespace than this means runaway arcs (a class reaching its own ancestor).
 pub const MAX_NAMESPACE_DEPTH: usize = 256;
 /// Indexing work one stage may take: the sum, over every index built (nested builds
@@ -742,6 +744,13 @@ struct Frame<'f> {
 /// The state of one (possibly recursive) index build.
 struct Build<'f> {
     graph: PrimIndex,
+    /// One capacity error per index, at the first arc refused, as Pcp reports one.
+    capacity_reported: bool,
+    /// Tasks whose order is their kind, then their node id (a fixed key): a heap, as an
+    /// index of 10^4 nodes queues 10^4 of them and a scan per pop was quadratic.
+    keyed_tasks: BinaryHeap<Reverse<(TaskKind, usize)>>,
+    /// Payload and variant tasks, ordered by strength order or variant set fields at the
+    /// time they are popped: scanned.
     tasks: Vec<Task>,
     implied_queued: HashSet<(TaskKind, NodeId)>,
     /// Per (node, prim path in it) a variant selection search starts from: that prim's
@@ -1136,6 +1145,8 @@ impl<'a> Indexer<'a> {
         };
         let mut st = Build {
             graph,
+            capacity_reported: false,
+            keyed_tasks: BinaryHeap::new(),
             tasks: Vec::new(),
             implied_queued: HashSet::new(),
             selection_paths: HashMap::new(),
@@ -1240,6 +1251,10 @@ impl<'a> Indexer<'a> {
         if implied && !st.implied_queued.insert((kind, node)) {
             return;
         }
+        if let Some(key) = Self::fixed_key(kind, node) {
+            st.keyed_tasks.push(Reverse((kind, key)));
+            return;
+        }
         st.tasks.push(Task {
             kind,
             node,
@@ -1247,6 +1262,22 @@ impl<'a> Indexer<'a> {
             vset: String::new(),
             vset_num: 0,
         });
+    }
+
+    /// The heap key of a task whose order among its kind is fixed by its node id:
+    /// descendant nodes (added later) first for implied classes, the first added first
+    /// otherwise. None for the kinds [`Self::runs_before`] orders by strength or by
+    /// variant set.
+    fn fixed_key(kind: TaskKind, node: NodeId) -> Option<usize> {
+        match kind {
+            TaskKind::Payload
+            | TaskKind::AncestralVariantAuthored
+            | TaskKind::VariantAuthored
+            | TaskKind::AncestralVariantNoneFound
+            | TaskKind::VariantNoneFound => None,
+            TaskKind::ImpliedClasses => Some(usize::MAX - node),
+            _ => Some(node),
+        }
     }
 
     /// True when task `a` runs before task `b`.
@@ -1275,16 +1306,35 @@ impl<'a> Indexer<'a> {
     }
 
     fn pop_task(&self, st: &mut Build) -> Option<Task> {
-        if st.tasks.is_empty() {
-            return None;
-        }
-        let mut best = 0;
-        for i in 1..st.tasks.len() {
-            if Self::runs_before(st, &st.tasks[i], &st.tasks[best]) {
-                best = i;
+        let mut best = None;
+        for i in 0..st.tasks.len() {
+            if best.is_none_or(|b| Self::runs_before(st, &st.tasks[i], &st.tasks[b])) {
+                best = Some(i);
             }
         }
-        let task = st.tasks.swap_remove(best);
+        // The two queues hold different kinds, and kinds run in their order.
+        let keyed_first = match (st.keyed_tasks.peek(), best) {
+            (Some(Reverse((kind, _))), Some(b)) => *kind < st.tasks[b].kind,
+            (Some(_), None) => true,
+            (None, _) => false,
+        };
+        let task = if keyed_first {
+            let Reverse((kind, key)) = st.keyed_tasks.pop()?;
+            let node = if kind == TaskKind::ImpliedClasses {
+                usize::MAX - key
+            } else {
+                key
+            };
+            Task {
+                kind,
+                node,
+                vset_path: String::new(),
+                vset: String::new(),
+                vset_num: 0,
+            }
+        } else {
+            st.tasks.swap_remove(best?)
+        };
         if matches!(
             task.kind,
             TaskKind::ImpliedClasses | TaskKind::ImpliedSpecializes
@@ -1476,7 +1526,9 @@ impl<'a> Indexer<'a> {
             return None;
         }
         if st.graph.nodes.len() >= MAX_NODES || Self::site_runs_away(st, &site) {
-            if let Some(source) = source {
+            if let Some(source) = source
+                && !std::mem::replace(&mut st.capacity_reported, true)
+            {
                 self.report(
                     CompositionErrorKind::CapacityExceeded,
                     source,

@@ -996,6 +996,42 @@ mod tests {
         Scene::new(&format!("doubling-{roots}"), &borrowed)
     }
 
+    /// One layer in which each of `levels` pairs of classes references both classes of
+    /// the next pair, and `/Key` references the first pair: `/Key`'s index holds
+    /// 2^(levels+1) - 1 nodes.
+    fn doubling_layer(levels: usize) -> Scene {
+        let mut text = String::from("#usda 1.0\n");
+        for level in 0..levels {
+            for r in ["a", "b"] {
+                let refs = if level + 1 == levels {
+                    String::new()
+                } else {
+                    format!(
+                        " (\n    references = [</L{n}a>, </L{n}b>]\n)",
+                        n = level + 1
+                    )
+                };
+                text.push_str(&format!("class \"L{level}{r}\"{refs}\n{{\n}}\n"));
+            }
+        }
+        text.push_str("def \"Key\" (\n    references = [</L0a>, </L0b>]\n)\n{\n}\n");
+        Scene::new(&format!("doubling-layer-{levels}"), &[("root.usda", &text)])
+    }
+
+    /// usd-core 26.11 composes an index of 2^16 - 1 nodes and reports one
+    /// `PcpErrorType_IndexCapacityExceeded` for a prim whose index would be larger
+    /// (checked with `pxr` on these layers): so does luxlint, once per index.
+    #[test]
+    fn index_capacity_is_usd_cores() {
+        assert!(errors(&doubling_layer(15)).is_empty());
+        let errors = errors(&doubling_layer(16));
+        assert_eq!(errors.len(), 1, "{errors:?}");
+        let (kind, file, text) = &errors[0];
+        assert_eq!(*kind, CompositionErrorKind::CapacityExceeded);
+        assert_eq!(file, "root.usda");
+        assert!(text.starts_with("</L"), "the span is a reference: {text:?}");
+    }
+
     #[test]
     fn stage_work_budget_stops_composition_with_one_capacity_error() {
         const ROOTS: usize = 200;
