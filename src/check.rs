@@ -39,12 +39,8 @@ impl FileStatus {
 }
 
 /// Paths go into reports as text even when they are not UTF-8 (lossily, never an error).
-fn lossy_path<S: Serializer>(path: &Path, serializer: S) -> Result<S::Ok, S::Error> {
-    serializer.serialize_str(&path.to_string_lossy())
-}
-
-fn lossy_shared_path<S: Serializer>(path: &Arc<Path>, serializer: S) -> Result<S::Ok, S::Error> {
-    lossy_path(path, serializer)
+fn lossy_path<P: AsRef<Path>, S: Serializer>(path: &P, serializer: S) -> Result<S::Ok, S::Error> {
+    serializer.serialize_str(&path.as_ref().to_string_lossy())
 }
 
 /// A position in a file, 1-based; columns count Unicode scalar values, and the end is
@@ -52,7 +48,7 @@ fn lossy_shared_path<S: Serializer>(path: &Arc<Path>, serializer: S) -> Result<S
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct Position {
     /// Shared by every position in the file: a report can hold 10^5 of them.
-    #[serde(serialize_with = "lossy_shared_path")]
+    #[serde(serialize_with = "lossy_path")]
     pub file: Arc<Path>,
     pub line: u32,
     pub column: u32,

@@ -14,7 +14,7 @@ pub mod path;
 
 use std::collections::HashMap;
 use std::collections::hash_map::Entry;
-use std::hash::{BuildHasherDefault, Hasher};
+use std::hash::BuildHasherDefault;
 use std::sync::{Arc, OnceLock};
 
 pub use index::{ArcKind, ArcOrigin, CompositionError, CompositionErrorKind, Indexer, PrimIndex};
@@ -102,16 +102,10 @@ struct PathIndex {
 }
 
 impl PathIndex {
-    fn hash(path: &str) -> u64 {
-        let mut hasher = NameHasher::default();
-        hasher.write(path.as_bytes());
-        hasher.finish()
-    }
-
     /// Indexes `prims[id]` by its path; a later prim with the same path replaces it.
     fn insert(&mut self, prims: &[Prim<'_>], id: usize) {
         let path = &prims[id].path;
-        match self.by_hash.entry(Self::hash(path)) {
+        match self.by_hash.entry(NameHasher::hash_of(path)) {
             Entry::Vacant(slot) => {
                 slot.insert(id);
             }
@@ -130,7 +124,7 @@ impl PathIndex {
         {
             return Some(id);
         }
-        let id = *self.by_hash.get(&Self::hash(path))?;
+        let id = *self.by_hash.get(&NameHasher::hash_of(path))?;
         (prims[id].path == path).then_some(id)
     }
 }
@@ -619,18 +613,19 @@ impl<'a> Stage<'a> {
     /// and transform ops of the prim and each ancestor, finite, sorted, without
     /// duplicates. Lights under one group share the group's work.
     pub fn transform_sample_times(&self, prim: usize) -> &[f64] {
-        let Some(cell) = self.transform_times.get(prim) else {
-            return &[];
-        };
+        self.shared_transform_times(prim).map_or(&[], |times| times)
+    }
+
+    fn shared_transform_times(&self, prim: usize) -> Option<&Arc<[f64]>> {
+        let cell = self.transform_times.get(prim)?;
         cell.get_or_init(|| {
             let registry = crate::schema::SchemaRegistry::get();
             let p = &self.prims[prim];
             let own = crate::facts::light_emission::own_transform_sample_times(self, registry, p);
-            let inherited = p.parent.and_then(|parent| {
-                self.transform_sample_times(parent);
-                self.transform_times[parent].get().cloned().flatten()
-            });
-            match (own.is_empty(), inherited) {
+            let inherited = p
+                .parent
+                .and_then(|parent| self.shared_transform_times(parent));
+            match (own.is_empty(), inherited.cloned()) {
                 (true, inherited) => inherited,
                 (false, None) => Some(own.into()),
                 (false, Some(inherited)) => {
@@ -642,8 +637,7 @@ impl<'a> Stage<'a> {
                 }
             }
         })
-        .as_deref()
-        .unwrap_or(&[])
+        .as_ref()
     }
 
     fn local_to_world(&self, prim: usize) -> glam::DMat4 {
@@ -735,8 +729,8 @@ mod tests {
         let mut index = PathIndex::default();
         index.insert(&prims, 0);
         // `/B` and `/Unseen` collide with `/A`, as a crafted layer could make them.
-        index.by_hash.insert(PathIndex::hash("/B"), 0);
-        index.by_hash.insert(PathIndex::hash("/Unseen"), 0);
+        index.by_hash.insert(NameHasher::hash_of("/B"), 0);
+        index.by_hash.insert(NameHasher::hash_of("/Unseen"), 0);
         index.insert(&prims, 1);
         index.insert(&prims, 2);
         assert_eq!(index.get(&prims, "/A"), Some(0));

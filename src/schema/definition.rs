@@ -9,7 +9,6 @@ use crate::value::Value;
 use std::borrow::Cow;
 use std::collections::btree_map::Entry;
 use std::collections::{BTreeMap, HashMap};
-use std::hash::Hasher;
 
 /// One property of a prim definition: its name there and its spec.
 ///
@@ -108,10 +107,8 @@ impl NameSlots {
     }
 
     fn home(name: &str) -> usize {
-        let mut hasher = NameHasher::default();
-        hasher.write(name.as_bytes());
         // The multiply leaves its best-mixed bits at the top.
-        (hasher.finish() >> 32) as usize
+        (NameHasher::hash_of(name) >> 32) as usize
     }
 
     fn find<'d, 'r>(

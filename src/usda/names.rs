@@ -251,6 +251,13 @@ impl NameHasher {
     fn add(&mut self, word: u64) {
         self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(Self::SEED);
     }
+
+    /// The hash of one name's bytes, for tables that hash a name themselves.
+    pub(crate) fn hash_of(name: &str) -> u64 {
+        let mut hasher = NameHasher::default();
+        hasher.write(name.as_bytes());
+        hasher.finish()
+    }
 }
 
 impl Hasher for NameHasher {
@@ -345,11 +352,7 @@ mod tests {
 
     #[test]
     fn the_hasher_tells_names_apart() {
-        let hash = |text: &str| {
-            let mut hasher = NameHasher::default();
-            hasher.write(text.as_bytes());
-            hasher.finish()
-        };
+        let hash = NameHasher::hash_of;
         assert_ne!(hash("ab"), hash("ba"));
         assert_ne!(hash(""), hash("\0"));
         assert_eq!(hash("inputs:color"), hash("inputs:color"));
