@@ -298,7 +298,7 @@ pub fn check_jobs(jobs: &[Job]) -> Vec<FileReport> {
     // Fewer files than cores: the spare cores run rules within a file.
     let rule_threads = (cores / workers).max(1);
     // Each file is guarded on its own, so a worker itself never panics.
-    let mut reports = map_in_parallel(jobs, workers, |job| {
+    let mut reports = crate::lint::map_in_parallel(jobs, workers, |job| {
         check_guarded(job.path, job.options, rule_threads)
     });
     dedup_shared(&mut reports);
@@ -392,57 +392,6 @@ fn file_level(meta: &RuleMeta, message: String, file: &Path) -> Located {
     }
 }
 
-/// Runs each rule over the context, spreading the rules over `threads` threads (a
-/// single large file then uses every core); the findings come back per rule, in the
-/// order of `rules`, whatever the thread count.
-fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Vec<Diagnostic>> {
-    map_in_parallel(rules, threads, |rule| {
-        let mut found = Vec::new();
-        rule.check(ctx, &mut found);
-        found
-    })
-}
-
-/// `items.iter().map(f)` on up to `threads` threads taking items from a shared queue;
-/// results come back in item order. A panic in `f` is raised again here.
-fn map_in_parallel<T: Sync, R: Send>(
-    items: &[T],
-    threads: usize,
-    f: impl Fn(&T) -> R + Sync,
-) -> Vec<R> {
-    let threads = threads.clamp(1, items.len().max(1));
-    if threads == 1 {
-        return items.iter().map(f).collect();
-    }
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut done: Vec<(usize, R)> = std::thread::scope(|scope| {
-        let workers: Vec<_> = (0..threads)
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut done = Vec::new();
-                    loop {
-                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        let Some(item) = items.get(i) else {
-                            break;
-                        };
-                        done.push((i, f(item)));
-                    }
-                    done
-                })
-            })
-            .collect();
-        workers
-            .into_iter()
-            .flat_map(|worker| match worker.join() {
-                Ok(done) => done,
-                Err(panic) => std::panic::resume_unwind(panic),
-            })
-            .collect()
-    });
-    done.sort_by_key(|(i, _)| *i);
-    done.into_iter().map(|(_, result)| result).collect()
-}
-
 /// Checks one root layer, its rules on one thread.
 pub fn check_file(path: &Path, options: &Options) -> FileReport {
     check_file_on(path, options, 1)
@@ -471,10 +420,11 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
         .filter(|rule| {
             let meta = rule.meta();
             config.selected(meta.id, meta.category)
-                && !(meta.needs == Needs::Lights && ctx.lights.is_empty())
+                && !(matches!(meta.needs, Needs::Lights | Needs::EachLight)
+                    && ctx.lights.is_empty())
         })
         .collect();
-    let found_by_rule = run_rules(&ctx, &rules, rule_threads);
+    let found_by_rule = crate::lint::run_rules(&ctx, &rules, rule_threads);
     // Sized once: growing by doubling could leave half of a 10^5-finding vector unused.
     let mut diagnostics = Vec::with_capacity(found_by_rule.iter().map(Vec::len).sum());
     for (rule, mut found) in rules.iter().zip(found_by_rule) {

@@ -10,12 +10,15 @@ use std::sync::{Arc, OnceLock};
 
 use crate::compose::{LayerId, Opinion, Prim, Stage};
 use crate::facts::collection::CollectionFacts;
-use crate::facts::light_emission::Evaluation;
 use crate::schema::{PrimDefinition, SchemaRegistry};
 use crate::source::Span;
 
 pub mod config;
+mod engine;
 pub mod suppress;
+
+pub(crate) use engine::map_in_parallel;
+pub use engine::{Light, run_rules};
 
 pub use config::{Config, ConfigError, RuleSettings};
 
@@ -111,8 +114,13 @@ pub enum Needs {
     /// Runs once per file (composition errors, syntax).
     File,
     /// Prims with LightAPI applied (directly, through a type's built-ins, or MeshLightAPI /
-    /// VolumeLightAPI).
+    /// VolumeLightAPI); the rule walks them itself ([`Rule::check`]), for findings that
+    /// relate lights to each other or to other prims.
     Lights,
+    /// Each light on its own: the engine calls [`Rule::check_light`] once per light, in
+    /// stage order, in one walk shared by every such rule (the light's facts, such as its
+    /// emission, are computed once for all of them).
+    EachLight,
     /// Every prim (rules that look for lights where they should not be, or typos).
     AllPrims,
 }
@@ -230,9 +238,16 @@ impl Diagnostic {
 }
 
 /// A lint rule. One rule per file in `src/rules/`, listed once in `src/rules/mod.rs`.
+/// A rule whose `needs` is [`Needs::EachLight`] implements `check_light`; any other,
+/// `check`.
 pub trait Rule: Sync {
     fn meta(&self) -> &'static RuleMeta;
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>);
+
+    /// Checks the whole stage.
+    fn check(&self, _ctx: &Context, _out: &mut Vec<Diagnostic>) {}
+
+    /// Checks one light.
+    fn check_light(&self, _ctx: &Context, _light: &Light, _out: &mut Vec<Diagnostic>) {}
 }
 
 /// What rules read: the composed stage, the schema registry and the rule's options.
@@ -245,9 +260,6 @@ pub struct Context<'s, 'a> {
     /// Each prim's definition (type + apiSchemas, applied schemas, properties),
     /// shared between prims with the same schemas.
     definitions: Vec<Arc<PrimDefinition<'static>>>,
-    /// Each light's emission at every time, computed on first use and shared by the
-    /// emission rules (parallel to `lights`).
-    emissions: Vec<OnceLock<Vec<Evaluation>>>,
     /// Collection settings, membership queries and expansions, shared by the
     /// linking rules so each collection is resolved once per file.
     collections: OnceLock<CollectionFacts<'s, 'a>>,
@@ -267,14 +279,12 @@ impl<'s, 'a> Context<'s, 'a> {
             .filter(|(_, definition)| definition.has_applied("LightAPI"))
             .map(|(i, _)| i)
             .collect();
-        let emissions = (0..lights.len()).map(|_| OnceLock::new()).collect();
         Context {
             stage,
             registry,
             config,
             lights,
             definitions,
-            emissions,
             collections: OnceLock::new(),
         }
     }
@@ -287,18 +297,6 @@ impl<'s, 'a> Context<'s, 'a> {
 
     pub fn prim(&self, id: usize) -> &Prim<'a> {
         &self.stage.prims[id]
-    }
-
-    /// Light `id`'s emission at the default time, then at every sample time of its
-    /// inputs ([`crate::facts::light_emission::evaluations`]), computed once per file;
-    /// empty for a prim that is not a light.
-    pub fn emissions(&self, id: usize) -> &[Evaluation] {
-        let Ok(index) = self.lights.binary_search(&id) else {
-            return &[];
-        };
-        self.emissions[index].get_or_init(|| {
-            crate::facts::light_emission::evaluations(self.stage, self.registry, id)
-        })
     }
 
     /// Prim `id`'s definition: `GetAppliedSchemas()` and every schema property.

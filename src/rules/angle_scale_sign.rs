@@ -6,7 +6,7 @@
 use crate::facts::ies_profiles::{ies_file, profile};
 use crate::ies::Aim;
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity, at_time,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity, at_time,
 };
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -16,7 +16,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "IES angleScale sign does not match the profile's aim",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/angle-scale-sign.md"),
 };
@@ -39,78 +39,76 @@ impl Rule for AngleScaleSign {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            if !ctx.has_applied(id, "ShapingAPI") {
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let id = light.id;
+        if !ctx.has_applied(id, "ShapingAPI") {
+            return;
+        }
+        let values = ctx.authored_values(id, "inputs:shaping:ies:angleScale");
+        if values
+            .iter()
+            .all(|v| v.value.as_f64().is_none_or(|s| s == 0.0))
+        {
+            return;
+        }
+        let Some(file) = ies_file(ctx.stage, id) else {
+            return;
+        };
+        let Some(loaded) = profile(&file) else {
+            return;
+        };
+        let Ok(profile) = loaded.as_ref() else {
+            return;
+        };
+        let facts = profile.aim();
+        let (wrong, aimed, peak) = match facts.aim {
+            Aim::Down => (
+                f64::is_sign_negative as fn(f64) -> bool,
+                "down",
+                facts.peak.angle_from_nadir,
+            ),
+            Aim::Up => (
+                f64::is_sign_positive as fn(f64) -> bool,
+                "up",
+                facts.peak.angle_from_nadir,
+            ),
+            _ => return,
+        };
+        let prim = ctx.prim(id);
+        for sample in values {
+            let Some(scale) = sample.value.as_f64().filter(|s| *s != 0.0 && s.is_finite()) else {
+                continue;
+            };
+            if !wrong(scale) {
                 continue;
             }
-            let values = ctx.authored_values(id, "inputs:shaping:ies:angleScale");
-            if values
-                .iter()
-                .all(|v| v.value.as_f64().is_none_or(|s| s == 0.0))
-            {
-                continue;
-            }
-            let Some(file) = ies_file(ctx.stage, id) else {
-                continue;
-            };
-            let Some(loaded) = profile(&file) else {
-                continue;
-            };
-            let Ok(profile) = loaded.as_ref() else {
-                continue;
-            };
-            let facts = profile.aim();
-            let (wrong, aimed, peak) = match facts.aim {
-                Aim::Down => (
-                    f64::is_sign_negative as fn(f64) -> bool,
-                    "down",
-                    facts.peak.angle_from_nadir,
-                ),
-                Aim::Up => (
-                    f64::is_sign_positive as fn(f64) -> bool,
-                    "up",
-                    facts.peak.angle_from_nadir,
-                ),
-                _ => continue,
-            };
-            let prim = ctx.prim(id);
-            for sample in values {
-                let Some(scale) = sample.value.as_f64().filter(|s| *s != 0.0 && s.is_finite())
-                else {
-                    continue;
-                };
-                if !wrong(scale) {
-                    continue;
-                }
-                let corrected = -scale;
-                out.push(
-                    Diagnostic::new(
-                        META,
-                        format!(
-                            "the IES profile `{}` is aimed {aimed} (peak {peak:.1} deg from nadir) but angleScale is {scale}{}: it translates the profile through the vertical angles instead of scaling it",
-                            file.asset_path,
-                            at_time(sample.time)
-                        ),
-                        sample.layer,
-                        sample.span,
-                    )
-                    .prim(&prim.path)
-                    .property("inputs:shaping:ies:angleScale")
-                    .help(format!(
-                        "use {corrected}: it will {} the beam about the profile's {} axis",
-                        effect(corrected.abs()),
-                        if aimed == "down" { "downward" } else { "upward" }
-                    ))
-                    .data(serde_json::json!({
-                        "aim": aimed,
-                        "peakAngleFromNadir": peak,
-                        "downwardFraction": facts.downward_fraction,
-                        "angleScale": scale,
-                        "corrected": corrected,
-                    })),
-                );
-            }
+            let corrected = -scale;
+            out.push(
+                Diagnostic::new(
+                    META,
+                    format!(
+                        "the IES profile `{}` is aimed {aimed} (peak {peak:.1} deg from nadir) but angleScale is {scale}{}: it translates the profile through the vertical angles instead of scaling it",
+                        file.asset_path,
+                        at_time(sample.time)
+                    ),
+                    sample.layer,
+                    sample.span,
+                )
+                .prim(&prim.path)
+                .property("inputs:shaping:ies:angleScale")
+                .help(format!(
+                    "use {corrected}: it will {} the beam about the profile's {} axis",
+                    effect(corrected.abs()),
+                    if aimed == "down" { "downward" } else { "upward" }
+                ))
+                .data(serde_json::json!({
+                    "aim": aimed,
+                    "peakAngleFromNadir": peak,
+                    "downwardFraction": facts.downward_fraction,
+                    "angleScale": scale,
+                    "corrected": corrected,
+                })),
+            );
         }
     }
 }

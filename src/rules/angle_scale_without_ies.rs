@@ -3,7 +3,7 @@
 
 use crate::facts::ies_profiles::ies_file;
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -13,7 +13,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "IES angleScale or normalize without an IES file",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/angle-scale-without-ies.md"),
 };
@@ -25,32 +25,31 @@ impl Rule for AngleScaleWithoutIes {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            if ies_file(ctx.stage, id).is_some() {
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let id = light.id;
+        if ies_file(ctx.stage, id).is_some() {
+            return;
+        }
+        let prim = ctx.prim(id);
+        for name in [
+            "inputs:shaping:ies:angleScale",
+            "inputs:shaping:ies:normalize",
+        ] {
+            let Some(property) = ctx.stage.property(prim, name) else {
                 continue;
-            }
-            let prim = ctx.prim(id);
-            for name in [
-                "inputs:shaping:ies:angleScale",
-                "inputs:shaping:ies:normalize",
-            ] {
-                let Some(property) = ctx.stage.property(prim, name) else {
-                    continue;
-                };
-                let (opinion, spec) = property.specs[0];
-                out.push(
-                    Diagnostic::new(
-                        META,
-                        format!("`{name}` is authored but the light names no IES file"),
-                        prim.opinions[opinion].layer,
-                        spec.name_span,
-                    )
-                    .prim(&prim.path)
-                    .property(name)
-                    .help("author `asset inputs:shaping:ies:file`, or remove the setting"),
-                );
-            }
+            };
+            let (opinion, spec) = property.specs[0];
+            out.push(
+                Diagnostic::new(
+                    META,
+                    format!("`{name}` is authored but the light names no IES file"),
+                    prim.opinions[opinion].layer,
+                    spec.name_span,
+                )
+                .prim(&prim.path)
+                .property(name)
+                .help("author `asset inputs:shaping:ies:file`, or remove the setting"),
+            );
         }
     }
 }

@@ -9,7 +9,7 @@ use serde_json::json;
 use crate::facts::emission::blackbody::{BlackbodyMethod, KELVIN_RANGE, blackbody_rgb};
 use crate::facts::light_emission::{Time, authored_values, format_number, input_at};
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 use crate::value::Value;
 
@@ -20,7 +20,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "a color temperature outside 1000..10000 K, which usd-core clamps",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/color-temperature-out-of-range.md"),
 };
@@ -32,63 +32,62 @@ impl Rule for ColorTemperatureOutOfRange {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         const NAME: &str = "inputs:colorTemperature";
         let (low, high) = (f64::from(KELVIN_RANGE.0), f64::from(KELVIN_RANGE.1));
-        for &id in &ctx.lights {
-            let prim = ctx.prim(id);
-            for authored in authored_values(ctx.stage, prim, NAME) {
-                let Some(kelvin) = authored.value.as_f64() else {
-                    continue;
-                };
-                if !kelvin.is_finite() || (low..=high).contains(&kelvin) {
-                    continue;
-                }
-                let source = authored.source;
-                let time = source.sample_time.map_or(Time::Default, Time::At);
-                let enabled = input_at(
-                    ctx.stage,
-                    ctx.definition(id),
-                    id,
-                    "inputs:enableColorTemperature",
-                    time,
-                    Value::as_bool,
-                )
-                .is_some_and(|input| input.value);
-                if !enabled {
-                    continue;
-                }
-                let clamped = kelvin.clamp(low, high);
-                let rgb = blackbody_rgb(kelvin as f32, BlackbodyMethod::UsdCoreSpline);
-                out.push(
-                    Diagnostic::new(
-                        META,
-                        format!(
-                            "`{NAME}` {} K is outside {}..{} K; usd-core clamps it to {} K{}",
-                            format_number(kelvin),
-                            format_number(low),
-                            format_number(high),
-                            format_number(clamped),
-                            time.describe()
-                        ),
-                        source.layer,
-                        source.span,
-                    )
-                    .prim(&prim.path)
-                    .property(NAME)
-                    .help(format!(
-                        "author a temperature in {}..{} K (candle flame ~1900 K, tungsten ~3200 K, daylight ~6500 K); tint further with `inputs:color`",
-                        format_number(low),
-                        format_number(high)
-                    ))
-                    .data(json!({
-                        "time": source.sample_time,
-                        "kelvin": kelvin,
-                        "clamped": clamped,
-                        "rgb": rgb,
-                    })),
-                );
+        let id = light.id;
+        let prim = ctx.prim(id);
+        for authored in authored_values(ctx.stage, prim, NAME) {
+            let Some(kelvin) = authored.value.as_f64() else {
+                continue;
+            };
+            if !kelvin.is_finite() || (low..=high).contains(&kelvin) {
+                continue;
             }
+            let source = authored.source;
+            let time = source.sample_time.map_or(Time::Default, Time::At);
+            let enabled = input_at(
+                ctx.stage,
+                ctx.definition(id),
+                id,
+                "inputs:enableColorTemperature",
+                time,
+                Value::as_bool,
+            )
+            .is_some_and(|input| input.value);
+            if !enabled {
+                continue;
+            }
+            let clamped = kelvin.clamp(low, high);
+            let rgb = blackbody_rgb(kelvin as f32, BlackbodyMethod::UsdCoreSpline);
+            out.push(
+                Diagnostic::new(
+                    META,
+                    format!(
+                        "`{NAME}` {} K is outside {}..{} K; usd-core clamps it to {} K{}",
+                        format_number(kelvin),
+                        format_number(low),
+                        format_number(high),
+                        format_number(clamped),
+                        time.describe()
+                    ),
+                    source.layer,
+                    source.span,
+                )
+                .prim(&prim.path)
+                .property(NAME)
+                .help(format!(
+                    "author a temperature in {}..{} K (candle flame ~1900 K, tungsten ~3200 K, daylight ~6500 K); tint further with `inputs:color`",
+                    format_number(low),
+                    format_number(high)
+                ))
+                .data(json!({
+                    "time": source.sample_time,
+                    "kelvin": kelvin,
+                    "clamped": clamped,
+                    "rgb": rgb,
+                })),
+            );
         }
     }
 }

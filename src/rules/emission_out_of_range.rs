@@ -13,7 +13,7 @@ use crate::facts::light_emission::{
     Evaluation, contribution, describe_factor, factor_property, format_number,
 };
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 use crate::source::Span;
 
@@ -24,7 +24,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "luminance outside a plausible range (unit mistakes)",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &["min-nits", "max-nits"],
     doc: include_str!("../../rules/emission-out-of-range.md"),
 };
@@ -95,60 +95,59 @@ impl Rule for EmissionOutOfRange {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let min = nits_option(ctx, "min-nits").unwrap_or(DEFAULT_MIN_NITS);
         let max = nits_option(ctx, "max-nits").unwrap_or(DEFAULT_MAX_NITS);
-        for &id in &ctx.lights {
-            let prim = ctx.prim(id);
-            let mut reported: Vec<Span> = Vec::new();
-            for evaluation in ctx.emissions(id) {
-                let Some((luminance, too_high, factor)) = problem(evaluation, min, max) else {
-                    continue;
-                };
-                let Ok(emission) = &evaluation.emission else {
-                    continue;
-                };
-                let Some((layer, span)) = evaluation
-                    .inputs
-                    .factor_source(factor)
-                    .map(|s| (s.layer, s.span))
-                    .or_else(|| ctx.prim_site(id))
-                else {
-                    continue;
-                };
-                if reported.contains(&span) {
-                    continue;
-                }
-                reported.push(span);
-                let (side, bound, option) = if too_high {
-                    ("above the plausible maximum", max, "max-nits")
-                } else {
-                    ("below the plausible minimum", min, "min-nits")
-                };
-                let message = format!(
-                    "luminance {} nits is {side} of {} nits ({} {} it most){}",
-                    format_number(luminance),
-                    format_number(bound),
-                    describe_factor(factor, emission),
-                    if too_high { "raises" } else { "lowers" },
-                    evaluation.inputs.time.describe()
-                );
-                let mut data = evaluation.data(Some(factor));
-                if let Some(fields) = data.as_object_mut() {
-                    fields.insert("luminance".into(), crate::dump::number(luminance));
-                    fields.insert("minNits".into(), crate::dump::number(min));
-                    fields.insert("maxNits".into(), crate::dump::number(max));
-                }
-                out.push(
-                    Diagnostic::new(META, message, layer, span)
-                        .prim(&prim.path)
-                        .property(factor_property(factor))
-                        .help(format!(
-                            "check the units: intensity is luminance in nits and exposure in stops (a DistantLight with normalize takes lux); if this is intended, set `{option}` under [rules.emission-out-of-range]"
-                        ))
-                        .data(data),
-                );
+        let id = light.id;
+        let prim = ctx.prim(id);
+        let mut reported: Vec<Span> = Vec::new();
+        for evaluation in light.emissions() {
+            let Some((luminance, too_high, factor)) = problem(evaluation, min, max) else {
+                continue;
+            };
+            let Ok(emission) = &evaluation.emission else {
+                continue;
+            };
+            let Some((layer, span)) = evaluation
+                .inputs
+                .factor_source(factor)
+                .map(|s| (s.layer, s.span))
+                .or_else(|| ctx.prim_site(id))
+            else {
+                continue;
+            };
+            if reported.contains(&span) {
+                continue;
             }
+            reported.push(span);
+            let (side, bound, option) = if too_high {
+                ("above the plausible maximum", max, "max-nits")
+            } else {
+                ("below the plausible minimum", min, "min-nits")
+            };
+            let message = format!(
+                "luminance {} nits is {side} of {} nits ({} {} it most){}",
+                format_number(luminance),
+                format_number(bound),
+                describe_factor(factor, emission),
+                if too_high { "raises" } else { "lowers" },
+                evaluation.inputs.time.describe()
+            );
+            let mut data = evaluation.data(Some(factor));
+            if let Some(fields) = data.as_object_mut() {
+                fields.insert("luminance".into(), crate::dump::number(luminance));
+                fields.insert("minNits".into(), crate::dump::number(min));
+                fields.insert("maxNits".into(), crate::dump::number(max));
+            }
+            out.push(
+                Diagnostic::new(META, message, layer, span)
+                    .prim(&prim.path)
+                    .property(factor_property(factor))
+                    .help(format!(
+                        "check the units: intensity is luminance in nits and exposure in stops (a DistantLight with normalize takes lux); if this is intended, set `{option}` under [rules.emission-out-of-range]"
+                    ))
+                    .data(data),
+            );
         }
     }
 }

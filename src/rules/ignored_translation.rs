@@ -13,7 +13,7 @@ use crate::facts::light_emission::{
 };
 use crate::facts::xform::{XformOpKind, XformOpName, local_transform};
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 use crate::source::Span;
 use crate::value::Value;
@@ -25,7 +25,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "a translation on a distant or dome light, which lighting ignores",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/ignored-translation.md"),
 };
@@ -67,66 +67,65 @@ impl Rule for IgnoredTranslation {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            let prim = ctx.prim(id);
-            let is = |base: &str| ctx.registry.prim_is_a(&prim.schema_type, base);
-            let kind = if is("DistantLight") {
-                "DistantLight"
-            } else if is("DomeLight") || is("DomeLight_1") {
-                "dome light"
-            } else {
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let id = light.id;
+        let prim = ctx.prim(id);
+        let is = |base: &str| ctx.registry.prim_is_a(&prim.schema_type, base);
+        let kind = if is("DistantLight") {
+            "DistantLight"
+        } else if is("DomeLight") || is("DomeLight_1") {
+            "dome light"
+        } else {
+            return;
+        };
+        let mut times = sample_times(ctx.stage, prim, "xformOpOrder");
+        for entry in xform_op_order(ctx.stage, prim, Time::Default) {
+            times.extend(sample_times(
+                ctx.stage,
+                prim,
+                XformOpName::parse(&entry).attribute,
+            ));
+        }
+        times.retain(|t| t.is_finite());
+        times.sort_by(f64::total_cmp);
+        times.dedup();
+        let mut reported: Vec<Span> = Vec::new();
+        for time in std::iter::once(Time::Default).chain(times.into_iter().map(Time::At)) {
+            let order = xform_op_order(ctx.stage, prim, time);
+            let local = local_transform(&order, &|name| {
+                value_at(ctx.stage, prim, name, time).map(|a| a.value)
+            });
+            let translation = local.matrix.w_axis.truncate();
+            if translation == glam::DVec3::ZERO {
+                continue;
+            }
+            let Some((source, property)) = site(ctx, id, &order, time) else {
                 continue;
             };
-            let mut times = sample_times(ctx.stage, prim, "xformOpOrder");
-            for entry in xform_op_order(ctx.stage, prim, Time::Default) {
-                times.extend(sample_times(
-                    ctx.stage,
-                    prim,
-                    XformOpName::parse(&entry).attribute,
-                ));
+            if reported.contains(&source.span) {
+                continue;
             }
-            times.retain(|t| t.is_finite());
-            times.sort_by(f64::total_cmp);
-            times.dedup();
-            let mut reported: Vec<Span> = Vec::new();
-            for time in std::iter::once(Time::Default).chain(times.into_iter().map(Time::At)) {
-                let order = xform_op_order(ctx.stage, prim, time);
-                let local = local_transform(&order, &|name| {
-                    value_at(ctx.stage, prim, name, time).map(|a| a.value)
-                });
-                let translation = local.matrix.w_axis.truncate();
-                if translation == glam::DVec3::ZERO {
-                    continue;
-                }
-                let Some((source, property)) = site(ctx, id, &order, time) else {
-                    continue;
-                };
-                if reported.contains(&source.span) {
-                    continue;
-                }
-                reported.push(source.span);
-                let shown: Vec<String> = translation.to_array().map(format_number).to_vec();
-                out.push(
-                    Diagnostic::new(
-                        META,
-                        format!(
-                            "translation ({}) on a {kind} is ignored for lighting{}",
-                            shown.join(", "),
-                            time.describe()
-                        ),
-                        source.layer,
-                        source.span,
-                    )
-                    .prim(&prim.path)
-                    .property(&property)
-                    .help("only the orientation of an infinitely distant light matters: remove the translate op, or move the light with its parent if the gizmo's place matters")
-                    .data(json!({
-                        "time": time.stage_time(),
-                        "translation": translation.to_array().map(crate::dump::number),
-                    })),
-                );
-            }
+            reported.push(source.span);
+            let shown: Vec<String> = translation.to_array().map(format_number).to_vec();
+            out.push(
+                Diagnostic::new(
+                    META,
+                    format!(
+                        "translation ({}) on a {kind} is ignored for lighting{}",
+                        shown.join(", "),
+                        time.describe()
+                    ),
+                    source.layer,
+                    source.span,
+                )
+                .prim(&prim.path)
+                .property(&property)
+                .help("only the orientation of an infinitely distant light matters: remove the translate op, or move the light with its parent if the gizmo's place matters")
+                .data(json!({
+                    "time": time.stage_time(),
+                    "translation": translation.to_array().map(crate::dump::number),
+                })),
+            );
         }
     }
 }

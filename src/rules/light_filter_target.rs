@@ -3,7 +3,7 @@
 
 use super::common::{in_scene, is_light_filter, targets_with_sites};
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -13,7 +13,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "`light:filters` targets something that is not a light filter",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/light-filter-target.md"),
 };
@@ -25,36 +25,35 @@ impl Rule for LightFilterTarget {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            if !in_scene(ctx.prim(id)) {
-                continue;
-            }
-            for (target, layer, span) in targets_with_sites(ctx, id, "light:filters") {
-                let problem = match ctx.stage.prim_id(&target) {
-                    None => "does not exist".to_string(),
-                    Some(t) if !is_light_filter(ctx, t) => {
-                        let type_name = &ctx.prim(t).type_name;
-                        if type_name.is_empty() {
-                            "is an untyped prim, not a LightFilter".to_string()
-                        } else {
-                            format!("is a `{type_name}`, not a LightFilter")
-                        }
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let id = light.id;
+        if !in_scene(ctx.prim(id)) {
+            return;
+        }
+        for (target, layer, span) in targets_with_sites(ctx, id, "light:filters") {
+            let problem = match ctx.stage.prim_id(&target) {
+                None => "does not exist".to_string(),
+                Some(t) if !is_light_filter(ctx, t) => {
+                    let type_name = &ctx.prim(t).type_name;
+                    if type_name.is_empty() {
+                        "is an untyped prim, not a LightFilter".to_string()
+                    } else {
+                        format!("is a `{type_name}`, not a LightFilter")
                     }
-                    Some(_) => continue,
-                };
-                out.push(
-                    Diagnostic::new(
-                        META,
-                        format!("`light:filters` targets <{target}>, which {problem}"),
-                        layer,
-                        span,
-                    )
-                    .prim(&ctx.prim(id).path)
-                    .property("light:filters")
-                    .help("target LightFilter prims (or remove the target)"),
-                );
-            }
+                }
+                Some(_) => continue,
+            };
+            out.push(
+                Diagnostic::new(
+                    META,
+                    format!("`light:filters` targets <{target}>, which {problem}"),
+                    layer,
+                    span,
+                )
+                .prim(&ctx.prim(id).path)
+                .property("light:filters")
+                .help("target LightFilter prims (or remove the target)"),
+            );
         }
     }
 }

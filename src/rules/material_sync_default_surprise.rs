@@ -8,7 +8,7 @@ use super::common::{
     in_scene,
 };
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -18,7 +18,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "LightAPI on a Mesh with a material: the fallback ignores the material",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/material-sync-default-surprise.md"),
 };
@@ -30,35 +30,34 @@ impl Rule for MaterialSyncDefaultSurprise {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            let prim = ctx.prim(id);
-            if !in_scene(prim)
-                || !ctx.registry.prim_is_a(&prim.schema_type, "Mesh")
-                || ctx.has_applied(id, "MeshLightAPI")
-                || has_authored_value(ctx, id, MATERIAL_SYNC_MODE)
-            {
-                continue;
-            }
-            let Binding::Material(material) = bound_material(ctx, id) else {
-                continue;
-            };
-            let Some((layer, span)) = api_schema_entry_site(ctx, id, "LightAPI") else {
-                continue;
-            };
-            out.push(
-                Diagnostic::new(
-                    META,
-                    format!(
-                        "mesh light ignores its bound material <{material}>: LightAPI's materialSyncMode fallback is noMaterialResponse"
-                    ),
-                    layer,
-                    span,
-                )
-                .prim(&prim.path)
-                .property(MATERIAL_SYNC_MODE)
-                .help("apply MeshLightAPI instead of LightAPI, or author light:materialSyncMode explicitly"),
-            );
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let id = light.id;
+        let prim = ctx.prim(id);
+        if !in_scene(prim)
+            || !ctx.registry.prim_is_a(&prim.schema_type, "Mesh")
+            || ctx.has_applied(id, "MeshLightAPI")
+            || has_authored_value(ctx, id, MATERIAL_SYNC_MODE)
+        {
+            return;
         }
+        let Binding::Material(material) = bound_material(ctx, id) else {
+            return;
+        };
+        let Some((layer, span)) = api_schema_entry_site(ctx, id, "LightAPI") else {
+            return;
+        };
+        out.push(
+            Diagnostic::new(
+                META,
+                format!(
+                    "mesh light ignores its bound material <{material}>: LightAPI's materialSyncMode fallback is noMaterialResponse"
+                ),
+                layer,
+                span,
+            )
+            .prim(&prim.path)
+            .property(MATERIAL_SYNC_MODE)
+            .help("apply MeshLightAPI instead of LightAPI, or author light:materialSyncMode explicitly"),
+        );
     }
 }

@@ -4,7 +4,7 @@
 
 use super::common::{MATERIAL_SYNC_MODE, in_scene, is_intrinsic_light, material_sync_modes};
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -14,7 +14,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "materialSyncMode authored on a light type where it has no effect",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/material-sync-ignored.md"),
 };
@@ -26,31 +26,30 @@ impl Rule for MaterialSyncIgnored {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            let prim = ctx.prim(id);
-            if !in_scene(prim) || !is_intrinsic_light(ctx, id) {
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let id = light.id;
+        let prim = ctx.prim(id);
+        if !in_scene(prim) || !is_intrinsic_light(ctx, id) {
+            return;
+        }
+        for mode in material_sync_modes(ctx, id) {
+            let Some((layer, span)) = mode.site else {
                 continue;
-            }
-            for mode in material_sync_modes(ctx, id) {
-                let Some((layer, span)) = mode.site else {
-                    continue;
-                };
-                out.push(
-                    Diagnostic::new(
-                        META,
-                        format!(
-                            "materialSyncMode `{}` has no effect on a `{}`",
-                            mode.mode, prim.type_name
-                        ),
-                        layer,
-                        span,
-                    )
-                    .prim(&prim.path)
-                    .property(MATERIAL_SYNC_MODE)
-                    .help("remove it: only geometry lights (MeshLightAPI, VolumeLightAPI) read it"),
-                );
-            }
+            };
+            out.push(
+                Diagnostic::new(
+                    META,
+                    format!(
+                        "materialSyncMode `{}` has no effect on a `{}`",
+                        mode.mode, prim.type_name
+                    ),
+                    layer,
+                    span,
+                )
+                .prim(&prim.path)
+                .property(MATERIAL_SYNC_MODE)
+                .help("remove it: only geometry lights (MeshLightAPI, VolumeLightAPI) read it"),
+            );
         }
     }
 }

@@ -7,7 +7,7 @@ use super::common::{
     is_geometry_light, material_sync_modes,
 };
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -17,7 +17,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "a geometry light syncs with its material, but none is bound",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/material-sync-without-material.md"),
 };
@@ -32,50 +32,49 @@ impl Rule for MaterialSyncWithoutMaterial {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            let prim = ctx.prim(id);
-            if !in_scene(prim) || !is_geometry_light(ctx, id) {
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let id = light.id;
+        let prim = ctx.prim(id);
+        if !in_scene(prim) || !is_geometry_light(ctx, id) {
+            return;
+        }
+        let modes: Vec<_> = material_sync_modes(ctx, id)
+            .into_iter()
+            .filter(|m| READS_MATERIAL.contains(&m.mode.as_str()))
+            .collect();
+        if modes.is_empty() || bound_material(ctx, id) != Binding::Nothing {
+            return;
+        }
+        for mode in modes {
+            // A fallback is caused by the API schema that brings it.
+            let site = mode.site.or_else(|| {
+                ["MeshLightAPI", "VolumeLightAPI"]
+                    .iter()
+                    .find_map(|api| api_schema_entry_site(ctx, id, api))
+                    .or_else(|| ctx.prim_site(id))
+            });
+            let Some((layer, span)) = site else {
                 continue;
-            }
-            let modes: Vec<_> = material_sync_modes(ctx, id)
-                .into_iter()
-                .filter(|m| READS_MATERIAL.contains(&m.mode.as_str()))
-                .collect();
-            if modes.is_empty() || bound_material(ctx, id) != Binding::Nothing {
-                continue;
-            }
-            for mode in modes {
-                // A fallback is caused by the API schema that brings it.
-                let site = mode.site.or_else(|| {
-                    ["MeshLightAPI", "VolumeLightAPI"]
-                        .iter()
-                        .find_map(|api| api_schema_entry_site(ctx, id, api))
-                        .or_else(|| ctx.prim_site(id))
-                });
-                let Some((layer, span)) = site else {
-                    continue;
-                };
-                let origin = if mode.site.is_some() {
-                    ""
-                } else {
-                    " (the fallback)"
-                };
-                out.push(
-                    Diagnostic::new(
-                        META,
-                        format!(
-                            "materialSyncMode is `{}`{origin} but no material is bound",
-                            mode.mode
-                        ),
-                        layer,
-                        span,
-                    )
-                    .prim(&prim.path)
-                    .property(MATERIAL_SYNC_MODE)
-                    .help("bind the emissive material (`rel material:binding`), or author materialSyncMode = \"noMaterialResponse\""),
-                );
-            }
+            };
+            let origin = if mode.site.is_some() {
+                ""
+            } else {
+                " (the fallback)"
+            };
+            out.push(
+                Diagnostic::new(
+                    META,
+                    format!(
+                        "materialSyncMode is `{}`{origin} but no material is bound",
+                        mode.mode
+                    ),
+                    layer,
+                    span,
+                )
+                .prim(&prim.path)
+                .property(MATERIAL_SYNC_MODE)
+                .help("bind the emissive material (`rel material:binding`), or author materialSyncMode = \"noMaterialResponse\""),
+            );
         }
     }
 }

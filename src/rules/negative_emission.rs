@@ -7,7 +7,7 @@ use serde_json::json;
 
 use crate::facts::light_emission::{authored_values, format_number};
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -17,7 +17,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "a negative intensity or color component",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/negative-emission.md"),
 };
@@ -31,49 +31,48 @@ impl Rule for NegativeEmission {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            let prim = ctx.prim(id);
-            for name in ["inputs:intensity", "inputs:color"] {
-                for authored in authored_values(ctx.stage, prim, name) {
-                    let values: Vec<f64> = match (&authored.value, authored.value.as_f64()) {
-                        (_, Some(v)) => vec![v],
-                        (value, None) => value.as_vector().map(<[f64]>::to_vec).unwrap_or_default(),
-                    };
-                    let negative: Vec<usize> = (0..values.len())
-                        .filter(|&i| values[i].is_finite() && values[i] < 0.0)
-                        .collect();
-                    if negative.is_empty() {
-                        continue;
-                    }
-                    let source = authored.source;
-                    let at = source
-                        .sample_time
-                        .map_or(String::new(), |t| format!(" at time {t}"));
-                    let message = if values.len() == 1 {
-                        format!("`{name}` is negative ({}){at}", format_number(values[0]))
-                    } else {
-                        let channels: Vec<String> = negative
-                            .iter()
-                            .map(|&i| {
-                                let channel = CHANNELS.get(i).copied().unwrap_or("component");
-                                format!("{channel} {}", format_number(values[i]))
-                            })
-                            .collect();
-                        format!("`{name}` is negative in {}{at}", channels.join(", "))
-                    };
-                    out.push(
-                        Diagnostic::new(META, message, source.layer, source.span)
-                            .prim(&prim.path)
-                            .property(name)
-                            .help("use non-negative values; to darken, lower intensity or exposure, and use a light filter to subtract light")
-                            .data(json!({
-                                "time": source.sample_time,
-                                "value": values.iter().copied().map(crate::dump::number).collect::<Vec<_>>(),
-                                "negative": negative,
-                            })),
-                    );
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let id = light.id;
+        let prim = ctx.prim(id);
+        for name in ["inputs:intensity", "inputs:color"] {
+            for authored in authored_values(ctx.stage, prim, name) {
+                let values: Vec<f64> = match (&authored.value, authored.value.as_f64()) {
+                    (_, Some(v)) => vec![v],
+                    (value, None) => value.as_vector().map(<[f64]>::to_vec).unwrap_or_default(),
+                };
+                let negative: Vec<usize> = (0..values.len())
+                    .filter(|&i| values[i].is_finite() && values[i] < 0.0)
+                    .collect();
+                if negative.is_empty() {
+                    continue;
                 }
+                let source = authored.source;
+                let at = source
+                    .sample_time
+                    .map_or(String::new(), |t| format!(" at time {t}"));
+                let message = if values.len() == 1 {
+                    format!("`{name}` is negative ({}){at}", format_number(values[0]))
+                } else {
+                    let channels: Vec<String> = negative
+                        .iter()
+                        .map(|&i| {
+                            let channel = CHANNELS.get(i).copied().unwrap_or("component");
+                            format!("{channel} {}", format_number(values[i]))
+                        })
+                        .collect();
+                    format!("`{name}` is negative in {}{at}", channels.join(", "))
+                };
+                out.push(
+                    Diagnostic::new(META, message, source.layer, source.span)
+                        .prim(&prim.path)
+                        .property(name)
+                        .help("use non-negative values; to darken, lower intensity or exposure, and use a light filter to subtract light")
+                        .data(json!({
+                            "time": source.sample_time,
+                            "value": values.iter().copied().map(crate::dump::number).collect::<Vec<_>>(),
+                            "negative": negative,
+                        })),
+                );
             }
         }
     }

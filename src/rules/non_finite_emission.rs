@@ -11,7 +11,7 @@ use crate::facts::light_emission::{
     Evaluation, contribution, describe_factor, factor_property, format_number,
 };
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -21,7 +21,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "the computed emission overflows float or is nan",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/non-finite-emission.md"),
 };
@@ -106,16 +106,14 @@ impl Rule for NonFiniteEmission {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            let mut reported = Vec::new();
-            for evaluation in ctx.emissions(id) {
-                if let Some(d) = check_evaluation(ctx, id, evaluation)
-                    && !reported.contains(&d.span)
-                {
-                    reported.push(d.span);
-                    out.push(d);
-                }
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let mut reported = Vec::new();
+        for evaluation in light.emissions() {
+            if let Some(d) = check_evaluation(ctx, light.id, evaluation)
+                && !reported.contains(&d.span)
+            {
+                reported.push(d.span);
+                out.push(d);
             }
         }
     }

@@ -11,7 +11,7 @@ use serde_json::json;
 
 use crate::facts::light_emission::{authored_values, format_number};
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 use crate::value::{Precision, Value};
 
@@ -22,7 +22,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "a light input is inf or nan",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/non-finite-value.md"),
 };
@@ -57,75 +57,74 @@ impl Rule for NonFiniteValue {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            let prim = ctx.prim(id);
-            for name in ctx.stage.property_names(prim) {
-                if !name.starts_with("inputs:") {
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let id = light.id;
+        let prim = ctx.prim(id);
+        for name in ctx.stage.property_names(prim) {
+            if !name.starts_with("inputs:") {
+                continue;
+            }
+            for authored in authored_values(ctx.stage, prim, name) {
+                let Some((values, precision)) = components(&authored.value) else {
                     continue;
-                }
-                for authored in authored_values(ctx.stage, prim, name) {
-                    let Some((values, precision)) = components(&authored.value) else {
-                        continue;
-                    };
-                    let bad: Vec<usize> = (0..values.len())
-                        .filter(|&i| !values[i].is_finite())
+                };
+                let bad: Vec<usize> = (0..values.len())
+                    .filter(|&i| !values[i].is_finite())
+                    .collect();
+                let Some(&index) = bad.first() else {
+                    continue;
+                };
+                let source = authored.source;
+                let layer_text = &ctx.stage.layers.get(source.layer).text;
+                let text = layer_text.get(source.span.range()).unwrap_or_default();
+                let literal = component_text(text, index);
+                let value = values[index];
+                let at = source
+                    .sample_time
+                    .map_or(String::new(), |t| format!(" at time {t}"));
+                let spelled = literal.contains("inf") || literal.contains("nan");
+                let (message, help) = if spelled {
+                    let parts: Vec<String> = bad
+                        .iter()
+                        .map(|&i| {
+                            let shown = format_number(values[i]);
+                            if values.len() > 1 {
+                                format!("component {i} is {shown}")
+                            } else {
+                                format!("is {shown}")
+                            }
+                        })
                         .collect();
-                    let Some(&index) = bad.first() else {
-                        continue;
-                    };
-                    let source = authored.source;
-                    let layer_text = &ctx.stage.layers.get(source.layer).text;
-                    let text = layer_text.get(source.span.range()).unwrap_or_default();
-                    let literal = component_text(text, index);
-                    let value = values[index];
-                    let at = source
-                        .sample_time
-                        .map_or(String::new(), |t| format!(" at time {t}"));
-                    let spelled = literal.contains("inf") || literal.contains("nan");
-                    let (message, help) = if spelled {
-                        let parts: Vec<String> = bad
-                            .iter()
-                            .map(|&i| {
-                                let shown = format_number(values[i]);
-                                if values.len() > 1 {
-                                    format!("component {i} is {shown}")
-                                } else {
-                                    format!("is {shown}")
-                                }
-                            })
-                            .collect();
-                        (
-                            format!("`{name}` {}{at}", parts.join(", ")),
-                            "author a finite value: inf and nan spread through every pixel the light reaches".to_string(),
-                        )
-                    } else {
-                        let width = precision_name(precision);
-                        (
-                            format!(
-                                "`{name}` = {literal} overflows {width} and reads as {}{at}",
-                                format_number(value)
-                            ),
-                            format!(
-                                "a {width} holds at most {}: author a smaller value (for brightness, raise `inputs:exposure` instead)",
-                                max_of(precision)
-                            ),
-                        )
-                    };
-                    out.push(
-                        Diagnostic::new(META, message, source.layer, source.span)
-                            .prim(&prim.path)
-                            .property(name)
-                            .help(help)
-                            .data(json!({
-                                "time": source.sample_time,
-                                "components": bad,
-                                "text": literal,
-                                "value": values.iter().copied().map(crate::dump::number).collect::<Vec<_>>(),
-                                "precision": precision_name(precision),
-                            })),
-                    );
-                }
+                    (
+                        format!("`{name}` {}{at}", parts.join(", ")),
+                        "author a finite value: inf and nan spread through every pixel the light reaches".to_string(),
+                    )
+                } else {
+                    let width = precision_name(precision);
+                    (
+                        format!(
+                            "`{name}` = {literal} overflows {width} and reads as {}{at}",
+                            format_number(value)
+                        ),
+                        format!(
+                            "a {width} holds at most {}: author a smaller value (for brightness, raise `inputs:exposure` instead)",
+                            max_of(precision)
+                        ),
+                    )
+                };
+                out.push(
+                    Diagnostic::new(META, message, source.layer, source.span)
+                        .prim(&prim.path)
+                        .property(name)
+                        .help(help)
+                        .data(json!({
+                            "time": source.sample_time,
+                            "components": bad,
+                            "text": literal,
+                            "value": values.iter().copied().map(crate::dump::number).collect::<Vec<_>>(),
+                            "precision": precision_name(precision),
+                        })),
+                );
             }
         }
     }

@@ -23,7 +23,7 @@ use crate::facts::light_emission::{
 };
 use crate::facts::xform::{XformOpKind, XformOpName};
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 use crate::source::Span;
 use crate::value::Value;
@@ -35,7 +35,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "a non-uniform world scale distorts a boundable light's shape",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/non-uniform-light-scale.md"),
 };
@@ -161,73 +161,72 @@ impl Rule for NonUniformLightScale {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            let family = Family::of(ctx.stage, ctx.registry, id);
-            if !matches!(
-                family,
-                Family::Rect | Family::Disk | Family::Sphere | Family::Cylinder
-            ) {
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let id = light.id;
+        let family = Family::of(ctx.stage, ctx.registry, id);
+        if !matches!(
+            family,
+            Family::Rect | Family::Disk | Family::Sphere | Family::Cylinder
+        ) {
+            return;
+        }
+        let prim = ctx.prim(id);
+        let mut reported: Vec<Span> = Vec::new();
+        for evaluation in light.emissions() {
+            let inputs = &evaluation.inputs;
+            let time = inputs.time;
+            if !inputs.world.is_finite() {
                 continue;
             }
-            let prim = ctx.prim(id);
-            let mut reported: Vec<Span> = Vec::new();
-            for evaluation in ctx.emissions(id) {
-                let inputs = &evaluation.inputs;
-                let time = inputs.time;
-                if !inputs.world.is_finite() {
-                    continue;
-                }
-                let linear = DMat3::from_mat4(inputs.world);
-                let Some((what, full, uniform, how)) = distortion(&inputs.shape, linear) else {
-                    continue;
-                };
-                // A normalized shape collapsed to nothing is normalize-degenerate-size's.
-                if full == 0.0 && inputs.normalize.value {
-                    continue;
-                }
-                let op = uneven_op(ctx, id, time);
-                // An interpolated op is reported at the samples around it instead.
-                if op.as_ref().is_some_and(|(source, _)| source.interpolated) {
-                    continue;
-                }
-                let Some((layer, span)) = op
-                    .as_ref()
-                    .map(|(s, _)| (s.layer, s.span))
-                    .or_else(|| ctx.prim_site(id))
-                else {
-                    continue;
-                };
-                if reported.contains(&span) {
-                    continue;
-                }
-                reported.push(span);
-                let scales = singular_values(linear);
-                let mut d = Diagnostic::new(
-                    META,
-                    format!(
-                        "{what}: world area {}, or {} {how}{}",
-                        format_number(full),
-                        format_number(uniform),
-                        time.describe()
-                    ),
-                    layer,
-                    span,
-                )
-                .prim(&prim.path)
-                .help("scale the light through its size inputs (radius, width, height, length) and keep its transform a rotation with a uniform scale")
-                .data(json!({
-                    "time": time.stage_time(),
-                    "worldArea": crate::dump::number(full),
-                    "uniformScaleArea": crate::dump::number(uniform),
-                    "singularValues": scales.map(crate::dump::number),
-                    "op": op.as_ref().map(|(_, name)| name),
-                }));
-                if let Some((_, name)) = &op {
-                    d = d.property(name);
-                }
-                out.push(d);
+            let linear = DMat3::from_mat4(inputs.world);
+            let Some((what, full, uniform, how)) = distortion(&inputs.shape, linear) else {
+                continue;
+            };
+            // A normalized shape collapsed to nothing is normalize-degenerate-size's.
+            if full == 0.0 && inputs.normalize.value {
+                continue;
             }
+            let op = uneven_op(ctx, id, time);
+            // An interpolated op is reported at the samples around it instead.
+            if op.as_ref().is_some_and(|(source, _)| source.interpolated) {
+                continue;
+            }
+            let Some((layer, span)) = op
+                .as_ref()
+                .map(|(s, _)| (s.layer, s.span))
+                .or_else(|| ctx.prim_site(id))
+            else {
+                continue;
+            };
+            if reported.contains(&span) {
+                continue;
+            }
+            reported.push(span);
+            let scales = singular_values(linear);
+            let mut d = Diagnostic::new(
+                META,
+                format!(
+                    "{what}: world area {}, or {} {how}{}",
+                    format_number(full),
+                    format_number(uniform),
+                    time.describe()
+                ),
+                layer,
+                span,
+            )
+            .prim(&prim.path)
+            .help("scale the light through its size inputs (radius, width, height, length) and keep its transform a rotation with a uniform scale")
+            .data(json!({
+                "time": time.stage_time(),
+                "worldArea": crate::dump::number(full),
+                "uniformScaleArea": crate::dump::number(uniform),
+                "singularValues": scales.map(crate::dump::number),
+                "op": op.as_ref().map(|(_, name)| name),
+            }));
+            if let Some((_, name)) = &op {
+                d = d.property(name);
+            }
+            out.push(d);
         }
     }
 }

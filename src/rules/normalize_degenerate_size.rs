@@ -10,7 +10,7 @@
 use crate::facts::emission::Factor;
 use crate::facts::light_emission::{Evaluation, ShapeInputs};
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 use crate::source::Span;
 
@@ -21,7 +21,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "normalize divides by a world-space size of 0",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/normalize-degenerate-size.md"),
 };
@@ -65,54 +65,53 @@ impl Rule for NormalizeDegenerateSize {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            let prim = ctx.prim(id);
-            let mut reported: Vec<Span> = Vec::new();
-            for evaluation in ctx.emissions(id) {
-                let Some((reason, size_name)) = cause(evaluation) else {
-                    continue;
-                };
-                let inputs = &evaluation.inputs;
-                let Some((layer, span)) = inputs
-                    .normalize
-                    .source
-                    .map(|s| (s.layer, s.span))
-                    .or_else(|| ctx.prim_site(id))
-                else {
-                    continue;
-                };
-                if reported.contains(&span) {
-                    continue;
-                }
-                reported.push(span);
-                let message = if evaluation.emission.is_err() {
-                    format!("`inputs:normalize` needs the mesh area, but {reason}")
-                } else {
-                    format!("`inputs:normalize` divides by a world-space size of 0: {reason}")
-                };
-                let mut d = Diagnostic::new(
-                    META,
-                    format!("{message}{}", inputs.time.describe()),
-                    layer,
-                    span,
-                )
-                .prim(&prim.path)
-                .property("inputs:normalize")
-                .help("give the light a non-zero size (and faces, for a mesh light), or turn normalize off")
-                .data(evaluation.data(Some(Factor::SizeFactor)));
-                let size_source = size_name.and_then(|name| {
-                    inputs
-                        .size_inputs()
-                        .into_iter()
-                        .find(|(n, _)| *n == name)
-                        .and_then(|(_, input)| input.source)
-                });
-                if let (Some(name), Some(source)) = (size_name, size_source) {
-                    d = d.label(source.layer, source.span, format!("`{name}` is 0 here"));
-                }
-                out.push(d);
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let id = light.id;
+        let prim = ctx.prim(id);
+        let mut reported: Vec<Span> = Vec::new();
+        for evaluation in light.emissions() {
+            let Some((reason, size_name)) = cause(evaluation) else {
+                continue;
+            };
+            let inputs = &evaluation.inputs;
+            let Some((layer, span)) = inputs
+                .normalize
+                .source
+                .map(|s| (s.layer, s.span))
+                .or_else(|| ctx.prim_site(id))
+            else {
+                continue;
+            };
+            if reported.contains(&span) {
+                continue;
             }
+            reported.push(span);
+            let message = if evaluation.emission.is_err() {
+                format!("`inputs:normalize` needs the mesh area, but {reason}")
+            } else {
+                format!("`inputs:normalize` divides by a world-space size of 0: {reason}")
+            };
+            let mut d = Diagnostic::new(
+                META,
+                format!("{message}{}", inputs.time.describe()),
+                layer,
+                span,
+            )
+            .prim(&prim.path)
+            .property("inputs:normalize")
+            .help("give the light a non-zero size (and faces, for a mesh light), or turn normalize off")
+            .data(evaluation.data(Some(Factor::SizeFactor)));
+            let size_source = size_name.and_then(|name| {
+                inputs
+                    .size_inputs()
+                    .into_iter()
+                    .find(|(n, _)| *n == name)
+                    .and_then(|(_, input)| input.source)
+            });
+            if let (Some(name), Some(source)) = (size_name, size_source) {
+                d = d.label(source.layer, source.span, format!("`{name}` is 0 here"));
+            }
+            out.push(d);
         }
     }
 }

@@ -4,7 +4,7 @@
 
 use crate::facts::collection::{split_collection_property, strongest_default, strongest_spec};
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 use crate::usda::model::PropertyKind;
 use crate::value::Value;
@@ -16,7 +16,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "a shadow link is authored on a light whose shadows are disabled",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/shadow-link-without-shadows.md"),
 };
@@ -30,43 +30,41 @@ impl Rule for ShadowLinkWithoutShadows {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            let prim = ctx.prim(id);
-            if prim.instance_proxy {
-                continue;
-            }
-            let Some((enable_layer, enable_slot, Some(Value::Bool(false)))) =
-                strongest_default(ctx.stage, prim, SHADOW_ENABLE)
-            else {
-                continue;
-            };
-            if shadows_on_at_some_time(ctx, prim) {
-                continue;
-            }
-            let shadow_link = ctx.stage.property_names(prim).find(|name| {
-                split_collection_property(name)
-                    .is_some_and(|(instance, _)| instance == "shadowLink")
-            });
-            let Some(name) = shadow_link else {
-                continue;
-            };
-            let Some((layer, spec)) = strongest_spec(ctx.stage, prim, name) else {
-                continue;
-            };
-            out.push(
-                Diagnostic::new(
-                    META,
-                    format!("`{name}` has no effect: the light's shadows are disabled"),
-                    layer,
-                    spec.name_span,
-                )
-                .prim(&prim.path)
-                .property(name)
-                .label(enable_layer, enable_slot.span, "shadows are disabled here")
-                .help("enable shadows (`inputs:shadow:enable = 1`) or remove the shadow link"),
-            );
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let id = light.id;
+        let prim = ctx.prim(id);
+        if prim.instance_proxy {
+            return;
         }
+        let Some((enable_layer, enable_slot, Some(Value::Bool(false)))) =
+            strongest_default(ctx.stage, prim, SHADOW_ENABLE)
+        else {
+            return;
+        };
+        if shadows_on_at_some_time(ctx, prim) {
+            return;
+        }
+        let shadow_link = ctx.stage.property_names(prim).find(|name| {
+            split_collection_property(name).is_some_and(|(instance, _)| instance == "shadowLink")
+        });
+        let Some(name) = shadow_link else {
+            return;
+        };
+        let Some((layer, spec)) = strongest_spec(ctx.stage, prim, name) else {
+            return;
+        };
+        out.push(
+            Diagnostic::new(
+                META,
+                format!("`{name}` has no effect: the light's shadows are disabled"),
+                layer,
+                spec.name_span,
+            )
+            .prim(&prim.path)
+            .property(name)
+            .label(enable_layer, enable_slot.span, "shadows are disabled here")
+            .help("enable shadows (`inputs:shadow:enable = 1`) or remove the shadow link"),
+        );
     }
 }
 

@@ -9,7 +9,7 @@ use serde_json::json;
 
 use crate::facts::light_emission::{Input, Time, format_number, input_at, sample_times, value_at};
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 use crate::source::Span;
 use crate::value::Value;
@@ -21,7 +21,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "shadow falloff, distance and gamma that contradict each other",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/shadow-settings-inconsistent.md"),
 };
@@ -73,64 +73,63 @@ impl Rule for ShadowSettingsInconsistent {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            if !ctx.has_applied(id, "ShadowAPI") {
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let id = light.id;
+        if !ctx.has_applied(id, "ShadowAPI") {
+            return;
+        }
+        let prim = ctx.prim(id);
+        let mut times: Vec<f64> = [DISTANCE, FALLOFF, GAMMA]
+            .iter()
+            .flat_map(|name| sample_times(ctx.stage, prim, name))
+            .filter(|t| t.is_finite())
+            .collect();
+        times.sort_by(f64::total_cmp);
+        times.dedup();
+        let mut reported: Vec<Span> = Vec::new();
+        // Get(Default) of an attribute that is only animated is its fallback, which no
+        // render at a frame uses: then the default time is not judged.
+        let animated_only = [DISTANCE, FALLOFF, GAMMA].iter().any(|name| {
+            !sample_times(ctx.stage, prim, name).is_empty()
+                && value_at(ctx.stage, prim, name, Time::Default).is_none()
+        });
+        let default = (!animated_only).then_some(Time::Default);
+        for time in default.into_iter().chain(times.into_iter().map(Time::At)) {
+            let read =
+                |name| input_at(ctx.stage, ctx.definition(id), id, name, time, Value::as_f64);
+            let (Some(distance), Some(falloff), Some(gamma)) =
+                (read(DISTANCE), read(FALLOFF), read(GAMMA))
+            else {
+                continue;
+            };
+            let Some((message, culprit, name)) = problem(&distance, &falloff, &gamma) else {
+                continue;
+            };
+            let Some((layer, span)) = culprit
+                .source
+                .map(|s| (s.layer, s.span))
+                .or_else(|| ctx.prim_site(id))
+            else {
+                continue;
+            };
+            if reported.contains(&span) {
                 continue;
             }
-            let prim = ctx.prim(id);
-            let mut times: Vec<f64> = [DISTANCE, FALLOFF, GAMMA]
-                .iter()
-                .flat_map(|name| sample_times(ctx.stage, prim, name))
-                .filter(|t| t.is_finite())
-                .collect();
-            times.sort_by(f64::total_cmp);
-            times.dedup();
-            let mut reported: Vec<Span> = Vec::new();
-            // Get(Default) of an attribute that is only animated is its fallback, which no
-            // render at a frame uses: then the default time is not judged.
-            let animated_only = [DISTANCE, FALLOFF, GAMMA].iter().any(|name| {
-                !sample_times(ctx.stage, prim, name).is_empty()
-                    && value_at(ctx.stage, prim, name, Time::Default).is_none()
-            });
-            let default = (!animated_only).then_some(Time::Default);
-            for time in default.into_iter().chain(times.into_iter().map(Time::At)) {
-                let read =
-                    |name| input_at(ctx.stage, ctx.definition(id), id, name, time, Value::as_f64);
-                let (Some(distance), Some(falloff), Some(gamma)) =
-                    (read(DISTANCE), read(FALLOFF), read(GAMMA))
-                else {
-                    continue;
-                };
-                let Some((message, culprit, name)) = problem(&distance, &falloff, &gamma) else {
-                    continue;
-                };
-                let Some((layer, span)) = culprit
-                    .source
-                    .map(|s| (s.layer, s.span))
-                    .or_else(|| ctx.prim_site(id))
-                else {
-                    continue;
-                };
-                if reported.contains(&span) {
-                    continue;
-                }
-                reported.push(span);
-                out.push(
-                    Diagnostic::new(META, format!("{message}{}", time.describe()), layer, span)
-                        .prim(&prim.path)
-                        .property(name)
-                        .help(format!(
-                            "use 0 < `{FALLOFF}` <= `{DISTANCE}` for a fading shadow edge; otherwise remove the falloff settings"
-                        ))
-                        .data(json!({
-                            "time": time.stage_time(),
-                            "distance": crate::dump::number(distance.value),
-                            "falloff": crate::dump::number(falloff.value),
-                            "falloffGamma": crate::dump::number(gamma.value),
-                        })),
-                );
-            }
+            reported.push(span);
+            out.push(
+                Diagnostic::new(META, format!("{message}{}", time.describe()), layer, span)
+                    .prim(&prim.path)
+                    .property(name)
+                    .help(format!(
+                        "use 0 < `{FALLOFF}` <= `{DISTANCE}` for a fading shadow edge; otherwise remove the falloff settings"
+                    ))
+                    .data(json!({
+                        "time": time.stage_time(),
+                        "distance": crate::dump::number(distance.value),
+                        "falloff": crate::dump::number(falloff.value),
+                        "falloffGamma": crate::dump::number(gamma.value),
+                    })),
+            );
         }
     }
 }

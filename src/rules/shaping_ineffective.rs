@@ -2,7 +2,7 @@
 //! cone, focus or IES profile to shape.
 
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -12,7 +12,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "shaping controls on a dome light",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/shaping-ineffective.md"),
 };
@@ -24,35 +24,37 @@ impl Rule for ShapingIneffective {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            let prim = ctx.prim(id);
-            let dome = ["DomeLight", "DomeLight_1"]
-                .iter()
-                .any(|t| ctx.registry.prim_is_a(&prim.schema_type, t));
-            if !dome {
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let id = light.id;
+        let prim = ctx.prim(id);
+        let dome = ["DomeLight", "DomeLight_1"]
+            .iter()
+            .any(|t| ctx.registry.prim_is_a(&prim.schema_type, t));
+        if !dome {
+            return;
+        }
+        for name in ctx.stage.property_names(prim) {
+            if !name.starts_with("inputs:shaping:") {
                 continue;
             }
-            for name in ctx.stage.property_names(prim) {
-                if !name.starts_with("inputs:shaping:") {
-                    continue;
-                }
-                let Some(property) = ctx.stage.property(prim, name) else {
-                    continue;
-                };
-                let (opinion, spec) = property.specs[0];
-                out.push(
-                    Diagnostic::new(
-                        META,
-                        format!("`{name}` has no effect on a {}: it has no primary axis to shape", prim.type_name),
-                        prim.opinions[opinion].layer,
-                        spec.name_span,
-                    )
-                    .prim(&prim.path)
-                    .property(name)
-                    .help("remove it, or use a light with an axis (RectLight, SphereLight, DiskLight)"),
-                );
-            }
+            let Some(property) = ctx.stage.property(prim, name) else {
+                continue;
+            };
+            let (opinion, spec) = property.specs[0];
+            out.push(
+                Diagnostic::new(
+                    META,
+                    format!(
+                        "`{name}` has no effect on a {}: it has no primary axis to shape",
+                        prim.type_name
+                    ),
+                    prim.opinions[opinion].layer,
+                    spec.name_span,
+                )
+                .prim(&prim.path)
+                .property(name)
+                .help("remove it, or use a light with an axis (RectLight, SphereLight, DiskLight)"),
+            );
         }
     }
 }

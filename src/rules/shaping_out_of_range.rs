@@ -3,7 +3,7 @@
 //! angle outside [0, 360) (clipped).
 
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity, at_time,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity, at_time,
 };
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -13,7 +13,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "a shaping value outside its documented range",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/shaping-out-of-range.md"),
 };
@@ -50,47 +50,46 @@ impl Rule for ShapingOutOfRange {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            let prim = ctx.prim(id);
-            let mut checks: Vec<(&str, f64, f64, bool, &str)> = RANGES.to_vec();
-            if ctx.registry.prim_is_a(&prim.schema_type, "DistantLight") {
-                checks.push((
-                    "inputs:angle",
-                    0.0,
-                    360.0,
-                    false,
-                    "renderers clip it to [0, 360)",
-                ));
-            }
-            for (name, low, high, high_included, consequence) in checks {
-                for sample in ctx.authored_values(id, name) {
-                    let Some(v) = sample.value.as_f64() else {
-                        continue;
-                    };
-                    let inside = v >= low && (v < high || (high_included && v == high));
-                    if inside || v.is_nan() {
-                        continue;
-                    }
-                    let range = if high.is_infinite() {
-                        format!("at least {low}")
-                    } else if high_included {
-                        format!("[{low}, {high}]")
-                    } else {
-                        format!("[{low}, {high})")
-                    };
-                    out.push(
-                        Diagnostic::new(
-                            META,
-                            format!("`{name}` is {v}{}, outside {range}", at_time(sample.time)),
-                            sample.layer,
-                            sample.span,
-                        )
-                        .prim(&prim.path)
-                        .property(name)
-                        .help(format!("{consequence}; author a value in range")),
-                    );
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let id = light.id;
+        let prim = ctx.prim(id);
+        let mut checks: Vec<(&str, f64, f64, bool, &str)> = RANGES.to_vec();
+        if ctx.registry.prim_is_a(&prim.schema_type, "DistantLight") {
+            checks.push((
+                "inputs:angle",
+                0.0,
+                360.0,
+                false,
+                "renderers clip it to [0, 360)",
+            ));
+        }
+        for (name, low, high, high_included, consequence) in checks {
+            for sample in ctx.authored_values(id, name) {
+                let Some(v) = sample.value.as_f64() else {
+                    continue;
+                };
+                let inside = v >= low && (v < high || (high_included && v == high));
+                if inside || v.is_nan() {
+                    continue;
                 }
+                let range = if high.is_infinite() {
+                    format!("at least {low}")
+                } else if high_included {
+                    format!("[{low}, {high}]")
+                } else {
+                    format!("[{low}, {high})")
+                };
+                out.push(
+                    Diagnostic::new(
+                        META,
+                        format!("`{name}` is {v}{}, outside {range}", at_time(sample.time)),
+                        sample.layer,
+                        sample.span,
+                    )
+                    .prim(&prim.path)
+                    .property(name)
+                    .help(format!("{consequence}; author a value in range")),
+                );
             }
         }
     }

@@ -13,7 +13,7 @@ use crate::facts::light_emission::{
     Evaluation, authored_values, contribution, describe_factor, factor_property, format_number,
 };
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
 use crate::source::Span;
 
@@ -24,7 +24,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "the light emits nothing, or less than float can hold",
-    needs: Needs::Lights,
+    needs: Needs::EachLight,
     options: &[],
     doc: include_str!("../../rules/zero-emission.md"),
 };
@@ -66,41 +66,40 @@ impl Rule for ZeroEmission {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for &id in &ctx.lights {
-            let prim = ctx.prim(id);
-            let mut reported: Vec<Span> = Vec::new();
-            for evaluation in ctx.emissions(id) {
-                let Some((message, factor)) = problem(evaluation) else {
-                    continue;
-                };
-                let source = evaluation.inputs.factor_source(factor);
-                let Some((layer, span)) = source
-                    .map(|s| (s.layer, s.span))
-                    .or_else(|| ctx.prim_site(id))
-                else {
-                    continue;
-                };
-                if reported.contains(&span) {
-                    continue;
-                }
-                reported.push(span);
-                out.push(
-                    Diagnostic::new(
-                        META,
-                        format!("{message}{}", evaluation.inputs.time.describe()),
-                        layer,
-                        span,
-                    )
-                    .prim(&prim.path)
-                    .property(factor_property(factor))
-                    .help(HELP)
-                    .data(evaluation.data(Some(factor))),
-                );
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        let id = light.id;
+        let prim = ctx.prim(id);
+        let mut reported: Vec<Span> = Vec::new();
+        for evaluation in light.emissions() {
+            let Some((message, factor)) = problem(evaluation) else {
+                continue;
+            };
+            let source = evaluation.inputs.factor_source(factor);
+            let Some((layer, span)) = source
+                .map(|s| (s.layer, s.span))
+                .or_else(|| ctx.prim_site(id))
+            else {
+                continue;
+            };
+            if reported.contains(&span) {
+                continue;
             }
-            if ctx.has_applied(id, "ShapingAPI") {
-                check_cone(ctx, id, out);
-            }
+            reported.push(span);
+            out.push(
+                Diagnostic::new(
+                    META,
+                    format!("{message}{}", evaluation.inputs.time.describe()),
+                    layer,
+                    span,
+                )
+                .prim(&prim.path)
+                .property(factor_property(factor))
+                .help(HELP)
+                .data(evaluation.data(Some(factor))),
+            );
+        }
+        if ctx.has_applied(id, "ShapingAPI") {
+            check_cone(ctx, id, out);
         }
     }
 }

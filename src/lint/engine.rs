@@ -1,0 +1,156 @@
+//! Running the rules over one stage: whole-stage rules each as one task, per-light rules
+//! in one walk over the lights, cut into chunks that the threads share.
+
+use std::cell::OnceCell;
+
+use crate::compose::Prim;
+use crate::facts::light_emission::{Evaluation, evaluations};
+use crate::lint::{Context, Diagnostic, Needs, Rule};
+use crate::schema::PrimDefinition;
+
+/// One light as the per-light rules see it. Facts about it are computed the first time
+/// a rule asks and dropped with the light once every rule has seen it: the emissions of
+/// 10^5 lights held for the whole run were a tenth of a check's peak memory.
+pub struct Light<'c, 's, 'a> {
+    pub id: usize,
+    pub prim: &'s Prim<'a>,
+    pub definition: &'c PrimDefinition<'static>,
+    ctx: &'c Context<'s, 'a>,
+    emissions: OnceCell<Vec<Evaluation>>,
+}
+
+impl<'c, 's, 'a> Light<'c, 's, 'a> {
+    fn new(ctx: &'c Context<'s, 'a>, id: usize) -> Self {
+        Light {
+            id,
+            prim: &ctx.stage.prims[id],
+            definition: ctx.definition(id),
+            ctx,
+            emissions: OnceCell::new(),
+        }
+    }
+
+    /// The emission at the default time, then at every sample time of its inputs
+    /// ([`crate::facts::light_emission::evaluations`]).
+    pub fn emissions(&self) -> &[Evaluation] {
+        self.emissions
+            .get_or_init(|| evaluations(self.ctx.stage, self.ctx.registry, self.id))
+    }
+}
+
+/// Lights per task: enough that a task's overhead is nothing, few enough that two
+/// threads finish together.
+const LIGHTS_PER_CHUNK: usize = 256;
+
+/// What one thread takes at a time.
+enum Task<'r> {
+    Stage(&'r dyn Rule),
+    Lights(std::ops::Range<usize>),
+}
+
+/// Runs `rules` on `ctx` over up to `threads` threads; each rule's findings in the order
+/// a single thread would find them (per-light rules: light by light in stage order).
+pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Vec<Diagnostic>> {
+    let per_light: Vec<&dyn Rule> = rules
+        .iter()
+        .copied()
+        .filter(|r| r.meta().needs == Needs::EachLight)
+        .collect();
+    let mut tasks: Vec<Task> = rules
+        .iter()
+        .copied()
+        .filter(|r| r.meta().needs != Needs::EachLight)
+        .map(Task::Stage)
+        .collect();
+    if !per_light.is_empty() {
+        let lights = ctx.lights.len();
+        tasks.extend(
+            (0..lights)
+                .step_by(LIGHTS_PER_CHUNK)
+                .map(|start| Task::Lights(start..lights.min(start + LIGHTS_PER_CHUNK))),
+        );
+    }
+    let mut done = map_in_parallel(&tasks, threads, |task| match task {
+        Task::Stage(rule) => {
+            let mut found = Vec::new();
+            rule.check(ctx, &mut found);
+            vec![found]
+        }
+        Task::Lights(range) => {
+            let mut found: Vec<Vec<Diagnostic>> = vec![Vec::new(); per_light.len()];
+            for &id in &ctx.lights[range.clone()] {
+                let light = Light::new(ctx, id);
+                for (rule, out) in per_light.iter().zip(&mut found) {
+                    rule.check_light(ctx, &light, out);
+                }
+            }
+            found
+        }
+    })
+    .into_iter();
+    // Stage tasks come first, one per rule, in `rules` order; then the chunks in order.
+    let mut stage_found = done
+        .by_ref()
+        .take(rules.len() - per_light.len())
+        .flatten()
+        .collect::<Vec<_>>()
+        .into_iter();
+    let mut light_found: Vec<Vec<Diagnostic>> = vec![Vec::new(); per_light.len()];
+    for chunk in done {
+        for (all, mut part) in light_found.iter_mut().zip(chunk) {
+            all.append(&mut part);
+        }
+    }
+    let mut light_found = light_found.into_iter();
+    rules
+        .iter()
+        .map(|rule| {
+            if rule.meta().needs == Needs::EachLight {
+                light_found.next()
+            } else {
+                stage_found.next()
+            }
+            .unwrap_or_default()
+        })
+        .collect()
+}
+
+/// `items.iter().map(f)` on up to `threads` threads taking items from a shared queue;
+/// results come back in item order. A panic in `f` is raised again here.
+pub(crate) fn map_in_parallel<T: Sync, R: Send>(
+    items: &[T],
+    threads: usize,
+    f: impl Fn(&T) -> R + Sync,
+) -> Vec<R> {
+    let threads = threads.clamp(1, items.len().max(1));
+    if threads == 1 {
+        return items.iter().map(f).collect();
+    }
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let mut done: Vec<(usize, R)> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut done = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(item) = items.get(i) else {
+                            break;
+                        };
+                        done.push((i, f(item)));
+                    }
+                    done
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|worker| match worker.join() {
+                Ok(done) => done,
+                Err(panic) => std::panic::resume_unwind(panic),
+            })
+            .collect()
+    });
+    done.sort_by_key(|(i, _)| *i);
+    done.into_iter().map(|(_, result)| result).collect()
+}
