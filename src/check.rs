@@ -305,19 +305,62 @@ pub fn check_jobs(jobs: &[Job]) -> Vec<FileReport> {
     reports
 }
 
+/// A spec that several prims share (instances, a class, an asset referenced twice) can
+/// give each of them the same finding: it shows once. `located` is sorted, so equal
+/// findings are neighbours, among those at one position for one rule.
+fn drop_repeated(located: &mut Vec<Located>) {
+    let mut keep = vec![true; located.len()];
+    let mut run_start = 0;
+    for i in 1..located.len() {
+        let (first, this) = (&located[run_start], &located[i]);
+        let same_place = first.rule == this.rule
+            && first.position.line == this.position.line
+            && first.position.column == this.position.column
+            && first.position.file == this.position.file;
+        if !same_place {
+            run_start = i;
+            continue;
+        }
+        keep[i] = !(run_start..i).any(|j| {
+            keep[j]
+                && located[j].position.span == this.position.span
+                && located[j].message == this.message
+        });
+    }
+    let mut keep = keep.into_iter();
+    located.retain(|_| keep.next().unwrap_or(true));
+}
+
 /// A finding in a shared asset shows once (in the first report that has it), not once
 /// per root whose stage uses the asset.
 pub fn dedup_shared(reports: &mut [FileReport]) {
+    // Within one report repeats are gone already (`drop_repeated`).
+    if reports.len() < 2 {
+        return;
+    }
     let mut seen = HashSet::new();
-    for report in reports {
-        report.diagnostics.retain(|d| {
-            seen.insert((
-                d.rule,
-                d.position.file.clone(),
-                d.position.span,
-                d.message.clone(),
-            ))
-        });
+    let first_seen: Vec<Vec<bool>> = reports
+        .iter()
+        .map(|report| {
+            report
+                .diagnostics
+                .iter()
+                .map(|d| {
+                    seen.insert((
+                        d.rule,
+                        &*d.position.file,
+                        d.position.span,
+                        d.message.as_str(),
+                    ))
+                })
+                .collect()
+        })
+        .collect();
+    for (report, first_seen) in reports.iter_mut().zip(first_seen) {
+        let mut first_seen = first_seen.into_iter();
+        report
+            .diagnostics
+            .retain(|_| first_seen.next().unwrap_or(true));
     }
 }
 
@@ -458,21 +501,23 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
         .map(|d| locate(&stage, &shown_paths, d))
         .collect();
     // Paths compare as bytes, which is cheaper than Path's component-wise order on
-    // 10^5 findings; any fixed order keeps the output deterministic.
+    // 10^5 findings, and not at all when both are the same layer's shared path; any
+    // fixed order keeps the output deterministic.
     located.sort_by(|a, b| {
-        (
-            a.position.file.as_os_str(),
-            a.position.line,
-            a.position.column,
-            a.rule,
-        )
-            .cmp(&(
-                b.position.file.as_os_str(),
+        let file = if Arc::ptr_eq(&a.position.file, &b.position.file) {
+            std::cmp::Ordering::Equal
+        } else {
+            a.position.file.as_os_str().cmp(b.position.file.as_os_str())
+        };
+        file.then_with(|| {
+            (a.position.line, a.position.column, a.rule).cmp(&(
                 b.position.line,
                 b.position.column,
                 b.rule,
             ))
+        })
     });
+    drop_repeated(&mut located);
     let root_path = stage.layers.get(root).path.clone();
     let mut layer_paths = vec![root_path.clone()];
     layer_paths.extend(

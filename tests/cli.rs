@@ -322,6 +322,52 @@ fn output_is_deterministic_and_sorted_by_path() {
     );
 }
 
+#[test]
+fn a_finding_in_a_shared_asset_is_reported_once() {
+    let t = Temp::new("shared");
+    // The asset's bad variant selection is seen by both roots' stages and by its own.
+    t.write("asset.usda", BAD_VARIANT);
+    for root in ["a.usda", "b.usda"] {
+        t.write(
+            root,
+            "#usda 1.0\ndef Xform \"Shot\" (\n    references = @./asset.usda@</Rig>\n)\n{\n}\n",
+        );
+    }
+    let (_, report) = json(t.path(), &[]);
+    let variant: Vec<&Json> = report["diagnostics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|d| d["rule"] == "invalid-variant-selection")
+        .collect();
+    assert_eq!(variant.len(), 1, "{variant:#?}");
+    assert_eq!(variant[0]["file"], "asset.usda");
+    // Each root is still checked on its own: one file entry per root.
+    assert_eq!(report["files"].as_array().unwrap().len(), 3);
+}
+
+#[test]
+fn a_spec_shared_by_two_lights_is_reported_once() {
+    let t = Temp::new("shared-spec");
+    t.write(
+        "lights.usda",
+        "#usda 1.0\n\
+class \"_Base\"\n{\n    float inputs:intensity = -1\n}\n\
+def SphereLight \"A\" (\n    inherits = </_Base>\n)\n{\n}\n\
+def SphereLight \"B\" (\n    inherits = </_Base>\n)\n{\n}\n",
+    );
+    let (_, report) = json(t.path(), &[]);
+    let negative: Vec<&Json> = report["diagnostics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|d| d["rule"] == "negative-emission")
+        .collect();
+    assert_eq!(negative.len(), 1, "{negative:#?}");
+    assert_eq!(negative[0]["line"], 4);
+    assert_eq!(negative[0]["prim"], "/A");
+}
+
 // ---------------------------------------------------------------- formats
 
 fn mixed_project(name: &str) -> Temp {
