@@ -38,17 +38,23 @@ enum StdoutClosed {
 /// Writes `text` to stdout.
 fn write_stdout(text: &str) -> Result<(), StdoutClosed> {
     let mut stdout = std::io::stdout().lock();
-    stdout
-        .write_all(text.as_bytes())
-        .and_then(|()| stdout.flush())
-        .map_err(|e| {
-            if e.kind() == std::io::ErrorKind::BrokenPipe {
-                StdoutClosed::ByReader
-            } else {
-                eprintln!("luxlint: cannot write to stdout: {e}");
-                StdoutClosed::Failed
-            }
-        })
+    stdout_closed(
+        stdout
+            .write_all(text.as_bytes())
+            .and_then(|()| stdout.flush()),
+    )
+}
+
+/// What a failed write to stdout means.
+fn stdout_closed(written: std::io::Result<()>) -> Result<(), StdoutClosed> {
+    written.map_err(|e| {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            StdoutClosed::ByReader
+        } else {
+            eprintln!("luxlint: cannot write to stdout: {e}");
+            StdoutClosed::Failed
+        }
+    })
 }
 
 /// The exit code of a command whose whole output is `text`.
@@ -316,8 +322,11 @@ fn check_command(args: &[String]) -> ExitCode {
     let color = args.format == Format::Full
         && std::io::stdout().is_terminal()
         && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
-    let rendered = report::render(args.format, &reports, color);
-    if write_stdout(&rendered) == Err(StdoutClosed::Failed) {
+    let written = {
+        let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
+        report::write(args.format, &reports, color, &mut stdout).and_then(|()| stdout.flush())
+    };
+    if stdout_closed(written) == Err(StdoutClosed::Failed) {
         return ExitCode::from(2);
     }
     io_error |= reports.iter().any(|r| r.status.is_failure());

@@ -60,17 +60,31 @@ pub fn summary(reports: &[FileReport]) -> Summary {
     }
 }
 
-/// Renders the reports; `color` only affects the full format.
-pub fn render(format: Format, reports: &[FileReport], color: bool) -> String {
+/// Writes the reports to `out`; `color` only affects the full format. The JSON and
+/// concise reports are streamed: 10^5 findings are 150 MB of JSON text, which is never
+/// held in memory whole.
+pub fn write(
+    format: Format,
+    reports: &[FileReport],
+    color: bool,
+    out: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
     match format {
-        Format::Concise => concise(reports),
-        Format::Json => {
-            serde_json::to_string_pretty(&json_report(reports)).unwrap_or_default() + "\n"
+        Format::Concise => {
+            for d in diagnostics(reports) {
+                writeln!(out, "{}", concise_line(d))?;
+            }
+            out.write_all(summary_line(&summary(reports)).as_bytes())
         }
-        Format::Github => github(reports),
+        Format::Json => {
+            serde_json::to_writer_pretty(&mut *out, &json_report(reports))?;
+            out.write_all(b"\n")
+        }
+        Format::Github => out.write_all(github(reports).as_bytes()),
         Format::Sarif => {
             let metas = rule_metas();
-            serde_json::to_string_pretty(&sarif(reports, &metas)).unwrap_or_default() + "\n"
+            serde_json::to_writer_pretty(&mut *out, &sarif(reports, &metas))?;
+            out.write_all(b"\n")
         }
         Format::Full => {
             let theme = if color {
@@ -78,7 +92,7 @@ pub fn render(format: Format, reports: &[FileReport], color: bool) -> String {
             } else {
                 miette::GraphicalTheme::unicode_nocolor()
             };
-            full(reports, theme)
+            out.write_all(full(reports, theme).as_bytes())
         }
     }
 }
@@ -98,16 +112,6 @@ pub fn concise_line(d: &Located) -> String {
         d.rule,
         d.message
     )
-}
-
-fn concise(reports: &[FileReport]) -> String {
-    let mut out = String::new();
-    for d in diagnostics(reports) {
-        out.push_str(&concise_line(d));
-        out.push('\n');
-    }
-    out.push_str(&summary_line(&summary(reports)));
-    out
 }
 
 fn summary_line(s: &Summary) -> String {
