@@ -101,7 +101,7 @@ pub struct Located {
     /// findings vector is then turned into the located one in place (10^5 findings:
     /// the two at once were the peak of a check).
     pub fix: Option<Box<LocatedFix>>,
-    pub data: Option<serde_json::Value>,
+    pub data: Option<crate::lint::Data>,
 }
 
 // The in-place conversion in `check_file_on` needs this (and equal alignment).

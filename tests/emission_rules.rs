@@ -60,7 +60,7 @@ fn plausible_range_options_move_the_bounds() {
     let found = check("max-nits", &[("root.usda", PLAIN)], config);
     let found = of(&found, "emission-out-of-range");
     assert_eq!(found.len(), 1, "{found:?}");
-    let data = found[0].data.as_ref().expect("numbers");
+    let data = found[0].data.as_ref().expect("numbers").value();
     assert_eq!(number(&data["luminance"]), 480.0);
     assert_eq!(number(&data["maxNits"]), 100.0);
     assert_eq!(data["factor"], "inputs:intensity");
@@ -83,7 +83,7 @@ def SphereLight \"Sun\"
     let found = check("overflow", &[("root.usda", layer)], "");
     let found = of(&found, "non-finite-emission");
     assert_eq!(found.len(), 1, "{found:?}");
-    let data = found[0].data.as_ref().expect("numbers");
+    let data = found[0].data.as_ref().expect("numbers").value();
     // The f32 nearest 1e30, times 2^200: finite in f64, infinite in f32.
     let expected = f64::from(1e30f32).log2() + 200.0;
     for channel in 0..3 {

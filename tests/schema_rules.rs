@@ -171,6 +171,6 @@ def Xform \"A\" (\n    instanceable = true\n    inherits = </Proto>\n)\n{\n}\n\
 def Xform \"B\" (\n    inherits = </Proto>\n)\n{\n}\n";
     let found = check("shared", layer, "attribute-type-mismatch");
     assert_eq!(found.len(), 1);
-    let prims = &found[0].data.as_ref().expect("data")["prims"];
+    let prims = &found[0].data.as_ref().expect("data").value()["prims"];
     assert_eq!(prims, &serde_json::json!(["/A/Bulb", "/B/Bulb"]));
 }

@@ -106,6 +106,8 @@ fn our_pairs(file: &Path) -> Pairs {
         let prims = d
             .data
             .as_ref()
+            .map(|data| data.value())
+            .as_ref()
             .and_then(|data| data["prims"].as_array())
             .map(|prims| {
                 prims

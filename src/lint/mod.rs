@@ -182,7 +182,31 @@ pub struct Diagnostic {
     pub help: Option<Cow<'static, str>>,
     pub fix: Option<Fix>,
     /// Numbers the diagnostic rests on (emission rules), for the JSON report.
-    pub data: Option<serde_json::Value>,
+    pub data: Option<Data>,
+}
+
+/// The numbers a diagnostic rests on, kept as compact JSON text: as a
+/// `serde_json::Value` map each was about a kilobyte of heap, and 10^4 to 10^5
+/// findings of a large layer carry one. Serialized, it is the value again.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Data(Box<str>);
+
+impl Data {
+    pub fn new(value: &serde_json::Value) -> Data {
+        Data(value.to_string().into())
+    }
+
+    /// The numbers as a JSON value (exactly the ones given: serde_json reads floats
+    /// back bit for bit with `float_roundtrip`).
+    pub fn value(&self) -> serde_json::Value {
+        serde_json::from_str(&self.0).unwrap_or(serde_json::Value::Null)
+    }
+}
+
+impl Serialize for Data {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        self.value().serialize(serializer)
+    }
 }
 
 impl Diagnostic {
@@ -232,7 +256,7 @@ impl Diagnostic {
     }
 
     pub fn data(mut self, data: serde_json::Value) -> Self {
-        self.data = Some(data);
+        self.data = Some(Data::new(&data));
         self
     }
 }
