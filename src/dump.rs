@@ -279,7 +279,8 @@ fn value_json(stage: &Stage, layer: Option<crate::compose::LayerId>, value: &Val
         Value::Vector(items, _) | Value::Matrix(items) => {
             Json::Array(items.iter().copied().map(number).collect())
         }
-        Value::String(s) | Value::Token(s) | Value::Path(s) | Value::PathExpression(s) => json!(s),
+        Value::String(s) | Value::Path(s) | Value::PathExpression(s) => json!(s),
+        Value::Token(s) => json!(s),
         Value::Asset(a) => {
             let resolved = stage
                 .layers

@@ -1,5 +1,7 @@
 //! Typed attribute and metadata values, with the precision usd-core stores them at.
 
+pub use crate::usda::names::Name;
+
 /// The floating-point width a value was authored at. Reading rounds to it, as
 /// usd-core does: a `float` literal `3.5e38` is stored as f32 infinity.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -60,7 +62,8 @@ pub enum Value {
     Matrix(Vec<f64>),
     TimeCode(f64),
     String(String),
-    Token(String),
+    /// Interned: equal tokens read from one layer share one allocation.
+    Token(Name),
     Asset(String),
     /// A path value (relationship target, `</A/B>` in metadata).
     Path(String),
@@ -92,7 +95,8 @@ impl Value {
 
     pub fn as_str(&self) -> Option<&str> {
         match self {
-            Value::String(s) | Value::Token(s) | Value::Asset(s) | Value::Path(s) => Some(s),
+            Value::String(s) | Value::Asset(s) | Value::Path(s) => Some(s),
+            Value::Token(s) => Some(s),
             Value::PathExpression(s) => Some(s),
             _ => None,
         }

@@ -70,7 +70,7 @@ fn value(json: &Json) -> Value {
         "int" => Value::Int(json["value"].as_i64().expect("int")),
         "bool" => Value::Bool(json["value"].as_bool().expect("bool")),
         "string" => Value::String(json["value"].as_str().expect("string").to_owned()),
-        "token" => Value::Token(json["value"].as_str().expect("token").to_owned()),
+        "token" => Value::Token(json["value"].as_str().expect("token").into()),
         other => panic!("unknown value type {other}"),
     }
 }

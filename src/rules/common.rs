@@ -244,7 +244,7 @@ pub fn material_sync_modes(ctx: &Context, id: usize) -> Vec<SyncMode> {
         Some(resolved) => {
             if let Some(Value::Token(mode)) = &resolved.value {
                 modes.push(SyncMode {
-                    mode: mode.clone(),
+                    mode: mode.to_string(),
                     site: Some((prim.opinions[resolved.opinion].layer, resolved.slot.span)),
                 });
             }
@@ -279,7 +279,7 @@ pub fn material_sync_modes(ctx: &Context, id: usize) -> Vec<SyncMode> {
             for sample in &samples.value {
                 if let Some(Value::Token(mode)) = stage.slot_value(layer, &sample.value, "token") {
                     modes.push(SyncMode {
-                        mode,
+                        mode: mode.into(),
                         site: Some((layer, sample.value.span)),
                     });
                 }

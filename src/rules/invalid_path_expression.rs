@@ -94,7 +94,7 @@ impl Rule for InvalidPathExpression {
 /// The text of a string or token value (pathExpression values were checked by the reader).
 fn authored_text(slot: &ValueSlot) -> Option<&str> {
     match &slot.value {
-        AuthoredValue::Value(Value::String(text) | Value::Token(text)) => Some(text),
+        AuthoredValue::Value(text @ (Value::String(_) | Value::Token(_))) => text.as_str(),
         _ => None,
     }
 }

@@ -151,7 +151,7 @@ fn decode_scalar(shape: Shape, json: &Json) -> Result<Value, String> {
         Shape::Real(precision) => real(json, precision).map(|v| Value::Real(v, precision)),
         Shape::TimeCode => real(json, Precision::Double).map(Value::TimeCode),
         Shape::String => text(json).map(Value::String),
-        Shape::Token => text(json).map(Value::Token),
+        Shape::Token => text(json).map(|token| Value::Token(token.into())),
         Shape::Asset => text(json).map(Value::Asset),
         Shape::PathExpression => text(json).map(Value::PathExpression),
         Shape::Opaque => Err("opaque values have no fallback".to_owned()),

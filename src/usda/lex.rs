@@ -4,6 +4,7 @@
 
 use unicode_ident::is_xid_continue;
 
+use super::names::NameTable;
 use super::path::identifier_len;
 
 /// The first error of a layer (usd-core stops at its first error too).
@@ -215,6 +216,8 @@ pub struct Cursor<'a> {
     /// `framesPerSecond` / `timeCodesPerSecond` on a spec other than the layer fail a layer
     /// read with `ImportFromString`; `FindOrOpen` only logs the same failed verification.
     pub layer_hints_checked: bool,
+    /// Names and tokens of this read, each distinct text allocated once.
+    pub(crate) names: NameTable,
 }
 
 impl<'a> Cursor<'a> {
@@ -225,6 +228,7 @@ impl<'a> Cursor<'a> {
             depth: 0,
             untyped_samples_pending: false,
             layer_hints_checked: false,
+            names: NameTable::default(),
         }
     }
 

@@ -328,29 +328,29 @@ pub struct Fields {
 }
 
 /// A list of fields that costs one pointer while it is empty, as it is on nearly every
-/// property (a `Vec` took 24 bytes of each of a million property records). A spec has a
-/// few fields at most, so growing by one exact reallocation is cheap.
+/// property (a `Vec` took 24 bytes, and a boxed slice 16, of each of a million property
+/// records). A spec has a few fields at most, so each one is added by an exact reallocation.
 #[derive(Clone, Default)]
-pub struct FieldList(Option<Box<[Field]>>);
+pub struct FieldList(Option<Box<Vec<Field>>>);
 
 impl FieldList {
     fn push(&mut self, field: Field) {
-        let mut fields = self.0.take().map_or_else(Vec::new, Vec::from);
+        let fields = self.0.get_or_insert_default();
+        fields.reserve_exact(1);
         fields.push(field);
-        self.0 = Some(fields.into_boxed_slice());
     }
 }
 
 impl std::ops::Deref for FieldList {
     type Target = [Field];
     fn deref(&self) -> &[Field] {
-        self.0.as_deref().unwrap_or_default()
+        self.0.as_deref().map_or(&[], Vec::as_slice)
     }
 }
 
 impl std::ops::DerefMut for FieldList {
     fn deref_mut(&mut self) -> &mut [Field] {
-        self.0.as_deref_mut().unwrap_or_default()
+        self.0.as_deref_mut().map_or(&mut [], Vec::as_mut_slice)
     }
 }
 
@@ -358,7 +358,7 @@ impl IntoIterator for FieldList {
     type Item = Field;
     type IntoIter = std::vec::IntoIter<Field>;
     fn into_iter(self) -> Self::IntoIter {
-        self.0.map(Vec::from).unwrap_or_default().into_iter()
+        self.0.map(|fields| *fields).unwrap_or_default().into_iter()
     }
 }
 
@@ -620,7 +620,8 @@ impl Layer {
     /// The `defaultPrim` token, if one is authored (a path value is not a prim name).
     pub fn default_prim(&self) -> Option<&str> {
         match self.fields.value("defaultPrim") {
-            Some(Value::Token(name) | Value::String(name)) => Some(name),
+            Some(Value::Token(name)) => Some(name),
+            Some(Value::String(name)) => Some(name),
             _ => None,
         }
     }

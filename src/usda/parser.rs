@@ -76,8 +76,6 @@ impl SpecKind {
 /// The reader: the cursor, with the statement grammar on top.
 struct Reader<'a> {
     c: Cursor<'a>,
-    /// Property and attribute type names, each distinct text allocated once.
-    names: NameTable,
     /// The properties of the prims being read, innermost prim last: a prim's list is
     /// moved out in one exactly sized allocation when it ends, instead of growing by
     /// doubling (copying 100-byte records) and being shrunk again.
@@ -195,7 +193,6 @@ impl<'a> Reader<'a> {
         c.layer_hints_checked = layer_hints_checked;
         Reader {
             c,
-            names: NameTable::default(),
             properties: Vec::new(),
             chunks: VecDeque::new(),
             next_chunk: usize::MAX,
@@ -324,7 +321,10 @@ fn is_unlisted_declared_set(prim: &PrimSpec, name: &str) -> bool {
 
 fn order_value(names: &[String]) -> FieldValue {
     FieldValue::Value(Value::Array(
-        names.iter().cloned().map(Value::Token).collect(),
+        names
+            .iter()
+            .map(|n| Value::Token(n.as_str().into()))
+            .collect(),
     ))
 }
 
@@ -1093,15 +1093,15 @@ impl<'a> Reader<'a> {
             }
             // Usually written `T[]`; padding inside (`T [ ]`) is not part of the name.
             match &self.src[type_start..self.pos] {
-                text if text.len() == base_end - type_start + 2 => self.names.type_name(text),
+                text if text.len() == base_end - type_start + 2 => self.c.names.type_name(text),
                 _ => {
                     let text = format!("{}[]", &self.src[type_start..base_end]);
-                    self.names.type_name(&text)
+                    self.c.names.type_name(&text)
                 }
             }
         } else {
             self.c.pos = base_end;
-            self.names.type_name(&self.c.src[type_start..base_end])
+            self.c.names.type_name(&self.c.src[type_start..base_end])
         };
         let type_span = span(type_start, self.pos);
         if !self.token_sep()? {
@@ -1111,7 +1111,7 @@ impl<'a> Reader<'a> {
         let Some(name) = self.namespaced_name() else {
             return Ok(None);
         };
-        let name = self.names.name(name);
+        let name = self.c.names.name(name);
         let name_span = span(name_start, self.pos);
         // usd-core keeps attributes of unknown types, with their values read untyped.
         let ty = type_name.value_type();
@@ -1434,7 +1434,7 @@ impl<'a> Reader<'a> {
         let Some(name) = self.namespaced_name() else {
             return Ok(None);
         };
-        let name = self.names.name(name);
+        let name = self.c.names.name(name);
         let name_span = span(name_start, self.pos);
         let mut targets = None;
         let mut fields = Fields::default();
@@ -1798,7 +1798,7 @@ impl<'a> Reader<'a> {
             self.set_field(
                 fields,
                 "displayUnit",
-                FieldValue::Value(Value::Token(unit)),
+                FieldValue::Value(Value::Token(unit.into())),
                 start,
                 kind,
             );
@@ -1813,7 +1813,7 @@ impl<'a> Reader<'a> {
                     self.set_field(
                         fields,
                         "permission",
-                        FieldValue::Value(Value::Token(p)),
+                        FieldValue::Value(Value::Token(p.into())),
                         start,
                         kind,
                     );
@@ -1834,7 +1834,7 @@ impl<'a> Reader<'a> {
             self.set_field(
                 fields,
                 "symmetryFunction",
-                FieldValue::Value(Value::Token(f)),
+                FieldValue::Value(Value::Token(f.into())),
                 start,
                 kind,
             );
@@ -2199,7 +2199,7 @@ impl<'a> Reader<'a> {
             self.set_field(
                 fields,
                 "kind",
-                FieldValue::Value(Value::Token(k)),
+                FieldValue::Value(Value::Token(k.into())),
                 start,
                 kind,
             );
@@ -2766,8 +2766,8 @@ fn layer_offset_params(
                     depth: c.depth,
                     untyped_samples_pending: c.untyped_samples_pending,
                     layer_hints_checked: c.layer_hints_checked,
+                    names: NameTable::default(),
                 },
-                names: NameTable::default(),
                 properties: Vec::new(),
                 chunks: VecDeque::new(),
                 next_chunk: usize::MAX,

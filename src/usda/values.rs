@@ -7,6 +7,7 @@ use super::lex::{
     Cursor, MAX_DEPTH, NumberLiteral, NumberScan, PResult, check_asset_path, number_value,
     scan_number,
 };
+use super::names::NameTable;
 use super::numeric_array;
 use super::types::{Number, Scalar, ValueType};
 use crate::value::{Precision, Value};
@@ -374,7 +375,7 @@ impl<'a> Cursor<'a> {
                 if let (Scalar::Asset, Atom::String(text)) = (scalar, &atom) {
                     check_asset_path(text, true).or_else(|m| self.error(start, m))?;
                 }
-                return convert_text(scalar, atom)
+                return convert_text(scalar, atom, &mut self.names)
                     .ok_or(())
                     .or_else(|_| self.bad_value(start));
             }
@@ -456,7 +457,7 @@ impl<'a> Cursor<'a> {
     /// An untyped value; `[]` (the empty-list form) is allowed only at the top level.
     fn untyped_item(&mut self, top_level: bool) -> PResult<Option<Value>> {
         if let Some(atom) = self.atom()? {
-            return Ok(Some(untyped_atom(atom)));
+            return Ok(Some(untyped_atom(atom, &mut self.names)));
         }
         if self.at("(") {
             let start = self.pos;
@@ -539,12 +540,12 @@ impl<'a> Cursor<'a> {
     }
 }
 
-fn untyped_atom(atom: Atom) -> Value {
+fn untyped_atom(atom: Atom, names: &mut NameTable) -> Value {
     match atom {
         Atom::Number(NumberLiteral::Unsigned(v)) => Value::UInt(v),
         Atom::Number(NumberLiteral::Signed(v)) => Value::Int(v),
         Atom::Number(NumberLiteral::Real(v)) => Value::Real(v, Precision::Double),
-        Atom::Identifier(s) => Value::Token(s),
+        Atom::Identifier(s) => Value::Token(names.name(&s)),
         Atom::String(s) => Value::String(s),
         Atom::Asset(s) => Value::Asset(s),
     }
@@ -640,14 +641,13 @@ fn real(atom: &Atom) -> Option<f64> {
     }
 }
 
-fn convert_text(scalar: Scalar, atom: Atom) -> Option<Value> {
+fn convert_text(scalar: Scalar, atom: Atom, names: &mut NameTable) -> Option<Value> {
     match (scalar, atom) {
         (Scalar::String, Atom::String(s)) => Some(Value::String(s)),
         // A TfToken is made from the string as a C string: a NUL ends it.
-        (Scalar::Token, Atom::String(s)) => Some(Value::Token(match s.split_once('\0') {
-            Some((before, _)) => before.to_string(),
-            None => s,
-        })),
+        (Scalar::Token, Atom::String(s)) => Some(Value::Token(
+            names.name(s.split_once('\0').map_or(&*s, |(before, _)| before)),
+        )),
         (Scalar::Asset, Atom::String(s) | Atom::Asset(s)) => Some(Value::Asset(s)),
         (Scalar::PathExpression, Atom::String(s)) => Some(Value::PathExpression(s)),
         _ => None,
