@@ -202,6 +202,8 @@ impl<'a> Cursor<'a> {
             debug_assert_eq!(self.pos, end);
             return Ok(value);
         }
+        // Kept for the layer's life: growth by doubling left a third of it unused.
+        items.shrink_to_fit();
         Ok(Some(Value::Array(items)))
     }
 
