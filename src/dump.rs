@@ -170,16 +170,13 @@ fn list_op_record(op: &ListOp<String>) -> Json {
 fn property_record(property: &PropertySpec, prim_path: &str) -> Json {
     let (kind, type_name, has_default, samples, connections, targets) = match &property.kind {
         PropertyKind::Attribute {
-            type_name,
-            default,
-            time_samples,
-            connections,
+            type_name, default, ..
         } => (
             "attribute",
             json!(type_name.value),
             default.is_some(),
-            time_samples.as_ref().map_or(0, |s| s.value.len()),
-            connections.as_deref().map_or(Json::Null, list_op_record),
+            property.time_samples().map_or(0, |s| s.value.len()),
+            property.connections().map_or(Json::Null, list_op_record),
             Json::Null,
         ),
         PropertyKind::Relationship { targets } => (

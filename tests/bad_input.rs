@@ -335,11 +335,7 @@ fn huge_and_tiny_numbers() {
     ))
     .expect("infinite sample times");
     let prim = &layer.root_prims[0];
-    let Some(PropertyKind::Attribute {
-        time_samples: Some(samples),
-        ..
-    }) = prim.property("x").map(|p| &p.kind)
-    else {
+    let Some(samples) = prim.property("x").and_then(|p| p.time_samples()) else {
         panic!("time samples");
     };
     let times: Vec<f64> = samples.value.iter().map(|s| s.time).collect();
@@ -646,10 +642,9 @@ fn usd_core_quirks_found_by_fuzzing() {
     ] {
         let text = prim_body(&format!("double d.timeSamples = {{ {samples} }}"));
         let layer = read(&text).expect("time samples");
-        let Some(PropertyKind::Attribute {
-            time_samples: Some(read_samples),
-            ..
-        }) = layer.root_prims[0].property("d").map(|p| &p.kind)
+        let Some(read_samples) = layer.root_prims[0]
+            .property("d")
+            .and_then(|p| p.time_samples())
         else {
             panic!("time samples");
         };

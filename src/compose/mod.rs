@@ -562,7 +562,7 @@ impl<'a> Stage<'a> {
         for &(opinion, spec) in property.specs.iter().rev() {
             let op = match &spec.kind {
                 PropertyKind::Relationship { targets } => targets.as_ref(),
-                PropertyKind::Attribute { connections, .. } => connections.as_deref(),
+                PropertyKind::Attribute { .. } => spec.connections(),
             };
             if let Some(op) = op {
                 let map = &prim.maps[prim.opinions[opinion].map as usize];

@@ -202,18 +202,15 @@ impl<'a> AttributeSpecs<'_, 'a> {
         let specs = self.property.as_ref().map_or(&[][..], |p| &p.specs[..]);
         specs.iter().map_while(|&(opinion, spec)| match &spec.kind {
             PropertyKind::Attribute {
-                type_name,
-                default,
-                time_samples,
-                ..
+                type_name, default, ..
             } => Some(AttributeSpec {
                 layer: self.prim.opinions[opinion].layer,
                 offset: self.prim.opinions[opinion].offset,
                 spec,
                 type_name: &type_name.value,
                 default: default.as_ref(),
-                samples: time_samples
-                    .as_ref()
+                samples: spec
+                    .time_samples()
                     .map(|s| s.value.as_slice())
                     .filter(|s| !s.is_empty()),
             }),
@@ -228,8 +225,8 @@ pub fn sample_times(stage: &Stage<'_>, prim: &Prim<'_>, name: &str) -> Vec<f64> 
     // Most attributes have no samples at all: answer those without gathering specs.
     let sampled = prim.opinions.iter().any(|opinion| {
         opinion.spec.property(name).is_some_and(|spec| {
-            matches!(&spec.kind, PropertyKind::Attribute { time_samples: Some(samples), .. }
-                if !samples.value.is_empty())
+            spec.time_samples()
+                .is_some_and(|samples| !samples.value.is_empty())
         })
     });
     if !sampled {

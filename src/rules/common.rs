@@ -114,7 +114,7 @@ pub fn targets_with_sites(ctx: &Context, id: usize, name: &str) -> Vec<(String, 
             let site = property.specs.iter().find_map(|&(opinion, spec)| {
                 let op: &ListOp<String> = match &spec.kind {
                     PropertyKind::Relationship { targets } => targets.as_ref()?,
-                    PropertyKind::Attribute { connections, .. } => connections.as_ref()?,
+                    PropertyKind::Attribute { .. } => spec.connections()?,
                 };
                 let map = &prim.maps[prim.opinions[opinion].map as usize];
                 op.edits
@@ -267,13 +267,7 @@ pub fn material_sync_modes(ctx: &Context, id: usize) -> Vec<SyncMode> {
         let samples = property
             .specs
             .iter()
-            .find_map(|&(opinion, spec)| match &spec.kind {
-                PropertyKind::Attribute {
-                    time_samples: Some(samples),
-                    ..
-                } => Some((opinion, samples)),
-                _ => None,
-            });
+            .find_map(|&(opinion, spec)| Some((opinion, spec.time_samples()?)));
         if let Some((opinion, samples)) = samples {
             let layer = prim.opinions[opinion].layer;
             for sample in &samples.value {
@@ -299,11 +293,8 @@ pub fn has_authored_value(ctx: &Context, id: usize, name: &str) -> bool {
                 PropertyKind::Attribute {
                     default: Some(_),
                     ..
-                } | PropertyKind::Attribute {
-                    time_samples: Some(_),
-                    ..
                 }
-            )
+            ) || spec.time_samples().is_some()
         })
     })
 }

@@ -45,18 +45,15 @@ impl Rule for InvalidPathExpression {
                 // The strongest spec is the one usd-core reads.
                 let (opinion, spec) = property.specs[0];
                 let PropertyKind::Attribute {
-                    type_name,
-                    default,
-                    time_samples,
-                    ..
+                    type_name, default, ..
                 } = &spec.kind
                 else {
                     continue;
                 };
                 let layer = prim.opinions[opinion].layer;
                 let slots = default.iter().chain(
-                    time_samples
-                        .iter()
+                    spec.time_samples()
+                        .into_iter()
                         .flat_map(|s| s.value.iter().map(|t| &t.value)),
                 );
                 for slot in slots {

@@ -42,21 +42,15 @@ const LUX_PLUGIN: &str = "usdLux";
 fn declared_once(spec: &PropertySpec) -> bool {
     let inside =
         |part: crate::source::Span| spec.span.start <= part.start && part.end <= spec.span.end;
-    let PropertyKind::Attribute {
-        default,
-        time_samples,
-        connections,
-        ..
-    } = &spec.kind
-    else {
+    let PropertyKind::Attribute { default, .. } = &spec.kind else {
         return false;
     };
     default.as_ref().is_none_or(|slot| inside(slot.span))
-        && time_samples
-            .as_ref()
+        && spec
+            .time_samples()
             .is_none_or(|samples| inside(samples.span))
-        && connections
-            .as_ref()
+        && spec
+            .connections()
             .is_none_or(|op| op.edits.iter().all(|edit| inside(edit.span)))
         && spec.fields.entries.iter().all(|field| inside(field.span))
 }

@@ -34,12 +34,8 @@ pub struct RedundantFallback;
 /// not count: it resolves to the fallback too).
 fn overrides_a_value(weaker: &[(usize, &PropertySpec)]) -> bool {
     weaker.iter().any(|(_, spec)| match &spec.kind {
-        PropertyKind::Attribute {
-            default,
-            time_samples,
-            ..
-        } => {
-            time_samples.is_some()
+        PropertyKind::Attribute { default, .. } => {
+            spec.time_samples().is_some()
                 || default.as_ref().is_some_and(|slot| {
                     !matches!(
                         slot.value,
@@ -56,8 +52,7 @@ fn overrides_a_value(weaker: &[(usize, &PropertySpec)]) -> bool {
 /// connections), which deleting would lose.
 fn delete_statement(text: &str, spec: &PropertySpec) -> Option<Span> {
     let PropertyKind::Attribute {
-        time_samples: None,
-        connections: None,
+        extras: None,
         default: Some(slot),
         ..
     } = &spec.kind

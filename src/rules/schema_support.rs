@@ -245,19 +245,18 @@ pub(crate) fn effective_values<'a>(
             time: None,
         });
     }
-    let timed = property
-        .specs
-        .iter()
-        .find_map(|&(opinion, spec)| match &spec.kind {
-            PropertyKind::Attribute {
-                time_samples: Some(samples),
-                ..
-            } => Some(Some((opinion, spec, samples))),
-            PropertyKind::Attribute {
-                default: Some(_), ..
-            } => Some(None),
+    let timed = property.specs.iter().find_map(|&(opinion, spec)| {
+        match (spec.time_samples(), &spec.kind) {
+            (Some(samples), _) => Some(Some((opinion, spec, samples))),
+            (
+                None,
+                PropertyKind::Attribute {
+                    default: Some(_), ..
+                },
+            ) => Some(None),
             _ => None,
-        });
+        }
+    });
     if let Some(Some((opinion, spec, samples))) = timed {
         let layer = prim.opinions[opinion].layer;
         out.extend(samples.value.iter().map(|sample| EffectiveValue {

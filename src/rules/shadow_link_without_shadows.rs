@@ -75,11 +75,8 @@ fn shadows_on_at_some_time(ctx: &Context, prim: &crate::compose::Prim) -> bool {
     let Some((layer, spec)) = strongest_spec(ctx.stage, prim, SHADOW_ENABLE) else {
         return false;
     };
-    let PropertyKind::Attribute {
-        time_samples: Some(samples),
-        type_name,
-        ..
-    } = &spec.kind
+    let (Some(samples), PropertyKind::Attribute { type_name, .. }) =
+        (spec.time_samples(), &spec.kind)
     else {
         return false;
     };

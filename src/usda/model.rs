@@ -426,8 +426,16 @@ pub struct TimeSample {
     pub value: ValueSlot,
 }
 
-/// What a property spec holds. The rarely authored parts (time samples, connections) are
-/// boxed: most attributes have neither, and every spec pays for the largest variant.
+/// The rarely authored parts of an attribute, in one box behind one pointer: most
+/// attributes have neither, and every property record pays for the largest variant.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AttributeExtras {
+    /// Sorted by time; a re-authored time replaces the earlier sample.
+    pub time_samples: Option<Spanned<Vec<TimeSample>>>,
+    pub connections: Option<ListOp<String>>,
+}
+
+/// What a property spec holds.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PropertyKind {
     Attribute {
@@ -435,13 +443,21 @@ pub enum PropertyKind {
         /// with its value type from the type table.
         type_name: Spanned<TypeName>,
         default: Option<ValueSlot>,
-        /// Sorted by time; a re-authored time replaces the earlier sample.
-        time_samples: Option<Box<Spanned<Vec<TimeSample>>>>,
-        connections: Option<Box<ListOp<String>>>,
+        /// None unless time samples or connections are authored.
+        extras: Option<Box<AttributeExtras>>,
     },
     Relationship {
         targets: Option<ListOp<String>>,
     },
+}
+
+impl PropertyKind {
+    fn extras(&self) -> Option<&AttributeExtras> {
+        match self {
+            PropertyKind::Attribute { extras, .. } => extras.as_deref(),
+            PropertyKind::Relationship { .. } => None,
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -470,6 +486,16 @@ impl PropertySpec {
             PropertyKind::Attribute { type_name, .. } => Some(&type_name.value),
             PropertyKind::Relationship { .. } => None,
         }
+    }
+
+    /// An attribute's time samples, if authored.
+    pub fn time_samples(&self) -> Option<&Spanned<Vec<TimeSample>>> {
+        self.kind.extras()?.time_samples.as_ref()
+    }
+
+    /// An attribute's connections, if authored.
+    pub fn connections(&self) -> Option<&ListOp<String>> {
+        self.kind.extras()?.connections.as_ref()
     }
 
     /// The attribute's value type; None for a relationship or a type name usd-core does

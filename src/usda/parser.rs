@@ -949,14 +949,12 @@ impl<'a> Reader<'a> {
                 PropertyKind::Attribute {
                     type_name,
                     default,
-                    time_samples,
-                    connections,
+                    extras,
                 },
                 PropertyKind::Attribute {
                     type_name: new_type,
                     default: new_default,
-                    time_samples: new_samples,
-                    connections: new_connections,
+                    extras: new_extras,
                 },
             ) => {
                 if type_name.value != new_type.value {
@@ -976,14 +974,18 @@ impl<'a> Reader<'a> {
                 if new_default.is_some() {
                     *default = new_default;
                 }
-                if new_samples.is_some() {
-                    *time_samples = new_samples;
-                }
-                if let Some(new_connections) = new_connections {
-                    connections
-                        .get_or_insert_with(Box::default)
-                        .edits
-                        .extend(new_connections.edits);
+                if let Some(new_extras) = new_extras {
+                    let extras = extras.get_or_insert_default();
+                    if new_extras.time_samples.is_some() {
+                        extras.time_samples = new_extras.time_samples;
+                    }
+                    if let Some(new_connections) = new_extras.connections {
+                        extras
+                            .connections
+                            .get_or_insert_default()
+                            .edits
+                            .extend(new_connections.edits);
+                    }
                 }
             }
             (
@@ -1116,8 +1118,7 @@ impl<'a> Reader<'a> {
         // usd-core keeps attributes of unknown types, with their values read untyped.
         let ty = type_name.value_type();
         let mut default = None;
-        let mut time_samples = None;
-        let mut connections = None;
+        let mut extras = None;
         let mut fields = Fields::default();
         let dot_save = self.pos;
         self.inline_pad()?;
@@ -1128,11 +1129,17 @@ impl<'a> Reader<'a> {
                     return self.expected("'connect'");
                 }
                 self.must_assign()?;
-                time_samples = Some(Box::new(self.time_samples(ty)?));
+                extras = Some(Box::new(AttributeExtras {
+                    time_samples: Some(self.time_samples(ty)?),
+                    connections: None,
+                }));
             } else if self.keyword("connect") {
                 self.must_assign()?;
                 let kind = list_edit.map_or(ListOpKind::Explicit, |(k, _)| k);
-                connections = Some(Box::new(self.connect_value(kind, prim_path, start)?));
+                extras = Some(Box::new(AttributeExtras {
+                    time_samples: None,
+                    connections: Some(self.connect_value(kind, prim_path, start)?),
+                }));
             } else if self.at_keyword("spline") {
                 return self.error(
                     self.pos,
@@ -1168,8 +1175,7 @@ impl<'a> Reader<'a> {
             kind: PropertyKind::Attribute {
                 type_name: Spanned::new(type_name, type_span),
                 default,
-                time_samples,
-                connections,
+                extras,
             },
             fields,
         }))
@@ -2984,16 +2990,11 @@ mod tests {
             let prim = &layer.root_prims[0];
             assert_eq!(prim.properties.len(), count, "{count}");
             let merged = prim.property("a1").expect("a1");
-            let PropertyKind::Attribute {
-                default,
-                time_samples,
-                ..
-            } = &merged.kind
-            else {
+            let PropertyKind::Attribute { default, .. } = &merged.kind else {
                 panic!("a1 is an attribute");
             };
             assert!(
-                default.is_some() && time_samples.is_some(),
+                default.is_some() && merged.time_samples().is_some(),
                 "{count}: {merged:?}"
             );
         }
