@@ -78,7 +78,7 @@ fn stack(shape: &str, stream: &mut Stream) -> (Vec<String>, Vec<(String, Value)>
                 .collect();
             (
                 names(&["xformOp:transform"]),
-                vec![("xformOp:transform".into(), Value::Matrix(m))],
+                vec![("xformOp:transform".into(), Value::Matrix(m.into()))],
             )
         }
     }

@@ -44,7 +44,8 @@ pub fn round_to_half(value: f64) -> f64 {
     (rounded * quantum).min(MAX_HALF).copysign(x)
 }
 
-/// A value as Sdf holds it.
+/// A value as Sdf holds it. Boxed slices and strings (no spare capacity) keep it at 24
+/// bytes: a million property records each hold one.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
     /// `None`: a value block.
@@ -57,20 +58,20 @@ pub enum Value {
     /// half, float, double, already rounded to their precision.
     Real(f64, Precision),
     /// vectors, colors, points, normals, texcoords; quaternions as (real, i, j, k).
-    Vector(Vec<f64>, Precision),
+    Vector(Box<[f64]>, Precision),
     /// matrix2d / 3d / 4d, row-major.
-    Matrix(Vec<f64>),
+    Matrix(Box<[f64]>),
     TimeCode(f64),
-    String(String),
+    String(Box<str>),
     /// Interned: equal tokens read from one layer share one allocation.
     Token(Name),
-    Asset(String),
+    Asset(Box<str>),
     /// A path value (relationship target, `</A/B>` in metadata).
-    Path(String),
+    Path(Box<str>),
     /// The text of a `pathExpression` value.
-    PathExpression(String),
-    Array(Vec<Value>),
-    Dictionary(Vec<(String, Value)>),
+    PathExpression(Box<str>),
+    Array(Box<[Value]>),
+    Dictionary(Box<[(String, Value)]>),
     /// An opaque value has no literal form; only `None` can be authored.
     Opaque,
 }

@@ -69,7 +69,7 @@ fn value(json: &Json) -> Value {
         "matrix" => Value::Matrix(numbers()),
         "int" => Value::Int(json["value"].as_i64().expect("int")),
         "bool" => Value::Bool(json["value"].as_bool().expect("bool")),
-        "string" => Value::String(json["value"].as_str().expect("string").to_owned()),
+        "string" => Value::String(json["value"].as_str().expect("string").into()),
         "token" => Value::Token(json["value"].as_str().expect("token").into()),
         other => panic!("unknown value type {other}"),
     }

@@ -42,7 +42,7 @@ pub fn ies_file(stage: &Stage, prim: usize) -> Option<IesFile> {
     let layer = p.opinions[resolved.opinion].layer;
     Some(IesFile {
         resolved: stage.layers.resolve(&asset_path, Some(layer)),
-        asset_path,
+        asset_path: asset_path.into(),
         layer,
         span: resolved.slot.span,
     })

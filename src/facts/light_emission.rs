@@ -332,7 +332,7 @@ fn lerp(lower: &Value, upper: &Value, alpha: f64) -> Option<Value> {
             .zip(b)
             .map(|(a, b)| lerp(a, b, alpha))
             .collect::<Option<Vec<_>>>()
-            .map(Value::Array),
+            .map(|v| Value::Array(v.into())),
         _ => None,
     }
 }
@@ -1000,8 +1000,8 @@ mod tests {
         );
         let held = lerp(&Value::Bool(true), &Value::Bool(false), 0.5);
         assert_eq!(held, None);
-        let short = Value::Array(vec![a.clone()]);
-        let long = Value::Array(vec![a.clone(), b.clone()]);
+        let short = Value::Array(vec![a.clone()].into());
+        let long = Value::Array(vec![a.clone(), b.clone()].into());
         assert_eq!(lerp(&short, &long, 0.5), None);
         // Non-finite samples stay non-finite; inf against -inf is nan.
         let inf = Value::Real(f64::INFINITY, Precision::Float);

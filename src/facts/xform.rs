@@ -465,7 +465,7 @@ fn op_matrix(kind: XformOpKind, value: &Value, inverse: bool) -> Result<OpMatrix
             let Value::Matrix(entries) = value else {
                 return Err(wrong_type);
             };
-            let Ok(rows) = <[f64; 16]>::try_from(entries.as_slice()) else {
+            let Ok(rows) = <[f64; 16]>::try_from(&entries[..]) else {
                 return Err(wrong_type);
             };
             // Row-major Gf entries are glam's column-major storage as they are.
@@ -504,7 +504,7 @@ fn op_matrix(kind: XformOpKind, value: &Value, inverse: bool) -> Result<OpMatrix
             let Value::Vector(components, _) = value else {
                 return Err(wrong_type);
             };
-            let &[x, y, z] = components.as_slice() else {
+            let &[x, y, z] = &components[..] else {
                 return Err(wrong_type);
             };
             Ok(vector_op(kind, DVec3::new(x, y, z), inverse))
@@ -674,7 +674,7 @@ mod tests {
     }
 
     fn vector(components: &[f64]) -> Value {
-        Value::Vector(components.to_vec(), Precision::Double)
+        Value::Vector(components.to_vec().into(), Precision::Double)
     }
 
     fn real(number: f64) -> Value {
@@ -749,9 +749,13 @@ mod tests {
             ("xformOp:orient", vector(&[0.6, 0.0, 0.8, 0.0])),
             (
                 "xformOp:transform",
-                Value::Matrix(vec![
-                    2.0, 0.5, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.3, 0.0, 3.0, 0.0, 1.0, 2.0, 3.0, 1.0,
-                ]),
+                Value::Matrix(
+                    vec![
+                        2.0, 0.5, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.3, 0.0, 3.0, 0.0, 1.0, 2.0, 3.0,
+                        1.0,
+                    ]
+                    .into(),
+                ),
             ),
         ];
         for (name, _) in &values {
@@ -799,7 +803,7 @@ mod tests {
 
     #[test]
     fn singular_matrix_inverse_uses_gf_fallback() {
-        let zero = Value::Matrix(vec![0.0; 16]);
+        let zero = Value::Matrix(vec![0.0; 16].into());
         let transform = local(
             &["!invert!xformOp:transform"],
             &[("xformOp:transform", zero)],
@@ -812,7 +816,7 @@ mod tests {
         assert_eq!(kinds(&transform), [&XformErrorKind::SingularInverse]);
         assert!(transform.problems[0].usd_core_error);
 
-        let nan = Value::Matrix(vec![f64::NAN; 16]);
+        let nan = Value::Matrix(vec![f64::NAN; 16].into());
         let transform = local(
             &["!invert!xformOp:transform"],
             &[("xformOp:transform", nan)],
@@ -940,7 +944,11 @@ mod tests {
             ("xformOp:translate", real(2.0), true),
             ("xformOp:rotateX", vector(&[1.0, 2.0, 3.0]), true),
             ("xformOp:rotateX", Value::Int(30), true),
-            ("xformOp:transform", Value::Matrix(vec![1.0; 9]), true),
+            (
+                "xformOp:transform",
+                Value::Matrix(vec![1.0; 9].into()),
+                true,
+            ),
             ("xformOp:scale", Value::Token("big".into()), true),
             ("xformOp:translate", vector(&[1.0, 0.0, 0.0, 0.0]), true),
             ("xformOp:orient", vector(&[1.0, 2.0, 3.0]), true),

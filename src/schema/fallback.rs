@@ -150,13 +150,13 @@ fn decode_scalar(shape: Shape, json: &Json) -> Result<Value, String> {
             .ok_or_else(|| format!("expected an unsigned integer, found {json}")),
         Shape::Real(precision) => real(json, precision).map(|v| Value::Real(v, precision)),
         Shape::TimeCode => real(json, Precision::Double).map(Value::TimeCode),
-        Shape::String => text(json).map(Value::String),
+        Shape::String => text(json).map(|v| Value::String(v.into())),
         Shape::Token => text(json).map(|token| Value::Token(token.into())),
-        Shape::Asset => text(json).map(Value::Asset),
-        Shape::PathExpression => text(json).map(Value::PathExpression),
+        Shape::Asset => text(json).map(|v| Value::Asset(v.into())),
+        Shape::PathExpression => text(json).map(|v| Value::PathExpression(v.into())),
         Shape::Opaque => Err("opaque values have no fallback".to_owned()),
         Shape::Vector(len, precision) => {
-            reals(json, len, precision).map(|v| Value::Vector(v, precision))
+            reals(json, len, precision).map(|v| Value::Vector(v.into(), precision))
         }
         Shape::IntVector(len) => {
             let items = json
@@ -171,9 +171,11 @@ fn decode_scalar(shape: Shape, json: &Json) -> Result<Value, String> {
                         .ok_or_else(|| format!("expected an integer, found {item}"))
                 })
                 .collect::<Result<Vec<_>, _>>()?;
-            Ok(Value::Vector(components, Precision::Double))
+            Ok(Value::Vector(components.into(), Precision::Double))
         }
-        Shape::Matrix(size) => reals(json, size * size, Precision::Double).map(Value::Matrix),
+        Shape::Matrix(size) => {
+            reals(json, size * size, Precision::Double).map(|v| Value::Matrix(v.into()))
+        }
     }
 }
 
@@ -195,7 +197,7 @@ pub(crate) fn decode(type_name: &str, json: &Json) -> Result<Value, String> {
         .iter()
         .map(|item| decode_scalar(shape, item))
         .collect::<Result<Vec<_>, _>>()
-        .map(Value::Array)
+        .map(|v| Value::Array(v.into()))
 }
 
 #[cfg(test)]
@@ -254,34 +256,49 @@ mod tests {
     fn tuples_matrices_and_arrays_take_their_shape_from_the_type() {
         assert_eq!(
             decode("color3f", &json!(["1.0", "0.5", "0.25"])),
-            Ok(Value::Vector(vec![1.0, 0.5, 0.25], Precision::Float))
+            Ok(Value::Vector(vec![1.0, 0.5, 0.25].into(), Precision::Float))
         );
         assert_eq!(
             decode("quath", &json!(["1.0", "0.0", "0.0", "0.0"])),
-            Ok(Value::Vector(vec![1.0, 0.0, 0.0, 0.0], Precision::Half))
+            Ok(Value::Vector(
+                vec![1.0, 0.0, 0.0, 0.0].into(),
+                Precision::Half
+            ))
         );
         assert_eq!(
             decode("int2", &json!([2048, 1080])),
-            Ok(Value::Vector(vec![2048.0, 1080.0], Precision::Double))
+            Ok(Value::Vector(
+                vec![2048.0, 1080.0].into(),
+                Precision::Double
+            ))
         );
         let identity: Vec<&str> = (0..9)
             .map(|i| if i % 4 == 0 { "1.0" } else { "0.0" })
             .collect();
         assert_eq!(
             decode("matrix3d", &json!(identity)),
-            Ok(Value::Matrix(vec![
-                1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
-            ]))
+            Ok(Value::Matrix(
+                vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0].into()
+            ))
         );
         assert_eq!(
             decode("token[]", &json!(["default", "render"])),
-            Ok(Value::Array(vec![
-                Value::Token("default".into()),
-                Value::Token("render".into())
-            ]))
+            Ok(Value::Array(
+                vec![
+                    Value::Token("default".into()),
+                    Value::Token("render".into())
+                ]
+                .into()
+            ))
         );
-        assert_eq!(decode("float3[]", &json!([])), Ok(Value::Array(vec![])));
-        assert_eq!(decode("asset", &json!("")), Ok(Value::Asset(String::new())));
+        assert_eq!(
+            decode("float3[]", &json!([])),
+            Ok(Value::Array(vec![].into()))
+        );
+        assert_eq!(
+            decode("asset", &json!("")),
+            Ok(Value::Asset(String::new().into()))
+        );
     }
 
     #[test]

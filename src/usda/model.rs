@@ -331,6 +331,7 @@ pub struct Fields {
 /// property (a `Vec` took 24 bytes, and a boxed slice 16, of each of a million property
 /// records). A spec has a few fields at most, so each one is added by an exact reallocation.
 #[derive(Clone, Default)]
+#[expect(clippy::box_collection, reason = "a thin pointer: the record is what is small")]
 pub struct FieldList(Option<Box<Vec<Field>>>);
 
 impl FieldList {

@@ -1712,7 +1712,7 @@ impl<'a> Reader<'a> {
             self.set_field(
                 fields,
                 "comment",
-                FieldValue::Value(Value::String(s)),
+                FieldValue::Value(Value::String(s.into())),
                 start,
                 kind,
             );
@@ -1744,7 +1744,7 @@ impl<'a> Reader<'a> {
                 self.set_field(
                     fields,
                     "documentation",
-                    FieldValue::Value(Value::String(s)),
+                    FieldValue::Value(Value::String(s.into())),
                     start,
                     kind,
                 );
@@ -2004,7 +2004,9 @@ impl<'a> Reader<'a> {
                 return Ok(());
             }
             // A path is a value of every field type to the grammar, and usd-core keeps it.
-            Some((FieldType::Dictionary, _)) if self.at("<") => Value::Path(self.cur().path_ref()?),
+            Some((FieldType::Dictionary, _)) if self.at("<") => {
+                Value::Path(self.cur().path_ref()?.into())
+            }
             Some((FieldType::Dictionary, _)) => return self.expected("a dictionary"),
             Some((FieldType::Permission, _)) => return self.expected("a permission"),
             None => match self.cur().untyped_value()? {
@@ -2037,7 +2039,7 @@ impl<'a> Reader<'a> {
         let strings: Vec<String> = items
             .into_iter()
             .filter_map(|v| match v {
-                Value::String(s) => Some(s),
+                Value::String(s) => Some(s.into()),
                 _ => None,
             })
             .collect();
@@ -2468,7 +2470,7 @@ impl<'a> Reader<'a> {
                     format!("\"{selection}\" is not a valid variant name"),
                 );
             }
-            out.push((set, selection));
+            out.push((set, selection.into()));
         }
         Ok(out)
     }
@@ -2609,7 +2611,7 @@ impl<'a> Reader<'a> {
         self.leave();
         // A dictionary value (even one of paths only) repairs usd-core's value reader.
         self.c.untyped_samples_pending = false;
-        Ok(Value::Dictionary(entries))
+        Ok(Value::Dictionary(entries.into()))
     }
 
     fn dictionary_key(&mut self) -> PResult<Option<String>> {
@@ -2782,7 +2784,7 @@ fn layer_offset_params(
             if let (Value::Dictionary(d), Some(data)) =
                 (reader.dictionary()?, custom_data.as_deref_mut())
             {
-                *data = d;
+                *data = d.into();
             }
             c.pos = reader.c.pos;
             c.untyped_samples_pending = reader.c.untyped_samples_pending;

@@ -119,7 +119,7 @@ impl<'a> Cursor<'a> {
     pub(crate) fn typed_value(&mut self, ty: ValueType, build: bool) -> PResult<Option<Value>> {
         let start = self.pos;
         if self.at("<") {
-            return Ok(Some(Value::Path(self.path_ref()?)));
+            return Ok(Some(Value::Path(self.path_ref()?.into())));
         }
         if self.untyped_samples_pending {
             // usd-core's broken value reader (see `untyped_samples_pending`) reads the next
@@ -184,7 +184,7 @@ impl<'a> Cursor<'a> {
     ) -> PResult<Option<Value>> {
         let start = self.pos;
         if self.empty_list()? {
-            return Ok(Some(Value::Array(Vec::new())));
+            return Ok(Some(Value::Array(Box::default())));
         }
         let mut items = Vec::new();
         let mut shape: Vec<Option<usize>> = Vec::new();
@@ -202,9 +202,8 @@ impl<'a> Cursor<'a> {
             debug_assert_eq!(self.pos, end);
             return Ok(value);
         }
-        // Kept for the layer's life: growth by doubling left a third of it unused.
-        items.shrink_to_fit();
-        Ok(Some(Value::Array(items)))
+        // The boxed slice is exact: growth by doubling left a third of the list unused.
+        Ok(Some(Value::Array(items.into())))
     }
 
     /// One list level; `shape` records the length at each depth to reject ragged lists.
@@ -359,7 +358,7 @@ impl<'a> Cursor<'a> {
             }
             let numbers = self.tuple(scalar, depth)?;
             if depth > 0 {
-                return Ok(Value::Array(numbers));
+                return Ok(Value::Array(numbers.into()));
             }
             return Ok(assemble(scalar, numbers));
         }
@@ -483,12 +482,12 @@ impl<'a> Cursor<'a> {
                 return self.error(start, "expected a value in the tuple");
             }
             self.leave();
-            return Ok(Some(Value::Array(items)));
+            return Ok(Some(Value::Array(items.into())));
         }
         if self.at("[") {
             let start = self.pos;
             if top_level && self.empty_list()? {
-                return Ok(Some(Value::Array(Vec::new())));
+                return Ok(Some(Value::Array(Box::default())));
             }
             self.pos = start + 1;
             self.enter()?;
@@ -505,11 +504,11 @@ impl<'a> Cursor<'a> {
                 return self.error(start, "expected a value in the list");
             }
             self.leave();
-            return Ok(Some(Value::Array(items)));
+            return Ok(Some(Value::Array(items.into())));
         }
         if self.at("<") {
             let path = self.path_ref()?;
-            return Ok(Some(Value::Path(path)));
+            return Ok(Some(Value::Path(path.into())));
         }
         Ok(None)
     }
@@ -548,8 +547,8 @@ fn untyped_atom(atom: Atom, names: &mut NameTable) -> Value {
         Atom::Number(NumberLiteral::Signed(v)) => Value::Int(v),
         Atom::Number(NumberLiteral::Real(v)) => Value::Real(v, Precision::Double),
         Atom::Identifier(s) => Value::Token(names.name(&s)),
-        Atom::String(s) => Value::String(s),
-        Atom::Asset(s) => Value::Asset(s),
+        Atom::String(s) => Value::String(s.into()),
+        Atom::Asset(s) => Value::Asset(s.into()),
     }
 }
 
@@ -567,10 +566,10 @@ fn assemble(scalar: Scalar, numbers: Vec<Value>) -> Value {
     }
     flat.truncate(size);
     match scalar {
-        Scalar::Vector(Number::Real(p), _) | Scalar::Quat(p) => Value::Vector(flat, p),
-        Scalar::Vector(_, _) => Value::Vector(flat, Precision::Double),
-        Scalar::Matrix(_) => Value::Matrix(flat),
-        _ => Value::Array(numbers),
+        Scalar::Vector(Number::Real(p), _) | Scalar::Quat(p) => Value::Vector(flat.into(), p),
+        Scalar::Vector(_, _) => Value::Vector(flat.into(), Precision::Double),
+        Scalar::Matrix(_) => Value::Matrix(flat.into()),
+        _ => Value::Array(numbers.into()),
     }
 }
 
@@ -645,13 +644,13 @@ fn real(atom: &Atom) -> Option<f64> {
 
 fn convert_text(scalar: Scalar, atom: Atom, names: &mut NameTable) -> Option<Value> {
     match (scalar, atom) {
-        (Scalar::String, Atom::String(s)) => Some(Value::String(s)),
+        (Scalar::String, Atom::String(s)) => Some(Value::String(s.into())),
         // A TfToken is made from the string as a C string: a NUL ends it.
         (Scalar::Token, Atom::String(s)) => Some(Value::Token(
             names.name(s.split_once('\0').map_or(&*s, |(before, _)| before)),
         )),
-        (Scalar::Asset, Atom::String(s) | Atom::Asset(s)) => Some(Value::Asset(s)),
-        (Scalar::PathExpression, Atom::String(s)) => Some(Value::PathExpression(s)),
+        (Scalar::Asset, Atom::String(s) | Atom::Asset(s)) => Some(Value::Asset(s.into())),
+        (Scalar::PathExpression, Atom::String(s)) => Some(Value::PathExpression(s.into())),
         _ => None,
     }
 }
@@ -693,7 +692,7 @@ mod tests {
         assert!(parse("double", "(1)").is_err());
         assert_eq!(
             parse("matrix2d", "((1, 2), (3, 4))").unwrap(),
-            Value::Matrix(vec![1.0, 2.0, 3.0, 4.0])
+            Value::Matrix(vec![1.0, 2.0, 3.0, 4.0].into())
         );
         assert!(parse("int[]", "[1, 2, [3, 4]]").is_err());
         assert!(parse("int", "[1]").is_err());
@@ -742,7 +741,7 @@ mod tests {
         let ty = value_type("float3").unwrap();
         assert_eq!(
             cursor.typed_value(ty, true).unwrap(),
-            Some(Value::Vector(vec![1.0, 2.0, 3.0], Precision::Float))
+            Some(Value::Vector(vec![1.0, 2.0, 3.0].into(), Precision::Float))
         );
         assert_eq!(cursor.rest(), " rest");
     }
