@@ -170,7 +170,7 @@ impl AttributeSpec<'_> {
         let source = Source {
             layer: self.layer,
             span: slot.span,
-            name_span: self.spec.name_span,
+            name_span: self.spec.name_span(),
             sample_time,
             interpolated: false,
         };

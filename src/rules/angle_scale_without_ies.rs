@@ -44,7 +44,7 @@ impl Rule for AngleScaleWithoutIes {
                         META,
                         format!("`{name}` is authored but the light names no IES file"),
                         prim.opinions[opinion].layer,
-                        spec.name_span,
+                        spec.name_span(),
                     )
                     .prim(&prim.path)
                     .property(name)

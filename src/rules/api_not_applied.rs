@@ -192,7 +192,7 @@ impl Rule for ApiNotApplied {
                     continue;
                 };
                 let (opinion, spec) = property.specs[0];
-                missing.push((name, api, opinion, spec.name_span));
+                missing.push((name, api, opinion, spec.name_span()));
             }
             for &(name, api, opinion_index, name_span) in &missing {
                 let opinion = &prim.opinions[opinion_index];

@@ -117,7 +117,7 @@ impl Rule for AttributeTypeMismatch {
                         PropertyKind::Attribute { type_name, .. } => {
                             (type_name.value.as_str(), type_name.span)
                         }
-                        PropertyKind::Relationship { .. } => ("", spec.name_span),
+                        PropertyKind::Relationship { .. } => ("", spec.name_span()),
                     };
                     if same_type(authored, expected) {
                         continue;

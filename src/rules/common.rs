@@ -125,7 +125,7 @@ pub fn targets_with_sites(ctx: &Context, id: usize, name: &str) -> Vec<(String, 
             });
             let (layer, span) = site.or_else(|| {
                 let (opinion, spec) = property.specs.first()?;
-                Some((prim.opinions[*opinion].layer, spec.name_span))
+                Some((prim.opinions[*opinion].layer, spec.name_span()))
             })?;
             Some((target, layer, span))
         })

@@ -85,7 +85,7 @@ fn cause(
     };
     let name_site = |base: &str| {
         strongest_spec(stage, prim, &collection_property(name, base))
-            .map(|(layer, spec)| (layer, spec.name_span))
+            .map(|(layer, spec)| (layer, spec.name_span()))
     };
     let (site, why) = match query.mode {
         MembershipMode::Expression => match value_site("membershipExpression") {

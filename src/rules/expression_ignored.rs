@@ -115,7 +115,7 @@ impl Rule for ExpressionIgnored {
                                 META,
                                 format!("`{}` is ignored: `mode` is `expression`", property(base)),
                                 layer,
-                                spec.name_span,
+                                spec.name_span(),
                             )
                             .prim(&prim.path)
                             .property(&property(base))

@@ -97,7 +97,7 @@ impl Rule for LegacyInputName {
                         continue;
                     }
                     let layer = prim.opinions[opinion].layer;
-                    if !reported.first(layer, spec.name_span) {
+                    if !reported.first(layer, spec.name_span()) {
                         continue;
                     }
                     let also_authored = renamed.as_ref().map(|r| {
@@ -127,14 +127,14 @@ impl Rule for LegacyInputName {
                             "`{name}` is a UsdLux name from before `inputs:`; renderers ignore it"
                         ),
                         layer,
-                        spec.name_span,
+                        spec.name_span(),
                     )
                     .prim(&prim.path)
                     .property(name);
                     if let Some(&(other, other_spec)) = also_authored.and_then(|(_, o)| o) {
                         diagnostic = diagnostic.label(
                             prim.opinions[other].layer,
-                            other_spec.name_span,
+                            other_spec.name_span(),
                             format!("`{new_name}` is authored here too"),
                         );
                     }
@@ -145,7 +145,7 @@ impl Rule for LegacyInputName {
                             message: format!("rename `{name}` to `{new_name}`"),
                             edits: vec![Edit {
                                 layer,
-                                span: spec.name_span,
+                                span: spec.name_span(),
                                 replacement: new_name.clone(),
                             }],
                         });

@@ -59,7 +59,7 @@ impl Rule for ShadowLinkWithoutShadows {
                     META,
                     format!("`{name}` has no effect: the light's shadows are disabled"),
                     layer,
-                    spec.name_span,
+                    spec.name_span(),
                 )
                 .prim(&prim.path)
                 .property(name)

@@ -46,7 +46,7 @@ impl Rule for ShapingIneffective {
                         META,
                         format!("`{name}` has no effect on a {}: it has no primary axis to shape", prim.type_name),
                         prim.opinions[opinion].layer,
-                        spec.name_span,
+                        spec.name_span(),
                     )
                     .prim(&prim.path)
                     .property(name)

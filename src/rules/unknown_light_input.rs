@@ -108,7 +108,7 @@ impl Rule for UnknownLightInput {
                     continue;
                 };
                 let layer = prim.opinions[opinion].layer;
-                if !reported.first(layer, spec.name_span) {
+                if !reported.first(layer, spec.name_span()) {
                     continue;
                 }
                 let defined_inputs = definition
@@ -127,7 +127,7 @@ impl Rule for UnknownLightInput {
                         META,
                         format!("no schema of this {kind} defines `{name}`"),
                         layer,
-                        spec.name_span,
+                        spec.name_span(),
                     )
                     .prim(&prim.path)
                     .property(name)

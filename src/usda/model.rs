@@ -331,7 +331,10 @@ pub struct Fields {
 /// property (a `Vec` took 24 bytes, and a boxed slice 16, of each of a million property
 /// records). A spec has a few fields at most, so each one is added by an exact reallocation.
 #[derive(Clone, Default)]
-#[expect(clippy::box_collection, reason = "a thin pointer: the record is what is small")]
+#[expect(
+    clippy::box_collection,
+    reason = "a thin pointer: the record is what is small"
+)]
 pub struct FieldList(Option<Box<Vec<Field>>>);
 
 impl FieldList {
@@ -464,7 +467,9 @@ impl PropertyKind {
 #[derive(Clone, Debug, PartialEq)]
 pub struct PropertySpec {
     pub name: Name,
-    pub name_span: Span,
+    /// Where the name starts; it ends after the name's text (see [`Self::name_span`]), so a
+    /// million records do not each hold the end.
+    pub name_start: u32,
     /// The first declaration's statement.
     pub span: Span,
     pub custom: bool,
@@ -480,6 +485,14 @@ impl PropertySpec {
 
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// The name as authored: a property name is read as it is written, unquoted.
+    pub fn name_span(&self) -> Span {
+        Span::new(
+            self.name_start as usize,
+            self.name_start as usize + self.name.len(),
+        )
     }
 
     pub fn type_name(&self) -> Option<&str> {

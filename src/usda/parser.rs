@@ -930,7 +930,7 @@ impl<'a> Reader<'a> {
             properties.push(new);
             return Ok(());
         };
-        let at = new.name_span.start as usize;
+        let at = new.name_start as usize;
         existing.custom |= new.custom;
         let existing_kind = if existing.is_attribute() {
             SpecKind::Attribute
@@ -1114,7 +1114,6 @@ impl<'a> Reader<'a> {
             return Ok(None);
         };
         let name = self.c.names.name(name);
-        let name_span = span(name_start, self.pos);
         // usd-core keeps attributes of unknown types, with their values read untyped.
         let ty = type_name.value_type();
         let mut default = None;
@@ -1168,7 +1167,7 @@ impl<'a> Reader<'a> {
         }
         Ok(Some(PropertySpec {
             name,
-            name_span,
+            name_start: name_start as u32,
             span: span(start, self.pos),
             custom,
             variability,
@@ -1441,7 +1440,6 @@ impl<'a> Reader<'a> {
             return Ok(None);
         };
         let name = self.c.names.name(name);
-        let name_span = span(name_start, self.pos);
         let mut targets = None;
         let mut fields = Fields::default();
         let save = self.pos;
@@ -1491,7 +1489,7 @@ impl<'a> Reader<'a> {
         }
         Ok(Some(PropertySpec {
             name,
-            name_span,
+            name_start: name_start as u32,
             span: span(start, self.pos),
             custom,
             variability,
@@ -2975,6 +2973,26 @@ mod tests {
             targets.join(", ")
         );
         parse_layer(&text, HeaderMode::Usda).map_err(|e| e.message)
+    }
+
+    /// A property's name span is derived from where the name starts: it must cover exactly
+    /// the authored name, for attributes, relationships, list edits and re-declarations
+    /// (the first declaration's name is kept).
+    #[test]
+    fn name_spans_cover_the_authored_names() {
+        let text = "#usda 1.0\ndef \"A\"\n{\n    custom uniform float3 inputs:shaping:focusTint = (1, 2, 3)\n    prepend rel light:filters = </F>\n    float  x.connect = </B.y>\n    varying   rel   r\n    float x.timeSamples = { 1: 2 }\n}\n";
+        let layer = parse_layer(text, HeaderMode::Usda).expect("a valid layer");
+        let properties = &layer.root_prims[0].properties;
+        assert_eq!(properties.len(), 4);
+        for property in properties {
+            let span = property.name_span();
+            assert_eq!(
+                &text[span.start as usize..span.end as usize],
+                property.name()
+            );
+        }
+        let x = layer.root_prims[0].property("x").expect("x");
+        assert_eq!(x.name_start as usize, text.find("x.connect").unwrap());
     }
 
     /// A property statement repeated later in a prim with many properties (past the
