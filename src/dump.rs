@@ -170,16 +170,13 @@ fn list_op_record(op: &ListOp<String>) -> Json {
 fn property_record(property: &PropertySpec, prim_path: &str) -> Json {
     let (kind, type_name, has_default, samples, connections, targets) = match &property.kind {
         PropertyKind::Attribute {
-            type_name,
-            default,
-            time_samples,
-            connections,
+            type_name, default, ..
         } => (
             "attribute",
             json!(type_name.value),
             default.is_some(),
-            time_samples.as_ref().map_or(0, |s| s.value.len()),
-            connections.as_deref().map_or(Json::Null, list_op_record),
+            property.time_samples().map_or(0, |s| s.value.len()),
+            property.connections().map_or(Json::Null, list_op_record),
             Json::Null,
         ),
         PropertyKind::Relationship { targets } => (
@@ -279,7 +276,8 @@ fn value_json(stage: &Stage, layer: Option<crate::compose::LayerId>, value: &Val
         Value::Vector(items, _) | Value::Matrix(items) => {
             Json::Array(items.iter().copied().map(number).collect())
         }
-        Value::String(s) | Value::Token(s) | Value::Path(s) | Value::PathExpression(s) => json!(s),
+        Value::String(s) | Value::Path(s) | Value::PathExpression(s) => json!(s),
+        Value::Token(s) => json!(s),
         Value::Asset(a) => {
             let resolved = stage
                 .layers

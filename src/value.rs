@@ -1,5 +1,7 @@
 //! Typed attribute and metadata values, with the precision usd-core stores them at.
 
+pub use crate::usda::names::Name;
+
 /// The floating-point width a value was authored at. Reading rounds to it, as
 /// usd-core does: a `float` literal `3.5e38` is stored as f32 infinity.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -42,7 +44,8 @@ pub fn round_to_half(value: f64) -> f64 {
     (rounded * quantum).min(MAX_HALF).copysign(x)
 }
 
-/// A value as Sdf holds it.
+/// A value as Sdf holds it. Boxed slices and strings (no spare capacity) keep it at 24
+/// bytes: a million property records each hold one.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
     /// `None`: a value block.
@@ -55,19 +58,20 @@ pub enum Value {
     /// half, float, double, already rounded to their precision.
     Real(f64, Precision),
     /// vectors, colors, points, normals, texcoords; quaternions as (real, i, j, k).
-    Vector(Vec<f64>, Precision),
+    Vector(Box<[f64]>, Precision),
     /// matrix2d / 3d / 4d, row-major.
-    Matrix(Vec<f64>),
+    Matrix(Box<[f64]>),
     TimeCode(f64),
-    String(String),
-    Token(String),
-    Asset(String),
+    String(Box<str>),
+    /// Interned: equal tokens read from one layer share one allocation.
+    Token(Name),
+    Asset(Box<str>),
     /// A path value (relationship target, `</A/B>` in metadata).
-    Path(String),
+    Path(Box<str>),
     /// The text of a `pathExpression` value.
-    PathExpression(String),
-    Array(Vec<Value>),
-    Dictionary(Vec<(String, Value)>),
+    PathExpression(Box<str>),
+    Array(Box<[Value]>),
+    Dictionary(Box<[(String, Value)]>),
     /// An opaque value has no literal form; only `None` can be authored.
     Opaque,
 }
@@ -92,7 +96,8 @@ impl Value {
 
     pub fn as_str(&self) -> Option<&str> {
         match self {
-            Value::String(s) | Value::Token(s) | Value::Asset(s) | Value::Path(s) => Some(s),
+            Value::String(s) | Value::Asset(s) | Value::Path(s) => Some(s),
+            Value::Token(s) => Some(s),
             Value::PathExpression(s) => Some(s),
             _ => None,
         }

@@ -170,7 +170,7 @@ impl AttributeSpec<'_> {
         let source = Source {
             layer: self.layer,
             span: slot.span,
-            name_span: self.spec.name_span,
+            name_span: self.spec.name_span(),
             sample_time,
             interpolated: false,
         };
@@ -202,18 +202,15 @@ impl<'a> AttributeSpecs<'_, 'a> {
         let specs = self.property.as_ref().map_or(&[][..], |p| &p.specs[..]);
         specs.iter().map_while(|&(opinion, spec)| match &spec.kind {
             PropertyKind::Attribute {
-                type_name,
-                default,
-                time_samples,
-                ..
+                type_name, default, ..
             } => Some(AttributeSpec {
                 layer: self.prim.opinions[opinion].layer,
                 offset: self.prim.opinions[opinion].offset,
                 spec,
                 type_name: &type_name.value,
                 default: default.as_ref(),
-                samples: time_samples
-                    .as_ref()
+                samples: spec
+                    .time_samples()
                     .map(|s| s.value.as_slice())
                     .filter(|s| !s.is_empty()),
             }),
@@ -228,8 +225,8 @@ pub fn sample_times(stage: &Stage<'_>, prim: &Prim<'_>, name: &str) -> Vec<f64> 
     // Most attributes have no samples at all: answer those without gathering specs.
     let sampled = prim.opinions.iter().any(|opinion| {
         opinion.spec.property(name).is_some_and(|spec| {
-            matches!(&spec.kind, PropertyKind::Attribute { time_samples: Some(samples), .. }
-                if !samples.value.is_empty())
+            spec.time_samples()
+                .is_some_and(|samples| !samples.value.is_empty())
         })
     });
     if !sampled {
@@ -335,7 +332,7 @@ fn lerp(lower: &Value, upper: &Value, alpha: f64) -> Option<Value> {
             .zip(b)
             .map(|(a, b)| lerp(a, b, alpha))
             .collect::<Option<Vec<_>>>()
-            .map(Value::Array),
+            .map(|v| Value::Array(v.into())),
         _ => None,
     }
 }
@@ -1003,8 +1000,8 @@ mod tests {
         );
         let held = lerp(&Value::Bool(true), &Value::Bool(false), 0.5);
         assert_eq!(held, None);
-        let short = Value::Array(vec![a.clone()]);
-        let long = Value::Array(vec![a.clone(), b.clone()]);
+        let short = Value::Array(vec![a.clone()].into());
+        let long = Value::Array(vec![a.clone(), b.clone()].into());
         assert_eq!(lerp(&short, &long, 0.5), None);
         // Non-finite samples stay non-finite; inf against -inf is nan.
         let inf = Value::Real(f64::INFINITY, Precision::Float);

@@ -114,7 +114,7 @@ pub fn targets_with_sites(ctx: &Context, id: usize, name: &str) -> Vec<(String, 
             let site = property.specs.iter().find_map(|&(opinion, spec)| {
                 let op: &ListOp<String> = match &spec.kind {
                     PropertyKind::Relationship { targets } => targets.as_ref()?,
-                    PropertyKind::Attribute { connections, .. } => connections.as_ref()?,
+                    PropertyKind::Attribute { .. } => spec.connections()?,
                 };
                 let map = &prim.maps[prim.opinions[opinion].map as usize];
                 op.edits
@@ -125,7 +125,7 @@ pub fn targets_with_sites(ctx: &Context, id: usize, name: &str) -> Vec<(String, 
             });
             let (layer, span) = site.or_else(|| {
                 let (opinion, spec) = property.specs.first()?;
-                Some((prim.opinions[*opinion].layer, spec.name_span))
+                Some((prim.opinions[*opinion].layer, spec.name_span()))
             })?;
             Some((target, layer, span))
         })
@@ -244,7 +244,7 @@ pub fn material_sync_modes(ctx: &Context, id: usize) -> Vec<SyncMode> {
         Some(resolved) => {
             if let Some(Value::Token(mode)) = &resolved.value {
                 modes.push(SyncMode {
-                    mode: mode.clone(),
+                    mode: mode.to_string(),
                     site: Some((prim.opinions[resolved.opinion].layer, resolved.slot.span)),
                 });
             }
@@ -267,19 +267,13 @@ pub fn material_sync_modes(ctx: &Context, id: usize) -> Vec<SyncMode> {
         let samples = property
             .specs
             .iter()
-            .find_map(|&(opinion, spec)| match &spec.kind {
-                PropertyKind::Attribute {
-                    time_samples: Some(samples),
-                    ..
-                } => Some((opinion, samples)),
-                _ => None,
-            });
+            .find_map(|&(opinion, spec)| Some((opinion, spec.time_samples()?)));
         if let Some((opinion, samples)) = samples {
             let layer = prim.opinions[opinion].layer;
             for sample in &samples.value {
                 if let Some(Value::Token(mode)) = stage.slot_value(layer, &sample.value, "token") {
                     modes.push(SyncMode {
-                        mode,
+                        mode: mode.into(),
                         site: Some((layer, sample.value.span)),
                     });
                 }
@@ -299,11 +293,8 @@ pub fn has_authored_value(ctx: &Context, id: usize, name: &str) -> bool {
                 PropertyKind::Attribute {
                     default: Some(_),
                     ..
-                } | PropertyKind::Attribute {
-                    time_samples: Some(_),
-                    ..
                 }
-            )
+            ) || spec.time_samples().is_some()
         })
     })
 }

@@ -42,21 +42,15 @@ const LUX_PLUGIN: &str = "usdLux";
 fn declared_once(spec: &PropertySpec) -> bool {
     let inside =
         |part: crate::source::Span| spec.span.start <= part.start && part.end <= spec.span.end;
-    let PropertyKind::Attribute {
-        default,
-        time_samples,
-        connections,
-        ..
-    } = &spec.kind
-    else {
+    let PropertyKind::Attribute { default, .. } = &spec.kind else {
         return false;
     };
     default.as_ref().is_none_or(|slot| inside(slot.span))
-        && time_samples
-            .as_ref()
+        && spec
+            .time_samples()
             .is_none_or(|samples| inside(samples.span))
-        && connections
-            .as_ref()
+        && spec
+            .connections()
             .is_none_or(|op| op.edits.iter().all(|edit| inside(edit.span)))
         && spec.fields.entries.iter().all(|field| inside(field.span))
 }
@@ -103,7 +97,7 @@ impl Rule for LegacyInputName {
                         continue;
                     }
                     let layer = prim.opinions[opinion].layer;
-                    if !reported.first(layer, spec.name_span) {
+                    if !reported.first(layer, spec.name_span()) {
                         continue;
                     }
                     let also_authored = renamed.as_ref().map(|r| {
@@ -133,14 +127,14 @@ impl Rule for LegacyInputName {
                             "`{name}` is a UsdLux name from before `inputs:`; renderers ignore it"
                         ),
                         layer,
-                        spec.name_span,
+                        spec.name_span(),
                     )
                     .prim(&prim.path)
                     .property(name);
                     if let Some(&(other, other_spec)) = also_authored.and_then(|(_, o)| o) {
                         diagnostic = diagnostic.label(
                             prim.opinions[other].layer,
-                            other_spec.name_span,
+                            other_spec.name_span(),
                             format!("`{new_name}` is authored here too"),
                         );
                     }
@@ -151,7 +145,7 @@ impl Rule for LegacyInputName {
                             message: format!("rename `{name}` to `{new_name}`"),
                             edits: vec![Edit {
                                 layer,
-                                span: spec.name_span,
+                                span: spec.name_span(),
                                 replacement: new_name.clone(),
                             }],
                         });

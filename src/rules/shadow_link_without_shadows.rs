@@ -58,7 +58,7 @@ impl Rule for ShadowLinkWithoutShadows {
                 META,
                 format!("`{name}` has no effect: the light's shadows are disabled"),
                 layer,
-                spec.name_span,
+                spec.name_span(),
             )
             .prim(&prim.path)
             .property(name)
@@ -73,11 +73,8 @@ fn shadows_on_at_some_time(ctx: &Context, prim: &crate::compose::Prim) -> bool {
     let Some((layer, spec)) = strongest_spec(ctx.stage, prim, SHADOW_ENABLE) else {
         return false;
     };
-    let PropertyKind::Attribute {
-        time_samples: Some(samples),
-        type_name,
-        ..
-    } = &spec.kind
+    let (Some(samples), PropertyKind::Attribute { type_name, .. }) =
+        (spec.time_samples(), &spec.kind)
     else {
         return false;
     };

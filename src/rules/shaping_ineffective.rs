@@ -49,7 +49,7 @@ impl Rule for ShapingIneffective {
                         prim.type_name
                     ),
                     prim.opinions[opinion].layer,
-                    spec.name_span,
+                    spec.name_span(),
                 )
                 .prim(&prim.path)
                 .property(name)

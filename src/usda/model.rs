@@ -328,29 +328,33 @@ pub struct Fields {
 }
 
 /// A list of fields that costs one pointer while it is empty, as it is on nearly every
-/// property (a `Vec` took 24 bytes of each of a million property records). A spec has a
-/// few fields at most, so growing by one exact reallocation is cheap.
+/// property (a `Vec` took 24 bytes, and a boxed slice 16, of each of a million property
+/// records). A spec has a few fields at most, so each one is added by an exact reallocation.
 #[derive(Clone, Default)]
-pub struct FieldList(Option<Box<[Field]>>);
+#[expect(
+    clippy::box_collection,
+    reason = "a thin pointer: the record is what is small"
+)]
+pub struct FieldList(Option<Box<Vec<Field>>>);
 
 impl FieldList {
     fn push(&mut self, field: Field) {
-        let mut fields = self.0.take().map_or_else(Vec::new, Vec::from);
+        let fields = self.0.get_or_insert_default();
+        fields.reserve_exact(1);
         fields.push(field);
-        self.0 = Some(fields.into_boxed_slice());
     }
 }
 
 impl std::ops::Deref for FieldList {
     type Target = [Field];
     fn deref(&self) -> &[Field] {
-        self.0.as_deref().unwrap_or_default()
+        self.0.as_deref().map_or(&[], Vec::as_slice)
     }
 }
 
 impl std::ops::DerefMut for FieldList {
     fn deref_mut(&mut self) -> &mut [Field] {
-        self.0.as_deref_mut().unwrap_or_default()
+        self.0.as_deref_mut().map_or(&mut [], Vec::as_mut_slice)
     }
 }
 
@@ -358,7 +362,7 @@ impl IntoIterator for FieldList {
     type Item = Field;
     type IntoIter = std::vec::IntoIter<Field>;
     fn into_iter(self) -> Self::IntoIter {
-        self.0.map(Vec::from).unwrap_or_default().into_iter()
+        self.0.map(|fields| *fields).unwrap_or_default().into_iter()
     }
 }
 
@@ -426,8 +430,16 @@ pub struct TimeSample {
     pub value: ValueSlot,
 }
 
-/// What a property spec holds. The rarely authored parts (time samples, connections) are
-/// boxed: most attributes have neither, and every spec pays for the largest variant.
+/// The rarely authored parts of an attribute, in one box behind one pointer: most
+/// attributes have neither, and every property record pays for the largest variant.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AttributeExtras {
+    /// Sorted by time; a re-authored time replaces the earlier sample.
+    pub time_samples: Option<Spanned<Vec<TimeSample>>>,
+    pub connections: Option<ListOp<String>>,
+}
+
+/// What a property spec holds.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PropertyKind {
     Attribute {
@@ -435,19 +447,29 @@ pub enum PropertyKind {
         /// with its value type from the type table.
         type_name: Spanned<TypeName>,
         default: Option<ValueSlot>,
-        /// Sorted by time; a re-authored time replaces the earlier sample.
-        time_samples: Option<Box<Spanned<Vec<TimeSample>>>>,
-        connections: Option<Box<ListOp<String>>>,
+        /// None unless time samples or connections are authored.
+        extras: Option<Box<AttributeExtras>>,
     },
     Relationship {
         targets: Option<ListOp<String>>,
     },
 }
 
+impl PropertyKind {
+    fn extras(&self) -> Option<&AttributeExtras> {
+        match self {
+            PropertyKind::Attribute { extras, .. } => extras.as_deref(),
+            PropertyKind::Relationship { .. } => None,
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct PropertySpec {
     pub name: Name,
-    pub name_span: Span,
+    /// Where the name starts; it ends after the name's text (see [`Self::name_span`]), so a
+    /// million records do not each hold the end.
+    pub name_start: u32,
     /// The first declaration's statement.
     pub span: Span,
     pub custom: bool,
@@ -465,11 +487,29 @@ impl PropertySpec {
         &self.name
     }
 
+    /// The name as authored: a property name is read as it is written, unquoted.
+    pub fn name_span(&self) -> Span {
+        Span::new(
+            self.name_start as usize,
+            self.name_start as usize + self.name.len(),
+        )
+    }
+
     pub fn type_name(&self) -> Option<&str> {
         match &self.kind {
             PropertyKind::Attribute { type_name, .. } => Some(&type_name.value),
             PropertyKind::Relationship { .. } => None,
         }
+    }
+
+    /// An attribute's time samples, if authored.
+    pub fn time_samples(&self) -> Option<&Spanned<Vec<TimeSample>>> {
+        self.kind.extras()?.time_samples.as_ref()
+    }
+
+    /// An attribute's connections, if authored.
+    pub fn connections(&self) -> Option<&ListOp<String>> {
+        self.kind.extras()?.connections.as_ref()
     }
 
     /// The attribute's value type; None for a relationship or a type name usd-core does
@@ -620,7 +660,8 @@ impl Layer {
     /// The `defaultPrim` token, if one is authored (a path value is not a prim name).
     pub fn default_prim(&self) -> Option<&str> {
         match self.fields.value("defaultPrim") {
-            Some(Value::Token(name) | Value::String(name)) => Some(name),
+            Some(Value::Token(name)) => Some(name),
+            Some(Value::String(name)) => Some(name),
             _ => None,
         }
     }

@@ -76,8 +76,6 @@ impl SpecKind {
 /// The reader: the cursor, with the statement grammar on top.
 struct Reader<'a> {
     c: Cursor<'a>,
-    /// Property and attribute type names, each distinct text allocated once.
-    names: NameTable,
     /// The properties of the prims being read, innermost prim last: a prim's list is
     /// moved out in one exactly sized allocation when it ends, instead of growing by
     /// doubling (copying 100-byte records) and being shrunk again.
@@ -195,7 +193,6 @@ impl<'a> Reader<'a> {
         c.layer_hints_checked = layer_hints_checked;
         Reader {
             c,
-            names: NameTable::default(),
             properties: Vec::new(),
             chunks: VecDeque::new(),
             next_chunk: usize::MAX,
@@ -324,7 +321,10 @@ fn is_unlisted_declared_set(prim: &PrimSpec, name: &str) -> bool {
 
 fn order_value(names: &[String]) -> FieldValue {
     FieldValue::Value(Value::Array(
-        names.iter().cloned().map(Value::Token).collect(),
+        names
+            .iter()
+            .map(|n| Value::Token(n.as_str().into()))
+            .collect(),
     ))
 }
 
@@ -930,7 +930,7 @@ impl<'a> Reader<'a> {
             properties.push(new);
             return Ok(());
         };
-        let at = new.name_span.start as usize;
+        let at = new.name_start as usize;
         existing.custom |= new.custom;
         let existing_kind = if existing.is_attribute() {
             SpecKind::Attribute
@@ -949,14 +949,12 @@ impl<'a> Reader<'a> {
                 PropertyKind::Attribute {
                     type_name,
                     default,
-                    time_samples,
-                    connections,
+                    extras,
                 },
                 PropertyKind::Attribute {
                     type_name: new_type,
                     default: new_default,
-                    time_samples: new_samples,
-                    connections: new_connections,
+                    extras: new_extras,
                 },
             ) => {
                 if type_name.value != new_type.value {
@@ -976,14 +974,18 @@ impl<'a> Reader<'a> {
                 if new_default.is_some() {
                     *default = new_default;
                 }
-                if new_samples.is_some() {
-                    *time_samples = new_samples;
-                }
-                if let Some(new_connections) = new_connections {
-                    connections
-                        .get_or_insert_with(Box::default)
-                        .edits
-                        .extend(new_connections.edits);
+                if let Some(new_extras) = new_extras {
+                    let extras = extras.get_or_insert_default();
+                    if new_extras.time_samples.is_some() {
+                        extras.time_samples = new_extras.time_samples;
+                    }
+                    if let Some(new_connections) = new_extras.connections {
+                        extras
+                            .connections
+                            .get_or_insert_default()
+                            .edits
+                            .extend(new_connections.edits);
+                    }
                 }
             }
             (
@@ -1093,15 +1095,15 @@ impl<'a> Reader<'a> {
             }
             // Usually written `T[]`; padding inside (`T [ ]`) is not part of the name.
             match &self.src[type_start..self.pos] {
-                text if text.len() == base_end - type_start + 2 => self.names.type_name(text),
+                text if text.len() == base_end - type_start + 2 => self.c.names.type_name(text),
                 _ => {
                     let text = format!("{}[]", &self.src[type_start..base_end]);
-                    self.names.type_name(&text)
+                    self.c.names.type_name(&text)
                 }
             }
         } else {
             self.c.pos = base_end;
-            self.names.type_name(&self.c.src[type_start..base_end])
+            self.c.names.type_name(&self.c.src[type_start..base_end])
         };
         let type_span = span(type_start, self.pos);
         if !self.token_sep()? {
@@ -1111,13 +1113,11 @@ impl<'a> Reader<'a> {
         let Some(name) = self.namespaced_name() else {
             return Ok(None);
         };
-        let name = self.names.name(name);
-        let name_span = span(name_start, self.pos);
+        let name = self.c.names.name(name);
         // usd-core keeps attributes of unknown types, with their values read untyped.
         let ty = type_name.value_type();
         let mut default = None;
-        let mut time_samples = None;
-        let mut connections = None;
+        let mut extras = None;
         let mut fields = Fields::default();
         let dot_save = self.pos;
         self.inline_pad()?;
@@ -1128,11 +1128,17 @@ impl<'a> Reader<'a> {
                     return self.expected("'connect'");
                 }
                 self.must_assign()?;
-                time_samples = Some(Box::new(self.time_samples(ty)?));
+                extras = Some(Box::new(AttributeExtras {
+                    time_samples: Some(self.time_samples(ty)?),
+                    connections: None,
+                }));
             } else if self.keyword("connect") {
                 self.must_assign()?;
                 let kind = list_edit.map_or(ListOpKind::Explicit, |(k, _)| k);
-                connections = Some(Box::new(self.connect_value(kind, prim_path, start)?));
+                extras = Some(Box::new(AttributeExtras {
+                    time_samples: None,
+                    connections: Some(self.connect_value(kind, prim_path, start)?),
+                }));
             } else if self.at_keyword("spline") {
                 return self.error(
                     self.pos,
@@ -1161,15 +1167,14 @@ impl<'a> Reader<'a> {
         }
         Ok(Some(PropertySpec {
             name,
-            name_span,
+            name_start: name_start as u32,
             span: span(start, self.pos),
             custom,
             variability,
             kind: PropertyKind::Attribute {
                 type_name: Spanned::new(type_name, type_span),
                 default,
-                time_samples,
-                connections,
+                extras,
             },
             fields,
         }))
@@ -1434,8 +1439,7 @@ impl<'a> Reader<'a> {
         let Some(name) = self.namespaced_name() else {
             return Ok(None);
         };
-        let name = self.names.name(name);
-        let name_span = span(name_start, self.pos);
+        let name = self.c.names.name(name);
         let mut targets = None;
         let mut fields = Fields::default();
         let save = self.pos;
@@ -1485,7 +1489,7 @@ impl<'a> Reader<'a> {
         }
         Ok(Some(PropertySpec {
             name,
-            name_span,
+            name_start: name_start as u32,
             span: span(start, self.pos),
             custom,
             variability,
@@ -1706,7 +1710,7 @@ impl<'a> Reader<'a> {
             self.set_field(
                 fields,
                 "comment",
-                FieldValue::Value(Value::String(s)),
+                FieldValue::Value(Value::String(s.into())),
                 start,
                 kind,
             );
@@ -1738,7 +1742,7 @@ impl<'a> Reader<'a> {
                 self.set_field(
                     fields,
                     "documentation",
-                    FieldValue::Value(Value::String(s)),
+                    FieldValue::Value(Value::String(s.into())),
                     start,
                     kind,
                 );
@@ -1798,7 +1802,7 @@ impl<'a> Reader<'a> {
             self.set_field(
                 fields,
                 "displayUnit",
-                FieldValue::Value(Value::Token(unit)),
+                FieldValue::Value(Value::Token(unit.into())),
                 start,
                 kind,
             );
@@ -1813,7 +1817,7 @@ impl<'a> Reader<'a> {
                     self.set_field(
                         fields,
                         "permission",
-                        FieldValue::Value(Value::Token(p)),
+                        FieldValue::Value(Value::Token(p.into())),
                         start,
                         kind,
                     );
@@ -1834,7 +1838,7 @@ impl<'a> Reader<'a> {
             self.set_field(
                 fields,
                 "symmetryFunction",
-                FieldValue::Value(Value::Token(f)),
+                FieldValue::Value(Value::Token(f.into())),
                 start,
                 kind,
             );
@@ -1998,7 +2002,9 @@ impl<'a> Reader<'a> {
                 return Ok(());
             }
             // A path is a value of every field type to the grammar, and usd-core keeps it.
-            Some((FieldType::Dictionary, _)) if self.at("<") => Value::Path(self.cur().path_ref()?),
+            Some((FieldType::Dictionary, _)) if self.at("<") => {
+                Value::Path(self.cur().path_ref()?.into())
+            }
             Some((FieldType::Dictionary, _)) => return self.expected("a dictionary"),
             Some((FieldType::Permission, _)) => return self.expected("a permission"),
             None => match self.cur().untyped_value()? {
@@ -2031,7 +2037,7 @@ impl<'a> Reader<'a> {
         let strings: Vec<String> = items
             .into_iter()
             .filter_map(|v| match v {
-                Value::String(s) => Some(s),
+                Value::String(s) => Some(s.into()),
                 _ => None,
             })
             .collect();
@@ -2199,7 +2205,7 @@ impl<'a> Reader<'a> {
             self.set_field(
                 fields,
                 "kind",
-                FieldValue::Value(Value::Token(k)),
+                FieldValue::Value(Value::Token(k.into())),
                 start,
                 kind,
             );
@@ -2462,7 +2468,7 @@ impl<'a> Reader<'a> {
                     format!("\"{selection}\" is not a valid variant name"),
                 );
             }
-            out.push((set, selection));
+            out.push((set, selection.into()));
         }
         Ok(out)
     }
@@ -2603,7 +2609,7 @@ impl<'a> Reader<'a> {
         self.leave();
         // A dictionary value (even one of paths only) repairs usd-core's value reader.
         self.c.untyped_samples_pending = false;
-        Ok(Value::Dictionary(entries))
+        Ok(Value::Dictionary(entries.into()))
     }
 
     fn dictionary_key(&mut self) -> PResult<Option<String>> {
@@ -2766,8 +2772,8 @@ fn layer_offset_params(
                     depth: c.depth,
                     untyped_samples_pending: c.untyped_samples_pending,
                     layer_hints_checked: c.layer_hints_checked,
+                    names: NameTable::default(),
                 },
-                names: NameTable::default(),
                 properties: Vec::new(),
                 chunks: VecDeque::new(),
                 next_chunk: usize::MAX,
@@ -2776,7 +2782,7 @@ fn layer_offset_params(
             if let (Value::Dictionary(d), Some(data)) =
                 (reader.dictionary()?, custom_data.as_deref_mut())
             {
-                *data = d;
+                *data = d.into();
             }
             c.pos = reader.c.pos;
             c.untyped_samples_pending = reader.c.untyped_samples_pending;
@@ -2969,6 +2975,26 @@ mod tests {
         parse_layer(&text, HeaderMode::Usda).map_err(|e| e.message)
     }
 
+    /// A property's name span is derived from where the name starts: it must cover exactly
+    /// the authored name, for attributes, relationships, list edits and re-declarations
+    /// (the first declaration's name is kept).
+    #[test]
+    fn name_spans_cover_the_authored_names() {
+        let text = "#usda 1.0\ndef \"A\"\n{\n    custom uniform float3 inputs:shaping:focusTint = (1, 2, 3)\n    prepend rel light:filters = </F>\n    float  x.connect = </B.y>\n    varying   rel   r\n    float x.timeSamples = { 1: 2 }\n}\n";
+        let layer = parse_layer(text, HeaderMode::Usda).expect("a valid layer");
+        let properties = &layer.root_prims[0].properties;
+        assert_eq!(properties.len(), 4);
+        for property in properties {
+            let span = property.name_span();
+            assert_eq!(
+                &text[span.start as usize..span.end as usize],
+                property.name()
+            );
+        }
+        let x = layer.root_prims[0].property("x").expect("x");
+        assert_eq!(x.name_start as usize, text.find("x.connect").unwrap());
+    }
+
     /// A property statement repeated later in a prim with many properties (past the
     /// scanned prefix) merges into the first one, as in a short prim.
     #[test]
@@ -2984,16 +3010,11 @@ mod tests {
             let prim = &layer.root_prims[0];
             assert_eq!(prim.properties.len(), count, "{count}");
             let merged = prim.property("a1").expect("a1");
-            let PropertyKind::Attribute {
-                default,
-                time_samples,
-                ..
-            } = &merged.kind
-            else {
+            let PropertyKind::Attribute { default, .. } = &merged.kind else {
                 panic!("a1 is an attribute");
             };
             assert!(
-                default.is_some() && time_samples.is_some(),
+                default.is_some() && merged.time_samples().is_some(),
                 "{count}: {merged:?}"
             );
         }
