@@ -90,11 +90,13 @@ pub struct LocatedFix {
 pub struct Located {
     pub rule: &'static str,
     pub severity: Severity,
-    pub message: String,
+    /// Texts as boxes, not Strings: with them a located finding fits in the size of the
+    /// finding it is made from (see `fix`).
+    pub message: Box<str>,
     #[serde(flatten)]
     pub position: Position,
-    pub prim: Option<String>,
-    pub property: Option<String>,
+    pub prim: Option<Box<str>>,
+    pub property: Option<Box<str>>,
     pub labels: Vec<LocatedLabel>,
     pub help: Option<Cow<'static, str>>,
     /// Boxed, so a located finding is no larger than the finding it is made from: the
@@ -345,14 +347,7 @@ pub fn dedup_shared(reports: &mut [FileReport]) {
             report
                 .diagnostics
                 .iter()
-                .map(|d| {
-                    seen.insert((
-                        d.rule,
-                        &*d.position.file,
-                        d.position.span,
-                        d.message.as_str(),
-                    ))
-                })
+                .map(|d| seen.insert((d.rule, &*d.position.file, d.position.span, &*d.message)))
                 .collect()
         })
         .collect();
@@ -417,7 +412,7 @@ fn file_level(meta: &RuleMeta, message: String, file: &Path) -> Located {
     Located {
         rule: meta.id,
         severity: meta.severity,
-        message,
+        message: message.into(),
         position: Position {
             file: report_path(file).into(),
             line: 1,
@@ -467,23 +462,25 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
                     && ctx.lights.is_empty())
         })
         .collect();
-    let found_by_rule = crate::lint::run_rules(&ctx, &rules, rule_threads);
-    // Sized once: growing by doubling could leave half of a 10^5-finding vector unused.
-    let mut diagnostics = Vec::with_capacity(found_by_rule.iter().map(Vec::len).sum());
-    for (rule, mut found) in rules.iter().zip(found_by_rule) {
-        let meta = rule.meta();
-        // A rule may lower its own severity for a finding; the config's word is final.
-        if config
-            .rules
-            .get(meta.id)
-            .is_some_and(|r| r.severity.is_some())
-        {
-            let severity = config.severity(meta.id, meta.severity);
-            for d in &mut found {
+    let mut diagnostics = crate::lint::run_rules(&ctx, &rules, rule_threads);
+    // A rule may lower its own severity for a finding; the config's word is final.
+    let configured: Vec<(&str, Severity)> = rules
+        .iter()
+        .map(|rule| rule.meta())
+        .filter(|meta| {
+            config
+                .rules
+                .get(meta.id)
+                .is_some_and(|r| r.severity.is_some())
+        })
+        .map(|meta| (meta.id, config.severity(meta.id, meta.severity)))
+        .collect();
+    if !configured.is_empty() {
+        for d in &mut diagnostics {
+            if let Some(&(_, severity)) = configured.iter().find(|(id, _)| *id == d.rule) {
                 d.severity = severity;
             }
         }
-        diagnostics.append(&mut found);
     }
     // The rules' shared facts (emissions, collections) are done with: free them before
     // the findings are located, which is when memory peaks.
@@ -780,7 +777,7 @@ fn locate(stage: &Stage, shown_paths: &[Arc<Path>], d: Diagnostic) -> Located {
     };
     let fix = d
         .fix
-        .map(|f: Fix| LocatedFix {
+        .map(|f: Box<Fix>| LocatedFix {
             applicability: f.applicability,
             message: f.message,
             edits: f
@@ -797,10 +794,10 @@ fn locate(stage: &Stage, shown_paths: &[Arc<Path>], d: Diagnostic) -> Located {
     Located {
         rule: d.rule,
         severity: d.severity,
-        message: d.message,
+        message: d.message.into(),
         position,
-        prim: d.prim,
-        property: d.property,
+        prim: d.prim.map(String::into_boxed_str),
+        property: d.property.map(String::into_boxed_str),
         labels: d
             .labels
             .into_iter()

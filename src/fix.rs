@@ -18,7 +18,7 @@ pub struct FixMode {
 }
 
 /// Identifies a diagnostic across edits elsewhere in its file (spans move, these do not).
-type Key = (&'static str, Option<String>, Option<String>, PathBuf);
+type Key = (&'static str, Option<Box<str>>, Option<Box<str>>, PathBuf);
 
 /// The planned (and, after [`apply`], the actual) change to one layer.
 #[derive(Debug)]
@@ -478,7 +478,7 @@ mod tests {
             severity: Severity::Warning,
             message: "m".into(),
             position: edits[0].position.clone(),
-            prim: Some(format!("/{}", edits[0].original)),
+            prim: Some(format!("/{}", edits[0].original).into()),
             property: None,
             labels: vec![],
             help: None,

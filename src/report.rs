@@ -256,7 +256,7 @@ fn sarif_result(d: &Located, metas: &[&RuleMeta]) -> Json {
                 "region": region(&d.position),
             },
             "logicalLocations": d.prim.iter().map(|p| json!({
-                "fullyQualifiedName": match &d.property { Some(prop) => format!("{p}.{prop}"), None => p.clone() },
+                "fullyQualifiedName": match &d.property { Some(prop) => format!("{p}.{prop}"), None => p.to_string() },
                 "kind": if d.property.is_some() { "member" } else { "object" },
             })).collect::<Vec<_>>(),
         }],
@@ -591,11 +591,11 @@ fn full(reports: &[FileReport], theme: miette::GraphicalTheme) -> String {
         });
         let mut labels = Vec::new();
         let mut help: Option<String> = d.help.as_deref().map(str::to_owned);
-        let mut message = d.message.clone();
+        let mut message = d.message.to_string();
         if let Some(snippet) = &snippet {
             let name = match (&d.prim, &d.property) {
                 (Some(p), Some(prop)) => Some(format!("{p}.{prop}")),
-                (Some(p), None) => Some(p.clone()),
+                (Some(p), None) => Some(p.to_string()),
                 _ => None,
             };
             let main = snippet.clip(d.position.span).unwrap_or_default();

@@ -20,7 +20,7 @@ fn diagnostics(case: &str, text: &str, rules: &[&str]) -> Vec<(u32, String, Stri
         .diagnostics
         .iter()
         .filter(|d| rules.contains(&d.rule))
-        .map(|d| (d.position.line, d.rule.to_string(), d.message.clone()))
+        .map(|d| (d.position.line, d.rule.to_string(), d.message.to_string()))
         .collect()
 }
 

@@ -89,7 +89,7 @@ def RenderSettings \"Settings\"\n{\n\
 def DomeLight \"Sky\"\n{\n\
     token inputs:texture:format = \"\"\n}\n";
     let found = check("arrays", layer, "invalid-token");
-    let messages: Vec<&str> = found.iter().map(|d| d.message.as_str()).collect();
+    let messages: Vec<&str> = found.iter().map(|d| &*d.message).collect();
     assert_eq!(
         messages,
         [
@@ -122,7 +122,7 @@ def DomeLight \"Studio\"\n{\n    token inputs:texture:format = \"bogus2\"\n}\n";
         .diagnostics
         .iter()
         .filter(|d| d.rule == "invalid-token")
-        .map(|d| d.message.as_str())
+        .map(|d| &*d.message)
         .collect();
     assert_eq!(
         messages,

@@ -125,7 +125,7 @@ fn light_encapsulation_reports_the_prims_usd_core_reports() {
             .diagnostics
             .iter()
             .filter(|d| d.rule == "light-encapsulation")
-            .filter_map(|d| d.prim.clone())
+            .filter_map(|d| d.prim.as_deref().map(str::to_string))
             .collect();
         reported += usd_core.len();
         for prim in usd_core.difference(&ours) {

@@ -115,9 +115,9 @@ fn our_pairs(file: &Path) -> Pairs {
                     .filter_map(|p| p.as_str().map(str::to_string))
                     .collect::<Vec<_>>()
             })
-            .unwrap_or_else(|| d.prim.clone().into_iter().collect());
+            .unwrap_or_else(|| d.prim.iter().map(|p| p.to_string()).collect());
         for prim in prims {
-            pairs.insert((prim, property.clone()));
+            pairs.insert((prim, property.to_string()));
         }
     }
     pairs

@@ -48,9 +48,10 @@ enum Task<'r> {
     Lights(std::ops::Range<usize>),
 }
 
-/// Runs `rules` on `ctx` over up to `threads` threads; each rule's findings in the order
-/// a single thread would find them (per-light rules: light by light in stage order).
-pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Vec<Diagnostic>> {
+/// Runs `rules` on `ctx` over up to `threads` threads. The findings come in one vector,
+/// rule by rule in the order of `rules`, each rule's in the order a single thread finds
+/// them (per-light rules: light by light in stage order).
+pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Diagnostic> {
     let per_light: Vec<&dyn Rule> = rules
         .iter()
         .copied()
@@ -86,33 +87,31 @@ pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Vec<
             }
             found
         }
-    })
-    .into_iter();
+    });
     // Stage tasks come first, one per rule, in `rules` order; then the chunks in order.
-    let mut stage_found = done
-        .by_ref()
-        .take(rules.len() - per_light.len())
-        .flatten()
-        .collect::<Vec<_>>()
-        .into_iter();
-    let mut light_found: Vec<Vec<Diagnostic>> = vec![Vec::new(); per_light.len()];
-    for chunk in done {
-        for (all, mut part) in light_found.iter_mut().zip(chunk) {
-            all.append(&mut part);
+    let mut chunks = done.split_off(rules.len() - per_light.len());
+    let mut stage_found = done.into_iter().flatten();
+    let mut pieces: Vec<Vec<Diagnostic>> = Vec::new();
+    let mut light_rule = 0;
+    for rule in rules {
+        if rule.meta().needs == Needs::EachLight {
+            pieces.extend(
+                chunks
+                    .iter_mut()
+                    .map(|chunk| std::mem::take(&mut chunk[light_rule])),
+            );
+            light_rule += 1;
+        } else {
+            pieces.extend(stage_found.next());
         }
     }
-    let mut light_found = light_found.into_iter();
-    rules
-        .iter()
-        .map(|rule| {
-            if rule.meta().needs == Needs::EachLight {
-                light_found.next()
-            } else {
-                stage_found.next()
-            }
-            .unwrap_or_default()
-        })
-        .collect()
+    // Sized once and filled piece by piece, each freed as it is moved: 10^5 findings
+    // are never held twice over in vectors grown by doubling.
+    let mut all = Vec::with_capacity(pieces.iter().map(Vec::len).sum());
+    for mut piece in pieces {
+        all.append(&mut piece);
+    }
+    all
 }
 
 /// `items.iter().map(f)` on up to `threads` threads taking items from a shared queue;

@@ -180,7 +180,8 @@ pub struct Diagnostic {
     pub labels: Vec<Label>,
     /// Most rules' help is a fixed text: borrowed, not copied into each of 10^5 findings.
     pub help: Option<Cow<'static, str>>,
-    pub fix: Option<Fix>,
+    /// Boxed: most findings have none, and 10^5 findings are copied a few times.
+    pub fix: Option<Box<Fix>>,
     /// Numbers the diagnostic rests on (emission rules), for the JSON report.
     pub data: Option<Data>,
 }
@@ -251,7 +252,7 @@ impl Diagnostic {
     }
 
     pub fn fix(mut self, fix: Fix) -> Self {
-        self.fix = Some(fix);
+        self.fix = Some(Box::new(fix));
         self
     }
 
