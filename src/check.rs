@@ -307,6 +307,42 @@ pub fn check_jobs(jobs: &[Job]) -> Vec<FileReport> {
     reports
 }
 
+/// Sorts findings by file, line, column and rule, ties in the order found. A stable
+/// sort of the findings themselves takes scratch space for half of them (18 MB for
+/// 10^5); sorting their indices and then moving each finding once takes one index each.
+fn sort_located(located: &mut [Located]) {
+    // Paths compare as bytes, which is cheaper than Path's component-wise order, and
+    // not at all when both are the same layer's shared path.
+    let order_of = |a: &Located, b: &Located| {
+        let file = if Arc::ptr_eq(&a.position.file, &b.position.file) {
+            std::cmp::Ordering::Equal
+        } else {
+            a.position.file.as_os_str().cmp(b.position.file.as_os_str())
+        };
+        file.then_with(|| {
+            (a.position.line, a.position.column, a.rule).cmp(&(
+                b.position.line,
+                b.position.column,
+                b.rule,
+            ))
+        })
+    };
+    let mut order: Vec<usize> = (0..located.len()).collect();
+    order.sort_by(|&a, &b| order_of(&located[a], &located[b]));
+    // Position i takes the finding at order[i]: follow each cycle of the permutation,
+    // marking positions done by pointing them at themselves.
+    for start in 0..order.len() {
+        let mut current = start;
+        while order[current] != start {
+            let next = order[current];
+            located.swap(current, next);
+            order[current] = current;
+            current = next;
+        }
+        order[current] = current;
+    }
+}
+
 /// A spec that several prims share (instances, a class, an asset referenced twice) can
 /// give each of them the same finding: it shows once. `located` is sorted, so equal
 /// findings are neighbours, among those at one position for one rule.
@@ -497,23 +533,7 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
         .into_iter()
         .map(|d| locate(&stage, &shown_paths, d))
         .collect();
-    // Paths compare as bytes, which is cheaper than Path's component-wise order on
-    // 10^5 findings, and not at all when both are the same layer's shared path; any
-    // fixed order keeps the output deterministic.
-    located.sort_by(|a, b| {
-        let file = if Arc::ptr_eq(&a.position.file, &b.position.file) {
-            std::cmp::Ordering::Equal
-        } else {
-            a.position.file.as_os_str().cmp(b.position.file.as_os_str())
-        };
-        file.then_with(|| {
-            (a.position.line, a.position.column, a.rule).cmp(&(
-                b.position.line,
-                b.position.column,
-                b.rule,
-            ))
-        })
-    });
+    sort_located(&mut located);
     drop_repeated(&mut located);
     let root_path = stage.layers.get(root).path.clone();
     let mut layer_paths = vec![root_path.clone()];
@@ -632,8 +652,8 @@ fn apply_suppressions(
     if suppressions.is_empty() {
         return diagnostics;
     }
-    let mut kept = Vec::new();
-    for d in diagnostics {
+    let mut kept = diagnostics;
+    kept.retain(|d| {
         let line = d.layer.map(|l| {
             let loaded = stage.layers.get(l);
             loaded
@@ -646,10 +666,8 @@ fn apply_suppressions(
         for s in &mut suppressions {
             silenced |= s.silences(d.rule, d.layer, line, d.prim.as_deref());
         }
-        if !silenced {
-            kept.push(d);
-        }
-    }
+        !silenced
+    });
     let meta = crate::rules::unused_suppression::META;
     if !config.selected(meta.id, meta.category) {
         return kept;
@@ -821,5 +839,48 @@ mod tests {
         assert_eq!(closest_rule("unresolved-assets"), Some("unresolved-asset"));
         assert_eq!(closest_rule("syntax-eror"), Some("syntax-error"));
         assert_eq!(closest_rule("completely-different"), None);
+    }
+
+    #[test]
+    fn findings_sort_by_file_and_position_keeping_ties_in_found_order() {
+        let meta = crate::rules::syntax_error::META;
+        let shared: Arc<Path> = Path::new("b.usda").into();
+        let at = |file: &Arc<Path>, line: u32, tag: usize| {
+            let mut d = file_level(meta, format!("{tag}"), Path::new("x"));
+            d.position.file = file.clone();
+            d.position.line = line;
+            d
+        };
+        let other: Arc<Path> = Path::new("a.usda").into();
+        // Every permutation shape: fixed points, a 2-cycle, a long cycle, ties.
+        let lines = [3, 1, 3, 2, 1, 5, 3, 4, 1, 2];
+        let mut located: Vec<Located> = lines
+            .iter()
+            .enumerate()
+            .map(|(tag, &line)| at(if tag == 7 { &other } else { &shared }, line, tag))
+            .collect();
+        let mut expected: Vec<(String, u32, String)> = located
+            .iter()
+            .map(|d| {
+                (
+                    d.position.file.display().to_string(),
+                    d.position.line,
+                    d.message.to_string(),
+                )
+            })
+            .collect();
+        expected.sort_by(|a, b| (&a.0, a.1).cmp(&(&b.0, b.1)));
+        sort_located(&mut located);
+        let sorted: Vec<(String, u32, String)> = located
+            .iter()
+            .map(|d| {
+                (
+                    d.position.file.display().to_string(),
+                    d.position.line,
+                    d.message.to_string(),
+                )
+            })
+            .collect();
+        assert_eq!(sorted, expected);
     }
 }
