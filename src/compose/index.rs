@@ -420,6 +420,18 @@ impl PrimIndex {
 
     /// Strength of any two nodes of this index (`Less` = `a` is stronger).
     fn compare_nodes(&self, a: NodeId, b: NodeId) -> Ordering {
+        self.compare_in_strength_walk(a, b, true)
+    }
+
+    /// Where two nodes come in a strength-order walk that visits a node's subtree
+    /// before the node (`Less` = `a` comes first): the order usd-core 26.11 evaluates
+    /// implied classes in (seen in its indexing trace: a class found deeper is
+    /// propagated before its ancestors', sibling subtrees in strength order).
+    fn compare_nodes_post_order(&self, a: NodeId, b: NodeId) -> Ordering {
+        self.compare_in_strength_walk(a, b, false)
+    }
+
+    fn compare_in_strength_walk(&self, a: NodeId, b: NodeId, ancestors_first: bool) -> Ordering {
         if a == b {
             return Ordering::Equal;
         }
@@ -442,8 +454,13 @@ impl PrimIndex {
             y = parent(y);
         }
         if x == y {
-            // One is the other's ancestor, which comes first.
-            return depth_a.cmp(&depth_b);
+            // One is the other's ancestor.
+            let ancestor_first = depth_a.cmp(&depth_b);
+            return if ancestors_first {
+                ancestor_first
+            } else {
+                ancestor_first.reverse()
+            };
         }
         while parent(x) != parent(y) {
             x = parent(x);
@@ -1271,11 +1288,11 @@ impl<'a> Indexer<'a> {
     fn fixed_key(kind: TaskKind, node: NodeId) -> Option<usize> {
         match kind {
             TaskKind::Payload
+            | TaskKind::ImpliedClasses
             | TaskKind::AncestralVariantAuthored
             | TaskKind::VariantAuthored
             | TaskKind::AncestralVariantNoneFound
             | TaskKind::VariantNoneFound => None,
-            TaskKind::ImpliedClasses => Some(usize::MAX - node),
             _ => Some(node),
         }
     }
@@ -1287,6 +1304,9 @@ impl<'a> Indexer<'a> {
         }
         match a.kind {
             TaskKind::Payload => st.graph.compare_nodes(a.node, b.node) == Ordering::Less,
+            TaskKind::ImpliedClasses => {
+                st.graph.compare_nodes_post_order(a.node, b.node) == Ordering::Less
+            }
             TaskKind::AncestralVariantAuthored | TaskKind::VariantAuthored => {
                 if a.node != b.node {
                     st.graph.compare_nodes(a.node, b.node) == Ordering::Less
@@ -1299,8 +1319,6 @@ impl<'a> Indexer<'a> {
             TaskKind::AncestralVariantNoneFound | TaskKind::VariantNoneFound => {
                 (a.node, &a.vset_path, a.vset_num) < (b.node, &b.vset_path, b.vset_num)
             }
-            // Descendant nodes (added later) before their ancestors.
-            TaskKind::ImpliedClasses => a.node > b.node,
             _ => a.node < b.node,
         }
     }
@@ -1319,12 +1337,7 @@ impl<'a> Indexer<'a> {
             (None, _) => false,
         };
         let task = if keyed_first {
-            let Reverse((kind, key)) = st.keyed_tasks.pop()?;
-            let node = if kind == TaskKind::ImpliedClasses {
-                usize::MAX - key
-            } else {
-                key
-            };
+            let Reverse((kind, node)) = st.keyed_tasks.pop()?;
             Task {
                 kind,
                 node,

@@ -1526,4 +1526,81 @@ def "Shot" (
                 .any(|n| n.arc == ArcKind::Reference && n.path == "/Base/Child" && n.culled)
         );
     }
+
+    /// The arcs of a prim index's root node, as (arc, site path, child count).
+    fn root_arcs(index: &PrimIndex) -> Vec<(ArcKind, String, usize)> {
+        index.nodes[0]
+            .children
+            .iter()
+            .map(|&c| {
+                let n = &index.nodes[c];
+                (n.arc, n.path.clone(), n.children.len())
+            })
+            .collect()
+    }
+
+    /// Implied classes are propagated in a strength-order walk, stronger sibling
+    /// subtrees first: `/Asset`'s `/_cls2` reaches `/Set` before `/Rig`'s `/_cls`, so
+    /// when the implied `/_cls` inherits `/_cls2`, that site is already in the index
+    /// and `/_cls` gets no child. usd-core 26.11's index of `/Set`
+    /// (`tools/prim_index_dump.py`; its `TF_DEBUG=PCP_PRIM_INDEX` trace evaluates
+    /// implied classes at `/Asset` before `/Rig`): `/_cls2`, then a childless `/_cls`,
+    /// then the two references. Evaluating `/Rig` first gave `/_cls` a `/_cls2` child.
+    #[test]
+    fn implied_classes_propagate_stronger_subtrees_first() {
+        let scene = Scene::new(
+            "implied-class-order",
+            &[
+                (
+                    "root.usda",
+                    r#"#usda 1.0
+def "Set" (
+    references = [@assets/a.usda@</Asset>, @assets/a.usda@</Rig>]
+)
+{
+}
+class "_cls" (
+    inherits = </_cls2>
+)
+{
+}
+class "_cls2"
+{
+}
+"#,
+                ),
+                (
+                    "assets/a.usda",
+                    r#"#usda 1.0
+def "Asset" (
+    inherits = </_cls2>
+)
+{
+}
+def "Rig" (
+    inherits = </_cls>
+)
+{
+}
+"#,
+                ),
+            ],
+        );
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let mut indexer = Indexer::new(&layers, root);
+        let pseudo_root = indexer.pseudo_root_index();
+        let set = indexer.compute_prim_index("/Set", &pseudo_root);
+        assert_eq!(
+            root_arcs(&set),
+            [
+                (ArcKind::Inherit, "/_cls2".to_string(), 0),
+                (ArcKind::Inherit, "/_cls".to_string(), 0),
+                (ArcKind::Reference, "/Asset".to_string(), 1),
+                (ArcKind::Reference, "/Rig".to_string(), 1),
+            ]
+        );
+    }
 }
