@@ -1,13 +1,16 @@
 #!/usr/bin/env python3
 """Diffs usd-core's prim index graphs against luxlint's for every prim of a stage.
 
-Prims are those usd-core's stage lists (all of them, inactive and abstract ones too,
-payloads loaded); for each, tools/prim_index_dump.py's graph is compared with the one
+Prims are those usd-core's stage lists (all of them, inactive and abstract ones and
+instance proxies too, payloads loaded; `--no-instance-proxies` leaves the proxies out:
+the fuzz test compares them, and their indexes differ where their instances' do not);
+for each, tools/prim_index_dump.py's graph is compared with the one
 `examples/prim_index.rs` prints, and the prims whose graphs differ are shown with a
 unified diff (first --limit of them, shallowest first: a difference in a parent repeats
 in its children).
 
-Usage: prim_index_diff.py ROOT_LAYER [--limit N] [--luxlint PATH_TO_EXAMPLE_BINARY]
+Usage: prim_index_diff.py ROOT_LAYER [--limit N] [--no-instance-proxies]
+                          [--luxlint PATH_TO_EXAMPLE_BINARY]
 The example binary defaults to target/debug/examples/prim_index (build it with
 `cargo build --example prim_index`). Exit status 1 when some graph differs, 3 if
 usd-core cannot be imported.
@@ -37,6 +40,7 @@ def main(argv):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("root")
     parser.add_argument("--limit", type=int, default=3)
+    parser.add_argument("--no-instance-proxies", action="store_true")
     parser.add_argument("--luxlint", default=os.path.join(
         HERE, "..", "target", "debug", "examples", "prim_index"))
     args = parser.parse_args(argv)
@@ -46,7 +50,10 @@ def main(argv):
         print("usd-core cannot be imported: %s" % error, file=sys.stderr)
         return 3
     stage = Usd.Stage.Open(args.root)
-    prims = [str(p.GetPath()) for p in stage.Traverse(Usd.PrimAllPrimsPredicate)]
+    predicate = Usd.PrimAllPrimsPredicate
+    if not args.no_instance_proxies:
+        predicate = Usd.TraverseInstanceProxies(predicate)
+    prims = [str(p.GetPath()) for p in Usd.PrimRange.Stage(stage, predicate)]
     if not prims:
         print("no prims")
         return 0
