@@ -16,6 +16,7 @@
 use std::cell::RefCell;
 use std::cmp::{Ordering, Reverse};
 use std::collections::{BinaryHeap, HashMap, HashSet};
+use std::hash::BuildHasherDefault;
 
 use super::layers::{LayerId, LayerSet, LayerStack, StackLayer, compose_offsets};
 use super::map::PathMap;
@@ -24,6 +25,7 @@ use crate::source::Span;
 use crate::usda::model::{
     FieldValue, Layer, LayerOffset, ListOp, ListOpKind, PrimSpec, Reference, Spanned,
 };
+use crate::usda::names::NameHasher;
 
 /// The kinds of arcs, in strength order among siblings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -525,12 +527,6 @@ impl PrimIndex {
         base
     }
 
-    fn node_using_site(&self, stack: StackId, p: &str) -> bool {
-        self.nodes
-            .iter()
-            .any(|n| !n.inert && !n.culled && n.stack == stack && n.path == p)
-    }
-
     fn has_child_of_kind(&self, n: NodeId, pred: fn(ArcKind) -> bool) -> bool {
         self.nodes[n]
             .children
@@ -753,14 +749,50 @@ struct Task {
 struct Frame<'f> {
     requested: Site,
     parent_graph: &'f PrimIndex,
+    parent_sites: &'f SiteIndex,
     parent_node: NodeId,
     previous: Option<&'f Frame<'f>>,
     skip_duplicate_nodes: bool,
 }
 
+/// The nodes of a graph by site, for the duplicate-site check every class arc makes
+/// (Pcp scans the nodes; an index of 2^15 nodes made that quadratic). Nodes are only
+/// appended and their sites never change once a build starts, so it catches up with
+/// the nodes added since it was last used.
+#[derive(Default)]
+struct SiteIndex {
+    indexed: usize,
+    by_site: HashMap<u64, Vec<NodeId>, BuildHasherDefault<NameHasher>>,
+}
+
+impl SiteIndex {
+    fn key(stack: StackId, p: &str) -> u64 {
+        NameHasher::hash_of(p) ^ (stack as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+    }
+
+    fn catch_up(&mut self, g: &PrimIndex) {
+        for n in self.indexed..g.nodes.len() {
+            let key = Self::key(g.nodes[n].stack, &g.nodes[n].path);
+            self.by_site.entry(key).or_default().push(n);
+        }
+        self.indexed = g.nodes.len();
+    }
+
+    /// Whether a node of `g` (caught up with) that is neither inert nor culled uses the site.
+    fn has_active_node(&self, g: &PrimIndex, stack: StackId, p: &str) -> bool {
+        self.by_site.get(&Self::key(stack, p)).is_some_and(|nodes| {
+            nodes.iter().any(|&i| {
+                let n = &g.nodes[i];
+                !n.inert && !n.culled && n.stack == stack && n.path == p
+            })
+        })
+    }
+}
+
 /// The state of one (possibly recursive) index build.
 struct Build<'f> {
     graph: PrimIndex,
+    sites: SiteIndex,
     /// One capacity error per index, at the first arc refused, as Pcp reports one.
     capacity_reported: bool,
     /// Tasks whose order is their kind, then their node id (a fixed key): a heap, as an
@@ -1162,6 +1194,7 @@ impl<'a> Indexer<'a> {
         };
         let mut st = Build {
             graph,
+            sites: SiteIndex::default(),
             capacity_reported: false,
             keyed_tasks: BinaryHeap::new(),
             tasks: Vec::new(),
@@ -1494,17 +1527,20 @@ impl<'a> Indexer<'a> {
         path::non_variant_count(&site.1) > root_depth + MAX_SITE_DEPTH_GROWTH
     }
 
-    fn duplicate_exists(st: &Build, site: &Site) -> bool {
+    fn duplicate_exists(st: &mut Build, site: &Site) -> bool {
+        st.sites.catch_up(&st.graph);
         let mut p = site.1.clone();
         let mut graph: &PrimIndex = &st.graph;
+        let mut sites = &st.sites;
         let mut frame = st.frame;
         loop {
-            if graph.node_using_site(site.0, &p) {
+            if sites.has_active_node(graph, site.0, &p) {
                 return true;
             }
             let Some(f) = frame else { return false };
             p = frame_translate(&f.requested.1, &graph.nodes[0].path, &p);
             graph = f.parent_graph;
+            sites = f.parent_sites;
             frame = f.previous;
         }
     }
@@ -1591,9 +1627,11 @@ impl<'a> Indexer<'a> {
             st.graph.push_child(parent, node)
         } else {
             let sub = {
+                st.sites.catch_up(&st.graph);
                 let frame = Frame {
                     requested: site.clone(),
                     parent_graph: &st.graph,
+                    parent_sites: &st.sites,
                     parent_node: parent,
                     previous: st.frame,
                     skip_duplicate_nodes: opts.skip_duplicate_nodes,

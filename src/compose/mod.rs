@@ -1603,4 +1603,46 @@ def "Rig" (
             ]
         );
     }
+
+    /// Every class arc skips a site the index (or an enclosing build's) already has:
+    /// in four levels of class pairs that each reference both classes of the next and
+    /// inherit `/Base`, only the first `/Base` inherit is added, plus its implied copy
+    /// under `/Key`, inert (restricted at depth 1). usd-core 26.11's index of `/Key`
+    /// (`tools/prim_index_dump.py`): 33 nodes, those two `/Base` nodes among them.
+    #[test]
+    fn class_arcs_skip_sites_already_in_the_index() {
+        let mut text = String::from("#usda 1.0\n");
+        for level in 0..4 {
+            for r in ["a", "b"] {
+                let refs = if level < 3 {
+                    format!("references = [</L{n}a>, </L{n}b>]\n    ", n = level + 1)
+                } else {
+                    String::new()
+                };
+                text.push_str(&format!(
+                    "class \"L{level}{r}\" (\n    {refs}inherits = </Base>\n)\n{{\n}}\n"
+                ));
+            }
+        }
+        text.push_str(
+            "class \"Base\"\n{\n}\ndef \"Key\" (\n    references = [</L0a>, </L0b>]\n)\n{\n}\n",
+        );
+        let scene = Scene::new("duplicate-sites", &[("root.usda", &text)]);
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let mut indexer = Indexer::new(&layers, root);
+        let pseudo_root = indexer.pseudo_root_index();
+        let key = indexer.compute_prim_index("/Key", &pseudo_root);
+        assert_eq!(key.nodes.len(), 33);
+        let base: Vec<_> = key.nodes.iter().filter(|n| n.path == "/Base").collect();
+        assert_eq!(base.len(), 2, "{base:?}");
+        let implied = base
+            .iter()
+            .find(|n| n.parent == Some(0))
+            .expect("a copy under /Key");
+        assert!(implied.inert && implied.restricted_depth == 1);
+        assert!(base.iter().any(|n| n.parent != Some(0) && !n.inert));
+    }
 }
