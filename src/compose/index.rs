@@ -1978,10 +1978,9 @@ impl<'a> Indexer<'a> {
             {
                 // Children go to a specializes node's root copy.
                 let dc = root_copy(&st.graph, dc).unwrap_or(dc);
-                let child_transfer = dest_class
-                    .inverse()
-                    .compose(&transfer.compose(&st.graph.nodes[src_child].map_to_parent));
-                self.eval_implied_class_tree(st, dc, src_child, &child_transfer, false);
+                // The nested classes go across the same transfer (usd-core 26.11's
+                // trace prints the arc's map at every level of the hierarchy).
+                self.eval_implied_class_tree(st, dc, src_child, transfer, false);
             }
         }
     }

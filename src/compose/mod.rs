@@ -1645,4 +1645,77 @@ def "Rig" (
         assert!(implied.inert && implied.restricted_depth == 1);
         assert!(base.iter().any(|n| n.parent != Some(0) && !n.inert));
     }
+
+    /// An implied class hierarchy is propagated with one transfer function, the arc's
+    /// into the referencing prim: `/Rig -> /Asset` hides a.usda's `/Asset/_lcls` (the
+    /// third class of `/Rig`'s chain) from `/Asset`, so no implied inherit of it is
+    /// tried. usd-core 26.11 (`TF_DEBUG=PCP_PRIM_INDEX`: "No appropriate site for
+    /// inheriting opinions"; `tools/prim_index_dump.py`): `/Asset` gets the implied
+    /// `/_acls` and `/_cls` only. A transfer recomputed per level (the identity here)
+    /// tried `/Asset/_lcls` under `/Asset` and reported it as a cycle; usd-core reports
+    /// no error on this scene (luxlint still reports one for `/_cls`: issue 3).
+    #[test]
+    fn implied_class_hierarchy_keeps_the_arcs_transfer_function() {
+        let scene = Scene::new(
+            "implied-class-transfer",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef \"Asset\" (\n    references = @a.usda@</Rig>\n)\n{\n}\n",
+                ),
+                (
+                    "a.usda",
+                    r#"#usda 1.0
+def "Rig" (
+    inherits = </_acls>
+)
+{
+}
+class "_acls" (
+    inherits = </_cls>
+)
+{
+}
+class "_cls" (
+    inherits = </Asset/_lcls>
+)
+{
+}
+def "Asset"
+{
+    class "_lcls"
+    {
+    }
+}
+"#,
+                ),
+            ],
+        );
+        assert!(
+            !errors(&scene).iter().any(|(kind, _, _)| matches!(
+                kind,
+                CompositionErrorKind::Cycle { target, .. } if target == "/Asset/_lcls"
+            )),
+            "{:?}",
+            errors(&scene)
+        );
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let mut indexer = Indexer::new(&layers, root);
+        let pseudo_root = indexer.pseudo_root_index();
+        let asset = indexer.compute_prim_index("/Asset", &pseudo_root);
+        assert_eq!(
+            root_arcs(&asset),
+            [
+                (ArcKind::Inherit, "/_acls".to_string(), 1),
+                (ArcKind::Reference, "/Rig".to_string(), 1),
+            ]
+        );
+        let implied_acls = asset.nodes[0].children[0];
+        let implied_cls = asset.nodes[implied_acls].children[0];
+        assert_eq!(asset.nodes[implied_cls].path, "/_cls");
+        assert!(asset.nodes[implied_cls].children.is_empty());
+    }
 }
