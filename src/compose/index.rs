@@ -16,6 +16,7 @@
 use std::cell::RefCell;
 use std::cmp::{Ordering, Reverse};
 use std::collections::{BinaryHeap, HashMap, HashSet};
+use std::hash::BuildHasherDefault;
 
 use super::layers::{LayerId, LayerSet, LayerStack, StackLayer, compose_offsets};
 use super::map::PathMap;
@@ -24,6 +25,7 @@ use crate::source::Span;
 use crate::usda::model::{
     FieldValue, Layer, LayerOffset, ListOp, ListOpKind, PrimSpec, Reference, Spanned,
 };
+use crate::usda::names::NameHasher;
 
 /// The kinds of arcs, in strength order among siblings.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -420,6 +422,18 @@ impl PrimIndex {
 
     /// Strength of any two nodes of this index (`Less` = `a` is stronger).
     fn compare_nodes(&self, a: NodeId, b: NodeId) -> Ordering {
+        self.compare_in_strength_walk(a, b, true)
+    }
+
+    /// Where two nodes come in a strength-order walk that visits a node's subtree
+    /// before the node (`Less` = `a` comes first): the order usd-core 26.11 evaluates
+    /// implied classes in (seen in its indexing trace: a class found deeper is
+    /// propagated before its ancestors', sibling subtrees in strength order).
+    fn compare_nodes_post_order(&self, a: NodeId, b: NodeId) -> Ordering {
+        self.compare_in_strength_walk(a, b, false)
+    }
+
+    fn compare_in_strength_walk(&self, a: NodeId, b: NodeId, ancestors_first: bool) -> Ordering {
         if a == b {
             return Ordering::Equal;
         }
@@ -442,8 +456,13 @@ impl PrimIndex {
             y = parent(y);
         }
         if x == y {
-            // One is the other's ancestor, which comes first.
-            return depth_a.cmp(&depth_b);
+            // One is the other's ancestor.
+            let ancestor_first = depth_a.cmp(&depth_b);
+            return if ancestors_first {
+                ancestor_first
+            } else {
+                ancestor_first.reverse()
+            };
         }
         while parent(x) != parent(y) {
             x = parent(x);
@@ -506,12 +525,6 @@ impl PrimIndex {
         }
         self.insert_in_strength_order(parent, base);
         base
-    }
-
-    fn node_using_site(&self, stack: StackId, p: &str) -> bool {
-        self.nodes
-            .iter()
-            .any(|n| !n.inert && !n.culled && n.stack == stack && n.path == p)
     }
 
     fn has_child_of_kind(&self, n: NodeId, pred: fn(ArcKind) -> bool) -> bool {
@@ -736,14 +749,50 @@ struct Task {
 struct Frame<'f> {
     requested: Site,
     parent_graph: &'f PrimIndex,
+    parent_sites: &'f SiteIndex,
     parent_node: NodeId,
     previous: Option<&'f Frame<'f>>,
     skip_duplicate_nodes: bool,
 }
 
+/// The nodes of a graph by site, for the duplicate-site check every class arc makes
+/// (Pcp scans the nodes; an index of 2^15 nodes made that quadratic). Nodes are only
+/// appended and their sites never change once a build starts, so it catches up with
+/// the nodes added since it was last used.
+#[derive(Default)]
+struct SiteIndex {
+    indexed: usize,
+    by_site: HashMap<u64, Vec<NodeId>, BuildHasherDefault<NameHasher>>,
+}
+
+impl SiteIndex {
+    fn key(stack: StackId, p: &str) -> u64 {
+        NameHasher::hash_of(p) ^ (stack as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+    }
+
+    fn catch_up(&mut self, g: &PrimIndex) {
+        for n in self.indexed..g.nodes.len() {
+            let key = Self::key(g.nodes[n].stack, &g.nodes[n].path);
+            self.by_site.entry(key).or_default().push(n);
+        }
+        self.indexed = g.nodes.len();
+    }
+
+    /// Whether a node of `g` (caught up with) that is neither inert nor culled uses the site.
+    fn has_active_node(&self, g: &PrimIndex, stack: StackId, p: &str) -> bool {
+        self.by_site.get(&Self::key(stack, p)).is_some_and(|nodes| {
+            nodes.iter().any(|&i| {
+                let n = &g.nodes[i];
+                !n.inert && !n.culled && n.stack == stack && n.path == p
+            })
+        })
+    }
+}
+
 /// The state of one (possibly recursive) index build.
 struct Build<'f> {
     graph: PrimIndex,
+    sites: SiteIndex,
     /// One capacity error per index, at the first arc refused, as Pcp reports one.
     capacity_reported: bool,
     /// Tasks whose order is their kind, then their node id (a fixed key): a heap, as an
@@ -1145,6 +1194,7 @@ impl<'a> Indexer<'a> {
         };
         let mut st = Build {
             graph,
+            sites: SiteIndex::default(),
             capacity_reported: false,
             keyed_tasks: BinaryHeap::new(),
             tasks: Vec::new(),
@@ -1271,11 +1321,11 @@ impl<'a> Indexer<'a> {
     fn fixed_key(kind: TaskKind, node: NodeId) -> Option<usize> {
         match kind {
             TaskKind::Payload
+            | TaskKind::ImpliedClasses
             | TaskKind::AncestralVariantAuthored
             | TaskKind::VariantAuthored
             | TaskKind::AncestralVariantNoneFound
             | TaskKind::VariantNoneFound => None,
-            TaskKind::ImpliedClasses => Some(usize::MAX - node),
             _ => Some(node),
         }
     }
@@ -1287,6 +1337,9 @@ impl<'a> Indexer<'a> {
         }
         match a.kind {
             TaskKind::Payload => st.graph.compare_nodes(a.node, b.node) == Ordering::Less,
+            TaskKind::ImpliedClasses => {
+                st.graph.compare_nodes_post_order(a.node, b.node) == Ordering::Less
+            }
             TaskKind::AncestralVariantAuthored | TaskKind::VariantAuthored => {
                 if a.node != b.node {
                     st.graph.compare_nodes(a.node, b.node) == Ordering::Less
@@ -1299,8 +1352,6 @@ impl<'a> Indexer<'a> {
             TaskKind::AncestralVariantNoneFound | TaskKind::VariantNoneFound => {
                 (a.node, &a.vset_path, a.vset_num) < (b.node, &b.vset_path, b.vset_num)
             }
-            // Descendant nodes (added later) before their ancestors.
-            TaskKind::ImpliedClasses => a.node > b.node,
             _ => a.node < b.node,
         }
     }
@@ -1319,12 +1370,7 @@ impl<'a> Indexer<'a> {
             (None, _) => false,
         };
         let task = if keyed_first {
-            let Reverse((kind, key)) = st.keyed_tasks.pop()?;
-            let node = if kind == TaskKind::ImpliedClasses {
-                usize::MAX - key
-            } else {
-                key
-            };
+            let Reverse((kind, node)) = st.keyed_tasks.pop()?;
             Task {
                 kind,
                 node,
@@ -1481,17 +1527,20 @@ impl<'a> Indexer<'a> {
         path::non_variant_count(&site.1) > root_depth + MAX_SITE_DEPTH_GROWTH
     }
 
-    fn duplicate_exists(st: &Build, site: &Site) -> bool {
+    fn duplicate_exists(st: &mut Build, site: &Site) -> bool {
+        st.sites.catch_up(&st.graph);
         let mut p = site.1.clone();
         let mut graph: &PrimIndex = &st.graph;
+        let mut sites = &st.sites;
         let mut frame = st.frame;
         loop {
-            if graph.node_using_site(site.0, &p) {
+            if sites.has_active_node(graph, site.0, &p) {
                 return true;
             }
             let Some(f) = frame else { return false };
             p = frame_translate(&f.requested.1, &graph.nodes[0].path, &p);
             graph = f.parent_graph;
+            sites = f.parent_sites;
             frame = f.previous;
         }
     }
@@ -1578,9 +1627,11 @@ impl<'a> Indexer<'a> {
             st.graph.push_child(parent, node)
         } else {
             let sub = {
+                st.sites.catch_up(&st.graph);
                 let frame = Frame {
                     requested: site.clone(),
                     parent_graph: &st.graph,
+                    parent_sites: &st.sites,
                     parent_node: parent,
                     previous: st.frame,
                     skip_duplicate_nodes: opts.skip_duplicate_nodes,
@@ -1927,10 +1978,9 @@ impl<'a> Indexer<'a> {
             {
                 // Children go to a specializes node's root copy.
                 let dc = root_copy(&st.graph, dc).unwrap_or(dc);
-                let child_transfer = dest_class
-                    .inverse()
-                    .compose(&transfer.compose(&st.graph.nodes[src_child].map_to_parent));
-                self.eval_implied_class_tree(st, dc, src_child, &child_transfer, false);
+                // The nested classes go across the same transfer (usd-core 26.11's
+                // trace prints the arc's map at every level of the hierarchy).
+                self.eval_implied_class_tree(st, dc, src_child, transfer, false);
             }
         }
     }

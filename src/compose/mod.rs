@@ -1526,4 +1526,196 @@ def "Shot" (
                 .any(|n| n.arc == ArcKind::Reference && n.path == "/Base/Child" && n.culled)
         );
     }
+
+    /// The arcs of a prim index's root node, as (arc, site path, child count).
+    fn root_arcs(index: &PrimIndex) -> Vec<(ArcKind, String, usize)> {
+        index.nodes[0]
+            .children
+            .iter()
+            .map(|&c| {
+                let n = &index.nodes[c];
+                (n.arc, n.path.clone(), n.children.len())
+            })
+            .collect()
+    }
+
+    /// Implied classes are propagated in a strength-order walk, stronger sibling
+    /// subtrees first: `/Asset`'s `/_cls2` reaches `/Set` before `/Rig`'s `/_cls`, so
+    /// when the implied `/_cls` inherits `/_cls2`, that site is already in the index
+    /// and `/_cls` gets no child. usd-core 26.11's index of `/Set`
+    /// (`tools/prim_index_dump.py`; its `TF_DEBUG=PCP_PRIM_INDEX` trace evaluates
+    /// implied classes at `/Asset` before `/Rig`): `/_cls2`, then a childless `/_cls`,
+    /// then the two references. Evaluating `/Rig` first gave `/_cls` a `/_cls2` child.
+    #[test]
+    fn implied_classes_propagate_stronger_subtrees_first() {
+        let scene = Scene::new(
+            "implied-class-order",
+            &[
+                (
+                    "root.usda",
+                    r#"#usda 1.0
+def "Set" (
+    references = [@assets/a.usda@</Asset>, @assets/a.usda@</Rig>]
+)
+{
+}
+class "_cls" (
+    inherits = </_cls2>
+)
+{
+}
+class "_cls2"
+{
+}
+"#,
+                ),
+                (
+                    "assets/a.usda",
+                    r#"#usda 1.0
+def "Asset" (
+    inherits = </_cls2>
+)
+{
+}
+def "Rig" (
+    inherits = </_cls>
+)
+{
+}
+"#,
+                ),
+            ],
+        );
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let mut indexer = Indexer::new(&layers, root);
+        let pseudo_root = indexer.pseudo_root_index();
+        let set = indexer.compute_prim_index("/Set", &pseudo_root);
+        assert_eq!(
+            root_arcs(&set),
+            [
+                (ArcKind::Inherit, "/_cls2".to_string(), 0),
+                (ArcKind::Inherit, "/_cls".to_string(), 0),
+                (ArcKind::Reference, "/Asset".to_string(), 1),
+                (ArcKind::Reference, "/Rig".to_string(), 1),
+            ]
+        );
+    }
+
+    /// Every class arc skips a site the index (or an enclosing build's) already has:
+    /// in four levels of class pairs that each reference both classes of the next and
+    /// inherit `/Base`, only the first `/Base` inherit is added, plus its implied copy
+    /// under `/Key`, inert (restricted at depth 1). usd-core 26.11's index of `/Key`
+    /// (`tools/prim_index_dump.py`): 33 nodes, those two `/Base` nodes among them.
+    #[test]
+    fn class_arcs_skip_sites_already_in_the_index() {
+        let mut text = String::from("#usda 1.0\n");
+        for level in 0..4 {
+            for r in ["a", "b"] {
+                let refs = if level < 3 {
+                    format!("references = [</L{n}a>, </L{n}b>]\n    ", n = level + 1)
+                } else {
+                    String::new()
+                };
+                text.push_str(&format!(
+                    "class \"L{level}{r}\" (\n    {refs}inherits = </Base>\n)\n{{\n}}\n"
+                ));
+            }
+        }
+        text.push_str(
+            "class \"Base\"\n{\n}\ndef \"Key\" (\n    references = [</L0a>, </L0b>]\n)\n{\n}\n",
+        );
+        let scene = Scene::new("duplicate-sites", &[("root.usda", &text)]);
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let mut indexer = Indexer::new(&layers, root);
+        let pseudo_root = indexer.pseudo_root_index();
+        let key = indexer.compute_prim_index("/Key", &pseudo_root);
+        assert_eq!(key.nodes.len(), 33);
+        let base: Vec<_> = key.nodes.iter().filter(|n| n.path == "/Base").collect();
+        assert_eq!(base.len(), 2, "{base:?}");
+        let implied = base
+            .iter()
+            .find(|n| n.parent == Some(0))
+            .expect("a copy under /Key");
+        assert!(implied.inert && implied.restricted_depth == 1);
+        assert!(base.iter().any(|n| n.parent != Some(0) && !n.inert));
+    }
+
+    /// An implied class hierarchy is propagated with one transfer function, the arc's
+    /// into the referencing prim: `/Rig -> /Asset` hides a.usda's `/Asset/_lcls` (the
+    /// third class of `/Rig`'s chain) from `/Asset`, so no implied inherit of it is
+    /// tried. usd-core 26.11 (`TF_DEBUG=PCP_PRIM_INDEX`: "No appropriate site for
+    /// inheriting opinions"; `tools/prim_index_dump.py`): `/Asset` gets the implied
+    /// `/_acls` and `/_cls` only. A transfer recomputed per level (the identity here)
+    /// tried `/Asset/_lcls` under `/Asset` and reported it as a cycle; usd-core reports
+    /// no error on this scene (luxlint still reports one for `/_cls`: issue 3).
+    #[test]
+    fn implied_class_hierarchy_keeps_the_arcs_transfer_function() {
+        let scene = Scene::new(
+            "implied-class-transfer",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef \"Asset\" (\n    references = @a.usda@</Rig>\n)\n{\n}\n",
+                ),
+                (
+                    "a.usda",
+                    r#"#usda 1.0
+def "Rig" (
+    inherits = </_acls>
+)
+{
+}
+class "_acls" (
+    inherits = </_cls>
+)
+{
+}
+class "_cls" (
+    inherits = </Asset/_lcls>
+)
+{
+}
+def "Asset"
+{
+    class "_lcls"
+    {
+    }
+}
+"#,
+                ),
+            ],
+        );
+        assert!(
+            !errors(&scene).iter().any(|(kind, _, _)| matches!(
+                kind,
+                CompositionErrorKind::Cycle { target, .. } if target == "/Asset/_lcls"
+            )),
+            "{:?}",
+            errors(&scene)
+        );
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let mut indexer = Indexer::new(&layers, root);
+        let pseudo_root = indexer.pseudo_root_index();
+        let asset = indexer.compute_prim_index("/Asset", &pseudo_root);
+        assert_eq!(
+            root_arcs(&asset),
+            [
+                (ArcKind::Inherit, "/_acls".to_string(), 1),
+                (ArcKind::Reference, "/Rig".to_string(), 1),
+            ]
+        );
+        let implied_acls = asset.nodes[0].children[0];
+        let implied_cls = asset.nodes[implied_acls].children[0];
+        assert_eq!(asset.nodes[implied_cls].path, "/_cls");
+        assert!(asset.nodes[implied_cls].children.is_empty());
+    }
 }
