@@ -67,7 +67,7 @@ pub fn write(
     format: Format,
     reports: &[FileReport],
     color: bool,
-    out: &mut dyn std::io::Write,
+    out: &mut impl std::io::Write,
 ) -> std::io::Result<()> {
     match format {
         Format::Concise => {
