@@ -523,19 +523,21 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
     drop(ctx);
     diagnostics.retain(|d| !ignored_in_its_file(&stage, config, d));
     let diagnostics = apply_suppressions(&stage, options, diagnostics);
-    let shown_paths: Vec<Arc<Path>> = stage
-        .layers
+    // Locating needs the layers' text only: the composed prims go before the fixes'
+    // texts are copied out, which would otherwise be the peak of a large check.
+    drop(stage);
+    let shown_paths: Vec<Arc<Path>> = layers
         .layers
         .iter()
         .map(|l| crate::lint::display_path(&l.path).into())
         .collect();
     let mut located: Vec<Located> = diagnostics
         .into_iter()
-        .map(|d| locate(&stage, &shown_paths, d))
+        .map(|d| locate(&layers, root, &shown_paths, d))
         .collect();
     sort_located(&mut located);
     drop_repeated(&mut located);
-    let root_path = stage.layers.get(root).path.clone();
+    let root_path = layers.get(root).path.clone();
     let mut layer_paths = vec![root_path.clone()];
     layer_paths.extend(
         layers
@@ -544,7 +546,6 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
             .map(|l| l.path.clone())
             .filter(|p| *p != root_path),
     );
-    drop(stage);
     release(layers);
     FileReport {
         path: path.to_path_buf(),
@@ -768,9 +769,9 @@ fn closest_rule(id: &str) -> Option<&'static str> {
 
 /// The diagnostic with file positions; `shown_paths` holds each layer's path as reports
 /// show it, by layer id.
-fn locate(stage: &Stage, shown_paths: &[Arc<Path>], d: Diagnostic) -> Located {
+fn locate(layers: &LayerSet, root: LayerId, shown_paths: &[Arc<Path>], d: Diagnostic) -> Located {
     let place = |layer: LayerId, span: Span| {
-        let loaded = stage.layers.get(layer);
+        let loaded = layers.get(layer);
         position(
             &shown_paths[layer.0 as usize],
             &loaded.text,
@@ -779,7 +780,7 @@ fn locate(stage: &Stage, shown_paths: &[Arc<Path>], d: Diagnostic) -> Located {
         )
     };
     let original = |layer, span: Span| {
-        let loaded = stage.layers.get(layer);
+        let loaded = layers.get(layer);
         loaded
             .text
             .get(span.range())
@@ -789,7 +790,7 @@ fn locate(stage: &Stage, shown_paths: &[Arc<Path>], d: Diagnostic) -> Located {
     let position = match d.layer {
         Some(layer) => place(layer, d.span),
         None => {
-            let root = &stage.layers.get(stage.root_layer).path;
+            let root = &layers.get(root).path;
             file_level(UNREADABLE_FILE, String::new(), root).position
         }
     };

@@ -75,6 +75,8 @@ pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Diag
         Task::Stage(rule) => {
             let mut found = Vec::new();
             rule.check(ctx, &mut found);
+            // Growth by doubling leaves up to half unused until the findings are merged.
+            found.shrink_to_fit();
             vec![found]
         }
         Task::Lights(range) => {
@@ -85,6 +87,7 @@ pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Diag
                     rule.check_light(ctx, &light, out);
                 }
             }
+            found.iter_mut().for_each(Vec::shrink_to_fit);
             found
         }
     });
