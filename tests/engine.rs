@@ -4,11 +4,12 @@
 
 use std::path::{Path, PathBuf};
 
-use luxlint::check::{FileStatus, Job, Options, check_files};
+use luxlint::check::{FileStatus, Job, Options, check_file_on, check_files};
 use luxlint::compose::LayerId;
 use luxlint::fix::{self, FixMode};
 use luxlint::lint::{
-    Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, Edit, Fix, FixAvailability, Light, Needs, Rule, RuleMeta,
+    Severity,
 };
 use luxlint::source::Span;
 
@@ -377,5 +378,100 @@ fn property_names_merge_many_properties_over_opinions() {
         .collect();
     expected.extend(weaker_only);
     assert_eq!(names, expected);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Reports every light it is shown, with the number of its emission evaluations, and
+/// counts how often it is called (equal findings would be merged in the report).
+struct EachLightRule;
+
+static EACH_LIGHT_CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+static EACH_LIGHT_META: RuleMeta = RuleMeta {
+    id: "test-each-light",
+    category: Category::Emission,
+    severity: Severity::Info,
+    fix: FixAvailability::None,
+    usd_core: None,
+    summary: "test-only: one finding per light",
+    needs: Needs::EachLight,
+    options: &[],
+    doc: "",
+};
+
+impl Rule for EachLightRule {
+    fn meta(&self) -> &'static RuleMeta {
+        &EACH_LIGHT_META
+    }
+
+    fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
+        EACH_LIGHT_CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let (layer, span) = ctx.prim_site(light.id).expect("a light has a site");
+        let evaluations = light.emissions().len();
+        out.push(
+            Diagnostic::new(&EACH_LIGHT_META, format!("{evaluations}"), layer, span)
+                .prim(&light.prim.path),
+        );
+    }
+}
+
+static EACH_LIGHT: EachLightRule = EachLightRule;
+
+#[test]
+fn per_light_rules_see_every_light_once_in_stage_order_on_any_thread_count() {
+    let dir = temp("each-light");
+    // More lights than one chunk of the engine's walk, some animated, among other prims.
+    let mut text = String::from("#usda 1.0\ndef Xform \"Set\"\n{\n");
+    for i in 0..700 {
+        if i % 3 == 0 {
+            text.push_str(&format!("    def Xform \"Prop{i}\"\n    {{\n    }}\n"));
+        }
+        let samples = if i % 5 == 0 {
+            "\n        float inputs:intensity.timeSamples = { 1: 2, 5: 3 }"
+        } else {
+            ""
+        };
+        text.push_str(&format!(
+            "    def SphereLight \"L{i}\"\n    {{{samples}\n    }}\n"
+        ));
+    }
+    text.push_str("}\n");
+    let root = dir.join("lights.usda");
+    std::fs::write(&root, text).unwrap();
+    let options = options(&EACH_LIGHT);
+    let seen = |threads: usize| -> Vec<(String, String)> {
+        EACH_LIGHT_CALLS.store(0, std::sync::atomic::Ordering::Relaxed);
+        let report = check_file_on(&root, &options, threads);
+        assert_eq!(
+            EACH_LIGHT_CALLS.load(std::sync::atomic::Ordering::Relaxed),
+            700
+        );
+        report
+            .diagnostics
+            .iter()
+            .filter(|d| d.rule == "test-each-light")
+            .map(|d| {
+                (
+                    d.prim.as_deref().unwrap_or("").to_string(),
+                    d.message.to_string(),
+                )
+            })
+            .collect()
+    };
+    let one = seen(1);
+    let expected: Vec<(String, String)> = (0..700)
+        .map(|i| {
+            let evaluations = if i % 5 == 0 { "3" } else { "1" };
+            (format!("/Set/L{i}"), evaluations.to_string())
+        })
+        .collect();
+    assert_eq!(one, expected);
+    assert_eq!(seen(2), one);
+    assert_eq!(seen(3), one);
+
+    // No lights: the rule does not run at all.
+    let empty = dir.join("empty.usda");
+    std::fs::write(&empty, "#usda 1.0\ndef Xform \"Set\"\n{\n}\n").unwrap();
+    assert!(check_file_on(&empty, &options, 2).diagnostics.is_empty());
     let _ = std::fs::remove_dir_all(&dir);
 }
