@@ -860,28 +860,18 @@ mod tests {
             .enumerate()
             .map(|(tag, &line)| at(if tag == 7 { &other } else { &shared }, line, tag))
             .collect();
-        let mut expected: Vec<(String, u32, String)> = located
-            .iter()
-            .map(|d| {
-                (
-                    d.position.file.display().to_string(),
-                    d.position.line,
-                    d.message.to_string(),
-                )
-            })
-            .collect();
+        let places = |located: &[Located]| -> Vec<(String, u32, String)> {
+            located
+                .iter()
+                .map(|d| {
+                    let file = d.position.file.display().to_string();
+                    (file, d.position.line, d.message.to_string())
+                })
+                .collect()
+        };
+        let mut expected = places(&located);
         expected.sort_by(|a, b| (&a.0, a.1).cmp(&(&b.0, b.1)));
         sort_located(&mut located);
-        let sorted: Vec<(String, u32, String)> = located
-            .iter()
-            .map(|d| {
-                (
-                    d.position.file.display().to_string(),
-                    d.position.line,
-                    d.message.to_string(),
-                )
-            })
-            .collect();
-        assert_eq!(sorted, expected);
+        assert_eq!(places(&located), expected);
     }
 }
