@@ -1836,7 +1836,8 @@ impl<'a> Indexer<'a> {
         ignore_if_same_as: Option<Site>,
         source: Option<ArcOrigin>,
     ) -> Option<NodeId> {
-        let inherit_path = determine_inherit_path(&st.graph.nodes[parent].path, &map)?;
+        let implied = origin != parent;
+        let inherit_path = determine_inherit_path(&st.graph.nodes[parent].path, &map, implied)?;
         let site: Site = (st.graph.nodes[parent].stack, inherit_path.clone());
         if let Some(existing) = st.graph.nodes[parent]
             .children
@@ -2450,10 +2451,13 @@ fn starting_node_for_implied_classes(g: &PrimIndex, n: NodeId) -> NodeId {
     start
 }
 
-/// The class site a parent path inherits through `map`, keeping variant selections.
-fn determine_inherit_path(parent_path: &str, map: &PathMap) -> Option<String> {
-    if !path::contains_variant(parent_path) {
-        return map.map_inverse(parent_path);
+/// The class site a parent path inherits through `map`. An implied class keeps the
+/// parent's variant selection; usd-core 26.11 maps an authored arc's variant-free path
+/// and puts no selection back (a class authored in the variant is then reached through
+/// its own ancestral variant arc).
+fn determine_inherit_path(parent_path: &str, map: &PathMap, implied: bool) -> Option<String> {
+    if !implied || !path::contains_variant(parent_path) {
+        return map.map_inverse(&path::strip_variants(parent_path));
     }
     let mut variant_path = parent_path.to_string();
     while !variant_path.is_empty() && !path::is_variant_selection_path(&variant_path) {

@@ -1138,6 +1138,100 @@ def "Rig"
         assert_eq!(type_of("/Plain/B/L"), "Scope");
     }
 
+    /// Issue 3, minimized from seed 501 of `tools/compose_fuzz.py --no-specializes`: an
+    /// inherit authored inside a variant (`/Set{shade=red}L` inherits `/Set/_lcls`)
+    /// targets the variant-free class `/Set/_lcls`, so the class implied back to `/Set/L`
+    /// is that same site and stays an inert placeholder (in seed 501 its subtree picked
+    /// a wrong `lod` selection under the instance `/Set`). An implied class still keeps
+    /// the variant: `/Lib/L`'s inherit, reached through `/World{shade=green}`'s reference,
+    /// lands on `/World{shade=green}_lcls`. The expected graphs are usd-core 26.11's
+    /// (`tools/prim_index_dump.py` on this scene, the same line format), the types its
+    /// `UsdPrim.GetTypeName()`.
+    #[test]
+    fn inherit_authored_in_a_variant_targets_the_variant_free_class() {
+        let scene = Scene::new(
+            "inherit-in-variant",
+            &[(
+                "root.usda",
+                r#"#usda 1.0
+def "Set" (
+    variants = {
+        string shade = "red"
+    }
+    prepend variantSets = "shade"
+)
+{
+    class Scope "_lcls"
+    {
+    }
+    variantSet "shade" = {
+        "red" {
+            def "L" (
+                inherits = </Set/_lcls>
+            )
+            {
+            }
+        }
+    }
+}
+def "World" (
+    variants = {
+        string shade = "green"
+    }
+    prepend variantSets = "shade"
+)
+{
+    variantSet "shade" = {
+        "green" (
+            references = </Lib>
+        )
+        {
+            class Cube "_lcls"
+            {
+            }
+        }
+    }
+}
+def "Lib"
+{
+    def "L" (
+        inherits = </Lib/_lcls>
+    )
+    {
+    }
+    class "_lcls"
+    {
+    }
+}
+"#,
+            )],
+        );
+        let root = scene.0.join("root.usda");
+        let graphs = crate::dump::prim_index_graphs(&root, &["/Set/L".into(), "/World/L".into()])
+            .expect("the scene composes");
+        let expected = "\
+# /Set/L
+root root.usda /Set/L ns=0 sib=0 r=0
+  inherit root.usda /Set/_lcls ns=2 sib=0 r=1 inert specs
+  variant root.usda /Set{shade=red}L ns=1 sib=0 r=0 ancestor specs
+    inherit root.usda /Set/_lcls ns=2 sib=0 r=0 specs
+# /World/L
+root root.usda /World/L ns=0 sib=0 r=0
+  inherit root.usda /World/_lcls ns=2 sib=0 r=0
+  variant root.usda /World{shade=green}L ns=1 sib=0 r=0 ancestor
+    inherit root.usda /World{shade=green}_lcls ns=2 sib=0 r=0 specs
+    reference root.usda /Lib/L ns=1 sib=0 r=0 ancestor specs
+      inherit root.usda /Lib/_lcls ns=2 sib=0 r=0 specs
+";
+        assert_eq!(graphs, expected);
+        let mut layers = LayerSet::default();
+        let root = layers.load_closure(&root).expect("the root layer loads");
+        let stage = Stage::compose(&layers, root);
+        let type_of = |path: &str| stage.prim(path).map(|p| p.type_name.clone());
+        assert_eq!(type_of("/Set/L").as_deref(), Some("Scope"));
+        assert_eq!(type_of("/World/L").as_deref(), Some("Cube"));
+    }
+
     /// Issue 3, minimized from seed 1451 of `tools/compose_fuzz.py`: `/Class` inherits
     /// `/Base`, `/Base` inherits `/Rig/_lcls`, `/Rig` references `/Asset` in `a1.usda`,
     /// and `/Asset` specializes `/Class` again, so `/Class/L` reaches
