@@ -221,12 +221,19 @@ fn unauthored_and_authored_collections_are_kept_apart() {
     // includeRoot's fallback is 1 for lightLink: the whole stage, the light included
     // (usd-core 26.11 ComputeIncludedPaths gives exactly these).
     let everything = ["/W", "/W/Off", "/W/Plain", "/W/Plain2"];
-    for order in [
+    // The second order also forgets the caches after each light: answers come back the same.
+    for (round, order) in [
         ["/W/Plain", "/W/Off", "/W/Plain2"],
         ["/W/Off", "/W/Plain2", "/W/Plain"],
-    ] {
+    ]
+    .into_iter()
+    .enumerate()
+    {
         let facts = luxlint::facts::collection::CollectionFacts::for_stage(&stage);
         for light in order {
+            if round == 1 {
+                facts.forget_cached();
+            }
             let id = stage.prim_id(light).expect("the light exists");
             let paths = facts.included_paths(id, "lightLink");
             if light == "/W/Off" {

@@ -231,6 +231,15 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         }
     }
 
+    /// Empties the caches of queries, expressions and property names: the memory goes,
+    /// and a later ask computes the same answer again. For when the rules that ask are done.
+    pub fn forget_cached(&self) {
+        *lock(&self.property_names) = HashMap::new();
+        *lock(&self.queries) = HashMap::new();
+        *lock(&self.unauthored_queries) = HashMap::new();
+        *lock(&self.expressions) = HashMap::new();
+    }
+
     /// What the path expression predicates read about this stage.
     pub fn objects(&self) -> &StageObjects<'s, 'a> {
         &self.objects

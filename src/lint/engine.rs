@@ -2,6 +2,7 @@
 //! in one walk over the lights, cut into chunks that the threads share.
 
 use std::cell::OnceCell;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::compose::Prim;
 use crate::facts::light_emission::{Evaluation, evaluations};
@@ -71,10 +72,18 @@ pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Diag
                 .map(|start| Task::Lights(start..lights.min(start + LIGHTS_PER_CHUNK))),
         );
     }
+    let stage_tasks = rules.len() - per_light.len();
+    let stage_tasks_done = AtomicUsize::new(0);
     let mut done = map_in_parallel(&tasks, threads, |task| match task {
         Task::Stage(rule) => {
             let mut found = Vec::new();
             rule.check(ctx, &mut found);
+            // The collection caches (40 MB on the light-heavy bench) need not last until
+            // the findings merge: the linking rules are whole-stage rules, and a per-light
+            // rule that asked after this would only compute its answer again.
+            if stage_tasks_done.fetch_add(1, Ordering::AcqRel) + 1 == stage_tasks {
+                ctx.forget_collection_caches();
+            }
             // Growth by doubling leaves up to half unused until the findings are merged.
             found.shrink_to_fit();
             vec![found]
@@ -92,7 +101,7 @@ pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Diag
         }
     });
     // Stage tasks come first, one per rule, in `rules` order; then the chunks in order.
-    let mut chunks = done.split_off(rules.len() - per_light.len());
+    let mut chunks = done.split_off(stage_tasks);
     let mut stage_found = done.into_iter().flatten();
     let mut pieces: Vec<Vec<Diagnostic>> = Vec::new();
     let mut light_rule = 0;

@@ -314,6 +314,14 @@ impl<'s, 'a> Context<'s, 'a> {
         }
     }
 
+    /// Frees the collection facts' caches (the linking rules, all whole-stage rules, are
+    /// done with them once every whole-stage rule has run).
+    pub(crate) fn forget_collection_caches(&self) {
+        if let Some(facts) = self.collections.get() {
+            facts.forget_cached();
+        }
+    }
+
     /// The stage's collection facts, built on first use.
     pub fn collections(&self) -> &CollectionFacts<'s, 'a> {
         self.collections
