@@ -3,6 +3,7 @@
 //! (an `apiSchemas` item, a relationship target) was authored.
 
 use crate::compose::{LayerId, Prim};
+use crate::facts::light_emission::Source;
 use crate::lint::Context;
 use crate::source::Span;
 use crate::usda::model::{FieldValue, ListOp, ListOpKind, PropertyKind};
@@ -302,4 +303,29 @@ pub fn has_authored_value(ctx: &Context, id: usize, name: &str) -> bool {
 /// The layer text a span points into.
 pub fn layer_text<'a>(ctx: &'a Context, layer: LayerId) -> &'a str {
     &ctx.stage.layers.get(layer).text
+}
+
+/// The spans one rule has reported for one light: its evaluations at several times often
+/// blame the same opinion, which is reported once.
+#[derive(Default)]
+pub(crate) struct ReportedSpans(Vec<Span>);
+
+impl ReportedSpans {
+    /// Where a finding about the value from `source` points (that opinion, else the prim's
+    /// header), the first time; None once reported there, or with nowhere to point.
+    pub(crate) fn first_site(
+        &mut self,
+        ctx: &Context,
+        id: usize,
+        source: Option<Source>,
+    ) -> Option<(LayerId, Span)> {
+        let (layer, span) = source
+            .map(|s| (s.layer, s.span))
+            .or_else(|| ctx.prim_site(id))?;
+        if self.0.contains(&span) {
+            return None;
+        }
+        self.0.push(span);
+        Some((layer, span))
+    }
 }

@@ -8,6 +8,7 @@
 //! Judged at the default time and every sample time; lights with an inf, nan, zero
 //! or negative factor are left to the other emission rules.
 
+use super::common::ReportedSpans;
 use crate::facts::emission::{Factor, Range};
 use crate::facts::light_emission::{
     Evaluation, contribution, describe_factor, factor_property, format_number,
@@ -15,7 +16,6 @@ use crate::facts::light_emission::{
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
-use crate::source::Span;
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "emission-out-of-range",
@@ -100,7 +100,7 @@ impl Rule for EmissionOutOfRange {
         let max = nits_option(ctx, "max-nits").unwrap_or(DEFAULT_MAX_NITS);
         let id = light.id;
         let prim = ctx.prim(id);
-        let mut reported: Vec<Span> = Vec::new();
+        let mut reported = ReportedSpans::default();
         for evaluation in light.emissions() {
             let Some((luminance, too_high, factor)) = problem(evaluation, min, max) else {
                 continue;
@@ -108,18 +108,11 @@ impl Rule for EmissionOutOfRange {
             let Ok(emission) = &evaluation.emission else {
                 continue;
             };
-            let Some((layer, span)) = evaluation
-                .inputs
-                .factor_source(factor)
-                .map(|s| (s.layer, s.span))
-                .or_else(|| ctx.prim_site(id))
+            let Some((layer, span)) =
+                reported.first_site(ctx, id, evaluation.inputs.factor_source(factor))
             else {
                 continue;
             };
-            if reported.contains(&span) {
-                continue;
-            }
-            reported.push(span);
             let (side, bound, option) = if too_high {
                 ("above the plausible maximum", max, "max-nits")
             } else {

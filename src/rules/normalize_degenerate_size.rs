@@ -7,12 +7,12 @@
 //! (the dome family, unsized lights) and DistantLight (an angle of 0 gives a size
 //! factor of 1) never fire.
 
+use super::common::ReportedSpans;
 use crate::facts::emission::Factor;
 use crate::facts::light_emission::{Evaluation, ShapeInputs};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
-use crate::source::Span;
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "normalize-degenerate-size",
@@ -68,24 +68,15 @@ impl Rule for NormalizeDegenerateSize {
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
         let prim = ctx.prim(id);
-        let mut reported: Vec<Span> = Vec::new();
+        let mut reported = ReportedSpans::default();
         for evaluation in light.emissions() {
             let Some((reason, size_name)) = cause(evaluation) else {
                 continue;
             };
             let inputs = &evaluation.inputs;
-            let Some((layer, span)) = inputs
-                .normalize
-                .source
-                .map(|s| (s.layer, s.span))
-                .or_else(|| ctx.prim_site(id))
-            else {
+            let Some((layer, span)) = reported.first_site(ctx, id, inputs.normalize.source) else {
                 continue;
             };
-            if reported.contains(&span) {
-                continue;
-            }
-            reported.push(span);
             let message = if evaluation.emission.is_err() {
                 format!("`inputs:normalize` needs the mesh area, but {reason}")
             } else {

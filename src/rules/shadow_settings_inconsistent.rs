@@ -7,11 +7,11 @@
 
 use serde_json::json;
 
+use super::common::ReportedSpans;
 use crate::facts::light_emission::{Input, Time, format_number, input_at, sample_times, value_at};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
-use crate::source::Span;
 use crate::value::Value;
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -86,7 +86,7 @@ impl Rule for ShadowSettingsInconsistent {
             .collect();
         times.sort_by(f64::total_cmp);
         times.dedup();
-        let mut reported: Vec<Span> = Vec::new();
+        let mut reported = ReportedSpans::default();
         // Get(Default) of an attribute that is only animated is its fallback, which no
         // render at a frame uses: then the default time is not judged.
         let animated_only = [DISTANCE, FALLOFF, GAMMA].iter().any(|name| {
@@ -105,17 +105,9 @@ impl Rule for ShadowSettingsInconsistent {
             let Some((message, culprit, name)) = problem(&distance, &falloff, &gamma) else {
                 continue;
             };
-            let Some((layer, span)) = culprit
-                .source
-                .map(|s| (s.layer, s.span))
-                .or_else(|| ctx.prim_site(id))
-            else {
+            let Some((layer, span)) = reported.first_site(ctx, id, culprit.source) else {
                 continue;
             };
-            if reported.contains(&span) {
-                continue;
-            }
-            reported.push(span);
             out.push(
                 Diagnostic::new(META, format!("{message}{}", time.describe()), layer, span)
                     .prim(&prim.path)

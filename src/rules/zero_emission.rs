@@ -8,6 +8,7 @@
 
 use serde_json::json;
 
+use super::common::ReportedSpans;
 use crate::facts::emission::{Factor, Range};
 use crate::facts::light_emission::{
     Evaluation, authored_values, contribution, describe_factor, factor_property, format_number,
@@ -15,7 +16,6 @@ use crate::facts::light_emission::{
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
-use crate::source::Span;
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "zero-emission",
@@ -69,22 +69,15 @@ impl Rule for ZeroEmission {
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
         let prim = ctx.prim(id);
-        let mut reported: Vec<Span> = Vec::new();
+        let mut reported = ReportedSpans::default();
         for evaluation in light.emissions() {
             let Some((message, factor)) = problem(evaluation) else {
                 continue;
             };
             let source = evaluation.inputs.factor_source(factor);
-            let Some((layer, span)) = source
-                .map(|s| (s.layer, s.span))
-                .or_else(|| ctx.prim_site(id))
-            else {
+            let Some((layer, span)) = reported.first_site(ctx, id, source) else {
                 continue;
             };
-            if reported.contains(&span) {
-                continue;
-            }
-            reported.push(span);
             out.push(
                 Diagnostic::new(
                     META,
