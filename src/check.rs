@@ -646,14 +646,13 @@ fn unloadable_report(path: &Path, error: LoadError, config: &Config) -> FileRepo
 fn apply_suppressions(
     stage: &Stage,
     options: &Options,
-    diagnostics: Vec<Diagnostic>,
+    mut kept: Vec<Diagnostic>,
 ) -> Vec<Diagnostic> {
     let config = &options.config;
     let mut suppressions = suppress::collect(stage);
     if suppressions.is_empty() {
-        return diagnostics;
+        return kept;
     }
-    let mut kept = diagnostics;
     kept.retain(|d| {
         let line = d.layer.map(|l| {
             let loaded = stage.layers.get(l);

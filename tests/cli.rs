@@ -91,6 +91,16 @@ fn rules_of(report: &Json) -> Vec<String> {
         .collect()
 }
 
+/// The findings of one rule in a JSON report.
+fn findings_of<'r>(report: &'r Json, rule: &str) -> Vec<&'r Json> {
+    report["diagnostics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|d| d["rule"] == rule)
+        .collect()
+}
+
 fn statuses(report: &Json) -> Vec<(String, String)> {
     report["files"]
         .as_array()
@@ -334,12 +344,7 @@ fn a_finding_in_a_shared_asset_is_reported_once() {
         );
     }
     let (_, report) = json(t.path(), &[]);
-    let variant: Vec<&Json> = report["diagnostics"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|d| d["rule"] == "invalid-variant-selection")
-        .collect();
+    let variant = findings_of(&report, "invalid-variant-selection");
     assert_eq!(variant.len(), 1, "{variant:#?}");
     assert_eq!(variant[0]["file"], "asset.usda");
     // Each root is still checked on its own: one file entry per root.
@@ -357,12 +362,7 @@ def SphereLight \"A\" (\n    inherits = </_Base>\n)\n{\n}\n\
 def SphereLight \"B\" (\n    inherits = </_Base>\n)\n{\n}\n",
     );
     let (_, report) = json(t.path(), &[]);
-    let negative: Vec<&Json> = report["diagnostics"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|d| d["rule"] == "negative-emission")
-        .collect();
+    let negative = findings_of(&report, "negative-emission");
     assert_eq!(negative.len(), 1, "{negative:#?}");
     assert_eq!(negative[0]["line"], 4);
     assert_eq!(negative[0]["prim"], "/A");

@@ -410,7 +410,7 @@ impl Rule for EachLightRule {
         let evaluations = light.emissions().len();
         out.push(
             Diagnostic::new(&EACH_LIGHT_META, format!("{evaluations}"), layer, span)
-                .prim(&light.prim.path),
+                .prim(&ctx.prim(light.id).path),
         );
     }
 }

@@ -821,16 +821,11 @@ pub fn xform_op_order(stage: &Stage<'_>, prim: &Prim<'_>, time: Time) -> Vec<Str
     }
 }
 
-/// The union of the stage times of every sample that feeds light `id`'s emission,
-/// sorted, without duplicates.
-pub fn evaluation_times(
-    stage: &Stage<'_>,
-    registry: &'static SchemaRegistry,
-    id: usize,
-) -> Vec<f64> {
+/// The union of the stage times of every sample that feeds light `id`'s emission (its
+/// `family` decides the size attributes), sorted, without duplicates.
+pub fn evaluation_times(stage: &Stage<'_>, id: usize, family: Family) -> Vec<f64> {
     let prim = &stage.prims[id];
     let mut times = Vec::new();
-    let family = Family::of(stage, registry, id);
     for name in EMISSION_ATTRIBUTES.iter().chain(family.size_attributes()) {
         times.extend(sample_times(stage, prim, name));
     }
@@ -960,7 +955,7 @@ pub fn evaluations(
     let family = Family::of(stage, registry, id);
     std::iter::once(Time::Default)
         .chain(
-            evaluation_times(stage, registry, id)
+            evaluation_times(stage, id, family)
                 .into_iter()
                 .map(Time::At),
         )

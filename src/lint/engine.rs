@@ -4,18 +4,15 @@
 use std::cell::OnceCell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use crate::compose::Prim;
 use crate::facts::light_emission::{Evaluation, evaluations};
 use crate::lint::{Context, Diagnostic, Needs, Rule};
-use crate::schema::PrimDefinition;
 
-/// One light as the per-light rules see it. Facts about it are computed the first time
-/// a rule asks and dropped with the light once every rule has seen it: the emissions of
-/// 10^5 lights held for the whole run were a tenth of a check's peak memory.
+/// One light as the per-light rules see it (its prim and definition are the context's,
+/// by `id`). Facts about it are computed the first time a rule asks and dropped with the
+/// light once every rule has seen it: the emissions of 10^5 lights held for the whole run
+/// were a tenth of a check's peak memory.
 pub struct Light<'c, 's, 'a> {
     pub id: usize,
-    pub prim: &'s Prim<'a>,
-    pub definition: &'c PrimDefinition<'static>,
     ctx: &'c Context<'s, 'a>,
     emissions: OnceCell<Vec<Evaluation>>,
 }
@@ -24,8 +21,6 @@ impl<'c, 's, 'a> Light<'c, 's, 'a> {
     fn new(ctx: &'c Context<'s, 'a>, id: usize) -> Self {
         Light {
             id,
-            prim: &ctx.stage.prims[id],
-            definition: ctx.definition(id),
             ctx,
             emissions: OnceCell::new(),
         }
@@ -78,11 +73,8 @@ pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Diag
         Task::Stage(rule) => {
             let mut found = Vec::new();
             rule.check(ctx, &mut found);
-            // The collection caches (40 MB on the light-heavy bench) need not last until
-            // the findings merge: the linking rules are whole-stage rules, and a per-light
-            // rule that asked after this would only compute its answer again.
             if stage_tasks_done.fetch_add(1, Ordering::AcqRel) + 1 == stage_tasks {
-                ctx.forget_collection_caches();
+                ctx.whole_stage_rules_done();
             }
             // Growth by doubling leaves up to half unused until the findings are merged.
             found.shrink_to_fit();
@@ -137,14 +129,14 @@ pub(crate) fn map_in_parallel<T: Sync, R: Send>(
     if threads == 1 {
         return items.iter().map(f).collect();
     }
-    let next = std::sync::atomic::AtomicUsize::new(0);
+    let next = AtomicUsize::new(0);
     let mut done: Vec<(usize, R)> = std::thread::scope(|scope| {
         let workers: Vec<_> = (0..threads)
             .map(|_| {
                 scope.spawn(|| {
                     let mut done = Vec::new();
                     loop {
-                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let i = next.fetch_add(1, Ordering::Relaxed);
                         let Some(item) = items.get(i) else {
                             break;
                         };

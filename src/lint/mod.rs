@@ -314,9 +314,11 @@ impl<'s, 'a> Context<'s, 'a> {
         }
     }
 
-    /// Frees the collection facts' caches (the linking rules, all whole-stage rules, are
-    /// done with them once every whole-stage rule has run).
-    pub(crate) fn forget_collection_caches(&self) {
+    /// Called by the engine once every whole-stage rule has run, while the per-light walk
+    /// may still be going: frees the caches only whole-stage rules (the linking rules) fill,
+    /// 40 MB on the light-heavy bench, which need not last until the findings merge. A
+    /// later ask computes the same answer again.
+    pub(crate) fn whole_stage_rules_done(&self) {
         if let Some(facts) = self.collections.get() {
             facts.forget_cached();
         }
