@@ -2,6 +2,7 @@
 //! contract for dashboards), github (workflow annotations) and sarif (2.1.0).
 
 use std::fmt::Write as _;
+use std::io::Write as _;
 
 use serde::Serialize;
 use serde_json::{Value as Json, json};
@@ -60,31 +61,44 @@ pub fn summary(reports: &[FileReport]) -> Summary {
     }
 }
 
-/// Writes the reports to `out`; `color` only affects the full format. The JSON and
-/// concise reports are streamed: 10^5 findings are 150 MB of JSON text, which is never
-/// held in memory whole.
+/// Writes the reports to `out`; `color` only affects the full format. Every format is
+/// streamed, its findings rendered on all cores a window at a time: 10^5 findings are
+/// 150 MB of JSON text, or 140 MB of snippets, which is never held in memory whole.
 pub fn write(
     format: Format,
     reports: &[FileReport],
     color: bool,
     out: &mut impl std::io::Write,
 ) -> std::io::Result<()> {
+    let findings: Vec<&Located> = diagnostics(reports).collect();
     match format {
         Format::Concise => {
-            for d in diagnostics(reports) {
-                writeln!(out, "{}", concise_line(d))?;
-            }
+            write_rendered(out, &findings, |_, d, text| {
+                writeln!(text, "{}", concise_line(d))
+            })?;
             out.write_all(summary_line(&summary(reports)).as_bytes())
         }
         Format::Json => {
-            serde_json::to_writer_pretty(&mut *out, &json_report(reports))?;
-            out.write_all(b"\n")
+            let document = JsonReport {
+                diagnostics: Vec::new(),
+                ..json_report(reports)
+            };
+            write_pretty_spliced(out, &document, "diagnostics", &findings, |d, text| {
+                serde_json::to_writer_pretty(text, d)
+            })
         }
-        Format::Github => out.write_all(github(reports).as_bytes()),
+        Format::Github => write_rendered(out, &findings, |_, d, text| {
+            text.write_all(github_line(d).as_bytes())
+        }),
         Format::Sarif => {
             let metas = rule_metas();
-            serde_json::to_writer_pretty(&mut *out, &sarif(reports, &metas))?;
-            out.write_all(b"\n")
+            write_pretty_spliced(
+                out,
+                &sarif(reports, &metas),
+                "results",
+                &findings,
+                |d, text| serde_json::to_writer_pretty(text, &sarif_result(d, &metas)),
+            )
         }
         Format::Full => {
             let theme = if color {
@@ -92,9 +106,85 @@ pub fn write(
             } else {
                 miette::GraphicalTheme::unicode_nocolor()
             };
-            out.write_all(full(reports, theme).as_bytes())
+            full(out, &findings, theme)?;
+            out.write_all(summary_line(&summary(reports)).as_bytes())
         }
     }
+}
+
+/// Findings one task renders when a report is rendered on several threads.
+const RENDERED_TOGETHER: usize = 1024;
+
+/// Writes the rendering of every item, in item order. `render` is given the item's index
+/// and appends its text; the items are rendered on every core, a few tasks at a time, so
+/// the text never piles up in memory.
+fn write_rendered<T: Sync>(
+    out: &mut impl std::io::Write,
+    items: &[T],
+    render: impl Fn(usize, &T, &mut Vec<u8>) -> std::io::Result<()> + Sync,
+) -> std::io::Result<()> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let window = RENDERED_TOGETHER * threads * 2;
+    for (w, items) in items.chunks(window).enumerate() {
+        let tasks: Vec<(usize, &[T])> = items
+            .chunks(RENDERED_TOGETHER)
+            .enumerate()
+            .map(|(t, task)| (w * window + t * RENDERED_TOGETHER, task))
+            .collect();
+        let rendered = crate::lint::map_in_parallel(&tasks, threads, |&(first, task)| {
+            let mut text = Vec::new();
+            for (i, item) in task.iter().enumerate() {
+                render(first + i, item, &mut text)?;
+            }
+            Ok::<_, std::io::Error>(text)
+        });
+        for text in rendered {
+            out.write_all(&text?)?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes `document` as serde_json's pretty text with `items` as the elements of its
+/// array field `field`, which `document` holds empty: the same text serde_json writes for
+/// a document holding them, but each element rendered on its own, in parallel.
+fn write_pretty_spliced<T: Sync>(
+    out: &mut impl std::io::Write,
+    document: &impl Serialize,
+    field: &str,
+    items: &[T],
+    element: impl Fn(&T, &mut Vec<u8>) -> serde_json::Result<()> + Sync,
+) -> std::io::Result<()> {
+    let skeleton = serde_json::to_string_pretty(document)?;
+    // Strings are escaped, so a raw newline and indentation before the key can only be the
+    // formatter's: this is the field itself.
+    let key = format!("\"{field}\": []");
+    let at = skeleton
+        .match_indices(&key)
+        .map(|(at, _)| at)
+        .find(|&at| skeleton[..at].trim_end_matches(' ').ends_with('\n'))
+        .ok_or_else(|| std::io::Error::other(format!("no empty `{field}` in the report")))?;
+    let outer = &skeleton[skeleton[..at].rfind('\n').map_or(0, |n| n + 1)..at];
+    let inner = format!("\n{outer}  ");
+    let open = at + key.len() - 1;
+    out.write_all(&skeleton.as_bytes()[..open])?;
+    if !items.is_empty() {
+        write_rendered(out, items, |i, item, text| {
+            let mut alone = Vec::new();
+            element(item, &mut alone)?;
+            if i > 0 {
+                text.push(b',');
+            }
+            for line in alone.split(|&b| b == b'\n') {
+                text.extend_from_slice(inner.as_bytes());
+                text.extend_from_slice(line);
+            }
+            Ok(())
+        })?;
+        write!(out, "\n{outer}")?;
+    }
+    out.write_all(&skeleton.as_bytes()[open..])?;
+    out.write_all(b"\n")
 }
 
 fn diagnostics(reports: &[FileReport]) -> impl Iterator<Item = &Located> {
@@ -181,27 +271,23 @@ fn escape_property(s: &str) -> String {
     escape_data(s).replace(':', "%3A").replace(',', "%2C")
 }
 
-fn github(reports: &[FileReport]) -> String {
-    let mut out = String::new();
-    for d in diagnostics(reports) {
-        let level = match d.severity {
-            Severity::Error => "error",
-            Severity::Warning => "warning",
-            Severity::Info => "notice",
-        };
-        let _ = writeln!(
-            out,
-            "::{level} file={},line={},col={},endLine={},endColumn={},title={}::{}",
-            escape_property(&d.position.file.display().to_string()),
-            d.position.line,
-            d.position.column,
-            d.position.end_line,
-            d.position.end_column,
-            escape_property(&format!("luxlint {}", d.rule)),
-            escape_data(&d.message)
-        );
-    }
-    out
+/// One workflow annotation line.
+fn github_line(d: &Located) -> String {
+    let level = match d.severity {
+        Severity::Error => "error",
+        Severity::Warning => "warning",
+        Severity::Info => "notice",
+    };
+    format!(
+        "::{level} file={},line={},col={},endLine={},endColumn={},title={}::{}\n",
+        escape_property(&d.position.file.display().to_string()),
+        d.position.line,
+        d.position.column,
+        d.position.end_line,
+        d.position.end_column,
+        escape_property(&format!("luxlint {}", d.rule)),
+        escape_data(&d.message)
+    )
 }
 
 /// Every rule, registry order first, then the engine's: SARIF's `ruleIndex` points here.
@@ -215,34 +301,22 @@ fn rule_metas() -> Vec<&'static RuleMeta> {
 
 /// A SARIF log. Field order is the sorted order `json!` gave, so the output is unchanged.
 #[derive(Serialize)]
-struct SarifLog<'a> {
+struct SarifLog {
     #[serde(rename = "$schema")]
     schema: &'static str,
-    runs: [SarifRun<'a>; 1],
+    runs: [SarifRun; 1],
     version: &'static str,
 }
 
 #[derive(Serialize)]
 #[serde(rename_all = "camelCase")]
-struct SarifRun<'a> {
+struct SarifRun {
     column_kind: &'static str,
     invocations: Json,
     original_uri_base_ids: Json,
-    results: SarifResults<'a>,
+    /// Empty: the results are spliced in as they are rendered.
+    results: [Json; 0],
     tool: Json,
-}
-
-/// The results, each built and serialized in turn: a tree of all of them took three
-/// times the JSON report's memory (320 MB for a 10 MB layer's 18,000 findings).
-struct SarifResults<'a> {
-    reports: &'a [FileReport],
-    metas: &'a [&'a RuleMeta],
-}
-
-impl Serialize for SarifResults<'_> {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        serializer.collect_seq(diagnostics(self.reports).map(|d| sarif_result(d, self.metas)))
-    }
 }
 
 fn sarif_result(d: &Located, metas: &[&RuleMeta]) -> Json {
@@ -278,7 +352,7 @@ fn sarif_result(d: &Located, metas: &[&RuleMeta]) -> Json {
     result
 }
 
-fn sarif<'a>(reports: &'a [FileReport], metas: &'a [&'a RuleMeta]) -> SarifLog<'a> {
+fn sarif(reports: &[FileReport], metas: &[&RuleMeta]) -> SarifLog {
     let rules: Vec<Json> = metas
         .iter()
         .map(|m| {
@@ -312,7 +386,7 @@ fn sarif<'a>(reports: &'a [FileReport], metas: &'a [&'a RuleMeta]) -> SarifLog<'
                 "toolExecutionNotifications": failed,
             }]),
             original_uri_base_ids: json!({"SRCROOT": {"uri": base}}),
-            results: SarifResults { reports, metas },
+            results: [],
             tool: json!({"driver": {
                 "name": "luxlint",
                 "version": env!("CARGO_PKG_VERSION"),
@@ -561,29 +635,33 @@ impl miette::SourceCode for Snippet {
     }
 }
 
-fn full(reports: &[FileReport], theme: miette::GraphicalTheme) -> String {
-    use std::sync::Arc;
+/// Writes each finding as miette renders it, with a snippet of the layer it points at.
+fn full(
+    out: &mut impl std::io::Write,
+    findings: &[&Located],
+    theme: miette::GraphicalTheme,
+) -> std::io::Result<()> {
     let handler = miette::GraphicalReportHandler::new_themed(theme)
         .with_width(100)
         .with_context_lines(CONTEXT_LINES);
-    let mut sources: std::collections::HashMap<std::path::PathBuf, Option<Arc<String>>> =
+    // Each layer is read once, before the findings are rendered on several threads.
+    let mut sources: std::collections::HashMap<&std::path::Path, Option<String>> =
         Default::default();
-    let mut out = String::new();
-    for d in diagnostics(reports) {
-        let mut source_of = |file: &std::path::Path| {
-            sources
-                .entry(file.to_path_buf())
-                .or_insert_with(|| std::fs::read_to_string(file).ok().map(Arc::new))
-                .clone()
-        };
+    for d in findings {
+        sources
+            .entry(&d.position.file)
+            .or_insert_with(|| std::fs::read_to_string(&d.position.file).ok());
+    }
+    write_rendered(out, findings, |_, d, out| {
         // A span is shown only if it still fits the file (it may be binary, unreadable,
         // or have changed since the check).
-        let fits = |text: &Option<Arc<String>>, span: crate::source::Span| {
-            text.as_ref().is_some_and(|t| t.get(span.range()).is_some())
+        let fits = |text: Option<&String>, span: crate::source::Span| {
+            text.is_some_and(|t| t.get(span.range()).is_some())
         };
         // The engine's file-level diagnostics (binary, unreadable) have nothing to show.
         let engine = crate::check::ENGINE_RULES.iter().any(|m| m.id == d.rule);
-        let text = source_of(&d.position.file)
+        let text = sources[&*d.position.file]
+            .as_ref()
             .filter(|t| !engine && t.get(d.position.span.range()).is_some());
         let snippet = text.as_ref().map(|t| {
             let p = &d.position;
@@ -606,7 +684,7 @@ fn full(reports: &[FileReport], theme: miette::GraphicalTheme) -> String {
         for l in &d.labels {
             let shown = snippet
                 .as_ref()
-                .filter(|_| l.position.file == d.position.file && fits(&text, l.position.span))
+                .filter(|_| l.position.file == d.position.file && fits(text, l.position.span))
                 .and_then(|s| s.clip(l.position.span));
             if let Some(range) = shown {
                 labels.push(miette::LabeledSpan::new_with_span(
@@ -640,9 +718,88 @@ fn full(reports: &[FileReport], theme: miette::GraphicalTheme) -> String {
             source: snippet,
             labels,
         };
-        let _ = handler.render_report(&mut out, &rendered);
-        out.push('\n');
+        let mut shown = String::new();
+        handler
+            .render_report(&mut shown, &rendered)
+            .map_err(std::io::Error::other)?;
+        shown.push('\n');
+        out.write_all(shown.as_bytes())
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Serialize)]
+    struct Document<'a> {
+        before: &'a str,
+        nested: Nested<'a>,
+        after: [u32; 2],
     }
-    out.push_str(&summary_line(&summary(reports)));
-    out
+
+    #[derive(Serialize)]
+    struct Nested<'a> {
+        items: &'a [Json],
+        count: usize,
+    }
+
+    /// Elements with escapes, nesting and empty containers, over several windows.
+    fn items(n: usize) -> Vec<Json> {
+        (0..n)
+            .map(|i| {
+                json!({
+                    "text": format!("line {i}\n\"quoted\" \u{e9}: []"),
+                    "empty": {}, "none": [], "deep": {"list": [i, {"x": [1.5, null]}]},
+                })
+            })
+            .collect()
+    }
+
+    fn spliced(items: &[Json]) -> String {
+        let document = Document {
+            before: "\"items\": []",
+            nested: Nested {
+                items: &[],
+                count: items.len(),
+            },
+            after: [1, 2],
+        };
+        let mut out = Vec::new();
+        write_pretty_spliced(&mut out, &document, "items", items, |item, text| {
+            serde_json::to_writer_pretty(text, item)
+        })
+        .unwrap();
+        String::from_utf8(out).unwrap()
+    }
+
+    #[test]
+    fn spliced_elements_are_the_text_serde_json_writes_for_the_whole_document() {
+        let window = RENDERED_TOGETHER * 2 * 2;
+        for n in [0, 1, 2, RENDERED_TOGETHER + 1, window * 2 + 3] {
+            let items = items(n);
+            let whole = Document {
+                before: "\"items\": []",
+                nested: Nested {
+                    items: &items,
+                    count: n,
+                },
+                after: [1, 2],
+            };
+            let expected = serde_json::to_string_pretty(&whole).unwrap() + "\n";
+            assert_eq!(spliced(&items), expected, "{n} items");
+        }
+    }
+
+    #[test]
+    fn rendered_items_keep_their_order_and_indices() {
+        let items: Vec<usize> = (0..RENDERED_TOGETHER * 9 + 5).collect();
+        let mut out = Vec::new();
+        write_rendered(&mut out, &items, |i, item, text| {
+            writeln!(text, "{i} {item}")
+        })
+        .unwrap();
+        let expected: String = items.iter().map(|i| format!("{i} {i}\n")).collect();
+        assert_eq!(String::from_utf8(out).unwrap(), expected);
+    }
 }
