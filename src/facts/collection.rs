@@ -272,21 +272,26 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 expression: None,
             };
         };
-        let attribute = |base: &str| format!("collection:{name}:{base}");
+        // Names are built from one prefix: formatting each was a third of the cost.
+        let prefix = format!("collection:{name}:");
+        let attribute = |base: &str| prefix.clone() + base;
         let definition = self.registry.definition(&p.schema_type, &p.api_schemas);
-        let fallback = |base: &str| {
+        let fallback = |attribute: &str| {
             definition
-                .property(&attribute(base))
+                .property(attribute)
                 .and_then(|def| def.fallback())
                 .cloned()
         };
-        let token = |base: &str| match self.resolve(p, &attribute(base), is_token) {
-            Resolved::Value(Value::Token(token)) => Some(token),
-            Resolved::Value(_) | Resolved::Blocked => None,
-            Resolved::Unauthored => match fallback(base) {
-                Some(Value::Token(token)) => Some(token),
-                _ => None,
-            },
+        let token = |base: &str| {
+            let attribute = attribute(base);
+            match self.resolve(p, &attribute, is_token) {
+                Resolved::Value(Value::Token(token)) => Some(token),
+                Resolved::Value(_) | Resolved::Blocked => None,
+                Resolved::Unauthored => match fallback(&attribute) {
+                    Some(Value::Token(token)) => Some(token),
+                    _ => None,
+                },
+            }
         };
         let expansion_rule = token("expansionRule")
             .filter(|token| !token.is_empty())
@@ -298,11 +303,12 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             Some("expression") => Mode::Expression,
             _ => Mode::Automatic,
         };
+        let include_root_attribute = attribute("includeRoot");
         let (include_root, include_root_is_fallback) =
-            match self.resolve(p, &attribute("includeRoot"), is_bool) {
+            match self.resolve(p, &include_root_attribute, is_bool) {
                 Resolved::Value(Value::Bool(value)) => (value, false),
                 Resolved::Value(_) | Resolved::Blocked => (false, false),
-                Resolved::Unauthored => match fallback("includeRoot") {
+                Resolved::Unauthored => match fallback(&include_root_attribute) {
                     Some(Value::Bool(value)) => (value, true),
                     _ => (false, true),
                 },
@@ -564,11 +570,11 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         if !self.authors_collection(prim, name) {
             return problems;
         }
-        let settings = self.settings(prim, name);
-        if let ExpansionRule::Unknown(token) = &settings.expansion_rule {
+        // The query is cached and carries the collection's own expansion rule.
+        let query = self.query(prim, name);
+        if let ExpansionRule::Unknown(token) = &query.expansion_rule {
             problems.push(ValidationProblem::InvalidExpansionRule(token.clone()));
         }
-        let query = self.query(prim, name);
         if query.include_cycle {
             problems.push(ValidationProblem::IncludeCycle);
         }
