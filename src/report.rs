@@ -153,7 +153,7 @@ fn write_pretty_spliced<T: Sync>(
     document: &impl Serialize,
     field: &str,
     items: &[T],
-    element: impl Fn(&T, &mut Vec<u8>) -> serde_json::Result<()> + Sync,
+    element: impl Fn(&T, &mut Indented<'_>) -> serde_json::Result<()> + Sync,
 ) -> std::io::Result<()> {
     let skeleton = serde_json::to_string_pretty(document)?;
     // Strings are escaped, so a raw newline and indentation before the key can only be the
@@ -165,26 +165,53 @@ fn write_pretty_spliced<T: Sync>(
         .find(|&at| skeleton[..at].trim_end_matches(' ').ends_with('\n'))
         .ok_or_else(|| std::io::Error::other(format!("no empty `{field}` in the report")))?;
     let outer = &skeleton[skeleton[..at].rfind('\n').map_or(0, |n| n + 1)..at];
-    let inner = format!("\n{outer}  ");
+    let indent = format!("{outer}  ");
     let open = at + key.len() - 1;
     out.write_all(&skeleton.as_bytes()[..open])?;
     if !items.is_empty() {
         write_rendered(out, items, |i, item, text| {
-            let mut alone = Vec::new();
-            element(item, &mut alone)?;
-            if i > 0 {
-                text.push(b',');
-            }
-            for line in alone.split(|&b| b == b'\n') {
-                text.extend_from_slice(inner.as_bytes());
-                text.extend_from_slice(line);
-            }
-            Ok(())
+            text.extend_from_slice(if i == 0 { b"\n" } else { b",\n" });
+            text.extend_from_slice(indent.as_bytes());
+            let mut indented = Indented {
+                out: text,
+                indent: indent.as_bytes(),
+            };
+            Ok(element(item, &mut indented)?)
         })?;
         write!(out, "\n{outer}")?;
     }
     out.write_all(&skeleton.as_bytes()[open..])?;
     out.write_all(b"\n")
+}
+
+/// serde_json's pretty text, every line after the first indented by `indent`. The
+/// pretty formatter ends each of its writes of formatting with the line break, and
+/// strings escape theirs, so a write that ends a line is the formatter's.
+struct Indented<'w> {
+    out: &'w mut Vec<u8>,
+    indent: &'w [u8],
+}
+
+impl std::io::Write for Indented<'_> {
+    #[inline]
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.write_all(buf)?;
+        Ok(buf.len())
+    }
+
+    // serde_json writes a few bytes at a time: inlined, each is a copy.
+    #[inline]
+    fn write_all(&mut self, buf: &[u8]) -> std::io::Result<()> {
+        self.out.extend_from_slice(buf);
+        if buf.last() == Some(&b'\n') {
+            self.out.extend_from_slice(self.indent);
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
 }
 
 fn diagnostics(reports: &[FileReport]) -> impl Iterator<Item = &Located> {
