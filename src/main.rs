@@ -334,6 +334,9 @@ fn check_command(args: &[String]) -> ExitCode {
         let fail_on = options[i].config.fail_on.unwrap_or(Severity::Error);
         r.diagnostics.iter().any(|d| d.severity >= fail_on)
     });
+    // The process ends next: freeing 10^5 findings one by one kept a large check's
+    // answer waiting a quarter of a second, and the system takes the memory back at once.
+    std::mem::forget(reports);
     if io_error {
         ExitCode::from(2)
     } else if failing && !args.exit_zero {
