@@ -523,18 +523,19 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
     drop(ctx);
     diagnostics.retain(|d| !ignored_in_its_file(&stage, config, d));
     let diagnostics = apply_suppressions(&stage, options, diagnostics);
-    // Locating needs the layers' text only: the composed prims go before the fixes'
-    // texts are copied out, which would otherwise be the peak of a large check.
-    drop(stage);
     let shown_paths: Vec<Arc<Path>> = layers
         .layers
         .iter()
         .map(|l| crate::lint::display_path(&l.path).into())
         .collect();
-    let mut located: Vec<Located> = diagnostics
-        .into_iter()
-        .map(|d| locate(&layers, root, &shown_paths, d))
-        .collect();
+    let mut located: Vec<Located> = std::thread::scope(|scope| {
+        // Locating needs the layers' text only: the composed prims are freed beside it.
+        scope.spawn(move || drop(stage));
+        diagnostics
+            .into_iter()
+            .map(|d| locate(&layers, root, &shown_paths, d))
+            .collect()
+    });
     sort_located(&mut located);
     drop_repeated(&mut located);
     let root_path = layers.get(root).path.clone();
