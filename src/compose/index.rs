@@ -935,13 +935,16 @@ fn strings_of(v: &FieldValue) -> Option<&ListOp<String>> {
 
 /// The prim children (and their ordering statement) of a layer at a path (`/` = the
 /// layer's root prims).
-fn children_at<'l>(layer: &'l Layer, p: &str) -> Option<(&'l [PrimSpec], Option<&'l Vec<String>>)> {
+fn children_at<'l>(layer: &'l Layer, p: &str) -> Option<(&'l [PrimSpec], Option<&'l [String]>)> {
     if p == "/" {
-        return Some((&layer.root_prims, layer.root_prim_order.as_ref()));
+        return Some((&layer.root_prims, layer.root_prim_order.as_deref()));
     }
-    layer
-        .prim_at(p)
-        .map(|spec| (spec.children.as_slice(), spec.name_children_order.as_ref()))
+    layer.prim_at(p).map(|spec| {
+        (
+            spec.children.as_slice(),
+            spec.name_children_order.as_deref(),
+        )
+    })
 }
 
 /// A report from the generic stack-frame walk: which graph and node, and the path of

@@ -542,7 +542,11 @@ pub struct VariantSetSpec {
 /// of a long list, shared by threads. It is a cache of the list it indexes, so equality,
 /// cloning and Debug ignore it, and a list whose length changed since is scanned instead.
 #[derive(Default)]
-pub struct NameIndex(OnceLock<Box<[u32]>>);
+pub struct NameIndex(OnceLock<Box<SortedOrder>>);
+
+/// The positions of a list's items in name order. Boxed once more in [`NameIndex`] so the
+/// index is one pointer and the lock until it is built: every prim holds two.
+struct SortedOrder(Box<[u32]>);
 
 impl NameIndex {
     /// Lists up to this long are scanned: faster than the index, and nearly all are.
@@ -558,11 +562,11 @@ impl NameIndex {
         if items.len() <= Self::SCANNED || items.len() > u32::MAX as usize {
             return items.iter().find(|i| name_of(i) == name);
         }
-        let order = self.0.get_or_init(|| {
+        let SortedOrder(order) = &**self.0.get_or_init(|| {
             let mut order: Vec<u32> = (0..items.len() as u32).collect();
             // Stable: among equal names the first authored stays first.
             order.sort_by(|&a, &b| name_of(&items[a as usize]).cmp(name_of(&items[b as usize])));
-            order.into()
+            Box::new(SortedOrder(order.into()))
         });
         if order.len() != items.len() {
             return items.iter().find(|i| name_of(i) == name);
@@ -594,8 +598,8 @@ impl std::fmt::Debug for NameIndex {
 #[derive(Clone, Debug, PartialEq)]
 pub struct PrimSpec {
     pub specifier: Specifier,
-    /// Empty when untyped.
-    pub type_name: Spanned<String>,
+    /// Empty when untyped. Interned: a layer has a few dozen prim types.
+    pub type_name: Spanned<Name>,
     pub name: String,
     pub name_span: Span,
     /// From the specifier keyword to the closing brace.
@@ -604,8 +608,9 @@ pub struct PrimSpec {
     pub properties: Vec<PropertySpec>,
     pub children: Vec<PrimSpec>,
     pub variant_sets: Vec<VariantSetSpec>,
-    pub name_children_order: Option<Vec<String>>,
-    pub property_order: Option<Vec<String>>,
+    /// Boxed slices, not vectors: 8 bytes less each on every prim, and rarely authored.
+    pub name_children_order: Option<Box<[String]>>,
+    pub property_order: Option<Box<[String]>>,
     pub child_index: NameIndex,
     pub property_index: NameIndex,
 }
@@ -614,7 +619,7 @@ impl PrimSpec {
     /// An empty spec whose header (`def Type "name"`) starts at `start`.
     pub fn new(
         specifier: Specifier,
-        type_name: Spanned<String>,
+        type_name: Spanned<Name>,
         name: String,
         name_span: Span,
         start: usize,
@@ -755,6 +760,20 @@ mod tests {
             names.push("late".to_string());
             assert!(index.find(&names, |n| n, "late").is_some(), "{count}");
         }
+    }
+
+    /// A layer holds a record per prim and per property (a million of them in a 100 MB
+    /// layer): a field added to either must be paid for knowingly.
+    #[test]
+    fn spec_records_stay_small() {
+        use std::mem::size_of;
+        assert_eq!(size_of::<NameIndex>(), 16);
+        assert!(size_of::<PrimSpec>() <= 208, "{}", size_of::<PrimSpec>());
+        assert!(
+            size_of::<PropertySpec>() <= 88,
+            "{}",
+            size_of::<PropertySpec>()
+        );
     }
 
     #[test]

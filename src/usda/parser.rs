@@ -559,7 +559,7 @@ impl<'a> Reader<'a> {
         stop: usize,
         cancel: &Cancel,
     ) -> (Vec<PrimSpec>, usize, bool) {
-        let empty = Spanned::new(String::new(), Span::default());
+        let empty = Spanned::new(self.c.names.name(""), Span::default());
         let mut shell = PrimSpec::new(Specifier::Over, empty, String::new(), Span::default(), 0);
         let mut seen = SeenNames {
             children: HashSet::new(),
@@ -663,7 +663,7 @@ impl<'a> Reader<'a> {
             return Ok(None);
         }
         let type_start = self.pos;
-        let mut type_name = Spanned::new(String::new(), span(type_start, type_start));
+        let mut type_name = Spanned::new(self.c.names.name(""), span(type_start, type_start));
         if let Some(t) = self.prim_type_name()? {
             if self.token_sep()? {
                 type_name = t;
@@ -710,7 +710,7 @@ impl<'a> Reader<'a> {
     }
 
     /// PrimTypeName = Identifier ('.' Identifier)*, with inline padding around the dots.
-    fn prim_type_name(&mut self) -> PResult<Option<Spanned<String>>> {
+    fn prim_type_name(&mut self) -> PResult<Option<Spanned<Name>>> {
         let start = self.pos;
         if self.identifier().is_none() {
             return Ok(None);
@@ -727,11 +727,14 @@ impl<'a> Reader<'a> {
             self.c.pos = save;
             break;
         }
-        let text: String = self.src[start..self.pos]
-            .chars()
-            .filter(|c| !c.is_whitespace())
-            .collect();
-        Ok(Some(Spanned::new(text, span(start, self.pos))))
+        let written = &self.c.src[start..self.pos];
+        let name = if written.contains(char::is_whitespace) {
+            let text: String = written.chars().filter(|c| !c.is_whitespace()).collect();
+            self.c.names.name(&text)
+        } else {
+            self.c.names.name(written)
+        };
+        Ok(Some(Spanned::new(name, span(start, self.pos))))
     }
 
     /// PrimContents: items, each ended by a statement separator (properties, orders) or
@@ -814,9 +817,9 @@ impl<'a> Reader<'a> {
                     SpecKind::Prim,
                 );
                 if word == "nameChildren" {
-                    prim.name_children_order = Some(order);
+                    prim.name_children_order = Some(order.into());
                 } else {
-                    prim.property_order = Some(order);
+                    prim.property_order = Some(order.into());
                 }
                 return Ok(true);
             }
@@ -1545,7 +1548,7 @@ impl<'a> Reader<'a> {
             // A variant's prim spec is an `over` named after the variant, as Sdf records it.
             let mut prim = PrimSpec::new(
                 Specifier::Over,
-                Spanned::new(String::new(), span(at, at)),
+                Spanned::new(self.c.names.name(""), span(at, at)),
                 variant_name.clone(),
                 span(at, self.pos),
                 at,
