@@ -198,7 +198,7 @@ fn property_record(property: &PropertySpec, prim_path: &str) -> Json {
         "timeSamples": samples,
         "connections": connections,
         "targets": targets,
-        "metadata": metadata_keys(&property.fields),
+        "metadata": metadata_keys(property.fields()),
     })
 }
 

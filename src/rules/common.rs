@@ -214,7 +214,7 @@ fn single_target(ctx: &Context, prim: &Prim, name: &str) -> Option<(String, bool
         return None;
     }
     let stronger = property.specs.iter().find_map(|(_, spec)| {
-        spec.fields
+        spec.fields()
             .value("bindMaterialAs")
             .and_then(Value::as_str)
             .map(|s| s == "strongerThanDescendants")

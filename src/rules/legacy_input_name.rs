@@ -52,7 +52,7 @@ fn declared_once(spec: &PropertySpec) -> bool {
         && spec
             .connections()
             .is_none_or(|op| op.edits.iter().all(|edit| inside(edit.span)))
-        && spec.fields.entries.iter().all(|field| inside(field.span))
+        && spec.fields().entries.iter().all(|field| inside(field.span))
 }
 
 impl Rule for LegacyInputName {

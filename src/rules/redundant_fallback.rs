@@ -52,14 +52,15 @@ fn overrides_a_value(weaker: &[(usize, &PropertySpec)]) -> bool {
 /// connections), which deleting would lose.
 fn delete_statement(text: &str, spec: &PropertySpec) -> Option<Span> {
     let PropertyKind::Attribute {
-        extras: None,
         default: Some(slot),
         ..
     } = &spec.kind
     else {
         return None;
     };
-    if !spec.fields.entries.is_empty()
+    if !spec.fields().entries.is_empty()
+        || spec.time_samples().is_some()
+        || spec.connections().is_some()
         || slot.span.start < spec.span.start
         || slot.span.end > spec.span.end
     {

@@ -430,13 +430,33 @@ pub struct TimeSample {
     pub value: ValueSlot,
 }
 
-/// The rarely authored parts of an attribute, in one box behind one pointer: most
-/// attributes have neither, and every property record pays for the largest variant.
+/// The rarely authored parts of a property, in one box behind one pointer: nearly every
+/// property has none of them, and each would cost every record a pointer.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct AttributeExtras {
-    /// Sorted by time; a re-authored time replaces the earlier sample.
+pub struct PropertyExtras {
+    pub fields: Fields,
+    /// An attribute's; sorted by time, a re-authored time replaces the earlier sample.
     pub time_samples: Option<Spanned<Vec<TimeSample>>>,
+    /// An attribute's.
     pub connections: Option<ListOp<String>>,
+}
+
+impl PropertyExtras {
+    /// The box, or None when there is nothing to hold.
+    pub(crate) fn boxed(
+        fields: Fields,
+        time_samples: Option<Spanned<Vec<TimeSample>>>,
+        connections: Option<ListOp<String>>,
+    ) -> Option<Box<Self>> {
+        let nothing = fields.entries.is_empty() && time_samples.is_none() && connections.is_none();
+        (!nothing).then(|| {
+            Box::new(PropertyExtras {
+                fields,
+                time_samples,
+                connections,
+            })
+        })
+    }
 }
 
 /// What a property spec holds.
@@ -447,22 +467,16 @@ pub enum PropertyKind {
         /// with its value type from the type table.
         type_name: Spanned<TypeName>,
         default: Option<ValueSlot>,
-        /// None unless time samples or connections are authored.
-        extras: Option<Box<AttributeExtras>>,
     },
     Relationship {
         targets: Option<ListOp<String>>,
     },
 }
 
-impl PropertyKind {
-    fn extras(&self) -> Option<&AttributeExtras> {
-        match self {
-            PropertyKind::Attribute { extras, .. } => extras.as_deref(),
-            PropertyKind::Relationship { .. } => None,
-        }
-    }
-}
+/// The metadata of a property that authors none.
+static NO_FIELDS: Fields = Fields {
+    entries: FieldList(None),
+};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct PropertySpec {
@@ -475,7 +489,9 @@ pub struct PropertySpec {
     pub custom: bool,
     pub variability: Variability,
     pub kind: PropertyKind,
-    pub fields: Fields,
+    /// Metadata, time samples and connections (read through [`Self::fields`],
+    /// [`Self::time_samples`], [`Self::connections`]); None when none is authored.
+    pub extras: Option<Box<PropertyExtras>>,
 }
 
 impl PropertySpec {
@@ -502,14 +518,21 @@ impl PropertySpec {
         }
     }
 
+    /// The property's metadata.
+    pub fn fields(&self) -> &Fields {
+        self.extras
+            .as_ref()
+            .map_or(&NO_FIELDS, |extras| &extras.fields)
+    }
+
     /// An attribute's time samples, if authored.
     pub fn time_samples(&self) -> Option<&Spanned<Vec<TimeSample>>> {
-        self.kind.extras()?.time_samples.as_ref()
+        self.extras.as_ref()?.time_samples.as_ref()
     }
 
     /// An attribute's connections, if authored.
     pub fn connections(&self) -> Option<&ListOp<String>> {
-        self.kind.extras()?.connections.as_ref()
+        self.extras.as_ref()?.connections.as_ref()
     }
 
     /// The attribute's value type; None for a relationship or a type name usd-core does

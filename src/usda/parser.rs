@@ -940,6 +940,7 @@ impl<'a> Reader<'a> {
         } else {
             SpecKind::Relationship
         };
+        let both_attributes = existing.is_attribute() && new.is_attribute();
         let variability_conflict = |name: &str, old: Variability, new: Variability| {
             format!(
                 "attribute '{name}' already has variability '{}', cannot change to '{}'",
@@ -949,15 +950,10 @@ impl<'a> Reader<'a> {
         };
         match (&mut existing.kind, new.kind) {
             (
-                PropertyKind::Attribute {
-                    type_name,
-                    default,
-                    extras,
-                },
+                PropertyKind::Attribute { type_name, default },
                 PropertyKind::Attribute {
                     type_name: new_type,
                     default: new_default,
-                    extras: new_extras,
                 },
             ) => {
                 if type_name.value != new_type.value {
@@ -976,19 +972,6 @@ impl<'a> Reader<'a> {
                 }
                 if new_default.is_some() {
                     *default = new_default;
-                }
-                if let Some(new_extras) = new_extras {
-                    let extras = extras.get_or_insert_default();
-                    if new_extras.time_samples.is_some() {
-                        extras.time_samples = new_extras.time_samples;
-                    }
-                    if let Some(new_connections) = new_extras.connections {
-                        extras
-                            .connections
-                            .get_or_insert_default()
-                            .edits
-                            .extend(new_connections.edits);
-                    }
                 }
             }
             (
@@ -1016,10 +999,38 @@ impl<'a> Reader<'a> {
                 }
             }
         }
-        for mut f in new.fields.entries {
+        let Some(new_extras) = new.extras else {
+            return Ok(());
+        };
+        let PropertyExtras {
+            fields,
+            time_samples,
+            connections,
+        } = *new_extras;
+        // An attribute statement's samples and connections land only on an attribute.
+        let (time_samples, connections) = if both_attributes {
+            (time_samples, connections)
+        } else {
+            (None, None)
+        };
+        let Some(new_extras) = PropertyExtras::boxed(fields, time_samples, connections) else {
+            return Ok(());
+        };
+        let extras = existing.extras.get_or_insert_default();
+        if new_extras.time_samples.is_some() {
+            extras.time_samples = new_extras.time_samples;
+        }
+        if let Some(new_connections) = new_extras.connections {
+            extras
+                .connections
+                .get_or_insert_default()
+                .edits
+                .extend(new_connections.edits);
+        }
+        for mut f in new_extras.fields.entries {
             // Registration depends on the kind of spec the field lands on.
             f.registered = is_registered_field(&f.name, existing_kind);
-            existing.fields.set(f);
+            extras.fields.set(f);
         }
         Ok(())
     }
@@ -1120,7 +1131,7 @@ impl<'a> Reader<'a> {
         // usd-core keeps attributes of unknown types, with their values read untyped.
         let ty = type_name.value_type();
         let mut default = None;
-        let mut extras = None;
+        let (mut time_samples, mut connections) = (None, None);
         let mut fields = Fields::default();
         let dot_save = self.pos;
         self.inline_pad()?;
@@ -1131,17 +1142,11 @@ impl<'a> Reader<'a> {
                     return self.expected("'connect'");
                 }
                 self.must_assign()?;
-                extras = Some(Box::new(AttributeExtras {
-                    time_samples: Some(self.time_samples(ty)?),
-                    connections: None,
-                }));
+                time_samples = Some(self.time_samples(ty)?);
             } else if self.keyword("connect") {
                 self.must_assign()?;
                 let kind = list_edit.map_or(ListOpKind::Explicit, |(k, _)| k);
-                extras = Some(Box::new(AttributeExtras {
-                    time_samples: None,
-                    connections: Some(self.connect_value(kind, prim_path, start)?),
-                }));
+                connections = Some(self.connect_value(kind, prim_path, start)?);
             } else if self.at_keyword("spline") {
                 return self.error(
                     self.pos,
@@ -1177,9 +1182,8 @@ impl<'a> Reader<'a> {
             kind: PropertyKind::Attribute {
                 type_name: Spanned::new(type_name, type_span),
                 default,
-                extras,
             },
-            fields,
+            extras: PropertyExtras::boxed(fields, time_samples, connections),
         }))
     }
 
@@ -1497,7 +1501,7 @@ impl<'a> Reader<'a> {
             custom,
             variability,
             kind: PropertyKind::Relationship { targets },
-            fields,
+            extras: PropertyExtras::boxed(fields, None, None),
         }))
     }
 
@@ -3021,6 +3025,34 @@ mod tests {
                 "{count}: {merged:?}"
             );
         }
+    }
+
+    /// Later statements of a property merge into its first: metadata always, time samples
+    /// and connections only from an attribute into an attribute (usd-core keeps a
+    /// relationship's kind, and the dump of such a layer matches usd-core's).
+    #[test]
+    fn later_statements_merge_their_extras_by_kind() {
+        let text = "#usda 1.0\ndef \"A\"\n{\n    rel r = </A>\n    custom rel r (doc = \"d\")\n    \
+                    uniform float r.timeSamples = { 1: 5 }\n    uniform float r.connect = </A.x>\n    \
+                    float x\n    float x (doc = \"e\")\n    float x.timeSamples = { 1: 5 }\n}\n";
+        let layer = parse_layer(text, HeaderMode::Usda).expect("a valid layer");
+        let prim = &layer.root_prims[0];
+        let r = prim.property("r").expect("r");
+        assert!(!r.is_attribute());
+        assert!(
+            r.time_samples().is_none() && r.connections().is_none(),
+            "{r:?}"
+        );
+        assert_eq!(r.fields().entries.len(), 1, "{r:?}");
+        let x = prim.property("x").expect("x");
+        assert!(x.fields().get("documentation").is_some(), "{x:?}");
+        assert!(x.time_samples().is_some(), "{x:?}");
+        let plain = parse_layer(
+            "#usda 1.0\ndef \"A\"\n{\n    float y = 1\n}\n",
+            HeaderMode::Usda,
+        )
+        .expect("a valid layer");
+        assert!(plain.root_prims[0].properties[0].extras.is_none());
     }
 
     /// A key repeated in a long dictionary keeps its first place and takes the later value,
