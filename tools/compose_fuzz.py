@@ -52,6 +52,12 @@ import resource
 import signal
 import sys
 
+# usd-core composes a shared instance prototype from the first instance registered, and
+# with several threads that order is a race (a scene's proxies then differ from run to
+# run); one thread registers in a fixed order, which src/compose models. Set before
+# pxr is first imported, which is when libWork reads it.
+os.environ.setdefault("PXR_WORK_THREAD_LIMIT", "1")
+
 DEFAULT_ORACLE = "/work/shared/conformance/oracle.py"
 # usd-core 26.11 fails this verification and opens no stage for some scenes (seen:
 # a payload to a prim that inherits a child of a prim whose referenced asset selects a

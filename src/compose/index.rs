@@ -19,7 +19,7 @@ use std::collections::{BinaryHeap, HashMap, HashSet};
 use std::hash::BuildHasherDefault;
 
 use super::layers::{LayerId, LayerSet, LayerStack, StackLayer, compose_offsets};
-use super::map::PathMap;
+use super::map::{Image, PathMap};
 use super::path;
 use crate::source::Span;
 use crate::usda::model::{
@@ -145,6 +145,26 @@ pub struct PrimIndex {
     pub nodes: Vec<Node>,
     /// The prim is an instance (`instanceable` and it has instanceable arcs).
     pub instanceable: bool,
+}
+
+/// What decides whether two instances share a prototype (`PcpInstanceKey`): the arcs
+/// of their instanceable nodes and their composed variant selections. Instances with
+/// equal keys compose their children the same, so usd-core composes them once.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct InstanceKey {
+    arcs: Vec<InstanceArc>,
+    /// Set name -> selection, sorted by set name.
+    selections: Vec<(String, String)>,
+}
+
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+struct InstanceArc {
+    arc: ArcKind,
+    stack: StackId,
+    path: String,
+    /// The map to the root's time offset and scale, as bits (compared exactly).
+    offset: (u64, u64),
+    domain: Vec<(String, Image)>,
 }
 
 /// More nodes than this in one index means runaway arcs: stop adding. Pcp's own limit
@@ -2315,6 +2335,62 @@ impl<'a> Indexer<'a> {
             }
         }
         false
+    }
+
+    /// The instance key of an instanceable index: its instanceable nodes in strength
+    /// order, each one's subtree left out (all of them when the index has a payload,
+    /// whose inclusion could differ), and the variant selections its contributing nodes
+    /// author, strongest first.
+    pub fn instance_key(&self, g: &PrimIndex) -> InstanceKey {
+        fn collect(g: &PrimIndex, n: NodeId, every: bool, out: &mut Vec<InstanceArc>) {
+            let node = &g.nodes[n];
+            if node.culled {
+                return;
+            }
+            if g.node_is_instanceable(n) {
+                out.push(InstanceArc {
+                    arc: node.arc,
+                    stack: node.stack,
+                    path: node.path.clone(),
+                    offset: (
+                        node.map_to_root.offset.offset.to_bits(),
+                        node.map_to_root.offset.scale.to_bits(),
+                    ),
+                    domain: node.map_to_root.instance_domain(&g.nodes[0].path),
+                });
+                if !every {
+                    return;
+                }
+            }
+            for &c in &node.children {
+                collect(g, c, every, out);
+            }
+        }
+        let has_payload = g.nodes.iter().any(|n| n.arc == ArcKind::Payload);
+        let mut arcs = Vec::new();
+        for &c in &g.nodes[0].children {
+            collect(g, c, has_payload, &mut arcs);
+        }
+        let mut selections: Vec<(String, String)> = Vec::new();
+        for n in g.strength_order() {
+            if !g.can_contribute(n) {
+                continue;
+            }
+            for (_, spec) in self.specs_at(g.nodes[n].stack, &g.nodes[n].path) {
+                let Some(FieldValue::Map(authored)) =
+                    spec.fields.get("variantSelection").map(|f| &f.value)
+                else {
+                    continue;
+                };
+                for (set, selection) in authored {
+                    if !selections.iter().any(|(s, _)| s == set) {
+                        selections.push((set.clone(), selection.clone()));
+                    }
+                }
+            }
+        }
+        selections.sort();
+        InstanceKey { arcs, selections }
     }
 
     /// The composed child names of a prim (`PcpPrimIndex::ComputePrimChildNames`).

@@ -17,7 +17,9 @@ use std::collections::hash_map::Entry;
 use std::hash::BuildHasherDefault;
 use std::sync::{Arc, OnceLock};
 
-pub use index::{ArcKind, ArcOrigin, CompositionError, CompositionErrorKind, Indexer, PrimIndex};
+pub use index::{
+    ArcKind, ArcOrigin, CompositionError, CompositionErrorKind, Indexer, InstanceKey, PrimIndex,
+};
 pub use layers::{LayerId, LayerSet, LoadError, LoadedLayer, StackLayer};
 use map::PathMap;
 
@@ -250,6 +252,55 @@ fn resolve_specifier(opinions: &[Opinion<'_>]) -> Specifier {
     }
 }
 
+/// Appends `old[id]` as `path` (below `parent`) and its subtree, in pre-order; the
+/// children of an instance in `source_of` are its source's, moved to its path. `moved`
+/// is (old prefix, new prefix, the map between them) of a copied subtree: its prims'
+/// namespace maps follow it.
+fn copy_subtree<'a>(
+    old: &[Prim<'a>],
+    source_of: &HashMap<usize, usize>,
+    id: usize,
+    path: String,
+    parent: Option<usize>,
+    moved: Option<&(String, String, PathMap)>,
+    out: &mut Vec<Prim<'a>>,
+) {
+    let mut prim = old[id].clone();
+    if let Some((_, _, prefix_map)) = moved {
+        prim.maps = prim.maps.iter().map(|m| prefix_map.compose(m)).collect();
+    }
+    prim.parent = parent;
+    prim.children = Vec::new();
+    let new_id = out.len();
+    if let Some(p) = parent {
+        out[p].children.push(new_id);
+    }
+    let own_move;
+    let (children_of, moved) = match source_of.get(&id) {
+        Some(&source) => {
+            let from = &old[source].path;
+            own_move = (
+                from.clone(),
+                path.clone(),
+                PathMap::arc(from, &path, LayerOffset::default()).with_root_identity(),
+            );
+            (source, Some(&own_move))
+        }
+        None => (id, moved),
+    };
+    prim.path = path;
+    out.push(prim);
+    for &child in &old[children_of].children {
+        let child_path = match moved {
+            Some((from, to, _)) => {
+                path::replace_prefix(&old[child].path, from, to).unwrap_or_default()
+            }
+            None => old[child].path.clone(),
+        };
+        copy_subtree(old, source_of, child, child_path, Some(new_id), moved, out);
+    }
+}
+
 /// The type name Sdf writes for "any type": a prim of this type is untyped on the stage.
 const ANY_TYPE: &str = "__AnyType__";
 
@@ -259,6 +310,8 @@ struct Flags {
     is_abstract: bool,
     /// Inside an instance: the prims are instance proxies.
     in_instance: bool,
+    /// The children's namespace depth.
+    depth: usize,
 }
 
 /// The prim stack: the specs of every contributing node, strongest first.
@@ -347,10 +400,12 @@ impl<'a> Stage<'a> {
             transform_times: Vec::new(),
         };
         let pseudo_root = indexer.pseudo_root_index();
+        let mut instances = Vec::new();
         let root_flags = Flags {
             defined: true,
             is_abstract: false,
             in_instance: false,
+            depth: 1,
         };
         for name in indexer.child_names(&pseudo_root) {
             if indexer.budget_exhausted() {
@@ -360,9 +415,17 @@ impl<'a> Stage<'a> {
             let path = format!("/{name}");
             let index = indexer.compute_prim_index(&path, &pseudo_root);
             if has_opinions(&index) {
-                stage.visit(&mut indexer, &index, path, None, &root_flags, 1);
+                stage.visit(
+                    &mut indexer,
+                    &index,
+                    path,
+                    None,
+                    &root_flags,
+                    &mut instances,
+                );
             }
         }
+        stage.share_prototypes(&instances);
         stage.errors = std::mem::take(&mut indexer.errors);
         stage.worlds = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
         stage.transform_times = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
@@ -376,7 +439,7 @@ impl<'a> Stage<'a> {
         path: String,
         parent: Option<usize>,
         parent_flags: &Flags,
-        depth: usize,
+        instances: &mut Vec<(usize, InstanceKey)>,
     ) {
         let (opinions, maps) = strength_ordered_opinions(indexer, index);
         let first = |name: &str| {
@@ -401,6 +464,9 @@ impl<'a> Stage<'a> {
         let defined = parent_flags.defined && specifier != Specifier::Over;
         let is_abstract = parent_flags.is_abstract || specifier == Specifier::Class;
         let id = self.prims.len();
+        if instance {
+            instances.push((id, indexer.instance_key(index)));
+        }
         self.prims.push(Prim {
             path: path.clone(),
             parent,
@@ -429,7 +495,7 @@ impl<'a> Stage<'a> {
         if names.is_empty() {
             return;
         }
-        if depth >= index::MAX_NAMESPACE_DEPTH {
+        if parent_flags.depth >= index::MAX_NAMESPACE_DEPTH {
             if let Some(origin) = index.nodes.iter().find_map(|n| n.source) {
                 indexer.report_capacity(origin, &path);
             }
@@ -442,12 +508,14 @@ impl<'a> Stage<'a> {
                 defined: true,
                 is_abstract: false,
                 in_instance: true,
+                depth: parent_flags.depth + 1,
             }
         } else {
             Flags {
                 defined,
                 is_abstract,
                 in_instance: parent_flags.in_instance,
+                depth: parent_flags.depth + 1,
             }
         };
         for name in names {
@@ -458,9 +526,73 @@ impl<'a> Stage<'a> {
             let child_path = format!("{path}/{name}");
             let child = indexer.compute_prim_index(&child_path, index);
             if has_opinions(&child) {
-                self.visit(indexer, &child, child_path, Some(id), &flags, depth + 1);
+                self.visit(indexer, &child, child_path, Some(id), &flags, instances);
             }
         }
+    }
+
+    /// Gives every instance that shares its instance key with another the children of
+    /// the one usd-core composes the shared prototype from (`Usd_InstanceCache`: the
+    /// first registered). usd-core registers instances while it indexes the stage, and
+    /// on one thread it takes a prim's children last first, depth first, a prim before
+    /// its children, never below an instance whose prototype already has a source.
+    /// Each instance was composed from its own index above; where keys match but
+    /// subtrees differ (a class override under one of them), usd-core's proxies all
+    /// show the source's.
+    fn share_prototypes(&mut self, instances: &[(usize, InstanceKey)]) {
+        if instances.len() < 2 {
+            return;
+        }
+        let key_of: HashMap<usize, &InstanceKey> =
+            instances.iter().map(|(id, key)| (*id, key)).collect();
+        let mut source_of_key: HashMap<&InstanceKey, usize> = HashMap::new();
+        // Instance -> the instance its prototype is composed from, when not itself.
+        let mut source_of: HashMap<usize, usize> = HashMap::new();
+        // Popped last first: the last root prim, then a prim's last child first.
+        let mut pending: Vec<usize> = self.root_prims().collect();
+        while let Some(id) = pending.pop() {
+            if let Some(key) = key_of.get(&id) {
+                match source_of_key.entry(key) {
+                    Entry::Vacant(slot) => {
+                        slot.insert(id);
+                    }
+                    Entry::Occupied(slot) => {
+                        let source = *slot.get();
+                        // A source above its own instance would copy itself forever.
+                        if !path::has_prefix(&self.prims[id].path, &self.prims[source].path) {
+                            source_of.insert(id, source);
+                            continue;
+                        }
+                    }
+                }
+            }
+            pending.extend(self.prims[id].children.iter());
+        }
+        if source_of.is_empty() {
+            return;
+        }
+        let old = std::mem::take(&mut self.prims);
+        let mut prims = Vec::with_capacity(old.len());
+        for id in (0..old.len()).filter(|&i| old[i].parent.is_none()) {
+            copy_subtree(
+                &old,
+                &source_of,
+                id,
+                old[id].path.clone(),
+                None,
+                None,
+                &mut prims,
+            );
+        }
+        self.prims = prims;
+        self.by_path = PathIndex::default();
+        for id in 0..self.prims.len() {
+            self.by_path.insert(&self.prims, id);
+        }
+    }
+
+    fn root_prims(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.prims.len()).filter(|&i| self.prims[i].parent.is_none())
     }
 
     pub fn prim(&self, path: &str) -> Option<&Prim<'a>> {
@@ -1136,6 +1268,87 @@ def "Rig"
         assert!(stage.prim("/Set/B/L").is_some_and(|p| p.instance_proxy));
         assert_eq!(type_of("/Set/B/L"), "");
         assert_eq!(type_of("/Plain/B/L"), "Scope");
+    }
+
+    /// Issue 3 (seeds 171, 843, 919, 1439): instances with equal instance keys share
+    /// one prototype, composed from the instance usd-core registers first, and their
+    /// proxies all show it. `/Set_1/G` and `/Set_2/G` both reference `asset.usda`'s
+    /// `/Asset` (equal keys), but only `set_2.usda` overrides the asset's local class
+    /// `_lcls` that `Prop` inherits. usd-core 26.11 (`Usd.Stage.Open`, one thread as
+    /// `PXR_WORK_THREAD_LIMIT=1` and in 3 of 3 runs on two) composes the prototype from
+    /// the instance under the last root prim (`UsdPrim._GetSourcePrimIndex()`), not the
+    /// first by path: with `Set_2` last both `Prop`s have `ShadowAPI`, with `Set_1` last
+    /// neither does.
+    #[test]
+    fn instances_with_equal_keys_show_one_source() {
+        let set = |override_class: &str| {
+            format!(
+                r#"#usda 1.0
+def Xform "Set"
+{{
+    def Xform "G" (
+        instanceable = true
+        references = @asset.usda@</Asset>
+    )
+    {{
+{override_class}    }}
+}}
+"#
+            )
+        };
+        let set_1 = set("");
+        let set_2 = set(
+            "        over \"_lcls\" (\n            prepend apiSchemas = [\"ShadowAPI\"]\n        )\n        {\n        }\n",
+        );
+        let asset = r#"#usda 1.0
+def Xform "Asset"
+{
+    def Xform "Prop" (
+        inherits = </Asset/_lcls>
+    )
+    {
+    }
+
+    class "_lcls"
+    {
+    }
+}
+"#;
+        for (last, expected) in [("Set_2", vec!["ShadowAPI"]), ("Set_1", vec![])] {
+            let first = if last == "Set_2" { "Set_1" } else { "Set_2" };
+            let root = format!(
+                "#usda 1.0\ndef Xform \"{first}\" (\n    references = @{}.usda@</Set>\n)\n{{\n}}\n\n\
+                 def Xform \"{last}\" (\n    references = @{}.usda@</Set>\n)\n{{\n}}\n",
+                first.to_lowercase(),
+                last.to_lowercase()
+            );
+            let scene = Scene::new(
+                &format!("shared-prototype-{last}"),
+                &[
+                    ("root.usda", root.as_str()),
+                    ("set_1.usda", set_1.as_str()),
+                    ("set_2.usda", set_2.as_str()),
+                    ("asset.usda", asset),
+                ],
+            );
+            let mut layers = LayerSet::default();
+            let root = layers
+                .load_closure(&scene.0.join("root.usda"))
+                .expect("the root layer loads");
+            let stage = Stage::compose(&layers, root);
+            for set in ["/Set_1", "/Set_2"] {
+                let path = format!("{set}/G/Prop");
+                let prim = stage
+                    .prim(&path)
+                    .unwrap_or_else(|| panic!("usd-core has {path}"));
+                assert!(prim.instance_proxy, "{path}");
+                assert_eq!(prim.api_schemas, expected, "{path} with {last} last");
+                assert_eq!(
+                    prim.parent.map(|p| stage.prims[p].path.as_str()),
+                    Some(&*format!("{set}/G"))
+                );
+            }
+        }
     }
 
     /// Issue 3, minimized from seed 501 of `tools/compose_fuzz.py --no-specializes`: an
