@@ -42,7 +42,8 @@ pub struct Opinion<'a> {
     /// The arc that brought the spec's node in.
     pub arc: ArcKind,
     /// The node is, or is below, an inherit introduced at this prim (not carried down
-    /// from an ancestor) or any specialize: a `class` it holds is weaker than a `def`.
+    /// from an ancestor): a `class` it holds is weaker than a `def`. Specializes are
+    /// not: their classes count in plain strength order.
     pub under_class: bool,
 }
 
@@ -228,8 +229,8 @@ fn has_opinions(index: &PrimIndex) -> bool {
     (0..index.nodes.len()).any(|n| index.nodes[n].has_specs && index.can_contribute(n))
 }
 
-/// Usd's specifier: the strongest `def`, or `class` not reached through a direct inherit
-/// or a specialize; failing those, a `class` from such a class; else `over`. A class
+/// Usd's specifier: the strongest `def`, or `class` not reached through a direct
+/// inherit; failing those, a `class` from such a class; else `over`. A class
 /// reached only through ancestral inherits counts in plain strength order (usd-core
 /// 26.11: `/P/Ch` is abstract when `/P` inherits a class holding `class "Ch"`, even
 /// with a weaker `def` referenced into `/P/Ch`).
@@ -336,8 +337,7 @@ fn strength_ordered_opinions<'a>(
         let mut at = Some(n);
         while let Some(i) = at {
             let node = &index.nodes[i];
-            under_class |= node.arc == ArcKind::Specialize
-                || (node.arc == ArcKind::Inherit && !node.due_to_ancestor);
+            under_class |= node.arc == ArcKind::Inherit && !node.due_to_ancestor;
             at = node.parent;
         }
         for (stack_layer, spec) in specs {
@@ -1268,6 +1268,56 @@ def "Rig"
         assert!(stage.prim("/Set/B/L").is_some_and(|p| p.instance_proxy));
         assert_eq!(type_of("/Set/B/L"), "");
         assert_eq!(type_of("/Plain/B/L"), "Scope");
+    }
+
+    /// Issue 3 (16 all-arcs seeds, e.g. 594: `/World/M` specializes the class
+    /// `/Set/_lcls`, and its ancestral specialize holds `def "M"`): a `class` reached
+    /// through a direct inherit yields to a weaker `def`, one reached through a
+    /// specialize does not (specializes compose in plain strength order). Expected
+    /// specifiers are usd-core 26.11's `UsdPrim.GetSpecifier()` on this layer.
+    #[test]
+    fn class_under_a_specialize_does_not_yield_to_def() {
+        let scene = Scene::new(
+            "specifier-specializes",
+            &[(
+                "root.usda",
+                r#"#usda 1.0
+def "D" {}
+class "C" {}
+class "CRefD" ( references = </D> ) {}
+class "CInhD" ( inherits = </D> ) {}
+over "SpecCThenD" ( specializes = [</C>, </D>] ) {}
+over "SpecDThenC" ( specializes = [</D>, </C>] ) {}
+over "SpecCRefD" ( specializes = </CRefD> ) {}
+over "SpecCInhD" ( specializes = </CInhD> ) {}
+over "InhCRefD" ( inherits = </CRefD> ) {}
+over "InhCSpecD" (
+    inherits = </C>
+    specializes = </D>
+) {}
+over "InhCThenD" ( inherits = [</C>, </D>] ) {}
+over "RefCThenD" ( references = [</C>, </D>] ) {}
+"#,
+            )],
+        );
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let stage = Stage::compose(&layers, root);
+        let specifier = |path: &str| stage.prim(path).expect("composed").specifier;
+        for (path, expected) in [
+            ("/SpecCThenD", Specifier::Class),
+            ("/SpecDThenC", Specifier::Def),
+            ("/SpecCRefD", Specifier::Class),
+            ("/SpecCInhD", Specifier::Class),
+            ("/InhCRefD", Specifier::Def),
+            ("/InhCSpecD", Specifier::Def),
+            ("/InhCThenD", Specifier::Def),
+            ("/RefCThenD", Specifier::Class),
+        ] {
+            assert_eq!(specifier(path), expected, "{path}");
+        }
     }
 
     /// Issue 3 (seeds 171, 843, 919, 1439): instances with equal instance keys share
