@@ -1971,6 +1971,13 @@ impl<'a> Indexer<'a> {
                 continue;
             }
             let dest_class = implied_class(transfer, &g.nodes[src_child].map_to_parent);
+            if dest_class.maps_only_root() {
+                // The class lies outside the transfer's domain (a local class of an
+                // asset not under the referenced prim): usd-core 26.11 finds "no
+                // appropriate site" for it, where mapping back across `/ -> /` would
+                // give the destination's own site (a cycle).
+                continue;
+            }
             let mut dest_child = g.nodes[dest].children.iter().copied().find(|&c| {
                 g.nodes[c].origin == Some(src_child)
                     && g.nodes[c].map_to_parent == dest_class

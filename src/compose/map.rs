@@ -95,6 +95,12 @@ impl PathMap {
         self
     }
 
+    /// Only the root identity (`/ -> /`), whatever the time offset: a map that moves
+    /// no path.
+    pub fn maps_only_root(&self) -> bool {
+        self.pairs.is_empty() && self.root_identity
+    }
+
     /// No pairs, the root identity and no time offset.
     pub fn is_identity(&self) -> bool {
         self.pairs.is_empty() && self.root_identity && offset_is_identity(&self.offset)

@@ -2009,8 +2009,10 @@ def "Rig" (
     /// tried. usd-core 26.11 (`TF_DEBUG=PCP_PRIM_INDEX`: "No appropriate site for
     /// inheriting opinions"; `tools/prim_index_dump.py`): `/Asset` gets the implied
     /// `/_acls` and `/_cls` only. A transfer recomputed per level (the identity here)
-    /// tried `/Asset/_lcls` under `/Asset` and reported it as a cycle; usd-core reports
-    /// no error on this scene (luxlint still reports one for `/_cls`: issue 3).
+    /// tried `/Asset/_lcls` under `/Asset` and reported it as a cycle. Below the implied
+    /// `/_cls` the implied class of `/Asset/_lcls` maps only `/ -> /` (the class is
+    /// outside `/Rig`): usd-core finds "no appropriate site" there, and reports no
+    /// error on this scene; mapping back across `/ -> /` gave `/_cls` itself, a cycle.
     #[test]
     fn implied_class_hierarchy_keeps_the_arcs_transfer_function() {
         let scene = Scene::new(
@@ -2048,14 +2050,7 @@ def "Asset"
                 ),
             ],
         );
-        assert!(
-            !errors(&scene).iter().any(|(kind, _, _)| matches!(
-                kind,
-                CompositionErrorKind::Cycle { target, .. } if target == "/Asset/_lcls"
-            )),
-            "{:?}",
-            errors(&scene)
-        );
+        assert_eq!(errors(&scene), []);
         let mut layers = LayerSet::default();
         let root = layers
             .load_closure(&scene.0.join("root.usda"))
