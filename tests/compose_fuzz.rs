@@ -22,10 +22,10 @@ use serde_json::Value;
 
 const DEFAULT_COUNT: u64 = 120;
 /// Share of scenes without specializes that must agree (measured: 120/120 on the default
-/// seeds, 996/999 on seeds 0..999).
+/// seeds, 997/999 on seeds 0..999).
 const FLOOR_WITHOUT_SPECIALIZES: f64 = 0.98;
 /// Share of all scenes that must agree (measured: 110/118 on the default seeds,
-/// 1402/1483 on seeds 0..1499).
+/// 1421/1483 on seeds 0..1499).
 const FLOOR_ALL_ARCS: f64 = 0.91;
 /// World transforms agree when every entry is within this much of usd-core's, relative
 /// to the matrix's largest entry (an f64 computation either way).
