@@ -529,8 +529,13 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
         .map(|l| crate::lint::display_path(&l.path).into())
         .collect();
     let mut located: Vec<Located> = std::thread::scope(|scope| {
-        // Locating needs the layers' text only: the composed prims are freed beside it.
-        scope.spawn(move || drop(stage));
+        // Locating needs the layers' text only: a large stage's prims are freed beside it
+        // (a thread per small file would cost more than it saves).
+        if text_size(&layers) < RELEASED_IN_BACKGROUND {
+            drop(stage);
+        } else {
+            scope.spawn(move || drop(stage));
+        }
         diagnostics
             .into_iter()
             .map(|d| locate(&layers, root, &shown_paths, d))
@@ -556,21 +561,25 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
     }
 }
 
-/// Layer sets with more text than this are freed on a thread of their own.
+/// Layer sets with more text than this, and their composed stages, are freed on a thread
+/// of their own.
 const RELEASED_IN_BACKGROUND: usize = 16 << 20;
 
 /// Frees a layer set. Freeing the model of a 100 MB layer takes about half a second, which
 /// the report need not wait for, so a large one is freed beside the rest of the run (a
 /// process that exits first just drops it with everything else).
 fn release(layers: LayerSet) {
-    let text: usize = layers.layers.iter().map(|l| l.text.len()).sum();
-    if text < RELEASED_IN_BACKGROUND {
+    if text_size(&layers) < RELEASED_IN_BACKGROUND {
         return;
     }
     // If no thread can be started, the set is freed here as usual.
     let _ = std::thread::Builder::new()
         .name("luxlint-release".into())
         .spawn(move || drop(layers));
+}
+
+fn text_size(layers: &LayerSet) -> usize {
+    layers.layers.iter().map(|l| l.text.len()).sum()
 }
 
 /// Is the diagnostic's rule off, by `per-file-ignores`, in the layer it points at?
