@@ -462,7 +462,13 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             });
         };
         let attribute = format!("collection:{name}:membershipExpression");
-        let composed = self.composed_expression(p, &attribute).unwrap_or_default();
+        // Without an expression there is nothing to resolve, or to cache.
+        let Some(composed) = self.composed_expression(p, &attribute) else {
+            return Arc::new(ResolvedExpression {
+                expression: PathExpression::nothing(),
+                cycle: false,
+            });
+        };
         let absolute = composed.make_absolute(&p.path);
         chain.push(key.clone());
         let mut cycle = false;
