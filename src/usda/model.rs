@@ -708,25 +708,53 @@ pub enum PathElement<'a> {
 
 /// Splits an absolute prim path (`/A/B{v=x}C`) into its elements; None if malformed.
 pub fn prim_path_elements(path: &str) -> Option<Vec<PathElement<'_>>> {
-    let mut out = Vec::new();
-    let mut rest = path.strip_prefix('/')?;
-    while !rest.is_empty() {
-        if let Some(r) = rest.strip_prefix('{') {
+    PrimPathElements::new(path)?.collect()
+}
+
+/// The elements of an absolute prim path, one at a time: a lookup walks the namespace as it
+/// reads the path, without a vector of elements (compose looks a site up for every prim). A
+/// malformed element is yielded as `None` and ends the walk.
+struct PrimPathElements<'a> {
+    rest: &'a str,
+}
+
+impl<'a> PrimPathElements<'a> {
+    fn new(path: &'a str) -> Option<Self> {
+        Some(PrimPathElements {
+            rest: path.strip_prefix('/')?,
+        })
+    }
+
+    fn element(&mut self) -> Option<PathElement<'a>> {
+        if let Some(r) = self.rest.strip_prefix('{') {
             let close = r.find('}')?;
             let (set, selection) = r[..close].split_once('=')?;
-            out.push(PathElement::Variant(set.trim(), selection.trim()));
-            rest = &r[close + 1..];
-        } else {
-            let rest_trimmed = rest.strip_prefix('/').unwrap_or(rest);
-            let end = rest_trimmed.find(['/', '{']).unwrap_or(rest_trimmed.len());
-            if end == 0 {
-                return None;
-            }
-            out.push(PathElement::Child(&rest_trimmed[..end]));
-            rest = &rest_trimmed[end..];
+            self.rest = &r[close + 1..];
+            return Some(PathElement::Variant(set.trim(), selection.trim()));
         }
+        let rest = self.rest.strip_prefix('/').unwrap_or(self.rest);
+        let end = rest.find(['/', '{']).unwrap_or(rest.len());
+        if end == 0 {
+            return None;
+        }
+        self.rest = &rest[end..];
+        Some(PathElement::Child(&rest[..end]))
     }
-    Some(out)
+}
+
+impl<'a> Iterator for PrimPathElements<'a> {
+    type Item = Option<PathElement<'a>>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.rest.is_empty() {
+            return None;
+        }
+        let element = self.element();
+        if element.is_none() {
+            self.rest = "";
+        }
+        Some(element)
+    }
 }
 
 impl PrimSpec {
@@ -744,14 +772,13 @@ impl PrimSpec {
 impl Layer {
     /// The prim spec at an absolute path, through variants (`/A{v=x}B`).
     pub fn prim_at(&self, path: &str) -> Option<&PrimSpec> {
-        let elements = prim_path_elements(path)?;
-        let mut iter = elements.into_iter();
-        let PathElement::Child(first) = iter.next()? else {
+        let mut elements = PrimPathElements::new(path)?;
+        let PathElement::Child(first) = elements.next()?? else {
             return None;
         };
         let mut prim = self.root_prim(first)?;
-        for element in iter {
-            prim = match element {
+        for element in elements {
+            prim = match element? {
                 PathElement::Child(name) => prim.child(name)?,
                 PathElement::Variant(set, name) => prim.variant(set, name)?,
             };
@@ -811,6 +838,25 @@ mod tests {
             ]
         );
         assert!(prim_path_elements("A").is_none());
+        assert!(prim_path_elements("/A//B").is_none());
+        assert!(prim_path_elements("/A{v}B").is_none());
+        assert_eq!(prim_path_elements("/"), Some(Vec::new()));
+    }
+
+    /// A lookup walks the path as it reads it: found through variants, and not found for a
+    /// missing prim or a malformed path, even one whose good start names a prim.
+    #[test]
+    fn prim_at_walks_children_and_variants() {
+        let text = "#usda 1.0\ndef \"A\" (\n    variantSets = \"v\"\n)\n{\n    variantSet \"v\" = {\n        \"x\" {\n            def \"C\" {}\n        }\n    }\n    def \"B\" {}\n}\n";
+        let layer = crate::usda::parse_layer(text, crate::usda::HeaderMode::Usda).expect("layer");
+        assert_eq!(layer.prim_at("/A/B").map(|p| p.name.as_str()), Some("B"));
+        assert_eq!(
+            layer.prim_at("/A{v=x}C").map(|p| p.name.as_str()),
+            Some("C")
+        );
+        for missing in ["/", "/A/D", "/A{v=y}C", "/A/B/", "/A//B", "/A{v}C", "A"] {
+            assert!(layer.prim_at(missing).is_none(), "{missing}");
+        }
     }
 
     fn op(edits: &[(ListOpKind, &[&str])]) -> ListOp<String> {
