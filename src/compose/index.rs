@@ -1048,6 +1048,18 @@ impl<'a> Indexer<'a> {
         id
     }
 
+    /// The stage prim a problem found while building `root_site`'s index belongs to: that
+    /// prim (without variant selections) when the site is in the stage's own layer stack,
+    /// else (an ancestral index of an arc's target, in another layer stack) the prim being
+    /// indexed, as usd-core reports it.
+    fn reported_prim(&self, root_site: &Site) -> String {
+        if root_site.0 == self.root_stack || self.indexing.is_empty() {
+            path::strip_variants(&root_site.1)
+        } else {
+            self.indexing.clone()
+        }
+    }
+
     fn report(&mut self, kind: CompositionErrorKind, origin: ArcOrigin, prim: &str) {
         let key = (origin.layer, origin.span, format!("{kind:?}"));
         if self.reported.insert(key) {
@@ -1588,13 +1600,13 @@ impl<'a> Indexer<'a> {
                         arc: kind,
                     },
                     source,
-                    &st.root_site.1,
+                    &self.reported_prim(&st.root_site),
                 );
             }
             return None;
         }
         if self.budget_exhausted() {
-            self.report_budget(source, &st.root_site.1);
+            self.report_budget(source, &self.reported_prim(&st.root_site));
             return None;
         }
         if st.graph.nodes.len() >= MAX_NODES || Self::site_runs_away(st, &site) {
@@ -1604,7 +1616,7 @@ impl<'a> Indexer<'a> {
                 self.report(
                     CompositionErrorKind::CapacityExceeded,
                     source,
-                    &st.root_site.1,
+                    &self.reported_prim(&st.root_site),
                 );
             }
             return None;
@@ -1730,7 +1742,7 @@ impl<'a> Indexer<'a> {
                         asset_path: reference.asset_path.clone(),
                     },
                     origin,
-                    &st.root_site.1,
+                    &self.reported_prim(&st.root_site),
                 );
                 continue;
             }
@@ -1748,12 +1760,12 @@ impl<'a> Indexer<'a> {
                             arc: kind,
                         },
                         origin,
-                        &st.root_site.1,
+                        &self.reported_prim(&st.root_site),
                     );
                     continue;
                 };
                 match self.layers.loaded(&resolved) {
-                    Ok(id) => self.stack(id, &st.root_site.1.clone()),
+                    Ok(id) => self.stack(id, &self.reported_prim(&st.root_site)),
                     Err(e) => {
                         self.report(
                             CompositionErrorKind::UnreadableAsset {
@@ -1761,7 +1773,7 @@ impl<'a> Indexer<'a> {
                                 reason: e.to_string(),
                             },
                             origin,
-                            &st.root_site.1,
+                            &self.reported_prim(&st.root_site),
                         );
                         continue;
                     }
@@ -1778,7 +1790,7 @@ impl<'a> Indexer<'a> {
                                 asset_path: reference.asset_path.clone(),
                             },
                             origin,
-                            &st.root_site.1,
+                            &self.reported_prim(&st.root_site),
                         );
                         direct = false;
                         "/".to_string()
@@ -2148,7 +2160,7 @@ impl<'a> Indexer<'a> {
                     selection: selection.clone(),
                 },
                 origin,
-                &st.root_site.1,
+                &self.reported_prim(&st.root_site),
             );
         }
         let (site_path, namespace_depth, opts) = if ancestral {
@@ -2316,7 +2328,7 @@ impl<'a> Indexer<'a> {
                 asset_path,
             },
             source,
-            &st.root_site.1,
+            &self.reported_prim(&st.root_site),
         );
     }
 

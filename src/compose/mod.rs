@@ -923,6 +923,40 @@ mod tests {
             .collect()
     }
 
+    /// A cycle inside a referenced asset, met while building the ancestral index of the
+    /// reference's target (`/Asset` in a0.usda, the parent of `/Asset/X`), belongs to the
+    /// stage prim being composed: usd-core 26.11 reports this scene's only error as
+    /// `Pcp.ErrorType_ArcCycle` at `/Set` (`Usd.Stage.Open(...).GetCompositionErrors()`,
+    /// `rootSite.path`), not at the asset's own `/Asset`, which is no prim of this stage.
+    #[test]
+    fn cycle_in_a_target_ancestor_belongs_to_the_composed_prim() {
+        let scene = Scene::new(
+            "cycle-in-target-ancestor",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef \"Set\" (\n    references = @./a0.usda@</Asset/X>\n)\n{\n}\n",
+                ),
+                (
+                    "a0.usda",
+                    "#usda 1.0\ndef \"Asset\" (\n    references = </Rig>\n)\n{\n    def \"X\" {}\n}\ndef \"Rig\" (\n    references = </Asset>\n)\n{\n}\n",
+                ),
+            ],
+        );
+        let mut layers = LayerSet::default();
+        let root = layers
+            .load_closure(&scene.0.join("root.usda"))
+            .expect("the root layer loads");
+        let stage = Stage::compose(&layers, root);
+        let cycles: Vec<&str> = stage
+            .errors
+            .iter()
+            .filter(|e| matches!(e.kind, CompositionErrorKind::Cycle { .. }))
+            .map(|e| e.prim.as_str())
+            .collect();
+        assert_eq!(cycles, ["/Set"]);
+    }
+
     #[test]
     fn unresolved_asset_is_reported_once_at_the_reference() {
         let scene = Scene::new(
