@@ -2,6 +2,8 @@
 //! `tools/compose_fuzz.py` writes seeded scenes (sublayers, references, payloads, classes,
 //! variants, instancing, list ops, broken arcs) and usd-core's stage record for each;
 //! `dump::stage_record` must agree on every field, world transforms to 1e-9 relative.
+//! It also checks where composition cycles are reported: every prim luxlint reports one at
+//! must be one usd-core reports `ArcCycle` at (a floor of its own).
 //!
 //! Two campaigns run: scenes without specializes arcs, and the full generator. Each must
 //! reach its agreement floor; `COMPOSE_FUZZ_STRICT=1` requires every scene to agree.
@@ -15,9 +17,11 @@
 //! its scene directories must still exist), `COMPOSE_FUZZ_ALL_FAILURES=1` (list every
 //! disagreeing scene, not only the first 20).
 
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use luxlint::compose::{CompositionErrorKind, LayerSet, Stage};
 use serde_json::Value;
 
 const DEFAULT_COUNT: u64 = 120;
@@ -27,6 +31,12 @@ const FLOOR_WITHOUT_SPECIALIZES: f64 = 0.98;
 /// Share of all scenes that must agree (measured: 110/118 on the default seeds,
 /// 1421/1483 on seeds 0..1499).
 const FLOOR_ALL_ARCS: f64 = 0.91;
+/// Share of scenes (either campaign) in which every prim luxlint reports a composition
+/// cycle at is one usd-core reports `ArcCycle` at (measured: 120/120 without specializes
+/// and 117/118 with on the default seeds; 991/999 and 1466/1483 on seeds 0..999 / 0..1499).
+/// luxlint reports a cycle once per arc and usd-core once per prim index that meets it, so
+/// luxlint's prims are a subset of usd-core's, not equal to them.
+const FLOOR_CYCLE_PRIMS: f64 = 0.97;
 /// World transforms agree when every entry is within this much of usd-core's, relative
 /// to the matrix's largest entry (an f64 computation either way).
 const TRANSFORM_TOLERANCE: f64 = 1e-9;
@@ -174,6 +184,8 @@ impl Drop for TempDir {
 struct Tally {
     scenes: usize,
     agree: usize,
+    /// Scenes whose composition-cycle prims are all usd-core's.
+    cycle_prims_agree: usize,
     unanswered: usize,
     failures: Vec<String>,
 }
@@ -182,6 +194,7 @@ fn check_records(records: &str) -> Tally {
     let mut tally = Tally {
         scenes: 0,
         agree: 0,
+        cycle_prims_agree: 0,
         unanswered: 0,
         failures: Vec::new(),
     };
@@ -200,6 +213,24 @@ fn check_records(records: &str) -> Tally {
             .and_then(|d| std::fs::canonicalize(d).ok())
             .expect("the scene directory exists");
         relativize_assets(&mut actual, &scene_dir);
+        let theirs: BTreeSet<&str> = record["compositionErrors"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter_map(|e| e.as_str()?.strip_prefix("ErrorType_ArcCycle "))
+            .collect();
+        let spurious: Vec<String> = cycle_prims(&root)
+            .into_iter()
+            .filter(|prim| !theirs.contains(prim.as_str()))
+            .collect();
+        if spurious.is_empty() {
+            tally.cycle_prims_agree += 1;
+        } else {
+            tally.failures.push(format!(
+                "seed {}: a composition cycle at {spurious:?}, prims usd-core reports none at",
+                record["seed"]
+            ));
+        }
         let diffs = stage_differences(&record["stage"], &actual);
         if diffs.is_empty() {
             tally.agree += 1;
@@ -217,6 +248,20 @@ fn check_records(records: &str) -> Tally {
         }
     }
     tally
+}
+
+/// The stage prims luxlint reports a composition cycle at.
+fn cycle_prims(root: &Path) -> BTreeSet<String> {
+    let mut layers = LayerSet::default();
+    let Ok(root) = layers.load_closure(root) else {
+        return BTreeSet::new();
+    };
+    Stage::compose(&layers, root)
+        .errors
+        .iter()
+        .filter(|e| matches!(e.kind, CompositionErrorKind::Cycle { .. }))
+        .map(|e| e.prim.clone())
+        .collect()
 }
 
 /// Generates (or reads) one campaign and checks it; None when it cannot run.
@@ -245,8 +290,9 @@ fn campaign(label: &str, extra: &[&str]) -> Option<Tally> {
 fn report(label: &str, tally: &Tally, floor: f64) {
     eprintln!(
         "compose fuzz ({label}): {}/{} random scenes agree with usd-core \
-         ({} more had no usd-core answer in its time and memory limits)",
-        tally.agree, tally.scenes, tally.unanswered
+         ({} more had no usd-core answer in its time and memory limits); in {}/{} every \
+         composition-cycle prim is one of usd-core's",
+        tally.agree, tally.scenes, tally.unanswered, tally.cycle_prims_agree, tally.scenes
     );
     let shown = if std::env::var("COMPOSE_FUZZ_ALL_FAILURES").is_ok_and(|v| v == "1") {
         tally.failures.len()
@@ -267,6 +313,14 @@ fn report(label: &str, tally: &Tally, floor: f64) {
             tally.failures.len()
         );
     }
+    let cycle_share = tally.cycle_prims_agree as f64 / tally.scenes.max(1) as f64;
+    assert!(
+        cycle_share >= FLOOR_CYCLE_PRIMS,
+        "only in {}/{} random scenes ({label}) is every composition-cycle prim one of \
+         usd-core's; the floor is {FLOOR_CYCLE_PRIMS}",
+        tally.cycle_prims_agree,
+        tally.scenes
+    );
     let share = tally.agree as f64 / tally.scenes.max(1) as f64;
     assert!(
         share >= floor,
