@@ -173,7 +173,7 @@ fn property_record(property: &PropertySpec, prim_path: &str) -> Json {
             type_name, default, ..
         } => (
             "attribute",
-            json!(type_name.value),
+            json!(type_name.as_str()),
             default.is_some(),
             property.time_samples().map_or(0, |s| s.value.len()),
             property.connections().map_or(Json::Null, list_op_record),

@@ -662,7 +662,7 @@ impl<'a> Stage<'a> {
             else {
                 continue;
             };
-            let value = self.slot_value(prim.opinions[opinion].layer, slot, &type_name.value);
+            let value = self.slot_value(prim.opinions[opinion].layer, slot, type_name);
             let value = match value {
                 Some(Value::Blocked) => None,
                 other => other,

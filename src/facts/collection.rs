@@ -512,7 +512,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 continue;
             };
             let layer = prim.opinions[opinion].layer;
-            match self.stage.slot_value(layer, slot, &type_name.value) {
+            match self.stage.slot_value(layer, slot, type_name) {
                 Some(Value::Blocked) => break,
                 Some(Value::PathExpression(text)) => {
                     // The reader already rejected ill-formed values.
@@ -549,7 +549,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 continue;
             };
             let layer = prim.opinions[opinion].layer;
-            match self.stage.slot_value(layer, slot, &type_name.value) {
+            match self.stage.slot_value(layer, slot, type_name) {
                 Some(Value::Blocked) => return Resolved::Blocked,
                 Some(value) if accept(&value) => return Resolved::Value(value),
                 _ => {}
@@ -881,7 +881,7 @@ pub fn strongest_default<'a>(
             return None;
         };
         let layer = prim.opinions[opinion].layer;
-        Some((layer, slot, stage.slot_value(layer, slot, &type_name.value)))
+        Some((layer, slot, stage.slot_value(layer, slot, type_name)))
     })
 }
 

@@ -207,7 +207,7 @@ impl<'a> AttributeSpecs<'_, 'a> {
                 layer: self.prim.opinions[opinion].layer,
                 offset: self.prim.opinions[opinion].offset,
                 spec,
-                type_name: &type_name.value,
+                type_name,
                 default: default.as_ref(),
                 samples: spec
                     .time_samples()

@@ -16,7 +16,6 @@ use crate::lint::{
 use crate::rules::schema_support::traversed_with_properties;
 use crate::schema::PropertyKind as SchemaPropertyKind;
 use crate::source::Span;
-use crate::usda::model::PropertyKind;
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "attribute-type-mismatch",
@@ -113,11 +112,9 @@ impl Rule for AttributeTypeMismatch {
                     },
                 };
                 for &(opinion, spec) in specs.iter() {
-                    let (authored, span) = match &spec.kind {
-                        PropertyKind::Attribute { type_name, .. } => {
-                            (type_name.value.as_str(), type_name.span)
-                        }
-                        PropertyKind::Relationship { .. } => ("", spec.name_span()),
+                    let (authored, span) = match (spec.type_name(), spec.type_span()) {
+                        (Some(type_name), Some(type_span)) => (type_name, type_span),
+                        _ => ("", spec.name_span()),
                     };
                     if same_type(authored, expected) {
                         continue;

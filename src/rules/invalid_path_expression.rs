@@ -44,9 +44,12 @@ impl Rule for InvalidPathExpression {
                 };
                 // The strongest spec is the one usd-core reads.
                 let (opinion, spec) = property.specs[0];
-                let PropertyKind::Attribute {
-                    type_name, default, ..
-                } = &spec.kind
+                let (
+                    PropertyKind::Attribute {
+                        type_name, default, ..
+                    },
+                    Some(type_span),
+                ) = (&spec.kind, spec.type_span())
                 else {
                     continue;
                 };
@@ -77,8 +80,8 @@ impl Rule for InvalidPathExpression {
                         .property(name)
                         .label(
                             layer,
-                            type_name.span,
-                            format!("authored as `{}`, so usd-core ignores it", type_name.value),
+                            type_span,
+                            format!("authored as `{type_name}`, so usd-core ignores it"),
                         )
                         .help("fix the expression and author it as `uniform pathExpression`"),
                     );

@@ -19,7 +19,7 @@ use crate::schema::{
     PropertyKind as SchemaPropertyKind, SchemaRegistry, Variability as SchemaVariability,
 };
 use crate::source::Span;
-use crate::usda::model::{PropertyKind, Variability};
+use crate::usda::model::Variability;
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "variability-mismatch",
@@ -76,7 +76,8 @@ impl Rule for VariabilityMismatch {
                 let schema = def.schema();
                 let schema_uniform = def.variability() == SchemaVariability::Uniform;
                 for &(opinion, spec) in specs.iter() {
-                    let PropertyKind::Attribute { type_name, .. } = &spec.kind else {
+                    let (Some(type_name), Some(type_span)) = (spec.type_name(), spec.type_span())
+                    else {
                         continue;
                     };
                     let authored_uniform = spec.variability == Variability::Uniform;
@@ -90,9 +91,9 @@ impl Rule for VariabilityMismatch {
                     // `uniform` sits before the type: the span from the statement's start
                     // through the type covers it; a missing one belongs before the type.
                     let span = if authored_uniform {
-                        Span::new(spec.span.start as usize, type_name.span.end as usize)
+                        Span::new(spec.span.start as usize, type_span.end as usize)
                     } else {
-                        type_name.span
+                        type_span
                     };
                     let layer = prim.opinions[opinion].layer;
                     if !reported.first(layer, span) {
@@ -105,7 +106,7 @@ impl Rule for VariabilityMismatch {
                             ),
                             format!(
                                 "write `uniform {} {name}`: usd-core treats it as uniform whatever the layer says",
-                                type_name.value
+                                type_name
                             ),
                         )
                     } else {

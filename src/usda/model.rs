@@ -439,6 +439,10 @@ pub struct PropertyExtras {
     pub time_samples: Option<Spanned<Vec<TimeSample>>>,
     /// An attribute's.
     pub connections: Option<ListOp<String>>,
+    /// An attribute's type name span when the record cannot derive it (see
+    /// [`PropertySpec::type_span`]): written padded (`float [ ]`) or past 64 KiB into the
+    /// statement.
+    pub type_span: Option<Span>,
 }
 
 impl PropertyExtras {
@@ -447,13 +451,18 @@ impl PropertyExtras {
         fields: Fields,
         time_samples: Option<Spanned<Vec<TimeSample>>>,
         connections: Option<ListOp<String>>,
+        type_span: Option<Span>,
     ) -> Option<Box<Self>> {
-        let nothing = fields.entries.is_empty() && time_samples.is_none() && connections.is_none();
+        let nothing = fields.entries.is_empty()
+            && time_samples.is_none()
+            && connections.is_none()
+            && type_span.is_none();
         (!nothing).then(|| {
             Box::new(PropertyExtras {
                 fields,
                 time_samples,
                 connections,
+                type_span,
             })
         })
     }
@@ -464,8 +473,9 @@ impl PropertyExtras {
 pub enum PropertyKind {
     Attribute {
         /// As authored, e.g. `color3f`, `float[]`, or an old alias such as `Point[]`,
-        /// with its value type from the type table.
-        type_name: Spanned<TypeName>,
+        /// with its value type from the type table. Where it was written is
+        /// [`PropertySpec::type_span`].
+        type_name: TypeName,
         default: Option<ValueSlot>,
     },
     Relationship {
@@ -486,6 +496,9 @@ pub struct PropertySpec {
     pub name_start: u32,
     /// The first declaration's statement.
     pub span: Span,
+    /// Where an attribute's type name starts, in bytes past `span.start` (its end is after
+    /// the name's text): a million records do not each hold a span. 0 on a relationship.
+    pub type_offset: u16,
     pub custom: bool,
     pub variability: Variability,
     pub kind: PropertyKind,
@@ -513,9 +526,22 @@ impl PropertySpec {
 
     pub fn type_name(&self) -> Option<&str> {
         match &self.kind {
-            PropertyKind::Attribute { type_name, .. } => Some(&type_name.value),
+            PropertyKind::Attribute { type_name, .. } => Some(type_name),
             PropertyKind::Relationship { .. } => None,
         }
+    }
+
+    /// An attribute's type name as written (`float[]`, or `float [ ]` padded); None for a
+    /// relationship.
+    pub fn type_span(&self) -> Option<Span> {
+        let PropertyKind::Attribute { type_name, .. } = &self.kind else {
+            return None;
+        };
+        if let Some(written) = self.extras.as_ref().and_then(|extras| extras.type_span) {
+            return Some(written);
+        }
+        let start = self.span.start as usize + self.type_offset as usize;
+        Some(Span::new(start, start + type_name.len()))
     }
 
     /// The property's metadata.
@@ -539,7 +565,7 @@ impl PropertySpec {
     /// not know.
     pub fn value_type(&self) -> Option<ValueType> {
         match &self.kind {
-            PropertyKind::Attribute { type_name, .. } => type_name.value.value_type(),
+            PropertyKind::Attribute { type_name, .. } => type_name.value_type(),
             PropertyKind::Relationship { .. } => None,
         }
     }
@@ -793,7 +819,7 @@ mod tests {
         assert_eq!(size_of::<NameIndex>(), 16);
         assert!(size_of::<PrimSpec>() <= 208, "{}", size_of::<PrimSpec>());
         assert!(
-            size_of::<PropertySpec>() <= 88,
+            size_of::<PropertySpec>() <= 72,
             "{}",
             size_of::<PropertySpec>()
         );

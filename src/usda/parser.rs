@@ -956,12 +956,12 @@ impl<'a> Reader<'a> {
                     default: new_default,
                 },
             ) => {
-                if type_name.value != new_type.value {
+                if *type_name != new_type {
                     return self.error(
                         at,
                         format!(
                             "attribute '{}' already has type '{}', cannot change to '{}'",
-                            new.name, type_name.value, new_type.value
+                            new.name, type_name, new_type
                         ),
                     );
                 }
@@ -1006,6 +1006,7 @@ impl<'a> Reader<'a> {
             fields,
             time_samples,
             connections,
+            type_span: _,
         } = *new_extras;
         // An attribute statement's samples and connections land only on an attribute.
         let (time_samples, connections) = if both_attributes {
@@ -1013,7 +1014,9 @@ impl<'a> Reader<'a> {
         } else {
             (None, None)
         };
-        let Some(new_extras) = PropertyExtras::boxed(fields, time_samples, connections) else {
+        // The first declaration's type span stays: the new one's is not kept.
+        let Some(new_extras) = PropertyExtras::boxed(fields, time_samples, connections, None)
+        else {
             return Ok(());
         };
         let extras = existing.extras.get_or_insert_default();
@@ -1173,17 +1176,20 @@ impl<'a> Reader<'a> {
                 self.c.pos = meta_save;
             }
         }
+        // The record derives the usual type span from 16 bits; the rare others are kept whole.
+        let (type_offset, written_type_span) = match u16::try_from(type_start - start) {
+            Ok(offset) if type_span.end as usize - type_start == type_name.len() => (offset, None),
+            _ => (0, Some(type_span)),
+        };
         Ok(Some(PropertySpec {
             name,
             name_start: name_start as u32,
             span: span(start, self.pos),
+            type_offset,
             custom,
             variability,
-            kind: PropertyKind::Attribute {
-                type_name: Spanned::new(type_name, type_span),
-                default,
-            },
-            extras: PropertyExtras::boxed(fields, time_samples, connections),
+            kind: PropertyKind::Attribute { type_name, default },
+            extras: PropertyExtras::boxed(fields, time_samples, connections, written_type_span),
         }))
     }
 
@@ -1498,10 +1504,11 @@ impl<'a> Reader<'a> {
             name,
             name_start: name_start as u32,
             span: span(start, self.pos),
+            type_offset: 0,
             custom,
             variability,
             kind: PropertyKind::Relationship { targets },
-            extras: PropertyExtras::boxed(fields, None, None),
+            extras: PropertyExtras::boxed(fields, None, None, None),
         }))
     }
 
@@ -3053,6 +3060,34 @@ mod tests {
         )
         .expect("a valid layer");
         assert!(plain.root_prims[0].properties[0].extras.is_none());
+    }
+
+    /// An attribute's type span is the type as written: derived from 16 bits in the record
+    /// when written plainly near the statement's start, kept whole when padded (`T [ ]`) or
+    /// past 64 KiB of padding; a redeclaration keeps the first declaration's.
+    #[test]
+    fn type_spans_are_the_type_as_written() {
+        let far = " ".repeat(70_000);
+        let text = format!(
+            "#usda 1.0\ndef \"A\"\n{{\n    float a = 1\n    custom uniform float[] b\n    \
+             double [ ] c\n    custom{far}color3f d\n    prepend token e.connect = </A.a>\n    \
+             float a (doc = \"x\")\n    rel r\n}}\n"
+        );
+        let layer = parse_layer(&text, HeaderMode::Usda).expect("a valid layer");
+        let prim = &layer.root_prims[0];
+        let written = |name: &str| {
+            let spec = prim.property(name).expect(name);
+            spec.type_span()
+                .map(|span| &text[span.start as usize..span.end as usize])
+        };
+        assert_eq!(written("a"), Some("float"));
+        assert_eq!(written("b"), Some("float[]"));
+        assert_eq!(written("c"), Some("double [ ]"));
+        assert_eq!(written("d"), Some("color3f"));
+        assert_eq!(written("e"), Some("token"));
+        assert_eq!(written("r"), None);
+        let plain = ["b", "e"].map(|name| prim.property(name).expect(name).extras.is_none());
+        assert_eq!(plain, [true, false], "only the connection needs the box");
     }
 
     /// A key repeated in a long dictionary keeps its first place and takes the later value,
