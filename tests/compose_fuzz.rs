@@ -2,8 +2,9 @@
 //! `tools/compose_fuzz.py` writes seeded scenes (sublayers, references, payloads, classes,
 //! variants, instancing, list ops, broken arcs) and usd-core's stage record for each;
 //! `dump::stage_record` must agree on every field, world transforms to 1e-9 relative.
-//! It also checks where composition cycles are reported: every prim luxlint reports one at
-//! must be one usd-core reports `ArcCycle` at (a floor of its own).
+//! It also checks where composition errors are reported: every prim luxlint reports a
+//! cycle, an unresolved target prim or an unresolved asset at must be one usd-core
+//! reports that error at (a floor of its own).
 //!
 //! Two campaigns run: scenes without specializes arcs, and the full generator. Each must
 //! reach its agreement floor; `COMPOSE_FUZZ_STRICT=1` requires every scene to agree.
@@ -32,11 +33,13 @@ const FLOOR_WITHOUT_SPECIALIZES: f64 = 0.98;
 /// 1421/1483 on seeds 0..1499).
 const FLOOR_ALL_ARCS: f64 = 0.91;
 /// Share of scenes (either campaign) in which every prim luxlint reports a composition
-/// cycle at is one usd-core reports `ArcCycle` at (measured: 120/120 without specializes
-/// and 117/118 with on the default seeds; 991/999 and 1466/1483 on seeds 0..999 / 0..1499).
-/// luxlint reports a cycle once per arc and usd-core once per prim index that meets it, so
-/// luxlint's prims are a subset of usd-core's, not equal to them.
-const FLOOR_CYCLE_PRIMS: f64 = 0.97;
+/// cycle, an unresolved target prim or an unresolved asset at is one usd-core reports
+/// `ArcCycle`, `UnresolvedPrimPath` or `InvalidAssetPath` at (measured: 120/120 without
+/// specializes and 117/118 with on the default seeds; 989/999 and 1465/1483 on seeds 0..999
+/// / 0..1499).
+/// luxlint reports an error once per authored arc and usd-core once per prim index that
+/// meets it, so luxlint's prims are a subset of usd-core's, not equal to them.
+const FLOOR_ERROR_PRIMS: f64 = 0.97;
 /// World transforms agree when every entry is within this much of usd-core's, relative
 /// to the matrix's largest entry (an f64 computation either way).
 const TRANSFORM_TOLERANCE: f64 = 1e-9;
@@ -184,8 +187,8 @@ impl Drop for TempDir {
 struct Tally {
     scenes: usize,
     agree: usize,
-    /// Scenes whose composition-cycle prims are all usd-core's.
-    cycle_prims_agree: usize,
+    /// Scenes whose composition-error prims are all usd-core's.
+    error_prims_agree: usize,
     unanswered: usize,
     failures: Vec<String>,
 }
@@ -194,7 +197,7 @@ fn check_records(records: &str) -> Tally {
     let mut tally = Tally {
         scenes: 0,
         agree: 0,
-        cycle_prims_agree: 0,
+        error_prims_agree: 0,
         unanswered: 0,
         failures: Vec::new(),
     };
@@ -213,21 +216,22 @@ fn check_records(records: &str) -> Tally {
             .and_then(|d| std::fs::canonicalize(d).ok())
             .expect("the scene directory exists");
         relativize_assets(&mut actual, &scene_dir);
+        // usd-core's errors as "ErrorType_<kind> <prim>".
         let theirs: BTreeSet<&str> = record["compositionErrors"]
             .as_array()
             .into_iter()
             .flatten()
-            .filter_map(|e| e.as_str()?.strip_prefix("ErrorType_ArcCycle "))
+            .filter_map(|e| e.as_str()?.strip_prefix("ErrorType_"))
             .collect();
-        let spurious: Vec<String> = cycle_prims(&root)
+        let spurious: Vec<String> = error_prims(&root)
             .into_iter()
-            .filter(|prim| !theirs.contains(prim.as_str()))
+            .filter(|error| !theirs.contains(error.as_str()))
             .collect();
         if spurious.is_empty() {
-            tally.cycle_prims_agree += 1;
+            tally.error_prims_agree += 1;
         } else {
             tally.failures.push(format!(
-                "seed {}: a composition cycle at {spurious:?}, prims usd-core reports none at",
+                "seed {}: {spurious:?}, where usd-core reports no such error",
                 record["seed"]
             ));
         }
@@ -250,8 +254,9 @@ fn check_records(records: &str) -> Tally {
     tally
 }
 
-/// The stage prims luxlint reports a composition cycle at.
-fn cycle_prims(root: &Path) -> BTreeSet<String> {
+/// The cycles, unresolved target prims and unresolved assets luxlint reports, as
+/// "<usd-core's error type> <stage prim>".
+fn error_prims(root: &Path) -> BTreeSet<String> {
     let mut layers = LayerSet::default();
     let Ok(root) = layers.load_closure(root) else {
         return BTreeSet::new();
@@ -259,8 +264,15 @@ fn cycle_prims(root: &Path) -> BTreeSet<String> {
     Stage::compose(&layers, root)
         .errors
         .iter()
-        .filter(|e| matches!(e.kind, CompositionErrorKind::Cycle { .. }))
-        .map(|e| e.prim.clone())
+        .filter_map(|e| {
+            let kind = match e.kind {
+                CompositionErrorKind::Cycle { .. } => "ArcCycle",
+                CompositionErrorKind::UnresolvedPrim { .. } => "UnresolvedPrimPath",
+                CompositionErrorKind::UnresolvedAsset { .. } => "InvalidAssetPath",
+                _ => return None,
+            };
+            Some(format!("{kind} {}", e.prim))
+        })
         .collect()
 }
 
@@ -291,8 +303,8 @@ fn report(label: &str, tally: &Tally, floor: f64) {
     eprintln!(
         "compose fuzz ({label}): {}/{} random scenes agree with usd-core \
          ({} more had no usd-core answer in its time and memory limits); in {}/{} every \
-         composition-cycle prim is one of usd-core's",
-        tally.agree, tally.scenes, tally.unanswered, tally.cycle_prims_agree, tally.scenes
+         composition error is at a prim where usd-core reports it",
+        tally.agree, tally.scenes, tally.unanswered, tally.error_prims_agree, tally.scenes
     );
     let shown = if std::env::var("COMPOSE_FUZZ_ALL_FAILURES").is_ok_and(|v| v == "1") {
         tally.failures.len()
@@ -313,12 +325,12 @@ fn report(label: &str, tally: &Tally, floor: f64) {
             tally.failures.len()
         );
     }
-    let cycle_share = tally.cycle_prims_agree as f64 / tally.scenes.max(1) as f64;
+    let error_share = tally.error_prims_agree as f64 / tally.scenes.max(1) as f64;
     assert!(
-        cycle_share >= FLOOR_CYCLE_PRIMS,
-        "only in {}/{} random scenes ({label}) is every composition-cycle prim one of \
-         usd-core's; the floor is {FLOOR_CYCLE_PRIMS}",
-        tally.cycle_prims_agree,
+        error_share >= FLOOR_ERROR_PRIMS,
+        "only in {}/{} random scenes ({label}) is every composition error at a prim where \
+         usd-core reports it; the floor is {FLOOR_ERROR_PRIMS}",
+        tally.error_prims_agree,
         tally.scenes
     );
     let share = tally.agree as f64 / tally.scenes.max(1) as f64;
