@@ -1048,12 +1048,11 @@ impl<'a> Indexer<'a> {
         id
     }
 
-    /// The stage prim a problem found while building `root_site`'s index belongs to: that
-    /// prim (without variant selections) when the site is in the stage's own layer stack,
-    /// else (an ancestral index of an arc's target, in another layer stack) the prim being
-    /// indexed, as usd-core reports it.
+    /// The stage prim a problem found while building `root_site`'s index belongs to: the
+    /// prim being indexed, as usd-core reports it, also when the site is another one (the
+    /// ancestral index of an arc's target, in this layer stack or another).
     fn reported_prim(&self, root_site: &Site) -> String {
-        if root_site.0 == self.root_stack || self.indexing.is_empty() {
+        if self.indexing.is_empty() {
             path::strip_variants(&root_site.1)
         } else {
             self.indexing.clone()
