@@ -35,7 +35,7 @@ const FLOOR_ALL_ARCS: f64 = 0.91;
 /// Share of scenes (either campaign) in which every prim luxlint reports a composition
 /// cycle, an unresolved target prim or an unresolved asset at is one usd-core reports
 /// `ArcCycle`, `UnresolvedPrimPath` or `InvalidAssetPath` at (measured: 120/120 without
-/// specializes and 117/118 with on the default seeds; 989/999 and 1465/1483 on seeds 0..999
+/// specializes and 117/118 with on the default seeds; 989/999 and 1466/1483 on seeds 0..999
 /// / 0..1499).
 /// luxlint reports an error once per authored arc and usd-core once per prim index that
 /// meets it, so luxlint's prims are a subset of usd-core's, not equal to them.
