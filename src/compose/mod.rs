@@ -897,11 +897,17 @@ mod tests {
     }
 
     /// Composes `root.usda` of a scene; returns the errors with the text each span covers.
-    fn errors(scene: &Scene) -> Vec<(CompositionErrorKind, String, String)> {
+    /// The scene's layer set, loaded from its `root.usda`, and the root layer's id.
+    fn load(scene: &Scene) -> (LayerSet, LayerId) {
         let mut layers = LayerSet::default();
         let root = layers
             .load_closure(&scene.0.join("root.usda"))
             .expect("the root layer loads");
+        (layers, root)
+    }
+
+    fn errors(scene: &Scene) -> Vec<(CompositionErrorKind, String, String)> {
+        let (layers, root) = load(scene);
         let stage = Stage::compose(&layers, root);
         stage
             .errors
@@ -943,10 +949,7 @@ mod tests {
                 ),
             ],
         );
-        let mut layers = LayerSet::default();
-        let root = layers
-            .load_closure(&scene.0.join("root.usda"))
-            .expect("the root layer loads");
+        let (layers, root) = load(&scene);
         let stage = Stage::compose(&layers, root);
         let cycles: Vec<&str> = stage
             .errors
@@ -1196,10 +1199,7 @@ mod tests {
     fn stage_work_budget_stops_composition_with_one_capacity_error() {
         const ROOTS: usize = 200;
         let scene = doubling_scene(ROOTS);
-        let mut layers = LayerSet::default();
-        let root = layers
-            .load_closure(&scene.0.join("root.usda"))
-            .expect("the root layer loads");
+        let (layers, root) = load(&scene);
         let full = Stage::compose(&layers, root);
         assert!(full.errors.is_empty(), "{:?}", full.errors);
         assert_eq!(
@@ -1287,10 +1287,7 @@ def "Rig"
                 ),
             ],
         );
-        let mut layers = LayerSet::default();
-        let root = layers
-            .load_closure(&scene.0.join("root.usda"))
-            .expect("the root layer loads");
+        let (layers, root) = load(&scene);
         let stage = Stage::compose(&layers, root);
         let type_of = |path: &str| {
             stage
@@ -1334,10 +1331,7 @@ over "RefCThenD" ( references = [</C>, </D>] ) {}
 "#,
             )],
         );
-        let mut layers = LayerSet::default();
-        let root = layers
-            .load_closure(&scene.0.join("root.usda"))
-            .expect("the root layer loads");
+        let (layers, root) = load(&scene);
         let stage = Stage::compose(&layers, root);
         let specifier = |path: &str| stage.prim(path).expect("composed").specifier;
         for (path, expected) in [
@@ -1415,10 +1409,7 @@ def Xform "Asset"
                     ("asset.usda", asset),
                 ],
             );
-            let mut layers = LayerSet::default();
-            let root = layers
-                .load_closure(&scene.0.join("root.usda"))
-                .expect("the root layer loads");
+            let (layers, root) = load(&scene);
             let stage = Stage::compose(&layers, root);
             for set in ["/Set_1", "/Set_2"] {
                 let path = format!("{set}/G/Prop");
@@ -1601,10 +1592,7 @@ def "Entry"
                 ),
             ],
         );
-        let mut layers = LayerSet::default();
-        let root = layers
-            .load_closure(&scene.0.join("root.usda"))
-            .expect("the root layer loads");
+        let (layers, root) = load(&scene);
         let stage = Stage::compose(&layers, root);
         for path in [
             "/Rig",
@@ -1639,10 +1627,7 @@ def "Entry"
 
     /// Composes `root.usda` of a scene; returns each prim's path with its abstract flag.
     fn abstract_flags(scene: &Scene) -> Vec<(String, bool)> {
-        let mut layers = LayerSet::default();
-        let root = layers
-            .load_closure(&scene.0.join("root.usda"))
-            .expect("the root layer loads");
+        let (layers, root) = load(scene);
         let stage = Stage::compose(&layers, root);
         stage
             .prims
@@ -1736,10 +1721,7 @@ over "UC" (
 
     /// The prim types of a scene's composed stage, by path.
     fn type_names(scene: &Scene) -> Vec<(String, String)> {
-        let mut layers = LayerSet::default();
-        let root = layers
-            .load_closure(&scene.0.join("root.usda"))
-            .expect("the root layer loads");
+        let (layers, root) = load(scene);
         let stage = Stage::compose(&layers, root);
         stage
             .prims
@@ -1808,10 +1790,7 @@ over "Ghost" (
         assert_eq!(type_of("/World/A"), "Xform");
         assert_eq!(type_of("/Ghost"), "Scope");
 
-        let mut layers = LayerSet::default();
-        let root = layers
-            .load_closure(&scene.0.join("root.usda"))
-            .expect("the root layer loads");
+        let (layers, root) = load(&scene);
         let mut indexer = Indexer::new(&layers, root);
         let pseudo_root = indexer.pseudo_root_index();
         let ghost = indexer.compute_prim_index("/Ghost", &pseudo_root);
@@ -1878,10 +1857,7 @@ def "Shot" (
 "#,
             )],
         );
-        let mut layers = LayerSet::default();
-        let root = layers
-            .load_closure(&scene.0.join("root.usda"))
-            .expect("the root layer loads");
+        let (layers, root) = load(&scene);
         let mut indexer = Indexer::new(&layers, root);
         let pseudo_root = indexer.pseudo_root_index();
         let shot = indexer.compute_prim_index("/Shot", &pseudo_root);
@@ -1977,10 +1953,7 @@ def "Rig" (
                 ),
             ],
         );
-        let mut layers = LayerSet::default();
-        let root = layers
-            .load_closure(&scene.0.join("root.usda"))
-            .expect("the root layer loads");
+        let (layers, root) = load(&scene);
         let mut indexer = Indexer::new(&layers, root);
         let pseudo_root = indexer.pseudo_root_index();
         let set = indexer.compute_prim_index("/Set", &pseudo_root);
@@ -2019,10 +1992,7 @@ def "Rig" (
             "class \"Base\"\n{\n}\ndef \"Key\" (\n    references = [</L0a>, </L0b>]\n)\n{\n}\n",
         );
         let scene = Scene::new("duplicate-sites", &[("root.usda", &text)]);
-        let mut layers = LayerSet::default();
-        let root = layers
-            .load_closure(&scene.0.join("root.usda"))
-            .expect("the root layer loads");
+        let (layers, root) = load(&scene);
         let mut indexer = Indexer::new(&layers, root);
         let pseudo_root = indexer.pseudo_root_index();
         let key = indexer.compute_prim_index("/Key", &pseudo_root);
@@ -2085,10 +2055,7 @@ def "Asset"
             ],
         );
         assert_eq!(errors(&scene), []);
-        let mut layers = LayerSet::default();
-        let root = layers
-            .load_closure(&scene.0.join("root.usda"))
-            .expect("the root layer loads");
+        let (layers, root) = load(&scene);
         let mut indexer = Indexer::new(&layers, root);
         let pseudo_root = indexer.pseudo_root_index();
         let asset = indexer.compute_prim_index("/Asset", &pseudo_root);
