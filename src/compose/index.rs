@@ -1048,15 +1048,11 @@ impl<'a> Indexer<'a> {
         id
     }
 
-    /// The stage prim a problem found while building `root_site`'s index belongs to: the
-    /// prim being indexed, as usd-core reports it, also when the site is another one (the
-    /// ancestral index of an arc's target, in this layer stack or another).
-    fn reported_prim(&self, root_site: &Site) -> String {
-        if self.indexing.is_empty() {
-            path::strip_variants(&root_site.1)
-        } else {
-            self.indexing.clone()
-        }
+    /// The stage prim whose index is being computed: usd-core files every problem met while
+    /// computing it there, also one met in a nested index (the ancestral index of an arc's
+    /// target, in this layer stack or another).
+    fn reported_prim(&self) -> String {
+        self.indexing.clone()
     }
 
     fn report(&mut self, kind: CompositionErrorKind, origin: ArcOrigin, prim: &str) {
@@ -1599,13 +1595,13 @@ impl<'a> Indexer<'a> {
                         arc: kind,
                     },
                     source,
-                    &self.reported_prim(&st.root_site),
+                    &self.reported_prim(),
                 );
             }
             return None;
         }
         if self.budget_exhausted() {
-            self.report_budget(source, &self.reported_prim(&st.root_site));
+            self.report_budget(source, &self.reported_prim());
             return None;
         }
         if st.graph.nodes.len() >= MAX_NODES || Self::site_runs_away(st, &site) {
@@ -1615,7 +1611,7 @@ impl<'a> Indexer<'a> {
                 self.report(
                     CompositionErrorKind::CapacityExceeded,
                     source,
-                    &self.reported_prim(&st.root_site),
+                    &self.reported_prim(),
                 );
             }
             return None;
@@ -1741,7 +1737,7 @@ impl<'a> Indexer<'a> {
                         asset_path: reference.asset_path.clone(),
                     },
                     origin,
-                    &self.reported_prim(&st.root_site),
+                    &self.reported_prim(),
                 );
                 continue;
             }
@@ -1759,12 +1755,12 @@ impl<'a> Indexer<'a> {
                             arc: kind,
                         },
                         origin,
-                        &self.reported_prim(&st.root_site),
+                        &self.reported_prim(),
                     );
                     continue;
                 };
                 match self.layers.loaded(&resolved) {
-                    Ok(id) => self.stack(id, &self.reported_prim(&st.root_site)),
+                    Ok(id) => self.stack(id, &self.reported_prim()),
                     Err(e) => {
                         self.report(
                             CompositionErrorKind::UnreadableAsset {
@@ -1772,7 +1768,7 @@ impl<'a> Indexer<'a> {
                                 reason: e.to_string(),
                             },
                             origin,
-                            &self.reported_prim(&st.root_site),
+                            &self.reported_prim(),
                         );
                         continue;
                     }
@@ -1789,7 +1785,7 @@ impl<'a> Indexer<'a> {
                                 asset_path: reference.asset_path.clone(),
                             },
                             origin,
-                            &self.reported_prim(&st.root_site),
+                            &self.reported_prim(),
                         );
                         direct = false;
                         "/".to_string()
@@ -2159,7 +2155,7 @@ impl<'a> Indexer<'a> {
                     selection: selection.clone(),
                 },
                 origin,
-                &self.reported_prim(&st.root_site),
+                &self.reported_prim(),
             );
         }
         let (site_path, namespace_depth, opts) = if ancestral {
@@ -2327,7 +2323,7 @@ impl<'a> Indexer<'a> {
                 asset_path,
             },
             source,
-            &self.reported_prim(&st.root_site),
+            &self.reported_prim(),
         );
     }
 
