@@ -78,15 +78,13 @@ pub fn write(
             })?;
             out.write_all(summary_line(&summary(reports)).as_bytes())
         }
-        Format::Json => {
-            let document = JsonReport {
-                diagnostics: Vec::new(),
-                ..json_report(reports)
-            };
-            write_pretty_spliced(out, &document, "diagnostics", &findings, |d, text| {
-                serde_json::to_writer_pretty(text, d)
-            })
-        }
+        Format::Json => write_pretty_spliced(
+            out,
+            &json_report(reports),
+            "diagnostics",
+            &findings,
+            |d, text| serde_json::to_writer_pretty(text, d),
+        ),
         Format::Github => write_rendered(out, &findings, |_, d, text| {
             text.write_all(github_line(d).as_bytes())
         }),
@@ -242,15 +240,15 @@ fn summary_line(s: &Summary) -> String {
     )
 }
 
-/// The JSON report (a stable contract: fields are added, never renamed). It borrows
-/// the reports and is serialized straight to text: a report of 10^5 findings never
-/// exists as a `serde_json::Value` tree.
+/// The JSON report (a stable contract: fields are added, never renamed), written
+/// straight to text: a report of 10^5 findings never exists as a `serde_json::Value` tree.
 #[derive(Serialize)]
-pub struct JsonReport<'r> {
+struct JsonReport {
     version: u32,
     tool: JsonTool,
     files: Vec<JsonFile>,
-    diagnostics: Vec<&'r Located>,
+    /// Empty: the findings are spliced in as they are rendered.
+    diagnostics: [Json; 0],
     summary: Summary,
 }
 
@@ -266,7 +264,7 @@ struct JsonFile {
     status: crate::check::FileStatus,
 }
 
-pub fn json_report(reports: &[FileReport]) -> JsonReport<'_> {
+fn json_report(reports: &[FileReport]) -> JsonReport {
     JsonReport {
         version: 1,
         tool: JsonTool {
@@ -282,7 +280,7 @@ pub fn json_report(reports: &[FileReport]) -> JsonReport<'_> {
                 status: r.status,
             })
             .collect(),
-        diagnostics: diagnostics(reports).collect(),
+        diagnostics: [],
         summary: summary(reports),
     }
 }
