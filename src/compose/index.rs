@@ -953,20 +953,6 @@ fn strings_of(v: &FieldValue) -> Option<&ListOp<String>> {
     }
 }
 
-/// The prim children (and their ordering statement) of a layer at a path (`/` = the
-/// layer's root prims).
-fn children_at<'l>(layer: &'l Layer, p: &str) -> Option<(&'l [PrimSpec], Option<&'l [String]>)> {
-    if p == "/" {
-        return Some((&layer.root_prims, layer.root_prim_order.as_deref()));
-    }
-    layer.prim_at(p).map(|spec| {
-        (
-            spec.children.as_slice(),
-            spec.name_children_order.as_deref(),
-        )
-    })
-}
-
 /// A report from the generic stack-frame walk: which graph and node, and the path of
 /// the site being checked translated into that graph's namespace.
 fn frame_translate(requested: &str, current_root: &str, p: &str) -> String {
@@ -1001,6 +987,17 @@ pub struct Indexer<'a> {
     /// Whether a site's specs author any variant selection: variant selection searches
     /// ask this of every node of an index, for every variant set, again on each retry.
     selection_sites: RefCell<HashMap<(StackId, String), bool>>,
+    /// The site [`Self::specs_at`] looked up last, with its specs: composing a prim asks
+    /// for its own site's specs three times in a row (its index, its opinions, its
+    /// children), and each lookup walks the path from every layer's root.
+    last_site: RefCell<LastSite<'a>>,
+}
+
+#[derive(Default)]
+struct LastSite<'a> {
+    stack: StackId,
+    path: String,
+    specs: Vec<(StackLayer, &'a PrimSpec)>,
 }
 
 impl<'a> Indexer<'a> {
@@ -1019,6 +1016,7 @@ impl<'a> Indexer<'a> {
             instanceable_prims: HashSet::new(),
             indexing: String::new(),
             selection_sites: RefCell::default(),
+            last_site: RefCell::default(),
         };
         indexer.root_stack = indexer.stack(root, "/");
         indexer
@@ -1109,12 +1107,23 @@ impl<'a> Indexer<'a> {
 
     /// The prim specs of a site, strongest layer first.
     pub fn specs_at(&self, stack: StackId, p: &str) -> Vec<(StackLayer, &'a PrimSpec)> {
+        let mut last = self.last_site.borrow_mut();
+        if last.stack == stack && last.path == p {
+            return last.specs.clone();
+        }
         let layers = self.layers;
-        self.stacks[stack]
+        let specs: Vec<(StackLayer, &'a PrimSpec)> = self.stacks[stack]
             .layers
             .iter()
             .filter_map(|sl| layers.get(sl.layer).layer.prim_at(p).map(|s| (*sl, s)))
-            .collect()
+            .collect();
+        // Buffers reused: most lookups are of other sites than the last.
+        last.stack = stack;
+        last.path.clear();
+        last.path.push_str(p);
+        last.specs.clear();
+        last.specs.extend_from_slice(&specs);
+        specs
     }
 
     /// A list-op field composed over a site's layers, weakest first. Items are the same
@@ -1161,21 +1170,7 @@ impl<'a> Indexer<'a> {
     }
 
     fn scan_arcs(&self, stack: StackId, p: &str) -> u8 {
-        let mut mask = 0;
-        for (_, spec) in self.specs_at(stack, p) {
-            for (bit, field) in [
-                (1, "inheritPaths"),
-                (2, "variantSetNames"),
-                (4, "references"),
-                (8, "payload"),
-                (16, "specializes"),
-            ] {
-                if spec.fields.get(field).is_some() {
-                    mask |= bit;
-                }
-            }
-        }
-        mask
+        arcs_of(&self.specs_at(stack, p))
     }
 
     /// The index of the pseudo-root, whose children are the root prims.
@@ -1185,8 +1180,16 @@ impl<'a> Indexer<'a> {
 
     /// The finalized index of a prim of the root layer stack, from its parent's.
     pub fn compute_prim_index(&mut self, prim_path: &str, parent: &PrimIndex) -> PrimIndex {
-        let site: Site = (self.root_stack, prim_path.to_string());
         self.indexing = prim_path.to_string();
+        if let Some(index) = self.index_without_arcs(prim_path, parent) {
+            return index;
+        }
+        self.build_prim_index(prim_path, parent)
+    }
+
+    /// [`Self::compute_prim_index`] without the shortcut for prims without arcs.
+    fn build_prim_index(&mut self, prim_path: &str, parent: &PrimIndex) -> PrimIndex {
+        let site: Site = (self.root_stack, prim_path.to_string());
         let flags = BuildFlags {
             eval_implied_specializes: true,
             eval_variants: true,
@@ -1202,6 +1205,40 @@ impl<'a> Indexer<'a> {
         }
         index.finalize();
         index
+    }
+
+    /// The index of a prim whose parent's index is its root node alone and whose own
+    /// specs author no arc: its root node alone too. [`Self::build`] reaches the same
+    /// graph through a task queue that stays empty (no arc, no ancestral arc, no variant
+    /// set to evaluate), at several times the cost; most prims of a large layer are such.
+    fn index_without_arcs(&mut self, prim_path: &str, parent: &PrimIndex) -> Option<PrimIndex> {
+        let [root] = parent.nodes.as_slice() else {
+            return None;
+        };
+        if parent.instanceable {
+            return None;
+        }
+        let specs = if root.has_specs {
+            self.specs_at(self.root_stack, prim_path)
+        } else {
+            Vec::new()
+        };
+        let has_specs = !specs.is_empty();
+        if has_specs && parent.can_contribute(0) && arcs_of(&specs) != 0 {
+            return None;
+        }
+        let node = Node {
+            path: prim_path.to_string(),
+            has_specs,
+            ..root.clone()
+        };
+        // The work a build of one node at this depth counts.
+        let depth = path::non_variant_count(prim_path) as u64;
+        self.work = self.work.saturating_add(depth);
+        Some(PrimIndex {
+            nodes: vec![node],
+            instanceable: false,
+        })
     }
 
     fn build<'f>(
@@ -2457,10 +2494,24 @@ impl<'a> Indexer<'a> {
         names: &mut Vec<String>,
         seen: &mut HashSet<String>,
     ) {
-        for sl in self.stacks[stack].layers.iter().rev() {
-            let Some((children, order)) = children_at(self.layer(sl.layer), p) else {
-                continue;
-            };
+        let sites: Vec<(&[PrimSpec], Option<&[String]>)> = if p == "/" {
+            self.stacks[stack]
+                .layers
+                .iter()
+                .rev()
+                .map(|sl| {
+                    let layer = self.layer(sl.layer);
+                    (&layer.root_prims[..], layer.root_prim_order.as_deref())
+                })
+                .collect()
+        } else {
+            self.specs_at(stack, p)
+                .into_iter()
+                .rev()
+                .map(|(_, spec)| (&spec.children[..], spec.name_children_order.as_deref()))
+                .collect()
+        };
+        for (children, order) in sites {
             for child in children {
                 if seen.insert(child.name.clone()) {
                     names.push(child.name.clone());
@@ -2472,6 +2523,26 @@ impl<'a> Indexer<'a> {
             }
         }
     }
+}
+
+/// The arc fields a site's specs author, as a mask (1 inherits, 2 variant sets,
+/// 4 references, 8 payload, 16 specializes).
+fn arcs_of(specs: &[(StackLayer, &PrimSpec)]) -> u8 {
+    let mut mask = 0;
+    for (_, spec) in specs {
+        for (bit, field) in [
+            (1, "inheritPaths"),
+            (2, "variantSetNames"),
+            (4, "references"),
+            (8, "payload"),
+            (16, "specializes"),
+        ] {
+            if spec.fields.get(field).is_some() {
+                mask |= bit;
+            }
+        }
+    }
+    mask
 }
 
 /// Flags of one `build` call.
@@ -2645,5 +2716,160 @@ fn disable_non_instanceable(g: &mut PrimIndex, n: NodeId, is_root: bool) {
     g.set_inert(n, true);
     for c in g.nodes[n].children.clone() {
         disable_non_instanceable(g, c, false);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shortcut for prims without arcs gives the index the full build gives, and
+    /// declines every prim where an arc could add a node: an arc authored in a weaker
+    /// layer, on the prim itself, or on an ancestor (a reference, an inherit, a variant).
+    #[test]
+    fn prims_without_arcs_index_as_the_full_build_does() {
+        let dir = std::env::temp_dir().join(format!("luxlint-index-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("mkdir");
+        let files = [
+            (
+                "root.usda",
+                r#"#usda 1.0
+(
+    subLayers = [@sub.usda@]
+)
+def Xform "World"
+{
+    def "Plain"
+    {
+        def "Leaf"
+        {
+        }
+        def "Quiet"
+        {
+        }
+    }
+    def "Ref" (
+        references = @asset.usda@</Asset>
+    )
+    {
+        def "Own"
+        {
+        }
+    }
+    def "Inh" (
+        inherits = </_cls>
+    )
+    {
+        def "Kid"
+        {
+        }
+    }
+    def "Var" (
+        variants = {
+            string v = "a"
+        }
+        prepend variantSets = "v"
+    )
+    {
+        variantSet "v" = {
+            "a" {
+                def "FromVariant"
+                {
+                }
+            }
+        }
+    }
+}
+class "_cls"
+{
+    def "Kid"
+    {
+    }
+}
+"#,
+            ),
+            (
+                "sub.usda",
+                r#"#usda 1.0
+over "World"
+{
+    over "Plain"
+    {
+        over "Leaf" (
+            references = @asset.usda@</Asset>
+        )
+        {
+        }
+        def "OnlyHere"
+        {
+        }
+    }
+}
+"#,
+            ),
+            (
+                "asset.usda",
+                r#"#usda 1.0
+def "Asset"
+{
+    def "Child"
+    {
+    }
+}
+"#,
+            ),
+        ];
+        for (name, text) in files {
+            std::fs::write(dir.join(name), text).expect("write a layer");
+        }
+        let mut layers = LayerSet::default();
+        let root = layers.load_closure(&dir.join("root.usda")).expect("loads");
+        let mut indexer = Indexer::new(&layers, root);
+        let mut taken = Vec::new();
+        let mut declined = Vec::new();
+        let mut pending = vec![("/".to_string(), indexer.pseudo_root_index())];
+        while let Some((path, index)) = pending.pop() {
+            for name in indexer.child_names(&index) {
+                let child = path::append_child(&path, &name);
+                let full = indexer.build_prim_index(&child, &index);
+                match indexer.index_without_arcs(&child, &index) {
+                    Some(short) => {
+                        assert_eq!(format!("{short:?}"), format!("{full:?}"), "{child}");
+                        taken.push(child.clone());
+                    }
+                    None => declined.push(child.clone()),
+                }
+                pending.push((child, full));
+            }
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+        taken.sort();
+        declined.sort();
+        assert_eq!(
+            taken,
+            [
+                "/World",
+                "/World/Plain",
+                "/World/Plain/OnlyHere",
+                "/World/Plain/Quiet",
+                "/_cls",
+                "/_cls/Kid",
+            ]
+        );
+        assert_eq!(
+            declined,
+            [
+                "/World/Inh",
+                "/World/Inh/Kid",
+                "/World/Plain/Leaf",
+                "/World/Plain/Leaf/Child",
+                "/World/Ref",
+                "/World/Ref/Child",
+                "/World/Ref/Own",
+                "/World/Var",
+                "/World/Var/FromVariant",
+            ]
+        );
     }
 }
