@@ -821,13 +821,27 @@ pub fn xform_op_order(stage: &Stage<'_>, prim: &Prim<'_>, time: Time) -> Vec<Str
     }
 }
 
+/// Whether any spec of the prim authors a time sample: most prims author none, and then
+/// no attribute of theirs has sample times to look up one name at a time.
+fn authors_time_samples(prim: &Prim<'_>) -> bool {
+    prim.opinions.iter().any(|opinion| {
+        opinion.spec.properties.iter().any(|property| {
+            property
+                .time_samples()
+                .is_some_and(|samples| !samples.value.is_empty())
+        })
+    })
+}
+
 /// The union of the stage times of every sample that feeds light `id`'s emission (its
 /// `family` decides the size attributes), sorted, without duplicates.
 pub fn evaluation_times(stage: &Stage<'_>, id: usize, family: Family) -> Vec<f64> {
     let prim = &stage.prims[id];
     let mut times = Vec::new();
-    for name in EMISSION_ATTRIBUTES.iter().chain(family.size_attributes()) {
-        times.extend(sample_times(stage, prim, name));
+    if authors_time_samples(prim) {
+        for name in EMISSION_ATTRIBUTES.iter().chain(family.size_attributes()) {
+            times.extend(sample_times(stage, prim, name));
+        }
     }
     times.extend_from_slice(stage.transform_sample_times(id));
     times.retain(|t| t.is_finite());
@@ -845,7 +859,7 @@ pub fn own_transform_sample_times(
     prim: &Prim<'_>,
 ) -> Vec<f64> {
     let mut times = Vec::new();
-    if registry.prim_is_a(&prim.schema_type, "Xformable") {
+    if authors_time_samples(prim) && registry.prim_is_a(&prim.schema_type, "Xformable") {
         times.extend(sample_times(stage, prim, "xformOpOrder"));
         for entry in xform_op_order(stage, prim, Time::Default) {
             let attribute = entry
