@@ -192,6 +192,9 @@ pub struct CollectionFacts<'s, 'a> {
     roots: OnceLock<Vec<usize>>,
     property_names: Mutex<HashMap<usize, Arc<Vec<String>>>>,
     queries: Mutex<HashMap<CollectionKey, Arc<MembershipQuery>>>,
+    /// Settings of authored collections: a query and the rules that judge the settings
+    /// both read them, and resolving the targets and the expression is most of a query.
+    settings: Mutex<HashMap<CollectionKey, Arc<CollectionSettings>>>,
     /// Queries of collections no opinion authors anything for, by prim
     /// definition (the address of its applied-schema list) and instance name:
     /// they depend on the schema fallbacks alone, so every light with the same
@@ -226,6 +229,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             roots: OnceLock::new(),
             property_names: Mutex::new(HashMap::new()),
             queries: Mutex::new(HashMap::new()),
+            settings: Mutex::new(HashMap::new()),
             unauthored_queries: Mutex::new(HashMap::new()),
             expressions: Mutex::new(HashMap::new()),
         }
@@ -236,6 +240,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     pub fn forget_cached(&self) {
         *lock(&self.property_names) = HashMap::new();
         *lock(&self.queries) = HashMap::new();
+        *lock(&self.settings) = HashMap::new();
         *lock(&self.unauthored_queries) = HashMap::new();
         *lock(&self.expressions) = HashMap::new();
     }
@@ -258,9 +263,23 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             .collect()
     }
 
-    /// The collection's settings, resolved on the composed stage; an
-    /// unknown prim id gives the settings of a collection nothing authors.
-    pub fn settings(&self, prim: usize, name: &str) -> CollectionSettings {
+    /// The collection's settings, resolved on the composed stage (cached where an
+    /// opinion authors the collection); an unknown prim id gives the settings of a
+    /// collection nothing authors.
+    pub fn settings(&self, prim: usize, name: &str) -> Arc<CollectionSettings> {
+        if !self.authors_collection(prim, name) {
+            return Arc::new(self.resolve_settings(prim, name));
+        }
+        let key = (prim, name.to_owned());
+        if let Some(settings) = lock(&self.settings).get(&key) {
+            return Arc::clone(settings);
+        }
+        let settings = Arc::new(self.resolve_settings(prim, name));
+        lock(&self.settings).insert(key, Arc::clone(&settings));
+        settings
+    }
+
+    fn resolve_settings(&self, prim: usize, name: &str) -> CollectionSettings {
         let Some(p) = self.stage.prims.get(prim) else {
             return CollectionSettings {
                 expansion_rule: ExpansionRule::ExpandPrims,
@@ -384,12 +403,14 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             Mode::Automatic if rules.is_empty() => MembershipMode::Expression,
             Mode::Automatic => MembershipMode::Relationship,
         };
-        let resolved = self.resolved_expression(prim, name, &mut Vec::new());
+        let resolved = self.resolved_expression(prim, name, &mut Vec::new(), &|_| {
+            settings.expression.clone()
+        });
         MembershipQuery {
             rules,
             included_collections,
             mode,
-            expansion_rule: settings.expansion_rule,
+            expansion_rule: settings.expansion_rule.clone(),
             expression: resolved.expression.clone(),
             include_cycle,
             reference_cycle: resolved.cycle,
@@ -445,11 +466,14 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
 
     /// The collection's expression made absolute at its prim with its
     /// references resolved (recursively; a cycle resolves to nothing).
+    /// `composed` gives the collection's composed expression, when the caller has it at
+    /// hand (it parses the opinions).
     fn resolved_expression(
         &self,
         prim: usize,
         name: &str,
         chain: &mut Vec<CollectionKey>,
+        composed: &dyn Fn(&Prim<'a>) -> Option<PathExpression>,
     ) -> Arc<ResolvedExpression> {
         let key = (prim, name.to_owned());
         if let Some(resolved) = lock(&self.expressions).get(&key) {
@@ -461,9 +485,8 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 cycle: false,
             });
         };
-        let attribute = format!("collection:{name}:membershipExpression");
         // Without an expression there is nothing to resolve, or to cache.
-        let Some(composed) = self.composed_expression(p, &attribute) else {
+        let Some(composed) = composed(p) else {
             return Arc::new(ResolvedExpression {
                 expression: PathExpression::nothing(),
                 cycle: false,
@@ -484,7 +507,10 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 cycle = true;
                 return None;
             }
-            let resolved = self.resolved_expression(owner_id, other, chain);
+            let resolved = self.resolved_expression(owner_id, other, chain, &|owner| {
+                let attribute = format!("collection:{other}:membershipExpression");
+                self.composed_expression(owner, &attribute)
+            });
             cycle |= resolved.cycle;
             Some(resolved.expression.clone())
         });
