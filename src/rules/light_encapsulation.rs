@@ -25,7 +25,12 @@ pub struct LightEncapsulation;
 
 /// Which of usd-core's encapsulation errors a prim has (the first that applies, in
 /// the validator's order; usd-core may report a second one for the same prim).
-fn violation(ctx: &Context, id: usize) -> Option<String> {
+/// `connectable_above(p)`: whether some ancestor of prim `p` is connectable.
+fn violation(
+    ctx: &Context,
+    id: usize,
+    connectable_above: &mut dyn FnMut(usize) -> bool,
+) -> Option<String> {
     let prim = ctx.prim(id);
     let is_light = ctx.has_applied(id, "LightAPI");
     if !(is_light || is_light_filter(ctx, id)) || connectable(ctx, id) == Connectable::No {
@@ -61,6 +66,7 @@ fn violation(ctx: &Context, id: usize) -> Option<String> {
             describe(parent)
         )),
         Connectable::Container => None,
+        Connectable::No if !connectable_above(parent_id) => None,
         Connectable::No => {
             let mut ancestor = parent.parent;
             while let Some(a) = ancestor {
@@ -78,17 +84,44 @@ fn violation(ctx: &Context, id: usize) -> Option<String> {
     }
 }
 
+/// Whether some ancestor of prim `id` is connectable, remembered in `above` for every
+/// prim on the way up.
+fn ancestor_is_connectable(ctx: &Context, above: &mut [Option<bool>], id: usize) -> bool {
+    let mut unknown = Vec::new();
+    let mut at = id;
+    let answer = loop {
+        if let Some(known) = above[at] {
+            break known;
+        }
+        unknown.push(at);
+        match ctx.prim(at).parent {
+            Some(parent) if connectable(ctx, parent) != Connectable::No => break true,
+            Some(parent) => at = parent,
+            None => break false,
+        }
+    };
+    // Every prim passed on the way has a parent that is not connectable, so its answer
+    // is its parent's: the one found.
+    for prim in unknown {
+        above[prim] = Some(answer);
+    }
+    answer
+}
+
 impl Rule for LightEncapsulation {
     fn meta(&self) -> &'static RuleMeta {
         META
     }
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        // Lights share their ancestors: each prim's answer is worked out once.
+        let mut above: Vec<Option<bool>> = vec![None; ctx.stage.prims.len()];
+        let mut connectable_above = |id: usize| ancestor_is_connectable(ctx, &mut above, id);
         for id in 0..ctx.stage.prims.len() {
             if !in_scene(ctx.prim(id)) {
                 continue;
             }
-            let Some(message) = violation(ctx, id) else {
+            let Some(message) = violation(ctx, id, &mut connectable_above) else {
                 continue;
             };
             let Some((layer, span)) = ctx.prim_site(id) else {
