@@ -11,6 +11,8 @@ use crate::check::{FileReport, Located};
 use crate::lint::{RuleMeta, Severity};
 use crate::source::Span;
 
+mod finding_json;
+
 /// An output format of `luxlint check`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
@@ -83,7 +85,13 @@ pub fn write(
             &json_report(reports),
             "diagnostics",
             &findings,
-            |d, text| serde_json::to_writer_pretty(text, d),
+            |d, text| {
+                finding_json::PrettyWriter {
+                    out: text.out,
+                    indent: text.indent,
+                }
+                .finding(d)
+            },
         ),
         Format::Github => write_rendered(out, &findings, |_, d, text| {
             text.write_all(github_line(d).as_bytes())
@@ -813,6 +821,95 @@ mod tests {
             };
             let expected = serde_json::to_string_pretty(&whole).unwrap() + "\n";
             assert_eq!(spliced(&items), expected, "{n} items");
+        }
+    }
+
+    /// Findings with every optional part present and absent, labels and edits zero to
+    /// two, and texts needing every kind of escape.
+    fn findings() -> Vec<Located> {
+        use crate::check::{LocatedEdit, LocatedFix, LocatedLabel, Position};
+        use crate::lint::FixAvailability;
+        let texts = [
+            "plain",
+            "",
+            "quote \" backslash \\ slash / tab \t cr \r nl \n",
+            "bell \u{7} bs \u{8} ff \u{c} us \u{1f} del \u{7f} nul \u{0}",
+            "unicode \u{e9} \u{1F4A1} `inputs:intensity`",
+        ];
+        let position = |i: usize| Position {
+            file: std::path::Path::new(&format!("dir {i}/\u{e9}\"x.usda")).into(),
+            line: i as u32 * 1_000_003 + 1,
+            column: 1 + i as u32,
+            end_line: u32::MAX - i as u32,
+            end_column: 10,
+            span: Span::new(0, 0),
+        };
+        (0..40)
+            .map(|i| {
+                let text = |k: usize| texts[(i + k) % texts.len()].to_string();
+                let labels = (0..i % 3)
+                    .map(|k| LocatedLabel {
+                        position: position(i + k),
+                        message: text(k + 1),
+                    })
+                    .collect();
+                let fix = (i % 4 != 0).then(|| {
+                    Box::new(LocatedFix {
+                        applicability: [FixAvailability::Safe, FixAvailability::Unsafe][i % 2],
+                        message: text(2),
+                        edits: (0..i % 3)
+                            .map(|k| LocatedEdit {
+                                position: position(k),
+                                replacement: text(k + 3),
+                                original: String::new(),
+                            })
+                            .collect(),
+                    })
+                });
+                let data = (i % 5 == 1).then(|| {
+                    crate::lint::Data::new(&json!({
+                        "time": 1.5e-300, "rgb": [0.1, f64::MAX, 3.0],
+                        "nested": {"empty": [], "none": {}, "text": text(0)},
+                    }))
+                });
+                Located {
+                    rule: ["redundant-fallback", "unresolved-asset"][i % 2],
+                    severity: [Severity::Info, Severity::Warning, Severity::Error][i % 3],
+                    message: text(0).into(),
+                    position: position(i),
+                    prim: (i % 3 != 1).then(|| text(1).into()),
+                    property: (i % 2 == 0).then(|| text(4).into()),
+                    labels,
+                    help: (i % 3 != 2).then(|| text(3).into()),
+                    fix,
+                    data,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn findings_are_written_as_serde_json_writes_them() {
+        for indent in ["", "    "] {
+            for finding in findings() {
+                let mut expected = Vec::new();
+                let mut indented = Indented {
+                    out: &mut expected,
+                    indent: indent.as_bytes(),
+                };
+                serde_json::to_writer_pretty(&mut indented, &finding).unwrap();
+                let mut written = Vec::new();
+                finding_json::PrettyWriter {
+                    out: &mut written,
+                    indent: indent.as_bytes(),
+                }
+                .finding(&finding)
+                .unwrap();
+                assert_eq!(
+                    String::from_utf8(written).unwrap(),
+                    String::from_utf8(expected).unwrap()
+                );
+            }
         }
     }
 

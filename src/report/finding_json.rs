@@ -1,0 +1,212 @@
+//! One finding of the JSON report as serde_json's pretty text, written directly: the same
+//! bytes `serde_json::to_writer_pretty` writes for [`Located`] (the tests hold it to that),
+//! without the serializer's dozens of small writes per finding and its byte-by-byte
+//! escaping, which were a tenth of a JSON report's CPU. The `data` numbers still go
+//! through serde_json, which owns their float formatting.
+
+use crate::check::{Located, LocatedEdit};
+use crate::check::{LocatedLabel, Position};
+
+/// Writes pretty JSON into `out`, every line after the first indented by `indent`.
+pub(super) struct PrettyWriter<'w> {
+    pub out: &'w mut Vec<u8>,
+    pub indent: &'w [u8],
+}
+
+impl PrettyWriter<'_> {
+    /// A line break, then the indentation of `depth` levels below the first line.
+    fn line(&mut self, depth: usize) {
+        const SPACES: &[u8; 16] = b"                ";
+        self.out.push(b'\n');
+        self.out.extend_from_slice(self.indent);
+        self.out.extend_from_slice(&SPACES[..2 * depth]);
+    }
+
+    /// `"name": ` on a line of its own (after a comma unless it is the first key); the
+    /// names are the report's own and need no escapes.
+    fn key(&mut self, depth: usize, name: &str, first: bool) {
+        if !first {
+            self.out.push(b',');
+        }
+        self.line(depth);
+        self.out.push(b'"');
+        self.out.extend_from_slice(name.as_bytes());
+        self.out.extend_from_slice(b"\": ");
+    }
+
+    /// A JSON string, escaped as serde_json escapes: `"`, `\` and control characters
+    /// (the short forms where JSON has one, else `\u00XX` in lowercase hex).
+    fn string(&mut self, text: &str) {
+        self.out.push(b'"');
+        let bytes = text.as_bytes();
+        if !needs_escapes(bytes) {
+            self.out.extend_from_slice(bytes);
+            self.out.push(b'"');
+            return;
+        }
+        let mut plain = 0;
+        for (i, &byte) in bytes.iter().enumerate() {
+            let short: &[u8] = match byte {
+                b'"' => b"\\\"",
+                b'\\' => b"\\\\",
+                b'\n' => b"\\n",
+                b'\r' => b"\\r",
+                b'\t' => b"\\t",
+                0x08 => b"\\b",
+                0x0c => b"\\f",
+                0x00..=0x1f => b"",
+                _ => continue,
+            };
+            self.out.extend_from_slice(&bytes[plain..i]);
+            plain = i + 1;
+            if short.is_empty() {
+                const HEX: &[u8; 16] = b"0123456789abcdef";
+                let code = [
+                    b'\\',
+                    b'u',
+                    b'0',
+                    b'0',
+                    HEX[usize::from(byte >> 4)],
+                    HEX[usize::from(byte & 0xf)],
+                ];
+                self.out.extend_from_slice(&code);
+            } else {
+                self.out.extend_from_slice(short);
+            }
+        }
+        self.out.extend_from_slice(&bytes[plain..]);
+        self.out.push(b'"');
+    }
+
+    fn optional_string(&mut self, text: Option<&str>) {
+        match text {
+            Some(text) => self.string(text),
+            None => self.out.extend_from_slice(b"null"),
+        }
+    }
+
+    fn number(&mut self, mut n: u32) {
+        let mut digits = [0u8; 10];
+        let mut at = digits.len();
+        loop {
+            at -= 1;
+            digits[at] = b'0' + (n % 10) as u8;
+            n /= 10;
+            if n == 0 {
+                break;
+            }
+        }
+        self.out.extend_from_slice(&digits[at..]);
+    }
+
+    /// The position's fields, first among the keys of the object at `depth`.
+    fn position(&mut self, depth: usize, position: &Position, first: bool) {
+        self.key(depth, "file", first);
+        self.string(&position.file.to_string_lossy());
+        for (name, value) in [
+            ("line", position.line),
+            ("column", position.column),
+            ("end_line", position.end_line),
+            ("end_column", position.end_column),
+        ] {
+            self.key(depth, name, false);
+            self.number(value);
+        }
+    }
+
+    /// An array of objects whose opening bracket is at `depth`.
+    fn objects<T>(&mut self, depth: usize, items: &[T], object: impl Fn(&mut Self, &T)) {
+        if items.is_empty() {
+            self.out.extend_from_slice(b"[]");
+            return;
+        }
+        self.out.push(b'[');
+        for (i, item) in items.iter().enumerate() {
+            if i > 0 {
+                self.out.push(b',');
+            }
+            self.line(depth + 1);
+            self.out.push(b'{');
+            object(self, item);
+            self.line(depth + 1);
+            self.out.push(b'}');
+        }
+        self.line(depth);
+        self.out.push(b']');
+    }
+
+    fn label(&mut self, depth: usize, label: &LocatedLabel) {
+        self.position(depth, &label.position, true);
+        self.key(depth, "message", false);
+        self.string(&label.message);
+    }
+
+    fn edit(&mut self, depth: usize, edit: &LocatedEdit) {
+        self.position(depth, &edit.position, true);
+        self.key(depth, "replacement", false);
+        self.string(&edit.replacement);
+    }
+
+    /// The finding, its opening brace where the writer stands.
+    pub(super) fn finding(&mut self, d: &Located) -> serde_json::Result<()> {
+        self.out.push(b'{');
+        self.key(1, "rule", true);
+        self.string(d.rule);
+        self.key(1, "severity", false);
+        self.string(d.severity.as_str());
+        self.key(1, "message", false);
+        self.string(&d.message);
+        self.position(1, &d.position, false);
+        self.key(1, "prim", false);
+        self.optional_string(d.prim.as_deref());
+        self.key(1, "property", false);
+        self.optional_string(d.property.as_deref());
+        self.key(1, "labels", false);
+        self.objects(1, &d.labels, |w, label| w.label(3, label));
+        self.key(1, "help", false);
+        self.optional_string(d.help.as_deref());
+        self.key(1, "fix", false);
+        match &d.fix {
+            None => self.out.extend_from_slice(b"null"),
+            Some(fix) => {
+                self.out.push(b'{');
+                self.key(2, "applicability", true);
+                self.string(fix.applicability.as_str());
+                self.key(2, "message", false);
+                self.string(&fix.message);
+                self.key(2, "edits", false);
+                self.objects(2, &fix.edits, |w, edit| w.edit(4, edit));
+                self.line(1);
+                self.out.push(b'}');
+            }
+        }
+        self.key(1, "data", false);
+        match &d.data {
+            None => self.out.extend_from_slice(b"null"),
+            Some(data) => {
+                let mut indent = self.indent.to_vec();
+                indent.extend_from_slice(b"  ");
+                let mut nested = super::Indented {
+                    out: self.out,
+                    indent: &indent,
+                };
+                serde_json::to_writer_pretty(&mut nested, data)?;
+            }
+        }
+        self.line(0);
+        self.out.push(b'}');
+        Ok(())
+    }
+}
+
+/// Whether any byte needs an escape. Most texts need none: a test over 16 bytes at a time
+/// without stopping early (which the compiler turns into vector instructions) says so at
+/// a fraction of a byte-by-byte scan.
+fn needs_escapes(bytes: &[u8]) -> bool {
+    let escaped = |byte: u8| byte < 0x20 || byte == b'"' || byte == b'\\';
+    let mut chunks = bytes.chunks_exact(16);
+    let found = chunks
+        .by_ref()
+        .any(|chunk| chunk.iter().fold(false, |any, &byte| any | escaped(byte)));
+    found || chunks.remainder().iter().any(|&byte| escaped(byte))
+}
