@@ -1,6 +1,7 @@
 //! Typed attribute and metadata values, with the precision usd-core stores them at.
 
 pub use crate::usda::names::Name;
+use std::sync::Arc;
 
 /// The floating-point width a value was authored at. Reading rounds to it, as
 /// usd-core does: a `float` literal `3.5e38` is stored as f32 infinity.
@@ -70,7 +71,9 @@ pub enum Value {
     Path(Box<str>),
     /// The text of a `pathExpression` value.
     PathExpression(Box<str>),
-    Array(Box<[Value]>),
+    /// Shared: equal small token arrays read from one layer (`xformOpOrder` on every
+    /// xformable prim) are one allocation, and a copy of a value is a count.
+    Array(Arc<[Value]>),
     Dictionary(Box<[(String, Value)]>),
     /// An opaque value has no literal form; only `None` can be authored.
     Opaque,

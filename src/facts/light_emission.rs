@@ -329,7 +329,7 @@ fn lerp(lower: &Value, upper: &Value, alpha: f64) -> Option<Value> {
         }
         (Value::Array(a), Value::Array(b)) if a.len() == b.len() => a
             .iter()
-            .zip(b)
+            .zip(b.iter())
             .map(|(a, b)| lerp(a, b, alpha))
             .collect::<Option<Vec<_>>>()
             .map(|v| Value::Array(v.into())),

@@ -3,13 +3,14 @@
 //! instead of its own heap string.
 
 use std::borrow::Borrow;
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::fmt;
 use std::hash::{BuildHasherDefault, Hasher};
 use std::ops::Deref;
 use std::sync::Arc;
 
 use super::types::{ValueType, value_type};
+use crate::value::Value;
 
 /// A property name. Equal names read from one layer share one allocation; names compare,
 /// hash and print as their text. One pointer (to the shared text's box), not the two of
@@ -294,9 +295,15 @@ type NameSet<T> = HashSet<T, BuildHasherDefault<NameHasher>>;
 pub(crate) struct NameTable {
     names: NameSet<Name>,
     type_names: NameSet<TypeName>,
+    /// Short token arrays, by the hash of their texts: a layer repeats a few of them on
+    /// every prim (`xformOpOrder`), a hundred thousand times in a large one.
+    token_arrays: HashMap<u64, Vec<Arc<[Value]>>, BuildHasherDefault<NameHasher>>,
 }
 
 impl NameTable {
+    /// Token arrays up to this long are shared; longer ones rarely repeat.
+    const SHARED_TOKENS: usize = 16;
+
     pub(crate) fn name(&mut self, text: &str) -> Name {
         if let Some(name) = self.names.get(text) {
             return name.clone();
@@ -313,6 +320,28 @@ impl NameTable {
         let type_name = TypeName::new(text);
         self.type_names.insert(type_name.clone());
         type_name
+    }
+
+    /// An array value: one allocation shared by the equal short token arrays of this read.
+    pub(crate) fn array(&mut self, items: Vec<Value>) -> Arc<[Value]> {
+        if items.len() > Self::SHARED_TOKENS {
+            return items.into();
+        }
+        let mut hasher = NameHasher::default();
+        for item in &items {
+            let Value::Token(token) = item else {
+                return items.into();
+            };
+            hasher.write(token.as_bytes());
+            hasher.write_u8(0xff);
+        }
+        let same = self.token_arrays.entry(hasher.finish()).or_default();
+        if let Some(shared) = same.iter().find(|shared| ***shared == *items) {
+            return shared.clone();
+        }
+        let shared: Arc<[Value]> = items.into();
+        same.push(shared.clone());
+        shared
     }
 }
 
@@ -348,6 +377,60 @@ mod tests {
         assert!(Arc::ptr_eq(&points.0, &table.type_name("Point[]").0));
         assert_eq!(table.type_name("notAType").value_type(), None);
         assert_eq!(table.type_name("").value_type(), None);
+    }
+
+    /// Equal short token arrays are one allocation; arrays that differ (in order, in a
+    /// token, in length, or holding other values) are not merged, and a long one is its own.
+    #[test]
+    fn equal_short_token_arrays_share_one_allocation() {
+        let mut table = NameTable::default();
+        let mut array = |texts: &[&str]| {
+            let items = texts.iter().map(|t| Value::Token(table.name(t))).collect();
+            table.array(items)
+        };
+        let first = array(&["xformOp:translate", "xformOp:scale"]);
+        assert!(Arc::ptr_eq(
+            &first,
+            &array(&["xformOp:translate", "xformOp:scale"])
+        ));
+        for other in [
+            &["xformOp:scale", "xformOp:translate"][..],
+            &["xformOp:translate"],
+            &["xformOp:translate", "xformOp:scale", "xformOp:scale"],
+        ] {
+            let other = array(other);
+            assert!(!Arc::ptr_eq(&first, &other));
+            assert_ne!(*first, *other);
+        }
+        assert!(Arc::ptr_eq(&array(&[]), &array(&[])));
+        let long: Vec<String> = (0..=NameTable::SHARED_TOKENS)
+            .map(|i| format!("t{i}"))
+            .collect();
+        let long: Vec<&str> = long.iter().map(String::as_str).collect();
+        assert!(!Arc::ptr_eq(&array(&long), &array(&long)));
+        let strings = || vec![Value::String("a".into())];
+        assert!(!Arc::ptr_eq(
+            &table.array(strings()),
+            &table.array(strings())
+        ));
+    }
+
+    /// The layer's `xformOpOrder` values are one allocation across prims.
+    #[test]
+    fn a_layer_shares_its_repeated_token_arrays() {
+        let text = "#usda 1.0\ndef \"A\" {\n    uniform token[] xformOpOrder = [\"xformOp:translate\"]\n}\ndef \"B\" {\n    uniform token[] xformOpOrder = [\"xformOp:translate\"]\n}\n";
+        let layer = crate::usda::parse_layer(text, crate::usda::HeaderMode::Usda).expect("layer");
+        let order = |prim: &str| match &layer.root_prim(prim).unwrap().properties[0].kind {
+            super::super::model::PropertyKind::Attribute {
+                default: Some(slot),
+                ..
+            } => match &slot.value {
+                super::super::model::AuthoredValue::Value(Value::Array(items)) => items.clone(),
+                other => panic!("{other:?}"),
+            },
+            other => panic!("{other:?}"),
+        };
+        assert!(Arc::ptr_eq(&order("A"), &order("B")));
     }
 
     #[test]

@@ -2049,9 +2049,9 @@ impl<'a> Reader<'a> {
         };
         let end = self.pos;
         let strings: Vec<String> = items
-            .into_iter()
+            .iter()
             .filter_map(|v| match v {
-                Value::String(s) => Some(s.into()),
+                Value::String(s) => Some(s.to_string()),
                 _ => None,
             })
             .collect();
@@ -2104,8 +2104,8 @@ impl<'a> Reader<'a> {
             return self.error(start, "expected a list of integers");
         };
         Ok(items
-            .into_iter()
-            .filter_map(|v| match v {
+            .iter()
+            .filter_map(|v| match *v {
                 Value::Int(i) => Some(Spanned::new(i, span(start, start))),
                 _ => None,
             })

@@ -184,7 +184,7 @@ impl<'a> Cursor<'a> {
     ) -> PResult<Option<Value>> {
         let start = self.pos;
         if self.empty_list()? {
-            return Ok(Some(Value::Array(Box::default())));
+            return Ok(Some(Value::Array(self.names.array(Vec::new()))));
         }
         let mut items = Vec::new();
         let mut shape: Vec<Option<usize>> = Vec::new();
@@ -202,8 +202,8 @@ impl<'a> Cursor<'a> {
             debug_assert_eq!(self.pos, end);
             return Ok(value);
         }
-        // The boxed slice is exact: growth by doubling left a third of the list unused.
-        Ok(Some(Value::Array(items.into())))
+        // The shared slice is exact: growth by doubling left a third of the list unused.
+        Ok(Some(Value::Array(self.names.array(items))))
     }
 
     /// One list level; `shape` records the length at each depth to reject ragged lists.
@@ -482,12 +482,12 @@ impl<'a> Cursor<'a> {
                 return self.error(start, "expected a value in the tuple");
             }
             self.leave();
-            return Ok(Some(Value::Array(items.into())));
+            return Ok(Some(Value::Array(self.names.array(items))));
         }
         if self.at("[") {
             let start = self.pos;
             if top_level && self.empty_list()? {
-                return Ok(Some(Value::Array(Box::default())));
+                return Ok(Some(Value::Array(self.names.array(Vec::new()))));
             }
             self.pos = start + 1;
             self.enter()?;
@@ -504,7 +504,7 @@ impl<'a> Cursor<'a> {
                 return self.error(start, "expected a value in the list");
             }
             self.leave();
-            return Ok(Some(Value::Array(items.into())));
+            return Ok(Some(Value::Array(self.names.array(items))));
         }
         if self.at("<") {
             let path = self.path_ref()?;
