@@ -29,7 +29,7 @@ impl Stream {
         let v = (0..3)
             .map(|_| precision.round(self.next() * scale))
             .collect();
-        Value::Vector(v, precision)
+        Value::vector(v, precision).expect("three components")
     }
 }
 
@@ -78,7 +78,10 @@ fn stack(shape: &str, stream: &mut Stream) -> (Vec<String>, Vec<(String, Value)>
                 .collect();
             (
                 names(&["xformOp:transform"]),
-                vec![("xformOp:transform".into(), Value::Matrix(m.into()))],
+                vec![(
+                    "xformOp:transform".into(),
+                    Value::matrix(m).expect("sixteen entries"),
+                )],
             )
         }
     }

@@ -273,9 +273,20 @@ fn value_json(stage: &Stage, layer: Option<crate::compose::LayerId>, value: &Val
         Value::Int(i) => json!(i),
         Value::UInt(u) => json!(u),
         Value::Real(v, _) | Value::TimeCode(v) => number(*v),
-        Value::Vector(items, _) | Value::Matrix(items) => {
-            Json::Array(items.iter().copied().map(number).collect())
-        }
+        Value::Vector2(..)
+        | Value::Vector3(..)
+        | Value::Vector4(..)
+        | Value::Matrix2(_)
+        | Value::Matrix3(_)
+        | Value::Matrix4(_) => Json::Array(
+            value
+                .as_vector()
+                .unwrap_or_default()
+                .iter()
+                .copied()
+                .map(number)
+                .collect(),
+        ),
         Value::String(s) | Value::Path(s) | Value::PathExpression(s) => json!(s),
         Value::Token(s) => json!(s),
         Value::Asset(a) => {

@@ -45,8 +45,9 @@ pub fn round_to_half(value: f64) -> f64 {
     (rounded * quantum).min(MAX_HALF).copysign(x)
 }
 
-/// A value as Sdf holds it. Boxed slices and strings (no spare capacity) keep it at 24
-/// bytes: a million property records each hold one.
+/// A value as Sdf holds it, in 16 bytes: a million property records each hold one. Every
+/// payload is at most one thin pointer (a vector's and a matrix's size is in its variant,
+/// a string is a [`Name`], a list a [`Shared`] slice).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
     /// `None`: a value block.
@@ -58,28 +59,112 @@ pub enum Value {
     UInt(u64),
     /// half, float, double, already rounded to their precision.
     Real(f64, Precision),
-    /// vectors, colors, points, normals, texcoords; quaternions as (real, i, j, k).
-    Vector(Box<[f64]>, Precision),
-    /// matrix2d / 3d / 4d, row-major.
-    Matrix(Box<[f64]>),
+    /// vectors, colors, points, normals, texcoords; quaternions as (real, i, j, k). Built by
+    /// [`Value::vector`], read by [`Value::vector_components`].
+    Vector2(Box<[f64; 2]>, Precision),
+    Vector3(Box<[f64; 3]>, Precision),
+    Vector4(Box<[f64; 4]>, Precision),
+    /// matrix2d / 3d / 4d, row-major. Built by [`Value::matrix`], read by
+    /// [`Value::matrix_entries`].
+    Matrix2(Box<[f64; 4]>),
+    Matrix3(Box<[f64; 9]>),
+    Matrix4(Box<[f64; 16]>),
     TimeCode(f64),
-    String(Box<str>),
+    String(Name),
     /// Interned: equal tokens read from one layer share one allocation.
     Token(Name),
-    Asset(Box<str>),
+    /// Interned like tokens: a layer names the same few textures again and again.
+    Asset(Name),
     /// A path value (relationship target, `</A/B>` in metadata).
-    Path(Box<str>),
+    Path(Name),
     /// The text of a `pathExpression` value.
-    PathExpression(Box<str>),
-    /// Shared: equal small token arrays read from one layer (`xformOpOrder` on every
-    /// xformable prim) are one allocation, and a copy of a value is a count.
-    Array(Arc<[Value]>),
-    Dictionary(Box<[(String, Value)]>),
+    PathExpression(Name),
+    /// Equal small token arrays read from one layer (`xformOpOrder` on every xformable
+    /// prim) are one allocation, and a copy of a value is a count.
+    Array(Shared<Value>),
+    Dictionary(Shared<(String, Value)>),
     /// An opaque value has no literal form; only `None` can be authored.
     Opaque,
 }
 
+/// An immutable list behind one thin, shared pointer (a boxed slice in an `Arc`): a fat
+/// pointer would make [`Value`] 24 bytes.
+pub struct Shared<T>(Arc<Box<[T]>>);
+
+impl<T> Clone for Shared<T> {
+    fn clone(&self) -> Self {
+        Shared(Arc::clone(&self.0))
+    }
+}
+
+impl<T> std::ops::Deref for Shared<T> {
+    type Target = [T];
+    fn deref(&self) -> &[T] {
+        &self.0
+    }
+}
+
+impl<T> From<Vec<T>> for Shared<T> {
+    /// Exact: growth by doubling would leave part of the list unused.
+    fn from(items: Vec<T>) -> Self {
+        Shared(Arc::new(items.into_boxed_slice()))
+    }
+}
+
+impl<T: PartialEq> PartialEq for Shared<T> {
+    fn eq(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &other.0) || self.0 == other.0
+    }
+}
+
+/// Printed as the list it holds.
+impl<T: std::fmt::Debug> std::fmt::Debug for Shared<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
+
 impl Value {
+    /// A vector (or quaternion) of 2, 3 or 4 components; None for another size.
+    pub fn vector(components: Vec<f64>, precision: Precision) -> Option<Value> {
+        Some(match components.len() {
+            2 => Value::Vector2(components.try_into().ok()?, precision),
+            3 => Value::Vector3(components.try_into().ok()?, precision),
+            4 => Value::Vector4(components.try_into().ok()?, precision),
+            _ => return None,
+        })
+    }
+
+    /// A 2x2, 3x3 or 4x4 matrix from its row-major entries; None for another size.
+    pub fn matrix(entries: Vec<f64>) -> Option<Value> {
+        Some(match entries.len() {
+            4 => Value::Matrix2(entries.try_into().ok()?),
+            9 => Value::Matrix3(entries.try_into().ok()?),
+            16 => Value::Matrix4(entries.try_into().ok()?),
+            _ => return None,
+        })
+    }
+
+    /// A vector's (or quaternion's) components and precision.
+    pub fn vector_components(&self) -> Option<(&[f64], Precision)> {
+        match self {
+            Value::Vector2(v, p) => Some((&v[..], *p)),
+            Value::Vector3(v, p) => Some((&v[..], *p)),
+            Value::Vector4(v, p) => Some((&v[..], *p)),
+            _ => None,
+        }
+    }
+
+    /// A matrix's entries, row-major.
+    pub fn matrix_entries(&self) -> Option<&[f64]> {
+        match self {
+            Value::Matrix2(m) => Some(&m[..]),
+            Value::Matrix3(m) => Some(&m[..]),
+            Value::Matrix4(m) => Some(&m[..]),
+            _ => None,
+        }
+    }
+
     /// The value as f64 if it is a scalar number.
     pub fn as_f64(&self) -> Option<f64> {
         match *self {
@@ -106,17 +191,48 @@ impl Value {
         }
     }
 
+    /// A vector's components or a matrix's entries.
     pub fn as_vector(&self) -> Option<&[f64]> {
-        match self {
-            Value::Vector(v, _) | Value::Matrix(v) => Some(v),
-            _ => None,
-        }
+        self.vector_components()
+            .map(|(v, _)| v)
+            .or_else(|| self.matrix_entries())
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A million property records each hold a value.
+    #[test]
+    fn values_stay_small() {
+        assert_eq!(std::mem::size_of::<Value>(), 16);
+    }
+
+    /// Each size has its variant, and a size no type has is no value.
+    #[test]
+    fn vectors_and_matrices_keep_their_size() {
+        for n in [2, 3, 4] {
+            let components: Vec<f64> = (0..n).map(f64::from).collect();
+            let value = Value::vector(components.clone(), Precision::Half).unwrap();
+            assert_eq!(
+                value.vector_components(),
+                Some((&components[..], Precision::Half))
+            );
+            assert_eq!(value.as_vector(), Some(&components[..]));
+            assert_eq!(value.matrix_entries(), None);
+        }
+        for n in [2, 3, 4] {
+            let entries: Vec<f64> = (0..n * n).map(f64::from).collect();
+            let value = Value::matrix(entries.clone()).unwrap();
+            assert_eq!(value.matrix_entries(), Some(&entries[..]));
+            assert_eq!(value.as_vector(), Some(&entries[..]));
+            assert_eq!(value.vector_components(), None);
+        }
+        assert_eq!(Value::vector(vec![1.0; 5], Precision::Double), None);
+        assert_eq!(Value::vector(vec![1.0], Precision::Double), None);
+        assert_eq!(Value::matrix(vec![1.0; 8]), None);
+    }
 
     #[test]
     fn float_literal_past_f32_max_becomes_infinite() {

@@ -527,7 +527,7 @@ fn usd_core_quirks_found_by_fuzzing() {
     let layer = read(&prim_body("matrix2d m = (7, (2, 3), (4, 5))")).expect("a loose number");
     assert_eq!(
         default_value(&layer, "m"),
-        Value::Matrix(vec![7.0, 2.0, 3.0, 4.0].into())
+        Value::matrix(vec![7.0, 2.0, 3.0, 4.0]).unwrap()
     );
     error_of(&prim_body("matrix2d m = ((1, 2), 3, 4)"));
     error_of(&prim_body("matrix2d m = (1, 2, 3, 4)"));

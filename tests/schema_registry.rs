@@ -434,10 +434,7 @@ fn rect_light_builds_in_light_api_and_both_link_collections() {
         definition
             .property("inputs:color")
             .and_then(|p| p.fallback()),
-        Some(&Value::Vector(
-            (vec![1.0, 1.0, 1.0]).into(),
-            Precision::Float
-        ))
+        Value::vector(vec![1.0, 1.0, 1.0], Precision::Float).as_ref()
     );
 }
 

@@ -65,8 +65,8 @@ fn value(json: &Json) -> Value {
     match json["type"].as_str().expect("type") {
         "blocked" => Value::Blocked,
         "real" => Value::Real(number(&json["value"]), precision(json)),
-        "vector" => Value::Vector(numbers(), precision(json)),
-        "matrix" => Value::Matrix(numbers()),
+        "vector" => Value::vector(numbers(), precision(json)).expect("a vector size"),
+        "matrix" => Value::matrix(numbers()).expect("a matrix size"),
         "int" => Value::Int(json["value"].as_i64().expect("int")),
         "bool" => Value::Bool(json["value"].as_bool().expect("bool")),
         "string" => Value::String(json["value"].as_str().expect("string").into()),

@@ -318,14 +318,18 @@ fn lerp(lower: &Value, upper: &Value, alpha: f64) -> Option<Value> {
             *precision,
         )),
         // Gf vectors scale in place (rounding each product), then add.
-        (Value::Vector(a, precision), Value::Vector(b, _)) if a.len() == b.len() => {
+        (a, b) if a.vector_components().is_some() => {
+            let ((a, precision), (b, _)) = (a.vector_components()?, b.vector_components()?);
+            if a.len() != b.len() {
+                return None;
+            }
             let round = |v: f64| precision.round(v);
             let mixed = a
                 .iter()
                 .zip(b)
                 .map(|(a, b)| round(round((1.0 - alpha) * a) + round(alpha * b)))
                 .collect();
-            Some(Value::Vector(mixed, *precision))
+            Value::vector(mixed, precision)
         }
         (Value::Array(a), Value::Array(b)) if a.len() == b.len() => a
             .iter()

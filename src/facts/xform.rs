@@ -462,10 +462,10 @@ fn op_matrix(kind: XformOpKind, value: &Value, inverse: bool) -> Result<OpMatrix
     };
     match kind {
         XformOpKind::Transform => {
-            let Value::Matrix(entries) = value else {
+            let Some(entries) = value.matrix_entries() else {
                 return Err(wrong_type);
             };
-            let Ok(rows) = <[f64; 16]>::try_from(&entries[..]) else {
+            let Ok(rows) = <[f64; 16]>::try_from(entries) else {
                 return Err(wrong_type);
             };
             // Row-major Gf entries are glam's column-major storage as they are.
@@ -486,8 +486,8 @@ fn op_matrix(kind: XformOpKind, value: &Value, inverse: bool) -> Result<OpMatrix
         }
         XformOpKind::Orient => {
             let quaternion = match value {
-                Value::Vector(v, _) if v.len() == 4 => [v[0], v[1], v[2], v[3]],
-                Value::Vector(v, _) if v.len() == 3 => return Err(wrong_type),
+                Value::Vector4(v, _) => **v,
+                Value::Vector3(..) => return Err(wrong_type),
                 Value::Real(..) => return Err(wrong_type),
                 // Anything else becomes Gf's zero quaternion, no rotation, silently.
                 _ => {
@@ -501,10 +501,10 @@ fn op_matrix(kind: XformOpKind, value: &Value, inverse: bool) -> Result<OpMatrix
             ))))
         }
         _ => {
-            let Value::Vector(components, _) = value else {
+            let Some((components, _)) = value.vector_components() else {
                 return Err(wrong_type);
             };
-            let &[x, y, z] = &components[..] else {
+            let &[x, y, z] = components else {
                 return Err(wrong_type);
             };
             Ok(vector_op(kind, DVec3::new(x, y, z), inverse))
@@ -642,15 +642,11 @@ fn value_kind(value: &Value) -> &'static str {
         Value::Bool(_) => "a bool",
         Value::Int(_) | Value::UInt(_) => "an integer",
         Value::Real(..) => "a scalar",
-        Value::Vector(v, _) => match v.len() {
-            3 => "a 3-vector",
-            4 => "a 4-vector",
-            _ => "a vector",
-        },
-        Value::Matrix(m) => match m.len() {
-            16 => "a matrix4d",
-            _ => "a smaller matrix",
-        },
+        Value::Vector3(..) => "a 3-vector",
+        Value::Vector4(..) => "a 4-vector",
+        Value::Vector2(..) => "a vector",
+        Value::Matrix4(_) => "a matrix4d",
+        Value::Matrix2(_) | Value::Matrix3(_) => "a smaller matrix",
         Value::TimeCode(_) => "a timecode",
         Value::String(_) => "a string",
         Value::Token(_) => "a token",
@@ -674,7 +670,7 @@ mod tests {
     }
 
     fn vector(components: &[f64]) -> Value {
-        Value::Vector(components.to_vec().into(), Precision::Double)
+        Value::vector(components.to_vec(), Precision::Double).unwrap()
     }
 
     fn real(number: f64) -> Value {
@@ -749,13 +745,10 @@ mod tests {
             ("xformOp:orient", vector(&[0.6, 0.0, 0.8, 0.0])),
             (
                 "xformOp:transform",
-                Value::Matrix(
-                    vec![
-                        2.0, 0.5, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.3, 0.0, 3.0, 0.0, 1.0, 2.0, 3.0,
-                        1.0,
-                    ]
-                    .into(),
-                ),
+                Value::matrix(vec![
+                    2.0, 0.5, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.3, 0.0, 3.0, 0.0, 1.0, 2.0, 3.0, 1.0,
+                ])
+                .unwrap(),
             ),
         ];
         for (name, _) in &values {
@@ -803,7 +796,7 @@ mod tests {
 
     #[test]
     fn singular_matrix_inverse_uses_gf_fallback() {
-        let zero = Value::Matrix(vec![0.0; 16].into());
+        let zero = Value::matrix(vec![0.0; 16]).unwrap();
         let transform = local(
             &["!invert!xformOp:transform"],
             &[("xformOp:transform", zero)],
@@ -816,7 +809,7 @@ mod tests {
         assert_eq!(kinds(&transform), [&XformErrorKind::SingularInverse]);
         assert!(transform.problems[0].usd_core_error);
 
-        let nan = Value::Matrix(vec![f64::NAN; 16].into());
+        let nan = Value::matrix(vec![f64::NAN; 16]).unwrap();
         let transform = local(
             &["!invert!xformOp:transform"],
             &[("xformOp:transform", nan)],
@@ -946,7 +939,7 @@ mod tests {
             ("xformOp:rotateX", Value::Int(30), true),
             (
                 "xformOp:transform",
-                Value::Matrix(vec![1.0; 9].into()),
+                Value::matrix(vec![1.0; 9]).unwrap(),
                 true,
             ),
             ("xformOp:scale", Value::Token("big".into()), true),

@@ -33,8 +33,9 @@ pub struct NonFiniteValue;
 fn components(value: &Value) -> Option<(Vec<f64>, Precision)> {
     match value {
         Value::Real(v, precision) => Some((vec![*v], *precision)),
-        Value::Vector(items, precision) => Some((items.to_vec(), *precision)),
-        _ => None,
+        _ => value
+            .vector_components()
+            .map(|(items, precision)| (items.to_vec(), precision)),
     }
 }
 

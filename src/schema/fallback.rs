@@ -30,7 +30,7 @@ enum Shape {
     /// vector, texCoord) and quaternions as (real, i, j, k).
     Vector(usize, Precision),
     /// `int2`..`int4`: i32 components, exact in f64. They become
-    /// `Value::Vector(_, Precision::Double)`; the type name tells them apart.
+    /// a vector of `Precision::Double`; the type name tells them apart.
     IntVector(usize),
     /// matrix2d / 3d / 4d and frame4d, row-major, always double.
     Matrix(usize),
@@ -128,6 +128,11 @@ fn reals(json: &Json, len: usize, precision: Precision) -> Result<Vec<f64>, Stri
     items.iter().map(|item| real(item, precision)).collect()
 }
 
+fn vector(components: Vec<f64>, precision: Precision) -> Result<Value, String> {
+    let len = components.len();
+    Value::vector(components, precision).ok_or_else(|| format!("no vector type of {len}"))
+}
+
 fn text(json: &Json) -> Result<String, String> {
     json.as_str()
         .map(str::to_owned)
@@ -156,7 +161,7 @@ fn decode_scalar(shape: Shape, json: &Json) -> Result<Value, String> {
         Shape::PathExpression => text(json).map(|v| Value::PathExpression(v.into())),
         Shape::Opaque => Err("opaque values have no fallback".to_owned()),
         Shape::Vector(len, precision) => {
-            reals(json, len, precision).map(|v| Value::Vector(v.into(), precision))
+            reals(json, len, precision).and_then(|v| vector(v, precision))
         }
         Shape::IntVector(len) => {
             let items = json
@@ -171,11 +176,10 @@ fn decode_scalar(shape: Shape, json: &Json) -> Result<Value, String> {
                         .ok_or_else(|| format!("expected an integer, found {item}"))
                 })
                 .collect::<Result<Vec<_>, _>>()?;
-            Ok(Value::Vector(components.into(), Precision::Double))
+            vector(components, Precision::Double)
         }
-        Shape::Matrix(size) => {
-            reals(json, size * size, Precision::Double).map(|v| Value::Matrix(v.into()))
-        }
+        Shape::Matrix(size) => reals(json, size * size, Precision::Double)
+            .and_then(|v| Value::matrix(v).ok_or_else(|| format!("no {size}x{size} matrix type"))),
     }
 }
 
@@ -256,30 +260,22 @@ mod tests {
     fn tuples_matrices_and_arrays_take_their_shape_from_the_type() {
         assert_eq!(
             decode("color3f", &json!(["1.0", "0.5", "0.25"])),
-            Ok(Value::Vector(vec![1.0, 0.5, 0.25].into(), Precision::Float))
+            Ok(Value::vector(vec![1.0, 0.5, 0.25], Precision::Float).unwrap())
         );
         assert_eq!(
             decode("quath", &json!(["1.0", "0.0", "0.0", "0.0"])),
-            Ok(Value::Vector(
-                vec![1.0, 0.0, 0.0, 0.0].into(),
-                Precision::Half
-            ))
+            Ok(Value::vector(vec![1.0, 0.0, 0.0, 0.0], Precision::Half).unwrap())
         );
         assert_eq!(
             decode("int2", &json!([2048, 1080])),
-            Ok(Value::Vector(
-                vec![2048.0, 1080.0].into(),
-                Precision::Double
-            ))
+            Ok(Value::vector(vec![2048.0, 1080.0], Precision::Double).unwrap())
         );
         let identity: Vec<&str> = (0..9)
             .map(|i| if i % 4 == 0 { "1.0" } else { "0.0" })
             .collect();
         assert_eq!(
             decode("matrix3d", &json!(identity)),
-            Ok(Value::Matrix(
-                vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0].into()
-            ))
+            Ok(Value::matrix(vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]).unwrap())
         );
         assert_eq!(
             decode("token[]", &json!(["default", "render"])),

@@ -846,10 +846,11 @@ mod tests {
         assert_eq!(size_of::<NameIndex>(), 16);
         assert!(size_of::<PrimSpec>() <= 208, "{}", size_of::<PrimSpec>());
         assert!(
-            size_of::<PropertySpec>() <= 72,
+            size_of::<PropertySpec>() <= 64,
             "{}",
             size_of::<PropertySpec>()
         );
+        assert!(size_of::<ValueSlot>() <= 24, "{}", size_of::<ValueSlot>());
     }
 
     #[test]

@@ -10,7 +10,7 @@ use std::ops::Deref;
 use std::sync::Arc;
 
 use super::types::{ValueType, value_type};
-use crate::value::Value;
+use crate::value::{Shared, Value};
 
 /// A property name. Equal names read from one layer share one allocation; names compare,
 /// hash and print as their text. One pointer (to the shared text's box), not the two of
@@ -297,7 +297,7 @@ pub(crate) struct NameTable {
     type_names: NameSet<TypeName>,
     /// Short token arrays, by the hash of their texts: a layer repeats a few of them on
     /// every prim (`xformOpOrder`), a hundred thousand times in a large one.
-    token_arrays: HashMap<u64, Vec<Arc<[Value]>>, BuildHasherDefault<NameHasher>>,
+    token_arrays: HashMap<u64, Vec<Shared<Value>>, BuildHasherDefault<NameHasher>>,
 }
 
 impl NameTable {
@@ -323,7 +323,7 @@ impl NameTable {
     }
 
     /// An array value: one allocation shared by the equal short token arrays of this read.
-    pub(crate) fn array(&mut self, items: Vec<Value>) -> Arc<[Value]> {
+    pub(crate) fn array(&mut self, items: Vec<Value>) -> Shared<Value> {
         if items.len() > Self::SHARED_TOKENS {
             return items.into();
         }
@@ -339,7 +339,7 @@ impl NameTable {
         if let Some(shared) = same.iter().find(|shared| ***shared == *items) {
             return shared.clone();
         }
-        let shared: Arc<[Value]> = items.into();
+        let shared: Shared<Value> = items.into();
         same.push(shared.clone());
         shared
     }
@@ -389,7 +389,8 @@ mod tests {
             table.array(items)
         };
         let first = array(&["xformOp:translate", "xformOp:scale"]);
-        assert!(Arc::ptr_eq(
+        let same = |a: &Shared<Value>, b: &Shared<Value>| std::ptr::eq(a.as_ptr(), b.as_ptr());
+        assert!(same(
             &first,
             &array(&["xformOp:translate", "xformOp:scale"])
         ));
@@ -399,20 +400,17 @@ mod tests {
             &["xformOp:translate", "xformOp:scale", "xformOp:scale"],
         ] {
             let other = array(other);
-            assert!(!Arc::ptr_eq(&first, &other));
+            assert!(!same(&first, &other));
             assert_ne!(*first, *other);
         }
-        assert!(Arc::ptr_eq(&array(&[]), &array(&[])));
+        assert!(same(&array(&[]), &array(&[])));
         let long: Vec<String> = (0..=NameTable::SHARED_TOKENS)
             .map(|i| format!("t{i}"))
             .collect();
         let long: Vec<&str> = long.iter().map(String::as_str).collect();
-        assert!(!Arc::ptr_eq(&array(&long), &array(&long)));
+        assert!(!same(&array(&long), &array(&long)));
         let strings = || vec![Value::String("a".into())];
-        assert!(!Arc::ptr_eq(
-            &table.array(strings()),
-            &table.array(strings())
-        ));
+        assert!(!same(&table.array(strings()), &table.array(strings())));
     }
 
     /// The layer's `xformOpOrder` values are one allocation across prims.
@@ -430,7 +428,7 @@ mod tests {
             },
             other => panic!("{other:?}"),
         };
-        assert!(Arc::ptr_eq(&order("A"), &order("B")));
+        assert!(std::ptr::eq(order("A").as_ptr(), order("B").as_ptr()));
     }
 
     #[test]

@@ -324,7 +324,8 @@ fn order_value(names: &[String]) -> FieldValue {
         names
             .iter()
             .map(|n| Value::Token(n.as_str().into()))
-            .collect(),
+            .collect::<Vec<_>>()
+            .into(),
     ))
 }
 
@@ -2469,7 +2470,7 @@ impl<'a> Reader<'a> {
             return self.expected("a dictionary of variant selections");
         };
         let mut out = Vec::new();
-        for (set, value) in entries {
+        for (set, value) in entries.iter() {
             let Value::String(selection) = value else {
                 return self.error(
                     self.pos,
@@ -2482,7 +2483,7 @@ impl<'a> Reader<'a> {
                     format!("\"{selection}\" is not a valid variant name"),
                 );
             }
-            out.push((set, selection.into()));
+            out.push((set.clone(), selection.to_string()));
         }
         Ok(out)
     }
@@ -2796,7 +2797,7 @@ fn layer_offset_params(
             if let (Value::Dictionary(d), Some(data)) =
                 (reader.dictionary()?, custom_data.as_deref_mut())
             {
-                *data = d.into();
+                *data = d.to_vec();
             }
             c.pos = reader.c.pos;
             c.untyped_samples_pending = reader.c.untyped_samples_pending;

@@ -360,7 +360,7 @@ impl<'a> Cursor<'a> {
             if depth > 0 {
                 return Ok(Value::Array(numbers.into()));
             }
-            return Ok(assemble(scalar, numbers));
+            return assemble(scalar, numbers).map_or_else(|| self.bad_value(start), Ok);
         }
         if depth < dims.len() {
             return self.error(start, "tuple dimensions error: expected a tuple");
@@ -403,7 +403,7 @@ impl<'a> Cursor<'a> {
             };
             precision.round(real)
         });
-        let value = Value::Vector(reals.collect(), precision);
+        let value = Value::vector(reals.collect(), precision)?;
         self.pos = end;
         // Numbers were read: as after any atom, usd-core's value reader is sound again.
         self.untyped_samples_pending = false;
@@ -548,14 +548,14 @@ fn untyped_atom(atom: Atom, names: &mut NameTable) -> Value {
         Atom::Number(NumberLiteral::Real(v)) => Value::Real(v, Precision::Double),
         Atom::Identifier(s) => Value::Token(names.name(&s)),
         Atom::String(s) => Value::String(s.into()),
-        Atom::Asset(s) => Value::Asset(s.into()),
+        Atom::Asset(s) => Value::Asset(names.name(&s)),
     }
 }
 
 /// Builds a vector, quaternion or matrix from its converted numbers, in the order they
 /// were written; numbers past the type's size (uncounted ones among a matrix's rows push
 /// the rest back) are dropped, as usd-core does.
-fn assemble(scalar: Scalar, numbers: Vec<Value>) -> Value {
+fn assemble(scalar: Scalar, numbers: Vec<Value>) -> Option<Value> {
     let size = scalar.dimensions().iter().product();
     let mut flat: Vec<f64> = Vec::with_capacity(size);
     for number in &numbers {
@@ -566,10 +566,10 @@ fn assemble(scalar: Scalar, numbers: Vec<Value>) -> Value {
     }
     flat.truncate(size);
     match scalar {
-        Scalar::Vector(Number::Real(p), _) | Scalar::Quat(p) => Value::Vector(flat.into(), p),
-        Scalar::Vector(_, _) => Value::Vector(flat.into(), Precision::Double),
-        Scalar::Matrix(_) => Value::Matrix(flat.into()),
-        _ => Value::Array(numbers.into()),
+        Scalar::Vector(Number::Real(p), _) | Scalar::Quat(p) => Value::vector(flat, p),
+        Scalar::Vector(_, _) => Value::vector(flat, Precision::Double),
+        Scalar::Matrix(_) => Value::matrix(flat),
+        _ => Some(Value::Array(numbers.into())),
     }
 }
 
@@ -649,7 +649,7 @@ fn convert_text(scalar: Scalar, atom: Atom, names: &mut NameTable) -> Option<Val
         (Scalar::Token, Atom::String(s)) => Some(Value::Token(
             names.name(s.split_once('\0').map_or(&*s, |(before, _)| before)),
         )),
-        (Scalar::Asset, Atom::String(s) | Atom::Asset(s)) => Some(Value::Asset(s.into())),
+        (Scalar::Asset, Atom::String(s) | Atom::Asset(s)) => Some(Value::Asset(names.name(&s))),
         (Scalar::PathExpression, Atom::String(s)) => Some(Value::PathExpression(s.into())),
         _ => None,
     }
@@ -692,7 +692,7 @@ mod tests {
         assert!(parse("double", "(1)").is_err());
         assert_eq!(
             parse("matrix2d", "((1, 2), (3, 4))").unwrap(),
-            Value::Matrix(vec![1.0, 2.0, 3.0, 4.0].into())
+            Value::matrix(vec![1.0, 2.0, 3.0, 4.0]).unwrap()
         );
         assert!(parse("int[]", "[1, 2, [3, 4]]").is_err());
         assert!(parse("int", "[1]").is_err());
@@ -741,7 +741,7 @@ mod tests {
         let ty = value_type("float3").unwrap();
         assert_eq!(
             cursor.typed_value(ty, true).unwrap(),
-            Some(Value::Vector(vec![1.0, 2.0, 3.0].into(), Precision::Float))
+            Value::vector(vec![1.0, 2.0, 3.0], Precision::Float)
         );
         assert_eq!(cursor.rest(), " rest");
     }
