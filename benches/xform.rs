@@ -26,7 +26,7 @@ impl Stream {
     }
 
     fn vector(&mut self, scale: f64, precision: Precision) -> Value {
-        let v = (0..3)
+        let v: Vec<f64> = (0..3)
             .map(|_| precision.round(self.next() * scale))
             .collect();
         Value::vector(v, precision).expect("three components")

@@ -276,17 +276,13 @@ fn value_json(stage: &Stage, layer: Option<crate::compose::LayerId>, value: &Val
         Value::Vector2(..)
         | Value::Vector3(..)
         | Value::Vector4(..)
+        | Value::Vector2f(..)
+        | Value::Vector3f(..)
         | Value::Matrix2(_)
         | Value::Matrix3(_)
-        | Value::Matrix4(_) => Json::Array(
-            value
-                .as_vector()
-                .unwrap_or_default()
-                .iter()
-                .copied()
-                .map(number)
-                .collect(),
-        ),
+        | Value::Matrix4(_) => Json::Array(value.as_vector().map_or_else(Vec::new, |entries| {
+            entries.iter().copied().map(number).collect()
+        })),
         Value::String(s) | Value::Path(s) | Value::PathExpression(s) => json!(s),
         Value::Token(s) => json!(s),
         Value::Asset(a) => {

@@ -47,7 +47,7 @@ pub fn round_to_half(value: f64) -> f64 {
 
 /// A value as Sdf holds it, in 16 bytes: a million property records each hold one. Every
 /// payload is at most one thin pointer (a vector's and a matrix's size is in its variant,
-/// a string is a [`Name`], a list a [`Shared`] slice).
+/// a string is a [`Name`], a list a [`Shared`] slice) or fits in place.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
     /// `None`: a value block.
@@ -64,6 +64,10 @@ pub enum Value {
     Vector2(Box<[f64; 2]>, Precision),
     Vector3(Box<[f64; 3]>, Precision),
     Vector4(Box<[f64; 4]>, Precision),
+    /// A half or float 2- or 3-vector (colors, rotations, scales), held in place: its
+    /// components are f32 values, so nothing is allocated for it.
+    Vector2f([f32; 2], Precision),
+    Vector3f([f32; 3], Precision),
     /// matrix2d / 3d / 4d, row-major. Built by [`Value::matrix`], read by
     /// [`Value::matrix_entries`].
     Matrix2(Box<[f64; 4]>),
@@ -124,33 +128,82 @@ impl<T: std::fmt::Debug> std::fmt::Debug for Shared<T> {
     }
 }
 
+/// A vector's components or a matrix's entries, as f64 (widened when held as f32).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Components {
+    entries: [f64; 16],
+    len: usize,
+}
+
+impl Components {
+    fn of(entries: &[f64]) -> Self {
+        Components::widened(entries.iter().copied())
+    }
+
+    fn widened(entries: impl Iterator<Item = f64>) -> Self {
+        let mut components = Components {
+            entries: [0.0; 16],
+            len: 0,
+        };
+        for (slot, entry) in components.entries.iter_mut().zip(entries) {
+            *slot = entry;
+            components.len += 1;
+        }
+        components
+    }
+}
+
+impl std::ops::Deref for Components {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        &self.entries[..self.len]
+    }
+}
+
+/// Whether every component survives a round trip through f32 (a NaN stays a NaN).
+fn fits_f32(components: &[f64]) -> bool {
+    components
+        .iter()
+        .all(|&c| c.is_nan() || f64::from(c as f32) == c)
+}
+
 impl Value {
-    /// A vector (or quaternion) of 2, 3 or 4 components; None for another size.
-    pub fn vector(components: Vec<f64>, precision: Precision) -> Option<Value> {
+    /// A vector (or quaternion) of 2, 3 or 4 components; None for another size. A half or
+    /// float 2- or 3-vector of f32 values is held in place.
+    pub fn vector(components: impl AsRef<[f64]>, precision: Precision) -> Option<Value> {
+        let components = components.as_ref();
+        let narrow = precision != Precision::Double && fits_f32(components);
+        let f32s = |i: usize| components[i] as f32;
         Some(match components.len() {
-            2 => Value::Vector2(components.try_into().ok()?, precision),
-            3 => Value::Vector3(components.try_into().ok()?, precision),
-            4 => Value::Vector4(components.try_into().ok()?, precision),
+            2 if narrow => Value::Vector2f([f32s(0), f32s(1)], precision),
+            3 if narrow => Value::Vector3f([f32s(0), f32s(1), f32s(2)], precision),
+            2 => Value::Vector2(Box::new(components.try_into().ok()?), precision),
+            3 => Value::Vector3(Box::new(components.try_into().ok()?), precision),
+            4 => Value::Vector4(Box::new(components.try_into().ok()?), precision),
             _ => return None,
         })
     }
 
     /// A 2x2, 3x3 or 4x4 matrix from its row-major entries; None for another size.
-    pub fn matrix(entries: Vec<f64>) -> Option<Value> {
+    pub fn matrix(entries: impl AsRef<[f64]>) -> Option<Value> {
+        let entries = entries.as_ref();
         Some(match entries.len() {
-            4 => Value::Matrix2(entries.try_into().ok()?),
-            9 => Value::Matrix3(entries.try_into().ok()?),
-            16 => Value::Matrix4(entries.try_into().ok()?),
+            4 => Value::Matrix2(Box::new(entries.try_into().ok()?)),
+            9 => Value::Matrix3(Box::new(entries.try_into().ok()?)),
+            16 => Value::Matrix4(Box::new(entries.try_into().ok()?)),
             _ => return None,
         })
     }
 
     /// A vector's (or quaternion's) components and precision.
-    pub fn vector_components(&self) -> Option<(&[f64], Precision)> {
+    pub fn vector_components(&self) -> Option<(Components, Precision)> {
+        let widened = |v: &[f32]| Components::widened(v.iter().map(|&c| f64::from(c)));
         match self {
-            Value::Vector2(v, p) => Some((&v[..], *p)),
-            Value::Vector3(v, p) => Some((&v[..], *p)),
-            Value::Vector4(v, p) => Some((&v[..], *p)),
+            Value::Vector2(v, p) => Some((Components::of(&v[..]), *p)),
+            Value::Vector3(v, p) => Some((Components::of(&v[..]), *p)),
+            Value::Vector4(v, p) => Some((Components::of(&v[..]), *p)),
+            Value::Vector2f(v, p) => Some((widened(v), *p)),
+            Value::Vector3f(v, p) => Some((widened(v), *p)),
             _ => None,
         }
     }
@@ -192,10 +245,10 @@ impl Value {
     }
 
     /// A vector's components or a matrix's entries.
-    pub fn as_vector(&self) -> Option<&[f64]> {
+    pub fn as_vector(&self) -> Option<Components> {
         self.vector_components()
             .map(|(v, _)| v)
-            .or_else(|| self.matrix_entries())
+            .or_else(|| self.matrix_entries().map(Components::of))
     }
 }
 
@@ -213,25 +266,54 @@ mod tests {
     #[test]
     fn vectors_and_matrices_keep_their_size() {
         for n in [2, 3, 4] {
-            let components: Vec<f64> = (0..n).map(f64::from).collect();
-            let value = Value::vector(components.clone(), Precision::Half).unwrap();
-            assert_eq!(
-                value.vector_components(),
-                Some((&components[..], Precision::Half))
-            );
-            assert_eq!(value.as_vector(), Some(&components[..]));
-            assert_eq!(value.matrix_entries(), None);
+            let components: Vec<f64> = (0..n).map(|i| f64::from(i) + 0.1).collect();
+            for precision in [Precision::Half, Precision::Float, Precision::Double] {
+                let value = Value::vector(&components, precision).unwrap();
+                let (read, read_precision) = value.vector_components().unwrap();
+                assert_eq!((&*read, read_precision), (&components[..], precision));
+                assert_eq!(&*value.as_vector().unwrap(), &components[..]);
+                assert_eq!(value.matrix_entries(), None);
+            }
         }
         for n in [2, 3, 4] {
             let entries: Vec<f64> = (0..n * n).map(f64::from).collect();
-            let value = Value::matrix(entries.clone()).unwrap();
+            let value = Value::matrix(&entries).unwrap();
             assert_eq!(value.matrix_entries(), Some(&entries[..]));
-            assert_eq!(value.as_vector(), Some(&entries[..]));
+            assert_eq!(&*value.as_vector().unwrap(), &entries[..]);
             assert_eq!(value.vector_components(), None);
         }
         assert_eq!(Value::vector(vec![1.0; 5], Precision::Double), None);
         assert_eq!(Value::vector(vec![1.0], Precision::Double), None);
         assert_eq!(Value::matrix(vec![1.0; 8]), None);
+    }
+
+    /// A half or float 2- or 3-vector of f32 values is held in place, exactly (NaN and
+    /// -0 included); a double one, a 4-vector or one that f32 would round is boxed.
+    #[test]
+    fn narrow_vectors_are_held_in_place_without_loss() {
+        let f32_values = [0.1f32 as f64, -0.0, f64::INFINITY, 3.0e38f32 as f64];
+        for precision in [Precision::Half, Precision::Float] {
+            let value = Value::vector(&f32_values[..3], precision).unwrap();
+            assert!(matches!(value, Value::Vector3f(_, p) if p == precision));
+            let (read, _) = value.vector_components().unwrap();
+            assert_eq!(read[0], f32_values[0]);
+            assert!(read[1] == 0.0 && read[1].is_sign_negative());
+            assert_eq!(read[2], f64::INFINITY);
+            let value = Value::vector([f64::NAN, 2.0], precision).unwrap();
+            assert!(matches!(value, Value::Vector2f(..)));
+            assert!(value.vector_components().unwrap().0[0].is_nan());
+            assert!(matches!(
+                Value::vector(f32_values, precision),
+                Some(Value::Vector4(..))
+            ));
+            let rounded_by_f32 = Value::vector([0.1, 1.0, 2.0], precision).unwrap();
+            assert!(matches!(rounded_by_f32, Value::Vector3(..)));
+            assert_eq!(rounded_by_f32.vector_components().unwrap().0[0], 0.1);
+        }
+        assert!(matches!(
+            Value::vector(&f32_values[..3], Precision::Double),
+            Some(Value::Vector3(..))
+        ));
     }
 
     #[test]

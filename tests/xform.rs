@@ -60,7 +60,7 @@ fn value(json: &Json) -> Value {
             .expect("array")
             .iter()
             .map(number)
-            .collect()
+            .collect::<Vec<f64>>()
     };
     match json["type"].as_str().expect("type") {
         "blocked" => Value::Blocked,

@@ -791,7 +791,7 @@ impl<'a> Stage<'a> {
         }
         let order: Vec<String> = match self.attribute_default(p, "xformOpOrder") {
             Some(Value::Array(items)) => items
-                .into_iter()
+                .iter()
                 .filter_map(|v| v.as_str().map(str::to_string))
                 .collect(),
             _ => Vec::new(),

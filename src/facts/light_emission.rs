@@ -324,9 +324,9 @@ fn lerp(lower: &Value, upper: &Value, alpha: f64) -> Option<Value> {
                 return None;
             }
             let round = |v: f64| precision.round(v);
-            let mixed = a
+            let mixed: Vec<f64> = a
                 .iter()
-                .zip(b)
+                .zip(b.iter())
                 .map(|(a, b)| round(round((1.0 - alpha) * a) + round(alpha * b)))
                 .collect();
             Value::vector(mixed, precision)
@@ -663,8 +663,8 @@ impl Reader<'_, '_, '_> {
 }
 
 fn color3(value: &Value) -> Option<[f64; 3]> {
-    match value.as_vector()? {
-        &[r, g, b] => Some([r, g, b]),
+    match *value.as_vector()? {
+        [r, g, b] => Some([r, g, b]),
         _ => None,
     }
 }
@@ -818,7 +818,7 @@ fn local_to_world(
 pub fn xform_op_order(stage: &Stage<'_>, prim: &Prim<'_>, time: Time) -> Vec<String> {
     match value_at(stage, prim, "xformOpOrder", time).map(|a| a.value) {
         Some(Value::Array(items)) => items
-            .into_iter()
+            .iter()
             .filter_map(|v| v.as_str().map(str::to_string))
             .collect(),
         _ => Vec::new(),

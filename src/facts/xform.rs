@@ -487,7 +487,7 @@ fn op_matrix(kind: XformOpKind, value: &Value, inverse: bool) -> Result<OpMatrix
         XformOpKind::Orient => {
             let quaternion = match value {
                 Value::Vector4(v, _) => **v,
-                Value::Vector3(..) => return Err(wrong_type),
+                Value::Vector3(..) | Value::Vector3f(..) => return Err(wrong_type),
                 Value::Real(..) => return Err(wrong_type),
                 // Anything else becomes Gf's zero quaternion, no rotation, silently.
                 _ => {
@@ -504,7 +504,7 @@ fn op_matrix(kind: XformOpKind, value: &Value, inverse: bool) -> Result<OpMatrix
             let Some((components, _)) = value.vector_components() else {
                 return Err(wrong_type);
             };
-            let &[x, y, z] = components else {
+            let [x, y, z] = *components else {
                 return Err(wrong_type);
             };
             Ok(vector_op(kind, DVec3::new(x, y, z), inverse))
@@ -642,9 +642,9 @@ fn value_kind(value: &Value) -> &'static str {
         Value::Bool(_) => "a bool",
         Value::Int(_) | Value::UInt(_) => "an integer",
         Value::Real(..) => "a scalar",
-        Value::Vector3(..) => "a 3-vector",
+        Value::Vector3(..) | Value::Vector3f(..) => "a 3-vector",
         Value::Vector4(..) => "a 4-vector",
-        Value::Vector2(..) => "a vector",
+        Value::Vector2(..) | Value::Vector2f(..) => "a vector",
         Value::Matrix4(_) => "a matrix4d",
         Value::Matrix2(_) | Value::Matrix3(_) => "a smaller matrix",
         Value::TimeCode(_) => "a timecode",
@@ -670,7 +670,7 @@ mod tests {
     }
 
     fn vector(components: &[f64]) -> Value {
-        Value::vector(components.to_vec(), Precision::Double).unwrap()
+        Value::vector(components, Precision::Double).unwrap()
     }
 
     fn real(number: f64) -> Value {

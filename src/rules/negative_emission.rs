@@ -38,7 +38,7 @@ impl Rule for NegativeEmission {
             for authored in authored_values(ctx.stage, prim, name) {
                 let values: Vec<f64> = match (&authored.value, authored.value.as_f64()) {
                     (_, Some(v)) => vec![v],
-                    (value, None) => value.as_vector().map(<[f64]>::to_vec).unwrap_or_default(),
+                    (value, None) => value.as_vector().map(|v| v.to_vec()).unwrap_or_default(),
                 };
                 let negative: Vec<usize> = (0..values.len())
                     .filter(|&i| values[i].is_finite() && values[i] < 0.0)

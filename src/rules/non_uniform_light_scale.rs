@@ -114,8 +114,8 @@ fn distortion(shape: &ShapeInputs, m: DMat3) -> Option<(String, f64, f64, String
 fn op_is_uneven(kind: XformOpKind, value: &Value) -> Option<bool> {
     let close = |a: f64, b: f64| (a.abs() - b.abs()).abs() <= TOLERANCE * a.abs().max(b.abs());
     match kind {
-        XformOpKind::Scale => match value.as_vector()? {
-            &[a, b, c] => Some(!(close(a, b) && close(b, c))),
+        XformOpKind::Scale => match *value.as_vector()? {
+            [a, b, c] => Some(!(close(a, b) && close(b, c))),
             _ => None,
         },
         XformOpKind::ScaleX | XformOpKind::ScaleY | XformOpKind::ScaleZ => {

@@ -395,15 +395,16 @@ impl<'a> Cursor<'a> {
             _ => return None,
         };
         let (numbers, end) = numeric_array::real_tuple(self.src.as_bytes(), self.pos, arity)?;
-        let reals = numbers[..arity].iter().map(|&(from, to)| {
-            let real = match number_value(&self.src[from..to]) {
+        // On the stack: a half or float vector is then held in place without an allocation.
+        let mut reals = [0.0; 4];
+        for (real, &(from, to)) in reals.iter_mut().zip(&numbers[..arity]) {
+            *real = precision.round(match number_value(&self.src[from..to]) {
                 NumberLiteral::Unsigned(v) => v as f64,
                 NumberLiteral::Signed(v) => v as f64,
                 NumberLiteral::Real(v) => v,
-            };
-            precision.round(real)
-        });
-        let value = Value::vector(reals.collect(), precision)?;
+            });
+        }
+        let value = Value::vector(&reals[..arity], precision)?;
         self.pos = end;
         // Numbers were read: as after any atom, usd-core's value reader is sound again.
         self.untyped_samples_pending = false;
