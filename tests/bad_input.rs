@@ -209,7 +209,7 @@ fn crlf_files_read_like_lf_files() {
         let p = &l.root_prims[0];
         let mut out: Vec<String> = p.properties.iter().map(|p| p.name.to_string()).collect();
         out.extend(p.children.iter().map(|c| c.name.clone()));
-        out.extend(p.fields.entries.iter().map(|f| f.name.clone()));
+        out.extend(p.fields.entries.iter().map(|f| f.name.to_string()));
         out
     };
     assert_eq!(names(&a), names(&b));

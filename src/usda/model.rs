@@ -312,7 +312,8 @@ pub enum FieldValue {
 /// One metadata field of a spec, under the field name Sdf uses (`inheritPaths`, not `inherits`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Field {
-    pub name: String,
+    /// Interned: a layer repeats a few field names (`apiSchemas`) on many specs.
+    pub name: Name,
     pub value: FieldValue,
     /// The statement(s) that authored it (the first and last joined).
     pub span: Span,
@@ -327,53 +328,83 @@ pub struct Fields {
     pub entries: FieldList,
 }
 
-/// A list of fields that costs one pointer while it is empty, as it is on nearly every
-/// property (a `Vec` took 24 bytes, and a boxed slice 16, of each of a million property
-/// records). A spec has a few fields at most, so each one is added by an exact reallocation.
-#[derive(Clone, Default)]
+/// A list that costs one pointer while it is empty, as it is on nearly every spec (a `Vec`
+/// took 24 bytes, and a boxed slice 16, of each of a million property records): a spec's
+/// fields, a prim's variant sets. It holds a few items at most, so each one is added by an
+/// exact reallocation.
+#[derive(Clone)]
 #[expect(
     clippy::box_collection,
     reason = "a thin pointer: the record is what is small"
 )]
-pub struct FieldList(Option<Box<Vec<Field>>>);
+pub struct ThinList<T>(Option<Box<Vec<T>>>);
 
-impl FieldList {
-    fn push(&mut self, field: Field) {
-        let fields = self.0.get_or_insert_default();
-        fields.reserve_exact(1);
-        fields.push(field);
+/// The metadata fields of one spec.
+pub type FieldList = ThinList<Field>;
+
+impl<T> ThinList<T> {
+    pub(crate) fn push(&mut self, item: T) {
+        let items = self.0.get_or_insert_default();
+        items.reserve_exact(1);
+        items.push(item);
+    }
+
+    pub(crate) fn retain(&mut self, keep: impl FnMut(&T) -> bool) {
+        if let Some(items) = &mut self.0 {
+            items.retain(keep);
+        }
     }
 }
 
-impl std::ops::Deref for FieldList {
-    type Target = [Field];
-    fn deref(&self) -> &[Field] {
+impl<T> Default for ThinList<T> {
+    fn default() -> Self {
+        ThinList(None)
+    }
+}
+
+impl<T> From<Vec<T>> for ThinList<T> {
+    fn from(items: Vec<T>) -> Self {
+        ThinList((!items.is_empty()).then(|| Box::new(items)))
+    }
+}
+
+impl<T> std::ops::Deref for ThinList<T> {
+    type Target = [T];
+    fn deref(&self) -> &[T] {
         self.0.as_deref().map_or(&[], Vec::as_slice)
     }
 }
 
-impl std::ops::DerefMut for FieldList {
-    fn deref_mut(&mut self) -> &mut [Field] {
+impl<T> std::ops::DerefMut for ThinList<T> {
+    fn deref_mut(&mut self) -> &mut [T] {
         self.0.as_deref_mut().map_or(&mut [], Vec::as_mut_slice)
     }
 }
 
-impl IntoIterator for FieldList {
-    type Item = Field;
-    type IntoIter = std::vec::IntoIter<Field>;
+impl<T> IntoIterator for ThinList<T> {
+    type Item = T;
+    type IntoIter = std::vec::IntoIter<T>;
     fn into_iter(self) -> Self::IntoIter {
-        self.0.map(|fields| *fields).unwrap_or_default().into_iter()
+        self.0.map(|items| *items).unwrap_or_default().into_iter()
     }
 }
 
-impl PartialEq for FieldList {
+impl<'a, T> IntoIterator for &'a ThinList<T> {
+    type Item = &'a T;
+    type IntoIter = std::slice::Iter<'a, T>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+    }
+}
+
+impl<T: PartialEq> PartialEq for ThinList<T> {
     fn eq(&self, other: &Self) -> bool {
         **self == **other
     }
 }
 
 /// Printed as the list it holds.
-impl std::fmt::Debug for FieldList {
+impl<T: std::fmt::Debug> std::fmt::Debug for ThinList<T> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_list().entries(self.iter()).finish()
     }
@@ -485,7 +516,7 @@ pub enum PropertyKind {
 
 /// The metadata of a property that authors none.
 static NO_FIELDS: Fields = Fields {
-    entries: FieldList(None),
+    entries: ThinList(None),
 };
 
 #[derive(Clone, Debug, PartialEq)]
@@ -644,6 +675,43 @@ impl std::fmt::Debug for NameIndex {
     }
 }
 
+/// A prim's name indexes of its children and of its properties, allocated together on the
+/// first lookup of a list too long to scan: one pointer and its lock on every prim, not two.
+/// A cache, like [`NameIndex`].
+#[derive(Default)]
+pub struct PrimIndexes(OnceLock<Box<PrimIndexPair>>);
+
+#[derive(Default)]
+pub struct PrimIndexPair {
+    children: NameIndex,
+    properties: NameIndex,
+}
+
+impl PrimIndexes {
+    /// The indexes for a list of `len` items; None when it is short enough to scan.
+    fn of(&self, len: usize) -> Option<&PrimIndexPair> {
+        (len > NameIndex::SCANNED).then(|| &**self.0.get_or_init(Box::default))
+    }
+}
+
+impl Clone for PrimIndexes {
+    fn clone(&self) -> Self {
+        PrimIndexes::default()
+    }
+}
+
+impl PartialEq for PrimIndexes {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for PrimIndexes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("PrimIndexes")
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct PrimSpec {
     pub specifier: Specifier,
@@ -656,12 +724,11 @@ pub struct PrimSpec {
     pub fields: Fields,
     pub properties: Vec<PropertySpec>,
     pub children: Vec<PrimSpec>,
-    pub variant_sets: Vec<VariantSetSpec>,
+    pub variant_sets: ThinList<VariantSetSpec>,
     /// Boxed slices, not vectors: 8 bytes less each on every prim, and rarely authored.
     pub name_children_order: Option<Box<[String]>>,
     pub property_order: Option<Box<[String]>>,
-    pub child_index: NameIndex,
-    pub property_index: NameIndex,
+    pub indexes: PrimIndexes,
 }
 
 impl PrimSpec {
@@ -682,21 +749,25 @@ impl PrimSpec {
             fields: Fields::default(),
             properties: Vec::new(),
             children: Vec::new(),
-            variant_sets: Vec::new(),
+            variant_sets: ThinList::default(),
             name_children_order: None,
             property_order: None,
-            child_index: NameIndex::default(),
-            property_index: NameIndex::default(),
+            indexes: PrimIndexes::default(),
         }
     }
 
     pub fn property(&self, name: &str) -> Option<&PropertySpec> {
-        self.property_index
-            .find(&self.properties, |p| &p.name, name)
+        match self.indexes.of(self.properties.len()) {
+            Some(indexes) => indexes.properties.find(&self.properties, |p| &p.name, name),
+            None => self.properties.iter().find(|p| p.name == name),
+        }
     }
 
     pub fn child(&self, name: &str) -> Option<&PrimSpec> {
-        self.child_index.find(&self.children, |c| &c.name, name)
+        match self.indexes.of(self.children.len()) {
+            Some(indexes) => indexes.children.find(&self.children, |c| &c.name, name),
+            None => self.children.iter().find(|c| c.name == name),
+        }
     }
 }
 
@@ -844,7 +915,9 @@ mod tests {
     fn spec_records_stay_small() {
         use std::mem::size_of;
         assert_eq!(size_of::<NameIndex>(), 16);
-        assert!(size_of::<PrimSpec>() <= 208, "{}", size_of::<PrimSpec>());
+        assert_eq!(size_of::<PrimIndexes>(), 16);
+        assert!(size_of::<PrimSpec>() <= 176, "{}", size_of::<PrimSpec>());
+        assert!(size_of::<Field>() <= 56, "{}", size_of::<Field>());
         assert!(
             size_of::<PropertySpec>() <= 64,
             "{}",

@@ -309,7 +309,7 @@ fn declare_variant_sets(prim: &mut PrimSpec) {
             });
         }
     }
-    prim.variant_sets = sets;
+    prim.variant_sets = sets.into();
 }
 
 /// A variantSet statement for a set an earlier declaration made but a later one left out
@@ -1660,7 +1660,7 @@ impl<'a> Reader<'a> {
         kind: SpecKind,
     ) {
         fields.set(Field {
-            name: name.to_string(),
+            name: self.c.names.name(name),
             value,
             span: span(start, self.pos),
             registered: is_registered_field(name, kind),
@@ -2477,7 +2477,7 @@ impl<'a> Reader<'a> {
                     format!("variant selection for '{set}' must be a string"),
                 );
             };
-            if !is_valid_variant_selection(&selection) {
+            if !is_valid_variant_selection(selection) {
                 return self.error(
                     self.pos,
                     format!("\"{selection}\" is not a valid variant name"),
