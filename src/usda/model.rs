@@ -909,6 +909,37 @@ mod tests {
         }
     }
 
+    /// A prim with as many children as properties, both past the scanned length: each
+    /// lookup uses its own list's index, and a short list is scanned without building one.
+    #[test]
+    fn prim_lookups_index_children_and_properties_apart() {
+        let count = NameIndex::SCANNED + 4;
+        let mut text = String::from("#usda 1.0\ndef \"P\" {\n");
+        // Authored in opposite orders, so the two lists sort differently.
+        for i in 0..count {
+            let child = count - 1 - i;
+            text.push_str(&format!(
+                "    float p{i} = {i}\n    def \"c{child}\" {{}}\n"
+            ));
+        }
+        text.push_str("}\ndef \"Short\" {\n    float p0 = 0\n    def \"c0\" {}\n}\n");
+        let layer = crate::usda::parse_layer(&text, crate::usda::HeaderMode::Usda).expect("layer");
+        let prim = layer.root_prim("P").unwrap();
+        for i in 0..count {
+            assert_eq!(prim.child(&format!("c{i}")).unwrap().name, format!("c{i}"));
+            assert_eq!(
+                prim.property(&format!("p{i}")).unwrap().name,
+                format!("p{i}")
+            );
+        }
+        assert!(prim.child("p1").is_none() && prim.property("c1").is_none());
+        assert!(prim.indexes.0.get().is_some());
+        let short = layer.root_prim("Short").unwrap();
+        assert!(short.child("c0").is_some() && short.property("p0").is_some());
+        assert!(short.child("c1").is_none() && short.property("p1").is_none());
+        assert!(short.indexes.0.get().is_none());
+    }
+
     /// A layer holds a record per prim and per property (a million of them in a 100 MB
     /// layer): a field added to either must be paid for knowingly.
     #[test]
