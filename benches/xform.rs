@@ -26,10 +26,10 @@ impl Stream {
     }
 
     fn vector(&mut self, scale: f64, precision: Precision) -> Value {
-        let v = (0..3)
+        let v: Vec<f64> = (0..3)
             .map(|_| precision.round(self.next() * scale))
             .collect();
-        Value::Vector(v, precision)
+        Value::vector(v, precision).expect("three components")
     }
 }
 
@@ -78,7 +78,10 @@ fn stack(shape: &str, stream: &mut Stream) -> (Vec<String>, Vec<(String, Value)>
                 .collect();
             (
                 names(&["xformOp:transform"]),
-                vec![("xformOp:transform".into(), Value::Matrix(m.into()))],
+                vec![(
+                    "xformOp:transform".into(),
+                    Value::matrix(m).expect("sixteen entries"),
+                )],
             )
         }
     }

@@ -60,13 +60,13 @@ fn value(json: &Json) -> Value {
             .expect("array")
             .iter()
             .map(number)
-            .collect()
+            .collect::<Vec<f64>>()
     };
     match json["type"].as_str().expect("type") {
         "blocked" => Value::Blocked,
         "real" => Value::Real(number(&json["value"]), precision(json)),
-        "vector" => Value::Vector(numbers(), precision(json)),
-        "matrix" => Value::Matrix(numbers()),
+        "vector" => Value::vector(numbers(), precision(json)).expect("a vector size"),
+        "matrix" => Value::matrix(numbers()).expect("a matrix size"),
         "int" => Value::Int(json["value"].as_i64().expect("int")),
         "bool" => Value::Bool(json["value"].as_bool().expect("bool")),
         "string" => Value::String(json["value"].as_str().expect("string").into()),

@@ -318,18 +318,22 @@ fn lerp(lower: &Value, upper: &Value, alpha: f64) -> Option<Value> {
             *precision,
         )),
         // Gf vectors scale in place (rounding each product), then add.
-        (Value::Vector(a, precision), Value::Vector(b, _)) if a.len() == b.len() => {
+        (a, b) if a.vector_components().is_some() => {
+            let ((a, precision), (b, _)) = (a.vector_components()?, b.vector_components()?);
+            if a.len() != b.len() {
+                return None;
+            }
             let round = |v: f64| precision.round(v);
-            let mixed = a
+            let mixed: Vec<f64> = a
                 .iter()
-                .zip(b)
+                .zip(b.iter())
                 .map(|(a, b)| round(round((1.0 - alpha) * a) + round(alpha * b)))
                 .collect();
-            Some(Value::Vector(mixed, *precision))
+            Value::vector(mixed, precision)
         }
         (Value::Array(a), Value::Array(b)) if a.len() == b.len() => a
             .iter()
-            .zip(b)
+            .zip(b.iter())
             .map(|(a, b)| lerp(a, b, alpha))
             .collect::<Option<Vec<_>>>()
             .map(|v| Value::Array(v.into())),
@@ -659,8 +663,8 @@ impl Reader<'_, '_, '_> {
 }
 
 fn color3(value: &Value) -> Option<[f64; 3]> {
-    match value.as_vector()? {
-        &[r, g, b] => Some([r, g, b]),
+    match *value.as_vector()? {
+        [r, g, b] => Some([r, g, b]),
         _ => None,
     }
 }
@@ -814,7 +818,7 @@ fn local_to_world(
 pub fn xform_op_order(stage: &Stage<'_>, prim: &Prim<'_>, time: Time) -> Vec<String> {
     match value_at(stage, prim, "xformOpOrder", time).map(|a| a.value) {
         Some(Value::Array(items)) => items
-            .into_iter()
+            .iter()
             .filter_map(|v| v.as_str().map(str::to_string))
             .collect(),
         _ => Vec::new(),

@@ -309,7 +309,7 @@ fn declare_variant_sets(prim: &mut PrimSpec) {
             });
         }
     }
-    prim.variant_sets = sets;
+    prim.variant_sets = sets.into();
 }
 
 /// A variantSet statement for a set an earlier declaration made but a later one left out
@@ -324,7 +324,8 @@ fn order_value(names: &[String]) -> FieldValue {
         names
             .iter()
             .map(|n| Value::Token(n.as_str().into()))
-            .collect(),
+            .collect::<Vec<_>>()
+            .into(),
     ))
 }
 
@@ -1659,7 +1660,7 @@ impl<'a> Reader<'a> {
         kind: SpecKind,
     ) {
         fields.set(Field {
-            name: name.to_string(),
+            name: self.c.names.name(name),
             value,
             span: span(start, self.pos),
             registered: is_registered_field(name, kind),
@@ -2049,9 +2050,9 @@ impl<'a> Reader<'a> {
         };
         let end = self.pos;
         let strings: Vec<String> = items
-            .into_iter()
+            .iter()
             .filter_map(|v| match v {
-                Value::String(s) => Some(s.into()),
+                Value::String(s) => Some(s.to_string()),
                 _ => None,
             })
             .collect();
@@ -2104,8 +2105,8 @@ impl<'a> Reader<'a> {
             return self.error(start, "expected a list of integers");
         };
         Ok(items
-            .into_iter()
-            .filter_map(|v| match v {
+            .iter()
+            .filter_map(|v| match *v {
                 Value::Int(i) => Some(Spanned::new(i, span(start, start))),
                 _ => None,
             })
@@ -2469,20 +2470,20 @@ impl<'a> Reader<'a> {
             return self.expected("a dictionary of variant selections");
         };
         let mut out = Vec::new();
-        for (set, value) in entries {
+        for (set, value) in entries.iter() {
             let Value::String(selection) = value else {
                 return self.error(
                     self.pos,
                     format!("variant selection for '{set}' must be a string"),
                 );
             };
-            if !is_valid_variant_selection(&selection) {
+            if !is_valid_variant_selection(selection) {
                 return self.error(
                     self.pos,
                     format!("\"{selection}\" is not a valid variant name"),
                 );
             }
-            out.push((set, selection.into()));
+            out.push((set.clone(), selection.to_string()));
         }
         Ok(out)
     }
@@ -2796,7 +2797,7 @@ fn layer_offset_params(
             if let (Value::Dictionary(d), Some(data)) =
                 (reader.dictionary()?, custom_data.as_deref_mut())
             {
-                *data = d.into();
+                *data = d.to_vec();
             }
             c.pos = reader.c.pos;
             c.untyped_samples_pending = reader.c.untyped_samples_pending;

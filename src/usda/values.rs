@@ -184,7 +184,7 @@ impl<'a> Cursor<'a> {
     ) -> PResult<Option<Value>> {
         let start = self.pos;
         if self.empty_list()? {
-            return Ok(Some(Value::Array(Box::default())));
+            return Ok(Some(Value::Array(self.names.array(Vec::new()))));
         }
         let mut items = Vec::new();
         let mut shape: Vec<Option<usize>> = Vec::new();
@@ -202,8 +202,8 @@ impl<'a> Cursor<'a> {
             debug_assert_eq!(self.pos, end);
             return Ok(value);
         }
-        // The boxed slice is exact: growth by doubling left a third of the list unused.
-        Ok(Some(Value::Array(items.into())))
+        // The shared slice is exact: growth by doubling left a third of the list unused.
+        Ok(Some(Value::Array(self.names.array(items))))
     }
 
     /// One list level; `shape` records the length at each depth to reject ragged lists.
@@ -360,7 +360,7 @@ impl<'a> Cursor<'a> {
             if depth > 0 {
                 return Ok(Value::Array(numbers.into()));
             }
-            return Ok(assemble(scalar, numbers));
+            return assemble(scalar, numbers).map_or_else(|| self.bad_value(start), Ok);
         }
         if depth < dims.len() {
             return self.error(start, "tuple dimensions error: expected a tuple");
@@ -395,15 +395,16 @@ impl<'a> Cursor<'a> {
             _ => return None,
         };
         let (numbers, end) = numeric_array::real_tuple(self.src.as_bytes(), self.pos, arity)?;
-        let reals = numbers[..arity].iter().map(|&(from, to)| {
-            let real = match number_value(&self.src[from..to]) {
+        // On the stack: a half or float vector is then held in place without an allocation.
+        let mut reals = [0.0; 4];
+        for (real, &(from, to)) in reals.iter_mut().zip(&numbers[..arity]) {
+            *real = precision.round(match number_value(&self.src[from..to]) {
                 NumberLiteral::Unsigned(v) => v as f64,
                 NumberLiteral::Signed(v) => v as f64,
                 NumberLiteral::Real(v) => v,
-            };
-            precision.round(real)
-        });
-        let value = Value::Vector(reals.collect(), precision);
+            });
+        }
+        let value = Value::vector(&reals[..arity], precision)?;
         self.pos = end;
         // Numbers were read: as after any atom, usd-core's value reader is sound again.
         self.untyped_samples_pending = false;
@@ -482,12 +483,12 @@ impl<'a> Cursor<'a> {
                 return self.error(start, "expected a value in the tuple");
             }
             self.leave();
-            return Ok(Some(Value::Array(items.into())));
+            return Ok(Some(Value::Array(self.names.array(items))));
         }
         if self.at("[") {
             let start = self.pos;
             if top_level && self.empty_list()? {
-                return Ok(Some(Value::Array(Box::default())));
+                return Ok(Some(Value::Array(self.names.array(Vec::new()))));
             }
             self.pos = start + 1;
             self.enter()?;
@@ -504,7 +505,7 @@ impl<'a> Cursor<'a> {
                 return self.error(start, "expected a value in the list");
             }
             self.leave();
-            return Ok(Some(Value::Array(items.into())));
+            return Ok(Some(Value::Array(self.names.array(items))));
         }
         if self.at("<") {
             let path = self.path_ref()?;
@@ -548,14 +549,14 @@ fn untyped_atom(atom: Atom, names: &mut NameTable) -> Value {
         Atom::Number(NumberLiteral::Real(v)) => Value::Real(v, Precision::Double),
         Atom::Identifier(s) => Value::Token(names.name(&s)),
         Atom::String(s) => Value::String(s.into()),
-        Atom::Asset(s) => Value::Asset(s.into()),
+        Atom::Asset(s) => Value::Asset(names.name(&s)),
     }
 }
 
 /// Builds a vector, quaternion or matrix from its converted numbers, in the order they
 /// were written; numbers past the type's size (uncounted ones among a matrix's rows push
 /// the rest back) are dropped, as usd-core does.
-fn assemble(scalar: Scalar, numbers: Vec<Value>) -> Value {
+fn assemble(scalar: Scalar, numbers: Vec<Value>) -> Option<Value> {
     let size = scalar.dimensions().iter().product();
     let mut flat: Vec<f64> = Vec::with_capacity(size);
     for number in &numbers {
@@ -566,10 +567,10 @@ fn assemble(scalar: Scalar, numbers: Vec<Value>) -> Value {
     }
     flat.truncate(size);
     match scalar {
-        Scalar::Vector(Number::Real(p), _) | Scalar::Quat(p) => Value::Vector(flat.into(), p),
-        Scalar::Vector(_, _) => Value::Vector(flat.into(), Precision::Double),
-        Scalar::Matrix(_) => Value::Matrix(flat.into()),
-        _ => Value::Array(numbers.into()),
+        Scalar::Vector(Number::Real(p), _) | Scalar::Quat(p) => Value::vector(flat, p),
+        Scalar::Vector(_, _) => Value::vector(flat, Precision::Double),
+        Scalar::Matrix(_) => Value::matrix(flat),
+        _ => Some(Value::Array(numbers.into())),
     }
 }
 
@@ -649,7 +650,7 @@ fn convert_text(scalar: Scalar, atom: Atom, names: &mut NameTable) -> Option<Val
         (Scalar::Token, Atom::String(s)) => Some(Value::Token(
             names.name(s.split_once('\0').map_or(&*s, |(before, _)| before)),
         )),
-        (Scalar::Asset, Atom::String(s) | Atom::Asset(s)) => Some(Value::Asset(s.into())),
+        (Scalar::Asset, Atom::String(s) | Atom::Asset(s)) => Some(Value::Asset(names.name(&s))),
         (Scalar::PathExpression, Atom::String(s)) => Some(Value::PathExpression(s.into())),
         _ => None,
     }
@@ -692,7 +693,7 @@ mod tests {
         assert!(parse("double", "(1)").is_err());
         assert_eq!(
             parse("matrix2d", "((1, 2), (3, 4))").unwrap(),
-            Value::Matrix(vec![1.0, 2.0, 3.0, 4.0].into())
+            Value::matrix(vec![1.0, 2.0, 3.0, 4.0]).unwrap()
         );
         assert!(parse("int[]", "[1, 2, [3, 4]]").is_err());
         assert!(parse("int", "[1]").is_err());
@@ -741,7 +742,7 @@ mod tests {
         let ty = value_type("float3").unwrap();
         assert_eq!(
             cursor.typed_value(ty, true).unwrap(),
-            Some(Value::Vector(vec![1.0, 2.0, 3.0].into(), Precision::Float))
+            Value::vector(vec![1.0, 2.0, 3.0], Precision::Float)
         );
         assert_eq!(cursor.rest(), " rest");
     }
