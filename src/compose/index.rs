@@ -318,17 +318,6 @@ impl PrimIndex {
         (node, count)
     }
 
-    fn is_ancestor_or_self(&self, ancestor: NodeId, n: NodeId) -> bool {
-        let mut at = Some(n);
-        while let Some(i) = at {
-            if i == ancestor {
-                return true;
-            }
-            at = self.nodes[i].parent;
-        }
-        false
-    }
-
     /// Which of `a` and `b` a strength-order walk from `from` reaches first.
     fn origin_is_stronger(&self, from: NodeId, a: NodeId, b: NodeId) -> Ordering {
         if from == a {
@@ -347,11 +336,17 @@ impl PrimIndex {
     }
 
     /// The instance node inheriting the class hierarchy `n` belongs to, and the first
-    /// class of that hierarchy.
+    /// class of that hierarchy. A specializes node's root copy stands for its
+    /// placeholder, whose parent is the hierarchy's real instance (usd-core 26.11's
+    /// `Pcp_FindStartingNodeOfClassHierarchy`).
     fn class_hierarchy_start(&self, n: NodeId) -> (NodeId, NodeId) {
-        let depth = self.depth_below_introduction(n);
-        let mut instance = n;
-        let mut class = n;
+        let placeholder_of = |x: NodeId| match self.nodes[x].origin {
+            Some(origin) if is_propagated_specializes(self, x) => origin,
+            _ => x,
+        };
+        let mut instance = placeholder_of(n);
+        let depth = self.depth_below_introduction(instance);
+        let mut class = instance;
         while self.nodes[instance].arc.is_class_based()
             && self.depth_below_introduction(instance) == depth
         {
@@ -359,9 +354,27 @@ impl PrimIndex {
                 break;
             };
             class = instance;
-            instance = parent;
+            instance = placeholder_of(parent);
         }
         (instance, class)
+    }
+
+    /// Whether `n` lies below `ancestor` (or is it), a specializes node's root copy
+    /// counting as below its placeholder's parent: two specializes reached through
+    /// one another then keep the specialized-is-weaker order whatever their depths.
+    fn is_nested_under(&self, n: NodeId, ancestor: NodeId) -> bool {
+        let mut at = Some(n);
+        while let Some(i) = at {
+            if i == ancestor {
+                return true;
+            }
+            at = if is_propagated_specializes(self, i) {
+                self.nodes[i].origin
+            } else {
+                self.nodes[i].parent
+            };
+        }
+        false
     }
 
     /// Sibling strength (`Less` = `a` is stronger).
@@ -381,8 +394,8 @@ impl PrimIndex {
         if na.arc == ArcKind::Specialize {
             let (a_root, a_chain) = self.origin_root_with_count(a);
             let (b_root, b_chain) = self.origin_root_with_count(b);
-            let nested = self.is_ancestor_or_self(b_root, a_root)
-                || self.is_ancestor_or_self(a_root, b_root);
+            let nested =
+                self.is_nested_under(a_root, b_root) || self.is_nested_under(b_root, a_root);
             if !nested && deeper_first != Ordering::Equal {
                 return deeper_first;
             }
@@ -1480,12 +1493,8 @@ impl<'a> Indexer<'a> {
         let g = &st.graph;
         if g.nodes[n].arc.is_class_based() {
             // A specializes node's root copy implies classes from where its
-            // placeholder sits (usd-core 26.11, seen in its indexing trace).
-            let class = match g.nodes[n].origin {
-                Some(placeholder) if is_propagated_specializes(g, n) => placeholder,
-                _ => n,
-            };
-            let base = starting_node_for_implied_classes(g, class);
+            // placeholder sits (the class hierarchy's start looks through it).
+            let base = starting_node_for_implied_classes(g, n);
             self.add_task(st, TaskKind::ImpliedClasses, base);
         } else if has_class_based_child(g, n) {
             self.add_task(st, TaskKind::ImpliedClasses, n);
