@@ -1859,7 +1859,18 @@ impl<'a> Indexer<'a> {
                 LayerOffset::default(),
             )
             .with_root_identity();
-            self.add_class_based_arc(st, kind, n, n, map, arc_num as u32, None, Some(origin));
+            let inherit_path = target.clone();
+            self.add_class_based_arc(
+                st,
+                kind,
+                n,
+                n,
+                map,
+                inherit_path,
+                arc_num as u32,
+                None,
+                Some(origin),
+            );
         }
     }
 
@@ -1871,12 +1882,11 @@ impl<'a> Indexer<'a> {
         parent: NodeId,
         origin: NodeId,
         map: PathMap,
+        inherit_path: String,
         sibling: u32,
         ignore_if_same_as: Option<Site>,
         source: Option<ArcOrigin>,
     ) -> Option<NodeId> {
-        let implied = origin != parent;
-        let inherit_path = determine_inherit_path(&st.graph.nodes[parent].path, &map, implied)?;
         let site: Site = (st.graph.nodes[parent].stack, inherit_path.clone());
         if let Some(existing) = st.graph.nodes[parent]
             .children
@@ -2002,7 +2012,10 @@ impl<'a> Indexer<'a> {
                     && g.nodes[c].map_to_parent == dest_class
                     && !is_propagated_specializes(g, c)
             });
-            if dest_child.is_none() {
+            if dest_child.is_none()
+                && let Some(inherit_path) =
+                    implied_inherit_path(&g.nodes[dest].path, &g.nodes[src_child].path, transfer)
+            {
                 let (kind, sibling, source) = (
                     g.nodes[src_child].arc,
                     g.nodes[src_child].sibling_num,
@@ -2015,6 +2028,7 @@ impl<'a> Indexer<'a> {
                     dest,
                     src_child,
                     dest_class.clone(),
+                    inherit_path,
                     sibling,
                     Some(ignore),
                     source,
@@ -2553,19 +2567,19 @@ fn starting_node_for_implied_classes(g: &PrimIndex, n: NodeId) -> NodeId {
     start
 }
 
-/// The class site a parent path inherits through `map`. An implied class keeps the
-/// parent's variant selection; usd-core 26.11 maps an authored arc's variant-free path
-/// and puts no selection back (a class authored in the variant is then reached through
-/// its own ancestral variant arc).
-fn determine_inherit_path(parent_path: &str, map: &PathMap, implied: bool) -> Option<String> {
-    if !implied || !path::contains_variant(parent_path) {
-        return map.map_inverse(&path::strip_variants(parent_path));
+/// The site an implied class takes: the source class's path carried across the
+/// transfer function, inside the destination's variant selection when it has one
+/// (usd-core 26.11's `_DetermineInheritPath`). A class the transfer cannot carry (its
+/// image would collide with a mapped path) has no site there.
+fn implied_inherit_path(dest_path: &str, class_path: &str, transfer: &PathMap) -> Option<String> {
+    let mapped = transfer.map(&path::strip_variants(class_path))?;
+    if !path::contains_variant(dest_path) {
+        return Some(mapped);
     }
-    let mut variant_path = parent_path.to_string();
+    let mut variant_path = dest_path.to_string();
     while !variant_path.is_empty() && !path::is_variant_selection_path(&variant_path) {
         variant_path = path::parent(&variant_path);
     }
-    let mapped = map.map_inverse(&path::strip_variants(parent_path))?;
     Some(
         path::replace_prefix(&mapped, &path::strip_variants(&variant_path), &variant_path)
             .unwrap_or(mapped),
