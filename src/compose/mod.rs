@@ -1894,6 +1894,85 @@ def "Shot" (
         );
     }
 
+    /// Issue 3 (seeds 684, 832): two root copies of specializes, one reached through
+    /// the other, keep the specialized-is-weaker order whatever their namespace
+    /// depths. `/World/L` inherits `/_acls/L` ancestrally, which specializes `/_cls/L`
+    /// ancestrally, which specializes `/_cls2` (authored one level deeper). The copy of
+    /// `/_cls2` sits below `/_cls/L`'s copy by way of its placeholder, so usd-core
+    /// 26.11 orders `/_cls/L` first (its `Pcp` prim index of `/World/L`: inherit
+    /// `/_acls/L`, specialize `/_cls/L` ns 1, specialize `/_cls2` ns 2) and the prim is
+    /// a `Sphere` (`UsdPrim.GetTypeName()`), not `/_cls2`'s `Cube`.
+    #[test]
+    fn a_specialize_reached_through_another_stays_weaker_at_any_depth() {
+        let scene = Scene::new(
+            "specializes-nested-copies",
+            &[(
+                "root.usda",
+                r#"#usda 1.0
+def "World" (
+    inherits = </_acls>
+)
+{
+    def "L"
+    {
+    }
+}
+class "_acls" (
+    specializes = </_cls>
+)
+{
+}
+class "_cls"
+{
+    def Sphere "L" (
+        specializes = </_cls2>
+    )
+    {
+    }
+}
+class Cube "_cls2"
+{
+}
+"#,
+            )],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        assert_eq!(
+            stage.prim("/World/L").expect("composed").type_name,
+            "Sphere"
+        );
+    }
+
+    /// Issue 3 (seeds 163, 389, 409): an implied class's site is the source class's
+    /// path carried across the transfer function. `/_cls` references `a.usda`'s
+    /// `/Asset`, which inherits the asset's `/_cls`; carried across `/Asset -> /_cls`
+    /// that path would land on the referenced prim's own image, so there is no site
+    /// for it in the root layer stack. usd-core 26.11 composes `/_cls` from the
+    /// reference and the asset's class alone (prim index: reference `/Asset`, under it
+    /// inherit `/_cls`; no errors) and types it `Sphere`; mapping `/_cls` back through
+    /// the implied class instead found the root layer's unrelated `/Asset` (a `Cube`).
+    #[test]
+    fn an_implied_class_the_transfer_cannot_carry_has_no_site() {
+        let scene = Scene::new(
+            "implied-class-site",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef \"_cls\" (\n    references = @./a.usda@</Asset>\n)\n{\n}\ndef Cube \"Asset\"\n{\n}\n",
+                ),
+                (
+                    "a.usda",
+                    "#usda 1.0\ndef \"Asset\" (\n    inherits = </_cls>\n)\n{\n}\nclass Sphere \"_cls\"\n{\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        assert!(stage.errors.is_empty(), "{:?}", stage.errors);
+        assert_eq!(stage.prim("/_cls").expect("composed").type_name, "Sphere");
+    }
+
     /// The arcs of a prim index's root node, as (arc, site path, child count).
     fn root_arcs(index: &PrimIndex) -> Vec<(ArcKind, String, usize)> {
         index.nodes[0]
