@@ -27,15 +27,15 @@ use serde_json::Value;
 
 const DEFAULT_COUNT: u64 = 120;
 /// Share of scenes without specializes that must agree (measured: 120/120 on the default
-/// seeds, 997/999 on seeds 0..999).
+/// seeds, 998/999 on seeds 0..999).
 const FLOOR_WITHOUT_SPECIALIZES: f64 = 0.98;
-/// Share of all scenes that must agree (measured: 110/118 on the default seeds,
-/// 1421/1483 on seeds 0..1499).
-const FLOOR_ALL_ARCS: f64 = 0.91;
+/// Share of all scenes that must agree (measured: 117/118 on the default seeds,
+/// 1463/1482 on seeds 0..1499).
+const FLOOR_ALL_ARCS: f64 = 0.97;
 /// Share of scenes (either campaign) in which every prim luxlint reports a composition
 /// cycle, an unresolved target prim or an unresolved asset at is one usd-core reports
 /// `ArcCycle`, `UnresolvedPrimPath` or `InvalidAssetPath` at (measured: 120/120 without
-/// specializes and 117/118 with on the default seeds; 989/999 and 1466/1483 on seeds 0..999
+/// specializes and 117/118 with on the default seeds; 991/999 and 1471/1482 on seeds 0..999
 /// / 0..1499).
 /// luxlint reports an error once per authored arc and usd-core once per prim index that
 /// meets it, so luxlint's prims are a subset of usd-core's, not equal to them.
