@@ -1973,6 +1973,83 @@ class Cube "_cls2"
         assert_eq!(stage.prim("/_cls").expect("composed").type_name, "Sphere");
     }
 
+    /// Issue 3 (seeds 34, 130, 243, 290, 392, ...): a class hierarchy climbing out of a
+    /// specializes node's root copy continues from the copy's placeholder, so classes
+    /// found below the copy are implied where the placeholder sits. `/Ghost/L`'s
+    /// variant inherits `/World/_lcls`, whose ancestral specialize `/_acls/_lcls`
+    /// specializes `/_cls` inside the variant `shade=red`. usd-core 26.11's prim index
+    /// of `/Ghost/L` (`tools/prim_index_dump.py`) implies `/_cls` below the root-level
+    /// (inert) inherit `/World/_lcls`, under its placeholder `/_acls/_lcls`, as well as
+    /// under the copy: stopping at the copy, it never reached the placeholder.
+    #[test]
+    fn classes_below_a_specializes_copy_are_implied_at_its_placeholder() {
+        let scene = Scene::new(
+            "implied-below-specializes-copy",
+            &[(
+                "root.usda",
+                r#"#usda 1.0
+def Xform "World" (
+    variants = {
+        string shade = "red"
+    }
+    specializes = [</_cls2>, </_acls>]
+)
+{
+}
+class Xform "_acls" (
+    prepend variantSets = "shade"
+)
+{
+    variantSet "shade" = {
+        "red" {
+            class Xform "_lcls" (
+                specializes = </_cls>
+            )
+            {
+            }
+        }
+    }
+}
+def "Ghost"
+{
+    def DiskLight "L" (
+        variants = {
+            string lod = "hi"
+        }
+        prepend variantSets = "lod"
+    )
+    {
+        variantSet "lod" = {
+            "hi" (
+                inherits = [</World/_lcls>, </_cls2>]
+            ) {
+            }
+        }
+    }
+}
+"#,
+            )],
+        );
+        let (layers, root) = load(&scene);
+        let mut indexer = Indexer::new(&layers, root);
+        let pseudo_root = indexer.pseudo_root_index();
+        let ghost = indexer.compute_prim_index("/Ghost", &pseudo_root);
+        let light = indexer.compute_prim_index("/Ghost/L", &ghost);
+        let child = |n: usize, arc: ArcKind, path: &str| {
+            light.nodes[n]
+                .children
+                .iter()
+                .copied()
+                .find(|&c| light.nodes[c].arc == arc && light.nodes[c].path == path)
+        };
+        let inherit = child(0, ArcKind::Inherit, "/World/_lcls").expect("the implied inherit");
+        let placeholder =
+            child(inherit, ArcKind::Specialize, "/_acls/_lcls").expect("its ancestral specialize");
+        let implied = child(placeholder, ArcKind::Specialize, "/_cls")
+            .expect("/_cls implied at the placeholder");
+        assert!(light.nodes[implied].inert);
+    }
+
     /// The arcs of a prim index's root node, as (arc, site path, child count).
     fn root_arcs(index: &PrimIndex) -> Vec<(ArcKind, String, usize)> {
         index.nodes[0]
