@@ -8,9 +8,9 @@
 //!
 //! Two campaigns run: scenes without specializes arcs, and the full generator. Each must
 //! reach its agreement floor; `COMPOSE_FUZZ_STRICT=1` requires every scene to agree.
-//! The floors stand for known gaps (listed in the issue 3 notes: mostly specializes
-//! strength order and runaway class chains through ancestral variants); raise them as
-//! fixes land.
+//! The floors stand for known gaps (listed in the issue 3 notes and docs/benchmarks.md:
+//! mostly prims under instances whose proxies differ, and restrictions of implied
+//! classes); raise them as fixes land.
 //!
 //! Environment knobs for campaigns (defaults keep CI under a minute):
 //! `COMPOSE_FUZZ_FIRST` (first seed, 0), `COMPOSE_FUZZ_COUNT` (scenes per campaign,
