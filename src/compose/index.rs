@@ -579,7 +579,13 @@ impl PrimIndex {
                 direct = true;
                 break;
             }
-            at = self.nodes[i].parent;
+            // A specializes node's root copy takes its placeholder's dependency
+            // (usd-core 26.11 copies the flags from the origin).
+            at = if is_propagated_specializes(self, i) {
+                self.nodes[i].origin
+            } else {
+                self.nodes[i].parent
+            };
         }
         direct && self.can_contribute(n) && self.nodes[n].has_specs
     }
