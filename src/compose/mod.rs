@@ -2050,6 +2050,61 @@ def "Ghost"
         assert!(light.nodes[implied].inert);
     }
 
+    /// Issue 3 (15 all-arcs seeds, e.g. 24, 214, 1037): a specializes node's root copy
+    /// is an instanceable arc when its placeholder sits below a direct arc. `/World/M`
+    /// references `a.usda`'s `/Asset/A`, and `instanceable = true` reaches it only
+    /// through `/Asset`'s inherit chain ending in a specialize of `/_cls2`, so the
+    /// copy of `/_cls2/A` is due to an ancestor while its placeholder hangs below the
+    /// reference. usd-core 26.11 makes `/World/M` an instance (`UsdPrim.IsInstance()`)
+    /// and `/World/M/B` an instance proxy.
+    #[test]
+    fn a_specializes_copy_below_a_direct_arc_is_instanceable() {
+        let scene = Scene::new(
+            "instanceable-through-specialize",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef \"World\"\n{\n    def Mesh \"M\" (\n        references = @./a.usda@</Asset/A>\n    )\n    {\n    }\n}\n",
+                ),
+                (
+                    "a.usda",
+                    r#"#usda 1.0
+def "Asset" (
+    inherits = </_acls>
+)
+{
+}
+class "_acls" (
+    inherits = </_cls>
+)
+{
+}
+class "_cls" (
+    specializes = </_cls2>
+)
+{
+}
+class "_cls2"
+{
+    def "A" (
+        instanceable = true
+    )
+    {
+        def Xform "B"
+        {
+        }
+    }
+}
+"#,
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        assert!(stage.prim("/World/M").expect("composed").instance);
+        assert!(stage.prim("/World/M/B").expect("composed").instance_proxy);
+    }
+
     /// The arcs of a prim index's root node, as (arc, site path, child count).
     fn root_arcs(index: &PrimIndex) -> Vec<(ArcKind, String, usize)> {
         index.nodes[0]
