@@ -29,9 +29,9 @@ const DEFAULT_COUNT: u64 = 120;
 /// Share of scenes without specializes that must agree (measured: 120/120 on the default
 /// seeds, 998/999 on seeds 0..999).
 const FLOOR_WITHOUT_SPECIALIZES: f64 = 0.98;
-/// Share of all scenes that must agree (measured: 117/118 on the default seeds,
-/// 1463/1482 on seeds 0..1499).
-const FLOOR_ALL_ARCS: f64 = 0.97;
+/// Share of all scenes that must agree (measured: 118/118 on the default seeds,
+/// 1478/1482 on seeds 0..1499).
+const FLOOR_ALL_ARCS: f64 = 0.98;
 /// Share of scenes (either campaign) in which every prim luxlint reports a composition
 /// cycle, an unresolved target prim or an unresolved asset at is one usd-core reports
 /// `ArcCycle`, `UnresolvedPrimPath` or `InvalidAssetPath` at (measured: 120/120 without
