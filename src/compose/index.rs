@@ -318,17 +318,6 @@ impl PrimIndex {
         (node, count)
     }
 
-    fn is_ancestor_or_self(&self, ancestor: NodeId, n: NodeId) -> bool {
-        let mut at = Some(n);
-        while let Some(i) = at {
-            if i == ancestor {
-                return true;
-            }
-            at = self.nodes[i].parent;
-        }
-        false
-    }
-
     /// Which of `a` and `b` a strength-order walk from `from` reaches first.
     fn origin_is_stronger(&self, from: NodeId, a: NodeId, b: NodeId) -> Ordering {
         if from == a {
@@ -347,11 +336,17 @@ impl PrimIndex {
     }
 
     /// The instance node inheriting the class hierarchy `n` belongs to, and the first
-    /// class of that hierarchy.
+    /// class of that hierarchy. A specializes node's root copy stands for its
+    /// placeholder, whose parent is the hierarchy's real instance (usd-core 26.11's
+    /// `Pcp_FindStartingNodeOfClassHierarchy`).
     fn class_hierarchy_start(&self, n: NodeId) -> (NodeId, NodeId) {
-        let depth = self.depth_below_introduction(n);
-        let mut instance = n;
-        let mut class = n;
+        let placeholder_of = |x: NodeId| match self.nodes[x].origin {
+            Some(origin) if is_propagated_specializes(self, x) => origin,
+            _ => x,
+        };
+        let mut instance = placeholder_of(n);
+        let depth = self.depth_below_introduction(instance);
+        let mut class = instance;
         while self.nodes[instance].arc.is_class_based()
             && self.depth_below_introduction(instance) == depth
         {
@@ -359,9 +354,27 @@ impl PrimIndex {
                 break;
             };
             class = instance;
-            instance = parent;
+            instance = placeholder_of(parent);
         }
         (instance, class)
+    }
+
+    /// Whether `n` lies below `ancestor` (or is it), a specializes node's root copy
+    /// counting as below its placeholder's parent: two specializes reached through
+    /// one another then keep the specialized-is-weaker order whatever their depths.
+    fn is_nested_under(&self, n: NodeId, ancestor: NodeId) -> bool {
+        let mut at = Some(n);
+        while let Some(i) = at {
+            if i == ancestor {
+                return true;
+            }
+            at = if is_propagated_specializes(self, i) {
+                self.nodes[i].origin
+            } else {
+                self.nodes[i].parent
+            };
+        }
+        false
     }
 
     /// Sibling strength (`Less` = `a` is stronger).
@@ -381,8 +394,8 @@ impl PrimIndex {
         if na.arc == ArcKind::Specialize {
             let (a_root, a_chain) = self.origin_root_with_count(a);
             let (b_root, b_chain) = self.origin_root_with_count(b);
-            let nested = self.is_ancestor_or_self(b_root, a_root)
-                || self.is_ancestor_or_self(a_root, b_root);
+            let nested =
+                self.is_nested_under(a_root, b_root) || self.is_nested_under(b_root, a_root);
             if !nested && deeper_first != Ordering::Equal {
                 return deeper_first;
             }
@@ -566,7 +579,13 @@ impl PrimIndex {
                 direct = true;
                 break;
             }
-            at = self.nodes[i].parent;
+            // A specializes node's root copy takes its placeholder's dependency
+            // (usd-core 26.11 copies the flags from the origin).
+            at = if is_propagated_specializes(self, i) {
+                self.nodes[i].origin
+            } else {
+                self.nodes[i].parent
+            };
         }
         direct && self.can_contribute(n) && self.nodes[n].has_specs
     }
@@ -1517,12 +1536,8 @@ impl<'a> Indexer<'a> {
         let g = &st.graph;
         if g.nodes[n].arc.is_class_based() {
             // A specializes node's root copy implies classes from where its
-            // placeholder sits (usd-core 26.11, seen in its indexing trace).
-            let class = match g.nodes[n].origin {
-                Some(placeholder) if is_propagated_specializes(g, n) => placeholder,
-                _ => n,
-            };
-            let base = starting_node_for_implied_classes(g, class);
+            // placeholder sits (the class hierarchy's start looks through it).
+            let base = starting_node_for_implied_classes(g, n);
             self.add_task(st, TaskKind::ImpliedClasses, base);
         } else if has_class_based_child(g, n) {
             self.add_task(st, TaskKind::ImpliedClasses, n);
@@ -1887,7 +1902,18 @@ impl<'a> Indexer<'a> {
                 LayerOffset::default(),
             )
             .with_root_identity();
-            self.add_class_based_arc(st, kind, n, n, map, arc_num as u32, None, Some(origin));
+            let inherit_path = target.clone();
+            self.add_class_based_arc(
+                st,
+                kind,
+                n,
+                n,
+                map,
+                inherit_path,
+                arc_num as u32,
+                None,
+                Some(origin),
+            );
         }
     }
 
@@ -1899,12 +1925,11 @@ impl<'a> Indexer<'a> {
         parent: NodeId,
         origin: NodeId,
         map: PathMap,
+        inherit_path: String,
         sibling: u32,
         ignore_if_same_as: Option<Site>,
         source: Option<ArcOrigin>,
     ) -> Option<NodeId> {
-        let implied = origin != parent;
-        let inherit_path = determine_inherit_path(&st.graph.nodes[parent].path, &map, implied)?;
         let site: Site = (st.graph.nodes[parent].stack, inherit_path.clone());
         if let Some(existing) = st.graph.nodes[parent]
             .children
@@ -2030,7 +2055,10 @@ impl<'a> Indexer<'a> {
                     && g.nodes[c].map_to_parent == dest_class
                     && !is_propagated_specializes(g, c)
             });
-            if dest_child.is_none() {
+            if dest_child.is_none()
+                && let Some(inherit_path) =
+                    implied_inherit_path(&g.nodes[dest].path, &g.nodes[src_child].path, transfer)
+            {
                 let (kind, sibling, source) = (
                     g.nodes[src_child].arc,
                     g.nodes[src_child].sibling_num,
@@ -2043,6 +2071,7 @@ impl<'a> Indexer<'a> {
                     dest,
                     src_child,
                     dest_class.clone(),
+                    inherit_path,
                     sibling,
                     Some(ignore),
                     source,
@@ -2615,19 +2644,19 @@ fn starting_node_for_implied_classes(g: &PrimIndex, n: NodeId) -> NodeId {
     start
 }
 
-/// The class site a parent path inherits through `map`. An implied class keeps the
-/// parent's variant selection; usd-core 26.11 maps an authored arc's variant-free path
-/// and puts no selection back (a class authored in the variant is then reached through
-/// its own ancestral variant arc).
-fn determine_inherit_path(parent_path: &str, map: &PathMap, implied: bool) -> Option<String> {
-    if !implied || !path::contains_variant(parent_path) {
-        return map.map_inverse(&path::strip_variants(parent_path));
+/// The site an implied class takes: the source class's path carried across the
+/// transfer function, inside the destination's variant selection when it has one
+/// (usd-core 26.11's `_DetermineInheritPath`). A class the transfer cannot carry (its
+/// image would collide with a mapped path) has no site there.
+fn implied_inherit_path(dest_path: &str, class_path: &str, transfer: &PathMap) -> Option<String> {
+    let mapped = transfer.map(&path::strip_variants(class_path))?;
+    if !path::contains_variant(dest_path) {
+        return Some(mapped);
     }
-    let mut variant_path = parent_path.to_string();
+    let mut variant_path = dest_path.to_string();
     while !variant_path.is_empty() && !path::is_variant_selection_path(&variant_path) {
         variant_path = path::parent(&variant_path);
     }
-    let mapped = map.map_inverse(&path::strip_variants(parent_path))?;
     Some(
         path::replace_prefix(&mapped, &path::strip_variants(&variant_path), &variant_path)
             .unwrap_or(mapped),

@@ -1894,6 +1894,217 @@ def "Shot" (
         );
     }
 
+    /// Issue 3 (seeds 684, 832): two root copies of specializes, one reached through
+    /// the other, keep the specialized-is-weaker order whatever their namespace
+    /// depths. `/World/L` inherits `/_acls/L` ancestrally, which specializes `/_cls/L`
+    /// ancestrally, which specializes `/_cls2` (authored one level deeper). The copy of
+    /// `/_cls2` sits below `/_cls/L`'s copy by way of its placeholder, so usd-core
+    /// 26.11 orders `/_cls/L` first (its `Pcp` prim index of `/World/L`: inherit
+    /// `/_acls/L`, specialize `/_cls/L` ns 1, specialize `/_cls2` ns 2) and the prim is
+    /// a `Sphere` (`UsdPrim.GetTypeName()`), not `/_cls2`'s `Cube`.
+    #[test]
+    fn a_specialize_reached_through_another_stays_weaker_at_any_depth() {
+        let scene = Scene::new(
+            "specializes-nested-copies",
+            &[(
+                "root.usda",
+                r#"#usda 1.0
+def "World" (
+    inherits = </_acls>
+)
+{
+    def "L"
+    {
+    }
+}
+class "_acls" (
+    specializes = </_cls>
+)
+{
+}
+class "_cls"
+{
+    def Sphere "L" (
+        specializes = </_cls2>
+    )
+    {
+    }
+}
+class Cube "_cls2"
+{
+}
+"#,
+            )],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        assert_eq!(
+            stage.prim("/World/L").expect("composed").type_name,
+            "Sphere"
+        );
+    }
+
+    /// Issue 3 (seeds 163, 389, 409): an implied class's site is the source class's
+    /// path carried across the transfer function. `/_cls` references `a.usda`'s
+    /// `/Asset`, which inherits the asset's `/_cls`; carried across `/Asset -> /_cls`
+    /// that path would land on the referenced prim's own image, so there is no site
+    /// for it in the root layer stack. usd-core 26.11 composes `/_cls` from the
+    /// reference and the asset's class alone (prim index: reference `/Asset`, under it
+    /// inherit `/_cls`; no errors) and types it `Sphere`; mapping `/_cls` back through
+    /// the implied class instead found the root layer's unrelated `/Asset` (a `Cube`).
+    #[test]
+    fn an_implied_class_the_transfer_cannot_carry_has_no_site() {
+        let scene = Scene::new(
+            "implied-class-site",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef \"_cls\" (\n    references = @./a.usda@</Asset>\n)\n{\n}\ndef Cube \"Asset\"\n{\n}\n",
+                ),
+                (
+                    "a.usda",
+                    "#usda 1.0\ndef \"Asset\" (\n    inherits = </_cls>\n)\n{\n}\nclass Sphere \"_cls\"\n{\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        assert!(stage.errors.is_empty(), "{:?}", stage.errors);
+        assert_eq!(stage.prim("/_cls").expect("composed").type_name, "Sphere");
+    }
+
+    /// Issue 3 (seeds 34, 130, 243, 290, 392, ...): a class hierarchy climbing out of a
+    /// specializes node's root copy continues from the copy's placeholder, so classes
+    /// found below the copy are implied where the placeholder sits. `/Ghost/L`'s
+    /// variant inherits `/World/_lcls`, whose ancestral specialize `/_acls/_lcls`
+    /// specializes `/_cls` inside the variant `shade=red`. usd-core 26.11's prim index
+    /// of `/Ghost/L` (`tools/prim_index_dump.py`) implies `/_cls` below the root-level
+    /// (inert) inherit `/World/_lcls`, under its placeholder `/_acls/_lcls`, as well as
+    /// under the copy: stopping at the copy, it never reached the placeholder.
+    #[test]
+    fn classes_below_a_specializes_copy_are_implied_at_its_placeholder() {
+        let scene = Scene::new(
+            "implied-below-specializes-copy",
+            &[(
+                "root.usda",
+                r#"#usda 1.0
+def Xform "World" (
+    variants = {
+        string shade = "red"
+    }
+    specializes = [</_cls2>, </_acls>]
+)
+{
+}
+class Xform "_acls" (
+    prepend variantSets = "shade"
+)
+{
+    variantSet "shade" = {
+        "red" {
+            class Xform "_lcls" (
+                specializes = </_cls>
+            )
+            {
+            }
+        }
+    }
+}
+def "Ghost"
+{
+    def DiskLight "L" (
+        variants = {
+            string lod = "hi"
+        }
+        prepend variantSets = "lod"
+    )
+    {
+        variantSet "lod" = {
+            "hi" (
+                inherits = [</World/_lcls>, </_cls2>]
+            ) {
+            }
+        }
+    }
+}
+"#,
+            )],
+        );
+        let (layers, root) = load(&scene);
+        let mut indexer = Indexer::new(&layers, root);
+        let pseudo_root = indexer.pseudo_root_index();
+        let ghost = indexer.compute_prim_index("/Ghost", &pseudo_root);
+        let light = indexer.compute_prim_index("/Ghost/L", &ghost);
+        let child = |n: usize, arc: ArcKind, path: &str| {
+            light.nodes[n]
+                .children
+                .iter()
+                .copied()
+                .find(|&c| light.nodes[c].arc == arc && light.nodes[c].path == path)
+        };
+        let inherit = child(0, ArcKind::Inherit, "/World/_lcls").expect("the implied inherit");
+        let placeholder =
+            child(inherit, ArcKind::Specialize, "/_acls/_lcls").expect("its ancestral specialize");
+        let implied = child(placeholder, ArcKind::Specialize, "/_cls")
+            .expect("/_cls implied at the placeholder");
+        assert!(light.nodes[implied].inert);
+    }
+
+    /// Issue 3 (15 all-arcs seeds, e.g. 24, 214, 1037): a specializes node's root copy
+    /// is an instanceable arc when its placeholder sits below a direct arc. `/World/M`
+    /// references `a.usda`'s `/Asset/A`, and `instanceable = true` reaches it only
+    /// through `/Asset`'s inherit chain ending in a specialize of `/_cls2`, so the
+    /// copy of `/_cls2/A` is due to an ancestor while its placeholder hangs below the
+    /// reference. usd-core 26.11 makes `/World/M` an instance (`UsdPrim.IsInstance()`)
+    /// and `/World/M/B` an instance proxy.
+    #[test]
+    fn a_specializes_copy_below_a_direct_arc_is_instanceable() {
+        let scene = Scene::new(
+            "instanceable-through-specialize",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef \"World\"\n{\n    def Mesh \"M\" (\n        references = @./a.usda@</Asset/A>\n    )\n    {\n    }\n}\n",
+                ),
+                (
+                    "a.usda",
+                    r#"#usda 1.0
+def "Asset" (
+    inherits = </_acls>
+)
+{
+}
+class "_acls" (
+    inherits = </_cls>
+)
+{
+}
+class "_cls" (
+    specializes = </_cls2>
+)
+{
+}
+class "_cls2"
+{
+    def "A" (
+        instanceable = true
+    )
+    {
+        def Xform "B"
+        {
+        }
+    }
+}
+"#,
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        assert!(stage.prim("/World/M").expect("composed").instance);
+        assert!(stage.prim("/World/M/B").expect("composed").instance_proxy);
+    }
+
     /// The arcs of a prim index's root node, as (arc, site path, child count).
     fn root_arcs(index: &PrimIndex) -> Vec<(ArcKind, String, usize)> {
         index.nodes[0]
