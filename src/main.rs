@@ -11,6 +11,11 @@ use luxlint::fix::{self, FixMode};
 use luxlint::lint::{Config, Severity};
 use luxlint::report::{self, Format};
 
+/// mimalloc, as ruff and oxc use: the model is millions of small allocations freed
+/// together, which glibc's allocator served at a sixth of all CPU (see docs/benchmarks.md).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 const USAGE: &str = "\
 usage:
   luxlint check [PATH ...] [--format full|concise|json|github|sarif] [--config FILE]
