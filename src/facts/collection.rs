@@ -270,13 +270,9 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         if !self.authors_collection(prim, name) {
             return Arc::new(self.resolve_settings(prim, name));
         }
-        let key = (prim, name.to_owned());
-        if let Some(settings) = lock(&self.settings).get(&key) {
-            return Arc::clone(settings);
-        }
-        let settings = Arc::new(self.resolve_settings(prim, name));
-        lock(&self.settings).insert(key, Arc::clone(&settings));
-        settings
+        cached(&self.settings, (prim, name.to_owned()), || {
+            self.resolve_settings(prim, name)
+        })
     }
 
     fn resolve_settings(&self, prim: usize, name: &str) -> CollectionSettings {
@@ -373,13 +369,9 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 .push((name.to_owned(), Arc::clone(&query)));
             return query;
         }
-        let key = (prim, name.to_owned());
-        if let Some(query) = lock(&self.queries).get(&key) {
-            return Arc::clone(query);
-        }
-        let query = Arc::new(self.compute_query(prim, name));
-        lock(&self.queries).insert(key, Arc::clone(&query));
-        query
+        cached(&self.queries, (prim, name.to_owned()), || {
+            self.compute_query(prim, name)
+        })
     }
 
     fn compute_query(&self, prim: usize, name: &str) -> MembershipQuery {
@@ -985,6 +977,21 @@ fn rule_map_includes(rules: &BTreeMap<String, PathRule>, path: &str) -> bool {
 
 /// A cache's lock; a panic elsewhere leaves the cache usable (entries are
 /// only ever inserted whole).
+/// The answer cached under `key`, else computed (outside the lock: it may ask for other
+/// collections' answers) and cached.
+fn cached<T>(
+    cache: &Mutex<HashMap<CollectionKey, Arc<T>>>,
+    key: CollectionKey,
+    compute: impl FnOnce() -> T,
+) -> Arc<T> {
+    if let Some(answer) = lock(cache).get(&key) {
+        return Arc::clone(answer);
+    }
+    let answer = Arc::new(compute());
+    lock(cache).insert(key, Arc::clone(&answer));
+    answer
+}
+
 fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
     mutex
         .lock()
