@@ -520,7 +520,7 @@ impl Family {
     pub fn of(stage: &Stage<'_>, registry: &'static SchemaRegistry, id: usize) -> Family {
         let prim = &stage.prims[id];
         let type_name = prim.type_name.as_str();
-        let is = |base: &str| registry.prim_is_a(type_name, base);
+        let is = registry.type_is_a(type_name);
         if is("Mesh") {
             let definition = registry.definition(type_name, &prim.api_schemas);
             return if definition.has_applied("MeshLightAPI") {

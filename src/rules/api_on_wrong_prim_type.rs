@@ -26,7 +26,7 @@ pub struct ApiOnWrongPrimType;
 /// What is wrong with `entry` applied to prim `id`, and what to do, if anything is.
 fn misfit(ctx: &Context, id: usize, entry: &str) -> Option<(String, &'static str)> {
     let type_name = &ctx.prim(id).type_name;
-    let is_a = |base: &str| ctx.registry.prim_is_a(type_name, base);
+    let is_a = ctx.registry.type_is_a(type_name);
     let shown = if type_name.is_empty() {
         "an untyped prim".to_string()
     } else {

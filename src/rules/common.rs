@@ -25,9 +25,8 @@ pub fn is_light_filter(ctx: &Context, id: usize) -> bool {
 /// A light whose type is one of UsdLux's own light types (RectLight, DomeLight...):
 /// its emission is intrinsic, no material is read.
 pub fn is_intrinsic_light(ctx: &Context, id: usize) -> bool {
-    let type_name = &ctx.prim(id).type_name;
-    ctx.registry.prim_is_a(type_name, "BoundableLightBase")
-        || ctx.registry.prim_is_a(type_name, "NonboundableLightBase")
+    let is_a = ctx.registry.type_is_a(&ctx.prim(id).type_name);
+    is_a("BoundableLightBase") || is_a("NonboundableLightBase")
 }
 
 /// A light that emits from geometry (a Mesh, Volume or other Gprim with LightAPI,
@@ -54,12 +53,10 @@ pub enum Connectable {
 /// provides one. So a Shader with MeshLightAPI stays a non-container Shader.
 pub fn connectable(ctx: &Context, id: usize) -> Connectable {
     let prim = ctx.prim(id);
-    let registry = ctx.registry;
-    let type_behavior = if registry.prim_is_a(&prim.schema_type, "Shader") {
+    let is_a = ctx.registry.type_is_a(&prim.schema_type);
+    let type_behavior = if is_a("Shader") {
         Some(Connectable::NonContainer)
-    } else if registry.prim_is_a(&prim.schema_type, "NodeGraph")
-        || registry.prim_is_a(&prim.schema_type, "LightFilter")
-    {
+    } else if is_a("NodeGraph") || is_a("LightFilter") {
         Some(Connectable::Container)
     } else {
         None

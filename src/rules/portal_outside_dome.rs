@@ -24,10 +24,9 @@ pub const META: &RuleMeta = &RuleMeta {
 pub struct PortalOutsideDome;
 
 fn is_dome(ctx: &Context, id: usize) -> bool {
-    let type_name = &ctx.prim(id).type_name;
+    let is_a = ctx.registry.type_is_a(&ctx.prim(id).type_name);
     // DomeLight_1 is a separate schema version, not a DomeLight subtype.
-    ctx.registry.prim_is_a(type_name, "DomeLight")
-        || ctx.registry.prim_is_a(type_name, "DomeLight_1")
+    is_a("DomeLight") || is_a("DomeLight_1")
 }
 
 fn is_portal(ctx: &Context, id: usize) -> bool {

@@ -418,6 +418,12 @@ impl SchemaRegistry {
             .is_some_and(|info| info.inherits(base))
     }
 
+    /// [`Self::prim_is_a`] for one type and several bases: the type is looked up once.
+    pub fn type_is_a(&self, prim_type_name: &str) -> impl Fn(&str) -> bool + '_ {
+        let info = self.concrete_type(prim_type_name);
+        move |base| info.is_some_and(|info| info.inherits(base))
+    }
+
     /// The concrete typed schemas: the type names a prim can have, sorted
     /// (for nearest-name suggestions).
     pub fn type_names(&self) -> impl Iterator<Item = &str> {
@@ -567,6 +573,33 @@ pub fn make_instance_name(template: &str, instance: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One lookup of the type answers every base as `prim_is_a` does, for every schema
+    /// (API schemas and abstract types are no prim type) and for unknown names.
+    #[test]
+    fn a_type_looked_up_once_answers_as_prim_is_a() {
+        let registry = SchemaRegistry::get();
+        let names: Vec<&str> = registry.names.iter().map(String::as_str).collect();
+        let bases = [
+            "Xformable",
+            "BoundableLightBase",
+            "LightFilter",
+            "Mesh",
+            "Typed",
+        ];
+        for type_name in names.iter().copied().chain(["", "NoSuchType"]) {
+            let is_a = registry.type_is_a(type_name);
+            for base in bases.iter().copied().chain([type_name]) {
+                assert_eq!(
+                    is_a(base),
+                    registry.prim_is_a(type_name, base),
+                    "{type_name} is a {base}"
+                );
+            }
+        }
+        assert!(registry.type_is_a("SphereLight")("Xformable"));
+        assert!(!registry.type_is_a("LightAPI")("LightAPI"));
+    }
 
     #[test]
     fn embedded_data_loads() {
