@@ -34,6 +34,11 @@ use luxlint::usda::model::{Layer, PrimSpec};
 use luxlint::usda::{HeaderMode, parse_layer};
 use serde_json::{Value as Json, json};
 
+/// The allocator the `luxlint` binary uses, so the reader is measured as the tool runs it
+/// (reading a large layer into fresh memory costs very differently with huge pages).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// What the reader built, counted so the work cannot be optimized away and so memory
 /// can be put per prim.
 #[derive(Default)]
