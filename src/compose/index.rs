@@ -368,13 +368,20 @@ impl PrimIndex {
             if i == ancestor {
                 return true;
             }
-            at = if is_propagated_specializes(self, i) {
-                self.nodes[i].origin
-            } else {
-                self.nodes[i].parent
-            };
+            at = self.parent_through_placeholder(i);
         }
         false
+    }
+
+    /// The node `n` hangs below: its parent, or for a specializes node's root copy its
+    /// placeholder, which the copy stands for (usd-core 26.11 copies the placeholder's
+    /// dependency flags and nesting to it).
+    fn parent_through_placeholder(&self, n: NodeId) -> Option<NodeId> {
+        if is_propagated_specializes(self, n) {
+            self.nodes[n].origin
+        } else {
+            self.nodes[n].parent
+        }
     }
 
     /// Sibling strength (`Less` = `a` is stronger).
@@ -579,13 +586,7 @@ impl PrimIndex {
                 direct = true;
                 break;
             }
-            // A specializes node's root copy takes its placeholder's dependency
-            // (usd-core 26.11 copies the flags from the origin).
-            at = if is_propagated_specializes(self, i) {
-                self.nodes[i].origin
-            } else {
-                self.nodes[i].parent
-            };
+            at = self.parent_through_placeholder(i);
         }
         direct && self.can_contribute(n) && self.nodes[n].has_specs
     }

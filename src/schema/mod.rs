@@ -414,8 +414,7 @@ impl SchemaRegistry {
     /// concrete typed schema name gives a prim a schema type, so a prim typed
     /// `Boundable`, `LightAPI`, `UsdGeomXform` or `Bogus` is nothing.
     pub fn prim_is_a(&self, prim_type_name: &str, base: &str) -> bool {
-        self.concrete_type(prim_type_name)
-            .is_some_and(|info| info.inherits(base))
+        self.type_is_a(prim_type_name)(base)
     }
 
     /// [`Self::prim_is_a`] for one type and several bases: the type is looked up once.
