@@ -223,6 +223,30 @@ def SphereLight \"Bulb\"
 }
 
 #[test]
+fn a_non_finite_sample_behind_a_finite_default_is_found() {
+    // The default is finite; one sample is inf and one vector sample overflows float.
+    let layer = "#usda 1.0
+def SphereLight \"Bulb\"
+{
+    float inputs:intensity = 10
+    float inputs:intensity.timeSamples = {
+        1: 10,
+        2: inf,
+    }
+    color3f inputs:color.timeSamples = {
+        1: (1, 3.5e38, 1),
+    }
+}
+";
+    let found = check("samples", &[("root.usda", layer)], "");
+    let values = of(&found, "non-finite-value");
+    let messages: Vec<&str> = values.iter().map(|d| &*d.message).collect();
+    assert_eq!(values.len(), 2, "{messages:?}");
+    assert!(messages[0].ends_with("at time 2"), "{messages:?}");
+    assert!(messages[1].contains("overflows float"), "{messages:?}");
+}
+
+#[test]
 fn dump_writes_non_finite_emission_as_strings() {
     let dir = std::env::temp_dir().join(format!("luxlint-emission-dump-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp folder");

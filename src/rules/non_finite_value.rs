@@ -9,10 +9,12 @@
 
 use serde_json::json;
 
+use crate::compose::Prim;
 use crate::facts::light_emission::{authored_values, format_number};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
+use crate::usda::model::{AuthoredValue, PropertyKind, PropertySpec, ValueSlot};
 use crate::value::{Precision, Value};
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -39,6 +41,38 @@ fn components(value: &Value) -> Option<(Vec<f64>, Precision)> {
     }
 }
 
+fn has_non_finite_component(value: &Value) -> bool {
+    match value {
+        Value::Real(v, _) => !v.is_finite(),
+        _ => value
+            .vector_components()
+            .is_some_and(|(items, _)| items.iter().any(|c| !c.is_finite())),
+    }
+}
+
+/// The default and the samples a spec authors.
+fn value_slots(spec: &PropertySpec) -> impl Iterator<Item = &ValueSlot> {
+    let default = match &spec.kind {
+        PropertyKind::Attribute { default, .. } => default.as_ref(),
+        PropertyKind::Relationship { .. } => None,
+    };
+    let samples = spec.time_samples().map_or(&[][..], |s| &s.value[..]);
+    default.into_iter().chain(samples.iter().map(|s| &s.value))
+}
+
+/// Whether any opinion of the prim authors an `inputs:*` real or vector that is not
+/// finite: nearly every light authors none, and then no value of it is resolved (each
+/// resolution clones the value) to find nothing. Large arrays are left unparsed: they
+/// are neither reals nor vectors.
+fn authors_non_finite_input(prim: &Prim) -> bool {
+    prim.opinions
+        .iter()
+        .flat_map(|opinion| &opinion.spec.properties)
+        .filter(|spec| spec.name.starts_with("inputs:"))
+        .flat_map(value_slots)
+        .any(|slot| matches!(&slot.value, AuthoredValue::Value(v) if has_non_finite_component(v)))
+}
+
 /// The text of component `index` of a literal such as `(1, 3.5e38, 1)`.
 fn component_text(text: &str, index: usize) -> &str {
     let inner = text.trim().trim_start_matches('(').trim_end_matches(')');
@@ -61,6 +95,9 @@ impl Rule for NonFiniteValue {
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
         let prim = ctx.prim(id);
+        if !authors_non_finite_input(prim) {
+            return;
+        }
         for name in ctx.stage.property_names(prim) {
             if !name.starts_with("inputs:") {
                 continue;
