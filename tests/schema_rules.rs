@@ -174,3 +174,49 @@ def Xform \"B\" (\n    inherits = </Proto>\n)\n{\n}\n";
     let prims = &found[0].data.as_ref().expect("data").value()["prims"];
     assert_eq!(prims, &serde_json::json!(["/A/Bulb", "/B/Bulb"]));
 }
+
+#[test]
+fn instance_proxies_the_validators_walk_never_reaches_are_not_judged() {
+    // usd-core: `/World/Hidden/Old` is an instance proxy with IsDefined() true (from its
+    // prototype), but `/World` is an `over`, so `Usd.PrimRange` with the default predicate
+    // stops there; it visits only `/Shown` and `/Shown/Old`.
+    let scene = r#"#usda 1.0
+class Scope "HiddenProto"
+{
+    def GeometryLight "Old"
+    {
+    }
+}
+
+class Scope "ShownProto"
+{
+    def GeometryLight "Old"
+    {
+    }
+}
+
+over "World"
+{
+    def Xform "Hidden" (
+        instanceable = true
+        references = </HiddenProto>
+    )
+    {
+    }
+}
+
+def Xform "Shown" (
+    instanceable = true
+    references = </ShownProto>
+)
+{
+}
+"#;
+    let found = check("unreached-proxy", scene, "deprecated-schema");
+    let lines: Vec<u32> = found.iter().map(|d| d.position.line).collect();
+    assert_eq!(
+        lines,
+        [11],
+        "only the proxy under the defined `/Shown`: {found:?}"
+    );
+}

@@ -288,6 +288,8 @@ pub struct Context<'s, 'a> {
     /// Collection settings, membership queries and expansions, shared by the
     /// linking rules so each collection is resolved once per file.
     collections: OnceLock<CollectionFacts<'s, 'a>>,
+    /// Which prims are in the scene, see [`Context::in_scene`].
+    in_scene: Vec<bool>,
 }
 
 impl<'s, 'a> Context<'s, 'a> {
@@ -304,6 +306,12 @@ impl<'s, 'a> Context<'s, 'a> {
             .filter(|(_, definition)| definition.has_applied("LightAPI"))
             .map(|(i, _)| i)
             .collect();
+        // Prims are in pre-order: a parent's answer is known before its children's.
+        let mut in_scene: Vec<bool> = Vec::with_capacity(stage.prims.len());
+        for prim in &stage.prims {
+            let parent_in_scene = prim.parent.is_none_or(|parent| in_scene[parent]);
+            in_scene.push(parent_in_scene && prim.active && prim.defined && !prim.is_abstract);
+        }
         Context {
             stage,
             registry,
@@ -311,7 +319,18 @@ impl<'s, 'a> Context<'s, 'a> {
             lights,
             definitions,
             collections: OnceLock::new(),
+            in_scene,
         }
+    }
+
+    /// Whether the prim is on the walk usd-core's validators make,
+    /// `Usd.PrimRange(stage, TraverseInstanceProxies(PrimDefaultPredicate))`: it and every
+    /// ancestor active, loaded (every payload is), defined and not abstract. The walk prunes
+    /// at the first prim that fails, which matters for instance proxies: a proxy takes
+    /// `IsDefined` from its prototype, so below an instance that is not defined itself (an
+    /// `over` ancestor) it passes on its own, yet is never visited.
+    pub fn in_scene(&self, id: usize) -> bool {
+        self.in_scene.get(id).copied().unwrap_or(false)
     }
 
     /// Called by the engine once every whole-stage rule has run, while the per-light walk

@@ -5,7 +5,7 @@
 //! are ignored. Shading prims (Shader, NodeGraph, Material, LightFilter) own their
 //! `inputs:` namespace and are not judged.
 
-use super::common::{Connectable, connectable, in_scene, layer_text};
+use super::common::{Connectable, connectable, layer_text};
 use crate::compose::LayerId;
 use crate::lint::{
     Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
@@ -166,7 +166,7 @@ impl Rule for ApiNotApplied {
             .filter_map(|api| Some((*api, ctx.registry.schema_definition(api)?)))
             .collect();
         for (id, prim) in ctx.stage.prims.iter().enumerate() {
-            if !in_scene(prim) {
+            if !ctx.in_scene(id) {
                 continue;
             }
             let is_light = ctx.has_applied(id, "LightAPI");

@@ -4,7 +4,7 @@
 //! MeshLightAPI is meant). usd-core applies them anyway (it does not enforce
 //! `canOnlyApplyTo`, and these schemas declare none); renderers ignore or misread them.
 
-use super::common::{api_schema_entry_site, in_scene};
+use super::common::api_schema_entry_site;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
@@ -60,7 +60,7 @@ impl Rule for ApiOnWrongPrimType {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         for (id, prim) in ctx.stage.prims.iter().enumerate() {
-            if !in_scene(prim) {
+            if !ctx.in_scene(id) {
                 continue;
             }
             for entry in &prim.api_schemas {

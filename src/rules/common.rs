@@ -9,13 +9,6 @@ use crate::source::Span;
 use crate::usda::model::{FieldValue, ListOp, ListOpKind, PropertyKind};
 use crate::value::Value;
 
-/// `UsdPrimDefaultPredicate` as usd-core's validators traverse: active, defined
-/// (`def` here and in every ancestor) and not abstract (no `class` ancestor).
-/// Descendants of inactive prims are not on the stage at all.
-pub fn in_scene(prim: &Prim) -> bool {
-    prim.active && prim.defined && !prim.is_abstract
-}
-
 /// Whether the prim is a light filter (`UsdPrim::IsA<UsdLuxLightFilter>`).
 pub fn is_light_filter(ctx: &Context, id: usize) -> bool {
     ctx.registry

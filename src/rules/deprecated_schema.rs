@@ -1,7 +1,7 @@
 //! deprecated-schema: a prim typed GeometryLight, or a ListAPI entry in apiSchemas.
 //! UsdLux keeps both only for old files; renderers are dropping them.
 
-use super::common::{api_schema_entry_site, in_scene};
+use super::common::api_schema_entry_site;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
@@ -36,7 +36,7 @@ impl Rule for DeprecatedSchema {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         for (id, prim) in ctx.stage.prims.iter().enumerate() {
-            if !in_scene(prim) {
+            if !ctx.in_scene(id) {
                 continue;
             }
             for (name, instead) in DEPRECATED_TYPES {

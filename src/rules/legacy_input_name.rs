@@ -15,7 +15,7 @@ use std::collections::HashSet;
 use crate::lint::{
     Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{AuthoredProperties, Reported, is_traversed};
+use crate::rules::schema_support::{AuthoredProperties, Reported};
 use crate::schema::SchemaKind;
 use crate::usda::model::{PropertyKind, PropertySpec};
 
@@ -78,7 +78,7 @@ impl Rule for LegacyInputName {
         let mut reported = Reported::default();
         for &id in &ctx.lights {
             let prim = &stage.prims[id];
-            if !is_traversed(prim) {
+            if !ctx.in_scene(id) {
                 continue;
             }
             let definition = ctx.definition(id);

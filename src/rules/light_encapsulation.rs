@@ -4,7 +4,7 @@
 //! inside a connectable container. Follows usd-core 26.11's
 //! `usdLuxValidators:EncapsulationRulesValidator` prim for prim.
 
-use super::common::{Connectable, connectable, in_scene, is_light_filter};
+use super::common::{Connectable, connectable, is_light_filter};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
@@ -118,7 +118,7 @@ impl Rule for LightEncapsulation {
         let mut above: Vec<Option<bool>> = vec![None; ctx.stage.prims.len()];
         let mut connectable_above = |id: usize| ancestor_is_connectable(ctx, &mut above, id);
         for id in 0..ctx.stage.prims.len() {
-            if !in_scene(ctx.prim(id)) {
+            if !ctx.in_scene(id) {
                 continue;
             }
             let Some(message) = violation(ctx, id, &mut connectable_above) else {

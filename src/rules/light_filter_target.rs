@@ -1,7 +1,7 @@
 //! light-filter-target: a light's `light:filters` relationship targets a prim that does
 //! not exist or is not a LightFilter. Renderers drop such a filter silently.
 
-use super::common::{in_scene, is_light_filter, targets_with_sites};
+use super::common::{is_light_filter, targets_with_sites};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
@@ -27,7 +27,7 @@ impl Rule for LightFilterTarget {
 
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
-        if !in_scene(ctx.prim(id)) {
+        if !ctx.in_scene(id) {
             return;
         }
         for (target, layer, span) in targets_with_sites(ctx, id, "light:filters") {

@@ -5,7 +5,6 @@
 
 use super::common::{
     Binding, MATERIAL_SYNC_MODE, api_schema_entry_site, bound_material, has_authored_value,
-    in_scene,
 };
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
@@ -33,7 +32,7 @@ impl Rule for MaterialSyncDefaultSurprise {
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
         let prim = ctx.prim(id);
-        if !in_scene(prim)
+        if !ctx.in_scene(id)
             || !ctx.registry.prim_is_a(&prim.schema_type, "Mesh")
             || ctx.has_applied(id, "MeshLightAPI")
             || has_authored_value(ctx, id, MATERIAL_SYNC_MODE)

@@ -2,7 +2,7 @@
 //! (RectLight, SphereLight, DomeLight...). The mode only says how a geometry light's
 //! bound material and its emission combine; an intrinsic light has no such material.
 
-use super::common::{MATERIAL_SYNC_MODE, in_scene, is_intrinsic_light, material_sync_modes};
+use super::common::{MATERIAL_SYNC_MODE, is_intrinsic_light, material_sync_modes};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
@@ -29,7 +29,7 @@ impl Rule for MaterialSyncIgnored {
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
         let prim = ctx.prim(id);
-        if !in_scene(prim) || !is_intrinsic_light(ctx, id) {
+        if !ctx.in_scene(id) || !is_intrinsic_light(ctx, id) {
             return;
         }
         for mode in material_sync_modes(ctx, id) {

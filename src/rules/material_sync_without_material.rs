@@ -3,8 +3,8 @@
 //! materialGlowTintsLight) reads its bound material, but no material is bound.
 
 use super::common::{
-    Binding, MATERIAL_SYNC_MODE, api_schema_entry_site, bound_material, in_scene,
-    is_geometry_light, material_sync_modes,
+    Binding, MATERIAL_SYNC_MODE, api_schema_entry_site, bound_material, is_geometry_light,
+    material_sync_modes,
 };
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
@@ -35,7 +35,7 @@ impl Rule for MaterialSyncWithoutMaterial {
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
         let prim = ctx.prim(id);
-        if !in_scene(prim) || !is_geometry_light(ctx, id) {
+        if !ctx.in_scene(id) || !is_geometry_light(ctx, id) {
             return;
         }
         let modes: Vec<_> = material_sync_modes(ctx, id)

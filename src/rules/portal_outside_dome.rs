@@ -4,7 +4,7 @@
 
 use std::collections::HashSet;
 
-use super::common::{in_scene, targets_with_sites};
+use super::common::targets_with_sites;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
@@ -44,7 +44,7 @@ impl Rule for PortalOutsideDome {
             .lights
             .iter()
             .copied()
-            .filter(|&id| in_scene(ctx.prim(id)) && is_dome(ctx, id))
+            .filter(|&id| ctx.in_scene(id) && is_dome(ctx, id))
             .collect();
         let mut targeted: HashSet<String> = HashSet::new();
         for &dome in &domes {
@@ -72,7 +72,7 @@ impl Rule for PortalOutsideDome {
         }
         for &id in &ctx.lights {
             let prim = ctx.prim(id);
-            if !in_scene(prim) || !is_portal(ctx, id) {
+            if !ctx.in_scene(id) || !is_portal(ctx, id) {
                 continue;
             }
             let under_dome = prim.parent.is_some_and(|p| is_dome(ctx, p));

@@ -9,7 +9,7 @@
 //! comparison is the one usd-core makes between its stored value and the fallback. f64
 //! `==` means `-0` equals a `0` fallback and `nan` equals nothing.
 
-use super::common::{in_scene, is_light_filter, layer_text};
+use super::common::{is_light_filter, layer_text};
 use crate::lint::{
     Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
@@ -87,7 +87,7 @@ impl Rule for RedundantFallback {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         for (id, prim) in ctx.stage.prims.iter().enumerate() {
-            if !in_scene(prim) || !(ctx.has_applied(id, "LightAPI") || is_light_filter(ctx, id)) {
+            if !ctx.in_scene(id) || !(ctx.has_applied(id, "LightAPI") || is_light_filter(ctx, id)) {
                 continue;
             }
             let definition = ctx.definition(id);

@@ -11,14 +11,6 @@ use crate::schema::PrimDefinition;
 use crate::source::Span;
 use crate::usda::model::{PropertyKind, PropertySpec, ValueSlot};
 
-/// Whether `UsdValidationContext::Validate(stage)` visits the prim: its traversal is
-/// `UsdTraverseInstanceProxies(UsdPrimDefaultPredicate)`, i.e. active, loaded (every payload
-/// is), defined and not abstract, instance proxies included. Descendants of an inactive
-/// prim are not on the composed stage at all.
-pub(crate) fn is_traversed(prim: &Prim) -> bool {
-    prim.active && prim.defined && !prim.is_abstract
-}
-
 /// Optimal-string-alignment distance (insertions, deletions, substitutions and adjacent
 /// transpositions) between two names compared ASCII case-insensitively, so `Rectlight` is 0
 /// from `RectLight`. Names whose lengths differ by more than `limit` return `limit + 1`
@@ -106,7 +98,7 @@ pub(crate) fn traversed_with_properties<'c, 's: 'c, 'a>(
         .prims
         .iter()
         .enumerate()
-        .filter(|(_, prim)| is_traversed(prim))
+        .filter(|&(id, _)| ctx.in_scene(id))
         .map(|(id, prim)| (prim, ctx.definition(id), AuthoredProperties::of(prim)))
 }
 

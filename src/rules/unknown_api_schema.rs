@@ -9,7 +9,7 @@ use crate::compose::{LayerId, Prim};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{Reported, is_traversed, nearest};
+use crate::rules::schema_support::{Reported, nearest};
 use crate::schema::{CannotApply, split_schema_instance};
 use crate::source::Span;
 use crate::usda::model::{FieldValue, ListOpKind};
@@ -53,7 +53,7 @@ impl Rule for UnknownApiSchema {
         let registry = ctx.registry;
         let api_names: Vec<&str> = registry.api_schema_names().collect();
         let mut reported = Reported::default();
-        for prim in ctx.stage.prims.iter().filter(|p| is_traversed(p)) {
+        for (_, prim) in (ctx.stage.prims.iter().enumerate()).filter(|&(id, _)| ctx.in_scene(id)) {
             for entry in &prim.api_schemas {
                 let (schema_name, instance) = split_schema_instance(entry);
                 let with_instance = |schema: &str| match instance {

@@ -13,7 +13,7 @@ use std::collections::HashSet;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{AuthoredProperties, Reported, is_traversed, nearest};
+use crate::rules::schema_support::{AuthoredProperties, Reported, nearest};
 use crate::schema::INSTANCE_NAME_PLACEHOLDER;
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -81,7 +81,7 @@ impl Rule for UnknownLightInput {
         let mut reported = Reported::default();
         for (id, prim) in stage.prims.iter().enumerate() {
             let is_filter = registry.prim_is_a(&prim.schema_type, "LightFilter");
-            if !is_traversed(prim)
+            if !ctx.in_scene(id)
                 || !(is_filter || ctx.has_applied(id, "LightAPI"))
                 || registry.prim_is_a(&prim.schema_type, "PluginLight")
                 || registry.prim_is_a(&prim.schema_type, "PluginLightFilter")

@@ -8,7 +8,7 @@
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{Reported, is_traversed, nearest};
+use crate::rules::schema_support::{Reported, nearest};
 use crate::schema::SchemaKind;
 use crate::value::Value;
 
@@ -81,7 +81,7 @@ impl Rule for UnknownLightType {
         let mut reported = Reported::default();
         for (id, prim) in stage.prims.iter().enumerate() {
             let type_name = prim.type_name.as_str();
-            if !is_traversed(prim)
+            if !ctx.in_scene(id)
                 || type_name.is_empty()
                 || ctx.registry.schema(type_name).is_some()
                 || fallback_types.contains(&type_name)
