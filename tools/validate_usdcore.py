@@ -21,12 +21,17 @@ a layer and a path (AttributeTypeMismatch builds those, and the site API does no
 the path) it is the `<path>` the message names. With --time each record also has
 `open_seconds` (Usd.Stage.Open) and `validate_seconds` (Validate), wall clock in this
 process (interpreter start and `import pxr` excluded).
+
+With --timeout SECONDS each file is validated in a forked child with that much CPU time:
+a stage usd-core does not finish (some random scenes compose for minutes) gets
+{"opens": false, "error": "timeout"} instead of stopping the run.
 """
 
 import argparse
 import json
 import os
 import re
+import resource
 import sys
 import time
 
@@ -104,11 +109,31 @@ def validate(path, context, timed=False):
     return record
 
 
+def validate_in_child(path, context, timed, seconds):
+    """`validate` in a forked child limited to `seconds` of CPU time."""
+    read_end, write_end = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        os.close(read_end)
+        resource.setrlimit(resource.RLIMIT_CPU, (seconds, seconds + 1))
+        with os.fdopen(write_end, "w") as out:
+            out.write(json.dumps(validate(path, context, timed)))
+        os._exit(0)
+    os.close(write_end)
+    with os.fdopen(read_end) as answer:
+        text = answer.read()
+    os.waitpid(pid, 0)
+    if not text:
+        return {"file": path, "opens": False, "error": "timeout", "errors": []}
+    return json.loads(text)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("files", nargs="+")
     parser.add_argument("--validators", default=",".join(DEFAULT_VALIDATORS))
     parser.add_argument("--time", action="store_true", help="add open/validate seconds")
+    parser.add_argument("--timeout", type=int, help="CPU seconds per file (forked child)")
     args = parser.parse_args()
     from pxr import UsdValidation
 
@@ -118,7 +143,11 @@ def main():
         raise SystemExit(f"usd-core has {len(validators)} of the validators {names}")
     context = UsdValidation.ValidationContext(validators)
     for path in args.files:
-        print(json.dumps(validate(path, context, args.time)), flush=True)
+        if args.timeout:
+            record = validate_in_child(path, context, args.time, args.timeout)
+        else:
+            record = validate(path, context, args.time)
+        print(json.dumps(record), flush=True)
     return 0
 
 

@@ -1,0 +1,217 @@
+//! attribute-type-mismatch and light-encapsulation against usd-core on random scenes that
+//! nobody wrote by hand: `tools/compose_fuzz.py` writes seeded multi-layer scenes (classes,
+//! variants, instances under `over` ancestors, references, broken arcs), and every layer of
+//! each (root, sublayers, assets) is checked as a root layer of its own. usd-core runs its
+//! `usdValidation:AttributeTypeMismatch` and `usdLuxValidators:EncapsulationRulesValidator`
+//! on the same stages (`tools/validate_usdcore.py`, a CPU-time limit per stage: some random
+//! scenes take usd-core minutes); the (rule, prim, property) triples must be equal.
+//!
+//! The corpus and conformance layers are cross-checked by `usd_core_type_mismatch.rs` and
+//! `usd_core_encapsulation.rs`; random scenes found what those did not (instance proxies
+//! under an undefined instance, which usd-core's walk never visits).
+//!
+//! Knobs: `RULE_FUZZ_FIRST` (first seed, 0) and `RULE_FUZZ_COUNT` (seeds, 30).
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use luxlint::check::{FileStatus, Options, check_file};
+use luxlint::lint::Config;
+use serde_json::Value;
+
+const GENERATOR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tools/compose_fuzz.py");
+const VALIDATE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tools/validate_usdcore.py");
+const TYPE_MISMATCH: &str = "attribute-type-mismatch";
+const ENCAPSULATION: &str = "light-encapsulation";
+/// CPU seconds usd-core gets per stage.
+const USD_CORE_SECONDS: &str = "20";
+
+type Triples = BTreeSet<(&'static str, String, String)>;
+
+fn env_number(name: &str, default: u64) -> u64 {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+/// Every `.usda` under `dir`, sorted.
+fn layers(dir: &Path) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    let mut pending = vec![dir.to_path_buf()];
+    while let Some(folder) = pending.pop() {
+        for entry in std::fs::read_dir(&folder).into_iter().flatten().flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                pending.push(path);
+            } else if path.extension().is_some_and(|e| e == "usda") {
+                files.push(path);
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
+/// usd-core's triples for one validator record; None when it did not open the stage.
+fn usd_core_triples(record: &Value) -> Option<Triples> {
+    if record["opens"] != Value::Bool(true) {
+        return None;
+    }
+    let mut triples = Triples::new();
+    for error in record["errors"].as_array().into_iter().flatten() {
+        let path = error["path"].as_str().unwrap_or_default();
+        match error["validator"].as_str() {
+            Some("usdValidation:AttributeTypeMismatch") => {
+                let (prim, property) = path.rsplit_once('.').unwrap_or((path, ""));
+                triples.insert((TYPE_MISMATCH, prim.to_string(), property.to_string()));
+            }
+            Some("usdLuxValidators:EncapsulationRulesValidator") => {
+                triples.insert((ENCAPSULATION, path.to_string(), String::new()));
+            }
+            other => panic!("unexpected validator {other:?}"),
+        }
+    }
+    Some(triples)
+}
+
+/// Our triples: a type mismatch lists every prim its shared spec affects in `data.prims`.
+fn luxlint_triples(file: &Path) -> Result<Triples, String> {
+    let options = Options {
+        config: Config {
+            select: vec![TYPE_MISMATCH.to_string(), ENCAPSULATION.to_string()],
+            ..Config::default()
+        },
+        ..Options::default()
+    };
+    let report = check_file(file, &options);
+    if report.status != FileStatus::Ok {
+        return Err(format!(
+            "usd-core opens it, luxlint reads {:?}",
+            report.status
+        ));
+    }
+    let mut triples = Triples::new();
+    for d in &report.diagnostics {
+        let prim = d.prim.as_deref().unwrap_or_default().to_string();
+        if d.rule == ENCAPSULATION {
+            triples.insert((ENCAPSULATION, prim, String::new()));
+        } else if d.rule == TYPE_MISMATCH {
+            let property = d.property.as_deref().unwrap_or_default().to_string();
+            let data = d.data.as_ref().map(|data| data.value());
+            let prims: Vec<String> = data
+                .as_ref()
+                .and_then(|data| data["prims"].as_array())
+                .map(|prims| {
+                    prims
+                        .iter()
+                        .filter_map(|p| p.as_str().map(str::to_string))
+                        .collect()
+                })
+                .unwrap_or_else(|| vec![prim]);
+            for prim in prims {
+                triples.insert((TYPE_MISMATCH, prim, property.clone()));
+            }
+        }
+    }
+    Ok(triples)
+}
+
+#[test]
+fn rules_agree_with_usd_core_validators_on_random_scenes() {
+    let first = env_number("RULE_FUZZ_FIRST", 0);
+    let count = env_number("RULE_FUZZ_COUNT", 30);
+    let out = std::env::temp_dir().join(format!("luxlint-rule-fuzz-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let generated = Command::new("python3")
+        .arg(GENERATOR)
+        .arg("--out")
+        .arg(&out)
+        .args(["--first", &first.to_string(), "--count", &count.to_string()])
+        .output()
+        .expect("python3 runs");
+    if generated.status.code() == Some(3) {
+        eprintln!(
+            "SKIPPED: the scene generator cannot run: {}",
+            String::from_utf8_lossy(&generated.stderr).trim()
+        );
+        return;
+    }
+    assert!(generated.status.success(), "compose_fuzz.py failed");
+    let files = layers(&out);
+    let validated = Command::new("python3")
+        .arg(VALIDATE)
+        .args(["--timeout", USD_CORE_SECONDS, "--validators"])
+        .arg("usdValidation:AttributeTypeMismatch,usdLuxValidators:EncapsulationRulesValidator")
+        .args(&files)
+        .output()
+        .expect("python3 runs");
+    assert!(
+        validated.status.success(),
+        "validate_usdcore.py failed: {}",
+        String::from_utf8_lossy(&validated.stderr)
+    );
+    let records: Vec<Value> = String::from_utf8_lossy(&validated.stdout)
+        .lines()
+        .map(|line| serde_json::from_str(line).expect("a JSON line"))
+        .collect();
+    assert_eq!(records.len(), files.len(), "one record per layer");
+
+    let (mut compared, mut timed_out) = (0, 0);
+    let mut agreed = [0usize; 2];
+    let mut differences = Vec::new();
+    for (file, record) in files.iter().zip(&records) {
+        if record["error"] == "timeout" {
+            timed_out += 1;
+            continue;
+        }
+        let Some(theirs) = usd_core_triples(record) else {
+            continue;
+        };
+        compared += 1;
+        let shown = file
+            .strip_prefix(&out)
+            .unwrap_or(file)
+            .display()
+            .to_string();
+        let ours = match luxlint_triples(file) {
+            Ok(ours) => ours,
+            Err(why) => {
+                differences.push(format!("{shown}: {why}"));
+                continue;
+            }
+        };
+        for (rule, _, _) in theirs.intersection(&ours) {
+            agreed[usize::from(*rule == ENCAPSULATION)] += 1;
+        }
+        for (rule, prim, property) in theirs.difference(&ours) {
+            differences.push(format!(
+                "{shown}: usd-core only: {rule} <{prim}> {property}"
+            ));
+        }
+        for (rule, prim, property) in ours.difference(&theirs) {
+            differences.push(format!("{shown}: luxlint only: {rule} <{prim}> {property}"));
+        }
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    eprintln!(
+        "seeds {first}..{}: {compared} stages compared ({timed_out} beyond usd-core's time \
+         limit), {} type mismatches and {} encapsulation errors both report, {} differences",
+        first + count,
+        agreed[0],
+        agreed[1],
+        differences.len()
+    );
+    assert!(compared > 0, "usd-core opened none of the generated stages");
+    assert!(
+        agreed.iter().all(|&n| n > 0),
+        "one rule met no finding on these seeds: the cross-check checks nothing for it \
+         (type mismatches, encapsulation errors): {agreed:?}"
+    );
+    assert!(
+        differences.is_empty(),
+        "the rules differ from usd-core's validators:\n  {}",
+        differences.join("\n  ")
+    );
+}
