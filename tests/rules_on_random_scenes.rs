@@ -13,10 +13,10 @@
 //! Knobs: `RULE_FUZZ_FIRST` (first seed, 0) and `RULE_FUZZ_COUNT` (seeds, 30).
 
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-use luxlint::check::{FileStatus, Options, check_file};
+use luxlint::check::{FileStatus, Options, check_file, discover};
 use luxlint::lint::Config;
 use serde_json::Value;
 
@@ -34,24 +34,6 @@ fn env_number(name: &str, default: u64) -> u64 {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(default)
-}
-
-/// Every `.usda` under `dir`, sorted.
-fn layers(dir: &Path) -> Vec<PathBuf> {
-    let mut files = Vec::new();
-    let mut pending = vec![dir.to_path_buf()];
-    while let Some(folder) = pending.pop() {
-        for entry in std::fs::read_dir(&folder).into_iter().flatten().flatten() {
-            let path = entry.path();
-            if path.is_dir() {
-                pending.push(path);
-            } else if path.extension().is_some_and(|e| e == "usda") {
-                files.push(path);
-            }
-        }
-    }
-    files.sort();
-    files
 }
 
 /// usd-core's triples for one validator record; None when it did not open the stage.
@@ -139,7 +121,7 @@ fn rules_agree_with_usd_core_validators_on_random_scenes() {
         return;
     }
     assert!(generated.status.success(), "compose_fuzz.py failed");
-    let files = layers(&out);
+    let files = discover(std::slice::from_ref(&out));
     let validated = Command::new("python3")
         .arg(VALIDATE)
         .args(["--timeout", USD_CORE_SECONDS, "--validators"])
