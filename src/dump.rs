@@ -185,15 +185,15 @@ fn property_record(property: &PropertySpec, prim_path: &str) -> Json {
             false,
             0,
             Json::Null,
-            targets.as_ref().map_or(Json::Null, list_op_record),
+            targets.as_deref().map_or(Json::Null, list_op_record),
         ),
     };
     json!({
         "path": format!("{prim_path}.{}", property.name),
         "kind": kind,
         "typeName": type_name,
-        "variability": property.variability.as_str(),
-        "custom": property.custom,
+        "variability": property.variability().as_str(),
+        "custom": property.custom(),
         "hasDefault": has_default,
         "timeSamples": samples,
         "connections": connections,

@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use luxlint::usda::model::{AuthoredValue, FieldValue, Layer, PropertyKind};
+use luxlint::usda::model::{AuthoredValue, FieldValue, Layer};
 use luxlint::usda::{HeaderMode, MAX_DEPTH, ParseError, parse_layer, read_layer_bytes};
 use luxlint::value::Value;
 
@@ -43,12 +43,9 @@ fn prim_body(body: &str) -> String {
 
 fn default_of(layer: &Layer, name: &str) -> AuthoredValue {
     let property = layer.root_prims[0].property(name).expect("the property");
-    match &property.kind {
-        PropertyKind::Attribute {
-            default: Some(slot),
-            ..
-        } => slot.value.clone(),
-        other => panic!("no default on {name}: {other:?}"),
+    match property.default() {
+        Some(slot) => slot.value.clone(),
+        None => panic!("no default on {name}: {property:?}"),
     }
 }
 
@@ -626,9 +623,9 @@ fn usd_core_quirks_found_by_fuzzing() {
     );
     let layer = read(&prim_body("custom rel r\n    varying rel r\n    rel r")).expect("rels");
     let r = &layer.root_prims[0].properties[0];
-    assert!(r.custom, "custom is never cleared by a re-declaration");
+    assert!(r.custom(), "custom is never cleared by a re-declaration");
     assert_eq!(
-        r.variability.as_str(),
+        r.variability().as_str(),
         "uniform",
         "the last relationship statement wins"
     );

@@ -24,8 +24,8 @@ pub use layers::{LayerId, LayerSet, LoadError, LoadedLayer, StackLayer};
 use map::PathMap;
 
 use crate::usda::model::{
-    AuthoredValue, FieldValue, LayerOffset, ListOp, PrimSpec, PropertyKind, PropertySpec,
-    Specifier, ValueSlot,
+    AuthoredValue, FieldValue, LayerOffset, ListOp, PrimSpec, PropertyKind, PropertySpec, SlotRef,
+    Specifier,
 };
 use crate::usda::names::NameHasher;
 use crate::value::Value;
@@ -221,7 +221,7 @@ pub struct ResolvedValue<'a> {
     /// None when the strongest opinion is a value block.
     pub value: Option<Value>,
     pub opinion: usize,
-    pub slot: &'a ValueSlot,
+    pub slot: SlotRef<'a>,
 }
 
 /// True when some node contributes a spec (the prim exists on the stage).
@@ -648,37 +648,31 @@ impl<'a> Stage<'a> {
     }
 
     /// The strongest authored default of an attribute (`Get(Default)` before fallbacks).
+    #[inline]
     pub fn default_value(
         &self,
         prim: &Prim<'a>,
         property: &ResolvedProperty<'a>,
     ) -> Option<ResolvedValue<'a>> {
-        for &(opinion, spec) in &property.specs {
-            let PropertyKind::Attribute {
-                default: Some(slot),
-                type_name,
-                ..
-            } = &spec.kind
-            else {
-                continue;
-            };
-            let value = self.slot_value(prim.opinions[opinion].layer, slot, type_name);
-            let value = match value {
-                Some(Value::Blocked) => None,
-                other => other,
-            };
-            return Some(ResolvedValue {
-                value,
-                opinion,
-                slot,
-            });
-        }
-        None
+        let (opinion, spec, slot) = property
+            .specs
+            .iter()
+            .find_map(|&(opinion, spec)| Some((opinion, spec, spec.default()?)))?;
+        let type_name = spec.type_name()?;
+        let value = match self.slot_value(prim.opinions[opinion].layer, slot, type_name) {
+            Some(Value::Blocked) => None,
+            other => other,
+        };
+        Some(ResolvedValue {
+            value,
+            opinion,
+            slot,
+        })
     }
 
     /// A value slot's value, parsing a deferred array from its layer's text.
-    pub fn slot_value(&self, layer: LayerId, slot: &ValueSlot, type_name: &str) -> Option<Value> {
-        match &slot.value {
+    pub fn slot_value(&self, layer: LayerId, slot: SlotRef, type_name: &str) -> Option<Value> {
+        match slot.value {
             AuthoredValue::Value(v) => Some(v.clone()),
             AuthoredValue::Deferred => {
                 let text = &self.layers.get(layer).text;
@@ -693,7 +687,7 @@ impl<'a> Stage<'a> {
         let mut result: Vec<String> = Vec::new();
         for &(opinion, spec) in property.specs.iter().rev() {
             let op = match &spec.kind {
-                PropertyKind::Relationship { targets } => targets.as_ref(),
+                PropertyKind::Relationship { targets } => targets.as_deref(),
                 PropertyKind::Attribute { .. } => spec.connections(),
             };
             if let Some(op) = op {

@@ -39,7 +39,7 @@ use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 use crate::compose::{LayerId, Prim, Stage};
 use crate::facts::path_expression::{ObjectFacts, PathExpression, SearchObject, Specifier};
 use crate::schema::{PrimDefinition, SchemaKind, SchemaRegistry, split_schema_instance};
-use crate::usda::model::{PropertyKind, PropertySpec, Specifier as SpecSpecifier, ValueSlot};
+use crate::usda::model::{PropertySpec, SlotRef, Specifier as SpecSpecifier};
 use crate::value::Value;
 
 /// The multiple-apply schema that defines collections.
@@ -521,12 +521,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         let property = self.stage.property(prim, attribute)?;
         let mut opinions = Vec::new();
         for &(opinion, spec) in &property.specs {
-            let PropertyKind::Attribute {
-                default: Some(slot),
-                type_name,
-                ..
-            } = &spec.kind
-            else {
+            let (Some(slot), Some(type_name)) = (spec.default(), spec.type_name()) else {
                 continue;
             };
             let layer = prim.opinions[opinion].layer;
@@ -558,12 +553,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             return Resolved::Unauthored;
         };
         for &(opinion, spec) in &property.specs {
-            let PropertyKind::Attribute {
-                default: Some(slot),
-                type_name,
-                ..
-            } = &spec.kind
-            else {
+            let (Some(slot), Some(type_name)) = (spec.default(), spec.type_name()) else {
                 continue;
             };
             let layer = prim.opinions[opinion].layer;
@@ -887,15 +877,10 @@ pub fn strongest_default<'a>(
     stage: &Stage<'a>,
     prim: &Prim<'a>,
     name: &str,
-) -> Option<(LayerId, &'a ValueSlot, Option<Value>)> {
+) -> Option<(LayerId, SlotRef<'a>, Option<Value>)> {
     let property = stage.property(prim, name)?;
     property.specs.iter().find_map(|&(opinion, spec)| {
-        let PropertyKind::Attribute {
-            default: Some(slot),
-            type_name,
-            ..
-        } = &spec.kind
-        else {
+        let (Some(slot), Some(type_name)) = (spec.default(), spec.type_name()) else {
             return None;
         };
         let layer = prim.opinions[opinion].layer;

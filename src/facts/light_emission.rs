@@ -44,7 +44,7 @@ use crate::facts::emission::{
 use crate::facts::xform::{LocalTransform, local_transform, world_transform};
 use crate::schema::{PrimDefinition, SchemaRegistry};
 use crate::source::Span;
-use crate::usda::model::{LayerOffset, PropertyKind, PropertySpec, TimeSample};
+use crate::usda::model::{LayerOffset, PropertyKind, PropertySpec, SlotRef, TimeSample};
 use crate::value::Value;
 
 /// When a value is read.
@@ -101,7 +101,7 @@ pub struct Authored {
 pub fn value_at(stage: &Stage<'_>, prim: &Prim<'_>, name: &str, time: Time) -> Option<Authored> {
     let specs = attribute_specs(stage, prim, name);
     let spec = match time {
-        Time::Default => specs.iter().find(|s| s.default.is_some())?,
+        Time::Default => specs.iter().find(|s| s.spec.has_default())?,
         Time::At(_) => specs.iter().find(|s| s.answers_numeric_times())?,
     };
     if let (Time::At(t), Some(samples)) = (time, spec.samples) {
@@ -112,7 +112,7 @@ pub fn value_at(stage: &Stage<'_>, prim: &Prim<'_>, name: &str, time: Time) -> O
         }
         .at(t);
     }
-    let authored = spec.authored(stage, spec.default?, None)?;
+    let authored = spec.authored(stage, spec.spec.default()?, None)?;
     (authored.value != Value::Blocked).then_some(authored)
 }
 
@@ -122,8 +122,8 @@ pub fn value_at(stage: &Stage<'_>, prim: &Prim<'_>, name: &str, time: Time) -> O
 pub fn authored_values(stage: &Stage<'_>, prim: &Prim<'_>, name: &str) -> Vec<Authored> {
     let specs = attribute_specs(stage, prim, name);
     let mut out = Vec::new();
-    if let Some(spec) = specs.iter().find(|s| s.default.is_some()) {
-        let slot = spec.default.as_ref().map(|slot| (slot, None));
+    if let Some(spec) = specs.iter().find(|s| s.spec.has_default()) {
+        let slot = spec.spec.default().map(|slot| (slot, None));
         out.extend(slot.and_then(|(slot, time)| spec.authored(stage, slot, time)));
     }
     if let Some(spec) = specs.iter().find(|s| s.answers_numeric_times())
@@ -131,7 +131,9 @@ pub fn authored_values(stage: &Stage<'_>, prim: &Prim<'_>, name: &str) -> Vec<Au
     {
         let mut sampled: Vec<Authored> = samples
             .iter()
-            .filter_map(|s| spec.authored(stage, &s.value, Some(stage_time(spec.offset, s.time))))
+            .filter_map(|s| {
+                spec.authored(stage, s.value.slot(), Some(stage_time(spec.offset, s.time)))
+            })
             .collect();
         sampled.sort_by(|a, b| {
             let time = |x: &Authored| x.source.sample_time.unwrap_or(f64::NAN);
@@ -149,7 +151,6 @@ struct AttributeSpec<'a> {
     offset: LayerOffset,
     spec: &'a PropertySpec,
     type_name: &'a str,
-    default: Option<&'a crate::usda::model::ValueSlot>,
     /// Non-empty samples only.
     samples: Option<&'a [TimeSample]>,
 }
@@ -157,13 +158,13 @@ struct AttributeSpec<'a> {
 impl AttributeSpec<'_> {
     /// Whether `Get(time)` at a numeric time stops at this spec.
     fn answers_numeric_times(&self) -> bool {
-        self.samples.is_some() || self.default.is_some()
+        self.samples.is_some() || self.spec.has_default()
     }
 
     fn authored(
         &self,
         stage: &Stage<'_>,
-        slot: &crate::usda::model::ValueSlot,
+        slot: SlotRef<'_>,
         sample_time: Option<f64>,
     ) -> Option<Authored> {
         let value = stage.slot_value(self.layer, slot, self.type_name)?;
@@ -201,14 +202,11 @@ impl<'a> AttributeSpecs<'_, 'a> {
     fn iter(&self) -> impl Iterator<Item = AttributeSpec<'a>> + '_ {
         let specs = self.property.as_ref().map_or(&[][..], |p| &p.specs[..]);
         specs.iter().map_while(|&(opinion, spec)| match &spec.kind {
-            PropertyKind::Attribute {
-                type_name, default, ..
-            } => Some(AttributeSpec {
+            PropertyKind::Attribute { type_name, .. } => Some(AttributeSpec {
                 layer: self.prim.opinions[opinion].layer,
                 offset: self.prim.opinions[opinion].offset,
                 spec,
                 type_name,
-                default: default.as_ref(),
                 samples: spec
                     .time_samples()
                     .map(|s| s.value.as_slice())
@@ -286,7 +284,7 @@ impl Samples<'_, '_> {
         let lower_time = self.time(lower_index);
         let mut lower = self.spec.authored(
             self.stage,
-            &self.in_stage_order(lower_index).value,
+            self.in_stage_order(lower_index).value.slot(),
             Some(lower_time),
         )?;
         if lower.value == Value::Blocked {
@@ -294,7 +292,7 @@ impl Samples<'_, '_> {
         }
         if low > 0 && low < self.samples.len() && lower_time < t {
             let upper_time = self.time(low);
-            let upper = &self.in_stage_order(low).value;
+            let upper = self.in_stage_order(low).value.slot();
             let upper_value = self
                 .stage
                 .slot_value(self.spec.layer, upper, self.spec.type_name);

@@ -269,7 +269,9 @@ pub fn material_sync_modes(ctx: &Context, id: usize) -> Vec<SyncMode> {
         if let Some((opinion, samples)) = samples {
             let layer = prim.opinions[opinion].layer;
             for sample in &samples.value {
-                if let Some(Value::Token(mode)) = stage.slot_value(layer, &sample.value, "token") {
+                if let Some(Value::Token(mode)) =
+                    stage.slot_value(layer, sample.value.slot(), "token")
+                {
                     modes.push(SyncMode {
                         mode: mode.into(),
                         site: Some((layer, sample.value.span)),

@@ -9,7 +9,7 @@ use crate::facts::path_expression;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::usda::model::{AuthoredValue, PropertyKind, ValueSlot};
+use crate::usda::model::{AuthoredValue, SlotRef};
 use crate::value::Value;
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -44,20 +44,15 @@ impl Rule for InvalidPathExpression {
                 };
                 // The strongest spec is the one usd-core reads.
                 let (opinion, spec) = property.specs[0];
-                let (
-                    PropertyKind::Attribute {
-                        type_name, default, ..
-                    },
-                    Some(type_span),
-                ) = (&spec.kind, spec.type_span())
+                let (Some(type_name), Some(type_span)) = (spec.type_name(), spec.type_span())
                 else {
                     continue;
                 };
                 let layer = prim.opinions[opinion].layer;
-                let slots = default.iter().chain(
+                let slots = spec.default().into_iter().chain(
                     spec.time_samples()
                         .into_iter()
-                        .flat_map(|s| s.value.iter().map(|t| &t.value)),
+                        .flat_map(|s| s.value.iter().map(|t| t.value.slot())),
                 );
                 for slot in slots {
                     let Some(text) = authored_text(slot) else {
@@ -92,8 +87,8 @@ impl Rule for InvalidPathExpression {
 }
 
 /// The text of a string or token value (pathExpression values were checked by the reader).
-fn authored_text(slot: &ValueSlot) -> Option<&str> {
-    match &slot.value {
+fn authored_text(slot: SlotRef<'_>) -> Option<&str> {
+    match slot.value {
         AuthoredValue::Value(text @ (Value::String(_) | Value::Token(_))) => text.as_str(),
         _ => None,
     }

@@ -17,7 +17,7 @@ use crate::lint::{
 };
 use crate::rules::schema_support::{AuthoredProperties, Reported, is_traversed};
 use crate::schema::SchemaKind;
-use crate::usda::model::{PropertyKind, PropertySpec};
+use crate::usda::model::PropertySpec;
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "legacy-input-name",
@@ -42,10 +42,10 @@ const LUX_PLUGIN: &str = "usdLux";
 fn declared_once(spec: &PropertySpec) -> bool {
     let inside =
         |part: crate::source::Span| spec.span.start <= part.start && part.end <= spec.span.end;
-    let PropertyKind::Attribute { default, .. } = &spec.kind else {
+    if !spec.is_attribute() {
         return false;
-    };
-    default.as_ref().is_none_or(|slot| inside(slot.span))
+    }
+    spec.default().is_none_or(|slot| inside(slot.span))
         && spec
             .time_samples()
             .is_none_or(|samples| inside(samples.span))

@@ -14,7 +14,7 @@ use crate::lint::{
     Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
 use crate::source::Span;
-use crate::usda::model::{PropertyKind, PropertySpec};
+use crate::usda::model::PropertySpec;
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "redundant-fallback",
@@ -33,17 +33,14 @@ pub struct RedundantFallback;
 /// Whether a weaker spec authors a value the default overrides (a value block does
 /// not count: it resolves to the fallback too).
 fn overrides_a_value(weaker: &[(usize, &PropertySpec)]) -> bool {
-    weaker.iter().any(|(_, spec)| match &spec.kind {
-        PropertyKind::Attribute { default, .. } => {
-            spec.time_samples().is_some()
-                || default.as_ref().is_some_and(|slot| {
-                    !matches!(
-                        slot.value,
-                        crate::usda::model::AuthoredValue::Value(crate::value::Value::Blocked)
-                    )
-                })
-        }
-        PropertyKind::Relationship { .. } => false,
+    weaker.iter().any(|(_, spec)| {
+        spec.time_samples().is_some()
+            || spec.default().is_some_and(|slot| {
+                !matches!(
+                    slot.value,
+                    crate::usda::model::AuthoredValue::Value(crate::value::Value::Blocked)
+                )
+            })
     })
 }
 
@@ -51,13 +48,7 @@ fn overrides_a_value(weaker: &[(usize, &PropertySpec)]) -> bool {
 /// None when the statement carries more than the default (metadata, time samples,
 /// connections), which deleting would lose.
 fn delete_statement(text: &str, spec: &PropertySpec) -> Option<Span> {
-    let PropertyKind::Attribute {
-        default: Some(slot),
-        ..
-    } = &spec.kind
-    else {
-        return None;
-    };
+    let slot = spec.default()?;
     if !spec.fields().entries.is_empty()
         || spec.time_samples().is_some()
         || spec.connections().is_some()
@@ -107,17 +98,10 @@ impl Rule for RedundantFallback {
                 if resolved.value.as_ref() != Some(fallback) {
                     continue;
                 }
-                let Some(position) = property
-                    .specs
-                    .iter()
-                    .position(|(_, spec)| match &spec.kind {
-                        PropertyKind::Attribute {
-                            default: Some(slot),
-                            ..
-                        } => std::ptr::eq(slot, resolved.slot),
-                        _ => false,
-                    })
-                else {
+                let Some(position) = property.specs.iter().position(|(_, spec)| {
+                    spec.default()
+                        .is_some_and(|slot| std::ptr::eq(slot.value, resolved.slot.value))
+                }) else {
                     continue;
                 };
                 let spec = property.specs[position].1;

@@ -9,7 +9,7 @@ use crate::compose::{LayerId, Prim, ResolvedProperty, ResolvedValue, Stage};
 use crate::lint::Context;
 use crate::schema::PrimDefinition;
 use crate::source::Span;
-use crate::usda::model::{PropertyKind, PropertySpec, ValueSlot};
+use crate::usda::model::{PropertyKind, PropertySpec, SlotRef};
 
 /// Whether `UsdValidationContext::Validate(stage)` visits the prim: its traversal is
 /// `UsdTraverseInstanceProxies(UsdPrimDefaultPredicate)`, i.e. active, loaded (every payload
@@ -213,7 +213,7 @@ impl<'a> AuthoredProperties<'a> {
 pub(crate) struct EffectiveValue<'a> {
     pub layer: LayerId,
     pub spec: &'a PropertySpec,
-    pub slot: &'a ValueSlot,
+    pub slot: SlotRef<'a>,
     /// The sample's time in the spec's layer (`None` for the default).
     pub time: Option<f64>,
 }
@@ -262,7 +262,7 @@ pub(crate) fn effective_values<'a>(
         out.extend(samples.value.iter().map(|sample| EffectiveValue {
             layer,
             spec,
-            slot: &sample.value,
+            slot: sample.value.slot(),
             time: Some(sample.time),
         }));
     }

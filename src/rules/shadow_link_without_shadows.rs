@@ -80,7 +80,7 @@ fn shadows_on_at_some_time(ctx: &Context, prim: &crate::compose::Prim) -> bool {
     };
     samples.value.iter().any(|sample| {
         matches!(
-            ctx.stage.slot_value(layer, &sample.value, type_name),
+            ctx.stage.slot_value(layer, sample.value.slot(), type_name),
             Some(Value::Bool(true))
         )
     })

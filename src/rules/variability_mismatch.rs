@@ -80,7 +80,7 @@ impl Rule for VariabilityMismatch {
                     else {
                         continue;
                     };
-                    let authored_uniform = spec.variability == Variability::Uniform;
+                    let authored_uniform = spec.variability() == Variability::Uniform;
                     if authored_uniform == schema_uniform
                         || !*lux_owned
                             .entry((schema, name))

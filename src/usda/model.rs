@@ -455,6 +455,23 @@ pub struct ValueSlot {
     pub span: Span,
 }
 
+impl ValueSlot {
+    pub fn slot(&self) -> SlotRef<'_> {
+        SlotRef {
+            value: &self.value,
+            span: self.span,
+        }
+    }
+}
+
+/// An authored value and where it was written, borrowed: a time sample's [`ValueSlot`], or
+/// an attribute's default, whose span the record derives (see [`PropertySpec::default`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SlotRef<'a> {
+    pub value: &'a AuthoredValue,
+    pub span: Span,
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct TimeSample {
     pub time: f64,
@@ -471,29 +488,31 @@ pub struct PropertyExtras {
     /// An attribute's.
     pub connections: Option<ListOp<String>>,
     /// An attribute's type name span when the record cannot derive it (see
-    /// [`PropertySpec::type_span`]): written padded (`float [ ]`) or past 64 KiB into the
+    /// [`PropertySpec::type_span`]): written padded (`float [ ]`) or past 16 KiB into the
     /// statement.
     pub type_span: Option<Span>,
+    /// The name's start when it is past 64 KiB into the statement.
+    pub name_start: Option<u32>,
+    /// The default value's span when the record cannot derive it from the statement's:
+    /// authored by a later statement, or past 64 KiB into or before the end of it.
+    pub default_span: Option<Span>,
 }
 
 impl PropertyExtras {
-    /// The box, or None when there is nothing to hold.
+    /// The box of what a statement authored, or None when there is nothing to hold.
+    #[inline]
     pub(crate) fn boxed(
         fields: Fields,
         time_samples: Option<Spanned<Vec<TimeSample>>>,
         connections: Option<ListOp<String>>,
-        type_span: Option<Span>,
     ) -> Option<Box<Self>> {
-        let nothing = fields.entries.is_empty()
-            && time_samples.is_none()
-            && connections.is_none()
-            && type_span.is_none();
+        let nothing = fields.entries.is_empty() && time_samples.is_none() && connections.is_none();
         (!nothing).then(|| {
             Box::new(PropertyExtras {
                 fields,
                 time_samples,
                 connections,
-                type_span,
+                ..PropertyExtras::default()
             })
         })
     }
@@ -507,10 +526,13 @@ pub enum PropertyKind {
         /// with its value type from the type table. Where it was written is
         /// [`PropertySpec::type_span`].
         type_name: TypeName,
-        default: Option<ValueSlot>,
+        /// Where it was written is [`PropertySpec::default`]'s span: a million records
+        /// do not each hold one.
+        default: Option<AuthoredValue>,
     },
     Relationship {
-        targets: Option<ListOp<String>>,
+        /// Boxed: the attribute's type name and value are what the record has room for.
+        targets: Option<Box<ListOp<String>>>,
     },
 }
 
@@ -519,26 +541,158 @@ static NO_FIELDS: Fields = Fields {
     entries: ThinList(None),
 };
 
+/// What every property statement has, as the reader finds it, before [`PropertySpec`]
+/// packs it.
+pub(crate) struct PropertyHead {
+    pub name: Name,
+    pub name_start: usize,
+    /// The whole statement.
+    pub span: Span,
+    pub custom: bool,
+    pub variability: Variability,
+}
+
+/// Where a property's parts start in its first statement, in bytes past its start, and
+/// its two flags: a million records do not each hold spans. Anything out of their reach
+/// is kept whole in the extras box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Offsets {
+    name: u16,
+    /// An attribute's type name start, below [`Offsets::TYPE_LIMIT`]; the flags above.
+    type_and_flags: u16,
+    /// The default value's start, and how far its end is before the statement's end.
+    value: u16,
+    value_gap: u16,
+}
+
+impl Offsets {
+    const CUSTOM: u16 = 1 << 15;
+    const UNIFORM: u16 = 1 << 14;
+    const TYPE_LIMIT: usize = 1 << 14;
+
+    /// The name's offset and the flags; a name out of reach goes to `extras`.
+    #[inline(always)]
+    fn of(head: &PropertyHead, extras: &mut Option<Box<PropertyExtras>>) -> Self {
+        let name = u16::try_from(head.name_start - head.span.start as usize).unwrap_or_else(|_| {
+            extras.get_or_insert_default().name_start = Some(head.name_start as u32);
+            0
+        });
+        let custom = if head.custom { Offsets::CUSTOM } else { 0 };
+        let uniform = match head.variability {
+            Variability::Uniform => Offsets::UNIFORM,
+            Variability::Varying => 0,
+        };
+        Offsets {
+            name,
+            type_and_flags: custom | uniform,
+            value: 0,
+            value_gap: 0,
+        }
+    }
+
+    /// A value's start past the statement's start and its end before the statement's end,
+    /// when it lies inside the statement and both are in reach.
+    #[inline(always)]
+    fn value_in(statement: Span, value: Span) -> Option<(u16, u16)> {
+        if value.start < statement.start || value.end > statement.end {
+            return None;
+        }
+        let start = u16::try_from(value.start - statement.start).ok()?;
+        let gap = u16::try_from(statement.end - value.end).ok()?;
+        Some((start, gap))
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct PropertySpec {
     pub name: Name,
-    /// Where the name starts; it ends after the name's text (see [`Self::name_span`]), so a
-    /// million records do not each hold the end.
-    pub name_start: u32,
     /// The first declaration's statement.
     pub span: Span,
-    /// Where an attribute's type name starts, in bytes past `span.start` (its end is after
-    /// the name's text): a million records do not each hold a span. 0 on a relationship.
-    pub type_offset: u16,
-    pub custom: bool,
-    pub variability: Variability,
     pub kind: PropertyKind,
     /// Metadata, time samples and connections (read through [`Self::fields`],
     /// [`Self::time_samples`], [`Self::connections`]); None when none is authored.
     pub extras: Option<Box<PropertyExtras>>,
+    offsets: Offsets,
 }
 
 impl PropertySpec {
+    /// An attribute read from one statement: its type name was written at `type_span`,
+    /// its default (if any) in the same statement. Inlined into the reader: once per
+    /// attribute, the call cost more than the packing (callgrind).
+    #[inline(always)]
+    pub(crate) fn attribute(
+        head: PropertyHead,
+        type_name: TypeName,
+        type_span: Span,
+        default: Option<ValueSlot>,
+        mut extras: Option<Box<PropertyExtras>>,
+    ) -> Self {
+        let mut offsets = Offsets::of(&head, &mut extras);
+        let type_offset = type_span.start as usize - head.span.start as usize;
+        if type_offset < Offsets::TYPE_LIMIT && type_span.len() == type_name.len() {
+            offsets.type_and_flags |= type_offset as u16;
+        } else {
+            extras.get_or_insert_default().type_span = Some(type_span);
+        }
+        let default = match default {
+            Some(ValueSlot { value, span }) => {
+                match Offsets::value_in(head.span, span) {
+                    Some((start, gap)) => (offsets.value, offsets.value_gap) = (start, gap),
+                    None => extras.get_or_insert_default().default_span = Some(span),
+                }
+                Some(value)
+            }
+            None => None,
+        };
+        PropertySpec {
+            name: head.name,
+            span: head.span,
+            kind: PropertyKind::Attribute { type_name, default },
+            extras,
+            offsets,
+        }
+    }
+
+    /// A relationship read from one statement.
+    #[inline]
+    pub(crate) fn relationship(
+        head: PropertyHead,
+        targets: Option<ListOp<String>>,
+        mut extras: Option<Box<PropertyExtras>>,
+    ) -> Self {
+        let offsets = Offsets::of(&head, &mut extras);
+        PropertySpec {
+            name: head.name,
+            span: head.span,
+            kind: PropertyKind::Relationship {
+                targets: targets.map(Box::new),
+            },
+            extras,
+            offsets,
+        }
+    }
+
+    fn extras_mut(&mut self) -> &mut PropertyExtras {
+        self.extras.get_or_insert_default()
+    }
+
+    /// Replaces the default with one a later statement wrote at `span`.
+    pub(crate) fn set_default(&mut self, value: AuthoredValue, span: Span) {
+        let PropertyKind::Attribute { default, .. } = &mut self.kind else {
+            return;
+        };
+        *default = Some(value);
+        match Offsets::value_in(self.span, span) {
+            Some((start, gap)) => {
+                (self.offsets.value, self.offsets.value_gap) = (start, gap);
+                if let Some(extras) = &mut self.extras {
+                    extras.default_span = None;
+                }
+            }
+            None => self.extras_mut().default_span = Some(span),
+        }
+    }
+
     pub fn is_attribute(&self) -> bool {
         matches!(self.kind, PropertyKind::Attribute { .. })
     }
@@ -547,12 +701,46 @@ impl PropertySpec {
         &self.name
     }
 
+    pub fn custom(&self) -> bool {
+        self.offsets.type_and_flags & Offsets::CUSTOM != 0
+    }
+
+    pub(crate) fn set_custom(&mut self, custom: bool) {
+        self.set_flag(Offsets::CUSTOM, custom);
+    }
+
+    pub fn variability(&self) -> Variability {
+        if self.offsets.type_and_flags & Offsets::UNIFORM != 0 {
+            Variability::Uniform
+        } else {
+            Variability::Varying
+        }
+    }
+
+    pub(crate) fn set_variability(&mut self, variability: Variability) {
+        self.set_flag(Offsets::UNIFORM, variability == Variability::Uniform);
+    }
+
+    fn set_flag(&mut self, flag: u16, on: bool) {
+        if on {
+            self.offsets.type_and_flags |= flag;
+        } else {
+            self.offsets.type_and_flags &= !flag;
+        }
+    }
+
+    /// Where the name starts.
+    pub fn name_start(&self) -> usize {
+        match self.extras.as_ref().and_then(|extras| extras.name_start) {
+            Some(start) => start as usize,
+            None => self.span.start as usize + self.offsets.name as usize,
+        }
+    }
+
     /// The name as authored: a property name is read as it is written, unquoted.
     pub fn name_span(&self) -> Span {
-        Span::new(
-            self.name_start as usize,
-            self.name_start as usize + self.name.len(),
-        )
+        let start = self.name_start();
+        Span::new(start, start + self.name.len())
     }
 
     pub fn type_name(&self) -> Option<&str> {
@@ -571,8 +759,48 @@ impl PropertySpec {
         if let Some(written) = self.extras.as_ref().and_then(|extras| extras.type_span) {
             return Some(written);
         }
-        let start = self.span.start as usize + self.type_offset as usize;
+        let offset = self.offsets.type_and_flags as usize & (Offsets::TYPE_LIMIT - 1);
+        let start = self.span.start as usize + offset;
         Some(Span::new(start, start + type_name.len()))
+    }
+
+    /// An attribute's default value and where it was written, if authored.
+    #[inline]
+    pub fn default(&self) -> Option<SlotRef<'_>> {
+        let PropertyKind::Attribute {
+            default: Some(value),
+            ..
+        } = &self.kind
+        else {
+            return None;
+        };
+        let span = match self.extras.as_ref().and_then(|extras| extras.default_span) {
+            Some(written) => written,
+            None => Span::new(
+                self.span.start as usize + self.offsets.value as usize,
+                self.span.end as usize - self.offsets.value_gap as usize,
+            ),
+        };
+        Some(SlotRef { value, span })
+    }
+
+    /// Whether an attribute authors a default (cheaper than asking for it).
+    pub fn has_default(&self) -> bool {
+        matches!(
+            self.kind,
+            PropertyKind::Attribute {
+                default: Some(_),
+                ..
+            }
+        )
+    }
+
+    /// A relationship's targets, if authored.
+    pub fn targets(&self) -> Option<&ListOp<String>> {
+        match &self.kind {
+            PropertyKind::Relationship { targets } => targets.as_deref(),
+            PropertyKind::Attribute { .. } => None,
+        }
     }
 
     /// The property's metadata.
@@ -950,7 +1178,7 @@ mod tests {
         assert!(size_of::<PrimSpec>() <= 176, "{}", size_of::<PrimSpec>());
         assert!(size_of::<Field>() <= 56, "{}", size_of::<Field>());
         assert!(
-            size_of::<PropertySpec>() <= 64,
+            size_of::<PropertySpec>() <= 56,
             "{}",
             size_of::<PropertySpec>()
         );

@@ -418,15 +418,14 @@ mod tests {
     fn a_layer_shares_its_repeated_token_arrays() {
         let text = "#usda 1.0\ndef \"A\" {\n    uniform token[] xformOpOrder = [\"xformOp:translate\"]\n}\ndef \"B\" {\n    uniform token[] xformOpOrder = [\"xformOp:translate\"]\n}\n";
         let layer = crate::usda::parse_layer(text, crate::usda::HeaderMode::Usda).expect("layer");
-        let order = |prim: &str| match &layer.root_prim(prim).unwrap().properties[0].kind {
-            super::super::model::PropertyKind::Attribute {
-                default: Some(slot),
-                ..
-            } => match &slot.value {
-                super::super::model::AuthoredValue::Value(Value::Array(items)) => items.clone(),
+        let order = |prim: &str| {
+            let spec = &layer.root_prim(prim).unwrap().properties[0];
+            match spec.default().map(|slot| slot.value) {
+                Some(super::super::model::AuthoredValue::Value(Value::Array(items))) => {
+                    items.clone()
+                }
                 other => panic!("{other:?}"),
-            },
-            other => panic!("{other:?}"),
+            }
         };
         assert!(std::ptr::eq(order("A").as_ptr(), order("B").as_ptr()));
     }

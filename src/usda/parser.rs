@@ -934,8 +934,8 @@ impl<'a> Reader<'a> {
             properties.push(new);
             return Ok(());
         };
-        let at = new.name_start as usize;
-        existing.custom |= new.custom;
+        let at = new.name_start();
+        existing.set_custom(existing.custom() || new.custom());
         let existing_kind = if existing.is_attribute() {
             SpecKind::Attribute
         } else {
@@ -949,9 +949,11 @@ impl<'a> Reader<'a> {
                 new.as_str()
             )
         };
+        let (old_variability, new_variability) = (existing.variability(), new.variability());
+        let new_default_span = new.default().map(|slot| slot.span);
         match (&mut existing.kind, new.kind) {
             (
-                PropertyKind::Attribute { type_name, default },
+                PropertyKind::Attribute { type_name, .. },
                 PropertyKind::Attribute {
                     type_name: new_type,
                     default: new_default,
@@ -966,13 +968,12 @@ impl<'a> Reader<'a> {
                         ),
                     );
                 }
-                if existing.variability != new.variability {
-                    let message =
-                        variability_conflict(&new.name, existing.variability, new.variability);
+                if old_variability != new_variability {
+                    let message = variability_conflict(&new.name, old_variability, new_variability);
                     return self.error(at, message);
                 }
-                if new_default.is_some() {
-                    *default = new_default;
+                if let (Some(value), Some(span)) = (new_default, new_default_span) {
+                    existing.set_default(value, span);
                 }
             }
             (
@@ -981,21 +982,20 @@ impl<'a> Reader<'a> {
                     targets: new_targets,
                 },
             ) => {
-                existing.variability = new.variability;
                 if let Some(new_targets) = new_targets {
                     targets
-                        .get_or_insert_with(ListOp::default)
+                        .get_or_insert_default()
                         .edits
                         .extend(new_targets.edits);
                 }
+                existing.set_variability(new_variability);
             }
             (PropertyKind::Attribute { .. }, PropertyKind::Relationship { .. }) => {
-                existing.variability = new.variability;
+                existing.set_variability(new_variability);
             }
             (PropertyKind::Relationship { .. }, PropertyKind::Attribute { .. }) => {
-                if existing.variability != new.variability {
-                    let message =
-                        variability_conflict(&new.name, existing.variability, new.variability);
+                if old_variability != new_variability {
+                    let message = variability_conflict(&new.name, old_variability, new_variability);
                     return self.error(at, format!("{message} (at {path})"));
                 }
             }
@@ -1003,11 +1003,12 @@ impl<'a> Reader<'a> {
         let Some(new_extras) = new.extras else {
             return Ok(());
         };
+        // The first declaration's spans stay: the new one's are not kept.
         let PropertyExtras {
             fields,
             time_samples,
             connections,
-            type_span: _,
+            ..
         } = *new_extras;
         // An attribute statement's samples and connections land only on an attribute.
         let (time_samples, connections) = if both_attributes {
@@ -1015,9 +1016,7 @@ impl<'a> Reader<'a> {
         } else {
             (None, None)
         };
-        // The first declaration's type span stays: the new one's is not kept.
-        let Some(new_extras) = PropertyExtras::boxed(fields, time_samples, connections, None)
-        else {
+        let Some(new_extras) = PropertyExtras::boxed(fields, time_samples, connections) else {
             return Ok(());
         };
         let extras = existing.extras.get_or_insert_default();
@@ -1177,21 +1176,17 @@ impl<'a> Reader<'a> {
                 self.c.pos = meta_save;
             }
         }
-        // The record derives the usual type span from 16 bits; the rare others are kept whole.
-        let (type_offset, written_type_span) = match u16::try_from(type_start - start) {
-            Ok(offset) if type_span.end as usize - type_start == type_name.len() => (offset, None),
-            _ => (0, Some(type_span)),
-        };
-        Ok(Some(PropertySpec {
+        let head = PropertyHead {
             name,
-            name_start: name_start as u32,
+            name_start,
             span: span(start, self.pos),
-            type_offset,
             custom,
             variability,
-            kind: PropertyKind::Attribute { type_name, default },
-            extras: PropertyExtras::boxed(fields, time_samples, connections, written_type_span),
-        }))
+        };
+        let extras = PropertyExtras::boxed(fields, time_samples, connections);
+        Ok(Some(PropertySpec::attribute(
+            head, type_name, type_span, default, extras,
+        )))
     }
 
     /// `= None` (a value block), `= AnimationBlock`, or a typed value.
@@ -1501,16 +1496,15 @@ impl<'a> Reader<'a> {
                 }
             }
         }
-        Ok(Some(PropertySpec {
+        let head = PropertyHead {
             name,
-            name_start: name_start as u32,
+            name_start,
             span: span(start, self.pos),
-            type_offset: 0,
             custom,
             variability,
-            kind: PropertyKind::Relationship { targets },
-            extras: PropertyExtras::boxed(fields, None, None, None),
-        }))
+        };
+        let extras = PropertyExtras::boxed(fields, None, None);
+        Ok(Some(PropertySpec::relationship(head, targets, extras)))
     }
 
     /// variantSet "name" = { "variant" (metadata)? { contents } ... }
@@ -3007,7 +3001,7 @@ mod tests {
             );
         }
         let x = layer.root_prims[0].property("x").expect("x");
-        assert_eq!(x.name_start as usize, text.find("x.connect").unwrap());
+        assert_eq!(x.name_start(), text.find("x.connect").unwrap());
     }
 
     /// A property statement repeated later in a prim with many properties (past the
@@ -3089,6 +3083,52 @@ mod tests {
         assert_eq!(written("r"), None);
         let plain = ["b", "e"].map(|name| prim.property(name).expect(name).extras.is_none());
         assert_eq!(plain, [true, false], "only the connection needs the box");
+    }
+
+    /// The record derives its name, default value and flags from offsets into the first
+    /// statement; what those cannot reach (a name or value 64 KiB in, metadata 64 KiB long
+    /// after the value, a default a later statement authors) is kept whole.
+    #[test]
+    fn default_and_name_spans_are_as_written() {
+        let far = " ".repeat(70_000);
+        let long_doc = "x".repeat(70_000);
+        let text = format!(
+            "#usda 1.0\ndef \"A\"\n{{\n    float a = 1\n    custom uniform float b = 2 (doc = \"x\")\n    \
+             float c = 3 (doc = \"{long_doc}\")\n    float [{far}] d = [4]\n    float e\n    \
+             float e = 5\n    float f = 6\n    float f (doc = \"later\")\n    custom rel r\n}}\n"
+        );
+        let layer = parse_layer(&text, HeaderMode::Usda).expect("a valid layer");
+        let prim = &layer.root_prims[0];
+        let written = |span: Span| &text[span.start as usize..span.end as usize];
+        for (name, value) in [
+            ("a", "1"),
+            ("b", "2"),
+            ("c", "3"),
+            ("d", "[4]"),
+            ("e", "5"),
+            ("f", "6"),
+        ] {
+            let spec = prim.property(name).expect(name);
+            assert_eq!(written(spec.name_span()), name);
+            let default = spec.default().expect(name);
+            assert_eq!(written(default.span), value, "{name}");
+            assert!(
+                written(spec.span).starts_with("float") || name == "b",
+                "{name}"
+            );
+        }
+        assert!(written(prim.property("e").unwrap().span).ends_with('e'));
+        let flags = |name: &str| {
+            let spec = prim.property(name).unwrap();
+            (spec.custom(), spec.variability())
+        };
+        assert_eq!(flags("a"), (false, Variability::Varying));
+        assert_eq!(flags("b"), (true, Variability::Uniform));
+        assert_eq!(flags("r"), (true, Variability::Uniform));
+        let plain = ["a", "b", "f"].map(|name| prim.property(name).unwrap().extras.is_none());
+        assert_eq!(plain, [true, false, false], "metadata needs the box");
+        let r = prim.property("r").unwrap();
+        assert_eq!((written(r.name_span()), r.default()), ("r", None));
     }
 
     /// A key repeated in a long dictionary keeps its first place and takes the later value,
