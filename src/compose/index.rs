@@ -2538,7 +2538,7 @@ impl<'a> Indexer<'a> {
             self.specs_at(stack, p)
                 .into_iter()
                 .rev()
-                .map(|(_, spec)| (&spec.children[..], spec.name_children_order.as_deref()))
+                .map(|(_, spec)| (&spec.children[..], spec.name_children_order()))
                 .collect()
         };
         for (children, order) in sites {

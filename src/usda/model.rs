@@ -950,13 +950,21 @@ pub struct PrimSpec {
     /// From the specifier keyword to the closing brace.
     pub span: Span,
     pub fields: Fields,
-    pub properties: Vec<PropertySpec>,
+    /// A boxed slice: read once, and 8 bytes less than a vector on every prim.
+    pub properties: Box<[PropertySpec]>,
     pub children: Vec<PrimSpec>,
     pub variant_sets: ThinList<VariantSetSpec>,
-    /// Boxed slices, not vectors: 8 bytes less each on every prim, and rarely authored.
-    pub name_children_order: Option<Box<[String]>>,
-    pub property_order: Option<Box<[String]>>,
+    /// Read through [`Self::name_children_order`] and [`Self::property_order`].
+    pub orders: Option<Box<PrimOrders>>,
     pub indexes: PrimIndexes,
+}
+
+/// A prim's `reorder nameChildren` and `reorder properties` lists: rarely authored, so one
+/// pointer on every prim holds both.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PrimOrders {
+    pub name_children: Option<Box<[String]>>,
+    pub properties: Option<Box<[String]>>,
 }
 
 impl PrimSpec {
@@ -975,13 +983,20 @@ impl PrimSpec {
             name_span,
             span: Span::new(start, start),
             fields: Fields::default(),
-            properties: Vec::new(),
+            properties: Box::default(),
             children: Vec::new(),
             variant_sets: ThinList::default(),
-            name_children_order: None,
-            property_order: None,
+            orders: None,
             indexes: PrimIndexes::default(),
         }
+    }
+
+    pub fn name_children_order(&self) -> Option<&[String]> {
+        self.orders.as_ref()?.name_children.as_deref()
+    }
+
+    pub fn property_order(&self) -> Option<&[String]> {
+        self.orders.as_ref()?.properties.as_deref()
     }
 
     pub fn property(&self, name: &str) -> Option<&PropertySpec> {
@@ -1175,7 +1190,7 @@ mod tests {
         use std::mem::size_of;
         assert_eq!(size_of::<NameIndex>(), 16);
         assert_eq!(size_of::<PrimIndexes>(), 16);
-        assert!(size_of::<PrimSpec>() <= 176, "{}", size_of::<PrimSpec>());
+        assert!(size_of::<PrimSpec>() <= 144, "{}", size_of::<PrimSpec>());
         assert!(size_of::<Field>() <= 56, "{}", size_of::<Field>());
         assert!(
             size_of::<PropertySpec>() <= 56,

@@ -744,10 +744,10 @@ impl<'a> Reader<'a> {
         let first_property = self.properties.len();
         let read = self.prim_items(prim, path, first_property);
         // Exactly: `extend` alone would round a short list up to four records.
-        prim.properties
-            .reserve_exact(self.properties.len() - first_property);
-        prim.properties
-            .extend(self.properties.drain(first_property..));
+        let mut properties = std::mem::take(&mut prim.properties).into_vec();
+        properties.reserve_exact(self.properties.len() - first_property);
+        properties.extend(self.properties.drain(first_property..));
+        prim.properties = properties.into_boxed_slice();
         read
     }
 
@@ -817,10 +817,11 @@ impl<'a> Reader<'a> {
                     save,
                     SpecKind::Prim,
                 );
+                let orders = prim.orders.get_or_insert_default();
                 if word == "nameChildren" {
-                    prim.name_children_order = Some(order.into());
+                    orders.name_children = Some(order.into());
                 } else {
-                    prim.property_order = Some(order.into());
+                    orders.properties = Some(order.into());
                 }
                 return Ok(true);
             }
