@@ -14,7 +14,7 @@ use crate::facts::light_emission::{authored_values, format_number};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
-use crate::usda::model::{AuthoredValue, PropertyKind, PropertySpec, ValueSlot};
+use crate::usda::model::{AuthoredValue, PropertyKind, PropertySpec};
 use crate::value::{Precision, Value};
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -50,14 +50,16 @@ fn has_non_finite_component(value: &Value) -> bool {
     }
 }
 
-/// The default and the samples a spec authors.
-fn value_slots(spec: &PropertySpec) -> impl Iterator<Item = &ValueSlot> {
+/// The values a spec authors: its default and its samples.
+fn authored_slots(spec: &PropertySpec) -> impl Iterator<Item = &AuthoredValue> {
     let default = match &spec.kind {
         PropertyKind::Attribute { default, .. } => default.as_ref(),
         PropertyKind::Relationship { .. } => None,
     };
     let samples = spec.time_samples().map_or(&[][..], |s| &s.value[..]);
-    default.into_iter().chain(samples.iter().map(|s| &s.value))
+    default
+        .into_iter()
+        .chain(samples.iter().map(|s| &s.value.value))
 }
 
 /// Whether any opinion of the prim authors an `inputs:*` real or vector that is not
@@ -69,8 +71,8 @@ fn authors_non_finite_input(prim: &Prim) -> bool {
         .iter()
         .flat_map(|opinion| &opinion.spec.properties)
         .filter(|spec| spec.name.starts_with("inputs:"))
-        .flat_map(value_slots)
-        .any(|slot| matches!(&slot.value, AuthoredValue::Value(v) if has_non_finite_component(v)))
+        .flat_map(authored_slots)
+        .any(|value| matches!(value, AuthoredValue::Value(v) if has_non_finite_component(v)))
 }
 
 /// The text of component `index` of a literal such as `(1, 3.5e38, 1)`.
