@@ -98,7 +98,9 @@ pub struct Node {
 pub struct CompositionError {
     pub kind: CompositionErrorKind,
     pub origin: ArcOrigin,
-    /// The composed prim where it was found.
+    /// Where usd-core files it: the stage prim whose index met it, except that a missing
+    /// asset or target prim met in a nested index (built for an arc target's ancestral
+    /// opinions) is filed at that index's root prim, a path of the target's layer stack.
     pub prim: String,
 }
 
@@ -1066,11 +1068,17 @@ impl<'a> Indexer<'a> {
         id
     }
 
-    /// The stage prim whose index is being computed: usd-core files every problem met while
-    /// computing it there, also one met in a nested index (the ancestral index of an arc's
-    /// target, in this layer stack or another).
+    /// The stage prim whose index is being computed: where cycles (Pcp files them at the
+    /// outermost root), sublayer problems and luxlint's own limits are reported.
     fn reported_prim(&self) -> String {
         self.indexing.clone()
+    }
+
+    /// Where a problem met in `st` is reported: the root site of the graph being built
+    /// (Pcp's `rootSite`), which is the stage prim, or in a nested index (an arc target's
+    /// ancestral opinions, in this layer stack or another) that index's root prim.
+    fn error_prim(st: &Build) -> String {
+        st.graph.nodes[0].path.clone()
     }
 
     fn report(&mut self, kind: CompositionErrorKind, origin: ArcOrigin, prim: &str) {
@@ -1790,7 +1798,7 @@ impl<'a> Indexer<'a> {
                         asset_path: reference.asset_path.clone(),
                     },
                     origin,
-                    &self.reported_prim(),
+                    &Self::error_prim(st),
                 );
                 continue;
             }
@@ -1808,7 +1816,7 @@ impl<'a> Indexer<'a> {
                             arc: kind,
                         },
                         origin,
-                        &self.reported_prim(),
+                        &Self::error_prim(st),
                     );
                     continue;
                 };
@@ -1821,7 +1829,7 @@ impl<'a> Indexer<'a> {
                                 reason: e.to_string(),
                             },
                             origin,
-                            &self.reported_prim(),
+                            &Self::error_prim(st),
                         );
                         continue;
                     }
@@ -1838,7 +1846,7 @@ impl<'a> Indexer<'a> {
                                 asset_path: reference.asset_path.clone(),
                             },
                             origin,
-                            &self.reported_prim(),
+                            &Self::error_prim(st),
                         );
                         direct = false;
                         "/".to_string()
@@ -2222,7 +2230,7 @@ impl<'a> Indexer<'a> {
                     selection: selection.clone(),
                 },
                 origin,
-                &self.reported_prim(),
+                &Self::error_prim(st),
             );
         }
         let (site_path, namespace_depth, opts) = if ancestral {
@@ -2390,7 +2398,7 @@ impl<'a> Indexer<'a> {
                 asset_path,
             },
             source,
-            &self.reported_prim(),
+            &Self::error_prim(st),
         );
     }
 

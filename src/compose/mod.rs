@@ -981,6 +981,46 @@ mod tests {
         assert!(text.contains("@missing.usda@"), "span covers {text:?}");
     }
 
+    /// usd-core 26.11 files an unresolved asset at the root of the graph being built: in the
+    /// nested index of a reference's target (built for its ancestral opinions) that is the
+    /// target prim. A cycle is filed at the outermost root, the stage prim.
+    #[test]
+    fn an_asset_missing_in_a_nested_index_is_reported_at_its_root() {
+        let scene = Scene::new(
+            "nested-index-errors",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef \"Set\" (\n    references = @a0.usda@</Asset/X>\n)\n{\n}\n",
+                ),
+                (
+                    "a0.usda",
+                    "#usda 1.0\ndef \"Asset\"\n{\n    def \"X\" (\n        references = [@missing.usda@, </Nope>, </Asset>]\n    )\n    {\n    }\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        let mut prims: Vec<(&str, &str)> = stage
+            .errors
+            .iter()
+            .map(|e| {
+                let kind = match e.kind {
+                    CompositionErrorKind::UnresolvedAsset { .. } => "asset",
+                    CompositionErrorKind::UnresolvedPrim { .. } => "prim",
+                    CompositionErrorKind::Cycle { .. } => "cycle",
+                    _ => "other",
+                };
+                (kind, e.prim.as_str())
+            })
+            .collect();
+        prims.sort();
+        assert_eq!(
+            prims,
+            [("asset", "/Asset/X"), ("cycle", "/Set"), ("prim", "/Set")]
+        );
+    }
+
     #[test]
     fn missing_target_prim_and_default_prim() {
         let scene = Scene::new(
