@@ -14,8 +14,8 @@ Each node (strength order, indented by graph depth) is printed as
 
 with flags `inert` (inert or culled), `culled`, `ancestor` (due to an ancestor) and
 `specs` (has prim specs). The index is computed by a Pcp cache in USD mode with every
-payload on the prim's namespace path included, as `Usd.Stage.Open` would (the prim
-need not be active or even exist on the stage).
+payload on the prim's namespace path included, and every payload `Usd.Stage.Open`
+loads, as the stage would (the prim need not be active or even exist on the stage).
 
 Usage: prim_index_dump.py ROOT_LAYER PRIM_PATH...
 Exit status 3 if usd-core cannot be imported.
@@ -56,7 +56,7 @@ def main(argv):
         print(__doc__.split("Usage: ")[1].splitlines()[0], file=sys.stderr)
         return 2
     try:
-        from pxr import Pcp, Sdf
+        from pxr import Pcp, Sdf, Usd
     except ImportError as error:
         print("usd-core cannot be imported: %s" % error, file=sys.stderr)
         return 3
@@ -64,9 +64,12 @@ def main(argv):
     scene_dir = os.path.dirname(root)
     layer = Sdf.Layer.FindOrOpen(root)
     cache = Pcp.Cache(Pcp.LayerStackIdentifier(layer), usd=True)
+    # The payloads a stage opened with every payload loaded includes: a nested index (an
+    # inherited class's ancestors, say) meets payloads off the prim's namespace path too.
+    loaded = list(Usd.Stage.Open(layer).GetLoadSet())
     for prim in argv[1:]:
         path = Sdf.Path(prim)
-        cache.RequestPayloads(path.GetPrefixes(), [])
+        cache.RequestPayloads(path.GetPrefixes() + loaded, [])
         index, _errors = cache.ComputePrimIndex(path)
         out = ["# %s" % prim]
         node_lines(index.rootNode, scene_dir, 0, out)
