@@ -578,6 +578,14 @@ impl PrimIndex {
 
     /// `Pcp_ChildNodeIsInstanceable`: a node of a direct arc (or below one) with specs.
     fn node_is_instanceable(&self, n: NodeId) -> bool {
+        self.node_is_instanceable_in(n, false)
+    }
+
+    /// [`Self::node_is_instanceable`] in a graph that is a nested build's when `nested`.
+    /// Pcp hands an arc's direct dependency down to the nodes of the ancestral subgraph it
+    /// splices in only at the top level (`_AddArc` without a previous stack frame): in a
+    /// nested build a node is direct only when one of the build's arcs added it.
+    fn node_is_instanceable_in(&self, n: NodeId, nested: bool) -> bool {
         let mut direct = false;
         let mut at = Some(n);
         while let Some(i) = at {
@@ -586,6 +594,9 @@ impl PrimIndex {
             }
             if !self.nodes[i].due_to_ancestor {
                 direct = true;
+                break;
+            }
+            if nested {
                 break;
             }
             at = self.parent_through_placeholder(i);
@@ -1227,7 +1238,7 @@ impl<'a> Indexer<'a> {
         // Culling waits for the whole index: a node without opinions so far may still
         // gain contributing children, and culling restricts ancestral contributions.
         index.cull_subtrees(0, self.root_stack);
-        index.instanceable = self.is_instanceable(&index);
+        index.instanceable = self.is_instanceable(&index, false);
         if index.instanceable {
             self.instanceable_prims.insert(prim_path.to_string());
         }
@@ -1361,13 +1372,13 @@ impl<'a> Indexer<'a> {
                 let instanceable = if stage_ancestor {
                     self.instanceable_prims.contains(&parent_site.1)
                 } else {
-                    self.is_instanceable(&g)
+                    self.is_instanceable(&g, frame.is_some())
                 };
                 (g, instanceable)
             }
         };
         if ancestor_instanceable {
-            disable_non_instanceable(&mut graph, 0, true);
+            disable_non_instanceable(&mut graph, 0, true, frame.is_some());
         }
         graph.append_child_name(&site.1);
         graph.instanceable = false;
@@ -2406,14 +2417,22 @@ impl<'a> Indexer<'a> {
 
     /// `Pcp_PrimIndexIsInstanceable`: instanceable nodes exist and the composed
     /// `instanceable` metadata is true.
-    fn is_instanceable(&self, g: &PrimIndex) -> bool {
-        fn any_instanceable(g: &PrimIndex, n: NodeId) -> bool {
+    fn is_instanceable(&self, g: &PrimIndex, nested: bool) -> bool {
+        fn any_instanceable(g: &PrimIndex, n: NodeId, nested: bool) -> bool {
             if g.nodes[n].culled {
                 return false;
             }
-            g.node_is_instanceable(n) || g.nodes[n].children.iter().any(|&c| any_instanceable(g, c))
+            g.node_is_instanceable_in(n, nested)
+                || g.nodes[n]
+                    .children
+                    .iter()
+                    .any(|&c| any_instanceable(g, c, nested))
         }
-        if !g.nodes[0].children.iter().any(|&c| any_instanceable(g, c)) {
+        if !g.nodes[0]
+            .children
+            .iter()
+            .any(|&c| any_instanceable(g, c, nested))
+        {
             return false;
         }
         for n in g.strength_order() {
@@ -2742,18 +2761,18 @@ fn below_class_arc_introduced_here(g: &PrimIndex, n: NodeId) -> bool {
 }
 
 /// Under an instance, only nodes that can carry shared (instanceable) opinions stay.
-fn disable_non_instanceable(g: &mut PrimIndex, n: NodeId, is_root: bool) {
+fn disable_non_instanceable(g: &mut PrimIndex, n: NodeId, is_root: bool, nested: bool) {
     if !is_root {
         if g.nodes[n].culled {
             return;
         }
-        if g.node_is_instanceable(n) {
+        if g.node_is_instanceable_in(n, nested) {
             return;
         }
     }
     g.set_inert(n, true);
     for c in g.nodes[n].children.clone() {
-        disable_non_instanceable(g, c, false);
+        disable_non_instanceable(g, c, false, nested);
     }
 }
 

@@ -2145,6 +2145,36 @@ class "_cls2"
         assert!(stage.prim("/World/M/B").expect("composed").instance_proxy);
     }
 
+    /// `/Ghost` inherits `/Set/_lcls`, so `/Set`'s index is built nested, and `/Set` is an
+    /// instance (`a1.usda`'s `/Asset` is instanceable). Its reference to `/Asset/A`
+    /// splices in `/Asset/A`'s ancestral inherit `/_cls2/A`, which in a nested build stays
+    /// due to an ancestor rather than direct, so below the instance it is disabled:
+    /// usd-core 26.11 gives `/Ghost` no type and no `inputs:intensity` from
+    /// `/_cls2/A/_lcls`.
+    #[test]
+    fn a_nested_builds_ancestral_subgraph_is_not_direct_below_an_instance() {
+        let scene = Scene::new(
+            "nested-instance-direct",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef \"Set\" (\n    references = [@a1.usda@</Asset>, @a1.usda@</Asset/A>]\n)\n{\n}\n\
+                     def \"Ghost\" (\n    inherits = </Set/_lcls>\n)\n{\n}\n",
+                ),
+                (
+                    "a1.usda",
+                    "#usda 1.0\ndef \"Asset\" (\n    inherits = </_cls2>\n    instanceable = true\n)\n{\n}\n\
+                     class \"_cls2\"\n{\n    def \"A\"\n    {\n        def SphereLight \"_lcls\"\n        {\n            float inputs:intensity = 5\n        }\n    }\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        let ghost = stage.prim("/Ghost").expect("composed");
+        assert_eq!(ghost.type_name, "");
+        assert!(stage.property(ghost, "inputs:intensity").is_none());
+    }
+
     /// The arcs of a prim index's root node, as (arc, site path, child count).
     fn root_arcs(index: &PrimIndex) -> Vec<(ArcKind, String, usize)> {
         index.nodes[0]
