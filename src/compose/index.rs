@@ -102,6 +102,8 @@ pub struct CompositionError {
     /// asset or target prim met in a nested index (built for an arc target's ancestral
     /// opinions) is filed at that index's root prim, a path of the target's layer stack.
     pub prim: String,
+    /// The stage prim whose index met it.
+    pub indexed_prim: String,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -1099,6 +1101,7 @@ impl<'a> Indexer<'a> {
                 kind,
                 origin,
                 prim: prim.to_string(),
+                indexed_prim: self.indexing.clone(),
             });
         }
     }

@@ -425,8 +425,8 @@ impl<'a> Stage<'a> {
                 );
             }
         }
-        stage.share_prototypes(&instances);
         stage.errors = std::mem::take(&mut indexer.errors);
+        stage.share_prototypes(&instances);
         stage.worlds = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
         stage.transform_times = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
         stage
@@ -571,6 +571,7 @@ impl<'a> Stage<'a> {
         if source_of.is_empty() {
             return;
         }
+        self.file_errors_at_sources(&source_of);
         let old = std::mem::take(&mut self.prims);
         let mut prims = Vec::with_capacity(old.len());
         for id in (0..old.len()).filter(|&i| old[i].parent.is_none()) {
@@ -588,6 +589,37 @@ impl<'a> Stage<'a> {
         self.by_path = PathIndex::default();
         for id in 0..self.prims.len() {
             self.by_path.insert(&self.prims, id);
+        }
+    }
+
+    /// usd-core computes the indexes below an instance only for its prototype's source,
+    /// at the source's paths, so a problem luxlint met below another instance (and
+    /// reported there, once per authored location) is filed at the source's prim.
+    fn file_errors_at_sources(&mut self, source_of: &HashMap<usize, usize>) {
+        let moves: Vec<(&str, &str)> = source_of
+            .iter()
+            .map(|(&id, &source)| {
+                (
+                    self.prims[id].path.as_str(),
+                    self.prims[source].path.as_str(),
+                )
+            })
+            .collect();
+        for error in &mut self.errors {
+            // A source may hold instances of other prototypes: one move per level.
+            for _ in 0..moves.len() {
+                let Some((rest, source)) = moves.iter().find_map(|&(instance, source)| {
+                    let rest = error.indexed_prim.strip_prefix(instance)?;
+                    rest.starts_with('/').then_some((rest, source))
+                }) else {
+                    break;
+                };
+                let moved = format!("{source}{rest}");
+                if error.prim == error.indexed_prim {
+                    error.prim.clone_from(&moved);
+                }
+                error.indexed_prim = moved;
+            }
         }
     }
 
@@ -1019,6 +1051,29 @@ mod tests {
             prims,
             [("asset", "/Asset/X"), ("cycle", "/Set"), ("prim", "/Set")]
         );
+    }
+
+    /// `/A` and `/B` are instances of one prototype; usd-core 26.11 (one thread, root
+    /// prims last first) composes it from `/B`, so the missing asset below it is filed
+    /// at `/B/C` only, although `/A/C` comes first in the stage.
+    #[test]
+    fn a_problem_below_an_instance_is_reported_at_the_prototype_source() {
+        let instance = "(\n    instanceable = true\n    references = @a.usda@</Asset>\n)\n{\n}\n";
+        let root_text = format!("#usda 1.0\ndef \"A\" {instance}def \"B\" {instance}");
+        let scene = Scene::new(
+            "error-below-instance",
+            &[
+                ("root.usda", root_text.as_str()),
+                (
+                    "a.usda",
+                    "#usda 1.0\ndef \"Asset\"\n{\n    def \"C\" (\n        references = @missing.usda@\n    )\n    {\n    }\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        let prims: Vec<&str> = stage.errors.iter().map(|e| e.prim.as_str()).collect();
+        assert_eq!(prims, ["/B/C"]);
     }
 
     #[test]
