@@ -149,6 +149,9 @@ pub struct PrimIndex {
     pub nodes: Vec<Node>,
     /// The prim is an instance (`instanceable` and it has instanceable arcs).
     pub instanceable: bool,
+    /// A payload is authored at a node's own site in this prim's build, nested builds
+    /// included (Pcp's `HasPayloads`, which an ancestor's payloads do not set).
+    has_payloads: bool,
 }
 
 /// What decides whether two instances share a prototype (`PcpInstanceKey`): the arcs
@@ -211,6 +214,7 @@ impl PrimIndex {
                 source: None,
             }],
             instanceable: false,
+            has_payloads: false,
         }
     }
 
@@ -548,6 +552,7 @@ impl PrimIndex {
     /// Splices `sub` in below `parent`, its root becoming the arc's node.
     fn insert_subgraph(&mut self, parent: NodeId, sub: PrimIndex, arc: &ArcFields) -> NodeId {
         let base = self.nodes.len();
+        self.has_payloads |= sub.has_payloads;
         let root_map = self.nodes[parent].map_to_root.compose(&arc.map);
         for (i, mut node) in sub.nodes.into_iter().enumerate() {
             node.children = node.children.iter().map(|c| c + base).collect();
@@ -1280,6 +1285,7 @@ impl<'a> Indexer<'a> {
         Some(PrimIndex {
             nodes: vec![node],
             instanceable: false,
+            has_payloads: false,
         })
     }
 
@@ -1385,6 +1391,7 @@ impl<'a> Indexer<'a> {
         }
         graph.append_child_name(&site.1);
         graph.instanceable = false;
+        graph.has_payloads = false;
         for n in 0..graph.nodes.len() {
             if graph.nodes[n].has_specs {
                 let has = self.has_prim_spec(graph.nodes[n].stack, &graph.nodes[n].path);
@@ -1793,6 +1800,9 @@ impl<'a> Indexer<'a> {
                 r.offset.scale.to_bits(),
             )
         });
+        if kind == ArcKind::Payload && !items.is_empty() {
+            st.graph.has_payloads = true;
+        }
         for (arc_num, item) in items.into_iter().enumerate() {
             let origin = ArcOrigin {
                 layer: item.layer.layer,
@@ -2452,8 +2462,8 @@ impl<'a> Indexer<'a> {
     }
 
     /// The instance key of an instanceable index: its instanceable nodes in strength
-    /// order, each one's subtree left out (all of them when the index has a payload,
-    /// whose inclusion could differ), and the variant selections its contributing nodes
+    /// order, each one's subtree left out (all of them when the prim's build met a
+    /// payload, whose inclusion could differ), and the variant selections its contributing nodes
     /// author, strongest first.
     pub fn instance_key(&self, g: &PrimIndex) -> InstanceKey {
         fn collect(g: &PrimIndex, n: NodeId, every: bool, out: &mut Vec<InstanceArc>) {
@@ -2480,10 +2490,9 @@ impl<'a> Indexer<'a> {
                 collect(g, c, every, out);
             }
         }
-        let has_payload = g.nodes.iter().any(|n| n.arc == ArcKind::Payload);
         let mut arcs = Vec::new();
         for &c in &g.nodes[0].children {
-            collect(g, c, has_payload, &mut arcs);
+            collect(g, c, g.has_payloads, &mut arcs);
         }
         let mut selections: Vec<(String, String)> = Vec::new();
         for n in g.strength_order() {

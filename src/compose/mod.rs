@@ -1076,6 +1076,36 @@ mod tests {
         assert_eq!(prims, ["/B/C"]);
     }
 
+    /// `/A/I` and `/B` both reference `/Rig`, and `/A/I` also has `/A`'s payload as an
+    /// ancestral node. Pcp's `HasPayloads` counts only payloads authored at a node's own
+    /// site while indexing the prim, so both instance keys hold `/Rig` alone (not its
+    /// subtree's `/Base` too) and usd-core 26.11 gives them one prototype, composed from
+    /// `/B`: the missing asset below it is filed at `/B/C`.
+    #[test]
+    fn an_ancestral_payload_leaves_an_instance_key_to_its_top_arcs() {
+        let instance = "(\n    instanceable = true\n    references = @a.usda@</Rig>\n)\n{\n}\n";
+        let root_text = format!(
+            "#usda 1.0\ndef \"A\" (\n    payload = @a.usda@</Asset>\n)\n{{\n    def \"I\" {instance}}}\n\
+             def \"B\" {instance}"
+        );
+        let scene = Scene::new(
+            "ancestral-payload-key",
+            &[
+                ("root.usda", root_text.as_str()),
+                (
+                    "a.usda",
+                    "#usda 1.0\ndef \"Asset\"\n{\n    def \"I\"\n    {\n    }\n}\n\
+                     def \"Rig\" (\n    references = </Base>\n)\n{\n    def \"C\" (\n        references = @missing.usda@\n    )\n    {\n    }\n}\n\
+                     def \"Base\"\n{\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        let prims: Vec<&str> = stage.errors.iter().map(|e| e.prim.as_str()).collect();
+        assert_eq!(prims, ["/B/C"]);
+    }
+
     #[test]
     fn missing_target_prim_and_default_prim() {
         let scene = Scene::new(
