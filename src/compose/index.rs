@@ -19,7 +19,7 @@ use std::collections::{BinaryHeap, HashMap, HashSet};
 use std::hash::BuildHasherDefault;
 
 use super::layers::{LayerId, LayerSet, LayerStack, StackLayer, compose_offsets};
-use super::map::{Image, PathMap};
+use super::map::PathMap;
 use super::path;
 use crate::source::Span;
 use crate::usda::model::{
@@ -171,7 +171,6 @@ struct InstanceArc {
     path: String,
     /// The map to the root's time offset and scale, as bits (compared exactly).
     offset: (u64, u64),
-    domain: Vec<(String, Image)>,
 }
 
 /// More nodes than this in one index means runaway arcs: stop adding. Pcp's own limit
@@ -2480,7 +2479,6 @@ impl<'a> Indexer<'a> {
                         node.map_to_root.offset.offset.to_bits(),
                         node.map_to_root.offset.scale.to_bits(),
                     ),
-                    domain: node.map_to_root.instance_domain(&g.nodes[0].path),
                 });
                 if !every {
                     return;

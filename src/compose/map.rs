@@ -20,18 +20,6 @@ pub struct PathMap {
     pub offset: LayerOffset,
 }
 
-/// Where an instance key's map sends a path, relative to the instance (see
-/// [`PathMap::instance_domain`]).
-#[derive(Clone, Debug, PartialEq, Eq, Hash)]
-pub enum Image {
-    Blocked,
-    /// Below the instance, as the rest of the path after the instance's.
-    Inside(String),
-    /// Anywhere outside the instance: not told apart, so that instances in different
-    /// places can share a prototype.
-    Outside,
-}
-
 impl Default for PathMap {
     fn default() -> Self {
         PathMap::identity()
@@ -152,43 +140,6 @@ impl PathMap {
             root_identity,
             offset: super::layers::compose_offsets(self.offset, inner.offset),
         }
-    }
-
-    /// What this map (a node's map to its prim index root) says about namespace, as
-    /// an instance key compares it (`PcpInstanceKey`): each pair that does not follow
-    /// from the nearest pair above its source, with its target classified against the
-    /// instance at `root`. Instances of one asset in different places then compare
-    /// equal, where their absolute targets differ.
-    pub fn instance_domain(&self, root: &str) -> Vec<(String, Image)> {
-        let classify = |target: Option<&str>| match target {
-            None => Image::Blocked,
-            Some(t) if path::has_prefix(t, root) => {
-                Image::Inside(t[root.len().min(t.len())..].to_string())
-            }
-            Some(_) => Image::Outside,
-        };
-        let mut entries: Vec<(&str, Option<&str>)> = Vec::with_capacity(self.pairs.len() + 1);
-        if self.root_identity {
-            entries.push(("/", Some("/")));
-        }
-        entries.extend(self.pairs.iter().map(|(s, t)| (s.as_str(), t.as_deref())));
-        let mut domain = Vec::new();
-        for &(source, target) in &entries {
-            let mut implied = None;
-            let mut above = path::parent(source);
-            while !above.is_empty() {
-                if let Some(&(_, above_target)) = entries.iter().find(|(s, _)| *s == above) {
-                    implied = above_target.and_then(|t| path::replace_prefix(source, &above, t));
-                    break;
-                }
-                above = path::parent(&above);
-            }
-            let image = classify(target);
-            if image != classify(implied.as_deref()) {
-                domain.push((source.to_string(), image));
-            }
-        }
-        domain
     }
 
     /// Target -> source (blocks have no inverse and are dropped).

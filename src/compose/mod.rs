@@ -1106,6 +1106,35 @@ mod tests {
         assert_eq!(prims, ["/B/C"]);
     }
 
+    /// `/A/I` (below `/A`'s payload of `a.usda`'s `/Asset`) and `/B` are instances
+    /// whose one instanceable arc is the reference to `/Rig`, mapped to each instance
+    /// through different arcs outside it. `PcpInstanceKey` compares an arc's type, site
+    /// and time offset only, so usd-core 26.11 gives them one prototype, composed from
+    /// `/B`: the missing asset below it is filed at `/B/C`.
+    #[test]
+    fn instance_keys_compare_arcs_not_their_maps() {
+        let scene = Scene::new(
+            "instance-key-maps",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef \"A\" (\n    payload = @a.usda@</Asset>\n)\n{\n}\n\
+                     def \"B\" (\n    instanceable = true\n    references = @a.usda@</Rig>\n)\n{\n}\n",
+                ),
+                (
+                    "a.usda",
+                    "#usda 1.0\ndef \"Asset\"\n{\n    def \"I\" (\n        instanceable = true\n        references = </Rig>\n    )\n    {\n    }\n}\n\
+                     def \"Rig\" (\n    references = </Base>\n)\n{\n    def \"C\" (\n        references = @missing.usda@\n    )\n    {\n    }\n}\n\
+                     def \"Base\"\n{\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        let prims: Vec<&str> = stage.errors.iter().map(|e| e.prim.as_str()).collect();
+        assert_eq!(prims, ["/B/C"]);
+    }
+
     #[test]
     fn missing_target_prim_and_default_prim() {
         let scene = Scene::new(
