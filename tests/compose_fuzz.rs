@@ -8,9 +8,9 @@
 //!
 //! Two campaigns run: scenes without specializes arcs, and the full generator. Each must
 //! reach its agreement floor; `COMPOSE_FUZZ_STRICT=1` requires every scene to agree.
-//! The floors stand for known gaps (listed in the issue 3 notes and docs/benchmarks.md:
-//! mostly prims under instances whose proxies differ, and restrictions of implied
-//! classes); raise them as fixes land.
+//! The floors stand for known gaps (listed in docs/benchmarks.md, "Composition, eighth
+//! session": instance proxies whose indexes differ in implied specializes, a reference
+//! site reached twice); raise them as fixes land.
 //!
 //! Environment knobs for campaigns (defaults keep CI under a minute):
 //! `COMPOSE_FUZZ_FIRST` (first seed, 0), `COMPOSE_FUZZ_COUNT` (scenes per campaign,
@@ -27,19 +27,19 @@ use serde_json::Value;
 
 const DEFAULT_COUNT: u64 = 120;
 /// Share of scenes without specializes that must agree (measured: 120/120 on the default
-/// seeds, 998/999 on seeds 0..999).
-const FLOOR_WITHOUT_SPECIALIZES: f64 = 0.98;
+/// seeds, 999/999 on seeds 0..999 and 1000/1000 on 1000..1999).
+const FLOOR_WITHOUT_SPECIALIZES: f64 = 0.99;
 /// Share of all scenes that must agree (measured: 118/118 on the default seeds,
-/// 1478/1482 on seeds 0..1499).
-const FLOOR_ALL_ARCS: f64 = 0.98;
+/// 1480/1482 on seeds 0..1499 and 1485/1488 on 1500..2999).
+const FLOOR_ALL_ARCS: f64 = 0.99;
 /// Share of scenes (either campaign) in which every prim luxlint reports a composition
 /// cycle, an unresolved target prim or an unresolved asset at is one usd-core reports
 /// `ArcCycle`, `UnresolvedPrimPath` or `InvalidAssetPath` at (measured: 120/120 without
-/// specializes and 117/118 with on the default seeds; 991/999 and 1471/1482 on seeds 0..999
-/// / 0..1499).
+/// specializes and 118/118 with on the default seeds; 998/999 and 1480/1482 on seeds 0..999
+/// / 0..1499, 1000/1000 and 1487/1488 on 1000..1999 / 1500..2999).
 /// luxlint reports an error once per authored arc and usd-core once per prim index that
 /// meets it, so luxlint's prims are a subset of usd-core's, not equal to them.
-const FLOOR_ERROR_PRIMS: f64 = 0.97;
+const FLOOR_ERROR_PRIMS: f64 = 0.99;
 /// World transforms agree when every entry is within this much of usd-core's, relative
 /// to the matrix's largest entry (an f64 computation either way).
 const TRANSFORM_TOLERANCE: f64 = 1e-9;
