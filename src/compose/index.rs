@@ -660,29 +660,8 @@ impl PrimIndex {
         let count = self.nodes.len();
         let mut erasable: Vec<bool> = self.nodes.iter().map(|n| n.culled).collect();
         for i in 0..count {
-            if self.nodes[i].origin.is_none() {
-                continue;
-            }
-            let mut keep_rest = false;
-            let mut at = i;
-            loop {
-                if !erasable[at] {
-                    keep_rest = true;
-                } else if keep_rest {
-                    let mut p = Some(at);
-                    while let Some(pi) = p {
-                        if !erasable[pi] {
-                            break;
-                        }
-                        erasable[pi] = false;
-                        p = self.nodes[pi].parent;
-                    }
-                }
-                let node = &self.nodes[at];
-                match node.origin {
-                    Some(o) if Some(o) != node.parent => at = o,
-                    _ => break,
-                }
+            if self.nodes[i].origin.is_some() {
+                self.keep_origin_chain(i, &mut erasable);
             }
         }
         erasable[0] = false;
@@ -710,6 +689,37 @@ impl PrimIndex {
             nodes.push(node);
         }
         self.nodes = nodes;
+    }
+
+    /// Pcp's `processOriginChain`: past the first node of `start`'s origin chain that
+    /// stays, every culled origin stays too, with its culled ancestors, and each ancestor
+    /// kept that way keeps its own origin chain (a culled root copy that stays keeps its
+    /// placeholder, whichever node came first).
+    fn keep_origin_chain(&self, start: NodeId, erasable: &mut [bool]) {
+        let mut keep_rest = false;
+        let mut at = start;
+        loop {
+            if !erasable[at] {
+                keep_rest = true;
+            } else if keep_rest {
+                let mut p = Some(at);
+                while let Some(pi) = p {
+                    if !erasable[pi] {
+                        break;
+                    }
+                    erasable[pi] = false;
+                    if pi != at {
+                        self.keep_origin_chain(pi, erasable);
+                    }
+                    p = self.nodes[pi].parent;
+                }
+            }
+            let node = &self.nodes[at];
+            match node.origin {
+                Some(o) if Some(o) != node.parent => at = o,
+                _ => break,
+            }
+        }
     }
 
     fn append_child_name(&mut self, child_path: &str) {

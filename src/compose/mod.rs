@@ -2289,6 +2289,84 @@ class "_cls2"
         assert!(stage.property(ghost, "inputs:intensity").is_none());
     }
 
+    /// `/World/L`'s root copy of the specialize `/Rig/_lcls` stands for the placeholder
+    /// below `/World`'s second reference (`/Asset/L{lod=lo}`). In `/World/L/A` both are
+    /// culled, but the copy stays as the parent of a culled origin that a surviving node
+    /// (the copy of `/_cls2/_lcls/A`) needs, and usd-core 26.11 then keeps the copy's own
+    /// origin chain too: the reference `/Asset/L/A` stays, with its variant and its
+    /// placeholder below it.
+    #[test]
+    fn a_culled_node_kept_for_an_origin_keeps_its_own_origins() {
+        let scene = Scene::new(
+            "culled-origin-chain",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\nover \"World\" (\n    prepend references = [@a1.usda@</_acls>, @a1.usda@]\n)\n{\n}\n",
+                ),
+                (
+                    "a1.usda",
+                    r#"#usda 1.0
+(
+    defaultPrim = "Asset"
+)
+def "Asset"
+{
+    over "L" (
+        variants = {
+            string lod = "lo"
+        }
+        prepend variantSets = "lod"
+    )
+    {
+        variantSet "lod" = {
+            "lo" (
+                prepend specializes = </Rig/_lcls>
+            )
+            {
+            }
+        }
+    }
+}
+def "Rig" (
+    inherits = </_cls>
+)
+{
+}
+class "_cls" (
+    specializes = </_cls2>
+)
+{
+}
+class "_cls2"
+{
+    class "_lcls"
+    {
+        def "A"
+        {
+        }
+    }
+}
+"#,
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let mut indexer = Indexer::new(&layers, root);
+        let mut index = indexer.pseudo_root_index();
+        for prim in ["/World", "/World/L", "/World/L/A"] {
+            index = indexer.compute_prim_index(prim, &index);
+        }
+        assert_eq!(
+            root_arcs(&index),
+            [
+                (ArcKind::Reference, "/Asset/L/A".to_string(), 1),
+                (ArcKind::Specialize, "/Rig/_lcls/A".to_string(), 1),
+                (ArcKind::Specialize, "/_cls2/_lcls/A".to_string(), 0),
+            ]
+        );
+    }
+
     /// The arcs of a prim index's root node, as (arc, site path, child count).
     fn root_arcs(index: &PrimIndex) -> Vec<(ArcKind, String, usize)> {
         index.nodes[0]
