@@ -19,7 +19,7 @@ use std::collections::{BinaryHeap, HashMap, HashSet};
 use std::hash::BuildHasherDefault;
 
 use super::layers::{LayerId, LayerSet, LayerStack, StackLayer, compose_offsets};
-use super::map::{Image, PathMap};
+use super::map::PathMap;
 use super::path;
 use crate::source::Span;
 use crate::usda::model::{
@@ -98,8 +98,12 @@ pub struct Node {
 pub struct CompositionError {
     pub kind: CompositionErrorKind,
     pub origin: ArcOrigin,
-    /// The composed prim where it was found.
+    /// Where usd-core files it: the stage prim whose index met it, except that a missing
+    /// asset or target prim met in a nested index (built for an arc target's ancestral
+    /// opinions) is filed at that index's root prim, a path of the target's layer stack.
     pub prim: String,
+    /// The stage prim whose index met it.
+    pub indexed_prim: String,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -145,6 +149,9 @@ pub struct PrimIndex {
     pub nodes: Vec<Node>,
     /// The prim is an instance (`instanceable` and it has instanceable arcs).
     pub instanceable: bool,
+    /// A payload is authored at a node's own site in this prim's build, nested builds
+    /// included (Pcp's `HasPayloads`, which an ancestor's payloads do not set).
+    has_payloads: bool,
 }
 
 /// What decides whether two instances share a prototype (`PcpInstanceKey`): the arcs
@@ -164,7 +171,6 @@ struct InstanceArc {
     path: String,
     /// The map to the root's time offset and scale, as bits (compared exactly).
     offset: (u64, u64),
-    domain: Vec<(String, Image)>,
 }
 
 /// More nodes than this in one index means runaway arcs: stop adding. Pcp's own limit
@@ -207,6 +213,7 @@ impl PrimIndex {
                 source: None,
             }],
             instanceable: false,
+            has_payloads: false,
         }
     }
 
@@ -544,6 +551,7 @@ impl PrimIndex {
     /// Splices `sub` in below `parent`, its root becoming the arc's node.
     fn insert_subgraph(&mut self, parent: NodeId, sub: PrimIndex, arc: &ArcFields) -> NodeId {
         let base = self.nodes.len();
+        self.has_payloads |= sub.has_payloads;
         let root_map = self.nodes[parent].map_to_root.compose(&arc.map);
         for (i, mut node) in sub.nodes.into_iter().enumerate() {
             node.children = node.children.iter().map(|c| c + base).collect();
@@ -576,6 +584,14 @@ impl PrimIndex {
 
     /// `Pcp_ChildNodeIsInstanceable`: a node of a direct arc (or below one) with specs.
     fn node_is_instanceable(&self, n: NodeId) -> bool {
+        self.node_is_instanceable_in(n, false)
+    }
+
+    /// [`Self::node_is_instanceable`] in a graph that is a nested build's when `nested`.
+    /// Pcp hands an arc's direct dependency down to the nodes of the ancestral subgraph it
+    /// splices in only at the top level (`_AddArc` without a previous stack frame): in a
+    /// nested build a node is direct only when one of the build's arcs added it.
+    fn node_is_instanceable_in(&self, n: NodeId, nested: bool) -> bool {
         let mut direct = false;
         let mut at = Some(n);
         while let Some(i) = at {
@@ -584,6 +600,9 @@ impl PrimIndex {
             }
             if !self.nodes[i].due_to_ancestor {
                 direct = true;
+                break;
+            }
+            if nested {
                 break;
             }
             at = self.parent_through_placeholder(i);
@@ -641,29 +660,8 @@ impl PrimIndex {
         let count = self.nodes.len();
         let mut erasable: Vec<bool> = self.nodes.iter().map(|n| n.culled).collect();
         for i in 0..count {
-            if self.nodes[i].origin.is_none() {
-                continue;
-            }
-            let mut keep_rest = false;
-            let mut at = i;
-            loop {
-                if !erasable[at] {
-                    keep_rest = true;
-                } else if keep_rest {
-                    let mut p = Some(at);
-                    while let Some(pi) = p {
-                        if !erasable[pi] {
-                            break;
-                        }
-                        erasable[pi] = false;
-                        p = self.nodes[pi].parent;
-                    }
-                }
-                let node = &self.nodes[at];
-                match node.origin {
-                    Some(o) if Some(o) != node.parent => at = o,
-                    _ => break,
-                }
+            if self.nodes[i].origin.is_some() {
+                self.keep_origin_chain(i, &mut erasable);
             }
         }
         erasable[0] = false;
@@ -691,6 +689,37 @@ impl PrimIndex {
             nodes.push(node);
         }
         self.nodes = nodes;
+    }
+
+    /// Pcp's `processOriginChain`: past the first node of `start`'s origin chain that
+    /// stays, every culled origin stays too, with its culled ancestors, and each ancestor
+    /// kept that way keeps its own origin chain (a culled root copy that stays keeps its
+    /// placeholder, whichever node came first).
+    fn keep_origin_chain(&self, start: NodeId, erasable: &mut [bool]) {
+        let mut keep_rest = false;
+        let mut at = start;
+        loop {
+            if !erasable[at] {
+                keep_rest = true;
+            } else if keep_rest {
+                let mut p = Some(at);
+                while let Some(pi) = p {
+                    if !erasable[pi] {
+                        break;
+                    }
+                    erasable[pi] = false;
+                    if pi != at {
+                        self.keep_origin_chain(pi, erasable);
+                    }
+                    p = self.nodes[pi].parent;
+                }
+            }
+            let node = &self.nodes[at];
+            match node.origin {
+                Some(o) if Some(o) != node.parent => at = o,
+                _ => break,
+            }
+        }
     }
 
     fn append_child_name(&mut self, child_path: &str) {
@@ -1066,11 +1095,17 @@ impl<'a> Indexer<'a> {
         id
     }
 
-    /// The stage prim whose index is being computed: usd-core files every problem met while
-    /// computing it there, also one met in a nested index (the ancestral index of an arc's
-    /// target, in this layer stack or another).
+    /// The stage prim whose index is being computed: where cycles (Pcp files them at the
+    /// outermost root), sublayer problems and luxlint's own limits are reported.
     fn reported_prim(&self) -> String {
         self.indexing.clone()
+    }
+
+    /// Where a problem met in `st` is reported: the root site of the graph being built
+    /// (Pcp's `rootSite`), which is the stage prim, or in a nested index (an arc target's
+    /// ancestral opinions, in this layer stack or another) that index's root prim.
+    fn error_prim(st: &Build) -> String {
+        st.graph.nodes[0].path.clone()
     }
 
     fn report(&mut self, kind: CompositionErrorKind, origin: ArcOrigin, prim: &str) {
@@ -1080,6 +1115,7 @@ impl<'a> Indexer<'a> {
                 kind,
                 origin,
                 prim: prim.to_string(),
+                indexed_prim: self.indexing.clone(),
             });
         }
     }
@@ -1219,7 +1255,7 @@ impl<'a> Indexer<'a> {
         // Culling waits for the whole index: a node without opinions so far may still
         // gain contributing children, and culling restricts ancestral contributions.
         index.cull_subtrees(0, self.root_stack);
-        index.instanceable = self.is_instanceable(&index);
+        index.instanceable = self.is_instanceable(&index, false);
         if index.instanceable {
             self.instanceable_prims.insert(prim_path.to_string());
         }
@@ -1258,6 +1294,7 @@ impl<'a> Indexer<'a> {
         Some(PrimIndex {
             nodes: vec![node],
             instanceable: false,
+            has_payloads: false,
         })
     }
 
@@ -1353,16 +1390,17 @@ impl<'a> Indexer<'a> {
                 let instanceable = if stage_ancestor {
                     self.instanceable_prims.contains(&parent_site.1)
                 } else {
-                    self.is_instanceable(&g)
+                    self.is_instanceable(&g, frame.is_some())
                 };
                 (g, instanceable)
             }
         };
         if ancestor_instanceable {
-            disable_non_instanceable(&mut graph, 0, true);
+            disable_non_instanceable(&mut graph, 0, true, frame.is_some());
         }
         graph.append_child_name(&site.1);
         graph.instanceable = false;
+        graph.has_payloads = false;
         for n in 0..graph.nodes.len() {
             if graph.nodes[n].has_specs {
                 let has = self.has_prim_spec(graph.nodes[n].stack, &graph.nodes[n].path);
@@ -1771,6 +1809,9 @@ impl<'a> Indexer<'a> {
                 r.offset.scale.to_bits(),
             )
         });
+        if kind == ArcKind::Payload && !items.is_empty() {
+            st.graph.has_payloads = true;
+        }
         for (arc_num, item) in items.into_iter().enumerate() {
             let origin = ArcOrigin {
                 layer: item.layer.layer,
@@ -1790,7 +1831,7 @@ impl<'a> Indexer<'a> {
                         asset_path: reference.asset_path.clone(),
                     },
                     origin,
-                    &self.reported_prim(),
+                    &Self::error_prim(st),
                 );
                 continue;
             }
@@ -1808,7 +1849,7 @@ impl<'a> Indexer<'a> {
                             arc: kind,
                         },
                         origin,
-                        &self.reported_prim(),
+                        &Self::error_prim(st),
                     );
                     continue;
                 };
@@ -1821,7 +1862,7 @@ impl<'a> Indexer<'a> {
                                 reason: e.to_string(),
                             },
                             origin,
-                            &self.reported_prim(),
+                            &Self::error_prim(st),
                         );
                         continue;
                     }
@@ -1838,7 +1879,7 @@ impl<'a> Indexer<'a> {
                                 asset_path: reference.asset_path.clone(),
                             },
                             origin,
-                            &self.reported_prim(),
+                            &Self::error_prim(st),
                         );
                         direct = false;
                         "/".to_string()
@@ -2222,7 +2263,7 @@ impl<'a> Indexer<'a> {
                     selection: selection.clone(),
                 },
                 origin,
-                &self.reported_prim(),
+                &Self::error_prim(st),
             );
         }
         let (site_path, namespace_depth, opts) = if ancestral {
@@ -2390,7 +2431,7 @@ impl<'a> Indexer<'a> {
                 asset_path,
             },
             source,
-            &self.reported_prim(),
+            &Self::error_prim(st),
         );
     }
 
@@ -2398,14 +2439,22 @@ impl<'a> Indexer<'a> {
 
     /// `Pcp_PrimIndexIsInstanceable`: instanceable nodes exist and the composed
     /// `instanceable` metadata is true.
-    fn is_instanceable(&self, g: &PrimIndex) -> bool {
-        fn any_instanceable(g: &PrimIndex, n: NodeId) -> bool {
+    fn is_instanceable(&self, g: &PrimIndex, nested: bool) -> bool {
+        fn any_instanceable(g: &PrimIndex, n: NodeId, nested: bool) -> bool {
             if g.nodes[n].culled {
                 return false;
             }
-            g.node_is_instanceable(n) || g.nodes[n].children.iter().any(|&c| any_instanceable(g, c))
+            g.node_is_instanceable_in(n, nested)
+                || g.nodes[n]
+                    .children
+                    .iter()
+                    .any(|&c| any_instanceable(g, c, nested))
         }
-        if !g.nodes[0].children.iter().any(|&c| any_instanceable(g, c)) {
+        if !g.nodes[0]
+            .children
+            .iter()
+            .any(|&c| any_instanceable(g, c, nested))
+        {
             return false;
         }
         for n in g.strength_order() {
@@ -2422,8 +2471,8 @@ impl<'a> Indexer<'a> {
     }
 
     /// The instance key of an instanceable index: its instanceable nodes in strength
-    /// order, each one's subtree left out (all of them when the index has a payload,
-    /// whose inclusion could differ), and the variant selections its contributing nodes
+    /// order, each one's subtree left out (all of them when the prim's build met a
+    /// payload, whose inclusion could differ), and the variant selections its contributing nodes
     /// author, strongest first.
     pub fn instance_key(&self, g: &PrimIndex) -> InstanceKey {
         fn collect(g: &PrimIndex, n: NodeId, every: bool, out: &mut Vec<InstanceArc>) {
@@ -2440,7 +2489,6 @@ impl<'a> Indexer<'a> {
                         node.map_to_root.offset.offset.to_bits(),
                         node.map_to_root.offset.scale.to_bits(),
                     ),
-                    domain: node.map_to_root.instance_domain(&g.nodes[0].path),
                 });
                 if !every {
                     return;
@@ -2450,10 +2498,9 @@ impl<'a> Indexer<'a> {
                 collect(g, c, every, out);
             }
         }
-        let has_payload = g.nodes.iter().any(|n| n.arc == ArcKind::Payload);
         let mut arcs = Vec::new();
         for &c in &g.nodes[0].children {
-            collect(g, c, has_payload, &mut arcs);
+            collect(g, c, g.has_payloads, &mut arcs);
         }
         let mut selections: Vec<(String, String)> = Vec::new();
         for n in g.strength_order() {
@@ -2734,18 +2781,18 @@ fn below_class_arc_introduced_here(g: &PrimIndex, n: NodeId) -> bool {
 }
 
 /// Under an instance, only nodes that can carry shared (instanceable) opinions stay.
-fn disable_non_instanceable(g: &mut PrimIndex, n: NodeId, is_root: bool) {
+fn disable_non_instanceable(g: &mut PrimIndex, n: NodeId, is_root: bool, nested: bool) {
     if !is_root {
         if g.nodes[n].culled {
             return;
         }
-        if g.node_is_instanceable(n) {
+        if g.node_is_instanceable_in(n, nested) {
             return;
         }
     }
     g.set_inert(n, true);
     for c in g.nodes[n].children.clone() {
-        disable_non_instanceable(g, c, false);
+        disable_non_instanceable(g, c, false, nested);
     }
 }
 

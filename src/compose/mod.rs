@@ -425,8 +425,8 @@ impl<'a> Stage<'a> {
                 );
             }
         }
-        stage.share_prototypes(&instances);
         stage.errors = std::mem::take(&mut indexer.errors);
+        stage.share_prototypes(&instances);
         stage.worlds = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
         stage.transform_times = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
         stage
@@ -571,6 +571,7 @@ impl<'a> Stage<'a> {
         if source_of.is_empty() {
             return;
         }
+        self.file_errors_at_sources(&source_of);
         let old = std::mem::take(&mut self.prims);
         let mut prims = Vec::with_capacity(old.len());
         for id in (0..old.len()).filter(|&i| old[i].parent.is_none()) {
@@ -588,6 +589,37 @@ impl<'a> Stage<'a> {
         self.by_path = PathIndex::default();
         for id in 0..self.prims.len() {
             self.by_path.insert(&self.prims, id);
+        }
+    }
+
+    /// usd-core computes the indexes below an instance only for its prototype's source,
+    /// at the source's paths, so a problem luxlint met below another instance (and
+    /// reported there, once per authored location) is filed at the source's prim.
+    fn file_errors_at_sources(&mut self, source_of: &HashMap<usize, usize>) {
+        let moves: Vec<(&str, &str)> = source_of
+            .iter()
+            .map(|(&id, &source)| {
+                (
+                    self.prims[id].path.as_str(),
+                    self.prims[source].path.as_str(),
+                )
+            })
+            .collect();
+        for error in &mut self.errors {
+            // A source may hold instances of other prototypes: one move per level.
+            for _ in 0..moves.len() {
+                let Some((rest, source)) = moves.iter().find_map(|&(instance, source)| {
+                    let rest = error.indexed_prim.strip_prefix(instance)?;
+                    rest.starts_with('/').then_some((rest, source))
+                }) else {
+                    break;
+                };
+                let moved = format!("{source}{rest}");
+                if error.prim == error.indexed_prim {
+                    error.prim.clone_from(&moved);
+                }
+                error.indexed_prim = moved;
+            }
         }
     }
 
@@ -973,6 +1005,128 @@ mod tests {
         ));
         assert_eq!(file, "root.usda");
         assert!(text.contains("@missing.usda@"), "span covers {text:?}");
+    }
+
+    /// usd-core 26.11 files an unresolved asset at the root of the graph being built: in the
+    /// nested index of a reference's target (built for its ancestral opinions) that is the
+    /// target prim. A cycle is filed at the outermost root, the stage prim.
+    #[test]
+    fn an_asset_missing_in_a_nested_index_is_reported_at_its_root() {
+        let scene = Scene::new(
+            "nested-index-errors",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef \"Set\" (\n    references = @a0.usda@</Asset/X>\n)\n{\n}\n",
+                ),
+                (
+                    "a0.usda",
+                    "#usda 1.0\ndef \"Asset\"\n{\n    def \"X\" (\n        references = [@missing.usda@, </Nope>, </Asset>]\n    )\n    {\n    }\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        let mut prims: Vec<(&str, &str)> = stage
+            .errors
+            .iter()
+            .map(|e| {
+                let kind = match e.kind {
+                    CompositionErrorKind::UnresolvedAsset { .. } => "asset",
+                    CompositionErrorKind::UnresolvedPrim { .. } => "prim",
+                    CompositionErrorKind::Cycle { .. } => "cycle",
+                    _ => "other",
+                };
+                (kind, e.prim.as_str())
+            })
+            .collect();
+        prims.sort();
+        assert_eq!(
+            prims,
+            [("asset", "/Asset/X"), ("cycle", "/Set"), ("prim", "/Set")]
+        );
+    }
+
+    /// `/A` and `/B` are instances of one prototype; usd-core 26.11 (one thread, root
+    /// prims last first) composes it from `/B`, so the missing asset below it is filed
+    /// at `/B/C` only, although `/A/C` comes first in the stage.
+    #[test]
+    fn a_problem_below_an_instance_is_reported_at_the_prototype_source() {
+        let instance = "(\n    instanceable = true\n    references = @a.usda@</Asset>\n)\n{\n}\n";
+        let root_text = format!("#usda 1.0\ndef \"A\" {instance}def \"B\" {instance}");
+        let scene = Scene::new(
+            "error-below-instance",
+            &[
+                ("root.usda", root_text.as_str()),
+                (
+                    "a.usda",
+                    "#usda 1.0\ndef \"Asset\"\n{\n    def \"C\" (\n        references = @missing.usda@\n    )\n    {\n    }\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        let prims: Vec<&str> = stage.errors.iter().map(|e| e.prim.as_str()).collect();
+        assert_eq!(prims, ["/B/C"]);
+    }
+
+    /// `/A/I` and `/B` both reference `/Rig`, and `/A/I` also has `/A`'s payload as an
+    /// ancestral node. Pcp's `HasPayloads` counts only payloads authored at a node's own
+    /// site while indexing the prim, so both instance keys hold `/Rig` alone (not its
+    /// subtree's `/Base` too) and usd-core 26.11 gives them one prototype, composed from
+    /// `/B`: the missing asset below it is filed at `/B/C`.
+    #[test]
+    fn an_ancestral_payload_leaves_an_instance_key_to_its_top_arcs() {
+        let instance = "(\n    instanceable = true\n    references = @a.usda@</Rig>\n)\n{\n}\n";
+        let root_text = format!(
+            "#usda 1.0\ndef \"A\" (\n    payload = @a.usda@</Asset>\n)\n{{\n    def \"I\" {instance}}}\n\
+             def \"B\" {instance}"
+        );
+        let scene = Scene::new(
+            "ancestral-payload-key",
+            &[
+                ("root.usda", root_text.as_str()),
+                (
+                    "a.usda",
+                    "#usda 1.0\ndef \"Asset\"\n{\n    def \"I\"\n    {\n    }\n}\n\
+                     def \"Rig\" (\n    references = </Base>\n)\n{\n    def \"C\" (\n        references = @missing.usda@\n    )\n    {\n    }\n}\n\
+                     def \"Base\"\n{\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        let prims: Vec<&str> = stage.errors.iter().map(|e| e.prim.as_str()).collect();
+        assert_eq!(prims, ["/B/C"]);
+    }
+
+    /// `/A/I` (below `/A`'s payload of `a.usda`'s `/Asset`) and `/B` are instances
+    /// whose one instanceable arc is the reference to `/Rig`, mapped to each instance
+    /// through different arcs outside it. `PcpInstanceKey` compares an arc's type, site
+    /// and time offset only, so usd-core 26.11 gives them one prototype, composed from
+    /// `/B`: the missing asset below it is filed at `/B/C`.
+    #[test]
+    fn instance_keys_compare_arcs_not_their_maps() {
+        let scene = Scene::new(
+            "instance-key-maps",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef \"A\" (\n    payload = @a.usda@</Asset>\n)\n{\n}\n\
+                     def \"B\" (\n    instanceable = true\n    references = @a.usda@</Rig>\n)\n{\n}\n",
+                ),
+                (
+                    "a.usda",
+                    "#usda 1.0\ndef \"Asset\"\n{\n    def \"I\" (\n        instanceable = true\n        references = </Rig>\n    )\n    {\n    }\n}\n\
+                     def \"Rig\" (\n    references = </Base>\n)\n{\n    def \"C\" (\n        references = @missing.usda@\n    )\n    {\n    }\n}\n\
+                     def \"Base\"\n{\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        let prims: Vec<&str> = stage.errors.iter().map(|e| e.prim.as_str()).collect();
+        assert_eq!(prims, ["/B/C"]);
     }
 
     #[test]
@@ -2097,6 +2251,114 @@ class "_cls2"
         let stage = Stage::compose(&layers, root);
         assert!(stage.prim("/World/M").expect("composed").instance);
         assert!(stage.prim("/World/M/B").expect("composed").instance_proxy);
+    }
+
+    /// `/Ghost` inherits `/Set/_lcls`, so `/Set`'s index is built nested, and `/Set` is an
+    /// instance (`a1.usda`'s `/Asset` is instanceable). Its reference to `/Asset/A`
+    /// splices in `/Asset/A`'s ancestral inherit `/_cls2/A`, which in a nested build stays
+    /// due to an ancestor rather than direct, so below the instance it is disabled:
+    /// usd-core 26.11 gives `/Ghost` no type and no `inputs:intensity` from
+    /// `/_cls2/A/_lcls`.
+    #[test]
+    fn a_nested_builds_ancestral_subgraph_is_not_direct_below_an_instance() {
+        let scene = Scene::new(
+            "nested-instance-direct",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef \"Set\" (\n    references = [@a1.usda@</Asset>, @a1.usda@</Asset/A>]\n)\n{\n}\n\
+                     def \"Ghost\" (\n    inherits = </Set/_lcls>\n)\n{\n}\n",
+                ),
+                (
+                    "a1.usda",
+                    "#usda 1.0\ndef \"Asset\" (\n    inherits = </_cls2>\n    instanceable = true\n)\n{\n}\n\
+                     class \"_cls2\"\n{\n    def \"A\"\n    {\n        def SphereLight \"_lcls\"\n        {\n            float inputs:intensity = 5\n        }\n    }\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        let ghost = stage.prim("/Ghost").expect("composed");
+        assert_eq!(ghost.type_name, "");
+        assert!(stage.property(ghost, "inputs:intensity").is_none());
+    }
+
+    /// `/World/L`'s root copy of the specialize `/Rig/_lcls` stands for the placeholder
+    /// below `/World`'s second reference (`/Asset/L{lod=lo}`). In `/World/L/A` both are
+    /// culled, but the copy stays as the parent of a culled origin that a surviving node
+    /// (the copy of `/_cls2/_lcls/A`) needs, and usd-core 26.11 then keeps the copy's own
+    /// origin chain too: the reference `/Asset/L/A` stays, with its variant and its
+    /// placeholder below it.
+    #[test]
+    fn a_culled_node_kept_for_an_origin_keeps_its_own_origins() {
+        let scene = Scene::new(
+            "culled-origin-chain",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\nover \"World\" (\n    prepend references = [@a1.usda@</_acls>, @a1.usda@]\n)\n{\n}\n",
+                ),
+                (
+                    "a1.usda",
+                    r#"#usda 1.0
+(
+    defaultPrim = "Asset"
+)
+def "Asset"
+{
+    over "L" (
+        variants = {
+            string lod = "lo"
+        }
+        prepend variantSets = "lod"
+    )
+    {
+        variantSet "lod" = {
+            "lo" (
+                prepend specializes = </Rig/_lcls>
+            )
+            {
+            }
+        }
+    }
+}
+def "Rig" (
+    inherits = </_cls>
+)
+{
+}
+class "_cls" (
+    specializes = </_cls2>
+)
+{
+}
+class "_cls2"
+{
+    class "_lcls"
+    {
+        def "A"
+        {
+        }
+    }
+}
+"#,
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let mut indexer = Indexer::new(&layers, root);
+        let mut index = indexer.pseudo_root_index();
+        for prim in ["/World", "/World/L", "/World/L/A"] {
+            index = indexer.compute_prim_index(prim, &index);
+        }
+        assert_eq!(
+            root_arcs(&index),
+            [
+                (ArcKind::Reference, "/Asset/L/A".to_string(), 1),
+                (ArcKind::Specialize, "/Rig/_lcls/A".to_string(), 1),
+                (ArcKind::Specialize, "/_cls2/_lcls/A".to_string(), 0),
+            ]
+        );
     }
 
     /// The arcs of a prim index's root node, as (arc, site path, child count).
