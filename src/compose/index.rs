@@ -325,8 +325,46 @@ impl PrimIndex {
         (node, count)
     }
 
+    /// Which of `a` and `b` a strength-order walk from the root reaches first (a node
+    /// before its subtree, children in order). Found from the two nodes' chains up to
+    /// their lowest common ancestor, not by walking the index: sorting the nodes of a
+    /// large index walked it once per comparison, and a random scene of 6 KB took
+    /// minutes. A node not linked into the tree is answered by the walk.
+    fn origin_is_stronger(&self, a: NodeId, b: NodeId) -> Ordering {
+        let (Some(to_a), Some(to_b)) = (self.chain_from_root(a), self.chain_from_root(b)) else {
+            return self.walk_reaches_first(0, a, b);
+        };
+        let common = to_a.iter().zip(&to_b).take_while(|(x, y)| x == y).count();
+        match (to_a.get(common), to_b.get(common)) {
+            // `a` is `b` or its ancestor: the walk meets it first.
+            (None, _) => Ordering::Less,
+            (Some(_), None) => Ordering::Greater,
+            (Some(&x), Some(&y)) => {
+                let siblings = &self.nodes[to_a[common - 1]].children;
+                let at = |n: NodeId| siblings.iter().position(|&c| c == n);
+                at(x).cmp(&at(y))
+            }
+        }
+    }
+
+    /// The nodes from the root down to `n`, if every one is among its parent's children.
+    fn chain_from_root(&self, mut n: NodeId) -> Option<Vec<NodeId>> {
+        let mut chain = vec![n];
+        while let Some(parent) = self.nodes[n].parent {
+            if !self.nodes[parent].children.contains(&n) {
+                return None;
+            }
+            chain.push(parent);
+            n = parent;
+        }
+        (n == 0).then(|| {
+            chain.reverse();
+            chain
+        })
+    }
+
     /// Which of `a` and `b` a strength-order walk from `from` reaches first.
-    fn origin_is_stronger(&self, from: NodeId, a: NodeId, b: NodeId) -> Ordering {
+    fn walk_reaches_first(&self, from: NodeId, a: NodeId, b: NodeId) -> Ordering {
         if from == a {
             return Ordering::Less;
         }
@@ -334,7 +372,7 @@ impl PrimIndex {
             return Ordering::Greater;
         }
         for &c in &self.nodes[from].children {
-            let r = self.origin_is_stronger(c, a, b);
+            let r = self.walk_reaches_first(c, a, b);
             if r != Ordering::Equal {
                 return r;
             }
@@ -424,7 +462,7 @@ impl PrimIndex {
                     return b_implied.cmp(&a_implied);
                 }
             } else if a_root != b_root {
-                return self.origin_is_stronger(0, a_root, b_root);
+                return self.origin_is_stronger(a_root, b_root);
             } else {
                 let depth_of = |origin: NodeId, authored: bool| {
                     if authored || !self.nodes[origin].arc.is_class_based() {
@@ -451,14 +489,14 @@ impl PrimIndex {
                         return b_implied.cmp(&a_implied);
                     }
                 }
-                return self.origin_is_stronger(0, a_origin, b_origin);
+                return self.origin_is_stronger(a_origin, b_origin);
             }
         } else {
             if deeper_first != Ordering::Equal {
                 return deeper_first;
             }
             if a_origin != b_origin {
-                let r = self.origin_is_stronger(0, a_origin, b_origin);
+                let r = self.origin_is_stronger(a_origin, b_origin);
                 if r != Ordering::Equal {
                     return r;
                 }
@@ -2948,5 +2986,44 @@ def "Asset"
                 "/World/Var/FromVariant",
             ]
         );
+    }
+
+    /// The strength order found from the nodes' chains to their common ancestor is the
+    /// order of the walk from the root, for every pair of nodes of every prim index of
+    /// the corpus (classes, specializes, references, variants, instances).
+    #[test]
+    fn chains_order_nodes_as_the_walk_from_the_root_does() {
+        let corpus = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus");
+        let files = crate::check::discover(&[corpus]);
+        let mut pairs = 0;
+        for file in &files {
+            let mut layers = LayerSet::default();
+            let Ok(root) = layers.load_closure(file) else {
+                continue;
+            };
+            let mut indexer = Indexer::new(&layers, root);
+            let mut pending = vec![("/".to_string(), indexer.pseudo_root_index())];
+            while let Some((path, index)) = pending.pop() {
+                for name in indexer.child_names(&index) {
+                    let child = path::append_child(&path, &name);
+                    let full = indexer.build_prim_index(&child, &index);
+                    let count = full.nodes.len();
+                    for a in 0..count {
+                        for b in 0..count {
+                            let walk = full.walk_reaches_first(0, a, b);
+                            assert_eq!(
+                                full.origin_is_stronger(a, b),
+                                walk,
+                                "{} {child}: nodes {a}, {b}",
+                                file.display()
+                            );
+                            pairs += usize::from(a != b);
+                        }
+                    }
+                    pending.push((child, full));
+                }
+            }
+        }
+        assert!(pairs > 1000, "only {pairs} node pairs compared");
     }
 }
