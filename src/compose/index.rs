@@ -281,6 +281,13 @@ impl PrimIndex {
         self.nodes[n].stack == site.0 && self.nodes[n].path == site.1
     }
 
+    /// Whether two nodes have one site, compared in place: strength comparisons ask this
+    /// in their inner loops, and copying a site's path for it was a fifth of the time of
+    /// composing the random scenes with the largest indexes.
+    fn same_site_as(&self, a: NodeId, b: NodeId) -> bool {
+        self.nodes[a].stack == self.nodes[b].stack && self.nodes[a].path == self.nodes[b].path
+    }
+
     /// Levels of namespace this node's site is below where its arc was introduced.
     pub fn depth_below_introduction(&self, n: NodeId) -> usize {
         match self.nodes[n].parent {
@@ -457,8 +464,8 @@ impl PrimIndex {
                 if !a_authored && !b_authored {
                     // One implied across an arc to the root, one propagated: the
                     // implied (more local) one is stronger.
-                    let a_implied = !self.same_site(a_origin, &self.site(a));
-                    let b_implied = !self.same_site(b_origin, &self.site(b));
+                    let a_implied = !self.same_site_as(a_origin, a);
+                    let b_implied = !self.same_site_as(b_origin, b);
                     return b_implied.cmp(&a_implied);
                 }
             } else if a_root != b_root {
@@ -483,8 +490,8 @@ impl PrimIndex {
                 }
                 let root_stack = self.nodes[0].stack;
                 if na.stack == root_stack && nb.stack == root_stack && !a_authored && !b_authored {
-                    let a_implied = !self.same_site(a_origin, &self.site(a));
-                    let b_implied = !self.same_site(b_origin, &self.site(b));
+                    let a_implied = !self.same_site_as(a_origin, a);
+                    let b_implied = !self.same_site_as(b_origin, b);
                     if a_implied != b_implied {
                         return b_implied.cmp(&a_implied);
                     }
@@ -2680,7 +2687,7 @@ fn is_propagated_specializes(g: &PrimIndex, n: NodeId) -> bool {
     let node = &g.nodes[n];
     node.arc == ArcKind::Specialize
         && node.parent == Some(0)
-        && node.origin.is_some_and(|o| g.same_site(o, &g.site(n)))
+        && node.origin.is_some_and(|o| g.same_site_as(o, n))
 }
 
 /// The root's copy of specializes placeholder `n`, which holds its children.
