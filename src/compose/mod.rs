@@ -932,6 +932,13 @@ mod tests {
         (layers, root)
     }
 
+    /// The stage prims the scene's composition errors are filed at, in report order.
+    fn error_prims(scene: &Scene) -> Vec<String> {
+        let (layers, root) = load(scene);
+        let stage = Stage::compose(&layers, root);
+        stage.errors.iter().map(|e| e.prim.clone()).collect()
+    }
+
     fn errors(scene: &Scene) -> Vec<(CompositionErrorKind, String, String)> {
         let (layers, root) = load(scene);
         let stage = Stage::compose(&layers, root);
@@ -1064,9 +1071,7 @@ mod tests {
                 ),
             ],
         );
-        let (layers, root) = load(&scene);
-        let stage = Stage::compose(&layers, root);
-        let prims: Vec<&str> = stage.errors.iter().map(|e| e.prim.as_str()).collect();
+        let prims = error_prims(&scene);
         assert_eq!(prims, ["/B/C"]);
     }
 
@@ -1094,9 +1099,7 @@ mod tests {
                 ),
             ],
         );
-        let (layers, root) = load(&scene);
-        let stage = Stage::compose(&layers, root);
-        let prims: Vec<&str> = stage.errors.iter().map(|e| e.prim.as_str()).collect();
+        let prims = error_prims(&scene);
         assert_eq!(prims, ["/B/C"]);
     }
 
@@ -1123,9 +1126,7 @@ mod tests {
                 ),
             ],
         );
-        let (layers, root) = load(&scene);
-        let stage = Stage::compose(&layers, root);
-        let prims: Vec<&str> = stage.errors.iter().map(|e| e.prim.as_str()).collect();
+        let prims = error_prims(&scene);
         assert_eq!(prims, ["/B/C"]);
     }
 

@@ -885,24 +885,6 @@ impl NameIndex {
     }
 }
 
-impl Clone for NameIndex {
-    fn clone(&self) -> Self {
-        NameIndex::default()
-    }
-}
-
-impl PartialEq for NameIndex {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
-impl std::fmt::Debug for NameIndex {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("NameIndex")
-    }
-}
-
 /// A prim's name indexes of its children and of its properties, allocated together on the
 /// first lookup of a list too long to scan: one pointer and its lock on every prim, not two.
 /// A cache, like [`NameIndex`].
@@ -922,23 +904,31 @@ impl PrimIndexes {
     }
 }
 
-impl Clone for PrimIndexes {
-    fn clone(&self) -> Self {
-        PrimIndexes::default()
-    }
+/// A cache of the data beside it: clones start empty, every two compare equal, and Debug
+/// shows only the type, so the records that hold one clone, compare and print as their data.
+macro_rules! cache_of_its_record {
+    ($($cache:ident),*) => {$(
+        impl Clone for $cache {
+            fn clone(&self) -> Self {
+                $cache::default()
+            }
+        }
+
+        impl PartialEq for $cache {
+            fn eq(&self, _: &Self) -> bool {
+                true
+            }
+        }
+
+        impl std::fmt::Debug for $cache {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(stringify!($cache))
+            }
+        }
+    )*};
 }
 
-impl PartialEq for PrimIndexes {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-
-impl std::fmt::Debug for PrimIndexes {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("PrimIndexes")
-    }
-}
+cache_of_its_record!(NameIndex, PrimIndexes);
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct PrimSpec {
