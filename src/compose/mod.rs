@@ -798,7 +798,9 @@ impl<'a> Stage<'a> {
         .as_ref()
     }
 
-    fn local_to_world(&self, prim: usize) -> glam::DMat4 {
+    /// The world transform at the default time of any prim (one that is not Xformable
+    /// passes its parent's on), computed once per prim.
+    pub fn local_to_world(&self, prim: usize) -> glam::DMat4 {
         match self.worlds.get(prim) {
             Some(cell) => **cell.get_or_init(|| Box::new(self.compute_local_to_world(prim))),
             None => self.compute_local_to_world(prim),

@@ -799,17 +799,31 @@ fn local_to_world(
     id: usize,
     time: Time,
 ) -> DMat4 {
-    let prim = &stage.prims[id];
-    let parent_world = prim.parent.map_or(DMat4::IDENTITY, |parent| {
-        local_to_world(stage, registry, parent, time)
-    });
-    if !registry.prim_is_a(&prim.schema_type, "Xformable") {
-        return world_transform(&LocalTransform::IDENTITY, parent_world);
+    // Above the highest prim of the chain that authors a time sample, every transform is
+    // the same at all times: start from that part's cached default-time world, and
+    // evaluate at `time` only the prims below it.
+    let chain: Vec<usize> = std::iter::successors(Some(id), |&at| stage.prims[at].parent).collect();
+    let Some(top) = chain
+        .iter()
+        .rposition(|&at| authors_time_samples(&stage.prims[at]))
+    else {
+        return stage.local_to_world(id);
+    };
+    let mut world = chain
+        .get(top + 1)
+        .map_or(DMat4::IDENTITY, |&parent| stage.local_to_world(parent));
+    for &at in chain[..=top].iter().rev() {
+        let prim = &stage.prims[at];
+        let local = if registry.prim_is_a(&prim.schema_type, "Xformable") {
+            local_transform(&xform_op_order(stage, prim, time), &|name| {
+                value_at(stage, prim, name, time).map(|a| a.value)
+            })
+        } else {
+            LocalTransform::IDENTITY
+        };
+        world = world_transform(&local, world);
     }
-    let local = local_transform(&xform_op_order(stage, prim, time), &|name| {
-        value_at(stage, prim, name, time).map(|a| a.value)
-    });
-    world_transform(&local, parent_world)
+    world
 }
 
 /// The resolved `xformOpOrder` (empty when unauthored).
