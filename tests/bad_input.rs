@@ -6,7 +6,10 @@
 use std::path::{Path, PathBuf};
 
 use luxlint::usda::model::{AuthoredValue, FieldValue, Layer};
-use luxlint::usda::{HeaderMode, MAX_DEPTH, ParseError, parse_layer, read_layer_bytes};
+use luxlint::usda::{
+    HeaderMode, MAX_DEPTH, MAX_PATH_DEPTH, ParseError, STACK_SAFE_DEPTH, parse_layer,
+    read_layer_bytes,
+};
 use luxlint::value::Value;
 
 /// Cargo's test threads have 2 MiB stacks; deep-nesting cases run on a thread of exactly
@@ -395,20 +398,83 @@ fn nesting_to_a_hundred_thousand_levels_is_an_error_not_a_crash() {
 
 #[test]
 fn nesting_up_to_the_limit_is_read() {
-    // usd-core reads all of these at this depth (it accepts 10^4 levels).
+    // usd-core reads all of these at this depth (it accepts 10^4 levels). Past
+    // STACK_SAFE_DEPTH the read is done again on a deep stack of its own.
     for kind in DEEP_KINDS {
+        let (deep_stack, limit) = match kind {
+            "target" => (None, MAX_PATH_DEPTH),
+            _ => (Some(STACK_SAFE_DEPTH + 1), MAX_DEPTH),
+        };
+        let depth = if kind == "prim" { limit } else { limit - 1 };
+        for depth in deep_stack.into_iter().chain([depth]) {
+            let text = nested(kind, depth);
+            let result = on_small_stack(move || read(&text).map(|_| ()));
+            assert!(result.is_ok(), "{kind} at depth {depth}: {result:?}");
+        }
+    }
+    // One level more is the error (a prim at the limit holds nothing deeper).
+    let text = nested("prim", MAX_DEPTH + 1);
+    let error = on_small_stack(move || read(&text).expect_err("past the limit"));
+    assert_eq!(
+        error.message,
+        format!("nesting deeper than {MAX_DEPTH} levels")
+    );
+}
+
+/// The layer fields of deep layers (read on the deep stack) are usd-core's: the same
+/// prims, properties and metadata, not merely a successful read.
+#[test]
+fn deep_layers_agree_with_usd_core() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let oracle = root.join("../shared/conformance/oracle.py");
+    if !oracle.is_file() {
+        eprintln!("SKIPPED: {} is absent", oracle.display());
+        return;
+    }
+    let dir = std::env::temp_dir().join(format!("luxlint-deep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary directory");
+    for kind in DEEP_KINDS.into_iter().filter(|&kind| kind != "target") {
         let depth = if kind == "prim" {
             MAX_DEPTH
         } else {
             MAX_DEPTH - 1
         };
-        let text = nested(kind, depth);
-        let result = on_small_stack(move || read(&text).map(|_| ()));
-        assert!(result.is_ok(), "{kind} at depth {depth}: {result:?}");
+        let name = format!("{}.usda", kind.replace(' ', "-"));
+        std::fs::write(dir.join(name), nested(kind, depth)).expect("write a deep layer");
     }
-    // One level more is the error (a prim at the limit holds nothing deeper).
-    let text = nested("prim", MAX_DEPTH + 1);
-    assert!(on_small_stack(move || read(&text).is_err()));
+    let out = std::process::Command::new("python3")
+        .arg(&oracle)
+        .arg(&dir)
+        .output()
+        .expect("run the conformance oracle");
+    if !out.status.success() {
+        let error = String::from_utf8_lossy(&out.stderr);
+        assert!(error.contains("pxr"), "the oracle failed: {error}");
+        eprintln!("SKIPPED: python3 cannot import pxr (usd-core is not installed)");
+        return;
+    }
+    let records = String::from_utf8(out.stdout).expect("UTF-8 records");
+    let mut compared = 0;
+    for line in records.lines() {
+        let theirs: serde_json::Value = serde_json::from_str(line).expect("a JSON record");
+        let file = theirs["file"].as_str().expect("file");
+        let ours = luxlint::dump::layer_record(&dir.join(file));
+        for field in [
+            "parses",
+            "layerMetadata",
+            "defaultPrim",
+            "subLayers",
+            "rootPrimNames",
+            "prims",
+            "properties",
+        ] {
+            assert_eq!(ours[field], theirs[field], "{file}: {field}");
+        }
+        assert_eq!(theirs["parses"], true, "{file}: usd-core reads it");
+        compared += 1;
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(compared, DEEP_KINDS.len() - 1, "a record per layer");
 }
 
 #[test]

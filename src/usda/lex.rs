@@ -194,20 +194,37 @@ pub fn keyword_at(i: &str, word: &str) -> bool {
     }
 }
 
-/// Nesting deeper than this (prims in prims, dictionaries, lists, tuples, target paths) is
-/// rejected with an error instead of overflowing the stack. usd-core 26.11 has no limit of
-/// its own: on an 8 MiB stack it reads 10^4 nested prims, 2 * 10^4 dictionaries and
-/// 4 * 10^4 lists, and dies of a stack overflow (SIGSEGV) at 2 * 10^4 prims, 4 * 10^4
-/// dictionaries, 7 * 10^4 lists. Real layers nest a few dozen levels. A prim level costs
-/// about 9 KiB of stack in a debug build, so 128 levels fit the smallest stack the reader
-/// runs on (2 MiB: cargo's test threads) with room to spare.
-pub const MAX_DEPTH: usize = 128;
+/// Nesting deeper than this (prims in prims, dictionaries, lists, tuples) is rejected with
+/// an error instead of overflowing the stack or the memory. usd-core 26.11 has no limit
+/// of its own: on an 8 MiB stack it reads 5 * 10^4 nested prims and 10^4 nested
+/// dictionaries, and dies of a stack overflow (SIGSEGV) at 7 * 10^4 prims and 5 * 10^4
+/// dictionaries. Real layers nest a few dozen levels. The bound is memory: the reader
+/// holds the path of every open prim, so a chain of nested prims costs the square of
+/// its depth (10^3 levels of 255-character names: 128 MiB).
+pub const MAX_DEPTH: usize = 1_000;
+
+/// The nesting a read handles on whatever stack its caller has (2 MiB: cargo's test
+/// threads; a prim level costs about 9 KiB of stack in a debug build). A layer nested
+/// deeper is read again on a thread of its own with [`DEEP_READ_STACK_BYTES`] of stack.
+pub const STACK_SAFE_DEPTH: usize = 128;
+
+/// The stack of a read past [`STACK_SAFE_DEPTH`]: [`MAX_DEPTH`] levels of the costliest
+/// construct in a debug build, several times over. Only the pages used are touched.
+pub const DEEP_READ_STACK_BYTES: usize = 64 << 20;
+
+/// Nesting deeper than this inside a path (`</A.r[/B.r[/C]]>` target paths) is
+/// rejected: paths are read on any thread, well after the layer's read.
+pub const MAX_PATH_DEPTH: usize = 128;
 
 /// The cursor over one layer's text, with the nesting depth of the construct it is in.
 pub struct Cursor<'a> {
     pub src: &'a str,
     pub pos: usize,
     pub depth: usize,
+    /// The nesting this read allows: [`STACK_SAFE_DEPTH`] or [`MAX_DEPTH`].
+    pub depth_limit: usize,
+    /// Whether the read stopped at `depth_limit`.
+    pub depth_limit_hit: bool,
     /// usd-core leaves its value reader in a broken state after the time samples of an
     /// unknown-type attribute that hold no value (none, or only None / paths): the next
     /// registered list-op field (apiSchemas, clipSets, inactiveIds) then fails the layer.
@@ -226,18 +243,22 @@ impl<'a> Cursor<'a> {
             src,
             pos: 0,
             depth: 0,
+            depth_limit: STACK_SAFE_DEPTH,
+            depth_limit_hit: false,
             untyped_samples_pending: false,
             layer_hints_checked: false,
             names: NameTable::default(),
         }
     }
 
-    /// Enters one nesting level; errors past [`MAX_DEPTH`]. Every successful `enter` is
-    /// paired with a `leave`; an error ends the whole read, so it needs none.
+    /// Enters one nesting level; errors past the read's `depth_limit`. Every successful
+    /// `enter` is paired with a `leave`; an error ends the whole read, so it needs none.
     pub fn enter(&mut self) -> PResult<()> {
         self.depth += 1;
-        if self.depth > MAX_DEPTH {
-            return self.error(self.pos, format!("nesting deeper than {MAX_DEPTH} levels"));
+        if self.depth > self.depth_limit {
+            self.depth_limit_hit = true;
+            let limit = self.depth_limit;
+            return self.error(self.pos, format!("nesting deeper than {limit} levels"));
         }
         Ok(())
     }

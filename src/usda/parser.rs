@@ -7,7 +7,7 @@ use std::cmp::Ordering;
 use std::collections::{HashMap, HashSet, VecDeque};
 use std::hash::{Hash, Hasher};
 
-use super::lex::{Cursor, PResult};
+use super::lex::{Cursor, DEEP_READ_STACK_BYTES, MAX_DEPTH, PResult, STACK_SAFE_DEPTH};
 use super::model::*;
 use super::names::{Name, NameTable};
 use super::path::{identifier_len, make_absolute, parse_path, strip_variant_selections};
@@ -119,16 +119,43 @@ pub fn parse_layer_in_chunks(text: &str, mode: HeaderMode, chunks: usize) -> PRe
     read_in_chunks(text, mode, chunks).0
 }
 
-/// [`parse_layer_in_chunks`], and how many of the workers' reads were used.
+/// [`parse_layer_in_chunks`], and how many of the workers' reads were used. A layer
+/// nested past [`STACK_SAFE_DEPTH`] is read again, whole, on a thread with a stack for
+/// [`MAX_DEPTH`] levels.
 pub(super) fn read_in_chunks(
     text: &str,
     mode: HeaderMode,
     chunks: usize,
 ) -> (PResult<Layer>, usize) {
+    let (read, used, deeper) = read_to_depth(text, mode, chunks, STACK_SAFE_DEPTH);
+    if !deeper {
+        return (read, used);
+    }
+    let deep = std::thread::scope(|scope| {
+        std::thread::Builder::new()
+            .stack_size(DEEP_READ_STACK_BYTES)
+            .spawn_scoped(scope, || read_to_depth(text, mode, 1, MAX_DEPTH).0)
+            .ok()?
+            .join()
+            .ok()
+    });
+    // Without a thread for it (out of memory), the shallow read's error stands.
+    (deep.unwrap_or(read), 0)
+}
+
+/// The read with nesting up to `depth_limit`, how many workers' reads were used, and
+/// whether it stopped at the limit.
+fn read_to_depth(
+    text: &str,
+    mode: HeaderMode,
+    chunks: usize,
+    depth_limit: usize,
+) -> (PResult<Layer>, usize, bool) {
     let mut r = Reader::new(text, mode == HeaderMode::Import);
+    r.c.depth_limit = depth_limit;
     let mut layer = match r.layer_head(mode) {
         Ok(layer) => layer,
-        Err(error) => return (Err(error), 0),
+        Err(error) => return (Err(error), 0, r.c.depth_limit_hit),
     };
     let cuts = if chunks > 1 {
         split::cuts(text, r.pos, chunks)
@@ -136,7 +163,8 @@ pub(super) fn read_in_chunks(
         Vec::new()
     };
     if cuts.is_empty() {
-        return (r.root_items(&mut layer).map(|()| layer), 0);
+        let read = r.root_items(&mut layer).map(|()| layer);
+        return (read, 0, r.c.depth_limit_hit);
     }
     let hints = r.c.layer_hints_checked;
     let cancel = Cancel::new();
@@ -157,7 +185,7 @@ pub(super) fn read_in_chunks(
         r.next_chunk = r.chunks.front().map_or(usize::MAX, |c| c.start);
         let read = r.root_items(&mut layer);
         cancel.set();
-        (read.map(|()| layer), r.chunks_used)
+        (read.map(|()| layer), r.chunks_used, r.c.depth_limit_hit)
     })
 }
 
@@ -2780,6 +2808,8 @@ fn layer_offset_params(
                     src: c.src,
                     pos: c.pos,
                     depth: c.depth,
+                    depth_limit: c.depth_limit,
+                    depth_limit_hit: false,
                     untyped_samples_pending: c.untyped_samples_pending,
                     layer_hints_checked: c.layer_hints_checked,
                     names: NameTable::default(),
@@ -2789,9 +2819,9 @@ fn layer_offset_params(
                 next_chunk: usize::MAX,
                 chunks_used: 0,
             };
-            if let (Value::Dictionary(d), Some(data)) =
-                (reader.dictionary()?, custom_data.as_deref_mut())
-            {
+            let dictionary = reader.dictionary();
+            c.depth_limit_hit |= reader.c.depth_limit_hit;
+            if let (Value::Dictionary(d), Some(data)) = (dictionary?, custom_data.as_deref_mut()) {
                 *data = d.to_vec();
             }
             c.pos = reader.c.pos;

@@ -183,7 +183,7 @@ impl<'a> PathCursor<'a> {
             return Ok(false);
         }
         self.depth += 1;
-        if self.depth > super::lex::MAX_DEPTH {
+        if self.depth > super::lex::MAX_PATH_DEPTH {
             return Err(());
         }
         self.path()?;

@@ -4,8 +4,7 @@
 //! yes/no/true/false strings).
 
 use super::lex::{
-    Cursor, MAX_DEPTH, NumberLiteral, NumberScan, PResult, check_asset_path, number_value,
-    scan_number,
+    Cursor, NumberLiteral, NumberScan, PResult, check_asset_path, number_value, scan_number,
 };
 use super::names::NameTable;
 use super::numeric_array;
@@ -159,9 +158,9 @@ impl<'a> Cursor<'a> {
     /// accept is read from its start by the general path.
     fn array_value(&mut self, scalar: Scalar, build: bool) -> PResult<Option<Value>> {
         let start = self.pos;
-        // The general path nests one level for the list: past MAX_DEPTH that is an error.
+        // The general path nests one level for the list: past the limit that is an error.
         if !build
-            && self.depth < MAX_DEPTH
+            && self.depth < self.depth_limit
             && let Some(end) = numeric_array::check(self.src.as_bytes(), start, scalar)
         {
             if end - start > DEFER_ARRAY_BYTES {
