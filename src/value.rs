@@ -111,8 +111,20 @@ impl<T> std::ops::Deref for Shared<T> {
 impl<T> From<Vec<T>> for Shared<T> {
     /// Exact: growth by doubling would leave part of the list unused.
     fn from(items: Vec<T>) -> Self {
-        Shared(Arc::new(items.into_boxed_slice()))
+        Shared(Arc::new(exact(items).into_boxed_slice()))
     }
+}
+
+/// `items` in an allocation of their exact size. Not `shrink_to_fit`: that is a `realloc`,
+/// which mimalloc answers in place while at most half the block would be unused, so a list
+/// grown by doubling kept up to half its block for the layer's life.
+pub(crate) fn exact<T>(mut items: Vec<T>) -> Vec<T> {
+    if items.capacity() == items.len() {
+        return items;
+    }
+    let mut exact = Vec::with_capacity(items.len());
+    exact.append(&mut items);
+    exact
 }
 
 impl<T: PartialEq> PartialEq for Shared<T> {

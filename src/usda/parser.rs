@@ -701,7 +701,7 @@ impl<'a> Reader<'a> {
         self.enter()?;
         self.prim_contents(&mut prim, &path)?;
         // Growth by doubling leaves up to half of the list unused, for the layer's life.
-        prim.children.shrink_to_fit();
+        prim.children = crate::value::exact(std::mem::take(&mut prim.children));
         self.leave();
         if !self.eat("}") {
             return self.expected("'}'");

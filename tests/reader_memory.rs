@@ -1,0 +1,73 @@
+//! The reader keeps no block larger than what it holds. A list grown by doubling and then
+//! shrunk with `realloc` can keep its whole block: mimalloc (the binary's allocator) answers
+//! a shrink in place while at most half the block would be unused. So the reader must not
+//! shrink: what a record keeps is moved into an allocation of its exact size.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use luxlint::usda::{HeaderMode, parse_layer};
+
+struct CountingShrinks;
+
+thread_local! {
+    /// Reallocations to a smaller size on this thread (the test reads on one thread).
+    static SHRINKS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for CountingShrinks {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if new_size < layout.size() {
+            SHRINKS.with(|shrinks| shrinks.set(shrinks.get() + 1));
+        }
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: CountingShrinks = CountingShrinks;
+
+/// Prims with 1 to 40 children (list lengths between powers of two, where doubling leaves
+/// the most unused), token and float arrays, dictionaries, relationship targets and
+/// metadata lists of those lengths.
+fn layer_text() -> String {
+    let mut text = String::from("#usda 1.0\ndef Xform \"World\"\n{\n");
+    for group in 1..=40 {
+        text.push_str(&format!("    def Scope \"G{group}\"\n    {{\n"));
+        for light in 0..group {
+            let tokens: Vec<String> = (0..group).map(|i| format!("\"t{i}\"")).collect();
+            let floats: Vec<String> = (0..group).map(|i| format!("{i}.5")).collect();
+            let targets: Vec<String> = (0..group).map(|i| format!("</World/G{i}>")).collect();
+            let entries: Vec<String> = (0..group).map(|i| format!("int k{i} = {i}")).collect();
+            text.push_str(&format!(
+                "        def SphereLight \"L{light}\" (\n            prepend apiSchemas = [{}]\n            customData = {{ {} }}\n        )\n        {{\n            token[] names = [{}]\n            float[] values = [{}]\n            rel light:filters = [{}]\n        }}\n",
+                tokens.join(", "),
+                entries.join("; "),
+                tokens.join(", "),
+                floats.join(", "),
+                targets.join(", "),
+            ));
+        }
+        text.push_str("    }\n");
+    }
+    text.push_str("}\n");
+    text
+}
+
+#[test]
+fn the_reader_shrinks_no_block_in_place() {
+    let text = layer_text();
+    let before = SHRINKS.with(Cell::get);
+    let layer = parse_layer(&text, HeaderMode::Usda).expect("the layer reads");
+    let shrinks = SHRINKS.with(Cell::get) - before;
+    assert_eq!(layer.root_prims[0].children.len(), 40);
+    assert_eq!(shrinks, 0, "shrinking reallocations while reading");
+}
