@@ -1101,3 +1101,28 @@ fn a_closed_stdout_ends_the_output_quietly() {
         assert!(!stderr.contains("cannot write"), "{}: {stderr}", args[0]);
     }
 }
+
+#[test]
+fn layers_nested_as_deep_as_allowed_are_composed_and_judged_on_every_worker() {
+    // 999 animated Xforms and a light at the bottom, in two files so two workers run:
+    // each composes and judges the light 1,000 levels down (2-4 MiB of stack in a debug
+    // build, more than a thread's default).
+    let depth = luxlint::usda::MAX_DEPTH;
+    let mut text = String::from("#usda 1.0\n");
+    for _ in 1..depth {
+        text.push_str(
+            "def Xform \"P\"\n{\n    double3 xformOp:translate.timeSamples = { 0: (1, 0, 0), 5: (2, 0, 0) }\n    uniform token[] xformOpOrder = [\"xformOp:translate\"]\n",
+        );
+    }
+    text.push_str("def SphereLight \"L\"\n{\n    float inputs:intensity = -1\n}\n");
+    text.push_str(&"}\n".repeat(depth - 1));
+    let t = Temp::new("deep");
+    t.write("a.usda", &text);
+    t.write("b.usda", &text);
+    let (status, report) = json(t.path(), &["."]);
+    assert_eq!(status, 1, "the negative lights are errors");
+    let found = findings_of(&report, "negative-emission");
+    assert_eq!(found.len(), 2, "{report}");
+    let light = format!("{}/L", "/P".repeat(depth - 1));
+    assert!(found.iter().all(|f| f["prim"] == light.as_str()));
+}

@@ -118,8 +118,15 @@ pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Diag
     all
 }
 
+/// The stack of a worker thread. Composing and checking walk the namespace recursively, so
+/// a scene nested as deep as a layer may be ([`crate::usda::MAX_DEPTH`] levels) needs
+/// 2-4 MiB in a debug build: more than a thread's default 2 MiB, less than the main
+/// thread's 8 MiB (where one worker's items run). Only the pages used are ever touched.
+const WORKER_STACK_BYTES: usize = 64 << 20;
+
 /// `items.iter().map(f)` on up to `threads` threads taking items from a shared queue;
-/// results come back in item order. A panic in `f` is raised again here.
+/// results come back in item order. A panic in `f` is raised again here. One thread's
+/// items, or all of them when no thread can be started, run on the calling thread.
 pub(crate) fn map_in_parallel<T: Sync, R: Send>(
     items: &[T],
     threads: usize,
@@ -130,29 +137,38 @@ pub(crate) fn map_in_parallel<T: Sync, R: Send>(
         return items.iter().map(f).collect();
     }
     let next = AtomicUsize::new(0);
+    let work = || {
+        let mut done = Vec::new();
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            let Some(item) = items.get(i) else {
+                break;
+            };
+            done.push((i, f(item)));
+        }
+        done
+    };
     let mut done: Vec<(usize, R)> = std::thread::scope(|scope| {
         let workers: Vec<_> = (0..threads)
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut done = Vec::new();
-                    loop {
-                        let i = next.fetch_add(1, Ordering::Relaxed);
-                        let Some(item) = items.get(i) else {
-                            break;
-                        };
-                        done.push((i, f(item)));
-                    }
-                    done
-                })
+            .filter_map(|_| {
+                std::thread::Builder::new()
+                    .stack_size(WORKER_STACK_BYTES)
+                    .spawn_scoped(scope, work)
+                    .ok()
             })
             .collect();
-        workers
-            .into_iter()
-            .flat_map(|worker| match worker.join() {
-                Ok(done) => done,
+        let mut done = if workers.is_empty() {
+            work()
+        } else {
+            Vec::new()
+        };
+        for worker in workers {
+            match worker.join() {
+                Ok(mut found) => done.append(&mut found),
                 Err(panic) => std::panic::resume_unwind(panic),
-            })
-            .collect()
+            }
+        }
+        done
     });
     done.sort_by_key(|(i, _)| *i);
     done.into_iter().map(|(_, result)| result).collect()
