@@ -422,7 +422,8 @@ fn nesting_up_to_the_limit_is_read() {
 }
 
 /// The layer fields of deep layers (read on the deep stack) are usd-core's: the same
-/// prims, properties and metadata, not merely a successful read.
+/// prims, properties and metadata, not merely a successful read; and so is the stage
+/// composed from them.
 #[test]
 fn deep_layers_agree_with_usd_core() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -471,6 +472,14 @@ fn deep_layers_agree_with_usd_core() {
             assert_eq!(ours[field], theirs[field], "{file}: {field}");
         }
         assert_eq!(theirs["parses"], true, "{file}: usd-core reads it");
+        // Composed as deep as it is authored: every prim, as `Usd.Stage.Open` walks them.
+        let stage = luxlint::dump::stage_record(&dir.join(file));
+        for field in ["opens", "prims"] {
+            assert_eq!(
+                stage[field], theirs["stage"][field],
+                "{file}: stage {field}"
+            );
+        }
         compared += 1;
     }
     let _ = std::fs::remove_dir_all(&dir);

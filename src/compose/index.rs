@@ -177,8 +177,9 @@ struct InstanceArc {
 /// (usd-core 26.11 composes an index of 2^16 - 1 nodes and reports
 /// `PcpErrorType_IndexCapacityExceeded` past it).
 pub const MAX_NODES: usize = 65_535;
-/// Deeper namespace than this means runaway arcs (a class reaching its own ancestor).
-pub const MAX_NAMESPACE_DEPTH: usize = 256;
+/// Deeper namespace than a layer may nest ([`crate::usda::MAX_DEPTH`]) means runaway arcs
+/// (a class reaching its own ancestor).
+pub const MAX_NAMESPACE_DEPTH: usize = crate::usda::MAX_DEPTH;
 /// Indexing work one stage may take: the sum, over every index built (nested builds
 /// included), of its node count times its prim's namespace depth, as handling a node
 /// costs in proportion to its path. Past it no arc is added and no further prim is
