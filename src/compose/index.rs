@@ -859,6 +859,81 @@ struct Task {
     vset_num: u32,
 }
 
+/// The tasks [`Indexer::runs_before`] orders by node strength or variant set fields: a
+/// binary heap under that order. A variant arc retries every variant set that found no
+/// selection, so an index of 10^4 nodes pops 10^5 tasks from 10^3 queued ones, and a scan
+/// per pop (each comparison a strength order of two nodes) took a random scene of 6 KB
+/// half a minute. The heap stays valid as the index grows: nodes are only inserted, and
+/// inserting one never changes how two others compare.
+#[derive(Default)]
+struct TaskHeap(Vec<Task>);
+
+impl TaskHeap {
+    fn peek(&self) -> Option<&Task> {
+        self.0.first()
+    }
+
+    fn push(&mut self, g: &PrimIndex, task: Task) {
+        self.0.push(task);
+        let mut at = self.0.len() - 1;
+        while at > 0 {
+            let parent = (at - 1) / 2;
+            if !Indexer::runs_before(g, &self.0[at], &self.0[parent]) {
+                break;
+            }
+            self.0.swap(at, parent);
+            at = parent;
+        }
+    }
+
+    fn pop(&mut self, g: &PrimIndex) -> Option<Task> {
+        if self.0.is_empty() {
+            return None;
+        }
+        let task = self.0.swap_remove(0);
+        self.sift_down(g, 0);
+        Some(task)
+    }
+
+    fn sift_down(&mut self, g: &PrimIndex, mut at: usize) {
+        loop {
+            let mut first = at;
+            for child in [2 * at + 1, 2 * at + 2] {
+                if child < self.0.len()
+                    && Indexer::runs_before(g, &self.0[child], &self.0[first])
+                {
+                    first = child;
+                }
+            }
+            if first == at {
+                return;
+            }
+            self.0.swap(at, first);
+            at = first;
+        }
+    }
+
+    /// Variant sets that found no selection look again (a new variant arc may author
+    /// one); their kind changes, so the heap is rebuilt.
+    fn retry_variants(&mut self, g: &PrimIndex) {
+        let mut changed = false;
+        for t in &mut self.0 {
+            let retried = match t.kind {
+                TaskKind::VariantNoneFound => TaskKind::VariantAuthored,
+                TaskKind::AncestralVariantNoneFound => TaskKind::AncestralVariantAuthored,
+                _ => continue,
+            };
+            t.kind = retried;
+            changed = true;
+        }
+        if changed {
+            for at in (0..self.0.len() / 2).rev() {
+                self.sift_down(g, at);
+            }
+        }
+    }
+}
+
 /// An enclosing (recursive) index build: the graph the subgraph will join.
 struct Frame<'f> {
     requested: Site,
@@ -912,9 +987,9 @@ struct Build<'f> {
     /// Tasks whose order is their kind, then their node id (a fixed key): a heap, as an
     /// index of 10^4 nodes queues 10^4 of them and a scan per pop was quadratic.
     keyed_tasks: BinaryHeap<Reverse<(TaskKind, usize)>>,
-    /// Payload and variant tasks, ordered by strength order or variant set fields at the
-    /// time they are popped: scanned.
-    tasks: Vec<Task>,
+    /// Payload, implied class and variant tasks, ordered by strength order or variant
+    /// set fields.
+    tasks: TaskHeap,
     implied_queued: HashSet<(TaskKind, NodeId)>,
     /// Per (node, prim path in it) a variant selection search starts from: that prim's
     /// path in the namespace of each node of the start's subtree, by node id. Variant
@@ -1366,7 +1441,7 @@ impl<'a> Indexer<'a> {
             sites: SiteIndex::default(),
             capacity_reported: false,
             keyed_tasks: BinaryHeap::new(),
-            tasks: Vec::new(),
+            tasks: TaskHeap::default(),
             implied_queued: HashSet::new(),
             selection_paths: HashMap::new(),
             root_site: root_site.clone(),
@@ -1475,13 +1550,14 @@ impl<'a> Indexer<'a> {
             st.keyed_tasks.push(Reverse((kind, key)));
             return;
         }
-        st.tasks.push(Task {
+        let task = Task {
             kind,
             node,
             vset_path: String::new(),
             vset: String::new(),
             vset_num: 0,
-        });
+        };
+        st.tasks.push(&st.graph, task);
     }
 
     /// The heap key of a task whose order among its kind is fixed by its node id:
@@ -1501,18 +1577,16 @@ impl<'a> Indexer<'a> {
     }
 
     /// True when task `a` runs before task `b`.
-    fn runs_before(st: &Build, a: &Task, b: &Task) -> bool {
+    fn runs_before(g: &PrimIndex, a: &Task, b: &Task) -> bool {
         if a.kind != b.kind {
             return a.kind < b.kind;
         }
         match a.kind {
-            TaskKind::Payload => st.graph.compare_nodes(a.node, b.node) == Ordering::Less,
-            TaskKind::ImpliedClasses => {
-                st.graph.compare_nodes_post_order(a.node, b.node) == Ordering::Less
-            }
+            TaskKind::Payload => g.compare_nodes(a.node, b.node) == Ordering::Less,
+            TaskKind::ImpliedClasses => g.compare_nodes_post_order(a.node, b.node) == Ordering::Less,
             TaskKind::AncestralVariantAuthored | TaskKind::VariantAuthored => {
                 if a.node != b.node {
-                    st.graph.compare_nodes(a.node, b.node) == Ordering::Less
+                    g.compare_nodes(a.node, b.node) == Ordering::Less
                 } else {
                     // Sets authored higher in namespace first, then in authored order.
                     let depth = |t: &Task| path::element_count(&t.vset_path);
@@ -1527,15 +1601,9 @@ impl<'a> Indexer<'a> {
     }
 
     fn pop_task(&self, st: &mut Build) -> Option<Task> {
-        let mut best = None;
-        for i in 0..st.tasks.len() {
-            if best.is_none_or(|b| Self::runs_before(st, &st.tasks[i], &st.tasks[b])) {
-                best = Some(i);
-            }
-        }
         // The two queues hold different kinds, and kinds run in their order.
-        let keyed_first = match (st.keyed_tasks.peek(), best) {
-            (Some(Reverse((kind, _))), Some(b)) => *kind < st.tasks[b].kind,
+        let keyed_first = match (st.keyed_tasks.peek(), st.tasks.peek()) {
+            (Some(Reverse((kind, _))), Some(b)) => *kind < b.kind,
             (Some(_), None) => true,
             (None, _) => false,
         };
@@ -1549,7 +1617,7 @@ impl<'a> Indexer<'a> {
                 vset_num: 0,
             }
         } else {
-            st.tasks.swap_remove(best?)
+            st.tasks.pop(&st.graph)?
         };
         if matches!(
             task.kind,
@@ -1561,15 +1629,7 @@ impl<'a> Indexer<'a> {
     }
 
     fn retry_variant_tasks(st: &mut Build) {
-        for t in &mut st.tasks {
-            match t.kind {
-                TaskKind::VariantNoneFound => t.kind = TaskKind::VariantAuthored,
-                TaskKind::AncestralVariantNoneFound => {
-                    t.kind = TaskKind::AncestralVariantAuthored;
-                }
-                _ => {}
-            }
-        }
+        st.tasks.retry_variants(&st.graph);
     }
 
     fn add_tasks_recursively(
@@ -2260,13 +2320,14 @@ impl<'a> Indexer<'a> {
                 s.clone()
             });
         for (i, name) in names.into_iter().enumerate() {
-            st.tasks.push(Task {
+            let task = Task {
                 kind,
                 node: n,
                 vset_path: site_path.to_string(),
                 vset: name.value,
                 vset_num: i as u32,
-            });
+            };
+            st.tasks.push(&st.graph, task);
         }
     }
 
@@ -2286,10 +2347,11 @@ impl<'a> Indexer<'a> {
             } else {
                 TaskKind::VariantNoneFound
             };
-            st.tasks.push(Task {
+            let retry = Task {
                 kind,
                 ..task.clone()
-            });
+            };
+            st.tasks.push(&st.graph, retry);
             return;
         };
         let stack = st.graph.nodes[n].stack;
