@@ -181,8 +181,9 @@ pub const MAX_NODES: usize = 65_535;
 pub const MAX_NAMESPACE_DEPTH: usize = 256;
 /// Indexing work one stage may take: the sum, over every index built (nested builds
 /// included), of its node count times its prim's namespace depth, as handling a node
-/// costs in proportion to its path. Past it no arc is added and no further prim is
-/// composed. The 100 MB benchmark layer of 110,598 lights takes 570,000; arcs that
+/// costs in proportion to its path, plus one unit per sibling each new node is placed
+/// among (placing it compares it with them). Past it no arc is added and no further
+/// prim is composed. The 100 MB benchmark layer of 110,598 lights takes 570,000; arcs that
 /// keep re-entering themselves a level deeper (namespace hundreds of levels deep, each
 /// index a thousand nodes) reach it in about a second, where usd-core never finishes.
 pub const STAGE_WORK_BUDGET: u64 = 50_000_000;
@@ -1828,6 +1829,10 @@ impl<'a> Indexer<'a> {
             map,
             source,
         };
+        // Placing the node compares it with its siblings, now: arcs that keep adding
+        // siblings to one node inside one build must meet the budget before it ends.
+        let siblings = st.graph.nodes[parent].children.len() as u64;
+        self.work = self.work.saturating_add(siblings);
         let new = if !opts.include_ancestral {
             let has_specs = self.has_prim_spec(site.0, &site.1);
             let map_to_root = st.graph.nodes[parent].map_to_root.compose(&fields.map);
