@@ -91,6 +91,10 @@ pub struct Node {
     /// depth). 1 means nothing of this node counts.
     pub restricted_depth: usize,
     pub source: Option<ArcOrigin>,
+    /// Where this node is (or will be) among its parent's children: strength comparisons
+    /// ask where two nodes come in a walk of the index, and a search of the sibling
+    /// lists on the way to the root made each question cost as much as the index's size.
+    position: usize,
 }
 
 /// A composition problem found while indexing, reported once per authored location.
@@ -212,6 +216,7 @@ impl PrimIndex {
                 due_to_ancestor: false,
                 restricted_depth: 0,
                 source: None,
+                position: 0,
             }],
             instanceable: false,
             has_payloads: false,
@@ -337,55 +342,59 @@ impl PrimIndex {
     /// before its subtree, children in order). Found from the two nodes' chains up to
     /// their lowest common ancestor, not by walking the index: sorting the nodes of a
     /// large index walked it once per comparison, and a random scene of 6 KB took
-    /// minutes. A node not linked into the tree is answered by the walk.
+    /// minutes. A node not linked into the tree (one being placed) is never reached.
     fn origin_is_stronger(&self, a: NodeId, b: NodeId) -> Ordering {
-        let (Some(to_a), Some(to_b)) = (self.chain_from_root(a), self.chain_from_root(b)) else {
-            return self.walk_reaches_first(0, a, b);
+        // The walk reaches only nodes linked into the tree (not one being placed).
+        let (depth_a, depth_b) = match (self.linked_depth(a), self.linked_depth(b)) {
+            (Some(x), Some(y)) => (x, y),
+            (Some(_), None) => return Ordering::Less,
+            (None, Some(_)) => return Ordering::Greater,
+            (None, None) => return Ordering::Equal,
         };
-        let common = to_a.iter().zip(&to_b).take_while(|(x, y)| x == y).count();
-        match (to_a.get(common), to_b.get(common)) {
-            // `a` is `b` or its ancestor: the walk meets it first.
-            (None, _) => Ordering::Less,
-            (Some(_), None) => Ordering::Greater,
-            (Some(&x), Some(&y)) => {
-                let siblings = &self.nodes[to_a[common - 1]].children;
-                let at = |n: NodeId| siblings.iter().position(|&c| c == n);
-                at(x).cmp(&at(y))
-            }
+        let parent = |n: NodeId| self.nodes[n].parent.unwrap_or(n);
+        let (mut x, mut y) = (a, b);
+        for _ in depth_b..depth_a {
+            x = parent(x);
         }
+        for _ in depth_a..depth_b {
+            y = parent(y);
+        }
+        if x == y {
+            // One is the other's ancestor (or they are one node): the walk meets the
+            // ancestor first.
+            return if depth_a <= depth_b {
+                Ordering::Less
+            } else {
+                Ordering::Greater
+            };
+        }
+        while parent(x) != parent(y) {
+            x = parent(x);
+            y = parent(y);
+        }
+        self.nodes[x].position.cmp(&self.nodes[y].position)
     }
 
-    /// The nodes from the root down to `n`, if every one is among its parent's children.
-    fn chain_from_root(&self, mut n: NodeId) -> Option<Vec<NodeId>> {
-        let mut chain = vec![n];
+    /// The number of arcs from the root down to `n`, if every node on the way is among
+    /// its parent's children.
+    fn linked_depth(&self, mut n: NodeId) -> Option<usize> {
+        let mut depth = 0;
         while let Some(parent) = self.nodes[n].parent {
-            if !self.nodes[parent].children.contains(&n) {
+            if self.nodes[parent].children.get(self.nodes[n].position) != Some(&n) {
                 return None;
             }
-            chain.push(parent);
+            depth += 1;
             n = parent;
         }
-        (n == 0).then(|| {
-            chain.reverse();
-            chain
-        })
+        (n == 0).then_some(depth)
     }
 
-    /// Which of `a` and `b` a strength-order walk from `from` reaches first.
-    fn walk_reaches_first(&self, from: NodeId, a: NodeId, b: NodeId) -> Ordering {
-        if from == a {
-            return Ordering::Less;
+    /// Records each child's place in `parent`'s list from `from` on.
+    fn renumber_children(&mut self, parent: NodeId, from: usize) {
+        for at in from..self.nodes[parent].children.len() {
+            let child = self.nodes[parent].children[at];
+            self.nodes[child].position = at;
         }
-        if from == b {
-            return Ordering::Greater;
-        }
-        for &c in &self.nodes[from].children {
-            let r = self.walk_reaches_first(c, a, b);
-            if r != Ordering::Equal {
-                return r;
-            }
-        }
-        Ordering::Equal
     }
 
     /// The instance node inheriting the class hierarchy `n` belongs to, and the first
@@ -585,6 +594,7 @@ impl PrimIndex {
             _ => 0,
         };
         self.nodes[parent].children.insert(at, child);
+        self.renumber_children(parent, at);
     }
 
     fn push_child(&mut self, parent: NodeId, node: Node) -> NodeId {
@@ -735,6 +745,9 @@ impl PrimIndex {
             nodes.push(node);
         }
         self.nodes = nodes;
+        for n in 0..self.nodes.len() {
+            self.renumber_children(n, 0);
+        }
     }
 
     /// Pcp's `processOriginChain`: past the first node of `start`'s origin chain that
@@ -900,9 +913,7 @@ impl TaskHeap {
         loop {
             let mut first = at;
             for child in [2 * at + 1, 2 * at + 2] {
-                if child < self.0.len()
-                    && Indexer::runs_before(g, &self.0[child], &self.0[first])
-                {
+                if child < self.0.len() && Indexer::runs_before(g, &self.0[child], &self.0[first]) {
                     first = child;
                 }
             }
@@ -1452,6 +1463,10 @@ impl<'a> Indexer<'a> {
         };
         self.add_tasks_recursively(&mut st, 0, false, false, false);
         while let Some(task) = self.pop_task(&mut st) {
+            if self.budget_exhausted() {
+                // No arc can be added any more: the rest of the queue is only cost.
+                break;
+            }
             match task.kind {
                 TaskKind::References => {
                     self.eval_references(&mut st, task.node, ArcKind::Reference)
@@ -1584,7 +1599,9 @@ impl<'a> Indexer<'a> {
         }
         match a.kind {
             TaskKind::Payload => g.compare_nodes(a.node, b.node) == Ordering::Less,
-            TaskKind::ImpliedClasses => g.compare_nodes_post_order(a.node, b.node) == Ordering::Less,
+            TaskKind::ImpliedClasses => {
+                g.compare_nodes_post_order(a.node, b.node) == Ordering::Less
+            }
             TaskKind::AncestralVariantAuthored | TaskKind::VariantAuthored => {
                 if a.node != b.node {
                     g.compare_nodes(a.node, b.node) == Ordering::Less
@@ -1854,6 +1871,7 @@ impl<'a> Indexer<'a> {
                 // A site that may not contribute directly contributes nothing.
                 restricted_depth: usize::from(!opts.direct_contributes),
                 source,
+                position: 0,
             };
             st.graph.push_child(parent, node)
         } else {
@@ -2183,6 +2201,10 @@ impl<'a> Indexer<'a> {
         src_is_start: bool,
     ) {
         let owner = root_copy(&st.graph, src).unwrap_or(src);
+        // Finding root copies and existing implied arcs scans the root's and the
+        // destination's children: a unit per child.
+        let scanned = st.graph.nodes[0].children.len() + st.graph.nodes[dest].children.len();
+        self.work = self.work.saturating_add(scanned as u64);
         for src_child in st.graph.nodes[owner].children.clone() {
             let g = &st.graph;
             if !g.nodes[src_child].arc.is_class_based() {
@@ -2343,6 +2365,9 @@ impl<'a> Indexer<'a> {
         if !st.graph.contributes_at(n, &task.vset_path) {
             return;
         }
+        // The selection search walks the index: a unit per node. Every variant arc
+        // retries each set without a selection, so an index can search itself 10^5 times.
+        self.work = self.work.saturating_add(st.graph.nodes.len() as u64);
         let ancestral = task.kind == TaskKind::AncestralVariantAuthored;
         let prim_path = path::strip_variants(&task.vset_path);
         let selection = self.compose_variant_selection(st, n, &prim_path, &task.vset);
@@ -3062,6 +3087,23 @@ def "Asset"
         );
     }
 
+    /// Which of `a` and `b` a strength-order walk from `from` reaches first.
+    fn walk_reaches_first(g: &PrimIndex, from: NodeId, a: NodeId, b: NodeId) -> Ordering {
+        if from == a {
+            return Ordering::Less;
+        }
+        if from == b {
+            return Ordering::Greater;
+        }
+        for &c in &g.nodes[from].children {
+            let r = walk_reaches_first(g, c, a, b);
+            if r != Ordering::Equal {
+                return r;
+            }
+        }
+        Ordering::Equal
+    }
+
     /// The strength order found from the nodes' chains to their common ancestor is the
     /// order of the walk from the root, for every pair of nodes of every prim index of
     /// the corpus (classes, specializes, references, variants, instances).
@@ -3084,7 +3126,7 @@ def "Asset"
                     let count = full.nodes.len();
                     for a in 0..count {
                         for b in 0..count {
-                            let walk = full.walk_reaches_first(0, a, b);
+                            let walk = walk_reaches_first(&full, 0, a, b);
                             assert_eq!(
                                 full.origin_is_stronger(a, b),
                                 walk,
