@@ -1263,6 +1263,12 @@ impl<'a> Indexer<'a> {
         self
     }
 
+    /// Indexing work so far, for tests of the budget.
+    #[cfg(test)]
+    pub fn work(&self) -> u64 {
+        self.work
+    }
+
     /// Whether the stage has used up its work budget: no arc is added any more, and
     /// the stage composes no further prims.
     pub fn budget_exhausted(&self) -> bool {
@@ -1465,6 +1471,7 @@ impl<'a> Indexer<'a> {
         while let Some(task) = self.pop_task(&mut st) {
             if self.budget_exhausted() {
                 // No arc can be added any more: the rest of the queue is only cost.
+                self.report_budget(None, &self.reported_prim());
                 break;
             }
             match task.kind {

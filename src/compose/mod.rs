@@ -1379,6 +1379,160 @@ mod tests {
         assert!(text.contains(".usda@</R"), "the span is an arc's: {text:?}");
     }
 
+    /// Issue 3: the budget counts work inside the build it is spent in. Placing each new
+    /// node compares it with its siblings, so one index of `k` arcs on one prim costs
+    /// k^2/2 before its build ends (random scenes added 10^4 siblings to one node for
+    /// minutes, the budget counting them only when the build was done). Measured in
+    /// nodes, not time: under a budget of 5,000 the prim's 300 references stop near 100.
+    #[test]
+    fn sibling_placement_counts_toward_the_budget_inside_one_build() {
+        const ARCS: usize = 300;
+        let targets: Vec<String> = (0..ARCS).map(|i| format!("</R{i}>")).collect();
+        let mut root = format!(
+            "#usda 1.0\ndef \"P\" (\n    references = [{}]\n)\n{{\n}}\n",
+            targets.join(", ")
+        );
+        for i in 0..ARCS {
+            root.push_str(&format!("def \"R{i}\"\n{{\n}}\n"));
+        }
+        let scene = Scene::new("sibling-placement-budget", &[("root.usda", &root)]);
+        let (layers, root) = load(&scene);
+        let index_of_p = |budget: u64| {
+            let mut indexer = Indexer::new(&layers, root).with_work_budget(budget);
+            let pseudo_root = indexer.pseudo_root_index();
+            let index = indexer.compute_prim_index("/P", &pseudo_root);
+            (index.nodes.len(), indexer.errors)
+        };
+        let (nodes, errors) = index_of_p(index::STAGE_WORK_BUDGET);
+        assert_eq!(nodes, ARCS + 1, "the default budget takes every reference");
+        assert!(errors.is_empty(), "{errors:?}");
+        let (nodes, errors) = index_of_p(5_000);
+        assert!(
+            (50..150).contains(&nodes),
+            "the budget stops the build near 100 references: {nodes} nodes"
+        );
+        let [error] = errors.as_slice() else {
+            panic!("one error: {errors:?}");
+        };
+        assert_eq!(error.kind, CompositionErrorKind::CapacityExceeded);
+    }
+
+    /// Issue 3: every variant arc retries each variant set that found no selection, and
+    /// each retry searches the whole index for one, so the searches count toward the
+    /// budget: 100 sets without a selection retried after each of 30 selected variants
+    /// search an index of up to 31 nodes 3,000 times. Under a budget of 10,000 (the
+    /// nodes and their placing take about 500) the build stops before every variant.
+    #[test]
+    fn variant_selection_searches_count_toward_the_budget() {
+        const UNSELECTED: usize = 100;
+        const SELECTED: usize = 30;
+        let names: Vec<String> = (0..UNSELECTED + SELECTED)
+            .map(|i| format!("\"v{i}\""))
+            .collect();
+        let selections: Vec<String> = (UNSELECTED..UNSELECTED + SELECTED)
+            .map(|i| format!("string v{i} = \"x\""))
+            .collect();
+        let sets: Vec<String> = (0..UNSELECTED + SELECTED)
+            .map(|i| {
+                format!("    variantSet \"v{i}\" = {{\n        \"x\" {{\n        }}\n    }}\n")
+            })
+            .collect();
+        let root = format!(
+            "#usda 1.0\ndef \"P\" (\n    variantSets = [{}]\n    variants = {{\n{}\n}}\n)\n{{\n{}}}\n",
+            names.join(", "),
+            selections.join("\n"),
+            sets.concat()
+        );
+        let scene = Scene::new("variant-search-budget", &[("root.usda", &root)]);
+        let (layers, root) = load(&scene);
+        let index_of_p = |budget: u64| {
+            let mut indexer = Indexer::new(&layers, root).with_work_budget(budget);
+            let pseudo_root = indexer.pseudo_root_index();
+            let index = indexer.compute_prim_index("/P", &pseudo_root);
+            (index.nodes.len(), indexer.work(), indexer.errors)
+        };
+        let (nodes, _, errors) = index_of_p(index::STAGE_WORK_BUDGET);
+        assert_eq!(
+            nodes,
+            SELECTED + 1,
+            "the default budget takes every variant"
+        );
+        assert!(errors.is_empty(), "{errors:?}");
+        let (nodes, work, errors) = index_of_p(10_000);
+        assert!(
+            nodes < SELECTED,
+            "the budget stops the build before every variant: {nodes} nodes"
+        );
+        // Once it is out the build stops: the retries left would search on.
+        assert!(work < 10_100, "work stops at the budget: {work}");
+        let [error] = errors.as_slice() else {
+            panic!("one error: {errors:?}");
+        };
+        assert_eq!(error.kind, CompositionErrorKind::CapacityExceeded);
+    }
+
+    /// Issue 3, minimized from seed 756 of `tools/compose_fuzz.py` (usd-core 26.11 does
+    /// not finish composing it in 30 s): the variant's specializes arc is implied to the
+    /// root again and again, each time one more node among the root's children. Every
+    /// node costs its placing and the implied class walk's scans of the root's children,
+    /// so the build stops at the budget (the default one in well under a second) with one
+    /// runaway error at an arc; measured in nodes, not time.
+    #[test]
+    fn implied_specializes_that_keep_adding_root_nodes_stop_at_the_budget() {
+        let scene = Scene::new(
+            "implied-specializes-runaway",
+            &[(
+                "root.usda",
+                r#"#usda 1.0
+class "_cls" (
+    inherits = </_cls2>
+)
+{
+}
+
+class "_acls" (
+    references = </_cls>
+    variantSets = ["shade"]
+    variants = {
+        string shade = "blue"
+    }
+)
+{
+    variantSet "shade" = {
+        "blue" (
+            specializes = </_cls2>
+        )
+        {
+        }
+    }
+}
+"#,
+            )],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        let [error] = stage.errors.as_slice() else {
+            panic!("one error: {:?}", stage.errors);
+        };
+        assert_eq!(error.kind, CompositionErrorKind::CapacityExceeded);
+        assert_eq!(error.prim, "/_acls");
+        let text = &layers.get(error.origin.layer).text[error.origin.span.range()];
+        assert!(
+            text.starts_with("</_cls2>"),
+            "the span is an arc's: {text:?}"
+        );
+
+        let mut indexer = Indexer::new(&layers, root).with_work_budget(200_000);
+        let pseudo_root = indexer.pseudo_root_index();
+        let index = indexer.compute_prim_index("/_acls", &pseudo_root);
+        let nodes = index.nodes.len();
+
+        assert!(
+            (250..500).contains(&nodes),
+            "placing and scans stop the build near 370 nodes: {nodes}"
+        );
+    }
+
     /// Issue 3, minimized from seed 682 of `tools/compose_fuzz.py` (also 421, 783, 789,
     /// 927 and nine all-arcs seeds): `/Set` is an instance of `a0.usda`'s `/Rig`, whose
     /// `/Rig/B/L` inherits `/Rig/_lcls`. The inherit is implied back to the root layer
