@@ -91,6 +91,10 @@ pub struct Node {
     /// depth). 1 means nothing of this node counts.
     pub restricted_depth: usize,
     pub source: Option<ArcOrigin>,
+    /// Where this node is (or will be) among its parent's children: strength comparisons
+    /// ask where two nodes come in a walk of the index, and a search of the sibling
+    /// lists on the way to the root made each question cost as much as the index's size.
+    position: usize,
 }
 
 /// A composition problem found while indexing, reported once per authored location.
@@ -182,8 +186,9 @@ pub const MAX_NODES: usize = 65_535;
 pub const MAX_NAMESPACE_DEPTH: usize = crate::usda::MAX_DEPTH;
 /// Indexing work one stage may take: the sum, over every index built (nested builds
 /// included), of its node count times its prim's namespace depth, as handling a node
-/// costs in proportion to its path. Past it no arc is added and no further prim is
-/// composed. The 100 MB benchmark layer of 110,598 lights takes 570,000; arcs that
+/// costs in proportion to its path, plus one unit per sibling each new node is placed
+/// among (placing it compares it with them). Past it no arc is added and no further
+/// prim is composed. The 100 MB benchmark layer of 110,598 lights takes 570,000; arcs that
 /// keep re-entering themselves a level deeper (namespace hundreds of levels deep, each
 /// index a thousand nodes) reach it in about a second, where usd-core never finishes.
 pub const STAGE_WORK_BUDGET: u64 = 50_000_000;
@@ -212,6 +217,7 @@ impl PrimIndex {
                 due_to_ancestor: false,
                 restricted_depth: 0,
                 source: None,
+                position: 0,
             }],
             instanceable: false,
             has_payloads: false,
@@ -337,55 +343,59 @@ impl PrimIndex {
     /// before its subtree, children in order). Found from the two nodes' chains up to
     /// their lowest common ancestor, not by walking the index: sorting the nodes of a
     /// large index walked it once per comparison, and a random scene of 6 KB took
-    /// minutes. A node not linked into the tree is answered by the walk.
+    /// minutes. A node not linked into the tree (one being placed) is never reached.
     fn origin_is_stronger(&self, a: NodeId, b: NodeId) -> Ordering {
-        let (Some(to_a), Some(to_b)) = (self.chain_from_root(a), self.chain_from_root(b)) else {
-            return self.walk_reaches_first(0, a, b);
+        // The walk reaches only nodes linked into the tree (not one being placed).
+        let (depth_a, depth_b) = match (self.linked_depth(a), self.linked_depth(b)) {
+            (Some(x), Some(y)) => (x, y),
+            (Some(_), None) => return Ordering::Less,
+            (None, Some(_)) => return Ordering::Greater,
+            (None, None) => return Ordering::Equal,
         };
-        let common = to_a.iter().zip(&to_b).take_while(|(x, y)| x == y).count();
-        match (to_a.get(common), to_b.get(common)) {
-            // `a` is `b` or its ancestor: the walk meets it first.
-            (None, _) => Ordering::Less,
-            (Some(_), None) => Ordering::Greater,
-            (Some(&x), Some(&y)) => {
-                let siblings = &self.nodes[to_a[common - 1]].children;
-                let at = |n: NodeId| siblings.iter().position(|&c| c == n);
-                at(x).cmp(&at(y))
-            }
+        let parent = |n: NodeId| self.nodes[n].parent.unwrap_or(n);
+        let (mut x, mut y) = (a, b);
+        for _ in depth_b..depth_a {
+            x = parent(x);
         }
+        for _ in depth_a..depth_b {
+            y = parent(y);
+        }
+        if x == y {
+            // One is the other's ancestor (or they are one node): the walk meets the
+            // ancestor first.
+            return if depth_a <= depth_b {
+                Ordering::Less
+            } else {
+                Ordering::Greater
+            };
+        }
+        while parent(x) != parent(y) {
+            x = parent(x);
+            y = parent(y);
+        }
+        self.nodes[x].position.cmp(&self.nodes[y].position)
     }
 
-    /// The nodes from the root down to `n`, if every one is among its parent's children.
-    fn chain_from_root(&self, mut n: NodeId) -> Option<Vec<NodeId>> {
-        let mut chain = vec![n];
+    /// The number of arcs from the root down to `n`, if every node on the way is among
+    /// its parent's children.
+    fn linked_depth(&self, mut n: NodeId) -> Option<usize> {
+        let mut depth = 0;
         while let Some(parent) = self.nodes[n].parent {
-            if !self.nodes[parent].children.contains(&n) {
+            if self.nodes[parent].children.get(self.nodes[n].position) != Some(&n) {
                 return None;
             }
-            chain.push(parent);
+            depth += 1;
             n = parent;
         }
-        (n == 0).then(|| {
-            chain.reverse();
-            chain
-        })
+        (n == 0).then_some(depth)
     }
 
-    /// Which of `a` and `b` a strength-order walk from `from` reaches first.
-    fn walk_reaches_first(&self, from: NodeId, a: NodeId, b: NodeId) -> Ordering {
-        if from == a {
-            return Ordering::Less;
+    /// Records each child's place in `parent`'s list from `from` on.
+    fn renumber_children(&mut self, parent: NodeId, from: usize) {
+        for at in from..self.nodes[parent].children.len() {
+            let child = self.nodes[parent].children[at];
+            self.nodes[child].position = at;
         }
-        if from == b {
-            return Ordering::Greater;
-        }
-        for &c in &self.nodes[from].children {
-            let r = self.walk_reaches_first(c, a, b);
-            if r != Ordering::Equal {
-                return r;
-            }
-        }
-        Ordering::Equal
     }
 
     /// The instance node inheriting the class hierarchy `n` belongs to, and the first
@@ -585,6 +595,7 @@ impl PrimIndex {
             _ => 0,
         };
         self.nodes[parent].children.insert(at, child);
+        self.renumber_children(parent, at);
     }
 
     fn push_child(&mut self, parent: NodeId, node: Node) -> NodeId {
@@ -735,6 +746,9 @@ impl PrimIndex {
             nodes.push(node);
         }
         self.nodes = nodes;
+        for n in 0..self.nodes.len() {
+            self.renumber_children(n, 0);
+        }
     }
 
     /// Pcp's `processOriginChain`: past the first node of `start`'s origin chain that
@@ -860,6 +874,79 @@ struct Task {
     vset_num: u32,
 }
 
+/// The tasks [`Indexer::runs_before`] orders by node strength or variant set fields: a
+/// binary heap under that order. A variant arc retries every variant set that found no
+/// selection, so an index of 10^4 nodes pops 10^5 tasks from 10^3 queued ones, and a scan
+/// per pop (each comparison a strength order of two nodes) took a random scene of 6 KB
+/// half a minute. The heap stays valid as the index grows: nodes are only inserted, and
+/// inserting one never changes how two others compare.
+#[derive(Default)]
+struct TaskHeap(Vec<Task>);
+
+impl TaskHeap {
+    fn peek(&self) -> Option<&Task> {
+        self.0.first()
+    }
+
+    fn push(&mut self, g: &PrimIndex, task: Task) {
+        self.0.push(task);
+        let mut at = self.0.len() - 1;
+        while at > 0 {
+            let parent = (at - 1) / 2;
+            if !Indexer::runs_before(g, &self.0[at], &self.0[parent]) {
+                break;
+            }
+            self.0.swap(at, parent);
+            at = parent;
+        }
+    }
+
+    fn pop(&mut self, g: &PrimIndex) -> Option<Task> {
+        if self.0.is_empty() {
+            return None;
+        }
+        let task = self.0.swap_remove(0);
+        self.sift_down(g, 0);
+        Some(task)
+    }
+
+    fn sift_down(&mut self, g: &PrimIndex, mut at: usize) {
+        loop {
+            let mut first = at;
+            for child in [2 * at + 1, 2 * at + 2] {
+                if child < self.0.len() && Indexer::runs_before(g, &self.0[child], &self.0[first]) {
+                    first = child;
+                }
+            }
+            if first == at {
+                return;
+            }
+            self.0.swap(at, first);
+            at = first;
+        }
+    }
+
+    /// Variant sets that found no selection look again (a new variant arc may author
+    /// one); their kind changes, so the heap is rebuilt.
+    fn retry_variants(&mut self, g: &PrimIndex) {
+        let mut changed = false;
+        for t in &mut self.0 {
+            let retried = match t.kind {
+                TaskKind::VariantNoneFound => TaskKind::VariantAuthored,
+                TaskKind::AncestralVariantNoneFound => TaskKind::AncestralVariantAuthored,
+                _ => continue,
+            };
+            t.kind = retried;
+            changed = true;
+        }
+        if changed {
+            for at in (0..self.0.len() / 2).rev() {
+                self.sift_down(g, at);
+            }
+        }
+    }
+}
+
 /// An enclosing (recursive) index build: the graph the subgraph will join.
 struct Frame<'f> {
     requested: Site,
@@ -913,9 +1000,9 @@ struct Build<'f> {
     /// Tasks whose order is their kind, then their node id (a fixed key): a heap, as an
     /// index of 10^4 nodes queues 10^4 of them and a scan per pop was quadratic.
     keyed_tasks: BinaryHeap<Reverse<(TaskKind, usize)>>,
-    /// Payload and variant tasks, ordered by strength order or variant set fields at the
-    /// time they are popped: scanned.
-    tasks: Vec<Task>,
+    /// Payload, implied class and variant tasks, ordered by strength order or variant
+    /// set fields.
+    tasks: TaskHeap,
     implied_queued: HashSet<(TaskKind, NodeId)>,
     /// Per (node, prim path in it) a variant selection search starts from: that prim's
     /// path in the namespace of each node of the start's subtree, by node id. Variant
@@ -1177,6 +1264,12 @@ impl<'a> Indexer<'a> {
         self
     }
 
+    /// Indexing work so far, for tests of the budget.
+    #[cfg(test)]
+    pub fn work(&self) -> u64 {
+        self.work
+    }
+
     /// Whether the stage has used up its work budget: no arc is added any more, and
     /// the stage composes no further prims.
     pub fn budget_exhausted(&self) -> bool {
@@ -1367,7 +1460,7 @@ impl<'a> Indexer<'a> {
             sites: SiteIndex::default(),
             capacity_reported: false,
             keyed_tasks: BinaryHeap::new(),
-            tasks: Vec::new(),
+            tasks: TaskHeap::default(),
             implied_queued: HashSet::new(),
             selection_paths: HashMap::new(),
             root_site: root_site.clone(),
@@ -1377,6 +1470,11 @@ impl<'a> Indexer<'a> {
         };
         self.add_tasks_recursively(&mut st, 0, false, false, false);
         while let Some(task) = self.pop_task(&mut st) {
+            if self.budget_exhausted() {
+                // No arc can be added any more: the rest of the queue is only cost.
+                self.report_budget(None, &self.reported_prim());
+                break;
+            }
             match task.kind {
                 TaskKind::References => {
                     self.eval_references(&mut st, task.node, ArcKind::Reference)
@@ -1476,13 +1574,14 @@ impl<'a> Indexer<'a> {
             st.keyed_tasks.push(Reverse((kind, key)));
             return;
         }
-        st.tasks.push(Task {
+        let task = Task {
             kind,
             node,
             vset_path: String::new(),
             vset: String::new(),
             vset_num: 0,
-        });
+        };
+        st.tasks.push(&st.graph, task);
     }
 
     /// The heap key of a task whose order among its kind is fixed by its node id:
@@ -1502,18 +1601,18 @@ impl<'a> Indexer<'a> {
     }
 
     /// True when task `a` runs before task `b`.
-    fn runs_before(st: &Build, a: &Task, b: &Task) -> bool {
+    fn runs_before(g: &PrimIndex, a: &Task, b: &Task) -> bool {
         if a.kind != b.kind {
             return a.kind < b.kind;
         }
         match a.kind {
-            TaskKind::Payload => st.graph.compare_nodes(a.node, b.node) == Ordering::Less,
+            TaskKind::Payload => g.compare_nodes(a.node, b.node) == Ordering::Less,
             TaskKind::ImpliedClasses => {
-                st.graph.compare_nodes_post_order(a.node, b.node) == Ordering::Less
+                g.compare_nodes_post_order(a.node, b.node) == Ordering::Less
             }
             TaskKind::AncestralVariantAuthored | TaskKind::VariantAuthored => {
                 if a.node != b.node {
-                    st.graph.compare_nodes(a.node, b.node) == Ordering::Less
+                    g.compare_nodes(a.node, b.node) == Ordering::Less
                 } else {
                     // Sets authored higher in namespace first, then in authored order.
                     let depth = |t: &Task| path::element_count(&t.vset_path);
@@ -1528,15 +1627,9 @@ impl<'a> Indexer<'a> {
     }
 
     fn pop_task(&self, st: &mut Build) -> Option<Task> {
-        let mut best = None;
-        for i in 0..st.tasks.len() {
-            if best.is_none_or(|b| Self::runs_before(st, &st.tasks[i], &st.tasks[b])) {
-                best = Some(i);
-            }
-        }
         // The two queues hold different kinds, and kinds run in their order.
-        let keyed_first = match (st.keyed_tasks.peek(), best) {
-            (Some(Reverse((kind, _))), Some(b)) => *kind < st.tasks[b].kind,
+        let keyed_first = match (st.keyed_tasks.peek(), st.tasks.peek()) {
+            (Some(Reverse((kind, _))), Some(b)) => *kind < b.kind,
             (Some(_), None) => true,
             (None, _) => false,
         };
@@ -1550,7 +1643,7 @@ impl<'a> Indexer<'a> {
                 vset_num: 0,
             }
         } else {
-            st.tasks.swap_remove(best?)
+            st.tasks.pop(&st.graph)?
         };
         if matches!(
             task.kind,
@@ -1562,15 +1655,7 @@ impl<'a> Indexer<'a> {
     }
 
     fn retry_variant_tasks(st: &mut Build) {
-        for t in &mut st.tasks {
-            match t.kind {
-                TaskKind::VariantNoneFound => t.kind = TaskKind::VariantAuthored,
-                TaskKind::AncestralVariantNoneFound => {
-                    t.kind = TaskKind::AncestralVariantAuthored;
-                }
-                _ => {}
-            }
-        }
+        st.tasks.retry_variants(&st.graph);
     }
 
     fn add_tasks_recursively(
@@ -1769,6 +1854,10 @@ impl<'a> Indexer<'a> {
             map,
             source,
         };
+        // Placing the node compares it with its siblings, now: arcs that keep adding
+        // siblings to one node inside one build must meet the budget before it ends.
+        let siblings = st.graph.nodes[parent].children.len() as u64;
+        self.work = self.work.saturating_add(siblings);
         let new = if !opts.include_ancestral {
             let has_specs = self.has_prim_spec(site.0, &site.1);
             let map_to_root = st.graph.nodes[parent].map_to_root.compose(&fields.map);
@@ -1790,6 +1879,7 @@ impl<'a> Indexer<'a> {
                 // A site that may not contribute directly contributes nothing.
                 restricted_depth: usize::from(!opts.direct_contributes),
                 source,
+                position: 0,
             };
             st.graph.push_child(parent, node)
         } else {
@@ -2119,6 +2209,10 @@ impl<'a> Indexer<'a> {
         src_is_start: bool,
     ) {
         let owner = root_copy(&st.graph, src).unwrap_or(src);
+        // Finding root copies and existing implied arcs scans the root's and the
+        // destination's children: a unit per child.
+        let scanned = st.graph.nodes[0].children.len() + st.graph.nodes[dest].children.len();
+        self.work = self.work.saturating_add(scanned as u64);
         for src_child in st.graph.nodes[owner].children.clone() {
             let g = &st.graph;
             if !g.nodes[src_child].arc.is_class_based() {
@@ -2261,13 +2355,14 @@ impl<'a> Indexer<'a> {
                 s.clone()
             });
         for (i, name) in names.into_iter().enumerate() {
-            st.tasks.push(Task {
+            let task = Task {
                 kind,
                 node: n,
                 vset_path: site_path.to_string(),
                 vset: name.value,
                 vset_num: i as u32,
-            });
+            };
+            st.tasks.push(&st.graph, task);
         }
     }
 
@@ -2278,6 +2373,9 @@ impl<'a> Indexer<'a> {
         if !st.graph.contributes_at(n, &task.vset_path) {
             return;
         }
+        // The selection search walks the index: a unit per node. Every variant arc
+        // retries each set without a selection, so an index can search itself 10^5 times.
+        self.work = self.work.saturating_add(st.graph.nodes.len() as u64);
         let ancestral = task.kind == TaskKind::AncestralVariantAuthored;
         let prim_path = path::strip_variants(&task.vset_path);
         let selection = self.compose_variant_selection(st, n, &prim_path, &task.vset);
@@ -2287,10 +2385,11 @@ impl<'a> Indexer<'a> {
             } else {
                 TaskKind::VariantNoneFound
             };
-            st.tasks.push(Task {
+            let retry = Task {
                 kind,
                 ..task.clone()
-            });
+            };
+            st.tasks.push(&st.graph, retry);
             return;
         };
         let stack = st.graph.nodes[n].stack;
@@ -2996,6 +3095,23 @@ def "Asset"
         );
     }
 
+    /// Which of `a` and `b` a strength-order walk from `from` reaches first.
+    fn walk_reaches_first(g: &PrimIndex, from: NodeId, a: NodeId, b: NodeId) -> Ordering {
+        if from == a {
+            return Ordering::Less;
+        }
+        if from == b {
+            return Ordering::Greater;
+        }
+        for &c in &g.nodes[from].children {
+            let r = walk_reaches_first(g, c, a, b);
+            if r != Ordering::Equal {
+                return r;
+            }
+        }
+        Ordering::Equal
+    }
+
     /// The strength order found from the nodes' chains to their common ancestor is the
     /// order of the walk from the root, for every pair of nodes of every prim index of
     /// the corpus (classes, specializes, references, variants, instances).
@@ -3018,7 +3134,7 @@ def "Asset"
                     let count = full.nodes.len();
                     for a in 0..count {
                         for b in 0..count {
-                            let walk = full.walk_reaches_first(0, a, b);
+                            let walk = walk_reaches_first(&full, 0, a, b);
                             assert_eq!(
                                 full.origin_is_stronger(a, b),
                                 walk,
