@@ -141,9 +141,9 @@ pub enum CompositionErrorKind {
         problem: super::layers::SublayerProblem,
     },
     /// An index grew past [`MAX_NODES`] nodes, an arc reached a site more than
-    /// [`MAX_SITE_DEPTH_GROWTH`] levels below its prim, namespace grew past
-    /// [`MAX_NAMESPACE_DEPTH`] levels, or the stage's indexes took more than
-    /// [`STAGE_WORK_BUDGET`] (runaway arcs); the rest was left out.
+    /// [`MAX_SITE_DEPTH_GROWTH`] levels below its prim, namespace grew
+    /// [`MAX_NAMESPACE_DEPTH`] levels past the deepest authored prim, or the stage's
+    /// indexes took more than [`STAGE_WORK_BUDGET`] (runaway arcs); the rest was left out.
     CapacityExceeded,
 }
 
@@ -181,9 +181,11 @@ struct InstanceArc {
 /// (usd-core 26.11 composes an index of 2^16 - 1 nodes and reports
 /// `PcpErrorType_IndexCapacityExceeded` past it).
 pub const MAX_NODES: usize = 65_535;
-/// Deeper namespace than a layer may nest ([`crate::usda::MAX_DEPTH`]) means runaway arcs
-/// (a class reaching its own ancestor).
-pub const MAX_NAMESPACE_DEPTH: usize = crate::usda::MAX_DEPTH;
+/// Namespace this much deeper than the deepest prim any loaded layer authors means runaway
+/// arcs (a class reaching its own ancestor). Counted from the authored depth, so a layer
+/// nested as deep as it may be ([`crate::usda::MAX_DEPTH`]) composes whole, while arcs
+/// that keep re-entering themselves stop as soon in a shallow scene as before.
+pub const MAX_NAMESPACE_DEPTH: usize = 256;
 /// Indexing work one stage may take: the sum, over every index built (nested builds
 /// included), of its node count times its prim's namespace depth, as handling a node
 /// costs in proportion to its path, plus one unit per sibling each new node is placed
@@ -1148,6 +1150,9 @@ fn frame_translate(requested: &str, current_root: &str, p: &str) -> String {
 /// Builds prim indexes over a fully loaded layer set.
 pub struct Indexer<'a> {
     pub layers: &'a LayerSet,
+    /// Namespace deeper than this is runaway arcs: [`MAX_NAMESPACE_DEPTH`] below the
+    /// deepest prim the layers author.
+    pub namespace_limit: usize,
     pub stacks: Vec<LayerStack>,
     stack_of: HashMap<LayerId, StackId>,
     pub errors: Vec<CompositionError>,
@@ -1184,7 +1189,12 @@ struct LastSite<'a> {
 
 impl<'a> Indexer<'a> {
     pub fn new(layers: &'a LayerSet, root: LayerId) -> Self {
+        let deepest = layers
+            .layers
+            .iter()
+            .map(|l| authored_depth(&l.layer.root_prims));
         let mut indexer = Indexer {
+            namespace_limit: MAX_NAMESPACE_DEPTH + deepest.max().unwrap_or(0),
             layers,
             stacks: Vec::new(),
             stack_of: HashMap::new(),
@@ -1253,7 +1263,7 @@ impl<'a> Indexer<'a> {
         }
     }
 
-    /// Records that namespace grew past [`MAX_NAMESPACE_DEPTH`] below `prim`.
+    /// Records that namespace grew past [`Indexer::namespace_limit`] below `prim`.
     pub fn report_capacity(&mut self, origin: ArcOrigin, prim: &str) {
         self.report(CompositionErrorKind::CapacityExceeded, origin, prim);
     }
@@ -2939,6 +2949,22 @@ fn disable_non_instanceable(g: &mut PrimIndex, n: NodeId, is_root: bool, nested:
     for c in g.nodes[n].children.clone() {
         disable_non_instanceable(g, c, false, nested);
     }
+}
+
+/// The namespace depth of the deepest prim among `prims` and their descendants, variants'
+/// prims included (`/A{v=x}B` is `/A/B`).
+fn authored_depth(prims: &[crate::usda::model::PrimSpec]) -> usize {
+    prims
+        .iter()
+        .map(|prim| {
+            let variants = prim.variant_sets.iter().flat_map(|set| &set.variants);
+            let below = variants
+                .map(|variant| authored_depth(&variant.prim.children))
+                .chain([authored_depth(&prim.children)]);
+            1 + below.max().unwrap_or(0)
+        })
+        .max()
+        .unwrap_or(0)
 }
 
 #[cfg(test)]

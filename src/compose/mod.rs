@@ -495,7 +495,7 @@ impl<'a> Stage<'a> {
         if names.is_empty() {
             return;
         }
-        if parent_flags.depth >= index::MAX_NAMESPACE_DEPTH {
+        if parent_flags.depth >= indexer.namespace_limit {
             if let Some(origin) = index.nodes.iter().find_map(|n| n.source) {
                 indexer.report_capacity(origin, &path);
             }
