@@ -23,6 +23,17 @@ pub fn header_mode(path: &Path) -> HeaderMode {
     }
 }
 
+/// The layer facts of a [`layer_record`], as `../shared/conformance/README.md` names them.
+pub const LAYER_FIELDS: &[&str] = &[
+    "parses",
+    "layerMetadata",
+    "defaultPrim",
+    "subLayers",
+    "rootPrimNames",
+    "prims",
+    "properties",
+];
+
 /// The layer record for one file.
 pub fn layer_record(path: &Path) -> Json {
     let mut record = Map::new();
@@ -46,15 +57,7 @@ pub fn layer_record(path: &Path) -> Json {
         Err(message) => {
             record.insert("parses".into(), json!(false));
             record.insert("error".into(), json!(message));
-            for key in [
-                "layerMetadata",
-                "defaultPrim",
-                "subLayers",
-                "rootPrimNames",
-                "prims",
-                "properties",
-                "stage",
-            ] {
+            for &key in LAYER_FIELDS[1..].iter().chain(&["stage"]) {
                 record.insert(key.into(), Json::Null);
             }
         }

@@ -460,15 +460,7 @@ fn deep_layers_agree_with_usd_core() {
         let theirs: serde_json::Value = serde_json::from_str(line).expect("a JSON record");
         let file = theirs["file"].as_str().expect("file");
         let ours = luxlint::dump::layer_record(&dir.join(file));
-        for field in [
-            "parses",
-            "layerMetadata",
-            "defaultPrim",
-            "subLayers",
-            "rootPrimNames",
-            "prims",
-            "properties",
-        ] {
+        for &field in luxlint::dump::LAYER_FIELDS {
             assert_eq!(ours[field], theirs[field], "{file}: {field}");
         }
         assert_eq!(theirs["parses"], true, "{file}: usd-core reads it");

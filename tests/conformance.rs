@@ -3,22 +3,13 @@
 
 use std::path::{Path, PathBuf};
 
+use luxlint::dump::LAYER_FIELDS;
 use serde_json::Value;
 
 fn conformance_dir() -> Option<PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/conformance");
     dir.join("expected.jsonl").is_file().then_some(dir)
 }
-
-const LAYER_FIELDS: &[&str] = &[
-    "parses",
-    "layerMetadata",
-    "defaultPrim",
-    "subLayers",
-    "rootPrimNames",
-    "prims",
-    "properties",
-];
 
 /// Compares two records field by field; returns a description of each difference.
 fn differences(expected: &Value, actual: &Value, fields: &[&str]) -> Vec<String> {

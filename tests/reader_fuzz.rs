@@ -11,17 +11,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use luxlint::dump::LAYER_FIELDS;
 use serde_json::Value;
-
-const LAYER_FIELDS: &[&str] = &[
-    "parses",
-    "layerMetadata",
-    "defaultPrim",
-    "subLayers",
-    "rootPrimNames",
-    "prims",
-    "properties",
-];
 
 fn env_number(name: &str, default: u64) -> u64 {
     std::env::var(name)

@@ -328,6 +328,24 @@ impl PrimIndex {
         path::join(&elements[..end])
     }
 
+    /// `a` and `b` (at tree depths `depth_a`, `depth_b`), the deeper one replaced by its
+    /// ancestor at the other's depth.
+    fn to_common_depth(
+        &self,
+        (a, depth_a): (NodeId, usize),
+        (b, depth_b): (NodeId, usize),
+    ) -> (NodeId, NodeId) {
+        let parent = |n: NodeId| self.nodes[n].parent.unwrap_or(n);
+        let (mut x, mut y) = (a, b);
+        for _ in depth_b..depth_a {
+            x = parent(x);
+        }
+        for _ in depth_a..depth_b {
+            y = parent(y);
+        }
+        (x, y)
+    }
+
     fn origin_root_with_count(&self, n: NodeId) -> (NodeId, usize) {
         let mut node = n;
         let mut count = 0;
@@ -354,14 +372,8 @@ impl PrimIndex {
             (None, Some(_)) => return Ordering::Greater,
             (None, None) => return Ordering::Equal,
         };
+        let (mut x, mut y) = self.to_common_depth((a, depth_a), (b, depth_b));
         let parent = |n: NodeId| self.nodes[n].parent.unwrap_or(n);
-        let (mut x, mut y) = (a, b);
-        for _ in depth_b..depth_a {
-            x = parent(x);
-        }
-        for _ in depth_a..depth_b {
-            y = parent(y);
-        }
         if x == y {
             // One is the other's ancestor (or they are one node): the walk meets the
             // ancestor first.
@@ -551,15 +563,9 @@ impl PrimIndex {
             }
             d
         };
-        let parent = |n: NodeId| self.nodes[n].parent.unwrap_or(n);
         let (depth_a, depth_b) = (depth(a), depth(b));
-        let (mut x, mut y) = (a, b);
-        for _ in depth_b..depth_a {
-            x = parent(x);
-        }
-        for _ in depth_a..depth_b {
-            y = parent(y);
-        }
+        let (mut x, mut y) = self.to_common_depth((a, depth_a), (b, depth_b));
+        let parent = |n: NodeId| self.nodes[n].parent.unwrap_or(n);
         if x == y {
             // One is the other's ancestor.
             let ancestor_first = depth_a.cmp(&depth_b);
