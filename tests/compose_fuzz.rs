@@ -18,6 +18,10 @@
 //! its scene directories must still exist), `COMPOSE_FUZZ_ALL_FAILURES=1` (list every
 //! disagreeing scene, not only the first 20).
 
+#[path = "support/env_number.rs"]
+mod env_number;
+use env_number::env_number;
+
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -43,13 +47,6 @@ const FLOOR_ERROR_PRIMS: f64 = 0.99;
 /// World transforms agree when every entry is within this much of usd-core's, relative
 /// to the matrix's largest entry (an f64 computation either way).
 const TRANSFORM_TOLERANCE: f64 = 1e-9;
-
-fn env_number(name: &str, default: u64) -> u64 {
-    std::env::var(name)
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
 
 /// Runs the generator into `out`, or says why it cannot run.
 fn generate(out: &Path, first: u64, count: u64, extra: &[&str]) -> Result<String, String> {

@@ -8,18 +8,15 @@
 //! `FUZZ_KEEP=1` keeps the case directory. Needs python3 with usd-core (`pxr`) and
 //! `../shared/conformance/oracle.py`; skips with a printed reason otherwise.
 
+#[path = "support/env_number.rs"]
+mod env_number;
+use env_number::env_number;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use luxlint::dump::LAYER_FIELDS;
 use serde_json::Value;
-
-fn env_number(name: &str, default: u64) -> u64 {
-    std::env::var(name)
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
 
 /// Why the test cannot run here, if it cannot.
 fn missing_prerequisite(oracle: &Path) -> Option<String> {

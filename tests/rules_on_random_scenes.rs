@@ -12,8 +12,14 @@
 //!
 //! Knobs: `RULE_FUZZ_FIRST` (first seed, 0) and `RULE_FUZZ_COUNT` (seeds, 30).
 
+#[path = "support/env_number.rs"]
+mod env_number;
+#[path = "support/finding_prims.rs"]
+mod finding_prims;
 #[path = "support/json_oracle.rs"]
 mod json_oracle;
+
+use env_number::env_number;
 
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -30,13 +36,6 @@ const ENCAPSULATION: &str = "light-encapsulation";
 const USD_CORE_SECONDS: &str = "20";
 
 type Triples = BTreeSet<(&'static str, String, String)>;
-
-fn env_number(name: &str, default: u64) -> u64 {
-    std::env::var(name)
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
 
 /// usd-core's triples for one validator record; None when it did not open the stage.
 fn usd_core_triples(record: &Value) -> Option<Triples> {
@@ -83,18 +82,7 @@ fn luxlint_triples(file: &Path) -> Result<Triples, String> {
             triples.insert((ENCAPSULATION, prim, String::new()));
         } else if d.rule == TYPE_MISMATCH {
             let property = d.property.as_deref().unwrap_or_default().to_string();
-            let data = d.data.as_ref().map(|data| data.value());
-            let prims: Vec<String> = data
-                .as_ref()
-                .and_then(|data| data["prims"].as_array())
-                .map(|prims| {
-                    prims
-                        .iter()
-                        .filter_map(|p| p.as_str().map(str::to_string))
-                        .collect()
-                })
-                .unwrap_or_else(|| vec![prim]);
-            for prim in prims {
+            for prim in finding_prims::prims_of(d) {
                 triples.insert((TYPE_MISMATCH, prim, property.clone()));
             }
         }

@@ -6,6 +6,8 @@
 
 #[path = "support/beyond_usd_core.rs"]
 mod beyond_usd_core;
+#[path = "support/finding_prims.rs"]
+mod finding_prims;
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -103,20 +105,7 @@ fn our_pairs(file: &Path) -> Pairs {
     let mut pairs = Pairs::new();
     for d in report.diagnostics.iter().filter(|d| d.rule == RULE) {
         let property = d.property.clone().unwrap_or_default();
-        let prims = d
-            .data
-            .as_ref()
-            .map(|data| data.value())
-            .as_ref()
-            .and_then(|data| data["prims"].as_array())
-            .map(|prims| {
-                prims
-                    .iter()
-                    .filter_map(|p| p.as_str().map(str::to_string))
-                    .collect::<Vec<_>>()
-            })
-            .unwrap_or_else(|| d.prim.iter().map(|p| p.to_string()).collect());
-        for prim in prims {
+        for prim in finding_prims::prims_of(d) {
             pairs.insert((prim, property.to_string()));
         }
     }
