@@ -90,7 +90,8 @@ pub fn write(
                     out: text.out,
                     indent: text.indent,
                 }
-                .finding(d)
+                .finding(d);
+                Ok(())
             },
         ),
         Format::Github => write_rendered(out, &findings, |_, d, text| {
@@ -835,6 +836,7 @@ mod tests {
             "quote \" backslash \\ slash / tab \t cr \r nl \n",
             "bell \u{7} bs \u{8} ff \u{c} us \u{1f} del \u{7f} nul \u{0}",
             "unicode \u{e9} \u{1F4A1} `inputs:intensity`",
+            "brackets {[\"a\": 1, \\\"]} in text",
         ];
         let position = |i: usize| Position {
             file: std::path::Path::new(&format!("dir {i}/\u{e9}\"x.usda")).into(),
@@ -869,7 +871,8 @@ mod tests {
                 let data = (i % 5 == 1).then(|| {
                     crate::lint::Data::new(&json!({
                         "time": 1.5e-300, "rgb": [0.1, f64::MAX, 3.0],
-                        "nested": {"empty": [], "none": {}, "text": text(0)},
+                        "nested": {"empty": [], "none": {}, "text": text(0), text(5): text(4)},
+                        "deep": [[[[[[[[[[{"a": [1, {}], "b": null}]]]]]]]]]],
                     }))
                 });
                 Located {
@@ -903,8 +906,7 @@ mod tests {
                     out: &mut written,
                     indent: indent.as_bytes(),
                 }
-                .finding(&finding)
-                .unwrap();
+                .finding(&finding);
                 assert_eq!(
                     String::from_utf8(written).unwrap(),
                     String::from_utf8(expected).unwrap()

@@ -197,6 +197,11 @@ impl Data {
         Data(value.to_string().into())
     }
 
+    /// The numbers as compact JSON text (serde_json's, keys sorted).
+    pub fn compact(&self) -> &str {
+        &self.0
+    }
+
     /// The numbers as a JSON value (exactly the ones given: serde_json reads floats
     /// back bit for bit with `float_roundtrip`).
     pub fn value(&self) -> serde_json::Value {

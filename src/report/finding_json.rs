@@ -1,8 +1,8 @@
 //! One finding of the JSON report as serde_json's pretty text, written directly: the same
 //! bytes `serde_json::to_writer_pretty` writes for [`Located`] (the tests hold it to that),
 //! without the serializer's dozens of small writes per finding and its byte-by-byte
-//! escaping, which were a tenth of a JSON report's CPU. The `data` numbers still go
-//! through serde_json, which owns their float formatting.
+//! escaping, which were a tenth of a JSON report's CPU. The `data` numbers are serde_json's
+//! compact text, re-indented.
 
 use crate::check::{Located, LocatedEdit};
 use crate::check::{LocatedLabel, Position};
@@ -147,8 +147,72 @@ impl PrettyWriter<'_> {
         self.string(&edit.replacement);
     }
 
+    /// Compact JSON as serde_json's pretty text, its first line where the writer stands
+    /// and the rest `depth` levels in. Compact and pretty text hold the same tokens: only
+    /// the breaks and indentation after `{`, `[` and `,`, before `}` and `]`, and the space
+    /// after `:` differ (empty containers stay `{}` and `[]`), so parsing the value again
+    /// to print it, 7,700 instructions per finding, is not needed.
+    fn pretty(&mut self, depth: usize, compact: &str) {
+        let bytes = compact.as_bytes();
+        let mut depth = depth;
+        let mut in_string = false;
+        let mut plain = 0;
+        let mut i = 0;
+        while i < bytes.len() {
+            let byte = bytes[i];
+            if in_string {
+                match byte {
+                    b'\\' => i += 1,
+                    b'"' => in_string = false,
+                    _ => {}
+                }
+                i += 1;
+                continue;
+            }
+            match byte {
+                b'"' => in_string = true,
+                b'{' | b'[' | b',' | b':' | b'}' | b']' => {
+                    self.out.extend_from_slice(&bytes[plain..=i]);
+                    plain = i + 1;
+                    match byte {
+                        b':' => self.out.push(b' '),
+                        b',' => self.deep_line(depth),
+                        b'{' | b'[' if matches!(bytes.get(i + 1), Some(b'}' | b']')) => {
+                            self.out.push(bytes[i + 1]);
+                            plain = i + 2;
+                            i += 1;
+                        }
+                        b'{' | b'[' => {
+                            depth += 1;
+                            self.deep_line(depth);
+                        }
+                        _ => {
+                            // The closing bracket goes on a line of its own.
+                            self.out.pop();
+                            depth -= 1;
+                            self.deep_line(depth);
+                            self.out.push(byte);
+                        }
+                    }
+                }
+                _ => {}
+            }
+            i += 1;
+        }
+        self.out.extend_from_slice(&bytes[plain..]);
+    }
+
+    /// [`Self::line`] for any depth.
+    fn deep_line(&mut self, depth: usize) {
+        if depth <= 8 {
+            return self.line(depth);
+        }
+        self.line(0);
+        self.out.resize(self.out.len() + 2 * depth, b' ');
+    }
+
     /// The finding, its opening brace where the writer stands.
-    pub(super) fn finding(&mut self, d: &Located) -> serde_json::Result<()> {
+    pub(super) fn finding(&mut self, d: &Located) {
         self.out.push(b'{');
         self.key(1, "rule", true);
         self.string(d.rule);
@@ -183,19 +247,10 @@ impl PrettyWriter<'_> {
         self.key(1, "data", false);
         match &d.data {
             None => self.out.extend_from_slice(b"null"),
-            Some(data) => {
-                let mut indent = self.indent.to_vec();
-                indent.extend_from_slice(b"  ");
-                let mut nested = super::Indented {
-                    out: self.out,
-                    indent: &indent,
-                };
-                serde_json::to_writer_pretty(&mut nested, data)?;
-            }
+            Some(data) => self.pretty(1, data.compact()),
         }
         self.line(0);
         self.out.push(b'}');
-        Ok(())
     }
 }
 
