@@ -368,6 +368,11 @@ impl<'s, 'a> Context<'s, 'a> {
         self.lights.binary_search(&id).is_ok()
     }
 
+    /// `UsdPrim::IsA(base)` for prim `id` (its type after `fallbackPrimTypes`).
+    pub fn is_a(&self, id: usize, base: &str) -> bool {
+        self.definitions[id].is_a(base)
+    }
+
     pub fn has_applied(&self, id: usize, schema: &str) -> bool {
         self.definitions[id].has_applied(schema)
     }

@@ -46,7 +46,7 @@ pub enum Connectable {
 /// provides one. So a Shader with MeshLightAPI stays a non-container Shader.
 pub fn connectable(ctx: &Context, id: usize) -> Connectable {
     let prim = ctx.prim(id);
-    let is_a = ctx.registry.type_is_a(&prim.schema_type);
+    let is_a = |base: &str| ctx.is_a(id, base);
     let type_behavior = if is_a("Shader") {
         Some(Connectable::NonContainer)
     } else if is_a("NodeGraph") || is_a("LightFilter") {

@@ -42,7 +42,7 @@ impl Rule for EmptyLightLink {
                 links.push(("lightLink", "the light illuminates nothing"));
                 links.push(("shadowLink", "no prim receives shadows from this light"));
             }
-            if ctx.registry.prim_is_a(&prim.schema_type, "LightFilter") {
+            if ctx.is_a(id, "LightFilter") {
                 links.push(("filterLink", "the filter affects nothing"));
             }
             for (name, effect) in links {

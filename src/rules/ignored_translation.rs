@@ -70,7 +70,7 @@ impl Rule for IgnoredTranslation {
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
         let prim = ctx.prim(id);
-        let is = |base: &str| ctx.registry.prim_is_a(&prim.schema_type, base);
+        let is = |base: &str| ctx.is_a(id, base);
         let kind = if is("DistantLight") {
             "DistantLight"
         } else if is("DomeLight") || is("DomeLight_1") {

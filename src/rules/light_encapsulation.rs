@@ -54,7 +54,7 @@ fn violation(
             describe(parent)
         ));
     }
-    if !is_light && ctx.registry.prim_is_a(&parent.schema_type, "Material") {
+    if !is_light && ctx.is_a(parent_id, "Material") {
         return Some(format!(
             "{what} is nested directly under {}",
             describe(parent)

@@ -33,7 +33,7 @@ impl Rule for MaterialSyncDefaultSurprise {
         let id = light.id;
         let prim = ctx.prim(id);
         if !ctx.in_scene(id)
-            || !ctx.registry.prim_is_a(&prim.schema_type, "Mesh")
+            || !ctx.is_a(id, "Mesh")
             || ctx.has_applied(id, "MeshLightAPI")
             || has_authored_value(ctx, id, MATERIAL_SYNC_MODE)
         {

@@ -137,7 +137,7 @@ fn uneven_op(ctx: &Context, id: usize, time: Time) -> Option<(Source, String)> {
     let mut current = Some(id);
     while let Some(prim_id) = current {
         let prim = ctx.prim(prim_id);
-        if ctx.registry.prim_is_a(&prim.schema_type, "Xformable") {
+        if ctx.is_a(prim_id, "Xformable") {
             for entry in xform_op_order(ctx.stage, prim, time) {
                 let name = XformOpName::parse(&entry);
                 let Some(kind) = name.kind else {

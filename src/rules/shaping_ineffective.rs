@@ -27,9 +27,7 @@ impl Rule for ShapingIneffective {
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
         let prim = ctx.prim(id);
-        let dome = ["DomeLight", "DomeLight_1"]
-            .iter()
-            .any(|t| ctx.registry.prim_is_a(&prim.schema_type, t));
+        let dome = ["DomeLight", "DomeLight_1"].iter().any(|t| ctx.is_a(id, t));
         if !dome {
             return;
         }

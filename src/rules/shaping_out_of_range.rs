@@ -54,7 +54,7 @@ impl Rule for ShapingOutOfRange {
         let id = light.id;
         let prim = ctx.prim(id);
         let mut checks: Vec<(&str, f64, f64, bool, &str)> = RANGES.to_vec();
-        if ctx.registry.prim_is_a(&prim.schema_type, "DistantLight") {
+        if ctx.is_a(id, "DistantLight") {
             checks.push((
                 "inputs:angle",
                 0.0,

@@ -80,11 +80,11 @@ impl Rule for UnknownLightInput {
         api_inputs.sort_unstable();
         let mut reported = Reported::default();
         for (id, prim) in stage.prims.iter().enumerate() {
-            let is_filter = registry.prim_is_a(&prim.schema_type, "LightFilter");
+            let is_filter = ctx.is_a(id, "LightFilter");
             if !ctx.in_scene(id)
                 || !(is_filter || ctx.has_applied(id, "LightAPI"))
-                || registry.prim_is_a(&prim.schema_type, "PluginLight")
-                || registry.prim_is_a(&prim.schema_type, "PluginLightFilter")
+                || ctx.is_a(id, "PluginLight")
+                || ctx.is_a(id, "PluginLightFilter")
             {
                 continue;
             }

@@ -91,7 +91,7 @@ impl Rule for UnresolvedAsset {
 /// since the light still renders, only without its profile or texture.
 fn check_input_assets(ctx: &Context, out: &mut Vec<Diagnostic>) {
     for (id, prim) in ctx.stage.prims.iter().enumerate() {
-        let is_filter = ctx.registry.prim_is_a(&prim.schema_type, "LightFilter");
+        let is_filter = ctx.is_a(id, "LightFilter");
         if !is_filter && !ctx.is_light(id) {
             continue;
         }

@@ -1,8 +1,8 @@
 //! Composed prim definitions: a prim type plus applied API schemas.
 
 use super::{
-    PropertyKind, PropertySpec, SchemaDefinition, SchemaKind, SchemaRegistry, Variability,
-    make_instance_name, split_schema_instance,
+    PropertyKind, PropertySpec, SchemaDefinition, SchemaInfo, SchemaKind, SchemaRegistry,
+    Variability, make_instance_name, split_schema_instance,
 };
 use crate::usda::names::NameHasher;
 use crate::value::Value;
@@ -80,6 +80,9 @@ impl<'r> PropertyDef<'r> {
 /// name (byte order, as usd-core lists them).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PrimDefinition<'r> {
+    /// The concrete typed schema of the prim (none for an untyped or unknown type, and
+    /// for a schema's own definition): kept so `IsA` questions need no registry lookup.
+    typed: Option<&'r SchemaInfo>,
     applied: Vec<String>,
     properties: Vec<PropertyDef<'r>>,
     slots: NameSlots,
@@ -164,9 +167,20 @@ impl<'r> PrimDefinition<'r> {
         self.properties.is_empty()
     }
 
-    fn new(applied: Vec<String>, properties: Vec<PropertyDef<'r>>) -> Self {
+    /// `UsdPrim::IsA(base)` for the prim of this definition: its type is the concrete
+    /// typed schema `base` or derives from it ([`SchemaRegistry::prim_is_a`]).
+    pub fn is_a(&self, base: &str) -> bool {
+        self.typed.is_some_and(|info| info.inherits(base))
+    }
+
+    fn new(
+        typed: Option<&'r SchemaInfo>,
+        applied: Vec<String>,
+        properties: Vec<PropertyDef<'r>>,
+    ) -> Self {
         let slots = NameSlots::new(&properties);
         PrimDefinition {
+            typed,
             applied,
             properties,
             slots,
@@ -179,6 +193,7 @@ impl<'r> PrimDefinition<'r> {
         definition: &'r SchemaDefinition,
     ) -> Self {
         Self::new(
+            None,
             definition.api_schemas.clone(),
             definition
                 .properties
@@ -199,9 +214,8 @@ impl<'r> PrimDefinition<'r> {
         type_name: &str,
         authored: &[S],
     ) -> Self {
-        let typed = registry
-            .concrete_type(type_name)
-            .and_then(|info| info.definition.as_ref());
+        let typed_info = registry.concrete_type(type_name);
+        let typed = typed_info.and_then(|info| info.definition.as_ref());
         let mut composer = Composer {
             registry,
             applied: Vec::new(),
@@ -223,6 +237,7 @@ impl<'r> PrimDefinition<'r> {
             composer.add_authored(entry.as_ref());
         }
         Self::new(
+            typed_info,
             composer.applied,
             composer
                 .properties

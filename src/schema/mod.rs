@@ -106,7 +106,7 @@ pub struct PropertySpec {
 }
 
 /// One schema type and what the registry knows about it.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct SchemaInfo {
     /// The schema identifier (`RectLight`, `CollectionAPI`, `DomeLight_1`).
     pub name: String,
@@ -135,7 +135,7 @@ pub struct SchemaInfo {
 }
 
 /// A schema's own prim definition, as usd-core builds it at registry load.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 struct SchemaDefinition {
     /// `UsdPrimDefinition::GetAppliedAPISchemas()`: built-in API schemas of a
     /// typed schema; for an API schema itself first, then its built-ins.
@@ -169,7 +169,7 @@ impl SchemaInfo {
     }
 
     /// Whether this schema is `base` or inherits from it (Tf `IsA`).
-    fn inherits(&self, base: &str) -> bool {
+    pub(super) fn inherits(&self, base: &str) -> bool {
         self.name == base || self.bases.iter().any(|b| b == base)
     }
 }
@@ -532,7 +532,7 @@ impl SchemaRegistry {
     }
 
     /// The concrete typed schema named `name`, if it is one.
-    fn concrete_type(&self, name: &str) -> Option<&SchemaInfo> {
+    pub(super) fn concrete_type(&self, name: &str) -> Option<&SchemaInfo> {
         self.schema(name)
             .filter(|info| info.kind == SchemaKind::ConcreteTyped)
     }
