@@ -11,6 +11,7 @@
 //! attribute is declared in more than one statement (`.timeSamples`, `.connect`).
 
 use std::collections::HashSet;
+use std::hash::BuildHasherDefault;
 
 use crate::lint::{
     Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
@@ -18,6 +19,7 @@ use crate::lint::{
 use crate::rules::schema_support::{AuthoredProperties, Reported};
 use crate::schema::SchemaKind;
 use crate::usda::model::PropertySpec;
+use crate::usda::names::NameHasher;
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "legacy-input-name",
@@ -35,6 +37,8 @@ pub struct LegacyInputName;
 
 /// The plugin whose API schemas' inputs count as UsdLux inputs.
 const LUX_PLUGIN: &str = "usdLux";
+
+const INPUTS: &str = "inputs:";
 
 /// Whether every part of the spec was read from its one statement, so renaming the name
 /// span renames the whole attribute. A spec merged from several statements (a default and
@@ -63,18 +67,22 @@ impl Rule for LegacyInputName {
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let stage = ctx.stage;
         let registry = ctx.registry;
-        let lux_api_inputs: HashSet<String> = registry
+        // Keyed by the name after `inputs:`, so an authored name is looked up as it is.
+        let lux_api_inputs: HashSet<String, BuildHasherDefault<NameHasher>> = registry
             .schemas()
             .filter(|s| s.kind.is_applied_api() && s.kind != SchemaKind::MultipleApplyApi)
             .filter(|s| s.plugin.as_deref() == Some(LUX_PLUGIN))
             .filter_map(|s| registry.schema_definition(&s.name))
             .flat_map(|d| {
                 d.property_names()
-                    .filter(|n| n.starts_with("inputs:"))
+                    .filter_map(|n| n.strip_prefix(INPUTS))
                     .map(str::to_owned)
                     .collect::<Vec<_>>()
             })
             .collect();
+        // Every property name of every light is tried with the prefix: one buffer, not a
+        // format per name.
+        let mut prefixed = String::from(INPUTS);
         let mut reported = Reported::default();
         for &id in &ctx.lights {
             let prim = &stage.prims[id];
@@ -84,13 +92,15 @@ impl Rule for LegacyInputName {
             let definition = ctx.definition(id);
             let authored = AuthoredProperties::of(prim);
             for (name, specs) in authored.iter() {
-                if name.starts_with("inputs:") || definition.property(name).is_some() {
+                if name.starts_with(INPUTS) || definition.property(name).is_some() {
                     continue;
                 }
-                let new_name = format!("inputs:{name}");
-                if definition.property(&new_name).is_none() && !lux_api_inputs.contains(&new_name) {
+                prefixed.truncate(INPUTS.len());
+                prefixed.push_str(name);
+                if !lux_api_inputs.contains(name) && definition.property(&prefixed).is_none() {
                     continue;
                 }
+                let new_name = prefixed.clone();
                 let renamed = stage.property(prim, &new_name);
                 for &(opinion, spec) in specs.iter() {
                     if !spec.is_attribute() {
