@@ -183,10 +183,17 @@ impl<'a> XformOpName<'a> {
             Some(rest) => (rest, true),
             None => (entry, false),
         };
-        let kind = attribute
-            .split(':')
-            .nth(1)
-            .and_then(XformOpKind::from_token);
+        // The second `:`-separated component, found byte by byte: names are short, and a
+        // `split` starts a memchr search per component (every op of every prim is parsed).
+        let second = attribute
+            .bytes()
+            .position(|b| b == b':')
+            .map(|colon| &attribute[colon + 1..])
+            .map(|rest| {
+                rest.split_at(rest.bytes().position(|b| b == b':').unwrap_or(rest.len()))
+                    .0
+            });
+        let kind = second.and_then(XformOpKind::from_token);
         XformOpName {
             attribute,
             kind,
