@@ -587,6 +587,11 @@ fn ignored_in_its_file(stage: &Stage, config: &Config, d: &Diagnostic) -> bool {
     let Some(layer) = d.layer else {
         return false;
     };
+    // Most configs ignore nothing per file: then no rule's category is looked up (a
+    // search of the registry per finding).
+    if config.per_file_ignores.is_empty() {
+        return false;
+    }
     let category = rule_meta(d.rule).map_or(Category::Composition, |m| m.category);
     config.ignored_in(d.rule, category, &stage.layers.get(layer).path)
 }
