@@ -56,8 +56,13 @@ pub struct LineIndex {
 
 impl LineIndex {
     pub fn new(text: &str) -> Self {
+        let parts = if text.len() < PARALLEL_INDEX_BYTES {
+            1
+        } else {
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        };
         LineIndex {
-            line_starts: line_starts(text.as_bytes()),
+            line_starts: line_starts_in_parts(text.as_bytes(), parts),
             ascii: text.is_ascii(),
         }
     }
@@ -80,18 +85,66 @@ impl LineIndex {
     }
 }
 
-/// The offset of every line's first byte. Lines of layer text are short (40 bytes on
-/// average in light-heavy layers), so a memchr per line (`match_indices`) spent most of
-/// its time starting up; this tests eight bytes at a time for a newline instead, and the
-/// index of a 100 MB layer, built on the serial path before findings are located, takes
-/// a quarter of the instructions.
-fn line_starts(bytes: &[u8]) -> Vec<u32> {
+/// Texts this long have their lines found on every core: the index is built on the
+/// serial path before findings are located (0.1 s for a 100 MB layer on one core).
+const PARALLEL_INDEX_BYTES: usize = 8 << 20;
+
+/// [`line_starts`] of `bytes` cut into `parts` pieces, each searched on a thread of its
+/// own; the same offsets for any count.
+fn line_starts_in_parts(bytes: &[u8], parts: usize) -> Vec<u32> {
+    let piece = bytes.len().div_ceil(parts.max(1)).max(1);
+    if piece >= bytes.len() {
+        let mut starts = Vec::with_capacity(bytes.len() / 32 + 1);
+        starts.push(0);
+        push_line_starts(bytes, 0, &mut starts);
+        return starts;
+    }
+    let pieces: Vec<Vec<u32>> = std::thread::scope(|scope| {
+        let workers: Vec<_> = bytes
+            .chunks(piece)
+            .enumerate()
+            .skip(1)
+            .map(|(k, part)| {
+                let base = (k * piece) as u32;
+                let search = move || line_starts(part, base);
+                // Without a thread (the system is out of them) the piece is searched here.
+                (
+                    std::thread::Builder::new().spawn_scoped(scope, search).ok(),
+                    part,
+                    base,
+                )
+            })
+            .collect();
+        let mut pieces = vec![line_starts(&bytes[..piece], 0)];
+        for (worker, part, base) in workers {
+            let found = worker.and_then(|w| w.join().ok());
+            pieces.push(found.unwrap_or_else(|| line_starts(part, base)));
+        }
+        pieces
+    });
+    let mut starts = Vec::with_capacity(pieces.iter().map(Vec::len).sum::<usize>() + 1);
+    starts.push(0);
+    for piece in pieces {
+        starts.extend(piece);
+    }
+    starts
+}
+
+/// The offset (plus `base`) just past every newline of `bytes`.
+fn line_starts(bytes: &[u8], base: u32) -> Vec<u32> {
+    let mut starts = Vec::with_capacity(bytes.len() / 32 + 1);
+    push_line_starts(bytes, base, &mut starts);
+    starts
+}
+
+/// Pushes [`line_starts`]. Lines of layer text are short (40 bytes on average in
+/// light-heavy layers), so a memchr per line (`match_indices`) spent most of its time
+/// starting up; this tests eight bytes at a time for a newline instead.
+fn push_line_starts(bytes: &[u8], base: u32, starts: &mut Vec<u32>) {
     const LOW_SEVEN: u64 = 0x7f7f_7f7f_7f7f_7f7f;
     const NEWLINES: u64 = 0x0a0a_0a0a_0a0a_0a0a;
-    let mut starts = Vec::with_capacity(bytes.len() / 32 + 1);
-    starts.push(0);
     let mut words = bytes.chunks_exact(8);
-    let mut base = 0u32;
+    let mut base = base;
     for word in &mut words {
         let mut word = u64::from_le_bytes(word.try_into().unwrap_or_default()) ^ NEWLINES;
         // The high bit of each byte that was a newline (now zero), and of no other: the
@@ -108,7 +161,6 @@ fn line_starts(bytes: &[u8]) -> Vec<u32> {
         tail.filter(|&(_, &b)| b == b'\n')
             .map(|(i, _)| base + i as u32 + 1),
     );
-    starts
 }
 
 #[cfg(test)]
@@ -135,8 +187,18 @@ mod tests {
                         .map(|(i, _)| i as u32 + 1),
                 )
                 .collect();
-            assert_eq!(line_starts(bytes), expected, "text from byte {start}");
+            // Pieces cut at every alignment.
+            for parts in [1, 2, 3, 7, 64] {
+                assert_eq!(
+                    line_starts_in_parts(bytes, parts),
+                    expected,
+                    "text from byte {start} in {parts} parts"
+                );
+            }
         }
+        // More pieces than bytes.
+        assert_eq!(line_starts_in_parts(b"", 2), [0]);
+        assert_eq!(line_starts_in_parts(b"a\n\nb\n", 9), [0, 2, 3, 5]);
     }
 
     #[test]
