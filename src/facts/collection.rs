@@ -32,6 +32,7 @@
 //! floating point is involved anywhere here.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::hash::BuildHasherDefault;
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
@@ -40,6 +41,7 @@ use crate::compose::{LayerId, Prim, Stage};
 use crate::facts::path_expression::{ObjectFacts, PathExpression, SearchObject, Specifier};
 use crate::schema::{PrimDefinition, SchemaKind, SchemaRegistry, split_schema_instance};
 use crate::usda::model::{PropertySpec, SlotRef, Specifier as SpecSpecifier};
+use crate::usda::names::NameHasher;
 use crate::value::Value;
 
 /// The multiple-apply schema that defines collections.
@@ -182,25 +184,29 @@ type NamedQuery = (String, Arc<MembershipQuery>);
 /// A collection's identity: prim id and instance name.
 type CollectionKey = (usize, String);
 
+/// A cache keyed by prim ids and names, hashed with the reader's fast name hash: every
+/// light asks for its collections several times (SipHash was 1% of a light-heavy check),
+/// and the keys are the stage's own, so there is no flooding to defend against.
+type Cache<K, V> = Mutex<HashMap<K, V, BuildHasherDefault<NameHasher>>>;
+
 /// Collection facts over one composed stage. Cheap to create; queries are
 /// built on first use and cached.
 pub struct CollectionFacts<'s, 'a> {
     stage: &'s Stage<'a>,
-    registry: &'static SchemaRegistry,
     objects: StageObjects<'s, 'a>,
     traversal: OnceLock<Vec<usize>>,
     roots: OnceLock<Vec<usize>>,
-    property_names: Mutex<HashMap<usize, Arc<Vec<String>>>>,
-    queries: Mutex<HashMap<CollectionKey, Arc<MembershipQuery>>>,
+    property_names: Cache<usize, Arc<Vec<String>>>,
+    queries: Cache<CollectionKey, Arc<MembershipQuery>>,
     /// Settings of authored collections: a query and the rules that judge the settings
     /// both read them, and resolving the targets and the expression is most of a query.
-    settings: Mutex<HashMap<CollectionKey, Arc<CollectionSettings>>>,
+    settings: Cache<CollectionKey, Arc<CollectionSettings>>,
     /// Queries of collections no opinion authors anything for, by prim
     /// definition (the address of its applied-schema list) and instance name:
     /// they depend on the schema fallbacks alone, so every light with the same
     /// schemas shares one.
-    unauthored_queries: Mutex<HashMap<usize, Vec<NamedQuery>>>,
-    expressions: Mutex<HashMap<CollectionKey, Arc<ResolvedExpression>>>,
+    unauthored_queries: Cache<usize, Vec<NamedQuery>>,
+    expressions: Cache<CollectionKey, Arc<ResolvedExpression>>,
 }
 
 /// A collection's complete expression and whether resolving it met a cycle.
@@ -213,11 +219,25 @@ struct ResolvedExpression {
 impl<'s, 'a> CollectionFacts<'s, 'a> {
     /// Facts for `stage`, computing a prim's applied schemas only when asked.
     pub fn for_stage(stage: &'s Stage<'a>) -> Self {
-        let applied = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
+        Self::with_definitions(stage, &[])
+    }
+
+    /// Facts for `stage` whose prims' definitions, in prim order, are known already
+    /// (the lint context has them): the rest are computed when asked.
+    pub fn with_definitions(
+        stage: &'s Stage<'a>,
+        definitions: &[Arc<PrimDefinition<'static>>],
+    ) -> Self {
+        let applied = (0..stage.prims.len())
+            .map(|id| {
+                definitions
+                    .get(id)
+                    .map_or_else(OnceLock::new, |d| Arc::clone(d).into())
+            })
+            .collect();
         let registry = SchemaRegistry::get();
         CollectionFacts {
             stage,
-            registry,
             objects: StageObjects {
                 stage,
                 registry,
@@ -227,22 +247,22 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             },
             traversal: OnceLock::new(),
             roots: OnceLock::new(),
-            property_names: Mutex::new(HashMap::new()),
-            queries: Mutex::new(HashMap::new()),
-            settings: Mutex::new(HashMap::new()),
-            unauthored_queries: Mutex::new(HashMap::new()),
-            expressions: Mutex::new(HashMap::new()),
+            property_names: Mutex::default(),
+            queries: Mutex::default(),
+            settings: Mutex::default(),
+            unauthored_queries: Mutex::default(),
+            expressions: Mutex::default(),
         }
     }
 
     /// Empties the caches of queries, expressions and property names: the memory goes,
     /// and a later ask computes the same answer again. For when the rules that ask are done.
     pub fn forget_cached(&self) {
-        *lock(&self.property_names) = HashMap::new();
-        *lock(&self.queries) = HashMap::new();
-        *lock(&self.settings) = HashMap::new();
-        *lock(&self.unauthored_queries) = HashMap::new();
-        *lock(&self.expressions) = HashMap::new();
+        *lock(&self.property_names) = HashMap::default();
+        *lock(&self.queries) = HashMap::default();
+        *lock(&self.settings) = HashMap::default();
+        *lock(&self.unauthored_queries) = HashMap::default();
+        *lock(&self.expressions) = HashMap::default();
     }
 
     /// What the path expression predicates read about this stage.
@@ -290,7 +310,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         // Names are built from one prefix: formatting each was a third of the cost.
         let prefix = format!("collection:{name}:");
         let attribute = |base: &str| prefix.clone() + base;
-        let definition = self.registry.definition(&p.schema_type, &p.api_schemas);
+        let definition = self.objects.definition(prim);
         let fallback = |attribute: &str| {
             definition
                 .property(attribute)
@@ -817,7 +837,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         let Some(p) = self.stage.prims.get(prim) else {
             return Arc::new(Vec::new());
         };
-        let definition = self.registry.definition(&p.schema_type, &p.api_schemas);
+        let definition = self.objects.definition(prim);
         let mut names: BTreeSet<String> = definition.property_names().map(str::to_owned).collect();
         names.extend(self.stage.property_names(p).map(str::to_owned));
         let names = Arc::new(names.into_iter().collect::<Vec<_>>());
@@ -965,7 +985,7 @@ fn rule_map_includes(rules: &BTreeMap<String, PathRule>, path: &str) -> bool {
 /// The answer cached under `key`, else computed (outside the lock: it may ask for other
 /// collections' answers) and cached.
 fn cached<T>(
-    cache: &Mutex<HashMap<CollectionKey, Arc<T>>>,
+    cache: &Cache<CollectionKey, Arc<T>>,
     key: CollectionKey,
     compute: impl FnOnce() -> T,
 ) -> Arc<T> {
@@ -1037,13 +1057,17 @@ pub struct StageObjects<'s, 'a> {
 impl StageObjects<'_, '_> {
     /// `UsdPrim::GetAppliedSchemas` of a prim.
     fn applied(&self, id: usize) -> &[String] {
-        self.applied.get(id).map_or(&[], |cell| {
-            cell.get_or_init(|| {
-                let prim = &self.stage.prims[id];
-                self.registry
-                    .definition(&prim.schema_type, &prim.api_schemas)
-            })
-            .applied_schemas()
+        self.applied
+            .get(id)
+            .map_or(&[], |_| self.definition(id).applied_schemas())
+    }
+
+    /// The prim definition of prim `id`, which must exist.
+    fn definition(&self, id: usize) -> &PrimDefinition<'static> {
+        self.applied[id].get_or_init(|| {
+            let prim = &self.stage.prims[id];
+            self.registry
+                .definition(&prim.schema_type, &prim.api_schemas)
         })
     }
 

@@ -351,7 +351,7 @@ impl<'s, 'a> Context<'s, 'a> {
     /// The stage's collection facts, built on first use.
     pub fn collections(&self) -> &CollectionFacts<'s, 'a> {
         self.collections
-            .get_or_init(|| CollectionFacts::for_stage(self.stage))
+            .get_or_init(|| CollectionFacts::with_definitions(self.stage, &self.definitions))
     }
 
     pub fn prim(&self, id: usize) -> &Prim<'a> {
