@@ -188,7 +188,8 @@ pub struct SchemaRegistry {
     /// Prim definitions already composed, keyed by type and authored API
     /// schemas: a stage has a handful of distinct combinations but asks for
     /// one per prim, many times over (see [`SchemaRegistry::definition`]).
-    definitions: Mutex<HashMap<String, Arc<PrimDefinition<'static>>>>,
+    definitions:
+        Mutex<HashMap<String, Arc<PrimDefinition<'static>>, BuildHasherDefault<NameHasher>>>,
 }
 
 /// Why the embedded registry data could not be loaded.
@@ -357,7 +358,7 @@ impl SchemaRegistry {
             },
             schemas,
             specs,
-            definitions: Mutex::new(HashMap::new()),
+            definitions: Mutex::default(),
         };
         registry.check_references()?;
         Ok(registry)
