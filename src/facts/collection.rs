@@ -276,11 +276,17 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         self.objects
             .applied(prim)
             .iter()
-            .filter_map(|schema| {
-                let (name, instance) = split_schema_instance(schema);
-                (name == COLLECTION_API && !instance.is_empty()).then_some(instance)
-            })
+            .filter_map(|schema| collection_instance(schema))
             .collect()
+    }
+
+    /// Whether the collection `name` is applied to the prim (one of
+    /// [`Self::collection_names`], without gathering them).
+    pub fn has_collection(&self, prim: usize, name: &str) -> bool {
+        self.objects
+            .applied(prim)
+            .iter()
+            .any(|schema| collection_instance(schema) == Some(name))
     }
 
     /// The collection's settings, resolved on the composed stage (cached where an
@@ -984,6 +990,15 @@ fn rule_map_includes(rules: &BTreeMap<String, PathRule>, path: &str) -> bool {
 /// only ever inserted whole).
 /// The answer cached under `key`, else computed (outside the lock: it may ask for other
 /// collections' answers) and cached.
+/// The instance name of an applied `CollectionAPI:NAME` entry (`split_schema_instance`
+/// with the schema compared in place: every light asks for its collections many times).
+fn collection_instance(schema: &str) -> Option<&str> {
+    schema
+        .strip_prefix(COLLECTION_API)?
+        .strip_prefix(':')
+        .filter(|instance| !instance.is_empty())
+}
+
 fn cached<T>(
     cache: &Cache<CollectionKey, Arc<T>>,
     key: CollectionKey,

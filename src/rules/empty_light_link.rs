@@ -46,8 +46,7 @@ impl Rule for EmptyLightLink {
                 links.push(("filterLink", "the filter affects nothing"));
             }
             for (name, effect) in links {
-                if !facts.collection_names(id).contains(&name) || facts.includes_anything(id, name)
-                {
+                if !facts.has_collection(id, name) || facts.includes_anything(id, name) {
                     continue;
                 }
                 let Some((layer, span, why)) = cause(ctx, facts, id, prim, name) else {

@@ -90,7 +90,7 @@ fn problem(ctx: &Context, facts: &CollectionFacts, target: &str) -> Option<Strin
         return Some("does not exist on the composed stage".to_owned());
     };
     if let Some((_, collection)) = split_collection_path(target) {
-        if !facts.collection_names(id).contains(&collection) {
+        if !facts.has_collection(id, collection) {
             return Some(format!(
                 "is not a collection: <{prim_path}> has no `CollectionAPI:{collection}`"
             ));
