@@ -97,10 +97,12 @@ impl Rule for UnknownLightInput {
                 let Some(input) = name.strip_prefix("inputs:") else {
                     continue;
                 };
-                let namespace = input.split(':').next().unwrap_or("");
-                if definition.property(name).is_some()
-                    || api_properties.contains(name)
-                    || (input.contains(':') && namespaces.iter().any(|n| n == namespace))
+                if definition.property(name).is_some() || api_properties.contains(name) {
+                    continue;
+                }
+                // Only inputs no schema defines are looked for in a renderer's namespace.
+                if let Some((namespace, _)) = input.split_once(':')
+                    && namespaces.iter().any(|n| n == namespace)
                 {
                     continue;
                 }
