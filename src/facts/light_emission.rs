@@ -467,18 +467,25 @@ impl LightInputs {
     /// Whether an input that enters the product at this time is inf or nan (the
     /// colour temperature only when enabled, sizes only when normalize is on).
     pub fn has_non_finite_input(&self) -> bool {
-        let mut values = vec![self.intensity.value, self.exposure.value];
-        values.extend(self.color.value);
-        if self.enable_color_temperature.value {
-            values.push(self.color_temperature.value);
-        }
-        if self.normalize.value {
-            values.extend(self.size_inputs().iter().map(|(_, input)| input.value));
-            if let ShapeInputs::Mesh(Some(mesh)) = &self.shape {
-                values.extend(mesh.points.value.iter().flatten());
+        // Asked of every evaluation of every light: tested in place, nothing gathered.
+        let non_finite = |v: &f64| !v.is_finite();
+        let sizes_count = self.normalize.value;
+        [self.intensity.value, self.exposure.value]
+            .iter()
+            .chain(&self.color.value)
+            .any(non_finite)
+            || (self.enable_color_temperature.value && non_finite(&self.color_temperature.value))
+            || (sizes_count
+                && self
+                    .size_inputs()
+                    .iter()
+                    .any(|(_, input)| non_finite(&input.value)))
+            || match &self.shape {
+                ShapeInputs::Mesh(Some(mesh)) if sizes_count => {
+                    mesh.points.value.iter().flatten().any(non_finite)
+                }
+                _ => false,
             }
-        }
-        values.iter().any(|v| !v.is_finite())
     }
 
     /// The real-valued size attributes of the shape (name, input), for diagnostics.
