@@ -122,6 +122,9 @@ pub fn write(
 /// Findings one task renders when a report is rendered on several threads.
 const RENDERED_TOGETHER: usize = 1024;
 
+/// The text reserved per item of a rendering task.
+const BYTES_PER_ITEM: usize = 1024;
+
 /// Writes the rendering of every item, in item order. `render` is given the item's index
 /// and appends its text; the items are rendered on every core, a few tasks at a time, so
 /// the text never piles up in memory.
@@ -139,7 +142,9 @@ fn write_rendered<T: Sync>(
             .map(|(t, task)| (w * window + t * RENDERED_TOGETHER, task))
             .collect();
         let rendered = crate::lint::map_in_parallel(&tasks, threads, |&(first, task)| {
-            let mut text = Vec::new();
+            // Room for a typical finding (700-800 bytes as JSON or in full) up front: a
+            // task's text grown by doubling was copied a dozen times.
+            let mut text = Vec::with_capacity(task.len() * BYTES_PER_ITEM);
             for (i, item) in task.iter().enumerate() {
                 render(first + i, item, &mut text)?;
             }
