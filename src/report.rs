@@ -86,11 +86,7 @@ pub fn write(
             "diagnostics",
             &findings,
             |d, text| {
-                finding_json::PrettyWriter {
-                    out: text.out,
-                    indent: text.indent,
-                }
-                .finding(d);
+                finding_json::PrettyWriter::new(text.out, text.indent).finding(d);
                 Ok(())
             },
         ),
@@ -898,7 +894,7 @@ mod tests {
 
     #[test]
     fn findings_are_written_as_serde_json_writes_them() {
-        for indent in ["", "    "] {
+        for indent in ["", "    ", "\t "] {
             for finding in findings() {
                 let mut expected = Vec::new();
                 let mut indented = Indented {
@@ -907,11 +903,7 @@ mod tests {
                 };
                 serde_json::to_writer_pretty(&mut indented, &finding).unwrap();
                 let mut written = Vec::new();
-                finding_json::PrettyWriter {
-                    out: &mut written,
-                    indent: indent.as_bytes(),
-                }
-                .finding(&finding);
+                finding_json::PrettyWriter::new(&mut written, indent.as_bytes()).finding(&finding);
                 assert_eq!(
                     String::from_utf8(written).unwrap(),
                     String::from_utf8(expected).unwrap()

@@ -9,26 +9,53 @@ use crate::check::{LocatedLabel, Position};
 
 /// Writes pretty JSON into `out`, every line after the first indented by `indent`.
 pub(super) struct PrettyWriter<'w> {
-    pub out: &'w mut Vec<u8>,
-    pub indent: &'w [u8],
+    out: &'w mut Vec<u8>,
+    indent: &'w [u8],
+    /// Whether `indent` is spaces only (the report's always is): then a comma, the line
+    /// break and all of the indentation are one copy.
+    spaces_only: bool,
 }
 
-impl PrettyWriter<'_> {
-    /// A line break, then the indentation of `depth` levels below the first line.
-    fn line(&mut self, depth: usize) {
+/// A comma, a line break and the longest indentation written in one copy.
+const BREAK: &[u8; 34] = b",\n                                ";
+
+impl<'w> PrettyWriter<'w> {
+    pub(super) fn new(out: &'w mut Vec<u8>, indent: &'w [u8]) -> Self {
+        let spaces_only = indent.iter().all(|&b| b == b' ');
+        PrettyWriter {
+            out,
+            indent,
+            spaces_only,
+        }
+    }
+
+    /// A line break (after a comma when `comma`), then the indentation of `depth` levels
+    /// below the first line.
+    fn break_line(&mut self, depth: usize, comma: bool) {
+        let spaces = self.indent.len() + 2 * depth;
+        if self.spaces_only && spaces <= BREAK.len() - 2 {
+            self.out
+                .extend_from_slice(&BREAK[usize::from(!comma)..2 + spaces]);
+            return;
+        }
         const SPACES: &[u8; 16] = b"                ";
+        if comma {
+            self.out.push(b',');
+        }
         self.out.push(b'\n');
         self.out.extend_from_slice(self.indent);
         self.out.extend_from_slice(&SPACES[..2 * depth]);
     }
 
+    /// A line break, then the indentation of `depth` levels below the first line.
+    fn line(&mut self, depth: usize) {
+        self.break_line(depth, false);
+    }
+
     /// `"name": ` on a line of its own (after a comma unless it is the first key); the
     /// names are the report's own and need no escapes.
     fn key(&mut self, depth: usize, name: &str, first: bool) {
-        if !first {
-            self.out.push(b',');
-        }
-        self.line(depth);
+        self.break_line(depth, !first);
         self.out.push(b'"');
         self.out.extend_from_slice(name.as_bytes());
         self.out.extend_from_slice(b"\": ");
