@@ -36,6 +36,9 @@ const FLOOR_WITHOUT_SPECIALIZES: f64 = 0.99;
 /// Share of all scenes that must agree (measured: 118/118 on the default seeds,
 /// 1480/1482 on seeds 0..1499 and 1485/1488 on 1500..2999).
 const FLOOR_ALL_ARCS: f64 = 0.99;
+/// Share of the scenes' other layers (sublayers, assets), each opened as a stage's root
+/// layer, that must agree (measured: see docs/benchmarks.md, "Composition, tenth session").
+const FLOOR_LAYERS: f64 = 0.99;
 /// Share of scenes (either campaign) in which every prim luxlint reports a composition
 /// cycle, an unresolved target prim or an unresolved asset at is one usd-core reports
 /// `ArcCycle`, `UnresolvedPrimPath` or `InvalidAssetPath` at (measured: 120/120 without
@@ -181,6 +184,7 @@ impl Drop for TempDir {
 }
 
 /// Agreement over one set of generator records.
+#[derive(Default)]
 struct Tally {
     scenes: usize,
     agree: usize,
@@ -190,65 +194,81 @@ struct Tally {
     failures: Vec<String>,
 }
 
-fn check_records(records: &str) -> Tally {
-    let mut tally = Tally {
-        scenes: 0,
-        agree: 0,
-        error_prims_agree: 0,
-        unanswered: 0,
-        failures: Vec::new(),
+/// Agreement over the scenes' roots and over their other layers, each opened as a root.
+struct Tallies {
+    roots: Tally,
+    layers: Tally,
+}
+
+fn check_records(records: &str) -> Tallies {
+    let mut tallies = Tallies {
+        roots: Tally::default(),
+        layers: Tally::default(),
     };
     for line in records.lines() {
         let record: Value = serde_json::from_str(line).expect("a JSON line");
         let root = PathBuf::from(record["root"].as_str().expect("root"));
-        if record["stage"].is_null() {
-            // usd-core ran out of time or memory on this scene: nothing to compare.
-            tally.unanswered += 1;
-            continue;
-        }
-        tally.scenes += 1;
-        let mut actual = luxlint::dump::stage_record(&root);
         let scene_dir = root
             .parent()
             .and_then(|d| std::fs::canonicalize(d).ok())
             .expect("the scene directory exists");
-        relativize_assets(&mut actual, &scene_dir);
-        // usd-core's errors as "ErrorType_<kind> <prim>".
-        let theirs: BTreeSet<&str> = record["compositionErrors"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .filter_map(|e| e.as_str()?.strip_prefix("ErrorType_"))
-            .collect();
-        let spurious: Vec<String> = error_prims(&root)
-            .into_iter()
-            .filter(|error| !theirs.contains(error.as_str()))
-            .collect();
-        if spurious.is_empty() {
-            tally.error_prims_agree += 1;
-        } else {
-            tally.failures.push(format!(
-                "seed {}: {spurious:?}, where usd-core reports no such error",
-                record["seed"]
-            ));
-        }
-        let diffs = stage_differences(&record["stage"], &actual);
-        if diffs.is_empty() {
-            tally.agree += 1;
-        } else {
-            let broken = if record["broken"] == Value::Bool(true) {
-                " (broken)"
-            } else {
-                ""
-            };
-            tally.failures.push(format!(
-                "seed {}{broken}: {}",
-                record["seed"],
-                diffs.join("; ")
-            ));
+        check_layer(&mut tallies.roots, &record, &scene_dir);
+        for layer in record["layers"].as_array().into_iter().flatten() {
+            check_layer(&mut tallies.layers, layer, &scene_dir);
         }
     }
-    tally
+    tallies
+}
+
+/// Compares one layer opened as a stage's root with usd-core's record of it.
+fn check_layer(tally: &mut Tally, record: &Value, scene_dir: &Path) {
+    let layer = PathBuf::from(record["root"].as_str().expect("root"));
+    if record["stage"].is_null() {
+        // usd-core ran out of time or memory on this layer: nothing to compare.
+        tally.unanswered += 1;
+        return;
+    }
+    tally.scenes += 1;
+    let mut actual = luxlint::dump::stage_record(&layer);
+    relativize_assets(&mut actual, scene_dir);
+    let label = match layer.strip_prefix(scene_dir) {
+        Ok(rel) if rel != Path::new("root.usda") => format!(" {}", rel.display()),
+        _ => String::new(),
+    };
+    // usd-core's errors as "ErrorType_<kind> <prim>".
+    let theirs: BTreeSet<&str> = record["compositionErrors"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|e| e.as_str()?.strip_prefix("ErrorType_"))
+        .collect();
+    let spurious: Vec<String> = error_prims(&layer)
+        .into_iter()
+        .filter(|error| !theirs.contains(error.as_str()))
+        .collect();
+    if spurious.is_empty() {
+        tally.error_prims_agree += 1;
+    } else {
+        tally.failures.push(format!(
+            "seed {}{label}: {spurious:?}, where usd-core reports no such error",
+            record["seed"]
+        ));
+    }
+    let diffs = stage_differences(&record["stage"], &actual);
+    if diffs.is_empty() {
+        tally.agree += 1;
+    } else {
+        let broken = if record["broken"] == Value::Bool(true) {
+            " (broken)"
+        } else {
+            ""
+        };
+        tally.failures.push(format!(
+            "seed {}{label}{broken}: {}",
+            record["seed"],
+            diffs.join("; ")
+        ));
+    }
 }
 
 /// The cycles, unresolved target prims and unresolved assets luxlint reports, as
@@ -274,7 +294,7 @@ fn error_prims(root: &Path) -> BTreeSet<String> {
 }
 
 /// Generates (or reads) one campaign and checks it; None when it cannot run.
-fn campaign(label: &str, extra: &[&str]) -> Option<Tally> {
+fn campaign(label: &str, extra: &[&str]) -> Option<Tallies> {
     let first = env_number("COMPOSE_FUZZ_FIRST", 0);
     let count = env_number("COMPOSE_FUZZ_COUNT", DEFAULT_COUNT);
     if let Ok(file) = std::env::var("COMPOSE_FUZZ_RECORDS") {
@@ -341,14 +361,25 @@ fn report(label: &str, tally: &Tally, floor: f64) {
 
 #[test]
 fn composer_agrees_with_usd_core_on_random_scenes_without_specializes() {
-    if let Some(tally) = campaign("plain", &["--no-specializes"]) {
-        report("without specializes", &tally, FLOOR_WITHOUT_SPECIALIZES);
+    if let Some(tallies) = campaign("plain", &["--no-specializes"]) {
+        report(
+            "without specializes",
+            &tallies.roots,
+            FLOOR_WITHOUT_SPECIALIZES,
+        );
     }
 }
 
 #[test]
 fn composer_agrees_with_usd_core_on_random_scenes() {
-    if let Some(tally) = campaign("all", &[]) {
-        report("all arcs", &tally, FLOOR_ALL_ARCS);
+    // Only this campaign opens every layer as a root too: its scenes hold every arc the
+    // other's do, and the layers double the generator's time.
+    if let Some(tallies) = campaign("all", &["--every-layer"]) {
+        report("all arcs", &tallies.roots, FLOOR_ALL_ARCS);
+        report(
+            "all arcs, other layers as roots",
+            &tallies.layers,
+            FLOOR_LAYERS,
+        );
     }
 }

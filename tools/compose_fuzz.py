@@ -545,6 +545,8 @@ def main(argv):
     parser.add_argument("--oracle", default=DEFAULT_ORACLE)
     parser.add_argument("--no-specializes", action="store_true",
                         help="author no specializes arcs (the same scenes otherwise)")
+    parser.add_argument("--every-layer", action="store_true",
+                        help="also record each other layer opened as the root (\"layers\")")
     args = parser.parse_args(argv)
     try:
         from pxr import Sdf, Tf
@@ -556,7 +558,8 @@ def main(argv):
     out_dir = os.path.realpath(args.out)
     for seed in range(args.first, args.first + args.count):
         for redraw in range(MAX_REDRAWS + 1):
-            line = seed_record(oracle_module, out_dir, seed, redraw, not args.no_specializes)
+            line = seed_record(oracle_module, out_dir, seed, redraw, not args.no_specializes,
+                               args.every_layer)
             if line is None:
                 return 1
             if not hits_usd_core_bug(line):
@@ -571,7 +574,7 @@ def hits_usd_core_bug(line):
     return stage is not None and USD_CORE_BUG in (stage.get("error") or "")
 
 
-def seed_record(oracle_module, out_dir, seed, redraw, specializes):
+def seed_record(oracle_module, out_dir, seed, redraw, specializes, every_layer):
     """Writes one scene and returns its record, or None if a generated layer does not
     parse (a generator bug)."""
     from pxr import Sdf, Tf
@@ -591,14 +594,28 @@ def seed_record(oracle_module, out_dir, seed, redraw, specializes):
                       file=sys.stderr)
                 return None
     root = os.path.join(directory, "root.usda")
-    line = guarded(lambda: scene_record(oracle_module, scene, root))
-    if line is None:
-        # usd-core ran out of memory or time (an exponential prim index): no answer.
-        line = {"seed": seed, "root": root, "broken": scene.broken, "stage": None,
-                "compositionErrors": []}
+    line = layer_record(oracle_module, scene, root)
+    if every_layer:
+        # Each other layer opened as a stage's root layer: an asset composes on its own
+        # (its cycles, its classes) as it does when a user opens it.
+        line["layers"] = [layer_record(oracle_module, scene, os.path.join(directory, rel),
+                                       redraws=False)
+                          for rel in sorted(scene.files)
+                          if rel.endswith(".usda") and rel not in ("root.usda", "bad.usda")]
     if redraw:
         line["redraw"] = redraw
     del opened
+    return line
+
+
+def layer_record(oracle_module, scene, layer, redraws=True):
+    line = guarded(lambda: scene_record(oracle_module, scene, layer))
+    if line is None or (not redraws and hits_usd_core_bug(line)):
+        # usd-core ran out of memory or time (an exponential prim index), or (for a layer
+        # that is not the scene's root, which no redraw is for) failed its own check:
+        # no answer.
+        line = {"seed": scene.seed, "root": layer, "broken": scene.broken, "stage": None,
+                "compositionErrors": []}
     return line
 
 if __name__ == "__main__":
