@@ -1216,14 +1216,22 @@ impl<'a> Indexer<'a> {
             selection_sites: RefCell::default(),
             last_site: RefCell::default(),
         };
-        indexer.root_stack = indexer.stack(root, "/");
+        indexer.root_stack = indexer.new_stack(root, "/");
+        // The stage's layer stack is the root layer's plus a session layer, so an asset
+        // arc to the root layer's own file opens another layer stack (the file alone):
+        // its sites are not the stage's, and arcs between the two are no cycle.
+        indexer.stack_of.remove(&root);
         indexer
     }
 
     fn stack(&mut self, root: LayerId, prim: &str) -> StackId {
-        if let Some(&id) = self.stack_of.get(&root) {
-            return id;
+        match self.stack_of.get(&root) {
+            Some(&id) => id,
+            None => self.new_stack(root, prim),
         }
+    }
+
+    fn new_stack(&mut self, root: LayerId, prim: &str) -> StackId {
         let (stack, errors) = self.layers.layer_stack(root);
         for e in errors {
             self.report(

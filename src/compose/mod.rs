@@ -1016,6 +1016,43 @@ mod tests {
         assert!(text.contains("@missing.usda@"), "span covers {text:?}");
     }
 
+    /// Issue 3 (seed 51's `a1.usda` opened as the root, and 15 more assets of broken
+    /// scenes): an asset that references its own file. The stage's layer stack is the
+    /// root layer plus a session layer, so `@./root.usda@</Asset>` opens another layer
+    /// stack (the file alone): `/Asset/B` gets the reference's `Xform` and its child `B`,
+    /// and only there, where the other stack's `/Asset/B` references its own ancestor, is
+    /// there a cycle. usd-core 26.11: `/Asset/B` is an `Xform`, `/Asset/B/B` has no type,
+    /// one `ArcCycle` at `/Asset/B/B`.
+    #[test]
+    fn a_reference_to_the_root_layers_own_file_is_another_layer_stack() {
+        let scene = Scene::new(
+            "root-file-reference",
+            &[(
+                "root.usda",
+                "#usda 1.0\ndef Xform \"Asset\"\n{\n    def \"B\" (\n        references = @./root.usda@</Asset>\n    )\n    {\n    }\n}\n",
+            )],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        let types: Vec<(&str, &str)> = ["/Asset/B", "/Asset/B/B"]
+            .iter()
+            .map(|p| {
+                (
+                    *p,
+                    stage.prim(p).map_or("missing", |p| p.type_name.as_str()),
+                )
+            })
+            .collect();
+        assert_eq!(types, [("/Asset/B", "Xform"), ("/Asset/B/B", "")]);
+        let cycles: Vec<&str> = stage
+            .errors
+            .iter()
+            .filter(|e| matches!(e.kind, CompositionErrorKind::Cycle { .. }))
+            .map(|e| e.prim.as_str())
+            .collect();
+        assert_eq!(cycles, ["/Asset/B/B"]);
+    }
+
     /// usd-core 26.11 files an unresolved asset at the root of the graph being built: in the
     /// nested index of a reference's target (built for its ancestral opinions) that is the
     /// target prim. A cycle is filed at the outermost root, the stage prim.
