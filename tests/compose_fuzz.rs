@@ -376,10 +376,13 @@ fn composer_agrees_with_usd_core_on_random_scenes() {
     // other's do, and the layers double the generator's time.
     if let Some(tallies) = campaign("all", &["--every-layer"]) {
         report("all arcs", &tallies.roots, FLOOR_ALL_ARCS);
-        report(
-            "all arcs, other layers as roots",
-            &tallies.layers,
-            FLOOR_LAYERS,
-        );
+        // Saved records made without `--every-layer` hold no other layers.
+        if tallies.layers.scenes + tallies.layers.unanswered > 0 {
+            report(
+                "all arcs, other layers as roots",
+                &tallies.layers,
+                FLOOR_LAYERS,
+            );
+        }
     }
 }
