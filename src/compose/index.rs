@@ -63,6 +63,10 @@ pub struct Node {
     pub stack: StackId,
     /// The prim's path in the stack's namespace (may hold variant selections).
     pub path: String,
+    /// `path`'s names (variant selections not counted), kept with it: strength
+    /// comparisons ask for it in their inner loops, and counting a deep path's elements
+    /// each time was a quarter of composing a random asset with a large index.
+    path_depth: u32,
     pub arc: ArcKind,
     pub parent: Option<NodeId>,
     /// The node that caused this one (its parent, or where an implied arc came from).
@@ -205,6 +209,7 @@ impl PrimIndex {
             nodes: vec![Node {
                 stack,
                 path: path.to_string(),
+                path_depth: path::non_variant_count(path) as u32,
                 arc: ArcKind::Root,
                 parent: None,
                 origin: None,
@@ -301,7 +306,7 @@ impl PrimIndex {
     pub fn depth_below_introduction(&self, n: NodeId) -> usize {
         match self.nodes[n].parent {
             None => 0,
-            Some(p) => path::non_variant_count(&self.nodes[p].path)
+            Some(p) => (self.nodes[p].path_depth as usize)
                 .saturating_sub(self.nodes[n].namespace_depth as usize),
         }
     }
@@ -799,6 +804,7 @@ impl PrimIndex {
             } else {
                 path::append_child(&node.path, &name)
             };
+            node.path_depth += 1;
         }
     }
 }
@@ -1446,14 +1452,15 @@ impl<'a> Indexer<'a> {
         if has_specs && parent.can_contribute(0) && arcs_of(&specs) != 0 {
             return None;
         }
+        let depth = path::non_variant_count(prim_path);
         let node = Node {
             path: prim_path.to_string(),
+            path_depth: depth as u32,
             has_specs,
             ..root.clone()
         };
         // The work a build of one node at this depth counts.
-        let depth = path::non_variant_count(prim_path) as u64;
-        self.work = self.work.saturating_add(depth);
+        self.work = self.work.saturating_add(depth as u64);
         Some(PrimIndex {
             nodes: vec![node],
             instanceable: false,
@@ -1868,8 +1875,7 @@ impl<'a> Indexer<'a> {
         if opts.skip_duplicate_nodes && Self::duplicate_exists(st, &site) {
             return None;
         }
-        let namespace_depth = namespace_depth
-            .unwrap_or_else(|| path::non_variant_count(&st.graph.nodes[parent].path) as u32);
+        let namespace_depth = namespace_depth.unwrap_or_else(|| st.graph.nodes[parent].path_depth);
         let fields = ArcFields {
             kind,
             origin,
@@ -1888,6 +1894,7 @@ impl<'a> Indexer<'a> {
             let node = Node {
                 stack: site.0,
                 path: site.1.clone(),
+                path_depth: path::non_variant_count(&site.1) as u32,
                 arc: kind,
                 parent: Some(parent),
                 origin: Some(origin),
