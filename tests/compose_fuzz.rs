@@ -6,8 +6,11 @@
 //! cycle, an unresolved target prim or an unresolved asset at must be one usd-core
 //! reports that error at (a floor of its own).
 //!
-//! Two campaigns run: scenes without specializes arcs, and the full generator. Each must
-//! reach its agreement floor; `COMPOSE_FUZZ_STRICT=1` requires every scene to agree.
+//! Two campaigns run: scenes without specializes arcs, and the full generator. The full
+//! generator's campaign also opens every other layer of each scene (sublayers, assets) as
+//! a stage's root, against usd-core's record of it (`--every-layer`), with a floor of its
+//! own. Each must reach its agreement floor; `COMPOSE_FUZZ_STRICT=1` requires every scene
+//! to agree.
 //! The floors stand for known gaps (listed in docs/benchmarks.md, "Composition, eighth
 //! session": instance proxies whose indexes differ in implied specializes, a reference
 //! site reached twice); raise them as fixes land.
@@ -37,7 +40,8 @@ const FLOOR_WITHOUT_SPECIALIZES: f64 = 0.99;
 /// 1480/1482 on seeds 0..1499 and 1485/1488 on 1500..2999).
 const FLOOR_ALL_ARCS: f64 = 0.99;
 /// Share of the scenes' other layers (sublayers, assets), each opened as a stage's root
-/// layer, that must agree (measured: see docs/benchmarks.md, "Composition, tenth session").
+/// layer, that must agree (measured: 442/442 on the default seeds, 5620/5625 on seeds
+/// 0..1499 and 5542/5544 on 1500..2999; error prims 5622/5625 and 5544/5544).
 const FLOOR_LAYERS: f64 = 0.99;
 /// Share of scenes (either campaign) in which every prim luxlint reports a composition
 /// cycle, an unresolved target prim or an unresolved asset at is one usd-core reports

@@ -39,7 +39,13 @@ Prints one JSON object per scene on stdout:
 oracle.py (imported from its path, not copied). Resolved asset paths are relative to
 the scene directory.
 
+--every-layer adds "layers": a record of the same shape (without "layers") for each
+other layer of the scene (sublayers, assets, their sublayers) opened as a stage's root
+layer, in path order. A layer that trips USD_CORE_BUG gets
+"stage": null there (no redraw: the redraw is for the root).
+
 Usage: compose_fuzz.py --out DIR [--first N] [--count N] [--oracle PATH] [--no-specializes]
+                       [--every-layer]
 Exit status 3 if usd-core or the oracle cannot be imported.
 """
 
