@@ -1194,6 +1194,11 @@ mod tests {
         ) && text.contains("@b.usda@")));
     }
 
+    /// usd-core 26.11 reports the reference cycle as "@root.usda@,@...session.usda@</A>
+    /// references @a.usda@</X> which references @root.usda@</A> which CANNOT reference
+    /// @a.usda@</X>": `@root.usda@` opens the root file's own layer stack (the stage's
+    /// has the session layer too), so the arc that closes the cycle is `root.usda`'s
+    /// reference as met the second time, not `a.usda`'s.
     #[test]
     fn reference_and_inherit_cycles() {
         let scene = Scene::new(
@@ -1219,7 +1224,7 @@ mod tests {
         assert!(
             cycles
                 .iter()
-                .any(|(_, file, text)| file == "a.usda" && text.contains("@root.usda@</A>")),
+                .any(|(_, file, text)| file == "root.usda" && text.contains("@a.usda@</X>")),
             "{errors:?}"
         );
         assert!(
