@@ -172,11 +172,9 @@ fn list_op_record(op: &ListOp<String>) -> Json {
 
 fn property_record(property: &PropertySpec, prim_path: &str) -> Json {
     let (kind, type_name, has_default, samples, connections, targets) = match &property.kind {
-        PropertyKind::Attribute {
-            type_name, default, ..
-        } => (
+        PropertyKind::Attribute { default, .. } => (
             "attribute",
-            json!(type_name.as_str()),
+            json!(property.type_name()),
             default.is_some(),
             property.time_samples().map_or(0, |s| s.value.len()),
             property.connections().map_or(Json::Null, list_op_record),
@@ -192,7 +190,7 @@ fn property_record(property: &PropertySpec, prim_path: &str) -> Json {
         ),
     };
     json!({
-        "path": format!("{prim_path}.{}", property.name),
+        "path": format!("{prim_path}.{}", property.name()),
         "kind": kind,
         "typeName": type_name,
         "variability": property.variability().as_str(),

@@ -207,7 +207,7 @@ fn crlf_files_read_like_lf_files() {
     assert_eq!(b.default_prim(), Some("A"));
     let names = |l: &Layer| -> Vec<String> {
         let p = &l.root_prims[0];
-        let mut out: Vec<String> = p.properties.iter().map(|p| p.name.to_string()).collect();
+        let mut out: Vec<String> = p.properties.iter().map(|p| p.name().to_string()).collect();
         out.extend(p.children.iter().map(|c| c.name.clone()));
         out.extend(p.fields.entries.iter().map(|f| f.name.to_string()));
         out

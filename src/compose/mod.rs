@@ -209,7 +209,7 @@ impl<'a> Iterator for PropertyNames<'a> {
 
     fn next(&mut self) -> Option<&'a str> {
         match self {
-            PropertyNames::OneSpec(specs) => specs.next().map(|p| p.name.as_str()),
+            PropertyNames::OneSpec(specs) => specs.next().map(PropertySpec::name),
             PropertyNames::Merged(names) => names.next(),
         }
     }
@@ -662,7 +662,7 @@ impl<'a> Stage<'a> {
         let mut seen: std::collections::HashSet<&'a str> = std::collections::HashSet::new();
         for opinion in &prim.opinions {
             for p in &opinion.spec.properties {
-                let name = p.name.as_str();
+                let name = p.name();
                 let new = if names.len() < 32 {
                     !names.contains(&name)
                 } else {

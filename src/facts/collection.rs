@@ -988,7 +988,7 @@ fn authors_collection(prim: &Prim, name: &str) -> bool {
     prim.opinions.iter().any(|opinion| {
         opinion.spec.properties.iter().any(|property| {
             property
-                .name
+                .name()
                 .strip_prefix("collection:")
                 .and_then(|rest| rest.strip_prefix(name))
                 .is_some_and(|rest| rest.starts_with(':'))

@@ -44,7 +44,7 @@ use crate::facts::emission::{
 use crate::facts::xform::{LocalTransform, local_transform, world_transform};
 use crate::schema::{PrimDefinition, SchemaRegistry};
 use crate::source::Span;
-use crate::usda::model::{LayerOffset, PropertyKind, PropertySpec, SlotRef, TimeSample};
+use crate::usda::model::{LayerOffset, PropertySpec, SlotRef, TimeSample};
 use crate::value::Value;
 
 /// When a value is read.
@@ -201,18 +201,17 @@ struct AttributeSpecs<'p, 'a> {
 impl<'a> AttributeSpecs<'_, 'a> {
     fn iter(&self) -> impl Iterator<Item = AttributeSpec<'a>> + '_ {
         let specs = self.property.as_ref().map_or(&[][..], |p| &p.specs[..]);
-        specs.iter().map_while(|&(opinion, spec)| match &spec.kind {
-            PropertyKind::Attribute { type_name, .. } => Some(AttributeSpec {
+        specs.iter().map_while(|&(opinion, spec)| {
+            Some(AttributeSpec {
                 layer: self.prim.opinions[opinion].layer,
                 offset: self.prim.opinions[opinion].offset,
                 spec,
-                type_name,
+                type_name: spec.attribute_type()?,
                 samples: spec
                     .time_samples()
                     .map(|s| s.value.as_slice())
                     .filter(|s| !s.is_empty()),
-            }),
-            PropertyKind::Relationship { .. } => None,
+            })
         })
     }
 }

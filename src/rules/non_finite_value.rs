@@ -70,7 +70,7 @@ fn authors_non_finite_input(prim: &Prim) -> bool {
     prim.opinions
         .iter()
         .flat_map(|opinion| &opinion.spec.properties)
-        .filter(|spec| spec.name.starts_with("inputs:"))
+        .filter(|spec| spec.name().starts_with("inputs:"))
         .flat_map(authored_slots)
         .any(|value| matches!(value, AuthoredValue::Value(v) if has_non_finite_component(v)))
 }

@@ -158,8 +158,8 @@ impl<'a> AuthoredProperties<'a> {
         let mut grouped: Vec<(usize, OpinionSpec<'a>)> = Vec::new();
         for (opinion, o) in prim.opinions.iter().enumerate() {
             for spec in &o.spec.properties {
-                let group = *group_of.entry(spec.name.as_str()).or_insert_with(|| {
-                    first_seen.push(&spec.name);
+                let group = *group_of.entry(spec.name()).or_insert_with(|| {
+                    first_seen.push(spec.name());
                     first_seen.len() - 1
                 });
                 grouped.push((group, (opinion, spec)));
@@ -191,7 +191,7 @@ impl<'a> AuthoredProperties<'a> {
         };
         let in_place = one_spec
             .iter()
-            .map(|spec| (spec.name.as_str(), PropertySpecs::One([(0, spec)])));
+            .map(|spec| (spec.name(), PropertySpecs::One([(0, spec)])));
         let grouped = merged.into_iter().flat_map(|(specs, names)| {
             names
                 .iter()

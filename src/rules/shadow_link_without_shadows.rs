@@ -6,7 +6,6 @@ use crate::facts::collection::{split_collection_property, strongest_default, str
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
-use crate::usda::model::PropertyKind;
 use crate::value::Value;
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -73,9 +72,7 @@ fn shadows_on_at_some_time(ctx: &Context, prim: &crate::compose::Prim) -> bool {
     let Some((layer, spec)) = strongest_spec(ctx.stage, prim, SHADOW_ENABLE) else {
         return false;
     };
-    let (Some(samples), PropertyKind::Attribute { type_name, .. }) =
-        (spec.time_samples(), &spec.kind)
-    else {
+    let (Some(samples), Some(type_name)) = (spec.time_samples(), spec.attribute_type()) else {
         return false;
     };
     samples.value.iter().any(|sample| {

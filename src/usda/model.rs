@@ -750,6 +750,16 @@ impl PropertySpec {
         }
     }
 
+    /// An attribute's type name as authored, with its value type from the type table;
+    /// None for a relationship.
+    #[inline]
+    pub fn attribute_type(&self) -> Option<&TypeName> {
+        match &self.kind {
+            PropertyKind::Attribute { type_name, .. } => Some(type_name),
+            PropertyKind::Relationship { .. } => None,
+        }
+    }
+
     /// An attribute's type name as written (`float[]`, or `float [ ]` padded); None for a
     /// relationship.
     pub fn type_span(&self) -> Option<Span> {
