@@ -2,6 +2,9 @@
 //! shrunk with `realloc` can keep its whole block: mimalloc (the binary's allocator) answers
 //! a shrink in place while at most half the block would be unused. So the reader must not
 //! shrink: what a record keeps is moved into an allocation of its exact size.
+//!
+//! And a property costs its layer little more than its record: a million of them, in a
+//! light-heavy layer, are most of what the read holds beside the text.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -13,14 +16,23 @@ struct CountingShrinks;
 thread_local! {
     /// Reallocations to a smaller size on this thread (the test reads on one thread).
     static SHRINKS: Cell<usize> = const { Cell::new(0) };
+    /// Bytes allocated on this thread and not yet freed (a read below the parallel size
+    /// allocates and frees on its own thread).
+    static LIVE: Cell<isize> = const { Cell::new(0) };
+}
+
+fn count_live(bytes: usize, sign: isize) {
+    LIVE.with(|live| live.set(live.get() + sign * bytes as isize));
 }
 
 unsafe impl GlobalAlloc for CountingShrinks {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count_live(layout.size(), 1);
         unsafe { System.alloc(layout) }
     }
 
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        count_live(layout.size(), -1);
         unsafe { System.dealloc(ptr, layout) }
     }
 
@@ -28,6 +40,8 @@ unsafe impl GlobalAlloc for CountingShrinks {
         if new_size < layout.size() {
             SHRINKS.with(|shrinks| shrinks.set(shrinks.get() + 1));
         }
+        count_live(new_size, 1);
+        count_live(layout.size(), -1);
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -70,4 +84,40 @@ fn the_reader_shrinks_no_block_in_place() {
     let shrinks = SHRINKS.with(Cell::get) - before;
     assert_eq!(layer.root_prims[0].children.len(), 40);
     assert_eq!(shrinks, 0, "shrinking reallocations while reading");
+}
+
+/// Bytes a read of `prims` prims of the same `attributes` attributes (names and type names
+/// repeat across prims, as a layer's lights repeat their inputs; values held inline)
+/// holds at its end.
+fn held_by_read(prims: usize, attributes: usize) -> isize {
+    let mut text = String::from("#usda 1.0\n");
+    for prim in 0..prims {
+        text.push_str(&format!("def SphereLight \"L{prim}\"\n{{\n"));
+        for attribute in 0..attributes {
+            let ty = ["float", "color3f", "bool"][attribute % 3];
+            let value = ["1.5", "(1, 0.5, 0)", "true"][attribute % 3];
+            text.push_str(&format!("    {ty} inputs:a{attribute} = {value}\n"));
+        }
+        text.push_str("}\n");
+    }
+    let before = LIVE.with(Cell::get);
+    let layer = parse_layer(&text, HeaderMode::Usda).expect("the layer reads");
+    let held = LIVE.with(Cell::get) - before;
+    assert_eq!(layer.root_prims.len(), prims);
+    assert_eq!(layer.root_prims[0].properties.len(), attributes);
+    held
+}
+
+/// A property costs the read its record and no more: 48 bytes, its name and type name
+/// behind one key shared by every record of that pair (a record holding both, 56 bytes,
+/// fails this). Measured as what 30 more attributes on each of 200 prims add.
+#[test]
+fn a_property_costs_its_record() {
+    const PRIMS: usize = 200;
+    let added = held_by_read(PRIMS, 60) - held_by_read(PRIMS, 30);
+    let per_property = added as f64 / (PRIMS * 30) as f64;
+    assert!(
+        per_property < 49.0,
+        "{per_property:.2} bytes held per property"
+    );
 }

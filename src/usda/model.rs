@@ -1,6 +1,7 @@
 //! The layer model the reader produces: specs as Sdf holds them, each with the byte span
 //! it was read from, so a diagnostic or a fix can point at (or rewrite) exactly that text.
 
+use super::names::PropertyKey;
 pub use super::names::{Name, TypeName};
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
@@ -518,20 +519,16 @@ impl PropertyExtras {
     }
 }
 
-/// What a property spec holds.
+/// What a property spec holds. An attribute's type name is [`PropertySpec::attribute_type`].
 #[derive(Clone, Debug, PartialEq)]
 pub enum PropertyKind {
     Attribute {
-        /// As authored, e.g. `color3f`, `float[]`, or an old alias such as `Point[]`,
-        /// with its value type from the type table. Where it was written is
-        /// [`PropertySpec::type_span`].
-        type_name: TypeName,
         /// Where it was written is [`PropertySpec::default`]'s span: a million records
         /// do not each hold one.
         default: Option<AuthoredValue>,
     },
     Relationship {
-        /// Boxed: the attribute's type name and value are what the record has room for.
+        /// Boxed: the attribute's value is what the record has room for.
         targets: Option<Box<ListOp<String>>>,
     },
 }
@@ -544,7 +541,8 @@ static NO_FIELDS: Fields = Fields {
 /// What every property statement has, as the reader finds it, before [`PropertySpec`]
 /// packs it.
 pub(crate) struct PropertyHead {
-    pub name: Name,
+    /// The name, and the type name for an attribute.
+    pub key: PropertyKey,
     pub name_start: usize,
     /// The whole statement.
     pub span: Span,
@@ -603,9 +601,11 @@ impl Offsets {
     }
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct PropertySpec {
-    pub name: Name,
+    /// The name and an attribute's type name, read through [`Self::name`] and
+    /// [`Self::attribute_type`].
+    pub(crate) key: PropertyKey,
     /// The first declaration's statement.
     pub span: Span,
     pub kind: PropertyKind,
@@ -622,14 +622,14 @@ impl PropertySpec {
     #[inline(always)]
     pub(crate) fn attribute(
         head: PropertyHead,
-        type_name: TypeName,
         type_span: Span,
         default: Option<ValueSlot>,
         mut extras: Option<Box<PropertyExtras>>,
     ) -> Self {
         let mut offsets = Offsets::of(&head, &mut extras);
         let type_offset = type_span.start as usize - head.span.start as usize;
-        if type_offset < Offsets::TYPE_LIMIT && type_span.len() == type_name.len() {
+        let type_len = head.key.type_name().map_or(0, |t| t.len());
+        if type_offset < Offsets::TYPE_LIMIT && type_span.len() == type_len {
             offsets.type_and_flags |= type_offset as u16;
         } else {
             extras.get_or_insert_default().type_span = Some(type_span);
@@ -645,9 +645,9 @@ impl PropertySpec {
             None => None,
         };
         PropertySpec {
-            name: head.name,
+            key: head.key,
             span: head.span,
-            kind: PropertyKind::Attribute { type_name, default },
+            kind: PropertyKind::Attribute { default },
             extras,
             offsets,
         }
@@ -662,7 +662,7 @@ impl PropertySpec {
     ) -> Self {
         let offsets = Offsets::of(&head, &mut extras);
         PropertySpec {
-            name: head.name,
+            key: head.key,
             span: head.span,
             kind: PropertyKind::Relationship {
                 targets: targets.map(Box::new),
@@ -697,8 +697,15 @@ impl PropertySpec {
         matches!(self.kind, PropertyKind::Attribute { .. })
     }
 
+    #[inline]
     pub fn name(&self) -> &str {
-        &self.name
+        self.key.text()
+    }
+
+    /// The name as the layer interned it (cloning it is a count).
+    #[inline]
+    pub fn interned_name(&self) -> &Name {
+        self.key.name()
     }
 
     pub fn custom(&self) -> bool {
@@ -740,32 +747,26 @@ impl PropertySpec {
     /// The name as authored: a property name is read as it is written, unquoted.
     pub fn name_span(&self) -> Span {
         let start = self.name_start();
-        Span::new(start, start + self.name.len())
+        Span::new(start, start + self.name().len())
     }
 
     pub fn type_name(&self) -> Option<&str> {
-        match &self.kind {
-            PropertyKind::Attribute { type_name, .. } => Some(type_name),
-            PropertyKind::Relationship { .. } => None,
-        }
+        self.attribute_type().map(TypeName::as_str)
     }
 
-    /// An attribute's type name as authored, with its value type from the type table;
-    /// None for a relationship.
+    /// An attribute's type name as authored, e.g. `color3f`, `float[]`, or an old alias
+    /// such as `Point[]`, with its value type from the type table; None for a relationship.
+    /// The key's: a spec keeps the kind it was first read with, and only an attribute's
+    /// key has a type name.
     #[inline]
     pub fn attribute_type(&self) -> Option<&TypeName> {
-        match &self.kind {
-            PropertyKind::Attribute { type_name, .. } => Some(type_name),
-            PropertyKind::Relationship { .. } => None,
-        }
+        self.key.type_name()
     }
 
     /// An attribute's type name as written (`float[]`, or `float [ ]` padded); None for a
     /// relationship.
     pub fn type_span(&self) -> Option<Span> {
-        let PropertyKind::Attribute { type_name, .. } = &self.kind else {
-            return None;
-        };
+        let type_name = self.attribute_type()?;
         if let Some(written) = self.extras.as_ref().and_then(|extras| extras.type_span) {
             return Some(written);
         }
@@ -833,10 +834,21 @@ impl PropertySpec {
     /// The attribute's value type; None for a relationship or a type name usd-core does
     /// not know.
     pub fn value_type(&self) -> Option<ValueType> {
-        match &self.kind {
-            PropertyKind::Attribute { type_name, .. } => type_name.value_type(),
-            PropertyKind::Relationship { .. } => None,
-        }
+        self.attribute_type()?.value_type()
+    }
+}
+
+/// Printed as the fields it holds, the name and type name among them.
+impl std::fmt::Debug for PropertySpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PropertySpec")
+            .field("name", self.interned_name())
+            .field("type_name", &self.attribute_type())
+            .field("span", &self.span)
+            .field("kind", &self.kind)
+            .field("extras", &self.extras)
+            .field("offsets", &self.offsets)
+            .finish()
     }
 }
 
@@ -1001,8 +1013,10 @@ impl PrimSpec {
 
     pub fn property(&self, name: &str) -> Option<&PropertySpec> {
         match self.indexes.of(self.properties.len()) {
-            Some(indexes) => indexes.properties.find(&self.properties, |p| &p.name, name),
-            None => self.properties.iter().find(|p| p.name == name),
+            Some(indexes) => indexes
+                .properties
+                .find(&self.properties, PropertySpec::name, name),
+            None => self.properties.iter().find(|p| p.name() == name),
         }
     }
 
@@ -1171,7 +1185,7 @@ mod tests {
         for i in 0..count {
             assert_eq!(prim.child(&format!("c{i}")).unwrap().name, format!("c{i}"));
             assert_eq!(
-                prim.property(&format!("p{i}")).unwrap().name,
+                prim.property(&format!("p{i}")).unwrap().name(),
                 format!("p{i}")
             );
         }
@@ -1193,7 +1207,7 @@ mod tests {
         assert!(size_of::<PrimSpec>() <= 144, "{}", size_of::<PrimSpec>());
         assert!(size_of::<Field>() <= 56, "{}", size_of::<Field>());
         assert!(
-            size_of::<PropertySpec>() <= 56,
+            size_of::<PropertySpec>() <= 48,
             "{}",
             size_of::<PropertySpec>()
         );

@@ -240,6 +240,115 @@ impl fmt::Debug for TypeName {
     }
 }
 
+/// A property's name and, for an attribute, its type name, behind one pointer: a layer
+/// has a few hundred distinct (name, type) pairs among a million property records, so
+/// each record holds one shared handle instead of two.
+#[derive(Clone)]
+pub(crate) struct PropertyKey(Arc<KeyEntry>);
+
+struct KeyEntry {
+    /// The name's text again, in the entry: comparing a record's name is then one hop
+    /// from the record, as it was when the record held the name.
+    text: Box<str>,
+    name: Name,
+    type_name: Option<TypeName>,
+}
+
+impl PropertyKey {
+    #[inline]
+    pub(crate) fn text(&self) -> &str {
+        &self.0.text
+    }
+
+    #[inline]
+    pub(crate) fn name(&self) -> &Name {
+        &self.0.name
+    }
+
+    #[inline]
+    pub(crate) fn type_name(&self) -> Option<&TypeName> {
+        self.0.type_name.as_ref()
+    }
+
+    /// The type name's allocation, which tells a table's type names apart; 0 for none.
+    fn type_handle(type_name: Option<&TypeName>) -> usize {
+        type_name.map_or(0, |t| Arc::as_ptr(&t.0) as usize)
+    }
+}
+
+/// What [`NameTable`] finds a key by, without building one: the type name's handle and
+/// the name's text. A trait object, so a key and a borrowed pair look each other up in
+/// one set (`Borrow` cannot lend a tuple of references out of a key).
+trait KeyQuery {
+    fn type_handle(&self) -> usize;
+    fn text(&self) -> &str;
+}
+
+/// A key in its table: hashed and compared by its query, which is equality for the keys
+/// of one table (a key's own `==` compares texts, across tables too).
+struct TableKey(PropertyKey);
+
+impl KeyQuery for TableKey {
+    fn type_handle(&self) -> usize {
+        PropertyKey::type_handle(self.0.type_name())
+    }
+    fn text(&self) -> &str {
+        self.0.text()
+    }
+}
+
+impl KeyQuery for (usize, &str) {
+    fn type_handle(&self) -> usize {
+        self.0
+    }
+    fn text(&self) -> &str {
+        self.1
+    }
+}
+
+impl std::hash::Hash for dyn KeyQuery + '_ {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        state.write(self.text().as_bytes());
+        state.write_usize(self.type_handle());
+    }
+}
+
+impl PartialEq for dyn KeyQuery + '_ {
+    fn eq(&self, other: &Self) -> bool {
+        self.type_handle() == other.type_handle() && self.text() == other.text()
+    }
+}
+
+impl Eq for dyn KeyQuery + '_ {}
+
+impl<'a> Borrow<dyn KeyQuery + 'a> for TableKey {
+    fn borrow(&self) -> &(dyn KeyQuery + 'a) {
+        self
+    }
+}
+
+/// Hashed and compared as its [`KeyQuery`], as `Borrow` requires.
+impl std::hash::Hash for TableKey {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        (self as &dyn KeyQuery).hash(state);
+    }
+}
+
+impl PartialEq for TableKey {
+    fn eq(&self, other: &TableKey) -> bool {
+        (self as &dyn KeyQuery) == (other as &dyn KeyQuery)
+    }
+}
+
+impl Eq for TableKey {}
+
+impl PartialEq for PropertyKey {
+    fn eq(&self, other: &PropertyKey) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+            || (self.0.name == other.0.name && self.0.type_name == other.0.type_name)
+    }
+}
+
 /// A multiply-rotate hash over eight bytes at a time (the FxHash scheme): names are short
 /// and come from the layer being read, so hash flooding is not a concern here, and
 /// SipHash would cost more than the allocation interning saves.
@@ -295,6 +404,9 @@ type NameSet<T> = HashSet<T, BuildHasherDefault<NameHasher>>;
 pub(crate) struct NameTable {
     names: NameSet<Name>,
     type_names: NameSet<TypeName>,
+    /// Property keys, found by the type name's handle and the name's text: the type
+    /// names are this table's, so their handles tell them apart.
+    keys: NameSet<TableKey>,
     /// Short token arrays, by the hash of their texts: a layer repeats a few of them on
     /// every prim (`xformOpOrder`), a hundred thousand times in a large one.
     token_arrays: HashMap<u64, Vec<Shared<Value>>, BuildHasherDefault<NameHasher>>,
@@ -320,6 +432,22 @@ impl NameTable {
         let type_name = TypeName::new(text);
         self.type_names.insert(type_name.clone());
         type_name
+    }
+
+    /// The key of a property named `name`, of type `type_name` (None for a relationship),
+    /// which this table interned. One lookup: the name is interned only on a key's miss.
+    pub(crate) fn property_key(&mut self, name: &str, type_name: Option<&TypeName>) -> PropertyKey {
+        let query = (PropertyKey::type_handle(type_name), name);
+        if let Some(TableKey(key)) = self.keys.get(&query as &dyn KeyQuery) {
+            return key.clone();
+        }
+        let key = PropertyKey(Arc::new(KeyEntry {
+            text: name.into(),
+            name: self.name(name),
+            type_name: type_name.cloned(),
+        }));
+        self.keys.insert(TableKey(key.clone()));
+        key
     }
 
     /// An array value: one allocation shared by the equal short token arrays of this read.
@@ -364,6 +492,31 @@ mod tests {
             format!("{first} {first:?}"),
             "inputs:intensity \"inputs:intensity\""
         );
+    }
+
+    /// A (name, type name) pair is one key per table; the same name with another type, or
+    /// as a relationship, is another key of the same interned name.
+    #[test]
+    fn property_keys_are_shared_per_name_and_type() {
+        let mut table = NameTable::default();
+        let float = table.type_name("float");
+        let first = table.property_key("inputs:intensity", Some(&float));
+        let again = table.property_key("inputs:intensity", Some(&float));
+        assert!(Arc::ptr_eq(&first.0, &again.0));
+        let double = table.type_name("double");
+        let other_type = table.property_key("inputs:intensity", Some(&double));
+        let relationship = table.property_key("inputs:intensity", None);
+        for other in [&other_type, &relationship] {
+            assert!(!Arc::ptr_eq(&first.0, &other.0));
+            assert!(first.name().is_same(other.name()));
+            assert_eq!(other.text(), "inputs:intensity");
+        }
+        assert_eq!(other_type.type_name(), Some(&double));
+        assert_eq!(relationship.type_name(), None);
+        assert!(!Arc::ptr_eq(
+            &first.0,
+            &table.property_key("inputs:exposure", Some(&float)).0
+        ));
     }
 
     #[test]

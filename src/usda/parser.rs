@@ -944,21 +944,21 @@ impl<'a> Reader<'a> {
         let repeated = if own.len() < SeenNames::SCANNED_PROPERTIES {
             // Names of one read are interned: the same text is the same allocation.
             own.iter()
-                .position(|p| p.name.is_same(&new.name))
+                .position(|p| p.interned_name().is_same(new.interned_name()))
                 .map(|i| first + i)
         } else {
             if slots.is_empty() {
                 slots.extend(
                     own.iter()
                         .enumerate()
-                        .map(|(i, p)| (p.name.clone(), first + i)),
+                        .map(|(i, p)| (p.interned_name().clone(), first + i)),
                 );
             }
-            slots.get(&new.name).copied()
+            slots.get(new.interned_name()).copied()
         };
         let Some(existing) = repeated.and_then(|i| properties.get_mut(i)) else {
             if !slots.is_empty() {
-                slots.insert(new.name.clone(), properties.len());
+                slots.insert(new.interned_name().clone(), properties.len());
             }
             properties.push(new);
             return Ok(());
@@ -980,25 +980,27 @@ impl<'a> Reader<'a> {
         };
         let (old_variability, new_variability) = (existing.variability(), new.variability());
         let new_default_span = new.default().map(|slot| slot.span);
+        if let (Some(old_type), Some(new_type)) = (existing.attribute_type(), new.attribute_type())
+            && old_type != new_type
+        {
+            return self.error(
+                at,
+                format!(
+                    "attribute '{}' already has type '{old_type}', cannot change to '{new_type}'",
+                    new.name()
+                ),
+            );
+        }
         match (&mut existing.kind, new.kind) {
             (
-                PropertyKind::Attribute { type_name, .. },
+                PropertyKind::Attribute { .. },
                 PropertyKind::Attribute {
-                    type_name: new_type,
                     default: new_default,
                 },
             ) => {
-                if *type_name != new_type {
-                    return self.error(
-                        at,
-                        format!(
-                            "attribute '{}' already has type '{}', cannot change to '{}'",
-                            new.name, type_name, new_type
-                        ),
-                    );
-                }
                 if old_variability != new_variability {
-                    let message = variability_conflict(&new.name, old_variability, new_variability);
+                    let message =
+                        variability_conflict(new.key.name(), old_variability, new_variability);
                     return self.error(at, message);
                 }
                 if let (Some(value), Some(span)) = (new_default, new_default_span) {
@@ -1024,7 +1026,8 @@ impl<'a> Reader<'a> {
             }
             (PropertyKind::Relationship { .. }, PropertyKind::Attribute { .. }) => {
                 if old_variability != new_variability {
-                    let message = variability_conflict(&new.name, old_variability, new_variability);
+                    let message =
+                        variability_conflict(new.key.name(), old_variability, new_variability);
                     return self.error(at, format!("{message} (at {path})"));
                 }
             }
@@ -1159,7 +1162,8 @@ impl<'a> Reader<'a> {
         let Some(name) = self.namespaced_name() else {
             return Ok(None);
         };
-        let name = self.c.names.name(name);
+        let key = self.c.names.property_key(name, Some(&type_name));
+        let name = key.name();
         // usd-core keeps attributes of unknown types, with their values read untyped.
         let ty = type_name.value_type();
         let mut default = None;
@@ -1206,7 +1210,7 @@ impl<'a> Reader<'a> {
             }
         }
         let head = PropertyHead {
-            name,
+            key,
             name_start,
             span: span(start, self.pos),
             custom,
@@ -1214,7 +1218,7 @@ impl<'a> Reader<'a> {
         };
         let extras = PropertyExtras::boxed(fields, time_samples, connections);
         Ok(Some(PropertySpec::attribute(
-            head, type_name, type_span, default, extras,
+            head, type_span, default, extras,
         )))
     }
 
@@ -1477,7 +1481,8 @@ impl<'a> Reader<'a> {
         let Some(name) = self.namespaced_name() else {
             return Ok(None);
         };
-        let name = self.c.names.name(name);
+        let key = self.c.names.property_key(name, None);
+        let name = key.name();
         let mut targets = None;
         let mut fields = Fields::default();
         let save = self.pos;
@@ -1526,7 +1531,7 @@ impl<'a> Reader<'a> {
             }
         }
         let head = PropertyHead {
-            name,
+            key,
             name_start,
             span: span(start, self.pos),
             custom,
