@@ -270,77 +270,15 @@ impl PropertyKey {
         self.0.type_name.as_ref()
     }
 
-    /// The type name's allocation, which tells a table's type names apart; 0 for none.
-    fn type_handle(type_name: Option<&TypeName>) -> usize {
-        type_name.map_or(0, |t| Arc::as_ptr(&t.0) as usize)
+    /// Whether its type name is `type_name`, one of the same table's: the same allocation.
+    fn has_type(&self, type_name: Option<&TypeName>) -> bool {
+        match (&self.0.type_name, type_name) {
+            (Some(own), Some(other)) => Arc::ptr_eq(&own.0, &other.0),
+            (None, None) => true,
+            _ => false,
+        }
     }
 }
-
-/// What [`NameTable`] finds a key by, without building one: the type name's handle and
-/// the name's text. A trait object, so a key and a borrowed pair look each other up in
-/// one set (`Borrow` cannot lend a tuple of references out of a key).
-trait KeyQuery {
-    fn type_handle(&self) -> usize;
-    fn text(&self) -> &str;
-}
-
-/// A key in its table: hashed and compared by its query, which is equality for the keys
-/// of one table (a key's own `==` compares texts, across tables too).
-struct TableKey(PropertyKey);
-
-impl KeyQuery for TableKey {
-    fn type_handle(&self) -> usize {
-        PropertyKey::type_handle(self.0.type_name())
-    }
-    fn text(&self) -> &str {
-        self.0.text()
-    }
-}
-
-impl KeyQuery for (usize, &str) {
-    fn type_handle(&self) -> usize {
-        self.0
-    }
-    fn text(&self) -> &str {
-        self.1
-    }
-}
-
-impl std::hash::Hash for dyn KeyQuery + '_ {
-    fn hash<H: Hasher>(&self, state: &mut H) {
-        state.write(self.text().as_bytes());
-        state.write_usize(self.type_handle());
-    }
-}
-
-impl PartialEq for dyn KeyQuery + '_ {
-    fn eq(&self, other: &Self) -> bool {
-        self.type_handle() == other.type_handle() && self.text() == other.text()
-    }
-}
-
-impl Eq for dyn KeyQuery + '_ {}
-
-impl<'a> Borrow<dyn KeyQuery + 'a> for TableKey {
-    fn borrow(&self) -> &(dyn KeyQuery + 'a) {
-        self
-    }
-}
-
-/// Hashed and compared as its [`KeyQuery`], as `Borrow` requires.
-impl std::hash::Hash for TableKey {
-    fn hash<H: Hasher>(&self, state: &mut H) {
-        (self as &dyn KeyQuery).hash(state);
-    }
-}
-
-impl PartialEq for TableKey {
-    fn eq(&self, other: &TableKey) -> bool {
-        (self as &dyn KeyQuery) == (other as &dyn KeyQuery)
-    }
-}
-
-impl Eq for TableKey {}
 
 impl PartialEq for PropertyKey {
     fn eq(&self, other: &PropertyKey) -> bool {
@@ -404,9 +342,9 @@ type NameSet<T> = HashSet<T, BuildHasherDefault<NameHasher>>;
 pub(crate) struct NameTable {
     names: NameSet<Name>,
     type_names: NameSet<TypeName>,
-    /// Property keys, found by the type name's handle and the name's text: the type
-    /// names are this table's, so their handles tell them apart.
-    keys: NameSet<TableKey>,
+    /// Property keys by name, one for each type name the name is read with (nearly
+    /// always one): found by the name's text alone, as interning the name was.
+    keys: HashMap<Name, Vec<PropertyKey>, BuildHasherDefault<NameHasher>>,
     /// Short token arrays, by the hash of their texts: a layer repeats a few of them on
     /// every prim (`xformOpOrder`), a hundred thousand times in a large one.
     token_arrays: HashMap<u64, Vec<Shared<Value>>, BuildHasherDefault<NameHasher>>,
@@ -437,16 +375,24 @@ impl NameTable {
     /// The key of a property named `name`, of type `type_name` (None for a relationship),
     /// which this table interned. One lookup: the name is interned only on a key's miss.
     pub(crate) fn property_key(&mut self, name: &str, type_name: Option<&TypeName>) -> PropertyKey {
-        let query = (PropertyKey::type_handle(type_name), name);
-        if let Some(TableKey(key)) = self.keys.get(&query as &dyn KeyQuery) {
-            return key.clone();
+        let new_key = |name: &Name| {
+            PropertyKey(Arc::new(KeyEntry {
+                text: name.as_str().into(),
+                name: name.clone(),
+                type_name: type_name.cloned(),
+            }))
+        };
+        if let Some(keys) = self.keys.get_mut(name) {
+            if let Some(key) = keys.iter().find(|key| key.has_type(type_name)) {
+                return key.clone();
+            }
+            let key = new_key(keys[0].name());
+            keys.push(key.clone());
+            return key;
         }
-        let key = PropertyKey(Arc::new(KeyEntry {
-            text: name.into(),
-            name: self.name(name),
-            type_name: type_name.cloned(),
-        }));
-        self.keys.insert(TableKey(key.clone()));
+        let name = self.name(name);
+        let key = new_key(&name);
+        self.keys.insert(name, vec![key.clone()]);
         key
     }
 
