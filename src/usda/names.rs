@@ -337,6 +337,12 @@ impl Hasher for NameHasher {
 
 type NameSet<T> = HashSet<T, BuildHasherDefault<NameHasher>>;
 
+/// The keys of one property name: the first read in place (nearly always the only one).
+struct KeysOfName {
+    first: PropertyKey,
+    more: Vec<PropertyKey>,
+}
+
 /// The names of one read: each distinct text is allocated once.
 #[derive(Default)]
 pub(crate) struct NameTable {
@@ -344,7 +350,7 @@ pub(crate) struct NameTable {
     type_names: NameSet<TypeName>,
     /// Property keys by name, one for each type name the name is read with (nearly
     /// always one): found by the name's text alone, as interning the name was.
-    keys: HashMap<Name, Vec<PropertyKey>, BuildHasherDefault<NameHasher>>,
+    keys: HashMap<Name, KeysOfName, BuildHasherDefault<NameHasher>>,
     /// Short token arrays, by the hash of their texts: a layer repeats a few of them on
     /// every prim (`xformOpOrder`), a hundred thousand times in a large one.
     token_arrays: HashMap<u64, Vec<Shared<Value>>, BuildHasherDefault<NameHasher>>,
@@ -383,16 +389,21 @@ impl NameTable {
             }))
         };
         if let Some(keys) = self.keys.get_mut(name) {
-            if let Some(key) = keys.iter().find(|key| key.has_type(type_name)) {
+            if keys.first.has_type(type_name) {
+                return keys.first.clone();
+            }
+            if let Some(key) = keys.more.iter().find(|key| key.has_type(type_name)) {
                 return key.clone();
             }
-            let key = new_key(keys[0].name());
-            keys.push(key.clone());
+            let key = new_key(keys.first.name());
+            keys.more.push(key.clone());
             return key;
         }
         let name = self.name(name);
-        let key = new_key(&name);
-        self.keys.insert(name, vec![key.clone()]);
+        let first = new_key(&name);
+        let key = first.clone();
+        let more = Vec::new();
+        self.keys.insert(name, KeysOfName { first, more });
         key
     }
 
