@@ -240,6 +240,53 @@ impl fmt::Debug for TypeName {
     }
 }
 
+/// A property's name and, for an attribute, its type name, behind one pointer: a layer
+/// has a few hundred distinct (name, type) pairs among a million property records, so
+/// each record holds one shared handle instead of two.
+#[derive(Clone)]
+pub(crate) struct PropertyKey(Arc<KeyEntry>);
+
+struct KeyEntry {
+    /// The name's text again, in the entry: comparing a record's name is then one hop
+    /// from the record, as it was when the record held the name.
+    text: Box<str>,
+    name: Name,
+    type_name: Option<TypeName>,
+}
+
+impl PropertyKey {
+    #[inline]
+    pub(crate) fn text(&self) -> &str {
+        &self.0.text
+    }
+
+    #[inline]
+    pub(crate) fn name(&self) -> &Name {
+        &self.0.name
+    }
+
+    #[inline]
+    pub(crate) fn type_name(&self) -> Option<&TypeName> {
+        self.0.type_name.as_ref()
+    }
+
+    /// Whether its type name is `type_name`, one of the same table's: the same allocation.
+    fn has_type(&self, type_name: Option<&TypeName>) -> bool {
+        match (&self.0.type_name, type_name) {
+            (Some(own), Some(other)) => Arc::ptr_eq(&own.0, &other.0),
+            (None, None) => true,
+            _ => false,
+        }
+    }
+}
+
+impl PartialEq for PropertyKey {
+    fn eq(&self, other: &PropertyKey) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+            || (self.0.name == other.0.name && self.0.type_name == other.0.type_name)
+    }
+}
+
 /// A multiply-rotate hash over eight bytes at a time (the FxHash scheme): names are short
 /// and come from the layer being read, so hash flooding is not a concern here, and
 /// SipHash would cost more than the allocation interning saves.
@@ -290,11 +337,20 @@ impl Hasher for NameHasher {
 
 type NameSet<T> = HashSet<T, BuildHasherDefault<NameHasher>>;
 
+/// The keys of one property name: the first read in place (nearly always the only one).
+struct KeysOfName {
+    first: PropertyKey,
+    more: Vec<PropertyKey>,
+}
+
 /// The names of one read: each distinct text is allocated once.
 #[derive(Default)]
 pub(crate) struct NameTable {
     names: NameSet<Name>,
     type_names: NameSet<TypeName>,
+    /// Property keys by name, one for each type name the name is read with (nearly
+    /// always one): found by the name's text alone, as interning the name was.
+    keys: HashMap<Name, KeysOfName, BuildHasherDefault<NameHasher>>,
     /// Short token arrays, by the hash of their texts: a layer repeats a few of them on
     /// every prim (`xformOpOrder`), a hundred thousand times in a large one.
     token_arrays: HashMap<u64, Vec<Shared<Value>>, BuildHasherDefault<NameHasher>>,
@@ -320,6 +376,35 @@ impl NameTable {
         let type_name = TypeName::new(text);
         self.type_names.insert(type_name.clone());
         type_name
+    }
+
+    /// The key of a property named `name`, of type `type_name` (None for a relationship),
+    /// which this table interned. One lookup: the name is interned only on a key's miss.
+    pub(crate) fn property_key(&mut self, name: &str, type_name: Option<&TypeName>) -> PropertyKey {
+        let new_key = |name: &Name| {
+            PropertyKey(Arc::new(KeyEntry {
+                text: name.as_str().into(),
+                name: name.clone(),
+                type_name: type_name.cloned(),
+            }))
+        };
+        if let Some(keys) = self.keys.get_mut(name) {
+            if keys.first.has_type(type_name) {
+                return keys.first.clone();
+            }
+            if let Some(key) = keys.more.iter().find(|key| key.has_type(type_name)) {
+                return key.clone();
+            }
+            let key = new_key(keys.first.name());
+            keys.more.push(key.clone());
+            return key;
+        }
+        let name = self.name(name);
+        let first = new_key(&name);
+        let key = first.clone();
+        let more = Vec::new();
+        self.keys.insert(name, KeysOfName { first, more });
+        key
     }
 
     /// An array value: one allocation shared by the equal short token arrays of this read.
@@ -364,6 +449,31 @@ mod tests {
             format!("{first} {first:?}"),
             "inputs:intensity \"inputs:intensity\""
         );
+    }
+
+    /// A (name, type name) pair is one key per table; the same name with another type, or
+    /// as a relationship, is another key of the same interned name.
+    #[test]
+    fn property_keys_are_shared_per_name_and_type() {
+        let mut table = NameTable::default();
+        let float = table.type_name("float");
+        let first = table.property_key("inputs:intensity", Some(&float));
+        let again = table.property_key("inputs:intensity", Some(&float));
+        assert!(Arc::ptr_eq(&first.0, &again.0));
+        let double = table.type_name("double");
+        let other_type = table.property_key("inputs:intensity", Some(&double));
+        let relationship = table.property_key("inputs:intensity", None);
+        for other in [&other_type, &relationship] {
+            assert!(!Arc::ptr_eq(&first.0, &other.0));
+            assert!(first.name().is_same(other.name()));
+            assert_eq!(other.text(), "inputs:intensity");
+        }
+        assert_eq!(other_type.type_name(), Some(&double));
+        assert_eq!(relationship.type_name(), None);
+        assert!(!Arc::ptr_eq(
+            &first.0,
+            &table.property_key("inputs:exposure", Some(&float)).0
+        ));
     }
 
     #[test]
