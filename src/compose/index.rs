@@ -735,6 +735,21 @@ impl PrimIndex {
             }
         }
         erasable[0] = false;
+        // A node culled in an ancestor's index stays culled when an arc added below it
+        // in this one contributes (an implied class under an ancestral inherit); Pcp
+        // erases no parent of a node it keeps, so that node keeps its culled parents.
+        for i in 0..count {
+            if !erasable[i] {
+                let mut p = self.nodes[i].parent;
+                while let Some(pi) = p {
+                    if !erasable[pi] {
+                        break;
+                    }
+                    erasable[pi] = false;
+                    p = self.nodes[pi].parent;
+                }
+            }
+        }
         let order: Vec<NodeId> = self
             .strength_order()
             .into_iter()

@@ -1053,6 +1053,39 @@ mod tests {
         assert_eq!(cycles, ["/Asset/B/B"]);
     }
 
+    /// `/Ghost/M` references `a1.usda`'s `/_acls`, which inherits `/_cls`: the implied inherit
+    /// of `a0.usda`'s `/_cls` has no specs and is culled, kept while `root.usda`'s implied
+    /// `/_cls` (with specs) has it as origin. Under `L/_lcls` the a1 class inherits `/_cls2`,
+    /// implied below that culled node as `a0.usda`'s `/_cls2`, whose `L` is a CylinderLight.
+    /// usd-core 26.11 keeps the culled node for its contributing child at
+    /// `/Ghost/M/L/_lcls/L` (a CylinderLight), where no origin needs it any more.
+    #[test]
+    fn a_culled_ancestral_inherit_stays_for_its_contributing_child() {
+        let scene = Scene::new(
+            "culled-parent-kept",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\n\ndef \"Ghost\" (\n    prepend references = @./a0.usda@</Asset>\n)\n{\n}\n\nover \"_cls\"\n{\n    over \"L\"\n    {\n    }\n}\n",
+                ),
+                (
+                    "a0.usda",
+                    "#usda 1.0\n\ndef \"Asset\"\n{\n    def \"M\" (\n        prepend references = @./a1.usda@</_acls>\n    )\n    {\n    }\n}\n\nclass \"_cls2\"\n{\n    def CylinderLight \"L\"\n    {\n    }\n}\n",
+                ),
+                (
+                    "a1.usda",
+                    "#usda 1.0\n\nclass \"_cls\"\n{\n    def \"L\"\n    {\n        def \"_lcls\" (\n            prepend inherits = </_cls2>\n        )\n        {\n            def \"L\"\n            {\n            }\n        }\n    }\n}\n\ndef \"_acls\" (\n    prepend inherits = </_cls>\n)\n{\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose(&layers, root);
+        let light = stage
+            .prim("/Ghost/M/L/_lcls/L")
+            .map(|p| p.type_name.as_str());
+        assert_eq!(light, Some("CylinderLight"));
+    }
+
     /// usd-core 26.11 files an unresolved asset at the root of the graph being built: in the
     /// nested index of a reference's target (built for its ancestral opinions) that is the
     /// target prim. A cycle is filed at the outermost root, the stage prim.
