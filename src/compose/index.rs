@@ -735,9 +735,9 @@ impl PrimIndex {
             }
         }
         erasable[0] = false;
-        // A node culled in an ancestor's index stays culled when an arc added below it
-        // in this one contributes (an implied class under an ancestral inherit); Pcp
-        // erases no parent of a node it keeps, so that node keeps its culled parents.
+        // A node culled in an ancestor's index stays culled though an arc added below it
+        // later contributes (an implied class under an ancestral inherit); Pcp erases
+        // no parent of a node it keeps, so that node keeps its culled parents.
         for i in 0..count {
             if !erasable[i] {
                 let mut p = self.nodes[i].parent;
