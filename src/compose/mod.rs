@@ -926,6 +926,16 @@ mod tests {
 
     /// Composes `root.usda` of a scene; returns the errors with the text each span covers.
     /// The scene's layer set, loaded from its `root.usda`, and the root layer's id.
+    /// The prims the stage's cycle errors are filed at.
+    fn cycle_prims<'s>(stage: &'s Stage) -> Vec<&'s str> {
+        stage
+            .errors
+            .iter()
+            .filter(|e| matches!(e.kind, CompositionErrorKind::Cycle { .. }))
+            .map(|e| e.prim.as_str())
+            .collect()
+    }
+
     fn load(scene: &Scene) -> (LayerSet, LayerId) {
         let mut layers = LayerSet::default();
         let root = layers
@@ -986,12 +996,7 @@ mod tests {
         );
         let (layers, root) = load(&scene);
         let stage = Stage::compose(&layers, root);
-        let cycles: Vec<&str> = stage
-            .errors
-            .iter()
-            .filter(|e| matches!(e.kind, CompositionErrorKind::Cycle { .. }))
-            .map(|e| e.prim.as_str())
-            .collect();
+        let cycles = cycle_prims(&stage);
         assert_eq!(cycles, ["/Set"]);
     }
 
@@ -1044,12 +1049,7 @@ mod tests {
             })
             .collect();
         assert_eq!(types, [("/Asset/B", "Xform"), ("/Asset/B/B", "")]);
-        let cycles: Vec<&str> = stage
-            .errors
-            .iter()
-            .filter(|e| matches!(e.kind, CompositionErrorKind::Cycle { .. }))
-            .map(|e| e.prim.as_str())
-            .collect();
+        let cycles = cycle_prims(&stage);
         assert_eq!(cycles, ["/Asset/B/B"]);
     }
 
