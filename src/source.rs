@@ -93,13 +93,9 @@ const PARALLEL_INDEX_BYTES: usize = 8 << 20;
 /// own; the same offsets for any count.
 fn line_starts_in_parts(bytes: &[u8], parts: usize) -> Vec<u32> {
     let piece = bytes.len().div_ceil(parts.max(1)).max(1);
-    if piece >= bytes.len() {
-        let mut starts = Vec::with_capacity(bytes.len() / 32 + 1);
-        starts.push(0);
-        push_line_starts(bytes, 0, &mut starts);
-        return starts;
-    }
-    let pieces: Vec<Vec<u32>> = std::thread::scope(|scope| {
+    let mut starts = Vec::with_capacity(bytes.len() / 32 + 1);
+    starts.push(0);
+    std::thread::scope(|scope| {
         let workers: Vec<_> = bytes
             .chunks(piece)
             .enumerate()
@@ -115,18 +111,14 @@ fn line_starts_in_parts(bytes: &[u8], parts: usize) -> Vec<u32> {
                 )
             })
             .collect();
-        let mut pieces = vec![line_starts(&bytes[..piece], 0)];
+        push_line_starts(&bytes[..piece.min(bytes.len())], 0, &mut starts);
         for (worker, part, base) in workers {
-            let found = worker.and_then(|w| w.join().ok());
-            pieces.push(found.unwrap_or_else(|| line_starts(part, base)));
+            match worker.and_then(|w| w.join().ok()) {
+                Some(found) => starts.extend(found),
+                None => push_line_starts(part, base, &mut starts),
+            }
         }
-        pieces
     });
-    let mut starts = Vec::with_capacity(pieces.iter().map(Vec::len).sum::<usize>() + 1);
-    starts.push(0);
-    for piece in pieces {
-        starts.extend(piece);
-    }
     starts
 }
 

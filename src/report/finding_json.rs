@@ -38,13 +38,12 @@ impl<'w> PrettyWriter<'w> {
                 .extend_from_slice(&BREAK[usize::from(!comma)..2 + spaces]);
             return;
         }
-        const SPACES: &[u8; 16] = b"                ";
         if comma {
             self.out.push(b',');
         }
         self.out.push(b'\n');
         self.out.extend_from_slice(self.indent);
-        self.out.extend_from_slice(&SPACES[..2 * depth]);
+        self.out.resize(self.out.len() + 2 * depth, b' ');
     }
 
     /// A line break, then the indentation of `depth` levels below the first line.
@@ -203,7 +202,7 @@ impl<'w> PrettyWriter<'w> {
                     plain = i + 1;
                     match byte {
                         b':' => self.out.push(b' '),
-                        b',' => self.deep_line(depth),
+                        b',' => self.line(depth),
                         b'{' | b'[' if matches!(bytes.get(i + 1), Some(b'}' | b']')) => {
                             self.out.push(bytes[i + 1]);
                             plain = i + 2;
@@ -211,13 +210,13 @@ impl<'w> PrettyWriter<'w> {
                         }
                         b'{' | b'[' => {
                             depth += 1;
-                            self.deep_line(depth);
+                            self.line(depth);
                         }
                         _ => {
                             // The closing bracket goes on a line of its own.
                             self.out.pop();
                             depth -= 1;
-                            self.deep_line(depth);
+                            self.line(depth);
                             self.out.push(byte);
                         }
                     }
@@ -227,15 +226,6 @@ impl<'w> PrettyWriter<'w> {
             i += 1;
         }
         self.out.extend_from_slice(&bytes[plain..]);
-    }
-
-    /// [`Self::line`] for any depth.
-    fn deep_line(&mut self, depth: usize) {
-        if depth <= 8 {
-            return self.line(depth);
-        }
-        self.line(0);
-        self.out.resize(self.out.len() + 2 * depth, b' ');
     }
 
     /// The finding, its opening brace where the writer stands.
