@@ -228,7 +228,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         stage: &'s Stage<'a>,
         definitions: &[Arc<PrimDefinition<'static>>],
     ) -> Self {
-        let applied = (0..stage.prims.len())
+        let definitions_by_prim = (0..stage.prims.len())
             .map(|id| {
                 definitions
                     .get(id)
@@ -241,7 +241,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             objects: StageObjects {
                 stage,
                 registry,
-                applied,
+                definitions: definitions_by_prim,
                 last_prim: AtomicUsize::new(0),
                 type_answers: Mutex::new(Vec::new()),
             },
@@ -1062,7 +1062,7 @@ pub struct StageObjects<'s, 'a> {
     stage: &'s Stage<'a>,
     registry: &'static SchemaRegistry,
     /// Each prim's shared definition (its applied schemas), looked up on first use.
-    applied: Vec<OnceLock<Arc<PrimDefinition<'static>>>>,
+    definitions: Vec<OnceLock<Arc<PrimDefinition<'static>>>>,
     /// The prim found last (a search hint).
     last_prim: AtomicUsize,
     /// (prim type, queried type, strict, answer) of `type_is_a`.
@@ -1072,14 +1072,14 @@ pub struct StageObjects<'s, 'a> {
 impl StageObjects<'_, '_> {
     /// `UsdPrim::GetAppliedSchemas` of a prim.
     fn applied(&self, id: usize) -> &[String] {
-        self.applied
+        self.definitions
             .get(id)
             .map_or(&[], |_| self.definition(id).applied_schemas())
     }
 
     /// The prim definition of prim `id`, which must exist.
     fn definition(&self, id: usize) -> &PrimDefinition<'static> {
-        self.applied[id].get_or_init(|| {
+        self.definitions[id].get_or_init(|| {
             let prim = &self.stage.prims[id];
             self.registry
                 .definition(&prim.schema_type, &prim.api_schemas)
