@@ -85,6 +85,68 @@ impl LineIndex {
     }
 }
 
+/// Files this large are read in pieces on every core: reading 100 MB is 0.1 s of page
+/// faults and copying on one core, before any parsing can start.
+const PARALLEL_READ_BYTES: u64 = 8 << 20;
+
+/// The whole content of `path`, as [`std::fs::read`] gives it. A large file is read in
+/// one piece per core into one buffer, each piece on its own thread, so the fresh pages are
+/// faulted in (zeroed by the kernel) and filled in parallel.
+#[cfg(unix)]
+pub fn read_file(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
+    use std::io::{Read, Seek};
+    let mut file = std::fs::File::open(path)?;
+    let len = file.metadata()?.len();
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let Ok(size) = usize::try_from(len) else {
+        return std::fs::read(path);
+    };
+    if len < PARALLEL_READ_BYTES || threads < 2 {
+        let mut bytes = Vec::new();
+        file.read_to_end(&mut bytes)?;
+        return Ok(bytes);
+    }
+    let Ok(mut bytes) = read_in_pieces(&file, size, threads) else {
+        // The file shrank, or a piece failed: read it again the plain way, which reports
+        // the error or gives the bytes as they are now.
+        return std::fs::read(path);
+    };
+    // Bytes the file gained since its length was taken come too, as `fs::read` would.
+    file.seek(std::io::SeekFrom::Start(len))?;
+    file.read_to_end(&mut bytes)?;
+    Ok(bytes)
+}
+
+/// The first `len` bytes of `file`, read in `parts` pieces on as many threads.
+#[cfg(unix)]
+fn read_in_pieces(file: &std::fs::File, len: usize, parts: usize) -> std::io::Result<Vec<u8>> {
+    use std::os::unix::fs::FileExt;
+    let mut bytes = vec![0u8; len];
+    let piece = len.div_ceil(parts.max(1)).max(1);
+    std::thread::scope(|scope| {
+        let mut pieces = bytes.chunks_mut(piece).enumerate();
+        let first = pieces.next();
+        let workers: Vec<_> = pieces
+            .map(|(k, part)| scope.spawn(move || file.read_exact_at(part, (k * piece) as u64)))
+            .collect();
+        let mut result = first.map_or(Ok(()), |(_, part)| file.read_exact_at(part, 0));
+        for worker in workers {
+            let read = worker
+                .join()
+                .unwrap_or_else(|_| Err(std::io::Error::other("a read thread failed")));
+            result = result.and(read);
+        }
+        result
+    })?;
+    Ok(bytes)
+}
+
+/// [`std::fs::read`]: positioned reads from several threads are a Unix interface.
+#[cfg(not(unix))]
+pub fn read_file(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
+    std::fs::read(path)
+}
+
 /// Texts this long have their lines found on every core: the index is built on the
 /// serial path before findings are located (0.1 s for a 100 MB layer on one core).
 const PARALLEL_INDEX_BYTES: usize = 8 << 20;
@@ -191,6 +253,39 @@ mod tests {
         // More pieces than bytes.
         assert_eq!(line_starts_in_parts(b"", 2), [0]);
         assert_eq!(line_starts_in_parts(b"a\n\nb\n", 9), [0, 2, 3, 5]);
+    }
+
+    #[test]
+    fn a_file_read_in_pieces_is_the_file() {
+        let dir = std::env::temp_dir().join(format!("luxlint-read-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // Bytes that differ at every offset, so a misplaced piece shows, in a length no
+        // piece count below divides.
+        let len = 10_007;
+        let bytes: Vec<u8> = (0..len).map(|i| (i * 7 + i / 251) as u8).collect();
+        let path = dir.join("layer");
+        std::fs::write(&path, &bytes).unwrap();
+        let file = std::fs::File::open(&path).unwrap();
+        for parts in [1, 2, 3, 7, 64, len + 5] {
+            assert!(
+                read_in_pieces(&file, len, parts).unwrap() == bytes,
+                "{parts} parts"
+            );
+        }
+        // Past the end of the file is an error, which `read_file` answers by reading again.
+        assert!(read_in_pieces(&file, len + 1, 2).is_err());
+        // Large enough to be read in pieces.
+        let big: Vec<u8> = bytes
+            .iter()
+            .cycle()
+            .take(PARALLEL_READ_BYTES as usize + 13)
+            .copied()
+            .collect();
+        std::fs::write(&path, &big).unwrap();
+        assert!(read_file(&path).unwrap() == big);
+        let missing = read_file(&dir.join("missing")).unwrap_err();
+        assert_eq!(missing.kind(), std::io::ErrorKind::NotFound);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

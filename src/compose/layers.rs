@@ -279,7 +279,7 @@ fn collect_arc_assets(prim: &PrimSpec, out: &mut Vec<String>) {
 
 /// Reads a layer file: a usdc (crate) file is not text; other bytes must be UTF-8 usda.
 pub fn read_layer_file(path: &Path) -> Result<(String, Layer), LoadError> {
-    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
+    let bytes = crate::source::read_file(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => LoadError::NotFound,
         _ => LoadError::Io(e.to_string()),
     })?;

@@ -248,7 +248,8 @@ fn collect_comments(layer: LayerId, loaded: &LoadedLayer, out: &mut Vec<Suppress
     let text = &loaded.text;
     // Every directive contains the marker; a substring search is many times faster than
     // the context-aware comment scan, which most layers (and all big ones) never need.
-    if !text.contains(DIRECTIVE_MARKER) {
+    // memchr's search is vectorised: `str::contains` was 3% of a geometry-heavy check.
+    if memchr::memmem::find(text.as_bytes(), DIRECTIVE_MARKER.as_bytes()).is_none() {
         return;
     }
     for (start, end) in line_comments(text) {
