@@ -1205,6 +1205,9 @@ pub struct Indexer<'a> {
     /// for its own site's specs three times in a row (its index, its opinions, its
     /// children), and each lookup walks the path from every layer's root.
     last_site: RefCell<LastSite<'a>>,
+    /// The last site whose child was looked up next: the stage is composed depth first,
+    /// so its other children come next, and their specs are its specs' children.
+    parent_site: RefCell<LastSite<'a>>,
 }
 
 #[derive(Default)]
@@ -1236,6 +1239,7 @@ impl<'a> Indexer<'a> {
             indexing: String::new(),
             selection_sites: RefCell::default(),
             last_site: RefCell::default(),
+            parent_site: RefCell::default(),
         };
         indexer.root_stack = indexer.new_stack(root, "/");
         // The stage's layer stack is the root layer's plus a session layer, so an asset
@@ -1351,12 +1355,33 @@ impl<'a> Indexer<'a> {
         if last.stack == stack && last.path == p {
             return last.specs.clone();
         }
-        let layers = self.layers;
-        let specs: Vec<(StackLayer, &'a PrimSpec)> = self.stacks[stack]
-            .layers
-            .iter()
-            .filter_map(|sl| layers.get(sl.layer).layer.prim_at(p).map(|s| (*sl, s)))
-            .collect();
+        // A child site (`parent/name`, a plain name) of the last site, or of the last
+        // site whose child was asked for, has its specs' children as its specs: no walk of
+        // the path from every layer's root.
+        let child_of = |site: &LastSite<'a>| {
+            let (parent, name) = p.rsplit_once('/')?;
+            let plain = !parent.is_empty() && !parent.ends_with('}') && !name.contains(['{', '}']);
+            (plain && site.stack == stack && site.path == parent).then(|| {
+                site.specs
+                    .iter()
+                    .filter_map(|(sl, spec)| spec.child(name).map(|c| (*sl, c)))
+                    .collect::<Vec<_>>()
+            })
+        };
+        let mut parent = self.parent_site.borrow_mut();
+        let specs = if let Some(specs) = child_of(&last) {
+            std::mem::swap(&mut *parent, &mut *last);
+            specs
+        } else if let Some(specs) = child_of(&parent) {
+            specs
+        } else {
+            let layers = self.layers;
+            self.stacks[stack]
+                .layers
+                .iter()
+                .filter_map(|sl| layers.get(sl.layer).layer.prim_at(p).map(|s| (*sl, s)))
+                .collect()
+        };
         // Buffers reused: most lookups are of other sites than the last.
         last.stack = stack;
         last.path.clear();
@@ -3006,6 +3031,61 @@ fn authored_depth(prims: &[crate::usda::model::PrimSpec]) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Specs found from the cached parent site are the specs a fresh walk from every
+    /// layer's root finds, in any order of asking: children, grandchildren, siblings after
+    /// a deeper subtree, variant sites, missing names and sites of one layer only.
+    #[test]
+    fn cached_sites_give_the_specs_a_fresh_lookup_gives() {
+        let dir = std::env::temp_dir().join(format!("luxlint-sites-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("mkdir");
+        let root = "#usda 1.0\n(\n    subLayers = [@sub.usda@]\n)\ndef \"A\" (\n    variantSets = \"v\"\n)\n{\n    def \"B\"\n    {\n        def \"D\" {}\n    }\n    def \"C\" {}\n    variantSet \"v\" = {\n        \"x\" {\n            def \"B\" {}\n        }\n    }\n}\n";
+        let sub = "#usda 1.0\nover \"A\"\n{\n    over \"C\" {}\n    over \"E\"\n    {\n        def \"F\" {}\n    }\n}\n";
+        std::fs::write(dir.join("root.usda"), root).expect("write");
+        std::fs::write(dir.join("sub.usda"), sub).expect("write");
+        let mut layers = LayerSet::default();
+        let root = layers.load_closure(&dir.join("root.usda")).expect("loads");
+        let indexer = Indexer::new(&layers, root);
+        let stack = indexer.root_stack;
+        let shape = |specs: Vec<(StackLayer, &PrimSpec)>| -> Vec<(StackLayer, String, usize)> {
+            specs
+                .into_iter()
+                .map(|(layer, spec)| (layer, spec.name.clone(), spec.span.start as usize))
+                .collect()
+        };
+        let asked = [
+            "/A",
+            "/A/B",
+            "/A/B/D",
+            "/A/C",
+            "/A/E",
+            "/A/E/F",
+            "/A/G",
+            "/A/B",
+            "/A{v=x}",
+            "/A{v=x}B",
+            "/A{v=x}/B",
+            "/A/E/F/H",
+            "/A/C",
+            "/Z",
+            "/Z/B",
+            "/A/B/D",
+        ];
+        for (at, path) in asked.iter().enumerate() {
+            let fresh = Indexer::new(&layers, root);
+            assert_eq!(
+                shape(indexer.specs_at(stack, path)),
+                shape(fresh.specs_at(stack, path)),
+                "{path}, asked after {:?}",
+                &asked[..at]
+            );
+        }
+        // The sequence reaches sites in both layers and in one.
+        assert_eq!(indexer.specs_at(stack, "/A/C").len(), 2);
+        assert_eq!(indexer.specs_at(stack, "/A/E/F").len(), 1);
+        std::fs::remove_dir_all(&dir).expect("clean up");
+    }
 
     /// The shortcut for prims without arcs gives the index the full build gives, and
     /// declines every prim where an arc could add a node: an arc authored in a weaker
