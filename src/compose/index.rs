@@ -1215,6 +1215,8 @@ struct LastSite<'a> {
     stack: StackId,
     path: String,
     specs: Vec<(StackLayer, &'a PrimSpec)>,
+    /// Per spec, the position after its child looked up last.
+    next_child: Vec<usize>,
 }
 
 impl<'a> Indexer<'a> {
@@ -1358,21 +1360,31 @@ impl<'a> Indexer<'a> {
         // A child site (`parent/name`, a plain name) of the last site, or of the last
         // site whose child was asked for, has its specs' children as its specs: no walk of
         // the path from every layer's root.
-        let child_of = |site: &LastSite<'a>| {
+        let child_of = |site: &mut LastSite<'a>| {
             let (parent, name) = p.rsplit_once('/')?;
             let plain = !parent.is_empty() && !parent.ends_with('}') && !name.contains(['{', '}']);
-            (plain && site.stack == stack && site.path == parent).then(|| {
-                site.specs
-                    .iter()
-                    .filter_map(|(sl, spec)| spec.child(name).map(|c| (*sl, c)))
-                    .collect::<Vec<_>>()
-            })
+            if !(plain && site.stack == stack && site.path == parent) {
+                return None;
+            }
+            // Children are mostly asked for in authored order: each spec's next child is
+            // tried before its name index (a layer's child names are unique).
+            site.next_child.resize(site.specs.len(), 0);
+            let specs = site.specs.iter().zip(&mut site.next_child);
+            let children = specs.filter_map(|((sl, spec), next)| {
+                let at = match spec.children.get(*next) {
+                    Some(child) if child.name == name => *next,
+                    _ => spec.child_position(name)?,
+                };
+                *next = at + 1;
+                Some((*sl, &spec.children[at]))
+            });
+            Some(children.collect::<Vec<_>>())
         };
         let mut parent = self.parent_site.borrow_mut();
-        let specs = if let Some(specs) = child_of(&last) {
+        let specs = if let Some(specs) = child_of(&mut last) {
             std::mem::swap(&mut *parent, &mut *last);
             specs
-        } else if let Some(specs) = child_of(&parent) {
+        } else if let Some(specs) = child_of(&mut parent) {
             specs
         } else {
             let layers = self.layers;
@@ -1388,6 +1400,7 @@ impl<'a> Indexer<'a> {
         last.path.push_str(p);
         last.specs.clear();
         last.specs.extend_from_slice(&specs);
+        last.next_child.clear();
         specs
     }
 

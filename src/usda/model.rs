@@ -889,8 +889,18 @@ impl NameIndex {
         name_of: impl Fn(&T) -> &str,
         name: &str,
     ) -> Option<&'a T> {
+        Some(&items[self.position(items, name_of, name)?])
+    }
+
+    /// The position in `items` of the first item named `name`.
+    pub fn position<T>(
+        &self,
+        items: &[T],
+        name_of: impl Fn(&T) -> &str,
+        name: &str,
+    ) -> Option<usize> {
         if items.len() <= Self::SCANNED || items.len() > u32::MAX as usize {
-            return items.iter().find(|i| name_of(i) == name);
+            return items.iter().position(|i| name_of(i) == name);
         }
         let SortedOrder(order) = &**self.0.get_or_init(|| {
             let mut order: Vec<u32> = (0..items.len() as u32).collect();
@@ -899,11 +909,11 @@ impl NameIndex {
             Box::new(SortedOrder(order.into()))
         });
         if order.len() != items.len() {
-            return items.iter().find(|i| name_of(i) == name);
+            return items.iter().position(|i| name_of(i) == name);
         }
         let at = order.partition_point(|&i| name_of(&items[i as usize]) < name);
-        let found = &items[*order.get(at)? as usize];
-        (name_of(found) == name).then_some(found)
+        let found = *order.get(at)? as usize;
+        (name_of(&items[found]) == name).then_some(found)
     }
 }
 
@@ -1021,9 +1031,14 @@ impl PrimSpec {
     }
 
     pub fn child(&self, name: &str) -> Option<&PrimSpec> {
+        Some(&self.children[self.child_position(name)?])
+    }
+
+    /// The position of the child named `name` among [`Self::children`].
+    pub fn child_position(&self, name: &str) -> Option<usize> {
         match self.indexes.of(self.children.len()) {
-            Some(indexes) => indexes.children.find(&self.children, |c| &c.name, name),
-            None => self.children.iter().find(|c| c.name == name),
+            Some(indexes) => indexes.children.position(&self.children, |c| &c.name, name),
+            None => self.children.iter().position(|c| c.name == name),
         }
     }
 }
