@@ -1505,7 +1505,23 @@ impl<'a> Indexer<'a> {
         if has_specs && parent.can_contribute(0) && arcs_of(&specs) != 0 {
             return None;
         }
-        let depth = path::non_variant_count(prim_path);
+        // A plain child is one element below its parent: no count of its path's elements.
+        let plain_child = prim_path
+            .strip_prefix(root.path.as_str())
+            .and_then(|rest| {
+                if root.path == "/" {
+                    Some(rest)
+                } else {
+                    rest.strip_prefix('/')
+                }
+            })
+            .is_some_and(|name| !name.is_empty() && !name.contains(['/', '{', '}']));
+        let depth = if plain_child {
+            root.path_depth as usize + 1
+        } else {
+            path::non_variant_count(prim_path)
+        };
+        debug_assert_eq!(depth, path::non_variant_count(prim_path), "{prim_path}");
         let node = Node {
             path: prim_path.to_string(),
             path_depth: depth as u32,
