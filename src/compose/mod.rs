@@ -523,7 +523,8 @@ impl<'a> Stage<'a> {
                 indexer.report_budget(None, &path);
                 return;
             }
-            let child_path = format!("{path}/{name}");
+            // One exact allocation: `format!` was 0.5% of a light-heavy check here.
+            let child_path = [path.as_str(), "/", name.as_str()].concat();
             let child = indexer.compute_prim_index(&child_path, index);
             if has_opinions(&child) {
                 self.visit(indexer, &child, child_path, Some(id), &flags, instances);
