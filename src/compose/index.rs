@@ -99,6 +99,14 @@ pub struct Node {
     /// ask where two nodes come in a walk of the index, and a search of the sibling
     /// lists on the way to the root made each question cost as much as the index's size.
     position: usize,
+    /// The end of this node's origin chain (followed until an origin is the parent) and
+    /// the chain's length, and whether the origin has this node's site: sibling
+    /// comparisons of specializes ask for these in their inner loop, and walking long
+    /// chains of implied copies there was a fifth of composing a runaway asset. Kept by
+    /// [`PrimIndex::cache_origin_facts`] wherever origins are set.
+    origin_root: u32,
+    origin_chain: u32,
+    shares_origin_site: bool,
 }
 
 /// A composition problem found while indexing, reported once per authored location.
@@ -225,6 +233,9 @@ impl PrimIndex {
                 restricted_depth: 0,
                 source: None,
                 position: 0,
+                origin_root: 0,
+                origin_chain: 0,
+                shares_origin_site: false,
             }],
             instanceable: false,
             has_payloads: false,
@@ -302,6 +313,44 @@ impl PrimIndex {
         self.nodes[a].stack == self.nodes[b].stack && self.nodes[a].path == self.nodes[b].path
     }
 
+    /// Sets the cached origin facts of the nodes from `from` on; those before it must
+    /// already be set. A chain may run through later nodes (an index in strength order).
+    fn cache_origin_facts(&mut self, from: NodeId) {
+        const UNSET: u32 = u32::MAX;
+        for node in &mut self.nodes[from..] {
+            node.origin_chain = UNSET;
+        }
+        let mut chain = Vec::new();
+        for n in from..self.nodes.len() {
+            let mut at = n;
+            let (root, mut count) = loop {
+                let node = &self.nodes[at];
+                if node.origin_chain != UNSET {
+                    break (node.origin_root, node.origin_chain);
+                }
+                match node.origin {
+                    Some(o) if Some(o) != node.parent => {
+                        chain.push(at);
+                        at = o;
+                    }
+                    _ => {
+                        self.nodes[at].origin_root = at as u32;
+                        self.nodes[at].origin_chain = 0;
+                        break (at as u32, 0);
+                    }
+                }
+            };
+            while let Some(x) = chain.pop() {
+                count += 1;
+                self.nodes[x].origin_root = root;
+                self.nodes[x].origin_chain = count;
+            }
+            self.nodes[n].shares_origin_site = self.nodes[n]
+                .origin
+                .is_some_and(|o| self.same_site_as(o, n));
+        }
+    }
+
     /// Levels of namespace this node's site is below where its arc was introduced.
     pub fn depth_below_introduction(&self, n: NodeId) -> usize {
         match self.nodes[n].parent {
@@ -352,16 +401,10 @@ impl PrimIndex {
     }
 
     fn origin_root_with_count(&self, n: NodeId) -> (NodeId, usize) {
-        let mut node = n;
-        let mut count = 0;
-        while let Some(origin) = self.nodes[node].origin {
-            if Some(origin) == self.nodes[node].parent {
-                break;
-            }
-            node = origin;
-            count += 1;
-        }
-        (node, count)
+        (
+            self.nodes[n].origin_root as NodeId,
+            self.nodes[n].origin_chain as usize,
+        )
     }
 
     /// Which of `a` and `b` a strength-order walk from the root reaches first (a node
@@ -494,8 +537,8 @@ impl PrimIndex {
                 if !a_authored && !b_authored {
                     // One implied across an arc to the root, one propagated: the
                     // implied (more local) one is stronger.
-                    let a_implied = !self.same_site_as(a_origin, a);
-                    let b_implied = !self.same_site_as(b_origin, b);
+                    let a_implied = !na.shares_origin_site;
+                    let b_implied = !nb.shares_origin_site;
                     return b_implied.cmp(&a_implied);
                 }
             } else if a_root != b_root {
@@ -520,8 +563,8 @@ impl PrimIndex {
                 }
                 let root_stack = self.nodes[0].stack;
                 if na.stack == root_stack && nb.stack == root_stack && !a_authored && !b_authored {
-                    let a_implied = !self.same_site_as(a_origin, a);
-                    let b_implied = !self.same_site_as(b_origin, b);
+                    let a_implied = !na.shares_origin_site;
+                    let b_implied = !nb.shares_origin_site;
                     if a_implied != b_implied {
                         return b_implied.cmp(&a_implied);
                     }
@@ -614,6 +657,7 @@ impl PrimIndex {
     fn push_child(&mut self, parent: NodeId, node: Node) -> NodeId {
         let id = self.nodes.len();
         self.nodes.push(node);
+        self.cache_origin_facts(id);
         self.insert_in_strength_order(parent, id);
         id
     }
@@ -641,6 +685,7 @@ impl PrimIndex {
             }
             self.nodes.push(node);
         }
+        self.cache_origin_facts(base);
         self.insert_in_strength_order(parent, base);
         base
     }
@@ -774,6 +819,7 @@ impl PrimIndex {
             nodes.push(node);
         }
         self.nodes = nodes;
+        self.cache_origin_facts(0);
         for n in 0..self.nodes.len() {
             self.renumber_children(n, 0);
         }
@@ -1926,6 +1972,10 @@ impl<'a> Indexer<'a> {
                 restricted_depth: usize::from(!opts.direct_contributes),
                 source,
                 position: 0,
+                // Set by push_child.
+                origin_root: 0,
+                origin_chain: 0,
+                shares_origin_site: false,
             };
             st.graph.push_child(parent, node)
         } else {
@@ -2831,9 +2881,7 @@ fn is_identifier(s: &str) -> bool {
 
 fn is_propagated_specializes(g: &PrimIndex, n: NodeId) -> bool {
     let node = &g.nodes[n];
-    node.arc == ArcKind::Specialize
-        && node.parent == Some(0)
-        && node.origin.is_some_and(|o| g.same_site_as(o, n))
+    node.arc == ArcKind::Specialize && node.parent == Some(0) && node.shares_origin_site
 }
 
 /// The root's copy of specializes placeholder `n`, which holds its children.
