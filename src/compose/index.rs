@@ -107,6 +107,9 @@ pub struct Node {
     origin_root: u32,
     origin_chain: u32,
     shares_origin_site: bool,
+    /// Steps from this node to the root through [`PrimIndex::parent_through_placeholder`],
+    /// so a nesting question walks only the difference in depths.
+    nesting_depth: u32,
 }
 
 /// A composition problem found while indexing, reported once per authored location.
@@ -236,6 +239,7 @@ impl PrimIndex {
                 origin_root: 0,
                 origin_chain: 0,
                 shares_origin_site: false,
+                nesting_depth: 0,
             }],
             instanceable: false,
             has_payloads: false,
@@ -313,8 +317,9 @@ impl PrimIndex {
         self.nodes[a].stack == self.nodes[b].stack && self.nodes[a].path == self.nodes[b].path
     }
 
-    /// Sets the cached origin facts of the nodes from `from` on; those before it must
-    /// already be set. A chain may run through later nodes (an index in strength order).
+    /// Sets the cached origin facts and nesting depths of the nodes from `from` on;
+    /// those before it must already be set. A chain may run through later nodes (an
+    /// index in strength order).
     fn cache_origin_facts(&mut self, from: NodeId) {
         const UNSET: u32 = u32::MAX;
         for node in &mut self.nodes[from..] {
@@ -348,6 +353,32 @@ impl PrimIndex {
             self.nodes[n].shares_origin_site = self.nodes[n]
                 .origin
                 .is_some_and(|o| self.same_site_as(o, n));
+        }
+        // Nesting depths, once every node's placeholder parent is known.
+        for node in &mut self.nodes[from..] {
+            node.nesting_depth = UNSET;
+        }
+        for n in from..self.nodes.len() {
+            let mut at = n;
+            let mut depth = loop {
+                if self.nodes[at].nesting_depth != UNSET {
+                    break self.nodes[at].nesting_depth;
+                }
+                match self.parent_through_placeholder(at) {
+                    Some(p) => {
+                        chain.push(at);
+                        at = p;
+                    }
+                    None => {
+                        self.nodes[at].nesting_depth = 0;
+                        break 0;
+                    }
+                }
+            };
+            while let Some(x) = chain.pop() {
+                depth += 1;
+                self.nodes[x].nesting_depth = depth;
+            }
         }
     }
 
@@ -488,14 +519,23 @@ impl PrimIndex {
     /// counting as below its placeholder's parent: two specializes reached through
     /// one another then keep the specialized-is-weaker order whatever their depths.
     fn is_nested_under(&self, n: NodeId, ancestor: NodeId) -> bool {
-        let mut at = Some(n);
-        while let Some(i) = at {
-            if i == ancestor {
-                return true;
-            }
-            at = self.parent_through_placeholder(i);
+        let (depth, target) = (
+            self.nodes[n].nesting_depth,
+            self.nodes[ancestor].nesting_depth,
+        );
+        if depth < target {
+            return false;
         }
-        false
+        // The walk up meets one node per level: only the one at the ancestor's depth
+        // can be it.
+        let mut at = n;
+        for _ in target..depth {
+            match self.parent_through_placeholder(at) {
+                Some(p) => at = p,
+                None => return false,
+            }
+        }
+        at == ancestor
     }
 
     /// The node `n` hangs below: its parent, or for a specializes node's root copy its
@@ -1976,6 +2016,7 @@ impl<'a> Indexer<'a> {
                 origin_root: 0,
                 origin_chain: 0,
                 shares_origin_site: false,
+                nesting_depth: 0,
             };
             st.graph.push_child(parent, node)
         } else {
