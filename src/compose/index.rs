@@ -523,11 +523,8 @@ impl PrimIndex {
             self.nodes[n].nesting_depth,
             self.nodes[ancestor].nesting_depth,
         );
-        if depth < target {
-            return false;
-        }
         // The walk up meets one node per level: only the one at the ancestor's depth
-        // can be it.
+        // can be it (none when the ancestor is deeper).
         let mut at = n;
         for _ in target..depth {
             match self.parent_through_placeholder(at) {
@@ -3300,5 +3297,58 @@ def "Asset"
             }
         }
         assert!(pairs > 1000, "only {pairs} node pairs compared");
+    }
+
+    /// Every node's cached origin chain (end, length, shared site) and nesting depth is
+    /// what walking its origins and placeholder parents gives, and the nesting question
+    /// answers as the walk to the root does, for every prim index of the corpus.
+    #[test]
+    fn cached_origin_facts_are_the_walks() {
+        let corpus = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus");
+        let files = crate::check::discover(&[corpus]);
+        let (mut chains, mut copies) = (0, 0);
+        for file in &files {
+            let mut layers = LayerSet::default();
+            let Ok(root) = layers.load_closure(file) else {
+                continue;
+            };
+            let mut indexer = Indexer::new(&layers, root);
+            let mut pending = vec![("/".to_string(), indexer.pseudo_root_index())];
+            while let Some((path, index)) = pending.pop() {
+                for name in indexer.child_names(&index) {
+                    let child = path::append_child(&path, &name);
+                    let g = indexer.build_prim_index(&child, &index);
+                    let placeholder_parents = |n: NodeId| {
+                        std::iter::successors(Some(n), |&x| g.parent_through_placeholder(x))
+                            .collect::<Vec<_>>()
+                    };
+                    for n in 0..g.nodes.len() {
+                        let (mut end, mut count) = (n, 0);
+                        while let Some(o) = g.nodes[end].origin {
+                            if Some(o) == g.nodes[end].parent {
+                                break;
+                            }
+                            (end, count) = (o, count + 1);
+                        }
+                        let shares = g.nodes[n].origin.is_some_and(|o| g.same_site_as(o, n));
+                        let at = format!("{} {child}: node {n}", file.display());
+                        assert_eq!(g.origin_root_with_count(n), (end, count), "{at}");
+                        assert_eq!(g.nodes[n].shares_origin_site, shares, "{at}");
+                        let up = placeholder_parents(n);
+                        assert_eq!(g.nodes[n].nesting_depth as usize + 1, up.len(), "{at}");
+                        for m in 0..g.nodes.len() {
+                            assert_eq!(g.is_nested_under(n, m), up.contains(&m), "{at}, {m}");
+                        }
+                        chains += usize::from(count > 0);
+                        copies += usize::from(is_propagated_specializes(&g, n));
+                    }
+                    pending.push((child, g));
+                }
+            }
+        }
+        assert!(
+            chains > 100 && copies > 10,
+            "{chains} chains, {copies} root copies"
+        );
     }
 }
