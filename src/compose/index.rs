@@ -99,6 +99,17 @@ pub struct Node {
     /// ask where two nodes come in a walk of the index, and a search of the sibling
     /// lists on the way to the root made each question cost as much as the index's size.
     position: usize,
+    /// The end of this node's origin chain (followed until an origin is the parent) and
+    /// the chain's length, and whether the origin has this node's site: sibling
+    /// comparisons of specializes ask for these in their inner loop, and walking long
+    /// chains of implied copies there was a fifth of composing a runaway asset. Kept by
+    /// [`PrimIndex::cache_origin_facts`] wherever origins are set.
+    origin_root: u32,
+    origin_chain: u32,
+    shares_origin_site: bool,
+    /// Steps from this node to the root through [`PrimIndex::parent_through_placeholder`],
+    /// so a nesting question walks only the difference in depths.
+    nesting_depth: u32,
 }
 
 /// A composition problem found while indexing, reported once per authored location.
@@ -225,6 +236,10 @@ impl PrimIndex {
                 restricted_depth: 0,
                 source: None,
                 position: 0,
+                origin_root: 0,
+                origin_chain: 0,
+                shares_origin_site: false,
+                nesting_depth: 0,
             }],
             instanceable: false,
             has_payloads: false,
@@ -302,6 +317,71 @@ impl PrimIndex {
         self.nodes[a].stack == self.nodes[b].stack && self.nodes[a].path == self.nodes[b].path
     }
 
+    /// Sets the cached origin facts and nesting depths of the nodes from `from` on;
+    /// those before it must already be set. A chain may run through later nodes (an
+    /// index in strength order).
+    fn cache_origin_facts(&mut self, from: NodeId) {
+        const UNSET: u32 = u32::MAX;
+        for node in &mut self.nodes[from..] {
+            node.origin_chain = UNSET;
+        }
+        let mut chain = Vec::new();
+        for n in from..self.nodes.len() {
+            let mut at = n;
+            let (root, mut count) = loop {
+                let node = &self.nodes[at];
+                if node.origin_chain != UNSET {
+                    break (node.origin_root, node.origin_chain);
+                }
+                match node.origin {
+                    Some(o) if Some(o) != node.parent => {
+                        chain.push(at);
+                        at = o;
+                    }
+                    _ => {
+                        self.nodes[at].origin_root = at as u32;
+                        self.nodes[at].origin_chain = 0;
+                        break (at as u32, 0);
+                    }
+                }
+            };
+            while let Some(x) = chain.pop() {
+                count += 1;
+                self.nodes[x].origin_root = root;
+                self.nodes[x].origin_chain = count;
+            }
+            self.nodes[n].shares_origin_site = self.nodes[n]
+                .origin
+                .is_some_and(|o| self.same_site_as(o, n));
+        }
+        // Nesting depths, once every node's placeholder parent is known.
+        for node in &mut self.nodes[from..] {
+            node.nesting_depth = UNSET;
+        }
+        for n in from..self.nodes.len() {
+            let mut at = n;
+            let mut depth = loop {
+                if self.nodes[at].nesting_depth != UNSET {
+                    break self.nodes[at].nesting_depth;
+                }
+                match self.parent_through_placeholder(at) {
+                    Some(p) => {
+                        chain.push(at);
+                        at = p;
+                    }
+                    None => {
+                        self.nodes[at].nesting_depth = 0;
+                        break 0;
+                    }
+                }
+            };
+            while let Some(x) = chain.pop() {
+                depth += 1;
+                self.nodes[x].nesting_depth = depth;
+            }
+        }
+    }
+
     /// Levels of namespace this node's site is below where its arc was introduced.
     pub fn depth_below_introduction(&self, n: NodeId) -> usize {
         match self.nodes[n].parent {
@@ -352,16 +432,10 @@ impl PrimIndex {
     }
 
     fn origin_root_with_count(&self, n: NodeId) -> (NodeId, usize) {
-        let mut node = n;
-        let mut count = 0;
-        while let Some(origin) = self.nodes[node].origin {
-            if Some(origin) == self.nodes[node].parent {
-                break;
-            }
-            node = origin;
-            count += 1;
-        }
-        (node, count)
+        (
+            self.nodes[n].origin_root as NodeId,
+            self.nodes[n].origin_chain as usize,
+        )
     }
 
     /// Which of `a` and `b` a strength-order walk from the root reaches first (a node
@@ -445,14 +519,20 @@ impl PrimIndex {
     /// counting as below its placeholder's parent: two specializes reached through
     /// one another then keep the specialized-is-weaker order whatever their depths.
     fn is_nested_under(&self, n: NodeId, ancestor: NodeId) -> bool {
-        let mut at = Some(n);
-        while let Some(i) = at {
-            if i == ancestor {
-                return true;
+        let (depth, target) = (
+            self.nodes[n].nesting_depth,
+            self.nodes[ancestor].nesting_depth,
+        );
+        // The walk up meets one node per level: only the one at the ancestor's depth
+        // can be it (none when the ancestor is deeper).
+        let mut at = n;
+        for _ in target..depth {
+            match self.parent_through_placeholder(at) {
+                Some(p) => at = p,
+                None => return false,
             }
-            at = self.parent_through_placeholder(i);
         }
-        false
+        at == ancestor
     }
 
     /// The node `n` hangs below: its parent, or for a specializes node's root copy its
@@ -494,8 +574,8 @@ impl PrimIndex {
                 if !a_authored && !b_authored {
                     // One implied across an arc to the root, one propagated: the
                     // implied (more local) one is stronger.
-                    let a_implied = !self.same_site_as(a_origin, a);
-                    let b_implied = !self.same_site_as(b_origin, b);
+                    let a_implied = !na.shares_origin_site;
+                    let b_implied = !nb.shares_origin_site;
                     return b_implied.cmp(&a_implied);
                 }
             } else if a_root != b_root {
@@ -520,8 +600,8 @@ impl PrimIndex {
                 }
                 let root_stack = self.nodes[0].stack;
                 if na.stack == root_stack && nb.stack == root_stack && !a_authored && !b_authored {
-                    let a_implied = !self.same_site_as(a_origin, a);
-                    let b_implied = !self.same_site_as(b_origin, b);
+                    let a_implied = !na.shares_origin_site;
+                    let b_implied = !nb.shares_origin_site;
                     if a_implied != b_implied {
                         return b_implied.cmp(&a_implied);
                     }
@@ -614,6 +694,7 @@ impl PrimIndex {
     fn push_child(&mut self, parent: NodeId, node: Node) -> NodeId {
         let id = self.nodes.len();
         self.nodes.push(node);
+        self.cache_origin_facts(id);
         self.insert_in_strength_order(parent, id);
         id
     }
@@ -641,6 +722,7 @@ impl PrimIndex {
             }
             self.nodes.push(node);
         }
+        self.cache_origin_facts(base);
         self.insert_in_strength_order(parent, base);
         base
     }
@@ -774,6 +856,7 @@ impl PrimIndex {
             nodes.push(node);
         }
         self.nodes = nodes;
+        self.cache_origin_facts(0);
         for n in 0..self.nodes.len() {
             self.renumber_children(n, 0);
         }
@@ -1980,6 +2063,11 @@ impl<'a> Indexer<'a> {
                 restricted_depth: usize::from(!opts.direct_contributes),
                 source,
                 position: 0,
+                // Set by push_child.
+                origin_root: 0,
+                origin_chain: 0,
+                shares_origin_site: false,
+                nesting_depth: 0,
             };
             st.graph.push_child(parent, node)
         } else {
@@ -2885,9 +2973,7 @@ fn is_identifier(s: &str) -> bool {
 
 fn is_propagated_specializes(g: &PrimIndex, n: NodeId) -> bool {
     let node = &g.nodes[n];
-    node.arc == ArcKind::Specialize
-        && node.parent == Some(0)
-        && node.origin.is_some_and(|o| g.same_site_as(o, n))
+    node.arc == ArcKind::Specialize && node.parent == Some(0) && node.shares_origin_site
 }
 
 /// The root's copy of specializes placeholder `n`, which holds its children.
@@ -3320,5 +3406,58 @@ def "Asset"
             }
         }
         assert!(pairs > 1000, "only {pairs} node pairs compared");
+    }
+
+    /// Every node's cached origin chain (end, length, shared site) and nesting depth is
+    /// what walking its origins and placeholder parents gives, and the nesting question
+    /// answers as the walk to the root does, for every prim index of the corpus.
+    #[test]
+    fn cached_origin_facts_are_the_walks() {
+        let corpus = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus");
+        let files = crate::check::discover(&[corpus]);
+        let (mut chains, mut copies) = (0, 0);
+        for file in &files {
+            let mut layers = LayerSet::default();
+            let Ok(root) = layers.load_closure(file) else {
+                continue;
+            };
+            let mut indexer = Indexer::new(&layers, root);
+            let mut pending = vec![("/".to_string(), indexer.pseudo_root_index())];
+            while let Some((path, index)) = pending.pop() {
+                for name in indexer.child_names(&index) {
+                    let child = path::append_child(&path, &name);
+                    let g = indexer.build_prim_index(&child, &index);
+                    let placeholder_parents = |n: NodeId| {
+                        std::iter::successors(Some(n), |&x| g.parent_through_placeholder(x))
+                            .collect::<Vec<_>>()
+                    };
+                    for n in 0..g.nodes.len() {
+                        let (mut end, mut count) = (n, 0);
+                        while let Some(o) = g.nodes[end].origin {
+                            if Some(o) == g.nodes[end].parent {
+                                break;
+                            }
+                            (end, count) = (o, count + 1);
+                        }
+                        let shares = g.nodes[n].origin.is_some_and(|o| g.same_site_as(o, n));
+                        let at = format!("{} {child}: node {n}", file.display());
+                        assert_eq!(g.origin_root_with_count(n), (end, count), "{at}");
+                        assert_eq!(g.nodes[n].shares_origin_site, shares, "{at}");
+                        let up = placeholder_parents(n);
+                        assert_eq!(g.nodes[n].nesting_depth as usize + 1, up.len(), "{at}");
+                        for m in 0..g.nodes.len() {
+                            assert_eq!(g.is_nested_under(n, m), up.contains(&m), "{at}, {m}");
+                        }
+                        chains += usize::from(count > 0);
+                        copies += usize::from(is_propagated_specializes(&g, n));
+                    }
+                    pending.push((child, g));
+                }
+            }
+        }
+        assert!(
+            chains > 100 && copies > 10,
+            "{chains} chains, {copies} root copies"
+        );
     }
 }
