@@ -6,6 +6,7 @@ pub mod names;
 pub mod numeric_array;
 pub mod parser;
 pub mod path;
+mod spec_path;
 pub mod split;
 pub mod types;
 pub mod values;

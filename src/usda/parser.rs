@@ -11,6 +11,7 @@ use super::lex::{Cursor, DEEP_READ_STACK_BYTES, MAX_DEPTH, PResult, STACK_SAFE_D
 use super::model::*;
 use super::names::{Name, NameTable};
 use super::path::{identifier_len, make_absolute, parse_path, strip_variant_selections};
+use super::spec_path::SpecPath;
 use super::split::{self, Cancel, Chunk, ChunkParse, PARALLEL_BYTES};
 use super::types::{FieldType, Scalar, ValueType, field, spec, value_type};
 use super::values::parse_value_text;
@@ -443,7 +444,7 @@ impl<'a> Reader<'a> {
                 SpecKind::Layer,
                 &mut layer.fields,
                 Some(&mut layer.sublayers),
-                "/",
+                &SpecPath::Text("/"),
             )?;
             self.multiline_pad()?;
         }
@@ -504,7 +505,7 @@ impl<'a> Reader<'a> {
     /// A root prim statement with its line end; None (the position left to the caller to
     /// restore) if there is none here.
     fn root_prim(&mut self) -> PResult<Option<PrimSpec>> {
-        let Some(prim) = self.prim_spec("")? else {
+        let Some(prim) = self.prim_spec(&SpecPath::Text(""))? else {
             return Ok(None);
         };
         self.singleline_pad()?;
@@ -597,7 +598,7 @@ impl<'a> Reader<'a> {
         let (mut resume, mut pending) = (self.pos, self.untyped_samples_pending);
         while self.pos < stop && !cancel.is_set() {
             let children = shell.children.len();
-            match self.prim_item(&mut shell, path, 0, &mut seen) {
+            match self.prim_item(&mut shell, &SpecPath::Text(path), 0, &mut seen) {
                 Ok(true) if shell.children.len() > children => {}
                 _ => break,
             }
@@ -676,7 +677,7 @@ impl<'a> Reader<'a> {
     }
 
     /// PrimSpec; `parent` is the parent's path ("" for root prims).
-    fn prim_spec(&mut self, parent: &str) -> PResult<Option<PrimSpec>> {
+    fn prim_spec(&mut self, parent: &SpecPath) -> PResult<Option<PrimSpec>> {
         let start = self.pos;
         let specifier = if self.keyword("def") {
             Specifier::Def
@@ -714,8 +715,9 @@ impl<'a> Reader<'a> {
         if !is_identifier(&name) {
             return self.error(name_start, format!("'{name}' is not a valid prim name"));
         }
-        let path = format!("{parent}/{name}");
-        let mut prim = PrimSpec::new(specifier, type_name, name, name_span, start);
+        // The prim gets its name once its contents are read: until then the path borrows it.
+        let mut prim = PrimSpec::new(specifier, type_name, String::new(), name_span, start);
+        let path = SpecPath::Prim(parent, &name);
         self.multiline_pad()?;
         if self.at("(") {
             self.metadata_block(SpecKind::Prim, &mut prim.fields, None, &path)?;
@@ -734,6 +736,7 @@ impl<'a> Reader<'a> {
         if !self.eat("}") {
             return self.expected("'}'");
         }
+        prim.name = name;
         prim.span = span(start, self.pos);
         Ok(Some(prim))
     }
@@ -768,7 +771,7 @@ impl<'a> Reader<'a> {
 
     /// PrimContents: items, each ended by a statement separator (properties, orders) or
     /// a line end (prims, variant sets).
-    fn prim_contents(&mut self, prim: &mut PrimSpec, path: &str) -> PResult<()> {
+    fn prim_contents(&mut self, prim: &mut PrimSpec, path: &SpecPath) -> PResult<()> {
         let first_property = self.properties.len();
         let read = self.prim_items(prim, path, first_property);
         // Exactly: `extend` alone would round a short list up to four records.
@@ -784,7 +787,7 @@ impl<'a> Reader<'a> {
     fn prim_items(
         &mut self,
         prim: &mut PrimSpec,
-        path: &str,
+        path: &SpecPath,
         first_property: usize,
     ) -> PResult<()> {
         self.multiline_pad()?;
@@ -794,7 +797,7 @@ impl<'a> Reader<'a> {
         };
         loop {
             if self.pos >= self.next_chunk
-                && let Some(chunk) = self.chunk_here(path)
+                && let Some(chunk) = self.chunk_here(&path.text())
             {
                 for child in chunk.prims {
                     if !seen.children.insert(child.name.clone()) {
@@ -822,7 +825,7 @@ impl<'a> Reader<'a> {
     fn prim_item(
         &mut self,
         prim: &mut PrimSpec,
-        path: &str,
+        path: &SpecPath,
         first_property: usize,
         seen: &mut SeenNames,
     ) -> PResult<bool> {
@@ -938,7 +941,7 @@ impl<'a> Reader<'a> {
         first: usize,
         slots: &mut HashMap<Name, usize>,
         new: PropertySpec,
-        path: &str,
+        path: &SpecPath,
     ) -> PResult<()> {
         let own = &properties[first..];
         let repeated = if own.len() < SeenNames::SCANNED_PROPERTIES {
@@ -1071,7 +1074,7 @@ impl<'a> Reader<'a> {
     }
 
     /// PropertySpec = AttributeSpec | RelationshipSpec | list-op connect / targets.
-    fn property_spec(&mut self, prim_path: &str) -> PResult<Option<PropertySpec>> {
+    fn property_spec(&mut self, prim_path: &SpecPath) -> PResult<Option<PropertySpec>> {
         let save = self.pos;
         if let Some(p) = self.attribute_spec(prim_path, None)? {
             return Ok(Some(p));
@@ -1109,7 +1112,7 @@ impl<'a> Reader<'a> {
     /// `custom`? (`config` | `uniform`)? Type ('[' ']')? Name ...
     fn attribute_spec(
         &mut self,
-        prim_path: &str,
+        prim_path: &SpecPath,
         list_edit: Option<(ListOpKind, usize)>,
     ) -> PResult<Option<PropertySpec>> {
         let start = list_edit.map_or(self.pos, |(_, s)| s);
@@ -1202,7 +1205,7 @@ impl<'a> Reader<'a> {
             let meta_save = self.pos;
             self.inline_pad()?;
             if self.at("(") {
-                let property_path = format!("{prim_path}.{name}");
+                let property_path = SpecPath::Property(prim_path, name);
                 self.metadata_block(SpecKind::Attribute, &mut fields, None, &property_path)?;
                 self.inline_pad()?;
             } else {
@@ -1328,7 +1331,7 @@ impl<'a> Reader<'a> {
     fn connect_value(
         &mut self,
         kind: ListOpKind,
-        prim_path: &str,
+        prim_path: &SpecPath,
         start: usize,
     ) -> PResult<ListOp<String>> {
         let items = self.path_list_value()?;
@@ -1367,7 +1370,7 @@ impl<'a> Reader<'a> {
         &mut self,
         kind: ListOpKind,
         items: Option<Vec<Spanned<String>>>,
-        prim_path: &str,
+        prim_path: &SpecPath,
         start: usize,
         usage: PathUse,
     ) -> PResult<ListEdit<String>> {
@@ -1387,7 +1390,8 @@ impl<'a> Reader<'a> {
             None => Vec::new(),
             Some(items) => items,
         };
-        let anchor = strip_variant_selections(prim_path);
+        // Written out once per statement, and only for a relative path.
+        let mut anchor = None;
         let mut out: Vec<Spanned<String>> = Vec::with_capacity(items.len());
         let mut seen = ListIndex::default();
         for item in items {
@@ -1413,7 +1417,12 @@ impl<'a> Reader<'a> {
                 }
                 _ => {}
             }
-            let Some(absolute) = make_absolute(&item.value, &anchor) else {
+            let anchor: &str = if item.value.starts_with('/') {
+                ""
+            } else {
+                anchor.get_or_insert_with(|| strip_variant_selections(&prim_path.text()))
+            };
+            let Some(absolute) = make_absolute(&item.value, anchor) else {
                 return self.error(at, format!("'{}' cannot be made absolute", item.value));
             };
             if absolute == "/" {
@@ -1467,7 +1476,7 @@ impl<'a> Reader<'a> {
 
     fn relationship_spec(
         &mut self,
-        prim_path: &str,
+        prim_path: &SpecPath,
         list_edit: Option<(ListOpKind, usize)>,
     ) -> PResult<Option<PropertySpec>> {
         let start = list_edit.map_or(self.pos, |(_, s)| s);
@@ -1517,7 +1526,7 @@ impl<'a> Reader<'a> {
                     let meta_save = self.pos;
                     self.inline_pad()?;
                     if self.at("(") {
-                        let property_path = format!("{prim_path}.{name}");
+                        let property_path = SpecPath::Property(prim_path, name);
                         self.metadata_block(
                             SpecKind::Relationship,
                             &mut fields,
@@ -1542,7 +1551,7 @@ impl<'a> Reader<'a> {
     }
 
     /// variantSet "name" = { "variant" (metadata)? { contents } ... }
-    fn variant_set(&mut self, prim_path: &str) -> PResult<Option<VariantSetSpec>> {
+    fn variant_set(&mut self, prim_path: &SpecPath) -> PResult<Option<VariantSetSpec>> {
         let start = self.pos;
         if !(self.keyword("variantSet") && self.token_sep()?) {
             self.c.pos = start;
@@ -1584,7 +1593,7 @@ impl<'a> Reader<'a> {
                     format!("\"{variant_name}\" is not a valid variant name"),
                 );
             }
-            let variant_path = format!("{prim_path}{{{}={}}}", set.name, variant_name);
+            let variant_path = SpecPath::Variant(prim_path, &set.name, &variant_name);
             // A variant's prim spec is an `over` named after the variant, as Sdf records it.
             let mut prim = PrimSpec::new(
                 Specifier::Over,
@@ -1645,7 +1654,7 @@ impl<'a> Reader<'a> {
         kind: SpecKind,
         fields: &mut Fields,
         mut sublayers: Option<&mut Vec<SubLayer>>,
-        path: &str,
+        path: &SpecPath,
     ) -> PResult<()> {
         self.c.pos += 1; // '('
         self.multiline_pad()?;
@@ -1745,7 +1754,7 @@ impl<'a> Reader<'a> {
         kind: SpecKind,
         fields: &mut Fields,
         sublayers: Option<&mut Vec<SubLayer>>,
-        path: &str,
+        path: &SpecPath,
     ) -> PResult<bool> {
         let start = self.pos;
         // A bare string: the spec's comment.
@@ -2237,7 +2246,7 @@ impl<'a> Reader<'a> {
         &mut self,
         kind: SpecKind,
         fields: &mut Fields,
-        path: &str,
+        path: &SpecPath,
         start: usize,
     ) -> PResult<Option<bool>> {
         if self.keyword("kind") {
@@ -2338,7 +2347,7 @@ impl<'a> Reader<'a> {
         kind: SpecKind,
         fields: &mut Fields,
         op: ListOpKind,
-        path: &str,
+        path: &SpecPath,
         start: usize,
     ) -> PResult<()> {
         for (word, field_name, is_payload) in [
