@@ -194,23 +194,52 @@ pub fn keyword_at(i: &str, word: &str) -> bool {
     }
 }
 
-/// Nesting deeper than this (prims in prims, dictionaries, lists, tuples) is rejected with
-/// an error instead of overflowing the stack or the memory. usd-core 26.11 has no limit
-/// of its own: on an 8 MiB stack it reads 5 * 10^4 nested prims and 10^4 nested
-/// dictionaries, and dies of a stack overflow (SIGSEGV) at 7 * 10^4 prims and 5 * 10^4
-/// dictionaries. Real layers nest a few dozen levels. The bound is memory: the reader
-/// holds the path of every open prim, so a chain of nested prims costs the square of
-/// its depth (10^3 levels of 255-character names: 128 MiB).
-pub const MAX_DEPTH: usize = 1_000;
+/// What one nesting level is, for the stack usd-core spends on it.
+#[derive(Clone, Copy)]
+pub enum Nesting {
+    Prim,
+    /// A variant (in its variant set), whose contents are a prim's.
+    Variant,
+    Dictionary,
+    List,
+    Tuple,
+}
+
+impl Nesting {
+    /// The bytes of usd-core 26.11's 8 MiB stack ([`USD_CORE_STACK`]) one level takes:
+    /// 8 MiB over the first depth that overflows it, measured with `Sdf.Layer.FindOrOpen`
+    /// on a chain of one kind (58,250 prims, 26,250 variants, 35,000 dictionaries,
+    /// 174,500 lists, 105,000 tuples), rounded down so every depth it reads is read. Kinds
+    /// add up: 18,062 levels of a prim in a variant overflow it (8 MiB / (144 + 319)).
+    pub fn usd_core_bytes(self) -> usize {
+        match self {
+            Nesting::Prim => 144,
+            Nesting::Variant => 319,
+            Nesting::Dictionary => 239,
+            Nesting::List => 48,
+            Nesting::Tuple => 79,
+        }
+    }
+}
+
+/// The stack usd-core reads a layer on (the main thread's 8 MiB). usd-core has no limit
+/// of its own: a layer nested past what this holds kills it (SIGSEGV), so such a layer
+/// is an error here, at the level that would not fit.
+pub const USD_CORE_STACK: usize = 8 << 20;
+
+/// The most levels a layer can nest (lists, the cheapest kind, all the way). Real layers
+/// nest a few dozen levels.
+pub const MAX_DEPTH: usize = USD_CORE_STACK / 48;
 
 /// The nesting a read handles on whatever stack its caller has (2 MiB: cargo's test
 /// threads; a prim level costs about 9 KiB of stack in a debug build). A layer nested
 /// deeper is read again on a thread of its own with [`DEEP_READ_STACK_BYTES`] of stack.
 pub const STACK_SAFE_DEPTH: usize = 128;
 
-/// The stack of a read past [`STACK_SAFE_DEPTH`]: [`MAX_DEPTH`] levels of the costliest
-/// construct in a debug build, several times over. Only the pages used are touched.
-pub const DEEP_READ_STACK_BYTES: usize = 64 << 20;
+/// The stack of a read past [`STACK_SAFE_DEPTH`]: as deep as usd-core reads, of the kind
+/// that costs this reader the most stack for it, in a debug build. Only the pages used
+/// are touched.
+pub const DEEP_READ_STACK_BYTES: usize = 1 << 30;
 
 /// Nesting deeper than this inside a path (`</A.r[/B.r[/C]]>` target paths) is
 /// rejected: paths are read on any thread, well after the layer's read.
@@ -225,6 +254,8 @@ pub struct Cursor<'a> {
     pub depth_limit: usize,
     /// Whether the read stopped at `depth_limit`.
     pub depth_limit_hit: bool,
+    /// The stack usd-core would spend on the open levels, up to [`USD_CORE_STACK`].
+    pub usd_core_stack: usize,
     /// usd-core leaves its value reader in a broken state after the time samples of an
     /// unknown-type attribute that hold no value (none, or only None / paths): the next
     /// registered list-op field (apiSchemas, clipSets, inactiveIds) then fails the layer.
@@ -245,26 +276,45 @@ impl<'a> Cursor<'a> {
             depth: 0,
             depth_limit: STACK_SAFE_DEPTH,
             depth_limit_hit: false,
+            usd_core_stack: 0,
             untyped_samples_pending: false,
             layer_hints_checked: false,
             names: NameTable::default(),
         }
     }
 
-    /// Enters one nesting level; errors past the read's `depth_limit`. Every successful
-    /// `enter` is paired with a `leave`; an error ends the whole read, so it needs none.
-    pub fn enter(&mut self) -> PResult<()> {
+    /// Enters one nesting level; errors past the read's `depth_limit`, or where usd-core
+    /// would run out of stack. Every successful `enter` is paired with a `leave` of the
+    /// same kind; an error ends the whole read, so it needs none.
+    pub fn enter(&mut self, level: Nesting) -> PResult<()> {
         self.depth += 1;
         if self.depth > self.depth_limit {
             self.depth_limit_hit = true;
             let limit = self.depth_limit;
             return self.error(self.pos, format!("nesting deeper than {limit} levels"));
         }
+        self.usd_core_stack += level.usd_core_bytes();
+        if self.usd_core_stack > USD_CORE_STACK {
+            let depth = self.depth;
+            return self.error(
+                self.pos,
+                format!(
+                    "nesting {depth} levels deep, past what usd-core can read (it would overflow its 8 MiB stack)"
+                ),
+            );
+        }
         Ok(())
     }
 
-    pub fn leave(&mut self) {
+    pub fn leave(&mut self, level: Nesting) {
         self.depth = self.depth.saturating_sub(1);
+        self.usd_core_stack = self.usd_core_stack.saturating_sub(level.usd_core_bytes());
+    }
+
+    /// Whether one more level of `level` is allowed here.
+    pub fn can_enter(&self, level: Nesting) -> bool {
+        self.depth < self.depth_limit
+            && self.usd_core_stack + level.usd_core_bytes() <= USD_CORE_STACK
     }
 
     #[inline]

@@ -7,7 +7,7 @@ use std::cmp::Ordering;
 use std::collections::{HashMap, HashSet, VecDeque};
 use std::hash::{Hash, Hasher};
 
-use super::lex::{Cursor, DEEP_READ_STACK_BYTES, MAX_DEPTH, PResult, STACK_SAFE_DEPTH};
+use super::lex::{Cursor, DEEP_READ_STACK_BYTES, MAX_DEPTH, Nesting, PResult, STACK_SAFE_DEPTH};
 use super::model::*;
 use super::names::{Name, NameTable};
 use super::path::{identifier_len, make_absolute, parse_path, strip_variant_selections};
@@ -122,7 +122,7 @@ pub fn parse_layer_in_chunks(text: &str, mode: HeaderMode, chunks: usize) -> PRe
 
 /// [`parse_layer_in_chunks`], and how many of the workers' reads were used. A layer
 /// nested past [`STACK_SAFE_DEPTH`] is read again, whole, on a thread with a stack for
-/// [`MAX_DEPTH`] levels.
+/// as deep as usd-core reads.
 pub(super) fn read_in_chunks(
     text: &str,
     mode: HeaderMode,
@@ -728,11 +728,11 @@ impl<'a> Reader<'a> {
             return Ok(None);
         }
         declare_variant_sets(&mut prim);
-        self.enter()?;
+        self.enter(Nesting::Prim)?;
         self.prim_contents(&mut prim, &path)?;
         // Growth by doubling leaves up to half of the list unused, for the layer's life.
         prim.children = crate::value::exact(std::mem::take(&mut prim.children));
-        self.leave();
+        self.leave(Nesting::Prim);
         if !self.eat("}") {
             return self.expected("'}'");
         }
@@ -1611,9 +1611,9 @@ impl<'a> Reader<'a> {
                 return self.expected("'{'");
             }
             declare_variant_sets(&mut prim);
-            self.enter()?;
+            self.enter(Nesting::Variant)?;
             self.prim_contents(&mut prim, &variant_path)?;
-            self.leave();
+            self.leave(Nesting::Variant);
             if !self.eat("}") {
                 return self.expected("'}'");
             }
@@ -2619,7 +2619,7 @@ impl<'a> Reader<'a> {
 
     /// DictionaryValue: `{ type key = value ; dictionary key = {...} }`.
     fn dictionary(&mut self) -> PResult<Value> {
-        self.enter()?;
+        self.enter(Nesting::Dictionary)?;
         let start = self.pos;
         if !self.eat("{") {
             return self.expected("'{'");
@@ -2658,7 +2658,7 @@ impl<'a> Reader<'a> {
         if !self.eat("}") {
             return self.error(self.pos.max(start), "expected '}' closing the dictionary");
         }
-        self.leave();
+        self.leave(Nesting::Dictionary);
         // A dictionary value (even one of paths only) repairs usd-core's value reader.
         self.c.untyped_samples_pending = false;
         Ok(Value::Dictionary(entries.into()))
@@ -2824,6 +2824,7 @@ fn layer_offset_params(
                     depth: c.depth,
                     depth_limit: c.depth_limit,
                     depth_limit_hit: false,
+                    usd_core_stack: c.usd_core_stack,
                     untyped_samples_pending: c.untyped_samples_pending,
                     layer_hints_checked: c.layer_hints_checked,
                     names: NameTable::default(),

@@ -4,7 +4,8 @@
 //! yes/no/true/false strings).
 
 use super::lex::{
-    Cursor, NumberLiteral, NumberScan, PResult, check_asset_path, number_value, scan_number,
+    Cursor, Nesting, NumberLiteral, NumberScan, PResult, check_asset_path, number_value,
+    scan_number,
 };
 use super::names::NameTable;
 use super::numeric_array;
@@ -160,7 +161,7 @@ impl<'a> Cursor<'a> {
         let start = self.pos;
         // The general path nests one level for the list: past the limit that is an error.
         if !build
-            && self.depth < self.depth_limit
+            && self.can_enter(Nesting::List)
             && let Some(end) = numeric_array::check(self.src.as_bytes(), start, scalar)
         {
             if end - start > DEFER_ARRAY_BYTES {
@@ -215,7 +216,7 @@ impl<'a> Cursor<'a> {
         items: &mut Vec<Value>,
     ) -> PResult<()> {
         let list_start = self.pos - 1;
-        self.enter()?;
+        self.enter(Nesting::List)?;
         let mut sub_lists = 0usize;
         let mut atoms = 0usize;
         let count = self.list_of("]", "value", |c| {
@@ -266,7 +267,7 @@ impl<'a> Cursor<'a> {
             }
             Some(_) => {}
         }
-        self.leave();
+        self.leave(Nesting::List);
         Ok(())
     }
 
@@ -463,7 +464,7 @@ impl<'a> Cursor<'a> {
         if self.at("(") {
             let start = self.pos;
             self.pos += 1;
-            self.enter()?;
+            self.enter(Nesting::Tuple)?;
             let mut items = Vec::new();
             self.list_of(")", "tuple item", |c| {
                 if c.at("(") || c.peek().is_some_and(|b| b != b')') {
@@ -481,7 +482,7 @@ impl<'a> Cursor<'a> {
             if items.is_empty() {
                 return self.error(start, "expected a value in the tuple");
             }
-            self.leave();
+            self.leave(Nesting::Tuple);
             return Ok(Some(Value::Array(self.names.array(items))));
         }
         if self.at("[") {
@@ -490,7 +491,7 @@ impl<'a> Cursor<'a> {
                 return Ok(Some(Value::Array(self.names.array(Vec::new()))));
             }
             self.pos = start + 1;
-            self.enter()?;
+            self.enter(Nesting::List)?;
             let mut items = Vec::new();
             self.list_of("]", "value", |c| match c.untyped_item(false)? {
                 Some(Value::Path(_)) => c.expected("a list item"),
@@ -503,7 +504,7 @@ impl<'a> Cursor<'a> {
             if items.is_empty() {
                 return self.error(start, "expected a value in the list");
             }
-            self.leave();
+            self.leave(Nesting::List);
             return Ok(Some(Value::Array(self.names.array(items))));
         }
         if self.at("<") {
