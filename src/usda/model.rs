@@ -971,6 +971,29 @@ pub struct PrimSpec {
     pub indexes: PrimIndexes,
 }
 
+/// Drops the prims below with a loop, not a recursion: a layer may nest prims far deeper
+/// (5.8 * 10^4 levels, as deep as usd-core reads) than a thread's stack could recurse.
+impl Drop for PrimSpec {
+    fn drop(&mut self) {
+        let mut below = Vec::new();
+        self.move_nested_into(&mut below);
+        while let Some(mut prim) = below.pop() {
+            // Dropped at the end of the turn, with nothing nested left in it.
+            prim.move_nested_into(&mut below);
+        }
+    }
+}
+
+impl PrimSpec {
+    /// Moves the child prims and the variants' prims into `below`.
+    fn move_nested_into(&mut self, below: &mut Vec<PrimSpec>) {
+        below.append(&mut self.children);
+        for set in self.variant_sets.iter_mut() {
+            below.extend(set.variants.drain(..).map(|variant| variant.prim));
+        }
+    }
+}
+
 /// A prim's `reorder nameChildren` and `reorder properties` lists: rarely authored, so one
 /// pointer on every prim holds both.
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -607,7 +607,7 @@ impl<'a> Reader<'a> {
                 break;
             }
         }
-        (shell.children, resume, pending)
+        (std::mem::take(&mut shell.children), resume, pending)
     }
 
     /// `reorder <word> = NameList`, soft until the name list.
