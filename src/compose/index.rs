@@ -186,8 +186,8 @@ struct InstanceArc {
 /// `PcpErrorType_IndexCapacityExceeded` past it).
 pub const MAX_NODES: usize = 65_535;
 /// Namespace this much deeper than the deepest prim any loaded layer authors means runaway
-/// arcs (a class reaching its own ancestor). Counted from the authored depth, so a layer
-/// nested as deep as it may be ([`crate::usda::MAX_DEPTH`]) composes whole, while arcs
+/// arcs (a class reaching its own ancestor). Counted from the authored depth, so a deep
+/// layer composes whole (up to [`MAX_STAGE_WORK_BUDGET`]), while arcs
 /// that keep re-entering themselves stop as soon in a shallow scene as before.
 pub const MAX_NAMESPACE_DEPTH: usize = 256;
 /// Indexing work one stage may take: the sum, over every index built (nested builds
@@ -198,6 +198,14 @@ pub const MAX_NAMESPACE_DEPTH: usize = 256;
 /// keep re-entering themselves a level deeper (namespace hundreds of levels deep, each
 /// index a thousand nodes) reach it in about a second, where usd-core never finishes.
 pub const STAGE_WORK_BUDGET: u64 = 50_000_000;
+/// The budget is at least this many times the work of indexing every authored prim once
+/// (their depths summed): indexing a prim without arcs costs a few units per level.
+const AUTHORED_WORK_FACTOR: u64 = 4;
+/// The most work a stage may take whatever its layers author. Composed paths are strings,
+/// so a chain of nested prims costs the square of its depth: 1.5 * 10^4 levels take
+/// 1.1 * 10^8 units, 5.6 s and 1.05 GB; 4.5 * 10^4 would take 10^9 units, 60 s and 9 GB.
+/// Past about 2 * 10^4 levels the rest is cut, with an error at the prim.
+const MAX_STAGE_WORK_BUDGET: u64 = 200_000_000;
 /// A site more levels than this below the prim it serves means runaway arcs. Each
 /// level of growth needs one more hop through an arc authored above a deeper target;
 /// real asset chains stay within a few levels of the prim they compose.
@@ -1216,12 +1224,14 @@ struct LastSite<'a> {
 
 impl<'a> Indexer<'a> {
     pub fn new(layers: &'a LayerSet, root: LayerId) -> Self {
-        let deepest = layers
-            .layers
-            .iter()
-            .map(|l| authored_depth(&l.layer.root_prims));
+        let (mut deepest, mut authored_work) = (0, 0);
+        for layer in &layers.layers {
+            let (depth, work) = authored_namespace(&layer.layer.root_prims);
+            deepest = deepest.max(depth);
+            authored_work += work;
+        }
         let mut indexer = Indexer {
-            namespace_limit: MAX_NAMESPACE_DEPTH + deepest.max().unwrap_or(0),
+            namespace_limit: MAX_NAMESPACE_DEPTH + deepest,
             layers,
             stacks: Vec::new(),
             stack_of: HashMap::new(),
@@ -1229,7 +1239,10 @@ impl<'a> Indexer<'a> {
             reported: Default::default(),
             root_stack: 0,
             work: 0,
-            work_budget: STAGE_WORK_BUDGET,
+            // Composing what the layers author (a chain of 10^4 nested prims: 5 * 10^7
+            // units) is no runaway, up to what this composer affords.
+            work_budget: (AUTHORED_WORK_FACTOR.saturating_mul(authored_work))
+                .clamp(STAGE_WORK_BUDGET, MAX_STAGE_WORK_BUDGET),
             budget_reported: false,
             last_arc: None,
             instanceable_prims: HashSet::new(),
@@ -1322,9 +1335,17 @@ impl<'a> Indexer<'a> {
     }
 
     /// Reports an exhausted budget once per stage, at the first arc it stops (or, when
-    /// the budget ran out with no arc left to add, at the last arc added).
+    /// the budget ran out with no arc left to add, at the last arc added, or at the prim).
     pub fn report_budget(&mut self, refused: Option<ArcOrigin>, prim: &str) {
-        let origin = refused.or(self.last_arc);
+        // Without arcs (a plain hierarchy too deep to afford), at the prim's own spec.
+        let origin = refused.or(self.last_arc).or_else(|| {
+            let specs = self.specs_at(self.root_stack, prim);
+            let (layer, spec) = specs.first()?;
+            Some(ArcOrigin {
+                layer: layer.layer,
+                span: spec.span,
+            })
+        });
         if let Some(origin) = origin.filter(|_| !self.budget_reported) {
             self.budget_reported = true;
             self.report(CompositionErrorKind::CapacityExceeded, origin, prim);
@@ -2988,19 +3009,22 @@ fn disable_non_instanceable(g: &mut PrimIndex, n: NodeId, is_root: bool, nested:
 }
 
 /// The namespace depth of the deepest prim among `prims` and their descendants, variants'
-/// prims included (`/A{v=x}B` is `/A/B`).
-fn authored_depth(prims: &[crate::usda::model::PrimSpec]) -> usize {
-    prims
-        .iter()
-        .map(|prim| {
+/// prims included (`/A{v=x}B` is `/A/B`), and the sum of every such prim's depth: the
+/// work of indexing each prim once, in [`STAGE_WORK_BUDGET`]'s units. A loop, not a
+/// recursion: layers nest deeper than a thread's stack could recurse.
+fn authored_namespace(prims: &[crate::usda::model::PrimSpec]) -> (usize, u64) {
+    let (mut deepest, mut work) = (0, 0u64);
+    let mut open: Vec<(&[crate::usda::model::PrimSpec], usize)> = vec![(prims, 1)];
+    while let Some((prims, depth)) = open.pop() {
+        for prim in prims {
+            deepest = deepest.max(depth);
+            work = work.saturating_add(depth as u64);
+            open.push((&prim.children, depth + 1));
             let variants = prim.variant_sets.iter().flat_map(|set| &set.variants);
-            let below = variants
-                .map(|variant| authored_depth(&variant.prim.children))
-                .chain([authored_depth(&prim.children)]);
-            1 + below.max().unwrap_or(0)
-        })
-        .max()
-        .unwrap_or(0)
+            open.extend(variants.map(|variant| (&variant.prim.children[..], depth + 1)));
+        }
+    }
+    (deepest, work)
 }
 
 #[cfg(test)]
