@@ -71,6 +71,21 @@ fn print_all(text: &str) -> ExitCode {
 }
 
 fn main() -> ExitCode {
+    // A layer may nest as deep as usd-core reads (5.8 * 10^4 prims): composing, judging,
+    // writing and dropping it recurse that deep, past the main thread's 8 MiB.
+    let command = std::thread::Builder::new()
+        .stack_size(luxlint::lint::WORKER_STACK_BYTES)
+        .spawn(run);
+    match command {
+        Ok(thread) => thread
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+        // Without a thread for it (out of memory), on this one.
+        Err(_) => run(),
+    }
+}
+
+fn run() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match args.first().map(String::as_str) {
         Some("check") => check_command(&args[1..]),

@@ -7,8 +7,7 @@ use std::path::{Path, PathBuf};
 
 use luxlint::usda::model::{AuthoredValue, FieldValue, Layer};
 use luxlint::usda::{
-    HeaderMode, MAX_DEPTH, MAX_PATH_DEPTH, ParseError, STACK_SAFE_DEPTH, parse_layer,
-    read_layer_bytes,
+    HeaderMode, MAX_PATH_DEPTH, ParseError, STACK_SAFE_DEPTH, parse_layer, read_layer_bytes,
 };
 use luxlint::value::Value;
 
@@ -363,7 +362,16 @@ fn nested(kind: &str, n: usize) -> String {
             wrap("(", "1", ")")
         ),
         "prim" => wrap("def \"P\"\n{\n", "", "}\n"),
-        "target" => prim_body(&format!("rel r = <{}>", wrap("/A.r[", "/B", "]"))),
+        // A variant set in each variant, under one prim.
+        "variant" => prim_body(&wrap("variantSet \"v\" = {\n\"a\" {\n", "", "}\n}\n")),
+        // A prim with a variant set in each variant.
+        "variant prim" => wrap(
+            "def \"P\"\n{\nvariantSet \"v\" = {\n\"a\" {\n",
+            "",
+            "}\n}\n}\n",
+        ),
+        // A path value (usd-core rejects target paths with targets as relationship targets).
+        "target" => prim_body(&format!("string s = <{}>", wrap("/A.r[", "/B", "]"))),
         _ => unreachable!("no such case"),
     };
     let body = body
@@ -373,19 +381,24 @@ fn nested(kind: &str, n: usize) -> String {
     format!("#usda 1.0\n{body}")
 }
 
-const DEEP_KINDS: [&str; 6] = [
-    "dictionary",
-    "list",
-    "untyped list",
-    "untyped tuple",
-    "prim",
-    "target",
+/// usd-core 26.11 reading each kind alone on its 8 MiB stack (`Sdf.Layer.FindOrOpen` in
+/// a subprocess, bisected): the deepest layer it read, and the first depth that killed it
+/// with a stack overflow (SIGSEGV). A "variant prim" level is a prim and a variant.
+const USD_CORE_DEPTHS: [(&str, usize, usize); 7] = [
+    ("prim", 58_000, 58_250),
+    ("variant", 26_125, 26_250),
+    ("variant prim", 18_000, 18_062),
+    ("dictionary", 34_875, 35_000),
+    ("list", 174_000, 174_500),
+    ("untyped list", 174_000, 174_500),
+    ("untyped tuple", 104_500, 105_000),
 ];
 
 #[test]
-fn nesting_to_a_hundred_thousand_levels_is_an_error_not_a_crash() {
-    for kind in DEEP_KINDS.into_iter().chain(["tuple"]) {
-        let text = nested(kind, 100_000);
+fn nesting_far_past_what_usd_core_reads_is_an_error_not_a_crash() {
+    let kinds = USD_CORE_DEPTHS.iter().map(|&(kind, ..)| kind);
+    for kind in kinds.chain(["tuple", "target"]) {
+        let text = nested(kind, 1_000_000);
         let result = on_small_stack(move || read(&text).map(|_| ()));
         let error = result.expect_err(kind);
         assert!(
@@ -397,27 +410,35 @@ fn nesting_to_a_hundred_thousand_levels_is_an_error_not_a_crash() {
 }
 
 #[test]
-fn nesting_up_to_the_limit_is_read() {
-    // usd-core reads all of these at this depth (it accepts 10^4 levels). Past
-    // STACK_SAFE_DEPTH the read is done again on a deep stack of its own.
-    for kind in DEEP_KINDS {
-        let (deep_stack, limit) = match kind {
-            "target" => (None, MAX_PATH_DEPTH),
-            _ => (Some(STACK_SAFE_DEPTH + 1), MAX_DEPTH),
-        };
-        let depth = if kind == "prim" { limit } else { limit - 1 };
-        for depth in deep_stack.into_iter().chain([depth]) {
+fn nesting_as_deep_as_usd_core_reads_is_read() {
+    // Past STACK_SAFE_DEPTH the read is done again on a deep stack of its own; the limit
+    // is where usd-core's stack would overflow, each kind of level costing what it costs
+    // usd-core.
+    for (kind, deepest, fatal) in USD_CORE_DEPTHS {
+        for depth in [STACK_SAFE_DEPTH + 1, deepest] {
             let text = nested(kind, depth);
             let result = on_small_stack(move || read(&text).map(|_| ()));
             assert!(result.is_ok(), "{kind} at depth {depth}: {result:?}");
         }
+        // Within 1% past the depth that killed usd-core, an error at the level too deep.
+        let text = nested(kind, fatal + fatal / 100);
+        let length = text.len();
+        let error = on_small_stack(move || read(&text).expect_err("past usd-core's stack"));
+        assert!(
+            error.message.contains("past what usd-core can read"),
+            "{kind}: {}",
+            error.message
+        );
+        assert!(
+            error.offset < length / 2,
+            "{kind}: at the opening, {error:?}"
+        );
     }
-    // One level more is the error (a prim at the limit holds nothing deeper).
-    let text = nested("prim", MAX_DEPTH + 1);
-    let error = on_small_stack(move || read(&text).expect_err("past the limit"));
-    assert_eq!(
-        error.message,
-        format!("nesting deeper than {MAX_DEPTH} levels")
+    let text = nested("target", MAX_PATH_DEPTH);
+    let result = on_small_stack(move || read(&text).map(|_| ()));
+    assert!(
+        result.is_ok(),
+        "target at depth {MAX_PATH_DEPTH}: {result:?}"
     );
 }
 
@@ -434,12 +455,18 @@ fn deep_layers_agree_with_usd_core() {
     }
     let dir = std::env::temp_dir().join(format!("luxlint-deep-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("a temporary directory");
-    for kind in DEEP_KINDS.into_iter().filter(|&kind| kind != "target") {
-        let depth = if kind == "prim" {
-            MAX_DEPTH
-        } else {
-            MAX_DEPTH - 1
-        };
+    // Past the 1,000 levels an earlier reader stopped at, within usd-core's reach. Prim
+    // paths make a record the square of the depth (prims: 33 MB), so those stay shallower.
+    let depths = [
+        ("prim", 4_000),
+        ("variant", 1_500),
+        ("variant prim", 1_500),
+        ("dictionary", 30_000),
+        ("list", 150_000),
+        ("untyped list", 150_000),
+        ("untyped tuple", 100_000),
+    ];
+    for (kind, depth) in depths {
         let name = format!("{}.usda", kind.replace(' ', "-"));
         std::fs::write(dir.join(name), nested(kind, depth)).expect("write a deep layer");
     }
@@ -455,6 +482,19 @@ fn deep_layers_agree_with_usd_core() {
         return;
     }
     let records = String::from_utf8(out.stdout).expect("UTF-8 records");
+    // Writing and composing records recurse as deep as the layer: a stack the CLI's size.
+    let compared = std::thread::Builder::new()
+        .stack_size(luxlint::lint::WORKER_STACK_BYTES)
+        .spawn(move || compare_deep_records(&dir, &records))
+        .expect("a thread")
+        .join()
+        .expect("no panic or overflow");
+    assert_eq!(compared, depths.len(), "a record per layer");
+}
+
+/// Compares each of the oracle's `records` with luxlint's record of the same file of
+/// `dir`, and removes `dir`; returns how many it compared.
+fn compare_deep_records(dir: &Path, records: &str) -> usize {
     let mut compared = 0;
     for line in records.lines() {
         let theirs: serde_json::Value = serde_json::from_str(line).expect("a JSON record");
@@ -474,8 +514,8 @@ fn deep_layers_agree_with_usd_core() {
         }
         compared += 1;
     }
-    let _ = std::fs::remove_dir_all(&dir);
-    assert_eq!(compared, DEEP_KINDS.len() - 1, "a record per layer");
+    let _ = std::fs::remove_dir_all(dir);
+    compared
 }
 
 #[test]

@@ -1103,11 +1103,28 @@ fn a_closed_stdout_ends_the_output_quietly() {
 }
 
 #[test]
-fn layers_nested_as_deep_as_allowed_are_composed_and_judged_on_every_worker() {
-    // 999 animated Xforms and a light at the bottom, in two files so two workers run:
-    // each composes and judges the light 1,000 levels down (2-4 MiB of stack in a debug
-    // build, more than a thread's default).
-    let depth = luxlint::usda::MAX_DEPTH;
+fn a_layer_nested_past_the_main_threads_stack_is_checked() {
+    // One file: checked on the command's own thread. 5,000 levels take more than the
+    // main thread's 8 MiB in a debug build.
+    let depth = 5_000;
+    let mut text = String::from("#usda 1.0\n");
+    text.push_str(&"def Xform \"P\"\n{\n".repeat(depth - 1));
+    text.push_str("def SphereLight \"L\"\n{\n    float inputs:intensity = -1\n}\n");
+    text.push_str(&"}\n".repeat(depth - 1));
+    let t = Temp::new("deeper");
+    t.write("a.usda", &text);
+    let (status, report) = json(t.path(), &["a.usda"]);
+    assert_eq!(status, 1, "the negative light is an error: {report}");
+    let found = findings_of(&report, "negative-emission");
+    assert_eq!(found.len(), 1, "{report}");
+}
+
+#[test]
+fn layers_nested_deep_are_composed_and_judged_on_every_worker() {
+    // 1,999 animated Xforms and a light at the bottom, in two files so two workers run:
+    // each composes and judges the light 2,000 levels down (4-8 MiB of stack in a debug
+    // build, more than a thread's default 2 MiB).
+    let depth = 2_000;
     let mut text = String::from("#usda 1.0\n");
     for _ in 1..depth {
         text.push_str(

@@ -118,11 +118,11 @@ pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Diag
     all
 }
 
-/// The stack of a worker thread. Composing and checking walk the namespace recursively, so
-/// a scene nested as deep as a layer may be ([`crate::usda::MAX_DEPTH`] levels) needs
-/// 2-4 MiB in a debug build: more than a thread's default 2 MiB, less than the main
-/// thread's 8 MiB (where one worker's items run). Only the pages used are ever touched.
-const WORKER_STACK_BYTES: usize = 64 << 20;
+/// The stack of a worker thread (and of the CLI's command). Composing and checking walk
+/// the namespace recursively, so a scene nested as deep as a layer may be (5.8 * 10^4
+/// prims, [`crate::usda::lex::Nesting`]) needs about 50 MiB in a release build, several
+/// times that in a debug build. Only the pages used are ever touched.
+pub const WORKER_STACK_BYTES: usize = 1 << 30;
 
 /// `items.iter().map(f)` on up to `threads` threads taking items from a shared queue;
 /// results come back in item order. A panic in `f` is raised again here. One thread's

@@ -18,7 +18,7 @@ mod engine;
 pub mod suppress;
 
 pub(crate) use engine::map_in_parallel;
-pub use engine::{Light, run_rules};
+pub use engine::{Light, WORKER_STACK_BYTES, run_rules};
 
 pub use config::{Config, ConfigError, RuleSettings};
 
