@@ -973,23 +973,29 @@ pub struct PrimSpec {
 
 /// Drops the prims below with a loop, not a recursion: a layer may nest prims far deeper
 /// (5.8 * 10^4 levels, as deep as usd-core reads) than a thread's stack could recurse.
+/// The lists are taken whole, never copied: one may hold 10^5 prims.
 impl Drop for PrimSpec {
     fn drop(&mut self) {
-        let mut below = Vec::new();
-        self.move_nested_into(&mut below);
-        while let Some(mut prim) = below.pop() {
-            // Dropped at the end of the turn, with nothing nested left in it.
-            prim.move_nested_into(&mut below);
+        let mut lists = Vec::new();
+        self.take_nested(&mut lists);
+        while let Some(list) = lists.last_mut() {
+            match list.pop() {
+                // Dropped at the end of the turn, with nothing nested left in it.
+                Some(mut prim) => prim.take_nested(&mut lists),
+                None => drop(lists.pop()),
+            }
         }
     }
 }
 
 impl PrimSpec {
-    /// Moves the child prims and the variants' prims into `below`.
-    fn move_nested_into(&mut self, below: &mut Vec<PrimSpec>) {
-        below.append(&mut self.children);
+    /// Moves the list of child prims, and the variants' prims, onto `lists`.
+    fn take_nested(&mut self, lists: &mut Vec<Vec<PrimSpec>>) {
+        if !self.children.is_empty() {
+            lists.push(std::mem::take(&mut self.children));
+        }
         for set in self.variant_sets.iter_mut() {
-            below.extend(set.variants.drain(..).map(|variant| variant.prim));
+            lists.push(set.variants.drain(..).map(|variant| variant.prim).collect());
         }
     }
 }
@@ -1059,6 +1065,30 @@ pub struct Layer {
     pub root_prims: Vec<PrimSpec>,
     pub root_prim_order: Option<Vec<String>>,
     pub root_index: NameIndex,
+    /// Nested past what any caller's stack takes ([`super::STACK_SAFE_DEPTH`]): read, and
+    /// dropped, on a thread with a deep stack.
+    pub nested_deep: bool,
+}
+
+/// Values nest as deep as usd-core reads (10^5 lists) and drop recursively: a layer read
+/// on the deep stack is dropped on one too, whatever thread lets it go.
+impl Drop for Layer {
+    fn drop(&mut self) {
+        if !self.nested_deep {
+            return;
+        }
+        let contents = (
+            std::mem::take(&mut self.fields),
+            std::mem::take(&mut self.root_prims),
+        );
+        let dropper = std::thread::Builder::new()
+            .stack_size(super::lex::DEEP_READ_STACK_BYTES)
+            .spawn(move || drop(contents));
+        // Without a thread for it (out of memory), here.
+        if let Ok(dropper) = dropper {
+            let _ = dropper.join();
+        }
+    }
 }
 
 impl Layer {

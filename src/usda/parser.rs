@@ -7,7 +7,7 @@ use std::cmp::Ordering;
 use std::collections::{HashMap, HashSet, VecDeque};
 use std::hash::{Hash, Hasher};
 
-use super::lex::{Cursor, DEEP_READ_STACK_BYTES, MAX_DEPTH, Nesting, PResult, STACK_SAFE_DEPTH};
+use super::lex::{Cursor, DEEP_READ_STACK_BYTES, Nesting, PResult, STACK_SAFE_DEPTH};
 use super::model::*;
 use super::names::{Name, NameTable};
 use super::path::{identifier_len, make_absolute, parse_path, strip_variant_selections};
@@ -135,7 +135,14 @@ pub(super) fn read_in_chunks(
     let deep = std::thread::scope(|scope| {
         std::thread::Builder::new()
             .stack_size(DEEP_READ_STACK_BYTES)
-            .spawn_scoped(scope, || read_to_depth(text, mode, 1, MAX_DEPTH).0)
+            .spawn_scoped(scope, || {
+                // Levels are limited by what usd-core's stack holds alone.
+                let read = read_to_depth(text, mode, 1, usize::MAX).0;
+                read.map(|mut layer| {
+                    layer.nested_deep = true;
+                    layer
+                })
+            })
             .ok()?
             .join()
             .ok()
