@@ -207,17 +207,17 @@ pub enum Nesting {
 
 impl Nesting {
     /// The bytes of usd-core 26.11's 8 MiB stack ([`USD_CORE_STACK`]) one level takes:
-    /// 8 MiB over the first depth that overflows it, measured with `Sdf.Layer.FindOrOpen`
-    /// on a chain of one kind (58,250 prims, 26,250 variants, 35,000 dictionaries,
-    /// 174,500 lists, 105,000 tuples), rounded down so every depth it reads is read. Kinds
-    /// add up: 18,062 levels of a prim in a variant overflow it (8 MiB / (144 + 319)).
-    pub fn usd_core_bytes(self) -> usize {
+    /// 8 MiB over the deepest chain of one kind it read with `Sdf.Layer.FindOrOpen`
+    /// (58,000 prims, 26,125 variants, 34,875 dictionaries, 174,000 lists, 104,500
+    /// tuples), rounded down so every depth it reads is read; it died within 0.5% deeper.
+    /// Kinds add up: 18,062 levels of a prim in a variant killed it (8 MiB / (144 + 321)).
+    pub const fn usd_core_bytes(self) -> usize {
         match self {
             Nesting::Prim => 144,
-            Nesting::Variant => 319,
-            Nesting::Dictionary => 239,
+            Nesting::Variant => 321,
+            Nesting::Dictionary => 240,
             Nesting::List => 48,
-            Nesting::Tuple => 79,
+            Nesting::Tuple => 80,
         }
     }
 }
@@ -226,10 +226,6 @@ impl Nesting {
 /// of its own: a layer nested past what this holds kills it (SIGSEGV), so such a layer
 /// is an error here, at the level that would not fit.
 pub const USD_CORE_STACK: usize = 8 << 20;
-
-/// The most levels a layer can nest (lists, the cheapest kind, all the way). Real layers
-/// nest a few dozen levels.
-pub const MAX_DEPTH: usize = USD_CORE_STACK / 48;
 
 /// The nesting a read handles on whatever stack its caller has (2 MiB: cargo's test
 /// threads; a prim level costs about 9 KiB of stack in a debug build). A layer nested
@@ -250,7 +246,8 @@ pub struct Cursor<'a> {
     pub src: &'a str,
     pub pos: usize,
     pub depth: usize,
-    /// The nesting this read allows: [`STACK_SAFE_DEPTH`] or [`MAX_DEPTH`].
+    /// The levels this read allows: [`STACK_SAFE_DEPTH`], or any number (the deep read,
+    /// which [`USD_CORE_STACK`] limits).
     pub depth_limit: usize,
     /// Whether the read stopped at `depth_limit`.
     pub depth_limit_hit: bool,
