@@ -1328,6 +1328,12 @@ impl<'a> Indexer<'a> {
         self.work
     }
 
+    /// The stage's work budget, for tests of its size.
+    #[cfg(test)]
+    pub fn work_budget(&self) -> u64 {
+        self.work_budget
+    }
+
     /// Whether the stage has used up its work budget: no arc is added any more, and
     /// the stage composes no further prims.
     pub fn budget_exhausted(&self) -> bool {

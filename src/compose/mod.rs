@@ -1421,6 +1421,37 @@ mod tests {
         assert!(text.starts_with("</L"), "the span is a reference: {text:?}");
     }
 
+    /// A plain hierarchy too deep for the budget (no arc to blame) is cut with an error at
+    /// a prim, not silently; and a layer's authored prims raise the budget to compose them:
+    /// a chain of 5,000 (12.5 * 10^6 units of depth) gets four times that.
+    #[test]
+    fn deep_plain_hierarchies_get_the_budget_they_author() {
+        let chain = |depth: usize| {
+            let mut text = String::from("#usda 1.0\n");
+            text.push_str(&"def \"P\"\n{\n".repeat(depth));
+            text.push_str(&"}\n".repeat(depth));
+            text
+        };
+        let scene = Scene::new("deep-plain-cut", &[("root.usda", &chain(300))]);
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose_with(Indexer::new(&layers, root).with_work_budget(1_000));
+        assert!(stage.prims.len() < 300, "cut: {}", stage.prims.len());
+        let [error] = stage.errors.as_slice() else {
+            panic!("one error: {:?}", stage.errors);
+        };
+        assert_eq!(error.kind, CompositionErrorKind::CapacityExceeded);
+        let text = &layers.get(error.origin.layer).text[error.origin.span.range()];
+        assert!(text.starts_with("def \"P\""), "at a prim: {text:?}");
+        let scene = Scene::new("deep-plain-budget", &[("root.usda", &chain(5_000))]);
+        let (layers, root) = load(&scene);
+        let indexer = Indexer::new(&layers, root);
+        assert_eq!(indexer.work_budget(), 4 * 5_000 * 5_001 / 2);
+        let scene = Scene::new("shallow-budget", &[("root.usda", &chain(10))]);
+        let (layers, root) = load(&scene);
+        let indexer = Indexer::new(&layers, root);
+        assert_eq!(indexer.work_budget(), index::STAGE_WORK_BUDGET);
+    }
+
     #[test]
     fn stage_work_budget_stops_composition_with_one_capacity_error() {
         const ROOTS: usize = 200;
