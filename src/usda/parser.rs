@@ -7,10 +7,11 @@ use std::cmp::Ordering;
 use std::collections::{HashMap, HashSet, VecDeque};
 use std::hash::{Hash, Hasher};
 
-use super::lex::{Cursor, DEEP_READ_STACK_BYTES, MAX_DEPTH, PResult, STACK_SAFE_DEPTH};
+use super::lex::{Cursor, DEEP_READ_STACK_BYTES, Nesting, PResult, STACK_SAFE_DEPTH};
 use super::model::*;
 use super::names::{Name, NameTable};
 use super::path::{identifier_len, make_absolute, parse_path, strip_variant_selections};
+use super::spec_path::SpecPath;
 use super::split::{self, Cancel, Chunk, ChunkParse, PARALLEL_BYTES};
 use super::types::{FieldType, Scalar, ValueType, field, spec, value_type};
 use super::values::parse_value_text;
@@ -121,7 +122,7 @@ pub fn parse_layer_in_chunks(text: &str, mode: HeaderMode, chunks: usize) -> PRe
 
 /// [`parse_layer_in_chunks`], and how many of the workers' reads were used. A layer
 /// nested past [`STACK_SAFE_DEPTH`] is read again, whole, on a thread with a stack for
-/// [`MAX_DEPTH`] levels.
+/// as deep as usd-core reads.
 pub(super) fn read_in_chunks(
     text: &str,
     mode: HeaderMode,
@@ -134,7 +135,14 @@ pub(super) fn read_in_chunks(
     let deep = std::thread::scope(|scope| {
         std::thread::Builder::new()
             .stack_size(DEEP_READ_STACK_BYTES)
-            .spawn_scoped(scope, || read_to_depth(text, mode, 1, MAX_DEPTH).0)
+            .spawn_scoped(scope, || {
+                // Levels are limited by what usd-core's stack holds alone.
+                let read = read_to_depth(text, mode, 1, usize::MAX).0;
+                read.map(|mut layer| {
+                    layer.nested_deep = true;
+                    layer
+                })
+            })
             .ok()?
             .join()
             .ok()
@@ -443,7 +451,7 @@ impl<'a> Reader<'a> {
                 SpecKind::Layer,
                 &mut layer.fields,
                 Some(&mut layer.sublayers),
-                "/",
+                &SpecPath::Text("/"),
             )?;
             self.multiline_pad()?;
         }
@@ -504,7 +512,7 @@ impl<'a> Reader<'a> {
     /// A root prim statement with its line end; None (the position left to the caller to
     /// restore) if there is none here.
     fn root_prim(&mut self) -> PResult<Option<PrimSpec>> {
-        let Some(prim) = self.prim_spec("")? else {
+        let Some(prim) = self.prim_spec(&SpecPath::Text(""))? else {
             return Ok(None);
         };
         self.singleline_pad()?;
@@ -597,7 +605,7 @@ impl<'a> Reader<'a> {
         let (mut resume, mut pending) = (self.pos, self.untyped_samples_pending);
         while self.pos < stop && !cancel.is_set() {
             let children = shell.children.len();
-            match self.prim_item(&mut shell, path, 0, &mut seen) {
+            match self.prim_item(&mut shell, &SpecPath::Text(path), 0, &mut seen) {
                 Ok(true) if shell.children.len() > children => {}
                 _ => break,
             }
@@ -606,7 +614,7 @@ impl<'a> Reader<'a> {
                 break;
             }
         }
-        (shell.children, resume, pending)
+        (std::mem::take(&mut shell.children), resume, pending)
     }
 
     /// `reorder <word> = NameList`, soft until the name list.
@@ -676,7 +684,7 @@ impl<'a> Reader<'a> {
     }
 
     /// PrimSpec; `parent` is the parent's path ("" for root prims).
-    fn prim_spec(&mut self, parent: &str) -> PResult<Option<PrimSpec>> {
+    fn prim_spec(&mut self, parent: &SpecPath) -> PResult<Option<PrimSpec>> {
         let start = self.pos;
         let specifier = if self.keyword("def") {
             Specifier::Def
@@ -714,8 +722,9 @@ impl<'a> Reader<'a> {
         if !is_identifier(&name) {
             return self.error(name_start, format!("'{name}' is not a valid prim name"));
         }
-        let path = format!("{parent}/{name}");
-        let mut prim = PrimSpec::new(specifier, type_name, name, name_span, start);
+        // The prim gets its name once its contents are read: until then the path borrows it.
+        let mut prim = PrimSpec::new(specifier, type_name, String::new(), name_span, start);
+        let path = SpecPath::Prim(parent, &name);
         self.multiline_pad()?;
         if self.at("(") {
             self.metadata_block(SpecKind::Prim, &mut prim.fields, None, &path)?;
@@ -726,14 +735,15 @@ impl<'a> Reader<'a> {
             return Ok(None);
         }
         declare_variant_sets(&mut prim);
-        self.enter()?;
+        self.enter(Nesting::Prim)?;
         self.prim_contents(&mut prim, &path)?;
         // Growth by doubling leaves up to half of the list unused, for the layer's life.
         prim.children = crate::value::exact(std::mem::take(&mut prim.children));
-        self.leave();
+        self.leave(Nesting::Prim);
         if !self.eat("}") {
             return self.expected("'}'");
         }
+        prim.name = name;
         prim.span = span(start, self.pos);
         Ok(Some(prim))
     }
@@ -768,7 +778,7 @@ impl<'a> Reader<'a> {
 
     /// PrimContents: items, each ended by a statement separator (properties, orders) or
     /// a line end (prims, variant sets).
-    fn prim_contents(&mut self, prim: &mut PrimSpec, path: &str) -> PResult<()> {
+    fn prim_contents(&mut self, prim: &mut PrimSpec, path: &SpecPath) -> PResult<()> {
         let first_property = self.properties.len();
         let read = self.prim_items(prim, path, first_property);
         // Exactly: `extend` alone would round a short list up to four records.
@@ -784,7 +794,7 @@ impl<'a> Reader<'a> {
     fn prim_items(
         &mut self,
         prim: &mut PrimSpec,
-        path: &str,
+        path: &SpecPath,
         first_property: usize,
     ) -> PResult<()> {
         self.multiline_pad()?;
@@ -794,7 +804,7 @@ impl<'a> Reader<'a> {
         };
         loop {
             if self.pos >= self.next_chunk
-                && let Some(chunk) = self.chunk_here(path)
+                && let Some(chunk) = self.chunk_here(&path.text())
             {
                 for child in chunk.prims {
                     if !seen.children.insert(child.name.clone()) {
@@ -822,7 +832,7 @@ impl<'a> Reader<'a> {
     fn prim_item(
         &mut self,
         prim: &mut PrimSpec,
-        path: &str,
+        path: &SpecPath,
         first_property: usize,
         seen: &mut SeenNames,
     ) -> PResult<bool> {
@@ -938,7 +948,7 @@ impl<'a> Reader<'a> {
         first: usize,
         slots: &mut HashMap<Name, usize>,
         new: PropertySpec,
-        path: &str,
+        path: &SpecPath,
     ) -> PResult<()> {
         let own = &properties[first..];
         let repeated = if own.len() < SeenNames::SCANNED_PROPERTIES {
@@ -1071,7 +1081,7 @@ impl<'a> Reader<'a> {
     }
 
     /// PropertySpec = AttributeSpec | RelationshipSpec | list-op connect / targets.
-    fn property_spec(&mut self, prim_path: &str) -> PResult<Option<PropertySpec>> {
+    fn property_spec(&mut self, prim_path: &SpecPath) -> PResult<Option<PropertySpec>> {
         let save = self.pos;
         if let Some(p) = self.attribute_spec(prim_path, None)? {
             return Ok(Some(p));
@@ -1109,7 +1119,7 @@ impl<'a> Reader<'a> {
     /// `custom`? (`config` | `uniform`)? Type ('[' ']')? Name ...
     fn attribute_spec(
         &mut self,
-        prim_path: &str,
+        prim_path: &SpecPath,
         list_edit: Option<(ListOpKind, usize)>,
     ) -> PResult<Option<PropertySpec>> {
         let start = list_edit.map_or(self.pos, |(_, s)| s);
@@ -1202,7 +1212,7 @@ impl<'a> Reader<'a> {
             let meta_save = self.pos;
             self.inline_pad()?;
             if self.at("(") {
-                let property_path = format!("{prim_path}.{name}");
+                let property_path = SpecPath::Property(prim_path, name);
                 self.metadata_block(SpecKind::Attribute, &mut fields, None, &property_path)?;
                 self.inline_pad()?;
             } else {
@@ -1328,7 +1338,7 @@ impl<'a> Reader<'a> {
     fn connect_value(
         &mut self,
         kind: ListOpKind,
-        prim_path: &str,
+        prim_path: &SpecPath,
         start: usize,
     ) -> PResult<ListOp<String>> {
         let items = self.path_list_value()?;
@@ -1367,7 +1377,7 @@ impl<'a> Reader<'a> {
         &mut self,
         kind: ListOpKind,
         items: Option<Vec<Spanned<String>>>,
-        prim_path: &str,
+        prim_path: &SpecPath,
         start: usize,
         usage: PathUse,
     ) -> PResult<ListEdit<String>> {
@@ -1387,7 +1397,8 @@ impl<'a> Reader<'a> {
             None => Vec::new(),
             Some(items) => items,
         };
-        let anchor = strip_variant_selections(prim_path);
+        // Written out once per statement, and only for a relative path.
+        let mut anchor = None;
         let mut out: Vec<Spanned<String>> = Vec::with_capacity(items.len());
         let mut seen = ListIndex::default();
         for item in items {
@@ -1413,7 +1424,12 @@ impl<'a> Reader<'a> {
                 }
                 _ => {}
             }
-            let Some(absolute) = make_absolute(&item.value, &anchor) else {
+            let anchor: &str = if item.value.starts_with('/') {
+                ""
+            } else {
+                anchor.get_or_insert_with(|| strip_variant_selections(&prim_path.text()))
+            };
+            let Some(absolute) = make_absolute(&item.value, anchor) else {
                 return self.error(at, format!("'{}' cannot be made absolute", item.value));
             };
             if absolute == "/" {
@@ -1467,7 +1483,7 @@ impl<'a> Reader<'a> {
 
     fn relationship_spec(
         &mut self,
-        prim_path: &str,
+        prim_path: &SpecPath,
         list_edit: Option<(ListOpKind, usize)>,
     ) -> PResult<Option<PropertySpec>> {
         let start = list_edit.map_or(self.pos, |(_, s)| s);
@@ -1517,7 +1533,7 @@ impl<'a> Reader<'a> {
                     let meta_save = self.pos;
                     self.inline_pad()?;
                     if self.at("(") {
-                        let property_path = format!("{prim_path}.{name}");
+                        let property_path = SpecPath::Property(prim_path, name);
                         self.metadata_block(
                             SpecKind::Relationship,
                             &mut fields,
@@ -1542,7 +1558,7 @@ impl<'a> Reader<'a> {
     }
 
     /// variantSet "name" = { "variant" (metadata)? { contents } ... }
-    fn variant_set(&mut self, prim_path: &str) -> PResult<Option<VariantSetSpec>> {
+    fn variant_set(&mut self, prim_path: &SpecPath) -> PResult<Option<VariantSetSpec>> {
         let start = self.pos;
         if !(self.keyword("variantSet") && self.token_sep()?) {
             self.c.pos = start;
@@ -1584,7 +1600,7 @@ impl<'a> Reader<'a> {
                     format!("\"{variant_name}\" is not a valid variant name"),
                 );
             }
-            let variant_path = format!("{prim_path}{{{}={}}}", set.name, variant_name);
+            let variant_path = SpecPath::Variant(prim_path, &set.name, &variant_name);
             // A variant's prim spec is an `over` named after the variant, as Sdf records it.
             let mut prim = PrimSpec::new(
                 Specifier::Over,
@@ -1602,9 +1618,9 @@ impl<'a> Reader<'a> {
                 return self.expected("'{'");
             }
             declare_variant_sets(&mut prim);
-            self.enter()?;
+            self.enter(Nesting::Variant)?;
             self.prim_contents(&mut prim, &variant_path)?;
-            self.leave();
+            self.leave(Nesting::Variant);
             if !self.eat("}") {
                 return self.expected("'}'");
             }
@@ -1645,7 +1661,7 @@ impl<'a> Reader<'a> {
         kind: SpecKind,
         fields: &mut Fields,
         mut sublayers: Option<&mut Vec<SubLayer>>,
-        path: &str,
+        path: &SpecPath,
     ) -> PResult<()> {
         self.c.pos += 1; // '('
         self.multiline_pad()?;
@@ -1745,7 +1761,7 @@ impl<'a> Reader<'a> {
         kind: SpecKind,
         fields: &mut Fields,
         sublayers: Option<&mut Vec<SubLayer>>,
-        path: &str,
+        path: &SpecPath,
     ) -> PResult<bool> {
         let start = self.pos;
         // A bare string: the spec's comment.
@@ -2237,7 +2253,7 @@ impl<'a> Reader<'a> {
         &mut self,
         kind: SpecKind,
         fields: &mut Fields,
-        path: &str,
+        path: &SpecPath,
         start: usize,
     ) -> PResult<Option<bool>> {
         if self.keyword("kind") {
@@ -2338,7 +2354,7 @@ impl<'a> Reader<'a> {
         kind: SpecKind,
         fields: &mut Fields,
         op: ListOpKind,
-        path: &str,
+        path: &SpecPath,
         start: usize,
     ) -> PResult<()> {
         for (word, field_name, is_payload) in [
@@ -2610,7 +2626,7 @@ impl<'a> Reader<'a> {
 
     /// DictionaryValue: `{ type key = value ; dictionary key = {...} }`.
     fn dictionary(&mut self) -> PResult<Value> {
-        self.enter()?;
+        self.enter(Nesting::Dictionary)?;
         let start = self.pos;
         if !self.eat("{") {
             return self.expected("'{'");
@@ -2649,7 +2665,7 @@ impl<'a> Reader<'a> {
         if !self.eat("}") {
             return self.error(self.pos.max(start), "expected '}' closing the dictionary");
         }
-        self.leave();
+        self.leave(Nesting::Dictionary);
         // A dictionary value (even one of paths only) repairs usd-core's value reader.
         self.c.untyped_samples_pending = false;
         Ok(Value::Dictionary(entries.into()))
@@ -2815,6 +2831,7 @@ fn layer_offset_params(
                     depth: c.depth,
                     depth_limit: c.depth_limit,
                     depth_limit_hit: false,
+                    usd_core_stack: c.usd_core_stack,
                     untyped_samples_pending: c.untyped_samples_pending,
                     layer_hints_checked: c.layer_hints_checked,
                     names: NameTable::default(),
