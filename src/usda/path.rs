@@ -24,22 +24,53 @@ impl PathShape {
 }
 
 /// Identifier = (XID_Start | '_') XID_Continue*. Returns its byte length.
+#[inline]
 pub fn identifier_len(s: &str) -> usize {
     // ASCII fast path: most names are ASCII; fall back to Unicode at the first other byte.
     let bytes = s.as_bytes();
     match bytes.first() {
-        Some(b) if b.is_ascii_alphabetic() || *b == b'_' => {
-            let ascii = bytes
-                .iter()
-                .position(|b| !(b.is_ascii_alphanumeric() || *b == b'_'))
-                .unwrap_or(bytes.len());
-            if ascii == bytes.len() || bytes[ascii].is_ascii() {
-                return ascii;
+        Some(&b) if IDENTIFIER_BYTE[usize::from(b)] == START => {
+            let mut n = 1;
+            while let Some(&b) = bytes.get(n)
+                && IDENTIFIER_BYTE[usize::from(b)] != OTHER
+            {
+                n += 1;
+            }
+            if n == bytes.len() || bytes[n].is_ascii() {
+                return n;
             }
         }
         Some(b) if b.is_ascii() => return 0,
         _ => {}
     }
+    identifier_len_unicode(s)
+}
+
+/// What an ASCII byte is to an identifier: one table load per byte instead of the
+/// range compares of `is_ascii_alphanumeric`.
+const OTHER: u8 = 0;
+const START: u8 = 1;
+const DIGIT: u8 = 2;
+static IDENTIFIER_BYTE: [u8; 256] = {
+    let mut table = [OTHER; 256];
+    let mut b = 0;
+    while b < 128 {
+        let byte = b as u8;
+        table[b] = if byte.is_ascii_alphabetic() || byte == b'_' {
+            START
+        } else if byte.is_ascii_digit() {
+            DIGIT
+        } else {
+            OTHER
+        };
+        b += 1;
+    }
+    table
+};
+
+/// [`identifier_len`] past the ASCII fast path.
+#[cold]
+fn identifier_len_unicode(s: &str) -> usize {
     let mut chars = s.char_indices();
     match chars.next() {
         Some((_, c)) if c == '_' || is_xid_start(c) => {}
