@@ -148,7 +148,113 @@ pub fn scan_number(i: &str) -> NumberScan<'_> {
 }
 
 /// Converts a recognised number literal as usd-core's lexer does.
+#[inline]
 pub fn number_value(text: &str) -> NumberLiteral {
+    short_number_value(text.as_bytes()).unwrap_or_else(|| general_number_value(text))
+}
+
+/// Powers of ten that f64 holds exactly.
+const EXACT_POWERS_OF_TEN: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// [`number_value`] of the literals usda text nearly always holds, converted in one pass
+/// over the bytes: integers of up to 19 digits, and reals whose digits make an integer
+/// below 2^53 scaled by at most 10^22. Such a real is that integer times or divided by an
+/// exact power of ten: one IEEE operation, so correctly rounded, the same f64 as
+/// `str::parse` (Clinger's fast path). None for anything else (inf, nan, long or huge
+/// literals): [`general_number_value`] converts those.
+#[inline]
+fn short_number_value(bytes: &[u8]) -> Option<NumberLiteral> {
+    let (negative, digits) = match bytes.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        _ => (false, bytes),
+    };
+    let mut mantissa = 0u64;
+    let mut i = 0;
+    while let Some(&byte) = digits.get(i)
+        && byte.is_ascii_digit()
+    {
+        mantissa = mantissa
+            .wrapping_mul(10)
+            .wrapping_add(u64::from(byte - b'0'));
+        i += 1;
+    }
+    let integer_digits = i;
+    if i == digits.len() {
+        // 19 digits always fit a u64; a negative one must fit an i64 (and -0 is a real).
+        if integer_digits == 0 || integer_digits > 19 {
+            return None;
+        }
+        return Some(match (negative, mantissa) {
+            (false, _) => NumberLiteral::Unsigned(mantissa),
+            (true, 0) => NumberLiteral::Real(-0.0),
+            (true, _) => NumberLiteral::Signed(0i64.checked_sub_unsigned(mantissa)?),
+        });
+    }
+    let mut fraction_digits = 0;
+    if digits[i] == b'.' {
+        i += 1;
+        while let Some(&byte) = digits.get(i)
+            && byte.is_ascii_digit()
+        {
+            mantissa = mantissa
+                .wrapping_mul(10)
+                .wrapping_add(u64::from(byte - b'0'));
+            i += 1;
+            fraction_digits += 1;
+        }
+    }
+    if integer_digits + fraction_digits > 19 {
+        return None;
+    }
+    let mut exponent = -(fraction_digits as i32);
+    if let Some(b'e' | b'E') = digits.get(i) {
+        i += 1;
+        let exponent_negative = match digits.get(i) {
+            Some(b'-') => {
+                i += 1;
+                true
+            }
+            Some(b'+') => {
+                i += 1;
+                false
+            }
+            _ => false,
+        };
+        let exponent_start = i;
+        let mut written = 0i32;
+        while let Some(&byte) = digits.get(i)
+            && byte.is_ascii_digit()
+            && i - exponent_start < 4
+        {
+            written = written * 10 + i32::from(byte - b'0');
+            i += 1;
+        }
+        if i == exponent_start {
+            return None;
+        }
+        exponent += if exponent_negative { -written } else { written };
+    }
+    if i != digits.len() || integer_digits + fraction_digits == 0 || mantissa > 1 << 53 {
+        return None;
+    }
+    let power = *EXACT_POWERS_OF_TEN.get(exponent.unsigned_abs() as usize)?;
+    let magnitude = if exponent < 0 {
+        mantissa as f64 / power
+    } else {
+        mantissa as f64 * power
+    };
+    Some(NumberLiteral::Real(if negative {
+        -magnitude
+    } else {
+        magnitude
+    }))
+}
+
+/// [`number_value`] of any literal.
+fn general_number_value(text: &str) -> NumberLiteral {
     let is_integer = !text.contains(['.', 'e', 'E', 'i', 'n']);
     if is_integer {
         if let Some(magnitude) = text.strip_prefix('-') {
@@ -483,25 +589,24 @@ impl<'a> Cursor<'a> {
     pub fn string(&mut self) -> PResult<Option<String>> {
         let start = self.pos;
         let rest = self.rest();
-        let (quote, triple) = if rest.starts_with("\"\"\"") {
-            ("\"\"\"", true)
-        } else if rest.starts_with("'''") {
-            ("'''", true)
-        } else if rest.starts_with('"') {
-            ("\"", false)
-        } else if rest.starts_with('\'') {
-            ("'", false)
-        } else {
-            return Ok(None);
+        let quote = match rest.as_bytes().first() {
+            Some(&byte @ (b'"' | b'\'')) => byte,
+            _ => return Ok(None),
         };
-        let body_start = self.pos + quote.len();
+        let triple = rest.as_bytes().get(1..3) == Some(&[quote, quote][..]);
+        let quote_len = if triple { 3 } else { 1 };
+        let body_start = self.pos + quote_len;
         let bytes = self.src.as_bytes();
         let mut i = body_start;
         loop {
             if i >= bytes.len() {
                 return self.error(start, "unterminated string");
             }
-            if bytes[i..].starts_with(quote.as_bytes()) {
+            // The quote byte first, not a slice compare (a memcmp call): this runs for
+            // every byte of every string.
+            if bytes[i] == quote
+                && (!triple || bytes.get(i + 1..i + 3) == Some(&[quote, quote][..]))
+            {
                 break;
             }
             match bytes[i] {
@@ -522,7 +627,7 @@ impl<'a> Cursor<'a> {
         }
         // `i` may land inside a multi-byte char only after a backslash escape of one.
         let body_end = i;
-        self.pos = body_end + quote.len();
+        self.pos = body_end + quote_len;
         let raw = self.src.get(body_start..body_end).unwrap_or_default();
         Ok(Some(unescape(raw)))
     }
@@ -699,6 +804,135 @@ mod tests {
             number_value("18446744073709551616"),
             NumberLiteral::Real(1.8446744073709552e19)
         );
+    }
+
+    /// The one-pass conversion of short literals gives exactly what the general one
+    /// gives: the same kind, and bit for bit the same f64 (so the same f32 and f16 after
+    /// rounding), on edge literals and on a million random ones of every shape.
+    #[test]
+    fn short_numbers_convert_as_the_general_path() {
+        fn same(text: &str) {
+            let (short, general) = (number_value(text), general_number_value(text));
+            let bits = |n: NumberLiteral| match n {
+                NumberLiteral::Real(v) => (2, v.to_bits()),
+                NumberLiteral::Signed(v) => (1, v as u64),
+                NumberLiteral::Unsigned(v) => (0, v),
+            };
+            assert_eq!(bits(short), bits(general), "{text}");
+        }
+        let edges = [
+            "0",
+            "-0",
+            "00",
+            "-000",
+            "0.0",
+            "-0.0",
+            ".0",
+            "-.0",
+            "0.",
+            "-0.",
+            "1",
+            "-1",
+            "9007199254740992",
+            "9007199254740993",
+            "-9007199254740993",
+            "1.5",
+            ".5",
+            "5.",
+            "9223372036854775807",
+            "9223372036854775808",
+            "-9223372036854775808",
+            "-9223372036854775809",
+            "18446744073709551615",
+            "18446744073709551616",
+            "9999999999999999999",
+            "-9999999999999999999",
+            "0000000000000000000001",
+            "1e22",
+            "1e23",
+            "1e-22",
+            "1e-23",
+            "1E5",
+            "1e+5",
+            "1e-5",
+            "1.e5",
+            ".1e1",
+            "0e999",
+            "1e0000",
+            "1e00022",
+            "123456789012345678.9",
+            "1234567890123456789e-5",
+            "0.1",
+            "0.2",
+            "0.3",
+            "2.2250738585072014e-308",
+            "1.7976931348623157e308",
+            "9007199254740991.5",
+            "4.35",
+            "-55.67702",
+            "18.41163",
+            "0.8547275",
+            "inf",
+            "-inf",
+            "nan",
+            "1e400",
+            "1e-400",
+            "3.4028236e38",
+            "65504",
+            "65520",
+            "6.1035156e-5",
+            "5.9604645e-8",
+            "0.33333334",
+            "0.1000000000000000055511151231257827",
+        ];
+        for text in edges {
+            same(text);
+        }
+        // The common literals do take the one-pass conversion.
+        for text in [
+            "0",
+            "-3",
+            "18.41163",
+            "-55.67702",
+            ".5",
+            "1e-5",
+            "9007199254740992",
+        ] {
+            assert!(short_number_value(text.as_bytes()).is_some(), "{text}");
+        }
+        let mut random = crate::seeded::Seeded::new(12);
+        let mut text = String::new();
+        for _ in 0..1_000_000 {
+            text.clear();
+            if random.below(2) == 0 {
+                text.push('-');
+            }
+            let digits = |random: &mut crate::seeded::Seeded, text: &mut String, most: usize| {
+                for _ in 0..random.below(most + 1) {
+                    // Many zeros and nines: the edges of rounding and of the limits.
+                    let d = match random.below(4) {
+                        0 => 0,
+                        1 => 9,
+                        _ => random.below(10),
+                    };
+                    text.push(char::from(b'0' + d as u8));
+                }
+            };
+            digits(&mut random, &mut text, 20);
+            if random.below(3) > 0 {
+                text.push('.');
+                digits(&mut random, &mut text, 20);
+            }
+            if random.below(3) == 0 {
+                text.push(['e', 'E'][random.below(2)]);
+                text.push_str(["", "+", "-"][random.below(3)]);
+                digits(&mut random, &mut text, 3);
+            }
+            // Only what the scanner accepts reaches the conversion.
+            if matches!(scan_number(&text), NumberScan::Ok(t) if t.len() == text.len()) {
+                same(&text);
+            }
+        }
     }
 
     #[test]
