@@ -5,7 +5,7 @@
 use unicode_ident::is_xid_continue;
 
 use super::names::NameTable;
-use super::path::identifier_len;
+use super::path::{ascii_identifier_end, identifier_len, is_ascii_identifier_start};
 
 /// The first error of a layer (usd-core stops at its first error too).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -560,6 +560,28 @@ impl<'a> Cursor<'a> {
     /// Identifier = KeywordlessIdentifier ('::' KeywordlessIdentifier)*.
     pub fn identifier(&mut self) -> Option<&'a str> {
         let start = self.pos;
+        // One pass over an ASCII identifier that no '::' or other character continues
+        // (every type name nearly); the rest takes the general path below.
+        let bytes = self.src.as_bytes();
+        if bytes
+            .get(start)
+            .is_some_and(|&b| is_ascii_identifier_start(b))
+        {
+            let end = ascii_identifier_end(bytes, start + 1);
+            let continued = match bytes.get(end) {
+                Some(b':') => bytes.get(end + 1) == Some(&b':'),
+                Some(b) => !b.is_ascii(),
+                None => false,
+            };
+            if !continued {
+                let word = &self.src[start..end];
+                if is_keyword(word) {
+                    return None;
+                }
+                self.pos = end;
+                return Some(word);
+            }
+        }
         self.keywordless_identifier()?;
         loop {
             let save = self.pos;
@@ -574,6 +596,31 @@ impl<'a> Cursor<'a> {
     /// NamespacedName = BaseIdentifier (':' BaseIdentifier)* | a keyword.
     pub fn namespaced_name(&mut self) -> Option<&'a str> {
         let start = self.pos;
+        // ASCII names in one pass (every property name nearly); at the first other
+        // character the general path below reads the name from its start.
+        let bytes = self.src.as_bytes();
+        let mut end = start;
+        while bytes
+            .get(end)
+            .is_some_and(|&b| is_ascii_identifier_start(b))
+        {
+            end = ascii_identifier_end(bytes, end + 1);
+            match bytes.get(end) {
+                Some(b':')
+                    if bytes
+                        .get(end + 1)
+                        .is_some_and(|&b| is_ascii_identifier_start(b)) =>
+                {
+                    end += 1
+                }
+                Some(b':') if bytes.get(end + 1).is_some_and(|b| !b.is_ascii()) => break,
+                Some(b) if !b.is_ascii() => break,
+                _ => {
+                    self.pos = end;
+                    return Some(&self.src[start..end]);
+                }
+            }
+        }
         self.base_identifier()?;
         loop {
             let save = self.pos;

@@ -335,7 +335,7 @@ impl Hasher for NameHasher {
     }
 }
 
-type NameSet<T> = HashSet<T, BuildHasherDefault<NameHasher>>;
+pub(crate) type NameSet<T> = HashSet<T, BuildHasherDefault<NameHasher>>;
 
 /// The keys of one property name: the first read in place (nearly always the only one).
 struct KeysOfName {

@@ -9,7 +9,7 @@ use std::hash::{Hash, Hasher};
 
 use super::lex::{Cursor, DEEP_READ_STACK_BYTES, MAX_DEPTH, PResult, STACK_SAFE_DEPTH};
 use super::model::*;
-use super::names::{Name, NameTable};
+use super::names::{Name, NameSet, NameTable};
 use super::path::{identifier_len, make_absolute, parse_path, strip_variant_selections};
 use super::split::{self, Cancel, Chunk, ChunkParse, PARALLEL_BYTES};
 use super::types::{FieldType, Scalar, ValueType, field, spec, value_type};
@@ -591,7 +591,7 @@ impl<'a> Reader<'a> {
         let empty = Spanned::new(self.c.names.name(""), Span::default());
         let mut shell = PrimSpec::new(Specifier::Over, empty, String::new(), Span::default(), 0);
         let mut seen = SeenNames {
-            children: HashSet::new(),
+            children: NameSet::default(),
             properties: HashMap::new(),
         };
         let (mut resume, mut pending) = (self.pos, self.untyped_samples_pending);
@@ -611,6 +611,10 @@ impl<'a> Reader<'a> {
 
     /// `reorder <word> = NameList`, soft until the name list.
     fn reorder_statement(&mut self, word: &str) -> PResult<Option<Vec<String>>> {
+        // Tried before every prim item: one byte tells nearly all of them apart.
+        if self.peek() != Some(b'r') {
+            return Ok(None);
+        }
         let save = self.pos;
         if self.keyword("reorder")
             && self.token_sep()?
@@ -2953,7 +2957,8 @@ pub fn parse_deferred(text: &str, type_name: &str) -> PResult<Value> {
 /// The names read so far in one prim's body: a linear search per statement is quadratic
 /// in a prim with many children or properties.
 struct SeenNames {
-    children: HashSet<String>,
+    /// Hashed as names are: SipHash cost more than the rest of the check.
+    children: NameSet<String>,
     /// Name -> index in the reader's property list, once the prim has
     /// [`Self::SCANNED_PROPERTIES`] (a scan is cheaper below, and nearly all prims are).
     properties: HashMap<Name, usize>,

@@ -29,13 +29,8 @@ pub fn identifier_len(s: &str) -> usize {
     // ASCII fast path: most names are ASCII; fall back to Unicode at the first other byte.
     let bytes = s.as_bytes();
     match bytes.first() {
-        Some(&b) if IDENTIFIER_BYTE[usize::from(b)] == START => {
-            let mut n = 1;
-            while let Some(&b) = bytes.get(n)
-                && IDENTIFIER_BYTE[usize::from(b)] != OTHER
-            {
-                n += 1;
-            }
+        Some(&b) if is_ascii_identifier_start(b) => {
+            let n = ascii_identifier_end(bytes, 1);
             if n == bytes.len() || bytes[n].is_ascii() {
                 return n;
             }
@@ -67,6 +62,23 @@ static IDENTIFIER_BYTE: [u8; 256] = {
     }
     table
 };
+
+/// A letter or '_': an ASCII byte that starts an identifier.
+#[inline]
+pub(super) fn is_ascii_identifier_start(byte: u8) -> bool {
+    IDENTIFIER_BYTE[usize::from(byte)] == START
+}
+
+/// The end of the run of ASCII identifier characters (letters, digits, '_') from `at`.
+#[inline]
+pub(super) fn ascii_identifier_end(bytes: &[u8], mut at: usize) -> usize {
+    while let Some(&b) = bytes.get(at)
+        && IDENTIFIER_BYTE[usize::from(b)] != OTHER
+    {
+        at += 1;
+    }
+    at
+}
 
 /// [`identifier_len`] past the ASCII fast path.
 #[cold]

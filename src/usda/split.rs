@@ -167,13 +167,25 @@ pub(crate) fn enclosing_prim(text: &str, start: usize) -> Option<(String, usize)
 
 /// The nearest line above the one starting at `line` that has text and fewer than
 /// `indent` leading blanks: its start, its indentation and its end. The lines between can
-/// be a million short ones or a few of megabytes: each is found with `rfind` (memrchr)
+/// be a million short ones or a few of megabytes: each is found with [`last_newline`]
 /// and only its first `indent` bytes are looked at.
 fn less_indented_line(text: &str, line: usize, indent: usize) -> Option<(usize, usize, usize)> {
     let bytes = text.as_bytes();
     let mut end = line.checked_sub(1)?;
     loop {
-        let start = text[..end].rfind('\n').map_or(0, |at| at + 1);
+        let start = last_newline(&bytes[..end]).map_or(0, |at| at + 1);
+        // Nearly every line passed over starts with `indent` spaces: one compare of a
+        // word says so (a shorter or tabbed line takes the exact test below).
+        if let Some(head) = bytes.get(start..start + 8)
+            && (1..=8).contains(&indent)
+        {
+            let mask = u64::MAX >> (64 - 8 * indent);
+            let word = u64::from_le_bytes(head.try_into().unwrap_or_default());
+            if word & mask == u64::from_le_bytes([b' '; 8]) & mask {
+                end = start.checked_sub(1)?;
+                continue;
+            }
+        }
         let blanks = indentation(&bytes[start..end.min(start + indent)]);
         let has_text = bytes[start + blanks..end]
             .iter()
@@ -183,6 +195,28 @@ fn less_indented_line(text: &str, line: usize, indent: usize) -> Option<(usize, 
         }
         end = start.checked_sub(1)?;
     }
+}
+
+/// The offset of the last `\n` in `bytes`, eight bytes at a time. A worker walks back
+/// over every line of its cut's earlier siblings (half the layer for a cut among the
+/// children of one big prim) before it starts: memrchr's call and set-up cost more than
+/// a typical line of 50 bytes.
+fn last_newline(bytes: &[u8]) -> Option<usize> {
+    const ONES: u64 = u64::from_ne_bytes([0x01; 8]);
+    const HIGHS: u64 = u64::from_ne_bytes([0x80; 8]);
+    const NEWLINES: u64 = u64::from_ne_bytes([b'\n'; 8]);
+    let mut end = bytes.len();
+    while end >= 8 {
+        let word = u64::from_ne_bytes(bytes[end - 8..end].try_into().unwrap_or_default());
+        let x = word ^ NEWLINES;
+        // Non-zero exactly when some byte of the word is a newline (which one is not told
+        // reliably: the bytes are then looked at one by one).
+        if x.wrapping_sub(ONES) & !x & HIGHS != 0 {
+            break;
+        }
+        end -= 8;
+    }
+    bytes[..end].iter().rposition(|&b| b == b'\n')
 }
 
 #[cfg(test)]
@@ -482,6 +516,24 @@ mod tests {
         assert_eq!(enclosing_prim(text, world), Some((String::new(), 0)));
         let odd = "def \"A\"\n{\n  variantSet \"v\" = {\n    \"x\" {\n      def \"B\"\n";
         assert_eq!(enclosing_prim(odd, odd.find("def \"B\"").unwrap()), None);
+    }
+
+    #[test]
+    fn the_last_newline_is_found_in_every_position() {
+        // Bytes next to '\n' in value (0x0b, 0x8a) would fool a careless word test.
+        let alphabet = [b'\n', b' ', b'a', 0x0b, 0x8a, 0x09];
+        let mut random = Seeded::new(7);
+        for _ in 0..20_000 {
+            let len = random.below(40);
+            let bytes: Vec<u8> = (0..len)
+                .map(|_| match random.below(8) {
+                    0 => b'\n',
+                    _ => alphabet[random.below(alphabet.len())],
+                })
+                .collect();
+            let expected = bytes.iter().rposition(|&b| b == b'\n');
+            assert_eq!(last_newline(&bytes), expected, "{bytes:?}");
+        }
     }
 
     #[test]
