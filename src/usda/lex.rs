@@ -982,6 +982,45 @@ mod tests {
         }
     }
 
+    /// The one-pass scans of ASCII names hand every other character to the general path,
+    /// which reads the same names it did alone.
+    #[test]
+    fn names_read_the_same_in_one_pass() {
+        let namespaced = |text: &str| Cursor::new(text).namespaced_name().map(str::to_string);
+        for (text, name) in [
+            ("inputs:intensity = 1", Some("inputs:intensity")),
+            ("a:b:c", Some("a:b:c")),
+            ("a:", Some("a")),
+            ("a:1", Some("a")),
+            ("a::b", Some("a")),
+            ("_x9:_y", Some("_x9:_y")),
+            ("a:\u{e9}t\u{e9}:b", Some("a:\u{e9}t\u{e9}:b")),
+            ("\u{e9}:a", Some("\u{e9}:a")),
+            ("a\u{e9}:b c", Some("a\u{e9}:b")),
+            ("a\u{2014}", Some("a")),
+            ("def", Some("def")),
+            ("9a", None),
+            (":a", None),
+        ] {
+            assert_eq!(namespaced(text).as_deref(), name, "{text}");
+        }
+        let identifier = |text: &str| Cursor::new(text).identifier().map(str::to_string);
+        for (text, name) in [
+            ("float inputs", Some("float")),
+            ("float[]", Some("float")),
+            ("color3f", Some("color3f")),
+            ("a::b::c x", Some("a::b::c")),
+            ("a::def", Some("a")),
+            ("a:b", Some("a")),
+            ("a\u{e9}b", Some("a\u{e9}b")),
+            ("def", None),
+            ("uniform", None),
+            ("9a", None),
+        ] {
+            assert_eq!(identifier(text).as_deref(), name, "{text}");
+        }
+    }
+
     #[test]
     fn keyword_boundaries() {
         assert!(keyword_at("def \"A\"", "def"));
