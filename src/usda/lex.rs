@@ -1069,5 +1069,18 @@ mod tests {
         assert_eq!(c.asset_ref().unwrap().unwrap(), "a@b@");
         let mut c = Cursor::new("\"open\nline\"");
         assert!(c.string().is_err());
+        // A triple-quoted string ends only at three quotes; a single one ends at one.
+        for (text, value, rest) in [
+            (r#""""a"b''c""" x"#, r#"a"b''c"#, " x"),
+            ("'''it's\n'''", "it's\n", ""),
+            (r#""" x"#, "", " x"),
+            (r#"'a"b' x"#, r#"a"b"#, " x"),
+            (r#""""""""#, "", ""),
+        ] {
+            let mut c = Cursor::new(text);
+            assert_eq!(c.string().unwrap().as_deref(), Some(value), "{text}");
+            assert_eq!(c.rest(), rest, "{text}");
+        }
+        assert!(Cursor::new(r#""""a"""#).string().is_err());
     }
 }
