@@ -3402,12 +3402,11 @@ def "Asset"
     /// The strength order found from the nodes' chains to their common ancestor is the
     /// order of the walk from the root, for every pair of nodes of every prim index of
     /// the corpus (classes, specializes, references, variants, instances).
-    #[test]
-    fn chains_order_nodes_as_the_walk_from_the_root_does() {
+    /// Calls `visit` with every prim index of every corpus layer (its file and prim path),
+    /// each built in full from its parent's.
+    fn for_each_corpus_index(mut visit: impl FnMut(&std::path::Path, &str, &PrimIndex)) {
         let corpus = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus");
-        let files = crate::check::discover(&[corpus]);
-        let mut pairs = 0;
-        for file in &files {
+        for file in &crate::check::discover(&[corpus]) {
             let mut layers = LayerSet::default();
             let Ok(root) = layers.load_closure(file) else {
                 continue;
@@ -3418,23 +3417,31 @@ def "Asset"
                 for name in indexer.child_names(&index) {
                     let child = path::append_child(&path, &name);
                     let full = indexer.build_prim_index(&child, &index);
-                    let count = full.nodes.len();
-                    for a in 0..count {
-                        for b in 0..count {
-                            let walk = walk_reaches_first(&full, 0, a, b);
-                            assert_eq!(
-                                full.origin_is_stronger(a, b),
-                                walk,
-                                "{} {child}: nodes {a}, {b}",
-                                file.display()
-                            );
-                            pairs += usize::from(a != b);
-                        }
-                    }
+                    visit(file, &child, &full);
                     pending.push((child, full));
                 }
             }
         }
+    }
+
+    #[test]
+    fn chains_order_nodes_as_the_walk_from_the_root_does() {
+        let mut pairs = 0;
+        for_each_corpus_index(|file, child, full| {
+            let count = full.nodes.len();
+            for a in 0..count {
+                for b in 0..count {
+                    let walk = walk_reaches_first(full, 0, a, b);
+                    assert_eq!(
+                        full.origin_is_stronger(a, b),
+                        walk,
+                        "{} {child}: nodes {a}, {b}",
+                        file.display()
+                    );
+                    pairs += usize::from(a != b);
+                }
+            }
+        });
         assert!(pairs > 1000, "only {pairs} node pairs compared");
     }
 
@@ -3443,48 +3450,33 @@ def "Asset"
     /// answers as the walk to the root does, for every prim index of the corpus.
     #[test]
     fn cached_origin_facts_are_the_walks() {
-        let corpus = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus");
-        let files = crate::check::discover(&[corpus]);
         let (mut chains, mut copies) = (0, 0);
-        for file in &files {
-            let mut layers = LayerSet::default();
-            let Ok(root) = layers.load_closure(file) else {
-                continue;
+        for_each_corpus_index(|file, child, g| {
+            let placeholder_parents = |n: NodeId| {
+                std::iter::successors(Some(n), |&x| g.parent_through_placeholder(x))
+                    .collect::<Vec<_>>()
             };
-            let mut indexer = Indexer::new(&layers, root);
-            let mut pending = vec![("/".to_string(), indexer.pseudo_root_index())];
-            while let Some((path, index)) = pending.pop() {
-                for name in indexer.child_names(&index) {
-                    let child = path::append_child(&path, &name);
-                    let g = indexer.build_prim_index(&child, &index);
-                    let placeholder_parents = |n: NodeId| {
-                        std::iter::successors(Some(n), |&x| g.parent_through_placeholder(x))
-                            .collect::<Vec<_>>()
-                    };
-                    for n in 0..g.nodes.len() {
-                        let (mut end, mut count) = (n, 0);
-                        while let Some(o) = g.nodes[end].origin {
-                            if Some(o) == g.nodes[end].parent {
-                                break;
-                            }
-                            (end, count) = (o, count + 1);
-                        }
-                        let shares = g.nodes[n].origin.is_some_and(|o| g.same_site_as(o, n));
-                        let at = format!("{} {child}: node {n}", file.display());
-                        assert_eq!(g.origin_root_with_count(n), (end, count), "{at}");
-                        assert_eq!(g.nodes[n].shares_origin_site, shares, "{at}");
-                        let up = placeholder_parents(n);
-                        assert_eq!(g.nodes[n].nesting_depth as usize + 1, up.len(), "{at}");
-                        for m in 0..g.nodes.len() {
-                            assert_eq!(g.is_nested_under(n, m), up.contains(&m), "{at}, {m}");
-                        }
-                        chains += usize::from(count > 0);
-                        copies += usize::from(is_propagated_specializes(&g, n));
+            for n in 0..g.nodes.len() {
+                let (mut end, mut count) = (n, 0);
+                while let Some(o) = g.nodes[end].origin {
+                    if Some(o) == g.nodes[end].parent {
+                        break;
                     }
-                    pending.push((child, g));
+                    (end, count) = (o, count + 1);
                 }
+                let shares = g.nodes[n].origin.is_some_and(|o| g.same_site_as(o, n));
+                let at = format!("{} {child}: node {n}", file.display());
+                assert_eq!(g.origin_root_with_count(n), (end, count), "{at}");
+                assert_eq!(g.nodes[n].shares_origin_site, shares, "{at}");
+                let up = placeholder_parents(n);
+                assert_eq!(g.nodes[n].nesting_depth as usize + 1, up.len(), "{at}");
+                for m in 0..g.nodes.len() {
+                    assert_eq!(g.is_nested_under(n, m), up.contains(&m), "{at}, {m}");
+                }
+                chains += usize::from(count > 0);
+                copies += usize::from(is_propagated_specializes(g, n));
             }
-        }
+        });
         assert!(
             chains > 100 && copies > 10,
             "{chains} chains, {copies} root copies"

@@ -1427,6 +1427,17 @@ mod tests {
     /// a chain of 5,000 (12.5 * 10^6 units of depth) gets four times that.
     #[test]
     fn deep_plain_hierarchies_get_the_budget_they_author() {
+        // Composition recurses per level: on the stack the CLI gives its workers, as a
+        // debug build's frames overflow a test thread's 2 MiB at 300 levels.
+        std::thread::Builder::new()
+            .stack_size(crate::lint::WORKER_STACK_BYTES)
+            .spawn(deep_plain_hierarchies_on_a_worker_stack)
+            .expect("a thread")
+            .join()
+            .expect("no panic");
+    }
+
+    fn deep_plain_hierarchies_on_a_worker_stack() {
         let chain = |depth: usize| {
             let mut text = String::from("#usda 1.0\n");
             text.push_str(&"def \"P\"\n{\n".repeat(depth));
