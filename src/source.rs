@@ -184,6 +184,17 @@ fn line_starts_in_parts(bytes: &[u8], parts: usize) -> Vec<u32> {
     starts
 }
 
+/// The high bit of each byte of `word` that is a newline, and of no other: eight bytes
+/// tested at once (little-endian, so the lowest set bit is the first newline).
+pub(crate) fn newline_bits(word: u64) -> u64 {
+    const LOW_SEVEN: u64 = 0x7f7f_7f7f_7f7f_7f7f;
+    const NEWLINES: u64 = 0x0a0a_0a0a_0a0a_0a0a;
+    let word = word ^ NEWLINES;
+    // A newline is now a zero byte. The sum cannot carry out of a byte, as the high bits
+    // are masked off first.
+    !(((word & LOW_SEVEN) + LOW_SEVEN) | word | LOW_SEVEN)
+}
+
 /// The offset (plus `base`) just past every newline of `bytes`.
 fn line_starts(bytes: &[u8], base: u32) -> Vec<u32> {
     let mut starts = Vec::with_capacity(bytes.len() / 32 + 1);
@@ -195,15 +206,10 @@ fn line_starts(bytes: &[u8], base: u32) -> Vec<u32> {
 /// light-heavy layers), so a memchr per line (`match_indices`) spent most of its time
 /// starting up; this tests eight bytes at a time for a newline instead.
 fn push_line_starts(bytes: &[u8], base: u32, starts: &mut Vec<u32>) {
-    const LOW_SEVEN: u64 = 0x7f7f_7f7f_7f7f_7f7f;
-    const NEWLINES: u64 = 0x0a0a_0a0a_0a0a_0a0a;
     let mut words = bytes.chunks_exact(8);
     let mut base = base;
     for word in &mut words {
-        let mut word = u64::from_le_bytes(word.try_into().unwrap_or_default()) ^ NEWLINES;
-        // The high bit of each byte that was a newline (now zero), and of no other: the
-        // sum cannot carry out of a byte, as the high bits are masked off first.
-        word = !(((word & LOW_SEVEN) + LOW_SEVEN) | word | LOW_SEVEN);
+        let mut word = newline_bits(u64::from_le_bytes(word.try_into().unwrap_or_default()));
         while word != 0 {
             starts.push(base + word.trailing_zeros() / 8 + 1);
             word &= word - 1;

@@ -172,15 +172,7 @@ fn short_number_value(bytes: &[u8]) -> Option<NumberLiteral> {
         _ => (false, bytes),
     };
     let mut mantissa = 0u64;
-    let mut i = 0;
-    while let Some(&byte) = digits.get(i)
-        && byte.is_ascii_digit()
-    {
-        mantissa = mantissa
-            .wrapping_mul(10)
-            .wrapping_add(u64::from(byte - b'0'));
-        i += 1;
-    }
+    let mut i = accumulate_digits(digits, 0, &mut mantissa);
     let integer_digits = i;
     if i == digits.len() {
         // 19 digits always fit a u64; a negative one must fit an i64 (and -0 is a real).
@@ -195,16 +187,9 @@ fn short_number_value(bytes: &[u8]) -> Option<NumberLiteral> {
     }
     let mut fraction_digits = 0;
     if digits[i] == b'.' {
-        i += 1;
-        while let Some(&byte) = digits.get(i)
-            && byte.is_ascii_digit()
-        {
-            mantissa = mantissa
-                .wrapping_mul(10)
-                .wrapping_add(u64::from(byte - b'0'));
-            i += 1;
-            fraction_digits += 1;
-        }
+        let fraction = i + 1;
+        i = accumulate_digits(digits, fraction, &mut mantissa);
+        fraction_digits = i - fraction;
     }
     if integer_digits + fraction_digits > 19 {
         return None;
@@ -254,6 +239,21 @@ fn short_number_value(bytes: &[u8]) -> Option<NumberLiteral> {
 }
 
 /// [`number_value`] of any literal.
+/// Past the ASCII digits of `digits` from `at`, each appended to `mantissa` (wrapping:
+/// the caller rejects literals of more than 19 digits).
+#[inline]
+fn accumulate_digits(digits: &[u8], mut at: usize, mantissa: &mut u64) -> usize {
+    while let Some(&byte) = digits.get(at)
+        && byte.is_ascii_digit()
+    {
+        *mantissa = mantissa
+            .wrapping_mul(10)
+            .wrapping_add(u64::from(byte - b'0'));
+        at += 1;
+    }
+    at
+}
+
 fn general_number_value(text: &str) -> NumberLiteral {
     let is_integer = !text.contains(['.', 'e', 'E', 'i', 'n']);
     if is_integer {

@@ -202,17 +202,13 @@ fn less_indented_line(text: &str, line: usize, indent: usize) -> Option<(usize, 
 /// children of one big prim) before it starts: memrchr's call and set-up cost more than
 /// a typical line of 50 bytes.
 fn last_newline(bytes: &[u8]) -> Option<usize> {
-    const ONES: u64 = u64::from_ne_bytes([0x01; 8]);
-    const HIGHS: u64 = u64::from_ne_bytes([0x80; 8]);
-    const NEWLINES: u64 = u64::from_ne_bytes([b'\n'; 8]);
     let mut end = bytes.len();
     while end >= 8 {
-        let word = u64::from_ne_bytes(bytes[end - 8..end].try_into().unwrap_or_default());
-        let x = word ^ NEWLINES;
-        // Non-zero exactly when some byte of the word is a newline (which one is not told
-        // reliably: the bytes are then looked at one by one).
-        if x.wrapping_sub(ONES) & !x & HIGHS != 0 {
-            break;
+        let word = u64::from_le_bytes(bytes[end - 8..end].try_into().unwrap_or_default());
+        let newlines = crate::source::newline_bits(word);
+        if newlines != 0 {
+            // The highest set bit is the last newline's byte.
+            return Some(end - 8 + (63 - newlines.leading_zeros() as usize) / 8);
         }
         end -= 8;
     }
