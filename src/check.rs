@@ -536,10 +536,7 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
         } else {
             scope.spawn(move || drop(stage));
         }
-        diagnostics
-            .into_iter()
-            .map(|d| locate(&layers, root, &shown_paths, d))
-            .collect()
+        locate_all(&layers, root, &shown_paths, diagnostics, rule_threads)
     });
     sort_located(&mut located);
     drop_repeated(&mut located);
@@ -779,6 +776,47 @@ fn closest_rule(id: &str) -> Option<&'static str> {
         .filter(|(d, _)| *d <= 3)
         .min()
         .map(|(_, known)| known)
+}
+
+/// Findings located together by one task when a large report is located on several
+/// threads.
+const LOCATED_TOGETHER: usize = 4096;
+
+/// Every diagnostic with its file positions, in order. 10^5 findings of a large layer
+/// are located on `threads` threads, a task at a time: each line lookup is a cache miss
+/// in a big line index, and one thread took 0.2 s on a 100 MB layer.
+fn locate_all(
+    layers: &LayerSet,
+    root: LayerId,
+    shown_paths: &[Arc<Path>],
+    mut diagnostics: Vec<Diagnostic>,
+    threads: usize,
+) -> Vec<Located> {
+    if threads == 1 || diagnostics.len() <= LOCATED_TOGETHER {
+        return diagnostics
+            .into_iter()
+            .map(|d| locate(layers, root, shown_paths, d))
+            .collect();
+    }
+    // Each task takes its findings out of its slot, so each is moved (never cloned) and
+    // freed once located. Tasks are cut from the back: each cut moves only its own part.
+    let mut tasks = Vec::with_capacity(diagnostics.len().div_ceil(LOCATED_TOGETHER));
+    while !diagnostics.is_empty() {
+        let last = (diagnostics.len() - 1) / LOCATED_TOGETHER * LOCATED_TOGETHER;
+        tasks.push(std::sync::Mutex::new(diagnostics.split_off(last)));
+    }
+    tasks.reverse();
+    let pieces = crate::lint::map_in_parallel(&tasks, threads, |task| {
+        let task = std::mem::take(&mut *task.lock().unwrap_or_else(|p| p.into_inner()));
+        task.into_iter()
+            .map(|d| locate(layers, root, shown_paths, d))
+            .collect::<Vec<_>>()
+    });
+    let mut located = Vec::with_capacity(pieces.iter().map(Vec::len).sum());
+    for mut piece in pieces {
+        located.append(&mut piece);
+    }
+    located
 }
 
 /// The diagnostic with file positions; `shown_paths` holds each layer's path as reports

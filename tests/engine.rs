@@ -339,6 +339,53 @@ fn rules_on_several_threads_report_what_one_thread_reports() {
     );
 }
 
+/// A report too large for one locating task (thousands of findings, with fixes) is
+/// located on several threads: every finding, at the positions one thread gives.
+#[test]
+fn many_findings_are_located_on_several_threads_as_on_one() {
+    let dir = std::env::temp_dir().join(format!("luxlint-engine-locate-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let lights: String = (0..9_000)
+        .map(|i| {
+            format!(
+                "    def DistantLight \"L{i}\"\n    {{\n        float inputs:intensity = 50000\n    }}\n"
+            )
+        })
+        .collect();
+    let layer = dir.join("lights.usda");
+    std::fs::write(
+        &layer,
+        format!("#usda 1.0\n\ndef Xform \"World\"\n{{\n{lights}}}\n"),
+    )
+    .unwrap();
+    let options = Options::default();
+    let one = check_file_on(&layer, &options, 1);
+    let many = check_file_on(&layer, &options, 3);
+    let json = |report: &luxlint::check::FileReport| {
+        serde_json::to_string(&report.diagnostics).expect("diagnostics serialize")
+    };
+    let redundant = one
+        .diagnostics
+        .iter()
+        .filter(|d| d.rule == "redundant-fallback")
+        .count();
+    assert_eq!(redundant, 9_000, "one finding per light");
+    // Each light's finding is on its own line, in order.
+    let lines: Vec<u32> = one
+        .diagnostics
+        .iter()
+        .filter(|d| d.rule == "redundant-fallback")
+        .map(|d| d.position.line)
+        .collect();
+    assert!(
+        lines.windows(2).all(|w| w[1] == w[0] + 4),
+        "{:?}",
+        &lines[..4]
+    );
+    assert_eq!(json(&one), json(&many));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// `Stage::property_names` merges the opinions of a prim with many properties (past the
 /// scanned prefix, where a set takes over) in first-seen, strongest-first order, each once.
 #[test]
