@@ -294,9 +294,7 @@ fn is_relocates_path(path: &str, is_target: bool) -> bool {
     if path.is_empty() {
         return is_target;
     }
-    parse_path(path).is_some_and(|shape| {
-        !shape.property && !shape.target && !shape.variant_selection && path != "/"
-    })
+    parse_path(path).is_some_and(|shape| shape.is_prim() && !shape.prim_variant_selection)
 }
 
 /// Whether usd-core's schema registers `name` for this kind of spec (only registered
@@ -1410,23 +1408,34 @@ impl<'a> Reader<'a> {
             let Some(shape) = parse_path(&item.value) else {
                 return self.error(at, format!("'{}' is not a valid path", item.value));
             };
-            if shape.variant_selection {
+            if shape.prim_variant_selection {
                 return self.error(
                     at,
                     format!("{} cannot contain variant selections", usage.noun()),
                 );
             }
-            match usage {
+            // The kinds SdfSchema's IsValidInheritPath (and IsValidSpecializesPath),
+            // IsValidAttributeConnectionPath and IsValidRelationshipTargetPath allow.
+            let error = match usage {
                 PathUse::Inherit | PathUse::Specialize if !shape.is_prim() => {
-                    return self.error(at, format!("{} must be prim paths", usage.noun()));
+                    Some(format!("{} must be prim paths", usage.noun()))
                 }
-                PathUse::Connection | PathUse::Target if shape.root_only => {
-                    return self.error(
-                        at,
-                        format!("'{}' is not a valid prim or property path", item.value),
-                    );
+                PathUse::Connection if !(shape.is_prim() || shape.is_property()) => Some(format!(
+                    "'{}' is not a valid prim or property path",
+                    item.value
+                )),
+                PathUse::Target
+                    if !(shape.is_prim() || shape.is_property() || shape.is_mapper()) =>
+                {
+                    Some(format!(
+                        "'{}' is not a valid prim, property or mapper path",
+                        item.value
+                    ))
                 }
-                _ => {}
+                _ => None,
+            };
+            if let Some(message) = error {
+                return self.error(at, message);
             }
             let anchor: &str = if item.value.starts_with('/') {
                 ""
@@ -2479,7 +2488,7 @@ impl<'a> Reader<'a> {
                     return self
                         .error(at, format!("'{}' is not a valid prim path", item.prim_path));
                 };
-                if shape.variant_selection {
+                if shape.prim_variant_selection {
                     return self.error(
                         at,
                         format!("{noun} paths cannot contain variant selections"),

@@ -3,24 +3,67 @@
 
 use unicode_ident::{is_xid_continue, is_xid_start};
 
+/// What the last element of a path is: the SdfPath node kinds the text grammar makes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PathKind {
+    /// The absolute root `/`.
+    #[default]
+    Root,
+    /// A prim name, or `..`.
+    Prim,
+    /// Ends in `{set=variant}`.
+    VariantSelection,
+    /// `.name`.
+    Property,
+    /// `.name[path]`.
+    Target,
+    /// `.name[path].name`.
+    RelationalAttribute,
+    /// `.name.mapper[path]`.
+    Mapper,
+    /// `.name.mapper[path].arg`.
+    MapperArg,
+    /// `.name.expression`.
+    Expression,
+}
+
 /// What a parsed path is.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PathShape {
     pub absolute: bool,
-    /// Ends in a property (`.name`), possibly with a target or mapper.
-    pub property: bool,
-    pub variant_selection: bool,
-    /// Has `[target]`, `.mapper[...]` or `.expression`.
-    pub target: bool,
-    /// The absolute root `/` alone, or `.` alone.
-    pub root_only: bool,
+    pub kind: PathKind,
+    /// Variant selections among the prims (SdfPath::ContainsPrimVariantSelection): those
+    /// inside a bracketed path do not count.
+    pub prim_variant_selection: bool,
 }
 
 impl PathShape {
-    /// A prim path: not a property, not the root, no target.
+    /// SdfPath::IsPrimPath: a prim (also `..`), not a variant selection or the root.
     pub fn is_prim(self) -> bool {
-        !self.property && !self.root_only && !self.target
+        self.kind == PathKind::Prim
     }
+
+    /// SdfPath::IsPropertyPath: a property of a prim or a relational attribute.
+    pub fn is_property(self) -> bool {
+        matches!(
+            self.kind,
+            PathKind::Property | PathKind::RelationalAttribute
+        )
+    }
+
+    /// SdfPath::IsMapperPath.
+    pub fn is_mapper(self) -> bool {
+        self.kind == PathKind::Mapper
+    }
+}
+
+/// Why text is not a path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PathError {
+    /// Not the grammar's.
+    Invalid,
+    /// A `[` nested deeper than the levels allowed, at this byte offset.
+    TooDeep(usize),
 }
 
 /// Identifier = (XID_Start | '_') XID_Continue*. Returns its byte length.
@@ -100,11 +143,24 @@ struct PathCursor<'a> {
     s: &'a str,
     pos: usize,
     shape: PathShape,
-    /// Nesting of `[target]` paths, bounded like every other nesting in the reader.
+    /// Nesting of `[path]` brackets: each level recurses, so the caller bounds it.
     depth: usize,
+    max_depth: usize,
 }
 
+type Step<T> = Result<T, PathError>;
+
 impl<'a> PathCursor<'a> {
+    fn new(s: &'a str, max_depth: usize) -> Self {
+        PathCursor {
+            s,
+            pos: 0,
+            shape: PathShape::default(),
+            depth: 0,
+            max_depth,
+        }
+    }
+
     fn rest(&self) -> &'a str {
         &self.s[self.pos..]
     }
@@ -130,7 +186,7 @@ impl<'a> PathCursor<'a> {
 
     /// `{set=variant}`: set names allow '-', variant names an optional leading '.' then
     /// identifier characters, '|' and '-'.
-    fn variant_selection(&mut self) -> Result<bool, ()> {
+    fn variant_selection(&mut self) -> Step<bool> {
         let start = self.pos;
         self.blanks();
         if !self.eat('{') {
@@ -142,7 +198,7 @@ impl<'a> PathCursor<'a> {
         let mut chars = rest.char_indices();
         match chars.next() {
             Some((_, c)) if c == '_' || is_xid_start(c) => {}
-            _ => return Err(()),
+            _ => return Err(PathError::Invalid),
         }
         let mut end = rest.len();
         for (i, c) in chars {
@@ -154,7 +210,7 @@ impl<'a> PathCursor<'a> {
         self.pos += end;
         self.blanks();
         if !self.eat('=') {
-            return Err(());
+            return Err(PathError::Invalid);
         }
         self.blanks();
         self.eat('.');
@@ -167,13 +223,13 @@ impl<'a> PathCursor<'a> {
         }
         self.blanks();
         if !self.eat('}') {
-            return Err(());
+            return Err(PathError::Invalid);
         }
-        self.shape.variant_selection = true;
+        self.shape.prim_variant_selection = true;
         Ok(true)
     }
 
-    fn variant_selections(&mut self) -> Result<bool, ()> {
+    fn variant_selections(&mut self) -> Step<bool> {
         let mut any = false;
         while self.variant_selection()? {
             any = true;
@@ -182,10 +238,11 @@ impl<'a> PathCursor<'a> {
     }
 
     /// PrimName (('/' | VariantSelections) PrimName)* VariantSelections?
-    fn prim_elements(&mut self) -> Result<bool, ()> {
+    fn prim_elements(&mut self) -> Step<bool> {
         if !self.identifier() {
             return Ok(false);
         }
+        self.shape.kind = PathKind::Prim;
         loop {
             let save = self.pos;
             let separated = if self.eat('/') {
@@ -200,6 +257,8 @@ impl<'a> PathCursor<'a> {
                 // A trailing variant selection ends the prim part; a trailing '/' is not ours.
                 if self.s[save..self.pos].starts_with('/') {
                     self.pos = save;
+                } else {
+                    self.shape.kind = PathKind::VariantSelection;
                 }
                 break;
             }
@@ -221,39 +280,45 @@ impl<'a> PathCursor<'a> {
         }
     }
 
-    fn bracket_path(&mut self) -> Result<bool, ()> {
+    /// `[path]`: the bracketed path's own shape is not this path's.
+    fn bracket_path(&mut self) -> Step<bool> {
         if !self.eat('[') {
             return Ok(false);
         }
-        self.depth += 1;
-        if self.depth > super::lex::MAX_PATH_DEPTH {
-            return Err(());
+        if self.depth == self.max_depth {
+            return Err(PathError::TooDeep(self.pos - 1));
         }
+        self.depth += 1;
+        let outer = std::mem::take(&mut self.shape);
         self.path()?;
+        self.shape = outer;
         if !self.eat(']') {
-            return Err(());
+            return Err(PathError::Invalid);
         }
         self.depth -= 1;
-        self.shape.target = true;
         Ok(true)
     }
 
     /// '.' PropertyName ( [target] (.relattr ...)? | .mapper[path](.arg)? | .expression )?
-    fn property_elements(&mut self) -> Result<bool, ()> {
+    fn property_elements(&mut self) -> Step<bool> {
         let save = self.pos;
         if !self.eat('.') || !self.property_name() {
             self.pos = save;
             return Ok(false);
         }
-        self.shape.property = true;
+        self.shape.kind = PathKind::Property;
         if self.bracket_path()? {
+            self.shape.kind = PathKind::Target;
             let save = self.pos;
             if self.eat('.') {
                 if !self.property_name() {
-                    return Err(());
+                    return Err(PathError::Invalid);
                 }
-                if !self.bracket_path()? && !self.mapper_or_expression()? {
-                    // plain relational attribute
+                self.shape.kind = PathKind::RelationalAttribute;
+                if self.bracket_path()? {
+                    self.shape.kind = PathKind::Target;
+                } else {
+                    self.mapper_or_expression()?;
                 }
             } else {
                 self.pos = save;
@@ -264,36 +329,35 @@ impl<'a> PathCursor<'a> {
         Ok(true)
     }
 
-    fn mapper_or_expression(&mut self) -> Result<bool, ()> {
+    fn mapper_or_expression(&mut self) -> Step<bool> {
         let rest = self.rest();
         if let Some(after) = rest.strip_prefix(".mapper")
             && !after.starts_with(|c: char| is_xid_continue(c))
         {
-            {
-                self.pos += ".mapper".len();
-                if !self.bracket_path()? {
-                    return Err(());
-                }
-                let save = self.pos;
-                if !(self.eat('.') && self.identifier()) {
-                    self.pos = save;
-                }
-                return Ok(true);
+            self.pos += ".mapper".len();
+            if !self.bracket_path()? {
+                return Err(PathError::Invalid);
             }
+            self.shape.kind = PathKind::Mapper;
+            let save = self.pos;
+            if self.eat('.') && self.identifier() {
+                self.shape.kind = PathKind::MapperArg;
+            } else {
+                self.pos = save;
+            }
+            return Ok(true);
         }
         if let Some(after) = rest.strip_prefix(".expression")
             && !after.starts_with(|c: char| is_xid_continue(c))
         {
-            {
-                self.pos += ".expression".len();
-                self.shape.target = true;
-                return Ok(true);
-            }
+            self.pos += ".expression".len();
+            self.shape.kind = PathKind::Expression;
+            return Ok(true);
         }
         Ok(false)
     }
 
-    fn path_elements(&mut self) -> Result<bool, ()> {
+    fn path_elements(&mut self) -> Step<bool> {
         if self.prim_elements()? {
             self.property_elements()?;
             Ok(true)
@@ -302,18 +366,19 @@ impl<'a> PathCursor<'a> {
         }
     }
 
-    fn path(&mut self) -> Result<(), ()> {
+    /// '/' PrimFirstPathElts? | DotDots ('/' PathElts)? | PathElts. usd-core's grammar also
+    /// lists a lone '.', but a '.' must start a property there, so no text path is one.
+    fn path(&mut self) -> Step<()> {
         if self.eat('/') {
             self.shape.absolute = true;
             if self.prim_elements()? {
                 self.property_elements()?;
-            } else {
-                self.shape.root_only = true;
             }
             return Ok(());
         }
         if self.rest().starts_with("..") {
             self.pos += 2;
+            self.shape.kind = PathKind::Prim;
             loop {
                 let save = self.pos;
                 if self.eat('/') && self.rest().starts_with("..") {
@@ -332,36 +397,24 @@ impl<'a> PathCursor<'a> {
         if self.path_elements()? {
             return Ok(());
         }
-        if self.eat('.') {
-            self.shape.root_only = true;
-            return Ok(());
-        }
-        Err(())
+        Err(PathError::Invalid)
     }
 }
 
-/// Parses a whole path string; None if it is not a valid SdfPath.
+/// Parses a whole path string that a `<...>` reference was read from ([`path_prefix`]
+/// bounded its nesting); None if it is not a valid SdfPath.
 pub fn parse_path(s: &str) -> Option<PathShape> {
-    let mut cursor = PathCursor {
-        s,
-        pos: 0,
-        shape: PathShape::default(),
-        depth: 0,
-    };
+    let mut cursor = PathCursor::new(s, usize::MAX);
     cursor.path().ok()?;
     (cursor.pos == s.len()).then_some(cursor.shape)
 }
 
-/// The longest prefix of `s` that is a valid path, if any (for `<...>` references).
-pub fn path_prefix_len(s: &str) -> Option<usize> {
-    let mut cursor = PathCursor {
-        s,
-        pos: 0,
-        shape: PathShape::default(),
-        depth: 0,
-    };
-    cursor.path().ok()?;
-    Some(cursor.pos)
+/// The longest prefix of `s` that is a valid path (for `<...>` references), with brackets
+/// nested at most `max_depth` deep.
+pub fn path_prefix(s: &str, max_depth: usize) -> Result<usize, PathError> {
+    let mut cursor = PathCursor::new(s, max_depth);
+    cursor.path()?;
+    Ok(cursor.pos)
 }
 
 /// Removes `{set=sel}` selections: `/A{v=x}B` -> `/A/B`.
@@ -393,17 +446,9 @@ pub fn make_absolute(path: &str, anchor: &str) -> Option<String> {
     }
     let mut prims: Vec<&str> = anchor.split('/').filter(|s| !s.is_empty()).collect();
     let mut rest = path;
-    loop {
-        if let Some(r) = rest.strip_prefix("..") {
-            prims.pop()?;
-            rest = r.strip_prefix('/').unwrap_or(r);
-        } else if rest == "." {
-            rest = "";
-        } else if let Some(r) = rest.strip_prefix("./") {
-            rest = r;
-        } else {
-            break;
-        }
+    while let Some(r) = rest.strip_prefix("..") {
+        prims.pop()?;
+        rest = r.strip_prefix('/').unwrap_or(r);
     }
     let mut out = String::new();
     for p in &prims {
@@ -440,7 +485,6 @@ mod tests {
             "../A",
             "..",
             "../..",
-            ".",
             ".x",
             "/A{v=x}B",
             "/A{v=}",
@@ -462,6 +506,9 @@ mod tests {
             "/A{v}",
             "/A.b.c",
             "/A{v=a.b}",
+            // usd-core's grammar wants a property name after a '.', even a lone one.
+            ".",
+            "/A.r[.]",
         ] {
             assert!(parse_path(bad).is_none(), "{bad} should not parse");
         }
@@ -470,10 +517,45 @@ mod tests {
     #[test]
     fn shapes() {
         let prop = parse_path("/A.b").unwrap();
-        assert!(prop.property && prop.absolute && !prop.is_prim());
+        assert!(prop.is_property() && prop.absolute && !prop.is_prim());
         assert!(parse_path("/A/B").unwrap().is_prim());
-        assert!(parse_path("/A{v=x}B").unwrap().variant_selection);
-        assert!(parse_path("/").unwrap().root_only);
+        assert!(parse_path("../..").unwrap().is_prim());
+        assert_eq!(parse_path("/").unwrap().kind, PathKind::Root);
+        let kinds = [
+            ("/A{v=x}", PathKind::VariantSelection),
+            ("/A{v=x}B", PathKind::Prim),
+            ("/A.r[/B]", PathKind::Target),
+            ("/A.r[/B].c", PathKind::RelationalAttribute),
+            ("/A.r[/B].c[/D]", PathKind::Target),
+            ("/A.r[/B].c.mapper[/D]", PathKind::Mapper),
+            ("/A.r[/B].c.expression", PathKind::Expression),
+            ("/A.a.mapper[/B.c]", PathKind::Mapper),
+            ("/A.a.mapper[/B.c].d", PathKind::MapperArg),
+            ("/A.a.expression", PathKind::Expression),
+            // A bracketed path's kind is its own: this is a relational attribute.
+            ("/A.r[/B.r[/C]].d", PathKind::RelationalAttribute),
+            ("/A.r[/].d", PathKind::RelationalAttribute),
+        ];
+        for (path, kind) in kinds {
+            assert_eq!(parse_path(path).map(|s| s.kind), Some(kind), "{path}");
+        }
+        // Only the selections among the prims count, not those inside a target.
+        assert!(parse_path("/A{v=x}B").unwrap().prim_variant_selection);
+        assert!(parse_path("/A{v=x}B.c").unwrap().prim_variant_selection);
+        assert!(
+            !parse_path("/A.r[/B{v=x}C].d")
+                .unwrap()
+                .prim_variant_selection
+        );
+    }
+
+    #[test]
+    fn nesting_past_the_bound_is_too_deep() {
+        let nested = |n: usize| format!("{}/E{}", "/B.r[".repeat(n), "]".repeat(n));
+        assert_eq!(path_prefix(&nested(3), 3), Ok(nested(3).len()));
+        // The offset is the bracket one level too deep.
+        assert_eq!(path_prefix(&nested(4), 3), Err(PathError::TooDeep(19)));
+        assert_eq!(path_prefix("/B.r[/E", 3), Err(PathError::Invalid));
     }
 
     #[test]

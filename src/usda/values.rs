@@ -530,9 +530,8 @@ impl<'a> Cursor<'a> {
         if self.eat(">") {
             return Ok(String::new());
         }
-        let len = super::path::path_prefix_len(self.rest());
-        match len {
-            Some(n) if self.rest()[n..].starts_with('>') => {
+        match super::path::path_prefix(self.rest(), super::lex::MAX_PATH_DEPTH) {
+            Ok(n) if self.rest()[n..].starts_with('>') => {
                 let path = self.rest()[..n].to_string();
                 self.pos += n + 1;
                 Ok(path)
