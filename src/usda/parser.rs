@@ -10,7 +10,9 @@ use std::hash::{Hash, Hasher};
 use super::lex::{Cursor, DEEP_READ_STACK_BYTES, Nesting, PResult, STACK_SAFE_DEPTH};
 use super::model::*;
 use super::names::{Name, NameSet, NameTable};
-use super::path::{identifier_len, make_absolute, parse_path, strip_variant_selections};
+use super::path::{
+    identifier_len, make_absolute_with_targets, parse_path, strip_variant_selections,
+};
 use super::spec_path::SpecPath;
 use super::split::{self, Cancel, Chunk, ChunkParse, PARALLEL_BYTES};
 use super::types::{FieldType, Scalar, ValueType, field, spec, value_type};
@@ -1437,12 +1439,18 @@ impl<'a> Reader<'a> {
             if let Some(message) = error {
                 return self.error(at, message);
             }
-            let anchor: &str = if item.value.starts_with('/') {
-                ""
+            // usd-core anchors a connection's targets whatever the path, and the other
+            // paths (their targets too) only when they are relative.
+            let anchored = if !item.value.starts_with('/') {
+                let anchor =
+                    anchor.get_or_insert_with(|| strip_variant_selections(&prim_path.text()));
+                make_absolute_with_targets(&item.value, anchor)
+            } else if usage == PathUse::Connection {
+                make_absolute_with_targets(&item.value, "")
             } else {
-                anchor.get_or_insert_with(|| strip_variant_selections(&prim_path.text()))
+                Some(item.value.clone())
             };
-            let Some(absolute) = make_absolute(&item.value, anchor) else {
+            let Some(absolute) = anchored else {
                 return self.error(at, format!("'{}' cannot be made absolute", item.value));
             };
             if absolute == "/" {

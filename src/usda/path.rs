@@ -438,22 +438,29 @@ pub fn strip_variant_selections(path: &str) -> String {
     out
 }
 
-/// Anchors a relative path at an absolute prim path, as SdfPath::MakeAbsolutePath does.
-/// Returns None when `..` climbs above the root.
+/// Anchors a relative path at an absolute prim path, as SdfPath::MakeAbsolutePath does
+/// (but for the path's targets: see [`make_absolute_with_targets`]). Returns None when
+/// `..` climbs above the root.
 pub fn make_absolute(path: &str, anchor: &str) -> Option<String> {
     if path.starts_with('/') {
         return Some(path.to_string());
     }
-    let mut prims: Vec<&str> = anchor.split('/').filter(|s| !s.is_empty()).collect();
+    let mut prims = anchor_elements(anchor);
     let mut rest = path;
     while let Some(r) = rest.strip_prefix("..") {
         prims.pop()?;
         rest = r.strip_prefix('/').unwrap_or(r);
     }
     let mut out = String::new();
+    let mut after_selection = false;
     for p in &prims {
-        out.push('/');
+        // A selection follows its prim, and a prim its selection, without a '/'.
+        let selection = p.starts_with('{');
+        if !(selection || after_selection) {
+            out.push('/');
+        }
         out.push_str(p);
+        after_selection = selection;
     }
     if rest.starts_with('.') {
         // A property of the absolute root (`/.b`) is what SdfPath makes of `../.b` at `/A`.
@@ -462,13 +469,109 @@ pub fn make_absolute(path: &str, anchor: &str) -> Option<String> {
         }
         out.push_str(rest);
     } else if !rest.is_empty() {
-        out.push('/');
+        if !after_selection {
+            out.push('/');
+        }
         out.push_str(rest);
     }
     if out.is_empty() {
         out.push('/');
     }
     Some(out)
+}
+
+/// The elements of an absolute prim path, which `..` removes one by one: prim names and
+/// `{set=variant}` selections (`/A{v=x}B`: `A`, `{v=x}`, `B`).
+fn anchor_elements(anchor: &str) -> Vec<&str> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    let mut i = 0;
+    while let Some(&byte) = anchor.as_bytes().get(i) {
+        match byte {
+            b'/' | b'{' if i > start => out.push(&anchor[start..i]),
+            _ => {}
+        }
+        match byte {
+            b'/' => start = i + 1,
+            b'{' => {
+                let end = anchor[i..].find('}').map_or(anchor.len(), |e| i + e + 1);
+                out.push(&anchor[i..end]);
+                start = end;
+                i = end;
+                continue;
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    if start < anchor.len() {
+        out.push(&anchor[start..]);
+    }
+    out
+}
+
+/// SdfPath::MakeAbsolutePath whole: [`make_absolute`], then the path's target (its last
+/// `[path]`, which is what SdfPath::GetTargetPath gives) is anchored at the path's prim,
+/// that target's target at its prim, and so on inwards; the other brackets stay as they
+/// are. None when one of them climbs above the root.
+pub fn make_absolute_with_targets(path: &str, anchor: &str) -> Option<String> {
+    let outer = make_absolute(path, anchor)?;
+    if !outer.contains('[') {
+        return Some(outer);
+    }
+    // The '[' of each ']', in the order of the ']'s.
+    let bytes = outer.as_bytes();
+    let mut open = Vec::new();
+    let mut pairs = Vec::new();
+    for (i, &b) in bytes.iter().enumerate() {
+        match b {
+            b'[' => open.push(i),
+            b']' => pairs.push((i, open.pop()?)),
+            _ => {}
+        }
+    }
+    let mut out = String::with_capacity(outer.len());
+    let mut copied = 0;
+    let mut prim = outer[..prim_part_len(&outer)].to_string();
+    let (mut lo, mut hi) = (0, outer.len());
+    // A region's last ']' closes its last top-level bracket: every inner ']' is followed
+    // by its enclosing one. Each search passes only the tail after that ']'.
+    while let Some(close) = outer[lo..hi].rfind(']').map(|i| lo + i) {
+        let at = pairs.binary_search_by_key(&close, |&(c, _)| c).ok()?;
+        let start = pairs[at].1 + 1;
+        let target = &outer[start..close];
+        let prim_len = prim_part_len(target);
+        let target_prim = make_absolute(&target[..prim_len], &prim)?;
+        out.push_str(&outer[copied..start]);
+        out.push_str(&target_prim);
+        copied = start + prim_len;
+        prim = target_prim;
+        (lo, hi) = (start, close);
+    }
+    out.push_str(&outer[copied..]);
+    Some(out)
+}
+
+/// The length of a path's prim part: its leading `..`s, prim names and variant selections,
+/// up to the '.' of its property (variant names may hold a '.', inside their braces).
+fn prim_part_len(path: &str) -> usize {
+    let mut braces = 0;
+    let mut at = 0;
+    while path[at..].starts_with("..") {
+        at += 2;
+        if path[at..].starts_with('/') {
+            at += 1;
+        }
+    }
+    for (i, &b) in path.as_bytes()[at..].iter().enumerate() {
+        match b {
+            b'{' => braces += 1,
+            b'}' => braces -= 1,
+            b'.' if braces == 0 => return at + i,
+            _ => {}
+        }
+    }
+    path.len()
 }
 
 #[cfg(test)]
@@ -570,5 +673,43 @@ mod tests {
         assert_eq!(make_absolute("../.b", "/A").unwrap(), "/.b");
         assert_eq!(strip_variant_selections("/A{v=x}B/C"), "/A/B/C");
         assert_eq!(strip_variant_selections("/A{v=x}"), "/A");
+        // `..` leaves a variant selection, then its prim (SdfPath's parent paths).
+        assert_eq!(make_absolute("..", "/A{v=x}B").unwrap(), "/A{v=x}");
+        assert_eq!(make_absolute("../C", "/A{v=x}B").unwrap(), "/A{v=x}C");
+        assert_eq!(make_absolute("../..", "/A{v=x}B").unwrap(), "/A");
+    }
+
+    #[test]
+    fn anchoring_targets() {
+        // usd-core 26.11's Sdf.Path(path).MakeAbsolutePath('/A/C') for each.
+        for (path, absolute) in [
+            ("/B.r[D].y", "/B.r[/B/D].y"),
+            ("/B.r[../D].y", "/B.r[/D].y"),
+            ("B.r[D].y", "/A/C/B.r[/A/C/B/D].y"),
+            ("/B/C.r[D].y", "/B/C.r[/B/C/D].y"),
+            ("/B.r[D.r[E]].y", "/B.r[/B/D.r[/B/D/E]].y"),
+            ("/B.r[/X.r[E]].y", "/B.r[/X.r[/X/E]].y"),
+            ("/B.r[.y].z", "/B.r[/B.y].z"),
+            ("../.r[D].y", "/A.r[/A/D].y"),
+            ("/B.x.mapper[D.y].a", "/B.x.mapper[/B/D.y].a"),
+            // Only the last bracket (GetTargetPath's) is anchored.
+            ("/B.r[D].y[E]", "/B.r[D].y[/B/E]"),
+            ("/B.r[D].y.mapper[E]", "/B.r[D].y.mapper[/B/E]"),
+            ("/B{v=a}C.r[D].y", "/B{v=a}C.r[/B{v=a}C/D].y"),
+            ("/B.r[/D{v=a}E.r[..].z].y", "/B.r[/D{v=a}E.r[/D{v=a}].z].y"),
+            ("/B.r[/D].y", "/B.r[/D].y"),
+            ("/B.r[..].y", "/B.r[/].y"),
+        ] {
+            assert_eq!(
+                make_absolute_with_targets(path, "/A/C").as_deref(),
+                Some(absolute),
+                "{path}"
+            );
+        }
+        assert_eq!(make_absolute_with_targets("/B.r[../..].y", "/A/C"), None);
+        assert_eq!(
+            make_absolute_with_targets("../.r[../../..].y", "/A/C"),
+            None
+        );
     }
 }
