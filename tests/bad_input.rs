@@ -6,9 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use luxlint::usda::model::{AuthoredValue, FieldValue, Layer};
-use luxlint::usda::{
-    HeaderMode, MAX_PATH_DEPTH, ParseError, STACK_SAFE_DEPTH, parse_layer, read_layer_bytes,
-};
+use luxlint::usda::{HeaderMode, ParseError, STACK_SAFE_DEPTH, parse_layer, read_layer_bytes};
 use luxlint::value::Value;
 
 /// Cargo's test threads have 2 MiB stacks; deep-nesting cases run on a thread of exactly
@@ -370,8 +368,10 @@ fn nested(kind: &str, n: usize) -> String {
             "",
             "}\n}\n}\n",
         ),
-        // A path value (usd-core rejects target paths with targets as relationship targets).
+        // Target paths in a path value, and in a relationship's target (a relational
+        // attribute: usd-core rejects target paths as relationship targets).
         "target" => prim_body(&format!("string s = <{}>", wrap("/A.r[", "/B", "]"))),
+        "relationship target" => prim_body(&format!("rel r = <{}.y>", wrap("/A.r[", "/B", "]"))),
         _ => unreachable!("no such case"),
     };
     let body = body
@@ -384,7 +384,7 @@ fn nested(kind: &str, n: usize) -> String {
 /// usd-core 26.11 reading each kind alone on its 8 MiB stack (`Sdf.Layer.FindOrOpen` in
 /// a subprocess, bisected): the deepest layer it read, and the first depth that killed it
 /// with a stack overflow (SIGSEGV). A "variant prim" level is a prim and a variant.
-const USD_CORE_DEPTHS: [(&str, usize, usize); 7] = [
+const USD_CORE_DEPTHS: [(&str, usize, usize); 9] = [
     ("prim", 58_000, 58_250),
     ("variant", 26_125, 26_250),
     ("variant prim", 18_000, 18_062),
@@ -392,12 +392,14 @@ const USD_CORE_DEPTHS: [(&str, usize, usize); 7] = [
     ("list", 174_000, 174_500),
     ("untyped list", 174_000, 174_500),
     ("untyped tuple", 104_500, 105_000),
+    ("target", 32_696, 32_697),
+    ("relationship target", 32_703, 32_704),
 ];
 
 #[test]
 fn nesting_far_past_what_usd_core_reads_is_an_error_not_a_crash() {
     let kinds = USD_CORE_DEPTHS.iter().map(|&(kind, ..)| kind);
-    for kind in kinds.chain(["tuple", "target"]) {
+    for kind in kinds.chain(["tuple"]) {
         let text = nested(kind, 1_000_000);
         let result = on_small_stack(move || read(&text).map(|_| ()));
         let error = result.expect_err(kind);
@@ -432,12 +434,6 @@ fn nesting_as_deep_as_usd_core_reads_is_read() {
         );
         assert!(error.offset < length, "{kind}: {error:?}");
     }
-    let text = nested("target", MAX_PATH_DEPTH);
-    let result = on_small_stack(move || read(&text).map(|_| ()));
-    assert!(
-        result.is_ok(),
-        "target at depth {MAX_PATH_DEPTH}: {result:?}"
-    );
 }
 
 /// The layer fields of deep layers (read on the deep stack) are usd-core's: the same

@@ -309,13 +309,16 @@ pub enum Nesting {
     Dictionary,
     List,
     Tuple,
+    /// A `[path]` bracket inside a path (`</A.r[/B.r[/C]]>`).
+    PathBracket,
 }
 
 impl Nesting {
     /// The bytes of usd-core 26.11's 8 MiB stack ([`USD_CORE_STACK`]) one level takes:
     /// 8 MiB over the deepest chain of one kind it read with `Sdf.Layer.FindOrOpen`
     /// (58,000 prims, 26,125 variants, 34,875 dictionaries, 174,000 lists, 104,500
-    /// tuples), rounded down so every depth it reads is read; it died within 0.5% deeper.
+    /// tuples, 32,696 path brackets), rounded down so every depth it reads is read; it
+    /// died within 0.5% deeper.
     /// Kinds add up: 18,062 levels of a prim in a variant killed it (8 MiB / (144 + 321)).
     pub const fn usd_core_bytes(self) -> usize {
         match self {
@@ -324,6 +327,7 @@ impl Nesting {
             Nesting::Dictionary => 240,
             Nesting::List => 48,
             Nesting::Tuple => 80,
+            Nesting::PathBracket => 256,
         }
     }
 }
@@ -342,10 +346,6 @@ pub const STACK_SAFE_DEPTH: usize = 128;
 /// that costs this reader the most stack for it, in a debug build. Only the pages used
 /// are touched.
 pub const DEEP_READ_STACK_BYTES: usize = 1 << 30;
-
-/// Nesting deeper than this inside a path (`</A.r[/B.r[/C]]>` target paths) is
-/// rejected: paths are read on any thread, well after the layer's read.
-pub const MAX_PATH_DEPTH: usize = 128;
 
 /// The cursor over one layer's text, with the nesting depth of the construct it is in.
 pub struct Cursor<'a> {
@@ -392,21 +392,38 @@ impl<'a> Cursor<'a> {
     pub fn enter(&mut self, level: Nesting) -> PResult<()> {
         self.depth += 1;
         if self.depth > self.depth_limit {
-            self.depth_limit_hit = true;
-            let limit = self.depth_limit;
-            return self.error(self.pos, format!("nesting deeper than {limit} levels"));
+            return self.too_deep(self.pos, 0);
         }
         self.usd_core_stack += level.usd_core_bytes();
         if self.usd_core_stack > USD_CORE_STACK {
-            let depth = self.depth;
-            return self.error(
-                self.pos,
-                format!(
-                    "nesting {depth} levels deep, past what usd-core can read (it would overflow its 8 MiB stack)"
-                ),
-            );
+            return self.too_deep(self.pos, 0);
         }
         Ok(())
+    }
+
+    /// How many more levels of `level` [`Cursor::enter`] would allow here.
+    pub fn levels_that_fit(&self, level: Nesting) -> usize {
+        let by_depth = self.depth_limit.saturating_sub(self.depth);
+        let by_stack = USD_CORE_STACK.saturating_sub(self.usd_core_stack) / level.usd_core_bytes();
+        by_depth.min(by_stack)
+    }
+
+    /// The error of a level, `more` levels below the current depth, that does not fit:
+    /// past this read's `depth_limit` (so a deeper read is tried), or past usd-core's stack.
+    #[cold]
+    pub fn too_deep<T>(&mut self, offset: usize, more: usize) -> PResult<T> {
+        let depth = self.depth + more;
+        if depth > self.depth_limit {
+            self.depth_limit_hit = true;
+            let limit = self.depth_limit;
+            return self.error(offset, format!("nesting deeper than {limit} levels"));
+        }
+        self.error(
+            offset,
+            format!(
+                "nesting {depth} levels deep, past what usd-core can read (it would overflow its 8 MiB stack)"
+            ),
+        )
     }
 
     pub fn leave(&mut self, level: Nesting) {

@@ -11,7 +11,7 @@ pub mod split;
 pub mod types;
 pub mod values;
 
-pub use lex::{MAX_PATH_DEPTH, ParseError, STACK_SAFE_DEPTH};
+pub use lex::{ParseError, STACK_SAFE_DEPTH};
 pub use parser::{HeaderMode, parse_layer, parse_layer_in_chunks};
 
 /// The first bytes of a binary (crate) USD file.

@@ -9,6 +9,7 @@ use super::lex::{
 };
 use super::names::NameTable;
 use super::numeric_array;
+use super::path::PathError;
 use super::types::{Number, Scalar, ValueType};
 use crate::value::{Precision, Value};
 
@@ -530,12 +531,15 @@ impl<'a> Cursor<'a> {
         if self.eat(">") {
             return Ok(String::new());
         }
-        match super::path::path_prefix(self.rest(), super::lex::MAX_PATH_DEPTH) {
+        // Each bracket level recurses (in usd-core too): as many as fit on both stacks.
+        let levels = self.levels_that_fit(Nesting::PathBracket);
+        match super::path::path_prefix(self.rest(), levels) {
             Ok(n) if self.rest()[n..].starts_with('>') => {
                 let path = self.rest()[..n].to_string();
                 self.pos += n + 1;
                 Ok(path)
             }
+            Err(PathError::TooDeep(at)) => self.too_deep(self.pos + at, levels + 1),
             _ => self.error(start, "expected a valid path and '>'"),
         }
     }
