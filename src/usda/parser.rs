@@ -10,7 +10,9 @@ use std::hash::{Hash, Hasher};
 use super::lex::{Cursor, DEEP_READ_STACK_BYTES, Nesting, PResult, STACK_SAFE_DEPTH};
 use super::model::*;
 use super::names::{Name, NameSet, NameTable};
-use super::path::{identifier_len, make_absolute, parse_path, strip_variant_selections};
+use super::path::{
+    identifier_len, make_absolute_with_targets, parse_path, strip_variant_selections,
+};
 use super::spec_path::SpecPath;
 use super::split::{self, Cancel, Chunk, ChunkParse, PARALLEL_BYTES};
 use super::types::{FieldType, Scalar, ValueType, field, spec, value_type};
@@ -294,9 +296,7 @@ fn is_relocates_path(path: &str, is_target: bool) -> bool {
     if path.is_empty() {
         return is_target;
     }
-    parse_path(path).is_some_and(|shape| {
-        !shape.property && !shape.target && !shape.variant_selection && path != "/"
-    })
+    parse_path(path).is_some_and(|shape| shape.is_prim() && !shape.prim_variant_selection)
 }
 
 /// Whether usd-core's schema registers `name` for this kind of spec (only registered
@@ -1410,30 +1410,47 @@ impl<'a> Reader<'a> {
             let Some(shape) = parse_path(&item.value) else {
                 return self.error(at, format!("'{}' is not a valid path", item.value));
             };
-            if shape.variant_selection {
+            if shape.prim_variant_selection {
                 return self.error(
                     at,
                     format!("{} cannot contain variant selections", usage.noun()),
                 );
             }
-            match usage {
+            // The kinds SdfSchema's IsValidInheritPath (and IsValidSpecializesPath),
+            // IsValidAttributeConnectionPath and IsValidRelationshipTargetPath allow.
+            let error = match usage {
                 PathUse::Inherit | PathUse::Specialize if !shape.is_prim() => {
-                    return self.error(at, format!("{} must be prim paths", usage.noun()));
+                    Some(format!("{} must be prim paths", usage.noun()))
                 }
-                PathUse::Connection | PathUse::Target if shape.root_only => {
-                    return self.error(
-                        at,
-                        format!("'{}' is not a valid prim or property path", item.value),
-                    );
+                PathUse::Connection if !(shape.is_prim() || shape.is_property()) => Some(format!(
+                    "'{}' is not a valid prim or property path",
+                    item.value
+                )),
+                PathUse::Target
+                    if !(shape.is_prim() || shape.is_property() || shape.is_mapper()) =>
+                {
+                    Some(format!(
+                        "'{}' is not a valid prim, property or mapper path",
+                        item.value
+                    ))
                 }
-                _ => {}
-            }
-            let anchor: &str = if item.value.starts_with('/') {
-                ""
-            } else {
-                anchor.get_or_insert_with(|| strip_variant_selections(&prim_path.text()))
+                _ => None,
             };
-            let Some(absolute) = make_absolute(&item.value, anchor) else {
+            if let Some(message) = error {
+                return self.error(at, message);
+            }
+            // usd-core anchors a connection's targets whatever the path, and the other
+            // paths (their targets too) only when they are relative.
+            let anchored = if !item.value.starts_with('/') {
+                let anchor =
+                    anchor.get_or_insert_with(|| strip_variant_selections(&prim_path.text()));
+                make_absolute_with_targets(&item.value, anchor)
+            } else if usage == PathUse::Connection {
+                make_absolute_with_targets(&item.value, "")
+            } else {
+                Some(item.value.clone())
+            };
+            let Some(absolute) = anchored else {
                 return self.error(at, format!("'{}' cannot be made absolute", item.value));
             };
             if absolute == "/" {
@@ -2479,7 +2496,7 @@ impl<'a> Reader<'a> {
                     return self
                         .error(at, format!("'{}' is not a valid prim path", item.prim_path));
                 };
-                if shape.variant_selection {
+                if shape.prim_variant_selection {
                     return self.error(
                         at,
                         format!("{noun} paths cannot contain variant selections"),
