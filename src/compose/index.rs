@@ -2439,7 +2439,7 @@ impl<'a> Indexer<'a> {
             {
                 continue;
             }
-            let dest_class = implied_class(transfer, &g.nodes[src_child].map_to_parent);
+            let dest_class = PathMap::implied_class(transfer, &g.nodes[src_child].map_to_parent);
             if dest_class.maps_only_root() {
                 // The class lies outside the transfer's domain (a local class of an
                 // asset not under the referenced prim): usd-core 26.11 finds "no
@@ -3069,16 +3069,6 @@ fn implied_inherit_path(dest_path: &str, class_path: &str, transfer: &PathMap) -
     )
 }
 
-/// A class arc moved across `transfer` (the arc from its parent to the destination).
-fn implied_class(transfer: &PathMap, class_arc: &PathMap) -> PathMap {
-    if transfer.is_identity() {
-        return class_arc.clone();
-    }
-    transfer
-        .compose(&class_arc.compose(&transfer.inverse()))
-        .with_root_identity()
-}
-
 /// The node nearest the root that `path_in_node` (a path of node `n`) maps to, and the
 /// path there (`Pcp_TranslatePathFromNodeToRootOrClosestNode`).
 fn translate_toward_root(g: &PrimIndex, n: NodeId, path_in_node: &str) -> (NodeId, String) {
@@ -3229,6 +3219,56 @@ mod tests {
         // The sequence reaches sites in both layers and in one.
         assert_eq!(indexer.specs_at(stack, "/A/C").len(), 2);
         assert_eq!(indexer.specs_at(stack, "/A/E/F").len(), 1);
+        std::fs::remove_dir_all(&dir).expect("clean up");
+    }
+
+    /// `/World/M` references `a1.usda`'s `/_acls`, which specializes `/_cls`, and so does
+    /// its `L` (a RectLight): `/World/M` and `/World/M/L` specialize the root layer's
+    /// `/_cls`, whose class `_lcls` references `/Set/L`, which inherits `/_cls/L`. That
+    /// inherit is implied up to `/World/M/_lcls` as `/World/M/L` and on to
+    /// `/World/M/_lcls/_lcls` as `/World/M/_lcls/L`, carrying `L`'s specializes of
+    /// `/_cls/L` along. usd-core 26.11 builds each implied class's map with
+    /// `PcpMapFunction::ImpliedClass`, so the class stays `/_cls/L`; the composed map
+    /// (`/_cls -> /World/M` kept) made it `/World/M/L`, a RectLight, a cycle and a chain
+    /// of ever deeper `_lcls` prims.
+    #[test]
+    fn implied_class_maps_are_built_as_usd_core_builds_them() {
+        let dir = std::env::temp_dir().join(format!("luxlint-implied-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("mkdir");
+        let root = "#usda 1.0\ndef \"World\"\n{\n    def \"M\" (\n        references = @./a1.usda@</_acls>\n    )\n    {\n    }\n}\n\ndef \"Set\" (\n    inherits = </_cls>\n)\n{\n}\n\nclass \"_cls\"\n{\n    class \"_lcls\" (\n        references = </Set/L>\n    )\n    {\n    }\n}\n";
+        let a1 = "#usda 1.0\nclass \"_acls\" (\n    specializes = </_cls>\n)\n{\n    def RectLight \"L\" (\n        specializes = </_cls>\n    )\n    {\n    }\n}\n";
+        std::fs::write(dir.join("root.usda"), root).expect("write");
+        std::fs::write(dir.join("a1.usda"), a1).expect("write");
+        let mut layers = LayerSet::default();
+        let root = layers.load_closure(&dir.join("root.usda")).expect("loads");
+        let stage = crate::compose::Stage::compose(&layers, root);
+        let prims: Vec<String> = stage
+            .prims
+            .iter()
+            .map(|p| format!("{} {}", p.path, p.type_name))
+            .collect();
+        assert_eq!(
+            prims,
+            [
+                "/World ",
+                "/World/M ",
+                "/World/M/_lcls RectLight",
+                "/World/M/_lcls/_lcls ",
+                "/World/M/L RectLight",
+                "/World/M/L/_lcls ",
+                "/Set ",
+                "/Set/_lcls ",
+                "/_cls ",
+                "/_cls/_lcls ",
+            ]
+        );
+        let cycles = stage
+            .errors
+            .iter()
+            .filter(|e| matches!(e.kind, CompositionErrorKind::Cycle { .. }))
+            .count();
+        assert_eq!(cycles, 0);
         std::fs::remove_dir_all(&dir).expect("clean up");
     }
 

@@ -142,6 +142,41 @@ impl PathMap {
         }
     }
 
+    /// Class arc `class_arc` carried across `transfer` (the arc from the class's parent
+    /// to the destination), as usd-core 26.11's `PcpMapFunction::ImpliedClass` builds it:
+    /// each of the class arc's pairs with both sides carried across the transfer (a side
+    /// the transfer cannot carry blocks the pair), then each of the transfer's pairs
+    /// whose target the class arc and the transfer bring back to another path; with the
+    /// root identity and the class arc's time offset. Composing the three maps gives
+    /// other pairs: a composed map can block or move paths that usd-core maps one by one.
+    pub fn implied_class(transfer: &PathMap, class_arc: &PathMap) -> PathMap {
+        if transfer.is_identity() {
+            return class_arc.clone();
+        }
+        // The root identity takes part in the redundancy checks.
+        let mut scratch = vec![("/".to_string(), Some("/".to_string()))];
+        for (source, target) in &class_arc.pairs {
+            let Some(source) = transfer.map(source) else {
+                continue;
+            };
+            let target = target.as_deref().and_then(|t| transfer.map(t));
+            scratch.push((source, target));
+        }
+        let from_class = scratch.len();
+        for (source, target) in &transfer.pairs {
+            let Some(source) = class_arc.map_inverse(source).and_then(|p| transfer.map(&p)) else {
+                continue;
+            };
+            if target.as_ref() == Some(&source)
+                || scratch[..from_class].iter().any(|(s, _)| *s == source)
+            {
+                continue;
+            }
+            scratch.push((source, target.clone()));
+        }
+        Self::from_pairs(scratch, class_arc.offset)
+    }
+
     /// Target -> source (blocks have no inverse and are dropped).
     pub fn inverse(&self) -> PathMap {
         let mut pairs: Vec<(String, Option<String>)> = self
@@ -322,6 +357,65 @@ mod tests {
         LayerOffset::default()
     }
 
+    /// A map with the root identity and these pairs (an empty target is a block).
+    fn rooted(pairs: &[(&str, &str)], offset: LayerOffset) -> PathMap {
+        let root = ("/".to_string(), Some("/".to_string()));
+        let pairs = pairs
+            .iter()
+            .map(|(s, t)| (s.to_string(), Some(t.to_string()).filter(|t| !t.is_empty())))
+            .chain([root])
+            .collect();
+        PathMap::from_pairs(pairs, offset)
+    }
+
+    /// usd-core 26.11's `Pcp.MapFunction.ImpliedClass(transfer, classArc)` for each
+    /// (transfer, class arc): none of them is `transfer ∘ classArc ∘ transfer⁻¹`, which
+    /// blocks `/_cls/_lcls` in the first, keeps `/_cls -> /World/M` in the second, and
+    /// so on.
+    #[test]
+    fn implied_classes_are_usd_cores() {
+        let cases: [(&[(&str, &str)], &[(&str, &str)], &[(&str, &str)]); 5] = [
+            (
+                &[("/Set/L", "/_cls/_lcls")],
+                &[("/_cls", "/Set")],
+                &[("/_cls", "/Set"), ("/_cls/L", "/_cls/_lcls")],
+            ),
+            (
+                &[("/_cls", "/World/M")],
+                &[("/_cls", "/Set"), ("/_cls/L", "/_cls/_lcls")],
+                &[("/World/M", "/Set"), ("/World/M/L", "/World/M/_lcls")],
+            ),
+            (&[("/B/C", "/C")], &[("/B/C", "/C")], &[("/C", "")]),
+            (
+                &[("/B/C", "/C/C/A"), ("/A/B/C", "/C/B")],
+                &[("/C/C", "/C")],
+                &[("/C/C", "/C")],
+            ),
+            (
+                &[("/B/B", "")],
+                &[("/C/B", "/B")],
+                &[("/C/B", "/B"), ("/C/B/B", "")],
+            ),
+        ];
+        for (transfer, class_arc, expected) in cases {
+            let transfer = rooted(transfer, no_offset());
+            let class_arc = rooted(class_arc, no_offset());
+            assert_eq!(
+                PathMap::implied_class(&transfer, &class_arc),
+                rooted(expected, no_offset()),
+                "{transfer:?} {class_arc:?}"
+            );
+        }
+        // The class arc's time offset, whatever the transfer's.
+        let offset = |offset, scale| LayerOffset { offset, scale };
+        let transfer = rooted(&[("/A", "/B")], offset(2.0, 3.0));
+        let class_arc = rooted(&[("/C", "/A/X")], offset(5.0, 0.5));
+        assert_eq!(
+            PathMap::implied_class(&transfer, &class_arc),
+            rooted(&[("/C", "/B/X")], offset(5.0, 0.5))
+        );
+    }
+
     #[test]
     fn external_reference_maps_only_its_source() {
         let map = PathMap::arc("/Asset", "/World/Ref", no_offset());
@@ -347,15 +441,11 @@ mod tests {
         // Transfer: the reference /Asset -> /World/X plus the root identity.
         let transfer = PathMap::arc("/Asset", "/World/X", no_offset()).with_root_identity();
         let class = PathMap::arc("/_cls", "/Asset", no_offset()).with_root_identity();
-        let implied = transfer
-            .compose(&class.compose(&transfer.inverse()))
-            .with_root_identity();
+        let implied = PathMap::implied_class(&transfer, &class);
         assert_eq!(implied.map_inverse("/World/X").as_deref(), Some("/_cls"));
         // A local class under the asset maps to the referencing prim's namespace.
         let local = PathMap::arc("/Asset/_lcls", "/Asset/A", no_offset()).with_root_identity();
-        let implied = transfer
-            .compose(&local.compose(&transfer.inverse()))
-            .with_root_identity();
+        let implied = PathMap::implied_class(&transfer, &local);
         assert_eq!(
             implied.map_inverse("/World/X/A").as_deref(),
             Some("/World/X/_lcls")
