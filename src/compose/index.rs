@@ -1274,7 +1274,7 @@ pub struct Indexer<'a> {
     pub stacks: Vec<LayerStack>,
     stack_of: HashMap<LayerId, StackId>,
     pub errors: Vec<CompositionError>,
-    reported: HashSet<(LayerId, Span, String)>,
+    reported: HashSet<(LayerId, Span, String, String)>,
     pub root_stack: StackId,
     /// Indexing work so far, in [`STAGE_WORK_BUDGET`]'s units.
     work: u64,
@@ -1388,8 +1388,16 @@ impl<'a> Indexer<'a> {
         st.graph.nodes[0].path.clone()
     }
 
+    /// Once per authored location and stage prim: the stage keeps the first of them
+    /// that usd-core meets too (it indexes no prim below an instance whose prototype
+    /// another instance gives).
     fn report(&mut self, kind: CompositionErrorKind, origin: ArcOrigin, prim: &str) {
-        let key = (origin.layer, origin.span, format!("{kind:?}"));
+        let key = (
+            origin.layer,
+            origin.span,
+            format!("{kind:?}"),
+            self.indexing.clone(),
+        );
         if self.reported.insert(key) {
             self.errors.push(CompositionError {
                 kind,
@@ -3269,6 +3277,33 @@ mod tests {
             .filter(|e| matches!(e.kind, CompositionErrorKind::Cycle { .. }))
             .count();
         assert_eq!(cycles, 0);
+        std::fs::remove_dir_all(&dir).expect("clean up");
+    }
+
+    /// `/X/I` and `/Y/I` are instances of one prototype; usd-core 26.11 composes it from
+    /// `/Y/I` (root prims last first) and never indexes `/X/I/B`, whose payload to `/X`
+    /// is a cycle only there (its own ancestor). usd-core reports cycles at `/Proto/B/I`
+    /// and `/Y/I/B/I` only; the cycle met at `/X/I/B` was filed at `/Y/I/B`.
+    #[test]
+    fn a_cycle_only_a_copied_instance_meets_is_not_reported() {
+        let dir = std::env::temp_dir().join(format!("luxlint-copied-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("mkdir");
+        let instance = "    def \"I\" (\n        instanceable = true\n        references = </Proto>\n    )\n    {\n    }\n";
+        let root = format!(
+            "#usda 1.0\ndef \"Proto\"\n{{\n    def \"B\" (\n        payload = </X>\n    )\n    {{\n    }}\n}}\n\ndef \"X\"\n{{\n{instance}}}\n\ndef \"Y\"\n{{\n{instance}}}\n"
+        );
+        std::fs::write(dir.join("root.usda"), root).expect("write");
+        let mut layers = LayerSet::default();
+        let root = layers.load_closure(&dir.join("root.usda")).expect("loads");
+        let stage = crate::compose::Stage::compose(&layers, root);
+        let cycles: Vec<&str> = stage
+            .errors
+            .iter()
+            .filter(|e| matches!(e.kind, CompositionErrorKind::Cycle { .. }))
+            .map(|e| e.prim.as_str())
+            .collect();
+        assert_eq!(cycles, ["/Proto/B/I"]);
         std::fs::remove_dir_all(&dir).expect("clean up");
     }
 

@@ -12,8 +12,8 @@ pub mod layers;
 pub mod map;
 pub mod path;
 
-use std::collections::HashMap;
 use std::collections::hash_map::Entry;
+use std::collections::{HashMap, HashSet};
 use std::hash::BuildHasherDefault;
 use std::sync::{Arc, OnceLock};
 
@@ -427,6 +427,7 @@ impl<'a> Stage<'a> {
         }
         stage.errors = std::mem::take(&mut indexer.errors);
         stage.share_prototypes(&instances);
+        stage.keep_first_errors();
         stage.worlds = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
         stage.transform_times = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
         stage
@@ -572,7 +573,7 @@ impl<'a> Stage<'a> {
         if source_of.is_empty() {
             return;
         }
-        self.file_errors_at_sources(&source_of);
+        self.drop_errors_below_copies(&source_of);
         let old = std::mem::take(&mut self.prims);
         let mut prims = Vec::with_capacity(old.len());
         for id in (0..old.len()).filter(|&i| old[i].parent.is_none()) {
@@ -593,35 +594,31 @@ impl<'a> Stage<'a> {
         }
     }
 
-    /// usd-core computes the indexes below an instance only for its prototype's source,
-    /// at the source's paths, so a problem luxlint met below another instance (and
-    /// reported there, once per authored location) is filed at the source's prim.
-    fn file_errors_at_sources(&mut self, source_of: &HashMap<usize, usize>) {
-        let moves: Vec<(&str, &str)> = source_of
-            .iter()
-            .map(|(&id, &source)| {
-                (
-                    self.prims[id].path.as_str(),
-                    self.prims[source].path.as_str(),
-                )
-            })
+    /// usd-core computes no index below an instance whose prototype another instance
+    /// gives (it shows the source's), so what luxlint met there goes: the source's own
+    /// indexes meet what it has.
+    fn drop_errors_below_copies(&mut self, source_of: &HashMap<usize, usize>) {
+        let copies: HashSet<&str> = source_of
+            .keys()
+            .map(|&id| self.prims[id].path.as_str())
             .collect();
-        for error in &mut self.errors {
-            // A source may hold instances of other prototypes: one move per level.
-            for _ in 0..moves.len() {
-                let Some((rest, source)) = moves.iter().find_map(|&(instance, source)| {
-                    let rest = error.indexed_prim.strip_prefix(instance)?;
-                    rest.starts_with('/').then_some((rest, source))
-                }) else {
-                    break;
-                };
-                let moved = format!("{source}{rest}");
-                if error.prim == error.indexed_prim {
-                    error.prim.clone_from(&moved);
+        self.errors.retain(|error| {
+            let mut at = error.indexed_prim.as_str();
+            while let Some(cut) = at.rfind('/').filter(|&cut| cut > 0) {
+                at = &at[..cut];
+                if copies.contains(at) {
+                    return false;
                 }
-                error.indexed_prim = moved;
             }
-        }
+            true
+        });
+    }
+
+    /// Each problem once per authored location, at the first prim that met it.
+    fn keep_first_errors(&mut self) {
+        let mut seen = HashSet::new();
+        self.errors
+            .retain(|e| seen.insert((e.origin.layer, e.origin.span, format!("{:?}", e.kind))));
     }
 
     fn root_prims(&self) -> impl Iterator<Item = usize> + '_ {
