@@ -357,6 +357,9 @@ mod tests {
         LayerOffset::default()
     }
 
+    /// (source, target) pairs of a test map.
+    type Pairs<'p> = &'p [(&'p str, &'p str)];
+
     /// A map with the root identity and these pairs (an empty target is a block).
     fn rooted(pairs: &[(&str, &str)], offset: LayerOffset) -> PathMap {
         let root = ("/".to_string(), Some("/".to_string()));
@@ -374,7 +377,7 @@ mod tests {
     /// so on.
     #[test]
     fn implied_classes_are_usd_cores() {
-        let cases: [(&[(&str, &str)], &[(&str, &str)], &[(&str, &str)]); 5] = [
+        let cases: [(Pairs, Pairs, Pairs); 5] = [
             (
                 &[("/Set/L", "/_cls/_lcls")],
                 &[("/_cls", "/Set")],
