@@ -37,16 +37,16 @@ const DEFAULT_COUNT: u64 = 120;
 /// seeds, 999/999 on seeds 0..999 and 1000/1000 on 1000..1999).
 const FLOOR_WITHOUT_SPECIALIZES: f64 = 0.99;
 /// Share of all scenes that must agree (measured: 118/118 on the default seeds,
-/// 1480/1482 on seeds 0..1499 and 1485/1488 on 1500..2999).
+/// 1482/1482 on seeds 0..1499 and 1487/1488 on 1500..2999).
 const FLOOR_ALL_ARCS: f64 = 0.99;
 /// Share of the scenes' other layers (sublayers, assets), each opened as a stage's root
-/// layer, that must agree (measured: 442/442 on the default seeds, 5620/5625 on seeds
-/// 0..1499 and 5542/5544 on 1500..2999; error prims 5622/5625 and 5544/5544).
+/// layer, that must agree (measured: 442/442 on the default seeds, 5624/5625 on seeds
+/// 0..1499 and 5544/5544 on 1500..2999; error prims 5624/5625 and 5544/5544).
 const FLOOR_LAYERS: f64 = 0.99;
 /// Share of scenes (either campaign) in which every prim luxlint reports a composition
 /// cycle, an unresolved target prim or an unresolved asset at is one usd-core reports
 /// `ArcCycle`, `UnresolvedPrimPath` or `InvalidAssetPath` at (measured: 120/120 without
-/// specializes and 118/118 with on the default seeds; 998/999 and 1480/1482 on seeds 0..999
+/// specializes and 118/118 with on the default seeds; 999/999 and 1482/1482 on seeds 0..999
 /// / 0..1499, 1000/1000 and 1487/1488 on 1000..1999 / 1500..2999).
 /// luxlint reports an error once per authored arc and usd-core once per prim index that
 /// meets it, so luxlint's prims are a subset of usd-core's, not equal to them.
