@@ -12,7 +12,10 @@
 //!
 //! This is the reader's hot loop on geometry (a 100 MB mesh layer is almost all arrays), so
 //! the scanners are free functions that take and return a byte offset: the offset stays in
-//! a register instead of being stored and reloaded through a struct for every byte.
+//! a register instead of being stored and reloaded through a struct for every byte. A
+//! number's digit runs are measured eight bytes at a time ([`digit_run`]), which also hands
+//! over the byte after the run without another bounds-checked load; the byte loops read
+//! what the word scanners do not take (long runs, rare forms, the last bytes of the text).
 
 use super::types::{Number, Scalar};
 
@@ -22,30 +25,62 @@ enum NumberRule {
     /// Any real literal (`1`, `-2.5e3`, `.5`, `5.`, `inf`, `-inf`, `nan`): a real of any
     /// width takes them all (out-of-range magnitudes become infinities, not errors).
     Real,
-    /// An integer literal (digits with an optional `-`) within `[-negative_limit, max]`.
-    /// Reals, which the general path truncates, are left to it.
-    Integer { negative_limit: u64, max: u64 },
+    /// An integer literal (digits with an optional `-`) within its range. Reals, which the
+    /// general path truncates, are left to it.
+    Integer(IntegerRange),
+}
+
+/// The integers one type holds: `[-negative_limit, max]`.
+#[derive(Clone, Copy)]
+struct IntegerRange {
+    negative_limit: u64,
+    max: u64,
+    /// How many digits (at most a word's) always fit, without and with a `-`: such a
+    /// number is accepted without computing its value.
+    digits_fit: usize,
+    negative_digits_fit: usize,
+}
+
+impl IntegerRange {
+    fn new(min: i64, max: u64) -> Self {
+        let negative_limit = min.unsigned_abs();
+        // The most digits d, up to a word's, with 10^d - 1 <= limit.
+        let digits_fit = |limit: u64| {
+            let mut digits = 0;
+            let mut power: u64 = 10;
+            while digits < WORD && power - 1 <= limit {
+                digits += 1;
+                power *= 10;
+            }
+            digits
+        };
+        IntegerRange {
+            negative_limit,
+            max,
+            digits_fit: digits_fit(max),
+            // An unsigned type takes `-0` only: left to the byte loop.
+            negative_digits_fit: if negative_limit == 0 {
+                0
+            } else {
+                digits_fit(negative_limit)
+            },
+        }
+    }
 }
 
 impl NumberRule {
-    fn integer(min: i64, max: u64) -> Self {
-        NumberRule::Integer {
-            negative_limit: min.unsigned_abs(),
-            max,
-        }
-    }
-
     /// The rule for the numbers of `scalar`, and how many make one element (0: a bare
     /// number, n: an n-tuple). None for types this checker leaves to the general path
     /// (bool, matrices, non-numeric types).
     fn for_scalar(scalar: Scalar) -> Option<(Self, usize)> {
+        let integer = |min: i64, max: u64| Some(NumberRule::Integer(IntegerRange::new(min, max)));
         let rule = |number: Number| match number {
             Number::Real(_) | Number::TimeCode => Some(NumberRule::Real),
-            Number::Int => Some(NumberRule::integer(i32::MIN.into(), i32::MAX as u64)),
-            Number::UInt => Some(NumberRule::integer(0, u32::MAX.into())),
-            Number::Int64 => Some(NumberRule::integer(i64::MIN, i64::MAX as u64)),
-            Number::UInt64 => Some(NumberRule::integer(0, u64::MAX)),
-            Number::UChar => Some(NumberRule::integer(0, u8::MAX.into())),
+            Number::Int => integer(i32::MIN.into(), i32::MAX as u64),
+            Number::UInt => integer(0, u32::MAX.into()),
+            Number::Int64 => integer(i64::MIN, i64::MAX as u64),
+            Number::UInt64 => integer(0, u64::MAX),
+            Number::UChar => integer(0, u8::MAX.into()),
             Number::Bool => None,
         };
         match scalar {
@@ -68,26 +103,107 @@ pub fn check(bytes: &[u8], start: usize, scalar: Scalar) -> Option<usize> {
     if byte_at(bytes, start) != b'[' {
         return None;
     }
-    let mut pos = skip_multiline(bytes, start + 1);
+    let pos = skip_multiline(bytes, start + 1);
     // `[]` and `[ ]` are the general path's (cheap) empty-list case; `[\n]` is an error.
     if byte_at(bytes, pos) == b']' {
         return None;
     }
+    // One loop per item shape, so the shape is not matched again for every item.
+    match (rule, arity) {
+        (NumberRule::Integer(range), 0) => list_of_integers(bytes, pos, range),
+        (NumberRule::Real, 0) => list(bytes, pos, Real),
+        (NumberRule::Integer(range), _) => list(bytes, pos, Tuple(range, arity)),
+        (NumberRule::Real, _) => list(bytes, pos, RealTuple(arity)),
+    }
+}
+
+/// One item of a list: its end if it is at `pos` and valid. A trait, not closures, so
+/// that each item's scanner is inlined into its list's loop.
+trait Item: Copy {
+    fn end(self, bytes: &[u8], pos: usize) -> Option<usize>;
+}
+
+/// A real literal.
+#[derive(Clone, Copy)]
+struct Real;
+
+impl Item for Real {
+    #[inline(always)]
+    fn end(self, bytes: &[u8], pos: usize) -> Option<usize> {
+        real(bytes, pos)
+    }
+}
+
+impl Item for IntegerRange {
+    #[inline(always)]
+    fn end(self, bytes: &[u8], pos: usize) -> Option<usize> {
+        integer(bytes, pos, self)
+    }
+}
+
+/// A tuple of this many numbers.
+#[derive(Clone, Copy)]
+struct Tuple<N>(N, usize);
+
+impl<N: Item> Item for Tuple<N> {
+    #[inline(always)]
+    fn end(self, bytes: &[u8], pos: usize) -> Option<usize> {
+        tuple(bytes, pos, self.1, self.0, |_, _| {})
+    }
+}
+
+/// A tuple of reals, the common shape first.
+#[derive(Clone, Copy)]
+struct RealTuple(usize);
+
+impl Item for RealTuple {
+    #[inline(always)]
+    fn end(self, bytes: &[u8], pos: usize) -> Option<usize> {
+        plain_real_tuple(bytes, pos, self.0).or_else(|| tuple(bytes, pos, self.0, Real, |_, _| {}))
+    }
+}
+
+/// [`list`] of plain integers, which first passes, a word each, over the common run of
+/// `digits, ` items that are in range by their length.
+#[inline(always)]
+fn list_of_integers(bytes: &[u8], mut pos: usize, range: IntegerRange) -> Option<usize> {
+    // The word must hold the digits, `, ` and the next item's first byte.
+    let most_digits = range.digits_fit.min(WORD - 3);
     loop {
-        pos = match (rule, arity) {
-            (
-                NumberRule::Integer {
-                    negative_limit,
-                    max,
-                },
-                0,
-            ) => integer(bytes, pos, negative_limit, max)?,
-            (NumberRule::Real, 0) => real(bytes, pos)?,
-            _ => tuple(bytes, pos, rule, arity, |_, _| {})?,
+        while let Some(word) = word_at(bytes, pos) {
+            let digits = digit_run(word);
+            if digits == 0 || digits > most_digits {
+                break;
+            }
+            // The byte after `, ` must be a digit: what the list loop would do there is
+            // then to read the next integer (padding and `]` are its to read).
+            let rest = word >> (8 * digits);
+            if rest as u16 != u16::from_le_bytes(*b", ") || !word_byte(rest, 2).is_ascii_digit() {
+                break;
+            }
+            pos += digits + 2;
+        }
+        // One item the common way (a sign, a long number, other padding, the last item).
+        pos = integer(bytes, pos, range)?;
+        let Some(next) = comma(bytes, pos) else {
+            pos = skip_multiline(bytes, pos);
+            return (byte_at(bytes, pos) == b']').then_some(pos + 1);
         };
-        pos = skip_inline(bytes, pos);
-        if byte_at(bytes, pos) == b',' {
-            pos = skip_multiline(bytes, pos + 1);
+        pos = next;
+        if byte_at(bytes, pos) == b']' {
+            return Some(pos + 1);
+        }
+    }
+}
+
+/// The items and separators of a non-empty list whose first item is at `pos`, up to and
+/// including its `]`.
+#[inline(always)]
+fn list(bytes: &[u8], mut pos: usize, item: impl Item) -> Option<usize> {
+    loop {
+        pos = item.end(bytes, pos)?;
+        if let Some(next) = comma(bytes, pos) {
+            pos = next;
             if byte_at(bytes, pos) == b']' {
                 return Some(pos + 1);
             }
@@ -112,11 +228,47 @@ pub fn real_tuple(
     }
     let mut numbers = [(0, 0); 4];
     let mut count = 0;
-    let end = tuple(bytes, start, NumberRule::Real, arity, |from, to| {
+    let end = tuple(bytes, start, arity, Real, |from, to| {
         numbers[count] = (from, to);
         count += 1;
     })?;
     Some((numbers, end))
+}
+
+/// Bytes per word of the word-at-a-time scanners.
+const WORD: usize = 8;
+
+/// The eight bytes at `pos` as one word, the byte at `pos` lowest; None within a word of
+/// the end, which the byte loops read.
+#[inline(always)]
+fn word_at(bytes: &[u8], pos: usize) -> Option<u64> {
+    // One compare against a bound the loops hoist (`get` tests for overflow as well).
+    let last = bytes.len().checked_sub(WORD)?;
+    if pos > last {
+        return None;
+    }
+    let chunk = bytes[pos..].first_chunk::<WORD>()?;
+    Some(u64::from_le_bytes(*chunk))
+}
+
+/// The byte `index` (< 8) of `word`, counted from its lowest.
+#[inline(always)]
+fn word_byte(word: u64, index: usize) -> u8 {
+    (word >> (8 * index)) as u8
+}
+
+/// How many of `word`'s bytes, from its lowest, are ASCII digits before the first that is
+/// not (8: all of them).
+#[inline(always)]
+fn digit_run(word: u64) -> usize {
+    const ONES: u64 = u64::from_le_bytes([1; WORD]);
+    const HIGH: u64 = ONES * 0x80;
+    // A byte xor '0' is 0..=9 exactly for a digit. On the low seven bits, adding 0x76 sets
+    // the high bit exactly from 10 up and never carries into the next byte; a byte of
+    // 0x80 or more has its high bit already.
+    let offset = word ^ (ONES * u64::from(b'0'));
+    let not_digit = (((offset & !HIGH) + ONES * 0x76) | offset) & HIGH;
+    (not_digit.trailing_zeros() / 8) as usize
 }
 
 /// The byte at `pos`; 0 past the end, which no rule accepts.
@@ -143,7 +295,7 @@ fn skip_multiline(bytes: &[u8], mut pos: usize) -> usize {
     pos
 }
 
-/// Past the ASCII digits at `pos`.
+/// Past the ASCII digits at `pos`, a byte at a time.
 #[inline(always)]
 fn skip_digits(bytes: &[u8], mut pos: usize) -> usize {
     while byte_at(bytes, pos).is_ascii_digit() {
@@ -152,14 +304,26 @@ fn skip_digits(bytes: &[u8], mut pos: usize) -> usize {
     pos
 }
 
+/// Past the spaces and tabs at `pos`, a `,` and the padding after it; None without the
+/// comma.
+#[inline(always)]
+fn comma(bytes: &[u8], pos: usize) -> Option<usize> {
+    // The common `, ` in one compare.
+    if bytes.get(pos..).and_then(<[u8]>::first_chunk::<2>) == Some(b", ") {
+        return Some(skip_multiline(bytes, pos + 2));
+    }
+    let pos = skip_inline(bytes, pos);
+    (byte_at(bytes, pos) == b',').then(|| skip_multiline(bytes, pos + 1))
+}
+
 /// `(` n numbers `)` at `pos`, with the padding and trailing comma a tuple allows; tells
 /// `number_at` where each number starts and ends.
 #[inline(always)]
 fn tuple(
     bytes: &[u8],
     pos: usize,
-    rule: NumberRule,
     arity: usize,
+    number: impl Item,
     mut number_at: impl FnMut(usize, usize),
 ) -> Option<usize> {
     if byte_at(bytes, pos) != b'(' {
@@ -168,21 +332,15 @@ fn tuple(
     let mut pos = skip_multiline(bytes, pos + 1);
     for index in 0..arity {
         if index > 0 {
-            pos = skip_inline(bytes, pos);
-            if byte_at(bytes, pos) != b',' {
-                return None;
-            }
-            pos = skip_multiline(bytes, pos + 1);
+            pos = comma(bytes, pos)?;
         }
         let number_start = pos;
-        pos = match rule {
-            NumberRule::Real => real(bytes, pos)?,
-            NumberRule::Integer {
-                negative_limit,
-                max,
-            } => integer(bytes, pos, negative_limit, max)?,
-        };
+        pos = number.end(bytes, pos)?;
         number_at(number_start, pos);
+    }
+    // The common `)` right after the last number.
+    if byte_at(bytes, pos) == b')' {
+        return Some(pos + 1);
     }
     // An optional trailing comma, then padding up to the closing parenthesis.
     pos = skip_inline(bytes, pos);
@@ -196,6 +354,78 @@ fn tuple(
 /// errors (`1e`, `.`) are not accepted. What follows is the caller's to check.
 #[inline(always)]
 fn real(bytes: &[u8], pos: usize) -> Option<usize> {
+    plain_real(bytes, pos).or_else(|| real_bytewise(bytes, pos))
+}
+
+/// The end of a real of the common form `-`? Digits (`.` Digits?)? without an exponent
+/// at `pos`, read a word at a time; None for [`real_bytewise`] to read (any other form, a
+/// whole part that does not end within the first word, the last bytes of the text).
+#[inline(always)]
+fn plain_real(bytes: &[u8], pos: usize) -> Option<usize> {
+    plain_real_and_rest(bytes, pos).map(|(end, ..)| end)
+}
+
+/// [`plain_real`], and the bytes that follow it as far as its last word holds them: a
+/// word whose lowest `known` (>= 1) bytes are the text's from the end on.
+#[inline(always)]
+fn plain_real_and_rest(bytes: &[u8], pos: usize) -> Option<(usize, u64, usize)> {
+    let word = word_at(bytes, pos)?;
+    let negative = usize::from(word_byte(word, 0) == b'-');
+    let word = word >> (8 * negative);
+    let whole = digit_run(word);
+    // The byte after the whole part must be in the word (a shifted word's top byte is 0).
+    if whole == 0 || negative + whole == WORD {
+        return None;
+    }
+    let mut end = pos + negative + whole;
+    let mut rest = word >> (8 * whole);
+    let mut known = WORD - negative - whole;
+    if rest as u8 == b'.' {
+        let fraction = word_at(bytes, end + 1)?;
+        let digits = digit_run(fraction);
+        if digits == WORD {
+            end = skip_digits(bytes, end + 1 + WORD);
+            rest = byte_at(bytes, end).into();
+            known = 1;
+        } else {
+            end += 1 + digits;
+            rest = fraction >> (8 * digits);
+            known = WORD - digits;
+        }
+    }
+    (!matches!(rest as u8, b'e' | b'E')).then_some((end, rest, known))
+}
+
+/// A tuple of `arity` plain reals in the common shape, `(` numbers separated by `, `
+/// `)` with nothing else, at `pos`: its end, read a word at a time, or None for [`tuple`]
+/// to read (it then gives the same end wherever this one gives one).
+#[inline(always)]
+fn plain_real_tuple(bytes: &[u8], pos: usize, arity: usize) -> Option<usize> {
+    if byte_at(bytes, pos) != b'(' {
+        return None;
+    }
+    let mut pos = pos + 1;
+    for _ in 1..arity {
+        let (end, rest, known) = plain_real_and_rest(bytes, pos)?;
+        let rest = if known >= 3 {
+            rest
+        } else {
+            word_at(bytes, end)?
+        };
+        // `, ` and then no more padding: the next number starts right there.
+        if rest as u16 != u16::from_le_bytes(*b", ")
+            || matches!(word_byte(rest, 2), b' ' | b'\t' | b'\n' | b'\r')
+        {
+            return None;
+        }
+        pos = end + 2;
+    }
+    let (end, rest, _) = plain_real_and_rest(bytes, pos)?;
+    (rest as u8 == b')').then_some(end + 1)
+}
+
+/// [`real`] a byte at a time: every form.
+fn real_bytewise(bytes: &[u8], pos: usize) -> Option<usize> {
     let negative = byte_at(bytes, pos) == b'-';
     let start = pos + usize::from(negative);
     let mut pos = skip_digits(bytes, start);
@@ -231,9 +461,29 @@ fn real(bytes: &[u8], pos: usize) -> Option<usize> {
 }
 
 /// The end of the integer literal at `pos`: `-`? Digits, not followed by a fraction or
-/// exponent, within `[-negative_limit, max]`.
+/// exponent, within `range`.
 #[inline(always)]
-fn integer(bytes: &[u8], pos: usize, negative_limit: u64, max: u64) -> Option<usize> {
+fn integer(bytes: &[u8], pos: usize, range: IntegerRange) -> Option<usize> {
+    if let Some(word) = word_at(bytes, pos) {
+        let negative = usize::from(word_byte(word, 0) == b'-');
+        let word = word >> (8 * negative);
+        let digits = digit_run(word);
+        let fit = if negative == 1 {
+            range.negative_digits_fit
+        } else {
+            range.digits_fit
+        };
+        // In range by its length alone, and the byte after it is in the word.
+        if digits > 0 && digits <= fit && negative + digits < WORD {
+            let next = word_byte(word, digits);
+            return (!matches!(next, b'.' | b'e' | b'E')).then_some(pos + negative + digits);
+        }
+    }
+    integer_bytewise(bytes, pos, range)
+}
+
+/// [`integer`] a byte at a time, with the value: any length and range.
+fn integer_bytewise(bytes: &[u8], pos: usize, range: IntegerRange) -> Option<usize> {
     let negative = byte_at(bytes, pos) == b'-';
     let start = pos + usize::from(negative);
     let mut pos = start;
@@ -251,9 +501,9 @@ fn integer(bytes: &[u8], pos: usize, negative_limit: u64, max: u64) -> Option<us
     }
     // `-0` is the real -0.0 to usd-core's lexer, which truncates to 0 for every type.
     let limit = if negative && magnitude != 0 {
-        negative_limit
+        range.negative_limit
     } else {
-        max
+        range.max
     };
     let well_formed = pos > start && !matches!(byte_at(bytes, pos), b'.' | b'e' | b'E');
     (well_formed && magnitude <= limit).then_some(pos)
