@@ -736,6 +736,140 @@ mod tests {
         assert_eq!(check(text.as_bytes(), 0, scalar), None);
     }
 
+    /// A random number literal for `rule`: mostly valid, the forms and lengths the word
+    /// scanners split on (digit runs of 1 to 20, 8-digit fractions, signs, exponents).
+    fn random_number(next: &mut impl FnMut(usize) -> usize, real: bool) -> String {
+        let digits = |next: &mut dyn FnMut(usize) -> usize, count: usize| -> String {
+            (0..count)
+                .map(|_| char::from(b'0' + next(10) as u8))
+                .collect()
+        };
+        let length = |next: &mut dyn FnMut(usize) -> usize| match next(4) {
+            0 => 1 + next(20),
+            _ => 1 + next(9),
+        };
+        let mut text = String::new();
+        if next(6) == 0 {
+            text.push('-');
+        }
+        if !real {
+            let count = length(next);
+            text += &digits(next, count);
+            return text;
+        }
+        match next(10) {
+            0 => text += ["inf", "nan", "5.", ".25"][next(4)],
+            _ => {
+                let count = length(next);
+                text += &digits(next, count);
+                if next(4) != 0 {
+                    text.push('.');
+                    let count = next(13);
+                    text += &digits(next, count);
+                }
+                if next(8) == 0 {
+                    text += ["e", "E", "e-", "e+"][next(4)];
+                    let count = 1 + next(3);
+                    text += &digits(next, count);
+                }
+            }
+        }
+        text
+    }
+
+    /// Random arrays of every numeric type and arity, each also mutated at every
+    /// position (a byte deleted, replaced or a token inserted), compared with the general
+    /// path alone and with text after them (so that the word scanners read across the
+    /// array's end, and the byte loops take its last bytes when nothing follows).
+    #[test]
+    fn random_arrays_of_every_type_agree_at_every_position() {
+        let types = [
+            "int[]",
+            "uint[]",
+            "int64[]",
+            "uint64[]",
+            "uchar[]",
+            "half[]",
+            "float[]",
+            "double[]",
+            "timecode[]",
+            "int2[]",
+            "int3[]",
+            "int4[]",
+            "half2[]",
+            "float2[]",
+            "double2[]",
+            "half3[]",
+            "point3f[]",
+            "double3[]",
+            "half4[]",
+            "color4f[]",
+            "double4[]",
+            "quath[]",
+            "quatf[]",
+            "quatd[]",
+        ];
+        let pool: &[&str] = &[
+            "-", ".", "e", ",", ", ", " ", "\n", "\t", "(", ")", "]", "#", ":", "/", "0", "9",
+            "\u{e9}", "x",
+        ];
+        let separators = [", ", ", ", ", ", ",", " , ", ",\n", ",\t", " ,\r\n  "];
+        let mut seeded = crate::seeded::Seeded::new(0x2545_f491_4f6c_dd1d);
+        let mut next = |bound: usize| seeded.below(bound);
+        let (mut accepted_count, mut compared) = (0, 0);
+        for round in 0..600 {
+            let type_name = types[round % types.len()];
+            let scalar = value_type(type_name).expect("a known type").scalar;
+            let (rule, arity) = NumberRule::for_scalar(scalar).expect("a numeric type");
+            let real = matches!(rule, NumberRule::Real);
+            let mut text = String::from("[");
+            for item in 0..1 + next(8) {
+                if item > 0 {
+                    text += separators[next(separators.len())];
+                }
+                if arity == 0 {
+                    text += &random_number(&mut next, real);
+                    continue;
+                }
+                text.push('(');
+                for index in 0..arity {
+                    if index > 0 {
+                        text += separators[next(separators.len())];
+                    }
+                    text += &random_number(&mut next, real);
+                }
+                text += [")", ")", ",)", " )", ", \n)"][next(5)];
+            }
+            text += ["]", "]", ",]", ", ]", "\n]"][next(5)];
+            let mut variants = vec![text.clone()];
+            for at in 1..text.len() {
+                let mut mutated = text.clone();
+                let token = pool[next(pool.len())];
+                match next(3) {
+                    0 => mutated.insert_str(at, token),
+                    1 => {
+                        mutated.remove(at);
+                    }
+                    _ => mutated.replace_range(at..at + 1, token),
+                }
+                variants.push(mutated);
+            }
+            for variant in variants {
+                let followed = format!("{variant}\n    float x = 1\n");
+                for candidate in [&variant, &followed] {
+                    compared += 1;
+                    if compare(type_name, candidate) {
+                        accepted_count += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            accepted_count * 20 > compared,
+            "{accepted_count} of {compared} accepted"
+        );
+    }
+
     /// Seeded mutations of valid arrays (edge tokens inserted or put in place of a byte,
     /// bytes deleted), each compared against the general path.
     #[test]
@@ -769,6 +903,9 @@ mod tests {
             "\"",
             "1.5",
             "4294967296",
+            // The bytes next to the digits, for the word scanner's classification.
+            ":",
+            "/",
         ];
         let seeds = [
             ("float[]", "[1.5, -2, .25e3, inf]"),
