@@ -736,9 +736,10 @@ mod tests {
         assert_eq!(check(text.as_bytes(), 0, scalar), None);
     }
 
-    /// A random number literal for `rule`: mostly valid, the forms and lengths the word
-    /// scanners split on (digit runs of 1 to 20, 8-digit fractions, signs, exponents).
-    fn random_number(next: &mut impl FnMut(usize) -> usize, real: bool) -> String {
+    /// A random number literal: mostly valid, the forms and lengths the word scanners
+    /// split on (digit runs of 1 to 20, mostly up to `typical` long; 8-digit fractions,
+    /// signs, exponents).
+    fn random_number(next: &mut impl FnMut(usize) -> usize, real: bool, typical: usize) -> String {
         let digits = |next: &mut dyn FnMut(usize) -> usize, count: usize| -> String {
             (0..count)
                 .map(|_| char::from(b'0' + next(10) as u8))
@@ -746,7 +747,7 @@ mod tests {
         };
         let length = |next: &mut dyn FnMut(usize) -> usize| match next(4) {
             0 => 1 + next(20),
-            _ => 1 + next(9),
+            _ => 1 + next(typical),
         };
         let mut text = String::new();
         if next(6) == 0 {
@@ -821,14 +822,19 @@ mod tests {
             let type_name = types[round % types.len()];
             let scalar = value_type(type_name).expect("a known type").scalar;
             let (rule, arity) = NumberRule::for_scalar(scalar).expect("a numeric type");
-            let real = matches!(rule, NumberRule::Real);
+            // Integers mostly in their type's range, so that one out-of-range item is
+            // often the only error of its array.
+            let (real, typical) = match rule {
+                NumberRule::Real => (true, 9),
+                NumberRule::Integer(range) => (false, range.max.to_string().len() - 1),
+            };
             let mut text = String::from("[");
             for item in 0..1 + next(8) {
                 if item > 0 {
                     text += separators[next(separators.len())];
                 }
                 if arity == 0 {
-                    text += &random_number(&mut next, real);
+                    text += &random_number(&mut next, real, typical);
                     continue;
                 }
                 text.push('(');
@@ -836,7 +842,7 @@ mod tests {
                     if index > 0 {
                         text += separators[next(separators.len())];
                     }
-                    text += &random_number(&mut next, real);
+                    text += &random_number(&mut next, real, typical);
                 }
                 text += [")", ")", ",)", " )", ", \n)"][next(5)];
             }
