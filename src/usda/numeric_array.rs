@@ -578,6 +578,9 @@ mod tests {
         ] {
             accepted(type_name, &format!("[{min}, {max}]"));
             handed_off(type_name, &format!("[{}]", max + 1));
+            // Followed by the common `, ` rhythm that the word loop takes.
+            accepted(type_name, &format!("[{max}, 1, 2, 3]"));
+            handed_off(type_name, &format!("[{}, 1, 2, 3]", max + 1));
             if min < 0 {
                 handed_off(type_name, &format!("[{}]", min - 1));
             } else {
@@ -826,7 +829,7 @@ mod tests {
             // often the only error of its array.
             let (real, typical) = match rule {
                 NumberRule::Real => (true, 9),
-                NumberRule::Integer(range) => (false, range.max.to_string().len() - 1),
+                NumberRule::Integer(range) => (false, range.max.to_string().len()),
             };
             let mut text = String::from("[");
             for item in 0..1 + next(8) {
