@@ -425,6 +425,8 @@ fn plain_real_tuple(bytes: &[u8], pos: usize, arity: usize) -> Option<usize> {
 }
 
 /// [`real`] a byte at a time: every form.
+#[cold]
+#[inline(never)]
 fn real_bytewise(bytes: &[u8], pos: usize) -> Option<usize> {
     let negative = byte_at(bytes, pos) == b'-';
     let start = pos + usize::from(negative);
@@ -483,6 +485,8 @@ fn integer(bytes: &[u8], pos: usize, range: IntegerRange) -> Option<usize> {
 }
 
 /// [`integer`] a byte at a time, with the value: any length and range.
+#[cold]
+#[inline(never)]
 fn integer_bytewise(bytes: &[u8], pos: usize, range: IntegerRange) -> Option<usize> {
     let negative = byte_at(bytes, pos) == b'-';
     let start = pos + usize::from(negative);
