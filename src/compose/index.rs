@@ -186,7 +186,10 @@ pub struct InstanceKey {
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 struct InstanceArc {
     arc: ArcKind,
-    stack: StackId,
+    /// The layer stack by its root layer, and whether it is the stage's own (an arc to
+    /// the root layer's file opens another): stack ids are numbered in the order indexes
+    /// meet them, which differs between threads composing parts of one stage.
+    stack: (LayerId, bool),
     path: String,
     /// The map to the root's time offset and scale, as bits (compared exactly).
     offset: (u64, u64),
@@ -1389,15 +1392,84 @@ impl<'a> Indexer<'a> {
     }
 
     fn report(&mut self, kind: CompositionErrorKind, origin: ArcOrigin, prim: &str) {
-        let key = (origin.layer, origin.span, format!("{kind:?}"));
+        self.file(CompositionError {
+            kind,
+            origin,
+            prim: prim.to_string(),
+            indexed_prim: self.indexing.clone(),
+        });
+    }
+
+    /// Keeps an error unless one of its kind was reported at its origin already: once
+    /// per authored location.
+    fn file(&mut self, error: CompositionError) {
+        let key = (
+            error.origin.layer,
+            error.origin.span,
+            format!("{:?}", error.kind),
+        );
         if self.reported.insert(key) {
-            self.errors.push(CompositionError {
-                kind,
-                origin,
-                prim: prim.to_string(),
-                indexed_prim: self.indexing.clone(),
-            });
+            self.errors.push(error);
         }
+    }
+
+    /// An indexer for composing part of the walk below `at` on another thread, as this
+    /// one would compose it now. It shares the layer stacks met so far and the work done,
+    /// so its budget checks see no more work than this one would. Its own are the errors
+    /// it meets (which [`Self::join`] files in the walk's order), the arc it adds last
+    /// (none yet) and its caches. Of the instanceable stage prims it knows those above
+    /// `at`: a nested build asks only about ancestors of the prim being indexed.
+    pub fn fork(&self, at: &str) -> Indexer<'a> {
+        let mut instanceable_prims = HashSet::new();
+        let mut ancestor = at.to_string();
+        while !ancestor.is_empty() {
+            if self.instanceable_prims.contains(&ancestor) {
+                instanceable_prims.insert(ancestor.clone());
+            }
+            ancestor = path::parent(&ancestor);
+        }
+        Indexer {
+            layers: self.layers,
+            namespace_limit: self.namespace_limit,
+            stacks: self.stacks.clone(),
+            stack_of: self.stack_of.clone(),
+            errors: Vec::new(),
+            reported: HashSet::new(),
+            root_stack: self.root_stack,
+            work: self.work,
+            work_budget: self.work_budget,
+            budget_reported: self.budget_reported,
+            last_arc: None,
+            instanceable_prims,
+            indexing: self.indexing.clone(),
+            selection_sites: RefCell::default(),
+            last_site: RefCell::default(),
+            parent_site: RefCell::default(),
+        }
+    }
+
+    /// Takes in a fork made when this indexer had done `forked_at` work, which composed
+    /// the part of the walk that comes next, if the budget covers its work: then every
+    /// budget check in the part saw what it would have seen here, and this indexer goes
+    /// on as if it had composed the part itself. Otherwise (false) nothing is taken.
+    pub fn join(&mut self, fork: Indexer<'a>, forked_at: u64) -> bool {
+        let done = fork.work - forked_at;
+        if !self.budget_covers(done) {
+            return false;
+        }
+        self.work += done;
+        if fork.last_arc.is_some() {
+            self.last_arc = fork.last_arc;
+        }
+        for error in fork.errors {
+            self.file(error);
+        }
+        true
+    }
+
+    /// Whether `more` work on top of this indexer's leaves the budget unexhausted.
+    pub fn budget_covers(&self, more: u64) -> bool {
+        self.work.saturating_add(more) <= self.work_budget
     }
 
     /// Records that namespace grew past [`Indexer::namespace_limit`] below `prim`.
@@ -1411,8 +1483,7 @@ impl<'a> Indexer<'a> {
         self
     }
 
-    /// Indexing work so far, for tests of the budget.
-    #[cfg(test)]
+    /// Indexing work so far.
     pub fn work(&self) -> u64 {
         self.work
     }
@@ -2835,7 +2906,13 @@ impl<'a> Indexer<'a> {
     /// payload, whose inclusion could differ), and the variant selections its contributing nodes
     /// author, strongest first.
     pub fn instance_key(&self, g: &PrimIndex) -> InstanceKey {
-        fn collect(g: &PrimIndex, n: NodeId, every: bool, out: &mut Vec<InstanceArc>) {
+        fn collect(
+            ix: &Indexer,
+            g: &PrimIndex,
+            n: NodeId,
+            every: bool,
+            out: &mut Vec<InstanceArc>,
+        ) {
             let node = &g.nodes[n];
             if node.culled {
                 return;
@@ -2843,7 +2920,7 @@ impl<'a> Indexer<'a> {
             if g.node_is_instanceable(n) {
                 out.push(InstanceArc {
                     arc: node.arc,
-                    stack: node.stack,
+                    stack: (ix.stacks[node.stack].root, node.stack == ix.root_stack),
                     path: node.path.clone(),
                     offset: (
                         node.map_to_root.offset.offset.to_bits(),
@@ -2855,12 +2932,12 @@ impl<'a> Indexer<'a> {
                 }
             }
             for &c in &node.children {
-                collect(g, c, every, out);
+                collect(ix, g, c, every, out);
             }
         }
         let mut arcs = Vec::new();
         for &c in &g.nodes[0].children {
-            collect(g, c, g.has_payloads, &mut arcs);
+            collect(self, g, c, g.has_payloads, &mut arcs);
         }
         let mut selections: Vec<(String, String)> = Vec::new();
         for n in g.strength_order() {
