@@ -15,7 +15,8 @@ pub mod path;
 use std::collections::HashMap;
 use std::collections::hash_map::Entry;
 use std::hash::BuildHasherDefault;
-use std::sync::{Arc, OnceLock};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, OnceLock};
 
 pub use index::{
     ArcKind, ArcOrigin, CompositionError, CompositionErrorKind, Indexer, InstanceKey, PrimIndex,
@@ -315,6 +316,68 @@ struct Flags {
     depth: usize,
 }
 
+/// A prim whose children are being composed, as they see it.
+#[derive(Clone, Copy)]
+struct Parent<'p> {
+    /// None at the pseudo-root, and for a part composed apart from the stage.
+    id: Option<usize>,
+    /// Empty at the pseudo-root.
+    path: &'p str,
+    index: &'p PrimIndex,
+    flags: &'p Flags,
+}
+
+/// How composition may spread over threads: the children of a prim with many are
+/// composed in parts, each on a worker, by the walk's first thread only (a worker's part
+/// is not split again).
+#[derive(Clone, Copy, Debug)]
+pub struct Split {
+    /// Threads the parts of one prim's children run on; 1 keeps the walk serial.
+    pub threads: usize,
+    /// A prim with fewer children than this composes them on the walk's thread.
+    pub min_children: usize,
+}
+
+/// Layers with less text than this compose serially: a thread costs more than it saves.
+const SPLIT_MIN_TEXT: usize = 1 << 20;
+/// Children a prim needs before they are composed in parts (a composed prim of a large
+/// layer takes a few microseconds; a worker about 50 to start).
+const SPLIT_MIN_CHILDREN: usize = 32;
+/// Parts per thread: workers take them in turn, so uneven parts even out.
+const PARTS_PER_THREAD: usize = 4;
+
+impl Split {
+    /// One thread: no part, no worker.
+    pub const SERIAL: Split = Split {
+        threads: 1,
+        min_children: usize::MAX,
+    };
+
+    /// Up to `threads` for layers large enough to repay them.
+    pub fn for_layers(layers: &LayerSet, threads: usize) -> Split {
+        let text: usize = layers.layers.iter().map(|l| l.text.len()).sum();
+        if text < SPLIT_MIN_TEXT {
+            return Split::SERIAL;
+        }
+        Split {
+            threads,
+            min_children: SPLIT_MIN_CHILDREN,
+        }
+    }
+
+    fn divides(&self, children: usize) -> bool {
+        self.threads > 1 && children >= self.min_children.max(2)
+    }
+
+    /// Consecutive ranges of `children` names, as even as their count allows.
+    fn parts(&self, children: usize) -> Vec<std::ops::Range<usize>> {
+        let count = (self.threads * PARTS_PER_THREAD).min(children);
+        (0..count)
+            .map(|k| k * children / count..(k + 1) * children / count)
+            .collect()
+    }
+}
+
 /// The prim stack: the specs of every contributing node, strongest first.
 fn strength_ordered_opinions<'a>(
     indexer: &Indexer<'a>,
@@ -386,19 +449,27 @@ impl<'a> Stage<'a> {
         Self::compose_with(Indexer::new(layers, root))
     }
 
+    /// [`Self::compose`] on up to `threads` threads, when the layers are large enough to
+    /// repay them.
+    pub fn compose_on(layers: &'a LayerSet, root: LayerId, threads: usize) -> Stage<'a> {
+        Self::compose_split(
+            Indexer::new(layers, root),
+            Split::for_layers(layers, threads),
+        )
+    }
+
     /// Composes with an indexer set up by the caller (a test's smaller work budget).
-    pub fn compose_with(mut indexer: Indexer<'a>) -> Stage<'a> {
+    pub fn compose_with(indexer: Indexer<'a>) -> Stage<'a> {
+        Self::compose_split(indexer, Split::SERIAL)
+    }
+
+    /// Composes with an indexer set up by the caller, splitting the walk as `split` says.
+    /// The stage is the same whatever the split: its prims in the same order, the same
+    /// errors in the same order.
+    pub fn compose_split(mut indexer: Indexer<'a>, split: Split) -> Stage<'a> {
         let layers = indexer.layers;
         let root = indexer.stacks[indexer.root_stack].root;
-        let mut stage = Stage {
-            layers,
-            root_layer: root,
-            prims: Vec::new(),
-            errors: Vec::new(),
-            by_path: PathIndex::default(),
-            worlds: Vec::new(),
-            transform_times: Vec::new(),
-        };
+        let mut stage = Stage::empty(layers, root);
         let pseudo_root = indexer.pseudo_root_index();
         let mut instances = Vec::new();
         let root_flags = Flags {
@@ -407,29 +478,33 @@ impl<'a> Stage<'a> {
             in_instance: false,
             depth: 1,
         };
-        for name in indexer.child_names(&pseudo_root) {
-            if indexer.budget_exhausted() {
-                indexer.report_budget(None, &format!("/{name}"));
-                break;
-            }
-            let path = format!("/{name}");
-            let index = indexer.compute_prim_index(&path, &pseudo_root);
-            if has_opinions(&index) {
-                stage.visit(
-                    &mut indexer,
-                    &index,
-                    path,
-                    None,
-                    &root_flags,
-                    &mut instances,
-                );
-            }
-        }
+        let names = indexer.child_names(&pseudo_root);
+        let parent = Parent {
+            id: None,
+            path: "",
+            index: &pseudo_root,
+            flags: &root_flags,
+        };
+        stage.visit_children(&mut indexer, &parent, &names, &mut instances, &split);
         stage.errors = std::mem::take(&mut indexer.errors);
         stage.share_prototypes(&instances);
+        stage.index_paths();
         stage.worlds = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
         stage.transform_times = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
         stage
+    }
+
+    /// A stage of no prims over `layers`, or a part of one being composed.
+    fn empty(layers: &'a LayerSet, root_layer: LayerId) -> Stage<'a> {
+        Stage {
+            layers,
+            root_layer,
+            prims: Vec::new(),
+            errors: Vec::new(),
+            by_path: PathIndex::default(),
+            worlds: Vec::new(),
+            transform_times: Vec::new(),
+        }
     }
 
     fn visit(
@@ -440,6 +515,7 @@ impl<'a> Stage<'a> {
         parent: Option<usize>,
         parent_flags: &Flags,
         instances: &mut Vec<(usize, InstanceKey)>,
+        split: &Split,
     ) {
         let (opinions, maps) = strength_ordered_opinions(indexer, index);
         let first = |name: &str| {
@@ -468,7 +544,7 @@ impl<'a> Stage<'a> {
             instances.push((id, indexer.instance_key(index)));
         }
         self.prims.push(Prim {
-            path: path.clone(),
+            path,
             parent,
             children: Vec::new(),
             type_name,
@@ -484,7 +560,6 @@ impl<'a> Stage<'a> {
             opinions,
             maps,
         });
-        self.by_path.insert(&self.prims, id);
         if let Some(p) = parent {
             self.prims[p].children.push(id);
         }
@@ -495,6 +570,7 @@ impl<'a> Stage<'a> {
         if names.is_empty() {
             return;
         }
+        let path = self.prims[id].path.clone();
         if parent_flags.depth >= indexer.namespace_limit {
             if let Some(origin) = index.nodes.iter().find_map(|n| n.source) {
                 indexer.report_capacity(origin, &path);
@@ -518,17 +594,156 @@ impl<'a> Stage<'a> {
                 depth: parent_flags.depth + 1,
             }
         };
+        let parent = Parent {
+            id: Some(id),
+            path: &path,
+            index,
+            flags: &flags,
+        };
+        self.visit_children(indexer, &parent, &names, instances, split);
+    }
+
+    /// Composes the children `names` of `parent` and their subtrees, in order, on the
+    /// split's threads when there are enough of them.
+    fn visit_children(
+        &mut self,
+        indexer: &mut Indexer<'a>,
+        parent: &Parent,
+        names: &[String],
+        instances: &mut Vec<(usize, InstanceKey)>,
+        split: &Split,
+    ) {
+        if split.divides(names.len()) {
+            self.visit_children_in_parts(indexer, parent, names, instances, split);
+            return;
+        }
         for name in names {
             if indexer.budget_exhausted() {
-                indexer.report_budget(None, &path);
+                // Below the pseudo-root the budget is reported at the parent.
+                let at = if parent.path.is_empty() {
+                    ["/", name.as_str()].concat()
+                } else {
+                    parent.path.to_string()
+                };
+                indexer.report_budget(None, &at);
                 return;
             }
             // One exact allocation: `format!` was 0.5% of a light-heavy check here.
-            let child_path = [path.as_str(), "/", name.as_str()].concat();
-            let child = indexer.compute_prim_index(&child_path, index);
+            let child_path = [parent.path, "/", name.as_str()].concat();
+            let child = indexer.compute_prim_index(&child_path, parent.index);
             if has_opinions(&child) {
-                self.visit(indexer, &child, child_path, Some(id), &flags, instances);
+                self.visit(
+                    indexer,
+                    &child,
+                    child_path,
+                    parent.id,
+                    parent.flags,
+                    instances,
+                    split,
+                );
             }
+        }
+    }
+
+    /// [`Self::visit_children`] in consecutive parts of `names`, each composed on a worker
+    /// with its own fork of the indexer into a stage of its own, then spliced in order.
+    /// A part is spliced only if the budget covers the work of the parts before it and
+    /// its own, so that it is the part the serial walk composes; from the first part it
+    /// does not cover, the walk goes on here, serially, as it would have gone.
+    fn visit_children_in_parts(
+        &mut self,
+        indexer: &mut Indexer<'a>,
+        parent: &Parent,
+        names: &[String],
+        instances: &mut Vec<(usize, InstanceKey)>,
+        split: &Split,
+    ) {
+        let parts = split.parts(names.len());
+        let forked_at = indexer.work();
+        // Indexers are not shared between threads (their caches are not): one fork per
+        // part, each taken by the worker that composes the part.
+        let forks: Vec<Mutex<Option<Indexer<'a>>>> = parts
+            .iter()
+            .map(|_| Mutex::new(Some(indexer.fork(parent.path))))
+            .collect();
+        // The work of the parts done so far: parts are taken in order, so it is never more
+        // than the parts before the next one did, and once the budget cannot cover it,
+        // no later part can be spliced.
+        let spent = AtomicU64::new(0);
+        let (layers, root_layer) = (self.layers, self.root_layer);
+        let part_parent = Parent {
+            id: None,
+            ..*parent
+        };
+        let compose_part = |&k: &usize| {
+            let mut fork = forks[k].lock().ok()?.take()?;
+            if !fork.budget_covers(spent.load(Ordering::Relaxed)) {
+                return None;
+            }
+            let mut part = Stage::empty(layers, root_layer);
+            let mut part_instances = Vec::new();
+            let names = &names[parts[k].clone()];
+            part.visit_children(
+                &mut fork,
+                &part_parent,
+                names,
+                &mut part_instances,
+                &Split::SERIAL,
+            );
+            spent.fetch_add(fork.work() - forked_at, Ordering::Relaxed);
+            Some((part.prims, part_instances, fork))
+        };
+        let order: Vec<usize> = (0..parts.len()).collect();
+        let done = crate::lint::map_in_parallel(&order, split.threads, compose_part);
+        for (range, part) in parts.iter().zip(done) {
+            let joined = part.and_then(|(prims, part_instances, fork)| {
+                indexer
+                    .join(fork, forked_at)
+                    .then_some((prims, part_instances))
+            });
+            let Some((prims, part_instances)) = joined else {
+                let rest = &names[range.start..];
+                self.visit_children(indexer, parent, rest, instances, &Split::SERIAL);
+                return;
+            };
+            self.splice(parent.id, prims, part_instances, instances);
+        }
+    }
+
+    /// Appends a part's prims, whose ids count from 0 and whose top prims have no parent,
+    /// as children of `parent`.
+    fn splice(
+        &mut self,
+        parent: Option<usize>,
+        prims: Vec<Prim<'a>>,
+        part_instances: Vec<(usize, InstanceKey)>,
+        instances: &mut Vec<(usize, InstanceKey)>,
+    ) {
+        let base = self.prims.len();
+        instances.extend(part_instances.into_iter().map(|(id, key)| (base + id, key)));
+        self.prims.reserve(prims.len());
+        for (id, mut prim) in prims.into_iter().enumerate() {
+            for child in &mut prim.children {
+                *child += base;
+            }
+            prim.parent = match prim.parent {
+                Some(p) => Some(base + p),
+                None => {
+                    if let Some(p) = parent {
+                        self.prims[p].children.push(base + id);
+                    }
+                    parent
+                }
+            };
+            self.prims.push(prim);
+        }
+    }
+
+    /// Indexes every prim by its path, in order: a later prim with the same path wins.
+    fn index_paths(&mut self) {
+        self.by_path = PathIndex::default();
+        for id in 0..self.prims.len() {
+            self.by_path.insert(&self.prims, id);
         }
     }
 
@@ -587,10 +802,6 @@ impl<'a> Stage<'a> {
             );
         }
         self.prims = prims;
-        self.by_path = PathIndex::default();
-        for id in 0..self.prims.len() {
-            self.by_path.insert(&self.prims, id);
-        }
     }
 
     /// usd-core computes the indexes below an instance only for its prototype's source,
