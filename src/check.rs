@@ -485,7 +485,8 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
         Ok(root) => root,
         Err(error) => return unloadable_report(path, error, config),
     };
-    let stage = Stage::compose(&layers, root);
+    // The spare cores that run rules within a file compose its stage too.
+    let stage = Stage::compose_on(&layers, root, rule_threads);
     let ctx = Context::new(&stage, config);
     let rules: Vec<&dyn Rule> = crate::rules::all()
         .iter()
