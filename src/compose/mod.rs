@@ -695,6 +695,10 @@ impl<'a> Stage<'a> {
         };
         let order: Vec<usize> = (0..parts.len()).collect();
         let done = crate::lint::map_in_parallel(&order, split.threads, compose_part);
+        // Room for every part at once: grown by doubling, the stage's prims were held
+        // twice over while the parts were still held too.
+        self.prims
+            .reserve(done.iter().flatten().map(|(prims, ..)| prims.len()).sum());
         for (range, part) in parts.iter().zip(done) {
             let joined = part.and_then(|(prims, part_instances, fork)| {
                 indexer
@@ -721,7 +725,6 @@ impl<'a> Stage<'a> {
     ) {
         let base = self.prims.len();
         instances.extend(part_instances.into_iter().map(|(id, key)| (base + id, key)));
-        self.prims.reserve(prims.len());
         for (id, mut prim) in prims.into_iter().enumerate() {
             for child in &mut prim.children {
                 *child += base;
