@@ -510,13 +510,13 @@ impl<'a> Stage<'a> {
     fn visit(
         &mut self,
         indexer: &mut Indexer<'a>,
+        parent: &Parent,
         index: &PrimIndex,
         path: String,
-        parent: Option<usize>,
-        parent_flags: &Flags,
         instances: &mut Vec<(usize, InstanceKey)>,
         split: &Split,
     ) {
+        let parent_flags = parent.flags;
         let (opinions, maps) = strength_ordered_opinions(indexer, index);
         let first = |name: &str| {
             opinions
@@ -545,7 +545,7 @@ impl<'a> Stage<'a> {
         }
         self.prims.push(Prim {
             path,
-            parent,
+            parent: parent.id,
             children: Vec::new(),
             type_name,
             schema_type,
@@ -560,7 +560,7 @@ impl<'a> Stage<'a> {
             opinions,
             maps,
         });
-        if let Some(p) = parent {
+        if let Some(p) = parent.id {
             self.prims[p].children.push(id);
         }
         if !active {
@@ -594,13 +594,13 @@ impl<'a> Stage<'a> {
                 depth: parent_flags.depth + 1,
             }
         };
-        let parent = Parent {
+        let children_parent = Parent {
             id: Some(id),
             path: &path,
             index,
             flags: &flags,
         };
-        self.visit_children(indexer, &parent, &names, instances, split);
+        self.visit_children(indexer, &children_parent, &names, instances, split);
     }
 
     /// Composes the children `names` of `parent` and their subtrees, in order, on the
@@ -632,15 +632,7 @@ impl<'a> Stage<'a> {
             let child_path = [parent.path, "/", name.as_str()].concat();
             let child = indexer.compute_prim_index(&child_path, parent.index);
             if has_opinions(&child) {
-                self.visit(
-                    indexer,
-                    &child,
-                    child_path,
-                    parent.id,
-                    parent.flags,
-                    instances,
-                    split,
-                );
+                self.visit(indexer, parent, &child, child_path, instances, split);
             }
         }
     }
