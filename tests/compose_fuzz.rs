@@ -10,7 +10,8 @@
 //! generator's campaign also opens every other layer of each scene (sublayers, assets) as
 //! a stage's root, against usd-core's record of it (`--every-layer`), with a floor of its
 //! own. Each must reach its agreement floor; `COMPOSE_FUZZ_STRICT=1` requires every scene
-//! to agree.
+//! to agree. Every layer must also compose in parts on several threads as it composes
+//! serially (`support/stage_parts.rs`), with no floor.
 //! The floors stand for known gaps (listed in docs/benchmarks.md, "Composition, eighth
 //! session": instance proxies whose indexes differ in implied specializes, a reference
 //! site reached twice); raise them as fixes land.
@@ -24,6 +25,8 @@
 #[path = "support/env_number.rs"]
 mod env_number;
 use env_number::env_number;
+#[path = "support/stage_parts.rs"]
+mod stage_parts;
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -196,6 +199,10 @@ struct Tally {
     error_prims_agree: usize,
     unanswered: usize,
     failures: Vec<String>,
+    /// Layers composed in parts and serially.
+    split: usize,
+    /// Where a layer composed in parts differs from its serial stage.
+    split_failures: Vec<String>,
 }
 
 /// Agreement over the scenes' roots and over their other layers, each opened as a root.
@@ -227,6 +234,17 @@ fn check_records(records: &str) -> Tallies {
 /// Compares one layer opened as a stage's root with usd-core's record of it.
 fn check_layer(tally: &mut Tally, record: &Value, scene_dir: &Path) {
     let layer = PathBuf::from(record["root"].as_str().expect("root"));
+    let mut layers = LayerSet::default();
+    if let Ok(root) = layers.load_closure(&layer) {
+        tally.split += 1;
+        let differences = stage_parts::split_differences(&layers, root, None);
+        if !differences.is_empty() {
+            let differences = differences.join("\n  ");
+            tally
+                .split_failures
+                .push(format!("{}: {differences}", layer.display()));
+        }
+    }
     if record["stage"].is_null() {
         // usd-core ran out of time or memory on this layer: nothing to compare.
         tally.unanswered += 1;
@@ -338,6 +356,17 @@ fn report(label: &str, tally: &Tally, floor: f64) {
     if tally.failures.len() > shown {
         eprintln!("  ... and {} more", tally.failures.len() - shown);
     }
+    eprintln!(
+        "compose fuzz ({label}): {}/{} layers compose in parts as serially",
+        tally.split - tally.split_failures.len(),
+        tally.split
+    );
+    assert!(
+        tally.split_failures.is_empty(),
+        "composed in parts, {} layers ({label}) differ from their serial stage:\n{}",
+        tally.split_failures.len(),
+        tally.split_failures.join("\n")
+    );
     let strict = std::env::var("COMPOSE_FUZZ_STRICT").is_ok_and(|v| v == "1");
     if strict {
         assert!(
