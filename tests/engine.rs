@@ -2,6 +2,9 @@
 //! `Options::extra_rules` (main has no fixable rule yet; fixable rules from other branches
 //! go through exactly this path).
 
+#[path = "support/corpus_layers.rs"]
+mod corpus_layers;
+
 use std::path::{Path, PathBuf};
 
 use luxlint::check::{FileStatus, Job, Options, check_file_on, check_files};
@@ -308,19 +311,7 @@ fn a_panicking_rule_takes_down_only_its_file() {
 /// every corpus layer (findings, order, severities, fixes).
 #[test]
 fn rules_on_several_threads_report_what_one_thread_reports() {
-    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus");
-    let mut layers = Vec::new();
-    let mut pending = vec![corpus];
-    while let Some(dir) = pending.pop() {
-        for entry in std::fs::read_dir(&dir).expect("corpus is readable") {
-            let path = entry.expect("corpus entry").path();
-            if path.is_dir() {
-                pending.push(path);
-            } else if path.extension().is_some_and(|e| e == "usda") {
-                layers.push(path);
-            }
-        }
-    }
+    let layers = corpus_layers::corpus_layers();
     assert!(layers.len() > 20, "the corpus has layers");
     let options = Options::default();
     let mut with_findings = 0;

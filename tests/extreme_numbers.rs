@@ -5,10 +5,10 @@
 //! `LUXLINT_EXTREME_CASES` sets how many mutated layers (default 300), `LUXLINT_EXTREME_SEED`
 //! the first seed.
 
+#[path = "support/corpus_layers.rs"]
+mod corpus_layers;
 #[path = "support/env_number.rs"]
 mod env_number;
-
-use std::path::{Path, PathBuf};
 
 use luxlint::check::{Options, check_file_on};
 
@@ -98,23 +98,6 @@ fn number_literals(text: &str) -> Vec<(usize, usize)> {
     found
 }
 
-fn corpus_layers() -> Vec<PathBuf> {
-    let mut layers = Vec::new();
-    let mut pending = vec![Path::new(env!("CARGO_MANIFEST_DIR")).join("corpus")];
-    while let Some(dir) = pending.pop() {
-        for entry in std::fs::read_dir(&dir).expect("corpus is readable") {
-            let path = entry.expect("corpus entry").path();
-            if path.is_dir() {
-                pending.push(path);
-            } else if path.extension().is_some_and(|e| e == "usda") {
-                layers.push(path);
-            }
-        }
-    }
-    layers.sort();
-    layers
-}
-
 /// `text` with up to six of its number literals replaced by extremes and up to three
 /// attributes retyped. The first line (the cookie) is kept.
 fn mutate(text: &str, rng: &mut Lcg) -> String {
@@ -157,7 +140,7 @@ fn number_literals_are_found_whole_and_only_outside_names() {
 fn checks_of_layers_with_extreme_numbers_finish_and_report() {
     let cases = env_number::env_number("LUXLINT_EXTREME_CASES", 300);
     let seed = env_number::env_number("LUXLINT_EXTREME_SEED", 1);
-    let layers = corpus_layers();
+    let layers = corpus_layers::corpus_layers();
     assert!(layers.len() > 20, "the corpus has layers");
     let root = std::env::temp_dir().join(format!("luxlint-extremes-{}", std::process::id()));
     let options = Options::default();
