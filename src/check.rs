@@ -779,50 +779,73 @@ fn closest_rule(id: &str) -> Option<&'static str> {
         .map(|(_, known)| known)
 }
 
-/// Findings located together by one task when a large report is located on several
+/// Findings whose positions one task finds when a large report is located on several
 /// threads.
 const LOCATED_TOGETHER: usize = 4096;
 
-/// Every diagnostic with its file positions, in order. 10^5 findings of a large layer
-/// are located on `threads` threads, a task at a time: each line lookup is a cache miss
-/// in a big line index, and one thread took 0.2 s on a 100 MB layer.
+/// Every diagnostic with its file positions, in order. The line lookups of 10^5 findings
+/// in a large layer (each a cache miss in a big line index: 0.2 s on one thread for a
+/// 100 MB layer) run on `threads` threads; the findings are then turned into their
+/// located form in place, on this thread, so no second vector of them is ever held.
 fn locate_all(
     layers: &LayerSet,
     root: LayerId,
     shown_paths: &[Arc<Path>],
-    mut diagnostics: Vec<Diagnostic>,
+    diagnostics: Vec<Diagnostic>,
     threads: usize,
 ) -> Vec<Located> {
     if threads == 1 || diagnostics.len() <= LOCATED_TOGETHER {
         return diagnostics
             .into_iter()
-            .map(|d| locate(layers, root, shown_paths, d))
+            .map(|d| locate(layers, root, shown_paths, d, None))
             .collect();
     }
-    // Each task takes its findings out of its slot, so each is moved (never cloned) and
-    // freed once located. Tasks are cut from the back: each cut moves only its own part.
-    let mut tasks = Vec::with_capacity(diagnostics.len().div_ceil(LOCATED_TOGETHER));
-    while !diagnostics.is_empty() {
-        let last = (diagnostics.len() - 1) / LOCATED_TOGETHER * LOCATED_TOGETHER;
-        tasks.push(std::sync::Mutex::new(diagnostics.split_off(last)));
-    }
-    tasks.reverse();
-    let pieces = crate::lint::map_in_parallel(&tasks, threads, |task| {
-        let task = std::mem::take(&mut *task.lock().unwrap_or_else(|p| p.into_inner()));
-        task.into_iter()
-            .map(|d| locate(layers, root, shown_paths, d))
+    let tasks: Vec<&[Diagnostic]> = diagnostics.chunks(LOCATED_TOGETHER).collect();
+    let found = crate::lint::map_in_parallel(&tasks, threads, |task| {
+        task.iter()
+            .map(|d| main_position(layers, root, shown_paths, d))
             .collect::<Vec<_>>()
     });
-    let mut located = Vec::with_capacity(pieces.iter().map(Vec::len).sum());
-    for mut piece in pieces {
-        located.append(&mut piece);
+    let mut positions = found.into_iter().flatten();
+    diagnostics
+        .into_iter()
+        .map(|d| locate(layers, root, shown_paths, d, positions.next()))
+        .collect()
+}
+
+/// Where the diagnostic points: its span's place, or the root file for a file-level one.
+fn main_position(
+    layers: &LayerSet,
+    root: LayerId,
+    shown_paths: &[Arc<Path>],
+    d: &Diagnostic,
+) -> Position {
+    match d.layer {
+        Some(layer) => {
+            let loaded = layers.get(layer);
+            position(
+                &shown_paths[layer.0 as usize],
+                &loaded.text,
+                loaded.line_index(),
+                d.span,
+            )
+        }
+        None => {
+            let root = &layers.get(root).path;
+            file_level(UNREADABLE_FILE, String::new(), root).position
+        }
     }
-    located
 }
 
 /// The diagnostic with file positions; `shown_paths` holds each layer's path as reports
-/// show it, by layer id.
-fn locate(layers: &LayerSet, root: LayerId, shown_paths: &[Arc<Path>], d: Diagnostic) -> Located {
+/// show it, by layer id, and `found` its [`main_position`] when that is known already.
+fn locate(
+    layers: &LayerSet,
+    root: LayerId,
+    shown_paths: &[Arc<Path>],
+    d: Diagnostic,
+    found: Option<Position>,
+) -> Located {
     let place = |layer: LayerId, span: Span| {
         let loaded = layers.get(layer);
         position(
@@ -840,13 +863,7 @@ fn locate(layers: &LayerSet, root: LayerId, shown_paths: &[Arc<Path>], d: Diagno
             .unwrap_or_default()
             .to_string()
     };
-    let position = match d.layer {
-        Some(layer) => place(layer, d.span),
-        None => {
-            let root = &layers.get(root).path;
-            file_level(UNREADABLE_FILE, String::new(), root).position
-        }
-    };
+    let position = found.unwrap_or_else(|| main_position(layers, root, shown_paths, &d));
     let fix = d
         .fix
         .map(|f: Box<Fix>| LocatedFix {
