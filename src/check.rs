@@ -821,20 +821,23 @@ fn main_position(
     d: &Diagnostic,
 ) -> Position {
     match d.layer {
-        Some(layer) => {
-            let loaded = layers.get(layer);
-            position(
-                &shown_paths[layer.0 as usize],
-                &loaded.text,
-                loaded.line_index(),
-                d.span,
-            )
-        }
+        Some(layer) => place(layers, shown_paths, layer, d.span),
         None => {
             let root = &layers.get(root).path;
             file_level(UNREADABLE_FILE, String::new(), root).position
         }
     }
+}
+
+/// The position of `span` in `layer`, with the layer's path as reports show it.
+fn place(layers: &LayerSet, shown_paths: &[Arc<Path>], layer: LayerId, span: Span) -> Position {
+    let loaded = layers.get(layer);
+    position(
+        &shown_paths[layer.0 as usize],
+        &loaded.text,
+        loaded.line_index(),
+        span,
+    )
 }
 
 /// The diagnostic with file positions; `shown_paths` holds each layer's path as reports
@@ -846,15 +849,6 @@ fn locate(
     d: Diagnostic,
     found: Option<Position>,
 ) -> Located {
-    let place = |layer: LayerId, span: Span| {
-        let loaded = layers.get(layer);
-        position(
-            &shown_paths[layer.0 as usize],
-            &loaded.text,
-            loaded.line_index(),
-            span,
-        )
-    };
     let original = |layer, span: Span| {
         let loaded = layers.get(layer);
         loaded
@@ -873,7 +867,7 @@ fn locate(
                 .edits
                 .into_iter()
                 .map(|e| LocatedEdit {
-                    position: place(e.layer, e.span),
+                    position: place(layers, shown_paths, e.layer, e.span),
                     original: original(e.layer, e.span),
                     replacement: e.replacement,
                 })
@@ -891,7 +885,7 @@ fn locate(
             .labels
             .into_iter()
             .map(|l| LocatedLabel {
-                position: place(l.layer, l.span),
+                position: place(layers, shown_paths, l.layer, l.span),
                 message: l.message,
             })
             .collect(),
