@@ -4,7 +4,6 @@ use super::{
     PropertyKind, PropertySpec, SchemaDefinition, SchemaInfo, SchemaKind, SchemaRegistry,
     Variability, make_instance_name, split_schema_instance,
 };
-use crate::usda::names::NameHasher;
 use crate::value::Value;
 use std::borrow::Cow;
 use std::collections::btree_map::Entry;
@@ -109,9 +108,27 @@ impl NameSlots {
         NameSlots(slots.into())
     }
 
+    /// The name's home slot, from its length and its first and last eight bytes: a
+    /// hash of every byte was most of a lookup, and schema names that share a prefix
+    /// (`inputs:shaping:`) still differ in their ends or lengths (a collision only
+    /// costs a probe).
     fn home(name: &str) -> usize {
+        let bytes = name.as_bytes();
+        let len = bytes.len();
+        let word = |at: usize| {
+            let mut word = [0u8; 8];
+            word.copy_from_slice(&bytes[at..at + 8]);
+            u64::from_le_bytes(word)
+        };
+        let (first, last) = if len >= 8 {
+            (word(0), word(len - 8))
+        } else {
+            let short = bytes.iter().fold(0u64, |w, &b| (w << 8) | u64::from(b));
+            (short, 0)
+        };
+        let mixed = (first.rotate_left(29) ^ last ^ len as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
         // The multiply leaves its best-mixed bits at the top.
-        (NameHasher::hash_of(name) >> 32) as usize
+        (mixed >> 32) as usize
     }
 
     fn find<'d, 'r>(
@@ -414,7 +431,8 @@ mod tests {
     }
 
     /// The hash index finds exactly what a scan of the sorted names finds: every property
-    /// of every real schema and typed prim with a few API schemas, and near misses.
+    /// of every real schema and typed prim with a few API schemas, and near misses
+    /// (one that hashes alike too).
     #[test]
     fn property_lookup_agrees_with_a_scan() {
         let registry = SchemaRegistry::get();
@@ -436,10 +454,15 @@ mod tests {
                         Some(property),
                         "{type_name}.{name}"
                     );
+                    // A middle byte changed keeps the length and both ends: the same slot.
+                    let mut middle = name.as_bytes().to_vec();
+                    let at = middle.len() / 2;
+                    middle[at] = if middle[at] == b'#' { b'%' } else { b'#' };
                     for near in [
                         format!("{name}x"),
                         name[1..].to_string(),
                         name.to_uppercase(),
+                        String::from_utf8(middle).unwrap_or_default(),
                     ] {
                         assert_eq!(definition.property(&near), scan(&near), "{near}");
                     }
