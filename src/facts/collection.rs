@@ -315,7 +315,10 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         };
         // Names are built from one prefix: formatting each was a third of the cost.
         let prefix = format!("collection:{name}:");
-        let attribute = |base: &str| prefix.clone() + base;
+        let attribute = |base: &str| [prefix.as_str(), base].concat();
+        // Most collections author two or three of their properties: the others are not
+        // looked up in every opinion, one name at a time.
+        let authored = AuthoredBases::of(p, name);
         let definition = self.objects.definition(prim);
         let fallback = |attribute: &str| {
             definition
@@ -325,7 +328,12 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         };
         let token = |base: &str| {
             let attribute = attribute(base);
-            match self.resolve(p, &attribute, is_token) {
+            let resolved = if authored.has(base) {
+                self.resolve(p, &attribute, is_token)
+            } else {
+                Resolved::Unauthored
+            };
+            match resolved {
                 Resolved::Value(Value::Token(token)) => Some(token),
                 Resolved::Value(_) | Resolved::Blocked => None,
                 Resolved::Unauthored => match fallback(&attribute) {
@@ -345,21 +353,31 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             _ => Mode::Automatic,
         };
         let include_root_attribute = attribute("includeRoot");
-        let (include_root, include_root_is_fallback) =
-            match self.resolve(p, &include_root_attribute, is_bool) {
-                Resolved::Value(Value::Bool(value)) => (value, false),
-                Resolved::Value(_) | Resolved::Blocked => (false, false),
-                Resolved::Unauthored => match fallback(&include_root_attribute) {
-                    Some(Value::Bool(value)) => (value, true),
-                    _ => (false, true),
-                },
-            };
+        let include_root = if authored.has("includeRoot") {
+            self.resolve(p, &include_root_attribute, is_bool)
+        } else {
+            Resolved::Unauthored
+        };
+        let (include_root, include_root_is_fallback) = match include_root {
+            Resolved::Value(Value::Bool(value)) => (value, false),
+            Resolved::Value(_) | Resolved::Blocked => (false, false),
+            Resolved::Unauthored => match fallback(&include_root_attribute) {
+                Some(Value::Bool(value)) => (value, true),
+                _ => (false, true),
+            },
+        };
         let targets = |base: &str| {
-            self.stage
-                .property(p, &attribute(base))
+            authored
+                .has(base)
+                .then(|| self.stage.property(p, &attribute(base)))
+                .flatten()
                 .map(|property| self.stage.targets(p, &property))
                 .unwrap_or_default()
         };
+        let expression = authored
+            .has("membershipExpression")
+            .then(|| self.composed_expression(p, &attribute("membershipExpression")))
+            .flatten();
         CollectionSettings {
             expansion_rule,
             include_root,
@@ -367,7 +385,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             mode,
             includes: targets("includes"),
             excludes: targets("excludes"),
-            expression: self.composed_expression(p, &attribute("membershipExpression")),
+            expression,
         }
     }
 
@@ -1016,6 +1034,46 @@ fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
     mutex
         .lock()
         .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// Which of a collection's own properties (`collection:NAME:BASE`) some opinion of a
+/// prim authors, found in one pass over its properties.
+struct AuthoredBases(u8);
+
+impl AuthoredBases {
+    /// The bases settings read, one bit each.
+    const BASES: [&'static str; 6] = [
+        "expansionRule",
+        "mode",
+        "includeRoot",
+        "includes",
+        "excludes",
+        "membershipExpression",
+    ];
+
+    fn of(prim: &Prim, name: &str) -> Self {
+        let mut bits = 0u8;
+        for opinion in &prim.opinions {
+            for property in opinion.spec.properties.iter() {
+                let base = property
+                    .name()
+                    .strip_prefix("collection:")
+                    .and_then(|rest| rest.strip_prefix(name))
+                    .and_then(|rest| rest.strip_prefix(':'));
+                if let Some(at) = base.and_then(|b| Self::BASES.iter().position(|k| *k == b)) {
+                    bits |= 1 << at;
+                }
+            }
+        }
+        AuthoredBases(bits)
+    }
+
+    fn has(&self, base: &str) -> bool {
+        Self::BASES
+            .iter()
+            .position(|k| *k == base)
+            .is_some_and(|at| self.0 & (1 << at) != 0)
+    }
 }
 
 /// See [`CollectionFacts::authors_collection`].
