@@ -10,6 +10,8 @@
 //! `==` means `-0` equals a `0` fallback and `nan` equals nothing.
 
 use super::common::{is_light_filter, layer_text};
+use super::schema_support::AuthoredProperties;
+use crate::compose::ResolvedProperty;
 use crate::lint::{
     Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
@@ -82,15 +84,16 @@ impl Rule for RedundantFallback {
                 continue;
             }
             let definition = ctx.definition(id);
-            for name in ctx.stage.property_names(prim) {
+            // One pass gives each name with its specs: no second lookup per name.
+            for (name, specs) in AuthoredProperties::of(prim).iter() {
                 let Some(def) = definition.property(name) else {
                     continue;
                 };
                 let Some(fallback) = def.fallback() else {
                     continue;
                 };
-                let Some(property) = ctx.stage.property(prim, name) else {
-                    continue;
+                let property = ResolvedProperty {
+                    specs: (&*specs).into(),
                 };
                 let Some(resolved) = ctx.stage.default_value(prim, &property) else {
                     continue;
@@ -116,10 +119,17 @@ impl Rule for RedundantFallback {
                 let authored = text.get(resolved.slot.span.range()).unwrap_or("");
                 let mut diagnostic = Diagnostic::new(
                     META,
-                    format!(
-                        "`{name}` is authored as {authored}, the {} fallback",
-                        def.fallback_schema()
-                    ),
+                    // Concatenated: format! grew the string piece by piece, for 10^4 findings.
+                    [
+                        "`",
+                        name,
+                        "` is authored as ",
+                        authored,
+                        ", the ",
+                        def.fallback_schema(),
+                        " fallback",
+                    ]
+                    .concat(),
                     layer,
                     resolved.slot.span,
                 )
@@ -129,7 +139,7 @@ impl Rule for RedundantFallback {
                 if let Some(span) = delete_statement(text, spec) {
                     diagnostic = diagnostic.fix(Fix {
                         applicability: FixAvailability::Safe,
-                        message: format!("delete `{name}`"),
+                        message: ["delete `", name, "`"].concat(),
                         edits: vec![Edit {
                             layer,
                             span,
