@@ -314,7 +314,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             };
         };
         // Names are built from one prefix: formatting each was a third of the cost.
-        let prefix = format!("collection:{name}:");
+        let prefix = ["collection:", name, ":"].concat();
         let attribute = |base: &str| [prefix.as_str(), base].concat();
         // Most collections author two or three of their properties: the others are not
         // looked up in every opinion, one name at a time.
@@ -887,12 +887,13 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     }
 }
 
-/// `collection:NAME:BASE`, or `collection:NAME` for an empty base.
+/// `collection:NAME:BASE`, or `collection:NAME` for an empty base. Concatenated, not
+/// formatted: rules build these names for every collection of every light.
 pub fn collection_property(name: &str, base: &str) -> String {
     if base.is_empty() {
-        format!("collection:{name}")
+        ["collection:", name].concat()
     } else {
-        format!("collection:{name}:{base}")
+        ["collection:", name, ":", base].concat()
     }
 }
 
@@ -955,7 +956,7 @@ fn passes_default_predicate(prim: &Prim<'_>) -> bool {
 
 /// `/World.collection:NAME` for a collection on `/World`.
 pub fn collection_path(prim_path: &str, name: &str) -> String {
-    format!("{prim_path}.collection:{name}")
+    [prim_path, ".collection:", name].concat()
 }
 
 /// `UsdCollectionAPI::IsCollectionAPIPath`: a property path whose name is
