@@ -598,32 +598,39 @@ pub fn input_at<T>(
 /// A number for a message: four significant digits, exponent form outside
 /// 0.001..1e6, `inf` / `nan` as such.
 pub fn format_number(value: f64) -> String {
+    use std::fmt::Write;
     if value.is_nan() {
         return "nan".to_string();
     }
     if value.is_infinite() || value == 0.0 {
         return format!("{value}");
     }
+    // Written into one buffer and trimmed in place: messages format numbers by the
+    // thousand, and format! grew a string from nothing, then trimming copied it.
+    let mut text = String::with_capacity(24);
     let magnitude = value.abs();
-    let trim = |digits: String| -> String {
-        if digits.contains('.') {
-            digits
-                .trim_end_matches('0')
-                .trim_end_matches('.')
-                .to_string()
-        } else {
-            digits
-        }
-    };
     if (1e-3..1e6).contains(&magnitude) {
         let decimals = (3 - magnitude.log10().floor() as i32).max(0) as usize;
-        trim(format!("{value:.decimals$}"))
+        let _ = write!(text, "{value:.decimals$}");
+        let kept = trimmed_len(&text);
+        text.truncate(kept);
     } else {
-        let text = format!("{value:.3e}");
-        match text.split_once('e') {
-            Some((mantissa, exponent)) => format!("{}e{exponent}", trim(mantissa.to_string())),
-            None => text,
+        let _ = write!(text, "{value:.3e}");
+        if let Some(e) = text.find('e') {
+            let kept = trimmed_len(&text[..e]);
+            text.replace_range(kept..e, "");
         }
+    }
+    text
+}
+
+/// The length of a decimal without the trailing zeros of its fraction (and a point
+/// left bare).
+fn trimmed_len(digits: &str) -> usize {
+    if digits.contains('.') {
+        digits.trim_end_matches('0').trim_end_matches('.').len()
+    } else {
+        digits.len()
     }
 }
 
@@ -1019,6 +1026,10 @@ mod tests {
         assert_eq!(format_number(0.0), "0");
         assert_eq!(format_number(f64::NEG_INFINITY), "-inf");
         assert_eq!(format_number(f64::NAN), "nan");
+        assert_eq!(format_number(1.5e-7), "1.5e-7");
+        assert_eq!(format_number(2e6), "2e6");
+        assert_eq!(format_number(1000.0), "1000");
+        assert_eq!(format_number(0.00125), "0.00125");
     }
 
     #[test]
