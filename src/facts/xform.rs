@@ -79,33 +79,32 @@ pub enum XformOpKind {
 }
 
 impl XformOpKind {
-    /// Every kind usd-core 26.11 knows (the single-axis translates and scales are
-    /// recent additions).
-    pub const ALL: [XformOpKind; 19] = [
-        XformOpKind::Translate,
-        XformOpKind::TranslateX,
-        XformOpKind::TranslateY,
-        XformOpKind::TranslateZ,
-        XformOpKind::Scale,
-        XformOpKind::ScaleX,
-        XformOpKind::ScaleY,
-        XformOpKind::ScaleZ,
-        XformOpKind::RotateX,
-        XformOpKind::RotateY,
-        XformOpKind::RotateZ,
-        XformOpKind::RotateXYZ,
-        XformOpKind::RotateXZY,
-        XformOpKind::RotateYXZ,
-        XformOpKind::RotateYZX,
-        XformOpKind::RotateZXY,
-        XformOpKind::RotateZYX,
-        XformOpKind::Orient,
-        XformOpKind::Transform,
-    ];
-
-    /// The kind named by an op type token such as `rotateXYZ`.
+    /// The kind named by an op type token such as `rotateXYZ`. A match, not a search of
+    /// every kind: every op of every prim is parsed, and comparing with each token in
+    /// turn was most of it.
     pub fn from_token(token: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|kind| kind.token() == token)
+        Some(match token {
+            "translate" => XformOpKind::Translate,
+            "translateX" => XformOpKind::TranslateX,
+            "translateY" => XformOpKind::TranslateY,
+            "translateZ" => XformOpKind::TranslateZ,
+            "scale" => XformOpKind::Scale,
+            "scaleX" => XformOpKind::ScaleX,
+            "scaleY" => XformOpKind::ScaleY,
+            "scaleZ" => XformOpKind::ScaleZ,
+            "rotateX" => XformOpKind::RotateX,
+            "rotateY" => XformOpKind::RotateY,
+            "rotateZ" => XformOpKind::RotateZ,
+            "rotateXYZ" => XformOpKind::RotateXYZ,
+            "rotateXZY" => XformOpKind::RotateXZY,
+            "rotateYXZ" => XformOpKind::RotateYXZ,
+            "rotateYZX" => XformOpKind::RotateYZX,
+            "rotateZXY" => XformOpKind::RotateZXY,
+            "rotateZYX" => XformOpKind::RotateZYX,
+            "orient" => XformOpKind::Orient,
+            "transform" => XformOpKind::Transform,
+            _ => return None,
+        })
     }
 
     /// The op type token, as it appears in attribute names.
@@ -708,6 +707,51 @@ mod tests {
             .iter()
             .map(|problem| &problem.kind)
             .collect()
+    }
+
+    /// Every kind usd-core 26.11 knows (the single-axis translates and scales are
+    /// recent additions): each token names its kind, and nothing else names one.
+    #[test]
+    fn op_type_tokens_name_their_kinds() {
+        const ALL: [XformOpKind; 19] = [
+            XformOpKind::Translate,
+            XformOpKind::TranslateX,
+            XformOpKind::TranslateY,
+            XformOpKind::TranslateZ,
+            XformOpKind::Scale,
+            XformOpKind::ScaleX,
+            XformOpKind::ScaleY,
+            XformOpKind::ScaleZ,
+            XformOpKind::RotateX,
+            XformOpKind::RotateY,
+            XformOpKind::RotateZ,
+            XformOpKind::RotateXYZ,
+            XformOpKind::RotateXZY,
+            XformOpKind::RotateYXZ,
+            XformOpKind::RotateYZX,
+            XformOpKind::RotateZXY,
+            XformOpKind::RotateZYX,
+            XformOpKind::Orient,
+            XformOpKind::Transform,
+        ];
+        for kind in ALL {
+            assert_eq!(
+                XformOpKind::from_token(kind.token()),
+                Some(kind),
+                "{kind:?}"
+            );
+        }
+        for other in [
+            "",
+            "Translate",
+            "translat",
+            "rotateXY",
+            "rotateXYZW",
+            "scalex",
+            "matrix",
+        ] {
+            assert_eq!(XformOpKind::from_token(other), None, "{other}");
+        }
     }
 
     #[test]
