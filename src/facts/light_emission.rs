@@ -121,7 +121,12 @@ pub fn value_at(stage: &Stage<'_>, prim: &Prim<'_>, name: &str, time: Time) -> O
 /// default hides them), in stage time order. Blocks are kept as [`Value::Blocked`].
 pub fn authored_values(stage: &Stage<'_>, prim: &Prim<'_>, name: &str) -> Vec<Authored> {
     let specs = attribute_specs(stage, prim, name);
-    let mut out = Vec::new();
+    if specs.property.is_none() {
+        return Vec::new();
+    }
+    // Sized for the default: most attributes have no samples, and growing an empty
+    // vector by one reserved four values (rules ask for several inputs of every light).
+    let mut out = Vec::with_capacity(1);
     if let Some(spec) = specs.iter().find(|s| s.spec.has_default()) {
         let slot = spec.spec.default().map(|slot| (slot, None));
         out.extend(slot.and_then(|(slot, time)| spec.authored(stage, slot, time)));
