@@ -37,16 +37,24 @@ impl Rule for EmptyLightLink {
             if !prim.active || !prim.defined || prim.is_abstract || prim.instance_proxy {
                 continue;
             }
-            let mut links: Vec<(&str, &str)> = Vec::new();
-            if ctx.has_applied(id, "LightAPI") {
-                links.push(("lightLink", "the light illuminates nothing"));
-                links.push(("shadowLink", "no prim receives shadows from this light"));
-            }
-            if ctx.is_a(id, "LightFilter") {
-                links.push(("filterLink", "the filter affects nothing"));
-            }
-            for (name, effect) in links {
-                if !facts.has_collection(id, name) || facts.includes_anything(id, name) {
+            // A fixed list, not a vector per prim: most prims have none of these.
+            let light = ctx.has_applied(id, "LightAPI");
+            let links = [
+                (light, "lightLink", "the light illuminates nothing"),
+                (
+                    light,
+                    "shadowLink",
+                    "no prim receives shadows from this light",
+                ),
+                (
+                    ctx.is_a(id, "LightFilter"),
+                    "filterLink",
+                    "the filter affects nothing",
+                ),
+            ];
+            for (applies, name, effect) in links {
+                if !applies || !facts.has_collection(id, name) || facts.includes_anything(id, name)
+                {
                     continue;
                 }
                 let Some((layer, span, why)) = cause(ctx, facts, id, prim, name) else {
