@@ -238,7 +238,7 @@ pub fn stage_record(path: &Path) -> Json {
             light_filters.push(light_record(&stage, &collections, id));
         }
         prims.push(json!({
-            "path": prim.path,
+            "path": prim.path.to_string(),
             "typeName": prim.type_name,
             "appliedSchemas": applied,
             "active": prim.active,
@@ -375,7 +375,7 @@ fn light_record(stage: &Stage, collections: &CollectionFacts, id: usize) -> Json
         })
         .collect();
     json!({
-        "path": prim.path,
+        "path": prim.path.to_string(),
         "typeName": prim.type_name,
         "attributes": attributes,
         "collections": members,

@@ -729,7 +729,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                     if has_excludes && !rule_map_includes(&query.rules, prim_path) {
                         return false;
                     }
-                    flow = emit(prim_path.clone());
+                    flow = emit(prim_path.to_string());
                     if properties && flow.is_continue() {
                         for name in self.property_names(id).iter() {
                             let property = format!("{prim_path}.{name}");

@@ -217,7 +217,7 @@ pub fn collect(stage: &Stage) -> Vec<Suppression> {
                 .fields
                 .get("customData")
                 .map_or(opinion.spec.name_span, |f| f.span);
-            let scope = Scope::Prim(prim.path.clone());
+            let scope = Scope::Prim(prim.path.to_string());
             let rules = match luxlint.iter().find(|(k, _)| k == "ignore") {
                 Some((_, Value::Array(ignore))) => ignore
                     .iter()

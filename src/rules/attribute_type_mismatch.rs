@@ -121,7 +121,7 @@ impl Rule for AttributeTypeMismatch {
                     }
                     let layer = prim.opinions[opinion].layer;
                     if let Some(&index) = by_site.get(&(layer, span)) {
-                        findings[index].prims.push(prim.path.clone());
+                        findings[index].prims.push(prim.path.to_string());
                         continue;
                     }
                     let declared = if authored.is_empty() {
@@ -154,7 +154,7 @@ impl Rule for AttributeTypeMismatch {
                         diagnostic,
                         expected: expected.to_string(),
                         authored: authored.to_string(),
-                        prims: vec![prim.path.clone()],
+                        prims: vec![prim.path.to_string()],
                     });
                 }
             }

@@ -76,7 +76,7 @@ impl Rule for PortalOutsideDome {
                 continue;
             }
             let under_dome = prim.parent.is_some_and(|p| is_dome(ctx, p));
-            if under_dome || targeted.contains(&prim.path) {
+            if under_dome || targeted.contains(prim.path.as_str()) {
                 continue;
             }
             if let Some((layer, span)) = ctx.prim_site(id) {
