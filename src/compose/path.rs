@@ -1,6 +1,11 @@
 //! Prim paths as Sdf spells them (`/A/B{set=sel}C`), handled element by element: a child
 //! name or a variant selection is one element, as in `SdfPath`.
 
+use std::hash::Hasher;
+use std::sync::{Arc, OnceLock};
+
+use crate::usda::names::NameHasher;
+
 /// The elements of an absolute prim path, one by one: indexing asks for counts, names
 /// and parents of long paths so often that it must not collect them.
 struct Elements<'a> {
@@ -157,6 +162,226 @@ pub fn prim_path(path: &str) -> String {
 pub fn is_root_prim_path(path: &str) -> bool {
     let mut e = iter(path);
     e.next().is_some_and(|first| !first.starts_with('{')) && e.next().is_none()
+}
+
+/// A stage prim's path as a chain of shared elements, as `SdfPath` keeps its nodes: a
+/// child's path costs its own name however deep it is, where a string of the whole path
+/// costs the depth (a chain of 1.5 * 10^4 nested prims held 0.8 GB of path strings). The
+/// text is made on first use and kept; code that only passes a path on never makes it.
+#[derive(Clone)]
+pub struct PrimPath(Arc<PathNode>);
+
+struct PathNode {
+    /// None at the absolute root `/`.
+    parent: Option<PrimPath>,
+    /// A prim name; empty at the root.
+    name: Box<str>,
+    /// Names from the root: 0 at the root.
+    depth: u32,
+    /// Bytes of the text.
+    len: usize,
+    /// The [`text_hash`] of the text, kept so that a table of paths needs no text.
+    hash: u64,
+    text: OnceLock<Box<str>>,
+}
+
+/// A path's hash, element by element as [`PrimPath`] keeps it.
+fn chain_hash(parent: u64, element: &str) -> u64 {
+    let mut hasher = NameHasher::default();
+    hasher.write_u64(parent);
+    hasher.write(element.as_bytes());
+    hasher.finish()
+}
+
+const ROOT_HASH: u64 = 0;
+
+/// The hash [`PrimPath::hash`] gives the path spelled `text`, from its text.
+pub fn text_hash(text: &str) -> u64 {
+    iter(text).fold(ROOT_HASH, chain_hash)
+}
+
+impl PrimPath {
+    /// The absolute root `/`, the pseudo-root's path.
+    pub fn root() -> PrimPath {
+        PrimPath(Arc::new(PathNode {
+            parent: None,
+            name: "".into(),
+            depth: 0,
+            len: 1,
+            hash: ROOT_HASH,
+            text: OnceLock::new(),
+        }))
+    }
+
+    pub fn child(&self, name: &str) -> PrimPath {
+        let separator = usize::from(!self.is_root());
+        PrimPath(Arc::new(PathNode {
+            parent: Some(self.clone()),
+            name: name.into(),
+            depth: self.0.depth + 1,
+            len: self.0.len + separator + name.len(),
+            hash: chain_hash(self.0.hash, name),
+            text: OnceLock::new(),
+        }))
+    }
+
+    /// The path of a prim path's text (`/A/B`), built element by element.
+    pub fn from_text(text: &str) -> PrimPath {
+        iter(text).fold(PrimPath::root(), |path, name| path.child(name))
+    }
+
+    pub fn is_root(&self) -> bool {
+        self.0.parent.is_none()
+    }
+
+    pub fn parent(&self) -> Option<&PrimPath> {
+        self.0.parent.as_ref()
+    }
+
+    /// The last element's name (empty for `/`).
+    pub fn name(&self) -> &str {
+        &self.0.name
+    }
+
+    /// Names from the root (namespace depth).
+    pub fn depth(&self) -> usize {
+        self.0.depth as usize
+    }
+
+    pub fn hash(&self) -> u64 {
+        self.0.hash
+    }
+
+    /// The text, made once.
+    pub fn as_str(&self) -> &str {
+        self.0.text.get_or_init(|| self.text().into_boxed_str())
+    }
+
+    /// The text, made anew unless it was kept: for callers that need it once, so that a
+    /// deep chain's paths are not all kept.
+    pub fn text(&self) -> String {
+        if let Some(text) = self.0.text.get() {
+            return text.to_string();
+        }
+        let mut names = Vec::with_capacity(self.depth());
+        let mut at = self;
+        while let Some(parent) = at.parent() {
+            names.push(at.name());
+            at = parent;
+        }
+        join_iter(names.into_iter().rev(), self.0.len)
+    }
+
+    /// Whether `text` spells this path, compared name by name from the last.
+    pub fn eq_text(&self, text: &str) -> bool {
+        if text.len() != self.0.len {
+            return false;
+        }
+        let mut rest = text;
+        let mut at = self;
+        while let Some(parent) = at.parent() {
+            let Some(before) = rest.strip_suffix(at.name()) else {
+                return false;
+            };
+            rest = if parent.is_root() {
+                before
+            } else {
+                match before.strip_suffix('/') {
+                    Some(before) => before,
+                    None => return false,
+                }
+            };
+            at = parent;
+        }
+        rest == "/"
+    }
+
+    /// True when `prefix` is this path or one of its ancestors.
+    pub fn has_prefix(&self, prefix: &PrimPath) -> bool {
+        let mut at = self;
+        while at.depth() > prefix.depth() {
+            match at.parent() {
+                Some(parent) => at = parent,
+                None => return false,
+            }
+        }
+        at == prefix
+    }
+}
+
+impl PartialEq for PrimPath {
+    fn eq(&self, other: &PrimPath) -> bool {
+        let (mut a, mut b) = (self, other);
+        if a.0.hash != b.0.hash || a.0.len != b.0.len || a.0.depth != b.0.depth {
+            return false;
+        }
+        while !Arc::ptr_eq(&a.0, &b.0) {
+            match (a.parent(), b.parent()) {
+                (Some(pa), Some(pb)) if a.name() == b.name() => (a, b) = (pa, pb),
+                _ => return false,
+            }
+        }
+        true
+    }
+}
+
+impl Eq for PrimPath {}
+
+impl PartialEq<str> for PrimPath {
+    fn eq(&self, other: &str) -> bool {
+        self.eq_text(other)
+    }
+}
+
+impl PartialEq<&str> for PrimPath {
+    fn eq(&self, other: &&str) -> bool {
+        self.eq_text(other)
+    }
+}
+
+impl PartialEq<String> for PrimPath {
+    fn eq(&self, other: &String) -> bool {
+        self.eq_text(other)
+    }
+}
+
+/// The text, as code that took prim paths as strings reads them.
+impl std::ops::Deref for PrimPath {
+    type Target = str;
+
+    fn deref(&self) -> &str {
+        self.as_str()
+    }
+}
+
+/// Written without keeping the text: `to_string()` makes a copy and keeps none.
+impl std::fmt::Display for PrimPath {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0.text.get() {
+            Some(text) => f.write_str(text),
+            None => f.write_str(&self.text()),
+        }
+    }
+}
+
+impl std::fmt::Debug for PrimPath {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:?}", self.as_str())
+    }
+}
+
+/// A deep chain is dropped from its leaf: a recursive drop of the parents would take a
+/// stack frame per level.
+impl Drop for PathNode {
+    fn drop(&mut self) {
+        let mut next = self.parent.take();
+        while let Some(path) = next {
+            next = match Arc::try_unwrap(path.0) {
+                Ok(mut node) => node.parent.take(),
+                Err(_) => None,
+            };
+        }
+    }
 }
 
 #[cfg(test)]
