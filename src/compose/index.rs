@@ -20,7 +20,7 @@ use std::hash::BuildHasherDefault;
 
 use super::layers::{LayerId, LayerSet, LayerStack, StackLayer, compose_offsets};
 use super::map::PathMap;
-use super::path;
+use super::path::{self, PrimPath};
 use crate::source::Span;
 use crate::usda::model::{
     FieldValue, Layer, LayerOffset, ListOp, ListOpKind, PrimSpec, Reference, Spanned,
@@ -173,6 +173,49 @@ pub struct PrimIndex {
     has_payloads: bool,
 }
 
+/// The index of a prim that is its root node alone, not an instance (no arc reaches
+/// it), held without its path: its specs stand for its site. A chain of such prims costs
+/// each its name however deep it goes, where the node's path string costs the depth
+/// (held by every level of the walk down a chain, its square).
+#[derive(Clone, Debug)]
+pub struct PlainIndex<'a> {
+    /// The root node, its path left empty.
+    node: Node,
+    /// The site's specs, strongest first (none when the node has none): a child's specs
+    /// are their children.
+    specs: Vec<(StackLayer, &'a PrimSpec)>,
+    /// The pseudo-root: its children's specs are the layers' root prims.
+    pseudo_root: bool,
+}
+
+impl<'a> PlainIndex<'a> {
+    pub fn node(&self) -> &Node {
+        &self.node
+    }
+
+    /// Whether the node has specs and contributes them (the prim has opinions).
+    pub fn contributes(&self) -> bool {
+        self.node.has_specs && !self.node.inert && !self.node.culled
+    }
+
+    /// The specs that contribute opinions, strongest first.
+    pub fn contributing_specs(&self) -> &[(StackLayer, &'a PrimSpec)] {
+        if self.contributes() { &self.specs } else { &[] }
+    }
+
+    /// The full index, its node at `path` (this prim's path).
+    pub fn index(&self, path: &str) -> PrimIndex {
+        PrimIndex {
+            nodes: vec![Node {
+                path: path.to_string(),
+                ..self.node.clone()
+            }],
+            instanceable: false,
+            has_payloads: false,
+        }
+    }
+}
+
 /// What decides whether two instances share a prototype (`PcpInstanceKey`): the arcs
 /// of their instanceable nodes and their composed variant selections. Instances with
 /// equal keys compose their children the same, so usd-core composes them once.
@@ -207,18 +250,21 @@ pub const MAX_NAMESPACE_DEPTH: usize = 256;
 /// Indexing work one stage may take: the sum, over every index built (nested builds
 /// included), of its node count times its prim's namespace depth, as handling a node
 /// costs in proportion to its path, plus one unit per sibling each new node is placed
-/// among (placing it compares it with them). Past it no arc is added and no further
-/// prim is composed. The 100 MB benchmark layer of 110,598 lights takes 570,000; arcs that
+/// among (placing it compares it with them). A prim that no arc reaches is no build and
+/// costs nothing: plain namespace, however deep, is what the layers author, never
+/// runaway. Past the budget no arc is added and no further prim is composed. The 100 MB
+/// benchmark layer of 110,598 lights takes under 570,000; arcs that
 /// keep re-entering themselves a level deeper (namespace hundreds of levels deep, each
 /// index a thousand nodes) reach it in about a second, where usd-core never finishes.
 pub const STAGE_WORK_BUDGET: u64 = 50_000_000;
-/// The budget is at least this many times the work of indexing every authored prim once
-/// (their depths summed): indexing a prim without arcs costs a few units per level.
+/// The budget is at least this many times the work of building every authored prim's
+/// index once (their depths summed): arcs that reach deep authored namespace, a
+/// reference above a deep chain, build an index of a few nodes per level.
 const AUTHORED_WORK_FACTOR: u64 = 4;
-/// The most work a stage may take whatever its layers author. Composed paths are strings,
-/// so a chain of nested prims costs the square of its depth: 1.5 * 10^4 levels take
-/// 1.1 * 10^8 units, 5.6 s and 1.05 GB; 4.5 * 10^4 would take 10^9 units, 60 s and 9 GB.
-/// Past about 2 * 10^4 levels the rest is cut, with an error at the prim.
+/// The most work a stage may take whatever its layers author. A node's path is a string,
+/// so a chain of nested prims that an arc reaches costs the square of its depth: a
+/// reference above 10^4 levels takes 10^8 units; past about 1.4 * 10^4 the rest is cut,
+/// with an error at the arc.
 const MAX_STAGE_WORK_BUDGET: u64 = 200_000_000;
 /// A site more levels than this below the prim it serves means runaway arcs. Each
 /// level of growth needs one more hop through an arc authored above a deeper target;
@@ -1290,8 +1336,9 @@ pub struct Indexer<'a> {
     /// Stage prims (of the root layer stack) whose index is instanceable: nested builds
     /// of ancestors of the prim being indexed ask the stage, as Pcp asks its cache.
     instanceable_prims: HashSet<String>,
-    /// The stage prim whose index is being computed (Pcp's root site).
-    indexing: String,
+    /// The stage prim whose index is being computed (Pcp's root site); None before the
+    /// first.
+    indexing: Option<PrimPath>,
     /// Whether a site's specs author any variant selection: variant selection searches
     /// ask this of every node of an index, for every variant set, again on each retry.
     selection_sites: RefCell<HashMap<(StackId, String), bool>>,
@@ -1337,7 +1384,7 @@ impl<'a> Indexer<'a> {
             budget_reported: false,
             last_arc: None,
             instanceable_prims: HashSet::new(),
-            indexing: String::new(),
+            indexing: None,
             selection_sites: RefCell::default(),
             last_site: RefCell::default(),
             parent_site: RefCell::default(),
@@ -1381,7 +1428,9 @@ impl<'a> Indexer<'a> {
     /// The stage prim whose index is being computed: where cycles (Pcp files them at the
     /// outermost root), sublayer problems and luxlint's own limits are reported.
     fn reported_prim(&self) -> String {
-        self.indexing.clone()
+        self.indexing
+            .as_ref()
+            .map_or_else(String::new, PrimPath::text)
     }
 
     /// Where a problem met in `st` is reported: the root site of the graph being built
@@ -1399,7 +1448,7 @@ impl<'a> Indexer<'a> {
             kind,
             origin,
             prim: prim.to_string(),
-            indexed_prim: self.indexing.clone(),
+            indexed_prim: self.reported_prim(),
         });
     }
 
@@ -1643,14 +1692,17 @@ impl<'a> Indexer<'a> {
 
     /// The finalized index of a prim of the root layer stack, from its parent's.
     pub fn compute_prim_index(&mut self, prim_path: &str, parent: &PrimIndex) -> PrimIndex {
-        self.indexing = prim_path.to_string();
-        if let Some(index) = self.index_without_arcs(prim_path, parent) {
-            return index;
-        }
+        self.indexing = Some(PrimPath::from_text(prim_path));
         self.build_prim_index(prim_path, parent)
     }
 
-    /// [`Self::compute_prim_index`] without the shortcut for prims without arcs.
+    /// [`Self::compute_prim_index`] of a stage prim by its path.
+    pub fn compute_index_at(&mut self, prim_path: &PrimPath, parent: &PrimIndex) -> PrimIndex {
+        self.indexing = Some(prim_path.clone());
+        self.build_prim_index(&prim_path.text(), parent)
+    }
+
+    /// [`Self::compute_prim_index`] at a path's text.
     fn build_prim_index(&mut self, prim_path: &str, parent: &PrimIndex) -> PrimIndex {
         let site: Site = (self.root_stack, prim_path.to_string());
         let flags = BuildFlags {
@@ -1670,55 +1722,64 @@ impl<'a> Indexer<'a> {
         index
     }
 
-    /// The index of a prim whose parent's index is its root node alone and whose own
-    /// specs author no arc: its root node alone too. [`Self::build`] reaches the same
-    /// graph through a task queue that stays empty (no arc, no ancestral arc, no variant
-    /// set to evaluate), at several times the cost; most prims of a large layer are such.
-    fn index_without_arcs(&mut self, prim_path: &str, parent: &PrimIndex) -> Option<PrimIndex> {
-        let [root] = parent.nodes.as_slice() else {
+    /// The index `index` as a [`PlainIndex`], when it is its root node alone and no
+    /// instance.
+    pub fn plain(&self, index: &PrimIndex) -> Option<PlainIndex<'a>> {
+        let [node] = index.nodes.as_slice() else {
             return None;
         };
-        if parent.instanceable {
+        if index.instanceable {
             return None;
         }
-        let specs = if root.has_specs {
-            self.specs_at(self.root_stack, prim_path)
+        let pseudo_root = node.path == "/";
+        let specs = if node.has_specs && !pseudo_root {
+            self.specs_at(node.stack, &node.path)
         } else {
             Vec::new()
         };
+        Some(PlainIndex {
+            node: Node {
+                path: String::new(),
+                ..node.clone()
+            },
+            specs,
+            pseudo_root,
+        })
+    }
+
+    /// The index of the child `path` of a prim whose index is `parent`, when its own specs
+    /// author no arc: its root node alone too. [`Self::build`] reaches the same graph
+    /// through a task queue that stays empty (no arc, no ancestral arc, no variant set to
+    /// evaluate), at several times the cost; most prims of a large layer are such.
+    pub fn plain_child(
+        &mut self,
+        parent: &PlainIndex<'a>,
+        path: &PrimPath,
+    ) -> Option<PlainIndex<'a>> {
+        let name = path.name();
+        let specs: Vec<(StackLayer, &'a PrimSpec)> = if parent.pseudo_root {
+            self.specs_at(parent.node.stack, &["/", name].concat())
+        } else {
+            let children = parent.specs.iter().filter_map(|&(layer, spec)| {
+                let at = spec.child_position(name)?;
+                Some((layer, &spec.children[at]))
+            });
+            children.collect()
+        };
         let has_specs = !specs.is_empty();
-        if has_specs && parent.can_contribute(0) && arcs_of(&specs) != 0 {
+        let contributes = !parent.node.inert && !parent.node.culled;
+        if has_specs && contributes && arcs_of(&specs) != 0 {
             return None;
         }
-        // A plain child is one element below its parent: no count of its path's elements.
-        let plain_child = prim_path
-            .strip_prefix(root.path.as_str())
-            .and_then(|rest| {
-                if root.path == "/" {
-                    Some(rest)
-                } else {
-                    rest.strip_prefix('/')
-                }
-            })
-            .is_some_and(|name| !name.is_empty() && !name.contains(['/', '{', '}']));
-        let depth = if plain_child {
-            root.path_depth as usize + 1
-        } else {
-            path::non_variant_count(prim_path)
-        };
-        debug_assert_eq!(depth, path::non_variant_count(prim_path), "{prim_path}");
-        let node = Node {
-            path: prim_path.to_string(),
-            path_depth: depth as u32,
-            has_specs,
-            ..root.clone()
-        };
-        // The work a build of one node at this depth counts.
-        self.work = self.work.saturating_add(depth as u64);
-        Some(PrimIndex {
-            nodes: vec![node],
-            instanceable: false,
-            has_payloads: false,
+        self.indexing = Some(path.clone());
+        Some(PlainIndex {
+            node: Node {
+                path_depth: parent.node.path_depth + 1,
+                has_specs,
+                ..parent.node.clone()
+            },
+            specs,
+            pseudo_root: false,
         })
     }
 
@@ -1815,7 +1876,10 @@ impl<'a> Indexer<'a> {
                 // stage composed it, whatever this partial rebuild holds: a duplicate
                 // site check may have left out the arcs that make it one.
                 let stage_ancestor = parent_site.0 == self.root_stack
-                    && path::has_prefix(&self.indexing, &parent_site.1);
+                    && self
+                        .indexing
+                        .as_ref()
+                        .is_some_and(|p| path::has_prefix(p, &parent_site.1));
                 let instanceable = if stage_ancestor {
                     self.instanceable_prims.contains(&parent_site.1)
                 } else {
@@ -3005,6 +3069,23 @@ impl<'a> Indexer<'a> {
         }
     }
 
+    /// [`Self::child_names`] of a plain index.
+    pub fn plain_child_names(&self, plain: &PlainIndex<'a>) -> Vec<String> {
+        let mut names = Vec::new();
+        let mut seen = HashSet::new();
+        if plain.node.inert || plain.node.culled {
+            return names;
+        }
+        if plain.pseudo_root {
+            self.site_child_names(plain.node.stack, "/", &mut names, &mut seen);
+        } else {
+            let sites = plain.specs.iter().rev();
+            let sites = sites.map(|(_, spec)| (&spec.children[..], spec.name_children_order()));
+            collect_child_names(sites, &mut names, &mut seen);
+        }
+        names
+    }
+
     fn site_child_names(
         &self,
         stack: StackId,
@@ -3012,33 +3093,36 @@ impl<'a> Indexer<'a> {
         names: &mut Vec<String>,
         seen: &mut HashSet<String>,
     ) {
-        let sites: Vec<(&[PrimSpec], Option<&[String]>)> = if p == "/" {
-            self.stacks[stack]
-                .layers
-                .iter()
-                .rev()
-                .map(|sl| {
-                    let layer = self.layer(sl.layer);
-                    (&layer.root_prims[..], layer.root_prim_order.as_deref())
-                })
-                .collect()
+        if p == "/" {
+            let sites = self.stacks[stack].layers.iter().rev().map(|sl| {
+                let layer = self.layer(sl.layer);
+                (&layer.root_prims[..], layer.root_prim_order.as_deref())
+            });
+            collect_child_names(sites, names, seen);
         } else {
-            self.specs_at(stack, p)
-                .into_iter()
-                .rev()
-                .map(|(_, spec)| (&spec.children[..], spec.name_children_order()))
-                .collect()
-        };
-        for (children, order) in sites {
-            for child in children {
-                if seen.insert(child.name.clone()) {
-                    names.push(child.name.clone());
-                }
+            let specs = self.specs_at(stack, p);
+            let sites = specs.iter().rev();
+            let sites = sites.map(|(_, spec)| (&spec.children[..], spec.name_children_order()));
+            collect_child_names(sites, names, seen);
+        }
+    }
+}
+
+/// Child names of sites' specs, weakest first, each site's order applied after its names.
+fn collect_child_names<'s>(
+    sites: impl Iterator<Item = (&'s [PrimSpec], Option<&'s [String]>)>,
+    names: &mut Vec<String>,
+    seen: &mut HashSet<String>,
+) {
+    for (children, order) in sites {
+        for child in children {
+            if seen.insert(child.name.clone()) {
+                names.push(child.name.clone());
             }
-            if let Some(order) = order {
-                let reordered = reorder(std::mem::take(names), order, &|s: &String| s.clone());
-                *names = reordered;
-            }
+        }
+        if let Some(order) = order {
+            let reordered = reorder(std::mem::take(names), order, &|s: &String| s.clone());
+            *names = reordered;
         }
     }
 }
@@ -3485,17 +3569,22 @@ def "Asset"
         let mut indexer = Indexer::new(&layers, root);
         let mut taken = Vec::new();
         let mut declined = Vec::new();
-        let mut pending = vec![("/".to_string(), indexer.pseudo_root_index())];
+        let mut pending = vec![(PrimPath::root(), indexer.pseudo_root_index())];
         while let Some((path, index)) = pending.pop() {
+            let plain = indexer.plain(&index);
             for name in indexer.child_names(&index) {
-                let child = path::append_child(&path, &name);
-                let full = indexer.build_prim_index(&child, &index);
-                match indexer.index_without_arcs(&child, &index) {
+                let child = path.child(&name);
+                let text = child.text();
+                let full = indexer.build_prim_index(&text, &index);
+                match plain.as_ref().and_then(|p| indexer.plain_child(p, &child)) {
                     Some(short) => {
-                        assert_eq!(format!("{short:?}"), format!("{full:?}"), "{child}");
-                        taken.push(child.clone());
+                        let short_index = short.index(&text);
+                        assert_eq!(format!("{short_index:?}"), format!("{full:?}"), "{text}");
+                        let names = indexer.plain_child_names(&short);
+                        assert_eq!(names, indexer.child_names(&full), "{text}");
+                        taken.push(text);
                     }
-                    None => declined.push(child.clone()),
+                    None => declined.push(text),
                 }
                 pending.push((child, full));
             }

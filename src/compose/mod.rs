@@ -19,10 +19,12 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 
 pub use index::{
-    ArcKind, ArcOrigin, CompositionError, CompositionErrorKind, Indexer, InstanceKey, PrimIndex,
+    ArcKind, ArcOrigin, CompositionError, CompositionErrorKind, Indexer, InstanceKey, PlainIndex,
+    PrimIndex,
 };
 pub use layers::{LayerId, LayerSet, LoadError, LoadedLayer, StackLayer};
 use map::PathMap;
+use path::PrimPath;
 
 use crate::usda::model::{
     AuthoredValue, FieldValue, LayerOffset, ListOp, PrimSpec, PropertyKind, PropertySpec, SlotRef,
@@ -50,7 +52,8 @@ pub struct Opinion<'a> {
 
 #[derive(Clone, Debug)]
 pub struct Prim<'a> {
-    pub path: String,
+    /// Reads as the path's text (`&prim.path` is a `&str`), made when first read.
+    pub path: PrimPath,
     pub parent: Option<usize>,
     pub children: Vec<usize>,
     pub type_name: String,
@@ -74,7 +77,7 @@ pub struct Prim<'a> {
 
 impl Prim<'_> {
     pub fn name(&self) -> &str {
-        self.path.rsplit('/').next().unwrap_or("")
+        self.path.name()
     }
 }
 
@@ -96,7 +99,7 @@ pub struct Stage<'a> {
 }
 
 /// Prim ids by path, keyed by a 64-bit hash of the path rather than a copy of it (a
-/// stage of 10^5 prims held every path twice). Each hit is checked against the prim's
+/// stage of 10^5 prims held every path twice), the hash each path keeps. Each hit is checked against the prim's
 /// path, and a path whose hash an earlier, different path has is kept whole in
 /// `collided`, so crafted collisions cost speed, never a wrong answer.
 #[derive(Default)]
@@ -109,7 +112,7 @@ impl PathIndex {
     /// Indexes `prims[id]` by its path; a later prim with the same path replaces it.
     fn insert(&mut self, prims: &[Prim<'_>], id: usize) {
         let path = &prims[id].path;
-        match self.by_hash.entry(NameHasher::hash_of(path)) {
+        match self.by_hash.entry(path.hash()) {
             Entry::Vacant(slot) => {
                 slot.insert(id);
             }
@@ -117,7 +120,7 @@ impl PathIndex {
                 slot.insert(id);
             }
             Entry::Occupied(_) => {
-                self.collided.insert(path.clone(), id);
+                self.collided.insert(path.text(), id);
             }
         }
     }
@@ -128,7 +131,7 @@ impl PathIndex {
         {
             return Some(id);
         }
-        let id = *self.by_hash.get(&NameHasher::hash_of(path))?;
+        let id = *self.by_hash.get(&path::text_hash(path))?;
         (prims[id].path == path).then_some(id)
     }
 }
@@ -262,13 +265,13 @@ fn copy_subtree<'a>(
     old: &[Prim<'a>],
     source_of: &HashMap<usize, usize>,
     id: usize,
-    path: String,
+    path: PrimPath,
     parent: Option<usize>,
-    moved: Option<&(String, String, PathMap)>,
+    moved: Option<&PathMap>,
     out: &mut Vec<Prim<'a>>,
 ) {
     let mut prim = old[id].clone();
-    if let Some((_, _, prefix_map)) = moved {
+    if let Some(prefix_map) = moved {
         prim.maps = prim.maps.iter().map(|m| prefix_map.compose(m)).collect();
     }
     prim.parent = parent;
@@ -281,23 +284,21 @@ fn copy_subtree<'a>(
     let (children_of, moved) = match source_of.get(&id) {
         Some(&source) => {
             let from = &old[source].path;
-            own_move = (
-                from.clone(),
-                path.clone(),
-                PathMap::arc(from, &path, LayerOffset::default()).with_root_identity(),
-            );
+            own_move = PathMap::arc(from, &path, LayerOffset::default()).with_root_identity();
             (source, Some(&own_move))
         }
         None => (id, moved),
     };
-    prim.path = path;
+    // A moved child's path is its old one with the moved prefix replaced: the new
+    // parent's path and its own name.
+    let copied = moved.is_some();
+    prim.path = path.clone();
     out.push(prim);
     for &child in &old[children_of].children {
-        let child_path = match moved {
-            Some((from, to, _)) => {
-                path::replace_prefix(&old[child].path, from, to).unwrap_or_default()
-            }
-            None => old[child].path.clone(),
+        let child_path = if copied {
+            path.child(old[child].path.name())
+        } else {
+            old[child].path.clone()
         };
         copy_subtree(old, source_of, child, child_path, Some(new_id), moved, out);
     }
@@ -318,12 +319,12 @@ struct Flags {
 
 /// A prim whose children are being composed, as they see it.
 #[derive(Clone, Copy)]
-struct Parent<'p> {
+struct Parent<'p, 'a> {
     /// None at the pseudo-root, and for a part composed apart from the stage.
     id: Option<usize>,
-    /// Empty at the pseudo-root.
-    path: &'p str,
-    index: &'p PrimIndex,
+    /// `/` at the pseudo-root.
+    path: &'p PrimPath,
+    index: &'p Composed<'a>,
     flags: &'p Flags,
 }
 
@@ -391,11 +392,6 @@ fn strength_ordered_opinions<'a>(
             continue;
         }
         let specs = indexer.specs_at(node.stack, &node.path);
-        if specs.is_empty() {
-            continue;
-        }
-        let map = maps.len() as u16;
-        maps.push(node.map_to_root.clone());
         let mut under_class = false;
         let mut at = Some(n);
         while let Some(i) = at {
@@ -403,18 +399,110 @@ fn strength_ordered_opinions<'a>(
             under_class |= node.arc == ArcKind::Inherit && !node.due_to_ancestor;
             at = node.parent;
         }
-        for (stack_layer, spec) in specs {
-            opinions.push(Opinion {
-                layer: stack_layer.layer,
-                spec,
-                offset: layers::compose_offsets(node.map_to_root.offset, stack_layer.offset),
-                map,
-                arc: node.arc,
-                under_class,
-            });
-        }
+        push_opinions(node, &specs, under_class, &mut opinions, &mut maps);
     }
     (opinions, maps)
+}
+
+/// The opinions of one node's `specs`, and its map when it has any.
+fn push_opinions<'a>(
+    node: &index::Node,
+    specs: &[(StackLayer, &'a PrimSpec)],
+    under_class: bool,
+    opinions: &mut Vec<Opinion<'a>>,
+    maps: &mut Vec<PathMap>,
+) {
+    if specs.is_empty() {
+        return;
+    }
+    let map = maps.len() as u16;
+    maps.push(node.map_to_root.clone());
+    for &(stack_layer, spec) in specs {
+        opinions.push(Opinion {
+            layer: stack_layer.layer,
+            spec,
+            offset: layers::compose_offsets(node.map_to_root.offset, stack_layer.offset),
+            map,
+            arc: node.arc,
+            under_class,
+        });
+    }
+}
+
+/// A prim's index as composing it and its children needs it.
+enum Composed<'a> {
+    /// Its root node alone, held without its path (the full index is made only for a
+    /// child that has arcs).
+    Plain(PlainIndex<'a>, OnceLock<PrimIndex>),
+    Full(PrimIndex),
+}
+
+impl<'a> Composed<'a> {
+    /// `index`, held plain when it can be.
+    fn of(indexer: &Indexer<'a>, index: PrimIndex) -> Composed<'a> {
+        match indexer.plain(&index) {
+            Some(plain) => Composed::Plain(plain, OnceLock::new()),
+            None => Composed::Full(index),
+        }
+    }
+
+    fn opinions(&self, indexer: &Indexer<'a>) -> (Vec<Opinion<'a>>, Vec<PathMap>) {
+        match self {
+            Composed::Plain(plain, _) => {
+                let (mut opinions, mut maps) = (Vec::new(), Vec::new());
+                // The root node: no inherit above it.
+                let specs = plain.contributing_specs();
+                push_opinions(plain.node(), specs, false, &mut opinions, &mut maps);
+                (opinions, maps)
+            }
+            Composed::Full(index) => strength_ordered_opinions(indexer, index),
+        }
+    }
+
+    fn instanceable(&self) -> bool {
+        matches!(self, Composed::Full(index) if index.instanceable)
+    }
+
+    fn child_names(&self, indexer: &Indexer<'a>) -> Vec<String> {
+        match self {
+            Composed::Plain(plain, _) => indexer.plain_child_names(plain),
+            Composed::Full(index) => indexer.child_names(index),
+        }
+    }
+
+    /// Where an arc of the index was authored, if any.
+    fn any_source(&self) -> Option<ArcOrigin> {
+        match self {
+            Composed::Plain(plain, _) => plain.node().source,
+            Composed::Full(index) => index.nodes.iter().find_map(|n| n.source),
+        }
+    }
+
+    /// The index of the child `path` of the prim `parent` this is the index of.
+    fn child(&self, indexer: &mut Indexer<'a>, parent: &PrimPath, path: &PrimPath) -> Self {
+        match self {
+            Composed::Plain(plain, full) => match indexer.plain_child(plain, path) {
+                Some(child) => Composed::Plain(child, OnceLock::new()),
+                None => {
+                    let full = full.get_or_init(|| plain.index(&parent.text()));
+                    let index = indexer.compute_index_at(path, full);
+                    Composed::of(indexer, index)
+                }
+            },
+            Composed::Full(index) => {
+                let index = indexer.compute_index_at(path, index);
+                Composed::of(indexer, index)
+            }
+        }
+    }
+
+    /// Whether the prim has any opinion: without one it is no prim of the stage.
+    fn has_opinions(&self) -> bool {
+        match self {
+            Composed::Plain(plain, _) => plain.contributes(),
+            Composed::Full(index) => has_opinions(index),
+        }
+    }
 }
 
 /// Composes a list-op field over opinions, weakest first, as SdfListOp does.
@@ -470,7 +558,8 @@ impl<'a> Stage<'a> {
         let layers = indexer.layers;
         let root = indexer.stacks[indexer.root_stack].root;
         let mut stage = Stage::empty(layers, root);
-        let pseudo_root = indexer.pseudo_root_index();
+        let pseudo_root = Composed::of(&indexer, indexer.pseudo_root_index());
+        let root_path = PrimPath::root();
         let mut instances = Vec::new();
         let root_flags = Flags {
             defined: true,
@@ -478,10 +567,10 @@ impl<'a> Stage<'a> {
             in_instance: false,
             depth: 1,
         };
-        let names = indexer.child_names(&pseudo_root);
+        let names = pseudo_root.child_names(&indexer);
         let parent = Parent {
             id: None,
-            path: "",
+            path: &root_path,
             index: &pseudo_root,
             flags: &root_flags,
         };
@@ -511,14 +600,14 @@ impl<'a> Stage<'a> {
     fn visit(
         &mut self,
         indexer: &mut Indexer<'a>,
-        parent: &Parent,
-        index: &PrimIndex,
-        path: String,
+        parent: &Parent<'_, 'a>,
+        index: Composed<'a>,
+        path: PrimPath,
         instances: &mut Vec<(usize, InstanceKey)>,
         split: &Split,
     ) {
         let parent_flags = parent.flags;
-        let (opinions, maps) = strength_ordered_opinions(indexer, index);
+        let (opinions, maps) = index.opinions(indexer);
         let first = |name: &str| {
             opinions
                 .iter()
@@ -537,11 +626,11 @@ impl<'a> Stage<'a> {
         let active = first("active").and_then(|v| v.as_bool()).unwrap_or(true);
         let kind = first("kind").and_then(|v| v.as_str().map(str::to_string));
         let api_schemas = compose_list_op(&opinions, "apiSchemas", tokens);
-        let instance = active && index.instanceable;
+        let instance = active && index.instanceable();
         let defined = parent_flags.defined && specifier != Specifier::Over;
         let is_abstract = parent_flags.is_abstract || specifier == Specifier::Class;
         let id = self.prims.len();
-        if instance {
+        if let (true, Composed::Full(index)) = (instance, &index) {
             instances.push((id, indexer.instance_key(index)));
         }
         self.prims.push(Prim {
@@ -567,14 +656,14 @@ impl<'a> Stage<'a> {
         if !active {
             return;
         }
-        let names = indexer.child_names(index);
+        let names = index.child_names(indexer);
         if names.is_empty() {
             return;
         }
         let path = self.prims[id].path.clone();
         if parent_flags.depth >= indexer.namespace_limit {
-            if let Some(origin) = index.nodes.iter().find_map(|n| n.source) {
-                indexer.report_capacity(origin, &path);
+            if let Some(origin) = index.any_source() {
+                indexer.report_capacity(origin, &path.text());
             }
             return;
         }
@@ -598,7 +687,7 @@ impl<'a> Stage<'a> {
         let children_parent = Parent {
             id: Some(id),
             path: &path,
-            index,
+            index: &index,
             flags: &flags,
         };
         self.visit_children(indexer, &children_parent, &names, instances, split);
@@ -609,7 +698,7 @@ impl<'a> Stage<'a> {
     fn visit_children(
         &mut self,
         indexer: &mut Indexer<'a>,
-        parent: &Parent,
+        parent: &Parent<'_, 'a>,
         names: &[String],
         instances: &mut Vec<(usize, InstanceKey)>,
         split: &Split,
@@ -621,19 +710,18 @@ impl<'a> Stage<'a> {
         for name in names {
             if indexer.budget_exhausted() {
                 // Below the pseudo-root the budget is reported at the parent.
-                let at = if parent.path.is_empty() {
+                let at = if parent.path.is_root() {
                     ["/", name.as_str()].concat()
                 } else {
-                    parent.path.to_string()
+                    parent.path.text()
                 };
                 indexer.report_budget(None, &at);
                 return;
             }
-            // One exact allocation: `format!` was 0.5% of a light-heavy check here.
-            let child_path = [parent.path, "/", name.as_str()].concat();
-            let child = indexer.compute_prim_index(&child_path, parent.index);
-            if has_opinions(&child) {
-                self.visit(indexer, parent, &child, child_path, instances, split);
+            let child_path = parent.path.child(name);
+            let child = parent.index.child(indexer, parent.path, &child_path);
+            if child.has_opinions() {
+                self.visit(indexer, parent, child, child_path, instances, split);
             }
         }
     }
@@ -646,7 +734,7 @@ impl<'a> Stage<'a> {
     fn visit_children_in_parts(
         &mut self,
         indexer: &mut Indexer<'a>,
-        parent: &Parent,
+        parent: &Parent<'_, 'a>,
         names: &[String],
         instances: &mut Vec<(usize, InstanceKey)>,
         split: &Split,
@@ -771,7 +859,7 @@ impl<'a> Stage<'a> {
                     Entry::Occupied(slot) => {
                         let source = *slot.get();
                         // A source above its own instance would copy itself forever.
-                        if !path::has_prefix(&self.prims[id].path, &self.prims[source].path) {
+                        if !self.prims[id].path.has_prefix(&self.prims[source].path) {
                             source_of.insert(id, source);
                             continue;
                         }
@@ -1067,7 +1155,7 @@ mod tests {
 
     fn bare_prim(path: &str) -> Prim<'static> {
         Prim {
-            path: path.to_string(),
+            path: PrimPath::from_text(path),
             parent: None,
             children: Vec::new(),
             type_name: String::new(),
@@ -1093,8 +1181,8 @@ mod tests {
         let mut index = PathIndex::default();
         index.insert(&prims, 0);
         // `/B` and `/Unseen` collide with `/A`, as a crafted layer could make them.
-        index.by_hash.insert(NameHasher::hash_of("/B"), 0);
-        index.by_hash.insert(NameHasher::hash_of("/Unseen"), 0);
+        index.by_hash.insert(path::text_hash("/B"), 0);
+        index.by_hash.insert(path::text_hash("/Unseen"), 0);
         index.insert(&prims, 1);
         index.insert(&prims, 2);
         assert_eq!(index.get(&prims, "/A"), Some(0));
@@ -1625,9 +1713,11 @@ mod tests {
         assert!(text.starts_with("</L"), "the span is a reference: {text:?}");
     }
 
-    /// A plain hierarchy too deep for the budget (no arc to blame) is cut with an error at
-    /// a prim, not silently; and a layer's authored prims raise the budget to compose them:
-    /// a chain of 5,000 (12.5 * 10^6 units of depth) gets four times that.
+    /// A plain hierarchy takes no budget: none at all composes it whole. One whose indexes
+    /// are built (each level authors a variant set) but add no arc is cut when the budget
+    /// runs out, with an error at a prim (no arc to blame), not silently; and a layer's
+    /// authored prims raise the budget to compose them: a chain of 5,000 (12.5 * 10^6
+    /// units of depth) gets four times that.
     #[test]
     fn deep_plain_hierarchies_get_the_budget_they_author() {
         // Composition recurses per level: on the stack the CLI gives its workers, as a
@@ -1641,13 +1731,20 @@ mod tests {
     }
 
     fn deep_plain_hierarchies_on_a_worker_stack() {
-        let chain = |depth: usize| {
+        let levels = |depth: usize, level: &str| {
             let mut text = String::from("#usda 1.0\n");
-            text.push_str(&"def \"P\"\n{\n".repeat(depth));
+            text.push_str(&level.repeat(depth));
             text.push_str(&"}\n".repeat(depth));
             text
         };
-        let scene = Scene::new("deep-plain-cut", &[("root.usda", &chain(300))]);
+        let chain = |depth: usize| levels(depth, "def \"P\"\n{\n");
+        let scene = Scene::new("deep-plain-free", &[("root.usda", &chain(300))]);
+        let (layers, root) = load(&scene);
+        let stage = Stage::compose_with(Indexer::new(&layers, root).with_work_budget(0));
+        assert_eq!(stage.prims.len(), 300);
+        assert!(stage.errors.is_empty(), "{:?}", stage.errors);
+        let built = levels(300, "def \"P\" (\n    prepend variantSets = \"v\"\n)\n{\n");
+        let scene = Scene::new("deep-plain-cut", &[("root.usda", &built)]);
         let (layers, root) = load(&scene);
         let stage = Stage::compose_with(Indexer::new(&layers, root).with_work_budget(1_000));
         assert!(stage.prims.len() < 300, "cut: {}", stage.prims.len());
@@ -2258,7 +2355,7 @@ def "Entry"
         stage
             .prims
             .iter()
-            .map(|p| (p.path.clone(), p.is_abstract))
+            .map(|p| (p.path.to_string(), p.is_abstract))
             .collect()
     }
 
@@ -2352,7 +2449,7 @@ over "UC" (
         stage
             .prims
             .iter()
-            .map(|p| (p.path.clone(), p.type_name.clone()))
+            .map(|p| (p.path.to_string(), p.type_name.clone()))
             .collect()
     }
 
