@@ -29,9 +29,9 @@ fn chain(levels: usize, inner: &str) -> String {
 fn scenes() -> Vec<(&'static str, String)> {
     let light = "def SphereLight \"L\"\n{\nfloat inputs:intensity = 2\n}\n";
     // The light at the bottom has an arc of its own: its index is built below a plain
-    // chain.
+    // chain, and it gains the referenced child.
     let referencing = "def SphereLight \"L\" (\n    references = </Lib/Light>\n)\n{\n}\n";
-    let lib = "def \"Lib\"\n{\ndef SphereLight \"Light\"\n{\nfloat inputs:intensity = 3\n}\n}\n";
+    let lib = "def \"Lib\"\n{\ndef SphereLight \"Light\"\n{\ndef \"Filter\"\n{\n}\n}\n}\n";
     vec![
         (
             "plain",
