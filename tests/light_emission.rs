@@ -168,7 +168,7 @@ fn ours(path: &Path) -> Vec<LightRecords> {
             };
             records.push((evaluation.inputs.time.stage_time(), record));
         }
-        out.push((prim.path.clone(), records));
+        out.push((prim.path.to_string(), records));
     }
     out
 }
