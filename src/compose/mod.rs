@@ -429,7 +429,10 @@ fn push_opinions<'a>(
     }
 }
 
-/// A prim's index as composing it and its children needs it.
+/// A prim's index as composing it and its children needs it. One lives on the stack per
+/// level of the walk and none in a collection: boxing the larger variant would cost an
+/// allocation per prim.
+#[allow(clippy::large_enum_variant)]
 enum Composed<'a> {
     /// Its root node alone, held without its path (the full index is made only for a
     /// child that has arcs).
