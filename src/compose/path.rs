@@ -318,6 +318,8 @@ impl PartialEq for PrimPath {
         while !Arc::ptr_eq(&a.0, &b.0) {
             match (a.parent(), b.parent()) {
                 (Some(pa), Some(pb)) if a.name() == b.name() => (a, b) = (pa, pb),
+                // Two roots made apart.
+                (None, None) => return true,
                 _ => return false,
             }
         }
@@ -402,6 +404,44 @@ mod tests {
         assert_eq!(variant_selection("/A{v=x}"), Some(("v", "x")));
         assert!(is_root_prim_path("/A"));
         assert!(!is_root_prim_path("/A{v=x}"));
+    }
+
+    #[test]
+    fn prim_paths_read_as_their_text() {
+        let root = PrimPath::root();
+        let a = root.child("A");
+        let b = a.child("B");
+        assert_eq!(
+            (root.text(), b.text(), b.to_string()),
+            ("/".into(), "/A/B".into(), "/A/B".into())
+        );
+        assert_eq!(&*b, "/A/B");
+        assert!(b.eq_text("/A/B") && root.eq_text("/"));
+        for other in ["/A/B/", "/A", "/AB", "A/B", "/A//B", "/X/B", "/A/C"] {
+            assert!(!b.eq_text(other), "{other}");
+        }
+        assert_eq!(b.hash(), text_hash("/A/B"));
+        assert_eq!(root.hash(), text_hash("/"));
+        assert_eq!(PrimPath::from_text("/A/B"), b);
+        assert_ne!(PrimPath::from_text("/A/C"), b);
+        assert_ne!(PrimPath::from_text("/A"), b);
+        assert!(b.has_prefix(&a) && b.has_prefix(&root) && b.has_prefix(&b));
+        assert!(!a.has_prefix(&b) && !b.has_prefix(&root.child("X")));
+        assert_eq!(
+            (b.name(), b.depth(), root.name(), root.depth()),
+            ("B", 2, "", 0)
+        );
+    }
+
+    /// A chain far deeper than a test thread's stack could drop recursively.
+    #[test]
+    fn deep_chains_drop_without_recursing() {
+        let mut path = PrimPath::root();
+        for _ in 0..1_000_000 {
+            path = path.child("P");
+        }
+        assert_eq!(path.depth(), 1_000_000);
+        drop(path);
     }
 
     #[test]
