@@ -11,8 +11,9 @@ use luxlint::compose::{LayerSet, Stage};
 /// Levels of a plain chain: past the 2 * 10^4 at which luxlint once cut the stage as
 /// runaway composition, where usd-core composes every prim.
 const PLAIN_LEVELS: usize = 30_000;
-/// Levels below an arc: every prim there is indexed with the arc's node.
-const ARC_LEVELS: usize = 2_000;
+/// Levels below an arc: every prim there is indexed with the arc's node, whose path is a
+/// string, so these cost the square of their depth (a debug build takes seconds here).
+const ARC_LEVELS: usize = 1_000;
 
 /// `levels` nested prims `P0/P1/...` around `inner`.
 fn chain(levels: usize, inner: &str) -> String {
