@@ -2106,6 +2106,14 @@ impl<'a> Reader<'a> {
     /// `[ "a", "b" ]` (or `[]`) of strings, for token / string list ops.
     fn string_items(&mut self) -> PResult<Vec<Spanned<String>>> {
         let start = self.pos;
+        // The common shape, read once with the items' spans.
+        if let Some(items) = self
+            .cur()
+            .quoted_list(|_, text, at| Some(Spanned::new(text, at)))
+        {
+            // Growth by doubling leaves up to half of the list unused, for the layer's life.
+            return Ok(crate::value::exact(items));
+        }
         let ty = ValueType {
             scalar: Scalar::String,
             is_array: true,
@@ -3077,6 +3085,40 @@ mod tests {
         }
         let x = layer.root_prims[0].property("x").expect("x");
         assert_eq!(x.name_start(), text.find("x.connect").unwrap());
+    }
+
+    /// Each `apiSchemas` item keeps the span of its quoted text, however the list is
+    /// written, so a diagnostic can point at one entry.
+    #[test]
+    fn api_schema_items_span_their_quoted_text() {
+        let items = ["\"ShapingAPI\"", "'ShadowAPI'", "\"\"\"Light\nAPI\"\"\""];
+        for list in [
+            format!("[{}]", items.join(", ")),
+            format!(
+                "[ {} ,\n  {} , # note\n {} , ]",
+                items[0], items[1], items[2]
+            ),
+        ] {
+            let text =
+                format!("#usda 1.0\ndef \"A\" (\n    prepend apiSchemas = {list}\n)\n{{\n}}\n");
+            let layer = parse_layer(&text, HeaderMode::Usda).expect("a valid layer");
+            let field = layer.root_prims[0]
+                .fields
+                .get("apiSchemas")
+                .expect("apiSchemas");
+            let FieldValue::Tokens(op) = &field.value else {
+                panic!("a token list op: {field:?}");
+            };
+            let edit = op.items(ListOpKind::Prepend).expect("prepended");
+            let written: Vec<&str> = edit
+                .items
+                .iter()
+                .map(|item| &text[item.span.start as usize..item.span.end as usize])
+                .collect();
+            assert_eq!(written, items, "{list}");
+            let names: Vec<&str> = edit.items.iter().map(|item| item.value.as_str()).collect();
+            assert_eq!(names, ["ShapingAPI", "ShadowAPI", "Light\nAPI"], "{list}");
+        }
     }
 
     /// A property statement repeated later in a prim with many properties (past the

@@ -11,6 +11,7 @@ use super::names::NameTable;
 use super::numeric_array;
 use super::path::PathError;
 use super::types::{Number, Scalar, ValueType};
+use crate::source::Span;
 use crate::value::{Precision, Value};
 
 /// One atom of a value literal.
@@ -183,10 +184,23 @@ impl<'a> Cursor<'a> {
         scalar: Scalar,
         build: bool,
     ) -> PResult<Option<Value>> {
-        let start = self.pos;
         if self.empty_list()? {
             return Ok(Some(Value::Array(self.names.array(Vec::new()))));
         }
+        // Token and string arrays (`xformOpOrder` on every prim) are nearly always a flat
+        // list of quoted strings: read them without the general path's per-atom dispatch.
+        if matches!(scalar, Scalar::Token | Scalar::String)
+            && let Some(items) = self
+                .quoted_list(|c, text, _| convert_text(scalar, Atom::String(text), &mut c.names))
+        {
+            return Ok(Some(Value::Array(self.names.array(items))));
+        }
+        self.nested_array_value(scalar, build)
+    }
+
+    /// A non-empty `[...]` value of any shape, by the general path.
+    fn nested_array_value(&mut self, scalar: Scalar, build: bool) -> PResult<Option<Value>> {
+        let start = self.pos;
         let mut items = Vec::new();
         let mut shape: Vec<Option<usize>> = Vec::new();
         let quick = !build && scalar.is_numeric();
@@ -205,6 +219,41 @@ impl<'a> Cursor<'a> {
         }
         // The shared slice is exact: growth by doubling left a third of the list unused.
         Ok(Some(Value::Array(self.names.array(items))))
+    }
+
+    /// `[ "a", 'b', ... ]`: one or more quoted strings and nothing else, each made an item
+    /// by `item` from its text and span. None, with nothing read, for any other shape (an
+    /// error included), which the general path then reads, and reports, from the start.
+    pub(crate) fn quoted_list<T>(
+        &mut self,
+        mut item: impl FnMut(&mut Self, String, Span) -> Option<T>,
+    ) -> Option<Vec<T>> {
+        let start = self.pos;
+        // The general path nests one level for the list: at the limit, it reports that.
+        if !self.at("[") || !self.can_enter(Nesting::List) {
+            return None;
+        }
+        self.pos += 1;
+        let mut items = Vec::new();
+        let read = self.list_of("]", "string", |c| {
+            let at = c.pos;
+            let Some(text) = c.string()? else {
+                return Ok(false);
+            };
+            let span = Span::new(at, c.pos);
+            match item(c, text, span) {
+                Some(value) => items.push(value),
+                None => return c.error(at, ""),
+            }
+            Ok(true)
+        });
+        if !matches!(read, Ok(n) if n > 0) {
+            self.pos = start;
+            return None;
+        }
+        // Atoms were read: as after any atom, usd-core's value reader is sound again.
+        self.untyped_samples_pending = false;
+        Some(items)
     }
 
     /// One list level; `shape` records the length at each depth to reject ragged lists.
@@ -748,6 +797,63 @@ mod tests {
             Value::vector(vec![1.0, 2.0, 3.0], Precision::Float)
         );
         assert_eq!(cursor.rest(), " rest");
+    }
+
+    /// The quoted-list fast path against the general path on the same text: the same
+    /// value and end, or the same error; at the nesting limit, the general path's error.
+    #[test]
+    fn quoted_lists_match_the_general_path() {
+        let texts = [
+            r#"["a", "b"] rest"#,
+            r#"['a', "b" , ]"#,
+            "[ \"a\" ,\n  'b' # note\n , \"\" ]",
+            "[\"\"\"x\ny\"\"\", '''z''']",
+            r#"["a\"b", 'c\'d', "e\\f", "g\nh"]"#,
+            "[\"a\0b\"]",
+            "[\"é\", '\\u00e9']",
+            "[\n]",
+            "[ /* c */ ]",
+            "[,]",
+            r#"["a",,]"#,
+            r#"["a" "b"]"#,
+            "[a]",
+            r#"["a", b]"#,
+            r#"["a", 1]"#,
+            r#"["a", ["b"]]"#,
+            r#"[["a"], ["b"]]"#,
+            r#"[("a")]"#,
+            r#"["a", <b>]"#,
+            r#"["a"#,
+            "[\"a\nb\"]",
+            r#"["a", @b@]"#,
+        ];
+        for ty in ["token[]", "string[]"] {
+            let ty = value_type(ty).unwrap();
+            for text in texts {
+                for limited in [false, true] {
+                    let cursor = || {
+                        let mut c = Cursor::new(text);
+                        if limited {
+                            c.depth = c.depth_limit;
+                        }
+                        c
+                    };
+                    let mut fast = cursor();
+                    let fast_value = fast.typed_value(ty, true);
+                    let mut general = cursor();
+                    let general_value = match general.empty_list() {
+                        Ok(false) => general.nested_array_value(ty.scalar, true),
+                        empty => empty.map(|_| Some(Value::Array(Vec::new().into()))),
+                    };
+                    let context = format!("{text:?} {ty:?} limited {limited}");
+                    assert_eq!(fast_value, general_value, "{context}");
+                    if fast_value.is_ok() {
+                        assert_eq!(fast.pos, general.pos, "{context}");
+                    }
+                    assert_eq!(fast.depth_limit_hit, general.depth_limit_hit, "{context}");
+                }
+            }
+        }
     }
 
     #[test]
