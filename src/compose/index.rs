@@ -13,7 +13,7 @@
 //! Children of a node stay sorted by sibling strength (arc type, namespace depth, origin,
 //! authored order) as they are inserted.
 
-use std::cell::RefCell;
+use std::cell::{OnceCell, RefCell};
 use std::cmp::{Ordering, Reverse};
 use std::collections::{BinaryHeap, HashMap, HashSet};
 use std::hash::BuildHasherDefault;
@@ -1292,9 +1292,11 @@ pub struct Indexer<'a> {
     instanceable_prims: HashSet<String>,
     /// The stage prim whose index is being computed (Pcp's root site).
     indexing: String,
-    /// Whether a site's specs author any variant selection: variant selection searches
-    /// ask this of every node of an index, for every variant set, again on each retry.
-    selection_sites: RefCell<HashMap<(StackId, String), bool>>,
+    /// The paths of the prim and variant specs that author a variant selection, in any
+    /// loaded layer: variant selection searches ask of every node of an index, for every
+    /// variant set, again on each retry, and one lookup rules most sites out (a key
+    /// built and hashed per site made them half the time of composing a large index).
+    selection_paths: OnceCell<HashSet<String, BuildHasherDefault<NameHasher>>>,
     /// The site [`Self::specs_at`] looked up last, with its specs: composing a prim asks
     /// for its own site's specs three times in a row (its index, its opinions, its
     /// children), and each lookup walks the path from every layer's root.
@@ -1338,7 +1340,7 @@ impl<'a> Indexer<'a> {
             last_arc: None,
             instanceable_prims: HashSet::new(),
             indexing: String::new(),
-            selection_sites: RefCell::default(),
+            selection_paths: OnceCell::new(),
             last_site: RefCell::default(),
             parent_site: RefCell::default(),
         };
@@ -1446,7 +1448,7 @@ impl<'a> Indexer<'a> {
             last_arc: None,
             instanceable_prims,
             indexing: self.indexing.clone(),
-            selection_sites: RefCell::default(),
+            selection_paths: self.selection_paths.clone(),
             last_site: RefCell::default(),
             parent_site: RefCell::default(),
         }
@@ -2788,12 +2790,14 @@ impl<'a> Indexer<'a> {
         let specless = !node.has_specs && node.path == path_in_node;
         if !specless && g.contributes_at(n, path_in_node) {
             // A variant node's opinions live under its selection.
+            let variant_site;
             let site_path = if node.arc == ArcKind::Variant {
                 let intro = g.path_at_introduction(n);
-                path::replace_prefix(path_in_node, &path::strip_variants(&intro), &intro)
-                    .unwrap_or_else(|| path_in_node.to_string())
+                variant_site =
+                    path::replace_prefix(path_in_node, &path::strip_variants(&intro), &intro);
+                variant_site.as_deref().unwrap_or(path_in_node)
             } else {
-                path_in_node.to_string()
+                path_in_node
             };
             if let Some(found) = self.authored_selection_at(node.stack, site_path, vset) {
                 return Some(found);
@@ -2804,22 +2808,51 @@ impl<'a> Indexer<'a> {
             .find_map(|&c| self.authored_selection_below(g, c, paths, vset))
     }
 
+    /// Whether a spec at `site_path` authors a variant selection in some loaded layer
+    /// (true for a path not spelled as composed paths are, `/A{v=x}B`).
+    fn may_author_selection(&self, site_path: &str) -> bool {
+        if site_path.contains("}/") {
+            return true;
+        }
+        let paths = self.selection_paths.get_or_init(|| {
+            let mut paths = HashSet::default();
+            let mut open: Vec<(String, &'a PrimSpec)> = (self.layers.layers.iter())
+                .flat_map(|layer| &layer.layer.root_prims)
+                .map(|prim| (path::append_child("/", &prim.name), prim))
+                .collect();
+            while let Some((at, prim)) = open.pop() {
+                for set in &prim.variant_sets {
+                    for variant in &set.variants {
+                        open.push((
+                            path::append_variant(&at, &set.name, &variant.name),
+                            &variant.prim,
+                        ));
+                    }
+                }
+                open.extend(
+                    (prim.children.iter())
+                        .map(|child| (path::append_child(&at, &child.name), child)),
+                );
+                if prim.fields.get("variantSelection").is_some() {
+                    paths.insert(at);
+                }
+            }
+            paths
+        });
+        paths.contains(site_path)
+    }
+
     /// The strongest selection for `vset` the specs of a site author.
     fn authored_selection_at(
         &self,
         stack: StackId,
-        site_path: String,
+        site_path: &str,
         vset: &str,
     ) -> Option<(String, Option<ArcOrigin>)> {
-        let key = (stack, site_path);
-        if self.selection_sites.borrow().get(&key) == Some(&false) {
+        if !self.may_author_selection(site_path) {
             return None;
         }
-        let specs = self.specs_at(stack, &key.1);
-        let authors = specs
-            .iter()
-            .any(|(_, spec)| spec.fields.get("variantSelection").is_some());
-        self.selection_sites.borrow_mut().insert(key, authors);
+        let specs = self.specs_at(stack, site_path);
         specs.iter().find_map(|(sl, spec)| {
             let field = spec.fields.get("variantSelection")?;
             let FieldValue::Map(selections) = &field.value else {
@@ -3247,6 +3280,39 @@ fn authored_namespace(prims: &[crate::usda::model::PrimSpec]) -> (usize, u64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The sites ruled out before a selection search looks at their specs are those no
+    /// spec authoring a selection has: prims, variant specs, prims inside variants and
+    /// nested variants, in any layer of the set.
+    #[test]
+    fn selection_searches_rule_out_only_sites_without_selections() {
+        let dir = std::env::temp_dir().join(format!("luxlint-selections-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("mkdir");
+        let selection = "(\n    variants = {\n        string v = \"x\"\n    }\n)";
+        let root = format!(
+            "#usda 1.0\n(\n    subLayers = [@sub.usda@]\n)\ndef \"A\" {selection}\n{{\n    \
+             def \"B\" {{}}\n    variantSet \"v\" = {{\n        \"x\" {selection} {{\n            \
+             def \"C\" {selection} {{}}\n            def \"D\" {{}}\n        }}\n    }}\n}}\n"
+        );
+        let sub = format!(
+            "#usda 1.0\nover \"E\" (\n    variantSets = \"v\"\n)\n{{\n    variantSet \"v\" = {{\n        \
+             \"x\" (\n            variantSets = \"w\"\n        )\n        {{\n            \
+             variantSet \"w\" = {{\n                \"y\" {selection} {{}}\n            }}\n        }}\n    }}\n}}\n"
+        );
+        std::fs::write(dir.join("root.usda"), root).expect("write");
+        std::fs::write(dir.join("sub.usda"), sub).expect("write");
+        let mut layers = LayerSet::default();
+        let root = layers.load_closure(&dir.join("root.usda")).expect("loads");
+        let indexer = Indexer::new(&layers, root);
+        for authored in ["/A", "/A{v=x}", "/A{v=x}C", "/E{v=x}{w=y}", "/A{v=x}/C"] {
+            assert!(indexer.may_author_selection(authored), "{authored}");
+        }
+        for plain in ["/A/B", "/A{v=x}D", "/B", "/E", "/E{v=x}", "/A/C", "/A{v=y}"] {
+            assert!(!indexer.may_author_selection(plain), "{plain}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     /// Specs found from the cached parent site are the specs a fresh walk from every
     /// layer's root finds, in any order of asking: children, grandchildren, siblings after
