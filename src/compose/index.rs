@@ -3365,14 +3365,20 @@ fn authored_namespace(prims: &[crate::usda::model::PrimSpec]) -> (usize, u64) {
 mod tests {
     use super::*;
 
+    /// An empty directory of its own for a test's layers.
+    fn fresh_dir(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("luxlint-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("mkdir");
+        dir
+    }
+
     /// The sites ruled out before a selection search looks at their specs are those no
     /// spec authoring a selection has: prims, variant specs, prims inside variants and
     /// nested variants, in any layer of the set.
     #[test]
     fn selection_searches_rule_out_only_sites_without_selections() {
-        let dir = std::env::temp_dir().join(format!("luxlint-selections-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("mkdir");
+        let dir = fresh_dir("selections");
         let selection = "(\n    variants = {\n        string v = \"x\"\n    }\n)";
         let root = format!(
             "#usda 1.0\n(\n    subLayers = [@sub.usda@]\n)\ndef \"A\" {selection}\n{{\n    \
@@ -3403,9 +3409,7 @@ mod tests {
     /// a deeper subtree, variant sites, missing names and sites of one layer only.
     #[test]
     fn cached_sites_give_the_specs_a_fresh_lookup_gives() {
-        let dir = std::env::temp_dir().join(format!("luxlint-sites-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("mkdir");
+        let dir = fresh_dir("sites");
         let root = "#usda 1.0\n(\n    subLayers = [@sub.usda@]\n)\ndef \"A\" (\n    variantSets = \"v\"\n)\n{\n    def \"B\"\n    {\n        def \"D\" {}\n    }\n    def \"C\" {}\n    variantSet \"v\" = {\n        \"x\" {\n            def \"B\" {}\n        }\n    }\n}\n";
         let sub = "#usda 1.0\nover \"A\"\n{\n    over \"C\" {}\n    over \"E\"\n    {\n        def \"F\" {}\n    }\n}\n";
         std::fs::write(dir.join("root.usda"), root).expect("write");
@@ -3464,9 +3468,7 @@ mod tests {
     /// of ever deeper `_lcls` prims.
     #[test]
     fn implied_class_maps_are_built_as_usd_core_builds_them() {
-        let dir = std::env::temp_dir().join(format!("luxlint-implied-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("mkdir");
+        let dir = fresh_dir("implied");
         let root = "#usda 1.0\ndef \"World\"\n{\n    def \"M\" (\n        references = @./a1.usda@</_acls>\n    )\n    {\n    }\n}\n\ndef \"Set\" (\n    inherits = </_cls>\n)\n{\n}\n\nclass \"_cls\"\n{\n    class \"_lcls\" (\n        references = </Set/L>\n    )\n    {\n    }\n}\n";
         let a1 = "#usda 1.0\nclass \"_acls\" (\n    specializes = </_cls>\n)\n{\n    def RectLight \"L\" (\n        specializes = </_cls>\n    )\n    {\n    }\n}\n";
         std::fs::write(dir.join("root.usda"), root).expect("write");
@@ -3509,9 +3511,7 @@ mod tests {
     /// and `/Y/I/B/I` only; the cycle met at `/X/I/B` was filed at `/Y/I/B`.
     #[test]
     fn a_cycle_only_a_copied_instance_meets_is_not_reported() {
-        let dir = std::env::temp_dir().join(format!("luxlint-copied-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("mkdir");
+        let dir = fresh_dir("copied");
         let instance = "    def \"I\" (\n        instanceable = true\n        references = </Proto>\n    )\n    {\n    }\n";
         let root = format!(
             "#usda 1.0\ndef \"Proto\"\n{{\n    def \"B\" (\n        payload = </X>\n    )\n    {{\n    }}\n}}\n\ndef \"X\"\n{{\n{instance}}}\n\ndef \"Y\"\n{{\n{instance}}}\n"
@@ -3535,9 +3535,7 @@ mod tests {
     /// layer, on the prim itself, or on an ancestor (a reference, an inherit, a variant).
     #[test]
     fn prims_without_arcs_index_as_the_full_build_does() {
-        let dir = std::env::temp_dir().join(format!("luxlint-index-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("mkdir");
+        let dir = fresh_dir("index");
         let files = [
             (
                 "root.usda",
