@@ -3,6 +3,8 @@
 //! does, that was checked with usd-core 26.11 (`Sdf.Layer.ImportFromString` /
 //! `FindOrOpen`); `tests/reader_fuzz.rs` checks such verdicts at scale.
 
+#[path = "support/cross_check.rs"]
+mod cross_check;
 use std::path::{Path, PathBuf};
 
 use luxlint::usda::model::{AuthoredValue, FieldValue, Layer};
@@ -472,7 +474,7 @@ fn deep_layers_agree_with_usd_core() {
     if !out.status.success() {
         let error = String::from_utf8_lossy(&out.stderr);
         assert!(error.contains("pxr"), "the oracle failed: {error}");
-        eprintln!("SKIPPED: python3 cannot import pxr (usd-core is not installed)");
+        cross_check::skip("deep layers against usd-core", "python3 cannot import pxr");
         return;
     }
     let records = String::from_utf8(out.stdout).expect("UTF-8 records");

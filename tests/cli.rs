@@ -2,6 +2,8 @@
 //! Expected results come from the layers' contents (what each one is built to contain),
 //! never from a previous run of luxlint.
 
+#[path = "support/cross_check.rs"]
+mod cross_check;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -510,10 +512,8 @@ fn validate_sarif(sarif: &[u8], cwd: &Path) -> Option<Result<(), String>> {
     match out.status.code() {
         Some(0) => Some(Ok(())),
         Some(3) => {
-            eprintln!(
-                "SKIP SARIF schema validation: {}",
-                String::from_utf8_lossy(&out.stderr)
-            );
+            let why = String::from_utf8_lossy(&out.stderr);
+            cross_check::skip("SARIF schema validation", why.trim());
             None
         }
         _ => Some(Err(format!(

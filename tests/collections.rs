@@ -6,6 +6,8 @@
 
 #[path = "support/beyond_usd_core.rs"]
 mod beyond_usd_core;
+#[path = "support/cross_check.rs"]
+mod cross_check;
 #[path = "support/json_oracle.rs"]
 mod json_oracle;
 
@@ -135,7 +137,7 @@ fn membership_agrees_with_usd_core_on_corpus_and_conformance_layers() {
     let records = match oracle(&args) {
         Ok(records) => records,
         Err(reason) => {
-            eprintln!("skipping collection agreement: {reason}");
+            cross_check::skip("collection agreement", &reason);
             return;
         }
     };
@@ -167,7 +169,7 @@ fn membership_agrees_with_usd_core_on_random_stages() {
     let (stages, collections, failures) = match outcome {
         Ok(outcome) => outcome,
         Err(reason) => {
-            eprintln!("skipping collection stress agreement: {reason}");
+            cross_check::skip("collection stress agreement", &reason);
             return;
         }
     };

@@ -22,6 +22,8 @@
 //! its scene directories must still exist), `COMPOSE_FUZZ_ALL_FAILURES=1` (list every
 //! disagreeing scene, not only the first 20).
 
+#[path = "support/cross_check.rs"]
+mod cross_check;
 #[path = "support/env_number.rs"]
 mod env_number;
 use env_number::env_number;
@@ -323,6 +325,14 @@ fn campaign(label: &str, extra: &[&str]) -> Option<Tallies> {
         let records = std::fs::read_to_string(&file).expect("COMPOSE_FUZZ_RECORDS is readable");
         return Some(check_records(&records));
     }
+    let oracle = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/conformance/oracle.py");
+    if !oracle.is_file() {
+        eprintln!(
+            "SKIPPED: {} is absent; random scenes are not cross-checked",
+            oracle.display()
+        );
+        return None;
+    }
     let dir = std::env::temp_dir().join(format!(
         "luxlint-compose-fuzz-{label}-{}",
         std::process::id()
@@ -332,7 +342,7 @@ fn campaign(label: &str, extra: &[&str]) -> Option<Tallies> {
     match generate(&dir, first, count, extra) {
         Ok(records) => Some(check_records(&records)),
         Err(reason) => {
-            eprintln!("SKIPPED: random scenes are not cross-checked: {reason}");
+            cross_check::skip("random scenes against usd-core", &reason);
             None
         }
     }

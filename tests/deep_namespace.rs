@@ -3,6 +3,8 @@
 //! them plainly, and below a reference, an inherit and a variant. Each answer is
 //! usd-core's on the same layer (`python3` with `pxr`; skipped with a reason without).
 
+#[path = "support/cross_check.rs"]
+mod cross_check;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -112,7 +114,10 @@ fn deep_namespace_composes_as_usd_core_composes_it() {
     }
     let Some(answers) = usd_core_answers(&files) else {
         let _ = std::fs::remove_dir_all(&dir);
-        eprintln!("SKIPPED: python3 cannot import pxr (usd-core is not installed)");
+        cross_check::skip(
+            "deep namespace against usd-core",
+            "python3 cannot import pxr",
+        );
         return;
     };
     // Composition recurses per level: on the stack the CLI gives its workers.

@@ -2,6 +2,8 @@
 //! blackbody curve, mpmath (tools/emission_reference.py) for everything else.
 //! Each test skips with a printed reason when its oracle is missing.
 
+#[path = "support/cross_check.rs"]
+mod cross_check;
 #[path = "support/reference.rs"]
 mod reference;
 
@@ -19,7 +21,7 @@ use serde_json::{Value, json};
 
 fn skip_without_mpmath(test: &str) -> bool {
     if let Some(reason) = reference::unavailable() {
-        eprintln!("SKIP {test}: {reason}");
+        cross_check::skip(test, &reason);
         return true;
     }
     false
@@ -70,7 +72,7 @@ fn blackbody_spline_matches_usd_core_everywhere_including_clamping() {
         .stderr(Stdio::piped())
         .spawn();
     let Ok(mut child) = child else {
-        eprintln!("SKIP blackbody vs usd-core: python3 cannot be started");
+        cross_check::skip("blackbody vs usd-core", "python3 cannot be started");
         return;
     };
     let request: Vec<String> = kelvins.iter().map(|k| format!("{k:?}")).collect();
@@ -83,10 +85,11 @@ fn blackbody_spline_matches_usd_core_everywhere_including_clamping() {
     let output = child.wait_with_output().expect("python3 finishes");
     if !output.status.success() {
         let stderr = String::from_utf8_lossy(&output.stderr);
-        eprintln!(
-            "SKIP blackbody vs usd-core: usd-core (pxr) not usable: {}",
-            stderr.lines().last().unwrap_or("")
-        );
+        let why = stderr
+            .lines()
+            .last()
+            .unwrap_or("usd-core (pxr) is not usable");
+        cross_check::skip("blackbody vs usd-core", why);
         return;
     }
     let expected: Vec<Vec<String>> = serde_json::from_slice(&output.stdout).expect("JSON");
@@ -752,7 +755,7 @@ fn color_temperature_zero_channel_matches_usd_core() {
             "color": ["1.0", "1.0", "1.0"], "kelvin": reference::number(f64::from(kelvin))});
         let answer = &reference::answers(vec![request])[0];
         if let Some(reason) = answer.get("skip") {
-            eprintln!("SKIP color temperature in the product: {reason}");
+            cross_check::skip("color temperature in the product", &reason.to_string());
             return;
         }
         let emission = compute_emission(&inputs).expect("no mesh");

@@ -8,6 +8,8 @@
 
 #[path = "support/beyond_usd_core.rs"]
 mod beyond_usd_core;
+#[path = "support/cross_check.rs"]
+mod cross_check;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -195,7 +197,7 @@ fn emission_agrees_with_usd_core_inputs_and_mpmath_products() {
     let answer = match oracle(&files) {
         Ok(answer) => answer,
         Err(reason) => {
-            eprintln!("SKIP emission vs usd-core: {reason}");
+            cross_check::skip("emission vs usd-core", &reason);
             return;
         }
     };

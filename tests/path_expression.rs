@@ -2,6 +2,8 @@
 //! expected answers come from `tools/path_expression_oracle.py`, which asks
 //! usd-core; the tests skip, saying why, when python3 with pxr is absent.
 
+#[path = "support/cross_check.rs"]
+mod cross_check;
 #[path = "support/json_oracle.rs"]
 mod json_oracle;
 
@@ -24,7 +26,7 @@ fn parse_and_canonical_text_agree_with_usd_core() {
     let rows = match oracle(&["parse", "--seed", "11", "--count", "4000"]) {
         Ok(rows) => rows,
         Err(reason) => {
-            eprintln!("skipping parse agreement: {reason}");
+            cross_check::skip("path expression parse agreement", &reason);
             return;
         }
     };
@@ -161,7 +163,7 @@ fn membership_agrees_with_usd_core_collections() {
     let stages = match oracle(&["match", "--seed", "5", "--stages", "70", "--exprs", "50"]) {
         Ok(stages) => stages,
         Err(reason) => {
-            eprintln!("skipping match agreement: {reason}");
+            cross_check::skip("path expression match agreement", &reason);
             return;
         }
     };

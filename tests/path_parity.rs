@@ -2,6 +2,8 @@
 //! 26.11 in some position (found by `tools/path_parity.py`), with usd-core's answer written
 //! out, and the probe itself run against usd-core where it is installed.
 
+#[path = "support/cross_check.rs"]
+mod cross_check;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -174,9 +176,8 @@ fn path_parity_probe_agrees_with_usd_core() {
         eprintln!("SKIPPED: {} is absent", oracle.display());
         return;
     }
-    let pxr = Command::new("python3").args(["-c", "import pxr"]).output();
-    if !pxr.is_ok_and(|out| out.status.success()) {
-        eprintln!("SKIPPED: python3 cannot import pxr (usd-core is not installed)");
+    if let Some(reason) = cross_check::usd_core_missing() {
+        cross_check::skip("the path parity probe", &reason);
         return;
     }
     let out = scratch("path-parity");

@@ -6,6 +6,8 @@
 //! into this checkout's target/ so later runs only rebuild luxlint itself, and
 //! PRE_COMMIT_HOME too, so an unchanged commit is not built twice.
 
+#[path = "support/cross_check.rs"]
+mod cross_check;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -88,7 +90,8 @@ fn hook_source(checkout: &Path) -> (PathBuf, String) {
 fn pre_commit_fails_on_the_bad_layer_and_passes_on_the_good_one() {
     for tool in ["pre-commit", "git", "cargo"] {
         if !available(tool) {
-            eprintln!("SKIP: `{tool}` is not available (pip install pre-commit; .ci/run does)");
+            let why = format!("`{tool}` is not available (pip install pre-commit; .ci/run does)");
+            cross_check::skip("the pre-commit hook", &why);
             return;
         }
     }

@@ -8,6 +8,8 @@
 //! `FUZZ_KEEP=1` keeps the case directory. Needs python3 with usd-core (`pxr`) and
 //! `../shared/conformance/oracle.py`; skips with a printed reason otherwise.
 
+#[path = "support/cross_check.rs"]
+mod cross_check;
 #[path = "support/env_number.rs"]
 mod env_number;
 use env_number::env_number;
@@ -17,21 +19,6 @@ use std::process::Command;
 
 use luxlint::dump::LAYER_FIELDS;
 use serde_json::Value;
-
-/// Why the test cannot run here, if it cannot.
-fn missing_prerequisite(oracle: &Path) -> Option<String> {
-    if !oracle.is_file() {
-        return Some(format!("{} is absent", oracle.display()));
-    }
-    match Command::new("python3")
-        .args(["-c", "import pxr.Sdf"])
-        .output()
-    {
-        Ok(out) if out.status.success() => None,
-        Ok(_) => Some("python3 cannot import pxr (usd-core is not installed)".into()),
-        Err(e) => Some(format!("python3 cannot be run: {e}")),
-    }
-}
 
 /// The first difference in each layer field, described.
 fn differences(expected: &Value, actual: &Value) -> Vec<String> {
@@ -64,8 +51,15 @@ fn differences(expected: &Value, actual: &Value) -> Vec<String> {
 fn reader_agrees_with_usd_core_on_mutated_layers() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let oracle = root.join("../shared/conformance/oracle.py");
-    if let Some(reason) = missing_prerequisite(&oracle) {
-        eprintln!("SKIPPED: {reason}; the reader is not fuzzed against usd-core");
+    if !oracle.is_file() {
+        eprintln!(
+            "SKIPPED: {} is absent; the reader is not fuzzed",
+            oracle.display()
+        );
+        return;
+    }
+    if let Some(reason) = cross_check::python_cannot("import pxr.Sdf") {
+        cross_check::skip("the reader fuzzed against usd-core", &reason);
         return;
     }
     let (count, seed) = (env_number("FUZZ_CASES", 3000), env_number("FUZZ_SEED", 1));

@@ -12,6 +12,8 @@
 //!
 //! Knobs: `RULE_FUZZ_FIRST` (first seed, 0) and `RULE_FUZZ_COUNT` (seeds, 30).
 
+#[path = "support/cross_check.rs"]
+mod cross_check;
 #[path = "support/env_number.rs"]
 mod env_number;
 #[path = "support/finding_prims.rs"]
@@ -94,6 +96,14 @@ fn luxlint_triples(file: &Path) -> Result<Triples, String> {
 fn rules_agree_with_usd_core_validators_on_random_scenes() {
     let first = env_number("RULE_FUZZ_FIRST", 0);
     let count = env_number("RULE_FUZZ_COUNT", 30);
+    let oracle = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/conformance/oracle.py");
+    if !oracle.is_file() {
+        eprintln!(
+            "SKIPPED: {} is absent; the scene generator needs it",
+            oracle.display()
+        );
+        return;
+    }
     let out = std::env::temp_dir().join(format!("luxlint-rule-fuzz-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let generated = Command::new("python3")
@@ -104,10 +114,8 @@ fn rules_agree_with_usd_core_validators_on_random_scenes() {
         .output()
         .expect("python3 runs");
     if generated.status.code() == Some(3) {
-        eprintln!(
-            "SKIPPED: the scene generator cannot run: {}",
-            String::from_utf8_lossy(&generated.stderr).trim()
-        );
+        let why = String::from_utf8_lossy(&generated.stderr);
+        cross_check::skip("the rules on random scenes", why.trim());
         return;
     }
     assert!(generated.status.success(), "compose_fuzz.py failed");
@@ -123,7 +131,7 @@ fn rules_agree_with_usd_core_validators_on_random_scenes() {
     let records = match json_oracle::run("validate_usdcore.py", &args) {
         Ok(records) => records,
         Err(why) => {
-            eprintln!("SKIPPED: {why}; the rules are not cross-checked on random scenes");
+            cross_check::skip("the rules against usd-core on random scenes", &why);
             return;
         }
     };

@@ -1,6 +1,8 @@
 //! The schema registry against usd-core (when it is installed) and against
 //! the UsdLux facts a lighting TD relies on (always).
 
+#[path = "support/cross_check.rs"]
+mod cross_check;
 use luxlint::schema::{PropertyKind, SchemaKind, SchemaRegistry, Variability};
 use luxlint::value::{Precision, Value};
 use serde_json::Value as Json;
@@ -9,18 +11,6 @@ use std::process::Command;
 
 fn repo_root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Why usd-core cannot be used here, or `None` when `python3 -c "import pxr"` works.
-fn usd_core_missing() -> Option<String> {
-    match Command::new("python3").args(["-c", "import pxr"]).output() {
-        Err(error) => Some(format!("python3 could not be run: {error}")),
-        Ok(output) if !output.status.success() => Some(format!(
-            "python3 cannot import pxr (usd-core): {}",
-            String::from_utf8_lossy(&output.stderr).trim()
-        )),
-        Ok(_) => None,
-    }
 }
 
 fn run_tool(script: &str, args: &[&str]) -> Vec<u8> {
@@ -39,8 +29,8 @@ fn run_tool(script: &str, args: &[&str]) -> Vec<u8> {
 
 #[test]
 fn committed_registry_matches_a_fresh_extraction() {
-    if let Some(reason) = usd_core_missing() {
-        eprintln!("SKIP committed_registry_matches_a_fresh_extraction: {reason}");
+    if let Some(reason) = cross_check::usd_core_missing() {
+        cross_check::skip("committed_registry_matches_a_fresh_extraction", &reason);
         return;
     }
     let fresh: PathBuf = std::env::temp_dir().join(format!(
@@ -281,8 +271,11 @@ fn compare_case(
 
 #[test]
 fn prim_definitions_match_usd_core_for_generated_combinations() {
-    if let Some(reason) = usd_core_missing() {
-        eprintln!("SKIP prim_definitions_match_usd_core_for_generated_combinations: {reason}");
+    if let Some(reason) = cross_check::usd_core_missing() {
+        cross_check::skip(
+            "prim_definitions_match_usd_core_for_generated_combinations",
+            &reason,
+        );
         return;
     }
     let output = run_tool("schema_crosscheck.py", &[]);

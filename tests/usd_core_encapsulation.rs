@@ -8,6 +8,8 @@
 
 #[path = "support/beyond_usd_core.rs"]
 mod beyond_usd_core;
+#[path = "support/cross_check.rs"]
+mod cross_check;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
@@ -20,24 +22,6 @@ const ORACLE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/tools/lux_encapsulation_oracle.py"
 );
-
-/// Why usd-core cannot answer here, or None when python3 has pxr with the validator.
-fn oracle_unavailable() -> Option<String> {
-    let probe = "from pxr import UsdValidation\n\
-                 names = [m.name for m in UsdValidation.ValidationRegistry().GetAllValidatorMetadata()]\n\
-                 assert 'usdLuxValidators:EncapsulationRulesValidator' in names, 'validator missing'";
-    match Command::new("python3").args(["-c", probe]).output() {
-        Err(error) => Some(format!("python3 cannot be started: {error}")),
-        Ok(output) if !output.status.success() => Some(format!(
-            "python3 has no usable usd-core: {}",
-            String::from_utf8_lossy(&output.stderr)
-                .lines()
-                .last()
-                .unwrap_or("import failed")
-        )),
-        Ok(_) => None,
-    }
-}
 
 /// usd-core's reported prims per file; files it cannot open are left out.
 fn oracle(files: &[PathBuf]) -> BTreeMap<PathBuf, BTreeSet<String>> {
@@ -75,8 +59,11 @@ fn oracle(files: &[PathBuf]) -> BTreeMap<PathBuf, BTreeSet<String>> {
 
 #[test]
 fn light_encapsulation_reports_the_prims_usd_core_reports() {
-    if let Some(reason) = oracle_unavailable() {
-        eprintln!("SKIPPED: {reason}; light-encapsulation is not cross-checked");
+    let probe = "from pxr import UsdValidation\n\
+                 names = [m.name for m in UsdValidation.ValidationRegistry().GetAllValidatorMetadata()]\n\
+                 assert 'usdLuxValidators:EncapsulationRulesValidator' in names, 'validator missing'";
+    if let Some(reason) = cross_check::python_cannot(probe) {
+        cross_check::skip("light-encapsulation against usd-core", &reason);
         return;
     }
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));

@@ -6,6 +6,8 @@
 
 #[path = "support/beyond_usd_core.rs"]
 mod beyond_usd_core;
+#[path = "support/cross_check.rs"]
+mod cross_check;
 #[path = "support/finding_prims.rs"]
 mod finding_prims;
 
@@ -21,24 +23,6 @@ const RULE: &str = "attribute-type-mismatch";
 const SCRIPT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tools/validate_usdcore.py");
 
 type Pairs = BTreeSet<(String, String)>;
-
-/// Why usd-core cannot be asked, or `None` when python3 with pxr is here.
-fn usd_core_unavailable() -> Option<String> {
-    match Command::new("python3")
-        .args(["-c", "from pxr import Usd, UsdValidation"])
-        .output()
-    {
-        Err(error) => Some(format!("python3 cannot be started: {error}")),
-        Ok(output) if !output.status.success() => Some(format!(
-            "python3 has no usd-core (pxr): {}",
-            String::from_utf8_lossy(&output.stderr)
-                .lines()
-                .last()
-                .unwrap_or("import failed")
-        )),
-        Ok(_) => None,
-    }
-}
 
 /// The layer files under `dir`: what `luxlint check` finds, plus `.sdf` text layers.
 fn layers(dir: &Path) -> Vec<PathBuf> {
@@ -138,8 +122,8 @@ fn compare(dir: &Path) -> (usize, usize, Vec<String>) {
 
 #[test]
 fn attribute_type_mismatch_agrees_with_usd_core() {
-    if let Some(reason) = usd_core_unavailable() {
-        eprintln!("SKIPPED: {reason}; attribute-type-mismatch is not cross-checked");
+    if let Some(reason) = cross_check::python_cannot("from pxr import Usd, UsdValidation") {
+        cross_check::skip("attribute-type-mismatch against usd-core", &reason);
         return;
     }
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));

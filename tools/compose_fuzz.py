@@ -35,7 +35,7 @@ Prints one JSON object per scene on stdout:
      "stage": {"opens": true, "error": null, "prims": [...], "lights": [...]},
      "compositionErrors": ["ArcCycle /World/A", ...]}
 
-`stage` is the record /work/shared/conformance/README.md defines, made by that folder's
+`stage` is the record ../shared/conformance/README.md defines, made by that folder's
 oracle.py (imported from its path, not copied). Resolved asset paths are relative to
 the scene directory.
 
@@ -64,7 +64,10 @@ import sys
 # pxr is first imported, which is when libWork reads it.
 os.environ.setdefault("PXR_WORK_THREAD_LIMIT", "1")
 
-DEFAULT_ORACLE = "/work/shared/conformance/oracle.py"
+# ../shared beside the checkout, as the tests find it.
+DEFAULT_ORACLE = os.path.join(
+    os.path.dirname(os.path.abspath(__file__)), "..", "..", "shared", "conformance", "oracle.py"
+)
 # usd-core 26.11 fails this verification and opens no stage for some scenes (seen:
 # a payload to a prim that inherits a child of a prim whose referenced asset selects a
 # variant that references a missing prim). That is a usd-core bug, not a behaviour to
