@@ -616,6 +616,9 @@ pub fn format_number(value: f64) -> String {
     let magnitude = value.abs();
     if (1e-3..1e6).contains(&magnitude) {
         let decimals = (3 - magnitude.log10().floor() as i32).max(0) as usize;
+        if fixed_without_ties(value, decimals, &mut text) {
+            return text;
+        }
         let _ = write!(text, "{value:.decimals$}");
         let kept = trimmed_len(&text);
         text.truncate(kept);
@@ -627,6 +630,52 @@ pub fn format_number(value: f64) -> String {
         }
     }
     text
+}
+
+/// `{value:.decimals$}` without trailing zeros, written into `text` when the rounding
+/// needs no exact arithmetic (false, nothing written, when it does). Rust's exact
+/// formatting cost 1,000 instructions a number, and messages format them by the
+/// thousand. `|value| * 10^decimals` is computed within half an ulp of the exact
+/// product (10^decimals is exact, the product is below 10^7 so an ulp is below 2^-29),
+/// so unless its fraction is that close to a half, its nearest integer is the correctly
+/// rounded digits.
+fn fixed_without_ties(value: f64, decimals: usize, text: &mut String) -> bool {
+    const SCALES: [f64; 8] = [1.0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7];
+    let Some(&scale) = SCALES.get(decimals) else {
+        return false;
+    };
+    let scaled = value.abs() * scale;
+    if !(scaled < 1e7) || ((scaled - scaled.trunc()) - 0.5).abs() <= 1e-9 {
+        return false;
+    }
+    let digits = scaled.round() as u64;
+    let unit = 10u64.pow(decimals as u32);
+    if value < 0.0 {
+        text.push('-');
+    }
+    push_decimal(text, digits / unit, 1);
+    let (mut fraction, mut width) = (digits % unit, decimals);
+    if fraction != 0 {
+        while fraction % 10 == 0 {
+            fraction /= 10;
+            width -= 1;
+        }
+        text.push('.');
+        push_decimal(text, fraction, width);
+    }
+    true
+}
+
+/// `n` in decimal, zero-padded to at least `width` digits.
+fn push_decimal(text: &mut String, mut n: u64, width: usize) {
+    let mut digits = [b'0'; 20];
+    let mut at = digits.len();
+    while n > 0 || digits.len() - at < width {
+        at -= 1;
+        digits[at] = b'0' + (n % 10) as u8;
+        n /= 10;
+    }
+    text.extend(digits[at..].iter().map(|&d| char::from(d)));
 }
 
 /// The length of a decimal without the trailing zeros of its fraction (and a point
@@ -1035,6 +1084,40 @@ mod tests {
         assert_eq!(format_number(2e6), "2e6");
         assert_eq!(format_number(1000.0), "1000");
         assert_eq!(format_number(0.00125), "0.00125");
+    }
+
+    #[test]
+    fn fixed_numbers_round_like_exact_formatting() {
+        // The exact formatting the fast path stands in for.
+        let exact = |value: f64| {
+            let decimals = (3 - value.abs().log10().floor() as i32).max(0) as usize;
+            let text = format!("{value:.decimals$}");
+            text[..trimmed_len(&text)].to_string()
+        };
+        // Exact halves (ties to even), values a hair either side of a half, decades'
+        // edges, and a spread of pseudo-random values over every decade of the range.
+        let mut values = vec![
+            1234.5, 1235.5, 0.0625, 0.03125, 2.5, 999.95, 0.0012345, 9999.5, 0.99996, 999_999.5,
+            0.001, 0.00999999, 99.995, 1.0005,
+        ];
+        values.extend(
+            [1234.5f64, 2.5, 0.0625]
+                .iter()
+                .flat_map(|&v| [v.next_up(), v.next_down(), v.next_up().next_up()]),
+        );
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..200_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let unit = (state >> 11) as f64 / (1u64 << 53) as f64;
+            values.push(10f64.powf(unit * 9.0 - 3.0));
+        }
+        for value in values.into_iter().filter(|v| (1e-3..1e6).contains(v)) {
+            for signed in [value, -value] {
+                assert_eq!(format_number(signed), exact(signed), "{signed:e}");
+            }
+        }
     }
 
     #[test]
