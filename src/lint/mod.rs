@@ -194,7 +194,10 @@ pub struct Data(Box<str>);
 
 impl Data {
     pub fn new(value: &serde_json::Value) -> Data {
-        Data(value.to_string().into())
+        // The same text as `to_string`, written into a byte buffer: Display went through
+        // a formatter per token, half of a finding's data cost.
+        let text = serde_json::to_string(value).unwrap_or_default();
+        Data(text.into())
     }
 
     /// The numbers as compact JSON text (serde_json's, keys sorted).
