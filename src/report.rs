@@ -839,8 +839,13 @@ mod tests {
             "unicode \u{e9} \u{1F4A1} `inputs:intensity`",
             "brackets {[\"a\": 1, \\\"]} in text",
         ];
+        // Positions of one file share its name, as a report's do; others interleave.
+        let shared: std::sync::Arc<std::path::Path> = std::path::Path::new("one.usda").into();
         let position = |i: usize| Position {
-            file: std::path::Path::new(&format!("dir {i}/\u{e9}\"x.usda")).into(),
+            file: match i % 3 {
+                0 => shared.clone(),
+                _ => std::path::Path::new(&format!("dir {i}/\u{e9}\"x.usda")).into(),
+            },
             line: i as u32 * 1_000_003 + 1,
             column: 1 + i as u32,
             end_line: u32::MAX - i as u32,

@@ -4,8 +4,20 @@
 //! escaping, which were a tenth of a JSON report's CPU. The `data` numbers are serde_json's
 //! compact text, re-indented.
 
+use std::cell::RefCell;
+use std::path::Path;
+use std::sync::Arc;
+
 use crate::check::{Located, LocatedEdit};
 use crate::check::{LocatedLabel, Position};
+
+thread_local! {
+    /// The file last written and its text as a JSON string: the positions of a report
+    /// share one `Arc` per file, and reading and escaping its name at each one was a
+    /// third of a position's cost. The `Arc` kept here keeps its address from being
+    /// reused by another file.
+    static FILE_TEXT: RefCell<Option<(Arc<Path>, Vec<u8>)>> = const { RefCell::new(None) };
+}
 
 /// Writes pretty JSON into `out`, every line after the first indented by `indent`.
 pub(super) struct PrettyWriter<'w> {
@@ -125,10 +137,25 @@ impl<'w> PrettyWriter<'w> {
         self.out.extend_from_slice(&digits[at..]);
     }
 
+    /// The file's name as a JSON string.
+    fn file(&mut self, file: &Arc<Path>) {
+        FILE_TEXT.with_borrow_mut(|cached| {
+            let text = match cached {
+                Some((known, text)) if Arc::ptr_eq(known, file) => text,
+                _ => {
+                    let mut text = Vec::new();
+                    PrettyWriter::new(&mut text, b"").string(&file.to_string_lossy());
+                    &mut cached.insert((Arc::clone(file), text)).1
+                }
+            };
+            self.out.extend_from_slice(text);
+        });
+    }
+
     /// The position's fields, first among the keys of the object at `depth`.
     fn position(&mut self, depth: usize, position: &Position, first: bool) {
         self.key(depth, "file", first);
-        self.string(&position.file.to_string_lossy());
+        self.file(&position.file);
         for (name, value) in [
             ("line", position.line),
             ("column", position.column),
