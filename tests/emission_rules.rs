@@ -183,7 +183,8 @@ def SphereLight \"Fade\"
     let root = layers.load_closure(&path).expect("loads");
     let stage = luxlint::compose::Stage::compose(&layers, root);
     let registry = luxlint::schema::SchemaRegistry::get();
-    let all = luxlint::facts::light_emission::evaluations(&stage, registry, 0);
+    let family = luxlint::facts::light_emission::Family::of(&stage, registry, 0);
+    let all = luxlint::facts::light_emission::evaluations(&stage, registry, 0, family);
     let _ = std::fs::remove_dir_all(&dir);
     let times: Vec<Option<f64>> = all.iter().map(|e| e.inputs.time.stage_time()).collect();
     assert_eq!(times, [None, Some(0.0), Some(5.0), Some(10.0)]);

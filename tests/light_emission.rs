@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use luxlint::compose::{LayerSet, Stage};
-use luxlint::facts::light_emission::{Time, evaluations};
+use luxlint::facts::light_emission::{Family, Time, evaluations};
 use luxlint::schema::SchemaRegistry;
 use serde_json::{Value, json};
 
@@ -155,7 +155,7 @@ fn ours(path: &Path) -> Vec<LightRecords> {
             continue;
         }
         let mut records = Vec::new();
-        for evaluation in evaluations(&stage, registry, id) {
+        for evaluation in evaluations(&stage, registry, id, Family::of(&stage, registry, id)) {
             let record = match (&evaluation.emission, evaluation.inputs.time) {
                 // The default time is read from the dump, which is what it publishes.
                 (_, Time::Default) => dumped.next().map_or(Value::Null, |l| l["emission"].clone()),

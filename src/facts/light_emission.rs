@@ -1041,15 +1041,16 @@ pub fn evaluate(
     Evaluation { inputs, emission }
 }
 
-/// The light's emission at the default time, then at each of [`evaluation_times`].
+/// The light's emission at the default time, then at each of [`evaluation_times`];
+/// `family` is the light's [`Family::of`].
 pub fn evaluations(
     stage: &Stage<'_>,
     registry: &'static SchemaRegistry,
     id: usize,
+    family: Family,
 ) -> Vec<Evaluation> {
     let prim = &stage.prims[id];
     let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
-    let family = Family::of(stage, registry, id);
     std::iter::once(Time::Default)
         .chain(
             evaluation_times(stage, id, family)

@@ -4,7 +4,7 @@
 use std::cell::OnceCell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use crate::facts::light_emission::{Evaluation, evaluations};
+use crate::facts::light_emission::{Evaluation, Family, evaluations};
 use crate::lint::{Context, Diagnostic, Needs, Rule};
 
 /// One light as the per-light rules see it (its prim and definition are the context's,
@@ -14,6 +14,7 @@ use crate::lint::{Context, Diagnostic, Needs, Rule};
 pub struct Light<'c, 's, 'a> {
     pub id: usize,
     ctx: &'c Context<'s, 'a>,
+    family: OnceCell<Family>,
     emissions: OnceCell<Vec<Evaluation>>,
 }
 
@@ -22,15 +23,24 @@ impl<'c, 's, 'a> Light<'c, 's, 'a> {
         Light {
             id,
             ctx,
+            family: OnceCell::new(),
             emissions: OnceCell::new(),
         }
+    }
+
+    /// The schema family of the light ([`Family::of`]), which the emissions and the
+    /// rules about its shape both need.
+    pub fn family(&self) -> Family {
+        *self
+            .family
+            .get_or_init(|| Family::of(self.ctx.stage, self.ctx.registry, self.id))
     }
 
     /// The emission at the default time, then at every sample time of its inputs
     /// ([`crate::facts::light_emission::evaluations`]).
     pub fn emissions(&self) -> &[Evaluation] {
         self.emissions
-            .get_or_init(|| evaluations(self.ctx.stage, self.ctx.registry, self.id))
+            .get_or_init(|| evaluations(self.ctx.stage, self.ctx.registry, self.id, self.family()))
     }
 }
 

@@ -163,9 +163,8 @@ impl Rule for NonUniformLightScale {
 
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
-        let family = Family::of(ctx.stage, ctx.registry, id);
         if !matches!(
-            family,
+            light.family(),
             Family::Rect | Family::Disk | Family::Sphere | Family::Cylinder
         ) {
             return;
