@@ -1112,11 +1112,11 @@ impl<'a> Stage<'a> {
         if !registry.prim_is_a(&p.schema_type, "Xformable") {
             return world_transform(&LocalTransform::IDENTITY, parent_world);
         }
-        let order: Vec<String> = match self.attribute_default(p, "xformOpOrder") {
-            Some(Value::Array(items)) => items
-                .iter()
-                .filter_map(|v| v.as_str().map(str::to_string))
-                .collect(),
+        // The entries borrowed from the resolved value: a String each was an allocation
+        // per op of every prim whose world transform is asked for.
+        let order_value = self.attribute_default(p, "xformOpOrder");
+        let order: Vec<&str> = match &order_value {
+            Some(Value::Array(items)) => items.iter().filter_map(Value::as_str).collect(),
             _ => Vec::new(),
         };
         let local = local_transform(&order, &|name| self.attribute_default(p, name));

@@ -316,8 +316,8 @@ impl LocalTransform {
 /// `!resetXformStack!` apply; an op directly next to its own `!invert!` twin
 /// cancels with it unevaluated (walking from the end); an op matrix that is
 /// exactly identity is not multiplied in.
-pub fn local_transform(
-    op_order: &[String],
+pub fn local_transform<S: AsRef<str>>(
+    op_order: &[S],
     value_of: &dyn Fn(&str) -> Option<Value>,
 ) -> LocalTransform {
     let mut problems = Vec::new();
@@ -325,6 +325,7 @@ pub fn local_transform(
     let mut first_applied = 0;
     let mut names = Vec::with_capacity(op_order.len());
     for (index, entry) in op_order.iter().enumerate() {
+        let entry = entry.as_ref();
         let name = XformOpName::parse(entry);
         names.push(name);
         if entry == RESET_XFORM_STACK {
@@ -358,7 +359,7 @@ pub fn local_transform(
         let Some(kind) = name.kind else {
             continue;
         };
-        let entry = &op_order[index];
+        let entry = op_order[index].as_ref();
         let Some(value) = value_of(name.attribute) else {
             problems.push(problem(index, entry, XformErrorKind::NoValue, false));
             continue;
