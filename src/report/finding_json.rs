@@ -300,12 +300,40 @@ impl<'w> PrettyWriter<'w> {
 
 /// Whether any byte needs an escape. Most texts need none: a test over 16 bytes at a time
 /// without stopping early (which the compiler turns into vector instructions) says so at
-/// a fraction of a byte-by-byte scan.
+/// a fraction of a byte-by-byte scan. The bytes past the last whole 16 are tested as the
+/// last 16 (a short text padded with spaces), not one by one: that tail was most of the
+/// scan of a 60-byte message.
 fn needs_escapes(bytes: &[u8]) -> bool {
     let escaped = |byte: u8| byte < 0x20 || byte == b'"' || byte == b'\\';
-    let mut chunks = bytes.chunks_exact(16);
-    let found = chunks
-        .by_ref()
-        .any(|chunk| chunk.iter().fold(false, |any, &byte| any | escaped(byte)));
-    found || chunks.remainder().iter().any(|&byte| escaped(byte))
+    let any = |chunk: &[u8; 16]| chunk.iter().fold(false, |any, &byte| any | escaped(byte));
+    let Some(last) = bytes.len().checked_sub(16) else {
+        let mut padded = [b' '; 16];
+        padded[..bytes.len()].copy_from_slice(bytes);
+        return any(&padded);
+    };
+    let whole = bytes
+        .chunks_exact(16)
+        .any(|chunk| <&[u8; 16]>::try_from(chunk).is_ok_and(any));
+    whole || <&[u8; 16]>::try_from(&bytes[last..]).is_ok_and(any)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::needs_escapes;
+
+    #[test]
+    fn escapes_are_found_wherever_they_fall() {
+        let escaped = |byte: u8| byte < 0x20 || byte == b'"' || byte == b'\\';
+        assert!(!needs_escapes(b""));
+        // Every length around one and two chunks, every place, every byte.
+        for len in 1..40 {
+            for at in 0..len {
+                for byte in 0..=255u8 {
+                    let mut text = vec![b'a'; len];
+                    text[at] = byte;
+                    assert_eq!(needs_escapes(&text), escaped(byte), "{len} {at} {byte}");
+                }
+            }
+        }
+    }
 }
