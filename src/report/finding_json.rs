@@ -28,6 +28,18 @@ pub(super) struct PrettyWriter<'w> {
     spaces_only: bool,
 }
 
+/// "00" to "99".
+const DIGIT_PAIRS: [u8; 200] = {
+    let mut pairs = [0u8; 200];
+    let mut i = 0;
+    while i < 100 {
+        pairs[2 * i] = b'0' + (i / 10) as u8;
+        pairs[2 * i + 1] = b'0' + (i % 10) as u8;
+        i += 1;
+    }
+    pairs
+};
+
 /// A comma, a line break and the longest indentation written in one copy.
 const BREAK: &[u8; 34] = b",\n                                ";
 
@@ -42,7 +54,8 @@ impl<'w> PrettyWriter<'w> {
     }
 
     /// A line break (after a comma when `comma`), then the indentation of `depth` levels
-    /// below the first line.
+    /// below the first line. Inlined: a finding breaks two dozen lines.
+    #[inline]
     fn break_line(&mut self, depth: usize, comma: bool) {
         let spaces = self.indent.len() + 2 * depth;
         if self.spaces_only && spaces <= BREAK.len() - 2 {
@@ -123,16 +136,23 @@ impl<'w> PrettyWriter<'w> {
         }
     }
 
+    /// A decimal, two digits at a time (a report writes four per position).
     fn number(&mut self, mut n: u32) {
         let mut digits = [0u8; 10];
         let mut at = digits.len();
-        loop {
+        while n >= 100 {
+            let pair = 2 * (n % 100) as usize;
+            n /= 100;
+            at -= 2;
+            digits[at..at + 2].copy_from_slice(&DIGIT_PAIRS[pair..pair + 2]);
+        }
+        if n >= 10 {
+            at -= 2;
+            let pair = 2 * n as usize;
+            digits[at..at + 2].copy_from_slice(&DIGIT_PAIRS[pair..pair + 2]);
+        } else {
             at -= 1;
-            digits[at] = b'0' + (n % 10) as u8;
-            n /= 10;
-            if n == 0 {
-                break;
-            }
+            digits[at] = b'0' + n as u8;
         }
         self.out.extend_from_slice(&digits[at..]);
     }
@@ -319,7 +339,22 @@ fn needs_escapes(bytes: &[u8]) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::needs_escapes;
+    use super::{PrettyWriter, needs_escapes};
+
+    #[test]
+    fn numbers_are_written_in_decimal() {
+        let mut state = 1u32;
+        let mut numbers = vec![0, 1, 9, 10, 99, 100, 101, 1000, 10_010, u32::MAX];
+        for _ in 0..10_000 {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            numbers.push(state >> (state % 32));
+        }
+        for n in numbers {
+            let mut out = Vec::new();
+            PrettyWriter::new(&mut out, b"").number(n);
+            assert_eq!(String::from_utf8(out).unwrap(), n.to_string());
+        }
+    }
 
     #[test]
     fn escapes_are_found_wherever_they_fall() {
