@@ -194,8 +194,8 @@ pub struct Data(Box<str>);
 
 impl Data {
     pub fn new(value: &serde_json::Value) -> Data {
-        // The same text as `to_string`, written into a byte buffer: Display went through
-        // a formatter per token, half of a finding's data cost.
+        // The same text as `to_string`, written into a byte buffer rather than through
+        // Display's formatter adapter.
         let text = serde_json::to_string(value).unwrap_or_default();
         Data(text.into())
     }
