@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 
 use luxlint::check::{Options, check_file};
 use luxlint::compose::{LayerSet, Stage};
-use luxlint::facts::light_emission::evaluations;
+use luxlint::facts::light_emission::{Family, evaluations};
 use luxlint::lint::Config;
 use luxlint::schema::SchemaRegistry;
 
@@ -133,7 +133,8 @@ fn per_light(path: &Path) -> (usize, usize, Duration) {
     let time = fastest(|| {
         count = 0;
         for &id in &lights {
-            count += black_box(evaluations(&stage, registry, id)).len();
+            let family = Family::of(&stage, registry, id);
+            count += black_box(evaluations(&stage, registry, id, family)).len();
         }
     });
     (lights.len(), count, time)

@@ -645,7 +645,7 @@ fn fixed_without_ties(value: f64, decimals: usize, text: &mut String) -> bool {
         return false;
     };
     let scaled = value.abs() * scale;
-    if !(scaled < 1e7) || ((scaled - scaled.trunc()) - 0.5).abs() <= 1e-9 {
+    if scaled >= 1e7 || ((scaled - scaled.trunc()) - 0.5).abs() <= 1e-9 {
         return false;
     }
     let digits = scaled.round() as u64;
