@@ -235,6 +235,28 @@ pub fn real_tuple(
     Some((numbers, end))
 }
 
+/// The numbers of one real matrix value (`n` <= 4 rows of `n` reals, `((1, 0), (0, 1))`)
+/// whose `(` is at `start`, row-major as byte ranges, and the matrix's end; None to hand
+/// it to the general path (any other shape: a comment, a number among the rows).
+pub fn real_matrix(bytes: &[u8], start: usize, n: usize) -> Option<([(usize, usize); 16], usize)> {
+    if n > 4 || byte_at(bytes, start) != b'(' {
+        return None;
+    }
+    let mut numbers = [(0, 0); 16];
+    let mut count = 0;
+    let mut pos = skip_multiline(bytes, start + 1);
+    for row in 0..n {
+        if row > 0 {
+            pos = comma(bytes, pos)?;
+        }
+        pos = tuple(bytes, pos, n, Real, |from, to| {
+            numbers[count] = (from, to);
+            count += 1;
+        })?;
+    }
+    Some((numbers, tuple_close(bytes, pos)?))
+}
+
 /// Bytes per word of the word-at-a-time scanners.
 const WORD: usize = 8;
 
@@ -338,7 +360,14 @@ fn tuple(
         pos = number.end(bytes, pos)?;
         number_at(number_start, pos);
     }
-    // The common `)` right after the last number.
+    tuple_close(bytes, pos)
+}
+
+/// Past the `)` of a tuple whose last item ends at `pos`, with the padding and trailing
+/// comma a tuple allows.
+#[inline(always)]
+fn tuple_close(bytes: &[u8], mut pos: usize) -> Option<usize> {
+    // The common `)` right after the last item.
     if byte_at(bytes, pos) == b')' {
         return Some(pos + 1);
     }

@@ -415,6 +415,23 @@ impl<'a> Cursor<'a> {
         if depth < dims.len() {
             return self.error(start, "tuple dimensions error: expected a tuple");
         }
+        if let Scalar::Number(number) = scalar
+            && let NumberScan::Ok(text) = scan_number(self.rest())
+        {
+            // What `atom` reads first, converted without its other forms.
+            let value = convert_number(number, &Atom::Number(number_value(text)));
+            let end = self.pos + text.len();
+            return match value {
+                Some(value) => Ok(self.after_numbers(value, end)),
+                None => self.bad_value(start),
+            };
+        }
+        self.scalar_atom(scalar, start)
+    }
+
+    /// A scalar written as one atom (a number, identifier, string or asset path), read by
+    /// the general path: [`Self::scalar_value`] reads a number first without it.
+    fn scalar_atom(&mut self, scalar: Scalar, start: usize) -> PResult<Value> {
         let Some(atom) = self.atom()? else {
             return self.expected("a value");
         };
@@ -439,26 +456,45 @@ impl<'a> Cursor<'a> {
     /// (nothing read) for any other type or shape. Each number is read as f64 and rounded
     /// to the type's width (half, float, double), as the general path stores it.
     fn plain_real_tuple(&mut self, scalar: Scalar) -> Option<Value> {
+        let bytes = self.src.as_bytes();
         let (precision, arity) = match scalar {
             Scalar::Vector(Number::Real(precision), arity) => (precision, arity),
             Scalar::Quat(precision) => (precision, 4),
+            Scalar::Matrix(_) => {
+                // Rows of doubles, as the general path stores a matrix's entries.
+                let n = scalar.dimensions()[0];
+                let (numbers, end) = numeric_array::real_matrix(bytes, self.pos, n)?;
+                let entries: [f64; 16] = self.reals(&numbers[..n * n], Precision::Double);
+                let value = Value::matrix(&entries[..n * n])?;
+                return Some(self.after_numbers(value, end));
+            }
             _ => return None,
         };
-        let (numbers, end) = numeric_array::real_tuple(self.src.as_bytes(), self.pos, arity)?;
+        let (numbers, end) = numeric_array::real_tuple(bytes, self.pos, arity)?;
         // On the stack: a half or float vector is then held in place without an allocation.
-        let mut reals = [0.0; 4];
-        for (real, &(from, to)) in reals.iter_mut().zip(&numbers[..arity]) {
-            *real = precision.round(match number_value(&self.src[from..to]) {
-                NumberLiteral::Unsigned(v) => v as f64,
-                NumberLiteral::Signed(v) => v as f64,
-                NumberLiteral::Real(v) => v,
-            });
-        }
+        let reals: [f64; 4] = self.reals(&numbers[..arity], precision);
         let value = Value::vector(&reals[..arity], precision)?;
+        Some(self.after_numbers(value, end))
+    }
+
+    /// The number literals at these byte ranges, each read as f64 and rounded to
+    /// `precision`, as the general path converts a real.
+    #[inline(always)]
+    fn reals<const N: usize>(&self, numbers: &[(usize, usize)], precision: Precision) -> [f64; N] {
+        let mut reals = [0.0; N];
+        for (real, &(from, to)) in reals.iter_mut().zip(numbers) {
+            *real = precision.round(literal_f64(number_value(&self.src[from..to])));
+        }
+        reals
+    }
+
+    /// `value`, read up to `end` by a fast path.
+    #[inline(always)]
+    fn after_numbers(&mut self, value: Value, end: usize) -> Value {
         self.pos = end;
         // Numbers were read: as after any atom, usd-core's value reader is sound again.
         self.untyped_samples_pending = false;
-        Some(value)
+        value
     }
 
     fn bad_value<T>(&self, start: usize) -> PResult<T> {
@@ -685,11 +721,19 @@ fn convert_number(number: Number, atom: &Atom) -> Option<Value> {
     })
 }
 
+/// A number literal as a real: integers are converted to the nearest f64.
+#[inline(always)]
+fn literal_f64(number: NumberLiteral) -> f64 {
+    match number {
+        NumberLiteral::Unsigned(v) => v as f64,
+        NumberLiteral::Signed(v) => v as f64,
+        NumberLiteral::Real(v) => v,
+    }
+}
+
 fn real(atom: &Atom) -> Option<f64> {
     match atom {
-        Atom::Number(NumberLiteral::Unsigned(v)) => Some(*v as f64),
-        Atom::Number(NumberLiteral::Signed(v)) => Some(*v as f64),
-        Atom::Number(NumberLiteral::Real(v)) => Some(*v),
+        Atom::Number(number) => Some(literal_f64(*number)),
         Atom::Identifier(s) | Atom::String(s) => special_real(s),
         Atom::Asset(_) => None,
     }
@@ -797,6 +841,180 @@ mod tests {
             Value::vector(vec![1.0, 2.0, 3.0], Precision::Float)
         );
         assert_eq!(cursor.rest(), " rest");
+    }
+
+    /// The matrix fast path against the general path on the same numbers (a comment after
+    /// the first `(` sends the text down the general path): the same value, or both fail.
+    #[test]
+    fn plain_real_matrices_match_the_general_path() {
+        for (ty, text) in [
+            ("matrix2d", "((1, 2), (3, 4))"),
+            ("matrix2d", "( (1,2) ,\n (3, 4,) , )"),
+            ("matrix2d", "((1e400, -1e400), (nan, -0))"),
+            (
+                "matrix2d",
+                "((18446744073709551616, -9223372036854775809), (.5, 5.))",
+            ),
+            (
+                "matrix2d",
+                "((4.9e-324, 2.2250738585072011e-308), (1e-400, 123456789012345678901234567890))",
+            ),
+            ("matrix3d", "((1, 0, 0), (0, 1, 0), (0, 0, 1))"),
+            (
+                "matrix4d",
+                "((0.8547275, 0, 0.519077, 0), (0, 1, 0, 0), (-0.519077, 0, 0.8547275, 0), (196.7136, 424.9539, -494.5547, 1))",
+            ),
+            (
+                "frame4d",
+                "((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1))",
+            ),
+            ("matrix2d", "((1, 2), (3, 4), (5, 6))"),
+            ("matrix2d", "((1, 2))"),
+            ("matrix2d", "((1, 2, 3), (3, 4))"),
+            ("matrix2d", "((1), (3, 4))"),
+            ("matrix2d", "(1, (2, 3), (4, 5))"),
+            ("matrix2d", "((1, 2), 7, (3, 4))"),
+            ("matrix2d", "((1, 2), (3, -nan))"),
+            ("matrix2d", "((1, 2), (3, +4))"),
+            ("matrix2d", "((1, 2), (3, 1e))"),
+            ("matrix2d", "((1, 2) (3, 4))"),
+            ("matrix2d", "((1, 2), ((3, 4)))"),
+            ("matrix2d", "((1, 2), (3, 4)"),
+        ] {
+            let fast = parse(ty, text).map(|v| format!("{v:?}"));
+            let general_text = text.replacen('(', "(/**/", 1);
+            let general = parse(ty, &general_text).map(|v| format!("{v:?}"));
+            match (&fast, &general) {
+                (Ok(a), Ok(b)) => assert_eq!(a, b, "{ty} {text}"),
+                (Err(_), Err(_)) => {}
+                _ => panic!("{ty} {text}: fast {fast:?}, general {general:?}"),
+            }
+        }
+        let mut cursor = Cursor::new("((1, 2), (3, 4)) rest");
+        let ty = value_type("matrix2d").unwrap();
+        assert_eq!(
+            cursor.typed_value(ty, true).unwrap(),
+            Value::matrix([1.0, 2.0, 3.0, 4.0])
+        );
+        assert_eq!(cursor.rest(), " rest");
+    }
+
+    /// A scalar number read by `scalar_value`'s number path against the general atom path:
+    /// the same value and end, or the same error at the same offset, for every number type
+    /// on literals at the edges of each conversion.
+    #[test]
+    fn scalar_numbers_match_the_general_path() {
+        let many_digits = format!("{}.{}e-300", "7".repeat(400), "3".repeat(400));
+        let mut literals = vec![
+            "0",
+            "-0",
+            "1",
+            "-1",
+            "255",
+            "256",
+            "-128",
+            "2147483647",
+            "2147483648",
+            "-2147483648",
+            "-2147483649",
+            "4294967295",
+            "4294967296",
+            "9223372036854775807",
+            "9223372036854775808",
+            "-9223372036854775808",
+            "-9223372036854775809",
+            "18446744073709551615",
+            "18446744073709551616",
+            "0.5",
+            ".5",
+            "5.",
+            "-.5",
+            "1.e5",
+            "1e5",
+            "1E+5",
+            "1e-5",
+            "2.5e-3",
+            "3.4028234663852886e38",
+            "3.4028235677973366e38",
+            "3.5e38",
+            "-3.5e38",
+            "1e39",
+            "1.401298464324817e-45",
+            "7e-46",
+            "1e-46",
+            "4.9e-324",
+            "2.4703282292062328e-324",
+            "1e-400",
+            "1e400",
+            "-1e400",
+            "2.2250738585072011e-308",
+            "65504",
+            "65519",
+            "65520",
+            "6.1e-5",
+            "5.96e-8",
+            "0.1",
+            "0.3",
+            "9007199254740993",
+            "123456789012345678901234567890",
+            "inf",
+            "-inf",
+            "nan",
+            "-nan",
+            "infinity",
+            "nanx",
+            "Inf",
+            "1e",
+            "1e+",
+            ".",
+            "-",
+            "-.",
+            "+1",
+            "1.5abc",
+            "1,",
+            "true",
+            "no",
+            "\"inf\"",
+            "\"yes\"",
+            "\"1\"",
+            "@a@",
+            "yes",
+            "0x10",
+            "00012",
+            "-00.00e-00",
+        ];
+        literals.push(&many_digits);
+        for ty in [
+            "bool", "uchar", "int", "uint", "int64", "uint64", "half", "float", "double",
+            "timecode",
+        ] {
+            let Scalar::Number(_) = value_type(ty).unwrap().scalar else {
+                panic!("{ty} is not a number type");
+            };
+            let scalar = value_type(ty).unwrap().scalar;
+            for literal in &literals {
+                let text = format!("{literal} rest");
+                // Set, so that clearing it after a number is compared too.
+                let mut fast = Cursor::new(&text);
+                fast.untyped_samples_pending = true;
+                let fast_value = fast.scalar_value(scalar, 0);
+                let mut general = Cursor::new(&text);
+                general.untyped_samples_pending = true;
+                let general_value = general.scalar_atom(scalar, 0);
+                let show = |r: &PResult<Value>| match r {
+                    Ok(v) => format!("{v:?}"),
+                    Err(e) => format!("error at {}: {}", e.offset, e.message),
+                };
+                assert_eq!(show(&fast_value), show(&general_value), "{ty} {literal}");
+                if fast_value.is_ok() {
+                    assert_eq!(fast.pos, general.pos, "{ty} {literal}");
+                    assert_eq!(
+                        fast.untyped_samples_pending, general.untyped_samples_pending,
+                        "{ty} {literal}"
+                    );
+                }
+            }
+        }
     }
 
     /// The quoted-list fast path against the general path on the same text: the same
