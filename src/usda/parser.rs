@@ -11,7 +11,8 @@ use super::lex::{Cursor, DEEP_READ_STACK_BYTES, Nesting, PResult, STACK_SAFE_DEP
 use super::model::*;
 use super::names::{Name, NameSet, NameTable};
 use super::path::{
-    identifier_len, make_absolute_with_targets, parse_path, strip_variant_selections,
+    identifier_len, is_plain_prim_path, make_absolute_with_targets, parse_path,
+    strip_variant_selections,
 };
 use super::spec_path::SpecPath;
 use super::split::{self, Cancel, Chunk, ChunkParse, PARALLEL_BYTES};
@@ -1407,62 +1408,13 @@ impl<'a> Reader<'a> {
         let mut seen = ListIndex::default();
         for item in items {
             let at = item.span.start as usize;
-            let Some(shape) = parse_path(&item.value) else {
-                return self.error(at, format!("'{}' is not a valid path", item.value));
-            };
-            if shape.prim_variant_selection {
-                return self.error(
-                    at,
-                    format!("{} cannot contain variant selections", usage.noun()),
-                );
-            }
-            // The kinds SdfSchema's IsValidInheritPath (and IsValidSpecializesPath),
-            // IsValidAttributeConnectionPath and IsValidRelationshipTargetPath allow.
-            let error = match usage {
-                PathUse::Inherit | PathUse::Specialize if !shape.is_prim() => {
-                    Some(format!("{} must be prim paths", usage.noun()))
-                }
-                PathUse::Connection if !(shape.is_prim() || shape.is_property()) => Some(format!(
-                    "'{}' is not a valid prim or property path",
-                    item.value
-                )),
-                PathUse::Target
-                    if !(shape.is_prim() || shape.is_property() || shape.is_mapper()) =>
-                {
-                    Some(format!(
-                        "'{}' is not a valid prim, property or mapper path",
-                        item.value
-                    ))
-                }
-                _ => None,
-            };
-            if let Some(message) = error {
-                return self.error(at, message);
-            }
-            // usd-core anchors a connection's targets whatever the path, and the other
-            // paths (their targets too) only when they are relative.
-            let anchored = if !item.value.starts_with('/') {
-                let anchor =
-                    anchor.get_or_insert_with(|| strip_variant_selections(&prim_path.text()));
-                make_absolute_with_targets(&item.value, anchor)
-            } else if usage == PathUse::Connection {
-                make_absolute_with_targets(&item.value, "")
+            // A plain absolute prim path is valid for every use but a connection (which
+            // usd-core rewrites whatever the path) and is its own absolute form.
+            let absolute = if usage != PathUse::Connection && is_plain_prim_path(&item.value) {
+                item.value
             } else {
-                Some(item.value.clone())
+                self.anchored_path(&item.value, at, usage, prim_path, &mut anchor)?
             };
-            let Some(absolute) = anchored else {
-                return self.error(at, format!("'{}' cannot be made absolute", item.value));
-            };
-            if absolute == "/" {
-                return self.error(
-                    at,
-                    format!(
-                        "'{}' is the absolute root, not a valid {}",
-                        item.value,
-                        usage.noun()
-                    ),
-                );
-            }
             if seen.position(&out, |p| &p.value, &absolute).is_some() {
                 return self.error(
                     at,
@@ -1476,6 +1428,69 @@ impl<'a> Reader<'a> {
             items: out,
             span: statement,
         })
+    }
+
+    /// One path of [`Self::path_edit`] checked for its use and anchored; `anchor` is the
+    /// statement's, written out on the first relative path.
+    fn anchored_path(
+        &self,
+        path: &str,
+        at: usize,
+        usage: PathUse,
+        prim_path: &SpecPath,
+        anchor: &mut Option<String>,
+    ) -> PResult<String> {
+        let Some(shape) = parse_path(path) else {
+            return self.error(at, format!("'{path}' is not a valid path"));
+        };
+        if shape.prim_variant_selection {
+            return self.error(
+                at,
+                format!("{} cannot contain variant selections", usage.noun()),
+            );
+        }
+        // The kinds SdfSchema's IsValidInheritPath (and IsValidSpecializesPath),
+        // IsValidAttributeConnectionPath and IsValidRelationshipTargetPath allow.
+        let error = match usage {
+            PathUse::Inherit | PathUse::Specialize if !shape.is_prim() => {
+                Some(format!("{} must be prim paths", usage.noun()))
+            }
+            PathUse::Connection if !(shape.is_prim() || shape.is_property()) => {
+                Some(format!("'{path}' is not a valid prim or property path"))
+            }
+            PathUse::Target if !(shape.is_prim() || shape.is_property() || shape.is_mapper()) => {
+                Some(format!(
+                    "'{path}' is not a valid prim, property or mapper path"
+                ))
+            }
+            _ => None,
+        };
+        if let Some(message) = error {
+            return self.error(at, message);
+        }
+        // usd-core anchors a connection's targets whatever the path, and the other
+        // paths (their targets too) only when they are relative.
+        let anchored = if !path.starts_with('/') {
+            let anchor = anchor.get_or_insert_with(|| strip_variant_selections(&prim_path.text()));
+            make_absolute_with_targets(path, anchor)
+        } else if usage == PathUse::Connection {
+            make_absolute_with_targets(path, "")
+        } else {
+            Some(path.to_string())
+        };
+        let Some(absolute) = anchored else {
+            return self.error(at, format!("'{path}' cannot be made absolute"));
+        };
+        if absolute == "/" {
+            return self.error(
+                at,
+                format!(
+                    "'{path}' is the absolute root, not a valid {}",
+                    usage.noun()
+                ),
+            );
+        }
+        Ok(absolute)
     }
 
     /// rel | varying rel | custom rel | custom varying rel: (custom, variability).

@@ -123,6 +123,31 @@ pub(super) fn ascii_identifier_end(bytes: &[u8], mut at: usize) -> usize {
     at
 }
 
+/// The length of the plain absolute prim path at the start of `bytes` (`/A/B_1`: ASCII
+/// identifiers, each after a `/`), the form nearly every target and include is written
+/// in; None when the text does not start so. What follows is the caller's to check: a
+/// path that goes on (`.attr`, `{v=x}`, a non-ASCII letter) is the grammar's to read.
+#[inline]
+pub fn plain_prim_path_len(bytes: &[u8]) -> Option<usize> {
+    let mut at = 0;
+    while bytes.get(at) == Some(&b'/') {
+        if !bytes
+            .get(at + 1)
+            .is_some_and(|&b| is_ascii_identifier_start(b))
+        {
+            return None;
+        }
+        at = ascii_identifier_end(bytes, at + 2);
+    }
+    (at > 0).then_some(at)
+}
+
+/// Whether `path` is a plain absolute prim path as a whole ([`plain_prim_path_len`]).
+#[inline]
+pub fn is_plain_prim_path(path: &str) -> bool {
+    plain_prim_path_len(path.as_bytes()) == Some(path.len())
+}
+
 /// [`identifier_len`] past the ASCII fast path.
 #[cold]
 fn identifier_len_unicode(s: &str) -> usize {
@@ -577,6 +602,77 @@ fn prim_part_len(path: &str) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every text the plain-path scan takes is, to the path grammar, a valid absolute prim
+    /// path without variant selections that ends where the scan does (inside `<...>` and
+    /// as a whole); and the texts it leaves to the grammar include each way a path can go
+    /// on or be invalid.
+    #[test]
+    fn plain_prim_paths_are_what_the_grammar_reads() {
+        let mut texts: Vec<String> = [
+            "/",
+            "//",
+            "/A",
+            "/A/",
+            "/A//B",
+            "/_",
+            "/_1",
+            "/A1/B_2/c3",
+            "/1A",
+            "/A/1",
+            "/A.b",
+            "/A/B.c",
+            "/A{v=x}",
+            "/A{v=x}B",
+            "/A[/B]",
+            "/A/B[",
+            "/A::B",
+            "/A:B",
+            "/A/..",
+            "/A/./B",
+            "/../A",
+            "A",
+            "A/B",
+            "",
+            "/é",
+            "/Aé",
+            "/A/Bé",
+            "/A /B",
+            "/A\t",
+            "/A\n",
+            "/def",
+            "/over/class/rel",
+            "/A-B",
+            "/A$",
+            "/World/Lights/Zone_003/Rig_02/Light_000083",
+        ]
+        .iter()
+        .map(|t| t.to_string())
+        .collect();
+        texts.push(format!("/{}", vec!["N"; 500].join("/")));
+        let mut scanned = 0;
+        for text in &texts {
+            let whole = is_plain_prim_path(text);
+            if whole {
+                scanned += 1;
+                let shape = parse_path(text).unwrap_or_else(|| panic!("{text}"));
+                assert!(shape.absolute && shape.is_prim() && !shape.prim_variant_selection);
+                assert_eq!(
+                    make_absolute(text, "/Anchor").as_deref(),
+                    Some(&text[..]),
+                    "{text}"
+                );
+            }
+            let reference = format!("{text}>");
+            if let Some(n) = plain_prim_path_len(reference.as_bytes())
+                && reference.as_bytes()[n] == b'>'
+            {
+                assert_eq!(path_prefix(&reference, 0), Ok(n), "{text}");
+                assert!(whole, "{text}");
+            }
+        }
+        assert_eq!(scanned, 8);
+    }
 
     #[test]
     fn valid_and_invalid_paths() {

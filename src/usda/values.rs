@@ -616,6 +616,14 @@ impl<'a> Cursor<'a> {
         if self.eat(">") {
             return Ok(String::new());
         }
+        // A plain absolute prim path (nearly every target) is valid as it is: no grammar.
+        let rest = self.rest();
+        if let Some(n) = super::path::plain_prim_path_len(rest.as_bytes())
+            && rest.as_bytes().get(n) == Some(&b'>')
+        {
+            self.pos += n + 1;
+            return Ok(rest[..n].to_string());
+        }
         // Each bracket level recurses (in usd-core too): as many as fit on both stacks.
         let levels = self.levels_that_fit(Nesting::PathBracket);
         match super::path::path_prefix(self.rest(), levels) {
