@@ -164,9 +164,10 @@ pub fn is_root_prim_path(path: &str) -> bool {
     e.next().is_some_and(|first| !first.starts_with('{')) && e.next().is_none()
 }
 
-/// A stage prim's path as a chain of shared elements, as `SdfPath` keeps its nodes: a
-/// child's path costs its own name however deep it is, where a string of the whole path
-/// costs the depth (a chain of 1.5 * 10^4 nested prims held 0.8 GB of path strings). The
+/// A prim path as a chain of shared elements, as `SdfPath` keeps its nodes: a child's
+/// path costs its own element however deep it is, where a string of the whole path costs
+/// the depth (a chain of 1.5 * 10^4 nested prims held 0.8 GB of path strings). An element
+/// is a name or a variant selection `{set=sel}` (index sites below a variant arc). The
 /// text is made on first use and kept; code that only passes a path on never makes it.
 #[derive(Clone)]
 pub struct PrimPath(Arc<PathNode>);
@@ -174,10 +175,12 @@ pub struct PrimPath(Arc<PathNode>);
 struct PathNode {
     /// None at the absolute root `/`.
     parent: Option<PrimPath>,
-    /// A prim name; empty at the root.
+    /// A prim name or a `{set=sel}` selection; empty at the root.
     name: Box<str>,
-    /// Names from the root: 0 at the root.
+    /// Names from the root (selections not counted): 0 at the root.
     depth: u32,
+    /// Elements from the root, selections counted.
+    elements: u32,
     /// Bytes of the text.
     len: usize,
     /// The [`text_hash`] of the text, kept so that a table of paths needs no text.
@@ -207,25 +210,43 @@ impl PrimPath {
             parent: None,
             name: "".into(),
             depth: 0,
+            elements: 0,
             len: 1,
             hash: ROOT_HASH,
             text: OnceLock::new(),
         }))
     }
 
+    /// The path one element below: a name, or a `{set=sel}` selection.
     pub fn child(&self, name: &str) -> PrimPath {
-        let separator = usize::from(!self.is_root());
+        let selection = name.starts_with('{');
         PrimPath(Arc::new(PathNode {
             parent: Some(self.clone()),
             name: name.into(),
-            depth: self.0.depth + 1,
-            len: self.0.len + separator + name.len(),
+            depth: self.0.depth + u32::from(!selection),
+            elements: self.0.elements + 1,
+            len: self.0.len + usize::from(self.separates(name)) + name.len(),
             hash: chain_hash(self.0.hash, name),
             text: OnceLock::new(),
         }))
     }
 
-    /// The path of a prim path's text (`/A/B`), built element by element.
+    /// Whether a `/` comes between this path and a child element: a name after a name.
+    fn separates(&self, child: &str) -> bool {
+        !self.is_root() && !child.starts_with('{') && !self.is_variant_selection()
+    }
+
+    /// The path with a variant selection appended (`/A` -> `/A{set=sel}`).
+    pub fn variant(&self, set: &str, selection: &str) -> PrimPath {
+        self.child(&format!("{{{set}={selection}}}"))
+    }
+
+    /// Whether the last element is a variant selection.
+    pub fn is_variant_selection(&self) -> bool {
+        self.0.name.starts_with('{')
+    }
+
+    /// The path of a prim path's text (`/A/B`, `/A{v=x}B`), built element by element.
     pub fn from_text(text: &str) -> PrimPath {
         iter(text).fold(PrimPath::root(), |path, name| path.child(name))
     }
@@ -243,9 +264,14 @@ impl PrimPath {
         &self.0.name
     }
 
-    /// Names from the root (namespace depth).
+    /// Names from the root (namespace depth; selections not counted).
     pub fn depth(&self) -> usize {
         self.0.depth as usize
+    }
+
+    /// Elements from the root, selections counted ([`element_count`] of the text).
+    pub fn element_count(&self) -> usize {
+        self.0.elements as usize
     }
 
     pub fn hash(&self) -> u64 {
@@ -263,7 +289,7 @@ impl PrimPath {
         if let Some(text) = self.0.text.get() {
             return text.to_string();
         }
-        let mut names = Vec::with_capacity(self.depth());
+        let mut names = Vec::with_capacity(self.element_count());
         let mut at = self;
         while let Some(parent) = at.parent() {
             names.push(at.name());
@@ -283,7 +309,7 @@ impl PrimPath {
             let Some(before) = rest.strip_suffix(at.name()) else {
                 return false;
             };
-            rest = if parent.is_root() {
+            rest = if !parent.separates(at.name()) {
                 before
             } else {
                 match before.strip_suffix('/') {
@@ -299,7 +325,7 @@ impl PrimPath {
     /// True when `prefix` is this path or one of its ancestors.
     pub fn has_prefix(&self, prefix: &PrimPath) -> bool {
         let mut at = self;
-        while at.depth() > prefix.depth() {
+        while at.element_count() > prefix.element_count() {
             match at.parent() {
                 Some(parent) => at = parent,
                 None => return false,
@@ -312,7 +338,7 @@ impl PrimPath {
 impl PartialEq for PrimPath {
     fn eq(&self, other: &PrimPath) -> bool {
         let (mut a, mut b) = (self, other);
-        if a.0.hash != b.0.hash || a.0.len != b.0.len || a.0.depth != b.0.depth {
+        if a.0.hash != b.0.hash || a.0.len != b.0.len || a.0.elements != b.0.elements {
             return false;
         }
         while !Arc::ptr_eq(&a.0, &b.0) {
@@ -431,6 +457,25 @@ mod tests {
             (b.name(), b.depth(), root.name(), root.depth()),
             ("B", 2, "", 0)
         );
+    }
+
+    /// Selections attach to the element before them, and a name after one attaches
+    /// directly, as in the text.
+    #[test]
+    fn prim_paths_hold_variant_selections() {
+        let a = PrimPath::root().child("A");
+        let v = a.variant("v", "x");
+        let b = v.child("B");
+        let w = b.variant("w", "y").child("C").child("D");
+        assert_eq!((v.text(), b.text()), ("/A{v=x}".into(), "/A{v=x}B".into()));
+        assert_eq!(w.text(), "/A{v=x}B{w=y}C/D");
+        assert!(w.eq_text("/A{v=x}B{w=y}C/D") && !w.eq_text("/A{v=x}/B{w=y}C/D"));
+        assert_eq!(PrimPath::from_text("/A{v=x}B{w=y}C/D"), w);
+        assert_eq!(w.hash(), text_hash("/A{v=x}B{w=y}C/D"));
+        assert_eq!((w.depth(), w.element_count()), (4, 6));
+        assert!(v.is_variant_selection() && !b.is_variant_selection());
+        assert!(b.has_prefix(&v) && b.has_prefix(&a) && !v.has_prefix(&b));
+        assert_ne!(v, a.variant("v", "z"));
     }
 
     /// A chain far deeper than a test thread's stack could drop recursively.
