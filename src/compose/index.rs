@@ -55,18 +55,15 @@ pub type StackId = usize;
 pub type NodeId = usize;
 
 /// A layer stack and a path in it.
-type Site = (StackId, String);
+type Site = (StackId, PrimPath);
 
 /// One site contributing opinions to a prim.
 #[derive(Clone, Debug)]
 pub struct Node {
     pub stack: StackId,
-    /// The prim's path in the stack's namespace (may hold variant selections).
-    pub path: String,
-    /// `path`'s names (variant selections not counted), kept with it: strength
-    /// comparisons ask for it in their inner loops, and counting a deep path's elements
-    /// each time was a quarter of composing a random asset with a large index.
-    path_depth: u32,
+    /// The prim's path in the stack's namespace (may hold variant selections): a chain,
+    /// so that a child's index extends it by a name whatever its depth.
+    pub path: PrimPath,
     pub arc: ArcKind,
     pub parent: Option<NodeId>,
     /// The node that caused this one (its parent, or where an implied arc came from).
@@ -174,12 +171,10 @@ pub struct PrimIndex {
 }
 
 /// The index of a prim that is its root node alone, not an instance (no arc reaches
-/// it), held without its path: its specs stand for its site. A chain of such prims costs
-/// each its name however deep it goes, where the node's path string costs the depth
-/// (held by every level of the walk down a chain, its square).
+/// it), with its site's specs: a child's specs are their children, found without a
+/// walk of the path from every layer's root.
 #[derive(Clone, Debug)]
 pub struct PlainIndex<'a> {
-    /// The root node, its path left empty.
     node: Node,
     /// The site's specs, strongest first (none when the node has none): a child's specs
     /// are their children.
@@ -203,13 +198,10 @@ impl<'a> PlainIndex<'a> {
         if self.contributes() { &self.specs } else { &[] }
     }
 
-    /// The full index, its node at `path` (this prim's path).
-    pub fn index(&self, path: &str) -> PrimIndex {
+    /// The full index.
+    pub fn index(&self) -> PrimIndex {
         PrimIndex {
-            nodes: vec![Node {
-                path: path.to_string(),
-                ..self.node.clone()
-            }],
+            nodes: vec![self.node.clone()],
             instanceable: false,
             has_payloads: false,
         }
@@ -272,12 +264,11 @@ const MAX_STAGE_WORK_BUDGET: u64 = 200_000_000;
 pub const MAX_SITE_DEPTH_GROWTH: usize = 32;
 
 impl PrimIndex {
-    fn single(stack: StackId, path: &str, has_specs: bool) -> PrimIndex {
+    fn single(stack: StackId, path: &PrimPath, has_specs: bool) -> PrimIndex {
         PrimIndex {
             nodes: vec![Node {
                 stack,
-                path: path.to_string(),
-                path_depth: path::non_variant_count(path) as u32,
+                path: path.clone(),
                 arc: ArcKind::Root,
                 parent: None,
                 origin: None,
@@ -348,15 +339,15 @@ impl PrimIndex {
         if !(node.inert || node.culled) {
             node.restricted_depth = 0;
         } else if node.restricted_depth == 0 {
-            node.restricted_depth = path::element_count(&node.path);
+            node.restricted_depth = node.path.element_count();
         }
     }
 
-    /// Whether node `n` may contribute opinions authored at `ancestral_path`, one of
-    /// its site's namespace ancestors (or the site itself).
-    fn contributes_at(&self, n: NodeId, ancestral_path: &str) -> bool {
+    /// Whether node `n` may contribute opinions authored at an ancestral path of
+    /// `elements` elements, one of its site's namespace ancestors (or the site itself).
+    fn contributes_at(&self, n: NodeId, elements: usize) -> bool {
         let depth = self.nodes[n].restricted_depth;
-        depth == 0 || depth > path::element_count(ancestral_path)
+        depth == 0 || depth > elements
     }
 
     fn site(&self, n: NodeId) -> Site {
@@ -443,8 +434,9 @@ impl PrimIndex {
     pub fn depth_below_introduction(&self, n: NodeId) -> usize {
         match self.nodes[n].parent {
             None => 0,
-            Some(p) => (self.nodes[p].path_depth as usize)
-                .saturating_sub(self.nodes[n].namespace_depth as usize),
+            Some(p) => {
+                (self.nodes[p].path.depth()).saturating_sub(self.nodes[n].namespace_depth as usize)
+            }
         }
     }
 
@@ -452,11 +444,11 @@ impl PrimIndex {
     /// selections after each dropped name); empty when it has fewer names than that.
     pub fn path_at_introduction(&self, n: NodeId) -> String {
         let levels = self.depth_below_introduction(n);
-        let node_path = &self.nodes[n].path;
+        let node_path = self.nodes[n].path.text();
         if levels == 0 {
-            return node_path.clone();
+            return node_path;
         }
-        let elements = path::elements(node_path);
+        let elements = path::elements(&node_path);
         let mut end = elements.len();
         for _ in 0..levels {
             while end > 0 && elements[end - 1].starts_with('{') {
@@ -468,6 +460,17 @@ impl PrimIndex {
             end -= 1;
         }
         path::join(&elements[..end])
+    }
+
+    /// Whether [`Self::path_at_introduction`] is a root prim's path, answered from depths
+    /// alone when the path holds no variant selection: culling asks this of every
+    /// inherit node of every prim below an inherit, however deep.
+    fn introduced_at_root_prim(&self, n: NodeId) -> bool {
+        let path = &self.nodes[n].path;
+        if path.element_count() == path.depth() {
+            return path.depth() == self.depth_below_introduction(n) + 1;
+        }
+        path::is_root_prim_path(&self.path_at_introduction(n))
     }
 
     /// `a` and `b` (at tree depths `depth_a`, `depth_b`), the deeper one replaced by its
@@ -846,7 +849,7 @@ impl PrimIndex {
             } else {
                 self.origin_root_with_count(n).0
             };
-            if !path::is_root_prim_path(&self.path_at_introduction(origin_node)) {
+            if !self.introduced_at_root_prim(origin_node) {
                 return false;
             }
         }
@@ -950,16 +953,17 @@ impl PrimIndex {
         }
     }
 
-    fn append_child_name(&mut self, child_path: &str) {
-        let parent = path::parent(child_path);
-        let name = path::name(child_path).to_string();
+    fn append_child_name(&mut self, child_path: &PrimPath) {
+        let Some(parent) = child_path.parent() else {
+            return;
+        };
+        let name = child_path.name();
         for node in &mut self.nodes {
-            node.path = if node.path == parent {
-                child_path.to_string()
+            node.path = if node.path == *parent {
+                child_path.clone()
             } else {
-                path::append_child(&node.path, &name)
+                node.path.child(name)
             };
-            node.path_depth += 1;
         }
     }
 }
@@ -1143,7 +1147,7 @@ impl SiteIndex {
 
     fn catch_up(&mut self, g: &PrimIndex) {
         for n in self.indexed..g.nodes.len() {
-            let key = Self::key(g.nodes[n].stack, &g.nodes[n].path);
+            let key = Self::key(g.nodes[n].stack, &g.nodes[n].path.text());
             self.by_site.entry(key).or_default().push(n);
         }
         self.indexed = g.nodes.len();
@@ -1344,22 +1348,31 @@ pub struct Indexer<'a> {
     /// variant set, again on each retry, and one lookup rules most sites out (a key
     /// built and hashed per site made them half the time of composing a large index).
     selection_paths: OnceCell<HashSet<String, BuildHasherDefault<NameHasher>>>,
-    /// The site [`Self::specs_at`] looked up last, with its specs: composing a prim asks
-    /// for its own site's specs three times in a row (its index, its opinions, its
-    /// children), and each lookup walks the path from every layer's root.
-    last_site: RefCell<LastSite<'a>>,
-    /// The last site whose child was looked up next: the stage is composed depth first,
-    /// so its other children come next, and their specs are its specs' children.
-    parent_site: RefCell<LastSite<'a>>,
+    /// The sites [`Self::specs_at`] looked up lately, with their specs: composing a prim
+    /// asks for each node's site's specs several times (its index, its opinions, its
+    /// children), and a child's specs are its parent site's specs' children.
+    sites: RefCell<SiteCache<'a>>,
 }
 
+/// Sites kept by [`SiteCache`]: enough for the nodes of an index and of its parent's, so
+/// that each level of a deep chain below arcs finds its parent sites (a walk of the path
+/// from every layer's root costs its depth, and a chain that walk's square).
+const CACHED_SITES: usize = 8;
+
 #[derive(Default)]
-struct LastSite<'a> {
+struct SiteCache<'a> {
+    sites: Vec<CachedSite<'a>>,
+    /// Lookups so far: the least recently used site is replaced.
+    clock: u64,
+}
+
+struct CachedSite<'a> {
     stack: StackId,
-    path: String,
+    path: PrimPath,
     specs: Vec<(StackLayer, &'a PrimSpec)>,
     /// Per spec, the position after its child looked up last.
     next_child: Vec<usize>,
+    used: u64,
 }
 
 impl<'a> Indexer<'a> {
@@ -1388,8 +1401,7 @@ impl<'a> Indexer<'a> {
             instanceable_prims: HashSet::new(),
             indexing: None,
             selection_paths: OnceCell::new(),
-            last_site: RefCell::default(),
-            parent_site: RefCell::default(),
+            sites: RefCell::default(),
         };
         indexer.root_stack = indexer.new_stack(root, "/");
         // The stage's layer stack is the root layer's plus a session layer, so an asset
@@ -1439,7 +1451,7 @@ impl<'a> Indexer<'a> {
     /// (Pcp's `rootSite`), which is the stage prim, or in a nested index (an arc target's
     /// ancestral opinions, in this layer stack or another) that index's root prim.
     fn error_prim(st: &Build) -> String {
-        st.graph.nodes[0].path.clone()
+        st.graph.nodes[0].path.to_string()
     }
 
     /// Once per authored location and stage prim: the stage keeps the first of them
@@ -1498,8 +1510,7 @@ impl<'a> Indexer<'a> {
             instanceable_prims,
             indexing: self.indexing.clone(),
             selection_paths: self.selection_paths.clone(),
-            last_site: RefCell::default(),
-            parent_site: RefCell::default(),
+            sites: RefCell::default(),
         }
     }
 
@@ -1560,7 +1571,7 @@ impl<'a> Indexer<'a> {
     pub fn report_budget(&mut self, refused: Option<ArcOrigin>, prim: &str) {
         // Without arcs (a plain hierarchy too deep to afford), at the prim's own spec.
         let origin = refused.or(self.last_arc).or_else(|| {
-            let specs = self.specs_at(self.root_stack, prim);
+            let specs = self.specs_at_text(self.root_stack, prim);
             let (layer, spec) = specs.first()?;
             Some(ArcOrigin {
                 layer: layer.layer,
@@ -1577,67 +1588,77 @@ impl<'a> Indexer<'a> {
         &self.layers.get(id).layer
     }
 
-    fn has_prim_spec(&self, stack: StackId, p: &str) -> bool {
-        if p == "/" {
-            return true;
-        }
-        self.stacks[stack]
-            .layers
-            .iter()
-            .any(|sl| self.layer(sl.layer).prim_at(p).is_some())
+    fn has_prim_spec(&self, stack: StackId, p: &PrimPath) -> bool {
+        p.is_root() || !self.specs_at(stack, p).is_empty()
     }
 
-    /// The prim specs of a site, strongest layer first.
-    pub fn specs_at(&self, stack: StackId, p: &str) -> Vec<(StackLayer, &'a PrimSpec)> {
-        let mut last = self.last_site.borrow_mut();
-        if last.stack == stack && last.path == p {
-            return last.specs.clone();
+    /// The prim specs of a site, strongest layer first (none at `/`).
+    pub fn specs_at(&self, stack: StackId, p: &PrimPath) -> Vec<(StackLayer, &'a PrimSpec)> {
+        let mut cache = self.sites.borrow_mut();
+        cache.clock += 1;
+        let clock = cache.clock;
+        let cached = |site: &CachedSite, path: &PrimPath| site.stack == stack && site.path == *path;
+        if let Some(site) = cache.sites.iter_mut().find(|site| cached(site, p)) {
+            site.used = clock;
+            return site.specs.clone();
         }
-        // A child site (`parent/name`, a plain name) of the last site, or of the last
-        // site whose child was asked for, has its specs' children as its specs: no walk of
-        // the path from every layer's root.
-        let child_of = |site: &mut LastSite<'a>| {
-            let (parent, name) = p.rsplit_once('/')?;
-            let plain = !parent.is_empty() && !parent.ends_with('}') && !name.contains(['{', '}']);
-            if !(plain && site.stack == stack && site.path == parent) {
-                return None;
+        let Some(parent) = p.parent() else {
+            return Vec::new();
+        };
+        let name = p.name();
+        let specs: Vec<_> = match cache.sites.iter_mut().find(|site| cached(site, parent)) {
+            Some(site) if !name.starts_with('{') => {
+                site.used = clock;
+                // Children are mostly asked for in authored order: each spec's next child
+                // is tried before its name index (a layer's child names are unique).
+                site.next_child.resize(site.specs.len(), 0);
+                let specs = site.specs.iter().zip(&mut site.next_child);
+                let children = specs.filter_map(|((sl, spec), next)| {
+                    let at = match spec.children.get(*next) {
+                        Some(child) if child.name == name => *next,
+                        _ => spec.child_position(name)?,
+                    };
+                    *next = at + 1;
+                    Some((*sl, &spec.children[at]))
+                });
+                children.collect()
             }
-            // Children are mostly asked for in authored order: each spec's next child is
-            // tried before its name index (a layer's child names are unique).
-            site.next_child.resize(site.specs.len(), 0);
-            let specs = site.specs.iter().zip(&mut site.next_child);
-            let children = specs.filter_map(|((sl, spec), next)| {
-                let at = match spec.children.get(*next) {
-                    Some(child) if child.name == name => *next,
-                    _ => spec.child_position(name)?,
-                };
-                *next = at + 1;
-                Some((*sl, &spec.children[at]))
-            });
-            Some(children.collect::<Vec<_>>())
+            Some(site) => {
+                site.used = clock;
+                let (set, selection) = variant_element(name);
+                let variants = site.specs.iter().filter_map(|&(sl, spec)| {
+                    spec.variant(set, selection).map(|variant| (sl, variant))
+                });
+                variants.collect()
+            }
+            None => {
+                let text = p.text();
+                let layers = self.layers;
+                self.stacks[stack]
+                    .layers
+                    .iter()
+                    .filter_map(|sl| layers.get(sl.layer).layer.prim_at(&text).map(|s| (*sl, s)))
+                    .collect()
+            }
         };
-        let mut parent = self.parent_site.borrow_mut();
-        let specs = if let Some(specs) = child_of(&mut last) {
-            std::mem::swap(&mut *parent, &mut *last);
-            specs
-        } else if let Some(specs) = child_of(&mut parent) {
-            specs
-        } else {
-            let layers = self.layers;
-            self.stacks[stack]
-                .layers
-                .iter()
-                .filter_map(|sl| layers.get(sl.layer).layer.prim_at(p).map(|s| (*sl, s)))
-                .collect()
+        let site = CachedSite {
+            stack,
+            path: p.clone(),
+            specs: specs.clone(),
+            next_child: Vec::new(),
+            used: clock,
         };
-        // Buffers reused: most lookups are of other sites than the last.
-        last.stack = stack;
-        last.path.clear();
-        last.path.push_str(p);
-        last.specs.clear();
-        last.specs.extend_from_slice(&specs);
-        last.next_child.clear();
+        if cache.sites.len() < CACHED_SITES {
+            cache.sites.push(site);
+        } else if let Some(oldest) = cache.sites.iter_mut().min_by_key(|site| site.used) {
+            *oldest = site;
+        }
         specs
+    }
+
+    /// [`Self::specs_at`] of a path's text.
+    fn specs_at_text(&self, stack: StackId, p: &str) -> Vec<(StackLayer, &'a PrimSpec)> {
+        self.specs_at(stack, &PrimPath::from_text(p))
     }
 
     /// A list-op field composed over a site's layers, weakest first. Items are the same
@@ -1646,7 +1667,7 @@ impl<'a> Indexer<'a> {
     fn compose_site_list<T: Clone + PartialEq, K: Clone + PartialEq>(
         &self,
         stack: StackId,
-        p: &str,
+        p: &PrimPath,
         field: &str,
         get: fn(&FieldValue) -> Option<&ListOp<T>>,
         key: &dyn Fn(&T, StackLayer) -> K,
@@ -1683,30 +1704,31 @@ impl<'a> Indexer<'a> {
             .collect()
     }
 
-    fn scan_arcs(&self, stack: StackId, p: &str) -> u8 {
+    fn scan_arcs(&self, stack: StackId, p: &PrimPath) -> u8 {
         arcs_of(&self.specs_at(stack, p))
     }
 
     /// The index of the pseudo-root, whose children are the root prims.
     pub fn pseudo_root_index(&self) -> PrimIndex {
-        PrimIndex::single(self.root_stack, "/", true)
+        PrimIndex::single(self.root_stack, &PrimPath::root(), true)
     }
 
     /// The finalized index of a prim of the root layer stack, from its parent's.
     pub fn compute_prim_index(&mut self, prim_path: &str, parent: &PrimIndex) -> PrimIndex {
-        self.indexing = Some(PrimPath::from_text(prim_path));
-        self.build_prim_index(prim_path, parent)
+        let prim_path = PrimPath::from_text(prim_path);
+        self.indexing = Some(prim_path.clone());
+        self.build_prim_index(&prim_path, parent)
     }
 
     /// [`Self::compute_prim_index`] of a stage prim by its path.
     pub fn compute_index_at(&mut self, prim_path: &PrimPath, parent: &PrimIndex) -> PrimIndex {
         self.indexing = Some(prim_path.clone());
-        self.build_prim_index(&prim_path.text(), parent)
+        self.build_prim_index(prim_path, parent)
     }
 
     /// [`Self::compute_prim_index`] at a path's text.
-    fn build_prim_index(&mut self, prim_path: &str, parent: &PrimIndex) -> PrimIndex {
-        let site: Site = (self.root_stack, prim_path.to_string());
+    fn build_prim_index(&mut self, prim_path: &PrimPath, parent: &PrimIndex) -> PrimIndex {
+        let site: Site = (self.root_stack, prim_path.clone());
         let flags = BuildFlags {
             eval_implied_specializes: true,
             eval_variants: true,
@@ -1733,17 +1755,14 @@ impl<'a> Indexer<'a> {
         if index.instanceable {
             return None;
         }
-        let pseudo_root = node.path == "/";
+        let pseudo_root = node.path.is_root();
         let specs = if node.has_specs && !pseudo_root {
             self.specs_at(node.stack, &node.path)
         } else {
             Vec::new()
         };
         Some(PlainIndex {
-            node: Node {
-                path: String::new(),
-                ..node.clone()
-            },
+            node: node.clone(),
             specs,
             pseudo_root,
         })
@@ -1760,7 +1779,7 @@ impl<'a> Indexer<'a> {
     ) -> Option<PlainIndex<'a>> {
         let name = path.name();
         let specs: Vec<(StackLayer, &'a PrimSpec)> = if parent.pseudo_root {
-            self.specs_at(parent.node.stack, &["/", name].concat())
+            self.specs_at(parent.node.stack, path)
         } else {
             let children = parent.specs.iter().filter_map(|&(layer, spec)| {
                 let at = spec.child_position(name)?;
@@ -1776,7 +1795,7 @@ impl<'a> Indexer<'a> {
         self.indexing = Some(path.clone());
         Some(PlainIndex {
             node: Node {
-                path_depth: parent.node.path_depth + 1,
+                path: path.clone(),
                 has_specs,
                 ..parent.node.clone()
             },
@@ -1793,10 +1812,10 @@ impl<'a> Indexer<'a> {
         frame: Option<&'f Frame<'f>>,
         cached_parent: Option<&PrimIndex>,
     ) -> PrimIndex {
-        if site.1 == "/" {
-            return PrimIndex::single(site.0, "/", true);
+        if site.1.is_root() {
+            return PrimIndex::single(site.0, &site.1, true);
         }
-        let graph = if path::is_variant_selection_path(&site.1) {
+        let graph = if site.1.is_variant_selection() {
             let mut g = PrimIndex::single(site.0, &site.1, self.has_prim_spec(site.0, &site.1));
             g.set_inert(0, !flags.root_contributes);
             g
@@ -1845,7 +1864,7 @@ impl<'a> Indexer<'a> {
                 TaskKind::UnresolvedPrimPathError => self.eval_unresolved_prim_path(&st, task.node),
             }
         }
-        let depth = path::non_variant_count(&site.1) as u64;
+        let depth = site.1.depth() as u64;
         self.work = self
             .work
             .saturating_add(st.graph.nodes.len() as u64 * depth);
@@ -1865,7 +1884,8 @@ impl<'a> Indexer<'a> {
         let (mut graph, ancestor_instanceable) = match cached {
             Some(parent) => (parent.clone(), parent.instanceable),
             None => {
-                let parent_site: Site = (site.0, path::parent(&site.1));
+                let parent_path = site.1.parent().cloned().unwrap_or_else(PrimPath::root);
+                let parent_site: Site = (site.0, parent_path);
                 // A nested build leaves its ancestors' variants to the top-level
                 // build too (ancestral variant tasks).
                 let parent_flags = BuildFlags {
@@ -1881,9 +1901,9 @@ impl<'a> Indexer<'a> {
                     && self
                         .indexing
                         .as_ref()
-                        .is_some_and(|p| path::has_prefix(p, &parent_site.1));
+                        .is_some_and(|p| p.has_prefix(&parent_site.1));
                 let instanceable = if stage_ancestor {
-                    self.instanceable_prims.contains(&parent_site.1)
+                    self.instanceable_prims.contains(&parent_site.1.to_string())
                 } else {
                     self.is_instanceable(&g, frame.is_some())
                 };
@@ -2074,17 +2094,17 @@ impl<'a> Indexer<'a> {
     /// node may still contribute (a cheap scan before queueing ancestral variant tasks).
     fn has_ancestral_variant_sets(&self, g: &PrimIndex, n: NodeId) -> bool {
         let node = &g.nodes[n];
-        let mut p = path::parent(&node.path);
-        while !p.is_empty() && p != "/" {
-            if g.contributes_at(n, &p)
+        let mut p = node.path.parent();
+        while let Some(at) = p.filter(|at| !at.is_root()) {
+            if g.contributes_at(n, at.element_count())
                 && self
-                    .specs_at(node.stack, &p)
+                    .specs_at(node.stack, at)
                     .iter()
                     .any(|(_, spec)| spec.fields.get("variantSetNames").is_some())
             {
                 return true;
             }
-            p = path::parent(&p);
+            p = at.parent();
         }
         false
     }
@@ -2095,7 +2115,7 @@ impl<'a> Indexer<'a> {
         if kind == ArcKind::Variant {
             return false;
         }
-        let mut child_path = site.1.clone();
+        let mut child_path = site.1.to_string();
         let mut graph: &PrimIndex = &st.graph;
         let mut node = parent;
         let mut frame = st.frame;
@@ -2126,13 +2146,12 @@ impl<'a> Indexer<'a> {
     /// forever once a trailing name `X` separates the paths; usd-core loops on such
     /// an index too. This cuts the chain off.
     fn site_runs_away(st: &Build, site: &Site) -> bool {
-        let root_depth = path::non_variant_count(&st.root_site.1);
-        path::non_variant_count(&site.1) > root_depth + MAX_SITE_DEPTH_GROWTH
+        site.1.depth() > st.root_site.1.depth() + MAX_SITE_DEPTH_GROWTH
     }
 
     fn duplicate_exists(st: &mut Build, site: &Site) -> bool {
         st.sites.catch_up(&st.graph);
-        let mut p = site.1.clone();
+        let mut p = site.1.to_string();
         let mut graph: &PrimIndex = &st.graph;
         let mut sites = &st.sites;
         let mut frame = st.frame;
@@ -2164,7 +2183,7 @@ impl<'a> Indexer<'a> {
             if let Some(source) = source {
                 self.report(
                     CompositionErrorKind::Cycle {
-                        target: site.1.clone(),
+                        target: site.1.to_string(),
                         arc: kind,
                     },
                     source,
@@ -2195,7 +2214,8 @@ impl<'a> Indexer<'a> {
         if opts.skip_duplicate_nodes && Self::duplicate_exists(st, &site) {
             return None;
         }
-        let namespace_depth = namespace_depth.unwrap_or_else(|| st.graph.nodes[parent].path_depth);
+        let namespace_depth =
+            namespace_depth.unwrap_or_else(|| st.graph.nodes[parent].path.depth() as u32);
         let fields = ArcFields {
             kind,
             origin,
@@ -2214,7 +2234,6 @@ impl<'a> Indexer<'a> {
             let node = Node {
                 stack: site.0,
                 path: site.1.clone(),
-                path_depth: path::non_variant_count(&site.1) as u32,
                 arc: kind,
                 parent: Some(parent),
                 origin: Some(origin),
@@ -2268,7 +2287,7 @@ impl<'a> Indexer<'a> {
                 opts.include_ancestral,
             );
         }
-        if st.graph.nodes[new].path == "/" {
+        if st.graph.nodes[new].path.is_root() {
             st.graph.inert_subtree(new);
         }
         if source.is_some() {
@@ -2395,7 +2414,7 @@ impl<'a> Indexer<'a> {
                     kind,
                     parent: n,
                     origin: n,
-                    site: (target_stack, target),
+                    site: (target_stack, PrimPath::from_text(&target)),
                     map,
                     sibling: arc_num as u32,
                     namespace_depth: None,
@@ -2464,7 +2483,10 @@ impl<'a> Indexer<'a> {
         ignore_if_same_as: Option<Site>,
         source: Option<ArcOrigin>,
     ) -> Option<NodeId> {
-        let site: Site = (st.graph.nodes[parent].stack, inherit_path.clone());
+        let site: Site = (
+            st.graph.nodes[parent].stack,
+            PrimPath::from_text(&inherit_path),
+        );
         if let Some(existing) = st.graph.nodes[parent]
             .children
             .iter()
@@ -2482,7 +2504,7 @@ impl<'a> Indexer<'a> {
             }
             st.graph.inert_subtree(existing);
         }
-        let direct = inherit_path != st.graph.nodes[parent].path
+        let direct = st.graph.nodes[parent].path != inherit_path
             && ignore_if_same_as.as_ref() != Some(&site);
         let include_ancestral = direct && !path::is_root_prim_path(&inherit_path);
         if kind == ArcKind::Specialize && (parent != 0 || st.frame.is_some()) {
@@ -2692,19 +2714,25 @@ impl<'a> Indexer<'a> {
     /// Queues the variant sets authored above node `n`'s site, up to the nearest
     /// enclosing variant selection (the sets above that one chose it already).
     fn eval_ancestral_variant_sets(&mut self, st: &mut Build, n: NodeId) {
-        let mut p = path::parent(&st.graph.nodes[n].path);
-        while !p.is_empty() && p != "/" {
-            if st.graph.contributes_at(n, &p) {
-                self.queue_variant_sets_at(st, n, &p, TaskKind::AncestralVariantAuthored);
-                if path::is_variant_selection_path(&p) {
+        let mut p = st.graph.nodes[n].path.parent().cloned();
+        while let Some(at) = p.filter(|at| !at.is_root()) {
+            if st.graph.contributes_at(n, at.element_count()) {
+                self.queue_variant_sets_at(st, n, &at, TaskKind::AncestralVariantAuthored);
+                if at.is_variant_selection() {
                     break;
                 }
             }
-            p = path::parent(&p);
+            p = at.parent().cloned();
         }
     }
 
-    fn queue_variant_sets_at(&self, st: &mut Build, n: NodeId, site_path: &str, kind: TaskKind) {
+    fn queue_variant_sets_at(
+        &self,
+        st: &mut Build,
+        n: NodeId,
+        site_path: &PrimPath,
+        kind: TaskKind,
+    ) {
         let stack = st.graph.nodes[n].stack;
         let names =
             self.compose_site_list(stack, site_path, "variantSetNames", strings_of, &|s, _| {
@@ -2726,7 +2754,10 @@ impl<'a> Indexer<'a> {
     /// ancestral task, above it) and adds the variant's node.
     fn eval_authored_variant(&mut self, st: &mut Build, task: &Task) {
         let n = task.node;
-        if !st.graph.contributes_at(n, &task.vset_path) {
+        if !st
+            .graph
+            .contributes_at(n, path::element_count(&task.vset_path))
+        {
             return;
         }
         // The selection search walks the index: a unit per node. Every variant arc
@@ -2751,11 +2782,11 @@ impl<'a> Indexer<'a> {
         let stack = st.graph.nodes[n].stack;
         let selection_path = path::append_variant(&task.vset_path, &task.vset, &selection);
         let defined = self
-            .specs_at(stack, &task.vset_path)
+            .specs_at_text(stack, &task.vset_path)
             .iter()
             .any(|(_, spec)| spec.variant_sets.iter().any(|s| s.name == task.vset));
         if defined
-            && !self.has_prim_spec(stack, &selection_path)
+            && !self.has_prim_spec(stack, &PrimPath::from_text(&selection_path))
             && let Some(origin) = authored_at
         {
             self.report(
@@ -2791,7 +2822,7 @@ impl<'a> Indexer<'a> {
                 kind: ArcKind::Variant,
                 parent: n,
                 origin: n,
-                site: (stack, site_path),
+                site: (stack, PrimPath::from_text(&site_path)),
                 map: PathMap::identity(),
                 sibling: task.vset_num,
                 namespace_depth,
@@ -2852,7 +2883,7 @@ impl<'a> Indexer<'a> {
         let node = &g.nodes[n];
         // A node without specs at its own site has none to look at there.
         let specless = !node.has_specs && node.path == path_in_node;
-        if !specless && g.contributes_at(n, path_in_node) {
+        if !specless && g.contributes_at(n, path::element_count(path_in_node)) {
             // A variant node's opinions live under its selection.
             let variant_site;
             let site_path = if node.arc == ArcKind::Variant {
@@ -2916,7 +2947,7 @@ impl<'a> Indexer<'a> {
         if !self.may_author_selection(site_path) {
             return None;
         }
-        let specs = self.specs_at(stack, site_path);
+        let specs = self.specs_at_text(stack, site_path);
         specs.iter().find_map(|(sl, spec)| {
             let field = spec.fields.get("variantSelection")?;
             let FieldValue::Map(selections) = &field.value else {
@@ -2940,7 +2971,8 @@ impl<'a> Indexer<'a> {
             let has = if at_intro {
                 g.nodes[i].has_specs
             } else {
-                self.has_prim_spec(g.nodes[i].stack, &g.path_at_introduction(i))
+                let at_intro = PrimPath::from_text(&g.path_at_introduction(i));
+                self.has_prim_spec(g.nodes[i].stack, &at_intro)
             };
             if has {
                 found = true;
@@ -3022,7 +3054,7 @@ impl<'a> Indexer<'a> {
                 out.push(InstanceArc {
                     arc: node.arc,
                     stack: (ix.stacks[node.stack].root, node.stack == ix.root_stack),
-                    path: node.path.clone(),
+                    path: node.path.to_string(),
                     offset: (
                         node.map_to_root.offset.offset.to_bits(),
                         node.map_to_root.offset.scale.to_bits(),
@@ -3110,7 +3142,7 @@ impl<'a> Indexer<'a> {
             return names;
         }
         if plain.pseudo_root {
-            self.site_child_names(plain.node.stack, "/", &mut names, &mut seen);
+            self.site_child_names(plain.node.stack, &plain.node.path, &mut names, &mut seen);
         } else {
             let sites = plain.specs.iter().rev();
             let sites = sites.map(|(_, spec)| (&spec.children[..], spec.name_children_order()));
@@ -3122,11 +3154,11 @@ impl<'a> Indexer<'a> {
     fn site_child_names(
         &self,
         stack: StackId,
-        p: &str,
+        p: &PrimPath,
         names: &mut Vec<String>,
         seen: &mut HashSet<String>,
     ) {
-        if p == "/" {
+        if p.is_root() {
             let sites = self.stacks[stack].layers.iter().rev().map(|sl| {
                 let layer = self.layer(sl.layer);
                 (&layer.root_prims[..], layer.root_prim_order.as_deref())
@@ -3186,6 +3218,12 @@ struct BuildFlags {
     eval_implied_specializes: bool,
     eval_variants: bool,
     root_contributes: bool,
+}
+
+/// The set and selection of a `{set=sel}` path element.
+fn variant_element(element: &str) -> (&str, &str) {
+    let inner = element.trim_start_matches('{').trim_end_matches('}');
+    inner.split_once('=').unwrap_or((inner, ""))
 }
 
 fn is_identifier(s: &str) -> bool {
@@ -3445,15 +3483,15 @@ mod tests {
         for (at, path) in asked.iter().enumerate() {
             let fresh = Indexer::new(&layers, root);
             assert_eq!(
-                shape(indexer.specs_at(stack, path)),
-                shape(fresh.specs_at(stack, path)),
+                shape(indexer.specs_at_text(stack, path)),
+                shape(fresh.specs_at_text(stack, path)),
                 "{path}, asked after {:?}",
                 &asked[..at]
             );
         }
         // The sequence reaches sites in both layers and in one.
-        assert_eq!(indexer.specs_at(stack, "/A/C").len(), 2);
-        assert_eq!(indexer.specs_at(stack, "/A/E/F").len(), 1);
+        assert_eq!(indexer.specs_at_text(stack, "/A/C").len(), 2);
+        assert_eq!(indexer.specs_at_text(stack, "/A/E/F").len(), 1);
         std::fs::remove_dir_all(&dir).expect("clean up");
     }
 
@@ -3639,10 +3677,10 @@ def "Asset"
             for name in indexer.child_names(&index) {
                 let child = path.child(&name);
                 let text = child.text();
-                let full = indexer.build_prim_index(&text, &index);
+                let full = indexer.build_prim_index(&child, &index);
                 match plain.as_ref().and_then(|p| indexer.plain_child(p, &child)) {
                     Some(short) => {
-                        let short_index = short.index(&text);
+                        let short_index = short.index();
                         assert_eq!(format!("{short_index:?}"), format!("{full:?}"), "{text}");
                         let names = indexer.plain_child_names(&short);
                         assert_eq!(names, indexer.child_names(&full), "{text}");
@@ -3717,7 +3755,7 @@ def "Asset"
             while let Some((path, index)) = pending.pop() {
                 for name in indexer.child_names(&index) {
                     let child = path::append_child(&path, &name);
-                    let full = indexer.build_prim_index(&child, &index);
+                    let full = indexer.build_prim_index(&PrimPath::from_text(&child), &index);
                     visit(file, &child, &full);
                     pending.push((child, full));
                 }

@@ -481,13 +481,13 @@ impl<'a> Composed<'a> {
         }
     }
 
-    /// The index of the child `path` of the prim `parent` this is the index of.
-    fn child(&self, indexer: &mut Indexer<'a>, parent: &PrimPath, path: &PrimPath) -> Self {
+    /// The index of the child `path` of the prim this is the index of.
+    fn child(&self, indexer: &mut Indexer<'a>, path: &PrimPath) -> Self {
         match self {
             Composed::Plain(plain, full) => match indexer.plain_child(plain, path) {
                 Some(child) => Composed::Plain(child, OnceLock::new()),
                 None => {
-                    let full = full.get_or_init(|| plain.index(&parent.text()));
+                    let full = full.get_or_init(|| plain.index());
                     let index = indexer.compute_index_at(path, full);
                     Composed::of(indexer, index)
                 }
@@ -722,7 +722,7 @@ impl<'a> Stage<'a> {
                 return;
             }
             let child_path = parent.path.child(name);
-            let child = parent.index.child(indexer, parent.path, &child_path);
+            let child = parent.index.child(indexer, &child_path);
             if child.has_opinions() {
                 self.visit(indexer, parent, child, child_path, instances, split);
             }
@@ -2946,7 +2946,7 @@ class "_cls2"
             .iter()
             .map(|&c| {
                 let n = &index.nodes[c];
-                (n.arc, n.path.clone(), n.children.len())
+                (n.arc, n.path.to_string(), n.children.len())
             })
             .collect()
     }
