@@ -1,7 +1,8 @@
 //! Deep namespace composes as usd-core composes it: the same prims (their count and the
 //! last one `Usd.PrimRange` walks), for chains of nested prims as deep as usd-core reads
-//! them plainly, and below a reference, an inherit and a variant. Each answer is
-//! usd-core's on the same layer (`python3` with `pxr`; skipped with a reason without).
+//! them plainly, and below a reference, an inherit, a variant, a reference to another
+//! file and a payload. Each answer is usd-core's on the same layer (`python3` with `pxr`;
+//! skipped with a reason without).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -11,9 +12,10 @@ use luxlint::compose::{LayerSet, Stage};
 /// Levels of a plain chain: past the 2 * 10^4 at which luxlint once cut the stage as
 /// runaway composition, where usd-core composes every prim.
 const PLAIN_LEVELS: usize = 30_000;
-/// Levels below an arc: every prim there is indexed with the arc's node, whose path is a
-/// string, so these cost the square of their depth (a debug build takes seconds here).
-const ARC_LEVELS: usize = 1_000;
+/// Levels below an arc: every prim there is indexed with the arc's node. Past the
+/// 1.4 * 10^4 at which luxlint once cut the stage as runaway composition (the node's path
+/// a string, each level cost its depth), where usd-core composes every prim.
+const ARC_LEVELS: usize = 16_000;
 
 /// `levels` nested prims `P0/P1/...` around `inner`.
 fn chain(levels: usize, inner: &str) -> String {
@@ -26,14 +28,21 @@ fn chain(levels: usize, inner: &str) -> String {
     text
 }
 
-/// The scenes: a name and the layer's text.
-fn scenes() -> Vec<(&'static str, String)> {
+/// The scenes: a name, the layer's text and the text of `lib.usda` beside it, if any.
+fn scenes() -> Vec<(&'static str, String, Option<String>)> {
     let light = "def SphereLight \"L\"\n{\nfloat inputs:intensity = 2\n}\n";
     // The light at the bottom has an arc of its own: its index is built below a plain
     // chain, and it gains the referenced child.
     let referencing = "def SphereLight \"L\" (\n    references = </Lib/Light>\n)\n{\n}\n";
     let lib = "def \"Lib\"\n{\ndef SphereLight \"Light\"\n{\ndef \"Filter\"\n{\n}\n}\n}\n";
-    vec![
+    let chain_file = format!(
+        "#usda 1.0\ndef \"Chain\"\n{{\n{}}}\n",
+        chain(ARC_LEVELS, light)
+    );
+    let across_file = |arc: &str| {
+        format!("#usda 1.0\ndef \"Root\" (\n    {arc} = @./lib.usda@</Chain>\n)\n{{\n}}\n")
+    };
+    let scenes = vec![
         (
             "plain",
             format!("#usda 1.0\n{}", chain(PLAIN_LEVELS, light)),
@@ -63,7 +72,15 @@ fn scenes() -> Vec<(&'static str, String)> {
                 chain(ARC_LEVELS, light)
             ),
         ),
-    ]
+    ];
+    let mut scenes: Vec<_> = scenes.into_iter().map(|(n, t)| (n, t, None)).collect();
+    scenes.push((
+        "external",
+        across_file("references"),
+        Some(chain_file.clone()),
+    ));
+    scenes.push(("payload", across_file("payload"), Some(chain_file)));
+    scenes
 }
 
 /// usd-core's prim count and last prim path (`Usd.PrimRange.AllPrims`, the pseudo-root
@@ -105,9 +122,14 @@ fn deep_namespace_composes_as_usd_core_composes_it() {
     let dir = std::env::temp_dir().join(format!("luxlint-deep-ns-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("a temporary directory");
     let mut files = Vec::new();
-    for (name, text) in scenes() {
-        let file = dir.join(format!("{name}.usda"));
+    for (name, text, lib) in scenes() {
+        let scene = dir.join(name);
+        std::fs::create_dir_all(&scene).expect("a scene directory");
+        let file = scene.join("root.usda");
         std::fs::write(&file, text).expect("write a layer");
+        if let Some(lib) = lib {
+            std::fs::write(scene.join("lib.usda"), lib).expect("write a layer");
+        }
         files.push(file);
     }
     let Some(answers) = usd_core_answers(&files) else {
@@ -123,7 +145,7 @@ fn deep_namespace_composes_as_usd_core_composes_it() {
         .join()
         .expect("no panic or overflow");
     let _ = std::fs::remove_dir_all(&dir);
-    for (((name, _), theirs), (count, last, errors)) in scenes().iter().zip(answers).zip(ours) {
+    for (((name, _, _), theirs), (count, last, errors)) in scenes().iter().zip(answers).zip(ours) {
         assert_eq!(errors, 0, "{name}: no composition error");
         assert_eq!(count, theirs.0, "{name}: prims");
         assert_eq!(last, theirs.1, "{name}: the last prim");

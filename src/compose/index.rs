@@ -240,23 +240,22 @@ pub const MAX_NODES: usize = 65_535;
 /// that keep re-entering themselves stop as soon in a shallow scene as before.
 pub const MAX_NAMESPACE_DEPTH: usize = 256;
 /// Indexing work one stage may take: the sum, over every index built (nested builds
-/// included), of its node count times its prim's namespace depth, as handling a node
-/// costs in proportion to its path, plus one unit per sibling each new node is placed
-/// among (placing it compares it with them). A prim that no arc reaches is no build and
-/// costs nothing: plain namespace, however deep, is what the layers author, never
-/// runaway. Past the budget no arc is added and no further prim is composed. The 100 MB
+/// included), of the nodes its arcs added times its prim's namespace depth, as adding a
+/// node costs in proportion to its path, plus a unit per node carried down from the
+/// parent's index (its path extended by a name), plus the depth of each site whose specs
+/// are looked up from every layer's root, plus one unit per sibling each new node is
+/// placed among (placing it compares it with them). A prim that no arc reaches is no
+/// build and costs nothing, and one below an arc costs its nodes: plain namespace,
+/// however deep, is what the layers author, never runaway. Past the budget no arc is added and no further prim is composed. The 100 MB
 /// benchmark layer of 110,598 lights takes under 570,000; arcs that
 /// keep re-entering themselves a level deeper (namespace hundreds of levels deep, each
 /// index a thousand nodes) reach it in about a second, where usd-core never finishes.
 pub const STAGE_WORK_BUDGET: u64 = 50_000_000;
-/// The budget is at least this many times the work of building every authored prim's
-/// index once (their depths summed): arcs that reach deep authored namespace, a
-/// reference above a deep chain, build an index of a few nodes per level.
+/// The budget is at least this many times the authored prims' depths summed: an arc
+/// authored deep in namespace costs its depth, and a layer may author one at every level
+/// of a deep chain.
 const AUTHORED_WORK_FACTOR: u64 = 4;
-/// The most work a stage may take whatever its layers author. A node's path is a string,
-/// so a chain of nested prims that an arc reaches costs the square of its depth: a
-/// reference above 10^4 levels takes 10^8 units; past about 1.4 * 10^4 the rest is cut,
-/// with an error at the arc.
+/// The most work a stage may take whatever its layers author.
 const MAX_STAGE_WORK_BUDGET: u64 = 200_000_000;
 /// A site more levels than this below the prim it serves means runaway arcs. Each
 /// level of growth needs one more hop through an arc authored above a deeper target;
@@ -1364,6 +1363,9 @@ struct SiteCache<'a> {
     sites: Vec<CachedSite<'a>>,
     /// Lookups so far: the least recently used site is replaced.
     clock: u64,
+    /// The depths of the sites looked up from every layer's root since the last build
+    /// was charged for them (work in [`STAGE_WORK_BUDGET`]'s units).
+    walked: u64,
 }
 
 struct CachedSite<'a> {
@@ -1632,6 +1634,7 @@ impl<'a> Indexer<'a> {
                 variants.collect()
             }
             None => {
+                cache.walked = cache.walked.saturating_add(p.depth() as u64);
                 let text = p.text();
                 let layers = self.layers;
                 self.stacks[stack]
@@ -1822,6 +1825,7 @@ impl<'a> Indexer<'a> {
         } else {
             self.initial_index_from_ancestor(site, flags, frame, cached_parent)
         };
+        let carried = graph.nodes.len();
         let mut st = Build {
             graph,
             sites: SiteIndex::default(),
@@ -1864,10 +1868,12 @@ impl<'a> Indexer<'a> {
                 TaskKind::UnresolvedPrimPathError => self.eval_unresolved_prim_path(&st, task.node),
             }
         }
-        let depth = site.1.depth() as u64;
-        self.work = self
-            .work
-            .saturating_add(st.graph.nodes.len() as u64 * depth);
+        let added = (st.graph.nodes.len() - carried) as u64;
+        let walked = std::mem::take(&mut self.sites.get_mut().walked);
+        let work = (added.saturating_mul(site.1.depth() as u64))
+            .saturating_add(carried as u64)
+            .saturating_add(walked);
+        self.work = self.work.saturating_add(work);
         st.graph
     }
 

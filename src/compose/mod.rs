@@ -1717,8 +1717,9 @@ mod tests {
     }
 
     /// A plain hierarchy takes no budget: none at all composes it whole. One whose indexes
-    /// are built (each level authors a variant set) but add no arc is cut when the budget
-    /// runs out, with an error at a prim (no arc to blame), not silently; and a layer's
+    /// are built (each level authors a variant set) but add no arc costs a unit a level,
+    /// and is cut when the budget runs out, with an error at a prim (no arc to blame), not
+    /// silently; and a layer's
     /// authored prims raise the budget to compose them: a chain of 5,000 (12.5 * 10^6
     /// units of depth) gets four times that.
     #[test]
@@ -1749,7 +1750,7 @@ mod tests {
         let built = levels(300, "def \"P\" (\n    prepend variantSets = \"v\"\n)\n{\n");
         let scene = Scene::new("deep-plain-cut", &[("root.usda", &built)]);
         let (layers, root) = load(&scene);
-        let stage = Stage::compose_with(Indexer::new(&layers, root).with_work_budget(1_000));
+        let stage = Stage::compose_with(Indexer::new(&layers, root).with_work_budget(100));
         assert!(stage.prims.len() < 300, "cut: {}", stage.prims.len());
         let [error] = stage.errors.as_slice() else {
             panic!("one error: {:?}", stage.errors);
