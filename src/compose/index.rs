@@ -242,9 +242,9 @@ pub const MAX_NAMESPACE_DEPTH: usize = 256;
 /// Indexing work one stage may take: the sum, over every index built (nested builds
 /// included), of the nodes its arcs added times its prim's namespace depth, as adding a
 /// node costs in proportion to its path, plus a unit per node carried down from the
-/// parent's index (its path extended by a name), plus the depth of each site whose specs
-/// are looked up from every layer's root, plus one unit per sibling each new node is
-/// placed among (placing it compares it with them). A prim that no arc reaches is no
+/// parent's index (its path extended by a name, its specs its parent site's children)
+/// when the index is small enough for the site cache and its depth otherwise, plus one
+/// unit per sibling each new node is placed among (placing it compares it with them). A prim that no arc reaches is no
 /// build and costs nothing, and one below an arc costs its nodes: plain namespace,
 /// however deep, is what the layers author, never runaway. Past the budget no arc is added and no further prim is composed. The 100 MB
 /// benchmark layer of 110,598 lights takes under 570,000; arcs that
@@ -1363,9 +1363,6 @@ struct SiteCache<'a> {
     sites: Vec<CachedSite<'a>>,
     /// Lookups so far: the least recently used site is replaced.
     clock: u64,
-    /// The depths of the sites looked up from every layer's root since the last build
-    /// was charged for them (work in [`STAGE_WORK_BUDGET`]'s units).
-    walked: u64,
 }
 
 struct CachedSite<'a> {
@@ -1634,7 +1631,6 @@ impl<'a> Indexer<'a> {
                 variants.collect()
             }
             None => {
-                cache.walked = cache.walked.saturating_add(p.depth() as u64);
                 let text = p.text();
                 let layers = self.layers;
                 self.stacks[stack]
@@ -1868,11 +1864,19 @@ impl<'a> Indexer<'a> {
                 TaskKind::UnresolvedPrimPathError => self.eval_unresolved_prim_path(&st, task.node),
             }
         }
+        let depth = site.1.depth() as u64;
         let added = (st.graph.nodes.len() - carried) as u64;
-        let walked = std::mem::take(&mut self.sites.get_mut().walked);
-        let work = (added.saturating_mul(site.1.depth() as u64))
-            .saturating_add(carried as u64)
-            .saturating_add(walked);
+        // A carried node finds its specs among its parent site's while the site cache
+        // holds the parent index's sites beside this one's; past that each may be a walk
+        // from every layer's root. Counted from the index, not the cache: the stage's
+        // work is the same however the walk is split.
+        let carried = carried as u64;
+        let carried_work = if carried <= CACHED_SITES as u64 / 2 {
+            carried
+        } else {
+            carried.saturating_mul(depth)
+        };
+        let work = added.saturating_mul(depth).saturating_add(carried_work);
         self.work = self.work.saturating_add(work);
         st.graph
     }
