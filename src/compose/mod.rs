@@ -481,13 +481,13 @@ impl<'a> Composed<'a> {
         }
     }
 
-    /// The index of the child `path` of the prim `parent` this is the index of.
-    fn child(&self, indexer: &mut Indexer<'a>, parent: &PrimPath, path: &PrimPath) -> Self {
+    /// The index of the child `path` of the prim this is the index of.
+    fn child(&self, indexer: &mut Indexer<'a>, path: &PrimPath) -> Self {
         match self {
             Composed::Plain(plain, full) => match indexer.plain_child(plain, path) {
                 Some(child) => Composed::Plain(child, OnceLock::new()),
                 None => {
-                    let full = full.get_or_init(|| plain.index(&parent.text()));
+                    let full = full.get_or_init(|| plain.index());
                     let index = indexer.compute_index_at(path, full);
                     Composed::of(indexer, index)
                 }
@@ -722,7 +722,7 @@ impl<'a> Stage<'a> {
                 return;
             }
             let child_path = parent.path.child(name);
-            let child = parent.index.child(indexer, parent.path, &child_path);
+            let child = parent.index.child(indexer, &child_path);
             if child.has_opinions() {
                 self.visit(indexer, parent, child, child_path, instances, split);
             }
@@ -1717,8 +1717,9 @@ mod tests {
     }
 
     /// A plain hierarchy takes no budget: none at all composes it whole. One whose indexes
-    /// are built (each level authors a variant set) but add no arc is cut when the budget
-    /// runs out, with an error at a prim (no arc to blame), not silently; and a layer's
+    /// are built (each level authors a variant set) but add no arc costs a unit a level,
+    /// and is cut when the budget runs out, with an error at a prim (no arc to blame), not
+    /// silently; and a layer's
     /// authored prims raise the budget to compose them: a chain of 5,000 (12.5 * 10^6
     /// units of depth) gets four times that.
     #[test]
@@ -1749,7 +1750,7 @@ mod tests {
         let built = levels(300, "def \"P\" (\n    prepend variantSets = \"v\"\n)\n{\n");
         let scene = Scene::new("deep-plain-cut", &[("root.usda", &built)]);
         let (layers, root) = load(&scene);
-        let stage = Stage::compose_with(Indexer::new(&layers, root).with_work_budget(1_000));
+        let stage = Stage::compose_with(Indexer::new(&layers, root).with_work_budget(100));
         assert!(stage.prims.len() < 300, "cut: {}", stage.prims.len());
         let [error] = stage.errors.as_slice() else {
             panic!("one error: {:?}", stage.errors);
@@ -2946,7 +2947,7 @@ class "_cls2"
             .iter()
             .map(|&c| {
                 let n = &index.nodes[c];
-                (n.arc, n.path.clone(), n.children.len())
+                (n.arc, n.path.to_string(), n.children.len())
             })
             .collect()
     }
