@@ -808,6 +808,19 @@ mod tests {
         );
     }
 
+    /// A fast path's reading of `text` as `ty` against the general path's (a comment after
+    /// the first `(` sends the text down the general path): the same value, or both fail.
+    fn assert_fast_path_matches_general(ty: &str, text: &str) {
+        let fast = parse(ty, text).map(|v| format!("{v:?}"));
+        let general_text = text.replacen('(', "(/**/", 1);
+        let general = parse(ty, &general_text).map(|v| format!("{v:?}"));
+        match (&fast, &general) {
+            (Ok(a), Ok(b)) => assert_eq!(a, b, "{ty} {text}"),
+            (Err(_), Err(_)) => {}
+            _ => panic!("{ty} {text}: fast {fast:?}, general {general:?}"),
+        }
+    }
+
     /// The real-tuple fast path against the general path on the same numbers: a comment
     /// after `(` is padding to the grammar, and sends the text down the general path.
     #[test]
@@ -833,14 +846,7 @@ mod tests {
             ("float3", "(1, 2, +3)"),
             ("float3", "(1 2 3)"),
         ] {
-            let fast = parse(ty, text).map(|v| format!("{v:?}"));
-            let general_text = text.replacen('(', "(/**/", 1);
-            let general = parse(ty, &general_text).map(|v| format!("{v:?}"));
-            match (&fast, &general) {
-                (Ok(a), Ok(b)) => assert_eq!(a, b, "{ty} {text}"),
-                (Err(_), Err(_)) => {}
-                _ => panic!("{ty} {text}: fast {fast:?}, general {general:?}"),
-            }
+            assert_fast_path_matches_general(ty, text);
         }
         let mut cursor = Cursor::new("(1, 2, 3) rest");
         let ty = value_type("float3").unwrap();
@@ -889,14 +895,7 @@ mod tests {
             ("matrix2d", "((1, 2), ((3, 4)))"),
             ("matrix2d", "((1, 2), (3, 4)"),
         ] {
-            let fast = parse(ty, text).map(|v| format!("{v:?}"));
-            let general_text = text.replacen('(', "(/**/", 1);
-            let general = parse(ty, &general_text).map(|v| format!("{v:?}"));
-            match (&fast, &general) {
-                (Ok(a), Ok(b)) => assert_eq!(a, b, "{ty} {text}"),
-                (Err(_), Err(_)) => {}
-                _ => panic!("{ty} {text}: fast {fast:?}, general {general:?}"),
-            }
+            assert_fast_path_matches_general(ty, text);
         }
         let mut cursor = Cursor::new("((1, 2), (3, 4)) rest");
         let ty = value_type("matrix2d").unwrap();
