@@ -199,3 +199,149 @@ fn path_parity_probe_agrees_with_usd_core() {
     eprintln!("{}", report.trim());
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// Path forms usd-core reads as path values (`string s = <...>`): prims, properties,
+/// relative ones, variant selections, targets, mappers and expressions.
+const PATH_VALUES: &[&str] = &[
+    "/D",
+    "/B/C",
+    "/Ä/ß",
+    "D",
+    "C/X",
+    "..",
+    "../X",
+    "../..",
+    "../../..",
+    "/",
+    "",
+    "/D.y",
+    "/D.y:z:w",
+    ".y",
+    "../.y",
+    "/.y",
+    "X.y",
+    "/B.r[/D]",
+    "/B.r[D]",
+    "/B.r[../D].y",
+    "/B.r[/D].y[/E].z",
+    "/B.r[/D].y.mapper[/E]",
+    "/D.y.mapper[/E].a",
+    "/D.y.expression",
+    "/D{v=a}",
+    "/D{v=a}E{w=b}F.y",
+    "/D{v=}",
+    "/D{v=a|b-c}",
+    "../X{v=a}Y",
+    "X.r[D].y",
+    "/B.r[..].y",
+    "/B.r[/D.r[/E]].y",
+];
+
+/// Each position a path value can be written in, with the statement that writes `p` there:
+/// an attribute's default and time sample, a dictionary entry. (An unregistered field holds
+/// one too, but usd-core's API refuses to read it back.)
+const PATH_VALUE_POSITIONS: &[&str] = &[
+    "string s = <{p}>",
+    "token s.timeSamples = { 1: <{p}> }",
+    "float s = 1 (\n    customData = { string a = <{p}> }\n)",
+];
+
+/// The path a statement of [`PATH_VALUE_POSITIONS`] stored, as luxlint read it.
+fn stored_path_value(position: usize, layer: &luxlint::usda::model::Layer) -> Option<String> {
+    use luxlint::usda::model::{AuthoredValue, FieldValue};
+    use luxlint::value::Value;
+    let property = layer.prim_at("/A/C")?.property("s")?;
+    let value = match position {
+        0 => property.default().map(|slot| slot.value.clone()),
+        1 => property
+            .time_samples()
+            .and_then(|samples| samples.value.first())
+            .map(|sample| sample.value.value.clone()),
+        _ => match &property.fields().get("customData")?.value {
+            FieldValue::Value(Value::Dictionary(entries)) => entries
+                .first()
+                .map(|(_, value)| AuthoredValue::Value(value.clone())),
+            _ => None,
+        },
+    }?;
+    match value {
+        AuthoredValue::Value(Value::Path(path)) => Some(path.to_string()),
+        _ => None,
+    }
+}
+
+/// usd-core keeps a path value as an `Sdf.Path` of the path as authored (relative ones
+/// stay relative: nothing anchors them), in every position: luxlint's stored text must be
+/// that path's text.
+#[test]
+fn path_values_are_stored_as_usd_core_stores_them() {
+    if let Some(reason) = cross_check::usd_core_missing() {
+        cross_check::skip("the path value cross-check", &reason);
+        return;
+    }
+    let dir = scratch("path-values");
+    let mut cases = Vec::new();
+    for (position, template) in PATH_VALUE_POSITIONS.iter().enumerate() {
+        for form in PATH_VALUES {
+            let file = dir.join(format!("{}.usda", cases.len()));
+            std::fs::write(&file, layer(&template.replace("{p}", form))).expect("write");
+            cases.push((position, *form, file));
+        }
+    }
+    // One line per case: usd-core's stored path, or "-" where it stores none.
+    let program = r#"
+import sys
+from pxr import Sdf
+for position, name in zip(sys.argv[1::2], sys.argv[2::2]):
+    try:
+        layer = Sdf.Layer.FindOrOpen(name)
+    except Exception:
+        layer = None
+    prop = layer.GetPropertyAtPath('/A/C.s') if layer else None
+    value = None
+    if prop is not None:
+        value = [prop.default,
+                 (layer.ListTimeSamplesForPath('/A/C.s') and
+                  layer.QueryTimeSample('/A/C.s', 1)),
+                 prop.customData.get('a')][int(position)]
+    print(str(value) if isinstance(value, Sdf.Path) else '-')
+"#;
+    let out = Command::new("python3")
+        .args(["-c", program])
+        .args(
+            cases
+                .iter()
+                .flat_map(|(position, _, file)| [position.to_string(), file.display().to_string()]),
+        )
+        .output()
+        .expect("python3 runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let expected: Vec<&str> = stdout.lines().collect();
+    assert_eq!(
+        expected.len(),
+        cases.len(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut compared = 0;
+    for ((position, form, file), usd_core) in cases.iter().zip(expected) {
+        let text = std::fs::read_to_string(file).expect("read back");
+        let stored = parse_layer(&text, HeaderMode::Usda)
+            .ok()
+            .and_then(|layer| stored_path_value(*position, &layer));
+        let usd_core = (usd_core != "-").then(|| usd_core.to_string());
+        assert_eq!(
+            stored,
+            usd_core,
+            "{}",
+            PATH_VALUE_POSITIONS[*position].replace("{p}", form)
+        );
+        compared += usd_core.is_some() as usize;
+    }
+    eprintln!(
+        "{compared} of {} path values stored as usd-core stores them",
+        cases.len()
+    );
+    assert!(compared >= cases.len() - 6, "{compared} of {}", cases.len());
+    let _ = std::fs::remove_dir_all(&dir);
+}
