@@ -12,12 +12,13 @@
 
 use std::collections::HashSet;
 use std::hash::BuildHasherDefault;
+use std::sync::OnceLock;
 
 use crate::lint::{
     Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
 use crate::rules::schema_support::{AuthoredProperties, Reported};
-use crate::schema::SchemaKind;
+use crate::schema::{SchemaKind, SchemaRegistry};
 use crate::usda::model::PropertySpec;
 use crate::usda::names::NameHasher;
 
@@ -59,16 +60,15 @@ fn declared_once(spec: &PropertySpec) -> bool {
         && spec.fields().entries.iter().all(|field| inside(field.span))
 }
 
-impl Rule for LegacyInputName {
-    fn meta(&self) -> &'static RuleMeta {
-        META
-    }
-
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        let stage = ctx.stage;
-        let registry = ctx.registry;
-        // Keyed by the name after `inputs:`, so an authored name is looked up as it is.
-        let lux_api_inputs: HashSet<String, BuildHasherDefault<NameHasher>> = registry
+/// The inputs UsdLux's single-apply API schemas define, keyed by the name after `inputs:`
+/// so an authored name is looked up as it is. Fixed data of the embedded registry: made
+/// once per run, not once per stage.
+fn lux_api_inputs() -> &'static HashSet<String, BuildHasherDefault<NameHasher>> {
+    static INPUTS_BY_NAME: OnceLock<HashSet<String, BuildHasherDefault<NameHasher>>> =
+        OnceLock::new();
+    INPUTS_BY_NAME.get_or_init(|| {
+        let registry = SchemaRegistry::get();
+        registry
             .schemas()
             .filter(|s| s.kind.is_applied_api() && s.kind != SchemaKind::MultipleApplyApi)
             .filter(|s| s.plugin.as_deref() == Some(LUX_PLUGIN))
@@ -79,7 +79,18 @@ impl Rule for LegacyInputName {
                     .map(str::to_owned)
                     .collect::<Vec<_>>()
             })
-            .collect();
+            .collect()
+    })
+}
+
+impl Rule for LegacyInputName {
+    fn meta(&self) -> &'static RuleMeta {
+        META
+    }
+
+    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+        let stage = ctx.stage;
+        let lux_api_inputs = lux_api_inputs();
         // Every property name of every light is tried with the prefix: one buffer, not a
         // format per name.
         let mut prefixed = String::from(INPUTS);

@@ -51,7 +51,6 @@ impl Rule for UnknownApiSchema {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let registry = ctx.registry;
-        let api_names: Vec<&str> = registry.api_schema_names().collect();
         let mut reported = Reported::default();
         for (_, prim) in (ctx.stage.prims.iter().enumerate()).filter(|&(id, _)| ctx.in_scene(id)) {
             for entry in &prim.api_schemas {
@@ -71,7 +70,7 @@ impl Rule for UnknownApiSchema {
                             .find(|s| s.kind.is_applied_api() && s.tf_type == schema_name)
                             .map(|s| s.name.as_str());
                         let Some(suggestion) =
-                            by_class.or_else(|| nearest(schema_name, api_names.iter().copied()))
+                            by_class.or_else(|| nearest(schema_name, registry.api_schema_names()))
                         else {
                             continue;
                         };

@@ -9,12 +9,13 @@
 //! whose inputs come from a shader definition luxlint does not have.
 
 use std::collections::HashSet;
+use std::sync::OnceLock;
 
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
 use crate::rules::schema_support::{AuthoredProperties, Reported, nearest};
-use crate::schema::INSTANCE_NAME_PLACEHOLDER;
+use crate::schema::{INSTANCE_NAME_PLACEHOLDER, SchemaRegistry};
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "unknown-light-input",
@@ -38,6 +39,42 @@ pub const RENDERER_NAMESPACES: &[&str] = &[
     "moonray", "nsi",
 ];
 
+/// Every property an applied API schema defines (instance templates left out), and its
+/// `inputs:` ones sorted, which suggestions may also name (`inputs:shaping:*`). Fixed data
+/// of the embedded registry: made once per run, not once per stage (a directory of small
+/// layers paid a sixth of its instructions for it).
+struct ApiProperties {
+    names: HashSet<String>,
+    inputs: Vec<String>,
+}
+
+impl ApiProperties {
+    fn get() -> &'static ApiProperties {
+        static API: OnceLock<ApiProperties> = OnceLock::new();
+        API.get_or_init(|| {
+            let registry = SchemaRegistry::get();
+            let names: HashSet<String> = registry
+                .api_schema_names()
+                .filter_map(|name| registry.schema_definition(name))
+                .flat_map(|definition| {
+                    definition
+                        .property_names()
+                        .filter(|name| !name.contains(INSTANCE_NAME_PLACEHOLDER))
+                        .map(str::to_owned)
+                        .collect::<Vec<_>>()
+                })
+                .collect();
+            let mut inputs: Vec<String> = names
+                .iter()
+                .filter(|name| name.starts_with("inputs:"))
+                .cloned()
+                .collect();
+            inputs.sort_unstable();
+            ApiProperties { names, inputs }
+        })
+    }
+}
+
 /// The shader-id attributes whose authoring hands a light's inputs to a shader definition.
 fn names_a_shader(property: &str) -> bool {
     property == "light:shaderId"
@@ -53,31 +90,12 @@ impl Rule for UnknownLightInput {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let stage = ctx.stage;
-        let registry = ctx.registry;
         let mut namespaces: Vec<String> =
             RENDERER_NAMESPACES.iter().map(|s| s.to_string()).collect();
         if let Some(extra) = ctx.option(META.id, "namespaces").and_then(|v| v.as_array()) {
             namespaces.extend(extra.iter().filter_map(|v| v.as_str()).map(str::to_string));
         }
-        // Every property an applied API schema defines (instance templates left out).
-        let api_properties: HashSet<String> = registry
-            .api_schema_names()
-            .filter_map(|name| registry.schema_definition(name))
-            .flat_map(|definition| {
-                definition
-                    .property_names()
-                    .filter(|name| !name.contains(INSTANCE_NAME_PLACEHOLDER))
-                    .map(str::to_owned)
-                    .collect::<Vec<_>>()
-            })
-            .collect();
-        // Suggestions may also name API inputs the prim lacks (`inputs:shaping:*`).
-        let mut api_inputs: Vec<&str> = api_properties
-            .iter()
-            .map(String::as_str)
-            .filter(|name| name.starts_with("inputs:"))
-            .collect();
-        api_inputs.sort_unstable();
+        let api = ApiProperties::get();
         let mut reported = Reported::default();
         for (id, prim) in stage.prims.iter().enumerate() {
             let is_filter = ctx.is_a(id, "LightFilter");
@@ -97,7 +115,7 @@ impl Rule for UnknownLightInput {
                 let Some(input) = name.strip_prefix("inputs:") else {
                     continue;
                 };
-                if definition.property(name).is_some() || api_properties.contains(name) {
+                if definition.property(name).is_some() || api.names.contains(name) {
                     continue;
                 }
                 // Only inputs no schema defines are looked for in a renderer's namespace.
@@ -116,7 +134,10 @@ impl Rule for UnknownLightInput {
                 let defined_inputs = definition
                     .property_names()
                     .filter(|n| n.starts_with("inputs:"));
-                let suggestion = nearest(name, defined_inputs.chain(api_inputs.iter().copied()));
+                let suggestion = nearest(
+                    name,
+                    defined_inputs.chain(api.inputs.iter().map(String::as_str)),
+                );
                 let kind = if is_filter { "light filter" } else { "light" };
                 let help = match suggestion {
                     Some(suggestion) => format!("did you mean `{suggestion}`?"),

@@ -5,11 +5,13 @@
 //! Unknown types that are not that close (`PxrAovLight`, `ArnoldSkydomeLight`, `MyProp`)
 //! are plugin or pipeline types, not this rule's business.
 
+use std::sync::OnceLock;
+
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
 use crate::rules::schema_support::{Reported, nearest};
-use crate::schema::SchemaKind;
+use crate::schema::{SchemaKind, SchemaRegistry};
 use crate::value::Value;
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -52,6 +54,21 @@ const FOREIGN_LIGHT_NAMES: &[(&str, &str, &str)] = &[
 /// The plugin whose concrete types this rule suggests.
 const LUX_PLUGIN: &str = "usdLux";
 
+/// UsdLux's concrete types with their C++ class names (`SphereLight`, `UsdLuxSphereLight`):
+/// fixed data of the embedded registry, made once per run, not once per stage.
+fn lux_types() -> &'static [(&'static str, &'static str)] {
+    static LUX_TYPES: OnceLock<Vec<(&'static str, &'static str)>> = OnceLock::new();
+    LUX_TYPES.get_or_init(|| {
+        SchemaRegistry::get()
+            .schemas()
+            .filter(|s| {
+                s.kind == SchemaKind::ConcreteTyped && s.plugin.as_deref() == Some(LUX_PLUGIN)
+            })
+            .map(|s| (s.name.as_str(), s.tf_type.as_str()))
+            .collect()
+    })
+}
+
 impl Rule for UnknownLightType {
     fn meta(&self) -> &'static RuleMeta {
         META
@@ -59,14 +76,7 @@ impl Rule for UnknownLightType {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let stage = ctx.stage;
-        let lux_types: Vec<(&str, &str)> = ctx
-            .registry
-            .schemas()
-            .filter(|s| {
-                s.kind == SchemaKind::ConcreteTyped && s.plugin.as_deref() == Some(LUX_PLUGIN)
-            })
-            .map(|s| (s.name.as_str(), s.tf_type.as_str()))
-            .collect();
+        let lux_types = lux_types();
         // Types the root layer maps to fallbacks are declared on purpose.
         let fallback_types: Vec<&str> = match stage
             .layers
