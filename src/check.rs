@@ -5,7 +5,7 @@
 //! files' results down with it.
 
 use std::borrow::Cow;
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -376,6 +376,21 @@ pub fn dedup_shared(reports: &mut [FileReport]) {
     if reports.len() < 2 {
         return;
     }
+    // Only a file that findings of two reports point into can repeat a finding: the
+    // others' findings are not hashed (a directory of independent layers has none).
+    let mut reports_of_file: HashMap<&Path, (usize, bool)> = HashMap::new();
+    for (index, report) in reports.iter().enumerate() {
+        let mut last: Option<&Path> = None;
+        for d in &report.diagnostics {
+            let file = &*d.position.file;
+            if last == Some(file) {
+                continue;
+            }
+            last = Some(file);
+            let (first, shared) = reports_of_file.entry(file).or_insert((index, false));
+            *shared |= *first != index;
+        }
+    }
     let mut seen = HashSet::new();
     let first_seen: Vec<Vec<bool>> = reports
         .iter()
@@ -383,7 +398,11 @@ pub fn dedup_shared(reports: &mut [FileReport]) {
             report
                 .diagnostics
                 .iter()
-                .map(|d| seen.insert((d.rule, &*d.position.file, d.position.span, &*d.message)))
+                .map(|d| {
+                    let file = &*d.position.file;
+                    !reports_of_file[file].1
+                        || seen.insert((d.rule, file, d.position.span, &*d.message))
+                })
                 .collect()
         })
         .collect();
