@@ -108,16 +108,17 @@ fn held_by_read(prims: usize, attributes: usize) -> isize {
     held
 }
 
-/// A property costs the read its record and no more: 48 bytes, its name and type name
-/// behind one key shared by every record of that pair (a record holding both, 56 bytes,
-/// fails this). Measured as what 30 more attributes on each of 200 prims add.
+/// A property costs the read its record and no more: 40 bytes, its name, type name, flags
+/// and where its parts were written behind one key shared by every record written alike
+/// (a record holding its own offsets, 48 bytes, fails this). Measured as what 30 more
+/// attributes on each of 200 prims add.
 #[test]
 fn a_property_costs_its_record() {
     const PRIMS: usize = 200;
     let added = held_by_read(PRIMS, 60) - held_by_read(PRIMS, 30);
     let per_property = added as f64 / (PRIMS * 30) as f64;
     assert!(
-        per_property < 49.0,
+        per_property < 41.0,
         "{per_property:.2} bytes held per property"
     );
 }

@@ -1,7 +1,7 @@
 //! The layer model the reader produces: specs as Sdf holds them, each with the byte span
 //! it was read from, so a diagnostic or a fix can point at (or rewrite) exactly that text.
 
-use super::names::PropertyKey;
+use super::names::{Layout, PropertyKey};
 pub use super::names::{Name, TypeName};
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
@@ -541,78 +541,36 @@ static NO_FIELDS: Fields = Fields {
 /// What every property statement has, as the reader finds it, before [`PropertySpec`]
 /// packs it.
 pub(crate) struct PropertyHead {
-    /// The name, and the type name for an attribute.
+    /// The name, the type name for an attribute, the flags and the layout expected.
     pub key: PropertyKey,
     pub name_start: usize,
     /// The whole statement.
     pub span: Span,
-    pub custom: bool,
-    pub variability: Variability,
 }
 
-/// Where a property's parts start in its first statement, in bytes past its start, and
-/// its two flags: a million records do not each hold spans. Anything out of their reach
-/// is kept whole in the extras box.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Offsets {
-    name: u16,
-    /// An attribute's type name start, below [`Offsets::TYPE_LIMIT`]; the flags above.
-    type_and_flags: u16,
-    /// The default value's start, and how far its end is before the statement's end.
-    value: u16,
-    value_gap: u16,
+/// Whether `layout` places a default value written at `value` in `statement`: from its
+/// value start to the statement's end.
+#[inline(always)]
+fn places_value(layout: Layout, statement: Span, value: Span) -> bool {
+    value.end == statement.end
+        && value.start >= statement.start
+        && (value.start - statement.start) as usize == layout.value as usize
 }
 
-impl Offsets {
-    const CUSTOM: u16 = 1 << 15;
-    const UNIFORM: u16 = 1 << 14;
-    const TYPE_LIMIT: usize = 1 << 14;
-
-    /// The name's offset and the flags; a name out of reach goes to `extras`.
-    #[inline(always)]
-    fn of(head: &PropertyHead, extras: &mut Option<Box<PropertyExtras>>) -> Self {
-        let name = u16::try_from(head.name_start - head.span.start as usize).unwrap_or_else(|_| {
-            extras.get_or_insert_default().name_start = Some(head.name_start as u32);
-            0
-        });
-        let custom = if head.custom { Offsets::CUSTOM } else { 0 };
-        let uniform = match head.variability {
-            Variability::Uniform => Offsets::UNIFORM,
-            Variability::Varying => 0,
-        };
-        Offsets {
-            name,
-            type_and_flags: custom | uniform,
-            value: 0,
-            value_gap: 0,
-        }
-    }
-
-    /// A value's start past the statement's start and its end before the statement's end,
-    /// when it lies inside the statement and both are in reach.
-    #[inline(always)]
-    fn value_in(statement: Span, value: Span) -> Option<(u16, u16)> {
-        if value.start < statement.start || value.end > statement.end {
-            return None;
-        }
-        let start = u16::try_from(value.start - statement.start).ok()?;
-        let gap = u16::try_from(statement.end - value.end).ok()?;
-        Some((start, gap))
-    }
-}
-
-#[derive(Clone, PartialEq)]
+/// A property spec. Where its parts were written is its key's [`Layout`] (shared by the
+/// statements written alike) unless the extras box holds the part's own position.
+#[derive(Clone)]
 pub struct PropertySpec {
-    /// The name and an attribute's type name, read through [`Self::name`] and
-    /// [`Self::attribute_type`].
+    /// The name, an attribute's type name and the flags, read through [`Self::name`],
+    /// [`Self::attribute_type`], [`Self::custom`] and [`Self::variability`].
     pub(crate) key: PropertyKey,
     /// The first declaration's statement.
     pub span: Span,
     pub kind: PropertyKind,
     /// Metadata, time samples and connections (read through [`Self::fields`],
-    /// [`Self::time_samples`], [`Self::connections`]); None when none is authored.
+    /// [`Self::time_samples`], [`Self::connections`]), and the positions the key's layout
+    /// does not give; None when there is none of them.
     pub extras: Option<Box<PropertyExtras>>,
-    offsets: Offsets,
 }
 
 impl PropertySpec {
@@ -626,19 +584,18 @@ impl PropertySpec {
         default: Option<ValueSlot>,
         mut extras: Option<Box<PropertyExtras>>,
     ) -> Self {
-        let mut offsets = Offsets::of(&head, &mut extras);
-        let type_offset = type_span.start as usize - head.span.start as usize;
+        let layout = head.key.layout();
+        Self::place_name(&head, &mut extras);
         let type_len = head.key.type_name().map_or(0, |t| t.len());
-        if type_offset < Offsets::TYPE_LIMIT && type_span.len() == type_len {
-            offsets.type_and_flags |= type_offset as u16;
-        } else {
+        if type_span.start as usize - head.span.start as usize != layout.type_start()
+            || type_span.len() != type_len
+        {
             extras.get_or_insert_default().type_span = Some(type_span);
         }
         let default = match default {
             Some(ValueSlot { value, span }) => {
-                match Offsets::value_in(head.span, span) {
-                    Some((start, gap)) => (offsets.value, offsets.value_gap) = (start, gap),
-                    None => extras.get_or_insert_default().default_span = Some(span),
+                if !places_value(layout, head.span, span) {
+                    extras.get_or_insert_default().default_span = Some(span);
                 }
                 Some(value)
             }
@@ -649,7 +606,14 @@ impl PropertySpec {
             span: head.span,
             kind: PropertyKind::Attribute { default },
             extras,
-            offsets,
+        }
+    }
+
+    /// The name's start into `extras` when the key's layout does not give it.
+    #[inline(always)]
+    fn place_name(head: &PropertyHead, extras: &mut Option<Box<PropertyExtras>>) {
+        if head.name_start - head.span.start as usize != head.key.layout().name as usize {
+            extras.get_or_insert_default().name_start = Some(head.name_start as u32);
         }
     }
 
@@ -660,7 +624,7 @@ impl PropertySpec {
         targets: Option<ListOp<String>>,
         mut extras: Option<Box<PropertyExtras>>,
     ) -> Self {
-        let offsets = Offsets::of(&head, &mut extras);
+        Self::place_name(&head, &mut extras);
         PropertySpec {
             key: head.key,
             span: head.span,
@@ -668,7 +632,6 @@ impl PropertySpec {
                 targets: targets.map(Box::new),
             },
             extras,
-            offsets,
         }
     }
 
@@ -682,14 +645,12 @@ impl PropertySpec {
             return;
         };
         *default = Some(value);
-        match Offsets::value_in(self.span, span) {
-            Some((start, gap)) => {
-                (self.offsets.value, self.offsets.value_gap) = (start, gap);
-                if let Some(extras) = &mut self.extras {
-                    extras.default_span = None;
-                }
+        if places_value(self.key.layout(), self.span, span) {
+            if let Some(extras) = &mut self.extras {
+                extras.default_span = None;
             }
-            None => self.extras_mut().default_span = Some(span),
+        } else {
+            self.extras_mut().default_span = Some(span);
         }
     }
 
@@ -709,15 +670,15 @@ impl PropertySpec {
     }
 
     pub fn custom(&self) -> bool {
-        self.offsets.type_and_flags & Offsets::CUSTOM != 0
+        self.key.layout().custom()
     }
 
     pub(crate) fn set_custom(&mut self, custom: bool) {
-        self.set_flag(Offsets::CUSTOM, custom);
+        self.set_flags(custom, self.variability());
     }
 
     pub fn variability(&self) -> Variability {
-        if self.offsets.type_and_flags & Offsets::UNIFORM != 0 {
+        if self.key.layout().uniform() {
             Variability::Uniform
         } else {
             Variability::Varying
@@ -725,14 +686,15 @@ impl PropertySpec {
     }
 
     pub(crate) fn set_variability(&mut self, variability: Variability) {
-        self.set_flag(Offsets::UNIFORM, variability == Variability::Uniform);
+        self.set_flags(self.custom(), variability);
     }
 
-    fn set_flag(&mut self, flag: u16, on: bool) {
-        if on {
-            self.offsets.type_and_flags |= flag;
-        } else {
-            self.offsets.type_and_flags &= !flag;
+    /// A later statement changing a flag gives the record a key of its own.
+    fn set_flags(&mut self, custom: bool, variability: Variability) {
+        let layout = self.key.layout();
+        let changed = layout.with_flags(custom, variability == Variability::Uniform);
+        if changed != layout {
+            self.key = self.key.with_layout(changed);
         }
     }
 
@@ -740,7 +702,7 @@ impl PropertySpec {
     pub fn name_start(&self) -> usize {
         match self.extras.as_ref().and_then(|extras| extras.name_start) {
             Some(start) => start as usize,
-            None => self.span.start as usize + self.offsets.name as usize,
+            None => self.span.start as usize + self.key.layout().name as usize,
         }
     }
 
@@ -770,8 +732,7 @@ impl PropertySpec {
         if let Some(written) = self.extras.as_ref().and_then(|extras| extras.type_span) {
             return Some(written);
         }
-        let offset = self.offsets.type_and_flags as usize & (Offsets::TYPE_LIMIT - 1);
-        let start = self.span.start as usize + offset;
+        let start = self.span.start as usize + self.key.layout().type_start();
         Some(Span::new(start, start + type_name.len()))
     }
 
@@ -788,8 +749,8 @@ impl PropertySpec {
         let span = match self.extras.as_ref().and_then(|extras| extras.default_span) {
             Some(written) => written,
             None => Span::new(
-                self.span.start as usize + self.offsets.value as usize,
-                self.span.end as usize - self.offsets.value_gap as usize,
+                self.span.start as usize + self.key.layout().value as usize,
+                self.span.end as usize,
             ),
         };
         Some(SlotRef { value, span })
@@ -846,9 +807,35 @@ impl std::fmt::Debug for PropertySpec {
             .field("type_name", &self.attribute_type())
             .field("span", &self.span)
             .field("kind", &self.kind)
-            .field("extras", &self.extras)
-            .field("offsets", &self.offsets)
+            .field("custom", &self.custom())
+            .field("variability", &self.variability())
+            .field("name_span", &self.name_span())
+            .field("type_span", &self.type_span())
+            .field("default", &self.default())
+            .field("fields", self.fields())
+            .field("time_samples", &self.time_samples())
+            .field("connections", &self.connections())
             .finish()
+    }
+}
+
+/// Equal as what they hold and where it was written: the same spec may be packed with
+/// another key's layout and its own positions in the box (a name written in many layouts).
+impl PartialEq for PropertySpec {
+    fn eq(&self, other: &Self) -> bool {
+        self.interned_name() == other.interned_name()
+            && self.is_attribute() == other.is_attribute()
+            && self.attribute_type() == other.attribute_type()
+            && self.span == other.span
+            && self.custom() == other.custom()
+            && self.variability() == other.variability()
+            && self.name_start() == other.name_start()
+            && self.type_span() == other.type_span()
+            && self.default() == other.default()
+            && self.targets() == other.targets()
+            && self.fields() == other.fields()
+            && self.time_samples() == other.time_samples()
+            && self.connections() == other.connections()
     }
 }
 
@@ -1275,7 +1262,7 @@ mod tests {
         assert!(size_of::<PrimSpec>() <= 144, "{}", size_of::<PrimSpec>());
         assert!(size_of::<Field>() <= 56, "{}", size_of::<Field>());
         assert!(
-            size_of::<PropertySpec>() <= 48,
+            size_of::<PropertySpec>() <= 40,
             "{}",
             size_of::<PropertySpec>()
         );

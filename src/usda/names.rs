@@ -240,9 +240,86 @@ impl fmt::Debug for TypeName {
     }
 }
 
-/// A property's name and, for an attribute, its type name, behind one pointer: a layer
-/// has a few hundred distinct (name, type) pairs among a million property records, so
-/// each record holds one shared handle instead of two.
+/// Where a property's parts start in its first statement, in bytes past the statement's
+/// start, and its two flags. Statements written alike (`float inputs:intensity = 1`) have
+/// one layout, so a property's key holds it instead of each of a million records; a part
+/// written where its key does not say (or out of a `u16`'s reach) is kept whole in the
+/// record's extras box.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Layout {
+    pub(crate) name: u16,
+    /// An attribute's type name start, below [`Layout::TYPE_LIMIT`]; the flags above.
+    type_and_flags: u16,
+    /// An attribute's default value start.
+    pub(crate) value: u16,
+}
+
+impl Layout {
+    const CUSTOM: u16 = 1 << 15;
+    const UNIFORM: u16 = 1 << 14;
+    const TYPE_LIMIT: usize = 1 << 14;
+
+    /// Parts starting `name`, `type_start` and `value` bytes into the statement. One out
+    /// of reach is held as 0: the record then finds its own position differs and keeps it.
+    #[inline]
+    pub(crate) fn new(
+        name: usize,
+        type_start: usize,
+        value: usize,
+        custom: bool,
+        uniform: bool,
+    ) -> Self {
+        let type_start = if type_start < Self::TYPE_LIMIT {
+            type_start as u16
+        } else {
+            0
+        };
+        Layout {
+            name: u16::try_from(name).unwrap_or(0),
+            type_and_flags: type_start,
+            value: u16::try_from(value).unwrap_or(0),
+        }
+        .with_flags(custom, uniform)
+    }
+
+    pub(crate) fn type_start(self) -> usize {
+        self.type_and_flags as usize & (Self::TYPE_LIMIT - 1)
+    }
+
+    pub(crate) fn custom(self) -> bool {
+        self.type_and_flags & Self::CUSTOM != 0
+    }
+
+    pub(crate) fn uniform(self) -> bool {
+        self.type_and_flags & Self::UNIFORM != 0
+    }
+
+    #[inline]
+    pub(crate) fn with_flags(self, custom: bool, uniform: bool) -> Self {
+        let custom = if custom { Self::CUSTOM } else { 0 };
+        let uniform = if uniform { Self::UNIFORM } else { 0 };
+        let type_start = self.type_and_flags & !(Self::CUSTOM | Self::UNIFORM);
+        Layout {
+            type_and_flags: type_start | custom | uniform,
+            ..self
+        }
+    }
+
+    pub(crate) fn with_value(self, value: usize) -> Self {
+        Layout {
+            value: u16::try_from(value).unwrap_or(0),
+            ..self
+        }
+    }
+
+    fn same_flags(self, other: Layout) -> bool {
+        (self.custom(), self.uniform()) == (other.custom(), other.uniform())
+    }
+}
+
+/// A property's name and, for an attribute, its type name, its flags and where its
+/// parts were written, behind one pointer: a layer has a few hundred distinct keys among a
+/// million property records, so each record holds one shared handle.
 #[derive(Clone)]
 pub(crate) struct PropertyKey(Arc<KeyEntry>);
 
@@ -252,6 +329,7 @@ struct KeyEntry {
     text: Box<str>,
     name: Name,
     type_name: Option<TypeName>,
+    layout: Layout,
 }
 
 impl PropertyKey {
@@ -270,6 +348,22 @@ impl PropertyKey {
         self.0.type_name.as_ref()
     }
 
+    #[inline]
+    pub(crate) fn layout(&self) -> Layout {
+        self.0.layout
+    }
+
+    /// The same name and type with another layout, not interned: for a flag a later
+    /// statement changes, which is rare.
+    pub(crate) fn with_layout(&self, layout: Layout) -> PropertyKey {
+        PropertyKey(Arc::new(KeyEntry {
+            text: self.0.text.clone(),
+            name: self.0.name.clone(),
+            type_name: self.0.type_name.clone(),
+            layout,
+        }))
+    }
+
     /// Whether its type name is `type_name`, one of the same table's: the same allocation.
     fn has_type(&self, type_name: Option<&TypeName>) -> bool {
         match (&self.0.type_name, type_name) {
@@ -277,13 +371,6 @@ impl PropertyKey {
             (None, None) => true,
             _ => false,
         }
-    }
-}
-
-impl PartialEq for PropertyKey {
-    fn eq(&self, other: &PropertyKey) -> bool {
-        Arc::ptr_eq(&self.0, &other.0)
-            || (self.0.name == other.0.name && self.0.type_name == other.0.type_name)
     }
 }
 
@@ -360,6 +447,9 @@ impl NameTable {
     /// Token arrays up to this long are shared; longer ones rarely repeat.
     const SHARED_TOKENS: usize = 16;
 
+    /// Keys of one name with their own layout, past the first.
+    const LAYOUTS_PER_NAME: usize = 16;
+
     pub(crate) fn name(&mut self, text: &str) -> Name {
         if let Some(name) = self.names.get(text) {
             return name.clone();
@@ -379,20 +469,37 @@ impl NameTable {
     }
 
     /// The key of a property named `name`, of type `type_name` (None for a relationship),
-    /// which this table interned. One lookup: the name is interned only on a key's miss.
-    pub(crate) fn property_key(&mut self, name: &str, type_name: Option<&TypeName>) -> PropertyKey {
+    /// written with `layout`, which this table interned. One lookup: the name is interned
+    /// only on a key's miss.
+    pub(crate) fn property_key(
+        &mut self,
+        name: &str,
+        type_name: Option<&TypeName>,
+        layout: Layout,
+    ) -> PropertyKey {
         let new_key = |name: &Name| {
             PropertyKey(Arc::new(KeyEntry {
                 text: name.as_str().into(),
                 name: name.clone(),
                 type_name: type_name.cloned(),
+                layout,
             }))
         };
+        let fits = |key: &PropertyKey| key.has_type(type_name) && key.0.layout == layout;
         if let Some(keys) = self.keys.get_mut(name) {
-            if keys.first.has_type(type_name) {
+            if fits(&keys.first) {
                 return keys.first.clone();
             }
-            if let Some(key) = keys.more.iter().find(|key| key.has_type(type_name)) {
+            if let Some(key) = keys.more.iter().find(|key| fits(key)) {
+                return key.clone();
+            }
+            // A name written in many layouts takes a key of its type and flags: the
+            // records keep their own positions then, and the list stays short to scan.
+            if keys.more.len() >= Self::LAYOUTS_PER_NAME
+                && let Some(key) = std::iter::once(&keys.first)
+                    .chain(&keys.more)
+                    .find(|key| key.has_type(type_name) && key.0.layout.same_flags(layout))
+            {
                 return key.clone();
             }
             let key = new_key(keys.first.name());
@@ -451,29 +558,80 @@ mod tests {
         );
     }
 
-    /// A (name, type name) pair is one key per table; the same name with another type, or
-    /// as a relationship, is another key of the same interned name.
+    /// A (name, type name, layout) is one key per table; the same name with another type,
+    /// as a relationship, or written otherwise, is another key of the same interned name.
     #[test]
-    fn property_keys_are_shared_per_name_and_type() {
+    fn property_keys_are_shared_per_name_type_and_layout() {
         let mut table = NameTable::default();
+        let layout = Layout::new(6, 0, 25, false, false);
         let float = table.type_name("float");
-        let first = table.property_key("inputs:intensity", Some(&float));
-        let again = table.property_key("inputs:intensity", Some(&float));
+        let first = table.property_key("inputs:intensity", Some(&float), layout);
+        let again = table.property_key("inputs:intensity", Some(&float), layout);
         assert!(Arc::ptr_eq(&first.0, &again.0));
         let double = table.type_name("double");
-        let other_type = table.property_key("inputs:intensity", Some(&double));
-        let relationship = table.property_key("inputs:intensity", None);
-        for other in [&other_type, &relationship] {
+        let other_type = table.property_key("inputs:intensity", Some(&double), layout);
+        let relationship = table.property_key("inputs:intensity", None, layout);
+        let custom = table.property_key(
+            "inputs:intensity",
+            Some(&float),
+            layout.with_flags(true, false),
+        );
+        let spaced = table.property_key("inputs:intensity", Some(&float), layout.with_value(26));
+        for other in [&other_type, &relationship, &custom, &spaced] {
             assert!(!Arc::ptr_eq(&first.0, &other.0));
             assert!(first.name().is_same(other.name()));
             assert_eq!(other.text(), "inputs:intensity");
         }
         assert_eq!(other_type.type_name(), Some(&double));
         assert_eq!(relationship.type_name(), None);
+        assert!(custom.layout().custom() && !custom.layout().uniform());
+        assert_eq!(spaced.layout().value, 26);
         assert!(!Arc::ptr_eq(
             &first.0,
-            &table.property_key("inputs:exposure", Some(&float)).0
+            &table
+                .property_key("inputs:exposure", Some(&float), layout)
+                .0
         ));
+    }
+
+    /// A name written in more layouts than the table keeps apart shares a key of its type
+    /// and flags: the keys of one name stay few (a scan per statement), the flags exact.
+    #[test]
+    fn a_name_in_many_layouts_has_few_keys() {
+        let mut table = NameTable::default();
+        let float = table.type_name("float");
+        let mut keys: Vec<PropertyKey> = Vec::new();
+        for value in 0..200 {
+            for custom in [false, true] {
+                let layout = Layout::new(6, 0, 8 + value, custom, false);
+                let key = table.property_key("a", Some(&float), layout);
+                assert_eq!(key.layout().custom(), custom);
+                if !keys.iter().any(|k| Arc::ptr_eq(&k.0, &key.0)) {
+                    keys.push(key);
+                }
+            }
+        }
+        assert_eq!(keys.len(), 1 + NameTable::LAYOUTS_PER_NAME);
+    }
+
+    /// Parts out of a layout's reach are held as 0, and the flags do not touch the type
+    /// name's start.
+    #[test]
+    fn layouts_hold_what_they_reach() {
+        let layout = Layout::new(70_000, Layout::TYPE_LIMIT, 65_535, true, true);
+        assert_eq!(
+            (layout.name, layout.type_start(), layout.value),
+            (0, 0, 65_535)
+        );
+        let layout = Layout::new(9, Layout::TYPE_LIMIT - 1, 70_000, true, true);
+        assert_eq!(
+            (layout.name, layout.type_start(), layout.value),
+            (9, Layout::TYPE_LIMIT - 1, 0)
+        );
+        assert!(layout.custom() && layout.uniform());
+        let plain = layout.with_flags(false, false);
+        assert!(!plain.custom() && !plain.uniform());
+        assert_eq!(plain.type_start(), Layout::TYPE_LIMIT - 1);
     }
 
     #[test]

@@ -9,7 +9,7 @@ use std::hash::{Hash, Hasher};
 
 use super::lex::{Cursor, DEEP_READ_STACK_BYTES, Nesting, PResult, STACK_SAFE_DEPTH};
 use super::model::*;
-use super::names::{Name, NameSet, NameTable};
+use super::names::{Layout, Name, NameSet, NameTable};
 use super::path::{
     identifier_len, is_plain_prim_path, make_absolute_with_targets, parse_path,
     strip_variant_selections,
@@ -1177,7 +1177,15 @@ impl<'a> Reader<'a> {
         let Some(name) = self.namespaced_name() else {
             return Ok(None);
         };
-        let key = self.c.names.property_key(name, Some(&type_name));
+        // Laid out as written so far, the default (if any) after ` = `.
+        let layout = Layout::new(
+            name_start - start,
+            type_start - start,
+            name_start - start + name.len() + " = ".len(),
+            custom,
+            variability == Variability::Uniform,
+        );
+        let mut key = self.c.names.property_key(name, Some(&type_name), layout);
         let name = key.name();
         // usd-core keeps attributes of unknown types, with their values read untyped.
         let ty = type_name.value_type();
@@ -1224,12 +1232,22 @@ impl<'a> Reader<'a> {
                 self.c.pos = meta_save;
             }
         }
+        let statement = span(start, self.pos);
+        // A default written otherwise (`float a=1`) finds the key of its own layout.
+        if let Some(slot) = &default
+            && slot.span.end == statement.end
+            && (slot.span.start - start as u32) as usize != layout.value as usize
+        {
+            let written = layout.with_value(slot.span.start as usize - start);
+            key = self
+                .c
+                .names
+                .property_key(key.text(), Some(&type_name), written);
+        }
         let head = PropertyHead {
             key,
             name_start,
-            span: span(start, self.pos),
-            custom,
-            variability,
+            span: statement,
         };
         let extras = PropertyExtras::boxed(fields, time_samples, connections);
         Ok(Some(PropertySpec::attribute(
@@ -1533,7 +1551,14 @@ impl<'a> Reader<'a> {
         let Some(name) = self.namespaced_name() else {
             return Ok(None);
         };
-        let key = self.c.names.property_key(name, None);
+        let layout = Layout::new(
+            name_start - start,
+            0,
+            0,
+            custom,
+            variability == Variability::Uniform,
+        );
+        let key = self.c.names.property_key(name, None, layout);
         let name = key.name();
         let mut targets = None;
         let mut fields = Fields::default();
@@ -1586,8 +1611,6 @@ impl<'a> Reader<'a> {
             key,
             name_start,
             span: span(start, self.pos),
-            custom,
-            variability,
         };
         let extras = PropertyExtras::boxed(fields, None, None);
         Ok(Some(PropertySpec::relationship(head, targets, extras)))
@@ -3261,6 +3284,60 @@ mod tests {
         assert_eq!(plain, [true, false, false], "metadata needs the box");
         let r = prim.property("r").unwrap();
         assert_eq!((written(r.name_span()), r.default()), ("r", None));
+    }
+
+    /// Statements written alike share their key's layout and need no box, whatever the
+    /// layout (spacing, flags, `=` unspaced); a name written in more layouts than its keys
+    /// keep apart still reads every part where it was written.
+    #[test]
+    fn properties_in_many_layouts_read_as_written() {
+        let layouts: Vec<String> = (0..40)
+            .map(|i| {
+                let pad = " ".repeat(1 + i % 4);
+                let eq = if i % 5 == 0 {
+                    "=".to_string()
+                } else {
+                    format!("{pad}={pad}")
+                };
+                let custom = if i % 3 == 0 { "custom " } else { "" };
+                let uniform = if i % 7 == 0 { "uniform " } else { "" };
+                format!("{custom}{uniform}float{pad}a{eq}{i}")
+            })
+            .collect();
+        let mut text = String::from("#usda 1.0\n");
+        for (i, statement) in layouts.iter().enumerate() {
+            // Twice each: the second statement written alike needs no box of its own.
+            for copy in 0..2 {
+                text.push_str(&format!(
+                    "def \"P{i}_{copy}\" {{\n    {statement}\n    rel{} r\n}}\n",
+                    " ".repeat(1 + i % 3)
+                ));
+            }
+        }
+        let layer = parse_layer(&text, HeaderMode::Usda).expect("a valid layer");
+        let written = |span: Span| &text[span.start as usize..span.end as usize];
+        for (i, statement) in layouts.iter().enumerate() {
+            for copy in 0..2 {
+                let prim = layer.root_prim(&format!("P{i}_{copy}")).unwrap();
+                let a = prim.property("a").unwrap();
+                assert_eq!(written(a.span), statement);
+                assert_eq!(written(a.name_span()), "a");
+                assert_eq!(written(a.type_span().unwrap()), "float");
+                assert_eq!(written(a.default().unwrap().span), i.to_string());
+                assert_eq!(a.custom(), i % 3 == 0, "{statement}");
+                let uniform = if i % 7 == 0 {
+                    Variability::Uniform
+                } else {
+                    Variability::Varying
+                };
+                assert_eq!(a.variability(), uniform, "{statement}");
+                let r = prim.property("r").unwrap();
+                assert_eq!(written(r.name_span()), "r");
+                if i < 10 {
+                    assert!(a.extras.is_none() && r.extras.is_none(), "{statement}");
+                }
+            }
+        }
     }
 
     /// A key repeated in a long dictionary keeps its first place and takes the later value,
