@@ -3340,6 +3340,31 @@ mod tests {
         }
     }
 
+    /// A later statement's flags change its spec alone: the key the spec shares with the
+    /// statements written alike keeps the first statement's flags, and the positions stay
+    /// the first statement's.
+    #[test]
+    fn later_flags_change_one_spec() {
+        let text = "#usda 1.0\ndef \"A\" {\n    rel r\n    custom varying rel r\n    float a = 1\n    custom float a = 2\n}\ndef \"B\" {\n    rel r\n    float a = 1\n}\n";
+        let layer = parse_layer(text, HeaderMode::Usda).expect("a valid layer");
+        let flags = |prim: &str, name: &str| {
+            let spec = layer.root_prim(prim).unwrap().property(name).unwrap();
+            let at = spec.name_span();
+            (
+                spec.custom(),
+                spec.variability(),
+                &text[at.start as usize..at.end as usize],
+            )
+        };
+        assert_eq!(flags("A", "r"), (true, Variability::Varying, "r"));
+        assert_eq!(flags("A", "a"), (true, Variability::Varying, "a"));
+        assert_eq!(flags("B", "r"), (false, Variability::Uniform, "r"));
+        assert_eq!(flags("B", "a"), (false, Variability::Varying, "a"));
+        let a = layer.root_prim("A").unwrap().property("a").unwrap();
+        let default = a.default().unwrap().span;
+        assert_eq!(&text[default.start as usize..default.end as usize], "2");
+    }
+
     /// A key repeated in a long dictionary keeps its first place and takes the later value,
     /// as in a short one.
     #[test]
