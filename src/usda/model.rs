@@ -554,7 +554,7 @@ pub(crate) struct PropertyHead {
 fn places_value(layout: Layout, statement: Span, value: Span) -> bool {
     value.end == statement.end
         && value.start >= statement.start
-        && (value.start - statement.start) as usize == layout.value as usize
+        && (value.start - statement.start) as usize == layout.value()
 }
 
 /// A property spec. Where its parts were written is its key's [`Layout`] (shared by the
@@ -612,7 +612,7 @@ impl PropertySpec {
     /// The name's start into `extras` when the key's layout does not give it.
     #[inline(always)]
     fn place_name(head: &PropertyHead, extras: &mut Option<Box<PropertyExtras>>) {
-        if head.name_start - head.span.start as usize != head.key.layout().name as usize {
+        if head.name_start - head.span.start as usize != head.key.layout().name() {
             extras.get_or_insert_default().name_start = Some(head.name_start as u32);
         }
     }
@@ -702,7 +702,7 @@ impl PropertySpec {
     pub fn name_start(&self) -> usize {
         match self.extras.as_ref().and_then(|extras| extras.name_start) {
             Some(start) => start as usize,
-            None => self.span.start as usize + self.key.layout().name as usize,
+            None => self.span.start as usize + self.key.layout().name(),
         }
     }
 
@@ -749,7 +749,7 @@ impl PropertySpec {
         let span = match self.extras.as_ref().and_then(|extras| extras.default_span) {
             Some(written) => written,
             None => Span::new(
-                self.span.start as usize + self.key.layout().value as usize,
+                self.span.start as usize + self.key.layout().value(),
                 self.span.end as usize,
             ),
         };

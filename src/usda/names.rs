@@ -245,23 +245,28 @@ impl fmt::Debug for TypeName {
 /// one layout, so a property's key holds it instead of each of a million records; a part
 /// written where its key does not say (or out of a `u16`'s reach) is kept whole in the
 /// record's extras box.
+///
+/// One word, compared at once when a key is looked up: the name's start in bits 0-15, the
+/// value's in 16-31, the type name's in 32-45, the flags in 46 and 47.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub(crate) struct Layout {
-    pub(crate) name: u16,
-    /// An attribute's type name start, below [`Layout::TYPE_LIMIT`]; the flags above.
-    type_and_flags: u16,
-    /// An attribute's default value start.
-    pub(crate) value: u16,
-}
+pub(crate) struct Layout(u64);
 
 impl Layout {
-    const CUSTOM: u16 = 1 << 15;
-    const UNIFORM: u16 = 1 << 14;
+    const VALUE: u32 = 16;
+    const TYPE: u32 = 32;
+    const CUSTOM: u64 = 1 << 46;
+    const UNIFORM: u64 = 1 << 47;
     const TYPE_LIMIT: usize = 1 << 14;
+
+    /// A part's start if it is in reach, else 0.
+    #[inline(always)]
+    fn reach(start: usize, limit: usize) -> u64 {
+        if start < limit { start as u64 } else { 0 }
+    }
 
     /// Parts starting `name`, `type_start` and `value` bytes into the statement. One out
     /// of reach is held as 0: the record then finds its own position differs and keeps it.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn new(
         name: usize,
         type_start: usize,
@@ -269,51 +274,51 @@ impl Layout {
         custom: bool,
         uniform: bool,
     ) -> Self {
-        let type_start = if type_start < Self::TYPE_LIMIT {
-            type_start as u16
-        } else {
-            0
-        };
-        Layout {
-            name: u16::try_from(name).unwrap_or(0),
-            type_and_flags: type_start,
-            value: u16::try_from(value).unwrap_or(0),
-        }
+        Layout(
+            Self::reach(name, 1 << 16)
+                | Self::reach(value, 1 << 16) << Self::VALUE
+                | Self::reach(type_start, Self::TYPE_LIMIT) << Self::TYPE,
+        )
         .with_flags(custom, uniform)
     }
 
+    #[inline(always)]
+    pub(crate) fn name(self) -> usize {
+        (self.0 & 0xffff) as usize
+    }
+
+    #[inline(always)]
+    pub(crate) fn value(self) -> usize {
+        (self.0 >> Self::VALUE & 0xffff) as usize
+    }
+
+    #[inline(always)]
     pub(crate) fn type_start(self) -> usize {
-        self.type_and_flags as usize & (Self::TYPE_LIMIT - 1)
+        (self.0 >> Self::TYPE) as usize & (Self::TYPE_LIMIT - 1)
     }
 
     pub(crate) fn custom(self) -> bool {
-        self.type_and_flags & Self::CUSTOM != 0
+        self.0 & Self::CUSTOM != 0
     }
 
     pub(crate) fn uniform(self) -> bool {
-        self.type_and_flags & Self::UNIFORM != 0
+        self.0 & Self::UNIFORM != 0
     }
 
-    #[inline]
+    #[inline(always)]
     pub(crate) fn with_flags(self, custom: bool, uniform: bool) -> Self {
         let custom = if custom { Self::CUSTOM } else { 0 };
         let uniform = if uniform { Self::UNIFORM } else { 0 };
-        let type_start = self.type_and_flags & !(Self::CUSTOM | Self::UNIFORM);
-        Layout {
-            type_and_flags: type_start | custom | uniform,
-            ..self
-        }
+        Layout(self.0 & !(Self::CUSTOM | Self::UNIFORM) | custom | uniform)
     }
 
     pub(crate) fn with_value(self, value: usize) -> Self {
-        Layout {
-            value: u16::try_from(value).unwrap_or(0),
-            ..self
-        }
+        let cleared = self.0 & !(0xffff << Self::VALUE);
+        Layout(cleared | Self::reach(value, 1 << 16) << Self::VALUE)
     }
 
     fn same_flags(self, other: Layout) -> bool {
-        (self.custom(), self.uniform()) == (other.custom(), other.uniform())
+        (self.0 ^ other.0) & (Self::CUSTOM | Self::UNIFORM) == 0
     }
 }
 
@@ -585,7 +590,7 @@ mod tests {
         assert_eq!(other_type.type_name(), Some(&double));
         assert_eq!(relationship.type_name(), None);
         assert!(custom.layout().custom() && !custom.layout().uniform());
-        assert_eq!(spaced.layout().value, 26);
+        assert_eq!(spaced.layout().value(), 26);
         assert!(!Arc::ptr_eq(
             &first.0,
             &table
@@ -620,12 +625,12 @@ mod tests {
     fn layouts_hold_what_they_reach() {
         let layout = Layout::new(70_000, Layout::TYPE_LIMIT, 65_535, true, true);
         assert_eq!(
-            (layout.name, layout.type_start(), layout.value),
+            (layout.name(), layout.type_start(), layout.value()),
             (0, 0, 65_535)
         );
         let layout = Layout::new(9, Layout::TYPE_LIMIT - 1, 70_000, true, true);
         assert_eq!(
-            (layout.name, layout.type_start(), layout.value),
+            (layout.name(), layout.type_start(), layout.value()),
             (9, Layout::TYPE_LIMIT - 1, 0)
         );
         assert!(layout.custom() && layout.uniform());

@@ -1236,7 +1236,7 @@ impl<'a> Reader<'a> {
         // A default written otherwise (`float a=1`) finds the key of its own layout.
         if let Some(slot) = &default
             && slot.span.end == statement.end
-            && (slot.span.start - start as u32) as usize != layout.value as usize
+            && (slot.span.start - start as u32) as usize != layout.value()
         {
             let written = layout.with_value(slot.span.start as usize - start);
             key = self
