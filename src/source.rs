@@ -202,21 +202,31 @@ fn line_starts(bytes: &[u8], base: u32) -> Vec<u32> {
     starts
 }
 
-/// Pushes [`line_starts`]. Lines of layer text are short (40 bytes on average in
-/// light-heavy layers), so a memchr per line (`match_indices`) spent most of its time
-/// starting up; this tests eight bytes at a time for a newline instead.
+/// Pushes [`line_starts`]. Lines of layer text are short (40 to 60 bytes), so a memchr
+/// per line (`match_indices`) spent most of its time starting up. Each 16 bytes are first
+/// asked whether they hold a newline at all (a fold the compiler makes a vector compare):
+/// most do not, and only those that do are searched eight bytes at a time.
 fn push_line_starts(bytes: &[u8], base: u32, starts: &mut Vec<u32>) {
-    let mut words = bytes.chunks_exact(8);
+    let mut chunks = bytes.chunks_exact(16);
     let mut base = base;
-    for word in &mut words {
-        let mut word = newline_bits(u64::from_le_bytes(word.try_into().unwrap_or_default()));
-        while word != 0 {
-            starts.push(base + word.trailing_zeros() / 8 + 1);
-            word &= word - 1;
+    for chunk in &mut chunks {
+        let Ok(chunk) = <&[u8; 16]>::try_from(chunk) else {
+            continue;
+        };
+        if chunk.iter().fold(false, |any, &b| any | (b == b'\n')) {
+            for (half, word) in chunk.chunks_exact(8).enumerate() {
+                let word = u64::from_le_bytes(word.try_into().unwrap_or_default());
+                let mut word = newline_bits(word);
+                let after = base + 8 * half as u32 + 1;
+                while word != 0 {
+                    starts.push(after + word.trailing_zeros() / 8);
+                    word &= word - 1;
+                }
+            }
         }
-        base += 8;
+        base += 16;
     }
-    let tail = words.remainder().iter().enumerate();
+    let tail = chunks.remainder().iter().enumerate();
     starts.extend(
         tail.filter(|&(_, &b)| b == b'\n')
             .map(|(i, _)| base + i as u32 + 1),
