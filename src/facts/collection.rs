@@ -170,6 +170,10 @@ pub struct MembershipQuery {
     /// Cycles met while building the query.
     pub include_cycle: bool,
     pub reference_cycle: bool,
+    /// Whether the membership is non-empty, once asked: the answer depends on the query
+    /// and the stage alone, and the lights sharing their schemas' fallback query (most
+    /// lights) would each walk the stage again for it.
+    includes_anything: OnceLock<bool>,
 }
 
 impl MembershipQuery {
@@ -450,6 +454,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             expression: resolved.expression.clone(),
             include_cycle,
             reference_cycle: resolved.cycle,
+            includes_anything: OnceLock::new(),
         }
     }
 
@@ -677,8 +682,11 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     /// this of every light on a stage costs far less than expanding each
     /// `includeRoot` collection to the whole stage.
     pub fn includes_anything(&self, prim: usize, name: &str) -> bool {
-        self.visit_included(prim, name, &mut |_| ControlFlow::Break(()))
-            .is_break()
+        let query = self.query(prim, name);
+        *query.includes_anything.get_or_init(|| {
+            self.visit_query(&query, &mut |_| ControlFlow::Break(()))
+                .is_break()
+        })
     }
 
     /// Hands every included path to `emit` (possibly more than once) until
@@ -689,10 +697,18 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         name: &str,
         emit: &mut dyn FnMut(String) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
-        let query = self.query(prim, name);
+        self.visit_query(&self.query(prim, name), emit)
+    }
+
+    /// [`Self::visit_included`] for a query at hand.
+    fn visit_query(
+        &self,
+        query: &MembershipQuery,
+        emit: &mut dyn FnMut(String) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
         match query.mode {
-            MembershipMode::Relationship => self.expand_rules(&query, emit),
-            MembershipMode::Expression => self.search_expression(&query, emit),
+            MembershipMode::Relationship => self.expand_rules(query, emit),
+            MembershipMode::Expression => self.search_expression(query, emit),
         }
     }
 
