@@ -10,7 +10,8 @@ use std::sync::{Arc, OnceLock};
 
 use crate::compose::{LayerId, Opinion, Prim, Stage};
 use crate::facts::collection::CollectionFacts;
-use crate::schema::{PrimDefinition, SchemaRegistry};
+use crate::rules::schema_support::AuthoredProperties;
+use crate::schema::{PrimDefinition, PropertyDef, SchemaRegistry};
 use crate::source::Span;
 
 pub mod config;
@@ -298,6 +299,8 @@ pub struct Context<'s, 'a> {
     collections: OnceLock<CollectionFacts<'s, 'a>>,
     /// Which prims are in the scene, see [`Context::in_scene`].
     in_scene: Vec<bool>,
+    /// Per prim, once asked: see [`Context::authored_definitions`].
+    authored_definitions: Vec<OnceLock<Box<[u32]>>>,
 }
 
 impl<'s, 'a> Context<'s, 'a> {
@@ -328,7 +331,35 @@ impl<'s, 'a> Context<'s, 'a> {
             definitions,
             collections: OnceLock::new(),
             in_scene,
+            authored_definitions: std::iter::repeat_with(OnceLock::new)
+                .take(stage.prims.len())
+                .collect(),
         }
+    }
+
+    /// The schema definition of each authored property of prim `id`, in
+    /// [`AuthoredProperties::iter`] order (None: the schemas define no such property).
+    /// Six rules judge every authored property against its definition: each name is
+    /// looked up once, not once per rule.
+    pub(crate) fn authored_definitions(
+        &self,
+        id: usize,
+    ) -> impl Iterator<Item = Option<&PropertyDef<'static>>> + '_ {
+        let definition = self.definition(id);
+        let positions = self.authored_definitions[id].get_or_init(|| {
+            AuthoredProperties::of(self.prim(id))
+                .iter()
+                .map(|(name, _)| {
+                    definition
+                        .property_position(name)
+                        .map_or(u32::MAX, |position| position as u32)
+                })
+                .collect()
+        });
+        let properties = definition.properties();
+        positions
+            .iter()
+            .map(move |&position| properties.get(position as usize))
     }
 
     /// Whether the prim is on the walk usd-core's validators make,
@@ -470,4 +501,56 @@ impl Context<'_, '_> {
 /// "at time 12" for a sample, "" for the default, to finish a message.
 pub fn at_time(time: Option<f64>) -> String {
     time.map_or_else(String::new, |t| format!(" at time {t}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shared lookups follow the authored properties' order on a prim whose opinions
+    /// author different names (merged first-seen, strongest first), and agree with a
+    /// lookup by name, undefined names included.
+    #[test]
+    fn authored_definitions_follow_the_authored_properties() {
+        let dir =
+            std::env::temp_dir().join(format!("luxlint-authored-defs-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join("lib.usda"),
+            "#usda 1.0\ndef RectLight \"L\" {\n float inputs:width = 2\n float custom:b = 1\n float inputs:intensity = 3\n}\n",
+        )
+        .unwrap();
+        let root = dir.join("root.usda");
+        std::fs::write(
+            &root,
+            "#usda 1.0\ndef RectLight \"L\" (references = @./lib.usda@</L>) {\n float custom:a = 1\n float inputs:intensity = 5\n float inputs:height = 4\n}\n",
+        )
+        .unwrap();
+        let mut layers = crate::compose::LayerSet::default();
+        let root = layers.load_closure(&root).unwrap();
+        let stage = Stage::compose(&layers, root);
+        let config = Config::default();
+        let ctx = Context::new(&stage, &config);
+        let id = stage.prim_id("/L").unwrap();
+        let authored = AuthoredProperties::of(ctx.prim(id));
+        let pairs: Vec<(&str, Option<&str>)> = authored
+            .iter()
+            .zip(ctx.authored_definitions(id))
+            .map(|((name, _), def)| (name, def.map(PropertyDef::name)))
+            .collect();
+        let by_name: Vec<(&str, Option<&str>)> = authored
+            .iter()
+            .map(|(name, _)| {
+                (
+                    name,
+                    ctx.definition(id).property(name).map(PropertyDef::name),
+                )
+            })
+            .collect();
+        assert_eq!(pairs, by_name);
+        assert_eq!(pairs.len(), 5);
+        assert!(pairs.contains(&("custom:a", None)));
+        assert!(pairs.contains(&("inputs:width", Some("inputs:width"))));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

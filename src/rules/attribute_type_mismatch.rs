@@ -98,9 +98,8 @@ impl Rule for AttributeTypeMismatch {
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let mut findings: Vec<Finding> = Vec::new();
         let mut by_site: HashMap<(LayerId, Span), usize> = HashMap::new();
-        for (prim, definition, authored) in traversed_with_properties(ctx) {
-            for (name, specs) in authored.iter() {
-                let defined = definition.property(name);
+        for (id, prim, authored) in traversed_with_properties(ctx) {
+            for ((name, specs), defined) in authored.iter().zip(ctx.authored_definitions(id)) {
                 // usd-core's `GetAttributes()`: a schema relationship is never an attribute,
                 // and an undefined property is whatever its strongest spec is.
                 let (expected, schema) = match defined {

@@ -51,10 +51,9 @@ impl Rule for InvalidToken {
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let stage = ctx.stage;
         let mut reported = Reported::default();
-        for (prim, definition, authored) in traversed_with_properties(ctx) {
-            for (name, specs) in authored.iter() {
-                let Some(allowed) = definition
-                    .property(name)
+        for (id, prim, authored) in traversed_with_properties(ctx) {
+            for ((name, specs), def) in authored.iter().zip(ctx.authored_definitions(id)) {
+                let Some(allowed) = def
                     .map(|def| def.allowed_tokens())
                     .filter(|allowed| !allowed.is_empty())
                 else {

@@ -102,8 +102,8 @@ impl Rule for LegacyInputName {
             }
             let definition = ctx.definition(id);
             let authored = AuthoredProperties::of(prim);
-            for (name, specs) in authored.iter() {
-                if name.starts_with(INPUTS) || definition.property(name).is_some() {
+            for ((name, specs), defined) in authored.iter().zip(ctx.authored_definitions(id)) {
+                if name.starts_with(INPUTS) || defined.is_some() {
                     continue;
                 }
                 prefixed.truncate(INPUTS.len());

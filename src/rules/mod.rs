@@ -35,7 +35,7 @@ pub mod normalize_degenerate_size;
 pub mod portal_outside_dome;
 pub mod redundant_fallback;
 pub mod runaway_composition;
-mod schema_support;
+pub(crate) mod schema_support;
 pub mod shadow_link_without_shadows;
 pub mod shadow_settings_inconsistent;
 pub mod shaping_ineffective;

@@ -83,10 +83,10 @@ impl Rule for RedundantFallback {
             if !ctx.in_scene(id) || !(ctx.has_applied(id, "LightAPI") || is_light_filter(ctx, id)) {
                 continue;
             }
-            let definition = ctx.definition(id);
             // One pass gives each name with its specs: no second lookup per name.
-            for (name, specs) in AuthoredProperties::of(prim).iter() {
-                let Some(def) = definition.property(name) else {
+            let authored = AuthoredProperties::of(prim);
+            for ((name, specs), def) in authored.iter().zip(ctx.authored_definitions(id)) {
+                let Some(def) = def else {
                     continue;
                 };
                 let Some(fallback) = def.fallback() else {

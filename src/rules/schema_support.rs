@@ -7,7 +7,6 @@ use std::collections::{HashMap, HashSet};
 
 use crate::compose::{LayerId, Prim, ResolvedProperty, ResolvedValue, Stage};
 use crate::lint::Context;
-use crate::schema::PrimDefinition;
 use crate::source::Span;
 use crate::usda::model::{PropertyKind, PropertySpec, SlotRef};
 
@@ -83,23 +82,18 @@ pub(crate) fn nearest<'c>(
     best.map(|(candidate, _)| candidate)
 }
 
-/// Every traversed prim with its definition and its authored properties: the walk of the
-/// rules that judge each authored property against the schema's.
+/// Every traversed prim with its id and its authored properties: the walk of the rules
+/// that judge each authored property against the schema's
+/// ([`Context::authored_definitions`]).
 pub(crate) fn traversed_with_properties<'c, 's: 'c, 'a>(
     ctx: &'c Context<'s, 'a>,
-) -> impl Iterator<
-    Item = (
-        &'s Prim<'a>,
-        &'c PrimDefinition<'static>,
-        AuthoredProperties<'a>,
-    ),
-> + 'c {
+) -> impl Iterator<Item = (usize, &'s Prim<'a>, AuthoredProperties<'a>)> + 'c {
     ctx.stage
         .prims
         .iter()
         .enumerate()
         .filter(|&(id, _)| ctx.in_scene(id))
-        .map(|(id, prim)| (prim, ctx.definition(id), AuthoredProperties::of(prim)))
+        .map(|(id, prim)| (id, prim, AuthoredProperties::of(prim)))
 }
 
 /// The (layer, span) pairs already reported by one rule on one stage: a spec shared by

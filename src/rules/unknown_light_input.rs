@@ -111,11 +111,11 @@ impl Rule for UnknownLightInput {
                 continue;
             }
             let definition = ctx.definition(id);
-            for (name, specs) in authored.iter() {
+            for ((name, specs), defined) in authored.iter().zip(ctx.authored_definitions(id)) {
                 let Some(input) = name.strip_prefix("inputs:") else {
                     continue;
                 };
-                if definition.property(name).is_some() || api.names.contains(name) {
+                if defined.is_some() || api.names.contains(name) {
                     continue;
                 }
                 // Only inputs no schema defines are looked for in a renderer's namespace.

@@ -65,11 +65,9 @@ impl Rule for VariabilityMismatch {
         let mut reported = Reported::default();
         // Asked only once a spec disagrees: most properties never need the answer.
         let mut lux_owned: HashMap<(&str, &str), bool> = HashMap::new();
-        for (prim, definition, authored) in traversed_with_properties(ctx) {
-            for (name, specs) in authored.iter() {
-                let Some(def) = definition
-                    .property(name)
-                    .filter(|def| def.kind() == SchemaPropertyKind::Attribute)
+        for (id, prim, authored) in traversed_with_properties(ctx) {
+            for ((name, specs), def) in authored.iter().zip(ctx.authored_definitions(id)) {
+                let Some(def) = def.filter(|def| def.kind() == SchemaPropertyKind::Attribute)
                 else {
                     continue;
                 };

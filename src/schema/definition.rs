@@ -131,17 +131,13 @@ impl NameSlots {
         (mixed >> 32) as usize
     }
 
-    fn find<'d, 'r>(
-        &self,
-        properties: &'d [PropertyDef<'r>],
-        name: &str,
-    ) -> Option<&'d PropertyDef<'r>> {
+    fn position(&self, properties: &[PropertyDef<'_>], name: &str) -> Option<usize> {
         let mask = self.0.len() - 1;
         let mut slot = Self::home(name) & mask;
         loop {
-            let property = properties.get((self.0[slot] as usize).checked_sub(1)?)?;
-            if property.name() == name {
-                return Some(property);
+            let position = (self.0[slot] as usize).checked_sub(1)?;
+            if properties.get(position)?.name() == name {
+                return Some(position);
             }
             slot = (slot + 1) & mask;
         }
@@ -161,7 +157,12 @@ impl<'r> PrimDefinition<'r> {
 
     /// The property named `name`, if the definition has it.
     pub fn property(&self, name: &str) -> Option<&PropertyDef<'r>> {
-        self.slots.find(&self.properties, name)
+        self.properties.get(self.property_position(name)?)
+    }
+
+    /// The position of the property named `name` in [`Self::properties`].
+    pub fn property_position(&self, name: &str) -> Option<usize> {
+        self.slots.position(&self.properties, name)
     }
 
     /// Every property, sorted by name.
