@@ -37,7 +37,7 @@
 
 use glam::DMat4;
 
-use crate::compose::{LayerId, Prim, ResolvedProperty, Stage};
+use crate::compose::{LayerId, OpinionSpecs, Prim, ResolvedProperty, Stage};
 use crate::facts::emission::{
     Emission, EmissionInputs, Factor, LightShape, MeshError, MeshGeometry, compute_emission,
 };
@@ -99,7 +99,17 @@ pub struct Authored {
 /// The value `UsdAttribute::Get(time)` returns before fallbacks: None when nothing is
 /// authored (or it is a relationship) and when the winning opinion is a block.
 pub fn value_at(stage: &Stage<'_>, prim: &Prim<'_>, name: &str, time: Time) -> Option<Authored> {
-    let specs = attribute_specs(stage, prim, name);
+    value_of(stage, prim, stage.property(prim, name).as_ref(), time)
+}
+
+/// [`value_at`] for an attribute already resolved (None: nothing authored).
+fn value_of<'a>(
+    stage: &Stage<'a>,
+    prim: &Prim<'a>,
+    property: Option<&ResolvedProperty<'a>>,
+    time: Time,
+) -> Option<Authored> {
+    let specs = AttributeSpecs { prim, property };
     let spec = match time {
         Time::Default => specs.iter().find(|s| s.spec.has_default())?,
         Time::At(_) => specs.iter().find(|s| s.answers_numeric_times())?,
@@ -120,7 +130,11 @@ pub fn value_at(stage: &Stage<'_>, prim: &Prim<'_>, name: &str, time: Time) -> O
 /// then each sample of the spec that answers at numeric times (none when a stronger
 /// default hides them), in stage time order. Blocks are kept as [`Value::Blocked`].
 pub fn authored_values(stage: &Stage<'_>, prim: &Prim<'_>, name: &str) -> Vec<Authored> {
-    let specs = attribute_specs(stage, prim, name);
+    let property = stage.property(prim, name);
+    let specs = AttributeSpecs {
+        prim,
+        property: property.as_ref(),
+    };
     if specs.property.is_none() {
         return Vec::new();
     }
@@ -184,28 +198,17 @@ impl AttributeSpec<'_> {
     }
 }
 
-/// The attribute specs of `name`, strongest first (none if it is a relationship).
+/// The attribute specs of one property, strongest first (none if it is a relationship).
 /// Gathered lazily: emission reads ask for ten attributes of every light at every
 /// time, and a vector per ask was a fifth of the allocations of a check.
-fn attribute_specs<'p, 'a>(
-    stage: &Stage<'a>,
-    prim: &'p Prim<'a>,
-    name: &str,
-) -> AttributeSpecs<'p, 'a> {
-    AttributeSpecs {
-        prim,
-        property: stage.property(prim, name),
-    }
-}
-
 struct AttributeSpecs<'p, 'a> {
     prim: &'p Prim<'a>,
-    property: Option<ResolvedProperty<'a>>,
+    property: Option<&'p ResolvedProperty<'a>>,
 }
 
 impl<'a> AttributeSpecs<'_, 'a> {
     fn iter(&self) -> impl Iterator<Item = AttributeSpec<'a>> + '_ {
-        let specs = self.property.as_ref().map_or(&[][..], |p| &p.specs[..]);
+        let specs = self.property.map_or(&[][..], |p| &p.specs[..]);
         specs.iter().map_while(|&(opinion, spec)| {
             Some(AttributeSpec {
                 layer: self.prim.opinions[opinion].layer,
@@ -234,7 +237,11 @@ pub fn sample_times(stage: &Stage<'_>, prim: &Prim<'_>, name: &str) -> Vec<f64> 
     if !sampled {
         return Vec::new();
     }
-    let specs = attribute_specs(stage, prim, name);
+    let property = stage.property(prim, name);
+    let specs = AttributeSpecs {
+        prim,
+        property: property.as_ref(),
+    };
     let Some(spec) = specs.iter().find(|s| s.answers_numeric_times()) else {
         return Vec::new();
     };
@@ -696,10 +703,21 @@ struct Reader<'s, 'a, 'r> {
     time: Time,
 }
 
-impl Reader<'_, '_, '_> {
+impl<'a> Reader<'_, 'a, '_> {
     /// The authored value if `convert` accepts it, else the fallback (if it converts).
     fn input<T>(&self, name: &str, convert: fn(&Value) -> Option<T>) -> Option<Input<T>> {
-        if let Some(authored) = value_at(self.stage, self.prim, name, self.time)
+        let property = self.stage.property(self.prim, name);
+        self.resolve(name, property.as_ref(), convert)
+    }
+
+    /// [`Self::input`] of an attribute already resolved (None: nothing authored).
+    fn resolve<T>(
+        &self,
+        name: &str,
+        property: Option<&ResolvedProperty<'a>>,
+        convert: fn(&Value) -> Option<T>,
+    ) -> Option<Input<T>> {
+        if let Some(authored) = value_of(self.stage, self.prim, property, self.time)
             && let Some(value) = convert(&authored.value)
         {
             return Some(Input {
@@ -713,17 +731,30 @@ impl Reader<'_, '_, '_> {
             source: None,
         })
     }
+}
+
+/// A [`Reader`] of a light whose [`InputSpecs`] are gathered.
+struct LightReader<'s, 'a, 'r> {
+    reader: Reader<'s, 'a, 'r>,
+    specs: &'s InputSpecs<'a>,
+}
+
+impl LightReader<'_, '_, '_> {
+    fn input<T>(&self, read: Read, convert: fn(&Value) -> Option<T>) -> Option<Input<T>> {
+        self.reader
+            .resolve(READ_NAMES[read as usize], self.specs.get(read), convert)
+    }
 
     /// A real input; with no authored value nor fallback, `otherwise`.
-    fn real(&self, name: &str, otherwise: f64) -> Input<f64> {
-        self.input(name, Value::as_f64).unwrap_or(Input {
+    fn real(&self, read: Read, otherwise: f64) -> Input<f64> {
+        self.input(read, Value::as_f64).unwrap_or(Input {
             value: otherwise,
             source: None,
         })
     }
 
-    fn size(&self, name: &str) -> Option<Input<f64>> {
-        self.input(name, Value::as_f64)
+    fn size(&self, read: Read) -> Option<Input<f64>> {
+        self.input(read, Value::as_f64)
     }
 }
 
@@ -767,56 +798,171 @@ pub fn light_inputs(
     let prim = &stage.prims[id];
     let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
     let family = Family::of(stage, registry, id);
-    read_inputs(stage, registry, id, &definition, family, time)
+    let specs = InputSpecs::of(prim);
+    read_inputs(stage, registry, id, &definition, family, time, &specs)
 }
 
-/// [`light_inputs`] with the prim's definition and family already looked up.
-fn read_inputs(
-    stage: &Stage<'_>,
+/// The attributes [`read_inputs`] reads: LightAPI's emission inputs, every family's
+/// size inputs and a mesh light's geometry; each name's position in [`READ_NAMES`].
+#[derive(Clone, Copy)]
+enum Read {
+    Intensity,
+    Exposure,
+    Color,
+    EnableColorTemperature,
+    ColorTemperature,
+    Normalize,
+    Width,
+    Height,
+    Radius,
+    Length,
+    Angle,
+    Points,
+    FaceVertexCounts,
+    FaceVertexIndices,
+}
+
+/// The names of [`Read`], in its order.
+const READ_NAMES: [&str; 14] = [
+    "inputs:intensity",
+    "inputs:exposure",
+    "inputs:color",
+    "inputs:enableColorTemperature",
+    "inputs:colorTemperature",
+    "inputs:normalize",
+    "inputs:width",
+    "inputs:height",
+    "inputs:radius",
+    "inputs:length",
+    "inputs:angle",
+    "points",
+    "faceVertexCounts",
+    "faceVertexIndices",
+];
+
+/// The specs of a light's [`READ_NAMES`], gathered in one pass over its opinions'
+/// properties: looked up name by name, at every time read, they were a third of the
+/// reads' cost (a lookup scans a small prim's properties).
+struct InputSpecs<'a>([Option<ResolvedProperty<'a>>; READ_NAMES.len()]);
+
+impl<'a> InputSpecs<'a> {
+    fn of(prim: &Prim<'a>) -> Self {
+        let mut found: [Option<ResolvedProperty<'a>>; READ_NAMES.len()] = Default::default();
+        for (opinion, o) in prim.opinions.iter().enumerate() {
+            // A spec holds each name once, so each opinion adds at most one spec a name,
+            // in opinion order (strongest first), as `Stage::property` finds them.
+            for spec in &o.spec.properties {
+                let Some(at) = read_position(spec.name()) else {
+                    continue;
+                };
+                let item = (opinion, spec);
+                match &mut found[at] {
+                    None => {
+                        found[at] = Some(ResolvedProperty {
+                            specs: OpinionSpecs::One([item]),
+                        })
+                    }
+                    Some(property) => match &mut property.specs {
+                        OpinionSpecs::One([first]) => {
+                            property.specs = OpinionSpecs::Many(vec![*first, item]);
+                        }
+                        OpinionSpecs::Many(items) => items.push(item),
+                    },
+                }
+            }
+        }
+        InputSpecs(found)
+    }
+
+    /// The resolved property, if authored.
+    fn get(&self, read: Read) -> Option<&ResolvedProperty<'a>> {
+        self.0[read as usize].as_ref()
+    }
+}
+
+/// The position of `name` in [`READ_NAMES`]. One byte picks the candidates and one
+/// comparison confirms: most authored names are not read, and comparing each with every
+/// name of the list cost as much as the lookups it replaces.
+fn read_position(name: &str) -> Option<usize> {
+    let candidates: &[usize] = match name.as_bytes() {
+        [b'i', b'n', b'p', b'u', b't', b's', b':', first, ..] => match first {
+            b'i' => &[0],
+            b'e' => &[1, 3],
+            b'c' => &[2, 4],
+            b'n' => &[5],
+            b'w' => &[6],
+            b'h' => &[7],
+            b'r' => &[8],
+            b'l' => &[9],
+            b'a' => &[10],
+            _ => &[],
+        },
+        [b'p', ..] => &[11],
+        [b'f', ..] => &[12, 13],
+        _ => &[],
+    };
+    candidates
+        .iter()
+        .copied()
+        .find(|&at| READ_NAMES[at] == name)
+}
+
+/// [`light_inputs`] with the prim's definition and family already looked up, and its
+/// [`InputSpecs`] gathered.
+fn read_inputs<'a>(
+    stage: &Stage<'a>,
     registry: &'static SchemaRegistry,
     id: usize,
     definition: &PrimDefinition<'_>,
     family: Family,
     time: Time,
+    specs: &InputSpecs<'a>,
 ) -> LightInputs {
     let prim = &stage.prims[id];
-    let reader = Reader {
-        stage,
-        prim,
-        definition,
-        time,
+    let reader = LightReader {
+        reader: Reader {
+            stage,
+            prim,
+            definition,
+            time,
+        },
+        specs,
     };
     let neutral = EmissionInputs::new(LightShape::Unsized);
     let normalize = reader
-        .input("inputs:normalize", Value::as_bool)
+        .input(Read::Normalize, Value::as_bool)
         .unwrap_or(Input {
             value: neutral.normalize,
             source: None,
         });
     let shape = match family {
         Family::Rect => reader
-            .size("inputs:width")
-            .zip(reader.size("inputs:height"))
+            .size(Read::Width)
+            .zip(reader.size(Read::Height))
             .map(|(width, height)| ShapeInputs::Rect { width, height }),
         Family::Disk => reader
-            .size("inputs:radius")
+            .size(Read::Radius)
             .map(|radius| ShapeInputs::Disk { radius }),
         Family::Sphere => reader
-            .size("inputs:radius")
+            .size(Read::Radius)
             .map(|radius| ShapeInputs::Sphere { radius }),
         Family::Cylinder => reader
-            .size("inputs:length")
-            .zip(reader.size("inputs:radius"))
+            .size(Read::Length)
+            .zip(reader.size(Read::Radius))
             .map(|(length, radius)| ShapeInputs::Cylinder { length, radius }),
         Family::Distant => reader
-            .size("inputs:angle")
+            .size(Read::Angle)
             .map(|angle| ShapeInputs::Distant { angle }),
         Family::Mesh => Some(ShapeInputs::Mesh(normalize.value.then(|| {
             // Mesh has no fallback geometry: unauthored arrays are empty.
             MeshInputs {
-                points: reader.input("points", points).unwrap_or_default(),
-                face_vertex_counts: reader.input("faceVertexCounts", ints).unwrap_or_default(),
-                face_vertex_indices: reader.input("faceVertexIndices", ints).unwrap_or_default(),
+                points: reader.input(Read::Points, points).unwrap_or_default(),
+                face_vertex_counts: reader
+                    .input(Read::FaceVertexCounts, ints)
+                    .unwrap_or_default(),
+                face_vertex_indices: reader
+                    .input(Read::FaceVertexIndices, ints)
+                    .unwrap_or_default(),
             }
         }))),
         Family::Dome => Some(ShapeInputs::DomeFamily),
@@ -825,19 +971,19 @@ fn read_inputs(
     .unwrap_or(ShapeInputs::Unsized);
     LightInputs {
         time,
-        intensity: reader.real("inputs:intensity", neutral.intensity),
-        exposure: reader.real("inputs:exposure", neutral.exposure),
-        color: reader.input("inputs:color", color3).unwrap_or(Input {
+        intensity: reader.real(Read::Intensity, neutral.intensity),
+        exposure: reader.real(Read::Exposure, neutral.exposure),
+        color: reader.input(Read::Color, color3).unwrap_or(Input {
             value: neutral.color,
             source: None,
         }),
         enable_color_temperature: reader
-            .input("inputs:enableColorTemperature", Value::as_bool)
+            .input(Read::EnableColorTemperature, Value::as_bool)
             .unwrap_or(Input {
                 value: neutral.enable_color_temperature,
                 source: None,
             }),
-        color_temperature: reader.real("inputs:colorTemperature", neutral.color_temperature),
+        color_temperature: reader.real(Read::ColorTemperature, neutral.color_temperature),
         normalize,
         shape,
         world: world_at(stage, registry, id, time),
@@ -1051,6 +1197,7 @@ pub fn evaluations(
 ) -> Vec<Evaluation> {
     let prim = &stage.prims[id];
     let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
+    let specs = InputSpecs::of(prim);
     std::iter::once(Time::Default)
         .chain(
             evaluation_times(stage, id, family)
@@ -1058,7 +1205,7 @@ pub fn evaluations(
                 .map(Time::At),
         )
         .map(|time| {
-            let inputs = read_inputs(stage, registry, id, &definition, family, time);
+            let inputs = read_inputs(stage, registry, id, &definition, family, time, &specs);
             let emission = inputs.emission();
             Evaluation { inputs, emission }
         })
@@ -1069,6 +1216,57 @@ pub fn evaluations(
 mod tests {
     use super::*;
     use crate::value::Precision;
+
+    /// The gathered specs are those `Stage::property` finds, opinion by opinion, on a
+    /// light whose opinions author different inputs (and names no input read shares).
+    #[test]
+    fn gathered_input_specs_are_the_looked_up_ones() {
+        let dir = std::env::temp_dir().join(format!("luxlint-input-specs-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join("lib.usda"),
+            "#usda 1.0\ndef RectLight \"L\" {\n float inputs:width = 2\n float inputs:intensity = 3\n color3f inputs:color = (1, 0, 0)\n float inputs:i = 1\n}\n",
+        )
+        .unwrap();
+        let root = dir.join("root.usda");
+        std::fs::write(
+            &root,
+            "#usda 1.0\ndef RectLight \"L\" (references = @./lib.usda@</L>) {\n float inputs:intensity = 5\n float inputs:height = 4\n float inputs:colorTemperatureX = 1\n}\n",
+        )
+        .unwrap();
+        let mut layers = crate::compose::LayerSet::default();
+        let root = layers.load_closure(&root).unwrap();
+        let stage = Stage::compose(&layers, root);
+        let prim = &stage.prims[stage.prim_id("/L").unwrap()];
+        assert_eq!(prim.opinions.len(), 2);
+        let specs = InputSpecs::of(prim);
+        let key = |property: Option<&ResolvedProperty<'_>>| -> Vec<(usize, *const PropertySpec)> {
+            property.map_or(Vec::new(), |p| {
+                p.specs.iter().map(|&(o, s)| (o, s as *const _)).collect()
+            })
+        };
+        let mut authored = 0;
+        for (at, name) in READ_NAMES.iter().enumerate() {
+            assert_eq!(read_position(name), Some(at));
+            let gathered = specs.0[at].as_ref();
+            let looked_up = stage.property(prim, name);
+            assert_eq!(key(gathered), key(looked_up.as_ref()), "{name}");
+            authored += usize::from(gathered.is_some());
+        }
+        assert_eq!(authored, 4);
+        assert_eq!(key(specs.0[Read::Intensity as usize].as_ref()).len(), 2);
+        for other in [
+            "inputs:i",
+            "inputs:colorTemperatureX",
+            "inputs:",
+            "p",
+            "",
+            "xformOpOrder",
+        ] {
+            assert_eq!(read_position(other), None, "{other}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn numbers_read_well_in_messages() {
