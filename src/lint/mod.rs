@@ -284,6 +284,14 @@ pub trait Rule: Sync {
     fn check_light(&self, _ctx: &Context, _light: &Light, _out: &mut Vec<Diagnostic>) {}
 }
 
+/// For each prim, the position in its definition's properties of each of its authored
+/// properties' definitions, in [`AuthoredProperties::iter`] order (`u32::MAX`: none).
+struct AuthoredDefinitions {
+    /// Where each prim's positions start, by prim id, and then where the last one's end.
+    starts: Vec<u32>,
+    positions: Vec<u32>,
+}
+
 /// What rules read: the composed stage, the schema registry and the rule's options.
 pub struct Context<'s, 'a> {
     pub stage: &'s Stage<'a>,
@@ -299,8 +307,8 @@ pub struct Context<'s, 'a> {
     collections: OnceLock<CollectionFacts<'s, 'a>>,
     /// Which prims are in the scene, see [`Context::in_scene`].
     in_scene: Vec<bool>,
-    /// Per prim, once asked: see [`Context::authored_definitions`].
-    authored_definitions: Vec<OnceLock<Box<[u32]>>>,
+    /// Once asked, for every prim: see [`Context::authored_definitions`].
+    authored_definitions: OnceLock<AuthoredDefinitions>,
 }
 
 impl<'s, 'a> Context<'s, 'a> {
@@ -331,9 +339,7 @@ impl<'s, 'a> Context<'s, 'a> {
             definitions,
             collections: OnceLock::new(),
             in_scene,
-            authored_definitions: std::iter::repeat_with(OnceLock::new)
-                .take(stage.prims.len())
-                .collect(),
+            authored_definitions: OnceLock::new(),
         }
     }
 
@@ -345,19 +351,30 @@ impl<'s, 'a> Context<'s, 'a> {
         &self,
         id: usize,
     ) -> impl Iterator<Item = Option<&PropertyDef<'static>>> + '_ {
-        let definition = self.definition(id);
-        let positions = self.authored_definitions[id].get_or_init(|| {
-            AuthoredProperties::of(self.prim(id))
-                .iter()
-                .map(|(name, _)| {
-                    definition
-                        .property_position(name)
-                        .map_or(u32::MAX, |position| position as u32)
-                })
-                .collect()
+        let table = self.authored_definitions.get_or_init(|| {
+            // One table for the stage: a vector per prim cost 90 bytes a prim (20 MB on
+            // the 100 MB light-heavy layer), the table 4 bytes a property and a prim.
+            let mut table = AuthoredDefinitions {
+                starts: Vec::with_capacity(self.stage.prims.len() + 1),
+                positions: Vec::new(),
+            };
+            for (id, prim) in self.stage.prims.iter().enumerate() {
+                table.starts.push(table.positions.len() as u32);
+                let definition = self.definition(id);
+                table
+                    .positions
+                    .extend(AuthoredProperties::of(prim).iter().map(|(name, _)| {
+                        definition
+                            .property_position(name)
+                            .map_or(u32::MAX, |position| position as u32)
+                    }));
+            }
+            table.starts.push(table.positions.len() as u32);
+            table
         });
-        let properties = definition.properties();
-        positions
+        let (start, end) = (table.starts[id] as usize, table.starts[id + 1] as usize);
+        let properties = self.definition(id).properties();
+        table.positions[start..end]
             .iter()
             .map(move |&position| properties.get(position as usize))
     }
