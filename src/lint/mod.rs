@@ -10,7 +10,8 @@ use std::sync::{Arc, OnceLock};
 
 use crate::compose::{LayerId, Opinion, Prim, Stage};
 use crate::facts::collection::CollectionFacts;
-use crate::schema::{PrimDefinition, SchemaRegistry};
+use crate::rules::schema_support::AuthoredProperties;
+use crate::schema::{PrimDefinition, PropertyDef, SchemaRegistry};
 use crate::source::Span;
 
 pub mod config;
@@ -283,6 +284,14 @@ pub trait Rule: Sync {
     fn check_light(&self, _ctx: &Context, _light: &Light, _out: &mut Vec<Diagnostic>) {}
 }
 
+/// For each prim, the position in its definition's properties of each of its authored
+/// properties' definitions, in [`AuthoredProperties::iter`] order (`u32::MAX`: none).
+struct AuthoredDefinitions {
+    /// Where each prim's positions start, by prim id, and then where the last one's end.
+    starts: Vec<u32>,
+    positions: Vec<u32>,
+}
+
 /// What rules read: the composed stage, the schema registry and the rule's options.
 pub struct Context<'s, 'a> {
     pub stage: &'s Stage<'a>,
@@ -298,6 +307,8 @@ pub struct Context<'s, 'a> {
     collections: OnceLock<CollectionFacts<'s, 'a>>,
     /// Which prims are in the scene, see [`Context::in_scene`].
     in_scene: Vec<bool>,
+    /// Once asked, for every prim: see [`Context::authored_definitions`].
+    authored_definitions: OnceLock<AuthoredDefinitions>,
 }
 
 impl<'s, 'a> Context<'s, 'a> {
@@ -328,7 +339,44 @@ impl<'s, 'a> Context<'s, 'a> {
             definitions,
             collections: OnceLock::new(),
             in_scene,
+            authored_definitions: OnceLock::new(),
         }
+    }
+
+    /// The schema definition of each authored property of prim `id`, in
+    /// [`AuthoredProperties::iter`] order (None: the schemas define no such property).
+    /// Six rules judge every authored property against its definition: each name is
+    /// looked up once, not once per rule.
+    pub(crate) fn authored_definitions(
+        &self,
+        id: usize,
+    ) -> impl Iterator<Item = Option<&PropertyDef<'static>>> + '_ {
+        let table = self.authored_definitions.get_or_init(|| {
+            // One table for the stage: a vector per prim cost 90 bytes a prim (20 MB on
+            // the 100 MB light-heavy layer), the table 4 bytes a property and a prim.
+            let mut table = AuthoredDefinitions {
+                starts: Vec::with_capacity(self.stage.prims.len() + 1),
+                positions: Vec::new(),
+            };
+            for (id, prim) in self.stage.prims.iter().enumerate() {
+                table.starts.push(table.positions.len() as u32);
+                let definition = self.definition(id);
+                table
+                    .positions
+                    .extend(AuthoredProperties::of(prim).iter().map(|(name, _)| {
+                        definition
+                            .property_position(name)
+                            .map_or(u32::MAX, |position| position as u32)
+                    }));
+            }
+            table.starts.push(table.positions.len() as u32);
+            table
+        });
+        let (start, end) = (table.starts[id] as usize, table.starts[id + 1] as usize);
+        let properties = self.definition(id).properties();
+        table.positions[start..end]
+            .iter()
+            .map(move |&position| properties.get(position as usize))
     }
 
     /// Whether the prim is on the walk usd-core's validators make,
@@ -470,4 +518,56 @@ impl Context<'_, '_> {
 /// "at time 12" for a sample, "" for the default, to finish a message.
 pub fn at_time(time: Option<f64>) -> String {
     time.map_or_else(String::new, |t| format!(" at time {t}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shared lookups follow the authored properties' order on a prim whose opinions
+    /// author different names (merged first-seen, strongest first), and agree with a
+    /// lookup by name, undefined names included.
+    #[test]
+    fn authored_definitions_follow_the_authored_properties() {
+        let dir =
+            std::env::temp_dir().join(format!("luxlint-authored-defs-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join("lib.usda"),
+            "#usda 1.0\ndef RectLight \"L\" {\n float inputs:width = 2\n float custom:b = 1\n float inputs:intensity = 3\n}\n",
+        )
+        .unwrap();
+        let root = dir.join("root.usda");
+        std::fs::write(
+            &root,
+            "#usda 1.0\ndef RectLight \"L\" (references = @./lib.usda@</L>) {\n float custom:a = 1\n float inputs:intensity = 5\n float inputs:height = 4\n}\n",
+        )
+        .unwrap();
+        let mut layers = crate::compose::LayerSet::default();
+        let root = layers.load_closure(&root).unwrap();
+        let stage = Stage::compose(&layers, root);
+        let config = Config::default();
+        let ctx = Context::new(&stage, &config);
+        let id = stage.prim_id("/L").unwrap();
+        let authored = AuthoredProperties::of(ctx.prim(id));
+        let pairs: Vec<(&str, Option<&str>)> = authored
+            .iter()
+            .zip(ctx.authored_definitions(id))
+            .map(|((name, _), def)| (name, def.map(PropertyDef::name)))
+            .collect();
+        let by_name: Vec<(&str, Option<&str>)> = authored
+            .iter()
+            .map(|(name, _)| {
+                (
+                    name,
+                    ctx.definition(id).property(name).map(PropertyDef::name),
+                )
+            })
+            .collect();
+        assert_eq!(pairs, by_name);
+        assert_eq!(pairs.len(), 5);
+        assert!(pairs.contains(&("custom:a", None)));
+        assert!(pairs.contains(&("inputs:width", Some("inputs:width"))));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
