@@ -1522,6 +1522,27 @@ impl<'a> Indexer<'a> {
         true
     }
 
+    /// The layer stacks this indexer numbered, by root layer (the stage's own as `None`),
+    /// for [`Self::adopt`]: a fork numbers the stacks it opens in the order it meets them.
+    pub fn stack_roots(&self) -> Vec<Option<LayerId>> {
+        let stage = |id: StackId| (id != self.root_stack).then_some(self.stacks[id].root);
+        (0..self.stacks.len()).map(stage).collect()
+    }
+
+    /// Takes in the index of the instance `prim` made by a fork whose
+    /// [`Self::stack_roots`] are `roots`, so that this indexer can compose below it: its
+    /// nodes get this indexer's stack ids (opening the stacks it has not met at `prim`),
+    /// and the prim counts as instanceable to the nested builds below it.
+    pub fn adopt(&mut self, roots: &[Option<LayerId>], index: &mut PrimIndex, prim: &str) {
+        self.instanceable_prims.insert(prim.to_string());
+        for node in &mut index.nodes {
+            node.stack = match roots[node.stack] {
+                None => self.root_stack,
+                Some(root) => self.stack(root, prim),
+            };
+        }
+    }
+
     /// Whether `more` work on top of this indexer's leaves the budget unexhausted.
     pub fn budget_covers(&self, more: u64) -> bool {
         self.work.saturating_add(more) <= self.work_budget

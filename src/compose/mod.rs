@@ -317,6 +317,17 @@ struct Flags {
     depth: usize,
 }
 
+/// An instance met on the walk, its children not yet composed: usd-core composes them
+/// only if no instance it registered before has the same key (see
+/// [`Stage::compose_instances`]).
+struct Instance {
+    id: usize,
+    key: InstanceKey,
+    index: PrimIndex,
+    /// The instance's own namespace depth.
+    depth: usize,
+}
+
 /// A prim whose children are being composed, as they see it.
 #[derive(Clone, Copy)]
 struct Parent<'p, 'a> {
@@ -430,8 +441,8 @@ fn push_opinions<'a>(
 }
 
 /// A prim's index as composing it and its children needs it. One lives on the stack per
-/// level of the walk and none in a collection: boxing the larger variant would cost an
-/// allocation per prim.
+/// level of the walk (an instance's is kept until its children are composed): boxing
+/// the larger variant would cost an allocation per prim.
 #[allow(clippy::large_enum_variant)]
 enum Composed<'a> {
     /// Its root node alone, held without its path (the full index is made only for a
@@ -578,8 +589,8 @@ impl<'a> Stage<'a> {
             flags: &root_flags,
         };
         stage.visit_children(&mut indexer, &parent, &names, &mut instances, &split);
+        stage.compose_instances(&mut indexer, instances, &split);
         stage.errors = std::mem::take(&mut indexer.errors);
-        stage.share_prototypes(&instances);
         stage.keep_first_errors();
         stage.index_paths();
         stage.worlds = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
@@ -606,7 +617,7 @@ impl<'a> Stage<'a> {
         parent: &Parent<'_, 'a>,
         index: Composed<'a>,
         path: PrimPath,
-        instances: &mut Vec<(usize, InstanceKey)>,
+        instances: &mut Vec<Instance>,
         split: &Split,
     ) {
         let parent_flags = parent.flags;
@@ -633,9 +644,6 @@ impl<'a> Stage<'a> {
         let defined = parent_flags.defined && specifier != Specifier::Over;
         let is_abstract = parent_flags.is_abstract || specifier == Specifier::Class;
         let id = self.prims.len();
-        if let (true, Composed::Full(index)) = (instance, &index) {
-            instances.push((id, indexer.instance_key(index)));
-        }
         self.prims.push(Prim {
             path,
             parent: parent.id,
@@ -659,38 +667,53 @@ impl<'a> Stage<'a> {
         if !active {
             return;
         }
+        let index = match (instance, index) {
+            // Its children wait for usd-core's registration order (compose_instances).
+            (true, Composed::Full(index)) => {
+                instances.push(Instance {
+                    id,
+                    key: indexer.instance_key(&index),
+                    index,
+                    depth: parent_flags.depth,
+                });
+                return;
+            }
+            (_, index) => index,
+        };
+        let flags = Flags {
+            defined,
+            is_abstract,
+            in_instance: parent_flags.in_instance,
+            depth: parent_flags.depth + 1,
+        };
+        self.visit_below(indexer, id, &index, flags, instances, split);
+    }
+
+    /// Composes the children of prim `id`, whose index is `index`, with `flags`.
+    fn visit_below(
+        &mut self,
+        indexer: &mut Indexer<'a>,
+        id: usize,
+        index: &Composed<'a>,
+        flags: Flags,
+        instances: &mut Vec<Instance>,
+        split: &Split,
+    ) {
         let names = index.child_names(indexer);
         if names.is_empty() {
             return;
         }
         let path = self.prims[id].path.clone();
-        if parent_flags.depth >= indexer.namespace_limit {
+        if flags.depth > indexer.namespace_limit {
             if let Some(origin) = index.any_source() {
                 indexer.report_capacity(origin, &path.text());
             }
             return;
         }
-        // An instance's children are its prototype's: their flags start over as below
-        // a root prim.
-        let flags = if instance {
-            Flags {
-                defined: true,
-                is_abstract: false,
-                in_instance: true,
-                depth: parent_flags.depth + 1,
-            }
-        } else {
-            Flags {
-                defined,
-                is_abstract,
-                in_instance: parent_flags.in_instance,
-                depth: parent_flags.depth + 1,
-            }
-        };
         let children_parent = Parent {
             id: Some(id),
             path: &path,
-            index: &index,
+            index,
             flags: &flags,
         };
         self.visit_children(indexer, &children_parent, &names, instances, split);
@@ -703,7 +726,7 @@ impl<'a> Stage<'a> {
         indexer: &mut Indexer<'a>,
         parent: &Parent<'_, 'a>,
         names: &[String],
-        instances: &mut Vec<(usize, InstanceKey)>,
+        instances: &mut Vec<Instance>,
         split: &Split,
     ) {
         if split.divides(names.len()) {
@@ -739,7 +762,7 @@ impl<'a> Stage<'a> {
         indexer: &mut Indexer<'a>,
         parent: &Parent<'_, 'a>,
         names: &[String],
-        instances: &mut Vec<(usize, InstanceKey)>,
+        instances: &mut Vec<Instance>,
         split: &Split,
     ) {
         let parts = split.parts(names.len());
@@ -784,10 +807,17 @@ impl<'a> Stage<'a> {
         self.prims
             .reserve(done.iter().flatten().map(|(prims, ..)| prims.len()).sum());
         for (range, part) in parts.iter().zip(done) {
-            let joined = part.and_then(|(prims, part_instances, fork)| {
-                indexer
-                    .join(fork, forked_at)
-                    .then_some((prims, part_instances))
+            let joined = part.and_then(|(prims, mut part_instances, fork)| {
+                // The instances' children are composed later, by this indexer.
+                let roots = fork.stack_roots();
+                if !indexer.join(fork, forked_at) {
+                    return None;
+                }
+                for instance in &mut part_instances {
+                    let at = prims[instance.id].path.text();
+                    indexer.adopt(&roots, &mut instance.index, &at);
+                }
+                Some((prims, part_instances))
             });
             let Some((prims, part_instances)) = joined else {
                 let rest = &names[range.start..];
@@ -804,11 +834,14 @@ impl<'a> Stage<'a> {
         &mut self,
         parent: Option<usize>,
         prims: Vec<Prim<'a>>,
-        part_instances: Vec<(usize, InstanceKey)>,
-        instances: &mut Vec<(usize, InstanceKey)>,
+        part_instances: Vec<Instance>,
+        instances: &mut Vec<Instance>,
     ) {
         let base = self.prims.len();
-        instances.extend(part_instances.into_iter().map(|(id, key)| (base + id, key)));
+        instances.extend(part_instances.into_iter().map(|instance| Instance {
+            id: base + instance.id,
+            ..instance
+        }));
         for (id, mut prim) in prims.into_iter().enumerate() {
             for child in &mut prim.children {
                 *child += base;
@@ -834,28 +867,35 @@ impl<'a> Stage<'a> {
         }
     }
 
-    /// Gives every instance that shares its instance key with another the children of
-    /// the one usd-core composes the shared prototype from (`Usd_InstanceCache`: the
-    /// first registered). usd-core registers instances while it indexes the stage, and
-    /// on one thread it takes a prim's children last first, depth first, a prim before
-    /// its children, never below an instance whose prototype already has a source.
-    /// Each instance was composed from its own index above; where keys match but
-    /// subtrees differ (a class override under one of them), usd-core's proxies all
-    /// show the source's.
-    fn share_prototypes(&mut self, instances: &[(usize, InstanceKey)]) {
-        if instances.len() < 2 {
+    /// Composes the children of the instances met on the walk as usd-core does
+    /// (`Usd_InstanceCache`): each key's prototype from the instance registered first,
+    /// and no instance's children but a source's. usd-core registers instances while it
+    /// indexes the stage, and on one thread it takes a prim's children last first, depth
+    /// first, a prim before its children, never below an instance whose prototype already
+    /// has a source. Every other instance with the key gets the source's children (where
+    /// keys match but subtrees would differ, a class override under one of them, usd-core's
+    /// proxies all show the source's); its own are never composed, so what they would meet
+    /// (errors, runaway arcs that use up the budget) is not met.
+    fn compose_instances(
+        &mut self,
+        indexer: &mut Indexer<'a>,
+        instances: Vec<Instance>,
+        split: &Split,
+    ) {
+        if instances.is_empty() {
             return;
         }
-        let key_of: HashMap<usize, &InstanceKey> =
-            instances.iter().map(|(id, key)| (*id, key)).collect();
-        let mut source_of_key: HashMap<&InstanceKey, usize> = HashMap::new();
+        let walked = self.prims.len();
+        let mut waiting: HashMap<usize, Instance> =
+            instances.into_iter().map(|i| (i.id, i)).collect();
+        let mut source_of_key: HashMap<InstanceKey, usize> = HashMap::new();
         // Instance -> the instance its prototype is composed from, when not itself.
         let mut source_of: HashMap<usize, usize> = HashMap::new();
         // Popped last first: the last root prim, then a prim's last child first.
         let mut pending: Vec<usize> = self.root_prims().collect();
         while let Some(id) = pending.pop() {
-            if let Some(key) = key_of.get(&id) {
-                match source_of_key.entry(key) {
+            if let Some(instance) = waiting.remove(&id) {
+                match source_of_key.entry(instance.key) {
                     Entry::Vacant(slot) => {
                         slot.insert(id);
                     }
@@ -868,13 +908,26 @@ impl<'a> Stage<'a> {
                         }
                     }
                 }
+                // An instance's children are its prototype's: their flags start over as
+                // below a root prim.
+                let flags = Flags {
+                    defined: true,
+                    is_abstract: false,
+                    in_instance: true,
+                    depth: instance.depth + 1,
+                };
+                let mut nested = Vec::new();
+                let index = Composed::Full(instance.index);
+                self.visit_below(indexer, id, &index, flags, &mut nested, split);
+                waiting.extend(nested.into_iter().map(|i| (i.id, i)));
             }
             pending.extend(self.prims[id].children.iter());
         }
-        if source_of.is_empty() {
+        // Children composed here were appended after the walk: put every prim back in
+        // walk order, copies with their sources' children.
+        if source_of.is_empty() && self.prims.len() == walked {
             return;
         }
-        self.drop_errors_below_copies(&source_of);
         let old = std::mem::take(&mut self.prims);
         let mut prims = Vec::with_capacity(old.len());
         for id in (0..old.len()).filter(|&i| old[i].parent.is_none()) {
@@ -889,26 +942,6 @@ impl<'a> Stage<'a> {
             );
         }
         self.prims = prims;
-    }
-
-    /// usd-core computes no index below an instance whose prototype another instance
-    /// gives (it shows the source's), so what luxlint met there goes: the source's own
-    /// indexes meet what it has.
-    fn drop_errors_below_copies(&mut self, source_of: &HashMap<usize, usize>) {
-        let copies: HashSet<&str> = source_of
-            .keys()
-            .map(|&id| self.prims[id].path.as_str())
-            .collect();
-        self.errors.retain(|error| {
-            let mut at = error.indexed_prim.as_str();
-            while let Some(cut) = at.rfind('/').filter(|&cut| cut > 0) {
-                at = &at[..cut];
-                if copies.contains(at) {
-                    return false;
-                }
-            }
-            true
-        });
     }
 
     /// Each problem once per authored location, at the first prim that met it.
@@ -1650,15 +1683,21 @@ mod tests {
     /// holds 2^(LEVELS+1) - 1 nodes. No index is near [`index::MAX_NODES`] and there is
     /// no cycle; only the stage-wide budget can stop it.
     fn doubling_scene(roots: usize) -> Scene {
-        const LEVELS: usize = 8;
-        let mut files = Vec::new();
         let mut root = String::from("#usda 1.0\n");
         for i in 0..roots {
             root.push_str(&format!(
                 "def \"P{i}\" (\n    references = @./l0.usda@</R0>\n)\n{{\n}}\n"
             ));
         }
-        files.push(("root.usda".to_string(), root));
+        doubling_with_root(&format!("doubling-{roots}"), root)
+    }
+
+    /// A scene of `root` and the layers `l0.usda`..`l7.usda`, in which each level's two
+    /// prims reference both prims of the next level: an index that references `l0.usda`'s
+    /// `/R0` holds 511 nodes.
+    fn doubling_with_root(name: &str, root: String) -> Scene {
+        const LEVELS: usize = 8;
+        let mut files = vec![("root.usda".to_string(), root)];
         for level in 0..LEVELS {
             let mut text = String::from("#usda 1.0\n");
             for r in 0..2 {
@@ -1677,7 +1716,7 @@ mod tests {
             .iter()
             .map(|(name, text)| (name.as_str(), text.as_str()))
             .collect();
-        Scene::new(&format!("doubling-{roots}"), &borrowed)
+        Scene::new(name, &borrowed)
     }
 
     /// One layer in which each of `levels` pairs of classes references both classes of
@@ -2150,6 +2189,64 @@ def Xform "Asset"
                 );
             }
         }
+    }
+
+    /// Issue 3 (seed 3591's `assets/a0.usda`, where the subtree of such an instance ran
+    /// away and used up the budget): usd-core composes no child of an instance whose
+    /// prototype another instance gives. `/A/G` and `/Z/G` reference one asset (equal
+    /// keys), and `a.usda` overrides the asset's class `_lcls` that `Child` inherits with
+    /// fifty children of 511-node indexes. usd-core 26.11 composes the prototype from
+    /// `/Z/G` (under the last root prim), so its stage is the eight prims below, with no
+    /// `P` child; with `/A` last, `Child` has the fifty on both. A budget that would not
+    /// cover them composes the stage whole.
+    #[test]
+    fn an_instance_whose_prototype_is_another_s_composes_no_children() {
+        let mut a = String::from(
+            "#usda 1.0\ndef \"Set\"\n{\n    def \"G\" (\n        instanceable = true\n        \
+             references = @asset.usda@</Asset>\n    )\n    {\n        over \"_lcls\"\n        {\n",
+        );
+        for i in 0..50 {
+            a.push_str(&format!(
+                "            def \"P{i}\" (\n                references = @./l0.usda@</R0>\n            )\n            {{\n            }}\n"
+            ));
+        }
+        a.push_str("        }\n    }\n}\n");
+        let root = "#usda 1.0\ndef \"A\" (\n    references = @a.usda@</Set>\n)\n{\n}\n\n\
+                    def \"Z\" (\n    references = @z.usda@</Set>\n)\n{\n}\n";
+        let scene = doubling_with_root("copy-instance-children", root.to_string());
+        for (name, text) in [
+            ("a.usda", a.as_str()),
+            (
+                "z.usda",
+                "#usda 1.0\ndef \"Set\"\n{\n    def \"G\" (\n        instanceable = true\n        \
+                 references = @asset.usda@</Asset>\n    )\n    {\n    }\n}\n",
+            ),
+            (
+                "asset.usda",
+                "#usda 1.0\ndef \"Asset\"\n{\n    def \"Child\" (\n        inherits = </Asset/_lcls>\n    )\n    \
+                 {\n    }\n\n    class \"_lcls\"\n    {\n    }\n}\n",
+            ),
+        ] {
+            std::fs::write(scene.0.join(name), text).expect("write a layer");
+        }
+        let (layers, root) = load(&scene);
+        // The fifty indexes below `/A/G/Child` would take about 26,000 units.
+        let stage = Stage::compose_with(Indexer::new(&layers, root).with_work_budget(10_000));
+        let paths: Vec<&str> = stage.prims.iter().map(|p| p.path.as_str()).collect();
+        assert_eq!(
+            paths,
+            [
+                "/A",
+                "/A/G",
+                "/A/G/Child",
+                "/A/G/_lcls",
+                "/Z",
+                "/Z/G",
+                "/Z/G/Child",
+                "/Z/G/_lcls"
+            ]
+        );
+        assert!(stage.errors.is_empty(), "{:?}", stage.errors);
     }
 
     /// Issue 3, minimized from seed 501 of `tools/compose_fuzz.py --no-specializes`: an
