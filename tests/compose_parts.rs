@@ -143,8 +143,9 @@ fn a_budget_running_out_anywhere_cuts_the_stage_where_the_serial_walk_does() {
         }
         cuts.insert(prims);
     }
-    // Cut after most prims, not only at a few.
-    assert!(cuts.len() > whole / 2, "{cuts:?} of {whole}");
+    // Cut after many prims, not only at a few. (Instances' children are composed after
+    // the rest of the walk, so a cut in the walk leaves all of them out at once.)
+    assert!(cuts.len() > whole / 3, "{cuts:?} of {whole}");
 }
 
 /// `/Inst` is an instance of `/Proto`, whose children reference `/Inst/D`: the nested
