@@ -8,13 +8,15 @@
 
 #[path = "support/beyond_usd_core.rs"]
 mod beyond_usd_core;
+#[path = "support/cross_check.rs"]
+mod cross_check;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use luxlint::compose::{LayerSet, Stage};
-use luxlint::facts::light_emission::{Time, evaluations};
+use luxlint::facts::light_emission::{Family, Time, evaluations};
 use luxlint::schema::SchemaRegistry;
 use serde_json::{Value, json};
 
@@ -155,7 +157,7 @@ fn ours(path: &Path) -> Vec<LightRecords> {
             continue;
         }
         let mut records = Vec::new();
-        for evaluation in evaluations(&stage, registry, id) {
+        for evaluation in evaluations(&stage, registry, id, Family::of(&stage, registry, id)) {
             let record = match (&evaluation.emission, evaluation.inputs.time) {
                 // The default time is read from the dump, which is what it publishes.
                 (_, Time::Default) => dumped.next().map_or(Value::Null, |l| l["emission"].clone()),
@@ -195,7 +197,7 @@ fn emission_agrees_with_usd_core_inputs_and_mpmath_products() {
     let answer = match oracle(&files) {
         Ok(answer) => answer,
         Err(reason) => {
-            eprintln!("SKIP emission vs usd-core: {reason}");
+            cross_check::skip("emission vs usd-core", &reason);
             return;
         }
     };

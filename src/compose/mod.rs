@@ -492,13 +492,13 @@ impl<'a> Composed<'a> {
         }
     }
 
-    /// The index of the child `path` of the prim `parent` this is the index of.
-    fn child(&self, indexer: &mut Indexer<'a>, parent: &PrimPath, path: &PrimPath) -> Self {
+    /// The index of the child `path` of the prim this is the index of.
+    fn child(&self, indexer: &mut Indexer<'a>, path: &PrimPath) -> Self {
         match self {
             Composed::Plain(plain, full) => match indexer.plain_child(plain, path) {
                 Some(child) => Composed::Plain(child, OnceLock::new()),
                 None => {
-                    let full = full.get_or_init(|| plain.index(&parent.text()));
+                    let full = full.get_or_init(|| plain.index());
                     let index = indexer.compute_index_at(path, full);
                     Composed::of(indexer, index)
                 }
@@ -745,7 +745,7 @@ impl<'a> Stage<'a> {
                 return;
             }
             let child_path = parent.path.child(name);
-            let child = parent.index.child(indexer, parent.path, &child_path);
+            let child = parent.index.child(indexer, &child_path);
             if child.has_opinions() {
                 self.visit(indexer, parent, child, child_path, instances, split);
             }
@@ -1145,11 +1145,11 @@ impl<'a> Stage<'a> {
         if !registry.prim_is_a(&p.schema_type, "Xformable") {
             return world_transform(&LocalTransform::IDENTITY, parent_world);
         }
-        let order: Vec<String> = match self.attribute_default(p, "xformOpOrder") {
-            Some(Value::Array(items)) => items
-                .iter()
-                .filter_map(|v| v.as_str().map(str::to_string))
-                .collect(),
+        // The entries borrowed from the resolved value: a String each was an allocation
+        // per op of every prim whose world transform is asked for.
+        let order_value = self.attribute_default(p, "xformOpOrder");
+        let order: Vec<&str> = match &order_value {
+            Some(Value::Array(items)) => items.iter().filter_map(Value::as_str).collect(),
             _ => Vec::new(),
         };
         let local = local_transform(&order, &|name| self.attribute_default(p, name));
@@ -1756,8 +1756,9 @@ mod tests {
     }
 
     /// A plain hierarchy takes no budget: none at all composes it whole. One whose indexes
-    /// are built (each level authors a variant set) but add no arc is cut when the budget
-    /// runs out, with an error at a prim (no arc to blame), not silently; and a layer's
+    /// are built (each level authors a variant set) but add no arc costs a unit a level,
+    /// and is cut when the budget runs out, with an error at a prim (no arc to blame), not
+    /// silently; and a layer's
     /// authored prims raise the budget to compose them: a chain of 5,000 (12.5 * 10^6
     /// units of depth) gets four times that.
     #[test]
@@ -1788,7 +1789,7 @@ mod tests {
         let built = levels(300, "def \"P\" (\n    prepend variantSets = \"v\"\n)\n{\n");
         let scene = Scene::new("deep-plain-cut", &[("root.usda", &built)]);
         let (layers, root) = load(&scene);
-        let stage = Stage::compose_with(Indexer::new(&layers, root).with_work_budget(1_000));
+        let stage = Stage::compose_with(Indexer::new(&layers, root).with_work_budget(100));
         assert!(stage.prims.len() < 300, "cut: {}", stage.prims.len());
         let [error] = stage.errors.as_slice() else {
             panic!("one error: {:?}", stage.errors);
@@ -3043,7 +3044,7 @@ class "_cls2"
             .iter()
             .map(|&c| {
                 let n = &index.nodes[c];
-                (n.arc, n.path.clone(), n.children.len())
+                (n.arc, n.path.to_string(), n.children.len())
             })
             .collect()
     }

@@ -4,8 +4,20 @@
 //! escaping, which were a tenth of a JSON report's CPU. The `data` numbers are serde_json's
 //! compact text, re-indented.
 
+use std::cell::RefCell;
+use std::path::Path;
+use std::sync::Arc;
+
 use crate::check::{Located, LocatedEdit};
 use crate::check::{LocatedLabel, Position};
+
+thread_local! {
+    /// The file last written and its text as a JSON string: the positions of a report
+    /// share one `Arc` per file, and reading and escaping its name at each one was a
+    /// third of a position's cost. The `Arc` kept here keeps its address from being
+    /// reused by another file.
+    static FILE_TEXT: RefCell<Option<(Arc<Path>, Vec<u8>)>> = const { RefCell::new(None) };
+}
 
 /// Writes pretty JSON into `out`, every line after the first indented by `indent`.
 pub(super) struct PrettyWriter<'w> {
@@ -15,6 +27,18 @@ pub(super) struct PrettyWriter<'w> {
     /// break and all of the indentation are one copy.
     spaces_only: bool,
 }
+
+/// "00" to "99".
+const DIGIT_PAIRS: [u8; 200] = {
+    let mut pairs = [0u8; 200];
+    let mut i = 0;
+    while i < 100 {
+        pairs[2 * i] = b'0' + (i / 10) as u8;
+        pairs[2 * i + 1] = b'0' + (i % 10) as u8;
+        i += 1;
+    }
+    pairs
+};
 
 /// A comma, a line break and the longest indentation written in one copy.
 const BREAK: &[u8; 34] = b",\n                                ";
@@ -30,7 +54,8 @@ impl<'w> PrettyWriter<'w> {
     }
 
     /// A line break (after a comma when `comma`), then the indentation of `depth` levels
-    /// below the first line.
+    /// below the first line. Inlined: a finding breaks two dozen lines.
+    #[inline]
     fn break_line(&mut self, depth: usize, comma: bool) {
         let spaces = self.indent.len() + 2 * depth;
         if self.spaces_only && spaces <= BREAK.len() - 2 {
@@ -111,24 +136,46 @@ impl<'w> PrettyWriter<'w> {
         }
     }
 
+    /// A decimal, two digits at a time (a report writes four per position).
     fn number(&mut self, mut n: u32) {
         let mut digits = [0u8; 10];
         let mut at = digits.len();
-        loop {
+        while n >= 100 {
+            let pair = 2 * (n % 100) as usize;
+            n /= 100;
+            at -= 2;
+            digits[at..at + 2].copy_from_slice(&DIGIT_PAIRS[pair..pair + 2]);
+        }
+        if n >= 10 {
+            at -= 2;
+            let pair = 2 * n as usize;
+            digits[at..at + 2].copy_from_slice(&DIGIT_PAIRS[pair..pair + 2]);
+        } else {
             at -= 1;
-            digits[at] = b'0' + (n % 10) as u8;
-            n /= 10;
-            if n == 0 {
-                break;
-            }
+            digits[at] = b'0' + n as u8;
         }
         self.out.extend_from_slice(&digits[at..]);
+    }
+
+    /// The file's name as a JSON string.
+    fn file(&mut self, file: &Arc<Path>) {
+        FILE_TEXT.with_borrow_mut(|cached| {
+            let text = match cached {
+                Some((known, text)) if Arc::ptr_eq(known, file) => text,
+                _ => {
+                    let mut text = Vec::new();
+                    PrettyWriter::new(&mut text, b"").string(&file.to_string_lossy());
+                    &mut cached.insert((Arc::clone(file), text)).1
+                }
+            };
+            self.out.extend_from_slice(text);
+        });
     }
 
     /// The position's fields, first among the keys of the object at `depth`.
     fn position(&mut self, depth: usize, position: &Position, first: bool) {
         self.key(depth, "file", first);
-        self.string(&position.file.to_string_lossy());
+        self.file(&position.file);
         for (name, value) in [
             ("line", position.line),
             ("column", position.column),
@@ -273,12 +320,55 @@ impl<'w> PrettyWriter<'w> {
 
 /// Whether any byte needs an escape. Most texts need none: a test over 16 bytes at a time
 /// without stopping early (which the compiler turns into vector instructions) says so at
-/// a fraction of a byte-by-byte scan.
+/// a fraction of a byte-by-byte scan. The bytes past the last whole 16 are tested as the
+/// last 16 (a short text padded with spaces), not one by one: that tail was most of the
+/// scan of a 60-byte message.
 fn needs_escapes(bytes: &[u8]) -> bool {
     let escaped = |byte: u8| byte < 0x20 || byte == b'"' || byte == b'\\';
-    let mut chunks = bytes.chunks_exact(16);
-    let found = chunks
-        .by_ref()
-        .any(|chunk| chunk.iter().fold(false, |any, &byte| any | escaped(byte)));
-    found || chunks.remainder().iter().any(|&byte| escaped(byte))
+    let any = |chunk: &[u8; 16]| chunk.iter().fold(false, |any, &byte| any | escaped(byte));
+    let Some(last) = bytes.len().checked_sub(16) else {
+        let mut padded = [b' '; 16];
+        padded[..bytes.len()].copy_from_slice(bytes);
+        return any(&padded);
+    };
+    let whole = bytes
+        .chunks_exact(16)
+        .any(|chunk| <&[u8; 16]>::try_from(chunk).is_ok_and(any));
+    whole || <&[u8; 16]>::try_from(&bytes[last..]).is_ok_and(any)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{PrettyWriter, needs_escapes};
+
+    #[test]
+    fn numbers_are_written_in_decimal() {
+        let mut state = 1u32;
+        let mut numbers = vec![0, 1, 9, 10, 99, 100, 101, 1000, 10_010, u32::MAX];
+        for _ in 0..10_000 {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            numbers.push(state >> (state % 32));
+        }
+        for n in numbers {
+            let mut out = Vec::new();
+            PrettyWriter::new(&mut out, b"").number(n);
+            assert_eq!(String::from_utf8(out).unwrap(), n.to_string());
+        }
+    }
+
+    #[test]
+    fn escapes_are_found_wherever_they_fall() {
+        let escaped = |byte: u8| byte < 0x20 || byte == b'"' || byte == b'\\';
+        assert!(!needs_escapes(b""));
+        // Every length around one and two chunks, every place, every byte.
+        for len in 1..40 {
+            for at in 0..len {
+                for byte in 0..=255u8 {
+                    let mut text = vec![b'a'; len];
+                    text[at] = byte;
+                    assert_eq!(needs_escapes(&text), escaped(byte), "{len} {at} {byte}");
+                }
+            }
+        }
+    }
 }
