@@ -148,6 +148,40 @@ fn a_budget_running_out_anywhere_cuts_the_stage_where_the_serial_walk_does() {
     assert!(cuts.len() > whole / 3, "{cuts:?} of {whole}");
 }
 
+/// Prototypes copied to their other instances are charged to the budget after the walk:
+/// the copies are cut where the serial walk's are. `/Lk` holds two instances of
+/// `/L(k-1)` (one prototype per level, nested), so most prims are copies.
+#[test]
+fn copies_of_nested_prototypes_are_cut_where_the_serial_walk_cuts_them() {
+    let mut root = String::from("#usda 1.0\ndef \"L0\"\n{\n    def \"Leaf\"\n    {\n    }\n}\n");
+    for k in 1..=7 {
+        root.push_str(&format!("def \"L{k}\"\n{{\n"));
+        for name in ["A", "B"] {
+            root.push_str(&format!(
+                "    def \"{name}\" (\n        instanceable = true\n        references = </L{}>\n    )\n    {{\n    }}\n",
+                k - 1
+            ));
+        }
+        root.push_str("}\n");
+    }
+    let scene = Scene::new("nested-copies", &[("root.usda", root)]);
+    let mut layers = LayerSet::default();
+    let root = layers.load_closure(&scene.root()).expect("the root loads");
+    let whole = Stage::compose(&layers, root).prims.len();
+    let mut cuts = std::collections::BTreeSet::new();
+    for budget in (0..100_000).step_by(250) {
+        let differences = split_differences(&layers, root, Some(budget));
+        assert!(differences.is_empty(), "{}", differences.join("\n"));
+        let indexer = Indexer::new(&layers, root).with_work_budget(budget);
+        let prims = Stage::compose_with(indexer).prims.len();
+        if prims == whole {
+            break;
+        }
+        cuts.insert(prims);
+    }
+    assert!(cuts.len() > 10, "{cuts:?} of {whole}");
+}
+
 /// `/Inst` is an instance of `/Proto`, whose children reference `/Inst/D`: the nested
 /// index of `/Inst/D` built for each of them is below an instance, whose local opinions
 /// (`Z`) it leaves out. A part of `/Inst`'s children must know `/Inst` is an instance.

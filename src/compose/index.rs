@@ -1553,6 +1553,21 @@ impl<'a> Indexer<'a> {
         }
     }
 
+    /// Adds `work` done outside index builds (copying an instance's prototype); whether
+    /// the budget still covers all the work.
+    pub fn charge(&mut self, work: u64) -> bool {
+        self.work = self.work.saturating_add(work);
+        !self.budget_exhausted()
+    }
+
+    /// [`Self::report_budget`] for work done after the walk (see [`Self::charge`]),
+    /// below stage prim `prim`: filed as met indexing it, not whichever prim the walk
+    /// indexed last (that depends on how the walk was split).
+    pub fn report_budget_after_walk(&mut self, prim: &PrimPath) {
+        self.indexing = Some(prim.clone());
+        self.report_budget(None, &prim.text());
+    }
+
     /// Whether `more` work on top of this indexer's leaves the budget unexhausted.
     pub fn budget_covers(&self, more: u64) -> bool {
         self.work.saturating_add(more) <= self.work_budget

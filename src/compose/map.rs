@@ -89,6 +89,11 @@ impl PathMap {
         self.pairs.is_empty() && self.root_identity
     }
 
+    /// How many pairs (the root identity not counted) the map holds.
+    pub fn pair_count(&self) -> usize {
+        self.pairs.len()
+    }
+
     /// No pairs, the root identity and no time offset.
     pub fn is_identity(&self) -> bool {
         self.pairs.is_empty() && self.root_identity && offset_is_identity(&self.offset)

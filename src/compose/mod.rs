@@ -257,50 +257,74 @@ fn resolve_specifier(opinions: &[Opinion<'_>]) -> Specifier {
     }
 }
 
-/// Appends `old[id]` as `path` (below `parent`) and its subtree, in pre-order; the
-/// children of an instance in `source_of` are its source's, moved to its path. `moved`
-/// is (old prefix, new prefix, the map between them) of a copied subtree: its prims'
-/// namespace maps follow it.
-fn copy_subtree<'a>(
-    old: &[Prim<'a>],
-    source_of: &HashMap<usize, usize>,
-    id: usize,
-    path: PrimPath,
-    parent: Option<usize>,
-    moved: Option<&PathMap>,
-    out: &mut Vec<Prim<'a>>,
-) {
-    let mut prim = old[id].clone();
-    if let Some(prefix_map) = moved {
-        prim.maps = prim.maps.iter().map(|m| prefix_map.compose(m)).collect();
-    }
-    prim.parent = parent;
-    prim.children = Vec::new();
-    let new_id = out.len();
-    if let Some(p) = parent {
-        out[p].children.push(new_id);
-    }
-    let own_move;
-    let (children_of, moved) = match source_of.get(&id) {
-        Some(&source) => {
-            let from = &old[source].path;
-            own_move = PathMap::arc(from, &path, LayerOffset::default()).with_root_identity();
-            (source, Some(&own_move))
+/// Puts a stage's prims back in walk order, each instance that is a copy with its
+/// source's children (see [`Self::copy_subtree`]). Copied prims are charged to the indexer's
+/// work budget: copies nest (a source's subtree holds instances copied from others),
+/// so their number can grow exponentially with namespace depth.
+struct Copier<'s, 'i, 'a> {
+    old: &'s [Prim<'a>],
+    source_of: &'s HashMap<usize, usize>,
+    indexer: &'i mut Indexer<'a>,
+    out: Vec<Prim<'a>>,
+}
+
+impl<'a> Copier<'_, '_, 'a> {
+    /// Appends `old[id]` as `path` (below `parent`) and its subtree, in pre-order; the
+    /// children of an instance in `source_of` are its source's, moved to its path.
+    /// `moved` is the map of a copied subtree's old paths to its new: its prims'
+    /// namespace maps follow it. Once the budget is used up no prim is copied (the
+    /// walk's own prims, paid for already, all stay).
+    fn copy_subtree(
+        &mut self,
+        id: usize,
+        path: PrimPath,
+        parent: Option<usize>,
+        moved: Option<&PathMap>,
+    ) {
+        let old = self.old;
+        if moved.is_some() {
+            // Moving each of its maps costs its pairs times the path depth (their
+            // lengths), as a node an arc adds costs its depth.
+            let pairs: usize = old[id].maps.iter().map(PathMap::pair_count).sum();
+            let cost = (path.depth() * (1 + pairs)) as u64;
+            if !self.indexer.charge(cost) {
+                let at = parent.map_or(&path, |p| &self.out[p].path);
+                self.indexer.report_budget_after_walk(at);
+                return;
+            }
         }
-        None => (id, moved),
-    };
-    // A moved child's path is its old one with the moved prefix replaced: the new
-    // parent's path and its own name.
-    let copied = moved.is_some();
-    prim.path = path.clone();
-    out.push(prim);
-    for &child in &old[children_of].children {
-        let child_path = if copied {
-            path.child(old[child].path.name())
-        } else {
-            old[child].path.clone()
+        let mut prim = old[id].clone();
+        if let Some(prefix_map) = moved {
+            prim.maps = prim.maps.iter().map(|m| prefix_map.compose(m)).collect();
+        }
+        prim.parent = parent;
+        prim.children = Vec::new();
+        let new_id = self.out.len();
+        if let Some(p) = parent {
+            self.out[p].children.push(new_id);
+        }
+        let own_move;
+        let (children_of, moved) = match self.source_of.get(&id) {
+            Some(&source) => {
+                let from = &old[source].path;
+                own_move = PathMap::arc(from, &path, LayerOffset::default()).with_root_identity();
+                (source, Some(&own_move))
+            }
+            None => (id, moved),
         };
-        copy_subtree(old, source_of, child, child_path, Some(new_id), moved, out);
+        // A moved child's path is its old one with the moved prefix replaced: the new
+        // parent's path and its own name.
+        let copied = moved.is_some();
+        prim.path = path.clone();
+        self.out.push(prim);
+        for &child in &old[children_of].children {
+            let child_path = if copied {
+                path.child(old[child].path.name())
+            } else {
+                old[child].path.clone()
+            };
+            self.copy_subtree(child, child_path, Some(new_id), moved);
+        }
     }
 }
 
@@ -929,19 +953,16 @@ impl<'a> Stage<'a> {
             return;
         }
         let old = std::mem::take(&mut self.prims);
-        let mut prims = Vec::with_capacity(old.len());
+        let mut copier = Copier {
+            old: &old,
+            source_of: &source_of,
+            indexer,
+            out: Vec::with_capacity(old.len()),
+        };
         for id in (0..old.len()).filter(|&i| old[i].parent.is_none()) {
-            copy_subtree(
-                &old,
-                &source_of,
-                id,
-                old[id].path.clone(),
-                None,
-                None,
-                &mut prims,
-            );
+            copier.copy_subtree(id, old[id].path.clone(), None, None);
         }
-        self.prims = prims;
+        self.prims = copier.out;
     }
 
     /// Each problem once per authored location, at the first prim that met it.
@@ -2190,6 +2211,59 @@ def Xform "Asset"
                 );
             }
         }
+    }
+
+    /// Layers `/L0` (one child `Leaf`) to `/L{levels}`, each `/Lk` holding two instances
+    /// `A` and `B` of `/L(k-1)`, and `/Top` referencing the last: every level's two
+    /// instances share a prototype, so one prototype holds two instances of the next.
+    fn nested_instances(levels: usize) -> String {
+        let mut text =
+            String::from("#usda 1.0\ndef \"L0\"\n{\n    def \"Leaf\"\n    {\n    }\n}\n");
+        for k in 1..=levels {
+            text.push_str(&format!("def \"L{k}\"\n{{\n"));
+            for name in ["A", "B"] {
+                text.push_str(&format!(
+                    "    def \"{name}\" (\n        instanceable = true\n        references = </L{}>\n    )\n    {{\n    }}\n",
+                    k - 1
+                ));
+            }
+            text.push_str("}\n");
+        }
+        text.push_str(&format!(
+            "def \"Top\" (\n    references = </L{levels}>\n)\n{{\n}}\n"
+        ));
+        text
+    }
+
+    /// Issue 3 (seed 147 of the all-arcs campaign, which ran past 4 GB once instances'
+    /// children were composed only for prototypes' sources): the copies of a prototype
+    /// to its other instances cost work too, and nested prototypes make their number
+    /// grow exponentially. In [`nested_instances`] of 12 levels usd-core 26.11 shows
+    /// 36,847 prims (instance proxies counted) from 12 prototypes, each composed once,
+    /// from `/Top/B`, `/Top/B/B`, ...; every other prim is a copy. Under a budget that
+    /// covers the prototypes but not the copies, the copying stops with one capacity
+    /// error, the walk's own prims all kept.
+    #[test]
+    fn copies_of_prototypes_count_toward_the_work_budget() {
+        let scene = Scene::new(
+            "nested-instance-copies",
+            &[("root.usda", &nested_instances(12))],
+        );
+        let (layers, root) = load(&scene);
+        let whole = Stage::compose(&layers, root);
+        assert_eq!(whole.prims.len(), 36_847);
+        assert!(whole.errors.is_empty(), "{:?}", whole.errors);
+        let stage = Stage::compose_with(Indexer::new(&layers, root).with_work_budget(20_000));
+        assert!(stage.prims.len() < 5_000, "{} prims", stage.prims.len());
+        let [error] = stage.errors.as_slice() else {
+            panic!("one error: {:?}", stage.errors)
+        };
+        assert_eq!(error.kind, CompositionErrorKind::CapacityExceeded);
+        let last_source = format!("/Top{}/Leaf", "/B".repeat(12));
+        assert!(
+            stage.prim(&last_source).is_some(),
+            "{last_source} is composed"
+        );
     }
 
     /// Issue 3 (seed 3591's `assets/a0.usda`, where the subtree of such an instance ran
