@@ -13,7 +13,8 @@ Each node (strength order, indented by graph depth) is printed as
         ns=<namespace depth> sib=<sibling number> r=<restricted depth> [flags]
 
 with flags `inert` (inert or culled), `culled`, `ancestor` (due to an ancestor) and
-`specs` (has prim specs). The index is computed by a Pcp cache in USD mode with every
+`specs` (has prim specs). The index is computed by a Pcp cache in USD mode, over the
+layer stack `Usd.Stage.Open` makes (with a session layer), with every
 payload on the prim's namespace path included, and every payload `Usd.Stage.Open`
 loads, as the stage would (the prim need not be active or even exist on the stage).
 
@@ -63,10 +64,15 @@ def main(argv):
     root = os.path.realpath(argv[0])
     scene_dir = os.path.dirname(root)
     layer = Sdf.Layer.FindOrOpen(root)
-    cache = Pcp.Cache(Pcp.LayerStackIdentifier(layer), usd=True)
+    stage = Usd.Stage.Open(layer)
+    # The stage's layer stack: its session layer above the root layer (an arc to the
+    # root layer's own file then opens another layer stack), and its resolver context.
+    identifier = Pcp.LayerStackIdentifier(layer, stage.GetSessionLayer(),
+                                          stage.GetPathResolverContext())
+    cache = Pcp.Cache(identifier, usd=True)
     # The payloads a stage opened with every payload loaded includes: a nested index (an
     # inherited class's ancestors, say) meets payloads off the prim's namespace path too.
-    loaded = list(Usd.Stage.Open(layer).GetLoadSet())
+    loaded = list(stage.GetLoadSet())
     for prim in argv[1:]:
         path = Sdf.Path(prim)
         cache.RequestPayloads(path.GetPrefixes() + loaded, [])
