@@ -258,9 +258,9 @@ fn resolve_specifier(opinions: &[Opinion<'_>]) -> Specifier {
 }
 
 /// Puts a stage's prims back in walk order, each instance that is a copy with its
-/// source's children (see [`Self::copy_subtree`]). Copied prims are charged to the indexer's
-/// work budget: copies nest (a source's subtree holds instances copied from others),
-/// so their number can grow exponentially with namespace depth.
+/// source's children (see [`Self::copy_subtree`]). Copied prims are charged to the
+/// indexer's work budget: copies nest (a source's subtree holds instances copied from
+/// others), so their number can grow exponentially with namespace depth.
 struct Copier<'s, 'i, 'a> {
     old: &'s [Prim<'a>],
     source_of: &'s HashMap<usize, usize>,
