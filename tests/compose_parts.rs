@@ -199,3 +199,16 @@ fn a_part_below_an_instance_knows_the_instance() {
     let differences = differences_of(&scene.root(), None);
     assert!(differences.is_empty(), "{}", differences.join("\n"));
 }
+
+/// Seed 4071 of the all-arcs campaign (`tools/compose_fuzz.py --every-layer`, kept in
+/// tests/data): its instances' prototypes grow namespace past the limit, which the walk
+/// meets only when it composes the instances' children, after the walk. The capacity error
+/// is filed at the instance, as the walk files what it meets below a prim it just indexed,
+/// not at whichever prim the walk indexed last (which depends on how the walk was split).
+#[test]
+fn errors_below_instances_are_filed_at_the_instance_however_the_walk_is_split() {
+    let root =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/compose_parts/seed4071/root.usda");
+    let differences = differences_of(&root, None);
+    assert!(differences.is_empty(), "{}", differences.join("\n"));
+}

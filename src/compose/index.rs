@@ -1564,8 +1564,16 @@ impl<'a> Indexer<'a> {
     /// below stage prim `prim`: filed as met indexing it, not whichever prim the walk
     /// indexed last (that depends on how the walk was split).
     pub fn report_budget_after_walk(&mut self, prim: &PrimPath) {
-        self.indexing = Some(prim.clone());
+        self.resume_at(prim);
         self.report_budget(None, &prim.text());
+    }
+
+    /// Composition after the walk (an instance's children) goes on below stage prim
+    /// `prim`: what it meets is filed as met indexing that prim, as the walk files it
+    /// right after indexing a prim, not at whichever prim the walk indexed last (that
+    /// depends on how the walk was split).
+    pub fn resume_at(&mut self, prim: &PrimPath) {
+        self.indexing = Some(prim.clone());
     }
 
     /// Whether `more` work on top of this indexer's leaves the budget unexhausted.

@@ -942,6 +942,7 @@ impl<'a> Stage<'a> {
                 };
                 let mut nested = Vec::new();
                 let index = Composed::Full(instance.index);
+                indexer.resume_at(&self.prims[id].path);
                 self.visit_below(indexer, id, &index, flags, &mut nested, split);
                 waiting.extend(nested.into_iter().map(|i| (i.id, i)));
             }
