@@ -123,17 +123,18 @@ fn errors_stacks_and_instances_met_in_several_parts_compose_as_in_one() {
     assert_eq!(stage.prims.iter().filter(|p| p.instance).count(), 10);
 }
 
-/// A budget that runs out before, inside or after any part: the stage is cut where the
-/// serial walk cuts it, with its one capacity error at the same arc or prim. Every budget
-/// from none to the first that composes the whole stage.
-#[test]
-fn a_budget_running_out_anywhere_cuts_the_stage_where_the_serial_walk_does() {
-    let scene = turns_scene(12);
+/// The scene's prim count composed whole, and the prim counts of the stages each of
+/// `budgets` (rising) cuts short, up to the first that composes it whole; every one of
+/// them composed in parts as serially.
+fn cuts_by_budget(
+    scene: &Scene,
+    budgets: impl Iterator<Item = u64>,
+) -> (usize, std::collections::BTreeSet<usize>) {
     let mut layers = LayerSet::default();
     let root = layers.load_closure(&scene.root()).expect("the root loads");
     let whole = Stage::compose(&layers, root).prims.len();
     let mut cuts = std::collections::BTreeSet::new();
-    for budget in 0..10_000 {
+    for budget in budgets {
         let differences = split_differences(&layers, root, Some(budget));
         assert!(differences.is_empty(), "{}", differences.join("\n"));
         let indexer = Indexer::new(&layers, root).with_work_budget(budget);
@@ -143,6 +144,16 @@ fn a_budget_running_out_anywhere_cuts_the_stage_where_the_serial_walk_does() {
         }
         cuts.insert(prims);
     }
+    (whole, cuts)
+}
+
+/// A budget that runs out before, inside or after any part: the stage is cut where the
+/// serial walk cuts it, with its one capacity error at the same arc or prim. Every budget
+/// from none to the first that composes the whole stage.
+#[test]
+fn a_budget_running_out_anywhere_cuts_the_stage_where_the_serial_walk_does() {
+    let scene = turns_scene(12);
+    let (whole, cuts) = cuts_by_budget(&scene, 0..10_000);
     // Cut after many prims, not only at a few. (Instances' children are composed after
     // the rest of the walk, so a cut in the walk leaves all of them out at once.)
     assert!(cuts.len() > whole / 3, "{cuts:?} of {whole}");
@@ -165,20 +176,7 @@ fn copies_of_nested_prototypes_are_cut_where_the_serial_walk_cuts_them() {
         root.push_str("}\n");
     }
     let scene = Scene::new("nested-copies", &[("root.usda", root)]);
-    let mut layers = LayerSet::default();
-    let root = layers.load_closure(&scene.root()).expect("the root loads");
-    let whole = Stage::compose(&layers, root).prims.len();
-    let mut cuts = std::collections::BTreeSet::new();
-    for budget in (0..100_000).step_by(250) {
-        let differences = split_differences(&layers, root, Some(budget));
-        assert!(differences.is_empty(), "{}", differences.join("\n"));
-        let indexer = Indexer::new(&layers, root).with_work_budget(budget);
-        let prims = Stage::compose_with(indexer).prims.len();
-        if prims == whole {
-            break;
-        }
-        cuts.insert(prims);
-    }
+    let (whole, cuts) = cuts_by_budget(&scene, (0..100_000).step_by(250));
     assert!(cuts.len() > 10, "{cuts:?} of {whole}");
 }
 
