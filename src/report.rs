@@ -64,7 +64,7 @@ pub fn summary(reports: &[FileReport]) -> Summary {
 }
 
 /// Writes the reports to `out`; `color` only affects the full format. Every format is
-/// streamed, its findings rendered on all cores a window at a time: 10^5 findings are
+/// streamed, its findings rendered on all cores a few tasks ahead of the writer: 10^5 findings are
 /// 150 MB of JSON text, or 140 MB of snippets, which is never held in memory whole.
 pub fn write(
     format: Format,
@@ -121,36 +121,147 @@ const RENDERED_TOGETHER: usize = 1024;
 /// The text reserved per item of a rendering task.
 const BYTES_PER_ITEM: usize = 1024;
 
+/// Tasks per rendering thread whose text may be rendered and waiting to be written:
+/// enough that the threads go on rendering while the writer writes, few enough that the
+/// text never piles up in memory.
+const RENDERED_AHEAD_PER_THREAD: usize = 2;
+
 /// Writes the rendering of every item, in item order. `render` is given the item's index
-/// and appends its text; the items are rendered on every core, a few tasks at a time, so
-/// the text never piles up in memory.
+/// and appends its text; the items are rendered on every core.
 fn write_rendered<T: Sync>(
     out: &mut impl std::io::Write,
     items: &[T],
     render: impl Fn(usize, &T, &mut Vec<u8>) -> std::io::Result<()> + Sync,
 ) -> std::io::Result<()> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let window = RENDERED_TOGETHER * threads * 2;
-    for (w, items) in items.chunks(window).enumerate() {
-        let tasks: Vec<(usize, &[T])> = items
-            .chunks(RENDERED_TOGETHER)
-            .enumerate()
-            .map(|(t, task)| (w * window + t * RENDERED_TOGETHER, task))
-            .collect();
-        let rendered = crate::lint::map_in_parallel(&tasks, threads, |&(first, task)| {
-            // Room for a typical finding (700-800 bytes as JSON or in full) up front: a
-            // task's text grown by doubling was copied a dozen times.
-            let mut text = Vec::with_capacity(task.len() * BYTES_PER_ITEM);
-            for (i, item) in task.iter().enumerate() {
-                render(first + i, item, &mut text)?;
-            }
-            Ok::<_, std::io::Error>(text)
-        });
-        for text in rendered {
-            out.write_all(&text?)?;
+    write_rendered_on(out, items, threads, render)
+}
+
+/// What a rendering thread hands the writer: a task's text, the error that stopped it,
+/// or the panic of `render`.
+type TaskText = std::thread::Result<std::io::Result<Vec<u8>>>;
+
+/// [`write_rendered`] on up to `threads` threads. Tasks of [`RENDERED_TOGETHER`] items
+/// are rendered on the threads while this one writes the finished ones in order: writing
+/// a 145 MB report to a pipe no longer holds the renderers up, nor waiting for the slower
+/// of a window's tasks. A fixed set of buffers circulates between them, so at most that
+/// many tasks are ahead of the writer and their memory is reused, not faulted in anew.
+fn write_rendered_on<T: Sync>(
+    out: &mut impl std::io::Write,
+    items: &[T],
+    threads: usize,
+    render: impl Fn(usize, &T, &mut Vec<u8>) -> std::io::Result<()> + Sync,
+) -> std::io::Result<()> {
+    let tasks: Vec<&[T]> = items.chunks(RENDERED_TOGETHER).collect();
+    let render_task = |t: usize, text: &mut Vec<u8>| {
+        text.clear();
+        // Room for a typical finding (700-800 bytes as JSON or in full) up front: a
+        // task's text grown by doubling was copied a dozen times.
+        text.reserve(tasks[t].len() * BYTES_PER_ITEM);
+        for (i, item) in tasks[t].iter().enumerate() {
+            render(t * RENDERED_TOGETHER + i, item, text)?;
         }
+        Ok::<_, std::io::Error>(())
+    };
+    let write_serially = |out: &mut dyn std::io::Write| {
+        let mut text = Vec::new();
+        for t in 0..tasks.len() {
+            render_task(t, &mut text)?;
+            out.write_all(&text)?;
+        }
+        Ok(())
+    };
+    let threads = threads.clamp(1, tasks.len().max(1));
+    if threads == 1 {
+        return write_serially(out);
     }
-    Ok(())
+    let (free, free_buffers) = std::sync::mpsc::channel::<Vec<u8>>();
+    for _ in 0..threads * RENDERED_AHEAD_PER_THREAD {
+        // The receiver is alive: the send cannot fail.
+        let _ = free.send(Vec::new());
+    }
+    let free_buffers = std::sync::Mutex::new(free_buffers);
+    let (finished, rendered) = std::sync::mpsc::channel::<(usize, TaskText)>();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let mut panicked = None;
+    let written = std::thread::scope(|scope| {
+        let (free_buffers, next, render_task, task_count) =
+            (&free_buffers, &next, &render_task, tasks.len());
+        let work = |finished: std::sync::mpsc::Sender<(usize, TaskText)>| {
+            move || {
+                loop {
+                    // A buffer is a turn: none is free while the writer is that far behind.
+                    let buffer = free_buffers.lock().ok().and_then(|b| b.recv().ok());
+                    let Some(mut text) = buffer else { break };
+                    let t = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    if t >= task_count {
+                        break;
+                    }
+                    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                        render_task(t, &mut text)
+                    }));
+                    if finished
+                        .send((t, result.map(|r| r.map(|()| text))))
+                        .is_err()
+                    {
+                        break;
+                    }
+                }
+            }
+        };
+        let workers: Vec<_> = (0..threads)
+            .filter_map(|_| {
+                std::thread::Builder::new()
+                    .stack_size(crate::lint::WORKER_STACK_BYTES)
+                    .spawn_scoped(scope, work(finished.clone()))
+                    .ok()
+            })
+            .collect();
+        drop(finished);
+        if workers.is_empty() {
+            return write_serially(out);
+        }
+        // Each task's text or error is taken in task order, as on one thread.
+        let mut waiting: Vec<Option<std::io::Result<Vec<u8>>>> =
+            std::iter::repeat_with(|| None).take(tasks.len()).collect();
+        let mut outcome = Ok(());
+        let mut t = 0;
+        while t < tasks.len() {
+            let Some(text) = waiting[t].take() else {
+                match rendered.recv() {
+                    Ok((done, Ok(text))) => waiting[done] = Some(text),
+                    Ok((_, Err(panic))) => {
+                        panicked = Some(panic);
+                        break;
+                    }
+                    Err(_) => {
+                        outcome = Err(std::io::Error::other("the rendering threads stopped"));
+                        break;
+                    }
+                }
+                continue;
+            };
+            match text.and_then(|text| out.write_all(&text).map(|()| text)) {
+                Ok(text) => {
+                    t += 1;
+                    // This thread holds the only sender and the receiver outlives it.
+                    let _ = free.send(text);
+                }
+                Err(error) => {
+                    outcome = Err(error);
+                    break;
+                }
+            }
+        }
+        // The threads waiting for a buffer stop, and those rendering stop after the task.
+        drop(free);
+        drop(rendered);
+        outcome
+    });
+    if let Some(panic) = panicked {
+        std::panic::resume_unwind(panic);
+    }
+    written
 }
 
 /// Writes `document` as serde_json's pretty text with `items` as the elements of its
@@ -919,13 +1030,90 @@ mod tests {
 
     #[test]
     fn rendered_items_keep_their_order_and_indices() {
+        // More tasks than buffers in flight, the last one short, on every thread count.
         let items: Vec<usize> = (0..RENDERED_TOGETHER * 9 + 5).collect();
-        let mut out = Vec::new();
-        write_rendered(&mut out, &items, |i, item, text| {
-            writeln!(text, "{i} {item}")
-        })
-        .unwrap();
         let expected: String = items.iter().map(|i| format!("{i} {i}\n")).collect();
-        assert_eq!(String::from_utf8(out).unwrap(), expected);
+        for threads in 1..=3 {
+            let mut out = Vec::new();
+            write_rendered_on(&mut out, &items, threads, |i, item, text| {
+                // Later tasks finish first at times: the writer must wait for each in turn.
+                if i % RENDERED_TOGETHER == 0 && (i / RENDERED_TOGETHER).is_multiple_of(3) {
+                    std::thread::sleep(std::time::Duration::from_millis(5));
+                }
+                writeln!(text, "{i} {item}")
+            })
+            .unwrap();
+            assert_eq!(
+                String::from_utf8(out).unwrap(),
+                expected,
+                "{threads} threads"
+            );
+        }
+    }
+
+    /// Takes `room` bytes, then refuses everything.
+    struct Full {
+        written: Vec<u8>,
+        room: usize,
+    }
+
+    impl std::io::Write for Full {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            if self.written.len() + buf.len() > self.room {
+                return Err(std::io::Error::other("full"));
+            }
+            self.written.extend_from_slice(buf);
+            Ok(buf.len())
+        }
+
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn rendering_stops_at_the_first_error_of_the_writer_or_of_a_task() {
+        let items: Vec<usize> = (0..RENDERED_TOGETHER * 6).collect();
+        let line = |i: usize, text: &mut Vec<u8>| writeln!(text, "{i:08}");
+        for threads in 1..=3 {
+            // Room for two tasks' text: the third is refused, and nothing after it is tried.
+            let mut out = Full {
+                written: Vec::new(),
+                room: 2 * RENDERED_TOGETHER * 9 + 1,
+            };
+            let error = write_rendered_on(&mut out, &items, threads, |i, _, text| line(i, text));
+            assert_eq!(error.unwrap_err().to_string(), "full");
+            assert_eq!(
+                out.written.len(),
+                2 * RENDERED_TOGETHER * 9,
+                "{threads} threads"
+            );
+            // A task that fails: the text before it is written, its own and later are not.
+            let mut out = Vec::new();
+            let error = write_rendered_on(&mut out, &items, threads, |i, _, text| {
+                if i == 3 * RENDERED_TOGETHER + 7 {
+                    return Err(std::io::Error::other("render"));
+                }
+                line(i, text)
+            });
+            assert_eq!(error.unwrap_err().to_string(), "render");
+            assert_eq!(out.len(), 3 * RENDERED_TOGETHER * 9, "{threads} threads");
+        }
+    }
+
+    #[test]
+    fn a_panic_while_rendering_is_raised_again() {
+        let items: Vec<usize> = (0..RENDERED_TOGETHER * 4).collect();
+        for threads in 1..=3 {
+            let panic = std::panic::catch_unwind(|| {
+                write_rendered_on(&mut Vec::new(), &items, threads, |i, _, text| {
+                    assert!(i != 2 * RENDERED_TOGETHER + 1, "renderer bug");
+                    writeln!(text, "{i}")
+                })
+            })
+            .unwrap_err();
+            let message = panic.downcast_ref::<&str>().copied();
+            assert_eq!(message, Some("renderer bug"), "{threads} threads");
+        }
     }
 }
