@@ -309,26 +309,41 @@ pub fn check_jobs(jobs: &[Job]) -> Vec<FileReport> {
 
 /// Sorts findings by file, line, column and rule, ties in the order found. A stable
 /// sort of the findings themselves takes scratch space for half of them (18 MB for
-/// 10^5); sorting their indices and then moving each finding once takes one index each.
+/// 10^5); sorting their keys and then moving each finding once takes one key each.
 fn sort_located(located: &mut [Located]) {
-    // Paths compare as bytes, which is cheaper than Path's component-wise order, and
-    // not at all when both are the same layer's shared path.
-    let order_of = |a: &Located, b: &Located| {
-        let file = if Arc::ptr_eq(&a.position.file, &b.position.file) {
-            std::cmp::Ordering::Equal
-        } else {
-            a.position.file.as_os_str().cmp(b.position.file.as_os_str())
+    // Paths compare as bytes, which is cheaper than Path's component-wise order; each
+    // file is ranked once, and a finding's key is then read from it once, not at every
+    // comparison (each a cache miss in 10^5 findings).
+    let mut files: Vec<&Arc<Path>> = Vec::new();
+    for d in located.iter() {
+        if !files
+            .last()
+            .is_some_and(|f| Arc::ptr_eq(f, &d.position.file))
+        {
+            files.push(&d.position.file);
+        }
+    }
+    files.sort_by(|a, b| a.as_os_str().cmp(b.as_os_str()));
+    files.dedup_by(|a, b| a.as_os_str() == b.as_os_str());
+    let rank = |file: &Path| files.partition_point(|f| f.as_os_str() < file.as_os_str()) as u32;
+    let mut last: Option<(&Arc<Path>, u32)> = None;
+    let mut keys: Vec<(u32, u32, u32, &str, usize)> = Vec::with_capacity(located.len());
+    for (i, d) in located.iter().enumerate() {
+        let file = match last {
+            Some((known, file)) if Arc::ptr_eq(known, &d.position.file) => file,
+            _ => {
+                let file = rank(&d.position.file);
+                last = Some((&d.position.file, file));
+                file
+            }
         };
-        file.then_with(|| {
-            (a.position.line, a.position.column, a.rule).cmp(&(
-                b.position.line,
-                b.position.column,
-                b.rule,
-            ))
-        })
-    };
-    let mut order: Vec<usize> = (0..located.len()).collect();
-    order.sort_by(|&a, &b| order_of(&located[a], &located[b]));
+        keys.push((file, d.position.line, d.position.column, d.rule, i));
+    }
+    // The findings come rule by rule, each rule's in stage order: a merge of those runs
+    // (the standard stable sort) is cheaper than a sort blind to them. The index last keeps
+    // ties in the order found.
+    keys.sort();
+    let mut order: Vec<usize> = keys.into_iter().map(|key| key.4).collect();
     // Position i takes the finding at order[i]: follow each cycle of the permutation,
     // marking positions done by pointing them at themselves.
     for start in 0..order.len() {
@@ -956,5 +971,54 @@ mod tests {
         expected.sort_by(|a, b| (&a.0, a.1).cmp(&(&b.0, b.1)));
         sort_located(&mut located);
         assert_eq!(places(&located), expected);
+    }
+
+    #[test]
+    fn findings_at_one_place_sort_by_rule_and_files_by_their_path_text() {
+        let meta = crate::rules::syntax_error::META;
+        // Two `Arc`s of one path are one file; the files are found in reverse order.
+        let file = |name: &str| -> Arc<Path> { Path::new(name).into() };
+        let (x1, x2, y, z) = (
+            file("x.usda"),
+            file("x.usda"),
+            file("y.usda"),
+            file("z.usda"),
+        );
+        let found = [
+            (&x1, 2, "b-rule"),
+            (&z, 1, "a-rule"),
+            (&y, 1, "a-rule"),
+            (&x2, 2, "a-rule"),
+            (&x1, 1, "c-rule"),
+        ];
+        let mut located: Vec<Located> = found
+            .iter()
+            .map(|&(file, line, rule)| {
+                let mut d = file_level(meta, String::new(), Path::new("x"));
+                d.position.file = file.clone();
+                d.position.line = line;
+                d.rule = rule;
+                d
+            })
+            .collect();
+        sort_located(&mut located);
+        let order: Vec<(String, u32, &str)> = located
+            .iter()
+            .map(|d| {
+                (
+                    d.position.file.display().to_string(),
+                    d.position.line,
+                    d.rule,
+                )
+            })
+            .collect();
+        let expected = [
+            ("x.usda", 1, "c-rule"),
+            ("x.usda", 2, "a-rule"),
+            ("x.usda", 2, "b-rule"),
+            ("y.usda", 1, "a-rule"),
+            ("z.usda", 1, "a-rule"),
+        ];
+        assert_eq!(order, expected.map(|(f, l, r)| (f.to_string(), l, r)));
     }
 }
