@@ -533,7 +533,13 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
                     && ctx.lights.is_empty())
         })
         .collect();
-    let mut diagnostics = crate::lint::run_rules(&ctx, &rules, rule_threads);
+    let (mut diagnostics, suppressions) =
+        if rule_threads > 1 && text_size(&layers) >= BESIDE_THE_RULES {
+            rules_beside_suppressions(&ctx, &rules, rule_threads)
+        } else {
+            let diagnostics = crate::lint::run_rules(&ctx, &rules, rule_threads);
+            (diagnostics, suppress::collect(&stage))
+        };
     // A rule may lower its own severity for a finding; the config's word is final.
     let configured: Vec<(&str, Severity)> = rules
         .iter()
@@ -557,7 +563,7 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
     // the findings are located, which is when memory peaks.
     drop(ctx);
     diagnostics.retain(|d| !ignored_in_its_file(&stage, config, d));
-    let diagnostics = apply_suppressions(&stage, options, diagnostics);
+    let diagnostics = apply_suppressions(&stage, options, suppressions, diagnostics);
     let shown_paths: Vec<Arc<Path>> = layers
         .layers
         .iter()
@@ -591,6 +597,33 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
         diagnostics: located,
         layers: layer_paths,
     }
+}
+
+/// A stage of this much text has its suppressions found on a thread of their own, beside
+/// the rules: the search of every prim's opinions would otherwise run after them, on one
+/// core while the others wait (5.5 M instructions of the 10 MB light-heavy layer). A small
+/// stage's search costs less than starting the thread.
+const BESIDE_THE_RULES: usize = 8 << 20;
+
+/// [`crate::lint::run_rules`], and [`suppress::collect`] on a thread beside them.
+fn rules_beside_suppressions(
+    ctx: &Context,
+    rules: &[&dyn Rule],
+    rule_threads: usize,
+) -> (Vec<Diagnostic>, Vec<suppress::Suppression>) {
+    std::thread::scope(|scope| {
+        let search =
+            std::thread::Builder::new().spawn_scoped(scope, || suppress::collect(ctx.stage));
+        let diagnostics = crate::lint::run_rules(ctx, rules, rule_threads);
+        let suppressions = match search {
+            Ok(search) => search
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+            // No thread to be had: the search runs here, after the rules.
+            Err(_) => suppress::collect(ctx.stage),
+        };
+        (diagnostics, suppressions)
+    })
 }
 
 /// Layer sets with more text than this, and their composed stages, are freed on a thread
@@ -693,10 +726,10 @@ fn unloadable_report(path: &Path, error: LoadError, config: &Config) -> FileRepo
 fn apply_suppressions(
     stage: &Stage,
     options: &Options,
+    mut suppressions: Vec<suppress::Suppression>,
     mut kept: Vec<Diagnostic>,
 ) -> Vec<Diagnostic> {
     let config = &options.config;
-    let mut suppressions = suppress::collect(stage);
     if suppressions.is_empty() {
         return kept;
     }

@@ -377,6 +377,49 @@ fn many_findings_are_located_on_several_threads_as_on_one() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// A layer large enough that its suppressions are found beside the rules, on a thread of
+/// their own: they silence what they cover, and a stale one is reported, as on one thread.
+#[test]
+fn a_large_layers_suppressions_found_beside_the_rules_still_apply() {
+    let dir = std::env::temp_dir().join(format!("luxlint-engine-beside-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // 9 MB of comment lines make the layer large without many prims.
+    let padding = format!("# {}\n", "x".repeat(98)).repeat(90_000);
+    let layer = dir.join("large.usda");
+    std::fs::write(
+        &layer,
+        format!(
+            "#usda 1.0\n{padding}\ndef Xform \"World\"\n{{\n\
+             \x20   def DistantLight \"Quiet\"\n    {{\n\
+             \x20       float inputs:intensity = 50000  # luxlint: ignore[redundant-fallback]\n    }}\n\
+             \x20   def DistantLight \"Loud\"\n    {{\n\
+             \x20       float inputs:intensity = 50000\n    }}\n\
+             \x20   def Xform \"Stale\"  # luxlint: ignore[redundant-fallback]\n    {{\n    }}\n}}\n"
+        ),
+    )
+    .unwrap();
+    assert!(std::fs::metadata(&layer).unwrap().len() > 8 << 20);
+    let options = Options::default();
+    let one = check_file_on(&layer, &options, 1);
+    let many = check_file_on(&layer, &options, 3);
+    let found = |report: &luxlint::check::FileReport| -> Vec<(String, Option<String>)> {
+        report
+            .diagnostics
+            .iter()
+            .filter(|d| d.rule == "redundant-fallback" || d.rule == "unused-suppression")
+            .map(|d| (d.rule.to_string(), d.prim.as_deref().map(str::to_string)))
+            .collect()
+    };
+    let expected = [
+        ("redundant-fallback", Some("/World/Loud")),
+        ("unused-suppression", None),
+    ]
+    .map(|(rule, prim)| (rule.to_string(), prim.map(str::to_string)));
+    assert_eq!(found(&many), expected);
+    assert_eq!(found(&one), expected);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// `Stage::property_names` merges the opinions of a prim with many properties (past the
 /// scanned prefix, where a set takes over) in first-seen, strongest-first order, each once.
 #[test]
