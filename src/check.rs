@@ -852,8 +852,9 @@ const LOCATED_TOGETHER: usize = 4096;
 
 /// Every diagnostic with its file positions, in order. The line lookups of 10^5 findings
 /// in a large layer (each a cache miss in a big line index: 0.2 s on one thread for a
-/// 100 MB layer) run on `threads` threads; the findings are then turned into their
-/// located form in place, on this thread, so no second vector of them is ever held.
+/// 100 MB layer), its labels' and its fix's too, run on `threads` threads; the findings
+/// are then turned into their located form in place, on this thread, so no second vector
+/// of them is ever held.
 fn locate_all(
     layers: &LayerSet,
     root: LayerId,
@@ -870,14 +871,43 @@ fn locate_all(
     let tasks: Vec<&[Diagnostic]> = diagnostics.chunks(LOCATED_TOGETHER).collect();
     let found = crate::lint::map_in_parallel(&tasks, threads, |task| {
         task.iter()
-            .map(|d| main_position(layers, root, shown_paths, d))
+            .map(|d| Found::of(layers, root, shown_paths, d))
             .collect::<Vec<_>>()
     });
-    let mut positions = found.into_iter().flatten();
+    let mut found = found.into_iter().flatten();
     diagnostics
         .into_iter()
-        .map(|d| locate(layers, root, shown_paths, d, positions.next()))
+        .map(|d| locate(layers, root, shown_paths, d, found.next()))
         .collect()
+}
+
+/// What locating a diagnostic looks up in its layers: its position, its labels', and its
+/// fix's edits' with the text each replaces. Found on the locating threads, it leaves
+/// only moves for the thread that turns the findings into their located form (the
+/// edits of 10^4 redundant-fallback fixes were most of that thread's work).
+struct Found {
+    position: Position,
+    labels: Vec<Position>,
+    edits: Vec<(Position, String)>,
+}
+
+impl Found {
+    fn of(layers: &LayerSet, root: LayerId, shown_paths: &[Arc<Path>], d: &Diagnostic) -> Found {
+        Found {
+            position: main_position(layers, root, shown_paths, d),
+            labels: d
+                .labels
+                .iter()
+                .map(|l| place(layers, shown_paths, l.layer, l.span))
+                .collect(),
+            edits: d
+                .fix
+                .iter()
+                .flat_map(|f| &f.edits)
+                .map(|e| edit_place(layers, shown_paths, e.layer, e.span))
+                .collect(),
+        }
+    }
 }
 
 /// Where the diagnostic points: its span's place, or the root file for a file-level one.
@@ -907,24 +937,34 @@ fn place(layers: &LayerSet, shown_paths: &[Arc<Path>], layer: LayerId, span: Spa
     )
 }
 
+/// An edit's [`place`] and the text it replaces.
+fn edit_place(
+    layers: &LayerSet,
+    shown_paths: &[Arc<Path>],
+    layer: LayerId,
+    span: Span,
+) -> (Position, String) {
+    let text = &layers.get(layer).text;
+    let original = text.get(span.range()).unwrap_or_default().to_string();
+    (place(layers, shown_paths, layer, span), original)
+}
+
 /// The diagnostic with file positions; `shown_paths` holds each layer's path as reports
-/// show it, by layer id, and `found` its [`main_position`] when that is known already.
+/// show it, by layer id, and `found` what [`Found::of`] gives when that is known already.
 fn locate(
     layers: &LayerSet,
     root: LayerId,
     shown_paths: &[Arc<Path>],
     d: Diagnostic,
-    found: Option<Position>,
+    found: Option<Found>,
 ) -> Located {
-    let original = |layer, span: Span| {
-        let loaded = layers.get(layer);
-        loaded
-            .text
-            .get(span.range())
-            .unwrap_or_default()
-            .to_string()
-    };
-    let position = found.unwrap_or_else(|| main_position(layers, root, shown_paths, &d));
+    let found = found.unwrap_or_else(|| Found {
+        position: main_position(layers, root, shown_paths, &d),
+        labels: Vec::new(),
+        edits: Vec::new(),
+    });
+    // Whatever was not found yet (all of it, on one thread) is looked up here.
+    let (mut labels, mut edits) = (found.labels.into_iter(), found.edits.into_iter());
     let fix = d
         .fix
         .map(|f: Box<Fix>| LocatedFix {
@@ -933,10 +973,15 @@ fn locate(
             edits: f
                 .edits
                 .into_iter()
-                .map(|e| LocatedEdit {
-                    position: place(layers, shown_paths, e.layer, e.span),
-                    original: original(e.layer, e.span),
-                    replacement: e.replacement,
+                .map(|e| {
+                    let (position, original) = edits
+                        .next()
+                        .unwrap_or_else(|| edit_place(layers, shown_paths, e.layer, e.span));
+                    LocatedEdit {
+                        position,
+                        original,
+                        replacement: e.replacement,
+                    }
                 })
                 .collect(),
         })
@@ -945,14 +990,16 @@ fn locate(
         rule: d.rule,
         severity: d.severity,
         message: d.message.into(),
-        position,
+        position: found.position,
         prim: d.prim.map(String::into_boxed_str),
         property: d.property.map(String::into_boxed_str),
         labels: d
             .labels
             .into_iter()
             .map(|l| LocatedLabel {
-                position: place(layers, shown_paths, l.layer, l.span),
+                position: labels
+                    .next()
+                    .unwrap_or_else(|| place(layers, shown_paths, l.layer, l.span)),
                 message: l.message,
             })
             .collect(),

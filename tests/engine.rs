@@ -374,6 +374,23 @@ fn many_findings_are_located_on_several_threads_as_on_one() {
         &lines[..4]
     );
     assert_eq!(json(&one), json(&many));
+    // The text each fix replaces, which the JSON leaves out, is found on every thread too.
+    let originals = |report: &luxlint::check::FileReport| -> Vec<String> {
+        report
+            .diagnostics
+            .iter()
+            .flat_map(|d| d.fix.iter().flat_map(|f| &f.edits))
+            .map(|e| e.original.clone())
+            .collect()
+    };
+    assert!(
+        originals(&one)
+            .iter()
+            .all(|o| o.trim() == "float inputs:intensity = 50000"),
+        "{:?}",
+        &originals(&one)[..1]
+    );
+    assert_eq!(originals(&one), originals(&many));
     std::fs::remove_dir_all(&dir).ok();
 }
 
