@@ -1010,7 +1010,10 @@ mod tests {
 
     #[test]
     fn findings_are_written_as_serde_json_writes_them() {
-        for indent in ["", "    ", "\t "] {
+        // Spaces as the report indents (keys put together in one buffer), more than that
+        // buffer holds, and not only spaces.
+        let long = " ".repeat(40);
+        for indent in ["", "    ", &long, "\t "] {
             for finding in findings() {
                 let mut expected = Vec::new();
                 let mut indented = Indented {

@@ -40,6 +40,10 @@ const DIGIT_PAIRS: [u8; 200] = {
     pairs
 };
 
+/// Room for a key's comma, line break, indentation and quoted name: the report's longest,
+/// a fix edit's `"replacement"` below the four spaces of a report element, takes 29.
+const KEY_ROOM: usize = 48;
+
 /// A comma, a line break and the longest indentation written in one copy.
 const BREAK: &[u8; 34] = b",\n                                ";
 
@@ -77,8 +81,23 @@ impl<'w> PrettyWriter<'w> {
     }
 
     /// `"name": ` on a line of its own (after a comma unless it is the first key); the
-    /// names are the report's own and need no escapes.
+    /// names are the report's own and need no escapes. Inlined, every call's name is a
+    /// constant: the comma, the break, the indentation and the name are put together in
+    /// one buffer and appended in one copy, not four (the keys, 17 a finding, were a third
+    /// of the JSON writer's instructions).
+    #[inline(always)]
     fn key(&mut self, depth: usize, name: &str, first: bool) {
+        let spaces = self.indent.len() + 2 * depth;
+        let end = 2 + spaces + 1 + name.len() + 3;
+        if self.spaces_only && end <= KEY_ROOM {
+            let mut text = [b' '; KEY_ROOM];
+            text[..2].copy_from_slice(b",\n");
+            text[2 + spaces] = b'"';
+            text[end - 3 - name.len()..end - 3].copy_from_slice(name.as_bytes());
+            text[end - 3..end].copy_from_slice(b"\": ");
+            self.out.extend_from_slice(&text[usize::from(first)..end]);
+            return;
+        }
         self.break_line(depth, !first);
         self.out.push(b'"');
         self.out.extend_from_slice(name.as_bytes());
