@@ -309,52 +309,71 @@ pub fn check_jobs(jobs: &[Job]) -> Vec<FileReport> {
 
 /// Sorts findings by file, line, column and rule, ties in the order found. A stable
 /// sort of the findings themselves takes scratch space for half of them (18 MB for
-/// 10^5); sorting their keys and then moving each finding once takes one key each.
+/// 10^5); sorting small keys and then moving each finding once takes two keys each.
 fn sort_located(located: &mut [Located]) {
-    // Paths compare as bytes, which is cheaper than Path's component-wise order; each
-    // file is ranked once, and a finding's key is then read from it once, not at every
-    // comparison (each a cache miss in 10^5 findings).
-    let mut files: Vec<&Arc<Path>> = Vec::new();
-    for d in located.iter() {
-        if !files
-            .last()
-            .is_some_and(|f| Arc::ptr_eq(f, &d.position.file))
-        {
-            files.push(&d.position.file);
-        }
-    }
-    files.sort_by(|a, b| a.as_os_str().cmp(b.as_os_str()));
-    files.dedup_by(|a, b| a.as_os_str() == b.as_os_str());
-    let rank = |file: &Path| files.partition_point(|f| f.as_os_str() < file.as_os_str()) as u32;
-    let mut last: Option<(&Arc<Path>, u32)> = None;
-    let mut keys: Vec<(u32, u32, u32, &str, usize)> = Vec::with_capacity(located.len());
-    for (i, d) in located.iter().enumerate() {
-        let file = match last {
-            Some((known, file)) if Arc::ptr_eq(known, &d.position.file) => file,
-            _ => {
-                let file = rank(&d.position.file);
-                last = Some((&d.position.file, file));
-                file
-            }
-        };
-        keys.push((file, d.position.line, d.position.column, d.rule, i));
-    }
+    // Files and rules are ranked once, and a finding's key read from it once, not at
+    // every comparison (each a cache miss in 10^5 findings). Paths compare as bytes,
+    // which is cheaper than Path's component-wise order.
+    let mut files = RunRanks::new(located.iter().map(|d| d.position.file.as_os_str()));
+    let mut rules = RunRanks::new(located.iter().map(|d| d.rule));
+    // The index fits: 2^32 findings would take hundreds of gigabytes.
+    let mut keys: Vec<([u32; 4], u32)> = located
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            let file = files.rank(d.position.file.as_os_str());
+            let p = &d.position;
+            ([file, p.line, p.column, rules.rank(d.rule)], i as u32)
+        })
+        .collect();
     // The findings come rule by rule, each rule's in stage order: a merge of those runs
     // (the standard stable sort) is cheaper than a sort blind to them. The index last keeps
     // ties in the order found.
     keys.sort();
-    let mut order: Vec<usize> = keys.into_iter().map(|key| key.4).collect();
+    let mut order: Vec<u32> = keys.into_iter().map(|(_, i)| i).collect();
     // Position i takes the finding at order[i]: follow each cycle of the permutation,
     // marking positions done by pointing them at themselves.
     for start in 0..order.len() {
         let mut current = start;
-        while order[current] != start {
-            let next = order[current];
+        while order[current] as usize != start {
+            let next = order[current] as usize;
             located.swap(current, next);
-            order[current] = current;
+            order[current] = current as u32;
             current = next;
         }
-        order[current] = current;
+        order[current] = current as u32;
+    }
+}
+
+/// Ranks values in their sorted order, each run of one value (the same reference) looked
+/// up once: a report's findings share one path per file and one id per rule, in long runs.
+struct RunRanks<'v, T: ?Sized> {
+    sorted: Vec<&'v T>,
+    last: Option<(&'v T, u32)>,
+}
+
+impl<'v, T: Ord + ?Sized> RunRanks<'v, T> {
+    fn new(values: impl Iterator<Item = &'v T>) -> Self {
+        let mut sorted: Vec<&T> = Vec::new();
+        for value in values {
+            if !sorted.last().is_some_and(|&last| std::ptr::eq(last, value)) {
+                sorted.push(value);
+            }
+        }
+        sorted.sort_unstable();
+        sorted.dedup();
+        RunRanks { sorted, last: None }
+    }
+
+    fn rank(&mut self, value: &'v T) -> u32 {
+        match self.last {
+            Some((known, rank)) if std::ptr::eq(known, value) => rank,
+            _ => {
+                let rank = self.sorted.partition_point(|&v| v < value) as u32;
+                self.last = Some((value, rank));
+                rank
+            }
+        }
     }
 }
 
@@ -884,11 +903,12 @@ fn locate_all(
 /// What locating a diagnostic looks up in its layers: its position, its labels', and its
 /// fix's edits' with the text each replaces. Found on the locating threads, it leaves
 /// only moves for the thread that turns the findings into their located form (the
-/// edits of 10^4 redundant-fallback fixes were most of that thread's work).
+/// edits of 10^4 redundant-fallback fixes were most of that thread's work). Slices, not
+/// vectors: 10^5 of these are held at once.
 struct Found {
     position: Position,
-    labels: Vec<Position>,
-    edits: Vec<(Position, String)>,
+    labels: Box<[Position]>,
+    edits: Box<[(Position, String)]>,
 }
 
 impl Found {
@@ -960,11 +980,14 @@ fn locate(
 ) -> Located {
     let found = found.unwrap_or_else(|| Found {
         position: main_position(layers, root, shown_paths, &d),
-        labels: Vec::new(),
-        edits: Vec::new(),
+        labels: Box::default(),
+        edits: Box::default(),
     });
     // Whatever was not found yet (all of it, on one thread) is looked up here.
-    let (mut labels, mut edits) = (found.labels.into_iter(), found.edits.into_iter());
+    let (mut labels, mut edits) = (
+        found.labels.into_vec().into_iter(),
+        found.edits.into_vec().into_iter(),
+    );
     let fix = d
         .fix
         .map(|f: Box<Fix>| LocatedFix {
@@ -1100,5 +1123,21 @@ mod tests {
             ("z.usda", 1, "a-rule"),
         ];
         assert_eq!(order, expected.map(|(f, l, r)| (f.to_string(), l, r)));
+        // Many files, found in descending order.
+        let names = ["z", "y", "x", "w", "v", "u"];
+        let mut located: Vec<Located> = names
+            .iter()
+            .map(|name| {
+                let mut d = file_level(meta, String::new(), Path::new("x"));
+                d.position.file = file(name);
+                d
+            })
+            .collect();
+        sort_located(&mut located);
+        let files: Vec<String> = located
+            .iter()
+            .map(|d| d.position.file.display().to_string())
+            .collect();
+        assert_eq!(files, ["u", "v", "w", "x", "y", "z"]);
     }
 }
