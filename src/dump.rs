@@ -10,7 +10,9 @@ use crate::compose::{LayerSet, Stage};
 use crate::facts::collection::CollectionFacts;
 use crate::facts::light_emission::{self, Time};
 use crate::schema::{PropertyKind as SchemaPropertyKind, SchemaRegistry};
-use crate::usda::model::{Fields, Layer, ListOp, ListOpKind, PrimSpec, PropertyKind, PropertySpec};
+use crate::usda::model::{
+    Fields, Layer, ListOp, ListOpKind, PrimSpec, PropertyKind, PropertySpec, Spanned,
+};
 use crate::usda::{HeaderMode, read_layer_bytes};
 use crate::value::Value;
 
@@ -37,21 +39,22 @@ pub const LAYER_FIELDS: &[&str] = &[
 /// The layer record for one file.
 pub fn layer_record(path: &Path) -> Json {
     let mut record = Map::new();
-    let result = std::fs::read(path)
-        .map_err(|e| format!("cannot read the file: {e}"))
-        .and_then(|bytes| {
-            read_layer_bytes(&bytes, header_mode(path)).map_err(|e| {
-                let text = String::from_utf8_lossy(&bytes);
-                let index = crate::source::LineIndex::new(&text);
-                let at = index.line_col(&text, e.offset as u32);
-                format!("{}:{}: {}", at.line, at.column, e.message)
-            })
-        });
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read the file: {e}"));
+    let result = bytes.as_deref().map_err(Clone::clone).and_then(|bytes| {
+        let layer = read_layer_bytes(bytes, header_mode(path)).map_err(|e| {
+            let text = String::from_utf8_lossy(bytes);
+            let index = crate::source::LineIndex::new(&text);
+            let at = index.line_col(&text, e.offset as u32);
+            format!("{}:{}: {}", at.line, at.column, e.message)
+        })?;
+        // A layer reads only from UTF-8.
+        Ok((layer, std::str::from_utf8(bytes).unwrap_or_default()))
+    });
     match result {
-        Ok(layer) => {
+        Ok((layer, text)) => {
             record.insert("parses".into(), json!(true));
             record.insert("error".into(), Json::Null);
-            add_layer_facts(&mut record, &layer);
+            add_layer_facts(&mut record, &layer, text);
             record.insert("stage".into(), stage_record(path));
         }
         Err(message) => {
@@ -76,7 +79,8 @@ fn metadata_keys(fields: &Fields) -> Json {
     json!(keys)
 }
 
-fn add_layer_facts(record: &mut Map<String, Json>, layer: &Layer) {
+/// `text` is the layer's.
+fn add_layer_facts(record: &mut Map<String, Json>, layer: &Layer, text: &str) {
     record.insert("layerMetadata".into(), metadata_keys(&layer.fields));
     record.insert(
         "defaultPrim".into(),
@@ -108,6 +112,7 @@ fn add_layer_facts(record: &mut Map<String, Json>, layer: &Layer) {
         walk(
             prim,
             &format!("/{}", prim.name),
+            text,
             &mut prims,
             &mut properties,
         );
@@ -117,7 +122,13 @@ fn add_layer_facts(record: &mut Map<String, Json>, layer: &Layer) {
 }
 
 /// Depth-first pre-order: the prim, its properties, its children, then its variants.
-fn walk(prim: &PrimSpec, path: &str, prims: &mut Vec<Json>, properties: &mut Vec<Json>) {
+fn walk(
+    prim: &PrimSpec,
+    path: &str,
+    text: &str,
+    prims: &mut Vec<Json>,
+    properties: &mut Vec<Json>,
+) {
     prims.push(json!({
         "path": path,
         "specifier": prim.specifier.as_str(),
@@ -128,27 +139,35 @@ fn walk(prim: &PrimSpec, path: &str, prims: &mut Vec<Json>, properties: &mut Vec
             "variants": s.variants.iter().map(|v| v.name.as_str()).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
     }));
-    properties.extend(prim.properties.iter().map(|p| property_record(p, path)));
+    properties.extend(
+        prim.properties
+            .iter()
+            .map(|p| property_record(p, path, text)),
+    );
     for child in &prim.children {
         let child_path = if path.ends_with('}') {
             format!("{path}{}", child.name)
         } else {
             format!("{path}/{}", child.name)
         };
-        walk(child, &child_path, prims, properties);
+        walk(child, &child_path, text, prims, properties);
     }
     for set in &prim.variant_sets {
         for variant in &set.variants {
             let variant_path = format!("{path}{{{}={}}}", set.name, variant.name);
-            walk(&variant.prim, &variant_path, prims, properties);
+            walk(&variant.prim, &variant_path, text, prims, properties);
         }
     }
 }
 
-fn list_op_record(op: &ListOp<String>) -> Json {
+/// `path` gives an item's path.
+fn list_op_record<'a, T: Clone + PartialEq>(
+    op: &'a ListOp<T>,
+    path: impl Fn(&'a Spanned<T>) -> &'a str,
+) -> Json {
     let items = |kind| -> Vec<&str> {
         op.items(kind)
-            .map(|e| e.items.iter().map(|i| i.value.as_str()).collect())
+            .map(|e| e.items.iter().map(&path).collect())
             .unwrap_or_default()
     };
     if op.is_explicit() {
@@ -170,14 +189,16 @@ fn list_op_record(op: &ListOp<String>) -> Json {
     Json::Object(out)
 }
 
-fn property_record(property: &PropertySpec, prim_path: &str) -> Json {
+fn property_record(property: &PropertySpec, prim_path: &str, text: &str) -> Json {
     let (kind, type_name, has_default, samples, connections, targets) = match &property.kind {
         PropertyKind::Attribute { default, .. } => (
             "attribute",
             json!(property.type_name()),
             default.is_some(),
             property.time_samples().map_or(0, |s| s.value.len()),
-            property.connections().map_or(Json::Null, list_op_record),
+            property.connections().map_or(Json::Null, |op| {
+                list_op_record(op, |item| item.value.as_str())
+            }),
             Json::Null,
         ),
         PropertyKind::Relationship { targets } => (
@@ -186,7 +207,9 @@ fn property_record(property: &PropertySpec, prim_path: &str) -> Json {
             false,
             0,
             Json::Null,
-            targets.as_deref().map_or(Json::Null, list_op_record),
+            targets
+                .as_deref()
+                .map_or(Json::Null, |op| list_op_record(op, |item| item.path(text))),
         ),
     };
     json!({

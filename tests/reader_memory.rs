@@ -122,3 +122,38 @@ fn a_property_costs_its_record() {
         "{per_property:.2} bytes held per property"
     );
 }
+
+/// Bytes a read of `prims` prims, each with one relationship of `targets` targets, holds
+/// at its end.
+fn held_by_targets(prims: usize, targets: usize) -> isize {
+    let mut text = String::from("#usda 1.0\n");
+    for prim in 0..prims {
+        let paths: Vec<String> = (0..targets)
+            .map(|target| format!("</World/Geo/Prop_{prim}_{target}>"))
+            .collect();
+        text.push_str(&format!(
+            "def SphereLight \"L{prim}\"\n{{\n    rel light:filters = [{}]\n}}\n",
+            paths.join(", ")
+        ));
+    }
+    let before = LIVE.with(Cell::get);
+    let layer = parse_layer(&text, HeaderMode::Usda).expect("the layer reads");
+    let held = LIVE.with(Cell::get) - before;
+    let targets_read = layer.root_prims[0].properties[0]
+        .targets()
+        .expect("targets");
+    assert_eq!(targets_read.edits[0].items.len(), targets);
+    held
+}
+
+/// A target written as its absolute path costs its item and no more (16 bytes: its span
+/// and an empty pointer), its path being the text inside the span: a target holding its
+/// path as a string (32 bytes and the string's block) fails this. Measured as what 30
+/// more targets on each of 200 relationships add.
+#[test]
+fn a_target_costs_its_item() {
+    const PRIMS: usize = 200;
+    let added = held_by_targets(PRIMS, 60) - held_by_targets(PRIMS, 30);
+    let per_target = added as f64 / (PRIMS * 30) as f64;
+    assert!(per_target < 17.0, "{per_target:.2} bytes held per target");
+}

@@ -27,8 +27,8 @@ use map::PathMap;
 use path::PrimPath;
 
 use crate::usda::model::{
-    AuthoredValue, FieldValue, LayerOffset, ListOp, PrimSpec, PropertyKind, PropertySpec, SlotRef,
-    Specifier,
+    AuthoredValue, FieldValue, LayerOffset, ListEdit, ListOp, PrimSpec, PropertyKind, PropertySpec,
+    SlotRef, Spanned, Specifier,
 };
 use crate::usda::names::NameHasher;
 use crate::value::Value;
@@ -562,6 +562,26 @@ pub fn compose_list_op<T: Clone + PartialEq>(
     result.into_iter().map(|s| s.value).collect()
 }
 
+/// `op` with each item's path mapped by `map`; an item that maps to nothing is dropped.
+fn mapped_list_op<T>(
+    op: &ListOp<T>,
+    map: impl Fn(&Spanned<T>) -> Option<String>,
+) -> ListOp<String> {
+    ListOp {
+        edits: op
+            .edits
+            .iter()
+            .map(|edit| ListEdit {
+                kind: edit.kind,
+                span: edit.span,
+                items: (edit.items.iter())
+                    .filter_map(|item| Some(Spanned::new(map(item)?, item.span)))
+                    .collect(),
+            })
+            .collect(),
+    }
+}
+
 fn tokens(v: &FieldValue) -> Option<&ListOp<String>> {
     match v {
         FieldValue::Tokens(op) => Some(op),
@@ -1068,30 +1088,18 @@ impl<'a> Stage<'a> {
     pub fn targets(&self, prim: &Prim<'a>, property: &ResolvedProperty<'a>) -> Vec<String> {
         let mut result: Vec<String> = Vec::new();
         for &(opinion, spec) in property.specs.iter().rev() {
-            let op = match &spec.kind {
-                PropertyKind::Relationship { targets } => targets.as_deref(),
-                PropertyKind::Attribute { .. } => spec.connections(),
+            let site = &prim.opinions[opinion];
+            let map = &prim.maps[site.map as usize];
+            let mapped = match &spec.kind {
+                PropertyKind::Relationship { targets } => targets.as_deref().map(|op| {
+                    let text = &self.layers.get(site.layer).text;
+                    mapped_list_op(op, |item| map.map(item.path(text)))
+                }),
+                PropertyKind::Attribute { .. } => spec
+                    .connections()
+                    .map(|op| mapped_list_op(op, |item| map.map(&item.value))),
             };
-            if let Some(op) = op {
-                let map = &prim.maps[prim.opinions[opinion].map as usize];
-                let mapped = ListOp {
-                    edits: op
-                        .edits
-                        .iter()
-                        .map(|e| crate::usda::model::ListEdit {
-                            kind: e.kind,
-                            span: e.span,
-                            items: e
-                                .items
-                                .iter()
-                                .filter_map(|i| {
-                                    map.map(&i.value)
-                                        .map(|m| crate::usda::model::Spanned::new(m, i.span))
-                                })
-                                .collect(),
-                        })
-                        .collect(),
-                };
+            if let Some(mapped) = mapped {
                 result = mapped.apply(&result);
             }
         }

@@ -58,10 +58,11 @@ impl Rule for AmbiguousCollection {
                         };
                         let site = &prim.opinions[opinion];
                         let map = &prim.maps[site.map as usize];
+                        let text = &ctx.stage.layers.get(site.layer).text;
                         op.edits
                             .iter()
                             .flat_map(|edit| &edit.items)
-                            .find(|item| map.map(&item.value).as_deref() == Some(excluded))
+                            .find(|item| map.map(item.path(text)).as_deref() == Some(excluded))
                             .map(|item| (site.layer, item.span))
                     })
                 });

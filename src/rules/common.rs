@@ -6,7 +6,7 @@ use crate::compose::{LayerId, Prim};
 use crate::facts::light_emission::Source;
 use crate::lint::Context;
 use crate::source::Span;
-use crate::usda::model::{FieldValue, ListOp, ListOpKind, PropertyKind};
+use crate::usda::model::{FieldValue, ListOpKind, PropertyKind};
 use crate::value::Value;
 
 /// Whether the prim is a light filter (`UsdPrim::IsA<UsdLuxLightFilter>`).
@@ -103,16 +103,12 @@ pub fn targets_with_sites(ctx: &Context, id: usize, name: &str) -> Vec<(String, 
         .into_iter()
         .filter_map(|target| {
             let site = property.specs.iter().find_map(|&(opinion, spec)| {
-                let op: &ListOp<String> = match &spec.kind {
-                    PropertyKind::Relationship { targets } => targets.as_ref()?,
-                    PropertyKind::Attribute { .. } => spec.connections()?,
-                };
-                let map = &prim.maps[prim.opinions[opinion].map as usize];
-                op.edits
-                    .iter()
-                    .flat_map(|e| &e.items)
-                    .find(|item| map.map(&item.value).as_deref() == Some(target.as_str()))
-                    .map(|item| (prim.opinions[opinion].layer, item.span))
+                let site = &prim.opinions[opinion];
+                let map = &prim.maps[site.map as usize];
+                let text = &ctx.stage.layers.get(site.layer).text;
+                spec.target_paths(text)
+                    .find(|(path, _)| map.map(path).as_deref() == Some(target.as_str()))
+                    .map(|(_, span)| (site.layer, span))
             });
             let (layer, span) = site.or_else(|| {
                 let (opinion, spec) = property.specs.first()?;

@@ -52,8 +52,9 @@ impl Rule for UnresolvedCollectionTarget {
                     };
                     let site = &prim.opinions[opinion];
                     let map = &prim.maps[site.map as usize];
+                    let text = &ctx.stage.layers.get(site.layer).text;
                     for item in op.edits.iter().flat_map(|edit| &edit.items) {
-                        let Some(target) = map.map(&item.value) else {
+                        let Some(target) = map.map(item.path(text)) else {
                             continue;
                         };
                         if !composed.contains(&target) || !reported.insert(target.clone()) {

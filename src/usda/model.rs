@@ -265,6 +265,48 @@ fn reorder<T: ListItem>(items: Vec<T>, order: &[T]) -> Vec<T> {
     out
 }
 
+/// A relationship target as the layer holds it: nearly every target is kept as written,
+/// so it holds nothing and its path is the text inside its item's span (`<path>`); one
+/// usd-core rewrites (a relative path anchored to its prim) holds the rewritten path. One
+/// pointer: a `String` and its block cost 72 bytes of each of 10^5 targets.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Target(Option<Name>);
+
+impl Target {
+    /// A target whose path is the text its item's span holds.
+    pub(crate) const AS_WRITTEN: Target = Target(None);
+
+    pub(crate) fn rewritten(path: String) -> Self {
+        Target(Some(path.into()))
+    }
+}
+
+impl Spanned<Target> {
+    /// The target path; `text` is the text of the layer it was read from.
+    pub fn path<'s>(&'s self, text: &'s str) -> &'s str {
+        match &self.value.0 {
+            Some(rewritten) => rewritten,
+            None => &text[self.span.start as usize + 1..self.span.end as usize - 1],
+        }
+    }
+}
+
+impl ListEdit<Target> {
+    /// The edit with its paths as strings, as the fields other than targets hold them
+    /// (inherits, connections); `text` is the layer's.
+    pub(crate) fn into_paths(self, text: &str) -> ListEdit<String> {
+        ListEdit {
+            kind: self.kind,
+            items: self
+                .items
+                .iter()
+                .map(|item| Spanned::new(item.path(text).to_string(), item.span))
+                .collect(),
+            span: self.span,
+        }
+    }
+}
+
 /// A layer offset (`offset = 10; scale = 2`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LayerOffset {
@@ -529,7 +571,7 @@ pub enum PropertyKind {
     },
     Relationship {
         /// Boxed: the attribute's value is what the record has room for.
-        targets: Option<Box<ListOp<String>>>,
+        targets: Option<Box<ListOp<Target>>>,
     },
 }
 
@@ -621,7 +663,7 @@ impl PropertySpec {
     #[inline]
     pub(crate) fn relationship(
         head: PropertyHead,
-        targets: Option<ListOp<String>>,
+        targets: Option<ListOp<Target>>,
         mut extras: Option<Box<PropertyExtras>>,
     ) -> Self {
         Self::place_name(&head, &mut extras);
@@ -768,7 +810,7 @@ impl PropertySpec {
     }
 
     /// A relationship's targets, if authored.
-    pub fn targets(&self) -> Option<&ListOp<String>> {
+    pub fn targets(&self) -> Option<&ListOp<Target>> {
         match &self.kind {
             PropertyKind::Relationship { targets } => targets.as_deref(),
             PropertyKind::Attribute { .. } => None,
@@ -790,6 +832,20 @@ impl PropertySpec {
     /// An attribute's connections, if authored.
     pub fn connections(&self) -> Option<&ListOp<String>> {
         self.extras.as_ref()?.connections.as_ref()
+    }
+
+    /// A relationship's target paths or an attribute's connection paths, each with where
+    /// it was written, in authored order; `text` is the layer's.
+    pub fn target_paths<'s>(&'s self, text: &'s str) -> impl Iterator<Item = (&'s str, Span)> {
+        let targets = self.targets().into_iter().flat_map(|op| &op.edits);
+        let connections = self.connections().into_iter().flat_map(|op| &op.edits);
+        (targets.flat_map(|edit| &edit.items))
+            .map(move |item| (item.path(text), item.span))
+            .chain(
+                connections
+                    .flat_map(|edit| &edit.items)
+                    .map(|item| (item.value.as_str(), item.span)),
+            )
     }
 
     /// The attribute's value type; None for a relationship or a type name usd-core does

@@ -1366,18 +1366,21 @@ impl<'a> Reader<'a> {
     ) -> PResult<ListOp<String>> {
         let items = self.path_list_value()?;
         let edit = self.path_edit(kind, items, prim_path, start, PathUse::Connection)?;
-        Ok(ListOp { edits: vec![edit] })
+        Ok(ListOp {
+            edits: vec![edit.into_paths(self.c.src)],
+        })
     }
 
-    /// None | PathRef | '[' PathRef (',' PathRef)* ']' — None gives Option::None.
-    fn path_list_value(&mut self) -> PResult<Option<Vec<Spanned<String>>>> {
+    /// None | PathRef | '[' PathRef (',' PathRef)* ']' — None gives Option::None; each
+    /// path as the span of its `<...>`.
+    fn path_list_value(&mut self) -> PResult<Option<Vec<Span>>> {
         if self.keyword("None") {
             return Ok(None);
         }
         let at = self.pos;
         if self.at("<") {
-            let p = self.cur().path_ref()?;
-            return Ok(Some(vec![Spanned::new(p, span(at, self.pos))]));
+            self.cur().path_ref_text()?;
+            return Ok(Some(vec![span(at, self.pos)]));
         }
         if !self.eat("[") {
             return self.expected("None, a path or a list of paths");
@@ -1388,8 +1391,8 @@ impl<'a> Reader<'a> {
                 return Ok(false);
             }
             let at = c.pos;
-            let p = c.path_ref()?;
-            items.push(Spanned::new(p, span(at, c.pos)));
+            c.path_ref_text()?;
+            items.push(span(at, c.pos));
             Ok(true)
         })?;
         Ok(Some(items))
@@ -1399,11 +1402,11 @@ impl<'a> Reader<'a> {
     fn path_edit(
         &mut self,
         kind: ListOpKind,
-        items: Option<Vec<Spanned<String>>>,
+        items: Option<Vec<Span>>,
         prim_path: &SpecPath,
         start: usize,
         usage: PathUse,
-    ) -> PResult<ListEdit<String>> {
+    ) -> PResult<ListEdit<Target>> {
         let statement = span(start, self.pos);
         let items = match items {
             None | Some(_)
@@ -1422,24 +1425,32 @@ impl<'a> Reader<'a> {
         };
         // Written out once per statement, and only for a relative path.
         let mut anchor = None;
-        let mut out: Vec<Spanned<String>> = Vec::with_capacity(items.len());
+        let mut out: Vec<Spanned<Target>> = Vec::with_capacity(items.len());
         let mut seen = ListIndex::default();
+        let text = self.c.src;
         for item in items {
-            let at = item.span.start as usize;
+            let at = item.start as usize;
+            let written = &text[at + 1..item.end as usize - 1];
             // A plain absolute prim path is valid for every use but a connection (which
             // usd-core rewrites whatever the path) and is its own absolute form.
-            let absolute = if usage != PathUse::Connection && is_plain_prim_path(&item.value) {
-                item.value
+            let target = if usage != PathUse::Connection && is_plain_prim_path(written) {
+                Spanned::new(Target::AS_WRITTEN, item)
             } else {
-                self.anchored_path(&item.value, at, usage, prim_path, &mut anchor)?
+                let absolute = self.anchored_path(written, at, usage, prim_path, &mut anchor)?;
+                if absolute == written {
+                    Spanned::new(Target::AS_WRITTEN, item)
+                } else {
+                    Spanned::new(Target::rewritten(absolute), item)
+                }
             };
-            if seen.position(&out, |p| &p.value, &absolute).is_some() {
+            let absolute = target.path(text);
+            if seen.position(&out, |p| p.path(text), absolute).is_some() {
                 return self.error(
                     at,
                     format!("duplicate items in the {}: '{absolute}'", usage.noun()),
                 );
             }
-            out.push(Spanned::new(absolute, item.span));
+            out.push(target);
         }
         Ok(ListEdit {
             kind,
@@ -2392,7 +2403,9 @@ impl<'a> Reader<'a> {
             if self.keyword(word) {
                 self.must_assign()?;
                 let items = self.path_list_value()?;
-                let edit = self.path_edit(ListOpKind::Explicit, items, path, start, usage)?;
+                let edit = self
+                    .path_edit(ListOpKind::Explicit, items, path, start, usage)?
+                    .into_paths(self.c.src);
                 self.set_listop_field(
                     fields,
                     field_name,
@@ -2449,7 +2462,9 @@ impl<'a> Reader<'a> {
             if self.keyword(word) {
                 self.must_assign()?;
                 let items = self.path_list_value()?;
-                let edit = self.path_edit(op, items, path, start, usage)?;
+                let edit = self
+                    .path_edit(op, items, path, start, usage)?
+                    .into_paths(self.c.src);
                 self.set_listop_field(
                     fields,
                     field_name,
@@ -3064,10 +3079,10 @@ impl ListIndex {
 
     /// The position of `item` in `earlier` (the items read before it, in order; the
     /// caller appends an item this does not find).
-    fn position<T>(
+    fn position<'e, T>(
         &mut self,
-        earlier: &[T],
-        key_of: impl Fn(&T) -> &str,
+        earlier: &'e [T],
+        key_of: impl Fn(&'e T) -> &'e str,
         item: &str,
     ) -> Option<usize> {
         let scan = || earlier.iter().position(|e| key_of(e) == item);
@@ -3390,6 +3405,25 @@ mod tests {
                 entries[1]
             );
         }
+    }
+
+    /// A target is held as written when that is its absolute path, and rewritten
+    /// (anchored to its prim) when it is relative; repeats are found among the paths as
+    /// usd-core holds them, not as written.
+    #[test]
+    fn targets_hold_their_absolute_paths() {
+        let text = "#usda 1.0\ndef \"A\"\n{\n    rel r = [</E>, <B>, <../C>, <.x>, </D.y>, </A/B.r[/T].x>]\n}\n";
+        let layer = parse_layer(text, HeaderMode::Usda).expect("a valid layer");
+        let spec = layer.root_prims[0].property("r").expect("r");
+        let paths: Vec<&str> = spec.target_paths(text).map(|(path, _)| path).collect();
+        assert_eq!(paths, ["/E", "/A/B", "/C", "/A.x", "/D.y", "/A/B.r[/T].x"]);
+        let items = &spec.targets().expect("targets").edits[0].items;
+        let as_written: Vec<bool> = (items.iter())
+            .map(|item| item.value == Target::AS_WRITTEN)
+            .collect();
+        assert_eq!(as_written, [true, false, false, false, true, true]);
+        let error = with_targets(&["</A/B>".into(), "<B>".into()]).expect_err("a repeat");
+        assert!(error.contains("duplicate items"), "{error}");
     }
 
     /// Long target lists are checked for repeats by hash: a repeat is still found (short

@@ -609,12 +609,17 @@ impl<'a> Cursor<'a> {
 
     /// `<path>`: the path text, checked against the SdfPath grammar.
     pub(crate) fn path_ref(&mut self) -> PResult<String> {
+        self.path_ref_text().map(str::to_string)
+    }
+
+    /// [`Self::path_ref`] as the text inside the `<...>`, which is what a path reads as.
+    pub(crate) fn path_ref_text(&mut self) -> PResult<&'a str> {
         let start = self.pos;
         if !self.eat("<") {
             return self.expected("'<'");
         }
         if self.eat(">") {
-            return Ok(String::new());
+            return Ok("");
         }
         // A plain absolute prim path (nearly every target) is valid as it is: no grammar.
         let rest = self.rest();
@@ -622,15 +627,15 @@ impl<'a> Cursor<'a> {
             && rest.as_bytes().get(n) == Some(&b'>')
         {
             self.pos += n + 1;
-            return Ok(rest[..n].to_string());
+            return Ok(&rest[..n]);
         }
         // Each bracket level recurses (in usd-core too): as many as fit on both stacks.
         let levels = self.levels_that_fit(Nesting::PathBracket);
-        match super::path::path_prefix(self.rest(), levels) {
-            Ok(n) if self.rest()[n..].starts_with('>') => {
-                let path = self.rest()[..n].to_string();
+        let rest = self.rest();
+        match super::path::path_prefix(rest, levels) {
+            Ok(n) if rest[n..].starts_with('>') => {
                 self.pos += n + 1;
-                Ok(path)
+                Ok(&rest[..n])
             }
             Err(PathError::TooDeep(at)) => self.too_deep(self.pos + at, levels + 1),
             _ => self.error(start, "expected a valid path and '>'"),
