@@ -11,8 +11,7 @@ use super::lex::{Cursor, DEEP_READ_STACK_BYTES, Nesting, PResult, STACK_SAFE_DEP
 use super::model::*;
 use super::names::{Layout, Name, NameSet, NameTable};
 use super::path::{
-    identifier_len, is_plain_prim_path, make_absolute_with_targets, parse_path,
-    strip_variant_selections,
+    identifier_len, make_absolute_with_targets, parse_path, strip_variant_selections,
 };
 use super::spec_path::SpecPath;
 use super::split::{self, Cancel, Chunk, ChunkParse, PARALLEL_BYTES};
@@ -1371,16 +1370,18 @@ impl<'a> Reader<'a> {
         })
     }
 
-    /// None | PathRef | '[' PathRef (',' PathRef)* ']' — None gives Option::None; each
-    /// path as the span of its `<...>`.
-    fn path_list_value(&mut self) -> PResult<Option<Vec<Span>>> {
+    /// None | PathRef | '[' PathRef (',' PathRef)* ']' — None gives Option::None.
+    fn path_list_value(&mut self) -> PResult<Option<Vec<WrittenPath>>> {
         if self.keyword("None") {
             return Ok(None);
         }
         let at = self.pos;
         if self.at("<") {
-            self.cur().path_ref_text()?;
-            return Ok(Some(vec![span(at, self.pos)]));
+            let (_, plain) = self.cur().path_ref_text()?;
+            return Ok(Some(vec![WrittenPath {
+                span: span(at, self.pos),
+                plain,
+            }]));
         }
         if !self.eat("[") {
             return self.expected("None, a path or a list of paths");
@@ -1391,8 +1392,11 @@ impl<'a> Reader<'a> {
                 return Ok(false);
             }
             let at = c.pos;
-            c.path_ref_text()?;
-            items.push(span(at, c.pos));
+            let (_, plain) = c.path_ref_text()?;
+            items.push(WrittenPath {
+                span: span(at, c.pos),
+                plain,
+            });
             Ok(true)
         })?;
         Ok(Some(items))
@@ -1402,7 +1406,7 @@ impl<'a> Reader<'a> {
     fn path_edit(
         &mut self,
         kind: ListOpKind,
-        items: Option<Vec<Span>>,
+        items: Option<Vec<WrittenPath>>,
         prim_path: &SpecPath,
         start: usize,
         usage: PathUse,
@@ -1428,12 +1432,12 @@ impl<'a> Reader<'a> {
         let mut out: Vec<Spanned<Target>> = Vec::with_capacity(items.len());
         let mut seen = ListIndex::default();
         let text = self.c.src;
-        for item in items {
+        for WrittenPath { span: item, plain } in items {
             let at = item.start as usize;
             let written = &text[at + 1..item.end as usize - 1];
             // A plain absolute prim path is valid for every use but a connection (which
             // usd-core rewrites whatever the path) and is its own absolute form.
-            let target = if usage != PathUse::Connection && is_plain_prim_path(written) {
+            let target = if usage != PathUse::Connection && plain {
                 Spanned::new(Target::AS_WRITTEN, item)
             } else {
                 let absolute = self.anchored_path(written, at, usage, prim_path, &mut anchor)?;
@@ -3100,6 +3104,13 @@ impl ListIndex {
             None => None,
         }
     }
+}
+
+/// A path as [`Reader::path_list_value`] read it: the span of its `<...>`, and whether
+/// it is a plain absolute prim path.
+struct WrittenPath {
+    span: Span,
+    plain: bool,
 }
 
 fn hash_of(text: &str) -> u64 {

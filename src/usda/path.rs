@@ -142,12 +142,6 @@ pub fn plain_prim_path_len(bytes: &[u8]) -> Option<usize> {
     (at > 0).then_some(at)
 }
 
-/// Whether `path` is a plain absolute prim path as a whole ([`plain_prim_path_len`]).
-#[inline]
-pub fn is_plain_prim_path(path: &str) -> bool {
-    plain_prim_path_len(path.as_bytes()) == Some(path.len())
-}
-
 /// [`identifier_len`] past the ASCII fast path.
 #[cold]
 fn identifier_len_unicode(s: &str) -> usize {
@@ -652,7 +646,7 @@ mod tests {
         texts.push(format!("/{}", vec!["N"; 500].join("/")));
         let mut scanned = 0;
         for text in &texts {
-            let whole = is_plain_prim_path(text);
+            let whole = plain_prim_path_len(text.as_bytes()) == Some(text.len());
             if whole {
                 scanned += 1;
                 let shape = parse_path(text).unwrap_or_else(|| panic!("{text}"));
@@ -662,6 +656,12 @@ mod tests {
                     Some(&text[..]),
                     "{text}"
                 );
+            }
+            // The reader's flag for a path it read says the same.
+            let written = format!("<{text}>");
+            let mut cursor = super::super::lex::Cursor::new(&written);
+            if let Ok((path, plain)) = cursor.path_ref_text() {
+                assert_eq!((path, plain), (&text[..], whole), "{text}");
             }
             let reference = format!("{text}>");
             if let Some(n) = plain_prim_path_len(reference.as_bytes())

@@ -609,17 +609,18 @@ impl<'a> Cursor<'a> {
 
     /// `<path>`: the path text, checked against the SdfPath grammar.
     pub(crate) fn path_ref(&mut self) -> PResult<String> {
-        self.path_ref_text().map(str::to_string)
+        self.path_ref_text().map(|(path, _)| path.to_string())
     }
 
-    /// [`Self::path_ref`] as the text inside the `<...>`, which is what a path reads as.
-    pub(crate) fn path_ref_text(&mut self) -> PResult<&'a str> {
+    /// [`Self::path_ref`] as the text inside the `<...>`, which is what a path reads as,
+    /// and whether it is a plain absolute prim path (as a whole, [`super::path::plain_prim_path_len`]).
+    pub(crate) fn path_ref_text(&mut self) -> PResult<(&'a str, bool)> {
         let start = self.pos;
         if !self.eat("<") {
             return self.expected("'<'");
         }
         if self.eat(">") {
-            return Ok("");
+            return Ok(("", false));
         }
         // A plain absolute prim path (nearly every target) is valid as it is: no grammar.
         let rest = self.rest();
@@ -627,15 +628,16 @@ impl<'a> Cursor<'a> {
             && rest.as_bytes().get(n) == Some(&b'>')
         {
             self.pos += n + 1;
-            return Ok(&rest[..n]);
+            return Ok((&rest[..n], true));
         }
         // Each bracket level recurses (in usd-core too): as many as fit on both stacks.
         let levels = self.levels_that_fit(Nesting::PathBracket);
         let rest = self.rest();
         match super::path::path_prefix(rest, levels) {
+            // Not plain: the fast path above takes every plain path before a `>`.
             Ok(n) if rest[n..].starts_with('>') => {
                 self.pos += n + 1;
-                Ok(&rest[..n])
+                Ok((&rest[..n], false))
             }
             Err(PathError::TooDeep(at)) => self.too_deep(self.pos + at, levels + 1),
             _ => self.error(start, "expected a valid path and '>'"),
