@@ -5,11 +5,11 @@
 
 use std::cmp::Ordering;
 use std::collections::{HashMap, HashSet, VecDeque};
-use std::hash::{Hash, Hasher};
+use std::hash::{BuildHasherDefault, Hash, Hasher};
 
 use super::lex::{Cursor, DEEP_READ_STACK_BYTES, Nesting, PResult, STACK_SAFE_DEPTH};
 use super::model::*;
-use super::names::{Layout, Name, NameSet, NameTable};
+use super::names::{Layout, Name, NameHasher, NameSet, NameTable};
 use super::path::{
     identifier_len, make_absolute_with_targets, parse_path, strip_variant_selections,
 };
@@ -3072,8 +3072,9 @@ impl SeenNames {
 /// with every earlier one took seconds. Short lists, nearly all of them, are scanned.
 #[derive(Default)]
 struct ListIndex {
-    /// Hash of an item -> its first position.
-    positions: HashMap<u64, usize>,
+    /// Hash of an item -> its first position. The keys are SipHash values already, so
+    /// the map mixes them only cheaply.
+    positions: HashMap<u64, usize, BuildHasherDefault<NameHasher>>,
     /// How many items of the list are in `positions`.
     indexed: usize,
 }
@@ -3097,11 +3098,17 @@ impl ListIndex {
             self.positions.entry(hash_of(key_of(e))).or_insert(at);
         }
         self.indexed = earlier.len();
-        match self.positions.get(&hash_of(item)) {
+        let hash = hash_of(item);
+        match self.positions.get(&hash) {
             Some(&at) if key_of(&earlier[at]) == item => Some(at),
             // Two keys with one hash: rare enough to settle by a scan.
             Some(_) => scan(),
-            None => None,
+            None => {
+                // Where the caller appends it: each item is hashed once.
+                self.positions.insert(hash, earlier.len());
+                self.indexed += 1;
+                None
+            }
         }
     }
 }
