@@ -9,6 +9,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
+use luxlint::usda::model::Layer;
 use luxlint::usda::{HeaderMode, parse_layer};
 
 struct CountingShrinks;
@@ -86,6 +87,13 @@ fn the_reader_shrinks_no_block_in_place() {
     assert_eq!(shrinks, 0, "shrinking reallocations while reading");
 }
 
+/// The bytes a read of `text` holds at its end, and the layer it read.
+fn held_by_reading(text: &str) -> (isize, Layer) {
+    let before = LIVE.with(Cell::get);
+    let layer = parse_layer(text, HeaderMode::Usda).expect("the layer reads");
+    (LIVE.with(Cell::get) - before, layer)
+}
+
 /// Bytes a read of `prims` prims of the same `attributes` attributes (names and type names
 /// repeat across prims, as a layer's lights repeat their inputs; values held inline)
 /// holds at its end.
@@ -100,12 +108,17 @@ fn held_by_read(prims: usize, attributes: usize) -> isize {
         }
         text.push_str("}\n");
     }
-    let before = LIVE.with(Cell::get);
-    let layer = parse_layer(&text, HeaderMode::Usda).expect("the layer reads");
-    let held = LIVE.with(Cell::get) - before;
+    let (held, layer) = held_by_reading(&text);
     assert_eq!(layer.root_prims.len(), prims);
     assert_eq!(layer.root_prims[0].properties.len(), attributes);
     held
+}
+
+/// What each of 30 more items on each of 200 prims adds to a read, where `held(prims, n)`
+/// is what a read of `prims` prims of `n` items holds.
+fn added_per_item(held: fn(usize, usize) -> isize) -> f64 {
+    const PRIMS: usize = 200;
+    (held(PRIMS, 60) - held(PRIMS, 30)) as f64 / (PRIMS * 30) as f64
 }
 
 /// A property costs the read its record and no more: 40 bytes, its name, type name, flags
@@ -114,9 +127,7 @@ fn held_by_read(prims: usize, attributes: usize) -> isize {
 /// attributes on each of 200 prims add.
 #[test]
 fn a_property_costs_its_record() {
-    const PRIMS: usize = 200;
-    let added = held_by_read(PRIMS, 60) - held_by_read(PRIMS, 30);
-    let per_property = added as f64 / (PRIMS * 30) as f64;
+    let per_property = added_per_item(held_by_read);
     assert!(
         per_property < 41.0,
         "{per_property:.2} bytes held per property"
@@ -136,9 +147,7 @@ fn held_by_targets(prims: usize, targets: usize) -> isize {
             paths.join(", ")
         ));
     }
-    let before = LIVE.with(Cell::get);
-    let layer = parse_layer(&text, HeaderMode::Usda).expect("the layer reads");
-    let held = LIVE.with(Cell::get) - before;
+    let (held, layer) = held_by_reading(&text);
     let targets_read = layer.root_prims[0].properties[0]
         .targets()
         .expect("targets");
@@ -152,8 +161,6 @@ fn held_by_targets(prims: usize, targets: usize) -> isize {
 /// more targets on each of 200 relationships add.
 #[test]
 fn a_target_costs_its_item() {
-    const PRIMS: usize = 200;
-    let added = held_by_targets(PRIMS, 60) - held_by_targets(PRIMS, 30);
-    let per_target = added as f64 / (PRIMS * 30) as f64;
+    let per_target = added_per_item(held_by_targets);
     assert!(per_target < 17.0, "{per_target:.2} bytes held per target");
 }
