@@ -164,3 +164,28 @@ fn a_target_costs_its_item() {
     let per_target = added_per_item(held_by_targets);
     assert!(per_target < 17.0, "{per_target:.2} bytes held per target");
 }
+
+/// Bytes a read of `prims` lights holds, each with `fields` metadata fields.
+fn held_by_fields(prims: usize, fields: usize) -> isize {
+    let mut text = String::from("#usda 1.0\n");
+    for prim in 0..prims {
+        let metadata = ["prepend apiSchemas = [\"ShapingAPI\"]", "kind = \"prop\""];
+        text.push_str(&format!(
+            "def SphereLight \"L{prim}\" (\n    {}\n)\n{{\n}}\n",
+            metadata[..fields].join("\n    ")
+        ));
+    }
+    let (held, layer) = held_by_reading(&text);
+    assert_eq!(layer.root_prims[0].fields.entries.len(), fields);
+    held
+}
+
+/// A prim's only metadata field (most lights' is `apiSchemas`) is held in its list's one
+/// block: the field and the list op it holds, 138 bytes for one token. A list holding a
+/// vector (its 24-byte header in a block of its own, then the field) fails this.
+#[test]
+fn a_prims_only_field_is_one_block() {
+    const PRIMS: usize = 200;
+    let per_prim = (held_by_fields(PRIMS, 1) - held_by_fields(PRIMS, 0)) as f64 / PRIMS as f64;
+    assert!(per_prim < 140.0, "{per_prim:.2} bytes held per one-field prim");
+}

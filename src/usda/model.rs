@@ -374,27 +374,48 @@ pub struct Fields {
 /// A list that costs one pointer while it is empty, as it is on nearly every spec (a `Vec`
 /// took 24 bytes, and a boxed slice 16, of each of a million property records): a spec's
 /// fields, a prim's variant sets. It holds a few items at most, so each one is added by an
-/// exact reallocation.
+/// exact reallocation, and one item (most lights' only field is `apiSchemas`) is held in
+/// the box itself: one block, not a vector's header and its items.
 #[derive(Clone)]
-#[expect(
-    clippy::box_collection,
-    reason = "a thin pointer: the record is what is small"
-)]
-pub struct ThinList<T>(Option<Box<Vec<T>>>);
+pub struct ThinList<T>(Option<Box<ThinItems<T>>>);
+
+#[derive(Clone)]
+enum ThinItems<T> {
+    One(T),
+    Many(Vec<T>),
+}
 
 /// The metadata fields of one spec.
 pub type FieldList = ThinList<Field>;
 
 impl<T> ThinList<T> {
     pub(crate) fn push(&mut self, item: T) {
-        let items = self.0.get_or_insert_default();
-        items.reserve_exact(1);
-        items.push(item);
+        let Some(items) = &mut self.0 else {
+            self.0 = Some(Box::new(ThinItems::One(item)));
+            return;
+        };
+        let many = match std::mem::replace(&mut **items, ThinItems::Many(Vec::new())) {
+            ThinItems::One(first) => vec![first, item],
+            ThinItems::Many(mut list) => {
+                list.reserve_exact(1);
+                list.push(item);
+                list
+            }
+        };
+        **items = ThinItems::Many(many);
     }
 
-    pub(crate) fn retain(&mut self, keep: impl FnMut(&T) -> bool) {
-        if let Some(items) = &mut self.0 {
-            items.retain(keep);
+    pub(crate) fn retain(&mut self, mut keep: impl FnMut(&T) -> bool) {
+        let emptied = match self.0.as_deref_mut() {
+            None => false,
+            Some(ThinItems::One(item)) => !keep(item),
+            Some(ThinItems::Many(list)) => {
+                list.retain(keep);
+                false
+            }
+        };
+        if emptied {
+            self.0 = None;
         }
     }
 }
@@ -407,20 +428,33 @@ impl<T> Default for ThinList<T> {
 
 impl<T> From<Vec<T>> for ThinList<T> {
     fn from(items: Vec<T>) -> Self {
-        ThinList((!items.is_empty()).then(|| Box::new(items)))
+        let items = match <[T; 1]>::try_from(items) {
+            Ok([item]) => ThinItems::One(item),
+            Err(items) if items.is_empty() => return ThinList(None),
+            Err(items) => ThinItems::Many(items),
+        };
+        ThinList(Some(Box::new(items)))
     }
 }
 
 impl<T> std::ops::Deref for ThinList<T> {
     type Target = [T];
     fn deref(&self) -> &[T] {
-        self.0.as_deref().map_or(&[], Vec::as_slice)
+        match self.0.as_deref() {
+            None => &[],
+            Some(ThinItems::One(item)) => std::slice::from_ref(item),
+            Some(ThinItems::Many(list)) => list,
+        }
     }
 }
 
 impl<T> std::ops::DerefMut for ThinList<T> {
     fn deref_mut(&mut self) -> &mut [T] {
-        self.0.as_deref_mut().map_or(&mut [], Vec::as_mut_slice)
+        match self.0.as_deref_mut() {
+            None => &mut [],
+            Some(ThinItems::One(item)) => std::slice::from_mut(item),
+            Some(ThinItems::Many(list)) => list,
+        }
     }
 }
 
@@ -428,7 +462,12 @@ impl<T> IntoIterator for ThinList<T> {
     type Item = T;
     type IntoIter = std::vec::IntoIter<T>;
     fn into_iter(self) -> Self::IntoIter {
-        self.0.map(|items| *items).unwrap_or_default().into_iter()
+        let list = match self.0.map(|items| *items) {
+            None => Vec::new(),
+            Some(ThinItems::One(item)) => vec![item],
+            Some(ThinItems::Many(list)) => list,
+        };
+        list.into_iter()
     }
 }
 
