@@ -187,5 +187,8 @@ fn held_by_fields(prims: usize, fields: usize) -> isize {
 fn a_prims_only_field_is_one_block() {
     const PRIMS: usize = 200;
     let per_prim = (held_by_fields(PRIMS, 1) - held_by_fields(PRIMS, 0)) as f64 / PRIMS as f64;
-    assert!(per_prim < 140.0, "{per_prim:.2} bytes held per one-field prim");
+    assert!(
+        per_prim < 140.0,
+        "{per_prim:.2} bytes held per one-field prim"
+    );
 }
