@@ -9,6 +9,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
+use luxlint::usda::model::Layer;
 use luxlint::usda::{HeaderMode, parse_layer};
 
 struct CountingShrinks;
@@ -86,6 +87,13 @@ fn the_reader_shrinks_no_block_in_place() {
     assert_eq!(shrinks, 0, "shrinking reallocations while reading");
 }
 
+/// The bytes a read of `text` holds at its end, and the layer it read.
+fn held_by_reading(text: &str) -> (isize, Layer) {
+    let before = LIVE.with(Cell::get);
+    let layer = parse_layer(text, HeaderMode::Usda).expect("the layer reads");
+    (LIVE.with(Cell::get) - before, layer)
+}
+
 /// Bytes a read of `prims` prims of the same `attributes` attributes (names and type names
 /// repeat across prims, as a layer's lights repeat their inputs; values held inline)
 /// holds at its end.
@@ -100,12 +108,17 @@ fn held_by_read(prims: usize, attributes: usize) -> isize {
         }
         text.push_str("}\n");
     }
-    let before = LIVE.with(Cell::get);
-    let layer = parse_layer(&text, HeaderMode::Usda).expect("the layer reads");
-    let held = LIVE.with(Cell::get) - before;
+    let (held, layer) = held_by_reading(&text);
     assert_eq!(layer.root_prims.len(), prims);
     assert_eq!(layer.root_prims[0].properties.len(), attributes);
     held
+}
+
+/// What each of 30 more items on each of 200 prims adds to a read, where `held(prims, n)`
+/// is what a read of `prims` prims of `n` items holds.
+fn added_per_item(held: fn(usize, usize) -> isize) -> f64 {
+    const PRIMS: usize = 200;
+    (held(PRIMS, 60) - held(PRIMS, 30)) as f64 / (PRIMS * 30) as f64
 }
 
 /// A property costs the read its record and no more: 40 bytes, its name, type name, flags
@@ -114,11 +127,68 @@ fn held_by_read(prims: usize, attributes: usize) -> isize {
 /// attributes on each of 200 prims add.
 #[test]
 fn a_property_costs_its_record() {
-    const PRIMS: usize = 200;
-    let added = held_by_read(PRIMS, 60) - held_by_read(PRIMS, 30);
-    let per_property = added as f64 / (PRIMS * 30) as f64;
+    let per_property = added_per_item(held_by_read);
     assert!(
         per_property < 41.0,
         "{per_property:.2} bytes held per property"
+    );
+}
+
+/// Bytes a read of `prims` prims, each with one relationship of `targets` targets, holds
+/// at its end.
+fn held_by_targets(prims: usize, targets: usize) -> isize {
+    let mut text = String::from("#usda 1.0\n");
+    for prim in 0..prims {
+        let paths: Vec<String> = (0..targets)
+            .map(|target| format!("</World/Geo/Prop_{prim}_{target}>"))
+            .collect();
+        text.push_str(&format!(
+            "def SphereLight \"L{prim}\"\n{{\n    rel light:filters = [{}]\n}}\n",
+            paths.join(", ")
+        ));
+    }
+    let (held, layer) = held_by_reading(&text);
+    let targets_read = layer.root_prims[0].properties[0]
+        .targets()
+        .expect("targets");
+    assert_eq!(targets_read.edits[0].items.len(), targets);
+    held
+}
+
+/// A target written as its absolute path costs its item and no more (16 bytes: its span
+/// and an empty pointer), its path being the text inside the span: a target holding its
+/// path as a string (32 bytes and the string's block) fails this. Measured as what 30
+/// more targets on each of 200 relationships add.
+#[test]
+fn a_target_costs_its_item() {
+    let per_target = added_per_item(held_by_targets);
+    assert!(per_target < 17.0, "{per_target:.2} bytes held per target");
+}
+
+/// Bytes a read of `prims` lights holds, each with `fields` metadata fields.
+fn held_by_fields(prims: usize, fields: usize) -> isize {
+    let mut text = String::from("#usda 1.0\n");
+    for prim in 0..prims {
+        let metadata = ["prepend apiSchemas = [\"ShapingAPI\"]", "kind = \"prop\""];
+        text.push_str(&format!(
+            "def SphereLight \"L{prim}\" (\n    {}\n)\n{{\n}}\n",
+            metadata[..fields].join("\n    ")
+        ));
+    }
+    let (held, layer) = held_by_reading(&text);
+    assert_eq!(layer.root_prims[0].fields.entries.len(), fields);
+    held
+}
+
+/// A prim's only metadata field (most lights' is `apiSchemas`) is held in its list's one
+/// block: the field and the list op it holds, 138 bytes for one token. A list holding a
+/// vector (its 24-byte header in a block of its own, then the field) fails this.
+#[test]
+fn a_prims_only_field_is_one_block() {
+    const PRIMS: usize = 200;
+    let per_prim = (held_by_fields(PRIMS, 1) - held_by_fields(PRIMS, 0)) as f64 / PRIMS as f64;
+    assert!(
+        per_prim < 140.0,
+        "{per_prim:.2} bytes held per one-field prim"
     );
 }

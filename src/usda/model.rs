@@ -265,6 +265,48 @@ fn reorder<T: ListItem>(items: Vec<T>, order: &[T]) -> Vec<T> {
     out
 }
 
+/// A relationship target as the layer holds it: nearly every target is kept as written,
+/// so it holds nothing and its path is the text inside its item's span (`<path>`); one
+/// usd-core rewrites (a relative path anchored to its prim) holds the rewritten path. One
+/// pointer: a `String` and its block cost 72 bytes of each of 10^5 targets.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Target(Option<Name>);
+
+impl Target {
+    /// A target whose path is the text its item's span holds.
+    pub(crate) const AS_WRITTEN: Target = Target(None);
+
+    pub(crate) fn rewritten(path: String) -> Self {
+        Target(Some(path.into()))
+    }
+}
+
+impl Spanned<Target> {
+    /// The target path; `text` is the text of the layer it was read from.
+    pub fn path<'s>(&'s self, text: &'s str) -> &'s str {
+        match &self.value.0 {
+            Some(rewritten) => rewritten,
+            None => &text[self.span.start as usize + 1..self.span.end as usize - 1],
+        }
+    }
+}
+
+impl ListEdit<Target> {
+    /// The edit with its paths as strings, as the fields other than targets hold them
+    /// (inherits, connections); `text` is the layer's.
+    pub(crate) fn into_paths(self, text: &str) -> ListEdit<String> {
+        ListEdit {
+            kind: self.kind,
+            items: self
+                .items
+                .iter()
+                .map(|item| Spanned::new(item.path(text).to_string(), item.span))
+                .collect(),
+            span: self.span,
+        }
+    }
+}
+
 /// A layer offset (`offset = 10; scale = 2`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LayerOffset {
@@ -332,27 +374,48 @@ pub struct Fields {
 /// A list that costs one pointer while it is empty, as it is on nearly every spec (a `Vec`
 /// took 24 bytes, and a boxed slice 16, of each of a million property records): a spec's
 /// fields, a prim's variant sets. It holds a few items at most, so each one is added by an
-/// exact reallocation.
+/// exact reallocation, and one item (most lights' only field is `apiSchemas`) is held in
+/// the box itself: one block, not a vector's header and its items.
 #[derive(Clone)]
-#[expect(
-    clippy::box_collection,
-    reason = "a thin pointer: the record is what is small"
-)]
-pub struct ThinList<T>(Option<Box<Vec<T>>>);
+pub struct ThinList<T>(Option<Box<ThinItems<T>>>);
+
+#[derive(Clone)]
+enum ThinItems<T> {
+    One(T),
+    Many(Vec<T>),
+}
 
 /// The metadata fields of one spec.
 pub type FieldList = ThinList<Field>;
 
 impl<T> ThinList<T> {
     pub(crate) fn push(&mut self, item: T) {
-        let items = self.0.get_or_insert_default();
-        items.reserve_exact(1);
-        items.push(item);
+        let Some(items) = &mut self.0 else {
+            self.0 = Some(Box::new(ThinItems::One(item)));
+            return;
+        };
+        let many = match std::mem::replace(&mut **items, ThinItems::Many(Vec::new())) {
+            ThinItems::One(first) => vec![first, item],
+            ThinItems::Many(mut list) => {
+                list.reserve_exact(1);
+                list.push(item);
+                list
+            }
+        };
+        **items = ThinItems::Many(many);
     }
 
-    pub(crate) fn retain(&mut self, keep: impl FnMut(&T) -> bool) {
-        if let Some(items) = &mut self.0 {
-            items.retain(keep);
+    pub(crate) fn retain(&mut self, mut keep: impl FnMut(&T) -> bool) {
+        let emptied = match self.0.as_deref_mut() {
+            None => false,
+            Some(ThinItems::One(item)) => !keep(item),
+            Some(ThinItems::Many(list)) => {
+                list.retain(keep);
+                false
+            }
+        };
+        if emptied {
+            self.0 = None;
         }
     }
 }
@@ -365,20 +428,33 @@ impl<T> Default for ThinList<T> {
 
 impl<T> From<Vec<T>> for ThinList<T> {
     fn from(items: Vec<T>) -> Self {
-        ThinList((!items.is_empty()).then(|| Box::new(items)))
+        let items = match <[T; 1]>::try_from(items) {
+            Ok([item]) => ThinItems::One(item),
+            Err(items) if items.is_empty() => return ThinList(None),
+            Err(items) => ThinItems::Many(items),
+        };
+        ThinList(Some(Box::new(items)))
     }
 }
 
 impl<T> std::ops::Deref for ThinList<T> {
     type Target = [T];
     fn deref(&self) -> &[T] {
-        self.0.as_deref().map_or(&[], Vec::as_slice)
+        match self.0.as_deref() {
+            None => &[],
+            Some(ThinItems::One(item)) => std::slice::from_ref(item),
+            Some(ThinItems::Many(list)) => list,
+        }
     }
 }
 
 impl<T> std::ops::DerefMut for ThinList<T> {
     fn deref_mut(&mut self) -> &mut [T] {
-        self.0.as_deref_mut().map_or(&mut [], Vec::as_mut_slice)
+        match self.0.as_deref_mut() {
+            None => &mut [],
+            Some(ThinItems::One(item)) => std::slice::from_mut(item),
+            Some(ThinItems::Many(list)) => list,
+        }
     }
 }
 
@@ -386,7 +462,12 @@ impl<T> IntoIterator for ThinList<T> {
     type Item = T;
     type IntoIter = std::vec::IntoIter<T>;
     fn into_iter(self) -> Self::IntoIter {
-        self.0.map(|items| *items).unwrap_or_default().into_iter()
+        let list = match self.0.map(|items| *items) {
+            None => Vec::new(),
+            Some(ThinItems::One(item)) => vec![item],
+            Some(ThinItems::Many(list)) => list,
+        };
+        list.into_iter()
     }
 }
 
@@ -529,7 +610,7 @@ pub enum PropertyKind {
     },
     Relationship {
         /// Boxed: the attribute's value is what the record has room for.
-        targets: Option<Box<ListOp<String>>>,
+        targets: Option<Box<ListOp<Target>>>,
     },
 }
 
@@ -621,7 +702,7 @@ impl PropertySpec {
     #[inline]
     pub(crate) fn relationship(
         head: PropertyHead,
-        targets: Option<ListOp<String>>,
+        targets: Option<ListOp<Target>>,
         mut extras: Option<Box<PropertyExtras>>,
     ) -> Self {
         Self::place_name(&head, &mut extras);
@@ -768,7 +849,7 @@ impl PropertySpec {
     }
 
     /// A relationship's targets, if authored.
-    pub fn targets(&self) -> Option<&ListOp<String>> {
+    pub fn targets(&self) -> Option<&ListOp<Target>> {
         match &self.kind {
             PropertyKind::Relationship { targets } => targets.as_deref(),
             PropertyKind::Attribute { .. } => None,
@@ -790,6 +871,20 @@ impl PropertySpec {
     /// An attribute's connections, if authored.
     pub fn connections(&self) -> Option<&ListOp<String>> {
         self.extras.as_ref()?.connections.as_ref()
+    }
+
+    /// A relationship's target paths or an attribute's connection paths, each with where
+    /// it was written, in authored order; `text` is the layer's.
+    pub fn target_paths<'s>(&'s self, text: &'s str) -> impl Iterator<Item = (&'s str, Span)> {
+        let targets = self.targets().into_iter().flat_map(|op| &op.edits);
+        let connections = self.connections().into_iter().flat_map(|op| &op.edits);
+        (targets.flat_map(|edit| &edit.items))
+            .map(move |item| (item.path(text), item.span))
+            .chain(
+                connections
+                    .flat_map(|edit| &edit.items)
+                    .map(|item| (item.value.as_str(), item.span)),
+            )
     }
 
     /// The attribute's value type; None for a relationship or a type name usd-core does

@@ -5,14 +5,13 @@
 
 use std::cmp::Ordering;
 use std::collections::{HashMap, HashSet, VecDeque};
-use std::hash::{Hash, Hasher};
+use std::hash::{BuildHasherDefault, Hash, Hasher};
 
 use super::lex::{Cursor, DEEP_READ_STACK_BYTES, Nesting, PResult, STACK_SAFE_DEPTH};
 use super::model::*;
-use super::names::{Layout, Name, NameSet, NameTable};
+use super::names::{Layout, Name, NameHasher, NameSet, NameTable};
 use super::path::{
-    identifier_len, is_plain_prim_path, make_absolute_with_targets, parse_path,
-    strip_variant_selections,
+    identifier_len, make_absolute_with_targets, parse_path, strip_variant_selections,
 };
 use super::spec_path::SpecPath;
 use super::split::{self, Cancel, Chunk, ChunkParse, PARALLEL_BYTES};
@@ -1366,18 +1365,23 @@ impl<'a> Reader<'a> {
     ) -> PResult<ListOp<String>> {
         let items = self.path_list_value()?;
         let edit = self.path_edit(kind, items, prim_path, start, PathUse::Connection)?;
-        Ok(ListOp { edits: vec![edit] })
+        Ok(ListOp {
+            edits: vec![edit.into_paths(self.c.src)],
+        })
     }
 
     /// None | PathRef | '[' PathRef (',' PathRef)* ']' — None gives Option::None.
-    fn path_list_value(&mut self) -> PResult<Option<Vec<Spanned<String>>>> {
+    fn path_list_value(&mut self) -> PResult<Option<Vec<WrittenPath>>> {
         if self.keyword("None") {
             return Ok(None);
         }
         let at = self.pos;
         if self.at("<") {
-            let p = self.cur().path_ref()?;
-            return Ok(Some(vec![Spanned::new(p, span(at, self.pos))]));
+            let (_, plain) = self.cur().path_ref_text()?;
+            return Ok(Some(vec![WrittenPath {
+                span: span(at, self.pos),
+                plain,
+            }]));
         }
         if !self.eat("[") {
             return self.expected("None, a path or a list of paths");
@@ -1388,8 +1392,11 @@ impl<'a> Reader<'a> {
                 return Ok(false);
             }
             let at = c.pos;
-            let p = c.path_ref()?;
-            items.push(Spanned::new(p, span(at, c.pos)));
+            let (_, plain) = c.path_ref_text()?;
+            items.push(WrittenPath {
+                span: span(at, c.pos),
+                plain,
+            });
             Ok(true)
         })?;
         Ok(Some(items))
@@ -1399,11 +1406,11 @@ impl<'a> Reader<'a> {
     fn path_edit(
         &mut self,
         kind: ListOpKind,
-        items: Option<Vec<Spanned<String>>>,
+        items: Option<Vec<WrittenPath>>,
         prim_path: &SpecPath,
         start: usize,
         usage: PathUse,
-    ) -> PResult<ListEdit<String>> {
+    ) -> PResult<ListEdit<Target>> {
         let statement = span(start, self.pos);
         let items = match items {
             None | Some(_)
@@ -1422,24 +1429,32 @@ impl<'a> Reader<'a> {
         };
         // Written out once per statement, and only for a relative path.
         let mut anchor = None;
-        let mut out: Vec<Spanned<String>> = Vec::with_capacity(items.len());
+        let mut out: Vec<Spanned<Target>> = Vec::with_capacity(items.len());
         let mut seen = ListIndex::default();
-        for item in items {
-            let at = item.span.start as usize;
+        let text = self.c.src;
+        for WrittenPath { span: item, plain } in items {
+            let at = item.start as usize;
+            let written = &text[at + 1..item.end as usize - 1];
             // A plain absolute prim path is valid for every use but a connection (which
             // usd-core rewrites whatever the path) and is its own absolute form.
-            let absolute = if usage != PathUse::Connection && is_plain_prim_path(&item.value) {
-                item.value
+            let target = if usage != PathUse::Connection && plain {
+                Spanned::new(Target::AS_WRITTEN, item)
             } else {
-                self.anchored_path(&item.value, at, usage, prim_path, &mut anchor)?
+                let absolute = self.anchored_path(written, at, usage, prim_path, &mut anchor)?;
+                if absolute == written {
+                    Spanned::new(Target::AS_WRITTEN, item)
+                } else {
+                    Spanned::new(Target::rewritten(absolute), item)
+                }
             };
-            if seen.position(&out, |p| &p.value, &absolute).is_some() {
+            let absolute = target.path(text);
+            if seen.position(&out, |p| p.path(text), absolute).is_some() {
                 return self.error(
                     at,
                     format!("duplicate items in the {}: '{absolute}'", usage.noun()),
                 );
             }
-            out.push(Spanned::new(absolute, item.span));
+            out.push(target);
         }
         Ok(ListEdit {
             kind,
@@ -2392,7 +2407,9 @@ impl<'a> Reader<'a> {
             if self.keyword(word) {
                 self.must_assign()?;
                 let items = self.path_list_value()?;
-                let edit = self.path_edit(ListOpKind::Explicit, items, path, start, usage)?;
+                let edit = self
+                    .path_edit(ListOpKind::Explicit, items, path, start, usage)?
+                    .into_paths(self.c.src);
                 self.set_listop_field(
                     fields,
                     field_name,
@@ -2449,7 +2466,9 @@ impl<'a> Reader<'a> {
             if self.keyword(word) {
                 self.must_assign()?;
                 let items = self.path_list_value()?;
-                let edit = self.path_edit(op, items, path, start, usage)?;
+                let edit = self
+                    .path_edit(op, items, path, start, usage)?
+                    .into_paths(self.c.src);
                 self.set_listop_field(
                     fields,
                     field_name,
@@ -3053,8 +3072,9 @@ impl SeenNames {
 /// with every earlier one took seconds. Short lists, nearly all of them, are scanned.
 #[derive(Default)]
 struct ListIndex {
-    /// Hash of an item -> its first position.
-    positions: HashMap<u64, usize>,
+    /// Hash of an item -> its first position. The keys are SipHash values already, so
+    /// the map mixes them only cheaply.
+    positions: HashMap<u64, usize, BuildHasherDefault<NameHasher>>,
     /// How many items of the list are in `positions`.
     indexed: usize,
 }
@@ -3064,10 +3084,10 @@ impl ListIndex {
 
     /// The position of `item` in `earlier` (the items read before it, in order; the
     /// caller appends an item this does not find).
-    fn position<T>(
+    fn position<'e, T>(
         &mut self,
-        earlier: &[T],
-        key_of: impl Fn(&T) -> &str,
+        earlier: &'e [T],
+        key_of: impl Fn(&'e T) -> &'e str,
         item: &str,
     ) -> Option<usize> {
         let scan = || earlier.iter().position(|e| key_of(e) == item);
@@ -3078,13 +3098,26 @@ impl ListIndex {
             self.positions.entry(hash_of(key_of(e))).or_insert(at);
         }
         self.indexed = earlier.len();
-        match self.positions.get(&hash_of(item)) {
+        let hash = hash_of(item);
+        match self.positions.get(&hash) {
             Some(&at) if key_of(&earlier[at]) == item => Some(at),
             // Two keys with one hash: rare enough to settle by a scan.
             Some(_) => scan(),
-            None => None,
+            None => {
+                // Where the caller appends it: each item is hashed once.
+                self.positions.insert(hash, earlier.len());
+                self.indexed += 1;
+                None
+            }
         }
     }
+}
+
+/// A path as [`Reader::path_list_value`] read it: the span of its `<...>`, and whether
+/// it is a plain absolute prim path.
+struct WrittenPath {
+    span: Span,
+    plain: bool,
 }
 
 fn hash_of(text: &str) -> u64 {
@@ -3390,6 +3423,25 @@ mod tests {
                 entries[1]
             );
         }
+    }
+
+    /// A target is held as written when that is its absolute path, and rewritten
+    /// (anchored to its prim) when it is relative; repeats are found among the paths as
+    /// usd-core holds them, not as written.
+    #[test]
+    fn targets_hold_their_absolute_paths() {
+        let text = "#usda 1.0\ndef \"A\"\n{\n    rel r = [</E>, <B>, <../C>, <.x>, </D.y>, </A/B.r[/T].x>]\n}\n";
+        let layer = parse_layer(text, HeaderMode::Usda).expect("a valid layer");
+        let spec = layer.root_prims[0].property("r").expect("r");
+        let paths: Vec<&str> = spec.target_paths(text).map(|(path, _)| path).collect();
+        assert_eq!(paths, ["/E", "/A/B", "/C", "/A.x", "/D.y", "/A/B.r[/T].x"]);
+        let items = &spec.targets().expect("targets").edits[0].items;
+        let as_written: Vec<bool> = (items.iter())
+            .map(|item| item.value == Target::AS_WRITTEN)
+            .collect();
+        assert_eq!(as_written, [true, false, false, false, true, true]);
+        let error = with_targets(&["</A/B>".into(), "<B>".into()]).expect_err("a repeat");
+        assert!(error.contains("duplicate items"), "{error}");
     }
 
     /// Long target lists are checked for repeats by hash: a repeat is still found (short
