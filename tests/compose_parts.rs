@@ -5,12 +5,15 @@
 //! prototypes across parts, and a work budget that runs out anywhere in the walk.
 //! The fuzz scenes are checked the same way in `compose_fuzz.rs`.
 
+#[path = "support/nested_instances.rs"]
+mod nested_instances;
 #[path = "support/stage_parts.rs"]
 mod stage_parts;
 
 use std::path::{Path, PathBuf};
 
 use luxlint::compose::{Indexer, LayerSet, Stage};
+use nested_instances::{nested_instances, prim_count};
 use stage_parts::split_differences;
 
 fn differences_of(file: &Path, budget: Option<u64>) -> Vec<String> {
@@ -160,23 +163,13 @@ fn a_budget_running_out_anywhere_cuts_the_stage_where_the_serial_walk_does() {
 }
 
 /// Prototypes copied to their other instances are charged to the budget after the walk:
-/// the copies are cut where the serial walk's are. `/Lk` holds two instances of
-/// `/L(k-1)` (one prototype per level, nested), so most prims are copies.
+/// the copies are cut where the serial walk's are. Most prims of seven levels of nested
+/// prototypes are copies.
 #[test]
 fn copies_of_nested_prototypes_are_cut_where_the_serial_walk_cuts_them() {
-    let mut root = String::from("#usda 1.0\ndef \"L0\"\n{\n    def \"Leaf\"\n    {\n    }\n}\n");
-    for k in 1..=7 {
-        root.push_str(&format!("def \"L{k}\"\n{{\n"));
-        for name in ["A", "B"] {
-            root.push_str(&format!(
-                "    def \"{name}\" (\n        instanceable = true\n        references = </L{}>\n    )\n    {{\n    }}\n",
-                k - 1
-            ));
-        }
-        root.push_str("}\n");
-    }
-    let scene = Scene::new("nested-copies", &[("root.usda", root)]);
+    let scene = Scene::new("nested-copies", &[("root.usda", nested_instances(7))]);
     let (whole, cuts) = cuts_by_budget(&scene, (0..100_000).step_by(250));
+    assert_eq!(whole, prim_count(7), "the whole stage is composed at last");
     assert!(cuts.len() > 10, "{cuts:?} of {whole}");
 }
 

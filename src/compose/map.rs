@@ -6,6 +6,10 @@
 //!
 //! Time offsets are f64 like `SdfLayerOffset`.
 
+use std::borrow::Cow;
+use std::fmt;
+use std::sync::Arc;
+
 use super::path;
 use crate::usda::model::LayerOffset;
 
@@ -87,11 +91,6 @@ impl PathMap {
     /// no path.
     pub fn maps_only_root(&self) -> bool {
         self.pairs.is_empty() && self.root_identity
-    }
-
-    /// How many pairs (the root identity not counted) the map holds.
-    pub fn pair_count(&self) -> usize {
-        self.pairs.len()
     }
 
     /// No pairs, the root identity and no time offset.
@@ -195,6 +194,68 @@ impl PathMap {
             root_identity: self.root_identity,
             offset: invert_offset(&self.offset),
         }
+    }
+}
+
+/// A composed prim's map for one contributing node: the node's namespace -> the stage's.
+/// A copy of a prototype's prim (an instance proxy) has its source prim's map moved to
+/// the copy's path. The move is kept beside the shared map and composed with it only
+/// when a path is mapped, so a copy costs no map work and no map of its own.
+#[derive(Clone)]
+pub enum NodeMap {
+    Own(PathMap),
+    Shared {
+        map: Arc<PathMap>,
+        /// Composed after `map`: a move of the stage namespace to a copy's path.
+        moved: Option<Arc<PathMap>>,
+    },
+}
+
+impl NodeMap {
+    /// Node namespace -> stage namespace; None outside the domain.
+    pub fn map(&self, p: &str) -> Option<String> {
+        self.resolved().map(p)
+    }
+
+    /// The map with its move composed in.
+    pub fn resolved(&self) -> Cow<'_, PathMap> {
+        match self {
+            NodeMap::Own(map) => Cow::Borrowed(map),
+            NodeMap::Shared { map, moved: None } => Cow::Borrowed(map),
+            NodeMap::Shared {
+                map,
+                moved: Some(moved),
+            } => Cow::Owned(moved.compose(map)),
+        }
+    }
+
+    /// The same map, shareable by copies without copying its pairs.
+    pub fn share(&mut self) {
+        if let NodeMap::Own(map) = self {
+            *self = NodeMap::Shared {
+                map: Arc::new(std::mem::take(map)),
+                moved: None,
+            };
+        }
+    }
+
+    /// This map followed by `moved`. A map moved before is composed now: copies are
+    /// made of the walk's prims, whose maps have no move.
+    pub fn followed_by(&self, moved: &Arc<PathMap>) -> NodeMap {
+        match self {
+            NodeMap::Shared { map, moved: None } => NodeMap::Shared {
+                map: Arc::clone(map),
+                moved: Some(Arc::clone(moved)),
+            },
+            _ => NodeMap::Own(moved.compose(&self.resolved())),
+        }
+    }
+}
+
+impl fmt::Debug for NodeMap {
+    /// As the map it resolves to: a moved map reads as the composed one.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.resolved().fmt(f)
     }
 }
 

@@ -23,7 +23,7 @@ pub use index::{
     PrimIndex,
 };
 pub use layers::{LayerId, LayerSet, LoadError, LoadedLayer, StackLayer};
-use map::PathMap;
+use map::{NodeMap, PathMap};
 use path::PrimPath;
 
 use crate::usda::model::{
@@ -72,7 +72,7 @@ pub struct Prim<'a> {
     /// Strongest first.
     pub opinions: Vec<Opinion<'a>>,
     /// Per contributing node: its namespace -> the stage namespace.
-    pub maps: Vec<PathMap>,
+    pub maps: Vec<NodeMap>,
 }
 
 impl Prim<'_> {
@@ -279,15 +279,14 @@ impl<'a> Copier<'_, '_, 'a> {
         id: usize,
         path: PrimPath,
         parent: Option<usize>,
-        moved: Option<&PathMap>,
+        moved: Option<&Arc<PathMap>>,
     ) {
         let old = self.old;
         if moved.is_some() {
-            // Moving each of its maps costs its pairs times the path depth (their
-            // lengths), as a node an arc adds costs its depth.
-            let pairs: usize = old[id].maps.iter().map(PathMap::pair_count).sum();
-            let cost = (path.depth() * (1 + pairs)) as u64;
-            if !self.indexer.charge(cost) {
+            // A copy holds its path (its text is its depth long once read), its opinions
+            // and its maps, each moved by sharing the source's.
+            let cost = path.depth() + old[id].opinions.len() + old[id].maps.len();
+            if !self.indexer.charge(cost as u64) {
                 let at = parent.map_or(&path, |p| &self.out[p].path);
                 self.indexer.report_budget_after_walk(at);
                 return;
@@ -295,7 +294,11 @@ impl<'a> Copier<'_, '_, 'a> {
         }
         let mut prim = old[id].clone();
         if let Some(prefix_map) = moved {
-            prim.maps = prim.maps.iter().map(|m| prefix_map.compose(m)).collect();
+            prim.maps = prim
+                .maps
+                .iter()
+                .map(|m| m.followed_by(prefix_map))
+                .collect();
         }
         prim.parent = parent;
         prim.children = Vec::new();
@@ -307,7 +310,9 @@ impl<'a> Copier<'_, '_, 'a> {
         let (children_of, moved) = match self.source_of.get(&id) {
             Some(&source) => {
                 let from = &old[source].path;
-                own_move = PathMap::arc(from, &path, LayerOffset::default()).with_root_identity();
+                own_move = Arc::new(
+                    PathMap::arc(from, &path, LayerOffset::default()).with_root_identity(),
+                );
                 (source, Some(&own_move))
             }
             None => (id, moved),
@@ -418,7 +423,7 @@ impl Split {
 fn strength_ordered_opinions<'a>(
     indexer: &Indexer<'a>,
     index: &PrimIndex,
-) -> (Vec<Opinion<'a>>, Vec<PathMap>) {
+) -> (Vec<Opinion<'a>>, Vec<NodeMap>) {
     let mut opinions = Vec::new();
     let mut maps = Vec::new();
     for n in index.strength_order() {
@@ -445,13 +450,13 @@ fn push_opinions<'a>(
     specs: &[(StackLayer, &'a PrimSpec)],
     under_class: bool,
     opinions: &mut Vec<Opinion<'a>>,
-    maps: &mut Vec<PathMap>,
+    maps: &mut Vec<NodeMap>,
 ) {
     if specs.is_empty() {
         return;
     }
     let map = maps.len() as u16;
-    maps.push(node.map_to_root.clone());
+    maps.push(NodeMap::Own(node.map_to_root.clone()));
     for &(stack_layer, spec) in specs {
         opinions.push(Opinion {
             layer: stack_layer.layer,
@@ -484,7 +489,7 @@ impl<'a> Composed<'a> {
         }
     }
 
-    fn opinions(&self, indexer: &Indexer<'a>) -> (Vec<Opinion<'a>>, Vec<PathMap>) {
+    fn opinions(&self, indexer: &Indexer<'a>) -> (Vec<Opinion<'a>>, Vec<NodeMap>) {
         match self {
             Composed::Plain(plain, _) => {
                 let (mut opinions, mut maps) = (Vec::new(), Vec::new());
@@ -973,7 +978,10 @@ impl<'a> Stage<'a> {
         if source_of.is_empty() && self.prims.len() == walked {
             return;
         }
-        let old = std::mem::take(&mut self.prims);
+        let mut old = std::mem::take(&mut self.prims);
+        for map in old.iter_mut().flat_map(|p| p.maps.iter_mut()) {
+            map.share();
+        }
         let mut copier = Copier {
             old: &old,
             source_of: &source_of,
@@ -2222,57 +2230,23 @@ def Xform "Asset"
         }
     }
 
-    /// Layers `/L0` (one child `Leaf`) to `/L{levels}`, each `/Lk` holding two instances
-    /// `A` and `B` of `/L(k-1)`, and `/Top` referencing the last: every level's two
-    /// instances share a prototype, so one prototype holds two instances of the next.
-    fn nested_instances(levels: usize) -> String {
-        let mut text =
-            String::from("#usda 1.0\ndef \"L0\"\n{\n    def \"Leaf\"\n    {\n    }\n}\n");
-        for k in 1..=levels {
-            text.push_str(&format!("def \"L{k}\"\n{{\n"));
-            for name in ["A", "B"] {
-                text.push_str(&format!(
-                    "    def \"{name}\" (\n        instanceable = true\n        references = </L{}>\n    )\n    {{\n    }}\n",
-                    k - 1
-                ));
-            }
-            text.push_str("}\n");
-        }
-        text.push_str(&format!(
-            "def \"Top\" (\n    references = </L{levels}>\n)\n{{\n}}\n"
-        ));
-        text
-    }
-
-    /// Issue 3 (seed 147 of the all-arcs campaign, which ran past 4 GB once instances'
-    /// children were composed only for prototypes' sources): the copies of a prototype
-    /// to its other instances cost work too, and nested prototypes make their number
-    /// grow exponentially. In [`nested_instances`] of 12 levels usd-core 26.11 shows
-    /// 36,847 prims (instance proxies counted) from 12 prototypes, each composed once,
-    /// from `/Top/B`, `/Top/B/B`, ...; every other prim is a copy. Under a budget that
-    /// covers the prototypes but not the copies, the copying stops with one capacity
-    /// error, the walk's own prims all kept.
+    /// A copy of a prototype's prim shares its source's maps, moved to the copy's path
+    /// only when a target is mapped: `/A` and `/B` share `/Proto`'s prototype (composed
+    /// from `/B`, the last), and each `Light`'s filter is its own instance's `F`, as
+    /// usd-core's instance proxies show it.
     #[test]
-    fn copies_of_prototypes_count_toward_the_work_budget() {
-        let scene = Scene::new(
-            "nested-instance-copies",
-            &[("root.usda", &nested_instances(12))],
-        );
+    fn a_copied_prims_targets_map_to_the_copys_path() {
+        let root = "#usda 1.0\ndef \"Proto\"\n{\n    def \"Light\"\n    {\n        rel light:filters = </Proto/F>\n    }\n    def \"F\"\n    {\n    }\n}\n\
+                    def \"A\" (\n    instanceable = true\n    references = </Proto>\n)\n{\n}\n\
+                    def \"B\" (\n    instanceable = true\n    references = </Proto>\n)\n{\n}\n";
+        let scene = Scene::new("copied-targets", &[("root.usda", root)]);
         let (layers, root) = load(&scene);
-        let whole = Stage::compose(&layers, root);
-        assert_eq!(whole.prims.len(), 36_847);
-        assert!(whole.errors.is_empty(), "{:?}", whole.errors);
-        let stage = Stage::compose_with(Indexer::new(&layers, root).with_work_budget(20_000));
-        assert!(stage.prims.len() < 5_000, "{} prims", stage.prims.len());
-        let [error] = stage.errors.as_slice() else {
-            panic!("one error: {:?}", stage.errors)
-        };
-        assert_eq!(error.kind, CompositionErrorKind::CapacityExceeded);
-        let last_source = format!("/Top{}/Leaf", "/B".repeat(12));
-        assert!(
-            stage.prim(&last_source).is_some(),
-            "{last_source} is composed"
-        );
+        let stage = Stage::compose(&layers, root);
+        for instance in ["/A", "/B"] {
+            let light = stage.prim(&format!("{instance}/Light")).expect("a proxy");
+            let filters = stage.property(light, "light:filters").expect("the rel");
+            assert_eq!(stage.targets(light, &filters), [format!("{instance}/F")]);
+        }
     }
 
     /// Issue 3 (seed 3591's `assets/a0.usda`, where the subtree of such an instance ran
