@@ -1180,8 +1180,13 @@ struct Build<'f> {
     /// path in the namespace of each node of the start's subtree, by node id. Variant
     /// tasks are retried after every variant arc, and each retry walks the same
     /// subtree: nodes are only ever appended, with ids above their parents', so each
-    /// retry maps only the nodes added since.
-    selection_paths: HashMap<(NodeId, String), Vec<Option<String>>>,
+    /// retry maps only the nodes added since. Each path has its element count, which
+    /// each visit of a restricted node asks.
+    selection_paths: HashMap<(NodeId, String), SearchPaths>,
+    /// By node id, what selection searches ask of each variant node (None for other
+    /// arcs), made when a search first meets the node rather than on each of the 10^6
+    /// visits an index's retried searches can pay it.
+    variant_intros: Vec<Option<VariantIntro>>,
     root_site: Site,
     eval_implied_specializes: bool,
     eval_variants: bool,
@@ -1343,10 +1348,13 @@ pub struct Indexer<'a> {
     /// first.
     indexing: Option<PrimPath>,
     /// The paths of the prim and variant specs that author a variant selection, in any
-    /// loaded layer: variant selection searches ask of every node of an index, for every
-    /// variant set, again on each retry, and one lookup rules most sites out (a key
-    /// built and hashed per site made them half the time of composing a large index).
-    selection_paths: OnceCell<HashSet<String, BuildHasherDefault<NameHasher>>>,
+    /// loaded layer, each with the (layer, set) of its selections: variant selection
+    /// searches ask of every node of an index, for every variant set, again on each
+    /// retry, and one lookup rules most sites out (a key built and hashed per site made
+    /// them half the time of composing a large index; sites whose selections are in
+    /// other sets or other stacks' layers, looked up for their specs, a fifth of seed
+    /// 647's largest index).
+    selection_paths: OnceCell<SelectionPaths>,
     /// The sites [`Self::specs_at`] looked up lately, with their specs: composing a prim
     /// asks for each node's site's specs several times (its index, its opinions, its
     /// children), and a child's specs are its parent site's specs' children.
@@ -1874,6 +1882,7 @@ impl<'a> Indexer<'a> {
             tasks: TaskHeap::default(),
             implied_queued: HashSet::new(),
             selection_paths: HashMap::new(),
+            variant_intros: Vec::new(),
             root_site: root_site.clone(),
             eval_implied_specializes: flags.eval_implied_specializes,
             eval_variants: flags.eval_variants,
@@ -2900,6 +2909,11 @@ impl<'a> Indexer<'a> {
         path_in_node: &str,
         vset: &str,
     ) -> Option<(String, Option<ArcOrigin>)> {
+        for i in st.variant_intros.len()..st.graph.nodes.len() {
+            let intro =
+                (st.graph.nodes[i].arc == ArcKind::Variant).then(|| VariantIntro::of(&st.graph, i));
+            st.variant_intros.push(intro);
+        }
         let g = &st.graph;
         let key = translate_toward_root(g, n, path_in_node);
         let paths = st.selection_paths.entry(key.clone()).or_default();
@@ -2908,19 +2922,27 @@ impl<'a> Indexer<'a> {
                 Some(key.1.clone())
             } else {
                 match g.nodes[i].parent {
-                    Some(p) if p < i => paths[p]
-                        .as_deref()
-                        .and_then(|parent_path| g.nodes[i].map_to_parent.map_inverse(parent_path)),
+                    Some(p) if p < i => paths[p].as_ref().and_then(|(parent_path, _)| {
+                        g.nodes[i].map_to_parent.map_inverse(parent_path)
+                    }),
                     _ => None,
                 }
             };
-            paths.push(mapped);
+            paths.push(mapped.map(|p| {
+                let elements = path::element_count(&p);
+                (p, elements)
+            }));
         }
-        let paths = &st.selection_paths[&key];
-        if let Some(found) = prior_variant_selection(g, key.0, paths, vset) {
+        let search = SelectionSearch {
+            g,
+            paths: &st.selection_paths[&key],
+            intros: &st.variant_intros,
+            vset,
+        };
+        if let Some(found) = search.prior_variant_selection(key.0) {
             return Some((found, None));
         }
-        self.authored_selection_below(g, key.0, paths, vset)
+        self.authored_selection_below(&search, key.0)
     }
 
     /// The strongest authored selection for `vset` in the subtree of `n`, with where it
@@ -2928,67 +2950,79 @@ impl<'a> Indexer<'a> {
     /// subtree is not). `paths` holds the prim's path in each node's namespace.
     fn authored_selection_below(
         &self,
-        g: &PrimIndex,
+        search: &SelectionSearch,
         n: NodeId,
-        paths: &[Option<String>],
-        vset: &str,
     ) -> Option<(String, Option<ArcOrigin>)> {
-        let path_in_node = paths[n].as_deref()?;
+        let g = search.g;
+        let (path_in_node, elements) = search.paths[n].as_ref()?;
+        let path_in_node = path_in_node.as_str();
         let node = &g.nodes[n];
         // A node without specs at its own site has none to look at there.
         let specless = !node.has_specs && node.path == path_in_node;
-        if !specless && g.contributes_at(n, path::element_count(path_in_node)) {
+        if !specless && g.contributes_at(n, *elements) {
             // A variant node's opinions live under its selection.
             let variant_site;
-            let site_path = if node.arc == ArcKind::Variant {
-                let intro = g.path_at_introduction(n);
-                variant_site =
-                    path::replace_prefix(path_in_node, &path::strip_variants(&intro), &intro);
-                variant_site.as_deref().unwrap_or(path_in_node)
-            } else {
-                path_in_node
+            let site_path = match &search.intros[n] {
+                Some(intro) => {
+                    variant_site = path::replace_prefix(path_in_node, &intro.stripped, &intro.path);
+                    variant_site.as_deref().unwrap_or(path_in_node)
+                }
+                None => path_in_node,
             };
-            if let Some(found) = self.authored_selection_at(node.stack, site_path, vset) {
+            if let Some(found) = self.authored_selection_at(node.stack, site_path, search.vset) {
                 return Some(found);
             }
         }
         node.children
             .iter()
-            .find_map(|&c| self.authored_selection_below(g, c, paths, vset))
+            .find_map(|&c| self.authored_selection_below(search, c))
     }
 
-    /// Whether a spec at `site_path` authors a variant selection in some loaded layer
-    /// (true for a path not spelled as composed paths are, `/A{v=x}B`).
-    fn may_author_selection(&self, site_path: &str) -> bool {
+    /// Whether a spec at `site_path` authors a selection for `vset` in a layer of
+    /// `stack` (true for a path not spelled as composed paths are, `/A{v=x}B`).
+    fn may_author_selection(&self, stack: StackId, site_path: &str, vset: &str) -> bool {
         if site_path.contains("}/") {
             return true;
         }
         let paths = self.selection_paths.get_or_init(|| {
-            let mut paths = HashSet::default();
-            let mut open: Vec<(String, &'a PrimSpec)> = (self.layers.layers.iter())
-                .flat_map(|layer| &layer.layer.root_prims)
-                .map(|prim| (path::append_child("/", &prim.name), prim))
+            let mut paths = SelectionPaths::default();
+            let layers = (self.layers.layers.iter())
+                .zip(0..)
+                .map(|(l, id)| (LayerId(id), l));
+            let mut open: Vec<(String, LayerId, &'a PrimSpec)> = layers
+                .flat_map(|(id, layer)| layer.layer.root_prims.iter().map(move |p| (id, p)))
+                .map(|(id, prim)| (path::append_child("/", &prim.name), id, prim))
                 .collect();
-            while let Some((at, prim)) = open.pop() {
+            while let Some((at, layer, prim)) = open.pop() {
                 for set in &prim.variant_sets {
                     for variant in &set.variants {
                         open.push((
                             path::append_variant(&at, &set.name, &variant.name),
+                            layer,
                             &variant.prim,
                         ));
                     }
                 }
                 open.extend(
                     (prim.children.iter())
-                        .map(|child| (path::append_child(&at, &child.name), child)),
+                        .map(|child| (path::append_child(&at, &child.name), layer, child)),
                 );
-                if prim.fields.get("variantSelection").is_some() {
-                    paths.insert(at);
+                // Only a map of selections selects (see `authored_selection_at`).
+                if let Some(FieldValue::Map(selections)) =
+                    prim.fields.get("variantSelection").map(|f| &f.value)
+                {
+                    let sets = paths.entry(at).or_default();
+                    sets.extend(selections.iter().map(|(set, _)| (layer, set.clone())));
                 }
             }
             paths
         });
-        paths.contains(site_path)
+        let Some(selections) = paths.get(site_path) else {
+            return false;
+        };
+        let in_stack =
+            |layer: LayerId| self.stacks[stack].layers.iter().any(|sl| sl.layer == layer);
+        (selections.iter()).any(|(layer, set)| set == vset && in_stack(*layer))
     }
 
     /// The strongest selection for `vset` the specs of a site author.
@@ -2998,7 +3032,7 @@ impl<'a> Indexer<'a> {
         site_path: &str,
         vset: &str,
     ) -> Option<(String, Option<ArcOrigin>)> {
-        if !self.may_author_selection(site_path) {
+        if !self.may_author_selection(stack, site_path, vset) {
             return None;
         }
         let specs = self.specs_at_text(stack, site_path);
@@ -3378,28 +3412,70 @@ fn translate_toward_root(g: &PrimIndex, n: NodeId, path_in_node: &str) -> (NodeI
     (at, p)
 }
 
-/// A selection for `vset` already made by a variant node for the prim whose path in
-/// each node's namespace `paths` holds, in the subtree of `n` (strength order).
-fn prior_variant_selection(
-    g: &PrimIndex,
-    n: NodeId,
-    paths: &[Option<String>],
-    vset: &str,
-) -> Option<String> {
-    let path_in_node = paths[n].as_deref()?;
-    if g.nodes[n].arc == ArcKind::Variant {
-        let intro = g.path_at_introduction(n);
-        if let Some((set, selection)) = path::variant_selection(&intro)
-            && set == vset
-            && path::prim_path(&intro) == path_in_node
-        {
-            return Some(selection.to_string());
+/// A prim's path in the namespace of each node (by node id) a selection search visits,
+/// with its element count; None where it does not map.
+type SearchPaths = Vec<Option<(String, usize)>>;
+
+/// [`Indexer::selection_paths`]: per path, the (layer, set) of each selection authored.
+type SelectionPaths = HashMap<String, Vec<(LayerId, String)>, BuildHasherDefault<NameHasher>>;
+
+/// What a selection search asks of a variant node: its path at its introduction
+/// (`/A{v=x}`), that path without selections, and the selection it made, for which prim.
+struct VariantIntro {
+    path: String,
+    stripped: String,
+    /// (set, selection, the prim's path), when the path ends in a selection.
+    selection: Option<(String, String, String)>,
+}
+
+impl VariantIntro {
+    fn of(g: &PrimIndex, n: NodeId) -> VariantIntro {
+        let path = g.path_at_introduction(n);
+        let selection = path::variant_selection(&path).map(|(set, selection)| {
+            (
+                set.to_string(),
+                selection.to_string(),
+                path::prim_path(&path),
+            )
+        });
+        VariantIntro {
+            stripped: path::strip_variants(&path),
+            selection,
+            path,
         }
     }
-    g.nodes[n]
-        .children
-        .iter()
-        .find_map(|&c| prior_variant_selection(g, c, paths, vset))
+}
+
+/// One variant selection search: for `vset`, on the prim whose path in each node's
+/// namespace `paths` holds.
+struct SelectionSearch<'s> {
+    g: &'s PrimIndex,
+    /// [`Build::selection_paths`].
+    paths: &'s SearchPaths,
+    /// [`Build::variant_intros`].
+    intros: &'s [Option<VariantIntro>],
+    vset: &'s str,
+}
+
+impl SelectionSearch<'_> {
+    /// A selection already made by a variant node in the subtree of `n` (strength
+    /// order).
+    fn prior_variant_selection(&self, n: NodeId) -> Option<String> {
+        let (path_in_node, _) = self.paths[n].as_ref()?;
+        if let Some(VariantIntro {
+            selection: Some((set, selection, prim)),
+            ..
+        }) = &self.intros[n]
+            && set == self.vset
+            && prim == path_in_node
+        {
+            return Some(selection.clone());
+        }
+        self.g.nodes[n]
+            .children
+            .iter()
+            .find_map(|&c| self.prior_variant_selection(c))
+    }
 }
 
 /// Whether `n` or a node above it is a contributing class arc introduced at its own
@@ -3466,14 +3542,14 @@ mod tests {
     }
 
     /// The sites ruled out before a selection search looks at their specs are those no
-    /// spec authoring a selection has: prims, variant specs, prims inside variants and
-    /// nested variants, in any layer of the set.
+    /// spec authoring a selection for the set has: prims, variant specs, prims inside
+    /// variants and nested variants, in any layer of the set.
     #[test]
     fn selection_searches_rule_out_only_sites_without_selections() {
         let dir = fresh_dir("selections");
         let selection = "(\n    variants = {\n        string v = \"x\"\n    }\n)";
         let root = format!(
-            "#usda 1.0\n(\n    subLayers = [@sub.usda@]\n)\ndef \"A\" {selection}\n{{\n    \
+            "#usda 1.0\n(\n    subLayers = [@sub.usda@]\n)\ndef \"Q\" (references = @asset.usda@</R>)\n{{\n}}\ndef \"A\" {selection}\n{{\n    \
              def \"B\" {{}}\n    variantSet \"v\" = {{\n        \"x\" {selection} {{\n            \
              def \"C\" {selection} {{}}\n            def \"D\" {{}}\n        }}\n    }}\n}}\n"
         );
@@ -3484,14 +3560,31 @@ mod tests {
         );
         std::fs::write(dir.join("root.usda"), root).expect("write");
         std::fs::write(dir.join("sub.usda"), sub).expect("write");
+        // A referenced layer is in another stack: its selections are not the root stack's.
+        let asset = format!("#usda 1.0\ndef \"R\" {selection}\n{{\n}}\n");
+        std::fs::write(dir.join("asset.usda"), asset).expect("write");
         let mut layers = LayerSet::default();
         let root = layers.load_closure(&dir.join("root.usda")).expect("loads");
         let indexer = Indexer::new(&layers, root);
-        for authored in ["/A", "/A{v=x}", "/A{v=x}C", "/E{v=x}{w=y}", "/A{v=x}/C"] {
-            assert!(indexer.may_author_selection(authored), "{authored}");
+        let root_stack = indexer.root_stack;
+        for authored in ["/A", "/A{v=x}", "/A{v=x}C", "/E{v=x}{w=y}"] {
+            assert!(
+                indexer.may_author_selection(root_stack, authored, "v"),
+                "{authored}"
+            );
+            assert!(
+                !indexer.may_author_selection(root_stack, authored, "w"),
+                "{authored}"
+            );
         }
-        for plain in ["/A/B", "/A{v=x}D", "/B", "/E", "/E{v=x}", "/A/C", "/A{v=y}"] {
-            assert!(!indexer.may_author_selection(plain), "{plain}");
+        assert!(indexer.may_author_selection(root_stack, "/A{v=x}/C", "v"));
+        for plain in [
+            "/A/B", "/A{v=x}D", "/B", "/E", "/E{v=x}", "/A/C", "/A{v=y}", "/R",
+        ] {
+            assert!(
+                !indexer.may_author_selection(root_stack, plain, "v"),
+                "{plain}"
+            );
         }
         let _ = std::fs::remove_dir_all(&dir);
     }
