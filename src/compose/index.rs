@@ -255,6 +255,11 @@ pub const STAGE_WORK_BUDGET: u64 = 50_000_000;
 /// authored deep in namespace costs its depth, and a layer may author one at every level
 /// of a deep chain.
 const AUTHORED_WORK_FACTOR: u64 = 4;
+/// Nodes a variant selection search visits for a unit of work: a visit takes about a
+/// quarter of the instructions of a unit elsewhere (callgrind, each stage cut at the
+/// default budget: seed 647, all searches, 77 instructions a unit at a unit a visit;
+/// seed 147, arcs and copies, 267).
+const SEARCH_VISITS_PER_UNIT: u64 = 4;
 /// The most work a stage may take whatever its layers author.
 const MAX_STAGE_WORK_BUDGET: u64 = 200_000_000;
 /// A site more levels than this below the prim it serves means runaway arcs. Each
@@ -2823,9 +2828,10 @@ impl<'a> Indexer<'a> {
         {
             return;
         }
-        // The selection search walks the index: a unit per node. Every variant arc
-        // retries each set without a selection, so an index can search itself 10^5 times.
-        self.work = self.work.saturating_add(st.graph.nodes.len() as u64);
+        // The selection search walks the index. Every variant arc retries each set
+        // without a selection, so an index can search itself 10^5 times.
+        let visits = st.graph.nodes.len() as u64;
+        self.work = (self.work).saturating_add(visits.div_ceil(SEARCH_VISITS_PER_UNIT));
         let ancestral = task.kind == TaskKind::AncestralVariantAuthored;
         let prim_path = path::strip_variants(&task.vset_path);
         let selection = self.compose_variant_selection(st, n, &prim_path, &task.vset);

@@ -1,14 +1,14 @@
-//! Nested prototypes compose whole, as usd-core composes them, and their copies still
-//! count toward the stage's work budget. usd-core composes each prototype once; luxlint
-//! copies a prototype's prims to its other instances, each copy sharing the source's
-//! namespace maps (moved to the copy's path only when a target is mapped).
+//! Stages usd-core composes whole compose whole under the default work budget, and what
+//! runs away is still cut. usd-core composes each prototype once; luxlint copies a
+//! prototype's prims to its other instances, each copy sharing the source's namespace
+//! maps (moved to the copy's path only when a target is mapped), and charges the copies.
 
 #[path = "support/cross_check.rs"]
 mod cross_check;
 #[path = "support/nested_instances.rs"]
 mod nested_instances;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use luxlint::compose::{CompositionErrorKind, Indexer, LayerId, LayerSet, Stage};
@@ -43,15 +43,16 @@ impl Drop for Scene {
     }
 }
 
-/// usd-core's prim count (`Usd.PrimRange` with instance proxies), or why it cannot run.
-fn usd_core_prim_count(scene: &Scene) -> Result<usize, String> {
+/// usd-core's prim count (`Usd.PrimRange` over all prims, instance proxies included), or
+/// why it cannot run.
+fn usd_core_prim_count(root: &Path) -> Result<usize, String> {
     if let Some(why) = cross_check::usd_core_missing() {
         return Err(why);
     }
-    let script = "import sys\nfrom pxr import Usd\ns = Usd.Stage.Open(sys.argv[1])\nprint(sum(1 for _ in Usd.PrimRange.Stage(s, Usd.TraverseInstanceProxies())))\n";
+    let script = "import sys\nfrom pxr import Usd\ns = Usd.Stage.Open(sys.argv[1])\nprint(sum(1 for _ in Usd.PrimRange.Stage(s, Usd.TraverseInstanceProxies(Usd.PrimAllPrimsPredicate))))\n";
     let out = Command::new("python3")
         .args(["-c", script])
-        .arg(scene.root())
+        .arg(root)
         .output()
         .expect("python3 runs");
     assert!(
@@ -82,9 +83,31 @@ fn sixteen_levels_of_nested_prototypes_compose_whole() {
         stage.prims.last().map(|p| p.path.to_string()),
         Some(deepest)
     );
-    match usd_core_prim_count(&scene) {
+    match usd_core_prim_count(&scene.root()) {
         Ok(count) => assert_eq!(count, prim_count(LEVELS), "usd-core's count"),
         Err(why) => cross_check::skip("nested prototypes against usd-core", &why),
+    }
+}
+
+/// Issue 3: seed 647 of the all-arcs campaign (`tools/compose_fuzz.py`, kept in
+/// tests/data) searches one index of 1,677 nodes for variant selections about 40,000
+/// times. Charged a unit per node visited, the stage needed 1.1-1.2 * 10^8 units and was
+/// cut at 55 of usd-core 26.11's 115 prims; a visit now costs a quarter of a unit, as
+/// its instructions do, and the stage takes 3-4 * 10^7.
+#[test]
+fn seed_647_composes_whole_under_the_default_budget() {
+    let root =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/work_budget/seed647/root.usda");
+    let mut layers = LayerSet::default();
+    let root_layer = layers.load_closure(&root).expect("the layer loads");
+    let stage = Stage::compose(&layers, root_layer);
+    let capacity =
+        (stage.errors.iter()).filter(|e| e.kind == CompositionErrorKind::CapacityExceeded);
+    assert_eq!(capacity.count(), 0, "{:?}", stage.errors);
+    assert_eq!(stage.prims.len(), 115);
+    match usd_core_prim_count(&root) {
+        Ok(count) => assert_eq!(count, 115, "usd-core's count"),
+        Err(why) => cross_check::skip("seed 647 against usd-core", &why),
     }
 }
 
