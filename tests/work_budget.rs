@@ -66,8 +66,8 @@ fn usd_core_prim_count(root: &Path) -> Result<usize, String> {
         .expect("a count"))
 }
 
-/// Issue 3: 16 levels are 589,803 prims, all but 65 of them copies; usd-core 26.11
-/// composes them whole (6.4 s CPU). Copying each prim's maps by composing them with the
+/// Issue 3: 16 levels are 589,803 prims, all but 53 of them instance proxies; usd-core 26.11
+/// composes them whole (4.9 s of CPU, 100 MB). Copying each prim's maps by composing them with the
 /// move to the copy's path cost the square of their pairs, so the work budget cut the
 /// stage at 130,411 prims. A copy now shares its source's maps.
 #[test]
