@@ -284,9 +284,12 @@ impl<'a> Copier<'_, '_, 'a> {
         let old = self.old;
         if moved.is_some() {
             // A copy holds its path (its text is its depth long once read), its opinions
-            // and its maps, each moved by sharing the source's.
-            let cost = path.depth() + old[id].opinions.len() + old[id].maps.len();
-            if !self.indexer.charge(cost as u64) {
+            // and its maps, each moved by sharing the source's: two units each, as a copy
+            // takes about twice the instructions a unit of indexing does (callgrind, cut
+            // at the default budget at one unit each: 483 instructions a unit in 40 levels
+            // of nested prototypes, 267 in seed 147's arcs).
+            let held = path.depth() + old[id].opinions.len() + old[id].maps.len();
+            if !self.indexer.charge(2 * held as u64) {
                 let at = parent.map_or(&path, |p| &self.out[p].path);
                 self.indexer.report_budget_after_walk(at);
                 return;
