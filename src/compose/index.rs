@@ -246,8 +246,8 @@ pub const MAX_NAMESPACE_DEPTH: usize = 256;
 /// when the index is small enough for the site cache and its depth otherwise, plus one
 /// unit per sibling each new node is placed among (placing it compares it with them), a
 /// quarter unit per node a variant selection search visits (`SEARCH_VISITS_PER_UNIT`),
-/// and, per prim copied from a prototype to another instance, its depth, opinions and
-/// maps (see `Copier`). A prim that no arc reaches is no
+/// and, per prim copied from a prototype to another instance, two units for each path
+/// element, opinion and map it holds (see `Copier`). A prim that no arc reaches is no
 /// build and costs nothing, and one below an arc costs its nodes: plain namespace,
 /// however deep, is what the layers author, never runaway. Past the budget no arc is added and no further prim is composed. The 100 MB
 /// benchmark layer of 110,598 lights takes under 570,000; arcs that
