@@ -6,9 +6,8 @@
 //!
 //! Time offsets are f64 like `SdfLayerOffset`.
 
-use std::borrow::Cow;
 use std::fmt;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use super::path;
 use crate::usda::model::LayerOffset;
@@ -199,8 +198,9 @@ impl PathMap {
 
 /// A composed prim's map for one contributing node: the node's namespace -> the stage's.
 /// A copy of a prototype's prim (an instance proxy) has its source prim's map moved to
-/// the copy's path. The move is kept beside the shared map and composed with it only
-/// when a path is mapped, so a copy costs no map work and no map of its own.
+/// the copy's path. The move is kept beside the shared map and composed with it the first
+/// time a path is mapped, so a copy no rule maps through costs no map work and no map of
+/// its own, and one that rules map through composes it once.
 #[derive(Clone)]
 pub enum NodeMap {
     Own(PathMap),
@@ -208,6 +208,8 @@ pub enum NodeMap {
         map: Arc<PathMap>,
         /// Composed after `map`: a move of the stage namespace to a copy's path.
         moved: Option<Arc<PathMap>>,
+        /// `map` followed by `moved`, once a path has been mapped.
+        composed: OnceLock<PathMap>,
     },
 }
 
@@ -218,14 +220,17 @@ impl NodeMap {
     }
 
     /// The map with its move composed in.
-    pub fn resolved(&self) -> Cow<'_, PathMap> {
+    pub fn resolved(&self) -> &PathMap {
         match self {
-            NodeMap::Own(map) => Cow::Borrowed(map),
-            NodeMap::Shared { map, moved: None } => Cow::Borrowed(map),
+            NodeMap::Own(map) => map,
+            NodeMap::Shared {
+                map, moved: None, ..
+            } => map,
             NodeMap::Shared {
                 map,
                 moved: Some(moved),
-            } => Cow::Owned(moved.compose(map)),
+                composed,
+            } => composed.get_or_init(|| moved.compose(map)),
         }
     }
 
@@ -235,6 +240,7 @@ impl NodeMap {
             *self = NodeMap::Shared {
                 map: Arc::new(std::mem::take(map)),
                 moved: None,
+                composed: OnceLock::new(),
             };
         }
     }
@@ -243,11 +249,14 @@ impl NodeMap {
     /// made of the walk's prims, whose maps have no move.
     pub fn followed_by(&self, moved: &Arc<PathMap>) -> NodeMap {
         match self {
-            NodeMap::Shared { map, moved: None } => NodeMap::Shared {
+            NodeMap::Shared {
+                map, moved: None, ..
+            } => NodeMap::Shared {
                 map: Arc::clone(map),
                 moved: Some(Arc::clone(moved)),
+                composed: OnceLock::new(),
             },
-            _ => NodeMap::Own(moved.compose(&self.resolved())),
+            _ => NodeMap::Own(moved.compose(self.resolved())),
         }
     }
 }
