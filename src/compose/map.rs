@@ -208,8 +208,9 @@ pub enum NodeMap {
         map: Arc<PathMap>,
         /// Composed after `map`: a move of the stage namespace to a copy's path.
         moved: Option<Arc<PathMap>>,
-        /// `map` followed by `moved`, once a path has been mapped.
-        composed: OnceLock<PathMap>,
+        /// `map` followed by `moved`, once a path has been mapped (boxed: a copy holds
+        /// one pointer until then, not a map's room).
+        composed: OnceLock<Box<PathMap>>,
     },
 }
 
@@ -230,7 +231,7 @@ impl NodeMap {
                 map,
                 moved: Some(moved),
                 composed,
-            } => composed.get_or_init(|| moved.compose(map)),
+            } => composed.get_or_init(|| Box::new(moved.compose(map))),
         }
     }
 
