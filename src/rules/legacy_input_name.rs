@@ -36,9 +36,6 @@ pub const META: &RuleMeta = &RuleMeta {
 
 pub struct LegacyInputName;
 
-/// The plugin whose API schemas' inputs count as UsdLux inputs.
-const LUX_PLUGIN: &str = "usdLux";
-
 const INPUTS: &str = "inputs:";
 
 /// Whether every part of the spec was read from its one statement, so renaming the name
@@ -71,7 +68,7 @@ fn lux_api_inputs() -> &'static HashSet<String, BuildHasherDefault<NameHasher>> 
         registry
             .schemas()
             .filter(|s| s.kind.is_applied_api() && s.kind != SchemaKind::MultipleApplyApi)
-            .filter(|s| s.plugin.as_deref() == Some(LUX_PLUGIN))
+            .filter(|s| s.is_lux())
             .filter_map(|s| registry.schema_definition(&s.name))
             .flat_map(|d| {
                 d.property_names()

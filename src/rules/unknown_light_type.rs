@@ -52,8 +52,6 @@ const FOREIGN_LIGHT_NAMES: &[(&str, &str, &str)] = &[
 ];
 
 /// The plugin whose concrete types this rule suggests.
-const LUX_PLUGIN: &str = "usdLux";
-
 /// UsdLux's concrete types with their C++ class names (`SphereLight`, `UsdLuxSphereLight`):
 /// fixed data of the embedded registry, made once per run, not once per stage.
 fn lux_types() -> &'static [(&'static str, &'static str)] {
@@ -61,9 +59,7 @@ fn lux_types() -> &'static [(&'static str, &'static str)] {
     LUX_TYPES.get_or_init(|| {
         SchemaRegistry::get()
             .schemas()
-            .filter(|s| {
-                s.kind == SchemaKind::ConcreteTyped && s.plugin.as_deref() == Some(LUX_PLUGIN)
-            })
+            .filter(|s| s.kind == SchemaKind::ConcreteTyped && s.is_lux())
             .map(|s| (s.name.as_str(), s.tf_type.as_str()))
             .collect()
     })

@@ -35,9 +35,6 @@ pub const META: &RuleMeta = &RuleMeta {
 
 pub struct VariabilityMismatch;
 
-/// The plugin whose properties this rule judges.
-const LUX_PLUGIN: &str = "usdLux";
-
 /// Whether the property `name` that `schema` holds is UsdLux's own: the schema is a UsdLux
 /// one and no base from another plugin declares the property (a typed schema holds its
 /// inherited properties too: `RectLight` holds UsdGeom's `xformOpOrder`).
@@ -45,11 +42,9 @@ fn is_lux_property(registry: &SchemaRegistry, schema: &str, name: &str) -> bool 
     let Some(info) = registry.schema(schema) else {
         return false;
     };
-    info.plugin.as_deref() == Some(LUX_PLUGIN)
+    info.is_lux()
         && !info.bases.iter().any(|base| {
-            registry
-                .schema(base)
-                .is_some_and(|b| b.plugin.as_deref() != Some(LUX_PLUGIN))
+            registry.schema(base).is_some_and(|b| !b.is_lux())
                 && registry
                     .schema_definition(base)
                     .is_some_and(|d| d.property(name).is_some())

@@ -134,6 +134,13 @@ pub struct SchemaInfo {
     definition: Option<SchemaDefinition>,
 }
 
+impl SchemaInfo {
+    /// Whether UsdLux's plugin declares the schema.
+    pub fn is_lux(&self) -> bool {
+        self.plugin.as_deref() == Some("usdLux")
+    }
+}
+
 /// A schema's own prim definition, as usd-core builds it at registry load.
 #[derive(Clone, Debug, PartialEq)]
 struct SchemaDefinition {
