@@ -822,23 +822,28 @@ enum Read {
     FaceVertexIndices,
 }
 
-/// The names of [`Read`], in its order.
-const READ_NAMES: [&str; 14] = [
-    "inputs:intensity",
-    "inputs:exposure",
-    "inputs:color",
-    "inputs:enableColorTemperature",
-    "inputs:colorTemperature",
-    "inputs:normalize",
-    "inputs:width",
-    "inputs:height",
-    "inputs:radius",
-    "inputs:length",
-    "inputs:angle",
-    "points",
-    "faceVertexCounts",
-    "faceVertexIndices",
-];
+/// The names of [`Read`], in its order: the emission inputs, the size inputs, the mesh
+/// geometry.
+const READ_NAMES: [&str; 14] = {
+    const SIZES: [&str; 5] = [
+        "inputs:width",
+        "inputs:height",
+        "inputs:radius",
+        "inputs:length",
+        "inputs:angle",
+    ];
+    let mut names = [""; 14];
+    let mut at = 0;
+    while at < names.len() {
+        names[at] = match at {
+            0..6 => EMISSION_ATTRIBUTES[at],
+            6..11 => SIZES[at - 6],
+            _ => MESH_ATTRIBUTES[at - 11],
+        };
+        at += 1;
+    }
+    names
+};
 
 /// The specs of a light's [`READ_NAMES`], gathered in one pass over its opinions'
 /// properties: looked up name by name, at every time read, they were a third of the
