@@ -17,5 +17,7 @@ pub mod schema;
 #[cfg(test)]
 mod seeded;
 pub mod source;
+#[cfg(test)]
+mod test_scene;
 pub mod usda;
 pub mod value;

@@ -1228,7 +1228,7 @@ impl Stage<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::path::PathBuf;
+    use crate::test_scene::Scene;
 
     fn bare_prim(path: &str) -> Prim<'static> {
         Prim {
@@ -1270,31 +1270,6 @@ mod tests {
         assert_eq!(index.collided.len(), 1);
     }
 
-    /// A scratch directory of layer files, removed when dropped.
-    struct Scene(PathBuf);
-
-    impl Scene {
-        fn new(name: &str, files: &[(&str, &str)]) -> Scene {
-            let dir =
-                std::env::temp_dir().join(format!("luxlint-compose-{name}-{}", std::process::id()));
-            let _ = std::fs::remove_dir_all(&dir);
-            for (rel, text) in files {
-                let path = dir.join(rel);
-                std::fs::create_dir_all(path.parent().expect("a parent")).expect("mkdir");
-                std::fs::write(&path, text).expect("write a layer");
-            }
-            Scene(dir)
-        }
-    }
-
-    impl Drop for Scene {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-
-    /// Composes `root.usda` of a scene; returns the errors with the text each span covers.
-    /// The scene's layer set, loaded from its `root.usda`, and the root layer's id.
     /// The prims the stage's cycle errors are filed at.
     fn cycle_prims<'s>(stage: &'s Stage) -> Vec<&'s str> {
         stage
@@ -1305,23 +1280,16 @@ mod tests {
             .collect()
     }
 
-    fn load(scene: &Scene) -> (LayerSet, LayerId) {
-        let mut layers = LayerSet::default();
-        let root = layers
-            .load_closure(&scene.0.join("root.usda"))
-            .expect("the root layer loads");
-        (layers, root)
-    }
-
     /// The stage prims the scene's composition errors are filed at, in report order.
     fn error_prims(scene: &Scene) -> Vec<String> {
-        let (layers, root) = load(scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         stage.errors.iter().map(|e| e.prim.clone()).collect()
     }
 
+    /// Composes `root.usda` of a scene; returns the errors with the text each span covers.
     fn errors(scene: &Scene) -> Vec<(CompositionErrorKind, String, String)> {
-        let (layers, root) = load(scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         stage
             .errors
@@ -1363,7 +1331,7 @@ mod tests {
                 ),
             ],
         );
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         let cycles = cycle_prims(&stage);
         assert_eq!(cycles, ["/Set"]);
@@ -1406,7 +1374,7 @@ mod tests {
                 "#usda 1.0\ndef Xform \"Asset\"\n{\n    def \"B\" (\n        references = @./root.usda@</Asset>\n    )\n    {\n    }\n}\n",
             )],
         );
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         let types: Vec<(&str, &str)> = ["/Asset/B", "/Asset/B/B"]
             .iter()
@@ -1447,7 +1415,7 @@ mod tests {
                 ),
             ],
         );
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         let light = stage
             .prim("/Ghost/M/L/_lcls/L")
@@ -1473,7 +1441,7 @@ mod tests {
                 ),
             ],
         );
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         let mut prims: Vec<(&str, &str)> = stage
             .errors
@@ -1823,13 +1791,13 @@ mod tests {
         };
         let chain = |depth: usize| levels(depth, "def \"P\"\n{\n");
         let scene = Scene::new("deep-plain-free", &[("root.usda", &chain(300))]);
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose_with(Indexer::new(&layers, root).with_work_budget(0));
         assert_eq!(stage.prims.len(), 300);
         assert!(stage.errors.is_empty(), "{:?}", stage.errors);
         let built = levels(300, "def \"P\" (\n    prepend variantSets = \"v\"\n)\n{\n");
         let scene = Scene::new("deep-plain-cut", &[("root.usda", &built)]);
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose_with(Indexer::new(&layers, root).with_work_budget(100));
         assert!(stage.prims.len() < 300, "cut: {}", stage.prims.len());
         let [error] = stage.errors.as_slice() else {
@@ -1839,11 +1807,11 @@ mod tests {
         let text = &layers.get(error.origin.layer).text[error.origin.span.range()];
         assert!(text.starts_with("def \"P\""), "at a prim: {text:?}");
         let scene = Scene::new("deep-plain-budget", &[("root.usda", &chain(5_000))]);
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let indexer = Indexer::new(&layers, root);
         assert_eq!(indexer.work_budget(), 4 * 5_000 * 5_001 / 2);
         let scene = Scene::new("shallow-budget", &[("root.usda", &chain(10))]);
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let indexer = Indexer::new(&layers, root);
         assert_eq!(indexer.work_budget(), index::STAGE_WORK_BUDGET);
     }
@@ -1852,7 +1820,7 @@ mod tests {
     fn stage_work_budget_stops_composition_with_one_capacity_error() {
         const ROOTS: usize = 200;
         let scene = doubling_scene(ROOTS);
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let full = Stage::compose(&layers, root);
         assert!(full.errors.is_empty(), "{:?}", full.errors);
         assert_eq!(
@@ -1900,7 +1868,7 @@ mod tests {
             root.push_str(&format!("def \"R{i}\"\n{{\n}}\n"));
         }
         let scene = Scene::new("sibling-placement-budget", &[("root.usda", &root)]);
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let index_of_p = |budget: u64| {
             let mut indexer = Indexer::new(&layers, root).with_work_budget(budget);
             let pseudo_root = indexer.pseudo_root_index();
@@ -1948,7 +1916,7 @@ mod tests {
             sets.concat()
         );
         let scene = Scene::new("variant-search-budget", &[("root.usda", &root)]);
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let index_of_p = |budget: u64| {
             let mut indexer = Indexer::new(&layers, root).with_work_budget(budget);
             let pseudo_root = indexer.pseudo_root_index();
@@ -2013,7 +1981,7 @@ class "_acls" (
 "#,
             )],
         );
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         let [error] = stage.errors.as_slice() else {
             panic!("one error: {:?}", stage.errors);
@@ -2094,7 +2062,7 @@ def "Rig"
                 ),
             ],
         );
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         let type_of = |path: &str| {
             stage
@@ -2138,7 +2106,7 @@ over "RefCThenD" ( references = [</C>, </D>] ) {}
 "#,
             )],
         );
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         let specifier = |path: &str| stage.prim(path).expect("composed").specifier;
         for (path, expected) in [
@@ -2216,7 +2184,7 @@ def Xform "Asset"
                     ("asset.usda", asset),
                 ],
             );
-            let (layers, root) = load(&scene);
+            let (layers, root) = scene.load();
             let stage = Stage::compose(&layers, root);
             for set in ["/Set_1", "/Set_2"] {
                 let path = format!("{set}/G/Prop");
@@ -2243,7 +2211,7 @@ def Xform "Asset"
                     def \"A\" (\n    instanceable = true\n    references = </Proto>\n)\n{\n}\n\
                     def \"B\" (\n    instanceable = true\n    references = </Proto>\n)\n{\n}\n";
         let scene = Scene::new("copied-targets", &[("root.usda", root)]);
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         for instance in ["/A", "/B"] {
             let light = stage.prim(&format!("{instance}/Light")).expect("a proxy");
@@ -2290,7 +2258,7 @@ def Xform "Asset"
         ] {
             std::fs::write(scene.0.join(name), text).expect("write a layer");
         }
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         // The fifty indexes below `/A/G/Child` would take about 26,000 units.
         let stage = Stage::compose_with(Indexer::new(&layers, root).with_work_budget(10_000));
         let paths: Vec<&str> = stage.prims.iter().map(|p| p.path.as_str()).collect();
@@ -2476,7 +2444,7 @@ def "Entry"
                 ),
             ],
         );
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         for path in [
             "/Rig",
@@ -2511,7 +2479,7 @@ def "Entry"
 
     /// Composes `root.usda` of a scene; returns each prim's path with its abstract flag.
     fn abstract_flags(scene: &Scene) -> Vec<(String, bool)> {
-        let (layers, root) = load(scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         stage
             .prims
@@ -2605,7 +2573,7 @@ over "UC" (
 
     /// The prim types of a scene's composed stage, by path.
     fn type_names(scene: &Scene) -> Vec<(String, String)> {
-        let (layers, root) = load(scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         stage
             .prims
@@ -2674,7 +2642,7 @@ over "Ghost" (
         assert_eq!(type_of("/World/A"), "Xform");
         assert_eq!(type_of("/Ghost"), "Scope");
 
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let mut indexer = Indexer::new(&layers, root);
         let pseudo_root = indexer.pseudo_root_index();
         let ghost = indexer.compute_prim_index("/Ghost", &pseudo_root);
@@ -2741,7 +2709,7 @@ def "Shot" (
 "#,
             )],
         );
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let mut indexer = Indexer::new(&layers, root);
         let pseudo_root = indexer.pseudo_root_index();
         let shot = indexer.compute_prim_index("/Shot", &pseudo_root);
@@ -2820,7 +2788,7 @@ class Cube "_cls2"
 "#,
             )],
         );
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         assert_eq!(
             stage.prim("/World/L").expect("composed").type_name,
@@ -2851,7 +2819,7 @@ class Cube "_cls2"
                 ),
             ],
         );
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         assert!(stage.errors.is_empty(), "{:?}", stage.errors);
         assert_eq!(stage.prim("/_cls").expect("composed").type_name, "Sphere");
@@ -2914,7 +2882,7 @@ def "Ghost"
 "#,
             )],
         );
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let mut indexer = Indexer::new(&layers, root);
         let pseudo_root = indexer.pseudo_root_index();
         let ghost = indexer.compute_prim_index("/Ghost", &pseudo_root);
@@ -2983,7 +2951,7 @@ class "_cls2"
                 ),
             ],
         );
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         assert!(stage.prim("/World/M").expect("composed").instance);
         assert!(stage.prim("/World/M/B").expect("composed").instance_proxy);
@@ -3012,7 +2980,7 @@ class "_cls2"
                 ),
             ],
         );
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         let ghost = stage.prim("/Ghost").expect("composed");
         assert_eq!(ghost.type_name, "");
@@ -3081,7 +3049,7 @@ class "_cls2"
                 ),
             ],
         );
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let mut indexer = Indexer::new(&layers, root);
         let mut index = indexer.pseudo_root_index();
         for prim in ["/World", "/World/L", "/World/L/A"] {
@@ -3156,7 +3124,7 @@ def "Rig" (
                 ),
             ],
         );
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let mut indexer = Indexer::new(&layers, root);
         let pseudo_root = indexer.pseudo_root_index();
         let set = indexer.compute_prim_index("/Set", &pseudo_root);
@@ -3195,7 +3163,7 @@ def "Rig" (
             "class \"Base\"\n{\n}\ndef \"Key\" (\n    references = [</L0a>, </L0b>]\n)\n{\n}\n",
         );
         let scene = Scene::new("duplicate-sites", &[("root.usda", &text)]);
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let mut indexer = Indexer::new(&layers, root);
         let pseudo_root = indexer.pseudo_root_index();
         let key = indexer.compute_prim_index("/Key", &pseudo_root);
@@ -3258,7 +3226,7 @@ def "Asset"
             ],
         );
         assert_eq!(errors(&scene), []);
-        let (layers, root) = load(&scene);
+        let (layers, root) = scene.load();
         let mut indexer = Indexer::new(&layers, root);
         let pseudo_root = indexer.pseudo_root_index();
         let asset = indexer.compute_prim_index("/Asset", &pseudo_root);

@@ -1220,27 +1220,27 @@ pub fn evaluations(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_scene::Scene;
     use crate::value::Precision;
 
     /// The gathered specs are those `Stage::property` finds, opinion by opinion, on a
     /// light whose opinions author different inputs (and names no input read shares).
     #[test]
     fn gathered_input_specs_are_the_looked_up_ones() {
-        let dir = std::env::temp_dir().join(format!("luxlint-input-specs-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        std::fs::write(
-            dir.join("lib.usda"),
-            "#usda 1.0\ndef RectLight \"L\" {\n float inputs:width = 2\n float inputs:intensity = 3\n color3f inputs:color = (1, 0, 0)\n float inputs:i = 1\n}\n",
-        )
-        .unwrap();
-        let root = dir.join("root.usda");
-        std::fs::write(
-            &root,
-            "#usda 1.0\ndef RectLight \"L\" (references = @./lib.usda@</L>) {\n float inputs:intensity = 5\n float inputs:height = 4\n float inputs:colorTemperatureX = 1\n}\n",
-        )
-        .unwrap();
-        let mut layers = crate::compose::LayerSet::default();
-        let root = layers.load_closure(&root).unwrap();
+        let scene = Scene::new(
+            "input-specs",
+            &[
+                (
+                    "lib.usda",
+                    "#usda 1.0\ndef RectLight \"L\" {\n float inputs:width = 2\n float inputs:intensity = 3\n color3f inputs:color = (1, 0, 0)\n float inputs:i = 1\n}\n",
+                ),
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef RectLight \"L\" (references = @./lib.usda@</L>) {\n float inputs:intensity = 5\n float inputs:height = 4\n float inputs:colorTemperatureX = 1\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         let prim = &stage.prims[stage.prim_id("/L").unwrap()];
         assert_eq!(prim.opinions.len(), 2);
@@ -1270,7 +1270,6 @@ mod tests {
         ] {
             assert_eq!(read_position(other), None, "{other}");
         }
-        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

@@ -523,28 +523,27 @@ pub fn at_time(time: Option<f64>) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_scene::Scene;
 
     /// The shared lookups follow the authored properties' order on a prim whose opinions
     /// author different names (merged first-seen, strongest first), and agree with a
     /// lookup by name, undefined names included.
     #[test]
     fn authored_definitions_follow_the_authored_properties() {
-        let dir =
-            std::env::temp_dir().join(format!("luxlint-authored-defs-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        std::fs::write(
-            dir.join("lib.usda"),
-            "#usda 1.0\ndef RectLight \"L\" {\n float inputs:width = 2\n float custom:b = 1\n float inputs:intensity = 3\n}\n",
-        )
-        .unwrap();
-        let root = dir.join("root.usda");
-        std::fs::write(
-            &root,
-            "#usda 1.0\ndef RectLight \"L\" (references = @./lib.usda@</L>) {\n float custom:a = 1\n float inputs:intensity = 5\n float inputs:height = 4\n}\n",
-        )
-        .unwrap();
-        let mut layers = crate::compose::LayerSet::default();
-        let root = layers.load_closure(&root).unwrap();
+        let scene = Scene::new(
+            "authored-defs",
+            &[
+                (
+                    "lib.usda",
+                    "#usda 1.0\ndef RectLight \"L\" {\n float inputs:width = 2\n float custom:b = 1\n float inputs:intensity = 3\n}\n",
+                ),
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef RectLight \"L\" (references = @./lib.usda@</L>) {\n float custom:a = 1\n float inputs:intensity = 5\n float inputs:height = 4\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
         let config = Config::default();
         let ctx = Context::new(&stage, &config);
@@ -568,6 +567,5 @@ mod tests {
         assert_eq!(pairs.len(), 5);
         assert!(pairs.contains(&("custom:a", None)));
         assert!(pairs.contains(&("inputs:width", Some("inputs:width"))));
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }
