@@ -49,6 +49,11 @@ pub struct LineCol {
 #[derive(Clone, Debug)]
 pub struct LineIndex {
     line_starts: Vec<u32>,
+    /// For each block of [`BLOCK_BYTES`] of text, the line its first byte is on (0-based):
+    /// a lookup searches only the lines of its block, which stay in the cache. A binary
+    /// search of a 100 MB layer's 2.7 M line starts missed the cache at most of its 21
+    /// steps, for each of the 10^5 findings located.
+    block_lines: Vec<u32>,
     /// An ASCII text's columns are byte distances: no counting of chars along a line,
     /// which made many findings on one long line quadratic.
     ascii: bool,
@@ -61,17 +66,16 @@ impl LineIndex {
         } else {
             std::thread::available_parallelism().map_or(1, |n| n.get())
         };
+        let line_starts = line_starts_in_parts(text.as_bytes(), parts);
         LineIndex {
-            line_starts: line_starts_in_parts(text.as_bytes(), parts),
+            block_lines: block_lines(&line_starts, text.len()),
+            line_starts,
             ascii: text.is_ascii(),
         }
     }
 
     pub fn line_col(&self, text: &str, offset: u32) -> LineCol {
-        let line = match self.line_starts.binary_search(&offset) {
-            Ok(i) => i,
-            Err(i) => i - 1,
-        };
+        let line = self.line_of(offset);
         let start = self.line_starts[line] as usize;
         let end = (offset as usize).min(text.len());
         let column = match text.get(start..end) {
@@ -83,6 +87,47 @@ impl LineIndex {
             column: column as u32 + 1,
         }
     }
+}
+
+impl LineIndex {
+    /// The 0-based line of byte `offset` (the last line for offsets past the end).
+    fn line_of(&self, offset: u32) -> usize {
+        let block = (offset / BLOCK_BYTES) as usize;
+        let (first, last) = match self.block_lines.get(block) {
+            Some(&first) => (
+                first as usize,
+                self.block_lines
+                    .get(block + 1)
+                    .map_or(self.line_starts.len() - 1, |&next| next as usize),
+            ),
+            None => (self.line_starts.len() - 1, self.line_starts.len() - 1),
+        };
+        // The line is one of the block's: the last whose start is at or before `offset`.
+        first + self.line_starts[first + 1..=last].partition_point(|&start| start <= offset)
+    }
+}
+
+/// The bytes of text per entry of [`LineIndex`]'s block table: about 80 lines of layer
+/// text, 320 bytes of line starts to search.
+const BLOCK_BYTES: u32 = 4096;
+
+/// The line (0-based) at the first byte of each [`BLOCK_BYTES`] block of a `len`-byte text
+/// whose lines start at `line_starts`.
+fn block_lines(line_starts: &[u32], len: usize) -> Vec<u32> {
+    let blocks = len / BLOCK_BYTES as usize + 1;
+    let mut lines = Vec::with_capacity(blocks);
+    let mut line = 0;
+    for block in 0..blocks {
+        let block_start = block as u64 * u64::from(BLOCK_BYTES);
+        while line_starts
+            .get(line + 1)
+            .is_some_and(|&next| u64::from(next) <= block_start)
+        {
+            line += 1;
+        }
+        lines.push(line as u32);
+    }
+    lines
 }
 
 /// Files this large are read in pieces on every core: reading 100 MB is 0.1 s of page
@@ -302,6 +347,37 @@ mod tests {
         let missing = read_file(&dir.join("missing")).unwrap_err();
         assert_eq!(missing.kind(), std::io::ErrorKind::NotFound);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// The block table only narrows the search: every offset, past the end included, gets
+    /// the line a search of all line starts gives, for lines shorter and longer than a
+    /// block and for blocks with no line start at all.
+    #[test]
+    fn lines_found_through_the_blocks_are_the_lines_of_a_full_search() {
+        let mut text = String::new();
+        for (i, len) in [0, 1, 5, 4095, 4096, 4097, 9000, 3, 0, 0, 12000, 40, 2]
+            .iter()
+            .cycle()
+            .take(40)
+            .enumerate()
+        {
+            text.push_str(&"x".repeat(*len));
+            if i % 7 != 6 {
+                text.push('\n');
+            }
+        }
+        let index = LineIndex::new(&text);
+        let starts: Vec<u32> = std::iter::once(0)
+            .chain(text.match_indices('\n').map(|(i, _)| i as u32 + 1))
+            .collect();
+        assert_eq!(index.line_starts, starts);
+        for offset in (0..text.len() as u32 + 3 * BLOCK_BYTES).step_by(7) {
+            let expected = match starts.binary_search(&offset) {
+                Ok(i) => i,
+                Err(i) => i - 1,
+            };
+            assert_eq!(index.line_of(offset), expected, "offset {offset}");
+        }
     }
 
     #[test]
