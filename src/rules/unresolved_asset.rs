@@ -1,7 +1,9 @@
 //! unresolved-asset: a sublayer, reference, payload or asset-valued light input whose path
 //! does not resolve relative to the layer that authored it.
 
-use crate::compose::{CompositionErrorKind, layers::SublayerProblem};
+use std::collections::HashMap;
+
+use crate::compose::{CompositionErrorKind, LayerId, layers::SublayerProblem};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
@@ -90,6 +92,10 @@ impl Rule for UnresolvedAsset {
 /// Asset-valued inputs of lights and light filters (IES profiles, textures): a warning,
 /// since the light still renders, only without its profile or texture.
 fn check_input_assets(ctx: &Context, out: &mut Vec<Diagnostic>) {
+    // Whether each asset path resolves from each authoring layer, asked of the file system
+    // once: many lights share a profile or texture (10^4 lookups of a few dozen files on
+    // the light-heavy bench layer).
+    let mut resolves: HashMap<LayerId, HashMap<String, bool>> = HashMap::new();
     for (id, prim) in ctx.stage.prims.iter().enumerate() {
         let is_filter = ctx.is_a(id, "LightFilter");
         if !is_filter && !ctx.is_light(id) {
@@ -113,7 +119,16 @@ fn check_input_assets(ctx: &Context, out: &mut Vec<Diagnostic>) {
                 continue;
             }
             let layer = prim.opinions[resolved.opinion].layer;
-            if ctx.stage.layers.resolve(asset, Some(layer)).is_none() {
+            let known = resolves.entry(layer).or_default();
+            let resolves = match known.get(asset.as_str()) {
+                Some(&resolves) => resolves,
+                None => {
+                    let resolves = ctx.stage.layers.resolve(asset, Some(layer)).is_some();
+                    known.insert(asset.to_string(), resolves);
+                    resolves
+                }
+            };
+            if !resolves {
                 let mut d = Diagnostic::new(
                     META,
                     format!("`{name}` asset `{asset}` does not resolve"),
@@ -127,5 +142,47 @@ fn check_input_assets(ctx: &Context, out: &mut Vec<Diagnostic>) {
                 out.push(d);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compose::Stage;
+    use crate::lint::Config;
+    use crate::test_scene::Scene;
+
+    /// One asset path authored in two layers resolves from each layer's own folder: the
+    /// answer for one layer is never the other's.
+    #[test]
+    fn an_asset_path_resolves_per_authoring_layer() {
+        let light = |name: &str| {
+            format!(
+                "def SphereLight \"{name}\" {{\n asset inputs:shaping:ies:file = @profile.ies@\n}}\n"
+            )
+        };
+        let root = format!(
+            "#usda 1.0\n(\n subLayers = [@lib/lib.usda@]\n)\n{}{}",
+            light("A"),
+            light("C")
+        );
+        let lib = format!("#usda 1.0\n{}", light("B"));
+        let scene = Scene::new(
+            "asset-per-layer",
+            &[
+                ("root.usda", &root),
+                ("lib/lib.usda", &lib),
+                ("lib/profile.ies", "IESNA:LM-63-2002\n"),
+            ],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let config = Config::default();
+        let ctx = Context::new(&stage, &config);
+        let mut found = Vec::new();
+        UnresolvedAsset.check(&ctx, &mut found);
+        let mut prims: Vec<_> = found.iter().filter_map(|d| d.prim.as_deref()).collect();
+        prims.sort_unstable();
+        assert_eq!(prims, ["/A", "/C"]);
     }
 }
