@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+use std::sync::{Mutex, OnceLock};
 
 use crate::source::{LineIndex, Span};
 use crate::usda::model::{FieldValue, Layer, LayerOffset, PrimSpec};
@@ -68,7 +68,13 @@ pub struct LayerSet {
     pub layers: Vec<LoadedLayer>,
     by_path: HashMap<PathBuf, Result<LayerId, LoadError>>,
     pub search_paths: Vec<PathBuf>,
+    /// [`LayerSet::resolve`]'s answers, by anchor and asset path: many prims name one
+    /// file (an IES profile, a texture), and the file system is asked about it once.
+    resolved: Mutex<HashMap<Option<LayerId>, ResolvedAssets>>,
 }
+
+/// Asset paths authored in one layer and the files they resolve to.
+type ResolvedAssets = HashMap<Box<str>, Option<PathBuf>>;
 
 /// One layer of a layer stack with its time offset to the stack's root.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -120,6 +126,25 @@ impl LayerSet {
         if asset_path.is_empty() {
             return None;
         }
+        // A poisoned lock only means another thread panicked: the answers are still true.
+        let answers = || self.resolved.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(answer) = answers()
+            .get(&anchor)
+            .and_then(|known| known.get(asset_path))
+        {
+            return answer.clone();
+        }
+        // Asked without the lock: other threads' lookups do not wait for the file system.
+        let answer = self.resolve_uncached(asset_path, anchor);
+        answers()
+            .entry(anchor)
+            .or_default()
+            .insert(asset_path.into(), answer.clone());
+        answer
+    }
+
+    /// [`LayerSet::resolve`], asking the file system.
+    fn resolve_uncached(&self, asset_path: &str, anchor: Option<LayerId>) -> Option<PathBuf> {
         let path = Path::new(asset_path);
         if path.is_absolute() {
             return path.is_file().then(|| path.to_path_buf());

@@ -1,9 +1,7 @@
 //! unresolved-asset: a sublayer, reference, payload or asset-valued light input whose path
 //! does not resolve relative to the layer that authored it.
 
-use std::collections::HashMap;
-
-use crate::compose::{CompositionErrorKind, LayerId, layers::SublayerProblem};
+use crate::compose::{CompositionErrorKind, layers::SublayerProblem};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
@@ -92,10 +90,6 @@ impl Rule for UnresolvedAsset {
 /// Asset-valued inputs of lights and light filters (IES profiles, textures): a warning,
 /// since the light still renders, only without its profile or texture.
 fn check_input_assets(ctx: &Context, out: &mut Vec<Diagnostic>) {
-    // Whether each asset path resolves from each authoring layer, asked of the file system
-    // once: many lights share a profile or texture (10^4 lookups of a few dozen files on
-    // the light-heavy bench layer).
-    let mut resolves: HashMap<LayerId, HashMap<String, bool>> = HashMap::new();
     for (id, prim) in ctx.stage.prims.iter().enumerate() {
         let is_filter = ctx.is_a(id, "LightFilter");
         if !is_filter && !ctx.is_light(id) {
@@ -119,16 +113,7 @@ fn check_input_assets(ctx: &Context, out: &mut Vec<Diagnostic>) {
                 continue;
             }
             let layer = prim.opinions[resolved.opinion].layer;
-            let known = resolves.entry(layer).or_default();
-            let resolves = match known.get(asset.as_str()) {
-                Some(&resolves) => resolves,
-                None => {
-                    let resolves = ctx.stage.layers.resolve(asset, Some(layer)).is_some();
-                    known.insert(asset.to_string(), resolves);
-                    resolves
-                }
-            };
-            if !resolves {
+            if ctx.stage.layers.resolve(asset, Some(layer)).is_none() {
                 let mut d = Diagnostic::new(
                     META,
                     format!("`{name}` asset `{asset}` does not resolve"),
