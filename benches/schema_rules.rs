@@ -5,7 +5,7 @@
 //! `tools/gen_bench_layers.py` (size from `LUXLINT_BENCH_MB`, default 10) into
 //! `target/bench-schema-rules/`, then, per layer, times reading and composing the stage
 //! with the lint context (the per-prim applied schemas every rule run shares), and each
-//! schema rule's `check` on that composed stage. Each figure is the best of
+//! schema rule on that composed stage (alone, on one thread). Each figure is the best of
 //! `LUXLINT_BENCH_REPEAT` runs (default 5): the machine is shared, and the minimum is the
 //! least disturbed. usd-core's times come from `tools/validate_usdcore.py --time` (open,
 //! then validate, in one process); they are skipped with a printed reason without
@@ -127,11 +127,8 @@ fn main() {
             let Some(rule) = by_id(id) else {
                 panic!("no rule {id}");
             };
-            let (seconds, found) = best_of(repeat, || {
-                let mut out = Vec::new();
-                rule.check(&ctx, &mut out);
-                out.len()
-            });
+            let (seconds, found) =
+                best_of(repeat, || luxlint::lint::run_rules(&ctx, &[rule], 1).len());
             total += seconds;
             println!(
                 "  {id:<26} {:>9.1} ms  ({found} diagnostics)",

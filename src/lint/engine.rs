@@ -1,11 +1,16 @@
-//! Running the rules over one stage: whole-stage rules each as one task, per-light rules
-//! in one walk over the lights, cut into chunks that the threads share.
+//! Running the rules over one stage: whole-stage rules each as one task, per-prim rules
+//! in one walk over the traversed prims and per-light rules in one walk over the lights,
+//! each walk cut into chunks that the threads share.
 
 use std::cell::OnceCell;
+use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use crate::compose::Prim;
 use crate::facts::light_emission::{Evaluation, Family, evaluations};
 use crate::lint::{Context, Diagnostic, Needs, Rule};
+use crate::rules::schema_support::{AuthoredProperties, PropertySpecs};
+use crate::schema::PropertyDef;
 
 /// One light as the per-light rules see it (its prim and definition are the context's,
 /// by `id`). Facts about it are computed the first time a rule asks and dropped with the
@@ -48,37 +53,122 @@ impl<'c, 's, 'a> Light<'c, 's, 'a> {
 /// threads finish together.
 const LIGHTS_PER_CHUNK: usize = 256;
 
+/// One traversed prim as the per-prim rules see it ([`Needs::EachPrim`]): its authored
+/// properties, each with the definition its schemas give that name, computed once for
+/// every such rule.
+pub struct AuthoredPrim<'w, 'a> {
+    pub id: usize,
+    pub prim: &'w Prim<'a>,
+    /// Whether LightAPI is applied ([`Context::is_light`]).
+    pub is_light: bool,
+    properties: AuthoredProperties<'a>,
+    /// The definition of each authored property, in [`AuthoredProperties::iter`] order
+    /// (None: the schemas define no such property).
+    definitions: &'w [Option<&'w PropertyDef<'static>>],
+}
+
+impl<'w, 'a> AuthoredPrim<'w, 'a> {
+    /// Each authored property: its name, its specs (strongest first) and its definition.
+    pub(crate) fn properties(
+        &self,
+    ) -> impl Iterator<
+        Item = (
+            &'a str,
+            PropertySpecs<'_, 'a>,
+            Option<&'w PropertyDef<'static>>,
+        ),
+    > + '_ {
+        self.properties
+            .iter()
+            .zip(self.definitions)
+            .map(|((name, specs), definition)| (name, specs, *definition))
+    }
+}
+
+/// Prims per task: a chunk's properties and definitions stay in the cache while every
+/// per-prim rule reads them, and two threads finish together.
+const PRIMS_PER_CHUNK: usize = 512;
+
+/// The traversed prims among `ids` with their authored properties and definitions
+/// (`definitions` is filled for them to borrow), handed to `visit`.
+fn walk_prims<'c, 'a>(
+    ctx: &'c Context<'_, 'a>,
+    ids: Range<usize>,
+    visit: impl FnOnce(&[AuthoredPrim<'_, 'a>]),
+) where
+    'a: 'c,
+{
+    let first_light = ctx.lights.partition_point(|&light| light < ids.start);
+    let mut lights = ctx.lights[first_light..].iter().copied().peekable();
+    let mut definitions: Vec<Option<&'c PropertyDef<'static>>> = Vec::new();
+    let mut walked: Vec<(usize, bool, AuthoredProperties<'a>, Range<usize>)> = Vec::new();
+    for id in ids.filter(|&id| ctx.in_scene(id)) {
+        while lights.next_if(|&light| light < id).is_some() {}
+        let is_light = lights.next_if_eq(&id).is_some();
+        let properties = AuthoredProperties::of(&ctx.stage.prims[id]);
+        let definition = ctx.definition(id);
+        let start = definitions.len();
+        definitions.extend(properties.iter().map(|(name, _)| definition.property(name)));
+        walked.push((id, is_light, properties, start..definitions.len()));
+    }
+    let prims: Vec<AuthoredPrim> = walked
+        .into_iter()
+        .map(|(id, is_light, properties, range)| AuthoredPrim {
+            id,
+            prim: &ctx.stage.prims[id],
+            is_light,
+            properties,
+            definitions: &definitions[range],
+        })
+        .collect();
+    visit(&prims);
+}
+
 /// What one thread takes at a time.
 enum Task<'r> {
     Stage(&'r dyn Rule),
-    Lights(std::ops::Range<usize>),
+    Prims(Range<usize>),
+    Lights(Range<usize>),
+}
+
+/// `0..len` cut into chunks of `size`.
+fn chunks(len: usize, size: usize) -> impl Iterator<Item = Range<usize>> {
+    (0..len)
+        .step_by(size)
+        .map(move |start| start..len.min(start + size))
 }
 
 /// Runs `rules` on `ctx` over up to `threads` threads. The findings come in one vector,
 /// rule by rule in the order of `rules`, each rule's in the order a single thread finds
-/// them (per-light rules: light by light in stage order).
+/// them (per-prim and per-light rules: prim by prim in stage order).
 pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Diagnostic> {
-    let per_light: Vec<&dyn Rule> = rules
-        .iter()
-        .copied()
-        .filter(|r| r.meta().needs == Needs::EachLight)
-        .collect();
+    let walked_by = |needs: Needs| -> Vec<&dyn Rule> {
+        let walked = rules.iter().copied().filter(|r| r.meta().needs == needs);
+        walked.collect()
+    };
+    let (per_prim, per_light) = (walked_by(Needs::EachPrim), walked_by(Needs::EachLight));
+    let is_walked =
+        |rule: &dyn Rule| matches!(rule.meta().needs, Needs::EachPrim | Needs::EachLight);
     let mut tasks: Vec<Task> = rules
         .iter()
         .copied()
-        .filter(|r| r.meta().needs != Needs::EachLight)
+        .filter(|&r| !is_walked(r))
         .map(Task::Stage)
         .collect();
-    if !per_light.is_empty() {
-        let lights = ctx.lights.len();
-        tasks.extend(
-            (0..lights)
-                .step_by(LIGHTS_PER_CHUNK)
-                .map(|start| Task::Lights(start..lights.min(start + LIGHTS_PER_CHUNK))),
-        );
+    let stage_tasks = tasks.len();
+    if !per_prim.is_empty() {
+        tasks.extend(chunks(ctx.stage.prims.len(), PRIMS_PER_CHUNK).map(Task::Prims));
     }
-    let stage_tasks = rules.len() - per_light.len();
+    let prim_tasks = tasks.len() - stage_tasks;
+    if !per_light.is_empty() {
+        tasks.extend(chunks(ctx.lights.len(), LIGHTS_PER_CHUNK).map(Task::Lights));
+    }
     let stage_tasks_done = AtomicUsize::new(0);
+    // Growth by doubling leaves up to half unused until the findings are merged.
+    let shrunk = |mut found: Vec<Vec<Diagnostic>>| {
+        found.iter_mut().for_each(Vec::shrink_to_fit);
+        found
+    };
     let mut done = map_in_parallel(&tasks, threads, |task| match task {
         Task::Stage(rule) => {
             let mut found = Vec::new();
@@ -86,9 +176,16 @@ pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Diag
             if stage_tasks_done.fetch_add(1, Ordering::AcqRel) + 1 == stage_tasks {
                 ctx.whole_stage_rules_done();
             }
-            // Growth by doubling leaves up to half unused until the findings are merged.
-            found.shrink_to_fit();
-            vec![found]
+            shrunk(vec![found])
+        }
+        Task::Prims(range) => {
+            let mut found: Vec<Vec<Diagnostic>> = vec![Vec::new(); per_prim.len()];
+            walk_prims(ctx, range.clone(), |prims| {
+                for (rule, out) in per_prim.iter().zip(&mut found) {
+                    rule.check_prims(ctx, prims, out);
+                }
+            });
+            shrunk(found)
         }
         Task::Lights(range) => {
             let mut found: Vec<Vec<Diagnostic>> = vec![Vec::new(); per_light.len()];
@@ -98,25 +195,35 @@ pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Diag
                     rule.check_light(ctx, &light, out);
                 }
             }
-            found.iter_mut().for_each(Vec::shrink_to_fit);
-            found
+            shrunk(found)
         }
     });
-    // Stage tasks come first, one per rule, in `rules` order; then the chunks in order.
-    let mut chunks = done.split_off(stage_tasks);
+    // Stage tasks come first, one per rule, in `rules` order; then the prim chunks and
+    // the light chunks, each in order.
+    let mut light_chunks = done.split_off(stage_tasks + prim_tasks);
+    let mut prim_chunks = done.split_off(stage_tasks);
     let mut stage_found = done.into_iter().flatten();
     let mut pieces: Vec<Vec<Diagnostic>> = Vec::new();
-    let mut light_rule = 0;
+    let (mut prim_rule, mut light_rule) = (0, 0);
+    let take = |chunks: &mut [Vec<Vec<Diagnostic>>], rule: usize| -> Vec<Vec<Diagnostic>> {
+        chunks
+            .iter_mut()
+            .map(|chunk| std::mem::take(&mut chunk[rule]))
+            .collect()
+    };
     for rule in rules {
-        if rule.meta().needs == Needs::EachLight {
-            pieces.extend(
-                chunks
-                    .iter_mut()
-                    .map(|chunk| std::mem::take(&mut chunk[light_rule])),
-            );
-            light_rule += 1;
-        } else {
-            pieces.extend(stage_found.next());
+        match rule.meta().needs {
+            Needs::EachPrim => {
+                let mut found = take(&mut prim_chunks, prim_rule);
+                rule.merge_chunks(&mut found);
+                pieces.extend(found);
+                prim_rule += 1;
+            }
+            Needs::EachLight => {
+                pieces.extend(take(&mut light_chunks, light_rule));
+                light_rule += 1;
+            }
+            _ => pieces.extend(stage_found.next()),
         }
     }
     // Sized once and filled piece by piece, each freed as it is moved: 10^5 findings
@@ -182,4 +289,59 @@ pub(crate) fn map_in_parallel<T: Sync, R: Send>(
     });
     done.sort_by_key(|(i, _)| *i);
     done.into_iter().map(|(_, result)| result).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compose::Stage;
+    use crate::lint::Config;
+    use crate::test_scene::Scene;
+
+    /// The walk's definitions follow the authored properties' order on a prim whose
+    /// opinions author different names (merged first-seen, strongest first), and agree
+    /// with a lookup by name, undefined names included.
+    #[test]
+    fn walked_definitions_follow_the_authored_properties() {
+        let scene = Scene::new(
+            "authored-defs",
+            &[
+                (
+                    "lib.usda",
+                    "#usda 1.0\ndef RectLight \"L\" {\n float inputs:width = 2\n float custom:b = 1\n float inputs:intensity = 3\n}\n",
+                ),
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef Xform \"X\" {\n}\ndef RectLight \"L\" (references = @./lib.usda@</L>) {\n float custom:a = 1\n float inputs:intensity = 5\n float inputs:height = 4\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let config = Config::default();
+        let ctx = Context::new(&stage, &config);
+        let id = stage.prim_id("/L").unwrap();
+        walk_prims(&ctx, 0..stage.prims.len(), |prims| {
+            let lights: Vec<(usize, bool)> = prims.iter().map(|p| (p.id, p.is_light)).collect();
+            assert_eq!(lights, [(id - 1, false), (id, true)]);
+            let walked = &prims[1];
+            let pairs: Vec<(&str, Option<&str>)> = walked
+                .properties()
+                .map(|(name, _, def)| (name, def.map(PropertyDef::name)))
+                .collect();
+            let by_name: Vec<(&str, Option<&str>)> = AuthoredProperties::of(ctx.prim(id))
+                .iter()
+                .map(|(name, _)| {
+                    (
+                        name,
+                        ctx.definition(id).property(name).map(PropertyDef::name),
+                    )
+                })
+                .collect();
+            assert_eq!(pairs, by_name);
+            assert_eq!(pairs.len(), 5);
+            assert!(pairs.contains(&("custom:a", None)));
+            assert!(pairs.contains(&("inputs:width", Some("inputs:width"))));
+        });
+    }
 }

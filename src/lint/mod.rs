@@ -10,8 +10,7 @@ use std::sync::{Arc, OnceLock};
 
 use crate::compose::{LayerId, Opinion, Prim, Stage};
 use crate::facts::collection::CollectionFacts;
-use crate::rules::schema_support::AuthoredProperties;
-use crate::schema::{PrimDefinition, PropertyDef, SchemaRegistry};
+use crate::schema::{PrimDefinition, SchemaRegistry};
 use crate::source::Span;
 
 pub mod config;
@@ -19,7 +18,7 @@ mod engine;
 pub mod suppress;
 
 pub(crate) use engine::map_in_parallel;
-pub use engine::{Light, WORKER_STACK_BYTES, run_rules};
+pub use engine::{AuthoredPrim, Light, WORKER_STACK_BYTES, run_rules};
 
 pub use config::{Config, ConfigError, RuleSettings};
 
@@ -122,8 +121,14 @@ pub enum Needs {
     /// stage order, in one walk shared by every such rule (the light's facts, such as its
     /// emission, are computed once for all of them).
     EachLight,
-    /// Every prim (rules that look for lights where they should not be, or typos).
+    /// Every prim (rules that look for lights where they should not be, or typos); the
+    /// rule walks them itself.
     AllPrims,
+    /// Each traversed prim with its authored properties and their definitions: the engine
+    /// calls [`Rule::check_prims`] on chunks of them in stage order, in one walk shared by
+    /// every such rule (a prim's properties are gathered and looked up once for all of
+    /// them), then [`Rule::merge_chunks`] on each rule's findings chunk by chunk.
+    EachPrim,
 }
 
 /// A rule's stable facts; its doc lives in `rules/<id>.md`.
@@ -272,8 +277,9 @@ impl Diagnostic {
 }
 
 /// A lint rule. One rule per file in `src/rules/`, listed once in `src/rules/mod.rs`.
-/// A rule whose `needs` is [`Needs::EachLight`] implements `check_light`; any other,
-/// `check`.
+/// A rule whose `needs` is [`Needs::EachLight`] implements `check_light`; one whose
+/// `needs` is [`Needs::EachPrim`], `check_prims` (and `merge_chunks` when a finding
+/// depends on earlier prims); any other, `check`.
 pub trait Rule: Sync {
     fn meta(&self) -> &'static RuleMeta;
 
@@ -282,14 +288,14 @@ pub trait Rule: Sync {
 
     /// Checks one light.
     fn check_light(&self, _ctx: &Context, _light: &Light, _out: &mut Vec<Diagnostic>) {}
-}
 
-/// For each prim, the position in its definition's properties of each of its authored
-/// properties' definitions, in [`AuthoredProperties::iter`] order (`u32::MAX`: none).
-struct AuthoredDefinitions {
-    /// Where each prim's positions start, by prim id, and then where the last one's end.
-    starts: Vec<u32>,
-    positions: Vec<u32>,
+    /// Checks a chunk of consecutive traversed prims, in stage order.
+    fn check_prims(&self, _ctx: &Context, _prims: &[AuthoredPrim], _out: &mut Vec<Diagnostic>) {}
+
+    /// Makes the findings of the chunks, in stage order, what one walk over every prim
+    /// would have found: a rule that reports a spec shared by several prims once keeps the
+    /// first chunk's finding. Each chunk's findings stay as they are by default.
+    fn merge_chunks(&self, _chunks: &mut [Vec<Diagnostic>]) {}
 }
 
 /// What rules read: the composed stage, the schema registry and the rule's options.
@@ -307,8 +313,6 @@ pub struct Context<'s, 'a> {
     collections: OnceLock<CollectionFacts<'s, 'a>>,
     /// Which prims are in the scene, see [`Context::in_scene`].
     in_scene: Vec<bool>,
-    /// Once asked, for every prim: see [`Context::authored_definitions`].
-    authored_definitions: OnceLock<AuthoredDefinitions>,
 }
 
 impl<'s, 'a> Context<'s, 'a> {
@@ -339,44 +343,7 @@ impl<'s, 'a> Context<'s, 'a> {
             definitions,
             collections: OnceLock::new(),
             in_scene,
-            authored_definitions: OnceLock::new(),
         }
-    }
-
-    /// The schema definition of each authored property of prim `id`, in
-    /// [`AuthoredProperties::iter`] order (None: the schemas define no such property).
-    /// Six rules judge every authored property against its definition: each name is
-    /// looked up once, not once per rule.
-    pub(crate) fn authored_definitions(
-        &self,
-        id: usize,
-    ) -> impl Iterator<Item = Option<&PropertyDef<'static>>> + '_ {
-        let table = self.authored_definitions.get_or_init(|| {
-            // One table for the stage: a vector per prim cost 90 bytes a prim (20 MB on
-            // the 100 MB light-heavy layer), the table 4 bytes a property and a prim.
-            let mut table = AuthoredDefinitions {
-                starts: Vec::with_capacity(self.stage.prims.len() + 1),
-                positions: Vec::new(),
-            };
-            for (id, prim) in self.stage.prims.iter().enumerate() {
-                table.starts.push(table.positions.len() as u32);
-                let definition = self.definition(id);
-                table
-                    .positions
-                    .extend(AuthoredProperties::of(prim).iter().map(|(name, _)| {
-                        definition
-                            .property_position(name)
-                            .map_or(u32::MAX, |position| position as u32)
-                    }));
-            }
-            table.starts.push(table.positions.len() as u32);
-            table
-        });
-        let (start, end) = (table.starts[id] as usize, table.starts[id + 1] as usize);
-        let properties = self.definition(id).properties();
-        table.positions[start..end]
-            .iter()
-            .map(move |&position| properties.get(position as usize))
     }
 
     /// Whether the prim is on the walk usd-core's validators make,
@@ -518,54 +485,4 @@ impl Context<'_, '_> {
 /// "at time 12" for a sample, "" for the default, to finish a message.
 pub fn at_time(time: Option<f64>) -> String {
     time.map_or_else(String::new, |t| format!(" at time {t}"))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::test_scene::Scene;
-
-    /// The shared lookups follow the authored properties' order on a prim whose opinions
-    /// author different names (merged first-seen, strongest first), and agree with a
-    /// lookup by name, undefined names included.
-    #[test]
-    fn authored_definitions_follow_the_authored_properties() {
-        let scene = Scene::new(
-            "authored-defs",
-            &[
-                (
-                    "lib.usda",
-                    "#usda 1.0\ndef RectLight \"L\" {\n float inputs:width = 2\n float custom:b = 1\n float inputs:intensity = 3\n}\n",
-                ),
-                (
-                    "root.usda",
-                    "#usda 1.0\ndef RectLight \"L\" (references = @./lib.usda@</L>) {\n float custom:a = 1\n float inputs:intensity = 5\n float inputs:height = 4\n}\n",
-                ),
-            ],
-        );
-        let (layers, root) = scene.load();
-        let stage = Stage::compose(&layers, root);
-        let config = Config::default();
-        let ctx = Context::new(&stage, &config);
-        let id = stage.prim_id("/L").unwrap();
-        let authored = AuthoredProperties::of(ctx.prim(id));
-        let pairs: Vec<(&str, Option<&str>)> = authored
-            .iter()
-            .zip(ctx.authored_definitions(id))
-            .map(|((name, _), def)| (name, def.map(PropertyDef::name)))
-            .collect();
-        let by_name: Vec<(&str, Option<&str>)> = authored
-            .iter()
-            .map(|(name, _)| {
-                (
-                    name,
-                    ctx.definition(id).property(name).map(PropertyDef::name),
-                )
-            })
-            .collect();
-        assert_eq!(pairs, by_name);
-        assert_eq!(pairs.len(), 5);
-        assert!(pairs.contains(&("custom:a", None)));
-        assert!(pairs.contains(&("inputs:width", Some("inputs:width"))));
-    }
 }

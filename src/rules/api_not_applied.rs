@@ -7,10 +7,13 @@
 
 use super::common::{Connectable, connectable, layer_text};
 use crate::compose::LayerId;
+use std::sync::OnceLock;
+
 use crate::lint::{
-    Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    AuthoredPrim, Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta,
+    Severity,
 };
-use crate::schema::PrimDefinition;
+use crate::schema::{PrimDefinition, SchemaRegistry};
 use crate::source::Span;
 use crate::usda::model::{FieldValue, ListOpKind, PrimSpec};
 
@@ -21,7 +24,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::Safe,
     usd_core: None,
     summary: "a light attribute authored without the API schema that defines it",
-    needs: Needs::AllPrims,
+    needs: Needs::EachPrim,
     options: &[],
     doc: include_str!("../../rules/api-not-applied.md"),
 };
@@ -154,44 +157,49 @@ fn defining_api<'r>(
         .map(|(api, _)| *api)
 }
 
+/// The definitions of the optional light APIs and of LightAPI, with their names: fixed
+/// data of the embedded registry, made once per run.
+fn light_api_definitions() -> &'static [(&'static str, PrimDefinition<'static>)] {
+    static DEFINITIONS: OnceLock<Vec<(&'static str, PrimDefinition<'static>)>> = OnceLock::new();
+    DEFINITIONS.get_or_init(|| {
+        let registry = SchemaRegistry::get();
+        OPTIONAL_LIGHT_APIS
+            .iter()
+            .chain(&["LightAPI"])
+            .filter_map(|api| Some((*api, registry.schema_definition(api)?)))
+            .collect()
+    })
+}
+
 impl Rule for ApiNotApplied {
     fn meta(&self) -> &'static RuleMeta {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        let definitions: Vec<(&'static str, PrimDefinition)> = OPTIONAL_LIGHT_APIS
-            .iter()
-            .chain(&["LightAPI"])
-            .filter_map(|api| Some((*api, ctx.registry.schema_definition(api)?)))
-            .collect();
-        for (id, prim) in ctx.stage.prims.iter().enumerate() {
-            if !ctx.in_scene(id) {
+    fn check_prims(&self, ctx: &Context, prims: &[AuthoredPrim], out: &mut Vec<Diagnostic>) {
+        let definitions = light_api_definitions();
+        for authored in prims {
+            let (id, prim, is_light) = (authored.id, authored.prim, authored.is_light);
+            // Most prims author no inputs: asked first, it spares the rest.
+            if !authored
+                .properties()
+                .any(|(name, ..)| name.starts_with("inputs:"))
+                || !is_light && connectable(ctx, id) != Connectable::No
+            {
                 continue;
             }
-            let is_light = ctx.has_applied(id, "LightAPI");
-            if !is_light && connectable(ctx, id) != Connectable::No {
-                continue;
-            }
-            let names = ctx.stage.property_names(prim);
-            // Most prims author no inputs: skip composing their definition.
-            if !names.clone().any(|n| n.starts_with("inputs:")) {
-                continue;
-            }
-            let definition = ctx.definition(id);
             // (name, defining API, opinion index of its strongest spec, its name span)
             let mut missing = Vec::new();
-            for name in names {
-                if !name.starts_with("inputs:") || definition.property(name).is_some() {
+            for (name, specs, defined) in authored.properties() {
+                if defined.is_some() || !name.starts_with("inputs:") {
                     continue;
                 }
-                let Some(api) = defining_api(name, &definitions) else {
+                let Some(api) = defining_api(name, definitions) else {
                     continue;
                 };
-                let Some(property) = ctx.stage.property(prim, name) else {
+                let Some(&(opinion, spec)) = specs.first() else {
                     continue;
                 };
-                let (opinion, spec) = property.specs[0];
                 missing.push((name, api, opinion, spec.name_span()));
             }
             for &(name, api, opinion_index, name_span) in &missing {

@@ -7,13 +7,13 @@
 
 use std::collections::HashMap;
 
-use serde_json::json;
+use serde_json::{Value, json};
 
 use crate::compose::LayerId;
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    AuthoredPrim, Category, Context, Data, Diagnostic, FixAvailability, Needs, Rule, RuleMeta,
+    Severity,
 };
-use crate::rules::schema_support::traversed_with_properties;
 use crate::schema::PropertyKind as SchemaPropertyKind;
 use crate::source::Span;
 
@@ -24,7 +24,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: Some("usdValidation:AttributeTypeMismatch"),
     summary: "an attribute is authored with a type other than its schema's",
-    needs: Needs::AllPrims,
+    needs: Needs::EachPrim,
     options: &[],
     doc: include_str!("../../rules/attribute-type-mismatch.md"),
 };
@@ -95,11 +95,12 @@ impl Rule for AttributeTypeMismatch {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+    fn check_prims(&self, _ctx: &Context, prims: &[AuthoredPrim], out: &mut Vec<Diagnostic>) {
         let mut findings: Vec<Finding> = Vec::new();
         let mut by_site: HashMap<(LayerId, Span), usize> = HashMap::new();
-        for (id, prim, authored) in traversed_with_properties(ctx) {
-            for ((name, specs), defined) in authored.iter().zip(ctx.authored_definitions(id)) {
+        for authored in prims {
+            let prim = authored.prim;
+            for (name, specs, defined) in authored.properties() {
                 // usd-core's `GetAttributes()`: a schema relationship is never an attribute,
                 // and an undefined property is whatever its strongest spec is.
                 let (expected, schema) = match defined {
@@ -165,6 +166,34 @@ impl Rule for AttributeTypeMismatch {
                 "prims": finding.prims,
             }))
         }));
+    }
+
+    /// A spec found in an earlier chunk is reported there, with the later chunks' prims
+    /// added to its `prims`.
+    fn merge_chunks(&self, chunks: &mut [Vec<Diagnostic>]) {
+        let mut first: HashMap<(Option<LayerId>, Span), (usize, usize)> = HashMap::new();
+        for chunk in 0..chunks.len() {
+            let mut kept = Vec::with_capacity(chunks[chunk].len());
+            for diagnostic in std::mem::take(&mut chunks[chunk]) {
+                let site = (diagnostic.layer, diagnostic.span);
+                let Some(&(earlier_chunk, index)) = first.get(&site) else {
+                    first.insert(site, (chunk, kept.len()));
+                    kept.push(diagnostic);
+                    continue;
+                };
+                // Within a chunk a site is reported once, so the earlier is in a chunk done.
+                let earlier = &mut chunks[earlier_chunk][index];
+                let mut data = earlier.data.as_ref().map_or(Value::Null, Data::value);
+                let later = diagnostic.data.as_ref().map_or(Value::Null, Data::value);
+                if let (Some(prims), Some(more)) =
+                    (data["prims"].as_array_mut(), later["prims"].as_array())
+                {
+                    prims.extend(more.iter().cloned());
+                }
+                earlier.data = Some(Data::new(&data));
+            }
+            chunks[chunk] = kept;
+        }
     }
 }
 

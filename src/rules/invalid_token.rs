@@ -6,11 +6,9 @@
 
 use crate::compose::ResolvedProperty;
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    AuthoredPrim, Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{
-    Reported, effective_values, nearest, traversed_with_properties,
-};
+use crate::rules::schema_support::{Reported, effective_values, first_per_site, nearest};
 use crate::value::Value;
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -20,7 +18,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "a token value outside the attribute's allowedTokens",
-    needs: Needs::AllPrims,
+    needs: Needs::EachPrim,
     options: &[],
     doc: include_str!("../../rules/invalid-token.md"),
 };
@@ -48,11 +46,12 @@ impl Rule for InvalidToken {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+    fn check_prims(&self, ctx: &Context, prims: &[AuthoredPrim], out: &mut Vec<Diagnostic>) {
         let stage = ctx.stage;
         let mut reported = Reported::default();
-        for (id, prim, authored) in traversed_with_properties(ctx) {
-            for ((name, specs), def) in authored.iter().zip(ctx.authored_definitions(id)) {
+        for authored in prims {
+            let prim = authored.prim;
+            for (name, specs, def) in authored.properties() {
                 let Some(allowed) = def
                     .map(|def| def.allowed_tokens())
                     .filter(|allowed| !allowed.is_empty())
@@ -114,5 +113,9 @@ impl Rule for InvalidToken {
                 }
             }
         }
+    }
+
+    fn merge_chunks(&self, chunks: &mut [Vec<Diagnostic>]) {
+        first_per_site(chunks);
     }
 }

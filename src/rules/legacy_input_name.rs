@@ -15,9 +15,10 @@ use std::hash::BuildHasherDefault;
 use std::sync::OnceLock;
 
 use crate::lint::{
-    Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    AuthoredPrim, Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta,
+    Severity,
 };
-use crate::rules::schema_support::{AuthoredProperties, Reported};
+use crate::rules::schema_support::{Reported, first_per_site};
 use crate::schema::{SchemaKind, SchemaRegistry};
 use crate::usda::model::PropertySpec;
 use crate::usda::names::NameHasher;
@@ -29,7 +30,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::Safe,
     usd_core: None,
     summary: "a light attribute with a pre-`inputs:` UsdLux name, ignored today",
-    needs: Needs::Lights,
+    needs: Needs::EachPrim,
     options: &[],
     doc: include_str!("../../rules/legacy-input-name.md"),
 };
@@ -85,21 +86,17 @@ impl Rule for LegacyInputName {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+    fn check_prims(&self, ctx: &Context, prims: &[AuthoredPrim], out: &mut Vec<Diagnostic>) {
         let stage = ctx.stage;
         let lux_api_inputs = lux_api_inputs();
         // Every property name of every light is tried with the prefix: one buffer, not a
         // format per name.
         let mut prefixed = String::from(INPUTS);
         let mut reported = Reported::default();
-        for &id in &ctx.lights {
-            let prim = &stage.prims[id];
-            if !ctx.in_scene(id) {
-                continue;
-            }
+        for authored in prims.iter().filter(|authored| authored.is_light) {
+            let (id, prim) = (authored.id, authored.prim);
             let definition = ctx.definition(id);
-            let authored = AuthoredProperties::of(prim);
-            for ((name, specs), defined) in authored.iter().zip(ctx.authored_definitions(id)) {
+            for (name, specs, defined) in authored.properties() {
                 if name.starts_with(INPUTS) || defined.is_some() {
                     continue;
                 }
@@ -172,5 +169,9 @@ impl Rule for LegacyInputName {
                 }
             }
         }
+    }
+
+    fn merge_chunks(&self, chunks: &mut [Vec<Diagnostic>]) {
+        first_per_site(chunks);
     }
 }

@@ -10,10 +10,10 @@
 //! `==` means `-0` equals a `0` fallback and `nan` equals nothing.
 
 use super::common::{is_light_filter, layer_text};
-use super::schema_support::AuthoredProperties;
 use crate::compose::ResolvedProperty;
 use crate::lint::{
-    Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    AuthoredPrim, Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta,
+    Severity,
 };
 use crate::source::Span;
 use crate::usda::model::PropertySpec;
@@ -25,7 +25,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::Safe,
     usd_core: None,
     summary: "an authored default equal to the schema fallback",
-    needs: Needs::AllPrims,
+    needs: Needs::EachPrim,
     options: &[],
     doc: include_str!("../../rules/redundant-fallback.md"),
 };
@@ -78,14 +78,13 @@ impl Rule for RedundantFallback {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for (id, prim) in ctx.stage.prims.iter().enumerate() {
-            if !ctx.in_scene(id) || !(ctx.has_applied(id, "LightAPI") || is_light_filter(ctx, id)) {
+    fn check_prims(&self, ctx: &Context, prims: &[AuthoredPrim], out: &mut Vec<Diagnostic>) {
+        for authored in prims {
+            let (id, prim) = (authored.id, authored.prim);
+            if !(authored.is_light || is_light_filter(ctx, id)) {
                 continue;
             }
-            // One pass gives each name with its specs: no second lookup per name.
-            let authored = AuthoredProperties::of(prim);
-            for ((name, specs), def) in authored.iter().zip(ctx.authored_definitions(id)) {
+            for (name, specs, def) in authored.properties() {
                 let Some(def) = def else {
                     continue;
                 };

@@ -1,12 +1,11 @@
-//! What the schema rules share: which prims usd-core's validators visit, near-miss name
-//! matching for "did you mean" suggestions, reporting each authored spec once, prim
-//! definitions cached per kind of prim, one walk over a prim's authored properties, and
+//! What the schema rules share: near-miss name matching for "did you mean" suggestions,
+//! reporting each authored spec once, one walk over a prim's authored properties, and
 //! the values value resolution can return.
 
 use std::collections::{HashMap, HashSet};
 
 use crate::compose::{LayerId, Prim, ResolvedProperty, ResolvedValue, Stage};
-use crate::lint::Context;
+use crate::lint::Diagnostic;
 use crate::source::Span;
 use crate::usda::model::{PropertyKind, PropertySpec, SlotRef};
 
@@ -82,20 +81,6 @@ pub(crate) fn nearest<'c>(
     best.map(|(candidate, _)| candidate)
 }
 
-/// Every traversed prim with its id and its authored properties: the walk of the rules
-/// that judge each authored property against the schema's
-/// ([`Context::authored_definitions`]).
-pub(crate) fn traversed_with_properties<'c, 's: 'c, 'a>(
-    ctx: &'c Context<'s, 'a>,
-) -> impl Iterator<Item = (usize, &'s Prim<'a>, AuthoredProperties<'a>)> + 'c {
-    ctx.stage
-        .prims
-        .iter()
-        .enumerate()
-        .filter(|&(id, _)| ctx.in_scene(id))
-        .map(|(id, prim)| (id, prim, AuthoredProperties::of(prim)))
-}
-
 /// The (layer, span) pairs already reported by one rule on one stage: a spec shared by
 /// several prims (instances, an inherited class, a layer referenced twice) is reported once.
 #[derive(Default)]
@@ -105,6 +90,18 @@ impl Reported {
     /// True the first time a site is seen.
     pub(crate) fn first(&mut self, layer: LayerId, span: Span) -> bool {
         self.0.insert((layer, span))
+    }
+}
+
+/// [`crate::lint::Rule::merge_chunks`] for a rule that reports each site once
+/// ([`Reported`] within a chunk): a finding at a site an earlier chunk reported goes.
+pub(crate) fn first_per_site(chunks: &mut [Vec<Diagnostic>]) {
+    if chunks.len() < 2 {
+        return;
+    }
+    let mut reported = HashSet::new();
+    for chunk in chunks {
+        chunk.retain(|finding| reported.insert((finding.layer, finding.span)));
     }
 }
 

@@ -12,9 +12,9 @@ use std::collections::HashSet;
 use std::sync::OnceLock;
 
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    AuthoredPrim, Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{AuthoredProperties, Reported, nearest};
+use crate::rules::schema_support::{Reported, first_per_site, nearest};
 use crate::schema::{INSTANCE_NAME_PLACEHOLDER, SchemaRegistry};
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -24,7 +24,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "an inputs: attribute on a light that no schema defines",
-    needs: Needs::AllPrims,
+    needs: Needs::EachPrim,
     options: &["namespaces"],
     doc: include_str!("../../rules/unknown-light-input.md"),
 };
@@ -88,30 +88,27 @@ impl Rule for UnknownLightInput {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        let stage = ctx.stage;
-        let mut namespaces: Vec<String> =
-            RENDERER_NAMESPACES.iter().map(|s| s.to_string()).collect();
+    fn check_prims(&self, ctx: &Context, prims: &[AuthoredPrim], out: &mut Vec<Diagnostic>) {
+        let mut namespaces: Vec<&str> = RENDERER_NAMESPACES.to_vec();
         if let Some(extra) = ctx.option(META.id, "namespaces").and_then(|v| v.as_array()) {
-            namespaces.extend(extra.iter().filter_map(|v| v.as_str()).map(str::to_string));
+            namespaces.extend(extra.iter().filter_map(|v| v.as_str()));
         }
         let api = ApiProperties::get();
         let mut reported = Reported::default();
-        for (id, prim) in stage.prims.iter().enumerate() {
+        for authored in prims {
+            let (id, prim) = (authored.id, authored.prim);
             let is_filter = ctx.is_a(id, "LightFilter");
-            if !ctx.in_scene(id)
-                || !(is_filter || ctx.has_applied(id, "LightAPI"))
+            if !(is_filter || authored.is_light)
                 || ctx.is_a(id, "PluginLight")
                 || ctx.is_a(id, "PluginLightFilter")
             {
                 continue;
             }
-            let authored = AuthoredProperties::of(prim);
-            if authored.iter().any(|(name, _)| names_a_shader(name)) {
+            if authored.properties().any(|(name, ..)| names_a_shader(name)) {
                 continue;
             }
             let definition = ctx.definition(id);
-            for ((name, specs), defined) in authored.iter().zip(ctx.authored_definitions(id)) {
+            for (name, specs, defined) in authored.properties() {
                 let Some(input) = name.strip_prefix("inputs:") else {
                     continue;
                 };
@@ -120,7 +117,7 @@ impl Rule for UnknownLightInput {
                 }
                 // Only inputs no schema defines are looked for in a renderer's namespace.
                 if let Some((namespace, _)) = input.split_once(':')
-                    && namespaces.iter().any(|n| n == namespace)
+                    && namespaces.contains(&namespace)
                 {
                     continue;
                 }
@@ -158,5 +155,9 @@ impl Rule for UnknownLightInput {
                 );
             }
         }
+    }
+
+    fn merge_chunks(&self, chunks: &mut [Vec<Diagnostic>]) {
+        first_per_site(chunks);
     }
 }

@@ -12,9 +12,9 @@
 use std::collections::HashMap;
 
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    AuthoredPrim, Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{Reported, traversed_with_properties};
+use crate::rules::schema_support::{Reported, first_per_site};
 use crate::schema::{
     PropertyKind as SchemaPropertyKind, SchemaRegistry, Variability as SchemaVariability,
 };
@@ -28,7 +28,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "an attribute is authored uniform where its schema is varying, or the reverse",
-    needs: Needs::AllPrims,
+    needs: Needs::EachPrim,
     options: &[],
     doc: include_str!("../../rules/variability-mismatch.md"),
 };
@@ -56,12 +56,13 @@ impl Rule for VariabilityMismatch {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
+    fn check_prims(&self, ctx: &Context, prims: &[AuthoredPrim], out: &mut Vec<Diagnostic>) {
         let mut reported = Reported::default();
         // Asked only once a spec disagrees: most properties never need the answer.
         let mut lux_owned: HashMap<(&str, &str), bool> = HashMap::new();
-        for (id, prim, authored) in traversed_with_properties(ctx) {
-            for ((name, specs), def) in authored.iter().zip(ctx.authored_definitions(id)) {
+        for authored in prims {
+            let prim = authored.prim;
+            for (name, specs, def) in authored.properties() {
                 let Some(def) = def.filter(|def| def.kind() == SchemaPropertyKind::Attribute)
                 else {
                     continue;
@@ -121,5 +122,9 @@ impl Rule for VariabilityMismatch {
                 }
             }
         }
+    }
+
+    fn merge_chunks(&self, chunks: &mut [Vec<Diagnostic>]) {
+        first_per_site(chunks);
     }
 }
