@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use crate::compose::Prim;
 use crate::facts::light_emission::{Evaluation, Family, evaluations};
 use crate::lint::{Context, Diagnostic, Needs, Rule};
-use crate::rules::schema_support::{AuthoredProperties, PropertySpecs};
+use crate::rules::schema_support::{AuthoredProperties, OpinionSpec, PropertySpecs};
 use crate::schema::PropertyDef;
 
 /// One light as the per-light rules see it (its prim and definition are the context's,
@@ -54,17 +54,24 @@ impl<'c, 's, 'a> Light<'c, 's, 'a> {
 const LIGHTS_PER_CHUNK: usize = 256;
 
 /// One traversed prim as the per-prim rules see it ([`Needs::EachPrim`]): its authored
-/// properties, each with the definition its schemas give that name, computed once for
+/// properties, each with the definition its schemas give that name, gathered once for
 /// every such rule.
 pub struct AuthoredPrim<'w, 'a> {
     pub id: usize,
     pub prim: &'w Prim<'a>,
     /// Whether LightAPI is applied ([`Context::is_light`]).
     pub is_light: bool,
-    properties: AuthoredProperties<'a>,
-    /// The definition of each authored property, in [`AuthoredProperties::iter`] order
-    /// (None: the schemas define no such property).
-    definitions: &'w [Option<&'w PropertyDef<'static>>],
+    /// In [`AuthoredProperties::iter`] order.
+    properties: &'w [AuthoredProperty<'w, 'a>],
+}
+
+/// One authored property of a walked prim.
+struct AuthoredProperty<'w, 'a> {
+    name: &'a str,
+    /// Strongest first.
+    specs: PropertySpecs<'w, 'a>,
+    /// What the prim's schemas define under the name (None: nothing).
+    definition: Option<&'w PropertyDef<'static>>,
 }
 
 impl<'w, 'a> AuthoredPrim<'w, 'a> {
@@ -74,14 +81,13 @@ impl<'w, 'a> AuthoredPrim<'w, 'a> {
     ) -> impl Iterator<
         Item = (
             &'a str,
-            PropertySpecs<'_, 'a>,
+            &'w [OpinionSpec<'a>],
             Option<&'w PropertyDef<'static>>,
         ),
     > + '_ {
         self.properties
             .iter()
-            .zip(self.definitions)
-            .map(|((name, specs), definition)| (name, specs, *definition))
+            .map(|property| (property.name, &*property.specs, property.definition))
     }
 }
 
@@ -89,36 +95,47 @@ impl<'w, 'a> AuthoredPrim<'w, 'a> {
 /// per-prim rule reads them, and two threads finish together.
 const PRIMS_PER_CHUNK: usize = 512;
 
-/// The traversed prims among `ids` with their authored properties and definitions
-/// (`definitions` is filled for them to borrow), handed to `visit`.
-fn walk_prims<'c, 'a>(
-    ctx: &'c Context<'_, 'a>,
+/// The traversed prims among `ids` with their authored properties and definitions,
+/// handed to `visit`. The chunk's properties are one vector, sized before it is filled.
+fn walk_prims<'a>(
+    ctx: &Context<'_, 'a>,
     ids: Range<usize>,
     visit: impl FnOnce(&[AuthoredPrim<'_, 'a>]),
-) where
-    'a: 'c,
-{
+) {
     let first_light = ctx.lights.partition_point(|&light| light < ids.start);
     let mut lights = ctx.lights[first_light..].iter().copied().peekable();
-    let mut definitions: Vec<Option<&'c PropertyDef<'static>>> = Vec::new();
-    let mut walked: Vec<(usize, bool, AuthoredProperties<'a>, Range<usize>)> = Vec::new();
+    let mut authored: Vec<(usize, bool, AuthoredProperties<'a>)> = Vec::with_capacity(ids.len());
     for id in ids.filter(|&id| ctx.in_scene(id)) {
         while lights.next_if(|&light| light < id).is_some() {}
         let is_light = lights.next_if_eq(&id).is_some();
-        let properties = AuthoredProperties::of(&ctx.stage.prims[id]);
-        let definition = ctx.definition(id);
-        let start = definitions.len();
-        definitions.extend(properties.iter().map(|(name, _)| definition.property(name)));
-        walked.push((id, is_light, properties, start..definitions.len()));
+        authored.push((id, is_light, AuthoredProperties::of(&ctx.stage.prims[id])));
     }
-    let prims: Vec<AuthoredPrim> = walked
-        .into_iter()
-        .map(|(id, is_light, properties, range)| AuthoredPrim {
+    let count = authored
+        .iter()
+        .map(|(_, _, properties)| properties.len())
+        .sum();
+    let mut properties: Vec<AuthoredProperty> = Vec::with_capacity(count);
+    let mut ends = Vec::with_capacity(authored.len());
+    for (id, _, prim_properties) in &authored {
+        let definition = ctx.definition(*id);
+        properties.extend(
+            prim_properties
+                .iter()
+                .map(|(name, specs)| AuthoredProperty {
+                    name,
+                    specs,
+                    definition: definition.property(name),
+                }),
+        );
+        ends.push(properties.len());
+    }
+    let starts = std::iter::once(0).chain(ends.iter().copied());
+    let prims: Vec<AuthoredPrim> = (authored.iter().zip(starts).zip(&ends))
+        .map(|((&(id, is_light, _), start), &end)| AuthoredPrim {
             id,
             prim: &ctx.stage.prims[id],
             is_light,
-            properties,
-            definitions: &definitions[range],
+            properties: &properties[start..end],
         })
         .collect();
     visit(&prims);

@@ -59,7 +59,7 @@ impl Rule for InvalidToken {
                     continue;
                 };
                 let property = ResolvedProperty {
-                    specs: (&*specs).into(),
+                    specs: specs.into(),
                 };
                 for value in effective_values(stage, prim, &property) {
                     let Some(type_name) = value.spec.type_name() else {

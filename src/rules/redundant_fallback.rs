@@ -92,7 +92,7 @@ impl Rule for RedundantFallback {
                     continue;
                 };
                 let property = ResolvedProperty {
-                    specs: (&*specs).into(),
+                    specs: specs.into(),
                 };
                 let Some(resolved) = ctx.stage.default_value(prim, &property) else {
                     continue;

@@ -174,6 +174,14 @@ impl<'a> AuthoredProperties<'a> {
         }
     }
 
+    /// The number of property names.
+    pub(crate) fn len(&self) -> usize {
+        match self {
+            AuthoredProperties::OneSpec(properties) => properties.len(),
+            AuthoredProperties::Merged { names, .. } => names.len(),
+        }
+    }
+
     /// Each property name with its specs, strongest first.
     pub(crate) fn iter(&self) -> impl Iterator<Item = (&'a str, PropertySpecs<'_, 'a>)> + '_ {
         let (one_spec, merged) = match self {
