@@ -112,13 +112,12 @@ impl Rule for AttributeTypeMismatch {
                     },
                 };
                 for &(opinion, spec) in specs.iter() {
-                    let (authored, span) = match (spec.type_name(), spec.type_span()) {
-                        (Some(type_name), Some(type_span)) => (type_name, type_span),
-                        _ => ("", spec.name_span()),
-                    };
+                    let authored = spec.type_name().unwrap_or_default();
                     if same_type(authored, expected) {
                         continue;
                     }
+                    // Where it is declared: the type, or the name of a relationship.
+                    let span = spec.type_span().unwrap_or_else(|| spec.name_span());
                     let layer = prim.opinions[opinion].layer;
                     if let Some(&index) = by_site.get(&(layer, span)) {
                         findings[index].prims.push(prim.path.to_string());

@@ -9,6 +9,7 @@
 //! whose inputs come from a shader definition luxlint does not have.
 
 use std::collections::HashSet;
+use std::hash::BuildHasherDefault;
 use std::sync::OnceLock;
 
 use crate::lint::{
@@ -16,6 +17,7 @@ use crate::lint::{
 };
 use crate::rules::schema_support::{Reported, first_per_site, nearest};
 use crate::schema::{INSTANCE_NAME_PLACEHOLDER, SchemaRegistry};
+use crate::usda::names::NameHasher;
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "unknown-light-input",
@@ -44,7 +46,8 @@ pub const RENDERER_NAMESPACES: &[&str] = &[
 /// of the embedded registry: made once per run, not once per stage (a directory of small
 /// layers paid a sixth of its instructions for it).
 struct ApiProperties {
-    names: HashSet<String>,
+    /// Keyed with the reader's fast name hash: fixed data, asked for every unknown input.
+    names: HashSet<String, BuildHasherDefault<NameHasher>>,
     inputs: Vec<String>,
 }
 
@@ -53,7 +56,7 @@ impl ApiProperties {
         static API: OnceLock<ApiProperties> = OnceLock::new();
         API.get_or_init(|| {
             let registry = SchemaRegistry::get();
-            let names: HashSet<String> = registry
+            let names: HashSet<String, BuildHasherDefault<NameHasher>> = registry
                 .api_schema_names()
                 .filter_map(|name| registry.schema_definition(name))
                 .flat_map(|definition| {
@@ -104,9 +107,8 @@ impl Rule for UnknownLightInput {
             {
                 continue;
             }
-            if authored.properties().any(|(name, ..)| names_a_shader(name)) {
-                continue;
-            }
+            // Asked at the first unknown input: most lights have none.
+            let mut hands_inputs_to_a_shader = None;
             let definition = ctx.definition(id);
             for (name, specs, defined) in authored.properties() {
                 let Some(input) = name.strip_prefix("inputs:") else {
@@ -120,6 +122,11 @@ impl Rule for UnknownLightInput {
                     && namespaces.contains(&namespace)
                 {
                     continue;
+                }
+                if *hands_inputs_to_a_shader.get_or_insert_with(|| {
+                    authored.properties().any(|(name, ..)| names_a_shader(name))
+                }) {
+                    break;
                 }
                 let Some(&(opinion, spec)) = specs.first() else {
                     continue;

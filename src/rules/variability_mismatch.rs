@@ -70,15 +70,17 @@ impl Rule for VariabilityMismatch {
                 let schema = def.schema();
                 let schema_uniform = def.variability() == SchemaVariability::Uniform;
                 for &(opinion, spec) in specs.iter() {
+                    let authored_uniform = spec.variability() == Variability::Uniform;
+                    if authored_uniform == schema_uniform {
+                        continue;
+                    }
                     let (Some(type_name), Some(type_span)) = (spec.type_name(), spec.type_span())
                     else {
                         continue;
                     };
-                    let authored_uniform = spec.variability() == Variability::Uniform;
-                    if authored_uniform == schema_uniform
-                        || !*lux_owned
-                            .entry((schema, name))
-                            .or_insert_with(|| is_lux_property(ctx.registry, schema, name))
+                    if !*lux_owned
+                        .entry((schema, name))
+                        .or_insert_with(|| is_lux_property(ctx.registry, schema, name))
                     {
                         continue;
                     }
