@@ -159,6 +159,16 @@ fn chunks(len: usize, size: usize) -> impl Iterator<Item = Range<usize>> {
 /// rule by rule in the order of `rules`, each rule's in the order a single thread finds
 /// them (per-prim and per-light rules: prim by prim in stage order).
 pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Diagnostic> {
+    run_rules_in_chunks(ctx, rules, threads, PRIMS_PER_CHUNK)
+}
+
+/// [`run_rules`] with the per-prim walk cut into chunks of `prims_per_chunk` prims.
+fn run_rules_in_chunks(
+    ctx: &Context,
+    rules: &[&dyn Rule],
+    threads: usize,
+    prims_per_chunk: usize,
+) -> Vec<Diagnostic> {
     let walked_by = |needs: Needs| -> Vec<&dyn Rule> {
         let walked = rules.iter().copied().filter(|r| r.meta().needs == needs);
         walked.collect()
@@ -174,7 +184,7 @@ pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Diag
         .collect();
     let stage_tasks = tasks.len();
     if !per_prim.is_empty() {
-        tasks.extend(chunks(ctx.stage.prims.len(), PRIMS_PER_CHUNK).map(Task::Prims));
+        tasks.extend(chunks(ctx.stage.prims.len(), prims_per_chunk).map(Task::Prims));
     }
     let prim_tasks = tasks.len() - stage_tasks;
     if !per_light.is_empty() {
@@ -360,5 +370,58 @@ mod tests {
             assert!(pairs.contains(&("custom:a", None)));
             assert!(pairs.contains(&("inputs:width", Some("inputs:width"))));
         });
+    }
+
+    /// A class inherited by several lights authors one spec of each kind the per-prim
+    /// rules report once (a wrong type, a wrong variability, an unknown input, a legacy
+    /// name, a bad token): cut one prim to a chunk, the rules find what they find in one
+    /// chunk, each shared spec reported once and attribute-type-mismatch naming every prim.
+    #[test]
+    fn chunks_find_what_one_walk_finds() {
+        let scene = Scene::new(
+            "chunked-walk",
+            &[(
+                "root.usda",
+                "#usda 1.0\nclass \"Base\" {\n double inputs:intensity = 2\n uniform float inputs:exposure = 0\n float inputs:intensty = 1\n float radius = 3\n uniform token light:materialSyncMode = \"bogus\"\n}\ndef SphereLight \"A\" (inherits = </Base>) {\n}\ndef SphereLight \"B\" (inherits = </Base>) {\n}\ndef SphereLight \"C\" (inherits = </Base>) {\n}\n",
+            )],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let config = Config::default();
+        let ctx = Context::new(&stage, &config);
+        let rules: Vec<&dyn Rule> = crate::rules::all()
+            .iter()
+            .copied()
+            .filter(|rule| rule.meta().needs == Needs::EachPrim)
+            .collect();
+        let findings = |prims_per_chunk| -> Vec<String> {
+            run_rules_in_chunks(&ctx, &rules, 1, prims_per_chunk)
+                .iter()
+                .map(|finding| format!("{finding:?}"))
+                .collect()
+        };
+        let one_walk = findings(stage.prims.len());
+        assert_eq!(findings(1), one_walk);
+        let once = |rule: &str| {
+            let found = one_walk
+                .iter()
+                .filter(|f| f.contains(&format!("rule: \"{rule}\"")));
+            found.count()
+        };
+        for rule in [
+            "attribute-type-mismatch",
+            "variability-mismatch",
+            "unknown-light-input",
+            "legacy-input-name",
+            "invalid-token",
+        ] {
+            assert_eq!(once(rule), 1, "{rule}: {one_walk:#?}");
+        }
+        assert!(
+            one_walk
+                .iter()
+                .any(|f| f.contains(r#"\"prims\":[\"/A\",\"/B\",\"/C\"]"#)),
+            "{one_walk:#?}"
+        );
     }
 }
