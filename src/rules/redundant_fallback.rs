@@ -65,7 +65,9 @@ fn delete_statement(text: &str, spec: &PropertySpec) -> Option<Span> {
         .get(end..)?
         .find('\n')
         .map_or(text.len(), |i| end + i + 1);
-    let alone = text[line_start..start].trim().is_empty() && text[end..line_end].trim().is_empty();
+    // One pass each: `trim` scans from both ends.
+    let blank = |part: &str| part.chars().all(char::is_whitespace);
+    let alone = blank(&text[line_start..start]) && blank(&text[end..line_end]);
     Some(if alone {
         Span::new(line_start, line_end)
     } else {
