@@ -9,13 +9,15 @@
 //! whose inputs come from a shader definition luxlint does not have.
 
 use std::collections::HashSet;
+use std::hash::BuildHasherDefault;
 use std::sync::OnceLock;
 
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    AuthoredPrim, Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::rules::schema_support::{AuthoredProperties, Reported, nearest};
+use crate::rules::schema_support::{Reported, first_per_site, nearest};
 use crate::schema::{INSTANCE_NAME_PLACEHOLDER, SchemaRegistry};
+use crate::usda::names::NameHasher;
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "unknown-light-input",
@@ -24,7 +26,7 @@ pub const META: &RuleMeta = &RuleMeta {
     fix: FixAvailability::None,
     usd_core: None,
     summary: "an inputs: attribute on a light that no schema defines",
-    needs: Needs::AllPrims,
+    needs: Needs::EachPrim,
     options: &["namespaces"],
     doc: include_str!("../../rules/unknown-light-input.md"),
 };
@@ -44,7 +46,8 @@ pub const RENDERER_NAMESPACES: &[&str] = &[
 /// of the embedded registry: made once per run, not once per stage (a directory of small
 /// layers paid a sixth of its instructions for it).
 struct ApiProperties {
-    names: HashSet<String>,
+    /// Keyed with the reader's fast name hash: fixed data, asked for every unknown input.
+    names: HashSet<String, BuildHasherDefault<NameHasher>>,
     inputs: Vec<String>,
 }
 
@@ -53,7 +56,7 @@ impl ApiProperties {
         static API: OnceLock<ApiProperties> = OnceLock::new();
         API.get_or_init(|| {
             let registry = SchemaRegistry::get();
-            let names: HashSet<String> = registry
+            let names: HashSet<String, BuildHasherDefault<NameHasher>> = registry
                 .api_schema_names()
                 .filter_map(|name| registry.schema_definition(name))
                 .flat_map(|definition| {
@@ -88,30 +91,26 @@ impl Rule for UnknownLightInput {
         META
     }
 
-    fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        let stage = ctx.stage;
-        let mut namespaces: Vec<String> =
-            RENDERER_NAMESPACES.iter().map(|s| s.to_string()).collect();
+    fn check_prims(&self, ctx: &Context, prims: &[AuthoredPrim], out: &mut Vec<Diagnostic>) {
+        let mut namespaces: Vec<&str> = RENDERER_NAMESPACES.to_vec();
         if let Some(extra) = ctx.option(META.id, "namespaces").and_then(|v| v.as_array()) {
-            namespaces.extend(extra.iter().filter_map(|v| v.as_str()).map(str::to_string));
+            namespaces.extend(extra.iter().filter_map(|v| v.as_str()));
         }
         let api = ApiProperties::get();
         let mut reported = Reported::default();
-        for (id, prim) in stage.prims.iter().enumerate() {
+        for authored in prims {
+            let (id, prim) = (authored.id, authored.prim);
             let is_filter = ctx.is_a(id, "LightFilter");
-            if !ctx.in_scene(id)
-                || !(is_filter || ctx.has_applied(id, "LightAPI"))
+            if !(is_filter || authored.is_light)
                 || ctx.is_a(id, "PluginLight")
                 || ctx.is_a(id, "PluginLightFilter")
             {
                 continue;
             }
-            let authored = AuthoredProperties::of(prim);
-            if authored.iter().any(|(name, _)| names_a_shader(name)) {
-                continue;
-            }
+            // Asked at the first unknown input: most lights have none.
+            let mut hands_inputs_to_a_shader = None;
             let definition = ctx.definition(id);
-            for ((name, specs), defined) in authored.iter().zip(ctx.authored_definitions(id)) {
+            for (name, specs, defined) in authored.properties() {
                 let Some(input) = name.strip_prefix("inputs:") else {
                     continue;
                 };
@@ -120,9 +119,14 @@ impl Rule for UnknownLightInput {
                 }
                 // Only inputs no schema defines are looked for in a renderer's namespace.
                 if let Some((namespace, _)) = input.split_once(':')
-                    && namespaces.iter().any(|n| n == namespace)
+                    && namespaces.contains(&namespace)
                 {
                     continue;
+                }
+                if *hands_inputs_to_a_shader.get_or_insert_with(|| {
+                    authored.properties().any(|(name, ..)| names_a_shader(name))
+                }) {
+                    break;
                 }
                 let Some(&(opinion, spec)) = specs.first() else {
                     continue;
@@ -158,5 +162,9 @@ impl Rule for UnknownLightInput {
                 );
             }
         }
+    }
+
+    fn merge_chunks(&self, chunks: &mut [Vec<Diagnostic>]) {
+        first_per_site(chunks);
     }
 }
