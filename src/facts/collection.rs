@@ -37,7 +37,7 @@ use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
-use crate::compose::{LayerId, Prim, Stage};
+use crate::compose::{LayerId, OpinionSpecs, Prim, ResolvedProperty, Stage};
 use crate::facts::path_expression::{ObjectFacts, PathExpression, SearchObject, Specifier};
 use crate::schema::{PrimDefinition, SchemaKind, SchemaRegistry, split_schema_instance};
 use crate::usda::model::{PropertySpec, SlotRef, Specifier as SpecSpecifier};
@@ -182,16 +182,15 @@ impl MembershipQuery {
     }
 }
 
-/// A collection's instance name with its query.
-type NamedQuery = (String, Arc<MembershipQuery>);
-
 /// A collection's identity: prim id and instance name.
 type CollectionKey = (usize, String);
 
-/// A cache keyed by prim ids and names, hashed with the reader's fast name hash: every
-/// light asks for its collections several times (SipHash was 1% of a light-heavy check),
-/// and the keys are the stage's own, so there is no flooding to defend against.
-type Cache<K, V> = Mutex<HashMap<K, V, BuildHasherDefault<NameHasher>>>;
+/// Answers by an id (a prim's, or a prim definition's address), then by collection
+/// instance name: an id has few collections, so a lookup hashes one integer and compares
+/// a name or two, and builds no key (every light asks for its collections several times).
+/// Hashed with the reader's fast hash: the keys are the stage's own, so there is no
+/// flooding to defend against.
+type Cache<T> = Mutex<HashMap<usize, Vec<(String, Arc<T>)>, BuildHasherDefault<NameHasher>>>;
 
 /// Collection facts over one composed stage. Cheap to create; queries are
 /// built on first use and cached.
@@ -200,17 +199,22 @@ pub struct CollectionFacts<'s, 'a> {
     objects: StageObjects<'s, 'a>,
     traversal: OnceLock<Vec<usize>>,
     roots: OnceLock<Vec<usize>>,
-    property_names: Cache<usize, Arc<Vec<String>>>,
-    queries: Cache<CollectionKey, Arc<MembershipQuery>>,
-    /// Settings of authored collections: a query and the rules that judge the settings
-    /// both read them, and resolving the targets and the expression is most of a query.
-    settings: Cache<CollectionKey, Arc<CollectionSettings>>,
-    /// Queries of collections no opinion authors anything for, by prim
-    /// definition (the address of its applied-schema list) and instance name:
-    /// they depend on the schema fallbacks alone, so every light with the same
-    /// schemas shares one.
-    unauthored_queries: Cache<usize, Vec<NamedQuery>>,
-    expressions: Cache<CollectionKey, Arc<ResolvedExpression>>,
+    authored: OnceLock<AuthoredProperties<'a>>,
+    property_names: Mutex<HashMap<usize, Arc<Vec<String>>, BuildHasherDefault<NameHasher>>>,
+    /// Queries of authored collections, by prim id.
+    queries: Cache<MembershipQuery>,
+    /// Settings of authored collections, by prim id: a query and the rules that judge the
+    /// settings both read them, and resolving the targets and the expression is most of a
+    /// query.
+    settings: Cache<CollectionSettings>,
+    /// Queries and settings of collections no opinion authors anything for, by prim
+    /// definition (its address): they depend on the schema
+    /// fallbacks alone, so every light with the same schemas shares them. An authored
+    /// collection takes what it does not author from these settings too.
+    unauthored_queries: Cache<MembershipQuery>,
+    unauthored_settings: Cache<CollectionSettings>,
+    /// Resolved expressions, by prim id.
+    expressions: Cache<ResolvedExpression>,
 }
 
 /// A collection's complete expression and whether resolving it met a cycle.
@@ -251,10 +255,12 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             },
             traversal: OnceLock::new(),
             roots: OnceLock::new(),
+            authored: OnceLock::new(),
             property_names: Mutex::default(),
             queries: Mutex::default(),
             settings: Mutex::default(),
             unauthored_queries: Mutex::default(),
+            unauthored_settings: Mutex::default(),
             expressions: Mutex::default(),
         }
     }
@@ -266,6 +272,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         *lock(&self.queries) = HashMap::default();
         *lock(&self.settings) = HashMap::default();
         *lock(&self.unauthored_queries) = HashMap::default();
+        *lock(&self.unauthored_settings) = HashMap::default();
         *lock(&self.expressions) = HashMap::default();
     }
 
@@ -276,12 +283,11 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
 
     /// The instance names of the collections applied to a prim, in applied
     /// order (`UsdCollectionAPI::GetAllCollections`).
-    pub fn collection_names(&self, prim: usize) -> Vec<&str> {
+    pub fn collection_names(&self, prim: usize) -> impl Iterator<Item = &str> {
         self.objects
             .applied(prim)
             .iter()
             .filter_map(|schema| collection_instance(schema))
-            .collect()
     }
 
     /// Whether the collection `name` is applied to the prim (one of
@@ -297,17 +303,8 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     /// opinion authors the collection); an unknown prim id gives the settings of a
     /// collection nothing authors.
     pub fn settings(&self, prim: usize, name: &str) -> Arc<CollectionSettings> {
-        if !self.authors_collection(prim, name) {
-            return Arc::new(self.resolve_settings(prim, name));
-        }
-        cached(&self.settings, (prim, name.to_owned()), || {
-            self.resolve_settings(prim, name)
-        })
-    }
-
-    fn resolve_settings(&self, prim: usize, name: &str) -> CollectionSettings {
         let Some(p) = self.stage.prims.get(prim) else {
-            return CollectionSettings {
+            return Arc::new(CollectionSettings {
                 expansion_rule: ExpansionRule::ExpandPrims,
                 include_root: false,
                 include_root_is_fallback: true,
@@ -315,73 +312,99 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 includes: Vec::new(),
                 excludes: Vec::new(),
                 expression: None,
-            };
+            });
         };
-        // Names are built from one prefix: formatting each was a third of the cost.
-        let prefix = ["collection:", name, ":"].concat();
-        let attribute = |base: &str| [prefix.as_str(), base].concat();
-        // Most collections author two or three of their properties: the others are not
-        // looked up in every opinion, one name at a time.
-        let authored = AuthoredBases::of(p, name);
+        let fallbacks = || {
+            cached(
+                &self.unauthored_settings,
+                self.definition_key(prim),
+                name,
+                || self.fallback_settings(prim, name),
+            )
+        };
+        if !self.authors(prim, name) {
+            return fallbacks();
+        }
+        cached(&self.settings, prim, name, || {
+            self.resolve_settings(p, name, &fallbacks())
+        })
+    }
+
+    /// The identity of prim `prim`'s definition, which prims with the same schemas share
+    /// (and the facts hold while they last): its address.
+    fn definition_key(&self, prim: usize) -> usize {
+        std::ptr::from_ref(self.objects.definition(prim)) as usize
+    }
+
+    /// The settings of collection `name` on prim `prim` where nothing is authored: the
+    /// prim definition's fallbacks.
+    fn fallback_settings(&self, prim: usize, name: &str) -> CollectionSettings {
         let definition = self.objects.definition(prim);
-        let fallback = |attribute: &str| {
+        let fallback = |base: &str| {
             definition
-                .property(attribute)
+                .property(&collection_property(name, base))
                 .and_then(|def| def.fallback())
-                .cloned()
         };
+        let token = |base: &str| match fallback(base) {
+            Some(Value::Token(token)) => Some(token.as_str()),
+            _ => None,
+        };
+        let (include_root, include_root_is_fallback) = match fallback("includeRoot") {
+            Some(Value::Bool(value)) => (*value, true),
+            _ => (false, true),
+        };
+        CollectionSettings {
+            expansion_rule: expansion_rule(token("expansionRule")),
+            include_root,
+            include_root_is_fallback,
+            mode: mode(token("mode")),
+            includes: Vec::new(),
+            excludes: Vec::new(),
+            expression: None,
+        }
+    }
+
+    /// The settings of a collection some opinion of `p` authors; what no opinion gives a
+    /// value of its type comes from `fallbacks`.
+    fn resolve_settings(
+        &self,
+        p: &Prim<'a>,
+        name: &str,
+        fallbacks: &CollectionSettings,
+    ) -> CollectionSettings {
+        let own = OwnProperties::of(p, name);
         let token = |base: &str| {
-            let attribute = attribute(base);
-            let resolved = if authored.has(base) {
-                self.resolve(p, &attribute, is_token)
-            } else {
-                Resolved::Unauthored
-            };
-            match resolved {
-                Resolved::Value(Value::Token(token)) => Some(token),
-                Resolved::Value(_) | Resolved::Blocked => None,
-                Resolved::Unauthored => match fallback(&attribute) {
-                    Some(Value::Token(token)) => Some(token),
-                    _ => None,
-                },
+            own.get(base)
+                .map(|property| self.resolve(p, property, is_token))
+        };
+        let expansion_rule = match token("expansionRule") {
+            Some(Resolved::Value(Value::Token(token))) => expansion_rule(Some(&token)),
+            Some(Resolved::Value(_) | Resolved::Blocked) => expansion_rule(None),
+            Some(Resolved::Unauthored) | None => fallbacks.expansion_rule.clone(),
+        };
+        let mode = match token("mode") {
+            Some(Resolved::Value(Value::Token(token))) => self::mode(Some(&token)),
+            Some(Resolved::Value(_) | Resolved::Blocked) => Mode::Automatic,
+            Some(Resolved::Unauthored) | None => fallbacks.mode,
+        };
+        let include_root = own
+            .get("includeRoot")
+            .map(|property| self.resolve(p, property, is_bool));
+        let (include_root, include_root_is_fallback) = match include_root {
+            Some(Resolved::Value(Value::Bool(value))) => (value, false),
+            Some(Resolved::Value(_) | Resolved::Blocked) => (false, false),
+            Some(Resolved::Unauthored) | None => {
+                (fallbacks.include_root, fallbacks.include_root_is_fallback)
             }
         };
-        let expansion_rule = token("expansionRule")
-            .filter(|token| !token.is_empty())
-            .map_or(ExpansionRule::ExpandPrims, |token| {
-                ExpansionRule::from_token(&token)
-            });
-        let mode = match token("mode").as_deref() {
-            Some("relationship") => Mode::Relationship,
-            Some("expression") => Mode::Expression,
-            _ => Mode::Automatic,
-        };
-        let include_root_attribute = attribute("includeRoot");
-        let include_root = if authored.has("includeRoot") {
-            self.resolve(p, &include_root_attribute, is_bool)
-        } else {
-            Resolved::Unauthored
-        };
-        let (include_root, include_root_is_fallback) = match include_root {
-            Resolved::Value(Value::Bool(value)) => (value, false),
-            Resolved::Value(_) | Resolved::Blocked => (false, false),
-            Resolved::Unauthored => match fallback(&include_root_attribute) {
-                Some(Value::Bool(value)) => (value, true),
-                _ => (false, true),
-            },
-        };
         let targets = |base: &str| {
-            authored
-                .has(base)
-                .then(|| self.stage.property(p, &attribute(base)))
-                .flatten()
-                .map(|property| self.stage.targets(p, &property))
+            own.get(base)
+                .map(|property| self.stage.targets(p, property))
                 .unwrap_or_default()
         };
-        let expression = authored
-            .has("membershipExpression")
-            .then(|| self.composed_expression(p, &attribute("membershipExpression")))
-            .flatten();
+        let expression = own
+            .get("membershipExpression")
+            .and_then(|property| self.composed_expression_of(p, property));
         CollectionSettings {
             expansion_rule,
             include_root,
@@ -395,31 +418,19 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
 
     /// `UsdCollectionAPI::ComputeMembershipQuery`, cached.
     pub fn query(&self, prim: usize, name: &str) -> Arc<MembershipQuery> {
-        let Some(p) = self.stage.prims.get(prim) else {
-            return Arc::new(self.compute_query(prim, name));
-        };
-        let applied = self.objects.applied(prim);
-        if !authors_collection(p, name) && !applied.is_empty() {
-            // The applied list lives in the prim's definition, which prims with the same
-            // schemas share: its address identifies the definition the fallbacks come from.
-            let definition = applied.as_ptr() as usize;
-            if let Some(query) = lock(&self.unauthored_queries)
-                .get(&definition)
-                .and_then(|queries| queries.iter().find(|(n, _)| n == name))
-                .map(|(_, query)| Arc::clone(query))
-            {
-                return query;
-            }
-            let query = Arc::new(self.compute_query(prim, name));
-            lock(&self.unauthored_queries)
-                .entry(definition)
-                .or_default()
-                .push((name.to_owned(), Arc::clone(&query)));
-            return query;
+        let compute = || self.compute_query(prim, name);
+        if prim >= self.stage.prims.len() {
+            return Arc::new(compute());
         }
-        cached(&self.queries, (prim, name.to_owned()), || {
-            self.compute_query(prim, name)
-        })
+        if !self.authors(prim, name) {
+            return cached(
+                &self.unauthored_queries,
+                self.definition_key(prim),
+                name,
+                compute,
+            );
+        }
+        cached(&self.queries, prim, name, compute)
     }
 
     fn compute_query(&self, prim: usize, name: &str) -> MembershipQuery {
@@ -443,17 +454,23 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             Mode::Automatic if rules.is_empty() => MembershipMode::Expression,
             Mode::Automatic => MembershipMode::Relationship,
         };
-        let resolved = self.resolved_expression(prim, name, &mut Vec::new(), &|_| {
-            settings.expression.clone()
-        });
+        // Without an expression of its own there is nothing to resolve.
+        let (expression, reference_cycle) = match &settings.expression {
+            None => (PathExpression::nothing(), false),
+            Some(own) => {
+                let resolved =
+                    self.resolved_expression(prim, name, &mut Vec::new(), &|_| Some(own.clone()));
+                (resolved.expression.clone(), resolved.cycle)
+            }
+        };
         MembershipQuery {
             rules,
             included_collections,
             mode,
             expansion_rule: settings.expansion_rule.clone(),
-            expression: resolved.expression.clone(),
+            expression,
             include_cycle,
-            reference_cycle: resolved.cycle,
+            reference_cycle,
             includes_anything: OnceLock::new(),
         }
     }
@@ -516,9 +533,8 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         chain: &mut Vec<CollectionKey>,
         composed: &dyn Fn(&Prim<'a>) -> Option<PathExpression>,
     ) -> Arc<ResolvedExpression> {
-        let key = (prim, name.to_owned());
-        if let Some(resolved) = lock(&self.expressions).get(&key) {
-            return Arc::clone(resolved);
+        if let Some(resolved) = cached_answer(&self.expressions, prim, name) {
+            return resolved;
         }
         let Some(p) = self.stage.prims.get(prim) else {
             return Arc::new(ResolvedExpression {
@@ -534,7 +550,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             });
         };
         let absolute = composed.make_absolute(&p.path);
-        chain.push(key.clone());
+        chain.push((prim, name.to_owned()));
         let mut cycle = false;
         let expression = absolute.resolve_references(None, &mut |path, other| {
             let owner = if path.is_empty() {
@@ -558,16 +574,24 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         chain.pop();
         let resolved = Arc::new(ResolvedExpression { expression, cycle });
         // Results reached through a cycle depend on where the walk started.
-        if !cycle {
-            lock(&self.expressions).insert(key, Arc::clone(&resolved));
+        if cycle {
+            return resolved;
         }
-        resolved
+        keep(&self.expressions, prim, name, resolved)
     }
 
     /// The `membershipExpression` value: opinions of type pathExpression,
     /// strongest first until a block, each composed over the weaker ones.
     fn composed_expression(&self, prim: &Prim<'a>, attribute: &str) -> Option<PathExpression> {
-        let property = self.stage.property(prim, attribute)?;
+        self.composed_expression_of(prim, &self.stage.property(prim, attribute)?)
+    }
+
+    /// [`Self::composed_expression`] of the property at hand.
+    fn composed_expression_of(
+        &self,
+        prim: &Prim<'a>,
+        property: &ResolvedProperty<'a>,
+    ) -> Option<PathExpression> {
         let mut opinions = Vec::new();
         for &(opinion, spec) in &property.specs {
             let (Some(slot), Some(type_name)) = (spec.default(), spec.type_name()) else {
@@ -597,10 +621,12 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
 
     /// `UsdAttribute::Get` at the default time for a value accepted by
     /// `accept`: the strongest default of that kind, skipping other kinds.
-    fn resolve(&self, prim: &Prim<'a>, attribute: &str, accept: fn(&Value) -> bool) -> Resolved {
-        let Some(property) = self.stage.property(prim, attribute) else {
-            return Resolved::Unauthored;
-        };
+    fn resolve(
+        &self,
+        prim: &Prim<'a>,
+        property: &ResolvedProperty<'a>,
+        accept: fn(&Value) -> bool,
+    ) -> Resolved {
         for &(opinion, spec) in &property.specs {
             let (Some(slot), Some(type_name)) = (spec.default(), spec.type_name()) else {
                 continue;
@@ -620,10 +646,20 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     /// prim definition's fallbacks make it, the same for every prim with the
     /// same schemas, and valid.
     pub fn authors_collection(&self, prim: usize, name: &str) -> bool {
-        self.stage
-            .prims
-            .get(prim)
-            .is_some_and(|p| authors_collection(p, name))
+        prim < self.stage.prims.len() && self.authors(prim, name)
+    }
+
+    /// [`Self::authors_collection`] for a prim id that exists. Every rule asks it of every
+    /// collection of every light: the stage's collection properties are found once.
+    fn authors(&self, prim: usize, name: &str) -> bool {
+        self.authored
+            .get_or_init(|| AuthoredProperties::of(self.stage))
+            .of_prim(prim)
+            .iter()
+            .any(|rest| {
+                rest.strip_prefix(name)
+                    .is_some_and(|rest| rest.starts_with(':'))
+            })
     }
 
     /// `UsdCollectionAPI::Validate`: every problem found (empty when valid).
@@ -671,7 +707,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         let mut included: BTreeSet<String> = BTreeSet::new();
         // The visitor never breaks, so the whole set is collected.
         let _ = self.visit_included(prim, name, &mut |path| {
-            included.insert(path);
+            included.insert(path.to_owned());
             ControlFlow::Continue(())
         });
         included.into_iter().collect()
@@ -695,7 +731,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         &self,
         prim: usize,
         name: &str,
-        emit: &mut dyn FnMut(String) -> ControlFlow<()>,
+        emit: &mut dyn FnMut(&str) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         self.visit_query(&self.query(prim, name), emit)
     }
@@ -704,7 +740,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     fn visit_query(
         &self,
         query: &MembershipQuery,
-        emit: &mut dyn FnMut(String) -> ControlFlow<()>,
+        emit: &mut dyn FnMut(&str) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         match query.mode {
             MembershipMode::Relationship => self.expand_rules(query, emit),
@@ -715,7 +751,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     fn expand_rules(
         &self,
         query: &MembershipQuery,
-        emit: &mut dyn FnMut(String) -> ControlFlow<()>,
+        emit: &mut dyn FnMut(&str) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let has_excludes = query.has_excludes();
         for (path, rule) in &query.rules {
@@ -726,12 +762,12 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 ExpansionRule::ExplicitOnly => {
                     if path.contains('.') {
                         if self.property_exists(path) {
-                            emit(path.clone())?;
+                            emit(path)?;
                         }
                     } else if let Some(id) = self.stage.prim_id(path)
                         && passes_default_predicate(&self.stage.prims[id])
                     {
-                        emit(path.clone())?;
+                        emit(path)?;
                     }
                     continue;
                 }
@@ -741,7 +777,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             };
             if path.contains('.') {
                 if self.property_exists(path) {
-                    emit(path.clone())?;
+                    emit(path)?;
                 }
                 continue;
             }
@@ -763,12 +799,12 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                     if has_excludes && !rule_map_includes(&query.rules, prim_path) {
                         return false;
                     }
-                    flow = emit(prim_path.to_string());
+                    flow = emit(prim_path);
                     if properties && flow.is_continue() {
                         for name in self.property_names(id).iter() {
                             let property = format!("{prim_path}.{name}");
                             if query.rules.get(&property) != Some(&PathRule::Exclude) {
-                                flow = emit(property);
+                                flow = emit(&property);
                                 if flow.is_break() {
                                     break;
                                 }
@@ -786,7 +822,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     fn search_expression(
         &self,
         query: &MembershipQuery,
-        emit: &mut dyn FnMut(String) -> ControlFlow<()>,
+        emit: &mut dyn FnMut(&str) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let with_properties = match query.expansion_rule {
             ExpansionRule::ExplicitOnly | ExpansionRule::ExpandPrims => false,
@@ -1034,17 +1070,34 @@ fn collection_instance(schema: &str) -> Option<&str> {
         .filter(|instance| !instance.is_empty())
 }
 
-fn cached<T>(
-    cache: &Cache<CollectionKey, Arc<T>>,
-    key: CollectionKey,
-    compute: impl FnOnce() -> T,
-) -> Arc<T> {
-    if let Some(answer) = lock(cache).get(&key) {
-        return Arc::clone(answer);
+fn cached<T>(cache: &Cache<T>, id: usize, name: &str, compute: impl FnOnce() -> T) -> Arc<T> {
+    if let Some(answer) = cached_answer(cache, id, name) {
+        return answer;
     }
-    let answer = Arc::new(compute());
-    lock(cache).insert(key, Arc::clone(&answer));
-    answer
+    keep(cache, id, name, Arc::new(compute()))
+}
+
+/// Caches `answer` under `id` and `name`, unless another thread has cached one meanwhile
+/// (the same): gives the one cached.
+fn keep<T>(cache: &Cache<T>, id: usize, name: &str, answer: Arc<T>) -> Arc<T> {
+    let mut cache = lock(cache);
+    let answers = cache.entry(id).or_default();
+    match answers.iter().find(|(cached, _)| cached == name) {
+        Some((_, cached)) => Arc::clone(cached),
+        None => {
+            answers.push((name.to_owned(), Arc::clone(&answer)));
+            answer
+        }
+    }
+}
+
+/// The answer cached under `id` and `name`, if any.
+fn cached_answer<T>(cache: &Cache<T>, id: usize, name: &str) -> Option<Arc<T>> {
+    lock(cache)
+        .get(&id)?
+        .iter()
+        .find(|(cached, _)| cached == name)
+        .map(|(_, answer)| Arc::clone(answer))
 }
 
 fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -1053,12 +1106,30 @@ fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
         .unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
-/// Which of a collection's own properties (`collection:NAME:BASE`) some opinion of a
-/// prim authors, found in one pass over its properties.
-struct AuthoredBases(u8);
+/// The resolved expansion rule of a token (`expandPrims` when none is usable).
+fn expansion_rule(token: Option<&str>) -> ExpansionRule {
+    token
+        .filter(|token| !token.is_empty())
+        .map_or(ExpansionRule::ExpandPrims, ExpansionRule::from_token)
+}
 
-impl AuthoredBases {
-    /// The bases settings read, one bit each.
+/// The mode a token names (`automatic` for none and for unknown tokens).
+fn mode(token: Option<&str>) -> Mode {
+    match token {
+        Some("relationship") => Mode::Relationship,
+        Some("expression") => Mode::Expression,
+        _ => Mode::Automatic,
+    }
+}
+
+/// A collection's own properties (`collection:NAME:BASE`) on a prim, across its
+/// opinions (strongest first), found in one pass over the opinions' properties: most
+/// collections author two or three, and the others are not looked up in every opinion
+/// one name at a time, nor their names built.
+struct OwnProperties<'a>([Option<ResolvedProperty<'a>>; 6]);
+
+impl<'a> OwnProperties<'a> {
+    /// The bases settings read.
     const BASES: [&'static str; 6] = [
         "expansionRule",
         "mode",
@@ -1068,42 +1139,74 @@ impl AuthoredBases {
         "membershipExpression",
     ];
 
-    fn of(prim: &Prim, name: &str) -> Self {
-        let mut bits = 0u8;
-        for opinion in &prim.opinions {
+    fn of(prim: &Prim<'a>, name: &str) -> Self {
+        let mut own: [Option<ResolvedProperty<'a>>; 6] = Default::default();
+        for (index, opinion) in prim.opinions.iter().enumerate() {
             for property in opinion.spec.properties.iter() {
                 let base = property
                     .name()
                     .strip_prefix("collection:")
                     .and_then(|rest| rest.strip_prefix(name))
                     .and_then(|rest| rest.strip_prefix(':'));
-                if let Some(at) = base.and_then(|b| Self::BASES.iter().position(|k| *k == b)) {
-                    bits |= 1 << at;
-                }
+                let Some(at) = base.and_then(|b| Self::BASES.iter().position(|k| *k == b)) else {
+                    continue;
+                };
+                // A spec holds each name once: one entry per opinion, in opinion order.
+                own[at] = Some(match own[at].take() {
+                    None => ResolvedProperty {
+                        specs: OpinionSpecs::One([(index, property)]),
+                    },
+                    Some(ResolvedProperty { specs }) => {
+                        let mut all = specs.to_vec();
+                        all.push((index, property));
+                        ResolvedProperty {
+                            specs: OpinionSpecs::Many(all),
+                        }
+                    }
+                });
             }
         }
-        AuthoredBases(bits)
+        OwnProperties(own)
     }
 
-    fn has(&self, base: &str) -> bool {
-        Self::BASES
-            .iter()
-            .position(|k| *k == base)
-            .is_some_and(|at| self.0 & (1 << at) != 0)
+    /// The collection's property `collection:NAME:BASE`, where some opinion authors it.
+    fn get(&self, base: &str) -> Option<&ResolvedProperty<'a>> {
+        let at = Self::BASES.iter().position(|k| *k == base)?;
+        self.0[at].as_ref()
     }
 }
 
-/// See [`CollectionFacts::authors_collection`].
-fn authors_collection(prim: &Prim, name: &str) -> bool {
-    prim.opinions.iter().any(|opinion| {
-        opinion.spec.properties.iter().any(|property| {
-            property
-                .name()
-                .strip_prefix("collection:")
-                .and_then(|rest| rest.strip_prefix(name))
-                .is_some_and(|rest| rest.starts_with(':'))
-        })
-    })
+/// The names of every prim's authored collection properties (`collection:...`), after
+/// `collection:`, over all its opinions, in one list (a prim's names are a range of it).
+struct AuthoredProperties<'a> {
+    /// Where prim `id`'s names start in `names` (and prim `id + 1`'s end).
+    starts: Vec<u32>,
+    names: Vec<&'a str>,
+}
+
+impl<'a> AuthoredProperties<'a> {
+    fn of(stage: &Stage<'a>) -> Self {
+        let mut starts = Vec::with_capacity(stage.prims.len() + 1);
+        let mut names = Vec::new();
+        for prim in &stage.prims {
+            starts.push(names.len() as u32);
+            for opinion in &prim.opinions {
+                names.extend(
+                    opinion
+                        .spec
+                        .properties
+                        .iter()
+                        .filter_map(|property| property.name().strip_prefix("collection:")),
+                );
+            }
+        }
+        starts.push(names.len() as u32);
+        AuthoredProperties { starts, names }
+    }
+
+    fn of_prim(&self, id: usize) -> &[&'a str] {
+        &self.names[self.starts[id] as usize..self.starts[id + 1] as usize]
+    }
 }
 
 /// The rootmost rules: those with no rule on an ancestor path.

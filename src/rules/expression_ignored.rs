@@ -39,13 +39,12 @@ impl Rule for ExpressionIgnored {
                     continue;
                 }
                 let settings = facts.settings(id, name);
-                let query = facts.query(id, name);
                 let property = |base: &str| collection_property(name, base);
-                let expression_site =
+                let expression_site = settings.expression.as_ref().and_then(|_| {
                     strongest_default(ctx.stage, prim, &property("membershipExpression"))
-                        .filter(|_| settings.expression.is_some());
+                });
                 if let Some((layer, slot, _)) = expression_site {
-                    if query.mode == MembershipMode::Relationship {
+                    if facts.query(id, name).mode == MembershipMode::Relationship {
                         let reason = if settings.mode == Mode::Relationship {
                             "`mode` is `relationship`".to_owned()
                         } else if settings.include_root

@@ -2,8 +2,6 @@
 //! not exist on the composed stage, or that names `collection:NAME` on a prim without that
 //! collection. usd-core silently drops what such a target was meant to bring in.
 
-use std::collections::HashSet;
-
 use crate::facts::collection::{CollectionFacts, split_collection_path, split_collection_property};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
@@ -31,9 +29,9 @@ impl Rule for UnresolvedCollectionTarget {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let facts = ctx.collections();
-        for prim in &ctx.stage.prims {
+        for (id, prim) in ctx.stage.prims.iter().enumerate() {
             for name in ctx.stage.property_names(prim) {
-                let Some((_, base)) = split_collection_property(name) else {
+                let Some((instance, base)) = split_collection_property(name) else {
                     continue;
                 };
                 if base != "includes" && base != "excludes" {
@@ -42,9 +40,18 @@ impl Rule for UnresolvedCollectionTarget {
                 let Some(property) = ctx.stage.property(prim, name) else {
                     continue;
                 };
-                let composed: HashSet<String> =
-                    ctx.stage.targets(prim, &property).into_iter().collect();
-                let mut reported = HashSet::new();
+                // The collection's settings hold the composed targets (the linking rules
+                // share them), sorted here to be found; each is reported once.
+                let settings = facts.settings(id, instance);
+                let composed = match base {
+                    "includes" => &settings.includes,
+                    _ => &settings.excludes,
+                };
+                let mut composed: Vec<(&str, bool)> = composed
+                    .iter()
+                    .map(|target| (target.as_str(), false))
+                    .collect();
+                composed.sort_unstable();
                 // Strongest opinion first, so each target is reported where it wins.
                 for &(opinion, spec) in &property.specs {
                     let PropertyKind::Relationship { targets: Some(op) } = &spec.kind else {
@@ -57,7 +64,11 @@ impl Rule for UnresolvedCollectionTarget {
                         let Some(target) = map.map(item.path(text)) else {
                             continue;
                         };
-                        if !composed.contains(&target) || !reported.insert(target.clone()) {
+                        let Ok(at) = composed.binary_search_by(|(t, _)| (*t).cmp(target.as_str()))
+                        else {
+                            continue;
+                        };
+                        if std::mem::replace(&mut composed[at].1, true) {
                             continue;
                         }
                         let Some(problem) = problem(ctx, facts, &target) else {

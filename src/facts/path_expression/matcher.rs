@@ -658,7 +658,7 @@ impl Matcher {
         let mut included = Vec::new();
         // The visitor never breaks, so the whole set is collected.
         let _ = self.visit_included(prims, include_properties, objects, &mut |path| {
-            included.push(path);
+            included.push(path.to_owned());
             ControlFlow::Continue(())
         });
         included
@@ -672,7 +672,7 @@ impl Matcher {
         prims: &[SearchObject<'_>],
         include_properties: bool,
         objects: &dyn ObjectFacts,
-        emit: &mut dyn FnMut(String) -> ControlFlow<()>,
+        emit: &mut dyn FnMut(&str) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let mut searcher = self.searcher();
         let mut index = 0;
@@ -692,16 +692,16 @@ impl Matcher {
             if result.value {
                 if result.constant {
                     for object in &prims[index..subtree_end] {
-                        emit(object.path.to_owned())?;
+                        emit(object.path)?;
                         if include_properties {
                             did_properties = true;
                             for name in object.property_names {
-                                emit(format!("{}.{name}", object.path))?;
+                                emit(&format!("{}.{name}", object.path))?;
                             }
                         }
                     }
                 } else {
-                    emit(prim.path.to_owned())?;
+                    emit(prim.path)?;
                 }
             }
             // Properties are tested unless the prim matched with a varying result.
@@ -709,7 +709,7 @@ impl Matcher {
                 for name in prim.property_names {
                     let property = format!("{}.{name}", prim.path);
                     if searcher.next(&property, objects).value {
-                        emit(property)?;
+                        emit(&property)?;
                     }
                 }
             }
