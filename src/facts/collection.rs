@@ -198,6 +198,9 @@ pub struct CollectionFacts<'s, 'a> {
     stage: &'s Stage<'a>,
     objects: StageObjects<'s, 'a>,
     traversal: OnceLock<Vec<usize>>,
+    /// The default traversal's prims as an expression search reads them, without
+    /// properties.
+    search_prims: OnceLock<Vec<SearchObject<'s>>>,
     roots: OnceLock<Vec<usize>>,
     authored: OnceLock<AuthoredProperties<'a>>,
     property_names: Mutex<HashMap<usize, Arc<Vec<String>>, BuildHasherDefault<NameHasher>>>,
@@ -254,6 +257,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 type_answers: Mutex::new(Vec::new()),
             },
             traversal: OnceLock::new(),
+            search_prims: OnceLock::new(),
             roots: OnceLock::new(),
             authored: OnceLock::new(),
             property_names: Mutex::default(),
@@ -485,16 +489,17 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         included_collections: &mut BTreeSet<String>,
         cycle: &mut bool,
     ) {
-        let mut includes = settings.includes.clone();
-        if settings.include_root && settings.expansion_rule != ExpansionRule::ExplicitOnly {
-            includes.push("/".to_owned());
-        }
-        for target in includes {
-            let Some((owner, other)) = split_collection_path(&target) else {
-                rules.insert(target, PathRule::Include(settings.expansion_rule.clone()));
+        let root = settings.include_root && settings.expansion_rule != ExpansionRule::ExplicitOnly;
+        let includes = settings.includes.iter().map(String::as_str);
+        for target in includes.chain(root.then_some("/")) {
+            let Some((owner, other)) = split_collection_path(target) else {
+                rules.insert(
+                    target.to_owned(),
+                    PathRule::Include(settings.expansion_rule.clone()),
+                );
                 continue;
             };
-            if chain.contains(&target) {
+            if chain.iter().any(|link| link == target) {
                 *cycle = true;
                 continue;
             }
@@ -502,7 +507,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 continue;
             };
             let other_settings = self.settings(owner_id, other);
-            chain.push(target.clone());
+            chain.push(target.to_owned());
             let mut other_rules = BTreeMap::new();
             let mut other_collections = BTreeSet::new();
             self.gather_rules(
@@ -514,7 +519,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             );
             chain.pop();
             rules.extend(other_rules);
-            included_collections.insert(target);
+            included_collections.insert(target.to_owned());
             included_collections.extend(other_collections);
         }
         for target in &settings.excludes {
@@ -652,14 +657,22 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     /// [`Self::authors_collection`] for a prim id that exists. Every rule asks it of every
     /// collection of every light: the stage's collection properties are found once.
     fn authors(&self, prim: usize, name: &str) -> bool {
+        self.collection_properties(prim).any(|property| {
+            property["collection:".len()..]
+                .strip_prefix(name)
+                .is_some_and(|rest| rest.starts_with(':'))
+        })
+    }
+
+    /// The names of the prim's authored collection properties (`collection:...`), in
+    /// `Stage::property_names` order: what the linking rules look for among all of a
+    /// prim's properties, found once for the stage.
+    pub fn collection_properties(&self, prim: usize) -> impl Iterator<Item = &'a str> + '_ {
         self.authored
             .get_or_init(|| AuthoredProperties::of(self.stage))
             .of_prim(prim)
             .iter()
-            .any(|rest| {
-                rest.strip_prefix(name)
-                    .is_some_and(|rest| rest.starts_with(':'))
-            })
+            .copied()
     }
 
     /// `UsdCollectionAPI::Validate`: every problem found (empty when valid).
@@ -835,25 +848,34 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         let Ok(matcher) = query.expression.link(&self.objects) else {
             return ControlFlow::Continue(());
         };
+        if !with_properties {
+            // The prims alone are the same for every search: listed once, not for every
+            // expression-mode collection asked about.
+            let prims = self.search_prims.get_or_init(|| {
+                self.default_traversal()
+                    .iter()
+                    .map(|&id| SearchObject {
+                        path: &self.stage.prims[id].path,
+                        property_names: &[],
+                    })
+                    .collect()
+            });
+            return matcher.visit_included(prims, false, &self.objects, emit);
+        }
         let traversal = self.default_traversal();
-        // Property names are looked up only when properties are searched.
-        let names: Vec<Arc<Vec<String>>> = if with_properties {
-            traversal
-                .iter()
-                .map(|&id| self.property_names(id))
-                .collect()
-        } else {
-            Vec::new()
-        };
+        let names: Vec<Arc<Vec<String>>> = traversal
+            .iter()
+            .map(|&id| self.property_names(id))
+            .collect();
         let objects: Vec<SearchObject<'_>> = traversal
             .iter()
-            .enumerate()
-            .map(|(index, &id)| SearchObject {
+            .zip(&names)
+            .map(|(&id, names)| SearchObject {
                 path: &self.stage.prims[id].path,
-                property_names: names.get(index).map_or(&[], |names| names.as_slice()),
+                property_names: names,
             })
             .collect();
-        matcher.visit_included(&objects, with_properties, &self.objects, emit)
+        matcher.visit_included(&objects, true, &self.objects, emit)
     }
 
     /// `Usd.PrimRange(prim, default predicate)`: the prim and its
@@ -1176,8 +1198,8 @@ impl<'a> OwnProperties<'a> {
     }
 }
 
-/// The names of every prim's authored collection properties (`collection:...`), after
-/// `collection:`, over all its opinions, in one list (a prim's names are a range of it).
+/// The names of every prim's authored collection properties (`collection:...`), in one
+/// list (a prim's names are a range of it).
 struct AuthoredProperties<'a> {
     /// Where prim `id`'s names start in `names` (and prim `id + 1`'s end).
     starts: Vec<u32>,
@@ -1190,15 +1212,11 @@ impl<'a> AuthoredProperties<'a> {
         let mut names = Vec::new();
         for prim in &stage.prims {
             starts.push(names.len() as u32);
-            for opinion in &prim.opinions {
-                names.extend(
-                    opinion
-                        .spec
-                        .properties
-                        .iter()
-                        .filter_map(|property| property.name().strip_prefix("collection:")),
-                );
-            }
+            names.extend(
+                stage
+                    .property_names(prim)
+                    .filter(|name| name.starts_with("collection:")),
+            );
         }
         starts.push(names.len() as u32);
         AuthoredProperties { starts, names }

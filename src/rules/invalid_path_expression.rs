@@ -32,8 +32,9 @@ impl Rule for InvalidPathExpression {
     }
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for prim in &ctx.stage.prims {
-            for name in ctx.stage.property_names(prim) {
+        let facts = ctx.collections();
+        for (id, prim) in ctx.stage.prims.iter().enumerate() {
+            for name in facts.collection_properties(id) {
                 if split_collection_property(name)
                     .is_none_or(|(_, base)| base != "membershipExpression")
                 {

@@ -30,7 +30,7 @@ impl Rule for UnresolvedCollectionTarget {
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let facts = ctx.collections();
         for (id, prim) in ctx.stage.prims.iter().enumerate() {
-            for name in ctx.stage.property_names(prim) {
+            for name in facts.collection_properties(id) {
                 let Some((instance, base)) = split_collection_property(name) else {
                     continue;
                 };

@@ -576,9 +576,10 @@ impl PathExpression {
     /// prim). A pattern whose `..` climbs above the root stays relative,
     /// as usd-core leaves it, so the expression then matches nothing.
     pub fn make_absolute(&self, anchor: &str) -> PathExpression {
-        // Most collections author no expression: nothing to anchor.
-        if self.is_empty() {
-            return PathExpression::nothing();
+        // Most collections author no expression, and most expressions are absolute:
+        // nothing to anchor.
+        if self.is_absolute() {
+            return self.clone();
         }
         let anchor_prims: Vec<String> = anchor
             .trim_start_matches('/')

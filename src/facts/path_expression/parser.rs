@@ -76,7 +76,7 @@ fn is_ident_other(b: u8) -> bool {
 
 const RESERVED: [&str; 6] = ["not", "and", "or", "inf", "true", "false"];
 
-impl Parser<'_> {
+impl<'a> Parser<'a> {
     fn fail<T>(&self, message: &'static str, fallback: &'static str) -> Result<T, Fail> {
         Err(Fail {
             pos: self.pos,
@@ -402,7 +402,7 @@ impl Parser<'_> {
         let Some((text, predicate)) = self.element(false)? else {
             return Ok(None);
         };
-        pattern.append_child(&text, predicate);
+        pattern.append_child(text, predicate);
         loop {
             if self.at_str("//") {
                 let save = self.pos;
@@ -411,7 +411,7 @@ impl Parser<'_> {
                 match ahead {
                     Some((text, predicate)) => {
                         pattern.append_child("", None);
-                        pattern.append_child(&text, predicate);
+                        pattern.append_child(text, predicate);
                         continue;
                     }
                     None => {
@@ -422,7 +422,7 @@ impl Parser<'_> {
             }
             if self.eat(b'/') {
                 match self.element(false)? {
-                    Some((text, predicate)) => pattern.append_child(&text, predicate),
+                    Some((text, predicate)) => pattern.append_child(text, predicate),
                     None => return self.fail("expected path pattern element", ""),
                 }
                 continue;
@@ -431,7 +431,7 @@ impl Parser<'_> {
         }
         if self.eat(b'.') {
             match self.element(true)? {
-                Some((text, predicate)) => pattern.append_property(&text, predicate),
+                Some((text, predicate)) => pattern.append_property(text, predicate),
                 None => return self.fail("expected property pattern element after '.'", ""),
             }
         } else if self.at_str("//") {
@@ -443,7 +443,7 @@ impl Parser<'_> {
 
     /// `PrimPathPatternElem` / `PropPathPatternElem`: wildcard text with an
     /// optional `{predicate}`, or a predicate alone.
-    fn element(&mut self, property: bool) -> Step<(String, Option<PredicateExpression>)> {
+    fn element(&mut self, property: bool) -> Step<(&'a str, Option<PredicateExpression>)> {
         let start = self.pos;
         loop {
             match self.peek() {
@@ -470,7 +470,9 @@ impl Parser<'_> {
                 _ => break,
             }
         }
-        let text = self.text[start..self.pos].to_owned();
+        // Borrowed: the pattern copies what it keeps.
+        let whole: &'a str = self.text;
+        let text = &whole[start..self.pos];
         let predicate = if self.peek() == Some(b'{') {
             Some(self.braced_predicate()?)
         } else {
