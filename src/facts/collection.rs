@@ -668,11 +668,19 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     /// `Stage::property_names` order: what the linking rules look for among all of a
     /// prim's properties, found once for the stage.
     pub fn collection_properties(&self, prim: usize) -> impl Iterator<Item = &'a str> + '_ {
+        self.authored().of_prim(prim).iter().copied()
+    }
+
+    /// The ids of the prims some opinion of which authors a collection property, in
+    /// order: the only prims with a collection [`Self::authors_collection`] is true for.
+    pub fn prims_authoring_collections(&self) -> impl Iterator<Item = usize> + '_ {
+        let starts = &self.authored().starts;
+        (0..self.stage.prims.len()).filter(|&id| starts[id] < starts[id + 1])
+    }
+
+    fn authored(&self) -> &AuthoredProperties<'a> {
         self.authored
             .get_or_init(|| AuthoredProperties::of(self.stage))
-            .of_prim(prim)
-            .iter()
-            .copied()
     }
 
     /// `UsdCollectionAPI::Validate`: every problem found (empty when valid).
@@ -1463,6 +1471,39 @@ mod tests {
             ("/W/B", PathRule::Exclude),
         ]);
         assert!(!rootmost_rules_mixed(&nested));
+    }
+
+    /// Answers are cached by prim, then by name: two collections of one prim keep their
+    /// own, and what an authored collection leaves unauthored comes from its schema's
+    /// fallbacks (shared by the prims of one definition), whichever is asked first.
+    #[test]
+    fn collections_of_one_prim_keep_their_own_settings() {
+        let scene = crate::test_scene::Scene::new(
+            "own-settings",
+            &[(
+                "root.usda",
+                "#usda 1.0\ndef \"W\" {\n def \"A\" {\n }\n def RectLight \"L\" {\n  uniform bool collection:lightLink:includeRoot = 0\n  rel collection:shadowLink:includes = </W/A>\n }\n}\n",
+            )],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let id = stage.prim_id("/W/L").expect("the light");
+        for names in [["lightLink", "shadowLink"], ["shadowLink", "lightLink"]] {
+            let facts = CollectionFacts::for_stage(&stage);
+            for name in names {
+                let settings = facts.settings(id, name);
+                let rules: Vec<String> = facts.query(id, name).rules.keys().cloned().collect();
+                if name == "lightLink" {
+                    assert!(!settings.include_root && !settings.include_root_is_fallback);
+                    assert!(settings.includes.is_empty() && rules.is_empty());
+                } else {
+                    // includeRoot's fallback is 1 for shadowLink.
+                    assert!(settings.include_root && settings.include_root_is_fallback);
+                    assert_eq!(settings.includes, ["/W/A"]);
+                    assert_eq!(rules, ["/", "/W/A"]);
+                }
+            }
+        }
     }
 
     #[test]

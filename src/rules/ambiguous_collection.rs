@@ -30,7 +30,9 @@ impl Rule for AmbiguousCollection {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let facts = ctx.collections();
-        for (id, prim) in ctx.stage.prims.iter().enumerate() {
+        // A collection nothing authors is valid.
+        for id in facts.prims_authoring_collections() {
+            let prim = ctx.prim(id);
             for name in facts.collection_names(id) {
                 if !facts
                     .validate(id, name)

@@ -32,7 +32,9 @@ impl Rule for ExpressionIgnored {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let facts = ctx.collections();
-        for (id, prim) in ctx.stage.prims.iter().enumerate() {
+        // Findings point at authored collection properties.
+        for id in facts.prims_authoring_collections() {
+            let prim = ctx.prim(id);
             for name in facts.collection_names(id) {
                 // Every finding points at an authored collection property.
                 if !facts.authors_collection(id, name) {

@@ -33,7 +33,8 @@ impl Rule for InvalidPathExpression {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let facts = ctx.collections();
-        for (id, prim) in ctx.stage.prims.iter().enumerate() {
+        for id in facts.prims_authoring_collections() {
+            let prim = ctx.prim(id);
             for name in facts.collection_properties(id) {
                 if split_collection_property(name)
                     .is_none_or(|(_, base)| base != "membershipExpression")

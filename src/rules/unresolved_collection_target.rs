@@ -29,7 +29,8 @@ impl Rule for UnresolvedCollectionTarget {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let facts = ctx.collections();
-        for (id, prim) in ctx.stage.prims.iter().enumerate() {
+        for id in facts.prims_authoring_collections() {
+            let prim = ctx.prim(id);
             for name in facts.collection_properties(id) {
                 let Some((instance, base)) = split_collection_property(name) else {
                     continue;
