@@ -211,9 +211,9 @@ pub struct CollectionFacts<'s, 'a> {
     /// query.
     settings: Cache<CollectionSettings>,
     /// Queries and settings of collections no opinion authors anything for, by prim
-    /// definition (its address): they depend on the schema
-    /// fallbacks alone, so every light with the same schemas shares them. An authored
-    /// collection takes what it does not author from these settings too.
+    /// definition (its address): they depend on the schema fallbacks alone, so every
+    /// light with the same schemas shares them. An authored collection takes what it
+    /// does not author from these settings too.
     unauthored_queries: Cache<MembershipQuery>,
     unauthored_settings: Cache<CollectionSettings>,
     /// Resolved expressions, by prim id.
@@ -303,9 +303,9 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             .any(|schema| collection_instance(schema) == Some(name))
     }
 
-    /// The collection's settings, resolved on the composed stage (cached where an
-    /// opinion authors the collection); an unknown prim id gives the settings of a
-    /// collection nothing authors.
+    /// The collection's settings, resolved on the composed stage (cached by prim, or by
+    /// definition where no opinion authors the collection); an unknown prim id gives the
+    /// settings of a collection nothing authors.
     pub fn settings(&self, prim: usize, name: &str) -> Arc<CollectionSettings> {
         let Some(p) = self.stage.prims.get(prim) else {
             return Arc::new(CollectionSettings {
