@@ -391,7 +391,6 @@ fn light_record(stage: &Stage, collections: &CollectionFacts, id: usize) -> Json
     }
     let members: Map<String, Json> = collections
         .collection_names(id)
-        .into_iter()
         .map(|name| {
             let paths = collections.included_paths(id, name);
             (name.to_owned(), json!(paths))
