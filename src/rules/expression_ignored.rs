@@ -32,7 +32,6 @@ impl Rule for ExpressionIgnored {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let facts = ctx.collections();
-        // Findings point at authored collection properties.
         for id in facts.prims_authoring_collections() {
             let prim = ctx.prim(id);
             for name in facts.collection_names(id) {
