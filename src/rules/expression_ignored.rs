@@ -32,20 +32,20 @@ impl Rule for ExpressionIgnored {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let facts = ctx.collections();
-        for (id, prim) in ctx.stage.prims.iter().enumerate() {
+        for id in facts.prims_authoring_collections() {
+            let prim = ctx.prim(id);
             for name in facts.collection_names(id) {
                 // Every finding points at an authored collection property.
                 if !facts.authors_collection(id, name) {
                     continue;
                 }
                 let settings = facts.settings(id, name);
-                let query = facts.query(id, name);
                 let property = |base: &str| collection_property(name, base);
-                let expression_site =
+                let expression_site = settings.expression.as_ref().and_then(|_| {
                     strongest_default(ctx.stage, prim, &property("membershipExpression"))
-                        .filter(|_| settings.expression.is_some());
+                });
                 if let Some((layer, slot, _)) = expression_site {
-                    if query.mode == MembershipMode::Relationship {
+                    if facts.query(id, name).mode == MembershipMode::Relationship {
                         let reason = if settings.mode == Mode::Relationship {
                             "`mode` is `relationship`".to_owned()
                         } else if settings.include_root

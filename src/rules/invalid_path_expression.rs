@@ -32,8 +32,10 @@ impl Rule for InvalidPathExpression {
     }
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
-        for prim in &ctx.stage.prims {
-            for name in ctx.stage.property_names(prim) {
+        let facts = ctx.collections();
+        for id in facts.prims_authoring_collections() {
+            let prim = ctx.prim(id);
+            for name in facts.collection_properties(id) {
                 if split_collection_property(name)
                     .is_none_or(|(_, base)| base != "membershipExpression")
                 {
