@@ -281,12 +281,20 @@ pub fn stage_record(path: &Path) -> Json {
 
 /// A number as the conformance records write it: non-finite values as strings.
 pub fn number(v: f64) -> Json {
+    match number_word(v) {
+        Some(word) => json!(word),
+        None => json!(v),
+    }
+}
+
+/// The word JSON writes for a number it has no literal for ("nan", "inf", "-inf").
+pub fn number_word(v: f64) -> Option<&'static str> {
     if v.is_nan() {
-        json!("nan")
+        Some("nan")
     } else if v.is_infinite() {
-        json!(if v > 0.0 { "inf" } else { "-inf" })
+        Some(if v > 0.0 { "inf" } else { "-inf" })
     } else {
-        json!(v)
+        None
     }
 }
 

@@ -1033,7 +1033,7 @@ fn local_to_world(
     for &at in chain[..=top].iter().rev() {
         let prim = &stage.prims[at];
         let local = if registry.prim_is_a(&prim.schema_type, "Xformable") {
-            local_transform(&xform_op_order(stage, prim, time), &|name| {
+            local_transform(&xform_op_order(stage, prim, time).entries(), &|name| {
                 value_at(stage, prim, name, time).map(|a| a.value)
             })
         } else {
@@ -1044,14 +1044,22 @@ fn local_to_world(
     world
 }
 
-/// The resolved `xformOpOrder` (empty when unauthored).
-pub fn xform_op_order(stage: &Stage<'_>, prim: &Prim<'_>, time: Time) -> Vec<String> {
-    match value_at(stage, prim, "xformOpOrder", time).map(|a| a.value) {
-        Some(Value::Array(items)) => items
-            .iter()
-            .filter_map(|v| v.as_str().map(str::to_string))
-            .collect(),
-        _ => Vec::new(),
+/// The resolved `xformOpOrder` at one time; [`OpOrder::entries`] borrows its names.
+pub fn xform_op_order(stage: &Stage<'_>, prim: &Prim<'_>, time: Time) -> OpOrder {
+    OpOrder(value_at(stage, prim, "xformOpOrder", time).map(|a| a.value))
+}
+
+/// A resolved `xformOpOrder` value. Its entries are borrowed from it: a `String` per
+/// entry was an allocation per op of every prim whose transform is read at a time.
+pub struct OpOrder(Option<Value>);
+
+impl OpOrder {
+    /// The entries (none when unauthored or not a token array).
+    pub fn entries(&self) -> Vec<&str> {
+        match &self.0 {
+            Some(Value::Array(items)) => items.iter().filter_map(Value::as_str).collect(),
+            _ => Vec::new(),
+        }
     }
 }
 
@@ -1095,10 +1103,10 @@ pub fn own_transform_sample_times(
     let mut times = Vec::new();
     if authors_time_samples(prim) && registry.prim_is_a(&prim.schema_type, "Xformable") {
         times.extend(sample_times(stage, prim, "xformOpOrder"));
-        for entry in xform_op_order(stage, prim, Time::Default) {
+        for entry in xform_op_order(stage, prim, Time::Default).entries() {
             let attribute = entry
                 .strip_prefix(crate::facts::xform::INVERT_PREFIX)
-                .unwrap_or(&entry);
+                .unwrap_or(entry);
             times.extend(sample_times(stage, prim, attribute));
         }
     }

@@ -213,6 +213,99 @@ impl Data {
     }
 }
 
+/// Writes a [`Data`] object straight into its compact text: the text [`Data::new`] makes
+/// of the same `serde_json` map, without building the map (a map of a few numbers, built
+/// only to be written, was most of the cost of a per-light finding). Keys must come in
+/// the order such a map sorts them.
+pub struct DataWriter {
+    text: Vec<u8>,
+    /// The last key of the object being written ("" before its first).
+    last_key: &'static str,
+}
+
+impl Default for DataWriter {
+    fn default() -> Self {
+        DataWriter::open(Vec::with_capacity(128))
+    }
+}
+
+impl DataWriter {
+    /// Starts an object at the end of `text`.
+    fn open(mut text: Vec<u8>) -> Self {
+        text.push(b'{');
+        DataWriter { text, last_key: "" }
+    }
+
+    fn key(&mut self, key: &'static str) {
+        debug_assert!(self.last_key < key, "keys out of order: {key}");
+        debug_assert!(key.bytes().all(|b| b.is_ascii_alphanumeric()));
+        if !self.last_key.is_empty() {
+            self.text.push(b',');
+        }
+        self.last_key = key;
+        self.text.push(b'"');
+        self.text.extend_from_slice(key.as_bytes());
+        self.text.extend_from_slice(b"\":");
+    }
+
+    fn write_number(&mut self, value: f64) {
+        match crate::dump::number_word(value) {
+            Some(word) => self.write(word),
+            None => self.write(&value),
+        }
+    }
+
+    fn write<T: Serialize + ?Sized>(&mut self, value: &T) {
+        // Writing into a Vec cannot fail, and every value here serializes.
+        let _ = serde_json::to_writer(&mut self.text, value);
+    }
+
+    /// A number as [`crate::dump::number`] gives it (inf and nan as words).
+    pub fn number(&mut self, key: &'static str, value: f64) -> &mut Self {
+        self.key(key);
+        self.write_number(value);
+        self
+    }
+
+    /// An array of numbers, each as [`Self::number`] writes it.
+    pub fn numbers(&mut self, key: &'static str, values: &[f64]) -> &mut Self {
+        self.key(key);
+        self.text.push(b'[');
+        for (at, &value) in values.iter().enumerate() {
+            if at > 0 {
+                self.text.push(b',');
+            }
+            self.write_number(value);
+        }
+        self.text.push(b']');
+        self
+    }
+
+    /// Any other value, as serde_json writes it.
+    pub fn value<T: Serialize + ?Sized>(&mut self, key: &'static str, value: &T) -> &mut Self {
+        self.key(key);
+        self.write(value);
+        self
+    }
+
+    /// A nested object, its keys written by `fill`.
+    pub fn object(&mut self, key: &'static str, fill: impl FnOnce(&mut DataWriter)) -> &mut Self {
+        self.key(key);
+        let mut inner = DataWriter::open(std::mem::take(&mut self.text));
+        fill(&mut inner);
+        inner.text.push(b'}');
+        self.text = inner.text;
+        self
+    }
+
+    /// The object's text as a diagnostic's data.
+    pub fn finish(mut self) -> Data {
+        self.text.push(b'}');
+        // serde_json writes UTF-8, and keys are ASCII.
+        Data(String::from_utf8(self.text).unwrap_or_default().into())
+    }
+}
+
 impl Serialize for Data {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         self.value().serialize(serializer)

@@ -46,7 +46,7 @@ fn translates(kind: XformOpKind, value: &Value) -> Option<bool> {
 }
 
 /// The first op that translates, or else the xformOpOrder itself.
-fn site(ctx: &Context, id: usize, order: &[String], time: Time) -> Option<(Source, String)> {
+fn site(ctx: &Context, id: usize, order: &[&str], time: Time) -> Option<(Source, String)> {
     let prim = ctx.prim(id);
     for entry in order {
         let name = XformOpName::parse(entry);
@@ -79,11 +79,11 @@ impl Rule for IgnoredTranslation {
             return;
         };
         let mut times = sample_times(ctx.stage, prim, "xformOpOrder");
-        for entry in xform_op_order(ctx.stage, prim, Time::Default) {
+        for entry in xform_op_order(ctx.stage, prim, Time::Default).entries() {
             times.extend(sample_times(
                 ctx.stage,
                 prim,
-                XformOpName::parse(&entry).attribute,
+                XformOpName::parse(entry).attribute,
             ));
         }
         times.retain(|t| t.is_finite());
@@ -91,7 +91,8 @@ impl Rule for IgnoredTranslation {
         times.dedup();
         let mut reported: Vec<Span> = Vec::new();
         for time in std::iter::once(Time::Default).chain(times.into_iter().map(Time::At)) {
-            let order = xform_op_order(ctx.stage, prim, time);
+            let order_value = xform_op_order(ctx.stage, prim, time);
+            let order = order_value.entries();
             let local = local_transform(&order, &|name| {
                 value_at(ctx.stage, prim, name, time).map(|a| a.value)
             });

@@ -11,9 +11,6 @@
 //! ancestors, that is not a similarity, and is judged at the default time and every
 //! sample time.
 
-use glam::{DMat3, DVec3};
-use serde_json::json;
-
 use crate::facts::emission::Methods;
 use crate::facts::emission::area::{
     cylinder_lateral_area, disk_area, rect_area, singular_values, sphere_area,
@@ -23,10 +20,12 @@ use crate::facts::light_emission::{
 };
 use crate::facts::xform::{XformOpKind, XformOpName};
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
+    Category, Context, DataWriter, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta,
+    Severity,
 };
 use crate::source::Span;
 use crate::value::Value;
+use glam::{DMat3, DVec3};
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "non-uniform-light-scale",
@@ -138,8 +137,8 @@ fn uneven_op(ctx: &Context, id: usize, time: Time) -> Option<(Source, String)> {
     while let Some(prim_id) = current {
         let prim = ctx.prim(prim_id);
         if ctx.is_a(prim_id, "Xformable") {
-            for entry in xform_op_order(ctx.stage, prim, time) {
-                let name = XformOpName::parse(&entry);
+            for entry in xform_op_order(ctx.stage, prim, time).entries() {
+                let name = XformOpName::parse(entry);
                 let Some(kind) = name.kind else {
                     continue;
                 };
@@ -214,14 +213,14 @@ impl Rule for NonUniformLightScale {
                 span,
             )
             .prim(&prim.path)
-            .help("scale the light through its size inputs (radius, width, height, length) and keep its transform a rotation with a uniform scale")
-            .data(json!({
-                "time": time.stage_time(),
-                "worldArea": crate::dump::number(full),
-                "uniformScaleArea": crate::dump::number(uniform),
-                "singularValues": scales.map(crate::dump::number),
-                "op": op.as_ref().map(|(_, name)| name),
-            }));
+            .help("scale the light through its size inputs (radius, width, height, length) and keep its transform a rotation with a uniform scale");
+            let mut data = DataWriter::default();
+            data.value("op", &op.as_ref().map(|(_, name)| name))
+                .numbers("singularValues", &scales)
+                .value("time", &time.stage_time())
+                .number("uniformScaleArea", uniform)
+                .number("worldArea", full);
+            d.data = Some(data.finish());
             if let Some((_, name)) = &op {
                 d = d.property(name);
             }
