@@ -233,16 +233,19 @@ pub struct Emission {
 /// Computes a light's emission. Fails only on broken mesh topology.
 pub fn compute_emission(inputs: &EmissionInputs<'_>) -> Result<Emission, MeshError> {
     let (size, method, mesh) = size_factor(inputs)?;
-    let blackbody = if inputs.enable_color_temperature {
-        blackbody::blackbody_rgb(inputs.color_temperature as f32, inputs.methods.blackbody)
+    // Off, the factor is 1 and its log2 0, without three calls to log2 (most lights).
+    let (blackbody, blackbody_log2) = if inputs.enable_color_temperature {
+        let rgb =
+            blackbody::blackbody_rgb(inputs.color_temperature as f32, inputs.methods.blackbody);
+        (rgb, rgb.map(f64::log2))
     } else {
-        [1.0; 3]
+        ([1.0; 3], [0.0; 3])
     };
     let factors = FactorLog2 {
         intensity: inputs.intensity.abs().log2(),
         exposure: inputs.exposure,
         color: inputs.color.map(|value| value.abs().log2()),
-        blackbody: blackbody.map(f64::log2),
+        blackbody: blackbody_log2,
         size_factor: size.log2_abs(),
     };
     let exposure = Scaled::from_log2(inputs.exposure, 1.0);
@@ -275,7 +278,7 @@ pub fn compute_emission(inputs: &EmissionInputs<'_>) -> Result<Emission, MeshErr
             negative.insert(Factor::Color);
         }
         channels[channel] = Channel {
-            range: classify(value, &contributions),
+            range: classify(value, log2[channel], &contributions),
             negative,
         };
     }
@@ -294,9 +297,10 @@ pub fn compute_emission(inputs: &EmissionInputs<'_>) -> Result<Emission, MeshErr
 /// log2 of f32's smallest normal number.
 const F32_MIN_NORMAL_LOG2: f64 = -126.0;
 
-/// Places `value` against f32's limits and names the responsible factor, from
-/// each factor's signed log2 contribution (the size factor's is negated).
-fn classify(value: Scaled, contributions: &[(Factor, f64); 5]) -> Range {
+/// Places `value` (whose `log2_abs` is `log2`) against f32's limits and names the
+/// responsible factor, from each factor's signed log2 contribution (the size factor's
+/// is negated).
+fn classify(value: Scaled, log2: f64, contributions: &[(Factor, f64); 5]) -> Range {
     let first = |test: &dyn Fn(f64) -> bool| {
         contributions
             .iter()
@@ -321,7 +325,6 @@ fn classify(value: Scaled, contributions: &[(Factor, f64); 5]) -> Range {
     }
     let largest = || extreme(contributions, |a, b| a > b);
     let smallest = || extreme(contributions, |a, b| a < b);
-    let log2 = value.log2_abs();
     // Far from f32's range the f64 rounding below is not needed (nor possible).
     if log2 >= 200.0 {
         return Range::Overflow { factor: largest() };

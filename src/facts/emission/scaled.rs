@@ -137,7 +137,7 @@ impl Scaled {
         // Two exact power-of-two steps so only the last one can round.
         let exponent = self.exponent as i32;
         let first = exponent.clamp(-1000, 1000);
-        self.mantissa * 2f64.powi(first) * 2f64.powi(exponent - first)
+        self.mantissa * normal_pow2(first) * normal_pow2(exponent - first)
     }
 
     /// Brings the mantissa back into `[1, 2)` after a product or quotient.
@@ -163,6 +163,14 @@ impl Scaled {
             exponent: self.exponent + split.exponent,
         }
     }
+}
+
+/// 2^power for a power whose result is a normal f64 (-1022..=1023), built from its bits:
+/// the same number as `2f64.powi(power)`, which is a libcall each evaluation made a dozen
+/// times.
+fn normal_pow2(power: i32) -> f64 {
+    debug_assert!((-1022..=1023).contains(&power));
+    f64::from_bits(((power + 1023) as u64) << 52)
 }
 
 impl std::ops::Mul for Scaled {
@@ -194,6 +202,13 @@ impl std::ops::Div for Scaled {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn normal_powers_of_two_are_powi() {
+        for power in -1022..=1023 {
+            assert_eq!(normal_pow2(power), 2f64.powi(power), "{power}");
+        }
+    }
 
     #[test]
     fn round_trips_every_f64_class() {
