@@ -4,7 +4,8 @@
 use std::cell::OnceCell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use crate::facts::light_emission::{Evaluation, Family, evaluations};
+use crate::compose::Prim;
+use crate::facts::light_emission::{Authored, Evaluation, Family, authored_values, evaluations};
 use crate::lint::{Context, Diagnostic, Needs, Rule};
 
 /// One light as the per-light rules see it (its prim and definition are the context's,
@@ -16,6 +17,7 @@ pub struct Light<'c, 's, 'a> {
     ctx: &'c Context<'s, 'a>,
     family: OnceCell<Family>,
     emissions: OnceCell<Vec<Evaluation>>,
+    names: OnceCell<NameSignature>,
 }
 
 impl<'c, 's, 'a> Light<'c, 's, 'a> {
@@ -25,7 +27,27 @@ impl<'c, 's, 'a> Light<'c, 's, 'a> {
             ctx,
             family: OnceCell::new(),
             emissions: OnceCell::new(),
+            names: OnceCell::new(),
         }
+    }
+
+    /// Whether some opinion of the light may author a property `name` (false: none
+    /// does). Per-light rules read inputs most lights never author (shaping, colour
+    /// temperature, filters), and a lookup that finds nothing scans every opinion's
+    /// properties; this answers most such lookups from one pass over the light's names.
+    pub fn may_author(&self, name: &str) -> bool {
+        self.names
+            .get_or_init(|| NameSignature::of(self.ctx.prim(self.id)))
+            .may_hold(name)
+    }
+
+    /// [`authored_values`] of the light's attribute `name`, with no lookup when the light
+    /// does not author it.
+    pub fn authored_values(&self, name: &str) -> Vec<Authored> {
+        if !self.may_author(name) {
+            return Vec::new();
+        }
+        authored_values(self.ctx.stage, self.ctx.prim(self.id), name)
     }
 
     /// The schema family of the light ([`Family::of`]), which the emissions and the
@@ -41,6 +63,35 @@ impl<'c, 's, 'a> Light<'c, 's, 'a> {
     pub fn emissions(&self) -> &[Evaluation] {
         self.emissions
             .get_or_init(|| evaluations(self.ctx.stage, self.ctx.registry, self.id, self.family()))
+    }
+}
+
+/// A one-bit-per-name summary of the property names of a prim's opinions: a name whose
+/// bit is clear is not among them.
+#[derive(Clone, Copy)]
+struct NameSignature(u128);
+
+impl NameSignature {
+    fn of(prim: &Prim<'_>) -> Self {
+        let names = prim.opinions.iter().flat_map(|o| &o.spec.properties);
+        NameSignature(names.fold(0, |bits, p| bits | Self::bit(p.name())))
+    }
+
+    /// The name's bit, from its length and two of its bytes (names that share a prefix
+    /// differ there): hashing every byte would cost more than the lookups it saves.
+    fn bit(name: &str) -> u128 {
+        let bytes = name.as_bytes();
+        let (Some(&last), Some(&middle)) = (bytes.last(), bytes.get(bytes.len() / 2)) else {
+            return 1;
+        };
+        let hash = (bytes.len() as u32).wrapping_mul(0x9e37_79b9)
+            ^ u32::from(last).wrapping_mul(0x85eb_ca6b)
+            ^ u32::from(middle).wrapping_mul(0xc2b2_ae35);
+        1 << (hash >> 25)
+    }
+
+    fn may_hold(self, name: &str) -> bool {
+        self.0 & Self::bit(name) != 0
     }
 }
 
@@ -182,4 +233,58 @@ pub(crate) fn map_in_parallel<T: Sync, R: Send>(
     });
     done.sort_by_key(|(i, _)| *i);
     done.into_iter().map(|(_, result)| result).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compose::Stage;
+    use crate::lint::Config;
+    use crate::test_scene::Scene;
+
+    /// Every name any opinion authors may be authored; the light inputs it does not author
+    /// here are answered as not authored, those sharing a long prefix with its names too.
+    #[test]
+    fn a_light_may_author_exactly_its_names() {
+        let scene = Scene::new(
+            "may-author",
+            &[
+                (
+                    "lib.usda",
+                    "#usda 1.0\ndef SphereLight \"L\" {\n float inputs:shaping:cone:angle = 20\n rel light:filters = </F>\n}\n",
+                ),
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef SphereLight \"L\" (references = @./lib.usda@</L>) {\n float inputs:intensity = 5\n color3f inputs:color = (1, 1, 1)\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let config = Config::default();
+        let ctx = Context::new(&stage, &config);
+        let light = Light::new(&ctx, stage.prim_id("/L").unwrap());
+        for name in [
+            "inputs:shaping:cone:angle",
+            "light:filters",
+            "inputs:intensity",
+            "inputs:color",
+        ] {
+            assert!(light.may_author(name), "{name}");
+        }
+        let absent = [
+            "inputs:shaping:cone:softness",
+            "inputs:shaping:focus",
+            "inputs:colorTemperature",
+            "inputs:enableColorTemperature",
+            "inputs:shaping:ies:angleScale",
+            "inputs:shaping:ies:normalize",
+            "inputs:exposure",
+            "inputs:radius",
+        ];
+        let answered = absent.iter().filter(|name| !light.may_author(name)).count();
+        assert_eq!(answered, absent.len());
+        assert!(light.authored_values("inputs:colorTemperature").is_empty());
+        assert_eq!(light.authored_values("inputs:intensity").len(), 1);
+    }
 }

@@ -35,6 +35,9 @@ impl Rule for AngleScaleWithoutIes {
             "inputs:shaping:ies:angleScale",
             "inputs:shaping:ies:normalize",
         ] {
+            if !light.may_author(name) {
+                continue;
+            }
             let Some(property) = ctx.stage.property(prim, name) else {
                 continue;
             };

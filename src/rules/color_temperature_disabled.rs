@@ -5,7 +5,7 @@
 
 use serde_json::json;
 
-use crate::facts::light_emission::{Time, authored_values, format_number, input_at};
+use crate::facts::light_emission::{Time, format_number, input_at};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
@@ -41,7 +41,8 @@ impl Rule for ColorTemperatureDisabled {
             .property(NAME)
             .and_then(|d| d.fallback())
             .and_then(Value::as_f64);
-        let first = authored_values(ctx.stage, prim, NAME)
+        let first = light
+            .authored_values(NAME)
             .into_iter()
             .find_map(|authored| {
                 let kelvin = authored.value.as_f64()?;

@@ -7,7 +7,7 @@
 use serde_json::json;
 
 use crate::facts::emission::blackbody::{BlackbodyMethod, KELVIN_RANGE, blackbody_rgb};
-use crate::facts::light_emission::{Time, authored_values, format_number, input_at};
+use crate::facts::light_emission::{Time, format_number, input_at};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
@@ -37,7 +37,7 @@ impl Rule for ColorTemperatureOutOfRange {
         let (low, high) = (f64::from(KELVIN_RANGE.0), f64::from(KELVIN_RANGE.1));
         let id = light.id;
         let prim = ctx.prim(id);
-        for authored in authored_values(ctx.stage, prim, NAME) {
+        for authored in light.authored_values(NAME) {
             let Some(kelvin) = authored.value.as_f64() else {
                 continue;
             };

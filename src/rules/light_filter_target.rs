@@ -27,7 +27,7 @@ impl Rule for LightFilterTarget {
 
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
-        if !ctx.in_scene(id) {
+        if !ctx.in_scene(id) || !light.may_author("light:filters") {
             return;
         }
         for (target, layer, span) in targets_with_sites(ctx, id, "light:filters") {

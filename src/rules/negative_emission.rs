@@ -5,7 +5,7 @@
 
 use serde_json::json;
 
-use crate::facts::light_emission::{authored_values, format_number};
+use crate::facts::light_emission::format_number;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
@@ -35,7 +35,7 @@ impl Rule for NegativeEmission {
         let id = light.id;
         let prim = ctx.prim(id);
         for name in ["inputs:intensity", "inputs:color"] {
-            for authored in authored_values(ctx.stage, prim, name) {
+            for authored in light.authored_values(name) {
                 let values: Vec<f64> = match (&authored.value, authored.value.as_f64()) {
                     (_, Some(v)) => vec![v],
                     (value, None) => value.as_vector().map(|v| v.to_vec()).unwrap_or_default(),

@@ -64,6 +64,9 @@ impl Rule for ShapingOutOfRange {
             ));
         }
         for (name, low, high, high_included, consequence) in checks {
+            if !light.may_author(name) {
+                continue;
+            }
             for sample in ctx.authored_values(id, name) {
                 let Some(v) = sample.value.as_f64() else {
                     continue;
