@@ -618,6 +618,44 @@ mod tests {
     use super::*;
     use crate::test_scene::Scene;
 
+    /// The written text is the text of the same map through serde_json, for the numbers
+    /// JSON has no literal for, signed zeros, nulls, strings that need escapes and a
+    /// nested object.
+    #[test]
+    fn written_data_is_the_serialized_map() {
+        let number = crate::dump::number;
+        let values = [
+            0.1,
+            -0.0,
+            1e300,
+            5e-324,
+            f64::NAN,
+            f64::INFINITY,
+            -f64::INFINITY,
+        ];
+        for (at, &value) in values.iter().enumerate() {
+            let time = (at % 2 == 0).then_some(value);
+            let name = format!("xformOp:\"{at}\"\\");
+            let mut writer = DataWriter::default();
+            writer
+                .numbers("all", &values)
+                .object("inner", |inner| {
+                    inner.number("a", value).value("b", &None::<f64>);
+                })
+                .value("op", &Some(&name))
+                .value("time", &time)
+                .number("value", value);
+            let map = serde_json::json!({
+                "value": number(value),
+                "time": time,
+                "op": Some(&name),
+                "inner": {"b": None::<f64>, "a": number(value)},
+                "all": values.map(number),
+            });
+            assert_eq!(writer.finish(), Data::new(&map), "{value}");
+        }
+    }
+
     /// The shared lookups follow the authored properties' order on a prim whose opinions
     /// author different names (merged first-seen, strongest first), and agree with a
     /// lookup by name, undefined names included.
