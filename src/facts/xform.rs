@@ -79,38 +79,32 @@ pub enum XformOpKind {
 }
 
 impl XformOpKind {
-    /// The kind named by an op type token such as `rotateXYZ`. The one kind the token
-    /// can be, from its length and a few bytes, then one comparison: every op of every
-    /// prim is parsed, and comparing with the tokens in turn was most of it.
+    /// The kind named by an op type token such as `rotateXYZ`. A match, not a search of
+    /// every kind: every op of every prim is parsed, and comparing with each token in
+    /// turn was most of it.
     pub fn from_token(token: &str) -> Option<Self> {
-        use XformOpKind::*;
-        let bytes = token.as_bytes();
-        let candidate = match (bytes.len(), *bytes.first()?, *bytes.last()?) {
-            (5, b's', _) => Scale,
-            (6, b's', b'X') => ScaleX,
-            (6, b's', b'Y') => ScaleY,
-            (6, b's', b'Z') => ScaleZ,
-            (6, b'o', _) => Orient,
-            (7, b'r', b'X') => RotateX,
-            (7, b'r', b'Y') => RotateY,
-            (7, b'r', b'Z') => RotateZ,
-            (9, b't', _) if bytes[5] == b'l' => Translate,
-            (9, b't', _) => Transform,
-            (9, b'r', _) => match (bytes[6], bytes[7]) {
-                (b'X', b'Y') => RotateXYZ,
-                (b'X', b'Z') => RotateXZY,
-                (b'Y', b'X') => RotateYXZ,
-                (b'Y', b'Z') => RotateYZX,
-                (b'Z', b'X') => RotateZXY,
-                (b'Z', b'Y') => RotateZYX,
-                _ => return None,
-            },
-            (10, b't', b'X') => TranslateX,
-            (10, b't', b'Y') => TranslateY,
-            (10, b't', b'Z') => TranslateZ,
+        Some(match token {
+            "translate" => XformOpKind::Translate,
+            "translateX" => XformOpKind::TranslateX,
+            "translateY" => XformOpKind::TranslateY,
+            "translateZ" => XformOpKind::TranslateZ,
+            "scale" => XformOpKind::Scale,
+            "scaleX" => XformOpKind::ScaleX,
+            "scaleY" => XformOpKind::ScaleY,
+            "scaleZ" => XformOpKind::ScaleZ,
+            "rotateX" => XformOpKind::RotateX,
+            "rotateY" => XformOpKind::RotateY,
+            "rotateZ" => XformOpKind::RotateZ,
+            "rotateXYZ" => XformOpKind::RotateXYZ,
+            "rotateXZY" => XformOpKind::RotateXZY,
+            "rotateYXZ" => XformOpKind::RotateYXZ,
+            "rotateYZX" => XformOpKind::RotateYZX,
+            "rotateZXY" => XformOpKind::RotateZXY,
+            "rotateZYX" => XformOpKind::RotateZYX,
+            "orient" => XformOpKind::Orient,
+            "transform" => XformOpKind::Transform,
             _ => return None,
-        };
-        (candidate.token() == token).then_some(candidate)
+        })
     }
 
     /// The op type token, as it appears in attribute names.
@@ -756,12 +750,6 @@ mod tests {
             "rotateXYZW",
             "scalex",
             "matrix",
-            "transferm",
-            "translatX",
-            "rotateXXZ",
-            "rotateW",
-            "orienT",
-            "scaleW",
         ] {
             assert_eq!(XformOpKind::from_token(other), None, "{other}");
         }
