@@ -202,7 +202,7 @@ pub struct CollectionFacts<'s, 'a> {
     /// properties.
     search_prims: OnceLock<Vec<SearchObject<'s>>>,
     roots: OnceLock<Vec<usize>>,
-    authored: OnceLock<AuthoredProperties<'a>>,
+    authored: OnceLock<CollectionProperties<'a>>,
     property_names: Mutex<HashMap<usize, Arc<Vec<String>>, BuildHasherDefault<NameHasher>>>,
     /// Queries of authored collections, by prim id.
     queries: Cache<MembershipQuery>,
@@ -678,9 +678,9 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         (0..self.stage.prims.len()).filter(|&id| starts[id] < starts[id + 1])
     }
 
-    fn authored(&self) -> &AuthoredProperties<'a> {
+    fn authored(&self) -> &CollectionProperties<'a> {
         self.authored
-            .get_or_init(|| AuthoredProperties::of(self.stage))
+            .get_or_init(|| CollectionProperties::of(self.stage))
     }
 
     /// `UsdCollectionAPI::Validate`: every problem found (empty when valid).
@@ -1208,13 +1208,13 @@ impl<'a> OwnProperties<'a> {
 
 /// The names of every prim's authored collection properties (`collection:...`), in one
 /// list (a prim's names are a range of it).
-struct AuthoredProperties<'a> {
+struct CollectionProperties<'a> {
     /// Where prim `id`'s names start in `names` (and prim `id + 1`'s end).
     starts: Vec<u32>,
     names: Vec<&'a str>,
 }
 
-impl<'a> AuthoredProperties<'a> {
+impl<'a> CollectionProperties<'a> {
     fn of(stage: &Stage<'a>) -> Self {
         let mut starts = Vec::with_capacity(stage.prims.len() + 1);
         let mut names = Vec::new();
@@ -1227,7 +1227,7 @@ impl<'a> AuthoredProperties<'a> {
             );
         }
         starts.push(names.len() as u32);
-        AuthoredProperties { starts, names }
+        CollectionProperties { starts, names }
     }
 
     fn of_prim(&self, id: usize) -> &[&'a str] {
