@@ -295,13 +295,40 @@ pub fn check_files(files: &[PathBuf], options: &Options) -> Vec<FileReport> {
 
 /// Checks every job, in parallel on the available cores; reports come back in job order.
 pub fn check_jobs(jobs: &[Job]) -> Vec<FileReport> {
+    check_jobs_releasing(jobs, Release::Free)
+}
+
+/// [`check_jobs`] for a run that ends when the reports are written: a single file's
+/// layers and stage are left to the exit (see [`Release::AtExit`]).
+pub fn check_jobs_before_exit(jobs: &[Job]) -> Vec<FileReport> {
+    let release = if jobs.len() == 1 {
+        Release::AtExit
+    } else {
+        // Files in parallel: a finished file's memory is what the next ones reuse.
+        Release::Free
+    };
+    check_jobs_releasing(jobs, release)
+}
+
+/// What becomes of a checked file's layers and composed stage.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Release {
+    /// Freed (a large set on a thread of its own).
+    Free,
+    /// Left to the process's exit, which follows the check: the system takes the memory
+    /// back at once, where freeing the model allocation by allocation costs 3.5% of the
+    /// instructions of a light-heavy check (clang's `-disable-free` does the same).
+    AtExit,
+}
+
+fn check_jobs_releasing(jobs: &[Job], release: Release) -> Vec<FileReport> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let workers = cores.min(jobs.len().max(1));
     // Fewer files than cores: the spare cores run rules within a file.
     let rule_threads = (cores / workers).max(1);
     // Each file is guarded on its own, so a worker itself never panics.
     let mut reports = crate::lint::map_in_parallel(jobs, workers, |job| {
-        check_guarded(job.path, job.options, rule_threads)
+        check_guarded(job.path, job.options, rule_threads, release)
     });
     dedup_shared(&mut reports);
     reports
@@ -449,9 +476,14 @@ pub fn dedup_shared(reports: &mut [FileReport]) {
 }
 
 /// [`check_file`], turning a panic into an `internal-error` report for that file alone.
-fn check_guarded(path: &Path, options: &Options, rule_threads: usize) -> FileReport {
+fn check_guarded(
+    path: &Path,
+    options: &Options,
+    rule_threads: usize,
+    release: Release,
+) -> FileReport {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        check_file_on(path, options, rule_threads)
+        check_file_releasing(path, options, rule_threads, release)
     }))
     .unwrap_or_else(|panic| {
         let why = panic
@@ -526,6 +558,15 @@ pub fn check_file(path: &Path, options: &Options) -> FileReport {
 
 /// Checks one root layer with its rules spread over `rule_threads` threads.
 pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> FileReport {
+    check_file_releasing(path, options, rule_threads, Release::Free)
+}
+
+fn check_file_releasing(
+    path: &Path,
+    options: &Options,
+    rule_threads: usize,
+    release: Release,
+) -> FileReport {
     let config = &options.config;
     let mut layers = LayerSet::default();
     layers.search_paths = options
@@ -591,7 +632,9 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
     let mut located: Vec<Located> = std::thread::scope(|scope| {
         // Locating needs the layers' text only: a large stage's prims are freed beside it
         // (a thread per small file would cost more than it saves).
-        if text_size(&layers) < RELEASED_IN_BACKGROUND {
+        if release == Release::AtExit {
+            std::mem::forget(stage);
+        } else if text_size(&layers) < RELEASED_IN_BACKGROUND {
             drop(stage);
         } else {
             scope.spawn(move || drop(stage));
@@ -609,7 +652,10 @@ pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> Fil
             .map(|l| l.path.clone())
             .filter(|p| *p != root_path),
     );
-    release(layers);
+    match release {
+        Release::Free => free(layers),
+        Release::AtExit => std::mem::forget(layers),
+    }
     FileReport {
         path: path.to_path_buf(),
         status: FileStatus::Ok,
@@ -652,7 +698,7 @@ const RELEASED_IN_BACKGROUND: usize = 16 << 20;
 /// Frees a layer set. Freeing the model of a 100 MB layer takes about half a second, which
 /// the report need not wait for, so a large one is freed beside the rest of the run (a
 /// process that exits first just drops it with everything else).
-fn release(layers: LayerSet) {
+fn free(layers: LayerSet) {
     if text_size(&layers) < RELEASED_IN_BACKGROUND {
         return;
     }

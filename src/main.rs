@@ -282,7 +282,12 @@ fn check_command(args: &[String]) -> ExitCode {
             options: &options[i],
         })
         .collect();
-    let mut reports = check::check_jobs(&jobs);
+    // With --fix the files are checked again after each round of fixes.
+    let mut reports = if args.fix {
+        check::check_jobs(&jobs)
+    } else {
+        check::check_jobs_before_exit(&jobs)
+    };
     let mode = FixMode {
         unsafe_fixes: args.unsafe_fixes,
     };

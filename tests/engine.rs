@@ -307,6 +307,32 @@ fn a_panicking_rule_takes_down_only_its_file() {
     );
 }
 
+/// A run's last check leaves a single file's memory to the exit: its report is the one
+/// the freeing check gives, for every corpus layer.
+#[test]
+fn a_check_before_exit_reports_what_a_freeing_check_reports() {
+    let layers = corpus_layers::corpus_layers();
+    let options = Options::default();
+    let mut with_findings = 0;
+    for layer in &layers {
+        let job = [Job {
+            path: layer,
+            options: &options,
+        }];
+        let freed = luxlint::check::check_jobs(&job);
+        let kept = luxlint::check::check_jobs_before_exit(&job);
+        let json = |reports: &[luxlint::check::FileReport]| {
+            serde_json::to_string(&reports[0].diagnostics).expect("diagnostics serialize")
+        };
+        assert_eq!(json(&freed), json(&kept), "{}", layer.display());
+        with_findings += usize::from(!kept[0].diagnostics.is_empty());
+    }
+    assert!(
+        with_findings > 20,
+        "the comparison covers layers with findings"
+    );
+}
+
 /// Rules spread over several threads give exactly the report one thread gives, for
 /// every corpus layer (findings, order, severities, fixes).
 #[test]
