@@ -100,7 +100,7 @@ fn main() {
                     .find(|(attribute, _)| attribute == name)
                     .map(|(_, value)| value.clone())
             };
-            let local = local_transform(order, &lookup);
+            let local = local_transform(order, lookup);
             world = world_transform(&local, world);
             // Keep the chain well scaled so it never overflows into inf.
             if !world.is_finite() || world.determinant().abs() > 1e12 {

@@ -155,7 +155,7 @@ fn random_stacks_match_usd_core() {
         let values = &prim["values"];
         let value_of = |name: &str| values.get(name).map(value);
         let local = if prim["xformable"].as_bool() == Some(true) {
-            local_transform(&op_order, &value_of)
+            local_transform(&op_order, value_of)
         } else {
             LocalTransform::IDENTITY
         };

@@ -12,6 +12,7 @@ pub mod layers;
 pub mod map;
 pub mod path;
 
+use std::borrow::Cow;
 use std::collections::hash_map::Entry;
 use std::collections::{HashMap, HashSet};
 use std::hash::BuildHasherDefault;
@@ -1085,11 +1086,24 @@ impl<'a> Stage<'a> {
 
     /// A value slot's value, parsing a deferred array from its layer's text.
     pub fn slot_value(&self, layer: LayerId, slot: SlotRef, type_name: &str) -> Option<Value> {
+        self.borrowed_slot_value(layer, slot, type_name)
+            .map(Cow::into_owned)
+    }
+
+    /// [`Self::slot_value`] borrowed from the slot when it holds its value.
+    fn borrowed_slot_value<'v>(
+        &self,
+        layer: LayerId,
+        slot: SlotRef<'v>,
+        type_name: &str,
+    ) -> Option<Cow<'v, Value>> {
         match slot.value {
-            AuthoredValue::Value(v) => Some(v.clone()),
+            AuthoredValue::Value(v) => Some(Cow::Borrowed(v)),
             AuthoredValue::Deferred => {
                 let text = &self.layers.get(layer).text;
-                crate::usda::parser::parse_deferred(text.get(slot.span.range())?, type_name).ok()
+                crate::usda::parser::parse_deferred(text.get(slot.span.range())?, type_name)
+                    .ok()
+                    .map(Cow::Owned)
             }
         }
     }
@@ -1119,21 +1133,27 @@ impl<'a> Stage<'a> {
 }
 
 impl<'a> Stage<'a> {
-    /// The resolved default value of a prim's attribute (None if absent or blocked).
-    pub fn attribute_default(&self, prim: &Prim<'a>, name: &str) -> Option<Value> {
-        let property = self.property(prim, name)?;
-        self.default_value(prim, &property)?.value
+    /// The resolved default value of a prim's attribute (None if absent or blocked),
+    /// borrowed from its layer unless it is a deferred array: transforms read every op's
+    /// value, and a copy allocated for each double vector and matrix.
+    pub fn attribute_default(&self, prim: &Prim<'a>, name: &str) -> Option<Cow<'a, Value>> {
+        // The first opinion whose spec has a default wins, as in `default_value`: the
+        // weaker opinions' specs need not be gathered.
+        let (layer, spec, slot) = prim.opinions.iter().find_map(|opinion| {
+            let spec = opinion.spec.property(name)?;
+            Some((opinion.layer, spec, spec.default()?))
+        })?;
+        self.borrowed_slot_value(layer, slot, spec.type_name()?)
+            .filter(|value| !matches!(**value, Value::Blocked))
     }
 
     /// `UsdGeomXformable::ComputeLocalToWorldTransform` at the default time; None for a
     /// prim that is not Xformable. Computed on demand: only prims a rule asks about pay.
     pub fn world_transform(&self, prim: usize) -> Option<glam::DMat4> {
         let registry = crate::schema::SchemaRegistry::get();
-        let p = &self.prims[prim];
-        if !registry.prim_is_a(&p.schema_type, "Xformable") {
-            return None;
-        }
-        Some(self.local_to_world(prim))
+        let xformable = registry.prim_is_a(&self.prims[prim].schema_type, "Xformable");
+        // The type is looked up once: the computation is told what was found.
+        xformable.then(|| self.cached_local_to_world(prim, || xformable))
     }
 
     /// The stage times of every sample that moves the prim: those of the `xformOpOrder`
@@ -1170,30 +1190,40 @@ impl<'a> Stage<'a> {
     /// The world transform at the default time of any prim (one that is not Xformable
     /// passes its parent's on), computed once per prim.
     pub fn local_to_world(&self, prim: usize) -> glam::DMat4 {
+        self.cached_local_to_world(prim, || {
+            let registry = crate::schema::SchemaRegistry::get();
+            registry.prim_is_a(&self.prims[prim].schema_type, "Xformable")
+        })
+    }
+
+    /// [`Self::local_to_world`]; `xformable` says whether the prim is Xformable, asked
+    /// only when the transform is not cached yet.
+    fn cached_local_to_world(&self, prim: usize, xformable: impl FnOnce() -> bool) -> glam::DMat4 {
         match self.worlds.get(prim) {
-            Some(cell) => **cell.get_or_init(|| Box::new(self.compute_local_to_world(prim))),
-            None => self.compute_local_to_world(prim),
+            Some(cell) => {
+                **cell.get_or_init(|| Box::new(self.compute_local_to_world(prim, xformable())))
+            }
+            None => self.compute_local_to_world(prim, xformable()),
         }
     }
 
-    fn compute_local_to_world(&self, prim: usize) -> glam::DMat4 {
+    fn compute_local_to_world(&self, prim: usize, xformable: bool) -> glam::DMat4 {
         use crate::facts::xform::{LocalTransform, local_transform, world_transform};
-        let registry = crate::schema::SchemaRegistry::get();
         let p = &self.prims[prim];
         let parent_world = p
             .parent
             .map_or(glam::DMat4::IDENTITY, |parent| self.local_to_world(parent));
-        if !registry.prim_is_a(&p.schema_type, "Xformable") {
+        if !xformable {
             return world_transform(&LocalTransform::IDENTITY, parent_world);
         }
         // The entries borrowed from the resolved value: a String each was an allocation
         // per op of every prim whose world transform is asked for.
         let order_value = self.attribute_default(p, "xformOpOrder");
-        let order: Vec<&str> = match &order_value {
+        let order: Vec<&str> = match order_value.as_deref() {
             Some(Value::Array(items)) => items.iter().filter_map(Value::as_str).collect(),
             _ => Vec::new(),
         };
-        let local = local_transform(&order, &|name| self.attribute_default(p, name));
+        let local = local_transform(&order, |name| self.attribute_default(p, name));
         world_transform(&local, parent_world)
     }
 }

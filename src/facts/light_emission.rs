@@ -1033,9 +1033,10 @@ fn local_to_world(
     for &at in chain[..=top].iter().rev() {
         let prim = &stage.prims[at];
         let local = if registry.prim_is_a(&prim.schema_type, "Xformable") {
-            local_transform(&xform_op_order(stage, prim, time).entries(), &|name| {
-                value_at(stage, prim, name, time).map(|a| a.value)
-            })
+            local_transform(
+                &xform_op_order(stage, prim, time).entries(),
+                |name: &str| value_at(stage, prim, name, time).map(|a| a.value),
+            )
         } else {
             LocalTransform::IDENTITY
         };

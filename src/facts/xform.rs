@@ -38,12 +38,16 @@
 //! [`DMat4::is_finite`].
 
 use glam::{DMat3, DMat4, DVec3};
+use std::borrow::Borrow;
 use std::fmt;
 
 use crate::value::Value;
 
 /// The `xformOpOrder` entry that makes a prim ignore its parent's transform.
 pub const RESET_XFORM_STACK: &str = "!resetXformStack!";
+
+/// The namespace of xformOp attributes, with its separator.
+const XFORM_OP_NAMESPACE: &str = "xformOp:";
 
 /// The prefix of an `xformOpOrder` entry that applies an op's inverse.
 pub const INVERT_PREFIX: &str = "!invert!";
@@ -184,20 +188,23 @@ impl<'a> XformOpName<'a> {
         };
         // The second `:`-separated component, found byte by byte: names are short, and a
         // `split` starts a memchr search per component (every op of every prim is parsed).
-        let second = attribute
-            .bytes()
-            .position(|b| b == b':')
-            .map(|colon| &attribute[colon + 1..])
-            .map(|rest| {
-                rest.split_at(rest.bytes().position(|b| b == b':').unwrap_or(rest.len()))
-                    .0
-            });
+        // In the namespace, as nearly every op is, the first component's end is known.
+        let in_xform_op_namespace = attribute.starts_with(XFORM_OP_NAMESPACE);
+        let after_first = if in_xform_op_namespace {
+            Some(&attribute[XFORM_OP_NAMESPACE.len()..])
+        } else {
+            (attribute.bytes().position(|b| b == b':')).map(|colon| &attribute[colon + 1..])
+        };
+        let second = after_first.map(|rest| {
+            rest.split_at(rest.bytes().position(|b| b == b':').unwrap_or(rest.len()))
+                .0
+        });
         let kind = second.and_then(XformOpKind::from_token);
         XformOpName {
             attribute,
             kind,
             inverse,
-            in_xform_op_namespace: attribute.starts_with("xformOp:"),
+            in_xform_op_namespace,
         }
     }
 }
@@ -316,9 +323,9 @@ impl LocalTransform {
 /// `!resetXformStack!` apply; an op directly next to its own `!invert!` twin
 /// cancels with it unevaluated (walking from the end); an op matrix that is
 /// exactly identity is not multiplied in.
-pub fn local_transform<S: AsRef<str>>(
+pub fn local_transform<S: AsRef<str>, V: Borrow<Value>>(
     op_order: &[S],
-    value_of: &dyn Fn(&str) -> Option<Value>,
+    value_of: impl Fn(&str) -> Option<V>,
 ) -> LocalTransform {
     let mut problems = Vec::new();
     let mut resets_xform_stack = false;
@@ -364,7 +371,8 @@ pub fn local_transform<S: AsRef<str>>(
             problems.push(problem(index, entry, XformErrorKind::NoValue, false));
             continue;
         };
-        match op_matrix(kind, &value, name.inverse) {
+        let value = value.borrow();
+        match op_matrix(kind, value, name.inverse) {
             Ok(op) => {
                 let single_axis_scale = matches!(
                     kind,
@@ -386,7 +394,7 @@ pub fn local_transform<S: AsRef<str>>(
             Err(OpValueError::WrongType { usd_core_error }) => {
                 let kind = XformErrorKind::WrongValueType {
                     expected: kind.expected_value(),
-                    found: value_kind(&value),
+                    found: value_kind(value),
                 };
                 problems.push(problem(index, entry, kind, usd_core_error));
             }
@@ -692,7 +700,7 @@ mod tests {
                 .find(|(attribute, _)| *attribute == name)
                 .map(|(_, value)| value.clone())
         };
-        local_transform(&order(entries), &lookup)
+        local_transform(&order(entries), lookup)
     }
 
     fn assert_close(actual: DVec3, expected: DVec3) {

@@ -93,7 +93,7 @@ impl Rule for IgnoredTranslation {
         for time in std::iter::once(Time::Default).chain(times.into_iter().map(Time::At)) {
             let order_value = xform_op_order(ctx.stage, prim, time);
             let order = order_value.entries();
-            let local = local_transform(&order, &|name| {
+            let local = local_transform(&order, |name: &str| {
                 value_at(ctx.stage, prim, name, time).map(|a| a.value)
             });
             let translation = local.matrix.w_axis.truncate();
