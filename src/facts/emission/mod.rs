@@ -255,9 +255,10 @@ pub fn compute_emission(inputs: &EmissionInputs<'_>) -> Result<Emission, MeshErr
         range: Range::Normal,
         negative: FactorSet::default(),
     }; 3];
+    // The first product of every channel, formed once.
+    let intensity_exposure = Scaled::from_f64(inputs.intensity) * exposure;
     for channel in 0..3 {
-        let value = Scaled::from_f64(inputs.intensity)
-            * exposure
+        let value = intensity_exposure
             * Scaled::from_f64(inputs.color[channel])
             * Scaled::from_f64(blackbody[channel])
             / size;
@@ -278,7 +279,7 @@ pub fn compute_emission(inputs: &EmissionInputs<'_>) -> Result<Emission, MeshErr
             negative.insert(Factor::Color);
         }
         channels[channel] = Channel {
-            range: classify(value, log2[channel], &contributions),
+            range: classify(rgb[channel], log2[channel], &contributions),
             negative,
         };
     }
@@ -294,13 +295,17 @@ pub fn compute_emission(inputs: &EmissionInputs<'_>) -> Result<Emission, MeshErr
     })
 }
 
-/// log2 of f32's smallest normal number.
-const F32_MIN_NORMAL_LOG2: f64 = -126.0;
+/// Whether a non-zero f32 is denormal: below f32's smallest normal number, 2^-126. The
+/// comparison stands in for `log2(|value|) < -126`, which it equals (glibc's log2 is
+/// exact at powers of two) without a log2 per channel.
+fn is_denormal(value: f32) -> bool {
+    value.abs() < f32::MIN_POSITIVE
+}
 
-/// Places `value` (whose `log2_abs` is `log2`) against f32's limits and names the
-/// responsible factor, from each factor's signed log2 contribution (the size factor's
-/// is negated).
-fn classify(value: Scaled, log2: f64, contributions: &[(Factor, f64); 5]) -> Range {
+/// Places `value` (`to_f64` of the product whose `log2_abs` is `log2`) against f32's
+/// limits and names the responsible factor, from each factor's signed log2 contribution
+/// (the size factor's is negated).
+fn classify(value: f64, log2: f64, contributions: &[(Factor, f64); 5]) -> Range {
     let first = |test: &dyn Fn(f64) -> bool| {
         contributions
             .iter()
@@ -332,12 +337,12 @@ fn classify(value: Scaled, log2: f64, contributions: &[(Factor, f64); 5]) -> Ran
     if log2 <= -200.0 {
         return Range::Underflow { factor: smallest() };
     }
-    let rounded = value.to_f64() as f32;
+    let rounded = value as f32;
     if rounded.is_infinite() {
         Range::Overflow { factor: largest() }
     } else if rounded == 0.0 {
         Range::Underflow { factor: smallest() }
-    } else if f64::from(rounded.abs()).log2() < F32_MIN_NORMAL_LOG2 {
+    } else if is_denormal(rounded) {
         Range::Denormal { factor: smallest() }
     } else {
         Range::Normal
@@ -413,6 +418,30 @@ fn size_factor(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The comparison says what the log2 it replaced said, at f32's smallest normal
+    /// number, on either side of it, and across every binade, either sign.
+    #[test]
+    fn denormal_is_what_log2_below_minus_126_was() {
+        let mut values = vec![
+            f32::MIN_POSITIVE,
+            f32::MIN_POSITIVE.next_up(),
+            f32::MIN_POSITIVE.next_down(),
+            f32::from_bits(1),
+            f32::MAX,
+        ];
+        for exponent in 0..255u32 {
+            for mantissa in [0, 1, 0x40_0000, 0x7f_ffff] {
+                values.push(f32::from_bits(exponent << 23 | mantissa));
+            }
+        }
+        for value in values.into_iter().filter(|v| *v != 0.0) {
+            for signed in [value, -value] {
+                let by_log2 = f64::from(signed.abs()).log2() < -126.0;
+                assert_eq!(is_denormal(signed), by_log2, "{signed:e}");
+            }
+        }
+    }
 
     #[test]
     fn defaults_give_one_nit() {

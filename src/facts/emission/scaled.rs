@@ -119,6 +119,11 @@ impl Scaled {
         if self.is_nan() {
             return f64::NAN;
         }
+        // A power of two (a size factor of 1, most lights) needs no log2: log2(1) is +0,
+        // added as it would be (it turns an exponent of -0 into +0).
+        if self.mantissa.abs() == 1.0 {
+            return self.exponent + 0.0;
+        }
         self.exponent + self.mantissa.abs().log2()
     }
 
@@ -207,6 +212,20 @@ mod tests {
     fn normal_powers_of_two_are_powi() {
         for power in -1022..=1023 {
             assert_eq!(normal_pow2(power), 2f64.powi(power), "{power}");
+        }
+    }
+
+    /// A power of two's log2 skips the log2 call and is the same number, bit for bit,
+    /// signed zero included (an exponent of -0 comes from an authored exposure of -0).
+    #[test]
+    fn log2_of_a_power_of_two_is_the_computed_one() {
+        let values = [1.0, 2.0, 0.5, -4.0, 5e-324, f64::MAX, 3.0, -0.75]
+            .map(Scaled::from_f64)
+            .into_iter()
+            .chain([-0.0, -3.0, 2.5, 1e-300].map(|log2| Scaled::from_log2(log2, 1.0)));
+        for value in values {
+            let computed = value.exponent + value.mantissa.abs().log2();
+            assert_eq!(value.log2_abs().to_bits(), computed.to_bits(), "{value:?}");
         }
     }
 
