@@ -133,8 +133,10 @@ fn per_light(path: &Path) -> (usize, usize, Duration) {
     let time = fastest(|| {
         count = 0;
         for &id in &lights {
-            let family = Family::of(&stage, registry, id);
-            count += black_box(evaluations(&stage, registry, id, family)).len();
+            let prim = &stage.prims[id];
+            let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
+            let family = Family::of(&definition);
+            count += black_box(evaluations(&stage, registry, id, &definition, family)).len();
         }
     });
     (lights.len(), count, time)

@@ -183,8 +183,10 @@ def SphereLight \"Fade\"
     let root = layers.load_closure(&path).expect("loads");
     let stage = luxlint::compose::Stage::compose(&layers, root);
     let registry = luxlint::schema::SchemaRegistry::get();
-    let family = luxlint::facts::light_emission::Family::of(&stage, registry, 0);
-    let all = luxlint::facts::light_emission::evaluations(&stage, registry, 0, family);
+    let prim = &stage.prims[0];
+    let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
+    let family = luxlint::facts::light_emission::Family::of(&definition);
+    let all = luxlint::facts::light_emission::evaluations(&stage, registry, 0, &definition, family);
     let _ = std::fs::remove_dir_all(&dir);
     let times: Vec<Option<f64>> = all.iter().map(|e| e.inputs.time.stage_time()).collect();
     assert_eq!(times, [None, Some(0.0), Some(5.0), Some(10.0)]);

@@ -157,7 +157,8 @@ fn ours(path: &Path) -> Vec<LightRecords> {
             continue;
         }
         let mut records = Vec::new();
-        for evaluation in evaluations(&stage, registry, id, Family::of(&stage, registry, id)) {
+        let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
+        for evaluation in evaluations(&stage, registry, id, &definition, Family::of(&definition)) {
             let record = match (&evaluation.emission, evaluation.inputs.time) {
                 // The default time is read from the dump, which is what it publishes.
                 (_, Time::Default) => dumped.next().map_or(Value::Null, |l| l["emission"].clone()),

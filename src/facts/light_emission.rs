@@ -531,14 +531,13 @@ pub enum Family {
 }
 
 impl Family {
-    /// The family of prim `id`, from its type (derived types follow their base, as the
-    /// schema asks of renderer-specific lights) and MeshLightAPI on a Mesh.
-    pub fn of(stage: &Stage<'_>, registry: &'static SchemaRegistry, id: usize) -> Family {
-        let prim = &stage.prims[id];
-        let type_name = prim.type_name.as_str();
-        let is = registry.type_is_a(type_name);
+    /// The family of a light whose prim definition is `definition`, from its type
+    /// (derived types follow their base, as the schema asks of renderer-specific lights;
+    /// an unknown type its `fallbackPrimTypes` entry, as the definition has it) and
+    /// MeshLightAPI on a Mesh.
+    pub fn of(definition: &PrimDefinition<'_>) -> Family {
+        let is = |base| definition.is_a(base);
         if is("Mesh") {
-            let definition = registry.definition(type_name, &prim.api_schemas);
             return if definition.has_applied("MeshLightAPI") {
                 Family::Mesh
             } else {
@@ -797,7 +796,7 @@ pub fn light_inputs(
 ) -> LightInputs {
     let prim = &stage.prims[id];
     let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
-    let family = Family::of(stage, registry, id);
+    let family = Family::of(&definition);
     let specs = InputSpecs::of(prim);
     read_inputs(stage, registry, id, &definition, family, time, &specs)
 }
@@ -991,22 +990,22 @@ fn read_inputs<'a>(
         color_temperature: reader.real(Read::ColorTemperature, neutral.color_temperature),
         normalize,
         shape,
-        world: world_at(stage, registry, id, time),
+        world: world_at(stage, registry, id, definition, time),
     }
 }
 
-/// `ComputeLocalToWorldTransform(time)`; identity for a prim that is not Xformable.
-pub fn world_at(
+/// `ComputeLocalToWorldTransform(time)` of prim `id`, whose definition is
+/// `definition`; identity for a prim that is not Xformable.
+fn world_at(
     stage: &Stage<'_>,
     registry: &'static SchemaRegistry,
     id: usize,
+    definition: &PrimDefinition<'_>,
     time: Time,
 ) -> DMat4 {
     match time {
         Time::Default => stage.world_transform(id).unwrap_or(DMat4::IDENTITY),
-        Time::At(_) if !registry.prim_is_a(&stage.prims[id].schema_type, "Xformable") => {
-            DMat4::IDENTITY
-        }
+        Time::At(_) if !definition.is_a("Xformable") => DMat4::IDENTITY,
         Time::At(_) => local_to_world(stage, registry, id, time),
     }
 }
@@ -1202,15 +1201,15 @@ pub fn evaluate(
 }
 
 /// The light's emission at the default time, then at each of [`evaluation_times`];
-/// `family` is the light's [`Family::of`].
+/// `definition` is the light's prim definition and `family` its [`Family::of`].
 pub fn evaluations(
     stage: &Stage<'_>,
     registry: &'static SchemaRegistry,
     id: usize,
+    definition: &PrimDefinition<'_>,
     family: Family,
 ) -> Vec<Evaluation> {
     let prim = &stage.prims[id];
-    let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
     let specs = InputSpecs::of(prim);
     std::iter::once(Time::Default)
         .chain(
@@ -1219,7 +1218,7 @@ pub fn evaluations(
                 .map(Time::At),
         )
         .map(|time| {
-            let inputs = read_inputs(stage, registry, id, &definition, family, time, &specs);
+            let inputs = read_inputs(stage, registry, id, definition, family, time, &specs);
             let emission = inputs.emission();
             Evaluation { inputs, emission }
         })
@@ -1279,6 +1278,38 @@ mod tests {
         ] {
             assert_eq!(read_position(other), None, "{other}");
         }
+    }
+
+    /// A prim of a type this build does not know, defined as a SphereLight through
+    /// `fallbackPrimTypes`, is a sphere light, as usd-core's `IsA` says: the family
+    /// follows the definition the rules see, and the size factor is the sphere's.
+    #[test]
+    fn a_fallback_typed_light_has_its_fallback_family() {
+        let light = |ty: &str, name: &str| {
+            format!(
+                "def {ty} \"{name}\" {{\n float inputs:radius = 2\n bool inputs:normalize = 1\n}}\n"
+            )
+        };
+        let layer = format!(
+            "#usda 1.0\n(\n fallbackPrimTypes = {{\n  token[] FancyLight = [\"SphereLight\"]\n }}\n)\n{}{}",
+            light("FancyLight", "Fancy"),
+            light("SphereLight", "Plain")
+        );
+        let scene = Scene::new("fallback-family", &[("root.usda", &layer)]);
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let registry = SchemaRegistry::get();
+        let size_factor = |path: &str| {
+            let id = stage.prim_id(path).unwrap();
+            let prim = &stage.prims[id];
+            let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
+            assert_eq!(Family::of(&definition), Family::Sphere, "{path}");
+            let emission = evaluate(&stage, registry, id, Time::Default).emission;
+            emission.unwrap().size_factor
+        };
+        let plain = size_factor("/Plain");
+        assert!(plain > 1.0);
+        assert_eq!(size_factor("/Fancy"), plain);
     }
 
     #[test]

@@ -59,14 +59,17 @@ impl<'c, 's, 'a> Light<'c, 's, 'a> {
     pub fn family(&self) -> Family {
         *self
             .family
-            .get_or_init(|| Family::of(self.ctx.stage, self.ctx.registry, self.id))
+            .get_or_init(|| Family::of(self.ctx.definition(self.id)))
     }
 
     /// The emission at the default time, then at every sample time of its inputs
     /// ([`crate::facts::light_emission::evaluations`]).
     pub fn emissions(&self) -> &[Evaluation] {
-        self.emissions
-            .get_or_init(|| evaluations(self.ctx.stage, self.ctx.registry, self.id, self.family()))
+        self.emissions.get_or_init(|| {
+            let ctx = self.ctx;
+            let definition = ctx.definition(self.id);
+            evaluations(ctx.stage, ctx.registry, self.id, definition, self.family())
+        })
     }
 }
 
