@@ -724,12 +724,22 @@ impl<'a> Reader<'_, 'a, '_> {
                 source: Some(authored.source),
             });
         }
-        let fallback = self.definition.property(name)?.fallback()?;
-        Some(Input {
-            value: convert(fallback)?,
-            source: None,
-        })
+        fallback_input(self.definition, name, convert)
     }
+}
+
+/// The fallback `definition` gives input `name`, if `convert` accepts it: what an input
+/// that nothing authors reads as.
+pub fn fallback_input<T>(
+    definition: &PrimDefinition<'_>,
+    name: &str,
+    convert: fn(&Value) -> Option<T>,
+) -> Option<Input<T>> {
+    let fallback = definition.property(name)?.fallback()?;
+    Some(Input {
+        value: convert(fallback)?,
+        source: None,
+    })
 }
 
 /// A [`Reader`] of a light whose [`InputSpecs`] are gathered.

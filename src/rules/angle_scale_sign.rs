@@ -3,7 +3,8 @@
 //! negative ones about theta = 180 degrees (aimed up); the wrong sign "translates" the
 //! profile through the vertical angles instead of narrowing or broadening it.
 
-use crate::facts::ies_profiles::{ies_file, profile};
+use super::common::light_ies_file;
+use crate::facts::ies_profiles::profile;
 use crate::ies::Aim;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity, at_time,
@@ -44,14 +45,19 @@ impl Rule for AngleScaleSign {
         if !ctx.has_applied(id, "ShapingAPI") {
             return;
         }
-        let values = ctx.authored_values(id, "inputs:shaping:ies:angleScale");
+        const ANGLE_SCALE: &str = "inputs:shaping:ies:angleScale";
+        // Nothing authored is a scale of 0: nothing to check.
+        if !light.may_author(ANGLE_SCALE) {
+            return;
+        }
+        let values = ctx.authored_values(id, ANGLE_SCALE);
         if values
             .iter()
             .all(|v| v.value.as_f64().is_none_or(|s| s == 0.0))
         {
             return;
         }
-        let Some(file) = ies_file(ctx.stage, id) else {
+        let Some(file) = light_ies_file(ctx, light) else {
             return;
         };
         let Some(loaded) = profile(&file) else {

@@ -1,7 +1,7 @@
 //! angle-scale-without-ies: `shaping:ies:angleScale` or `shaping:ies:normalize` authored on
 //! a light that names no IES file: the setting shapes nothing.
 
-use crate::facts::ies_profiles::ies_file;
+use super::common::light_ies_file;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
@@ -20,6 +20,12 @@ pub const META: &RuleMeta = &RuleMeta {
 
 pub struct AngleScaleWithoutIes;
 
+/// The IES settings that mean nothing without an IES file.
+const NAMES: [&str; 2] = [
+    "inputs:shaping:ies:angleScale",
+    "inputs:shaping:ies:normalize",
+];
+
 impl Rule for AngleScaleWithoutIes {
     fn meta(&self) -> &'static RuleMeta {
         META
@@ -27,15 +33,14 @@ impl Rule for AngleScaleWithoutIes {
 
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
-        if ies_file(ctx.stage, id).is_some() {
+        // The IES file is looked for only when there is something to report.
+        let authored = NAMES.map(|name| light.may_author(name));
+        if !authored.contains(&true) || light_ies_file(ctx, light).is_some() {
             return;
         }
         let prim = ctx.prim(id);
-        for name in [
-            "inputs:shaping:ies:angleScale",
-            "inputs:shaping:ies:normalize",
-        ] {
-            if !light.may_author(name) {
+        for (name, authored) in NAMES.into_iter().zip(authored) {
+            if !authored {
                 continue;
             }
             let Some(property) = ctx.stage.property(prim, name) else {

@@ -3,8 +3,9 @@
 //! (an `apiSchemas` item, a relationship target) was authored.
 
 use crate::compose::{LayerId, Prim};
-use crate::facts::light_emission::Source;
-use crate::lint::Context;
+use crate::facts::ies_profiles::{IES_FILE, IesFile, ies_file};
+use crate::facts::light_emission::{Input, Source, Time, fallback_input, input_at, sample_times};
+use crate::lint::{Context, Light};
 use crate::source::Span;
 use crate::usda::model::{FieldValue, ListOpKind, PropertyKind};
 use crate::value::Value;
@@ -220,12 +221,17 @@ pub struct SyncMode {
 /// The attribute name the material-sync rules read.
 pub const MATERIAL_SYNC_MODE: &str = "light:materialSyncMode";
 
-/// Every materialSyncMode the prim can take: see [`SyncMode`].
-pub fn material_sync_modes(ctx: &Context, id: usize) -> Vec<SyncMode> {
+/// Every materialSyncMode the light can take: see [`SyncMode`].
+pub fn material_sync_modes(ctx: &Context, light: &Light) -> Vec<SyncMode> {
+    let id = light.id;
     let prim = ctx.prim(id);
     let stage = ctx.stage;
-    let mut modes = Vec::new();
-    let property = stage.property(prim, MATERIAL_SYNC_MODE);
+    // Most lights take one mode, the fallback, and author none: no lookup then.
+    let mut modes = Vec::with_capacity(1);
+    let property = light
+        .may_author(MATERIAL_SYNC_MODE)
+        .then(|| stage.property(prim, MATERIAL_SYNC_MODE))
+        .flatten();
     let default = property.as_ref().and_then(|p| stage.default_value(prim, p));
     match default {
         Some(resolved) => {
@@ -286,6 +292,39 @@ pub fn has_authored_value(ctx: &Context, id: usize, name: &str) -> bool {
             ) || spec.time_samples().is_some()
         })
     })
+}
+
+/// [`input_at`] of one of the light's inputs: its fallback, without a lookup, when the
+/// light does not author it.
+pub fn light_input_at<T>(
+    ctx: &Context,
+    light: &Light,
+    name: &str,
+    time: Time,
+    convert: fn(&Value) -> Option<T>,
+) -> Option<Input<T>> {
+    let definition = ctx.definition(light.id);
+    if !light.may_author(name) {
+        return fallback_input(definition, name, convert);
+    }
+    input_at(ctx.stage, definition, light.id, name, time, convert)
+}
+
+/// [`sample_times`] of one of the light's attributes, without a lookup when the light
+/// does not author it.
+pub fn light_sample_times(ctx: &Context, light: &Light, name: &str) -> Vec<f64> {
+    if !light.may_author(name) {
+        return Vec::new();
+    }
+    sample_times(ctx.stage, ctx.prim(light.id), name)
+}
+
+/// [`ies_file`] of a light, without a lookup when it authors no IES file (most lights).
+pub fn light_ies_file(ctx: &Context, light: &Light) -> Option<IesFile> {
+    if !light.may_author(IES_FILE) {
+        return None;
+    }
+    ies_file(ctx.stage, light.id)
 }
 
 /// The layer text a span points into.

@@ -1,6 +1,7 @@
 //! ies-file-invalid: the IES file a shaped light names cannot be read or is malformed.
 
-use crate::facts::ies_profiles::{ies_file, profile};
+use super::common::light_ies_file;
+use crate::facts::ies_profiles::profile;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
@@ -30,7 +31,7 @@ impl Rule for IesFileInvalid {
             return;
         }
         // An unresolved path is unresolved-asset's finding, not this rule's.
-        let Some(file) = ies_file(ctx.stage, id) else {
+        let Some(file) = light_ies_file(ctx, light) else {
             return;
         };
         let Some(loaded) = profile(&file) else {

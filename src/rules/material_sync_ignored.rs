@@ -29,10 +29,14 @@ impl Rule for MaterialSyncIgnored {
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
         let prim = ctx.prim(id);
-        if !ctx.in_scene(id) || !is_intrinsic_light(ctx, id) {
+        // Only an authored mode is reported: none authored, nothing to look at.
+        if !light.may_author(MATERIAL_SYNC_MODE)
+            || !ctx.in_scene(id)
+            || !is_intrinsic_light(ctx, id)
+        {
             return;
         }
-        for mode in material_sync_modes(ctx, id) {
+        for mode in material_sync_modes(ctx, light) {
             let Some((layer, span)) = mode.site else {
                 continue;
             };

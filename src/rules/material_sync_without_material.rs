@@ -38,7 +38,7 @@ impl Rule for MaterialSyncWithoutMaterial {
         if !ctx.in_scene(id) || !is_geometry_light(ctx, id) {
             return;
         }
-        let modes: Vec<_> = material_sync_modes(ctx, id)
+        let modes: Vec<_> = material_sync_modes(ctx, light)
             .into_iter()
             .filter(|m| READS_MATERIAL.contains(&m.mode.as_str()))
             .collect();

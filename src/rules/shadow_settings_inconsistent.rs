@@ -7,8 +7,8 @@
 
 use serde_json::json;
 
-use super::common::ReportedSpans;
-use crate::facts::light_emission::{Input, Time, format_number, input_at, sample_times, value_at};
+use super::common::{ReportedSpans, light_input_at, light_sample_times};
+use crate::facts::light_emission::{Input, Time, format_number, value_at};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
@@ -81,7 +81,7 @@ impl Rule for ShadowSettingsInconsistent {
         let prim = ctx.prim(id);
         let mut times: Vec<f64> = [DISTANCE, FALLOFF, GAMMA]
             .iter()
-            .flat_map(|name| sample_times(ctx.stage, prim, name))
+            .flat_map(|name| light_sample_times(ctx, light, name))
             .filter(|t| t.is_finite())
             .collect();
         times.sort_by(f64::total_cmp);
@@ -90,13 +90,12 @@ impl Rule for ShadowSettingsInconsistent {
         // Get(Default) of an attribute that is only animated is its fallback, which no
         // render at a frame uses: then the default time is not judged.
         let animated_only = [DISTANCE, FALLOFF, GAMMA].iter().any(|name| {
-            !sample_times(ctx.stage, prim, name).is_empty()
+            !light_sample_times(ctx, light, name).is_empty()
                 && value_at(ctx.stage, prim, name, Time::Default).is_none()
         });
         let default = (!animated_only).then_some(Time::Default);
         for time in default.into_iter().chain(times.into_iter().map(Time::At)) {
-            let read =
-                |name| input_at(ctx.stage, ctx.definition(id), id, name, time, Value::as_f64);
+            let read = |name| light_input_at(ctx, light, name, time, Value::as_f64);
             let (Some(distance), Some(falloff), Some(gamma)) =
                 (read(DISTANCE), read(FALLOFF), read(GAMMA))
             else {
