@@ -36,16 +36,30 @@ impl Rule for NegativeEmission {
         let prim = ctx.prim(id);
         for name in ["inputs:intensity", "inputs:color"] {
             for authored in light.authored_values(name) {
-                let values: Vec<f64> = match (&authored.value, authored.value.as_f64()) {
-                    (_, Some(v)) => vec![v],
-                    (value, None) => value.as_vector().map(|v| v.to_vec()).unwrap_or_default(),
+                // Read in place: nearly every value is non-negative, and copying each into
+                // a vector was most of the rule's cost.
+                let single: [f64; 1];
+                let components;
+                let values: &[f64] = match (&authored.value, authored.value.as_f64()) {
+                    (_, Some(v)) => {
+                        single = [v];
+                        &single
+                    }
+                    (value, None) => match value.as_vector() {
+                        Some(vector) => {
+                            components = vector;
+                            &components
+                        }
+                        None => &[],
+                    },
                 };
-                let negative: Vec<usize> = (0..values.len())
-                    .filter(|&i| values[i].is_finite() && values[i] < 0.0)
-                    .collect();
-                if negative.is_empty() {
+                let is_negative = |v: &f64| v.is_finite() && *v < 0.0;
+                if !values.iter().any(is_negative) {
                     continue;
                 }
+                let negative: Vec<usize> = (0..values.len())
+                    .filter(|&i| is_negative(&values[i]))
+                    .collect();
                 let source = authored.source;
                 let at = source
                     .sample_time
