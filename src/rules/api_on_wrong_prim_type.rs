@@ -26,7 +26,8 @@ pub struct ApiOnWrongPrimType;
 /// What is wrong with `entry` applied to prim `id`, and what to do, if anything is.
 fn misfit(ctx: &Context, id: usize, entry: &str) -> Option<(String, &'static str)> {
     let type_name = &ctx.prim(id).type_name;
-    let is_a = ctx.registry.type_is_a(type_name);
+    // The type after fallbackPrimTypes decides; the message names the authored one.
+    let is_a = |base: &str| ctx.is_a(id, base);
     let shown = if type_name.is_empty() {
         "an untyped prim".to_string()
     } else {

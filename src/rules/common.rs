@@ -10,24 +10,23 @@ use crate::source::Span;
 use crate::usda::model::{FieldValue, ListOpKind, PropertyKind};
 use crate::value::Value;
 
-/// Whether the prim is a light filter (`UsdPrim::IsA<UsdLuxLightFilter>`).
+/// Whether the prim is a light filter (`UsdPrim::IsA<UsdLuxLightFilter>`: its type after
+/// `fallbackPrimTypes`, as in every type test below).
 pub fn is_light_filter(ctx: &Context, id: usize) -> bool {
-    ctx.registry
-        .prim_is_a(&ctx.prim(id).type_name, "LightFilter")
+    ctx.is_a(id, "LightFilter")
 }
 
 /// A light whose type is one of UsdLux's own light types (RectLight, DomeLight...):
 /// its emission is intrinsic, no material is read.
 pub fn is_intrinsic_light(ctx: &Context, id: usize) -> bool {
-    let is_a = ctx.registry.type_is_a(&ctx.prim(id).type_name);
-    is_a("BoundableLightBase") || is_a("NonboundableLightBase")
+    ctx.is_a(id, "BoundableLightBase") || ctx.is_a(id, "NonboundableLightBase")
 }
 
 /// A light that emits from geometry (a Mesh, Volume or other Gprim with LightAPI,
 /// MeshLightAPI or VolumeLightAPI): the lights light:materialSyncMode is about. An
 /// Xform with MeshLightAPI has no surface, so no material to sync with.
 pub fn is_geometry_light(ctx: &Context, id: usize) -> bool {
-    ctx.has_applied(id, "LightAPI") && ctx.registry.prim_is_a(&ctx.prim(id).type_name, "Gprim")
+    ctx.has_applied(id, "LightAPI") && ctx.is_a(id, "Gprim")
 }
 
 /// How `UsdShadeConnectableAPI` sees a prim: connectable or not, and if so whether it

@@ -24,14 +24,12 @@ pub const META: &RuleMeta = &RuleMeta {
 pub struct PortalOutsideDome;
 
 fn is_dome(ctx: &Context, id: usize) -> bool {
-    let is_a = ctx.registry.type_is_a(&ctx.prim(id).type_name);
     // DomeLight_1 is a separate schema version, not a DomeLight subtype.
-    is_a("DomeLight") || is_a("DomeLight_1")
+    ctx.is_a(id, "DomeLight") || ctx.is_a(id, "DomeLight_1")
 }
 
 fn is_portal(ctx: &Context, id: usize) -> bool {
-    ctx.registry
-        .prim_is_a(&ctx.prim(id).type_name, "PortalLight")
+    ctx.is_a(id, "PortalLight")
 }
 
 impl Rule for PortalOutsideDome {
