@@ -2,9 +2,12 @@
 //! references and identifiers, as usd-core's text grammar defines them. The cursor walks
 //! the layer text; the recognisers are hand-written loops over it.
 
+use std::borrow::Cow;
+
 use unicode_ident::is_xid_continue;
 
 use super::names::NameTable;
+use super::numeric_array::{WORD, word_at};
 use super::path::{ascii_identifier_end, identifier_len, is_ascii_identifier_start};
 
 /// The first error of a layer (usd-core stops at its first error too).
@@ -150,7 +153,21 @@ pub fn scan_number(i: &str) -> NumberScan<'_> {
 /// Converts a recognised number literal as usd-core's lexer does.
 #[inline]
 pub fn number_value(text: &str) -> NumberLiteral {
-    short_number_value(text.as_bytes()).unwrap_or_else(|| general_number_value(text))
+    match short_number(text.as_bytes()) {
+        Some((number, len)) if len == text.len() => number,
+        _ => general_number_value(text),
+    }
+}
+
+/// The number literal at the start of `i`, converted, and its length: what [`scan_number`]
+/// then [`number_value`] give, in one pass for the literals [`short_number`] takes. None
+/// where the scan finds no literal or an error (the caller's general path reports it).
+#[inline]
+pub fn number_at(i: &str) -> Option<(NumberLiteral, usize)> {
+    short_number(i.as_bytes()).or_else(|| match scan_number(i) {
+        NumberScan::Ok(text) => Some((number_value(text), text.len())),
+        _ => None,
+    })
 }
 
 /// Powers of ten that f64 holds exactly.
@@ -159,45 +176,48 @@ const EXACT_POWERS_OF_TEN: [f64; 23] = [
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
-/// [`number_value`] of the literals usda text nearly always holds, converted in one pass
-/// over the bytes: integers of up to 19 digits, and reals whose digits make an integer
-/// below 2^53 scaled by at most 10^22. Such a real is that integer times or divided by an
-/// exact power of ten: one IEEE operation, so correctly rounded, the same f64 as
-/// `str::parse` (Clinger's fast path). None for anything else (inf, nan, long or huge
-/// literals): [`general_number_value`] converts those.
+/// The literal [`scan_number`] finds at the start of `bytes`, converted as
+/// [`number_value`] converts it, with its length, in one pass over the bytes, for the
+/// literals usda text nearly always holds: integers of up to 19 digits, and reals whose
+/// digits make an integer below 2^53 scaled by at most 10^22 (exponents of up to four
+/// digits). Such a real is that integer times or divided by an exact power of ten: one
+/// IEEE operation, so correctly rounded, the same f64 as `str::parse` (Clinger's fast
+/// path). None for anything else (inf, nan, long or huge literals, no literal, a
+/// malformed one): the scan and [`general_number_value`] take those.
 #[inline]
-fn short_number_value(bytes: &[u8]) -> Option<NumberLiteral> {
-    let (negative, digits) = match bytes.split_first() {
-        Some((b'-', rest)) => (true, rest),
-        _ => (false, bytes),
-    };
+fn short_number(bytes: &[u8]) -> Option<(NumberLiteral, usize)> {
+    let negative = bytes.first() == Some(&b'-');
+    let start = usize::from(negative);
     let mut mantissa = 0u64;
-    let mut i = accumulate_digits(digits, 0, &mut mantissa);
-    let integer_digits = i;
-    if i == digits.len() {
-        // 19 digits always fit a u64; a negative one must fit an i64 (and -0 is a real).
-        if integer_digits == 0 || integer_digits > 19 {
-            return None;
-        }
-        return Some(match (negative, mantissa) {
-            (false, _) => NumberLiteral::Unsigned(mantissa),
-            (true, 0) => NumberLiteral::Real(-0.0),
-            (true, _) => NumberLiteral::Signed(0i64.checked_sub_unsigned(mantissa)?),
-        });
-    }
+    let mut i = accumulate_digits(bytes, start, &mut mantissa);
+    let integer_digits = i - start;
     let mut fraction_digits = 0;
-    if digits[i] == b'.' {
-        let fraction = i + 1;
-        i = accumulate_digits(digits, fraction, &mut mantissa);
-        fraction_digits = i - fraction;
+    let fraction = bytes.get(i) == Some(&b'.');
+    if fraction {
+        let fraction_start = i + 1;
+        i = accumulate_digits(bytes, fraction_start, &mut mantissa);
+        fraction_digits = i - fraction_start;
     }
-    if integer_digits + fraction_digits > 19 {
+    // No digit: `.`, `-`, nan, inf or no number at all.
+    if integer_digits + fraction_digits == 0 || integer_digits + fraction_digits > 19 {
         return None;
     }
+    let exponent_follows = matches!(bytes.get(i), Some(b'e' | b'E'));
+    if !fraction && !exponent_follows {
+        // 19 digits always fit a u64; a negative one must fit an i64 (and -0 is a real).
+        return Some((
+            match (negative, mantissa) {
+                (false, _) => NumberLiteral::Unsigned(mantissa),
+                (true, 0) => NumberLiteral::Real(-0.0),
+                (true, _) => NumberLiteral::Signed(0i64.checked_sub_unsigned(mantissa)?),
+            },
+            i,
+        ));
+    }
     let mut exponent = -(fraction_digits as i32);
-    if let Some(b'e' | b'E') = digits.get(i) {
+    if exponent_follows {
         i += 1;
-        let exponent_negative = match digits.get(i) {
+        let exponent_negative = match bytes.get(i) {
             Some(b'-') => {
                 i += 1;
                 true
@@ -210,19 +230,20 @@ fn short_number_value(bytes: &[u8]) -> Option<NumberLiteral> {
         };
         let exponent_start = i;
         let mut written = 0i32;
-        while let Some(&byte) = digits.get(i)
+        while let Some(&byte) = bytes.get(i)
             && byte.is_ascii_digit()
             && i - exponent_start < 4
         {
             written = written * 10 + i32::from(byte - b'0');
             i += 1;
         }
-        if i == exponent_start {
+        // No digits (an error), or more than four.
+        if i == exponent_start || bytes.get(i).is_some_and(u8::is_ascii_digit) {
             return None;
         }
         exponent += if exponent_negative { -written } else { written };
     }
-    if i != digits.len() || integer_digits + fraction_digits == 0 || mantissa > 1 << 53 {
+    if mantissa > 1 << 53 {
         return None;
     }
     let power = *EXACT_POWERS_OF_TEN.get(exponent.unsigned_abs() as usize)?;
@@ -231,11 +252,8 @@ fn short_number_value(bytes: &[u8]) -> Option<NumberLiteral> {
     } else {
         mantissa as f64 * power
     };
-    Some(NumberLiteral::Real(if negative {
-        -magnitude
-    } else {
-        magnitude
-    }))
+    let real = if negative { -magnitude } else { magnitude };
+    Some((NumberLiteral::Real(real), i))
 }
 
 /// [`number_value`] of any literal.
@@ -543,7 +561,9 @@ impl<'a> Cursor<'a> {
     pub fn multiline_pad(&mut self) -> PResult<()> {
         loop {
             match self.peek() {
-                Some(b' ' | b'\t' | b'\r' | b'\n') => self.pos += 1,
+                // The indentation of the next line, a word at a time.
+                Some(b' ') => self.pos = spaces_end(self.src.as_bytes(), self.pos),
+                Some(b'\t' | b'\r' | b'\n') => self.pos += 1,
                 Some(b'/') if self.block_comment()? => {}
                 Some(b'#' | b'/') if self.line_comment() => {}
                 _ => return Ok(()),
@@ -553,6 +573,11 @@ impl<'a> Cursor<'a> {
 
     /// TokenSeparator: /* */ comments, then at least one space or tab, then inline padding.
     pub fn token_sep(&mut self) -> PResult<bool> {
+        // Nearly always a space: no comment to try first.
+        if matches!(self.peek(), Some(b' ' | b'\t')) {
+            self.inline_pad()?;
+            return Ok(true);
+        }
         let start = self.pos;
         while self.block_comment()? {}
         if matches!(self.peek(), Some(b' ' | b'\t')) {
@@ -566,6 +591,14 @@ impl<'a> Cursor<'a> {
 
     /// Assignment: '=' with inline padding around it.
     pub fn assignment(&mut self) -> PResult<bool> {
+        // ` = ` before a value (nearly every one): no padding loops.
+        let bytes = self.src.as_bytes();
+        if bytes.get(self.pos..self.pos + 3) == Some(b" = ")
+            && !matches!(bytes.get(self.pos + 3), Some(b' ' | b'\t' | b'/'))
+        {
+            self.pos += 3;
+            return Ok(true);
+        }
         let start = self.pos;
         self.inline_pad()?;
         if self.eat("=") {
@@ -698,6 +731,12 @@ impl<'a> Cursor<'a> {
 
     /// A quoted string (single, double, or triple-quoted): its unescaped value.
     pub fn string(&mut self) -> PResult<Option<String>> {
+        Ok(self.string_text()?.map(Cow::into_owned))
+    }
+
+    /// [`Self::string`] borrowed from the text when it holds no escape: a token or asset
+    /// path is interned from it without a copy of its own.
+    pub fn string_text(&mut self) -> PResult<Option<Cow<'a, str>>> {
         let start = self.pos;
         let rest = self.rest();
         let quote = match rest.as_bytes().first() {
@@ -710,6 +749,15 @@ impl<'a> Cursor<'a> {
         let bytes = self.src.as_bytes();
         let mut i = body_start;
         loop {
+            // Past the bytes that are none of those tested below, a word at a time.
+            while let Some(word) = word_at(bytes, i) {
+                let stops = string_stops(word, quote);
+                if stops != 0 {
+                    i += (stops.trailing_zeros() / 8) as usize;
+                    break;
+                }
+                i += WORD;
+            }
             if i >= bytes.len() {
                 return self.error(start, "unterminated string");
             }
@@ -816,6 +864,37 @@ pub fn check_asset_path(path: &str, from_escapes: bool) -> Result<(), String> {
     Ok(())
 }
 
+/// The end of the run of spaces from `at`, a word at a time.
+#[inline]
+fn spaces_end(bytes: &[u8], mut at: usize) -> usize {
+    const SPACES: u64 = u64::from_le_bytes([b' '; WORD]);
+    while let Some(word) = word_at(bytes, at) {
+        let other = word ^ SPACES;
+        if other != 0 {
+            return at + (other.trailing_zeros() / 8) as usize;
+        }
+        at += WORD;
+    }
+    while bytes.get(at) == Some(&b' ') {
+        at += 1;
+    }
+    at
+}
+
+/// The bytes of a quoted string's body that end a run the scan skips: the quote, a
+/// backslash and the line ends. Which of `word`'s bytes is one, as its high bit.
+#[inline(always)]
+fn string_stops(word: u64, quote: u8) -> u64 {
+    const ONES: u64 = u64::from_le_bytes([1; WORD]);
+    const HIGH: u64 = ONES * 0x80;
+    // The high bit of each byte equal to `byte`, exactly (no borrow between bytes).
+    let equal = |byte: u8| {
+        let x = word ^ (ONES * u64::from(byte));
+        !(((x & !HIGH) + !HIGH) | x) & HIGH
+    };
+    equal(quote) | equal(b'\\') | equal(b'\n') | equal(b'\r')
+}
+
 /// The length of the line at the start of `text`, without its `\n` or `\r\n` ending.
 pub fn line_len(text: &str) -> usize {
     match text.find('\n') {
@@ -835,9 +914,9 @@ fn escaped_byte(value: u32) -> char {
 }
 
 /// Evaluates the escapes of a quoted string as TfEscapeString does.
-fn unescape(raw: &str) -> String {
+fn unescape(raw: &str) -> Cow<'_, str> {
     if !raw.contains('\\') {
-        return raw.to_string();
+        return Cow::Borrowed(raw);
     }
     let mut out = String::with_capacity(raw.len());
     let mut chars = raw.chars().peekable();
@@ -886,7 +965,7 @@ fn unescape(raw: &str) -> String {
             other => out.push(other),
         }
     }
-    out
+    Cow::Owned(out)
 }
 
 #[cfg(test)]
@@ -917,6 +996,15 @@ mod tests {
         );
     }
 
+    /// A literal's kind and bits: two reals are the same only bit for bit.
+    fn literal_bits(number: NumberLiteral) -> (u8, u64) {
+        match number {
+            NumberLiteral::Real(v) => (2, v.to_bits()),
+            NumberLiteral::Signed(v) => (1, v as u64),
+            NumberLiteral::Unsigned(v) => (0, v),
+        }
+    }
+
     /// The one-pass conversion of short literals gives exactly what the general one
     /// gives: the same kind, and bit for bit the same f64 (so the same f32 and f16 after
     /// rounding), on edge literals and on a million random ones of every shape.
@@ -924,12 +1012,7 @@ mod tests {
     fn short_numbers_convert_as_the_general_path() {
         fn same(text: &str) {
             let (short, general) = (number_value(text), general_number_value(text));
-            let bits = |n: NumberLiteral| match n {
-                NumberLiteral::Real(v) => (2, v.to_bits()),
-                NumberLiteral::Signed(v) => (1, v as u64),
-                NumberLiteral::Unsigned(v) => (0, v),
-            };
-            assert_eq!(bits(short), bits(general), "{text}");
+            assert_eq!(literal_bits(short), literal_bits(general), "{text}");
         }
         let edges = [
             "0",
@@ -1009,7 +1092,7 @@ mod tests {
             "1e-5",
             "9007199254740992",
         ] {
-            assert!(short_number_value(text.as_bytes()).is_some(), "{text}");
+            assert!(short_number(text.as_bytes()).is_some(), "{text}");
         }
         let mut random = crate::seeded::Seeded::new(12);
         let mut text = String::new();
@@ -1043,6 +1126,60 @@ mod tests {
             if matches!(scan_number(&text), NumberScan::Ok(t) if t.len() == text.len()) {
                 same(&text);
             }
+        }
+    }
+
+    /// A number read in one pass ends where the scan ends and converts as the general
+    /// path converts the scanned text, whatever follows it (a separator, another digit or
+    /// exponent, a second dot or sign); where the scan finds no literal or an error, so
+    /// does it.
+    #[test]
+    fn numbers_read_in_one_pass_are_the_scans() {
+        let mut random = crate::seeded::Seeded::new(31);
+        let pieces = [
+            "0",
+            "7",
+            "9",
+            "00",
+            "12",
+            "-",
+            "+",
+            ".",
+            "e",
+            "E",
+            "e-",
+            "e+",
+            "inf",
+            "nan",
+            ",",
+            ")",
+            " ",
+            "x",
+            "99999",
+            "12345678901234567890",
+        ];
+        let mut text = String::new();
+        for _ in 0..300_000 {
+            text.clear();
+            for _ in 0..1 + random.below(6) {
+                text.push_str(pieces[random.below(pieces.len())]);
+            }
+            let scanned = match scan_number(&text) {
+                NumberScan::Ok(t) => Some((general_number_value(t), t.len())),
+                _ => None,
+            };
+            let bits = |found: Option<(NumberLiteral, usize)>| {
+                found.map(|(number, len)| (literal_bits(number), len))
+            };
+            assert_eq!(bits(number_at(&text)), bits(scanned), "{text}");
+        }
+        // The common literals are read in one pass, up to what follows them.
+        for (text, len) in [("18.41163,", 8), ("-3)", 2), ("1e-5 ", 4), ("5.", 2)] {
+            assert_eq!(
+                short_number(text.as_bytes()).map(|(_, n)| n),
+                Some(len),
+                "{text}"
+            );
         }
     }
 

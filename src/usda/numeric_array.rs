@@ -258,12 +258,12 @@ pub fn real_matrix(bytes: &[u8], start: usize, n: usize) -> Option<([(usize, usi
 }
 
 /// Bytes per word of the word-at-a-time scanners.
-const WORD: usize = 8;
+pub(super) const WORD: usize = 8;
 
 /// The eight bytes at `pos` as one word, the byte at `pos` lowest; None within a word of
 /// the end, which the byte loops read.
 #[inline(always)]
-fn word_at(bytes: &[u8], pos: usize) -> Option<u64> {
+pub(super) fn word_at(bytes: &[u8], pos: usize) -> Option<u64> {
     // One compare against a bound the loops hoist (`get` tests for overflow as well).
     let last = bytes.len().checked_sub(WORD)?;
     if pos > last {

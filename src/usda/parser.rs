@@ -2162,7 +2162,7 @@ impl<'a> Reader<'a> {
         // The common shape, read once with the items' spans.
         if let Some(items) = self
             .cur()
-            .quoted_list(|_, text, at| Some(Spanned::new(text, at)))
+            .quoted_list(|_, text, at| Some(Spanned::new(text.into_owned(), at)))
         {
             // Growth by doubling leaves up to half of the list unused, for the layer's life.
             return Ok(crate::value::exact(items));

@@ -3,8 +3,10 @@
 //! reader (integers range-checked, reals cast to their width, `bool` from numbers and
 //! yes/no/true/false strings).
 
+use std::borrow::Cow;
+
 use super::lex::{
-    Cursor, Nesting, NumberLiteral, NumberScan, PResult, check_asset_path, number_value,
+    Cursor, Nesting, NumberLiteral, NumberScan, PResult, check_asset_path, number_at, number_value,
     scan_number,
 };
 use super::names::NameTable;
@@ -15,19 +17,20 @@ use crate::source::Span;
 use crate::value::{Precision, Value};
 
 /// One atom of a value literal.
-enum Atom {
+/// Text is borrowed from the layer where it can be: most is interned, never kept as is.
+enum Atom<'a> {
     Number(NumberLiteral),
     /// Identifiers (TfToken in usd-core's reader).
-    Identifier(String),
-    String(String),
-    Asset(String),
+    Identifier(Cow<'a, str>),
+    String(Cow<'a, str>),
+    Asset(Cow<'a, str>),
 }
 
 /// Arrays longer than this (in bytes of text) are checked but not converted while reading.
 pub const DEFER_ARRAY_BYTES: usize = 2048;
 
 impl<'a> Cursor<'a> {
-    fn atom(&mut self) -> PResult<Option<Atom>> {
+    fn atom(&mut self) -> PResult<Option<Atom<'a>>> {
         let atom = self.atom_unchecked()?;
         if atom.is_some() {
             self.untyped_samples_pending = false;
@@ -35,7 +38,7 @@ impl<'a> Cursor<'a> {
         Ok(atom)
     }
 
-    fn atom_unchecked(&mut self) -> PResult<Option<Atom>> {
+    fn atom_unchecked(&mut self) -> PResult<Option<Atom<'a>>> {
         match scan_number(self.rest()) {
             NumberScan::Ok(text) => {
                 self.pos += text.len();
@@ -45,13 +48,13 @@ impl<'a> Cursor<'a> {
             NumberScan::None => {}
         }
         if let Some(id) = self.identifier() {
-            return Ok(Some(Atom::Identifier(id.to_string())));
+            return Ok(Some(Atom::Identifier(Cow::Borrowed(id))));
         }
-        if let Some(s) = self.string()? {
+        if let Some(s) = self.string_text()? {
             return Ok(Some(Atom::String(s)));
         }
         if let Some(a) = self.asset_ref()? {
-            return Ok(Some(Atom::Asset(a)));
+            return Ok(Some(Atom::Asset(Cow::Owned(a))));
         }
         Ok(None)
     }
@@ -226,7 +229,7 @@ impl<'a> Cursor<'a> {
     /// error included), which the general path then reads, and reports, from the start.
     pub(crate) fn quoted_list<T>(
         &mut self,
-        mut item: impl FnMut(&mut Self, String, Span) -> Option<T>,
+        mut item: impl FnMut(&mut Self, Cow<'a, str>, Span) -> Option<T>,
     ) -> Option<Vec<T>> {
         let start = self.pos;
         // The general path nests one level for the list: at the limit, it reports that.
@@ -237,7 +240,7 @@ impl<'a> Cursor<'a> {
         let mut items = Vec::new();
         let read = self.list_of("]", "string", |c| {
             let at = c.pos;
-            let Some(text) = c.string()? else {
+            let Some(text) = c.string_text()? else {
                 return Ok(false);
             };
             let span = Span::new(at, c.pos);
@@ -416,11 +419,11 @@ impl<'a> Cursor<'a> {
             return self.error(start, "tuple dimensions error: expected a tuple");
         }
         if let Scalar::Number(number) = scalar
-            && let NumberScan::Ok(text) = scan_number(self.rest())
+            && let Some((literal, len)) = number_at(self.rest())
         {
             // What `atom` reads first, converted without its other forms.
-            let value = convert_number(number, &Atom::Number(number_value(text)));
-            let end = self.pos + text.len();
+            let value = convert_number(number, &Atom::Number(literal));
+            let end = self.pos + len;
             return match value {
                 Some(value) => Ok(self.after_numbers(value, end)),
                 None => self.bad_value(start),
@@ -651,7 +654,7 @@ fn untyped_atom(atom: Atom, names: &mut NameTable) -> Value {
         Atom::Number(NumberLiteral::Signed(v)) => Value::Int(v),
         Atom::Number(NumberLiteral::Real(v)) => Value::Real(v, Precision::Double),
         Atom::Identifier(s) => Value::Token(names.name(&s)),
-        Atom::String(s) => Value::String(s.into()),
+        Atom::String(s) => Value::String(s.into_owned().into()),
         Atom::Asset(s) => Value::Asset(names.name(&s)),
     }
 }
@@ -756,13 +759,15 @@ fn real(atom: &Atom) -> Option<f64> {
 
 fn convert_text(scalar: Scalar, atom: Atom, names: &mut NameTable) -> Option<Value> {
     match (scalar, atom) {
-        (Scalar::String, Atom::String(s)) => Some(Value::String(s.into())),
+        (Scalar::String, Atom::String(s)) => Some(Value::String(s.into_owned().into())),
         // A TfToken is made from the string as a C string: a NUL ends it.
         (Scalar::Token, Atom::String(s)) => Some(Value::Token(
             names.name(s.split_once('\0').map_or(&*s, |(before, _)| before)),
         )),
         (Scalar::Asset, Atom::String(s) | Atom::Asset(s)) => Some(Value::Asset(names.name(&s))),
-        (Scalar::PathExpression, Atom::String(s)) => Some(Value::PathExpression(s.into())),
+        (Scalar::PathExpression, Atom::String(s)) => {
+            Some(Value::PathExpression(s.into_owned().into()))
+        }
         _ => None,
     }
 }
