@@ -369,13 +369,9 @@ impl PropertyKey {
         }))
     }
 
-    /// Whether its type name is `type_name`, one of the same table's: the same allocation.
-    fn has_type(&self, type_name: Option<&TypeName>) -> bool {
-        match (&self.0.type_name, type_name) {
-            (Some(own), Some(other)) => Arc::ptr_eq(&own.0, &other.0),
-            (None, None) => true,
-            _ => false,
-        }
+    /// Whether its type name is written `type_name` (None: a relationship).
+    fn has_type(&self, type_name: Option<&str>) -> bool {
+        self.0.type_name.as_deref() == type_name
     }
 }
 
@@ -409,11 +405,7 @@ impl Hasher for NameHasher {
             self.add(u64::from_le_bytes(word));
         }
         let rest = chunks.remainder();
-        // Byte by byte: a copy of a variable length would be a memcpy call.
-        let word = rest
-            .iter()
-            .rev()
-            .fold(0u64, |word, &byte| (word << 8) | u64::from(byte));
+        let word = tail_word(bytes, rest.len());
         // The length tells `a` from `a\0`.
         self.add(word ^ ((rest.len() as u64) << 59));
     }
@@ -425,6 +417,31 @@ impl Hasher for NameHasher {
     fn finish(&self) -> u64 {
         self.0
     }
+}
+
+/// The last `n` (< 8) bytes of `bytes` as a little-endian word, from loads of fixed
+/// size that may overlap (a copy of a variable length would be a memcpy call, a byte
+/// loop a dozen instructions a byte).
+#[inline(always)]
+fn tail_word(bytes: &[u8], n: usize) -> u64 {
+    if n == 0 {
+        return 0;
+    }
+    if let Some(at) = bytes.len().checked_sub(8) {
+        let word = u64::from_le_bytes(bytes[at..].try_into().unwrap_or_default());
+        return word >> (8 * (8 - n));
+    }
+    // Shorter than a word: the tail is all of it.
+    let tail = &bytes[bytes.len() - n..];
+    if n < 4 {
+        let byte = |at: usize| u64::from(tail[at]) << (8 * at);
+        return byte(0) | byte(n / 2) | byte(n - 1);
+    }
+    let u32_at = |at: usize| {
+        let four = &tail[at..at + 4];
+        u64::from(u32::from_le_bytes(four.try_into().unwrap_or_default()))
+    };
+    u32_at(0) | (u32_at(n - 4) << (8 * (n - 4)))
 }
 
 pub(crate) type NameSet<T> = HashSet<T, BuildHasherDefault<NameHasher>>;
@@ -473,37 +490,42 @@ impl NameTable {
         type_name
     }
 
-    /// The key of a property named `name`, of type `type_name` (None for a relationship),
-    /// written with `layout`, which this table interned. One lookup: the name is interned
-    /// only on a key's miss.
+    /// The key of a property named `name`, of the type written `type_name` (None for a
+    /// relationship), written with `layout`, which this table interned. One lookup when
+    /// the key is known (nearly always): the type name is interned only on a miss, and
+    /// the name only on a miss of every key of it.
     pub(crate) fn property_key(
         &mut self,
         name: &str,
-        type_name: Option<&TypeName>,
+        type_name: Option<&str>,
         layout: Layout,
     ) -> PropertyKey {
-        let new_key = |name: &Name| {
-            PropertyKey(Arc::new(KeyEntry {
-                text: name.as_str().into(),
-                name: name.clone(),
-                type_name: type_name.cloned(),
-                layout,
-            }))
-        };
         let fits = |key: &PropertyKey| key.has_type(type_name) && key.0.layout == layout;
-        if let Some(keys) = self.keys.get_mut(name) {
+        if let Some(keys) = self.keys.get(name) {
             if fits(&keys.first) {
                 return keys.first.clone();
             }
             if let Some(key) = keys.more.iter().find(|key| fits(key)) {
                 return key.clone();
             }
+        }
+        let type_name = type_name.map(|text| self.type_name(text));
+        let new_key = |name: &Name| {
+            PropertyKey(Arc::new(KeyEntry {
+                text: name.as_str().into(),
+                name: name.clone(),
+                type_name: type_name.clone(),
+                layout,
+            }))
+        };
+        if let Some(keys) = self.keys.get_mut(name) {
             // A name written in many layouts takes a key of its type and flags: the
             // records keep their own positions then, and the list stays short to scan.
+            let type_text = type_name.as_deref();
             if keys.more.len() >= Self::LAYOUTS_PER_NAME
                 && let Some(key) = std::iter::once(&keys.first)
                     .chain(&keys.more)
-                    .find(|key| key.has_type(type_name) && key.0.layout.same_flags(layout))
+                    .find(|key| key.has_type(type_text) && key.0.layout.same_flags(layout))
             {
                 return key.clone();
             }
@@ -569,19 +591,15 @@ mod tests {
     fn property_keys_are_shared_per_name_type_and_layout() {
         let mut table = NameTable::default();
         let layout = Layout::new(6, 0, 25, false, false);
-        let float = table.type_name("float");
-        let first = table.property_key("inputs:intensity", Some(&float), layout);
-        let again = table.property_key("inputs:intensity", Some(&float), layout);
+        let float = Some("float");
+        let first = table.property_key("inputs:intensity", float, layout);
+        let again = table.property_key("inputs:intensity", float, layout);
         assert!(Arc::ptr_eq(&first.0, &again.0));
         let double = table.type_name("double");
-        let other_type = table.property_key("inputs:intensity", Some(&double), layout);
+        let other_type = table.property_key("inputs:intensity", Some("double"), layout);
         let relationship = table.property_key("inputs:intensity", None, layout);
-        let custom = table.property_key(
-            "inputs:intensity",
-            Some(&float),
-            layout.with_flags(true, false),
-        );
-        let spaced = table.property_key("inputs:intensity", Some(&float), layout.with_value(26));
+        let custom = table.property_key("inputs:intensity", float, layout.with_flags(true, false));
+        let spaced = table.property_key("inputs:intensity", float, layout.with_value(26));
         for other in [&other_type, &relationship, &custom, &spaced] {
             assert!(!Arc::ptr_eq(&first.0, &other.0));
             assert!(first.name().is_same(other.name()));
@@ -593,9 +611,7 @@ mod tests {
         assert_eq!(spaced.layout().value(), 26);
         assert!(!Arc::ptr_eq(
             &first.0,
-            &table
-                .property_key("inputs:exposure", Some(&float), layout)
-                .0
+            &table.property_key("inputs:exposure", float, layout).0
         ));
     }
 
@@ -604,12 +620,11 @@ mod tests {
     #[test]
     fn a_name_in_many_layouts_has_few_keys() {
         let mut table = NameTable::default();
-        let float = table.type_name("float");
         let mut keys: Vec<PropertyKey> = Vec::new();
         for value in 0..200 {
             for custom in [false, true] {
                 let layout = Layout::new(6, 0, 8 + value, custom, false);
-                let key = table.property_key("a", Some(&float), layout);
+                let key = table.property_key("a", Some("float"), layout);
                 assert_eq!(key.layout().custom(), custom);
                 if !keys.iter().any(|k| Arc::ptr_eq(&k.0, &key.0)) {
                     keys.push(key);
@@ -701,6 +716,22 @@ mod tests {
             }
         };
         assert!(std::ptr::eq(order("A").as_ptr(), order("B").as_ptr()));
+    }
+
+    /// The tail of a name is read by loads that may overlap: the word is the one its
+    /// bytes make one by one, for every length and tail length.
+    #[test]
+    fn tail_words_are_the_bytes_in_order() {
+        let text: Vec<u8> = (1..=40).collect();
+        for len in 0..text.len() {
+            let bytes = &text[..len];
+            let n = len % 8;
+            let by_bytes = bytes[len - n..]
+                .iter()
+                .rev()
+                .fold(0u64, |word, &byte| (word << 8) | u64::from(byte));
+            assert_eq!(tail_word(bytes, n), by_bytes, "{len}");
+        }
     }
 
     #[test]

@@ -3,13 +3,14 @@
 //! where usd-core's grammar commits (`must`) return errors, so the reader accepts and
 //! rejects the same files usd-core does.
 
+use std::borrow::Cow;
 use std::cmp::Ordering;
 use std::collections::{HashMap, HashSet, VecDeque};
-use std::hash::{BuildHasherDefault, Hash, Hasher};
+use std::hash::BuildHasherDefault;
 
 use super::lex::{Cursor, DEEP_READ_STACK_BYTES, Nesting, PResult, STACK_SAFE_DEPTH};
 use super::model::*;
-use super::names::{Layout, Name, NameHasher, NameSet, NameTable};
+use super::names::{Layout, Name, NameHasher, NameSet, NameTable, TypeName};
 use super::path::{
     identifier_len, make_absolute_with_targets, parse_path, strip_variant_selections,
 };
@@ -1151,22 +1152,20 @@ impl<'a> Reader<'a> {
         }
         let base_end = self.pos;
         self.inline_pad()?;
+        let src = self.c.src;
         let type_name = if self.eat("[") {
             self.inline_pad()?;
             if !self.eat("]") {
                 return self.expected("']'");
             }
             // Usually written `T[]`; padding inside (`T [ ]`) is not part of the name.
-            match &self.src[type_start..self.pos] {
-                text if text.len() == base_end - type_start + 2 => self.c.names.type_name(text),
-                _ => {
-                    let text = format!("{}[]", &self.src[type_start..base_end]);
-                    self.c.names.type_name(&text)
-                }
+            match &src[type_start..self.pos] {
+                text if text.len() == base_end - type_start + 2 => Cow::Borrowed(text),
+                _ => Cow::Owned(format!("{}[]", &src[type_start..base_end])),
             }
         } else {
             self.c.pos = base_end;
-            self.c.names.type_name(&self.c.src[type_start..base_end])
+            Cow::Borrowed(&src[type_start..base_end])
         };
         let type_span = span(type_start, self.pos);
         if !self.token_sep()? {
@@ -1187,7 +1186,7 @@ impl<'a> Reader<'a> {
         let mut key = self.c.names.property_key(name, Some(&type_name), layout);
         let name = key.name();
         // usd-core keeps attributes of unknown types, with their values read untyped.
-        let ty = type_name.value_type();
+        let ty = key.type_name().and_then(TypeName::value_type);
         let mut default = None;
         let (mut time_samples, mut connections) = (None, None);
         let mut fields = Fields::default();
@@ -3072,7 +3071,7 @@ impl SeenNames {
 /// with every earlier one took seconds. Short lists, nearly all of them, are scanned.
 #[derive(Default)]
 struct ListIndex {
-    /// Hash of an item -> its first position. The keys are SipHash values already, so
+    /// Hash of an item -> its first position. The keys are hashes already, so
     /// the map mixes them only cheaply.
     positions: HashMap<u64, usize, BuildHasherDefault<NameHasher>>,
     /// How many items of the list are in `positions`.
@@ -3095,10 +3094,12 @@ impl ListIndex {
             return scan();
         }
         for (at, e) in earlier.iter().enumerate().skip(self.indexed) {
-            self.positions.entry(hash_of(key_of(e))).or_insert(at);
+            self.positions
+                .entry(NameHasher::hash_of(key_of(e)))
+                .or_insert(at);
         }
         self.indexed = earlier.len();
-        let hash = hash_of(item);
+        let hash = NameHasher::hash_of(item);
         match self.positions.get(&hash) {
             Some(&at) if key_of(&earlier[at]) == item => Some(at),
             // Two keys with one hash: rare enough to settle by a scan.
@@ -3118,12 +3119,6 @@ impl ListIndex {
 struct WrittenPath {
     span: Span,
     plain: bool,
-}
-
-fn hash_of(text: &str) -> u64 {
-    let mut hasher = std::hash::DefaultHasher::new();
-    text.hash(&mut hasher);
-    hasher.finish()
 }
 
 #[cfg(test)]
