@@ -842,7 +842,13 @@ impl<'a> Reader<'a> {
         seen: &mut SeenNames,
     ) -> PResult<bool> {
         let save = self.pos;
-        for word in ["nameChildren", "properties"] {
+        // Only a reorder statement starts with `r` here: one test, not a call per word.
+        let words = if self.peek() == Some(b'r') {
+            &["nameChildren", "properties"][..]
+        } else {
+            &[]
+        };
+        for &word in words {
             if let Some(order) = self.reorder_statement(word)? {
                 self.singleline_pad()?;
                 if !self.statement_separator() {
@@ -1268,7 +1274,8 @@ impl<'a> Reader<'a> {
     fn value_slot(&mut self, ty: Option<ValueType>) -> PResult<ValueSlot> {
         let start = self.pos;
         let value = self.cur().attribute_value(ty)?;
-        if let AuthoredValue::Value(v) = &value {
+        // Only these can hold one: no call for every number.
+        if let AuthoredValue::Value(v @ (Value::PathExpression(_) | Value::Array(_))) = &value {
             self.check_path_expressions(v, start)?;
         }
         Ok(ValueSlot {
