@@ -463,11 +463,17 @@ pub(crate) struct NameTable {
     /// Short token arrays, by the hash of their texts: a layer repeats a few of them on
     /// every prim (`xformOpOrder`), a hundred thousand times in a large one.
     token_arrays: HashMap<u64, Vec<Shared<Value>>, BuildHasherDefault<NameHasher>>,
+    /// The same arrays by the text they were read from (`["xformOp:translate"]`): a text
+    /// read before is the same array again, without reading its strings.
+    token_array_texts: HashMap<Box<str>, Shared<Value>, BuildHasherDefault<NameHasher>>,
 }
 
 impl NameTable {
     /// Token arrays up to this long are shared; longer ones rarely repeat.
     const SHARED_TOKENS: usize = 16;
+
+    /// The longest text of a token array kept by its text, in bytes.
+    const KEPT_ARRAY_TEXT: usize = 512;
 
     /// Keys of one name with their own layout, past the first.
     const LAYOUTS_PER_NAME: usize = 16;
@@ -539,6 +545,19 @@ impl NameTable {
         let more = Vec::new();
         self.keys.insert(name, KeysOfName { first, more });
         key
+    }
+
+    /// The token array read before from exactly `text`, if it was kept.
+    pub(crate) fn token_array_read_from(&self, text: &str) -> Option<Shared<Value>> {
+        self.token_array_texts.get(text).cloned()
+    }
+
+    /// Keeps `array`, read from `text`, for the next time the same text is read; only
+    /// arrays short enough to be shared, from text short enough to hold.
+    pub(crate) fn keep_token_array_text(&mut self, text: &str, array: &Shared<Value>) {
+        if array.len() <= Self::SHARED_TOKENS && text.len() <= Self::KEPT_ARRAY_TEXT {
+            self.token_array_texts.insert(text.into(), array.clone());
+        }
     }
 
     /// An array value: one allocation shared by the equal short token arrays of this read.

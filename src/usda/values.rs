@@ -190,13 +190,36 @@ impl<'a> Cursor<'a> {
         if self.empty_list()? {
             return Ok(Some(Value::Array(self.names.array(Vec::new()))));
         }
-        // Token and string arrays (`xformOpOrder` on every prim) are nearly always a flat
-        // list of quoted strings: read them without the general path's per-atom dispatch.
+        let start = self.pos;
+        // A token array read before (`xformOpOrder` on every prim) is found by its text up
+        // to the first `]`: reading the same text gives the same array, and ends there.
+        // (A `]` in a string makes that text too short to be found: it is read.)
+        let bytes = self.src.as_bytes();
+        let up_to_bracket = (scalar == Scalar::Token && self.can_enter(Nesting::List))
+            .then(|| memchr::memchr(b']', &bytes[start..]))
+            .flatten()
+            .map(|len| &self.src[start..=start + len]);
+        if let Some(text) = up_to_bracket
+            && let Some(items) = self.names.token_array_read_from(text)
+        {
+            self.pos = start + text.len();
+            // As after reading its strings: usd-core's value reader is sound again.
+            self.untyped_samples_pending = false;
+            return Ok(Some(Value::Array(items)));
+        }
+        // Token and string arrays are nearly always a flat list of quoted strings: read
+        // them without the general path's per-atom dispatch.
         if matches!(scalar, Scalar::Token | Scalar::String)
             && let Some(items) = self
                 .quoted_list(|c, text, _| convert_text(scalar, Atom::String(text), &mut c.names))
         {
-            return Ok(Some(Value::Array(self.names.array(items))));
+            let items = self.names.array(items);
+            if let Some(text) = up_to_bracket
+                && text.len() == self.pos - start
+            {
+                self.names.keep_token_array_text(text, &items);
+            }
+            return Ok(Some(Value::Array(items)));
         }
         self.nested_array_value(scalar, build)
     }
@@ -1090,6 +1113,40 @@ mod tests {
                     assert_eq!(fast.depth_limit_hit, general.depth_limit_hit, "{context}");
                 }
             }
+        }
+    }
+
+    /// Token arrays read one after another on one cursor (which finds the texts it read
+    /// before) are what each reads as alone, and end in the same place: repeats, a `]`
+    /// inside a string (twice, with other strings after it), escapes and other spacing.
+    #[test]
+    fn repeated_token_arrays_read_as_they_do_alone() {
+        let texts = [
+            r#"["a", "b"]"#,
+            r#"["a", "b"]"#,
+            r#"[ "a" , "b" ]"#,
+            r#"["a]", "b"]"#,
+            r#"["a]", "c"]"#,
+            r#"["a]"]"#,
+            r#"["a]"]"#,
+            r#"["q\"]", "r"]"#,
+            r#"["q\"]", "s"]"#,
+            "[\"x\0y\"]",
+            "[\"x\0y\"]",
+            r#"["a", "b"]"#,
+            r#"["a", 'b']"#,
+            r#"["a"]"#,
+        ];
+        let ty = value_type("token[]").unwrap();
+        let layer = texts.join("\n");
+        let mut c = Cursor::new(&layer);
+        for text in texts {
+            let start = c.pos;
+            let value = c.typed_value(ty, false).unwrap();
+            let mut alone = Cursor::new(text);
+            assert_eq!(value, alone.typed_value(ty, false).unwrap(), "{text}");
+            assert_eq!(c.pos - start, alone.pos, "{text}");
+            c.pos += 1;
         }
     }
 
