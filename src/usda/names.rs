@@ -369,13 +369,9 @@ impl PropertyKey {
         }))
     }
 
-    /// Whether its type name is `type_name`, one of the same table's: the same allocation.
-    fn has_type(&self, type_name: Option<&TypeName>) -> bool {
-        match (&self.0.type_name, type_name) {
-            (Some(own), Some(other)) => Arc::ptr_eq(&own.0, &other.0),
-            (None, None) => true,
-            _ => false,
-        }
+    /// Whether its type name is written `type_name` (None: a relationship).
+    fn has_type(&self, type_name: Option<&str>) -> bool {
+        self.0.type_name.as_deref() == type_name
     }
 }
 
@@ -409,11 +405,7 @@ impl Hasher for NameHasher {
             self.add(u64::from_le_bytes(word));
         }
         let rest = chunks.remainder();
-        // Byte by byte: a copy of a variable length would be a memcpy call.
-        let word = rest
-            .iter()
-            .rev()
-            .fold(0u64, |word, &byte| (word << 8) | u64::from(byte));
+        let word = tail_word(bytes, rest.len());
         // The length tells `a` from `a\0`.
         self.add(word ^ ((rest.len() as u64) << 59));
     }
@@ -425,6 +417,31 @@ impl Hasher for NameHasher {
     fn finish(&self) -> u64 {
         self.0
     }
+}
+
+/// The last `n` (< 8) bytes of `bytes` as a little-endian word, from loads of fixed
+/// size that may overlap (a copy of a variable length would be a memcpy call, a byte
+/// loop a dozen instructions a byte).
+#[inline(always)]
+fn tail_word(bytes: &[u8], n: usize) -> u64 {
+    if n == 0 {
+        return 0;
+    }
+    if let Some(at) = bytes.len().checked_sub(8) {
+        let word = u64::from_le_bytes(bytes[at..].try_into().unwrap_or_default());
+        return word >> (8 * (8 - n));
+    }
+    // Shorter than a word: the tail is all of it.
+    let tail = &bytes[bytes.len() - n..];
+    if n < 4 {
+        let byte = |at: usize| u64::from(tail[at]) << (8 * at);
+        return byte(0) | byte(n / 2) | byte(n - 1);
+    }
+    let u32_at = |at: usize| {
+        let four = &tail[at..at + 4];
+        u64::from(u32::from_le_bytes(four.try_into().unwrap_or_default()))
+    };
+    u32_at(0) | (u32_at(n - 4) << (8 * (n - 4)))
 }
 
 pub(crate) type NameSet<T> = HashSet<T, BuildHasherDefault<NameHasher>>;
@@ -446,11 +463,17 @@ pub(crate) struct NameTable {
     /// Short token arrays, by the hash of their texts: a layer repeats a few of them on
     /// every prim (`xformOpOrder`), a hundred thousand times in a large one.
     token_arrays: HashMap<u64, Vec<Shared<Value>>, BuildHasherDefault<NameHasher>>,
+    /// The same arrays by the text they were read from (`["xformOp:translate"]`): a text
+    /// read before is the same array again, without reading its strings.
+    token_array_texts: HashMap<Box<str>, Shared<Value>, BuildHasherDefault<NameHasher>>,
 }
 
 impl NameTable {
     /// Token arrays up to this long are shared; longer ones rarely repeat.
     const SHARED_TOKENS: usize = 16;
+
+    /// The longest text of a token array kept by its text, in bytes.
+    const KEPT_ARRAY_TEXT: usize = 512;
 
     /// Keys of one name with their own layout, past the first.
     const LAYOUTS_PER_NAME: usize = 16;
@@ -473,37 +496,42 @@ impl NameTable {
         type_name
     }
 
-    /// The key of a property named `name`, of type `type_name` (None for a relationship),
-    /// written with `layout`, which this table interned. One lookup: the name is interned
-    /// only on a key's miss.
+    /// The key of a property named `name`, of the type written `type_name` (None for a
+    /// relationship), written with `layout`, which this table interned. One lookup when
+    /// the key is known (nearly always): the type name is interned only on a miss, and
+    /// the name only on a miss of every key of it.
     pub(crate) fn property_key(
         &mut self,
         name: &str,
-        type_name: Option<&TypeName>,
+        type_name: Option<&str>,
         layout: Layout,
     ) -> PropertyKey {
-        let new_key = |name: &Name| {
-            PropertyKey(Arc::new(KeyEntry {
-                text: name.as_str().into(),
-                name: name.clone(),
-                type_name: type_name.cloned(),
-                layout,
-            }))
-        };
         let fits = |key: &PropertyKey| key.has_type(type_name) && key.0.layout == layout;
-        if let Some(keys) = self.keys.get_mut(name) {
+        if let Some(keys) = self.keys.get(name) {
             if fits(&keys.first) {
                 return keys.first.clone();
             }
             if let Some(key) = keys.more.iter().find(|key| fits(key)) {
                 return key.clone();
             }
+        }
+        let type_name = type_name.map(|text| self.type_name(text));
+        let new_key = |name: &Name| {
+            PropertyKey(Arc::new(KeyEntry {
+                text: name.as_str().into(),
+                name: name.clone(),
+                type_name: type_name.clone(),
+                layout,
+            }))
+        };
+        if let Some(keys) = self.keys.get_mut(name) {
             // A name written in many layouts takes a key of its type and flags: the
             // records keep their own positions then, and the list stays short to scan.
+            let type_text = type_name.as_deref();
             if keys.more.len() >= Self::LAYOUTS_PER_NAME
                 && let Some(key) = std::iter::once(&keys.first)
                     .chain(&keys.more)
-                    .find(|key| key.has_type(type_name) && key.0.layout.same_flags(layout))
+                    .find(|key| key.has_type(type_text) && key.0.layout.same_flags(layout))
             {
                 return key.clone();
             }
@@ -517,6 +545,19 @@ impl NameTable {
         let more = Vec::new();
         self.keys.insert(name, KeysOfName { first, more });
         key
+    }
+
+    /// The token array read before from exactly `text`, if it was kept.
+    pub(crate) fn token_array_read_from(&self, text: &str) -> Option<Shared<Value>> {
+        self.token_array_texts.get(text).cloned()
+    }
+
+    /// Keeps `array`, read from `text`, for the next time the same text is read; only
+    /// arrays short enough to be shared, from text short enough to hold.
+    pub(crate) fn keep_token_array_text(&mut self, text: &str, array: &Shared<Value>) {
+        if array.len() <= Self::SHARED_TOKENS && text.len() <= Self::KEPT_ARRAY_TEXT {
+            self.token_array_texts.insert(text.into(), array.clone());
+        }
     }
 
     /// An array value: one allocation shared by the equal short token arrays of this read.
@@ -569,19 +610,15 @@ mod tests {
     fn property_keys_are_shared_per_name_type_and_layout() {
         let mut table = NameTable::default();
         let layout = Layout::new(6, 0, 25, false, false);
-        let float = table.type_name("float");
-        let first = table.property_key("inputs:intensity", Some(&float), layout);
-        let again = table.property_key("inputs:intensity", Some(&float), layout);
+        let float = Some("float");
+        let first = table.property_key("inputs:intensity", float, layout);
+        let again = table.property_key("inputs:intensity", float, layout);
         assert!(Arc::ptr_eq(&first.0, &again.0));
         let double = table.type_name("double");
-        let other_type = table.property_key("inputs:intensity", Some(&double), layout);
+        let other_type = table.property_key("inputs:intensity", Some("double"), layout);
         let relationship = table.property_key("inputs:intensity", None, layout);
-        let custom = table.property_key(
-            "inputs:intensity",
-            Some(&float),
-            layout.with_flags(true, false),
-        );
-        let spaced = table.property_key("inputs:intensity", Some(&float), layout.with_value(26));
+        let custom = table.property_key("inputs:intensity", float, layout.with_flags(true, false));
+        let spaced = table.property_key("inputs:intensity", float, layout.with_value(26));
         for other in [&other_type, &relationship, &custom, &spaced] {
             assert!(!Arc::ptr_eq(&first.0, &other.0));
             assert!(first.name().is_same(other.name()));
@@ -593,9 +630,7 @@ mod tests {
         assert_eq!(spaced.layout().value(), 26);
         assert!(!Arc::ptr_eq(
             &first.0,
-            &table
-                .property_key("inputs:exposure", Some(&float), layout)
-                .0
+            &table.property_key("inputs:exposure", float, layout).0
         ));
     }
 
@@ -604,12 +639,11 @@ mod tests {
     #[test]
     fn a_name_in_many_layouts_has_few_keys() {
         let mut table = NameTable::default();
-        let float = table.type_name("float");
         let mut keys: Vec<PropertyKey> = Vec::new();
         for value in 0..200 {
             for custom in [false, true] {
                 let layout = Layout::new(6, 0, 8 + value, custom, false);
-                let key = table.property_key("a", Some(&float), layout);
+                let key = table.property_key("a", Some("float"), layout);
                 assert_eq!(key.layout().custom(), custom);
                 if !keys.iter().any(|k| Arc::ptr_eq(&k.0, &key.0)) {
                     keys.push(key);
@@ -701,6 +735,22 @@ mod tests {
             }
         };
         assert!(std::ptr::eq(order("A").as_ptr(), order("B").as_ptr()));
+    }
+
+    /// The tail of a name is read by loads that may overlap: the word is the one its
+    /// bytes make one by one, for every length and tail length.
+    #[test]
+    fn tail_words_are_the_bytes_in_order() {
+        let text: Vec<u8> = (1..=40).collect();
+        for len in 0..text.len() {
+            let bytes = &text[..len];
+            let n = len % 8;
+            let by_bytes = bytes[len - n..]
+                .iter()
+                .rev()
+                .fold(0u64, |word, &byte| (word << 8) | u64::from(byte));
+            assert_eq!(tail_word(bytes, n), by_bytes, "{len}");
+        }
     }
 
     #[test]
