@@ -80,16 +80,21 @@ pub fn write(
             })?;
             out.write_all(summary_line(&summary(reports)).as_bytes())
         }
-        Format::Json => write_pretty_spliced(
-            out,
-            &json_report(reports),
-            "diagnostics",
-            &findings,
-            |d, text| {
-                finding_json::PrettyWriter::new(text.out, text.indent).finding(d);
-                Ok(())
-            },
-        ),
+        Format::Json => {
+            // Every finding has the same indentation: its layout is made once.
+            let layout = std::sync::OnceLock::new();
+            write_pretty_spliced(
+                out,
+                &json_report(reports),
+                "diagnostics",
+                &findings,
+                |d, text| {
+                    let layout = layout.get_or_init(|| finding_json::Layout::new(text.indent));
+                    finding_json::PrettyWriter::new(text.out, layout).finding(d);
+                    Ok(())
+                },
+            )
+        }
         Format::Github => write_rendered(out, &findings, |_, d, text| {
             text.write_all(github_line(d).as_bytes())
         }),
@@ -1022,7 +1027,8 @@ mod tests {
                 };
                 serde_json::to_writer_pretty(&mut indented, &finding).unwrap();
                 let mut written = Vec::new();
-                finding_json::PrettyWriter::new(&mut written, indent.as_bytes()).finding(&finding);
+                let layout = finding_json::Layout::new(indent.as_bytes());
+                finding_json::PrettyWriter::new(&mut written, &layout).finding(&finding);
                 assert_eq!(
                     String::from_utf8(written).unwrap(),
                     String::from_utf8(expected).unwrap()

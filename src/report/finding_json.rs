@@ -19,13 +19,139 @@ thread_local! {
     static FILE_TEXT: RefCell<Option<(Arc<Path>, Vec<u8>)>> = const { RefCell::new(None) };
 }
 
-/// Writes pretty JSON into `out`, every line after the first indented by `indent`.
+/// The keys of a finding's objects.
+#[derive(Clone, Copy)]
+enum Key {
+    Rule,
+    Severity,
+    Message,
+    File,
+    Line,
+    Column,
+    EndLine,
+    EndColumn,
+    Prim,
+    Property,
+    Labels,
+    Help,
+    Fix,
+    Data,
+    Applicability,
+    Edits,
+    Replacement,
+}
+
+impl Key {
+    const ALL: [Key; 17] = [
+        Key::Rule,
+        Key::Severity,
+        Key::Message,
+        Key::File,
+        Key::Line,
+        Key::Column,
+        Key::EndLine,
+        Key::EndColumn,
+        Key::Prim,
+        Key::Property,
+        Key::Labels,
+        Key::Help,
+        Key::Fix,
+        Key::Data,
+        Key::Applicability,
+        Key::Edits,
+        Key::Replacement,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            Key::Rule => "rule",
+            Key::Severity => "severity",
+            Key::Message => "message",
+            Key::File => "file",
+            Key::Line => "line",
+            Key::Column => "column",
+            Key::EndLine => "end_line",
+            Key::EndColumn => "end_column",
+            Key::Prim => "prim",
+            Key::Property => "property",
+            Key::Labels => "labels",
+            Key::Help => "help",
+            Key::Fix => "fix",
+            Key::Data => "data",
+            Key::Applicability => "applicability",
+            Key::Edits => "edits",
+            Key::Replacement => "replacement",
+        }
+    }
+}
+
+/// Object levels of a finding below its first line: an edit's keys are the deepest.
+const DEPTHS: usize = 5;
+
+/// The formatting text of a report's findings, made once for the report's indentation:
+/// each line break with its indentation, and each key on its own line with the comma
+/// before it (the keys, 17 a finding, and their indentation were built byte by byte, a
+/// third of the JSON writer's instructions). Each piece is also kept in a slot of
+/// [`SLOT`] bytes: a copy of a fixed size is a few moves, where one of any size is a
+/// call of `memcpy`, and a finding writes about 40 pieces.
+pub(super) struct Layout {
+    indent: Vec<u8>,
+    /// The pieces: a line break at each depth, then each key at each depth, after a comma
+    /// or first in its object.
+    pieces: Vec<Vec<u8>>,
+    /// The pieces padded to a slot each, when every one fits (the report indents its
+    /// findings four spaces, and its longest piece is then 30 bytes).
+    slots: Option<Vec<[u8; SLOT]>>,
+}
+
+/// See [`Layout`].
+const SLOT: usize = 32;
+
+impl Layout {
+    pub(super) fn new(indent: &[u8]) -> Layout {
+        let piece = |comma: bool, depth: usize, key: Option<Key>| {
+            let mut text = Vec::new();
+            if comma {
+                text.push(b',');
+            }
+            text.push(b'\n');
+            text.extend_from_slice(indent);
+            text.resize(text.len() + 2 * depth, b' ');
+            if let Some(key) = key {
+                text.push(b'"');
+                text.extend_from_slice(key.name().as_bytes());
+                text.extend_from_slice(b"\": ");
+            }
+            text
+        };
+        let mut pieces: Vec<Vec<u8>> = (0..DEPTHS).map(|depth| piece(false, depth, None)).collect();
+        for depth in 0..DEPTHS {
+            for key in Key::ALL {
+                for first in [false, true] {
+                    pieces.push(piece(!first, depth, Some(key)));
+                }
+            }
+        }
+        let slots = pieces
+            .iter()
+            .map(|piece| {
+                let mut slot = [b' '; SLOT];
+                slot.get_mut(..piece.len())?.copy_from_slice(piece);
+                Some(slot)
+            })
+            .collect();
+        Layout {
+            indent: indent.to_vec(),
+            pieces,
+            slots,
+        }
+    }
+}
+
+/// Writes pretty JSON into `out`, every line after the first indented as its layout says.
 pub(super) struct PrettyWriter<'w> {
     out: &'w mut Vec<u8>,
-    indent: &'w [u8],
-    /// Whether `indent` is spaces only (the report's always is): then a comma, the line
-    /// break and all of the indentation are one copy.
-    spaces_only: bool,
+    layout: &'w Layout,
 }
 
 /// "00" to "99".
@@ -40,112 +166,47 @@ const DIGIT_PAIRS: [u8; 200] = {
     pairs
 };
 
-/// Room for a key's comma, line break, indentation and quoted name: the report's longest,
-/// a fix edit's `"replacement"` below the four spaces of a report element, takes 29.
-const KEY_ROOM: usize = 48;
-
-/// A comma, a line break and the longest indentation written in one copy.
-const BREAK: &[u8; 34] = b",\n                                ";
-
 impl<'w> PrettyWriter<'w> {
-    pub(super) fn new(out: &'w mut Vec<u8>, indent: &'w [u8]) -> Self {
-        let spaces_only = indent.iter().all(|&b| b == b' ');
-        PrettyWriter {
-            out,
-            indent,
-            spaces_only,
-        }
-    }
-
-    /// A line break (after a comma when `comma`), then the indentation of `depth` levels
-    /// below the first line. Inlined: a finding breaks two dozen lines.
-    #[inline]
-    fn break_line(&mut self, depth: usize, comma: bool) {
-        let spaces = self.indent.len() + 2 * depth;
-        if self.spaces_only && spaces <= BREAK.len() - 2 {
-            self.out
-                .extend_from_slice(&BREAK[usize::from(!comma)..2 + spaces]);
-            return;
-        }
-        if comma {
-            self.out.push(b',');
-        }
-        self.out.push(b'\n');
-        self.out.extend_from_slice(self.indent);
-        self.out.resize(self.out.len() + 2 * depth, b' ');
+    pub(super) fn new(out: &'w mut Vec<u8>, layout: &'w Layout) -> Self {
+        PrettyWriter { out, layout }
     }
 
     /// A line break, then the indentation of `depth` levels below the first line.
     fn line(&mut self, depth: usize) {
-        self.break_line(depth, false);
+        if depth < DEPTHS {
+            self.piece(depth);
+            return;
+        }
+        // Deeper than a finding's own objects: inside its data.
+        self.out.push(b'\n');
+        self.out.extend_from_slice(&self.layout.indent);
+        self.out.resize(self.out.len() + 2 * depth, b' ');
     }
 
-    /// `"name": ` on a line of its own (after a comma unless it is the first key); the
-    /// names are the report's own and need no escapes. Inlined, every call's name is a
-    /// constant: the comma, the break, the indentation and the name are put together in
-    /// one buffer and appended in one copy, not four (the keys, 17 a finding, were a third
-    /// of the JSON writer's instructions).
+    /// `"name": ` on a line of its own, `depth` levels in (after a comma unless it is the
+    /// first key of its object). Inlined, as is `piece`: a finding writes 40 pieces.
     #[inline(always)]
-    fn key(&mut self, depth: usize, name: &str, first: bool) {
-        let spaces = self.indent.len() + 2 * depth;
-        let end = 2 + spaces + 1 + name.len() + 3;
-        if self.spaces_only && end <= KEY_ROOM {
-            let mut text = [b' '; KEY_ROOM];
-            text[..2].copy_from_slice(b",\n");
-            text[2 + spaces] = b'"';
-            text[end - 3 - name.len()..end - 3].copy_from_slice(name.as_bytes());
-            text[end - 3..end].copy_from_slice(b"\": ");
-            self.out.extend_from_slice(&text[usize::from(first)..end]);
-            return;
-        }
-        self.break_line(depth, !first);
-        self.out.push(b'"');
-        self.out.extend_from_slice(name.as_bytes());
-        self.out.extend_from_slice(b"\": ");
+    fn key(&mut self, depth: usize, key: Key, first: bool) {
+        self.piece(DEPTHS + 2 * (depth * Key::ALL.len() + key as usize) + usize::from(first));
     }
 
-    /// A JSON string, escaped as serde_json escapes: `"`, `\` and control characters
-    /// (the short forms where JSON has one, else `\u00XX` in lowercase hex).
-    fn string(&mut self, text: &str) {
-        self.out.push(b'"');
-        let bytes = text.as_bytes();
-        if !needs_escapes(bytes) {
-            self.out.extend_from_slice(bytes);
-            self.out.push(b'"');
-            return;
-        }
-        let mut plain = 0;
-        for (i, &byte) in bytes.iter().enumerate() {
-            let short: &[u8] = match byte {
-                b'"' => b"\\\"",
-                b'\\' => b"\\\\",
-                b'\n' => b"\\n",
-                b'\r' => b"\\r",
-                b'\t' => b"\\t",
-                0x08 => b"\\b",
-                0x0c => b"\\f",
-                0x00..=0x1f => b"",
-                _ => continue,
-            };
-            self.out.extend_from_slice(&bytes[plain..i]);
-            plain = i + 1;
-            if short.is_empty() {
-                const HEX: &[u8; 16] = b"0123456789abcdef";
-                let code = [
-                    b'\\',
-                    b'u',
-                    b'0',
-                    b'0',
-                    HEX[usize::from(byte >> 4)],
-                    HEX[usize::from(byte & 0xf)],
-                ];
-                self.out.extend_from_slice(&code);
-            } else {
-                self.out.extend_from_slice(short);
+    /// The layout's piece `at`.
+    #[inline(always)]
+    fn piece(&mut self, at: usize) {
+        let layout = self.layout;
+        let piece = &layout.pieces[at];
+        match &layout.slots {
+            Some(slots) => {
+                let end = self.out.len() + piece.len();
+                self.out.extend_from_slice(&slots[at]);
+                self.out.truncate(end);
             }
+            None => self.out.extend_from_slice(piece),
         }
-        self.out.extend_from_slice(&bytes[plain..]);
-        self.out.push(b'"');
+    }
+
+    fn string(&mut self, text: &str) {
+        write_string(self.out, text);
     }
 
     fn optional_string(&mut self, text: Option<&str>) {
@@ -155,25 +216,8 @@ impl<'w> PrettyWriter<'w> {
         }
     }
 
-    /// A decimal, two digits at a time (a report writes four per position).
-    fn number(&mut self, mut n: u32) {
-        let mut digits = [0u8; 10];
-        let mut at = digits.len();
-        while n >= 100 {
-            let pair = 2 * (n % 100) as usize;
-            n /= 100;
-            at -= 2;
-            digits[at..at + 2].copy_from_slice(&DIGIT_PAIRS[pair..pair + 2]);
-        }
-        if n >= 10 {
-            at -= 2;
-            let pair = 2 * n as usize;
-            digits[at..at + 2].copy_from_slice(&DIGIT_PAIRS[pair..pair + 2]);
-        } else {
-            at -= 1;
-            digits[at] = b'0' + n as u8;
-        }
-        self.out.extend_from_slice(&digits[at..]);
+    fn number(&mut self, n: u32) {
+        write_number(self.out, n);
     }
 
     /// The file's name as a JSON string.
@@ -183,7 +227,7 @@ impl<'w> PrettyWriter<'w> {
                 Some((known, text)) if Arc::ptr_eq(known, file) => text,
                 _ => {
                     let mut text = Vec::new();
-                    PrettyWriter::new(&mut text, b"").string(&file.to_string_lossy());
+                    write_string(&mut text, &file.to_string_lossy());
                     &mut cached.insert((Arc::clone(file), text)).1
                 }
             };
@@ -193,15 +237,15 @@ impl<'w> PrettyWriter<'w> {
 
     /// The position's fields, first among the keys of the object at `depth`.
     fn position(&mut self, depth: usize, position: &Position, first: bool) {
-        self.key(depth, "file", first);
+        self.key(depth, Key::File, first);
         self.file(&position.file);
-        for (name, value) in [
-            ("line", position.line),
-            ("column", position.column),
-            ("end_line", position.end_line),
-            ("end_column", position.end_column),
+        for (key, value) in [
+            (Key::Line, position.line),
+            (Key::Column, position.column),
+            (Key::EndLine, position.end_line),
+            (Key::EndColumn, position.end_column),
         ] {
-            self.key(depth, name, false);
+            self.key(depth, key, false);
             self.number(value);
         }
     }
@@ -229,13 +273,13 @@ impl<'w> PrettyWriter<'w> {
 
     fn label(&mut self, depth: usize, label: &LocatedLabel) {
         self.position(depth, &label.position, true);
-        self.key(depth, "message", false);
+        self.key(depth, Key::Message, false);
         self.string(&label.message);
     }
 
     fn edit(&mut self, depth: usize, edit: &LocatedEdit) {
         self.position(depth, &edit.position, true);
-        self.key(depth, "replacement", false);
+        self.key(depth, Key::Replacement, false);
         self.string(&edit.replacement);
     }
 
@@ -297,37 +341,37 @@ impl<'w> PrettyWriter<'w> {
     /// The finding, its opening brace where the writer stands.
     pub(super) fn finding(&mut self, d: &Located) {
         self.out.push(b'{');
-        self.key(1, "rule", true);
+        self.key(1, Key::Rule, true);
         self.string(d.rule);
-        self.key(1, "severity", false);
+        self.key(1, Key::Severity, false);
         self.string(d.severity.as_str());
-        self.key(1, "message", false);
+        self.key(1, Key::Message, false);
         self.string(&d.message);
         self.position(1, &d.position, false);
-        self.key(1, "prim", false);
+        self.key(1, Key::Prim, false);
         self.optional_string(d.prim.as_deref());
-        self.key(1, "property", false);
+        self.key(1, Key::Property, false);
         self.optional_string(d.property.as_deref());
-        self.key(1, "labels", false);
+        self.key(1, Key::Labels, false);
         self.objects(1, &d.labels, |w, label| w.label(3, label));
-        self.key(1, "help", false);
+        self.key(1, Key::Help, false);
         self.optional_string(d.help.as_deref());
-        self.key(1, "fix", false);
+        self.key(1, Key::Fix, false);
         match &d.fix {
             None => self.out.extend_from_slice(b"null"),
             Some(fix) => {
                 self.out.push(b'{');
-                self.key(2, "applicability", true);
+                self.key(2, Key::Applicability, true);
                 self.string(fix.applicability.as_str());
-                self.key(2, "message", false);
+                self.key(2, Key::Message, false);
                 self.string(&fix.message);
-                self.key(2, "edits", false);
+                self.key(2, Key::Edits, false);
                 self.objects(2, &fix.edits, |w, edit| w.edit(4, edit));
                 self.line(1);
                 self.out.push(b'}');
             }
         }
-        self.key(1, "data", false);
+        self.key(1, Key::Data, false);
         match &d.data {
             None => self.out.extend_from_slice(b"null"),
             Some(data) => self.pretty(1, data.compact()),
@@ -337,28 +381,112 @@ impl<'w> PrettyWriter<'w> {
     }
 }
 
+/// A JSON string, escaped as serde_json escapes: `"`, `\` and control characters
+/// (the short forms where JSON has one, else `\u00XX` in lowercase hex).
+fn write_string(out: &mut Vec<u8>, text: &str) {
+    out.push(b'"');
+    let bytes = text.as_bytes();
+    if !needs_escapes(bytes) {
+        out.extend_from_slice(bytes);
+        out.push(b'"');
+        return;
+    }
+    let mut plain = 0;
+    for (i, &byte) in bytes.iter().enumerate() {
+        let short: &[u8] = match byte {
+            b'"' => b"\\\"",
+            b'\\' => b"\\\\",
+            b'\n' => b"\\n",
+            b'\r' => b"\\r",
+            b'\t' => b"\\t",
+            0x08 => b"\\b",
+            0x0c => b"\\f",
+            0x00..=0x1f => b"",
+            _ => continue,
+        };
+        out.extend_from_slice(&bytes[plain..i]);
+        plain = i + 1;
+        if short.is_empty() {
+            const HEX: &[u8; 16] = b"0123456789abcdef";
+            let code = [
+                b'\\',
+                b'u',
+                b'0',
+                b'0',
+                HEX[usize::from(byte >> 4)],
+                HEX[usize::from(byte & 0xf)],
+            ];
+            out.extend_from_slice(&code);
+        } else {
+            out.extend_from_slice(short);
+        }
+    }
+    out.extend_from_slice(&bytes[plain..]);
+    out.push(b'"');
+}
+
+/// A decimal, two digits at a time (a report writes four per position).
+fn write_number(out: &mut Vec<u8>, mut n: u32) {
+    let mut digits = [0u8; 10];
+    let len = n.checked_ilog10().map_or(1, |log| log as usize + 1);
+    let mut at = len;
+    while n >= 100 {
+        let pair = 2 * (n % 100) as usize;
+        n /= 100;
+        at -= 2;
+        digits[at..at + 2].copy_from_slice(&DIGIT_PAIRS[pair..pair + 2]);
+    }
+    if n >= 10 {
+        at -= 2;
+        let pair = 2 * n as usize;
+        digits[at..at + 2].copy_from_slice(&DIGIT_PAIRS[pair..pair + 2]);
+    } else {
+        at -= 1;
+        digits[at] = b'0' + n as u8;
+    }
+    // All ten bytes are copied, a few moves, and those past the number dropped.
+    let end = out.len() + len;
+    out.extend_from_slice(&digits);
+    out.truncate(end);
+}
+
 /// Whether any byte needs an escape. Most texts need none: a test over 16 bytes at a time
 /// without stopping early (which the compiler turns into vector instructions) says so at
 /// a fraction of a byte-by-byte scan. The bytes past the last whole 16 are tested as the
 /// last 16 (a short text padded with spaces), not one by one: that tail was most of the
 /// scan of a 60-byte message.
 fn needs_escapes(bytes: &[u8]) -> bool {
-    let escaped = |byte: u8| byte < 0x20 || byte == b'"' || byte == b'\\';
-    let any = |chunk: &[u8; 16]| chunk.iter().fold(false, |any, &byte| any | escaped(byte));
     let Some(last) = bytes.len().checked_sub(16) else {
         let mut padded = [b' '; 16];
         padded[..bytes.len()].copy_from_slice(bytes);
-        return any(&padded);
+        return any_escaped(&padded);
     };
-    let whole = bytes
-        .chunks_exact(16)
-        .any(|chunk| <&[u8; 16]>::try_from(chunk).is_ok_and(any));
-    whole || <&[u8; 16]>::try_from(&bytes[last..]).is_ok_and(any)
+    // Loops, not `Iterator::any`, which the compiler left a call per text.
+    for chunk in bytes.as_chunks::<16>().0 {
+        if any_escaped(chunk) {
+            return true;
+        }
+    }
+    for chunk in bytes[last..].as_chunks::<16>().0 {
+        if any_escaped(chunk) {
+            return true;
+        }
+    }
+    false
+}
+
+/// Whether any of 16 bytes needs an escape. Inlined: called as a function, the call
+/// cost more than the test.
+#[inline(always)]
+fn any_escaped(chunk: &[u8; 16]) -> bool {
+    chunk.iter().fold(false, |any, &byte| {
+        any | (byte < 0x20) | (byte == b'"') | (byte == b'\\')
+    })
 }
 
 #[cfg(test)]
 mod tests {
-    use super::{PrettyWriter, needs_escapes};
+    use super::{needs_escapes, write_number};
 
     #[test]
     fn numbers_are_written_in_decimal() {
@@ -370,7 +498,7 @@ mod tests {
         }
         for n in numbers {
             let mut out = Vec::new();
-            PrettyWriter::new(&mut out, b"").number(n);
+            write_number(&mut out, n);
             assert_eq!(String::from_utf8(out).unwrap(), n.to_string());
         }
     }
