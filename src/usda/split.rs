@@ -414,10 +414,23 @@ mod tests {
     }
 
     /// All the layers glued into large ones, nested and at the root, several times over:
-    /// the cuts fall between prims of all kinds, and the workers' reads are used.
+    /// the cuts fall between prims of all kinds, and the workers' reads are used. Only
+    /// layers that read without error in a prim of their own are glued: one error near the
+    /// top ends every read before a cut (the mutated layers below test errors), and which
+    /// layer comes first must not decide whether the workers are tested.
     #[test]
     fn glued_layers_read_the_same_in_chunks() {
-        let texts = layer_texts();
+        let reads = |text: &String| {
+            read_in_chunks(&glued(&[text.clone()], true), HeaderMode::Usda, 1)
+                .0
+                .is_ok()
+        };
+        let texts: Vec<String> = layer_texts().into_iter().filter(reads).collect();
+        assert!(
+            texts.len() >= 20,
+            "only {} layers read without error",
+            texts.len()
+        );
         let mut seeded = Seeded::new(0x2f6b_91a4_0c3d_e857);
         let mut used = 0;
         for round in 0..6 {
