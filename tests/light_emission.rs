@@ -152,7 +152,7 @@ fn ours(path: &Path) -> Vec<LightRecords> {
     let mut out = Vec::new();
     let mut dumped = dump["lights"].as_array().into_iter().flatten();
     for (id, prim) in stage.prims.iter().enumerate() {
-        let applied = registry.applied_schemas(&prim.type_name, &prim.api_schemas);
+        let applied = registry.applied_schemas(&prim.schema_type, &prim.api_schemas);
         if !applied.iter().any(|s| s == "LightAPI") {
             continue;
         }
@@ -175,13 +175,6 @@ fn ours(path: &Path) -> Vec<LightRecords> {
     }
     out
 }
-
-/// Layers where our composed stage is known to differ from usd-core for a reason
-/// outside the emission facts, with that reason; they are reported, not failed.
-const KNOWN_STAGE_DIFFERENCES: &[(&str, &str)] = &[(
-    "corpus/schema/light-types.usda",
-    "layer metadata `fallbackPrimTypes` is not applied by the composer yet",
-)];
 
 #[test]
 fn emission_agrees_with_usd_core_inputs_and_mpmath_products() {
@@ -208,13 +201,6 @@ fn emission_agrees_with_usd_core_inputs_and_mpmath_products() {
         let ours = ours(file);
         let theirs = record["lights"].as_array().cloned().unwrap_or_default();
         let name = file.display();
-        if let Some((_, why)) = KNOWN_STAGE_DIFFERENCES
-            .iter()
-            .find(|(known, _)| file.ends_with(known))
-        {
-            eprintln!("KNOWN DIFFERENCE, not compared: {name}: {why}");
-            continue;
-        }
         if ours.len() != theirs.len() {
             failures.push(format!(
                 "{name}: {} lights, usd-core {}",
