@@ -316,8 +316,9 @@ enum Release {
     /// Freed (a large set on a thread of its own).
     Free,
     /// Left to the process's exit, which follows the check: the system takes the memory
-    /// back at once, where freeing the model allocation by allocation costs 3.5% of the
-    /// instructions of a light-heavy check (clang's `-disable-free` does the same).
+    /// back at once, where freeing the model allocation by allocation costs 1.5% of the
+    /// instructions of a 10 MB light-heavy check and 3.5% of a 20 MB one (clang's
+    /// `-disable-free` does the same).
     AtExit,
 }
 
