@@ -421,9 +421,13 @@ mod tests {
     #[test]
     fn glued_layers_read_the_same_in_chunks() {
         let reads = |text: &String| {
-            read_in_chunks(&glued(&[text.clone()], true), HeaderMode::Usda, 1)
-                .0
-                .is_ok()
+            read_in_chunks(
+                &glued(std::slice::from_ref(text), true),
+                HeaderMode::Usda,
+                1,
+            )
+            .0
+            .is_ok()
         };
         let texts: Vec<String> = layer_texts().into_iter().filter(reads).collect();
         assert!(
