@@ -1073,10 +1073,9 @@ impl<'a> Stage<'a> {
             .iter()
             .find_map(|&(opinion, spec)| Some((opinion, spec, spec.default()?)))?;
         let type_name = spec.type_name()?;
-        let value = match self.slot_value(prim.opinions[opinion].layer, slot, type_name) {
-            Some(Value::Blocked) => None,
-            other => other,
-        };
+        let value = self
+            .unblocked_slot_value(prim.opinions[opinion].layer, slot, type_name)
+            .map(Cow::into_owned);
         Some(ResolvedValue {
             value,
             opinion,
@@ -1088,6 +1087,17 @@ impl<'a> Stage<'a> {
     pub fn slot_value(&self, layer: LayerId, slot: SlotRef, type_name: &str) -> Option<Value> {
         self.borrowed_slot_value(layer, slot, type_name)
             .map(Cow::into_owned)
+    }
+
+    /// A slot's value as a resolved default: None where it is blocked or does not read.
+    fn unblocked_slot_value<'v>(
+        &self,
+        layer: LayerId,
+        slot: SlotRef<'v>,
+        type_name: &str,
+    ) -> Option<Cow<'v, Value>> {
+        self.borrowed_slot_value(layer, slot, type_name)
+            .filter(|value| !matches!(**value, Value::Blocked))
     }
 
     /// [`Self::slot_value`] borrowed from the slot when it holds its value.
@@ -1143,8 +1153,7 @@ impl<'a> Stage<'a> {
             let spec = opinion.spec.property(name)?;
             Some((opinion.layer, spec, spec.default()?))
         })?;
-        self.borrowed_slot_value(layer, slot, spec.type_name()?)
-            .filter(|value| !matches!(**value, Value::Blocked))
+        self.unblocked_slot_value(layer, slot, spec.type_name()?)
     }
 
     /// `UsdGeomXformable::ComputeLocalToWorldTransform` at the default time; None for a
