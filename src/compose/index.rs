@@ -3240,6 +3240,13 @@ impl<'a> Indexer<'a> {
         }
         if plain.pseudo_root {
             self.site_child_names(plain.node.stack, &plain.node.path, &mut names, &mut seen);
+        } else if let [(_, spec)] = plain.specs[..] {
+            // One spec names each child once (the reader rejects a duplicate prim): no
+            // set is needed to keep the names unique.
+            names = spec.children.iter().map(|c| c.name.clone()).collect();
+            if let Some(order) = spec.name_children_order() {
+                names = reorder(names, order, &|s: &String| s.clone());
+            }
         } else {
             let sites = plain.specs.iter().rev();
             let sites = sites.map(|(_, spec)| (&spec.children[..], spec.name_children_order()));

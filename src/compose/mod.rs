@@ -496,9 +496,11 @@ impl<'a> Composed<'a> {
     fn opinions(&self, indexer: &Indexer<'a>) -> (Vec<Opinion<'a>>, Vec<NodeMap>) {
         match self {
             Composed::Plain(plain, _) => {
-                let (mut opinions, mut maps) = (Vec::new(), Vec::new());
                 // The root node: no inherit above it.
                 let specs = plain.contributing_specs();
+                // Sized once: grown from empty, these were half of a plain prim's opinions.
+                let mut opinions = Vec::with_capacity(specs.len());
+                let mut maps = Vec::with_capacity(1);
                 push_opinions(plain.node(), specs, false, &mut opinions, &mut maps);
                 (opinions, maps)
             }
@@ -1374,6 +1376,37 @@ mod tests {
         let stage = Stage::compose(&layers, root);
         let cycles = cycle_prims(&stage);
         assert_eq!(cycles, ["/Set"]);
+    }
+
+    /// Child order as usd-core 26.11 traverses this scene: a prim of one spec takes its
+    /// `reorder nameChildren` (the names it leaves out keep their place after the name
+    /// they follow), a prim of two specs the weaker one's names first, then the stronger
+    /// one's, then its order.
+    #[test]
+    fn children_follow_name_children_orders() {
+        let scene = Scene::new(
+            "name-children-order",
+            &[
+                (
+                    "root.usda",
+                    "#usda 1.0\n(\n    subLayers = [@./weak.usda@]\n)\n\
+                     def \"P\"\n{\n    reorder nameChildren = [\"B\", \"C\"]\n\
+                     def \"C\" {}\n    def \"A\" {}\n    def \"B\" {}\n}\n\
+                     over \"Q\"\n{\n    reorder nameChildren = [\"Z\", \"X\"]\n    def \"X\" {}\n}\n",
+                ),
+                (
+                    "weak.usda",
+                    "#usda 1.0\ndef \"Q\"\n{\n    def \"Y\" {}\n    def \"Z\" {}\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let paths: Vec<String> = stage.prims.iter().map(|p| p.path.text()).collect();
+        assert_eq!(
+            paths,
+            ["/Q", "/Q/Y", "/Q/Z", "/Q/X", "/P", "/P/B", "/P/C", "/P/A"]
+        );
     }
 
     #[test]
