@@ -19,69 +19,102 @@ pub struct ParseError {
 
 pub type PResult<T> = Result<T, ParseError>;
 
+/// Declares the grammar's reserved words once: their list (for [`KEYWORD_LENGTHS`]) and
+/// `is_listed_keyword`, a `match` on them, which compiles to a switch on the length and a
+/// few compares where a scan of the list would compare a word against all of them.
+macro_rules! keywords {
+    ($($word:literal,)*) => {
+        const KEYWORDS: [&str; [$($word),*].len()] = [$($word),*];
+
+        fn is_listed_keyword(word: &str) -> bool {
+            matches!(word, $($word)|*)
+        }
+    };
+}
+
+// Words the grammar reserves: never an identifier, always allowed as a name part.
+keywords! {
+    "add",
+    "def",
+    "doc",
+    "pre",
+    "rel",
+    "None",
+    "held",
+    "kind",
+    "loop",
+    "none",
+    "over",
+    "post",
+    "class",
+    "curve",
+    "reset",
+    "scale",
+    "append",
+    "bezier",
+    "config",
+    "custom",
+    "delete",
+    "linear",
+    "offset",
+    "repeat",
+    "sloped",
+    "spline",
+    "connect",
+    "default",
+    "hermite",
+    "payload",
+    "prepend",
+    "reorder",
+    "uniform",
+    "varying",
+    "inherits",
+    "variants",
+    "oscillate",
+    "relocates",
+    "rootPrims",
+    "subLayers",
+    "customData",
+    "dictionary",
+    "permission",
+    "properties",
+    "references",
+    "variantSet",
+    "displayUnit",
+    "specializes",
+    "timeSamples",
+    "variantSets",
+    "nameChildren",
+    "AnimationBlock",
+    "symmetryFunction",
+    "symmetryArguments",
+    "prefixSubstitutions",
+    "suffixSubstitutions",
+}
+
+/// For each first byte, a bit per length of the keywords that start with it: most
+/// identifiers (type names nearly all) are told apart from every keyword by one load.
+static KEYWORD_LENGTHS: [u32; 128] = {
+    let mut lengths = [0u32; 128];
+    let mut i = 0;
+    while i < KEYWORDS.len() {
+        let word = KEYWORDS[i].as_bytes();
+        lengths[word[0] as usize] |= 1 << word.len();
+        i += 1;
+    }
+    lengths
+};
+
 /// Words the grammar reserves: never an identifier, always allowed as a name part.
-/// A `match` compiles to a switch on the length and a few compares, where a table scan
-/// compared every identifier against all 56 words.
 pub fn is_keyword(word: &str) -> bool {
-    matches!(
-        word,
-        "add"
-            | "def"
-            | "doc"
-            | "pre"
-            | "rel"
-            | "None"
-            | "held"
-            | "kind"
-            | "loop"
-            | "none"
-            | "over"
-            | "post"
-            | "class"
-            | "curve"
-            | "reset"
-            | "scale"
-            | "append"
-            | "bezier"
-            | "config"
-            | "custom"
-            | "delete"
-            | "linear"
-            | "offset"
-            | "repeat"
-            | "sloped"
-            | "spline"
-            | "connect"
-            | "default"
-            | "hermite"
-            | "payload"
-            | "prepend"
-            | "reorder"
-            | "uniform"
-            | "varying"
-            | "inherits"
-            | "variants"
-            | "oscillate"
-            | "relocates"
-            | "rootPrims"
-            | "subLayers"
-            | "customData"
-            | "dictionary"
-            | "permission"
-            | "properties"
-            | "references"
-            | "variantSet"
-            | "displayUnit"
-            | "specializes"
-            | "timeSamples"
-            | "variantSets"
-            | "nameChildren"
-            | "AnimationBlock"
-            | "symmetryFunction"
-            | "symmetryArguments"
-            | "prefixSubstitutions"
-            | "suffixSubstitutions"
-    )
+    let Some(&first) = word.as_bytes().first() else {
+        return false;
+    };
+    let lengths = KEYWORD_LENGTHS
+        .get(usize::from(first))
+        .copied()
+        .unwrap_or(0);
+    word.len() < 32 && lengths & (1 << word.len()) != 0 && is_listed_keyword(word)
 }
 
 /// A number literal, classified the way usd-core's lexer stores it.
@@ -495,9 +528,9 @@ impl<'a> Cursor<'a> {
         self.error(self.pos, format!("expected {what}"))
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn keyword(&mut self, word: &str) -> bool {
-        if keyword_at(self.rest(), word) {
+        if self.at_keyword(word) {
             self.pos += word.len();
             true
         } else {
@@ -505,9 +538,10 @@ impl<'a> Cursor<'a> {
         }
     }
 
-    #[inline]
+    /// Most tries fail at the first byte: that test is inline, the rest a call.
+    #[inline(always)]
     pub fn at_keyword(&self, word: &str) -> bool {
-        keyword_at(self.rest(), word)
+        self.peek() == word.as_bytes().first().copied() && keyword_at(self.rest(), word)
     }
 
     fn block_comment(&mut self) -> PResult<bool> {
@@ -1246,6 +1280,10 @@ mod tests {
             "AnimationBlock",
             "config",
         ] {
+            assert!(is_keyword(word), "{word}");
+        }
+        // The first-byte and length table lets every listed word through.
+        for word in KEYWORDS {
             assert!(is_keyword(word), "{word}");
         }
         for word in [
