@@ -218,7 +218,7 @@ const EXACT_POWERS_OF_TEN: [f64; 23] = [
 /// path). None for anything else (inf, nan, long or huge literals, no literal, a
 /// malformed one): the scan and [`general_number_value`] take those.
 #[inline]
-fn short_number(bytes: &[u8]) -> Option<(NumberLiteral, usize)> {
+pub(super) fn short_number(bytes: &[u8]) -> Option<(NumberLiteral, usize)> {
     let negative = bytes.first() == Some(&b'-');
     let start = usize::from(negative);
     let mut mantissa = 0u64;

@@ -17,6 +17,9 @@
 //! over the byte after the run without another bounds-checked load; the byte loops read
 //! what the word scanners do not take (long runs, rare forms, the last bytes of the text).
 
+use std::cell::Cell;
+
+use super::lex::{NumberLiteral, number_value, short_number};
 use super::types::{Number, Scalar};
 
 /// What one number in the array must be.
@@ -215,42 +218,61 @@ fn list(bytes: &[u8], mut pos: usize, item: impl Item) -> Option<usize> {
     }
 }
 
+/// A real literal converted as it is scanned, into the cell: [`short_number`] reads the
+/// common forms in one pass (ending where [`real`] ends them), [`real`] then
+/// [`number_value`] the others. The same literals as [`Real`], converted as
+/// [`number_value`] converts each.
+#[derive(Clone, Copy)]
+struct ConvertedReal<'a>(&'a Cell<NumberLiteral>);
+
+impl Item for ConvertedReal<'_> {
+    #[inline(always)]
+    fn end(self, bytes: &[u8], pos: usize) -> Option<usize> {
+        if let Some((literal, len)) = short_number(bytes.get(pos..)?) {
+            self.0.set(literal);
+            return Some(pos + len);
+        }
+        let end = real(bytes, pos)?;
+        self.0
+            .set(number_value(std::str::from_utf8(&bytes[pos..end]).ok()?));
+        Some(end)
+    }
+}
+
 /// The numbers of one real tuple value (a vector or quaternion of `arity` <= 4 reals)
-/// whose `(` is at `start`, as byte ranges, and the tuple's end; None to hand it to the
+/// whose `(` is at `start`, converted, and the tuple's end; None to hand it to the
 /// general path (the same shapes as inside [`check`]).
-pub fn real_tuple(
-    bytes: &[u8],
-    start: usize,
-    arity: usize,
-) -> Option<([(usize, usize); 4], usize)> {
+pub fn real_tuple(bytes: &[u8], start: usize, arity: usize) -> Option<([NumberLiteral; 4], usize)> {
     if arity > 4 {
         return None;
     }
-    let mut numbers = [(0, 0); 4];
+    let literal = Cell::new(NumberLiteral::Unsigned(0));
+    let mut numbers = [NumberLiteral::Unsigned(0); 4];
     let mut count = 0;
-    let end = tuple(bytes, start, arity, Real, |from, to| {
-        numbers[count] = (from, to);
+    let end = tuple(bytes, start, arity, ConvertedReal(&literal), |_, _| {
+        numbers[count] = literal.get();
         count += 1;
     })?;
     Some((numbers, end))
 }
 
 /// The numbers of one real matrix value (`n` <= 4 rows of `n` reals, `((1, 0), (0, 1))`)
-/// whose `(` is at `start`, row-major as byte ranges, and the matrix's end; None to hand
+/// whose `(` is at `start`, row-major and converted, and the matrix's end; None to hand
 /// it to the general path (any other shape: a comment, a number among the rows).
-pub fn real_matrix(bytes: &[u8], start: usize, n: usize) -> Option<([(usize, usize); 16], usize)> {
+pub fn real_matrix(bytes: &[u8], start: usize, n: usize) -> Option<([NumberLiteral; 16], usize)> {
     if n > 4 || byte_at(bytes, start) != b'(' {
         return None;
     }
-    let mut numbers = [(0, 0); 16];
+    let literal = Cell::new(NumberLiteral::Unsigned(0));
+    let mut numbers = [NumberLiteral::Unsigned(0); 16];
     let mut count = 0;
     let mut pos = skip_multiline(bytes, start + 1);
     for row in 0..n {
         if row > 0 {
             pos = comma(bytes, pos)?;
         }
-        pos = tuple(bytes, pos, n, Real, |from, to| {
-            numbers[count] = (from, to);
+        pos = tuple(bytes, pos, n, ConvertedReal(&literal), |_, _| {
+            numbers[count] = literal.get();
             count += 1;
         })?;
     }

@@ -490,7 +490,7 @@ impl<'a> Cursor<'a> {
                 // Rows of doubles, as the general path stores a matrix's entries.
                 let n = scalar.dimensions()[0];
                 let (numbers, end) = numeric_array::real_matrix(bytes, self.pos, n)?;
-                let entries: [f64; 16] = self.reals(&numbers[..n * n], Precision::Double);
+                let entries: [f64; 16] = Self::reals(&numbers[..n * n], Precision::Double);
                 let value = Value::matrix(&entries[..n * n])?;
                 return Some(self.after_numbers(value, end));
             }
@@ -498,18 +498,18 @@ impl<'a> Cursor<'a> {
         };
         let (numbers, end) = numeric_array::real_tuple(bytes, self.pos, arity)?;
         // On the stack: a half or float vector is then held in place without an allocation.
-        let reals: [f64; 4] = self.reals(&numbers[..arity], precision);
+        let reals: [f64; 4] = Self::reals(&numbers[..arity], precision);
         let value = Value::vector(&reals[..arity], precision)?;
         Some(self.after_numbers(value, end))
     }
 
-    /// The number literals at these byte ranges, each read as f64 and rounded to
-    /// `precision`, as the general path converts a real.
+    /// These number literals, each read as f64 and rounded to `precision`, as the general
+    /// path converts a real.
     #[inline(always)]
-    fn reals<const N: usize>(&self, numbers: &[(usize, usize)], precision: Precision) -> [f64; N] {
+    fn reals<const N: usize>(numbers: &[NumberLiteral], precision: Precision) -> [f64; N] {
         let mut reals = [0.0; N];
-        for (real, &(from, to)) in reals.iter_mut().zip(numbers) {
-            *real = precision.round(literal_f64(number_value(&self.src[from..to])));
+        for (real, &number) in reals.iter_mut().zip(numbers) {
+            *real = precision.round(literal_f64(number));
         }
         reals
     }
@@ -880,6 +880,18 @@ mod tests {
             ("float3", "(1, 2, -nan)"),
             ("float3", "(1, 2, +3)"),
             ("float3", "(1 2 3)"),
+            // Converted as scanned: the one-pass forms and the literals it leaves to the
+            // general conversion (long mantissas, long exponents), and what may follow.
+            ("double3", "(1e5, -2.5E-3, 7e+22)"),
+            (
+                "double3",
+                "(0.30000001192092896, 9007199254740993, 1e00005)",
+            ),
+            ("double3", "(1.5.3, 2, 3)"),
+            ("double3", "(1e5x, 2, 3)"),
+            ("double3", "(1e, 2, 3)"),
+            ("double3", "(-, 2, 3)"),
+            ("float3", "(-.5, 5.e1, 00012)"),
         ] {
             assert_fast_path_matches_general(ty, text);
         }
@@ -929,6 +941,7 @@ mod tests {
             ("matrix2d", "((1, 2) (3, 4))"),
             ("matrix2d", "((1, 2), ((3, 4)))"),
             ("matrix2d", "((1, 2), (3, 4)"),
+            ("matrix2d", "((1e5, 0.30000001192092896), (1e00005, -7E-3))"),
         ] {
             assert_fast_path_matches_general(ty, text);
         }
