@@ -371,8 +371,31 @@ impl PropertyKey {
 
     /// Whether its type name is written `type_name` (None: a relationship).
     fn has_type(&self, type_name: Option<&str>) -> bool {
-        self.0.type_name.as_deref() == type_name
+        match (self.0.type_name.as_deref(), type_name) {
+            (Some(own), Some(written)) => same_short_text(own.as_bytes(), written.as_bytes()),
+            (own, written) => own.is_none() && written.is_none(),
+        }
     }
+}
+
+/// `a == b`, for texts as short as type names (`float`, `color3f`), by two loads of
+/// fixed size that may overlap instead of a `memcmp` call, which costs more than the
+/// compare of a few bytes.
+#[inline(always)]
+fn same_short_text(a: &[u8], b: &[u8]) -> bool {
+    let n = a.len();
+    if n != b.len() {
+        return false;
+    }
+    if (4..=8).contains(&n) {
+        return a.first_chunk::<4>() == b.first_chunk::<4>()
+            && a.last_chunk::<4>() == b.last_chunk::<4>();
+    }
+    if (8..=16).contains(&n) {
+        return a.first_chunk::<8>() == b.first_chunk::<8>()
+            && a.last_chunk::<8>() == b.last_chunk::<8>();
+    }
+    a == b
 }
 
 /// A multiply-rotate hash over eight bytes at a time (the FxHash scheme): names are short
@@ -587,6 +610,22 @@ impl NameTable {
 mod tests {
     use super::*;
     use crate::usda::types::Scalar;
+
+    /// The compare by overlapping loads is `==` on texts of every length up to past its
+    /// widest load, equal or differing in any one byte or in length.
+    #[test]
+    fn short_texts_compare_as_equal_texts_do() {
+        for n in 0..20 {
+            let text: Vec<u8> = (0..n).map(|i| b'a' + i as u8).collect();
+            assert!(same_short_text(&text, &text.clone()), "{n}");
+            for at in 0..n {
+                let mut other = text.clone();
+                other[at] = b'_';
+                assert!(!same_short_text(&text, &other), "{n} at {at}");
+            }
+            assert!(!same_short_text(&text, &text[..n.saturating_sub(1)]) || n == 0);
+        }
+    }
 
     #[test]
     fn equal_texts_share_one_allocation() {
