@@ -582,20 +582,29 @@ pub struct PropertyExtras {
 
 impl PropertyExtras {
     /// The box of what a statement authored, or None when there is nothing to hold.
-    #[inline]
+    /// The test is inline (nearly every statement has nothing): its parts are moved into a
+    /// call only to be boxed.
+    #[inline(always)]
     pub(crate) fn boxed(
         fields: Fields,
         time_samples: Option<Spanned<Vec<TimeSample>>>,
         connections: Option<ListOp<String>>,
     ) -> Option<Box<Self>> {
         let nothing = fields.entries.is_empty() && time_samples.is_none() && connections.is_none();
-        (!nothing).then(|| {
-            Box::new(PropertyExtras {
-                fields,
-                time_samples,
-                connections,
-                ..PropertyExtras::default()
-            })
+        (!nothing).then(|| Self::new_boxed(fields, time_samples, connections))
+    }
+
+    #[inline(never)]
+    fn new_boxed(
+        fields: Fields,
+        time_samples: Option<Spanned<Vec<TimeSample>>>,
+        connections: Option<ListOp<String>>,
+    ) -> Box<Self> {
+        Box::new(PropertyExtras {
+            fields,
+            time_samples,
+            connections,
+            ..PropertyExtras::default()
         })
     }
 }
