@@ -502,12 +502,13 @@ impl<'a> Cursor<'a> {
         self.src.as_bytes().get(self.pos).copied()
     }
 
-    #[inline]
+    /// Inline wherever it is used: `s` is a constant there, so this is a compare or two.
+    #[inline(always)]
     pub fn at(&self, s: &str) -> bool {
         starts_with(self.rest(), s)
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn eat(&mut self, s: &str) -> bool {
         if self.at(s) {
             self.pos += s.len();
@@ -605,9 +606,30 @@ impl<'a> Cursor<'a> {
         }
     }
 
+    /// A single space before an identifier or digit: all the padding there is here, told
+    /// without the padding loop (`float inputs:intensity`, `uniform token`).
+    #[inline(always)]
+    pub fn at_lone_space(&self) -> bool {
+        let bytes = self.src.as_bytes();
+        bytes.get(self.pos) == Some(&b' ')
+            && bytes
+                .get(self.pos + 1)
+                .is_some_and(|&b| b.is_ascii_alphanumeric() || b == b'_')
+    }
+
     /// TokenSeparator: /* */ comments, then at least one space or tab, then inline padding.
+    /// The usual lone space inline, other padding in a call.
+    #[inline(always)]
     pub fn token_sep(&mut self) -> PResult<bool> {
-        // Nearly always a space: no comment to try first.
+        if self.at_lone_space() {
+            self.pos += 1;
+            return Ok(true);
+        }
+        self.padded_token_sep()
+    }
+
+    fn padded_token_sep(&mut self) -> PResult<bool> {
+        // Spaces or tabs (more than the lone space): no comment to try first.
         if matches!(self.peek(), Some(b' ' | b'\t')) {
             self.inline_pad()?;
             return Ok(true);
@@ -624,8 +646,9 @@ impl<'a> Cursor<'a> {
     }
 
     /// Assignment: '=' with inline padding around it.
+    #[inline(always)]
     pub fn assignment(&mut self) -> PResult<bool> {
-        // ` = ` before a value (nearly every one): no padding loops.
+        // ` = ` before a value (nearly every one): inline, no padding loops.
         let bytes = self.src.as_bytes();
         if bytes.get(self.pos..self.pos + 3) == Some(b" = ")
             && !matches!(bytes.get(self.pos + 3), Some(b' ' | b'\t' | b'/'))
@@ -633,6 +656,10 @@ impl<'a> Cursor<'a> {
             self.pos += 3;
             return Ok(true);
         }
+        self.padded_assignment()
+    }
+
+    fn padded_assignment(&mut self) -> PResult<bool> {
         let start = self.pos;
         self.inline_pad()?;
         if self.eat("=") {

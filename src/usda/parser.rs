@@ -875,19 +875,16 @@ impl<'a> Reader<'a> {
                 return Ok(true);
             }
         }
-        if let Some(property) = self.property_spec(path)? {
+        if self.property_spec(path)? {
             self.singleline_pad()?;
             if !self.statement_separator() {
+                // Not a whole statement: the prim's items end before it.
+                self.properties.pop();
                 return Ok(false);
             }
             let mut properties = std::mem::take(&mut self.properties);
-            let added = self.add_property(
-                &mut properties,
-                first_property,
-                &mut seen.properties,
-                property,
-                path,
-            );
+            let added =
+                self.add_property(&mut properties, first_property, &mut seen.properties, path);
             self.properties = properties;
             added?;
             return Ok(true);
@@ -952,16 +949,19 @@ impl<'a> Reader<'a> {
     /// Values a statement authors on a spec of the other kind are stored by usd-core but
     /// are not part of that spec's facts, so they are dropped here.
     ///
-    /// The prim's properties so far are `properties[first..]`.
+    /// The prim's properties so far are `properties[first..]`, the last of them the new
+    /// statement's (read in place): it stays there unless it repeats an earlier one.
     fn add_property(
         &self,
         properties: &mut Vec<PropertySpec>,
         first: usize,
         slots: &mut HashMap<Name, usize>,
-        new: PropertySpec,
         path: &SpecPath,
     ) -> PResult<()> {
-        let own = &properties[first..];
+        let Some((new, earlier)) = properties.split_last() else {
+            return Ok(());
+        };
+        let own = &earlier[first..];
         let repeated = if own.len() < SeenNames::SCANNED_PROPERTIES {
             // Names of one read are interned: the same text is the same allocation.
             own.iter()
@@ -977,13 +977,16 @@ impl<'a> Reader<'a> {
             }
             slots.get(new.interned_name()).copied()
         };
-        let Some(existing) = repeated.and_then(|i| properties.get_mut(i)) else {
+        let Some(repeated) = repeated else {
             if !slots.is_empty() {
-                slots.insert(new.interned_name().clone(), properties.len());
+                slots.insert(new.interned_name().clone(), earlier.len());
             }
-            properties.push(new);
             return Ok(());
         };
+        let Some(new) = properties.pop() else {
+            return Ok(());
+        };
+        let existing = &mut properties[repeated];
         let at = new.name_start();
         existing.set_custom(existing.custom() || new.custom());
         let existing_kind = if existing.is_attribute() {
@@ -1092,37 +1095,47 @@ impl<'a> Reader<'a> {
     }
 
     /// PropertySpec = AttributeSpec | RelationshipSpec | list-op connect / targets.
-    fn property_spec(&mut self, prim_path: &SpecPath) -> PResult<Option<PropertySpec>> {
+    /// The spec read is pushed onto `self.properties` (true): one move of the record
+    /// from the statement reader, not one through each caller's result.
+    fn property_spec(&mut self, prim_path: &SpecPath) -> PResult<bool> {
         let save = self.pos;
         if let Some(p) = self.attribute_spec(prim_path, None)? {
-            return Ok(Some(p));
+            self.properties.push(p);
+            return Ok(true);
         }
         self.c.pos = save;
         if let Some(p) = self.relationship_spec(prim_path, None)? {
-            return Ok(Some(p));
+            self.properties.push(p);
+            return Ok(true);
         }
         self.c.pos = save;
         let Some(word) = self.base_identifier() else {
-            return Ok(None);
+            return Ok(false);
         };
         let Some(kind) = listop_kind(word) else {
             self.c.pos = save;
-            return Ok(None);
+            return Ok(false);
         };
         if !self.token_sep()? {
             self.c.pos = save;
-            return Ok(None);
+            return Ok(false);
         }
         let after = self.pos;
         if self.relationship_type()?.is_some() {
             self.c.pos = after;
             return match self.relationship_spec(prim_path, Some((kind, save)))? {
-                Some(p) => Ok(Some(p)),
+                Some(p) => {
+                    self.properties.push(p);
+                    Ok(true)
+                }
                 None => self.expected("a relationship name"),
             };
         }
         match self.attribute_spec(prim_path, Some((kind, save)))? {
-            Some(p) => Ok(Some(p)),
+            Some(p) => {
+                self.properties.push(p);
+                Ok(true)
+            }
             None => self.expected("an attribute declaration and '.connect'"),
         }
     }
@@ -1157,7 +1170,10 @@ impl<'a> Reader<'a> {
             return Ok(None);
         }
         let base_end = self.pos;
-        self.inline_pad()?;
+        // Nearly always one space and the name: no `[]` and no padding loop to try.
+        if !self.at_lone_space() {
+            self.inline_pad()?;
+        }
         let src = self.c.src;
         let type_name = if self.eat("[") {
             self.inline_pad()?;
@@ -1197,7 +1213,11 @@ impl<'a> Reader<'a> {
         let (mut time_samples, mut connections) = (None, None);
         let mut fields = Fields::default();
         let dot_save = self.pos;
-        self.inline_pad()?;
+        // ` = ` (nearly every statement) is no `.timeSamples` or `.connect`: no padding loop.
+        let bytes = src.as_bytes();
+        if bytes.get(self.pos..self.pos + 3) != Some(b" = ") {
+            self.inline_pad()?;
+        }
         if self.eat(".") {
             self.inline_pad()?;
             if self.keyword("timeSamples") {
@@ -1227,13 +1247,16 @@ impl<'a> Reader<'a> {
                 default = Some(self.attribute_default(ty)?);
             }
             let meta_save = self.pos;
-            self.inline_pad()?;
-            if self.at("(") {
-                let property_path = SpecPath::Property(prim_path, name);
-                self.metadata_block(SpecKind::Attribute, &mut fields, None, &property_path)?;
+            // Nearly every statement ends here: no padding loop before its line end.
+            if !matches!(self.peek(), Some(b'\n' | b'\r')) {
                 self.inline_pad()?;
-            } else {
-                self.c.pos = meta_save;
+                if self.at("(") {
+                    let property_path = SpecPath::Property(prim_path, name);
+                    self.metadata_block(SpecKind::Attribute, &mut fields, None, &property_path)?;
+                    self.inline_pad()?;
+                } else {
+                    self.c.pos = meta_save;
+                }
             }
         }
         let statement = span(start, self.pos);
@@ -1271,6 +1294,7 @@ impl<'a> Reader<'a> {
         self.value_slot(ty)
     }
 
+    #[inline]
     fn value_slot(&mut self, ty: Option<ValueType>) -> PResult<ValueSlot> {
         let start = self.pos;
         let value = self.cur().attribute_value(ty)?;
@@ -1291,8 +1315,10 @@ impl<'a> Reader<'a> {
                 Ok(()) => Ok(()),
                 Err(message) => self.error(at, format!("invalid path expression: {message}")),
             },
+            // Only these items can hold one: no call for every token of an array.
             Value::Array(items) => items
                 .iter()
+                .filter(|v| matches!(v, Value::PathExpression(_) | Value::Array(_)))
                 .try_for_each(|v| self.check_path_expressions(v, at)),
             _ => Ok(()),
         }
@@ -3027,6 +3053,7 @@ fn is_display_unit(unit: &str) -> bool {
 impl Cursor<'_> {
     /// An attribute value of a known type (large numeric arrays deferred), or, for a type
     /// usd-core does not know, an untyped value.
+    #[inline]
     fn attribute_value(&mut self, ty: Option<ValueType>) -> PResult<AuthoredValue> {
         let Some(ty) = ty else {
             return match self.untyped_value()? {
