@@ -3229,20 +3229,25 @@ mod tests {
             let attributes: String = (0..count)
                 .map(|i| format!("    float a{i} = {i}\n"))
                 .collect();
+            // An early one, and the last (found by the table once the prim is long).
+            let last = count - 1;
             let text = format!(
-                "#usda 1.0\ndef \"A\"\n{{\n{attributes}    float a1.timeSamples = {{ 1: 5 }}\n}}\n"
+                "#usda 1.0\ndef \"A\"\n{{\n{attributes}    float a1.timeSamples = {{ 1: 5 }}\n    \
+                 float a{last}.timeSamples = {{ 1: 6 }}\n}}\n"
             );
             let layer = parse_layer(&text, HeaderMode::Usda).expect("a valid layer");
             let prim = &layer.root_prims[0];
             assert_eq!(prim.properties.len(), count, "{count}");
-            let merged = prim.property("a1").expect("a1");
-            let PropertyKind::Attribute { default, .. } = &merged.kind else {
-                panic!("a1 is an attribute");
-            };
-            assert!(
-                default.is_some() && merged.time_samples().is_some(),
-                "{count}: {merged:?}"
-            );
+            for name in ["a1".to_string(), format!("a{last}")] {
+                let merged = prim.property(&name).expect("merged");
+                let PropertyKind::Attribute { default, .. } = &merged.kind else {
+                    panic!("{name} is an attribute");
+                };
+                assert!(
+                    default.is_some() && merged.time_samples().is_some(),
+                    "{count}: {merged:?}"
+                );
+            }
         }
     }
 
