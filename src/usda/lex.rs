@@ -19,69 +19,102 @@ pub struct ParseError {
 
 pub type PResult<T> = Result<T, ParseError>;
 
+/// Declares the grammar's reserved words once: their list (for [`KEYWORD_LENGTHS`]) and
+/// `is_listed_keyword`, a `match` on them, which compiles to a switch on the length and a
+/// few compares where a scan of the list would compare a word against all of them.
+macro_rules! keywords {
+    ($($word:literal,)*) => {
+        const KEYWORDS: [&str; [$($word),*].len()] = [$($word),*];
+
+        fn is_listed_keyword(word: &str) -> bool {
+            matches!(word, $($word)|*)
+        }
+    };
+}
+
+// Words the grammar reserves: never an identifier, always allowed as a name part.
+keywords! {
+    "add",
+    "def",
+    "doc",
+    "pre",
+    "rel",
+    "None",
+    "held",
+    "kind",
+    "loop",
+    "none",
+    "over",
+    "post",
+    "class",
+    "curve",
+    "reset",
+    "scale",
+    "append",
+    "bezier",
+    "config",
+    "custom",
+    "delete",
+    "linear",
+    "offset",
+    "repeat",
+    "sloped",
+    "spline",
+    "connect",
+    "default",
+    "hermite",
+    "payload",
+    "prepend",
+    "reorder",
+    "uniform",
+    "varying",
+    "inherits",
+    "variants",
+    "oscillate",
+    "relocates",
+    "rootPrims",
+    "subLayers",
+    "customData",
+    "dictionary",
+    "permission",
+    "properties",
+    "references",
+    "variantSet",
+    "displayUnit",
+    "specializes",
+    "timeSamples",
+    "variantSets",
+    "nameChildren",
+    "AnimationBlock",
+    "symmetryFunction",
+    "symmetryArguments",
+    "prefixSubstitutions",
+    "suffixSubstitutions",
+}
+
+/// For each first byte, a bit per length of the keywords that start with it: most
+/// identifiers (type names nearly all) are told apart from every keyword by one load.
+static KEYWORD_LENGTHS: [u32; 128] = {
+    let mut lengths = [0u32; 128];
+    let mut i = 0;
+    while i < KEYWORDS.len() {
+        let word = KEYWORDS[i].as_bytes();
+        lengths[word[0] as usize] |= 1 << word.len();
+        i += 1;
+    }
+    lengths
+};
+
 /// Words the grammar reserves: never an identifier, always allowed as a name part.
-/// A `match` compiles to a switch on the length and a few compares, where a table scan
-/// compared every identifier against all 56 words.
 pub fn is_keyword(word: &str) -> bool {
-    matches!(
-        word,
-        "add"
-            | "def"
-            | "doc"
-            | "pre"
-            | "rel"
-            | "None"
-            | "held"
-            | "kind"
-            | "loop"
-            | "none"
-            | "over"
-            | "post"
-            | "class"
-            | "curve"
-            | "reset"
-            | "scale"
-            | "append"
-            | "bezier"
-            | "config"
-            | "custom"
-            | "delete"
-            | "linear"
-            | "offset"
-            | "repeat"
-            | "sloped"
-            | "spline"
-            | "connect"
-            | "default"
-            | "hermite"
-            | "payload"
-            | "prepend"
-            | "reorder"
-            | "uniform"
-            | "varying"
-            | "inherits"
-            | "variants"
-            | "oscillate"
-            | "relocates"
-            | "rootPrims"
-            | "subLayers"
-            | "customData"
-            | "dictionary"
-            | "permission"
-            | "properties"
-            | "references"
-            | "variantSet"
-            | "displayUnit"
-            | "specializes"
-            | "timeSamples"
-            | "variantSets"
-            | "nameChildren"
-            | "AnimationBlock"
-            | "symmetryFunction"
-            | "symmetryArguments"
-            | "prefixSubstitutions"
-            | "suffixSubstitutions"
-    )
+    let Some(&first) = word.as_bytes().first() else {
+        return false;
+    };
+    let lengths = KEYWORD_LENGTHS
+        .get(usize::from(first))
+        .copied()
+        .unwrap_or(0);
+    word.len() < 32 && lengths & (1 << word.len()) != 0 && is_listed_keyword(word)
 }
 
 /// A number literal, classified the way usd-core's lexer stores it.
@@ -185,7 +218,7 @@ const EXACT_POWERS_OF_TEN: [f64; 23] = [
 /// path). None for anything else (inf, nan, long or huge literals, no literal, a
 /// malformed one): the scan and [`general_number_value`] take those.
 #[inline]
-fn short_number(bytes: &[u8]) -> Option<(NumberLiteral, usize)> {
+pub(super) fn short_number(bytes: &[u8]) -> Option<(NumberLiteral, usize)> {
     let negative = bytes.first() == Some(&b'-');
     let start = usize::from(negative);
     let mut mantissa = 0u64;
@@ -469,12 +502,13 @@ impl<'a> Cursor<'a> {
         self.src.as_bytes().get(self.pos).copied()
     }
 
-    #[inline]
+    /// Inline wherever it is used: `s` is a constant there, so this is a compare or two.
+    #[inline(always)]
     pub fn at(&self, s: &str) -> bool {
         starts_with(self.rest(), s)
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn eat(&mut self, s: &str) -> bool {
         if self.at(s) {
             self.pos += s.len();
@@ -495,9 +529,9 @@ impl<'a> Cursor<'a> {
         self.error(self.pos, format!("expected {what}"))
     }
 
-    #[inline]
+    #[inline(always)]
     pub fn keyword(&mut self, word: &str) -> bool {
-        if keyword_at(self.rest(), word) {
+        if self.at_keyword(word) {
             self.pos += word.len();
             true
         } else {
@@ -505,9 +539,10 @@ impl<'a> Cursor<'a> {
         }
     }
 
-    #[inline]
+    /// Most tries fail at the first byte: that test is inline, the rest a call.
+    #[inline(always)]
     pub fn at_keyword(&self, word: &str) -> bool {
-        keyword_at(self.rest(), word)
+        self.peek() == word.as_bytes().first().copied() && keyword_at(self.rest(), word)
     }
 
     fn block_comment(&mut self) -> PResult<bool> {
@@ -571,9 +606,30 @@ impl<'a> Cursor<'a> {
         }
     }
 
+    /// A single space before an identifier or digit: all the padding there is here, told
+    /// without the padding loop (`float inputs:intensity`, `uniform token`).
+    #[inline(always)]
+    pub fn at_lone_space(&self) -> bool {
+        let bytes = self.src.as_bytes();
+        bytes.get(self.pos) == Some(&b' ')
+            && bytes
+                .get(self.pos + 1)
+                .is_some_and(|&b| b.is_ascii_alphanumeric() || b == b'_')
+    }
+
     /// TokenSeparator: /* */ comments, then at least one space or tab, then inline padding.
+    /// The usual lone space inline, other padding in a call.
+    #[inline(always)]
     pub fn token_sep(&mut self) -> PResult<bool> {
-        // Nearly always a space: no comment to try first.
+        if self.at_lone_space() {
+            self.pos += 1;
+            return Ok(true);
+        }
+        self.padded_token_sep()
+    }
+
+    fn padded_token_sep(&mut self) -> PResult<bool> {
+        // Spaces or tabs (more than the lone space): no comment to try first.
         if matches!(self.peek(), Some(b' ' | b'\t')) {
             self.inline_pad()?;
             return Ok(true);
@@ -590,8 +646,9 @@ impl<'a> Cursor<'a> {
     }
 
     /// Assignment: '=' with inline padding around it.
+    #[inline(always)]
     pub fn assignment(&mut self) -> PResult<bool> {
-        // ` = ` before a value (nearly every one): no padding loops.
+        // ` = ` before a value (nearly every one): inline, no padding loops.
         let bytes = self.src.as_bytes();
         if bytes.get(self.pos..self.pos + 3) == Some(b" = ")
             && !matches!(bytes.get(self.pos + 3), Some(b' ' | b'\t' | b'/'))
@@ -599,6 +656,10 @@ impl<'a> Cursor<'a> {
             self.pos += 3;
             return Ok(true);
         }
+        self.padded_assignment()
+    }
+
+    fn padded_assignment(&mut self) -> PResult<bool> {
         let start = self.pos;
         self.inline_pad()?;
         if self.eat("=") {
@@ -1246,6 +1307,10 @@ mod tests {
             "AnimationBlock",
             "config",
         ] {
+            assert!(is_keyword(word), "{word}");
+        }
+        // The first-byte and length table lets every listed word through.
+        for word in KEYWORDS {
             assert!(is_keyword(word), "{word}");
         }
         for word in [
