@@ -189,8 +189,13 @@ type CollectionKey = (usize, String);
 /// instance name: an id has few collections, so a lookup hashes one integer and compares
 /// a name or two, and builds no key (every light asks for its collections several times).
 /// Hashed with the reader's fast hash: the keys are the stage's own, so there is no
-/// flooding to defend against.
-type Cache<T> = Mutex<HashMap<usize, Vec<(String, Arc<T>)>, BuildHasherDefault<NameHasher>>>;
+/// flooding to defend against. Each answer is a slot that one thread fills while any other
+/// asking for it waits: the linking rules walk the collections in the same order on both
+/// threads, and answers computed outside any lock were computed twice, a third of them.
+type Cache<T> = Mutex<HashMap<usize, Vec<(String, Slot<T>)>, BuildHasherDefault<NameHasher>>>;
+
+/// One cached answer, filled once.
+type Slot<T> = Arc<OnceLock<Arc<T>>>;
 
 /// Collection facts over one composed stage. Cheap to create; queries are
 /// built on first use and cached.
@@ -1087,10 +1092,6 @@ fn rule_map_includes(rules: &BTreeMap<String, PathRule>, path: &str) -> bool {
     false
 }
 
-/// A cache's lock; a panic elsewhere leaves the cache usable (entries are
-/// only ever inserted whole).
-/// The answer cached under `key`, else computed (outside the lock: it may ask for other
-/// collections' answers) and cached.
 /// The instance name of an applied `CollectionAPI:NAME` entry (`split_schema_instance`
 /// with the schema compared in place: every light asks for its collections many times).
 fn collection_instance(schema: &str) -> Option<&str> {
@@ -1100,36 +1101,53 @@ fn collection_instance(schema: &str) -> Option<&str> {
         .filter(|instance| !instance.is_empty())
 }
 
+/// The answer cached under `id` and `name`, else computed and cached. Computed outside
+/// the cache's lock (it may ask for other collections' answers, never this cache's: no
+/// two threads can wait on each other), while another thread asking for the same answer
+/// waits for it.
 fn cached<T>(cache: &Cache<T>, id: usize, name: &str, compute: impl FnOnce() -> T) -> Arc<T> {
-    if let Some(answer) = cached_answer(cache, id, name) {
-        return answer;
-    }
-    keep(cache, id, name, Arc::new(compute()))
+    let slot = match slot(cache, id, name) {
+        Ok(answer) => return answer,
+        Err(slot) => slot,
+    };
+    Arc::clone(slot.get_or_init(|| Arc::new(compute())))
 }
 
-/// Caches `answer` under `id` and `name`, unless another thread has cached one meanwhile
-/// (the same): gives the one cached.
+/// Caches `answer` under `id` and `name`, unless an answer (the same) is cached already:
+/// gives the one cached.
 fn keep<T>(cache: &Cache<T>, id: usize, name: &str, answer: Arc<T>) -> Arc<T> {
-    let mut cache = lock(cache);
-    let answers = cache.entry(id).or_default();
-    match answers.iter().find(|(cached, _)| cached == name) {
-        Some((_, cached)) => Arc::clone(cached),
-        None => {
-            answers.push((name.to_owned(), Arc::clone(&answer)));
-            answer
-        }
+    match slot(cache, id, name) {
+        Ok(cached) => cached,
+        Err(slot) => Arc::clone(slot.get_or_init(|| answer)),
     }
 }
 
-/// The answer cached under `id` and `name`, if any.
+/// The answer cached under `id` and `name`, if any is there yet.
 fn cached_answer<T>(cache: &Cache<T>, id: usize, name: &str) -> Option<Arc<T>> {
     lock(cache)
         .get(&id)?
         .iter()
         .find(|(cached, _)| cached == name)
-        .map(|(_, answer)| Arc::clone(answer))
+        .and_then(|(_, slot)| slot.get().map(Arc::clone))
 }
 
+/// The answer under `id` and `name` when it is there (Ok), else its slot, added empty when
+/// there is none yet.
+fn slot<T>(cache: &Cache<T>, id: usize, name: &str) -> Result<Arc<T>, Slot<T>> {
+    let mut cache = lock(cache);
+    let slots = cache.entry(id).or_default();
+    let slot = match slots.iter().find(|(cached, _)| cached == name) {
+        Some((_, slot)) => slot,
+        None => {
+            slots.push((name.to_owned(), Slot::default()));
+            &slots[slots.len() - 1].1
+        }
+    };
+    slot.get().map(Arc::clone).ok_or_else(|| Arc::clone(slot))
+}
+
+/// A cache's lock; a panic elsewhere leaves the cache usable (a slot is only ever filled
+/// whole).
 fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
     mutex
         .lock()
