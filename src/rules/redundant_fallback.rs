@@ -60,19 +60,31 @@ fn delete_statement(text: &str, spec: &PropertySpec) -> Option<Span> {
         return None;
     }
     let (start, end) = (spec.span.start as usize, spec.span.end as usize);
-    let line_start = text.get(..start)?.rfind('\n').map_or(0, |i| i + 1);
+    // Byte by byte: the newlines are a line's indentation away, nearer than a vectorised
+    // search pays for (10^5 findings on the light-heavy bench).
+    let line_start = text
+        .get(..start)?
+        .bytes()
+        .rposition(|b| b == b'\n')
+        .map_or(0, |i| i + 1);
     let line_end = text
         .get(end..)?
-        .find('\n')
+        .bytes()
+        .position(|b| b == b'\n')
         .map_or(text.len(), |i| end + i + 1);
-    // One pass each: `trim` scans from both ends.
-    let blank = |part: &str| part.chars().all(char::is_whitespace);
-    let alone = blank(&text[line_start..start]) && blank(&text[end..line_end]);
+    let alone = is_blank(&text[line_start..start]) && is_blank(&text[end..line_end]);
     Some(if alone {
         Span::new(line_start, line_end)
     } else {
         spec.span
     })
+}
+
+/// Whether `part` is whitespace only, as `char::is_whitespace` judges it. One pass: `trim`
+/// scans from both ends. ASCII whitespace is answered without decoding.
+fn is_blank(part: &str) -> bool {
+    part.bytes().all(|b| b.is_ascii_whitespace() || b == 0x0b)
+        || part.chars().all(char::is_whitespace)
 }
 
 impl Rule for RedundantFallback {
@@ -150,6 +162,23 @@ impl Rule for RedundantFallback {
                 }
                 out.push(diagnostic);
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_blank;
+
+    /// Blank is `char::is_whitespace` throughout: the ASCII answer first, the vertical tab
+    /// and non-ASCII spaces (no-break, em) by decoding, anything else not blank.
+    #[test]
+    fn blank_is_whitespace_as_char_judges_it() {
+        for blank in ["", "    ", " \t\r\n", "\u{0b}\u{0c}", "\u{a0} \u{2003}\t"] {
+            assert!(is_blank(blank), "{blank:?}");
+        }
+        for not_blank in ["  x", "\u{a0}x", "\u{200b}", "}"] {
+            assert!(!is_blank(not_blank), "{not_blank:?}");
         }
     }
 }
