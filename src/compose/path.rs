@@ -27,7 +27,12 @@ impl<'a> Iterator for Elements<'a> {
                 return Some(&rest[..end]);
             }
             let rest_trimmed = rest.strip_prefix('/').unwrap_or(rest);
-            let end = rest_trimmed.find(['/', '{']).unwrap_or(rest_trimmed.len());
+            // Bytes, not chars: both separators are ASCII, which no other character's
+            // UTF-8 contains, and a char-set search decodes every character (every
+            // target a collection names is looked up by its text).
+            let end = (rest_trimmed.bytes())
+                .position(|b| b == b'/' || b == b'{')
+                .unwrap_or(rest_trimmed.len());
             if end == 0 {
                 // A stray separator: skip it rather than loop forever.
                 self.rest = &rest_trimmed[rest_trimmed.len().min(1)..];
@@ -419,6 +424,8 @@ mod tests {
     #[test]
     fn elements_and_joins() {
         assert_eq!(elements("/A/B{v=x}C"), vec!["A", "B", "{v=x}", "C"]);
+        // Names are Unicode identifiers: the separators are found between characters.
+        assert_eq!(elements("/Äß/Ω{v=é}C"), vec!["Äß", "Ω", "{v=é}", "C"]);
         assert_eq!(join(&["A", "B", "{v=x}", "C"]), "/A/B{v=x}C");
         assert_eq!(join(&[]), "/");
         assert_eq!(parent("/A{v=x}"), "/A");
