@@ -16,7 +16,7 @@ use crate::lint::{
     Severity,
 };
 use crate::source::Span;
-use crate::usda::model::PropertySpec;
+use crate::usda::model::{AuthoredValue, PropertySpec, SlotRef};
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "redundant-fallback",
@@ -105,6 +105,18 @@ impl Rule for RedundantFallback {
                 let Some(fallback) = def.fallback() else {
                     continue;
                 };
+                // Most authored values differ from the fallback: the strongest default,
+                // when the layer holds it read, is compared in place, not resolved (and
+                // copied) first. A block differs from every fallback too.
+                let strongest = specs.iter().find_map(|(_, spec)| spec.default());
+                if let Some(SlotRef {
+                    value: AuthoredValue::Value(value),
+                    ..
+                }) = strongest
+                    && value != fallback
+                {
+                    continue;
+                }
                 let property = ResolvedProperty {
                     specs: specs.into(),
                 };
