@@ -100,8 +100,9 @@ impl Rule for UnknownLightInput {
         let mut reported = Reported::default();
         for authored in prims {
             let (id, prim) = (authored.id, authored.prim);
-            let is_filter = ctx.is_a(id, "LightFilter");
-            if !(is_filter || authored.is_light)
+            // Asked of lights only when an input is reported.
+            let is_filter = || ctx.is_a(id, "LightFilter");
+            if !(authored.is_light || is_filter())
                 || ctx.is_a(id, "PluginLight")
                 || ctx.is_a(id, "PluginLightFilter")
             {
@@ -142,7 +143,7 @@ impl Rule for UnknownLightInput {
                     name,
                     defined_inputs.chain(api.inputs.iter().map(String::as_str)),
                 );
-                let kind = if is_filter { "light filter" } else { "light" };
+                let kind = if is_filter() { "light filter" } else { "light" };
                 let help = match suggestion {
                     Some(suggestion) => format!("did you mean `{suggestion}`?"),
                     None => format!(

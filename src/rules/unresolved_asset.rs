@@ -91,8 +91,8 @@ impl Rule for UnresolvedAsset {
 /// since the light still renders, only without its profile or texture.
 fn check_input_assets(ctx: &Context, out: &mut Vec<Diagnostic>) {
     for (id, prim) in ctx.stage.prims.iter().enumerate() {
-        let is_filter = ctx.is_a(id, "LightFilter");
-        if !is_filter && !ctx.is_light(id) {
+        // The light test first: a binary search, where the type test compares names.
+        if !ctx.is_light(id) && !ctx.is_a(id, "LightFilter") {
             continue;
         }
         for name in ctx.stage.property_names(prim) {
