@@ -65,45 +65,77 @@ fn largest_scale(a: DVec3, b: DVec3) -> f64 {
     (half_trace + (((aa - bb) / 2.0).powi(2) + ab * ab).sqrt()).sqrt()
 }
 
-/// What the transform does to the shape, the full area, the area a renderer keeping
-/// one scale gets, and how that area is formed.
-fn distortion(shape: &ShapeInputs, m: DMat3) -> Option<(String, f64, f64, String)> {
-    let uniform = |scale: f64| format!("at a uniform scale of {}", format_number(scale));
+/// What a transform does to a light's shape, and the two areas a finding reports.
+struct Distortion {
+    what: &'static str,
+    /// The world area under the full transform.
+    full: f64,
+    /// The area a renderer keeping one scale gets.
+    uniform: f64,
+    /// How `uniform` is formed: the uniform scale, or None for a rect's same sides.
+    uniform_scale: Option<f64>,
+    /// The transform's singular values when finding the distortion needed them.
+    scales: Option<[f64; 3]>,
+}
+
+impl Distortion {
+    /// How the uniform area is formed, as the message words it.
+    fn how(&self) -> String {
+        match self.uniform_scale {
+            Some(scale) => ["at a uniform scale of ", &format_number(scale)].concat(),
+            None => "as a rectangle with the same sides".to_string(),
+        }
+    }
+}
+
+/// What the transform does to the shape, if it distorts it.
+fn distortion(shape: &ShapeInputs, m: DMat3) -> Option<Distortion> {
     let (x, y, z) = (m.x_axis, m.y_axis, m.z_axis);
     let methods = Methods::default();
     let value = |input: &Input<f64>| input.value;
     let pi = std::f64::consts::PI;
     match shape {
-        ShapeInputs::Rect { width, height } if !orthogonal(x, y) => Some((
-            "a sheared world transform makes the rect a parallelogram".to_string(),
-            rect_area(value(width), value(height), m).to_f64(),
-            (value(width) * x.length() * value(height) * y.length()).abs(),
-            "as a rectangle with the same sides".to_string(),
-        )),
-        ShapeInputs::Disk { radius } if !similar(x, y) => Some((
-            "a non-uniform world scale makes the disk an ellipse".to_string(),
-            disk_area(value(radius), m).to_f64(),
-            pi * (value(radius) * largest_scale(x, y)).powi(2),
-            uniform(largest_scale(x, y)),
-        )),
+        ShapeInputs::Rect { width, height } if !orthogonal(x, y) => Some(Distortion {
+            what: "a sheared world transform makes the rect a parallelogram",
+            full: rect_area(value(width), value(height), m).to_f64(),
+            uniform: (value(width) * x.length() * value(height) * y.length()).abs(),
+            uniform_scale: None,
+            scales: None,
+        }),
+        ShapeInputs::Disk { radius } if !similar(x, y) => Some(Distortion {
+            what: "a non-uniform world scale makes the disk an ellipse",
+            full: disk_area(value(radius), m).to_f64(),
+            uniform: pi * (value(radius) * largest_scale(x, y)).powi(2),
+            uniform_scale: Some(largest_scale(x, y)),
+            scales: None,
+        }),
         ShapeInputs::Sphere { radius } if !is_similarity(m) => {
-            let largest = singular_values(m)[0];
-            Some((
-                "a non-uniform world scale makes the sphere an ellipsoid".to_string(),
-                sphere_area(value(radius), m, methods.ellipsoid).to_f64(),
-                4.0 * pi * (value(radius) * largest).powi(2),
-                uniform(largest),
-            ))
+            let scales = singular_values(m);
+            Some(Distortion {
+                what: "a non-uniform world scale makes the sphere an ellipsoid",
+                full: sphere_area(value(radius), m, methods.ellipsoid).to_f64(),
+                uniform: 4.0 * pi * (value(radius) * scales[0]).powi(2),
+                uniform_scale: Some(scales[0]),
+                scales: Some(scales),
+            })
         }
         ShapeInputs::Cylinder { length, radius }
             if !(similar(y, z) && orthogonal(x, y) && orthogonal(x, z)) =>
         {
-            Some((
-                "a non-uniform world scale distorts the cylinder's cross-section".to_string(),
-                cylinder_lateral_area(value(length), value(radius), m, methods.perimeter).to_f64(),
-                (value(length) * x.length() * 2.0 * pi * value(radius) * largest_scale(y, z)).abs(),
-                uniform(largest_scale(y, z)),
-            ))
+            Some(Distortion {
+                what: "a non-uniform world scale distorts the cylinder's cross-section",
+                full: cylinder_lateral_area(value(length), value(radius), m, methods.perimeter)
+                    .to_f64(),
+                uniform: (value(length)
+                    * x.length()
+                    * 2.0
+                    * pi
+                    * value(radius)
+                    * largest_scale(y, z))
+                .abs(),
+                uniform_scale: Some(largest_scale(y, z)),
+                scales: None,
+            })
         }
         _ => None,
     }
@@ -177,9 +209,10 @@ impl Rule for NonUniformLightScale {
                 continue;
             }
             let linear = DMat3::from_mat4(inputs.world);
-            let Some((what, full, uniform, how)) = distortion(&inputs.shape, linear) else {
+            let Some(distortion) = distortion(&inputs.shape, linear) else {
                 continue;
             };
+            let (full, uniform) = (distortion.full, distortion.uniform);
             // A normalized shape collapsed to nothing is normalize-degenerate-size's.
             if full == 0.0 && inputs.normalize.value {
                 continue;
@@ -200,15 +233,24 @@ impl Rule for NonUniformLightScale {
                 continue;
             }
             reported.push(span);
-            let scales = singular_values(linear);
+            // The sphere's were needed to find the distortion.
+            let scales = distortion.scales.unwrap_or_else(|| singular_values(linear));
+            // Concatenated, not formatted: this rule reports thousands of lights on a
+            // large layer.
+            let message = [
+                distortion.what,
+                ": world area ",
+                &format_number(full),
+                ", or ",
+                &format_number(uniform),
+                " ",
+                &distortion.how(),
+                &time.describe(),
+            ]
+            .concat();
             let mut d = Diagnostic::new(
                 META,
-                format!(
-                    "{what}: world area {}, or {} {how}{}",
-                    format_number(full),
-                    format_number(uniform),
-                    time.describe()
-                ),
+                message,
                 layer,
                 span,
             )
