@@ -123,7 +123,8 @@ fn value_of<'a>(
         .at(t);
     }
     let authored = spec.authored(stage, spec.spec.default()?, None)?;
-    (authored.value != Value::Blocked).then_some(authored)
+    // A match, not `!=`: comparing whole values was a call per read.
+    (!matches!(authored.value, Value::Blocked)).then_some(authored)
 }
 
 /// Every value an attribute can give: its strongest default (`Get(Default)`) first,
@@ -298,7 +299,7 @@ impl Samples<'_, '_> {
             self.in_stage_order(lower_index).value.slot(),
             Some(lower_time),
         )?;
-        if lower.value == Value::Blocked {
+        if matches!(lower.value, Value::Blocked) {
             return None;
         }
         if low > 0 && low < self.samples.len() && lower_time < t {

@@ -60,27 +60,40 @@ impl Rule for ColorTemperatureOutOfRange {
             }
             let clamped = kelvin.clamp(low, high);
             let rgb = blackbody_rgb(kelvin as f32, BlackbodyMethod::UsdCoreSpline);
+            // Concatenated, not formatted: a large layer has thousands of findings.
             out.push(
                 Diagnostic::new(
                     META,
-                    format!(
-                        "`{NAME}` {} K is outside {}..{} K; usd-core clamps it to {} K{}",
-                        format_number(kelvin),
-                        format_number(low),
-                        format_number(high),
-                        format_number(clamped),
-                        time.describe()
-                    ),
+                    [
+                        "`",
+                        NAME,
+                        "` ",
+                        &format_number(kelvin),
+                        " K is outside ",
+                        &format_number(low),
+                        "..",
+                        &format_number(high),
+                        " K; usd-core clamps it to ",
+                        &format_number(clamped),
+                        " K",
+                        &time.describe(),
+                    ]
+                    .concat(),
                     source.layer,
                     source.span,
                 )
                 .prim(&prim.path)
                 .property(NAME)
-                .help(format!(
-                    "author a temperature in {}..{} K (candle flame ~1900 K, tungsten ~3200 K, daylight ~6500 K); tint further with `inputs:color`",
-                    format_number(low),
-                    format_number(high)
-                ))
+                .help(
+                    [
+                        "author a temperature in ",
+                        &format_number(low),
+                        "..",
+                        &format_number(high),
+                        " K (candle flame ~1900 K, tungsten ~3200 K, daylight ~6500 K); tint further with `inputs:color`",
+                    ]
+                    .concat(),
+                )
                 .data(json!({
                     "time": source.sample_time,
                     "kelvin": kelvin,

@@ -32,6 +32,9 @@ const DISTANCE: &str = "inputs:shadow:distance";
 const FALLOFF: &str = "inputs:shadow:falloff";
 const GAMMA: &str = "inputs:shadow:falloffGamma";
 
+/// Written out rather than formatted from the names: every finding carries it.
+const HELP: &str = "use 0 < `inputs:shadow:falloff` <= `inputs:shadow:distance` for a fading shadow edge; otherwise remove the falloff settings";
+
 /// The problem at one time: message, the input to point at, its name.
 fn problem(
     distance: &Input<f64>,
@@ -41,11 +44,18 @@ fn problem(
     let (d, f) = (distance.value, falloff.value);
     if f > 0.0 && d > 0.0 && f > d {
         return Some((
-            format!(
-                "`{FALLOFF}` ({}) exceeds `{DISTANCE}` ({}), but the falloff zone lies within the distance",
-                format_number(f),
-                format_number(d)
-            ),
+            [
+                "`",
+                FALLOFF,
+                "` (",
+                &format_number(f),
+                ") exceeds `",
+                DISTANCE,
+                "` (",
+                &format_number(d),
+                "), but the falloff zone lies within the distance",
+            ]
+            .concat(),
             falloff.clone(),
             FALLOFF,
         ));
@@ -108,12 +118,10 @@ impl Rule for ShadowSettingsInconsistent {
                 continue;
             };
             out.push(
-                Diagnostic::new(META, format!("{message}{}", time.describe()), layer, span)
+                Diagnostic::new(META, message + &time.describe(), layer, span)
                     .prim(&prim.path)
                     .property(name)
-                    .help(format!(
-                        "use 0 < `{FALLOFF}` <= `{DISTANCE}` for a fading shadow edge; otherwise remove the falloff settings"
-                    ))
+                    .help(HELP)
                     .data(json!({
                         "time": time.stage_time(),
                         "distance": crate::dump::number(distance.value),
