@@ -1101,7 +1101,7 @@ impl<'a> Stage<'a> {
     }
 
     /// [`Self::slot_value`] borrowed from the slot when it holds its value.
-    fn borrowed_slot_value<'v>(
+    pub fn borrowed_slot_value<'v>(
         &self,
         layer: LayerId,
         slot: SlotRef<'v>,

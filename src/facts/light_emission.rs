@@ -36,6 +36,7 @@
 //! `inputs:normalize` is on; otherwise the area is never needed.
 
 use glam::DMat4;
+use std::borrow::Cow;
 
 use crate::compose::{LayerId, OpinionSpecs, Prim, ResolvedProperty, Stage};
 use crate::facts::emission::{
@@ -99,16 +100,33 @@ pub struct Authored {
 /// The value `UsdAttribute::Get(time)` returns before fallbacks: None when nothing is
 /// authored (or it is a relationship) and when the winning opinion is a block.
 pub fn value_at(stage: &Stage<'_>, prim: &Prim<'_>, name: &str, time: Time) -> Option<Authored> {
-    value_of(stage, prim, stage.property(prim, name).as_ref(), time)
+    value_of(stage, prim, stage.property(prim, name).as_ref(), time).map(Found::into_owned)
 }
 
-/// [`value_at`] for an attribute already resolved (None: nothing authored).
+/// An authored value read in place from its layer (owned only when parsed or
+/// interpolated), and where it came from: the emission reads convert every value they
+/// read, and a copy of each was made to be dropped.
+struct Found<'v> {
+    value: Cow<'v, Value>,
+    source: Source,
+}
+
+impl Found<'_> {
+    fn into_owned(self) -> Authored {
+        Authored {
+            value: self.value.into_owned(),
+            source: self.source,
+        }
+    }
+}
+
+/// [`value_at`] for an attribute already resolved (None: nothing authored), borrowed.
 fn value_of<'a>(
     stage: &Stage<'a>,
     prim: &Prim<'a>,
     property: Option<&ResolvedProperty<'a>>,
     time: Time,
-) -> Option<Authored> {
+) -> Option<Found<'a>> {
     let specs = AttributeSpecs { prim, property };
     let spec = match time {
         Time::Default => specs.iter().find(|s| s.spec.has_default())?,
@@ -122,9 +140,9 @@ fn value_of<'a>(
         }
         .at(t);
     }
-    let authored = spec.authored(stage, spec.spec.default()?, None)?;
+    let found = spec.found(stage, spec.spec.default()?, None)?;
     // A match, not `!=`: comparing whole values was a call per read.
-    (!matches!(authored.value, Value::Blocked)).then_some(authored)
+    (!matches!(*found.value, Value::Blocked)).then_some(found)
 }
 
 /// Every value an attribute can give: its strongest default (`Get(Default)`) first,
@@ -187,7 +205,17 @@ impl AttributeSpec<'_> {
         slot: SlotRef<'_>,
         sample_time: Option<f64>,
     ) -> Option<Authored> {
-        let value = stage.slot_value(self.layer, slot, self.type_name)?;
+        self.found(stage, slot, sample_time).map(Found::into_owned)
+    }
+
+    /// [`Self::authored`], borrowed from the slot when it holds its value.
+    fn found<'v>(
+        &self,
+        stage: &Stage<'_>,
+        slot: SlotRef<'v>,
+        sample_time: Option<f64>,
+    ) -> Option<Found<'v>> {
+        let value = stage.borrowed_slot_value(self.layer, slot, self.type_name)?;
         let source = Source {
             layer: self.layer,
             span: slot.span,
@@ -195,7 +223,7 @@ impl AttributeSpec<'_> {
             sample_time,
             interpolated: false,
         };
-        Some(Authored { value, source })
+        Some(Found { value, source })
     }
 }
 
@@ -265,9 +293,9 @@ struct Samples<'s, 'a> {
     samples: &'a [TimeSample],
 }
 
-impl Samples<'_, '_> {
+impl<'a> Samples<'_, 'a> {
     /// The sample at stage position `i` (stage order reverses under a negative scale).
-    fn in_stage_order(&self, i: usize) -> &TimeSample {
+    fn in_stage_order(&self, i: usize) -> &'a TimeSample {
         if self.spec.offset.scale < 0.0 {
             &self.samples[self.samples.len() - 1 - i]
         } else {
@@ -281,7 +309,7 @@ impl Samples<'_, '_> {
 
     /// The value at stage time `t` (comparing in stage time, so a time taken from
     /// [`sample_times`] hits its sample exactly).
-    fn at(&self, t: f64) -> Option<Authored> {
+    fn at(&self, t: f64) -> Option<Found<'a>> {
         // The number of samples at or before t (binary search over stage order).
         let (mut low, mut high) = (0, self.samples.len());
         while low < high {
@@ -294,12 +322,12 @@ impl Samples<'_, '_> {
         }
         let lower_index = low.saturating_sub(1);
         let lower_time = self.time(lower_index);
-        let mut lower = self.spec.authored(
+        let mut lower = self.spec.found(
             self.stage,
             self.in_stage_order(lower_index).value.slot(),
             Some(lower_time),
         )?;
-        if matches!(lower.value, Value::Blocked) {
+        if matches!(*lower.value, Value::Blocked) {
             return None;
         }
         if low > 0 && low < self.samples.len() && lower_time < t {
@@ -310,7 +338,7 @@ impl Samples<'_, '_> {
                 .slot_value(self.spec.layer, upper, self.spec.type_name);
             let alpha = (t - lower_time) / (upper_time - lower_time);
             if let Some(value) = upper_value.and_then(|u| lerp(&lower.value, &u, alpha)) {
-                lower.value = value;
+                lower.value = Cow::Owned(value);
                 lower.source.interpolated = true;
             }
         }
