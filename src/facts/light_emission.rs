@@ -103,6 +103,17 @@ pub fn value_at(stage: &Stage<'_>, prim: &Prim<'_>, name: &str, time: Time) -> O
     value_of(stage, prim, stage.property(prim, name).as_ref(), time).map(Found::into_owned)
 }
 
+/// [`value_at`]'s value, borrowed from its layer where it holds it: transforms read
+/// every op's value and keep none.
+pub fn value_in_place<'a>(
+    stage: &Stage<'a>,
+    prim: &Prim<'a>,
+    name: &str,
+    time: Time,
+) -> Option<Cow<'a, Value>> {
+    value_of(stage, prim, stage.property(prim, name).as_ref(), time).map(|found| found.value)
+}
+
 /// An authored value read in place from its layer (owned only when parsed or
 /// interpolated), and where it came from: the emission reads convert every value they
 /// read, and a copy of each was made to be dropped.
@@ -1073,7 +1084,7 @@ fn local_to_world(
         let local = if registry.prim_is_a(&prim.schema_type, "Xformable") {
             local_transform(
                 &xform_op_order(stage, prim, time).entries(),
-                |name: &str| value_at(stage, prim, name, time).map(|a| a.value),
+                |name: &str| value_in_place(stage, prim, name, time),
             )
         } else {
             LocalTransform::IDENTITY
@@ -1084,18 +1095,19 @@ fn local_to_world(
 }
 
 /// The resolved `xformOpOrder` at one time; [`OpOrder::entries`] borrows its names.
-pub fn xform_op_order(stage: &Stage<'_>, prim: &Prim<'_>, time: Time) -> OpOrder {
-    OpOrder(value_at(stage, prim, "xformOpOrder", time).map(|a| a.value))
+pub fn xform_op_order<'a>(stage: &Stage<'a>, prim: &Prim<'a>, time: Time) -> OpOrder<'a> {
+    OpOrder(value_in_place(stage, prim, "xformOpOrder", time))
 }
 
-/// A resolved `xformOpOrder` value. Its entries are borrowed from it: a `String` per
-/// entry was an allocation per op of every prim whose transform is read at a time.
-pub struct OpOrder(Option<Value>);
+/// A resolved `xformOpOrder` value, borrowed from its layer where it holds it. Its
+/// entries are borrowed from it: a `String` per entry was an allocation per op of every
+/// prim whose transform is read at a time.
+pub struct OpOrder<'a>(Option<Cow<'a, Value>>);
 
-impl OpOrder {
+impl OpOrder<'_> {
     /// The entries (none when unauthored or not a token array).
     pub fn entries(&self) -> Vec<&str> {
-        match &self.0 {
+        match self.0.as_deref() {
             Some(Value::Array(items)) => items.iter().filter_map(Value::as_str).collect(),
             _ => Vec::new(),
         }

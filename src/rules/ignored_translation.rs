@@ -9,7 +9,7 @@
 use serde_json::json;
 
 use crate::facts::light_emission::{
-    Source, Time, format_number, sample_times, value_at, xform_op_order,
+    Source, Time, format_number, sample_times, value_at, value_in_place, xform_op_order,
 };
 use crate::facts::xform::{XformOpKind, XformOpName, local_transform};
 use crate::lint::{
@@ -94,7 +94,7 @@ impl Rule for IgnoredTranslation {
             let order_value = xform_op_order(ctx.stage, prim, time);
             let order = order_value.entries();
             let local = local_transform(&order, |name: &str| {
-                value_at(ctx.stage, prim, name, time).map(|a| a.value)
+                value_in_place(ctx.stage, prim, name, time)
             });
             let translation = local.matrix.w_axis.truncate();
             if translation == glam::DVec3::ZERO {

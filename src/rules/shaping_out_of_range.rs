@@ -45,6 +45,15 @@ const RANGES: &[(&str, f64, f64, bool, &str)] = &[
     ),
 ];
 
+/// The range of a DistantLight's `inputs:angle`, checked beside [`RANGES`].
+const DISTANT_ANGLE: (&str, f64, f64, bool, &str) = (
+    "inputs:angle",
+    0.0,
+    360.0,
+    false,
+    "renderers clip it to [0, 360)",
+);
+
 impl Rule for ShapingOutOfRange {
     fn meta(&self) -> &'static RuleMeta {
         META
@@ -53,17 +62,9 @@ impl Rule for ShapingOutOfRange {
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
         let prim = ctx.prim(id);
-        let mut checks: Vec<(&str, f64, f64, bool, &str)> = RANGES.to_vec();
-        if ctx.is_a(id, "DistantLight") {
-            checks.push((
-                "inputs:angle",
-                0.0,
-                360.0,
-                false,
-                "renderers clip it to [0, 360)",
-            ));
-        }
-        for (name, low, high, high_included, consequence) in checks {
+        // Chained, not collected: a vector per light was most of the rule's cost.
+        let distant = ctx.is_a(id, "DistantLight").then_some(DISTANT_ANGLE);
+        for &(name, low, high, high_included, consequence) in RANGES.iter().chain(&distant) {
             if !light.may_author(name) {
                 continue;
             }
