@@ -65,11 +65,10 @@ impl Rule for ShapingOutOfRange {
         // Chained, not collected: a vector per light was most of the rule's cost.
         let distant = ctx.is_a(id, "DistantLight").then_some(DISTANT_ANGLE);
         for &(name, low, high, high_included, consequence) in RANGES.iter().chain(&distant) {
-            if !light.may_author(name) {
-                continue;
-            }
-            for sample in ctx.authored_values(id, name) {
-                let Some(v) = sample.value.as_f64() else {
+            // The light's own reading (no lookup when it cannot author the name): a block
+            // reads as no number, and the context's copy into samples cost as much again.
+            for authored in light.authored_values(name) {
+                let Some(v) = authored.value.as_f64() else {
                     continue;
                 };
                 let inside = v >= low && (v < high || (high_included && v == high));
@@ -86,9 +85,12 @@ impl Rule for ShapingOutOfRange {
                 out.push(
                     Diagnostic::new(
                         META,
-                        format!("`{name}` is {v}{}, outside {range}", at_time(sample.time)),
-                        sample.layer,
-                        sample.span,
+                        format!(
+                            "`{name}` is {v}{}, outside {range}",
+                            at_time(authored.source.sample_time)
+                        ),
+                        authored.source.layer,
+                        authored.source.span,
                     )
                     .prim(&prim.path)
                     .property(name)
