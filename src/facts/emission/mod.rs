@@ -241,10 +241,18 @@ pub fn compute_emission(inputs: &EmissionInputs<'_>) -> Result<Emission, MeshErr
     } else {
         ([1.0; 3], [0.0; 3])
     };
+    let mut color_log2 = [0.0; 3];
+    for channel in 0..3 {
+        color_log2[channel] = if repeats_channel(inputs, &blackbody, channel) {
+            color_log2[channel - 1]
+        } else {
+            inputs.color[channel].abs().log2()
+        };
+    }
     let factors = FactorLog2 {
         intensity: inputs.intensity.abs().log2(),
         exposure: inputs.exposure,
-        color: inputs.color.map(|value| value.abs().log2()),
+        color: color_log2,
         blackbody: blackbody_log2,
         size_factor: size.log2_abs(),
     };
@@ -258,6 +266,12 @@ pub fn compute_emission(inputs: &EmissionInputs<'_>) -> Result<Emission, MeshErr
     // The first product of every channel, formed once.
     let intensity_exposure = Scaled::from_f64(inputs.intensity) * exposure;
     for channel in 0..3 {
+        if repeats_channel(inputs, &blackbody, channel) {
+            rgb[channel] = rgb[channel - 1];
+            log2[channel] = log2[channel - 1];
+            channels[channel] = channels[channel - 1];
+            continue;
+        }
         let value = intensity_exposure
             * Scaled::from_f64(inputs.color[channel])
             * Scaled::from_f64(blackbody[channel])
@@ -293,6 +307,14 @@ pub fn compute_emission(inputs: &EmissionInputs<'_>) -> Result<Emission, MeshErr
         factors,
         mesh,
     })
+}
+
+/// Whether channel `channel`'s colour and blackbody factors are those of the channel
+/// before it, bit for bit: then its product is the same computation, and its results are
+/// copied (a white light, as every light that authors no colour is, computes one channel).
+fn repeats_channel(inputs: &EmissionInputs<'_>, blackbody: &[f64; 3], channel: usize) -> bool {
+    let same = |values: &[f64; 3]| values[channel].to_bits() == values[channel - 1].to_bits();
+    channel > 0 && same(&inputs.color) && same(blackbody)
 }
 
 /// Whether a non-zero f32 is denormal: below f32's smallest normal number, 2^-126. The
@@ -455,6 +477,49 @@ mod tests {
                 .iter()
                 .all(|c| c.range == Range::Normal && c.negative.is_empty())
         );
+    }
+
+    /// A channel whose inputs repeat the channel before it gets the results of computing
+    /// it: each channel of a grey light is that channel of a light whose other channels
+    /// differ, for colours that are large, tiny, negative, zero and non-finite, with and
+    /// without a colour temperature (whose factors differ by channel).
+    #[test]
+    fn repeated_channels_are_computed_alike() {
+        let greys = [1.0, 0.25, -3.0, 0.0, 1e-30, 1e30, f64::INFINITY, f64::NAN];
+        for temperature in [None, Some(3000.0), Some(6500.0)] {
+            let emission = |color: [f64; 3]| {
+                let mut inputs = EmissionInputs::new(LightShape::Sphere { radius: 0.5 });
+                inputs.intensity = 7.0;
+                inputs.color = color;
+                if let Some(kelvin) = temperature {
+                    inputs.enable_color_temperature = true;
+                    inputs.color_temperature = kelvin;
+                }
+                compute_emission(&inputs).expect("no mesh")
+            };
+            for grey in greys {
+                let repeated = emission([grey; 3]);
+                for channel in 0..3 {
+                    let mut mixed = [0.5, 2.0, 0.125];
+                    mixed[channel] = grey;
+                    let alone = emission(mixed);
+                    let bits = |values: [f64; 3]| values[channel].to_bits();
+                    let context = format!("grey {grey}, channel {channel}, {temperature:?}");
+                    assert_eq!(bits(repeated.rgb), bits(alone.rgb), "{context}");
+                    assert_eq!(bits(repeated.log2), bits(alone.log2), "{context}");
+                    let color_log2 = |e: &Emission| e.factors.color;
+                    assert_eq!(
+                        bits(color_log2(&repeated)),
+                        bits(color_log2(&alone)),
+                        "{context}"
+                    );
+                    assert_eq!(
+                        repeated.channels[channel], alone.channels[channel],
+                        "{context}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
