@@ -216,7 +216,9 @@ impl AttributeSpec<'_> {
         slot: SlotRef<'_>,
         sample_time: Option<f64>,
     ) -> Option<Authored> {
-        self.found(stage, slot, sample_time).map(Found::into_owned)
+        let value = stage.slot_value(self.layer, slot, self.type_name)?;
+        let source = self.source(slot, sample_time);
+        Some(Authored { value, source })
     }
 
     /// [`Self::authored`], borrowed from the slot when it holds its value.
@@ -227,14 +229,19 @@ impl AttributeSpec<'_> {
         sample_time: Option<f64>,
     ) -> Option<Found<'v>> {
         let value = stage.borrowed_slot_value(self.layer, slot, self.type_name)?;
-        let source = Source {
+        let source = self.source(slot, sample_time);
+        Some(Found { value, source })
+    }
+
+    /// Where a value read from `slot` of this spec comes from.
+    fn source(&self, slot: SlotRef<'_>, sample_time: Option<f64>) -> Source {
+        Source {
             layer: self.layer,
             span: slot.span,
             name_span: self.spec.name_span(),
             sample_time,
             interpolated: false,
-        };
-        Some(Found { value, source })
+        }
     }
 }
 
