@@ -36,6 +36,7 @@
 //! `inputs:normalize` is on; otherwise the area is never needed.
 
 use glam::DMat4;
+use std::borrow::Cow;
 
 use crate::compose::{LayerId, OpinionSpecs, Prim, ResolvedProperty, Stage};
 use crate::facts::emission::{
@@ -99,16 +100,44 @@ pub struct Authored {
 /// The value `UsdAttribute::Get(time)` returns before fallbacks: None when nothing is
 /// authored (or it is a relationship) and when the winning opinion is a block.
 pub fn value_at(stage: &Stage<'_>, prim: &Prim<'_>, name: &str, time: Time) -> Option<Authored> {
-    value_of(stage, prim, stage.property(prim, name).as_ref(), time)
+    value_of(stage, prim, stage.property(prim, name).as_ref(), time).map(Found::into_owned)
 }
 
-/// [`value_at`] for an attribute already resolved (None: nothing authored).
+/// [`value_at`]'s value, borrowed from its layer where it holds it: transforms read
+/// every op's value and keep none.
+pub fn value_in_place<'a>(
+    stage: &Stage<'a>,
+    prim: &Prim<'a>,
+    name: &str,
+    time: Time,
+) -> Option<Cow<'a, Value>> {
+    value_of(stage, prim, stage.property(prim, name).as_ref(), time).map(|found| found.value)
+}
+
+/// An authored value read in place from its layer (owned only when parsed or
+/// interpolated), and where it came from: the emission reads convert every value they
+/// read, and a copy of each was made to be dropped.
+struct Found<'v> {
+    value: Cow<'v, Value>,
+    source: Source,
+}
+
+impl Found<'_> {
+    fn into_owned(self) -> Authored {
+        Authored {
+            value: self.value.into_owned(),
+            source: self.source,
+        }
+    }
+}
+
+/// [`value_at`] for an attribute already resolved (None: nothing authored), borrowed.
 fn value_of<'a>(
     stage: &Stage<'a>,
     prim: &Prim<'a>,
     property: Option<&ResolvedProperty<'a>>,
     time: Time,
-) -> Option<Authored> {
+) -> Option<Found<'a>> {
     let specs = AttributeSpecs { prim, property };
     let spec = match time {
         Time::Default => specs.iter().find(|s| s.spec.has_default())?,
@@ -122,8 +151,9 @@ fn value_of<'a>(
         }
         .at(t);
     }
-    let authored = spec.authored(stage, spec.spec.default()?, None)?;
-    (authored.value != Value::Blocked).then_some(authored)
+    let found = spec.found(stage, spec.spec.default()?, None)?;
+    // A match, not `!=`: comparing whole values was a call per read.
+    (!matches!(*found.value, Value::Blocked)).then_some(found)
 }
 
 /// Every value an attribute can give: its strongest default (`Get(Default)`) first,
@@ -187,14 +217,31 @@ impl AttributeSpec<'_> {
         sample_time: Option<f64>,
     ) -> Option<Authored> {
         let value = stage.slot_value(self.layer, slot, self.type_name)?;
-        let source = Source {
+        let source = self.source(slot, sample_time);
+        Some(Authored { value, source })
+    }
+
+    /// [`Self::authored`], borrowed from the slot when it holds its value.
+    fn found<'v>(
+        &self,
+        stage: &Stage<'_>,
+        slot: SlotRef<'v>,
+        sample_time: Option<f64>,
+    ) -> Option<Found<'v>> {
+        let value = stage.borrowed_slot_value(self.layer, slot, self.type_name)?;
+        let source = self.source(slot, sample_time);
+        Some(Found { value, source })
+    }
+
+    /// Where a value read from `slot` of this spec comes from.
+    fn source(&self, slot: SlotRef<'_>, sample_time: Option<f64>) -> Source {
+        Source {
             layer: self.layer,
             span: slot.span,
             name_span: self.spec.name_span(),
             sample_time,
             interpolated: false,
-        };
-        Some(Authored { value, source })
+        }
     }
 }
 
@@ -264,9 +311,9 @@ struct Samples<'s, 'a> {
     samples: &'a [TimeSample],
 }
 
-impl Samples<'_, '_> {
+impl<'a> Samples<'_, 'a> {
     /// The sample at stage position `i` (stage order reverses under a negative scale).
-    fn in_stage_order(&self, i: usize) -> &TimeSample {
+    fn in_stage_order(&self, i: usize) -> &'a TimeSample {
         if self.spec.offset.scale < 0.0 {
             &self.samples[self.samples.len() - 1 - i]
         } else {
@@ -280,7 +327,7 @@ impl Samples<'_, '_> {
 
     /// The value at stage time `t` (comparing in stage time, so a time taken from
     /// [`sample_times`] hits its sample exactly).
-    fn at(&self, t: f64) -> Option<Authored> {
+    fn at(&self, t: f64) -> Option<Found<'a>> {
         // The number of samples at or before t (binary search over stage order).
         let (mut low, mut high) = (0, self.samples.len());
         while low < high {
@@ -293,12 +340,12 @@ impl Samples<'_, '_> {
         }
         let lower_index = low.saturating_sub(1);
         let lower_time = self.time(lower_index);
-        let mut lower = self.spec.authored(
+        let mut lower = self.spec.found(
             self.stage,
             self.in_stage_order(lower_index).value.slot(),
             Some(lower_time),
         )?;
-        if lower.value == Value::Blocked {
+        if matches!(*lower.value, Value::Blocked) {
             return None;
         }
         if low > 0 && low < self.samples.len() && lower_time < t {
@@ -309,7 +356,7 @@ impl Samples<'_, '_> {
                 .slot_value(self.spec.layer, upper, self.spec.type_name);
             let alpha = (t - lower_time) / (upper_time - lower_time);
             if let Some(value) = upper_value.and_then(|u| lerp(&lower.value, &u, alpha)) {
-                lower.value = value;
+                lower.value = Cow::Owned(value);
                 lower.source.interpolated = true;
             }
         }
@@ -1044,7 +1091,7 @@ fn local_to_world(
         let local = if registry.prim_is_a(&prim.schema_type, "Xformable") {
             local_transform(
                 &xform_op_order(stage, prim, time).entries(),
-                |name: &str| value_at(stage, prim, name, time).map(|a| a.value),
+                |name: &str| value_in_place(stage, prim, name, time),
             )
         } else {
             LocalTransform::IDENTITY
@@ -1055,18 +1102,19 @@ fn local_to_world(
 }
 
 /// The resolved `xformOpOrder` at one time; [`OpOrder::entries`] borrows its names.
-pub fn xform_op_order(stage: &Stage<'_>, prim: &Prim<'_>, time: Time) -> OpOrder {
-    OpOrder(value_at(stage, prim, "xformOpOrder", time).map(|a| a.value))
+pub fn xform_op_order<'a>(stage: &Stage<'a>, prim: &Prim<'a>, time: Time) -> OpOrder<'a> {
+    OpOrder(value_in_place(stage, prim, "xformOpOrder", time))
 }
 
-/// A resolved `xformOpOrder` value. Its entries are borrowed from it: a `String` per
-/// entry was an allocation per op of every prim whose transform is read at a time.
-pub struct OpOrder(Option<Value>);
+/// A resolved `xformOpOrder` value, borrowed from its layer where it holds it. Its
+/// entries are borrowed from it: a `String` per entry was an allocation per op of every
+/// prim whose transform is read at a time.
+pub struct OpOrder<'a>(Option<Cow<'a, Value>>);
 
-impl OpOrder {
+impl OpOrder<'_> {
     /// The entries (none when unauthored or not a token array).
     pub fn entries(&self) -> Vec<&str> {
-        match &self.0 {
+        match self.0.as_deref() {
             Some(Value::Array(items)) => items.iter().filter_map(Value::as_str).collect(),
             _ => Vec::new(),
         }

@@ -45,6 +45,15 @@ const RANGES: &[(&str, f64, f64, bool, &str)] = &[
     ),
 ];
 
+/// The range of a DistantLight's `inputs:angle`, checked beside [`RANGES`].
+const DISTANT_ANGLE: (&str, f64, f64, bool, &str) = (
+    "inputs:angle",
+    0.0,
+    360.0,
+    false,
+    "renderers clip it to [0, 360)",
+);
+
 impl Rule for ShapingOutOfRange {
     fn meta(&self) -> &'static RuleMeta {
         META
@@ -53,22 +62,13 @@ impl Rule for ShapingOutOfRange {
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
         let prim = ctx.prim(id);
-        let mut checks: Vec<(&str, f64, f64, bool, &str)> = RANGES.to_vec();
-        if ctx.is_a(id, "DistantLight") {
-            checks.push((
-                "inputs:angle",
-                0.0,
-                360.0,
-                false,
-                "renderers clip it to [0, 360)",
-            ));
-        }
-        for (name, low, high, high_included, consequence) in checks {
-            if !light.may_author(name) {
-                continue;
-            }
-            for sample in ctx.authored_values(id, name) {
-                let Some(v) = sample.value.as_f64() else {
+        // Chained, not collected: a vector per light was most of the rule's cost.
+        let distant = ctx.is_a(id, "DistantLight").then_some(DISTANT_ANGLE);
+        for &(name, low, high, high_included, consequence) in RANGES.iter().chain(&distant) {
+            // The light's own reading (no lookup when it cannot author the name): a block
+            // reads as no number, and the context's copy into samples cost as much again.
+            for authored in light.authored_values(name) {
+                let Some(v) = authored.value.as_f64() else {
                     continue;
                 };
                 let inside = v >= low && (v < high || (high_included && v == high));
@@ -85,9 +85,12 @@ impl Rule for ShapingOutOfRange {
                 out.push(
                     Diagnostic::new(
                         META,
-                        format!("`{name}` is {v}{}, outside {range}", at_time(sample.time)),
-                        sample.layer,
-                        sample.span,
+                        format!(
+                            "`{name}` is {v}{}, outside {range}",
+                            at_time(authored.source.sample_time)
+                        ),
+                        authored.source.layer,
+                        authored.source.span,
                     )
                     .prim(&prim.path)
                     .property(name)
