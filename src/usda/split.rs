@@ -77,9 +77,13 @@ pub(crate) fn cuts(text: &str, from: usize, chunks: usize) -> Vec<usize> {
 
 /// The least indented prim line starting in `text[from..limit]` (the first of equals),
 /// among the first [`SEARCHED_LINES`] lines.
-fn shallowest_prim_line(text: &str, mut from: usize, limit: usize) -> Option<usize> {
+fn shallowest_prim_line(text: &str, mut from: usize, mut limit: usize) -> Option<usize> {
+    // Both ends may fall inside a character (the text's end is a boundary).
     while !text.is_char_boundary(from) {
         from += 1;
+    }
+    while !text.is_char_boundary(limit) {
+        limit += 1;
     }
     let mut best: Option<(usize, usize)> = None;
     let line_ends = text[from..limit]
@@ -546,6 +550,27 @@ mod tests {
                 .collect();
             let expected = bytes.iter().rposition(|&b| b == b'\n');
             assert_eq!(last_newline(&bytes), expected, "{bytes:?}");
+        }
+    }
+
+    /// A share's end can fall inside a character: every count of cuts of a text of
+    /// two- and three-byte characters is found at prim lines, with no panic.
+    #[test]
+    fn cuts_between_multibyte_characters() {
+        let mut text = String::from("#usda 1.0\n");
+        for i in 0..200 {
+            text.push_str(&format!(
+                "def \"P{i}\" (\n    doc = \"ɒ€{}\"\n)\n{{\n}}\n",
+                "é".repeat(i % 7)
+            ));
+        }
+        for chunks in 2..64 {
+            for cut in cuts(&text, 10, chunks) {
+                assert!(
+                    text[cut..].starts_with("def "),
+                    "{chunks} chunks: cut at {cut}"
+                );
+            }
         }
     }
 
