@@ -9,7 +9,6 @@ use crate::facts::collection::{
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
-use crate::schema::PrimDefinition;
 use crate::source::Span;
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -33,24 +32,6 @@ impl Rule for EmptyLightLink {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let facts = ctx.collections();
-        // The answers for collections nothing authors, by prim definition (its address):
-        // such a collection is what the definition's fallbacks make it, the same on every
-        // light of those schemas (most lights), and asked here without the shared cache's
-        // lock, which the other linking rules take meanwhile.
-        let mut unauthored: Vec<(*const PrimDefinition, &str, bool)> = Vec::new();
-        let mut includes_anything = |id: usize, name: &'static str| {
-            if facts.authors_collection(id, name) {
-                return facts.includes_anything(id, name);
-            }
-            let key = std::ptr::from_ref(ctx.definition(id));
-            let known = unauthored.iter().find(|(k, n, _)| *k == key && *n == name);
-            if let Some(&(_, _, answer)) = known {
-                return answer;
-            }
-            let answer = facts.includes_anything(id, name);
-            unauthored.push((key, name, answer));
-            answer
-        };
         for (id, prim) in ctx.stage.prims.iter().enumerate() {
             // Only prims a renderer sees.
             if !prim.active || !prim.defined || prim.is_abstract || prim.instance_proxy {
@@ -72,7 +53,8 @@ impl Rule for EmptyLightLink {
                 ),
             ];
             for (applies, name, effect) in links {
-                if !applies || !facts.has_collection(id, name) || includes_anything(id, name) {
+                if !applies || !facts.has_collection(id, name) || facts.includes_anything(id, name)
+                {
                     continue;
                 }
                 let Some((layer, span, why)) = cause(ctx, facts, id, prim, name) else {
