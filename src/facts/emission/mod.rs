@@ -241,9 +241,11 @@ pub fn compute_emission(inputs: &EmissionInputs<'_>) -> Result<Emission, MeshErr
     } else {
         ([1.0; 3], [0.0; 3])
     };
+    // Decided once: the log2s and the products below both copy a repeated channel.
+    let repeated: [bool; 3] = std::array::from_fn(|c| repeats_channel(inputs, &blackbody, c));
     let mut color_log2 = [0.0; 3];
     for channel in 0..3 {
-        color_log2[channel] = if repeats_channel(inputs, &blackbody, channel) {
+        color_log2[channel] = if repeated[channel] {
             color_log2[channel - 1]
         } else {
             inputs.color[channel].abs().log2()
@@ -266,7 +268,7 @@ pub fn compute_emission(inputs: &EmissionInputs<'_>) -> Result<Emission, MeshErr
     // The first product of every channel, formed once.
     let intensity_exposure = Scaled::from_f64(inputs.intensity) * exposure;
     for channel in 0..3 {
-        if repeats_channel(inputs, &blackbody, channel) {
+        if repeated[channel] {
             rgb[channel] = rgb[channel - 1];
             log2[channel] = log2[channel - 1];
             channels[channel] = channels[channel - 1];
