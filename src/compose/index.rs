@@ -1831,17 +1831,23 @@ impl<'a> Indexer<'a> {
     /// author no arc: its root node alone too. [`Self::build`] reaches the same graph
     /// through a task queue that stays empty (no arc, no ancestral arc, no variant set to
     /// evaluate), at several times the cost; most prims of a large layer are such.
+    /// `at` is the child's place among its parent's child names: where a spec of one
+    /// layer, in authored order, has it, so that is looked at before the spec's name index.
     pub fn plain_child(
         &mut self,
         parent: &PlainIndex<'a>,
         path: &PrimPath,
+        at: usize,
     ) -> Option<PlainIndex<'a>> {
         let name = path.name();
         let specs: Vec<(StackLayer, &'a PrimSpec)> = if parent.pseudo_root {
             self.specs_at(parent.node.stack, path)
         } else {
             let children = parent.specs.iter().filter_map(|&(layer, spec)| {
-                let at = spec.child_position(name)?;
+                let at = match spec.children.get(at) {
+                    Some(child) if child.name == name => at,
+                    _ => spec.child_position(name)?,
+                };
                 Some((layer, &spec.children[at]))
             });
             children.collect()
@@ -3837,11 +3843,14 @@ def "Asset"
         let mut pending = vec![(PrimPath::root(), indexer.pseudo_root_index())];
         while let Some((path, index)) = pending.pop() {
             let plain = indexer.plain(&index);
-            for name in indexer.child_names(&index) {
-                let child = path.child(&name);
+            for (at, name) in indexer.child_names(&index).iter().enumerate() {
+                let child = path.child(name);
                 let text = child.text();
                 let full = indexer.build_prim_index(&child, &index);
-                match plain.as_ref().and_then(|p| indexer.plain_child(p, &child)) {
+                match plain
+                    .as_ref()
+                    .and_then(|p| indexer.plain_child(p, &child, at))
+                {
                     Some(short) => {
                         let short_index = short.index();
                         assert_eq!(format!("{short_index:?}"), format!("{full:?}"), "{text}");

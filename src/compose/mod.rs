@@ -28,8 +28,8 @@ use map::{NodeMap, PathMap};
 use path::PrimPath;
 
 use crate::usda::model::{
-    AuthoredValue, FieldValue, LayerOffset, ListEdit, ListOp, PrimSpec, PropertyKind, PropertySpec,
-    SlotRef, Spanned, Specifier,
+    AuthoredValue, FieldValue, LayerOffset, ListEdit, ListOp, ListOpKind, PrimSpec, PropertyKind,
+    PropertySpec, SlotRef, Spanned, Specifier,
 };
 use crate::usda::names::NameHasher;
 use crate::value::Value;
@@ -528,9 +528,10 @@ impl<'a> Composed<'a> {
     }
 
     /// The index of the child `path` of the prim this is the index of.
-    fn child(&self, indexer: &mut Indexer<'a>, path: &PrimPath) -> Self {
+    /// The index of the child `path`, the `at`th of this prim's child names.
+    fn child(&self, indexer: &mut Indexer<'a>, path: &PrimPath, at: usize) -> Self {
         match self {
-            Composed::Plain(plain, full) => match indexer.plain_child(plain, path) {
+            Composed::Plain(plain, full) => match indexer.plain_child(plain, path, at) {
                 Some(child) => Composed::Plain(child, OnceLock::new()),
                 None => {
                     let full = full.get_or_init(|| plain.index());
@@ -560,17 +561,39 @@ pub fn compose_list_op<T: Clone + PartialEq>(
     field: &str,
     get: fn(&FieldValue) -> Option<&ListOp<T>>,
 ) -> Vec<T> {
+    let mut ops = (opinions.iter().rev())
+        .filter_map(|o| Some((o, get(&o.spec.fields.get(field)?.value)?)))
+        .peekable();
     let mut result: Vec<index::Sourced<T>> = Vec::new();
-    for opinion in opinions.iter().rev() {
-        if let Some(op) = opinion.spec.fields.get(field).and_then(|f| get(&f.value)) {
-            let layer = StackLayer {
-                layer: opinion.layer,
-                offset: opinion.offset,
-            };
-            result = index::apply_list_op(op, result, layer, &|v: &T| v.clone());
+    while let Some((opinion, op)) = ops.next() {
+        if result.is_empty() && ops.peek().is_none() {
+            if let Some(items) = over_nothing(op) {
+                return items;
+            }
         }
+        let layer = StackLayer {
+            layer: opinion.layer,
+            offset: opinion.offset,
+        };
+        result = index::apply_list_op(op, result, layer, &|v: &T| v.clone());
     }
     result.into_iter().map(|s| s.value).collect()
+}
+
+/// What a list op of one edit of distinct items makes of an empty list: its items, or
+/// none for a delete or a reorder. Most prims that author a list op author one such, over
+/// nothing weaker, and [`index::apply_list_op`]'s bookkeeping of sources is not needed.
+fn over_nothing<T: Clone + PartialEq>(op: &ListOp<T>) -> Option<Vec<T>> {
+    let [edit] = op.edits.as_slice() else {
+        return None;
+    };
+    if matches!(edit.kind, ListOpKind::Delete | ListOpKind::Reorder) {
+        return Some(Vec::new());
+    }
+    let items = &edit.items;
+    let distinct = (items.iter().enumerate())
+        .all(|(i, item)| items[..i].iter().all(|before| before.value != item.value));
+    distinct.then(|| items.iter().map(|item| item.value.clone()).collect())
 }
 
 /// `op` with each item's path mapped by `map`; an item that maps to nothing is dropped.
@@ -643,7 +666,7 @@ impl<'a> Stage<'a> {
             index: &pseudo_root,
             flags: &root_flags,
         };
-        stage.visit_children(&mut indexer, &parent, &names, &mut instances, &split);
+        stage.visit_children(&mut indexer, &parent, &names, 0, &mut instances, &split);
         stage.compose_instances(&mut indexer, instances, &split);
         stage.errors = std::mem::take(&mut indexer.errors);
         stage.keep_first_errors();
@@ -771,16 +794,18 @@ impl<'a> Stage<'a> {
             index,
             flags: &flags,
         };
-        self.visit_children(indexer, &children_parent, &names, instances, split);
+        self.visit_children(indexer, &children_parent, &names, 0, instances, split);
     }
 
     /// Composes the children `names` of `parent` and their subtrees, in order, on the
-    /// split's threads when there are enough of them.
+    /// split's threads when there are enough of them. `names` start at place `first` of
+    /// the parent's child names.
     fn visit_children(
         &mut self,
         indexer: &mut Indexer<'a>,
         parent: &Parent<'_, 'a>,
         names: &[String],
+        first: usize,
         instances: &mut Vec<Instance>,
         split: &Split,
     ) {
@@ -788,7 +813,7 @@ impl<'a> Stage<'a> {
             self.visit_children_in_parts(indexer, parent, names, instances, split);
             return;
         }
-        for name in names {
+        for (at, name) in (first..).zip(names) {
             if indexer.budget_exhausted() {
                 // Below the pseudo-root the budget is reported at the parent.
                 let at = if parent.path.is_root() {
@@ -800,7 +825,7 @@ impl<'a> Stage<'a> {
                 return;
             }
             let child_path = parent.path.child(name);
-            let child = parent.index.child(indexer, &child_path);
+            let child = parent.index.child(indexer, &child_path, at);
             if child.has_opinions() {
                 self.visit(indexer, parent, child, child_path, instances, split);
             }
@@ -844,11 +869,12 @@ impl<'a> Stage<'a> {
             }
             let mut part = Stage::empty(layers, root_layer);
             let mut part_instances = Vec::new();
-            let names = &names[parts[k].clone()];
+            let range = parts[k].clone();
             part.visit_children(
                 &mut fork,
                 &part_parent,
-                names,
+                &names[range.clone()],
+                range.start,
                 &mut part_instances,
                 &Split::SERIAL,
             );
@@ -876,7 +902,8 @@ impl<'a> Stage<'a> {
             });
             let Some((prims, part_instances)) = joined else {
                 let rest = &names[range.start..];
-                self.visit_children(indexer, parent, rest, instances, &Split::SERIAL);
+                let first = range.start;
+                self.visit_children(indexer, parent, rest, first, instances, &Split::SERIAL);
                 return;
             };
             self.splice(parent.id, prims, part_instances, instances);
@@ -1269,6 +1296,7 @@ impl Stage<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::source::Span;
     use crate::test_scene::Scene;
 
     fn bare_prim(path: &str) -> Prim<'static> {
@@ -1289,6 +1317,47 @@ mod tests {
             opinions: Vec::new(),
             maps: Vec::new(),
         }
+    }
+
+    /// A lone edit over nothing weaker gives what the full list-op arithmetic gives, for
+    /// every kind of edit, with repeated items (left to the full arithmetic) or without.
+    #[test]
+    fn a_lone_list_edit_composes_as_the_full_arithmetic_does() {
+        let kinds = [
+            ListOpKind::Explicit,
+            ListOpKind::Add,
+            ListOpKind::Prepend,
+            ListOpKind::Append,
+            ListOpKind::Delete,
+            ListOpKind::Reorder,
+        ];
+        let lists: [&[&str]; 4] = [&[], &["A"], &["A", "B", "C"], &["A", "B", "A"]];
+        let layer = StackLayer {
+            layer: LayerId(0),
+            offset: LayerOffset::default(),
+        };
+        let mut shortened = 0;
+        for kind in kinds {
+            for list in lists {
+                let items = list
+                    .iter()
+                    .map(|i| Spanned::new(i.to_string(), Span::default()));
+                let edit = ListEdit {
+                    kind,
+                    items: items.collect(),
+                    span: Span::default(),
+                };
+                let op = ListOp { edits: vec![edit] };
+                let full = index::apply_list_op(&op, Vec::new(), layer, &|v: &String| v.clone());
+                let full: Vec<String> = full.into_iter().map(|s| s.value).collect();
+                if let Some(lone) = over_nothing(&op) {
+                    assert_eq!(lone, full, "{kind:?} {list:?}");
+                    shortened += 1;
+                }
+            }
+        }
+        // Every kind over every list of distinct items, and a delete or reorder over any.
+        assert_eq!(shortened, 4 * 3 + 2 * 4);
     }
 
     /// A path whose hash an earlier path holds is still found, and so is the earlier one;
