@@ -17,7 +17,7 @@ use std::collections::hash_map::Entry;
 use std::collections::{HashMap, HashSet};
 use std::hash::BuildHasherDefault;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock, PoisonError, RwLock};
 
 pub use index::{
     ArcKind, ArcOrigin, CompositionError, CompositionErrorKind, Indexer, InstanceKey, PlainIndex,
@@ -27,12 +27,13 @@ pub use layers::{LayerId, LayerSet, LoadError, LoadedLayer, StackLayer};
 use map::{NodeMap, PathMap};
 use path::PrimPath;
 
+use crate::facts::xform::OpStack;
 use crate::usda::model::{
     AuthoredValue, FieldValue, LayerOffset, ListEdit, ListOp, PrimSpec, PropertyKind, PropertySpec,
     SlotRef, Spanned, Specifier,
 };
 use crate::usda::names::NameHasher;
-use crate::value::Value;
+use crate::value::{Shared, Value};
 
 /// One prim spec that contributes to a composed prim.
 #[derive(Clone, Copy, Debug)]
@@ -97,7 +98,15 @@ pub struct Stage<'a> {
     /// Each prim's transform sample times with its ancestors', computed on first use
     /// (None: no samples); a prim with none of its own shares its parent's.
     transform_times: Vec<OnceLock<Option<Arc<[f64]>>>>,
+    /// The parsed stack of each `xformOpOrder` array read from a layer, by the array's
+    /// address (the array is kept, so no other takes its address): a layer read keeps
+    /// equal token arrays once, so prims that author the same order parse it once.
+    op_stacks: RwLock<OpStacks>,
 }
+
+/// By address alone: live arrays have distinct addresses, except the empty ones, which
+/// parse alike.
+type OpStacks = HashMap<usize, (Shared<Value>, OpStack), BuildHasherDefault<NameHasher>>;
 
 /// Prim ids by path, keyed by a 64-bit hash of the path rather than a copy of it (a
 /// stage of 10^5 prims held every path twice), the hash each path keeps. Each hit is checked against the prim's
@@ -663,6 +672,7 @@ impl<'a> Stage<'a> {
             by_path: PathIndex::default(),
             worlds: Vec::new(),
             transform_times: Vec::new(),
+            op_stacks: RwLock::default(),
         }
     }
 
@@ -1219,7 +1229,7 @@ impl<'a> Stage<'a> {
     }
 
     fn compute_local_to_world(&self, prim: usize, xformable: bool) -> glam::DMat4 {
-        use crate::facts::xform::{LocalTransform, local_transform, world_transform};
+        use crate::facts::xform::{LocalTransform, world_transform};
         let p = &self.prims[prim];
         let parent_world = p
             .parent
@@ -1227,15 +1237,53 @@ impl<'a> Stage<'a> {
         if !xformable {
             return world_transform(&LocalTransform::IDENTITY, parent_world);
         }
-        // The entries borrowed from the resolved value: a String each was an allocation
-        // per op of every prim whose world transform is asked for.
-        let order_value = self.attribute_default(p, "xformOpOrder");
-        let order: Vec<&str> = match order_value.as_deref() {
-            Some(Value::Array(items)) => items.iter().filter_map(Value::as_str).collect(),
-            _ => Vec::new(),
-        };
-        let local = local_transform(&order, |name| self.attribute_default(p, name));
+        let order = self.attribute_default(p, "xformOpOrder");
+        let local = self.local_transform(order.as_ref(), |name| self.attribute_default(p, name));
         world_transform(&local, parent_world)
+    }
+
+    /// [`crate::facts::xform::local_transform`] of the resolved `xformOpOrder` value
+    /// `order` (None: unauthored). An order borrowed from its layer is parsed once for
+    /// every prim that shares it.
+    pub fn local_transform<V: std::borrow::Borrow<Value>>(
+        &self,
+        order: Option<&Cow<'a, Value>>,
+        value_of: impl Fn(&str) -> Option<V>,
+    ) -> crate::facts::xform::LocalTransform {
+        let entries = match order {
+            Some(Cow::Borrowed(Value::Array(entries))) => {
+                return self.with_op_stack(entries, |stack| stack.evaluate(value_of));
+            }
+            // Parsed from text for this read: no address to share.
+            Some(Cow::Owned(Value::Array(entries))) => &entries[..],
+            _ => &[],
+        };
+        OpStack::parse(entries.iter().filter_map(Value::as_str)).evaluate(value_of)
+    }
+
+    /// `use_stack` of the parsed `xformOpOrder` array `entries`, parsed on first use.
+    fn with_op_stack<R>(
+        &self,
+        entries: &Shared<Value>,
+        use_stack: impl FnOnce(&OpStack) -> R,
+    ) -> R {
+        let key = entries.as_ptr() as usize;
+        let stacks = self
+            .op_stacks
+            .read()
+            .unwrap_or_else(PoisonError::into_inner);
+        if let Some((_, stack)) = stacks.get(&key) {
+            return use_stack(stack);
+        }
+        drop(stacks);
+        let stack = OpStack::parse(entries.iter().filter_map(Value::as_str));
+        let result = use_stack(&stack);
+        let mut stacks = self
+            .op_stacks
+            .write()
+            .unwrap_or_else(PoisonError::into_inner);
+        stacks.entry(key).or_insert((entries.clone(), stack));
+        result
     }
 }
 
@@ -3313,5 +3361,46 @@ def "Asset"
         let implied_cls = asset.nodes[implied_acls].children[0];
         assert_eq!(asset.nodes[implied_cls].path, "/_cls");
         assert!(asset.nodes[implied_cls].children.is_empty());
+    }
+
+    /// Prims whose `xformOpOrder` is one array of the layer share its parsed stack, and
+    /// each still reads its own op values; an order that differs gets its own stack.
+    #[test]
+    fn equal_op_orders_share_a_stack_and_read_their_own_values() {
+        let scene = Scene::new(
+            "shared-op-orders",
+            &[(
+                "root.usda",
+                r#"#usda 1.0
+def Xform "A"
+{
+    double3 xformOp:translate = (1, 2, 3)
+    float3 xformOp:scale = (2, 2, 2)
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+}
+def Xform "B"
+{
+    double3 xformOp:translate = (4, 5, 6)
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+}
+def Xform "C"
+{
+    double3 xformOp:translate = (1, 2, 3)
+    float3 xformOp:scale = (2, 2, 2)
+    uniform token[] xformOpOrder = ["xformOp:translate", "xformOp:scale"]
+}
+"#,
+            )],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let world = |path: &str| {
+            let world = stage.world_transform(stage.prim_id(path).unwrap()).unwrap();
+            (world.x_axis.x, world.w_axis.truncate().to_array())
+        };
+        assert_eq!(world("/A"), (1.0, [1.0, 2.0, 3.0]));
+        assert_eq!(world("/B"), (1.0, [4.0, 5.0, 6.0]));
+        assert_eq!(world("/C"), (2.0, [1.0, 2.0, 3.0]));
+        assert_eq!(stage.op_stacks.read().unwrap().len(), 2);
     }
 }

@@ -42,7 +42,7 @@ use crate::compose::{LayerId, OpinionSpecs, Prim, ResolvedProperty, Stage};
 use crate::facts::emission::{
     Emission, EmissionInputs, Factor, LightShape, MeshError, MeshGeometry, compute_emission,
 };
-use crate::facts::xform::{LocalTransform, local_transform, world_transform};
+use crate::facts::xform::{LocalTransform, world_transform};
 use crate::schema::{PrimDefinition, SchemaRegistry};
 use crate::source::Span;
 use crate::usda::model::{LayerOffset, PropertySpec, SlotRef, TimeSample};
@@ -1089,8 +1089,8 @@ fn local_to_world(
     for &at in chain[..=top].iter().rev() {
         let prim = &stage.prims[at];
         let local = if registry.prim_is_a(&prim.schema_type, "Xformable") {
-            local_transform(
-                &xform_op_order(stage, prim, time).entries(),
+            stage.local_transform(
+                xform_op_order(stage, prim, time).0.as_ref(),
                 |name: &str| value_in_place(stage, prim, name, time),
             )
         } else {

@@ -327,84 +327,150 @@ pub fn local_transform<S: AsRef<str>, V: Borrow<Value>>(
     op_order: &[S],
     value_of: impl Fn(&str) -> Option<V>,
 ) -> LocalTransform {
-    let mut problems = Vec::new();
-    let mut resets_xform_stack = false;
-    let mut first_applied = 0;
-    let mut names = Vec::with_capacity(op_order.len());
-    for (index, entry) in op_order.iter().enumerate() {
-        let entry = entry.as_ref();
-        let name = XformOpName::parse(entry);
-        names.push(name);
-        if entry == RESET_XFORM_STACK {
-            resets_xform_stack = true;
-            first_applied = index + 1;
-            if index > 0 {
-                let kind = XformErrorKind::ResetNotFirst;
-                problems.push(problem(index, entry, kind, false));
-            }
-        } else if name.kind.is_none() {
-            // usd-core checks every entry's name, even those a reset later discards.
-            problems.push(problem(index, entry, XformErrorKind::UnknownOpType, true));
-        } else if !name.in_xform_op_namespace {
-            let kind = XformErrorKind::OutsideXformOpNamespace;
-            problems.push(problem(index, entry, kind, false));
-        }
-    }
-    let applied = &names[first_applied..];
+    OpStack::parse(op_order.iter().map(AsRef::as_ref)).evaluate(value_of)
+}
 
-    // Gf's `xform *= op`, walking from the last op, is glam's `xform = op * xform`.
-    let mut matrix = DMat4::IDENTITY;
-    let mut position = applied.len();
-    while position > 0 {
-        let name = applied[position - 1];
-        let index = first_applied + position - 1;
-        if position >= 2 && cancels(&applied[position - 2], &name) {
-            position -= 2;
-            continue;
-        }
-        position -= 1;
-        let Some(kind) = name.kind else {
-            continue;
-        };
-        let entry = op_order[index].as_ref();
-        let Some(value) = value_of(name.attribute) else {
-            problems.push(problem(index, entry, XformErrorKind::NoValue, false));
-            continue;
-        };
-        let value = value.borrow();
-        match op_matrix(kind, value, name.inverse) {
-            Ok(op) => {
-                let single_axis_scale = matches!(
-                    kind,
-                    XformOpKind::ScaleX | XformOpKind::ScaleY | XformOpKind::ScaleZ
-                );
-                if name.inverse && single_axis_scale {
-                    let kind = XformErrorKind::SingleAxisScaleInverseNegates;
+/// An `xformOpOrder` read as far as its names tell: the ops to evaluate and the problems
+/// of the names themselves. It needs no value and borrows nothing, so prims that share
+/// one `xformOpOrder` (a layer read keeps equal token arrays once) can share one stack.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OpStack {
+    /// The ops to multiply in, in Gf's order (the last entry first), without the
+    /// entries a reset discards, the pairs that cancel and the unknown op types.
+    steps: Vec<OpStep>,
+    resets_xform_stack: bool,
+    /// The names' own problems, by index.
+    problems: Vec<XformError>,
+}
+
+/// One op an [`OpStack`] evaluates.
+#[derive(Clone, Debug, PartialEq)]
+struct OpStep {
+    /// The position of the entry in `xformOpOrder`.
+    index: usize,
+    /// The entry itself, for problems.
+    entry: Box<str>,
+    kind: XformOpKind,
+    /// Whether the entry applies the inverse: its attribute follows `!invert!`.
+    inverse: bool,
+}
+
+impl OpStep {
+    /// The attribute holding the op's value.
+    fn attribute(&self) -> &str {
+        let prefix = if self.inverse { INVERT_PREFIX.len() } else { 0 };
+        &self.entry[prefix..]
+    }
+}
+
+impl OpStack {
+    /// Reads the `xformOpOrder` entries `op_order`, as [`local_transform`] does.
+    pub fn parse<'n>(op_order: impl IntoIterator<Item = &'n str>) -> Self {
+        let mut problems = Vec::new();
+        let mut resets_xform_stack = false;
+        let mut first_applied = 0;
+        let op_order = op_order.into_iter();
+        let mut names = Vec::with_capacity(op_order.size_hint().0);
+        for (index, entry) in op_order.enumerate() {
+            let name = XformOpName::parse(entry);
+            names.push((entry, name));
+            if entry == RESET_XFORM_STACK {
+                resets_xform_stack = true;
+                first_applied = index + 1;
+                if index > 0 {
+                    let kind = XformErrorKind::ResetNotFirst;
                     problems.push(problem(index, entry, kind, false));
                 }
-                if op.singular_inverse {
-                    let kind = XformErrorKind::SingularInverse;
-                    problems.push(problem(index, entry, kind, op.usd_core_error));
-                }
-                if op.matrix != DMat4::IDENTITY {
-                    matrix = op.matrix * matrix;
-                }
-            }
-            Err(OpValueError::Blocked) => {}
-            Err(OpValueError::WrongType { usd_core_error }) => {
-                let kind = XformErrorKind::WrongValueType {
-                    expected: kind.expected_value(),
-                    found: value_kind(value),
-                };
-                problems.push(problem(index, entry, kind, usd_core_error));
+            } else if name.kind.is_none() {
+                // usd-core checks every entry's name, even those a reset later discards.
+                problems.push(problem(index, entry, XformErrorKind::UnknownOpType, true));
+            } else if !name.in_xform_op_namespace {
+                let kind = XformErrorKind::OutsideXformOpNamespace;
+                problems.push(problem(index, entry, kind, false));
             }
         }
+        let applied = &names[first_applied..];
+
+        // Gf's `xform *= op` walks from the last op.
+        let mut steps = Vec::with_capacity(applied.len());
+        let mut position = applied.len();
+        while position > 0 {
+            let (entry, name) = applied[position - 1];
+            if position >= 2 && cancels(&applied[position - 2].1, &name) {
+                position -= 2;
+                continue;
+            }
+            position -= 1;
+            if let Some(kind) = name.kind {
+                steps.push(OpStep {
+                    index: first_applied + position,
+                    entry: entry.into(),
+                    kind,
+                    inverse: name.inverse,
+                });
+            }
+        }
+        OpStack {
+            steps,
+            resets_xform_stack,
+            problems,
+        }
     }
-    problems.sort_by_key(|problem| problem.index);
-    LocalTransform {
-        matrix,
-        resets_xform_stack,
-        problems,
+
+    /// The local transform with the values `value_of` gives (see [`local_transform`]).
+    pub fn evaluate<V: Borrow<Value>>(
+        &self,
+        value_of: impl Fn(&str) -> Option<V>,
+    ) -> LocalTransform {
+        let mut problems = self.problems.clone();
+        // Gf's `xform *= op`, walking from the last op, is glam's `xform = op * xform`.
+        let mut matrix = DMat4::IDENTITY;
+        for step in &self.steps {
+            let OpStep {
+                index,
+                ref entry,
+                kind,
+                inverse,
+            } = *step;
+            let Some(value) = value_of(step.attribute()) else {
+                problems.push(problem(index, entry, XformErrorKind::NoValue, false));
+                continue;
+            };
+            let value = value.borrow();
+            match op_matrix(kind, value, inverse) {
+                Ok(op) => {
+                    let single_axis_scale = matches!(
+                        kind,
+                        XformOpKind::ScaleX | XformOpKind::ScaleY | XformOpKind::ScaleZ
+                    );
+                    if inverse && single_axis_scale {
+                        let kind = XformErrorKind::SingleAxisScaleInverseNegates;
+                        problems.push(problem(index, entry, kind, false));
+                    }
+                    if op.singular_inverse {
+                        let kind = XformErrorKind::SingularInverse;
+                        problems.push(problem(index, entry, kind, op.usd_core_error));
+                    }
+                    if op.matrix != DMat4::IDENTITY {
+                        matrix = op.matrix * matrix;
+                    }
+                }
+                Err(OpValueError::Blocked) => {}
+                Err(OpValueError::WrongType { usd_core_error }) => {
+                    let kind = XformErrorKind::WrongValueType {
+                        expected: kind.expected_value(),
+                        found: value_kind(value),
+                    };
+                    problems.push(problem(index, entry, kind, usd_core_error));
+                }
+            }
+        }
+        problems.sort_by_key(|problem| problem.index);
+        LocalTransform {
+            matrix,
+            resets_xform_stack: self.resets_xform_stack,
+            problems,
+        }
     }
 }
 
