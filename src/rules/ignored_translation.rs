@@ -6,14 +6,13 @@
 //!
 //! Judged at the default time and at every sample time of the light's own ops.
 
-use serde_json::json;
-
 use crate::facts::light_emission::{
     Source, Time, format_number, sample_times, value_at, value_in_place, xform_op_order,
 };
 use crate::facts::xform::{XformOpKind, XformOpName, local_transform};
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
+    Category, Context, DataWriter, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta,
+    Severity,
 };
 use crate::source::Span;
 use crate::value::Value;
@@ -107,26 +106,31 @@ impl Rule for IgnoredTranslation {
                 continue;
             }
             reported.push(source.span);
-            let shown: Vec<String> = translation.to_array().map(format_number).to_vec();
-            out.push(
-                Diagnostic::new(
-                    META,
-                    format!(
-                        "translation ({}) on a {kind} is ignored for lighting{}",
-                        shown.join(", "),
-                        time.describe()
-                    ),
-                    source.layer,
-                    source.span,
-                )
+            // Concatenated and written directly, not formatted into a map: a layer of many
+            // translated distant lights has a finding each.
+            let [x, y, z] = translation.to_array().map(format_number);
+            let message = [
+                "translation (",
+                &x,
+                ", ",
+                &y,
+                ", ",
+                &z,
+                ") on a ",
+                kind,
+                " is ignored for lighting",
+                &time.describe(),
+            ]
+            .concat();
+            let mut d = Diagnostic::new(META, message, source.layer, source.span)
                 .prim(&prim.path)
                 .property(&property)
-                .help("only the orientation of an infinitely distant light matters: remove the translate op, or move the light with its parent if the gizmo's place matters")
-                .data(json!({
-                    "time": time.stage_time(),
-                    "translation": translation.to_array().map(crate::dump::number),
-                })),
-            );
+                .help("only the orientation of an infinitely distant light matters: remove the translate op, or move the light with its parent if the gizmo's place matters");
+            let mut data = DataWriter::default();
+            data.value("time", &time.stage_time())
+                .numbers("translation", &translation.to_array());
+            d.data = Some(data.finish());
+            out.push(d);
         }
     }
 }
