@@ -28,22 +28,25 @@ fn misfit(ctx: &Context, id: usize, entry: &str) -> Option<(String, &'static str
     let type_name = &ctx.prim(id).type_name;
     // The type after fallbackPrimTypes decides; the message names the authored one.
     let is_a = |base: &str| ctx.is_a(id, base);
-    let shown = if type_name.is_empty() {
-        "an untyped prim".to_string()
-    } else {
-        format!("a `{type_name}`")
+    // Named only in a finding: every applied entry of every prim is asked about.
+    let shown = || {
+        if type_name.is_empty() {
+            "an untyped prim".to_string()
+        } else {
+            format!("a `{type_name}`")
+        }
     };
     match entry {
         "MeshLightAPI" if !is_a("Mesh") => Some((
-            format!("MeshLightAPI is applied to {shown}, not a Mesh"),
+            format!("MeshLightAPI is applied to {}, not a Mesh", shown()),
             "apply MeshLightAPI to the Mesh that emits, or use a UsdLux light type",
         )),
         "VolumeLightAPI" if !is_a("Volume") => Some((
-            format!("VolumeLightAPI is applied to {shown}, not a Volume"),
+            format!("VolumeLightAPI is applied to {}, not a Volume", shown()),
             "apply VolumeLightAPI to the Volume that emits, or use a UsdLux light type",
         )),
         "ShapingAPI" | "ShadowAPI" if !ctx.has_applied(id, "LightAPI") => Some((
-            format!("{entry} is applied to {shown}, which is not a light"),
+            format!("{entry} is applied to {}, which is not a light", shown()),
             "apply it to the light it shapes, or remove it",
         )),
         "LightAPI" if is_a("Mesh") && !ctx.has_applied(id, "MeshLightAPI") => Some((
