@@ -27,18 +27,17 @@ pub struct InvalidToken;
 
 /// The tokens of a value: one for `token`, each element for `token[]`; other values
 /// (blocks, a mistyped `string`) have none and are attribute-type-mismatch's business.
-fn tokens(value: &Value) -> Vec<&str> {
-    match value {
-        Value::Token(token) => vec![token.as_str()],
-        Value::Array(items) => items
-            .iter()
-            .filter_map(|item| match item {
-                Value::Token(token) => Some(token.as_str()),
-                _ => None,
-            })
-            .collect(),
-        _ => Vec::new(),
-    }
+/// Walked, not collected: every token attribute of every prim is read, and most hold
+/// allowed tokens only.
+fn tokens(value: &Value) -> impl Iterator<Item = &str> {
+    let items = match value {
+        Value::Array(items) => &items[..],
+        single => std::slice::from_ref(single),
+    };
+    items.iter().filter_map(|item| match item {
+        Value::Token(token) => Some(token.as_str()),
+        _ => None,
+    })
 }
 
 impl Rule for InvalidToken {
@@ -70,7 +69,6 @@ impl Rule for InvalidToken {
                         continue;
                     };
                     let bad: Vec<&str> = tokens(&resolved)
-                        .into_iter()
                         .filter(|token| !allowed.iter().any(|a| a == token))
                         .collect();
                     let Some(first) = bad.first() else {
