@@ -302,10 +302,12 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     /// Whether the collection `name` is applied to the prim (one of
     /// [`Self::collection_names`], without gathering them).
     pub fn has_collection(&self, prim: usize, name: &str) -> bool {
-        self.objects
-            .applied(prim)
-            .iter()
-            .any(|schema| collection_instance(schema) == Some(name))
+        // Every linking rule asks this of every light: the length tells most entries apart
+        // (`LightAPI`, `ShadowAPI`, another instance) before any text is compared.
+        let len = COLLECTION_API.len() + 1 + name.len();
+        self.objects.applied(prim).iter().any(|schema| {
+            schema.len() == len && collection_instance(schema) == Some(name)
+        })
     }
 
     /// The collection's settings, resolved on the composed stage (cached by prim, or by
