@@ -31,6 +31,7 @@
 //! [`MembershipQuery`] the first time it is asked for and keeps it. No
 //! floating point is involved anywhere here.
 
+use std::borrow::Cow;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::hash::BuildHasherDefault;
 use std::ops::ControlFlow;
@@ -469,8 +470,9 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         let (expression, reference_cycle) = match &settings.expression {
             None => (PathExpression::nothing(), false),
             Some(own) => {
-                let resolved =
-                    self.resolved_expression(prim, name, &mut Vec::new(), &|_| Some(own.clone()));
+                let resolved = self.resolved_expression(prim, name, &mut Vec::new(), &|_| {
+                    Some(Cow::Borrowed(own))
+                });
                 (resolved.expression.clone(), resolved.cycle)
             }
         };
@@ -536,14 +538,14 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
 
     /// The collection's expression made absolute at its prim with its
     /// references resolved (recursively; a cycle resolves to nothing).
-    /// `composed` gives the collection's composed expression, when the caller has it at
-    /// hand (it parses the opinions).
-    fn resolved_expression(
+    /// `composed` gives the collection's composed expression: borrowed when the caller has
+    /// it at hand, else parsed from the opinions.
+    fn resolved_expression<'e>(
         &self,
         prim: usize,
         name: &str,
         chain: &mut Vec<CollectionKey>,
-        composed: &dyn Fn(&Prim<'a>) -> Option<PathExpression>,
+        composed: &dyn Fn(&Prim<'a>) -> Option<Cow<'e, PathExpression>>,
     ) -> Arc<ResolvedExpression> {
         if let Some(resolved) = cached_answer(&self.expressions, prim, name) {
             return resolved;
@@ -561,7 +563,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 cycle: false,
             });
         };
-        let absolute = composed.make_absolute(&p.path);
+        let absolute = composed.absolute(&p.path);
         chain.push((prim, name.to_owned()));
         let mut cycle = false;
         let expression = absolute.resolve_references(None, &mut |path, other| {
@@ -578,7 +580,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             }
             let resolved = self.resolved_expression(owner_id, other, chain, &|owner| {
                 let attribute = format!("collection:{other}:membershipExpression");
-                self.composed_expression(owner, &attribute)
+                self.composed_expression(owner, &attribute).map(Cow::Owned)
             });
             cycle |= resolved.cycle;
             Some(resolved.expression.clone())

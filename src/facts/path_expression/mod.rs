@@ -24,6 +24,7 @@ mod predicate;
 pub use matcher::{LinkError, MatchResult, Matcher, SearchObject, Searcher};
 pub use predicate::{ArgValue, CallKind, FnArg, FnCall, PredicateExpression, PredicateOp};
 
+use std::borrow::Cow;
 use std::fmt;
 
 /// A parse failure, positioned as usd-core positions it.
@@ -576,10 +577,15 @@ impl PathExpression {
     /// prim). A pattern whose `..` climbs above the root stays relative,
     /// as usd-core leaves it, so the expression then matches nothing.
     pub fn make_absolute(&self, anchor: &str) -> PathExpression {
-        // Most collections author no expression, and most expressions are absolute:
-        // nothing to anchor.
+        self.absolute(anchor).into_owned()
+    }
+
+    /// [`Self::make_absolute`], borrowing the expression when it is absolute already: most
+    /// collections author no expression, and most expressions are absolute, so there is
+    /// nothing to anchor and no tree to copy.
+    pub fn absolute(&self, anchor: &str) -> Cow<'_, PathExpression> {
         if self.is_absolute() {
-            return self.clone();
+            return Cow::Borrowed(self);
         }
         let anchor_prims: Vec<String> = anchor
             .trim_start_matches('/')
@@ -614,9 +620,9 @@ impl PathExpression {
                 ),
             }
         }
-        PathExpression {
+        Cow::Owned(PathExpression {
             root: self.root.as_ref().map(|root| walk(root, &anchor_prims)),
-        }
+        })
     }
 
     /// Binds the embedded predicates against the collection predicate
