@@ -129,3 +129,17 @@ fn relative_patterns_anchor_at_the_collection_prim() {
             .is_complete()
     );
 }
+
+/// An absolute expression is anchored as it is, borrowed: every collection's expression is
+/// anchored, and copying the tree was most of the work. A relative one is anchored anew.
+#[test]
+fn an_absolute_expression_is_anchored_without_a_copy() {
+    let absolute = parse("/A/b + %/B:c").unwrap_or_default();
+    let anchored = absolute.absolute("/Elsewhere");
+    assert!(matches!(anchored, Cow::Borrowed(_)));
+    assert_eq!(anchored.to_string(), "/A/b + %/B:c");
+    let relative = parse("b %:other").unwrap_or_default();
+    let anchored = relative.absolute("/A");
+    assert!(matches!(anchored, Cow::Owned(_)));
+    assert_eq!(anchored.to_string(), "/A/b %:other");
+}
