@@ -306,9 +306,10 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         // Every linking rule asks this of every light: the length tells most entries apart
         // (`LightAPI`, `ShadowAPI`, another instance) before any text is compared.
         let len = COLLECTION_API.len() + 1 + name.len();
-        self.objects.applied(prim).iter().any(|schema| {
-            schema.len() == len && collection_instance(schema) == Some(name)
-        })
+        self.objects
+            .applied(prim)
+            .iter()
+            .any(|schema| schema.len() == len && collection_instance(schema) == Some(name))
     }
 
     /// The collection's settings, resolved on the composed stage (cached by prim, or by

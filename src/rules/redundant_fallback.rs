@@ -37,12 +37,9 @@ pub struct RedundantFallback;
 fn overrides_a_value(weaker: &[(usize, &PropertySpec)]) -> bool {
     weaker.iter().any(|(_, spec)| {
         spec.time_samples().is_some()
-            || spec.default().is_some_and(|slot| {
-                !matches!(
-                    slot.value,
-                    AuthoredValue::Value(Value::Blocked)
-                )
-            })
+            || spec
+                .default()
+                .is_some_and(|slot| !matches!(slot.value, AuthoredValue::Value(Value::Blocked)))
     })
 }
 
@@ -109,12 +106,13 @@ impl Rule for RedundantFallback {
                 // compared where it lies: most authored values differ from the fallback,
                 // and 10^5 findings need no resolved copy either. A block differs from
                 // every fallback.
-                let Some((position, opinion, slot)) = specs
-                    .iter()
-                    .enumerate()
-                    .find_map(|(position, &(opinion, spec))| {
-                        Some((position, opinion, spec.default()?))
-                    })
+                let Some((position, opinion, slot)) =
+                    specs
+                        .iter()
+                        .enumerate()
+                        .find_map(|(position, &(opinion, spec))| {
+                            Some((position, opinion, spec.default()?))
+                        })
                 else {
                     continue;
                 };
