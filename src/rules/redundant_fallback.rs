@@ -102,18 +102,10 @@ impl Rule for RedundantFallback {
                 let Some(fallback) = def.fallback() else {
                     continue;
                 };
-                // The strongest default decides (what `Stage::default_value` resolves),
-                // compared where it lies: most authored values differ from the fallback,
-                // and 10^5 findings need no resolved copy either. A block differs from
-                // every fallback.
-                let Some((position, opinion, slot)) =
-                    specs
-                        .iter()
-                        .enumerate()
-                        .find_map(|(position, &(opinion, spec))| {
-                            Some((position, opinion, spec.default()?))
-                        })
-                else {
+                // Most authored values differ from the fallback: the strongest default
+                // (what `Stage::default_value` resolves) is compared where it lies. A block
+                // differs from every fallback.
+                let Some(slot) = specs.iter().find_map(|(_, spec)| spec.default()) else {
                     continue;
                 };
                 if let AuthoredValue::Value(value) = slot.value
@@ -121,7 +113,13 @@ impl Rule for RedundantFallback {
                 {
                     continue;
                 }
-                let spec = specs[position].1;
+                // A finding (10^4 on the light-heavy bench) takes that default's spec from
+                // the specs, and reads its value without a resolved copy.
+                let Some(position) = specs.iter().position(|(_, spec)| spec.default().is_some())
+                else {
+                    continue;
+                };
+                let (opinion, spec) = specs[position];
                 let layer = prim.opinions[opinion].layer;
                 let Some(type_name) = spec.type_name() else {
                     continue;
