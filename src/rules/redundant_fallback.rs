@@ -10,13 +10,13 @@
 //! `==` means `-0` equals a `0` fallback and `nan` equals nothing.
 
 use super::common::{is_light_filter, layer_text};
+use crate::compose::ResolvedProperty;
 use crate::lint::{
     AuthoredPrim, Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta,
     Severity,
 };
 use crate::source::Span;
-use crate::usda::model::{AuthoredValue, PropertySpec};
-use crate::value::Value;
+use crate::usda::model::{AuthoredValue, PropertySpec, SlotRef};
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "redundant-fallback",
@@ -37,9 +37,12 @@ pub struct RedundantFallback;
 fn overrides_a_value(weaker: &[(usize, &PropertySpec)]) -> bool {
     weaker.iter().any(|(_, spec)| {
         spec.time_samples().is_some()
-            || spec
-                .default()
-                .is_some_and(|slot| !matches!(slot.value, AuthoredValue::Value(Value::Blocked)))
+            || spec.default().is_some_and(|slot| {
+                !matches!(
+                    slot.value,
+                    crate::usda::model::AuthoredValue::Value(crate::value::Value::Blocked)
+                )
+            })
     })
 }
 
@@ -102,41 +105,43 @@ impl Rule for RedundantFallback {
                 let Some(fallback) = def.fallback() else {
                     continue;
                 };
-                // Most authored values differ from the fallback: the strongest default
-                // (what `Stage::default_value` resolves) is compared where it lies. A block
-                // differs from every fallback.
-                let Some(slot) = specs.iter().find_map(|(_, spec)| spec.default()) else {
-                    continue;
-                };
-                if let AuthoredValue::Value(value) = slot.value
+                // Most authored values differ from the fallback: the strongest default,
+                // when the layer holds it read, is compared in place, not resolved (and
+                // copied) first. A block differs from every fallback too.
+                let strongest = specs.iter().find_map(|(_, spec)| spec.default());
+                if let Some(SlotRef {
+                    value: AuthoredValue::Value(value),
+                    ..
+                }) = strongest
                     && value != fallback
                 {
                     continue;
                 }
-                // A finding (10^4 on the light-heavy bench) takes that default's spec from
-                // the specs, and reads its value without a resolved copy.
-                let Some(position) = specs.iter().position(|(_, spec)| spec.default().is_some())
-                else {
+                let property = ResolvedProperty {
+                    specs: specs.into(),
+                };
+                let Some(resolved) = ctx.stage.default_value(prim, &property) else {
                     continue;
                 };
-                let (opinion, spec) = specs[position];
-                let layer = prim.opinions[opinion].layer;
-                let Some(type_name) = spec.type_name() else {
+                if resolved.value.as_ref() != Some(fallback) {
+                    continue;
+                }
+                let Some(position) = property.specs.iter().position(|(_, spec)| {
+                    spec.default()
+                        .is_some_and(|slot| std::ptr::eq(slot.value, resolved.slot.value))
+                }) else {
                     continue;
                 };
-                let equal = ctx
-                    .stage
-                    .borrowed_slot_value(layer, slot, type_name)
-                    .is_some_and(|value| !matches!(*value, Value::Blocked) && *value == *fallback);
+                let spec = property.specs[position].1;
                 // A differently typed opinion is attribute-type-mismatch's business.
-                if !equal
-                    || Some(type_name) != def.type_name()
-                    || overrides_a_value(&specs[position + 1..])
+                if spec.type_name() != def.type_name()
+                    || overrides_a_value(&property.specs[position + 1..])
                 {
                     continue;
                 }
+                let layer = prim.opinions[resolved.opinion].layer;
                 let text = layer_text(ctx, layer);
-                let authored = text.get(slot.span.range()).unwrap_or("");
+                let authored = text.get(resolved.slot.span.range()).unwrap_or("");
                 let mut diagnostic = Diagnostic::new(
                     META,
                     // Concatenated: format! grew the string piece by piece, for 10^4 findings.
@@ -151,7 +156,7 @@ impl Rule for RedundantFallback {
                     ]
                     .concat(),
                     layer,
-                    slot.span,
+                    resolved.slot.span,
                 )
                 .prim(&prim.path)
                 .property(name)
