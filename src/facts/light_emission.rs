@@ -100,7 +100,7 @@ pub struct Authored {
 /// The value `UsdAttribute::Get(time)` returns before fallbacks: None when nothing is
 /// authored (or it is a relationship) and when the winning opinion is a block.
 pub fn value_at(stage: &Stage<'_>, prim: &Prim<'_>, name: &str, time: Time) -> Option<Authored> {
-    value_of(stage, prim, stage.property(prim, name).as_ref(), time).map(Found::into_owned)
+    found_at(stage, prim, name, time).map(Found::into_owned)
 }
 
 /// [`value_at`]'s value, borrowed from its layer where it holds it: transforms read
@@ -111,15 +111,25 @@ pub fn value_in_place<'a>(
     name: &str,
     time: Time,
 ) -> Option<Cow<'a, Value>> {
-    value_of(stage, prim, stage.property(prim, name).as_ref(), time).map(|found| found.value)
+    found_at(stage, prim, name, time).map(|found| found.value)
+}
+
+/// [`value_at`], with the value borrowed from its layer where it holds it.
+pub fn found_at<'a>(
+    stage: &Stage<'a>,
+    prim: &Prim<'a>,
+    name: &str,
+    time: Time,
+) -> Option<Found<'a>> {
+    value_of(stage, prim, stage.property(prim, name).as_ref(), time)
 }
 
 /// An authored value read in place from its layer (owned only when parsed or
 /// interpolated), and where it came from: the emission reads convert every value they
 /// read, and a copy of each was made to be dropped.
-struct Found<'v> {
-    value: Cow<'v, Value>,
-    source: Source,
+pub struct Found<'v> {
+    pub value: Cow<'v, Value>,
+    pub source: Source,
 }
 
 impl Found<'_> {

@@ -16,7 +16,7 @@ use crate::facts::emission::area::{
     cylinder_lateral_area, disk_area, rect_area, singular_values, sphere_area,
 };
 use crate::facts::light_emission::{
-    Family, Input, ShapeInputs, Source, Time, format_number, value_at, xform_op_order,
+    Family, Input, ShapeInputs, Source, Time, format_number, found_at, xform_op_order,
 };
 use crate::facts::xform::{XformOpKind, XformOpName};
 use crate::lint::{
@@ -174,11 +174,11 @@ fn uneven_op(ctx: &Context, id: usize, time: Time) -> Option<(Source, String)> {
                 let Some(kind) = name.kind else {
                     continue;
                 };
-                let Some(authored) = value_at(ctx.stage, prim, name.attribute, time) else {
+                let Some(found) = found_at(ctx.stage, prim, name.attribute, time) else {
                     continue;
                 };
-                if op_is_uneven(kind, &authored.value) == Some(true) {
-                    return Some((authored.source, name.attribute.to_string()));
+                if op_is_uneven(kind, &found.value) == Some(true) {
+                    return Some((found.source, name.attribute.to_string()));
                 }
             }
         }
