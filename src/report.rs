@@ -786,15 +786,45 @@ impl miette::SourceCode for Snippet {
     }
 }
 
+/// The columns the full format fills.
+const FULL_WIDTH: usize = 100;
+
+/// The columns of a line of a finding's message and of its help that miette's wrapping
+/// leaves after their indentation, in its width less two: `  × ` (its severity icon, one
+/// char, counted as two columns to be safe) and `  help: `.
+const MESSAGE_ROOM: usize = FULL_WIDTH - 2 - 5;
+const HELP_ROOM: usize = FULL_WIDTH - 2 - 8;
+
+/// Does miette show `text` the same not wrapped as wrapped to `room` columns? Wrapping
+/// (textwrap's first fit) keeps a line that fits whole, less its trailing spaces, and
+/// indents a blank line in full; not wrapped, each line is kept as it is, a blank one with
+/// its indentation trimmed. A line of printable ASCII is as many columns as bytes.
+fn fits_unwrapped(text: &str, room: usize) -> bool {
+    text.split('\n').all(|line| {
+        !line.is_empty()
+            && line.len() <= room
+            && !line.ends_with(' ')
+            && line.bytes().all(|b| (b' '..=b'~').contains(&b))
+    })
+}
+
+/// The full format's renderer, wrapping text as miette does.
+fn full_handler(theme: miette::GraphicalTheme) -> miette::GraphicalReportHandler {
+    miette::GraphicalReportHandler::new_themed(theme)
+        .with_width(FULL_WIDTH)
+        .with_context_lines(CONTEXT_LINES)
+}
+
 /// Writes each finding as miette renders it, with a snippet of the layer it points at.
 fn full(
     out: &mut impl std::io::Write,
     findings: &[&Located],
     theme: miette::GraphicalTheme,
 ) -> std::io::Result<()> {
-    let handler = miette::GraphicalReportHandler::new_themed(theme)
-        .with_width(100)
-        .with_context_lines(CONTEXT_LINES);
+    let wrapping = full_handler(theme);
+    // Wrapping looks up every char's Unicode line-break class: it was a third of a full
+    // report's instructions, though most findings' text needs no wrapping.
+    let unwrapped = wrapping.clone().with_wrap_lines(false);
     // Each layer is read once, before the findings are rendered on several threads.
     let mut sources: std::collections::HashMap<&std::path::Path, Option<String>> =
         Default::default();
@@ -869,6 +899,9 @@ fn full(
             source: snippet,
             labels,
         };
+        let fits = fits_unwrapped(&rendered.message, MESSAGE_ROOM)
+            && (rendered.help.as_deref()).is_none_or(|help| fits_unwrapped(help, HELP_ROOM));
+        let handler = if fits { &unwrapped } else { &wrapping };
         let mut shown = String::new();
         handler
             .render_report(&mut shown, &rendered)
@@ -1011,6 +1044,83 @@ mod tests {
                 }
             })
             .collect()
+    }
+
+    /// Whatever text `fits_unwrapped` lets through renders the same without wrapping, in
+    /// both themes and at every severity: lines up to the room and just past it, with
+    /// trailing, leading and only spaces, blank lines, a final line break, non-ASCII and
+    /// control chars, lines blank but for a tab or a no-break space, and words that wrap
+    /// at hyphens and slashes.
+    #[test]
+    fn text_that_fits_renders_the_same_unwrapped() {
+        let long = "see /World/Lights/key-light-01 and its inputs:intensity ".repeat(3);
+        let texts = [
+            "a short message".to_string(),
+            "x".repeat(MESSAGE_ROOM),
+            "x".repeat(HELP_ROOM),
+            format!("{} y", "x".repeat(MESSAGE_ROOM - 2)),
+            "w ".repeat(MESSAGE_ROOM / 2 + 1).trim_end().to_string(),
+            "w-".repeat(HELP_ROOM / 2 + 1),
+            long.trim_end().to_string(),
+            long.clone(),
+            "trailing space ".to_string(),
+            "  leading spaces".to_string(),
+            "   ".to_string(),
+            "two\nlines".to_string(),
+            "blank\n\nline".to_string(),
+            "final break\n".to_string(),
+            String::new(),
+            "tab\there".to_string(),
+            // Blank to Rust's `trim`, which the unwrapped text's indentation follows.
+            "\t".to_string(),
+            "\u{a0}".to_string(),
+            "café × ⚠ 漢字".to_string(),
+        ];
+        let render = |handler: &miette::GraphicalReportHandler, rendered: &Rendered| {
+            let mut shown = String::new();
+            handler.render_report(&mut shown, rendered).unwrap();
+            shown
+        };
+        let mut compared = 0;
+        for theme in [
+            miette::GraphicalTheme::unicode(),
+            miette::GraphicalTheme::unicode_nocolor(),
+        ] {
+            let wrapping = full_handler(theme);
+            let unwrapped = wrapping.clone().with_wrap_lines(false);
+            for severity in [
+                miette::Severity::Error,
+                miette::Severity::Warning,
+                miette::Severity::Advice,
+            ] {
+                for message in &texts {
+                    for help in std::iter::once(None).chain(texts.iter().map(Some)) {
+                        if !(fits_unwrapped(message, MESSAGE_ROOM)
+                            && help.is_none_or(|h| fits_unwrapped(h, HELP_ROOM)))
+                        {
+                            continue;
+                        }
+                        let rendered = Rendered {
+                            message: message.clone(),
+                            code: "some-rule".to_string(),
+                            severity,
+                            help: help.cloned(),
+                            source: None,
+                            labels: Vec::new(),
+                        };
+                        assert_eq!(
+                            render(&unwrapped, &rendered),
+                            render(&wrapping, &rendered),
+                            "message {message:?}, help {help:?}"
+                        );
+                        compared += 1;
+                    }
+                }
+            }
+        }
+        // Eight messages fit (short, leading spaces, the full room, two lines, ...) and
+        // five helps (none among them), in two themes at three severities.
+        assert_eq!(compared, 2 * 3 * 8 * 5);
     }
 
     #[test]
