@@ -815,6 +815,53 @@ fn full_handler(theme: miette::GraphicalTheme) -> miette::GraphicalReportHandler
         .with_context_lines(CONTEXT_LINES)
 }
 
+/// Help texts that are kept with their footers (miette's rendering of the help) at most:
+/// beyond them, a help is rendered with its finding.
+const FOOTERS_KEPT: usize = 256;
+
+/// Footers rendered once per help text. miette renders the help last, from nothing but
+/// its text, so a finding's rendering is its rendering without the help, then the footer.
+#[derive(Default)]
+struct Footers(std::sync::Mutex<std::collections::HashMap<String, std::sync::Arc<str>>>);
+
+impl Footers {
+    /// The footer of `help` as `handler` renders it, or `None` once [`FOOTERS_KEPT`]
+    /// other texts are kept.
+    fn of(
+        &self,
+        handler: &miette::GraphicalReportHandler,
+        help: &str,
+    ) -> Result<Option<std::sync::Arc<str>>, std::fmt::Error> {
+        let mut kept = self
+            .0
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        if let Some(footer) = kept.get(help) {
+            return Ok(Some(std::sync::Arc::clone(footer)));
+        }
+        if kept.len() >= FOOTERS_KEPT {
+            return Ok(None);
+        }
+        let render = |help: Option<&str>| {
+            let probe = Rendered {
+                message: String::new(),
+                code: String::new(),
+                severity: miette::Severity::Advice,
+                help: help.map(str::to_owned),
+                source: None,
+                labels: Vec::new(),
+            };
+            let mut shown = String::new();
+            handler.render_report(&mut shown, &probe).map(|()| shown)
+        };
+        let (with, without) = (render(Some(help))?, render(None)?);
+        let footer: std::sync::Arc<str> =
+            with.strip_prefix(&without).ok_or(std::fmt::Error)?.into();
+        kept.insert(help.to_owned(), std::sync::Arc::clone(&footer));
+        Ok(Some(footer))
+    }
+}
+
 /// Writes each finding as miette renders it, with a snippet of the layer it points at.
 fn full(
     out: &mut impl std::io::Write,
@@ -825,6 +872,7 @@ fn full(
     // Wrapping looks up every char's Unicode line-break class: it was a third of a full
     // report's instructions, though most findings' text needs no wrapping.
     let unwrapped = wrapping.clone().with_wrap_lines(false);
+    let footers = Footers::default();
     // Each layer is read once, before the findings are rendered on several threads.
     let mut sources: std::collections::HashMap<&std::path::Path, Option<String>> =
         Default::default();
@@ -887,6 +935,17 @@ fn full(
                 });
             }
         }
+        // A help that must be wrapped is rendered apart, as its footer: a few texts are
+        // the help of most findings.
+        let footer = match &help {
+            Some(h) if !fits_unwrapped(h, HELP_ROOM) => {
+                footers.of(&wrapping, h).map_err(std::io::Error::other)?
+            }
+            _ => None,
+        };
+        if footer.is_some() {
+            help = None;
+        }
         let rendered = Rendered {
             message,
             code: d.rule.to_string(),
@@ -906,6 +965,9 @@ fn full(
         handler
             .render_report(&mut shown, &rendered)
             .map_err(std::io::Error::other)?;
+        if let Some(footer) = footer {
+            shown.push_str(&footer);
+        }
         shown.push('\n');
         out.write_all(shown.as_bytes())
     })
@@ -1121,6 +1183,59 @@ mod tests {
         // Eight messages fit (short, leading spaces, the full room, two lines, ...) and
         // five helps (none among them), in two themes at three severities.
         assert_eq!(compared, 2 * 3 * 8 * 5);
+    }
+
+    /// A finding rendered without its help, then the help's kept footer, is the finding
+    /// rendered with it, in both themes, for helps of one and several lines that wrap;
+    /// past the texts kept, the footer is left to the finding.
+    #[test]
+    fn a_finding_and_its_footer_are_the_finding_with_its_help() {
+        let helps = [
+            "set `inputs:intensity` to a positive value; a negative one is clamped ".repeat(3),
+            format!(
+                "{}\nthe light (/World/Lights/key-light.usda:12:7)",
+                "word ".repeat(30)
+            ),
+            "short".to_string(),
+        ];
+        for theme in [
+            miette::GraphicalTheme::unicode(),
+            miette::GraphicalTheme::unicode_nocolor(),
+        ] {
+            let handler = full_handler(theme);
+            let footers = Footers::default();
+            for help in &helps {
+                for severity in [miette::Severity::Error, miette::Severity::Advice] {
+                    let finding = |help: Option<&String>| Rendered {
+                        message: "the light's intensity is negative".to_string(),
+                        code: "negative-emission".to_string(),
+                        severity,
+                        help: help.cloned(),
+                        source: None,
+                        labels: Vec::new(),
+                    };
+                    let (mut split, mut whole) = (String::new(), String::new());
+                    handler.render_report(&mut split, &finding(None)).unwrap();
+                    split.push_str(&footers.of(&handler, help).unwrap().unwrap());
+                    handler
+                        .render_report(&mut whole, &finding(Some(help)))
+                        .unwrap();
+                    assert_eq!(split, whole);
+                }
+            }
+        }
+        let footers = Footers::default();
+        let handler = full_handler(miette::GraphicalTheme::unicode_nocolor());
+        for i in 0..FOOTERS_KEPT {
+            assert!(
+                footers
+                    .of(&handler, &format!("help {i}"))
+                    .unwrap()
+                    .is_some()
+            );
+        }
+        assert!(footers.of(&handler, "help 0").unwrap().is_some());
+        assert!(footers.of(&handler, "one more").unwrap().is_none());
     }
 
     #[test]
