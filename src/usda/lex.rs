@@ -925,6 +925,24 @@ pub fn check_asset_path(path: &str, from_escapes: bool) -> Result<(), String> {
     Ok(())
 }
 
+/// The longest attribute statement head (`uniform token[] xformOpOrder`) found by its
+/// text, in bytes.
+const HEAD_TEXT_LIMIT: usize = 128;
+
+/// The end of the head text of an attribute statement starting at `start`: up to the
+/// first `=`, `(` or line end, without the spaces before it; None when there is none
+/// within [`HEAD_TEXT_LIMIT`]. A head that is all of such a text ends where a name ends
+/// before any of these bytes, so the same text reads to the same head.
+#[inline]
+pub(super) fn attribute_head_end(bytes: &[u8], start: usize) -> Option<usize> {
+    let limit = bytes.len().min(start + HEAD_TEXT_LIMIT);
+    let mut end = start + memchr::memchr3(b'=', b'(', b'\n', &bytes[start..limit])?;
+    while end > start && bytes[end - 1] == b' ' {
+        end -= 1;
+    }
+    Some(end)
+}
+
 /// The end of the run of spaces from `at`, a word at a time.
 #[inline]
 fn spaces_end(bytes: &[u8], mut at: usize) -> usize {

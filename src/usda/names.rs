@@ -489,6 +489,21 @@ pub(crate) struct NameTable {
     /// The same arrays by the text they were read from (`["xformOp:translate"]`): a text
     /// read before is the same array again, without reading its strings.
     token_array_texts: HashMap<Box<str>, Shared<Value>, BuildHasherDefault<NameHasher>>,
+    /// Attribute statement heads read before, by their text (`uniform token[]
+    /// xformOpOrder`): the same text reads to the same key again.
+    attribute_heads: HashMap<Box<str>, AttributeHead, BuildHasherDefault<NameHasher>>,
+}
+
+/// What an attribute statement's head (`custom`? `uniform`? Type Name) reads to: the
+/// property's key, the layout it was looked up with (the key's own may differ), and
+/// where the type name and the name are, in bytes past the statement's start.
+#[derive(Clone)]
+pub(crate) struct AttributeHead {
+    pub(crate) key: PropertyKey,
+    pub(crate) layout: Layout,
+    pub(crate) type_start: u32,
+    pub(crate) type_end: u32,
+    pub(crate) name_start: u32,
 }
 
 impl NameTable {
@@ -500,6 +515,10 @@ impl NameTable {
 
     /// Keys of one name with their own layout, past the first.
     const LAYOUTS_PER_NAME: usize = 16;
+
+    /// Attribute heads kept by their text, at most: a layer repeats a few hundred; one
+    /// of unique names would only fill the table.
+    const KEPT_HEADS: usize = 4096;
 
     pub(crate) fn name(&mut self, text: &str) -> Name {
         if let Some(name) = self.names.get(text) {
@@ -568,6 +587,20 @@ impl NameTable {
         let more = Vec::new();
         self.keys.insert(name, KeysOfName { first, more });
         key
+    }
+
+    /// The attribute head read before from exactly `text`, if it was kept.
+    #[inline]
+    pub(crate) fn attribute_head_read_from(&self, text: &str) -> Option<&AttributeHead> {
+        self.attribute_heads.get(text)
+    }
+
+    /// Keeps `head`, read from `text`, for the next statement that starts with the same
+    /// text, while the table has room.
+    pub(crate) fn keep_attribute_head(&mut self, text: &str, head: &AttributeHead) {
+        if self.attribute_heads.len() < Self::KEPT_HEADS {
+            self.attribute_heads.insert(text.into(), head.clone());
+        }
     }
 
     /// The token array read before from exactly `text`, if it was kept.

@@ -8,9 +8,11 @@ use std::cmp::Ordering;
 use std::collections::{HashMap, HashSet, VecDeque};
 use std::hash::BuildHasherDefault;
 
-use super::lex::{Cursor, DEEP_READ_STACK_BYTES, Nesting, PResult, STACK_SAFE_DEPTH};
+use super::lex::{
+    Cursor, DEEP_READ_STACK_BYTES, Nesting, PResult, STACK_SAFE_DEPTH, attribute_head_end,
+};
 use super::model::*;
-use super::names::{Layout, Name, NameHasher, NameSet, NameTable, TypeName};
+use super::names::{AttributeHead, Layout, Name, NameHasher, NameSet, NameTable, TypeName};
 use super::path::{
     identifier_len, make_absolute_with_targets, parse_path, strip_variant_selections,
 };
@@ -1147,65 +1149,21 @@ impl<'a> Reader<'a> {
         list_edit: Option<(ListOpKind, usize)>,
     ) -> PResult<Option<PropertySpec>> {
         let start = list_edit.map_or(self.pos, |(_, s)| s);
-        let save = self.pos;
-        let mut custom = false;
-        if self.keyword("custom") {
-            if self.token_sep()? {
-                custom = true;
-            } else {
-                self.c.pos = save;
-            }
-        }
-        let mut variability = Variability::Varying;
-        let var_save = self.pos;
-        if self.keyword("uniform") || self.keyword("config") {
-            if self.token_sep()? {
-                variability = Variability::Uniform;
-            } else {
-                self.c.pos = var_save;
-            }
-        }
-        let type_start = self.pos;
-        if self.identifier().is_none() {
-            return Ok(None);
-        }
-        let base_end = self.pos;
-        // Nearly always one space and the name: no `[]` and no padding loop to try.
-        if !self.at_lone_space() {
-            self.inline_pad()?;
-        }
-        let src = self.c.src;
-        let type_name = if self.eat("[") {
-            self.inline_pad()?;
-            if !self.eat("]") {
-                return self.expected("']'");
-            }
-            // Usually written `T[]`; padding inside (`T [ ]`) is not part of the name.
-            match &src[type_start..self.pos] {
-                text if text.len() == base_end - type_start + 2 => Cow::Borrowed(text),
-                _ => Cow::Owned(format!("{}[]", &src[type_start..base_end])),
-            }
-        } else {
-            self.c.pos = base_end;
-            Cow::Borrowed(&src[type_start..base_end])
+        let head = match list_edit {
+            None => self.attribute_head_at_start()?,
+            Some(_) => self.attribute_head(start)?,
         };
-        let type_span = span(type_start, self.pos);
-        if !self.token_sep()? {
-            return Ok(None);
-        }
-        let name_start = self.pos;
-        let Some(name) = self.namespaced_name() else {
+        let Some(head) = head else {
             return Ok(None);
         };
-        // Laid out as written so far, the default (if any) after ` = `.
-        let layout = Layout::new(
-            name_start - start,
-            type_start - start,
-            name_start - start + name.len() + " = ".len(),
-            custom,
-            variability == Variability::Uniform,
+        let layout = head.layout;
+        let mut key = head.key;
+        let type_span = span(
+            start + head.type_start as usize,
+            start + head.type_end as usize,
         );
-        let mut key = self.c.names.property_key(name, Some(&type_name), layout);
+        let name_start = start + head.name_start as usize;
+        let src = self.c.src;
         let name = key.name();
         // usd-core keeps attributes of unknown types, with their values read untyped.
         let ty = key.type_name().and_then(TypeName::value_type);
@@ -1266,10 +1224,8 @@ impl<'a> Reader<'a> {
             && (slot.span.start - start as u32) as usize != layout.value()
         {
             let written = layout.with_value(slot.span.start as usize - start);
-            key = self
-                .c
-                .names
-                .property_key(key.text(), Some(&type_name), written);
+            let type_name = key.type_name().map(TypeName::as_str);
+            key = self.c.names.property_key(key.text(), type_name, written);
         }
         let head = PropertyHead {
             key,
@@ -1280,6 +1236,103 @@ impl<'a> Reader<'a> {
         Ok(Some(PropertySpec::attribute(
             head, type_span, default, extras,
         )))
+    }
+
+    /// [`Self::attribute_head`] of a statement starting here, found by its text when a
+    /// statement read before started with the same text (a layer repeats a few hundred
+    /// heads over all its prims).
+    fn attribute_head_at_start(&mut self) -> PResult<Option<AttributeHead>> {
+        let start = self.pos;
+        let src = self.c.src;
+        let Some(end) = attribute_head_end(src.as_bytes(), start) else {
+            return self.attribute_head(start);
+        };
+        let text = &src[start..end];
+        if let Some(head) = self.c.names.attribute_head_read_from(text) {
+            let head = head.clone();
+            self.c.pos = end;
+            return Ok(Some(head));
+        }
+        let head = self.attribute_head(start)?;
+        // Only a head that is all of the text is that text's head.
+        if let Some(head) = &head
+            && self.pos == end
+        {
+            self.c.names.keep_attribute_head(text, head);
+        }
+        Ok(head)
+    }
+
+    /// `custom`? (`config` | `uniform`)? Type ('[' ']')? Name, in a statement from
+    /// `start`: the property's key and where its parts are.
+    fn attribute_head(&mut self, start: usize) -> PResult<Option<AttributeHead>> {
+        let save = self.pos;
+        let mut custom = false;
+        if self.keyword("custom") {
+            if self.token_sep()? {
+                custom = true;
+            } else {
+                self.c.pos = save;
+            }
+        }
+        let mut variability = Variability::Varying;
+        let var_save = self.pos;
+        if self.keyword("uniform") || self.keyword("config") {
+            if self.token_sep()? {
+                variability = Variability::Uniform;
+            } else {
+                self.c.pos = var_save;
+            }
+        }
+        let type_start = self.pos;
+        if self.identifier().is_none() {
+            return Ok(None);
+        }
+        let base_end = self.pos;
+        // Nearly always one space and the name: no `[]` and no padding loop to try.
+        if !self.at_lone_space() {
+            self.inline_pad()?;
+        }
+        let src = self.c.src;
+        let type_name = if self.eat("[") {
+            self.inline_pad()?;
+            if !self.eat("]") {
+                return self.expected("']'");
+            }
+            // Usually written `T[]`; padding inside (`T [ ]`) is not part of the name.
+            match &src[type_start..self.pos] {
+                text if text.len() == base_end - type_start + 2 => Cow::Borrowed(text),
+                _ => Cow::Owned(format!("{}[]", &src[type_start..base_end])),
+            }
+        } else {
+            self.c.pos = base_end;
+            Cow::Borrowed(&src[type_start..base_end])
+        };
+        let type_end = self.pos;
+        if !self.token_sep()? {
+            return Ok(None);
+        }
+        let name_start = self.pos;
+        let Some(name) = self.namespaced_name() else {
+            return Ok(None);
+        };
+        // Laid out as written so far, the default (if any) after ` = `.
+        let layout = Layout::new(
+            name_start - start,
+            type_start - start,
+            name_start - start + name.len() + " = ".len(),
+            custom,
+            variability == Variability::Uniform,
+        );
+        let key = self.c.names.property_key(name, Some(&type_name), layout);
+        let offset = |at: usize| (at - start) as u32;
+        Ok(Some(AttributeHead {
+            key,
+            layout,
+            type_start: offset(type_start),
+            type_end: offset(type_end),
+            name_start: offset(name_start),
+        }))
     }
 
     /// `= None` (a value block), `= AnimationBlock`, or a typed value.
@@ -3404,6 +3457,78 @@ mod tests {
                     assert!(a.extras.is_none() && r.extras.is_none(), "{statement}");
                 }
             }
+        }
+    }
+
+    /// A statement whose head text was read before takes that head again: every part
+    /// still reads where it is written, for heads that end at `=`, `(`, a line end or
+    /// another part of the statement, and for names that only start like a head read
+    /// before.
+    #[test]
+    fn statements_with_a_head_read_before_read_as_written() {
+        let statements = [
+            "float a = 1",
+            "float ab = 2",
+            "float a:b = 3",
+            "float a\u{e9} = 4",
+            "custom uniform float c=5",
+            "float d (doc = \"x\")",
+            "float e",
+            "float f.connect = </P0.a>",
+            "float g.timeSamples = { 1: 2 }",
+            "uniform token[] h = [\"x\"]",
+            "uniform token [ ] i = []",
+            "double3  j  =  (1, 2, 3)",
+        ];
+        let mut text = String::from("#usda 1.0\n");
+        for copy in 0..3 {
+            text.push_str(&format!("def \"P{copy}\" {{\n"));
+            for statement in statements {
+                text.push_str(&format!("    {statement}\n"));
+            }
+            text.push_str("}\n");
+        }
+        let layer = parse_layer(&text, HeaderMode::Usda).expect("a valid layer");
+        let written = |span: Span| &text[span.start as usize..span.end as usize];
+        let read = |copy: usize| {
+            let prim = layer.root_prim(&format!("P{copy}")).unwrap();
+            let parts: Vec<_> = prim
+                .properties
+                .iter()
+                .map(|p| {
+                    let default = p.default().map(|slot| written(slot.span));
+                    (
+                        written(p.span),
+                        written(p.name_span()),
+                        p.type_span().map(written),
+                        default,
+                        p.custom(),
+                        p.variability(),
+                        p.connections().is_some(),
+                        p.time_samples().is_some(),
+                    )
+                })
+                .collect();
+            parts
+        };
+        let first = read(0);
+        let names: Vec<_> = first.iter().map(|parts| parts.1).collect();
+        assert_eq!(
+            names,
+            [
+                "a", "ab", "a:b", "a\u{e9}", "c", "d", "e", "f", "g", "h", "i", "j"
+            ]
+        );
+        assert_eq!(first[4].4, true);
+        assert_eq!(first[4].5, Variability::Uniform);
+        assert!(first[7].6 && first[7].3.is_none(), "{:?}", first[7]);
+        assert!(first[8].7, "{:?}", first[8]);
+        assert_eq!(first[10].2, Some("token [ ]"));
+        for copy in 1..3 {
+            assert_eq!(read(copy), first, "copy {copy}");
+        }
+        for (parts, statement) in first.iter().zip(statements) {
+            assert_eq!(parts.0, statement);
         }
     }
 
