@@ -7,7 +7,7 @@ use std::borrow::Cow;
 use unicode_ident::is_xid_continue;
 
 use super::names::NameTable;
-use super::numeric_array::{WORD, word_at};
+use super::numeric_array::{WORD, digit_run, word_at, word_byte};
 use super::path::{ascii_identifier_end, identifier_len, is_ascii_identifier_start};
 
 /// The first error of a layer (usd-core stops at its first error too).
@@ -219,6 +219,91 @@ const EXACT_POWERS_OF_TEN: [f64; 23] = [
 /// malformed one): the scan and [`general_number_value`] take those.
 #[inline]
 pub(super) fn short_number(bytes: &[u8]) -> Option<(NumberLiteral, usize)> {
+    match short_number_by_words(bytes) {
+        Some(read) => read,
+        None => short_number_bytewise(bytes),
+    }
+}
+
+/// [`short_number`] of the commonest literals, `-`? Digits (`.` Digits?)? with up to
+/// seven digits in each part and no exponent, read a word a part: the digits of a part
+/// are found and valued in a few word operations, not a dozen instructions a digit. None
+/// (not decided) for anything else, and within a word of the text's end, which
+/// [`short_number_bytewise`] reads.
+#[inline(always)]
+fn short_number_by_words(bytes: &[u8]) -> Option<Option<(NumberLiteral, usize)>> {
+    let word = word_at(bytes, 0)?;
+    let negative = word_byte(word, 0) == b'-';
+    let sign = usize::from(negative);
+    let word = word >> (8 * sign);
+    let whole = digit_run(word);
+    // The byte after the digits must be in the word, and not a sign's shifted-in zero.
+    if whole == 0 || whole + sign >= WORD {
+        return None;
+    }
+    let mut mantissa = digits_value(word, whole);
+    let mut end = sign + whole;
+    let mut after = word_byte(word, whole);
+    let mut fraction_digits = 0;
+    let fraction = after == b'.';
+    if fraction {
+        let word = word_at(bytes, end + 1)?;
+        fraction_digits = digit_run(word);
+        if fraction_digits == WORD {
+            return None;
+        }
+        if fraction_digits > 0 {
+            mantissa =
+                mantissa * POWERS_OF_TEN[fraction_digits] + digits_value(word, fraction_digits);
+        }
+        end += 1 + fraction_digits;
+        after = word_byte(word, fraction_digits);
+    }
+    if matches!(after, b'e' | b'E') {
+        return None;
+    }
+    if !fraction {
+        return Some(Some((
+            match (negative, mantissa) {
+                (false, _) => NumberLiteral::Unsigned(mantissa),
+                (true, 0) => NumberLiteral::Real(-0.0),
+                // Seven digits: far inside an i64.
+                (true, _) => NumberLiteral::Signed(-(mantissa as i64)),
+            },
+            end,
+        )));
+    }
+    // At most 14 digits: below 2^53, so exact, and scaled by one exact power of ten.
+    let magnitude = mantissa as f64 / EXACT_POWERS_OF_TEN[fraction_digits];
+    let real = if negative { -magnitude } else { magnitude };
+    Some(Some((NumberLiteral::Real(real), end)))
+}
+
+/// Powers of ten as integers, for joining a literal's parts.
+const POWERS_OF_TEN: [u64; 8] = [1, 10, 100, 1_000, 10_000, 100_000, 1_000_000, 10_000_000];
+
+/// The value of the `n` (1..=8) ASCII digits in `word`'s lowest bytes, the first digit
+/// lowest (as loaded from the text): the digits moved to the top, where the bytes below
+/// them are leading zeros, then summed pairwise in three multiplies (the SWAR scheme of
+/// simdjson's eight-digit parse).
+#[inline(always)]
+fn digits_value(word: u64, n: usize) -> u64 {
+    const ONES: u64 = u64::from_le_bytes([1; WORD]);
+    let digits = (word ^ (ONES * u64::from(b'0'))) << (8 * (WORD - n));
+    // Each pair of bytes into its low byte as a two-digit value, then each pair of those.
+    let pairs = digits.wrapping_mul(10).wrapping_add(digits >> 8);
+    const LOW: u64 = 0x0000_00ff_0000_00ff;
+    const HIGH_PAIR: u64 = 100 + (1_000_000 << 32);
+    const LOW_PAIR: u64 = 1 + (10_000 << 32);
+    (pairs & LOW)
+        .wrapping_mul(HIGH_PAIR)
+        .wrapping_add((pairs >> 16 & LOW).wrapping_mul(LOW_PAIR))
+        >> 32
+}
+
+/// [`short_number`] a byte at a time: every literal it takes.
+#[inline]
+fn short_number_bytewise(bytes: &[u8]) -> Option<(NumberLiteral, usize)> {
     let negative = bytes.first() == Some(&b'-');
     let start = usize::from(negative);
     let mut mantissa = 0u64;
@@ -1259,6 +1344,64 @@ mod tests {
                 Some(len),
                 "{text}"
             );
+        }
+    }
+
+    /// The literals read a word a part (up to seven digits a part, before anything) are
+    /// the scan's, converted as the general path converts them, at every length of each
+    /// part and whatever follows; and these do take that path.
+    #[test]
+    fn numbers_read_a_word_a_part_are_the_scans() {
+        let mut random = crate::seeded::Seeded::new(47);
+        let after = [
+            ", 1, 2)",
+            ")        ",
+            "e5      ",
+            "E-3, 0) ",
+            ".5      ",
+            "\n    }  ",
+            "9999999999",
+        ];
+        let mut text = String::new();
+        let mut by_words = 0;
+        for _ in 0..300_000 {
+            text.clear();
+            if random.below(2) == 0 {
+                text.push('-');
+            }
+            let digits = |random: &mut crate::seeded::Seeded, text: &mut String, most: usize| {
+                for _ in 0..random.below(most + 1) {
+                    let d = [0, 9, random.below(10)][random.below(3)];
+                    text.push(char::from(b'0' + d as u8));
+                }
+            };
+            digits(&mut random, &mut text, 9);
+            if random.below(3) > 0 {
+                text.push('.');
+                digits(&mut random, &mut text, 9);
+            }
+            text.push_str(after[random.below(after.len())]);
+            let scanned = match scan_number(&text) {
+                NumberScan::Ok(t) => Some((general_number_value(t), t.len())),
+                _ => None,
+            };
+            let bits = |found: Option<(NumberLiteral, usize)>| {
+                found.map(|(number, len)| (literal_bits(number), len))
+            };
+            assert_eq!(bits(number_at(&text)), bits(scanned), "{text}");
+            by_words += usize::from(short_number_by_words(text.as_bytes()).is_some());
+        }
+        assert!(by_words > 50_000, "{by_words}");
+        // Eight bytes from each part on: every word loaded is the text's.
+        for text in [
+            "18.41163, 1, 2)",
+            "-55.67702)       ",
+            "-263.4717, 0, 0)",
+            "0.8547275, 0, 0)",
+            "1234567)  ",
+            "5.)       ",
+        ] {
+            assert!(short_number_by_words(text.as_bytes()).is_some(), "{text}");
         }
     }
 

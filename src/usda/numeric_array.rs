@@ -297,14 +297,14 @@ pub(super) fn word_at(bytes: &[u8], pos: usize) -> Option<u64> {
 
 /// The byte `index` (< 8) of `word`, counted from its lowest.
 #[inline(always)]
-fn word_byte(word: u64, index: usize) -> u8 {
+pub(super) fn word_byte(word: u64, index: usize) -> u8 {
     (word >> (8 * index)) as u8
 }
 
 /// How many of `word`'s bytes, from its lowest, are ASCII digits before the first that is
 /// not (8: all of them).
 #[inline(always)]
-fn digit_run(word: u64) -> usize {
+pub(super) fn digit_run(word: u64) -> usize {
     const ONES: u64 = u64::from_le_bytes([1; WORD]);
     const HIGH: u64 = ONES * 0x80;
     // A byte xor '0' is 0..=9 exactly for a digit. On the low seven bits, adding 0x76 sets
