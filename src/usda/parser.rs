@@ -3519,7 +3519,7 @@ mod tests {
                 "a", "ab", "a:b", "a\u{e9}", "c", "d", "e", "f", "g", "h", "i", "j"
             ]
         );
-        assert_eq!(first[4].4, true);
+        assert!(first[4].4);
         assert_eq!(first[4].5, Variability::Uniform);
         assert!(first[7].6 && first[7].3.is_none(), "{:?}", first[7]);
         assert!(first[8].7, "{:?}", first[8]);
