@@ -1161,6 +1161,18 @@ mod tests {
     }
 
     /// A literal's kind and bits: two reals are the same only bit for bit.
+    /// [`number_at`] of `text` is what the scan finds, converted by the general path.
+    fn read_as_scanned(text: &str) {
+        let scanned = match scan_number(text) {
+            NumberScan::Ok(t) => Some((general_number_value(t), t.len())),
+            _ => None,
+        };
+        let bits = |found: Option<(NumberLiteral, usize)>| {
+            found.map(|(number, len)| (literal_bits(number), len))
+        };
+        assert_eq!(bits(number_at(text)), bits(scanned), "{text}");
+    }
+
     fn literal_bits(number: NumberLiteral) -> (u8, u64) {
         match number {
             NumberLiteral::Real(v) => (2, v.to_bits()),
@@ -1328,14 +1340,7 @@ mod tests {
             for _ in 0..1 + random.below(6) {
                 text.push_str(pieces[random.below(pieces.len())]);
             }
-            let scanned = match scan_number(&text) {
-                NumberScan::Ok(t) => Some((general_number_value(t), t.len())),
-                _ => None,
-            };
-            let bits = |found: Option<(NumberLiteral, usize)>| {
-                found.map(|(number, len)| (literal_bits(number), len))
-            };
-            assert_eq!(bits(number_at(&text)), bits(scanned), "{text}");
+            read_as_scanned(&text);
         }
         // The common literals are read in one pass, up to what follows them.
         for (text, len) in [("18.41163,", 8), ("-3)", 2), ("1e-5 ", 4), ("5.", 2)] {
@@ -1381,14 +1386,7 @@ mod tests {
                 digits(&mut random, &mut text, 9);
             }
             text.push_str(after[random.below(after.len())]);
-            let scanned = match scan_number(&text) {
-                NumberScan::Ok(t) => Some((general_number_value(t), t.len())),
-                _ => None,
-            };
-            let bits = |found: Option<(NumberLiteral, usize)>| {
-                found.map(|(number, len)| (literal_bits(number), len))
-            };
-            assert_eq!(bits(number_at(&text)), bits(scanned), "{text}");
+            read_as_scanned(&text);
             by_words += usize::from(short_number_by_words(text.as_bytes()).is_some());
         }
         assert!(by_words > 50_000, "{by_words}");
