@@ -4,12 +4,11 @@
 //! 10000 K. Each authored value (default and every sample) is judged with the enable
 //! flag at its own time; inf and nan are non-finite-value's.
 
-use serde_json::json;
-
 use crate::facts::emission::blackbody::{BlackbodyMethod, KELVIN_RANGE, blackbody_rgb};
 use crate::facts::light_emission::{Time, format_number, input_at};
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
+    Category, Context, DataWriter, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta,
+    Severity,
 };
 use crate::value::Value;
 
@@ -60,47 +59,43 @@ impl Rule for ColorTemperatureOutOfRange {
             }
             let clamped = kelvin.clamp(low, high);
             let rgb = blackbody_rgb(kelvin as f32, BlackbodyMethod::UsdCoreSpline);
-            // Concatenated, not formatted: a large layer has thousands of findings.
-            out.push(
-                Diagnostic::new(
-                    META,
-                    [
-                        "`",
-                        NAME,
-                        "` ",
-                        &format_number(kelvin),
-                        " K is outside ",
-                        &format_number(low),
-                        "..",
-                        &format_number(high),
-                        " K; usd-core clamps it to ",
-                        &format_number(clamped),
-                        " K",
-                        &time.describe(),
-                    ]
-                    .concat(),
-                    source.layer,
-                    source.span,
-                )
+            // The range written once for message and help, and the data written directly,
+            // not through a map: a layer of many warm or cold lights has a finding each.
+            let (low_text, high_text) = (format_number(low), format_number(high));
+            let message = [
+                "`",
+                NAME,
+                "` ",
+                &format_number(kelvin),
+                " K is outside ",
+                &low_text,
+                "..",
+                &high_text,
+                " K; usd-core clamps it to ",
+                &format_number(clamped),
+                " K",
+                &time.describe(),
+            ]
+            .concat();
+            let help = [
+                "author a temperature in ",
+                &low_text,
+                "..",
+                &high_text,
+                " K (candle flame ~1900 K, tungsten ~3200 K, daylight ~6500 K); tint further with `inputs:color`",
+            ]
+            .concat();
+            let mut d = Diagnostic::new(META, message, source.layer, source.span)
                 .prim(&prim.path)
                 .property(NAME)
-                .help(
-                    [
-                        "author a temperature in ",
-                        &format_number(low),
-                        "..",
-                        &format_number(high),
-                        " K (candle flame ~1900 K, tungsten ~3200 K, daylight ~6500 K); tint further with `inputs:color`",
-                    ]
-                    .concat(),
-                )
-                .data(json!({
-                    "time": source.sample_time,
-                    "kelvin": kelvin,
-                    "clamped": clamped,
-                    "rgb": rgb,
-                })),
-            );
+                .help(help);
+            let mut data = DataWriter::default();
+            data.value("clamped", &clamped)
+                .value("kelvin", &kelvin)
+                .value("rgb", &rgb)
+                .value("time", &source.sample_time);
+            d.data = Some(data.finish());
+            out.push(d);
         }
     }
 }

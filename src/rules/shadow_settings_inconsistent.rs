@@ -5,12 +5,11 @@
 //! requires them). Only lights with ShadowAPI applied; values at the default time
 //! and every sample time, with the schema's fallbacks (-1: no limit, no falloff).
 
-use serde_json::json;
-
 use super::common::{ReportedSpans, light_input_at, light_sample_times};
 use crate::facts::light_emission::{Input, Time, format_number, value_at};
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
+    Category, Context, DataWriter, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta,
+    Severity,
 };
 use crate::value::Value;
 
@@ -62,7 +61,14 @@ fn problem(
     }
     if f > 0.0 && d <= 0.0 && falloff.source.is_some() {
         return Some((
-            format!("`{FALLOFF}` has no effect while `{DISTANCE}` sets no limit"),
+            [
+                "`",
+                FALLOFF,
+                "` has no effect while `",
+                DISTANCE,
+                "` sets no limit",
+            ]
+            .concat(),
             falloff.clone(),
             FALLOFF,
         ));
@@ -70,7 +76,14 @@ fn problem(
     if gamma.source.is_some() && (d <= 0.0 || f <= 0.0) {
         let missing = if d <= 0.0 { DISTANCE } else { FALLOFF };
         return Some((
-            format!("`{GAMMA}` has no effect without a positive `{missing}`"),
+            [
+                "`",
+                GAMMA,
+                "` has no effect without a positive `",
+                missing,
+                "`",
+            ]
+            .concat(),
             gamma.clone(),
             GAMMA,
         ));
@@ -117,18 +130,19 @@ impl Rule for ShadowSettingsInconsistent {
             let Some((layer, span)) = reported.first_site(ctx, id, culprit.source) else {
                 continue;
             };
-            out.push(
-                Diagnostic::new(META, message + &time.describe(), layer, span)
-                    .prim(&prim.path)
-                    .property(name)
-                    .help(HELP)
-                    .data(json!({
-                        "time": time.stage_time(),
-                        "distance": crate::dump::number(distance.value),
-                        "falloff": crate::dump::number(falloff.value),
-                        "falloffGamma": crate::dump::number(gamma.value),
-                    })),
-            );
+            // Written directly, not through a map: a layer of many shadowed lights can have
+            // a finding at each sample time of each.
+            let mut d = Diagnostic::new(META, message + &time.describe(), layer, span)
+                .prim(&prim.path)
+                .property(name)
+                .help(HELP);
+            let mut data = DataWriter::default();
+            data.number("distance", distance.value)
+                .number("falloff", falloff.value)
+                .number("falloffGamma", gamma.value)
+                .value("time", &time.stage_time());
+            d.data = Some(data.finish());
+            out.push(d);
         }
     }
 }
