@@ -102,9 +102,14 @@ impl Rule for ShadowSettingsInconsistent {
             return;
         }
         let prim = ctx.prim(id);
-        let mut times: Vec<f64> = [DISTANCE, FALLOFF, GAMMA]
+        // Each input's sample times read once, for the times to judge and for whether one
+        // is only animated.
+        let names = [DISTANCE, FALLOFF, GAMMA];
+        let sampled = names.map(|name| light_sample_times(ctx, light, name));
+        let mut times: Vec<f64> = sampled
             .iter()
-            .flat_map(|name| light_sample_times(ctx, light, name))
+            .flatten()
+            .copied()
             .filter(|t| t.is_finite())
             .collect();
         times.sort_by(f64::total_cmp);
@@ -112,9 +117,8 @@ impl Rule for ShadowSettingsInconsistent {
         let mut reported = ReportedSpans::default();
         // Get(Default) of an attribute that is only animated is its fallback, which no
         // render at a frame uses: then the default time is not judged.
-        let animated_only = [DISTANCE, FALLOFF, GAMMA].iter().any(|name| {
-            !light_sample_times(ctx, light, name).is_empty()
-                && value_at(ctx.stage, prim, name, Time::Default).is_none()
+        let animated_only = names.iter().zip(&sampled).any(|(name, times)| {
+            !times.is_empty() && value_at(ctx.stage, prim, name, Time::Default).is_none()
         });
         let default = (!animated_only).then_some(Time::Default);
         for time in default.into_iter().chain(times.into_iter().map(Time::At)) {
