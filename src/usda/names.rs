@@ -467,6 +467,39 @@ fn tail_word(bytes: &[u8], n: usize) -> u64 {
     u32_at(0) | (u32_at(n - 4) << (8 * (n - 4)))
 }
 
+/// A hash of a statement head's text from three words of it (the first, the middle
+/// and the last eight bytes) and its length: all of a text up to 24 bytes, and for a
+/// longer one (`uniform token[] xformOpOrder`) enough to tell a layer's few hundred
+/// heads apart, for about a third of [`NameHasher`]'s cost over the whole text. Texts
+/// that share these words still differ by the table's compare of the texts.
+#[derive(Default)]
+pub(crate) struct HeadTextHasher(u64);
+
+impl Hasher for HeadTextHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        let n = bytes.len();
+        let mut hasher = NameHasher(n as u64);
+        if n < 8 {
+            hasher.add(tail_word(bytes, n));
+        } else {
+            let word = |at: usize| {
+                u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap_or_default())
+            };
+            hasher.add(word(0));
+            hasher.add(word(n / 2 - 4));
+            hasher.add(word(n - 8));
+        }
+        self.0 = hasher.0;
+    }
+
+    /// The end mark a `str` adds after its bytes: the length is in the hash already.
+    fn write_u8(&mut self, _: u8) {}
+
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
 pub(crate) type NameSet<T> = HashSet<T, BuildHasherDefault<NameHasher>>;
 
 /// The keys of one property name: the first read in place (nearly always the only one).
@@ -491,7 +524,7 @@ pub(crate) struct NameTable {
     token_array_texts: HashMap<Box<str>, Shared<Value>, BuildHasherDefault<NameHasher>>,
     /// Attribute statement heads read before, by their text (`uniform token[]
     /// xformOpOrder`): the same text reads to the same key again.
-    attribute_heads: HashMap<Box<str>, AttributeHead, BuildHasherDefault<NameHasher>>,
+    attribute_heads: HashMap<Box<str>, AttributeHead, BuildHasherDefault<HeadTextHasher>>,
 }
 
 /// What an attribute statement's head (`custom`? `uniform`? Type Name) reads to: the
