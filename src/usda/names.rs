@@ -482,9 +482,8 @@ impl Hasher for HeadTextHasher {
         if n < 8 {
             hasher.add(tail_word(bytes, n));
         } else {
-            let word = |at: usize| {
-                u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap_or_default())
-            };
+            let word =
+                |at: usize| u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap_or_default());
             hasher.add(word(0));
             hasher.add(word(n / 2 - 4));
             hasher.add(word(n - 8));
