@@ -575,10 +575,11 @@ pub fn compose_list_op<T: Clone + PartialEq>(
         .peekable();
     let mut result: Vec<index::Sourced<T>> = Vec::new();
     while let Some((opinion, op)) = ops.next() {
-        if result.is_empty() && ops.peek().is_none() {
-            if let Some(items) = over_nothing(op) {
-                return items;
-            }
+        if result.is_empty()
+            && ops.peek().is_none()
+            && let Some(items) = over_nothing(op)
+        {
+            return items;
         }
         let layer = StackLayer {
             layer: opinion.layer,
