@@ -1160,7 +1160,6 @@ mod tests {
         );
     }
 
-    /// A literal's kind and bits: two reals are the same only bit for bit.
     /// [`number_at`] of `text` is what the scan finds, converted by the general path.
     fn read_as_scanned(text: &str) {
         let scanned = match scan_number(text) {
@@ -1173,6 +1172,7 @@ mod tests {
         assert_eq!(bits(number_at(text)), bits(scanned), "{text}");
     }
 
+    /// A literal's kind and bits: two reals are the same only bit for bit.
     fn literal_bits(number: NumberLiteral) -> (u8, u64) {
         match number {
             NumberLiteral::Real(v) => (2, v.to_bits()),

@@ -1309,11 +1309,7 @@ impl<'a> Reader<'a> {
             Cow::Borrowed(&src[type_start..base_end])
         };
         let type_end = self.pos;
-        if !self.token_sep()? {
-            return Ok(None);
-        }
-        let name_start = self.pos;
-        let Some(name) = self.namespaced_name() else {
+        let Some((name_start, name)) = self.property_name()? else {
             return Ok(None);
         };
         // Laid out as written so far, the default (if any) after ` = `.
@@ -1333,6 +1329,16 @@ impl<'a> Reader<'a> {
             type_end: offset(type_end),
             name_start: offset(name_start),
         }))
+    }
+
+    /// A property's name after its type (the separator, then the name) and where it
+    /// starts; None when either is missing (not a property statement).
+    fn property_name(&mut self) -> PResult<Option<(usize, &'a str)>> {
+        if !self.token_sep()? {
+            return Ok(None);
+        }
+        let name_start = self.pos;
+        Ok(self.namespaced_name().map(|name| (name_start, name)))
     }
 
     /// `= None` (a value block), `= AnimationBlock`, or a typed value.
@@ -1644,11 +1650,7 @@ impl<'a> Reader<'a> {
         let Some((custom, variability)) = self.relationship_type()? else {
             return Ok(None);
         };
-        if !self.token_sep()? {
-            return Ok(None);
-        }
-        let name_start = self.pos;
-        let Some(name) = self.namespaced_name() else {
+        let Some((name_start, name)) = self.property_name()? else {
             return Ok(None);
         };
         let layout = Layout::new(
