@@ -106,6 +106,12 @@ impl NameSignature {
 /// threads finish together.
 const LIGHTS_PER_CHUNK: usize = 256;
 
+/// Lights each per-light rule checks in turn before the next rule runs. Rule by rule, a
+/// rule's code stays in the instruction cache for the group (light by light, the two
+/// dozen rules and the emission maths evicted each other at every light), and the group's
+/// lights stay in the data cache for every rule.
+const LIGHTS_PER_GROUP: usize = 32;
+
 /// One traversed prim as the per-prim rules see it ([`Needs::EachPrim`]): its authored
 /// properties, each with the definition its schemas give that name, gathered once for
 /// every such rule.
@@ -269,10 +275,12 @@ fn run_rules_in_chunks(
         }
         Task::Lights(range) => {
             let mut found: Vec<Vec<Diagnostic>> = vec![Vec::new(); per_light.len()];
-            for &id in &ctx.lights[range.clone()] {
-                let light = Light::new(ctx, id);
+            for group in ctx.lights[range.clone()].chunks(LIGHTS_PER_GROUP) {
+                let lights: Vec<Light> = group.iter().map(|&id| Light::new(ctx, id)).collect();
                 for (rule, out) in per_light.iter().zip(&mut found) {
-                    rule.check_light(ctx, &light, out);
+                    for light in &lights {
+                        rule.check_light(ctx, light, out);
+                    }
                 }
             }
             shrunk(found)
