@@ -877,7 +877,14 @@ impl<'a> Reader<'a> {
                 return Ok(true);
             }
         }
-        if self.property_spec(path)? {
+        // The prim's closing brace and a child prim start no property, nor anything else
+        // but a prim: not every statement tried on them.
+        if self.peek() == Some(b'}') {
+            return Ok(false);
+        }
+        let child_prim =
+            self.at_keyword("def") || self.at_keyword("over") || self.at_keyword("class");
+        if !child_prim && self.property_spec(path)? {
             self.singleline_pad()?;
             if !self.statement_separator() {
                 // Not a whole statement: the prim's items end before it.
@@ -1101,7 +1108,10 @@ impl<'a> Reader<'a> {
     /// from the statement reader, not one through each caller's result.
     fn property_spec(&mut self, prim_path: &SpecPath) -> PResult<bool> {
         let save = self.pos;
-        if let Some(p) = self.attribute_spec(prim_path, None)? {
+        // `rel` is a keyword, so no attribute's type: no attribute head to look for.
+        if !self.at_keyword("rel")
+            && let Some(p) = self.attribute_spec(prim_path, None)?
+        {
             self.properties.push(p);
             return Ok(true);
         }
@@ -1344,6 +1354,15 @@ impl<'a> Reader<'a> {
     /// `= None` (a value block), `= AnimationBlock`, or a typed value.
     fn attribute_default(&mut self, ty: Option<ValueType>) -> PResult<ValueSlot> {
         let start = self.pos;
+        // Nearly every default is a number or a real tuple: read by its type's parser.
+        if let Some(ty) = ty
+            && let Some(value) = self.c.common_default(ty)
+        {
+            return Ok(ValueSlot {
+                value: AuthoredValue::Value(value?),
+                span: span(start, self.pos),
+            });
+        }
         if self.keyword("None") || self.keyword("AnimationBlock") {
             return Ok(ValueSlot {
                 value: AuthoredValue::Value(Value::Blocked),
@@ -3532,6 +3551,32 @@ mod tests {
         for (parts, statement) in first.iter().zip(statements) {
             assert_eq!(parts.0, statement);
         }
+    }
+
+    /// Type names that start with the letters of `rel`, `def`, `over` or `class` are the
+    /// types of attributes (kept untyped, as usd-core keeps an unknown type), not those
+    /// keywords, which start a relationship or a child prim.
+    #[test]
+    fn types_spelled_like_a_keyword_start_attributes() {
+        let text = "#usda 1.0\ndef \"P\" {\n    relx a = 1\n    defy b = 2\n    overt c\n    classic d = 4\n    rel e\n    over \"C\" {\n    }\n}\n";
+        let layer = parse_layer(text, HeaderMode::Usda).expect("a valid layer");
+        let prim = layer.root_prim("P").unwrap();
+        let properties: Vec<_> = prim
+            .properties
+            .iter()
+            .map(|p| (p.name(), p.is_attribute(), p.default().is_some()))
+            .collect();
+        assert_eq!(
+            properties,
+            [
+                ("a", true, true),
+                ("b", true, true),
+                ("c", true, false),
+                ("d", true, true),
+                ("e", false, false)
+            ]
+        );
+        assert_eq!(prim.children.len(), 1);
     }
 
     /// A later statement's flags change its spec alone: the key the spec shares with the

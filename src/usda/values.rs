@@ -442,17 +442,43 @@ impl<'a> Cursor<'a> {
             return self.error(start, "tuple dimensions error: expected a tuple");
         }
         if let Scalar::Number(number) = scalar
-            && let Some((literal, len)) = number_at(self.rest())
+            && let Some(value) = self.number_literal(number)
         {
-            // What `atom` reads first, converted without its other forms.
-            let value = convert_number(number, &Atom::Number(literal));
-            let end = self.pos + len;
-            return match value {
-                Some(value) => Ok(self.after_numbers(value, end)),
-                None => self.bad_value(start),
-            };
+            return value;
         }
         self.scalar_atom(scalar, start)
+    }
+
+    /// The number literal here as a `number` (what `atom` reads first, converted without
+    /// its other forms); None, with nothing read, where no literal starts.
+    #[inline(always)]
+    fn number_literal(&mut self, number: Number) -> Option<PResult<Value>> {
+        let start = self.pos;
+        let (literal, len) = number_at(self.rest())?;
+        Some(match convert_number(number, &Atom::Number(literal)) {
+            Some(value) => Ok(self.after_numbers(value, start + len)),
+            None => self.bad_value(start),
+        })
+    }
+
+    /// A default of type `ty` written in the form its type's own parser reads first (a
+    /// number literal for a number, a plain real tuple or matrix): what
+    /// [`Self::typed_value`] gives for it, without its tries of every other form. None,
+    /// with nothing read, for anything else: an array, a path, a value block, another
+    /// shape, or a value read without its type (`untyped_samples_pending`).
+    #[inline(always)]
+    pub(crate) fn common_default(&mut self, ty: ValueType) -> Option<PResult<Value>> {
+        if ty.is_array || self.untyped_samples_pending {
+            return None;
+        }
+        match ty.scalar {
+            // No literal starts with `<`, `[`, `(` or a keyword's capital.
+            Scalar::Number(number) => self.number_literal(number),
+            Scalar::Vector(..) | Scalar::Quat(_) | Scalar::Matrix(_) if self.at("(") => {
+                self.plain_real_tuple(ty.scalar).map(Ok)
+            }
+            _ => None,
+        }
     }
 
     /// A scalar written as one atom (a number, identifier, string or asset path), read by
@@ -811,6 +837,107 @@ mod tests {
 
     fn parse(ty: &str, text: &str) -> PResult<Value> {
         parse_value_text(text, value_type(ty).unwrap())
+    }
+
+    /// A default that its type's own parser reads ([`Cursor::common_default`]) is what the
+    /// general path ([`Cursor::typed_value`]) reads from the same text, with the same end
+    /// or error; any other text it leaves unread, and so does a value read untyped.
+    #[test]
+    fn common_defaults_read_as_the_general_path() {
+        let types = [
+            "bool",
+            "uchar",
+            "int",
+            "uint",
+            "int64",
+            "uint64",
+            "half",
+            "float",
+            "double",
+            "timecode",
+            "token",
+            "asset",
+            "string",
+            "float2",
+            "half3",
+            "color3f",
+            "double3",
+            "int3",
+            "float4",
+            "quatf",
+            "quath",
+            "quatd",
+            "matrix2d",
+            "matrix3d",
+            "matrix4d",
+            "opaque",
+            "float[]",
+            "double3[]",
+        ];
+        let values = [
+            "0",
+            "1",
+            "-1",
+            "255",
+            "256",
+            "-0",
+            "1.5",
+            "-2.25",
+            "3.5e38",
+            "1e-3",
+            ".5",
+            "5.",
+            "inf",
+            "-inf",
+            "nan",
+            "70000",
+            "4294967296",
+            "99999999999999999999",
+            "None",
+            "</a>",
+            "[1]",
+            "\"x\"",
+            "@a@",
+            "true",
+            "(1, 2)",
+            "(1, 2, 3)",
+            "(1,2,3)",
+            "( 1, 2, 3 )",
+            "(1, 2, 3, 4)",
+            "(0.5, -1, 2.5e3, 7)",
+            "(1e400, -0, .5, 5.)",
+            "((1, 0), (0, 1))",
+            "((1,0,0),(0,1,0),(0,0,1))",
+            "((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (5, 6, 7, 1))",
+            "(1, (2, 3))",
+        ];
+        let mut taken = 0;
+        for type_name in types {
+            let ty = value_type(type_name).unwrap();
+            for value in values {
+                let text = format!("{value} (doc = \"\")\n");
+                let mut general = Cursor::new(&text);
+                let expected = general.typed_value(ty, false).map(|v| (v, general.pos));
+                let mut common = Cursor::new(&text);
+                match common.common_default(ty) {
+                    Some(read) => {
+                        taken += 1;
+                        let read = read.map(|v| (Some(v), common.pos));
+                        // Debug text: NaN is equal to itself there.
+                        assert_eq!(
+                            format!("{read:?}"),
+                            format!("{expected:?}"),
+                            "{type_name} {value}"
+                        );
+                    }
+                    None => assert_eq!(common.pos, 0, "{type_name} {value}"),
+                }
+                let mut untyped = Cursor::new(&text);
+                untyped.untyped_samples_pending = true;
+                assert!(untyped.common_default(ty).is_none());
+            }
+        }
+        assert!(taken > 200, "{taken}");
     }
 
     #[test]
