@@ -1201,7 +1201,12 @@ impl<'a> Stage<'a> {
     pub fn world_transform(&self, prim: usize) -> Option<glam::DMat4> {
         let registry = crate::schema::SchemaRegistry::get();
         let xformable = registry.prim_is_a(&self.prims[prim].schema_type, "Xformable");
-        // The type is looked up once: the computation is told what was found.
+        self.world_transform_if(prim, xformable)
+    }
+
+    /// [`Self::world_transform`] of a prim whose caller knows whether it is Xformable
+    /// (a light's prim definition tells): its type is not looked up again.
+    pub fn world_transform_if(&self, prim: usize, xformable: bool) -> Option<glam::DMat4> {
         xformable.then(|| self.cached_local_to_world(prim, || xformable))
     }
 
@@ -1265,9 +1270,26 @@ impl<'a> Stage<'a> {
         if !xformable {
             return world_transform(&LocalTransform::IDENTITY, parent_world);
         }
-        let order = self.attribute_default(p, "xformOpOrder");
-        let local = self.local_transform(order.as_ref(), |name| self.attribute_default(p, name));
+        let local = match XformProperties::of(p) {
+            Some(found) => {
+                let order = found
+                    .order
+                    .and_then(|spec| self.spec_default(found.layer, spec));
+                self.local_transform(order.as_ref(), |name| {
+                    self.spec_default(found.layer, found.op(name)?)
+                })
+            }
+            None => {
+                let order = self.attribute_default(p, "xformOpOrder");
+                self.local_transform(order.as_ref(), |name| self.attribute_default(p, name))
+            }
+        };
         world_transform(&local, parent_world)
+    }
+
+    /// The unblocked default of `spec`, an attribute spec of layer `layer`.
+    fn spec_default(&self, layer: LayerId, spec: &'a PropertySpec) -> Option<Cow<'a, Value>> {
+        self.unblocked_slot_value(layer, spec.default()?, spec.type_name()?)
     }
 
     /// [`crate::facts::xform::local_transform`] of the resolved `xformOpOrder` value
@@ -1312,6 +1334,65 @@ impl<'a> Stage<'a> {
             .unwrap_or_else(PoisonError::into_inner);
         stacks.entry(key).or_insert((entries.clone(), stack));
         result
+    }
+}
+
+/// The `xformOpOrder` and `xformOp:` attribute specs of a prim with one opinion, found in
+/// one pass over its properties: looked up one by one, the order and each op scanned the
+/// prim's properties again (every light's world transform reads them).
+struct XformProperties<'a> {
+    layer: LayerId,
+    spec: &'a PrimSpec,
+    order: Option<&'a PropertySpec>,
+    ops: [Option<&'a PropertySpec>; XformProperties::MOST_OPS],
+}
+
+impl<'a> XformProperties<'a> {
+    /// The op properties kept; a prim with more looks each name up.
+    const MOST_OPS: usize = 8;
+    /// Past this many properties `PrimSpec::property` finds a name by hash, not by a scan.
+    const SCANNED: usize = 16;
+
+    /// None for a prim of several opinions, of many properties or of many op properties:
+    /// those look each name up.
+    fn of(prim: &Prim<'a>) -> Option<Self> {
+        let [only] = prim.opinions.as_slice() else {
+            return None;
+        };
+        let properties = &only.spec.properties;
+        if properties.len() > Self::SCANNED {
+            return None;
+        }
+        let mut found = XformProperties {
+            layer: only.layer,
+            spec: only.spec,
+            order: None,
+            ops: [None; Self::MOST_OPS],
+        };
+        let mut ops = 0;
+        for property in properties {
+            match property.name().strip_prefix("xformOp") {
+                Some("Order") => found.order = Some(property),
+                Some(rest) if rest.starts_with(':') => {
+                    *found.ops.get_mut(ops)? = Some(property);
+                    ops += 1;
+                }
+                _ => {}
+            }
+        }
+        Some(found)
+    }
+
+    /// The spec of the op attribute `name` (one outside the `xformOp:` namespace is looked
+    /// up: the pass kept only those inside).
+    fn op(&self, name: &str) -> Option<&'a PropertySpec> {
+        if !name.starts_with("xformOp:") {
+            return self.spec.property(name);
+        }
+        self.ops
+            .iter()
+            .map_while(|op| *op)
+            .find(|op| op.name() == name)
     }
 }
 
@@ -3472,5 +3553,86 @@ def Xform "C"
         assert_eq!(world("/B"), (1.0, [4.0, 5.0, 6.0]));
         assert_eq!(world("/C"), (2.0, [1.0, 2.0, 3.0]));
         assert_eq!(stage.op_stacks.read().unwrap().len(), 2);
+    }
+
+    /// The op values found in one pass over a prim's properties are those looked up name
+    /// by name: an op outside the `xformOp:` namespace, more op properties than the pass
+    /// keeps, more properties than it scans, a spec without a default, a block, a
+    /// relationship of an op's name and a prim of two opinions.
+    #[test]
+    fn op_values_found_in_one_pass_are_those_looked_up() {
+        let many_ops: String = (1..=9)
+            .map(|i| format!("    double3 xformOp:translate:t{i} = ({i}, 0, 0)\n"))
+            .collect();
+        let many_ops_order: Vec<String> = (1..=9)
+            .map(|i| format!("\"xformOp:translate:t{i}\""))
+            .collect();
+        let many_properties: String = (1..=17)
+            .map(|i| format!("    double p{i} = {i}\n"))
+            .collect();
+        let root = format!(
+            r#"#usda 1.0
+(
+    subLayers = [@weak.usda@]
+)
+def Xform "Outside"
+{{
+    double3 foo:translate = (7, 8, 9)
+    uniform token[] xformOpOrder = ["foo:translate"]
+}}
+def Xform "ManyOps"
+{{
+{many_ops}    uniform token[] xformOpOrder = [{}]
+}}
+def Xform "ManyProperties"
+{{
+{many_properties}    double3 xformOp:translate = (1, 2, 3)
+    uniform token[] xformOpOrder = ["xformOp:translate"]
+}}
+def Xform "Odd"
+{{
+    double3 xformOp:translate
+    float3 xformOp:scale = None
+    rel xformOp:rotateX
+    double3 xformOp:translate:t = (4, 5, 6)
+    uniform token[] xformOpOrder = ["xformOp:translate", "xformOp:scale", "xformOp:rotateX", "xformOp:translate:t"]
+}}
+over "TwoOpinions"
+{{
+    double3 xformOp:translate = (1, 1, 1)
+}}
+"#,
+            many_ops_order.join(", ")
+        );
+        let weak = r#"#usda 1.0
+def Xform "TwoOpinions"
+{
+    double3 xformOp:translate = (2, 2, 2)
+    float3 xformOp:scale = (3, 3, 3)
+    uniform token[] xformOpOrder = ["xformOp:translate", "xformOp:scale"]
+}
+"#;
+        let scene = Scene::new(
+            "one-pass-op-values",
+            &[("root.usda", root.as_str()), ("weak.usda", weak)],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let translation = |path: &str| {
+            let id = stage.prim_id(path).unwrap();
+            let world = stage.world_transform(id).unwrap();
+            let prim = &stage.prims[id];
+            let order = stage.attribute_default(prim, "xformOpOrder");
+            let looked_up =
+                stage.local_transform(order.as_ref(), |name| stage.attribute_default(prim, name));
+            let expected = crate::facts::xform::world_transform(&looked_up, glam::DMat4::IDENTITY);
+            assert_eq!(world, expected, "{path}");
+            (world.x_axis.x, world.w_axis.truncate().to_array())
+        };
+        assert_eq!(translation("/Outside"), (1.0, [7.0, 8.0, 9.0]));
+        assert_eq!(translation("/ManyOps"), (1.0, [45.0, 0.0, 0.0]));
+        assert_eq!(translation("/ManyProperties"), (1.0, [1.0, 2.0, 3.0]));
+        assert_eq!(translation("/Odd"), (1.0, [4.0, 5.0, 6.0]));
+        assert_eq!(translation("/TwoOpinions"), (3.0, [1.0, 1.0, 1.0]));
     }
 }

@@ -1071,7 +1071,9 @@ fn world_at(
     time: Time,
 ) -> DMat4 {
     match time {
-        Time::Default => stage.world_transform(id).unwrap_or(DMat4::IDENTITY),
+        Time::Default => stage
+            .world_transform_if(id, definition.is_a("Xformable"))
+            .unwrap_or(DMat4::IDENTITY),
         Time::At(_) if !definition.is_a("Xformable") => DMat4::IDENTITY,
         Time::At(_) => local_to_world(stage, registry, id, time),
     }

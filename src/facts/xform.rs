@@ -422,9 +422,17 @@ impl OpStack {
         &self,
         value_of: impl Fn(&str) -> Option<V>,
     ) -> LocalTransform {
-        let mut problems = self.problems.clone();
+        // Most stacks' names have no problems: an empty vector needs no clone call.
+        let mut problems = if self.problems.is_empty() {
+            Vec::new()
+        } else {
+            self.problems.clone()
+        };
         // Gf's `xform *= op`, walking from the last op, is glam's `xform = op * xform`.
         let mut matrix = DMat4::IDENTITY;
+        // Each op's matrix is written here in place: returned, the 128 bytes were moved
+        // through a `Result` for every op of every prim.
+        let mut op = DMat4::IDENTITY;
         for step in &self.steps {
             let OpStep {
                 index,
@@ -437,8 +445,8 @@ impl OpStack {
                 continue;
             };
             let value = value.borrow();
-            match op_matrix(kind, value, inverse) {
-                Ok(op) => {
+            match op_matrix(kind, value, inverse, &mut op) {
+                Ok(inversion) => {
                     let single_axis_scale = matches!(
                         kind,
                         XformOpKind::ScaleX | XformOpKind::ScaleY | XformOpKind::ScaleZ
@@ -447,12 +455,12 @@ impl OpStack {
                         let kind = XformErrorKind::SingleAxisScaleInverseNegates;
                         problems.push(problem(index, entry, kind, false));
                     }
-                    if op.singular_inverse {
+                    if inversion.singular {
                         let kind = XformErrorKind::SingularInverse;
-                        problems.push(problem(index, entry, kind, op.usd_core_error));
+                        problems.push(problem(index, entry, kind, inversion.usd_core_error));
                     }
-                    if op.matrix != DMat4::IDENTITY {
-                        matrix = op.matrix * matrix;
+                    if op != DMat4::IDENTITY {
+                        matrix = op * matrix;
                     }
                 }
                 Err(OpValueError::Blocked) => {}
@@ -509,21 +517,11 @@ fn cancels(a: &XformOpName, b: &XformOpName) -> bool {
     a.attribute == b.attribute && a.inverse != b.inverse
 }
 
-/// An op's matrix, and whether it inverted something singular.
-struct OpMatrix {
-    matrix: DMat4,
-    singular_inverse: bool,
+/// Whether an op inverted something singular.
+#[derive(Default)]
+struct Inversion {
+    singular: bool,
     usd_core_error: bool,
-}
-
-impl OpMatrix {
-    fn regular(matrix: DMat4) -> Self {
-        OpMatrix {
-            matrix,
-            singular_inverse: false,
-            usd_core_error: false,
-        }
-    }
 }
 
 enum OpValueError {
@@ -533,8 +531,14 @@ enum OpValueError {
     WrongType { usd_core_error: bool },
 }
 
-/// The matrix of one op with this value, as Gf builds it (layout: module docs).
-fn op_matrix(kind: XformOpKind, value: &Value, inverse: bool) -> Result<OpMatrix, OpValueError> {
+/// The matrix of one op with this value, as Gf builds it (layout: module docs), written
+/// to `matrix` (left as it was on an error).
+fn op_matrix(
+    kind: XformOpKind,
+    value: &Value,
+    inverse: bool,
+    matrix: &mut DMat4,
+) -> Result<Inversion, OpValueError> {
     if matches!(value, Value::Blocked) {
         return Err(OpValueError::Blocked);
     }
@@ -550,11 +554,11 @@ fn op_matrix(kind: XformOpKind, value: &Value, inverse: bool) -> Result<OpMatrix
                 return Err(wrong_type);
             };
             // Row-major Gf entries are glam's column-major storage as they are.
-            let matrix = DMat4::from_cols_array(&rows);
+            *matrix = DMat4::from_cols_array(&rows);
             if inverse {
                 Ok(invert_matrix(matrix))
             } else {
-                Ok(OpMatrix::regular(matrix))
+                Ok(Inversion::default())
             }
         }
         kind if kind.is_scalar() => {
@@ -563,7 +567,8 @@ fn op_matrix(kind: XformOpKind, value: &Value, inverse: bool) -> Result<OpMatrix
             };
             // usd-core negates every inverted scalar op, single-axis scales included.
             let number = if inverse { -number } else { number };
-            Ok(OpMatrix::regular(scalar_op(kind, number)))
+            *matrix = scalar_op(kind, number);
+            Ok(Inversion::default())
         }
         XformOpKind::Orient => {
             let quaternion = match value {
@@ -577,9 +582,8 @@ fn op_matrix(kind: XformOpKind, value: &Value, inverse: bool) -> Result<OpMatrix
                     });
                 }
             };
-            Ok(OpMatrix::regular(DMat4::from_mat3(orient(
-                quaternion, inverse,
-            ))))
+            *matrix = DMat4::from_mat3(orient(quaternion, inverse));
+            Ok(Inversion::default())
         }
         _ => {
             let Some((components, _)) = value.vector_components() else {
@@ -588,7 +592,7 @@ fn op_matrix(kind: XformOpKind, value: &Value, inverse: bool) -> Result<OpMatrix
             let [x, y, z] = *components else {
                 return Err(wrong_type);
             };
-            Ok(vector_op(kind, DVec3::new(x, y, z), inverse))
+            Ok(vector_op(kind, DVec3::new(x, y, z), inverse, matrix))
         }
     }
 }
@@ -609,20 +613,24 @@ fn scalar_op(kind: XformOpKind, number: f64) -> DMat4 {
 }
 
 /// Translate, scale and the three-axis rotations.
-fn vector_op(kind: XformOpKind, v: DVec3, inverse: bool) -> OpMatrix {
+fn vector_op(kind: XformOpKind, v: DVec3, inverse: bool, matrix: &mut DMat4) -> Inversion {
     match kind {
         XformOpKind::Translate => {
             let t = if inverse { -v } else { v };
-            OpMatrix::regular(DMat4::from_translation(t))
+            *matrix = DMat4::from_translation(t);
+            Inversion::default()
         }
         XformOpKind::Scale => {
             if !inverse {
-                return OpMatrix::regular(DMat4::from_scale(v));
+                *matrix = DMat4::from_scale(v);
+                return Inversion::default();
             }
             // 1/0 is inf, as in Gf; usd-core says nothing about it.
-            let mut op = OpMatrix::regular(DMat4::from_scale(v.recip()));
-            op.singular_inverse = v.x == 0.0 || v.y == 0.0 || v.z == 0.0;
-            op
+            *matrix = DMat4::from_scale(v.recip());
+            Inversion {
+                singular: v.x == 0.0 || v.y == 0.0 || v.z == 0.0,
+                usd_core_error: false,
+            }
         }
         _ => {
             let v = if inverse { -v } else { v };
@@ -640,7 +648,8 @@ fn vector_op(kind: XformOpKind, v: DVec3, inverse: bool) -> OpMatrix {
                 _ => (z, y, x),
             };
             let rotation = then(then(first, second), third);
-            OpMatrix::regular(DMat4::from_mat3(rotation))
+            *matrix = DMat4::from_mat3(rotation);
+            Inversion::default()
         }
     }
 }
@@ -650,19 +659,19 @@ fn then(first: DMat3, second: DMat3) -> DMat3 {
     second * first
 }
 
-/// `!invert!` of a matrix op, with Gf's fallback for singular matrices.
-fn invert_matrix(matrix: DMat4) -> OpMatrix {
+/// `!invert!` of the matrix op `matrix`, in place, with Gf's fallback for singular
+/// matrices.
+fn invert_matrix(matrix: &mut DMat4) -> Inversion {
     let determinant = matrix.determinant();
     // `!(x > 0)` also catches nan, which Gf's `|det| > 0` test rejects too.
-    let inverse = if determinant.abs() > 0.0 {
+    *matrix = if determinant.abs() > 0.0 {
         matrix.inverse()
     } else {
         DMat4::from_scale(DVec3::splat(f64::from(f32::MAX)))
     };
     let usd_core_error = determinant.abs() <= SINGULAR_DETERMINANT;
-    OpMatrix {
-        matrix: inverse,
-        singular_inverse: usd_core_error || determinant.is_nan(),
+    Inversion {
+        singular: usd_core_error || determinant.is_nan(),
         usd_core_error,
     }
 }
