@@ -9,8 +9,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use crate::compose::Prim;
 use crate::facts::light_emission::{Authored, Evaluation, Family, authored_values, evaluations};
 use crate::lint::{Context, Diagnostic, Needs, Rule};
+use crate::rules::common::authored_slots;
 use crate::rules::schema_support::{AuthoredProperties, OpinionSpec, PropertySpecs};
 use crate::schema::PropertyDef;
+use crate::usda::model::AuthoredValue;
+use crate::value::Value;
 
 /// One light as the per-light rules see it (its prim and definition are the context's,
 /// by `id`). Facts about it are computed the first time a rule asks and dropped with the
@@ -52,6 +55,33 @@ impl<'c, 's, 'a> Light<'c, 's, 'a> {
             return Vec::new();
         }
         authored_values(self.ctx.stage, self.ctx.prim(self.id), name)
+    }
+
+    /// [`Self::authored_values`] of `name` when some value the light's opinions author
+    /// for it passes `may_report` (a large array not yet parsed always may), nothing
+    /// otherwise. A rule that reports only some values (negative, out of range) finds
+    /// none on nearly every light, and resolving them all to look copied each one.
+    /// Exact: a resolved value is one of these slots' values, unchanged unless parsed.
+    pub fn authored_values_if(
+        &self,
+        name: &str,
+        may_report: impl Fn(&Value) -> bool,
+    ) -> Vec<Authored> {
+        if !self.may_author(name) {
+            return Vec::new();
+        }
+        let prim = self.ctx.prim(self.id);
+        let candidate = (prim.opinions.iter())
+            .filter_map(|opinion| opinion.spec.property(name))
+            .flat_map(authored_slots)
+            .any(|slot| match slot {
+                AuthoredValue::Value(value) => may_report(value),
+                AuthoredValue::Deferred => true,
+            });
+        if !candidate {
+            return Vec::new();
+        }
+        authored_values(self.ctx.stage, prim, name)
     }
 
     /// The schema family of the light ([`Family::of`]), which the emissions and the
@@ -522,5 +552,39 @@ mod tests {
         assert_eq!(answered, absent.len());
         assert!(light.authored_values("inputs:colorTemperature").is_empty());
         assert_eq!(light.authored_values("inputs:intensity").len(), 1);
+    }
+
+    /// `authored_values_if` reads every value when some slot of some opinion passes
+    /// (a sample, or a weaker opinion's default), and nothing when none does.
+    #[test]
+    fn authored_values_if_reads_all_values_when_any_slot_passes() {
+        let scene = Scene::new(
+            "authored-if",
+            &[
+                (
+                    "lib.usda",
+                    "#usda 1.0\ndef RectLight \"W\" {\n float inputs:intensity = -1\n}\n",
+                ),
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef RectLight \"L\" {\n float inputs:intensity = 4\n float inputs:intensity.timeSamples = {\n 1: 2,\n 2: -3,\n }\n}\ndef RectLight \"W\" (references = @./lib.usda@</W>) {\n float inputs:exposure = 1\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let config = Config::default();
+        let ctx = Context::new(&stage, &config);
+        let negative = |value: &Value| value.as_f64().is_some_and(|v| v < 0.0);
+        let values = |path: &str, pass: &dyn Fn(&Value) -> bool| -> Vec<Option<f64>> {
+            let light = Light::new(&ctx, stage.prim_id(path).unwrap());
+            let authored = light.authored_values_if("inputs:intensity", pass);
+            authored.iter().map(|a| a.value.as_f64()).collect()
+        };
+        assert_eq!(values("/L", &negative), [Some(4.0), Some(2.0), Some(-3.0)]);
+        assert_eq!(values("/W", &negative), [Some(-1.0)]);
+        let above_ten = |value: &Value| value.as_f64().is_some_and(|v| v > 10.0);
+        assert!(values("/L", &above_ten).is_empty());
+        assert!(values("/W", &above_ten).is_empty());
     }
 }

@@ -36,11 +36,13 @@ impl Rule for ColorTemperatureOutOfRange {
         let (low, high) = (f64::from(KELVIN_RANGE.0), f64::from(KELVIN_RANGE.1));
         let id = light.id;
         let prim = ctx.prim(id);
-        for authored in light.authored_values(NAME) {
+        let outside = |kelvin: f64| kelvin.is_finite() && !(low..=high).contains(&kelvin);
+        let reported = |value: &Value| value.as_f64().is_some_and(outside);
+        for authored in light.authored_values_if(NAME, reported) {
             let Some(kelvin) = authored.value.as_f64() else {
                 continue;
             };
-            if !kelvin.is_finite() || (low..=high).contains(&kelvin) {
+            if !outside(kelvin) {
                 continue;
             }
             let source = authored.source;

@@ -7,8 +7,21 @@ use crate::facts::ies_profiles::{IES_FILE, IesFile, ies_file};
 use crate::facts::light_emission::{Input, Source, Time, fallback_input, input_at, sample_times};
 use crate::lint::{Context, Light};
 use crate::source::Span;
-use crate::usda::model::{FieldValue, ListOpKind, PropertyKind};
+use crate::usda::model::{AuthoredValue, FieldValue, ListOpKind, PropertyKind, PropertySpec};
 use crate::value::Value;
+
+/// The values a spec authors: its default and its samples, as read (a large array
+/// not yet parsed is [`AuthoredValue::Deferred`]).
+pub fn authored_slots(spec: &PropertySpec) -> impl Iterator<Item = &AuthoredValue> {
+    let default = match &spec.kind {
+        PropertyKind::Attribute { default, .. } => default.as_ref(),
+        PropertyKind::Relationship { .. } => None,
+    };
+    let samples = spec.time_samples().map_or(&[][..], |s| &s.value[..]);
+    default
+        .into_iter()
+        .chain(samples.iter().map(|s| &s.value.value))
+}
 
 /// Whether the prim is a light filter (`UsdPrim::IsA<UsdLuxLightFilter>`: its type after
 /// `fallbackPrimTypes`, as in every type test below).

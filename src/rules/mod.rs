@@ -10,7 +10,7 @@ pub mod api_on_wrong_prim_type;
 pub mod attribute_type_mismatch;
 pub mod color_temperature_disabled;
 pub mod color_temperature_out_of_range;
-mod common;
+pub(crate) mod common;
 pub mod composition_cycle;
 pub mod deprecated_schema;
 pub mod emission_out_of_range;

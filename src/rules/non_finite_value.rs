@@ -9,12 +9,13 @@
 
 use serde_json::json;
 
+use super::common::authored_slots;
 use crate::compose::Prim;
 use crate::facts::light_emission::{authored_values, format_number};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
-use crate::usda::model::{AuthoredValue, PropertyKind, PropertySpec};
+use crate::usda::model::AuthoredValue;
 use crate::value::{Precision, Value};
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -48,18 +49,6 @@ fn has_non_finite_component(value: &Value) -> bool {
             .vector_components()
             .is_some_and(|(items, _)| items.iter().any(|c| !c.is_finite())),
     }
-}
-
-/// The values a spec authors: its default and its samples.
-fn authored_slots(spec: &PropertySpec) -> impl Iterator<Item = &AuthoredValue> {
-    let default = match &spec.kind {
-        PropertyKind::Attribute { default, .. } => default.as_ref(),
-        PropertyKind::Relationship { .. } => None,
-    };
-    let samples = spec.time_samples().map_or(&[][..], |s| &s.value[..]);
-    default
-        .into_iter()
-        .chain(samples.iter().map(|s| &s.value.value))
 }
 
 /// Whether any opinion of the prim authors an `inputs:*` real or vector that is not

@@ -5,6 +5,7 @@
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity, at_time,
 };
+use crate::value::Value;
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "shaping-out-of-range",
@@ -67,12 +68,16 @@ impl Rule for ShapingOutOfRange {
         for &(name, low, high, high_included, consequence) in RANGES.iter().chain(&distant) {
             // The light's own reading (no lookup when it cannot author the name): a block
             // reads as no number, and the context's copy into samples cost as much again.
-            for authored in light.authored_values(name) {
+            let outside = |v: f64| {
+                let inside = v >= low && (v < high || (high_included && v == high));
+                !inside && !v.is_nan()
+            };
+            let reported = |value: &Value| value.as_f64().is_some_and(outside);
+            for authored in light.authored_values_if(name, reported) {
                 let Some(v) = authored.value.as_f64() else {
                     continue;
                 };
-                let inside = v >= low && (v < high || (high_included && v == high));
-                if inside || v.is_nan() {
+                if !outside(v) {
                     continue;
                 }
                 let range = if high.is_infinite() {

@@ -11,11 +11,12 @@ use serde_json::json;
 use super::common::ReportedSpans;
 use crate::facts::emission::{Factor, Range};
 use crate::facts::light_emission::{
-    Evaluation, authored_values, contribution, describe_factor, factor_property, format_number,
+    Evaluation, contribution, describe_factor, factor_property, format_number,
 };
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
+use crate::value::Value;
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "zero-emission",
@@ -92,16 +93,17 @@ impl Rule for ZeroEmission {
             );
         }
         if ctx.has_applied(id, "ShapingAPI") {
-            check_cone(ctx, id, out);
+            check_cone(ctx, light, out);
         }
     }
 }
 
 /// A cone of 0 degrees or less lets no direction through.
-fn check_cone(ctx: &Context, id: usize, out: &mut Vec<Diagnostic>) {
+fn check_cone(ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
     const CONE: &str = "inputs:shaping:cone:angle";
-    let prim = ctx.prim(id);
-    for authored in authored_values(ctx.stage, prim, CONE) {
+    let prim = ctx.prim(light.id);
+    let closed = |value: &Value| value.as_f64().is_some_and(|a| a <= 0.0);
+    for authored in light.authored_values_if(CONE, closed) {
         let Some(angle) = authored.value.as_f64().filter(|a| *a <= 0.0) else {
             continue;
         };
