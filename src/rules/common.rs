@@ -92,13 +92,18 @@ pub fn api_schema_entry_site(ctx: &Context, id: usize, entry: &str) -> Option<(L
             .filter(|e| e.kind != ListOpKind::Delete)
             .find(|e| e.items.iter().any(|item| item.value == entry))?;
         let text = layer_text(ctx, opinion.layer).get(edit.span.range())?;
-        let quoted = [format!("\"{entry}\""), format!("'{entry}'")];
-        let span = quoted
-            .iter()
-            .find_map(|q| text.find(q.as_str()).map(|at| (at, q.len())))
-            .map_or(edit.span, |(at, len)| {
+        // The first `"entry"`, else the first `'entry'`, found without building either.
+        let quoted = |quote: char| {
+            text.match_indices(quote).map(|(at, _)| at).find(|&at| {
+                let rest = &text[at + 1..];
+                rest.starts_with(entry) && rest[entry.len()..].starts_with(quote)
+            })
+        };
+        let span = quoted('"')
+            .or_else(|| quoted('\''))
+            .map_or(edit.span, |at| {
                 let start = edit.span.start as usize + at;
-                Span::new(start, start + len)
+                Span::new(start, start + entry.len() + 2)
             });
         Some((opinion.layer, span))
     })
@@ -154,22 +159,14 @@ pub enum Binding {
 /// MaterialBindingAPI need not be applied (usd-core only warns).
 pub fn bound_material(ctx: &Context, id: usize) -> Binding {
     let mut unknown = false;
-    let mut found = None;
-    for purpose in ["full", "preview"] {
-        match direct_binding(ctx, id, purpose, &mut unknown) {
-            Some(path) => {
-                let is_material = ctx
-                    .stage
-                    .prim(&path)
-                    .is_some_and(|p| ctx.registry.prim_is_a(&p.schema_type, "Material"));
-                if is_material {
-                    found = Some(path);
-                    break;
-                }
-            }
-            None => continue,
-        }
-    }
+    let found = direct_bindings(ctx, id, &mut unknown)
+        .into_iter()
+        .flatten()
+        .find(|path| {
+            ctx.stage
+                .prim(path)
+                .is_some_and(|p| ctx.registry.prim_is_a(&p.schema_type, "Material"))
+        });
     match found {
         Some(path) => Binding::Material(path),
         None if unknown => Binding::Unknown,
@@ -177,10 +174,12 @@ pub fn bound_material(ctx: &Context, id: usize) -> Binding {
     }
 }
 
-/// The winning direct binding's target for one purpose; flags collection bindings.
-fn direct_binding(ctx: &Context, id: usize, purpose: &str, unknown: &mut bool) -> Option<String> {
-    let purpose_name = format!("material:binding:{purpose}");
-    let mut winner: Option<String> = None;
+/// The winning direct binding's target for the `full` purpose, then for `preview`
+/// (each falling back to the all-purpose binding, which one walk looks up once per
+/// prim for both); flags collection bindings.
+fn direct_bindings(ctx: &Context, id: usize, unknown: &mut bool) -> [Option<String>; 2] {
+    let purposes = ["material:binding:full", "material:binding:preview"];
+    let mut winners: [Option<String>; 2] = [None, None];
     let mut current = Some(id);
     while let Some(prim_id) = current {
         let prim = ctx.prim(prim_id);
@@ -188,17 +187,22 @@ fn direct_binding(ctx: &Context, id: usize, purpose: &str, unknown: &mut bool) -
             .stage
             .property_names(prim)
             .any(|n| n.starts_with("material:binding:collection:"));
-        let binding = [purpose_name.as_str(), "material:binding"]
-            .into_iter()
-            .find_map(|name| single_target(ctx, prim, name));
-        if let Some((target, stronger)) = binding
-            && (winner.is_none() || stronger)
-        {
-            winner = Some(target);
+        let mut all_purpose = None;
+        for (purpose, winner) in purposes.into_iter().zip(&mut winners) {
+            let binding = single_target(ctx, prim, purpose).or_else(|| {
+                all_purpose
+                    .get_or_insert_with(|| single_target(ctx, prim, "material:binding"))
+                    .clone()
+            });
+            if let Some((target, stronger)) = binding
+                && (winner.is_none() || stronger)
+            {
+                *winner = Some(target);
+            }
         }
         current = prim.parent;
     }
-    winner
+    winners
 }
 
 /// A relationship with exactly one composed target, and whether it binds

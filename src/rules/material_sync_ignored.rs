@@ -43,10 +43,14 @@ impl Rule for MaterialSyncIgnored {
             out.push(
                 Diagnostic::new(
                     META,
-                    format!(
-                        "materialSyncMode `{}` has no effect on a `{}`",
-                        mode.mode, prim.type_name
-                    ),
+                    [
+                        "materialSyncMode `",
+                        &mode.mode,
+                        "` has no effect on a `",
+                        &prim.type_name,
+                        "`",
+                    ]
+                    .concat(),
                     layer,
                     span,
                 )

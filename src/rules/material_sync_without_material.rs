@@ -64,10 +64,14 @@ impl Rule for MaterialSyncWithoutMaterial {
             out.push(
                 Diagnostic::new(
                     META,
-                    format!(
-                        "materialSyncMode is `{}`{origin} but no material is bound",
-                        mode.mode
-                    ),
+                    [
+                        "materialSyncMode is `",
+                        &mode.mode,
+                        "`",
+                        origin,
+                        " but no material is bound",
+                    ]
+                    .concat(),
                     layer,
                     span,
                 )
