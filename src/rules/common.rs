@@ -112,6 +112,17 @@ pub fn api_schema_entry_site(ctx: &Context, id: usize, entry: &str) -> Option<(L
 /// The composed targets of relationship `name` with, for each, where the strongest
 /// opinion that lists it wrote it (falling back to the property name).
 pub fn targets_with_sites(ctx: &Context, id: usize, name: &str) -> Vec<(String, LayerId, Span)> {
+    targets_with_sites_where(ctx, id, name, |_| true)
+}
+
+/// [`targets_with_sites`] of the targets `wanted` accepts: a site is found by reading
+/// the opinions' target paths again, and most targets are not reported.
+pub fn targets_with_sites_where(
+    ctx: &Context,
+    id: usize,
+    name: &str,
+    mut wanted: impl FnMut(&str) -> bool,
+) -> Vec<(String, LayerId, Span)> {
     let prim = ctx.prim(id);
     let Some(property) = ctx.stage.property(prim, name) else {
         return Vec::new();
@@ -119,6 +130,7 @@ pub fn targets_with_sites(ctx: &Context, id: usize, name: &str) -> Vec<(String, 
     let targets = ctx.stage.targets(prim, &property);
     targets
         .into_iter()
+        .filter(|target| wanted(target))
         .filter_map(|target| {
             let site = property.specs.iter().find_map(|&(opinion, spec)| {
                 let site = &prim.opinions[opinion];

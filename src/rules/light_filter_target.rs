@@ -1,7 +1,7 @@
 //! light-filter-target: a light's `light:filters` relationship targets a prim that does
 //! not exist or is not a LightFilter. Renderers drop such a filter silently.
 
-use super::common::{is_light_filter, targets_with_sites};
+use super::common::{is_light_filter, targets_with_sites_where};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
@@ -30,10 +30,15 @@ impl Rule for LightFilterTarget {
         if !ctx.in_scene(id) || !light.may_author("light:filters") {
             return;
         }
-        for (target, layer, span) in targets_with_sites(ctx, id, "light:filters") {
+        let is_filter = |target: &str| {
+            let target = ctx.stage.prim_id(target);
+            target.is_some_and(|t| is_light_filter(ctx, t))
+        };
+        let reported = targets_with_sites_where(ctx, id, "light:filters", |t| !is_filter(t));
+        for (target, layer, span) in reported {
             let problem = match ctx.stage.prim_id(&target) {
                 None => "does not exist".to_string(),
-                Some(t) if !is_light_filter(ctx, t) => {
+                Some(t) => {
                     let type_name = &ctx.prim(t).type_name;
                     if type_name.is_empty() {
                         "is an untyped prim, not a LightFilter".to_string()
@@ -41,7 +46,6 @@ impl Rule for LightFilterTarget {
                         format!("is a `{type_name}`, not a LightFilter")
                     }
                 }
-                Some(_) => continue,
             };
             out.push(
                 Diagnostic::new(
