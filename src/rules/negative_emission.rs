@@ -3,12 +3,12 @@
 //! each differently. Judged on the default value and every time sample; inf and nan
 //! are non-finite-value's.
 
-use serde_json::json;
-
-use crate::facts::light_emission::format_number;
+use crate::facts::light_emission::{Time, format_number};
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
+    Category, Context, DataWriter, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta,
+    Severity,
 };
+use crate::value::Value;
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "negative-emission",
@@ -26,6 +26,19 @@ pub struct NegativeEmission;
 
 const CHANNELS: [&str; 3] = ["red", "green", "blue"];
 
+/// Negative and finite: inf and nan are non-finite-value's.
+fn is_negative(v: &f64) -> bool {
+    v.is_finite() && *v < 0.0
+}
+
+/// Whether the value is a number or vector the rule reports.
+fn has_negative_component(value: &Value) -> bool {
+    match value.as_f64() {
+        Some(v) => is_negative(&v),
+        None => value.as_vector().is_some_and(|c| c.iter().any(is_negative)),
+    }
+}
+
 impl Rule for NegativeEmission {
     fn meta(&self) -> &'static RuleMeta {
         META
@@ -35,7 +48,7 @@ impl Rule for NegativeEmission {
         let id = light.id;
         let prim = ctx.prim(id);
         for name in ["inputs:intensity", "inputs:color"] {
-            for authored in light.authored_values(name) {
+            for authored in light.authored_values_if(name, has_negative_component) {
                 // Read in place: nearly every value is non-negative, and copying each into
                 // a vector was most of the rule's cost.
                 let single: [f64; 1];
@@ -53,7 +66,6 @@ impl Rule for NegativeEmission {
                         None => &[],
                     },
                 };
-                let is_negative = |v: &f64| v.is_finite() && *v < 0.0;
                 if !values.iter().any(is_negative) {
                     continue;
                 }
@@ -63,30 +75,39 @@ impl Rule for NegativeEmission {
                 let source = authored.source;
                 let at = source
                     .sample_time
-                    .map_or(String::new(), |t| format!(" at time {t}"));
+                    .map_or(Time::Default, Time::At)
+                    .describe();
+                // Concatenated and written directly, not formatted into a map.
                 let message = if values.len() == 1 {
-                    format!("`{name}` is negative ({}){at}", format_number(values[0]))
+                    [
+                        "`",
+                        name,
+                        "` is negative (",
+                        &format_number(values[0]),
+                        ")",
+                        &at,
+                    ]
+                    .concat()
                 } else {
-                    let channels: Vec<String> = negative
-                        .iter()
-                        .map(|&i| {
-                            let channel = CHANNELS.get(i).copied().unwrap_or("component");
-                            format!("{channel} {}", format_number(values[i]))
-                        })
-                        .collect();
-                    format!("`{name}` is negative in {}{at}", channels.join(", "))
+                    let mut message = ["`", name, "` is negative in "].concat();
+                    for (n, &i) in negative.iter().enumerate() {
+                        let channel = CHANNELS.get(i).copied().unwrap_or("component");
+                        let separator = if n == 0 { "" } else { ", " };
+                        message.extend([separator, channel, " ", &format_number(values[i])]);
+                    }
+                    message.push_str(&at);
+                    message
                 };
-                out.push(
-                    Diagnostic::new(META, message, source.layer, source.span)
-                        .prim(&prim.path)
-                        .property(name)
-                        .help("use non-negative values; to darken, lower intensity or exposure, and use a light filter to subtract light")
-                        .data(json!({
-                            "time": source.sample_time,
-                            "value": values.iter().copied().map(crate::dump::number).collect::<Vec<_>>(),
-                            "negative": negative,
-                        })),
-                );
+                let mut d = Diagnostic::new(META, message, source.layer, source.span)
+                    .prim(&prim.path)
+                    .property(name)
+                    .help("use non-negative values; to darken, lower intensity or exposure, and use a light filter to subtract light");
+                let mut data = DataWriter::default();
+                data.value("negative", &negative)
+                    .value("time", &source.sample_time)
+                    .numbers("value", values);
+                d.data = Some(data.finish());
+                out.push(d);
             }
         }
     }
