@@ -7,7 +7,7 @@
 //! Judged at the default time and at every sample time of the light's own ops.
 
 use crate::facts::light_emission::{
-    Source, Time, format_number, sample_times, value_at, value_in_place, xform_op_order,
+    Source, Time, format_number, found_at, sample_times, value_in_place, xform_op_order,
 };
 use crate::facts::xform::{XformOpKind, XformOpName, local_transform};
 use crate::lint::{
@@ -31,6 +31,18 @@ pub const META: &RuleMeta = &RuleMeta {
 
 pub struct IgnoredTranslation;
 
+/// The ops whose values can translate: only these are read.
+fn may_translate(kind: XformOpKind) -> bool {
+    matches!(
+        kind,
+        XformOpKind::Translate
+            | XformOpKind::TranslateX
+            | XformOpKind::TranslateY
+            | XformOpKind::TranslateZ
+            | XformOpKind::Transform
+    )
+}
+
 /// Whether an op's value moves the origin (None: not a translating op, or no value).
 fn translates(kind: XformOpKind, value: &Value) -> Option<bool> {
     match kind {
@@ -49,16 +61,17 @@ fn site(ctx: &Context, id: usize, order: &[&str], time: Time) -> Option<(Source,
     let prim = ctx.prim(id);
     for entry in order {
         let name = XformOpName::parse(entry);
-        let Some(kind) = name.kind else {
+        let Some(kind) = name.kind.filter(|&kind| may_translate(kind)) else {
             continue;
         };
-        if let Some(authored) = value_at(ctx.stage, prim, name.attribute, time)
-            && translates(kind, &authored.value) == Some(true)
+        // Read in place: only the source is kept.
+        if let Some(found) = found_at(ctx.stage, prim, name.attribute, time)
+            && translates(kind, &found.value) == Some(true)
         {
-            return Some((authored.source, name.attribute.to_string()));
+            return Some((found.source, name.attribute.to_string()));
         }
     }
-    value_at(ctx.stage, prim, "xformOpOrder", time).map(|a| (a.source, "xformOpOrder".into()))
+    found_at(ctx.stage, prim, "xformOpOrder", time).map(|f| (f.source, "xformOpOrder".into()))
 }
 
 impl Rule for IgnoredTranslation {

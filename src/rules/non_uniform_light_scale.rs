@@ -141,6 +141,18 @@ fn distortion(shape: &ShapeInputs, m: DMat3) -> Option<Distortion> {
     }
 }
 
+/// The ops whose values can scale: only these are read.
+fn may_scale(kind: XformOpKind) -> bool {
+    matches!(
+        kind,
+        XformOpKind::Scale
+            | XformOpKind::ScaleX
+            | XformOpKind::ScaleY
+            | XformOpKind::ScaleZ
+            | XformOpKind::Transform
+    )
+}
+
 /// Whether one op's value scales unevenly (None: not a scaling op, or no value).
 fn op_is_uneven(kind: XformOpKind, value: &Value) -> Option<bool> {
     let close = |a: f64, b: f64| (a.abs() - b.abs()).abs() <= TOLERANCE * a.abs().max(b.abs());
@@ -171,7 +183,7 @@ fn uneven_op(ctx: &Context, id: usize, time: Time) -> Option<(Source, String)> {
         if ctx.is_a(prim_id, "Xformable") {
             for entry in xform_op_order(ctx.stage, prim, time).entries() {
                 let name = XformOpName::parse(entry);
-                let Some(kind) = name.kind else {
+                let Some(kind) = name.kind.filter(|&kind| may_scale(kind)) else {
                     continue;
                 };
                 let Some(found) = found_at(ctx.stage, prim, name.attribute, time) else {
