@@ -532,33 +532,7 @@ pub fn display_path(path: &Path) -> PathBuf {
         .unwrap_or_else(|| path.to_path_buf())
 }
 
-/// One authored value of an attribute: the default (`time` None) or a time sample.
-#[derive(Clone, Debug)]
-pub struct AuthoredSample {
-    pub value: crate::value::Value,
-    /// Stage time of a sample (layer offsets applied); None for the default.
-    pub time: Option<f64>,
-    pub layer: LayerId,
-    pub span: Span,
-}
-
 impl Context<'_, '_> {
-    /// The values a renderer can see for an attribute, as usd-core resolves them: the
-    /// strongest default, then the samples of the spec that answers at numeric times (none
-    /// when a stronger default hides them). Value blocks are left out.
-    pub fn authored_values(&self, id: usize, name: &str) -> Vec<AuthoredSample> {
-        crate::facts::light_emission::authored_values(self.stage, self.prim(id), name)
-            .into_iter()
-            .filter(|a| a.value != crate::value::Value::Blocked)
-            .map(|a| AuthoredSample {
-                value: a.value,
-                time: a.source.sample_time,
-                layer: a.source.layer,
-                span: a.source.span,
-            })
-            .collect()
-    }
-
     /// The value a renderer sees at the default time: authored, else the prim definition's
     /// fallback.
     pub fn resolved_default(&self, id: usize, name: &str) -> Option<crate::value::Value> {

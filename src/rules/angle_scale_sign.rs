@@ -9,6 +9,7 @@ use crate::ies::Aim;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity, at_time,
 };
+use crate::value::Value;
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "angle-scale-sign",
@@ -50,11 +51,9 @@ impl Rule for AngleScaleSign {
         if !light.may_author(ANGLE_SCALE) {
             return;
         }
-        let values = ctx.authored_values(id, ANGLE_SCALE);
-        if values
-            .iter()
-            .all(|v| v.value.as_f64().is_none_or(|s| s == 0.0))
-        {
+        let scales = |value: &Value| value.as_f64().is_some_and(|s| s != 0.0);
+        let values = light.authored_values_if(ANGLE_SCALE, scales);
+        if !values.iter().any(|v| scales(&v.value)) {
             return;
         }
         let Some(file) = light_ies_file(ctx, light) else {
@@ -95,10 +94,10 @@ impl Rule for AngleScaleSign {
                     format!(
                         "the IES profile `{}` is aimed {aimed} (peak {peak:.1} deg from nadir) but angleScale is {scale}{}: it translates the profile through the vertical angles instead of scaling it",
                         file.asset_path,
-                        at_time(sample.time)
+                        at_time(sample.source.sample_time)
                     ),
-                    sample.layer,
-                    sample.span,
+                    sample.source.layer,
+                    sample.source.span,
                 )
                 .prim(&prim.path)
                 .property("inputs:shaping:ies:angleScale")
