@@ -41,9 +41,8 @@ impl Rule for ColorTemperatureDisabled {
             .property(NAME)
             .and_then(|d| d.fallback())
             .and_then(Value::as_f64);
-        let not_fallback = |value: &Value| value.as_f64().is_some_and(|k| Some(k) != fallback);
         let first = light
-            .authored_values_if(NAME, not_fallback)
+            .authored_values(NAME)
             .into_iter()
             .find_map(|authored| {
                 let kelvin = authored.value.as_f64()?;
