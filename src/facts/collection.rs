@@ -33,7 +33,7 @@
 
 use std::borrow::Cow;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
-use std::hash::BuildHasherDefault;
+use std::hash::{BuildHasherDefault, Hasher};
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
@@ -42,7 +42,6 @@ use crate::compose::{LayerId, OpinionSpecs, Prim, ResolvedProperty, Stage};
 use crate::facts::path_expression::{ObjectFacts, PathExpression, SearchObject, Specifier};
 use crate::schema::{PrimDefinition, SchemaKind, SchemaRegistry, split_schema_instance};
 use crate::usda::model::{PropertySpec, SlotRef, Specifier as SpecSpecifier};
-use crate::usda::names::NameHasher;
 use crate::value::Value;
 
 /// The multiple-apply schema that defines collections.
@@ -165,12 +164,12 @@ pub struct MembershipQuery {
     pub mode: MembershipMode,
     /// The collection's own expansion rule.
     pub expansion_rule: ExpansionRule,
-    /// The complete (absolute, reference-free) expression, for expression
-    /// mode; the empty expression matches nothing.
-    pub expression: PathExpression,
+    /// The complete (absolute, reference-free) expression, for expression mode (the
+    /// empty expression matches nothing), and whether resolving it met a cycle: shared
+    /// with the cache of resolved expressions, not copied.
+    resolved: Arc<ResolvedExpression>,
     /// Cycles met while building the query.
     pub include_cycle: bool,
-    pub reference_cycle: bool,
     /// Whether the membership is non-empty, once asked: the answer depends on the query
     /// and the stage alone, and the lights sharing their schemas' fallback query (most
     /// lights) would each walk the stage again for it.
@@ -178,6 +177,11 @@ pub struct MembershipQuery {
 }
 
 impl MembershipQuery {
+    /// The complete expression (see `resolved`).
+    fn expression(&self) -> &PathExpression {
+        &self.resolved.expression
+    }
+
     fn has_excludes(&self) -> bool {
         self.rules.values().any(|rule| *rule == PathRule::Exclude)
     }
@@ -189,11 +193,40 @@ type CollectionKey = (usize, String);
 /// Answers by an id (a prim's, or a prim definition's address), then by collection
 /// instance name: an id has few collections, so a lookup hashes one integer and compares
 /// a name or two, and builds no key (every light asks for its collections several times).
-/// Hashed with the reader's fast hash: the keys are the stage's own, so there is no
-/// flooding to defend against. Each answer is a slot that one thread fills while any other
+/// Hashed with [`IdHasher`]: the keys are the stage's own, so there is no flooding to
+/// defend against. Each answer is a slot that one thread fills while any other
 /// asking for it waits: the linking rules walk the collections in the same order on both
 /// threads, and answers computed outside any lock were computed twice, a third of them.
-type Cache<T> = Mutex<HashMap<usize, Vec<(String, Slot<T>)>, BuildHasherDefault<NameHasher>>>;
+type Cache<T> = Mutex<HashMap<usize, Vec<(String, Slot<T>)>, BuildHasherDefault<IdHasher>>>;
+
+/// The hash of an integer key (a prim id, a definition's address): one multiply, its high
+/// half folded into the low so that the address's zero low bits still spread over the
+/// table. A byte hash took a tenth of every cached answer's cost.
+#[derive(Default)]
+struct IdHasher(u64);
+
+impl IdHasher {
+    const SEED: u64 = 0x9e37_79b9_7f4a_7c15;
+
+    fn add(&mut self, word: u64) {
+        let product = u128::from(self.0 ^ word) * u128::from(Self::SEED);
+        self.0 = (product as u64) ^ ((product >> 64) as u64);
+    }
+}
+
+impl Hasher for IdHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        bytes.iter().for_each(|&byte| self.add(u64::from(byte)));
+    }
+
+    fn write_usize(&mut self, id: usize) {
+        self.add(id as u64);
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
 
 /// One cached answer, filled once.
 type Slot<T> = Arc<OnceLock<Arc<T>>>;
@@ -209,7 +242,7 @@ pub struct CollectionFacts<'s, 'a> {
     search_prims: OnceLock<Vec<SearchObject<'s>>>,
     roots: OnceLock<Vec<usize>>,
     authored: OnceLock<CollectionProperties<'a>>,
-    property_names: Mutex<HashMap<usize, Arc<Vec<String>>, BuildHasherDefault<NameHasher>>>,
+    property_names: Mutex<HashMap<usize, Arc<Vec<String>>, BuildHasherDefault<IdHasher>>>,
     /// Queries of authored collections, by prim id.
     queries: Cache<MembershipQuery>,
     /// Settings of authored collections, by prim id: a query and the rules that judge the
@@ -224,6 +257,25 @@ pub struct CollectionFacts<'s, 'a> {
     unauthored_settings: Cache<CollectionSettings>,
     /// Resolved expressions, by prim id.
     expressions: Cache<ResolvedExpression>,
+    /// The resolved expression of a collection without one, shared by every such query.
+    nothing: Arc<ResolvedExpression>,
+}
+
+/// The collections a query's rules are being gathered from: the one asked about and the
+/// included ones on the way to the current one. Including any of them again is a cycle.
+struct IncludeChain<'q> {
+    /// The collection asked about, as its prim path and instance name: compared in
+    /// parts, its path is not built for every query.
+    own: (&'q str, &'q str),
+    /// The included collections' paths, outermost first.
+    included: Vec<String>,
+}
+
+impl IncludeChain<'_> {
+    /// Whether `target` (the path of collection `name` on prim `owner`) is on the chain.
+    fn contains(&self, owner: &str, name: &str, target: &str) -> bool {
+        self.own == (owner, name) || self.included.iter().any(|link| link == target)
+    }
 }
 
 /// A collection's complete expression and whether resolving it met a cycle.
@@ -272,6 +324,10 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             unauthored_queries: Mutex::default(),
             unauthored_settings: Mutex::default(),
             expressions: Mutex::default(),
+            nothing: Arc::new(ResolvedExpression {
+                expression: PathExpression::nothing(),
+                cycle: false,
+            }),
         }
     }
 
@@ -449,8 +505,10 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     fn compute_query(&self, prim: usize, name: &str) -> MembershipQuery {
         let settings = self.settings(prim, name);
         let prim_path = self.stage.prims.get(prim).map_or("/", |p| p.path.as_str());
-        let own_path = collection_path(prim_path, name);
-        let mut chain = vec![own_path];
+        let mut chain = IncludeChain {
+            own: (prim_path, name),
+            included: Vec::new(),
+        };
         let mut rules = BTreeMap::new();
         let mut included_collections = BTreeSet::new();
         let mut include_cycle = false;
@@ -468,13 +526,10 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             Mode::Automatic => MembershipMode::Relationship,
         };
         // Without an expression of its own there is nothing to resolve.
-        let (expression, reference_cycle) = match &settings.expression {
-            None => (PathExpression::nothing(), false),
+        let resolved = match &settings.expression {
+            None => Arc::clone(&self.nothing),
             Some(own) => {
-                let resolved = self.resolved_expression(prim, name, &mut Vec::new(), &|_| {
-                    Some(Cow::Borrowed(own))
-                });
-                (resolved.expression.clone(), resolved.cycle)
+                self.resolved_expression(prim, name, &mut Vec::new(), &|_| Some(Cow::Borrowed(own)))
             }
         };
         MembershipQuery {
@@ -482,9 +537,8 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             included_collections,
             mode,
             expansion_rule: settings.expansion_rule.clone(),
-            expression,
+            resolved,
             include_cycle,
-            reference_cycle,
             includes_anything: OnceLock::new(),
         }
     }
@@ -494,7 +548,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     fn gather_rules(
         &self,
         settings: &CollectionSettings,
-        chain: &mut Vec<String>,
+        chain: &mut IncludeChain<'_>,
         rules: &mut BTreeMap<String, PathRule>,
         included_collections: &mut BTreeSet<String>,
         cycle: &mut bool,
@@ -509,7 +563,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 );
                 continue;
             };
-            if chain.iter().any(|link| link == target) {
+            if chain.contains(owner, other, target) {
                 *cycle = true;
                 continue;
             }
@@ -517,7 +571,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 continue;
             };
             let other_settings = self.settings(owner_id, other);
-            chain.push(target.to_owned());
+            chain.included.push(target.to_owned());
             let mut other_rules = BTreeMap::new();
             let mut other_collections = BTreeSet::new();
             self.gather_rules(
@@ -527,7 +581,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 &mut other_collections,
                 cycle,
             );
-            chain.pop();
+            chain.included.pop();
             rules.extend(other_rules);
             included_collections.insert(target.to_owned());
             included_collections.extend(other_collections);
@@ -552,17 +606,11 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             return resolved;
         }
         let Some(p) = self.stage.prims.get(prim) else {
-            return Arc::new(ResolvedExpression {
-                expression: PathExpression::nothing(),
-                cycle: false,
-            });
+            return Arc::clone(&self.nothing);
         };
         // Without an expression there is nothing to resolve, or to cache.
         let Some(composed) = composed(p) else {
-            return Arc::new(ResolvedExpression {
-                expression: PathExpression::nothing(),
-                cycle: false,
-            });
+            return Arc::clone(&self.nothing);
         };
         let absolute = composed.absolute(&p.path);
         chain.push((prim, name.to_owned()));
@@ -708,7 +756,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         if query.include_cycle {
             problems.push(ValidationProblem::IncludeCycle);
         }
-        if query.reference_cycle {
+        if query.resolved.cycle {
             problems.push(ValidationProblem::ReferenceCycle);
         }
         if query.has_excludes() && rootmost_rules_mixed(&query.rules) {
@@ -725,7 +773,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             MembershipMode::Expression => {
                 self.object_exists(path)
                     && query
-                        .expression
+                        .expression()
                         .link(&self.objects)
                         .is_ok_and(|matcher| matcher.matches(path, &self.objects))
             }
@@ -860,10 +908,10 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             ExpansionRule::ExpandPrimsAndProperties => true,
             ExpansionRule::Unknown(_) => return ControlFlow::Continue(()),
         };
-        if query.expression.is_empty() {
+        if query.expression().is_empty() {
             return ControlFlow::Continue(());
         }
-        let Ok(matcher) = query.expression.link(&self.objects) else {
+        let Ok(matcher) = query.expression().link(&self.objects) else {
             return ControlFlow::Continue(());
         };
         if !with_properties {
@@ -1044,11 +1092,6 @@ fn is_bool(value: &Value) -> bool {
 /// (every payload is loaded here).
 fn passes_default_predicate(prim: &Prim<'_>) -> bool {
     prim.active && prim.defined && !prim.is_abstract
-}
-
-/// `/World.collection:NAME` for a collection on `/World`.
-pub fn collection_path(prim_path: &str, name: &str) -> String {
-    [prim_path, ".collection:", name].concat()
 }
 
 /// `UsdCollectionAPI::IsCollectionAPIPath`: a property path whose name is
