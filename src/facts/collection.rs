@@ -1097,9 +1097,22 @@ fn passes_default_predicate(prim: &Prim<'_>) -> bool {
 /// `UsdCollectionAPI::IsCollectionAPIPath`: a property path whose name is
 /// exactly `collection:NAME`; gives the prim path and NAME.
 pub fn split_collection_path(path: &str) -> Option<(&str, &str)> {
-    let (prim, property) = path.split_once('.')?;
+    let (prim, property) = split_property_path(path)?;
+    Some((prim, collection_name(property)?))
+}
+
+/// NAME of a property named exactly `collection:NAME`.
+pub fn collection_name(property: &str) -> Option<&str> {
     let name = property.strip_prefix("collection:")?;
-    (!name.is_empty() && !name.contains(':')).then_some((prim, name))
+    (!name.is_empty() && !name.as_bytes().contains(&b':')).then_some(name)
+}
+
+/// The prim path and the property name of a property path (`/A.x` gives `("/A", "x")`),
+/// cut at the first `.`, found byte by byte: a char search cost more than the few bytes
+/// of a prim path it reads, for every target of every collection.
+pub fn split_property_path(path: &str) -> Option<(&str, &str)> {
+    let at = path.bytes().position(|byte| byte == b'.')?;
+    Some((&path[..at], &path[at + 1..]))
 }
 
 /// The parent of a prim or property path; `None` for `/`.
@@ -1107,7 +1120,7 @@ fn parent_path(path: &str) -> Option<&str> {
     if path == "/" {
         return None;
     }
-    if let Some((prim, _)) = path.split_once('.') {
+    if let Some((prim, _)) = split_property_path(path) {
         return Some(prim);
     }
     match path.rfind('/') {

@@ -2,7 +2,9 @@
 //! not exist on the composed stage, or that names `collection:NAME` on a prim without that
 //! collection. usd-core silently drops what such a target was meant to bring in.
 
-use crate::facts::collection::{CollectionFacts, split_collection_path, split_collection_property};
+use crate::facts::collection::{
+    CollectionFacts, collection_name, split_collection_property, split_property_path,
+};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
@@ -95,14 +97,15 @@ impl Rule for UnresolvedCollectionTarget {
 
 /// Why a target does not resolve, if it does not.
 fn problem(ctx: &Context, facts: &CollectionFacts, target: &str) -> Option<String> {
-    let (prim_path, property) = match target.split_once('.') {
+    let (prim_path, property) = match split_property_path(target) {
         Some((prim, property)) => (prim, Some(property)),
         None => (target, None),
     };
     let Some(id) = ctx.stage.prim_id(prim_path) else {
         return Some("does not exist on the composed stage".to_owned());
     };
-    if let Some((_, collection)) = split_collection_path(target) {
+    let property = property?;
+    if let Some(collection) = collection_name(property) {
         if !facts.has_collection(id, collection) {
             return Some(format!(
                 "is not a collection: <{prim_path}> has no `CollectionAPI:{collection}`"
@@ -110,7 +113,6 @@ fn problem(ctx: &Context, facts: &CollectionFacts, target: &str) -> Option<Strin
         }
         return None;
     }
-    let property = property?;
     (!facts.property_names(id).iter().any(|n| n == property))
         .then(|| format!("does not exist: <{prim_path}> has no property `{property}`"))
 }
