@@ -1600,5 +1600,75 @@ mod tests {
         assert_eq!(parent_path("/A"), Some("/"));
         assert_eq!(parent_path("/A/B.x"), Some("/A/B"));
         assert_eq!(parent_path("/"), None);
+        // The first `.` ends the prim path, whatever follows (a target path, UTF-8).
+        assert_eq!(
+            split_property_path("/Ä/B.r[/C.x]"),
+            Some(("/Ä/B", "r[/C.x]"))
+        );
+        assert_eq!(split_property_path("/Ä/B"), None);
+    }
+
+    /// Prim definitions sit at aligned addresses: their hashes must still differ in the
+    /// low bits a table indexes by (the multiply alone keeps the address's zero bits).
+    #[test]
+    fn aligned_ids_spread_over_the_low_bits() {
+        let low_bits: BTreeSet<u64> = (1..=64usize)
+            .map(|n| {
+                let mut hasher = IdHasher::default();
+                hasher.write_usize(n * 256);
+                hasher.finish() & 63
+            })
+            .collect();
+        assert!(low_bits.len() > 32, "{low_bits:?}");
+    }
+
+    fn scene_stage(text: &str, test: impl FnOnce(&Stage)) {
+        let scene = crate::test_scene::Scene::new("collection-facts", &[("root.usda", text)]);
+        let (layers, root) = scene.load();
+        test(&Stage::compose(&layers, root));
+    }
+
+    /// A collection that includes itself, directly or through another, meets a cycle and
+    /// is not among its own included collections; the other one is.
+    #[test]
+    fn a_collection_including_itself_is_a_cycle_not_a_member() {
+        scene_stage(
+            "#usda 1.0\ndef \"W\" {\n def \"A\" {\n }\n def RectLight \"L\" (\n  prepend apiSchemas = [\"CollectionAPI:other\"]\n ) {\n  rel collection:lightLink:includes = [</W/L.collection:lightLink>, </W/L.collection:other>]\n  rel collection:other:includes = [</W/L.collection:lightLink>, </W/A>]\n }\n}\n",
+            |stage| {
+                let id = stage.prim_id("/W/L").expect("the light");
+                let facts = CollectionFacts::for_stage(stage);
+                let query = facts.query(id, "lightLink");
+                assert!(query.include_cycle);
+                let included: Vec<&str> = query
+                    .included_collections
+                    .iter()
+                    .map(String::as_str)
+                    .collect();
+                assert_eq!(included, ["/W/L.collection:other"]);
+                assert!(query.rules.contains_key("/W/A"));
+            },
+        );
+    }
+
+    /// Queries of collections without an expression share one empty expression, and a
+    /// query with one shares it with the cache of resolved expressions.
+    #[test]
+    fn queries_share_their_resolved_expressions() {
+        scene_stage(
+            "#usda 1.0\ndef \"W\" {\n def RectLight \"L\" {\n  uniform pathExpression collection:lightLink:membershipExpression = \"/W\"\n }\n def RectLight \"M\" {\n  rel collection:lightLink:includes = </W>\n }\n}\n",
+            |stage| {
+                let facts = CollectionFacts::for_stage(stage);
+                let [l, m] = ["/W/L", "/W/M"].map(|path| stage.prim_id(path).expect("a light"));
+                let (with, without) = (facts.query(l, "lightLink"), facts.query(m, "lightLink"));
+                assert!(Arc::ptr_eq(&without.resolved, &facts.nothing));
+                assert!(Arc::ptr_eq(
+                    &facts.query(m, "shadowLink").resolved,
+                    &facts.nothing
+                ));
+                assert!(!with.expression().is_empty());
+                let cached = cached_answer(&facts.expressions, l, "lightLink").expect("cached");
+                assert!(Arc::ptr_eq(&with.resolved, &cached));
+            },
+        );
     }
 }
