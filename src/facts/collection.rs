@@ -33,7 +33,7 @@
 
 use std::borrow::Cow;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
-use std::hash::{BuildHasherDefault, Hasher};
+use std::hash::BuildHasherDefault;
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
@@ -42,6 +42,7 @@ use crate::compose::{LayerId, OpinionSpecs, Prim, ResolvedProperty, Stage};
 use crate::facts::path_expression::{ObjectFacts, PathExpression, SearchObject, Specifier};
 use crate::schema::{PrimDefinition, SchemaKind, SchemaRegistry, split_schema_instance};
 use crate::usda::model::{PropertySpec, SlotRef, Specifier as SpecSpecifier};
+use crate::usda::names::NameHasher;
 use crate::value::Value;
 
 /// The multiple-apply schema that defines collections.
@@ -193,40 +194,11 @@ type CollectionKey = (usize, String);
 /// Answers by an id (a prim's, or a prim definition's address), then by collection
 /// instance name: an id has few collections, so a lookup hashes one integer and compares
 /// a name or two, and builds no key (every light asks for its collections several times).
-/// Hashed with [`IdHasher`]: the keys are the stage's own, so there is no flooding to
-/// defend against. Each answer is a slot that one thread fills while any other
+/// Hashed with the reader's fast hash: the keys are the stage's own, so there is no
+/// flooding to defend against. Each answer is a slot that one thread fills while any other
 /// asking for it waits: the linking rules walk the collections in the same order on both
 /// threads, and answers computed outside any lock were computed twice, a third of them.
-type Cache<T> = Mutex<HashMap<usize, Vec<(String, Slot<T>)>, BuildHasherDefault<IdHasher>>>;
-
-/// The hash of an integer key (a prim id, a definition's address): one multiply, its high
-/// half folded into the low so that the address's zero low bits still spread over the
-/// table. A byte hash took a tenth of every cached answer's cost.
-#[derive(Default)]
-struct IdHasher(u64);
-
-impl IdHasher {
-    const SEED: u64 = 0x9e37_79b9_7f4a_7c15;
-
-    fn add(&mut self, word: u64) {
-        let product = u128::from(self.0 ^ word) * u128::from(Self::SEED);
-        self.0 = (product as u64) ^ ((product >> 64) as u64);
-    }
-}
-
-impl Hasher for IdHasher {
-    fn write(&mut self, bytes: &[u8]) {
-        bytes.iter().for_each(|&byte| self.add(u64::from(byte)));
-    }
-
-    fn write_usize(&mut self, id: usize) {
-        self.add(id as u64);
-    }
-
-    fn finish(&self) -> u64 {
-        self.0
-    }
-}
+type Cache<T> = Mutex<HashMap<usize, Vec<(String, Slot<T>)>, BuildHasherDefault<NameHasher>>>;
 
 /// One cached answer, filled once.
 type Slot<T> = Arc<OnceLock<Arc<T>>>;
@@ -242,7 +214,7 @@ pub struct CollectionFacts<'s, 'a> {
     search_prims: OnceLock<Vec<SearchObject<'s>>>,
     roots: OnceLock<Vec<usize>>,
     authored: OnceLock<CollectionProperties<'a>>,
-    property_names: Mutex<HashMap<usize, Arc<Vec<String>>, BuildHasherDefault<IdHasher>>>,
+    property_names: Mutex<HashMap<usize, Arc<Vec<String>>, BuildHasherDefault<NameHasher>>>,
     /// Queries of authored collections, by prim id.
     queries: Cache<MembershipQuery>,
     /// Settings of authored collections, by prim id: a query and the rules that judge the
@@ -1606,20 +1578,6 @@ mod tests {
             Some(("/Ä/B", "r[/C.x]"))
         );
         assert_eq!(split_property_path("/Ä/B"), None);
-    }
-
-    /// Prim definitions sit at aligned addresses: their hashes must still differ in the
-    /// low bits a table indexes by (the multiply alone keeps the address's zero bits).
-    #[test]
-    fn aligned_ids_spread_over_the_low_bits() {
-        let low_bits: BTreeSet<u64> = (1..=64usize)
-            .map(|n| {
-                let mut hasher = IdHasher::default();
-                hasher.write_usize(n * 256);
-                hasher.finish() & 63
-            })
-            .collect();
-        assert!(low_bits.len() > 32, "{low_bits:?}");
     }
 
     fn scene_stage(text: &str, test: impl FnOnce(&Stage)) {
