@@ -165,12 +165,12 @@ pub struct MembershipQuery {
     pub mode: MembershipMode,
     /// The collection's own expansion rule.
     pub expansion_rule: ExpansionRule,
-    /// The complete (absolute, reference-free) expression, for expression
-    /// mode; the empty expression matches nothing.
-    pub expression: PathExpression,
+    /// The complete (absolute, reference-free) expression, for expression mode (the
+    /// empty expression matches nothing), and whether resolving it met a cycle: shared
+    /// with the cache of resolved expressions, not copied.
+    resolved: Arc<ResolvedExpression>,
     /// Cycles met while building the query.
     pub include_cycle: bool,
-    pub reference_cycle: bool,
     /// Whether the membership is non-empty, once asked: the answer depends on the query
     /// and the stage alone, and the lights sharing their schemas' fallback query (most
     /// lights) would each walk the stage again for it.
@@ -178,6 +178,11 @@ pub struct MembershipQuery {
 }
 
 impl MembershipQuery {
+    /// The complete expression (see `resolved`).
+    fn expression(&self) -> &PathExpression {
+        &self.resolved.expression
+    }
+
     fn has_excludes(&self) -> bool {
         self.rules.values().any(|rule| *rule == PathRule::Exclude)
     }
@@ -224,6 +229,25 @@ pub struct CollectionFacts<'s, 'a> {
     unauthored_settings: Cache<CollectionSettings>,
     /// Resolved expressions, by prim id.
     expressions: Cache<ResolvedExpression>,
+    /// The resolved expression of a collection without one, shared by every such query.
+    nothing: Arc<ResolvedExpression>,
+}
+
+/// The collections a query's rules are being gathered from: the one asked about and the
+/// included ones on the way to the current one. Including any of them again is a cycle.
+struct IncludeChain<'q> {
+    /// The collection asked about, as its prim path and instance name: compared in
+    /// parts, its path is not built for every query.
+    own: (&'q str, &'q str),
+    /// The included collections' paths, outermost first.
+    included: Vec<String>,
+}
+
+impl IncludeChain<'_> {
+    /// Whether `target` (the path of collection `name` on prim `owner`) is on the chain.
+    fn contains(&self, owner: &str, name: &str, target: &str) -> bool {
+        self.own == (owner, name) || self.included.iter().any(|link| link == target)
+    }
 }
 
 /// A collection's complete expression and whether resolving it met a cycle.
@@ -272,6 +296,10 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             unauthored_queries: Mutex::default(),
             unauthored_settings: Mutex::default(),
             expressions: Mutex::default(),
+            nothing: Arc::new(ResolvedExpression {
+                expression: PathExpression::nothing(),
+                cycle: false,
+            }),
         }
     }
 
@@ -449,8 +477,10 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     fn compute_query(&self, prim: usize, name: &str) -> MembershipQuery {
         let settings = self.settings(prim, name);
         let prim_path = self.stage.prims.get(prim).map_or("/", |p| p.path.as_str());
-        let own_path = collection_path(prim_path, name);
-        let mut chain = vec![own_path];
+        let mut chain = IncludeChain {
+            own: (prim_path, name),
+            included: Vec::new(),
+        };
         let mut rules = BTreeMap::new();
         let mut included_collections = BTreeSet::new();
         let mut include_cycle = false;
@@ -468,13 +498,10 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             Mode::Automatic => MembershipMode::Relationship,
         };
         // Without an expression of its own there is nothing to resolve.
-        let (expression, reference_cycle) = match &settings.expression {
-            None => (PathExpression::nothing(), false),
+        let resolved = match &settings.expression {
+            None => Arc::clone(&self.nothing),
             Some(own) => {
-                let resolved = self.resolved_expression(prim, name, &mut Vec::new(), &|_| {
-                    Some(Cow::Borrowed(own))
-                });
-                (resolved.expression.clone(), resolved.cycle)
+                self.resolved_expression(prim, name, &mut Vec::new(), &|_| Some(Cow::Borrowed(own)))
             }
         };
         MembershipQuery {
@@ -482,9 +509,8 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             included_collections,
             mode,
             expansion_rule: settings.expansion_rule.clone(),
-            expression,
+            resolved,
             include_cycle,
-            reference_cycle,
             includes_anything: OnceLock::new(),
         }
     }
@@ -494,7 +520,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     fn gather_rules(
         &self,
         settings: &CollectionSettings,
-        chain: &mut Vec<String>,
+        chain: &mut IncludeChain<'_>,
         rules: &mut BTreeMap<String, PathRule>,
         included_collections: &mut BTreeSet<String>,
         cycle: &mut bool,
@@ -509,7 +535,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 );
                 continue;
             };
-            if chain.iter().any(|link| link == target) {
+            if chain.contains(owner, other, target) {
                 *cycle = true;
                 continue;
             }
@@ -517,7 +543,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 continue;
             };
             let other_settings = self.settings(owner_id, other);
-            chain.push(target.to_owned());
+            chain.included.push(target.to_owned());
             let mut other_rules = BTreeMap::new();
             let mut other_collections = BTreeSet::new();
             self.gather_rules(
@@ -527,7 +553,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 &mut other_collections,
                 cycle,
             );
-            chain.pop();
+            chain.included.pop();
             rules.extend(other_rules);
             included_collections.insert(target.to_owned());
             included_collections.extend(other_collections);
@@ -552,17 +578,11 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             return resolved;
         }
         let Some(p) = self.stage.prims.get(prim) else {
-            return Arc::new(ResolvedExpression {
-                expression: PathExpression::nothing(),
-                cycle: false,
-            });
+            return Arc::clone(&self.nothing);
         };
         // Without an expression there is nothing to resolve, or to cache.
         let Some(composed) = composed(p) else {
-            return Arc::new(ResolvedExpression {
-                expression: PathExpression::nothing(),
-                cycle: false,
-            });
+            return Arc::clone(&self.nothing);
         };
         let absolute = composed.absolute(&p.path);
         chain.push((prim, name.to_owned()));
@@ -708,7 +728,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         if query.include_cycle {
             problems.push(ValidationProblem::IncludeCycle);
         }
-        if query.reference_cycle {
+        if query.resolved.cycle {
             problems.push(ValidationProblem::ReferenceCycle);
         }
         if query.has_excludes() && rootmost_rules_mixed(&query.rules) {
@@ -725,7 +745,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             MembershipMode::Expression => {
                 self.object_exists(path)
                     && query
-                        .expression
+                        .expression()
                         .link(&self.objects)
                         .is_ok_and(|matcher| matcher.matches(path, &self.objects))
             }
@@ -860,10 +880,10 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             ExpansionRule::ExpandPrimsAndProperties => true,
             ExpansionRule::Unknown(_) => return ControlFlow::Continue(()),
         };
-        if query.expression.is_empty() {
+        if query.expression().is_empty() {
             return ControlFlow::Continue(());
         }
-        let Ok(matcher) = query.expression.link(&self.objects) else {
+        let Ok(matcher) = query.expression().link(&self.objects) else {
             return ControlFlow::Continue(());
         };
         if !with_properties {
@@ -1046,17 +1066,25 @@ fn passes_default_predicate(prim: &Prim<'_>) -> bool {
     prim.active && prim.defined && !prim.is_abstract
 }
 
-/// `/World.collection:NAME` for a collection on `/World`.
-pub fn collection_path(prim_path: &str, name: &str) -> String {
-    [prim_path, ".collection:", name].concat()
-}
-
 /// `UsdCollectionAPI::IsCollectionAPIPath`: a property path whose name is
 /// exactly `collection:NAME`; gives the prim path and NAME.
 pub fn split_collection_path(path: &str) -> Option<(&str, &str)> {
-    let (prim, property) = path.split_once('.')?;
+    let (prim, property) = split_property_path(path)?;
+    Some((prim, collection_name(property)?))
+}
+
+/// NAME of a property named exactly `collection:NAME`.
+pub fn collection_name(property: &str) -> Option<&str> {
     let name = property.strip_prefix("collection:")?;
-    (!name.is_empty() && !name.contains(':')).then_some((prim, name))
+    (!name.is_empty() && !name.as_bytes().contains(&b':')).then_some(name)
+}
+
+/// The prim path and the property name of a property path (`/A.x` gives `("/A", "x")`),
+/// cut at the first `.`, found byte by byte: a char search cost more than the few bytes
+/// of a prim path it reads, for every target of every collection.
+pub fn split_property_path(path: &str) -> Option<(&str, &str)> {
+    let at = path.bytes().position(|byte| byte == b'.')?;
+    Some((&path[..at], &path[at + 1..]))
 }
 
 /// The parent of a prim or property path; `None` for `/`.
@@ -1064,7 +1092,7 @@ fn parent_path(path: &str) -> Option<&str> {
     if path == "/" {
         return None;
     }
-    if let Some((prim, _)) = path.split_once('.') {
+    if let Some((prim, _)) = split_property_path(path) {
         return Some(prim);
     }
     match path.rfind('/') {
@@ -1544,5 +1572,61 @@ mod tests {
         assert_eq!(parent_path("/A"), Some("/"));
         assert_eq!(parent_path("/A/B.x"), Some("/A/B"));
         assert_eq!(parent_path("/"), None);
+        // The first `.` ends the prim path, whatever follows (a target path, UTF-8).
+        assert_eq!(
+            split_property_path("/Ä/B.r[/C.x]"),
+            Some(("/Ä/B", "r[/C.x]"))
+        );
+        assert_eq!(split_property_path("/Ä/B"), None);
+    }
+
+    fn scene_stage(text: &str, test: impl FnOnce(&Stage)) {
+        let scene = crate::test_scene::Scene::new("collection-facts", &[("root.usda", text)]);
+        let (layers, root) = scene.load();
+        test(&Stage::compose(&layers, root));
+    }
+
+    /// A collection that includes itself, directly or through another, meets a cycle and
+    /// is not among its own included collections; the other one is.
+    #[test]
+    fn a_collection_including_itself_is_a_cycle_not_a_member() {
+        scene_stage(
+            "#usda 1.0\ndef \"W\" {\n def \"A\" {\n }\n def RectLight \"L\" (\n  prepend apiSchemas = [\"CollectionAPI:other\"]\n ) {\n  rel collection:lightLink:includes = [</W/L.collection:lightLink>, </W/L.collection:other>]\n  rel collection:other:includes = [</W/L.collection:lightLink>, </W/A>]\n }\n}\n",
+            |stage| {
+                let id = stage.prim_id("/W/L").expect("the light");
+                let facts = CollectionFacts::for_stage(stage);
+                let query = facts.query(id, "lightLink");
+                assert!(query.include_cycle);
+                let included: Vec<&str> = query
+                    .included_collections
+                    .iter()
+                    .map(String::as_str)
+                    .collect();
+                assert_eq!(included, ["/W/L.collection:other"]);
+                assert!(query.rules.contains_key("/W/A"));
+            },
+        );
+    }
+
+    /// Queries of collections without an expression share one empty expression, and a
+    /// query with one shares it with the cache of resolved expressions.
+    #[test]
+    fn queries_share_their_resolved_expressions() {
+        scene_stage(
+            "#usda 1.0\ndef \"W\" {\n def RectLight \"L\" {\n  uniform pathExpression collection:lightLink:membershipExpression = \"/W\"\n }\n def RectLight \"M\" {\n  rel collection:lightLink:includes = </W>\n }\n}\n",
+            |stage| {
+                let facts = CollectionFacts::for_stage(stage);
+                let [l, m] = ["/W/L", "/W/M"].map(|path| stage.prim_id(path).expect("a light"));
+                let (with, without) = (facts.query(l, "lightLink"), facts.query(m, "lightLink"));
+                assert!(Arc::ptr_eq(&without.resolved, &facts.nothing));
+                assert!(Arc::ptr_eq(
+                    &facts.query(m, "shadowLink").resolved,
+                    &facts.nothing
+                ));
+                assert!(!with.expression().is_empty());
+                let cached = cached_answer(&facts.expressions, l, "lightLink").expect("cached");
+                assert!(Arc::ptr_eq(&with.resolved, &cached));
+            },
+        );
     }
 }
