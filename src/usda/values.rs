@@ -462,7 +462,8 @@ impl<'a> Cursor<'a> {
     }
 
     /// A default of type `ty` written in the form its type's own parser reads first (a
-    /// number literal for a number, a plain real tuple or matrix): what
+    /// number literal for a number, a plain real tuple or matrix, a quoted token, string
+    /// or asset, an `@` asset): what
     /// [`Self::typed_value`] gives for it, without its tries of every other form. None,
     /// with nothing read, for anything else: an array, a path, a value block, another
     /// shape, or a value read without its type (`untyped_samples_pending`).
@@ -477,8 +478,26 @@ impl<'a> Cursor<'a> {
             Scalar::Vector(..) | Scalar::Quat(_) | Scalar::Matrix(_) if self.at("(") => {
                 self.plain_real_tuple(ty.scalar).map(Ok)
             }
+            // No number or identifier starts with a quote or `@`.
+            Scalar::Token | Scalar::String | Scalar::Asset => self.quoted_default(ty.scalar),
             _ => None,
         }
+    }
+
+    /// A token, string or asset default written quoted or as `@path@`, read as
+    /// [`Self::scalar_atom`] reads it; None, with nothing read, for any other form.
+    #[inline(always)]
+    fn quoted_default(&mut self, scalar: Scalar) -> Option<PResult<Value>> {
+        let start = self.pos;
+        let atom = match self.src.as_bytes().get(start)? {
+            b'"' | b'\'' => self.string_text().transpose()?.map(Atom::String),
+            b'@' if scalar == Scalar::Asset => self
+                .asset_ref()
+                .transpose()?
+                .map(|path| Atom::Asset(Cow::Owned(path))),
+            _ => return None,
+        };
+        Some(atom.and_then(|atom| self.text_value(scalar, atom, start)))
     }
 
     /// A scalar written as one atom (a number, identifier, string or asset path), read by
@@ -491,16 +510,19 @@ impl<'a> Cursor<'a> {
             Scalar::Number(n) | Scalar::Vector(n, _) => n,
             Scalar::Quat(p) => Number::Real(p),
             Scalar::Matrix(_) => Number::Real(Precision::Double),
-            _ => {
-                if let (Scalar::Asset, Atom::String(text)) = (scalar, &atom) {
-                    check_asset_path(text, true).or_else(|m| self.error(start, m))?;
-                }
-                return convert_text(scalar, atom, &mut self.names)
-                    .ok_or(())
-                    .or_else(|_| self.bad_value(start));
-            }
+            _ => return self.text_value(scalar, atom, start),
         };
         convert_number(number, &atom).map_or_else(|| self.bad_value(start), Ok)
+    }
+
+    /// The value of a non-number `scalar` written as `atom` (from `start`).
+    fn text_value(&mut self, scalar: Scalar, atom: Atom, start: usize) -> PResult<Value> {
+        if let (Scalar::Asset, Atom::String(text)) = (scalar, &atom) {
+            check_asset_path(text, true).or_else(|m| self.error(start, m))?;
+        }
+        convert_text(scalar, atom, &mut self.names)
+            .ok_or(())
+            .or_else(|_| self.bad_value(start))
     }
 
     /// A real vector or quaternion in the common shape (`(1, 2.5, 3)`), converted
@@ -897,7 +919,19 @@ mod tests {
             "</a>",
             "[1]",
             "\"x\"",
+            "'y'",
+            "\"\"\"t\nu\"\"\"",
+            "\"a\\0b\\n\"",
+            "\"a\u{0}b\"",
+            "\"a\nb\"",
+            "\"open",
+            "\"a@b\"",
+            "\"@a@\"",
             "@a@",
+            "@@@a@b@@@",
+            "@a",
+            "@a\nb@",
+            "foo",
             "true",
             "(1, 2)",
             "(1, 2, 3)",
