@@ -78,16 +78,6 @@ struct Distortion {
     scales: Option<[f64; 3]>,
 }
 
-impl Distortion {
-    /// How the uniform area is formed, as the message words it.
-    fn how(&self) -> String {
-        match self.uniform_scale {
-            Some(scale) => ["at a uniform scale of ", &format_number(scale)].concat(),
-            None => "as a rectangle with the same sides".to_string(),
-        }
-    }
-}
-
 /// What the transform does to the shape, if it distorts it.
 fn distortion(shape: &ShapeInputs, m: DMat3) -> Option<Distortion> {
     let (x, y, z) = (m.x_axis, m.y_axis, m.z_axis);
@@ -247,8 +237,13 @@ impl Rule for NonUniformLightScale {
             reported.push(span);
             // The sphere's were needed to find the distortion.
             let scales = distortion.scales.unwrap_or_else(|| singular_values(linear));
-            // Concatenated, not formatted: this rule reports thousands of lights on a
-            // large layer.
+            // Concatenated in one piece, not formatted: this rule reports thousands of
+            // lights on a large layer.
+            let scale = distortion.uniform_scale.map(format_number);
+            let how = match &scale {
+                Some(scale) => ["at a uniform scale of ", scale],
+                None => ["as a rectangle with the same sides", ""],
+            };
             let message = [
                 distortion.what,
                 ": world area ",
@@ -256,7 +251,8 @@ impl Rule for NonUniformLightScale {
                 ", or ",
                 &format_number(uniform),
                 " ",
-                &distortion.how(),
+                how[0],
+                how[1],
                 &time.describe(),
             ]
             .concat();
