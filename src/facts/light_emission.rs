@@ -43,7 +43,7 @@ use crate::facts::emission::{
     Emission, EmissionInputs, Factor, LightShape, MeshError, MeshGeometry, compute_emission,
 };
 use crate::facts::xform::{LocalTransform, world_transform};
-use crate::schema::{PrimDefinition, SchemaRegistry};
+use crate::schema::{PrimDefinition, PropertyDef, SchemaRegistry};
 use crate::source::Span;
 use crate::usda::model::{LayerOffset, PropertySpec, SlotRef, TimeSample};
 use crate::value::Value;
@@ -773,6 +773,16 @@ impl<'a> Reader<'_, 'a, '_> {
         property: Option<&ResolvedProperty<'a>>,
         convert: fn(&Value) -> Option<T>,
     ) -> Option<Input<T>> {
+        self.resolve_with(property, convert, || self.definition.property(name))
+    }
+
+    /// [`Self::resolve`] with the input's definition, if any, from `defined`.
+    fn resolve_with<'d, T>(
+        &'d self,
+        property: Option<&ResolvedProperty<'a>>,
+        convert: fn(&Value) -> Option<T>,
+        defined: impl FnOnce() -> Option<&'d PropertyDef<'d>>,
+    ) -> Option<Input<T>> {
         if let Some(authored) = value_of(self.stage, self.prim, property, self.time)
             && let Some(value) = convert(&authored.value)
         {
@@ -781,7 +791,7 @@ impl<'a> Reader<'_, 'a, '_> {
                 source: Some(authored.source),
             });
         }
-        fallback_input(self.definition, name, convert)
+        fallback_of(defined()?, convert)
     }
 }
 
@@ -792,9 +802,16 @@ pub fn fallback_input<T>(
     name: &str,
     convert: fn(&Value) -> Option<T>,
 ) -> Option<Input<T>> {
-    let fallback = definition.property(name)?.fallback()?;
+    fallback_of(definition.property(name)?, convert)
+}
+
+/// [`fallback_input`] of a property of the definition.
+fn fallback_of<T>(
+    property: &PropertyDef<'_>,
+    convert: fn(&Value) -> Option<T>,
+) -> Option<Input<T>> {
     Some(Input {
-        value: convert(fallback)?,
+        value: convert(property.fallback()?)?,
         source: None,
     })
 }
@@ -803,12 +820,16 @@ pub fn fallback_input<T>(
 struct LightReader<'s, 'a, 'r> {
     reader: Reader<'s, 'a, 'r>,
     specs: &'s InputSpecs<'a>,
+    /// The positions of [`READ_NAMES`] in the definition's properties.
+    defined: Cow<'s, [Option<u32>]>,
 }
 
 impl LightReader<'_, '_, '_> {
     fn input<T>(&self, read: Read, convert: fn(&Value) -> Option<T>) -> Option<Input<T>> {
-        self.reader
-            .resolve(READ_NAMES[read as usize], self.specs.get(read), convert)
+        let definition = self.reader.definition;
+        self.reader.resolve_with(self.specs.get(read), convert, || {
+            Some(&definition.properties()[self.defined[read as usize]? as usize])
+        })
     }
 
     /// A real input; with no authored value nor fallback, `otherwise`.
@@ -911,6 +932,10 @@ const READ_NAMES: [&str; 14] = {
     names
 };
 
+/// [`READ_NAMES`] at one address, for [`PrimDefinition::positions_of`] to find its
+/// positions once per definition.
+static READ_LIST: [&str; READ_NAMES.len()] = READ_NAMES;
+
 /// The specs of a light's [`READ_NAMES`], gathered in one pass over its opinions'
 /// properties: looked up name by name, at every time read, they were a third of the
 /// reads' cost (a lookup scans a small prim's properties).
@@ -998,6 +1023,7 @@ fn read_inputs<'a>(
             time,
         },
         specs,
+        defined: definition.positions_of(&READ_LIST),
     };
     let neutral = EmissionInputs::new(LightShape::Unsized);
     let normalize = reader

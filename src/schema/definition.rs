@@ -8,6 +8,7 @@ use crate::value::Value;
 use std::borrow::Cow;
 use std::collections::btree_map::Entry;
 use std::collections::{BTreeMap, HashMap};
+use std::sync::OnceLock;
 
 /// One property of a prim definition: its name there and its spec.
 ///
@@ -85,6 +86,24 @@ pub struct PrimDefinition<'r> {
     applied: Vec<String>,
     properties: Vec<PropertyDef<'r>>,
     slots: NameSlots,
+    /// [`Self::positions_of`]'s answer for the first list asked for, with the list's
+    /// address: every light of a definition reads the same inputs' fallbacks, and a
+    /// lookup a name a light was a fifth of those reads.
+    list_positions: ListPositions,
+}
+
+/// A cache of positions of a list of names, keyed by the list's address and length: a
+/// cache, not part of the definition, so any two compare equal.
+#[derive(Clone, Debug, Default)]
+struct ListPositions(OnceLock<(ListKey, Box<[Option<u32>]>)>);
+
+/// A list's address and length.
+type ListKey = (usize, usize);
+
+impl PartialEq for ListPositions {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// A hash index over a definition's property names: open addressing, each slot an index
@@ -165,6 +184,25 @@ impl<'r> PrimDefinition<'r> {
         self.slots.position(&self.properties, name)
     }
 
+    /// The position in [`Self::properties`] of each of `names` (None: not defined),
+    /// found once per definition for the first list asked for (by its address; keep it
+    /// a `static`), name by name for any other.
+    pub fn positions_of(&self, names: &'static [&'static str]) -> Cow<'_, [Option<u32>]> {
+        let positions = || {
+            names
+                .iter()
+                .map(|name| self.property_position(name).map(|at| at as u32))
+                .collect::<Box<[_]>>()
+        };
+        let key = (names.as_ptr() as usize, names.len());
+        let (cached_key, cached) = self.list_positions.0.get_or_init(|| (key, positions()));
+        if *cached_key == key {
+            Cow::Borrowed(cached)
+        } else {
+            Cow::Owned(positions().into())
+        }
+    }
+
     /// Every property, sorted by name.
     pub fn properties(&self) -> &[PropertyDef<'r>] {
         &self.properties
@@ -202,6 +240,7 @@ impl<'r> PrimDefinition<'r> {
             applied,
             properties,
             slots,
+            list_positions: ListPositions::default(),
         }
     }
 
@@ -473,6 +512,29 @@ mod tests {
             }
         }
         assert!(checked > 1000, "only {checked} properties");
+    }
+
+    #[test]
+    fn positions_of_a_list_are_those_looked_up() {
+        static FIRST: [&str; 3] = ["inputs:radius", "inputs:nope", "inputs:intensity"];
+        static SECOND: [&str; 2] = ["inputs:intensity", "inputs:radius"];
+        let sphere = || SchemaRegistry::get().prim_definition("SphereLight", &[] as &[&str]);
+        let definition = sphere();
+        let looked_up = |names: &[&str]| -> Vec<Option<u32>> {
+            let at = |name| definition.property_position(name).map(|at| at as u32);
+            names.iter().map(|name| at(name)).collect()
+        };
+        assert!(looked_up(&FIRST)[0].is_some() && looked_up(&FIRST)[1].is_none());
+        // Asked twice (the second from the cache), then other lists at other addresses,
+        // one of them at the first list's address with another length.
+        for names in [&FIRST[..], &FIRST, &SECOND, &FIRST[..2], &FIRST[1..]] {
+            assert_eq!(
+                *definition.positions_of(names),
+                *looked_up(names),
+                "{names:?}"
+            );
+        }
+        assert_eq!(definition, sphere(), "the cache is not compared");
     }
 
     fn names(definition: &PrimDefinition) -> Vec<String> {
