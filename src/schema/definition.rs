@@ -87,8 +87,8 @@ pub struct PrimDefinition<'r> {
     properties: Vec<PropertyDef<'r>>,
     slots: NameSlots,
     /// [`Self::positions_of`]'s answer for the first list asked for, with the list's
-    /// address: every light of a definition reads the same inputs' fallbacks, and a
-    /// lookup a name a light was a fifth of those reads.
+    /// address: every light of a definition reads the same inputs' fallbacks, and looking
+    /// each name up for every light was a fifth of those reads.
     list_positions: ListPositions,
 }
 
