@@ -367,6 +367,12 @@ impl Diagnostic {
         self.data = Some(Data::new(&data));
         self
     }
+
+    /// [`Self::data`] written straight into its text by a [`DataWriter`].
+    pub fn written_data(mut self, data: DataWriter) -> Self {
+        self.data = Some(data.finish());
+        self
+    }
 }
 
 /// A lint rule. One rule per file in `src/rules/`, listed once in `src/rules/mod.rs`.

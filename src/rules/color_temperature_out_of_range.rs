@@ -87,17 +87,18 @@ impl Rule for ColorTemperatureOutOfRange {
                 " K (candle flame ~1900 K, tungsten ~3200 K, daylight ~6500 K); tint further with `inputs:color`",
             ]
             .concat();
-            let mut d = Diagnostic::new(META, message, source.layer, source.span)
-                .prim(&prim.path)
-                .property(NAME)
-                .help(help);
             let mut data = DataWriter::default();
             data.value("clamped", &clamped)
                 .value("kelvin", &kelvin)
                 .value("rgb", &rgb)
                 .value("time", &source.sample_time);
-            d.data = Some(data.finish());
-            out.push(d);
+            out.push(
+                Diagnostic::new(META, message, source.layer, source.span)
+                    .prim(&prim.path)
+                    .property(NAME)
+                    .help(help)
+                    .written_data(data),
+            );
         }
     }
 }

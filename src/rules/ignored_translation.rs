@@ -135,15 +135,13 @@ impl Rule for IgnoredTranslation {
                 &time.describe(),
             ]
             .concat();
-            let mut d = Diagnostic::new(META, message, source.layer, source.span)
-                .prim(&prim.path)
-                .property(&property)
-                .help("only the orientation of an infinitely distant light matters: remove the translate op, or move the light with its parent if the gizmo's place matters");
             let mut data = DataWriter::default();
             data.value("time", &time.stage_time())
                 .numbers("translation", &translation.to_array());
-            d.data = Some(data.finish());
-            out.push(d);
+            out.push(Diagnostic::new(META, message, source.layer, source.span)
+                .prim(&prim.path)
+                .property(&property)
+                .help("only the orientation of an infinitely distant light matters: remove the translate op, or move the light with its parent if the gizmo's place matters").written_data(data));
         }
     }
 }

@@ -98,16 +98,14 @@ impl Rule for NegativeEmission {
                     message.push_str(&at);
                     message
                 };
-                let mut d = Diagnostic::new(META, message, source.layer, source.span)
-                    .prim(&prim.path)
-                    .property(name)
-                    .help("use non-negative values; to darken, lower intensity or exposure, and use a light filter to subtract light");
                 let mut data = DataWriter::default();
                 data.value("negative", &negative)
                     .value("time", &source.sample_time)
                     .numbers("value", values);
-                d.data = Some(data.finish());
-                out.push(d);
+                out.push(Diagnostic::new(META, message, source.layer, source.span)
+                    .prim(&prim.path)
+                    .property(name)
+                    .help("use non-negative values; to darken, lower intensity or exposure, and use a light filter to subtract light").written_data(data));
             }
         }
     }

@@ -256,6 +256,12 @@ impl Rule for NonUniformLightScale {
                 &time.describe(),
             ]
             .concat();
+            let mut data = DataWriter::default();
+            data.value("op", &op.as_ref().map(|(_, name)| name))
+                .numbers("singularValues", &scales)
+                .value("time", &time.stage_time())
+                .number("uniformScaleArea", uniform)
+                .number("worldArea", full);
             let mut d = Diagnostic::new(
                 META,
                 message,
@@ -263,14 +269,8 @@ impl Rule for NonUniformLightScale {
                 span,
             )
             .prim(&prim.path)
-            .help("scale the light through its size inputs (radius, width, height, length) and keep its transform a rotation with a uniform scale");
-            let mut data = DataWriter::default();
-            data.value("op", &op.as_ref().map(|(_, name)| name))
-                .numbers("singularValues", &scales)
-                .value("time", &time.stage_time())
-                .number("uniformScaleArea", uniform)
-                .number("worldArea", full);
-            d.data = Some(data.finish());
+            .help("scale the light through its size inputs (radius, width, height, length) and keep its transform a rotation with a uniform scale")
+            .written_data(data);
             if let Some((_, name)) = &op {
                 d = d.property(name);
             }

@@ -136,17 +136,18 @@ impl Rule for ShadowSettingsInconsistent {
             };
             // Written directly, not through a map: a layer of many shadowed lights can have
             // a finding at each sample time of each.
-            let mut d = Diagnostic::new(META, message + &time.describe(), layer, span)
-                .prim(&prim.path)
-                .property(name)
-                .help(HELP);
             let mut data = DataWriter::default();
             data.number("distance", distance.value)
                 .number("falloff", falloff.value)
                 .number("falloffGamma", gamma.value)
                 .value("time", &time.stage_time());
-            d.data = Some(data.finish());
-            out.push(d);
+            out.push(
+                Diagnostic::new(META, message + &time.describe(), layer, span)
+                    .prim(&prim.path)
+                    .property(name)
+                    .help(HELP)
+                    .written_data(data),
+            );
         }
     }
 }
