@@ -6,12 +6,15 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use std::collections::HashMap;
+use std::hash::BuildHasherDefault;
 use std::sync::{Arc, OnceLock};
 
 use crate::compose::{LayerId, Opinion, Prim, Stage};
 use crate::facts::collection::CollectionFacts;
 use crate::schema::{PrimDefinition, SchemaRegistry};
 use crate::source::Span;
+use crate::usda::names::NameHasher;
 
 pub mod config;
 mod engine;
@@ -417,10 +420,23 @@ pub struct Context<'s, 'a> {
 impl<'s, 'a> Context<'s, 'a> {
     pub fn new(stage: &'s Stage<'a>, config: &'s Config) -> Self {
         let registry = SchemaRegistry::get();
+        // Prims share a few types and `apiSchemas` lists: each distinct pair is asked of
+        // the registry once (a key built, a lock taken), not once per prim.
+        let mut asked: HashMap<
+            (&str, &[String]),
+            Arc<PrimDefinition<'static>>,
+            BuildHasherDefault<NameHasher>,
+        > = HashMap::default();
         let definitions: Vec<Arc<PrimDefinition<'static>>> = stage
             .prims
             .iter()
-            .map(|p| registry.definition(&p.schema_type, &p.api_schemas))
+            .map(|p| {
+                let key = (p.schema_type.as_str(), p.api_schemas.as_slice());
+                let definition = asked
+                    .entry(key)
+                    .or_insert_with(|| registry.definition(&p.schema_type, &p.api_schemas));
+                Arc::clone(definition)
+            })
             .collect();
         let lights: Vec<usize> = definitions
             .iter()
