@@ -2,11 +2,13 @@
 //! and building layer stacks (a layer and its sublayers, strongest first).
 
 use std::collections::HashMap;
+use std::hash::BuildHasherDefault;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
 use crate::source::{LineIndex, Span};
 use crate::usda::model::{FieldValue, Layer, LayerOffset, PrimSpec};
+use crate::usda::names::NameHasher;
 use crate::usda::{HeaderMode, parse_layer};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -70,11 +72,15 @@ pub struct LayerSet {
     pub search_paths: Vec<PathBuf>,
     /// [`LayerSet::resolve`]'s answers, by anchor and asset path: many prims name one
     /// file (an IES profile, a texture), and the file system is asked about it once.
-    resolved: Mutex<HashMap<Option<LayerId>, ResolvedAssets>>,
+    /// Hashed with the reader's fast hash, as the reader's own tables of the layers' names
+    /// are: every light's asset inputs ask here, and SipHash was most of an ask.
+    resolved: Mutex<HashMap<Option<LayerId>, ResolvedAssets, NameHashing>>,
 }
 
 /// Asset paths authored in one layer and the files they resolve to.
-type ResolvedAssets = HashMap<Box<str>, Option<PathBuf>>;
+type ResolvedAssets = HashMap<Box<str>, Option<PathBuf>, NameHashing>;
+
+type NameHashing = BuildHasherDefault<NameHasher>;
 
 /// One layer of a layer stack with its time offset to the stack's root.
 #[derive(Clone, Copy, Debug, PartialEq)]
