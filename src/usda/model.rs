@@ -1,7 +1,7 @@
 //! The layer model the reader produces: specs as Sdf holds them, each with the byte span
 //! it was read from, so a diagnostic or a fix can point at (or rewrite) exactly that text.
 
-use super::names::{Layout, PropertyKey};
+use super::names::{Layout, PropertyKey, same_short_text};
 pub use super::names::{Name, TypeName};
 use std::collections::HashMap;
 use std::hash::{Hash, Hasher};
@@ -1141,12 +1141,22 @@ impl PrimSpec {
         self.orders.as_ref()?.properties.as_deref()
     }
 
+    /// Properties up to this many are scanned: a name is told apart by its length and
+    /// two loads (no `memcmp` call), cheaper than the index's search and its sort.
+    const SCANNED_PROPERTIES: usize = 32;
+
     pub fn property(&self, name: &str) -> Option<&PropertySpec> {
-        match self.indexes.of(self.properties.len()) {
+        let properties = &self.properties;
+        let indexes = (properties.len() > Self::SCANNED_PROPERTIES)
+            .then(|| self.indexes.of(properties.len()))
+            .flatten();
+        match indexes {
             Some(indexes) => indexes
                 .properties
-                .find(&self.properties, PropertySpec::name, name),
-            None => self.properties.iter().find(|p| p.name() == name),
+                .find(properties, PropertySpec::name, name),
+            None => {
+                (properties.iter()).find(|p| same_short_text(p.name().as_bytes(), name.as_bytes()))
+            }
         }
     }
 
@@ -1329,7 +1339,7 @@ mod tests {
     /// lookup uses its own list's index, and a short list is scanned without building one.
     #[test]
     fn prim_lookups_index_children_and_properties_apart() {
-        let count = NameIndex::SCANNED + 4;
+        let count = NameIndex::SCANNED.max(PrimSpec::SCANNED_PROPERTIES) + 4;
         let mut text = String::from("#usda 1.0\ndef \"P\" {\n");
         // Authored in opposite orders, so the two lists sort differently.
         for i in 0..count {

@@ -378,22 +378,27 @@ impl PropertyKey {
     }
 }
 
-/// `a == b`, for texts as short as type names (`float`, `color3f`), by two loads of
-/// fixed size that may overlap instead of a `memcmp` call, which costs more than the
-/// compare of a few bytes.
+/// `a == b`, for texts as short as type and property names (`float`,
+/// `inputs:shaping:cone:angle`), by two loads of fixed size that may overlap instead of
+/// a `memcmp` call, which costs more than the compare of a few bytes. The last bytes
+/// first: names of one namespace share their first.
 #[inline(always)]
-fn same_short_text(a: &[u8], b: &[u8]) -> bool {
+pub(crate) fn same_short_text(a: &[u8], b: &[u8]) -> bool {
     let n = a.len();
     if n != b.len() {
         return false;
     }
     if (4..=8).contains(&n) {
-        return a.first_chunk::<4>() == b.first_chunk::<4>()
-            && a.last_chunk::<4>() == b.last_chunk::<4>();
+        return a.last_chunk::<4>() == b.last_chunk::<4>()
+            && a.first_chunk::<4>() == b.first_chunk::<4>();
     }
     if (8..=16).contains(&n) {
-        return a.first_chunk::<8>() == b.first_chunk::<8>()
-            && a.last_chunk::<8>() == b.last_chunk::<8>();
+        return a.last_chunk::<8>() == b.last_chunk::<8>()
+            && a.first_chunk::<8>() == b.first_chunk::<8>();
+    }
+    if (16..=32).contains(&n) {
+        return a.last_chunk::<16>() == b.last_chunk::<16>()
+            && a.first_chunk::<16>() == b.first_chunk::<16>();
     }
     a == b
 }
@@ -680,7 +685,7 @@ mod tests {
     /// widest load, equal or differing in any one byte or in length.
     #[test]
     fn short_texts_compare_as_equal_texts_do() {
-        for n in 0..20 {
+        for n in 0..40 {
             let text: Vec<u8> = (0..n).map(|i| b'a' + i as u8).collect();
             assert!(same_short_text(&text, &text.clone()), "{n}");
             for at in 0..n {
