@@ -455,7 +455,15 @@ impl<'a> Cursor<'a> {
     fn number_literal(&mut self, number: Number) -> Option<PResult<Value>> {
         let start = self.pos;
         let (literal, len) = number_at(self.rest())?;
-        Some(match convert_number(number, &Atom::Number(literal)) {
+        let value = match number {
+            // What `convert_number` makes of any literal for a real, without its atom.
+            Number::Real(precision) => Some(Value::Real(
+                precision.round(literal_f64(literal)),
+                precision,
+            )),
+            _ => convert_number(number, &Atom::Number(literal)),
+        };
+        Some(match value {
             Some(value) => Ok(self.after_numbers(value, start + len)),
             None => self.bad_value(start),
         })
