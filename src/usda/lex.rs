@@ -624,10 +624,14 @@ impl<'a> Cursor<'a> {
         }
     }
 
-    /// Most tries fail at the first byte: that test is inline, the rest a call.
+    /// Most tries fail at the first two bytes (`double` and `color3f` against `def` and
+    /// `class`): that test is inline, the rest a call.
     #[inline(always)]
     pub fn at_keyword(&self, word: &str) -> bool {
-        self.peek() == word.as_bytes().first().copied() && keyword_at(self.rest(), word)
+        let (bytes, lead) = (self.src.as_bytes(), word.as_bytes());
+        bytes.get(self.pos) == lead.first()
+            && (lead.len() < 2 || bytes.get(self.pos + 1) == lead.get(1))
+            && keyword_at(self.rest(), word)
     }
 
     fn block_comment(&mut self) -> PResult<bool> {
@@ -665,8 +669,18 @@ impl<'a> Cursor<'a> {
         }
     }
 
-    /// SinglelinePadding*: spaces, tabs and any comment.
+    /// SinglelinePadding*: spaces, tabs and any comment. None at all (a statement's line
+    /// end, nearly always) is told inline, without the loop's call.
+    #[inline(always)]
     pub fn singleline_pad(&mut self) -> PResult<()> {
+        if matches!(self.peek(), Some(b' ' | b'\t' | b'/' | b'#')) {
+            self.padded_singleline()
+        } else {
+            Ok(())
+        }
+    }
+
+    fn padded_singleline(&mut self) -> PResult<()> {
         loop {
             match self.peek() {
                 Some(b' ' | b'\t') => self.pos += 1,
@@ -677,8 +691,25 @@ impl<'a> Cursor<'a> {
         }
     }
 
-    /// MultilinePadding*: spaces, tabs, line ends and comments.
+    /// MultilinePadding*: spaces, tabs, line ends and comments. The next line's
+    /// indentation and then no more padding (before nearly every item) is told inline,
+    /// without the loop's call.
+    #[inline(always)]
     pub fn multiline_pad(&mut self) -> PResult<()> {
+        if self.peek() == Some(b' ') {
+            self.pos = spaces_end(self.src.as_bytes(), self.pos);
+        }
+        if matches!(
+            self.peek(),
+            Some(b' ' | b'\t' | b'\r' | b'\n' | b'/' | b'#')
+        ) {
+            self.padded_lines()
+        } else {
+            Ok(())
+        }
+    }
+
+    fn padded_lines(&mut self) -> PResult<()> {
         loop {
             match self.peek() {
                 // The indentation of the next line, a word at a time.
