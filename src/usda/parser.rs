@@ -1178,8 +1178,9 @@ impl<'a> Reader<'a> {
         // usd-core keeps attributes of unknown types, with their values read untyped.
         let ty = key.type_name().and_then(TypeName::value_type);
         let mut default = None;
-        let (mut time_samples, mut connections) = (None, None);
-        let mut fields = Fields::default();
+        // Boxed only when the statement authors a part of it (nearly none does): no
+        // parts to drop otherwise.
+        let mut extras: Option<Box<PropertyExtras>> = None;
         let dot_save = self.pos;
         // ` = ` (nearly every statement) is no `.timeSamples` or `.connect`: no padding loop.
         let bytes = src.as_bytes();
@@ -1193,11 +1194,13 @@ impl<'a> Reader<'a> {
                     return self.expected("'connect'");
                 }
                 self.must_assign()?;
-                time_samples = Some(self.time_samples(ty)?);
+                let samples = self.time_samples(ty)?;
+                extras.get_or_insert_default().time_samples = Some(samples);
             } else if self.keyword("connect") {
                 self.must_assign()?;
                 let kind = list_edit.map_or(ListOpKind::Explicit, |(k, _)| k);
-                connections = Some(self.connect_value(kind, prim_path, start)?);
+                let connections = self.connect_value(kind, prim_path, start)?;
+                extras.get_or_insert_default().connections = Some(connections);
             } else if self.at_keyword("spline") {
                 return self.error(
                     self.pos,
@@ -1220,7 +1223,11 @@ impl<'a> Reader<'a> {
                 self.inline_pad()?;
                 if self.at("(") {
                     let property_path = SpecPath::Property(prim_path, name);
+                    let mut fields = Fields::default();
                     self.metadata_block(SpecKind::Attribute, &mut fields, None, &property_path)?;
+                    if !fields.entries.is_empty() {
+                        extras.get_or_insert_default().fields = fields;
+                    }
                     self.inline_pad()?;
                 } else {
                     self.c.pos = meta_save;
@@ -1242,7 +1249,6 @@ impl<'a> Reader<'a> {
             name_start,
             span: statement,
         };
-        let extras = PropertyExtras::boxed(fields, time_samples, connections);
         Ok(Some(PropertySpec::attribute(
             head, type_span, default, extras,
         )))
