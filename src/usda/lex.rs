@@ -6,7 +6,7 @@ use std::borrow::Cow;
 
 use unicode_ident::is_xid_continue;
 
-use super::names::NameTable;
+use super::names::{NameTable, same_short_text};
 use super::numeric_array::{WORD, digit_run, word_at, word_byte};
 use super::path::{ascii_identifier_end, identifier_len, is_ascii_identifier_start};
 
@@ -1057,6 +1057,25 @@ pub(super) fn attribute_head_end(bytes: &[u8], start: usize) -> Option<usize> {
         end -= 1;
     }
     Some(end)
+}
+
+/// Whether [`attribute_head_end`] at `start` would cut `text`, a text it cut before
+/// (so holding no `=`, `(` or line end, and no space at its end): the bytes there are
+/// `text`, then spaces, then one of those within [`HEAD_TEXT_LIMIT`].
+#[inline(always)]
+pub(super) fn is_attribute_head_text(bytes: &[u8], start: usize, text: &[u8]) -> bool {
+    let end = start + text.len();
+    if !bytes
+        .get(start..end)
+        .is_some_and(|written| same_short_text(written, text))
+    {
+        return false;
+    }
+    let mut at = end;
+    while bytes.get(at) == Some(&b' ') {
+        at += 1;
+    }
+    at < start + HEAD_TEXT_LIMIT && matches!(bytes.get(at), Some(b'=' | b'(' | b'\n'))
 }
 
 /// The end of the run of spaces from `at`, a word at a time.

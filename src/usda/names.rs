@@ -9,6 +9,7 @@ use std::hash::{BuildHasherDefault, Hasher};
 use std::ops::Deref;
 use std::sync::Arc;
 
+use super::lex::is_attribute_head_text;
 use super::types::{ValueType, value_type};
 use crate::value::{Shared, Value};
 
@@ -513,7 +514,6 @@ struct KeysOfName {
 }
 
 /// The names of one read: each distinct text is allocated once.
-#[derive(Default)]
 pub(crate) struct NameTable {
     names: NameSet<Name>,
     type_names: NameSet<TypeName>,
@@ -527,8 +527,41 @@ pub(crate) struct NameTable {
     /// read before is the same array again, without reading its strings.
     token_array_texts: HashMap<Box<str>, Shared<Value>, BuildHasherDefault<NameHasher>>,
     /// Attribute statement heads read before, by their text (`uniform token[]
-    /// xformOpOrder`): the same text reads to the same key again.
-    attribute_heads: HashMap<Box<str>, AttributeHead, BuildHasherDefault<HeadTextHasher>>,
+    /// xformOpOrder`): the same text reads to the same key again. The position in
+    /// `kept_heads`.
+    attribute_heads: HashMap<Box<str>, u32, BuildHasherDefault<HeadTextHasher>>,
+    kept_heads: Vec<KeptHead>,
+    /// The kept head of the last statement found or kept (`NO_HEAD`: none yet).
+    last_head: u32,
+}
+
+/// A kept attribute head, its text, and the kept heads that followed it last: prims
+/// alike repeat their statements in the same order (`xformOp:translate`, then
+/// `xformOp:rotateXYZ`), so the statement after this one is tried as one of these first,
+/// by its text's bytes, before its text is cut and looked up.
+struct KeptHead {
+    text: Box<str>,
+    head: AttributeHead,
+    /// The latest first; `NO_HEAD` where there is none.
+    next: [u32; 2],
+}
+
+/// No kept head.
+const NO_HEAD: u32 = u32::MAX;
+
+impl Default for NameTable {
+    fn default() -> Self {
+        NameTable {
+            names: NameSet::default(),
+            type_names: NameSet::default(),
+            keys: HashMap::default(),
+            token_arrays: HashMap::default(),
+            token_array_texts: HashMap::default(),
+            attribute_heads: HashMap::default(),
+            kept_heads: Vec::new(),
+            last_head: NO_HEAD,
+        }
+    }
 }
 
 /// What an attribute statement's head (`custom`? `uniform`? Type Name) reads to: the
@@ -628,15 +661,56 @@ impl NameTable {
 
     /// The attribute head read before from exactly `text`, if it was kept.
     #[inline]
-    pub(crate) fn attribute_head_read_from(&self, text: &str) -> Option<&AttributeHead> {
-        self.attribute_heads.get(text)
+    pub(crate) fn attribute_head_read_from(&mut self, text: &str) -> Option<&AttributeHead> {
+        let &at = self.attribute_heads.get(text)?;
+        self.follow_head(at);
+        Some(&self.kept_heads[at as usize].head)
+    }
+
+    /// The kept head of the statement at `start` of `bytes` when it is one of those that
+    /// followed the last head found or kept, and the end of its text: the head
+    /// [`Self::attribute_head_read_from`] gives for the text `attribute_head_end` cuts
+    /// there, found without cutting it or hashing it.
+    #[inline]
+    pub(crate) fn attribute_head_after_last(
+        &mut self,
+        bytes: &[u8],
+        start: usize,
+    ) -> Option<(&AttributeHead, usize)> {
+        let last = self.kept_heads.get(self.last_head as usize)?;
+        let next = last.next;
+        let found = next.into_iter().find(|&at| {
+            (self.kept_heads.get(at as usize))
+                .is_some_and(|kept| is_attribute_head_text(bytes, start, kept.text.as_bytes()))
+        })?;
+        self.follow_head(found);
+        let kept = &self.kept_heads[found as usize];
+        Some((&kept.head, start + kept.text.len()))
+    }
+
+    /// Notes that the kept head `at` came after the last one, and is the last one now.
+    #[inline]
+    fn follow_head(&mut self, at: u32) {
+        if let Some(last) = self.kept_heads.get_mut(self.last_head as usize)
+            && last.next[0] != at
+        {
+            last.next = [at, last.next[0]];
+        }
+        self.last_head = at;
     }
 
     /// Keeps `head`, read from `text`, for the next statement that starts with the same
     /// text, while the table has room.
     pub(crate) fn keep_attribute_head(&mut self, text: &str, head: &AttributeHead) {
-        if self.attribute_heads.len() < Self::KEPT_HEADS {
-            self.attribute_heads.insert(text.into(), head.clone());
+        if self.kept_heads.len() < Self::KEPT_HEADS {
+            let at = self.kept_heads.len() as u32;
+            self.attribute_heads.insert(text.into(), at);
+            self.kept_heads.push(KeptHead {
+                text: text.into(),
+                head: head.clone(),
+                next: [NO_HEAD; 2],
+            });
+            self.follow_head(at);
         }
     }
 

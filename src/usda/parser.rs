@@ -1260,6 +1260,15 @@ impl<'a> Reader<'a> {
     fn attribute_head_at_start(&mut self) -> PResult<Option<AttributeHead>> {
         let start = self.pos;
         let src = self.c.src;
+        if let Some((head, end)) = self
+            .c
+            .names
+            .attribute_head_after_last(src.as_bytes(), start)
+        {
+            let head = head.clone();
+            self.c.pos = end;
+            return Ok(Some(head));
+        }
         let Some(end) = attribute_head_end(src.as_bytes(), start) else {
             return self.attribute_head(start);
         };
@@ -3562,6 +3571,58 @@ mod tests {
     /// Type names that start with the letters of `rel`, `def`, `over` or `class` are the
     /// types of attributes (kept untyped, as usd-core keeps an unknown type), not those
     /// keywords, which start a relationship or a child prim.
+    /// A statement after a kept head is first tried as the heads that followed that one
+    /// before: one whose text only starts with such a head's text (`float bc`, `float
+    /// b:c` after `float b` followed `float a`), or has it with padding a cut would keep
+    /// (`float b\t`), is read as written.
+    #[test]
+    fn statements_after_a_kept_head_read_as_written() {
+        let mut text = String::from("#usda 1.0\n");
+        let mut prims = Vec::new();
+        for copy in 0..3 {
+            prims.push((format!("P{copy}"), vec!["float a = 1", "float b = 2"]));
+        }
+        for (k, second) in [
+            "float bc = 3",
+            "float b:c = 4",
+            "float b\t= 5",
+            "float b.connect = </Q.a>",
+            "float b (doc = \"x\")",
+            "float b",
+            "float b = 6",
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            prims.push((format!("Q{k}"), vec!["float a = 1", second]));
+        }
+        for (name, statements) in &prims {
+            text.push_str(&format!("def \"{name}\" {{\n"));
+            for statement in statements {
+                text.push_str(&format!("    {statement}\n"));
+            }
+            text.push_str("}\n");
+        }
+        let layer = parse_layer(&text, HeaderMode::Usda).expect("a valid layer");
+        let written = |span: Span| &text[span.start as usize..span.end as usize];
+        for (name, statements) in &prims {
+            let prim = layer.root_prim(name).unwrap();
+            let read: Vec<_> = (prim.properties.iter())
+                .map(|p| (written(p.span), written(p.name_span())))
+                .collect();
+            let names: Vec<_> = (statements.iter())
+                .map(|s| {
+                    s["float ".len()..]
+                        .split([' ', '\t', '.', '='])
+                        .next()
+                        .unwrap()
+                })
+                .collect();
+            let expected: Vec<_> = statements.iter().copied().zip(names).collect();
+            assert_eq!(read, expected, "{name}");
+        }
+    }
+
     #[test]
     fn types_spelled_like_a_keyword_start_attributes() {
         let text = "#usda 1.0\ndef \"P\" {\n    relx a = 1\n    defy b = 2\n    overt c\n    classic d = 4\n    rel e\n    over \"C\" {\n    }\n}\n";
