@@ -28,6 +28,12 @@ impl Name {
         &self.0
     }
 
+    /// Where the text is allocated: the same for names of one [`NameTable`] exactly when
+    /// they are equal.
+    pub(crate) fn address(&self) -> usize {
+        Arc::as_ptr(&self.0) as usize
+    }
+
     /// Whether both are the same interned allocation. For names from one [`NameTable`]
     /// that is equality, without comparing bytes.
     pub(crate) fn is_same(&self, other: &Name) -> bool {

@@ -604,6 +604,7 @@ impl<'a> Reader<'a> {
         let mut seen = SeenNames {
             children: NameSet::default(),
             properties: HashMap::new(),
+            property_names: NameBits::default(),
         };
         let (mut resume, mut pending) = (self.pos, self.untyped_samples_pending);
         while self.pos < stop && !cancel.is_set() {
@@ -808,6 +809,7 @@ impl<'a> Reader<'a> {
         let mut seen = SeenNames {
             children: prim.children.iter().map(|c| c.name.clone()).collect(),
             properties: HashMap::new(),
+            property_names: NameBits::default(),
         };
         loop {
             if self.pos >= self.next_chunk
@@ -891,11 +893,7 @@ impl<'a> Reader<'a> {
                 self.properties.pop();
                 return Ok(false);
             }
-            let mut properties = std::mem::take(&mut self.properties);
-            let added =
-                self.add_property(&mut properties, first_property, &mut seen.properties, path);
-            self.properties = properties;
-            added?;
+            add_property(&self.c, &mut self.properties, first_property, seen, path)?;
             return Ok(true);
         }
         self.c.pos = save;
@@ -947,160 +945,6 @@ impl<'a> Reader<'a> {
             return Ok(true);
         }
         Ok(false)
-    }
-
-    /// Merges a property statement into the prim as usd-core does: the first statement
-    /// decides whether the spec is an attribute or a relationship, later ones set `custom`
-    /// (never clear it), and
-    /// - an attribute statement must keep the spec's type (if it has one) and variability;
-    /// - a relationship statement overwrites the variability, with no check.
-    ///
-    /// Values a statement authors on a spec of the other kind are stored by usd-core but
-    /// are not part of that spec's facts, so they are dropped here.
-    ///
-    /// The prim's properties so far are `properties[first..]`, the last of them the new
-    /// statement's (read in place): it stays there unless it repeats an earlier one.
-    fn add_property(
-        &self,
-        properties: &mut Vec<PropertySpec>,
-        first: usize,
-        slots: &mut HashMap<Name, usize>,
-        path: &SpecPath,
-    ) -> PResult<()> {
-        let Some((new, earlier)) = properties.split_last() else {
-            return Ok(());
-        };
-        let own = &earlier[first..];
-        let repeated = if own.len() < SeenNames::SCANNED_PROPERTIES {
-            // Names of one read are interned: the same text is the same allocation.
-            own.iter()
-                .position(|p| p.interned_name().is_same(new.interned_name()))
-                .map(|i| first + i)
-        } else {
-            if slots.is_empty() {
-                slots.extend(
-                    own.iter()
-                        .enumerate()
-                        .map(|(i, p)| (p.interned_name().clone(), first + i)),
-                );
-            }
-            slots.get(new.interned_name()).copied()
-        };
-        let Some(repeated) = repeated else {
-            if !slots.is_empty() {
-                slots.insert(new.interned_name().clone(), earlier.len());
-            }
-            return Ok(());
-        };
-        let Some(new) = properties.pop() else {
-            return Ok(());
-        };
-        let existing = &mut properties[repeated];
-        let at = new.name_start();
-        existing.set_custom(existing.custom() || new.custom());
-        let existing_kind = if existing.is_attribute() {
-            SpecKind::Attribute
-        } else {
-            SpecKind::Relationship
-        };
-        let both_attributes = existing.is_attribute() && new.is_attribute();
-        let variability_conflict = |name: &str, old: Variability, new: Variability| {
-            format!(
-                "attribute '{name}' already has variability '{}', cannot change to '{}'",
-                old.as_str(),
-                new.as_str()
-            )
-        };
-        let (old_variability, new_variability) = (existing.variability(), new.variability());
-        let new_default_span = new.default().map(|slot| slot.span);
-        if let (Some(old_type), Some(new_type)) = (existing.attribute_type(), new.attribute_type())
-            && old_type != new_type
-        {
-            return self.error(
-                at,
-                format!(
-                    "attribute '{}' already has type '{old_type}', cannot change to '{new_type}'",
-                    new.name()
-                ),
-            );
-        }
-        match (&mut existing.kind, new.kind) {
-            (
-                PropertyKind::Attribute { .. },
-                PropertyKind::Attribute {
-                    default: new_default,
-                },
-            ) => {
-                if old_variability != new_variability {
-                    let message =
-                        variability_conflict(new.key.name(), old_variability, new_variability);
-                    return self.error(at, message);
-                }
-                if let (Some(value), Some(span)) = (new_default, new_default_span) {
-                    existing.set_default(value, span);
-                }
-            }
-            (
-                PropertyKind::Relationship { targets },
-                PropertyKind::Relationship {
-                    targets: new_targets,
-                },
-            ) => {
-                if let Some(new_targets) = new_targets {
-                    targets
-                        .get_or_insert_default()
-                        .edits
-                        .extend(new_targets.edits);
-                }
-                existing.set_variability(new_variability);
-            }
-            (PropertyKind::Attribute { .. }, PropertyKind::Relationship { .. }) => {
-                existing.set_variability(new_variability);
-            }
-            (PropertyKind::Relationship { .. }, PropertyKind::Attribute { .. }) => {
-                if old_variability != new_variability {
-                    let message =
-                        variability_conflict(new.key.name(), old_variability, new_variability);
-                    return self.error(at, format!("{message} (at {path})"));
-                }
-            }
-        }
-        let Some(new_extras) = new.extras else {
-            return Ok(());
-        };
-        // The first declaration's spans stay: the new one's are not kept.
-        let PropertyExtras {
-            fields,
-            time_samples,
-            connections,
-            ..
-        } = *new_extras;
-        // An attribute statement's samples and connections land only on an attribute.
-        let (time_samples, connections) = if both_attributes {
-            (time_samples, connections)
-        } else {
-            (None, None)
-        };
-        let Some(new_extras) = PropertyExtras::boxed(fields, time_samples, connections) else {
-            return Ok(());
-        };
-        let extras = existing.extras.get_or_insert_default();
-        if new_extras.time_samples.is_some() {
-            extras.time_samples = new_extras.time_samples;
-        }
-        if let Some(new_connections) = new_extras.connections {
-            extras
-                .connections
-                .get_or_insert_default()
-                .edits
-                .extend(new_connections.edits);
-        }
-        for mut f in new_extras.fields.entries {
-            // Registration depends on the kind of spec the field lands on.
-            f.registered = is_registered_field(&f.name, existing_kind);
-            extras.fields.set(f);
-        }
-        Ok(())
     }
 
     /// PropertySpec = AttributeSpec | RelationshipSpec | list-op connect / targets.
@@ -3175,6 +3019,163 @@ pub fn parse_deferred(text: &str, type_name: &str) -> PResult<Value> {
     }
 }
 
+/// Merges a property statement into the prim as usd-core does: the first statement
+/// decides whether the spec is an attribute or a relationship, later ones set `custom`
+/// (never clear it), and
+/// - an attribute statement must keep the spec's type (if it has one) and variability;
+/// - a relationship statement overwrites the variability, with no check.
+///
+/// Values a statement authors on a spec of the other kind are stored by usd-core but
+/// are not part of that spec's facts, so they are dropped here.
+///
+/// The prim's properties so far are `properties[first..]`, the last of them the new
+/// statement's (read in place): it stays there unless it repeats an earlier one.
+fn add_property(
+    c: &Cursor,
+    properties: &mut Vec<PropertySpec>,
+    first: usize,
+    seen: &mut SeenNames,
+    path: &SpecPath,
+) -> PResult<()> {
+    let Some((new, earlier)) = properties.split_last() else {
+        return Ok(());
+    };
+    let own = &earlier[first..];
+    let slots = &mut seen.properties;
+    let repeated = if !seen.property_names.insert(new.interned_name()) {
+        None
+    } else if own.len() < SeenNames::SCANNED_PROPERTIES {
+        // Names of one read are interned: the same text is the same allocation.
+        own.iter()
+            .position(|p| p.interned_name().is_same(new.interned_name()))
+            .map(|i| first + i)
+    } else {
+        if slots.is_empty() {
+            slots.extend(
+                own.iter()
+                    .enumerate()
+                    .map(|(i, p)| (p.interned_name().clone(), first + i)),
+            );
+        }
+        slots.get(new.interned_name()).copied()
+    };
+    let Some(repeated) = repeated else {
+        if !slots.is_empty() {
+            slots.insert(new.interned_name().clone(), earlier.len());
+        }
+        return Ok(());
+    };
+    let Some(new) = properties.pop() else {
+        return Ok(());
+    };
+    let existing = &mut properties[repeated];
+    let at = new.name_start();
+    existing.set_custom(existing.custom() || new.custom());
+    let existing_kind = if existing.is_attribute() {
+        SpecKind::Attribute
+    } else {
+        SpecKind::Relationship
+    };
+    let both_attributes = existing.is_attribute() && new.is_attribute();
+    let variability_conflict = |name: &str, old: Variability, new: Variability| {
+        format!(
+            "attribute '{name}' already has variability '{}', cannot change to '{}'",
+            old.as_str(),
+            new.as_str()
+        )
+    };
+    let (old_variability, new_variability) = (existing.variability(), new.variability());
+    let new_default_span = new.default().map(|slot| slot.span);
+    if let (Some(old_type), Some(new_type)) = (existing.attribute_type(), new.attribute_type())
+        && old_type != new_type
+    {
+        return c.error(
+            at,
+            format!(
+                "attribute '{}' already has type '{old_type}', cannot change to '{new_type}'",
+                new.name()
+            ),
+        );
+    }
+    match (&mut existing.kind, new.kind) {
+        (
+            PropertyKind::Attribute { .. },
+            PropertyKind::Attribute {
+                default: new_default,
+            },
+        ) => {
+            if old_variability != new_variability {
+                let message =
+                    variability_conflict(new.key.name(), old_variability, new_variability);
+                return c.error(at, message);
+            }
+            if let (Some(value), Some(span)) = (new_default, new_default_span) {
+                existing.set_default(value, span);
+            }
+        }
+        (
+            PropertyKind::Relationship { targets },
+            PropertyKind::Relationship {
+                targets: new_targets,
+            },
+        ) => {
+            if let Some(new_targets) = new_targets {
+                targets
+                    .get_or_insert_default()
+                    .edits
+                    .extend(new_targets.edits);
+            }
+            existing.set_variability(new_variability);
+        }
+        (PropertyKind::Attribute { .. }, PropertyKind::Relationship { .. }) => {
+            existing.set_variability(new_variability);
+        }
+        (PropertyKind::Relationship { .. }, PropertyKind::Attribute { .. }) => {
+            if old_variability != new_variability {
+                let message =
+                    variability_conflict(new.key.name(), old_variability, new_variability);
+                return c.error(at, format!("{message} (at {path})"));
+            }
+        }
+    }
+    let Some(new_extras) = new.extras else {
+        return Ok(());
+    };
+    // The first declaration's spans stay: the new one's are not kept.
+    let PropertyExtras {
+        fields,
+        time_samples,
+        connections,
+        ..
+    } = *new_extras;
+    // An attribute statement's samples and connections land only on an attribute.
+    let (time_samples, connections) = if both_attributes {
+        (time_samples, connections)
+    } else {
+        (None, None)
+    };
+    let Some(new_extras) = PropertyExtras::boxed(fields, time_samples, connections) else {
+        return Ok(());
+    };
+    let extras = existing.extras.get_or_insert_default();
+    if new_extras.time_samples.is_some() {
+        extras.time_samples = new_extras.time_samples;
+    }
+    if let Some(new_connections) = new_extras.connections {
+        extras
+            .connections
+            .get_or_insert_default()
+            .edits
+            .extend(new_connections.edits);
+    }
+    for mut f in new_extras.fields.entries {
+        // Registration depends on the kind of spec the field lands on.
+        f.registered = is_registered_field(&f.name, existing_kind);
+        extras.fields.set(f);
+    }
+    Ok(())
+}
+
 /// The names read so far in one prim's body: a linear search per statement is quadratic
 /// in a prim with many children or properties.
 struct SeenNames {
@@ -3183,10 +3184,30 @@ struct SeenNames {
     /// Name -> index in the reader's property list, once the prim has
     /// [`Self::SCANNED_PROPERTIES`] (a scan is cheaper below, and nearly all prims are).
     properties: HashMap<Name, usize>,
+    /// The property names so far, to tell most new names new without a search.
+    property_names: NameBits,
+}
+
+/// Interned names as a bit each, picked by the name's allocation: a name whose bit is
+/// clear was never inserted; one whose bit is set may have been (names share bits).
+#[derive(Default)]
+struct NameBits(u64);
+
+impl NameBits {
+    /// Inserts `name`; false when it certainly was not inserted before.
+    #[inline]
+    fn insert(&mut self, name: &Name) -> bool {
+        // The top six bits of a multiplicative hash of the address.
+        let hash = (name.address() as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        let bit = 1u64 << (hash >> 58);
+        let held = self.0 & bit != 0;
+        self.0 |= bit;
+        held
+    }
 }
 
 impl SeenNames {
-    const SCANNED_PROPERTIES: usize = 16;
+    const SCANNED_PROPERTIES: usize = 32;
 }
 
 /// Where an item already is in a list being read, by hash. Target and connection lists
