@@ -3517,6 +3517,19 @@ mod tests {
         }
     }
 
+    /// A layer of root prims, each named and holding its statements, one to a line.
+    fn layer_of_prims(prims: &[(String, Vec<&str>)]) -> String {
+        let mut text = String::from("#usda 1.0\n");
+        for (name, statements) in prims {
+            text.push_str(&format!("def \"{name}\" {{\n"));
+            for statement in statements {
+                text.push_str(&format!("    {statement}\n"));
+            }
+            text.push_str("}\n");
+        }
+        text
+    }
+
     /// A statement whose head text was read before takes that head again: every part
     /// still reads where it is written, for heads that end at `=`, `(`, a line end or
     /// another part of the statement, and for names that only start like a head read
@@ -3537,14 +3550,10 @@ mod tests {
             "uniform token [ ] i = []",
             "double3  j  =  (1, 2, 3)",
         ];
-        let mut text = String::from("#usda 1.0\n");
-        for copy in 0..3 {
-            text.push_str(&format!("def \"P{copy}\" {{\n"));
-            for statement in statements {
-                text.push_str(&format!("    {statement}\n"));
-            }
-            text.push_str("}\n");
-        }
+        let copies: Vec<_> = (0..3)
+            .map(|copy| (format!("P{copy}"), statements.to_vec()))
+            .collect();
+        let text = layer_of_prims(&copies);
         let layer = parse_layer(&text, HeaderMode::Usda).expect("a valid layer");
         let written = |span: Span| &text[span.start as usize..span.end as usize];
         let read = |copy: usize| {
@@ -3598,7 +3607,6 @@ mod tests {
     /// (`float b\t`), is read as written.
     #[test]
     fn statements_after_a_kept_head_read_as_written() {
-        let mut text = String::from("#usda 1.0\n");
         let mut prims = Vec::new();
         for copy in 0..3 {
             prims.push((format!("P{copy}"), vec!["float a = 1", "float b = 2"]));
@@ -3617,13 +3625,7 @@ mod tests {
         {
             prims.push((format!("Q{k}"), vec!["float a = 1", second]));
         }
-        for (name, statements) in &prims {
-            text.push_str(&format!("def \"{name}\" {{\n"));
-            for statement in statements {
-                text.push_str(&format!("    {statement}\n"));
-            }
-            text.push_str("}\n");
-        }
+        let text = layer_of_prims(&prims);
         let layer = parse_layer(&text, HeaderMode::Usda).expect("a valid layer");
         let written = |span: Span| &text[span.start as usize..span.end as usize];
         for (name, statements) in &prims {
