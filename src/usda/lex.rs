@@ -6,7 +6,7 @@ use std::borrow::Cow;
 
 use unicode_ident::is_xid_continue;
 
-use super::names::NameTable;
+use super::names::{NameTable, same_short_text};
 use super::numeric_array::{WORD, digit_run, word_at, word_byte};
 use super::path::{ascii_identifier_end, identifier_len, is_ascii_identifier_start};
 
@@ -624,10 +624,14 @@ impl<'a> Cursor<'a> {
         }
     }
 
-    /// Most tries fail at the first byte: that test is inline, the rest a call.
+    /// Most tries fail at the first two bytes (`double` and `color3f` against `def` and
+    /// `class`): that test is inline, the rest a call.
     #[inline(always)]
     pub fn at_keyword(&self, word: &str) -> bool {
-        self.peek() == word.as_bytes().first().copied() && keyword_at(self.rest(), word)
+        let (bytes, lead) = (self.src.as_bytes(), word.as_bytes());
+        bytes.get(self.pos) == lead.first()
+            && (lead.len() < 2 || bytes.get(self.pos + 1) == lead.get(1))
+            && keyword_at(self.rest(), word)
     }
 
     fn block_comment(&mut self) -> PResult<bool> {
@@ -665,8 +669,18 @@ impl<'a> Cursor<'a> {
         }
     }
 
-    /// SinglelinePadding*: spaces, tabs and any comment.
+    /// SinglelinePadding*: spaces, tabs and any comment. None at all (a statement's line
+    /// end, nearly always) is told inline, without the loop's call.
+    #[inline(always)]
     pub fn singleline_pad(&mut self) -> PResult<()> {
+        if matches!(self.peek(), Some(b' ' | b'\t' | b'/' | b'#')) {
+            self.padded_singleline()
+        } else {
+            Ok(())
+        }
+    }
+
+    fn padded_singleline(&mut self) -> PResult<()> {
         loop {
             match self.peek() {
                 Some(b' ' | b'\t') => self.pos += 1,
@@ -677,8 +691,25 @@ impl<'a> Cursor<'a> {
         }
     }
 
-    /// MultilinePadding*: spaces, tabs, line ends and comments.
+    /// MultilinePadding*: spaces, tabs, line ends and comments. The next line's
+    /// indentation and then no more padding (before nearly every item) is told inline,
+    /// without the loop's call.
+    #[inline(always)]
     pub fn multiline_pad(&mut self) -> PResult<()> {
+        if self.peek() == Some(b' ') {
+            self.pos = spaces_end(self.src.as_bytes(), self.pos);
+        }
+        if matches!(
+            self.peek(),
+            Some(b' ' | b'\t' | b'\r' | b'\n' | b'/' | b'#')
+        ) {
+            self.padded_lines()
+        } else {
+            Ok(())
+        }
+    }
+
+    fn padded_lines(&mut self) -> PResult<()> {
         loop {
             match self.peek() {
                 // The indentation of the next line, a word at a time.
@@ -1026,6 +1057,25 @@ pub(super) fn attribute_head_end(bytes: &[u8], start: usize) -> Option<usize> {
         end -= 1;
     }
     Some(end)
+}
+
+/// Whether [`attribute_head_end`] at `start` would cut `text`, a text it cut before
+/// (so holding no `=`, `(` or line end, and no space at its end): the bytes there are
+/// `text`, then spaces, then one of those within [`HEAD_TEXT_LIMIT`].
+#[inline(always)]
+pub(super) fn is_attribute_head_text(bytes: &[u8], start: usize, text: &[u8]) -> bool {
+    let end = start + text.len();
+    if !bytes
+        .get(start..end)
+        .is_some_and(|written| same_short_text(written, text))
+    {
+        return false;
+    }
+    let mut at = end;
+    while bytes.get(at) == Some(&b' ') {
+        at += 1;
+    }
+    at < start + HEAD_TEXT_LIMIT && matches!(bytes.get(at), Some(b'=' | b'(' | b'\n'))
 }
 
 /// The end of the run of spaces from `at`, a word at a time.

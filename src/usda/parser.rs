@@ -604,6 +604,7 @@ impl<'a> Reader<'a> {
         let mut seen = SeenNames {
             children: NameSet::default(),
             properties: HashMap::new(),
+            property_names: NameBits::default(),
         };
         let (mut resume, mut pending) = (self.pos, self.untyped_samples_pending);
         while self.pos < stop && !cancel.is_set() {
@@ -808,6 +809,7 @@ impl<'a> Reader<'a> {
         let mut seen = SeenNames {
             children: prim.children.iter().map(|c| c.name.clone()).collect(),
             properties: HashMap::new(),
+            property_names: NameBits::default(),
         };
         loop {
             if self.pos >= self.next_chunk
@@ -891,11 +893,7 @@ impl<'a> Reader<'a> {
                 self.properties.pop();
                 return Ok(false);
             }
-            let mut properties = std::mem::take(&mut self.properties);
-            let added =
-                self.add_property(&mut properties, first_property, &mut seen.properties, path);
-            self.properties = properties;
-            added?;
+            add_property(&self.c, &mut self.properties, first_property, seen, path)?;
             return Ok(true);
         }
         self.c.pos = save;
@@ -947,160 +945,6 @@ impl<'a> Reader<'a> {
             return Ok(true);
         }
         Ok(false)
-    }
-
-    /// Merges a property statement into the prim as usd-core does: the first statement
-    /// decides whether the spec is an attribute or a relationship, later ones set `custom`
-    /// (never clear it), and
-    /// - an attribute statement must keep the spec's type (if it has one) and variability;
-    /// - a relationship statement overwrites the variability, with no check.
-    ///
-    /// Values a statement authors on a spec of the other kind are stored by usd-core but
-    /// are not part of that spec's facts, so they are dropped here.
-    ///
-    /// The prim's properties so far are `properties[first..]`, the last of them the new
-    /// statement's (read in place): it stays there unless it repeats an earlier one.
-    fn add_property(
-        &self,
-        properties: &mut Vec<PropertySpec>,
-        first: usize,
-        slots: &mut HashMap<Name, usize>,
-        path: &SpecPath,
-    ) -> PResult<()> {
-        let Some((new, earlier)) = properties.split_last() else {
-            return Ok(());
-        };
-        let own = &earlier[first..];
-        let repeated = if own.len() < SeenNames::SCANNED_PROPERTIES {
-            // Names of one read are interned: the same text is the same allocation.
-            own.iter()
-                .position(|p| p.interned_name().is_same(new.interned_name()))
-                .map(|i| first + i)
-        } else {
-            if slots.is_empty() {
-                slots.extend(
-                    own.iter()
-                        .enumerate()
-                        .map(|(i, p)| (p.interned_name().clone(), first + i)),
-                );
-            }
-            slots.get(new.interned_name()).copied()
-        };
-        let Some(repeated) = repeated else {
-            if !slots.is_empty() {
-                slots.insert(new.interned_name().clone(), earlier.len());
-            }
-            return Ok(());
-        };
-        let Some(new) = properties.pop() else {
-            return Ok(());
-        };
-        let existing = &mut properties[repeated];
-        let at = new.name_start();
-        existing.set_custom(existing.custom() || new.custom());
-        let existing_kind = if existing.is_attribute() {
-            SpecKind::Attribute
-        } else {
-            SpecKind::Relationship
-        };
-        let both_attributes = existing.is_attribute() && new.is_attribute();
-        let variability_conflict = |name: &str, old: Variability, new: Variability| {
-            format!(
-                "attribute '{name}' already has variability '{}', cannot change to '{}'",
-                old.as_str(),
-                new.as_str()
-            )
-        };
-        let (old_variability, new_variability) = (existing.variability(), new.variability());
-        let new_default_span = new.default().map(|slot| slot.span);
-        if let (Some(old_type), Some(new_type)) = (existing.attribute_type(), new.attribute_type())
-            && old_type != new_type
-        {
-            return self.error(
-                at,
-                format!(
-                    "attribute '{}' already has type '{old_type}', cannot change to '{new_type}'",
-                    new.name()
-                ),
-            );
-        }
-        match (&mut existing.kind, new.kind) {
-            (
-                PropertyKind::Attribute { .. },
-                PropertyKind::Attribute {
-                    default: new_default,
-                },
-            ) => {
-                if old_variability != new_variability {
-                    let message =
-                        variability_conflict(new.key.name(), old_variability, new_variability);
-                    return self.error(at, message);
-                }
-                if let (Some(value), Some(span)) = (new_default, new_default_span) {
-                    existing.set_default(value, span);
-                }
-            }
-            (
-                PropertyKind::Relationship { targets },
-                PropertyKind::Relationship {
-                    targets: new_targets,
-                },
-            ) => {
-                if let Some(new_targets) = new_targets {
-                    targets
-                        .get_or_insert_default()
-                        .edits
-                        .extend(new_targets.edits);
-                }
-                existing.set_variability(new_variability);
-            }
-            (PropertyKind::Attribute { .. }, PropertyKind::Relationship { .. }) => {
-                existing.set_variability(new_variability);
-            }
-            (PropertyKind::Relationship { .. }, PropertyKind::Attribute { .. }) => {
-                if old_variability != new_variability {
-                    let message =
-                        variability_conflict(new.key.name(), old_variability, new_variability);
-                    return self.error(at, format!("{message} (at {path})"));
-                }
-            }
-        }
-        let Some(new_extras) = new.extras else {
-            return Ok(());
-        };
-        // The first declaration's spans stay: the new one's are not kept.
-        let PropertyExtras {
-            fields,
-            time_samples,
-            connections,
-            ..
-        } = *new_extras;
-        // An attribute statement's samples and connections land only on an attribute.
-        let (time_samples, connections) = if both_attributes {
-            (time_samples, connections)
-        } else {
-            (None, None)
-        };
-        let Some(new_extras) = PropertyExtras::boxed(fields, time_samples, connections) else {
-            return Ok(());
-        };
-        let extras = existing.extras.get_or_insert_default();
-        if new_extras.time_samples.is_some() {
-            extras.time_samples = new_extras.time_samples;
-        }
-        if let Some(new_connections) = new_extras.connections {
-            extras
-                .connections
-                .get_or_insert_default()
-                .edits
-                .extend(new_connections.edits);
-        }
-        for mut f in new_extras.fields.entries {
-            // Registration depends on the kind of spec the field lands on.
-            f.registered = is_registered_field(&f.name, existing_kind);
-            extras.fields.set(f);
-        }
-        Ok(())
     }
 
     /// PropertySpec = AttributeSpec | RelationshipSpec | list-op connect / targets.
@@ -1178,8 +1022,9 @@ impl<'a> Reader<'a> {
         // usd-core keeps attributes of unknown types, with their values read untyped.
         let ty = key.type_name().and_then(TypeName::value_type);
         let mut default = None;
-        let (mut time_samples, mut connections) = (None, None);
-        let mut fields = Fields::default();
+        // Boxed only when the statement authors a part of it (nearly none does): no
+        // parts to drop otherwise.
+        let mut extras: Option<Box<PropertyExtras>> = None;
         let dot_save = self.pos;
         // ` = ` (nearly every statement) is no `.timeSamples` or `.connect`: no padding loop.
         let bytes = src.as_bytes();
@@ -1193,11 +1038,13 @@ impl<'a> Reader<'a> {
                     return self.expected("'connect'");
                 }
                 self.must_assign()?;
-                time_samples = Some(self.time_samples(ty)?);
+                let samples = self.time_samples(ty)?;
+                extras.get_or_insert_default().time_samples = Some(samples);
             } else if self.keyword("connect") {
                 self.must_assign()?;
                 let kind = list_edit.map_or(ListOpKind::Explicit, |(k, _)| k);
-                connections = Some(self.connect_value(kind, prim_path, start)?);
+                let connections = self.connect_value(kind, prim_path, start)?;
+                extras.get_or_insert_default().connections = Some(connections);
             } else if self.at_keyword("spline") {
                 return self.error(
                     self.pos,
@@ -1220,7 +1067,11 @@ impl<'a> Reader<'a> {
                 self.inline_pad()?;
                 if self.at("(") {
                     let property_path = SpecPath::Property(prim_path, name);
+                    let mut fields = Fields::default();
                     self.metadata_block(SpecKind::Attribute, &mut fields, None, &property_path)?;
+                    if !fields.entries.is_empty() {
+                        extras.get_or_insert_default().fields = fields;
+                    }
                     self.inline_pad()?;
                 } else {
                     self.c.pos = meta_save;
@@ -1242,7 +1093,6 @@ impl<'a> Reader<'a> {
             name_start,
             span: statement,
         };
-        let extras = PropertyExtras::boxed(fields, time_samples, connections);
         Ok(Some(PropertySpec::attribute(
             head, type_span, default, extras,
         )))
@@ -1254,6 +1104,15 @@ impl<'a> Reader<'a> {
     fn attribute_head_at_start(&mut self) -> PResult<Option<AttributeHead>> {
         let start = self.pos;
         let src = self.c.src;
+        if let Some((head, end)) = self
+            .c
+            .names
+            .attribute_head_after_last(src.as_bytes(), start)
+        {
+            let head = head.clone();
+            self.c.pos = end;
+            return Ok(Some(head));
+        }
         let Some(end) = attribute_head_end(src.as_bytes(), start) else {
             return self.attribute_head(start);
         };
@@ -3160,6 +3019,163 @@ pub fn parse_deferred(text: &str, type_name: &str) -> PResult<Value> {
     }
 }
 
+/// Merges a property statement into the prim as usd-core does: the first statement
+/// decides whether the spec is an attribute or a relationship, later ones set `custom`
+/// (never clear it), and
+/// - an attribute statement must keep the spec's type (if it has one) and variability;
+/// - a relationship statement overwrites the variability, with no check.
+///
+/// Values a statement authors on a spec of the other kind are stored by usd-core but
+/// are not part of that spec's facts, so they are dropped here.
+///
+/// The prim's properties so far are `properties[first..]`, the last of them the new
+/// statement's (read in place): it stays there unless it repeats an earlier one.
+fn add_property(
+    c: &Cursor,
+    properties: &mut Vec<PropertySpec>,
+    first: usize,
+    seen: &mut SeenNames,
+    path: &SpecPath,
+) -> PResult<()> {
+    let Some((new, earlier)) = properties.split_last() else {
+        return Ok(());
+    };
+    let own = &earlier[first..];
+    let slots = &mut seen.properties;
+    let repeated = if !seen.property_names.insert(new.interned_name()) {
+        None
+    } else if own.len() < SeenNames::SCANNED_PROPERTIES {
+        // Names of one read are interned: the same text is the same allocation.
+        own.iter()
+            .position(|p| p.interned_name().is_same(new.interned_name()))
+            .map(|i| first + i)
+    } else {
+        if slots.is_empty() {
+            slots.extend(
+                own.iter()
+                    .enumerate()
+                    .map(|(i, p)| (p.interned_name().clone(), first + i)),
+            );
+        }
+        slots.get(new.interned_name()).copied()
+    };
+    let Some(repeated) = repeated else {
+        if !slots.is_empty() {
+            slots.insert(new.interned_name().clone(), earlier.len());
+        }
+        return Ok(());
+    };
+    let Some(new) = properties.pop() else {
+        return Ok(());
+    };
+    let existing = &mut properties[repeated];
+    let at = new.name_start();
+    existing.set_custom(existing.custom() || new.custom());
+    let existing_kind = if existing.is_attribute() {
+        SpecKind::Attribute
+    } else {
+        SpecKind::Relationship
+    };
+    let both_attributes = existing.is_attribute() && new.is_attribute();
+    let variability_conflict = |name: &str, old: Variability, new: Variability| {
+        format!(
+            "attribute '{name}' already has variability '{}', cannot change to '{}'",
+            old.as_str(),
+            new.as_str()
+        )
+    };
+    let (old_variability, new_variability) = (existing.variability(), new.variability());
+    let new_default_span = new.default().map(|slot| slot.span);
+    if let (Some(old_type), Some(new_type)) = (existing.attribute_type(), new.attribute_type())
+        && old_type != new_type
+    {
+        return c.error(
+            at,
+            format!(
+                "attribute '{}' already has type '{old_type}', cannot change to '{new_type}'",
+                new.name()
+            ),
+        );
+    }
+    match (&mut existing.kind, new.kind) {
+        (
+            PropertyKind::Attribute { .. },
+            PropertyKind::Attribute {
+                default: new_default,
+            },
+        ) => {
+            if old_variability != new_variability {
+                let message =
+                    variability_conflict(new.key.name(), old_variability, new_variability);
+                return c.error(at, message);
+            }
+            if let (Some(value), Some(span)) = (new_default, new_default_span) {
+                existing.set_default(value, span);
+            }
+        }
+        (
+            PropertyKind::Relationship { targets },
+            PropertyKind::Relationship {
+                targets: new_targets,
+            },
+        ) => {
+            if let Some(new_targets) = new_targets {
+                targets
+                    .get_or_insert_default()
+                    .edits
+                    .extend(new_targets.edits);
+            }
+            existing.set_variability(new_variability);
+        }
+        (PropertyKind::Attribute { .. }, PropertyKind::Relationship { .. }) => {
+            existing.set_variability(new_variability);
+        }
+        (PropertyKind::Relationship { .. }, PropertyKind::Attribute { .. }) => {
+            if old_variability != new_variability {
+                let message =
+                    variability_conflict(new.key.name(), old_variability, new_variability);
+                return c.error(at, format!("{message} (at {path})"));
+            }
+        }
+    }
+    let Some(new_extras) = new.extras else {
+        return Ok(());
+    };
+    // The first declaration's spans stay: the new one's are not kept.
+    let PropertyExtras {
+        fields,
+        time_samples,
+        connections,
+        ..
+    } = *new_extras;
+    // An attribute statement's samples and connections land only on an attribute.
+    let (time_samples, connections) = if both_attributes {
+        (time_samples, connections)
+    } else {
+        (None, None)
+    };
+    let Some(new_extras) = PropertyExtras::boxed(fields, time_samples, connections) else {
+        return Ok(());
+    };
+    let extras = existing.extras.get_or_insert_default();
+    if new_extras.time_samples.is_some() {
+        extras.time_samples = new_extras.time_samples;
+    }
+    if let Some(new_connections) = new_extras.connections {
+        extras
+            .connections
+            .get_or_insert_default()
+            .edits
+            .extend(new_connections.edits);
+    }
+    for mut f in new_extras.fields.entries {
+        // Registration depends on the kind of spec the field lands on.
+        f.registered = is_registered_field(&f.name, existing_kind);
+        extras.fields.set(f);
+    }
+    Ok(())
+}
+
 /// The names read so far in one prim's body: a linear search per statement is quadratic
 /// in a prim with many children or properties.
 struct SeenNames {
@@ -3168,10 +3184,30 @@ struct SeenNames {
     /// Name -> index in the reader's property list, once the prim has
     /// [`Self::SCANNED_PROPERTIES`] (a scan is cheaper below, and nearly all prims are).
     properties: HashMap<Name, usize>,
+    /// The property names so far, to tell most new names new without a search.
+    property_names: NameBits,
+}
+
+/// Interned names as a bit each, picked by the name's allocation: a name whose bit is
+/// clear was never inserted; one whose bit is set may have been (names share bits).
+#[derive(Default)]
+struct NameBits(u64);
+
+impl NameBits {
+    /// Inserts `name`; false when it certainly was not inserted before.
+    #[inline]
+    fn insert(&mut self, name: &Name) -> bool {
+        // The top six bits of a multiplicative hash of the address.
+        let hash = (name.address() as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        let bit = 1u64 << (hash >> 58);
+        let held = self.0 & bit != 0;
+        self.0 |= bit;
+        held
+    }
 }
 
 impl SeenNames {
-    const SCANNED_PROPERTIES: usize = 16;
+    const SCANNED_PROPERTIES: usize = 32;
 }
 
 /// Where an item already is in a list being read, by hash. Target and connection lists
@@ -3481,6 +3517,19 @@ mod tests {
         }
     }
 
+    /// A layer of root prims, each named and holding its statements, one to a line.
+    fn layer_of_prims(prims: &[(String, Vec<&str>)]) -> String {
+        let mut text = String::from("#usda 1.0\n");
+        for (name, statements) in prims {
+            text.push_str(&format!("def \"{name}\" {{\n"));
+            for statement in statements {
+                text.push_str(&format!("    {statement}\n"));
+            }
+            text.push_str("}\n");
+        }
+        text
+    }
+
     /// A statement whose head text was read before takes that head again: every part
     /// still reads where it is written, for heads that end at `=`, `(`, a line end or
     /// another part of the statement, and for names that only start like a head read
@@ -3501,14 +3550,10 @@ mod tests {
             "uniform token [ ] i = []",
             "double3  j  =  (1, 2, 3)",
         ];
-        let mut text = String::from("#usda 1.0\n");
-        for copy in 0..3 {
-            text.push_str(&format!("def \"P{copy}\" {{\n"));
-            for statement in statements {
-                text.push_str(&format!("    {statement}\n"));
-            }
-            text.push_str("}\n");
-        }
+        let copies: Vec<_> = (0..3)
+            .map(|copy| (format!("P{copy}"), statements.to_vec()))
+            .collect();
+        let text = layer_of_prims(&copies);
         let layer = parse_layer(&text, HeaderMode::Usda).expect("a valid layer");
         let written = |span: Span| &text[span.start as usize..span.end as usize];
         let read = |copy: usize| {
@@ -3556,6 +3601,51 @@ mod tests {
     /// Type names that start with the letters of `rel`, `def`, `over` or `class` are the
     /// types of attributes (kept untyped, as usd-core keeps an unknown type), not those
     /// keywords, which start a relationship or a child prim.
+    /// A statement after a kept head is first tried as the heads that followed that one
+    /// before: one whose text only starts with such a head's text (`float bc`, `float
+    /// b:c` after `float b` followed `float a`), or has it with padding a cut would keep
+    /// (`float b\t`), is read as written.
+    #[test]
+    fn statements_after_a_kept_head_read_as_written() {
+        let mut prims = Vec::new();
+        for copy in 0..3 {
+            prims.push((format!("P{copy}"), vec!["float a = 1", "float b = 2"]));
+        }
+        for (k, second) in [
+            "float bc = 3",
+            "float b:c = 4",
+            "float b\t= 5",
+            "float b.connect = </Q.a>",
+            "float b (doc = \"x\")",
+            "float b",
+            "float b = 6",
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            prims.push((format!("Q{k}"), vec!["float a = 1", second]));
+        }
+        let text = layer_of_prims(&prims);
+        let layer = parse_layer(&text, HeaderMode::Usda).expect("a valid layer");
+        let written = |span: Span| &text[span.start as usize..span.end as usize];
+        for (name, statements) in &prims {
+            let prim = layer.root_prim(name).unwrap();
+            let read: Vec<_> = (prim.properties.iter())
+                .map(|p| (written(p.span), written(p.name_span())))
+                .collect();
+            let names: Vec<_> = (statements.iter())
+                .map(|s| {
+                    s["float ".len()..]
+                        .split([' ', '\t', '.', '='])
+                        .next()
+                        .unwrap()
+                })
+                .collect();
+            let expected: Vec<_> = statements.iter().copied().zip(names).collect();
+            assert_eq!(read, expected, "{name}");
+        }
+    }
+
     #[test]
     fn types_spelled_like_a_keyword_start_attributes() {
         let text = "#usda 1.0\ndef \"P\" {\n    relx a = 1\n    defy b = 2\n    overt c\n    classic d = 4\n    rel e\n    over \"C\" {\n    }\n}\n";
