@@ -215,20 +215,12 @@ pub struct CollectionFacts<'s, 'a> {
     roots: OnceLock<Vec<usize>>,
     authored: OnceLock<CollectionProperties<'a>>,
     property_names: Mutex<HashMap<usize, Arc<Vec<String>>, BuildHasherDefault<NameHasher>>>,
-    /// Queries of authored collections, by prim id.
-    queries: Cache<MembershipQuery>,
-    /// Settings of authored collections, by prim id: a query and the rules that judge the
-    /// settings both read them, and resolving the targets and the expression is most of a
-    /// query.
-    settings: Cache<CollectionSettings>,
     /// Queries and settings of collections no opinion authors anything for, by prim
     /// definition (its address): they depend on the schema fallbacks alone, so every
     /// light with the same schemas shares them. An authored collection takes what it
     /// does not author from these settings too.
     unauthored_queries: Cache<MembershipQuery>,
     unauthored_settings: Cache<CollectionSettings>,
-    /// Resolved expressions, by prim id.
-    expressions: Cache<ResolvedExpression>,
     /// The resolved expression of a collection without one, shared by every such query.
     nothing: Arc<ResolvedExpression>,
 }
@@ -291,11 +283,8 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             roots: OnceLock::new(),
             authored: OnceLock::new(),
             property_names: Mutex::default(),
-            queries: Mutex::default(),
-            settings: Mutex::default(),
             unauthored_queries: Mutex::default(),
             unauthored_settings: Mutex::default(),
-            expressions: Mutex::default(),
             nothing: Arc::new(ResolvedExpression {
                 expression: PathExpression::nothing(),
                 cycle: false,
@@ -307,11 +296,11 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     /// and a later ask computes the same answer again. For when the rules that ask are done.
     pub fn forget_cached(&self) {
         *lock(&self.property_names) = HashMap::default();
-        *lock(&self.queries) = HashMap::default();
-        *lock(&self.settings) = HashMap::default();
         *lock(&self.unauthored_queries) = HashMap::default();
         *lock(&self.unauthored_settings) = HashMap::default();
-        *lock(&self.expressions) = HashMap::default();
+        if let Some(authored) = self.authored.get() {
+            authored.answers.iter().for_each(AuthoredAnswers::forget);
+        }
     }
 
     /// What the path expression predicates read about this stage.
@@ -363,12 +352,12 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 || self.fallback_settings(prim, name),
             )
         };
-        if !self.authors(prim, name) {
-            return fallbacks();
+        let resolve = || self.resolve_settings(p, name, &fallbacks());
+        match self.authoring(prim, name) {
+            Authoring::Nothing => fallbacks(),
+            Authoring::Cached(answers) => filled(&answers.settings, resolve),
+            Authoring::Uncached => Arc::new(resolve()),
         }
-        cached(&self.settings, prim, name, || {
-            self.resolve_settings(p, name, &fallbacks())
-        })
     }
 
     /// The identity of prim `prim`'s definition, which prims with the same schemas share
@@ -463,15 +452,16 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         if prim >= self.stage.prims.len() {
             return Arc::new(compute());
         }
-        if !self.authors(prim, name) {
-            return cached(
+        match self.authoring(prim, name) {
+            Authoring::Nothing => cached(
                 &self.unauthored_queries,
                 self.definition_key(prim),
                 name,
                 compute,
-            );
+            ),
+            Authoring::Cached(answers) => filled(&answers.query, compute),
+            Authoring::Uncached => Arc::new(compute()),
         }
-        cached(&self.queries, prim, name, compute)
     }
 
     fn compute_query(&self, prim: usize, name: &str) -> MembershipQuery {
@@ -574,12 +564,18 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         chain: &mut Vec<CollectionKey>,
         composed: &dyn Fn(&Prim<'a>) -> Option<Cow<'e, PathExpression>>,
     ) -> Arc<ResolvedExpression> {
-        if let Some(resolved) = cached_answer(&self.expressions, prim, name) {
-            return resolved;
-        }
         let Some(p) = self.stage.prims.get(prim) else {
             return Arc::clone(&self.nothing);
         };
+        // A collection nothing authors has no expression; one named oddly is not cached.
+        let answers = match self.authoring(prim, name) {
+            Authoring::Nothing => return Arc::clone(&self.nothing),
+            Authoring::Cached(answers) => Some(answers),
+            Authoring::Uncached => None,
+        };
+        if let Some(resolved) = answers.and_then(|answers| lock(&answers.expression).clone()) {
+            return resolved;
+        }
         // Without an expression there is nothing to resolve, or to cache.
         let Some(composed) = composed(p) else {
             return Arc::clone(&self.nothing);
@@ -609,10 +605,12 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         chain.pop();
         let resolved = Arc::new(ResolvedExpression { expression, cycle });
         // Results reached through a cycle depend on where the walk started.
-        if cycle {
-            return resolved;
+        match answers {
+            Some(answers) if !cycle => {
+                Arc::clone(lock(&answers.expression).get_or_insert(resolved))
+            }
+            _ => resolved,
         }
-        keep(&self.expressions, prim, name, resolved)
     }
 
     /// The `membershipExpression` value: opinions of type pathExpression,
@@ -681,17 +679,29 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     /// prim definition's fallbacks make it, the same for every prim with the
     /// same schemas, and valid.
     pub fn authors_collection(&self, prim: usize, name: &str) -> bool {
-        prim < self.stage.prims.len() && self.authors(prim, name)
+        prim < self.stage.prims.len() && !matches!(self.authoring(prim, name), Authoring::Nothing)
     }
 
-    /// [`Self::authors_collection`] for a prim id that exists. Every rule asks it of every
-    /// collection of every light: the stage's collection properties are found once.
-    fn authors(&self, prim: usize, name: &str) -> bool {
-        self.collection_properties(prim).any(|property| {
+    /// Whether any opinion of prim `prim` (which exists) authors collection `name`, and
+    /// where its answers are kept. Every rule asks it of every collection of every light:
+    /// the stage's collection properties are found once, and an authored collection's
+    /// answers sit at its first property's position among them (no hash, no name copied).
+    fn authoring(&self, prim: usize, name: &str) -> Authoring<'_> {
+        let authored = self.authored();
+        let start = authored.starts[prim] as usize;
+        let Some(at) = authored.of_prim(prim).iter().position(|property| {
             property["collection:".len()..]
                 .strip_prefix(name)
                 .is_some_and(|rest| rest.starts_with(':'))
-        })
+        }) else {
+            return Authoring::Nothing;
+        };
+        // `collection:a:b:c` is the first property of both `a` and `a:b`: the position
+        // tells instances apart only when their names hold no `:` (nearly always).
+        if name.as_bytes().contains(&b':') {
+            return Authoring::Uncached;
+        }
+        Authoring::Cached(&authored.answers[start + at])
     }
 
     /// The names of the prim's authored collection properties (`collection:...`), in
@@ -1146,24 +1156,6 @@ fn cached<T>(cache: &Cache<T>, id: usize, name: &str, compute: impl FnOnce() -> 
     Arc::clone(slot.get_or_init(|| Arc::new(compute())))
 }
 
-/// Caches `answer` under `id` and `name`, unless an answer (the same) is cached already:
-/// gives the one cached.
-fn keep<T>(cache: &Cache<T>, id: usize, name: &str, answer: Arc<T>) -> Arc<T> {
-    match slot(cache, id, name) {
-        Ok(cached) => cached,
-        Err(slot) => Arc::clone(slot.get_or_init(|| answer)),
-    }
-}
-
-/// The answer cached under `id` and `name`, if any is there yet.
-fn cached_answer<T>(cache: &Cache<T>, id: usize, name: &str) -> Option<Arc<T>> {
-    lock(cache)
-        .get(&id)?
-        .iter()
-        .find(|(cached, _)| cached == name)
-        .and_then(|(_, slot)| slot.get().map(Arc::clone))
-}
-
 /// The answer under `id` and `name` when it is there (Ok), else its slot, added empty when
 /// there is none yet.
 fn slot<T>(cache: &Cache<T>, id: usize, name: &str) -> Result<Arc<T>, Slot<T>> {
@@ -1177,6 +1169,14 @@ fn slot<T>(cache: &Cache<T>, id: usize, name: &str) -> Result<Arc<T>, Slot<T>> {
         }
     };
     slot.get().map(Arc::clone).ok_or_else(|| Arc::clone(slot))
+}
+
+/// The answer in `cell`, else computed (while another thread asking for it waits: the
+/// computation asks other cells, never this one, nor one whose computation asks this
+/// one) and kept.
+fn filled<T>(cell: &Mutex<Option<Arc<T>>>, compute: impl FnOnce() -> T) -> Arc<T> {
+    let mut answer = lock(cell);
+    Arc::clone(answer.get_or_insert_with(|| Arc::new(compute())))
 }
 
 /// A cache's lock; a panic elsewhere leaves the cache usable (a slot is only ever filled
@@ -1263,6 +1263,37 @@ struct CollectionProperties<'a> {
     /// Where prim `id`'s names start in `names` (and prim `id + 1`'s end).
     starts: Vec<u32>,
     names: Vec<&'a str>,
+    /// Beside each name, the answers of the collection whose first property it is (the
+    /// others stay empty): one vector, read without a shared lock, freed in one pass.
+    answers: Box<[AuthoredAnswers]>,
+}
+
+/// Whether a prim authors a collection, and where its answers are kept.
+enum Authoring<'f> {
+    Nothing,
+    Cached(&'f AuthoredAnswers),
+    /// Authored under a name holding `:`, which has no place of its own.
+    Uncached,
+}
+
+/// The answers about one authored collection, each filled by the first thread that asks
+/// (another asking meanwhile waits for it) and emptied by [`CollectionFacts::forget_cached`].
+#[derive(Default)]
+struct AuthoredAnswers {
+    /// Its settings: a query and the rules that judge the settings both read them, and
+    /// resolving the targets and the expression is most of a query.
+    settings: Mutex<Option<Arc<CollectionSettings>>>,
+    query: Mutex<Option<Arc<MembershipQuery>>>,
+    /// Its resolved expression, once one without a cycle is resolved.
+    expression: Mutex<Option<Arc<ResolvedExpression>>>,
+}
+
+impl AuthoredAnswers {
+    fn forget(&self) {
+        *lock(&self.settings) = None;
+        *lock(&self.query) = None;
+        *lock(&self.expression) = None;
+    }
 }
 
 impl<'a> CollectionProperties<'a> {
@@ -1278,7 +1309,12 @@ impl<'a> CollectionProperties<'a> {
             );
         }
         starts.push(names.len() as u32);
-        CollectionProperties { starts, names }
+        let answers = names.iter().map(|_| AuthoredAnswers::default()).collect();
+        CollectionProperties {
+            starts,
+            names,
+            answers,
+        }
     }
 
     fn of_prim(&self, id: usize) -> &[&'a str] {
@@ -1624,7 +1660,10 @@ mod tests {
                     &facts.nothing
                 ));
                 assert!(!with.expression().is_empty());
-                let cached = cached_answer(&facts.expressions, l, "lightLink").expect("cached");
+                let Authoring::Cached(answers) = facts.authoring(l, "lightLink") else {
+                    panic!("an authored collection has its answers' place");
+                };
+                let cached = lock(&answers.expression).clone().expect("cached");
                 assert!(Arc::ptr_eq(&with.resolved, &cached));
             },
         );
