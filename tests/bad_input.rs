@@ -612,7 +612,7 @@ fn usd_core_quirks_found_by_fuzzing() {
         panic!("apiSchemas");
     };
     assert_eq!(
-        api.apply(&[]),
+        api.clone().apply(Vec::new()),
         ["b"],
         "the explicit list with a repeat was dropped"
     );

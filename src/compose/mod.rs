@@ -1175,7 +1175,7 @@ impl<'a> Stage<'a> {
                     .map(|op| mapped_list_op(op, |item| map.map(&item.value))),
             };
             if let Some(mapped) = mapped {
-                result = mapped.apply(&result);
+                result = mapped.apply(std::mem::take(&mut result));
             }
         }
         result

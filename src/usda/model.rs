@@ -115,45 +115,57 @@ impl<T: Clone + PartialEq> ListOp<T> {
         self.in_force().iter().rev().find(|e| e.kind == kind)
     }
 
-    fn values(&self, kind: ListOpKind) -> Option<Vec<T>> {
-        self.items(kind)
-            .map(|e| e.items.iter().map(|i| i.value.clone()).collect())
+    /// The items of the statement in force for `kind`, moved out of it: applying a list
+    /// op reads each kind once, and its items need not be copied.
+    fn take_values(&mut self, kind: ListOpKind) -> Option<Vec<T>> {
+        let start = self.edits.len() - self.in_force().len();
+        let edit = self.edits[start..]
+            .iter_mut()
+            .rev()
+            .find(|e| e.kind == kind)?;
+        Some(
+            std::mem::take(&mut edit.items)
+                .into_iter()
+                .map(|i| i.value)
+                .collect(),
+        )
     }
 }
 
 impl<T: ListItem> ListOp<T> {
-    /// Applies this list op over a weaker list, as SdfListOp::ApplyOperations does.
-    pub fn apply(&self, weaker: &[T]) -> Vec<T> {
+    /// Applies this list op over a weaker list, as SdfListOp::ApplyOperations does; the
+    /// op is used up (its items become the result's, not copies).
+    pub fn apply(mut self, weaker: Vec<T>) -> Vec<T> {
         if self.is_explicit() {
             return dedup(
-                self.values(ListOpKind::Explicit)
+                self.take_values(ListOpKind::Explicit)
                     .unwrap_or_default()
                     .into_iter(),
             );
         }
-        let mut result: Vec<T> = weaker.to_vec();
-        if let Some(deleted) = self.values(ListOpKind::Delete) {
+        let mut result = weaker;
+        if let Some(deleted) = self.take_values(ListOpKind::Delete) {
             let deleted = Members::of(&deleted);
             result.retain(|v| !deleted.contains(v));
         }
-        if let Some(added) = self.values(ListOpKind::Add) {
+        if let Some(added) = self.take_values(ListOpKind::Add) {
             let present = Members::of(&result);
             let new = dedup(added.into_iter().filter(|v| !present.contains(v)));
             result.extend(new);
         }
-        if let Some(prepended) = self.values(ListOpKind::Prepend) {
+        if let Some(prepended) = self.take_values(ListOpKind::Prepend) {
             let prepended = dedup(prepended.into_iter());
             let moved = Members::of(&prepended);
             result.retain(|v| !moved.contains(v));
             result.splice(0..0, prepended);
         }
-        if let Some(appended) = self.values(ListOpKind::Append) {
+        if let Some(appended) = self.take_values(ListOpKind::Append) {
             let appended = dedup(appended.into_iter());
             let moved = Members::of(&appended);
             result.retain(|v| !moved.contains(v));
             result.extend(appended);
         }
-        if let Some(order) = self.values(ListOpKind::Reorder) {
+        if let Some(order) = self.take_values(ListOpKind::Reorder) {
             result = reorder(result, &order);
         }
         result
@@ -1425,7 +1437,10 @@ mod tests {
     /// SdfListOp's rules applied the plain way, a scan per item: what the hashed
     /// application of long lists must reproduce.
     fn apply_by_scanning(op: &ListOp<String>, weaker: &[String]) -> Vec<String> {
-        let values = |kind| op.values(kind);
+        let values = |kind| {
+            op.items(kind)
+                .map(|e| e.items.iter().map(|i| i.value.clone()).collect::<Vec<_>>())
+        };
         let unique = |items: Vec<String>| {
             let mut out: Vec<String> = Vec::new();
             for item in items {
@@ -1507,7 +1522,7 @@ mod tests {
                 .collect();
             let op = ListOp { edits };
             assert_eq!(
-                op.apply(&weaker),
+                op.clone().apply(weaker.clone()),
                 apply_by_scanning(&op, &weaker),
                 "round {round}"
             );
@@ -1522,13 +1537,13 @@ mod tests {
             (ListOpKind::Prepend, &["c", "x"]),
             (ListOpKind::Append, &["a"]),
         ]);
-        assert_eq!(edits.apply(&weaker), vec!["c", "x", "a"]);
+        assert_eq!(edits.apply(weaker.clone()), vec!["c", "x", "a"]);
         let explicit = op(&[
             (ListOpKind::Prepend, &["z"]),
             (ListOpKind::Explicit, &["q", "q"]),
         ]);
-        assert_eq!(explicit.apply(&weaker), vec!["q"]);
+        assert_eq!(explicit.apply(weaker.clone()), vec!["q"]);
         let reorder = op(&[(ListOpKind::Reorder, &["c", "a"])]);
-        assert_eq!(reorder.apply(&weaker), vec!["c", "a", "b"]);
+        assert_eq!(reorder.apply(weaker), vec!["c", "a", "b"]);
     }
 }
