@@ -1644,6 +1644,48 @@ mod tests {
         );
     }
 
+    /// `collection:a:b:includes` is the first property of both `a` and `a:b`: their
+    /// settings are not taken for each other, in either order of asking.
+    #[test]
+    fn instances_sharing_a_first_property_keep_their_own_settings() {
+        scene_stage(
+            "#usda 1.0\ndef \"W\" {\n def RectLight \"L\" {\n  rel collection:a:b:includes = </W>\n }\n}\n",
+            |stage| {
+                let id = stage.prim_id("/W/L").expect("the light");
+                for names in [["a", "a:b"], ["a:b", "a"]] {
+                    let facts = CollectionFacts::for_stage(stage);
+                    for name in names {
+                        let expected: &[&str] = if name == "a:b" { &["/W"] } else { &[] };
+                        assert_eq!(facts.settings(id, name).includes, expected, "{name}");
+                    }
+                }
+            },
+        );
+    }
+
+    /// Forgetting empties the authored collections' answers: a later ask computes the
+    /// same answer again.
+    #[test]
+    fn forgotten_answers_are_computed_again() {
+        scene_stage(
+            "#usda 1.0\ndef \"W\" {\n def RectLight \"L\" {\n  rel collection:lightLink:includes = </W>\n }\n}\n",
+            |stage| {
+                let id = stage.prim_id("/W/L").expect("the light");
+                let facts = CollectionFacts::for_stage(stage);
+                let (query, settings) = (
+                    facts.query(id, "lightLink"),
+                    facts.settings(id, "lightLink"),
+                );
+                assert!(Arc::ptr_eq(&query, &facts.query(id, "lightLink")));
+                facts.forget_cached();
+                let again = facts.query(id, "lightLink");
+                assert!(!Arc::ptr_eq(&query, &again));
+                assert!(!Arc::ptr_eq(&settings, &facts.settings(id, "lightLink")));
+                assert_eq!(query.rules, again.rules);
+            },
+        );
+    }
+
     /// Queries of collections without an expression share one empty expression, and a
     /// query with one shares it with the cache of resolved expressions.
     #[test]
