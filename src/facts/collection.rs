@@ -191,11 +191,12 @@ impl MembershipQuery {
 /// A collection's identity: prim id and instance name.
 type CollectionKey = (usize, String);
 
-/// Answers by an id (a prim's, or a prim definition's address), then by collection
-/// instance name: an id has few collections, so a lookup hashes one integer and compares
-/// a name or two, and builds no key (every light asks for its collections several times).
-/// Hashed with the reader's fast hash: the keys are the stage's own, so there is no
-/// flooding to defend against. Each answer is a slot that one thread fills while any other
+/// Answers of collections nothing authors, by prim definition (its address), then by
+/// collection instance name: a definition has few collections, and the stage few
+/// definitions, so the table stays small; a lookup hashes one integer and compares a name
+/// or two, and builds no key (every light asks for its collections several times). Hashed
+/// with the reader's fast hash: the keys are the stage's own, so there is no flooding to
+/// defend against. Each answer is a slot that one thread fills while any other
 /// asking for it waits: the linking rules walk the collections in the same order on both
 /// threads, and answers computed outside any lock were computed twice, a third of them.
 type Cache<T> = Mutex<HashMap<usize, Vec<(String, Slot<T>)>, BuildHasherDefault<NameHasher>>>;
