@@ -127,8 +127,12 @@ fn main() {
             let Some(rule) = by_id(id) else {
                 panic!("no rule {id}");
             };
-            let (seconds, found) =
-                best_of(repeat, || luxlint::lint::run_rules(&ctx, &[rule], 1).len());
+            let (seconds, found) = best_of(repeat, || {
+                luxlint::lint::run_rules(&ctx, &[rule], 1)
+                    .iter()
+                    .map(Vec::len)
+                    .sum::<usize>()
+            });
             total += seconds;
             println!(
                 "  {id:<26} {:>9.1} ms  ({found} diagnostics)",

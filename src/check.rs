@@ -106,7 +106,7 @@ pub struct Located {
     pub data: Option<crate::lint::Data>,
 }
 
-// The in-place conversion in `check_file_on` needs this (and equal alignment).
+// The in-place conversion in `locate_all` needs this (and equal alignment).
 const _: () = assert!(
     std::mem::size_of::<Located>() <= std::mem::size_of::<Diagnostic>()
         && std::mem::align_of::<Located>() == std::mem::align_of::<Diagnostic>()
@@ -118,11 +118,168 @@ pub struct FileReport {
     /// The path as it was given or discovered.
     pub path: PathBuf,
     pub status: FileStatus,
-    pub diagnostics: Vec<Located>,
+    pub diagnostics: Findings,
     /// Canonical paths of every layer the stage opened (the root first), so a fix to one
     /// of them re-checks exactly the roots that use it.
     pub layers: Vec<PathBuf>,
 }
+
+/// A report's findings in the order reports show them: by file (its path's text), line,
+/// column and rule, ties in the order found, a finding repeated at one place shown once.
+/// They stay in the vectors the rules found them in, turned into their located form
+/// where they are; only their order is sorted. Moving 10^5 findings (200 bytes each)
+/// into one vector, or into sorted order, took fresh memory or a cache miss per finding
+/// on one thread while the other waited.
+#[derive(Clone, Default)]
+pub struct Findings {
+    pieces: Vec<Vec<Located>>,
+    /// Each shown finding's piece and its index there, in order.
+    order: Vec<(u32, u32)>,
+    /// How many shown findings have each severity (by `Severity as usize`): the summary
+    /// and the exit status need only these, not a read of every finding.
+    severities: [usize; 3],
+}
+
+impl Findings {
+    /// `pieces` shown in `order`, which names each finding at most once.
+    fn in_order(pieces: Vec<Vec<Located>>, order: Vec<(u32, u32)>) -> Findings {
+        let mut findings = Findings {
+            pieces,
+            order,
+            severities: [0; 3],
+        };
+        let mut severities = [0; 3];
+        for d in findings.iter() {
+            severities[d.severity as usize] += 1;
+        }
+        findings.severities = severities;
+        findings
+    }
+
+    pub fn len(&self) -> usize {
+        self.order.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.order.is_empty()
+    }
+
+    pub fn iter(&self) -> FindingsIter<'_> {
+        FindingsIter {
+            pieces: &self.pieces,
+            order: self.order.iter(),
+        }
+    }
+
+    /// How many findings have `severity`.
+    pub fn count(&self, severity: Severity) -> usize {
+        self.severities[severity as usize]
+    }
+
+    /// Keeps the findings `keep` accepts, in order. Those it drops are no longer shown;
+    /// their memory is freed with the rest.
+    pub fn retain(&mut self, mut keep: impl FnMut(&Located) -> bool) {
+        let (pieces, severities) = (&self.pieces, &mut self.severities);
+        self.order.retain(|&(piece, index)| {
+            let d = &pieces[piece as usize][index as usize];
+            let kept = keep(d);
+            severities[d.severity as usize] -= usize::from(!kept);
+            kept
+        });
+    }
+}
+
+impl From<Vec<Located>> for Findings {
+    /// Findings shown in the order given.
+    fn from(located: Vec<Located>) -> Findings {
+        let order = (0..located.len() as u32).map(|index| (0, index)).collect();
+        Findings::in_order(vec![located], order)
+    }
+}
+
+impl std::ops::Index<usize> for Findings {
+    type Output = Located;
+
+    fn index(&self, at: usize) -> &Located {
+        let (piece, index) = self.order[at];
+        &self.pieces[piece as usize][index as usize]
+    }
+}
+
+impl std::fmt::Debug for Findings {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
+
+impl Serialize for Findings {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(self.iter())
+    }
+}
+
+impl<'f> IntoIterator for &'f Findings {
+    type Item = &'f Located;
+    type IntoIter = FindingsIter<'f>;
+
+    fn into_iter(self) -> FindingsIter<'f> {
+        self.iter()
+    }
+}
+
+impl IntoIterator for Findings {
+    type Item = Located;
+    type IntoIter = std::vec::IntoIter<Located>;
+
+    /// The findings themselves, in order.
+    fn into_iter(self) -> Self::IntoIter {
+        let mut pieces: Vec<Vec<Option<Located>>> = self
+            .pieces
+            .into_iter()
+            .map(|piece| piece.into_iter().map(Some).collect())
+            .collect();
+        let taken = self
+            .order
+            .iter()
+            .filter_map(|&(piece, index)| pieces[piece as usize][index as usize].take());
+        taken.collect::<Vec<_>>().into_iter()
+    }
+}
+
+/// The findings of a [`Findings`], in order.
+#[derive(Clone)]
+pub struct FindingsIter<'f> {
+    pieces: &'f [Vec<Located>],
+    order: std::slice::Iter<'f, (u32, u32)>,
+}
+
+impl<'f> FindingsIter<'f> {
+    fn at(&self, (piece, index): (u32, u32)) -> &'f Located {
+        &self.pieces[piece as usize][index as usize]
+    }
+}
+
+impl<'f> Iterator for FindingsIter<'f> {
+    type Item = &'f Located;
+
+    fn next(&mut self) -> Option<&'f Located> {
+        let &at = self.order.next()?;
+        Some(self.at(at))
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        self.order.size_hint()
+    }
+}
+
+impl DoubleEndedIterator for FindingsIter<'_> {
+    fn next_back(&mut self) -> Option<Self::Item> {
+        let &at = self.order.next_back()?;
+        Some(self.at(at))
+    }
+}
+
+impl ExactSizeIterator for FindingsIter<'_> {}
 
 /// What to check with.
 #[derive(Clone, Default)]
@@ -335,106 +492,10 @@ fn check_jobs_releasing(jobs: &[Job], release: Release) -> Vec<FileReport> {
     reports
 }
 
-/// Sorts findings by file, line, column and rule, ties in the order found. A stable
-/// sort of the findings themselves takes scratch space for half of them (18 MB for
-/// 10^5); sorting small keys and then moving each finding once takes two keys each.
-fn sort_located(located: &mut [Located]) {
-    // Files and rules are ranked once, and a finding's key read from it once, not at
-    // every comparison (each a cache miss in 10^5 findings). Paths compare as bytes,
-    // which is cheaper than Path's component-wise order.
-    let mut files = RunRanks::new(located.iter().map(|d| d.position.file.as_os_str()));
-    let mut rules = RunRanks::new(located.iter().map(|d| d.rule));
-    // The index fits: 2^32 findings would take hundreds of gigabytes.
-    let mut keys: Vec<([u32; 4], u32)> = located
-        .iter()
-        .enumerate()
-        .map(|(i, d)| {
-            let file = files.rank(d.position.file.as_os_str());
-            let p = &d.position;
-            ([file, p.line, p.column, rules.rank(d.rule)], i as u32)
-        })
-        .collect();
-    // The findings come rule by rule, each rule's in stage order: a merge of those runs
-    // (the standard stable sort) is cheaper than a sort blind to them. The index last keeps
-    // ties in the order found.
-    keys.sort();
-    let mut order: Vec<u32> = keys.into_iter().map(|(_, i)| i).collect();
-    // Position i takes the finding at order[i]: follow each cycle of the permutation,
-    // marking positions done by pointing them at themselves.
-    for start in 0..order.len() {
-        let mut current = start;
-        while order[current] as usize != start {
-            let next = order[current] as usize;
-            located.swap(current, next);
-            order[current] = current as u32;
-            current = next;
-        }
-        order[current] = current as u32;
-    }
-}
-
-/// Ranks values in their sorted order, each run of one value (the same reference) looked
-/// up once: a report's findings share one path per file and one id per rule, in long runs.
-struct RunRanks<'v, T: ?Sized> {
-    sorted: Vec<&'v T>,
-    last: Option<(&'v T, u32)>,
-}
-
-impl<'v, T: Ord + ?Sized> RunRanks<'v, T> {
-    fn new(values: impl Iterator<Item = &'v T>) -> Self {
-        let mut sorted: Vec<&T> = Vec::new();
-        for value in values {
-            if !sorted.last().is_some_and(|&last| std::ptr::eq(last, value)) {
-                sorted.push(value);
-            }
-        }
-        sorted.sort_unstable();
-        sorted.dedup();
-        RunRanks { sorted, last: None }
-    }
-
-    fn rank(&mut self, value: &'v T) -> u32 {
-        match self.last {
-            Some((known, rank)) if std::ptr::eq(known, value) => rank,
-            _ => {
-                let rank = self.sorted.partition_point(|&v| v < value) as u32;
-                self.last = Some((value, rank));
-                rank
-            }
-        }
-    }
-}
-
-/// A spec that several prims share (instances, a class, an asset referenced twice) can
-/// give each of them the same finding: it shows once. `located` is sorted, so equal
-/// findings are neighbours, among those at one position for one rule.
-fn drop_repeated(located: &mut Vec<Located>) {
-    let mut keep = vec![true; located.len()];
-    let mut run_start = 0;
-    for i in 1..located.len() {
-        let (first, this) = (&located[run_start], &located[i]);
-        let same_place = first.rule == this.rule
-            && first.position.line == this.position.line
-            && first.position.column == this.position.column
-            && first.position.file == this.position.file;
-        if !same_place {
-            run_start = i;
-            continue;
-        }
-        keep[i] = !(run_start..i).any(|j| {
-            keep[j]
-                && located[j].position.span == this.position.span
-                && located[j].message == this.message
-        });
-    }
-    let mut keep = keep.into_iter();
-    located.retain(|_| keep.next().unwrap_or(true));
-}
-
 /// A finding in a shared asset shows once (in the first report that has it), not once
 /// per root whose stage uses the asset.
 pub fn dedup_shared(reports: &mut [FileReport]) {
-    // Within one report repeats are gone already (`drop_repeated`).
+    // Within one report repeats are gone already (`shown_once`).
     if reports.len() < 2 {
         return;
     }
@@ -501,7 +562,7 @@ fn check_guarded(
         FileReport {
             path: path.to_path_buf(),
             status: FileStatus::InternalError,
-            diagnostics: vec![d],
+            diagnostics: vec![d].into(),
             layers: vec![canonical(path)],
         }
     })
@@ -594,13 +655,12 @@ fn check_file_releasing(
                     && ctx.lights.is_empty())
         })
         .collect();
-    let (mut diagnostics, suppressions) =
-        if rule_threads > 1 && text_size(&layers) >= BESIDE_THE_RULES {
-            rules_beside_suppressions(&ctx, &rules, rule_threads)
-        } else {
-            let diagnostics = crate::lint::run_rules(&ctx, &rules, rule_threads);
-            (diagnostics, suppress::collect(&stage))
-        };
+    let (mut found, suppressions) = if rule_threads > 1 && text_size(&layers) >= BESIDE_THE_RULES {
+        rules_beside_suppressions(&ctx, &rules, rule_threads)
+    } else {
+        let found = crate::lint::run_rules(&ctx, &rules, rule_threads);
+        (found, suppress::collect(&stage))
+    };
     // A rule may lower its own severity for a finding; the config's word is final.
     let configured: Vec<(&str, Severity)> = rules
         .iter()
@@ -614,7 +674,7 @@ fn check_file_releasing(
         .map(|meta| (meta.id, config.severity(meta.id, meta.severity)))
         .collect();
     if !configured.is_empty() {
-        for d in &mut diagnostics {
+        for d in found.iter_mut().flatten() {
             if let Some(&(_, severity)) = configured.iter().find(|(id, _)| *id == d.rule) {
                 d.severity = severity;
             }
@@ -623,14 +683,19 @@ fn check_file_releasing(
     // The rules' shared facts (emissions, collections) are done with: free them before
     // the findings are located, which is when memory peaks.
     drop(ctx);
-    diagnostics.retain(|d| !ignored_in_its_file(&stage, config, d));
-    let diagnostics = apply_suppressions(&stage, options, suppressions, diagnostics);
+    // Most configs ignore nothing per file: then no finding is looked at.
+    if !config.per_file_ignores.is_empty() {
+        for piece in &mut found {
+            piece.retain(|d| !ignored_in_its_file(&stage, config, d));
+        }
+    }
+    let found = apply_suppressions(&stage, options, suppressions, found);
     let shown_paths: Vec<Arc<Path>> = layers
         .layers
         .iter()
         .map(|l| crate::lint::display_path(&l.path).into())
         .collect();
-    let mut located: Vec<Located> = std::thread::scope(|scope| {
+    let located = std::thread::scope(|scope| {
         // Locating needs the layers' text only: a large stage's prims are freed beside it
         // (a thread per small file would cost more than it saves).
         if release == Release::AtExit {
@@ -640,10 +705,8 @@ fn check_file_releasing(
         } else {
             scope.spawn(move || drop(stage));
         }
-        locate_all(&layers, root, &shown_paths, diagnostics, rule_threads)
+        locate_all(&layers, root, &shown_paths, found, rule_threads)
     });
-    sort_located(&mut located);
-    drop_repeated(&mut located);
     let root_path = layers.get(root).path.clone();
     let mut layer_paths = vec![root_path.clone()];
     layer_paths.extend(
@@ -676,11 +739,11 @@ fn rules_beside_suppressions(
     ctx: &Context,
     rules: &[&dyn Rule],
     rule_threads: usize,
-) -> (Vec<Diagnostic>, Vec<suppress::Suppression>) {
+) -> (Vec<Vec<Diagnostic>>, Vec<suppress::Suppression>) {
     std::thread::scope(|scope| {
         let search =
             std::thread::Builder::new().spawn_scoped(scope, || suppress::collect(ctx.stage));
-        let diagnostics = crate::lint::run_rules(ctx, rules, rule_threads);
+        let found = crate::lint::run_rules(ctx, rules, rule_threads);
         let suppressions = match search {
             Ok(search) => search
                 .join()
@@ -688,7 +751,7 @@ fn rules_beside_suppressions(
             // No thread to be had: the search runs here, after the rules.
             Err(_) => suppress::collect(ctx.stage),
         };
-        (diagnostics, suppressions)
+        (found, suppressions)
     })
 }
 
@@ -718,11 +781,6 @@ fn ignored_in_its_file(stage: &Stage, config: &Config, d: &Diagnostic) -> bool {
     let Some(layer) = d.layer else {
         return false;
     };
-    // Most configs ignore nothing per file: then no rule's category is looked up (a
-    // search of the registry per finding).
-    if config.per_file_ignores.is_empty() {
-        return false;
-    }
     let category = rule_meta(d.rule).map_or(Category::Composition, |m| m.category);
     config.ignored_in(d.rule, category, &stage.layers.get(layer).path)
 }
@@ -784,7 +842,7 @@ fn unloadable_report(path: &Path, error: LoadError, config: &Config) -> FileRepo
     FileReport {
         path: path.to_path_buf(),
         status,
-        diagnostics: if reported { vec![diagnostic] } else { vec![] },
+        diagnostics: if reported { vec![diagnostic] } else { vec![] }.into(),
         layers: vec![canonical_path],
     }
 }
@@ -793,13 +851,13 @@ fn apply_suppressions(
     stage: &Stage,
     options: &Options,
     mut suppressions: Vec<suppress::Suppression>,
-    mut kept: Vec<Diagnostic>,
-) -> Vec<Diagnostic> {
+    mut kept: Vec<Vec<Diagnostic>>,
+) -> Vec<Vec<Diagnostic>> {
     let config = &options.config;
     if suppressions.is_empty() {
         return kept;
     }
-    kept.retain(|d| {
+    let silenced = |d: &Diagnostic, suppressions: &mut [suppress::Suppression]| {
         let line = d.layer.map(|l| {
             let loaded = stage.layers.get(l);
             loaded
@@ -809,15 +867,19 @@ fn apply_suppressions(
         });
         // Every suppression that covers the diagnostic counts as used, not just the first.
         let mut silenced = false;
-        for s in &mut suppressions {
+        for s in suppressions.iter_mut() {
             silenced |= s.silences(d.rule, d.layer, line, d.prim.as_deref());
         }
-        !silenced
-    });
+        silenced
+    };
+    for piece in &mut kept {
+        piece.retain(|d| !silenced(d, &mut suppressions));
+    }
     let meta = crate::rules::unused_suppression::META;
     if !config.selected(meta.id, meta.category) {
         return kept;
     }
+    let mut unused_suppressions = Vec::new();
     let known =
         |id: &str| rule_meta(id).is_some() || options.extra_rules.iter().any(|r| r.meta().id == id);
     for s in &suppressions {
@@ -879,8 +941,9 @@ fn apply_suppressions(
         let mut d = Diagnostic::new(meta, message, s.layer, s.span).help(help);
         d.severity = config.severity(meta.id, meta.severity);
         d.prim = prim;
-        kept.push(d);
+        unused_suppressions.push(d);
     }
+    kept.push(unused_suppressions);
     kept
 }
 
@@ -912,68 +975,165 @@ fn closest_rule(id: &str) -> Option<&'static str> {
         .map(|(_, known)| known)
 }
 
-/// Findings whose positions one task finds when a large report is located on several
-/// threads.
+/// Findings one locating task takes at least (whole pieces of them) when a large report
+/// is located on several threads.
 const LOCATED_TOGETHER: usize = 4096;
 
-/// Every diagnostic with its file positions, in order. The line lookups of 10^5 findings
-/// in a large layer (each a cache miss in a big line index: 0.2 s on one thread for a
-/// 100 MB layer), its labels' and its fix's too, run on `threads` threads; the findings
-/// are then turned into their located form in place, on this thread, so no second vector
-/// of them is ever held.
+/// Every finding with its file positions, in the order reports show them. The pieces the
+/// rules found them in are taken by tasks of about [`LOCATED_TOGETHER`] findings on
+/// `threads` threads; each task turns its findings into their located form in place
+/// (the line lookups of 10^5 findings in a large layer are a cache miss each) and makes
+/// their sort keys. The keys' two halves are sorted on two threads and merged; the
+/// findings themselves are never moved.
 fn locate_all(
     layers: &LayerSet,
     root: LayerId,
     shown_paths: &[Arc<Path>],
-    diagnostics: Vec<Diagnostic>,
+    pieces: Vec<Vec<Diagnostic>>,
     threads: usize,
-) -> Vec<Located> {
-    if threads == 1 || diagnostics.len() <= LOCATED_TOGETHER {
-        return diagnostics
-            .into_iter()
-            .map(|d| locate(layers, root, shown_paths, d, None))
-            .collect();
-    }
-    let tasks: Vec<&[Diagnostic]> = diagnostics.chunks(LOCATED_TOGETHER).collect();
-    let found = crate::lint::map_in_parallel(&tasks, threads, |task| {
-        task.iter()
-            .map(|d| Found::of(layers, root, shown_paths, d))
-            .collect::<Vec<_>>()
-    });
-    let mut found = found.into_iter().flatten();
-    diagnostics
-        .into_iter()
-        .map(|d| locate(layers, root, shown_paths, d, found.next()))
-        .collect()
-}
-
-/// What locating a diagnostic looks up in its layers: its position, its labels', and its
-/// fix's edits' with the text each replaces. Found on the locating threads, it leaves
-/// only moves for the thread that turns the findings into their located form (the
-/// edits of 10^4 redundant-fallback fixes were most of that thread's work). Slices, not
-/// vectors: 10^5 of these are held at once.
-struct Found {
-    position: Position,
-    labels: Box<[Position]>,
-    edits: Box<[(Position, String)]>,
-}
-
-impl Found {
-    fn of(layers: &LayerSet, root: LayerId, shown_paths: &[Arc<Path>], d: &Diagnostic) -> Found {
-        Found {
-            position: main_position(layers, root, shown_paths, d),
-            labels: d
-                .labels
-                .iter()
-                .map(|l| place(layers, shown_paths, l.layer, l.span))
-                .collect(),
-            edits: d
-                .fix
-                .iter()
-                .flat_map(|f| &f.edits)
-                .map(|e| edit_place(layers, shown_paths, e.layer, e.span))
-                .collect(),
+) -> Findings {
+    let total: usize = pieces.iter().map(Vec::len).sum();
+    let threads = if total <= LOCATED_TOGETHER {
+        1
+    } else {
+        threads
+    };
+    let files = FileRanks::new(layers, root, shown_paths);
+    // Consecutive pieces, with the number of the first, each group a task's.
+    let mut tasks: Vec<(u32, std::sync::Mutex<Vec<Vec<Diagnostic>>>)> = Vec::new();
+    let (mut group, mut first, mut size) = (Vec::new(), 0, 0);
+    for (number, piece) in pieces.into_iter().enumerate() {
+        size += piece.len();
+        group.push(piece);
+        if size >= LOCATED_TOGETHER {
+            tasks.push((first, std::mem::take(&mut group).into()));
+            (first, size) = (number as u32 + 1, 0);
         }
+    }
+    if !group.is_empty() {
+        tasks.push((first, group.into()));
+    }
+    let done = crate::lint::map_in_parallel(&tasks, threads, |(first, group)| {
+        let group = group
+            .lock()
+            .map_or_else(|_| Vec::new(), |mut g| std::mem::take(&mut *g));
+        let mut keys = Vec::with_capacity(group.iter().map(Vec::len).sum());
+        let located: Vec<Vec<Located>> = (*first..)
+            .zip(group)
+            .map(|(piece, found)| {
+                let mut index = 0;
+                // Into the piece's own memory: `Located` fits where a `Diagnostic` was.
+                found
+                    .into_iter()
+                    .map(|d| {
+                        let file = files.rank(d.layer);
+                        let located = locate(layers, root, shown_paths, d);
+                        let p = &located.position;
+                        keys.push(SortKey {
+                            at: [file, p.line, p.column],
+                            rule: located.rule,
+                            found: (piece, index),
+                        });
+                        index += 1;
+                        located
+                    })
+                    .collect()
+            })
+            .collect();
+        (located, keys)
+    });
+    let mut keys = Vec::with_capacity(total);
+    let mut located = Vec::with_capacity(done.iter().map(|(l, _)| l.len()).sum());
+    for (pieces, task_keys) in done {
+        located.extend(pieces);
+        keys.extend(task_keys);
+    }
+    sort_on(&mut keys, threads);
+    let order = shown_once(&located, &keys);
+    Findings::in_order(located, order)
+}
+
+/// Where a finding sorts: its file's rank, line and column, its rule, and where it was
+/// found (its piece and its index there), which keeps ties in the order found.
+#[derive(PartialEq, Eq, PartialOrd, Ord)]
+struct SortKey {
+    at: [u32; 3],
+    rule: &'static str,
+    found: (u32, u32),
+}
+
+/// Sorts `keys`, on two threads when `threads` allows: each half, then the two merged
+/// (the standard stable sort finds the two sorted runs and merges them). Keys are
+/// distinct, so the order is the same on any number of threads.
+fn sort_on(keys: &mut [SortKey], threads: usize) {
+    if threads < 2 {
+        keys.sort();
+        return;
+    }
+    let (left, right) = keys.split_at_mut(keys.len() / 2);
+    let halves = [std::sync::Mutex::new(left), std::sync::Mutex::new(right)];
+    crate::lint::map_in_parallel(&halves, 2, |half| {
+        if let Ok(mut half) = half.lock() {
+            half.sort();
+        }
+    });
+    keys.sort();
+}
+
+/// The sorted findings' places, each finding at one place with one rule shown once: a
+/// spec that several prims share (instances, a class, an asset referenced twice) can give
+/// each of them the same finding. Equal findings have neighbouring keys, so only those
+/// are read.
+fn shown_once(located: &[Vec<Located>], keys: &[SortKey]) -> Vec<(u32, u32)> {
+    let at = |(piece, index): (u32, u32)| &located[piece as usize][index as usize];
+    let mut order: Vec<(u32, u32)> = Vec::with_capacity(keys.len());
+    // Where the run of keys at this place and rule starts in `order`.
+    let mut run_start = 0;
+    for (i, key) in keys.iter().enumerate() {
+        let same_place = i > 0 && keys[i - 1].at == key.at && keys[i - 1].rule == key.rule;
+        if !same_place {
+            run_start = order.len();
+        } else {
+            let this = at(key.found);
+            let repeated = order[run_start..].iter().any(|&shown| {
+                let shown = at(shown);
+                shown.position.span == this.position.span && shown.message == this.message
+            });
+            if repeated {
+                continue;
+            }
+        }
+        order.push(key.found);
+    }
+    order
+}
+
+/// The rank of each layer's path as reports show it, among them all and the root's
+/// report path (which file-level findings show): findings sort by their path's text.
+struct FileRanks {
+    layers: Vec<u32>,
+    root_file: u32,
+}
+
+impl FileRanks {
+    fn new(layers: &LayerSet, root: LayerId, shown_paths: &[Arc<Path>]) -> FileRanks {
+        let root_file = report_path(&layers.get(root).path);
+        let mut sorted: Vec<&std::ffi::OsStr> = shown_paths
+            .iter()
+            .map(|p| p.as_os_str())
+            .chain([root_file.as_os_str()])
+            .collect();
+        sorted.sort_unstable();
+        sorted.dedup();
+        let rank = |path: &std::ffi::OsStr| sorted.partition_point(|&p| p < path) as u32;
+        FileRanks {
+            layers: shown_paths.iter().map(|p| rank(p.as_os_str())).collect(),
+            root_file: rank(root_file.as_os_str()),
+        }
+    }
+
+    fn rank(&self, layer: Option<LayerId>) -> u32 {
+        layer.map_or(self.root_file, |layer| self.layers[layer.0 as usize])
     }
 }
 
@@ -1017,24 +1177,9 @@ fn edit_place(
 }
 
 /// The diagnostic with file positions; `shown_paths` holds each layer's path as reports
-/// show it, by layer id, and `found` what [`Found::of`] gives when that is known already.
-fn locate(
-    layers: &LayerSet,
-    root: LayerId,
-    shown_paths: &[Arc<Path>],
-    d: Diagnostic,
-    found: Option<Found>,
-) -> Located {
-    let found = found.unwrap_or_else(|| Found {
-        position: main_position(layers, root, shown_paths, &d),
-        labels: Box::default(),
-        edits: Box::default(),
-    });
-    // Whatever was not found yet (all of it, on one thread) is looked up here.
-    let (mut labels, mut edits) = (
-        found.labels.into_vec().into_iter(),
-        found.edits.into_vec().into_iter(),
-    );
+/// show it, by layer id.
+fn locate(layers: &LayerSet, root: LayerId, shown_paths: &[Arc<Path>], d: Diagnostic) -> Located {
+    let position = main_position(layers, root, shown_paths, &d);
     let fix = d
         .fix
         .map(|f: Box<Fix>| LocatedFix {
@@ -1044,9 +1189,7 @@ fn locate(
                 .edits
                 .into_iter()
                 .map(|e| {
-                    let (position, original) = edits
-                        .next()
-                        .unwrap_or_else(|| edit_place(layers, shown_paths, e.layer, e.span));
+                    let (position, original) = edit_place(layers, shown_paths, e.layer, e.span);
                     LocatedEdit {
                         position,
                         original,
@@ -1060,16 +1203,14 @@ fn locate(
         rule: d.rule,
         severity: d.severity,
         message: d.message.into(),
-        position: found.position,
+        position,
         prim: d.prim.map(String::into_boxed_str),
         property: d.property.map(String::into_boxed_str),
         labels: d
             .labels
             .into_iter()
             .map(|l| LocatedLabel {
-                position: labels
-                    .next()
-                    .unwrap_or_else(|| place(layers, shown_paths, l.layer, l.span)),
+                position: place(layers, shown_paths, l.layer, l.span),
                 message: l.message,
             })
             .collect(),
@@ -1090,101 +1231,113 @@ mod tests {
         assert_eq!(closest_rule("completely-different"), None);
     }
 
+    /// Findings in many pieces (empty ones too, from rules out of sorted order, with ties
+    /// at one place, repeats, labels, fixes and findings about the whole root file), in
+    /// two layers of multi-byte text, come out of `locate_all` on 1, 2 and 3 threads as
+    /// each one located alone, then stably sorted by file text, line, column and rule,
+    /// every repeat of a finding after its first dropped.
     #[test]
-    fn findings_sort_by_file_and_position_keeping_ties_in_found_order() {
-        let meta = crate::rules::syntax_error::META;
-        let shared: Arc<Path> = Path::new("b.usda").into();
-        let at = |file: &Arc<Path>, line: u32, tag: usize| {
-            let mut d = file_level(meta, format!("{tag}"), Path::new("x"));
-            d.position.file = file.clone();
-            d.position.line = line;
-            d
-        };
-        let other: Arc<Path> = Path::new("a.usda").into();
-        // Every permutation shape: fixed points, a 2-cycle, a long cycle, ties.
-        let lines = [3, 1, 3, 2, 1, 5, 3, 4, 1, 2];
-        let mut located: Vec<Located> = lines
-            .iter()
-            .enumerate()
-            .map(|(tag, &line)| at(if tag == 7 { &other } else { &shared }, line, tag))
-            .collect();
-        let places = |located: &[Located]| -> Vec<(String, u32, String)> {
-            located
-                .iter()
-                .map(|d| {
-                    let file = d.position.file.display().to_string();
-                    (file, d.position.line, d.message.to_string())
-                })
-                .collect()
-        };
-        let mut expected = places(&located);
-        expected.sort_by(|a, b| (&a.0, a.1).cmp(&(&b.0, b.1)));
-        sort_located(&mut located);
-        assert_eq!(places(&located), expected);
-    }
-
-    #[test]
-    fn findings_at_one_place_sort_by_rule_and_files_by_their_path_text() {
-        let meta = crate::rules::syntax_error::META;
-        // Two `Arc`s of one path are one file; the files are found in reverse order.
-        let file = |name: &str| -> Arc<Path> { Path::new(name).into() };
-        let (x1, x2, y, z) = (
-            file("x.usda"),
-            file("x.usda"),
-            file("y.usda"),
-            file("z.usda"),
+    fn findings_located_in_pieces_are_sorted_and_shown_once() {
+        let line = |n: usize| format!("# line {n} \u{e9}t\u{e9} {}\n", "x".repeat(n % 7));
+        let text = |lines: usize| (0..lines).map(line).collect::<String>();
+        let root_text = format!("#usda 1.0\n(\n    subLayers = [@a.usda@]\n)\n{}", text(900));
+        let scene = crate::test_scene::Scene::new(
+            "located-pieces",
+            &[("root.usda", &root_text), ("a.usda", &text(700))],
         );
-        let found = [
-            (&x1, 2, "b-rule"),
-            (&z, 1, "a-rule"),
-            (&y, 1, "a-rule"),
-            (&x2, 2, "a-rule"),
-            (&x1, 1, "c-rule"),
-        ];
-        let mut located: Vec<Located> = found
+        let (layers, root) = scene.load();
+        let shown_paths: Vec<Arc<Path>> = layers
+            .layers
             .iter()
-            .map(|&(file, line, rule)| {
-                let mut d = file_level(meta, String::new(), Path::new("x"));
-                d.position.file = file.clone();
-                d.position.line = line;
-                d.rule = rule;
-                d
-            })
+            .map(|l| crate::lint::display_path(&l.path).into())
             .collect();
-        sort_located(&mut located);
-        let order: Vec<(String, u32, &str)> = located
+        let rules = ["b-rule", "a-rule", "c-rule"];
+        let mut state = 7u32;
+        let mut next = |below: usize| {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (state >> 8) as usize % below
+        };
+        let mut pieces: Vec<Vec<Diagnostic>> = vec![Vec::new()];
+        for n in 0..3 * LOCATED_TOGETHER + 100 {
+            if next(50) == 0 {
+                pieces.push(Vec::new());
+            }
+            let layer = LayerId(next(layers.layers.len()) as u32);
+            let len = layers.get(layer).text.len();
+            let start = next(len / 64) * 64;
+            let span = Span::new(start, (start + next(90)).min(len));
+            // Every tenth finding repeats the last one's message (and often its place).
+            let message = format!("finding {}", n - usize::from(n % 10 == 9));
+            let last_span = pieces.last().and_then(|p| p.last()).map(|d| d.span);
+            let piece = pieces.last_mut().unwrap();
+            piece.push(Diagnostic {
+                rule: rules[(n / 1000) % rules.len()],
+                severity: [Severity::Warning, Severity::Error][n % 2],
+                message,
+                layer: (n % 997 != 0).then_some(layer),
+                span: match last_span {
+                    Some(last) if n % 10 == 9 && n % 20 != 19 => last,
+                    _ => span,
+                },
+                prim: (n % 3 == 0).then(|| format!("/P{n}")),
+                property: None,
+                labels: (0..n % 3)
+                    .map(|k| crate::lint::Label {
+                        layer,
+                        span: Span::new(k * 10, k * 10 + 4),
+                        message: format!("label {k}"),
+                    })
+                    .collect(),
+                help: None,
+                fix: (n % 5 == 0).then(|| {
+                    Box::new(Fix {
+                        applicability: FixAvailability::Safe,
+                        message: "fix".into(),
+                        edits: vec![crate::lint::Edit {
+                            layer,
+                            span,
+                            replacement: String::new(),
+                        }],
+                    })
+                }),
+                data: None,
+            });
+        }
+        pieces.push(Vec::new());
+        let mut expected: Vec<Located> = pieces
             .iter()
-            .map(|d| {
-                (
-                    d.position.file.display().to_string(),
-                    d.position.line,
-                    d.rule,
-                )
-            })
+            .flatten()
+            .map(|d| locate(&layers, root, &shown_paths, d.clone()))
             .collect();
-        let expected = [
-            ("x.usda", 1, "c-rule"),
-            ("x.usda", 2, "a-rule"),
-            ("x.usda", 2, "b-rule"),
-            ("y.usda", 1, "a-rule"),
-            ("z.usda", 1, "a-rule"),
-        ];
-        assert_eq!(order, expected.map(|(f, l, r)| (f.to_string(), l, r)));
-        // Many files, found in descending order.
-        let names = ["z", "y", "x", "w", "v", "u"];
-        let mut located: Vec<Located> = names
-            .iter()
-            .map(|name| {
-                let mut d = file_level(meta, String::new(), Path::new("x"));
-                d.position.file = file(name);
-                d
-            })
-            .collect();
-        sort_located(&mut located);
-        let files: Vec<String> = located
-            .iter()
-            .map(|d| d.position.file.display().to_string())
-            .collect();
-        assert_eq!(files, ["u", "v", "w", "x", "y", "z"]);
+        expected.sort_by(|a, b| {
+            let at = |d: &Located| {
+                let p = &d.position;
+                (p.file.as_os_str().to_owned(), p.line, p.column, d.rule)
+            };
+            at(a).cmp(&at(b))
+        });
+        let mut seen = HashSet::new();
+        expected.retain(|d| {
+            let p = &d.position;
+            seen.insert((
+                p.file.clone(),
+                p.line,
+                p.column,
+                d.rule,
+                p.span,
+                d.message.clone(),
+            ))
+        });
+        assert!(
+            expected.len() < 3 * LOCATED_TOGETHER + 50,
+            "repeats are dropped"
+        );
+        let expected = format!("{expected:#?}");
+        for threads in [1, 2, 3] {
+            let found = locate_all(&layers, root, &shown_paths, pieces.clone(), threads);
+            assert!(format!("{found:#?}") == expected, "{threads} threads");
+            let errors = found.iter().filter(|d| d.severity == Severity::Error);
+            assert_eq!(found.count(Severity::Error), errors.count());
+        }
     }
 }

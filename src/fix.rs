@@ -513,7 +513,7 @@ mod tests {
         FileReport {
             path: file.to_path_buf(),
             status: FileStatus::Ok,
-            diagnostics,
+            diagnostics: diagnostics.into(),
             layers: vec![canonical(file)],
         }
     }

@@ -357,7 +357,9 @@ fn check_command(args: &[String]) -> ExitCode {
     io_error |= reports.iter().any(|r| r.status.is_failure());
     let failing = reports.iter().zip(&option_of).any(|(r, &i)| {
         let fail_on = options[i].config.fail_on.unwrap_or(Severity::Error);
-        r.diagnostics.iter().any(|d| d.severity >= fail_on)
+        [Severity::Info, Severity::Warning, Severity::Error]
+            .into_iter()
+            .any(|s| s >= fail_on && r.diagnostics.count(s) > 0)
     });
     // The process ends next: freeing 10^5 findings one by one kept a large check's
     // answer waiting a quarter of a second, and the system takes the memory back at once.

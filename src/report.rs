@@ -48,13 +48,7 @@ pub struct Summary {
 
 /// Counts the files and the diagnostics at each severity.
 pub fn summary(reports: &[FileReport]) -> Summary {
-    let count = |s| {
-        reports
-            .iter()
-            .flat_map(|r| &r.diagnostics)
-            .filter(|d| d.severity == s)
-            .count()
-    };
+    let count = |s| reports.iter().map(|r| r.diagnostics.count(s)).sum();
     Summary {
         files: reports.len(),
         errors: count(Severity::Error),

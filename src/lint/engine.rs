@@ -244,10 +244,13 @@ fn chunks(len: usize, size: usize) -> impl Iterator<Item = Range<usize>> {
         .map(move |start| start..len.min(start + size))
 }
 
-/// Runs `rules` on `ctx` over up to `threads` threads. The findings come in one vector,
-/// rule by rule in the order of `rules`, each rule's in the order a single thread finds
-/// them (per-prim and per-light rules: prim by prim in stage order).
-pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Diagnostic> {
+/// Runs `rules` on `ctx` over up to `threads` threads. The findings come in pieces (each
+/// a task's findings of one rule), rule by rule in the order of `rules`, each rule's in
+/// the order a single thread finds them (per-prim and per-light rules: prim by prim in
+/// stage order): the pieces one after another are the findings in the order found. They
+/// are not moved into one vector: 10^5 findings are 40 MB, a fresh vector of which cost
+/// more than all the steps after the rules that read the pieces where they are.
+pub fn run_rules(ctx: &Context, rules: &[&dyn Rule], threads: usize) -> Vec<Vec<Diagnostic>> {
     run_rules_in_chunks(ctx, rules, threads, PRIMS_PER_CHUNK)
 }
 
@@ -257,7 +260,7 @@ fn run_rules_in_chunks(
     rules: &[&dyn Rule],
     threads: usize,
     prims_per_chunk: usize,
-) -> Vec<Diagnostic> {
+) -> Vec<Vec<Diagnostic>> {
     let walked_by = |needs: Needs| -> Vec<&dyn Rule> {
         let walked = rules.iter().copied().filter(|r| r.meta().needs == needs);
         walked.collect()
@@ -280,7 +283,7 @@ fn run_rules_in_chunks(
         tasks.extend(chunks(ctx.lights.len(), LIGHTS_PER_CHUNK).map(Task::Lights));
     }
     let stage_tasks_done = AtomicUsize::new(0);
-    // Growth by doubling leaves up to half unused until the findings are merged.
+    // Growth by doubling leaves up to half unused, and the pieces are held to the end.
     let shrunk = |mut found: Vec<Vec<Diagnostic>>| {
         found.iter_mut().for_each(Vec::shrink_to_fit);
         found
@@ -344,13 +347,8 @@ fn run_rules_in_chunks(
             _ => pieces.extend(stage_found.next()),
         }
     }
-    // Sized once and filled piece by piece, each freed as it is moved: 10^5 findings
-    // are never held twice over in vectors grown by doubling.
-    let mut all = Vec::with_capacity(pieces.iter().map(Vec::len).sum());
-    for mut piece in pieces {
-        all.append(&mut piece);
-    }
-    all
+    pieces.retain(|piece| !piece.is_empty());
+    pieces
 }
 
 /// The stack of a worker thread (and of the CLI's command). Composing and checking walk
@@ -488,6 +486,7 @@ mod tests {
         let findings = |prims_per_chunk| -> Vec<String> {
             run_rules_in_chunks(&ctx, &rules, 1, prims_per_chunk)
                 .iter()
+                .flatten()
                 .map(|finding| format!("{finding:?}"))
                 .collect()
         };
