@@ -141,21 +141,6 @@ pub struct Findings {
 }
 
 impl Findings {
-    /// `pieces` shown in `order`, which names each finding at most once.
-    fn in_order(pieces: Vec<Vec<Located>>, order: Vec<(u32, u32)>) -> Findings {
-        let mut findings = Findings {
-            pieces,
-            order,
-            severities: [0; 3],
-        };
-        let mut severities = [0; 3];
-        for d in findings.iter() {
-            severities[d.severity as usize] += 1;
-        }
-        findings.severities = severities;
-        findings
-    }
-
     pub fn len(&self) -> usize {
         self.order.len()
     }
@@ -192,8 +177,15 @@ impl Findings {
 impl From<Vec<Located>> for Findings {
     /// Findings shown in the order given.
     fn from(located: Vec<Located>) -> Findings {
-        let order = (0..located.len() as u32).map(|index| (0, index)).collect();
-        Findings::in_order(vec![located], order)
+        let mut severities = [0; 3];
+        for d in &located {
+            severities[d.severity as usize] += 1;
+        }
+        Findings {
+            order: (0..located.len() as u32).map(|index| (0, index)).collect(),
+            pieces: vec![located],
+            severities,
+        }
     }
 }
 
@@ -1033,6 +1025,7 @@ fn locate_all(
                             at: [file, p.line, p.column],
                             rule: located.rule,
                             found: (piece, index),
+                            severity: located.severity,
                         });
                         index += 1;
                         located
@@ -1049,8 +1042,12 @@ fn locate_all(
         keys.extend(task_keys);
     }
     sort_on(&mut keys, threads);
-    let order = shown_once(&located, &keys);
-    Findings::in_order(located, order)
+    let (order, severities) = shown_once(&located, &keys);
+    Findings {
+        pieces: located,
+        order,
+        severities,
+    }
 }
 
 /// Where a finding sorts: its file's rank, line and column, its rule, and where it was
@@ -1060,6 +1057,9 @@ struct SortKey {
     at: [u32; 3],
     rule: &'static str,
     found: (u32, u32),
+    /// Never compared (`found` differs between any two keys): the finding's severity,
+    /// kept in the key's padding so the shown findings are counted without a read of each.
+    severity: Severity,
 }
 
 /// Sorts `keys`, on two threads when `threads` allows: each half, then the two merged
@@ -1083,10 +1083,11 @@ fn sort_on(keys: &mut [SortKey], threads: usize) {
 /// The sorted findings' places, each finding at one place with one rule shown once: a
 /// spec that several prims share (instances, a class, an asset referenced twice) can give
 /// each of them the same finding. Equal findings have neighbouring keys, so only those
-/// are read.
-fn shown_once(located: &[Vec<Located>], keys: &[SortKey]) -> Vec<(u32, u32)> {
+/// are read. With the places, how many of each severity are shown.
+fn shown_once(located: &[Vec<Located>], keys: &[SortKey]) -> (Vec<(u32, u32)>, [usize; 3]) {
     let at = |(piece, index): (u32, u32)| &located[piece as usize][index as usize];
     let mut order: Vec<(u32, u32)> = Vec::with_capacity(keys.len());
+    let mut severities = [0; 3];
     // Where the run of keys at this place and rule starts in `order`.
     let mut run_start = 0;
     for (i, key) in keys.iter().enumerate() {
@@ -1104,8 +1105,9 @@ fn shown_once(located: &[Vec<Located>], keys: &[SortKey]) -> Vec<(u32, u32)> {
             }
         }
         order.push(key.found);
+        severities[key.severity as usize] += 1;
     }
-    order
+    (order, severities)
 }
 
 /// The rank of each layer's path as reports show it, among them all and the root's
