@@ -294,19 +294,22 @@ pub fn sample_times(stage: &Stage<'_>, prim: &Prim<'_>, name: &str) -> Vec<f64> 
     if !sampled {
         return Vec::new();
     }
-    let property = stage.property(prim, name);
-    let specs = AttributeSpecs {
-        prim,
-        property: property.as_ref(),
-    };
-    let Some(spec) = specs.iter().find(|s| s.answers_numeric_times()) else {
-        return Vec::new();
-    };
-    spec.samples
-        .unwrap_or_default()
-        .iter()
-        .map(|s| stage_time(spec.offset, s.time))
-        .collect()
+    let mut times = Vec::new();
+    extend_sample_times(&mut times, prim, stage.property(prim, name).as_ref());
+    times
+}
+
+/// Appends [`sample_times`] of an attribute already resolved (None: nothing authored).
+fn extend_sample_times(
+    times: &mut Vec<f64>,
+    prim: &Prim<'_>,
+    property: Option<&ResolvedProperty<'_>>,
+) {
+    let specs = AttributeSpecs { prim, property };
+    if let Some(spec) = specs.iter().find(|s| s.answers_numeric_times()) {
+        let samples = spec.samples.unwrap_or_default().iter();
+        times.extend(samples.map(|s| stage_time(spec.offset, s.time)));
+    }
 }
 
 /// Spec time to stage time.
@@ -1172,13 +1175,21 @@ fn authors_time_samples(prim: &Prim<'_>) -> bool {
 }
 
 /// The union of the stage times of every sample that feeds light `id`'s emission (its
-/// `family` decides the size attributes), sorted, without duplicates.
-pub fn evaluation_times(stage: &Stage<'_>, id: usize, family: Family) -> Vec<f64> {
+/// `family` decides the size attributes; `specs` are its gathered input specs), sorted,
+/// without duplicates. The inputs' times come from the gathered specs: looked up name by
+/// name, each scanned the light's properties again.
+fn evaluation_times(
+    stage: &Stage<'_>,
+    id: usize,
+    family: Family,
+    specs: &InputSpecs<'_>,
+) -> Vec<f64> {
     let prim = &stage.prims[id];
     let mut times = Vec::new();
     if authors_time_samples(prim) {
         for name in EMISSION_ATTRIBUTES.iter().chain(family.size_attributes()) {
-            times.extend(sample_times(stage, prim, name));
+            let read = read_position(name).and_then(|at| specs.0[at].as_ref());
+            extend_sample_times(&mut times, prim, read);
         }
     }
     times.extend_from_slice(stage.transform_sample_times(id));
@@ -1309,7 +1320,7 @@ pub fn evaluations(
     let specs = InputSpecs::of(prim);
     std::iter::once(Time::Default)
         .chain(
-            evaluation_times(stage, id, family)
+            evaluation_times(stage, id, family, &specs)
                 .into_iter()
                 .map(Time::At),
         )
@@ -1374,6 +1385,42 @@ mod tests {
         ] {
             assert_eq!(read_position(other), None, "{other}");
         }
+    }
+
+    /// The evaluation times read from the gathered specs are the union of every input's
+    /// [`sample_times`] looked up by name: a sublayer's offset maps its samples, a
+    /// stronger default hides weaker samples, a stronger relationship hides a weaker
+    /// attribute's, and an input of another family adds nothing.
+    #[test]
+    fn evaluation_times_from_gathered_specs_are_those_looked_up() {
+        let scene = Scene::new(
+            "evaluation-times",
+            &[
+                (
+                    "anim.usda",
+                    "#usda 1.0\ndef RectLight \"L\" {\n float inputs:intensity.timeSamples = { 0: 1, 10: 2 }\n float inputs:exposure.timeSamples = { 1: 0, 2: 1 }\n float inputs:width.timeSamples = { 5: 1 }\n float inputs:colorTemperature.timeSamples = { 4: 6500 }\n float inputs:radius.timeSamples = { 9: 1 }\n}\n",
+                ),
+                (
+                    "root.usda",
+                    "#usda 1.0\n(\n subLayers = [@./anim.usda@ (offset = 100; scale = 2)]\n)\nover \"L\" {\n float inputs:exposure = 0\n rel inputs:colorTemperature\n float inputs:height.timeSamples = { 7: 3 }\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let id = stage.prim_id("/L").unwrap();
+        let prim = &stage.prims[id];
+        let names = EMISSION_ATTRIBUTES
+            .iter()
+            .chain(Family::Rect.size_attributes());
+        let mut looked_up: Vec<f64> = names
+            .flat_map(|name| sample_times(&stage, prim, name))
+            .collect();
+        looked_up.sort_by(f64::total_cmp);
+        looked_up.dedup();
+        assert_eq!(looked_up, [7.0, 100.0, 110.0, 120.0]);
+        let gathered = evaluation_times(&stage, id, Family::Rect, &InputSpecs::of(prim));
+        assert_eq!(gathered, looked_up);
     }
 
     /// A prim of a type this build does not know, defined as a SphereLight through
