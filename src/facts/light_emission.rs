@@ -1090,6 +1090,16 @@ fn read_inputs<'a>(
     }
 }
 
+/// Computes the stage's shared transform facts that light `id`'s evaluations read (its
+/// default-time world transform and its transform's sample times), whose definition is
+/// `definition`. A group of lights asks for these before any of them is evaluated, so the
+/// transform code and the emission code do not evict each other from the instruction
+/// cache at every light. The facts are cached in the stage: nothing read changes.
+pub fn prepare_transforms(stage: &Stage<'_>, id: usize, definition: &PrimDefinition<'_>) {
+    stage.world_transform_if(id, definition.is_a("Xformable"));
+    stage.transform_sample_times(id);
+}
+
 /// `ComputeLocalToWorldTransform(time)` of prim `id`, whose definition is
 /// `definition`; identity for a prim that is not Xformable.
 fn world_at(

@@ -7,7 +7,9 @@ use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::compose::Prim;
-use crate::facts::light_emission::{Authored, Evaluation, Family, authored_values, evaluations};
+use crate::facts::light_emission::{
+    Authored, Evaluation, Family, authored_values, evaluations, prepare_transforms,
+};
 use crate::lint::{Context, Diagnostic, Needs, Rule};
 use crate::rules::common::authored_slots;
 use crate::rules::schema_support::{AuthoredProperties, OpinionSpec, PropertySpecs};
@@ -22,16 +24,27 @@ use crate::value::Value;
 pub struct Light<'c, 's, 'a> {
     pub id: usize,
     ctx: &'c Context<'s, 'a>,
+    /// The group the engine checks this light with (None: checked alone).
+    group: Option<&'c LightGroup<'c>>,
     family: OnceCell<Family>,
     emissions: OnceCell<Vec<Evaluation>>,
     names: OnceCell<NameSignature>,
 }
 
+/// The lights the per-light rules check together ([`LIGHTS_PER_GROUP`]), whose
+/// emissions are computed phase by phase: every light's transforms first
+/// ([`prepare_transforms`]), then each light's inputs and emission.
+struct LightGroup<'g> {
+    ids: &'g [usize],
+    transforms_prepared: OnceCell<()>,
+}
+
 impl<'c, 's, 'a> Light<'c, 's, 'a> {
-    fn new(ctx: &'c Context<'s, 'a>, id: usize) -> Self {
+    fn new(ctx: &'c Context<'s, 'a>, id: usize, group: Option<&'c LightGroup<'c>>) -> Self {
         Light {
             id,
             ctx,
+            group,
             family: OnceCell::new(),
             emissions: OnceCell::new(),
             names: OnceCell::new(),
@@ -97,6 +110,13 @@ impl<'c, 's, 'a> Light<'c, 's, 'a> {
     pub fn emissions(&self) -> &[Evaluation] {
         self.emissions.get_or_init(|| {
             let ctx = self.ctx;
+            if let Some(group) = self.group {
+                group.transforms_prepared.get_or_init(|| {
+                    for &id in group.ids {
+                        prepare_transforms(ctx.stage, id, ctx.definition(id));
+                    }
+                });
+            }
             let definition = ctx.definition(self.id);
             evaluations(ctx.stage, ctx.registry, self.id, definition, self.family())
         })
@@ -306,7 +326,13 @@ fn run_rules_in_chunks(
         Task::Lights(range) => {
             let mut found: Vec<Vec<Diagnostic>> = vec![Vec::new(); per_light.len()];
             for group in ctx.lights[range.clone()].chunks(LIGHTS_PER_GROUP) {
-                let lights: Vec<Light> = group.iter().map(|&id| Light::new(ctx, id)).collect();
+                let group = LightGroup {
+                    ids: group,
+                    transforms_prepared: OnceCell::new(),
+                };
+                let lights: Vec<Light> = (group.ids.iter())
+                    .map(|&id| Light::new(ctx, id, Some(&group)))
+                    .collect();
                 for (rule, out) in per_light.iter().zip(&mut found) {
                     for light in &lights {
                         rule.check_light(ctx, light, out);
@@ -537,7 +563,7 @@ mod tests {
         let stage = Stage::compose(&layers, root);
         let config = Config::default();
         let ctx = Context::new(&stage, &config);
-        let light = Light::new(&ctx, stage.prim_id("/L").unwrap());
+        let light = Light::new(&ctx, stage.prim_id("/L").unwrap(), None);
         for name in [
             "inputs:shaping:cone:angle",
             "light:filters",
@@ -585,7 +611,7 @@ mod tests {
         let ctx = Context::new(&stage, &config);
         let negative = |value: &Value| value.as_f64().is_some_and(|v| v < 0.0);
         let values = |path: &str, pass: &dyn Fn(&Value) -> bool| -> Vec<Option<f64>> {
-            let light = Light::new(&ctx, stage.prim_id(path).unwrap());
+            let light = Light::new(&ctx, stage.prim_id(path).unwrap(), None);
             let authored = light.authored_values_if("inputs:intensity", pass);
             authored.iter().map(|a| a.value.as_f64()).collect()
         };
