@@ -14,7 +14,7 @@ use crate::lint::{
     AuthoredPrim, Category, Context, Data, Diagnostic, FixAvailability, Needs, Rule, RuleMeta,
     Severity,
 };
-use crate::schema::PropertyKind as SchemaPropertyKind;
+use crate::schema::{PropertyKind as SchemaPropertyKind, same_text};
 use crate::source::Span;
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -79,7 +79,7 @@ fn canonical(type_name: &str) -> (&str, bool) {
 
 /// The same value type name (what Sdf's `SdfValueTypeName ==` compares).
 fn same_type(a: &str, b: &str) -> bool {
-    a == b || canonical(a) == canonical(b)
+    same_text(a, b) || canonical(a) == canonical(b)
 }
 
 /// One reported spec and every traversed prim whose attribute it belongs to.
