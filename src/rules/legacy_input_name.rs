@@ -19,7 +19,7 @@ use crate::lint::{
     Severity,
 };
 use crate::rules::schema_support::{Reported, first_per_site};
-use crate::schema::{SchemaKind, SchemaRegistry};
+use crate::schema::{NameFilter, SchemaKind, SchemaRegistry};
 use crate::usda::model::PropertySpec;
 use crate::usda::names::NameHasher;
 
@@ -59,14 +59,19 @@ fn declared_once(spec: &PropertySpec) -> bool {
 }
 
 /// The inputs UsdLux's single-apply API schemas define, keyed by the name after `inputs:`
-/// so an authored name is looked up as it is. Fixed data of the embedded registry: made
-/// once per run, not once per stage.
-fn lux_api_inputs() -> &'static HashSet<String, BuildHasherDefault<NameHasher>> {
-    static INPUTS_BY_NAME: OnceLock<HashSet<String, BuildHasherDefault<NameHasher>>> =
-        OnceLock::new();
+/// so an authored name is looked up as it is.
+struct LuxApiInputs {
+    names: HashSet<String, BuildHasherDefault<NameHasher>>,
+    /// The same names: most names asked about are none of them.
+    filter: NameFilter,
+}
+
+/// Fixed data of the embedded registry: made once per run, not once per stage.
+fn lux_api_inputs() -> &'static LuxApiInputs {
+    static INPUTS_BY_NAME: OnceLock<LuxApiInputs> = OnceLock::new();
     INPUTS_BY_NAME.get_or_init(|| {
         let registry = SchemaRegistry::get();
-        registry
+        let names: HashSet<String, BuildHasherDefault<NameHasher>> = registry
             .schemas()
             .filter(|s| s.kind.is_applied_api() && s.kind != SchemaKind::MultipleApplyApi)
             .filter(|s| s.is_lux())
@@ -77,7 +82,9 @@ fn lux_api_inputs() -> &'static HashSet<String, BuildHasherDefault<NameHasher>> 
                     .map(str::to_owned)
                     .collect::<Vec<_>>()
             })
-            .collect()
+            .collect();
+        let filter = NameFilter::of(names.iter().map(String::as_str));
+        LuxApiInputs { names, filter }
     })
 }
 
@@ -100,9 +107,15 @@ impl Rule for LegacyInputName {
                 if name.starts_with(INPUTS) || defined.is_some() {
                     continue;
                 }
+                // Most such names (transform ops) have no `inputs:` spelling anywhere: the
+                // filters say so without a lookup or the prefixed name.
+                if !definition.may_define_input(name) && !lux_api_inputs.filter.may_hold(name) {
+                    continue;
+                }
                 prefixed.truncate(INPUTS.len());
                 prefixed.push_str(name);
-                if !lux_api_inputs.contains(name) && definition.property(&prefixed).is_none() {
+                if !lux_api_inputs.names.contains(name) && definition.property(&prefixed).is_none()
+                {
                     continue;
                 }
                 let new_name = prefixed.clone();

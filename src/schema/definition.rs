@@ -2,7 +2,7 @@
 
 use super::{
     PropertyKind, PropertySpec, SchemaDefinition, SchemaInfo, SchemaKind, SchemaRegistry,
-    Variability, make_instance_name, split_schema_instance,
+    Variability, make_instance_name, same_text, split_schema_instance,
 };
 use crate::value::Value;
 use std::borrow::Cow;
@@ -89,20 +89,55 @@ pub struct PrimDefinition<'r> {
     /// [`Self::positions_of`]'s answer for the first list asked for, with the list's
     /// address: every light of a definition reads the same inputs' fallbacks, and looking
     /// each name up for every light was a fifth of those reads.
-    list_positions: ListPositions,
+    list_positions: Cache<(ListKey, Box<[Option<u32>]>)>,
+    /// The names after `inputs:` of the definition's inputs ([`Self::may_define_input`]).
+    inputs: Cache<NameFilter>,
 }
 
-/// A cache of positions of a list of names, keyed by the list's address and length: a
-/// cache, not part of the definition, so any two compare equal.
-#[derive(Clone, Debug, Default)]
-struct ListPositions(OnceLock<(ListKey, Box<[Option<u32>]>)>);
+/// An answer computed from the definition the first time it is asked for: a cache, not
+/// part of the definition, so any two compare equal.
+#[derive(Clone, Debug)]
+struct Cache<T>(OnceLock<T>);
+
+impl<T> Default for Cache<T> {
+    fn default() -> Self {
+        Cache(OnceLock::new())
+    }
+}
+
+impl<T> PartialEq for Cache<T> {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
 
 /// A list's address and length.
 type ListKey = (usize, usize);
 
-impl PartialEq for ListPositions {
-    fn eq(&self, _: &Self) -> bool {
-        true
+/// A set of names that answers "not among them" for most other names in a few
+/// instructions, where a lookup hashes and compares: 512 bits, each name setting the bit
+/// its [`NameSlots::home`] picks. A set bit proves nothing: ask the exact question then.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NameFilter([u64; 8]);
+
+impl NameFilter {
+    pub fn of<'n>(names: impl IntoIterator<Item = &'n str>) -> Self {
+        let mut bits = [0u64; 8];
+        for name in names {
+            let bit = Self::bit(name);
+            bits[bit / 64] |= 1 << (bit % 64);
+        }
+        NameFilter(bits)
+    }
+
+    fn bit(name: &str) -> usize {
+        NameSlots::home(name) % 512
+    }
+
+    /// False when `name` is certainly not among the names.
+    pub fn may_hold(&self, name: &str) -> bool {
+        let bit = Self::bit(name);
+        self.0[bit / 64] & (1 << (bit % 64)) != 0
     }
 }
 
@@ -155,7 +190,7 @@ impl NameSlots {
         let mut slot = Self::home(name) & mask;
         loop {
             let position = (self.0[slot] as usize).checked_sub(1)?;
-            if properties.get(position)?.name() == name {
+            if same_text(properties.get(position)?.name(), name) {
                 return Some(position);
             }
             slot = (slot + 1) & mask;
@@ -203,6 +238,19 @@ impl<'r> PrimDefinition<'r> {
         }
     }
 
+    /// False when the definition certainly has no property `inputs:{suffix}` (true: it
+    /// may). Rules that try an authored name with the prefix (legacy-input-name, for every
+    /// undefined name of every light) skip most names without building the prefixed one.
+    pub fn may_define_input(&self, suffix: &str) -> bool {
+        let inputs = self.inputs.0.get_or_init(|| {
+            NameFilter::of(
+                self.property_names()
+                    .filter_map(|name| name.strip_prefix("inputs:")),
+            )
+        });
+        inputs.may_hold(suffix)
+    }
+
     /// Every property, sorted by name.
     pub fn properties(&self) -> &[PropertyDef<'r>] {
         &self.properties
@@ -240,7 +288,8 @@ impl<'r> PrimDefinition<'r> {
             applied,
             properties,
             slots,
-            list_positions: ListPositions::default(),
+            list_positions: Cache::default(),
+            inputs: Cache::default(),
         }
     }
 
@@ -535,6 +584,39 @@ mod tests {
             );
         }
         assert_eq!(definition, sphere(), "the cache is not compared");
+    }
+
+    /// Every input of every typed schema's definition (with a few API schemas applied too)
+    /// may be defined; names it does not define are mostly answered no.
+    #[test]
+    fn may_define_input_holds_every_input() {
+        let registry = SchemaRegistry::get();
+        let apis = ["ShapingAPI", "ShadowAPI", "CollectionAPI:lightLink"];
+        for type_name in registry.type_names().chain([""]) {
+            for authored in [&apis[..0], &apis[..]] {
+                let definition = registry.prim_definition(type_name, authored);
+                for name in definition.property_names() {
+                    if let Some(suffix) = name.strip_prefix("inputs:") {
+                        assert!(definition.may_define_input(suffix), "{type_name}.{name}");
+                    }
+                }
+            }
+        }
+        let sphere = registry.prim_definition("SphereLight", &[] as &[&str]);
+        let undefined = [
+            "xformOp:translate",
+            "xformOp:rotateXYZ",
+            "xformOp:scale",
+            "xformOp:orient",
+            "xformOp:transform",
+            "xformOp:translate:pivot",
+            "xformOpOrder",
+            "inputs:radius",
+        ];
+        let answered = undefined
+            .iter()
+            .filter(|name| !sphere.may_define_input(name));
+        assert!(answered.count() >= 6);
     }
 
     fn names(definition: &PrimDefinition) -> Vec<String> {
