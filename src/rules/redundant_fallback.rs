@@ -10,7 +10,7 @@
 //! `==` means `-0` equals a `0` fallback and `nan` equals nothing.
 
 use super::common::{is_light_filter, layer_text};
-use crate::compose::ResolvedProperty;
+use crate::compose::{LayerId, Prim, ResolvedProperty};
 use crate::lint::{
     AuthoredPrim, Category, Context, Diagnostic, Edit, Fix, FixAvailability, Needs, Rule, RuleMeta,
     Severity,
@@ -81,9 +81,12 @@ fn delete_statement(text: &str, spec: &PropertySpec) -> Option<Span> {
 }
 
 /// Whether `part` is whitespace only, as `char::is_whitespace` judges it. One pass: `trim`
-/// scans from both ends. ASCII whitespace is answered without decoding.
+/// scans from both ends. Spaces (nearly every indentation) are one compare, other ASCII
+/// whitespace is answered without decoding.
 fn is_blank(part: &str) -> bool {
-    part.bytes().all(|b| b.is_ascii_whitespace() || b == 0x0b)
+    const SPACES: &[u8; 64] = &[b' '; 64];
+    SPACES.get(..part.len()) == Some(part.as_bytes())
+        || part.bytes().all(|b| b.is_ascii_whitespace() || b == 0x0b)
         || part.chars().all(char::is_whitespace)
 }
 
@@ -93,6 +96,7 @@ impl Rule for RedundantFallback {
     }
 
     fn check_prims(&self, ctx: &Context, prims: &[AuthoredPrim], out: &mut Vec<Diagnostic>) {
+        let mut found: Vec<Redundant> = Vec::new();
         for authored in prims {
             let (id, prim) = (authored.id, authored.prim);
             if !(authored.is_light || is_light_filter(ctx, id)) {
@@ -139,42 +143,70 @@ impl Rule for RedundantFallback {
                 {
                     continue;
                 }
-                let layer = prim.opinions[resolved.opinion].layer;
-                let text = layer_text(ctx, layer);
-                let authored = text.get(resolved.slot.span.range()).unwrap_or("");
-                let mut diagnostic = Diagnostic::new(
-                    META,
-                    // Concatenated: format! grew the string piece by piece, for 10^4 findings.
-                    [
-                        "`",
-                        name,
-                        "` is authored as ",
-                        authored,
-                        ", the ",
-                        def.fallback_schema(),
-                        " fallback",
-                    ]
-                    .concat(),
-                    layer,
-                    resolved.slot.span,
-                )
-                .prim(&prim.path)
-                .property(name)
-                .help("remove the opinion: the schema already answers this value");
-                if let Some(span) = delete_statement(text, spec) {
-                    diagnostic = diagnostic.fix(Fix {
-                        applicability: FixAvailability::Safe,
-                        message: ["delete `", name, "`"].concat(),
-                        edits: vec![Edit {
-                            layer,
-                            span,
-                            replacement: String::new(),
-                        }],
-                    });
-                }
-                out.push(diagnostic);
+                found.push(Redundant {
+                    prim,
+                    name,
+                    fallback_schema: def.fallback_schema(),
+                    layer: prim.opinions[resolved.opinion].layer,
+                    span: resolved.slot.span,
+                    spec,
+                });
             }
         }
+        out.reserve_exact(found.len());
+        out.extend(found.iter().map(|redundant| redundant.diagnostic(ctx)));
+    }
+}
+
+/// A redundant default the walk found, made a diagnostic once every finding of the chunk
+/// is known: the output is sized once, where 10^5 large diagnostics grown by doubling
+/// were copied about twice over.
+struct Redundant<'w, 'a> {
+    prim: &'w Prim<'a>,
+    name: &'a str,
+    fallback_schema: &'static str,
+    layer: LayerId,
+    /// The authored default's.
+    span: Span,
+    spec: &'a PropertySpec,
+}
+
+impl Redundant<'_, '_> {
+    fn diagnostic(&self, ctx: &Context) -> Diagnostic {
+        let Redundant { name, layer, .. } = *self;
+        let text = layer_text(ctx, layer);
+        let authored = text.get(self.span.range()).unwrap_or("");
+        let diagnostic = Diagnostic::new(
+            META,
+            // Concatenated: format! grew the string piece by piece, for 10^4 findings.
+            [
+                "`",
+                name,
+                "` is authored as ",
+                authored,
+                ", the ",
+                self.fallback_schema,
+                " fallback",
+            ]
+            .concat(),
+            layer,
+            self.span,
+        )
+        .prim(&self.prim.path)
+        .property(name)
+        .help("remove the opinion: the schema already answers this value");
+        let Some(span) = delete_statement(text, self.spec) else {
+            return diagnostic;
+        };
+        diagnostic.fix(Fix {
+            applicability: FixAvailability::Safe,
+            message: ["delete `", name, "`"].concat(),
+            edits: vec![Edit {
+                layer,
+                span,
+                replacement: String::new(),
+            }],
+        })
     }
 }
 
@@ -186,10 +218,19 @@ mod tests {
     /// and non-ASCII spaces (no-break, em) by decoding, anything else not blank.
     #[test]
     fn blank_is_whitespace_as_char_judges_it() {
-        for blank in ["", "    ", " \t\r\n", "\u{0b}\u{0c}", "\u{a0} \u{2003}\t"] {
+        let spaces = " ".repeat(70);
+        for blank in [
+            "",
+            "    ",
+            " \t\r\n",
+            "\u{0b}\u{0c}",
+            "\u{a0} \u{2003}\t",
+            &spaces,
+        ] {
             assert!(is_blank(blank), "{blank:?}");
         }
-        for not_blank in ["  x", "\u{a0}x", "\u{200b}", "}"] {
+        let spaces_then = format!("{}x", &spaces[..20]);
+        for not_blank in ["  x", "\u{a0}x", "\u{200b}", "}", &spaces_then] {
             assert!(!is_blank(not_blank), "{not_blank:?}");
         }
     }
