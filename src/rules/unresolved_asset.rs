@@ -5,6 +5,7 @@ use crate::compose::{CompositionErrorKind, layers::SublayerProblem};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
+use crate::rules::schema_support::AuthoredProperties;
 use crate::value::Value;
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -90,35 +91,42 @@ impl Rule for UnresolvedAsset {
 /// Asset-valued inputs of lights and light filters (IES profiles, textures): a warning,
 /// since the light still renders, only without its profile or texture.
 fn check_input_assets(ctx: &Context, out: &mut Vec<Diagnostic>) {
+    // The lights come in stage order, as the prims do: no search per prim.
+    let mut lights = ctx.lights.iter().copied().peekable();
     for (id, prim) in ctx.stage.prims.iter().enumerate() {
-        // The light test first: a binary search, where the type test compares names.
-        if !ctx.is_light(id) && !ctx.is_a(id, "LightFilter") {
+        let is_light = lights.next_if_eq(&id).is_some();
+        if !is_light && !ctx.is_a(id, "LightFilter") {
             continue;
         }
-        for name in ctx.stage.property_names(prim) {
+        for (name, specs) in AuthoredProperties::of(prim).iter() {
             if !(name.starts_with("inputs:") && name.ends_with(":file")) {
                 continue;
             }
-            let Some(property) = ctx.stage.property(prim, name) else {
+            // The strongest default, read where it lies (`Stage::default_value` copies it).
+            let Some((opinion, spec, slot)) = specs
+                .iter()
+                .find_map(|&(opinion, spec)| Some((opinion, spec, spec.default()?)))
+            else {
                 continue;
             };
-            let Some(resolved) = ctx.stage.default_value(prim, &property) else {
+            let Some(type_name) = spec.type_name() else {
                 continue;
             };
-            let Some(Value::Asset(asset)) = &resolved.value else {
+            let layer = prim.opinions[opinion].layer;
+            let value = ctx.stage.borrowed_slot_value(layer, slot, type_name);
+            let Some(Value::Asset(asset)) = value.as_deref() else {
                 continue;
             };
             // UDIM / tile patterns resolve per tile, not as one file.
             if asset.is_empty() || asset.contains('<') {
                 continue;
             }
-            let layer = prim.opinions[resolved.opinion].layer;
             if ctx.stage.layers.resolve(asset, Some(layer)).is_none() {
                 let mut d = Diagnostic::new(
                     META,
-                    format!("`{name}` asset `{asset}` does not resolve"),
+                    ["`", name, "` asset `", asset.as_str(), "` does not resolve"].concat(),
                     layer,
-                    resolved.slot.span,
+                    slot.span,
                 )
                 .prim(&prim.path)
                 .property(name)
