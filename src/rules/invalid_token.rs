@@ -4,7 +4,6 @@
 //! sample that value resolution can return. Renderers fall back to their own default, or
 //! reject the light, on a token they do not know.
 
-use crate::compose::ResolvedProperty;
 use crate::lint::{
     AuthoredPrim, Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
@@ -57,14 +56,12 @@ impl Rule for InvalidToken {
                 else {
                     continue;
                 };
-                let property = ResolvedProperty {
-                    specs: specs.into(),
-                };
-                for value in effective_values(stage, prim, &property) {
+                for value in effective_values(prim, specs) {
                     let Some(type_name) = value.spec.type_name() else {
                         continue;
                     };
-                    let Some(resolved) = stage.slot_value(value.layer, value.slot, type_name)
+                    let Some(resolved) =
+                        stage.borrowed_slot_value(value.layer, value.slot, type_name)
                     else {
                         continue;
                     };

@@ -4,7 +4,7 @@
 
 use std::collections::{HashMap, HashSet};
 
-use crate::compose::{LayerId, Prim, ResolvedProperty, ResolvedValue, Stage};
+use crate::compose::{LayerId, Prim};
 use crate::lint::Diagnostic;
 use crate::source::Span;
 use crate::usda::model::{PropertyKind, PropertySpec, SlotRef};
@@ -212,32 +212,26 @@ pub(crate) struct EffectiveValue<'a> {
 /// The values of an attribute that value resolution can return: the strongest default
 /// (what `Get()` at the default time reads) and the time samples of the strongest spec that
 /// authors samples or a default (what `Get(t)` reads at every numeric time: a stronger
-/// default hides weaker samples). Weaker, shadowed opinions are left out.
-pub(crate) fn effective_values<'a>(
-    stage: &Stage<'a>,
-    prim: &Prim<'a>,
-    property: &ResolvedProperty<'a>,
-) -> Vec<EffectiveValue<'a>> {
-    let spec_of = |opinion: usize| {
-        property
-            .specs
-            .iter()
-            .find(|(o, _)| *o == opinion)
-            .map(|(_, spec)| *spec)
-    };
-    let mut out = Vec::new();
-    if let Some(ResolvedValue { opinion, slot, .. }) = stage.default_value(prim, property)
-        && let Some(spec) = spec_of(opinion)
-    {
-        out.push(EffectiveValue {
+/// default hides weaker samples). Weaker, shadowed opinions are left out. Walked, not
+/// collected, and no value is read: the caller reads the slots it needs.
+pub(crate) fn effective_values<'s, 'a>(
+    prim: &'s Prim<'a>,
+    specs: &'s [OpinionSpec<'a>],
+) -> impl Iterator<Item = EffectiveValue<'a>> + 's {
+    // `Stage::default_value`'s opinion: the strongest spec with a default, if it is typed.
+    let default = specs
+        .iter()
+        .find_map(|&(opinion, spec)| Some((opinion, spec, spec.default()?)))
+        .filter(|(_, spec, _)| spec.type_name().is_some())
+        .map(|(opinion, spec, slot)| EffectiveValue {
             layer: prim.opinions[opinion].layer,
             spec,
             slot,
             time: None,
         });
-    }
-    let timed = property.specs.iter().find_map(|&(opinion, spec)| {
-        match (spec.time_samples(), &spec.kind) {
+    let timed = specs
+        .iter()
+        .find_map(|&(opinion, spec)| match (spec.time_samples(), &spec.kind) {
             (Some(samples), _) => Some(Some((opinion, spec, samples))),
             (
                 None,
@@ -246,18 +240,20 @@ pub(crate) fn effective_values<'a>(
                 },
             ) => Some(None),
             _ => None,
-        }
-    });
-    if let Some(Some((opinion, spec, samples))) = timed {
-        let layer = prim.opinions[opinion].layer;
-        out.extend(samples.value.iter().map(|sample| EffectiveValue {
-            layer,
-            spec,
-            slot: sample.value.slot(),
-            time: Some(sample.time),
-        }));
-    }
-    out
+        });
+    let samples = timed
+        .flatten()
+        .into_iter()
+        .flat_map(move |(opinion, spec, samples)| {
+            let layer = prim.opinions[opinion].layer;
+            samples.value.iter().map(move |sample| EffectiveValue {
+                layer,
+                spec,
+                slot: sample.value.slot(),
+                time: Some(sample.time),
+            })
+        });
+    default.into_iter().chain(samples)
 }
 
 #[cfg(test)]
