@@ -11,7 +11,7 @@ use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
 use crate::rules::schema_support::{Reported, nearest};
-use crate::schema::{SchemaKind, SchemaRegistry};
+use crate::schema::{SchemaKind, SchemaRegistry, same_text};
 use crate::value::Value;
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -65,6 +65,27 @@ fn lux_types() -> &'static [(&'static str, &'static str)] {
     })
 }
 
+/// Whether type names are schemas, for the few distinct names a stage's prims use: a
+/// compare of the text asked before, where the registry hashes the name for every prim.
+#[derive(Default)]
+struct KnownTypes<'n>(Vec<(&'n str, bool)>);
+
+impl<'n> KnownTypes<'n> {
+    /// Names beyond this many are looked up every time (a stage of unique type names).
+    const KEPT: usize = 32;
+
+    fn is_schema(&mut self, registry: &SchemaRegistry, type_name: &'n str) -> bool {
+        if let Some(&(_, known)) = self.0.iter().find(|(name, _)| same_text(name, type_name)) {
+            return known;
+        }
+        let known = registry.schema(type_name).is_some();
+        if self.0.len() < Self::KEPT {
+            self.0.push((type_name, known));
+        }
+        known
+    }
+}
+
 impl Rule for UnknownLightType {
     fn meta(&self) -> &'static RuleMeta {
         META
@@ -85,11 +106,12 @@ impl Rule for UnknownLightType {
             _ => Vec::new(),
         };
         let mut reported = Reported::default();
+        let mut known = KnownTypes::default();
         for (id, prim) in stage.prims.iter().enumerate() {
             let type_name = prim.type_name.as_str();
             if !ctx.in_scene(id)
                 || type_name.is_empty()
-                || ctx.registry.schema(type_name).is_some()
+                || known.is_schema(ctx.registry, type_name)
                 || fallback_types.contains(&type_name)
             {
                 continue;
