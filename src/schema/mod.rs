@@ -688,6 +688,8 @@ mod tests {
                 .collect();
             assert!(same_text(&text, &text.clone()), "{len}");
             assert!(!same_text(&text, &format!("{text}a")), "{len}");
+            let (one, more) = ("a".repeat(len), "a".repeat(len + 1));
+            assert!(!same_text(&more, &one) && !same_text(&one, &more), "{len}");
             for at in 0..len {
                 let mut other = text.clone().into_bytes();
                 other[at] = b'#';
