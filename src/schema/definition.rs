@@ -2,7 +2,7 @@
 
 use super::{
     PropertyKind, PropertySpec, SchemaDefinition, SchemaInfo, SchemaKind, SchemaRegistry,
-    Variability, make_instance_name, same_text, split_schema_instance,
+    Variability, make_instance_name, split_schema_instance,
 };
 use crate::value::Value;
 use std::borrow::Cow;
@@ -190,7 +190,7 @@ impl NameSlots {
         let mut slot = Self::home(name) & mask;
         loop {
             let position = (self.0[slot] as usize).checked_sub(1)?;
-            if same_text(properties.get(position)?.name(), name) {
+            if properties.get(position)?.name() == name {
                 return Some(position);
             }
             slot = (slot + 1) & mask;

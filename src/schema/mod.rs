@@ -577,9 +577,9 @@ pub fn make_instance_name(template: &str, instance: &str) -> String {
     elements.join(":")
 }
 
-/// `a == b`, inline for texts of 4 to 32 bytes: property and type names are that short,
-/// and the call into `memcmp` was most of comparing them (every authored property of
-/// every prim is looked up by name and its type compared).
+/// `a == b`, inline for texts of 4 to 32 bytes: type names are that short, and the call
+/// into `memcmp` was most of comparing them (attribute-type-mismatch compares the type of
+/// every spec of every authored attribute with its definition's).
 #[inline]
 pub(crate) fn same_text(a: &str, b: &str) -> bool {
     let (a, b) = (a.as_bytes(), b.as_bytes());
