@@ -184,19 +184,34 @@ impl<'a> AuthoredProperties<'a> {
 
     /// Each property name with its specs, strongest first.
     pub(crate) fn iter(&self) -> impl Iterator<Item = (&'a str, PropertySpecs<'_, 'a>)> + '_ {
-        let (one_spec, merged) = match self {
-            AuthoredProperties::OneSpec(properties) => (*properties, None),
-            AuthoredProperties::Merged { specs, names } => (&[][..], Some((specs, names))),
-        };
-        let in_place = one_spec
-            .iter()
-            .map(|spec| (spec.name(), PropertySpecs::One([(0, spec)])));
-        let grouped = merged.into_iter().flat_map(|(specs, names)| {
-            names
-                .iter()
-                .map(|(name, range)| (*name, PropertySpecs::Grouped(&specs[range.clone()])))
-        });
-        in_place.chain(grouped)
+        match self {
+            AuthoredProperties::OneSpec(properties) => OneOrOther::One(
+                (properties.iter()).map(|spec| (spec.name(), PropertySpecs::One([(0, spec)]))),
+            ),
+            AuthoredProperties::Merged { specs, names } => OneOrOther::Other(
+                names
+                    .iter()
+                    .map(|(name, range)| (*name, PropertySpecs::Grouped(&specs[range.clone()]))),
+            ),
+        }
+    }
+}
+
+/// One of two iterators, chosen once: a `Chain` of both asks the first again for every
+/// item, and the fat build made that an out-of-line call per property walked.
+enum OneOrOther<A, B> {
+    One(A),
+    Other(B),
+}
+
+impl<T, A: Iterator<Item = T>, B: Iterator<Item = T>> Iterator for OneOrOther<A, B> {
+    type Item = T;
+
+    fn next(&mut self) -> Option<T> {
+        match self {
+            OneOrOther::One(one) => one.next(),
+            OneOrOther::Other(other) => other.next(),
+        }
     }
 }
 
