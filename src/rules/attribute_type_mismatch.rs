@@ -14,8 +14,9 @@ use crate::lint::{
     AuthoredPrim, Category, Context, Data, Diagnostic, FixAvailability, Needs, Rule, RuleMeta,
     Severity,
 };
-use crate::schema::{PropertyKind as SchemaPropertyKind, same_text};
+use crate::schema::PropertyKind as SchemaPropertyKind;
 use crate::source::Span;
+use crate::usda::names::same_short_text;
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "attribute-type-mismatch",
@@ -79,7 +80,7 @@ fn canonical(type_name: &str) -> (&str, bool) {
 
 /// The same value type name (what Sdf's `SdfValueTypeName ==` compares).
 fn same_type(a: &str, b: &str) -> bool {
-    same_text(a, b) || canonical(a) == canonical(b)
+    same_short_text(a.as_bytes(), b.as_bytes()) || canonical(a) == canonical(b)
 }
 
 /// One reported spec and every traversed prim whose attribute it belongs to.

@@ -11,7 +11,8 @@ use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
 use crate::rules::schema_support::{Reported, nearest};
-use crate::schema::{SchemaKind, SchemaRegistry, same_text};
+use crate::schema::{SchemaKind, SchemaRegistry};
+use crate::usda::names::same_short_text;
 use crate::value::Value;
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -75,7 +76,11 @@ impl<'n> KnownTypes<'n> {
     const KEPT: usize = 32;
 
     fn is_schema(&mut self, registry: &SchemaRegistry, type_name: &'n str) -> bool {
-        if let Some(&(_, known)) = self.0.iter().find(|(name, _)| same_text(name, type_name)) {
+        if let Some(&(_, known)) = self
+            .0
+            .iter()
+            .find(|(name, _)| same_short_text(name.as_bytes(), type_name.as_bytes()))
+        {
             return known;
         }
         let known = registry.schema(type_name).is_some();

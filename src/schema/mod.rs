@@ -577,33 +577,6 @@ pub fn make_instance_name(template: &str, instance: &str) -> String {
     elements.join(":")
 }
 
-/// `a == b`, inline for texts of 4 to 32 bytes: type names are that short, and the call
-/// into `memcmp` was most of comparing them (attribute-type-mismatch compares the type of
-/// every spec of every authored attribute with its definition's).
-#[inline]
-pub(crate) fn same_text(a: &str, b: &str) -> bool {
-    let (a, b) = (a.as_bytes(), b.as_bytes());
-    if a.len() != b.len() {
-        return false;
-    }
-    // Loads of a fixed size from both ends, overlapping in the middle, cover every byte.
-    match a.len() {
-        4..=8 => {
-            a.first_chunk::<4>() == b.first_chunk::<4>()
-                && a.last_chunk::<4>() == b.last_chunk::<4>()
-        }
-        9..=16 => {
-            a.first_chunk::<8>() == b.first_chunk::<8>()
-                && a.last_chunk::<8>() == b.last_chunk::<8>()
-        }
-        17..=32 => {
-            a.first_chunk::<16>() == b.first_chunk::<16>()
-                && a.last_chunk::<16>() == b.last_chunk::<16>()
-        }
-        _ => a == b,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -680,25 +653,6 @@ mod tests {
 
     /// The word-wise compare is `==` at every length up to past its last case: texts that
     /// differ in any one byte, or only in length, differ; equal texts are the same.
-    #[test]
-    fn same_text_is_equality_at_every_length() {
-        for len in 0..40 {
-            let text: String = (0..len)
-                .map(|i| char::from(b'a' + (i % 26) as u8))
-                .collect();
-            assert!(same_text(&text, &text.clone()), "{len}");
-            assert!(!same_text(&text, &format!("{text}a")), "{len}");
-            let (one, more) = ("a".repeat(len), "a".repeat(len + 1));
-            assert!(!same_text(&more, &one) && !same_text(&one, &more), "{len}");
-            for at in 0..len {
-                let mut other = text.clone().into_bytes();
-                other[at] = b'#';
-                let other = String::from_utf8(other).unwrap_or_default();
-                assert!(!same_text(&text, &other), "{len} at {at}");
-            }
-        }
-    }
-
     #[test]
     fn malformed_data_is_an_error() {
         assert!(SchemaRegistry::from_json("").is_err());

@@ -773,7 +773,8 @@ mod tests {
                 other[at] = b'_';
                 assert!(!same_short_text(&text, &other), "{n} at {at}");
             }
-            assert!(!same_short_text(&text, &text[..n.saturating_sub(1)]) || n == 0);
+            let shorter = &text[..n.saturating_sub(1)];
+            assert!(n == 0 || !same_short_text(&text, shorter) && !same_short_text(shorter, &text));
         }
     }
 
