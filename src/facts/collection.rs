@@ -330,9 +330,10 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             .any(|schema| schema.len() == len && collection_instance(schema) == Some(name))
     }
 
-    /// The collection's settings, resolved on the composed stage (cached by prim, or by
-    /// definition where no opinion authors the collection); an unknown prim id gives the
-    /// settings of a collection nothing authors.
+    /// The collection's settings, resolved on the composed stage (kept beside the
+    /// collection's first authored property, or by definition where no opinion authors
+    /// the collection; an instance name holding `:` is resolved on every ask); an unknown
+    /// prim id gives the settings of a collection nothing authors.
     pub fn settings(&self, prim: usize, name: &str) -> Arc<CollectionSettings> {
         let Some(p) = self.stage.prims.get(prim) else {
             return Arc::new(CollectionSettings {
@@ -447,7 +448,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         }
     }
 
-    /// `UsdCollectionAPI::ComputeMembershipQuery`, cached.
+    /// `UsdCollectionAPI::ComputeMembershipQuery`, kept as [`Self::settings`] are.
     pub fn query(&self, prim: usize, name: &str) -> Arc<MembershipQuery> {
         let compute = || self.compute_query(prim, name);
         if prim >= self.stage.prims.len() {
@@ -1561,7 +1562,7 @@ mod tests {
         assert!(!rootmost_rules_mixed(&nested));
     }
 
-    /// Answers are cached by prim, then by name: two collections of one prim keep their
+    /// Answers are kept per collection: two collections of one prim keep their
     /// own, and what an authored collection leaves unauthored comes from its schema's
     /// fallbacks (shared by the prims of one definition), whichever is asked first.
     #[test]

@@ -1096,8 +1096,15 @@ fn read_inputs<'a>(
 /// transform code and the emission code do not evict each other from the instruction
 /// cache at every light. The facts are cached in the stage: nothing read changes.
 pub fn prepare_transforms(stage: &Stage<'_>, id: usize, definition: &PrimDefinition<'_>) {
-    stage.world_transform_if(id, definition.is_a("Xformable"));
+    default_world(stage, id, definition);
     stage.transform_sample_times(id);
+}
+
+/// Prim `id`'s default-time world transform as the stage caches it (None: not Xformable),
+/// asked the one way both the evaluations and their preparation ask.
+#[inline(always)]
+fn default_world(stage: &Stage<'_>, id: usize, definition: &PrimDefinition<'_>) -> Option<DMat4> {
+    stage.world_transform_if(id, definition.is_a("Xformable"))
 }
 
 /// `ComputeLocalToWorldTransform(time)` of prim `id`, whose definition is
@@ -1110,9 +1117,7 @@ fn world_at(
     time: Time,
 ) -> DMat4 {
     match time {
-        Time::Default => stage
-            .world_transform_if(id, definition.is_a("Xformable"))
-            .unwrap_or(DMat4::IDENTITY),
+        Time::Default => default_world(stage, id, definition).unwrap_or(DMat4::IDENTITY),
         Time::At(_) if !definition.is_a("Xformable") => DMat4::IDENTITY,
         Time::At(_) => local_to_world(stage, registry, id, time),
     }

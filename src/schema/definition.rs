@@ -116,9 +116,10 @@ type ListKey = (usize, usize);
 
 /// A set of names that answers "not among them" for most other names in a few
 /// instructions, where a lookup hashes and compares: 512 bits, each name setting the bit
-/// its [`NameSlots::home`] picks. A set bit proves nothing: ask the exact question then.
+/// its name-slot home picks (as `NameSlots` places names). A set bit proves nothing: ask
+/// the exact question then.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct NameFilter([u64; 8]);
+pub(crate) struct NameFilter([u64; 8]);
 
 impl NameFilter {
     pub fn of<'n>(names: impl IntoIterator<Item = &'n str>) -> Self {

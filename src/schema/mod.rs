@@ -19,7 +19,8 @@ mod definition;
 mod fallback;
 
 pub use apply::CannotApply;
-pub use definition::{NameFilter, PrimDefinition, PropertyDef};
+pub(crate) use definition::NameFilter;
+pub use definition::{PrimDefinition, PropertyDef};
 
 use crate::usda::names::NameHasher;
 use crate::value::Value;
@@ -651,8 +652,6 @@ mod tests {
         assert_eq!(split_schema_instance(":x"), ("", "x"));
     }
 
-    /// The word-wise compare is `==` at every length up to past its last case: texts that
-    /// differ in any one byte, or only in length, differ; equal texts are the same.
     #[test]
     fn malformed_data_is_an_error() {
         assert!(SchemaRegistry::from_json("").is_err());

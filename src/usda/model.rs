@@ -982,7 +982,8 @@ pub struct NameIndex(OnceLock<Box<SortedOrder>>);
 struct SortedOrder(Box<[u32]>);
 
 impl NameIndex {
-    /// Lists up to this long are scanned: faster than the index, and nearly all are.
+    /// Lists up to this long are scanned: faster than the index, and nearly all are
+    /// (a prim's properties scan further, [`PrimSpec::SCANNED_PROPERTIES`]).
     const SCANNED: usize = 16;
 
     /// The first item of `items` named `name`.
@@ -1033,7 +1034,8 @@ pub struct PrimIndexPair {
 }
 
 impl PrimIndexes {
-    /// The indexes for a list of `len` items; None when it is short enough to scan.
+    /// The indexes for a list of `len` items; None when it is short enough to scan
+    /// ([`NameIndex::SCANNED`]; a caller may scan longer lists before asking).
     fn of(&self, len: usize) -> Option<&PrimIndexPair> {
         (len > NameIndex::SCANNED).then(|| &**self.0.get_or_init(Box::default))
     }

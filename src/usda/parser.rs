@@ -3042,7 +3042,7 @@ fn add_property(
     };
     let own = &earlier[first..];
     let slots = &mut seen.properties;
-    let repeated = if !seen.property_names.insert(new.interned_name()) {
+    let repeated = if !seen.property_names.insert_may_repeat(new.interned_name()) {
         None
     } else if own.len() < SeenNames::SCANNED_PROPERTIES {
         // Names of one read are interned: the same text is the same allocation.
@@ -3181,8 +3181,9 @@ fn add_property(
 struct SeenNames {
     /// Hashed as names are: SipHash cost more than the rest of the check.
     children: NameSet<String>,
-    /// Name -> index in the reader's property list, once the prim has
-    /// [`Self::SCANNED_PROPERTIES`] (a scan is cheaper below, and nearly all prims are).
+    /// Name -> index in the reader's property list, built at the first name that may
+    /// repeat once the prim has [`Self::SCANNED_PROPERTIES`] (a scan is cheaper below,
+    /// and nearly all prims are).
     properties: HashMap<Name, usize>,
     /// The property names so far, to tell most new names new without a search.
     property_names: NameBits,
@@ -3194,9 +3195,9 @@ struct SeenNames {
 struct NameBits(u64);
 
 impl NameBits {
-    /// Inserts `name`; false when it certainly was not inserted before.
+    /// Inserts `name`: whether it may have been inserted before (false: certainly not).
     #[inline]
-    fn insert(&mut self, name: &Name) -> bool {
+    fn insert_may_repeat(&mut self, name: &Name) -> bool {
         // The top six bits of a multiplicative hash of the address.
         let hash = (name.address() as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
         let bit = 1u64 << (hash >> 58);
@@ -3598,9 +3599,6 @@ mod tests {
         }
     }
 
-    /// Type names that start with the letters of `rel`, `def`, `over` or `class` are the
-    /// types of attributes (kept untyped, as usd-core keeps an unknown type), not those
-    /// keywords, which start a relationship or a child prim.
     /// A statement after a kept head is first tried as the heads that followed that one
     /// before: one whose text only starts with such a head's text (`float bc`, `float
     /// b:c` after `float b` followed `float a`), or has it with padding a cut would keep
@@ -3646,6 +3644,9 @@ mod tests {
         }
     }
 
+    /// Type names that start with the letters of `rel`, `def`, `over` or `class` are the
+    /// types of attributes (kept untyped, as usd-core keeps an unknown type), not those
+    /// keywords, which start a relationship or a child prim.
     #[test]
     fn types_spelled_like_a_keyword_start_attributes() {
         let text = "#usda 1.0\ndef \"P\" {\n    relx a = 1\n    defy b = 2\n    overt c\n    classic d = 4\n    rel e\n    over \"C\" {\n    }\n}\n";
