@@ -12,7 +12,7 @@ use super::lex::{
     Cursor, DEEP_READ_STACK_BYTES, Nesting, PResult, STACK_SAFE_DEPTH, attribute_head_end,
 };
 use super::model::*;
-use super::names::{AttributeHead, Layout, Name, NameHasher, NameSet, NameTable, TypeName};
+use super::names::{AttributeHead, Layout, Name, NameHasher, NameTable, TypeName};
 use super::path::{
     identifier_len, make_absolute_with_targets, parse_path, strip_variant_selections,
 };
@@ -602,7 +602,7 @@ impl<'a> Reader<'a> {
         let empty = Spanned::new(self.c.names.name(""), Span::default());
         let mut shell = PrimSpec::new(Specifier::Over, empty, String::new(), Span::default(), 0);
         let mut seen = SeenNames {
-            children: NameSet::default(),
+            children: ListIndex::default(),
             properties: HashMap::new(),
             property_names: NameBits::default(),
         };
@@ -807,7 +807,7 @@ impl<'a> Reader<'a> {
     ) -> PResult<()> {
         self.multiline_pad()?;
         let mut seen = SeenNames {
-            children: prim.children.iter().map(|c| c.name.clone()).collect(),
+            children: ListIndex::default(),
             properties: HashMap::new(),
             property_names: NameBits::default(),
         };
@@ -816,7 +816,11 @@ impl<'a> Reader<'a> {
                 && let Some(chunk) = self.chunk_here(&path.text())
             {
                 for child in chunk.prims {
-                    if !seen.children.insert(child.name.clone()) {
+                    if seen
+                        .children
+                        .position(&prim.children, |c| &c.name, &child.name)
+                        .is_some()
+                    {
                         return self.error(
                             child.name_span.start as usize,
                             format!("duplicate prim '{}'", child.name),
@@ -902,7 +906,11 @@ impl<'a> Reader<'a> {
             if !self.eol() {
                 return Ok(false);
             }
-            if !seen.children.insert(child.name.clone()) {
+            if seen
+                .children
+                .position(&prim.children, |c| &c.name, &child.name)
+                .is_some()
+            {
                 return self.error(
                     child.name_span.start as usize,
                     format!("duplicate prim '{}'", child.name),
@@ -3179,8 +3187,9 @@ fn add_property(
 /// The names read so far in one prim's body: a linear search per statement is quadratic
 /// in a prim with many children or properties.
 struct SeenNames {
-    /// Hashed as names are: SipHash cost more than the rest of the check.
-    children: NameSet<String>,
+    /// Scanned while short, then hashed into positions in the prim's children: no
+    /// set of the names' copies.
+    children: ListIndex,
     /// Name -> index in the reader's property list, built at the first name that may
     /// repeat once the prim has [`Self::SCANNED_PROPERTIES`] (a scan is cheaper below,
     /// and nearly all prims are).
@@ -3212,7 +3221,7 @@ impl SeenNames {
 }
 
 /// Where an item already is in a list being read, by hash. Target and connection lists
-/// (collection includes) and dictionaries can hold 10^5 entries, where comparing each
+/// (collection includes), dictionaries and a prim's children can hold 10^5 entries, where comparing each
 /// with every earlier one took seconds. Short lists, nearly all of them, are scanned.
 #[derive(Default)]
 struct ListIndex {
@@ -3739,6 +3748,31 @@ mod tests {
         assert_eq!(as_written, [true, false, false, false, true, true]);
         let error = with_targets(&["</A/B>".into(), "<B>".into()]).expect_err("a repeat");
         assert!(error.contains("duplicate items"), "{error}");
+    }
+
+    /// A child prim that repeats a sibling's name is found among few and many children
+    /// (early and late), and distinct names are still accepted.
+    #[test]
+    fn repeated_child_prims_are_found_among_few_and_many() {
+        for count in [2, ListIndex::SCANNED, 3 * ListIndex::SCANNED] {
+            let mut names: Vec<String> = (0..count).map(|i| format!("C{i}")).collect();
+            let layer = |names: &[String]| {
+                let children: String = (names.iter())
+                    .map(|name| format!("    def \"{name}\"\n    {{\n    }}\n"))
+                    .collect();
+                let text = format!("#usda 1.0\ndef \"A\"\n{{\n{children}}}\n");
+                parse_layer(&text, HeaderMode::Usda).map_err(|e| e.message)
+            };
+            let read = layer(&names).expect("distinct children");
+            assert_eq!(read.root_prims[0].children.len(), count);
+            for (repeat_at, of) in [(count - 1, 0), (count / 2, count / 2 - 1)] {
+                let repeated = names[of].clone();
+                let original = std::mem::replace(&mut names[repeat_at], repeated);
+                let error = layer(&names).expect_err("a repeated child");
+                assert!(error.contains("duplicate prim"), "{count}: {error}");
+                names[repeat_at] = original;
+            }
+        }
     }
 
     /// Long target lists are checked for repeats by hash: a repeat is still found (short
