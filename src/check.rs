@@ -219,25 +219,6 @@ impl<'f> IntoIterator for &'f Findings {
     }
 }
 
-impl IntoIterator for Findings {
-    type Item = Located;
-    type IntoIter = std::vec::IntoIter<Located>;
-
-    /// The findings themselves, in order.
-    fn into_iter(self) -> Self::IntoIter {
-        let mut pieces: Vec<Vec<Option<Located>>> = self
-            .pieces
-            .into_iter()
-            .map(|piece| piece.into_iter().map(Some).collect())
-            .collect();
-        let taken = self
-            .order
-            .iter()
-            .filter_map(|&(piece, index)| pieces[piece as usize][index as usize].take());
-        taken.collect::<Vec<_>>().into_iter()
-    }
-}
-
 /// The findings of a [`Findings`], in order.
 #[derive(Clone)]
 pub struct FindingsIter<'f> {
@@ -261,13 +242,6 @@ impl<'f> Iterator for FindingsIter<'f> {
 
     fn size_hint(&self) -> (usize, Option<usize>) {
         self.order.size_hint()
-    }
-}
-
-impl DoubleEndedIterator for FindingsIter<'_> {
-    fn next_back(&mut self) -> Option<Self::Item> {
-        let &at = self.order.next_back()?;
-        Some(self.at(at))
     }
 }
 

@@ -24,7 +24,7 @@ fn check(name: &str, files: &[(&str, &str)], config: &str) -> Vec<Located> {
     };
     let report = check_file(&dir.join(files[0].0), &options);
     let _ = std::fs::remove_dir_all(&dir);
-    report.diagnostics.into_iter().collect()
+    report.diagnostics.iter().cloned().collect()
 }
 
 fn of<'a>(diagnostics: &'a [Located], rule: &str) -> Vec<&'a Located> {

@@ -18,8 +18,9 @@ fn check_with(name: &str, text: &str, rule: &str, options: &Options) -> Vec<Loca
     let _ = std::fs::remove_dir_all(&dir);
     report
         .diagnostics
-        .into_iter()
+        .iter()
         .filter(|d| d.rule == rule)
+        .cloned()
         .collect()
 }
 

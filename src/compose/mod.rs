@@ -1108,11 +1108,7 @@ impl<'a> Stage<'a> {
         prim: &Prim<'a>,
         property: &ResolvedProperty<'a>,
     ) -> Option<ResolvedValue<'a>> {
-        let (opinion, spec, slot) = property
-            .specs
-            .iter()
-            .find_map(|&(opinion, spec)| Some((opinion, spec, spec.default()?)))?;
-        let type_name = spec.type_name()?;
+        let (opinion, _, slot, type_name) = default_opinion(&property.specs)?;
         let value = self
             .unblocked_slot_value(prim.opinions[opinion].layer, slot, type_name)
             .map(Cow::into_owned);
@@ -1421,6 +1417,20 @@ impl Stage<'_> {
         }
         type_name.to_string()
     }
+}
+
+/// The opinion `Get(Default)` reads among `specs` (strongest first): the strongest spec with
+/// a default, with that default's slot and the spec's type; None when that spec is untyped
+/// (no weaker spec is tried, unlike the collection facts' `strongest_default`). The stage's
+/// default values and the rules that read defaults where they lie all take it.
+#[inline]
+pub fn default_opinion<'a>(
+    specs: &[(usize, &'a PropertySpec)],
+) -> Option<(usize, &'a PropertySpec, SlotRef<'a>, &'a str)> {
+    let (opinion, spec, slot) = specs
+        .iter()
+        .find_map(|&(opinion, spec)| Some((opinion, spec, spec.default()?)))?;
+    Some((opinion, spec, slot, spec.type_name()?))
 }
 
 #[cfg(test)]

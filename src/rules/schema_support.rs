@@ -4,7 +4,7 @@
 
 use std::collections::{HashMap, HashSet};
 
-use crate::compose::{LayerId, Prim};
+use crate::compose::{LayerId, Prim, default_opinion};
 use crate::lint::Diagnostic;
 use crate::source::Span;
 use crate::usda::model::{PropertyKind, PropertySpec, SlotRef};
@@ -233,17 +233,12 @@ pub(crate) fn effective_values<'s, 'a>(
     prim: &'s Prim<'a>,
     specs: &'s [OpinionSpec<'a>],
 ) -> impl Iterator<Item = EffectiveValue<'a>> + 's {
-    // `Stage::default_value`'s opinion: the strongest spec with a default, if it is typed.
-    let default = specs
-        .iter()
-        .find_map(|&(opinion, spec)| Some((opinion, spec, spec.default()?)))
-        .filter(|(_, spec, _)| spec.type_name().is_some())
-        .map(|(opinion, spec, slot)| EffectiveValue {
-            layer: prim.opinions[opinion].layer,
-            spec,
-            slot,
-            time: None,
-        });
+    let default = default_opinion(specs).map(|(opinion, spec, slot, _)| EffectiveValue {
+        layer: prim.opinions[opinion].layer,
+        spec,
+        slot,
+        time: None,
+    });
     let timed = specs
         .iter()
         .find_map(|&(opinion, spec)| match (spec.time_samples(), &spec.kind) {

@@ -1,7 +1,7 @@
 //! unresolved-asset: a sublayer, reference, payload or asset-valued light input whose path
 //! does not resolve relative to the layer that authored it.
 
-use crate::compose::{CompositionErrorKind, layers::SublayerProblem};
+use crate::compose::{CompositionErrorKind, default_opinion, layers::SublayerProblem};
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
@@ -103,13 +103,7 @@ fn check_input_assets(ctx: &Context, out: &mut Vec<Diagnostic>) {
                 continue;
             }
             // The strongest default, read where it lies (`Stage::default_value` copies it).
-            let Some((opinion, spec, slot)) = specs
-                .iter()
-                .find_map(|&(opinion, spec)| Some((opinion, spec, spec.default()?)))
-            else {
-                continue;
-            };
-            let Some(type_name) = spec.type_name() else {
+            let Some((opinion, _, slot, type_name)) = default_opinion(&specs) else {
                 continue;
             };
             let layer = prim.opinions[opinion].layer;

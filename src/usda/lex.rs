@@ -1071,10 +1071,7 @@ pub(super) fn is_attribute_head_text(bytes: &[u8], start: usize, text: &[u8]) ->
     {
         return false;
     }
-    let mut at = end;
-    while bytes.get(at) == Some(&b' ') {
-        at += 1;
-    }
+    let at = spaces_end(bytes, end);
     at < start + HEAD_TEXT_LIMIT && matches!(bytes.get(at), Some(b'=' | b'(' | b'\n'))
 }
 
