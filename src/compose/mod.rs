@@ -91,6 +91,8 @@ pub struct Stage<'a> {
     pub prims: Vec<Prim<'a>>,
     pub errors: Vec<CompositionError>,
     by_path: PathIndex,
+    /// The threads the stage was composed on (1 for a small stage).
+    threads: usize,
     /// Each prim's local-to-world transform at the default time, computed on first
     /// use: siblings share their ancestors' work. Boxed: most prims (geometry) are
     /// never asked, and a matrix is 128 bytes.
@@ -109,41 +111,127 @@ pub struct Stage<'a> {
 type OpStacks = HashMap<usize, (Shared<Value>, OpStack), BuildHasherDefault<NameHasher>>;
 
 /// Prim ids by path, keyed by a 64-bit hash of the path rather than a copy of it (a
-/// stage of 10^5 prims held every path twice), the hash each path keeps. Each hit is checked against the prim's
-/// path, and a path whose hash an earlier, different path has is kept whole in
-/// `collided`, so crafted collisions cost speed, never a wrong answer.
-#[derive(Default)]
+/// stage of 10^5 prims held every path twice), the hash each path keeps. The paths are
+/// kept in [`PATH_SHARDS`] tables by their hash's top bits, so that threads fill them
+/// apart: one table of 10^5 paths filled on one thread held the other core waiting
+/// before the rules.
 struct PathIndex {
+    shards: [PathTable; PATH_SHARDS],
+}
+
+/// Tables of a [`PathIndex`]: a path's hash picks one.
+const PATH_SHARDS: usize = 16;
+
+/// The table of `hash` in a [`PathIndex`]: its top bits (those of a product, the hash's
+/// best mixed).
+fn path_shard(hash: u64) -> usize {
+    (hash >> (u64::BITS - PATH_SHARDS.trailing_zeros())) as usize
+}
+
+/// Part of a [`PathIndex`]. Each hit is checked against the prim's path, and a path whose
+/// hash an earlier, different path has is kept whole in `collided`, so crafted collisions
+/// cost speed, never a wrong answer.
+#[derive(Default)]
+struct PathTable {
     by_hash: HashMap<u64, usize, BuildHasherDefault<NameHasher>>,
     collided: HashMap<String, usize>,
 }
 
-impl PathIndex {
-    /// Indexes `prims[id]` by its path; a later prim with the same path replaces it.
-    fn insert(&mut self, prims: &[Prim<'_>], id: usize) {
-        let path = &prims[id].path;
-        match self.by_hash.entry(path.hash()) {
+impl PathTable {
+    fn with_capacity(paths: usize) -> PathTable {
+        PathTable {
+            by_hash: HashMap::with_capacity_and_hasher(paths, BuildHasherDefault::default()),
+            collided: HashMap::new(),
+        }
+    }
+
+    /// Indexes `prims[id]`, whose path hashes to `hash`; a later prim with the same path
+    /// replaces it.
+    fn insert(&mut self, prims: &[Prim<'_>], hash: u64, id: usize) {
+        match self.by_hash.entry(hash) {
             Entry::Vacant(slot) => {
                 slot.insert(id);
             }
-            Entry::Occupied(mut slot) if prims[*slot.get()].path == *path => {
+            Entry::Occupied(mut slot) if prims[*slot.get()].path == prims[id].path => {
                 slot.insert(id);
             }
             Entry::Occupied(_) => {
-                self.collided.insert(path.text(), id);
+                self.collided.insert(prims[id].path.text(), id);
             }
         }
     }
 
-    fn get(&self, prims: &[Prim<'_>], path: &str) -> Option<usize> {
+    fn get(&self, prims: &[Prim<'_>], path: &str, hash: u64) -> Option<usize> {
         if !self.collided.is_empty()
             && let Some(&id) = self.collided.get(path)
         {
             return Some(id);
         }
-        let id = *self.by_hash.get(&path::text_hash(path))?;
+        let id = *self.by_hash.get(&hash)?;
         (prims[id].path == path).then_some(id)
     }
+}
+
+impl PathIndex {
+    fn empty() -> PathIndex {
+        PathIndex {
+            shards: std::array::from_fn(|_| PathTable::default()),
+        }
+    }
+
+    /// Indexes every prim by its path, in order (a later prim with the same path wins), on
+    /// up to `threads` threads: each sorts a range of the prims by table, then each fills
+    /// whole tables, from every range in order.
+    fn of(prims: &[Prim<'_>], threads: usize) -> PathIndex {
+        if threads <= 1 {
+            // Sized for an even spread (the hashes are uniform), so no table regrows.
+            let share = prims.len() / PATH_SHARDS;
+            let mut index = PathIndex {
+                shards: std::array::from_fn(|_| PathTable::with_capacity(share + share / 8)),
+            };
+            for (id, prim) in prims.iter().enumerate() {
+                let hash = prim.path.hash();
+                index.shards[path_shard(hash)].insert(prims, hash, id);
+            }
+            return index;
+        }
+        let ranges = even_ranges(prims.len(), threads);
+        let sorted = crate::lint::map_in_parallel(&ranges, threads, |range| {
+            let mut by_shard: [Vec<(u64, usize)>; PATH_SHARDS] = Default::default();
+            for (id, prim) in prims[range.clone()].iter().enumerate() {
+                let hash = prim.path.hash();
+                by_shard[path_shard(hash)].push((hash, range.start + id));
+            }
+            by_shard
+        });
+        let shards: Vec<usize> = (0..PATH_SHARDS).collect();
+        let tables = crate::lint::map_in_parallel(&shards, threads, |&shard| {
+            let paths = sorted.iter().map(|range| range[shard].len()).sum();
+            let mut table = PathTable::with_capacity(paths);
+            for &(hash, id) in sorted.iter().flat_map(|range| &range[shard]) {
+                table.insert(prims, hash, id);
+            }
+            table
+        });
+        let mut tables = tables.into_iter();
+        PathIndex {
+            shards: std::array::from_fn(|_| tables.next().unwrap_or_default()),
+        }
+    }
+
+    fn get(&self, prims: &[Prim<'_>], path: &str) -> Option<usize> {
+        let hash = path::text_hash(path);
+        self.shards[path_shard(hash)].get(prims, path, hash)
+    }
+}
+
+/// `0..len` cut into `count` consecutive ranges (fewer when `len` is smaller), as even as
+/// the count allows.
+pub(crate) fn even_ranges(len: usize, count: usize) -> Vec<std::ops::Range<usize>> {
+    let count = count.clamp(1, len.max(1));
+    (0..count)
+        .map(|k| k * len / count..(k + 1) * len / count)
+        .collect()
 }
 
 /// An attribute or relationship resolved across a prim's opinions.
@@ -425,10 +513,7 @@ impl Split {
 
     /// Consecutive ranges of `children` names, as even as their count allows.
     fn parts(&self, children: usize) -> Vec<std::ops::Range<usize>> {
-        let count = (self.threads * PARTS_PER_THREAD).min(children);
-        (0..count)
-            .map(|k| k * children / count..(k + 1) * children / count)
-            .collect()
+        even_ranges(children, self.threads * PARTS_PER_THREAD)
     }
 }
 
@@ -680,7 +765,8 @@ impl<'a> Stage<'a> {
         stage.compose_instances(&mut indexer, instances, &split);
         stage.errors = std::mem::take(&mut indexer.errors);
         stage.keep_first_errors();
-        stage.index_paths();
+        stage.by_path = PathIndex::of(&stage.prims, split.threads);
+        stage.threads = split.threads;
         stage.worlds = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
         stage.transform_times = (0..stage.prims.len()).map(|_| OnceLock::new()).collect();
         stage
@@ -693,7 +779,8 @@ impl<'a> Stage<'a> {
             root_layer,
             prims: Vec::new(),
             errors: Vec::new(),
-            by_path: PathIndex::default(),
+            by_path: PathIndex::empty(),
+            threads: 1,
             worlds: Vec::new(),
             transform_times: Vec::new(),
             op_stacks: RwLock::default(),
@@ -952,14 +1039,6 @@ impl<'a> Stage<'a> {
         }
     }
 
-    /// Indexes every prim by its path, in order: a later prim with the same path wins.
-    fn index_paths(&mut self) {
-        self.by_path = PathIndex::default();
-        for id in 0..self.prims.len() {
-            self.by_path.insert(&self.prims, id);
-        }
-    }
-
     /// Composes the children of the instances met on the walk as usd-core does
     /// (`Usd_InstanceCache`): each key's prototype from the instance registered first,
     /// and no instance's children but a source's. usd-core registers instances while it
@@ -1047,6 +1126,12 @@ impl<'a> Stage<'a> {
 
     fn root_prims(&self) -> impl Iterator<Item = usize> + '_ {
         (0..self.prims.len()).filter(|&i| self.prims[i].parent.is_none())
+    }
+
+    /// The threads the stage was composed on: a pass over every prim may take as many
+    /// (one for a stage too small to repay a thread).
+    pub fn threads(&self) -> usize {
+        self.threads
     }
 
     pub fn prim(&self, path: &str) -> Option<&Prim<'a>> {
@@ -1505,19 +1590,51 @@ mod tests {
     #[test]
     fn path_index_survives_hash_collisions() {
         let prims: Vec<Prim> = ["/A", "/B", "/C"].into_iter().map(bare_prim).collect();
-        let mut index = PathIndex::default();
-        index.insert(&prims, 0);
+        let mut index = PathIndex::empty();
+        let insert = |index: &mut PathIndex, id: usize| {
+            let hash = prims[id].path.hash();
+            index.shards[path_shard(hash)].insert(&prims, hash, id);
+        };
+        insert(&mut index, 0);
         // `/B` and `/Unseen` collide with `/A`, as a crafted layer could make them.
-        index.by_hash.insert(path::text_hash("/B"), 0);
-        index.by_hash.insert(path::text_hash("/Unseen"), 0);
-        index.insert(&prims, 1);
-        index.insert(&prims, 2);
+        for path in ["/B", "/Unseen"] {
+            let hash = path::text_hash(path);
+            index.shards[path_shard(hash)].by_hash.insert(hash, 0);
+        }
+        insert(&mut index, 1);
+        insert(&mut index, 2);
         assert_eq!(index.get(&prims, "/A"), Some(0));
         assert_eq!(index.get(&prims, "/B"), Some(1));
         assert_eq!(index.get(&prims, "/C"), Some(2));
         assert_eq!(index.get(&prims, "/Unseen"), None);
         assert_eq!(index.get(&prims, "/D"), None);
-        assert_eq!(index.collided.len(), 1);
+        let collided: usize = index.shards.iter().map(|t| t.collided.len()).sum();
+        assert_eq!(collided, 1);
+    }
+
+    /// Built on threads, the index finds what the one-thread build finds, and a path two
+    /// prims have (the budget can cut a stage mid-copy) finds the later one, wherever
+    /// the ranges and tables part them.
+    #[test]
+    fn path_index_built_on_threads_is_the_one_thread_index() {
+        let mut paths: Vec<String> = (0..300).map(|k| format!("/P{k}")).collect();
+        paths.push("/P7".to_string());
+        paths.push("/P250".to_string());
+        let prims: Vec<Prim> = paths.iter().map(|p| bare_prim(p)).collect();
+        let serial = PathIndex::of(&prims, 1);
+        for threads in [2, 3, 7] {
+            let threaded = PathIndex::of(&prims, threads);
+            for path in paths.iter().map(String::as_str).chain(["/P300", "/"]) {
+                assert_eq!(
+                    threaded.get(&prims, path),
+                    serial.get(&prims, path),
+                    "{path}"
+                );
+            }
+        }
+        assert_eq!(serial.get(&prims, "/P7"), Some(300));
+        assert_eq!(serial.get(&prims, "/P250"), Some(301));
+        assert_eq!(serial.get(&prims, "/P8"), Some(8));
     }
 
     /// The prims the stage's cycle errors are filed at.

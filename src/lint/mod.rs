@@ -417,33 +417,51 @@ pub struct Context<'s, 'a> {
     in_scene: Vec<bool>,
 }
 
+/// Each prim's definition. Prims share a few types and `apiSchemas` lists: each distinct
+/// pair is asked of the registry once (a key built, a lock taken), not once per prim.
+fn definitions_of(
+    registry: &'static SchemaRegistry,
+    prims: &[Prim<'_>],
+) -> Vec<Arc<PrimDefinition<'static>>> {
+    let mut asked: HashMap<
+        (&str, &[String]),
+        Arc<PrimDefinition<'static>>,
+        BuildHasherDefault<NameHasher>,
+    > = HashMap::default();
+    prims
+        .iter()
+        .map(|p| {
+            let key = (p.schema_type.as_str(), p.api_schemas.as_slice());
+            let definition = asked
+                .entry(key)
+                .or_insert_with(|| registry.definition(&p.schema_type, &p.api_schemas));
+            Arc::clone(definition)
+        })
+        .collect()
+}
+
 impl<'s, 'a> Context<'s, 'a> {
     pub fn new(stage: &'s Stage<'a>, config: &'s Config) -> Self {
         let registry = SchemaRegistry::get();
-        // Prims share a few types and `apiSchemas` lists: each distinct pair is asked of
-        // the registry once (a key built, a lock taken), not once per prim.
-        let mut asked: HashMap<
-            (&str, &[String]),
-            Arc<PrimDefinition<'static>>,
-            BuildHasherDefault<NameHasher>,
-        > = HashMap::default();
-        let definitions: Vec<Arc<PrimDefinition<'static>>> = stage
-            .prims
-            .iter()
-            .map(|p| {
-                let key = (p.schema_type.as_str(), p.api_schemas.as_slice());
-                let definition = asked
-                    .entry(key)
-                    .or_insert_with(|| registry.definition(&p.schema_type, &p.api_schemas));
-                Arc::clone(definition)
-            })
-            .collect();
-        let lights: Vec<usize> = definitions
-            .iter()
-            .enumerate()
-            .filter(|(_, definition)| definition.has_applied("LightAPI"))
-            .map(|(i, _)| i)
-            .collect();
+        // A range of the prims on each of the stage's threads: on one, 10^5 prims kept
+        // the other core waiting before the rules.
+        let threads = stage.threads();
+        let ranges = crate::compose::even_ranges(stage.prims.len(), threads);
+        let parts = map_in_parallel(&ranges, threads, |range| {
+            let definitions = definitions_of(registry, &stage.prims[range.clone()]);
+            let lights: Vec<usize> = (range.clone())
+                .zip(&definitions)
+                .filter(|(_, definition)| definition.has_applied("LightAPI"))
+                .map(|(id, _)| id)
+                .collect();
+            (definitions, lights)
+        });
+        let mut definitions = Vec::with_capacity(stage.prims.len());
+        let mut lights = Vec::new();
+        for (part_definitions, part_lights) in parts {
+            definitions.extend(part_definitions);
+            lights.extend(part_lights);
+        }
         // Prims are in pre-order: a parent's answer is known before its children's.
         let mut in_scene: Vec<bool> = Vec::with_capacity(stage.prims.len());
         for prim in &stage.prims {
@@ -579,6 +597,44 @@ pub fn at_time(time: Option<f64>) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A context built over a stage composed on threads (its prims in ranges, one a
+    /// thread) holds what one built on one thread holds: every prim's definition, the
+    /// lights in stage order, and the prims in the scene.
+    #[test]
+    fn a_context_on_threads_is_the_one_thread_context() {
+        use crate::compose::{Indexer, Split};
+        let mut text =
+            String::from("#usda 1.0\nclass \"Hidden\" {\n def SphereLight \"Inside\" {\n }\n}\n");
+        for k in 0..40 {
+            let light = ["def RectLight", "def Xform", "over DiskLight", "def Scope"][k % 4];
+            text.push_str(&format!(
+                "{light} \"P{k}\" {{\n def SphereLight \"L\" {{\n }}\n}}\n"
+            ));
+        }
+        let scene = crate::test_scene::Scene::new("threaded-context", &[("root.usda", &text)]);
+        let (layers, root) = scene.load();
+        let config = Config::default();
+        let serial = Stage::compose(&layers, root);
+        let one = Context::new(&serial, &config);
+        assert_eq!(serial.threads(), 1);
+        for threads in [2, 3] {
+            let split = Split {
+                threads,
+                min_children: 2,
+            };
+            let stage = Stage::compose_split(Indexer::new(&layers, root), split);
+            let many = Context::new(&stage, &config);
+            assert_eq!(stage.threads(), threads);
+            assert_eq!(many.lights, one.lights);
+            assert_eq!(many.in_scene, one.in_scene);
+            assert_eq!(many.definitions.len(), one.definitions.len());
+            for (a, b) in many.definitions.iter().zip(&one.definitions) {
+                assert!(Arc::ptr_eq(a, b));
+            }
+        }
+        assert!(one.lights.len() > 40);
+    }
 
     /// The written text is the text of the same map through serde_json, for the numbers
     /// JSON has no literal for, signed zeros, nulls, strings that need escapes and a
