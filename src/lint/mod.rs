@@ -456,8 +456,9 @@ impl<'s, 'a> Context<'s, 'a> {
                 .collect();
             (definitions, lights)
         });
-        let mut definitions = Vec::with_capacity(stage.prims.len());
-        let mut lights = Vec::new();
+        // The first range's vectors kept, the others appended (one range: no copy).
+        let mut parts = parts.into_iter();
+        let (mut definitions, mut lights) = parts.next().unwrap_or_default();
         for (part_definitions, part_lights) in parts {
             definitions.extend(part_definitions);
             lights.extend(part_lights);
