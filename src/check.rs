@@ -949,8 +949,10 @@ const LOCATED_TOGETHER: usize = 4096;
 /// rules found them in are taken by tasks of about [`LOCATED_TOGETHER`] findings on
 /// `threads` threads; each task turns its findings into their located form in place
 /// (the line lookups of 10^5 findings in a large layer are a cache miss each) and makes
-/// their sort keys. The keys' two halves are sorted on two threads and merged; the
-/// findings themselves are never moved.
+/// and sorts their keys. The tasks' sorted keys are then merged into the shown order on
+/// two threads, each merging every task's keys on its side of one place: no key is moved
+/// into one vector (fresh pages on one thread while the other waited), and the findings
+/// themselves are never moved.
 fn locate_all(
     layers: &LayerSet,
     root: LayerId,
@@ -1007,16 +1009,18 @@ fn locate_all(
                     .collect()
             })
             .collect();
+        // Keys are distinct (`found` differs), so this is the order a stable sort gives,
+        // with no scratch memory.
+        keys.sort_unstable();
         (located, keys)
     });
-    let mut keys = Vec::with_capacity(total);
+    let mut runs = Vec::with_capacity(done.len());
     let mut located = Vec::with_capacity(done.iter().map(|(l, _)| l.len()).sum());
     for (pieces, task_keys) in done {
         located.extend(pieces);
-        keys.extend(task_keys);
+        runs.push(task_keys);
     }
-    sort_on(&mut keys, threads);
-    let (order, severities) = shown_once(&located, &keys);
+    let (order, severities) = merged_shown_once(&located, &runs, threads);
     Findings {
         pieces: located,
         order,
@@ -1036,36 +1040,123 @@ struct SortKey {
     severity: Severity,
 }
 
-/// Sorts `keys`, on two threads when `threads` allows: each half, then the two merged
-/// (the standard stable sort finds the two sorted runs and merges them). Keys are
-/// distinct, so the order is the same on any number of threads.
-fn sort_on(keys: &mut [SortKey], threads: usize) {
-    if threads < 2 {
-        keys.sort();
-        return;
-    }
-    let (left, right) = keys.split_at_mut(keys.len() / 2);
-    let halves = [std::sync::Mutex::new(left), std::sync::Mutex::new(right)];
-    crate::lint::map_in_parallel(&halves, 2, |half| {
-        if let Ok(mut half) = half.lock() {
-            half.sort();
-        }
+/// The shown order of the findings whose keys are `runs` (each run sorted), and how many
+/// of each severity are shown; on two threads when `threads` allows. The keys are split
+/// at one place (file, line, column and rule: every key there goes to the later side, so
+/// a repeat is always met beside its first), and each side's part of every run is merged
+/// on a thread of its own. Keys are distinct, so the order is the same on any number of
+/// threads.
+fn merged_shown_once(
+    located: &[Vec<Located>],
+    runs: &[Vec<SortKey>],
+    threads: usize,
+) -> (Vec<(u32, u32)>, [usize; 3]) {
+    let total = runs.iter().map(Vec::len).sum();
+    let mut order = Vec::with_capacity(total);
+    let Some(split) = split_place(runs).filter(|_| threads > 1) else {
+        let severities = merge_shown_once(located, runs.iter().map(|r| &r[..]), &mut order);
+        return (order, severities);
+    };
+    let at = |key: &SortKey| (key.at, key.rule);
+    let cuts: Vec<usize> = runs
+        .iter()
+        .map(|run| run.partition_point(|key| at(key) < split))
+        .collect();
+    let later_total = runs.iter().zip(&cuts).map(|(run, &cut)| run.len() - cut);
+    let later_order = Vec::with_capacity(later_total.sum());
+    let sides = [
+        std::sync::Mutex::new((
+            runs.iter().zip(&cuts).map(|(r, &c)| &r[..c]).collect(),
+            order,
+        )),
+        std::sync::Mutex::new((
+            runs.iter()
+                .zip(&cuts)
+                .map(|(r, &c)| &r[c..])
+                .collect::<Vec<_>>(),
+            later_order,
+        )),
+    ];
+    let mut merged = crate::lint::map_in_parallel(&sides, 2, |side| {
+        let mut side = side
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let (parts, order) = &mut *side;
+        let severities = merge_shown_once(located, parts.iter().copied(), order);
+        (std::mem::take(order), severities)
     });
-    keys.sort();
+    let (later, later_severities) = merged.pop().unwrap_or_default();
+    let (mut order, mut severities) = merged.pop().unwrap_or_default();
+    order.extend(later);
+    for (count, later) in severities.iter_mut().zip(later_severities) {
+        *count += later;
+    }
+    (order, severities)
 }
 
-/// The sorted findings' places, each finding at one place with one rule shown once: a
-/// spec that several prims share (instances, a class, an asset referenced twice) can give
-/// each of them the same finding. Equal findings have neighbouring keys, so only those
-/// are read. With the places, how many of each severity are shown.
-fn shown_once(located: &[Vec<Located>], keys: &[SortKey]) -> (Vec<(u32, u32)>, [usize; 3]) {
+/// Where [`merged_shown_once`] splits the keys: the middle of the runs' middle keys
+/// (runs are tasks of about equal size, so about half the keys are before it). None when
+/// there are too few keys to be worth a thread.
+fn split_place(runs: &[Vec<SortKey>]) -> Option<([u32; 3], &'static str)> {
+    if runs.len() < 2 || runs.iter().map(Vec::len).sum::<usize>() <= LOCATED_TOGETHER {
+        return None;
+    }
+    let mut middles: Vec<&SortKey> = runs
+        .iter()
+        .filter_map(|run| run.get(run.len() / 2))
+        .collect();
+    let half = middles.len() / 2;
+    let (_, &mut middle, _) = middles.select_nth_unstable(half);
+    Some((middle.at, middle.rule))
+}
+
+/// Appends to `order` the places of the findings whose sorted key runs are `runs`, merged
+/// into one sorted order, each finding at one place with one rule shown once: a spec that
+/// several prims share (instances, a class, an asset referenced twice) can give each of
+/// them the same finding. Equal findings have neighbouring keys, so only those are read.
+/// Returns how many of each severity it appended.
+fn merge_shown_once<'k>(
+    located: &[Vec<Located>],
+    runs: impl Iterator<Item = &'k [SortKey]>,
+    order: &mut Vec<(u32, u32)>,
+) -> [usize; 3] {
+    /// A run's next key, first out of the heap when least.
+    struct Head<'k>(&'k SortKey, std::slice::Iter<'k, SortKey>);
+    impl PartialEq for Head<'_> {
+        fn eq(&self, other: &Self) -> bool {
+            self.0 == other.0
+        }
+    }
+    impl Eq for Head<'_> {}
+    impl PartialOrd for Head<'_> {
+        fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+            Some(self.cmp(other))
+        }
+    }
+    impl Ord for Head<'_> {
+        fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+            other.0.cmp(self.0)
+        }
+    }
     let at = |(piece, index): (u32, u32)| &located[piece as usize][index as usize];
-    let mut order: Vec<(u32, u32)> = Vec::with_capacity(keys.len());
+    let mut heads: std::collections::BinaryHeap<Head<'k>> = runs
+        .filter_map(|run| {
+            let mut rest = run.iter();
+            Some(Head(rest.next()?, rest))
+        })
+        .collect();
     let mut severities = [0; 3];
-    // Where the run of keys at this place and rule starts in `order`.
-    let mut run_start = 0;
-    for (i, key) in keys.iter().enumerate() {
-        let same_place = i > 0 && keys[i - 1].at == key.at && keys[i - 1].rule == key.rule;
+    // The last key's place and rule, and where the run of keys there starts in `order`.
+    let mut last: Option<&SortKey> = None;
+    let mut run_start = order.len();
+    while let Some(mut head) = heads.peek_mut() {
+        let key = head.0;
+        match head.1.next() {
+            Some(next) => head.0 = next,
+            None => drop(std::collections::binary_heap::PeekMut::pop(head)),
+        }
+        let same_place = last.is_some_and(|last| last.at == key.at && last.rule == key.rule);
+        last = Some(key);
         if !same_place {
             run_start = order.len();
         } else {
@@ -1081,7 +1172,7 @@ fn shown_once(located: &[Vec<Located>], keys: &[SortKey]) -> (Vec<(u32, u32)>, [
         order.push(key.found);
         severities[key.severity as usize] += 1;
     }
-    (order, severities)
+    severities
 }
 
 /// The rank of each layer's path as reports show it, among them all and the root's
