@@ -608,7 +608,11 @@ fn check_file_releasing(
         Err(error) => return unloadable_report(path, error, config),
     };
     // The spare cores that run rules within a file compose its stage too.
-    let stage = Stage::compose_on(&layers, root, rule_threads);
+    let stage = if rule_threads > 1 && text_size(&layers) >= LINES_BESIDE_COMPOSING {
+        compose_beside_line_indexes(&layers, root, rule_threads)
+    } else {
+        Stage::compose_on(&layers, root, rule_threads)
+    };
     let ctx = Context::new(&stage, config);
     let rules: Vec<&dyn Rule> = crate::rules::all()
         .iter()
@@ -692,6 +696,26 @@ fn check_file_releasing(
         diagnostics: located,
         layers: layer_paths,
     }
+}
+
+/// A stage of this much text has its layers' line indexes built beside its composition.
+/// They were built when the first finding was located, after the rules, on a path where
+/// cores waited (0.02 s of a 100 MB layer); composing has serial stretches a thread
+/// beside fills. Every layer's index is built, found in or not: 1.7 instructions a byte
+/// against the read's 20.
+const LINES_BESIDE_COMPOSING: usize = 8 << 20;
+
+/// [`Stage::compose_on`], with every layer's line index built on a thread beside it.
+fn compose_beside_line_indexes(layers: &LayerSet, root: LayerId, threads: usize) -> Stage<'_> {
+    std::thread::scope(|scope| {
+        // No thread to be had: each index is built when it is first asked for, as usual.
+        let _ = std::thread::Builder::new().spawn_scoped(scope, || {
+            for layer in &layers.layers {
+                layer.line_index();
+            }
+        });
+        Stage::compose_on(layers, root, threads)
+    })
 }
 
 /// A stage of this much text has its suppressions found on a thread of their own, beside
