@@ -544,8 +544,7 @@ pub fn report_path(path: &Path) -> PathBuf {
 }
 
 fn position(file: &Arc<Path>, text: &str, index: &LineIndex, span: Span) -> Position {
-    let start = index.line_col(text, span.start);
-    let end = index.line_col(text, span.end.max(span.start));
+    let (start, end) = index.span_line_cols(text, span);
     Position {
         file: Arc::clone(file),
         line: start.line,
@@ -1320,6 +1319,30 @@ mod tests {
         assert_eq!(closest_rule("unresolved-assets"), Some("unresolved-asset"));
         assert_eq!(closest_rule("syntax-eror"), Some("syntax-error"));
         assert_eq!(closest_rule("completely-different"), None);
+    }
+
+    /// One finding repeated in every task's pieces, so the two threads' merges split at
+    /// its place: it is shown once, on any number of threads.
+    #[test]
+    fn a_finding_repeated_across_the_merge_s_split_is_shown_once() {
+        let scene = crate::test_scene::Scene::new(
+            "repeated-across-tasks",
+            &[("root.usda", "#usda 1.0\ndef Xform \"A\"\n{\n}\n")],
+        );
+        let (layers, root) = scene.load();
+        let shown_paths: Vec<Arc<Path>> = layers
+            .layers
+            .iter()
+            .map(|l| crate::lint::display_path(&l.path).into())
+            .collect();
+        let meta = crate::rules::syntax_error::META;
+        let finding = Diagnostic::new(meta, "the same", root, Span::new(10, 14));
+        let pieces = vec![vec![finding; LOCATED_TOGETHER]; 3];
+        for threads in [1, 2, 3] {
+            let found = locate_all(&layers, root, &shown_paths, pieces.clone(), threads);
+            assert_eq!(found.len(), 1, "{threads} threads");
+            assert_eq!(found.count(Severity::Error), 1);
+        }
     }
 
     /// Findings in many pieces (empty ones too, from rules out of sorted order, with ties

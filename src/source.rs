@@ -75,12 +75,37 @@ impl LineIndex {
     }
 
     pub fn line_col(&self, text: &str, offset: u32) -> LineCol {
-        let line = self.line_of(offset);
+        self.on_line(text, offset, self.line_of(offset))
+    }
+
+    /// The line and column of `span`'s start and of its end (at the start, if it ends
+    /// before it). Most spans end on the line they start on: the next line's start, in
+    /// the cache beside the first's, says so without a second search.
+    pub fn span_line_cols(&self, text: &str, span: Span) -> (LineCol, LineCol) {
+        let start_line = self.line_of(span.start);
+        let end = span.end.max(span.start);
+        let end_line = match self.line_starts.get(start_line + 1) {
+            Some(&next) if end >= next => self.line_of(end),
+            _ => start_line,
+        };
+        (
+            self.on_line(text, span.start, start_line),
+            self.on_line(text, end, end_line),
+        )
+    }
+
+    /// The line and column of byte `offset`, on 0-based `line`. An ASCII text is not
+    /// read: its column is a byte distance (reading it was a cache miss a lookup in a
+    /// large layer).
+    fn on_line(&self, text: &str, offset: u32, line: usize) -> LineCol {
         let start = self.line_starts[line] as usize;
         let end = (offset as usize).min(text.len());
-        let column = match text.get(start..end) {
-            Some(prefix) if !self.ascii => prefix.chars().count(),
-            _ => end.saturating_sub(start),
+        let bytes = end.saturating_sub(start);
+        let column = if self.ascii {
+            bytes
+        } else {
+            text.get(start..end)
+                .map_or(bytes, |prefix| prefix.chars().count())
         };
         LineCol {
             line: line as u32 + 1,
@@ -377,6 +402,30 @@ mod tests {
                 Err(i) => i - 1,
             };
             assert_eq!(index.line_of(offset), expected, "offset {offset}");
+        }
+    }
+
+    /// A span's two ends are where each one alone is: spans within a line, across lines,
+    /// ending at a line's first byte or past the text, and ending before they start, in
+    /// ASCII text and in text with multi-byte characters.
+    #[test]
+    fn a_span_s_ends_are_where_each_alone_is() {
+        for text in [
+            "ab\n\ncd\nefgh\n\n",
+            "a\u{e9}\n\ncd\u{e9}\u{e9}\nefgh\n\u{e9}",
+        ] {
+            let index = LineIndex::new(text);
+            let past = text.len() as u32 + 2;
+            for start in 0..past {
+                for end in 0..past {
+                    let alone = (
+                        index.line_col(text, start),
+                        index.line_col(text, end.max(start)),
+                    );
+                    let span = Span { start, end };
+                    assert_eq!(index.span_line_cols(text, span), alone, "{text:?} {span:?}");
+                }
+            }
         }
     }
 
