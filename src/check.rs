@@ -1021,7 +1021,8 @@ fn locate_all(
                         let located = locate(layers, root, shown_paths, d);
                         let p = &located.position;
                         keys.push(SortKey {
-                            at: [file, p.line, p.column],
+                            file,
+                            line_column: u64::from(p.line) << 32 | u64::from(p.column),
                             rule: located.rule,
                             found: (piece, index),
                             severity: located.severity,
@@ -1032,9 +1033,9 @@ fn locate_all(
                     .collect()
             })
             .collect();
-        // Keys are distinct (`found` differs), so this is the order a stable sort gives,
-        // with no scratch memory.
-        keys.sort_unstable();
+        // The pieces' findings come in runs of stage order, which the stable sort merges
+        // (an unstable one took twice the instructions).
+        keys.sort();
         (located, keys)
     });
     let mut runs = Vec::with_capacity(done.len());
@@ -1055,7 +1056,9 @@ fn locate_all(
 /// found (its piece and its index there), which keeps ties in the order found.
 #[derive(PartialEq, Eq, PartialOrd, Ord)]
 struct SortKey {
-    at: [u32; 3],
+    file: u32,
+    /// The line in the high half, the column in the low: one compare for both.
+    line_column: u64,
     rule: &'static str,
     found: (u32, u32),
     /// Never compared (`found` differs between any two keys): the finding's severity,
@@ -1080,7 +1083,7 @@ fn merged_shown_once(
         let severities = merge_shown_once(located, runs.iter().map(|r| &r[..]), &mut order);
         return (order, severities);
     };
-    let at = |key: &SortKey| (key.at, key.rule);
+    let at = |key: &SortKey| (key.file, key.line_column, key.rule);
     let cuts: Vec<usize> = runs
         .iter()
         .map(|run| run.partition_point(|key| at(key) < split))
@@ -1120,7 +1123,7 @@ fn merged_shown_once(
 /// Where [`merged_shown_once`] splits the keys: the middle of the runs' middle keys
 /// (runs are tasks of about equal size, so about half the keys are before it). None when
 /// there are too few keys to be worth a thread.
-fn split_place(runs: &[Vec<SortKey>]) -> Option<([u32; 3], &'static str)> {
+fn split_place(runs: &[Vec<SortKey>]) -> Option<(u32, u64, &'static str)> {
     if runs.len() < 2 || runs.iter().map(Vec::len).sum::<usize>() <= LOCATED_TOGETHER {
         return None;
     }
@@ -1130,7 +1133,7 @@ fn split_place(runs: &[Vec<SortKey>]) -> Option<([u32; 3], &'static str)> {
         .collect();
     let half = middles.len() / 2;
     let (_, &mut middle, _) = middles.select_nth_unstable(half);
-    Some((middle.at, middle.rule))
+    Some((middle.file, middle.line_column, middle.rule))
 }
 
 /// Appends to `order` the places of the findings whose sorted key runs are `runs`, merged
@@ -1178,7 +1181,9 @@ fn merge_shown_once<'k>(
             Some(next) => head.0 = next,
             None => drop(std::collections::binary_heap::PeekMut::pop(head)),
         }
-        let same_place = last.is_some_and(|last| last.at == key.at && last.rule == key.rule);
+        let same_place = last.is_some_and(|last| {
+            (last.file, last.line_column, last.rule) == (key.file, key.line_column, key.rule)
+        });
         last = Some(key);
         if !same_place {
             run_start = order.len();
