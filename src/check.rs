@@ -659,11 +659,7 @@ fn check_file_releasing(
         }
     }
     let found = apply_suppressions(&stage, options, suppressions, found);
-    let shown_paths: Vec<Arc<Path>> = layers
-        .layers
-        .iter()
-        .map(|l| crate::lint::display_path(&l.path).into())
-        .collect();
+    let shown_paths = shown_paths(&layers);
     let located = std::thread::scope(|scope| {
         // Locating needs the layers' text only: a large stage's prims are freed beside it
         // (a thread per small file would cost more than it saves).
@@ -695,6 +691,15 @@ fn check_file_releasing(
         diagnostics: located,
         layers: layer_paths,
     }
+}
+
+/// Each layer's path as reports show it, by layer id.
+fn shown_paths(layers: &LayerSet) -> Vec<Arc<Path>> {
+    layers
+        .layers
+        .iter()
+        .map(|l| crate::lint::display_path(&l.path).into())
+        .collect()
 }
 
 /// A stage of this much text has its layers' line indexes built beside its composition.
@@ -1335,11 +1340,7 @@ mod tests {
             &[("root.usda", "#usda 1.0\ndef Xform \"A\"\n{\n}\n")],
         );
         let (layers, root) = scene.load();
-        let shown_paths: Vec<Arc<Path>> = layers
-            .layers
-            .iter()
-            .map(|l| crate::lint::display_path(&l.path).into())
-            .collect();
+        let shown_paths = shown_paths(&layers);
         let meta = crate::rules::syntax_error::META;
         let finding = Diagnostic::new(meta, "the same", root, Span::new(10, 14));
         let pieces = vec![vec![finding; LOCATED_TOGETHER]; 3];
@@ -1365,11 +1366,7 @@ mod tests {
             &[("root.usda", &root_text), ("a.usda", &text(700))],
         );
         let (layers, root) = scene.load();
-        let shown_paths: Vec<Arc<Path>> = layers
-            .layers
-            .iter()
-            .map(|l| crate::lint::display_path(&l.path).into())
-            .collect();
+        let shown_paths = shown_paths(&layers);
         let rules = ["b-rule", "a-rule", "c-rule"];
         let mut state = 7u32;
         let mut next = |below: usize| {
