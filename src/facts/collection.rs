@@ -34,7 +34,7 @@
 use std::borrow::Cow;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::hash::BuildHasherDefault;
-use std::ops::ControlFlow;
+use std::ops::{ControlFlow, Deref};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
@@ -42,7 +42,7 @@ use crate::compose::{LayerId, OpinionSpecs, Prim, ResolvedProperty, Stage};
 use crate::facts::path_expression::{ObjectFacts, PathExpression, SearchObject, Specifier};
 use crate::schema::{PrimDefinition, SchemaKind, SchemaRegistry, split_schema_instance};
 use crate::usda::model::{PropertySpec, SlotRef, Specifier as SpecSpecifier};
-use crate::usda::names::NameHasher;
+use crate::usda::names::{NameHasher, same_short_text};
 use crate::value::Value;
 
 /// The multiple-apply schema that defines collections.
@@ -191,18 +191,35 @@ impl MembershipQuery {
 /// A collection's identity: prim id and instance name.
 type CollectionKey = (usize, String);
 
-/// Answers of collections nothing authors, by prim definition (its address), then by
-/// collection instance name: a definition has few collections, and the stage few
-/// definitions, so the table stays small; a lookup hashes one integer and compares a name
-/// or two, and builds no key (every light asks for its collections several times). Hashed
-/// with the reader's fast hash: the keys are the stage's own, so there is no flooding to
-/// defend against. Each answer is a slot that one thread fills while any other
-/// asking for it waits: the linking rules walk the collections in the same order on both
-/// threads, and answers computed outside any lock were computed twice, a third of them.
-type Cache<T> = Mutex<HashMap<usize, Vec<(String, Slot<T>)>, BuildHasherDefault<NameHasher>>>;
+/// An answer of the facts: kept for as long as the facts last (a collection nothing
+/// authors: its answers are small and every prim of its definition shares them, so they
+/// are read in place, without touching a count both threads share), or shared with the
+/// cache of an authored collection, which [`CollectionFacts::forget_cached`] may empty.
+pub enum Answer<'f, T> {
+    Kept(&'f T),
+    Shared(Arc<T>),
+}
 
-/// One cached answer, filled once.
-type Slot<T> = Arc<OnceLock<Arc<T>>>;
+impl<T> Deref for Answer<'_, T> {
+    type Target = T;
+
+    fn deref(&self) -> &T {
+        match self {
+            Answer::Kept(answer) => answer,
+            Answer::Shared(answer) => answer,
+        }
+    }
+}
+
+/// The answers about a collection no opinion authors, on the prims of one definition:
+/// each filled by the first thread that asks, while any other asking for it waits (the
+/// linking rules walk the collections in the same order on both threads, and answers
+/// computed outside any lock were computed twice, a third of them).
+#[derive(Default)]
+struct UnauthoredAnswers {
+    settings: OnceLock<CollectionSettings>,
+    query: OnceLock<MembershipQuery>,
+}
 
 /// Collection facts over one composed stage. Cheap to create; queries are
 /// built on first use and cached.
@@ -216,12 +233,12 @@ pub struct CollectionFacts<'s, 'a> {
     roots: OnceLock<Vec<usize>>,
     authored: OnceLock<CollectionProperties<'a>>,
     property_names: Mutex<HashMap<usize, Arc<Vec<String>>, BuildHasherDefault<NameHasher>>>,
-    /// Queries and settings of collections no opinion authors anything for, by prim
-    /// definition (its address): they depend on the schema fallbacks alone, so every
-    /// light with the same schemas shares them. An authored collection takes what it
-    /// does not author from these settings too.
-    unauthored_queries: Cache<MembershipQuery>,
-    unauthored_settings: Cache<CollectionSettings>,
+    /// Answers of collections no opinion authors anything for, by prim definition number
+    /// (see [`NumberedDefinition`]), then by the collection's position among the
+    /// definition's applied schemas: they depend on the schema fallbacks alone, so every
+    /// light with the same schemas shares them, found without a lock or a hash. An
+    /// authored collection takes what it does not author from these settings too.
+    unauthored: Box<[Box<[UnauthoredAnswers]>]>,
     /// The resolved expression of a collection without one, shared by every such query.
     nothing: Arc<ResolvedExpression>,
 }
@@ -251,31 +268,51 @@ struct ResolvedExpression {
 }
 
 impl<'s, 'a> CollectionFacts<'s, 'a> {
-    /// Facts for `stage`, computing a prim's applied schemas only when asked.
+    /// Facts for `stage`, asking the schema registry for every prim's definition.
     pub fn for_stage(stage: &'s Stage<'a>) -> Self {
         Self::with_definitions(stage, &[])
     }
 
     /// Facts for `stage` whose prims' definitions, in prim order, are known already
-    /// (the lint context has them): the rest are computed when asked.
+    /// (the lint context has them): the rest are asked of the schema registry.
     pub fn with_definitions(
         stage: &'s Stage<'a>,
         definitions: &[Arc<PrimDefinition<'static>>],
     ) -> Self {
-        let definitions_by_prim = (0..stage.prims.len())
-            .map(|id| {
-                definitions
-                    .get(id)
-                    .map_or_else(OnceLock::new, |d| Arc::clone(d).into())
+        let registry = SchemaRegistry::get();
+        // Prims share a few definitions, and neighbours mostly the same one: each distinct
+        // definition (by address) is numbered, with a place for its collections' answers.
+        let mut numbers: HashMap<usize, u32, BuildHasherDefault<NameHasher>> = HashMap::default();
+        let mut unauthored: Vec<Box<[UnauthoredAnswers]>> = Vec::new();
+        let mut last: Option<(usize, u32)> = None;
+        let numbered = stage
+            .prims
+            .iter()
+            .enumerate()
+            .map(|(id, prim)| {
+                let definition = definitions.get(id).map_or_else(
+                    || registry.definition(&prim.schema_type, &prim.api_schemas),
+                    Arc::clone,
+                );
+                let address = Arc::as_ptr(&definition) as usize;
+                let number = match last {
+                    Some((seen, number)) if seen == address => number,
+                    _ => *numbers.entry(address).or_insert_with(|| {
+                        let applied = definition.applied_schemas().len();
+                        unauthored.push((0..applied).map(|_| Default::default()).collect());
+                        (unauthored.len() - 1) as u32
+                    }),
+                };
+                last = Some((address, number));
+                NumberedDefinition { definition, number }
             })
             .collect();
-        let registry = SchemaRegistry::get();
         CollectionFacts {
             stage,
             objects: StageObjects {
                 stage,
                 registry,
-                definitions: definitions_by_prim,
+                definitions: numbered,
                 last_prim: AtomicUsize::new(0),
                 type_answers: Mutex::new(Vec::new()),
             },
@@ -284,8 +321,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             roots: OnceLock::new(),
             authored: OnceLock::new(),
             property_names: Mutex::default(),
-            unauthored_queries: Mutex::default(),
-            unauthored_settings: Mutex::default(),
+            unauthored: unauthored.into(),
             nothing: Arc::new(ResolvedExpression {
                 expression: PathExpression::nothing(),
                 cycle: false,
@@ -293,12 +329,12 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         }
     }
 
-    /// Empties the caches of queries, expressions and property names: the memory goes,
-    /// and a later ask computes the same answer again. For when the rules that ask are done.
+    /// Empties the caches of authored collections' answers and of property names: the
+    /// memory goes, and a later ask computes the same answer again. For when the rules
+    /// that ask are done. (The answers of collections nothing authors stay: a few per
+    /// definition.)
     pub fn forget_cached(&self) {
         *lock(&self.property_names) = HashMap::default();
-        *lock(&self.unauthored_queries) = HashMap::default();
-        *lock(&self.unauthored_settings) = HashMap::default();
         if let Some(authored) = self.authored.get() {
             authored.answers.iter().for_each(AuthoredAnswers::forget);
         }
@@ -321,22 +357,41 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     /// Whether the collection `name` is applied to the prim (one of
     /// [`Self::collection_names`], without gathering them).
     pub fn has_collection(&self, prim: usize, name: &str) -> bool {
-        // Every linking rule asks this of every light: the length tells most entries apart
-        // (`LightAPI`, `ShadowAPI`, another instance) before any text is compared.
-        let len = COLLECTION_API.len() + 1 + name.len();
         self.objects
             .applied(prim)
             .iter()
-            .any(|schema| schema.len() == len && collection_instance(schema) == Some(name))
+            .any(|schema| is_collection_instance(schema, name))
+    }
+
+    /// The place of the answers about collection `name` on prim `prim` (which exists) where
+    /// no opinion authors it: None when the prim's definition does not apply it.
+    fn unauthored_answers(&self, prim: usize, name: &str) -> Option<&UnauthoredAnswers> {
+        let numbered = &self.objects.definitions[prim];
+        let at = numbered
+            .definition
+            .applied_schemas()
+            .iter()
+            .position(|schema| is_collection_instance(schema, name))?;
+        Some(&self.unauthored[numbered.number as usize][at])
     }
 
     /// The collection's settings, resolved on the composed stage (kept beside the
     /// collection's first authored property, or by definition where no opinion authors
     /// the collection; an instance name holding `:` is resolved on every ask); an unknown
     /// prim id gives the settings of a collection nothing authors.
-    pub fn settings(&self, prim: usize, name: &str) -> Arc<CollectionSettings> {
-        let Some(p) = self.stage.prims.get(prim) else {
-            return Arc::new(CollectionSettings {
+    pub fn settings(&self, prim: usize, name: &str) -> Answer<'_, CollectionSettings> {
+        self.settings_as(prim, name, self.authoring_of(prim, name))
+    }
+
+    /// [`Self::settings`], where the prim's authoring of the collection is known.
+    fn settings_as(
+        &self,
+        prim: usize,
+        name: &str,
+        authoring: Option<Authoring<'_>>,
+    ) -> Answer<'_, CollectionSettings> {
+        let Some(authoring) = authoring else {
+            return Answer::Shared(Arc::new(CollectionSettings {
                 expansion_rule: ExpansionRule::ExpandPrims,
                 include_root: false,
                 include_root_is_fallback: true,
@@ -344,33 +399,35 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 includes: Vec::new(),
                 excludes: Vec::new(),
                 expression: None,
-            });
+            }));
         };
-        let fallbacks = || {
-            cached(
-                &self.unauthored_settings,
-                self.definition_key(prim),
-                name,
-                || self.fallback_settings(prim, name),
-            )
+        let resolve = || {
+            let fallbacks = self.fallback_settings(prim, name);
+            self.resolve_settings(&self.stage.prims[prim], name, &fallbacks)
         };
-        let resolve = || self.resolve_settings(p, name, &fallbacks());
-        match self.authoring(prim, name) {
-            Authoring::Nothing => fallbacks(),
-            Authoring::Cached(answers) => filled(&answers.settings, resolve),
-            Authoring::Uncached => Arc::new(resolve()),
+        match authoring {
+            Authoring::Nothing => self.fallback_settings(prim, name),
+            Authoring::Cached(answers) => Answer::Shared(filled(&answers.settings, resolve)),
+            Authoring::Uncached => Answer::Shared(Arc::new(resolve())),
         }
     }
 
-    /// The identity of prim `prim`'s definition, which prims with the same schemas share
-    /// (and the facts hold while they last): its address.
-    fn definition_key(&self, prim: usize) -> usize {
-        std::ptr::from_ref(self.objects.definition(prim)) as usize
+    /// The settings of collection `name` on prim `prim` (which exists) where nothing is
+    /// authored, kept by definition.
+    fn fallback_settings(&self, prim: usize, name: &str) -> Answer<'_, CollectionSettings> {
+        match self.unauthored_answers(prim, name) {
+            Some(answers) => Answer::Kept(
+                answers
+                    .settings
+                    .get_or_init(|| self.schema_settings(prim, name)),
+            ),
+            None => Answer::Shared(Arc::new(self.schema_settings(prim, name))),
+        }
     }
 
     /// The settings of collection `name` on prim `prim` where nothing is authored: the
     /// prim definition's fallbacks.
-    fn fallback_settings(&self, prim: usize, name: &str) -> CollectionSettings {
+    fn schema_settings(&self, prim: usize, name: &str) -> CollectionSettings {
         let definition = self.objects.definition(prim);
         let fallback = |base: &str| {
             definition
@@ -449,25 +506,35 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     }
 
     /// `UsdCollectionAPI::ComputeMembershipQuery`, kept as [`Self::settings`] are.
-    pub fn query(&self, prim: usize, name: &str) -> Arc<MembershipQuery> {
-        let compute = || self.compute_query(prim, name);
-        if prim >= self.stage.prims.len() {
-            return Arc::new(compute());
-        }
-        match self.authoring(prim, name) {
-            Authoring::Nothing => cached(
-                &self.unauthored_queries,
-                self.definition_key(prim),
-                name,
-                compute,
-            ),
-            Authoring::Cached(answers) => filled(&answers.query, compute),
-            Authoring::Uncached => Arc::new(compute()),
+    pub fn query(&self, prim: usize, name: &str) -> Answer<'_, MembershipQuery> {
+        self.query_as(prim, name, self.authoring_of(prim, name))
+    }
+
+    /// [`Self::query`], where the prim's authoring of the collection is known.
+    fn query_as(
+        &self,
+        prim: usize,
+        name: &str,
+        authoring: Option<Authoring<'_>>,
+    ) -> Answer<'_, MembershipQuery> {
+        let compute = || self.compute_query(prim, name, authoring);
+        match authoring {
+            Some(Authoring::Nothing) => match self.unauthored_answers(prim, name) {
+                Some(answers) => Answer::Kept(answers.query.get_or_init(compute)),
+                None => Answer::Shared(Arc::new(compute())),
+            },
+            Some(Authoring::Cached(answers)) => Answer::Shared(filled(&answers.query, compute)),
+            None | Some(Authoring::Uncached) => Answer::Shared(Arc::new(compute())),
         }
     }
 
-    fn compute_query(&self, prim: usize, name: &str) -> MembershipQuery {
-        let settings = self.settings(prim, name);
+    fn compute_query(
+        &self,
+        prim: usize,
+        name: &str,
+        authoring: Option<Authoring<'_>>,
+    ) -> MembershipQuery {
+        let settings = self.settings_as(prim, name, authoring);
         let prim_path = self.stage.prims.get(prim).map_or("/", |p| p.path.as_str());
         let mut chain = IncludeChain {
             own: (prim_path, name),
@@ -493,7 +560,9 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         let resolved = match &settings.expression {
             None => Arc::clone(&self.nothing),
             Some(own) => {
-                self.resolved_expression(prim, name, &mut Vec::new(), &|_| Some(Cow::Borrowed(own)))
+                self.resolved_expression_as(prim, name, authoring, &mut Vec::new(), &|_| {
+                    Some(Cow::Borrowed(own))
+                })
             }
         };
         MembershipQuery {
@@ -566,11 +635,23 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         chain: &mut Vec<CollectionKey>,
         composed: &dyn Fn(&Prim<'a>) -> Option<Cow<'e, PathExpression>>,
     ) -> Arc<ResolvedExpression> {
-        let Some(p) = self.stage.prims.get(prim) else {
+        self.resolved_expression_as(prim, name, self.authoring_of(prim, name), chain, composed)
+    }
+
+    /// [`Self::resolved_expression`], where the prim's authoring of the collection is known.
+    fn resolved_expression_as<'e>(
+        &self,
+        prim: usize,
+        name: &str,
+        authoring: Option<Authoring<'_>>,
+        chain: &mut Vec<CollectionKey>,
+        composed: &dyn Fn(&Prim<'a>) -> Option<Cow<'e, PathExpression>>,
+    ) -> Arc<ResolvedExpression> {
+        let (Some(p), Some(authoring)) = (self.stage.prims.get(prim), authoring) else {
             return Arc::clone(&self.nothing);
         };
         // A collection nothing authors has no expression; one named oddly is not cached.
-        let answers = match self.authoring(prim, name) {
+        let answers = match authoring {
             Authoring::Nothing => return Arc::clone(&self.nothing),
             Authoring::Cached(answers) => Some(answers),
             Authoring::Uncached => None,
@@ -691,19 +772,26 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     fn authoring(&self, prim: usize, name: &str) -> Authoring<'_> {
         let authored = self.authored();
         let start = authored.starts[prim] as usize;
+        // Every name here starts `collection:`; the byte after the instance name tells most
+        // properties apart (`lightLink` from `shadowLink`) before the name is compared.
+        let (from, to) = ("collection:".len(), "collection:".len() + name.len());
         let Some(at) = authored.of_prim(prim).iter().position(|property| {
-            property["collection:".len()..]
-                .strip_prefix(name)
-                .is_some_and(|rest| rest.starts_with(':'))
+            let property = property.as_bytes();
+            property.get(to) == Some(&b':') && same_short_text(&property[from..to], name.as_bytes())
         }) else {
             return Authoring::Nothing;
         };
         // `collection:a:b:c` is the first property of both `a` and `a:b`: the position
         // tells instances apart only when their names hold no `:` (nearly always).
-        if name.as_bytes().contains(&b':') {
+        if name.bytes().any(|byte| byte == b':') {
             return Authoring::Uncached;
         }
         Authoring::Cached(&authored.answers[start + at])
+    }
+
+    /// [`Self::authoring`], None for a prim id the stage does not have.
+    fn authoring_of(&self, prim: usize, name: &str) -> Option<Authoring<'_>> {
+        (prim < self.stage.prims.len()).then(|| self.authoring(prim, name))
     }
 
     /// The names of the prim's authored collection properties (`collection:...`), in
@@ -729,11 +817,12 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     pub fn validate(&self, prim: usize, name: &str) -> Vec<ValidationProblem> {
         let mut problems = Vec::new();
         // Fallbacks are valid tokens and name no targets: nothing to find.
-        if !self.authors_collection(prim, name) {
+        let authoring = self.authoring_of(prim, name);
+        if matches!(authoring, None | Some(Authoring::Nothing)) {
             return problems;
         }
         // The query is cached and carries the collection's own expansion rule.
-        let query = self.query(prim, name);
+        let query = self.query_as(prim, name, authoring);
         if let ExpansionRule::Unknown(token) = &query.expansion_rule {
             problems.push(ValidationProblem::InvalidExpansionRule(token.clone()));
         }
@@ -1146,31 +1235,17 @@ fn collection_instance(schema: &str) -> Option<&str> {
         .filter(|instance| !instance.is_empty())
 }
 
-/// The answer cached under `id` and `name`, else computed and cached. Computed outside
-/// the cache's lock (it may ask for other collections' answers, never this cache's: no
-/// two threads can wait on each other), while another thread asking for the same answer
-/// waits for it.
-fn cached<T>(cache: &Cache<T>, id: usize, name: &str, compute: impl FnOnce() -> T) -> Arc<T> {
-    let slot = match slot(cache, id, name) {
-        Ok(answer) => return answer,
-        Err(slot) => slot,
-    };
-    Arc::clone(slot.get_or_init(|| Arc::new(compute())))
-}
-
-/// The answer under `id` and `name` when it is there (Ok), else its slot, added empty when
-/// there is none yet.
-fn slot<T>(cache: &Cache<T>, id: usize, name: &str) -> Result<Arc<T>, Slot<T>> {
-    let mut cache = lock(cache);
-    let slots = cache.entry(id).or_default();
-    let slot = match slots.iter().find(|(cached, _)| cached == name) {
-        Some((_, slot)) => slot,
-        None => {
-            slots.push((name.to_owned(), Slot::default()));
-            &slots[slots.len() - 1].1
-        }
-    };
-    slot.get().map(Arc::clone).ok_or_else(|| Arc::clone(slot))
+/// Whether applied entry `schema` is `CollectionAPI:NAME` for this `name` (non-empty).
+/// Every linking rule asks it of every light's entries: the length tells most apart
+/// (`LightAPI`, `ShadowAPI`, another instance) before any text is compared.
+fn is_collection_instance(schema: &str, name: &str) -> bool {
+    let from = COLLECTION_API.len() + 1;
+    let schema = schema.as_bytes();
+    !name.is_empty()
+        && schema.len() == from + name.len()
+        && schema[from - 1] == b':'
+        && schema.starts_with(COLLECTION_API.as_bytes())
+        && same_short_text(&schema[from..], name.as_bytes())
 }
 
 /// The answer in `cell`, else computed (while another thread asking for it waits: the
@@ -1271,6 +1346,7 @@ struct CollectionProperties<'a> {
 }
 
 /// Whether a prim authors a collection, and where its answers are kept.
+#[derive(Clone, Copy)]
 enum Authoring<'f> {
     Nothing,
     Cached(&'f AuthoredAnswers),
@@ -1354,12 +1430,19 @@ fn rootmost_rules_mixed(rules: &BTreeMap<String, PathRule>) -> bool {
 pub struct StageObjects<'s, 'a> {
     stage: &'s Stage<'a>,
     registry: &'static SchemaRegistry,
-    /// Each prim's shared definition (its applied schemas), looked up on first use.
-    definitions: Vec<OnceLock<Arc<PrimDefinition<'static>>>>,
+    /// Each prim's shared definition (its applied schemas).
+    definitions: Vec<NumberedDefinition>,
     /// The prim found last (a search hint).
     last_prim: AtomicUsize,
     /// (prim type, queried type, strict, answer) of `type_is_a`.
     type_answers: Mutex<Vec<(String, String, bool, bool)>>,
+}
+
+/// A prim's definition, and the number the facts give each distinct definition (in the
+/// order the prims first have it), under which its unauthored collections' answers are kept.
+struct NumberedDefinition {
+    definition: Arc<PrimDefinition<'static>>,
+    number: u32,
 }
 
 impl StageObjects<'_, '_> {
@@ -1367,16 +1450,12 @@ impl StageObjects<'_, '_> {
     fn applied(&self, id: usize) -> &[String] {
         self.definitions
             .get(id)
-            .map_or(&[], |_| self.definition(id).applied_schemas())
+            .map_or(&[], |numbered| numbered.definition.applied_schemas())
     }
 
     /// The prim definition of prim `id`, which must exist.
     fn definition(&self, id: usize) -> &PrimDefinition<'static> {
-        self.definitions[id].get_or_init(|| {
-            let prim = &self.stage.prims[id];
-            self.registry
-                .definition(&prim.schema_type, &prim.api_schemas)
-        })
+        &self.definitions[id].definition
     }
 
     /// The prim at `path`. Searches ask about prims in traversal order, so
@@ -1665,6 +1744,34 @@ mod tests {
         );
     }
 
+    /// A collection nothing authors is answered by its prim's definition: prims of one
+    /// definition share the answer, and a prim of another (here, `CollectionAPI`'s own
+    /// `includeRoot` fallback 0 against the lights' 1) keeps its own, in either order of
+    /// asking.
+    #[test]
+    fn unauthored_collections_are_answered_by_definition() {
+        scene_stage(
+            "#usda 1.0\ndef \"W\" {\n def Xform \"A\" (\n  prepend apiSchemas = [\"CollectionAPI:lightLink\"]\n ) {\n }\n def RectLight \"L\" {\n }\n def RectLight \"M\" {\n }\n}\n",
+            |stage| {
+                let [a, l, m] =
+                    ["/W/A", "/W/L", "/W/M"].map(|path| stage.prim_id(path).expect("a prim"));
+                for order in [[a, l, m], [m, l, a]] {
+                    let facts = CollectionFacts::for_stage(stage);
+                    for id in order {
+                        assert_eq!(facts.settings(id, "lightLink").include_root, id != a);
+                    }
+                    let query = facts.query(l, "lightLink");
+                    assert!(std::ptr::eq(&*query, &*facts.query(m, "lightLink")));
+                    assert!(!std::ptr::eq(&*query, &*facts.query(a, "lightLink")));
+                    assert_eq!(query.rules.len(), 1);
+                    assert!(facts.query(a, "lightLink").rules.is_empty());
+                    // A collection the definition does not apply has answers too.
+                    assert!(facts.query(a, "shadowLink").rules.is_empty());
+                }
+            },
+        );
+    }
+
     /// Forgetting empties the authored collections' answers: a later ask computes the
     /// same answer again.
     #[test]
@@ -1678,11 +1785,11 @@ mod tests {
                     facts.query(id, "lightLink"),
                     facts.settings(id, "lightLink"),
                 );
-                assert!(Arc::ptr_eq(&query, &facts.query(id, "lightLink")));
+                assert!(std::ptr::eq(&*query, &*facts.query(id, "lightLink")));
                 facts.forget_cached();
                 let again = facts.query(id, "lightLink");
-                assert!(!Arc::ptr_eq(&query, &again));
-                assert!(!Arc::ptr_eq(&settings, &facts.settings(id, "lightLink")));
+                assert!(!std::ptr::eq(&*query, &*again));
+                assert!(!std::ptr::eq(&*settings, &*facts.settings(id, "lightLink")));
                 assert_eq!(query.rules, again.rules);
             },
         );
