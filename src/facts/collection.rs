@@ -221,6 +221,12 @@ struct UnauthoredAnswers {
     query: OnceLock<MembershipQuery>,
 }
 
+/// A collection a definition applies, and its answers where nothing authors it.
+struct AppliedCollection {
+    name: Box<str>,
+    unauthored: UnauthoredAnswers,
+}
+
 /// Collection facts over one composed stage. Cheap to create; queries are
 /// built on first use and cached.
 pub struct CollectionFacts<'s, 'a> {
@@ -233,12 +239,12 @@ pub struct CollectionFacts<'s, 'a> {
     roots: OnceLock<Vec<usize>>,
     authored: OnceLock<CollectionProperties<'a>>,
     property_names: Mutex<HashMap<usize, Arc<Vec<String>>, BuildHasherDefault<NameHasher>>>,
-    /// Answers of collections no opinion authors anything for, by prim definition number
-    /// (see [`NumberedDefinition`]), then by the collection's position among the
-    /// definition's applied schemas: they depend on the schema fallbacks alone, so every
-    /// light with the same schemas shares them, found without a lock or a hash. An
-    /// authored collection takes what it does not author from these settings too.
-    unauthored: Box<[Box<[UnauthoredAnswers]>]>,
+    /// The collections each definition applies, by definition number (see
+    /// [`NumberedDefinition`]), with the answers for where no opinion authors anything:
+    /// those depend on the schema fallbacks alone, so every light with the same schemas
+    /// shares them, found without a lock or a hash. An authored collection takes what it
+    /// does not author from these settings too.
+    applied_collections: Box<[Box<[AppliedCollection]>]>,
     /// The resolved expression of a collection without one, shared by every such query.
     nothing: Arc<ResolvedExpression>,
 }
@@ -283,7 +289,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
         // Prims share a few definitions, and neighbours mostly the same one: each distinct
         // definition (by address) is numbered, with a place for its collections' answers.
         let mut numbers: HashMap<usize, u32, BuildHasherDefault<NameHasher>> = HashMap::default();
-        let mut unauthored: Vec<Box<[UnauthoredAnswers]>> = Vec::new();
+        let mut applied_collections: Vec<Box<[AppliedCollection]>> = Vec::new();
         let mut last: Option<(usize, u32)> = None;
         let numbered = stage
             .prims
@@ -298,9 +304,17 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
                 let number = match last {
                     Some((seen, number)) if seen == address => number,
                     _ => *numbers.entry(address).or_insert_with(|| {
-                        let applied = definition.applied_schemas().len();
-                        unauthored.push((0..applied).map(|_| Default::default()).collect());
-                        (unauthored.len() - 1) as u32
+                        let applied = definition.applied_schemas().iter();
+                        let collections = applied.filter_map(|schema| collection_instance(schema));
+                        applied_collections.push(
+                            collections
+                                .map(|name| AppliedCollection {
+                                    name: name.into(),
+                                    unauthored: UnauthoredAnswers::default(),
+                                })
+                                .collect(),
+                        );
+                        (applied_collections.len() - 1) as u32
                     }),
                 };
                 last = Some((address, number));
@@ -321,7 +335,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             roots: OnceLock::new(),
             authored: OnceLock::new(),
             property_names: Mutex::default(),
-            unauthored: unauthored.into(),
+            applied_collections: applied_collections.into(),
             nothing: Arc::new(ResolvedExpression {
                 expression: PathExpression::nothing(),
                 cycle: false,
@@ -357,22 +371,19 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
     /// Whether the collection `name` is applied to the prim (one of
     /// [`Self::collection_names`], without gathering them).
     pub fn has_collection(&self, prim: usize, name: &str) -> bool {
-        self.objects
-            .applied(prim)
-            .iter()
-            .any(|schema| is_collection_instance(schema, name))
+        prim < self.stage.prims.len() && self.unauthored_answers(prim, name).is_some()
     }
 
-    /// The place of the answers about collection `name` on prim `prim` (which exists) where
-    /// no opinion authors it: None when the prim's definition does not apply it.
+    /// The answers about collection `name` on prim `prim` (which exists) for where no
+    /// opinion authors it: None when the prim's definition does not apply it. Every linking
+    /// rule asks of every light: its definition's two or three collections are told apart
+    /// by length before any text is compared.
     fn unauthored_answers(&self, prim: usize, name: &str) -> Option<&UnauthoredAnswers> {
         let numbered = &self.objects.definitions[prim];
-        let at = numbered
-            .definition
-            .applied_schemas()
+        self.applied_collections[numbered.number as usize]
             .iter()
-            .position(|schema| is_collection_instance(schema, name))?;
-        Some(&self.unauthored[numbered.number as usize][at])
+            .find(|collection| same_short_text(collection.name.as_bytes(), name.as_bytes()))
+            .map(|collection| &collection.unauthored)
     }
 
     /// The collection's settings, resolved on the composed stage (kept beside the
@@ -1233,19 +1244,6 @@ fn collection_instance(schema: &str) -> Option<&str> {
         .strip_prefix(COLLECTION_API)?
         .strip_prefix(':')
         .filter(|instance| !instance.is_empty())
-}
-
-/// Whether applied entry `schema` is `CollectionAPI:NAME` for this `name` (non-empty).
-/// Every linking rule asks it of every light's entries: the length tells most apart
-/// (`LightAPI`, `ShadowAPI`, another instance) before any text is compared.
-fn is_collection_instance(schema: &str, name: &str) -> bool {
-    let from = COLLECTION_API.len() + 1;
-    let schema = schema.as_bytes();
-    !name.is_empty()
-        && schema.len() == from + name.len()
-        && schema[from - 1] == b':'
-        && schema.starts_with(COLLECTION_API.as_bytes())
-        && same_short_text(&schema[from..], name.as_bytes())
 }
 
 /// The answer in `cell`, else computed (while another thread asking for it waits: the
