@@ -148,12 +148,12 @@ fn value_of<'a>(
     property: Option<&ResolvedProperty<'a>>,
     time: Time,
 ) -> Option<Found<'a>> {
-    let specs = AttributeSpecs { prim, property };
-    let spec = match time {
-        Time::Default => specs.iter().find(|s| s.spec.has_default())?,
-        Time::At(_) => specs.iter().find(|s| s.answers_numeric_times())?,
+    let Time::At(t) = time else {
+        return default_of(stage, prim, property?);
     };
-    if let (Time::At(t), Some(samples)) = (time, spec.samples) {
+    let specs = AttributeSpecs { prim, property };
+    let spec = specs.iter().find(|s| s.answers_numeric_times())?;
+    if let Some(samples) = spec.samples {
         return Samples {
             stage,
             spec: &spec,
@@ -161,7 +161,32 @@ fn value_of<'a>(
         }
         .at(t);
     }
-    let found = spec.found(stage, spec.spec.default()?, None)?;
+    unblocked(spec.found(stage, spec.spec.default()?, None)?)
+}
+
+/// [`value_of`] at the default time: the strongest attribute spec with a default, read
+/// without gathering its samples (most reads are at the default time).
+fn default_of<'a>(
+    stage: &Stage<'a>,
+    prim: &Prim<'a>,
+    property: &ResolvedProperty<'a>,
+) -> Option<Found<'a>> {
+    for &(opinion, spec) in property.specs.iter() {
+        // A relationship ends the walk, as it ends `AttributeSpecs::iter`.
+        let type_name = spec.attribute_type()?;
+        let Some(slot) = spec.default() else {
+            continue;
+        };
+        let layer = prim.opinions[opinion].layer;
+        let value = stage.borrowed_slot_value(layer, slot, type_name)?;
+        let source = source_of(layer, spec, slot, None);
+        return unblocked(Found { value, source });
+    }
+    None
+}
+
+/// The value found, None when it is a block.
+fn unblocked(found: Found<'_>) -> Option<Found<'_>> {
     // A match, not `!=`: comparing whole values was a call per read.
     (!matches!(*found.value, Value::Blocked)).then_some(found)
 }
@@ -245,13 +270,23 @@ impl AttributeSpec<'_> {
 
     /// Where a value read from `slot` of this spec comes from.
     fn source(&self, slot: SlotRef<'_>, sample_time: Option<f64>) -> Source {
-        Source {
-            layer: self.layer,
-            span: slot.span,
-            name_span: self.spec.name_span(),
-            sample_time,
-            interpolated: false,
-        }
+        source_of(self.layer, self.spec, slot, sample_time)
+    }
+}
+
+/// Where a value read from `slot` of `spec`, an attribute spec of layer `layer`, comes from.
+fn source_of(
+    layer: LayerId,
+    spec: &PropertySpec,
+    slot: SlotRef<'_>,
+    sample_time: Option<f64>,
+) -> Source {
+    Source {
+        layer,
+        span: slot.span,
+        name_span: spec.name_span(),
+        sample_time,
+        interpolated: false,
     }
 }
 
@@ -285,18 +320,23 @@ impl<'a> AttributeSpecs<'_, 'a> {
 /// the strongest spec with samples or a default (none if that is a default).
 pub fn sample_times(stage: &Stage<'_>, prim: &Prim<'_>, name: &str) -> Vec<f64> {
     // Most attributes have no samples at all: answer those without gathering specs.
-    let sampled = prim.opinions.iter().any(|opinion| {
-        opinion.spec.property(name).is_some_and(|spec| {
-            spec.time_samples()
-                .is_some_and(|samples| !samples.value.is_empty())
-        })
-    });
-    if !sampled {
+    if !has_time_samples(prim, name) {
         return Vec::new();
     }
     let mut times = Vec::new();
     extend_sample_times(&mut times, prim, stage.property(prim, name).as_ref());
     times
+}
+
+/// Whether some opinion of the prim authors a time sample of attribute `name`: with none,
+/// `Get(time)` reads at every time what it reads at the default time.
+fn has_time_samples(prim: &Prim<'_>, name: &str) -> bool {
+    prim.opinions.iter().any(|opinion| {
+        opinion.spec.property(name).is_some_and(|spec| {
+            spec.time_samples()
+                .is_some_and(|samples| !samples.value.is_empty())
+        })
+    })
 }
 
 /// Appends [`sample_times`] of an attribute already resolved (None: nothing authored).
@@ -888,8 +928,21 @@ pub fn light_inputs(
     let prim = &stage.prims[id];
     let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
     let family = Family::of(&definition);
-    let specs = InputSpecs::of(prim);
-    read_inputs(stage, registry, id, &definition, family, time, &specs)
+    let light = LightSpecs {
+        inputs: InputSpecs::of(prim),
+        moving: match time {
+            Time::Default => Vec::new(),
+            Time::At(_) => moving_chain(stage, id),
+        },
+    };
+    read_inputs(stage, registry, id, &definition, family, time, &light)
+}
+
+/// What every evaluation of one light reads alike: its gathered input specs and the
+/// [`moving_chain`] of its transform.
+struct LightSpecs<'a> {
+    inputs: InputSpecs<'a>,
+    moving: Vec<usize>,
 }
 
 /// The attributes [`read_inputs`] reads: LightAPI's emission inputs, every family's
@@ -1007,7 +1060,7 @@ fn read_position(name: &str) -> Option<usize> {
 }
 
 /// [`light_inputs`] with the prim's definition and family already looked up, and its
-/// [`InputSpecs`] gathered.
+/// specs gathered (its moving chain needed only at a numeric time).
 fn read_inputs<'a>(
     stage: &Stage<'a>,
     registry: &'static SchemaRegistry,
@@ -1015,7 +1068,7 @@ fn read_inputs<'a>(
     definition: &PrimDefinition<'_>,
     family: Family,
     time: Time,
-    specs: &InputSpecs<'a>,
+    light: &LightSpecs<'a>,
 ) -> LightInputs {
     let prim = &stage.prims[id];
     let reader = LightReader {
@@ -1025,7 +1078,7 @@ fn read_inputs<'a>(
             definition,
             time,
         },
-        specs,
+        specs: &light.inputs,
         defined: definition.positions_of(&READ_LIST),
     };
     let neutral = EmissionInputs::new(LightShape::Unsized);
@@ -1086,7 +1139,7 @@ fn read_inputs<'a>(
         color_temperature: reader.real(Read::ColorTemperature, neutral.color_temperature),
         normalize,
         shape,
-        world: world_at(stage, registry, id, definition, time),
+        world: world_at(stage, registry, id, definition, time, &light.moving),
     }
 }
 
@@ -1108,41 +1161,52 @@ fn default_world(stage: &Stage<'_>, id: usize, definition: &PrimDefinition<'_>) 
 }
 
 /// `ComputeLocalToWorldTransform(time)` of prim `id`, whose definition is
-/// `definition`; identity for a prim that is not Xformable.
+/// `definition` and whose [`moving_chain`] is `moving`; identity for a prim that is not
+/// Xformable.
 fn world_at(
     stage: &Stage<'_>,
     registry: &'static SchemaRegistry,
     id: usize,
     definition: &PrimDefinition<'_>,
     time: Time,
+    moving: &[usize],
 ) -> DMat4 {
     match time {
         Time::Default => default_world(stage, id, definition).unwrap_or(DMat4::IDENTITY),
         Time::At(_) if !definition.is_a("Xformable") => DMat4::IDENTITY,
-        Time::At(_) => local_to_world(stage, registry, id, time),
+        Time::At(_) => local_to_world(stage, registry, id, time, moving),
     }
 }
 
+/// Prim `id` and its ancestors up to the highest whose own transform authors a time
+/// sample ([`authors_transform_samples`]), the prim first; empty when none does. Above
+/// that prim every transform is the same at all times.
+fn moving_chain(stage: &Stage<'_>, id: usize) -> Vec<usize> {
+    let mut chain: Vec<usize> =
+        std::iter::successors(Some(id), |&at| stage.prims[at].parent).collect();
+    let top = chain
+        .iter()
+        .rposition(|&at| authors_transform_samples(stage, &stage.prims[at]));
+    chain.truncate(top.map_or(0, |top| top + 1));
+    chain
+}
+
+/// [`world_at`] at a numeric time of prim `id` whose [`moving_chain`] is `moving`.
 fn local_to_world(
     stage: &Stage<'_>,
     registry: &'static SchemaRegistry,
     id: usize,
     time: Time,
+    moving: &[usize],
 ) -> DMat4 {
-    // Above the highest prim of the chain that authors a time sample, every transform is
-    // the same at all times: start from that part's cached default-time world, and
-    // evaluate at `time` only the prims below it.
-    let chain: Vec<usize> = std::iter::successors(Some(id), |&at| stage.prims[at].parent).collect();
-    let Some(top) = chain
-        .iter()
-        .rposition(|&at| authors_time_samples(&stage.prims[at]))
-    else {
+    // Start from the cached default-time world above the moving chain, and evaluate at
+    // `time` only the chain's prims.
+    let Some(&top) = moving.last() else {
         return stage.local_to_world(id);
     };
-    let mut world = chain
-        .get(top + 1)
-        .map_or(DMat4::IDENTITY, |&parent| stage.local_to_world(parent));
-    for &at in chain[..=top].iter().rev() {
+    let mut world =
+        (stage.prims[top].parent).map_or(DMat4::IDENTITY, |parent| stage.local_to_world(parent));
+    for &at in moving.iter().rev() {
         let prim = &stage.prims[at];
         let local = if registry.prim_is_a(&prim.schema_type, "Xformable") {
             stage.local_transform(
@@ -1175,6 +1239,35 @@ impl OpOrder<'_> {
             _ => Vec::new(),
         }
     }
+}
+
+/// Whether some spec of the prim's `xformOpOrder`, or of an attribute its default-time
+/// order names, authors a time sample. With none the prim's local transform is the same
+/// at every time: the order has no samples, so every time reads the default's order, and
+/// each op its default. A light whose intensity alone is animated is not moved by it.
+fn authors_transform_samples(stage: &Stage<'_>, prim: &Prim<'_>) -> bool {
+    authors_time_samples(prim)
+        && any_transform_attribute(stage, prim, |name| has_time_samples(prim, name))
+}
+
+/// Whether `test` holds for the prim's `xformOpOrder` or for an attribute its
+/// default-time order names (in that order, stopping at the first that passes).
+fn any_transform_attribute(
+    stage: &Stage<'_>,
+    prim: &Prim<'_>,
+    mut test: impl FnMut(&str) -> bool,
+) -> bool {
+    test("xformOpOrder")
+        || (xform_op_order(stage, prim, Time::Default)
+            .entries()
+            .into_iter())
+        .any(|entry| {
+            test(
+                entry
+                    .strip_prefix(crate::facts::xform::INVERT_PREFIX)
+                    .unwrap_or(entry),
+            )
+        })
 }
 
 /// Whether any spec of the prim authors a time sample: most prims author none, and then
@@ -1224,13 +1317,11 @@ pub fn own_transform_sample_times(
 ) -> Vec<f64> {
     let mut times = Vec::new();
     if authors_time_samples(prim) && registry.prim_is_a(&prim.schema_type, "Xformable") {
-        times.extend(sample_times(stage, prim, "xformOpOrder"));
-        for entry in xform_op_order(stage, prim, Time::Default).entries() {
-            let attribute = entry
-                .strip_prefix(crate::facts::xform::INVERT_PREFIX)
-                .unwrap_or(entry);
-            times.extend(sample_times(stage, prim, attribute));
-        }
+        // Every attribute is visited: the test never passes.
+        any_transform_attribute(stage, prim, |name| {
+            times.extend(sample_times(stage, prim, name));
+            false
+        });
     }
     times.retain(|t| t.is_finite());
     times.sort_by(f64::total_cmp);
@@ -1333,14 +1424,20 @@ pub fn evaluations(
 ) -> Vec<Evaluation> {
     let prim = &stage.prims[id];
     let specs = InputSpecs::of(prim);
+    let times = evaluation_times(stage, id, family, &specs);
+    let light = LightSpecs {
+        inputs: specs,
+        // Found once for all the times (most lights have none).
+        moving: if times.is_empty() {
+            Vec::new()
+        } else {
+            moving_chain(stage, id)
+        },
+    };
     std::iter::once(Time::Default)
-        .chain(
-            evaluation_times(stage, id, family, &specs)
-                .into_iter()
-                .map(Time::At),
-        )
+        .chain(times.into_iter().map(Time::At))
         .map(|time| {
-            let inputs = read_inputs(stage, registry, id, definition, family, time, &specs);
+            let inputs = read_inputs(stage, registry, id, definition, family, time, &light);
             let emission = inputs.emission();
             Evaluation { inputs, emission }
         })
@@ -1436,6 +1533,100 @@ mod tests {
         assert_eq!(looked_up, [7.0, 100.0, 110.0, 120.0]);
         let gathered = evaluation_times(&stage, id, Family::Rect, &InputSpecs::of(prim));
         assert_eq!(gathered, looked_up);
+    }
+
+    /// A light's world transform at a time, starting above its moving chain, is the one
+    /// evaluated over its whole ancestor chain at that time: for a light whose intensity
+    /// alone is animated (no chain), one under an animated parent, one whose inverted
+    /// pivot alone is animated, one whose order is animated, and one that animates an
+    /// attribute its order does not name.
+    #[test]
+    fn a_moving_chain_gives_the_whole_chains_world() {
+        let light = |name: &str, body: &str| {
+            format!(
+                " def SphereLight \"{name}\" {{\n float inputs:intensity.timeSamples = {{ 1: 1, 3: 2 }}\n{body} }}\n"
+            )
+        };
+        let spin = " float xformOp:rotateZ = 30\n";
+        let layer = [
+            "#usda 1.0\ndef Xform \"Still\" {\n double3 xformOp:translate = (1, 2, 3)\n uniform token[] xformOpOrder = [\"xformOp:translate\"]\n".to_string(),
+            light("Intensity", &format!("{spin} uniform token[] xformOpOrder = [\"xformOp:rotateZ\"]\n")),
+            light("Pivot", &format!("{spin} float3 xformOp:translate:pivot.timeSamples = {{ 2: (1, 0, 0), 4: (0, 5, 0) }}\n uniform token[] xformOpOrder = [\"xformOp:rotateZ\", \"!invert!xformOp:translate:pivot\"]\n")),
+            light("Order", &format!("{spin} float xformOp:rotateX = 45\n uniform token[] xformOpOrder.timeSamples = {{ 2: [\"xformOp:rotateZ\"], 4: [\"xformOp:rotateX\"] }}\n")),
+            light("Unnamed", &format!("{spin} double3 xformOp:translate.timeSamples = {{ 2: (9, 9, 9) }}\n uniform token[] xformOpOrder = [\"xformOp:rotateZ\"]\n")),
+            "}\ndef Xform \"Moving\" {\n double3 xformOp:translate.timeSamples = { 1: (0, 0, 0), 5: (4, 0, 0) }\n uniform token[] xformOpOrder = [\"xformOp:translate\"]\n".to_string(),
+            light("Child", &format!("{spin} uniform token[] xformOpOrder = [\"xformOp:rotateZ\"]\n")),
+            "}\n".to_string(),
+        ]
+        .concat();
+        let scene = Scene::new("moving-chain", &[("root.usda", &layer)]);
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let registry = SchemaRegistry::get();
+        let cases = [
+            ("/Still/Intensity", 0),
+            ("/Still/Pivot", 1),
+            ("/Still/Order", 1),
+            ("/Still/Unnamed", 0),
+            ("/Moving/Child", 2),
+        ];
+        for (path, length) in cases {
+            let id = stage.prim_id(path).unwrap();
+            let moving = moving_chain(&stage, id);
+            assert_eq!(moving.len(), length, "{path}");
+            let whole: Vec<usize> =
+                std::iter::successors(Some(id), |&at| stage.prims[at].parent).collect();
+            for t in [0.0, 1.0, 2.0, 2.5, 3.0, 4.0, 6.0] {
+                let time = Time::At(t);
+                let from_moving = local_to_world(&stage, registry, id, time, &moving);
+                let from_whole = local_to_world(&stage, registry, id, time, &whole);
+                assert_eq!(from_moving, from_whole, "{path} at {t}");
+                assert_eq!(light_inputs(&stage, registry, id, time).world, from_whole);
+            }
+        }
+        // The animated parts do move the lights that have them.
+        let world = |path: &str, t: f64| {
+            let id = stage.prim_id(path).unwrap();
+            light_inputs(&stage, registry, id, Time::At(t)).world
+        };
+        assert_ne!(world("/Still/Pivot", 2.0), world("/Still/Pivot", 4.0));
+        assert_ne!(world("/Still/Order", 2.0), world("/Still/Order", 4.0));
+        assert_ne!(world("/Moving/Child", 1.0), world("/Moving/Child", 5.0));
+        assert_eq!(world("/Still/Unnamed", 1.0), world("/Still/Unnamed", 3.0));
+    }
+
+    /// At the default time the strongest spec with a default answers: a stronger spec
+    /// of samples alone is passed over, a block answers None, and a stronger
+    /// relationship of the name hides every weaker attribute.
+    #[test]
+    fn the_default_is_the_strongest_specs_with_a_default() {
+        let scene = Scene::new(
+            "default-of",
+            &[
+                (
+                    "lib.usda",
+                    "#usda 1.0\ndef SphereLight \"L\" {\n float inputs:intensity = 2\n float inputs:exposure = 3\n float inputs:radius = 4\n float inputs:width = 5\n}\n",
+                ),
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef SphereLight \"L\" (references = @./lib.usda@</L>) {\n float inputs:intensity.timeSamples = { 1: 7 }\n float inputs:exposure = None\n rel inputs:radius\n float inputs:width = 6\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let prim = &stage.prims[stage.prim_id("/L").unwrap()];
+        let default = |name: &str| {
+            value_at(&stage, prim, name, Time::Default).map(|a| (a.value.as_f64(), a.source.layer))
+        };
+        let (lib, root_layer) = (prim.opinions[1].layer, prim.opinions[0].layer);
+        assert_eq!(default("inputs:intensity"), Some((Some(2.0), lib)));
+        assert_eq!(default("inputs:exposure"), None);
+        assert_eq!(default("inputs:radius"), None);
+        assert_eq!(default("inputs:width"), Some((Some(6.0), root_layer)));
+        assert_eq!(default("inputs:height"), None);
+        let sampled = value_at(&stage, prim, "inputs:intensity", Time::At(1.0));
+        assert_eq!(sampled.map(|a| a.value.as_f64()), Some(Some(7.0)));
     }
 
     /// A prim of a type this build does not know, defined as a SphereLight through
