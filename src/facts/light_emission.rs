@@ -927,22 +927,26 @@ pub fn light_inputs(
 ) -> LightInputs {
     let prim = &stage.prims[id];
     let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
-    let family = Family::of(&definition);
     let light = LightSpecs {
+        family: Family::of(&definition),
         inputs: InputSpecs::of(prim),
         moving: match time {
             Time::Default => Vec::new(),
             Time::At(_) => moving_chain(stage, id),
         },
+        sampled: 0,
     };
-    read_inputs(stage, registry, id, &definition, family, time, &light)
+    read_inputs(stage, registry, id, &definition, time, &light, None)
 }
 
-/// What every evaluation of one light reads alike: its gathered input specs and the
-/// [`moving_chain`] of its transform.
+/// What every evaluation of one light reads alike: its family, its gathered input specs,
+/// the [`moving_chain`] of its transform and which inputs have samples.
 struct LightSpecs<'a> {
+    family: Family,
     inputs: InputSpecs<'a>,
     moving: Vec<usize>,
+    /// [`InputSpecs::sampled`], found when the light is read at numeric times.
+    sampled: u16,
 }
 
 /// The attributes [`read_inputs`] reads: LightAPI's emission inputs, every family's
@@ -1030,6 +1034,33 @@ impl<'a> InputSpecs<'a> {
     fn get(&self, read: Read) -> Option<&ResolvedProperty<'a>> {
         self.0[read as usize].as_ref()
     }
+
+    /// One bit per [`Read`] position: set when some spec of the input authors a time
+    /// sample. An input whose bit is clear reads at every time what it reads at the
+    /// default time.
+    fn sampled(&self) -> u16 {
+        let has_samples = |property: &ResolvedProperty<'_>| {
+            (property.specs.iter()).any(|(_, spec)| {
+                spec.time_samples()
+                    .is_some_and(|samples| !samples.value.is_empty())
+            })
+        };
+        (self.0.iter().enumerate())
+            .filter(|(_, property)| property.as_ref().is_some_and(has_samples))
+            .fold(0, |bits, (at, _)| bits | 1 << at)
+    }
+}
+
+/// `field` of the default-time inputs `held` when given, else `fresh()`.
+fn held_or<T: Clone>(
+    held: Option<&LightInputs>,
+    field: impl FnOnce(&LightInputs) -> &T,
+    fresh: impl FnOnce() -> T,
+) -> T {
+    match held {
+        Some(inputs) => field(inputs).clone(),
+        None => fresh(),
+    }
 }
 
 /// The position of `name` in [`READ_NAMES`]. One byte picks the candidates and one
@@ -1059,17 +1090,22 @@ fn read_position(name: &str) -> Option<usize> {
         .find(|&at| READ_NAMES[at] == name)
 }
 
-/// [`light_inputs`] with the prim's definition and family already looked up, and its
-/// specs gathered (its moving chain needed only at a numeric time).
+/// [`light_inputs`] with the prim's definition already looked up, and its specs gathered
+/// (its moving chain needed only at a numeric time). `at_default`, given at a numeric
+/// time, are the default-time inputs: those no spec samples are taken from them, not read
+/// again (a light whose intensity alone is animated reads only its intensity).
 fn read_inputs<'a>(
     stage: &Stage<'a>,
     registry: &'static SchemaRegistry,
     id: usize,
     definition: &PrimDefinition<'_>,
-    family: Family,
     time: Time,
     light: &LightSpecs<'a>,
+    at_default: Option<&LightInputs>,
 ) -> LightInputs {
+    let family = light.family;
+    let unsampled = |at: usize| light.sampled & (1 << at) == 0;
+    let held = |read: Read| at_default.filter(|_| unsampled(read as usize));
     let prim = &stage.prims[id];
     let reader = LightReader {
         reader: Reader {
@@ -1082,61 +1118,106 @@ fn read_inputs<'a>(
         defined: definition.positions_of(&READ_LIST),
     };
     let neutral = EmissionInputs::new(LightShape::Unsized);
-    let normalize = reader
-        .input(Read::Normalize, Value::as_bool)
-        .unwrap_or(Input {
-            value: neutral.normalize,
-            source: None,
-        });
-    let shape = match family {
-        Family::Rect => reader
-            .size(Read::Width)
-            .zip(reader.size(Read::Height))
-            .map(|(width, height)| ShapeInputs::Rect { width, height }),
-        Family::Disk => reader
-            .size(Read::Radius)
-            .map(|radius| ShapeInputs::Disk { radius }),
-        Family::Sphere => reader
-            .size(Read::Radius)
-            .map(|radius| ShapeInputs::Sphere { radius }),
-        Family::Cylinder => reader
-            .size(Read::Length)
-            .zip(reader.size(Read::Radius))
-            .map(|(length, radius)| ShapeInputs::Cylinder { length, radius }),
-        Family::Distant => reader
-            .size(Read::Angle)
-            .map(|angle| ShapeInputs::Distant { angle }),
-        Family::Mesh => Some(ShapeInputs::Mesh(normalize.value.then(|| {
-            // Mesh has no fallback geometry: unauthored arrays are empty.
-            MeshInputs {
-                points: reader.input(Read::Points, points).unwrap_or_default(),
-                face_vertex_counts: reader
-                    .input(Read::FaceVertexCounts, ints)
-                    .unwrap_or_default(),
-                face_vertex_indices: reader
-                    .input(Read::FaceVertexIndices, ints)
-                    .unwrap_or_default(),
+    let normalize = held_or(
+        held(Read::Normalize),
+        |d| &d.normalize,
+        || {
+            reader
+                .input(Read::Normalize, Value::as_bool)
+                .unwrap_or(Input {
+                    value: neutral.normalize,
+                    source: None,
+                })
+        },
+    );
+    // The shape is read from its size inputs (a mesh's from normalize and its geometry).
+    let shape_held = at_default.filter(|_| {
+        let mut size_reads = family
+            .size_attributes()
+            .iter()
+            .map(|name| read_position(name));
+        size_reads.all(|at| at.is_some_and(unsampled))
+            && (family != Family::Mesh || unsampled(Read::Normalize as usize))
+    });
+    let shape = held_or(
+        shape_held,
+        |d| &d.shape,
+        || {
+            match family {
+                Family::Rect => reader
+                    .size(Read::Width)
+                    .zip(reader.size(Read::Height))
+                    .map(|(width, height)| ShapeInputs::Rect { width, height }),
+                Family::Disk => reader
+                    .size(Read::Radius)
+                    .map(|radius| ShapeInputs::Disk { radius }),
+                Family::Sphere => reader
+                    .size(Read::Radius)
+                    .map(|radius| ShapeInputs::Sphere { radius }),
+                Family::Cylinder => reader
+                    .size(Read::Length)
+                    .zip(reader.size(Read::Radius))
+                    .map(|(length, radius)| ShapeInputs::Cylinder { length, radius }),
+                Family::Distant => reader
+                    .size(Read::Angle)
+                    .map(|angle| ShapeInputs::Distant { angle }),
+                Family::Mesh => Some(ShapeInputs::Mesh(normalize.value.then(|| {
+                    // Mesh has no fallback geometry: unauthored arrays are empty.
+                    MeshInputs {
+                        points: reader.input(Read::Points, points).unwrap_or_default(),
+                        face_vertex_counts: reader
+                            .input(Read::FaceVertexCounts, ints)
+                            .unwrap_or_default(),
+                        face_vertex_indices: reader
+                            .input(Read::FaceVertexIndices, ints)
+                            .unwrap_or_default(),
+                    }
+                }))),
+                Family::Dome => Some(ShapeInputs::DomeFamily),
+                Family::Unsized => Some(ShapeInputs::Unsized),
             }
-        }))),
-        Family::Dome => Some(ShapeInputs::DomeFamily),
-        Family::Unsized => Some(ShapeInputs::Unsized),
-    }
-    .unwrap_or(ShapeInputs::Unsized);
+            .unwrap_or(ShapeInputs::Unsized)
+        },
+    );
     LightInputs {
         time,
-        intensity: reader.real(Read::Intensity, neutral.intensity),
-        exposure: reader.real(Read::Exposure, neutral.exposure),
-        color: reader.input(Read::Color, color3).unwrap_or(Input {
-            value: neutral.color,
-            source: None,
-        }),
-        enable_color_temperature: reader
-            .input(Read::EnableColorTemperature, Value::as_bool)
-            .unwrap_or(Input {
-                value: neutral.enable_color_temperature,
-                source: None,
-            }),
-        color_temperature: reader.real(Read::ColorTemperature, neutral.color_temperature),
+        intensity: held_or(
+            held(Read::Intensity),
+            |d| &d.intensity,
+            || reader.real(Read::Intensity, neutral.intensity),
+        ),
+        exposure: held_or(
+            held(Read::Exposure),
+            |d| &d.exposure,
+            || reader.real(Read::Exposure, neutral.exposure),
+        ),
+        color: held_or(
+            held(Read::Color),
+            |d| &d.color,
+            || {
+                reader.input(Read::Color, color3).unwrap_or(Input {
+                    value: neutral.color,
+                    source: None,
+                })
+            },
+        ),
+        enable_color_temperature: held_or(
+            held(Read::EnableColorTemperature),
+            |d| &d.enable_color_temperature,
+            || {
+                reader
+                    .input(Read::EnableColorTemperature, Value::as_bool)
+                    .unwrap_or(Input {
+                        value: neutral.enable_color_temperature,
+                        source: None,
+                    })
+            },
+        ),
+        color_temperature: held_or(
+            held(Read::ColorTemperature),
+            |d| &d.color_temperature,
+            || reader.real(Read::ColorTemperature, neutral.color_temperature),
+        ),
         normalize,
         shape,
         world: world_at(stage, registry, id, definition, time, &light.moving),
@@ -1425,23 +1506,30 @@ pub fn evaluations(
     let prim = &stage.prims[id];
     let specs = InputSpecs::of(prim);
     let times = evaluation_times(stage, id, family, &specs);
-    let light = LightSpecs {
-        inputs: specs,
-        // Found once for all the times (most lights have none).
-        moving: if times.is_empty() {
-            Vec::new()
-        } else {
-            moving_chain(stage, id)
-        },
+    // Found once for all the times (most lights have none).
+    let (moving, sampled) = if times.is_empty() {
+        (Vec::new(), 0)
+    } else {
+        (moving_chain(stage, id), specs.sampled())
     };
-    std::iter::once(Time::Default)
-        .chain(times.into_iter().map(Time::At))
-        .map(|time| {
-            let inputs = read_inputs(stage, registry, id, definition, family, time, &light);
-            let emission = inputs.emission();
-            Evaluation { inputs, emission }
-        })
-        .collect()
+    let light = LightSpecs {
+        family,
+        inputs: specs,
+        moving,
+        sampled,
+    };
+    let evaluate = |time: Time, at_default: Option<&LightInputs>| {
+        let inputs = read_inputs(stage, registry, id, definition, time, &light, at_default);
+        let emission = inputs.emission();
+        Evaluation { inputs, emission }
+    };
+    let mut evaluations = Vec::with_capacity(1 + times.len());
+    evaluations.push(evaluate(Time::Default, None));
+    for t in times {
+        let evaluation = evaluate(Time::At(t), Some(&evaluations[0].inputs));
+        evaluations.push(evaluation);
+    }
+    evaluations
 }
 
 #[cfg(test)]
@@ -1593,6 +1681,42 @@ mod tests {
         assert_ne!(world("/Still/Order", 2.0), world("/Still/Order", 4.0));
         assert_ne!(world("/Moving/Child", 1.0), world("/Moving/Child", 5.0));
         assert_eq!(world("/Still/Unnamed", 1.0), world("/Still/Unnamed", 3.0));
+    }
+
+    /// The evaluations at sample times, which take the inputs no spec samples from the
+    /// default time's, read what each input read alone at that time gives: with an
+    /// animated intensity, a sampled size, a weaker spec's samples under a stronger
+    /// default, and a mesh light whose animated normalize turns its geometry on.
+    #[test]
+    fn held_inputs_are_those_read_at_their_time() {
+        let scene = Scene::new(
+            "held-inputs",
+            &[
+                (
+                    "lib.usda",
+                    "#usda 1.0\ndef RectLight \"R\" {\n float inputs:exposure.timeSamples = { 3: 1, 4: 2 }\n}\n",
+                ),
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef RectLight \"R\" (references = @./lib.usda@</R>) {\n float inputs:intensity.timeSamples = { 1: 2, 2: 8 }\n float inputs:exposure = 0.5\n color3f inputs:color = (1, 0.5, 0.25)\n float inputs:width.timeSamples = { 1.5: 3, 2: 4 }\n float inputs:height = 2\n bool inputs:normalize = 1\n}\ndef Mesh \"M\" (prepend apiSchemas = [\"MeshLightAPI\"]) {\n bool inputs:normalize.timeSamples = { 1: 0, 2: 1 }\n float inputs:intensity = 3\n point3f[] points = [(0, 0, 0), (2, 0, 0), (0, 2, 0)]\n int[] faceVertexCounts = [3]\n int[] faceVertexIndices = [0, 1, 2]\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let registry = SchemaRegistry::get();
+        for (path, times) in [("/R", 4), ("/M", 3)] {
+            let id = stage.prim_id(path).unwrap();
+            let prim = &stage.prims[id];
+            let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
+            let evaluated = evaluations(&stage, registry, id, &definition, Family::of(&definition));
+            assert_eq!(evaluated.len(), times, "{path}");
+            for evaluation in &evaluated {
+                let time = evaluation.inputs.time;
+                let alone = light_inputs(&stage, registry, id, time);
+                assert_eq!(evaluation.inputs, alone, "{path} at {time:?}");
+            }
+        }
     }
 
     /// At the default time the strongest spec with a default answers: a stronger spec
