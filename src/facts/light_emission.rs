@@ -929,7 +929,7 @@ pub fn light_inputs(
     let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
     let light = LightSpecs {
         family: Family::of(&definition),
-        inputs: InputSpecs::of(prim),
+        inputs: &InputSpecs::of(prim),
         moving: match time {
             Time::Default => Vec::new(),
             Time::At(_) => moving_chain(stage, id),
@@ -941,9 +941,10 @@ pub fn light_inputs(
 
 /// What every evaluation of one light reads alike: its family, its gathered input specs,
 /// the [`moving_chain`] of its transform and which inputs have samples.
-struct LightSpecs<'a> {
+struct LightSpecs<'s, 'a> {
     family: Family,
-    inputs: InputSpecs<'a>,
+    /// Borrowed: moved in, the 14 resolved properties were a copy per light.
+    inputs: &'s InputSpecs<'a>,
     moving: Vec<usize>,
     /// [`InputSpecs::sampled`], found when the light is read at numeric times.
     sampled: u16,
@@ -1100,7 +1101,7 @@ fn read_inputs<'a>(
     id: usize,
     definition: &PrimDefinition<'_>,
     time: Time,
-    light: &LightSpecs<'a>,
+    light: &LightSpecs<'_, 'a>,
     at_default: Option<&LightInputs>,
 ) -> LightInputs {
     let family = light.family;
@@ -1114,7 +1115,7 @@ fn read_inputs<'a>(
             definition,
             time,
         },
-        specs: &light.inputs,
+        specs: light.inputs,
         defined: definition.positions_of(&READ_LIST),
     };
     let neutral = EmissionInputs::new(LightShape::Unsized);
@@ -1514,7 +1515,7 @@ pub fn evaluations(
     };
     let light = LightSpecs {
         family,
-        inputs: specs,
+        inputs: &specs,
         moving,
         sampled,
     };
