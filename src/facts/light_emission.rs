@@ -148,12 +148,12 @@ fn value_of<'a>(
     property: Option<&ResolvedProperty<'a>>,
     time: Time,
 ) -> Option<Found<'a>> {
-    let specs = AttributeSpecs { prim, property };
-    let spec = match time {
-        Time::Default => specs.iter().find(|s| s.spec.has_default())?,
-        Time::At(_) => specs.iter().find(|s| s.answers_numeric_times())?,
+    let Time::At(t) = time else {
+        return default_of(stage, prim, property?);
     };
-    if let (Time::At(t), Some(samples)) = (time, spec.samples) {
+    let specs = AttributeSpecs { prim, property };
+    let spec = specs.iter().find(|s| s.answers_numeric_times())?;
+    if let Some(samples) = spec.samples {
         return Samples {
             stage,
             spec: &spec,
@@ -161,7 +161,32 @@ fn value_of<'a>(
         }
         .at(t);
     }
-    let found = spec.found(stage, spec.spec.default()?, None)?;
+    unblocked(spec.found(stage, spec.spec.default()?, None)?)
+}
+
+/// [`value_of`] at the default time: the strongest attribute spec with a default, read
+/// without gathering its samples (most reads are at the default time).
+fn default_of<'a>(
+    stage: &Stage<'a>,
+    prim: &Prim<'a>,
+    property: &ResolvedProperty<'a>,
+) -> Option<Found<'a>> {
+    for &(opinion, spec) in property.specs.iter() {
+        // A relationship ends the walk, as it ends `AttributeSpecs::iter`.
+        let type_name = spec.attribute_type()?;
+        let Some(slot) = spec.default() else {
+            continue;
+        };
+        let layer = prim.opinions[opinion].layer;
+        let value = stage.borrowed_slot_value(layer, slot, type_name)?;
+        let source = source_of(layer, spec, slot, None);
+        return unblocked(Found { value, source });
+    }
+    None
+}
+
+/// The value found, None when it is a block.
+fn unblocked(found: Found<'_>) -> Option<Found<'_>> {
     // A match, not `!=`: comparing whole values was a call per read.
     (!matches!(*found.value, Value::Blocked)).then_some(found)
 }
@@ -245,13 +270,23 @@ impl AttributeSpec<'_> {
 
     /// Where a value read from `slot` of this spec comes from.
     fn source(&self, slot: SlotRef<'_>, sample_time: Option<f64>) -> Source {
-        Source {
-            layer: self.layer,
-            span: slot.span,
-            name_span: self.spec.name_span(),
-            sample_time,
-            interpolated: false,
-        }
+        source_of(self.layer, self.spec, slot, sample_time)
+    }
+}
+
+/// Where a value read from `slot` of `spec`, an attribute spec of layer `layer`, comes from.
+fn source_of(
+    layer: LayerId,
+    spec: &PropertySpec,
+    slot: SlotRef<'_>,
+    sample_time: Option<f64>,
+) -> Source {
+    Source {
+        layer,
+        span: slot.span,
+        name_span: spec.name_span(),
+        sample_time,
+        interpolated: false,
     }
 }
 
@@ -285,18 +320,23 @@ impl<'a> AttributeSpecs<'_, 'a> {
 /// the strongest spec with samples or a default (none if that is a default).
 pub fn sample_times(stage: &Stage<'_>, prim: &Prim<'_>, name: &str) -> Vec<f64> {
     // Most attributes have no samples at all: answer those without gathering specs.
-    let sampled = prim.opinions.iter().any(|opinion| {
-        opinion.spec.property(name).is_some_and(|spec| {
-            spec.time_samples()
-                .is_some_and(|samples| !samples.value.is_empty())
-        })
-    });
-    if !sampled {
+    if !has_time_samples(prim, name) {
         return Vec::new();
     }
     let mut times = Vec::new();
     extend_sample_times(&mut times, prim, stage.property(prim, name).as_ref());
     times
+}
+
+/// Whether some opinion of the prim authors a time sample of attribute `name`: with none,
+/// `Get(time)` reads at every time what it reads at the default time.
+fn has_time_samples(prim: &Prim<'_>, name: &str) -> bool {
+    prim.opinions.iter().any(|opinion| {
+        opinion.spec.property(name).is_some_and(|spec| {
+            spec.time_samples()
+                .is_some_and(|samples| !samples.value.is_empty())
+        })
+    })
 }
 
 /// Appends [`sample_times`] of an attribute already resolved (None: nothing authored).
@@ -887,9 +927,27 @@ pub fn light_inputs(
 ) -> LightInputs {
     let prim = &stage.prims[id];
     let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
-    let family = Family::of(&definition);
-    let specs = InputSpecs::of(prim);
-    read_inputs(stage, registry, id, &definition, family, time, &specs)
+    let light = LightSpecs {
+        family: Family::of(&definition),
+        inputs: &InputSpecs::of(prim),
+        moving: match time {
+            Time::Default => Vec::new(),
+            Time::At(_) => moving_chain(stage, id),
+        },
+        sampled: 0,
+    };
+    read_inputs(stage, registry, id, &definition, time, &light, None)
+}
+
+/// What every evaluation of one light reads alike: its family, its gathered input specs,
+/// the [`moving_chain`] of its transform and which inputs have samples.
+struct LightSpecs<'s, 'a> {
+    family: Family,
+    /// Borrowed: moved in, the 14 resolved properties were a copy per light.
+    inputs: &'s InputSpecs<'a>,
+    moving: Vec<usize>,
+    /// [`InputSpecs::sampled`], found when the light is read at numeric times.
+    sampled: u16,
 }
 
 /// The attributes [`read_inputs`] reads: LightAPI's emission inputs, every family's
@@ -977,6 +1035,33 @@ impl<'a> InputSpecs<'a> {
     fn get(&self, read: Read) -> Option<&ResolvedProperty<'a>> {
         self.0[read as usize].as_ref()
     }
+
+    /// One bit per [`Read`] position: set when some spec of the input authors a time
+    /// sample. An input whose bit is clear reads at every time what it reads at the
+    /// default time.
+    fn sampled(&self) -> u16 {
+        let has_samples = |property: &ResolvedProperty<'_>| {
+            (property.specs.iter()).any(|(_, spec)| {
+                spec.time_samples()
+                    .is_some_and(|samples| !samples.value.is_empty())
+            })
+        };
+        (self.0.iter().enumerate())
+            .filter(|(_, property)| property.as_ref().is_some_and(has_samples))
+            .fold(0, |bits, (at, _)| bits | 1 << at)
+    }
+}
+
+/// `field` of the default-time inputs `held` when given, else `fresh()`.
+fn held_or<T: Clone>(
+    held: Option<&LightInputs>,
+    field: impl FnOnce(&LightInputs) -> &T,
+    fresh: impl FnOnce() -> T,
+) -> T {
+    match held {
+        Some(inputs) => field(inputs).clone(),
+        None => fresh(),
+    }
 }
 
 /// The position of `name` in [`READ_NAMES`]. One byte picks the candidates and one
@@ -1006,17 +1091,22 @@ fn read_position(name: &str) -> Option<usize> {
         .find(|&at| READ_NAMES[at] == name)
 }
 
-/// [`light_inputs`] with the prim's definition and family already looked up, and its
-/// [`InputSpecs`] gathered.
+/// [`light_inputs`] with the prim's definition already looked up, and its specs gathered
+/// (its moving chain needed only at a numeric time). `at_default`, given at a numeric
+/// time, are the default-time inputs: those no spec samples are taken from them, not read
+/// again (a light whose intensity alone is animated reads only its intensity).
 fn read_inputs<'a>(
     stage: &Stage<'a>,
     registry: &'static SchemaRegistry,
     id: usize,
     definition: &PrimDefinition<'_>,
-    family: Family,
     time: Time,
-    specs: &InputSpecs<'a>,
+    light: &LightSpecs<'_, 'a>,
+    at_default: Option<&LightInputs>,
 ) -> LightInputs {
+    let family = light.family;
+    let unsampled = |at: usize| light.sampled & (1 << at) == 0;
+    let held = |read: Read| at_default.filter(|_| unsampled(read as usize));
     let prim = &stage.prims[id];
     let reader = LightReader {
         reader: Reader {
@@ -1025,68 +1115,113 @@ fn read_inputs<'a>(
             definition,
             time,
         },
-        specs,
+        specs: light.inputs,
         defined: definition.positions_of(&READ_LIST),
     };
     let neutral = EmissionInputs::new(LightShape::Unsized);
-    let normalize = reader
-        .input(Read::Normalize, Value::as_bool)
-        .unwrap_or(Input {
-            value: neutral.normalize,
-            source: None,
-        });
-    let shape = match family {
-        Family::Rect => reader
-            .size(Read::Width)
-            .zip(reader.size(Read::Height))
-            .map(|(width, height)| ShapeInputs::Rect { width, height }),
-        Family::Disk => reader
-            .size(Read::Radius)
-            .map(|radius| ShapeInputs::Disk { radius }),
-        Family::Sphere => reader
-            .size(Read::Radius)
-            .map(|radius| ShapeInputs::Sphere { radius }),
-        Family::Cylinder => reader
-            .size(Read::Length)
-            .zip(reader.size(Read::Radius))
-            .map(|(length, radius)| ShapeInputs::Cylinder { length, radius }),
-        Family::Distant => reader
-            .size(Read::Angle)
-            .map(|angle| ShapeInputs::Distant { angle }),
-        Family::Mesh => Some(ShapeInputs::Mesh(normalize.value.then(|| {
-            // Mesh has no fallback geometry: unauthored arrays are empty.
-            MeshInputs {
-                points: reader.input(Read::Points, points).unwrap_or_default(),
-                face_vertex_counts: reader
-                    .input(Read::FaceVertexCounts, ints)
-                    .unwrap_or_default(),
-                face_vertex_indices: reader
-                    .input(Read::FaceVertexIndices, ints)
-                    .unwrap_or_default(),
+    let normalize = held_or(
+        held(Read::Normalize),
+        |d| &d.normalize,
+        || {
+            reader
+                .input(Read::Normalize, Value::as_bool)
+                .unwrap_or(Input {
+                    value: neutral.normalize,
+                    source: None,
+                })
+        },
+    );
+    // The shape is read from its size inputs (a mesh's from normalize and its geometry).
+    let shape_held = at_default.filter(|_| {
+        let mut size_reads = family
+            .size_attributes()
+            .iter()
+            .map(|name| read_position(name));
+        size_reads.all(|at| at.is_some_and(unsampled))
+            && (family != Family::Mesh || unsampled(Read::Normalize as usize))
+    });
+    let shape = held_or(
+        shape_held,
+        |d| &d.shape,
+        || {
+            match family {
+                Family::Rect => reader
+                    .size(Read::Width)
+                    .zip(reader.size(Read::Height))
+                    .map(|(width, height)| ShapeInputs::Rect { width, height }),
+                Family::Disk => reader
+                    .size(Read::Radius)
+                    .map(|radius| ShapeInputs::Disk { radius }),
+                Family::Sphere => reader
+                    .size(Read::Radius)
+                    .map(|radius| ShapeInputs::Sphere { radius }),
+                Family::Cylinder => reader
+                    .size(Read::Length)
+                    .zip(reader.size(Read::Radius))
+                    .map(|(length, radius)| ShapeInputs::Cylinder { length, radius }),
+                Family::Distant => reader
+                    .size(Read::Angle)
+                    .map(|angle| ShapeInputs::Distant { angle }),
+                Family::Mesh => Some(ShapeInputs::Mesh(normalize.value.then(|| {
+                    // Mesh has no fallback geometry: unauthored arrays are empty.
+                    MeshInputs {
+                        points: reader.input(Read::Points, points).unwrap_or_default(),
+                        face_vertex_counts: reader
+                            .input(Read::FaceVertexCounts, ints)
+                            .unwrap_or_default(),
+                        face_vertex_indices: reader
+                            .input(Read::FaceVertexIndices, ints)
+                            .unwrap_or_default(),
+                    }
+                }))),
+                Family::Dome => Some(ShapeInputs::DomeFamily),
+                Family::Unsized => Some(ShapeInputs::Unsized),
             }
-        }))),
-        Family::Dome => Some(ShapeInputs::DomeFamily),
-        Family::Unsized => Some(ShapeInputs::Unsized),
-    }
-    .unwrap_or(ShapeInputs::Unsized);
+            .unwrap_or(ShapeInputs::Unsized)
+        },
+    );
     LightInputs {
         time,
-        intensity: reader.real(Read::Intensity, neutral.intensity),
-        exposure: reader.real(Read::Exposure, neutral.exposure),
-        color: reader.input(Read::Color, color3).unwrap_or(Input {
-            value: neutral.color,
-            source: None,
-        }),
-        enable_color_temperature: reader
-            .input(Read::EnableColorTemperature, Value::as_bool)
-            .unwrap_or(Input {
-                value: neutral.enable_color_temperature,
-                source: None,
-            }),
-        color_temperature: reader.real(Read::ColorTemperature, neutral.color_temperature),
+        intensity: held_or(
+            held(Read::Intensity),
+            |d| &d.intensity,
+            || reader.real(Read::Intensity, neutral.intensity),
+        ),
+        exposure: held_or(
+            held(Read::Exposure),
+            |d| &d.exposure,
+            || reader.real(Read::Exposure, neutral.exposure),
+        ),
+        color: held_or(
+            held(Read::Color),
+            |d| &d.color,
+            || {
+                reader.input(Read::Color, color3).unwrap_or(Input {
+                    value: neutral.color,
+                    source: None,
+                })
+            },
+        ),
+        enable_color_temperature: held_or(
+            held(Read::EnableColorTemperature),
+            |d| &d.enable_color_temperature,
+            || {
+                reader
+                    .input(Read::EnableColorTemperature, Value::as_bool)
+                    .unwrap_or(Input {
+                        value: neutral.enable_color_temperature,
+                        source: None,
+                    })
+            },
+        ),
+        color_temperature: held_or(
+            held(Read::ColorTemperature),
+            |d| &d.color_temperature,
+            || reader.real(Read::ColorTemperature, neutral.color_temperature),
+        ),
         normalize,
         shape,
-        world: world_at(stage, registry, id, definition, time),
+        world: world_at(stage, registry, id, definition, time, &light.moving),
     }
 }
 
@@ -1108,41 +1243,52 @@ fn default_world(stage: &Stage<'_>, id: usize, definition: &PrimDefinition<'_>) 
 }
 
 /// `ComputeLocalToWorldTransform(time)` of prim `id`, whose definition is
-/// `definition`; identity for a prim that is not Xformable.
+/// `definition` and whose [`moving_chain`] is `moving`; identity for a prim that is not
+/// Xformable.
 fn world_at(
     stage: &Stage<'_>,
     registry: &'static SchemaRegistry,
     id: usize,
     definition: &PrimDefinition<'_>,
     time: Time,
+    moving: &[usize],
 ) -> DMat4 {
     match time {
         Time::Default => default_world(stage, id, definition).unwrap_or(DMat4::IDENTITY),
         Time::At(_) if !definition.is_a("Xformable") => DMat4::IDENTITY,
-        Time::At(_) => local_to_world(stage, registry, id, time),
+        Time::At(_) => local_to_world(stage, registry, id, time, moving),
     }
 }
 
+/// Prim `id` and its ancestors up to the highest whose own transform authors a time
+/// sample ([`authors_transform_samples`]), the prim first; empty when none does. Above
+/// that prim every transform is the same at all times.
+fn moving_chain(stage: &Stage<'_>, id: usize) -> Vec<usize> {
+    let mut chain: Vec<usize> =
+        std::iter::successors(Some(id), |&at| stage.prims[at].parent).collect();
+    let top = chain
+        .iter()
+        .rposition(|&at| authors_transform_samples(stage, &stage.prims[at]));
+    chain.truncate(top.map_or(0, |top| top + 1));
+    chain
+}
+
+/// [`world_at`] at a numeric time of prim `id` whose [`moving_chain`] is `moving`.
 fn local_to_world(
     stage: &Stage<'_>,
     registry: &'static SchemaRegistry,
     id: usize,
     time: Time,
+    moving: &[usize],
 ) -> DMat4 {
-    // Above the highest prim of the chain that authors a time sample, every transform is
-    // the same at all times: start from that part's cached default-time world, and
-    // evaluate at `time` only the prims below it.
-    let chain: Vec<usize> = std::iter::successors(Some(id), |&at| stage.prims[at].parent).collect();
-    let Some(top) = chain
-        .iter()
-        .rposition(|&at| authors_time_samples(&stage.prims[at]))
-    else {
+    // Start from the cached default-time world above the moving chain, and evaluate at
+    // `time` only the chain's prims.
+    let Some(&top) = moving.last() else {
         return stage.local_to_world(id);
     };
-    let mut world = chain
-        .get(top + 1)
-        .map_or(DMat4::IDENTITY, |&parent| stage.local_to_world(parent));
-    for &at in chain[..=top].iter().rev() {
+    let mut world =
+        (stage.prims[top].parent).map_or(DMat4::IDENTITY, |parent| stage.local_to_world(parent));
+    for &at in moving.iter().rev() {
         let prim = &stage.prims[at];
         let local = if registry.prim_is_a(&prim.schema_type, "Xformable") {
             stage.local_transform(
@@ -1175,6 +1321,35 @@ impl OpOrder<'_> {
             _ => Vec::new(),
         }
     }
+}
+
+/// Whether some spec of the prim's `xformOpOrder`, or of an attribute its default-time
+/// order names, authors a time sample. With none the prim's local transform is the same
+/// at every time: the order has no samples, so every time reads the default's order, and
+/// each op its default. A light whose intensity alone is animated is not moved by it.
+fn authors_transform_samples(stage: &Stage<'_>, prim: &Prim<'_>) -> bool {
+    authors_time_samples(prim)
+        && any_transform_attribute(stage, prim, |name| has_time_samples(prim, name))
+}
+
+/// Whether `test` holds for the prim's `xformOpOrder` or for an attribute its
+/// default-time order names (in that order, stopping at the first that passes).
+fn any_transform_attribute(
+    stage: &Stage<'_>,
+    prim: &Prim<'_>,
+    mut test: impl FnMut(&str) -> bool,
+) -> bool {
+    test("xformOpOrder")
+        || (xform_op_order(stage, prim, Time::Default)
+            .entries()
+            .into_iter())
+        .any(|entry| {
+            test(
+                entry
+                    .strip_prefix(crate::facts::xform::INVERT_PREFIX)
+                    .unwrap_or(entry),
+            )
+        })
 }
 
 /// Whether any spec of the prim authors a time sample: most prims author none, and then
@@ -1224,13 +1399,11 @@ pub fn own_transform_sample_times(
 ) -> Vec<f64> {
     let mut times = Vec::new();
     if authors_time_samples(prim) && registry.prim_is_a(&prim.schema_type, "Xformable") {
-        times.extend(sample_times(stage, prim, "xformOpOrder"));
-        for entry in xform_op_order(stage, prim, Time::Default).entries() {
-            let attribute = entry
-                .strip_prefix(crate::facts::xform::INVERT_PREFIX)
-                .unwrap_or(entry);
-            times.extend(sample_times(stage, prim, attribute));
-        }
+        // Every attribute is visited: the test never passes.
+        any_transform_attribute(stage, prim, |name| {
+            times.extend(sample_times(stage, prim, name));
+            false
+        });
     }
     times.retain(|t| t.is_finite());
     times.sort_by(f64::total_cmp);
@@ -1333,18 +1506,31 @@ pub fn evaluations(
 ) -> Vec<Evaluation> {
     let prim = &stage.prims[id];
     let specs = InputSpecs::of(prim);
-    std::iter::once(Time::Default)
-        .chain(
-            evaluation_times(stage, id, family, &specs)
-                .into_iter()
-                .map(Time::At),
-        )
-        .map(|time| {
-            let inputs = read_inputs(stage, registry, id, definition, family, time, &specs);
-            let emission = inputs.emission();
-            Evaluation { inputs, emission }
-        })
-        .collect()
+    let times = evaluation_times(stage, id, family, &specs);
+    // Found once for all the times (most lights have none).
+    let (moving, sampled) = if times.is_empty() {
+        (Vec::new(), 0)
+    } else {
+        (moving_chain(stage, id), specs.sampled())
+    };
+    let light = LightSpecs {
+        family,
+        inputs: &specs,
+        moving,
+        sampled,
+    };
+    let evaluate = |time: Time, at_default: Option<&LightInputs>| {
+        let inputs = read_inputs(stage, registry, id, definition, time, &light, at_default);
+        let emission = inputs.emission();
+        Evaluation { inputs, emission }
+    };
+    let mut evaluations = Vec::with_capacity(1 + times.len());
+    evaluations.push(evaluate(Time::Default, None));
+    for t in times {
+        let evaluation = evaluate(Time::At(t), Some(&evaluations[0].inputs));
+        evaluations.push(evaluation);
+    }
+    evaluations
 }
 
 #[cfg(test)]
@@ -1436,6 +1622,136 @@ mod tests {
         assert_eq!(looked_up, [7.0, 100.0, 110.0, 120.0]);
         let gathered = evaluation_times(&stage, id, Family::Rect, &InputSpecs::of(prim));
         assert_eq!(gathered, looked_up);
+    }
+
+    /// A light's world transform at a time, starting above its moving chain, is the one
+    /// evaluated over its whole ancestor chain at that time: for a light whose intensity
+    /// alone is animated (no chain), one under an animated parent, one whose inverted
+    /// pivot alone is animated, one whose order is animated, and one that animates an
+    /// attribute its order does not name.
+    #[test]
+    fn a_moving_chain_gives_the_whole_chains_world() {
+        let light = |name: &str, body: &str| {
+            format!(
+                " def SphereLight \"{name}\" {{\n float inputs:intensity.timeSamples = {{ 1: 1, 3: 2 }}\n{body} }}\n"
+            )
+        };
+        let spin = " float xformOp:rotateZ = 30\n";
+        let layer = [
+            "#usda 1.0\ndef Xform \"Still\" {\n double3 xformOp:translate = (1, 2, 3)\n uniform token[] xformOpOrder = [\"xformOp:translate\"]\n".to_string(),
+            light("Intensity", &format!("{spin} uniform token[] xformOpOrder = [\"xformOp:rotateZ\"]\n")),
+            light("Pivot", &format!("{spin} float3 xformOp:translate:pivot.timeSamples = {{ 2: (1, 0, 0), 4: (0, 5, 0) }}\n uniform token[] xformOpOrder = [\"xformOp:rotateZ\", \"!invert!xformOp:translate:pivot\"]\n")),
+            light("Order", &format!("{spin} float xformOp:rotateX = 45\n uniform token[] xformOpOrder.timeSamples = {{ 2: [\"xformOp:rotateZ\"], 4: [\"xformOp:rotateX\"] }}\n")),
+            light("Unnamed", &format!("{spin} double3 xformOp:translate.timeSamples = {{ 2: (9, 9, 9) }}\n uniform token[] xformOpOrder = [\"xformOp:rotateZ\"]\n")),
+            "}\ndef Xform \"Moving\" {\n double3 xformOp:translate.timeSamples = { 1: (0, 0, 0), 5: (4, 0, 0) }\n uniform token[] xformOpOrder = [\"xformOp:translate\"]\n".to_string(),
+            light("Child", &format!("{spin} uniform token[] xformOpOrder = [\"xformOp:rotateZ\"]\n")),
+            "}\n".to_string(),
+        ]
+        .concat();
+        let scene = Scene::new("moving-chain", &[("root.usda", &layer)]);
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let registry = SchemaRegistry::get();
+        let cases = [
+            ("/Still/Intensity", 0),
+            ("/Still/Pivot", 1),
+            ("/Still/Order", 1),
+            ("/Still/Unnamed", 0),
+            ("/Moving/Child", 2),
+        ];
+        for (path, length) in cases {
+            let id = stage.prim_id(path).unwrap();
+            let moving = moving_chain(&stage, id);
+            assert_eq!(moving.len(), length, "{path}");
+            let whole: Vec<usize> =
+                std::iter::successors(Some(id), |&at| stage.prims[at].parent).collect();
+            for t in [0.0, 1.0, 2.0, 2.5, 3.0, 4.0, 6.0] {
+                let time = Time::At(t);
+                let from_moving = local_to_world(&stage, registry, id, time, &moving);
+                let from_whole = local_to_world(&stage, registry, id, time, &whole);
+                assert_eq!(from_moving, from_whole, "{path} at {t}");
+                assert_eq!(light_inputs(&stage, registry, id, time).world, from_whole);
+            }
+        }
+        // The animated parts do move the lights that have them.
+        let world = |path: &str, t: f64| {
+            let id = stage.prim_id(path).unwrap();
+            light_inputs(&stage, registry, id, Time::At(t)).world
+        };
+        assert_ne!(world("/Still/Pivot", 2.0), world("/Still/Pivot", 4.0));
+        assert_ne!(world("/Still/Order", 2.0), world("/Still/Order", 4.0));
+        assert_ne!(world("/Moving/Child", 1.0), world("/Moving/Child", 5.0));
+        assert_eq!(world("/Still/Unnamed", 1.0), world("/Still/Unnamed", 3.0));
+    }
+
+    /// The evaluations at sample times, which take the inputs no spec samples from the
+    /// default time's, read what each input read alone at that time gives: with an
+    /// animated intensity, a sampled size, a weaker spec's samples under a stronger
+    /// default, and a mesh light whose animated normalize turns its geometry on.
+    #[test]
+    fn held_inputs_are_those_read_at_their_time() {
+        let scene = Scene::new(
+            "held-inputs",
+            &[
+                (
+                    "lib.usda",
+                    "#usda 1.0\ndef RectLight \"R\" {\n float inputs:exposure.timeSamples = { 3: 1, 4: 2 }\n}\n",
+                ),
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef RectLight \"R\" (references = @./lib.usda@</R>) {\n float inputs:intensity.timeSamples = { 1: 2, 2: 8 }\n float inputs:exposure = 0.5\n color3f inputs:color = (1, 0.5, 0.25)\n float inputs:width.timeSamples = { 1.5: 3, 2: 4 }\n float inputs:height = 2\n bool inputs:normalize = 1\n}\ndef Mesh \"M\" (prepend apiSchemas = [\"MeshLightAPI\"]) {\n bool inputs:normalize.timeSamples = { 1: 0, 2: 1 }\n float inputs:intensity = 3\n point3f[] points = [(0, 0, 0), (2, 0, 0), (0, 2, 0)]\n int[] faceVertexCounts = [3]\n int[] faceVertexIndices = [0, 1, 2]\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let registry = SchemaRegistry::get();
+        for (path, times) in [("/R", 4), ("/M", 3)] {
+            let id = stage.prim_id(path).unwrap();
+            let prim = &stage.prims[id];
+            let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
+            let evaluated = evaluations(&stage, registry, id, &definition, Family::of(&definition));
+            assert_eq!(evaluated.len(), times, "{path}");
+            for evaluation in &evaluated {
+                let time = evaluation.inputs.time;
+                let alone = light_inputs(&stage, registry, id, time);
+                assert_eq!(evaluation.inputs, alone, "{path} at {time:?}");
+            }
+        }
+    }
+
+    /// At the default time the strongest spec with a default answers: a stronger spec
+    /// of samples alone is passed over, a block answers None, and a stronger
+    /// relationship of the name hides every weaker attribute.
+    #[test]
+    fn the_default_is_the_strongest_specs_with_a_default() {
+        let scene = Scene::new(
+            "default-of",
+            &[
+                (
+                    "lib.usda",
+                    "#usda 1.0\ndef SphereLight \"L\" {\n float inputs:intensity = 2\n float inputs:exposure = 3\n float inputs:radius = 4\n float inputs:width = 5\n}\n",
+                ),
+                (
+                    "root.usda",
+                    "#usda 1.0\ndef SphereLight \"L\" (references = @./lib.usda@</L>) {\n float inputs:intensity.timeSamples = { 1: 7 }\n float inputs:exposure = None\n rel inputs:radius\n float inputs:width = 6\n}\n",
+                ),
+            ],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let prim = &stage.prims[stage.prim_id("/L").unwrap()];
+        let default = |name: &str| {
+            value_at(&stage, prim, name, Time::Default).map(|a| (a.value.as_f64(), a.source.layer))
+        };
+        let (lib, root_layer) = (prim.opinions[1].layer, prim.opinions[0].layer);
+        assert_eq!(default("inputs:intensity"), Some((Some(2.0), lib)));
+        assert_eq!(default("inputs:exposure"), None);
+        assert_eq!(default("inputs:radius"), None);
+        assert_eq!(default("inputs:width"), Some((Some(6.0), root_layer)));
+        assert_eq!(default("inputs:height"), None);
+        let sampled = value_at(&stage, prim, "inputs:intensity", Time::At(1.0));
+        assert_eq!(sampled.map(|a| a.value.as_f64()), Some(Some(7.0)));
     }
 
     /// A prim of a type this build does not know, defined as a SphereLight through
