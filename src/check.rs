@@ -446,6 +446,10 @@ enum Release {
 }
 
 fn check_jobs_releasing(jobs: &[Job], release: Release) -> Vec<FileReport> {
+    // The schema registry (its embedded JSON parsed, 2 ms) is made while the first files
+    // are read, where a core waits. Not joined: a run that never needs it (a syntax error)
+    // does not wait for it, and one that does waits in `get` as before.
+    let _ = std::thread::Builder::new().spawn(crate::schema::SchemaRegistry::get);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let workers = cores.min(jobs.len().max(1));
     // Fewer files than cores: the spare cores run rules within a file.
