@@ -447,9 +447,12 @@ enum Release {
 
 fn check_jobs_releasing(jobs: &[Job], release: Release) -> Vec<FileReport> {
     // The schema registry (its embedded JSON parsed, 2 ms) is made while the first files
-    // are read, where a core waits. Not joined: a run that never needs it (a syntax error)
-    // does not wait for it, and one that does waits in `get` as before.
-    let _ = std::thread::Builder::new().spawn(crate::schema::SchemaRegistry::get);
+    // are read, where a core waits; once per process. Not joined: a run that never needs
+    // it (a syntax error) does not wait for it, and one that does waits in `get` as before.
+    static REGISTRY_STARTED: std::sync::Once = std::sync::Once::new();
+    REGISTRY_STARTED.call_once(|| {
+        let _ = std::thread::Builder::new().spawn(crate::schema::SchemaRegistry::get);
+    });
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let workers = cores.min(jobs.len().max(1));
     // Fewer files than cores: the spare cores run rules within a file.
@@ -713,7 +716,8 @@ fn shown_paths(layers: &LayerSet) -> Vec<Arc<Path>> {
 /// against the read's 20.
 const LINES_BESIDE_COMPOSING: usize = 8 << 20;
 
-/// [`Stage::compose_on`], with every layer's line index built on a thread beside it.
+/// [`Stage::compose_on`], with every layer's line index built on a thread beside it (a
+/// large layer's index on threads of its own, as [`LineIndex::new`] does anywhere).
 fn compose_beside_line_indexes(layers: &LayerSet, root: LayerId, threads: usize) -> Stage<'_> {
     std::thread::scope(|scope| {
         // No thread to be had: each index is built when it is first asked for, as usual.
@@ -1075,6 +1079,13 @@ struct SortKey {
     severity: Severity,
 }
 
+impl SortKey {
+    /// Where the finding is shown and by which rule: findings repeat only at one place.
+    fn place(&self) -> (u32, u64, &'static str) {
+        (self.file, self.line_column, self.rule)
+    }
+}
+
 /// The shown order of the findings whose keys are `runs` (each run sorted), and how many
 /// of each severity are shown; on two threads when `threads` allows. The keys are split
 /// at one place (file, line, column and rule: every key there goes to the later side, so
@@ -1088,14 +1099,13 @@ fn merged_shown_once(
 ) -> (Vec<(u32, u32)>, [usize; 3]) {
     let total = runs.iter().map(Vec::len).sum();
     let mut order = Vec::with_capacity(total);
-    let Some(split) = split_place(runs).filter(|_| threads > 1) else {
+    let Some(split) = (threads > 1).then(|| split_place(runs)).flatten() else {
         let severities = merge_shown_once(located, runs.iter().map(|r| &r[..]), &mut order);
         return (order, severities);
     };
-    let at = |key: &SortKey| (key.file, key.line_column, key.rule);
     let cuts: Vec<usize> = runs
         .iter()
-        .map(|run| run.partition_point(|key| at(key) < split))
+        .map(|run| run.partition_point(|key| key.place() < split))
         .collect();
     let later_total = runs.iter().zip(&cuts).map(|(run, &cut)| run.len() - cut);
     let later_order = Vec::with_capacity(later_total.sum());
@@ -1142,7 +1152,7 @@ fn split_place(runs: &[Vec<SortKey>]) -> Option<(u32, u64, &'static str)> {
         .collect();
     let half = middles.len() / 2;
     let (_, &mut middle, _) = middles.select_nth_unstable(half);
-    Some((middle.file, middle.line_column, middle.rule))
+    Some(middle.place())
 }
 
 /// Appends to `order` the places of the findings whose sorted key runs are `runs`, merged
@@ -1190,9 +1200,7 @@ fn merge_shown_once<'k>(
             Some(next) => head.0 = next,
             None => drop(std::collections::binary_heap::PeekMut::pop(head)),
         }
-        let same_place = last.is_some_and(|last| {
-            (last.file, last.line_column, last.rule) == (key.file, key.line_column, key.rule)
-        });
+        let same_place = last.is_some_and(|last| last.place() == key.place());
         last = Some(key);
         if !same_place {
             run_start = order.len();

@@ -4,6 +4,8 @@
 //! reader (`usda`) -> layer graph -> composed stage (`compose`) -> facts
 //! (schema registry, world transforms, collection membership, emission).
 
+#![forbid(unsafe_code)]
+
 pub mod check;
 pub mod compose;
 pub mod dump;

@@ -1,6 +1,8 @@
 //! The `luxlint` command line. Exit codes: 0 nothing at or above the failure level,
 //! 1 findings, 2 usage, configuration or I/O error. Results go to stdout, logs to stderr.
 
+#![forbid(unsafe_code)]
+
 use std::collections::HashMap;
 use std::io::{IsTerminal as _, Write as _};
 use std::path::{Path, PathBuf};

@@ -91,7 +91,7 @@ pub struct Stage<'a> {
     pub prims: Vec<Prim<'a>>,
     pub errors: Vec<CompositionError>,
     by_path: PathIndex,
-    /// The threads the stage was composed on (1 for a small stage).
+    /// The threads a pass over the stage may use (1 for a small stage).
     threads: usize,
     /// Each prim's local-to-world transform at the default time, computed on first
     /// use: siblings share their ancestors' work. Boxed: most prims (geometry) are
@@ -121,6 +121,8 @@ struct PathIndex {
 
 /// Tables of a [`PathIndex`]: a path's hash picks one.
 const PATH_SHARDS: usize = 16;
+// `path_shard` takes the hash's top bits.
+const _: () = assert!(PATH_SHARDS.is_power_of_two() && PATH_SHARDS > 1);
 
 /// The table of `hash` in a [`PathIndex`]: its top bits (those of a product, the hash's
 /// best mixed).
@@ -225,8 +227,8 @@ impl PathIndex {
     }
 }
 
-/// `0..len` cut into `count` consecutive ranges (fewer when `len` is smaller), as even as
-/// the count allows.
+/// `0..len` cut into `count` consecutive ranges (fewer when `len` is smaller; one empty
+/// range for 0), as even as the count allows.
 pub(crate) fn even_ranges(len: usize, count: usize) -> Vec<std::ops::Range<usize>> {
     let count = count.clamp(1, len.max(1));
     (0..count)
