@@ -6,7 +6,9 @@ each file, its lights in Usd.PrimRange order (instance proxies included) and for
 each light one evaluation at Usd.TimeCode.Default() followed by one at each stage
 time in the union of the time samples of the inputs that feed its emission
 (LightAPI's emission inputs, the shape's size attributes, a mesh light's points and
-topology, and the xformOps and xformOpOrder of the light and its ancestors).
+topology, and the xformOps its and its ancestors' xformOpOrder names: the order itself
+is uniform, read at the default time, and its own samples do not count, as in
+UsdGeom.Xformable.GetTimeSamples).
 
 Attribute values (fallbacks included), world transforms and the blackbody colour
 come from usd-core; the size factor and the product come from mpmath
@@ -75,7 +77,6 @@ def times_of(prim, names):
     while ancestor and not ancestor.IsPseudoRoot():
         if ancestor.IsA(UsdGeom.Xformable):
             xformable = UsdGeom.Xformable(ancestor)
-            times.update(xformable.GetXformOpOrderAttr().GetTimeSamples())
             order = xformable.GetXformOpOrderAttr().Get() or []
             for entry in order:
                 attribute = ancestor.GetAttribute(str(entry).replace("!invert!", ""))

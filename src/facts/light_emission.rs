@@ -1291,10 +1291,9 @@ fn local_to_world(
     for &at in moving.iter().rev() {
         let prim = &stage.prims[at];
         let local = if registry.prim_is_a(&prim.schema_type, "Xformable") {
-            stage.local_transform(
-                xform_op_order(stage, prim, time).0.as_ref(),
-                |name: &str| value_in_place(stage, prim, name, time),
-            )
+            stage.local_transform(xform_op_order(stage, prim).0.as_ref(), |name: &str| {
+                value_in_place(stage, prim, name, time)
+            })
         } else {
             LocalTransform::IDENTITY
         };
@@ -1303,9 +1302,11 @@ fn local_to_world(
     world
 }
 
-/// The resolved `xformOpOrder` at one time; [`OpOrder::entries`] borrows its names.
-pub fn xform_op_order<'a>(stage: &Stage<'a>, prim: &Prim<'a>, time: Time) -> OpOrder<'a> {
-    OpOrder(value_in_place(stage, prim, "xformOpOrder", time))
+/// The resolved `xformOpOrder`; [`OpOrder::entries`] borrows its names. It is read at
+/// the default time for every time, as usd-core reads it (`UsdGeomXformable` gets the
+/// uniform order at `UsdTimeCode::Default()`): time samples authored on it are ignored.
+pub fn xform_op_order<'a>(stage: &Stage<'a>, prim: &Prim<'a>) -> OpOrder<'a> {
+    OpOrder(value_in_place(stage, prim, "xformOpOrder", Time::Default))
 }
 
 /// A resolved `xformOpOrder` value, borrowed from its layer where it holds it. Its
@@ -1323,26 +1324,25 @@ impl OpOrder<'_> {
     }
 }
 
-/// Whether some spec of the prim's `xformOpOrder`, or of an attribute its default-time
-/// order names, authors a time sample. With none the prim's local transform is the same
-/// at every time: the order has no samples, so every time reads the default's order, and
-/// each op its default. A light whose intensity alone is animated is not moved by it.
+/// Whether some spec of an attribute the prim's `xformOpOrder` names authors a time
+/// sample. With none the prim's local transform is the same at every time: every time
+/// reads the one order, and each op its default. A light whose intensity alone is
+/// animated is not moved by it.
 fn authors_transform_samples(stage: &Stage<'_>, prim: &Prim<'_>) -> bool {
     authors_time_samples(prim)
         && any_transform_attribute(stage, prim, |name| has_time_samples(prim, name))
 }
 
-/// Whether `test` holds for the prim's `xformOpOrder` or for an attribute its
-/// default-time order names (in that order, stopping at the first that passes).
+/// Whether `test` holds for an attribute the prim's `xformOpOrder` names (in its order,
+/// stopping at the first that passes).
 fn any_transform_attribute(
     stage: &Stage<'_>,
     prim: &Prim<'_>,
     mut test: impl FnMut(&str) -> bool,
 ) -> bool {
-    test("xformOpOrder")
-        || (xform_op_order(stage, prim, Time::Default)
-            .entries()
-            .into_iter())
+    xform_op_order(stage, prim)
+        .entries()
+        .into_iter()
         .any(|entry| {
             test(
                 entry
@@ -1389,9 +1389,10 @@ fn evaluation_times(
     times
 }
 
-/// The stage times of the samples of a prim's own transform: its `xformOpOrder` and the
-/// ops that order names (at the default time), finite, sorted, without duplicates; empty
-/// for a prim that is not Xformable.
+/// The stage times of the samples of a prim's own transform: those of the ops its
+/// `xformOpOrder` names (the order's own samples are ignored, as usd-core's
+/// `UsdGeomXformable::GetTimeSamples` ignores them), finite, sorted, without duplicates;
+/// empty for a prim that is not Xformable.
 pub fn own_transform_sample_times(
     stage: &Stage<'_>,
     registry: &'static SchemaRegistry,
@@ -1627,8 +1628,8 @@ mod tests {
     /// A light's world transform at a time, starting above its moving chain, is the one
     /// evaluated over its whole ancestor chain at that time: for a light whose intensity
     /// alone is animated (no chain), one under an animated parent, one whose inverted
-    /// pivot alone is animated, one whose order is animated, and one that animates an
-    /// attribute its order does not name.
+    /// pivot alone is animated, one whose order alone has samples (ignored), and one that
+    /// animates an attribute its order does not name.
     #[test]
     fn a_moving_chain_gives_the_whole_chains_world() {
         let light = |name: &str, body: &str| {
@@ -1655,7 +1656,7 @@ mod tests {
         let cases = [
             ("/Still/Intensity", 0),
             ("/Still/Pivot", 1),
-            ("/Still/Order", 1),
+            ("/Still/Order", 0),
             ("/Still/Unnamed", 0),
             ("/Moving/Child", 2),
         ];
@@ -1679,7 +1680,8 @@ mod tests {
             light_inputs(&stage, registry, id, Time::At(t)).world
         };
         assert_ne!(world("/Still/Pivot", 2.0), world("/Still/Pivot", 4.0));
-        assert_ne!(world("/Still/Order", 2.0), world("/Still/Order", 4.0));
+        // usd-core reads the order at the default time only: its samples move nothing.
+        assert_eq!(world("/Still/Order", 2.0), world("/Still/Order", 4.0));
         assert_ne!(world("/Moving/Child", 1.0), world("/Moving/Child", 5.0));
         assert_eq!(world("/Still/Unnamed", 1.0), world("/Still/Unnamed", 3.0));
     }

@@ -71,7 +71,8 @@ fn site(ctx: &Context, id: usize, order: &[&str], time: Time) -> Option<(Source,
             return Some((found.source, name.attribute.to_string()));
         }
     }
-    found_at(ctx.stage, prim, "xformOpOrder", time).map(|f| (f.source, "xformOpOrder".into()))
+    found_at(ctx.stage, prim, "xformOpOrder", Time::Default)
+        .map(|f| (f.source, "xformOpOrder".into()))
 }
 
 impl Rule for IgnoredTranslation {
@@ -90,8 +91,11 @@ impl Rule for IgnoredTranslation {
         } else {
             return;
         };
-        let mut times = sample_times(ctx.stage, prim, "xformOpOrder");
-        for entry in xform_op_order(ctx.stage, prim, Time::Default).entries() {
+        // The order is read at the default time for every time, as usd-core reads it.
+        let order_value = xform_op_order(ctx.stage, prim);
+        let order = order_value.entries();
+        let mut times = Vec::new();
+        for &entry in &order {
             times.extend(sample_times(
                 ctx.stage,
                 prim,
@@ -103,8 +107,6 @@ impl Rule for IgnoredTranslation {
         times.dedup();
         let mut reported: Vec<Span> = Vec::new();
         for time in std::iter::once(Time::Default).chain(times.into_iter().map(Time::At)) {
-            let order_value = xform_op_order(ctx.stage, prim, time);
-            let order = order_value.entries();
             let local = local_transform(&order, |name: &str| {
                 value_in_place(ctx.stage, prim, name, time)
             });

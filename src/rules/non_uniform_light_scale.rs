@@ -171,7 +171,7 @@ fn uneven_op(ctx: &Context, id: usize, time: Time) -> Option<(Source, String)> {
     while let Some(prim_id) = current {
         let prim = ctx.prim(prim_id);
         if ctx.is_a(prim_id, "Xformable") {
-            for entry in xform_op_order(ctx.stage, prim, time).entries() {
+            for entry in xform_op_order(ctx.stage, prim).entries() {
                 let name = XformOpName::parse(entry);
                 let Some(kind) = name.kind.filter(|&kind| may_scale(kind)) else {
                     continue;
