@@ -946,7 +946,8 @@ struct LightSpecs<'s, 'a> {
     /// Borrowed: moved in, the 14 resolved properties were a copy per light.
     inputs: &'s InputSpecs<'a>,
     moving: Vec<usize>,
-    /// [`InputSpecs::sampled`], found when the light is read at numeric times.
+    /// [`InputSpecs::sampled`]; read only when held inputs are given to [`read_inputs`]
+    /// (a light evaluated at its numeric times).
     sampled: u16,
 }
 
@@ -996,6 +997,8 @@ const READ_NAMES: [&str; 14] = {
 /// [`READ_NAMES`] at one address, for [`PrimDefinition::positions_of`] to find its
 /// positions once per definition.
 static READ_LIST: [&str; READ_NAMES.len()] = READ_NAMES;
+// `InputSpecs::sampled` keeps a bit per read name.
+const _: () = assert!(READ_NAMES.len() <= u16::BITS as usize);
 
 /// The specs of a light's [`READ_NAMES`], gathered in one pass over its opinions'
 /// properties: looked up name by name, at every time read, they were a third of the
