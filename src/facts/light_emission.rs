@@ -331,12 +331,9 @@ pub fn sample_times(stage: &Stage<'_>, prim: &Prim<'_>, name: &str) -> Vec<f64> 
 /// Whether some opinion of the prim authors a time sample of attribute `name`: with none,
 /// `Get(time)` reads at every time what it reads at the default time.
 fn has_time_samples(prim: &Prim<'_>, name: &str) -> bool {
-    prim.opinions.iter().any(|opinion| {
-        opinion.spec.property(name).is_some_and(|spec| {
-            spec.time_samples()
-                .is_some_and(|samples| !samples.value.is_empty())
-        })
-    })
+    prim.opinions
+        .iter()
+        .any(|opinion| (opinion.spec.property(name)).is_some_and(PropertySpec::has_time_samples))
 }
 
 /// Appends [`sample_times`] of an attribute already resolved (None: nothing authored).
@@ -1044,10 +1041,7 @@ impl<'a> InputSpecs<'a> {
     /// default time.
     fn sampled(&self) -> u16 {
         let has_samples = |property: &ResolvedProperty<'_>| {
-            (property.specs.iter()).any(|(_, spec)| {
-                spec.time_samples()
-                    .is_some_and(|samples| !samples.value.is_empty())
-            })
+            (property.specs.iter()).any(|(_, spec)| spec.has_time_samples())
         };
         (self.0.iter().enumerate())
             .filter(|(_, property)| property.as_ref().is_some_and(has_samples))
@@ -1358,13 +1352,9 @@ fn any_transform_attribute(
 /// Whether any spec of the prim authors a time sample: most prims author none, and then
 /// no attribute of theirs has sample times to look up one name at a time.
 fn authors_time_samples(prim: &Prim<'_>) -> bool {
-    prim.opinions.iter().any(|opinion| {
-        opinion.spec.properties.iter().any(|property| {
-            property
-                .time_samples()
-                .is_some_and(|samples| !samples.value.is_empty())
-        })
-    })
+    prim.opinions
+        .iter()
+        .any(|opinion| (opinion.spec.properties.iter()).any(PropertySpec::has_time_samples))
 }
 
 /// The union of the stage times of every sample that feeds light `id`'s emission (its

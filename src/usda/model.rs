@@ -889,6 +889,12 @@ impl PropertySpec {
         self.extras.as_ref()?.time_samples.as_ref()
     }
 
+    /// Whether this spec authors at least one time sample (an empty `timeSamples` is none).
+    pub fn has_time_samples(&self) -> bool {
+        self.time_samples()
+            .is_some_and(|samples| !samples.value.is_empty())
+    }
+
     /// An attribute's connections, if authored.
     pub fn connections(&self) -> Option<&ListOp<String>> {
         self.extras.as_ref()?.connections.as_ref()
