@@ -13,7 +13,9 @@
 //! When the binary has no `check` subcommand yet, the luxlint columns are skipped with
 //! a message and only usd-core is measured. `$LUXLINT_BENCH_RUNS` sets luxlint's runs
 //! per case (default 3, best wall reported), `$LUXLINT_BENCH_USD_RUNS` usd-core's
-//! (default 1: the light-heavy validation alone takes over 20 s),
+//! (default 1: the light-heavy validation alone takes over 20 s), `$LUXLINT_BENCH_PAUSE`
+//! the seconds idle before one more luxlint run per case (default 5, 0 skips it: what a
+//! hook or CI job sees, since this VM makes a run's first pages after a pause dearer),
 //! `$LUXLINT_BENCH_SMALL_FILES` the directory's size (default 5000).
 
 // Each bench uses only part of the shared helpers.
@@ -25,6 +27,7 @@ use std::fs::{self, File};
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
+use std::time::Duration;
 
 use common::{MB, MIB, Measured};
 use serde::Deserialize;
@@ -150,15 +153,26 @@ fn findings(stdout: &Path) -> Option<Report> {
     serde_json::from_reader(BufReader::new(file)).ok()
 }
 
-/// Best of `runs` whole-process `luxlint check` runs, and the findings of the last.
+/// A case's whole-process `luxlint check` runs.
+struct LuxlintRuns {
+    /// The best of the runs made back to back.
+    best: Run,
+    /// One run after the machine idled for the pause: what a pre-commit hook or a CI job
+    /// sees. On a VM that hands freed memory back to its host, the pages a run touches
+    /// first after a pause cost more than those a run just before freed.
+    paused: Option<Run>,
+    /// The findings of the last run.
+    found: Option<Report>,
+}
+
+/// One run after `pause` (none when it is zero), then the best of `runs` back to back.
 fn measure_luxlint(
     case: &Case,
     runs: usize,
+    pause: Duration,
     scratch: &Path,
-) -> Result<(Run, Option<Report>), String> {
-    let mut best: Option<Run> = None;
-    let mut found = None;
-    for _ in 0..runs {
+) -> Result<LuxlintRuns, String> {
+    let run_once = || {
         let measured = common::run_measured(&mut luxlint_check(&case.path), scratch)?;
         if !matches!(measured.exit_code, Some(0 | 1)) {
             return Err(format!(
@@ -168,14 +182,29 @@ fn measure_luxlint(
                 measured.stderr.lines().next().unwrap_or("")
             ));
         }
-        found = findings(&measured.stdout);
-        let run = Run::from_measured(&measured);
+        Ok((Run::from_measured(&measured), findings(&measured.stdout)))
+    };
+    let paused = if pause.is_zero() {
+        None
+    } else {
+        std::thread::sleep(pause);
+        Some(run_once()?.0)
+    };
+    let mut best: Option<Run> = None;
+    let mut found = None;
+    for _ in 0..runs {
+        let (run, report) = run_once()?;
+        found = report;
         if best.as_ref().is_none_or(|b| run.wall < b.wall) {
             best = Some(run);
         }
     }
-    best.map(|run| (run, found))
-        .ok_or_else(|| "no runs".to_owned())
+    let best = best.ok_or_else(|| "no runs".to_owned())?;
+    Ok(LuxlintRuns {
+        best,
+        paused,
+        found,
+    })
 }
 
 /// usd-core over the whole directory, one process per mode, cached by directory name,
@@ -284,6 +313,12 @@ fn bench() -> Result<(), String> {
     let runs = common::env_count("LUXLINT_BENCH_RUNS", 3);
     let usd_runs = common::env_count("LUXLINT_BENCH_USD_RUNS", 1);
     let small_count = common::env_count("LUXLINT_BENCH_SMALL_FILES", 5000);
+    let pause = Duration::from_secs(
+        std::env::var("LUXLINT_BENCH_PAUSE")
+            .ok()
+            .and_then(|text| text.parse().ok())
+            .unwrap_or(5),
+    );
     let data = common::data_dir();
     let scratch = data.join("tmp");
     let layers = common::ensure_layers(&data)?;
@@ -343,18 +378,21 @@ fn bench() -> Result<(), String> {
         println!("warning: {warning}");
     }
     println!(
-        "luxlint: best wall of {runs} whole-process runs; usd-core: best of {usd_runs}; \
-         CPU/wall > 1 means more than one core was busy\n"
+        "luxlint: best wall of {runs} whole-process runs back to back, and one run after \
+         {} s idle (`after pause`, as a hook or CI job runs; LUXLINT_BENCH_PAUSE=0 skips it); \
+         usd-core: best of {usd_runs}; CPU/wall > 1 means more than one core was busy\n",
+        pause.as_secs()
     );
     let mut time_rows = Vec::new();
     let mut ratio_rows = Vec::new();
     for case in &cases {
         let luxlint = match unavailable {
-            None => Some(measure_luxlint(case, runs, &scratch)?),
+            None => Some(measure_luxlint(case, runs, pause, &scratch)?),
             Some(_) => None,
         };
-        let luxlint_run = luxlint.as_ref().map(|(run, _)| run);
-        let found = luxlint.as_ref().and_then(|(_, found)| found.as_ref());
+        let luxlint_run = luxlint.as_ref().map(|runs| &runs.best);
+        let paused_run = luxlint.as_ref().and_then(|runs| runs.paused.as_ref());
+        let found = luxlint.as_ref().and_then(|runs| runs.found.as_ref());
         let usd_line = |mode: &str| {
             if case.files == 1 {
                 per_file.get(&(case.label.clone(), mode.to_owned()))
@@ -376,6 +414,7 @@ fn bench() -> Result<(), String> {
             wall_cell(luxlint_run),
             cpu_cell(luxlint_run),
             parallelism_cell(luxlint_run),
+            wall_cell(paused_run),
             wall_cell(lux),
             cpu_cell(lux),
             parallelism_cell(lux),
@@ -386,6 +425,7 @@ fn bench() -> Result<(), String> {
             case.label.clone(),
             ratio_cell(luxlint_run, lux, |run| run.wall),
             ratio_cell(luxlint_run, lux, |run| run.cpu),
+            ratio_cell(paused_run, lux, |run| run.wall),
             ratio_cell(luxlint_run, all, |run| run.wall),
             ratio_cell(luxlint_run, all, |run| run.cpu),
             peak_cell(luxlint_run),
@@ -408,6 +448,7 @@ fn bench() -> Result<(), String> {
             "luxlint wall s",
             "CPU s",
             "CPU/wall",
+            "after pause wall s",
             "usd-core lux wall s",
             "CPU s",
             "CPU/wall",
@@ -422,6 +463,7 @@ fn bench() -> Result<(), String> {
             "case",
             "vs lux (wall)",
             "vs lux (CPU)",
+            "vs lux (after pause)",
             "vs all (wall)",
             "vs all (CPU)",
             "luxlint peak MB",
