@@ -93,9 +93,11 @@ pub struct Stage<'a> {
     by_path: PathIndex,
     /// The threads a pass over the stage may use (1 for a small stage).
     threads: usize,
-    /// Each prim's local-to-world transform at the default time, computed on first
-    /// use: siblings share their ancestors' work. Boxed: most prims (geometry) are
-    /// never asked, and a matrix is 128 bytes.
+    /// The local-to-world transform at the default time of each prim whose descendants
+    /// asked for theirs, computed on first use: siblings share their ancestors' work. A
+    /// prim asked for its own ([`Self::world_transform_if`]: a light, whose facts keep
+    /// it) is not kept here. Boxed: most prims are no one's ancestor, and a matrix is 128
+    /// bytes.
     worlds: Vec<OnceLock<Box<glam::DMat4>>>,
     /// Each prim's transform sample times with its ancestors', computed on first use
     /// (None: no samples); a prim with none of its own shares its parent's.
@@ -1288,9 +1290,11 @@ impl<'a> Stage<'a> {
     }
 
     /// [`Self::world_transform`] of a prim whose caller knows whether it is Xformable
-    /// (a light's prim definition tells): its type is not looked up again.
+    /// (a light's prim definition tells): its type is not looked up again. Computed from
+    /// its parent's cached world and not kept (the caller keeps it): a light is seldom
+    /// an ancestor, and a heap block per light held its matrix until the stage went.
     pub fn world_transform_if(&self, prim: usize, xformable: bool) -> Option<glam::DMat4> {
-        xformable.then(|| self.cached_local_to_world(prim, || xformable))
+        xformable.then(|| self.compute_local_to_world(prim, xformable))
     }
 
     /// The stage times of every sample that moves the prim: those of the `xformOpOrder`

@@ -932,12 +932,14 @@ pub fn light_inputs(
             Time::At(_) => moving_chain(stage, id),
         },
         sampled: 0,
+        world: default_world(stage, id, &definition),
     };
     read_inputs(stage, registry, id, &definition, time, &light, None)
 }
 
 /// What every evaluation of one light reads alike: its family, its gathered input specs,
-/// the [`moving_chain`] of its transform and which inputs have samples.
+/// the [`moving_chain`] of its transform, which inputs have samples and its default-time
+/// world transform.
 struct LightSpecs<'s, 'a> {
     family: Family,
     /// Borrowed: moved in, the 14 resolved properties were a copy per light.
@@ -946,6 +948,8 @@ struct LightSpecs<'s, 'a> {
     /// [`InputSpecs::sampled`]; read only when held inputs are given to [`read_inputs`]
     /// (a light evaluated at its numeric times).
     sampled: u16,
+    /// [`default_world`]: every time's world when the moving chain is empty.
+    world: Option<DMat4>,
 }
 
 /// The attributes [`read_inputs`] reads: LightAPI's emission inputs, every family's
@@ -1218,7 +1222,7 @@ fn read_inputs<'a>(
         ),
         normalize,
         shape,
-        world: world_at(stage, registry, id, definition, time, &light.moving),
+        world: world_at(stage, registry, time, light),
     }
 }
 
@@ -1226,34 +1230,38 @@ fn read_inputs<'a>(
 /// default-time world transform and its transform's sample times), whose definition is
 /// `definition`. A group of lights asks for these before any of them is evaluated, so the
 /// transform code and the emission code do not evict each other from the instruction
-/// cache at every light. The facts are cached in the stage: nothing read changes.
-pub fn prepare_transforms(stage: &Stage<'_>, id: usize, definition: &PrimDefinition<'_>) {
-    default_world(stage, id, definition);
+/// cache at every light. The sample times are cached in the stage and the ancestors'
+/// worlds too; the light's own world is returned for [`evaluations_prepared`].
+pub fn prepare_transforms(
+    stage: &Stage<'_>,
+    id: usize,
+    definition: &PrimDefinition<'_>,
+) -> Option<DMat4> {
     stage.transform_sample_times(id);
+    default_world(stage, id, definition)
 }
 
-/// Prim `id`'s default-time world transform as the stage caches it (None: not Xformable),
-/// asked the one way both the evaluations and their preparation ask.
+/// Prim `id`'s default-time world transform (None: not Xformable), asked the one way
+/// both the evaluations and their preparation ask.
 #[inline(always)]
 fn default_world(stage: &Stage<'_>, id: usize, definition: &PrimDefinition<'_>) -> Option<DMat4> {
     stage.world_transform_if(id, definition.is_a("Xformable"))
 }
 
-/// `ComputeLocalToWorldTransform(time)` of prim `id`, whose definition is
-/// `definition` and whose [`moving_chain`] is `moving`; identity for a prim that is not
-/// Xformable.
+/// `ComputeLocalToWorldTransform(time)` of the light `light` describes; identity for a
+/// prim that is not Xformable.
 fn world_at(
     stage: &Stage<'_>,
     registry: &'static SchemaRegistry,
-    id: usize,
-    definition: &PrimDefinition<'_>,
     time: Time,
-    moving: &[usize],
+    light: &LightSpecs<'_, '_>,
 ) -> DMat4 {
+    let Some(default) = light.world else {
+        return DMat4::IDENTITY;
+    };
     match time {
-        Time::Default => default_world(stage, id, definition).unwrap_or(DMat4::IDENTITY),
-        Time::At(_) if !definition.is_a("Xformable") => DMat4::IDENTITY,
-        Time::At(_) => local_to_world(stage, registry, id, time, moving),
+        Time::Default => default,
+        Time::At(_) => moving_world(stage, registry, time, &light.moving, default),
     }
 }
 
@@ -1270,18 +1278,19 @@ fn moving_chain(stage: &Stage<'_>, id: usize) -> Vec<usize> {
     chain
 }
 
-/// [`world_at`] at a numeric time of prim `id` whose [`moving_chain`] is `moving`.
-fn local_to_world(
+/// [`world_at`] at a numeric time of a prim whose [`moving_chain`] is `moving` and whose
+/// default-time world is `default` (every time's when the chain is empty).
+fn moving_world(
     stage: &Stage<'_>,
     registry: &'static SchemaRegistry,
-    id: usize,
     time: Time,
     moving: &[usize],
+    default: DMat4,
 ) -> DMat4 {
     // Start from the cached default-time world above the moving chain, and evaluate at
     // `time` only the chain's prims.
     let Some(&top) = moving.last() else {
-        return stage.local_to_world(id);
+        return default;
     };
     let mut world =
         (stage.prims[top].parent).map_or(DMat4::IDENTITY, |parent| stage.local_to_world(parent));
@@ -1498,6 +1507,20 @@ pub fn evaluations(
     definition: &PrimDefinition<'_>,
     family: Family,
 ) -> Vec<Evaluation> {
+    let world = default_world(stage, id, definition);
+    evaluations_prepared(stage, registry, id, definition, family, world)
+}
+
+/// [`evaluations`] of a light whose default-time world transform [`prepare_transforms`]
+/// gave.
+pub fn evaluations_prepared(
+    stage: &Stage<'_>,
+    registry: &'static SchemaRegistry,
+    id: usize,
+    definition: &PrimDefinition<'_>,
+    family: Family,
+    world: Option<DMat4>,
+) -> Vec<Evaluation> {
     let prim = &stage.prims[id];
     let specs = InputSpecs::of(prim);
     let times = evaluation_times(stage, id, family, &specs);
@@ -1512,6 +1535,7 @@ pub fn evaluations(
         inputs: &specs,
         moving,
         sampled,
+        world,
     };
     let evaluate = |time: Time, at_default: Option<&LightInputs>| {
         let inputs = read_inputs(stage, registry, id, definition, time, &light, at_default);
@@ -1661,8 +1685,9 @@ mod tests {
                 std::iter::successors(Some(id), |&at| stage.prims[at].parent).collect();
             for t in [0.0, 1.0, 2.0, 2.5, 3.0, 4.0, 6.0] {
                 let time = Time::At(t);
-                let from_moving = local_to_world(&stage, registry, id, time, &moving);
-                let from_whole = local_to_world(&stage, registry, id, time, &whole);
+                let default = stage.world_transform(id).unwrap();
+                let from_moving = moving_world(&stage, registry, time, &moving, default);
+                let from_whole = moving_world(&stage, registry, time, &whole, default);
                 assert_eq!(from_moving, from_whole, "{path} at {t}");
                 assert_eq!(light_inputs(&stage, registry, id, time).world, from_whole);
             }

@@ -8,7 +8,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::compose::Prim;
 use crate::facts::light_emission::{
-    Authored, Evaluation, Family, authored_values, evaluations, prepare_transforms,
+    Authored, Evaluation, Family, authored_values, evaluations, evaluations_prepared,
+    prepare_transforms,
 };
 use crate::lint::{Context, Diagnostic, Needs, Rule};
 use crate::rules::common::authored_slots;
@@ -16,6 +17,7 @@ use crate::rules::schema_support::{AuthoredProperties, OpinionSpec, PropertySpec
 use crate::schema::PropertyDef;
 use crate::usda::model::AuthoredValue;
 use crate::value::Value;
+use glam::DMat4;
 
 /// One light as the per-light rules see it (its prim and definition are the context's,
 /// by `id`). Facts about it are computed the first time a rule asks and dropped with the
@@ -24,8 +26,9 @@ use crate::value::Value;
 pub struct Light<'c, 's, 'a> {
     pub id: usize,
     ctx: &'c Context<'s, 'a>,
-    /// The group the engine checks this light with (None: checked alone).
-    group: Option<&'c LightGroup<'c>>,
+    /// The group the engine checks this light with and the light's place in it (None:
+    /// checked alone).
+    group: Option<(&'c LightGroup<'c>, usize)>,
     family: OnceCell<Family>,
     emissions: OnceCell<Vec<Evaluation>>,
     names: OnceCell<NameSignature>,
@@ -36,11 +39,16 @@ pub struct Light<'c, 's, 'a> {
 /// ([`prepare_transforms`]), then each light's inputs and emission.
 struct LightGroup<'g> {
     ids: &'g [usize],
-    transforms_prepared: OnceCell<()>,
+    /// Each light's default-time world transform, by place in `ids`, once prepared.
+    worlds: OnceCell<[Option<DMat4>; LIGHTS_PER_GROUP]>,
 }
 
 impl<'c, 's, 'a> Light<'c, 's, 'a> {
-    fn new(ctx: &'c Context<'s, 'a>, id: usize, group: Option<&'c LightGroup<'c>>) -> Self {
+    fn new(
+        ctx: &'c Context<'s, 'a>,
+        id: usize,
+        group: Option<(&'c LightGroup<'c>, usize)>,
+    ) -> Self {
         Light {
             id,
             ctx,
@@ -110,15 +118,26 @@ impl<'c, 's, 'a> Light<'c, 's, 'a> {
     pub fn emissions(&self) -> &[Evaluation] {
         self.emissions.get_or_init(|| {
             let ctx = self.ctx;
-            if let Some(group) = self.group {
-                group.transforms_prepared.get_or_init(|| {
-                    for &id in group.ids {
-                        prepare_transforms(ctx.stage, id, ctx.definition(id));
-                    }
-                });
-            }
             let definition = ctx.definition(self.id);
-            evaluations(ctx.stage, ctx.registry, self.id, definition, self.family())
+            let Some((group, at)) = self.group else {
+                return evaluations(ctx.stage, ctx.registry, self.id, definition, self.family());
+            };
+            let worlds = group.worlds.get_or_init(|| {
+                let mut worlds = [None; LIGHTS_PER_GROUP];
+                for (world, &id) in worlds.iter_mut().zip(group.ids) {
+                    *world = prepare_transforms(ctx.stage, id, ctx.definition(id));
+                }
+                worlds
+            });
+            let world = worlds[at];
+            evaluations_prepared(
+                ctx.stage,
+                ctx.registry,
+                self.id,
+                definition,
+                self.family(),
+                world,
+            )
         })
     }
 }
@@ -331,10 +350,10 @@ fn run_rules_in_chunks(
             for group in ctx.lights[range.clone()].chunks(LIGHTS_PER_GROUP) {
                 let group = LightGroup {
                     ids: group,
-                    transforms_prepared: OnceCell::new(),
+                    worlds: OnceCell::new(),
                 };
-                let lights: Vec<Light> = (group.ids.iter())
-                    .map(|&id| Light::new(ctx, id, Some(&group)))
+                let lights: Vec<Light> = (group.ids.iter().enumerate())
+                    .map(|(at, &id)| Light::new(ctx, id, Some((&group, at))))
                     .collect();
                 for (rule, out) in per_light.iter().zip(&mut found) {
                     for light in &lights {
