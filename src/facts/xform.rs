@@ -606,9 +606,9 @@ fn scalar_op(kind: XformOpKind, number: f64) -> DMat4 {
         XformOpKind::ScaleX => DMat4::from_scale(DVec3::new(number, 1.0, 1.0)),
         XformOpKind::ScaleY => DMat4::from_scale(DVec3::new(1.0, number, 1.0)),
         XformOpKind::ScaleZ => DMat4::from_scale(DVec3::new(1.0, 1.0, number)),
-        XformOpKind::RotateX => DMat4::from_mat3(axis_angle(DVec3::X, number)),
-        XformOpKind::RotateY => DMat4::from_mat3(axis_angle(DVec3::Y, number)),
-        _ => DMat4::from_mat3(axis_angle(DVec3::Z, number)),
+        XformOpKind::RotateX => DMat4::from_mat3(axis_rotation(DVec3::X, number)),
+        XformOpKind::RotateY => DMat4::from_mat3(axis_rotation(DVec3::Y, number)),
+        _ => DMat4::from_mat3(axis_rotation(DVec3::Z, number)),
     }
 }
 
@@ -634,9 +634,9 @@ fn vector_op(kind: XformOpKind, v: DVec3, inverse: bool, matrix: &mut DMat4) -> 
         }
         _ => {
             let v = if inverse { -v } else { v };
-            let x = axis_angle(DVec3::X, v.x);
-            let y = axis_angle(DVec3::Y, v.y);
-            let z = axis_angle(DVec3::Z, v.z);
+            let x = axis_rotation(DVec3::X, v.x);
+            let y = axis_rotation(DVec3::Y, v.y);
+            let z = axis_rotation(DVec3::Z, v.z);
             // The name lists the axes in the order they apply to a point; the
             // inverse applies them in reverse. Gf groups the product as (A*B)*C.
             let (first, second, third) = match (kind, inverse) {
@@ -674,6 +674,16 @@ fn invert_matrix(matrix: &mut DMat4) -> Inversion {
         singular: usd_core_error || determinant.is_nan(),
         usd_core_error,
     }
+}
+
+/// [`axis_angle`] about a coordinate axis (`DVec3::X`, `Y` or `Z`). No turn is exactly
+/// the identity there (sin 0 = 0 and cos 0 = 1 make every entry +0 or 1), so the sine
+/// and cosine are not computed: a three-axis rotation most often turns about one axis.
+fn axis_rotation(axis: DVec3, degrees: f64) -> DMat3 {
+    if degrees == 0.0 {
+        return DMat3::IDENTITY;
+    }
+    axis_angle(axis, degrees)
 }
 
 /// A rotation by `degrees` about a unit `axis`, built the way Gf builds it: half
@@ -964,6 +974,21 @@ mod tests {
         let small = local(&["xformOp:rotateX"], &[("xformOp:rotateX", real(280.0))]);
         let difference = (big.matrix - small.matrix).abs().to_cols_array();
         assert!(difference.iter().all(|d| *d < 1e-11), "{difference:?}");
+    }
+
+    /// The rotation about a coordinate axis is Gf's to the bit, its shortcut for no turn
+    /// included, and the shortcut takes no angle that turns.
+    #[test]
+    fn axis_rotations_are_the_quaternions_to_the_bit() {
+        let angles = [0.0, -0.0, 1e-10, -1e-10, 1e-300, 90.0, -180.0, 1e6];
+        let bits = |m: DMat3| m.to_cols_array().map(f64::to_bits);
+        for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
+            for degrees in angles.into_iter().chain([f64::INFINITY, f64::NAN]) {
+                let rotation = axis_rotation(axis, degrees);
+                assert_eq!(bits(rotation), bits(axis_angle(axis, degrees)), "{degrees}");
+            }
+            assert_ne!(axis_rotation(axis, 1e-10), DMat3::IDENTITY);
+        }
     }
 
     #[test]
