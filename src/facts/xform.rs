@@ -634,24 +634,46 @@ fn vector_op(kind: XformOpKind, v: DVec3, inverse: bool, matrix: &mut DMat4) -> 
         }
         _ => {
             let v = if inverse { -v } else { v };
-            let x = axis_rotation(DVec3::X, v.x);
-            let y = axis_rotation(DVec3::Y, v.y);
-            let z = axis_rotation(DVec3::Z, v.z);
-            // The name lists the axes in the order they apply to a point; the
-            // inverse applies them in reverse. Gf groups the product as (A*B)*C.
-            let (first, second, third) = match (kind, inverse) {
-                (XformOpKind::RotateXYZ, false) | (XformOpKind::RotateZYX, true) => (x, y, z),
-                (XformOpKind::RotateXZY, false) | (XformOpKind::RotateYZX, true) => (x, z, y),
-                (XformOpKind::RotateYXZ, false) | (XformOpKind::RotateZXY, true) => (y, x, z),
-                (XformOpKind::RotateYZX, false) | (XformOpKind::RotateXZY, true) => (y, z, x),
-                (XformOpKind::RotateZXY, false) | (XformOpKind::RotateYXZ, true) => (z, x, y),
-                _ => (z, y, x),
-            };
-            let rotation = then(then(first, second), third);
-            *matrix = DMat4::from_mat3(rotation);
+            *matrix = DMat4::from_mat3(three_axis_rotation(kind, inverse, v));
             Inversion::default()
         }
     }
+}
+
+/// The matrix of the three-axis rotation op `kind` of angles `v` (negated for
+/// `!invert!`). Turning about one axis or none, it is that axis's rotation, to the bit:
+/// a coordinate-axis rotation of a finite angle is finite and has no -0 entry (each
+/// entry is 1 - 2(u² + v²), or 2(p ± q) where a product of two zeros or of a zero and the
+/// turning component is +0), so multiplying it by the others' identity adds only ±0s to
+/// its entries and gives them back. A three-axis op most often turns about one axis.
+fn three_axis_rotation(kind: XformOpKind, inverse: bool, v: DVec3) -> DMat3 {
+    let turning = v.to_array().map(|degrees| degrees != 0.0);
+    if v.is_finite() && turning.iter().filter(|&&turns| turns).count() <= 1 {
+        return match turning {
+            [true, ..] => axis_rotation(DVec3::X, v.x),
+            [_, true, _] => axis_rotation(DVec3::Y, v.y),
+            _ => axis_rotation(DVec3::Z, v.z),
+        };
+    }
+    product_of_axis_rotations(kind, inverse, v)
+}
+
+/// [`three_axis_rotation`] as Gf forms it: the three axes' rotations multiplied.
+fn product_of_axis_rotations(kind: XformOpKind, inverse: bool, v: DVec3) -> DMat3 {
+    let x = axis_rotation(DVec3::X, v.x);
+    let y = axis_rotation(DVec3::Y, v.y);
+    let z = axis_rotation(DVec3::Z, v.z);
+    // The name lists the axes in the order they apply to a point; the
+    // inverse applies them in reverse. Gf groups the product as (A*B)*C.
+    let (first, second, third) = match (kind, inverse) {
+        (XformOpKind::RotateXYZ, false) | (XformOpKind::RotateZYX, true) => (x, y, z),
+        (XformOpKind::RotateXZY, false) | (XformOpKind::RotateYZX, true) => (x, z, y),
+        (XformOpKind::RotateYXZ, false) | (XformOpKind::RotateZXY, true) => (y, x, z),
+        (XformOpKind::RotateYZX, false) | (XformOpKind::RotateXZY, true) => (y, z, x),
+        (XformOpKind::RotateZXY, false) | (XformOpKind::RotateYXZ, true) => (z, x, y),
+        _ => (z, y, x),
+    };
+    then(then(first, second), third)
 }
 
 /// Row-vector composition: apply `first`, then `second` (Gf's `first * second`).
@@ -988,6 +1010,46 @@ mod tests {
                 assert_eq!(bits(rotation), bits(axis_angle(axis, degrees)), "{degrees}");
             }
             assert_ne!(axis_rotation(axis, 1e-10), DMat3::IDENTITY);
+        }
+    }
+
+    /// A three-axis op is the product Gf forms to the bit, for every kind, inverted or
+    /// not, turning about one, two or three axes, at angles from subnormal to huge.
+    #[test]
+    fn three_axis_rotations_are_gfs_product_to_the_bit() {
+        let kinds = [
+            XformOpKind::RotateXYZ,
+            XformOpKind::RotateXZY,
+            XformOpKind::RotateYXZ,
+            XformOpKind::RotateYZX,
+            XformOpKind::RotateZXY,
+            XformOpKind::RotateZYX,
+        ];
+        let angles = [
+            5e-324, -5e-324, 1e-300, 1e-10, -1e-10, 0.5, 45.5, 90.0, -180.0, 1e6, -1e15, 1e300,
+        ];
+        let bits = |m: DMat3| m.to_cols_array().map(f64::to_bits);
+        for kind in kinds {
+            for inverse in [false, true] {
+                // Every set of turning axes: the shortcut must take one alone.
+                for turning in 1..8 {
+                    for (degrees, other) in angles.iter().flat_map(|&d| [(d, 0.0), (d, -0.0)]) {
+                        let v = DVec3::from_array(std::array::from_fn(|axis| {
+                            if turning & (1 << axis) != 0 {
+                                degrees
+                            } else {
+                                other
+                            }
+                        }));
+                        let product = product_of_axis_rotations(kind, inverse, v);
+                        assert_eq!(
+                            bits(three_axis_rotation(kind, inverse, v)),
+                            bits(product),
+                            "{kind:?} {inverse} {v}"
+                        );
+                    }
+                }
+            }
         }
     }
 
