@@ -560,6 +560,37 @@ mod tests {
         );
     }
 
+    /// A light checked in a group reads the default-time world its group prepared for its
+    /// place, and evaluates, at every time, as the light checked alone.
+    #[test]
+    fn grouped_lights_evaluate_as_alone() {
+        let layer = "#usda 1.0\ndef Xform \"G\" {\n double3 xformOp:translate = (1, 2, 3)\n uniform token[] xformOpOrder = [\"xformOp:translate\"]\n def RectLight \"A\" {\n double3 xformOp:translate = (5, 0, 0)\n uniform token[] xformOpOrder = [\"xformOp:translate\"]\n }\n def DiskLight \"B\" {\n float3 xformOp:rotateXYZ = (0, 0, 30)\n float inputs:intensity.timeSamples = { 1: 2, 4: 8 }\n uniform token[] xformOpOrder = [\"xformOp:rotateXYZ\"]\n }\n def SphereLight \"C\" {\n double3 xformOp:translate.timeSamples = { 1: (0, 0, 0), 3: (0, 7, 0) }\n uniform token[] xformOpOrder = [\"xformOp:translate\"]\n }\n def Scope \"D\" {\n def CylinderLight \"E\" {\n float3 xformOp:scale = (2, 1, 1)\n uniform token[] xformOpOrder = [\"xformOp:scale\"]\n }\n }\n}\n";
+        let scene = Scene::new("grouped-worlds", &[("root.usda", layer)]);
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let config = Config::default();
+        let ctx = Context::new(&stage, &config);
+        let ids = ["/G/A", "/G/B", "/G/C", "/G/D/E"].map(|path| stage.prim_id(path).unwrap());
+        let group = LightGroup {
+            ids: &ids,
+            worlds: OnceCell::new(),
+        };
+        let mut worlds = Vec::new();
+        for (at, &id) in ids.iter().enumerate() {
+            let grouped = Light::new(&ctx, id, Some((&group, at)));
+            let alone = Light::new(&ctx, id, None);
+            let inputs = |light: &Light| -> Vec<_> {
+                light.emissions().iter().map(|e| e.inputs.clone()).collect()
+            };
+            assert_eq!(inputs(&grouped), inputs(&alone), "{id}");
+            worlds.push(grouped.emissions()[0].inputs.world);
+        }
+        // The lights' worlds differ: a light given another's would be seen.
+        for (at, world) in worlds.iter().enumerate() {
+            assert_eq!(worlds.iter().filter(|w| *w == world).count(), 1, "{at}");
+        }
+    }
+
     /// Every name any opinion authors may be authored; the light inputs it does not author
     /// here are answered as not authored, those sharing a long prefix with its names too.
     #[test]
