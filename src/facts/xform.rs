@@ -1017,14 +1017,8 @@ mod tests {
     /// not, turning about one, two or three axes, at angles from subnormal to huge.
     #[test]
     fn three_axis_rotations_are_gfs_product_to_the_bit() {
-        let kinds = [
-            XformOpKind::RotateXYZ,
-            XformOpKind::RotateXZY,
-            XformOpKind::RotateYXZ,
-            XformOpKind::RotateYZX,
-            XformOpKind::RotateZXY,
-            XformOpKind::RotateZYX,
-        ];
+        let kinds = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
+            .map(|axes| XformOpKind::from_token(&format!("rotate{axes}")).unwrap());
         let angles = [
             5e-324, -5e-324, 1e-300, 1e-10, -1e-10, 0.5, 45.5, 90.0, -180.0, 1e6, -1e15, 1e300,
         ];
