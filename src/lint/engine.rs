@@ -8,7 +8,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::compose::Prim;
 use crate::facts::light_emission::{
-    Authored, Evaluation, Family, authored_values, evaluations, prepare_transforms,
+    Authored, Evaluation, Family, authored_values, evaluations, evaluations_prepared,
+    prepare_transforms,
 };
 use crate::lint::{Context, Diagnostic, Needs, Rule};
 use crate::rules::common::authored_slots;
@@ -16,6 +17,7 @@ use crate::rules::schema_support::{AuthoredProperties, OpinionSpec, PropertySpec
 use crate::schema::PropertyDef;
 use crate::usda::model::AuthoredValue;
 use crate::value::Value;
+use glam::DMat4;
 
 /// One light as the per-light rules see it (its prim and definition are the context's,
 /// by `id`). Facts about it are computed the first time a rule asks and dropped with the
@@ -24,8 +26,9 @@ use crate::value::Value;
 pub struct Light<'c, 's, 'a> {
     pub id: usize,
     ctx: &'c Context<'s, 'a>,
-    /// The group the engine checks this light with (None: checked alone).
-    group: Option<&'c LightGroup<'c>>,
+    /// The group the engine checks this light with and the light's place in it (None:
+    /// checked alone).
+    group: Option<(&'c LightGroup<'c>, usize)>,
     family: OnceCell<Family>,
     emissions: OnceCell<Vec<Evaluation>>,
     names: OnceCell<NameSignature>,
@@ -36,11 +39,16 @@ pub struct Light<'c, 's, 'a> {
 /// ([`prepare_transforms`]), then each light's inputs and emission.
 struct LightGroup<'g> {
     ids: &'g [usize],
-    transforms_prepared: OnceCell<()>,
+    /// Each light's default-time world transform, by place in `ids`, once prepared.
+    worlds: OnceCell<[Option<DMat4>; LIGHTS_PER_GROUP]>,
 }
 
 impl<'c, 's, 'a> Light<'c, 's, 'a> {
-    fn new(ctx: &'c Context<'s, 'a>, id: usize, group: Option<&'c LightGroup<'c>>) -> Self {
+    fn new(
+        ctx: &'c Context<'s, 'a>,
+        id: usize,
+        group: Option<(&'c LightGroup<'c>, usize)>,
+    ) -> Self {
         Light {
             id,
             ctx,
@@ -110,15 +118,26 @@ impl<'c, 's, 'a> Light<'c, 's, 'a> {
     pub fn emissions(&self) -> &[Evaluation] {
         self.emissions.get_or_init(|| {
             let ctx = self.ctx;
-            if let Some(group) = self.group {
-                group.transforms_prepared.get_or_init(|| {
-                    for &id in group.ids {
-                        prepare_transforms(ctx.stage, id, ctx.definition(id));
-                    }
-                });
-            }
             let definition = ctx.definition(self.id);
-            evaluations(ctx.stage, ctx.registry, self.id, definition, self.family())
+            let Some((group, at)) = self.group else {
+                return evaluations(ctx.stage, ctx.registry, self.id, definition, self.family());
+            };
+            let worlds = group.worlds.get_or_init(|| {
+                let mut worlds = [None; LIGHTS_PER_GROUP];
+                for (world, &id) in worlds.iter_mut().zip(group.ids) {
+                    *world = prepare_transforms(ctx.stage, id, ctx.definition(id));
+                }
+                worlds
+            });
+            let world = worlds[at];
+            evaluations_prepared(
+                ctx.stage,
+                ctx.registry,
+                self.id,
+                definition,
+                self.family(),
+                world,
+            )
         })
     }
 }
@@ -331,10 +350,10 @@ fn run_rules_in_chunks(
             for group in ctx.lights[range.clone()].chunks(LIGHTS_PER_GROUP) {
                 let group = LightGroup {
                     ids: group,
-                    transforms_prepared: OnceCell::new(),
+                    worlds: OnceCell::new(),
                 };
-                let lights: Vec<Light> = (group.ids.iter())
-                    .map(|&id| Light::new(ctx, id, Some(&group)))
+                let lights: Vec<Light> = (group.ids.iter().enumerate())
+                    .map(|(at, &id)| Light::new(ctx, id, Some((&group, at))))
                     .collect();
                 for (rule, out) in per_light.iter().zip(&mut found) {
                     for light in &lights {
@@ -539,6 +558,37 @@ mod tests {
                 .any(|f| f.contains(r#"\"prims\":[\"/A\",\"/B\",\"/C\"]"#)),
             "{one_walk:#?}"
         );
+    }
+
+    /// A light checked in a group reads the default-time world its group prepared for its
+    /// place, and evaluates, at every time, as the light checked alone.
+    #[test]
+    fn grouped_lights_evaluate_as_alone() {
+        let layer = "#usda 1.0\ndef Xform \"G\" {\n double3 xformOp:translate = (1, 2, 3)\n uniform token[] xformOpOrder = [\"xformOp:translate\"]\n def RectLight \"A\" {\n double3 xformOp:translate = (5, 0, 0)\n uniform token[] xformOpOrder = [\"xformOp:translate\"]\n }\n def DiskLight \"B\" {\n float3 xformOp:rotateXYZ = (0, 0, 30)\n float inputs:intensity.timeSamples = { 1: 2, 4: 8 }\n uniform token[] xformOpOrder = [\"xformOp:rotateXYZ\"]\n }\n def SphereLight \"C\" {\n double3 xformOp:translate.timeSamples = { 1: (0, 0, 0), 3: (0, 7, 0) }\n uniform token[] xformOpOrder = [\"xformOp:translate\"]\n }\n def Scope \"D\" {\n def CylinderLight \"E\" {\n float3 xformOp:scale = (2, 1, 1)\n uniform token[] xformOpOrder = [\"xformOp:scale\"]\n }\n }\n}\n";
+        let scene = Scene::new("grouped-worlds", &[("root.usda", layer)]);
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let config = Config::default();
+        let ctx = Context::new(&stage, &config);
+        let ids = ["/G/A", "/G/B", "/G/C", "/G/D/E"].map(|path| stage.prim_id(path).unwrap());
+        let group = LightGroup {
+            ids: &ids,
+            worlds: OnceCell::new(),
+        };
+        let mut worlds = Vec::new();
+        for (at, &id) in ids.iter().enumerate() {
+            let grouped = Light::new(&ctx, id, Some((&group, at)));
+            let alone = Light::new(&ctx, id, None);
+            let inputs = |light: &Light| -> Vec<_> {
+                light.emissions().iter().map(|e| e.inputs.clone()).collect()
+            };
+            assert_eq!(inputs(&grouped), inputs(&alone), "{id}");
+            worlds.push(grouped.emissions()[0].inputs.world);
+        }
+        // The lights' worlds differ: a light given another's would be seen.
+        for (at, world) in worlds.iter().enumerate() {
+            assert_eq!(worlds.iter().filter(|w| *w == world).count(), 1, "{at}");
+        }
     }
 
     /// Every name any opinion authors may be authored; the light inputs it does not author
