@@ -15,7 +15,8 @@ use crate::compose::{LayerId, LayerSet, LoadError, Stage};
 use crate::lint::config::rule_meta;
 use crate::lint::suppress;
 use crate::lint::{
-    Category, Config, Context, Diagnostic, Fix, FixAvailability, Needs, Rule, RuleMeta, Severity,
+    Category, Config, Context, Diagnostic, FindingPrim, Fix, FixAvailability, Needs, Rule,
+    RuleMeta, Severity,
 };
 use crate::source::{LineIndex, Span};
 
@@ -95,9 +96,11 @@ pub struct Located {
     pub message: Box<str>,
     #[serde(flatten)]
     pub position: Position,
-    pub prim: Option<Box<str>>,
+    pub prim: Option<FindingPrim>,
     pub property: Option<Box<str>>,
-    pub labels: Vec<LocatedLabel>,
+    /// A boxed slice (collected to its length): a word less than a `Vec`, for the
+    /// located finding to fit where the finding was.
+    pub labels: Box<[LocatedLabel]>,
     pub help: Option<Cow<'static, str>>,
     /// Boxed, so a located finding is no larger than the finding it is made from: the
     /// findings vector is then turned into the located one in place (10^5 findings:
@@ -578,7 +581,7 @@ fn file_level(meta: &RuleMeta, message: String, file: &Path) -> Located {
         },
         prim: None,
         property: None,
-        labels: Vec::new(),
+        labels: Box::default(),
         help: None,
         fix: None,
         data: None,
@@ -942,7 +945,7 @@ fn apply_suppressions(
         };
         let mut d = Diagnostic::new(meta, message, s.layer, s.span).help(help);
         d.severity = config.severity(meta.id, meta.severity);
-        d.prim = prim;
+        d.prim = prim.map(FindingPrim::from);
         unused_suppressions.push(d);
     }
     kept.push(unused_suppressions);
@@ -1316,7 +1319,7 @@ fn locate(layers: &LayerSet, root: LayerId, shown_paths: &[Arc<Path>], d: Diagno
         severity: d.severity,
         message: d.message.into(),
         position,
-        prim: d.prim.map(String::into_boxed_str),
+        prim: d.prim,
         property: d.property.map(String::into_boxed_str),
         labels: d
             .labels
@@ -1407,7 +1410,7 @@ mod tests {
                     Some(last) if n % 10 == 9 && n % 20 != 19 => last,
                     _ => span,
                 },
-                prim: (n % 3 == 0).then(|| format!("/P{n}")),
+                prim: (n % 3 == 0).then(|| format!("/P{n}").into()),
                 property: None,
                 labels: (0..n % 3)
                     .map(|k| crate::lint::Label {

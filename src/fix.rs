@@ -9,7 +9,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use crate::check::{FileReport, Job, Located, check_file};
-use crate::lint::FixAvailability;
+use crate::lint::{FindingPrim, FixAvailability};
 
 /// Which fixes to apply.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -18,7 +18,7 @@ pub struct FixMode {
 }
 
 /// Identifies a diagnostic across edits elsewhere in its file (spans move, these do not).
-type Key = (&'static str, Option<Box<str>>, Option<Box<str>>, PathBuf);
+type Key = (&'static str, Option<FindingPrim>, Option<Box<str>>, PathBuf);
 
 /// The planned (and, after [`apply`], the actual) change to one layer.
 #[derive(Debug)]
@@ -480,7 +480,7 @@ mod tests {
             position: edits[0].position.clone(),
             prim: Some(format!("/{}", edits[0].original).into()),
             property: None,
-            labels: vec![],
+            labels: Box::default(),
             help: None,
             fix: Some(Box::new(LocatedFix {
                 applicability: how,

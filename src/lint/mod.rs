@@ -10,6 +10,7 @@ use std::collections::HashMap;
 use std::hash::BuildHasherDefault;
 use std::sync::{Arc, OnceLock};
 
+use crate::compose::path::PrimPath;
 use crate::compose::{LayerId, Opinion, Prim, Stage};
 use crate::facts::collection::CollectionFacts;
 use crate::schema::{PrimDefinition, SchemaRegistry};
@@ -184,7 +185,7 @@ pub struct Diagnostic {
     /// None for a file-level diagnostic in a file that has no layer (unreadable).
     pub layer: Option<LayerId>,
     pub span: Span,
-    pub prim: Option<String>,
+    pub prim: Option<FindingPrim>,
     pub property: Option<String>,
     pub labels: Vec<Label>,
     /// Most rules' help is a fixed text: borrowed, not copied into each of 10^5 findings.
@@ -193,6 +194,97 @@ pub struct Diagnostic {
     pub fix: Option<Box<Fix>>,
     /// Numbers the diagnostic rests on (emission rules), for the JSON report.
     pub data: Option<Data>,
+}
+
+/// The prim a finding is about: most often the stage's own path, shared (a count, where a
+/// copy of its text was a heap block per finding, 10^5 of them), else a text (a
+/// composition error's prim). Read as its text. The rare text is boxed twice, so that
+/// either is one pointer and a finding's prim two words.
+#[derive(Clone)]
+pub enum FindingPrim {
+    Path(PrimPath),
+    Text(Box<Box<str>>),
+}
+
+impl std::ops::Deref for FindingPrim {
+    type Target = str;
+
+    fn deref(&self) -> &str {
+        match self {
+            FindingPrim::Path(path) => path.as_str(),
+            FindingPrim::Text(text) => text,
+        }
+    }
+}
+
+impl From<&PrimPath> for FindingPrim {
+    fn from(path: &PrimPath) -> Self {
+        FindingPrim::Path(path.clone())
+    }
+}
+
+impl From<&str> for FindingPrim {
+    fn from(text: &str) -> Self {
+        FindingPrim::Text(Box::new(text.into()))
+    }
+}
+
+impl From<&String> for FindingPrim {
+    fn from(text: &String) -> Self {
+        FindingPrim::Text(Box::new(text.as_str().into()))
+    }
+}
+
+impl From<String> for FindingPrim {
+    fn from(text: String) -> Self {
+        FindingPrim::Text(Box::new(text.into_boxed_str()))
+    }
+}
+
+/// Compared, ordered and hashed as their texts: a path and a text that spell the same
+/// prim are the same prim.
+impl PartialEq for FindingPrim {
+    fn eq(&self, other: &Self) -> bool {
+        **self == **other
+    }
+}
+
+impl Eq for FindingPrim {}
+
+impl PartialOrd for FindingPrim {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for FindingPrim {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        (**self).cmp(&**other)
+    }
+}
+
+impl std::hash::Hash for FindingPrim {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        (**self).hash(state);
+    }
+}
+
+impl std::fmt::Display for FindingPrim {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self)
+    }
+}
+
+impl std::fmt::Debug for FindingPrim {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:?}", &**self)
+    }
+}
+
+impl Serialize for FindingPrim {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self)
+    }
 }
 
 /// The numbers a diagnostic rests on, kept as compact JSON text: as a
@@ -337,8 +429,9 @@ impl Diagnostic {
         }
     }
 
-    pub fn prim(mut self, path: &str) -> Self {
-        self.prim = Some(path.to_string());
+    /// The prim: the stage's path (shared) or a prim's text.
+    pub fn prim(mut self, prim: impl Into<FindingPrim>) -> Self {
+        self.prim = Some(prim.into());
         self
     }
 
