@@ -114,8 +114,11 @@ pub fn write(
     }
 }
 
-/// Findings one task renders when a report is rendered on several threads.
-const RENDERED_TOGETHER: usize = 1024;
+/// Findings one task renders when a report is rendered on several threads. Each
+/// circulating buffer holds one task's text: at 1,024 findings the four of two threads
+/// were 4 MB of pages (a tenth of a 10 MB check's heap); a task of 256 still writes
+/// about 200 KB at a time.
+const RENDERED_TOGETHER: usize = 256;
 
 /// The text reserved per item of a rendering task.
 const BYTES_PER_ITEM: usize = 1024;
