@@ -730,6 +730,39 @@ mod tests {
         assert!(one.lights.len() > 40);
     }
 
+    /// A finding's prim given as the stage's path is that path, its text not copied;
+    /// given as a text it reads, compares, orders, hashes, prints and serializes as the
+    /// path spelled the same does.
+    #[test]
+    fn a_finding_s_prim_is_the_stage_s_path_or_its_text() {
+        use std::hash::BuildHasher;
+        let spelled = "/World/Lights/Key";
+        let path = PrimPath::from_text(spelled);
+        let shared = FindingPrim::from(&path);
+        assert!(std::ptr::eq(shared.as_ptr(), path.as_str().as_ptr()));
+        let hasher = std::collections::hash_map::RandomState::new();
+        let before = FindingPrim::from(String::from("/World/Lights/Fill"));
+        for text in [
+            FindingPrim::from(spelled),
+            FindingPrim::from(&spelled.to_string()),
+        ] {
+            assert_eq!(&*text, spelled);
+            assert_eq!(shared, text);
+            assert_eq!(hasher.hash_one(&shared), hasher.hash_one(&text));
+            assert!(before < shared && before < text);
+            assert_eq!(format!("{text} {text:?}"), format!("{shared} {shared:?}"));
+            assert_eq!(
+                serde_json::to_string(&text).unwrap(),
+                serde_json::to_string(&shared).unwrap()
+            );
+        }
+        assert_eq!(format!("{shared:?}"), format!("{spelled:?}"));
+        assert_eq!(
+            serde_json::to_string(&shared).unwrap(),
+            format!("\"{spelled}\"")
+        );
+    }
+
     /// The written text is the text of the same map through serde_json, for the numbers
     /// JSON has no literal for, signed zeros, nulls, strings that need escapes and a
     /// nested object.
