@@ -9,7 +9,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use crate::check::{FileReport, Job, Located, check_file};
-use crate::lint::{FindingPrim, FixAvailability};
+use crate::lint::FixAvailability;
 
 /// Which fixes to apply.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -18,7 +18,7 @@ pub struct FixMode {
 }
 
 /// Identifies a diagnostic across edits elsewhere in its file (spans move, these do not).
-type Key = (&'static str, Option<FindingPrim>, Option<Box<str>>, PathBuf);
+type Key = (&'static str, Option<Box<str>>, Option<Box<str>>, PathBuf);
 
 /// The planned (and, after [`apply`], the actual) change to one layer.
 #[derive(Debug)]
@@ -57,7 +57,7 @@ fn canonical(path: &Path) -> PathBuf {
 fn key(d: &Located) -> Key {
     (
         d.rule,
-        d.prim.clone(),
+        d.prim.as_deref().map(Box::from),
         d.property.clone(),
         canonical(&d.position.file),
     )

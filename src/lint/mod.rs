@@ -241,34 +241,6 @@ impl From<String> for FindingPrim {
     }
 }
 
-/// Compared, ordered and hashed as their texts: a path and a text that spell the same
-/// prim are the same prim.
-impl PartialEq for FindingPrim {
-    fn eq(&self, other: &Self) -> bool {
-        **self == **other
-    }
-}
-
-impl Eq for FindingPrim {}
-
-impl PartialOrd for FindingPrim {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl Ord for FindingPrim {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        (**self).cmp(&**other)
-    }
-}
-
-impl std::hash::Hash for FindingPrim {
-    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
-        (**self).hash(state);
-    }
-}
-
 impl std::fmt::Display for FindingPrim {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self)
@@ -731,25 +703,21 @@ mod tests {
     }
 
     /// A finding's prim given as the stage's path is that path, its text not copied;
-    /// given as a text it reads, compares, orders, hashes, prints and serializes as the
-    /// path spelled the same does.
+    /// given as a text it reads, prints and serializes as the path spelled the same does.
     #[test]
     fn a_finding_s_prim_is_the_stage_s_path_or_its_text() {
-        use std::hash::BuildHasher;
         let spelled = "/World/Lights/Key";
         let path = PrimPath::from_text(spelled);
         let shared = FindingPrim::from(&path);
         assert!(std::ptr::eq(shared.as_ptr(), path.as_str().as_ptr()));
-        let hasher = std::collections::hash_map::RandomState::new();
-        let before = FindingPrim::from(String::from("/World/Lights/Fill"));
-        for text in [
+        assert_eq!(&*shared, spelled);
+        let texts = [
             FindingPrim::from(spelled),
             FindingPrim::from(&spelled.to_string()),
-        ] {
+            FindingPrim::from(spelled.to_string()),
+        ];
+        for text in texts {
             assert_eq!(&*text, spelled);
-            assert_eq!(shared, text);
-            assert_eq!(hasher.hash_one(&shared), hasher.hash_one(&text));
-            assert!(before < shared && before < text);
             assert_eq!(format!("{text} {text:?}"), format!("{shared} {shared:?}"));
             assert_eq!(
                 serde_json::to_string(&text).unwrap(),
