@@ -57,7 +57,7 @@ fn canonical(path: &Path) -> PathBuf {
 fn key(d: &Located) -> Key {
     (
         d.rule,
-        d.prim.clone(),
+        d.prim.as_deref().map(Box::from),
         d.property.clone(),
         canonical(&d.position.file),
     )
@@ -480,7 +480,7 @@ mod tests {
             position: edits[0].position.clone(),
             prim: Some(format!("/{}", edits[0].original).into()),
             property: None,
-            labels: vec![],
+            labels: Box::default(),
             help: None,
             fix: Some(Box::new(LocatedFix {
                 applicability: how,

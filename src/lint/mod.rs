@@ -10,6 +10,7 @@ use std::collections::HashMap;
 use std::hash::BuildHasherDefault;
 use std::sync::{Arc, OnceLock};
 
+use crate::compose::path::PrimPath;
 use crate::compose::{LayerId, Opinion, Prim, Stage};
 use crate::facts::collection::CollectionFacts;
 use crate::schema::{PrimDefinition, SchemaRegistry};
@@ -184,7 +185,7 @@ pub struct Diagnostic {
     /// None for a file-level diagnostic in a file that has no layer (unreadable).
     pub layer: Option<LayerId>,
     pub span: Span,
-    pub prim: Option<String>,
+    pub prim: Option<FindingPrim>,
     pub property: Option<String>,
     pub labels: Vec<Label>,
     /// Most rules' help is a fixed text: borrowed, not copied into each of 10^5 findings.
@@ -193,6 +194,69 @@ pub struct Diagnostic {
     pub fix: Option<Box<Fix>>,
     /// Numbers the diagnostic rests on (emission rules), for the JSON report.
     pub data: Option<Data>,
+}
+
+/// The prim a finding is about: most often the stage's own path, shared (a count, where a
+/// copy of its text was a heap block per finding, 10^5 of them), else a text (a
+/// composition error's prim). Read as its text. The rare text is boxed twice, so that
+/// either is one pointer and a finding's prim two words.
+#[derive(Clone)]
+pub enum FindingPrim {
+    Path(PrimPath),
+    Text(Box<Box<str>>),
+}
+
+impl std::ops::Deref for FindingPrim {
+    type Target = str;
+
+    fn deref(&self) -> &str {
+        match self {
+            FindingPrim::Path(path) => path.as_str(),
+            FindingPrim::Text(text) => text,
+        }
+    }
+}
+
+impl From<&PrimPath> for FindingPrim {
+    fn from(path: &PrimPath) -> Self {
+        FindingPrim::Path(path.clone())
+    }
+}
+
+impl From<&str> for FindingPrim {
+    fn from(text: &str) -> Self {
+        FindingPrim::Text(Box::new(text.into()))
+    }
+}
+
+impl From<&String> for FindingPrim {
+    fn from(text: &String) -> Self {
+        FindingPrim::Text(Box::new(text.as_str().into()))
+    }
+}
+
+impl From<String> for FindingPrim {
+    fn from(text: String) -> Self {
+        FindingPrim::Text(Box::new(text.into_boxed_str()))
+    }
+}
+
+impl std::fmt::Display for FindingPrim {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self)
+    }
+}
+
+impl std::fmt::Debug for FindingPrim {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:?}", &**self)
+    }
+}
+
+impl Serialize for FindingPrim {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self)
+    }
 }
 
 /// The numbers a diagnostic rests on, kept as compact JSON text: as a
@@ -337,8 +401,9 @@ impl Diagnostic {
         }
     }
 
-    pub fn prim(mut self, path: &str) -> Self {
-        self.prim = Some(path.to_string());
+    /// The prim: the stage's path (shared) or a prim's text.
+    pub fn prim(mut self, prim: impl Into<FindingPrim>) -> Self {
+        self.prim = Some(prim.into());
         self
     }
 
@@ -635,6 +700,35 @@ mod tests {
             }
         }
         assert!(one.lights.len() > 40);
+    }
+
+    /// A finding's prim given as the stage's path is that path, its text not copied;
+    /// given as a text it reads, prints and serializes as the path spelled the same does.
+    #[test]
+    fn a_finding_s_prim_is_the_stage_s_path_or_its_text() {
+        let spelled = "/World/Lights/Key";
+        let path = PrimPath::from_text(spelled);
+        let shared = FindingPrim::from(&path);
+        assert!(std::ptr::eq(shared.as_ptr(), path.as_str().as_ptr()));
+        assert_eq!(&*shared, spelled);
+        let texts = [
+            FindingPrim::from(spelled),
+            FindingPrim::from(&spelled.to_string()),
+            FindingPrim::from(spelled.to_string()),
+        ];
+        for text in texts {
+            assert_eq!(&*text, spelled);
+            assert_eq!(format!("{text} {text:?}"), format!("{shared} {shared:?}"));
+            assert_eq!(
+                serde_json::to_string(&text).unwrap(),
+                serde_json::to_string(&shared).unwrap()
+            );
+        }
+        assert_eq!(format!("{shared:?}"), format!("{spelled:?}"));
+        assert_eq!(
+            serde_json::to_string(&shared).unwrap(),
+            format!("\"{spelled}\"")
+        );
     }
 
     /// The written text is the text of the same map through serde_json, for the numbers
