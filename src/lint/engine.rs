@@ -13,7 +13,7 @@ use crate::facts::light_emission::{
 use crate::lint::{Context, Diagnostic, Needs, Rule};
 use crate::rules::common::authored_slots;
 use crate::rules::schema_support::{AuthoredProperties, OpinionSpec, PropertySpecs};
-use crate::schema::PropertyDef;
+use crate::schema::{PrimDefinition, PropertyDef};
 use crate::usda::model::AuthoredValue;
 use crate::value::Value;
 
@@ -225,6 +225,7 @@ fn walk_prims<'a>(
         .sum();
     let mut properties: Vec<AuthoredProperty> = Vec::with_capacity(count);
     let mut ends = Vec::with_capacity(authored.len());
+    let mut memo = DefinitionMemo::for_lookups(count);
     for (id, _, prim_properties) in &authored {
         let definition = ctx.definition(*id);
         properties.extend(
@@ -233,7 +234,7 @@ fn walk_prims<'a>(
                 .map(|(name, specs)| AuthoredProperty {
                     name,
                     specs,
-                    definition: definition.property(name),
+                    definition: memo.property(definition, name),
                 }),
         );
         ends.push(properties.len());
@@ -248,6 +249,66 @@ fn walk_prims<'a>(
         })
         .collect();
     visit(&prims);
+}
+
+/// The walk's definition lookups, remembered by the definition's address and the name's
+/// (address and length): the prims sharing a definition (a stage has a few dozen) author
+/// names a layer holds once, so a chunk asks the same few hundred questions thousands of
+/// times, and a hit costs a hash of two words where a lookup probes and compares the text.
+/// Exact: a name's bytes at an address do not change while the stage lives.
+struct DefinitionMemo<'d> {
+    slots: Vec<MemoSlot<'d>>,
+}
+
+#[derive(Clone, Copy)]
+struct MemoSlot<'d> {
+    /// The definition's address (0: an empty slot).
+    definition: usize,
+    name: usize,
+    len: usize,
+    found: Option<&'d PropertyDef<'static>>,
+}
+
+impl<'d> DefinitionMemo<'d> {
+    /// Slots for a chunk of `lookups` lookups: a small stage's chunk fills a small table.
+    fn for_lookups(lookups: usize) -> Self {
+        let empty = MemoSlot {
+            definition: 0,
+            name: 0,
+            len: 0,
+            found: None,
+        };
+        let slots = lookups.next_power_of_two().clamp(16, 1024);
+        DefinitionMemo {
+            slots: vec![empty; slots],
+        }
+    }
+
+    /// `definition.property(name)`.
+    fn property(
+        &mut self,
+        definition: &'d PrimDefinition<'static>,
+        name: &str,
+    ) -> Option<&'d PropertyDef<'static>> {
+        let address = std::ptr::from_ref(definition) as usize;
+        let (name_address, len) = (name.as_ptr() as usize, name.len());
+        // The multiply leaves its best-mixed bits at the top.
+        let mixed =
+            ((name_address ^ address.rotate_left(29)) as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        let at = (mixed >> 32) as usize & (self.slots.len() - 1);
+        let slot = &mut self.slots[at];
+        if slot.definition == address && slot.name == name_address && slot.len == len {
+            return slot.found;
+        }
+        let found = definition.property(name);
+        *slot = MemoSlot {
+            definition: address,
+            name: name_address,
+            len,
+            found,
+        };
+        found
+    }
 }
 
 /// What one thread takes at a time.
