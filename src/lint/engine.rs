@@ -548,6 +548,37 @@ mod tests {
         });
     }
 
+    /// Prims of different definitions authoring the same names in one layer (one text
+    /// for each name) each get their own definition's answers, in every order: the walk
+    /// remembers lookups by definition and name, not by name alone.
+    #[test]
+    fn walked_definitions_are_each_definitions_own() {
+        let scene = Scene::new(
+            "memo-defs",
+            &[(
+                "root.usda",
+                "#usda 1.0\ndef RectLight \"A\" {\n float inputs:width = 2\n}\ndef Xform \"B\" {\n float inputs:width = 2\n}\ndef RectLight \"C\" {\n float inputs:width = 2\n}\ndef DiskLight \"D\" {\n float inputs:width = 2\n}\n",
+            )],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let config = Config::default();
+        let ctx = Context::new(&stage, &config);
+        walk_prims(&ctx, 0..stage.prims.len(), |prims| {
+            let defined: Vec<(&str, bool)> = prims
+                .iter()
+                .map(|p| {
+                    let (_, _, def) = p.properties().next().unwrap();
+                    (p.prim.path.as_str(), def.is_some())
+                })
+                .collect();
+            assert_eq!(
+                defined,
+                [("/A", true), ("/B", false), ("/C", true), ("/D", false)]
+            );
+        });
+    }
+
     /// A class inherited by several lights authors one spec of each kind the per-prim
     /// rules report once (a wrong type, a wrong variability, an unknown input, a legacy
     /// name, a bad token): cut one prim to a chunk, the rules find what they find in one
