@@ -14,7 +14,7 @@ use crate::facts::light_emission::{
 use crate::lint::{Context, Diagnostic, Needs, Rule};
 use crate::rules::common::authored_slots;
 use crate::rules::schema_support::{AuthoredProperties, OpinionSpec, PropertySpecs};
-use crate::schema::PropertyDef;
+use crate::schema::{PrimDefinition, PropertyDef};
 use crate::usda::model::AuthoredValue;
 use crate::value::Value;
 use glam::DMat4;
@@ -244,6 +244,7 @@ fn walk_prims<'a>(
         .sum();
     let mut properties: Vec<AuthoredProperty> = Vec::with_capacity(count);
     let mut ends = Vec::with_capacity(authored.len());
+    let mut memo = DefinitionMemo::for_lookups(count);
     for (id, _, prim_properties) in &authored {
         let definition = ctx.definition(*id);
         properties.extend(
@@ -252,7 +253,7 @@ fn walk_prims<'a>(
                 .map(|(name, specs)| AuthoredProperty {
                     name,
                     specs,
-                    definition: definition.property(name),
+                    definition: memo.property(definition, name),
                 }),
         );
         ends.push(properties.len());
@@ -267,6 +268,66 @@ fn walk_prims<'a>(
         })
         .collect();
     visit(&prims);
+}
+
+/// The walk's definition lookups, remembered by the definition's address and the name's
+/// (address and length): the prims sharing a definition (a stage has a few dozen) author
+/// names a layer holds once, so a chunk asks the same few hundred questions thousands of
+/// times, and a hit costs a hash of two words where a lookup probes and compares the text.
+/// Exact: a name's bytes at an address do not change while the stage lives.
+struct DefinitionMemo<'d> {
+    slots: Vec<MemoSlot<'d>>,
+}
+
+#[derive(Clone, Copy)]
+struct MemoSlot<'d> {
+    /// The definition's address (0: an empty slot).
+    definition: usize,
+    name: usize,
+    len: usize,
+    found: Option<&'d PropertyDef<'static>>,
+}
+
+impl<'d> DefinitionMemo<'d> {
+    /// Slots for a chunk of `lookups` lookups: a small stage's chunk fills a small table.
+    fn for_lookups(lookups: usize) -> Self {
+        let empty = MemoSlot {
+            definition: 0,
+            name: 0,
+            len: 0,
+            found: None,
+        };
+        let slots = lookups.next_power_of_two().clamp(16, 1024);
+        DefinitionMemo {
+            slots: vec![empty; slots],
+        }
+    }
+
+    /// `definition.property(name)`.
+    fn property(
+        &mut self,
+        definition: &'d PrimDefinition<'static>,
+        name: &str,
+    ) -> Option<&'d PropertyDef<'static>> {
+        let address = std::ptr::from_ref(definition) as usize;
+        let (name_address, len) = (name.as_ptr() as usize, name.len());
+        // The multiply leaves its best-mixed bits at the top.
+        let mixed =
+            ((name_address ^ address.rotate_left(29)) as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        let at = (mixed >> 32) as usize & (self.slots.len() - 1);
+        let slot = &mut self.slots[at];
+        if slot.definition == address && slot.name == name_address && slot.len == len {
+            return slot.found;
+        }
+        let found = definition.property(name);
+        *slot = MemoSlot {
+            definition: address,
+            name: name_address,
+            len,
+            found,
+        };
+        found
+    }
 }
 
 /// What one thread takes at a time.
@@ -503,6 +564,37 @@ mod tests {
             assert_eq!(pairs.len(), 5);
             assert!(pairs.contains(&("custom:a", None)));
             assert!(pairs.contains(&("inputs:width", Some("inputs:width"))));
+        });
+    }
+
+    /// Prims of different definitions authoring the same names in one layer (one text
+    /// for each name) each get their own definition's answers, in every order: the walk
+    /// remembers lookups by definition and name, not by name alone.
+    #[test]
+    fn walked_definitions_are_each_definitions_own() {
+        let scene = Scene::new(
+            "memo-defs",
+            &[(
+                "root.usda",
+                "#usda 1.0\ndef RectLight \"A\" {\n float inputs:width = 2\n}\ndef Xform \"B\" {\n float inputs:width = 2\n}\ndef RectLight \"C\" {\n float inputs:width = 2\n}\ndef DiskLight \"D\" {\n float inputs:width = 2\n}\n",
+            )],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let config = Config::default();
+        let ctx = Context::new(&stage, &config);
+        walk_prims(&ctx, 0..stage.prims.len(), |prims| {
+            let defined: Vec<(&str, bool)> = prims
+                .iter()
+                .map(|p| {
+                    let (_, _, def) = p.properties().next().unwrap();
+                    (p.prim.path.as_str(), def.is_some())
+                })
+                .collect();
+            assert_eq!(
+                defined,
+                [("/A", true), ("/B", false), ("/C", true), ("/D", false)]
+            );
         });
     }
 
