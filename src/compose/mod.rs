@@ -58,23 +58,89 @@ pub struct Prim<'a> {
     pub path: PrimPath,
     pub parent: Option<usize>,
     pub children: Vec<usize>,
-    pub type_name: String,
+    /// Borrowed from the strongest spec that names a type (a layer holds the text).
+    pub type_name: &'a str,
     /// The type the prim's definition comes from: `type_name`, or, when that names no
     /// schema, the first known type the root layer's `fallbackPrimTypes` maps it to.
-    pub schema_type: String,
+    pub schema_type: &'a str,
     pub specifier: Specifier,
     pub active: bool,
     pub defined: bool,
     pub is_abstract: bool,
     pub instance: bool,
     pub instance_proxy: bool,
-    pub kind: Option<String>,
+    /// Borrowed from the strongest spec that authors one.
+    pub kind: Option<&'a str>,
     /// The composed `apiSchemas` list op, as authored (no built-ins).
     pub api_schemas: Vec<String>,
     /// Strongest first.
-    pub opinions: Vec<Opinion<'a>>,
+    pub opinions: OneOrMany<Opinion<'a>>,
     /// Per contributing node: its namespace -> the stage namespace.
-    pub maps: Vec<NodeMap>,
+    pub maps: OneOrMany<NodeMap>,
+}
+
+/// A list that holds a lone item in place: most prims have one opinion from one node,
+/// and a heap block for each of the two lists cost a stage of 10^5 prims 10^5 blocks
+/// and pages of them. Reads as a slice.
+#[derive(Clone, Debug)]
+pub enum OneOrMany<T> {
+    One(T),
+    /// None, or more than one.
+    Many(Box<[T]>),
+}
+
+impl<T> OneOrMany<T> {
+    pub fn as_slice(&self) -> &[T] {
+        self
+    }
+}
+
+impl<T> From<Vec<T>> for OneOrMany<T> {
+    fn from(mut items: Vec<T>) -> Self {
+        match items.pop() {
+            Some(only) if items.is_empty() => OneOrMany::One(only),
+            Some(last) => {
+                items.push(last);
+                OneOrMany::Many(items.into_boxed_slice())
+            }
+            None => OneOrMany::Many(Box::default()),
+        }
+    }
+}
+
+impl<T> FromIterator<T> for OneOrMany<T> {
+    fn from_iter<I: IntoIterator<Item = T>>(items: I) -> Self {
+        items.into_iter().collect::<Vec<T>>().into()
+    }
+}
+
+impl<T> std::ops::Deref for OneOrMany<T> {
+    type Target = [T];
+
+    fn deref(&self) -> &[T] {
+        match self {
+            OneOrMany::One(only) => std::slice::from_ref(only),
+            OneOrMany::Many(items) => items,
+        }
+    }
+}
+
+impl<'s, T> IntoIterator for &'s OneOrMany<T> {
+    type Item = &'s T;
+    type IntoIter = std::slice::Iter<'s, T>;
+
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+    }
+}
+
+impl<T> std::ops::DerefMut for OneOrMany<T> {
+    fn deref_mut(&mut self) -> &mut [T] {
+        match self {
+            OneOrMany::One(only) => std::slice::from_mut(only),
+            OneOrMany::Many(items) => items,
+        }
+    }
 }
 
 impl Prim<'_> {
@@ -800,11 +866,8 @@ impl<'a> Stage<'a> {
     ) {
         let parent_flags = parent.flags;
         let (opinions, maps) = index.opinions(indexer);
-        let first = |name: &str| {
-            opinions
-                .iter()
-                .find_map(|o| o.spec.fields.value(name))
-                .cloned()
+        let first = |name: &str| -> Option<&'a Value> {
+            opinions.iter().find_map(|o| o.spec.fields.value(name))
         };
         let specifier = resolve_specifier(&opinions);
         let type_name = opinions
@@ -812,11 +875,10 @@ impl<'a> Stage<'a> {
             .map(|o| o.spec.type_name.value.as_str())
             .find(|t| !t.is_empty())
             .filter(|t| *t != ANY_TYPE)
-            .unwrap_or("")
-            .to_string();
-        let schema_type = self.schema_type(&type_name);
+            .unwrap_or("");
+        let schema_type = self.schema_type(type_name);
         let active = first("active").and_then(|v| v.as_bool()).unwrap_or(true);
-        let kind = first("kind").and_then(|v| v.as_str().map(str::to_string));
+        let kind = first("kind").and_then(Value::as_str);
         let api_schemas = compose_list_op(&opinions, "apiSchemas", tokens);
         let instance = active && index.instanceable();
         let defined = parent_flags.defined && specifier != Specifier::Over;
@@ -836,8 +898,8 @@ impl<'a> Stage<'a> {
             instance_proxy: parent_flags.in_instance,
             kind,
             api_schemas,
-            opinions,
-            maps,
+            opinions: opinions.into(),
+            maps: maps.into(),
         });
         if let Some(p) = parent.id {
             self.prims[p].children.push(id);
@@ -1479,13 +1541,13 @@ impl<'a> XformProperties<'a> {
     }
 }
 
-impl Stage<'_> {
+impl<'a> Stage<'a> {
     /// `fallbackPrimTypes` (root layer metadata): what a prim of a type this build does not
     /// know is defined as, as `UsdStage` does.
-    fn schema_type(&self, type_name: &str) -> String {
+    fn schema_type(&self, type_name: &'a str) -> &'a str {
         let registry = crate::schema::SchemaRegistry::get();
         if type_name.is_empty() || registry.schema(type_name).is_some() {
-            return type_name.to_string();
+            return type_name;
         }
         let fallbacks = self
             .layers
@@ -1500,9 +1562,9 @@ impl Stage<'_> {
                 .filter_map(Value::as_str)
                 .find(|t| registry.schema(t).is_some())
         {
-            return known.to_string();
+            return known;
         }
-        type_name.to_string()
+        type_name
     }
 }
 
@@ -1531,8 +1593,8 @@ mod tests {
             path: PrimPath::from_text(path),
             parent: None,
             children: Vec::new(),
-            type_name: String::new(),
-            schema_type: String::new(),
+            type_name: "",
+            schema_type: "",
             specifier: Specifier::Def,
             active: true,
             defined: true,
@@ -1541,8 +1603,8 @@ mod tests {
             instance_proxy: false,
             kind: None,
             api_schemas: Vec::new(),
-            opinions: Vec::new(),
-            maps: Vec::new(),
+            opinions: Vec::new().into(),
+            maps: Vec::new().into(),
         }
     }
 
@@ -1781,7 +1843,7 @@ mod tests {
             .map(|p| {
                 (
                     *p,
-                    stage.prim(p).map_or("missing", |p| p.type_name.as_str()),
+                    stage.prim(p).map_or("missing", |p| p.type_name),
                 )
             })
             .collect();
@@ -1819,7 +1881,7 @@ mod tests {
         let stage = Stage::compose(&layers, root);
         let light = stage
             .prim("/Ghost/M/L/_lcls/L")
-            .map(|p| p.type_name.as_str());
+            .map(|p| p.type_name);
         assert_eq!(light, Some("CylinderLight"));
     }
 
@@ -2469,7 +2531,6 @@ def "Rig"
                 .prim(path)
                 .unwrap_or_else(|| panic!("usd-core has {path}"))
                 .type_name
-                .clone()
         };
         assert!(stage.prim("/Set/B/L").is_some_and(|p| p.instance_proxy));
         assert_eq!(type_of("/Set/B/L"), "");
@@ -2767,7 +2828,7 @@ root root.usda /World/L ns=0 sib=0 r=0
         let mut layers = LayerSet::default();
         let root = layers.load_closure(&root).expect("the root layer loads");
         let stage = Stage::compose(&layers, root);
-        let type_of = |path: &str| stage.prim(path).map(|p| p.type_name.clone());
+        let type_of = |path: &str| stage.prim(path).map(|p| p.type_name);
         assert_eq!(type_of("/Set/L").as_deref(), Some("Scope"));
         assert_eq!(type_of("/World/L").as_deref(), Some("Cube"));
     }
@@ -2978,7 +3039,7 @@ over "UC" (
         stage
             .prims
             .iter()
-            .map(|p| (p.path.to_string(), p.type_name.clone()))
+            .map(|p| (p.path.to_string(), p.type_name.to_owned()))
             .collect()
     }
 

@@ -1523,7 +1523,7 @@ impl ObjectFacts for StageObjects<'_, '_> {
     }
 
     fn kind(&self, prim: &str) -> Option<String> {
-        self.prim(prim).and_then(|(_, p)| p.kind.clone())
+        self.prim(prim).and_then(|(_, p)| p.kind.map(str::to_owned))
     }
 
     fn specifier(&self, prim: &str) -> Specifier {
@@ -1557,7 +1557,7 @@ impl ObjectFacts for StageObjects<'_, '_> {
             } else {
                 self.registry.is_a(&p.type_name, type_name)
             };
-        answers.push((p.type_name.clone(), type_name.to_owned(), strict, answer));
+        answers.push((p.type_name.to_owned(), type_name.to_owned(), strict, answer));
         answer
     }
 

@@ -431,10 +431,10 @@ fn definitions_of(
     prims
         .iter()
         .map(|p| {
-            let key = (p.schema_type.as_str(), p.api_schemas.as_slice());
+            let key = (p.schema_type, p.api_schemas.as_slice());
             let definition = asked
                 .entry(key)
-                .or_insert_with(|| registry.definition(&p.schema_type, &p.api_schemas));
+                .or_insert_with(|| registry.definition(p.schema_type, &p.api_schemas));
             Arc::clone(definition)
         })
         .collect()

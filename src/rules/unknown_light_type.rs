@@ -113,7 +113,7 @@ impl Rule for UnknownLightType {
         let mut reported = Reported::default();
         let mut known = KnownTypes::default();
         for (id, prim) in stage.prims.iter().enumerate() {
-            let type_name = prim.type_name.as_str();
+            let type_name = prim.type_name;
             if !ctx.in_scene(id)
                 || type_name.is_empty()
                 || known.is_schema(ctx.registry, type_name)
