@@ -124,7 +124,7 @@ fn per_light(path: &Path) -> (usize, usize, Duration) {
         .filter(|&id| {
             let prim = &stage.prims[id];
             registry
-                .applied_schemas(&prim.type_name, &prim.api_schemas)
+                .applied_schemas(prim.type_name, &prim.api_schemas)
                 .iter()
                 .any(|s| s == "LightAPI")
         })
@@ -134,7 +134,7 @@ fn per_light(path: &Path) -> (usize, usize, Duration) {
         count = 0;
         for &id in &lights {
             let prim = &stage.prims[id];
-            let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
+            let definition = registry.definition(prim.schema_type, &prim.api_schemas);
             let family = Family::of(&definition);
             count += black_box(evaluations(&stage, registry, id, &definition, family)).len();
         }

@@ -246,7 +246,7 @@ pub fn stage_record(path: &Path) -> Json {
     let applied: Vec<Vec<String>> = stage
         .prims
         .iter()
-        .map(|prim| registry.applied_schemas(&prim.schema_type, &prim.api_schemas))
+        .map(|prim| registry.applied_schemas(prim.schema_type, &prim.api_schemas))
         .collect();
     let collections = CollectionFacts::for_stage(&stage);
     let mut prims = Vec::new();
@@ -257,7 +257,7 @@ pub fn stage_record(path: &Path) -> Json {
         if applied.iter().any(|s| s == "LightAPI") {
             lights.push(light_record(&stage, &collections, id));
         }
-        if registry.prim_is_a(&prim.schema_type, "LightFilter") {
+        if registry.prim_is_a(prim.schema_type, "LightFilter") {
             light_filters.push(light_record(&stage, &collections, id));
         }
         prims.push(json!({
@@ -356,7 +356,7 @@ fn emission_record(stage: &Stage, id: usize) -> Json {
 fn light_record(stage: &Stage, collections: &CollectionFacts, id: usize) -> Json {
     let prim = &stage.prims[id];
     let registry = SchemaRegistry::get();
-    let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
+    let definition = registry.definition(prim.schema_type, &prim.api_schemas);
     let mut attributes = Map::new();
     for api in ["LightAPI", "ShapingAPI", "ShadowAPI"] {
         let Some(api_definition) = registry.schema_definition(api) else {

@@ -184,7 +184,7 @@ def SphereLight \"Fade\"
     let stage = luxlint::compose::Stage::compose(&layers, root);
     let registry = luxlint::schema::SchemaRegistry::get();
     let prim = &stage.prims[0];
-    let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
+    let definition = registry.definition(prim.schema_type, &prim.api_schemas);
     let family = luxlint::facts::light_emission::Family::of(&definition);
     let all = luxlint::facts::light_emission::evaluations(&stage, registry, 0, &definition, family);
     let _ = std::fs::remove_dir_all(&dir);

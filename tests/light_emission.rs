@@ -152,12 +152,12 @@ fn ours(path: &Path) -> Vec<LightRecords> {
     let mut out = Vec::new();
     let mut dumped = dump["lights"].as_array().into_iter().flatten();
     for (id, prim) in stage.prims.iter().enumerate() {
-        let applied = registry.applied_schemas(&prim.schema_type, &prim.api_schemas);
+        let applied = registry.applied_schemas(prim.schema_type, &prim.api_schemas);
         if !applied.iter().any(|s| s == "LightAPI") {
             continue;
         }
         let mut records = Vec::new();
-        let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
+        let definition = registry.definition(prim.schema_type, &prim.api_schemas);
         for evaluation in evaluations(&stage, registry, id, &definition, Family::of(&definition)) {
             let record = match (&evaluation.emission, evaluation.inputs.time) {
                 // The default time is read from the dump, which is what it publishes.

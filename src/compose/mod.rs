@@ -71,8 +71,9 @@ pub struct Prim<'a> {
     pub instance_proxy: bool,
     /// Borrowed from the strongest spec that authors one.
     pub kind: Option<&'a str>,
-    /// The composed `apiSchemas` list op, as authored (no built-ins).
-    pub api_schemas: Vec<String>,
+    /// The composed `apiSchemas` list op, as authored (no built-ins), borrowed from the
+    /// layers.
+    pub api_schemas: Box<[&'a str]>,
     /// Strongest first.
     pub opinions: OneOrMany<Opinion<'a>>,
     /// Per contributing node: its namespace -> the stage namespace.
@@ -717,16 +718,17 @@ impl<'a> Composed<'a> {
     }
 }
 
-/// Composes a list-op field over opinions, weakest first, as SdfListOp does.
-pub fn compose_list_op<T: Clone + PartialEq>(
-    opinions: &[Opinion<'_>],
+/// Composes a list-op field over opinions, weakest first, as SdfListOp does: the items
+/// borrowed from the specs.
+pub fn compose_list_op<'a, T: PartialEq>(
+    opinions: &[Opinion<'a>],
     field: &str,
     get: fn(&FieldValue) -> Option<&ListOp<T>>,
-) -> Vec<T> {
+) -> Vec<&'a T> {
     let mut ops = (opinions.iter().rev())
         .filter_map(|o| Some((o, get(&o.spec.fields.get(field)?.value)?)))
         .peekable();
-    let mut result: Vec<index::Sourced<T>> = Vec::new();
+    let mut result: Vec<index::Sourced<&'a T>> = Vec::new();
     while let Some((opinion, op)) = ops.next() {
         if result.is_empty()
             && ops.peek().is_none()
@@ -738,15 +740,30 @@ pub fn compose_list_op<T: Clone + PartialEq>(
             layer: opinion.layer,
             offset: opinion.offset,
         };
-        result = index::apply_list_op(op, result, layer, &|v: &T| v.clone());
+        result = index::apply_list_op(&borrowed_list_op(op), result, layer, &|v: &&T| *v);
     }
     result.into_iter().map(|s| s.value).collect()
+}
+
+/// `op` with its items borrowed.
+fn borrowed_list_op<T>(op: &ListOp<T>) -> ListOp<&T> {
+    ListOp {
+        edits: (op.edits.iter())
+            .map(|edit| ListEdit {
+                kind: edit.kind,
+                span: edit.span,
+                items: (edit.items.iter())
+                    .map(|item| Spanned::new(&item.value, item.span))
+                    .collect(),
+            })
+            .collect(),
+    }
 }
 
 /// What a list op of one edit of distinct items makes of an empty list: its items, or
 /// none for a delete or a reorder. Most prims that author a list op author one such, over
 /// nothing weaker, and [`index::apply_list_op`]'s bookkeeping of sources is not needed.
-fn over_nothing<T: Clone + PartialEq>(op: &ListOp<T>) -> Option<Vec<T>> {
+fn over_nothing<T: PartialEq>(op: &ListOp<T>) -> Option<Vec<&T>> {
     let [edit] = op.edits.as_slice() else {
         return None;
     };
@@ -756,7 +773,7 @@ fn over_nothing<T: Clone + PartialEq>(op: &ListOp<T>) -> Option<Vec<T>> {
     let items = &edit.items;
     let distinct = (items.iter().enumerate())
         .all(|(i, item)| items[..i].iter().all(|before| before.value != item.value));
-    distinct.then(|| items.iter().map(|item| item.value.clone()).collect())
+    distinct.then(|| items.iter().map(|item| &item.value).collect())
 }
 
 /// `op` with each item's path mapped by `map`; an item that maps to nothing is dropped.
@@ -879,7 +896,9 @@ impl<'a> Stage<'a> {
         let schema_type = self.schema_type(type_name);
         let active = first("active").and_then(|v| v.as_bool()).unwrap_or(true);
         let kind = first("kind").and_then(Value::as_str);
-        let api_schemas = compose_list_op(&opinions, "apiSchemas", tokens);
+        let api_schemas = (compose_list_op(&opinions, "apiSchemas", tokens).into_iter())
+            .map(String::as_str)
+            .collect();
         let instance = active && index.instanceable();
         let defined = parent_flags.defined && specifier != Specifier::Over;
         let is_abstract = parent_flags.is_abstract || specifier == Specifier::Class;
@@ -1345,7 +1364,7 @@ impl<'a> Stage<'a> {
     /// prim that is not Xformable. Computed on demand: only prims a rule asks about pay.
     pub fn world_transform(&self, prim: usize) -> Option<glam::DMat4> {
         let registry = crate::schema::SchemaRegistry::get();
-        let xformable = registry.prim_is_a(&self.prims[prim].schema_type, "Xformable");
+        let xformable = registry.prim_is_a(self.prims[prim].schema_type, "Xformable");
         self.world_transform_if(prim, xformable)
     }
 
@@ -1391,7 +1410,7 @@ impl<'a> Stage<'a> {
     pub fn local_to_world(&self, prim: usize) -> glam::DMat4 {
         self.cached_local_to_world(prim, || {
             let registry = crate::schema::SchemaRegistry::get();
-            registry.prim_is_a(&self.prims[prim].schema_type, "Xformable")
+            registry.prim_is_a(self.prims[prim].schema_type, "Xformable")
         })
     }
 
@@ -1602,7 +1621,7 @@ mod tests {
             instance: false,
             instance_proxy: false,
             kind: None,
-            api_schemas: Vec::new(),
+            api_schemas: Box::default(),
             opinions: Vec::new().into(),
             maps: Vec::new().into(),
         }
@@ -1638,7 +1657,7 @@ mod tests {
                 };
                 let op = ListOp { edits: vec![edit] };
                 let full = index::apply_list_op(&op, Vec::new(), layer, &|v: &String| v.clone());
-                let full: Vec<String> = full.into_iter().map(|s| s.value).collect();
+                let full: Vec<&String> = full.iter().map(|s| &s.value).collect();
                 if let Some(lone) = over_nothing(&op) {
                     assert_eq!(lone, full, "{kind:?} {list:?}");
                     shortened += 1;
@@ -1840,12 +1859,7 @@ mod tests {
         let stage = Stage::compose(&layers, root);
         let types: Vec<(&str, &str)> = ["/Asset/B", "/Asset/B/B"]
             .iter()
-            .map(|p| {
-                (
-                    *p,
-                    stage.prim(p).map_or("missing", |p| p.type_name),
-                )
-            })
+            .map(|p| (*p, stage.prim(p).map_or("missing", |p| p.type_name)))
             .collect();
         assert_eq!(types, [("/Asset/B", "Xform"), ("/Asset/B/B", "")]);
         let cycles = cycle_prims(&stage);
@@ -1879,9 +1893,7 @@ mod tests {
         );
         let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
-        let light = stage
-            .prim("/Ghost/M/L/_lcls/L")
-            .map(|p| p.type_name);
+        let light = stage.prim("/Ghost/M/L/_lcls/L").map(|p| p.type_name);
         assert_eq!(light, Some("CylinderLight"));
     }
 
@@ -2653,7 +2665,7 @@ def Xform "Asset"
                     .prim(&path)
                     .unwrap_or_else(|| panic!("usd-core has {path}"));
                 assert!(prim.instance_proxy, "{path}");
-                assert_eq!(prim.api_schemas, expected, "{path} with {last} last");
+                assert_eq!(*prim.api_schemas, expected, "{path} with {last} last");
                 assert_eq!(
                     prim.parent.map(|p| stage.prims[p].path.as_str()),
                     Some(&*format!("{set}/G"))
@@ -2829,8 +2841,8 @@ root root.usda /World/L ns=0 sib=0 r=0
         let root = layers.load_closure(&root).expect("the root layer loads");
         let stage = Stage::compose(&layers, root);
         let type_of = |path: &str| stage.prim(path).map(|p| p.type_name);
-        assert_eq!(type_of("/Set/L").as_deref(), Some("Scope"));
-        assert_eq!(type_of("/World/L").as_deref(), Some("Cube"));
+        assert_eq!(type_of("/Set/L"), Some("Scope"));
+        assert_eq!(type_of("/World/L"), Some("Cube"));
     }
 
     /// Issue 3, minimized from seed 1451 of `tools/compose_fuzz.py`: `/Class` inherits

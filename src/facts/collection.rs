@@ -297,7 +297,7 @@ impl<'s, 'a> CollectionFacts<'s, 'a> {
             .enumerate()
             .map(|(id, prim)| {
                 let definition = definitions.get(id).map_or_else(
-                    || registry.definition(&prim.schema_type, &prim.api_schemas),
+                    || registry.definition(prim.schema_type, &prim.api_schemas),
                     Arc::clone,
                 );
                 let address = Arc::as_ptr(&definition) as usize;
@@ -1490,10 +1490,7 @@ impl StageObjects<'_, '_> {
 
     fn is_group_id(&self, id: usize) -> bool {
         let prim = &self.stage.prims[id];
-        prim.kind
-            .as_deref()
-            .is_some_and(|kind| self.kind_is_a(kind, "group"))
-            && self.parent_is_group(prim)
+        prim.kind.is_some_and(|kind| self.kind_is_a(kind, "group")) && self.parent_is_group(prim)
     }
 }
 
@@ -1511,10 +1508,7 @@ impl ObjectFacts for StageObjects<'_, '_> {
             return true;
         }
         self.prim(prim).is_some_and(|(_, p)| {
-            p.kind
-                .as_deref()
-                .is_some_and(|kind| self.kind_is_a(kind, "model"))
-                && self.parent_is_group(p)
+            p.kind.is_some_and(|kind| self.kind_is_a(kind, "model")) && self.parent_is_group(p)
         })
     }
 
@@ -1548,14 +1542,14 @@ impl ObjectFacts for StageObjects<'_, '_> {
         // Only a concrete typed schema gives a prim a schema type.
         let typed = self
             .registry
-            .schema(&p.type_name)
+            .schema(p.type_name)
             .is_some_and(|info| info.kind == SchemaKind::ConcreteTyped);
         let answer = typed
             && self.registry.schema(type_name).is_some()
             && if strict {
                 p.type_name == type_name
             } else {
-                self.registry.is_a(&p.type_name, type_name)
+                self.registry.is_a(p.type_name, type_name)
             };
         answers.push((p.type_name.to_owned(), type_name.to_owned(), strict, answer));
         answer

@@ -923,7 +923,7 @@ pub fn light_inputs(
     time: Time,
 ) -> LightInputs {
     let prim = &stage.prims[id];
-    let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
+    let definition = registry.definition(prim.schema_type, &prim.api_schemas);
     let light = LightSpecs {
         family: Family::of(&definition),
         inputs: &InputSpecs::of(prim),
@@ -1287,7 +1287,7 @@ fn local_to_world(
         (stage.prims[top].parent).map_or(DMat4::IDENTITY, |parent| stage.local_to_world(parent));
     for &at in moving.iter().rev() {
         let prim = &stage.prims[at];
-        let local = if registry.prim_is_a(&prim.schema_type, "Xformable") {
+        let local = if registry.prim_is_a(prim.schema_type, "Xformable") {
             stage.local_transform(xform_op_order(stage, prim).0.as_ref(), |name: &str| {
                 value_in_place(stage, prim, name, time)
             })
@@ -1392,7 +1392,7 @@ pub fn own_transform_sample_times(
     prim: &Prim<'_>,
 ) -> Vec<f64> {
     let mut times = Vec::new();
-    if authors_time_samples(prim) && registry.prim_is_a(&prim.schema_type, "Xformable") {
+    if authors_time_samples(prim) && registry.prim_is_a(prim.schema_type, "Xformable") {
         // Every attribute is visited: the test never passes.
         any_transform_attribute(stage, prim, |name| {
             times.extend(sample_times(stage, prim, name));
@@ -1704,7 +1704,7 @@ mod tests {
         for (path, times) in [("/R", 4), ("/M", 3)] {
             let id = stage.prim_id(path).unwrap();
             let prim = &stage.prims[id];
-            let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
+            let definition = registry.definition(prim.schema_type, &prim.api_schemas);
             let evaluated = evaluations(&stage, registry, id, &definition, Family::of(&definition));
             assert_eq!(evaluated.len(), times, "{path}");
             for evaluation in &evaluated {
@@ -1771,7 +1771,7 @@ mod tests {
         let size_factor = |path: &str| {
             let id = stage.prim_id(path).unwrap();
             let prim = &stage.prims[id];
-            let definition = registry.definition(&prim.schema_type, &prim.api_schemas);
+            let definition = registry.definition(prim.schema_type, &prim.api_schemas);
             assert_eq!(Family::of(&definition), Family::Sphere, "{path}");
             let emission = evaluate(&stage, registry, id, Time::Default).emission;
             emission.unwrap().size_factor

@@ -419,19 +419,19 @@ pub struct Context<'s, 'a> {
 
 /// Each prim's definition. Prims share a few types and `apiSchemas` lists: each distinct
 /// pair is asked of the registry once (a key built, a lock taken), not once per prim.
-fn definitions_of(
+fn definitions_of<'a>(
     registry: &'static SchemaRegistry,
-    prims: &[Prim<'_>],
+    prims: &[Prim<'a>],
 ) -> Vec<Arc<PrimDefinition<'static>>> {
     let mut asked: HashMap<
-        (&str, &[String]),
+        (&str, &[&'a str]),
         Arc<PrimDefinition<'static>>,
         BuildHasherDefault<NameHasher>,
     > = HashMap::default();
     prims
         .iter()
         .map(|p| {
-            let key = (p.schema_type, p.api_schemas.as_slice());
+            let key = (p.schema_type, &*p.api_schemas);
             let definition = asked
                 .entry(key)
                 .or_insert_with(|| registry.definition(p.schema_type, &p.api_schemas));
@@ -584,7 +584,7 @@ impl Context<'_, '_> {
             return resolved.value;
         }
         self.registry
-            .definition(&prim.schema_type, &prim.api_schemas)
+            .definition(prim.schema_type, &prim.api_schemas)
             .property(name)
             .and_then(|d| d.fallback().cloned())
     }

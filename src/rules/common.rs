@@ -67,7 +67,7 @@ pub fn connectable(ctx: &Context, id: usize) -> Connectable {
     } else {
         None
     };
-    let authored_light_api = prim.api_schemas.iter().any(|s| s == "LightAPI");
+    let authored_light_api = prim.api_schemas.contains(&"LightAPI");
     match type_behavior {
         Some(_) if authored_light_api => Connectable::Container,
         Some(behavior) => behavior,
@@ -177,7 +177,7 @@ pub fn bound_material(ctx: &Context, id: usize) -> Binding {
         .find(|path| {
             ctx.stage
                 .prim(path)
-                .is_some_and(|p| ctx.registry.prim_is_a(&p.schema_type, "Material"))
+                .is_some_and(|p| ctx.registry.prim_is_a(p.schema_type, "Material"))
         });
     match found {
         Some(path) => Binding::Material(path),

@@ -47,7 +47,7 @@ impl Rule for MaterialSyncIgnored {
                         "materialSyncMode `",
                         &mode.mode,
                         "` has no effect on a `",
-                        &prim.type_name,
+                        prim.type_name,
                         "`",
                     ]
                     .concat(),

@@ -60,7 +60,7 @@ impl Rule for UnknownApiSchema {
                     _ => format!("{schema}:{instance}"),
                 };
                 let (message, help) = match registry.can_apply(
-                    &prim.type_name,
+                    prim.type_name,
                     &[] as &[&str],
                     entry,
                 ) {
