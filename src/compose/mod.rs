@@ -58,23 +58,90 @@ pub struct Prim<'a> {
     pub path: PrimPath,
     pub parent: Option<usize>,
     pub children: Vec<usize>,
-    pub type_name: String,
+    /// Borrowed from the strongest spec that names a type (a layer holds the text).
+    pub type_name: &'a str,
     /// The type the prim's definition comes from: `type_name`, or, when that names no
     /// schema, the first known type the root layer's `fallbackPrimTypes` maps it to.
-    pub schema_type: String,
+    pub schema_type: &'a str,
     pub specifier: Specifier,
     pub active: bool,
     pub defined: bool,
     pub is_abstract: bool,
     pub instance: bool,
     pub instance_proxy: bool,
-    pub kind: Option<String>,
-    /// The composed `apiSchemas` list op, as authored (no built-ins).
-    pub api_schemas: Vec<String>,
+    /// Borrowed from the strongest spec that authors one.
+    pub kind: Option<&'a str>,
+    /// The composed `apiSchemas` list op, as authored (no built-ins), borrowed from the
+    /// layers.
+    pub api_schemas: Box<[&'a str]>,
     /// Strongest first.
-    pub opinions: Vec<Opinion<'a>>,
+    pub opinions: OneOrMany<Opinion<'a>>,
     /// Per contributing node: its namespace -> the stage namespace.
-    pub maps: Vec<NodeMap>,
+    pub maps: OneOrMany<NodeMap>,
+}
+
+/// A list that holds a lone item in place: most prims have one opinion from one node,
+/// and a heap block for each of the two lists cost a stage of 10^5 prims 10^5 blocks
+/// and pages of them. Reads as a slice.
+#[derive(Clone, Debug)]
+pub enum OneOrMany<T> {
+    One(T),
+    /// None, or more than one.
+    Many(Box<[T]>),
+}
+
+impl<T> OneOrMany<T> {
+    pub fn as_slice(&self) -> &[T] {
+        self
+    }
+}
+
+impl<T> From<Vec<T>> for OneOrMany<T> {
+    fn from(mut items: Vec<T>) -> Self {
+        match items.pop() {
+            Some(only) if items.is_empty() => OneOrMany::One(only),
+            Some(last) => {
+                items.push(last);
+                OneOrMany::Many(items.into_boxed_slice())
+            }
+            None => OneOrMany::Many(Box::default()),
+        }
+    }
+}
+
+impl<T> FromIterator<T> for OneOrMany<T> {
+    fn from_iter<I: IntoIterator<Item = T>>(items: I) -> Self {
+        items.into_iter().collect::<Vec<T>>().into()
+    }
+}
+
+impl<T> std::ops::Deref for OneOrMany<T> {
+    type Target = [T];
+
+    fn deref(&self) -> &[T] {
+        match self {
+            OneOrMany::One(only) => std::slice::from_ref(only),
+            OneOrMany::Many(items) => items,
+        }
+    }
+}
+
+impl<'s, T> IntoIterator for &'s OneOrMany<T> {
+    type Item = &'s T;
+    type IntoIter = std::slice::Iter<'s, T>;
+
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+    }
+}
+
+impl<T> std::ops::DerefMut for OneOrMany<T> {
+    fn deref_mut(&mut self) -> &mut [T] {
+        match self {
+            OneOrMany::One(only) => std::slice::from_mut(only),
+            OneOrMany::Many(items) => items,
+        }
+    }
 }
 
 impl Prim<'_> {
@@ -653,16 +720,17 @@ impl<'a> Composed<'a> {
     }
 }
 
-/// Composes a list-op field over opinions, weakest first, as SdfListOp does.
-pub fn compose_list_op<T: Clone + PartialEq>(
-    opinions: &[Opinion<'_>],
+/// Composes a list-op field over opinions, weakest first, as SdfListOp does: the items
+/// borrowed from the specs.
+pub fn compose_list_op<'a, T: PartialEq>(
+    opinions: &[Opinion<'a>],
     field: &str,
     get: fn(&FieldValue) -> Option<&ListOp<T>>,
-) -> Vec<T> {
+) -> Vec<&'a T> {
     let mut ops = (opinions.iter().rev())
         .filter_map(|o| Some((o, get(&o.spec.fields.get(field)?.value)?)))
         .peekable();
-    let mut result: Vec<index::Sourced<T>> = Vec::new();
+    let mut result: Vec<index::Sourced<&'a T>> = Vec::new();
     while let Some((opinion, op)) = ops.next() {
         if result.is_empty()
             && ops.peek().is_none()
@@ -674,15 +742,30 @@ pub fn compose_list_op<T: Clone + PartialEq>(
             layer: opinion.layer,
             offset: opinion.offset,
         };
-        result = index::apply_list_op(op, result, layer, &|v: &T| v.clone());
+        result = index::apply_list_op(&borrowed_list_op(op), result, layer, &|v: &&T| *v);
     }
     result.into_iter().map(|s| s.value).collect()
+}
+
+/// `op` with its items borrowed.
+fn borrowed_list_op<T>(op: &ListOp<T>) -> ListOp<&T> {
+    ListOp {
+        edits: (op.edits.iter())
+            .map(|edit| ListEdit {
+                kind: edit.kind,
+                span: edit.span,
+                items: (edit.items.iter())
+                    .map(|item| Spanned::new(&item.value, item.span))
+                    .collect(),
+            })
+            .collect(),
+    }
 }
 
 /// What a list op of one edit of distinct items makes of an empty list: its items, or
 /// none for a delete or a reorder. Most prims that author a list op author one such, over
 /// nothing weaker, and [`index::apply_list_op`]'s bookkeeping of sources is not needed.
-fn over_nothing<T: Clone + PartialEq>(op: &ListOp<T>) -> Option<Vec<T>> {
+fn over_nothing<T: PartialEq>(op: &ListOp<T>) -> Option<Vec<&T>> {
     let [edit] = op.edits.as_slice() else {
         return None;
     };
@@ -692,7 +775,7 @@ fn over_nothing<T: Clone + PartialEq>(op: &ListOp<T>) -> Option<Vec<T>> {
     let items = &edit.items;
     let distinct = (items.iter().enumerate())
         .all(|(i, item)| items[..i].iter().all(|before| before.value != item.value));
-    distinct.then(|| items.iter().map(|item| item.value.clone()).collect())
+    distinct.then(|| items.iter().map(|item| &item.value).collect())
 }
 
 /// `op` with each item's path mapped by `map`; an item that maps to nothing is dropped.
@@ -802,11 +885,8 @@ impl<'a> Stage<'a> {
     ) {
         let parent_flags = parent.flags;
         let (opinions, maps) = index.opinions(indexer);
-        let first = |name: &str| {
-            opinions
-                .iter()
-                .find_map(|o| o.spec.fields.value(name))
-                .cloned()
+        let first = |name: &str| -> Option<&'a Value> {
+            opinions.iter().find_map(|o| o.spec.fields.value(name))
         };
         let specifier = resolve_specifier(&opinions);
         let type_name = opinions
@@ -814,12 +894,13 @@ impl<'a> Stage<'a> {
             .map(|o| o.spec.type_name.value.as_str())
             .find(|t| !t.is_empty())
             .filter(|t| *t != ANY_TYPE)
-            .unwrap_or("")
-            .to_string();
-        let schema_type = self.schema_type(&type_name);
+            .unwrap_or("");
+        let schema_type = self.schema_type(type_name);
         let active = first("active").and_then(|v| v.as_bool()).unwrap_or(true);
-        let kind = first("kind").and_then(|v| v.as_str().map(str::to_string));
-        let api_schemas = compose_list_op(&opinions, "apiSchemas", tokens);
+        let kind = first("kind").and_then(Value::as_str);
+        let api_schemas = (compose_list_op(&opinions, "apiSchemas", tokens).into_iter())
+            .map(String::as_str)
+            .collect();
         let instance = active && index.instanceable();
         let defined = parent_flags.defined && specifier != Specifier::Over;
         let is_abstract = parent_flags.is_abstract || specifier == Specifier::Class;
@@ -838,8 +919,8 @@ impl<'a> Stage<'a> {
             instance_proxy: parent_flags.in_instance,
             kind,
             api_schemas,
-            opinions,
-            maps,
+            opinions: opinions.into(),
+            maps: maps.into(),
         });
         if let Some(p) = parent.id {
             self.prims[p].children.push(id);
@@ -1285,7 +1366,7 @@ impl<'a> Stage<'a> {
     /// prim that is not Xformable. Computed on demand: only prims a rule asks about pay.
     pub fn world_transform(&self, prim: usize) -> Option<glam::DMat4> {
         let registry = crate::schema::SchemaRegistry::get();
-        let xformable = registry.prim_is_a(&self.prims[prim].schema_type, "Xformable");
+        let xformable = registry.prim_is_a(self.prims[prim].schema_type, "Xformable");
         self.world_transform_if(prim, xformable)
     }
 
@@ -1333,7 +1414,7 @@ impl<'a> Stage<'a> {
     pub fn local_to_world(&self, prim: usize) -> glam::DMat4 {
         self.cached_local_to_world(prim, || {
             let registry = crate::schema::SchemaRegistry::get();
-            registry.prim_is_a(&self.prims[prim].schema_type, "Xformable")
+            registry.prim_is_a(self.prims[prim].schema_type, "Xformable")
         })
     }
 
@@ -1483,13 +1564,13 @@ impl<'a> XformProperties<'a> {
     }
 }
 
-impl Stage<'_> {
+impl<'a> Stage<'a> {
     /// `fallbackPrimTypes` (root layer metadata): what a prim of a type this build does not
     /// know is defined as, as `UsdStage` does.
-    fn schema_type(&self, type_name: &str) -> String {
+    fn schema_type(&self, type_name: &'a str) -> &'a str {
         let registry = crate::schema::SchemaRegistry::get();
         if type_name.is_empty() || registry.schema(type_name).is_some() {
-            return type_name.to_string();
+            return type_name;
         }
         let fallbacks = self
             .layers
@@ -1504,9 +1585,9 @@ impl Stage<'_> {
                 .filter_map(Value::as_str)
                 .find(|t| registry.schema(t).is_some())
         {
-            return known.to_string();
+            return known;
         }
-        type_name.to_string()
+        type_name
     }
 }
 
@@ -1535,8 +1616,8 @@ mod tests {
             path: PrimPath::from_text(path),
             parent: None,
             children: Vec::new(),
-            type_name: String::new(),
-            schema_type: String::new(),
+            type_name: "",
+            schema_type: "",
             specifier: Specifier::Def,
             active: true,
             defined: true,
@@ -1544,9 +1625,9 @@ mod tests {
             instance: false,
             instance_proxy: false,
             kind: None,
-            api_schemas: Vec::new(),
-            opinions: Vec::new(),
-            maps: Vec::new(),
+            api_schemas: Box::default(),
+            opinions: Vec::new().into(),
+            maps: Vec::new().into(),
         }
     }
 
@@ -1580,7 +1661,7 @@ mod tests {
                 };
                 let op = ListOp { edits: vec![edit] };
                 let full = index::apply_list_op(&op, Vec::new(), layer, &|v: &String| v.clone());
-                let full: Vec<String> = full.into_iter().map(|s| s.value).collect();
+                let full: Vec<&String> = full.iter().map(|s| &s.value).collect();
                 if let Some(lone) = over_nothing(&op) {
                     assert_eq!(lone, full, "{kind:?} {list:?}");
                     shortened += 1;
@@ -1782,12 +1863,7 @@ mod tests {
         let stage = Stage::compose(&layers, root);
         let types: Vec<(&str, &str)> = ["/Asset/B", "/Asset/B/B"]
             .iter()
-            .map(|p| {
-                (
-                    *p,
-                    stage.prim(p).map_or("missing", |p| p.type_name.as_str()),
-                )
-            })
+            .map(|p| (*p, stage.prim(p).map_or("missing", |p| p.type_name)))
             .collect();
         assert_eq!(types, [("/Asset/B", "Xform"), ("/Asset/B/B", "")]);
         let cycles = cycle_prims(&stage);
@@ -1821,9 +1897,7 @@ mod tests {
         );
         let (layers, root) = scene.load();
         let stage = Stage::compose(&layers, root);
-        let light = stage
-            .prim("/Ghost/M/L/_lcls/L")
-            .map(|p| p.type_name.as_str());
+        let light = stage.prim("/Ghost/M/L/_lcls/L").map(|p| p.type_name);
         assert_eq!(light, Some("CylinderLight"));
     }
 
@@ -2473,7 +2547,6 @@ def "Rig"
                 .prim(path)
                 .unwrap_or_else(|| panic!("usd-core has {path}"))
                 .type_name
-                .clone()
         };
         assert!(stage.prim("/Set/B/L").is_some_and(|p| p.instance_proxy));
         assert_eq!(type_of("/Set/B/L"), "");
@@ -2596,7 +2669,7 @@ def Xform "Asset"
                     .prim(&path)
                     .unwrap_or_else(|| panic!("usd-core has {path}"));
                 assert!(prim.instance_proxy, "{path}");
-                assert_eq!(prim.api_schemas, expected, "{path} with {last} last");
+                assert_eq!(*prim.api_schemas, expected, "{path} with {last} last");
                 assert_eq!(
                     prim.parent.map(|p| stage.prims[p].path.as_str()),
                     Some(&*format!("{set}/G"))
@@ -2771,9 +2844,9 @@ root root.usda /World/L ns=0 sib=0 r=0
         let mut layers = LayerSet::default();
         let root = layers.load_closure(&root).expect("the root layer loads");
         let stage = Stage::compose(&layers, root);
-        let type_of = |path: &str| stage.prim(path).map(|p| p.type_name.clone());
-        assert_eq!(type_of("/Set/L").as_deref(), Some("Scope"));
-        assert_eq!(type_of("/World/L").as_deref(), Some("Cube"));
+        let type_of = |path: &str| stage.prim(path).map(|p| p.type_name);
+        assert_eq!(type_of("/Set/L"), Some("Scope"));
+        assert_eq!(type_of("/World/L"), Some("Cube"));
     }
 
     /// Issue 3, minimized from seed 1451 of `tools/compose_fuzz.py`: `/Class` inherits
@@ -2982,7 +3055,7 @@ over "UC" (
         stage
             .prims
             .iter()
-            .map(|p| (p.path.to_string(), p.type_name.clone()))
+            .map(|p| (p.path.to_string(), p.type_name.to_owned()))
             .collect()
     }
 
