@@ -17,7 +17,7 @@
 //! over the byte after the run without another bounds-checked load; the byte loops read
 //! what the word scanners do not take (long runs, rare forms, the last bytes of the text).
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 
 use super::lex::{NumberLiteral, number_value, short_number};
 use super::types::{Number, Scalar};
@@ -237,6 +237,42 @@ impl Item for ConvertedReal<'_> {
             .set(number_value(std::str::from_utf8(&bytes[pos..end]).ok()?));
         Some(end)
     }
+}
+
+/// A [`ConvertedReal`] that also appends each number it converts to a list.
+#[derive(Clone, Copy)]
+struct Collected<'a> {
+    number: ConvertedReal<'a>,
+    numbers: &'a RefCell<Vec<NumberLiteral>>,
+}
+
+impl Item for Collected<'_> {
+    #[inline(always)]
+    fn end(self, bytes: &[u8], pos: usize) -> Option<usize> {
+        let end = self.number.end(bytes, pos)?;
+        self.numbers.borrow_mut().push(self.number.0.get());
+        Some(end)
+    }
+}
+
+/// The numbers of a numeric array that [`check`] accepted at `start` (a tuple's numbers
+/// one after another), converted as [`number_value`] converts each, and the array's end.
+/// Only after `check`: the scan takes any real literal, an integer type's range is
+/// `check`'s to test.
+pub fn numbers(bytes: &[u8], start: usize, scalar: Scalar) -> Option<(Vec<NumberLiteral>, usize)> {
+    let (_, arity) = NumberRule::for_scalar(scalar)?;
+    let pos = skip_multiline(bytes, start + 1);
+    let literal = Cell::new(NumberLiteral::Unsigned(0));
+    let numbers = RefCell::new(Vec::new());
+    let number = Collected {
+        number: ConvertedReal(&literal),
+        numbers: &numbers,
+    };
+    let end = match arity {
+        0 => list(bytes, pos, number)?,
+        _ => list(bytes, pos, Tuple(number, arity))?,
+    };
+    Some((numbers.into_inner(), end))
 }
 
 /// The numbers of one real tuple value (a vector or quaternion of `arity` <= 4 reals)

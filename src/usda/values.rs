@@ -174,11 +174,44 @@ impl<'a> Cursor<'a> {
                 return Ok(None);
             }
             // Small: convert it now.
+            if let Some(value) = self.checked_numeric_array(scalar, start) {
+                debug_assert_eq!(self.pos, end);
+                return Ok(Some(value));
+            }
             let value = self.general_array_value(scalar, true)?;
             debug_assert_eq!(self.pos, end);
             return Ok(value);
         }
         self.general_array_value(scalar, build)
+    }
+
+    /// The array of numbers or real vectors at `start`, which [`numeric_array::check`]
+    /// accepted, converted straight from its numbers as the general path converts each
+    /// element; None (nothing read) for the element types left to the general path.
+    fn checked_numeric_array(&mut self, scalar: Scalar, start: usize) -> Option<Value> {
+        let vector = match scalar {
+            Scalar::Number(_) => None,
+            Scalar::Vector(Number::Real(precision), arity) => Some((precision, arity)),
+            Scalar::Quat(precision) => Some((precision, 4)),
+            _ => return None,
+        };
+        let (numbers, end) = numeric_array::numbers(self.src.as_bytes(), start, scalar)?;
+        let mut items = Vec::with_capacity(numbers.len() / vector.map_or(1, |(_, arity)| arity));
+        match (scalar, vector) {
+            (_, Some((precision, arity))) => {
+                for numbers in numbers.chunks(arity) {
+                    items.push(Self::real_vector(numbers, precision)?);
+                }
+            }
+            (Scalar::Number(number), None) => {
+                for &literal in &numbers {
+                    items.push(number_from_literal(number, literal)?);
+                }
+            }
+            _ => return None,
+        }
+        let items = self.names.array(items);
+        Some(self.after_numbers(Value::Array(items), end))
     }
 
     /// The general path of [`Self::array_value`]: every shape, nesting and error.
@@ -455,15 +488,7 @@ impl<'a> Cursor<'a> {
     fn number_literal(&mut self, number: Number) -> Option<PResult<Value>> {
         let start = self.pos;
         let (literal, len) = number_at(self.rest())?;
-        let value = match number {
-            // What `convert_number` makes of any literal for a real, without its atom.
-            Number::Real(precision) => Some(Value::Real(
-                precision.round(literal_f64(literal)),
-                precision,
-            )),
-            _ => convert_number(number, &Atom::Number(literal)),
-        };
-        Some(match value {
+        Some(match number_from_literal(number, literal) {
             Some(value) => Ok(self.after_numbers(value, start + len)),
             None => self.bad_value(start),
         })
@@ -553,10 +578,17 @@ impl<'a> Cursor<'a> {
             _ => return None,
         };
         let (numbers, end) = numeric_array::real_tuple(bytes, self.pos, arity)?;
-        // On the stack: a half or float vector is then held in place without an allocation.
-        let reals: [f64; 4] = Self::reals(&numbers[..arity], precision);
-        let value = Value::vector(&reals[..arity], precision)?;
+        let value = Self::real_vector(&numbers[..arity], precision)?;
         Some(self.after_numbers(value, end))
+    }
+
+    /// The vector (or quaternion) of these numbers, each rounded to `precision`; None for
+    /// more than 4 or fewer than 2.
+    #[inline(always)]
+    fn real_vector(numbers: &[NumberLiteral], precision: Precision) -> Option<Value> {
+        // On the stack: a half or float vector is then held in place without an allocation.
+        let reals: [f64; 4] = Self::reals(numbers, precision);
+        Value::vector(&reals[..numbers.len().min(4)], precision)
     }
 
     /// These number literals, each read as f64 and rounded to `precision`, as the general
@@ -816,6 +848,18 @@ fn convert_number(number: Number, atom: &Atom) -> Option<Value> {
         Number::Real(p) => Value::Real(p.round(real(atom)?), p),
         Number::TimeCode => Value::TimeCode(real(atom)?),
     })
+}
+
+/// What [`convert_number`] makes of a number literal, without its atom for a real.
+#[inline(always)]
+fn number_from_literal(number: Number, literal: NumberLiteral) -> Option<Value> {
+    match number {
+        Number::Real(precision) => Some(Value::Real(
+            precision.round(literal_f64(literal)),
+            precision,
+        )),
+        _ => convert_number(number, &Atom::Number(literal)),
+    }
 }
 
 /// A number literal as a real: integers are converted to the nearest f64.
@@ -1329,6 +1373,80 @@ mod tests {
             assert_eq!(value, alone.typed_value(ty, false).unwrap(), "{text}");
             assert_eq!(c.pos - start, alone.pos, "{text}");
             c.pos += 1;
+        }
+    }
+
+    /// A short numeric array the reader converts from the checker's numbers is what the
+    /// general path builds from the same text, with the same end; texts the checker does
+    /// not accept (and element types it leaves) read as before.
+    #[test]
+    fn short_numeric_arrays_read_as_the_general_path() {
+        let cases: &[(&str, &[&str])] = &[
+            (
+                "int[]",
+                &[
+                    "[4]",
+                    "[0, 1, 2, 3]",
+                    "[-2147483648, 2147483647]",
+                    "[1,\n 2 ,]",
+                ],
+            ),
+            ("int[]", &["[2147483648]", "[1.5]", "[00012, -0]"]),
+            ("uint[]", &["[4294967295, 0]", "[-0]", "[-1]"]),
+            ("int64[]", &["[-9223372036854775808, 9223372036854775807]"]),
+            (
+                "uint64[]",
+                &["[18446744073709551615]", "[18446744073709551616]"],
+            ),
+            ("uchar[]", &["[255, 0]", "[256]"]),
+            ("bool[]", &["[1, 0]"]),
+            (
+                "float[]",
+                &["[1.5, -2.5e3, 3e39, .5, 5.]", "[inf, -inf, nan]"],
+            ),
+            (
+                "double[]",
+                &["[0.30000001192092896, 9007199254740993, 1e400]"],
+            ),
+            ("half[]", &["[0.1, 65519, 65520, 1e-8]"]),
+            ("timecode[]", &["[1, 2.5]"]),
+            (
+                "point3f[]",
+                &["[(-1, 0, -1), (1, 0, -1), (1, 0, 1), (-1, 0, 1)]"],
+            ),
+            (
+                "point3f[]",
+                &["[( 0.1 , -2.5e3 ,\n 3e39 , ),\n(1,2,3),]", "[(1, 2)]"],
+            ),
+            (
+                "double3[]",
+                &["[(1e400, -1e400, 1e-400), (18446744073709551616, 0, -0)]"],
+            ),
+            ("color3h[]", &["[(0.1, 65519, 65520)]"]),
+            ("texCoord2f[]", &["[(0.5, 1), (0, 0)]"]),
+            ("float4[]", &["[(1, 2, 3, 4)]"]),
+            ("quatf[]", &["[(1, 0, 0, 0), (0.7071, 0, 0.7071, 0)]"]),
+            ("quath[]", &["[(0.7071, 0, 0.7071, 0)]"]),
+            ("int3[]", &["[(1, 2, 3)]"]),
+            ("float[]", &["[1 2]", "[1, # c\n 2]", "[[1], [2]]"]),
+        ];
+        for &(ty, texts) in cases {
+            let ty_name = ty;
+            let ty = value_type(ty).unwrap();
+            for text in texts {
+                let mut reader = Cursor::new(text);
+                let read = reader.typed_value(ty, false).map(|v| format!("{v:?}"));
+                let general = parse_value_text(text, ty).map(|v| format!("{:?}", Some(v)));
+                let context = format!("{ty_name} {text}");
+                match (&read, &general) {
+                    (Ok(a), Ok(b)) => {
+                        assert_eq!(a, b, "{context}");
+                        assert_eq!(reader.pos, text.len(), "{context}");
+                    }
+                    (Err(_), Err(_)) => {}
+                    _ => panic!("{context}: read {read:?}, general {general:?}"),
+                }
+            }
         }
     }
 
