@@ -1430,14 +1430,13 @@ mod tests {
             ("int3[]", &["[(1, 2, 3)]"]),
             ("float[]", &["[1 2]", "[1, # c\n 2]", "[[1], [2]]"]),
         ];
-        for &(ty, texts) in cases {
-            let ty_name = ty;
-            let ty = value_type(ty).unwrap();
+        for &(name, texts) in cases {
+            let ty = value_type(name).unwrap();
             for text in texts {
                 let mut reader = Cursor::new(text);
                 let read = reader.typed_value(ty, false).map(|v| format!("{v:?}"));
                 let general = parse_value_text(text, ty).map(|v| format!("{:?}", Some(v)));
-                let context = format!("{ty_name} {text}");
+                let context = format!("{name} {text}");
                 match (&read, &general) {
                     (Ok(a), Ok(b)) => {
                         assert_eq!(a, b, "{context}");
