@@ -81,9 +81,9 @@ pub struct Prim<'a> {
 }
 
 /// A list that holds a lone item in place: most prims have one opinion from one node,
-/// and a heap block for each of the two lists cost a stage of 10^5 prims 10^5 blocks
-/// and pages of them. Reads as a slice.
-#[derive(Clone, Debug)]
+/// and a heap block for each of the two lists cost a stage of 10^5 prims 2 * 10^5 blocks
+/// and pages of them. Reads (and prints) as a slice.
+#[derive(Clone)]
 pub enum OneOrMany<T> {
     One(T),
     /// None, or more than one.
@@ -93,6 +93,12 @@ pub enum OneOrMany<T> {
 impl<T> OneOrMany<T> {
     pub fn as_slice(&self) -> &[T] {
         self
+    }
+}
+
+impl<T: std::fmt::Debug> std::fmt::Debug for OneOrMany<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.as_slice().fmt(f)
     }
 }
 
@@ -162,8 +168,8 @@ pub struct Stage<'a> {
     threads: usize,
     /// The local-to-world transform at the default time of each prim whose descendants
     /// asked for theirs, computed on first use: siblings share their ancestors' work. A
-    /// prim asked for its own ([`Self::world_transform_if`]: a light, whose facts keep
-    /// it) is not kept here. Boxed: most prims are no one's ancestor, and a matrix is 128
+    /// world asked through [`Self::world_transform_if`] (a light's, which its facts keep)
+    /// is not kept here. Boxed: most prims are no one's ancestor, and a matrix is 128
     /// bytes.
     worlds: Vec<OnceLock<Box<glam::DMat4>>>,
     /// Each prim's transform sample times with its ancestors', computed on first use
@@ -742,24 +748,14 @@ pub fn compose_list_op<'a, T: PartialEq>(
             layer: opinion.layer,
             offset: opinion.offset,
         };
-        result = index::apply_list_op(&borrowed_list_op(op), result, layer, &|v: &&T| *v);
+        result = index::apply_list_op(
+            &mapped_list_op(op, |item| Some(&item.value)),
+            result,
+            layer,
+            &|v: &&T| *v,
+        );
     }
     result.into_iter().map(|s| s.value).collect()
-}
-
-/// `op` with its items borrowed.
-fn borrowed_list_op<T>(op: &ListOp<T>) -> ListOp<&T> {
-    ListOp {
-        edits: (op.edits.iter())
-            .map(|edit| ListEdit {
-                kind: edit.kind,
-                span: edit.span,
-                items: (edit.items.iter())
-                    .map(|item| Spanned::new(&item.value, item.span))
-                    .collect(),
-            })
-            .collect(),
-    }
 }
 
 /// What a list op of one edit of distinct items makes of an empty list: its items, or
@@ -778,11 +774,12 @@ fn over_nothing<T: PartialEq>(op: &ListOp<T>) -> Option<Vec<&T>> {
     distinct.then(|| items.iter().map(|item| &item.value).collect())
 }
 
-/// `op` with each item's path mapped by `map`; an item that maps to nothing is dropped.
-fn mapped_list_op<T>(
-    op: &ListOp<T>,
-    map: impl Fn(&Spanned<T>) -> Option<String>,
-) -> ListOp<String> {
+/// `op` with each item mapped by `map` (to a borrow of it, or to another path); an item
+/// that maps to nothing is dropped.
+fn mapped_list_op<'s, T, U>(
+    op: &'s ListOp<T>,
+    map: impl Fn(&'s Spanned<T>) -> Option<U>,
+) -> ListOp<U> {
     ListOp {
         edits: op
             .edits
@@ -1372,10 +1369,10 @@ impl<'a> Stage<'a> {
 
     /// [`Self::world_transform`] of a prim whose caller knows whether it is Xformable
     /// (a light's prim definition tells): its type is not looked up again. Computed from
-    /// its parent's cached world and not kept (the caller keeps it): a light is seldom
-    /// an ancestor, and a heap block per light held its matrix until the stage went.
+    /// its parent's cached world and not kept here: a light is seldom an ancestor, and a
+    /// heap block per light held its matrix until the stage went.
     pub fn world_transform_if(&self, prim: usize, xformable: bool) -> Option<glam::DMat4> {
-        xformable.then(|| self.compute_local_to_world(prim, xformable))
+        xformable.then(|| self.compute_local_to_world(prim, true))
     }
 
     /// The stage times of every sample that moves the prim: those of the `xformOpOrder`
