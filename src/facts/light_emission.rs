@@ -1231,7 +1231,8 @@ fn read_inputs<'a>(
 /// `definition`. A group of lights asks for these before any of them is evaluated, so the
 /// transform code and the emission code do not evict each other from the instruction
 /// cache at every light. The sample times are cached in the stage and the ancestors'
-/// worlds too; the light's own world is returned for [`evaluations_prepared`].
+/// worlds too; the light's own world is returned for [`evaluations_with_world`] (None:
+/// the light is not Xformable).
 pub fn prepare_transforms(
     stage: &Stage<'_>,
     id: usize,
@@ -1508,12 +1509,12 @@ pub fn evaluations(
     family: Family,
 ) -> Vec<Evaluation> {
     let world = default_world(stage, id, definition);
-    evaluations_prepared(stage, registry, id, definition, family, world)
+    evaluations_with_world(stage, registry, id, definition, family, world)
 }
 
 /// [`evaluations`] of a light whose default-time world transform [`prepare_transforms`]
-/// gave.
-pub fn evaluations_prepared(
+/// gave (`world`; None when the light is not Xformable).
+pub fn evaluations_with_world(
     stage: &Stage<'_>,
     registry: &'static SchemaRegistry,
     id: usize,

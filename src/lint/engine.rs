@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::compose::Prim;
 use crate::facts::light_emission::{
-    Authored, Evaluation, Family, authored_values, evaluations, evaluations_prepared,
+    Authored, Evaluation, Family, authored_values, evaluations, evaluations_with_world,
     prepare_transforms,
 };
 use crate::lint::{Context, Diagnostic, Needs, Rule};
@@ -129,8 +129,9 @@ impl<'c, 's, 'a> Light<'c, 's, 'a> {
                 }
                 worlds
             });
+            debug_assert_eq!(group.ids[at], self.id);
             let world = worlds[at];
-            evaluations_prepared(
+            evaluations_with_world(
                 ctx.stage,
                 ctx.registry,
                 self.id,
@@ -274,32 +275,35 @@ fn walk_prims<'a>(
 /// (address and length): the prims sharing a definition (a stage has a few dozen) author
 /// names a layer holds once, so a chunk asks the same few hundred questions thousands of
 /// times, and a hit costs a hash of two words where a lookup probes and compares the text.
-/// Exact: a name's bytes at an address do not change while the stage lives.
-struct DefinitionMemo<'d> {
+/// Exact: the names are borrowed for the memo's life (`'n`), so the bytes at a
+/// remembered address are the same name until the memo goes.
+struct DefinitionMemo<'d, 'n> {
     slots: Vec<MemoSlot<'d>>,
+    names: std::marker::PhantomData<&'n str>,
 }
 
 #[derive(Clone, Copy)]
 struct MemoSlot<'d> {
-    /// The definition's address (0: an empty slot).
-    definition: usize,
-    name: usize,
-    len: usize,
+    /// 0: an empty slot.
+    definition_address: usize,
+    name_address: usize,
+    name_len: usize,
     found: Option<&'d PropertyDef<'static>>,
 }
 
-impl<'d> DefinitionMemo<'d> {
+impl<'d, 'n> DefinitionMemo<'d, 'n> {
     /// Slots for a chunk of `lookups` lookups: a small stage's chunk fills a small table.
     fn for_lookups(lookups: usize) -> Self {
         let empty = MemoSlot {
-            definition: 0,
-            name: 0,
-            len: 0,
+            definition_address: 0,
+            name_address: 0,
+            name_len: 0,
             found: None,
         };
         let slots = lookups.next_power_of_two().clamp(16, 1024);
         DefinitionMemo {
             slots: vec![empty; slots],
+            names: std::marker::PhantomData,
         }
     }
 
@@ -307,23 +311,26 @@ impl<'d> DefinitionMemo<'d> {
     fn property(
         &mut self,
         definition: &'d PrimDefinition<'static>,
-        name: &str,
+        name: &'n str,
     ) -> Option<&'d PropertyDef<'static>> {
         let address = std::ptr::from_ref(definition) as usize;
-        let (name_address, len) = (name.as_ptr() as usize, name.len());
+        let (name_address, name_len) = (name.as_ptr() as usize, name.len());
         // The multiply leaves its best-mixed bits at the top.
         let mixed =
             ((name_address ^ address.rotate_left(29)) as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
         let at = (mixed >> 32) as usize & (self.slots.len() - 1);
         let slot = &mut self.slots[at];
-        if slot.definition == address && slot.name == name_address && slot.len == len {
+        if slot.definition_address == address
+            && slot.name_address == name_address
+            && slot.name_len == name_len
+        {
             return slot.found;
         }
         let found = definition.property(name);
         *slot = MemoSlot {
-            definition: address,
-            name: name_address,
-            len,
+            definition_address: address,
+            name_address,
+            name_len,
             found,
         };
         found
@@ -409,6 +416,8 @@ fn run_rules_in_chunks(
         Task::Lights(range) => {
             let mut found: Vec<Vec<Diagnostic>> = vec![Vec::new(); per_light.len()];
             for group in ctx.lights[range.clone()].chunks(LIGHTS_PER_GROUP) {
+                // Each light's world has a place in the group's fixed array.
+                debug_assert!(group.len() <= LIGHTS_PER_GROUP);
                 let group = LightGroup {
                     ids: group,
                     worlds: OnceCell::new(),
@@ -596,6 +605,45 @@ mod tests {
                 [("/A", true), ("/B", false), ("/C", true), ("/D", false)]
             );
         });
+    }
+
+    /// Far more (definition, name) pairs than the smallest table's 16 slots, asked twice
+    /// in turn: every answer, after any collision, is the definition's own.
+    #[test]
+    fn memo_answers_survive_collisions() {
+        let scene = Scene::new(
+            "memo-collisions",
+            &[(
+                "root.usda",
+                "#usda 1.0\ndef RectLight \"A\" {\n}\ndef SphereLight \"B\" {\n}\ndef DistantLight \"C\" {\n}\ndef Xform \"D\" {\n}\ndef Mesh \"E\" (prepend apiSchemas = [\"MeshLightAPI\"]) {\n}\n",
+            )],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let config = Config::default();
+        let ctx = Context::new(&stage, &config);
+        let definitions: Vec<_> = (0..stage.prims.len())
+            .map(|id| ctx.definition(id))
+            .collect();
+        let mut names: Vec<String> = (definitions.iter())
+            .flat_map(|definition| definition.property_names().map(str::to_owned))
+            .collect();
+        names.extend((0..40).map(|k| format!("inputs:made_up_{k}")));
+        assert!(definitions.len() * names.len() > 16 * 8);
+        let mut memo = DefinitionMemo::for_lookups(1);
+        for _ in 0..2 {
+            for name in &names {
+                for &definition in &definitions {
+                    let remembered = memo.property(definition, name);
+                    let own = definition.property(name);
+                    assert_eq!(
+                        remembered.map(std::ptr::from_ref),
+                        own.map(std::ptr::from_ref),
+                        "{name}"
+                    );
+                }
+            }
+        }
     }
 
     /// A class inherited by several lights authors one spec of each kind the per-prim
