@@ -261,6 +261,8 @@ impl Item for Collected<'_> {
 /// `check`'s to test.
 pub fn numbers(bytes: &[u8], start: usize, scalar: Scalar) -> Option<(Vec<NumberLiteral>, usize)> {
     let (_, arity) = NumberRule::for_scalar(scalar)?;
+    // `check` accepted a list here: it opens at `start`.
+    debug_assert_eq!(bytes.get(start), Some(&b'['));
     let pos = skip_multiline(bytes, start + 1);
     let literal = Cell::new(NumberLiteral::Unsigned(0));
     let numbers = RefCell::new(Vec::new());

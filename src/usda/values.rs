@@ -189,27 +189,36 @@ impl<'a> Cursor<'a> {
     /// accepted, converted straight from its numbers as the general path converts each
     /// element; None (nothing read) for the element types left to the general path.
     fn checked_numeric_array(&mut self, scalar: Scalar, start: usize) -> Option<Value> {
-        let vector = match scalar {
-            Scalar::Number(_) => None,
-            Scalar::Vector(Number::Real(precision), arity) => Some((precision, arity)),
-            Scalar::Quat(precision) => Some((precision, 4)),
+        /// What each element is made of.
+        enum Elements {
+            Numbers(Number),
+            RealVectors(Precision, usize),
+        }
+        let elements = match scalar {
+            Scalar::Number(number) => Elements::Numbers(number),
+            Scalar::Vector(Number::Real(precision), arity) => {
+                Elements::RealVectors(precision, arity)
+            }
+            Scalar::Quat(precision) => Elements::RealVectors(precision, 4),
             _ => return None,
         };
         let (numbers, end) = numeric_array::numbers(self.src.as_bytes(), start, scalar)?;
-        let mut items = Vec::with_capacity(numbers.len() / vector.map_or(1, |(_, arity)| arity));
-        match (scalar, vector) {
-            (_, Some((precision, arity))) => {
-                for numbers in numbers.chunks(arity) {
-                    items.push(Self::real_vector(numbers, precision)?);
-                }
-            }
-            (Scalar::Number(number), None) => {
+        let items = match elements {
+            Elements::Numbers(number) => {
+                let mut items = Vec::with_capacity(numbers.len());
                 for &literal in &numbers {
                     items.push(number_from_literal(number, literal)?);
                 }
+                items
             }
-            _ => return None,
-        }
+            Elements::RealVectors(precision, arity) => {
+                let mut items = Vec::with_capacity(numbers.len() / arity);
+                for numbers in numbers.chunks(arity) {
+                    items.push(Self::real_vector(numbers, precision)?);
+                }
+                items
+            }
+        };
         let items = self.names.array(items);
         Some(self.after_numbers(Value::Array(items), end))
     }
@@ -586,9 +595,12 @@ impl<'a> Cursor<'a> {
     /// more than 4 or fewer than 2.
     #[inline(always)]
     fn real_vector(numbers: &[NumberLiteral], precision: Precision) -> Option<Value> {
+        if numbers.len() > 4 {
+            return None;
+        }
         // On the stack: a half or float vector is then held in place without an allocation.
         let reals: [f64; 4] = Self::reals(numbers, precision);
-        Value::vector(&reals[..numbers.len().min(4)], precision)
+        Value::vector(&reals[..numbers.len()], precision)
     }
 
     /// These number literals, each read as f64 and rounded to `precision`, as the general
@@ -1430,6 +1442,7 @@ mod tests {
             ("int3[]", &["[(1, 2, 3)]"]),
             ("float[]", &["[1 2]", "[1, # c\n 2]", "[[1], [2]]"]),
         ];
+        let mut converted = 0;
         for &(name, texts) in cases {
             let ty = value_type(name).unwrap();
             for text in texts {
@@ -1437,6 +1450,14 @@ mod tests {
                 let read = reader.typed_value(ty, false).map(|v| format!("{v:?}"));
                 let general = parse_value_text(text, ty).map(|v| format!("{:?}", Some(v)));
                 let context = format!("{name} {text}");
+                // The cases the short path itself converts, so that it is what is compared.
+                if numeric_array::check(text.as_bytes(), 0, ty.scalar).is_some()
+                    && Cursor::new(text)
+                        .checked_numeric_array(ty.scalar, 0)
+                        .is_some()
+                {
+                    converted += 1;
+                }
                 match (&read, &general) {
                     (Ok(a), Ok(b)) => {
                         assert_eq!(a, b, "{context}");
@@ -1447,6 +1468,10 @@ mod tests {
                 }
             }
         }
+        assert!(
+            converted >= 20,
+            "the short path converted {converted} cases"
+        );
     }
 
     #[test]
