@@ -115,9 +115,10 @@ pub fn write(
 }
 
 /// Findings one task renders when a report is rendered on several threads. Each
-/// circulating buffer holds one task's text: at 1,024 findings the four of two threads
-/// were 4 MB of pages (a tenth of a 10 MB check's heap); a task of 256 still writes
-/// about 200 KB at a time.
+/// circulating buffer holds one task's text: at 1,024 findings the four buffers two
+/// threads circulate were 4 MB of pages (a tenth of a 10 MB check's heap); a task of 256
+/// still writes about 200 KB at a time. A report of more than one task (257 findings and
+/// up) is rendered on threads.
 const RENDERED_TOGETHER: usize = 256;
 
 /// The text reserved per item of a rendering task.

@@ -198,7 +198,7 @@ pub struct Diagnostic {
 
 /// The prim a finding is about: most often the stage's own path, shared (a count, where a
 /// copy of its text was a heap block per finding, 10^5 of them), else a text (a
-/// composition error's prim). Read as its text. The rare text is boxed twice, so that
+/// composition error's prim, an unused suppression's scope). Read as its text. The rare text is boxed twice, so that
 /// either is one pointer and a finding's prim two words.
 #[derive(Clone)]
 pub enum FindingPrim {
@@ -243,7 +243,11 @@ impl From<String> for FindingPrim {
 
 impl std::fmt::Display for FindingPrim {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self)
+        match self {
+            // The path's own Display does not keep its text for a single print.
+            FindingPrim::Path(path) => path.fmt(f),
+            FindingPrim::Text(text) => f.write_str(text),
+        }
     }
 }
 
