@@ -14,8 +14,10 @@
 //! a message and only usd-core is measured. `$LUXLINT_BENCH_RUNS` sets luxlint's runs
 //! per case (default 3, best wall reported), `$LUXLINT_BENCH_USD_RUNS` usd-core's
 //! (default 1: the light-heavy validation alone takes over 20 s), `$LUXLINT_BENCH_PAUSE`
-//! the seconds idle before one more luxlint run per case (default 5, 0 skips it: what a
-//! hook or CI job sees, since this VM makes a run's first pages after a pause dearer),
+//! the seconds (fractions allowed) idle before each case's first luxlint run, reported
+//! apart from the best of the runs that follow it back to back (default 5; 0 skips the
+//! pause and that run). That run is what a hook or CI job sees: on this VM a run's first
+//! pages after a pause cost more.
 //! `$LUXLINT_BENCH_SMALL_FILES` the directory's size (default 5000).
 
 // Each bench uses only part of the shared helpers.
@@ -165,7 +167,8 @@ struct LuxlintRuns {
     found: Option<Report>,
 }
 
-/// One run after `pause` (none when it is zero), then the best of `runs` back to back.
+/// One run after `pause` (none when it is zero), then the best of `runs` back to back
+/// (the first of them right after the paused one).
 fn measure_luxlint(
     case: &Case,
     runs: usize,
@@ -313,12 +316,14 @@ fn bench() -> Result<(), String> {
     let runs = common::env_count("LUXLINT_BENCH_RUNS", 3);
     let usd_runs = common::env_count("LUXLINT_BENCH_USD_RUNS", 1);
     let small_count = common::env_count("LUXLINT_BENCH_SMALL_FILES", 5000);
-    let pause = Duration::from_secs(
-        std::env::var("LUXLINT_BENCH_PAUSE")
+    let pause = match std::env::var("LUXLINT_BENCH_PAUSE") {
+        Err(_) => Duration::from_secs(5),
+        Ok(text) => text
+            .parse()
             .ok()
-            .and_then(|text| text.parse().ok())
-            .unwrap_or(5),
-    );
+            .and_then(|seconds| Duration::try_from_secs_f64(seconds).ok())
+            .ok_or_else(|| format!("LUXLINT_BENCH_PAUSE={text:?} is not a number of seconds"))?,
+    };
     let data = common::data_dir();
     let scratch = data.join("tmp");
     let layers = common::ensure_layers(&data)?;
@@ -377,11 +382,18 @@ fn bench() -> Result<(), String> {
     if let Some(warning) = common::busy_machine_warning() {
         println!("warning: {warning}");
     }
+    let paused = if pause.is_zero() {
+        String::new()
+    } else {
+        format!(
+            ", and one run before them after {:.1} s idle (`after pause`, as a hook or CI \
+             job runs)",
+            pause.as_secs_f64()
+        )
+    };
     println!(
-        "luxlint: best wall of {runs} whole-process runs back to back, and one run after \
-         {} s idle (`after pause`, as a hook or CI job runs; LUXLINT_BENCH_PAUSE=0 skips it); \
-         usd-core: best of {usd_runs}; CPU/wall > 1 means more than one core was busy\n",
-        pause.as_secs()
+        "luxlint: best wall of {runs} whole-process runs back to back{paused}; usd-core: best \
+         of {usd_runs}; CPU/wall > 1 means more than one core was busy\n"
     );
     let mut time_rows = Vec::new();
     let mut ratio_rows = Vec::new();
