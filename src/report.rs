@@ -74,21 +74,18 @@ pub fn write(
             })?;
             out.write_all(summary_line(&summary(reports)).as_bytes())
         }
-        Format::Json => {
-            // Every finding has the same indentation: its layout is made once.
-            let layout = std::sync::OnceLock::new();
-            write_pretty_spliced(
-                out,
-                &json_report(reports),
-                "diagnostics",
-                &findings,
-                |d, text| {
-                    let layout = layout.get_or_init(|| finding_json::Layout::new(text.indent));
-                    finding_json::PrettyWriter::new(text.out, layout).finding(d);
-                    Ok(())
-                },
-            )
-        }
+        // One finding a line, compact: a line to grep or count, and a report of 10^5
+        // findings a quarter smaller than pretty text (150 MB were 40 MB of indentation).
+        Format::Json => write_pretty_spliced(
+            out,
+            &json_report(reports),
+            "diagnostics",
+            &findings,
+            |d, text| {
+                finding_json::FindingWriter::new(text.out).finding(d);
+                Ok(())
+            },
+        ),
         Format::Github => write_rendered(out, &findings, |_, d, text| {
             text.write_all(github_line(d).as_bytes())
         }),
@@ -268,8 +265,9 @@ fn write_rendered_on<T: Sync>(
 }
 
 /// Writes `document` as serde_json's pretty text with `items` as the elements of its
-/// array field `field`, which `document` holds empty: the same text serde_json writes for
-/// a document holding them, but each element rendered on its own, in parallel.
+/// array field `field`, which `document` holds empty, each as `element` writes it from the
+/// start of its own line, rendered in parallel. An element written as pretty text (every
+/// line indented) gives the same text serde_json writes for a document holding them.
 fn write_pretty_spliced<T: Sync>(
     out: &mut impl std::io::Write,
     document: &impl Serialize,
@@ -1238,25 +1236,11 @@ mod tests {
 
     #[test]
     fn findings_are_written_as_serde_json_writes_them() {
-        // Spaces as the report indents (keys put together in one buffer), more than that
-        // buffer holds, and not only spaces.
-        let long = " ".repeat(40);
-        for indent in ["", "    ", &long, "\t "] {
-            for finding in findings() {
-                let mut expected = Vec::new();
-                let mut indented = Indented {
-                    out: &mut expected,
-                    indent: indent.as_bytes(),
-                };
-                serde_json::to_writer_pretty(&mut indented, &finding).unwrap();
-                let mut written = Vec::new();
-                let layout = finding_json::Layout::new(indent.as_bytes());
-                finding_json::PrettyWriter::new(&mut written, &layout).finding(&finding);
-                assert_eq!(
-                    String::from_utf8(written).unwrap(),
-                    String::from_utf8(expected).unwrap()
-                );
-            }
+        for finding in findings() {
+            let expected = serde_json::to_string(&finding).unwrap();
+            let mut written = Vec::new();
+            finding_json::FindingWriter::new(&mut written).finding(&finding);
+            assert_eq!(String::from_utf8(written).unwrap(), expected);
         }
     }
 

@@ -1,8 +1,7 @@
-//! One finding of the JSON report as serde_json's pretty text, written directly: the same
-//! bytes `serde_json::to_writer_pretty` writes for [`Located`] (the tests hold it to that),
+//! One finding of the JSON report as serde_json's compact text, written directly: the
+//! same bytes `serde_json::to_writer` writes for [`Located`] (the tests hold it to that),
 //! without the serializer's dozens of small writes per finding and its byte-by-byte
-//! escaping, which were a tenth of a JSON report's CPU. The `data` numbers are serde_json's
-//! compact text, re-indented.
+//! escaping, which were a tenth of a JSON report's CPU.
 
 use std::cell::RefCell;
 use std::path::Path;
@@ -19,7 +18,7 @@ thread_local! {
     static FILE_TEXT: RefCell<Option<(Arc<Path>, Vec<u8>)>> = const { RefCell::new(None) };
 }
 
-/// The keys of a finding's objects.
+/// The keys of a finding's objects, each written with its quotes and colon.
 #[derive(Clone, Copy)]
 enum Key {
     Rule,
@@ -42,116 +41,35 @@ enum Key {
 }
 
 impl Key {
-    const ALL: [Key; 17] = [
-        Key::Rule,
-        Key::Severity,
-        Key::Message,
-        Key::File,
-        Key::Line,
-        Key::Column,
-        Key::EndLine,
-        Key::EndColumn,
-        Key::Prim,
-        Key::Property,
-        Key::Labels,
-        Key::Help,
-        Key::Fix,
-        Key::Data,
-        Key::Applicability,
-        Key::Edits,
-        Key::Replacement,
-    ];
-
-    fn name(self) -> &'static str {
+    /// `"name":`, the comma before it left to the caller. Inlined with a constant key,
+    /// a copy of a constant length: a few moves.
+    #[inline(always)]
+    fn text(self) -> &'static [u8] {
         match self {
-            Key::Rule => "rule",
-            Key::Severity => "severity",
-            Key::Message => "message",
-            Key::File => "file",
-            Key::Line => "line",
-            Key::Column => "column",
-            Key::EndLine => "end_line",
-            Key::EndColumn => "end_column",
-            Key::Prim => "prim",
-            Key::Property => "property",
-            Key::Labels => "labels",
-            Key::Help => "help",
-            Key::Fix => "fix",
-            Key::Data => "data",
-            Key::Applicability => "applicability",
-            Key::Edits => "edits",
-            Key::Replacement => "replacement",
+            Key::Rule => b"\"rule\":",
+            Key::Severity => b"\"severity\":",
+            Key::Message => b"\"message\":",
+            Key::File => b"\"file\":",
+            Key::Line => b"\"line\":",
+            Key::Column => b"\"column\":",
+            Key::EndLine => b"\"end_line\":",
+            Key::EndColumn => b"\"end_column\":",
+            Key::Prim => b"\"prim\":",
+            Key::Property => b"\"property\":",
+            Key::Labels => b"\"labels\":",
+            Key::Help => b"\"help\":",
+            Key::Fix => b"\"fix\":",
+            Key::Data => b"\"data\":",
+            Key::Applicability => b"\"applicability\":",
+            Key::Edits => b"\"edits\":",
+            Key::Replacement => b"\"replacement\":",
         }
     }
 }
 
-/// Object levels of a finding below its first line: an edit's keys are the deepest.
-const DEPTHS: usize = 5;
-
-/// The formatting text of a report's findings, made once for the report's indentation:
-/// each line break with its indentation, and each key on its own line with the comma
-/// before it (the keys, 17 a finding, and their indentation were built byte by byte, a
-/// third of the JSON writer's instructions). Each piece is also kept in a slot of
-/// [`SLOT`] bytes: a copy of a fixed size is a few moves, where one of any size is a
-/// call of `memcpy`, and a finding writes about 40 pieces.
-pub(super) struct Layout {
-    indent: Vec<u8>,
-    /// The pieces: a line break at each depth, then each key at each depth, after a comma
-    /// or first in its object.
-    pieces: Vec<Vec<u8>>,
-    /// The pieces padded to a slot each, when every one fits (the report indents its
-    /// findings four spaces, and its longest piece is then 30 bytes).
-    slots: Option<Vec<[u8; SLOT]>>,
-}
-
-/// See [`Layout`].
-const SLOT: usize = 32;
-
-impl Layout {
-    pub(super) fn new(indent: &[u8]) -> Layout {
-        let piece = |comma: bool, depth: usize, key: Option<Key>| {
-            let mut text = Vec::new();
-            if comma {
-                text.push(b',');
-            }
-            text.push(b'\n');
-            text.extend_from_slice(indent);
-            text.resize(text.len() + 2 * depth, b' ');
-            if let Some(key) = key {
-                text.push(b'"');
-                text.extend_from_slice(key.name().as_bytes());
-                text.extend_from_slice(b"\": ");
-            }
-            text
-        };
-        let mut pieces: Vec<Vec<u8>> = (0..DEPTHS).map(|depth| piece(false, depth, None)).collect();
-        for depth in 0..DEPTHS {
-            for key in Key::ALL {
-                for first in [false, true] {
-                    pieces.push(piece(!first, depth, Some(key)));
-                }
-            }
-        }
-        let slots = pieces
-            .iter()
-            .map(|piece| {
-                let mut slot = [b' '; SLOT];
-                slot.get_mut(..piece.len())?.copy_from_slice(piece);
-                Some(slot)
-            })
-            .collect();
-        Layout {
-            indent: indent.to_vec(),
-            pieces,
-            slots,
-        }
-    }
-}
-
-/// Writes pretty JSON into `out`, every line after the first indented as its layout says.
-pub(super) struct PrettyWriter<'w> {
+/// Writes a finding as serde_json's compact text into `out`.
+pub(super) struct FindingWriter<'w> {
     out: &'w mut Vec<u8>,
-    layout: &'w Layout,
 }
 
 /// "00" to "99".
@@ -166,43 +84,18 @@ const DIGIT_PAIRS: [u8; 200] = {
     pairs
 };
 
-impl<'w> PrettyWriter<'w> {
-    pub(super) fn new(out: &'w mut Vec<u8>, layout: &'w Layout) -> Self {
-        PrettyWriter { out, layout }
+impl<'w> FindingWriter<'w> {
+    pub(super) fn new(out: &'w mut Vec<u8>) -> Self {
+        FindingWriter { out }
     }
 
-    /// A line break, then the indentation of `depth` levels below the first line.
-    fn line(&mut self, depth: usize) {
-        if depth < DEPTHS {
-            self.piece(depth);
-            return;
-        }
-        // Deeper than a finding's own objects: inside its data.
-        self.out.push(b'\n');
-        self.out.extend_from_slice(&self.layout.indent);
-        self.out.resize(self.out.len() + 2 * depth, b' ');
-    }
-
-    /// `"name": ` on a line of its own, `depth` levels in (after a comma unless it is the
-    /// first key of its object). Inlined, as is `piece`: a finding writes 40 pieces.
+    /// `"name":`, after a comma unless it is the first key of its object.
     #[inline(always)]
-    fn key(&mut self, depth: usize, key: Key, first: bool) {
-        self.piece(DEPTHS + 2 * (depth * Key::ALL.len() + key as usize) + usize::from(first));
-    }
-
-    /// The layout's piece `at`.
-    #[inline(always)]
-    fn piece(&mut self, at: usize) {
-        let layout = self.layout;
-        let piece = &layout.pieces[at];
-        match &layout.slots {
-            Some(slots) => {
-                let end = self.out.len() + piece.len();
-                self.out.extend_from_slice(&slots[at]);
-                self.out.truncate(end);
-            }
-            None => self.out.extend_from_slice(piece),
+    fn key(&mut self, key: Key, first: bool) {
+        if !first {
+            self.out.push(b',');
         }
+        self.out.extend_from_slice(key.text());
     }
 
     fn string(&mut self, text: &str) {
@@ -235,9 +128,9 @@ impl<'w> PrettyWriter<'w> {
         });
     }
 
-    /// The position's fields, first among the keys of the object at `depth`.
-    fn position(&mut self, depth: usize, position: &Position, first: bool) {
-        self.key(depth, Key::File, first);
+    /// The position's fields, first among the keys of their object.
+    fn position(&mut self, position: &Position, first: bool) {
+        self.key(Key::File, first);
         self.file(&position.file);
         for (key, value) in [
             (Key::Line, position.line),
@@ -245,138 +138,75 @@ impl<'w> PrettyWriter<'w> {
             (Key::EndLine, position.end_line),
             (Key::EndColumn, position.end_column),
         ] {
-            self.key(depth, key, false);
+            self.key(key, false);
             self.number(value);
         }
     }
 
-    /// An array of objects whose opening bracket is at `depth`.
-    fn objects<T>(&mut self, depth: usize, items: &[T], object: impl Fn(&mut Self, &T)) {
-        if items.is_empty() {
-            self.out.extend_from_slice(b"[]");
-            return;
-        }
+    /// An array of objects.
+    fn objects<T>(&mut self, items: &[T], object: impl Fn(&mut Self, &T)) {
         self.out.push(b'[');
         for (i, item) in items.iter().enumerate() {
             if i > 0 {
                 self.out.push(b',');
             }
-            self.line(depth + 1);
             self.out.push(b'{');
             object(self, item);
-            self.line(depth + 1);
             self.out.push(b'}');
         }
-        self.line(depth);
         self.out.push(b']');
     }
 
-    fn label(&mut self, depth: usize, label: &LocatedLabel) {
-        self.position(depth, &label.position, true);
-        self.key(depth, Key::Message, false);
+    fn label(&mut self, label: &LocatedLabel) {
+        self.position(&label.position, true);
+        self.key(Key::Message, false);
         self.string(&label.message);
     }
 
-    fn edit(&mut self, depth: usize, edit: &LocatedEdit) {
-        self.position(depth, &edit.position, true);
-        self.key(depth, Key::Replacement, false);
+    fn edit(&mut self, edit: &LocatedEdit) {
+        self.position(&edit.position, true);
+        self.key(Key::Replacement, false);
         self.string(&edit.replacement);
-    }
-
-    /// Compact JSON as serde_json's pretty text, its first line where the writer stands
-    /// and the rest `depth` levels in. Compact and pretty text hold the same tokens: only
-    /// the breaks and indentation after `{`, `[` and `,`, before `}` and `]`, and the space
-    /// after `:` differ (empty containers stay `{}` and `[]`), so parsing the value again
-    /// to print it, 7,700 instructions per finding, is not needed.
-    fn pretty(&mut self, depth: usize, compact: &str) {
-        let bytes = compact.as_bytes();
-        let mut depth = depth;
-        let mut in_string = false;
-        let mut plain = 0;
-        let mut i = 0;
-        while i < bytes.len() {
-            let byte = bytes[i];
-            if in_string {
-                match byte {
-                    b'\\' => i += 1,
-                    b'"' => in_string = false,
-                    _ => {}
-                }
-                i += 1;
-                continue;
-            }
-            match byte {
-                b'"' => in_string = true,
-                b'{' | b'[' | b',' | b':' | b'}' | b']' => {
-                    self.out.extend_from_slice(&bytes[plain..=i]);
-                    plain = i + 1;
-                    match byte {
-                        b':' => self.out.push(b' '),
-                        b',' => self.line(depth),
-                        b'{' | b'[' if matches!(bytes.get(i + 1), Some(b'}' | b']')) => {
-                            self.out.push(bytes[i + 1]);
-                            plain = i + 2;
-                            i += 1;
-                        }
-                        b'{' | b'[' => {
-                            depth += 1;
-                            self.line(depth);
-                        }
-                        _ => {
-                            // The closing bracket goes on a line of its own.
-                            self.out.pop();
-                            depth -= 1;
-                            self.line(depth);
-                            self.out.push(byte);
-                        }
-                    }
-                }
-                _ => {}
-            }
-            i += 1;
-        }
-        self.out.extend_from_slice(&bytes[plain..]);
     }
 
     /// The finding, its opening brace where the writer stands.
     pub(super) fn finding(&mut self, d: &Located) {
         self.out.push(b'{');
-        self.key(1, Key::Rule, true);
+        self.key(Key::Rule, true);
         self.string(d.rule);
-        self.key(1, Key::Severity, false);
+        self.key(Key::Severity, false);
         self.string(d.severity.as_str());
-        self.key(1, Key::Message, false);
+        self.key(Key::Message, false);
         self.string(&d.message);
-        self.position(1, &d.position, false);
-        self.key(1, Key::Prim, false);
+        self.position(&d.position, false);
+        self.key(Key::Prim, false);
         self.optional_string(d.prim.as_deref());
-        self.key(1, Key::Property, false);
+        self.key(Key::Property, false);
         self.optional_string(d.property.as_deref());
-        self.key(1, Key::Labels, false);
-        self.objects(1, &d.labels, |w, label| w.label(3, label));
-        self.key(1, Key::Help, false);
+        self.key(Key::Labels, false);
+        self.objects(&d.labels, |w, label| w.label(label));
+        self.key(Key::Help, false);
         self.optional_string(d.help.as_deref());
-        self.key(1, Key::Fix, false);
+        self.key(Key::Fix, false);
         match &d.fix {
             None => self.out.extend_from_slice(b"null"),
             Some(fix) => {
                 self.out.push(b'{');
-                self.key(2, Key::Applicability, true);
+                self.key(Key::Applicability, true);
                 self.string(fix.applicability.as_str());
-                self.key(2, Key::Message, false);
+                self.key(Key::Message, false);
                 self.string(&fix.message);
-                self.key(2, Key::Edits, false);
-                self.objects(2, &fix.edits, |w, edit| w.edit(4, edit));
-                self.line(1);
+                self.key(Key::Edits, false);
+                self.objects(&fix.edits, |w, edit| w.edit(edit));
                 self.out.push(b'}');
             }
         }
-        self.key(1, Key::Data, false);
+        self.key(Key::Data, false);
         match &d.data {
             None => self.out.extend_from_slice(b"null"),
-            Some(data) => self.pretty(1, data.compact()),
+            // Already serde_json's compact text.
+            Some(data) => self.out.extend_from_slice(data.compact().as_bytes()),
         }
-        self.line(0);
         self.out.push(b'}');
     }
 }
