@@ -171,13 +171,16 @@ pub(crate) fn enclosing_prim(text: &str, start: usize) -> Option<(String, usize)
 
 /// The nearest line above the one starting at `line` that has text and fewer than
 /// `indent` leading blanks: its start, its indentation and its end. The lines between can
-/// be a million short ones or a few of megabytes: each is found with [`last_newline`]
-/// and only its first `indent` bytes are looked at.
+/// be a million short ones or a few of megabytes: they are found by one reverse memchr
+/// iteration (vectorised, and set up once: a search of its own per line, eight bytes at a
+/// time, was 1.7% of a light-heavy check's instructions and a tenth of a geometry
+/// layer's), and only the first `indent` bytes of each are looked at.
 fn less_indented_line(text: &str, line: usize, indent: usize) -> Option<(usize, usize, usize)> {
     let bytes = text.as_bytes();
     let mut end = line.checked_sub(1)?;
+    let mut newlines_above = memchr::memrchr_iter(b'\n', &bytes[..end]);
     loop {
-        let start = last_newline(&bytes[..end]).map_or(0, |at| at + 1);
+        let start = newlines_above.next().map_or(0, |at| at + 1);
         // Nearly every line passed over starts with `indent` spaces: one compare of a
         // word says so (a shorter or tabbed line takes the exact test below).
         if let Some(head) = bytes.get(start..start + 8)
@@ -199,24 +202,6 @@ fn less_indented_line(text: &str, line: usize, indent: usize) -> Option<(usize, 
         }
         end = start.checked_sub(1)?;
     }
-}
-
-/// The offset of the last `\n` in `bytes`, eight bytes at a time. A worker walks back
-/// over every line of its cut's earlier siblings (half the layer for a cut among the
-/// children of one big prim) before it starts: memrchr's call and set-up cost more than
-/// a typical line of 50 bytes.
-fn last_newline(bytes: &[u8]) -> Option<usize> {
-    let mut end = bytes.len();
-    while end >= 8 {
-        let word = u64::from_le_bytes(bytes[end - 8..end].try_into().unwrap_or_default());
-        let newlines = crate::source::newline_bits(word);
-        if newlines != 0 {
-            // The highest set bit is the last newline's byte.
-            return Some(end - 8 + (63 - newlines.leading_zeros() as usize) / 8);
-        }
-        end -= 8;
-    }
-    bytes[..end].iter().rposition(|&b| b == b'\n')
 }
 
 #[cfg(test)]
@@ -535,21 +520,46 @@ mod tests {
         assert_eq!(enclosing_prim(odd, odd.find("def \"B\"").unwrap()), None);
     }
 
+    /// The line found above is the one a plain walk up the lines finds, among short and
+    /// long lines (past memchr's vector width), blank ones, tabs and every indentation.
     #[test]
-    fn the_last_newline_is_found_in_every_position() {
-        // Bytes next to '\n' in value (0x0b, 0x8a) would fool a careless word test.
-        let alphabet = [b'\n', b' ', b'a', 0x0b, 0x8a, 0x09];
+    fn the_less_indented_line_is_the_nearest_one_above() {
         let mut random = Seeded::new(7);
-        for _ in 0..20_000 {
-            let len = random.below(40);
-            let bytes: Vec<u8> = (0..len)
-                .map(|_| match random.below(8) {
-                    0 => b'\n',
-                    _ => alphabet[random.below(alphabet.len())],
-                })
+        for _ in 0..300 {
+            let mut text = String::new();
+            for _ in 0..1 + random.below(30) {
+                text += &" ".repeat(random.below(6));
+                if random.below(8) == 0 {
+                    text.push('\t');
+                }
+                let len = match random.below(4) {
+                    0 => 0,
+                    1 => 40 + random.below(200),
+                    _ => random.below(12),
+                };
+                text += &"x".repeat(len);
+                text.push('\n');
+            }
+            let line_starts: Vec<usize> = std::iter::once(0)
+                .chain(text.match_indices('\n').map(|(at, _)| at + 1))
+                .filter(|&start| start < text.len())
                 .collect();
-            let expected = bytes.iter().rposition(|&b| b == b'\n');
-            assert_eq!(last_newline(&bytes), expected, "{bytes:?}");
+            for (k, &line) in line_starts.iter().enumerate() {
+                for indent in 1..8 {
+                    // Up the lines one by one, each with its end, blanks and text.
+                    let expected = line_starts[..k].iter().rev().find_map(|&start| {
+                        let end = start + text[start..].find('\n').unwrap();
+                        let blanks = indentation(&text.as_bytes()[start..end.min(start + indent)]);
+                        let has_text = !text[start + blanks..end].trim().is_empty();
+                        (blanks < indent && has_text).then_some((start, blanks, end))
+                    });
+                    assert_eq!(
+                        less_indented_line(&text, line, indent),
+                        expected,
+                        "{text:?} from {line} at indent {indent}"
+                    );
+                }
+            }
         }
     }
 
