@@ -254,17 +254,6 @@ fn line_starts_in_parts(bytes: &[u8], parts: usize) -> Vec<u32> {
     starts
 }
 
-/// The high bit of each byte of `word` that is a newline, and of no other: eight bytes
-/// tested at once (little-endian, so the lowest set bit is the first newline).
-pub(crate) fn newline_bits(word: u64) -> u64 {
-    const LOW_SEVEN: u64 = 0x7f7f_7f7f_7f7f_7f7f;
-    const NEWLINES: u64 = 0x0a0a_0a0a_0a0a_0a0a;
-    let word = word ^ NEWLINES;
-    // A newline is now a zero byte. The sum cannot carry out of a byte, as the high bits
-    // are masked off first.
-    !(((word & LOW_SEVEN) + LOW_SEVEN) | word | LOW_SEVEN)
-}
-
 /// The offset (plus `base`) just past every newline of `bytes`.
 fn line_starts(bytes: &[u8], base: u32) -> Vec<u32> {
     let mut starts = Vec::with_capacity(bytes.len() / 32 + 1);
@@ -272,35 +261,12 @@ fn line_starts(bytes: &[u8], base: u32) -> Vec<u32> {
     starts
 }
 
-/// Pushes [`line_starts`]. Lines of layer text are short (40 to 60 bytes), so a memchr
-/// per line (`match_indices`) spent most of its time starting up. Each 16 bytes are first
-/// asked whether they hold a newline at all (a fold the compiler makes a vector compare):
-/// most do not, and only those that do are searched eight bytes at a time.
+/// Pushes [`line_starts`]. memchr's iterator finds the newlines with a vector search that
+/// is set up once: on a layer of short lines it costs what a test of each 16 bytes did,
+/// and on the long lines of a mesh layer (megabytes of arrays) a third of it (7.5 M of a
+/// 10 MB geometry layer's 111 M instructions were the tests).
 fn push_line_starts(bytes: &[u8], base: u32, starts: &mut Vec<u32>) {
-    let mut chunks = bytes.chunks_exact(16);
-    let mut base = base;
-    for chunk in &mut chunks {
-        let Ok(chunk) = <&[u8; 16]>::try_from(chunk) else {
-            continue;
-        };
-        if chunk.iter().fold(false, |any, &b| any | (b == b'\n')) {
-            for (half, word) in chunk.chunks_exact(8).enumerate() {
-                let word = u64::from_le_bytes(word.try_into().unwrap_or_default());
-                let mut word = newline_bits(word);
-                let after = base + 8 * half as u32 + 1;
-                while word != 0 {
-                    starts.push(after + word.trailing_zeros() / 8);
-                    word &= word - 1;
-                }
-            }
-        }
-        base += 16;
-    }
-    let tail = chunks.remainder().iter().enumerate();
-    starts.extend(
-        tail.filter(|&(_, &b)| b == b'\n')
-            .map(|(i, _)| base + i as u32 + 1),
-    );
+    starts.extend(memchr::memchr_iter(b'\n', bytes).map(|at| base + at as u32 + 1));
 }
 
 #[cfg(test)]
