@@ -170,21 +170,30 @@ impl Item for RealTuple {
 /// `digits, ` items that are in range by their length.
 #[inline(always)]
 fn list_of_integers(bytes: &[u8], mut pos: usize, range: IntegerRange) -> Option<usize> {
-    // The word must hold the digits, `, ` and the next item's first byte.
-    let most_digits = range.digits_fit.min(WORD - 3);
+    // The word must hold the digits and `, `.
+    let most_digits = range.digits_fit.min(WORD - 2);
+    // The last offset a word is read from, tested once: not once an item.
+    let last_word = bytes.len().checked_sub(WORD);
     loop {
-        while let Some(word) = word_at(bytes, pos) {
-            let digits = digit_run(word);
-            if digits == 0 || digits > most_digits {
-                break;
+        // At an item or past a separator: the word loop takes `digits, ` items, and what
+        // follows the last separator taken is what follows one in `list` (padding, then
+        // the next item or `]`). At an item the padding and `]` tests find nothing.
+        if let Some(last_word) = last_word {
+            while pos <= last_word {
+                let word = u64::from_le_bytes(*bytes[pos..].first_chunk::<WORD>()?);
+                let digits = digit_run(word);
+                if digits == 0
+                    || digits > most_digits
+                    || (word >> (8 * digits)) as u16 != u16::from_le_bytes(*b", ")
+                {
+                    break;
+                }
+                pos += digits + 2;
             }
-            // The byte after `, ` must be a digit: what the list loop would do there is
-            // then to read the next integer (padding and `]` are its to read).
-            let rest = word >> (8 * digits);
-            if rest as u16 != u16::from_le_bytes(*b", ") || !word_byte(rest, 2).is_ascii_digit() {
-                break;
-            }
-            pos += digits + 2;
+        }
+        pos = skip_multiline(bytes, pos);
+        if byte_at(bytes, pos) == b']' {
+            return Some(pos + 1);
         }
         // One item the common way (a sign, a long number, other padding, the last item).
         pos = integer(bytes, pos, range)?;
@@ -193,9 +202,6 @@ fn list_of_integers(bytes: &[u8], mut pos: usize, range: IntegerRange) -> Option
             return (byte_at(bytes, pos) == b']').then_some(pos + 1);
         };
         pos = next;
-        if byte_at(bytes, pos) == b']' {
-            return Some(pos + 1);
-        }
     }
 }
 
@@ -687,6 +693,35 @@ mod tests {
         handed_off("uint64[]", "[18446744073709551616]");
         handed_off("int64[]", "[-9223372036854775809]");
         handed_off("int[]", "[00000000000000000000001]");
+    }
+
+    /// The word loop of integer lists takes `digits, ` items whatever follows them: what
+    /// follows its last separator must be read as what follows any separator.
+    #[test]
+    fn integer_runs_end_as_a_separator_does() {
+        for text in [
+            "[1, 2, ]",
+            "[1, 2, \n]",
+            "[1, 2,  \t3]",
+            "[1, 2, \r\n  3, 4]",
+            "[1, -2, 3, -4]",
+            "[123456, 1234567, 12345678, 1]",
+            "[5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17]",
+        ] {
+            accepted("int[]", text);
+        }
+        for text in [
+            "[1, 2, , 3]",
+            "[1, 2, ,]",
+            "[1, 2, # c\n 3]",
+            "[1, 2, 3.5]",
+            "[1, 2, x]",
+            "[1, 2, 2147483648]",
+        ] {
+            handed_off("int[]", text);
+        }
+        accepted("uchar[]", "[1, 25, 255, 0]");
+        handed_off("uchar[]", "[1, 2, 256]");
     }
 
     #[test]
