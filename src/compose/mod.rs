@@ -1324,6 +1324,9 @@ impl<'a> Stage<'a> {
     /// Relationship targets (or attribute connections) composed over opinions and mapped
     /// into the stage namespace.
     pub fn targets(&self, prim: &Prim<'a>, property: &ResolvedProperty<'a>) -> Vec<String> {
+        if let Some(targets) = self.targets_of_one_statement(prim, property) {
+            return targets;
+        }
         let mut result: Vec<String> = Vec::new();
         for &(opinion, spec) in property.specs.iter().rev() {
             let site = &prim.opinions[opinion];
@@ -1342,6 +1345,45 @@ impl<'a> Stage<'a> {
             }
         }
         result
+    }
+
+    /// [`Self::targets`] of a relationship one opinion authors with one statement adding a
+    /// few targets (nearly every collection's `includes` and `excludes`): over nothing
+    /// weaker, that statement makes its mapped targets, each kept once, and building a
+    /// list op of them to apply costs more than the answer. None for any other case.
+    fn targets_of_one_statement(
+        &self,
+        prim: &Prim<'a>,
+        property: &ResolvedProperty<'a>,
+    ) -> Option<Vec<String>> {
+        /// Beyond this many targets a scan per target for the ones before it is not cheap.
+        const FEW: usize = 16;
+        let [(opinion, spec)] = *property.specs else {
+            return None;
+        };
+        let PropertyKind::Relationship { targets: Some(op) } = &spec.kind else {
+            return None;
+        };
+        let [edit] = op.edits.as_slice() else {
+            return None;
+        };
+        if matches!(edit.kind, ListOpKind::Delete | ListOpKind::Reorder) || edit.items.len() > FEW {
+            return None;
+        }
+        let site = &prim.opinions[opinion];
+        let map = &prim.maps[site.map as usize];
+        let text = &self.layers.get(site.layer).text;
+        let mut targets: Vec<String> = Vec::with_capacity(edit.items.len());
+        for target in edit
+            .items
+            .iter()
+            .filter_map(|item| map.map(item.path(text)))
+        {
+            if !targets.contains(&target) {
+                targets.push(target);
+            }
+        }
+        Some(targets)
     }
 }
 

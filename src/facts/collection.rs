@@ -1717,6 +1717,29 @@ mod tests {
         );
     }
 
+    /// One statement's targets are composed as its list op applies them over nothing:
+    /// mapped, in authored order, whatever the statement's kind, and a delete over nothing
+    /// leaves nothing.
+    #[test]
+    fn one_statement_targets_are_applied_over_nothing() {
+        // A scene of its own: tests run in parallel, and `scene_stage`'s directory is shared.
+        let scene = crate::test_scene::Scene::new(
+            "one-statement-targets",
+            &[(
+                "root.usda",
+                "#usda 1.0\ndef \"W\" {\n def RectLight \"L\" {\n  rel collection:lightLink:includes = [</W/B>, </W/A>]\n  prepend rel collection:shadowLink:includes = [</W/A>]\n  delete rel collection:lightLink:excludes = </W/A>\n }\n}\n",
+            )],
+        );
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let id = stage.prim_id("/W/L").expect("the light");
+        let facts = CollectionFacts::for_stage(&stage);
+        let light = facts.settings(id, "lightLink");
+        assert_eq!(light.includes, ["/W/B", "/W/A"]);
+        assert!(light.excludes.is_empty());
+        assert_eq!(facts.settings(id, "shadowLink").includes, ["/W/A"]);
+    }
+
     /// `collection:a:b:includes` is the first property of both `a` and `a:b`: their
     /// settings are not taken for each other, in either order of asking.
     #[test]
