@@ -1122,10 +1122,15 @@ pub fn collection_property(name: &str, base: &str) -> String {
 }
 
 /// The instance name and base of a collection property name
-/// (`collection:lightLink:includes` gives `("lightLink", "includes")`).
+/// (`collection:lightLink:includes` gives `("lightLink", "includes")`), cut at the first
+/// `:` found byte by byte (as [`split_property_path`] is): the linking rules split every
+/// collection property of the stage.
 pub fn split_collection_property(name: &str) -> Option<(&str, &str)> {
     let rest = name.strip_prefix("collection:")?;
-    let (instance, base) = rest.split_once(':').unwrap_or((rest, ""));
+    let (instance, base) = match rest.bytes().position(|byte| byte == b':') {
+        Some(at) => (&rest[..at], &rest[at + 1..]),
+        None => (rest, ""),
+    };
     (!instance.is_empty()).then_some((instance, base))
 }
 
@@ -1297,14 +1302,21 @@ impl<'a> OwnProperties<'a> {
 
     fn of(prim: &Prim<'a>, name: &str) -> Self {
         let mut own: [Option<ResolvedProperty<'a>>; 6] = Default::default();
+        // `collection:NAME:` ends at a fixed byte: a property without a `:` there (nearly
+        // every property of a light) is passed over before any text is compared.
+        let (from, to) = ("collection:".len(), "collection:".len() + name.len());
         for (index, opinion) in prim.opinions.iter().enumerate() {
             for property in opinion.spec.properties.iter() {
-                let base = property
-                    .name()
-                    .strip_prefix("collection:")
-                    .and_then(|rest| rest.strip_prefix(name))
-                    .and_then(|rest| rest.strip_prefix(':'));
-                let Some(at) = base.and_then(|b| Self::BASES.iter().position(|k| *k == b)) else {
+                let full = property.name();
+                let bytes = full.as_bytes();
+                if bytes.get(to) != Some(&b':')
+                    || !full.starts_with("collection:")
+                    || !same_short_text(&bytes[from..to], name.as_bytes())
+                {
+                    continue;
+                }
+                let base = &full[to + 1..];
+                let Some(at) = Self::BASES.iter().position(|k| *k == base) else {
                     continue;
                 };
                 // A spec holds each name once: one entry per opinion, in opinion order.
