@@ -2,6 +2,9 @@
 //! not exist on the composed stage, or that names `collection:NAME` on a prim without that
 //! collection. usd-core silently drops what such a target was meant to bring in.
 
+use std::collections::HashMap;
+use std::hash::BuildHasherDefault;
+
 use crate::facts::collection::{
     CollectionFacts, collection_name, split_collection_property, split_property_path,
 };
@@ -9,6 +12,7 @@ use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Needs, Rule, RuleMeta, Severity,
 };
 use crate::usda::model::PropertyKind;
+use crate::usda::names::NameHasher;
 
 pub const META: &RuleMeta = &RuleMeta {
     id: "unresolved-collection-target",
@@ -31,6 +35,10 @@ impl Rule for UnresolvedCollectionTarget {
 
     fn check(&self, ctx: &Context, out: &mut Vec<Diagnostic>) {
         let facts = ctx.collections();
+        // Collections target a few prims over and over: each target's problem is found
+        // once, not looked up on the stage for every collection naming it.
+        let mut problems: HashMap<String, Option<String>, BuildHasherDefault<NameHasher>> =
+            HashMap::default();
         for id in facts.prims_authoring_collections() {
             let prim = ctx.prim(id);
             for name in facts.collection_properties(id) {
@@ -74,7 +82,15 @@ impl Rule for UnresolvedCollectionTarget {
                         if std::mem::replace(&mut composed[at].1, true) {
                             continue;
                         }
-                        let Some(problem) = problem(ctx, facts, &target) else {
+                        let known = match problems.get(&target) {
+                            Some(known) => known.clone(),
+                            None => {
+                                let found = problem(ctx, facts, &target);
+                                problems.insert(target.clone(), found.clone());
+                                found
+                            }
+                        };
+                        let Some(problem) = known else {
                             continue;
                         };
                         out.push(
@@ -115,4 +131,45 @@ fn problem(ctx: &Context, facts: &CollectionFacts, target: &str) -> Option<Strin
     }
     (!facts.property_names(id).iter().any(|n| n == property))
         .then(|| format!("does not exist: <{prim_path}> has no property `{property}`"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compose::Stage;
+    use crate::lint::Config;
+    use crate::test_scene::Scene;
+
+    /// A target's problem is found once and told again for every collection naming it: a
+    /// missing prim, and a prim without the collection, each reported on both lights.
+    #[test]
+    fn a_target_named_by_several_collections_is_reported_for_each() {
+        let light = |name: &str| {
+            format!(
+                "def SphereLight \"{name}\" {{\n rel collection:lightLink:includes = [</Gone>, </A.collection:body>, </A>]\n rel collection:shadowLink:excludes = </Gone>\n}}\n"
+            )
+        };
+        let root = format!("#usda 1.0\ndef \"A\" {{\n}}\n{}{}", light("L"), light("M"));
+        let scene = Scene::new("shared-targets", &[("root.usda", &root)]);
+        let (layers, root) = scene.load();
+        let stage = Stage::compose(&layers, root);
+        let config = Config::default();
+        let ctx = Context::new(&stage, &config);
+        let mut found = Vec::new();
+        UnresolvedCollectionTarget.check(&ctx, &mut found);
+        let mut reported: Vec<String> = found
+            .iter()
+            .map(|d| format!("{} {}", d.prim.as_deref().unwrap_or(""), d.message))
+            .collect();
+        reported.sort_unstable();
+        let expected = [
+            "/L `collection:lightLink:includes` target </A.collection:body> is not a collection: </A> has no `CollectionAPI:body`",
+            "/L `collection:lightLink:includes` target </Gone> does not exist on the composed stage",
+            "/L `collection:shadowLink:excludes` target </Gone> does not exist on the composed stage",
+            "/M `collection:lightLink:includes` target </A.collection:body> is not a collection: </A> has no `CollectionAPI:body`",
+            "/M `collection:lightLink:includes` target </Gone> does not exist on the composed stage",
+            "/M `collection:shadowLink:excludes` target </Gone> does not exist on the composed stage",
+        ];
+        assert_eq!(reported, expected);
+    }
 }
