@@ -8,9 +8,16 @@ use crate::compose::{LayerId, LayerSet};
 pub(crate) struct Scene(pub PathBuf);
 
 impl Scene {
-    /// Writes `files` (paths relative to the scene, and their text) into a fresh directory.
+    /// Writes `files` (paths relative to the scene, and their text) into a fresh directory,
+    /// one per call: tests that share a name run in parallel, and one's drop removed the
+    /// directory another was reading.
     pub fn new(name: &str, files: &[(&str, &str)]) -> Scene {
-        let dir = std::env::temp_dir().join(format!("luxlint-scene-{name}-{}", std::process::id()));
+        static SCENES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let serial = SCENES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!(
+            "luxlint-scene-{name}-{}-{serial}",
+            std::process::id()
+        ));
         let _ = std::fs::remove_dir_all(&dir);
         for (rel, text) in files {
             let path = dir.join(rel);
