@@ -258,7 +258,6 @@ pub fn compute_emission(inputs: &EmissionInputs<'_>) -> Result<Emission, MeshErr
         blackbody: blackbody_log2,
         size_factor: size.log2_abs(),
     };
-    let exposure = Scaled::from_log2(inputs.exposure, 1.0);
     let mut rgb = [0.0; 3];
     let mut log2 = [0.0; 3];
     let mut channels = [Channel {
@@ -266,7 +265,12 @@ pub fn compute_emission(inputs: &EmissionInputs<'_>) -> Result<Emission, MeshErr
         negative: FactorSet::default(),
     }; 3];
     // The first product of every channel, formed once.
-    let intensity_exposure = Scaled::from_f64(inputs.intensity) * exposure;
+    let intensity_exposure = if inputs.exposure == 0.0 {
+        // 2^0 is one: the product is the intensity, bit for bit, with no exp2 and floor.
+        Scaled::from_f64(inputs.intensity)
+    } else {
+        Scaled::from_f64(inputs.intensity) * Scaled::from_log2(inputs.exposure, 1.0)
+    };
     for channel in 0..3 {
         if repeated[channel] {
             rgb[channel] = rgb[channel - 1];
@@ -274,10 +278,16 @@ pub fn compute_emission(inputs: &EmissionInputs<'_>) -> Result<Emission, MeshErr
             channels[channel] = channels[channel - 1];
             continue;
         }
-        let value = intensity_exposure
-            * Scaled::from_f64(inputs.color[channel])
-            * Scaled::from_f64(blackbody[channel])
-            / size;
+        // A product or quotient by exactly one is its operand, bit for bit (see
+        // `Scaled::is_one`): most lights have no colour temperature and no normalization,
+        // and those factors are skipped rather than multiplied in.
+        let mut value = intensity_exposure * Scaled::from_f64(inputs.color[channel]);
+        if inputs.enable_color_temperature {
+            value = value * Scaled::from_f64(blackbody[channel]);
+        }
+        if !size.is_one() {
+            value = value / size;
+        }
         rgb[channel] = value.to_f64();
         log2[channel] = value.log2_abs();
         let contributions = [

@@ -109,6 +109,14 @@ impl Scaled {
         self.exponent == f64::NEG_INFINITY
     }
 
+    /// True for exactly [`Scaled::ONE`]. A product or quotient by it is the other
+    /// operand bit for bit when that operand is a product or [`Scaled::from_f64`]'s (its
+    /// mantissa times 1 is itself, its exponent never -0 so adding 0 keeps it, and it is
+    /// normalized already): the emission skips such factors.
+    pub fn is_one(self) -> bool {
+        self.mantissa.to_bits() == 1.0f64.to_bits() && self.exponent.to_bits() == 0.0f64.to_bits()
+    }
+
     /// True when the value is negative (including -0).
     pub fn is_negative(self) -> bool {
         self.mantissa.is_sign_negative()
@@ -226,6 +234,48 @@ mod tests {
         for value in values {
             let computed = value.exponent + value.mantissa.abs().log2();
             assert_eq!(value.log2_abs().to_bits(), computed.to_bits(), "{value:?}");
+        }
+    }
+
+    fn same_bits(a: Scaled, b: Scaled) -> bool {
+        a.mantissa.to_bits() == b.mantissa.to_bits() && a.exponent.to_bits() == b.exponent.to_bits()
+    }
+
+    /// What the emission skips: a factor of one, and an exposure of ±0 (2^±0), leave
+    /// every value a product can hold as it was, bit for bit.
+    #[test]
+    fn factors_of_one_are_skipped_exactly() {
+        let plain = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.75,
+            3.5e38,
+            -3.0e38,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            5e-324,
+            -1e-310,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ]
+        .map(Scaled::from_f64);
+        let products = plain
+            .iter()
+            .flat_map(|&a| plain.iter().map(move |&b| a * b));
+        assert!(Scaled::from_f64(1.0).is_one() && Scaled::ONE.is_one());
+        assert!(!Scaled::from_log2(-0.0, 1.0).is_one() && !Scaled::from_f64(2.0).is_one());
+        for value in plain.into_iter().chain(products) {
+            assert!(same_bits(value * Scaled::ONE, value), "{value:?}");
+            assert!(same_bits(value / Scaled::ONE, value), "{value:?}");
+        }
+        for value in plain {
+            for zero in [0.0, -0.0] {
+                let exposed = value * Scaled::from_log2(zero, 1.0);
+                assert!(same_bits(exposed, value), "{value:?} at {zero}");
+            }
         }
     }
 
