@@ -614,7 +614,10 @@ impl LightInputs {
     }
 }
 
-/// The schema family of a light, which decides its size attributes.
+/// The schema family of a light, which decides its size attributes. A type derives from
+/// one light schema at most, so a light's type derives from DistantLight exactly when its
+/// family is `Distant`, and from DomeLight, DomeLight_1 or PortalLight only when it is
+/// `Dome`: per-light rules test the family (computed once per light) before type names.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Family {
     Rect,

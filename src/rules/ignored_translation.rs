@@ -7,7 +7,7 @@
 //! Judged at the default time and at every sample time of the light's own ops.
 
 use crate::facts::light_emission::{
-    Source, Time, format_number, found_at, sample_times, value_in_place, xform_op_order,
+    Family, Source, Time, format_number, found_at, sample_times, value_in_place, xform_op_order,
 };
 use crate::facts::xform::{XformOpKind, XformOpName, local_transform};
 use crate::lint::{
@@ -83,6 +83,10 @@ impl Rule for IgnoredTranslation {
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
         let prim = ctx.prim(id);
+        // The family (known already) rules out most lights without the type tests.
+        if !matches!(light.family(), Family::Distant | Family::Dome) {
+            return;
+        }
         let is = |base: &str| ctx.is_a(id, base);
         let kind = if is("DistantLight") {
             "DistantLight"

@@ -1,6 +1,7 @@
 //! shaping-ineffective: shaping controls on a dome light, which has no primary axis for a
 //! cone, focus or IES profile to shape.
 
+use crate::facts::light_emission::Family;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
 };
@@ -27,7 +28,9 @@ impl Rule for ShapingIneffective {
     fn check_light(&self, ctx: &Context, light: &Light, out: &mut Vec<Diagnostic>) {
         let id = light.id;
         let prim = ctx.prim(id);
-        let dome = ["DomeLight", "DomeLight_1"].iter().any(|t| ctx.is_a(id, t));
+        // The family (known already) rules out most lights without the type tests.
+        let dome = light.family() == Family::Dome
+            && ["DomeLight", "DomeLight_1"].iter().any(|t| ctx.is_a(id, t));
         if !dome {
             return;
         }

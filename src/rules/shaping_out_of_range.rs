@@ -2,6 +2,7 @@
 //! [0, 180], cone:softness outside [0, 1] (clamped), focus < 0 (ignored), DistantLight
 //! angle outside [0, 360) (clipped).
 
+use crate::facts::light_emission::Family;
 use crate::lint::{
     Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity, at_time,
 };
@@ -64,7 +65,8 @@ impl Rule for ShapingOutOfRange {
         let id = light.id;
         let prim = ctx.prim(id);
         // Chained, not collected: a vector per light was most of the rule's cost.
-        let distant = ctx.is_a(id, "DistantLight").then_some(DISTANT_ANGLE);
+        // Exactly the lights whose type derives from DistantLight (see `Family`).
+        let distant = (light.family() == Family::Distant).then_some(DISTANT_ANGLE);
         for &(name, low, high, high_included, consequence) in RANGES.iter().chain(&distant) {
             // The light's own reading (no lookup when it cannot author the name): a block
             // reads as no number, and the context's copy into samples cost as much again.
