@@ -78,8 +78,9 @@ struct Distortion {
     scales: Option<[f64; 3]>,
 }
 
-/// What the transform does to the shape, if it distorts it.
-fn distortion(shape: &ShapeInputs, m: DMat3) -> Option<Distortion> {
+/// What the transform does to the shape, if it distorts it; `area` is the world area
+/// when it is known already.
+fn distortion(shape: &ShapeInputs, m: DMat3, area: Option<f64>) -> Option<Distortion> {
     let (x, y, z) = (m.x_axis, m.y_axis, m.z_axis);
     let methods = Methods::default();
     let value = |input: &Input<f64>| input.value;
@@ -87,14 +88,14 @@ fn distortion(shape: &ShapeInputs, m: DMat3) -> Option<Distortion> {
     match shape {
         ShapeInputs::Rect { width, height } if !orthogonal(x, y) => Some(Distortion {
             what: "a sheared world transform makes the rect a parallelogram",
-            full: rect_area(value(width), value(height), m).to_f64(),
+            full: area.unwrap_or_else(|| rect_area(value(width), value(height), m).to_f64()),
             uniform: (value(width) * x.length() * value(height) * y.length()).abs(),
             uniform_scale: None,
             scales: None,
         }),
         ShapeInputs::Disk { radius } if !similar(x, y) => Some(Distortion {
             what: "a non-uniform world scale makes the disk an ellipse",
-            full: disk_area(value(radius), m).to_f64(),
+            full: area.unwrap_or_else(|| disk_area(value(radius), m).to_f64()),
             uniform: pi * (value(radius) * largest_scale(x, y)).powi(2),
             uniform_scale: Some(largest_scale(x, y)),
             scales: None,
@@ -103,7 +104,8 @@ fn distortion(shape: &ShapeInputs, m: DMat3) -> Option<Distortion> {
             let scales = singular_values(m);
             Some(Distortion {
                 what: "a non-uniform world scale makes the sphere an ellipsoid",
-                full: sphere_area(value(radius), m, methods.ellipsoid).to_f64(),
+                full: area
+                    .unwrap_or_else(|| sphere_area(value(radius), m, methods.ellipsoid).to_f64()),
                 uniform: 4.0 * pi * (value(radius) * scales[0]).powi(2),
                 uniform_scale: Some(scales[0]),
                 scales: Some(scales),
@@ -114,8 +116,10 @@ fn distortion(shape: &ShapeInputs, m: DMat3) -> Option<Distortion> {
         {
             Some(Distortion {
                 what: "a non-uniform world scale distorts the cylinder's cross-section",
-                full: cylinder_lateral_area(value(length), value(radius), m, methods.perimeter)
-                    .to_f64(),
+                full: area.unwrap_or_else(|| {
+                    cylinder_lateral_area(value(length), value(radius), m, methods.perimeter)
+                        .to_f64()
+                }),
                 uniform: (value(length)
                     * x.length()
                     * 2.0
@@ -211,7 +215,12 @@ impl Rule for NonUniformLightScale {
                 continue;
             }
             let linear = DMat3::from_mat4(inputs.world);
-            let Some(distortion) = distortion(&inputs.shape, linear) else {
+            // A normalized light's size factor is this area, by the same function of the
+            // same inputs and transform: it is not computed again.
+            let area = (evaluation.emission.as_ref().ok())
+                .filter(|_| inputs.normalize.value)
+                .map(|emission| emission.size_factor);
+            let Some(distortion) = distortion(&inputs.shape, linear, area) else {
                 continue;
             };
             let (full, uniform) = (distortion.full, distortion.uniform);
