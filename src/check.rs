@@ -15,8 +15,8 @@ use crate::compose::{LayerId, LayerSet, LoadError, Stage};
 use crate::lint::config::rule_meta;
 use crate::lint::suppress;
 use crate::lint::{
-    Category, Config, Context, Diagnostic, FindingPrim, Fix, FixAvailability, Needs, Rule,
-    RuleMeta, Severity,
+    Category, Config, Context, Diagnostic, FindingPrim, FindingProperty, Fix, FixAvailability,
+    Needs, Rule, RuleMeta, Severity,
 };
 use crate::source::{LineIndex, Span};
 
@@ -67,6 +67,48 @@ pub struct LocatedLabel {
     pub message: String,
 }
 
+/// A located finding's labels: none (most findings) takes no allocation, and the field is
+/// one word, for a located finding to fit where its finding was (see [`Located::fix`]).
+/// Read as a slice.
+#[derive(Clone, Default)]
+pub struct LocatedLabels(Option<Box<Box<[LocatedLabel]>>>);
+
+impl std::ops::Deref for LocatedLabels {
+    type Target = [LocatedLabel];
+
+    fn deref(&self) -> &[LocatedLabel] {
+        self.0.as_deref().map_or(&[], |labels| labels)
+    }
+}
+
+impl FromIterator<LocatedLabel> for LocatedLabels {
+    fn from_iter<I: IntoIterator<Item = LocatedLabel>>(labels: I) -> Self {
+        let labels: Box<[LocatedLabel]> = labels.into_iter().collect();
+        LocatedLabels((!labels.is_empty()).then(|| Box::new(labels)))
+    }
+}
+
+impl<'l> IntoIterator for &'l LocatedLabels {
+    type Item = &'l LocatedLabel;
+    type IntoIter = std::slice::Iter<'l, LocatedLabel>;
+
+    fn into_iter(self) -> Self::IntoIter {
+        self.iter()
+    }
+}
+
+impl std::fmt::Debug for LocatedLabels {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        (**self).fmt(f)
+    }
+}
+
+impl Serialize for LocatedLabels {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        (**self).serialize(serializer)
+    }
+}
+
 /// One replacement of a fix, at a file position.
 #[derive(Clone, Debug, Serialize)]
 pub struct LocatedEdit {
@@ -74,16 +116,19 @@ pub struct LocatedEdit {
     pub position: Position,
     pub replacement: String,
     /// The text the span held when it was checked: a fix is refused if the file changed.
+    /// None in a report only shown (see [`check_jobs_to_report`]), where no fix is planned.
     #[serde(skip)]
-    pub original: String,
+    pub original: Option<Box<str>>,
 }
 
 /// A fix with every edit at a file position.
 #[derive(Clone, Debug, Serialize)]
 pub struct LocatedFix {
     pub applicability: FixAvailability,
-    pub message: String,
-    pub edits: Vec<LocatedEdit>,
+    /// A box and a boxed slice rather than a String and a Vec: a located fix is then 40
+    /// bytes, not 56 (a 48-byte block where there was a 64-byte one, for 10^5 fixes).
+    pub message: Box<str>,
+    pub edits: Box<[LocatedEdit]>,
 }
 
 /// A diagnostic with every span turned into a file position.
@@ -97,10 +142,8 @@ pub struct Located {
     #[serde(flatten)]
     pub position: Position,
     pub prim: Option<FindingPrim>,
-    pub property: Option<Box<str>>,
-    /// A boxed slice (collected to its length): a word less than a `Vec`, for the
-    /// located finding to fit where the finding was.
-    pub labels: Box<[LocatedLabel]>,
+    pub property: Option<FindingProperty>,
+    pub labels: LocatedLabels,
     pub help: Option<Cow<'static, str>>,
     /// Boxed, so a located finding is no larger than the finding it is made from: the
     /// findings vector is then turned into the located one in place (10^5 findings:
@@ -421,7 +464,7 @@ pub fn check_files(files: &[PathBuf], options: &Options) -> Vec<FileReport> {
 
 /// Checks every job, in parallel on the available cores; reports come back in job order.
 pub fn check_jobs(jobs: &[Job]) -> Vec<FileReport> {
-    check_jobs_releasing(jobs, Release::Free)
+    check_jobs_releasing(jobs, Release::Free, ReplacedText::Kept)
 }
 
 /// [`check_jobs`] for a run that ends when the reports are written: a single file's
@@ -433,7 +476,28 @@ pub fn check_jobs_before_exit(jobs: &[Job]) -> Vec<FileReport> {
         // Files in parallel: a finished file's memory is what the next ones reuse.
         Release::Free
     };
-    check_jobs_releasing(jobs, release)
+    check_jobs_releasing(jobs, release, ReplacedText::Kept)
+}
+
+/// [`check_jobs_before_exit`] for a run that only shows its reports: no fix is planned
+/// from them, so a fix's edits keep no copy of the text they replace (a copy of the line
+/// each deleted, 83k of them on the 100 MB light-heavy layer, was 4 MB).
+pub fn check_jobs_to_report(jobs: &[Job]) -> Vec<FileReport> {
+    let release = if jobs.len() == 1 {
+        Release::AtExit
+    } else {
+        Release::Free
+    };
+    check_jobs_releasing(jobs, release, ReplacedText::Dropped)
+}
+
+/// Whether a report's located edits keep the text they replace.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum ReplacedText {
+    /// Kept, for a fix planned from the report to be refused if its file changed.
+    Kept,
+    /// Not kept: no fix is planned from the report.
+    Dropped,
 }
 
 /// What becomes of a checked file's layers and composed stage.
@@ -448,7 +512,7 @@ enum Release {
     AtExit,
 }
 
-fn check_jobs_releasing(jobs: &[Job], release: Release) -> Vec<FileReport> {
+fn check_jobs_releasing(jobs: &[Job], release: Release, replaced: ReplacedText) -> Vec<FileReport> {
     // The schema registry (its embedded JSON parsed, 2 ms) is made while the first files
     // are read, where a core waits; once per process. Not joined: a run that never needs
     // it (a syntax error) does not wait for it, and one that does waits in `get` as before.
@@ -462,7 +526,7 @@ fn check_jobs_releasing(jobs: &[Job], release: Release) -> Vec<FileReport> {
     let rule_threads = (cores / workers).max(1);
     // Each file is guarded on its own, so a worker itself never panics.
     let mut reports = crate::lint::map_in_parallel(jobs, workers, |job| {
-        check_guarded(job.path, job.options, rule_threads, release)
+        check_guarded(job.path, job.options, rule_threads, release, replaced)
     });
     dedup_shared(&mut reports);
     reports
@@ -519,9 +583,10 @@ fn check_guarded(
     options: &Options,
     rule_threads: usize,
     release: Release,
+    replaced: ReplacedText,
 ) -> FileReport {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        check_file_releasing(path, options, rule_threads, release)
+        check_file_releasing(path, options, rule_threads, release, replaced)
     }))
     .unwrap_or_else(|panic| {
         let why = panic
@@ -581,7 +646,7 @@ fn file_level(meta: &RuleMeta, message: String, file: &Path) -> Located {
         },
         prim: None,
         property: None,
-        labels: Box::default(),
+        labels: LocatedLabels::default(),
         help: None,
         fix: None,
         data: None,
@@ -595,7 +660,13 @@ pub fn check_file(path: &Path, options: &Options) -> FileReport {
 
 /// Checks one root layer with its rules spread over `rule_threads` threads.
 pub fn check_file_on(path: &Path, options: &Options, rule_threads: usize) -> FileReport {
-    check_file_releasing(path, options, rule_threads, Release::Free)
+    check_file_releasing(
+        path,
+        options,
+        rule_threads,
+        Release::Free,
+        ReplacedText::Kept,
+    )
 }
 
 fn check_file_releasing(
@@ -603,6 +674,7 @@ fn check_file_releasing(
     options: &Options,
     rule_threads: usize,
     release: Release,
+    replaced: ReplacedText,
 ) -> FileReport {
     let config = &options.config;
     let mut layers = LayerSet::default();
@@ -680,7 +752,7 @@ fn check_file_releasing(
         } else {
             scope.spawn(move || drop(stage));
         }
-        locate_all(&layers, root, &shown_paths, found, rule_threads)
+        locate_all(&layers, root, &shown_paths, found, rule_threads, replaced)
     });
     let root_path = layers.get(root).path.clone();
     let mut layer_paths = vec![root_path.clone()];
@@ -998,6 +1070,7 @@ fn locate_all(
     shown_paths: &[Arc<Path>],
     pieces: Vec<Vec<Diagnostic>>,
     threads: usize,
+    replaced: ReplacedText,
 ) -> Findings {
     let total: usize = pieces.iter().map(Vec::len).sum();
     let threads = if total <= LOCATED_TOGETHER {
@@ -1034,7 +1107,7 @@ fn locate_all(
                     .into_iter()
                     .map(|d| {
                         let file = files.rank(d.layer);
-                        let located = locate(layers, root, shown_paths, d);
+                        let located = locate(layers, root, shown_paths, d, replaced);
                         let p = &located.position;
                         keys.push(SortKey {
                             file,
@@ -1279,37 +1352,31 @@ fn place(layers: &LayerSet, shown_paths: &[Arc<Path>], layer: LayerId, span: Spa
     )
 }
 
-/// An edit's [`place`] and the text it replaces.
-fn edit_place(
-    layers: &LayerSet,
-    shown_paths: &[Arc<Path>],
-    layer: LayerId,
-    span: Span,
-) -> (Position, String) {
-    let text = &layers.get(layer).text;
-    let original = text.get(span.range()).unwrap_or_default().to_string();
-    (place(layers, shown_paths, layer, span), original)
-}
-
 /// The diagnostic with file positions; `shown_paths` holds each layer's path as reports
 /// show it, by layer id.
-fn locate(layers: &LayerSet, root: LayerId, shown_paths: &[Arc<Path>], d: Diagnostic) -> Located {
+fn locate(
+    layers: &LayerSet,
+    root: LayerId,
+    shown_paths: &[Arc<Path>],
+    d: Diagnostic,
+    replaced: ReplacedText,
+) -> Located {
     let position = main_position(layers, root, shown_paths, &d);
     let fix = d
         .fix
         .map(|f: Box<Fix>| LocatedFix {
             applicability: f.applicability,
-            message: f.message,
+            message: f.message.into(),
             edits: f
                 .edits
                 .into_iter()
-                .map(|e| {
-                    let (position, original) = edit_place(layers, shown_paths, e.layer, e.span);
-                    LocatedEdit {
-                        position,
-                        original,
-                        replacement: e.replacement,
-                    }
+                .map(|e| LocatedEdit {
+                    position: place(layers, shown_paths, e.layer, e.span),
+                    original: (replaced == ReplacedText::Kept).then(|| {
+                        let text = &layers.get(e.layer).text;
+                        text.get(e.span.range()).unwrap_or_default().into()
+                    }),
+                    replacement: e.replacement,
                 })
                 .collect(),
         })
@@ -1320,7 +1387,7 @@ fn locate(layers: &LayerSet, root: LayerId, shown_paths: &[Arc<Path>], d: Diagno
         message: d.message.into(),
         position,
         prim: d.prim,
-        property: d.property.map(String::into_boxed_str),
+        property: d.property,
         labels: d
             .labels
             .into_iter()
@@ -1360,7 +1427,14 @@ mod tests {
         let finding = Diagnostic::new(meta, "the same", root, Span::new(10, 14));
         let pieces = vec![vec![finding; LOCATED_TOGETHER]; 3];
         for threads in [1, 2, 3] {
-            let found = locate_all(&layers, root, &shown_paths, pieces.clone(), threads);
+            let found = locate_all(
+                &layers,
+                root,
+                &shown_paths,
+                pieces.clone(),
+                threads,
+                ReplacedText::Kept,
+            );
             assert_eq!(found.len(), 1, "{threads} threads");
             assert_eq!(found.count(Severity::Error), 1);
         }
@@ -1438,7 +1512,7 @@ mod tests {
         let mut expected: Vec<Located> = pieces
             .iter()
             .flatten()
-            .map(|d| locate(&layers, root, &shown_paths, d.clone()))
+            .map(|d| locate(&layers, root, &shown_paths, d.clone(), ReplacedText::Kept))
             .collect();
         expected.sort_by(|a, b| {
             let at = |d: &Located| {
@@ -1465,7 +1539,14 @@ mod tests {
         );
         let expected = format!("{expected:#?}");
         for threads in [1, 2, 3] {
-            let found = locate_all(&layers, root, &shown_paths, pieces.clone(), threads);
+            let found = locate_all(
+                &layers,
+                root,
+                &shown_paths,
+                pieces.clone(),
+                threads,
+                ReplacedText::Kept,
+            );
             assert!(format!("{found:#?}") == expected, "{threads} threads");
             let errors = found.iter().filter(|d| d.severity == Severity::Error);
             assert_eq!(found.count(Severity::Error), errors.count());

@@ -58,17 +58,18 @@ fn key(d: &Located) -> Key {
     (
         d.rule,
         d.prim.as_deref().map(Box::from),
-        d.property.clone(),
+        d.property.as_deref().map(Box::from),
         canonical(&d.position.file),
     )
 }
 
-/// One accepted edit: byte range, replacement, and the text the range must still hold.
+/// One accepted edit: byte range, replacement, and the text the range must still hold
+/// (None when the report kept no such text: then the file is left untouched).
 struct PlannedEdit {
     start: usize,
     end: usize,
     replacement: String,
-    expected: String,
+    expected: Option<Box<str>>,
 }
 
 /// The fixed text of every checked layer that some applicable fix edits; nothing is
@@ -140,7 +141,11 @@ pub fn plan(reports: &[FileReport], mode: FixMode) -> Vec<FileFix> {
                 if refused.is_some() {
                     break;
                 }
-                if fixed.get(edit.start..edit.end) != Some(edit.expected.as_str()) {
+                let Some(expected) = edit.expected.as_deref() else {
+                    refused = Some("its check kept no text to compare the fixes with".to_string());
+                    break;
+                };
+                if fixed.get(edit.start..edit.end) != Some(expected) {
                     refused = Some("it changed since it was checked".to_string());
                     break;
                 }
@@ -469,7 +474,7 @@ mod tests {
                         span,
                     },
                     replacement: replacement.to_string(),
-                    original: needle.to_string(),
+                    original: Some((*needle).into()),
                 }
             })
             .collect::<Vec<_>>();
@@ -478,14 +483,14 @@ mod tests {
             severity: Severity::Warning,
             message: "m".into(),
             position: edits[0].position.clone(),
-            prim: Some(format!("/{}", edits[0].original).into()),
+            prim: Some(format!("/{}", edits[0].original.as_deref().unwrap_or_default()).into()),
             property: None,
-            labels: Box::default(),
+            labels: Default::default(),
             help: None,
             fix: Some(Box::new(LocatedFix {
                 applicability: how,
                 message: "f".into(),
-                edits,
+                edits: edits.into(),
             })),
             data: None,
         }
@@ -591,6 +596,34 @@ mod tests {
         );
         assert!(plans[0].refused.as_deref().unwrap().contains("changed"));
         assert_eq!(plans[0].fixed, plans[0].original);
+    }
+
+    /// A report made only to be shown keeps no text its fixes replace: a plan from it
+    /// leaves the file as it is.
+    #[test]
+    fn a_fix_without_the_text_it_replaces_is_refused() {
+        let dir = temp_dir("not-kept");
+        let file = dir.join("a.usda");
+        let text = "#usda 1.0\ndef \"Alpha\" {}\n";
+        std::fs::write(&file, text).unwrap();
+        let mut d = fixable(&file, text, &[("Alpha", "B")], FixAvailability::Safe);
+        if let Some(fix) = &mut d.fix {
+            fix.edits[0].original = None;
+        }
+        let plans = plan(
+            &[report(&file, vec![d])],
+            FixMode {
+                unsafe_fixes: false,
+            },
+        );
+        assert!(
+            plans[0]
+                .refused
+                .as_deref()
+                .unwrap()
+                .contains("kept no text")
+        );
+        assert_eq!(plans[0].fixed, text);
     }
 
     #[test]

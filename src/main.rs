@@ -287,8 +287,10 @@ fn check_command(args: &[String]) -> ExitCode {
     // With --fix the files are checked again after each round of fixes.
     let mut reports = if args.fix {
         check::check_jobs(&jobs)
-    } else {
+    } else if args.diff {
         check::check_jobs_before_exit(&jobs)
+    } else {
+        check::check_jobs_to_report(&jobs)
     };
     let mode = FixMode {
         unsafe_fixes: args.unsafe_fixes,

@@ -1073,12 +1073,12 @@ mod tests {
                 let fix = (i % 4 != 0).then(|| {
                     Box::new(LocatedFix {
                         applicability: [FixAvailability::Safe, FixAvailability::Unsafe][i % 2],
-                        message: text(2),
+                        message: text(2).into(),
                         edits: (0..i % 3)
                             .map(|k| LocatedEdit {
                                 position: position(k),
                                 replacement: text(k + 3),
-                                original: String::new(),
+                                original: None,
                             })
                             .collect(),
                     })

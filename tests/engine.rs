@@ -307,13 +307,14 @@ fn a_panicking_rule_takes_down_only_its_file() {
     );
 }
 
-/// A run's last check leaves a single file's memory to the exit: its report is the one
-/// the freeing check gives, for every corpus layer.
+/// A run's last check leaves a single file's memory to the exit, and one that only shows
+/// its reports keeps no text its fixes replace: each report is the one the freeing check
+/// gives, for every corpus layer, and only the shown one's edits lack that text.
 #[test]
 fn a_check_before_exit_reports_what_a_freeing_check_reports() {
     let layers = corpus_layers::corpus_layers();
     let options = Options::default();
-    let mut with_findings = 0;
+    let (mut with_findings, mut edits) = (0, 0);
     for layer in &layers {
         let job = [Job {
             path: layer,
@@ -321,12 +322,25 @@ fn a_check_before_exit_reports_what_a_freeing_check_reports() {
         }];
         let freed = luxlint::check::check_jobs(&job);
         let kept = luxlint::check::check_jobs_before_exit(&job);
+        let shown = luxlint::check::check_jobs_to_report(&job);
         let json = |reports: &[luxlint::check::FileReport]| {
             serde_json::to_string(&reports[0].diagnostics).expect("diagnostics serialize")
         };
         assert_eq!(json(&freed), json(&kept), "{}", layer.display());
+        assert_eq!(json(&freed), json(&shown), "{}", layer.display());
+        let originals = |reports: &[luxlint::check::FileReport]| -> Vec<Option<Box<str>>> {
+            let fixes = reports[0].diagnostics.iter().flat_map(|d| &d.fix);
+            fixes
+                .flat_map(|f| &f.edits)
+                .map(|e| e.original.clone())
+                .collect()
+        };
+        assert!(originals(&kept).iter().all(Option::is_some));
+        assert!(originals(&shown).iter().all(Option::is_none));
+        edits += originals(&freed).len();
         with_findings += usize::from(!kept[0].diagnostics.is_empty());
     }
+    assert!(edits > 0, "some corpus layer has a fix");
     assert!(
         with_findings > 20,
         "the comparison covers layers with findings"
@@ -406,7 +420,7 @@ fn many_findings_are_located_on_several_threads_as_on_one() {
             .diagnostics
             .iter()
             .flat_map(|d| d.fix.iter().flat_map(|f| &f.edits))
-            .map(|e| e.original.clone())
+            .map(|e| e.original.as_deref().unwrap_or("(not kept)").to_string())
             .collect()
     };
     assert!(

@@ -88,7 +88,7 @@ fn our_pairs(file: &Path) -> Pairs {
     let report = check_file(file, &options);
     let mut pairs = Pairs::new();
     for d in report.diagnostics.iter().filter(|d| d.rule == RULE) {
-        let property = d.property.clone().unwrap_or_default();
+        let property = d.property.as_deref().unwrap_or_default();
         for prim in finding_prims::prims_of(d) {
             pairs.insert((prim, property.to_string()));
         }

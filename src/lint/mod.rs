@@ -15,7 +15,7 @@ use crate::compose::{LayerId, Opinion, Prim, Stage};
 use crate::facts::collection::CollectionFacts;
 use crate::schema::{PrimDefinition, SchemaRegistry};
 use crate::source::Span;
-use crate::usda::names::NameHasher;
+use crate::usda::names::{Name, NameHasher};
 
 pub mod config;
 mod engine;
@@ -186,7 +186,7 @@ pub struct Diagnostic {
     pub layer: Option<LayerId>,
     pub span: Span,
     pub prim: Option<FindingPrim>,
-    pub property: Option<String>,
+    pub property: Option<FindingProperty>,
     pub labels: Vec<Label>,
     /// Most rules' help is a fixed text: borrowed, not copied into each of 10^5 findings.
     pub help: Option<Cow<'static, str>>,
@@ -258,6 +258,72 @@ impl std::fmt::Debug for FindingPrim {
 }
 
 impl Serialize for FindingPrim {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self)
+    }
+}
+
+/// The property a finding is about: most often the name as its layer interned it, shared
+/// (a count, where a copy of its text was a heap block per finding, 10^5 of them), or a
+/// rule's constant name (`FindingProperty::Constant(&NAME)`), else a text. Read as its
+/// text. The text is boxed twice, so that each is one pointer and a finding's property
+/// two words (a `String` was three).
+#[derive(Clone)]
+pub enum FindingProperty {
+    Name(Name),
+    Constant(&'static &'static str),
+    Text(Box<Box<str>>),
+}
+
+impl std::ops::Deref for FindingProperty {
+    type Target = str;
+
+    fn deref(&self) -> &str {
+        match self {
+            FindingProperty::Name(name) => name,
+            FindingProperty::Constant(name) => name,
+            FindingProperty::Text(text) => text,
+        }
+    }
+}
+
+impl From<&Name> for FindingProperty {
+    fn from(name: &Name) -> Self {
+        FindingProperty::Name(name.clone())
+    }
+}
+
+impl From<&str> for FindingProperty {
+    fn from(text: &str) -> Self {
+        FindingProperty::Text(Box::new(text.into()))
+    }
+}
+
+impl From<&String> for FindingProperty {
+    fn from(text: &String) -> Self {
+        FindingProperty::from(text.as_str())
+    }
+}
+
+impl From<String> for FindingProperty {
+    fn from(text: String) -> Self {
+        FindingProperty::Text(Box::new(text.into_boxed_str()))
+    }
+}
+
+impl std::fmt::Display for FindingProperty {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self)
+    }
+}
+
+impl std::fmt::Debug for FindingProperty {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:?}", &**self)
+    }
+}
+
+impl Serialize for FindingProperty {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
         serializer.serialize_str(self)
     }
@@ -411,8 +477,9 @@ impl Diagnostic {
         self
     }
 
-    pub fn property(mut self, name: &str) -> Self {
-        self.property = Some(name.to_string());
+    /// The property: its layer's interned name (shared) or a text.
+    pub fn property(mut self, name: impl Into<FindingProperty>) -> Self {
+        self.property = Some(name.into());
         self
     }
 
@@ -733,6 +800,39 @@ mod tests {
             serde_json::to_string(&shared).unwrap(),
             format!("\"{spelled}\"")
         );
+    }
+
+    /// A finding's property given as an interned name or a constant is that text, not a
+    /// copy; given as a text it reads, prints and serializes as the name spelled the same
+    /// does. Each is two words, and a finding no larger than it was with a `String`.
+    #[test]
+    fn a_finding_s_property_is_a_shared_name_or_its_text() {
+        const SPELLED: &str = "inputs:shaping:cone:angle";
+        let name = Name::new(SPELLED);
+        let shared = FindingProperty::from(&name);
+        assert!(std::ptr::eq(shared.as_ptr(), name.as_ptr()));
+        let constant = FindingProperty::Constant(&SPELLED);
+        assert!(std::ptr::eq(constant.as_ptr(), SPELLED.as_ptr()));
+        let texts = [
+            FindingProperty::from(SPELLED),
+            FindingProperty::from(&SPELLED.to_string()),
+            FindingProperty::from(SPELLED.to_string()),
+            constant,
+        ];
+        for text in texts {
+            assert_eq!(&*text, SPELLED);
+            assert_eq!(format!("{text} {text:?}"), format!("{shared} {shared:?}"));
+            assert_eq!(
+                serde_json::to_string(&text).unwrap(),
+                serde_json::to_string(&shared).unwrap()
+            );
+        }
+        assert_eq!(format!("{shared:?}"), format!("{SPELLED:?}"));
+        assert_eq!(
+            std::mem::size_of::<Option<FindingProperty>>(),
+            2 * std::mem::size_of::<usize>()
+        );
+        assert!(std::mem::size_of::<Diagnostic>() <= 168);
     }
 
     /// The written text is the text of the same map through serde_json, for the numbers

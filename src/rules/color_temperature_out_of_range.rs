@@ -7,8 +7,8 @@
 use crate::facts::emission::blackbody::{BlackbodyMethod, KELVIN_RANGE, blackbody_rgb};
 use crate::facts::light_emission::{Time, format_number, input_at};
 use crate::lint::{
-    Category, Context, DataWriter, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta,
-    Severity,
+    Category, Context, DataWriter, Diagnostic, FindingProperty, FixAvailability, Light, Needs,
+    Rule, RuleMeta, Severity,
 };
 use crate::value::Value;
 
@@ -95,7 +95,7 @@ impl Rule for ColorTemperatureOutOfRange {
             out.push(
                 Diagnostic::new(META, message, source.layer, source.span)
                     .prim(&prim.path)
-                    .property(NAME)
+                    .property(FindingProperty::Constant(&NAME))
                     .help(help)
                     .written_data(data),
             );

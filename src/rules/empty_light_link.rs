@@ -68,7 +68,7 @@ impl Rule for EmptyLightLink {
                         span,
                     )
                     .prim(&prim.path)
-                    .property(&collection_property(name, ""))
+                    .property(collection_property(name, ""))
                     .help(why),
                 );
             }

@@ -71,7 +71,7 @@ impl Rule for ExpressionIgnored {
                                 slot.span,
                             )
                             .prim(&prim.path)
-                            .property(&property("membershipExpression"))
+                            .property(property("membershipExpression"))
                             .help(format!(
                                 "author `uniform token {} = \"expression\"` (or remove the includes and set includeRoot to 0)",
                                 property("mode")
@@ -92,7 +92,7 @@ impl Rule for ExpressionIgnored {
                                 rule_slot.span,
                             )
                             .prim(&prim.path)
-                            .property(&property("expansionRule"))
+                            .property(property("expansionRule"))
                             .label(layer, slot.span, "this expression")
                             .help("use `expandPrims` (what usd-core 26.11 does anyway) or `expandPrimsAndProperties`"),
                         );
@@ -118,7 +118,7 @@ impl Rule for ExpressionIgnored {
                                 spec.name_span(),
                             )
                             .prim(&prim.path)
-                            .property(&property(base))
+                            .property(property(base))
                             .help("express the membership in the membershipExpression, or set mode to `relationship`"),
                         );
                     }

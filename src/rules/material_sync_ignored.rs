@@ -4,7 +4,8 @@
 
 use super::common::{MATERIAL_SYNC_MODE, is_intrinsic_light, material_sync_modes};
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FindingProperty, FixAvailability, Light, Needs, Rule, RuleMeta,
+    Severity,
 };
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -55,7 +56,7 @@ impl Rule for MaterialSyncIgnored {
                     span,
                 )
                 .prim(&prim.path)
-                .property(MATERIAL_SYNC_MODE)
+                .property(FindingProperty::Constant(&MATERIAL_SYNC_MODE))
                 .help("remove it: only geometry lights (MeshLightAPI, VolumeLightAPI) read it"),
             );
         }

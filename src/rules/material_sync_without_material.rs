@@ -7,7 +7,8 @@ use super::common::{
     material_sync_modes,
 };
 use crate::lint::{
-    Category, Context, Diagnostic, FixAvailability, Light, Needs, Rule, RuleMeta, Severity,
+    Category, Context, Diagnostic, FindingProperty, FixAvailability, Light, Needs, Rule, RuleMeta,
+    Severity,
 };
 
 pub const META: &RuleMeta = &RuleMeta {
@@ -76,7 +77,7 @@ impl Rule for MaterialSyncWithoutMaterial {
                     span,
                 )
                 .prim(&prim.path)
-                .property(MATERIAL_SYNC_MODE)
+                .property(FindingProperty::Constant(&MATERIAL_SYNC_MODE))
                 .help("bind the emissive material (`rel material:binding`), or author materialSyncMode = \"noMaterialResponse\""),
             );
         }

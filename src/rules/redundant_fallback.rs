@@ -193,7 +193,7 @@ impl Redundant<'_, '_> {
             self.span,
         )
         .prim(&self.prim.path)
-        .property(name)
+        .property(self.spec.interned_name())
         .help("remove the opinion: the schema already answers this value");
         let Some(span) = delete_statement(text, self.spec) else {
             return diagnostic;

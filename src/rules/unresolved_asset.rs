@@ -103,7 +103,7 @@ fn check_input_assets(ctx: &Context, out: &mut Vec<Diagnostic>) {
                 continue;
             }
             // The strongest default, read where it lies (`Stage::default_value` copies it).
-            let Some((opinion, _, slot, type_name)) = default_opinion(&specs) else {
+            let Some((opinion, spec, slot, type_name)) = default_opinion(&specs) else {
                 continue;
             };
             let layer = prim.opinions[opinion].layer;
@@ -123,7 +123,7 @@ fn check_input_assets(ctx: &Context, out: &mut Vec<Diagnostic>) {
                     slot.span,
                 )
                 .prim(&prim.path)
-                .property(name)
+                .property(spec.interned_name())
                 .help("check the path relative to the layer that authors it");
                 d.severity = Severity::Warning;
                 out.push(d);
