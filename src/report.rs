@@ -76,7 +76,7 @@ pub fn write(
         }
         // One finding a line, compact: a line to grep or count, and a report of 10^5
         // findings a quarter smaller than pretty text (150 MB were 40 MB of indentation).
-        Format::Json => write_pretty_spliced(
+        Format::Json => write_spliced(
             out,
             &json_report(reports),
             "diagnostics",
@@ -91,7 +91,7 @@ pub fn write(
         }),
         Format::Sarif => {
             let metas = rule_metas();
-            write_pretty_spliced(
+            write_spliced(
                 out,
                 &sarif(reports, &metas),
                 "results",
@@ -268,7 +268,7 @@ fn write_rendered_on<T: Sync>(
 /// array field `field`, which `document` holds empty, each as `element` writes it from the
 /// start of its own line, rendered in parallel. An element written as pretty text (every
 /// line indented) gives the same text serde_json writes for a document holding them.
-fn write_pretty_spliced<T: Sync>(
+fn write_spliced<T: Sync>(
     out: &mut impl std::io::Write,
     document: &impl Serialize,
     field: &str,
@@ -1008,7 +1008,7 @@ mod tests {
             after: [1, 2],
         };
         let mut out = Vec::new();
-        write_pretty_spliced(&mut out, &document, "items", items, |item, text| {
+        write_spliced(&mut out, &document, "items", items, |item, text| {
             serde_json::to_writer_pretty(text, item)
         })
         .unwrap();

@@ -1734,7 +1734,6 @@ mod tests {
     /// leaves nothing.
     #[test]
     fn one_statement_targets_are_applied_over_nothing() {
-        // A scene of its own: tests run in parallel, and `scene_stage`'s directory is shared.
         let scene = crate::test_scene::Scene::new(
             "one-statement-targets",
             &[(

@@ -216,7 +216,8 @@ impl Rule for NonUniformLightScale {
             }
             let linear = DMat3::from_mat4(inputs.world);
             // A normalized light's size factor is this area, by the same function of the
-            // same inputs and transform: it is not computed again.
+            // same inputs and transform (`LightInputs::emission_inputs` takes the default
+            // methods, as `distortion` does): it is not computed again.
             let area = (evaluation.emission.as_ref().ok())
                 .filter(|_| inputs.normalize.value)
                 .map(|emission| emission.size_factor);

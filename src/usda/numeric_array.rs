@@ -172,7 +172,7 @@ impl Item for RealTuple {
 fn list_of_integers(bytes: &[u8], mut pos: usize, range: IntegerRange) -> Option<usize> {
     // The word must hold the digits and `, `.
     let most_digits = range.digits_fit.min(WORD - 2);
-    // The last offset a word is read from, tested once: not once an item.
+    // The last offset a word is read from, found once (each item compares against it).
     let last_word = bytes.len().checked_sub(WORD);
     loop {
         // At an item or past a separator: the word loop takes `digits, ` items, and what
@@ -699,6 +699,8 @@ mod tests {
     /// follows its last separator must be read as what follows any separator.
     #[test]
     fn integer_runs_end_as_a_separator_does() {
+        // Longer than a word, so that the word loop is not stopped by the text's end.
+        const AFTER: &str = "\n    float x = 1\n";
         for text in [
             "[1, 2, ]",
             "[1, 2, \n]",
@@ -709,6 +711,8 @@ mod tests {
             "[5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17]",
         ] {
             accepted("int[]", text);
+            // With text after the list, the word loop reaches its last separator too.
+            accepted("int[]", &format!("{text}{AFTER}"));
         }
         for text in [
             "[1, 2, , 3]",
@@ -719,6 +723,7 @@ mod tests {
             "[1, 2, 2147483648]",
         ] {
             handed_off("int[]", text);
+            handed_off("int[]", &format!("{text}{AFTER}"));
         }
         accepted("uchar[]", "[1, 25, 255, 0]");
         handed_off("uchar[]", "[1, 2, 256]");

@@ -174,7 +174,7 @@ pub(crate) fn enclosing_prim(text: &str, start: usize) -> Option<(String, usize)
 /// be a million short ones or a few of megabytes: they are found by one reverse memchr
 /// iteration (vectorised, and set up once: a search of its own per line, eight bytes at a
 /// time, was 1.7% of a light-heavy check's instructions and a tenth of a geometry
-/// layer's), and only the first `indent` bytes of each are looked at.
+/// layer's); a line's indentation is then read from its start.
 fn less_indented_line(text: &str, line: usize, indent: usize) -> Option<(usize, usize, usize)> {
     let bytes = text.as_bytes();
     let mut end = line.checked_sub(1)?;
