@@ -75,7 +75,7 @@ pub fn write(
             out.write_all(summary_line(&summary(reports)).as_bytes())
         }
         // One finding a line, compact: a line to grep or count, and a report of 10^5
-        // findings a quarter smaller than pretty text (150 MB were 40 MB of indentation).
+        // findings a quarter smaller than pretty text (145 MB were 39 MB of indentation).
         Format::Json => write_spliced(
             out,
             &json_report(reports),
