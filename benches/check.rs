@@ -19,6 +19,12 @@
 //! pause and that run). That run is what a hook or CI job sees: on this VM a run's first
 //! pages after a pause cost more.
 //! `$LUXLINT_BENCH_SMALL_FILES` the directory's size (default 5000).
+//!
+//! `$LUXLINT_BENCH_ROUNDS=N` (default 0) adds N rounds in turns per layer, after the
+//! tables: one uncached usd-core `validate_lux` run, the pause, one luxlint run, two more
+//! back to back; reported by medians. On a shared VM either tool's speed moves by half
+//! within minutes, and the tables above measure them minutes apart: the rounds compare
+//! them in the same minutes.
 
 // Each bench uses only part of the shared helpers.
 #[allow(dead_code)]
@@ -490,7 +496,104 @@ fn bench() -> Result<(), String> {
     );
     if unavailable.is_some() {
         println!("\nluxlint columns are n/a: the binary has no working `check` subcommand yet");
+        return Ok(());
     }
+    let rounds = common::env_count("LUXLINT_BENCH_ROUNDS", 0);
+    if rounds > 0 {
+        let files: Vec<&Case> = cases.iter().filter(|case| case.files == 1).collect();
+        rounds_in_turns(&files, rounds, pause, &scratch)?;
+    }
+    Ok(())
+}
+
+/// One uncached usd-core `validate_lux` run of `path`: its whole-process wall seconds.
+fn usdcore_once(path: &Path) -> Result<f64, String> {
+    let output = Command::new("python3")
+        .arg(common::repo_root().join("tools/bench_usdcore.py"))
+        .args(["--modes", "validate_lux", "--repeat", "1"])
+        .arg(path)
+        .output()
+        .map_err(|error| format!("cannot run tools/bench_usdcore.py: {error}"))?;
+    let text = String::from_utf8_lossy(&output.stdout);
+    text.lines()
+        .find_map(|line| serde_json::from_str::<Json>(line).ok()?["wall_seconds"].as_f64())
+        .ok_or_else(|| {
+            format!(
+                "tools/bench_usdcore.py printed no wall time for {}",
+                path.display()
+            )
+        })
+}
+
+/// `rounds` rounds per case of usd-core once, the pause, and three luxlint runs (the first
+/// after the pause), printed as ranges and medians with the ratio of the medians.
+fn rounds_in_turns(
+    cases: &[&Case],
+    rounds: usize,
+    pause: Duration,
+    scratch: &Path,
+) -> Result<(), String> {
+    let range = |values: &[f64]| {
+        format!(
+            "{:.2}-{:.2}",
+            common::best(values),
+            values.iter().copied().fold(f64::NAN, f64::max)
+        )
+    };
+    let mut rows = Vec::new();
+    for case in cases {
+        let (mut usd, mut luxlint, mut paused) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..rounds {
+            usd.push(usdcore_once(&case.path)?);
+            std::thread::sleep(pause);
+            for run in 0..3 {
+                let measured = common::run_measured(&mut luxlint_check(&case.path), scratch)?;
+                if !matches!(measured.exit_code, Some(0 | 1)) {
+                    return Err(format!(
+                        "luxlint check {} exited with {:?}",
+                        case.path.display(),
+                        measured.exit_code
+                    ));
+                }
+                luxlint.push(measured.wall);
+                if run == 0 {
+                    paused.push(measured.wall);
+                }
+            }
+        }
+        let (usd_median, luxlint_median) = (common::median(&usd), common::median(&luxlint));
+        let paused_median = common::median(&paused);
+        rows.push(vec![
+            case.label.clone(),
+            rounds.to_string(),
+            range(&usd),
+            format!("{usd_median:.2}"),
+            range(&luxlint),
+            format!("{luxlint_median:.2}"),
+            format!("{paused_median:.2}"),
+            format!("{:.1}x", usd_median / luxlint_median),
+            format!("{:.1}x", usd_median / paused_median),
+        ]);
+    }
+    println!(
+        "\nrounds in turns: usd-core validate_lux once (uncached), {:.1} s idle, luxlint three \
+         times (the first after the pause); wall seconds\n",
+        pause.as_secs_f64()
+    );
+    common::print_table(
+        &[
+            "case",
+            "rounds",
+            "usd-core",
+            "median",
+            "luxlint",
+            "median",
+            "after pause (median)",
+            "ratio of medians",
+            "after pause",
+        ],
+        &rows,
+    );
     Ok(())
 }
 
