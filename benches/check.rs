@@ -248,6 +248,7 @@ fn usdcore_directory(
                 case.label
             );
             let mut best: Option<Json> = None;
+            let mut walls = Vec::new();
             for _ in 0..runs {
                 let measured = common::run_measured(
                     Command::new("python3")
@@ -270,13 +271,15 @@ fn usdcore_directory(
                 line["wall_seconds"] = json!(measured.wall);
                 line["cpu_seconds"] = json!(measured.cpu);
                 line["peak_rss_mb"] = json!(measured.peak_rss_mib);
+                walls.push(measured.wall);
                 let faster =
                     |b: &Json| measured.wall < b["wall_seconds"].as_f64().unwrap_or(f64::INFINITY);
                 if best.as_ref().is_none_or(faster) {
                     best = Some(line);
                 }
             }
-            if let Some(line) = best {
+            if let Some(mut line) = best {
+                line["runs"] = json!(walls);
                 let mut text = fs::read_to_string(&cache).unwrap_or_default();
                 text.push_str(&format!("{line}\n"));
                 fs::write(&cache, text).map_err(|error| format!("{}: {error}", cache.display()))?;
@@ -397,9 +400,16 @@ fn bench() -> Result<(), String> {
             pause.as_secs_f64()
         )
     };
+    // usd-core's numbers may come from the cache, measured with another run count.
+    let usd_measured = per_file
+        .values()
+        .chain(directory.values())
+        .filter_map(|line| Some(line.get("runs")?.as_array()?.len()))
+        .max()
+        .unwrap_or(usd_runs);
     println!(
         "luxlint: best wall of {runs} whole-process runs back to back{paused}; usd-core: best \
-         of {usd_runs}; CPU/wall > 1 means more than one core was busy\n"
+         of {usd_measured}; CPU/wall > 1 means more than one core was busy\n"
     );
     let mut time_rows = Vec::new();
     let mut ratio_rows = Vec::new();
