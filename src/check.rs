@@ -470,25 +470,24 @@ pub fn check_jobs(jobs: &[Job]) -> Vec<FileReport> {
 /// [`check_jobs`] for a run that ends when the reports are written: a single file's
 /// layers and stage are left to the exit (see [`Release::AtExit`]).
 pub fn check_jobs_before_exit(jobs: &[Job]) -> Vec<FileReport> {
-    let release = if jobs.len() == 1 {
+    check_jobs_releasing(jobs, release_before_exit(jobs), ReplacedText::Kept)
+}
+
+/// A single file's memory is left to the exit; files in parallel free theirs, which is
+/// what the next ones reuse.
+fn release_before_exit(jobs: &[Job]) -> Release {
+    if jobs.len() == 1 {
         Release::AtExit
     } else {
-        // Files in parallel: a finished file's memory is what the next ones reuse.
         Release::Free
-    };
-    check_jobs_releasing(jobs, release, ReplacedText::Kept)
+    }
 }
 
 /// [`check_jobs_before_exit`] for a run that only shows its reports: no fix is planned
 /// from them, so a fix's edits keep no copy of the text they replace (a copy of the line
 /// each deleted, 83k of them on the 100 MB light-heavy layer, was 4 MB).
 pub fn check_jobs_to_report(jobs: &[Job]) -> Vec<FileReport> {
-    let release = if jobs.len() == 1 {
-        Release::AtExit
-    } else {
-        Release::Free
-    };
-    check_jobs_releasing(jobs, release, ReplacedText::Dropped)
+    check_jobs_releasing(jobs, release_before_exit(jobs), ReplacedText::Dropped)
 }
 
 /// Whether a report's located edits keep the text they replace.
