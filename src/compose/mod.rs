@@ -30,7 +30,7 @@ use path::PrimPath;
 use crate::facts::xform::OpStack;
 use crate::usda::model::{
     AuthoredValue, FieldValue, LayerOffset, ListEdit, ListOp, ListOpKind, PrimSpec, PropertyKind,
-    PropertySpec, SlotRef, Spanned, Specifier,
+    PropertySpec, SlotRef, Spanned, Specifier, dedup,
 };
 use crate::usda::names::NameHasher;
 use crate::value::{Shared, Value};
@@ -1347,17 +1347,15 @@ impl<'a> Stage<'a> {
         result
     }
 
-    /// [`Self::targets`] of a relationship one opinion authors with one statement adding a
-    /// few targets (nearly every collection's `includes` and `excludes`): over nothing
-    /// weaker, that statement makes its mapped targets, each kept once, and building a
-    /// list op of them to apply costs more than the answer. None for any other case.
+    /// [`Self::targets`] of a relationship one opinion authors with one statement other
+    /// than a delete or reorder (nearly every collection's `includes` and `excludes`):
+    /// over nothing weaker, the list op's own [`dedup`] of its mapped targets, without a
+    /// mapped list op built to apply. None for any other case.
     fn targets_of_one_statement(
         &self,
         prim: &Prim<'a>,
         property: &ResolvedProperty<'a>,
     ) -> Option<Vec<String>> {
-        /// Beyond this many targets a scan per target for the ones before it is not cheap.
-        const FEW: usize = 16;
         let [(opinion, spec)] = *property.specs else {
             return None;
         };
@@ -1367,23 +1365,15 @@ impl<'a> Stage<'a> {
         let [edit] = op.edits.as_slice() else {
             return None;
         };
-        if matches!(edit.kind, ListOpKind::Delete | ListOpKind::Reorder) || edit.items.len() > FEW {
+        if matches!(edit.kind, ListOpKind::Delete | ListOpKind::Reorder) {
             return None;
         }
         let site = &prim.opinions[opinion];
         let map = &prim.maps[site.map as usize];
         let text = &self.layers.get(site.layer).text;
-        let mut targets: Vec<String> = Vec::with_capacity(edit.items.len());
-        for target in edit
-            .items
-            .iter()
-            .filter_map(|item| map.map(item.path(text)))
-        {
-            if !targets.contains(&target) {
-                targets.push(target);
-            }
-        }
-        Some(targets)
+        Some(dedup(
+            (edit.items.iter()).filter_map(|item| map.map(item.path(text))),
+        ))
     }
 }
 

@@ -229,8 +229,9 @@ impl<'a, T: ListItem> Members<'a, T> {
     }
 }
 
-/// `items` without repeats, first occurrences kept in order.
-fn dedup<T: ListItem>(items: impl Iterator<Item = T>) -> Vec<T> {
+/// `items` without repeats, first occurrences kept in order: what one edit other than a
+/// delete or reorder makes of nothing.
+pub(crate) fn dedup<T: ListItem>(items: impl Iterator<Item = T>) -> Vec<T> {
     let items: Vec<T> = items.collect();
     if items.len() <= Members::<T>::SCANNED {
         let mut out: Vec<T> = Vec::with_capacity(items.len());
