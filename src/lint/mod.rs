@@ -223,24 +223,6 @@ impl From<&PrimPath> for FindingPrim {
     }
 }
 
-impl From<&str> for FindingPrim {
-    fn from(text: &str) -> Self {
-        FindingPrim::Text(Box::new(text.into()))
-    }
-}
-
-impl From<&String> for FindingPrim {
-    fn from(text: &String) -> Self {
-        FindingPrim::Text(Box::new(text.as_str().into()))
-    }
-}
-
-impl From<String> for FindingPrim {
-    fn from(text: String) -> Self {
-        FindingPrim::Text(Box::new(text.into_boxed_str()))
-    }
-}
-
 impl std::fmt::Display for FindingPrim {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
@@ -251,17 +233,43 @@ impl std::fmt::Display for FindingPrim {
     }
 }
 
-impl std::fmt::Debug for FindingPrim {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{:?}", &**self)
-    }
+/// The parts a finding's shared-or-text field has in common: made from a text (boxed
+/// twice), printed for debugging and serialized as that text.
+macro_rules! finding_text {
+    ($field:ident) => {
+        impl From<&str> for $field {
+            fn from(text: &str) -> Self {
+                $field::Text(Box::new(text.into()))
+            }
+        }
+
+        impl From<&String> for $field {
+            fn from(text: &String) -> Self {
+                $field::from(text.as_str())
+            }
+        }
+
+        impl From<String> for $field {
+            fn from(text: String) -> Self {
+                $field::Text(Box::new(text.into_boxed_str()))
+            }
+        }
+
+        impl std::fmt::Debug for $field {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                write!(f, "{:?}", &**self)
+            }
+        }
+
+        impl Serialize for $field {
+            fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+                serializer.serialize_str(self)
+            }
+        }
+    };
 }
 
-impl Serialize for FindingPrim {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        serializer.serialize_str(self)
-    }
-}
+finding_text!(FindingPrim);
 
 /// The property a finding is about: most often the name as its layer interned it, shared
 /// (a count, where a copy of its text was a heap block per finding, 10^5 of them), or a
@@ -293,41 +301,13 @@ impl From<&Name> for FindingProperty {
     }
 }
 
-impl From<&str> for FindingProperty {
-    fn from(text: &str) -> Self {
-        FindingProperty::Text(Box::new(text.into()))
-    }
-}
-
-impl From<&String> for FindingProperty {
-    fn from(text: &String) -> Self {
-        FindingProperty::from(text.as_str())
-    }
-}
-
-impl From<String> for FindingProperty {
-    fn from(text: String) -> Self {
-        FindingProperty::Text(Box::new(text.into_boxed_str()))
-    }
-}
-
 impl std::fmt::Display for FindingProperty {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self)
     }
 }
 
-impl std::fmt::Debug for FindingProperty {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{:?}", &**self)
-    }
-}
-
-impl Serialize for FindingProperty {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        serializer.serialize_str(self)
-    }
-}
+finding_text!(FindingProperty);
 
 /// The numbers a diagnostic rests on, kept as compact JSON text: as a
 /// `serde_json::Value` map each was about a kilobyte of heap, and 10^4 to 10^5
